@@ -1,0 +1,96 @@
+# voxphantom: anatomy to numbers. One library per pipeline stage (OBJECT libraries), all linked
+# into the shared libvoxphantom and the `voxphantom` command.
+cmake_minimum_required(VERSION 3.25)
+project(voxphantom VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+option(VP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VP_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+set(CMAKE_C_STANDARD 17)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Our C is warning-free; the C++ bridges include third-party headers we do not control.
+add_compile_options(-Wall -Wextra "$<$<COMPILE_LANGUAGE:C>:-Werror>")
+add_compile_definitions(_GNU_SOURCE)
+if(VP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenMP REQUIRED COMPONENTS C CXX)
+find_package(OpenVDB REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc ml)
+# Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which does not exist: find the
+# nifti1_io library and header directly.
+find_library(VP_NIFTIIO_LIB niftiio REQUIRED)
+find_library(VP_ZNZ_LIB znz REQUIRED)
+find_path(VP_NIFTI_INCLUDE nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+add_library(vp_nifti INTERFACE)
+target_link_libraries(vp_nifti INTERFACE ${VP_NIFTIIO_LIB} ${VP_ZNZ_LIB} ZLIB::ZLIB m)
+target_include_directories(vp_nifti INTERFACE ${VP_NIFTI_INCLUDE})
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(cJSON REQUIRED)
+find_package(ZLIB REQUIRED)
+
+# Helper: one OBJECT library per module from its *.c and *_bridge.cpp files.
+# A module with no sources yet is skipped, so stages can land one after another.
+function(vp_module name)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c ${CMAKE_CURRENT_SOURCE_DIR}/*_bridge.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  set_property(GLOBAL APPEND PROPERTY VP_MODULES ${name})
+  add_library(${name} OBJECT ${srcs})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARGN})
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(voxelize)
+add_subdirectory(segment)
+add_subdirectory(surface)
+add_subdirectory(fd_solver)
+
+get_property(VP_MODULES GLOBAL PROPERTY VP_MODULES)
+add_library(voxphantom_lib SHARED)
+set_target_properties(voxphantom_lib PROPERTIES OUTPUT_NAME voxphantom VERSION ${PROJECT_VERSION}
+                                                SOVERSION ${PROJECT_VERSION_MAJOR})
+# Linking an OBJECT library directly puts its objects into libvoxphantom (once); consumers
+# (the command, tests, benchmarks) get only its include directories and dependencies.
+foreach(m ${VP_MODULES})
+  target_link_libraries(voxphantom_lib PUBLIC $<BUILD_INTERFACE:${m}>)
+endforeach()
+
+include(GNUInstallDirs)
+add_subdirectory(cli)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+if(VP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Install: the command, the library, the headers and a pkg-config file.
+install(TARGETS voxphantom voxphantom_lib
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+file(GLOB VP_PUBLIC_HEADERS CONFIGURE_DEPENDS
+     ${CMAKE_SOURCE_DIR}/core/vp_*.h ${CMAKE_SOURCE_DIR}/io/vp_*.h ${CMAKE_SOURCE_DIR}/voxelize/vp_*.h
+     ${CMAKE_SOURCE_DIR}/segment/vp_*.h ${CMAKE_SOURCE_DIR}/surface/vp_*.h ${CMAKE_SOURCE_DIR}/fd_solver/vp_*.h)
+install(FILES ${VP_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxphantom)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/voxphantom)
+configure_file(${CMAKE_SOURCE_DIR}/scripts/voxphantom.pc.in ${CMAKE_BINARY_DIR}/voxphantom.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/voxphantom.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,0 +1,1 @@
+# Benchmarks: each prints its figures (see bench/README.md).

@@ -1,0 +1,53 @@
+/* The `voxphantom` command: dispatches to the subcommand named by argv[1]. */
+#include <stdio.h>
+#include <string.h>
+
+#include "vp_cli.h"
+
+#define VP_COMMAND(name) extern const vp_cmd vp_cmd_##name;
+#include "vp_commands.def"
+#undef VP_COMMAND
+
+static const vp_cmd *const commands[] = {
+#define VP_COMMAND(name) &vp_cmd_##name,
+#include "vp_commands.def"
+#undef VP_COMMAND
+    NULL /* keeps the array non-empty while commands are added */
+};
+static const int n_commands = (int)(sizeof commands / sizeof commands[0]) - 1;
+
+static void print_usage(FILE *fp)
+{
+    fprintf(fp, "usage: voxphantom COMMAND [options]   (voxphantom COMMAND --help for its options)\n\n"
+                "Anatomy to numbers: tissue label volumes, closed tissue surfaces, voxel phantoms and\n"
+                "a multigrid finite-difference tDCS solver. Lengths in mm, fields in SI units, RAS+ axes.\n\n"
+                "commands:\n");
+    for (int i = 0; i < n_commands; i++) fprintf(fp, "  %-14s %s\n", commands[i]->name, commands[i]->summary);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        print_usage(stderr);
+        return 2;
+    }
+    if (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {
+        print_usage(stdout);
+        return 0;
+    }
+    if (strcmp(argv[1], "--version") == 0) {
+        printf("voxphantom %s\n", VP_VERSION);
+        return 0;
+    }
+    for (int i = 0; i < n_commands; i++) {
+        if (strcmp(argv[1], commands[i]->name) != 0) continue;
+        vp_opts o;
+        int r = vp_opts_parse(commands[i], argc - 1, argv + 1, &o);
+        if (r == 0) r = commands[i]->run(commands[i], &o);
+        else r = r > 0 ? 0 : 2;
+        vp_opts_free(&o);
+        return r;
+    }
+    fprintf(stderr, "voxphantom: unknown command '%s' (voxphantom --help lists them)\n", argv[1]);
+    return 2;
+}

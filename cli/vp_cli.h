@@ -1,0 +1,79 @@
+/* The shared option parser and command table of the `voxphantom` command. Each subcommand lives
+ * in cli/cmd_NAME.c as a vp_cmd (name, usage, summary, option table, run function); --help for
+ * every command is generated from its table, so the help text and the parser never disagree. */
+#ifndef VP_CLI_H
+#define VP_CLI_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "vp_error.h"
+
+typedef struct {
+    const char *name;  /* long name without "--", e.g. "res" */
+    char short_name;   /* 'o' for -o, or 0 */
+    const char *arg;   /* metavariable ("MM") for an option that takes a value; NULL for a flag */
+    const char *help;  /* one line; say the unit and the default */
+} vp_opt_def;
+
+#define VP_OPT_END {NULL, 0, NULL, NULL}
+
+typedef struct {
+    const vp_opt_def *def;
+    const char *value; /* NULL for flags */
+} vp_opt_hit;
+
+typedef struct {
+    const vp_opt_def *defs;
+    vp_opt_hit *hits;
+    int n_hits;
+    char **pos; /* positional arguments in order */
+    int n_pos;
+} vp_opts;
+
+typedef struct vp_cmd {
+    const char *name;
+    const char *usage;   /* "phantom sphere|head [options] -o OUT" */
+    const char *summary; /* one line for the command list */
+    const char *details; /* paragraphs printed after the options in --help, or NULL */
+    const vp_opt_def *opts;
+    int (*run)(const struct vp_cmd *cmd, vp_opts *o);
+} vp_cmd;
+
+/* Every command also accepts -h/--help, -v/--verbose (repeatable) and -q/--quiet. */
+
+/* Parses argv (argv[0] is the subcommand name). Returns 0 on success, 1 when --help was printed
+ * (the caller exits 0), -1 on a usage error (message printed). */
+int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o);
+void vp_opts_free(vp_opts *o);
+void vp_cmd_print_help(const vp_cmd *cmd, FILE *fp);
+
+/* Last value of an option, or NULL when not given. */
+const char *vp_opts_get(const vp_opts *o, const char *name);
+/* 1 when a flag or option was given at least once. */
+int vp_opts_has(const vp_opts *o, const char *name);
+/* All values of a repeatable option, in order; returns the count (values points into o). */
+int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max);
+
+/* Typed getters: keep *out at its default when absent; a malformed value is an error naming the
+ * option ("--res: 'abc' is not a number"). */
+vp_status vp_opts_double(const vp_opts *o, const char *name, double *out);
+vp_status vp_opts_int(const vp_opts *o, const char *name, int *out);
+/* Comma-separated numbers "85,90,95" into out[0..max); *n receives the count. */
+vp_status vp_opts_doubles(const vp_opts *o, const char *name, double *out, int max, int *n);
+/* Parses a comma list of numbers from a string; `what` names it in errors. */
+vp_status vp_parse_doubles(const char *s, const char *what, double *out, int max, int *n);
+/* A value with an optional unit suffix: "2mA" -> 0.002 with base unit "A"; "900MHz" with "Hz";
+ * plain numbers are taken in the base unit. Prefixes: p n u m k M G. */
+vp_status vp_parse_quantity(const char *s, const char *unit, const char *what, double *out);
+
+/* Prints "voxphantom CMD: MESSAGE" for the last library error and returns the exit code 1. */
+int vp_cli_fail(const vp_cmd *cmd);
+/* Prints "voxphantom CMD: fmt..." and returns 2 (usage error). */
+int vp_cli_usage_error(const vp_cmd *cmd, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+#endif

@@ -1,0 +1,239 @@
+/* The one option parser behind every subcommand: GNU-style --name VALUE, --name=VALUE, -x VALUE,
+ * flags, repeatable options, and positionals; --help generated from the command's table. */
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_cli.h"
+#include "vp_log.h"
+
+static const vp_opt_def common_opts[] = {
+    {"help", 'h', NULL, "show this help and exit"},
+    {"verbose", 'v', NULL, "more output (repeat for debug output)"},
+    {"quiet", 'q', NULL, "errors only"},
+    VP_OPT_END,
+};
+
+static const vp_opt_def *find_def(const vp_opt_def *defs, const char *name, size_t len, char short_name)
+{
+    for (const vp_opt_def *tabs[2] = {defs, common_opts}, **t = tabs; t < tabs + 2; t++)
+        for (const vp_opt_def *d = *t; d && d->name; d++) {
+            if (short_name && d->short_name == short_name) return d;
+            if (!short_name && strlen(d->name) == len && strncmp(d->name, name, len) == 0) return d;
+        }
+    return NULL;
+}
+
+void vp_cmd_print_help(const vp_cmd *cmd, FILE *fp)
+{
+    fprintf(fp, "usage: voxphantom %s\n\n%s\n\noptions:\n", cmd->usage, cmd->summary);
+    for (const vp_opt_def *tabs[2] = {cmd->opts, common_opts}, **t = tabs; t < tabs + 2; t++)
+        for (const vp_opt_def *d = *t; d && d->name; d++) {
+            char left[96];
+            int n = 0;
+            if (d->short_name) n = snprintf(left, sizeof left, "-%c, ", d->short_name);
+            else n = snprintf(left, sizeof left, "    ");
+            snprintf(left + n, sizeof left - (size_t)n, "--%s%s%s", d->name, d->arg ? " " : "", d->arg ? d->arg : "");
+            fprintf(fp, "  %-30s %s\n", left, d->help);
+        }
+    if (cmd->details) fprintf(fp, "\n%s\n", cmd->details);
+}
+
+static int add_hit(vp_opts *o, const vp_opt_def *d, const char *value)
+{
+    vp_opt_hit *h = realloc(o->hits, sizeof *h * (size_t)(o->n_hits + 1));
+    if (!h) return -1;
+    o->hits = h;
+    o->hits[o->n_hits].def = d;
+    o->hits[o->n_hits].value = value;
+    o->n_hits++;
+    return 0;
+}
+
+int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->defs = cmd->opts;
+    o->pos = calloc((size_t)argc + 1, sizeof(char *));
+    if (!o->pos) return -1;
+    int only_pos = 0;
+    for (int i = 1; i < argc; i++) {
+        char *a = argv[i];
+        if (only_pos || a[0] != '-' || a[1] == '\0' || (isdigit((unsigned char)a[1]) && a[1] != '\0')) {
+            o->pos[o->n_pos++] = a; /* "-5,0,3" style coordinates are values, not options */
+            continue;
+        }
+        if (strcmp(a, "--") == 0) {
+            only_pos = 1;
+            continue;
+        }
+        const vp_opt_def *d;
+        const char *value = NULL;
+        if (a[1] == '-') {
+            const char *name = a + 2, *eq = strchr(name, '=');
+            size_t len = eq ? (size_t)(eq - name) : strlen(name);
+            d = find_def(cmd->opts, name, len, 0);
+            if (!d) {
+                fprintf(stderr, "voxphantom %s: unknown option '--%.*s' (see voxphantom %s --help)\n", cmd->name,
+                        (int)len, name, cmd->name);
+                return -1;
+            }
+            if (eq) {
+                if (!d->arg) {
+                    fprintf(stderr, "voxphantom %s: option '--%s' takes no value\n", cmd->name, d->name);
+                    return -1;
+                }
+                value = eq + 1;
+            }
+        } else {
+            d = a[2] == '\0' ? find_def(cmd->opts, NULL, 0, a[1]) : NULL;
+            if (!d) {
+                fprintf(stderr, "voxphantom %s: unknown option '%s' (see voxphantom %s --help)\n", cmd->name, a,
+                        cmd->name);
+                return -1;
+            }
+        }
+        if (d->arg && !value) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "voxphantom %s: option '--%s' needs a value (%s)\n", cmd->name, d->name, d->arg);
+                return -1;
+            }
+            value = argv[++i];
+        }
+        if (strcmp(d->name, "help") == 0) {
+            vp_cmd_print_help(cmd, stdout);
+            return 1;
+        }
+        if (add_hit(o, d, value)) return -1;
+    }
+    int verbose = 0;
+    for (int i = 0; i < o->n_hits; i++) verbose += strcmp(o->hits[i].def->name, "verbose") == 0;
+    if (vp_opts_has(o, "quiet")) vp_log_set_level(VP_LOG_ERROR);
+    else if (verbose) vp_log_set_level(VP_LOG_DEBUG);
+    return 0;
+}
+
+void vp_opts_free(vp_opts *o)
+{
+    free(o->hits);
+    free(o->pos);
+    memset(o, 0, sizeof *o);
+}
+
+const char *vp_opts_get(const vp_opts *o, const char *name)
+{
+    for (int i = o->n_hits - 1; i >= 0; i--)
+        if (strcmp(o->hits[i].def->name, name) == 0) return o->hits[i].value;
+    return NULL;
+}
+
+int vp_opts_has(const vp_opts *o, const char *name)
+{
+    for (int i = 0; i < o->n_hits; i++)
+        if (strcmp(o->hits[i].def->name, name) == 0) return 1;
+    return 0;
+}
+
+int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max)
+{
+    int n = 0;
+    for (int i = 0; i < o->n_hits && n < max; i++)
+        if (strcmp(o->hits[i].def->name, name) == 0) values[n++] = o->hits[i].value;
+    return n;
+}
+
+static vp_status parse_double(const char *s, const char *what, double *out)
+{
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || !isfinite(v)) return vp_error_set(VP_ERR_ARG, "%s: '%s' is not a number", what, s);
+    *out = v;
+    return VP_OK;
+}
+
+vp_status vp_opts_double(const vp_opts *o, const char *name, double *out)
+{
+    const char *v = vp_opts_get(o, name);
+    if (!v) return VP_OK;
+    char what[80];
+    snprintf(what, sizeof what, "--%s", name);
+    return parse_double(v, what, out);
+}
+
+vp_status vp_opts_int(const vp_opts *o, const char *name, int *out)
+{
+    const char *v = vp_opts_get(o, name);
+    if (!v) return VP_OK;
+    char *end;
+    long x = strtol(v, &end, 10);
+    if (end == v || *end != '\0' || x < -2147483647L || x > 2147483647L)
+        return vp_error_set(VP_ERR_ARG, "--%s: '%s' is not a whole number", name, v);
+    *out = (int)x;
+    return VP_OK;
+}
+
+vp_status vp_parse_doubles(const char *s, const char *what, double *out, int max, int *n)
+{
+    *n = 0;
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", s);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (*n >= max) return vp_error_set(VP_ERR_ARG, "%s: more than %d values in '%s'", what, max, s);
+        vp_status st = parse_double(tok, what, &out[*n]);
+        if (st) return st;
+        (*n)++;
+    }
+    if (*n == 0) return vp_error_set(VP_ERR_ARG, "%s: no values in '%s'", what, s);
+    return VP_OK;
+}
+
+vp_status vp_opts_doubles(const vp_opts *o, const char *name, double *out, int max, int *n)
+{
+    const char *v = vp_opts_get(o, name);
+    if (!v) return VP_OK;
+    char what[80];
+    snprintf(what, sizeof what, "--%s", name);
+    return vp_parse_doubles(v, what, out, max, n);
+}
+
+vp_status vp_parse_quantity(const char *s, const char *unit, const char *what, double *out)
+{
+    char *end;
+    double v = strtod(s, &end);
+    if (end == s || !isfinite(v)) return vp_error_set(VP_ERR_ARG, "%s: '%s' is not a number", what, s);
+    double scale = 1.0;
+    if (*end && strcmp(end, unit) != 0) {
+        static const struct { char p; double f; } pre[] = {
+            {'p', 1e-12}, {'n', 1e-9}, {'u', 1e-6}, {'m', 1e-3}, {'k', 1e3}, {'K', 1e3}, {'M', 1e6}, {'G', 1e9}};
+        int ok = 0;
+        for (size_t i = 0; i < sizeof pre / sizeof pre[0]; i++)
+            if (end[0] == pre[i].p && (end[1] == '\0' || strcmp(end + 1, unit) == 0)) {
+                /* A lone "m" after a number in Hz or A is milli, never mega. */
+                scale = pre[i].f, ok = 1;
+                break;
+            }
+        if (!ok) return vp_error_set(VP_ERR_ARG, "%s: '%s' has an unknown unit (expected %s)", what, s, unit);
+    }
+    *out = v * scale;
+    return VP_OK;
+}
+
+int vp_cli_fail(const vp_cmd *cmd)
+{
+    fprintf(stderr, "voxphantom %s: %s\n", cmd->name, vp_error_message());
+    return 1;
+}
+
+int vp_cli_usage_error(const vp_cmd *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "voxphantom %s: ", cmd->name);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, " (see voxphantom %s --help)\n", cmd->name);
+    va_end(ap);
+    return 2;
+}

@@ -1,0 +1,5 @@
+vp_module(vp_core m OpenMP::OpenMP_C)
+# Shipped data (tissue tables): the source tree's data/ while developing, the installed copy after
+# `cmake --install`; VP_DATA_DIR in the environment overrides both.
+target_compile_definitions(vp_core PRIVATE VP_DATA_DIR_BUILD="${CMAKE_SOURCE_DIR}/data"
+  VP_DATA_DIR_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/voxphantom")

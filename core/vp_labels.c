@@ -1,0 +1,121 @@
+/* Allocation, copying and checks of the label volume. */
+#include "vp_labels.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+void vp_labels_init(vp_labels *v)
+{
+    memset(v, 0, sizeof *v);
+    vp_tissue_table_init(&v->tissues);
+    vp_tissue_table_init(&v->regions_table);
+}
+
+vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions)
+{
+    if (!vp_grid_valid(g))
+        return vp_error_set(VP_ERR_ARG, "label volume: invalid grid %d x %d x %d", g->nx, g->ny, g->nz);
+    size_t n = vp_grid_count(g);
+    if (n > VP_LABELS_MAX_VOXELS)
+        return vp_error_set(VP_ERR_MEM, "label volume: %d x %d x %d = %zu voxels is too large for memory (limit %zu)",
+                            g->nx, g->ny, g->nz, n, VP_LABELS_MAX_VOXELS);
+    v->grid = *g;
+    v->labels = calloc(n, sizeof(uint16_t));
+    if (!v->labels) return vp_error_set(VP_ERR_MEM, "label volume: cannot allocate %zu voxels", n);
+    if (with_regions) {
+        v->regions = calloc(n, sizeof(uint16_t));
+        if (!v->regions) {
+            free(v->labels), v->labels = NULL;
+            return vp_error_set(VP_ERR_MEM, "label volume: cannot allocate %zu region voxels", n);
+        }
+    }
+    return VP_OK;
+}
+
+void vp_labels_free(vp_labels *v)
+{
+    free(v->labels);
+    free(v->regions);
+    free(v->landmarks);
+    free(v->provenance);
+    vp_tissue_table_free(&v->tissues);
+    vp_tissue_table_free(&v->regions_table);
+    vp_labels_init(v);
+}
+
+vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src)
+{
+    vp_labels_init(dst);
+    vp_status s = vp_labels_alloc(dst, &src->grid, src->regions != NULL);
+    if (s) return s;
+    size_t n = vp_grid_count(&src->grid);
+    memcpy(dst->labels, src->labels, n * sizeof(uint16_t));
+    if (src->regions) memcpy(dst->regions, src->regions, n * sizeof(uint16_t));
+    if ((s = vp_tissue_table_copy(&dst->tissues, &src->tissues)) ||
+        (s = vp_tissue_table_copy(&dst->regions_table, &src->regions_table)) ||
+        (s = vp_labels_set_provenance(dst, src->provenance))) {
+        vp_labels_free(dst);
+        return s;
+    }
+    for (int i = 0; i < src->n_landmarks; i++)
+        if ((s = vp_labels_set_landmark(dst, src->landmarks[i].name, src->landmarks[i].xyz_mm))) {
+            vp_labels_free(dst);
+            return s;
+        }
+    return VP_OK;
+}
+
+vp_status vp_labels_set_landmark(vp_labels *v, const char *name, const double xyz_mm[3])
+{
+    for (int i = 0; i < v->n_landmarks; i++)
+        if (strcmp(v->landmarks[i].name, name) == 0) {
+            memcpy(v->landmarks[i].xyz_mm, xyz_mm, sizeof(double) * 3);
+            return VP_OK;
+        }
+    vp_landmark *l = realloc(v->landmarks, sizeof(vp_landmark) * (size_t)(v->n_landmarks + 1));
+    if (!l) return vp_error_set(VP_ERR_MEM, "landmarks: out of memory");
+    v->landmarks = l;
+    vp_landmark *m = &l[v->n_landmarks++];
+    memset(m, 0, sizeof *m);
+    strncpy(m->name, name, VP_NAME_MAX - 1);
+    memcpy(m->xyz_mm, xyz_mm, sizeof(double) * 3);
+    return VP_OK;
+}
+
+const vp_landmark *vp_labels_find_landmark(const vp_labels *v, const char *name)
+{
+    for (int i = 0; i < v->n_landmarks; i++)
+        if (strcmp(v->landmarks[i].name, name) == 0) return &v->landmarks[i];
+    return NULL;
+}
+
+vp_status vp_labels_set_provenance(vp_labels *v, const char *text)
+{
+    free(v->provenance);
+    v->provenance = NULL;
+    if (!text) return VP_OK;
+    v->provenance = strdup(text);
+    return v->provenance ? VP_OK : vp_error_set(VP_ERR_MEM, "provenance: out of memory");
+}
+
+void vp_labels_histogram(const uint16_t *ids, size_t n, uint64_t *counts)
+{
+    memset(counts, 0, sizeof(uint64_t) * 65536);
+    for (size_t i = 0; i < n; i++) counts[ids[i]]++;
+}
+
+vp_status vp_labels_check_ids(const vp_labels *v, const char *what)
+{
+    uint64_t *counts = malloc(sizeof(uint64_t) * 65536);
+    if (!counts) return vp_error_set(VP_ERR_MEM, "%s: out of memory", what);
+    vp_labels_histogram(v->labels, vp_grid_count(&v->grid), counts);
+    vp_status s = VP_OK;
+    for (unsigned id = 1; id < 65536; id++)
+        if (counts[id] && !vp_tissue_table_find_id(&v->tissues, (uint16_t)id)) {
+            s = vp_error_set(VP_ERR_FORMAT, "%s: label %u (%llu voxels) is not in the tissue table", what, id,
+                             (unsigned long long)counts[id]);
+            break;
+        }
+    free(counts);
+    return s;
+}

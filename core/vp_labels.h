@@ -1,0 +1,55 @@
+/* The label volume: dense uint16 tissue ids over a grid, an optional second uint16 layer of atlas
+ * regions (lobes, cortices), the tissue and region tables, named landmarks in RAS mm and a
+ * provenance string. Id 0 in `labels` is outside the body; 0 in `regions` is "no region". */
+#ifndef VP_LABELS_H
+#define VP_LABELS_H
+
+#include <stdint.h>
+
+#include "vp_error.h"
+#include "vp_grid.h"
+#include "vp_tissue.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    char name[VP_NAME_MAX];
+    double xyz_mm[3];
+} vp_landmark;
+
+typedef struct {
+    vp_grid grid;
+    uint16_t *labels;          /* vp_grid_count(&grid) ids, x fastest */
+    uint16_t *regions;         /* NULL or vp_grid_count(&grid) region ids */
+    vp_tissue_table tissues;
+    vp_tissue_table regions_table; /* names and colours of region ids */
+    vp_landmark *landmarks;
+    int n_landmarks;
+    char *provenance;          /* free text (who made it, from what); may be NULL */
+} vp_labels;
+
+/* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS). */
+#define VP_LABELS_MAX_VOXELS ((size_t)2000000000u)
+
+void vp_labels_init(vp_labels *v);
+/* Allocates zeroed labels (and regions when with_regions) for grid g. */
+vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
+void vp_labels_free(vp_labels *v);
+/* Deep copy. */
+vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src);
+/* Adds or replaces a landmark. */
+vp_status vp_labels_set_landmark(vp_labels *v, const char *name, const double xyz_mm[3]);
+const vp_landmark *vp_labels_find_landmark(const vp_labels *v, const char *name);
+/* Replaces the provenance text. */
+vp_status vp_labels_set_provenance(vp_labels *v, const char *text);
+/* Fails naming `what` (usually a file) when a label id is not in the tissue table. */
+vp_status vp_labels_check_ids(const vp_labels *v, const char *what);
+/* Voxel count per id: counts[id] for id in 0..65535 (caller gives 65536 entries). */
+void vp_labels_histogram(const uint16_t *ids, size_t n, uint64_t *counts);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

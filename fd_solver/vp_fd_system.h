@@ -1,0 +1,95 @@
+/* The finite-difference conduction system div(sigma grad phi) = 0 on a box of voxels, and its
+ * multigrid-preconditioned CG solve. This is the contract between the numerics (system,
+ * operator, multigrid, Krylov: fd_solver/fd_*.c, mg_*.c, cg.c) and the application layer
+ * (electrodes, montages, fields, metrics: fd_solver/electrode*.c, solve_*.c, cli/cmd_solve.c).
+ *
+ * Unknowns are potentials (V) at the centres of conducting cells. Cell c = i + n0*(j + n1*k).
+ * Face conductance g (S) joins cell c with its + neighbour along axis a; current from c to the
+ * neighbour is g * (phi[c] - phi[nb]). Non-conducting cells (sigma <= 0, air, sinus) and the box
+ * edges carry no current: homogeneous Neumann. Boundary conditions are added per cell:
+ *   Dirichlet: a conductance g_S from the cell centre to a node held at `volts` (for a pad's outer
+ *              face: g_S = 2 sigma A / h, the half cell between centre and face);
+ *   current:   `amps` injected into the cell (Neumann electrode; positive = into the body).
+ * A system with no Dirichlet term is a pure-current problem: the currents must sum to zero, the
+ * solver removes the constant from the right-hand side and returns the zero-mean solution.
+ * Cells of connected components that touch no boundary condition are left out of the solve
+ * (phi = NAN there) and counted in vp_fd_stats.n_floating. */
+#ifndef VP_FD_SYSTEM_H
+#define VP_FD_SYSTEM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "vp_error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+    VP_FACES_HARMONIC = 0, /* g = A/h * harmonic mean of the two cell conductivities */
+    VP_FACES_SUBVOXEL = 1  /* g from integrating 1/sigma along the centre-centre segment using
+                              sub-voxel interface positions (see vp_fd_subvoxel) */
+} vp_face_scheme;
+
+/* Optional sub-voxel interface data for VP_FACES_SUBVOXEL: for each axis a and cell c, the
+ * fraction f in [0,1] of the segment from the centre of c to the centre of its + neighbour that
+ * lies on c's side of the interface between their tissues, and the per-cell aperture in [0,1] of
+ * that face at the body surface (cut-cell). NULL arrays mean 0.5 and 1. */
+typedef struct {
+    const float *frac[3];
+    const float *aperture[3];
+} vp_fd_subvoxel;
+
+typedef struct vp_fd_system vp_fd_system; /* opaque */
+
+typedef struct {
+    double tol;       /* relative residual ||r||/||b||, default 1e-8 */
+    int max_iter;     /* default 200 */
+    int verbose;      /* 1: residual history and per-level timings to the log */
+    int n_threads;    /* 0: all cores (OpenMP default) */
+} vp_fd_solve_opts;
+
+typedef struct {
+    int iterations;
+    double rel_residual;
+    int converged;
+    int levels;
+    size_t n_active;        /* cells in the solve */
+    size_t n_floating;      /* conducting cells left out: no electrode on their body part */
+    int n_floating_parts;   /* how many such connected components */
+    double setup_s, solve_s;
+    size_t bytes;           /* solver memory (all levels, vectors) */
+} vp_fd_stats;
+
+void vp_fd_solve_opts_default(vp_fd_solve_opts *o);
+
+/* Builds the system from per-cell conductivities (S/m) on a box of n cells, spacing h (m).
+ * sigma is copied (or turned into face conductances) and may be freed afterwards. NaN or
+ * negative sigma is an error. sv is used only with VP_FACES_SUBVOXEL and may be NULL. */
+vp_status vp_fd_system_create(vp_fd_system **s, const int n[3], const double h_m[3], const float *sigma,
+                              vp_face_scheme scheme, const vp_fd_subvoxel *sv);
+void vp_fd_system_free(vp_fd_system *s);
+
+vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
+vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
+/* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
+ * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
+void vp_fd_system_clear_bc(vp_fd_system *s);
+
+/* Solves; phi has n0*n1*n2 entries (V), NAN outside the solve. */
+vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st);
+
+/* Face conductance (S) between cell and its + neighbour along axis (0 where none). */
+double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);
+/* d g / d sigma of that face with respect to the conductivity of the cell on `side` (0: cell,
+ * 1: the + neighbour), in S per S/m: what exact sensitivities (voltage response S) need. */
+double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side);
+/* Connected components of conducting cells (through faces with g > 0): comp[c] = 0 for
+ * non-conducting cells, 1..n otherwise; returns n. */
+int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

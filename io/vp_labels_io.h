@@ -1,0 +1,46 @@
+/* Reading and writing label volumes in every supported format, chosen by file extension:
+ *   .vdb                OpenVDB (read/write; Int32Grids "labels" and "regions" + metadata)
+ *   .nii .nii.gz        NIfTI-1 (read/write, libnifti) + ITK-SNAP and Slicer label files beside
+ *   .hdr .img .img.gz   Analyze 7.5 (read)
+ *   .mha                MetaImage (write)
+ *   .vti                VTK XML ImageData (write)
+ * The tissue table travels inside .vdb; for other formats it is taken from `tissues_tsv` when
+ * given, else from the TSV sidecar written beside the file (NAME.tissues.tsv), else every id found
+ * gets a generic row. See docs/formats.md. */
+#ifndef VP_LABELS_IO_H
+#define VP_LABELS_IO_H
+
+#include "vp_labels.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+    VP_FMT_UNKNOWN = 0,
+    VP_FMT_VDB,
+    VP_FMT_NIFTI,   /* .nii or .nii.gz */
+    VP_FMT_ANALYZE, /* .hdr/.img(.gz) */
+    VP_FMT_MHA,
+    VP_FMT_VTI
+} vp_format;
+
+/* Format from a file name's extension. */
+vp_format vp_format_from_path(const char *path);
+
+/* Reads any supported label format. tissues_tsv may be NULL. The result is checked: a label id
+ * absent from the tissue table is an error naming the file. */
+vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out);
+/* Writes by extension, atomically (temporary file + rename); unknown extension is an error. */
+vp_status vp_labels_write(const char *path, const vp_labels *v);
+
+/* Tissue tables as TSV with header "id name r g b conductivity gabriel priority". */
+vp_status vp_tissue_table_read_tsv(const char *path, vp_tissue_table *t);
+vp_status vp_tissue_table_write_tsv(const char *path, const vp_tissue_table *t);
+/* A shipped table by file name in data/ (e.g. "tissues_table51.tsv"). */
+vp_status vp_tissue_table_read_shipped(const char *name, vp_tissue_table *t);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

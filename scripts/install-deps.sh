@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs, with apt and only where missing, every package voxphantom needs to build and test.
+# Idempotent: a second run installs nothing. Debian 12 (bookworm) package names.
+set -euo pipefail
+
+build_pkgs=(
+  build-essential cmake pkg-config
+  libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev   # OpenVDB label/field grids
+  libopenimageio-dev openimageio-tools  # image stacks, PNG figures (its CMake config needs the tools)
+  libopencv-dev                                                    # segmentation methods
+  libnifti2-dev libniftiio-dev libznz-dev  # NIfTI-1 / Analyze 7.5 (nifti1_io)
+  libhdf5-dev                                                      # openEMS/gprMax/MEEP exports
+  libcjson-dev                                                     # JSON results and configs
+  zlib1g-dev
+  libhypre-dev                                                     # benchmark peer (bench/solver)
+)
+test_pkgs=(
+  python3 python3-numpy python3-nibabel python3-h5py python3-vtk9 # real readers in tests
+  libopenvdb-tools python3-openvdb                                 # vdb_print, pyopenvdb
+  gmsh admesh                                                      # mesh readers/meshers
+)
+
+missing=()
+for p in "${build_pkgs[@]}" "${test_pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#build_pkgs[@]} build and ${#test_pkgs[@]} test packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

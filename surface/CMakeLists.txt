@@ -1,0 +1,1 @@
+vp_module(vp_surface vp_core vp_io OpenVDB::openvdb)

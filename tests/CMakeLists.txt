@@ -1,0 +1,37 @@
+# ctest suites. C tests assert values through tests/vp_test.h; Python tests drive the real readers
+# of Debian (nibabel, h5py, VTK, ...) through tests/vptest.py. A test exits 77 to skip (for example
+# when ../shared/data is absent), with a message saying why.
+find_program(VP_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+set(VP_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
+
+add_library(vp_test_util INTERFACE)
+target_include_directories(vp_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Environment every test sees: the command under test, the shared data, the sources.
+function(vp_test_env name)
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name}
+    ENVIRONMENT "VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
+endfunction()
+
+# vp_c_test(NAME src.c ...): a C test linked against libvoxphantom.
+function(vp_c_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE voxphantom_lib vp_test_util m)
+  add_test(NAME ${name} COMMAND ${name})
+  vp_test_env(${name})
+endfunction()
+
+# vp_py_test(NAME script.py [args...]): a Python test run with Debian's /usr/bin/python3.
+function(vp_py_test name script)
+  add_test(NAME ${name} COMMAND ${VP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARGN})
+  vp_test_env(${name})
+endfunction()
+
+file(GLOB vp_test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(d ${vp_test_dirs})
+  if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()
