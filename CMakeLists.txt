@@ -9,6 +9,13 @@ endif()
 option(VP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VP_BUILD_BENCH "Build the benchmarks in bench/" ON)
 
+# Several build trees of one checkout (developers, sanitizer builds) share compiled objects.
+find_program(VP_CCACHE ccache)
+if(VP_CCACHE)
+  set(CMAKE_C_COMPILER_LAUNCHER ${VP_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${VP_CCACHE})
+endif()
+
 set(CMAKE_C_STANDARD 17)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
