@@ -13,7 +13,10 @@
  * A system with no Dirichlet term is a pure-current problem: the currents must sum to zero, the
  * solver removes the constant from the right-hand side and returns the zero-mean solution.
  * Cells of connected components that touch no boundary condition are left out of the solve
- * (phi = NAN there) and counted in vp_fd_stats.n_floating. */
+ * (phi = NAN there) and counted in vp_fd_stats.n_floating.
+ *
+ * Numerics and figures: docs/solver.md. Validation reference (analytic N-shell sphere, point and
+ * cap electrodes, RDM/MAG): tests/fd_solver/sphere_ref.h (library target vp_sphere_ref). */
 #ifndef VP_FD_SYSTEM_H
 #define VP_FD_SYSTEM_H
 
@@ -48,6 +51,13 @@ typedef struct {
     int max_iter;     /* default 200 */
     int verbose;      /* 1: residual history and per-level timings to the log */
     int n_threads;    /* 0: all cores (OpenMP default) */
+    /* multigrid tuning (0: default); for tests and benchmarks */
+    int jacobi;       /* 1: Jacobi-preconditioned CG instead of multigrid (reference only) */
+    int mg_gamma;     /* coarse iterations per level: 1 V-cycle, 2 W-cycle (default) */
+    double mg_scale;  /* coarse-grid correction factor, default 1.6 */
+    int mg_sweeps;    /* symmetric Gauss-Seidel sweeps before and after, default 1 */
+    int mg_direct_max;/* coarsest level solved directly below this many cells, default 400 */
+    int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
 } vp_fd_solve_opts;
 
 typedef struct {
@@ -88,6 +98,16 @@ double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, in
 /* Connected components of conducting cells (through faces with g > 0): comp[c] = 0 for
  * non-conducting cells, 1..n otherwise; returns n. */
 int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);
+
+/* Sub-voxel data from a label volume (fd_subvoxel.c): every tissue's indicator smoothed with a
+ * Gaussian of smooth_vox voxels (about 1; at most 2), the interface between the tissues of two
+ * face neighbours at the zero crossing of u_A - u_B between the centres (f clamped to
+ * [0.05, 0.95]), and at the body surface the face aperture from the distance to the smoothed
+ * surface of the conducting cells (sigma > 0). labels and sigma: one entry per cell of the n box.
+ * Allocates sv's arrays (full box, 24 bytes per cell); free them with vp_fd_subvoxel_free. */
+vp_status vp_fd_subvoxel_from_labels(const int n[3], const uint16_t *labels, const float *sigma, double smooth_vox,
+                                     vp_fd_subvoxel *sv);
+void vp_fd_subvoxel_free(vp_fd_subvoxel *sv);
 
 #ifdef __cplusplus
 }

@@ -1,14 +1,18 @@
 /* Reading and writing label volumes in every supported format, chosen by file extension:
  *   .vdb                OpenVDB (read/write; Int32Grids "labels" and "regions" + metadata)
- *   .nii .nii.gz        NIfTI-1 (read/write, libnifti) + ITK-SNAP and Slicer label files beside
+ *   .nii .nii.gz        NIfTI-1 (read/write, libnifti; metadata in a JSON header extension, the
+ *                       regions layer in BASE_regions.EXT) + ITK-SNAP and Slicer label files beside
  *   .hdr .img .img.gz   Analyze 7.5 (read)
- *   .mha                MetaImage (write)
+ *   .mha                MetaImage (write; LPS, see docs/formats.md)
  *   .vti                VTK XML ImageData (write)
- * The tissue table travels inside .vdb; for other formats it is taken from `tissues_tsv` when
- * given, else from the TSV sidecar written beside the file (NAME.tissues.tsv), else every id found
- * gets a generic row. See docs/formats.md. */
+ * The tissue table a volume gets when read: `tissues_tsv` when given, else the one stored in
+ * the file (.vdb, NIfTI written by voxphantom), else the TSV sidecar beside the file
+ * (BASE.tissues.tsv), else every id found gets a generic row ("label_N", conductivity nan).
+ * See docs/formats.md. */
 #ifndef VP_LABELS_IO_H
 #define VP_LABELS_IO_H
+
+#include <stdio.h>
 
 #include "vp_labels.h"
 
@@ -37,6 +41,8 @@ vp_status vp_labels_write(const char *path, const vp_labels *v);
 /* Tissue tables as TSV with header "id name r g b conductivity gabriel priority". */
 vp_status vp_tissue_table_read_tsv(const char *path, vp_tissue_table *t);
 vp_status vp_tissue_table_write_tsv(const char *path, const vp_tissue_table *t);
+/* The same text to an open stream (no checks; names must not contain tabs). */
+void vp_tissue_table_print_tsv(FILE *fp, const vp_tissue_table *t);
 /* A shipped table by file name in data/ (e.g. "tissues_table51.tsv"). */
 vp_status vp_tissue_table_read_shipped(const char *name, vp_tissue_table *t);
 

@@ -18,6 +18,8 @@ test_pkgs=(
   python3 python3-numpy python3-nibabel python3-h5py python3-vtk9 # real readers in tests
   libopenvdb-tools python3-openvdb                                 # vdb_print, pyopenvdb
   gmsh admesh                                                      # mesh readers/meshers
+  openems                            # export tests: the real openEMS reads our DiscMaterial phantom
+  python3-meep python3-matplotlib    # export tests: MEEP loads our eps/sigma grids (meep imports matplotlib)
 )
 
 missing=()

@@ -1,0 +1,11 @@
+# bench_solver: our multigrid-PCG against hypre's PFMG-PCG on the identical system (see run.sh).
+find_package(MPI COMPONENTS C)
+find_library(VP_HYPRE_LIB HYPRE)
+find_path(VP_HYPRE_INCLUDE HYPRE_struct_ls.h PATH_SUFFIXES hypre)
+if(MPI_C_FOUND AND VP_HYPRE_LIB AND VP_HYPRE_INCLUDE)
+  add_executable(bench_solver bench_solver.c)
+  target_include_directories(bench_solver PRIVATE ${VP_HYPRE_INCLUDE})
+  target_link_libraries(bench_solver PRIVATE voxphantom_lib ${VP_HYPRE_LIB} MPI::MPI_C OpenMP::OpenMP_C m)
+else()
+  message(STATUS "bench/solver: hypre or MPI not found, bench_solver not built")
+endif()

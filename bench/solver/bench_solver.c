@@ -1,0 +1,299 @@
+/* Benchmark of the finite-difference solver against hypre's PFMG-preconditioned CG on the
+ * identical linear system (struct interface, 7-point stencil from vp_fd_system_face, Galerkin
+ * coarse grids RAP type 0, weighted Jacobi relaxation, skip-relax off, relative residual 1e-8 in
+ * the 2-norm). Models: the 4-shell sphere (80/83/89/95 mm) and the procedural head phantom
+ * (vp_phantom_head), with 20 mm Dirichlet pads (1 V / 0 V) at the vertex and the nasion.
+ * Cells outside the solve get an identity row (diag 1, rhs 0) in hypre. */
+#include <HYPRE_struct_ls.h>
+#include <math.h>
+#include <mpi.h>
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_fd_system.h"
+#include "vp_log.h"
+#include "vp_phantom.h"
+
+typedef struct {
+    int n[3];
+    double h;      /* m */
+    float *sigma;  /* per cell */
+    size_t *pad;   /* pad cells and their voltages */
+    double *pad_v;
+    int npad;
+} model;
+
+static int is_surface(const model *m, int i, int j, int k)
+{
+    const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (int q = 0; q < 6; q++) {
+        int a = i + d[q][0], b = j + d[q][1], c = k + d[q][2];
+        if (a < 0 || b < 0 || c < 0 || a >= m->n[0] || b >= m->n[1] || c >= m->n[2]) return 1;
+        if (!(m->sigma[(size_t)a + (size_t)m->n[0] * ((size_t)b + (size_t)m->n[1] * c)] > 0)) return 1;
+    }
+    return 0;
+}
+
+/* surface cells within 20 mm of a landmark */
+static void add_pad(model *m, const vp_labels *v, const char *name, double volts)
+{
+    const vp_landmark *L = vp_labels_find_landmark(v, name);
+    if (!L) return;
+    double ijk[3];
+    vp_grid_to_index(&v->grid, L->xyz_mm, ijk);
+    const double rad = 20.0 / v->grid.spacing_mm[0];
+    for (int k = (int)(ijk[2] - rad) - 1; k <= (int)(ijk[2] + rad) + 1; k++)
+        for (int j = (int)(ijk[1] - rad) - 1; j <= (int)(ijk[1] + rad) + 1; j++)
+            for (int i = (int)(ijk[0] - rad) - 1; i <= (int)(ijk[0] + rad) + 1; i++) {
+                if (i < 0 || j < 0 || k < 0 || i >= m->n[0] || j >= m->n[1] || k >= m->n[2]) continue;
+                double d2 = (i - ijk[0]) * (i - ijk[0]) + (j - ijk[1]) * (j - ijk[1]) + (k - ijk[2]) * (k - ijk[2]);
+                size_t c = (size_t)i + (size_t)m->n[0] * ((size_t)j + (size_t)m->n[1] * k);
+                if (d2 > rad * rad || !(m->sigma[c] > 0) || !is_surface(m, i, j, k)) continue;
+                m->pad = realloc(m->pad, (m->npad + 1) * sizeof *m->pad);
+                m->pad_v = realloc(m->pad_v, (m->npad + 1) * sizeof *m->pad_v);
+                m->pad[m->npad] = c;
+                m->pad_v[m->npad++] = volts;
+            }
+}
+
+static int make_model(model *m, const char *kind, double res_mm)
+{
+    memset(m, 0, sizeof *m);
+    vp_labels v;
+    vp_status st;
+    if (!strcmp(kind, "shell")) {
+        const double r[4] = {80, 83, 89, 95}, s[4] = {0.33, 1.79, 0.01, 0.43};
+        st = vp_phantom_sphere(r, s, NULL, 4, res_mm, &v);
+    } else {
+        st = vp_phantom_head(res_mm, &v);
+    }
+    if (st) {
+        fprintf(stderr, "bench: %s phantom: %s\n", kind, vp_error_message());
+        return -1;
+    }
+    m->n[0] = v.grid.nx, m->n[1] = v.grid.ny, m->n[2] = v.grid.nz;
+    m->h = res_mm * 1e-3;
+    size_t N = vp_grid_count(&v.grid);
+    float *lut = calloc(65536, sizeof *lut);
+    for (int t = 0; t < v.tissues.n; t++) lut[v.tissues.rows[t].id] = (float)v.tissues.rows[t].sigma;
+    m->sigma = malloc(N * sizeof *m->sigma);
+    for (size_t c = 0; c < N; c++) m->sigma[c] = lut[v.labels[c]];
+    free(lut);
+    add_pad(m, &v, "vertex", 1.0);
+    add_pad(m, &v, "nasion", 0.0);
+    vp_labels_free(&v);
+    return m->npad > 0 ? 0 : -1;
+}
+
+typedef struct {
+    int it;
+    double setup, solve, rel;
+    size_t bytes, active;
+} result;
+
+static int run_ours(const model *m, int threads, double *phi, result *r)
+{
+    omp_set_num_threads(threads);
+    const int n[3] = {m->n[0], m->n[1], m->n[2]};
+    const double hh[3] = {m->h, m->h, m->h};
+    double t0 = vp_time_now();
+    vp_fd_system *s;
+    if (vp_fd_system_create(&s, n, hh, m->sigma, VP_FACES_HARMONIC, NULL)) return -1;
+    for (int q = 0; q < m->npad; q++) vp_fd_system_add_dirichlet(s, m->pad[q], 2 * m->sigma[m->pad[q]] * m->h, m->pad_v[q]);
+    double t1 = vp_time_now();
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    o.verbose = getenv("VP_BENCH_VERBOSE") != NULL;
+    vp_fd_stats st;
+    vp_status rc = vp_fd_solve(s, &o, phi, &st);
+    vp_fd_system_free(s);
+    if (rc) {
+        fprintf(stderr, "bench: ours: %s\n", vp_error_message());
+        return -1;
+    }
+    r->it = st.iterations;
+    r->rel = st.rel_residual;
+    r->setup = (t1 - t0) + st.setup_s; /* assembly + hierarchy */
+    r->solve = st.solve_s;
+    r->bytes = st.bytes;
+    r->active = st.n_active;
+    return 0;
+}
+
+/* the same system through hypre's struct interface, on the conducting cells' bounding box */
+static int run_hypre(const model *m, const double *phi_ours, result *r, double *maxdiff)
+{
+    const int n[3] = {m->n[0], m->n[1], m->n[2]};
+    const double hh[3] = {m->h, m->h, m->h};
+    vp_fd_system *s;
+    if (vp_fd_system_create(&s, n, hh, m->sigma, VP_FACES_HARMONIC, NULL)) return -1;
+    const size_t n0 = (size_t)n[0], n01 = n0 * (size_t)n[1], N = n01 * (size_t)n[2];
+    int lo[3] = {n[0], n[1], n[2]}, hi[3] = {-1, -1, -1};
+    for (size_t c = 0; c < N; c++)
+        if (m->sigma[c] > 0) {
+            int ijk[3] = {(int)(c % n0), (int)((c / n0) % (size_t)n[1]), (int)(c / n01)};
+            for (int d = 0; d < 3; d++) {
+                if (ijk[d] < lo[d]) lo[d] = ijk[d];
+                if (ijk[d] > hi[d]) hi[d] = ijk[d];
+            }
+        }
+    double *gd = calloc(N, sizeof *gd), *rhs = calloc(N, sizeof *rhs);
+    for (int q = 0; q < m->npad; q++) {
+        double g = 2 * m->sigma[m->pad[q]] * m->h;
+        gd[m->pad[q]] += g;
+        rhs[m->pad[q]] += g * m->pad_v[q];
+    }
+    double t0 = vp_time_now();
+    HYPRE_StructGrid grid;
+    HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &grid);
+    HYPRE_StructGridSetExtents(grid, lo, hi);
+    HYPRE_StructGridAssemble(grid);
+    HYPRE_StructStencil stencil;
+    HYPRE_StructStencilCreate(3, 7, &stencil);
+    int offs[7][3] = {{0, 0, 0}, {-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+    for (int e = 0; e < 7; e++) HYPRE_StructStencilSetElement(stencil, e, offs[e]);
+    HYPRE_StructMatrix A;
+    HYPRE_StructMatrixCreate(MPI_COMM_WORLD, grid, stencil, &A);
+    HYPRE_StructMatrixInitialize(A);
+    HYPRE_StructVector b, x;
+    HYPRE_StructVectorCreate(MPI_COMM_WORLD, grid, &b);
+    HYPRE_StructVectorCreate(MPI_COMM_WORLD, grid, &x);
+    HYPRE_StructVectorInitialize(b);
+    HYPRE_StructVectorInitialize(x);
+    const int mx = hi[0] - lo[0] + 1, my = hi[1] - lo[1] + 1;
+    double *vals = malloc((size_t)mx * my * 7 * sizeof *vals), *bv = malloc((size_t)mx * my * sizeof *bv),
+           *xv = calloc((size_t)mx * my, sizeof *xv);
+    int entries[7] = {0, 1, 2, 3, 4, 5, 6};
+    for (int k = lo[2]; k <= hi[2]; k++) {
+        size_t q = 0;
+        for (int j = lo[1]; j <= hi[1]; j++)
+            for (int i = lo[0]; i <= hi[0]; i++, q++) {
+                size_t c = (size_t)i + n0 * (size_t)j + n01 * (size_t)k;
+                double g[6] = {i > 0 ? vp_fd_system_face(s, 0, c - 1) : 0, vp_fd_system_face(s, 0, c),
+                               j > 0 ? vp_fd_system_face(s, 1, c - n0) : 0, vp_fd_system_face(s, 1, c),
+                               k > 0 ? vp_fd_system_face(s, 2, c - n01) : 0, vp_fd_system_face(s, 2, c)};
+                double d = gd[c];
+                for (int e = 0; e < 6; e++) d += g[e];
+                double *v = vals + 7 * q;
+                if (!(m->sigma[c] > 0) || isnan(phi_ours[c])) { /* outside the solve: identity row */
+                    v[0] = 1;
+                    for (int e = 1; e < 7; e++) v[e] = 0;
+                    bv[q] = 0;
+                } else {
+                    v[0] = d;
+                    for (int e = 0; e < 6; e++) v[e + 1] = -g[e];
+                    bv[q] = rhs[c];
+                }
+            }
+        int l[3] = {lo[0], lo[1], k}, u[3] = {hi[0], hi[1], k};
+        HYPRE_StructMatrixSetBoxValues(A, l, u, 7, entries, vals);
+        HYPRE_StructVectorSetBoxValues(b, l, u, bv);
+        HYPRE_StructVectorSetBoxValues(x, l, u, xv);
+    }
+    HYPRE_StructMatrixAssemble(A);
+    HYPRE_StructVectorAssemble(b);
+    HYPRE_StructVectorAssemble(x);
+    double t1 = vp_time_now();
+    HYPRE_StructSolver pcg, pfmg;
+    HYPRE_StructPCGCreate(MPI_COMM_WORLD, &pcg);
+    HYPRE_StructPCGSetTol(pcg, 1e-8);
+    HYPRE_StructPCGSetMaxIter(pcg, 1000);
+    HYPRE_StructPCGSetTwoNorm(pcg, 1);
+    HYPRE_StructPCGSetRelChange(pcg, 0);
+    HYPRE_StructPCGSetLogging(pcg, 1);
+    HYPRE_StructPFMGCreate(MPI_COMM_WORLD, &pfmg);
+    HYPRE_StructPFMGSetMaxIter(pfmg, 1);
+    HYPRE_StructPFMGSetTol(pfmg, 0.0);
+    HYPRE_StructPFMGSetZeroGuess(pfmg);
+    HYPRE_StructPFMGSetRAPType(pfmg, 0);
+    HYPRE_StructPFMGSetRelaxType(pfmg, 1);
+    HYPRE_StructPFMGSetNumPreRelax(pfmg, 1);
+    HYPRE_StructPFMGSetNumPostRelax(pfmg, 1);
+    HYPRE_StructPFMGSetSkipRelax(pfmg, 0);
+    HYPRE_StructPCGSetPrecond(pcg, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, pfmg);
+    HYPRE_StructPCGSetup(pcg, A, b, x);
+    double t2 = vp_time_now();
+    HYPRE_StructPCGSolve(pcg, A, b, x);
+    double t3 = vp_time_now();
+    int it = 0;
+    double rel = 0;
+    HYPRE_StructPCGGetNumIterations(pcg, &it);
+    HYPRE_StructPCGGetFinalRelativeResidualNorm(pcg, &rel);
+    /* agreement with our potential */
+    double md = 0;
+    for (int k = lo[2]; k <= hi[2]; k++) {
+        int l[3] = {lo[0], lo[1], k}, u[3] = {hi[0], hi[1], k};
+        HYPRE_StructVectorGetBoxValues(x, l, u, xv);
+        size_t q = 0;
+        for (int j = lo[1]; j <= hi[1]; j++)
+            for (int i = lo[0]; i <= hi[0]; i++, q++) {
+                size_t c = (size_t)i + n0 * (size_t)j + n01 * (size_t)k;
+                if (!isnan(phi_ours[c]) && fabs(xv[q] - phi_ours[c]) > md) md = fabs(xv[q] - phi_ours[c]);
+            }
+    }
+    *maxdiff = md;
+    r->it = it;
+    r->rel = rel;
+    r->setup = (t1 - t0) + (t2 - t1);
+    r->solve = t3 - t2;
+    r->bytes = 0;
+    HYPRE_StructPCGDestroy(pcg);
+    HYPRE_StructPFMGDestroy(pfmg);
+    HYPRE_StructMatrixDestroy(A);
+    HYPRE_StructVectorDestroy(b);
+    HYPRE_StructVectorDestroy(x);
+    HYPRE_StructStencilDestroy(stencil);
+    HYPRE_StructGridDestroy(grid);
+    free(vals), free(bv), free(xv), free(gd), free(rhs);
+    vp_fd_system_free(s);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    MPI_Init(&argc, &argv);
+    const char *cases_default[] = {"shell:2", "shell:1", "head:2", "head:1", "head:0.75"};
+    const char **cases = cases_default;
+    int ncases = 5;
+    if (argc > 1) {
+        cases = (const char **)(argv + 1);
+        ncases = argc - 1;
+    }
+    int threads = omp_get_max_threads();
+    printf("# voxphantom FD solver vs hypre PFMG-PCG (identical system, rel. residual 1e-8)\n");
+    printf("# ours: %d threads (and 1 thread); hypre %s: 1 process (Debian's build has no OpenMP)\n", threads,
+           HYPRE_RELEASE_VERSION);
+    printf("%-10s %10s | %4s %7s %7s %7s %6s | %4s %7s | %4s %7s %7s | %9s %9s | %9s\n", "model", "active", "it",
+           "setup_s", "solve_s", "total_s", "B/vox", "it1", "total1", "itH", "setupH", "solveH", "ours/hyp",
+           "ours1/hyp", "max|dphi|");
+    for (int q = 0; q < ncases; q++) {
+        char kind[32];
+        double res = 1;
+        if (sscanf(cases[q], "%31[^:]:%lf", kind, &res) != 2) continue;
+        model m;
+        if (make_model(&m, kind, res)) {
+            printf("%-10s skipped (no phantom or no pads)\n", cases[q]);
+            continue;
+        }
+        size_t N = (size_t)m.n[0] * m.n[1] * m.n[2];
+        double *phi = malloc(N * sizeof *phi);
+        result a, a1, h;
+        if (run_ours(&m, threads, phi, &a) || run_ours(&m, 1, phi, &a1)) {
+            printf("%-10s failed\n", cases[q]);
+            continue;
+        }
+        omp_set_num_threads(threads);
+        double md = NAN;
+        int hyp = getenv("VP_BENCH_NO_HYPRE") ? -1 : run_hypre(&m, phi, &h, &md);
+        double to = a.setup + a.solve, t1 = a1.setup + a1.solve, th = hyp ? NAN : h.setup + h.solve;
+        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f | %4d %7.2f | %4d %7.2f %7.2f | %9.3f %9.3f | %9.2e\n",
+               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a1.it, t1, hyp ? -1 : h.it,
+               hyp ? NAN : h.setup, hyp ? NAN : h.solve, to / th, t1 / th, md);
+        fflush(stdout);
+        free(phi), free(m.sigma), free(m.pad), free(m.pad_v);
+    }
+    MPI_Finalize();
+    return 0;
+}

@@ -1,0 +1,129 @@
+/* `voxphantom cryosim`: renders a label volume as VHP-like colour cryosection photographs
+ * (slice_NNNN.png) with their ground truth (truth_NNNN.png, 16-bit tissue ids; truth.vdb; the
+ * tissue table tissues.tsv), for testing and demonstrating the segmentation. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "vp_cli.h"
+#include "vp_cryosim.h"
+#include "vp_image_io.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+
+static const vp_opt_def opts[] = {
+    {"output", 'o', "DIR", "output folder (created; must not exist or be empty)"},
+    {"noise", 0, "S", "per-pixel noise standard deviation, 8-bit units (default 6)"},
+    {"jitter", 0, "PX", "slice-to-slice shift, up to PX whole pixels in x and y (default 0)"},
+    {"texture", 0, "A", "relative tissue texture amplitude (default 0.04)"},
+    {"gradient", 0, "G", "relative illumination change across the frame (default 0.06)"},
+    {"seed", 0, "N", "random seed (default 1)"},
+    {"slices", 0, "A:B", "render only z slices A..B (inclusive, 0-based; default all)"},
+    VP_OPT_END};
+
+static void remove_tree(const char *dir, int n)
+{
+    char p[4400];
+    for (int k = 0; k < n; k++) {
+        snprintf(p, sizeof p, "%s/slice_%04d.png", dir, k), unlink(p);
+        snprintf(p, sizeof p, "%s/truth_%04d.png", dir, k), unlink(p);
+    }
+    snprintf(p, sizeof p, "%s/truth.vdb", dir), unlink(p);
+    snprintf(p, sizeof p, "%s/tissues.tsv", dir), unlink(p);
+    rmdir(dir);
+}
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    const char *out = vp_opts_get(o, "output");
+    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expects one label volume");
+    if (!out) return vp_cli_usage_error(cmd, "-o DIR is required");
+    vp_cryosim_opts so;
+    vp_cryosim_defaults(&so);
+    int seed = 1;
+    if (vp_opts_double(o, "noise", &so.noise) || vp_opts_double(o, "jitter", &so.jitter_px) ||
+        vp_opts_double(o, "texture", &so.texture) || vp_opts_double(o, "gradient", &so.gradient) ||
+        vp_opts_int(o, "seed", &seed))
+        return vp_cli_fail(cmd);
+    if (so.noise < 0 || so.jitter_px < 0 || so.texture < 0 || so.texture > 0.5)
+        return vp_cli_usage_error(cmd, "--noise and --jitter must be >= 0, --texture in 0..0.5");
+    so.seed = (uint64_t)seed;
+    vp_labels v;
+    if (vp_labels_read(o->pos[0], NULL, &v)) return vp_cli_fail(cmd);
+    int k0 = 0, k1 = v.grid.nz - 1;
+    const char *sl = vp_opts_get(o, "slices");
+    if (sl && (sscanf(sl, "%d:%d", &k0, &k1) != 2 || k0 < 0 || k1 >= v.grid.nz || k1 < k0)) {
+        vp_labels_free(&v);
+        return vp_cli_usage_error(cmd, "--slices %s: needs A:B within 0..%d", sl, v.grid.nz - 1);
+    }
+    struct stat sb;
+    if (stat(out, &sb) == 0 && rmdir(out) != 0) {
+        vp_labels_free(&v);
+        vp_error_set(VP_ERR_IO, "%s: exists and is not an empty folder", out);
+        return vp_cli_fail(cmd);
+    }
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.vp-tmp-%ld", out, (long)getpid());
+    if (mkdir(tmp, 0777) != 0) {
+        vp_error_set(VP_ERR_IO, "%s: cannot create folder: %s", out, strerror(errno));
+        vp_labels_free(&v);
+        return vp_cli_fail(cmd);
+    }
+    const int n = k1 - k0 + 1, nx = v.grid.nx, ny = v.grid.ny;
+    vp_labels truth;
+    vp_labels_init(&truth);
+    vp_grid tg = v.grid;
+    tg.nz = n;
+    tg.origin_mm[2] += k0 * v.grid.spacing_mm[2];
+    vp_status st = vp_labels_alloc(&truth, &tg, 0);
+    if (!st) st = vp_tissue_table_copy(&truth.tissues, &v.tissues);
+    vp_status bad = st;
+    char msg[1024] = "";
+    vp_progress prog = vp_progress_start("cryosim", (size_t)n);
+    int done = 0;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < n; i++) {
+        if (bad) continue;
+        uint8_t *rgb = malloc((size_t)nx * ny * 3);
+        uint16_t *t = truth.labels + (size_t)nx * ny * i;
+        char p[4300];
+        vp_status r = rgb ? vp_cryosim_slice(&v, k0 + i, &so, rgb, t) : vp_error_set(VP_ERR_MEM, "out of memory");
+        if (!r) snprintf(p, sizeof p, "%s/slice_%04d.png", tmp, i), r = vp_image_write_rgb8(p, nx, ny, rgb);
+        if (!r) snprintf(p, sizeof p, "%s/truth_%04d.png", tmp, i), r = vp_image_write_grey16(p, nx, ny, t);
+        free(rgb);
+#pragma omp critical(vp_cryosim)
+        {
+            if (r && !bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            vp_progress_step(&prog, (size_t)++done);
+        }
+    }
+    vp_progress_end(&prog);
+    st = bad ? vp_error_set(bad, "%s", msg) : VP_OK;
+    char p[4300];
+    if (!st) {
+        char prov[512];
+        snprintf(prov, sizeof prov, "voxphantom cryosim ground truth: slices %d..%d of %s, noise %g, jitter %g px, seed %d",
+                 k0, k1, o->pos[0], so.noise, so.jitter_px, seed);
+        st = vp_labels_set_provenance(&truth, prov);
+    }
+    if (!st) snprintf(p, sizeof p, "%s/truth.vdb", tmp), st = vp_labels_write(p, &truth);
+    if (!st) snprintf(p, sizeof p, "%s/tissues.tsv", tmp), st = vp_tissue_table_write_tsv(p, &v.tissues);
+    if (!st && rename(tmp, out) != 0) st = vp_error_set(VP_ERR_IO, "%s: cannot move the output into place: %s", out, strerror(errno));
+    if (st) remove_tree(tmp, n);
+    else vp_log_info("cryosim: %d slices of %d x %d written to %s", n, nx, ny, out);
+    vp_labels_free(&truth);
+    vp_labels_free(&v);
+    return st ? vp_cli_fail(cmd) : 0;
+}
+
+const vp_cmd vp_cmd_cryosim = {
+    "cryosim", "cryosim LABELS -o DIR [--noise S --jitter PX --seed N]",
+    "render a label volume as synthetic VHP-like cryosection photographs",
+    "Writes DIR/slice_NNNN.png (8-bit RGB, one per z slice, row j = y index j), DIR/truth_NNNN.png\n"
+    "(16-bit tissue ids of what each photograph shows, after jitter), DIR/truth.vdb (the same as a\n"
+    "volume) and DIR/tissues.tsv. Blue gelatin surrounds the body; each tissue has a VHP-like\n"
+    "colour, texture, noise and a smooth illumination gradient.",
+    opts, run};

@@ -1,0 +1,69 @@
+/* `voxphantom export`: a label volume, optionally resampled, written as a voxel phantom for an
+ * FDTD tool (openEMS, gprMax, MEEP, raw Virtual Population / NICT style, NIfTI, MHA, VTI) with the
+ * Gabriel 1996 tissue properties at a chosen frequency. */
+#include <stdio.h>
+
+#include "vp_cli.h"
+#include "vp_export.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+#include "vp_resample.h"
+
+static const vp_opt_def opts[] = {
+    {"to", 't', "FORMAT", "openems, gprmax, meep, vpop, nict, nifti, mha or vti"},
+    {"output", 'o', "OUT", "output file (its extension is added when missing); sidecars go beside it"},
+    {"res", 'r', "MM", "resample to isotropic voxels of MM mm (majority vote) before exporting"},
+    {"freq", 'f', "F", "frequency of the tissue properties, e.g. 900MHz (needed by openems, gprmax, meep)"},
+    {"tissues", 0, "TSV", "tissue table for label files that do not carry one"},
+    {"boxes", 0, NULL, "openems: tissues as Material boxes in the XML instead of a DiscMaterial HDF5"},
+    VP_OPT_END};
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "give exactly one label volume");
+    const char *to = vp_opts_get(o, "to"), *out = vp_opts_get(o, "output");
+    if (!to) return vp_cli_usage_error(cmd, "--to FORMAT is required");
+    if (!out) return vp_cli_usage_error(cmd, "-o OUT is required");
+    vp_export_format f;
+    if (vp_export_format_parse(to, &f)) return vp_cli_fail(cmd);
+    vp_export_options eo = {0};
+    const char *fs = vp_opts_get(o, "freq");
+    if (fs && (vp_parse_quantity(fs, "Hz", "--freq", &eo.freq_hz) || vp_dielectric_check_freq(eo.freq_hz)))
+        return vp_cli_fail(cmd);
+    double res = 0;
+    if (vp_opts_double(o, "res", &res)) return vp_cli_fail(cmd);
+    if (vp_opts_has(o, "res") && !(res > 0)) return vp_cli_usage_error(cmd, "--res must be positive (mm)");
+    eo.openems_boxes = vp_opts_has(o, "boxes");
+    if (eo.openems_boxes && f != VP_EXPORT_OPENEMS) return vp_cli_usage_error(cmd, "--boxes is for --to openems");
+
+    vp_labels v;
+    vp_labels_init(&v);
+    if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &v)) return vp_cli_fail(cmd);
+    if (res > 0) {
+        vp_labels r;
+        vp_status s = vp_labels_resample(&v, res, &r);
+        vp_labels_free(&v);
+        if (s) return vp_cli_fail(cmd);
+        v = r;
+    }
+    vp_status s = vp_export_write(&v, f, &eo, out);
+    if (!s)
+        vp_log_info("export: %s written (%s, %d x %d x %d voxels of %g x %g x %g mm, %d tissues)", out,
+                    vp_export_format_name(f), v.grid.nx, v.grid.ny, v.grid.nz, v.grid.spacing_mm[0],
+                    v.grid.spacing_mm[1], v.grid.spacing_mm[2], v.tissues.n);
+    vp_labels_free(&v);
+    return s ? vp_cli_fail(cmd) : 0;
+}
+
+const vp_cmd vp_cmd_export = {
+    "export", "export LABELS --to FORMAT [--res MM] [--freq F] -o OUT",
+    "voxel phantom for FDTD tools (openEMS, gprMax, MEEP, raw, NIfTI/MHA/VTI) with tissue properties",
+    "Files written per format (docs/formats.md, section Exports, gives axis order, units, origin, cells):\n"
+    "  openems  OUT.xml + OUT.h5 (DiscMaterial), or OUT.xml alone with --boxes\n"
+    "  gprmax   OUT.h5 + OUT_materials.txt        meep  OUT.h5 (eps_r, sigma, labels)\n"
+    "  vpop     OUT.raw + OUT.txt                 nict  OUT.raw + OUT.txt\n"
+    "  nifti/mha/vti  the label map (+ OUT_eps_r and OUT_sigma maps with --freq)\n"
+    "With --freq every tissue that has voxels needs a Gabriel mapping (gabriel column of the tissue table);\n"
+    "uint8 formats (openems, vpop, nict) take at most 255 tissues. Nothing is written on error.\n"
+    "  voxphantom export head.vdb --to openems --res 2 --freq 900MHz -o head",
+    opts, run};

@@ -1,0 +1,108 @@
+/* `voxphantom phantom sphere|head`: the built-in phantoms (voxelize/vp_phantom.h) written in any
+ * label format, with a short summary of what was written. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_cli.h"
+#include "vp_labels_io.h"
+#include "vp_phantom.h"
+
+static const vp_opt_def opts[] = {
+    {"output", 'o', "OUT", "label file to write (.vdb .nii .nii.gz .mha .vti)"},
+    {"res", 'r', "MM", "voxel size in mm (default 1)"},
+    {"radii", 0, "R1,R2,..", "sphere: outer radii of the shells in mm, innermost first (default 85,90,95)"},
+    {"sigma", 0, "S1,S2,..", "sphere: conductivity of each shell in S/m (default 0.33,0.0042,0.33)"},
+    {"names", 0, "N1,N2,..", "sphere: tissue names of the shells (default brain,skull,scalp for 3 shells, "
+                             "brain,csf,skull,scalp for 4, else shell1..N)"},
+    VP_OPT_END};
+
+/* Splits "a,b,c" into at most max names inside buf. */
+static int split_names(char *buf, char **names, int max)
+{
+    int n = 0;
+    for (char *tok = strtok(buf, ","); tok && n < max + 1; tok = strtok(NULL, ",")) {
+        if (n < max) names[n] = tok;
+        n++;
+    }
+    return n;
+}
+
+static vp_status make_sphere(const vp_cmd *cmd, vp_opts *o, double res, vp_labels *v, int *usage)
+{
+    double radii[VP_PHANTOM_MAX_SHELLS] = {85, 90, 95}, sigma[VP_PHANTOM_MAX_SHELLS] = {0.33, 0.0042, 0.33};
+    int nr = 3, ns = 3;
+    vp_status s;
+    if (vp_opts_has(o, "radii") && (s = vp_opts_doubles(o, "radii", radii, VP_PHANTOM_MAX_SHELLS, &nr))) return s;
+    if (vp_opts_has(o, "sigma") && (s = vp_opts_doubles(o, "sigma", sigma, VP_PHANTOM_MAX_SHELLS, &ns))) return s;
+    if (nr != ns) {
+        *usage = vp_cli_usage_error(cmd, "--radii has %d values but --sigma has %d", nr, ns);
+        return VP_ERR_ARG;
+    }
+    char buf[4096], *names[VP_PHANTOM_MAX_SHELLS];
+    const char *names_opt = vp_opts_get(o, "names");
+    if (names_opt) {
+        snprintf(buf, sizeof buf, "%s", names_opt);
+        int nn = split_names(buf, names, VP_PHANTOM_MAX_SHELLS);
+        if (nn != nr) {
+            *usage = vp_cli_usage_error(cmd, "--names has %d names but there are %d shells", nn, nr);
+            return VP_ERR_ARG;
+        }
+    }
+    return vp_phantom_sphere(radii, sigma, names_opt ? (const char *const *)names : NULL, nr, res, v);
+}
+
+static void print_summary(const char *kind, const char *path, const vp_labels *v)
+{
+    const vp_grid *g = &v->grid;
+    size_t n = vp_grid_count(g);
+    uint64_t *counts = calloc(65536, sizeof *counts);
+    if (!counts) return;
+    vp_labels_histogram(v->labels, n, counts);
+    double ml = vp_grid_voxel_mm3(g) / 1000.0;
+    printf("%s phantom: %d x %d x %d voxels of %g mm (%zu voxels, %.0f mL of tissue) -> %s\n", kind, g->nx, g->ny,
+           g->nz, g->spacing_mm[0], n, (double)(n - counts[0]) * ml, path);
+    printf("%-14s %4s %12s %10s\n", "tissue", "id", "volume_mL", "sigma_S/m");
+    for (int i = 0; i < v->tissues.n; i++) {
+        const vp_tissue *t = &v->tissues.rows[i];
+        if (!counts[t->id]) continue;
+        printf("%-14s %4u %12.1f %10.4g\n", t->name, (unsigned)t->id, (double)counts[t->id] * ml, t->sigma);
+    }
+    free(counts);
+}
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    if (o->n_pos != 1 || (strcmp(o->pos[0], "sphere") != 0 && strcmp(o->pos[0], "head") != 0))
+        return vp_cli_usage_error(cmd, "expected the phantom kind: sphere or head");
+    const char *out = vp_opts_get(o, "output");
+    if (!out) return vp_cli_usage_error(cmd, "missing -o OUT");
+    if (vp_format_from_path(out) == VP_FMT_UNKNOWN || vp_format_from_path(out) == VP_FMT_ANALYZE)
+        return vp_cli_usage_error(cmd, "%s: unknown output format (use .vdb .nii .nii.gz .mha .vti)", out);
+    double res = 1.0;
+    if (vp_opts_double(o, "res", &res)) return vp_cli_fail(cmd);
+    vp_labels v;
+    vp_labels_init(&v);
+    int usage = 0;
+    vp_status s = strcmp(o->pos[0], "sphere") == 0 ? make_sphere(cmd, o, res, &v, &usage) : vp_phantom_head(res, &v);
+    if (usage) return usage;
+    if (s) return vp_cli_fail(cmd);
+    s = vp_labels_write(out, &v);
+    if (!s) print_summary(o->pos[0], out, &v);
+    vp_labels_free(&v);
+    return s ? vp_cli_fail(cmd) : 0;
+}
+
+const vp_cmd vp_cmd_phantom = {
+    "phantom", "phantom sphere|head [--res MM] [--radii ..] [--sigma ..] [--names ..] -o OUT",
+    "built-in phantoms: concentric spheres, procedural head-neck-shoulders",
+    "sphere: concentric shells centred at the origin; a voxel takes the shell its centre falls in.\n"
+    "  Landmarks nasion, inion, preauricular_left/right and vertex lie on the outer sphere.\n"
+    "head: adult head, neck and shoulders with the tissues of the study's tDCS model (Table 5.1:\n"
+    "  skin, fat, muscle, skull, jaw, spine, scapula, humerus, csf, grey and white matter,\n"
+    "  cerebellum, ventricles, eye, tongue, sinus, lung, trachea, aorta, vena cava), cortex regions\n"
+    "  (frontal, parietal, occipital, temporal, motor, somatosensory) and landmarks (nasion, inion,\n"
+    "  preauricular_left/right, vertex, shoulder_left/right). The same anatomy at every --res.\n"
+    "Both grids have voxel centres at (k + 1/2) * res mm, symmetric about the origin (RAS+ mm).\n"
+    "See docs/phantoms.md.",
+    opts, run};

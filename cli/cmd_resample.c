@@ -1,0 +1,47 @@
+/* `voxphantom resample`: a label volume to another voxel size by majority vote (never blends
+ * ids); regions, tissue table and landmarks carried along. */
+#include <stdio.h>
+
+#include "vp_cli.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+#include "vp_resample.h"
+
+static const vp_opt_def opts[] = {
+    {"res", 'r', "MM", "new voxel size in mm: one number (isotropic) or x,y,z (required)"},
+    {"output", 'o', "FILE", "output label volume (.vdb .nii .nii.gz .mha .vti) (required)"},
+    {"tissues", 't', "TSV", "tissue table for inputs that do not carry one (default: the sidecar)"},
+    VP_OPT_END};
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one input label volume");
+    const char *outp = vp_opts_get(o, "output");
+    if (!outp) return vp_cli_usage_error(cmd, "-o FILE is required");
+    double s[3];
+    int n = 0;
+    const char *res = vp_opts_get(o, "res");
+    if (!res) return vp_cli_usage_error(cmd, "--res MM is required");
+    if (vp_parse_doubles(res, "--res", s, 3, &n)) return vp_cli_fail(cmd);
+    if (n == 1) s[1] = s[2] = s[0];
+    else if (n != 3) return vp_cli_usage_error(cmd, "--res takes one number or three (x,y,z)");
+
+    vp_labels in, out;
+    if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &in)) return vp_cli_fail(cmd);
+    if (vp_labels_resample_spacing(&in, s, &out)) {
+        vp_labels_free(&in);
+        return vp_cli_fail(cmd);
+    }
+    vp_log_info("resample: %d x %d x %d -> %d x %d x %d voxels", in.grid.nx, in.grid.ny, in.grid.nz, out.grid.nx,
+                out.grid.ny, out.grid.nz);
+    vp_labels_free(&in);
+    int rc = vp_labels_write(outp, &out) ? vp_cli_fail(cmd) : 0;
+    vp_labels_free(&out);
+    return rc;
+}
+
+const vp_cmd vp_cmd_resample = {"resample", "resample LABELS --res MM -o OUT", "resample a label volume (majority vote)",
+                                "Coarsening takes the majority id of the covered fine voxels (ties: higher tissue "
+                                "priority, then lower id); refining takes the nearest voxel. The new grid covers the "
+                                "same box, centred on it.",
+                                opts, run};

@@ -1,0 +1,151 @@
+/* `voxphantom solve`: tDCS current flow on a label volume (fd_solver/vp_solve.h): electrodes
+ * or a montage, boundary conditions, the multigrid solve, fields, metrics and figures into an
+ * output folder. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "vp_cli.h"
+#include "vp_dielectric.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+#include "vp_solve.h"
+
+static const vp_opt_def opts[] = {
+    {"out", 'o', "DIR", "output folder (results.json, regions.csv, phi/E/J.nii.gz, fields.vdb, PNGs)"},
+    {"anode", 0, "POS", "anode position: 10-20 name (C3), landmark (shoulder_left) or x,y,z in RAS mm"},
+    {"cathode", 0, "POS", "cathode position (same forms as --anode)"},
+    {"montage", 0, "FILE", "montage JSON with several electrodes (currents sum to zero), instead of --anode/--cathode"},
+    {"current", 0, "I", "current through the anode (default 2mA)"},
+    {"bc", 0, "KIND", "voltage (default: fixed voltage on the pads' outer faces, scaled to the current) or current "
+                      "(uniform normal current density, Neumann)"},
+    {"pad-shape", 0, "SHAPE", "rect (default) or disc"},
+    {"pad-size", 0, "SIZE", "WxH in mm for rect (default 50x50), diameter in mm for disc"},
+    {"pad-thickness", 0, "MM", "saline pad thickness in mm (default 3; 0: no pad voxels)"},
+    {"pad-sigma", 0, "S", "pad conductivity in S/m (default: the table's saline, else 2)"},
+    {"pad-angle", 0, "DEG", "rotation of the pads about the skin normal in degrees (default 0)"},
+    {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25,csf=1.79"},
+    {"sigma-from", 0, "MODEL", "conductivities from the Gabriel 1996 model at a frequency: gabriel:1kHz"},
+    {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
+    {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
+    {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
+    {"threads", 0, "N", "threads (default: all cores)"},
+    {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
+    {"no-png", 0, NULL, "skip the PNG figures"},
+    VP_OPT_END};
+
+static int fail_usage(const vp_cmd *cmd) { return vp_cli_usage_error(cmd, "%s", vp_error_message()); }
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
+    const char *out = vp_opts_get(o, "out");
+    if (!out) return vp_cli_usage_error(cmd, "missing --out DIR");
+    const char *montage = vp_opts_get(o, "montage");
+    const char *anode = vp_opts_get(o, "anode"), *cathode = vp_opts_get(o, "cathode");
+    if (montage && (anode || cathode)) return vp_cli_usage_error(cmd, "give either --montage or --anode/--cathode");
+    if (!montage && (!anode || !cathode)) return vp_cli_usage_error(cmd, "missing --anode and --cathode (or --montage)");
+
+    vp_solve_config c;
+    vp_solve_config_default(&c);
+    vp_electrode_spec base;
+    vp_electrode_spec_default(&base);
+    const char *v;
+    if ((v = vp_opts_get(o, "bc"))) {
+        if (strcmp(v, "voltage") == 0) c.bc = VP_BC_VOLTAGE;
+        else if (strcmp(v, "current") == 0) c.bc = VP_BC_CURRENT;
+        else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
+    }
+    if ((v = vp_opts_get(o, "pad-shape"))) {
+        if (strcmp(v, "rect") == 0) base.pad.shape = VP_PAD_RECT;
+        else if (strcmp(v, "disc") == 0) base.pad.shape = VP_PAD_DISC;
+        else return vp_cli_usage_error(cmd, "--pad-shape: '%s' is neither rect nor disc", v);
+    }
+    if ((v = vp_opts_get(o, "pad-size")) && vp_pad_size_parse(v, &base.pad)) return fail_usage(cmd);
+    if (vp_opts_double(o, "pad-thickness", &base.pad.thickness_mm) || vp_opts_double(o, "pad-angle", &base.pad.angle_deg) ||
+        vp_opts_double(o, "pad-sigma", &c.pad_sigma) || vp_opts_double(o, "tol", &c.solve.tol) ||
+        vp_opts_int(o, "max-iter", &c.solve.max_iter) || vp_opts_int(o, "threads", &c.solve.n_threads))
+        return fail_usage(cmd);
+    if (!(base.pad.thickness_mm >= 0) || !isfinite(base.pad.thickness_mm))
+        return vp_cli_usage_error(cmd, "--pad-thickness must be >= 0 mm");
+    if (vp_opts_has(o, "pad-sigma") && !(c.pad_sigma > 0 && isfinite(c.pad_sigma)))
+        return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
+    if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
+    if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
+    c.solve.verbose = vp_log_get_level() >= VP_LOG_DEBUG;
+    c.check_sensitivity = vp_opts_has(o, "check-sensitivity");
+
+    if (montage) {
+        if (vp_opts_has(o, "current")) return vp_cli_usage_error(cmd, "--current does not apply to a --montage (give currents in it)");
+        if (vp_montage_read(montage, &base.pad, &c)) {
+            vp_solve_config_free(&c);
+            return vp_cli_fail(cmd);
+        }
+    } else {
+        double I = 0.002;
+        if ((v = vp_opts_get(o, "current")) && vp_parse_quantity(v, "A", "--current", &I)) return fail_usage(cmd);
+        if (!(I > 0)) return vp_cli_usage_error(cmd, "--current must be > 0 (got %s): nothing to solve", v);
+        c.el = calloc(2, sizeof *c.el);
+        if (!c.el) return vp_cli_fail(cmd);
+        c.n_el = 2;
+        c.el[0] = base, c.el[1] = base;
+        snprintf(c.el[0].name, sizeof c.el[0].name, "anode");
+        snprintf(c.el[1].name, sizeof c.el[1].name, "cathode");
+        snprintf(c.el[0].position, sizeof c.el[0].position, "%s", anode);
+        snprintf(c.el[1].position, sizeof c.el[1].position, "%s", cathode);
+        c.el[0].current_A = I, c.el[1].current_A = -I;
+    }
+    if (vp_montage_check(&c)) {
+        vp_solve_config_free(&c);
+        return vp_cli_fail(cmd);
+    }
+
+    vp_labels lab;
+    vp_labels_init(&lab);
+    vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
+    if (!st && (v = vp_opts_get(o, "sigma-from"))) {
+        double f;
+        if (strncasecmp(v, "gabriel:", 8) != 0)
+            st = vp_error_set(VP_ERR_ARG, "--sigma-from: '%s' should be gabriel:FREQ (e.g. gabriel:1kHz)", v);
+        else if (!(st = vp_parse_quantity(v + 8, "Hz", "--sigma-from", &f))) {
+            /* the pads stay saline (no Gabriel tissue): the model sets every other row */
+            vp_tissue_table t;
+            vp_tissue_table_init(&t);
+            for (int i = 0; i < lab.tissues.n && !st; i++)
+                if (strcasecmp(lab.tissues.rows[i].name, "saline") != 0) st = vp_tissue_table_add(&t, &lab.tissues.rows[i]);
+            if (!st) st = vp_dielectric_set_sigma(&t, f);
+            for (int i = 0; i < t.n && !st; i++) vp_tissue_table_find_id_mut(&lab.tissues, t.rows[i].id)->sigma = t.rows[i].sigma;
+            vp_tissue_table_free(&t);
+        }
+    }
+    if (!st && (v = vp_opts_get(o, "sigma"))) st = vp_sigma_overrides_apply(&lab.tissues, v);
+    vp_solution sol;
+    memset(&sol, 0, sizeof sol);
+    if (!st) st = vp_solve_run(&lab, &c, &sol);
+    if (!st) {
+        char cmdline[2048] = "voxphantom solve";
+        vp_solve_output_opts oo = {.png = !vp_opts_has(o, "no-png"), .input_path = o->pos[0], .command_line = cmdline};
+        st = vp_solve_write(&sol, &lab, &c, &oo, out);
+        if (!st)
+            printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W, %d iterations (%d solves) -> %s\n", sol.V0, sol.impedance,
+                   sol.power_W, sol.stats.iterations, sol.n_solves, out);
+        vp_solution_free(&sol);
+    }
+    vp_labels_free(&lab);
+    vp_solve_config_free(&c);
+    return st ? vp_cli_fail(cmd) : 0;
+}
+
+const vp_cmd vp_cmd_solve = {
+    "solve", "solve LABELS (--anode POS --cathode POS | --montage M.json) [options] --out DIR",
+    "tDCS current flow: multigrid finite differences, fields, region metrics, voltage responses",
+    "Positions: 10-20 names (Nz Fpz Fp1 Fp2 Fz F3 F4 F7 F8 Cz C3 C4 T7 T8 P7 P8 Pz P3 P4 O1 O2 Oz Iz)\n"
+    "  from the landmarks nasion, inion, preauricular_left/right and vertex; a landmark name; or\n"
+    "  x,y,z in RAS mm. Every position is projected onto the skin.\n"
+    "Pads are grown outward from the skin under their footprint (conformal, no gap).\n"
+    "Outputs in SI units at voxel centres: phi (V), E (V/m), J (A/m^2); results.json has V0, the\n"
+    "impedance, the power, per tissue and region averages (Eq. 5.1) and the voltage response S of\n"
+    "every tissue (Eq. 5.2), computed exactly from the same solve. See docs/solver.md.",
+    opts, run};

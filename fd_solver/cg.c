@@ -1,0 +1,119 @@
+/* Preconditioned conjugate gradients (Hestenes & Stiefel 1952) on the fine level, with the
+ * multigrid cycle (or Jacobi, for reference) as preconditioner. Storage after the memory budget:
+ * x, r and q = A p in double (their updates decide the attainable residual), the search
+ * direction p and the preconditioned residual z in float (z shares q's memory, which is dead
+ * while z lives). Reductions in double. */
+#include <math.h>
+#include <stdlib.h>
+
+#include "vp_log.h"
+#include "vp_mg.h"
+
+static double dot_rz(size_t n, const double *r, const float *z)
+{
+    double s = 0;
+#pragma omp parallel for reduction(+ : s) schedule(static) if (n > VP_MG_PAR_MIN)
+    for (size_t i = 1; i <= n; i++) s += r[i] * z[i];
+    return s;
+}
+
+static void project(const vp_cg_opts *o, size_t n, float *z)
+{
+    if (!o->nparts) return;
+    double *sum = calloc((size_t)o->nparts, sizeof *sum);
+    if (!sum) return;
+    for (size_t i = 1; i <= n; i++)
+        if (o->part[i] >= 0) sum[o->part[i]] += z[i];
+    for (int q = 0; q < o->nparts; q++) sum[q] /= o->part_count[q];
+#pragma omp parallel for schedule(static)
+    for (size_t i = 1; i <= n; i++)
+        if (o->part[i] >= 0) z[i] = (float)(z[i] - sum[o->part[i]]);
+    free(sum);
+}
+
+static void jacobi(const vp_mg_level *L, const float *invd, const double *r, float *z)
+{
+#pragma omp parallel for schedule(static)
+    for (size_t i = 1; i <= L->ncell; i++) z[i] = (float)(invd[i] * r[i]);
+}
+
+vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int *it, double *rel, double bnorm)
+{
+    const vp_mg_level *L = &mg->lev[0];
+    const size_t n = L->ncell;
+    double *q = calloc(n + 2, sizeof *q);
+    float *p = calloc(n + 2, sizeof *p), *z = (float *)q, *invd = NULL;
+    if (!q || !p) {
+        free(q);
+        free(p);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory for CG vectors (%zu cells)", n);
+    }
+    *it = 0;
+    *rel = 0;
+    if (!o->use_mg) {
+        invd = calloc(n + 2, sizeof *invd);
+        if (!invd) {
+            free(q), free(p);
+            return vp_error_set(VP_ERR_MEM, "solver: out of memory for CG vectors (%zu cells)", n);
+        }
+#pragma omp parallel for schedule(dynamic, 16)
+        for (size_t r0 = 0; r0 < L->nrow; r0++) {
+            vp_mg_seg seg[9];
+            int ns = vp_mg_row_segments(L, r0, p, seg);
+            for (int k = 0; k < ns; k++)
+                for (long t = 0; t < seg[k].hi - seg[k].lo; t++) {
+                    double d, od;
+                    vp_mg_seg_cell(&seg[k], t, &d, &od);
+                    invd[seg[k].s + t] = (seg[k].dg[t] >= 0 && d > 0) ? (float)(1.0 / d) : 0.0f;
+                }
+        }
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n + 2; i++) x[i] = 0;
+    vp_status st = VP_OK;
+    if (bnorm == 0) goto done;
+    const int lvl = o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG;
+    if (o->use_mg) vp_mg_precondition(mg, r, z);
+    else jacobi(L, invd, r, z);
+    project(o, n, z);
+    double rz = dot_rz(n, r, z);
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n + 2; i++) p[i] = z[i];
+    double relres = 1;
+    for (int k = 1; k <= o->max_iter; k++) {
+        double pq = vp_mg_apply(L, p, q);
+        if (!(pq > 0) || !isfinite(rz)) {
+            st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g): the system "
+                              "or the preconditioner is not positive definite", k, pq);
+            goto done;
+        }
+        const double alpha = rz / pq;
+        double rr = 0;
+#pragma omp parallel for reduction(+ : rr) schedule(static) if (n > VP_MG_PAR_MIN)
+        for (size_t i = 1; i <= n; i++) {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            rr += r[i] * r[i];
+        }
+        relres = sqrt(rr) / bnorm;
+        *it = k;
+        *rel = relres;
+        vp_log(lvl, "solver: CG iteration %d, relative residual %.3e", k, relres);
+        if (relres <= o->tol) goto done;
+        if (o->use_mg) vp_mg_precondition(mg, r, z);
+        else jacobi(L, invd, r, z);
+        project(o, n, z);
+        double rz1 = dot_rz(n, r, z);
+        const double beta = rz1 / rz;
+        rz = rz1;
+#pragma omp parallel for schedule(static)
+        for (size_t i = 1; i <= n; i++) p[i] = (float)(z[i] + beta * p[i]);
+    }
+    st = vp_error_set(VP_ERR_NUMERIC, "solver: no convergence: relative residual %.3e after %d CG iterations "
+                      "(tolerance %.1e); raise --max-iter or check the conductivities", relres, o->max_iter, o->tol);
+done:
+    free(q);
+    free(p);
+    free(invd);
+    return st;
+}

@@ -1,0 +1,66 @@
+/* The solve domain: the label volume cropped to its body's bounding box and grown by a margin of
+ * air cells that holds the pads, so that memory and time go to the body, not to the air around. */
+#include "vp_electrode.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d)
+{
+    memset(d, 0, sizeof *d);
+    const vp_grid *g = &v->grid;
+    int lo[3] = {g->nx, g->ny, g->nz}, hi[3] = {-1, -1, -1};
+#pragma omp parallel for reduction(min : lo[ : 3]) reduction(max : hi[ : 3])
+    for (int k = 0; k < g->nz; k++)
+        for (int j = 0; j < g->ny; j++) {
+            const uint16_t *row = v->labels + vp_grid_index(g, 0, j, k);
+            for (int i = 0; i < g->nx; i++)
+                if (row[i]) {
+                    if (i < lo[0]) lo[0] = i;
+                    if (i > hi[0]) hi[0] = i;
+                    if (j < lo[1]) lo[1] = j;
+                    if (j > hi[1]) hi[1] = j;
+                    if (k < lo[2]) lo[2] = k;
+                    if (k > hi[2]) hi[2] = k;
+                }
+        }
+    if (hi[0] < 0) return vp_error_set(VP_ERR_ARG, "the label volume has no body (every voxel is 0)");
+    int n[3];
+    for (int a = 0; a < 3; a++) {
+        d->off[a] = lo[a] - margin;
+        n[a] = hi[a] - lo[a] + 1 + 2 * margin;
+    }
+    d->grid.nx = n[0], d->grid.ny = n[1], d->grid.nz = n[2];
+    for (int a = 0; a < 3; a++) {
+        d->grid.spacing_mm[a] = g->spacing_mm[a];
+        d->grid.origin_mm[a] = g->origin_mm[a] + d->off[a] * g->spacing_mm[a];
+    }
+    size_t nc = vp_grid_count(&d->grid);
+    d->labels = calloc(nc, sizeof(uint16_t));
+    d->owner = calloc(nc, 1);
+    if (v->regions) d->regions = calloc(nc, sizeof(uint16_t));
+    if (!d->labels || !d->owner || (v->regions && !d->regions)) {
+        vp_domain_free(d);
+        return vp_error_set(VP_ERR_MEM, "solve domain: cannot allocate %zu cells", nc);
+    }
+    d->pad_id = pad_id;
+    /* rows of the body box copy straight across; the margin stays air */
+    int bx = hi[0] - lo[0] + 1;
+#pragma omp parallel for collapse(2)
+    for (int k = lo[2]; k <= hi[2]; k++)
+        for (int j = lo[1]; j <= hi[1]; j++) {
+            size_t src = vp_grid_index(g, lo[0], j, k);
+            size_t dst = vp_grid_index(&d->grid, margin, j - d->off[1], k - d->off[2]);
+            memcpy(d->labels + dst, v->labels + src, (size_t)bx * sizeof(uint16_t));
+            if (d->regions) memcpy(d->regions + dst, v->regions + src, (size_t)bx * sizeof(uint16_t));
+        }
+    return VP_OK;
+}
+
+void vp_domain_free(vp_domain *d)
+{
+    free(d->labels);
+    free(d->regions);
+    free(d->owner);
+    memset(d, 0, sizeof *d);
+}

@@ -1,0 +1,450 @@
+/* Electrode pads grown from the skin: the position is projected onto the nearest conducting
+ * surface cell, the footprint (rectangle or disc in the tangent plane, turned by the pad angle) selects the
+ * connected skin faces beneath it, and pad cells are grown outward into the air to the pad
+ * thickness (Euclidean distance to the nearest contact face, propagated cell to cell as in
+ * Danielsson's vector distance transform), so the pad is conformal to the skin with no gap. */
+#include "vp_electrode.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const int NB[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static int normalise3(double *a)
+{
+    double n = sqrt(dot3(a, a));
+    if (!(n > 1e-12)) return 0;
+    for (int i = 0; i < 3; i++) a[i] /= n;
+    return 1;
+}
+
+static double hmin_of(const vp_grid *g) { return fmin(g->spacing_mm[0], fmin(g->spacing_mm[1], g->spacing_mm[2])); }
+static double hmax_of(const vp_grid *g) { return fmax(g->spacing_mm[0], fmax(g->spacing_mm[1], g->spacing_mm[2])); }
+
+int vp_pad_margin(const vp_grid *g, double thickness_mm)
+{
+    int layers = thickness_mm > 0 ? (int)ceil(thickness_mm / hmin_of(g)) + 1 : 0;
+    return layers + 2;
+}
+
+void vp_pad_free(vp_pad *pad)
+{
+    free(pad->pad);
+    free(pad->contact);
+    if (pad->outer != pad->contact) free(pad->outer);
+    memset(pad, 0, sizeof *pad);
+}
+
+typedef struct {
+    const vp_pad_spec *spec;
+    double s[3], t1[3], t2[3], n[3];
+} footprint;
+
+static int in_footprint(const footprint *f, const double x[3])
+{
+    double r[3] = {x[0] - f->s[0], x[1] - f->s[1], x[2] - f->s[2]};
+    double u = dot3(r, f->t1), v = dot3(r, f->t2);
+    if (f->spec->shape == VP_PAD_DISC) {
+        double rad = 0.5 * f->spec->size_mm[0];
+        return u * u + v * v <= rad * rad;
+    }
+    return fabs(u) <= 0.5 * f->spec->size_mm[0] && fabs(v) <= 0.5 * f->spec->size_mm[1];
+}
+
+static inline int is_conducting_body(const vp_domain *d, const float *sigma_of_id, uint16_t id)
+{
+    return id != 0 && id != d->pad_id && sigma_of_id[id] > 0;
+}
+
+/* Nearest conducting body cell with a face to the air (label 0). */
+static int nearest_surface_cell(const vp_domain *d, const float *sigma_of_id, const double p[3], int best[3],
+                                double *best_d2)
+{
+    const vp_grid *g = &d->grid;
+    double bd = DBL_MAX;
+    int bi[3] = {-1, -1, -1};
+#pragma omp parallel
+    {
+        double td = DBL_MAX;
+        int ti[3] = {-1, -1, -1};
+#pragma omp for collapse(2) nowait
+        for (int k = 1; k < g->nz - 1; k++)
+            for (int j = 1; j < g->ny - 1; j++) {
+                double x[3];
+                vp_grid_to_world(g, 0, j, k, x);
+                double dy = x[1] - p[1], dz = x[2] - p[2];
+                double dyz = dy * dy + dz * dz;
+                if (dyz >= td) continue;
+                for (int i = 1; i < g->nx - 1; i++) {
+                    size_t c = vp_grid_index(g, i, j, k);
+                    uint16_t id = d->labels[c];
+                    if (!is_conducting_body(d, sigma_of_id, id)) continue;
+                    double dx = g->origin_mm[0] + i * g->spacing_mm[0] - p[0];
+                    double d2 = dx * dx + dyz;
+                    if (d2 >= td) continue;
+                    int surf = 0;
+                    for (int f = 0; f < 6 && !surf; f++)
+                        surf = d->labels[vp_grid_index(g, i + NB[f][0], j + NB[f][1], k + NB[f][2])] == 0;
+                    if (surf) td = d2, ti[0] = i, ti[1] = j, ti[2] = k;
+                }
+            }
+#pragma omp critical
+        if (td < bd || (td == bd && ti[0] >= 0 && vp_grid_index(g, ti[0], ti[1], ti[2]) < vp_grid_index(g, bi[0], bi[1], bi[2])))
+            bd = td, bi[0] = ti[0], bi[1] = ti[1], bi[2] = ti[2];
+    }
+    if (bi[0] < 0) return 0;
+    memcpy(best, bi, sizeof bi);
+    *best_d2 = bd;
+    return 1;
+}
+
+/* Outward normal at skin point s: away from the centroid of the body cells within radius r. */
+static void surface_normal(const vp_domain *d, const double s[3], double r, double n[3])
+{
+    const vp_grid *g = &d->grid;
+    double q[3];
+    vp_grid_to_index(g, s, q);
+    int lo[3], hi[3], dims[3] = {g->nx, g->ny, g->nz};
+    for (int a = 0; a < 3; a++) {
+        lo[a] = (int)fmax(0, floor(q[a] - r / g->spacing_mm[a]));
+        hi[a] = (int)fmin(dims[a] - 1, ceil(q[a] + r / g->spacing_mm[a]));
+    }
+    double sum[3] = {0, 0, 0};
+    double cnt = 0;
+    for (int k = lo[2]; k <= hi[2]; k++)
+        for (int j = lo[1]; j <= hi[1]; j++)
+            for (int i = lo[0]; i <= hi[0]; i++) {
+                uint16_t id = d->labels[vp_grid_index(g, i, j, k)];
+                if (id == 0 || id == d->pad_id) continue;
+                double x[3];
+                vp_grid_to_world(g, i, j, k, x);
+                double e[3] = {x[0] - s[0], x[1] - s[1], x[2] - s[2]};
+                if (dot3(e, e) > r * r) continue;
+                for (int a = 0; a < 3; a++) sum[a] += e[a];
+                cnt++;
+            }
+    for (int a = 0; a < 3; a++) n[a] = cnt > 0 ? -sum[a] / cnt : 0;
+    if (!normalise3(n)) n[0] = 0, n[1] = 0, n[2] = 1;
+}
+
+static void make_frame(const double n[3], double angle_deg, double t1[3], double t2[3])
+{
+    /* t1 points "up" (superior) in the tangent plane, or anterior where the normal is vertical */
+    double ref[3] = {0, 0, 1};
+    if (fabs(n[2]) > 0.9) ref[0] = 0, ref[1] = 1, ref[2] = 0;
+    double rn = dot3(ref, n);
+    double a[3] = {ref[0] - rn * n[0], ref[1] - rn * n[1], ref[2] - rn * n[2]};
+    normalise3(a);
+    double b[3] = {n[1] * a[2] - n[2] * a[1], n[2] * a[0] - n[0] * a[2], n[0] * a[1] - n[1] * a[0]};
+    double c = cos(angle_deg * M_PI / 180), s = sin(angle_deg * M_PI / 180);
+    for (int i = 0; i < 3; i++) {
+        t1[i] = c * a[i] + s * b[i];
+        t2[i] = -s * a[i] + c * b[i];
+    }
+}
+
+typedef struct {
+    int lo[3], n[3];
+} box;
+
+static inline size_t box_index(const box *b, int i, int j, int k)
+{
+    return (size_t)(i - b->lo[0]) + (size_t)b->n[0] * ((size_t)(j - b->lo[1]) + (size_t)b->n[1] * (size_t)(k - b->lo[2]));
+}
+
+static inline int in_box(const box *b, int i, int j, int k)
+{
+    return i >= b->lo[0] && j >= b->lo[1] && k >= b->lo[2] && i < b->lo[0] + b->n[0] && j < b->lo[1] + b->n[1] &&
+           k < b->lo[2] + b->n[2];
+}
+
+static void face_centre(const vp_grid *g, int i, int j, int k, int f, double x[3])
+{
+    vp_grid_to_world(g, i, j, k, x);
+    for (int a = 0; a < 3; a++) x[a] += 0.5 * NB[f][a] * g->spacing_mm[a];
+}
+
+static vp_status push_face(vp_bc_face **arr, size_t *n, size_t *cap, size_t cell, int f)
+{
+    if (*n == *cap) {
+        size_t nc = *cap ? 2 * *cap : 256;
+        vp_bc_face *r = realloc(*arr, nc * sizeof **arr);
+        if (!r) return vp_error_set(VP_ERR_MEM, "pad: out of memory");
+        *arr = r, *cap = nc;
+    }
+    (*arr)[*n].cell = cell;
+    (*arr)[*n].axis = (int8_t)(f / 2);
+    (*arr)[*n].dir = (int8_t)NB[f][f / 2];
+    (*n)++;
+    return VP_OK;
+}
+
+static vp_status overlap_error(const char *what, int other)
+{
+    return vp_error_set(VP_ERR_ARG, "%s: the pad overlaps or touches the pad of electrode %d (move it or make the pads smaller)",
+                        what, other);
+}
+
+vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what, const double p_mm[3],
+                       const vp_pad_spec *spec, vp_pad *pad)
+{
+    memset(pad, 0, sizeof *pad);
+    const vp_grid *g = &d->grid;
+    const uint8_t me = (uint8_t)(index + 1);
+    double hmin = hmin_of(g), hmax = hmax_of(g);
+    if (index < 0 || index > 253) return vp_error_set(VP_ERR_ARG, "%s: too many electrodes (at most 254)", what);
+    if (!(spec->size_mm[0] > 0) || (spec->shape == VP_PAD_RECT && !(spec->size_mm[1] > 0)) ||
+        !(spec->thickness_mm >= 0) || !isfinite(spec->angle_deg))
+        return vp_error_set(VP_ERR_ARG, "%s: pad size and thickness must be positive numbers", what);
+
+    /* 1. project onto the skin */
+    int sc[3];
+    double d2;
+    if (!nearest_surface_cell(d, sigma_of_id, p_mm, sc, &d2))
+        return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", what);
+    double tol = fmax(10.0, 2 * hmax);
+    if (sqrt(d2) > tol)
+        return vp_error_set(VP_ERR_ARG, "%s: position (%.1f, %.1f, %.1f) mm is off the body (the skin is %.1f mm away)",
+                            what, p_mm[0], p_mm[1], p_mm[2], sqrt(d2));
+    footprint fp = {.spec = spec};
+    vp_grid_to_world(g, sc[0], sc[1], sc[2], fp.s);
+    surface_normal(d, fp.s, fmax(8.0, 3 * hmax), fp.n);
+    /* the footprint centre: p moved along the normal onto the outer face of that cell, so that a
+     * position between voxel centres keeps its place in the tangent plane */
+    {
+        double x[3] = {fp.s[0], fp.s[1], fp.s[2]};
+        double r[3] = {p_mm[0] - x[0], p_mm[1] - x[1], p_mm[2] - x[2]};
+        double off = dot3(r, fp.n) - 0.5 * hmin;
+        for (int a = 0; a < 3; a++) fp.s[a] = p_mm[a] - off * fp.n[a];
+    }
+    make_frame(fp.n, spec->angle_deg, fp.t1, fp.t2);
+    memcpy(pad->skin_mm, fp.s, sizeof fp.s);
+    memcpy(pad->normal, fp.n, sizeof fp.n);
+    memcpy(pad->t1, fp.t1, sizeof fp.t1);
+    memcpy(pad->t2, fp.t2, sizeof fp.t2);
+    pad->area_m2 = spec->shape == VP_PAD_DISC ? M_PI * 0.25 * spec->size_mm[0] * spec->size_mm[0] * 1e-6
+                                              : spec->size_mm[0] * spec->size_mm[1] * 1e-6;
+
+    /* 2. local box holding the footprint, the curvature under it and the pad */
+    double half = spec->shape == VP_PAD_DISC ? 0.5 * spec->size_mm[0]
+                                             : 0.5 * hypot(spec->size_mm[0], spec->size_mm[1]);
+    double reach = half + spec->thickness_mm + 3 * hmax;
+    box b;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    for (int a = 0; a < 3; a++) {
+        int r = (int)ceil(reach / g->spacing_mm[a]);
+        b.lo[a] = sc[a] - r < 0 ? 0 : sc[a] - r;
+        int h = sc[a] + r > dims[a] - 1 ? dims[a] - 1 : sc[a] + r;
+        b.n[a] = h - b.lo[a] + 1;
+    }
+    size_t nb = (size_t)b.n[0] * b.n[1] * b.n[2];
+    uint8_t *cmask = calloc(nb, 1);   /* candidate contact faces (bit f) */
+    uint8_t *reached = calloc(nb, 1); /* 1 contact cell, 2 pad cell */
+    float *dist = NULL;
+    int32_t *src = NULL;
+    size_t *queue = malloc(nb * sizeof(size_t));
+    size_t capc = 0, capo = 0, capp = 0;
+    vp_status st = VP_OK;
+    if (!cmask || !reached || !queue) {
+        st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
+        goto fail;
+    }
+
+    /* 3. candidate faces: conducting surface cells whose air face looks along the normal and
+     * whose face centre lies in the footprint */
+    for (int k = b.lo[2]; k < b.lo[2] + b.n[2]; k++)
+        for (int j = b.lo[1]; j < b.lo[1] + b.n[1]; j++)
+            for (int i = b.lo[0]; i < b.lo[0] + b.n[0]; i++) {
+                size_t c = vp_grid_index(g, i, j, k);
+                if (!is_conducting_body(d, sigma_of_id, d->labels[c])) continue;
+                uint8_t m = 0;
+                for (int f = 0; f < 6; f++) {
+                    int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
+                    uint16_t nid = d->labels[vp_grid_index(g, ii, jj, kk)];
+                    if (nid != 0 && nid != d->pad_id) continue;
+                    double e[3] = {NB[f][0], NB[f][1], NB[f][2]};
+                    if (dot3(e, fp.n) <= 0) continue;
+                    double x[3];
+                    face_centre(g, i, j, k, f, x);
+                    if (in_footprint(&fp, x)) m |= (uint8_t)(1u << f);
+                }
+                cmask[box_index(&b, i, j, k)] = m;
+            }
+
+    /* 4. the contact: candidate cells 26-connected to the projected point */
+    size_t qh = 0, qt = 0;
+    {
+        size_t s0 = box_index(&b, sc[0], sc[1], sc[2]);
+        if (!cmask[s0]) {
+            /* the nearest cell's air faces look away from the normal: seed at the nearest candidate */
+            double bd = DBL_MAX;
+            for (size_t q = 0; q < nb; q++)
+                if (cmask[q]) {
+                    int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
+                        k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
+                    double x[3];
+                    vp_grid_to_world(g, i, j, k, x);
+                    double e[3] = {x[0] - fp.s[0], x[1] - fp.s[1], x[2] - fp.s[2]};
+                    if (dot3(e, e) < bd) bd = dot3(e, e), s0 = q;
+                }
+            if (bd == DBL_MAX) {
+                st = vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", what);
+                goto fail;
+            }
+        }
+        reached[s0] = 1;
+        queue[qt++] = s0;
+    }
+    while (qh < qt) {
+        size_t q = queue[qh++];
+        int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
+            k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
+        size_t c = vp_grid_index(g, i, j, k);
+        if (d->owner[c] && d->owner[c] != me) {
+            st = overlap_error(what, d->owner[c]);
+            goto fail;
+        }
+        for (int f = 0; f < 6; f++) {
+            if (!(cmask[q] >> f & 1)) continue;
+            size_t nbc = vp_grid_index(g, i + NB[f][0], j + NB[f][1], k + NB[f][2]);
+            if (d->labels[nbc] == d->pad_id) {
+                st = overlap_error(what, d->owner[nbc]);
+                goto fail;
+            }
+            if ((st = push_face(&pad->contact, &pad->n_contact, &capc, c, f))) goto fail;
+        }
+        for (int dk = -1; dk <= 1; dk++)
+            for (int dj = -1; dj <= 1; dj++)
+                for (int di = -1; di <= 1; di++) {
+                    int ii = i + di, jj = j + dj, kk = k + dk;
+                    if (!in_box(&b, ii, jj, kk)) continue;
+                    size_t r = box_index(&b, ii, jj, kk);
+                    if (cmask[r] && !reached[r]) reached[r] = 1, queue[qt++] = r;
+                }
+    }
+    if (pad->n_contact == 0) {
+        st = vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", what);
+        goto fail;
+    }
+
+    if (spec->thickness_mm <= 0) {
+        pad->outer = pad->contact;
+        pad->n_outer = pad->n_contact;
+    } else {
+        /* 5. grow the pad: air cells in the footprint within the thickness of the contact */
+        int layers = (int)lround(spec->thickness_mm / hmin);
+        if (layers < 1) layers = 1;
+        double tacc = layers * hmin;
+        dist = malloc(nb * sizeof(float));
+        src = malloc(nb * sizeof(int32_t));
+        if (!dist || !src) {
+            st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
+            goto fail;
+        }
+        for (size_t q = 0; q < nb; q++) dist[q] = INFINITY, src[q] = -1;
+        /* a FIFO with re-insertion on improvement; cells can re-enter, so it is a ring */
+        size_t cap = nb, head = 0, count = 0;
+#define RING_PUSH(x)                                                   \
+    do {                                                               \
+        if (count < cap) queue[(head + count++) % cap] = (x);          \
+    } while (0)
+        for (size_t fi = 0; fi < pad->n_contact; fi++) {
+            const vp_bc_face *cf = &pad->contact[fi];
+            int f = 2 * cf->axis + (cf->dir < 0);
+            int ci = (int)(cf->cell % g->nx), cj = (int)((cf->cell / g->nx) % g->ny),
+                ck = (int)(cf->cell / ((size_t)g->nx * g->ny));
+            int ii = ci + NB[f][0], jj = cj + NB[f][1], kk = ck + NB[f][2];
+            if (!in_box(&b, ii, jj, kk)) continue;
+            size_t r = box_index(&b, ii, jj, kk);
+            float dd = (float)(0.5 * g->spacing_mm[cf->axis]);
+            if (dd < dist[r]) {
+                dist[r] = dd, src[r] = (int32_t)fi;
+                RING_PUSH(r);
+            }
+        }
+        while (count) {
+            size_t q = queue[head];
+            head = (head + 1) % cap, count--;
+            int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
+                k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
+            double x[3];
+            vp_grid_to_world(g, i, j, k, x);
+            if (!(dist[q] < tacc) || !in_footprint(&fp, x)) continue; /* visited, but not pad */
+            reached[q] = 2;
+            const vp_bc_face *cf = &pad->contact[src[q]];
+            int ci = (int)(cf->cell % g->nx), cj = (int)((cf->cell / g->nx) % g->ny),
+                ck = (int)(cf->cell / ((size_t)g->nx * g->ny));
+            double fc[3];
+            face_centre(g, ci, cj, ck, 2 * cf->axis + (cf->dir < 0), fc);
+            for (int f = 0; f < 6; f++) {
+                int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
+                if (!in_box(&b, ii, jj, kk)) continue;
+                size_t c2 = vp_grid_index(g, ii, jj, kk);
+                if (d->labels[c2] != 0) continue;
+                size_t r = box_index(&b, ii, jj, kk);
+                double y[3];
+                vp_grid_to_world(g, ii, jj, kk, y);
+                double e[3] = {y[0] - fc[0], y[1] - fc[1], y[2] - fc[2]};
+                float dd = (float)sqrt(dot3(e, e));
+                if (dd < dist[r]) {
+                    dist[r] = dd, src[r] = src[q];
+                    if (reached[r] != 2) RING_PUSH(r);
+                }
+            }
+        }
+#undef RING_PUSH
+        /* 6. pad cells, their outer faces (to air in the footprint beyond the thickness) and
+         * the check that they neither overlap nor touch another pad */
+        for (size_t q = 0; q < nb; q++) {
+            if (reached[q] != 2) continue;
+            int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
+                k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
+            size_t c = vp_grid_index(g, i, j, k);
+            if (pad->n_pad == capp) {
+                capp = capp ? 2 * capp : 1024;
+                size_t *r = realloc(pad->pad, capp * sizeof(size_t));
+                if (!r) {
+                    st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
+                    goto fail;
+                }
+                pad->pad = r;
+            }
+            pad->pad[pad->n_pad++] = c;
+            for (int f = 0; f < 6; f++) {
+                int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
+                size_t c2 = vp_grid_index(g, ii, jj, kk);
+                if (d->owner[c2] && d->owner[c2] != me) {
+                    st = overlap_error(what, d->owner[c2]);
+                    goto fail;
+                }
+                if (d->labels[c2] != 0 || !in_box(&b, ii, jj, kk)) continue;
+                size_t r = box_index(&b, ii, jj, kk);
+                if (reached[r] == 2) continue;
+                double y[3];
+                vp_grid_to_world(g, ii, jj, kk, y);
+                if (!in_footprint(&fp, y)) continue; /* the rim: no current */
+                if ((st = push_face(&pad->outer, &pad->n_outer, &capo, c, f))) goto fail;
+            }
+        }
+        if (pad->n_outer == 0) {
+            st = vp_error_set(VP_ERR_ARG, "%s: the pad has no outer face (grid too coarse for the pad?)", what);
+            goto fail;
+        }
+    }
+    /* 7. claim the cells */
+    for (size_t i = 0; i < pad->n_pad; i++) {
+        d->labels[pad->pad[i]] = d->pad_id;
+        d->owner[pad->pad[i]] = me;
+    }
+    for (size_t i = 0; i < pad->n_contact; i++) d->owner[pad->contact[i].cell] = me;
+    free(cmask), free(reached), free(dist), free(src), free(queue);
+    return VP_OK;
+fail:
+    free(cmask), free(reached), free(dist), free(src), free(queue);
+    vp_pad_free(pad);
+    return st;
+}

@@ -1,0 +1,253 @@
+/* The solve: floating components left out, Dirichlet conductances on the diagonal, right-hand
+ * side from the boundary conditions (projected onto the range of A on pure-current components),
+ * multigrid hierarchy (reused while the Dirichlet pattern is unchanged), PCG, and the potential
+ * scattered back to the caller's box (NAN outside the solve). */
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_log.h"
+#include "vp_mg.h"
+
+vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
+
+static uint64_t hash_floats(const float *v, size_t n)
+{
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < n; i++) {
+        uint32_t u;
+        memcpy(&u, &v[i], 4);
+        h = (h ^ u) * 1099511628211ull;
+    }
+    return h ^ n;
+}
+
+typedef struct {
+    int has_dir, has_cur;
+    double amps, abs_amps, bsum;
+    size_t count;
+} comp_info;
+
+static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
+{
+    double t0 = vp_time_now();
+    vp_mg_level *L = &s->fine;
+    const size_t n = L->ncell;
+    if (s->nd == 0 && s->nc == 0)
+        return vp_error_set(VP_ERR_ARG, "solver: no boundary condition (no electrode) was given");
+    int32_t *root = NULL;
+    comp_info *ci = NULL;
+    double *b = NULL, *x = NULL, *psum = NULL, *part_count = NULL;
+    vp_status rc = vp_fd_components_roots(s, &root);
+    if (rc) return rc;
+    /* per component: which boundary conditions touch it; indexed by root (a storage index),
+     * kept sparse in a small table through a map from root to slot */
+    int32_t *slot = malloc((n + 2) * sizeof *slot);
+    size_t ncomp = 0;
+    if (!slot) goto oom;
+    for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
+    for (size_t c = 1; c <= n; c++)
+        if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
+    ci = calloc(ncomp + 1, sizeof *ci);
+    b = calloc(n + 2, sizeof *b);
+    x = calloc(n + 2, sizeof *x);
+    if (!ci || !b || !x) goto oom;
+    for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
+    free(slot);
+    slot = NULL;
+    for (size_t c = 1; c <= n; c++)
+        if (root[c] >= 0) ci[root[c]].count++;
+    for (size_t q = 0; q < s->nd; q++) ci[root[s->d_cell[q]]].has_dir = 1;
+    for (size_t q = 0; q < s->nc; q++) {
+        comp_info *c = &ci[root[s->c_cell[q]]];
+        c->has_cur = 1;
+        c->amps += s->c_amps[q];
+        c->abs_amps += fabs(s->c_amps[q]);
+    }
+    size_t n_float = 0;
+    int n_float_parts = 0, n_neumann = 0;
+    for (size_t q = 0; q < ncomp; q++) {
+        if (!ci[q].has_dir && !ci[q].has_cur) {
+            n_float += ci[q].count;
+            n_float_parts++;
+        } else if (!ci[q].has_dir) {
+            n_neumann++;
+            if (fabs(ci[q].amps) > 1e-6 * ci[q].abs_amps) {
+                rc = vp_error_set(VP_ERR_ARG, "solver: the currents into a body part without a voltage "
+                                  "electrode sum to %g A, not 0 (%g A injected in all)", ci[q].amps, ci[q].abs_amps);
+                goto fail;
+            }
+        }
+    }
+    /* from here on root[] holds the index among pure-current components, or -1 */
+    part_count = calloc((size_t)n_neumann + 1, sizeof *part_count);
+    int32_t *neu = malloc((ncomp + 1) * sizeof *neu);
+    if (!part_count || !neu) {
+        free(neu);
+        goto oom;
+    }
+    {
+        int m = 0;
+        for (size_t q = 0; q < ncomp; q++) {
+            neu[q] = (ci[q].has_cur && !ci[q].has_dir) ? m++ : -1;
+            if (neu[q] >= 0) part_count[neu[q]] = (double)ci[q].count;
+        }
+    }
+    if (n_float_parts)
+        vp_log_debug("solver: %d floating part(s) with %zu cells have no electrode and are left out", n_float_parts,
+                     n_float);
+    /* the diagonal's Dirichlet part; -1 marks cells outside the solve */
+#pragma omp parallel for schedule(static)
+    for (size_t c = 1; c <= n; c++) {
+        const comp_info *q = root[c] >= 0 ? &ci[root[c]] : NULL;
+        L->dg[c] = (q && (q->has_dir || q->has_cur)) ? 0.0f : -1.0f;
+    }
+    L->dg[0] = L->dg[n + 1] = 0;
+    {
+        double *gd = b; /* accumulate in double, then round once */
+        for (size_t q = 0; q < s->nd; q++) gd[s->d_cell[q]] += s->d_g[q];
+        for (size_t q = 0; q < s->nd; q++) {
+            size_t c = s->d_cell[q];
+            if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
+        }
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
+    free(neu);
+    size_t nact = 0;
+#pragma omp parallel for reduction(+ : nact)
+    for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
+    L->n_active = nact;
+    /* hierarchy */
+    const int gamma = o->mg_gamma > 0 ? o->mg_gamma : 2;
+    const double scale = o->mg_scale > 0 ? o->mg_scale : 1.6;
+    const int nu = o->mg_sweeps > 0 ? o->mg_sweeps : 1;
+    const int direct_max = o->mg_direct_max > 0 ? o->mg_direct_max : 400;
+    uint64_t sig = hash_floats(L->dg, n + 2) ^ ((uint64_t)gamma << 56) ^ ((uint64_t)direct_max << 40);
+    double ts = vp_time_now();
+    if (!s->mg_ready || s->mg_sig != sig) {
+        if (s->mg_ready) vp_mg_free(&s->mg);
+        s->mg_ready = 0;
+        memset(&s->mg, 0, sizeof s->mg);
+        s->mg.gamma = gamma;
+        s->mg.lev[0] = *L;
+        s->mg.lev[0].z = NULL, s->mg.lev[0].b = NULL, s->mg.lev[0].w = NULL, s->mg.lev[0].z2 = NULL;
+        rc = vp_mg_setup(&s->mg, direct_max);
+        if (rc) {
+            vp_mg_free(&s->mg);
+            goto fail;
+        }
+        s->mg_ready = 1;
+        s->mg_sig = sig;
+    }
+    s->mg.scale = scale;
+    s->mg.nu = nu;
+    s->mg.nu_coarse = o->mg_sweeps_coarse > 0 ? o->mg_sweeps_coarse : 2;
+    for (int l = 0; l < s->mg.nlev; l++) {
+        vp_mg_level *M = &s->mg.lev[l];
+        M->t_smooth = M->t_restrict = M->t_prolong = M->t_direct = 0;
+        M->n_visits = 0;
+    }
+    double t_setup = vp_time_now() - t0;
+    (void)ts;
+    /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
+     * the system stays consistent (with several terms on one cell: their conductance-weighted
+     * mean voltage) */
+    for (size_t q = 0; q < s->nd; q++) b[s->d_cell[q]] += s->d_g[q] * s->d_v[q];
+    for (size_t q = 0; q < s->nd; q++) x[s->d_cell[q]] += s->d_g[q];
+    for (size_t q = 0; q < s->nd; q++) {
+        size_t c = s->d_cell[q];
+        if (x[c] != 0) b[c] *= (double)L->dg[c] / x[c], x[c] = 0;
+    }
+    for (size_t q = 0; q < s->nc; q++) b[s->c_cell[q]] += s->c_amps[q];
+    psum = calloc((size_t)n_neumann + 1, sizeof *psum);
+    if (!psum) goto oom;
+    if (n_neumann) {
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) psum[root[c]] += b[c];
+#pragma omp parallel for schedule(static)
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) b[c] -= psum[root[c]] / part_count[root[c]];
+    } else {
+        free(root); /* not needed any more: its memory goes back before CG */
+        root = NULL;
+    }
+    double bb = 0;
+#pragma omp parallel for reduction(+ : bb)
+    for (size_t c = 1; c <= n; c++) bb += b[c] * b[c];
+    const double bnorm = sqrt(bb);
+    vp_cg_opts co = {o->tol > 0 ? o->tol : 1e-8, o->max_iter > 0 ? o->max_iter : 200, o->verbose, !o->jacobi,
+                     root, n_neumann, part_count};
+    int it = 0;
+    double rel = 0, t1 = vp_time_now();
+    rc = vp_cg_solve(&s->mg, &co, b, x, &it, &rel, bnorm);
+    double t_solve = vp_time_now() - t1;
+    if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
+    if (st) {
+        memset(st, 0, sizeof *st);
+        st->iterations = it;
+        st->rel_residual = rel;
+        st->converged = rc == VP_OK;
+        st->levels = s->mg.nlev;
+        st->n_active = nact;
+        st->n_floating = n_float;
+        st->n_floating_parts = n_float_parts;
+        st->setup_s = t_setup;
+        st->solve_s = t_solve;
+        /* persistent: fine level + sigma + coarse levels; CG: x, r, q (double) and p (float) */
+        st->bytes = vp_mg_level_bytes(L, 0) + (n + 2) * (sizeof(float) + 3 * sizeof(double) + sizeof(float)) +
+                    vp_mg_bytes(&s->mg);
+        for (int d = 0; d < 3; d++)
+            if (s->frac[d]) st->bytes += (n + 2) * sizeof(float);
+    }
+    if (rc) goto fail;
+    vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
+           "solver: %zu cells, %d levels, %d CG iterations to relative residual %.2e; setup %.2f s, solve %.2f s",
+           nact, s->mg.nlev, it, rel, t_setup, t_solve);
+    /* zero mean on pure-current components */
+    if (n_neumann) {
+        for (int q = 0; q < n_neumann; q++) psum[q] = 0;
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) psum[root[c]] += x[c];
+#pragma omp parallel for schedule(static)
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) x[c] -= psum[root[c]] / part_count[root[c]];
+    }
+    /* scatter */
+    const size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1], total = n0 * n1 * (size_t)s->nfull[2];
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < total; c++) phi[c] = NAN;
+    const size_t m1 = (size_t)L->n[1];
+#pragma omp parallel for schedule(dynamic, 16)
+    for (size_t r = 0; r < L->nrow; r++) {
+        size_t len = L->off[r + 1] - L->off[r];
+        size_t f0 = (size_t)s->lo[0] + (size_t)L->a[r] +
+                    n0 * ((size_t)s->lo[1] + r % m1 + n1 * ((size_t)s->lo[2] + r / m1));
+        for (size_t t = 0; t < len; t++) {
+            size_t c = L->off[r] + t;
+            if (L->dg[c] >= 0) phi[f0 + t] = x[c];
+        }
+    }
+    free(root), free(slot), free(ci), free(b), free(x), free(psum), free(part_count);
+    return VP_OK;
+oom:
+    rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
+fail:
+    free(root), free(slot), free(ci), free(b), free(x), free(psum), free(part_count);
+    return rc;
+}
+
+vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
+{
+    vp_fd_solve_opts def;
+    if (!o) {
+        vp_fd_solve_opts_default(&def);
+        o = &def;
+    }
+    int saved = omp_get_max_threads();
+    if (o->n_threads > 0) omp_set_num_threads(o->n_threads);
+    vp_status rc = solve_impl(s, o, phi, st);
+    if (o->n_threads > 0) omp_set_num_threads(saved);
+    return rc;
+}

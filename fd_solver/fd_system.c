@@ -1,0 +1,294 @@
+/* Assembly of the finite-difference conduction system: crop to the conducting cells, row-span
+ * storage, face conductances (harmonic mean of the two cell conductivities, i.e. two half-cell
+ * resistors in series, or the sub-voxel line integral of 1/sigma), boundary-condition lists and
+ * the face queries the application layer needs (fields, exact sensitivities). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_log.h"
+#include "vp_mg.h"
+
+void vp_fd_solve_opts_default(vp_fd_solve_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->tol = 1e-8;
+    o->max_iter = 200;
+}
+
+/* Full-box index -> storage index (0: not stored) */
+static size_t full_to_store(const vp_fd_system *s, size_t cell, int ijk[3])
+{
+    size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1];
+    int i = (int)(cell % n0), j = (int)((cell / n0) % n1), k = (int)(cell / (n0 * n1));
+    if (ijk) ijk[0] = i, ijk[1] = j, ijk[2] = k;
+    return vp_mg_level_index(&s->fine, i - s->lo[0], j - s->lo[1], k - s->lo[2]);
+}
+
+/* Conductance of a face of area A between centres h apart, interface at fraction f from cell 1:
+ * the series resistance h (f/s1 + (1-f)/s2) / A; f = 1/2 gives the harmonic mean. */
+static inline double face_g(double A_over_h, double s1, double s2, double f, double ap)
+{
+    if (!(s1 > 0) || !(s2 > 0) || !(ap > 0)) return 0;
+    return ap * A_over_h / (f / s1 + (1 - f) / s2);
+}
+
+vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h_m[3], const float *sigma,
+                              vp_face_scheme scheme, const vp_fd_subvoxel *sv)
+{
+    *out = NULL;
+    for (int d = 0; d < 3; d++) {
+        if (n[d] <= 0) return vp_error_set(VP_ERR_ARG, "solver: grid of %dx%dx%d cells is empty", n[0], n[1], n[2]);
+        if (!(h_m[d] > 0) || !isfinite(h_m[d]))
+            return vp_error_set(VP_ERR_ARG, "solver: spacing %g m along axis %d is not positive", h_m[d], d);
+    }
+    if (scheme != VP_FACES_HARMONIC && scheme != VP_FACES_SUBVOXEL)
+        return vp_error_set(VP_ERR_ARG, "solver: unknown face scheme %d", (int)scheme);
+    const size_t n0 = (size_t)n[0], n1 = (size_t)n[1], n2 = (size_t)n[2], nrow = n1 * n2;
+    /* validate and find the bounding box of conducting cells, and each full row's span */
+    int32_t *ra = malloc(nrow * sizeof *ra), *rb = malloc(nrow * sizeof *rb);
+    if (!ra || !rb) {
+        free(ra), free(rb);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory for a %dx%dx%d grid", n[0], n[1], n[2]);
+    }
+    size_t bad = (size_t)-1;
+#pragma omp parallel for schedule(static)
+    for (size_t r = 0; r < nrow; r++) {
+        const float *row = sigma + r * n0;
+        int a = -1, b = -1;
+        for (size_t i = 0; i < n0; i++) {
+            float v = row[i];
+            if (!(v >= 0) || isinf(v)) {
+#pragma omp critical
+                if (r * n0 + i < bad) bad = r * n0 + i;
+                break;
+            }
+            if (v > 0) {
+                if (a < 0) a = (int)i;
+                b = (int)i;
+            }
+        }
+        ra[r] = a;
+        rb[r] = b;
+    }
+    if (bad != (size_t)-1) {
+        free(ra), free(rb);
+        return vp_error_set(VP_ERR_ARG, "solver: conductivity %g S/m at cell (%zu,%zu,%zu) is %s", sigma[bad],
+                            bad % n0, (bad / n0) % n1, bad / (n0 * n1),
+                            isnan(sigma[bad]) ? "not a number" : "negative or infinite");
+    }
+    int lo[3] = {n[0], n[1], n[2]}, hi[3] = {-1, -1, -1};
+    for (size_t r = 0; r < nrow; r++) {
+        if (ra[r] < 0) continue;
+        int j = (int)(r % n1), k = (int)(r / n1);
+        if (ra[r] < lo[0]) lo[0] = ra[r];
+        if (rb[r] > hi[0]) hi[0] = rb[r];
+        if (j < lo[1]) lo[1] = j;
+        if (j > hi[1]) hi[1] = j;
+        if (k < lo[2]) lo[2] = k;
+        if (k > hi[2]) hi[2] = k;
+    }
+    if (hi[0] < 0) {
+        free(ra), free(rb);
+        return vp_error_set(VP_ERR_ARG, "solver: no conducting cell (all conductivities are 0)");
+    }
+    vp_fd_system *s = calloc(1, sizeof *s);
+    if (!s) {
+        free(ra), free(rb);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory");
+    }
+    int m[3];
+    for (int d = 0; d < 3; d++) {
+        s->nfull[d] = n[d];
+        s->lo[d] = lo[d];
+        s->h[d] = h_m[d];
+        m[d] = hi[d] - lo[d] + 1;
+    }
+    s->scheme = scheme;
+    const size_t mrow = (size_t)m[1] * (size_t)m[2];
+    int32_t *ca = malloc(mrow * sizeof *ca), *cl = malloc(mrow * sizeof *cl);
+    vp_status st = VP_OK;
+    if (!ca || !cl) {
+        st = vp_error_set(VP_ERR_MEM, "solver: out of memory");
+        goto fail;
+    }
+    for (size_t r = 0; r < mrow; r++) {
+        size_t fr = ((size_t)lo[1] + r % (size_t)m[1]) + n1 * ((size_t)lo[2] + r / (size_t)m[1]);
+        ca[r] = ra[fr] >= 0 ? ra[fr] - lo[0] : 0;
+        cl[r] = ra[fr] >= 0 ? rb[fr] - ra[fr] + 1 : 0;
+    }
+    st = vp_mg_level_alloc(&s->fine, m, ca, cl);
+    if (st) goto fail;
+    vp_mg_level *L = &s->fine;
+    s->sigma = calloc(L->ncell + 2, sizeof *s->sigma);
+    if (!s->sigma) {
+        st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
+        goto fail;
+    }
+    if (scheme == VP_FACES_SUBVOXEL)
+        for (int d = 0; d < 3; d++)
+            if (sv && sv->frac[d]) {
+                s->frac[d] = malloc((L->ncell + 2) * sizeof(float));
+                if (!s->frac[d]) {
+                    st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
+                    goto fail;
+                }
+            }
+    const double Aoh[3] = {h_m[1] * h_m[2] / h_m[0], h_m[0] * h_m[2] / h_m[1], h_m[0] * h_m[1] / h_m[2]};
+    const size_t fstride[3] = {1, n0, n0 * n1};
+    /* copy sigma into storage first (faces read the neighbour's stored sigma) */
+#pragma omp parallel for schedule(dynamic, 16)
+    for (size_t r = 0; r < mrow; r++) {
+        size_t len = L->off[r + 1] - L->off[r];
+        size_t j = r % (size_t)m[1], k = r / (size_t)m[1];
+        size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + j + n1 * ((size_t)lo[2] + k));
+        for (size_t t = 0; t < len; t++) {
+            s->sigma[L->off[r] + t] = sigma[f0 + t];
+            for (int d = 0; d < 3; d++)
+                if (s->frac[d]) s->frac[d][L->off[r] + t] = sv->frac[d][f0 + t];
+        }
+    }
+    int badf = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(| : badf)
+    for (size_t r = 0; r < mrow; r++) {
+        size_t len = L->off[r + 1] - L->off[r];
+        int j = (int)(r % (size_t)m[1]), k = (int)(r / (size_t)m[1]);
+        size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
+        for (size_t t = 0; t < len; t++) {
+            size_t c = L->off[r] + t;
+            double s1 = s->sigma[c];
+            if (!(s1 > 0)) continue;
+            int ijk[3] = {L->a[r] + (int)t, j, k};
+            for (int d = 0; d < 3; d++) {
+                int nb[3] = {ijk[0], ijk[1], ijk[2]};
+                nb[d]++;
+                size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
+                if (!cn) continue;
+                double f = 0.5, ap = 1;
+                if (scheme == VP_FACES_SUBVOXEL && sv) {
+                    if (sv->frac[d]) f = sv->frac[d][f0 + t];
+                    if (sv->aperture[d]) ap = sv->aperture[d][f0 + t];
+                    if (!(f >= 0 && f <= 1) || !(ap >= 0 && ap <= 1)) badf = 1;
+                    (void)fstride;
+                }
+                L->g[d][c] = (float)face_g(Aoh[d], s1, s->sigma[cn], f, ap);
+            }
+        }
+    }
+    if (badf) {
+        st = vp_error_set(VP_ERR_ARG, "solver: sub-voxel fraction or aperture outside [0,1]");
+        goto fail;
+    }
+    size_t nact = 0;
+#pragma omp parallel for reduction(+ : nact)
+    for (size_t c = 1; c <= L->ncell; c++) nact += s->sigma[c] > 0;
+    L->n_active = nact;
+    free(ra), free(rb), free(ca), free(cl);
+    vp_log_debug("solver: %zu conducting cells, box %dx%dx%d cropped to %dx%dx%d, %zu cells stored", nact, n[0],
+                 n[1], n[2], m[0], m[1], m[2], L->ncell);
+    *out = s;
+    return VP_OK;
+fail:
+    free(ra), free(rb), free(ca), free(cl);
+    vp_fd_system_free(s);
+    return st;
+}
+
+void vp_fd_system_free(vp_fd_system *s)
+{
+    if (!s) return;
+    if (s->mg_ready) vp_mg_free(&s->mg);
+    vp_mg_level_free(&s->fine);
+    free(s->sigma);
+    for (int d = 0; d < 3; d++) free(s->frac[d]);
+    free(s->d_cell), free(s->d_g), free(s->d_v), free(s->c_cell), free(s->c_amps);
+    free(s);
+}
+
+static vp_status bc_cell(const vp_fd_system *s, size_t cell, const char *what, size_t *st)
+{
+    size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
+    if (cell >= total) return vp_error_set(VP_ERR_ARG, "solver: %s on cell %zu outside the grid", what, cell);
+    int ijk[3];
+    *st = full_to_store(s, cell, ijk);
+    if (!*st || !(s->sigma[*st] > 0))
+        return vp_error_set(VP_ERR_ARG, "solver: %s on the non-conducting cell (%d,%d,%d)", what, ijk[0], ijk[1], ijk[2]);
+    return VP_OK;
+}
+
+vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts)
+{
+    size_t c = 0;
+    vp_status st = bc_cell(s, cell, "Dirichlet condition", &c);
+    if (st) return st;
+    if (!(g_S > 0) || !isfinite(g_S) || !isfinite(volts))
+        return vp_error_set(VP_ERR_ARG, "solver: Dirichlet condition with conductance %g S, %g V", g_S, volts);
+    if (s->nd == s->capd) {
+        size_t cap = s->capd ? 2 * s->capd : 256;
+        size_t *a = realloc(s->d_cell, cap * sizeof *a);
+        if (a) s->d_cell = a;
+        double *b = realloc(s->d_g, cap * sizeof *b);
+        if (b) s->d_g = b;
+        double *v = realloc(s->d_v, cap * sizeof *v);
+        if (v) s->d_v = v;
+        if (!a || !b || !v) return vp_error_set(VP_ERR_MEM, "solver: out of memory for boundary conditions");
+        s->capd = cap;
+    }
+    s->d_cell[s->nd] = c;
+    s->d_g[s->nd] = g_S;
+    s->d_v[s->nd++] = volts;
+    return VP_OK;
+}
+
+vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps)
+{
+    size_t c = 0;
+    vp_status st = bc_cell(s, cell, "current injection", &c);
+    if (st) return st;
+    if (!isfinite(amps)) return vp_error_set(VP_ERR_ARG, "solver: injected current %g A is not finite", amps);
+    if (s->nc == s->capc) {
+        size_t cap = s->capc ? 2 * s->capc : 256;
+        size_t *a = realloc(s->c_cell, cap * sizeof *a);
+        if (a) s->c_cell = a;
+        double *b = realloc(s->c_amps, cap * sizeof *b);
+        if (b) s->c_amps = b;
+        if (!a || !b) return vp_error_set(VP_ERR_MEM, "solver: out of memory for boundary conditions");
+        s->capc = cap;
+    }
+    s->c_cell[s->nc] = c;
+    s->c_amps[s->nc++] = amps;
+    return VP_OK;
+}
+
+void vp_fd_system_clear_bc(vp_fd_system *s)
+{
+    s->nd = 0;
+    s->nc = 0;
+}
+
+double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell)
+{
+    if (axis < 0 || axis > 2) return 0;
+    size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
+    if (cell >= total) return 0;
+    size_t c = full_to_store(s, cell, NULL);
+    return c ? s->fine.g[axis][c] : 0;
+}
+
+double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side)
+{
+    if (axis < 0 || axis > 2) return 0;
+    size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
+    if (cell >= total) return 0;
+    int ijk[3];
+    size_t c = full_to_store(s, cell, ijk);
+    if (!c) return 0;
+    double g = s->fine.g[axis][c];
+    if (g == 0) return 0;
+    ijk[axis]++;
+    size_t cn = vp_mg_level_index(&s->fine, ijk[0] - s->lo[0], ijk[1] - s->lo[1], ijk[2] - s->lo[2]);
+    double s1 = s->sigma[c], s2 = s->sigma[cn];
+    double f = s->frac[axis] ? s->frac[axis][c] : 0.5;
+    double R = f / s1 + (1 - f) / s2; /* g = ap A/h / R, dR/ds1 = -f/s1^2 */
+    return side == 0 ? g * (f / (s1 * s1)) / R : g * ((1 - f) / (s2 * s2)) / R;
+}

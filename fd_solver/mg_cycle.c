@@ -1,0 +1,63 @@
+/* The multigrid cycle used as CG preconditioner: symmetric red-black Gauss-Seidel, residual
+ * restriction by aggregation, coarse correction scaled by mg->scale (piecewise-constant P makes
+ * the Galerkin correction too small; over-correction after Braess 1995 and Vanek 1995), and
+ * gamma coarse iterations per visit (1: V-cycle, 2: W-cycle). Every step is linear and the sweep
+ * order is mirrored, so z = M b with M symmetric positive definite. */
+#include <string.h>
+
+#include "vp_log.h"
+#include "vp_mg.h"
+
+static void solve_level(vp_mg *mg, int l, const double *b, float *z);
+
+/* z ~ A_l^-1 b, one cycle from z = 0 */
+static void cycle(vp_mg *mg, int l, const double *b, float *z)
+{
+    vp_mg_level *L = &mg->lev[l];
+    L->n_visits++;
+    double t0 = vp_time_now();
+    if (l == mg->nlev - 1) {
+        memset(z, 0, (L->ncell + 2) * sizeof *z);
+        vp_mg_direct_solve(&mg->direct, b, z);
+        L->t_direct += vp_time_now() - t0;
+        return;
+    }
+    vp_mg_level *C = &mg->lev[l + 1];
+    memset(z, 0, (L->ncell + 2) * sizeof *z);
+    const int nu = l ? mg->nu_coarse : mg->nu;
+    for (int s = 0; s < nu; s++) vp_mg_smooth(L, b, z, 1);
+    double t1 = vp_time_now();
+    vp_mg_restrict_residual(L, b, z, C, C->b);
+    double t2 = vp_time_now();
+    solve_level(mg, l + 1, C->b, C->z);
+    double t3 = vp_time_now();
+    vp_mg_prolong_add(L, z, C, C->z, mg->scale);
+    double t4 = vp_time_now();
+    for (int s = 0; s < nu; s++) vp_mg_smooth(L, b, z, 0);
+    double t5 = vp_time_now();
+    L->t_smooth += (t1 - t0) + (t5 - t4);
+    L->t_restrict += t2 - t1;
+    L->t_prolong += t4 - t3;
+}
+
+/* gamma iterations of the cycle on level l (the coarsest is solved exactly once) */
+static void solve_level(vp_mg *mg, int l, const double *b, float *z)
+{
+    vp_mg_level *L = &mg->lev[l];
+    cycle(mg, l, b, z);
+    if (l == mg->nlev - 1) return;
+    for (int v = 1; v < mg->gamma; v++) {
+        double t0 = vp_time_now();
+        vp_mg_residual(L, b, z, L->w);
+        L->t_restrict += vp_time_now() - t0;
+        cycle(mg, l, L->w, L->z2);
+        t0 = vp_time_now();
+        for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
+        L->t_prolong += vp_time_now() - t0;
+    }
+}
+
+void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
+{
+    cycle(mg, 0, b, z);
+}

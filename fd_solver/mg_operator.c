@@ -1,0 +1,135 @@
+/* The matrix-free 7-point operator on a span level: (A x)_c = (dg_c + sum_f g_f) x_c -
+ * sum_f g_f x_nb(f). Each row is split where a neighbour row's span starts or ends, so that the
+ * stencil loop over a segment has no bounds tests and vectorises (see vp_mg.h). */
+#include <stdlib.h>
+
+#include "vp_mg.h"
+
+/* The cuts of row r: where a neighbour row's span starts or ends inside r's span. */
+static int row_cuts(const vp_mg_level *L, size_t r, int32_t *lo_out, uint8_t *nb_out)
+{
+    size_t len = L->off[r + 1] - L->off[r];
+    if (!len) return 0;
+    const int a = L->a[r], b = a + (int)len;
+    const size_t n1 = (size_t)L->n[1];
+    const size_t j = r % n1, k = r / n1;
+    size_t rn[4] = {r - 1, r + 1, r - n1, r + n1};
+    int ok[4] = {j > 0, j + 1 < n1, k > 0, k + 1 < (size_t)L->n[2]};
+    int nlo[4], nhi[4];
+    int cut[10], nc = 0;
+    cut[nc++] = a;
+    cut[nc++] = b;
+    for (int q = 0; q < 4; q++) {
+        nlo[q] = nhi[q] = 0;
+        if (!ok[q]) continue;
+        size_t ln = L->off[rn[q] + 1] - L->off[rn[q]];
+        if (!ln) {
+            ok[q] = 0;
+            continue;
+        }
+        nlo[q] = L->a[rn[q]];
+        nhi[q] = nlo[q] + (int)ln;
+        if (nlo[q] > a && nlo[q] < b) cut[nc++] = nlo[q];
+        if (nhi[q] > a && nhi[q] < b) cut[nc++] = nhi[q];
+    }
+    for (int p = 1; p < nc; p++) /* insertion sort of <= 10 values */
+        for (int q = p; q > 0 && cut[q - 1] > cut[q]; q--) {
+            int t = cut[q];
+            cut[q] = cut[q - 1];
+            cut[q - 1] = t;
+        }
+    int ns = 0;
+    for (int p = 0; p + 1 < nc; p++) {
+        int lo = cut[p], hi = cut[p + 1];
+        if (hi <= lo) continue;
+        uint8_t m = 0;
+        for (int d = 0; d < 4; d++)
+            if (ok[d] && nlo[d] <= lo && hi <= nhi[d]) m |= (uint8_t)(1u << d);
+        if (lo_out) lo_out[ns] = lo, nb_out[ns] = m;
+        ns++;
+    }
+    return ns;
+}
+
+vp_status vp_mg_level_segments(vp_mg_level *L)
+{
+    L->seg_off = malloc((L->nrow + 1) * sizeof *L->seg_off);
+    if (!L->seg_off) return VP_ERR_MEM;
+    uint32_t t = 0;
+    for (size_t r = 0; r < L->nrow; r++) {
+        L->seg_off[r] = t;
+        t += (uint32_t)row_cuts(L, r, NULL, NULL);
+    }
+    L->seg_off[L->nrow] = t;
+    L->seg_lo = malloc(((size_t)t + 1) * sizeof *L->seg_lo);
+    L->seg_nb = malloc((size_t)t + 1);
+    if (!L->seg_lo || !L->seg_nb) return VP_ERR_MEM;
+#pragma omp parallel for schedule(static)
+    for (size_t r = 0; r < L->nrow; r++) row_cuts(L, r, L->seg_lo + L->seg_off[r], L->seg_nb + L->seg_off[r]);
+    return VP_OK;
+}
+
+int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg seg[9])
+{
+    const uint32_t s0 = L->seg_off[r], ns = L->seg_off[r + 1] - s0;
+    if (!ns) return 0;
+    const int a = L->a[r], b = a + (int)(L->off[r + 1] - L->off[r]);
+    const long base = (long)L->off[r] - a;
+    const size_t n1 = (size_t)L->n[1];
+    const size_t rn[4] = {r - 1, r + 1, r - n1, r + n1};
+    for (uint32_t p = 0; p < ns; p++) {
+        vp_mg_seg *q = &seg[p];
+        const int lo = L->seg_lo[s0 + p], hi = p + 1 < ns ? L->seg_lo[s0 + p + 1] : b;
+        const uint8_t m = L->seg_nb[s0 + p];
+        q->lo = lo;
+        q->hi = hi;
+        q->s = base + lo;
+        q->gx = L->g[0] + q->s;
+        q->gy = L->g[1] + q->s;
+        q->gz = L->g[2] + q->s;
+        q->dg = L->dg + q->s;
+        q->x = x + q->s;
+        const float *gn[4], *xn[4];
+        for (int d = 0; d < 4; d++) {
+            if (m & (1u << d)) {
+                long sn = (long)L->off[rn[d]] - L->a[rn[d]] + lo;
+                gn[d] = L->g[1 + d / 2] + sn;
+                xn[d] = x + sn;
+            } else {
+                gn[d] = L->zeros;
+                xn[d] = L->zeros;
+            }
+        }
+        q->gym = gn[0];
+        q->xym = xn[0];
+        q->xyp = xn[1];
+        q->gzm = gn[2];
+        q->xzm = xn[2];
+        q->xzp = xn[3];
+    }
+    return (int)ns;
+}
+
+double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
+{
+    double xy = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) {
+        vp_mg_seg seg[9];
+        int ns = vp_mg_row_segments(L, r, x, seg);
+        for (int p = 0; p < ns; p++) {
+            const vp_mg_seg *q = &seg[p];
+            double *yq = y + q->s;
+            const long m = q->hi - q->lo;
+#pragma omp simd reduction(+ : xy)
+            for (long t = 0; t < m; t++) {
+                double d, o;
+                vp_mg_seg_cell(q, t, &d, &o);
+                double v = q->dg[t] >= 0 ? d * q->x[t] - o : 0.0;
+                yq[t] = v;
+                xy += v * q->x[t];
+            }
+        }
+    }
+    return xy;
+}

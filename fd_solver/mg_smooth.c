@@ -1,0 +1,65 @@
+/* Red-black Gauss-Seidel on a span level, in place. Cells of one colour couple only to the
+ * other colour, so each half-sweep is one parallel loop over rows. The sweep order (red-black
+ * before, black-red after the coarse correction) makes the V/W-cycle a symmetric operator, as CG
+ * requires. */
+#include <stdlib.h>
+
+#include "vp_mg.h"
+
+static void half_sweep(const vp_mg_level *L, const double *b, float *z, int colour)
+{
+    const size_t n1 = (size_t)L->n[1];
+#pragma omp parallel if (L->ncell > VP_MG_PAR_MIN)
+    {
+        /* the update is computed for every cell of a segment (one vectorised loop) and stored for
+         * one colour only: cheaper than a strided scalar loop */
+        float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
+#pragma omp for schedule(dynamic, 16)
+        for (size_t r = 0; r < L->nrow; r++) {
+            vp_mg_seg seg[9];
+            int ns = vp_mg_row_segments(L, r, z, seg);
+            const int parity = (int)((r % n1 + r / n1 + (size_t)colour) & 1);
+            for (int p = 0; p < ns; p++) {
+                const vp_mg_seg *q = &seg[p];
+                float *zq = z + q->s;
+                const double *bq = b + q->s;
+                const long m = q->hi - q->lo;
+#pragma omp simd
+                for (long t = 0; t < m; t++) {
+                    double d, o;
+                    vp_mg_seg_cell(q, t, &d, &o);
+                    const int ok = (q->dg[t] >= 0) & (d > 0);
+                    const double v = (bq[t] + o) / (ok ? d : 1.0); /* no division by 0 to guard */
+                    buf[t] = ok ? (float)v : 0.0f;
+                }
+                for (long t = (q->lo - parity) & 1; t < m; t += 2) zq[t] = buf[t];
+            }
+        }
+        free(buf);
+    }
+}
+
+void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
+{
+    half_sweep(L, b, z, forward ? 0 : 1);
+    half_sweep(L, b, z, forward ? 1 : 0);
+}
+
+void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
+{
+#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) {
+        vp_mg_seg seg[9];
+        int ns = vp_mg_row_segments(L, r, z, seg);
+        for (int p = 0; p < ns; p++) {
+            const vp_mg_seg *q = &seg[p];
+            const long m = q->hi - q->lo;
+#pragma omp simd
+            for (long t = 0; t < m; t++) {
+                double d, o;
+                vp_mg_seg_cell(q, t, &d, &o);
+                w[q->s + t] = q->dg[t] >= 0 ? b[q->s + t] - (d * q->x[t] - o) : 0.0;
+            }
+        }
+    }
+}

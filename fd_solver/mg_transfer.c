@@ -1,0 +1,145 @@
+/* Grid transfers of cell-centred 2x2x2 agglomeration: restriction sums the fine residual over
+ * each aggregate (P^T), prolongation copies the coarse correction to its 8 cells (P, piecewise
+ * constant), and the Galerkin coarse operator P^T A P is again a 7-point operator whose face
+ * conductance is the sum of the 4 fine ones crossing the coarse face: exact under conductivity
+ * jumps and masks, since no interpolation across an interface is ever made. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_mg.h"
+
+static inline size_t row_len(const vp_mg_level *L, size_t r) { return L->off[r + 1] - L->off[r]; }
+
+void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C,
+                             double *bc)
+{
+    const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
+#pragma omp parallel if (F->ncell > VP_MG_PAR_MIN)
+    {
+        double *res = malloc(((size_t)F->max_span + 2) * sizeof *res);
+#pragma omp for schedule(dynamic, 8)
+        for (size_t R = 0; R < C->nrow; R++) {
+            size_t lenc = row_len(C, R);
+            if (!lenc) continue;
+            const long basec = (long)C->off[R] - C->a[R];
+            memset(bc + C->off[R], 0, lenc * sizeof *bc);
+            const size_t J = R % nc1, K = R / nc1;
+            for (int dk = 0; dk < 2; dk++)
+                for (int dj = 0; dj < 2; dj++) {
+                    size_t jf = 2 * J + (size_t)dj, kf = 2 * K + (size_t)dk;
+                    if (jf >= nf1 || kf >= (size_t)F->n[2]) continue;
+                    vp_mg_seg seg[9];
+                    int ns = vp_mg_row_segments(F, jf + nf1 * kf, z, seg);
+                    for (int p = 0; p < ns; p++) {
+                        const vp_mg_seg *q = &seg[p];
+                        const long m = q->hi - q->lo;
+                        const double *bq = b + q->s;
+#pragma omp simd
+                        for (long t = 0; t < m; t++) {
+                            double d, o;
+                            vp_mg_seg_cell(q, t, &d, &o);
+                            res[t] = q->dg[t] >= 0 ? bq[t] - (d * q->x[t] - o) : 0.0;
+                        }
+                        long t = 0;
+                        double *bcq = bc + basec;
+                        if (q->lo & 1) bcq[q->lo / 2] += res[t++];
+                        for (; t + 1 < m; t += 2) bcq[(q->lo + t) / 2] += res[t] + res[t + 1];
+                        if (t < m) bcq[(q->lo + t) / 2] += res[t];
+                    }
+                }
+        }
+        free(res);
+    }
+}
+
+void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale)
+{
+    const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
+#pragma omp parallel for schedule(dynamic, 16) if (F->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < F->nrow; r++) {
+        size_t len = row_len(F, r);
+        if (!len) continue;
+        size_t R = (r % nf1) / 2 + nc1 * ((r / nf1) / 2);
+        const long basec = (long)C->off[R] - C->a[R];
+        const int a = F->a[r];
+        const size_t s0 = F->off[r];
+        for (size_t t = 0; t < len; t++)
+            if (F->dg[s0 + t] >= 0) z[s0 + t] += (float)(scale * zc[basec + (a + (long)t) / 2]);
+    }
+}
+
+vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C)
+{
+    int nc[3];
+    for (int d = 0; d < 3; d++) nc[d] = (F->n[d] + 1) / 2;
+    const size_t nrowc = (size_t)nc[1] * (size_t)nc[2], nf1 = (size_t)F->n[1];
+    int32_t *a = malloc((nrowc ? nrowc : 1) * sizeof *a), *len = malloc((nrowc ? nrowc : 1) * sizeof *len);
+    if (!a || !len) {
+        free(a);
+        free(len);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory coarsening a grid level");
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t R = 0; R < nrowc; R++) {
+        int lo = nc[0], hi = -1;
+        size_t J = R % (size_t)nc[1], K = R / (size_t)nc[1];
+        for (int dk = 0; dk < 2; dk++)
+            for (int dj = 0; dj < 2; dj++) {
+                size_t jf = 2 * J + (size_t)dj, kf = 2 * K + (size_t)dk;
+                if (jf >= nf1 || kf >= (size_t)F->n[2]) continue;
+                size_t r = jf + nf1 * kf, l = row_len(F, r);
+                if (!l) continue;
+                int a0 = F->a[r] / 2, a1 = (F->a[r] + (int)l - 1) / 2;
+                if (a0 < lo) lo = a0;
+                if (a1 > hi) hi = a1;
+            }
+        a[R] = hi >= lo ? lo : 0;
+        len[R] = hi >= lo ? hi - lo + 1 : 0;
+    }
+    vp_status st = vp_mg_level_alloc(C, nc, a, len);
+    free(a);
+    free(len);
+    if (st) return st;
+    size_t nact = 0;
+#pragma omp parallel reduction(+ : nact)
+    {
+        double *acc = malloc((size_t)(C->max_span + 1) * 4 * sizeof(double));
+        char *act = malloc((size_t)C->max_span + 1);
+#pragma omp for schedule(dynamic, 8)
+        for (size_t R = 0; R < nrowc; R++) {
+            size_t lc = row_len(C, R);
+            if (!lc) continue;
+            memset(acc, 0, lc * 4 * sizeof(double));
+            memset(act, 0, lc);
+            const int ac = C->a[R];
+            size_t J = R % (size_t)nc[1], K = R / (size_t)nc[1];
+            for (int dk = 0; dk < 2; dk++)
+                for (int dj = 0; dj < 2; dj++) {
+                    size_t jf = 2 * J + (size_t)dj, kf = 2 * K + (size_t)dk;
+                    if (jf >= nf1 || kf >= (size_t)F->n[2]) continue;
+                    size_t r = jf + nf1 * kf, l = row_len(F, r);
+                    const int af = F->a[r];
+                    for (size_t t = 0; t < l; t++) {
+                        size_t c = F->off[r] + t;
+                        if (F->dg[c] < 0) continue;
+                        int i = af + (int)t, I = i / 2 - ac;
+                        act[I] = 1;
+                        acc[4 * I + 3] += F->dg[c];
+                        if (i & 1) acc[4 * I + 0] += F->g[0][c];
+                        if (dj) acc[4 * I + 1] += F->g[1][c];
+                        if (dk) acc[4 * I + 2] += F->g[2][c];
+                    }
+                }
+            const size_t s0 = C->off[R];
+            for (size_t t = 0; t < lc; t++) {
+                for (int d = 0; d < 3; d++) C->g[d][s0 + t] = (float)acc[4 * t + (size_t)d];
+                C->dg[s0 + t] = act[t] ? (float)acc[4 * t + 3] : -1.0f;
+                nact += act[t];
+            }
+        }
+        free(acc);
+        free(act);
+    }
+    C->n_active = nact;
+    return VP_OK;
+}

@@ -1,0 +1,417 @@
+/* The tDCS solve: conductivities, domain and pads, the finite-difference system, boundary
+ * conditions per electrode, superposition over electrodes and scaling to the requested
+ * currents, then fields, metrics and voltage responses. Voltage electrodes follow Maxwell 3D and
+ * SimNIBS (fixed potential on the pad's outer face, then scaled); current electrodes are the
+ * Neumann condition of the study's Appendix A.1.3 B. */
+#include "vp_solve.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_log.h"
+
+/* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
+ * saline row of the pads. */
+static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    vp_status st = vp_tissue_table_copy(&sol->tissues, &v->tissues);
+    if (st) return st;
+    const vp_tissue *sal = vp_tissue_table_find_name(&sol->tissues, "saline");
+    uint16_t pad_id;
+    if (sal) {
+        pad_id = sal->id;
+        if (c->pad_sigma >= 0) vp_tissue_table_find_id_mut(&sol->tissues, pad_id)->sigma = c->pad_sigma;
+    } else {
+        vp_tissue row = {0};
+        row.id = (uint16_t)(vp_tissue_table_max_id(&sol->tissues) + 1);
+        if (row.id == 0) return vp_error_set(VP_ERR_ARG, "tissue table: no free id for the pads' saline");
+        snprintf(row.name, sizeof row.name, "saline");
+        row.rgb[0] = 90, row.rgb[1] = 200, row.rgb[2] = 190;
+        row.sigma = c->pad_sigma >= 0 ? c->pad_sigma : 2.0;
+        if ((st = vp_tissue_table_add(&sol->tissues, &row))) return st;
+        pad_id = row.id;
+    }
+    sol->dom.pad_id = pad_id;
+    sol->sigma_of_id = calloc(65536, sizeof(float));
+    if (!sol->sigma_of_id) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    for (int i = 0; i < sol->tissues.n; i++) {
+        const vp_tissue *r = &sol->tissues.rows[i];
+        if (!isfinite(r->sigma) || r->sigma < 0)
+            return vp_error_set(VP_ERR_ARG, "tissue '%s': conductivity %g S/m is not a finite number >= 0", r->name, r->sigma);
+        sol->sigma_of_id[r->id] = (float)r->sigma;
+    }
+    if (!(sol->sigma_of_id[pad_id] > 0))
+        return vp_error_set(VP_ERR_ARG, "pad conductivity must be > 0 S/m (--pad-sigma)");
+    return VP_OK;
+}
+
+static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
+                              vp_fd_system **sys)
+{
+    const vp_grid *g = &sol->dom.grid;
+    size_t n = vp_grid_count(g);
+    float *sigma = malloc(n * sizeof(float));
+    if (!sigma) return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", n);
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
+    int dims[3] = {g->nx, g->ny, g->nz};
+    double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
+    vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, NULL);
+    free(sigma);
+    return st;
+}
+
+/* Conductance (S) of the half cell between a cell centre and its face along axis. */
+static double half_cell_g(const vp_grid *g, const float *sigma_of_id, const uint16_t *labels, const vp_bc_face *f)
+{
+    return 2.0 * sigma_of_id[labels[f->cell]] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
+}
+
+static double electrode_face_area(const vp_grid *g, const vp_pad *p)
+{
+    double a = 0;
+    for (size_t i = 0; i < p->n_outer; i++) a += vp_face_area_m2(g, p->outer[i].axis);
+    return a;
+}
+
+/* Boundary conditions of every electrode: voltage volts[e] (voltage BC) or current amps[e]. One
+ * call per cell: its faces are merged (they belong to one electrode). */
+static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val)
+{
+    const vp_grid *g = &sol->dom.grid;
+    vp_fd_system_clear_bc(sys);
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        double area = electrode_face_area(g, p);
+        for (size_t i = 0; i < p->n_outer;) {
+            size_t cell = p->outer[i].cell;
+            double acc = 0;
+            for (; i < p->n_outer && p->outer[i].cell == cell; i++)
+                acc += sol->bc == VP_BC_VOLTAGE ? half_cell_g(g, sigma_of_id, sol->dom.labels, &p->outer[i])
+                                                : val[e] * vp_face_area_m2(g, p->outer[i].axis) / area;
+            vp_status st = sol->bc == VP_BC_VOLTAGE ? vp_fd_system_add_dirichlet(sys, cell, acc, val[e])
+                                                    : vp_fd_system_add_current(sys, cell, acc);
+            if (st) return st;
+        }
+    }
+    return VP_OK;
+}
+
+static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, double *phi, vp_solution *sol)
+{
+    vp_fd_stats st;
+    memset(&st, 0, sizeof st);
+    vp_status s = vp_fd_solve(sys, &c->solve, phi, &st);
+    int iters = sol->stats.iterations;
+    double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
+    sol->stats = st;
+    sol->stats.iterations += iters;
+    sol->stats.setup_s += setup;
+    sol->stats.solve_s += solve;
+    sol->n_solves++;
+    if (s) return s;
+    if (!st.converged)
+        return vp_error_set(VP_ERR_NUMERIC,
+                            "the solver did not reach --tol %g within --max-iter %d (relative residual %.3g after %d iterations)",
+                            c->solve.tol, c->solve.max_iter, st.rel_residual, st.iterations);
+    return VP_OK;
+}
+
+/* Current into the body from electrode e (voltage BC, electrode at volts). */
+static double electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *phi)
+{
+    const vp_pad *p = &sol->el[e].pad;
+    double I = 0;
+    for (size_t i = 0; i < p->n_outer; i++)
+        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[p->outer[i].cell]);
+    return I;
+}
+
+/* Potential of a current electrode: the face-area-weighted mean over its faces, which makes
+ * sum_e I_e V_e the dissipated power exactly (discrete Tellegen). */
+static double electrode_mean_phi(const vp_solution *sol, int e, const double *phi)
+{
+    const vp_pad *p = &sol->el[e].pad;
+    double s = 0, a = 0;
+    for (size_t i = 0; i < p->n_outer; i++) {
+        double fa = vp_face_area_m2(&sol->dom.grid, p->outer[i].axis);
+        s += fa * phi[p->outer[i].cell];
+        a += fa;
+    }
+    return s / a;
+}
+
+/* Solves the montage on sys: phi (V) and the electrode voltages V[e] for the specified
+ * currents. Voltage BC: m-1 basis solves (electrode j at 1 V, the others at 0 V), the
+ * conductance matrix G from their currents, G V = I, phi = sum_j V_j phi_j. Current BC: one
+ * solve with all currents (superposition is the linearity of that solve). */
+static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c,
+                               double *phi, double *V)
+{
+    const size_t n = vp_grid_count(&sol->dom.grid);
+    const int m = sol->n_el;
+    vp_status st;
+    double *val = calloc((size_t)m, sizeof(double));
+    if (!val) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    if (sol->bc == VP_BC_CURRENT) {
+        for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
+        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, phi, sol))) goto done;
+        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, e, phi);
+        double ref = V[m - 1];
+        for (int e = 0; e < m; e++) V[e] -= ref;
+#pragma omp parallel for schedule(static)
+        for (size_t i = 0; i < n; i++) phi[i] -= ref;
+        st = VP_OK;
+        goto done;
+    }
+    int nb = m - 1;
+    double **basis = calloc((size_t)nb, sizeof(double *));
+    double *G = calloc((size_t)nb * nb + nb, sizeof(double));
+    if (!basis || !G) {
+        free(basis), free(G);
+        st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        goto done;
+    }
+    basis[0] = phi;
+    st = VP_OK;
+    for (int j = 1; j < nb && !st; j++)
+        if (!(basis[j] = malloc(n * sizeof(double)))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for %d basis solutions", nb);
+    for (int j = 0; j < nb && !st; j++) {
+        for (int e = 0; e < m; e++) val[e] = e == j ? 1.0 : 0.0;
+        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, basis[j], sol))) break;
+        for (int i = 0; i < nb; i++) G[i * nb + j] = electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, basis[j]);
+    }
+    if (!st) {
+        /* G V = I by Gaussian elimination with partial pivoting (G is small, symmetric) */
+        double *rhs = G + (size_t)nb * nb;
+        for (int i = 0; i < nb; i++) rhs[i] = sol->el[i].spec.current_A;
+        for (int col = 0; col < nb && !st; col++) {
+            int piv = col;
+            for (int r = col + 1; r < nb; r++)
+                if (fabs(G[r * nb + col]) > fabs(G[piv * nb + col])) piv = r;
+            if (!(fabs(G[piv * nb + col]) > 0)) {
+                st = vp_error_set(VP_ERR_NUMERIC, "electrode %s carries no current at all (is it on the body?)",
+                                  sol->el[col].spec.name);
+                break;
+            }
+            for (int k = 0; k < nb; k++) {
+                double t = G[col * nb + k];
+                G[col * nb + k] = G[piv * nb + k], G[piv * nb + k] = t;
+            }
+            double t = rhs[col];
+            rhs[col] = rhs[piv], rhs[piv] = t;
+            for (int r = col + 1; r < nb; r++) {
+                double f = G[r * nb + col] / G[col * nb + col];
+                for (int k = col; k < nb; k++) G[r * nb + k] -= f * G[col * nb + k];
+                rhs[r] -= f * rhs[col];
+            }
+        }
+        for (int r = nb - 1; r >= 0 && !st; r--) {
+            double s = rhs[r];
+            for (int k = r + 1; k < nb; k++) s -= G[r * nb + k] * V[k];
+            V[r] = s / G[r * nb + r];
+        }
+        V[m - 1] = 0;
+        if (!st) {
+#pragma omp parallel for schedule(static)
+            for (size_t i = 0; i < n; i++) {
+                double s = V[0] * basis[0][i];
+                for (int j = 1; j < nb; j++) s += V[j] * basis[j][i];
+                phi[i] = s;
+            }
+        }
+    }
+    for (int j = 1; j < nb; j++) free(basis[j]);
+    free(basis), free(G);
+done:
+    free(val);
+    return st;
+}
+
+/* Electrode voltage V0 = sum_e I_e V_e / I_in: for two electrodes the anode-cathode voltage. */
+static double montage_v0(const vp_solution *sol, const double *V)
+{
+    double p = 0;
+    for (int e = 0; e < sol->n_el; e++) p += sol->el[e].spec.current_A * V[e];
+    return p / sol->I_in;
+}
+
+/* Every electrode must reach the first through conducting tissue; parts without one are
+ * left out of the solve (the solver sets phi = NAN there): say so. */
+static vp_status check_connectivity(vp_solution *sol)
+{
+    size_t n = vp_grid_count(&sol->dom.grid);
+    int32_t *comp = malloc(n * sizeof(int32_t));
+    if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
+    int nc = vp_fd_system_components(sol->sys, comp);
+    uint8_t *has = calloc((size_t)nc + 1, 1);
+    size_t *cnt = calloc((size_t)nc + 1, sizeof(size_t));
+    vp_status st = VP_OK;
+    if (!has || !cnt) {
+        st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
+        goto done;
+    }
+    int32_t c0 = comp[sol->el[0].pad.outer[0].cell];
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        for (size_t i = 0; i < p->n_outer; i++) {
+            int32_t ci = comp[p->outer[i].cell];
+            if (ci != c0) {
+                st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue",
+                                  sol->el[0].spec.name, p == &sol->el[0].pad ? "itself" : sol->el[e].spec.name);
+                goto done;
+            }
+        }
+    }
+    has[c0] = 1;
+    for (size_t i = 0; i < n; i++)
+        if (comp[i] > 0) cnt[comp[i]]++;
+    size_t left = 0;
+    int parts = 0;
+    for (int i = 1; i <= nc; i++)
+        if (!has[i] && cnt[i]) left += cnt[i], parts++;
+    sol->n_floating = left, sol->n_floating_parts = parts;
+    if (parts)
+        vp_log_warn("solve: %d body part(s) without an electrode (%zu voxels, %.1f mL) are left out of the solve", parts, left,
+                    left * vp_grid_voxel_mm3(&sol->dom.grid) * 1e-3);
+done:
+    free(comp), free(has), free(cnt);
+    return st;
+}
+
+static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
+{
+    const int m = sol->n_el;
+    double *V = calloc((size_t)m, sizeof(double));
+    size_t n = vp_grid_count(&sol->dom.grid);
+    double *phi = malloc(n * sizeof(double));
+    float *sig = malloc(65536 * sizeof(float));
+    vp_status st = VP_OK;
+    if (!V || !phi || !sig) {
+        st = vp_error_set(VP_ERR_MEM, "--check-sensitivity: out of memory");
+        goto done;
+    }
+    for (int t = 0; t < sol->metrics.n_tissue; t++) {
+        vp_metric_row *row = &sol->metrics.tissue[t];
+        if (row->n_cells == 0 || !(row->sigma > 0)) continue;
+        memcpy(sig, sol->sigma_of_id, 65536 * sizeof(float));
+        sig[row->id] = (float)(1.2 * row->sigma);
+        vp_fd_system *sys = NULL;
+        if ((st = build_system(sol, sig, c->faces, &sys))) goto done;
+        st = solve_montage(sol, sys, sig, c, phi, V);
+        vp_fd_system_free(sys);
+        if (st) goto done;
+        double v0 = montage_v0(sol, V);
+        row->S_fd = -(v0 - sol->V0) / (0.2 * sol->V0);
+        vp_log_info("solve: %s +20%%: V0 %.6g V, S %.4f (exact %.4f)", row->name, v0, row->S_fd, row->S);
+    }
+done:
+    free(V), free(phi), free(sig);
+    return st;
+}
+
+void vp_solution_free(vp_solution *sol)
+{
+    vp_domain_free(&sol->dom);
+    vp_tissue_table_free(&sol->tissues);
+    free(sol->sigma_of_id);
+    if (sol->sys) vp_fd_system_free(sol->sys);
+    free(sol->phi), free(sol->J), free(sol->E);
+    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad);
+    free(sol->el);
+    free(sol->metrics.tissue), free(sol->metrics.region);
+    memset(sol, 0, sizeof *sol);
+}
+
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    memset(sol, 0, sizeof *sol);
+    vp_status st;
+    double t0 = vp_time_now();
+    if ((st = vp_montage_check(c))) return st;
+    sol->bc = c->bc;
+    sol->n_el = c->n_el;
+    sol->el = calloc((size_t)c->n_el, sizeof *sol->el);
+    if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    for (int e = 0; e < c->n_el; e++) {
+        sol->el[e].spec = c->el[e];
+        if (c->el[e].current_A > 0) sol->I_in += c->el[e].current_A;
+    }
+    if ((st = tissues_setup(v, c, sol))) goto fail;
+    /* positions on the source volume, then the domain that holds the thickest pad */
+    int margin = 0;
+    for (int e = 0; e < c->n_el; e++) {
+        char what[320];
+        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
+        if ((st = vp_position_resolve(v, c->el[e].position, sol->el[e].position_mm))) {
+            char msg[1024];
+            snprintf(msg, sizeof msg, "%s", vp_error_message());
+            vp_error_set(st, "%s: %s", what, msg);
+            goto fail;
+        }
+        int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
+        if (mg > margin) margin = mg;
+    }
+    if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
+    sol->times.t_domain = vp_time_now() - t0;
+    double t1 = vp_time_now();
+    for (int e = 0; e < c->n_el; e++) {
+        char what[320];
+        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
+        if (c->bc == VP_BC_VOLTAGE && c->el[e].pad.thickness_mm <= 0)
+            vp_log_debug("%s: no pad: the fixed voltage acts on the skin", what);
+        if ((st = vp_pad_build(&sol->dom, sol->sigma_of_id, e, what, sol->el[e].position_mm, &c->el[e].pad, &sol->el[e].pad)))
+            goto fail;
+        const vp_pad *p = &sol->el[e].pad;
+        vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
+                    p->skin_mm[1], p->skin_mm[2], p->n_contact,
+                    p->n_contact * vp_face_area_m2(&sol->dom.grid, 0) * 1e4, p->n_pad);
+    }
+    for (int e = 0; e < c->n_el; e++)
+        if (c->el[e].current_A > 0) {
+            sol->J_in = sol->I_in / sol->el[e].pad.area_m2;
+            break;
+        }
+    sol->times.t_pads = vp_time_now() - t1;
+    t1 = vp_time_now();
+    if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
+    if ((st = check_connectivity(sol))) goto fail;
+    size_t n = vp_grid_count(&sol->dom.grid);
+    sol->phi = malloc(n * sizeof(double));
+    double *V = calloc((size_t)c->n_el, sizeof(double));
+    if (!sol->phi || !V) {
+        free(V);
+        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+        goto fail;
+    }
+    sol->times.t_assembly = vp_time_now() - t1;
+    st = solve_montage(sol, sol->sys, sol->sigma_of_id, c, sol->phi, V);
+    if (!st) {
+        for (int e = 0; e < c->n_el; e++) sol->el[e].voltage_V = V[e];
+        sol->V0 = montage_v0(sol, V);
+        sol->impedance = sol->V0 / sol->I_in;
+    }
+    free(V);
+    if (st) goto fail;
+    sol->times.t_setup = sol->stats.setup_s;
+    sol->times.t_solve = sol->stats.solve_s;
+    vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves, sol->stats.iterations,
+                sol->V0, sol->impedance);
+    t1 = vp_time_now();
+    if ((st = vp_solve_fields(sol))) goto fail;
+    sol->times.t_fields = vp_time_now() - t1;
+    t1 = vp_time_now();
+    if ((st = vp_solve_metrics(sol, v))) goto fail;
+    sol->times.t_metrics = vp_time_now() - t1;
+    if (c->check_sensitivity) {
+        t1 = vp_time_now();
+        if ((st = check_sensitivity(sol, c))) goto fail;
+        sol->times.t_sensitivity = vp_time_now() - t1;
+    }
+    return VP_OK;
+fail:
+    vp_solution_free(sol);
+    return st;
+}

@@ -1,0 +1,187 @@
+/* Internals of the finite-difference solver: the row-span storage of one grid level, the
+ * multigrid hierarchy built on it (cell-centred 2x2x2 agglomeration, Galerkin coarse operators)
+ * and the kernels (operator, smoother, transfers, cycle, CG). Layout after HPGMG-FV's level.h:
+ * the hierarchy is data, one struct per level, each kernel one OpenMP loop nest over rows.
+ *
+ * Storage: a level is a box of n[0] x n[1] x n[2] cells; each row (j,k) holds one contiguous span
+ * [a, b) of cells in x, from its first to its last conducting cell; cells outside every span are
+ * never stored. Cell (i,j,k) of a non-empty row lives at index off[r] - a[r] + i, r = j + n1*k.
+ * Index 0 and ncell+1 are zero pads, so reading the x-neighbours of a span's end cells is safe (the
+ * face conductance there is 0). Per cell: g[a] = conductance (S) of the face to the + neighbour
+ * along axis a, and dg = Dirichlet conductance to ground (S), or -1 for a cell outside the solve
+ * (non-conducting, or in a floating component). The diagonal is dg + sum of the six face
+ * conductances, computed on the fly so that the operator stays exactly singular where it should. */
+#ifndef VP_MG_H
+#define VP_MG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "vp_fd_system.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define VP_MG_MAX_LEVELS 24
+/* levels with fewer stored cells run their kernels on one thread: a parallel region costs more
+ * than the work there, worst on a loaded machine */
+#define VP_MG_PAR_MIN 65536
+
+typedef struct {
+    int n[3];          /* cells per axis */
+    size_t nrow;       /* n[1] * n[2] */
+    size_t *off;       /* nrow + 1 entries: first storage index of row r; off[r] == off[r+1]: empty */
+    int32_t *a;        /* nrow entries: i of the first cell of the row's span */
+    size_t ncell;      /* stored cells (indices 1..ncell) */
+    int max_span;      /* longest span (row buffer size) */
+    float *g[3];       /* ncell + 2 each */
+    float *dg;         /* ncell + 2 */
+    float *zeros;      /* max_span + 2 zeros: the absent neighbour row */
+    /* row segments (see vp_mg_row_segments), computed once per level */
+    uint32_t *seg_off; /* nrow + 1 */
+    int32_t *seg_lo;   /* per segment: first i; its end is the next segment's lo or the span end */
+    uint8_t *seg_nb;   /* per segment: bit q set when neighbour row q (y-, y+, z-, z+) is present */
+    size_t n_active;   /* cells with dg >= 0 */
+    /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
+    float *z;          /* correction */
+    double *b;         /* right-hand side */
+    double *w;         /* residual for the second visit of a W-cycle */
+    float *z2;         /* correction of the second visit */
+    /* per-level timers (s) */
+    double t_smooth, t_restrict, t_prolong, t_direct;
+    long n_visits;
+} vp_mg_level;
+
+/* Dense factorisation of the coarsest level (LDL^T, pivots under a threshold dropped: the
+ * pseudo-inverse on a singular pure-Neumann component). */
+typedef struct {
+    int m;             /* active cells */
+    size_t *cell;      /* m storage indices */
+    double *L;         /* m*m lower factor, unit diagonal */
+    double *dinv;      /* m inverse pivots (0 where dropped) */
+    double *work;      /* m */
+} vp_mg_direct;
+
+typedef struct {
+    int nlev;
+    vp_mg_level lev[VP_MG_MAX_LEVELS]; /* lev[0] is the fine level (owned by the system) */
+    vp_mg_direct direct;
+    int gamma;         /* 1: V-cycle, 2: W-cycle */
+    int nu;            /* symmetric Gauss-Seidel sweeps before and after on the fine level */
+    int nu_coarse;     /* the same on the coarse levels (cheap, and they carry the jumps) */
+    double scale;      /* coarse-grid correction factor (over-correction for piecewise-constant P) */
+} vp_mg;
+
+struct vp_fd_system {
+    int nfull[3];      /* box given by the caller */
+    int lo[3];         /* crop: cell (i,j,k) of level 0 is full cell (lo + ijk) */
+    double h[3];       /* spacing (m) */
+    vp_face_scheme scheme;
+    vp_mg_level fine;  /* g, spans; dg is rebuilt per solve */
+    float *sigma;      /* per stored cell (S/m), 0 for non-conducting */
+    float *frac[3];    /* sub-voxel interface fractions (VP_FACES_SUBVOXEL only), else NULL */
+    /* boundary conditions, in storage indices */
+    size_t nd, capd, nc, capc;
+    size_t *d_cell;
+    double *d_g, *d_v;
+    size_t *c_cell;
+    double *c_amps;
+    /* hierarchy of the last solve, reused while the Dirichlet pattern is unchanged */
+    vp_mg mg;
+    int mg_ready;
+    uint64_t mg_sig;   /* hash of the dg pattern the hierarchy was built for */
+};
+
+/* Level storage --------------------------------------------------------------------------- */
+/* Allocates g/dg for spans given by a[r] and len[r] (len 0: empty row); zeroes them. */
+vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len);
+void vp_mg_level_free(vp_mg_level *L);
+/* Storage index of cell (i,j,k) or 0 when it is not stored. */
+size_t vp_mg_level_index(const vp_mg_level *L, int i, int j, int k);
+/* Storage index -> (i,j,k) of the cell, by binary search over rows. */
+void vp_mg_level_ijk(const vp_mg_level *L, size_t s, int ijk[3]);
+size_t vp_mg_level_bytes(const vp_mg_level *L, int with_vectors);
+
+/* Operator (mg_operator.c) --------------------------------------------------------------- */
+/* A row is cut into at most 9 segments over which each y/z neighbour row is either stored for
+ * every cell or absent; an absent neighbour reads from the level's zero row. Inside a segment
+ * the 7-point stencil is one branch-free loop: with t = i - lo,
+ *   diag = dg[t] + gx[t-1] + gx[t] + gym[t] + gy[t] + gzm[t] + gz[t]
+ *   offd = gx[t-1] x[t-1] + gx[t] x[t+1] + gym[t] xym[t] + gy[t] xyp[t] + gzm[t] xzm[t] + gz[t] xzp[t]
+ * (the + face conductances live on the cell, the - ones on the neighbour). */
+typedef struct {
+    int lo, hi;        /* i range of the segment */
+    long s;            /* storage index of cell lo */
+    const float *gx, *gy, *gz, *dg, *x;       /* this row, indexed [t] */
+    const float *gym, *gzm, *xym, *xyp, *xzm, *xzp; /* neighbour rows, indexed [t] */
+} vp_mg_seg;
+
+/* Fills seg[] for row r with x as the operand; returns the number of segments. */
+int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg seg[9]);
+/* Computes the segment tables of a level (after its spans are set). */
+vp_status vp_mg_level_segments(vp_mg_level *L);
+
+static inline void vp_mg_seg_cell(const vp_mg_seg *q, long t, double *diag, double *offd)
+{
+    double gxm = q->gx[t - 1], gxp = q->gx[t], gym = q->gym[t], gyp = q->gy[t], gzm = q->gzm[t], gzp = q->gz[t];
+    *diag = (double)q->dg[t] + gxm + gxp + gym + gyp + gzm + gzp;
+    *offd = gxm * q->x[t - 1] + gxp * q->x[t + 1] + gym * q->xym[t] + gyp * q->xyp[t] + gzm * q->xzm[t] +
+            gzp * q->xzp[t];
+}
+
+/* y = A x on all stored cells (0 outside the solve); returns x . y. */
+double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
+
+/* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
+ * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
+void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
+/* w = b - A z. */
+void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
+
+/* Transfers (mg_transfer.c) -------------------------------------------------------------- */
+/* bc = P^T (b - A z): residual of the fine level summed over each 2x2x2 aggregate. */
+void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C,
+                             double *bc);
+/* z += scale * P zc (piecewise constant). */
+void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale);
+/* Galerkin coarse level C = P^T A P of F: coarse face conductance = sum of the fine ones crossing
+ * the coarse face, coarse dg = sum of the fine dg (cells outside the solve excluded). */
+vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C);
+
+/* Coarsest level (mg_direct.c): factorise its active cells; z = A^+ b there. */
+vp_status vp_mg_direct_setup(vp_mg_direct *D, const vp_mg_level *L);
+void vp_mg_direct_solve(const vp_mg_direct *D, const double *b, float *z);
+void vp_mg_direct_free(vp_mg_direct *D);
+
+/* Hierarchy and cycle (mg_hierarchy.c, mg_cycle.c) --------------------------------------- */
+/* Builds levels below mg->lev[0] (which the caller fills) until the coarsest has at most
+ * `direct_max` active cells; factorises the coarsest. */
+vp_status vp_mg_setup(vp_mg *mg, int direct_max);
+void vp_mg_free(vp_mg *mg); /* frees levels 1.. and the direct solver, not lev[0] */
+size_t vp_mg_bytes(const vp_mg *mg); /* levels 1.. and direct solver */
+/* z = M b: one cycle from z = 0 on level 0. */
+void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
+void vp_mg_log_timers(const vp_mg *mg);
+
+/* Krylov (cg.c) ------------------------------------------------------------------------- */
+typedef struct {
+    double tol;
+    int max_iter;
+    int verbose;
+    int use_mg;        /* 0: Jacobi-preconditioned CG (reference) */
+    /* pure-Neumann components: z is made zero-mean on each (its constant part is in the null
+     * space of A, and left there it would swamp the float search direction) */
+    const int32_t *part; /* per storage cell: component index 0..nparts-1, or -1 */
+    int nparts;
+    const double *part_count; /* cells per component */
+} vp_cg_opts;
+/* Solves A x = b on level 0 of mg (x starts at 0). x, b: ncell+2 doubles; b is overwritten by
+ * the residual. Returns iterations in *it and the relative residual in *rel. */
+vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *b, double *x, int *it, double *rel,
+                      double bnorm);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

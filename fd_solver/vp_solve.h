@@ -1,0 +1,144 @@
+/* tDCS current flow on a label volume: electrodes and montages, boundary conditions, the solve
+ * (through vp_fd_system.h), fields at voxel centres, region and tissue metrics, exact voltage
+ * responses (Eq. 5.2 of the study) and the output folder of `voxphantom solve`.
+ * SI units inside (m, S/m, A, V); positions and pad sizes in mm. See docs/solver.md,
+ * "Electrodes, outputs and sensitivities". */
+#ifndef VP_SOLVE_H
+#define VP_SOLVE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "vp_electrode.h"
+#include "vp_error.h"
+#include "vp_fd_system.h"
+#include "vp_labels.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+    VP_BC_VOLTAGE = 0, /* fixed voltage on each pad's outer face, scaled to the currents */
+    VP_BC_CURRENT = 1  /* uniform normal current density over the electrode face (Neumann) */
+} vp_bc_kind;
+
+typedef struct {
+    char name[VP_NAME_MAX];  /* "anode", "cathode" or the montage's name */
+    char position[128];      /* as given: 10-20 name, landmark or "x,y,z" mm */
+    double current_A;        /* into the body (+) or out of it (-); currents sum to zero */
+    vp_pad_spec pad;
+} vp_electrode_spec;
+
+typedef struct {
+    vp_electrode_spec *el;
+    int n_el;
+    vp_bc_kind bc;
+    double pad_sigma;          /* S/m; < 0: the tissue table's saline row, else 2 */
+    vp_face_scheme faces;
+    vp_fd_solve_opts solve;
+    int check_sensitivity;     /* also re-solve with each conductivity +20% */
+} vp_solve_config;
+
+void vp_solve_config_default(vp_solve_config *c);
+/* Default electrode: 50 x 50 mm rectangle, 3 mm thick, angle 0. */
+void vp_electrode_spec_default(vp_electrode_spec *e);
+
+/* Parses "skin=0.25,csf=1.79" and applies it to t (names case-insensitive); NaN, negative or
+ * unknown names are errors. */
+vp_status vp_sigma_overrides_apply(vp_tissue_table *t, const char *spec);
+/* Parses a montage file (JSON, see docs/solver.md): {"bc": "voltage"|"current", "electrodes":
+ * [{"name", "position", "current" (A or "2mA"), "shape", "size", "thickness", "angle"}]}; the
+ * pad fields default to *pad_default. Appends to c->el (freed by vp_solve_config_free). */
+vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_solve_config *c);
+/* "50x50" or "10" (disc diameter) into spec->size_mm. */
+vp_status vp_pad_size_parse(const char *s, vp_pad_spec *spec);
+/* Checks the currents: finite, not all zero, summing to zero (relative 1e-9). */
+vp_status vp_montage_check(const vp_solve_config *c);
+void vp_solve_config_free(vp_solve_config *c);
+
+typedef struct {
+    char name[VP_NAME_MAX];
+    uint16_t id;
+    double sigma;        /* S/m as solved */
+    size_t n_cells;
+    double volume_m3;
+    double jz_avg, jxy_avg; /* Eq. 5.1, A/m^2 */
+    double e_mean, j_mean;  /* mean |E| (V/m), mean |J| (A/m^2) */
+    double power_W;         /* dissipated in the tissue (faces split half and half) */
+    double S, S_fd;         /* voltage response Eq. 5.2: exact; by re-solving (+20%), NAN if not done */
+} vp_metric_row;
+
+typedef struct {
+    vp_metric_row *tissue;
+    int n_tissue;
+    vp_metric_row *region;
+    int n_region;
+    int have_gm;
+    size_t gm_cells;
+    double gm_p95, gm_p99, gm_p999;       /* |E| percentiles in grey matter (V/m) */
+    double gm_focal50_m3, gm_focal75_m3;  /* volume with |E| >= 50% / 75% of the 99.9th percentile */
+} vp_metrics;
+
+typedef struct {
+    vp_electrode_spec spec;
+    double position_mm[3]; /* resolved, before projection onto the skin */
+    vp_pad pad;
+    double voltage_V;      /* electrode potential (current-weighted mean for --bc current) */
+} vp_electrode_state;
+
+typedef struct {
+    double t_domain, t_pads, t_assembly, t_setup, t_solve, t_fields, t_metrics, t_sensitivity;
+} vp_solve_times;
+
+typedef struct {
+    vp_domain dom;
+    vp_tissue_table tissues;  /* as solved (overrides applied, saline row for the pads) */
+    float *sigma_of_id;       /* 65536 entries, S/m */
+    vp_fd_system *sys;
+    double *phi;              /* V per domain cell; NAN outside the solve */
+    float *J, *E;             /* x,y,z interleaved per cell: A/m^2 and V/m; NaN outside the solve */
+    vp_electrode_state *el;
+    int n_el;
+    vp_bc_kind bc;
+    double I_in;              /* sum of the positive currents (A) */
+    double V0, impedance, power_W;
+    double J_in;              /* I_in / anode pad area (A/m^2) */
+    vp_fd_stats stats;        /* of the last solve; iterations summed over solves */
+    int n_solves;
+    size_t n_floating;
+    int n_floating_parts;
+    vp_metrics metrics;
+    vp_solve_times times;
+} vp_solution;
+
+/* Runs the whole solve on v with conductivities from v->tissues (after the caller's overrides):
+ * domain, pads, system, boundary conditions, superposition, scaling to the currents, fields,
+ * metrics and sensitivities. On failure sol is freed and the message set. */
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+void vp_solution_free(vp_solution *sol);
+
+/* Fields and metrics of a solution (called by vp_solve_run; exposed for tests). */
+vp_status vp_solve_fields(vp_solution *sol);
+vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v);
+/* Percentile p (0..100) of n values by linear interpolation between order statistics (the
+ * array is reordered). */
+double vp_percentile(float *x, size_t n, double p);
+
+/* The four PNG cut planes of |J|/J_in (fd_solver/figure.c) into folder dir. */
+vp_status vp_solve_figures(const vp_solution *sol, const char *dir);
+
+/* The output folder: results.json, regions.csv, phi/E/J.nii.gz, fields.vdb and (png) the
+ * figures; written into a temporary folder beside out_dir and renamed into place at the end. */
+typedef struct {
+    int png;
+    const char *input_path;
+    const char *command_line;
+} vp_solve_output_opts;
+vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
+                         const vp_solve_output_opts *o, const char *out_dir);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

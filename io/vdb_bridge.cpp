@@ -1,0 +1,419 @@
+// OpenVDB bridge: label volumes as Int32Grids "labels"/"regions" with metadata, a streaming
+// slice writer, and float/vec3 field grids, behind the C headers vp_vdb.h and vp_fields_io.h.
+// No C++ type crosses this file's boundary; every exception becomes a vp_status + message.
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Count.h>
+#include <openvdb/tools/Dense.h>
+#include <openvdb/tools/Prune.h>
+
+#include <cerrno>
+#include <cmath>
+#include <algorithm>
+#include <cstring>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+extern "C" {
+#include "vp_atomic.h"
+#include "vp_fields_io.h"
+#include "vp_labels_meta.h"
+#include "vp_log.h"
+#include "vp_vdb.h"
+}
+
+namespace {
+
+const int k_format_version = 1;
+
+void vdb_init()
+{
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::math::Transform::Ptr grid_transform(const vp_grid *g)
+{
+    openvdb::Vec3d scale(g->spacing_mm[0], g->spacing_mm[1], g->spacing_mm[2]);
+    openvdb::Vec3d trans(g->origin_mm[0], g->origin_mm[1], g->origin_mm[2]);
+    openvdb::math::MapBase::Ptr map(new openvdb::math::ScaleTranslateMap(scale, trans));
+    return openvdb::math::Transform::Ptr(new openvdb::math::Transform(map));
+}
+
+uint32_t file_compression()
+{
+    return openvdb::io::Archive::hasBloscCompression()
+               ? (openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK)
+               : (openvdb::io::COMPRESS_ZIP | openvdb::io::COMPRESS_ACTIVE_MASK);
+}
+
+std::string take_json(char *s)
+{
+    std::string out = s ? s : "[]";
+    free(s);
+    return out;
+}
+
+// Writes grids into a temporary file and renames it onto path.
+vp_status write_file(const char *path, const openvdb::GridPtrVec &grids)
+{
+    vp_atomic a;
+    vp_status s = vp_atomic_begin(&a, path);
+    if (s) return s;
+    try {
+        openvdb::io::File file(a.tmp);
+        file.setCompression(file_compression());
+        openvdb::MetaMap meta;
+        meta.insertMeta("creator", openvdb::StringMetadata("voxphantom"));
+        meta.insertMeta("vp_format_version", openvdb::Int32Metadata(k_format_version));
+        file.write(grids, meta);
+        file.close();
+    } catch (const std::exception &e) {
+        vp_atomic_abort(&a);
+        return vp_error_set(VP_ERR_IO, "%s: OpenVDB write failed: %s", path, e.what());
+    }
+    return vp_atomic_commit(&a);
+}
+
+template <typename T> bool get_meta(const openvdb::GridBase &g, const char *name, T *out)
+{
+    auto m = g[name];
+    if (!m) return false;
+    try {
+        *out = g.metaValue<T>(name);
+        return true;
+    } catch (const std::exception &) {
+        return false;
+    }
+}
+
+} // namespace
+
+struct vp_vdb_writer {
+    std::string path;
+    vp_grid grid;
+    openvdb::Int32Grid::Ptr labels, regions;
+    std::vector<unsigned char> known; // 65536 flags: id allowed by the tissue table
+    std::vector<unsigned char> done;  // per z slice
+    bool check_ids = false;
+    vp_tissue_table tissues;
+    // Slices wait in slabs as deep as an OpenVDB leaf (8) and go into the grid together, so each
+    // leaf is built once; in-order streaming holds one slab.
+    struct slab {
+        std::vector<uint16_t> lab, reg;
+        int count = 0;
+    };
+    std::map<int, slab> pending;
+};
+
+static const int k_slab = 8;
+
+extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, const vp_grid *grid,
+                                        const vp_tissue_table *tissues)
+{
+    *out = nullptr;
+    if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
+    vdb_init();
+    vp_vdb_writer *w = nullptr;
+    try {
+        w = new vp_vdb_writer;
+        w->path = path;
+        w->grid = *grid;
+        w->labels = openvdb::Int32Grid::create(0);
+        w->labels->setName("labels");
+        w->labels->setTransform(grid_transform(grid));
+        w->done.assign((size_t)grid->nz, 0);
+        vp_tissue_table_init(&w->tissues);
+        if (tissues) {
+            w->check_ids = true;
+            w->known.assign(65536, 0);
+            w->known[0] = 1; // outside
+            for (int i = 0; i < tissues->n; i++) w->known[tissues->rows[i].id] = 1;
+            if (vp_tissue_table_copy(&w->tissues, tissues)) {
+                delete w;
+                return vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
+            }
+        }
+    } catch (const std::exception &e) {
+        delete w;
+        return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    }
+    *out = w;
+    return VP_OK;
+}
+
+extern "C" vp_status vp_vdb_writer_slice(vp_vdb_writer *w, int k, const uint16_t *labels, const uint16_t *regions)
+{
+    const vp_grid &g = w->grid;
+    if (k < 0 || k >= g.nz) return vp_error_set(VP_ERR_ARG, "%s: slice %d outside 0..%d", w->path.c_str(), k, g.nz - 1);
+    if (w->done[(size_t)k]) return vp_error_set(VP_ERR_ARG, "%s: slice %d written twice", w->path.c_str(), k);
+    try {
+        if (regions && !w->regions) {
+            w->regions = openvdb::Int32Grid::create(0);
+            w->regions->setName("regions");
+            w->regions->setTransform(grid_transform(&g));
+        }
+        if (w->check_ids)
+            for (int j = 0; j < g.ny; j++)
+                for (int i = 0; i < g.nx; i++) {
+                    uint16_t id = labels[(size_t)i + (size_t)g.nx * (size_t)j];
+                    if (!w->known[id])
+                        return vp_error_set(VP_ERR_FORMAT, "%s: label %u at voxel (%d,%d,%d) is not in the tissue table",
+                                            w->path.c_str(), (unsigned)id, i, j, k);
+                }
+        const size_t plane = (size_t)g.nx * (size_t)g.ny;
+        const int si = k / k_slab, z0 = si * k_slab, depth = std::min(k_slab, g.nz - z0);
+        vp_vdb_writer::slab &sl = w->pending[si];
+        if (sl.lab.empty()) sl.lab.assign(plane * (size_t)depth, 0);
+        std::copy(labels, labels + plane, sl.lab.begin() + (ptrdiff_t)(plane * (size_t)(k - z0)));
+        if (regions) {
+            if (sl.reg.empty()) sl.reg.assign(plane * (size_t)depth, 0);
+            std::copy(regions, regions + plane, sl.reg.begin() + (ptrdiff_t)(plane * (size_t)(k - z0)));
+        }
+        w->done[(size_t)k] = 1;
+        if (++sl.count == depth) {
+            // The slab as a dense box, x fastest; copyFromDense (threaded) activates the non-zero
+            // voxels and turns uniform leaves into tiles.
+            openvdb::CoordBBox box(openvdb::Coord(0, 0, z0), openvdb::Coord(g.nx - 1, g.ny - 1, z0 + depth - 1));
+            openvdb::tools::Dense<uint16_t, openvdb::tools::LayoutXYZ> dl(box, sl.lab.data());
+            openvdb::tools::copyFromDense(dl, *w->labels, 0, false);
+            if (!sl.reg.empty()) {
+                openvdb::tools::Dense<uint16_t, openvdb::tools::LayoutXYZ> dr(box, sl.reg.data());
+                openvdb::tools::copyFromDense(dr, *w->regions, 0, false);
+            }
+            w->pending.erase(si);
+        }
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", w->path.c_str(), e.what());
+    }
+    return VP_OK;
+}
+
+extern "C" void vp_vdb_writer_abort(vp_vdb_writer *w)
+{
+    if (!w) return;
+    vp_tissue_table_free(&w->tissues);
+    delete w;
+}
+
+extern "C" vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta)
+{
+    vp_status s = VP_OK;
+    const vp_grid &g = w->grid;
+    for (int k = 0; k < g.nz && !s; k++)
+        if (!w->done[(size_t)k]) s = vp_error_set(VP_ERR_ARG, "%s: slice %d was never written", w->path.c_str(), k);
+    if (s) {
+        vp_vdb_writer_abort(w);
+        return s;
+    }
+    try {
+        openvdb::tools::prune(w->labels->tree());
+        openvdb::Int32Grid &lg = *w->labels;
+        lg.insertMeta("vp_format_version", openvdb::Int32Metadata(k_format_version));
+        lg.insertMeta("dims", openvdb::Vec3IMetadata(openvdb::Vec3i(g.nx, g.ny, g.nz)));
+        lg.insertMeta("spacing_mm", openvdb::Vec3DMetadata(openvdb::Vec3d(g.spacing_mm)));
+        lg.insertMeta("origin_mm", openvdb::Vec3DMetadata(openvdb::Vec3d(g.origin_mm)));
+        lg.insertMeta("units", openvdb::StringMetadata("mm, RAS+; index (i,j,k) = voxel centre"));
+        lg.insertMeta("tissues", openvdb::StringMetadata(take_json(vp_table_to_json(&w->tissues, 1))));
+        if (meta) {
+            lg.insertMeta("regions_table", openvdb::StringMetadata(take_json(vp_table_to_json(&meta->regions_table, 0))));
+            lg.insertMeta("landmarks", openvdb::StringMetadata(take_json(vp_landmarks_to_json(meta))));
+            for (int i = 0; i < meta->n_landmarks; i++)
+                lg.insertMeta(std::string("landmark:") + meta->landmarks[i].name,
+                              openvdb::Vec3DMetadata(openvdb::Vec3d(meta->landmarks[i].xyz_mm)));
+            if (meta->provenance) lg.insertMeta("provenance", openvdb::StringMetadata(meta->provenance));
+        }
+        openvdb::GridPtrVec grids;
+        grids.push_back(w->labels);
+        if (w->regions) {
+            openvdb::tools::prune(w->regions->tree());
+            if (meta)
+                w->regions->insertMeta("regions_table",
+                                       openvdb::StringMetadata(take_json(vp_table_to_json(&meta->regions_table, 0))));
+            grids.push_back(w->regions);
+        }
+        s = write_file(w->path.c_str(), grids);
+    } catch (const std::exception &e) {
+        s = vp_error_set(VP_ERR_IO, "%s: %s", w->path.c_str(), e.what());
+    }
+    vp_vdb_writer_abort(w);
+    return s;
+}
+
+extern "C" vp_status vp_vdb_write_labels(const char *path, const vp_labels *v)
+{
+    vp_vdb_writer *w;
+    vp_status s = vp_vdb_writer_open(&w, path, &v->grid, &v->tissues);
+    if (s) return s;
+    size_t slice = (size_t)v->grid.nx * (size_t)v->grid.ny;
+    for (int k = 0; k < v->grid.nz; k++)
+        if ((s = vp_vdb_writer_slice(w, k, v->labels + slice * (size_t)k,
+                                     v->regions ? v->regions + slice * (size_t)k : nullptr))) {
+            vp_vdb_writer_abort(w);
+            return s;
+        }
+    return vp_vdb_writer_close(w, v);
+}
+
+namespace {
+
+// Geometry of a label grid: from our metadata when present, else from its transform and the
+// active bounding box. offset = index of the grid's voxel (0,0,0) in the file's index space.
+vp_status label_geometry(const openvdb::Int32Grid &lg, const char *path, vp_grid *g, openvdb::Coord *offset)
+{
+    const openvdb::math::Transform &xf = lg.transform();
+    if (!xf.isLinear()) return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" has a non-linear transform", path);
+    openvdb::Mat4d m = xf.baseMap()->getAffineMap()->getMat4();
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            if (r != c && std::fabs(m(r, c)) > 1e-9 * std::fabs(m(c, c)))
+                return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" is rotated; only axis-aligned grids are supported",
+                                    path);
+    for (int a = 0; a < 3; a++) {
+        g->spacing_mm[a] = m(a, a);
+        if (!(m(a, a) > 0)) return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" has a non-positive voxel size", path);
+    }
+    openvdb::Vec3i dims;
+    if (get_meta(lg, "dims", &dims)) {
+        *offset = openvdb::Coord(0, 0, 0);
+        g->nx = dims[0], g->ny = dims[1], g->nz = dims[2];
+    } else {
+        openvdb::CoordBBox bb = lg.evalActiveVoxelBoundingBox();
+        if (bb.empty()) bb = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(0));
+        *offset = bb.min();
+        openvdb::Coord d = bb.dim();
+        g->nx = d[0], g->ny = d[1], g->nz = d[2];
+    }
+    openvdb::Vec3d o = xf.indexToWorld(offset->asVec3d());
+    for (int a = 0; a < 3; a++) g->origin_mm[a] = o[a];
+    // The transform is exact already; the metadata copies are kept for readers without OpenVDB.
+    openvdb::Vec3d sp, org;
+    if (get_meta(lg, "spacing_mm", &sp) && get_meta(lg, "origin_mm", &org)) {
+        vp_grid gm = *g;
+        for (int a = 0; a < 3; a++) gm.spacing_mm[a] = sp[a], gm.origin_mm[a] = org[a];
+        if (vp_grid_equal(&gm, g, 1e-6)) *g = gm;
+    }
+    if (!vp_grid_valid(g)) return vp_error_set(VP_ERR_FORMAT, "%s: invalid grid dimensions", path);
+    return VP_OK;
+}
+
+// The values of an Int32Grid into a dense uint16 array over g (threaded); every active voxel must
+// lie inside the dense box and hold an id in 0..65535.
+vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *what, const vp_grid *g,
+                  const openvdb::Coord &offset, uint16_t *dst)
+{
+    openvdb::CoordBBox dense(offset, offset + openvdb::Coord(g->nx - 1, g->ny - 1, g->nz - 1));
+    if (src.activeVoxelCount() == 0) return VP_OK;
+    openvdb::CoordBBox act = src.evalActiveVoxelBoundingBox();
+    if (!dense.isInside(act))
+        return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" has active voxels outside its dims", path, what);
+    openvdb::math::MinMax<int32_t> mm = openvdb::tools::minMax(src.tree());
+    if (mm.min() < 0 || mm.max() > 65535)
+        return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" holds values %d..%d, not ids in 0..65535", path, what,
+                            mm.min(), mm.max());
+    openvdb::tools::Dense<uint16_t, openvdb::tools::LayoutXYZ> d(dense, dst);
+    openvdb::tools::copyToDense(src, d, false);
+    return VP_OK;
+}
+
+} // namespace
+
+extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
+{
+    *has_table = 0;
+    vdb_init();
+    FILE *probe = fopen(path, "rb");
+    if (!probe) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    fclose(probe);
+    try {
+        openvdb::io::File file(path);
+        file.open(false);
+        if (!file.hasGrid("labels")) {
+            file.close();
+            return vp_error_set(VP_ERR_FORMAT, "%s: no grid named \"labels\"", path);
+        }
+        openvdb::GridBase::Ptr base = file.readGrid("labels");
+        openvdb::Int32Grid::Ptr lg = openvdb::gridPtrCast<openvdb::Int32Grid>(base);
+        if (!lg) {
+            file.close();
+            return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" is %s, expected int32", path, base->valueType().c_str());
+        }
+        openvdb::Int32Grid::Ptr rg;
+        if (file.hasGrid("regions")) {
+            rg = openvdb::gridPtrCast<openvdb::Int32Grid>(file.readGrid("regions"));
+            if (!rg) {
+                file.close();
+                return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
+            }
+        }
+        file.close();
+        vp_grid g;
+        openvdb::Coord offset;
+        vp_status s = label_geometry(*lg, path, &g, &offset);
+        if (!s) s = vp_labels_alloc(out, &g, rg != nullptr);
+        if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels);
+        if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions);
+        std::string text;
+        if (!s && get_meta(*lg, "tissues", &text)) {
+            s = vp_table_from_json(text.c_str(), path, &out->tissues);
+            *has_table = 1;
+        }
+        if (!s && get_meta(*lg, "regions_table", &text)) s = vp_table_from_json(text.c_str(), path, &out->regions_table);
+        if (!s && get_meta(*lg, "landmarks", &text)) s = vp_landmarks_from_json(text.c_str(), path, out);
+        if (!s && get_meta(*lg, "provenance", &text)) s = vp_labels_set_provenance(out, text.c_str());
+        return s;
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());
+    }
+}
+
+extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n)
+{
+    if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
+    vdb_init();
+    try {
+        openvdb::GridPtrVec grids;
+        const size_t nv = vp_grid_count(grid);
+        for (int f = 0; f < n; f++) {
+            const vp_field &fd = fields[f];
+            if (fd.ncomp != 1 && fd.ncomp != 3)
+                return vp_error_set(VP_ERR_ARG, "%s: field %s has %d components (1 or 3)", path, fd.name, fd.ncomp);
+            openvdb::GridBase::Ptr out;
+            if (fd.ncomp == 1) {
+                openvdb::FloatGrid::Ptr gr = openvdb::FloatGrid::create(0.0f);
+                openvdb::FloatGrid::Accessor acc = gr->getAccessor();
+                for (size_t q = 0; q < nv; q++) {
+                    float v = fd.data[q];
+                    if (std::isnan(v)) continue;
+                    int i = (int)(q % (size_t)grid->nx), j = (int)(q / (size_t)grid->nx % (size_t)grid->ny),
+                        k = (int)(q / ((size_t)grid->nx * (size_t)grid->ny));
+                    acc.setValueOn(openvdb::Coord(i, j, k), v);
+                }
+                out = gr;
+            } else {
+                openvdb::Vec3SGrid::Ptr gr = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+                gr->setVectorType(openvdb::VEC_INVARIANT);
+                openvdb::Vec3SGrid::Accessor acc = gr->getAccessor();
+                for (size_t q = 0; q < nv; q++) {
+                    const float *p = fd.data + 3 * q;
+                    if (std::isnan(p[0]) || std::isnan(p[1]) || std::isnan(p[2])) continue;
+                    int i = (int)(q % (size_t)grid->nx), j = (int)(q / (size_t)grid->nx % (size_t)grid->ny),
+                        k = (int)(q / ((size_t)grid->nx * (size_t)grid->ny));
+                    acc.setValueOn(openvdb::Coord(i, j, k), openvdb::Vec3s(p[0], p[1], p[2]));
+                }
+                out = gr;
+            }
+            out->setName(fd.name);
+            out->setTransform(grid_transform(grid));
+            out->insertMeta("units", openvdb::StringMetadata(fd.units ? fd.units : ""));
+            out->insertMeta("dims", openvdb::Vec3IMetadata(openvdb::Vec3i(grid->nx, grid->ny, grid->nz)));
+            grids.push_back(out);
+        }
+        return write_file(path, grids);
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    }
+}

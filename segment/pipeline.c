@@ -1,0 +1,535 @@
+/* The streaming segmentation pipeline: plans the output slices of a stack (slice step, gaps,
+ * keyframes), segments batches of slices in parallel (OpenMP), interpolates between keyframes
+ * and hands every finished slice to the .vdb streaming writer (or a dense volume for other
+ * formats), so memory holds a batch of frames plus the output grid, not the stack. */
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_classifier.h"
+#include "vp_image_io.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+#include "vp_segment.h"
+#include "vp_stack.h"
+#include "vp_vdb.h"
+
+void vp_seg_config_init(vp_seg_config *c)
+{
+    memset(c, 0, sizeof *c);
+    c->step = 1, c->downsample = 1, c->keyframes = 1;
+    c->spacing_mm[0] = c->spacing_mm[1] = c->spacing_mm[2] = 0.33;
+    snprintf(c->ref_slice, sizeof c->ref_slice, "avf1152a");
+    c->body_min_area_mm2 = 300;
+    c->context_mm = 0;
+    vp_tissue_table_init(&c->tissues);
+}
+
+void vp_seg_config_free(vp_seg_config *c) { vp_tissue_table_free(&c->tissues); }
+
+/* ---- frames: crop, downsample, colour checks ---- */
+
+typedef struct {
+    int W, H;        /* original frame size */
+    int cx, cy, cw, ch; /* crop box */
+    int ds, w, h;    /* downsampling and processed size */
+} frame_geom;
+
+static const char *base_name(const char *path, char *buf, size_t n)
+{
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    snprintf(buf, n, "%s", b);
+    char *dot = strrchr(buf, '.');
+    if (dot) *dot = '\0';
+    return buf;
+}
+
+/* Crop + box-average downsampling of an RGB frame into out (w x h x 3, 8-bit). */
+static vp_status frame_rgb(const vp_image *in, const frame_geom *g, const char *path, uint8_t *out)
+{
+    if (in->w != g->W || in->h != g->H)
+        return vp_error_set(VP_ERR_FORMAT, "%s: %d x %d pixels, but the stack's frames are %d x %d", path, in->w, in->h,
+                            g->W, g->H);
+    if (in->channels != 3)
+        return vp_error_set(VP_ERR_FORMAT, "%s: a grey image; colour (RGB) is needed to segment", path);
+    const int ds = g->ds;
+    for (int y = 0; y < g->h; y++)
+        for (int x = 0; x < g->w; x++)
+            for (int c = 0; c < 3; c++) {
+                unsigned sum = 0;
+                for (int v = 0; v < ds; v++) {
+                    size_t row = (size_t)(g->cy + y * ds + v) * g->W;
+                    for (int u = 0; u < ds; u++) {
+                        size_t i = 3 * (row + (size_t)(g->cx + x * ds + u)) + c;
+                        sum += in->bits == 8 ? ((const uint8_t *)in->data)[i] : ((const uint16_t *)in->data)[i] >> 8;
+                    }
+                }
+                out[3 * ((size_t)y * g->w + x) + c] = (uint8_t)((sum + ds * ds / 2) / (ds * ds));
+            }
+    return VP_OK;
+}
+
+/* A label image (grey, 8/16-bit ids) cropped and downsampled by taking each block's centre. */
+static vp_status frame_labels(const vp_image *in, const frame_geom *g, const char *path, const vp_tissue_table *t,
+                              uint16_t *out)
+{
+    if (in->w != g->W || in->h != g->H)
+        return vp_error_set(VP_ERR_FORMAT, "%s: %d x %d pixels, but the frames are %d x %d", path, in->w, in->h, g->W, g->H);
+    if (in->channels != 1) return vp_error_set(VP_ERR_FORMAT, "%s: a label image must be grey (tissue ids)", path);
+    for (int y = 0; y < g->h; y++)
+        for (int x = 0; x < g->w; x++) {
+            size_t i = (size_t)(g->cy + y * g->ds + g->ds / 2) * g->W + (size_t)(g->cx + x * g->ds + g->ds / 2);
+            uint16_t v = in->bits == 8 ? ((const uint8_t *)in->data)[i] : ((const uint16_t *)in->data)[i];
+            if (v && v != VP_SEG_UNSET && !vp_tissue_table_find_id(t, v))
+                return vp_error_set(VP_ERR_FORMAT, "%s: pixel (%zu, %zu) has id %u, not in the tissue table", path,
+                                    i % g->W, i / g->W, v);
+            out[(size_t)y * g->w + x] = v;
+        }
+    return VP_OK;
+}
+
+/* ---- the plan: which output slice comes from which file ---- */
+
+typedef struct {
+    int n;          /* output slices */
+    int *file;      /* stack file of output slice m (m in increasing sequence order), -1: missing */
+    uint8_t *seg;   /* 1: segmented, 0: interpolated */
+    int reverse;    /* VHP names: z index k = n - 1 - m (superior up) */
+} plan;
+
+static vp_status make_plan(const vp_seg_config *c, const vp_stack *s, plan *p, int *gaps_filled)
+{
+    memset(p, 0, sizeof *p);
+    long after[4], missing[4];
+    int ng = vp_stack_gaps(s, after, missing, 4);
+    if (ng && !c->fill_gaps) {
+        const char *where = s->files[0].path;
+        for (int i = 0; i < s->n; i++)
+            if (s->files[i].index == after[0]) where = s->files[i].path;
+        return vp_error_set(VP_ERR_FORMAT,
+                            "%s: %d gap(s) in the slice numbers (first: %ld slice(s) missing after %s); "
+                            "--fill-gaps interpolates them",
+                            c->images, ng, missing[0], where);
+    }
+    long step = s->stride * c->step, first = s->files[0].index, last = s->files[s->n - 1].index;
+    p->n = (int)((last - first) / step) + 1;
+    p->file = malloc((size_t)p->n * sizeof *p->file);
+    p->seg = malloc((size_t)p->n);
+    if (!p->file || !p->seg) return vp_error_set(VP_ERR_MEM, "segment: out of memory");
+    int f = 0;
+    *gaps_filled = 0;
+    for (int m = 0; m < p->n; m++) {
+        long want = first + m * step;
+        while (f < s->n && s->files[f].index < want) f++;
+        p->file[m] = (f < s->n && s->files[f].index == want) ? f : -1;
+        *gaps_filled += p->file[m] < 0;
+    }
+    /* The last selected file closes the stack (it may fall off the step grid). */
+    int K = c->keyframes > 0 ? c->keyframes : 1;
+    for (int m = 0; m < p->n; m++) p->seg[m] = p->file[m] >= 0 && (m % K == 0 || m == p->n - 1);
+    if (p->file[p->n - 1] < 0) return vp_error_set(VP_ERR_INTERNAL, "segment: plan ends on a missing slice");
+    p->reverse = s->vhp_names;
+    return VP_OK;
+}
+
+/* ---- the method chain on one slice ---- */
+
+typedef struct {
+    const vp_seg_config *c;
+    const vp_classifier *clf;
+    const vp_polyset *polys;
+    frame_geom g;
+    double body_min_area_px;
+} methods;
+
+static vp_status segment_frame(const methods *M, const char *path, uint16_t *lab)
+{
+    const frame_geom *g = &M->g;
+    vp_image im;
+    vp_status st = vp_image_read(path, &im);
+    if (st) return st;
+    size_t np = (size_t)g->w * g->h;
+    uint8_t *rgb = malloc(3 * np), *mask = M->c->body_mask ? malloc(np) : NULL;
+    if (!rgb || (M->c->body_mask && !mask)) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
+    int needs_colour = M->clf || M->c->body_mask;
+    if (!st && !needs_colour && im.channels != 3) {
+        /* polygons only: colour is not needed; any frame is fine */
+        if (im.w != g->W || im.h != g->H)
+            st = vp_error_set(VP_ERR_FORMAT, "%s: %d x %d pixels, but the stack's frames are %d x %d", path, im.w, im.h,
+                              g->W, g->H);
+        memset(rgb, 0, rgb ? 3 * np : 0);
+    } else if (!st) {
+        st = frame_rgb(&im, g, path, rgb);
+    }
+    vp_image_free(&im);
+    vp_image fr = {g->w, g->h, 3, 8, rgb};
+    if (!st && mask) st = vp_seg_body_mask(&fr, M->body_min_area_px, mask);
+    if (!st) {
+        if (M->clf) st = vp_classifier_apply(M->clf, &fr, mask, lab);
+        else if (mask)
+            for (size_t i = 0; i < np; i++) lab[i] = 0;
+        else memset(lab, 0, np * sizeof *lab);
+    }
+    for (int q = 0; !st && q < M->c->n_grow; q++) {
+        const vp_seg_grow *gr = &M->c->grow[q];
+        char nm[256];
+        if (strcmp(gr->slice, "*") != 0 && strcmp(gr->slice, base_name(path, nm, sizeof nm)) != 0) continue;
+        int xy[2 * VP_SEG_MAX_SEEDS];
+        for (int i = 0; i < gr->n_seeds; i++) {
+            xy[2 * i] = (gr->xy[2 * i] - g->cx) / g->ds;
+            xy[2 * i + 1] = (gr->xy[2 * i + 1] - g->cy) / g->ds;
+        }
+        uint8_t *gm = calloc(np, 1);
+        if (!gm) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
+        else st = vp_seg_region_grow(&fr, xy, gr->n_seeds, gr->tol, mask, gm);
+        for (size_t i = 0; !st && i < np; i++)
+            if (gm[i]) lab[i] = gr->id;
+        free(gm);
+    }
+    if (!st && M->polys) {
+        char nm[256];
+        int painted;
+        st = vp_polyset_paint(M->polys, base_name(path, nm, sizeof nm), g->cx, g->cy, g->ds, lab, g->w, g->h, &painted);
+    }
+    if (!st) {
+        vp_seg_clean cl = {M->c->min_area_px, M->c->rules, M->c->n_rules};
+        st = vp_seg_cleanup(lab, g->w, g->h, &cl);
+    }
+    if (!st && mask)
+        for (size_t i = 0; i < np; i++)
+            if (!mask[i]) lab[i] = 0;
+    free(rgb), free(mask);
+    return st;
+}
+
+/* Polygons of higher-priority tissues are painted last, so they win overlaps (stable sort). */
+static const vp_tissue_table *g_sort_tissues;
+static int prio(uint16_t id)
+{
+    const vp_tissue *t = id ? vp_tissue_table_find_id(g_sort_tissues, id) : NULL;
+    return t ? t->priority : -1000000;
+}
+static int cmp_prio(const void *a, const void *b)
+{
+    const vp_polygon *x = a, *y = b;
+    int px = prio(x->id), py = prio(y->id);
+    return px < py ? -1 : px > py;
+}
+static void sort_by_priority(vp_polyset *ps, const vp_tissue_table *t)
+{
+    /* insertion sort: stable, and polygon files are short */
+    g_sort_tissues = t;
+    for (int i = 1; i < ps->n; i++)
+        for (int j = i; j > 0 && cmp_prio(&ps->items[j - 1], &ps->items[j]) > 0; j--) {
+            vp_polygon tmp = ps->items[j];
+            ps->items[j] = ps->items[j - 1], ps->items[j - 1] = tmp;
+        }
+}
+
+/* ---- training ---- */
+
+/* The stack's file whose base name is `slice`, or NULL. */
+static const char *stack_slice(const vp_stack *s, const char *slice)
+{
+    char nm[256];
+    for (int i = 0; i < s->n; i++)
+        if (strcmp(base_name(s->files[i].path, nm, sizeof nm), slice) == 0) return s->files[i].path;
+    return NULL;
+}
+
+static vp_status train(const vp_seg_config *c, const vp_stack *s, const frame_geom *g, vp_classifier **out)
+{
+    *out = NULL;
+    if (!c->n_train) return VP_OK;
+    vp_classifier *clf;
+    vp_status st = vp_classifier_new(&clf);
+    if (st) return st;
+    int ctx = c->context_mm > 0 ? (int)(c->context_mm / (c->spacing_mm[0] * g->ds) + 0.5) | 1 : 0;
+    if (ctx && ctx < 5) ctx = 5;
+    if ((st = vp_classifier_set_context(clf, ctx > 255 ? 255 : ctx))) {
+        vp_classifier_free(clf);
+        return st;
+    }
+    size_t np = (size_t)g->w * g->h;
+    uint8_t *rgb = malloc(3 * np);
+    uint16_t *lab = malloc(np * sizeof *lab);
+    if (!rgb || !lab) st = vp_error_set(VP_ERR_MEM, "training: out of memory");
+    for (int t = 0; !st && t < c->n_train; t++) {
+        const vp_seg_train *tr = &c->train[t];
+        vp_image im, li;
+        const char *ipath = tr->image[0] ? tr->image : stack_slice(s, tr->slice);
+        if (!ipath) {
+            st = vp_error_set(VP_ERR_ARG, "%s: training slice '%s' is not in the stack", c->images, tr->slice);
+            break;
+        }
+        if ((st = vp_image_read(ipath, &im))) break;
+        st = frame_rgb(&im, g, ipath, rgb);
+        vp_image_free(&im);
+        if (st) break;
+        for (size_t i = 0; i < np; i++) lab[i] = VP_SEG_UNSET;
+        if (tr->labels[0]) {
+            if ((st = vp_image_read(tr->labels, &li))) break;
+            st = frame_labels(&li, g, tr->labels, &c->tissues, lab);
+            vp_image_free(&li);
+            if (st) break;
+        }
+        if (tr->polygons[0]) {
+            vp_polyset ps;
+            if ((st = vp_polyset_read(tr->polygons, &c->tissues, &ps))) break;
+            char nm[256];
+            int painted;
+            st = vp_polyset_paint(&ps, base_name(ipath, nm, sizeof nm), g->cx, g->cy, g->ds, lab, g->w, g->h, &painted);
+            vp_polyset_free(&ps);
+            if (!st && !painted)
+                st = vp_error_set(VP_ERR_ARG, "%s: no polygon for slice %s", tr->polygons, nm);
+            if (st) break;
+        }
+        vp_image fr = {g->w, g->h, 3, 8, rgb};
+        st = vp_classifier_add(clf, &fr, lab, ipath);
+    }
+    free(rgb), free(lab);
+    if (!st) st = vp_classifier_train(clf);
+    for (int i = 0; !st && i < c->n_thresholds; i++) st = vp_classifier_set_threshold(clf, c->thresholds[i].id, c->thresholds[i].p);
+    for (int k = 0; !st && k < vp_classifier_n_classes(clf); k++) {
+        uint16_t id = vp_classifier_class_id(clf, k);
+        if (id && !vp_tissue_table_find_id(&c->tissues, id))
+            st = vp_error_set(VP_ERR_ARG, "training: tissue id %u is not in the tissue table", id);
+        else
+            vp_log_debug("trained tissue %u on %lld pixels", id, (long long)vp_classifier_class_pixels(clf, k));
+    }
+    if (st) {
+        vp_classifier_free(clf);
+        return st;
+    }
+    *out = clf;
+    return VP_OK;
+}
+
+/* ---- output sink: streaming .vdb or a dense volume ---- */
+
+typedef struct {
+    vp_vdb_writer *vdb;
+    vp_labels dense;
+    int use_dense;
+} sink;
+
+static vp_status sink_slice(sink *s, int k, const uint16_t *lab)
+{
+    if (!s->use_dense) return vp_vdb_writer_slice(s->vdb, k, lab, NULL);
+    size_t n = (size_t)s->dense.grid.nx * s->dense.grid.ny;
+    memcpy(s->dense.labels + n * k, lab, n * sizeof *lab);
+    return VP_OK;
+}
+
+static vp_status geometry(const vp_seg_config *c, const vp_stack *s, const plan *p, const frame_geom *g, vp_grid *grid)
+{
+    grid->nx = g->w, grid->ny = g->h, grid->nz = p->n;
+    double step = (double)s->stride * c->step;
+    grid->spacing_mm[0] = c->spacing_mm[0] * g->ds;
+    grid->spacing_mm[1] = c->spacing_mm[1] * g->ds;
+    grid->spacing_mm[2] = c->spacing_mm[2] * step;
+    if (c->like[0]) {
+        vp_labels ref;
+        vp_status st = vp_labels_read(c->like, NULL, &ref);
+        if (st) return st;
+        vp_grid r = ref.grid;
+        vp_labels_free(&ref);
+        if (r.nx != grid->nx || r.ny != grid->ny || r.nz != grid->nz)
+            return vp_error_set(VP_ERR_ARG, "%s: grid %d x %d x %d, but the stack gives %d x %d x %d", c->like, r.nx, r.ny,
+                                r.nz, grid->nx, grid->ny, grid->nz);
+        *grid = r;
+        return VP_OK;
+    }
+    if (c->has_origin) {
+        memcpy(grid->origin_mm, c->origin_mm, sizeof grid->origin_mm);
+        return VP_OK;
+    }
+    /* VHP-F: x/y origin at the centre of the original frame, z at the reference slice. */
+    grid->origin_mm[0] = (g->cx + (g->ds - 1) / 2.0 - (g->W - 1) / 2.0) * c->spacing_mm[0];
+    grid->origin_mm[1] = (g->cy + (g->ds - 1) / 2.0 - (g->H - 1) / 2.0) * c->spacing_mm[1];
+    long first = s->files[0].index, lastm = first + (long)(p->n - 1) * (long)step;
+    if (s->vhp_names) {
+        char name[80];
+        snprintf(name, sizeof name, "%s.png", c->ref_slice);
+        int vhp;
+        long ref = vp_stack_name_index(name, &vhp);
+        if (!vhp) return vp_error_set(VP_ERR_ARG, "reference slice '%s' is not a VHP name (avfNNNNa)", c->ref_slice);
+        /* VHP numbers grow towards the feet; k = 0 is the most inferior slice. */
+        grid->origin_mm[2] = (double)(ref - lastm) * c->spacing_mm[2];
+    } else {
+        grid->origin_mm[2] = 0;
+    }
+    return VP_OK;
+}
+
+vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_report *rep)
+{
+    memset(rep, 0, sizeof *rep);
+    double t0 = vp_time_now();
+    if (c->step < 1 || c->downsample < 1 || c->keyframes < 1)
+        return vp_error_set(VP_ERR_ARG, "segment: step, downsample and keyframes must be >= 1");
+    vp_stack s;
+    vp_status st = vp_stack_list(c->images, &s);
+    if (st) return st;
+    plan p = {0};
+    methods M = {0};
+    vp_classifier *clf = NULL;
+    vp_polyset polys = {0};
+    sink out = {0};
+    vp_labels_init(&out.dense);
+    uint16_t **buf = NULL;
+    int nb = 0;
+    frame_geom *g = &M.g;
+    int ch;
+    if ((st = make_plan(c, &s, &p, &rep->gaps_filled))) goto done;
+    if ((st = vp_image_probe(s.files[0].path, &g->W, &g->H, &ch))) goto done;
+    g->cx = c->crop[2] ? c->crop[0] : 0, g->cy = c->crop[2] ? c->crop[1] : 0;
+    g->cw = c->crop[2] ? c->crop[2] : g->W, g->ch = c->crop[2] ? c->crop[3] : g->H;
+    if (g->cx < 0 || g->cy < 0 || g->cw <= 0 || g->ch <= 0 || g->cx + g->cw > g->W || g->cy + g->ch > g->H) {
+        st = vp_error_set(VP_ERR_ARG, "--crop %d,%d,%d,%d: outside the %d x %d frames", g->cx, g->cy, g->cw, g->ch, g->W, g->H);
+        goto done;
+    }
+    g->ds = c->downsample, g->w = g->cw / g->ds, g->h = g->ch / g->ds;
+    if (g->w < 1 || g->h < 1) {
+        st = vp_error_set(VP_ERR_ARG, "--downsample %d: larger than the frame", g->ds);
+        goto done;
+    }
+    M.c = c;
+    M.body_min_area_px = c->body_min_area_mm2 / (c->spacing_mm[0] * c->spacing_mm[1] * g->ds * g->ds);
+    if ((st = train(c, &s, g, &clf))) goto done;
+    M.clf = clf;
+    if (c->polygons[0]) {
+        if ((st = vp_polyset_read(c->polygons, &c->tissues, &polys))) goto done;
+        sort_by_priority(&polys, &c->tissues);
+        M.polys = &polys;
+    }
+    vp_grid grid;
+    if ((st = geometry(c, &s, &p, g, &grid))) goto done;
+    out.use_dense = vp_format_from_path(out_path) != VP_FMT_VDB;
+    if (out.use_dense) {
+        if ((st = vp_labels_alloc(&out.dense, &grid, 0))) goto done;
+        if ((st = vp_tissue_table_copy(&out.dense.tissues, &c->tissues))) goto done;
+    } else if ((st = vp_vdb_writer_open(&out.vdb, out_path, &grid, &c->tissues))) {
+        goto done;
+    }
+    if (rep->gaps_filled) vp_log_warn("%s: %d missing slice(s) will be interpolated (--fill-gaps)", c->images, rep->gaps_filled);
+
+    /* Batches of segmented slices; the interpolated runs between them follow each batch. */
+    int nthreads = omp_get_max_threads();
+    int B = 2 * nthreads;
+    size_t np = (size_t)g->w * g->h;
+    nb = p.n;
+    buf = calloc((size_t)p.n, sizeof *buf); /* per output slice; only a window is allocated */
+    if (!buf) {
+        st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        goto done;
+    }
+    vp_seg_set_cv_threads(1);
+    vp_progress prog = vp_progress_start("segment", (size_t)p.n);
+    int prev = -1, m0 = 0, done_slices = 0;
+    int *todo = malloc((size_t)B * sizeof *todo);
+    if (!todo) {
+        st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        goto done;
+    }
+    while (!st && m0 < p.n) {
+        int nt = 0, m = m0;
+        for (; m < p.n && nt < B; m++)
+            if (p.seg[m]) todo[nt++] = m;
+        for (int i = 0; i < nt && !st; i++)
+            if (!(buf[todo[i]] = malloc(np * sizeof **buf))) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        vp_status bad = st;
+        char msg[1024] = "";
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int i = 0; i < nt; i++) {
+            if (bad) continue;
+            vp_status r = segment_frame(&M, s.files[p.file[todo[i]]].path, buf[todo[i]]);
+            if (r) {
+#pragma omp critical(vp_seg_err)
+                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            }
+        }
+        if (bad && !st) st = vp_error_set(bad, "%s", msg);
+        /* Interpolated runs: between each segmented slice and the one before it. */
+        int *left = malloc((size_t)(nt ? nt : 1) * sizeof *left);
+        if (!st && !left) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        for (int i = 0; !st && i < nt; i++) {
+            left[i] = i ? todo[i - 1] : prev;
+            for (int q = left[i] + 1; q < todo[i]; q++)
+                if (!(buf[q] = malloc(np * sizeof **buf))) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        }
+        if (!st) {
+            bad = VP_OK;
+#pragma omp parallel for schedule(dynamic, 1)
+            for (int i = 0; i < nt; i++) {
+                int a = left[i], b = todo[i];
+                if (bad || a < 0 || b - a < 2) continue;
+                vp_status r = vp_seg_interpolate(buf[a], buf[b], g->w, g->h, b - a - 1, &buf[a + 1]);
+                if (r) {
+#pragma omp critical(vp_seg_err)
+                    if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+                }
+            }
+            if (bad) st = vp_error_set(bad, "%s", msg);
+        }
+        free(left);
+        /* Hand over everything up to the last segmented slice of the batch; keep that one as the
+         * left end of the next run. */
+        int upto = nt ? todo[nt - 1] : m - 1;
+        for (int q = (prev < 0 ? 0 : prev); !st && q <= upto; q++) {
+            if (q == prev) continue;
+            int k = p.reverse ? p.n - 1 - q : q;
+            st = sink_slice(&out, k, buf[q]);
+            if (p.seg[q]) rep->slices_segmented++;
+            else rep->slices_interpolated++;
+            done_slices++;
+        }
+        for (int q = (prev < 0 ? 0 : prev); q < upto; q++) free(buf[q]), buf[q] = NULL;
+        prev = upto;
+        m0 = m;
+        vp_progress_step(&prog, (size_t)done_slices);
+    }
+    free(todo);
+    vp_progress_end(&prog);
+    if (!st) {
+        char prov[8192];
+        snprintf(prov, sizeof prov,
+                 "voxphantom segment: %s (%d file(s), step %d, downsample %d, keyframes every %d, %d interpolated, %d gap "
+                 "slice(s) filled); %s%s%s; geometry %s",
+                 c->images, s.n, c->step, c->downsample, c->keyframes, rep->slices_interpolated, rep->gaps_filled,
+                 clf ? "colour classifier" : "no classifier", c->body_mask ? " + VHP background removal" : "",
+                 c->polygons[0] ? " + polygons" : "",
+                 c->like[0] ? "from the reference volume" : c->has_origin ? "explicit origin" : "VHP-F (x/y origin at the image centre, z origin at the reference slice)");
+        if (out.use_dense) {
+            st = vp_labels_set_provenance(&out.dense, prov);
+            if (!st) st = vp_labels_write(out_path, &out.dense);
+        } else {
+            vp_labels meta;
+            vp_labels_init(&meta);
+            st = vp_labels_set_provenance(&meta, prov);
+            if (!st && c->ref_slice[0] && !c->has_origin && !c->like[0] && s.vhp_names) {
+                double z0[3] = {0, 0, 0};
+                st = vp_labels_set_landmark(&meta, c->ref_slice, z0);
+            }
+            if (!st) {
+                st = vp_vdb_writer_close(out.vdb, &meta);
+                out.vdb = NULL;
+            }
+            vp_labels_free(&meta);
+        }
+    }
+done:
+    if (out.vdb) vp_vdb_writer_abort(out.vdb);
+    if (buf)
+        for (int q = 0; q < nb; q++) free(buf[q]);
+    free(buf);
+    vp_labels_free(&out.dense);
+    vp_polyset_free(&polys);
+    vp_classifier_free(clf);
+    free(p.file), free(p.seg);
+    vp_stack_free(&s);
+    rep->seconds = vp_time_now() - t0;
+    return st;
+}

@@ -1,0 +1,351 @@
+// OpenCV implementation of segment/vp_seg2d.h: body mask, polygons, region growing, clean-up,
+// filling undecided pixels and shape-based (signed distance) interpolation between keyframes
+// (G. J. Grevera & J. K. Udupa, "Shape-based interpolation of multidimensional grey-level
+// images", IEEE TMI 15(6), 1996; here per label, the label of least signed distance wins).
+#include "vp_seg2d.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstring>
+#include <vector>
+
+namespace {
+
+cv::Mat wrap_rgb(const vp_image *img) { return cv::Mat(img->h, img->w, CV_8UC3, img->data); }
+
+// Bounding boxes of every id present, found in one pass.
+struct Boxes {
+    std::vector<int> x0, y0, x1, y1;
+    std::vector<uint16_t> ids;
+};
+
+Boxes label_boxes(const uint16_t *lab, int w, int h)
+{
+    Boxes b;
+    std::vector<int> slot(65536, -1);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            uint16_t v = lab[(size_t)y * w + x];
+            if (v == VP_SEG_UNSET) continue;
+            int s = slot[v];
+            if (s < 0) {
+                s = slot[v] = (int)b.ids.size();
+                b.ids.push_back(v), b.x0.push_back(x), b.y0.push_back(y), b.x1.push_back(x), b.y1.push_back(y);
+            } else {
+                b.x0[s] = std::min(b.x0[s], x), b.x1[s] = std::max(b.x1[s], x);
+                b.y1[s] = y;
+            }
+        }
+    return b;
+}
+
+cv::Rect box_rect(const Boxes &b, int s, int margin, int w, int h)
+{
+    int x0 = std::max(0, b.x0[s] - margin), y0 = std::max(0, b.y0[s] - margin);
+    int x1 = std::min(w - 1, b.x1[s] + margin), y1 = std::min(h - 1, b.y1[s] + margin);
+    return cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
+}
+
+// Marks pixels of components (of mask, 8-connected) smaller than min_area, or all but the
+// largest when keep_largest, in `drop`.
+void small_components(const cv::Mat &mask, int min_area, int keep_largest, cv::Mat &drop)
+{
+    cv::Mat cc, stats, cent;
+    int n = cv::connectedComponentsWithStats(mask, cc, stats, cent, 8, CV_32S);
+    if (n <= 1) {
+        drop = cv::Mat::zeros(mask.size(), CV_8U);
+        return;
+    }
+    int best = 1;
+    for (int i = 2; i < n; i++)
+        if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+    std::vector<uint8_t> kill(n, 0);
+    for (int i = 1; i < n; i++)
+        kill[i] = (keep_largest && i != best) || stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
+    drop.create(mask.size(), CV_8U);
+    for (int y = 0; y < mask.rows; y++) {
+        const int *c = cc.ptr<int>(y);
+        uint8_t *d = drop.ptr<uint8_t>(y);
+        for (int x = 0; x < mask.cols; x++) d[x] = kill[c[x]];
+    }
+}
+
+// Fills holes of a binary mask (0/255): background not connected to the border becomes 255.
+cv::Mat fill_holes(const cv::Mat &mask)
+{
+    cv::Mat pad;
+    cv::copyMakeBorder(mask, pad, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+    cv::floodFill(pad, cv::Point(0, 0), 128);
+    cv::Mat holes = pad(cv::Rect(1, 1, mask.cols, mask.rows)) == 0;
+    return mask | holes;
+}
+
+cv::Mat disk(int r) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)); }
+
+// Signed distances are clamped to +-kClamp pixels: beyond that a tissue's shape no longer
+// matters, and an all-background keyframe must not outweigh every tissue by the image size.
+constexpr float kClamp = 64.f;
+
+// Signed distance of a binary mask: negative inside, positive outside (pixels).
+void signed_distance(const cv::Mat &mask, cv::Mat &sdf)
+{
+    cv::Mat din, dout;
+    cv::distanceTransform(mask, din, cv::DIST_L2, cv::DIST_MASK_5);
+    cv::distanceTransform(~mask, dout, cv::DIST_L2, cv::DIST_MASK_5);
+    sdf = dout - din;
+    cv::min(sdf, kClamp, sdf);
+    cv::max(sdf, -kClamp, sdf);
+}
+
+// A tissue missing from one keyframe is taken there as a point at the centroid of its shape in
+// the other keyframe, so that it shrinks towards that point between the two.
+void point_distance(const cv::Mat &other, cv::Mat &sdf)
+{
+    cv::Moments mo = cv::moments(other, true);
+    double cx = mo.m10 / mo.m00, cy = mo.m01 / mo.m00;
+    sdf.create(other.size(), CV_32F);
+    for (int y = 0; y < sdf.rows; y++) {
+        float *p = sdf.ptr<float>(y);
+        for (int x = 0; x < sdf.cols; x++)
+            p[x] = std::min(kClamp, (float)std::sqrt((x - cx) * (x - cx) + (y - cy) * (y - cy)) + 1.f);
+    }
+}
+
+} // namespace
+
+extern "C" {
+
+void vp_seg_set_cv_threads(int n) { cv::setNumThreads(n); }
+
+vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mask)
+{
+    if (rgb->channels != 3 || rgb->bits != 8)
+        return vp_error_set(VP_ERR_ARG, "body mask: needs an 8-bit colour image (got %d channel(s), %d bits)",
+                            rgb->channels, rgb->bits);
+    try {
+        cv::Mat im = wrap_rgb(rgb);
+        cv::Mat gel(rgb->h, rgb->w, CV_8U);
+        for (int y = 0; y < im.rows; y++) {
+            const uint8_t *p = im.ptr<uint8_t>(y);
+            uint8_t *g = gel.ptr<uint8_t>(y);
+            for (int x = 0; x < im.cols; x++, p += 3) {
+                int r = p[0], gg = p[1], b = p[2];
+                // The gelatin is blue to teal, from dark shadows to pale streaks; tissue never has
+                // blue (and green) well above red.
+                g[x] = (b > r + 15 && b + gg > 2 * r + 40) ? 255 : 0;
+            }
+        }
+        // Specks of gel inside tissue and flecks of tissue colour in the gel are noise.
+        cv::morphologyEx(gel, gel, cv::MORPH_OPEN, disk(1));
+        // The gel tray: the largest gel component; the body is what lies in its holes.
+        cv::Mat cc, stats, cent;
+        int n = cv::connectedComponentsWithStats(gel, cc, stats, cent, 8, CV_32S);
+        if (n <= 1) {
+            memset(mask, 0, (size_t)rgb->w * rgb->h);
+            return VP_OK;
+        }
+        int best = 1;
+        for (int i = 2; i < n; i++)
+            if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+        cv::Mat tray = cc == best;
+        cv::Mat body = fill_holes(tray) & ~tray;
+        cv::Mat drop;
+        small_components(body, (int)std::max(1.0, min_area_px), 0, drop);
+        body.setTo(0, drop);
+        // Holes of the tray that are not tissue: shadows and pale streaks in the gel, markers.
+        // Tissue is red to yellow on average; these are grey or bluish.
+        int nb = cv::connectedComponents(body, cc, 8, CV_32S);
+        std::vector<double> sr(nb, 0), sb(nb, 0), cnt(nb, 0);
+        for (int y = 0; y < im.rows; y++) {
+            const uint8_t *p = im.ptr<uint8_t>(y);
+            const int *c = cc.ptr<int>(y);
+            for (int x = 0; x < im.cols; x++) sr[c[x]] += p[3 * x], sb[c[x]] += p[3 * x + 2], cnt[c[x]] += 1;
+        }
+        std::vector<uint8_t> keep(nb, 0);
+        for (int i = 1; i < nb; i++) keep[i] = sr[i] >= sb[i] + 15.0 * cnt[i];
+        for (int y = 0; y < im.rows; y++) {
+            const int *c = cc.ptr<int>(y);
+            uint8_t *b = body.ptr<uint8_t>(y);
+            for (int x = 0; x < im.cols; x++) b[x] = keep[c[x]] ? 255 : 0;
+        }
+        body = fill_holes(body);
+        cv::Mat out(rgb->h, rgb->w, CV_8U, mask);
+        cv::threshold(body, out, 0, 1, cv::THRESH_BINARY);
+    } catch (const cv::Exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "body mask: %s", e.what());
+    }
+    return VP_OK;
+}
+
+vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_seeds, double tol,
+                             const uint8_t *limit, uint8_t *mask)
+{
+    if (rgb->channels != 3 || rgb->bits != 8)
+        return vp_error_set(VP_ERR_ARG, "region growing: needs an 8-bit colour image");
+    try {
+        cv::Mat lab, sm;
+        cv::cvtColor(wrap_rgb(rgb), lab, cv::COLOR_RGB2Lab);
+        cv::medianBlur(lab, sm, 5);
+        cv::Mat fm = cv::Mat::zeros(rgb->h + 2, rgb->w + 2, CV_8U);
+        if (limit) {
+            cv::Mat lim(rgb->h, rgb->w, CV_8U, (void *)limit);
+            fm(cv::Rect(1, 1, rgb->w, rgb->h)).setTo(1, lim == 0);
+        }
+        cv::Scalar d(tol, tol, tol);
+        for (int s = 0; s < n_seeds; s++) {
+            int x = seeds_xy[2 * s], y = seeds_xy[2 * s + 1];
+            if (x < 0 || y < 0 || x >= rgb->w || y >= rgb->h)
+                return vp_error_set(VP_ERR_ARG, "region growing: seed (%d, %d) outside the %d x %d image", x, y, rgb->w, rgb->h);
+            if (fm.at<uint8_t>(y + 1, x + 1)) continue;
+            cv::floodFill(sm, fm, cv::Point(x, y), cv::Scalar(), nullptr, d, d,
+                          4 | cv::FLOODFILL_FIXED_RANGE | cv::FLOODFILL_MASK_ONLY | (2 << 8));
+        }
+        cv::Mat out(rgb->h, rgb->w, CV_8U, mask);
+        cv::Mat grown = fm(cv::Rect(1, 1, rgb->w, rgb->h)) == 2;
+        out.setTo(1, grown);
+    } catch (const cv::Exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "region growing: %s", e.what());
+    }
+    return VP_OK;
+}
+
+vp_status vp_seg_fill_unset(uint16_t *lab, int w, int h)
+{
+    try {
+        cv::Mat L(h, w, CV_16U, lab);
+        cv::Mat decided = L != VP_SEG_UNSET;
+        if (cv::countNonZero(decided) == (int)((size_t)w * h)) return VP_OK;
+        if (cv::countNonZero(decided) == 0) {
+            L.setTo(0);
+            return VP_OK;
+        }
+        // Work in the bounding box of the undecided pixels (plus a margin) only.
+        cv::Mat und = ~decided;
+        cv::Rect bb = cv::boundingRect(und);
+        int m = 64;
+        for (;;) {
+            cv::Rect r(std::max(0, bb.x - m), std::max(0, bb.y - m), 0, 0);
+            r.width = std::min(w, bb.x + bb.width + m) - r.x;
+            r.height = std::min(h, bb.y + bb.height + m) - r.y;
+            cv::Mat dec = decided(r);
+            if (cv::countNonZero(dec) == 0 && r.area() < w * h) {
+                m *= 4;
+                continue;
+            }
+            // distanceTransform labels each pixel with the index of its nearest zero pixel.
+            cv::Mat dist, idx;
+            cv::distanceTransform(~dec, dist, idx, cv::DIST_L2, cv::DIST_MASK_5, cv::DIST_LABEL_PIXEL);
+            std::vector<uint16_t> val(1, 0);
+            std::vector<int> cnt;
+            val.resize((size_t)r.area() + 1, 0);
+            for (int y = 0; y < r.height; y++) {
+                const uint8_t *d = dec.ptr<uint8_t>(y);
+                const uint16_t *l = L.ptr<uint16_t>(y + r.y) + r.x;
+                const int *ix = idx.ptr<int>(y);
+                for (int x = 0; x < r.width; x++)
+                    if (d[x]) val[ix[x]] = l[x];
+            }
+            for (int y = 0; y < r.height; y++) {
+                const uint8_t *d = dec.ptr<uint8_t>(y);
+                uint16_t *l = L.ptr<uint16_t>(y + r.y) + r.x;
+                const int *ix = idx.ptr<int>(y);
+                for (int x = 0; x < r.width; x++)
+                    if (!d[x]) l[x] = val[ix[x]];
+            }
+            break;
+        }
+    } catch (const cv::Exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "fill undecided pixels: %s", e.what());
+    }
+    return VP_OK;
+}
+
+vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean)
+{
+    try {
+        cv::Mat L(h, w, CV_16U, lab);
+        for (int k = 0; k < clean->n_rules; k++) {
+            const vp_seg_rule *r = &clean->rules[k];
+            cv::Mat m = L == r->id;
+            if (r->open_px > 0) {
+                cv::Mat o;
+                cv::morphologyEx(m, o, cv::MORPH_OPEN, disk(r->open_px));
+                L.setTo(VP_SEG_UNSET, m & ~o);
+                m = o;
+            }
+            if (r->close_px > 0) {
+                cv::Mat c;
+                cv::morphologyEx(m, c, cv::MORPH_CLOSE, disk(r->close_px));
+                L.setTo(r->id, c);
+                m = c;
+            }
+            if (r->fill_holes) {
+                cv::Mat f = fill_holes(m);
+                L.setTo(r->id, f);
+                m = f;
+            }
+            if (r->keep_largest || r->min_area_px > 0) {
+                cv::Mat drop;
+                small_components(m, r->min_area_px, r->keep_largest, drop);
+                L.setTo(VP_SEG_UNSET, drop);
+            }
+        }
+        if (clean->min_area_px > 1) {
+            Boxes b = label_boxes(lab, w, h);
+            for (size_t s = 0; s < b.ids.size(); s++) {
+                cv::Rect rr = box_rect(b, (int)s, 0, w, h);
+                cv::Mat sub = L(rr);
+                cv::Mat m = sub == b.ids[s], drop;
+                small_components(m, clean->min_area_px, 0, drop);
+                sub.setTo(VP_SEG_UNSET, drop);
+            }
+        }
+        vp_status st = vp_seg_fill_unset(lab, w, h);
+        if (st) return st;
+    } catch (const cv::Exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "clean-up: %s", e.what());
+    }
+    return VP_OK;
+}
+
+vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, uint16_t **out)
+{
+    if (n_between <= 0) return VP_OK;
+    try {
+        cv::Mat A(h, w, CV_16U, (void *)a), B(h, w, CV_16U, (void *)b);
+        std::vector<uint16_t> ids;
+        {
+            std::vector<uint8_t> seen(65536, 0);
+            for (size_t i = 0; i < (size_t)w * h; i++) seen[a[i]] = seen[b[i]] = 1;
+            for (int v = 0; v < 65536; v++)
+                if (seen[v]) ids.push_back((uint16_t)v);
+        }
+        std::vector<cv::Mat> best(n_between);
+        for (int i = 0; i < n_between; i++) {
+            best[i] = cv::Mat(h, w, CV_32F, cv::Scalar(1e30f));
+            std::fill(out[i], out[i] + (size_t)w * h, ids.empty() ? 0 : ids[0]);
+        }
+        cv::Mat sa, sb, s;
+        for (uint16_t id : ids) {
+            cv::Mat ma = A == id, mb = B == id;
+            bool ina = cv::countNonZero(ma) > 0, inb = cv::countNonZero(mb) > 0;
+            if (ina) signed_distance(ma, sa); else point_distance(mb, sa);
+            if (inb) signed_distance(mb, sb); else point_distance(ma, sb);
+            for (int i = 0; i < n_between; i++) {
+                double t = (double)(i + 1) / (n_between + 1);
+                cv::addWeighted(sa, 1.0 - t, sb, t, 0.0, s);
+                cv::Mat win = s < best[i];
+                s.copyTo(best[i], win);
+                cv::Mat O(h, w, CV_16U, out[i]);
+                O.setTo(id, win);
+            }
+        }
+    } catch (const cv::Exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "interpolation: %s", e.what());
+    }
+    return VP_OK;
+}
+
+} // extern "C"

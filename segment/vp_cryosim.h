@@ -1,0 +1,37 @@
+/* Synthetic cryosections: renders axial slices of a label volume as VHP-like colour photographs
+ * (blue gelatin around the body, a colour per tissue with texture and noise, a smooth
+ * illumination gradient, optional slice-to-slice jitter), with the ground truth of every slice.
+ * The test bed of the segmentation methods (docs/segmentation.md). */
+#ifndef VP_CRYOSIM_H
+#define VP_CRYOSIM_H
+
+#include <stdint.h>
+
+#include "vp_labels.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    double noise;     /* standard deviation of the per-pixel noise, 8-bit units (default 6) */
+    double jitter_px; /* slices are shifted by whole pixels, uniformly in [-jitter, +jitter] */
+    double texture;   /* relative amplitude of the tissue texture (default 0.04) */
+    double gradient;  /* relative illumination change across the frame (default 0.06) */
+    uint64_t seed;
+} vp_cryosim_opts;
+
+void vp_cryosim_defaults(vp_cryosim_opts *o);
+
+/* The photograph colour of a tissue: a VHP-like colour by name (skin, fat, muscle, bones, brain,
+ * ...), else the table's display colour moved away from blue (blue is the gelatin). */
+void vp_cryosim_tissue_rgb(const vp_tissue *t, uint8_t rgb[3]);
+
+/* Renders slice k (z index) of v: rgb gets nx * ny * 3 bytes (row j of the image is y index j),
+ * truth the nx * ny tissue ids actually shown (after jitter). Thread-safe. */
+vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, uint8_t *rgb, uint16_t *truth);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

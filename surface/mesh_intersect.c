@@ -1,0 +1,331 @@
+/* Geometric queries on triangle meshes: crossing face pairs (self and between meshes) over a
+ * uniform grid of cells kept as sorted (cell, face) pairs, ray parity point-in-mesh with the
+ * Moller-Trumbore ray-triangle test (study Eqs. 2.17-2.21), and the Hausdorff distance. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mesh_topology.h"
+#include "vp_surface.h"
+
+static void sub(const double *a, const double *b, double *r) { r[0] = a[0] - b[0], r[1] = a[1] - b[1], r[2] = a[2] - b[2]; }
+static void cross(const double *a, const double *b, double *r)
+{
+    r[0] = a[1] * b[2] - a[2] * b[1], r[1] = a[2] * b[0] - a[0] * b[2], r[2] = a[0] * b[1] - a[1] * b[0];
+}
+static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* Moller-Trumbore: ray o + s d hits triangle (a,b,c) at s with barycentrics (u,v); 0 when
+ * parallel. */
+static int mt_hit(const double *o, const double *d, const double *a, const double *b, const double *c, double *s,
+                  double *u, double *v)
+{
+    double e1[3], e2[3], pv[3], tv[3], qv[3];
+    sub(b, a, e1), sub(c, a, e2);
+    cross(d, e2, pv);
+    double det = dot(e1, pv);
+    double scale = sqrt(dot(e1, e1) * dot(e2, e2) * dot(d, d));
+    if (fabs(det) <= 1e-12 * scale) return 0;
+    double inv = 1.0 / det;
+    sub(o, a, tv);
+    *u = dot(tv, pv) * inv;
+    cross(tv, e1, qv);
+    *v = dot(d, qv) * inv;
+    *s = dot(e2, qv) * inv;
+    return 1;
+}
+
+/* Segment p->q crosses the interior of triangle (a,b,c) strictly. */
+static int seg_crosses(const double *p, const double *q, const double *a, const double *b, const double *c)
+{
+    const double eps = 1e-9;
+    double d[3], s, u, v;
+    sub(q, p, d);
+    if (!mt_hit(p, d, a, b, c, &s, &u, &v)) return 0;
+    return s > eps && s < 1 - eps && u > eps && v > eps && u + v < 1 - eps;
+}
+
+int vp_tris_cross(const double *const A[3], const double *const B[3])
+{
+    for (int k = 0; k < 3; k++) {
+        if (seg_crosses(A[k], A[(k + 1) % 3], B[0], B[1], B[2])) return 1;
+        if (seg_crosses(B[k], B[(k + 1) % 3], A[0], A[1], A[2])) return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    const vp_mesh *m[2];
+    int32_t nt0, nt;
+    float *box; /* 6 per face: min xyz, max xyz */
+    double lo[3], h;
+    int64_t dim[3];
+    uint64_t *key;
+    int64_t *face;
+    size_t npair;
+} face_grid;
+
+static const double *node(const face_grid *G, int32_t f, int k)
+{
+    const vp_mesh *m = f < G->nt0 ? G->m[0] : G->m[1];
+    int32_t g = f < G->nt0 ? f : f - G->nt0;
+    return m->P + 3 * (size_t)m->t[3 * (size_t)g + k];
+}
+
+static void grid_free(face_grid *G) { free(G->box), free(G->key), free(G->face); }
+
+static vp_status grid_build(face_grid *G, const vp_mesh *a, const vp_mesh *b, double h_factor)
+{
+    memset(G, 0, sizeof *G);
+    G->m[0] = a, G->m[1] = b ? b : a;
+    G->nt0 = a->nt, G->nt = a->nt + (b ? b->nt : 0);
+    G->box = malloc(sizeof(float) * 6 * (size_t)(G->nt ? G->nt : 1));
+    if (!G->box) return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, elen = 0;
+    for (int32_t f = 0; f < G->nt; f++) {
+        float *bx = G->box + 6 * (size_t)f;
+        for (int a2 = 0; a2 < 3; a2++) bx[a2] = INFINITY, bx[3 + a2] = -INFINITY;
+        for (int k = 0; k < 3; k++) {
+            const double *p = node(G, f, k);
+            for (int a2 = 0; a2 < 3; a2++) {
+                if (p[a2] < bx[a2]) bx[a2] = (float)p[a2];
+                if (p[a2] > bx[3 + a2]) bx[3 + a2] = (float)p[a2];
+                if (p[a2] < lo[a2]) lo[a2] = p[a2];
+                if (p[a2] > hi[a2]) hi[a2] = p[a2];
+            }
+        }
+        for (int a2 = 0; a2 < 3; a2++) { /* float rounding must not shrink the box */
+            bx[a2] = nextafterf(bx[a2], -INFINITY);
+            bx[3 + a2] = nextafterf(bx[3 + a2], INFINITY);
+        }
+        elen += (bx[3] - bx[0]) + (bx[4] - bx[1]) + (bx[5] - bx[2]);
+    }
+    if (!G->nt) return VP_OK;
+    elen /= 3.0 * G->nt;
+    double ext = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+    G->h = fmax(h_factor * elen, ext / 2000.0);
+    if (!(G->h > 0)) G->h = 1;
+    for (int a2 = 0; a2 < 3; a2++) {
+        G->lo[a2] = lo[a2];
+        G->dim[a2] = (int64_t)((hi[a2] - lo[a2]) / G->h) + 1;
+    }
+    /* count then fill (cell, face) pairs */
+    size_t n = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass) {
+            G->key = malloc(sizeof(uint64_t) * (n ? n : 1));
+            G->face = malloc(sizeof(int64_t) * (n ? n : 1));
+            if (!G->key || !G->face) return vp_error_set(VP_ERR_MEM, "mesh: out of memory building the grid");
+            n = 0;
+        }
+        for (int32_t f = 0; f < G->nt; f++) {
+            const float *bx = G->box + 6 * (size_t)f;
+            int64_t c0[3], c1[3];
+            for (int a2 = 0; a2 < 3; a2++) {
+                c0[a2] = (int64_t)((bx[a2] - G->lo[a2]) / G->h);
+                c1[a2] = (int64_t)((bx[3 + a2] - G->lo[a2]) / G->h);
+                if (c0[a2] < 0) c0[a2] = 0;
+                if (c1[a2] >= G->dim[a2]) c1[a2] = G->dim[a2] - 1;
+            }
+            for (int64_t z = c0[2]; z <= c1[2]; z++)
+                for (int64_t y = c0[1]; y <= c1[1]; y++)
+                    for (int64_t x = c0[0]; x <= c1[0]; x++) {
+                        if (pass) {
+                            G->key[n] = (uint64_t)((z * G->dim[1] + y) * G->dim[0] + x);
+                            G->face[n] = f;
+                        }
+                        n++;
+                    }
+        }
+    }
+    G->npair = n;
+    return vp_sort_keys(G->key, G->face, n);
+}
+
+static uint64_t cell_of(const face_grid *G, const double *p)
+{
+    int64_t c[3];
+    for (int a = 0; a < 3; a++) {
+        c[a] = (int64_t)((p[a] - G->lo[a]) / G->h);
+        if (c[a] < 0) c[a] = 0;
+        if (c[a] >= G->dim[a]) c[a] = G->dim[a] - 1;
+    }
+    return (uint64_t)((c[2] * G->dim[1] + c[1]) * G->dim[0] + c[0]);
+}
+
+/* mode 0: pairs within the first mesh; mode 1: pairs with one face from each mesh. */
+static vp_status count_crossings(const vp_mesh *a, const vp_mesh *b, int mode, int64_t *pairs)
+{
+    face_grid G;
+    vp_status s = grid_build(&G, a, mode ? b : NULL, 1.0);
+    if (s) {
+        grid_free(&G);
+        return s;
+    }
+    /* run starts */
+    size_t nruns = 0;
+    size_t *run = malloc(sizeof(size_t) * (G.npair + 1));
+    if (!run) {
+        grid_free(&G);
+        return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    }
+    for (size_t i = 0; i < G.npair; i++)
+        if (i == 0 || G.key[i] != G.key[i - 1]) run[nruns++] = i;
+    run[nruns] = G.npair;
+    int64_t total = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : total)
+    for (size_t r = 0; r < nruns; r++) {
+        size_t i0 = run[r], i1 = run[r + 1];
+        for (size_t i = i0; i < i1; i++) {
+            int32_t f = (int32_t)G.face[i];
+            const float *bf = G.box + 6 * (size_t)f;
+            for (size_t j = i + 1; j < i1; j++) {
+                int32_t g = (int32_t)G.face[j];
+                if (mode == 1 && (f < G.nt0) == (g < G.nt0)) continue;
+                const float *bg = G.box + 6 * (size_t)g;
+                double mn[3];
+                int overlap = 1;
+                for (int q = 0; q < 3; q++) {
+                    if (bf[q] > bg[3 + q] || bg[q] > bf[3 + q]) overlap = 0;
+                    mn[q] = fmax(bf[q], bg[q]);
+                }
+                if (!overlap || cell_of(&G, mn) != G.key[i]) continue; /* each pair in one cell only */
+                const double *A[3] = {node(&G, f, 0), node(&G, f, 1), node(&G, f, 2)};
+                const double *B[3] = {node(&G, g, 0), node(&G, g, 1), node(&G, g, 2)};
+                total += vp_tris_cross(A, B);
+            }
+        }
+    }
+    free(run);
+    grid_free(&G);
+    *pairs = total;
+    return VP_OK;
+}
+
+vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs) { return count_crossings(m, NULL, 0, pairs); }
+
+vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs)
+{
+    return count_crossings(a, b, 1, pairs);
+}
+
+int vp_mesh_point_inside(const vp_mesh *m, const double p[3])
+{
+    static const double dirs[3][3] = {{0.5773502691896258, 0.5773502691896257, 0.5773502691896259},
+                                      {-0.6246950475544243, 0.3123475237772121, 0.7156985957045312},
+                                      {0.2672612419124244, -0.8017837257372732, 0.5345224838248488}};
+    int votes = 0;
+    for (int r = 0; r < 3; r++) {
+        int hits = 0;
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            double s, u, v;
+            if (mt_hit(p, dirs[r], m->P + 3 * (size_t)t[0], m->P + 3 * (size_t)t[1], m->P + 3 * (size_t)t[2], &s, &u, &v) &&
+                s > 0 && u >= 0 && v >= 0 && u + v <= 1)
+                hits++;
+        }
+        votes += hits & 1;
+    }
+    return votes >= 2;
+}
+
+/* Closest point on triangle (Ericson, Real-Time Collision Detection 5.1.5); returns squared distance. */
+static double point_tri_d2(const double *p, const double *a, const double *b, const double *c)
+{
+    double ab[3], ac[3], ap[3], bp[3], cp[3], r[3];
+    sub(b, a, ab), sub(c, a, ac), sub(p, a, ap);
+    double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return dot(ap, ap);
+    sub(p, b, bp);
+    double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return dot(bp, bp);
+    double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        double v = d1 / (d1 - d3);
+        for (int k = 0; k < 3; k++) r[k] = ap[k] - v * ab[k];
+        return dot(r, r);
+    }
+    sub(p, c, cp);
+    double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return dot(cp, cp);
+    double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        double w = d2 / (d2 - d6);
+        for (int k = 0; k < 3; k++) r[k] = ap[k] - w * ac[k];
+        return dot(r, r);
+    }
+    double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        for (int k = 0; k < 3; k++) r[k] = p[k] - (b[k] + w * (c[k] - b[k]));
+        return dot(r, r);
+    }
+    double den = 1.0 / (va + vb + vc), v = vb * den, w = vc * den;
+    for (int k = 0; k < 3; k++) r[k] = p[k] - (a[k] + ab[k] * v + ac[k] * w);
+    return dot(r, r);
+}
+
+static size_t lower_bound(const uint64_t *k, size_t n, uint64_t x)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (k[mid] < x) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+/* Largest distance from a node of a to the surface of b. */
+static vp_status one_sided(const vp_mesh *a, const vp_mesh *b, double *out)
+{
+    face_grid G;
+    vp_status s = grid_build(&G, b, NULL, 2.0);
+    if (s) {
+        grid_free(&G);
+        return s;
+    }
+    double worst = 0;
+#pragma omp parallel for schedule(dynamic, 512) reduction(max : worst)
+    for (int32_t v = 0; v < a->np; v++) {
+        const double *p = a->P + 3 * (size_t)v;
+        int64_t c[3];
+        for (int q = 0; q < 3; q++) c[q] = (int64_t)floor((p[q] - G.lo[q]) / G.h);
+        double best = INFINITY;
+        int64_t maxr = G.dim[0] + G.dim[1] + G.dim[2];
+        for (int64_t r = 0; r <= maxr; r++) {
+            /* cells on the shell of Chebyshev radius r */
+            for (int64_t z = c[2] - r; z <= c[2] + r; z++) {
+                if (z < 0 || z >= G.dim[2]) continue;
+                for (int64_t y = c[1] - r; y <= c[1] + r; y++) {
+                    if (y < 0 || y >= G.dim[1]) continue;
+                    for (int64_t x = c[0] - r; x <= c[0] + r; x++) {
+                        if (x < 0 || x >= G.dim[0]) continue;
+                        if (llabs(x - c[0]) != r && llabs(y - c[1]) != r && llabs(z - c[2]) != r) continue;
+                        uint64_t key = (uint64_t)((z * G.dim[1] + y) * G.dim[0] + x);
+                        for (size_t i = lower_bound(G.key, G.npair, key); i < G.npair && G.key[i] == key; i++) {
+                            int32_t f = (int32_t)G.face[i];
+                            double d2 = point_tri_d2(p, node(&G, f, 0), node(&G, f, 1), node(&G, f, 2));
+                            if (d2 < best) best = d2;
+                        }
+                    }
+                }
+            }
+            if (best < INFINITY && sqrt(best) <= r * G.h) break;
+        }
+        double d = sqrt(best);
+        if (d > worst) worst = d;
+    }
+    grid_free(&G);
+    *out = worst;
+    return VP_OK;
+}
+
+vp_status vp_mesh_hausdorff(const vp_mesh *a, const vp_mesh *b, double *dist_mm)
+{
+    double d1, d2;
+    vp_status s = one_sided(a, b, &d1);
+    if (!s) s = one_sided(b, a, &d2);
+    if (!s) *dist_mm = fmax(d1, d2);
+    return s;
+}

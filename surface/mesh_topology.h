@@ -1,0 +1,36 @@
+/* Internal to surface/: the edge structure of a triangle soup (P, t), shared by check and heal.
+ * Half-edge h = 3 f + k runs from t[f][k] to t[f][(k+1)%3]. */
+#ifndef VP_MESH_TOPOLOGY_H
+#define VP_MESH_TOPOLOGY_H
+
+#include <stddef.h>
+
+#include "vp_mesh.h"
+
+typedef struct {
+    int64_t *he_sorted; /* 3 nt half-edges sorted by their undirected edge */
+    uint64_t *key;      /* undirected key (min << 32 | max) per sorted entry */
+    int32_t *adj;       /* 3 nt: face across half-edge h, -1 boundary, -2 non-manifold */
+    int64_t n_edges, n_boundary, n_nonmanifold, n_inconsistent;
+} vp_topo;
+
+vp_status vp_topo_build(const vp_mesh *m, vp_topo *T);
+void vp_topo_free(vp_topo *T);
+
+/* Connected components of faces through manifold edges: comp[f] in 0..*n-1. */
+vp_status vp_topo_components(const vp_mesh *m, const vp_topo *T, int32_t **comp, int *n);
+
+/* Faces around each node: CSR (start[np+1], list). */
+vp_status vp_node_faces(const vp_mesh *m, int32_t **start, int32_t **list);
+
+/* Number of fans (edge-connected groups of faces) around node v, given its faces. */
+int vp_node_fans(const vp_mesh *m, int32_t v, const int32_t *faces, int nf, int32_t *scratch);
+
+/* Sorts n 64-bit keys carrying 64-bit payloads (LSD radix). */
+vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
+
+/* 1 when triangles A and B cross (an edge of one passes strictly through the other's interior);
+ * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
+int vp_tris_cross(const double *const A[3], const double *const B[3]);
+
+#endif

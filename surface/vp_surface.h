@@ -1,0 +1,161 @@
+/* Closed tissue surfaces and the mesh toolkit, on plain arrays in the study's notation
+ * (core/vp_mesh.h: P #P x 3 nodes in mm, t #t x 3 faces, counter-clockwise seen from outside).
+ *   extract.c       label grid -> one closed 2-manifold surface per tissue (conformal marching cubes)
+ *   mesh_topology.c edges, fans, components (shared by check and heal)
+ *   mesh_check.c    the manifold / orientation / quality report of `voxphantom check`
+ *   mesh_intersect.c triangle-triangle intersections over a uniform grid
+ *   mesh_heal.c     healing;  mesh_decimate.c quadric edge collapse;  mesh_smooth.c smoothing
+ * See docs/surface.md. */
+#ifndef VP_SURFACE_H
+#define VP_SURFACE_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "vp_grid.h"
+#include "vp_mesh.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- extraction ---------------------------------------------------------------------------- */
+
+/* Surface of the voxels whose id is `id` in ids (a grid g volume, x fastest).
+ * Output: out (initialised here), a closed, outward-oriented 2-manifold with nodes on the
+ * midpoints between voxel centres of different ids. Two tissues' surfaces share their vertices
+ * and faces where the tissues touch and never cross (see docs/surface.md). A tissue with no
+ * voxels gives an empty mesh (nt = 0). out->tissue is set to id on every face. */
+vp_status vp_surface_extract(const uint16_t *ids, const vp_grid *g, uint16_t id, vp_mesh *out);
+
+/* ---- checks -------------------------------------------------------------------------------- */
+
+#define VP_QHIST_BINS 10
+
+typedef struct {
+    int32_t triangles, nodes;
+    int64_t boundary_edges;       /* edges with one face (holes) */
+    int64_t nonmanifold_edges;    /* edges with more than two faces */
+    int64_t nonmanifold_vertices; /* vertices whose faces form more than one fan */
+    int64_t duplicate_faces;      /* faces on the same three nodes as an earlier face */
+    int64_t degenerate_faces;     /* repeated node or zero area */
+    int64_t inconsistent_edges;   /* manifold edges whose two faces run the same way */
+    int64_t self_intersections;   /* pairs of faces crossing each other */
+    int64_t unused_nodes;
+    int components;
+    int inward_components;        /* closed components whose normals point inward (ray parity) */
+    double signed_volume_mm3;     /* < 0 means inward normals overall */
+    double area_mm2, mean_area_mm2;
+    double q_min, q_mean;         /* q = 2 r_in / r_out, 1 for equilateral */
+    int64_t q_hist[VP_QHIST_BINS];/* counts of q in [0,0.1), [0.1,0.2), ... [0.9,1] */
+    long genus;                   /* sum over components of (2 - chi)/2, when closed and manifold */
+} vp_mesh_report;
+
+/* Full check (self-intersections included). */
+vp_status vp_mesh_check(const vp_mesh *m, vp_mesh_report *r);
+/* Number of defects in a report (0 = a closed, outward, intersection-free 2-manifold). */
+int64_t vp_mesh_report_defects(const vp_mesh_report *r);
+
+/* The report as a JSON object (cJSON; the caller owns it), and as the text lines of `check`. */
+struct cJSON;
+struct cJSON *vp_mesh_report_json(const vp_mesh_report *r, const char *name);
+void vp_mesh_report_print(FILE *fp, const vp_mesh_report *r, const char *name);
+
+/* Triangle quality q = 2 r_in / r_out = (b+c-a)(c+a-b)(a+b-c)/(abc) (study Eq. 2.2). */
+double vp_tri_quality(const double *a, const double *b, const double *c);
+/* Signed enclosed volume (mm^3, divergence theorem) and area (mm^2). */
+double vp_mesh_volume(const vp_mesh *m);
+double vp_mesh_area(const vp_mesh *m);
+
+/* Ray parity (study 2.3.8): 1 when point p is inside the closed mesh (odd number of crossings
+ * of a ray with a fixed irrational direction; Moller-Trumbore). */
+int vp_mesh_point_inside(const vp_mesh *m, const double p[3]);
+
+/* Pairs of faces of m that cross each other (faces that share nodes, or only touch, or are
+ * coplanar and coincident, do not count). Uniform grid index; OpenMP. */
+vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs);
+/* Pairs (face of a, face of b) that cross; coincident shared faces do not count. */
+vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs);
+/* Hausdorff distance (mm) between the node sets of a and b measured to the other's surface
+ * (symmetric, nodes to nearest triangle). */
+vp_status vp_mesh_hausdorff(const vp_mesh *a, const vp_mesh *b, double *dist_mm);
+
+/* ---- healing ------------------------------------------------------------------------------- */
+
+typedef struct {
+    double merge_tol_mm;       /* nodes closer than this are merged (default 1e-6) */
+    double min_component_frac; /* drop components with fewer faces than this fraction of the
+                                  largest (default 0.01) */
+    int fill_holes;            /* default 1 */
+} vp_heal_opts;
+
+typedef struct {
+    int64_t merged_nodes, dropped_degenerate, dropped_duplicate, dropped_components_faces,
+        split_vertices, nonmanifold_faces_removed, holes_filled, flipped_faces;
+} vp_heal_report;
+
+vp_heal_opts vp_heal_defaults(void);
+/* Heals m in place: merge duplicate nodes, drop degenerate and duplicate faces, drop small
+ * components (which removes fins hanging off non-manifold edges), remove faces left on
+ * non-manifold edges, fill holes, split non-manifold vertices, orient each component
+ * consistently and outward (ray parity). r may be NULL. */
+vp_status vp_mesh_heal(vp_mesh *m, const vp_heal_opts *o, vp_heal_report *r);
+
+/* ---- decimation ---------------------------------------------------------------------------- */
+
+typedef struct {
+    double q_min_before, q_min_after;
+    int32_t nt_before, nt_after;
+} vp_decimate_report;
+
+/* Quadric edge collapse (Garland & Heckbert 1997) down to target_nt faces. A collapse is refused
+ * when it would break the link condition (non-manifold result), flip a face, or make a face of
+ * quality below max(0.1, the worst quality around the edge). r may be NULL. */
+vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *r);
+
+/* ---- smoothing ----------------------------------------------------------------------------- */
+
+typedef enum { VP_SMOOTH_LAPLACE = 0, VP_SMOOTH_TAUBIN, VP_SMOOTH_HC } vp_smooth_method;
+
+/* iters iterations. Parameters: Laplace p1 = lambda (0.5); Taubin p1 = lambda (0.5),
+ * p2 = mu (-0.53); HC (Vollmer, Mencl & Mueller 1999) p1 = alpha (0.1), p2 = beta (0.6).
+ * Pass NAN for a default. */
+vp_status vp_mesh_smooth(vp_mesh *m, vp_smooth_method method, int iters, double p1, double p2);
+/* "hc:2", "taubin:10", "laplace:3" -> method and iterations. */
+vp_status vp_smooth_parse(const char *spec, vp_smooth_method *method, int *iters);
+
+/* Splits a mesh with per-face tissue ids into one mesh per id (ascending; nodes renumbered,
+ * name "NAME:ID"). A mesh without ids, or with one id, gives one copy. */
+vp_status vp_mesh_split_tissues(const vp_mesh *m, vp_mesh **parts, int *n);
+
+/* Rounds node coordinates to `decimals` decimals (what a NASTRAN file keeps). */
+void vp_mesh_round(vp_mesh *m, int decimals);
+
+/* ---- the chain ------------------------------------------------------------------------------ */
+
+/* The whole conditioning chain for one tissue: extract, heal, smooth, decimate, check. */
+typedef struct {
+    int smooth_iters;            /* 0: no smoothing */
+    vp_smooth_method smooth;     /* default HC */
+    int32_t target_triangles;    /* > 0: decimate to this many faces */
+    double reduction;            /* in (0,1): decimate to this fraction of the faces (when no target) */
+    int heal;                    /* default 1 */
+} vp_surface_opts;
+
+typedef struct {
+    int32_t nt_extracted;
+    double q_min_extracted, q_min_final;
+    double volume_voxels_mm3;     /* the tissue's voxel volume */
+    vp_mesh_report report;        /* of the final mesh */
+    double seconds_extract, seconds_heal, seconds_smooth, seconds_decimate;
+} vp_surface_info;
+
+vp_surface_opts vp_surface_defaults(void);
+/* Runs the chain for tissue id of ids (grid g) into out; info may be NULL. */
+vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
+                          vp_surface_info *info);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

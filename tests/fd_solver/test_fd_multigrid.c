@@ -1,0 +1,123 @@
+/* The multigrid preconditioner on a 1e4-contrast head-like shell model with an air cavity (dry
+ * skin 0.0002, skull 0.01, CSF 2, brain 0.3 S/m): CG converges to 1e-8 in a bounded number of
+ * iterations that hardly changes with resolution; the preconditioner is symmetric and positive
+ * (x'My = y'Mx) as CG requires; multigrid and Jacobi-CG agree on the solution. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "test_fd_models.h"
+#include "vp_fd_system.h"
+#include "vp_mg.h"
+#include "vp_test.h"
+
+static vp_fd_system *build(int n, float **sig_out)
+{
+    float *sig = vp_test_shell_model(n, 0.0002, 1);
+    const int nn[3] = {n, n, n};
+    const double h = 0.19 / n, hh[3] = {h, h, h};
+    vp_fd_system *s = NULL;
+    VP_CHECK_OK(vp_fd_system_create(&s, nn, hh, sig, VP_FACES_HARMONIC, NULL));
+    size_t cells[4096];
+    size_t qa = vp_test_surface_cell(sig, n, 0, 0.3, 1), qc = vp_test_surface_cell(sig, n, 0.2, -0.3, -1);
+    int ma = vp_test_pad_cells(sig, n, qa, n / 16.0 + 1, cells, 2048);
+    int mc = vp_test_pad_cells(sig, n, qc, n / 16.0 + 1, cells + ma, 2048);
+    VP_CHECK(ma > 4 && mc > 4);
+    for (int q = 0; q < ma + mc; q++)
+        VP_CHECK_OK(vp_fd_system_add_dirichlet(s, cells[q], 2 * sig[cells[q]] * h, q < ma ? 1.0 : 0.0));
+    *sig_out = sig;
+    return s;
+}
+
+static int solve_iterations(int n, int with_ref, double *phi_out_diff)
+{
+    float *sig;
+    vp_fd_system *s = build(n, &sig);
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    size_t N = (size_t)n * n * n;
+    double *phi = malloc(N * sizeof *phi), *phj = malloc(N * sizeof *phj);
+    vp_fd_stats st, sj;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, &st));
+    VP_CHECK(st.converged && st.rel_residual <= 1e-8);
+    VP_CHECK(st.levels >= 3);
+    fprintf(stderr, "n=%d: %zu active, %d levels, %d iterations, %.1f bytes per active cell\n", n, st.n_active,
+            st.levels, st.iterations, (double)st.bytes / (double)st.n_active);
+    *phi_out_diff = 0;
+    if (!with_ref) goto out;
+    /* reference: Jacobi-preconditioned CG to a tighter tolerance */
+    o.jacobi = 1;
+    o.max_iter = 20000;
+    o.tol = 1e-9;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phj, &sj));
+    double dmax = 0;
+    for (size_t c = 0; c < N; c++) {
+        VP_CHECK(isnan(phi[c]) == isnan(phj[c]));
+        if (!isnan(phi[c]) && fabs(phi[c] - phj[c]) > dmax) dmax = fabs(phi[c] - phj[c]);
+    }
+    *phi_out_diff = dmax;
+    VP_CHECK(sj.iterations > st.iterations);
+out:
+    vp_fd_system_free(s);
+    free(sig), free(phi), free(phj);
+    return st.iterations;
+}
+
+/* x'My = y'Mx and x'Mx > 0 on the hierarchy the last solve built */
+static void check_symmetry(int n)
+{
+    float *sig;
+    vp_fd_system *s = build(n, &sig);
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    double *phi = malloc((size_t)n * n * n * sizeof *phi);
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    vp_mg *mg = &s->mg;
+    const size_t m = mg->lev[0].ncell + 2;
+    double *x = calloc(m, sizeof *x), *y = calloc(m, sizeof *y);
+    float *Mx = calloc(m, sizeof *Mx), *My = calloc(m, sizeof *My);
+    srand(7);
+    for (size_t c = 1; c + 1 < m; c++)
+        if (mg->lev[0].dg[c] >= 0) {
+            x[c] = rand() / (double)RAND_MAX - 0.5;
+            y[c] = rand() / (double)RAND_MAX - 0.5;
+        }
+    vp_mg_precondition(mg, x, Mx);
+    vp_mg_precondition(mg, y, My);
+    double xMy = 0, yMx = 0, xMx = 0, nx = 0, nM = 0;
+    for (size_t c = 0; c < m; c++) {
+        xMy += x[c] * My[c];
+        yMx += y[c] * Mx[c];
+        xMx += x[c] * Mx[c];
+        nx += x[c] * x[c];
+        nM += (double)Mx[c] * Mx[c];
+    }
+    fprintf(stderr, "symmetry: x'My = %.9g, y'Mx = %.9g, x'Mx = %.6g\n", xMy, yMx, xMx);
+    /* float vectors: symmetric to single-precision rounding */
+    VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nx * nM));
+    VP_CHECK(xMx > 0);
+    /* and the V-cycle is symmetric too */
+    o.mg_gamma = 1;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    vp_mg_precondition(&s->mg, x, Mx);
+    vp_mg_precondition(&s->mg, y, My);
+    xMy = yMx = 0;
+    for (size_t c = 0; c < m; c++) xMy += x[c] * My[c], yMx += y[c] * Mx[c];
+    VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nx * nM));
+    vp_fd_system_free(s);
+    free(sig), free(phi), free(x), free(y), free(Mx), free(My);
+}
+
+int main(void)
+{
+    double d1, d2;
+    int it1 = solve_iterations(40, 1, &d1);
+    int it2 = solve_iterations(80, 0, &d2);
+    VP_CHECK(it1 <= 30 && it2 <= 30);
+    VP_CHECK(abs(it1 - it2) <= 5);
+    /* both solvers reach a relative residual of 1e-8: potentials agree to well below 1e-4 V */
+    VP_CHECK(d1 < 1e-4);
+    fprintf(stderr, "max |phi_mg - phi_jacobi|: %.3g V\n", d1);
+    (void)d2;
+    check_symmetry(40);
+    VP_TEST_END();
+}

@@ -1,0 +1,49 @@
+"""voxphantom solve on bad input: every case exits non-zero with one error line and leaves no
+output folder and no temporary files (electrode off the body, unknown 10-20 name, overlapping
+pads, NaN or negative conductivity, zero current, currents not summing to zero, electrodes on
+unconnected bodies, a solve that cannot reach --tol within --max-iter)."""
+import json
+import os
+
+import nibabel as nib
+import numpy as np
+
+from vptest import check, done, fails_cleanly, vp
+
+vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
+base = ["solve", "s4.vdb", "--out", "out", "--no-png"]
+out = ["out"]
+
+fails_cleanly(base + ["--anode", "0,0,300", "--cathode", "Fp2"], out, must_say="off the body")
+fails_cleanly(base + ["--anode", "C9", "--cathode", "Fp2"], out, must_say="C9")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "-70,0,60"], out, must_say="overlaps")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--sigma", "brain=nan"], out, must_say="brain")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--sigma", "skull=-0.01"], out, must_say="skull")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--sigma", "bone=1"], out, must_say="bone")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--current", "0"], out, must_say="current")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--max-iter", "1"], out, must_say="max-iter")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--pad-sigma", "-2"], out, must_say="pad-sigma")
+
+with open("unbalanced.json", "w") as f:
+    json.dump({"electrodes": [{"position": "C3", "current": "2mA"}, {"position": "Fp2", "current": "-1mA"}]}, f)
+fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "unbalanced.json"], out, must_say="sum")
+fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "missing.json"], out, must_say="missing.json")
+
+# two separate conducting blocks: no conducting path between the electrodes
+lab = np.zeros((40, 20, 20), dtype=np.int16)
+lab[2:18, 2:18, 2:18] = 1
+lab[22:38, 2:18, 2:18] = 1
+aff = np.diag([2.0, 2.0, 2.0, 1.0])
+aff[:3, 3] = [-39, -19, -19]
+nib.save(nib.Nifti1Image(lab, aff), "two.nii")
+with open("two.tsv", "w") as f:
+    f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
+fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--out", "out", "--pad-size", "10x10", "--anode", "-20,0,17",
+               "--cathode", "20,0,17"], out, must_say="not connected")
+
+# and the same command on one block succeeds (the failures above are not the set-up's fault)
+r = vp("solve", "two.nii", "--tissues", "two.tsv", "--out", "out", "--pad-size", "10x10", "--no-png", "--anode",
+       "-20,0,17", "--cathode", "-20,0,-17")
+check(os.path.exists("out/results.json"), "a good run writes results.json")
+check("left out" in r.stderr, f"the block without an electrode is reported: {r.stderr!r}")
+done()

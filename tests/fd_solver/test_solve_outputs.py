@@ -1,0 +1,108 @@
+"""voxphantom solve end to end on the 3-shell sphere (3 mm), read back with the real readers:
+results.json (V0, impedance and power consistent, exact voltage responses summing to one and
+agreeing with the +20% re-solves), phi/E/J.nii.gz with nibabel (geometry, vector intent, the
+maximum principle for phi, J = sigma E), fields.vdb with pyopenvdb, regions.csv, the PNGs, and a
+three-electrode voltage montage (currents as requested, power = sum I V)."""
+import csv
+import json
+import os
+import struct
+
+import nibabel as nib
+import numpy as np
+
+from vptest import check, check_near, done, vp
+
+vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "3", "-o", "s3.vdb")
+
+# 1. two voltage pads, C3 -> Fp2, 2 mA
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--out", "o1")
+r = json.load(open("o1/results.json"))
+I = 0.002
+check_near(r["input"]["current_A"], I, 1e-15, "current")
+check(len(r["input"]["montage"]) == 2, "two electrodes")
+V0 = r["V0_V"]
+check(V0 > 0, f"V0 {V0} > 0")
+check_near(r["impedance_ohm"] * I, V0, 1e-9 * V0, "impedance x I = V0")
+check_near(r["power_W"], V0 * I, 1e-6 * V0 * I, "power = V0 I")
+check_near(r["S_sum"], 1.0, 1e-6, "exact responses sum to 1")
+check(all(t["S"] >= -1e-12 for t in r["tissues"]), "responses are positive")
+check_near(r["J_in_A_per_m2"], I / 12e-4, 1e-9, "J_in = I / (40 x 30 mm)")
+check(r["solver"]["converged"] and r["solver"]["iterations"] > 0, "solver statistics")
+for k in ("assembly", "solver_setup", "solver_solve", "fields", "metrics", "write_fields"):
+    check(k in r["solver"]["time_s"], f"time split has {k}")
+an = r["input"]["montage"][0]
+check(an["pad_voxels"] > 0 and an["contact_faces"] > 0, "anode pad built")
+check_near(an["area_cm2"], 12.0, 1e-9, "anode area")
+check(np.linalg.norm(np.array(an["skin_mm"])) > 90, "anode on the scalp")
+
+phi_img = nib.load("o1/phi.nii.gz")
+E_img, J_img = nib.load("o1/E.nii.gz"), nib.load("o1/J.nii.gz")
+dims = r["input"]["domain"]["dims"]
+check(list(phi_img.shape) == dims, f"phi shape {phi_img.shape} vs {dims}")
+check(E_img.shape == tuple(dims) + (1, 3) and J_img.shape == tuple(dims) + (1, 3), f"vector shapes {E_img.shape}")
+check(E_img.header.get_intent()[0] == "vector", "E has the vector intent")
+aff = phi_img.affine
+check(np.allclose(np.diag(aff)[:3], [3, 3, 3]) and np.allclose(aff[:3, 3], r["input"]["domain"]["origin_mm"]),
+      f"affine {aff}")
+phi = np.asarray(phi_img.dataobj)
+E = np.asarray(E_img.dataobj)[:, :, :, 0, :]
+J = np.asarray(J_img.dataobj)[:, :, :, 0, :]
+inside = np.isfinite(phi)
+check(np.nanmax(phi) <= V0 * (1 + 1e-6) and np.nanmin(phi) >= -1e-6 * V0, "maximum principle: 0 <= phi <= V0")
+# tissue per voxel from the radius of the voxel centre
+ii, jj, kk = np.meshgrid(*[np.arange(n) for n in dims], indexing="ij")
+xyz = [aff[a, a] * idx + aff[a, 3] for a, idx in enumerate((ii, jj, kk))]
+rad = np.sqrt(xyz[0] ** 2 + xyz[1] ** 2 + xyz[2] ** 2)
+brain, skull = inside & (rad <= 85), inside & (rad > 85) & (rad <= 90)
+check(np.allclose(J[brain], E[brain], rtol=1e-5, atol=1e-12), "J = E in the brain (1 S/m)")
+check(np.allclose(J[skull], 0.01 * E[skull], rtol=1e-4, atol=1e-12), "J = 0.01 E in the skull")
+check(np.all(np.isnan(E[~inside])), "E is NaN outside the body")
+
+try:
+    import pyopenvdb as vdb
+    grids = {g.name: g for g in vdb.readAll("o1/fields.vdb")[0]}
+    check(set(grids) >= {"phi", "E", "J"}, f"vdb grids {sorted(grids)}")
+    if "phi" in grids:
+        check(grids["phi"].activeVoxelCount() == int(inside.sum()),
+              f"phi active voxels {grids['phi'].activeVoxelCount()} vs {int(inside.sum())}")
+except ImportError:
+    print("pyopenvdb not importable: fields.vdb not read back")
+
+rows = list(csv.reader(open("o1/regions.csv")))
+check(rows and rows[0][:4] == ["region", "id", "voxels", "volume_mL"], f"regions.csv header {rows[:1]}")
+for name in ("J_sagittal_anode.png", "J_axial_brain.png", "J_coronal_anode.png", "J_oblique_anode_cathode.png"):
+    p = os.path.join("o1", name)
+    head = open(p, "rb").read(24) if os.path.exists(p) else b""
+    ok = head[:8] == b"\x89PNG\r\n\x1a\n"
+    w, h = struct.unpack(">II", head[16:24]) if ok else (0, 0)
+    check(ok and w >= 300 and h >= 200, f"{name}: PNG {w}x{h}")
+
+# 2. current electrodes: exact responses against the +20% re-solves of Table 5.3
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--bc", "current", "--pad-thickness", "0", "--pad-shape",
+   "disc", "--pad-size", "20", "--check-sensitivity", "--no-png", "--out", "o2")
+r2 = json.load(open("o2/results.json"))
+check_near(r2["S_sum"], 1.0, 1e-6, "current BC: responses sum to 1")
+check_near(r2["power_W"], r2["V0_V"] * I, 1e-6 * r2["power_W"], "current BC: power = V0 I (Tellegen)")
+check(r2["input"]["montage"][0]["pad_voxels"] == 0, "no pad voxels with --pad-thickness 0")
+for t in r2["tissues"]:
+    S, Sfd = t["S"], t["S_resolve_20pct"]
+    check(Sfd is not None, f"{t['name']}: re-solve done")
+    if Sfd is not None:
+        # V0(sigma) is convex: the 20% secant lies below the derivative, by at most ~20%
+        check(Sfd <= S + 1e-4 and Sfd >= 0.75 * S - 1e-4, f"{t['name']}: S {S:.4f} vs +20% re-solve {Sfd:.4f}")
+
+# 3. a three-electrode voltage montage: the currents come out as requested
+with open("m3.json", "w") as f:
+    json.dump({"electrodes": [{"name": "a", "position": "Cz", "current": "2mA"},
+                              {"name": "b", "position": "T7", "current": "-1.5mA"},
+                              {"name": "c", "position": "T8", "current": "-0.5mA", "size": "30x30"}]}, f)
+vp("solve", "s3.vdb", "--montage", "m3.json", "--no-png", "--out", "o3")
+r3 = json.load(open("o3/results.json"))
+els = r3["input"]["montage"]
+check(r3["solver"]["solves"] == 2, f"two basis solves for three electrodes, got {r3['solver']['solves']}")
+P = sum(e["current_A"] * e["voltage_V"] for e in els)
+check_near(r3["power_W"], P, 1e-6 * P, "power = sum of I V over the electrodes")
+check(els[0]["voltage_V"] > els[1]["voltage_V"] and els[0]["voltage_V"] > els[2]["voltage_V"], "anode highest")
+check_near(els[2]["voltage_V"], 0.0, 1e-15, "last electrode is the reference")
+done()

@@ -1,0 +1,138 @@
+/* The analytic sphere cases of SimNIBS's validation, through the whole application layer
+ * (sphere phantom labels, 10 mm disc electrodes projected onto the staircase skin, --bc current
+ * with --pad-thickness 0, fields at voxel centres): E in the brain against the Legendre-series
+ * reference of tests/fd_solver/sphere_ref.h, RDM < 0.1 and MAG < ln(1.1) at 1 mm.
+ *   3shell: radii 85/90/95 mm, sigma 1/0.01/1, discs at (0,0,+95) and (0,0,-95);
+ *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
+ *           at C3-like and Fp2-like directions (not on a common axis).
+ * Run as `test_solve_sphere CASE RES_MM [check]`: prints RDM and MAG (one row of the convergence
+ * table, bench/solve_sphere/run.sh) and, with `check`, asserts the limits (ctest, at 1 mm). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sphere_ref.h"
+#include "vp_log.h"
+#include "vp_phantom.h"
+#include "vp_solve.h"
+#include "vp_test.h"
+
+typedef struct {
+    const char *name;
+    int n;
+    double radii_mm[4], sigma[4];
+    double dir[2][3];
+} sphere_case;
+
+static const sphere_case CASES[] = {
+    {"3shell", 3, {85, 90, 95}, {1, 0.01, 1}, {{0, 0, 1}, {0, 0, -1}}},
+    {"4shell", 4, {82, 85, 90, 95}, {0.33, 1.79, 0.01, 0.43}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
+};
+
+#define DISC_MM 10.0
+#define MAX_POINTS 400000
+
+static int run_case(const sphere_case *sc, double res, double *rdm, double *mag, int *iters, size_t *npts, double *secs)
+{
+    vp_labels v;
+    if (vp_phantom_sphere(sc->radii_mm, sc->sigma, NULL, sc->n, res, &v)) {
+        fprintf(stderr, "phantom: %s\n", vp_error_message());
+        return -1;
+    }
+    vp_solve_config c;
+    vp_solve_config_default(&c);
+    c.bc = VP_BC_CURRENT;
+    c.solve.tol = 1e-9;
+    c.solve.max_iter = 400;
+    c.n_el = 2;
+    c.el = calloc(2, sizeof *c.el);
+    const double I = 1e-3, R = sc->radii_mm[sc->n - 1];
+    vp_sphere_electrode ref[2];
+    for (int e = 0; e < 2; e++) {
+        vp_electrode_spec_default(&c.el[e]);
+        double d[3], nd = 0;
+        for (int a = 0; a < 3; a++) nd += sc->dir[e][a] * sc->dir[e][a];
+        for (int a = 0; a < 3; a++) d[a] = sc->dir[e][a] / sqrt(nd);
+        snprintf(c.el[e].name, sizeof c.el[e].name, "e%d", e);
+        snprintf(c.el[e].position, sizeof c.el[e].position, "%.6f,%.6f,%.6f", R * d[0], R * d[1], R * d[2]);
+        c.el[e].current_A = e == 0 ? I : -I;
+        c.el[e].pad.shape = VP_PAD_DISC;
+        c.el[e].pad.size_mm[0] = c.el[e].pad.size_mm[1] = DISC_MM;
+        c.el[e].pad.thickness_mm = 0;
+        memcpy(ref[e].dir, d, sizeof d);
+        ref[e].cap_radius = 0.5 * DISC_MM * 1e-3;
+        ref[e].current = c.el[e].current_A;
+    }
+    double t0 = vp_time_now();
+    vp_solution sol;
+    vp_status st = vp_solve_run(&v, &c, &sol);
+    *secs = vp_time_now() - t0;
+    vp_solve_config_free(&c);
+    if (st) {
+        fprintf(stderr, "solve: %s\n", vp_error_message());
+        vp_labels_free(&v);
+        return -1;
+    }
+    *iters = sol.stats.iterations;
+    vp_sphere s;
+    double rs[4], sg[4];
+    for (int i = 0; i < sc->n; i++) rs[i] = sc->radii_mm[i] * 1e-3, sg[i] = sc->sigma[i];
+    if (vp_sphere_init(&s, sc->n, rs, sg, 0)) {
+        fprintf(stderr, "sphere reference: bad model\n");
+        return -1;
+    }
+    /* brain voxels (tissue id 1), every stride-th along each axis to bound the reference's cost */
+    const vp_grid *g = &sol.dom.grid;
+    size_t nb = 0, n = vp_grid_count(g);
+    for (size_t i = 0; i < n; i++) nb += sol.dom.labels[i] == 1 && isfinite(sol.E[3 * i]);
+    int stride = 1;
+    while (nb / ((size_t)stride * stride * stride) > MAX_POINTS) stride++;
+    double *E = malloc(sizeof(double) * 3 * (nb + 1)), *Er = malloc(sizeof(double) * 3 * (nb + 1));
+    size_t m = 0;
+    for (int k = 0; k < g->nz; k += stride)
+        for (int j = 0; j < g->ny; j += stride)
+            for (int i = 0; i < g->nx; i += stride) {
+                size_t cc = vp_grid_index(g, i, j, k);
+                if (sol.dom.labels[cc] != 1 || !isfinite(sol.E[3 * cc])) continue;
+                double x[3], p[3], phi;
+                vp_grid_to_world(g, i, j, k, x);
+                for (int a = 0; a < 3; a++) p[a] = x[a] * 1e-3, E[3 * m + a] = sol.E[3 * cc + a];
+                vp_sphere_eval(&s, ref, 2, p, &phi, Er + 3 * m);
+                m++;
+            }
+    *rdm = vp_sphere_rdm(E, Er, m);
+    *mag = vp_sphere_mag(E, Er, m);
+    *npts = m;
+    free(E), free(Er);
+    vp_sphere_free(&s);
+    vp_solution_free(&sol);
+    vp_labels_free(&v);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    vp_log_set_level(VP_LOG_WARN);
+    if (argc < 3) {
+        fprintf(stderr, "usage: %s 3shell|4shell RES_MM [check]\n", argv[0]);
+        return 2;
+    }
+    for (size_t i = 0; i < sizeof CASES / sizeof CASES[0]; i++) {
+        if (strcmp(argv[1], CASES[i].name) != 0) continue;
+        double rdm = 1, mag = 1, secs = 0;
+        int it = 0;
+        size_t np = 0;
+        VP_CHECK(run_case(&CASES[i], atof(argv[2]), &rdm, &mag, &it, &np, &secs) == 0);
+        printf("%s %s mm: RDM %.4f MAG %.4f (%zu brain voxels, %d iterations, %.1f s)\n", argv[1], argv[2], rdm, mag, np, it,
+               secs);
+        if (argc > 3 && strcmp(argv[3], "check") == 0) {
+            VP_CHECK(np > 1000);
+            VP_CHECK(rdm < 0.1);
+            VP_CHECK(mag < log(1.1));
+        }
+        VP_TEST_END();
+    }
+    fprintf(stderr, "unknown case %s\n", argv[1]);
+    return 2;
+}

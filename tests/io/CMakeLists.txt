@@ -1,0 +1,17 @@
+# io: label, field and table formats, checked by round trips and by real readers from Debian
+# (nibabel, vdb_print, pyopenvdb, VTK).
+vp_c_test(io_roundtrip ${CMAKE_CURRENT_SOURCE_DIR}/test_io_roundtrip.c)
+vp_c_test(io_vdb_stream ${CMAKE_CURRENT_SOURCE_DIR}/test_io_vdb_stream.c)
+vp_c_test(io_tsv ${CMAKE_CURRENT_SOURCE_DIR}/test_io_tsv.c)
+
+# Writes the fields that test_io_fields.py reads back with pyopenvdb and nibabel.
+add_executable(io_fields_writer ${CMAKE_CURRENT_SOURCE_DIR}/io_fields_writer.c)
+target_link_libraries(io_fields_writer PRIVATE voxphantom_lib vp_test_util m)
+vp_py_test(io_fields test_io_fields.py $<TARGET_FILE:io_fields_writer>)
+
+vp_py_test(io_nibabel test_io_nibabel.py)
+vp_py_test(io_vdb_print test_io_vdb_print.py)
+vp_py_test(io_vtk test_io_vtk.py)
+vp_py_test(io_colin27 test_io_colin27.py)
+vp_py_test(io_bad_input test_io_bad_input.py)
+vp_py_test(io_tables test_io_tables.py)

@@ -1,0 +1,4 @@
+# Tests of surface/, the mesh formats in io/ and voxelize/ resampling and mesh voxelization.
+vp_c_test(surface_resample ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_resample.c)
+vp_c_test(surface_extract ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_extract.c)
+vp_c_test(surface_heal ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_heal.c)

@@ -1,0 +1,4 @@
+# Built-in phantoms: analytic sphere volumes, head phantom anatomy at 1 and 2 mm, the command.
+vp_c_test(phantom_sphere ${CMAKE_CURRENT_SOURCE_DIR}/test_phantom_sphere.c)
+vp_c_test(phantom_head ${CMAKE_CURRENT_SOURCE_DIR}/test_phantom_head.c)
+vp_py_test(phantom_cli test_phantom_cli.py)

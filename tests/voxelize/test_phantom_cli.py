@@ -1,0 +1,66 @@
+"""`voxphantom phantom`: the sphere written as NIfTI read back by nibabel (affine, shell volumes
+against the exact ones), the head written as .vdb listed by OpenVDB's own vdb_print, the
+summary, and bad arguments that must fail with one line and no output."""
+import json
+import math
+import os
+import shutil
+import subprocess
+
+import nibabel
+import numpy as np
+
+from vptest import check, check_near, done, fails_cleanly, vp
+
+# Sphere at 1 mm through NIfTI and nibabel.
+r = vp("phantom", "sphere", "--radii", "40,45,50", "--sigma", "1,0.01,1", "--names", "in,mid,out",
+       "--res", "1", "-o", "s.nii.gz")
+check("sphere phantom" in r.stdout and "mid" in r.stdout, f"summary names the shells: {r.stdout!r}")
+img = nibabel.load("s.nii.gz")
+lab = np.asarray(img.dataobj).astype(np.int64)
+aff = img.affine
+check(np.allclose(np.diag(aff)[:3], [1, 1, 1]), f"spacing 1 mm: {aff}")
+n = lab.shape[0]
+check(lab.shape == (n, n, n) and n % 2 == 0, f"cubic even grid: {lab.shape}")
+check_near(aff[0, 3], -(n - 1) / 2, 1e-6, "grid symmetric about the origin (x)")
+counts = np.bincount(lab.ravel(), minlength=4)
+r_in = 0
+for i, ro in enumerate([40, 45, 50]):
+    exact = 4 / 3 * math.pi * (ro ** 3 - r_in ** 3)
+    check(abs(counts[i + 1] - exact) <= 0.01 * exact, f"shell {i + 1}: {counts[i + 1]} mm^3 vs {exact:.0f}")
+    r_in = ro
+# The centre voxels are the inner shell, the corners outside.
+c = n // 2
+check(lab[c, c, c] == 1 and lab[0, 0, 0] == 0, "centre inner shell, corner outside")
+
+# Head at 4 mm as .vdb: OpenVDB's own reader lists the label and region grids.
+r = vp("phantom", "head", "--res", "4", "-o", "head.vdb")
+for t in ["skin", "grey_matter", "vena_cava", "sinus"]:
+    check(t in r.stdout, f"summary lists {t}")
+check(os.path.getsize("head.vdb") > 0, "head.vdb written")
+if shutil.which("vdb_print"):
+    p = subprocess.run(["vdb_print", "-l", "head.vdb"], capture_output=True, text=True)
+    check(p.returncode == 0, f"vdb_print reads head.vdb: {p.stderr}")
+    check("labels" in p.stdout and "regions" in p.stdout, f"grids labels and regions: {p.stdout}")
+info = vp("info", "head.vdb", "--json")
+try:
+    j = json.loads(info.stdout)
+    text = json.dumps(j)
+    for name in ["nasion", "inion", "preauricular_left", "preauricular_right", "vertex", "shoulder_left",
+                 "shoulder_right", "motor", "somatosensory", "temporal", "white_matter"]:
+        check(name in text, f"info --json of head.vdb mentions {name}")
+except json.JSONDecodeError:
+    check(False, f"info --json output is JSON: {info.stdout[:200]!r}")
+
+# Bad arguments: one line, non-zero exit, nothing written.
+fails_cleanly(["phantom", "head", "--res", "0", "-o", "bad.vdb"], ["bad.vdb"], "resolution")
+fails_cleanly(["phantom", "head", "--res", "-2", "-o", "bad.vdb"], ["bad.vdb"], "resolution")
+fails_cleanly(["phantom", "head", "--res", "abc", "-o", "bad.vdb"], ["bad.vdb"])
+fails_cleanly(["phantom", "head", "--res", "0.005", "-o", "bad.vdb"], ["bad.vdb"], "memory")
+fails_cleanly(["phantom", "sphere", "--radii", "90,85,95", "--sigma", "1,1,1", "-o", "bad.vdb"], ["bad.vdb"])
+fails_cleanly(["phantom", "sphere", "--radii", "85,90", "--sigma", "1,1,1", "-o", "bad.vdb"], ["bad.vdb"])
+fails_cleanly(["phantom", "sphere", "--names", "a,b", "-o", "bad.vdb"], ["bad.vdb"])
+fails_cleanly(["phantom", "cube", "-o", "bad.vdb"], ["bad.vdb"])
+fails_cleanly(["phantom", "head", "--res", "4", "-o", "bad.xyz"], ["bad.xyz"])
+fails_cleanly(["phantom", "head", "--res", "4"], [])
+done()
