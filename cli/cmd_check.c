@@ -1,7 +1,6 @@
 /* `voxphantom check FILE...`: the manifold, orientation, intersection and quality report of each
  * mesh (each tissue of a multi-tissue file) and the crossings between them; exit 1 on a defect. */
 #include <cjson/cJSON.h>
-#include <math.h>
 #include <stdlib.h>
 
 #include "vp_cli.h"
@@ -16,13 +15,6 @@ typedef struct {
     vp_mesh m;
     char label[600];
 } item;
-
-static void bbox(const vp_mesh *m, double lo[3], double hi[3])
-{
-    for (int a = 0; a < 3; a++) lo[a] = INFINITY, hi[a] = -INFINITY;
-    for (int32_t v = 0; v < m->np; v++)
-        for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], m->P[3 * v + a]), hi[a] = fmax(hi[a], m->P[3 * v + a]);
-}
 
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
@@ -73,28 +65,31 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         else vp_mesh_report_print(stdout, &r, it[i].label);
     }
     cJSON *cr = json ? cJSON_AddArrayToObject(root, "crossings") : NULL;
-    for (int i = 0; i < n && !vp_opts_has(o, "no-cross"); i++)
-        for (int j = i + 1; j < n; j++) {
-            double alo[3], ahi[3], blo[3], bhi[3];
-            bbox(&it[i].m, alo, ahi), bbox(&it[j].m, blo, bhi);
-            int apart = 0;
-            for (int a = 0; a < 3; a++) apart |= ahi[a] < blo[a] || bhi[a] < alo[a];
-            int64_t x = 0;
-            if (!apart && vp_mesh_intersections(&it[i].m, &it[j].m, &x)) {
-                rc = vp_cli_fail(cmd);
-                cJSON_Delete(root);
-                goto out;
-            }
-            defects += x;
-            if (json) {
-                cJSON *c = cJSON_CreateObject();
-                cJSON_AddStringToObject(c, "a", it[i].label);
-                cJSON_AddStringToObject(c, "b", it[j].label);
-                cJSON_AddNumberToObject(c, "crossing_face_pairs", (double)x);
-                cJSON_AddItemToArray(cr, c);
-            } else if (x || n <= 8)
-                printf("%s x %s: %lld crossing face pairs\n", it[i].label, it[j].label, (long long)x);
+    if (n > 1 && !vp_opts_has(o, "no-cross")) {
+        const vp_mesh **ms = malloc(sizeof(vp_mesh *) * (size_t)n);
+        int64_t *cross = calloc((size_t)n * (size_t)n, sizeof(int64_t));
+        for (int i = 0; ms && i < n; i++) ms[i] = &it[i].m;
+        if (!ms || !cross || vp_mesh_crossings(ms, n, cross)) {
+            free(ms), free(cross);
+            rc = vp_cli_fail(cmd);
+            cJSON_Delete(root);
+            goto out;
         }
+        for (int i = 0; i < n; i++)
+            for (int j = i + 1; j < n; j++) {
+                int64_t x = cross[i * n + j];
+                defects += x;
+                if (json) {
+                    cJSON *c = cJSON_CreateObject();
+                    cJSON_AddStringToObject(c, "a", it[i].label);
+                    cJSON_AddStringToObject(c, "b", it[j].label);
+                    cJSON_AddNumberToObject(c, "crossing_face_pairs", (double)x);
+                    cJSON_AddItemToArray(cr, c);
+                } else if (x || n <= 8)
+                    printf("%s x %s: %lld crossing face pairs\n", it[i].label, it[j].label, (long long)x);
+            }
+        free(ms), free(cross);
+    }
     if (json) {
         cJSON_AddNumberToObject(root, "defects", (double)defects);
         char *txt = cJSON_Print(root);

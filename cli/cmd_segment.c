@@ -29,6 +29,8 @@ static const vp_opt_def opts[] = {
     {"body-min-area", 0, "MM2", "VHP background removal keeps body parts of at least MM2 mm^2 (default 300)"},
     {"polygons", 0, "POLY", "paint these per-slice polygons over the result"},
     {"min-area", 0, "PX", "remove components smaller than PX pixels (2D, every tissue; default 0)"},
+    {"min-volume", 0, "VOX", "remove 3D components smaller than VOX voxels (holds the volume in memory; default 0)"},
+    {"keep-largest", 0, "TISSUE", "keep only the largest 3D component of TISSUE; repeatable"},
     {"context-mm", 0, "MM", "classifier context features over MM mm (at least 5 pixels; default off)"},
     {"threshold", 0, "TISSUE=P", "confidence threshold of a tissue (posterior 0..1); repeatable"},
     {"output", 'o', "OUT", "label volume (.vdb streamed; .nii.gz .mha .vti)"},
@@ -119,6 +121,16 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (vp_opts_double(o, "context-mm", &c.context_mm) || vp_opts_double(o, "body-min-area", &c.body_min_area_mm2)) FAIL();
     if (c.body_min_area_mm2 < 0) FAIL_USAGE("--body-min-area must be >= 0");
     if (c.context_mm < 0) FAIL_USAGE("--context-mm must be >= 0");
+    int mv = 0;
+    if (vp_opts_int(o, "min-volume", &mv)) FAIL();
+    if (mv < 0) FAIL_USAGE("--min-volume must be >= 0");
+    if (mv) c.min_voxels3d = mv;
+    n = vp_opts_all(o, "keep-largest", vals, VP_SEG_MAX_RULES);
+    for (int i = 0; i < n; i++) {
+        const vp_tissue *t = vp_tissue_table_find_name(&c.tissues, vals[i]);
+        if (!t) FAIL_USAGE("--keep-largest %s: unknown tissue", vals[i]);
+        if (c.n_keep3d < VP_SEG_MAX_RULES) c.keep3d[c.n_keep3d++] = t->id;
+    }
     if (vp_opts_has(o, "fill-gaps")) c.fill_gaps = 1;
     if (vp_opts_has(o, "vhp-background")) c.body_mask = 1;
     if (vp_format_from_path(outp) == VP_FMT_UNKNOWN) FAIL_USAGE("%s: unknown output format (use .vdb, .nii.gz, .mha, .vti)", outp);

@@ -2,6 +2,7 @@
  * or a montage, boundary conditions, the multigrid solve, fields, metrics and figures into an
  * output folder. */
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -74,6 +75,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
     if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
     if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
+    if (c.solve.n_threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
+    if (c.solve.n_threads > 0) omp_set_num_threads(c.solve.n_threads); /* our loops too, not only the solver's */
     c.solve.verbose = vp_log_get_level() >= VP_LOG_DEBUG;
     c.check_sensitivity = vp_opts_has(o, "check-sensitivity");
 
@@ -125,7 +128,12 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     memset(&sol, 0, sizeof sol);
     if (!st) st = vp_solve_run(&lab, &c, &sol);
     if (!st) {
-        char cmdline[2048] = "voxphantom solve";
+        /* the command as given (options in the parser's order), for results.json */
+        char cmdline[4096];
+        size_t len = (size_t)snprintf(cmdline, sizeof cmdline, "voxphantom solve %s", o->pos[0]);
+        for (int i = 0; i < o->n_hits && len < sizeof cmdline; i++)
+            len += (size_t)snprintf(cmdline + len, sizeof cmdline - len, " --%s%s%s", o->hits[i].def->name,
+                                    o->hits[i].value ? " " : "", o->hits[i].value ? o->hits[i].value : "");
         vp_solve_output_opts oo = {.png = !vp_opts_has(o, "no-png"), .input_path = o->pos[0], .command_line = cmdline};
         st = vp_solve_write(&sol, &lab, &c, &oo, out);
         if (!st)

@@ -211,12 +211,17 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     /* crossings between the tissue surfaces */
     int64_t *cross = calloc((size_t)nj * (size_t)nj, sizeof(int64_t));
     for (int i = 0; i < nj; i++) defects += vp_mesh_report_defects(&J[i].info.report);
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int p = 0; p < nj * nj; p++) {
-        int i = p / nj, j = p % nj;
-        if (j <= i || !cross) continue;
-        int64_t x = 0;
-        if (vp_mesh_intersections(&J[i].m, &J[j].m, &x) == VP_OK) cross[p] = x;
+    {
+        const vp_mesh **ms = malloc(sizeof(vp_mesh *) * (size_t)nj);
+        for (int i = 0; ms && i < nj; i++) ms[i] = &J[i].m;
+        if (!ms || !cross || vp_mesh_crossings(ms, nj, cross)) {
+            free(ms);
+            rc = vp_cli_fail(cmd);
+            free(cross);
+            goto out;
+        }
+        free(ms);
+        for (int i = 0; i < nj; i++) cross[i * nj + i] = 0; /* self-intersections are in the reports */
     }
     for (int p = 0; cross && p < nj * nj; p++)
         if (cross[p]) {

@@ -125,7 +125,6 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     const int nu = o->mg_sweeps > 0 ? o->mg_sweeps : 1;
     const int direct_max = o->mg_direct_max > 0 ? o->mg_direct_max : 400;
     uint64_t sig = hash_floats(L->dg, n + 2) ^ ((uint64_t)gamma << 56) ^ ((uint64_t)direct_max << 40);
-    double ts = vp_time_now();
     if (!s->mg_ready || s->mg_sig != sig) {
         if (s->mg_ready) vp_mg_free(&s->mg);
         s->mg_ready = 0;
@@ -150,7 +149,6 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         M->n_visits = 0;
     }
     double t_setup = vp_time_now() - t0;
-    (void)ts;
     /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
      * the system stays consistent (with several terms on one cell: their conductance-weighted
      * mean voltage) */

@@ -135,7 +135,6 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
                 }
             }
     const double Aoh[3] = {h_m[1] * h_m[2] / h_m[0], h_m[0] * h_m[2] / h_m[1], h_m[0] * h_m[1] / h_m[2]};
-    const size_t fstride[3] = {1, n0, n0 * n1};
     /* copy sigma into storage first (faces read the neighbour's stored sigma) */
 #pragma omp parallel for schedule(dynamic, 16)
     for (size_t r = 0; r < mrow; r++) {
@@ -169,7 +168,6 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
                     if (sv->frac[d]) f = sv->frac[d][f0 + t];
                     if (sv->aperture[d]) ap = sv->aperture[d][f0 + t];
                     if (!(f >= 0 && f <= 1) || !(ap >= 0 && ap <= 1)) badf = 1;
-                    (void)fstride;
                 }
                 L->g[d][c] = (float)face_g(Aoh[d], s1, s->sigma[cn], f, ap);
             }

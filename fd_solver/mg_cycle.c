@@ -23,9 +23,10 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z)
         return;
     }
     vp_mg_level *C = &mg->lev[l + 1];
-    memset(z, 0, (L->ncell + 2) * sizeof *z);
     const int nu = l ? mg->nu_coarse : mg->nu;
-    for (int s = 0; s < nu; s++) vp_mg_smooth(L, b, z, 1);
+    if (nu > 0) vp_mg_smooth_from_zero(L, b, z);
+    else memset(z, 0, (L->ncell + 2) * sizeof *z);
+    for (int s = 1; s < nu; s++) vp_mg_smooth(L, b, z, 1);
     double t1 = vp_time_now();
     vp_mg_restrict_residual(L, b, z, C, C->b);
     double t2 = vp_time_now();

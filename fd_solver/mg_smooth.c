@@ -39,6 +39,35 @@ static void half_sweep(const vp_mg_level *L, const double *b, float *z, int colo
     }
 }
 
+/* The first forward sweep from z = 0: the red cells see zero neighbours (z = b / diag), the
+ * black ones are then a normal half-sweep; no clearing pass and no neighbour reads needed. */
+void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
+{
+    const size_t n1 = (size_t)L->n[1];
+    z[0] = z[L->ncell + 1] = 0;
+#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) {
+        vp_mg_seg seg[9];
+        int ns = vp_mg_row_segments(L, r, z, seg);
+        const int parity = (int)((r % n1 + r / n1) & 1);
+        for (int p = 0; p < ns; p++) {
+            const vp_mg_seg *q = &seg[p];
+            float *zq = z + q->s;
+            const double *bq = b + q->s;
+            const long m = q->hi - q->lo;
+            const long red = (q->lo - parity) & 1;
+#pragma omp simd
+            for (long t = 0; t < m; t++) {
+                double d = (double)q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
+                const int ok = (q->dg[t] >= 0) & (d > 0) & ((t & 1) == red);
+                const double v = bq[t] / (ok ? d : 1.0);
+                zq[t] = ok ? (float)v : 0.0f;
+            }
+        }
+    }
+    half_sweep(L, b, z, 1);
+}
+
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 {
     half_sweep(L, b, z, forward ? 0 : 1);

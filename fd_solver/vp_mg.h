@@ -136,6 +136,8 @@ double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
+/* The same forward sweep starting from z = 0 (z need not be cleared). */
+void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
 /* w = b - A z. */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 

@@ -153,7 +153,10 @@ static uint64_t hash3(const double *p)
         h ^= u + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
         h *= 1099511628211ull;
     }
-    return h;
+    /* splitmix64 finaliser: float-derived doubles have all-zero low mantissa bits */
+    h ^= h >> 30, h *= 0xbf58476d1ce4e5b9ull;
+    h ^= h >> 27, h *= 0x94d049bb133111ebull;
+    return h ^ (h >> 31);
 }
 
 vp_status vp_mesh_weld_exact(vp_mesh *m)

@@ -13,6 +13,7 @@ build_pkgs=(
   libcjson-dev                                                     # JSON results and configs
   zlib1g-dev
   libhypre-dev                                                     # benchmark peer (bench/solver)
+  mpi-default-dev                 # hypre is built with MPI: mpi.h and libmpi for bench/solver
 )
 test_pkgs=(
   python3 python3-numpy python3-nibabel python3-h5py python3-vtk9 # real readers in tests

@@ -125,6 +125,18 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
         if (!g->n_seeds) return vp_error_set(VP_ERR_FORMAT, "%s: region_grow for '%s' has no seeds", path, t->valuestring);
         c->n_grow++;
     }
+    const cJSON *c3 = item(r, "cleanup3d");
+    if (c3) {
+        const cJSON *w = item(c3, "min_voxels");
+        if (cJSON_IsNumber(w)) c->min_voxels3d = (long)w->valuedouble;
+        cJSON_ArrayForEach(e, item(c3, "keep_largest"))
+        {
+            if (!cJSON_IsString(e) || c->n_keep3d >= VP_SEG_MAX_RULES)
+                return vp_error_set(VP_ERR_FORMAT, "%s: cleanup3d.keep_largest must list tissue names", path);
+            if ((st = tissue_id(c, path, e->valuestring, &c->keep3d[c->n_keep3d]))) return st;
+            c->n_keep3d++;
+        }
+    }
     const cJSON *cu = item(r, "cleanup");
     if (cu) {
         const cJSON *e;

@@ -2,12 +2,14 @@
  * keyframes), segments batches of slices in parallel (OpenMP), interpolates between keyframes
  * and hands every finished slice to the .vdb streaming writer (or a dense volume for other
  * formats), so memory holds a batch of frames plus the output grid, not the stack. */
+#include <malloc.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "vp_classifier.h"
+#include "vp_cleanup3d.h"
 #include "vp_image_io.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
@@ -367,6 +369,13 @@ static vp_status geometry(const vp_seg_config *c, const vp_stack *s, const plan 
 vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_report *rep)
 {
     memset(rep, 0, sizeof *rep);
+#ifdef __GLIBC__
+    /* Every frame allocates the same large buffers again (OpenCV temporaries included). Keeping
+     * them in the heap instead of fresh mmap()s saves the page faults of touching new memory,
+     * which on virtual machines cost more than the segmentation itself. */
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
     double t0 = vp_time_now();
     if (c->step < 1 || c->downsample < 1 || c->keyframes < 1)
         return vp_error_set(VP_ERR_ARG, "segment: step, downsample and keyframes must be >= 1");
@@ -407,7 +416,8 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
     }
     vp_grid grid;
     if ((st = geometry(c, &s, &p, g, &grid))) goto done;
-    out.use_dense = vp_format_from_path(out_path) != VP_FMT_VDB;
+    int need3d = c->min_voxels3d > 0 || c->n_keep3d > 0;
+    out.use_dense = need3d || vp_format_from_path(out_path) != VP_FMT_VDB;
     if (out.use_dense) {
         if ((st = vp_labels_alloc(&out.dense, &grid, 0))) goto done;
         if ((st = vp_tissue_table_copy(&out.dense.tissues, &c->tissues))) goto done;
@@ -503,7 +513,8 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
                  c->polygons[0] ? " + polygons" : "",
                  c->like[0] ? "from the reference volume" : c->has_origin ? "explicit origin" : "VHP-F (x/y origin at the image centre, z origin at the reference slice)");
         if (out.use_dense) {
-            st = vp_labels_set_provenance(&out.dense, prov);
+            if (need3d) st = vp_seg_cleanup3d(&out.dense, c->min_voxels3d, c->keep3d, c->n_keep3d);
+            if (!st) st = vp_labels_set_provenance(&out.dense, prov);
             if (!st) st = vp_labels_write(out_path, &out.dense);
         } else {
             vp_labels meta;

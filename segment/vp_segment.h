@@ -68,6 +68,9 @@ typedef struct {
     int n_rules;
     int min_area_px;      /* small-component removal of every tissue (2D) */
     int keyframes;        /* segment every k-th slice, interpolate the rest (1: all) */
+    long min_voxels3d;    /* 3D small-component removal (0: off) */
+    uint16_t keep3d[VP_SEG_MAX_RULES]; /* tissues keeping only their largest 3D component */
+    int n_keep3d;         /* either 3D step holds the whole volume in memory before writing */
     char provenance_cmd[1024];
 } vp_seg_config;
 

@@ -310,6 +310,9 @@ static int ring(const dctx *D, int32_t n, int32_t *out, int cap)
 }
 
 #define RING_MAX 256
+#ifndef VP_DECIMATE_QFLOOR
+#define VP_DECIMATE_QFLOOR 0.2
+#endif
 
 /* All the tests a collapse of (u, v) into x must pass. */
 static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
@@ -363,7 +366,7 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
                 double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]),
                        l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
                 if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
-                if (vp_tri_quality(W[0], W[1], W[2]) < fmin(0.2, qworst)) return 0;
+                if (vp_tri_quality(W[0], W[1], W[2]) < fmin(VP_DECIMATE_QFLOOR, qworst)) return 0;
                 if (pass == 2 && crosses_any(D, W, u, v)) return 0;
             }
         }

@@ -2,6 +2,7 @@
  * uniform grid of cells kept as sorted (cell, face) pairs, ray parity point-in-mesh with the
  * Moller-Trumbore ray-triangle test (study Eqs. 2.17-2.21), and the Hausdorff distance. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -55,8 +56,10 @@ int vp_tris_cross(const double *const A[3], const double *const B[3])
 }
 
 typedef struct {
-    const vp_mesh *m[2];
-    int32_t nt0, nt;
+    const vp_mesh *const *m; /* nm meshes; global face f belongs to mesh fm[f], local face f - off[fm[f]] */
+    int nm;
+    int32_t *off, nt;
+    uint16_t *fm;
     float *box; /* 6 per face: min xyz, max xyz */
     double lo[3], h;
     int64_t dim[3];
@@ -67,20 +70,28 @@ typedef struct {
 
 static const double *node(const face_grid *G, int32_t f, int k)
 {
-    const vp_mesh *m = f < G->nt0 ? G->m[0] : G->m[1];
-    int32_t g = f < G->nt0 ? f : f - G->nt0;
+    const vp_mesh *m = G->m[G->fm[f]];
+    int32_t g = f - G->off[G->fm[f]];
     return m->P + 3 * (size_t)m->t[3 * (size_t)g + k];
 }
 
-static void grid_free(face_grid *G) { free(G->box), free(G->key), free(G->face); }
+static void grid_free(face_grid *G) { free(G->box), free(G->key), free(G->face), free(G->off), free(G->fm); }
 
-static vp_status grid_build(face_grid *G, const vp_mesh *a, const vp_mesh *b, double h_factor)
+static vp_status grid_build(face_grid *G, const vp_mesh *const *ms, int nm, double h_factor)
 {
     memset(G, 0, sizeof *G);
-    G->m[0] = a, G->m[1] = b ? b : a;
-    G->nt0 = a->nt, G->nt = a->nt + (b ? b->nt : 0);
+    G->m = ms, G->nm = nm;
+    G->off = malloc(sizeof(int32_t) * (size_t)(nm + 1));
+    if (!G->off) return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    int64_t tot = 0;
+    for (int i = 0; i < nm; i++) G->off[i] = (int32_t)tot, tot += ms[i]->nt;
+    if (tot > INT32_MAX) return vp_error_set(VP_ERR_MEM, "mesh: too many faces");
+    G->off[nm] = G->nt = (int32_t)tot;
     G->box = malloc(sizeof(float) * 6 * (size_t)(G->nt ? G->nt : 1));
-    if (!G->box) return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    G->fm = malloc(sizeof(uint16_t) * (size_t)(G->nt ? G->nt : 1));
+    if (!G->box || !G->fm) return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    for (int i = 0; i < nm; i++)
+        for (int32_t f = G->off[i]; f < G->off[i + 1]; f++) G->fm[f] = (uint16_t)i;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}, elen = 0;
     for (int32_t f = 0; f < G->nt; f++) {
         float *bx = G->box + 6 * (size_t)f;
@@ -153,16 +164,15 @@ static uint64_t cell_of(const face_grid *G, const double *p)
     return (uint64_t)((c[2] * G->dim[1] + c[1]) * G->dim[0] + c[0]);
 }
 
-/* mode 0: pairs within the first mesh; mode 1: pairs with one face from each mesh. */
-static vp_status count_crossings(const vp_mesh *a, const vp_mesh *b, int mode, int64_t *pairs)
+/* Crossing face pairs among nm meshes: counts[i * nm + j] (i <= j; i == j within one mesh). */
+static vp_status count_crossings(const vp_mesh *const *ms, int nm, int64_t *counts)
 {
     face_grid G;
-    vp_status s = grid_build(&G, a, mode ? b : NULL, 1.0);
+    vp_status s = grid_build(&G, ms, nm, 1.0);
     if (s) {
         grid_free(&G);
         return s;
     }
-    /* run starts */
     size_t nruns = 0;
     size_t *run = malloc(sizeof(size_t) * (G.npair + 1));
     if (!run) {
@@ -172,41 +182,65 @@ static vp_status count_crossings(const vp_mesh *a, const vp_mesh *b, int mode, i
     for (size_t i = 0; i < G.npair; i++)
         if (i == 0 || G.key[i] != G.key[i - 1]) run[nruns++] = i;
     run[nruns] = G.npair;
-    int64_t total = 0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : total)
-    for (size_t r = 0; r < nruns; r++) {
-        size_t i0 = run[r], i1 = run[r + 1];
-        for (size_t i = i0; i < i1; i++) {
-            int32_t f = (int32_t)G.face[i];
-            const float *bf = G.box + 6 * (size_t)f;
-            for (size_t j = i + 1; j < i1; j++) {
-                int32_t g = (int32_t)G.face[j];
-                if (mode == 1 && (f < G.nt0) == (g < G.nt0)) continue;
-                const float *bg = G.box + 6 * (size_t)g;
-                double mn[3];
-                int overlap = 1;
-                for (int q = 0; q < 3; q++) {
-                    if (bf[q] > bg[3 + q] || bg[q] > bf[3 + q]) overlap = 0;
-                    mn[q] = fmax(bf[q], bg[q]);
+    memset(counts, 0, sizeof(int64_t) * (size_t)nm * (size_t)nm);
+#pragma omp parallel
+    {
+        int64_t *mine = calloc((size_t)nm * (size_t)nm, sizeof(int64_t));
+#pragma omp for schedule(dynamic, 256)
+        for (size_t r = 0; r < nruns; r++) {
+            size_t i0 = run[r], i1 = run[r + 1];
+            if (!mine) continue;
+            for (size_t i = i0; i < i1; i++) {
+                int32_t f = (int32_t)G.face[i];
+                const float *bf = G.box + 6 * (size_t)f;
+                for (size_t j = i + 1; j < i1; j++) {
+                    int32_t g = (int32_t)G.face[j];
+                    const float *bg = G.box + 6 * (size_t)g;
+                    double mn[3];
+                    int overlap = 1;
+                    for (int q = 0; q < 3; q++) {
+                        if (bf[q] > bg[3 + q] || bg[q] > bf[3 + q]) overlap = 0;
+                        mn[q] = fmax(bf[q], bg[q]);
+                    }
+                    if (!overlap || cell_of(&G, mn) != G.key[i]) continue; /* each pair in one cell only */
+                    const double *A[3] = {node(&G, f, 0), node(&G, f, 1), node(&G, f, 2)};
+                    const double *B[3] = {node(&G, g, 0), node(&G, g, 1), node(&G, g, 2)};
+                    if (vp_tris_cross(A, B)) {
+                        int a = G.fm[f], b = G.fm[g];
+                        if (a > b) a = G.fm[g], b = G.fm[f];
+                        mine[a * nm + b]++;
+                    }
                 }
-                if (!overlap || cell_of(&G, mn) != G.key[i]) continue; /* each pair in one cell only */
-                const double *A[3] = {node(&G, f, 0), node(&G, f, 1), node(&G, f, 2)};
-                const double *B[3] = {node(&G, g, 0), node(&G, g, 1), node(&G, g, 2)};
-                total += vp_tris_cross(A, B);
             }
         }
+#pragma omp critical
+        for (int q = 0; mine && q < nm * nm; q++) counts[q] += mine[q];
+        free(mine);
     }
     free(run);
     grid_free(&G);
-    *pairs = total;
     return VP_OK;
 }
 
-vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs) { return count_crossings(m, NULL, 0, pairs); }
+vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs)
+{
+    const vp_mesh *ms[1] = {m};
+    return count_crossings(ms, 1, pairs);
+}
 
 vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs)
 {
-    return count_crossings(a, b, 1, pairs);
+    const vp_mesh *ms[2] = {a, b};
+    int64_t c[4];
+    vp_status s = count_crossings(ms, 2, c);
+    if (!s) *pairs = c[1];
+    return s;
+}
+
+vp_status vp_mesh_crossings(const vp_mesh *const *meshes, int n, int64_t *counts)
+{
+    if (n > 65535) return vp_error_set(VP_ERR_ARG, "mesh: too many meshes");
+    return count_crossings(meshes, n, counts);
 }
 
 int vp_mesh_point_inside(const vp_mesh *m, const double p[3])
@@ -280,7 +314,8 @@ static size_t lower_bound(const uint64_t *k, size_t n, uint64_t x)
 static vp_status one_sided(const vp_mesh *a, const vp_mesh *b, double *out)
 {
     face_grid G;
-    vp_status s = grid_build(&G, b, NULL, 2.0);
+    const vp_mesh *ms[1] = {b};
+    vp_status s = grid_build(&G, ms, 1, 2.0);
     if (s) {
         grid_free(&G);
         return s;

@@ -76,6 +76,9 @@ int vp_mesh_point_inside(const vp_mesh *m, const double p[3]);
 vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs);
 /* Pairs (face of a, face of b) that cross; coincident shared faces do not count. */
 vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs);
+/* All at once: counts[i * n + j] for i < j are the crossing pairs between meshes i and j,
+ * counts[i * n + i] the self-intersections of mesh i (n*n entries; one grid for all). */
+vp_status vp_mesh_crossings(const vp_mesh *const *meshes, int n, int64_t *counts);
 /* Hausdorff distance (mm) between the node sets of a and b measured to the other's surface
  * (symmetric, nodes to nearest triangle). */
 vp_status vp_mesh_hausdorff(const vp_mesh *a, const vp_mesh *b, double *dist_mm);

@@ -1,7 +1,8 @@
 /* The procedural head-neck-shoulders phantom: each voxel takes the tissue of the continuous
  * anatomy (phantom_anatomy.c) at its centre. Skin (2 mm) and fat are shells under the body
  * surface; beneath them the interior structures are tested in priority order, inner ones first,
- * and what is left is muscle. OpenMP over z slices; per-row culling by the structures' bounds. */
+ * and what is left is muscle. OpenMP over z slices; blocks far outside the body or deep under
+ * the fat skip the body field, and each row tests only the structures whose bounds hold it. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -35,8 +36,8 @@ typedef struct {
 
 #define HAS(m, s) ((m) & (1u << (s)))
 
-/* Tissue (T_*) at p; *region receives the cortex region for grey matter, else 0.
- * Returns -1 outside the body. */
+/* Tissue (T_*) at a point p under the fat; *region receives the cortex region for grey matter,
+ * else 0. m: the structures whose bounds hold p. */
 static int classify_interior(const double p[3], uint32_t m, uint16_t *region)
 {
     *region = 0;
@@ -71,6 +72,7 @@ static int classify_interior(const double p[3], uint32_t m, uint16_t *region)
     return T_MUSCLE;
 }
 
+/* Tissue (T_*) at p, or -1 outside the body. */
 static int classify(const double p[3], uint32_t m, uint16_t *region)
 {
     *region = 0;

@@ -3,7 +3,8 @@
  * coarse grids RAP type 0, weighted Jacobi relaxation, skip-relax off, relative residual 1e-8 in
  * the 2-norm). Models: the 4-shell sphere (80/83/89/95 mm) and the procedural head phantom
  * (vp_phantom_head), with 20 mm Dirichlet pads (1 V / 0 V) at the vertex and the nasion.
- * Cells outside the solve get an identity row (diag 1, rhs 0) in hypre. */
+ * Cells outside the solve get an identity row (diag 1, rhs 0) in hypre. hypre's setup time is
+ * matrix assembly plus PCG/PFMG setup; our setup is system assembly plus hierarchy. */
 #include <HYPRE_struct_ls.h>
 #include <math.h>
 #include <mpi.h>
@@ -11,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "vp_fd_system.h"
 #include "vp_log.h"
@@ -89,16 +91,24 @@ static int make_model(model *m, const char *kind, double res_mm)
 
 typedef struct {
     int it;
-    double setup, solve, rel;
+    double setup, solve, rel, cpu;
     size_t bytes, active;
 } result;
+
+/* CPU seconds of the process: with one thread, the work done, whatever else runs on the machine */
+static double cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
 
 static int run_ours(const model *m, int threads, double *phi, result *r)
 {
     omp_set_num_threads(threads);
     const int n[3] = {m->n[0], m->n[1], m->n[2]};
     const double hh[3] = {m->h, m->h, m->h};
-    double t0 = vp_time_now();
+    double t0 = vp_time_now(), c0 = cpu_now();
     vp_fd_system *s;
     if (vp_fd_system_create(&s, n, hh, m->sigma, VP_FACES_HARMONIC, NULL)) return -1;
     for (int q = 0; q < m->npad; q++) vp_fd_system_add_dirichlet(s, m->pad[q], 2 * m->sigma[m->pad[q]] * m->h, m->pad_v[q]);
@@ -108,6 +118,7 @@ static int run_ours(const model *m, int threads, double *phi, result *r)
     o.verbose = getenv("VP_BENCH_VERBOSE") != NULL;
     vp_fd_stats st;
     vp_status rc = vp_fd_solve(s, &o, phi, &st);
+    r->cpu = cpu_now() - c0;
     vp_fd_system_free(s);
     if (rc) {
         fprintf(stderr, "bench: ours: %s\n", vp_error_message());
@@ -145,7 +156,7 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
         gd[m->pad[q]] += g;
         rhs[m->pad[q]] += g * m->pad_v[q];
     }
-    double t0 = vp_time_now();
+    double t0 = vp_time_now(), c0 = cpu_now();
     HYPRE_StructGrid grid;
     HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &grid);
     HYPRE_StructGridSetExtents(grid, lo, hi);
@@ -192,10 +203,12 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
         HYPRE_StructVectorSetBoxValues(b, l, u, bv);
         HYPRE_StructVectorSetBoxValues(x, l, u, xv);
     }
+    /* hypre's time starts here: filling the values above is this benchmark's work, not hypre's */
+    double t1 = vp_time_now(), c1 = cpu_now();
+    (void)c0;
     HYPRE_StructMatrixAssemble(A);
     HYPRE_StructVectorAssemble(b);
     HYPRE_StructVectorAssemble(x);
-    double t1 = vp_time_now();
     HYPRE_StructSolver pcg, pfmg;
     HYPRE_StructPCGCreate(MPI_COMM_WORLD, &pcg);
     HYPRE_StructPCGSetTol(pcg, 1e-8);
@@ -217,6 +230,7 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
     double t2 = vp_time_now();
     HYPRE_StructPCGSolve(pcg, A, b, x);
     double t3 = vp_time_now();
+    r->cpu = cpu_now() - c1;
     int it = 0;
     double rel = 0;
     HYPRE_StructPCGGetNumIterations(pcg, &it);
@@ -236,7 +250,8 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
     *maxdiff = md;
     r->it = it;
     r->rel = rel;
-    r->setup = (t1 - t0) + (t2 - t1);
+    r->setup = t2 - t1;
+    (void)t0;
     r->solve = t3 - t2;
     r->bytes = 0;
     HYPRE_StructPCGDestroy(pcg);
@@ -265,9 +280,10 @@ int main(int argc, char **argv)
     printf("# voxphantom FD solver vs hypre PFMG-PCG (identical system, rel. residual 1e-8)\n");
     printf("# ours: %d threads (and 1 thread); hypre %s: 1 process (Debian's build has no OpenMP)\n", threads,
            HYPRE_RELEASE_VERSION);
-    printf("%-10s %10s | %4s %7s %7s %7s %6s | %4s %7s | %4s %7s %7s | %9s %9s | %9s\n", "model", "active", "it",
-           "setup_s", "solve_s", "total_s", "B/vox", "it1", "total1", "itH", "setupH", "solveH", "ours/hyp",
-           "ours1/hyp", "max|dphi|");
+    printf("# total = setup (assembly + hierarchy) + solve, wall s; cpu1, cpuH: CPU s of the 1-thread runs\n");
+    printf("%-10s %10s | %4s %7s %7s %7s %6s | %4s %7s %7s | %4s %7s %7s %7s | %9s %9s %9s | %9s\n", "model", "active",
+           "it", "setup_s", "solve_s", "total_s", "B/vox", "it1", "total1", "cpu1", "itH", "setupH", "solveH", "cpuH",
+           "ours/hyp", "ours1/hyp", "cpu1/cpuH", "max|dphi|");
     for (int q = 0; q < ncases; q++) {
         char kind[32];
         double res = 1;
@@ -288,9 +304,11 @@ int main(int argc, char **argv)
         double md = NAN;
         int hyp = getenv("VP_BENCH_NO_HYPRE") ? -1 : run_hypre(&m, phi, &h, &md);
         double to = a.setup + a.solve, t1 = a1.setup + a1.solve, th = hyp ? NAN : h.setup + h.solve;
-        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f | %4d %7.2f | %4d %7.2f %7.2f | %9.3f %9.3f | %9.2e\n",
-               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a1.it, t1, hyp ? -1 : h.it,
-               hyp ? NAN : h.setup, hyp ? NAN : h.solve, to / th, t1 / th, md);
+        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f | %9.3f %9.3f %9.3f | "
+               "%9.2e\n",
+               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a1.it, t1, a1.cpu,
+               hyp ? -1 : h.it, hyp ? NAN : h.setup, hyp ? NAN : h.solve, hyp ? NAN : h.cpu, to / th, t1 / th,
+               hyp ? NAN : a1.cpu / h.cpu, md);
         fflush(stdout);
         free(phi), free(m.sigma), free(m.pad), free(m.pad_v);
     }

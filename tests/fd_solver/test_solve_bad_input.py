@@ -3,12 +3,16 @@ output folder and no temporary files (electrode off the body, unknown 10-20 name
 pads, NaN or negative conductivity, zero current, currents not summing to zero, electrodes on
 unconnected bodies, a solve that cannot reach --tol within --max-iter)."""
 import json
+import shutil
 import os
 
 import nibabel as nib
 import numpy as np
 
 from vptest import check, done, fails_cleanly, vp
+
+for d in ['out', 'g2']:  # a rerun in the same work folder starts clean
+    shutil.rmtree(d, ignore_errors=True)
 
 vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
 base = ["solve", "s4.vdb", "--out", "out", "--no-png"]

@@ -1,8 +1,8 @@
 /* 10-20 positions and pads on the 1 mm 3-shell sphere (radius 95 mm), where the proportional arcs
  * have closed forms: Cz at the vertex, C3 at 54 degrees from the left preauricular point on the
  * coronal circle, Fpz 18 degrees above the nasion, Fp1 18 degrees round the circle at the 10% level;
- * pads: projected contact area equals the footprint area, pad volume = area x thickness, overlap
- * and off-body errors. */
+ * pads: projected contact area equals the footprint area, pad volume = area x thickness, the
+ * footprint turned by the pad angle, overlap and off-body errors. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -119,6 +119,27 @@ int main(void)
     VP_CHECK_REL(projected_area_mm2(&d, &x), M_PI * 100, 0.08);
     VP_CHECK_REL(x.area_m2, M_PI * 1e-4, 1e-12);
     VP_CHECK_NEAR(x.normal[2], -1, 1e-3);
+    /* --pad-angle: a 60 x 16 mm rectangle at the vertex lies along t1 (anterior there); turned by
+     * 90 degrees it lies along x */
+    for (int turn = 0; turn < 2; turn++) {
+        vp_pad_spec r2 = {VP_PAD_RECT, {60, 16}, 0, turn ? 90 : 0};
+        double top[3] = {0, 0, 95};
+        vp_pad y;
+        VP_CHECK_OK(vp_pad_build(&d, sig, 3 + turn, "strip", top, &r2, &y));
+        double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+        for (size_t i = 0; i < y.n_contact; i++) {
+            double w[3];
+            size_t cc = y.contact[i].cell;
+            vp_grid_to_world(&d.grid, (double)(cc % d.grid.nx), (double)((cc / d.grid.nx) % d.grid.ny),
+                             (double)(cc / ((size_t)d.grid.nx * d.grid.ny)), w);
+            for (int q = 0; q < 2; q++) lo[q] = fmin(lo[q], w[q]), hi[q] = fmax(hi[q], w[q]);
+        }
+        double ext_x = hi[0] - lo[0], ext_y = hi[1] - lo[1];
+        VP_CHECK(turn ? (ext_x > 55 && ext_y < 17) : (ext_y > 55 && ext_x < 17));
+        /* release the cells so that the turned strip can take the same place */
+        for (size_t i = 0; i < y.n_contact; i++) d.owner[y.contact[i].cell] = 0;
+        vp_pad_free(&y);
+    }
     vp_pad_free(&a), vp_pad_free(&b), vp_pad_free(&x);
     vp_domain_free(&d);
     free(sig);

@@ -2,8 +2,12 @@
 (1996) model at that frequency (compared with `voxphantom props`), the pads stay saline, a
 --sigma override still wins, and a frequency outside the model fails cleanly."""
 import json
+import shutil
 
 from vptest import check, check_near, done, fails_cleanly, vp
+
+for d in ['g', 'g2']:  # a rerun in the same work folder starts clean
+    shutil.rmtree(d, ignore_errors=True)
 
 vp("phantom", "head", "--res", "4", "-o", "head4.vdb")
 vp("solve", "head4.vdb", "--anode", "C3", "--cathode", "Fp2", "--sigma-from", "gabriel:1kHz", "--sigma", "csf=1.79",

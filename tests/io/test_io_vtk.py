@@ -86,6 +86,8 @@ check(np.array_equal(np.asarray(b.dataobj), lab) and np.allclose(b.affine, D.ras
 # .vti written by VTK in every data mode, point data (voxel centres) and cell data (cell centres).
 import itertools
 for mode, z, cells in itertools.product(["ascii", "binary", "app64", "raw"], [False, True], [False, True]):
+    if mode == "ascii" and z:
+        continue  # VTK does not compress ascii data
     img = vtk.vtkImageData()
     org = (2.5, -3.0, 11.0)
     if cells:

@@ -83,6 +83,7 @@ int main(void)
     /* s1: avf1001a, avf1001b, avf1001c, avf1002a: radii grow with the sequence. */
     const char *names[] = {"avf1001a", "avf1001b", "avf1001c", "avf1002a"};
     char p[512];
+    FILE *fp;
     for (int i = 0; i < 4; i++) {
         snprintf(p, sizeof p, "s1/%s.png", names[i]);
         frame(p, 10 + 3 * i, W);
@@ -108,6 +109,17 @@ int main(void)
         VP_CHECK_REL(body[0], M_PI * 19 * 19, 0.1);
     }
     vp_labels_free(&v);
+    /* segment-eval: a volume against itself scores 1 for every tissue and the group. */
+    VP_CHECK(seg_run("segment-eval s1.nii.gz s1.nii.gz --group body=fat+muscle --json > eval.json") == 0);
+    fp = fopen("eval.json", "r");
+    char ev[8192] = "";
+    size_t nr = fp ? fread(ev, 1, sizeof ev - 1, fp) : 0;
+    ev[nr] = '\0';
+    if (fp) fclose(fp);
+    VP_CHECK(strstr(ev, "\"body\"") && strstr(ev, "\"fat\"") && strstr(ev, "\"muscle\""));
+    int ones = 0;
+    for (const char *q = ev; (q = strstr(q, "\"dice\":")); q++) ones += strtod(q + 7, NULL) == 1.0;
+    VP_CHECK(ones == 3);
     /* Slice step 2: avf1001a and avf1001c, spacing 0.66 mm. */
     snprintf(args, sizeof args, "segment --images s1 --step 2 %s --tissues %s -o s1step.nii.gz", common, tsv);
     VP_CHECK(seg_run(args) == 0);
@@ -118,7 +130,7 @@ int main(void)
 
     /* Corrupt image. */
     frame("s2/avf1001a.png", 10, W);
-    FILE *fp = fopen("s2/avf1001b.png", "wb");
+    fp = fopen("s2/avf1001b.png", "wb");
     fputs("\x89PNG not really", fp);
     fclose(fp);
     snprintf(args, sizeof args, "segment --images s2 %s --tissues %s", common, tsv);

@@ -1,0 +1,149 @@
+/* `voxphantom voxelize --mesh FILE:TISSUE ... --res MM -o LABELS`: closed surface meshes to a
+ * label volume (inside by ray parity, overlaps by priority, nested surfaces inner-wins). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_cli.h"
+#include "vp_labels_io.h"
+#include "vp_log.h"
+#include "vp_mesh_io.h"
+#include "vp_surface.h"
+#include "vp_voxelize.h"
+
+static const vp_opt_def opts[] = {
+    {"mesh", 'm', "FILE[:TISSUE]", "a closed mesh and its tissue name (default: the file's base name); repeat"},
+    {"tissues", 't', "TSV", "tissue table giving ids, colours, conductivities and priorities of the names"},
+    {"res", 'r', "MM", "voxel size in mm (default 1)"},
+    {"like", 0, "LABELS", "take the grid (dims, spacing, origin) from this label volume instead"},
+    {"heal", 0, NULL, "heal meshes with holes or non-manifold edges instead of rejecting them"},
+    {"output", 'o', "FILE", "label volume to write (.vdb .nii .nii.gz .mha .vti) (required)"},
+    VP_OPT_END};
+
+#define MAXM 256
+
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    const char *specs[MAXM];
+    int ns = vp_opts_all(o, "mesh", specs, MAXM);
+    for (int i = 0; i < o->n_pos && ns < MAXM; i++) specs[ns++] = o->pos[i];
+    if (ns == 0) return vp_cli_usage_error(cmd, "give at least one --mesh FILE[:TISSUE]");
+    const char *outp = vp_opts_get(o, "output");
+    if (!outp) return vp_cli_usage_error(cmd, "-o FILE is required");
+    double res = 1;
+    if (vp_opts_double(o, "res", &res)) return vp_cli_fail(cmd);
+    vp_tissue_table tab;
+    vp_tissue_table_init(&tab);
+    const char *tsv = vp_opts_get(o, "tissues");
+    if (tsv && vp_tissue_table_read_tsv(tsv, &tab)) return vp_cli_fail(cmd);
+
+    vp_mesh ms[MAXM];
+    vp_vox_input in[MAXM];
+    char files[MAXM][1024];
+    int n = 0, rc = 0;
+    vp_labels L;
+    vp_labels_init(&L);
+    vp_tissue_table out_tab;
+    vp_tissue_table_init(&out_tab);
+    for (int i = 0; i < ns; i++) {
+        char file[1024], name[VP_NAME_MAX] = "";
+        snprintf(file, sizeof file, "%s", specs[i]);
+        char *colon = strrchr(file, ':');
+        if (colon && colon != file) {
+            snprintf(name, sizeof name, "%s", colon + 1);
+            *colon = '\0';
+        }
+        if (vp_mesh_read(file, &ms[n])) {
+            rc = vp_cli_fail(cmd);
+            goto out;
+        }
+        if (!name[0]) snprintf(name, sizeof name, "%s", ms[n].name);
+        snprintf(files[n], sizeof files[n], "%s", file);
+        int64_t nb, nm;
+        if (vp_mesh_open_edges(&ms[n], &nb, &nm)) {
+            rc = vp_cli_fail(cmd);
+            n++;
+            goto out;
+        }
+        if ((nb || nm) && vp_opts_has(o, "heal")) {
+            vp_log_warn("voxelize: %s has %lld boundary and %lld non-manifold edges; healing", file, (long long)nb,
+                        (long long)nm);
+            if (vp_mesh_heal(&ms[n], NULL, NULL)) {
+                rc = vp_cli_fail(cmd);
+                n++;
+                goto out;
+            }
+        }
+        vp_tissue row;
+        memset(&row, 0, sizeof row);
+        const vp_tissue *t = tsv ? vp_tissue_table_find_name(&tab, name) : NULL;
+        if (tsv && !t) {
+            vp_error_set(VP_ERR_ARG, "%s: tissue '%s' is not in %s", file, name, tsv);
+            rc = vp_cli_fail(cmd);
+            n++;
+            goto out;
+        }
+        const vp_tissue *prev = vp_tissue_table_find_name(&out_tab, name);
+        if (prev) row = *prev;
+        else if (t) row = *t;
+        else {
+            row.id = (uint16_t)(out_tab.n ? vp_tissue_table_max_id(&out_tab) + 1 : 1);
+            snprintf(row.name, sizeof row.name, "%s", name);
+            row.rgb[0] = (uint8_t)(60 * row.id), row.rgb[1] = (uint8_t)(100 + 37 * row.id), row.rgb[2] = 160;
+        }
+        if (!prev && vp_tissue_table_add(&out_tab, &row)) {
+            rc = vp_cli_fail(cmd);
+            n++;
+            goto out;
+        }
+        in[n].mesh = &ms[n], in[n].id = row.id, in[n].priority = row.priority, in[n].what = files[n];
+        n++;
+    }
+    vp_grid g;
+    const char *like = vp_opts_get(o, "like");
+    if (like) {
+        vp_labels T;
+        if (vp_labels_read(like, NULL, &T)) {
+            rc = vp_cli_fail(cmd);
+            goto out;
+        }
+        g = T.grid;
+        vp_labels_free(&T);
+    } else {
+        const vp_mesh *mp[MAXM];
+        for (int i = 0; i < n; i++) mp[i] = &ms[i];
+        if (vp_voxelize_grid_for(mp, n, res, &g)) {
+            rc = vp_cli_fail(cmd);
+            goto out;
+        }
+    }
+    if (vp_labels_alloc(&L, &g, 0) || vp_voxelize_meshes(in, n, &g, L.labels) ||
+        vp_tissue_table_copy(&L.tissues, &out_tab)) {
+        rc = vp_cli_fail(cmd);
+        goto out;
+    }
+    char prov[512];
+    snprintf(prov, sizeof prov, "voxphantom voxelize of %d mesh(es) at %g x %g x %g mm", n, g.spacing_mm[0],
+             g.spacing_mm[1], g.spacing_mm[2]);
+    vp_labels_set_provenance(&L, prov);
+    if (vp_labels_write(outp, &L)) {
+        rc = vp_cli_fail(cmd);
+        goto out;
+    }
+    vp_log_info("voxelize: %d x %d x %d voxels -> %s", g.nx, g.ny, g.nz, outp);
+out:
+    for (int i = 0; i < n; i++) vp_mesh_free(&ms[i]);
+    vp_labels_free(&L);
+    vp_tissue_table_free(&tab);
+    vp_tissue_table_free(&out_tab);
+    return rc;
+}
+
+const vp_cmd vp_cmd_voxelize = {
+    "voxelize", "voxelize --mesh FILE[:TISSUE] ... [--tissues T.tsv] [--res MM | --like LABELS] -o OUT",
+    "closed surface meshes to a label volume",
+    "Every voxel whose centre lies inside a mesh (exact scanline ray parity) takes that mesh's tissue.\n"
+    "Where meshes overlap the tissue of higher priority (from --tissues) wins, and at equal priority the\n"
+    "mesh of smaller volume, so nested surfaces (skin, skull, brain) give shells. A mesh with holes or\n"
+    "non-manifold edges is an error unless --heal is given. Without --like the grid covers the meshes\n"
+    "with one voxel of margin and voxel centres at (k + 1/2) * res mm.",
+    opts, run};
