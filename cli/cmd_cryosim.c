@@ -33,6 +33,7 @@ static void remove_tree(const char *dir, int n)
     }
     snprintf(p, sizeof p, "%s/truth.vdb", dir), unlink(p);
     snprintf(p, sizeof p, "%s/tissues.tsv", dir), unlink(p);
+    snprintf(p, sizeof p, "%s/shifts.csv", dir), unlink(p);
     rmdir(dir);
 }
 
@@ -88,12 +89,14 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     for (int i = 0; i < n; i++) {
         if (bad) continue;
         uint8_t *rgb = malloc((size_t)nx * ny * 3);
-        uint16_t *t = truth.labels + (size_t)nx * ny * i;
+        uint16_t *t = malloc((size_t)nx * ny * sizeof *t);
         char p[4300];
-        vp_status r = rgb ? vp_cryosim_slice(&v, k0 + i, &so, rgb, t) : vp_error_set(VP_ERR_MEM, "out of memory");
+        vp_status r = rgb && t ? vp_cryosim_slice(&v, k0 + i, &so, rgb, t) : vp_error_set(VP_ERR_MEM, "out of memory");
         if (!r) snprintf(p, sizeof p, "%s/slice_%04d.png", tmp, i), r = vp_image_write_rgb8(p, nx, ny, rgb);
         if (!r) snprintf(p, sizeof p, "%s/truth_%04d.png", tmp, i), r = vp_image_write_grey16(p, nx, ny, t);
-        free(rgb);
+        /* the volume truth is the anatomy itself, before the jitter of the photographs */
+        if (!r) memcpy(truth.labels + (size_t)nx * ny * i, v.labels + (size_t)nx * ny * (k0 + i), (size_t)nx * ny * sizeof *t);
+        free(rgb), free(t);
 #pragma omp critical(vp_cryosim)
         {
             if (r && !bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
@@ -111,6 +114,20 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     }
     if (!st) snprintf(p, sizeof p, "%s/truth.vdb", tmp), st = vp_labels_write(p, &truth);
     if (!st) snprintf(p, sizeof p, "%s/tissues.tsv", tmp), st = vp_tissue_table_write_tsv(p, &v.tissues);
+    if (!st) {
+        snprintf(p, sizeof p, "%s/shifts.csv", tmp);
+        FILE *f = fopen(p, "w");
+        if (!f) st = vp_error_set(VP_ERR_IO, "%s: cannot write: %s", p, strerror(errno));
+        else {
+            fprintf(f, "slice,dx_px,dy_px\n");
+            for (int i = 0; i < n; i++) {
+                int dx, dy;
+                vp_cryosim_jitter(&so, k0 + i, &dx, &dy);
+                fprintf(f, "%d,%d,%d\n", i, dx, dy);
+            }
+            if (fclose(f) != 0) st = vp_error_set(VP_ERR_IO, "%s: write failed", p);
+        }
+    }
     if (!st && rename(tmp, out) != 0) st = vp_error_set(VP_ERR_IO, "%s: cannot move the output into place: %s", out, strerror(errno));
     if (st) remove_tree(tmp, n);
     else vp_log_info("cryosim: %d slices of %d x %d written to %s", n, nx, ny, out);
@@ -123,7 +140,8 @@ const vp_cmd vp_cmd_cryosim = {
     "cryosim", "cryosim LABELS -o DIR [--noise S --jitter PX --seed N]",
     "render a label volume as synthetic VHP-like cryosection photographs",
     "Writes DIR/slice_NNNN.png (8-bit RGB, one per z slice, row j = y index j), DIR/truth_NNNN.png\n"
-    "(16-bit tissue ids of what each photograph shows, after jitter), DIR/truth.vdb (the same as a\n"
-    "volume) and DIR/tissues.tsv. Blue gelatin surrounds the body; each tissue has a VHP-like\n"
+    "(16-bit tissue ids of what each photograph shows, after jitter), DIR/truth.vdb (the anatomy:\n"
+    "the label slices before jitter), DIR/shifts.csv (each photograph's jitter, dx/dy px) and\n"
+    "DIR/tissues.tsv. Blue gelatin surrounds the body; each tissue has a VHP-like\n"
     "colour, texture, noise and a smooth illumination gradient.",
     opts, run};

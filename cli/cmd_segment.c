@@ -24,6 +24,8 @@ static const vp_opt_def opts[] = {
     {"downsample", 0, "D", "average D x D pixel blocks (default 1)"},
     {"crop", 0, "X,Y,W,H", "crop box in original pixels"},
     {"keyframes", 'k', "K", "segment every K-th slice, interpolate the rest (shape-based; default 1)"},
+    {"register", 0, NULL, "align every slice to the previous one first (phase correlation, whole pixels; off by default)"},
+    {"register-window", 0, "N", "registration drift removal: straight-line fit over +-N slices (default 10)"},
     {"fill-gaps", 0, NULL, "interpolate missing numbers in the sequence instead of failing"},
     {"vhp-background", 0, NULL, "remove the blue gelatin, black surround, grey scale and slice card"},
     {"body-min-area", 0, "MM2", "VHP background removal keeps body parts of at least MM2 mm^2 (default 300)"},
@@ -132,16 +134,28 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (c.n_keep3d < VP_SEG_MAX_RULES) c.keep3d[c.n_keep3d++] = t->id;
     }
     if (vp_opts_has(o, "fill-gaps")) c.fill_gaps = 1;
+    if (vp_opts_has(o, "register")) c.register_slices = 1;
+    if (vp_opts_int(o, "register-window", &c.register_window)) FAIL();
+    if (c.register_window < 0) FAIL_USAGE("--register-window must be >= 0");
     if (vp_opts_has(o, "vhp-background")) c.body_mask = 1;
     if (vp_format_from_path(outp) == VP_FMT_UNKNOWN) FAIL_USAGE("%s: unknown output format (use .vdb, .nii.gz, .mha, .vti)", outp);
     vp_seg_report rep;
     if (vp_segment_run(&c, outp, &rep)) FAIL();
-    if (vp_opts_has(o, "json"))
-        printf("{\"output\": \"%s\", \"segmented\": %d, \"interpolated\": %d, \"gaps_filled\": %d, \"seconds\": %.3f}\n", outp,
+    if (vp_opts_has(o, "json")) {
+        printf("{\"output\": \"%s\", \"segmented\": %d, \"interpolated\": %d, \"gaps_filled\": %d, \"seconds\": %.3f", outp,
                rep.slices_segmented, rep.slices_interpolated, rep.gaps_filled, rep.seconds);
-    else
+        if (c.register_slices) {
+            printf(", \"shifts_px\": [");
+            for (int i = 0; i < rep.n_shifts; i++)
+                printf("%s{\"z\": %d, \"dx\": %d, \"dy\": %d}", i ? ", " : "", rep.shifts[3 * i], rep.shifts[3 * i + 1],
+                       rep.shifts[3 * i + 2]);
+            printf("]");
+        }
+        printf("}\n");
+    } else
         vp_log_info("segment: %d slice(s) segmented, %d interpolated (%d gap slice(s)) in %.1f s -> %s",
                     rep.slices_segmented, rep.slices_interpolated, rep.gaps_filled, rep.seconds, outp);
+    vp_seg_report_free(&rep);
 out:
     vp_seg_config_free(&c);
     return rc;
@@ -153,5 +167,7 @@ const vp_cmd vp_cmd_segment = {
     "Slices are ordered by the number in their names (VHP avfNNNN{a,b,c}: the number, then the\n"
     "letter; VHP stacks are stored with z growing towards the head). Geometry: the VHP-F system\n"
     "(x/y origin at the image centre, z origin at --reference-slice), or --origin / --like.\n"
-    "Gaps in the numbering are an error unless --fill-gaps. A .vdb output is written slice by slice.",
+    "Gaps in the numbering are an error unless --fill-gaps. A .vdb output is written slice by slice.\n"
+    "--register (off by default) first aligns every slice to its neighbours (phase correlation); the\n"
+    "shifts are logged (-v) and listed by --json.",
     opts, run};

@@ -22,6 +22,8 @@ static const vp_opt_def opts[] = {
     {"current", 0, "I", "current through the anode (default 2mA)"},
     {"bc", 0, "KIND", "voltage (default: fixed voltage on the pads' outer faces, scaled to the current) or current "
                       "(uniform normal current density, Neumann)"},
+    {"faces", 0, "SCHEME", "face conductances: harmonic (harmonic mean of the two voxels) or subvoxel (interfaces from "
+                           "smoothed tissue level sets, cut-cell apertures at the skin); default " VP_FACES_DEFAULT_NAME},
     {"pad-shape", 0, "SHAPE", "rect (default) or disc"},
     {"pad-size", 0, "SIZE", "WxH in mm for rect (default 50x50), diameter in mm for disc"},
     {"pad-thickness", 0, "MM", "saline pad thickness in mm (default 3; 0: no pad voxels)"},
@@ -58,6 +60,11 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (strcmp(v, "voltage") == 0) c.bc = VP_BC_VOLTAGE;
         else if (strcmp(v, "current") == 0) c.bc = VP_BC_CURRENT;
         else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
+    }
+    if ((v = vp_opts_get(o, "faces"))) {
+        if (strcmp(v, "harmonic") == 0) c.faces = VP_FACES_HARMONIC;
+        else if (strcmp(v, "subvoxel") == 0) c.faces = VP_FACES_SUBVOXEL;
+        else return vp_cli_usage_error(cmd, "--faces: '%s' is neither harmonic nor subvoxel", v);
     }
     if ((v = vp_opts_get(o, "pad-shape"))) {
         if (strcmp(v, "rect") == 0) base.pad.shape = VP_PAD_RECT;

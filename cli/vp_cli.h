@@ -8,6 +8,7 @@
 #include <stdio.h>
 
 #include "vp_error.h"
+#include "vp_units.h"
 
 typedef struct {
     const char *name;  /* long name without "--", e.g. "res" */
@@ -61,11 +62,7 @@ vp_status vp_opts_double(const vp_opts *o, const char *name, double *out);
 vp_status vp_opts_int(const vp_opts *o, const char *name, int *out);
 /* Comma-separated numbers "85,90,95" into out[0..max); *n receives the count. */
 vp_status vp_opts_doubles(const vp_opts *o, const char *name, double *out, int max, int *n);
-/* Parses a comma list of numbers from a string; `what` names it in errors. */
-vp_status vp_parse_doubles(const char *s, const char *what, double *out, int max, int *n);
-/* A value with an optional unit suffix: "2mA" -> 0.002 with base unit "A"; "900MHz" with "Hz";
- * plain numbers are taken in the base unit. Prefixes: p n u m k M G. */
-vp_status vp_parse_quantity(const char *s, const char *unit, const char *what, double *out);
+/* vp_parse_double(s), vp_parse_quantity ("2mA", "900MHz") come from core/vp_units.h. */
 
 /* Prints "voxphantom CMD: MESSAGE" for the last library error and returns the exit code 1. */
 int vp_cli_fail(const vp_cmd *cmd);

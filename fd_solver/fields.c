@@ -25,7 +25,9 @@ vp_status vp_solve_fields(vp_solution *sol)
     const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
     const int dims[3] = {g->nx, g->ny, g->nz};
     double area[3];
-    for (int a = 0; a < 3; a++) area[a] = vp_face_area_m2(g, a);
+    double area_h[3]; /* A / h of a face normal to each axis (m) */
+    for (int a = 0; a < 3; a++) area[a] = vp_face_area_m2(g, a), area_h[a] = area[a] / (g->spacing_mm[a] * 1e-3);
+    const int harmonic = sol->faces == VP_FACES_HARMONIC;
 
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
@@ -79,7 +81,9 @@ vp_status vp_solve_fields(vp_solution *sol)
                         double fp = 0;
                         size_t nb = c + stride[a];
                         if (ijk[a] + 1 < dims[a] && isfinite(phi[nb])) {
-                            double gp = vp_fd_system_face(sys, a, c);
+                            /* inside one tissue a harmonic face is sigma A / h: skip the lookup */
+                            double gp = harmonic && lab[nb] == lab[c] ? sig[lab[c]] * area_h[a]
+                                                                      : vp_fd_system_face(sys, a, c);
                             if (gp > 0) {
                                 double d = pc - phi[nb];
                                 fp = gp * d;

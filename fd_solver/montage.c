@@ -10,6 +10,8 @@
 #include <string.h>
 #include <strings.h>
 
+#include "vp_units.h"
+
 
 void vp_electrode_spec_default(vp_electrode_spec *e)
 {
@@ -25,7 +27,7 @@ void vp_solve_config_default(vp_solve_config *c)
     memset(c, 0, sizeof *c);
     c->bc = VP_BC_VOLTAGE;
     c->pad_sigma = -1;
-    c->faces = VP_FACES_HARMONIC;
+    c->faces = VP_FACES_DEFAULT;
     vp_fd_solve_opts_default(&c->solve);
 }
 
@@ -87,20 +89,7 @@ static vp_status json_number_or_quantity(const cJSON *it, const char *unit, cons
         *out = it->valuedouble;
         return VP_OK;
     }
-    if (cJSON_IsString(it)) {
-        /* "2mA", "-500uA", "0.002A": the few prefixes a montage needs (cli/vp_opts.c's
-         * vp_parse_quantity lives in the command, not in the library) */
-        char *end;
-        double v = strtod(it->valuestring, &end);
-        double f = 1;
-        if (end == it->valuestring || !isfinite(v)) goto bad;
-        if (*end == 'm' && strcmp(end + 1, unit) == 0) f = 1e-3;
-        else if (*end == 'u' && strcmp(end + 1, unit) == 0) f = 1e-6;
-        else if (*end && strcmp(end, unit) != 0) goto bad;
-        *out = v * f;
-        return VP_OK;
-    }
-bad:
+    if (cJSON_IsString(it)) return vp_parse_quantity(it->valuestring, unit, what, out); /* "2mA", "-500uA" */
     return vp_error_set(VP_ERR_FORMAT, "%s: expected a number", what);
 }
 

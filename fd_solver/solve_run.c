@@ -47,6 +47,10 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
     return VP_OK;
 }
 
+/* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces:
+ * one voxel removes the staircase without moving thin layers (docs/solver.md). */
+#define VP_SUBVOXEL_SMOOTH 1.0
+
 static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
                               vp_fd_system **sys)
 {
@@ -58,7 +62,13 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
     int dims[3] = {g->nx, g->ny, g->nz};
     double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
-    vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, NULL);
+    /* sub-voxel interfaces from the domain's labels (pads included: they are a tissue too) */
+    vp_fd_subvoxel sv;
+    memset(&sv, 0, sizeof sv);
+    vp_status st = VP_OK;
+    if (scheme == VP_FACES_SUBVOXEL) st = vp_fd_subvoxel_from_labels(dims, sol->dom.labels, sigma, VP_SUBVOXEL_SMOOTH, &sv);
+    if (!st) st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
+    vp_fd_subvoxel_free(&sv);
     free(sigma);
     return st;
 }
@@ -332,6 +342,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     double t0 = vp_time_now();
     if ((st = vp_montage_check(c))) return st;
     sol->bc = c->bc;
+    sol->faces = c->faces;
     sol->n_el = c->n_el;
     sol->el = calloc((size_t)c->n_el, sizeof *sol->el);
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");

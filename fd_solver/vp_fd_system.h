@@ -55,7 +55,7 @@ typedef struct {
     int jacobi;       /* 1: Jacobi-preconditioned CG instead of multigrid (reference only) */
     int mg_gamma;     /* coarse iterations per level: 1 V-cycle, 2 W-cycle (default) */
     double mg_scale;  /* coarse-grid correction factor, default 1.6 */
-    int mg_sweeps;    /* symmetric Gauss-Seidel sweeps before and after, default 1 */
+    int mg_sweeps;    /* symmetric Gauss-Seidel sweeps before and after on the fine level, default 1 */
     int mg_direct_max;/* coarsest level solved directly below this many cells, default 400 */
     int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
 } vp_fd_solve_opts;

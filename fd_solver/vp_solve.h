@@ -30,6 +30,11 @@ typedef struct {
     vp_pad_spec pad;
 } vp_electrode_spec;
 
+/* The face scheme of `voxphantom solve` unless --faces says otherwise (docs/validation.md has
+ * the sphere errors of both). */
+#define VP_FACES_DEFAULT VP_FACES_SUBVOXEL
+#define VP_FACES_DEFAULT_NAME "subvoxel"
+
 typedef struct {
     vp_electrode_spec *el;
     int n_el;
@@ -101,6 +106,7 @@ typedef struct {
     vp_electrode_state *el;
     int n_el;
     vp_bc_kind bc;
+    vp_face_scheme faces;
     double I_in;              /* sum of the positive currents (A) */
     double V0, impedance, power_W;
     double J_in;              /* I_in / anode pad area (A/m^2) */

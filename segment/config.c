@@ -54,6 +54,8 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
     if ((v = item(r, "downsample")) && cJSON_IsNumber(v)) c->downsample = v->valueint;
     if ((v = item(r, "keyframes")) && cJSON_IsNumber(v)) c->keyframes = v->valueint;
     if ((v = item(r, "fill_gaps"))) c->fill_gaps = cJSON_IsTrue(v);
+    if ((v = item(r, "register"))) c->register_slices = cJSON_IsTrue(v);
+    if ((v = item(r, "register_window")) && cJSON_IsNumber(v)) c->register_window = v->valueint;
     if ((v = item(r, "crop"))) {
         if ((st = numbers(v, path, "crop", d, 4))) return st;
         for (int i = 0; i < 4; i++) c->crop[i] = (int)d[i];

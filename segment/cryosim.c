@@ -80,17 +80,23 @@ static double value_noise(uint64_t seed, int tissue, int k, double x, double y, 
     return (v[0] * (1 - tx) + v[1] * tx) * (1 - ty) + (v[2] * (1 - tx) + v[3] * tx) * ty;
 }
 
+void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int *dx, int *dy)
+{
+    *dx = *dy = 0;
+    if (o->jitter_px > 0) {
+        int J = (int)floor(o->jitter_px);
+        *dx = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 1, 0)) * (2 * J + 1)) - J;
+        *dy = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 2, 0)) * (2 * J + 1)) - J;
+    }
+}
+
 vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, uint8_t *rgb, uint16_t *truth)
 {
     const vp_grid *g = &v->grid;
     if (k < 0 || k >= g->nz) return vp_error_set(VP_ERR_ARG, "cryosim: slice %d outside 0..%d", k, g->nz - 1);
     static const uint8_t unknown[3] = {128, 128, 100};
-    int dx = 0, dy = 0;
-    if (o->jitter_px > 0) {
-        int J = (int)floor(o->jitter_px);
-        dx = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 1, 0)) * (2 * J + 1)) - J;
-        dy = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 2, 0)) * (2 * J + 1)) - J;
-    }
+    int dx, dy;
+    vp_cryosim_jitter(o, k, &dx, &dy);
     const int nx = g->nx, ny = g->ny;
     const uint16_t *sl = v->labels + (size_t)nx * ny * k;
     uint16_t last_id = 0xFFFF;

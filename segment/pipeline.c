@@ -3,6 +3,7 @@
  * and hands every finished slice to the .vdb streaming writer (or a dense volume for other
  * formats), so memory holds a batch of frames plus the output grid, not the stack. */
 #include <malloc.h>
+#include <math.h>
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include "vp_image_io.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_register.h"
 #include "vp_segment.h"
 #include "vp_stack.h"
 #include "vp_vdb.h"
@@ -25,10 +27,17 @@ void vp_seg_config_init(vp_seg_config *c)
     snprintf(c->ref_slice, sizeof c->ref_slice, "avf1152a");
     c->body_min_area_mm2 = 300;
     c->context_mm = 0;
+    c->register_window = 10;
     vp_tissue_table_init(&c->tissues);
 }
 
 void vp_seg_config_free(vp_seg_config *c) { vp_tissue_table_free(&c->tissues); }
+
+void vp_seg_report_free(vp_seg_report *r)
+{
+    free(r->shifts);
+    r->shifts = NULL, r->n_shifts = 0;
+}
 
 /* ---- frames: crop, downsample, colour checks ---- */
 
@@ -57,6 +66,13 @@ static vp_status frame_rgb(const vp_image *in, const frame_geom *g, const char *
     if (in->channels != 3)
         return vp_error_set(VP_ERR_FORMAT, "%s: a grey image; colour (RGB) is needed to segment", path);
     const int ds = g->ds;
+    if (ds == 1 && in->bits == 8) {
+        /* the common case, full resolution: a crop is a row copy */
+        for (int y = 0; y < g->h; y++)
+            memcpy(out + (size_t)3 * g->w * y, (const uint8_t *)in->data + 3 * ((size_t)(g->cy + y) * g->W + g->cx),
+                   (size_t)3 * g->w);
+        return VP_OK;
+    }
     for (int y = 0; y < g->h; y++)
         for (int x = 0; x < g->w; x++)
             for (int c = 0; c < 3; c++) {
@@ -146,26 +162,38 @@ typedef struct {
     double body_min_area_px;
 } methods;
 
-static vp_status segment_frame(const methods *M, const char *path, uint16_t *lab)
+/* Reads one frame at the processed size (crop, downsampling) into rgb (w x h x 3). */
+static vp_status load_frame(const methods *M, const char *path, uint8_t *rgb)
 {
     const frame_geom *g = &M->g;
     vp_image im;
     vp_status st = vp_image_read(path, &im);
     if (st) return st;
     size_t np = (size_t)g->w * g->h;
-    uint8_t *rgb = malloc(3 * np), *mask = M->c->body_mask ? malloc(np) : NULL;
-    if (!rgb || (M->c->body_mask && !mask)) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
-    int needs_colour = M->clf || M->c->body_mask;
-    if (!st && !needs_colour && im.channels != 3) {
+    int needs_colour = M->clf || M->c->body_mask || M->c->register_slices;
+    if (!needs_colour && im.channels != 3) {
         /* polygons only: colour is not needed; any frame is fine */
         if (im.w != g->W || im.h != g->H)
             st = vp_error_set(VP_ERR_FORMAT, "%s: %d x %d pixels, but the stack's frames are %d x %d", path, im.w, im.h,
                               g->W, g->H);
-        memset(rgb, 0, rgb ? 3 * np : 0);
-    } else if (!st) {
+        memset(rgb, 0, 3 * np);
+    } else {
         st = frame_rgb(&im, g, path, rgb);
     }
     vp_image_free(&im);
+    return st;
+}
+
+/* Segments one frame, shifted by (sx, sy) whole pixels first (registration). */
+static vp_status segment_frame(const methods *M, const char *path, int sx, int sy, uint16_t *lab)
+{
+    const frame_geom *g = &M->g;
+    vp_status st = VP_OK;
+    size_t np = (size_t)g->w * g->h;
+    uint8_t *rgb = malloc(3 * np), *mask = M->c->body_mask ? malloc(np) : NULL;
+    if (!rgb || (M->c->body_mask && !mask)) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
+    if (!st) st = load_frame(M, path, rgb);
+    if (!st) st = vp_seg_shift_rgb(rgb, g->w, g->h, sx, sy);
     vp_image fr = {g->w, g->h, 3, 8, rgb};
     if (!st && mask) st = vp_seg_body_mask(&fr, M->body_min_area_px, mask);
     if (!st) {
@@ -366,6 +394,142 @@ static vp_status geometry(const vp_seg_config *c, const vp_stack *s, const plan 
     return VP_OK;
 }
 
+/* ---- registration: the shift of every slice, before any is segmented ---- */
+
+/* Every frame present is registered, also between keyframes: neighbouring slices differ least,
+ * which keeps the anatomy's share of each step small. Chunks of frames are read in parallel;
+ * each frame's grey signal is phase-correlated with the previous frame's (the last one of a
+ * chunk is kept for the next); vp_seg_register_chain turns the steps into shifts. sx/sy get the shift of output slice m (0 for missing ones). */
+/* Refinement (one Jacobi sweep): every frame is registered again, now against the mean of its two
+ * neighbours as registered so far; the anatomy of slice i is close to the mean of slices i-1 and
+ * i+1, so its share of the estimate cancels to second order and the shift comes out absolute,
+ * not as a chained step. cx/cy (per present frame) are updated in place after the sweep. */
+#define REFINE_PASSES 2
+static vp_status refine(const methods *M, const vp_stack *s, const plan *p, const int *seg, int ns, int *cx, int *cy)
+{
+    const frame_geom *g = &M->g;
+    size_t np = (size_t)g->w * g->h;
+    const int C = 2 * omp_get_max_threads();
+    int *nx = malloc((size_t)ns * sizeof *nx), *ny = malloc((size_t)ns * sizeof *ny);
+    float **sig = calloc((size_t)C + 2, sizeof *sig), **ref = calloc((size_t)C, sizeof *ref),
+          **tmp = calloc((size_t)C, sizeof *tmp);
+    uint8_t **rgb = calloc((size_t)C + 2, sizeof *rgb);
+    vp_status st = (nx && ny && sig && ref && tmp && rgb) ? VP_OK : vp_error_set(VP_ERR_MEM, "registration: out of memory");
+    for (int i = 0; !st && i < C + 2; i++)
+        if (!(sig[i] = malloc(np * sizeof **sig)) || !(rgb[i] = malloc(3 * np)) ||
+            (i < C && (!(ref[i] = malloc(np * sizeof **ref)) || !(tmp[i] = malloc(np * sizeof **tmp)))))
+            st = vp_error_set(VP_ERR_MEM, "registration: out of memory");
+    char msg[1024] = "";
+    for (int i0 = 0; !st && i0 < ns; i0 += C) {
+        int nc = ns - i0 < C ? ns - i0 : C;
+        /* frames i0-1 .. i0+nc (those that exist) into sig[0 .. nc+1] */
+        int lo = i0 - 1 < 0 ? 0 : i0 - 1, hi = i0 + nc >= ns ? ns - 1 : i0 + nc;
+        vp_status bad = VP_OK;
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int i = lo; i <= hi; i++) {
+            int q = i - (i0 - 1);
+            vp_status r = load_frame(M, s->files[p->file[seg[i]]].path, rgb[q]);
+            if (!r) vp_seg_register_signal(rgb[q], g->w, g->h, sig[q]);
+            if (r) {
+#pragma omp critical(vp_seg_err)
+                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            }
+        }
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int q = 0; q < nc; q++) {
+            int i = i0 + q, a = i > 0 ? i - 1 : i + 1, b = i < ns - 1 ? i + 1 : i - 1;
+            if (bad) continue;
+            float *rf = ref[q], *t = tmp[q];
+            vp_seg_shift_float(sig[a - (i0 - 1)], g->w, g->h, cx[a], cy[a], rf);
+            vp_seg_shift_float(sig[b - (i0 - 1)], g->w, g->h, cx[b], cy[b], t);
+            for (size_t k = 0; k < np; k++) rf[k] = 0.5f * (rf[k] + t[k]);
+            double dx = 0, dy = 0, resp = 0;
+            vp_status r = vp_seg_phase_shift(rf, sig[q + 1], g->w, g->h, &dx, &dy, &resp);
+            if (r) {
+#pragma omp critical(vp_seg_err)
+                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            }
+            /* a weak peak (featureless slice) keeps the estimate it had */
+            nx[i] = resp >= VP_REGISTER_MIN_RESPONSE ? (int)lround(dx) : cx[i];
+            ny[i] = resp >= VP_REGISTER_MIN_RESPONSE ? (int)lround(dy) : cy[i];
+        }
+        if (bad) st = vp_error_set(bad, "%s", msg);
+    }
+    if (!st) memcpy(cx, nx, (size_t)ns * sizeof *cx), memcpy(cy, ny, (size_t)ns * sizeof *cy);
+    for (int i = 0; i < C + 2; i++) {
+        if (sig) free(sig[i]);
+        if (rgb) free(rgb[i]);
+        if (i < C && ref) free(ref[i]);
+        if (i < C && tmp) free(tmp[i]);
+    }
+    free(sig), free(rgb), free(ref), free(tmp), free(nx), free(ny);
+    return st;
+}
+
+static vp_status register_stack(const methods *M, const vp_stack *s, const plan *p, int *sx, int *sy)
+{
+    const frame_geom *g = &M->g;
+    size_t np = (size_t)g->w * g->h;
+    int ns = 0;
+    int *seg = malloc((size_t)p->n * sizeof *seg), *cx = malloc((size_t)p->n * sizeof *cx),
+        *cy = malloc((size_t)p->n * sizeof *cy);
+    double *stx = calloc((size_t)p->n, sizeof *stx), *sty = calloc((size_t)p->n, sizeof *sty),
+           *rsp = calloc((size_t)p->n, sizeof *rsp);
+    const int C = 2 * omp_get_max_threads();
+    float **sig = calloc((size_t)C + 1, sizeof *sig);
+    uint8_t **rgb = calloc((size_t)C, sizeof *rgb);
+    vp_status st = (seg && stx && sty && rsp && cx && cy && sig && rgb) ? VP_OK : vp_error_set(VP_ERR_MEM, "registration: out of memory");
+    for (int i = 0; !st && i <= C; i++)
+        if (!(sig[i] = malloc(np * sizeof **sig)) || (i < C && !(rgb[i] = malloc(3 * np))))
+            st = vp_error_set(VP_ERR_MEM, "registration: out of memory");
+    for (int m = 0; m < p->n && seg; m++)
+        if (p->file[m] >= 0) seg[ns++] = m;
+    char msg[1024] = "";
+    /* sig[0] holds the frame before the chunk; sig[1..C] the chunk's frames */
+    for (int i0 = 0; !st && i0 < ns; i0 += C) {
+        int nc = ns - i0 < C ? ns - i0 : C;
+        vp_status bad = VP_OK;
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int q = 0; q < nc; q++) {
+            int i = i0 + q;
+            vp_status r = load_frame(M, s->files[p->file[seg[i]]].path, rgb[q]);
+            if (!r) vp_seg_register_signal(rgb[q], g->w, g->h, sig[q + 1]);
+            if (r) {
+#pragma omp critical(vp_seg_err)
+                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            }
+        }
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int q = 0; q < nc; q++) {
+            int i = i0 + q;
+            double dx = 0, dy = 0, resp = 0;
+            vp_status r = bad || i == 0 ? VP_OK : vp_seg_phase_shift(sig[q], sig[q + 1], g->w, g->h, &dx, &dy, &resp);
+            if (r) {
+#pragma omp critical(vp_seg_err)
+                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+            }
+            stx[i] = dx, sty[i] = dy, rsp[i] = resp;
+            vp_log_debug("registration: step %d: (%.2f, %.2f) px, response %.3f", i, dx, dy, resp);
+        }
+        if (bad) {
+            st = vp_error_set(bad, "%s", msg);
+            break;
+        }
+        float *t = sig[0];
+        sig[0] = sig[nc], sig[nc] = t;
+    }
+    if (!st) vp_seg_register_chain(stx, sty, rsp, ns, M->c->register_window, cx, cy);
+    for (int pass = 0; !st && pass < REFINE_PASSES && ns >= 3; pass++) st = refine(M, s, p, seg, ns, cx, cy);
+    if (!st) {
+        for (int m = 0; m < p->n; m++) sx[m] = sy[m] = 0;
+        for (int i = 0; i < ns; i++) sx[seg[i]] = cx[i], sy[seg[i]] = cy[i];
+    }
+    for (int i = 0; sig && i <= C; i++) free(sig[i]);
+    for (int i = 0; rgb && i < C; i++) free(rgb[i]);
+    free(sig), free(rgb), free(seg), free(stx), free(sty), free(rsp), free(cx), free(cy);
+    return st;
+}
+
 vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_report *rep)
 {
     memset(rep, 0, sizeof *rep);
@@ -389,6 +553,7 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
     sink out = {0};
     vp_labels_init(&out.dense);
     uint16_t **buf = NULL;
+    int *shx = NULL, *shy = NULL;
     int nb = 0;
     frame_geom *g = &M.g;
     int ch;
@@ -416,6 +581,23 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
     }
     vp_grid grid;
     if ((st = geometry(c, &s, &p, g, &grid))) goto done;
+    if (!(shx = calloc((size_t)p.n, sizeof *shx)) || !(shy = calloc((size_t)p.n, sizeof *shy))) {
+        st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        goto done;
+    }
+    if (c->register_slices) {
+        vp_seg_set_cv_threads(1);
+        if ((st = register_stack(&M, &s, &p, shx, shy))) goto done;
+        int big = 0, nreg = 0;
+        for (int m = 0; m < p.n; m++) {
+            if (!p.seg[m]) continue;
+            nreg++;
+            int a = abs(shx[m]) > abs(shy[m]) ? abs(shx[m]) : abs(shy[m]);
+            big = a > big ? a : big;
+            vp_log_debug("registration: %s shifted by (%d, %d) px", s.files[p.file[m]].path, shx[m], shy[m]);
+        }
+        vp_log_info("registration: %d slice(s) aligned, largest shift %d px", nreg, big);
+    }
     int need3d = c->min_voxels3d > 0 || c->n_keep3d > 0;
     out.use_dense = need3d || vp_format_from_path(out_path) != VP_FMT_VDB;
     if (out.use_dense) {
@@ -455,7 +637,7 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
 #pragma omp parallel for schedule(dynamic, 1)
         for (int i = 0; i < nt; i++) {
             if (bad) continue;
-            vp_status r = segment_frame(&M, s.files[p.file[todo[i]]].path, buf[todo[i]]);
+            vp_status r = segment_frame(&M, s.files[p.file[todo[i]]].path, shx[todo[i]], shy[todo[i]], buf[todo[i]]);
             if (r) {
 #pragma omp critical(vp_seg_err)
                 if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
@@ -507,8 +689,9 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
         char prov[8192];
         snprintf(prov, sizeof prov,
                  "voxphantom segment: %s (%d file(s), step %d, downsample %d, keyframes every %d, %d interpolated, %d gap "
-                 "slice(s) filled); %s%s%s; geometry %s",
+                 "slice(s) filled%s); %s%s%s; geometry %s",
                  c->images, s.n, c->step, c->downsample, c->keyframes, rep->slices_interpolated, rep->gaps_filled,
+                 c->register_slices ? ", slices registered by phase correlation" : "",
                  clf ? "colour classifier" : "no classifier", c->body_mask ? " + VHP background removal" : "",
                  c->polygons[0] ? " + polygons" : "",
                  c->like[0] ? "from the reference volume" : c->has_origin ? "explicit origin" : "VHP-F (x/y origin at the image centre, z origin at the reference slice)");
@@ -539,6 +722,13 @@ done:
     vp_labels_free(&out.dense);
     vp_polyset_free(&polys);
     vp_classifier_free(clf);
+    if (!st && c->register_slices && (rep->shifts = malloc((size_t)3 * p.n * sizeof *rep->shifts)))
+        for (int m = 0; m < p.n; m++)
+            if (p.seg[m]) {
+                int *t = rep->shifts + 3 * rep->n_shifts++;
+                t[0] = p.reverse ? p.n - 1 - m : m, t[1] = shx[m], t[2] = shy[m];
+            }
+    free(shx), free(shy);
     free(p.file), free(p.seg);
     vp_stack_free(&s);
     rep->seconds = vp_time_now() - t0;

@@ -68,6 +68,8 @@ typedef struct {
     int n_rules;
     int min_area_px;      /* small-component removal of every tissue (2D) */
     int keyframes;        /* segment every k-th slice, interpolate the rest (1: all) */
+    int register_slices;  /* align every frame to its predecessor first (0: off, the default) */
+    int register_window;  /* drift removal: local straight-line fit over +-window slices (10) */
     long min_voxels3d;    /* 3D small-component removal (0: off) */
     uint16_t keep3d[VP_SEG_MAX_RULES]; /* tissues keeping only their largest 3D component */
     int n_keep3d;         /* either 3D step holds the whole volume in memory before writing */
@@ -83,7 +85,13 @@ vp_status vp_seg_config_read(const char *path, vp_seg_config *c);
 typedef struct {
     int slices_segmented, slices_interpolated, gaps_filled;
     double seconds;
+    /* with registration: n_shifts (z index, dx, dy) triples, one per segmented slice, the
+     * whole-pixel shift applied (aligned(x, y) = frame(x + dx, y + dy)); free with
+     * vp_seg_report_free */
+    int n_shifts;
+    int *shifts;
 } vp_seg_report;
+void vp_seg_report_free(vp_seg_report *r);
 
 /* Runs the pipeline and writes the label volume to out_path (any vp_labels_write format),
  * atomically: on any error nothing is written. */

@@ -2,7 +2,7 @@
  * error metrics", SIGGRAPH 1997): collapse the cheapest edge into the point that minimises the
  * summed squared distance to the planes of the faces it replaces. A collapse is refused when it
  * breaks the link condition (would make the surface non-manifold), flips a face, makes a face
- * worse than max(0.2, worst q around) in quality, or makes a new face cross another face
+ * worse than min(0.2, worst q around) in quality, or makes a new face cross another face
  * (checked on a uniform grid of the faces). */
 #include <math.h>
 #include <stdlib.h>
@@ -16,11 +16,13 @@ typedef struct {
     int32_t n, cap;
 } flist;
 
+/* Heap entry: 24 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
+ * the stamps guarantee unchanged); the heap is 4-ary. Both because popping this heap of several
+ * million lazily invalidated entries was a third of the decimation time, in cache misses. */
 typedef struct {
     double cost;
     int32_t u, v;
     uint32_t su, sv;
-    double x[3];
 } cand;
 
 typedef struct {
@@ -52,7 +54,7 @@ static int heap_push(heap *H, const cand *c)
     }
     size_t i = H->n++;
     while (i > 0) {
-        size_t p = (i - 1) / 2;
+        size_t p = (i - 1) / 4;
         if (H->a[p].cost <= c->cost) break;
         H->a[i] = H->a[p], i = p;
     }
@@ -65,16 +67,20 @@ static cand heap_pop(heap *H)
     cand top = H->a[0], last = H->a[--H->n];
     size_t i = 0;
     for (;;) {
-        size_t l = 2 * i + 1, r = l + 1, s = i;
+        size_t c0 = 4 * i + 1, s = i;
         double cs = last.cost;
-        if (l < H->n && H->a[l].cost < cs) s = l, cs = H->a[l].cost;
-        if (r < H->n && H->a[r].cost < cs) s = r;
+        for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
+            if (H->a[c].cost < cs) s = c, cs = H->a[c].cost;
         if (s == i) break;
         H->a[i] = H->a[s], i = s;
     }
     if (H->n) H->a[i] = last;
     return top;
 }
+
+/* fmin/fmax are library calls (NaN rules) and were 7 % of the time in the box tests below */
+static inline double mn(double a, double b) { return a < b ? a : b; }
+static inline double mx(double a, double b) { return a > b ? a : b; }
 
 static int fl_add(flist *l, int32_t f)
 {
@@ -164,8 +170,9 @@ static void best_point(const dctx *D, int32_t u, int32_t v, double *x, double *c
 static int push_edge(dctx *D, int32_t u, int32_t v)
 {
     cand c;
+    double x[3];
     c.u = u, c.v = v, c.su = D->stamp[u], c.sv = D->stamp[v];
-    best_point(D, u, v, c.x, &c.cost);
+    best_point(D, u, v, x, &c.cost);
     return heap_push(&D->H, &c);
 }
 
@@ -196,7 +203,7 @@ static flist *cell_get(dctx *D, uint64_t key, int create)
 static void face_cells(const dctx *D, const double *const V[3], int64_t c0[3], int64_t c1[3])
 {
     for (int a = 0; a < 3; a++) {
-        double lo = fmin(V[0][a], fmin(V[1][a], V[2][a])), hi = fmax(V[0][a], fmax(V[1][a], V[2][a]));
+        double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
         c0[a] = (int64_t)floor((lo - D->lo[a]) / D->h);
         c1[a] = (int64_t)floor((hi - D->lo[a]) / D->h);
     }
@@ -222,6 +229,22 @@ static int grid_add(dctx *D, int32_t f)
                 if (!present && fl_add(l, f)) return -1;
             }
     return 0;
+}
+
+/* Takes face f out of the cells of its current box: done before its nodes move, so that the cell
+ * lists hold no stale faces for crosses_any to scan (they used to stay until the next rebuild). */
+static void grid_remove(dctx *D, int32_t f)
+{
+    const int32_t *t = D->m->t + 3 * (size_t)f;
+    const double *V[3] = {D->m->P + 3 * (size_t)t[0], D->m->P + 3 * (size_t)t[1], D->m->P + 3 * (size_t)t[2]};
+    int64_t c0[3], c1[3];
+    face_cells(D, V, c0, c1);
+    for (int64_t z = c0[2]; z <= c1[2]; z++)
+        for (int64_t y = c0[1]; y <= c1[1]; y++)
+            for (int64_t x = c0[0]; x <= c1[0]; x++) {
+                flist *l = cell_get(D, cell_key(x, y, z), 0);
+                if (l) fl_remove(l, f);
+            }
 }
 
 /* Re-buckets the live faces with cell size h (faces grow as the mesh coarsens). */
@@ -263,7 +286,7 @@ static int crosses_any(dctx *D, const double *const V[3], int32_t u, int32_t v)
     int64_t c0[3], c1[3];
     face_cells(D, V, c0, c1);
     double blo[3], bhi[3], pn[3], pd;
-    for (int a = 0; a < 3; a++) blo[a] = fmin(V[0][a], fmin(V[1][a], V[2][a])), bhi[a] = fmax(V[0][a], fmax(V[1][a], V[2][a]));
+    for (int a = 0; a < 3; a++) blo[a] = mn(V[0][a], mn(V[1][a], V[2][a])), bhi[a] = mx(V[0][a], mx(V[1][a], V[2][a]));
     normal_of(V[0], V[1], V[2], pn);
     pd = pn[0] * V[0][0] + pn[1] * V[0][1] + pn[2] * V[0][2];
     for (int64_t z = c0[2]; z <= c1[2]; z++)
@@ -280,8 +303,8 @@ static int crosses_any(dctx *D, const double *const V[3], int32_t u, int32_t v)
                                           D->m->P + 3 * (size_t)tg[2]};
                     int apart = 0; /* bounding boxes, then the sides of V's plane */
                     for (int a = 0; a < 3 && !apart; a++)
-                        apart = fmax(W[0][a], fmax(W[1][a], W[2][a])) < blo[a] ||
-                                fmin(W[0][a], fmin(W[1][a], W[2][a])) > bhi[a];
+                        apart = mx(W[0][a], mx(W[1][a], W[2][a])) < blo[a] ||
+                                mn(W[0][a], mn(W[1][a], W[2][a])) > bhi[a];
                     if (apart) continue;
                     /* a crossing needs nodes strictly on both sides of each face's plane */
                     if (!straddles(pn, pd, W) || !straddles_face(W, V)) continue;
@@ -377,6 +400,8 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
 static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
 {
     flist *lu = &D->vf[u], *lv = &D->vf[v];
+    for (int32_t i = 0; i < lu->n; i++) grid_remove(D, lu->f[i]);
+    for (int32_t i = 0; i < lv->n; i++) grid_remove(D, lv->f[i]);
     for (int32_t i = 0; i < lv->n; i++) {
         int32_t f = lv->f[i];
         int32_t *t = D->m->t + 3 * (size_t)f;
@@ -416,7 +441,7 @@ static double min_quality(const vp_mesh *m)
     return q;
 }
 
-vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *rep)
+static vp_status decimate_pass(vp_mesh *m, int32_t target_nt, vp_decimate_report *rep)
 {
     vp_decimate_report r = {min_quality(m), 0, m->nt, m->nt};
     if (target_nt < 4) target_nt = 4;
@@ -488,8 +513,10 @@ vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *re
         }
         cand c = heap_pop(&D.H);
         if (D.dead_v[c.u] || D.dead_v[c.v] || D.stamp[c.u] != c.su || D.stamp[c.v] != c.sv) continue;
-        if (!collapse_ok(&D, c.u, c.v, c.x)) continue;
-        if (do_collapse(&D, c.u, c.v, c.x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        double x[3], cost;
+        best_point(&D, c.u, c.v, x, &cost);
+        if (!collapse_ok(&D, c.u, c.v, x)) continue;
+        if (do_collapse(&D, c.u, c.v, x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         alive -= 2;
     }
     if (!s) { /* compact */
@@ -526,5 +553,25 @@ vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *re
     r.nt_after = m->nt;
     r.q_min_after = min_quality(m);
     if (rep) *rep = r;
+    return s;
+}
+
+/* Passes that halve the face count down to four times the target, then to twice the target and
+ * to the target: each pass starts from fresh quadrics and revives the collapses the previous one
+ * refused, which lowers the largest deviation (1 mm head-phantom skull at 3000 faces: 3.4 mm in
+ * one pass, about 2 mm in three; 1.6 mm after HC smoothing). */
+vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *rep)
+{
+    vp_decimate_report r = {0}, ri;
+    vp_status s = VP_OK;
+    int first = 1;
+    for (int k = 2; k >= 0 && !s; k--) {
+        int32_t t = target_nt << k;
+        if (k > 0 && m->nt <= 2 * t) continue;
+        s = decimate_pass(m, t, &ri);
+        if (first) r.q_min_before = ri.q_min_before, r.nt_before = ri.nt_before, first = 0;
+        r.q_min_after = ri.q_min_after, r.nt_after = ri.nt_after;
+    }
+    if (!s && rep) *rep = r;
     return s;
 }

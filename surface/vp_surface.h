@@ -111,9 +111,10 @@ typedef struct {
     int32_t nt_before, nt_after;
 } vp_decimate_report;
 
-/* Quadric edge collapse (Garland & Heckbert 1997) down to target_nt faces. A collapse is refused
- * when it would break the link condition (non-manifold result), flip a face, or make a face of
- * quality below max(0.1, the worst quality around the edge). r may be NULL. */
+/* Quadric edge collapse (Garland & Heckbert 1997) down to target_nt faces, in up to three passes
+ * (4x, 2x, 1x the target). A collapse is refused when it would break the link condition
+ * (non-manifold result), flip a face, make a face of quality below min(0.2, the worst quality
+ * around the edge), or make a new face cross another face. r may be NULL. */
 vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *r);
 
 /* ---- smoothing ----------------------------------------------------------------------------- */

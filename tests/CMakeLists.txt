@@ -12,7 +12,7 @@ function(vp_test_env name)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name}
-    ENVIRONMENT "VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
+    ENVIRONMENT "OMP_WAIT_POLICY=passive;VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
 endfunction()
 
 # vp_c_test(NAME src.c ...): a C test linked against libvoxphantom.

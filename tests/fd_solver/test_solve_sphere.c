@@ -5,8 +5,10 @@
  *   3shell: radii 85/90/95 mm, sigma 1/0.01/1, discs at (0,0,+95) and (0,0,-95);
  *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
  *           at C3-like and Fp2-like directions (not on a common axis).
- * Run as `test_solve_sphere CASE RES_MM [check]`: prints RDM and MAG (one row of the convergence
- * table, bench/solve_sphere/run.sh) and, with `check`, asserts the limits (ctest, at 1 mm). */
+ * Run as `test_solve_sphere CASE RES_MM [harmonic|subvoxel|default [check]]`: prints RDM and MAG
+ * (one row of the convergence table) and, with `check`, asserts the limits (ctest, at 1 mm, the
+ * default face scheme); `test_solve_sphere CASE RES_MM compare` runs both schemes (the rows of
+ * bench/solve_sphere/run.sh) and asserts that the sub-voxel faces lower both errors. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,7 +35,7 @@ static const sphere_case CASES[] = {
 #define DISC_MM 10.0
 #define MAX_POINTS 400000
 
-static int run_case(const sphere_case *sc, double res, double *rdm, double *mag, int *iters, size_t *npts, double *secs)
+static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, double *rdm, double *mag, int *iters, size_t *npts, double *secs)
 {
     vp_labels v;
     if (vp_phantom_sphere(sc->radii_mm, sc->sigma, NULL, sc->n, res, &v)) {
@@ -43,6 +45,7 @@ static int run_case(const sphere_case *sc, double res, double *rdm, double *mag,
     vp_solve_config c;
     vp_solve_config_default(&c);
     c.bc = VP_BC_CURRENT;
+    c.faces = faces;
     c.solve.tol = 1e-9;
     c.solve.max_iter = 400;
     c.n_el = 2;
@@ -111,25 +114,45 @@ static int run_case(const sphere_case *sc, double res, double *rdm, double *mag,
     return 0;
 }
 
+static int parse_scheme(const char *s, vp_face_scheme *f)
+{
+    if (strcmp(s, "harmonic") == 0) *f = VP_FACES_HARMONIC;
+    else if (strcmp(s, "subvoxel") == 0) *f = VP_FACES_SUBVOXEL;
+    else if (strcmp(s, "default") == 0) *f = VP_FACES_DEFAULT;
+    else return -1;
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     vp_log_set_level(VP_LOG_WARN);
-    if (argc < 3) {
-        fprintf(stderr, "usage: %s 3shell|4shell RES_MM [check]\n", argv[0]);
+    vp_face_scheme faces = VP_FACES_DEFAULT;
+    if (argc < 3 || (argc > 3 && strcmp(argv[3], "compare") != 0 && parse_scheme(argv[3], &faces))) {
+        fprintf(stderr, "usage: %s 3shell|4shell RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
         return 2;
     }
+    const int compare = argc > 3 && strcmp(argv[3], "compare") == 0;
+    const int check = argc > 4 && strcmp(argv[4], "check") == 0;
     for (size_t i = 0; i < sizeof CASES / sizeof CASES[0]; i++) {
         if (strcmp(argv[1], CASES[i].name) != 0) continue;
-        double rdm = 1, mag = 1, secs = 0;
-        int it = 0;
-        size_t np = 0;
-        VP_CHECK(run_case(&CASES[i], atof(argv[2]), &rdm, &mag, &it, &np, &secs) == 0);
-        printf("%s %s mm: RDM %.4f MAG %.4f (%zu brain voxels, %d iterations, %.1f s)\n", argv[1], argv[2], rdm, mag, np, it,
-               secs);
-        if (argc > 3 && strcmp(argv[3], "check") == 0) {
+        const vp_face_scheme run[2] = {compare ? VP_FACES_HARMONIC : faces, VP_FACES_SUBVOXEL};
+        double rdm[2] = {1, 1}, mag[2] = {1, 1};
+        for (int r = 0; r < 1 + compare; r++) {
+            double secs = 0;
+            int it = 0;
+            size_t np = 0;
+            VP_CHECK(run_case(&CASES[i], atof(argv[2]), run[r], &rdm[r], &mag[r], &it, &np, &secs) == 0);
+            printf("%s %s mm %s: RDM %.4f MAG %.4f (%zu brain voxels, %d iterations, %.1f s)\n", argv[1], argv[2],
+                   run[r] == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic", rdm[r], mag[r], np, it, secs);
             VP_CHECK(np > 1000);
-            VP_CHECK(rdm < 0.1);
-            VP_CHECK(mag < log(1.1));
+        }
+        if (check) {
+            VP_CHECK(rdm[0] < 0.1);
+            VP_CHECK(mag[0] < log(1.1));
+        }
+        if (compare) { /* the sub-voxel interfaces must lower both errors */
+            VP_CHECK(rdm[1] < rdm[0]);
+            VP_CHECK(mag[1] < mag[0]);
         }
         VP_TEST_END();
     }

@@ -2,9 +2,12 @@
  * to vertex), with noise and slice jitter, segmented by the colour classifier trained on 3
  * annotated slices: Dice >= 0.95 for skin+fat, muscle, bone and brain (grey+white), >= 0.85 for
  * every tissue of at least 1 mL. Built with SEG_KEYFRAMES: every 5th slice segmented and the rest
- * filled by shape-based interpolation keeps Dice >= 0.93 for brain, skull and the whole body
- * (on a stack without jitter: the pipeline does not register slices, and random shifts of the
- * slices between keyframes cannot be interpolated). */
+ * filled by shape-based interpolation keeps Dice >= 0.93 for brain, skull and the whole body,
+ * on the same jittered stack, with --register, scored against the anatomy (the unjittered
+ * label volume: without registration skull Dice drops to 0.92, build with SEG_NO_REGISTER);
+ * the classifier test runs unregistered, scored against what each photograph shows; the registration must also recover cryosim's jitter (shifts.csv)
+ * exactly on more than half of the slices and at least halve the misalignment (L1 sums). SEG_NO_REGISTER builds the same test without
+ * registration, for checking by hand that it then fails. */
 #include "seg_test_util.h"
 #include "vp_test.h"
 
@@ -23,6 +26,45 @@ static void score(const char *seg, const vp_labels *truth, vp_seg_score **s, int
     vp_labels_free(&a);
 }
 
+/* The shifts --register applied (seg.json) undo cryosim's jitter (sim/shifts.csv): aligned(x) =
+ * frame(x + d) with the frame showing the anatomy moved by d. */
+static void check_shifts(int nz)
+{
+    int *jx = calloc((size_t)nz, sizeof *jx), *jy = calloc((size_t)nz, sizeof *jy);
+    FILE *f = fopen("sim/shifts.csv", "r");
+    VP_CHECK(f != NULL);
+    if (!f || !jx || !jy) return;
+    char line[256];
+    int k, dx, dy, nread = 0;
+    VP_CHECK(fgets(line, sizeof line, f) != NULL);
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "%d,%d,%d", &k, &dx, &dy) == 3 && k >= 0 && k < nz) jx[k] = dx, jy[k] = dy, nread++;
+    fclose(f);
+    VP_CHECK(nread == nz);
+    f = fopen("seg.json", "r");
+    VP_CHECK(f != NULL);
+    static char js[1 << 20];
+    size_t len = f ? fread(js, 1, sizeof js - 1, f) : 0;
+    if (f) fclose(f);
+    js[len] = 0;
+    int n = 0, good = 0, moved = 0;
+    long before = 0, after = 0;
+    for (const char *p = strstr(js, "{\"z\""); p; p = strstr(p + 1, "{\"z\"")) {
+        if (sscanf(p, "{\"z\": %d, \"dx\": %d, \"dy\": %d}", &k, &dx, &dy) != 3 || k < 0 || k >= nz) continue;
+        n++;
+        good += dx == jx[k] && dy == jy[k];
+        moved += jx[k] || jy[k];
+        before += abs(jx[k]) + abs(jy[k]), after += abs(jx[k] - dx) + abs(jy[k] - dy);
+    }
+    fprintf(stderr, "registration: %d of %d segmented slices got the true shift (%d were jittered); misalignment "
+            "%ld px before, %ld px after (L1 sums)\n", good, n, moved, before, after);
+    VP_CHECK(n > 0 && moved > n / 2);
+    /* better than leaving the slices alone, which gets exactly the unjittered ones right */
+    VP_CHECK(good >= 2 * (n - moved) && good > n / 2);
+    VP_CHECK(after * 2 <= before); /* and at least halves the misalignment */
+    free(jx), free(jy);
+}
+
 int main(void)
 {
     const double res = 1.0;
@@ -33,10 +75,14 @@ int main(void)
      * in some triple of slices with at least 100 pixels, so 3 annotated slices can teach them all. */
 #ifdef SEG_KEYFRAMES
     const int keyframes = 5, nslab = 150;
-    const double jitter = 0;
 #else
     const int keyframes = 1, nslab = 150;
+#endif
     const double jitter = 1;
+#if defined(SEG_KEYFRAMES) && !defined(SEG_NO_REGISTER)
+    const char *reg = "--register";
+#else
+    const char *reg = "";
 #endif
     int k1 = head.grid.nz - 1, k0 = k1 - nslab;
     if (k0 < 0) k0 = 0;
@@ -49,6 +95,19 @@ int main(void)
     vp_labels truth;
     VP_CHECK_OK(vp_labels_read("sim/truth.vdb", NULL, &truth));
     if (!truth.labels) VP_TEST_END();
+    if (!*reg) {
+        /* unregistered: scored against what each photograph shows (the jittered truth images) */
+        size_t ns = (size_t)truth.grid.nx * truth.grid.ny;
+        for (int k = 0; k < truth.grid.nz; k++) {
+            char p[256];
+            vp_image im;
+            snprintf(p, sizeof p, "sim/truth_%04d.png", k);
+            VP_CHECK_OK(vp_image_read(p, &im));
+            VP_CHECK(im.w == truth.grid.nx && im.h == truth.grid.ny && im.channels == 1 && im.bits == 16);
+            if (im.data && im.bits == 16 && (size_t)im.w * im.h == ns) memcpy(truth.labels + ns * k, im.data, ns * 2);
+            vp_image_free(&im);
+        }
+    }
     int pick[3];
     seg_pick_slices(&truth, pick);
     fprintf(stderr, "training slices: %d %d %d\n", pick[0], pick[1], pick[2]);
@@ -60,9 +119,10 @@ int main(void)
     }
     snprintf(args, sizeof args,
              "segment --images 'sim/slice_*.png' %s --tissues sim/tissues.tsv --like sim/truth.vdb --vhp-background "
-             "--min-area 3 --keyframes %d -o seg.vdb -q",
-             train, keyframes);
+             "--min-area 3 --keyframes %d %s --json -o seg.vdb -q > seg.json",
+             train, keyframes, reg);
     VP_CHECK(seg_run(args) == 0);
+    if (*reg) check_shifts(truth.grid.nz);
     vp_seg_score *s = NULL;
     int n = 0;
     score("seg.vdb", &truth, &s, &n);

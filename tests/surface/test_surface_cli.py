@@ -87,6 +87,8 @@ off = "OFF\n4 4 0\n0 0 0\n1 0 0\nnan 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 
 open("nan.off", "w").write(off)
 fails_cleanly(["voxelize", "--mesh", "open.stl:eye", "--res", "2", "-o", "bad1.nii.gz"], ["bad1.nii.gz"], "not closed")
 fails_cleanly(["voxelize", "--mesh", "trunc.stl:eye", "--res", "2", "-o", "bad2.nii.gz"], ["bad2.nii.gz"], "truncated")
+fails_cleanly(["voxelize", "--mesh", "trunc.stl:eye", "--mesh-frame", "tkr", "-o", "bad3.nii.gz"], ["bad3.nii.gz"],
+              "needs --like")
 fails_cleanly(["voxelize", "--mesh", "trunc.nas:eye", "--res", "2", "-o", "bad3.nii.gz"], ["bad3.nii.gz"], "truncated")
 fails_cleanly(["voxelize", "--mesh", "nan.off:eye", "--res", "2", "-o", "bad4.nii.gz"], ["bad4.nii.gz"], "non-finite")
 fails_cleanly(["voxelize", "--mesh", "missing.stl:eye", "--res", "2", "-o", "bad5.nii.gz"], ["bad5.nii.gz"], "missing.stl")

@@ -1,8 +1,7 @@
-/* Decimation and smoothing of the 1 mm head phantom: the HC-smoothed skull decimated to 6000
- * triangles stays within 2 mm (Hausdorff) of the original, and at 3000 triangles it still passes
- * the check with q_min >= 0.2 (its Hausdorff distance is printed: the issue asks <= 2 mm at 3000,
- * which this decimator does not reach yet, see docs/surface.md). HC smoothing of the white
- * matter shrinks its volume by at most 1% per 2 iterations, plain Laplacian by more. */
+/* Decimation and smoothing of the 1 mm head phantom: the skull decimated to 3000 triangles still
+ * passes the check, stays within 2 mm (Hausdorff) of the original and keeps q_min >= 0.2, with
+ * and without HC smoothing first. HC smoothing of the white matter shrinks its volume by at most
+ * 1% per 2 iterations, plain Laplacian by more. */
 #include <math.h>
 
 #include "vp_phantom.h"
@@ -38,19 +37,22 @@ int main(void)
     VP_CHECK_OK(vp_mesh_smooth(&hc, VP_SMOOTH_HC, 2, NAN, NAN));
     vp_decimate_report dr;
     double hd;
-    VP_CHECK_OK(vp_mesh_decimate(&hc, 6000, &dr));
-    VP_CHECK_OK(vp_mesh_hausdorff(&hc, &orig, &hd));
-    fprintf(stderr, "skull %d -> %d triangles, Hausdorff %.3f mm\n", dr.nt_before, dr.nt_after, hd);
+    VP_CHECK_OK(vp_mesh_decimate(&skull, 3000, &dr)); /* raw */
+    VP_CHECK_OK(vp_mesh_hausdorff(&skull, &orig, &hd));
+    fprintf(stderr, "raw skull %d -> %d triangles, Hausdorff %.3f mm\n", dr.nt_before, dr.nt_after, hd);
     VP_CHECK(hd <= 2.0);
-    VP_CHECK_OK(vp_mesh_decimate(&hc, 3000, &dr));
-    VP_CHECK(hc.nt <= 3000 + 2 && hc.nt >= 2900);
     vp_mesh_report r;
+    VP_CHECK_OK(vp_mesh_check(&skull, &r));
+    VP_CHECK(vp_mesh_report_defects(&r) == 0);
+    VP_CHECK_OK(vp_mesh_decimate(&hc, 3000, &dr)); /* HC-smoothed */
+    VP_CHECK(hc.nt <= 3000 + 2 && hc.nt >= 2900);
     VP_CHECK_OK(vp_mesh_check(&hc, &r));
     VP_CHECK(vp_mesh_report_defects(&r) == 0);
     VP_CHECK(dr.q_min_after >= 0.2 - 1e-9);
     VP_CHECK_OK(vp_mesh_hausdorff(&hc, &orig, &hd));
-    fprintf(stderr, "skull -> %d triangles, q_min %.3f -> %.3f, Hausdorff %.3f mm\n", dr.nt_after, dr.q_min_before,
+    fprintf(stderr, "HC skull -> %d triangles, q_min %.3f -> %.3f, Hausdorff %.3f mm\n", dr.nt_after, dr.q_min_before,
             dr.q_min_after, hd);
+    VP_CHECK(hd <= 2.0);
     vp_mesh_free(&hc), vp_mesh_free(&orig), vp_mesh_free(&skull);
     VP_TEST_END();
 }
