@@ -1,11 +1,8 @@
 /* Float fields at voxel centres as NIfTI-1 float32: scalar 3-D images and 5-D vector images
  * (nx,ny,nz,1,3, intent VECTOR: the component is the slowest axis, as the NIfTI-1 standard asks). */
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "vp_atomic.h"
 #include "vp_fields_io.h"
@@ -20,35 +17,11 @@ static vp_status check_target(const char *path, const vp_grid *grid)
     return VP_OK;
 }
 
-/* Like vp_nifti_save, but gzip level 1: float fields barely compress better at the default
- * level 6, which took most of `voxphantom solve`'s output time (docs/solver.md). */
-static vp_status save_fast(nifti_image *nim, const char *tmp, const char *target)
-{
-    free(nim->fname);
-    free(nim->iname);
-    nim->fname = nifti_strdup(tmp);
-    nim->iname = nifti_strdup(tmp);
-    nim->nifti_type = NIFTI_FTYPE_NIFTI1_1;
-    nifti_set_iname_offset(nim);
-    nifti_set_debug_level(0);
-    unlink(tmp);
-    nifti_image_write_hdr_img(nim, 1, "wb1"); /* reports nothing: check the file below */
-    struct stat st;
-    if (stat(tmp, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: NIfTI write failed: %s", target, strerror(errno));
-    size_t want = (size_t)nim->iname_offset + nim->nvox * (size_t)nim->nbyper;
-    int gz = strlen(tmp) > 3 && strcmp(tmp + strlen(tmp) - 3, ".gz") == 0;
-    if ((!gz && (size_t)st.st_size != want) || st.st_size == 0) {
-        unlink(tmp);
-        return vp_error_set(VP_ERR_IO, "%s: NIfTI write incomplete (disk full?)", target);
-    }
-    return VP_OK;
-}
-
 static vp_status save(nifti_image *nim, const char *path)
 {
     vp_atomic a;
     vp_status s = vp_atomic_begin(&a, path);
-    if (!s) s = save_fast(nim, a.tmp, path);
+    if (!s) s = vp_nifti_save(nim, a.tmp, path, "wb1");
     if (!s) s = vp_atomic_commit(&a);
     else vp_atomic_abort(&a);
     nifti_image_free(nim);

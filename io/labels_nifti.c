@@ -164,7 +164,7 @@ static vp_status add_image(vp_outset *set, const char *path, const char *base, c
     if (json && nifti_add_extension(nim, json, (int)strlen(json) + 1, NIFTI_ECODE_COMMENT) != 0)
         s = vp_error_set(VP_ERR_MEM, "%s: cannot add the metadata extension", path);
     if (!s) s = vp_outset_add(set, path, 0, &a);
-    if (!s) s = vp_nifti_save(nim, a->tmp, path);
+    if (!s) s = vp_nifti_save(nim, a->tmp, path, NULL);
     nifti_image_free(nim);
     if (!s) s = vp_label_sidecars_add(set, base, names);
     return s;

@@ -51,7 +51,7 @@ nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *de
     return nim;
 }
 
-vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target)
+vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target, const char *mode)
 {
     free(nim->fname);
     free(nim->iname);
@@ -62,7 +62,7 @@ vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target)
     nifti_set_debug_level(0);
     /* nifti_image_write reports nothing; check that the file came out whole. */
     unlink(tmp);
-    nifti_image_write(nim);
+    nifti_image_write_hdr_img(nim, 1, mode ? mode : "wb");
     struct stat st;
     if (stat(tmp, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: NIfTI write failed: %s", target, strerror(errno));
     size_t want = (size_t)nim->iname_offset + nim->nvox * (size_t)nim->nbyper;

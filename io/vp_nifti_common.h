@@ -14,7 +14,9 @@
 nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *descrip);
 /* Writes nim to file `tmp` (whose name ends like the target's: .nii or .nii.gz picks compression);
  * `target` names the file in errors. */
-vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target);
+/* mode is libniftiio's fopen/gzopen mode: NULL or "wb" (gzip level 6 for .gz), "wb1" for
+ * level 1, which float fields want: they barely compress better at 6 and take much longer. */
+vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target, const char *mode);
 /* Reads header and data of a NIfTI-1 or Analyze 7.5 file. */
 vp_status vp_nifti_open(const char *path, nifti_image **out);
 
