@@ -7,12 +7,17 @@ set(VP_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
 add_library(vp_test_util INTERFACE)
 target_include_directories(vp_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Sanitizer builds: suppress the known third-party leaks; full unwinding so suppressions match.
+if(VP_SANITIZE)
+  set(VP_SANITIZER_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:fast_unwind_on_malloc=0;")
+endif()
+
 # Environment every test sees: the command under test, the shared data, the sources.
 function(vp_test_env name)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name}
-    ENVIRONMENT "OMP_WAIT_POLICY=passive;VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
+    ENVIRONMENT "${VP_SANITIZER_ENV}OMP_WAIT_POLICY=passive;VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
 endfunction()
 
 # vp_c_test(NAME src.c ...): a C test linked against libvoxphantom.

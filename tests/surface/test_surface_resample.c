@@ -68,7 +68,9 @@ int main(void)
             for (int i = 0; i < 12; i++)
                 bad += fine.labels[vp_grid_index(&fine.grid, i, j, k)] != in.labels[vp_grid_index(&g, i / 2, j / 2, k / 2)];
     VP_CHECK(bad == 0);
-    VP_CHECK(vp_labels_resample(&in, -1, &out) != VP_OK);
+    vp_labels none; /* a failed call leaves its output empty; keep `out` for the checks above */
+    vp_labels_init(&none);
+    VP_CHECK(vp_labels_resample(&in, -1, &none) != VP_OK);
     vp_labels_free(&fine);
     vp_labels_free(&out);
     vp_labels_free(&in);
