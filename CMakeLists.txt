@@ -90,7 +90,9 @@ if(VP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Install: the command, the library, the headers and a pkg-config file.
+# Install: the command, the library, the headers and a pkg-config file. The installed command
+# finds libvoxphantom beside it ($ORIGIN/../lib), so any --prefix works without ldconfig.
+set_target_properties(voxphantom PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS voxphantom voxphantom_lib
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
