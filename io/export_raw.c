@@ -21,6 +21,19 @@ static vp_status write_raw(const vp_labels *v, const vp_export_materials *m, con
     return s;
 }
 
+/* BASE.raw (the voxels) and an open BASE.txt sidecar, the two files both raw formats write;
+ * raw receives the .raw path (4096 bytes). */
+static vp_status write_raw_and_sidecar(const vp_labels *v, const vp_export_materials *m, const char *base,
+                                       vp_outset *os, char raw[4096], vp_atomic **sidecar)
+{
+    char txt[4096];
+    snprintf(raw, 4096, "%s.raw", base);
+    snprintf(txt, sizeof txt, "%s.txt", base);
+    vp_status s = write_raw(v, m, raw, os);
+    if (!s) s = vp_outset_add(os, txt, 1, sidecar);
+    return s;
+}
+
 /* Virtual Population names are [A-Za-z0-9_/]. */
 static void write_vpop_name(FILE *fp, const char *s)
 {
@@ -30,12 +43,9 @@ static void write_vpop_name(FILE *fp, const char *s)
 vp_status vp_export_vpop(const vp_labels *v, const vp_export_materials *m, const char *base, vp_outset *os)
 {
     const vp_grid *g = &v->grid;
-    char raw[4096], txt[4096];
-    snprintf(raw, sizeof raw, "%s.raw", base);
-    snprintf(txt, sizeof txt, "%s.txt", base);
-    vp_status s = write_raw(v, m, raw, os);
+    char raw[4096];
     vp_atomic *a;
-    if (!s) s = vp_outset_add(os, txt, 1, &a);
+    vp_status s = write_raw_and_sidecar(v, m, base, os, raw, &a);
     if (s) return s;
     for (int t = 1; t < m->n; t++) {
         const vp_tissue *r = m->row[t];
@@ -52,12 +62,9 @@ vp_status vp_export_vpop(const vp_labels *v, const vp_export_materials *m, const
 vp_status vp_export_nict(const vp_labels *v, const vp_export_materials *m, const char *base, vp_outset *os)
 {
     const vp_grid *g = &v->grid;
-    char raw[4096], txt[4096];
-    snprintf(raw, sizeof raw, "%s.raw", base);
-    snprintf(txt, sizeof txt, "%s.txt", base);
-    vp_status s = write_raw(v, m, raw, os);
+    char raw[4096];
     vp_atomic *a;
-    if (!s) s = vp_outset_add(os, txt, 1, &a);
+    vp_status s = write_raw_and_sidecar(v, m, base, os, raw, &a);
     if (s) return s;
     const char *name = strrchr(raw, '/') ? strrchr(raw, '/') + 1 : raw;
     FILE *fp = a->fp;

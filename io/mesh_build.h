@@ -34,6 +34,8 @@ vp_status vp_mesh_read_asc(const char *path, vp_mesh *m);
 vp_status vp_mesh_put_stl(FILE *fp, const vp_mesh *ms, int n, int ascii);
 vp_status vp_mesh_put_nastran(FILE *fp, const vp_mesh *ms, int n, int field, int decimals, const char *path);
 vp_status vp_mesh_put_obj(FILE *fp, const vp_mesh *ms, int n);
+/* "x y z" lines of every node of the n meshes in order, full double precision (PLY and OFF). */
+void vp_mesh_put_ascii_nodes(FILE *fp, const vp_mesh *ms, int n);
 vp_status vp_mesh_put_ply(FILE *fp, const vp_mesh *ms, int n);
 vp_status vp_mesh_put_off(FILE *fp, const vp_mesh *ms, int n);
 

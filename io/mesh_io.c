@@ -246,3 +246,11 @@ vp_status vp_mesh_write(const char *path, const vp_mesh *m, const vp_mesh_write_
 {
     return vp_mesh_write_many(path, m, 1, opts);
 }
+
+void vp_mesh_put_ascii_nodes(FILE *fp, const vp_mesh *ms, int n)
+{
+    for (int i = 0; i < n; i++)
+        for (int32_t v = 0; v < ms[i].np; v++)
+            fprintf(fp, "%.17g %.17g %.17g\n", ms[i].P[3 * (size_t)v], ms[i].P[3 * (size_t)v + 1],
+                    ms[i].P[3 * (size_t)v + 2]);
+}

@@ -117,10 +117,7 @@ vp_status vp_mesh_put_off(FILE *fp, const vp_mesh *ms, int n)
     long nv = 0, nf = 0;
     for (int i = 0; i < n; i++) nv += ms[i].np, nf += ms[i].nt;
     fprintf(fp, "OFF\n%ld %ld 0\n", nv, nf);
-    for (int i = 0; i < n; i++)
-        for (int32_t v = 0; v < ms[i].np; v++)
-            fprintf(fp, "%.17g %.17g %.17g\n", ms[i].P[3 * (size_t)v], ms[i].P[3 * (size_t)v + 1],
-                    ms[i].P[3 * (size_t)v + 2]);
+    vp_mesh_put_ascii_nodes(fp, ms, n);
     long base = 0;
     for (int i = 0; i < n; i++) {
         for (int32_t f = 0; f < ms[i].nt; f++) {

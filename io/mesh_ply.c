@@ -173,10 +173,7 @@ vp_status vp_mesh_put_ply(FILE *fp, const vp_mesh *ms, int n)
                 "property double x\nproperty double y\nproperty double z\nelement face %ld\n"
                 "property list uchar int vertex_indices\nproperty ushort tissue\nend_header\n",
             nv, nf);
-    for (int i = 0; i < n; i++)
-        for (int32_t v = 0; v < ms[i].np; v++)
-            fprintf(fp, "%.17g %.17g %.17g\n", ms[i].P[3 * (size_t)v], ms[i].P[3 * (size_t)v + 1],
-                    ms[i].P[3 * (size_t)v + 2]);
+    vp_mesh_put_ascii_nodes(fp, ms, n);
     long base = 0;
     for (int i = 0; i < n; i++) {
         for (int32_t f = 0; f < ms[i].nt; f++) {
