@@ -15,33 +15,26 @@ static const vp_opt_def opts[] = {
     {"tissues", 't', "TSV", "tissue table giving ids, colours, conductivities and priorities of the names"},
     {"res", 'r', "MM", "voxel size in mm (default 1)"},
     {"like", 0, "LABELS", "take the grid (dims, spacing, origin) from this label volume instead"},
-    {"mesh-frame", 0, "world|tkr|tkr-radiological",
-     "frame of the mesh coordinates: world (RAS mm, default); tkr = FreeSurfer surface RAS, origin at the centre "
-     "of the --like grid (voxel index n/2 per axis), axes along the grid's; tkr-radiological = the same with x "
-     "mirrored, for surfaces made from an Analyze volume that FreeSurfer/SPM read with x = -i (e.g. Colin27)"},
+    {"mesh-frame", 0, "world|tkr",
+     "frame of the mesh coordinates: world (RAS mm, default); tkr = FreeSurfer surface RAS of the --like volume "
+     "(0 mm at its file voxel index n/2 per axis, RAS axes)"},
     {"heal", 0, NULL, "heal meshes with holes or non-manifold edges instead of rejecting them"},
     {"output", 'o', "FILE", "label volume to write (.vdb .nii .nii.gz .mha .vti) (required)"},
     VP_OPT_END};
 
 #define MAXM 256
 
-/* FreeSurfer's tkregister ("surface RAS") frame puts 0 mm at voxel index n/2 of the volume the
- * surface was made from (MRIxfmCRS2XYZtkreg: c = width/2), axes along the volume's own RAS axes; our
- * grids are never rotated, so world = origin + spacing * n/2 + tkr. */
-static void tkr_to_world(vp_mesh *m, const vp_grid *g, int mirror_x)
+/* FreeSurfer's tkregister ("surface RAS") frame (MRIxfmCRS2XYZtkreg): the volume's own
+ * voxel-to-RAS matrix M with its translation replaced so that file voxel (w/2, h/2, d/2) is at 0 mm,
+ * i.e. tkr = M (crs - n/2): the axes are RAS already, so world = tkr + (M n/2 + t). Computed from
+ * the file's own axes (vp_labels_file_affine), because the reader reorders a mirrored axis and
+ * the file voxel n/2 is then not our grid's voxel n/2. */
+static void tkr_to_world(vp_mesh *m, const double A[3][4], const int dims[3])
 {
-    const int n[3] = {g->nx, g->ny, g->nz};
     double c[3];
-    for (int a = 0; a < 3; a++) c[a] = g->origin_mm[a] + g->spacing_mm[a] * 0.5 * n[a];
-    for (int32_t v = 0; v < m->np; v++) {
-        if (mirror_x) m->P[3 * v] = -m->P[3 * v];
+    for (int r = 0; r < 3; r++) c[r] = A[r][0] * 0.5 * dims[0] + A[r][1] * 0.5 * dims[1] + A[r][2] * 0.5 * dims[2] + A[r][3];
+    for (int32_t v = 0; v < m->np; v++)
         for (int a = 0; a < 3; a++) m->P[3 * v + a] += c[a];
-    }
-    if (mirror_x) /* a mirror turns the faces inside out: swap two corners to keep them outward */
-        for (int32_t f = 0; f < m->nt; f++) {
-            int32_t t = m->t[3 * f + 1];
-            m->t[3 * f + 1] = m->t[3 * f + 2], m->t[3 * f + 2] = t;
-        }
 }
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -57,9 +50,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     const char *frame = vp_opts_get(o, "mesh-frame");
     int tkr = 0;
     if (frame && !strcmp(frame, "tkr")) tkr = 1;
-    else if (frame && !strcmp(frame, "tkr-radiological")) tkr = 2;
     else if (frame && strcmp(frame, "world"))
-        return vp_cli_usage_error(cmd, "--mesh-frame must be world, tkr or tkr-radiological, not '%s'", frame);
+        return vp_cli_usage_error(cmd, "--mesh-frame must be world or tkr, not '%s'", frame);
     if (tkr && !vp_opts_get(o, "like"))
         return vp_cli_usage_error(cmd, "--mesh-frame tkr needs --like REF (the volume the surfaces were made from)");
     vp_tissue_table tab;
@@ -138,9 +130,16 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             goto out;
         }
         g = T.grid;
+        double A[3][4];
+        int dims[3];
+        vp_status st = tkr ? vp_labels_file_affine(like, &T, A, dims) : VP_OK;
         vp_labels_free(&T);
+        if (st) {
+            rc = vp_cli_fail(cmd);
+            goto out;
+        }
         if (tkr)
-            for (int i = 0; i < n; i++) tkr_to_world(&ms[i], &g, tkr == 2);
+            for (int i = 0; i < n; i++) tkr_to_world(&ms[i], A, dims);
     } else {
         const vp_mesh *mp[MAXM];
         for (int i = 0; i < n; i++) mp[i] = &ms[i];
@@ -179,5 +178,6 @@ const vp_cmd vp_cmd_voxelize = {
     "mesh of smaller volume, so nested surfaces (skin, skull, brain) give shells. A mesh with holes or\n"
     "non-manifold edges is an error unless --heal is given. Without --like the grid covers the meshes\n"
     "with one voxel of margin and voxel centres at (k + 1/2) * res mm. --mesh-frame tkr reads FreeSurfer\n"
-    "surfaces (.asc, surface RAS) made from the --like volume: world = centre of its grid + tkr.",
+    "surfaces (.asc, surface RAS) made from the --like volume: world = tkr + the RAS position of that\n"
+    "file's voxel index (n/2, n/2, n/2) along its own axes (FreeSurfer's MRIxfmCRS2XYZtkreg).",
     opts, run};

@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <stdatomic.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static atomic_int g_counter;
@@ -18,6 +19,16 @@ vp_status vp_atomic_begin(vp_atomic *a, const char *target)
     memcpy(a->target, target, n + 1);
     const char *slash = strrchr(target, '/');
     size_t dirlen = slash ? (size_t)(slash - target + 1) : 0;
+    /* Checked here, for every writer, because libraries that create the file themselves (HDF5,
+     * OpenVDB, OIIO) would only say "cannot create" without telling the user why. */
+    char dir[sizeof a->target];
+    snprintf(dir, sizeof dir, "%.*s", dirlen > 1 ? (int)dirlen - 1 : 1, dirlen ? target : "."); /* "/" or "." */
+    struct stat st;
+    if (stat(dir, &st) != 0)
+        return vp_error_set(VP_ERR_IO, "%s: the output folder %s does not exist", target, dir);
+    if (!S_ISDIR(st.st_mode)) return vp_error_set(VP_ERR_IO, "%s: %s is not a folder", target, dir);
+    if (access(dir, W_OK | X_OK) != 0)
+        return vp_error_set(VP_ERR_IO, "%s: the output folder %s is not writable", target, dir);
     snprintf(a->tmp, sizeof a->tmp, "%.*s.vp-tmp-%ld-%d-%s", (int)dirlen, target, (long)getpid(),
              atomic_fetch_add(&g_counter, 1), target + dirlen);
     return VP_OK;

@@ -130,6 +130,17 @@ vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *o
     return s;
 }
 
+vp_status vp_labels_file_affine(const char *path, const vp_labels *v, double m[3][4], int dims[3])
+{
+    vp_format f = vp_format_from_path(path);
+    if (f == VP_FMT_NIFTI || f == VP_FMT_ANALYZE) return vp_nifti_file_affine(path, m, dims);
+    /* the other formats are stored along the RAS axes (or read into them) */
+    memset(m, 0, 12 * sizeof(double));
+    const int n[3] = {v->grid.nx, v->grid.ny, v->grid.nz};
+    for (int a = 0; a < 3; a++) m[a][a] = v->grid.spacing_mm[a], m[a][3] = v->grid.origin_mm[a], dims[a] = n[a];
+    return VP_OK;
+}
+
 vp_status vp_labels_write(const char *path, const vp_labels *v)
 {
     if (!v->labels || !vp_grid_valid(&v->grid)) return vp_error_set(VP_ERR_ARG, "%s: empty label volume", path);

@@ -159,26 +159,56 @@ static double float_decimal(float f)
     return f;
 }
 
-vp_status vp_nifti_grid(const nifti_image *nim, const char *path, vp_grid *g, vp_nifti_orient *o)
+void vp_nifti_affine(const nifti_image *nim, double m[3][4])
 {
     int fd[3] = {nim->nx, nim->ny, nim->nz};
-    double m[3][4];
-    memset(m, 0, sizeof m);
+    memset(m, 0, 12 * sizeof(double));
     if (nim->sform_code > 0 || nim->qform_code > 0) {
         const mat44 *x = nim->sform_code > 0 ? &nim->sto_xyz : &nim->qto_xyz;
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 4; c++) m[r][c] = float_decimal(x->m[r][c]);
     } else {
         double d[3] = {fabs(float_decimal(nim->dx)), fabs(float_decimal(nim->dy)), fabs(float_decimal(nim->dz))};
-        double org[3] = {1, 1, 1};
-        int has_org = nim->nifti_type == NIFTI_FTYPE_ANALYZE && analyze_originator(nim, org);
-        for (int a = 0; a < 3; a++) {
-            if (!(d[a] > 0)) d[a] = 1;
-            m[a][a] = d[a];
-            m[a][3] = has_org ? -(org[a] - 1) * d[a] : 0;
-        }
+        if (nim->nifti_type == NIFTI_FTYPE_ANALYZE) {
+            /* Analyze as SPM and nibabel read it (radiological: x = -i), origin at the SPM
+             * originator, else at the centre of the image; a left-right mirror against the
+             * tools users check us with would be the worst error a head model can have. */
+            double org[3];
+            if (!analyze_originator(nim, org))
+                for (int a = 0; a < 3; a++) org[a] = (fd[a] + 1) / 2.0;
+            for (int a = 0; a < 3; a++) {
+                if (!(d[a] > 0)) d[a] = 1;
+                double sgn = a == 0 ? -1 : 1;
+                m[a][a] = sgn * d[a];
+                m[a][3] = -sgn * (org[a] - 1) * d[a];
+            }
+        } else
+            for (int a = 0; a < 3; a++) { /* NIfTI method 1 (no qform, no sform): x = i * dx */
+                if (!(d[a] > 0)) d[a] = 1;
+                m[a][a] = d[a];
+            }
     }
+}
+
+vp_status vp_nifti_grid(const nifti_image *nim, const char *path, vp_grid *g, vp_nifti_orient *o)
+{
+    int fd[3] = {nim->nx, nim->ny, nim->nz};
+    double m[3][4];
+    vp_nifti_affine(nim, m);
     return vp_affine_grid(m, fd, path, g, o);
+}
+
+vp_status vp_nifti_file_affine(const char *path, double m[3][4], int dims[3])
+{
+    struct stat st;
+    if (stat(path, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    nifti_set_debug_level(0);
+    nifti_image *nim = nifti_image_read(path, 0);
+    if (!nim) return vp_error_set(VP_ERR_FORMAT, "%s: not a readable NIfTI-1 or Analyze 7.5 file", path);
+    vp_nifti_affine(nim, m);
+    dims[0] = nim->nx, dims[1] = nim->ny, dims[2] = nim->nz;
+    nifti_image_free(nim);
+    return VP_OK;
 }
 
 vp_status vp_affine_grid(const double m[3][4], const int fd[3], const char *path, vp_grid *g, vp_nifti_orient *o)

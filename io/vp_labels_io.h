@@ -35,6 +35,11 @@ vp_format vp_format_from_path(const char *path);
 /* Reads any supported label format. tissues_tsv may be NULL. The result is checked: a label id
  * absent from the tissue table is an error naming the file. */
 vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out);
+/* The voxel-to-RAS affine (3 x 4, voxel centres, mm) of the file's own voxel axes, before the
+ * reader reorders them onto the RAS grid, and its voxel counts: NIfTI and Analyze from the header;
+ * for the other formats, v's grid (v: the volume read from path). Frames defined on a file's voxel
+ * indices (FreeSurfer's surface RAS) need it. */
+vp_status vp_labels_file_affine(const char *path, const vp_labels *v, double m[3][4], int dims[3]);
 /* Writes by extension, atomically (temporary file + rename); unknown extension is an error. */
 vp_status vp_labels_write(const char *path, const vp_labels *v);
 

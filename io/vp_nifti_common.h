@@ -32,6 +32,11 @@ typedef struct {
  * pixdim with the origin from the Analyze/SPM "originator" field when the file has one. Oblique
  * affines are rounded to the nearest axes with a warning. */
 vp_status vp_nifti_grid(const nifti_image *nim, const char *path, vp_grid *g, vp_nifti_orient *o);
+/* The file's own voxel-to-RAS affine (3 x 4, voxel centres, mm) that vp_nifti_grid starts from:
+ * sform, else qform, else pixdim (Analyze: x = -i, SPM originator or image centre at 0 mm). */
+void vp_nifti_affine(const nifti_image *nim, double m[3][4]);
+/* The same from a file's header alone, with its voxel counts. */
+vp_status vp_nifti_file_affine(const char *path, double m[3][4], int dims[3]);
 /* The same from a voxel-to-RAS-mm affine m (3 x 4, voxel centres) of a volume of fd voxels. */
 vp_status vp_affine_grid(const double m[3][4], const int fd[3], const char *path, vp_grid *g, vp_nifti_orient *o);
 /* Index into the RAS grid g of file voxel (i,j,k). */

@@ -23,6 +23,12 @@ fails_cleanly(["convert", "good.nii.gz", "out.xyz", "--tissues", "t.tsv"], ["out
 open("in.xyz", "w").write("nothing")
 fails_cleanly(["convert", "in.xyz", "out.vdb"], outs, must_say="in.xyz")
 fails_cleanly(["convert", "good.nii.gz", "out.hdr"], ["out.hdr", "out.img"], must_say="out.hdr")
+# Every writer checks the output folder first (core/vp_atomic.c), whatever library writes the file.
+for ext in ["vdb", "nii.gz", "mha", "vti"]:
+    fails_cleanly(["phantom", "sphere", "--res", "8", "-o", f"no_such_dir/out.{ext}"], [f"no_such_dir/out.{ext}"],
+                  must_say="the output folder no_such_dir does not exist")
+open("a_file", "w").write("x")
+fails_cleanly(["phantom", "sphere", "--res", "8", "-o", "a_file/out.vdb"], [], must_say="a_file is not a folder")
 # Label 7 (CSF) missing from the table.
 D.write_tsv("short.tsv", [t for t in D.TISSUES if t[0] != 7])
 r = fails_cleanly(["convert", "good.nii.gz", "out.vdb", "--tissues", "short.tsv"], outs, must_say="label 7")

@@ -1,8 +1,8 @@
 """Colin27 (skipped without ../shared/data): each of the four FreeSurfer surfaces reads and passes
 check (closed, outward, no self-intersections) and voxelized alone at 1 mm keeps its enclosed
-volume (within 1 %). Voxelized together on the atlas grid with --mesh-frame tkr-radiological
-(FreeSurfer surface RAS, x mirrored as FreeSurfer/SPM read this Analyze file): the frame fits the
-atlas head better than the unmirrored one; brain.asc vs CSF+grey+white+glial Dice >= 0.9; the
+volume (within 1 %). Voxelized together on the atlas grid with --mesh-frame tkr (FreeSurfer
+surface RAS of the atlas read as SPM and nibabel read Analyze, x = -i): the skin fits the atlas head
+(Dice >= 0.98) better than the same skin mirrored left-right, which checks the handedness; brain.asc vs CSF+grey+white+glial Dice >= 0.9; the
 inner skull and the brain surface enclose >= 99 % of the brain labels they should, with the Dice
 within 1 % of the cap that the enclosed volumes allow (the shipped inner_skull.asc encloses 2444 mL
 vs 1956 mL of CSF+grey+white+glial and brain.asc 2197 mL vs 1584 mL of grey+white+glial, so 0.9
@@ -36,18 +36,33 @@ cap = lambda x, y: 2 * min(x.sum(), y.sum()) / (x.sum() + y.sum())  # Dice if pe
 args = []
 for n, f in zip(names, files):
     args += ["--mesh", f"{f}:{n}"]
-inside = {}
-for frame in ["tkr", "tkr-radiological"]:
-    vp("voxelize", *args, "--like", atlas, "--mesh-frame", frame, "-o", f"colin_{frame}.nii.gz")
-    b = np.asarray(nib.load(f"colin_{frame}.nii.gz").dataobj).squeeze()
-    check(b.shape == a.shape, f"{frame}: voxelized on the atlas grid {a.shape}")
-    # ids 1..4 in --mesh order; nested: each voxel takes the innermost surface around it
-    inside[frame] = {n: (b >= i + 1) for i, n in enumerate(names)}
+
+
+def mirrored_asc(src, dst):
+    """The surface mirrored in x (tkr x -> -x), faces re-ordered to stay outward."""
+    lines = open(src).read().splitlines()
+    nv, nf = map(int, lines[1].split()[:2])
+    out = lines[:2]
+    for ln in lines[2:2 + nv]:
+        x, y, z, w = ln.split()
+        out.append(f"{-float(x)} {y} {z} {w}")
+    for ln in lines[2 + nv:2 + nv + nf]:
+        a, b, c, w = ln.split()
+        out.append(f"{a} {c} {b} {w}")
+    open(dst, "w").write("\n".join(out) + "\n")
+
+
+vp("voxelize", *args, "--like", atlas, "--mesh-frame", "tkr", "-o", "colin_tkr.nii.gz")
+b = np.asarray(nib.load("colin_tkr.nii.gz").dataobj).squeeze()
+check(b.shape == a.shape, f"voxelized on the atlas grid {a.shape}")
+# ids 1..4 in --mesh order; nested: each voxel takes the innermost surface around it
+ins = {n: (b >= i + 1) for i, n in enumerate(names)}
+mirrored_asc(files[0], "skin_mirrored.asc")
+vp("voxelize", "--mesh", "skin_mirrored.asc:outer_skin", "--like", atlas, "--mesh-frame", "tkr", "-o", "mirror.nii.gz")
+m = np.asarray(nib.load("mirror.nii.gz").dataobj).squeeze() > 0
 head = a > 0
-d_plain, d_rad = (dice(inside[f]["outer_skin"], head) for f in ["tkr", "tkr-radiological"])
-check(d_rad > d_plain and d_rad >= 0.98,
-      f"skin vs atlas head: Dice {d_rad:.4f} mirrored (tkr-radiological) > {d_plain:.4f} unmirrored")
-ins = inside["tkr-radiological"]
+d_tkr, d_mir = dice(ins["outer_skin"], head), dice(m, head)
+check(d_tkr > d_mir and d_tkr >= 0.98, f"skin vs atlas head: Dice {d_tkr:.4f} > {d_mir:.4f} mirrored")
 brain_csf = np.isin(a, [1, 2, 3, 8])  # CSF, grey, white, glial matter
 brain_gw = np.isin(a, [2, 3, 8])
 for surf, lab, what in [("brain", brain_csf, "CSF+grey+white+glial")]:
