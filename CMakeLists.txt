@@ -36,7 +36,7 @@ list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenVDB REQUIRED)
 find_package(OpenImageIO REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc ml)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc ml highgui) # highgui: the `annotate` window
 # Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which does not exist: find the
 # nifti1_io library and header directly.
 find_library(VP_NIFTIIO_LIB niftiio REQUIRED)

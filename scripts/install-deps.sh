@@ -21,6 +21,7 @@ test_pkgs=(
   gmsh admesh                                                      # mesh readers/meshers
   openems                            # export tests: the real openEMS reads our DiscMaterial phantom
   python3-meep python3-matplotlib    # export tests: MEEP loads our eps/sigma grids (meep imports matplotlib)
+  xvfb xdotool                       # annotate test: the real HighGUI window in a virtual X server, clicked by xdotool
 )
 
 missing=()

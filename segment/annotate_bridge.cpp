@@ -1,0 +1,193 @@
+// The window of `voxphantom annotate` (OpenCV HighGUI): mouse and keys become vp_annot_event,
+// and the editor state is drawn (image through the view transform, polygons, status line).
+// No editing logic lives here; it is all in annotate.c.
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "vp_annotate.h"
+#include "vp_log.h"
+
+struct vp_annot_window {
+    std::string title;
+    std::deque<vp_annot_event> queue;
+};
+
+// OpenCV's messages span lines; ours stay one line.
+static std::string one_line(const char *what)
+{
+    std::string s = what;
+    for (char &c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+    return s;
+}
+
+static void on_mouse(int event, int x, int y, int, void *user)
+{
+    auto *w = static_cast<vp_annot_window *>(user);
+    vp_annot_event ev = {};
+    ev.x = x, ev.y = y;
+    if (event == cv::EVENT_LBUTTONDOWN) ev.type = VP_ANNOT_CLICK, ev.button = VP_ANNOT_LEFT;
+    else if (event == cv::EVENT_RBUTTONDOWN) ev.type = VP_ANNOT_CLICK, ev.button = VP_ANNOT_RIGHT;
+    else if (event == cv::EVENT_MOUSEMOVE) {
+        ev.type = VP_ANNOT_MOVE;
+        if (!w->queue.empty() && w->queue.back().type == VP_ANNOT_MOVE) w->queue.pop_back(); // coalesce
+    } else return;
+    w->queue.push_back(ev);
+}
+
+extern "C" vp_status vp_annot_window_open(const char *title, vp_annot_window **out)
+{
+    *out = nullptr;
+    const char *d = std::getenv("DISPLAY"), *wl = std::getenv("WAYLAND_DISPLAY");
+    if (!(d && *d) && !(wl && *wl))
+        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md)");
+    auto *w = new (std::nothrow) vp_annot_window;
+    if (!w) return vp_error_set(VP_ERR_MEM, "window: out of memory");
+    w->title = title;
+    try {
+        // GUI_NORMAL: no toolbar or context menu in the Qt backend, so right clicks reach us
+        cv::namedWindow(w->title, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
+        cv::setMouseCallback(w->title, on_mouse, w);
+    } catch (const std::exception &e) {
+        delete w;
+        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md): %s",
+                            one_line(e.what()).c_str());
+    }
+    *out = w;
+    return VP_OK;
+}
+
+static cv::Mat to_bgr8(const vp_image *img)
+{
+    int depth = img->bits == 16 ? CV_16U : CV_8U;
+    cv::Mat src(img->h, img->w, CV_MAKETYPE(depth, img->channels), img->data), out;
+    if (img->bits == 16) src.convertTo(out, CV_8U, 1.0 / 257.0);
+    else out = src;
+    cv::Mat bgr;
+    cv::cvtColor(out, bgr, img->channels == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_RGB2BGR);
+    return bgr;
+}
+
+// Screen points of ring r of polygon p, in 1/16 pixels (cv drawing with shift = 4).
+static std::vector<cv::Point> ring_points(const vp_annot_state *s, const vp_polygon *p, int r)
+{
+    int off = 0;
+    for (int i = 0; i < r; i++) off += p->counts[i];
+    std::vector<cv::Point> pts;
+    for (int i = 0; i < p->counts[r]; i++) {
+        double sx, sy;
+        vp_annot_image_to_screen(&s->view, p->xy[2 * (off + i)], p->xy[2 * (off + i) + 1], &sx, &sy);
+        pts.emplace_back(cvRound(sx * 16), cvRound(sy * 16));
+    }
+    return pts;
+}
+
+// The window's picture: the image through the view transform, the polygons of this image
+// (filled at 25 %), the traced ring with its nodes, the status line.
+static cv::Mat render(const vp_annot_state *s, const vp_image *img)
+{
+    const vp_annot_view *v = &s->view;
+    cv::Mat canvas(v->h + VP_ANNOT_STATUS_H, std::max(v->w, VP_ANNOT_MIN_W), CV_8UC3, cv::Scalar(40, 40, 40));
+    cv::Mat view = canvas(cv::Rect(0, 0, v->w, v->h));
+    // the forward map of vp_annot_image_to_screen
+    cv::Mat M = (cv::Mat_<double>(2, 3) << v->zoom, 0, (0.5 - v->pan[0]) * v->zoom - 0.5, 0, v->zoom,
+                 (0.5 - v->pan[1]) * v->zoom - 0.5);
+    cv::warpAffine(to_bgr8(img), view, M, view.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(40, 40, 40));
+    cv::Mat fill = view.clone();
+    int any_fill = 0;
+    for (int k = 0; k < s->polys.n; k++) {
+        if (!vp_annot_on_image(s, k)) continue;
+        const vp_polygon *p = &s->polys.items[k];
+        uint8_t rgb[3];
+        vp_annot_tissue_rgb(s, p->id, rgb);
+        cv::Scalar col(rgb[2], rgb[1], rgb[0]);
+        int open_ring = (k == s->active && s->ring_open) ? p->n_rings - 1 : -1;
+        std::vector<std::vector<cv::Point>> closed;
+        for (int r = 0; r < p->n_rings; r++) {
+            std::vector<cv::Point> pts = ring_points(s, p, r);
+            if (pts.empty()) continue;
+            if (r == open_ring) {
+                cv::polylines(view, pts, false, col, 2, cv::LINE_AA, 4);
+                for (const cv::Point &q : pts) cv::circle(view, q, 3 * 16, cv::Scalar(255, 255, 255), 1, cv::LINE_AA, 4);
+            } else {
+                cv::polylines(view, pts, true, col, k == s->active ? 2 : 1, cv::LINE_AA, 4);
+                closed.push_back(pts);
+            }
+        }
+        if (!closed.empty()) cv::fillPoly(fill, closed, col, cv::LINE_8, 4), any_fill = 1;
+    }
+    if (any_fill) cv::addWeighted(fill, 0.25, view, 0.75, 0, view);
+    char line[512];
+    vp_annot_status(s, line, sizeof line);
+    cv::putText(canvas, line, cv::Point(6, v->h + VP_ANNOT_STATUS_H - 7), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+    return canvas;
+}
+
+extern "C" vp_status vp_annot_render(const vp_annot_state *s, const vp_image *img, vp_image *out)
+{
+    vp_image_init(out);
+    try {
+        cv::Mat c = render(s, img);
+        vp_status st = vp_image_alloc(out, c.cols, c.rows, 3, 8);
+        if (st) return st;
+        cv::Mat rgb(c.rows, c.cols, CV_8UC3, out->data);
+        cv::cvtColor(c, rgb, cv::COLOR_BGR2RGB);
+    } catch (const std::exception &e) {
+        vp_image_free(out);
+        return vp_error_set(VP_ERR_INTERNAL, "window: drawing failed: %s", one_line(e.what()).c_str());
+    }
+    return VP_OK;
+}
+
+extern "C" vp_status vp_annot_window_draw(vp_annot_window *w, const vp_annot_state *s, const vp_image *img)
+{
+    try {
+        cv::imshow(w->title, render(s, img));
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "window: drawing failed: %s", one_line(e.what()).c_str());
+    }
+    return VP_OK;
+}
+
+extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
+{
+    for (;;) {
+        if (!w->queue.empty()) {
+            *ev = w->queue.front();
+            w->queue.pop_front();
+            return 1;
+        }
+        int raw = cv::waitKeyEx(30);
+        try {
+            if (cv::getWindowProperty(w->title, cv::WND_PROP_VISIBLE) < 1) return 0;
+        } catch (const std::exception &) {
+            return 0;
+        }
+        int key = vp_annot_key_from_highgui(raw);
+        if (raw >= 0) vp_log_debug("annotate: HighGUI key code 0x%x -> %d", (unsigned)raw, key);
+        if (key != VP_KEY_NONE) {
+            // clicks that came in while waiting happened before this key
+            vp_annot_event k = {};
+            k.type = VP_ANNOT_KEY, k.key = key;
+            w->queue.push_back(k);
+        }
+    }
+}
+
+extern "C" void vp_annot_window_close(vp_annot_window *w)
+{
+    if (!w) return;
+    try {
+        cv::destroyWindow(w->title);
+        cv::waitKey(1);
+    } catch (const std::exception &) {
+    }
+    delete w;
+}
