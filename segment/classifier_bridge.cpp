@@ -1,11 +1,12 @@
-// Per-tissue Gaussian colour-texture classifier (quadratic discriminant analysis; Hastie,
-// Tibshirani & Friedman, The Elements of Statistical Learning, 2nd ed., section 4.3) behind
-// segment/vp_classifier.h. OpenCV supplies the CIELAB conversion and the local filters.
+// Per-tissue Gaussian-mixture colour-texture classifier (quadratic discriminant analysis with two
+// Gaussians per tissue; Hastie, Tibshirani & Friedman, The Elements of Statistical Learning, 2nd
+// ed., sections 4.3 and 6.8) behind segment/vp_classifier.h. OpenCV supplies the CIELAB conversion.
 #include "vp_classifier.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -16,48 +17,251 @@
 namespace {
 constexpr int NF = VP_CLASSIFIER_FEATURES;
 
-struct ClassModel {
-    uint16_t id;
+// Sums of one set of training pixels.
+struct Acc {
     int64_t n = 0;
     double sum[NF] = {};
     double sxx[NF][NF] = {};
-    // Fitted: mean, inverse Cholesky factor (lower triangle, row-major), 0.5*log det.
-    float mu[NF];
-    float li[NF][NF];
-    float half_logdet;
+    void add(const double *x, int nf)
+    {
+        n++;
+        for (int a = 0; a < nf; a++) {
+            sum[a] += x[a];
+            for (int b = 0; b <= a; b++) sxx[a][b] += x[a] * x[b];
+        }
+    }
+};
+
+// A tissue's look, as two Gaussians (a mixture): its own colour and texture (the window
+// features over its own pixels only, from all its annotated pixels), and its look next to other
+// tissues (the plain features of its pixels whose 5 x 5 window holds another tissue, which mix
+// in the neighbours). A thin layer (skin) is almost all boundary in the training slices; the
+// first part still knows it where a slice cuts it obliquely and it shows its own colour over a
+// wide band.
+struct ClassModel {
+    uint16_t id;
+    Acc part[2];
+    int64_t n = 0;
     float threshold = 0.f;
 };
 
-// The 10 feature planes: L,a,b; 3x3 mean L,a,b; 5x5 std of L; context mean L,a,b over ctx x ctx
-// (all CV_32F).
-void features(const vp_image *img, int ctx, cv::Mat f[NF])
-{
-    cv::Mat rgb(img->h, img->w, CV_8UC3, img->data), lab, mean;
-    cv::cvtColor(rgb, lab, cv::COLOR_RGB2Lab);
-    cv::Mat labf;
-    lab.convertTo(labf, CV_32F);
-    cv::blur(labf, mean, cv::Size(3, 3), cv::Point(-1, -1), cv::BORDER_REFLECT);
-    cv::Mat ch[3], mch[3];
-    cv::split(labf, ch);
-    cv::split(mean, mch);
-    cv::Mat m5, sq5;
-    cv::blur(ch[0], m5, cv::Size(5, 5), cv::Point(-1, -1), cv::BORDER_REFLECT);
-    cv::blur(ch[0].mul(ch[0]), sq5, cv::Size(5, 5), cv::Point(-1, -1), cv::BORDER_REFLECT);
-    cv::Mat var = sq5 - m5.mul(m5);
-    cv::max(var, 0.0, var);
-    cv::sqrt(var, f[6]);
-    for (int i = 0; i < 3; i++) f[i] = ch[i], f[3 + i] = mch[i];
-    if (ctx) {
-        cv::Mat cmean, cch[3];
-        cv::blur(labf, cmean, cv::Size(ctx, ctx), cv::Point(-1, -1), cv::BORDER_REFLECT);
-        cv::split(cmean, cch);
-        for (int i = 0; i < 3; i++) f[7 + i] = cch[i];
+// One fitted Gaussian: mean, inverse Cholesky factor (lower triangle), 0.5*log det; cls is the
+// index of its tissue.
+struct Gauss {
+    int cls;
+    float mu[NF];
+    float li[NF][NF];
+    float limu[NF]; // Li mu
+    float half_logdet;
+};
+
+// Fewer boundary pixels than this get no Gaussian of their own.
+constexpr int64_t kMinPart = 50;
+
+// The features of a frame, row by row. CIELAB comes from OpenCV (its 8-bit conversion, a
+// look-up table); the 3 x 3 means and the 5 x 5 lightness deviation are box sums in integers
+// over the rows of one output row, computed only over the span that is classified, so no
+// full-frame float planes are made (they cost more in memory traffic and page faults than the
+// arithmetic). The context means (optional) are a float box filter of the whole frame.
+struct Features {
+    int w = 0, h = 0, ctx = 0;
+    cv::Mat lab;            // CV_8UC3
+    cv::Mat cmean;          // CV_32FC3, context means (ctx > 0)
+    std::vector<int> xi;    // reflected column of x - 2, for x in [0, w + 4)
+    std::vector<int> yi;    // reflected row of y - 2, for y in [0, h + 4)
+    std::vector<int> s3;    // 3-row sums of L, a, b (interleaved), padded columns
+    std::vector<int> s5, q5; // 5-row sums of L and L^2, padded columns
+
+    // Converts the frame to CIELAB where features will be asked for: the box around the pixels
+    // where `want` is non-zero (all when `want` is NULL) plus the 2 pixels the windows reach.
+    template <typename T> void load(const vp_image *img, int ctx_px, const T *want, T skip)
+    {
+        w = img->w, h = img->h, ctx = ctx_px;
+        xi.resize((size_t)w + 4), yi.resize((size_t)h + 4);
+        for (int x = 0; x < w + 4; x++) xi[x] = cv::borderInterpolate(x - 2, w, cv::BORDER_REFLECT);
+        for (int y = 0; y < h + 4; y++) yi[y] = cv::borderInterpolate(y - 2, h, cv::BORDER_REFLECT);
+        s3.resize(3 * ((size_t)w + 4)), s5.resize((size_t)w + 4), q5.resize((size_t)w + 4);
+        cv::Mat rgb(h, w, CV_8UC3, img->data);
+        lab.create(h, w, CV_8UC3);
+        int bx0 = w, bx1 = -1, by0 = h, by1 = -1;
+        for (int y = 0; want && y < h; y++) {
+            const T *r = want + (size_t)y * w;
+            int a = 0, b = w - 1;
+            while (a < w && r[a] == skip) a++;
+            if (a == w) continue;
+            while (r[b] == skip) b--;
+            bx0 = std::min(bx0, a), bx1 = std::max(bx1, b), by0 = std::min(by0, y), by1 = y;
+        }
+        if (!want) bx0 = 0, bx1 = w - 1, by0 = 0, by1 = h - 1;
+        if (bx1 >= 0) {
+            bx0 = std::max(0, bx0 - 2), by0 = std::max(0, by0 - 2);
+            bx1 = std::min(w - 1, bx1 + 2), by1 = std::min(h - 1, by1 + 2);
+            cv::Rect r(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
+            cv::Mat dst = lab(r);
+            cv::cvtColor(rgb(r), dst, cv::COLOR_RGB2Lab);
+        }
+        if (ctx) {
+            cv::Mat full;
+            cv::cvtColor(rgb, full, cv::COLOR_RGB2Lab);
+            cv::boxFilter(full, cmean, CV_32F, cv::Size(ctx, ctx), cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+        }
     }
+
+    // Features of row y, pixels x0..x1-1, into f[k][0 .. x1-x0) (nf planes).
+    void row(int y, int x0, int x1, int nf, float *const *f)
+    {
+        const uint8_t *r[5];
+        for (int d = 0; d < 5; d++) r[d] = lab.ptr<uint8_t>(yi[y + d]);
+        // column sums over the padded columns x0-2 .. x1+1 (index p = x + 2)
+        for (int p = x0; p < x1 + 4; p++) {
+            const int c = 3 * xi[p];
+            int sl = 0, ql = 0;
+            for (int d = 0; d < 5; d++) {
+                int v = r[d][c];
+                sl += v, ql += v * v;
+            }
+            s5[p] = sl, q5[p] = ql;
+            for (int ch = 0; ch < 3; ch++) s3[3 * p + ch] = r[1][c + ch] + r[2][c + ch] + r[3][c + ch];
+        }
+        const uint8_t *l0 = r[2];
+        for (int x = x0; x < x1; x++) {
+            const int j = x - x0, p = x + 2;
+            for (int ch = 0; ch < 3; ch++) {
+                f[ch][j] = l0[3 * x + ch];
+                f[3 + ch][j] = (float)(s3[3 * (p - 1) + ch] + s3[3 * p + ch] + s3[3 * (p + 1) + ch]) * (1.f / 9.f);
+            }
+            int s = s5[p - 2] + s5[p - 1] + s5[p] + s5[p + 1] + s5[p + 2];
+            int q = q5[p - 2] + q5[p - 1] + q5[p] + q5[p + 1] + q5[p + 2];
+            int v625 = 25 * q - s * s; // 625 x the variance, exact
+            f[6][j] = std::sqrt((float)(v625 > 0 ? v625 : 0)) * (1.f / 25.f);
+        }
+        if (nf > 7) {
+            const float *cm = cmean.ptr<float>(y);
+            for (int x = x0; x < x1; x++)
+                for (int ch = 0; ch < 3; ch++) f[7 + ch][x - x0] = cm[3 * x + ch];
+        }
+    }
+
+    // Features 0..6 of pixel (x, y) of a training slice with the windows restricted to the
+    // pixels of its own tissue; returns whether the 5 x 5 window holds another annotated tissue.
+    int own(const uint16_t *labels, int x, int y, double *f) const
+    {
+        const uint16_t id = labels[(size_t)y * w + x];
+        double s3[3] = {0, 0, 0}, n3 = 0, s5 = 0, q5 = 0, n5 = 0;
+        int edge = 0;
+        for (int dy = -2; dy <= 2; dy++) {
+            const int yy = y + dy;
+            if (yy < 0 || yy >= h) continue;
+            const uint16_t *ln = labels + (size_t)yy * w;
+            const uint8_t *lr = lab.ptr<uint8_t>(yy);
+            for (int dx = -2; dx <= 2; dx++) {
+                const int xx = x + dx;
+                if (xx < 0 || xx >= w) continue;
+                if (ln[xx] != id) {
+                    edge |= ln[xx] != VP_SEG_UNSET;
+                    continue;
+                }
+                const double l = lr[3 * xx];
+                s5 += l, q5 += l * l, n5++;
+                if (dx >= -1 && dx <= 1 && dy >= -1 && dy <= 1)
+                    for (int ch = 0; ch < 3; ch++) s3[ch] += lr[3 * xx + ch];
+                n3 += dx >= -1 && dx <= 1 && dy >= -1 && dy <= 1;
+            }
+        }
+        const uint8_t *p = lab.ptr<uint8_t>(y) + 3 * x;
+        for (int ch = 0; ch < 3; ch++) f[ch] = p[ch], f[3 + ch] = s3[ch] / n3;
+        const double var = q5 / n5 - (s5 / n5) * (s5 / n5);
+        f[6] = std::sqrt(var > 0 ? var : 0);
+        return edge;
+    }
+};
+
+// Scores of n pixels (features x[a][0..n), readable up to a multiple of 8) under K Gaussians:
+// score[k * stride + j] = 0.5 |Li x - Li mu|^2 + 0.5 log det (the negative log-likelihood),
+// written up to a multiple of 8 (stride leaves room). Eight pixels at a time in registers (GCC
+// vector extensions: two SSE registers by default; on x86-64 a second copy for AVX2/FMA
+// processors is chosen at load time), chunks of pixels so the rows stay in the L1 cache.
+typedef float v8f __attribute__((vector_size(32), aligned(4)));
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void score_span(const Gauss *g, int K, int nf, const float *const *x, int n, int stride, float *score)
+{
+    constexpr int CH = 256;
+    for (int j0 = 0; j0 < n; j0 += CH) {
+        const int nv = (std::min(CH, n - j0) + 7) / 8;
+        for (int k = 0; k < K; k++) {
+            const Gauss &G = g[k];
+            v8f *sc = (v8f *)(score + (size_t)k * stride + j0);
+            for (int a = 0; a < nf; a++) {
+                const float *li = G.li[a], c = G.limu[a];
+                for (int v = 0; v < nv; v++) {
+                    v8f y = li[0] * *(const v8f *)(x[0] + j0 + 8 * v) - c;
+                    for (int b = 1; b <= a; b++) y += li[b] * *(const v8f *)(x[b] + j0 + 8 * v);
+                    sc[v] = a ? sc[v] + y * y : y * y;
+                }
+            }
+            for (int v = 0; v < nv; v++) sc[v] = 0.5f * sc[v] + G.half_logdet;
+        }
+    }
+}
+
+// One Features per thread, kept between frames: same-size frames reuse its buffers.
+Features &thread_features()
+{
+    static thread_local Features tf;
+    return tf;
+}
+// Fits a Gaussian to the pixels of `a`; false when the covariance is singular.
+bool fit(const Acc &m, int nf, Gauss &g)
+{
+    double mu[NF], cov[NF][NF];
+    for (int a = 0; a < nf; a++) mu[a] = m.sum[a] / m.n;
+    for (int a = 0; a < nf; a++)
+        for (int b = 0; b <= a; b++) cov[a][b] = cov[b][a] = m.sxx[a][b] / m.n - mu[a] * mu[b];
+    // A floor on the variances: a perfectly uniform synthetic tissue must not give a
+    // singular covariance, and 8-bit quantisation alone is worth ~1/12 per channel.
+    for (int a = 0; a < nf; a++) cov[a][a] += 1.0;
+    // Cholesky cov = L L^T, then invert L (lower triangular).
+    double L[NF][NF] = {}, Li[NF][NF] = {};
+    for (int i = 0; i < nf; i++)
+        for (int j = 0; j <= i; j++) {
+            double s = cov[i][j];
+            for (int k = 0; k < j; k++) s -= L[i][k] * L[j][k];
+            if (i == j) {
+                if (s <= 0) return false;
+                L[i][i] = std::sqrt(s);
+            } else {
+                L[i][j] = s / L[j][j];
+            }
+        }
+    double logdet = 0;
+    for (int i = 0; i < nf; i++) {
+        logdet += 2 * std::log(L[i][i]);
+        Li[i][i] = 1.0 / L[i][i];
+        for (int j = 0; j < i; j++) {
+            double s = 0;
+            for (int k = j; k < i; k++) s -= L[i][k] * Li[k][j];
+            Li[i][j] = s / L[i][i];
+        }
+    }
+    for (int a = 0; a < nf; a++) {
+        g.mu[a] = (float)mu[a];
+        for (int b = 0; b < nf; b++) g.li[a][b] = (float)Li[a][b];
+    }
+    for (int a = 0; a < nf; a++) {
+        double t = 0;
+        for (int b = 0; b <= a; b++) t += Li[a][b] * mu[b];
+        g.limu[a] = (float)t;
+    }
+    g.half_logdet = (float)(0.5 * logdet);
+    return true;
 }
 } // namespace
 
 struct vp_classifier {
     std::vector<ClassModel> cls;
+    std::vector<Gauss> gauss;
     int slot[65536];
     int ctx = 0; // context window (px), 0: off
     int nf = 7;  // features in use: 7, or 10 with the context window
@@ -82,30 +286,40 @@ vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_
         return vp_error_set(VP_ERR_FORMAT, "%s: the classifier needs an 8-bit colour image (got %d channel(s), %d bits)",
                             what, rgb->channels, rgb->bits);
     try {
-        cv::Mat f[NF];
-        features(rgb, c->ctx, f);
-        const size_t n = (size_t)rgb->w * rgb->h;
-        const int nf = c->nf;
-        std::vector<const float *> fp(nf);
-        for (int k = 0; k < nf; k++) fp[k] = f[k].ptr<float>(0);
-        for (size_t i = 0; i < n; i++) {
-            uint16_t id = labels[i];
-            if (id == VP_SEG_UNSET) continue;
-            int s = c->slot[id];
-            if (s < 0) {
-                if ((int)c->cls.size() >= VP_CLASSIFIER_MAX_CLASSES)
-                    return vp_error_set(VP_ERR_ARG, "%s: more than %d tissues to train", what, VP_CLASSIFIER_MAX_CLASSES);
-                s = c->slot[id] = (int)c->cls.size();
-                c->cls.emplace_back();
-                c->cls.back().id = id;
-            }
-            ClassModel &m = c->cls[s];
-            double x[NF];
-            for (int k = 0; k < nf; k++) x[k] = fp[k][i];
-            m.n++;
-            for (int a = 0; a < nf; a++) {
-                m.sum[a] += x[a];
-                for (int b = 0; b <= a; b++) m.sxx[a][b] += x[a] * x[b];
+        Features &F = thread_features();
+        F.load<uint16_t>(rgb, c->ctx, labels, VP_SEG_UNSET);
+        const int nf = c->nf, w = rgb->w;
+        std::vector<float> buf((size_t)nf * w);
+        float *fp[NF];
+        for (int k = 0; k < nf; k++) fp[k] = &buf[(size_t)k * w];
+        for (int y = 0; y < rgb->h; y++) {
+            const uint16_t *ly = labels + (size_t)y * w;
+            int x0 = 0, x1 = w;
+            while (x0 < w && ly[x0] == VP_SEG_UNSET) x0++;
+            while (x1 > x0 && ly[x1 - 1] == VP_SEG_UNSET) x1--;
+            if (x0 >= x1) continue;
+            F.row(y, x0, x1, nf, fp);
+            for (int i = x0; i < x1; i++) {
+                uint16_t id = ly[i];
+                if (id == VP_SEG_UNSET) continue;
+                int s = c->slot[id];
+                if (s < 0) {
+                    if ((int)c->cls.size() >= VP_CLASSIFIER_MAX_CLASSES)
+                        return vp_error_set(VP_ERR_ARG, "%s: more than %d tissues to train", what, VP_CLASSIFIER_MAX_CLASSES);
+                    s = c->slot[id] = (int)c->cls.size();
+                    c->cls.emplace_back();
+                    c->cls.back().id = id;
+                }
+                ClassModel &m = c->cls[s];
+                double x[NF];
+                for (int k = 0; k < nf; k++) x[k] = fp[k][i - x0];
+                // The tissue's own look: the window features over its own pixels only.
+                double own[NF];
+                int edge = F.own(labels, i, y, own);
+                for (int k = 7; k < nf; k++) own[k] = x[k];
+                m.part[0].add(own, nf);
+                if (edge) m.part[1].add(x, nf);
+                m.n++;
             }
         }
     } catch (const cv::Exception &e) {
@@ -128,42 +342,18 @@ vp_status vp_classifier_train(vp_classifier *c)
     for (size_t k = 0; k < c->cls.size(); k++) c->slot[c->cls[k].id] = (int)k;
     if (c->cls.empty()) return vp_error_set(VP_ERR_ARG, "classifier: no annotated pixels to train on");
     const int nf = c->nf;
-    for (ClassModel &m : c->cls) {
-        double mu[NF], cov[NF][NF];
-        for (int a = 0; a < nf; a++) mu[a] = m.sum[a] / m.n;
-        for (int a = 0; a < nf; a++)
-            for (int b = 0; b <= a; b++) cov[a][b] = cov[b][a] = m.sxx[a][b] / m.n - mu[a] * mu[b];
-        // A floor on the variances: a perfectly uniform synthetic tissue must not give a
-        // singular covariance, and 8-bit quantisation alone is worth ~1/12 per channel.
-        for (int a = 0; a < nf; a++) cov[a][a] += 1.0;
-        // Cholesky cov = L L^T, then invert L (lower triangular).
-        double L[NF][NF] = {}, Li[NF][NF] = {};
-        for (int i = 0; i < nf; i++)
-            for (int j = 0; j <= i; j++) {
-                double s = cov[i][j];
-                for (int k = 0; k < j; k++) s -= L[i][k] * L[j][k];
-                if (i == j) {
-                    if (s <= 0) return vp_error_set(VP_ERR_NUMERIC, "classifier: tissue %u: singular covariance", m.id);
-                    L[i][i] = std::sqrt(s);
-                } else {
-                    L[i][j] = s / L[j][j];
-                }
-            }
-        double logdet = 0;
-        for (int i = 0; i < nf; i++) {
-            logdet += 2 * std::log(L[i][i]);
-            Li[i][i] = 1.0 / L[i][i];
-            for (int j = 0; j < i; j++) {
-                double s = 0;
-                for (int k = j; k < i; k++) s -= L[i][k] * Li[k][j];
-                Li[i][j] = s / L[i][i];
-            }
+    c->gauss.clear();
+    for (size_t k = 0; k < c->cls.size(); k++) {
+        const ClassModel &m = c->cls[k];
+        // too few boundary pixels for a Gaussian of their own: one for the tissue
+        Acc parts[2] = {m.part[0], m.part[1]};
+        int np = parts[1].n >= kMinPart ? 2 : 1;
+        for (int q = 0; q < np; q++) {
+            Gauss gs;
+            gs.cls = (int)k;
+            if (!fit(parts[q], nf, gs)) return vp_error_set(VP_ERR_NUMERIC, "classifier: tissue %u: singular covariance", m.id);
+            c->gauss.push_back(gs);
         }
-        for (int a = 0; a < nf; a++) {
-            m.mu[a] = (float)mu[a];
-            for (int b = 0; b < nf; b++) m.li[a][b] = (float)Li[a][b];
-        }
-        m.half_logdet = (float)(0.5 * logdet);
     }
     c->trained = true;
     return VP_OK;
@@ -177,6 +367,7 @@ vp_status vp_classifier_set_context(vp_classifier *c, int px)
     c->nf = px ? NF : NF - 3;
     c->trained = false;
     c->cls.clear();
+    c->gauss.clear();
     for (int &s : c->slot) s = -1;
     return VP_OK;
 }
@@ -199,64 +390,49 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
     if (rgb->channels != 3 || rgb->bits != 8)
         return vp_error_set(VP_ERR_FORMAT, "classifier: needs an 8-bit colour image (got %d channel(s), %d bits)",
                             rgb->channels, rgb->bits);
-    const int K = (int)c->cls.size(), w = rgb->w, h = rgb->h, nf = c->nf;
+    const int K = (int)c->gauss.size(), w = rgb->w, h = rgb->h, nf = c->nf;
     try {
-        cv::Mat f[NF];
-        features(rgb, c->ctx, f);
-        std::vector<int> idx(w);
-        std::vector<float> x((size_t)nf * w), score((size_t)K * w), d((size_t)nf * w), yb(w);
+        Features &F = thread_features();
+        F.load<uint8_t>(rgb, c->ctx, mask, 0);
+        const int ws = w + 8; // rows padded for score_span's 8-pixel steps
+        std::vector<float> x((size_t)nf * ws, 0.f), score((size_t)K * ws);
+        float *xp[NF];
+        for (int k = 0; k < nf; k++) xp[k] = &x[(size_t)k * ws];
         for (int y = 0; y < h; y++) {
             uint16_t *o = out + (size_t)y * w;
             const uint8_t *mk = mask ? mask + (size_t)y * w : nullptr;
-            int n = 0;
-            for (int i = 0; i < w; i++) {
-                if (mk && !mk[i]) {
-                    o[i] = 0;
+            // Only the span from the first to the last masked pixel of the row is classified.
+            int x0 = 0, x1 = w;
+            if (mk) {
+                while (x0 < w && !mk[x0]) o[x0++] = 0;
+                while (x1 > x0 && !mk[x1 - 1]) o[--x1] = 0;
+            }
+            const int n = x1 - x0;
+            if (n <= 0) continue;
+            F.row(y, x0, x1, nf, xp);
+            score_span(c->gauss.data(), K, nf, xp, n, ws, score.data());
+            for (int j = 0; j < n; j++) {
+                if (mk && !mk[x0 + j]) {
+                    o[x0 + j] = 0;
                     continue;
                 }
-                idx[n++] = i;
-            }
-            if (!n) continue;
-            for (int k = 0; k < nf; k++) {
-                const float *src = f[k].ptr<float>(y);
-                float *dst = &x[(size_t)k * w];
-                for (int j = 0; j < n; j++) dst[j] = src[idx[j]];
-            }
-            // Score of class k: 0.5 |Li (x - mu)|^2 + 0.5 log det (the negative log-likelihood).
-            for (int k = 0; k < K; k++) {
-                const ClassModel &m = c->cls[k];
-                float *sc = &score[(size_t)k * w];
-                for (int j = 0; j < n; j++) sc[j] = 0.f;
-                for (int a = 0; a < nf; a++) {
-                    float *da = &d[(size_t)a * w];
-                    const float *xa = &x[(size_t)a * w];
-                    for (int j = 0; j < n; j++) da[j] = xa[j] - m.mu[a];
-                }
-                for (int a = 0; a < nf; a++) {
-                    // y_a = sum_b Li[a][b] d_b, accumulated plane by plane so the loops vectorise.
-                    float *ya = yb.data();
-                    for (int j = 0; j < n; j++) ya[j] = 0.f;
-                    for (int b = 0; b <= a; b++) {
-                        const float l = m.li[a][b], *db = &d[(size_t)b * w];
-                        for (int j = 0; j < n; j++) ya[j] += l * db[j];
-                    }
-                    for (int j = 0; j < n; j++) sc[j] += ya[j] * ya[j];
-                }
-                for (int j = 0; j < n; j++) sc[j] = 0.5f * sc[j] + m.half_logdet;
-            }
-            for (int j = 0; j < n; j++) {
                 int best = 0;
                 float sb = score[j];
                 for (int k = 1; k < K; k++)
-                    if (score[(size_t)k * w + j] < sb) sb = score[(size_t)k * w + j], best = k;
-                float thr = c->cls[best].threshold;
-                uint16_t lab = c->cls[best].id;
-                if (thr > 0.f) {
-                    float z = 0.f;
-                    for (int k = 0; k < K; k++) z += std::exp(sb - score[(size_t)k * w + j]);
-                    if (1.f / z < thr) lab = VP_SEG_UNSET;
+                    if (score[(size_t)k * ws + j] < sb) sb = score[(size_t)k * ws + j], best = k;
+                const ClassModel &bc = c->cls[c->gauss[best].cls];
+                uint16_t lab = bc.id;
+                if (bc.threshold > 0.f) {
+                    // the tissue's posterior: the likelihood of its Gaussians over all
+                    float z = 0.f, mine = 0.f;
+                    for (int k = 0; k < K; k++) {
+                        float e = std::exp(sb - score[(size_t)k * ws + j]);
+                        z += e;
+                        if (c->gauss[k].cls == c->gauss[best].cls) mine += e;
+                    }
+                    if (mine / z < bc.threshold) lab = VP_SEG_UNSET;
                 }
-                o[idx[j]] = lab;
+                o[x0 + j] = lab;
             }
         }
     } catch (const cv::Exception &e) {

@@ -619,40 +619,71 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
         goto done;
     }
     vp_seg_set_cv_threads(1);
+    /* wall time per phase, logged with -v: segmenting, interpolating, handing to the output */
+    double t_seg = 0, t_interp = 0, t_sink = 0, tp;
     vp_progress prog = vp_progress_start("segment", (size_t)p.n);
     int prev = -1, m0 = 0, done_slices = 0;
+    int pend0 = 0, pend1 = -1; /* finished slices waiting for the output */
     int *todo = malloc((size_t)B * sizeof *todo);
     if (!todo) {
         st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
         goto done;
     }
-    while (!st && m0 < p.n) {
+    while (!st && (m0 < p.n || pend0 <= pend1)) {
         int nt = 0, m = m0;
         for (; m < p.n && nt < B; m++)
             if (p.seg[m]) todo[nt++] = m;
         for (int i = 0; i < nt && !st; i++)
             if (!(buf[todo[i]] = malloc(np * sizeof **buf))) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
-        vp_status bad = st;
-        char msg[1024] = "";
-#pragma omp parallel for schedule(dynamic, 1)
-        for (int i = 0; i < nt; i++) {
-            if (bad) continue;
-            vp_status r = segment_frame(&M, s.files[p.file[todo[i]]].path, shx[todo[i]], shy[todo[i]], buf[todo[i]]);
-            if (r) {
+        vp_status bad = st, sbad = VP_OK;
+        char msg[1024] = "", smsg[1024] = "";
+        tp = vp_time_now();
+        /* One thread hands the previous batch to the output (in slice order; the .vdb writer is
+         * serial) while the others, and then it too, segment this batch. */
+#pragma omp parallel
+        {
+#pragma omp single nowait
+            {
+                double t0 = vp_time_now();
+                for (int q = pend0; !bad && !sbad && q <= pend1; q++) {
+                    vp_status r = sink_slice(&out, p.reverse ? p.n - 1 - q : q, buf[q]);
+                    if (r) sbad = r, snprintf(smsg, sizeof smsg, "%s", vp_error_message());
+                }
+                t_sink += vp_time_now() - t0;
+            }
+#pragma omp for schedule(dynamic, 1) nowait
+            for (int i = 0; i < nt; i++) {
+                if (bad) continue;
+                vp_status r = segment_frame(&M, s.files[p.file[todo[i]]].path, shx[todo[i]], shy[todo[i]], buf[todo[i]]);
+                if (r) {
 #pragma omp critical(vp_seg_err)
-                if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+                    if (!bad) bad = r, snprintf(msg, sizeof msg, "%s", vp_error_message());
+                }
             }
         }
         if (bad && !st) st = vp_error_set(bad, "%s", msg);
+        if (sbad && !st) st = vp_error_set(sbad, "%s", smsg);
+        t_seg += vp_time_now() - tp, tp = vp_time_now();
+        /* The slices handed over are done; the last one stays as the left end of the next run. */
+        for (int q = pend0; !st && q <= pend1; q++) {
+            if (p.seg[q]) rep->slices_segmented++;
+            else rep->slices_interpolated++;
+            done_slices++;
+            if (q != prev) free(buf[q]), buf[q] = NULL;
+        }
+        pend0 = 0, pend1 = -1;
+        vp_progress_step(&prog, (size_t)done_slices);
+        if (st || !nt) break;
         /* Interpolated runs: between each segmented slice and the one before it. */
-        int *left = malloc((size_t)(nt ? nt : 1) * sizeof *left);
-        if (!st && !left) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
+        int *left = malloc((size_t)nt * sizeof *left), runs = 0;
+        if (!left) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
         for (int i = 0; !st && i < nt; i++) {
             left[i] = i ? todo[i - 1] : prev;
+            runs += left[i] >= 0 && todo[i] - left[i] >= 2;
             for (int q = left[i] + 1; q < todo[i]; q++)
                 if (!(buf[q] = malloc(np * sizeof **buf))) st = vp_error_set(VP_ERR_MEM, "segment: out of memory");
         }
-        if (!st) {
+        if (!st && runs) {
             bad = VP_OK;
 #pragma omp parallel for schedule(dynamic, 1)
             for (int i = 0; i < nt; i++) {
@@ -667,24 +698,19 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
             if (bad) st = vp_error_set(bad, "%s", msg);
         }
         free(left);
-        /* Hand over everything up to the last segmented slice of the batch; keep that one as the
-         * left end of the next run. */
-        int upto = nt ? todo[nt - 1] : m - 1;
-        for (int q = (prev < 0 ? 0 : prev); !st && q <= upto; q++) {
-            if (q == prev) continue;
-            int k = p.reverse ? p.n - 1 - q : q;
-            st = sink_slice(&out, k, buf[q]);
-            if (p.seg[q]) rep->slices_segmented++;
-            else rep->slices_interpolated++;
-            done_slices++;
-        }
-        for (int q = (prev < 0 ? 0 : prev); q < upto; q++) free(buf[q]), buf[q] = NULL;
-        prev = upto;
+        t_interp += vp_time_now() - tp;
+        /* Everything after the old left end up to the batch's last segmented slice goes to the
+         * output with the next batch; the old left end has been handed over and is done. */
+        if (prev >= 0) free(buf[prev]), buf[prev] = NULL;
+        pend0 = prev + 1, pend1 = todo[nt - 1];
+        prev = pend1;
         m0 = m;
-        vp_progress_step(&prog, (size_t)done_slices);
     }
     free(todo);
     vp_progress_end(&prog);
+    vp_log_debug("segment: %.2f s segmenting, %.2f s interpolating, %.2f s handing slices to the output (wall)", t_seg,
+                 t_interp, t_sink);
+    tp = vp_time_now();
     if (!st) {
         char prov[8192];
         snprintf(prov, sizeof prov,
@@ -713,6 +739,7 @@ vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_re
             }
             vp_labels_free(&meta);
         }
+        vp_log_debug("segment: %.2f s writing %s (wall)", vp_time_now() - tp, out_path);
     }
 done:
     if (out.vdb) vp_vdb_writer_abort(out.vdb);

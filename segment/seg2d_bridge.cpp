@@ -48,23 +48,41 @@ cv::Rect box_rect(const Boxes &b, int s, int margin, int w, int h)
     return cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
 }
 
+// Labels the 8- or 4-connected components of a binary mask (labels only: OpenCV's statistics
+// pass costs several times the labelling itself) and counts their pixels.
+int components(const cv::Mat &mask, int conn, cv::Mat &cc, std::vector<int> &area)
+{
+    int n = cv::connectedComponents(mask, cc, conn, CV_32S);
+    area.assign(n, 0);
+    for (int y = 0; y < cc.rows; y++) {
+        const int *c = cc.ptr<int>(y);
+        for (int x = 0; x < cc.cols; x++) area[c[x]]++;
+    }
+    return n;
+}
+
 // Marks pixels of components (of mask, 8-connected) smaller than min_area, or all but the
 // largest when keep_largest, in `drop`.
 void small_components(const cv::Mat &mask, int min_area, int keep_largest, cv::Mat &drop)
 {
-    cv::Mat cc, stats, cent;
-    int n = cv::connectedComponentsWithStats(mask, cc, stats, cent, 8, CV_32S);
+    cv::Mat cc;
+    std::vector<int> area;
+    int n = components(mask, 8, cc, area);
+    drop.create(mask.size(), CV_8U);
     if (n <= 1) {
-        drop = cv::Mat::zeros(mask.size(), CV_8U);
+        drop.setTo(0);
         return;
     }
     int best = 1;
     for (int i = 2; i < n; i++)
-        if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+        if (area[i] > area[best]) best = i;
     std::vector<uint8_t> kill(n, 0);
-    for (int i = 1; i < n; i++)
-        kill[i] = (keep_largest && i != best) || stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
-    drop.create(mask.size(), CV_8U);
+    bool any = false;
+    for (int i = 1; i < n; i++) any |= kill[i] = (keep_largest && i != best) || area[i] < min_area;
+    if (!any) {
+        drop.setTo(0);
+        return;
+    }
     for (int y = 0; y < mask.rows; y++) {
         const int *c = cc.ptr<int>(y);
         uint8_t *d = drop.ptr<uint8_t>(y);
@@ -72,15 +90,28 @@ void small_components(const cv::Mat &mask, int min_area, int keep_largest, cv::M
     }
 }
 
-// Fills holes of a binary mask (0/255): background not connected to the border becomes 255.
-cv::Mat fill_holes(const cv::Mat &mask)
+// The holes of a binary mask: its zero pixels not 4-connected (through zero pixels) to the image
+// border, as 255.
+cv::Mat holes_of(const cv::Mat &mask)
 {
-    cv::Mat pad;
-    cv::copyMakeBorder(mask, pad, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
-    cv::floodFill(pad, cv::Point(0, 0), 128);
-    cv::Mat holes = pad(cv::Rect(1, 1, mask.cols, mask.rows)) == 0;
-    return mask | holes;
+    cv::Mat bg = mask == 0, cc;
+    int n = cv::connectedComponents(bg, cc, 4, CV_32S);
+    std::vector<uint8_t> hole(n, 255);
+    hole[0] = 0; // the mask itself
+    const int w = mask.cols, h = mask.rows;
+    for (int x = 0; x < w; x++) hole[cc.at<int>(0, x)] = hole[cc.at<int>(h - 1, x)] = 0;
+    for (int y = 0; y < h; y++) hole[cc.at<int>(y, 0)] = hole[cc.at<int>(y, w - 1)] = 0;
+    cv::Mat out(mask.size(), CV_8U);
+    for (int y = 0; y < h; y++) {
+        const int *c = cc.ptr<int>(y);
+        uint8_t *o = out.ptr<uint8_t>(y);
+        for (int x = 0; x < w; x++) o[x] = hole[c[x]];
+    }
+    return out;
 }
+
+// Fills holes of a binary mask (0/255): background not connected to the border becomes 255.
+cv::Mat fill_holes(const cv::Mat &mask) { return mask | holes_of(mask); }
 
 cv::Mat disk(int r) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)); }
 
@@ -140,35 +171,35 @@ vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mas
         // Specks of gel inside tissue and flecks of tissue colour in the gel are noise.
         cv::morphologyEx(gel, gel, cv::MORPH_OPEN, disk(1));
         // The gel tray: the largest gel component; the body is what lies in its holes.
-        cv::Mat cc, stats, cent;
-        int n = cv::connectedComponentsWithStats(gel, cc, stats, cent, 8, CV_32S);
+        cv::Mat cc;
+        std::vector<int> area;
+        int n = components(gel, 8, cc, area);
         if (n <= 1) {
             memset(mask, 0, (size_t)rgb->w * rgb->h);
             return VP_OK;
         }
         int best = 1;
         for (int i = 2; i < n; i++)
-            if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+            if (area[i] > area[best]) best = i;
         cv::Mat tray = cc == best;
-        cv::Mat body = fill_holes(tray) & ~tray;
-        cv::Mat drop;
-        small_components(body, (int)std::max(1.0, min_area_px), 0, drop);
-        body.setTo(0, drop);
-        // Holes of the tray that are not tissue: shadows and pale streaks in the gel, markers.
-        // Tissue is red to yellow on average; these are grey or bluish.
-        int nb = cv::connectedComponents(body, cc, 8, CV_32S);
-        std::vector<double> sr(nb, 0), sb(nb, 0), cnt(nb, 0);
+        cv::Mat body = holes_of(tray);
+        // Holes smaller than min_area_px, and holes that are not tissue: shadows and pale streaks
+        // in the gel, markers. Tissue is red to yellow on average; these are grey or bluish.
+        int nb = components(body, 8, cc, area);
+        std::vector<int64_t> sr(nb, 0), sb(nb, 0);
         for (int y = 0; y < im.rows; y++) {
             const uint8_t *p = im.ptr<uint8_t>(y);
             const int *c = cc.ptr<int>(y);
-            for (int x = 0; x < im.cols; x++) sr[c[x]] += p[3 * x], sb[c[x]] += p[3 * x + 2], cnt[c[x]] += 1;
+            for (int x = 0; x < im.cols; x++)
+                if (c[x]) sr[c[x]] += p[3 * x], sb[c[x]] += p[3 * x + 2];
         }
+        const int min_area = (int)std::max(1.0, min_area_px);
         std::vector<uint8_t> keep(nb, 0);
-        for (int i = 1; i < nb; i++) keep[i] = sr[i] >= sb[i] + 15.0 * cnt[i];
+        for (int i = 1; i < nb; i++) keep[i] = area[i] >= min_area && sr[i] >= sb[i] + 15 * (int64_t)area[i] ? 255 : 0;
         for (int y = 0; y < im.rows; y++) {
             const int *c = cc.ptr<int>(y);
             uint8_t *b = body.ptr<uint8_t>(y);
-            for (int x = 0; x < im.cols; x++) b[x] = keep[c[x]] ? 255 : 0;
+            for (int x = 0; x < im.cols; x++) b[x] = keep[c[x]];
         }
         body = fill_holes(body);
         cv::Mat out(rgb->h, rgb->w, CV_8U, mask);

@@ -1,10 +1,12 @@
-/* Supervised colour classifier for cryosection slices: one Gaussian per tissue (quadratic
- * discriminant) over 7 features per pixel: CIELAB of the pixel, CIELAB of its 3x3 mean and the
- * 5x5 standard deviation of lightness (local texture); optionally 3 more, CIELAB of the mean over
- * a context window, which separates tissues of similar colour but different texture at a larger
- * scale (the lung and the muscle of a VHP frame) but blurs small structures. Trained from annotated slices (label
- * images or rasterised polygons), applied slice by slice; a pixel whose posterior is below its
- * tissue's confidence threshold is left undecided and later resolved by its neighbours. */
+/* Supervised colour classifier for cryosection slices: a quadratic discriminant over 7 features
+ * per pixel: CIELAB of the pixel, CIELAB of its 3x3 mean and the 5x5 standard deviation of
+ * lightness (local texture); optionally 3 more, CIELAB of the mean over a context window, which
+ * separates tissues of similar colour but different texture at a larger scale (the lung and the
+ * muscle of a VHP frame) but blurs small structures. Each tissue is a mixture of two Gaussians:
+ * its own look (window features over its own annotated pixels only) and its look next to other
+ * tissues (the plain features of its pixels near another tissue). Trained from annotated slices
+ * (label images or rasterised polygons), applied slice by slice; a pixel whose posterior is below
+ * its tissue's confidence threshold is left undecided and later resolved by its neighbours. */
 #ifndef VP_CLASSIFIER_H
 #define VP_CLASSIFIER_H
 

@@ -1,13 +1,14 @@
-/* Acceptance: synthetic cryosections of the head phantom at 1 mm (a slab of the head: skull base
- * to vertex), with noise and slice jitter, segmented by the colour classifier trained on 3
- * annotated slices: Dice >= 0.95 for skin+fat, muscle, bone and brain (grey+white), >= 0.85 for
- * every tissue of at least 1 mL. Built with SEG_KEYFRAMES: every 5th slice segmented and the rest
- * filled by shape-based interpolation keeps Dice >= 0.93 for brain, skull and the whole body,
- * on the same jittered stack, with --register, scored against the anatomy (the unjittered
- * label volume: without registration skull Dice drops to 0.92, build with SEG_NO_REGISTER);
- * the classifier test runs unregistered, scored against what each photograph shows; the registration must also recover cryosim's jitter (shifts.csv)
- * exactly on more than half of the slices and at least halve the misalignment (L1 sums). SEG_NO_REGISTER builds the same test without
- * registration, for checking by hand that it then fails. */
+/* Acceptance: synthetic cryosections of the whole head-neck-shoulders phantom at 1 mm (466
+ * slices), with noise and slice jitter, segmented by the colour classifier trained on the
+ * fewest annotated slices that show every tissue of at least 1 mL (5; on the head slab, built
+ * with SEG_SLAB=150, the 3 of the issue): Dice >= 0.95 for skin+fat, muscle, bone and brain
+ * (grey+white), >= 0.85 for every tissue of at least 1 mL; scored against what each photograph
+ * shows (the jittered truth images). Built with SEG_KEYFRAMES: every 5th slice segmented, the
+ * slices between filled by shape-based interpolation, with --register, keeps Dice >= 0.93 for
+ * brain, skull and the whole body, scored against the anatomy (the unjittered label volume;
+ * SEG_NO_REGISTER builds it without registration, for checking by hand that it then fails);
+ * the registration must also recover cryosim's jitter (shifts.csv) exactly on more than half
+ * of the slices and at least halve the misalignment (L1 sums). */
 #include "seg_test_util.h"
 #include "vp_test.h"
 
@@ -71,12 +72,17 @@ int main(void)
     vp_labels head;
     VP_CHECK_OK(vp_phantom_head(res, &head));
     VP_CHECK_OK(vp_labels_write("head.vdb", &head));
-    /* The top 151 slices (z from -38.5 mm to the vertex): every tissue of at least 1 mL in it shows
-     * in some triple of slices with at least 100 pixels, so 3 annotated slices can teach them all. */
+    /* SEG_SLAB: the top 151 slices (z from -38.5 mm to the vertex), where every tissue of at least
+     * 1 mL shows in some triple of slices with at least 100 pixels. */
 #ifdef SEG_KEYFRAMES
-    const int keyframes = 5, nslab = 150;
+    const int keyframes = 5;
 #else
-    const int keyframes = 1, nslab = 150;
+    const int keyframes = 1;
+#endif
+#ifdef SEG_SLAB
+    const int nslab = SEG_SLAB;
+#else
+    const int nslab = 1 << 20; /* the whole phantom */
 #endif
     const double jitter = 1;
 #if defined(SEG_KEYFRAMES) && !defined(SEG_NO_REGISTER)
@@ -108,11 +114,19 @@ int main(void)
             vp_image_free(&im);
         }
     }
-    int pick[3];
-    seg_pick_slices(&truth, pick);
-    fprintf(stderr, "training slices: %d %d %d\n", pick[0], pick[1], pick[2]);
+    /* 3 slices show every tissue of at least 1 mL on the head slab; on the whole phantom (head,
+     * neck and shoulders) no 3 axial slices do (the best 3 miss the eye and the ventricles), so
+     * the annotator adds the fewest slices that do (seg_pick_slices_cover: 5). */
+    int pick[16];
+    int npick = seg_pick_slices_cover(&truth, pick, 16);
+    fprintf(stderr, "training slices (%d):", npick);
+    for (int i = 0; i < npick; i++) fprintf(stderr, " %d", pick[i]);
+    fprintf(stderr, "\n");
+#ifdef SEG_SLAB
+    VP_CHECK(npick == 3); /* the issue's 3 annotated slices suffice on the head */
+#endif
     char train[2048] = "";
-    for (int i = 0; i < 3; i++) {
+    for (int i = 0; i < npick; i++) {
         char t[256];
         snprintf(t, sizeof t, " --train sim/slice_%04d.png=sim/truth_%04d.png", pick[i], pick[i]);
         strcat(train, t);
