@@ -1,6 +1,8 @@
 /* `voxphantom solve`: tDCS current flow on a label volume (fd_solver/vp_solve.h): electrodes
  * or a montage, boundary conditions, the multigrid solve, fields, metrics and figures into an
  * output folder. */
+#include <limits.h>
+#include <malloc.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -84,6 +86,14 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
     if (c.solve.n_threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
     if (c.solve.n_threads > 0) omp_set_num_threads(c.solve.n_threads); /* our loops too, not only the solver's */
+#ifdef __GLIBC__
+    /* The solve allocates and frees arrays of hundreds of MB stage after stage (domain, system,
+     * potential, fields, file buffers). glibc maps each such block fresh and unmaps it on free,
+     * and on a virtual machine every first touch of a page is a costly fault (measured: 4-8 s per
+     * GB); keeping freed memory in the heap lets later stages reuse it. */
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
+#endif
     c.solve.verbose = vp_log_get_level() >= VP_LOG_DEBUG;
     c.check_sensitivity = vp_opts_has(o, "check-sensitivity");
 

@@ -6,11 +6,19 @@
 #include <omp.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "vp_log.h"
 #include "vp_mg.h"
 
 vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
+
+double vp_fd_cpu_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
 
 static uint64_t hash_floats(const float *v, size_t n)
 {
@@ -31,7 +39,7 @@ typedef struct {
 
 static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
 {
-    double t0 = vp_time_now();
+    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     vp_mg_level *L = &s->fine;
     const size_t n = L->ncell;
     if (s->nd == 0 && s->nc == 0)
@@ -43,15 +51,15 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     if (rc) return rc;
     /* per component: which boundary conditions touch it; indexed by root (a storage index),
      * kept sparse in a small table through a map from root to slot */
-    int32_t *slot = malloc((n + 2) * sizeof *slot);
+    int32_t *slot = vp_fd_malloc((n + 2) * sizeof *slot);
     size_t ncomp = 0;
     if (!slot) goto oom;
     for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
     for (size_t c = 1; c <= n; c++)
         if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
     ci = calloc(ncomp + 1, sizeof *ci);
-    b = calloc(n + 2, sizeof *b);
-    x = calloc(n + 2, sizeof *x);
+    b = vp_fd_calloc(n + 2, sizeof *b);
+    x = vp_fd_calloc(n + 2, sizeof *x);
     if (!ci || !b || !x) goto oom;
     for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
     free(slot);
@@ -148,7 +156,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         M->t_smooth = M->t_restrict = M->t_prolong = M->t_direct = 0;
         M->n_visits = 0;
     }
-    double t_setup = vp_time_now() - t0;
+    double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
      * the system stays consistent (with several terms on one cell: their conductance-weighted
      * mean voltage) */
@@ -178,9 +186,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     vp_cg_opts co = {o->tol > 0 ? o->tol : 1e-8, o->max_iter > 0 ? o->max_iter : 200, o->verbose, !o->jacobi,
                      root, n_neumann, part_count};
     int it = 0;
-    double rel = 0, t1 = vp_time_now();
+    double rel = 0, t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     rc = vp_cg_solve(&s->mg, &co, b, x, &it, &rel, bnorm);
-    double t_solve = vp_time_now() - t1;
+    double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
     if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
     if (st) {
         memset(st, 0, sizeof *st);
@@ -193,11 +201,12 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         st->n_floating_parts = n_float_parts;
         st->setup_s = t_setup;
         st->solve_s = t_solve;
+        st->cpu_setup_s = c_setup;
+        st->cpu_solve_s = c_solve;
         /* persistent: fine level + sigma + coarse levels; CG: x, r, q (double) and p (float) */
         st->bytes = vp_mg_level_bytes(L, 0) + (n + 2) * (sizeof(float) + 3 * sizeof(double) + sizeof(float)) +
                     vp_mg_bytes(&s->mg);
-        for (int d = 0; d < 3; d++)
-            if (s->frac[d]) st->bytes += (n + 2) * sizeof(float);
+        if (s->nfrac) st->bytes += s->nfrac * (sizeof *s->frac_key + sizeof *s->frac_val) + (L->nrow + 1) * sizeof *s->frow;
     }
     if (rc) goto fail;
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,

@@ -1,10 +1,15 @@
 /* Assembly of the finite-difference conduction system: crop to the conducting cells, row-span
  * storage, face conductances (harmonic mean of the two cell conductivities, i.e. two half-cell
- * resistors in series, or the sub-voxel line integral of 1/sigma), boundary-condition lists and
- * the face queries the application layer needs (fields, exact sensitivities). */
+ * resistors in series, or the sub-voxel line integral of 1/sigma, with the fractions != 1/2 kept
+ * in a sparse sorted list), boundary-condition lists and the face and row queries the
+ * application layer needs (fields, exact sensitivities). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "vp_log.h"
 #include "vp_mg.h"
@@ -31,6 +36,149 @@ static inline double face_g(double A_over_h, double s1, double s2, double f, dou
 {
     if (!(s1 > 0) || !(s2 > 0) || !(ap > 0)) return 0;
     return ap * A_over_h / (f / s1 + (1 - f) / s2);
+}
+
+/* One face conductance per stored cell and axis, and the sparse list of the sub-voxel
+ * fractions f != 1/2 (what dg/dsigma needs later). The fractions come from sv's arrays, or face
+ * by face from sv->labels (vp_sv_face), so the solve never holds full-box sub-voxel arrays. Rows
+ * are dealt to the threads in chunks of ROWS_PER_CHUNK, round robin, so that every thread's list
+ * is in row order and the lists merge by a walk over the rows. */
+#define ROWS_PER_CHUNK 16
+typedef struct {
+    uint32_t *key;
+    float *val;
+    size_t n, cap;
+} frac_list;
+
+static int frac_push(frac_list *l, uint32_t key, float f)
+{
+    if (l->n == l->cap) {
+        size_t cap = l->cap ? 2 * l->cap : 4096;
+        uint32_t *k = realloc(l->key, cap * sizeof *k);
+        if (k) l->key = k;
+        float *v = realloc(l->val, cap * sizeof *v);
+        if (v) l->val = v;
+        if (!k || !v) return 1;
+        l->cap = cap;
+    }
+    l->key[l->n] = key;
+    l->val[l->n++] = f;
+    return 0;
+}
+
+static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma, const vp_fd_subvoxel *sv,
+                             const double Aoh[3])
+{
+    vp_mg_level *L = &s->fine;
+    const size_t n0 = (size_t)n[0], n1 = (size_t)n[1], mrow = L->nrow, m1 = (size_t)L->n[1];
+    const int *lo = s->lo;
+    const int sub = s->scheme == VP_FACES_SUBVOXEL && sv;
+    const int from_labels = sub && sv->labels && !sv->frac[0] && !sv->frac[1] && !sv->frac[2] && !sv->aperture[0] &&
+                            !sv->aperture[1] && !sv->aperture[2];
+    vp_sv_ctx x;
+    if (from_labels) {
+        vp_status st = vp_sv_init(&x, n, sv->labels, sigma, sv->smooth_vox);
+        if (st) return st;
+    }
+    if (sub && 3 * (L->ncell + 2) > (size_t)UINT32_MAX)
+        return vp_error_set(VP_ERR_MEM, "solver: %zu cells are too many for sub-voxel faces", L->ncell);
+    int nt = 1;
+#ifdef _OPENMP
+    nt = omp_get_max_threads();
+#endif
+    frac_list *lists = calloc((size_t)nt, sizeof *lists);
+    size_t *rowcount = sub ? calloc(mrow + 1, sizeof *rowcount) : NULL;
+    if (!lists || (sub && !rowcount)) {
+        free(lists), free(rowcount);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
+    }
+    int badf = 0, oom = 0, used = 1;
+#pragma omp parallel reduction(| : badf, oom)
+    {
+        int me = 0;
+#ifdef _OPENMP
+        me = omp_get_thread_num();
+#pragma omp single
+        used = omp_get_num_threads();
+#endif
+        frac_list *my = &lists[me];
+#pragma omp for schedule(static, ROWS_PER_CHUNK)
+        for (size_t r = 0; r < mrow; r++) {
+            size_t len = L->off[r + 1] - L->off[r], before = my->n;
+            int j = (int)(r % m1), k = (int)(r / m1);
+            size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
+            for (size_t t = 0; t < len; t++) {
+                size_t c = L->off[r] + t;
+                double s1 = s->sigma[c];
+                if (!(s1 > 0)) continue;
+                int ijk[3] = {L->a[r] + (int)t, j, k};
+                int near_air = -1; /* not known yet */
+                vp_sv_cache cache = {0};
+                for (int d = 0; d < 3; d++) {
+                    int nb[3] = {ijk[0], ijk[1], ijk[2]};
+                    nb[d]++;
+                    size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
+                    if (!cn) continue;
+                    double s2 = s->sigma[cn];
+                    float f = 0.5f, ap = 1.0f;
+                    if (from_labels) {
+                        if (!(s2 > 0)) continue;
+                        if (near_air < 0) near_air = vp_sv_near_air(&x, lo[0] + ijk[0], lo[1] + j, lo[2] + k);
+                        vp_sv_face(&x, lo[0] + ijk[0], lo[1] + j, lo[2] + k, d, near_air, &cache, &f, &ap);
+                    } else if (sub) {
+                        if (sv->frac[d]) f = sv->frac[d][f0 + t];
+                        if (sv->aperture[d]) ap = sv->aperture[d][f0 + t];
+                        if (!(f >= 0 && f <= 1) || !(ap >= 0 && ap <= 1)) badf = 1;
+                    }
+                    L->g[d][c] = (float)face_g(Aoh[d], s1, s2, f, ap);
+                    if (sub && f != 0.5f && L->g[d][c] > 0) oom |= frac_push(my, (uint32_t)(3 * c + (size_t)d), f);
+                }
+            }
+            if (sub) rowcount[r] = my->n - before;
+        }
+    }
+    vp_status st = VP_OK;
+    if (badf) st = vp_error_set(VP_ERR_ARG, "solver: sub-voxel fraction or aperture outside [0,1]");
+    else if (oom) st = vp_error_set(VP_ERR_MEM, "solver: out of memory for sub-voxel faces");
+    size_t total = 0;
+    for (int t = 0; t < nt; t++) total += lists[t].n;
+    if (!st && total) {
+        s->frow = malloc((mrow + 1) * sizeof *s->frow);
+        s->frac_key = malloc(total * sizeof *s->frac_key);
+        s->frac_val = malloc(total * sizeof *s->frac_val);
+        if (!s->frow || !s->frac_key || !s->frac_val) st = vp_error_set(VP_ERR_MEM, "solver: out of memory for sub-voxel faces");
+    }
+    if (!st && total) {
+        size_t *cur = calloc((size_t)nt, sizeof *cur), q = 0;
+        if (!cur) st = vp_error_set(VP_ERR_MEM, "solver: out of memory for sub-voxel faces");
+        for (size_t r = 0; cur && r < mrow; r++) {
+            const frac_list *l = &lists[(r / ROWS_PER_CHUNK) % (size_t)used];
+            size_t *c = &cur[(r / ROWS_PER_CHUNK) % (size_t)used];
+            s->frow[r] = q;
+            memcpy(s->frac_key + q, l->key + *c, rowcount[r] * sizeof *s->frac_key);
+            memcpy(s->frac_val + q, l->val + *c, rowcount[r] * sizeof *s->frac_val);
+            *c += rowcount[r], q += rowcount[r];
+        }
+        if (cur) s->frow[mrow] = q, s->nfrac = q;
+        free(cur);
+    }
+    for (int t = 0; t < nt; t++) free(lists[t].key), free(lists[t].val);
+    free(lists), free(rowcount);
+    return st;
+}
+
+/* Interface fraction of the face from storage cell c (in row r) along axis: 1/2 unless listed. */
+static double frac_of(const vp_fd_system *s, int axis, size_t c, size_t r)
+{
+    if (!s->nfrac) return 0.5;
+    const uint32_t key = (uint32_t)(3 * c + (size_t)axis);
+    size_t a = s->frow[r], b = s->frow[r + 1];
+    while (a < b) {
+        size_t m = a + (b - a) / 2;
+        if (s->frac_key[m] < key) a = m + 1;
+        else b = m;
+    }
+    return a < s->frow[r + 1] && s->frac_key[a] == key ? s->frac_val[a] : 0.5;
 }
 
 vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h_m[3], const float *sigma,
@@ -120,20 +268,11 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
     st = vp_mg_level_alloc(&s->fine, m, ca, cl);
     if (st) goto fail;
     vp_mg_level *L = &s->fine;
-    s->sigma = calloc(L->ncell + 2, sizeof *s->sigma);
+    s->sigma = vp_fd_calloc(L->ncell + 2, sizeof *s->sigma);
     if (!s->sigma) {
         st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
         goto fail;
     }
-    if (scheme == VP_FACES_SUBVOXEL)
-        for (int d = 0; d < 3; d++)
-            if (sv && sv->frac[d]) {
-                s->frac[d] = malloc((L->ncell + 2) * sizeof(float));
-                if (!s->frac[d]) {
-                    st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
-                    goto fail;
-                }
-            }
     const double Aoh[3] = {h_m[1] * h_m[2] / h_m[0], h_m[0] * h_m[2] / h_m[1], h_m[0] * h_m[1] / h_m[2]};
     /* copy sigma into storage first (faces read the neighbour's stored sigma) */
 #pragma omp parallel for schedule(dynamic, 16)
@@ -141,42 +280,10 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
         size_t len = L->off[r + 1] - L->off[r];
         size_t j = r % (size_t)m[1], k = r / (size_t)m[1];
         size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + j + n1 * ((size_t)lo[2] + k));
-        for (size_t t = 0; t < len; t++) {
-            s->sigma[L->off[r] + t] = sigma[f0 + t];
-            for (int d = 0; d < 3; d++)
-                if (s->frac[d]) s->frac[d][L->off[r] + t] = sv->frac[d][f0 + t];
-        }
+        for (size_t t = 0; t < len; t++) s->sigma[L->off[r] + t] = sigma[f0 + t];
     }
-    int badf = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(| : badf)
-    for (size_t r = 0; r < mrow; r++) {
-        size_t len = L->off[r + 1] - L->off[r];
-        int j = (int)(r % (size_t)m[1]), k = (int)(r / (size_t)m[1]);
-        size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
-        for (size_t t = 0; t < len; t++) {
-            size_t c = L->off[r] + t;
-            double s1 = s->sigma[c];
-            if (!(s1 > 0)) continue;
-            int ijk[3] = {L->a[r] + (int)t, j, k};
-            for (int d = 0; d < 3; d++) {
-                int nb[3] = {ijk[0], ijk[1], ijk[2]};
-                nb[d]++;
-                size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
-                if (!cn) continue;
-                double f = 0.5, ap = 1;
-                if (scheme == VP_FACES_SUBVOXEL && sv) {
-                    if (sv->frac[d]) f = sv->frac[d][f0 + t];
-                    if (sv->aperture[d]) ap = sv->aperture[d][f0 + t];
-                    if (!(f >= 0 && f <= 1) || !(ap >= 0 && ap <= 1)) badf = 1;
-                }
-                L->g[d][c] = (float)face_g(Aoh[d], s1, s->sigma[cn], f, ap);
-            }
-        }
-    }
-    if (badf) {
-        st = vp_error_set(VP_ERR_ARG, "solver: sub-voxel fraction or aperture outside [0,1]");
-        goto fail;
-    }
+    st = faces_build(s, n, sigma, sv, Aoh);
+    if (st) goto fail;
     size_t nact = 0;
 #pragma omp parallel for reduction(+ : nact)
     for (size_t c = 1; c <= L->ncell; c++) nact += s->sigma[c] > 0;
@@ -198,7 +305,7 @@ void vp_fd_system_free(vp_fd_system *s)
     if (s->mg_ready) vp_mg_free(&s->mg);
     vp_mg_level_free(&s->fine);
     free(s->sigma);
-    for (int d = 0; d < 3; d++) free(s->frac[d]);
+    free(s->frac_key), free(s->frac_val), free(s->frow);
     free(s->d_cell), free(s->d_g), free(s->d_v), free(s->c_cell), free(s->c_amps);
     free(s);
 }
@@ -273,6 +380,17 @@ double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell)
     return c ? s->fine.g[axis][c] : 0;
 }
 
+int vp_fd_system_row(const vp_fd_system *s, int j, int k, int *i0, const float *g[3])
+{
+    const vp_mg_level *L = &s->fine;
+    j -= s->lo[1], k -= s->lo[2];
+    if (j < 0 || k < 0 || j >= L->n[1] || k >= L->n[2]) return 0;
+    const size_t r = (size_t)j + (size_t)L->n[1] * (size_t)k;
+    *i0 = s->lo[0] + L->a[r];
+    for (int a = 0; a < 3; a++) g[a] = L->g[a] + L->off[r];
+    return (int)(L->off[r + 1] - L->off[r]);
+}
+
 double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side)
 {
     if (axis < 0 || axis > 2) return 0;
@@ -283,10 +401,11 @@ double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, in
     if (!c) return 0;
     double g = s->fine.g[axis][c];
     if (g == 0) return 0;
+    const size_t r = (size_t)(ijk[1] - s->lo[1]) + (size_t)s->fine.n[1] * (size_t)(ijk[2] - s->lo[2]);
     ijk[axis]++;
     size_t cn = vp_mg_level_index(&s->fine, ijk[0] - s->lo[0], ijk[1] - s->lo[1], ijk[2] - s->lo[2]);
     double s1 = s->sigma[c], s2 = s->sigma[cn];
-    double f = s->frac[axis] ? s->frac[axis][c] : 0.5;
+    double f = frac_of(s, axis, c, r);
     double R = f / s1 + (1 - f) / s2; /* g = ap A/h / R, dR/ds1 = -f/s1^2 */
     return side == 0 ? g * (f / (s1 * s1)) / R : g * ((1 - f) / (s2 * s2)) / R;
 }

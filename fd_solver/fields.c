@@ -31,8 +31,8 @@ vp_status vp_solve_fields(vp_solution *sol)
 
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
-    sol->J = malloc(3 * n * sizeof(float));
-    sol->E = malloc(3 * n * sizeof(float));
+    sol->J = vp_fd_malloc(3 * n * sizeof(float));
+    sol->E = vp_fd_malloc(3 * n * sizeof(float));
     int16_t *row_of = malloc(65536 * sizeof(int16_t));
     int nt = omp_get_max_threads();
     double *acc = calloc((size_t)nt * (2 * nr + 1), sizeof(double)); /* per thread: power, sens, total */
@@ -59,7 +59,9 @@ vp_status vp_solve_fields(vp_solution *sol)
     /* pass 1: the + face of every conducting cell along each axis: its current density (half,
      * kept in E for now), the power and the responses. A face inside one tissue gives that tissue
      * sigma dg/dsigma summed over both sides = g (g is homogeneous of degree 1 in the two
-     * conductivities), so only faces between tissues ask the system for dg/dsigma. */
+     * conductivities), so only faces between tissues ask the system for dg/dsigma. The system's
+     * rows give the conducting span of each box row and its face conductances: cells outside a
+     * span are outside the solve (NaN). */
 #pragma omp parallel
     {
         double *my = acc + (size_t)omp_get_thread_num() * (2 * nr + 1);
@@ -67,10 +69,17 @@ vp_status vp_solve_fields(vp_solution *sol)
 #pragma omp for collapse(2) schedule(static)
         for (int k = 0; k < dims[2]; k++)
             for (int j = 0; j < dims[1]; j++) {
-                int ijk[3] = {0, j, k};
-                for (int i = 0; i < dims[0]; i++) {
-                    ijk[0] = i;
-                    size_t c = (size_t)i + stride[1] * ((size_t)j + (size_t)dims[1] * k);
+                const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
+                int i0 = 0;
+                const float *gr[3];
+                const int len = vp_fd_system_row(sys, j, k, &i0, gr);
+                for (int i = 0; i < dims[0]; i++)
+                    if (i < i0 || i >= i0 + len)
+                        for (int a = 0; a < 3; a++) E[3 * (row + (size_t)i) + a] = NAN;
+                const int inner[3] = {0, j + 1 < dims[1], k + 1 < dims[2]}; /* + neighbour in the box */
+                for (int t = 0; t < len; t++) {
+                    const int i = i0 + t;
+                    const size_t c = row + (size_t)i;
                     double pc = phi[c];
                     if (!isfinite(pc)) {
                         for (int a = 0; a < 3; a++) E[3 * c + a] = NAN;
@@ -80,10 +89,9 @@ vp_status vp_solve_fields(vp_solution *sol)
                     for (int a = 0; a < 3; a++) {
                         double fp = 0;
                         size_t nb = c + stride[a];
-                        if (ijk[a] + 1 < dims[a] && isfinite(phi[nb])) {
-                            /* inside one tissue a harmonic face is sigma A / h: skip the lookup */
-                            double gp = harmonic && lab[nb] == lab[c] ? sig[lab[c]] * area_h[a]
-                                                                      : vp_fd_system_face(sys, a, c);
+                        if ((a ? inner[a] : i + 1 < dims[0]) && isfinite(phi[nb])) {
+                            /* inside one tissue a harmonic face is sigma A / h */
+                            double gp = harmonic && lab[nb] == lab[c] ? sig[lab[c]] * area_h[a] : gr[a][t];
                             if (gp > 0) {
                                 double d = pc - phi[nb];
                                 fp = gp * d;
@@ -141,11 +149,15 @@ vp_status vp_solve_fields(vp_solution *sol)
 #pragma omp parallel for collapse(2) schedule(static)
     for (int k = 0; k < dims[2]; k++)
         for (int j = 0; j < dims[1]; j++) {
+            const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
+            int i0 = 0;
+            const float *gr[3];
+            const int len = vp_fd_system_row(sys, j, k, &i0, gr);
             int ijk[3] = {0, j, k};
             for (int i = 0; i < dims[0]; i++) {
                 ijk[0] = i;
-                size_t c = (size_t)i + stride[1] * ((size_t)j + (size_t)dims[1] * k);
-                if (!isfinite(phi[c])) {
+                size_t c = row + (size_t)i;
+                if (i < i0 || i >= i0 + len || !isfinite(phi[c])) {
                     for (int a = 0; a < 3; a++) J[3 * c + a] = NAN;
                     continue;
                 }
@@ -171,12 +183,25 @@ vp_status vp_solve_fields(vp_solution *sol)
         sol->metrics.tissue[r].power_W = pw0[r];
         sol->metrics.tissue[r].S = P > 0 ? sens0[r] / P : NAN;
     }
-#pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < n; c++) {
-        float s = sig[lab[c]];
-        float inv = s > 0 ? 1.0f / s : 0.0f;
-        for (int a = 0; a < 3; a++) E[3 * c + a] = J[3 * c + a] * inv;
-    }
+    /* pass 3: E = J / sigma on the stored spans (both NaN outside) */
+#pragma omp parallel for collapse(2) schedule(static)
+    for (int k = 0; k < dims[2]; k++)
+        for (int j = 0; j < dims[1]; j++) {
+            const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
+            int i0 = 0;
+            const float *gr[3];
+            const int len = vp_fd_system_row(sys, j, k, &i0, gr);
+            for (int i = 0; i < dims[0]; i++) {
+                const size_t c = row + (size_t)i;
+                if (i < i0 || i >= i0 + len) {
+                    for (int a = 0; a < 3; a++) E[3 * c + a] = NAN;
+                    continue;
+                }
+                float sg = sig[lab[c]];
+                float inv = sg > 0 ? 1.0f / sg : 0.0f;
+                for (int a = 0; a < 3; a++) E[3 * c + a] = J[3 * c + a] * inv;
+            }
+        }
     free(row_of), free(acc);
     return VP_OK;
 }

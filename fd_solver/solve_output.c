@@ -110,20 +110,23 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
     cJSON_AddNumberToObject(sv, "floating_parts", sol->n_floating_parts);
     cJSON_AddNumberToObject(sv, "bytes", (double)st->bytes);
     add_num(sv, "bytes_per_active_voxel", st->n_active ? (double)st->bytes / (double)st->n_active : NAN);
-    cJSON *tm = cJSON_AddObjectToObject(sv, "time_s");
-    const vp_solve_times *t = &sol->times;
-    cJSON_AddNumberToObject(tm, "domain", t->t_domain);
-    cJSON_AddNumberToObject(tm, "pads", t->t_pads);
-    cJSON_AddNumberToObject(tm, "assembly", t->t_assembly);
-    cJSON_AddNumberToObject(tm, "solver_setup", t->t_setup);
-    cJSON_AddNumberToObject(tm, "solver_solve", t->t_solve);
-    cJSON_AddNumberToObject(tm, "fields", t->t_fields);
-    cJSON_AddNumberToObject(tm, "metrics", t->t_metrics);
-    cJSON_AddNumberToObject(tm, "total_without_output",
-                            t->t_domain + t->t_pads + t->t_assembly + t->t_setup + t->t_solve + t->t_fields + t->t_metrics);
-    cJSON_AddNumberToObject(tm, "sensitivity_resolves", t->t_sensitivity);
-    cJSON_AddNumberToObject(tm, "write_fields", t_write[0]);
-    cJSON_AddNumberToObject(tm, "write_png", t_write[1]);
+    for (int q = 0; q < 2; q++) {
+        /* wall seconds, and process CPU seconds of all threads (robust on a shared machine) */
+        cJSON *tm = cJSON_AddObjectToObject(sv, q ? "cpu_s" : "time_s");
+        const vp_solve_times *t = q ? &sol->cpu : &sol->times;
+        cJSON_AddNumberToObject(tm, "domain", t->t_domain);
+        cJSON_AddNumberToObject(tm, "pads", t->t_pads);
+        cJSON_AddNumberToObject(tm, "assembly", t->t_assembly);
+        cJSON_AddNumberToObject(tm, "solver_setup", t->t_setup);
+        cJSON_AddNumberToObject(tm, "solver_solve", t->t_solve);
+        cJSON_AddNumberToObject(tm, "fields", t->t_fields);
+        cJSON_AddNumberToObject(tm, "metrics", t->t_metrics);
+        cJSON_AddNumberToObject(tm, "total_without_output", t->t_domain + t->t_pads + t->t_assembly + t->t_setup +
+                                                                t->t_solve + t->t_fields + t->t_metrics);
+        cJSON_AddNumberToObject(tm, "sensitivity_resolves", t->t_sensitivity);
+        cJSON_AddNumberToObject(tm, "write_fields", t_write[2 * q]);
+        cJSON_AddNumberToObject(tm, "write_png", t_write[2 * q + 1]);
+    }
 
     cJSON_AddNumberToObject(root, "V0_V", sol->V0);
     cJSON_AddNumberToObject(root, "impedance_ohm", sol->impedance);
@@ -174,28 +177,51 @@ static vp_status write_regions_csv(const vp_solution *sol, const char *path)
     return VP_OK;
 }
 
+/* phi, E, J as NIfTI and the three in fields.vdb: four independent files (gzip and blosc are
+ * single-threaded), written concurrently, one thread each. The error message is per thread:
+ * the first failure's is set again on the caller's thread. */
 static vp_status write_fields(const vp_solution *sol, const char *dir)
 {
     size_t n = vp_grid_count(&sol->dom.grid);
-    float *phi = malloc(n * sizeof(float));
+    float *phi = vp_fd_malloc(n * sizeof(float));
     if (!phi) return vp_error_set(VP_ERR_MEM, "fields: out of memory");
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++) phi[i] = (float)sol->phi[i];
-    char path[8400];
-    vp_status st;
     const vp_grid *g = &sol->dom.grid;
-    snprintf(path, sizeof path, "%s/phi.nii.gz", dir);
-    if ((st = vp_nifti_write_scalar(path, g, phi, "phi (V)"))) goto done;
-    snprintf(path, sizeof path, "%s/E.nii.gz", dir);
-    if ((st = vp_nifti_write_vector(path, g, sol->E, "E (V/m)"))) goto done;
-    snprintf(path, sizeof path, "%s/J.nii.gz", dir);
-    if ((st = vp_nifti_write_vector(path, g, sol->J, "J (A/m^2)"))) goto done;
-    vp_field f[3] = {{"phi", 1, phi, "V"}, {"E", 3, sol->E, "V/m"}, {"J", 3, sol->J, "A/m^2"}};
-    snprintf(path, sizeof path, "%s/fields.vdb", dir);
-    st = vp_vdb_write_fields(path, g, f, 3);
-done:
+    vp_status st[4] = {VP_OK, VP_OK, VP_OK, VP_OK};
+    char msg[4][1024];
+#pragma omp parallel sections
+    {
+#pragma omp section
+        {
+            char path[8400];
+            snprintf(path, sizeof path, "%s/phi.nii.gz", dir);
+            if ((st[0] = vp_nifti_write_scalar(path, g, phi, "phi (V)"))) snprintf(msg[0], sizeof msg[0], "%s", vp_error_message());
+        }
+#pragma omp section
+        {
+            char path[8400];
+            snprintf(path, sizeof path, "%s/E.nii.gz", dir);
+            if ((st[1] = vp_nifti_write_vector(path, g, sol->E, "E (V/m)"))) snprintf(msg[1], sizeof msg[1], "%s", vp_error_message());
+        }
+#pragma omp section
+        {
+            char path[8400];
+            snprintf(path, sizeof path, "%s/J.nii.gz", dir);
+            if ((st[2] = vp_nifti_write_vector(path, g, sol->J, "J (A/m^2)"))) snprintf(msg[2], sizeof msg[2], "%s", vp_error_message());
+        }
+#pragma omp section
+        {
+            char path[8400];
+            vp_field f[3] = {{"phi", 1, phi, "V"}, {"E", 3, sol->E, "V/m"}, {"J", 3, sol->J, "A/m^2"}};
+            snprintf(path, sizeof path, "%s/fields.vdb", dir);
+            if ((st[3] = vp_vdb_write_fields(path, g, f, 3))) snprintf(msg[3], sizeof msg[3], "%s", vp_error_message());
+        }
+    }
     free(phi);
-    return st;
+    for (int q = 0; q < 4; q++)
+        if (st[q]) return vp_error_set(st[q], "%s", msg[q]);
+    return VP_OK;
 }
 
 vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
@@ -218,14 +244,14 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
     }
     if (mkdir(tmp, 0777) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
     vp_status st;
-    double tw[2] = {0, 0}, t0 = vp_time_now();
+    double tw[4] = {0, 0, 0, 0}, t0 = vp_time_now(), c0 = vp_fd_cpu_now(); /* wall, wall, cpu, cpu */
     snprintf(path, sizeof path, "%s/regions.csv", tmp);
     if ((st = write_regions_csv(sol, path))) goto fail;
     if ((st = write_fields(sol, tmp))) goto fail;
-    tw[0] = vp_time_now() - t0;
-    t0 = vp_time_now();
+    tw[0] = vp_time_now() - t0, tw[2] = vp_fd_cpu_now() - c0;
+    t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     if (o->png && (st = vp_solve_figures(sol, tmp))) goto fail;
-    tw[1] = vp_time_now() - t0;
+    tw[1] = vp_time_now() - t0, tw[3] = vp_fd_cpu_now() - c0;
     snprintf(path, sizeof path, "%s/results.json", tmp);
     if ((st = write_results_json(sol, v, c, o, path, tw))) goto fail;
     /* into place: an earlier output is moved aside first and removed after */

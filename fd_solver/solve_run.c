@@ -56,19 +56,19 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
 {
     const vp_grid *g = &sol->dom.grid;
     size_t n = vp_grid_count(g);
-    float *sigma = malloc(n * sizeof(float));
+    float *sigma = vp_fd_malloc(n * sizeof(float));
     if (!sigma) return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", n);
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
     int dims[3] = {g->nx, g->ny, g->nz};
     double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
-    /* sub-voxel interfaces from the domain's labels (pads included: they are a tissue too) */
+    /* sub-voxel interfaces from the domain's labels (pads included: they are a tissue too),
+     * derived face by face during the assembly */
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
-    vp_status st = VP_OK;
-    if (scheme == VP_FACES_SUBVOXEL) st = vp_fd_subvoxel_from_labels(dims, sol->dom.labels, sigma, VP_SUBVOXEL_SMOOTH, &sv);
-    if (!st) st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
-    vp_fd_subvoxel_free(&sv);
+    sv.labels = sol->dom.labels;
+    sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
+    vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
     free(sigma);
     return st;
 }
@@ -116,10 +116,13 @@ static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, doub
     vp_status s = vp_fd_solve(sys, &c->solve, phi, &st);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
+    double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;
     sol->stats = st;
     sol->stats.iterations += iters;
     sol->stats.setup_s += setup;
     sol->stats.solve_s += solve;
+    sol->stats.cpu_setup_s += csetup;
+    sol->stats.cpu_solve_s += csolve;
     sol->n_solves++;
     if (s) return s;
     if (!st.converged)
@@ -253,7 +256,7 @@ static double montage_v0(const vp_solution *sol, const double *V)
 static vp_status check_connectivity(vp_solution *sol)
 {
     size_t n = vp_grid_count(&sol->dom.grid);
-    int32_t *comp = malloc(n * sizeof(int32_t));
+    int32_t *comp = vp_fd_malloc(n * sizeof(int32_t));
     if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
     int nc = vp_fd_system_components(sol->sys, comp);
     uint8_t *has = calloc((size_t)nc + 1, 1);
@@ -296,7 +299,7 @@ static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
     const int m = sol->n_el;
     double *V = calloc((size_t)m, sizeof(double));
     size_t n = vp_grid_count(&sol->dom.grid);
-    double *phi = malloc(n * sizeof(double));
+    double *phi = vp_fd_malloc(n * sizeof(double));
     float *sig = malloc(65536 * sizeof(float));
     vp_status st = VP_OK;
     if (!V || !phi || !sig) {
@@ -339,7 +342,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
 {
     memset(sol, 0, sizeof *sol);
     vp_status st;
-    double t0 = vp_time_now();
+    double t0 = vp_time_now(), c0 = vp_fd_cpu_now(), c1;
     if ((st = vp_montage_check(c))) return st;
     sol->bc = c->bc;
     sol->faces = c->faces;
@@ -367,7 +370,9 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     }
     if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
     sol->times.t_domain = vp_time_now() - t0;
+    sol->cpu.t_domain = vp_fd_cpu_now() - c0;
     double t1 = vp_time_now();
+    c1 = vp_fd_cpu_now();
     for (int e = 0; e < c->n_el; e++) {
         char what[320];
         snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
@@ -386,11 +391,13 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
             break;
         }
     sol->times.t_pads = vp_time_now() - t1;
+    sol->cpu.t_pads = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
+    c1 = vp_fd_cpu_now();
     if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
     if ((st = check_connectivity(sol))) goto fail;
     size_t n = vp_grid_count(&sol->dom.grid);
-    sol->phi = malloc(n * sizeof(double));
+    sol->phi = vp_fd_malloc(n * sizeof(double));
     double *V = calloc((size_t)c->n_el, sizeof(double));
     if (!sol->phi || !V) {
         free(V);
@@ -398,6 +405,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
         goto fail;
     }
     sol->times.t_assembly = vp_time_now() - t1;
+    sol->cpu.t_assembly = vp_fd_cpu_now() - c1;
     st = solve_montage(sol, sol->sys, sol->sigma_of_id, c, sol->phi, V);
     if (!st) {
         for (int e = 0; e < c->n_el; e++) sol->el[e].voltage_V = V[e];
@@ -408,18 +416,26 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     if (st) goto fail;
     sol->times.t_setup = sol->stats.setup_s;
     sol->times.t_solve = sol->stats.solve_s;
+    sol->cpu.t_setup = sol->stats.cpu_setup_s;
+    sol->cpu.t_solve = sol->stats.cpu_solve_s;
     vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves, sol->stats.iterations,
                 sol->V0, sol->impedance);
     t1 = vp_time_now();
+    c1 = vp_fd_cpu_now();
     if ((st = vp_solve_fields(sol))) goto fail;
     sol->times.t_fields = vp_time_now() - t1;
+    sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
+    c1 = vp_fd_cpu_now();
     if ((st = vp_solve_metrics(sol, v))) goto fail;
     sol->times.t_metrics = vp_time_now() - t1;
+    sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
     if (c->check_sensitivity) {
         t1 = vp_time_now();
+        c1 = vp_fd_cpu_now();
         if ((st = check_sensitivity(sol, c))) goto fail;
         sol->times.t_sensitivity = vp_time_now() - t1;
+        sol->cpu.t_sensitivity = vp_fd_cpu_now() - c1;
     }
     return VP_OK;
 fail:

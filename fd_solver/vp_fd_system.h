@@ -38,10 +38,15 @@ typedef enum {
 /* Optional sub-voxel interface data for VP_FACES_SUBVOXEL: for each axis a and cell c, the
  * fraction f in [0,1] of the segment from the centre of c to the centre of its + neighbour that
  * lies on c's side of the interface between their tissues, and the per-cell aperture in [0,1] of
- * that face at the body surface (cut-cell). NULL arrays mean 0.5 and 1. */
+ * that face at the body surface (cut-cell). NULL arrays mean 0.5 and 1.
+ * Instead of the arrays (all six NULL), `labels` (one per cell of the box) and `smooth_vox` let
+ * vp_fd_system_create derive f and the aperture face by face, as vp_fd_subvoxel_from_labels
+ * does, without the full-box arrays (the fast path of the solve). */
 typedef struct {
     const float *frac[3];
     const float *aperture[3];
+    const uint16_t *labels;
+    double smooth_vox;
 } vp_fd_subvoxel;
 
 typedef struct vp_fd_system vp_fd_system; /* opaque */
@@ -70,7 +75,17 @@ typedef struct {
     int n_floating_parts;   /* how many such connected components */
     double setup_s, solve_s;
     size_t bytes;           /* solver memory (all levels, vectors) */
+    double cpu_setup_s, cpu_solve_s; /* process CPU seconds (all threads) of the same two stages */
 } vp_fd_stats;
+
+/* malloc / calloc for large arrays, asking for transparent huge pages (fd_memory.c): first
+ * touches of fresh memory are much cheaper so on virtual machines. free() as usual. */
+void *vp_fd_malloc(size_t bytes);
+void *vp_fd_calloc(size_t n, size_t size);
+
+/* Process CPU seconds so far, all threads (CLOCK_PROCESS_CPUTIME_ID): the time splits report
+ * them beside wall seconds, which a shared machine inflates. */
+double vp_fd_cpu_now(void);
 
 void vp_fd_solve_opts_default(vp_fd_solve_opts *o);
 
@@ -95,6 +110,11 @@ double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);
 /* d g / d sigma of that face with respect to the conductivity of the cell on `side` (0: cell,
  * 1: the + neighbour), in S per S/m: what exact sensitivities (voltage response S) need. */
 double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side);
+/* Row access for sweeps over the box (fields): of the box row (j,k), the stored cells are
+ * i0 .. i0 + len - 1 (returns len; 0 when the row has no conducting cell, and every cell outside
+ * that range is non-conducting); g[a][t] is the face conductance along axis a of cell i0 + t, as
+ * vp_fd_system_face returns it. */
+int vp_fd_system_row(const vp_fd_system *s, int j, int k, int *i0, const float *g[3]);
 /* Connected components of conducting cells (through faces with g > 0): comp[c] = 0 for
  * non-conducting cells, 1..n otherwise; returns n. */
 int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);

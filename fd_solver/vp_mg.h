@@ -80,7 +80,12 @@ struct vp_fd_system {
     vp_face_scheme scheme;
     vp_mg_level fine;  /* g, spans; dg is rebuilt per solve */
     float *sigma;      /* per stored cell (S/m), 0 for non-conducting */
-    float *frac[3];    /* sub-voxel interface fractions (VP_FACES_SUBVOXEL only), else NULL */
+    /* sub-voxel interface fractions f != 1/2 (VP_FACES_SUBVOXEL only; what dg/dsigma needs), stored
+     * once per such face, sorted: key 3 * storage index + axis; frow[r]..frow[r+1] are row r's */
+    size_t nfrac;
+    uint32_t *frac_key;
+    float *frac_val;
+    size_t *frow;      /* nrow + 1, or NULL when nfrac == 0 */
     /* boundary conditions, in storage indices */
     size_t nd, capd, nc, capc;
     size_t *d_cell;
@@ -92,6 +97,35 @@ struct vp_fd_system {
     int mg_ready;
     uint64_t mg_sig;   /* hash of the dg pattern the hierarchy was built for */
 };
+
+/* Sub-voxel faces (fd_subvoxel.c) ------------------------------------------------------ */
+#define VP_SV_MAXW 4
+/* Label volume, conductivities and the Gaussian window of vp_fd_subvoxel_from_labels. */
+typedef struct {
+    int n[3];
+    size_t stride[3];
+    const uint16_t *lab;
+    const float *sig;
+    double smooth;     /* Gaussian sigma (voxels) */
+    int W;             /* window half width */
+    double w[VP_SV_MAXW + 1];
+    double sw_inner;   /* sum of the window's weights */
+} vp_sv_ctx;
+vp_status vp_sv_init(vp_sv_ctx *x, const int n[3], const uint16_t *labels, const float *sigma, double smooth_vox);
+/* 1 when a non-conducting cell lies within the window along any axis of cell (i,j,k): the
+ * faces of that cell need an aperture */
+int vp_sv_near_air(const vp_sv_ctx *x, int i, int j, int k);
+/* The smoothed fractions at cell (i,j,k) itself, kept between the faces of that cell (its three
+ * + faces often see the same neighbour tissue); n = 0 before the first face of a cell. */
+typedef struct {
+    int n;
+    uint16_t B[3];
+    double u[3][3];
+} vp_sv_cache;
+/* f and aperture of the face from conducting cell (i,j,k) to its conducting + neighbour along d
+ * (near_air: vp_sv_near_air of (i,j,k); cache: NULL, or reset to n = 0 for each new cell) */
+void vp_sv_face(const vp_sv_ctx *x, int i, int j, int k, int d, int near_air, vp_sv_cache *cache, float *frac,
+                float *aperture);
 
 /* Level storage --------------------------------------------------------------------------- */
 /* Allocates g/dg for spans given by a[r] and len[r] (len 0: empty row); zeroes them. */

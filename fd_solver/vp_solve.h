@@ -116,6 +116,7 @@ typedef struct {
     int n_floating_parts;
     vp_metrics metrics;
     vp_solve_times times;
+    vp_solve_times cpu;       /* the same stages in process CPU seconds (all threads) */
 } vp_solution;
 
 /* Runs the whole solve on v with conductivities from v->tissues (after the caller's overrides):

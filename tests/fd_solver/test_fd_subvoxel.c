@@ -1,7 +1,11 @@
 /* Sub-voxel face conductances: the face formula (series resistance of the two parts of the
  * centre-centre segment, times the aperture) and its sigma derivative; interface fractions from
  * smoothed labels reproduce 1/2 on grid-aligned interfaces and locate a tilted plane better than
- * the staircase does; apertures are 1 where the body surface is grid-aligned. */
+ * the staircase does; apertures are 1 where the body surface is grid-aligned; the assembly's
+ * face-by-face route (sv.labels) builds the same system as the full-box arrays, bit for bit, and
+ * the row access (vp_fd_system_row) matches the face queries. */
+#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -21,7 +25,7 @@ int main(void)
     /* 1: the face formula with given fractions and apertures */
     float *fx = malloc(sizeof(float) * N * N * N), *ax = malloc(sizeof(float) * N * N * N);
     for (size_t c = 0; c < (size_t)N * N * N; c++) sig[c] = (c % N) < 8 ? 0.3f : 0.01f, fx[c] = 0.8f, ax[c] = 0.6f;
-    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}};
+    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}, NULL, 0};
     vp_fd_system *s = NULL;
     VP_CHECK_OK(vp_fd_system_create(&s, n, h, sig, VP_FACES_SUBVOXEL, &sv));
     if (!s) VP_TEST_END();
@@ -83,6 +87,57 @@ int main(void)
     VP_CHECK(err_sv < 0.6 * err_st);
     vp_fd_subvoxel_free(&sv);
     VP_CHECK(vp_fd_subvoxel_from_labels(n, lab, sig, 0.0, &sv) == VP_ERR_ARG);
+
+    /* 4: the assembly's face-by-face path (sv.labels) builds exactly the system of the full-box
+     * arrays: nested spheres in air, two tissues of equal conductivity, every face and both
+     * dg/dsigma compared bit for bit */
+    for (int k = 0; k < N; k++)
+        for (int j = 0; j < N; j++)
+            for (int i = 0; i < N; i++) {
+                size_t c = idx(i, j, k);
+                double r = sqrt((i - 7.6) * (i - 7.6) + (j - 8.2) * (j - 8.2) + (k - 7.9) * (k - 7.9));
+                lab[c] = r < 3.1 ? 1 : (r < 4.4 ? 2 : (r < 5.3 ? 3 : (r < 6.6 ? 4 : 0)));
+                static const float sg[5] = {0.0f, 0.33f, 1.79f, 0.01f, 0.33f};
+                sig[c] = sg[lab[c]];
+            }
+    VP_CHECK_OK(vp_fd_subvoxel_from_labels(n, lab, sig, 1.0, &sv));
+    vp_fd_system *sa = NULL, *sb = NULL;
+    VP_CHECK_OK(vp_fd_system_create(&sa, n, h, sig, VP_FACES_SUBVOXEL, &sv));
+    vp_fd_subvoxel sl = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, lab, 1.0};
+    VP_CHECK_OK(vp_fd_system_create(&sb, n, h, sig, VP_FACES_SUBVOXEL, &sl));
+    if (!sa || !sb) VP_TEST_END();
+    int diff = 0, cut = 0, moved = 0;
+    for (size_t c = 0; c < (size_t)N * N * N; c++)
+        for (int a = 0; a < 3; a++) {
+            double ga = vp_fd_system_face(sa, a, c), gb = vp_fd_system_face(sb, a, c);
+            diff += ga != gb;
+            for (int side = 0; side < 2; side++)
+                diff += vp_fd_system_face_dsigma(sa, a, c, side) != vp_fd_system_face_dsigma(sb, a, c, side);
+            cut += sv.aperture[a][c] < 1 && ga > 0;
+            moved += sv.frac[a][c] != 0.5f && ga > 0;
+        }
+    fprintf(stderr, "spheres: %d cut faces, %d moved interfaces, %d differences\n", cut, moved, diff);
+    VP_CHECK(cut > 100 && moved > 100);
+    VP_CHECK(diff == 0);
+    /* the row access the fields use: each box row's span holds every conducting cell of the row,
+     * and its face conductances are the ones vp_fd_system_face gives */
+    int row_bad = 0, spans = 0;
+    for (int k = 0; k < N; k++)
+        for (int j = 0; j < N; j++) {
+            int i0 = -1;
+            const float *g[3];
+            int len = vp_fd_system_row(sb, j, k, &i0, g);
+            spans += len > 0;
+            for (int i = 0; i < N; i++) {
+                int in = len > 0 && i >= i0 && i < i0 + len;
+                if (!in && sig[idx(i, j, k)] > 0) row_bad++;
+                for (int a = 0; a < 3 && in; a++) row_bad += g[a][i - i0] != (float)vp_fd_system_face(sb, a, idx(i, j, k));
+            }
+        }
+    VP_CHECK(spans > 50);
+    VP_CHECK(row_bad == 0);
+    vp_fd_system_free(sa), vp_fd_system_free(sb);
+    vp_fd_subvoxel_free(&sv);
     free(lab), free(sig), free(fx), free(ax);
     VP_TEST_END();
 }
