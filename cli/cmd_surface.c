@@ -1,5 +1,6 @@
 /* `voxphantom surface LABELS --out DIR`: one closed, outward, 2-manifold surface per tissue (or
- * region), healed, optionally smoothed and decimated, written as STL / NASTRAN / OBJ / PLY / OFF;
+ * region), all taken from one multi-material surface that is smoothed and decimated as a whole (so
+ * they share their interfaces and never cross), written as STL / NASTRAN / OBJ / PLY / OFF;
  * NASTRAN files are checked again after rounding to their precision. */
 #include <cjson/cJSON.h>
 #include <errno.h>
@@ -21,7 +22,7 @@ static const vp_opt_def opts[] = {
     {"tissues", 't', "LIST", "tissue names or ids, comma-separated (default: every tissue present)"},
     {"regions", 0, NULL, "surfaces of the atlas regions instead of the tissues"},
     {"format", 'f', "LIST", "stl,nas,obj,ply,off (default stl)"},
-    {"target-triangles", 'n', "N", "decimate each surface to N triangles"},
+    {"target-triangles", 'n', "N", "decimate each tissue's surface to N triangles"},
     {"reduction", 0, "R", "decimate each surface to the fraction R of its triangles (0 < R < 1)"},
     {"smooth", 0, "METHOD:N", "hc:N (alpha 0.1, beta 0.6), taubin:N or laplace:N iterations (default none)"},
     {"nas-field", 0, "FIELD", "NASTRAN field format: small, large or free (default small)"},
@@ -185,11 +186,22 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_fail(cmd);
     }
     double t0 = vp_time_now();
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int i = 0; i < nj; i++) {
-        J[i].st = vp_surface_make(ids, &L.grid, J[i].id, &so, &J[i].m, &J[i].info);
-        if (J[i].st) snprintf(J[i].err, sizeof J[i].err, "%s", vp_error_message());
-        else snprintf(J[i].m.name, sizeof J[i].m.name, "%s", J[i].name);
+    {
+        uint16_t *sel = malloc(sizeof(uint16_t) * (size_t)nj);
+        vp_mesh *ms = calloc((size_t)nj, sizeof(vp_mesh));
+        vp_surface_info *inf = calloc((size_t)nj, sizeof(vp_surface_info));
+        vp_status st = sel && ms && inf ? VP_OK : vp_error_set(VP_ERR_MEM, "surface: out of memory");
+        for (int i = 0; !st && i < nj; i++) sel[i] = J[i].id;
+        if (!st) st = vp_surfaces_make(ids, &L.grid, sel, nj, &so, ms, inf);
+        for (int i = 0; !st && i < nj; i++) {
+            J[i].m = ms[i], J[i].info = inf[i];
+            snprintf(J[i].m.name, sizeof J[i].m.name, "%s", J[i].name);
+        }
+        if (st) {
+            J[0].st = st;
+            snprintf(J[0].err, sizeof J[0].err, "%s", vp_error_message());
+        }
+        free(sel), free(ms), free(inf);
     }
     double t_make = vp_time_now() - t0;
     int failed = -1;
@@ -199,7 +211,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     int nw = 0;
     int64_t defects = 0;
     if (failed >= 0) {
-        vp_error_set(J[failed].st, "%s: %s", J[failed].name, J[failed].err);
+        vp_error_set(J[failed].st, "%s: %s", o->pos[0], J[failed].err);
         rc = vp_cli_fail(cmd);
         goto out;
     }
@@ -327,9 +339,12 @@ out:
 const vp_cmd vp_cmd_surface = {
     "surface", "surface LABELS --out DIR [--tissues A,B] [--format stl,nas,obj] [--target-triangles N | --reduction R] [--smooth hc:2]",
     "closed tissue surfaces (STL, NASTRAN, OBJ, PLY, OFF) from a label volume",
-    "Each surface is the boundary of one tissue's voxels by conformal marching cubes (docs/surface.md): closed,\n"
-    "outward, 2-manifold; two tissues that touch share nodes and faces. Then healing, optional smoothing\n"
-    "(HC alpha 0.1 beta 0.6), optional quadric decimation that never makes a face cross another, and a final\n"
-    "check. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
+    "Every interface of the label volume is extracted once (multi-material marching tetrahedra,\n"
+    "docs/surface.md) with the tissue on each side; components under 1 % of a tissue's largest are first\n"
+    "given to their neighbour. Optional smoothing (HC alpha 0.1 beta 0.6) and quadric decimation (targets per\n"
+    "tissue) act on that shared surface, junction curves where three tissues meet move only along\n"
+    "themselves; then each tissue's closed, outward, 2-manifold surface is taken from it, so touching\n"
+    "tissues share nodes and faces and never cross. Each is checked, and the crossings between all of them\n"
+    "counted. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
     "again. Exit status 1 when a written surface still has a defect or two surfaces cross.",
     opts, run};

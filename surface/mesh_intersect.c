@@ -46,8 +46,106 @@ static int seg_crosses(const double *p, const double *q, const double *a, const 
     return s > eps && s < 1 - eps && u > eps && v > eps && u + v < 1 - eps;
 }
 
+/* Some node of B strictly above and some strictly below A's plane, "strictly" meaning farther than
+ * 1e-10 of the triangles' size: nodes on the lattice of 1/12 voxel (marching tetrahedra) are not
+ * exact in binary, and an edge lying in the other face's plane up to rounding must not count. */
+static int straddles(const double *const A[3], const double *const B[3])
+{
+    double e1[3], e2[3], n[3];
+    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
+    cross(e1, e2, n);
+    double l = 0;
+    for (int k = 0; k < 3; k++) {
+        double d[3];
+        sub(B[k], A[0], d);
+        l = fmax(l, dot(d, d));
+    }
+    double tol = 1e-10 * sqrt(dot(n, n) * fmax(l, fmax(dot(e1, e1), dot(e2, e2))));
+    int pos = 0, neg = 0;
+    for (int k = 0; k < 3; k++) {
+        double d[3];
+        sub(B[k], A[0], d);
+        double x = dot(n, d);
+        pos |= x > tol, neg |= x < -tol;
+    }
+    return pos && neg;
+}
+
+/* Orientation of (p, q, r) in the plane of axes (a, b), 0 within tol. */
+static int orient2(const double *p, const double *q, const double *r, int a, int b, double tol)
+{
+    double o = (q[a] - p[a]) * (r[b] - p[b]) - (q[b] - p[b]) * (r[a] - p[a]);
+    return o > tol ? 1 : o < -tol ? -1 : 0;
+}
+
+/* Dominant axis of n and the two others, for projecting a plane onto a coordinate plane. */
+static void plane_axes(const double n[3], int *a, int *b)
+{
+    int w = fabs(n[0]) > fabs(n[1]) ? (fabs(n[0]) > fabs(n[2]) ? 0 : 2) : (fabs(n[1]) > fabs(n[2]) ? 1 : 2);
+    *a = (w + 1) % 3, *b = (w + 2) % 3;
+}
+
+/* Point x strictly inside triangle T, in the projection (a, b). */
+static int inside2(const double *const T[3], const double *x, int a, int b, double tol)
+{
+    int turn = orient2(T[0], T[1], T[2], a, b, tol);
+    return turn && orient2(T[0], T[1], x, a, b, tol) == turn && orient2(T[1], T[2], x, a, b, tol) == turn &&
+           orient2(T[2], T[0], x, a, b, tol) == turn;
+}
+
+/* Segment p-q, lying in T's plane, meets T's interior: it properly crosses an edge of T, or an end
+ * or its midpoint lies strictly inside T. A segment along an edge of T, or leaving T's node to the
+ * outside, does not. */
+static int seg_in_plane_hits(const double *p, const double *q, const double *const T[3], const double n[3])
+{
+    int a, b;
+    plane_axes(n, &a, &b);
+    double l = 0;
+    for (int k = 0; k < 3; k++)
+        for (int c = 0; c < 3; c++) l = fmax(l, fmax(fabs(T[k][c] - p[c]), fabs(q[c] - p[c])));
+    double tol = 1e-10 * l * l;
+    for (int j = 0; j < 3; j++) {
+        const double *r = T[j], *s = T[(j + 1) % 3];
+        if (orient2(p, q, r, a, b, tol) * orient2(p, q, s, a, b, tol) < 0 &&
+            orient2(r, s, p, a, b, tol) * orient2(r, s, q, a, b, tol) < 0)
+            return 1;
+    }
+    double mid[3] = {(p[0] + q[0]) / 2, (p[1] + q[1]) / 2, (p[2] + q[2]) / 2};
+    return inside2(T, p, a, b, tol) || inside2(T, q, a, b, tol) || inside2(T, mid, a, b, tol);
+}
+
+/* Node x within the tolerance of straddles of T's plane (normal n = e1 x e2 of T). */
+static int on_plane(const double *const T[3], const double n[3], const double *x)
+{
+    double d[3], e1[3], e2[3];
+    sub(x, T[0], d), sub(T[1], T[0], e1), sub(T[2], T[0], e2);
+    double l = fmax(dot(d, d), fmax(dot(e1, e1), dot(e2, e2)));
+    return fabs(dot(n, d)) <= 1e-10 * sqrt(dot(n, n) * l);
+}
+
+/* An edge of B lying in A's plane that meets A's interior: the faces touch along a line inside
+ * A, which is no crossing in the strict sense but a self-contact that TetGen (gmsh -3) rejects
+ * as a segment-facet intersection, and which decimation can make where a thin sheet folds. */
+static int edge_in_face(const double *const A[3], const double *const B[3])
+{
+    double e1[3], e2[3], n[3];
+    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
+    cross(e1, e2, n);
+    int on[3];
+    for (int k = 0; k < 3; k++) on[k] = on_plane(A, n, B[k]);
+    for (int k = 0; k < 3; k++)
+        if (on[k] && on[(k + 1) % 3] && seg_in_plane_hits(B[k], B[(k + 1) % 3], A, n)) return 1;
+    return 0;
+}
+
 int vp_tris_cross(const double *const A[3], const double *const B[3])
 {
+    /* in-plane contact (coplanar faces included: their overlap always puts an edge of one in the
+     * other's interior or crossing its edges) */
+    if (edge_in_face(A, B) || edge_in_face(B, A)) return 1;
+    /* a crossing edge has its ends strictly on both sides of the other face's plane, so each face
+     * straddles the other's plane */
+    if (!straddles(A, B) || !straddles(B, A)) return 0;
     for (int k = 0; k < 3; k++) {
         if (seg_crosses(A[k], A[(k + 1) % 3], B[0], B[1], B[2])) return 1;
         if (seg_crosses(B[k], B[(k + 1) % 3], A[0], A[1], A[2])) return 1;

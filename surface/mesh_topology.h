@@ -6,6 +6,7 @@
 #include <stddef.h>
 
 #include "vp_mesh.h"
+#include "vp_surface.h"
 
 typedef struct {
     int64_t *he_sorted; /* 3 nt half-edges sorted by their undirected edge */
@@ -32,5 +33,14 @@ vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
 /* 1 when triangles A and B cross (an edge of one passes strictly through the other's interior);
  * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
 int vp_tris_cross(const double *const A[3], const double *const B[3]);
+
+/* The undirected edges of a multi-material mesh, sorted by key (min << 32 | max), each with a flag:
+ * 1 for a junction edge (vp_surface.h: not exactly two faces with the same ordered side pair running
+ * it opposite ways). Shared by node kinds, smoothing and decimation (mmesh.c). */
+vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys, uint8_t **junction, size_t *n_edges);
+
+/* Puts the nodes of crossing faces back to their positions P0 (np x 3, a crossing-free state of the
+ * same mesh) until no two faces of m cross; reverted: nodes put back (mesh_untangle.c). */
+vp_status vp_mesh_untangle(vp_mesh *m, const double *P0, int64_t *reverted);
 
 #endif

@@ -1,6 +1,10 @@
-/* The conditioning chain of one tissue surface, in the study's order (ch. 3): extraction,
- * healing, smoothing (HC), decimation, and the final check whose report travels with it. */
+/* The conditioning chain of the tissue surfaces, in the study's order (ch. 3) but on one shared
+ * multi-material surface: label-level healing, extraction of every interface once, smoothing and
+ * decimation of the shared mesh (so touching tissues keep identical faces and cannot cross), then
+ * each selected tissue's closed surface and the final check whose report travels with it. */
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "vp_log.h"
 #include "vp_surface.h"
@@ -11,50 +15,114 @@ vp_surface_opts vp_surface_defaults(void)
     return o;
 }
 
-static double min_q(const vp_mesh *m)
+/* Keeps the faces with a selected tissue on at least one side (sel: 65536 flags). */
+static void keep_selected(vp_mmesh *mm, const uint8_t *sel)
 {
-    double q = 1;
-    for (int32_t f = 0; f < m->nt; f++) {
-        const int32_t *t = m->t + 3 * (size_t)f;
-        double x = vp_tri_quality(m->P + 3 * (size_t)t[0], m->P + 3 * (size_t)t[1], m->P + 3 * (size_t)t[2]);
-        q = x < q ? x : q;
+    int32_t w = 0;
+    for (int32_t f = 0; f < mm->m.nt; f++) {
+        if (!sel[mm->side[2 * (size_t)f]] && !sel[mm->side[2 * (size_t)f + 1]]) continue;
+        memmove(mm->m.t + 3 * (size_t)w, mm->m.t + 3 * (size_t)f, sizeof(int32_t) * 3);
+        mm->side[2 * (size_t)w] = mm->side[2 * (size_t)f], mm->side[2 * (size_t)w + 1] = mm->side[2 * (size_t)f + 1];
+        w++;
     }
-    return q;
+    mm->m.nt = w;
 }
 
-vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *opts, vp_mesh *out,
-                          vp_surface_info *info)
+/* Faces and worst quality per tissue (on either side). */
+static void per_tissue(const vp_mmesh *mm, int32_t *nt, double *qmin)
+{
+    for (int32_t f = 0; f < mm->m.nt; f++) {
+        const int32_t *t = mm->m.t + 3 * (size_t)f;
+        double q = vp_tri_quality(mm->m.P + 3 * (size_t)t[0], mm->m.P + 3 * (size_t)t[1], mm->m.P + 3 * (size_t)t[2]);
+        for (int k = 0; k < 2; k++) {
+            uint16_t id = mm->side[2 * (size_t)f + k];
+            nt[id]++;
+            if (q < qmin[id]) qmin[id] = q;
+        }
+    }
+}
+
+vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t *sel, int n, const vp_surface_opts *opts,
+                           vp_mesh *out, vp_surface_info *info)
 {
     vp_surface_opts o = opts ? *opts : vp_surface_defaults();
-    vp_surface_info I = {0};
-    size_t nvox = 0, n = vp_grid_count(g);
-    for (size_t i = 0; i < n; i++) nvox += ids[i] == id;
-    I.volume_voxels_mm3 = (double)nvox * vp_grid_voxel_mm3(g);
+    for (int i = 0; i < n; i++) vp_mesh_init(&out[i]);
+    size_t nv = vp_grid_count(g);
+    uint8_t *want = calloc(65536, 1);
+    int64_t *nvox = calloc(65536, sizeof(int64_t));
+    int32_t *nt = calloc(65536, sizeof(int32_t)), *target = calloc(65536, sizeof(int32_t));
+    double *qmin = malloc(sizeof(double) * 65536);
+    uint16_t *lab = malloc(sizeof(uint16_t) * nv);
+    vp_mmesh mm;
+    vp_mmesh_init(&mm);
+    vp_status s = want && nvox && nt && target && qmin && lab ? VP_OK : vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    if (s) goto done;
+    for (int i = 0; i < n; i++) want[sel[i]] = 1;
+    for (size_t i = 0; i < nv; i++) nvox[ids[i]]++;
+    for (int i = 0; i < 65536; i++) qmin[i] = 1;
     double t0 = vp_time_now();
-    vp_status s = vp_surface_extract(ids, g, id, out);
+    memcpy(lab, ids, sizeof(uint16_t) * nv);
+    int64_t moved = 0;
+    if (o.heal && (s = vp_surface_prune_labels(lab, g, 0.01, &moved))) goto done;
+    if (moved) vp_log_info("surface: %lld voxels of components under 1%% of their tissue's largest reassigned", (long long)moved);
     double t1 = vp_time_now();
-    I.seconds_extract = t1 - t0;
-    if (s || out->nt == 0) {
-        if (info) *info = I;
-        return s;
-    }
-    I.nt_extracted = out->nt;
-    I.q_min_extracted = min_q(out);
-    if (o.heal) s = vp_mesh_heal(out, NULL, NULL);
+    if ((s = vp_mmesh_extract(lab, g, &mm))) goto done;
+    free(lab), lab = NULL;
+    keep_selected(&mm, want);
+    per_tissue(&mm, nt, qmin);
     double t2 = vp_time_now();
-    I.seconds_heal = t2 - t1;
-    if (!s && o.smooth_iters > 0) s = vp_mesh_smooth(out, o.smooth, o.smooth_iters, NAN, NAN);
+    int any = 0;
+    for (int i = 0; i < n; i++) {
+        int32_t x = o.target_triangles > 0                       ? o.target_triangles
+                    : o.reduction > 0 && o.reduction < 1 ? (int32_t)(o.reduction * nt[sel[i]])
+                                                                  : 0;
+        if (x > 0 && x < nt[sel[i]]) target[sel[i]] = x, any = 1;
+    }
+    /* Before smoothing, which destroys flatness: the exact flat stage then removes most of the
+     * nodes marching tetrahedra put in grid-plane interfaces (76 % of a skull's faces, 12 % after
+     * HC), so smoothing and the quadric collapse run on a fraction of the faces. */
+    int64_t flat_removed = 0;
+    if (any && (s = vp_mmesh_flatten(&mm, &flat_removed))) goto done;
+    if (any) vp_log_debug("surface: the flat stage removed %lld nodes", (long long)flat_removed);
+    if (o.smooth_iters > 0 && (s = vp_mmesh_smooth(&mm, o.smooth, o.smooth_iters, NAN, NAN))) goto done;
     double t3 = vp_time_now();
-    I.seconds_smooth = t3 - t2;
-    int32_t target = o.target_triangles > 0 ? o.target_triangles
-                     : o.reduction > 0 && o.reduction < 1 ? (int32_t)(o.reduction * out->nt)
-                                                           : 0;
-    if (!s && target > 0) s = vp_mesh_decimate(out, target, NULL);
+    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL))) goto done;
     double t4 = vp_time_now();
-    I.seconds_decimate = t4 - t3;
-    if (!s) s = vp_mesh_check(out, &I.report);
-    I.q_min_final = I.report.q_min;
-    if (s) vp_mesh_free(out);
-    if (info) *info = I;
+    /* the checks below must see what STL files keep (float32): a pair of faces that only touch in
+     * double precision can cross after rounding */
+    for (size_t i = 0; i < 3 * (size_t)mm.m.np; i++) mm.m.P[i] = (double)(float)mm.m.P[i];
+    vp_status *st = calloc((size_t)n, sizeof(vp_status));
+    char(*err)[512] = calloc((size_t)n, sizeof *err);
+    if (!st || !err) {
+        free(st), free(err);
+        s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
+        goto done;
+    }
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < n; i++) {
+        vp_surface_info I = {0};
+        I.nt_extracted = nt[sel[i]], I.q_min_extracted = qmin[sel[i]];
+        I.volume_voxels_mm3 = (double)nvox[sel[i]] * vp_grid_voxel_mm3(g);
+        I.seconds_heal = t1 - t0, I.seconds_extract = t2 - t1, I.seconds_smooth = t3 - t2, I.seconds_decimate = t4 - t3;
+        st[i] = vp_mmesh_tissue(&mm, sel[i], &out[i]);
+        if (!st[i] && out[i].nt) st[i] = vp_mesh_check(&out[i], &I.report);
+        I.q_min_final = I.report.q_min;
+        if (st[i]) snprintf(err[i], sizeof err[i], "%s", vp_error_message());
+        if (info) info[i] = I;
+    }
+    for (int i = 0; i < n && !s; i++)
+        if (st[i]) s = vp_error_set(st[i], "%s", err[i]);
+    free(st), free(err);
+done:
+    vp_mmesh_free(&mm);
+    if (s)
+        for (int i = 0; i < n; i++) vp_mesh_free(&out[i]);
+    free(want), free(nvox), free(nt), free(target), free(qmin), free(lab);
     return s;
+}
+
+vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
+                          vp_surface_info *info)
+{
+    return vp_surfaces_make(ids, g, &id, 1, o, out, info);
 }

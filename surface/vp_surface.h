@@ -1,10 +1,13 @@
 /* Closed tissue surfaces and the mesh toolkit, on plain arrays in the study's notation
  * (core/vp_mesh.h: P #P x 3 nodes in mm, t #t x 3 faces, counter-clockwise seen from outside).
- *   extract.c       label grid -> one closed 2-manifold surface per tissue (conformal marching cubes)
+ *   extract.c       label grid -> every interface once (multi-material marching tetrahedra)
+ *   mmesh.c         the multi-material surface: junctions, each tissue's closed surface
+ *   mmesh_prune.c   label-level removal of small components (healing before extraction)
  *   mesh_topology.c edges, fans, components (shared by check and heal)
  *   mesh_check.c    the manifold / orientation / quality report of `voxphantom check`
  *   mesh_intersect.c triangle-triangle intersections over a uniform grid
  *   mesh_heal.c     healing;  mesh_decimate.c quadric edge collapse;  mesh_smooth.c smoothing
+ *   surface_make.c  the chain: prune, extract, smooth, decimate, split, check
  * See docs/surface.md. */
 #ifndef VP_SURFACE_H
 #define VP_SURFACE_H
@@ -21,11 +24,12 @@ extern "C" {
 
 /* ---- extraction ---------------------------------------------------------------------------- */
 
-/* Surface of the voxels whose id is `id` in ids (a grid g volume, x fastest).
- * Output: out (initialised here), a closed, outward-oriented 2-manifold with nodes on the
- * midpoints between voxel centres of different ids. Two tissues' surfaces share their vertices
- * and faces where the tissues touch and never cross (see docs/surface.md). A tissue with no
- * voxels gives an empty mesh (nt = 0). out->tissue is set to id on every face. */
+/* Surface of the voxels whose id is `id` in ids (a grid g volume, x fastest; outside the grid
+ * counts as id 0): tissue id's part of vp_mmesh_extract (the same faces, computed over the
+ * tissue's bounding box only). Output: out (initialised here), a closed, outward-oriented
+ * 2-manifold with every voxel centre of the tissue inside and every other one outside. Two
+ * tissues' surfaces share their nodes and faces where the tissues touch and never cross (see
+ * docs/surface.md). A tissue with no voxels gives an empty mesh (nt = 0). out->tissue = id. */
 vp_status vp_surface_extract(const uint16_t *ids, const vp_grid *g, uint16_t id, vp_mesh *out);
 
 /* ---- checks -------------------------------------------------------------------------------- */
@@ -135,15 +139,66 @@ vp_status vp_mesh_split_tissues(const vp_mesh *m, vp_mesh **parts, int *n);
 /* Rounds node coordinates to `decimals` decimals (what a NASTRAN file keeps). */
 void vp_mesh_round(vp_mesh *m, int decimals);
 
+/* ---- multi-material surfaces ---------------------------------------------------------------- */
+
+/* Every interface between two tissues (or a tissue and the outside, id 0) stored once, with the
+ * tissue on each side, so that smoothing and decimation move a shared interface for both tissues
+ * at once and tissue surfaces can never cross or open a gap (docs/surface.md).
+ * Face f has side[2f] = the tissue behind it (its normal points away from it) and side[2f+1] =
+ * the tissue in front (0 = outside every tissue). Tissue T's closed surface is its faces with
+ * side[2f] == T as they are plus those with side[2f+1] == T reversed (vp_mmesh_tissue).
+ * Junctions: an edge is a junction edge when its faces are not exactly two faces with the same
+ * side pair; a node is regular (on no junction edge), a curve node (on exactly two junction
+ * edges), or a corner (any other count). Smoothing moves a curve node only along its curve and
+ * never a corner; decimation collapses a curve node only along its curve and never a corner. */
+typedef struct {
+    vp_mesh m;       /* P, t (m.tissue unused) */
+    uint16_t *side;  /* 2 per face */
+} vp_mmesh;
+
+enum { VP_MM_REGULAR = 0, VP_MM_CURVE = 1, VP_MM_CORNER = 2 };
+
+void vp_mmesh_init(vp_mmesh *mm);
+void vp_mmesh_free(vp_mmesh *mm);
+/* Every interface of the label grid (outside the grid counts as id 0), by multi-material
+ * marching tetrahedra on the Kuhn split of every cube with the separating surface of Nielson &
+ * Franke 1997: nodes at midpoints of tetrahedron edges between different ids, at centroids of
+ * triangles with three ids and of tetrahedra with four. Each face has side[2f] < side[2f+1].
+ * Every tissue's surface taken from it is a closed, outward 2-manifold (docs/surface.md). */
+vp_status vp_mmesh_extract(const uint16_t *ids, const vp_grid *g, vp_mmesh *out);
+/* Node kinds (VP_MM_*), one per node (np bytes, caller allocates). */
+vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind);
+/* The closed surface of tissue id (out initialised here; faces oriented outward from the tissue,
+ * unused nodes dropped, out->tissue = id, name left ""); an absent tissue gives nt = 0. */
+vp_status vp_mmesh_tissue(const vp_mmesh *mm, uint16_t id, vp_mesh *out);
+/* Smoothing of every interface at once with the junction rule above (parameters as
+ * vp_mesh_smooth): a regular node moves towards all its neighbours, a curve node towards its two
+ * neighbours on the curve, a corner stays. vp_mesh_smooth is the case of one tissue. */
+vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, double p1, double p2);
+/* Quadric edge collapse of every interface at once (the rules of vp_mesh_decimate, the junction
+ * rule above, and no collapse that makes any tissue's surface non-manifold or makes any two faces
+ * cross). target_nt[id] (for id in 0..max_id) is the number of faces tissue id's surface should
+ * keep (<= 0: no limit for that tissue; a collapse proceeds only while every tissue whose surface
+ * it removes faces from is above its target). r may be NULL; it reports the whole mesh. */
+vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, vp_decimate_report *r);
+/* Exact reduction of flat regions and straight creases (the first stage of vp_mmesh_decimate, on
+ * its own): regular nodes whose faces lie in one plane, or in two planes meeting on a straight line
+ * through the node, go into a neighbour in those planes when the re-triangulated faces stay positively
+ * oriented and of quality >= min(0.2, the worst around), with the decimator's link conditions. Every
+ * interface keeps its point set, so no crossing can appear; best called right after extraction,
+ * before smoothing destroys flatness. removed (may be NULL): faces removed. */
+vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed);
+
 /* ---- the chain ------------------------------------------------------------------------------ */
 
-/* The whole conditioning chain for one tissue: extract, heal, smooth, decimate, check. */
+/* The conditioning chain: label-level healing (vp_surface_prune_labels), one multi-material
+ * extraction, smoothing and decimation of the shared mesh, then each tissue's surface and check. */
 typedef struct {
     int smooth_iters;            /* 0: no smoothing */
     vp_smooth_method smooth;     /* default HC */
     int32_t target_triangles;    /* > 0: decimate to this many faces */
     double reduction;            /* in (0,1): decimate to this fraction of the faces (when no target) */
-    int heal;                    /* default 1 */
+    int heal;                    /* default 1: label-level removal of components under 1 % */
 } vp_surface_opts;
 
 typedef struct {
@@ -155,7 +210,18 @@ typedef struct {
 } vp_surface_info;
 
 vp_surface_opts vp_surface_defaults(void);
-/* Runs the chain for tissue id of ids (grid g) into out; info may be NULL. */
+/* The chain for the n tissues sel[] of ids (grid g) at once into out[0..n) (initialised here);
+ * only the faces with a selected tissue on a side are kept, so where a selected tissue's
+ * neighbours change the junction rule holds the curve. Targets (target_triangles, reduction) are
+ * per tissue. info (n entries) may be NULL; the stage times in it are those of the whole chain,
+ * nt_extracted / q_min_extracted the tissue's faces right after extraction. */
+vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t *sel, int n, const vp_surface_opts *o,
+                           vp_mesh *out, vp_surface_info *info);
+/* Label-level healing before extraction: every component of a tissue (14-neighbourhood of the
+ * Kuhn split, as the extraction connects voxels) smaller than min_frac of that tissue's largest
+ * component is given to the id that borders it most; id 0 is left alone. moved may be NULL. */
+vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels);
+/* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
 vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
 

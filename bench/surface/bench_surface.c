@@ -1,7 +1,8 @@
-/* Benchmark of the surface chain: every tissue of the head phantom (1 mm by default) through
- * extraction, healing, HC smoothing (2 iterations) and decimation to 5000 triangles, in parallel
- * over tissues; then the self-intersection check of a sphere surface of about 1 M triangles.
- * Prints per-stage wall times, the total against the 30 s target and the check against 5 s. */
+/* Benchmark of the surface chain: every tissue of the head phantom (1 mm by default) through the
+ * multi-material chain (label-level healing, extraction of every interface once, HC smoothing x2,
+ * decimation to 5000 triangles per tissue, per-tissue surfaces and checks), then the crossings
+ * between all surfaces; then the self-intersection check of a sphere surface of about 1 M
+ * triangles. Prints stage wall times, the total against the 30 s target and the check against 5 s. */
 #include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,35 +25,46 @@ int main(int argc, char **argv)
     int n = L.tissues.n;
     vp_surface_info *info = calloc((size_t)n, sizeof *info);
     vp_mesh *ms = calloc((size_t)n, sizeof *ms);
+    uint16_t *sel = calloc((size_t)n, sizeof *sel);
+    for (int i = 0; i < n; i++) sel[i] = L.tissues.rows[i].id;
     vp_surface_opts o = vp_surface_defaults();
     o.smooth_iters = 2, o.target_triangles = 5000;
-    int failed = 0;
     double t1 = vp_time_now();
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int i = 0; i < n; i++)
-        if (vp_surface_make(L.labels, &L.grid, L.tissues.rows[i].id, &o, &ms[i], &info[i])) failed = 1;
+    int failed = vp_surfaces_make(L.labels, &L.grid, sel, n, &o, ms, info) != VP_OK;
     double t_all = vp_time_now() - t1;
-    double se = 0, sh = 0, ss = 0, sd = 0;
+    if (failed) fprintf(stderr, "bench_surface: %s\n", vp_error_message());
     long defects = 0, extracted = 0, final = 0;
     printf("%-14s %10s %9s %7s %7s %8s\n", "tissue", "extracted", "final", "q_min0", "q_min", "defects");
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; !failed && i < n; i++) {
         if (!ms[i].nt) continue;
-        se += info[i].seconds_extract, sh += info[i].seconds_heal, ss += info[i].seconds_smooth,
-            sd += info[i].seconds_decimate;
         defects += (long)vp_mesh_report_defects(&info[i].report);
         extracted += info[i].nt_extracted, final += ms[i].nt;
         printf("%-14s %10d %9d %7.3f %7.3f %8lld\n", L.tissues.rows[i].name, info[i].nt_extracted, ms[i].nt,
                info[i].q_min_extracted, info[i].q_min_final, (long long)vp_mesh_report_defects(&info[i].report));
     }
-    printf("stage CPU-side sums: extract %.1f s, heal %.1f s, HC smooth %.1f s, decimate+check %.1f s\n", se, sh, ss, sd);
-    printf("all tissues: %ld -> %ld triangles, %ld defects, wall %.1f s (target 30 s: ratio %.2f)%s\n", extracted, final,
-           defects, t_all, t_all / 30.0, failed ? " (a tissue failed)" : "");
+    const vp_surface_info *I = &info[0];
+    double t_check = t_all - I->seconds_heal - I->seconds_extract - I->seconds_smooth - I->seconds_decimate;
+    printf("stages (wall): label healing %.1f s, extraction %.1f s, HC smooth %.1f s, decimation %.1f s, "
+           "surfaces + checks %.1f s\n",
+           I->seconds_heal, I->seconds_extract, I->seconds_smooth, I->seconds_decimate, t_check);
+    printf("all tissues: %ld -> %ld triangles (per-tissue sums), %ld defects, wall %.1f s (target 30 s: ratio %.2f)%s\n",
+           extracted, final, defects, t_all, t_all / 30.0, failed ? " (failed)" : "");
+    const vp_mesh **mp = calloc((size_t)n, sizeof *mp);
+    int64_t *cross = calloc((size_t)n * (size_t)n, sizeof *cross), crossings = 0;
+    double t5 = vp_time_now();
+    for (int i = 0; i < n; i++) mp[i] = &ms[i];
+    if (!failed && vp_mesh_crossings(mp, n, cross)) failed = 1;
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) crossings += cross[i * n + j];
+    printf("crossings between the %d tissue surfaces: %lld face pairs (%.1f s)\n", n, (long long)crossings,
+           vp_time_now() - t5);
+    free(mp), free(cross), free(sel);
     for (int i = 0; i < n; i++) vp_mesh_free(&ms[i]);
     free(ms), free(info);
     vp_labels_free(&L);
 
-    /* 1 M triangles: sphere of radius 146 mm at 1 mm */
-    double radius = 146, sigma = 1;
+    /* about 1 M triangles: sphere of radius 94 mm at 1 mm */
+    double radius = 94, sigma = 1;
     vp_labels S;
     if (vp_phantom_sphere(&radius, &sigma, NULL, 1, 1.0, &S)) return 1;
     vp_mesh sm;
@@ -65,5 +77,5 @@ int main(int argc, char **argv)
     printf("self-intersection check: %d triangles, %lld crossing pairs, %.2f s (target 5 s: ratio %.2f)\n", sm.nt,
            (long long)pairs, t_x, t_x / 5.0);
     vp_mesh_free(&sm);
-    return failed || defects ? 1 : 0;
+    return failed || defects || crossings ? 1 : 0;
 }

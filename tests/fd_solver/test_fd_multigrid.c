@@ -1,7 +1,8 @@
 /* The multigrid preconditioner on a 1e4-contrast head-like shell model with an air cavity (dry
  * skin 0.0002, skull 0.01, CSF 2, brain 0.3 S/m): CG converges to 1e-8 in a bounded number of
  * iterations that hardly changes with resolution; the preconditioner is symmetric and positive
- * (x'My = y'Mx) as CG requires; multigrid and Jacobi-CG agree on the solution. */
+ * (x'My = y'Mx) as CG requires; multigrid and Jacobi-CG agree on the solution; the smoother and
+ * residual kernels (float arithmetic, segment loops) match a plain double-precision reference. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -107,6 +108,101 @@ static void check_symmetry(int n)
     free(sig), free(phi), free(x), free(y), free(Mx), free(My);
 }
 
+/* 7-point stencil of cell (i,j,k) in double, from the face tables (reference for the kernels) */
+static void ref_cell(const vp_mg_level *L, const float *z, int i, int j, int k, double *diag, double *offd)
+{
+    const size_t c = vp_mg_level_index(L, i, j, k);
+    *diag = L->dg[c];
+    *offd = 0;
+    for (int a = 0; a < 3; a++) {
+        int p[3] = {i, j, k}, q[3] = {i, j, k};
+        p[a]++, q[a]--;
+        size_t cp = vp_mg_level_index(L, p[0], p[1], p[2]), cm = vp_mg_level_index(L, q[0], q[1], q[2]);
+        *diag += L->g[a][c];
+        if (cp) *offd += L->g[a][c] * (double)z[cp];
+        if (cm) *diag += L->g[a][cm], *offd += L->g[a][cm] * (double)z[cm];
+    }
+}
+
+/* one forward red-black sweep and the residual on level l against the double reference */
+static void check_kernels(const vp_mg_level *L)
+{
+    const size_t m = L->ncell + 2;
+    double *b = calloc(m, sizeof *b), *w = calloc(m, sizeof *w);
+    float *z = calloc(m, sizeof *z), *zr = calloc(m, sizeof *zr);
+    srand(11);
+    for (size_t c = 1; c + 1 < m; c++)
+        if (L->dg[c] >= 0) {
+            b[c] = 1e-3 * (rand() / (double)RAND_MAX - 0.5);
+            z[c] = zr[c] = (float)(rand() / (double)RAND_MAX - 0.5);
+        }
+    vp_mg_smooth(L, b, z, 1);
+    double zmax = 0, err = 0;
+    for (int colour = 0; colour < 2; colour++)
+        for (int k = 0; k < L->n[2]; k++)
+            for (int j = 0; j < L->n[1]; j++)
+                for (int i = 0; i < L->n[0]; i++) {
+                    size_t c = vp_mg_level_index(L, i, j, k);
+                    if (!c || ((i + j + k) & 1) != colour) continue;
+                    double d, o;
+                    ref_cell(L, zr, i, j, k, &d, &o);
+                    zr[c] = (L->dg[c] >= 0 && d > 0) ? (float)((b[c] + o) / d) : 0.0f;
+                }
+    for (size_t c = 1; c + 1 < m; c++) {
+        zmax = fmax(zmax, fabs(zr[c]));
+        err = fmax(err, fabs((double)z[c] - zr[c]));
+    }
+    fprintf(stderr, "smoother vs double reference: max diff %.3g of max |z| %.3g\n", err, zmax);
+    VP_CHECK(zmax > 0);
+    VP_CHECK(err <= 1e-5 * zmax);
+    vp_mg_residual(L, b, zr, w);
+    double rmax = 0, rerr = 0;
+    for (int k = 0; k < L->n[2]; k++)
+        for (int j = 0; j < L->n[1]; j++)
+            for (int i = 0; i < L->n[0]; i++) {
+                size_t c = vp_mg_level_index(L, i, j, k);
+                if (!c) continue;
+                double d, o;
+                ref_cell(L, zr, i, j, k, &d, &o);
+                double ref = L->dg[c] >= 0 ? b[c] - (d * zr[c] - o) : 0.0;
+                rmax = fmax(rmax, fabs(ref));
+                rerr = fmax(rerr, fabs(w[c] - ref));
+            }
+    fprintf(stderr, "residual vs double reference: max diff %.3g of max |r| %.3g\n", rerr, rmax);
+    VP_CHECK(rmax > 0);
+    VP_CHECK(rerr <= 1e-4 * rmax);
+    free(b), free(w), free(z), free(zr);
+}
+
+static void check_all_kernels(int n)
+{
+    float *sig;
+    vp_fd_system *s = build(n, &sig);
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    double *phi = malloc((size_t)n * n * n * sizeof *phi);
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    for (int l = 0; l < 2 && l < s->mg.nlev; l++) check_kernels(&s->mg.lev[l]);
+    /* the fused r.z of the cycle's last sweep against the unfused cycle and an explicit dot */
+    const size_t m = s->mg.lev[0].ncell + 2;
+    double *r = calloc(m, sizeof *r);
+    float *z1 = calloc(m, sizeof *z1), *z2 = calloc(m, sizeof *z2);
+    srand(5);
+    for (size_t c = 1; c + 1 < m; c++)
+        if (s->mg.lev[0].dg[c] >= 0) r[c] = rand() / (double)RAND_MAX - 0.5;
+    vp_mg_precondition(&s->mg, r, z1);
+    double fused = vp_mg_precondition_dot(&s->mg, r, z2), ref = 0;
+    int same = 1;
+    for (size_t c = 0; c < m; c++) ref += r[c] * z1[c], same &= z1[c] == z2[c];
+    fprintf(stderr, "fused r.z %.12g, explicit %.12g\n", fused, ref);
+    VP_CHECK(same);
+    VP_CHECK(ref > 0);
+    VP_CHECK_REL(fused, ref, 1e-12);
+    free(r), free(z1), free(z2);
+    vp_fd_system_free(s);
+    free(sig), free(phi);
+}
+
 int main(void)
 {
     double d1, d2;
@@ -119,5 +215,6 @@ int main(void)
     fprintf(stderr, "max |phi_mg - phi_jacobi|: %.3g V\n", d1);
     (void)d2;
     check_symmetry(40);
+    check_all_kernels(40);
     VP_TEST_END();
 }

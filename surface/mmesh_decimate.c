@@ -1,0 +1,1090 @@
+/* The one decimator: quadric edge collapse (Garland & Heckbert, "Surface simplification using
+ * quadric error metrics", SIGGRAPH 1997) of a multi-material surface (vp_mmesh, every interface
+ * once), so shared interfaces coarsen for both tissues at once. Junction curves stay curves: their
+ * nodes carry edge-line quadrics (as G&H's boundary constraints) and collapse only along the curve,
+ * corners never move. Each tissue's own sub-surface keeps the link condition (Dey, Edelsbrunner,
+ * Guha & Nekhayev 1999), so it stays a closed 2-manifold; no flips, no quality collapse, and no new
+ * crossing between any two faces (face grid over every interface at once). An exact first stage
+ * (vp_mmesh_flatten) removes the nodes of flat regions and straight creases without any of the
+ * geometric tests, which marching tetrahedra leave by the million. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mesh_topology.h"
+#include "vp_log.h"
+#include "vp_surface.h"
+
+typedef struct {
+    int32_t *f;
+    int32_t n, cap;
+} flist;
+
+/* Heap entry: 24 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
+ * the stamps guarantee unchanged); the heap is 4-ary. Both because popping this heap of several
+ * million lazily invalidated entries was a third of the decimation time, in cache misses. */
+typedef struct {
+    double cost;
+    int32_t u, v;
+    uint32_t su, sv;
+} cand;
+
+typedef struct {
+    cand *a;
+    size_t n, cap;
+} heap;
+
+typedef struct {
+    vp_mesh *m;
+    uint16_t *side;    /* 2 per face */
+    uint8_t *kind;     /* VP_MM_* per node (fixed: every allowed collapse keeps the kinds) */
+    flist *vf;
+    double *Q; /* 10 per node */
+    uint32_t *stamp;
+    uint8_t *dead_v, *dead_f;
+    uint32_t *mark, mark_id; /* per face: last crossing query that saw it */
+    heap H;
+    /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
+    int max_id;
+    int64_t *count;
+    const int32_t *target;
+    int open; /* tissues with a target still above it */
+    /* face grid: cell hash -> list of faces (stale entries are filtered on use) */
+    double lo[3], h;
+    uint64_t *ckey;
+    flist *cell;
+    size_t ccap, cells_used;
+} dctx;
+
+static int heap_push(heap *H, const cand *c)
+{
+    if (H->n == H->cap) {
+        size_t cap = H->cap ? 2 * H->cap : 4096;
+        cand *a = realloc(H->a, sizeof(cand) * cap);
+        if (!a) return -1;
+        H->a = a, H->cap = cap;
+    }
+    size_t i = H->n++;
+    while (i > 0) {
+        size_t p = (i - 1) / 4;
+        if (H->a[p].cost <= c->cost) break;
+        H->a[i] = H->a[p], i = p;
+    }
+    H->a[i] = *c;
+    return 0;
+}
+
+static cand heap_pop(heap *H)
+{
+    cand top = H->a[0], last = H->a[--H->n];
+    size_t i = 0;
+    for (;;) {
+        size_t c0 = 4 * i + 1, s = i;
+        double cs = last.cost;
+        for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
+            if (H->a[c].cost < cs) s = c, cs = H->a[c].cost;
+        if (s == i) break;
+        H->a[i] = H->a[s], i = s;
+    }
+    if (H->n) H->a[i] = last;
+    return top;
+}
+
+/* fmin/fmax are library calls (NaN rules) and were 7 % of the time in the box tests below */
+static inline double mn(double a, double b) { return a < b ? a : b; }
+static inline double mx(double a, double b) { return a > b ? a : b; }
+static inline int has_node(const int32_t *t, int32_t n) { return t[0] == n || t[1] == n || t[2] == n; }
+static inline int has_tissue(const uint16_t *s, int T) { return s[0] == T || s[1] == T; }
+static inline const int32_t *tri(const dctx *D, int32_t f) { return D->m->t + 3 * (size_t)f; }
+static inline double *pos(const dctx *D, int32_t n) { return D->m->P + 3 * (size_t)n; }
+
+static int fl_add(flist *l, int32_t f)
+{
+    if (l->n == l->cap) {
+        int32_t cap = l->cap ? 2 * l->cap : 8;
+        int32_t *n = realloc(l->f, sizeof(int32_t) * (size_t)cap);
+        if (!n) return -1;
+        l->f = n, l->cap = cap;
+    }
+    l->f[l->n++] = f;
+    return 0;
+}
+
+static void fl_remove(flist *l, int32_t f)
+{
+    for (int32_t i = 0; i < l->n; i++)
+        if (l->f[i] == f) {
+            l->f[i] = l->f[--l->n];
+            return;
+        }
+}
+
+/* ---- quadrics (q: a11 a12 a13 a14 a22 a23 a24 a33 a34 a44 of the symmetric 4x4 form) ---- */
+
+static void quadric_add_outer(double *q, const double p[4], double w)
+{
+    int i = 0;
+    for (int r = 0; r < 4; r++)
+        for (int s = r; s < 4; s++) q[i++] += w * p[r] * p[s];
+}
+
+static void face_plane_quadric(const double *a, const double *b, const double *c, double *q)
+{
+    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(l > 0)) return;
+    for (int k = 0; k < 3; k++) n[k] /= l;
+    double p[4] = {n[0], n[1], n[2], -(n[0] * a[0] + n[1] * a[1] + n[2] * a[2])};
+    quadric_add_outer(q, p, 0.5 * l); /* area weighted */
+}
+
+/* Squared distance to the line through a and b, weighted by |ab|^2 (the scale of a face's area
+ * weight): the sum of two plane quadrics through the line, orthogonal to each other. */
+static void edge_line_quadric(const double *a, const double *b, double *q)
+{
+    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(l > 0)) return;
+    for (int k = 0; k < 3; k++) d[k] /= l;
+    int ax = fabs(d[0]) < fabs(d[1]) ? (fabs(d[0]) < fabs(d[2]) ? 0 : 2) : (fabs(d[1]) < fabs(d[2]) ? 1 : 2);
+    double e[3] = {0, 0, 0}, n1[3], n2[3];
+    e[ax] = 1;
+    n1[0] = d[1] * e[2] - d[2] * e[1], n1[1] = d[2] * e[0] - d[0] * e[2], n1[2] = d[0] * e[1] - d[1] * e[0];
+    double l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
+    for (int k = 0; k < 3; k++) n1[k] /= l1;
+    n2[0] = d[1] * n1[2] - d[2] * n1[1], n2[1] = d[2] * n1[0] - d[0] * n1[2], n2[2] = d[0] * n1[1] - d[1] * n1[0];
+    double p1[4] = {n1[0], n1[1], n1[2], -(n1[0] * a[0] + n1[1] * a[1] + n1[2] * a[2])};
+    double p2[4] = {n2[0], n2[1], n2[2], -(n2[0] * a[0] + n2[1] * a[1] + n2[2] * a[2])};
+    quadric_add_outer(q, p1, l * l);
+    quadric_add_outer(q, p2, l * l);
+}
+
+static double quad_eval(const double *q, const double *x)
+{
+    return q[0] * x[0] * x[0] + 2 * q[1] * x[0] * x[1] + 2 * q[2] * x[0] * x[2] + 2 * q[3] * x[0] + q[4] * x[1] * x[1] +
+           2 * q[5] * x[1] * x[2] + 2 * q[6] * x[1] + q[7] * x[2] * x[2] + 2 * q[8] * x[2] + q[9];
+}
+
+/* Placement on the segment pu-pv (a junction edge: the point stays on the curve). */
+static void best_on_segment(const double *q, const double *pu, const double *pv, double *x, double *cost)
+{
+    double d[3] = {pv[0] - pu[0], pv[1] - pu[1], pv[2] - pu[2]};
+    double Ad[3] = {q[0] * d[0] + q[1] * d[1] + q[2] * d[2], q[1] * d[0] + q[4] * d[1] + q[5] * d[2],
+                    q[2] * d[0] + q[5] * d[1] + q[7] * d[2]};
+    double dAd = d[0] * Ad[0] + d[1] * Ad[1] + d[2] * Ad[2];
+    double ts[4] = {0, 1, 0.5, 0.5};
+    if (dAd > 0) {
+        double t = -(Ad[0] * pu[0] + Ad[1] * pu[1] + Ad[2] * pu[2] + q[3] * d[0] + q[6] * d[1] + q[8] * d[2]) / dAd;
+        ts[3] = t < 0 ? 0 : t > 1 ? 1 : t;
+    }
+    double best = INFINITY;
+    for (int i = 0; i < 4; i++) {
+        double y[3] = {pu[0] + ts[i] * d[0], pu[1] + ts[i] * d[1], pu[2] + ts[i] * d[2]};
+        double c = quad_eval(q, y);
+        if (c < best) best = c, memcpy(x, y, sizeof y);
+    }
+    *cost = best < 0 ? 0 : best;
+}
+
+/* Free placement: the quadric's optimum when it is well posed and near the edge, else the best of
+ * the midpoint and the ends. */
+static void best_free(const double *q, const double *pu, const double *pv, double *x, double *cost)
+{
+    double A[3][3] = {{q[0], q[1], q[2]}, {q[1], q[4], q[5]}, {q[2], q[5], q[7]}}, b[3] = {-q[3], -q[6], -q[8]};
+    double det = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+                 A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+    double tr = A[0][0] + A[1][1] + A[2][2];
+    double cands[4][3];
+    int nc = 0;
+    if (fabs(det) > 1e-9 * tr * tr * tr && tr > 0) {
+        double y[3];
+        for (int c = 0; c < 3; c++) {
+            double M[3][3];
+            memcpy(M, A, sizeof M);
+            for (int r = 0; r < 3; r++) M[r][c] = b[r];
+            y[c] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+                    M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) /
+                   det;
+        }
+        /* keep the optimum near the edge (far optima come from nearly flat quadrics) */
+        double e2 = 0, d2 = 0;
+        for (int k = 0; k < 3; k++) {
+            double mid = 0.5 * (pu[k] + pv[k]);
+            e2 += (pu[k] - pv[k]) * (pu[k] - pv[k]);
+            d2 += (y[k] - mid) * (y[k] - mid);
+        }
+        if (d2 <= e2) memcpy(cands[nc++], y, sizeof y);
+    }
+    for (int k = 0; k < 3; k++) cands[nc][k] = 0.5 * (pu[k] + pv[k]);
+    nc++;
+    memcpy(cands[nc++], pu, sizeof(double) * 3);
+    memcpy(cands[nc++], pv, sizeof(double) * 3);
+    double best = INFINITY;
+    for (int i = 0; i < nc; i++) {
+        double c = quad_eval(q, cands[i]);
+        if (c < best) best = c, memcpy(x, cands[i], sizeof(double) * 3);
+    }
+    *cost = best < 0 ? 0 : best;
+}
+
+/* ---- junctions ---- */
+
+#define EDGE_MAX 16
+
+/* Faces on edge (u, v), into out (up to cap); returns the count. */
+static int edge_faces(const dctx *D, int32_t u, int32_t v, int32_t *out, int cap)
+{
+    int k = 0;
+    const flist *l = &D->vf[u];
+    for (int32_t i = 0; i < l->n; i++)
+        if (has_node(tri(D, l->f[i]), v)) {
+            if (k < cap) out[k] = l->f[i];
+            k++;
+        }
+    return k;
+}
+
+static int runs(const int32_t *t, int32_t a, int32_t b)
+{
+    return (t[0] == a && t[1] == b) || (t[1] == a && t[2] == b) || (t[2] == a && t[0] == b);
+}
+
+/* The header's rule (as vp_mmesh_edges): a regular edge has exactly two faces, with the same
+ * ordered side pair, running it opposite ways. */
+static int is_junction(const dctx *D, int32_t u, int32_t v)
+{
+    int32_t e[3];
+    if (edge_faces(D, u, v, e, 3) != 2) return 1;
+    const uint16_t *a = D->side + 2 * (size_t)e[0], *b = D->side + 2 * (size_t)e[1];
+    return a[0] != b[0] || a[1] != b[1] || runs(tri(D, e[0]), u, v) == runs(tri(D, e[1]), u, v);
+}
+
+/* Node set around n (excluding n), into out; returns the count (max cap). */
+static int ring(const dctx *D, int32_t n, int32_t *out, int cap)
+{
+    int k = 0;
+    const flist *l = &D->vf[n];
+    for (int32_t i = 0; i < l->n; i++) {
+        const int32_t *t = tri(D, l->f[i]);
+        for (int j = 0; j < 3; j++) {
+            int32_t w = t[j];
+            if (w == n) continue;
+            int seen = 0;
+            for (int q = 0; q < k; q++) seen |= out[q] == w;
+            if (!seen && k < cap) out[k++] = w;
+        }
+    }
+    return k;
+}
+
+/* Same, over the faces with tissue T on a side (T's own surface). */
+static int ring_tissue(const dctx *D, int32_t n, int T, int32_t *out, int cap)
+{
+    int k = 0;
+    const flist *l = &D->vf[n];
+    for (int32_t i = 0; i < l->n; i++) {
+        if (!has_tissue(D->side + 2 * (size_t)l->f[i], T)) continue;
+        const int32_t *t = tri(D, l->f[i]);
+        for (int j = 0; j < 3; j++) {
+            int32_t w = t[j];
+            if (w == n) continue;
+            int seen = 0;
+            for (int q = 0; q < k; q++) seen |= out[q] == w;
+            if (!seen && k < cap) out[k++] = w;
+        }
+    }
+    return k;
+}
+
+#define RING_MAX 256
+
+/* How (a, b) may collapse under the junction rule; 0 when never. A regular node goes into its
+ * neighbour (any kind) at that neighbour's place when the neighbour is on a junction; two curve
+ * nodes of a junction edge meet on that edge; a curve node goes into a corner at the corner. */
+static int plan(const dctx *D, int32_t a, int32_t b, int32_t *keep, int32_t *gone, double *x, double *cost)
+{
+    int ka = D->kind[a], kb = D->kind[b];
+    double q[10];
+    for (int i = 0; i < 10; i++) q[i] = D->Q[10 * (size_t)a + i] + D->Q[10 * (size_t)b + i];
+    if (ka == VP_MM_REGULAR && kb == VP_MM_REGULAR) {
+        *keep = a, *gone = b;
+        best_free(q, pos(D, a), pos(D, b), x, cost);
+        return 1;
+    }
+    if (ka != VP_MM_REGULAR && kb != VP_MM_REGULAR) {
+        if ((ka == VP_MM_CORNER && kb == VP_MM_CORNER) || !is_junction(D, a, b)) return 0;
+        if (ka == VP_MM_CURVE && kb == VP_MM_CURVE) {
+            *keep = a, *gone = b;
+            best_on_segment(q, pos(D, a), pos(D, b), x, cost);
+            return 1;
+        }
+    }
+    /* one end stays where it is: the junction node (regular + junction), or the corner */
+    int a_stays = kb == VP_MM_REGULAR || (ka == VP_MM_CORNER);
+    *keep = a_stays ? a : b, *gone = a_stays ? b : a;
+    memcpy(x, pos(D, *keep), sizeof(double) * 3);
+    double c = quad_eval(q, x);
+    *cost = c < 0 ? 0 : c;
+    return 1;
+}
+
+/* Collapse points are rounded to float32, what STL keeps, so that the tests below see the geometry
+ * that is written (a double-only clearance of 1e-9 mm crossed once written, in the chain). */
+static void to_float(double *x)
+{
+    for (int k = 0; k < 3; k++) x[k] = (double)(float)x[k];
+}
+
+static int push_edge(dctx *D, int32_t u, int32_t v)
+{
+    cand c;
+    double x[3];
+    int32_t k, g;
+    if (!plan(D, u, v, &k, &g, x, &c.cost)) return 0;
+    c.u = u, c.v = v, c.su = D->stamp[u], c.sv = D->stamp[v];
+    return heap_push(&D->H, &c);
+}
+
+static void normal_of(const double *a, const double *b, const double *c, double *n)
+{
+    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+}
+
+/* ---- face grid ---- */
+static uint64_t cell_key(int64_t x, int64_t y, int64_t z)
+{
+    return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
+}
+
+static flist *cell_get(dctx *D, uint64_t key, int create)
+{
+    size_t i = (key * 0x9e3779b97f4a7c15ull) >> 17 & (D->ccap - 1);
+    while (D->ckey[i] != UINT64_MAX) {
+        if (D->ckey[i] == key) return &D->cell[i];
+        i = (i + 1) & (D->ccap - 1);
+    }
+    if (!create) return NULL;
+    D->ckey[i] = key;
+    return &D->cell[i];
+}
+
+static void face_cells(const dctx *D, const double *const V[3], int64_t c0[3], int64_t c1[3])
+{
+    for (int a = 0; a < 3; a++) {
+        double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
+        c0[a] = (int64_t)floor((lo - D->lo[a]) / D->h);
+        c1[a] = (int64_t)floor((hi - D->lo[a]) / D->h);
+    }
+}
+
+static int grid_add(dctx *D, int32_t f)
+{
+    const int32_t *t = tri(D, f);
+    const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
+    int64_t c0[3], c1[3];
+    face_cells(D, V, c0, c1);
+    for (int64_t z = c0[2]; z <= c1[2]; z++)
+        for (int64_t y = c0[1]; y <= c1[1]; y++)
+            for (int64_t x = c0[0]; x <= c1[0]; x++) {
+                if (2 * (D->cells_used + 1) > D->ccap) return -1;
+                flist *l = cell_get(D, cell_key(x, y, z), 1);
+                if (!l->cap) D->cells_used++;
+                int present = 0; /* drop dead entries while looking for f */
+                for (int32_t i = 0; i < l->n;) {
+                    if (D->dead_f[l->f[i]]) l->f[i] = l->f[--l->n];
+                    else present |= l->f[i++] == f;
+                }
+                if (!present && fl_add(l, f)) return -1;
+            }
+    return 0;
+}
+
+/* Takes face f out of the cells of its current box: done before its nodes move, so that the cell
+ * lists hold no stale faces for crosses_any to scan. */
+static void grid_remove(dctx *D, int32_t f)
+{
+    const int32_t *t = tri(D, f);
+    const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
+    int64_t c0[3], c1[3];
+    face_cells(D, V, c0, c1);
+    for (int64_t z = c0[2]; z <= c1[2]; z++)
+        for (int64_t y = c0[1]; y <= c1[1]; y++)
+            for (int64_t x = c0[0]; x <= c1[0]; x++) {
+                flist *l = cell_get(D, cell_key(x, y, z), 0);
+                if (l) fl_remove(l, f);
+            }
+}
+
+/* Re-buckets the live faces with cell size h (faces grow as the mesh coarsens). */
+static int grid_rebuild(dctx *D, double h)
+{
+    memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
+    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].f), D->cell[i].f = NULL, D->cell[i].cap = D->cell[i].n = 0;
+    D->cells_used = 0;
+    D->h = h;
+    for (int32_t f = 0; f < D->m->nt; f++)
+        if (!D->dead_f[f] && grid_add(D, f)) return -1;
+    return 0;
+}
+
+/* W may cross or lie in the plane n.x = d: not all of its nodes strictly on one side. */
+static int may_touch_plane(const double *n, double d, const double *const W[3])
+{
+    double e = 1e-12 * (fabs(d) + sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) *
+                                      (fabs(W[0][0]) + fabs(W[0][1]) + fabs(W[0][2]) + 1));
+    int p = 0, ng = 0;
+    for (int k = 0; k < 3; k++) {
+        double s = n[0] * W[k][0] + n[1] * W[k][1] + n[2] * W[k][2] - d;
+        p += s > e, ng += s < -e;
+    }
+    return p < 3 && ng < 3; /* not all on one side: crossing, or coplanar (an overlap) */
+}
+
+/* Does a moved face of the new star S[0..ns) cross a live face not touching u or v? The face-grid
+ * cells under the moved faces' joint box are gathered once, each face in them tested once (mark
+ * stamps): the faces of a star overlap the same few cells, which per-face lookups scanned again and
+ * again. */
+static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
+{
+    enum { NB = 96 };
+    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double fb[NB][6], pn[NB][3], pd[NB];
+    int idx[NB], nm = 0;
+    for (int i = 0; i < ns && i < NB; i++) {
+        if (!moved[i]) continue;
+        const double *const *V = S[i];
+        for (int a = 0; a < 3; a++) {
+            fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])), fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a]));
+            blo[a] = mn(blo[a], fb[nm][a]), bhi[a] = mx(bhi[a], fb[nm][3 + a]);
+        }
+        normal_of(V[0], V[1], V[2], pn[nm]);
+        pd[nm] = pn[nm][0] * V[0][0] + pn[nm][1] * V[0][1] + pn[nm][2] * V[0][2];
+        idx[nm++] = i;
+    }
+    if (!nm) return 0;
+    if (++D->mark_id == 0) memset(D->mark, 0, sizeof(uint32_t) * (size_t)D->m->nt), D->mark_id = 1;
+    int64_t c0[3], c1[3];
+    for (int a = 0; a < 3; a++)
+        c0[a] = (int64_t)floor((blo[a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((bhi[a] - D->lo[a]) / D->h);
+    for (int64_t z = c0[2]; z <= c1[2]; z++)
+        for (int64_t y = c0[1]; y <= c1[1]; y++)
+            for (int64_t x = c0[0]; x <= c1[0]; x++) {
+                flist *l = cell_get(D, cell_key(x, y, z), 0);
+                if (!l) continue;
+                for (int32_t i = 0; i < l->n; i++) {
+                    int32_t g = l->f[i];
+                    if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
+                    D->mark[g] = D->mark_id;
+                    const int32_t *tg = tri(D, g);
+                    if (has_node(tg, u) || has_node(tg, v)) continue;
+                    const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
+                    double wb[6];
+                    for (int a = 0; a < 3; a++)
+                        wb[a] = mn(W[0][a], mn(W[1][a], W[2][a])), wb[3 + a] = mx(W[0][a], mx(W[1][a], W[2][a]));
+                    if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
+                        continue;
+                    for (int k = 0; k < nm; k++) {
+                        if (wb[0] > fb[k][3] || wb[1] > fb[k][4] || wb[2] > fb[k][5] || wb[3] < fb[k][0] ||
+                            wb[4] < fb[k][1] || wb[5] < fb[k][2])
+                            continue;
+                        /* a crossing or a coplanar overlap needs W not wholly on one side of the new face's plane */
+                        if (may_touch_plane(pn[k], pd[k], W) && vp_tris_cross(S[idx[k]], W)) return 1;
+                    }
+                }
+            }
+    return 0;
+}
+
+#ifndef VP_DECIMATE_QFLOOR
+#define VP_DECIMATE_QFLOOR 0.2
+#endif
+
+/* Removing faces e[0..ne) is allowed by the targets: every tissue on their sides is untargeted or
+ * above target, and at least one of them is targeted. */
+static int targets_allow(const dctx *D, const int32_t *e, int ne)
+{
+    int any = 0;
+    for (int i = 0; i < ne; i++)
+        for (int s = 0; s < 2; s++) {
+            int T = D->side[2 * (size_t)e[i] + s];
+            if (T > D->max_id || D->target[T] <= 0) continue;
+            if (D->count[T] <= D->target[T]) return 0;
+            any = 1;
+        }
+    return any;
+}
+
+static int in_list(const int32_t *a, int n, int32_t x)
+{
+    for (int i = 0; i < n; i++)
+        if (a[i] == x) return 1;
+    return 0;
+}
+
+/* The link condition of tissue T's own surface for the edge (u, v) whose faces are e[0..ne):
+ * exactly two of them are T's, their opposite nodes are the only common neighbours of u and v in
+ * T's surface and keep more than three of T's faces, and T's part there is more than a tetrahedron. */
+static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, int ne, int T)
+{
+    int32_t opp[2];
+    int k = 0;
+    for (int i = 0; i < ne; i++) {
+        if (!has_tissue(D->side + 2 * (size_t)e[i], T)) continue;
+        if (k == 2) return 0;
+        const int32_t *t = tri(D, e[i]);
+        for (int j = 0; j < 3; j++)
+            if (t[j] != u && t[j] != v) opp[k] = t[j];
+        k++;
+    }
+    if (k != 2 || opp[0] == opp[1]) return 0;
+    int32_t ru[RING_MAX], rv[RING_MAX];
+    int nu = ring_tissue(D, u, T, ru, RING_MAX), nv = ring_tissue(D, v, T, rv, RING_MAX);
+    if (nu >= RING_MAX || nv >= RING_MAX || nu + nv - 4 < 3) return 0;
+    int common = 0;
+    for (int i = 0; i < nu; i++)
+        if (in_list(rv, nv, ru[i])) {
+            if (ru[i] != opp[0] && ru[i] != opp[1]) return 0;
+            common++;
+        }
+    if (common != 2) return 0;
+    for (int o = 0; o < 2; o++) {
+        int c = 0;
+        const flist *l = &D->vf[opp[o]];
+        for (int32_t i = 0; i < l->n; i++) c += has_tissue(D->side + 2 * (size_t)l->f[i], T);
+        if (c <= 3) return 0;
+    }
+    /* no component shrinks to a tetrahedron (u's new ring of three spanning one of T's faces): the
+     * quadric places the last collapses of tiny, nearly flat components badly enough to turn them
+     * inside out (random-label volumes did) */
+    if (nu + nv - 4 == 3) {
+        int32_t w[3], k3 = 0;
+        for (int i = 0; i < nu; i++)
+            if (ru[i] != v && k3 < 3) w[k3++] = ru[i];
+        for (int i = 0; i < nv; i++)
+            if (rv[i] != u && !in_list(ru, nu, rv[i]) && k3 < 3) w[k3++] = rv[i];
+        const flist *l = &D->vf[w[0]];
+        for (int32_t i = 0; k3 == 3 && i < l->n; i++) {
+            const int32_t *t = tri(D, l->f[i]);
+            if (has_tissue(D->side + 2 * (size_t)l->f[i], T) && has_node(t, w[1]) && has_node(t, w[2])) return 0;
+        }
+    }
+    return 1;
+}
+
+/* The topological tests of collapsing v into u (faces e[0..ne) on the edge). */
+static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, int ne)
+{
+    int32_t ru[RING_MAX], rv[RING_MAX];
+    int nu = ring(D, u, ru, RING_MAX), nv = ring(D, v, rv, RING_MAX);
+    if (nu >= RING_MAX || nv >= RING_MAX) return 0;
+    /* link condition of the whole complex: every common neighbour is opposite the edge ... */
+    for (int i = 0; i < nu; i++) {
+        if (!in_list(rv, nv, ru[i])) continue;
+        int opp = 0;
+        for (int j = 0; j < ne && !opp; j++) opp = has_node(tri(D, e[j]), ru[i]);
+        if (!opp) return 0;
+    }
+    /* ... and no face of v becomes a face of u already there (two faces on the same nodes) */
+    const flist *lu = &D->vf[u], *lv = &D->vf[v];
+    for (int32_t i = 0; i < lv->n; i++) {
+        const int32_t *t = tri(D, lv->f[i]);
+        if (has_node(t, u)) continue;
+        int32_t a = t[0] == v ? t[1] : t[0], b = t[2] == v ? t[1] : t[2];
+        for (int32_t j = 0; j < lu->n; j++) {
+            const int32_t *s = tri(D, lu->f[j]);
+            if (has_node(s, a) && has_node(s, b)) return 0;
+        }
+    }
+    /* each tissue met by both ends keeps its own surface a 2-manifold */
+    int tis[64], nts = 0;
+    for (int32_t i = 0; i < lu->n; i++)
+        for (int s = 0; s < 2; s++) {
+            int T = D->side[2 * (size_t)lu->f[i] + s], seen = 0;
+            for (int j = 0; j < nts; j++) seen |= tis[j] == T;
+            if (!seen && nts < 64) tis[nts++] = T;
+        }
+    for (int j = 0; j < nts; j++) {
+        if (tis[j] == 0) continue; /* the outside is not a surface of its own */
+        int in_v = 0;
+        for (int32_t i = 0; i < lv->n && !in_v; i++) in_v = has_tissue(D->side + 2 * (size_t)lv->f[i], tis[j]);
+        if (in_v && !tissue_link_ok(D, u, v, e, ne, tis[j])) return 0;
+    }
+    return 1;
+}
+
+/* Unit normal of face t after v and u moved to x. */
+static void moved_normal(const dctx *D, const int32_t *t, int32_t u, int32_t v, const double *x, double *n)
+{
+    const double *W[3];
+    for (int j = 0; j < 3; j++) W[j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
+    normal_of(W[0], W[1], W[2], n);
+    double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
+}
+
+/* Does a tissue's surface fold onto itself (dihedral angle under 10 deg) across an edge of face f of
+ * the new star? Gmsh rejects such nearly overlapping facets, and the crossing test does not see them
+ * (the two faces only touch). */
+static int star_face_folds(const dctx *D, int32_t u, int32_t v, const double *x, int32_t f)
+{
+    const int32_t *t = tri(D, f);
+    const uint16_t *sf = D->side + 2 * (size_t)f;
+    int32_t a[3];
+    for (int j = 0; j < 3; j++) a[j] = t[j] == v ? u : t[j];
+    double nf[3];
+    moved_normal(D, t, u, v, x, nf);
+    for (int k = 0; k < 3; k++) {
+        int32_t p = a[k], q = a[(k + 1) % 3];
+        for (int w = 0; w < (p == u ? 2 : 1); w++) {
+            const flist *l = &D->vf[w ? v : p];
+            for (int32_t i = 0; i < l->n; i++) {
+                int32_t g = l->f[i];
+                const int32_t *tg = tri(D, g);
+                if (g == f || (has_node(tg, u) && has_node(tg, v))) continue;
+                if (!(q == u ? has_node(tg, u) || has_node(tg, v) : has_node(tg, q))) continue;
+                const uint16_t *sg = D->side + 2 * (size_t)g;
+                for (int s = 0; s < 2; s++) {
+                    int T = sf[s];
+                    if (T == 0 || !has_tissue(sg, T)) continue;
+                    double ng[3];
+                    moved_normal(D, tg, u, v, x, ng);
+                    double o = (s == 0) == (sg[0] == T) ? 1 : -1; /* T's own orientation of both */
+                    if (o * (nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2]) < -0.985) return 1;
+                }
+            }
+        }
+    }
+    return 0;
+}
+
+/* All the tests a collapse of v into u at x must pass. */
+static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
+{
+    int32_t e[EDGE_MAX];
+    int ne = edge_faces(D, u, v, e, EDGE_MAX);
+    if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne) || !topology_ok(D, u, v, e, ne)) return 0;
+    /* faces that stay: no flip, quality kept, no new crossing (u's own faces do not move when x is u) */
+    const double *pu = pos(D, u);
+    int u_moves = x[0] != pu[0] || x[1] != pu[1] || x[2] != pu[2];
+    double qworst = 1;
+    for (int pass = 0; pass < 2; pass++) { /* worst quality; flips and quality */
+        int32_t nodes[2] = {u, v};
+        for (int w = 0; w < 2; w++) {
+            const flist *l = &D->vf[nodes[w]];
+            for (int32_t i = 0; i < l->n; i++) {
+                const int32_t *t = tri(D, l->f[i]);
+                int hu = has_node(t, u), hv = has_node(t, v);
+                const double *V[3], *W[3];
+                for (int j = 0; j < 3; j++) {
+                    V[j] = pos(D, t[j]);
+                    W[j] = (t[j] == u || t[j] == v) ? x : V[j];
+                }
+                if (pass == 0) {
+                    double q = vp_tri_quality(V[0], V[1], V[2]);
+                    if (q < qworst) qworst = q;
+                    continue;
+                }
+                if (hu && hv) continue;       /* removed */
+                if (hu && !u_moves) continue; /* unchanged */
+                double n0[3], n1[3];
+                normal_of(V[0], V[1], V[2], n0);
+                normal_of(W[0], W[1], W[2], n1);
+                double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]),
+                       l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
+                if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
+                if (vp_tri_quality(W[0], W[1], W[2]) < fmin(VP_DECIMATE_QFLOOR, qworst)) return 0;
+            }
+        }
+    }
+    /* no new crossing: within the new star (its faces all meet at x, which the face grid test skips,
+     * so one sheet of a junction pushed through another there is caught only here), then with the
+     * faces around it */
+    enum { STAR_MAX = 96 };
+    const double *S[STAR_MAX][3];
+    uint8_t moved[STAR_MAX];
+    int ns = 0;
+    for (int w = 0; w < 2; w++) {
+        const flist *l = &D->vf[w ? v : u];
+        for (int32_t i = 0; i < l->n; i++) {
+            const int32_t *t = tri(D, l->f[i]);
+            int hu = has_node(t, u), hv = has_node(t, v);
+            if (hu && hv) continue;
+            if (ns == STAR_MAX) return 0;
+            for (int j = 0; j < 3; j++) S[ns][j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
+            moved[ns] = hv || u_moves;
+            if (moved[ns++] && star_face_folds(D, u, v, x, l->f[i])) return 0;
+        }
+    }
+    for (int i = 0; i < ns; i++)
+        for (int j = i + 1; j < ns; j++)
+            if ((moved[i] || moved[j]) && vp_tris_cross(S[i], S[j])) return 0;
+    return !star_crosses_grid(D, (const double *const(*)[3])S, moved, ns, u, v);
+}
+
+static void count_remove(dctx *D, int32_t f)
+{
+    for (int s = 0; s < 2; s++) {
+        int T = D->side[2 * (size_t)f + s];
+        if (T > D->max_id) continue;
+        D->count[T]--;
+        if (D->target[T] > 0 && D->count[T] == D->target[T]) D->open--;
+    }
+}
+
+/* The faces of v go to u, the faces on the edge die. */
+static int rewire(dctx *D, int32_t u, int32_t v)
+{
+    flist *lu = &D->vf[u], *lv = &D->vf[v];
+    for (int32_t i = 0; i < lv->n; i++) {
+        int32_t f = lv->f[i];
+        int32_t *t = D->m->t + 3 * (size_t)f;
+        if (has_node(t, u)) { /* the faces on the edge die */
+            D->dead_f[f] = 1;
+            count_remove(D, f);
+            for (int j = 0; j < 3; j++)
+                if (t[j] != v) fl_remove(&D->vf[t[j]], f);
+            continue;
+        }
+        for (int j = 0; j < 3; j++)
+            if (t[j] == v) t[j] = u;
+        if (fl_add(lu, f)) return -1;
+    }
+    lv->n = 0;
+    D->dead_v[v] = 1;
+    return 0;
+}
+
+static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
+{
+    flist *lu = &D->vf[u], *lv = &D->vf[v];
+    for (int32_t i = 0; i < lu->n; i++) grid_remove(D, lu->f[i]);
+    for (int32_t i = 0; i < lv->n; i++) grid_remove(D, lv->f[i]);
+    if (rewire(D, u, v)) return -1;
+    memcpy(pos(D, u), x, sizeof(double) * 3);
+    for (int i = 0; i < 10; i++) D->Q[10 * (size_t)u + i] += D->Q[10 * (size_t)v + i];
+    D->stamp[u]++, D->stamp[v]++;
+    for (int32_t i = 0; i < lu->n; i++)
+        if (grid_add(D, lu->f[i])) return -1;
+    /* only the edges at u changed cost (the others keep their quadrics and ends) */
+    int32_t r[RING_MAX];
+    int n = ring(D, u, r, RING_MAX);
+    for (int i = 0; i < n; i++)
+        if (push_edge(D, u, r[i])) return -1;
+    return 0;
+}
+
+static double fan_quality(const dctx *D, int32_t n)
+{
+    double q = 1;
+    const flist *l = &D->vf[n];
+    for (int32_t i = 0; i < l->n; i++) {
+        const int32_t *t = tri(D, l->f[i]);
+        q = mn(q, vp_tri_quality(pos(D, t[0]), pos(D, t[1]), pos(D, t[2])));
+    }
+    return q;
+}
+
+static double plane_dist(const double *n, const double *o, const double *w)
+{
+    return fabs(n[0] * (w[0] - o[0]) + n[1] * (w[1] - o[1]) + n[2] * (w[2] - o[2]));
+}
+
+/* Half-edge collapses inside flat regions and along straight creases: a regular node whose faces lie
+ * in one plane, or in two planes (then it is on their crease line), goes into the neighbour that
+ * leaves the best worst quality, when that neighbour is in every one of those planes and every
+ * re-attached face stays positively oriented in its plane. The new faces then tile the same planar
+ * polygons as the old ones (a crease node lies on the straight segment between its two crease
+ * neighbours), so they cannot cross anything the old ones did not (no face-grid test) and their
+ * quadric error is zero (no heap). Marching tetrahedra cut every flat voxel face into ~8 triangles
+ * and every voxel edge into straight creases, so this cheap sweep removes most faces before the
+ * quadric passes. Returns the number of collapses. */
+static int64_t flat_sweep(dctx *D, double tol)
+{
+    int64_t done = 0;
+    for (int32_t v = 0; v < D->m->np; v++) {
+        if (D->dead_v[v] || D->kind[v] != VP_MM_REGULAR || D->vf[v].n < 3 || D->vf[v].n > 64 || D->open <= 0) continue;
+        const flist *lv = &D->vf[v];
+        const double *pv = pos(D, v);
+        double pl[2][3];
+        uint8_t grp[64];
+        int np = 0, flat = 1;
+        for (int32_t i = 0; i < lv->n && flat; i++) {
+            const int32_t *t = tri(D, lv->f[i]);
+            double nf[3];
+            normal_of(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), nf);
+            double l = sqrt(nf[0] * nf[0] + nf[1] * nf[1] + nf[2] * nf[2]);
+            if (!(l > 0)) {
+                flat = 0;
+                break;
+            }
+            int g = -1;
+            for (int q = 0; q < np && g < 0; q++) {
+                int in = pl[q][0] * nf[0] + pl[q][1] * nf[1] + pl[q][2] * nf[2] > 0;
+                for (int j = 0; j < 3 && in; j++) in = plane_dist(pl[q], pv, pos(D, t[j])) <= tol;
+                if (in) g = q;
+            }
+            if (g < 0 && np < 2) {
+                g = np++;
+                for (int k = 0; k < 3; k++) pl[g][k] = nf[k] / l;
+                for (int j = 0; j < 3 && flat; j++) flat = plane_dist(pl[g], pv, pos(D, t[j])) <= tol;
+            }
+            if (g < 0) flat = 0;
+            grp[i] = (uint8_t)g;
+        }
+        if (!flat) continue;
+        int32_t r[RING_MAX], best = -1;
+        int k = ring(D, v, r, RING_MAX);
+        if (k >= RING_MAX) continue;
+        double qv = fan_quality(D, v), best_q = -1;
+        for (int c = 0; c < k; c++) {
+            int32_t u = r[c], e[EDGE_MAX];
+            const double *pu = pos(D, u);
+            if (np == 2 && (plane_dist(pl[0], pv, pu) > tol || plane_dist(pl[1], pv, pu) > tol)) continue;
+            if (edge_faces(D, u, v, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
+            double qmin = 1;
+            int ok = 1;
+            for (int32_t i = 0; i < lv->n && ok; i++) {
+                const int32_t *t = tri(D, lv->f[i]);
+                if (has_node(t, u)) continue;
+                const double *W[3];
+                for (int j = 0; j < 3; j++) W[j] = t[j] == v ? pu : pos(D, t[j]);
+                double nf[3];
+                normal_of(W[0], W[1], W[2], nf);
+                const double *n = pl[grp[i]];
+                ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
+                qmin = mn(qmin, vp_tri_quality(W[0], W[1], W[2]));
+            }
+            if (!ok || qmin <= best_q || qmin < mn(VP_DECIMATE_QFLOOR, mn(qv, fan_quality(D, u)))) continue;
+            if (topology_ok(D, u, v, e, 2)) best = u, best_q = qmin;
+        }
+        if (best < 0) continue;
+        if (rewire(D, best, v)) return -1;
+        done++;
+    }
+    return done;
+}
+
+static double min_quality(const vp_mesh *m)
+{
+    double q = 1;
+    for (int32_t f = 0; f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        double x = vp_tri_quality(m->P + 3 * (size_t)t[0], m->P + 3 * (size_t)t[1], m->P + 3 * (size_t)t[2]);
+        if (x < q) q = x;
+    }
+    return q;
+}
+
+static void count_tissues(const vp_mmesh *mm, int max_id, int64_t *count)
+{
+    memset(count, 0, sizeof(int64_t) * (size_t)(max_id + 1));
+    for (int32_t f = 0; f < mm->m.nt; f++)
+        for (int s = 0; s < 2; s++)
+            if (mm->side[2 * (size_t)f + s] <= max_id) count[mm->side[2 * (size_t)f + s]]++;
+}
+
+/* Drops dead nodes and faces, keeping the order of the rest (side and m.tissue follow). */
+static vp_status compact(dctx *D)
+{
+    vp_mesh *m = D->m;
+    int32_t *map = malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+    if (!map) return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    int32_t nn = 0, nf = 0;
+    for (int32_t v = 0; v < m->np; v++) {
+        map[v] = -1;
+        if (!D->dead_v[v] && D->vf[v].n > 0) {
+            memmove(m->P + 3 * (size_t)nn, m->P + 3 * (size_t)v, sizeof(double) * 3);
+            map[v] = nn++;
+        }
+    }
+    for (int32_t f = 0; f < m->nt; f++) {
+        if (D->dead_f[f]) continue;
+        for (int k = 0; k < 3; k++) m->t[3 * (size_t)nf + k] = map[m->t[3 * (size_t)f + k]];
+        D->side[2 * (size_t)nf] = D->side[2 * (size_t)f], D->side[2 * (size_t)nf + 1] = D->side[2 * (size_t)f + 1];
+        if (m->tissue) m->tissue[nf] = m->tissue[f];
+        nf++;
+    }
+    m->np = nn, m->nt = nf;
+    free(map);
+    return VP_OK;
+}
+
+/* One pass down to the targets tg[] from fresh quadrics; or, when flat, the flat sweeps alone. */
+static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat)
+{
+    vp_mesh *m = &mm->m;
+    int32_t np0 = m->np;
+    dctx D;
+    memset(&D, 0, sizeof D);
+    D.m = m, D.side = mm->side, D.max_id = max_id, D.count = count, D.target = tg;
+    count_tissues(mm, max_id, count);
+    for (int T = 0; T <= max_id; T++) D.open += tg[T] > 0 && count[T] > tg[T];
+    if (!D.open) return VP_OK;
+    D.vf = calloc((size_t)m->np, sizeof(flist));
+    D.Q = calloc(10 * (size_t)m->np, sizeof(double));
+    D.stamp = calloc((size_t)m->np, sizeof(uint32_t));
+    D.dead_v = calloc((size_t)m->np, 1);
+    D.kind = calloc((size_t)m->np, 1);
+    D.dead_f = calloc((size_t)m->nt, 1);
+    D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
+    D.ccap = 1 << 16;
+    while (!flat && D.ccap < 4 * (size_t)m->nt) D.ccap <<= 1;
+    D.ckey = malloc(sizeof(uint64_t) * D.ccap);
+    D.cell = calloc(D.ccap, sizeof(flist));
+    vp_status s = VP_OK;
+    if (!D.vf || !D.Q || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
+        s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    double elen = 0;
+    if (!s) {
+        memset(D.ckey, 0xff, sizeof(uint64_t) * D.ccap);
+        double lo[3] = {INFINITY, INFINITY, INFINITY};
+        for (int32_t v = 0; v < m->np; v++)
+            for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], m->P[3 * (size_t)v + a]);
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            for (int k = 0; k < 3; k++) {
+                const double *a = m->P + 3 * (size_t)t[k], *b = m->P + 3 * (size_t)t[(k + 1) % 3];
+                elen += sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+            }
+        }
+        elen /= 3.0 * m->nt;
+        memcpy(D.lo, lo, sizeof lo);
+        D.h = 2 * elen; /* doubled each time the face count drops fourfold (grid_rebuild) */
+    }
+    for (int32_t f = 0; !s && f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        for (int k = 0; k < 3; k++)
+            if (fl_add(&D.vf[t[k]], f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    }
+    if (!s) s = vp_mmesh_node_kinds(mm, D.kind);
+    if (!s && flat) { /* sweeps until one removes less than 1 % of the faces */
+        int64_t nf = m->nt, k;
+        do {
+            k = flat_sweep(&D, 1e-9 * elen);
+            if (k < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            vp_log_debug("decimate: flat sweep: %lld of %lld faces removed", 2 * (long long)k, (long long)nf);
+            nf -= 2 * k;
+        } while (!s && k > 0 && 2 * k > nf / 100 && D.open > 0);
+    }
+    for (int32_t f = 0; !s && !flat && f < m->nt; f++)
+        if (grid_add(&D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
+    if (!s && !flat) {
+        /* node quadrics: the planes of its faces, and for junction nodes the lines of their junction edges */
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            double q[10] = {0};
+            face_plane_quadric(pos(&D, t[0]), pos(&D, t[1]), pos(&D, t[2]), q);
+            for (int k = 0; k < 3; k++)
+                for (int i = 0; i < 10; i++) D.Q[10 * (size_t)t[k] + i] += q[i];
+        }
+        for (int32_t n = 0; n < m->np; n++) {
+            if (D.kind[n] == VP_MM_REGULAR) continue;
+            int32_t r[RING_MAX];
+            int k = ring(&D, n, r, RING_MAX);
+            for (int i = 0; i < k; i++)
+                if (n < r[i] && D.kind[r[i]] != VP_MM_REGULAR && is_junction(&D, n, r[i])) {
+                    double q[10] = {0};
+                    edge_line_quadric(pos(&D, n), pos(&D, r[i]), q);
+                    for (int j = 0; j < 10; j++) D.Q[10 * (size_t)n + j] += q[j], D.Q[10 * (size_t)r[i] + j] += q[j];
+                }
+        }
+    }
+    for (int32_t f = 0; !s && !flat && f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        for (int k = 0; k < 3; k++)
+            if (t[k] < t[(k + 1) % 3] && push_edge(&D, t[k], t[(k + 1) % 3]))
+                s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    }
+    int32_t alive = m->nt, next_rebuild = m->nt / 4;
+    while (!s && !flat && D.open > 0 && D.H.n) {
+        if (alive < next_rebuild) {
+            if (grid_rebuild(&D, 2 * D.h)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
+            next_rebuild = alive / 4;
+        }
+        cand c = heap_pop(&D.H);
+        if (D.dead_v[c.u] || D.dead_v[c.v] || D.stamp[c.u] != c.su || D.stamp[c.v] != c.sv) continue;
+        double x[3], cost;
+        int32_t u, v;
+        if (!plan(&D, c.u, c.v, &u, &v, x, &cost)) continue;
+        to_float(x);
+        if (!collapse_ok(&D, u, v, x)) continue;
+        int32_t e[EDGE_MAX];
+        int ne = edge_faces(&D, u, v, e, EDGE_MAX);
+        if (do_collapse(&D, u, v, x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        alive -= ne;
+    }
+    if (!s) s = compact(&D);
+    free(D.Q), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
+    if (D.cell) {
+        for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].f);
+        free(D.cell);
+    }
+    if (D.vf) {
+        for (int32_t v = 0; v < np0; v++) free(D.vf[v].f);
+        free(D.vf);
+    }
+    return s;
+}
+
+vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
+{
+    int max_id = 0;
+    for (size_t i = 0; i < 2 * (size_t)mm->m.nt; i++) max_id = mm->side[i] > max_id ? mm->side[i] : max_id;
+    int32_t *tg = malloc(sizeof(int32_t) * ((size_t)max_id + 1));
+    int64_t *count = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
+    if (!tg || !count) {
+        free(tg), free(count);
+        return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    }
+    for (int T = 0; T <= max_id; T++) tg[T] = 4; /* any tissue may lose faces: the shape does not change */
+    int32_t nt0 = mm->m.nt;
+    vp_status s = decimate_pass(mm, tg, max_id, count, 1);
+    if (removed) *removed = nt0 - mm->m.nt;
+    free(tg), free(count);
+    return s;
+}
+
+/* Passes to 2^k times the targets for k = 3, 2, 1, 0: each pass starts from fresh quadrics and
+ * revives the collapses the previous one refused, which lowers the largest deviation. 1 mm
+ * head-phantom skull (marching tetrahedra, 1.56 M faces) at 3000 faces, Hausdorff raw / after HC x2:
+ * 1 pass 3.4 mm; 3 passes 2.12 / 1.98; 4 passes 1.81 / 1.67; 5 passes 1.95 / 1.64; 7 passes
+ * 2.27 / 2.13: the largest deviation depends on the collapse order by +-0.3 mm. */
+#define DECIMATE_PASSES 4
+vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, vp_decimate_report *rep)
+{
+    if (max_id < 0 || max_id > UINT16_MAX) return vp_error_set(VP_ERR_ARG, "decimate: tissue ids up to %d", max_id);
+    vp_decimate_report r = {min_quality(&mm->m), 0, mm->m.nt, mm->m.nt};
+    int64_t *count = malloc(sizeof(int64_t) * (size_t)(max_id + 1)), *count0 = malloc(sizeof(int64_t) * (size_t)(max_id + 1));
+    int32_t *tg = malloc(sizeof(int32_t) * (size_t)(max_id + 1));
+    if (!count || !count0 || !tg) {
+        free(count), free(count0), free(tg);
+        return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    }
+    count_tissues(mm, max_id, count0);
+    vp_status s = VP_OK;
+    for (int k = DECIMATE_PASSES - 1; k >= 0 && !s; k--) {
+        int work = 0;
+        count_tissues(mm, max_id, count);
+        for (int T = 0; T <= max_id; T++) {
+            int32_t t = target_nt[T];
+            tg[T] = t > 0 ? (t < 4 ? 4 : t) << k : 0;
+            work |= tg[T] > 0 && count[T] > (k > 0 ? 2 * (int64_t)tg[T] : tg[T]);
+        }
+        if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1);
+        if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0);
+    }
+    if (!s && vp_log_get_level() >= VP_LOG_DEBUG) {
+        count_tissues(mm, max_id, count);
+        for (int T = 0; T <= max_id; T++)
+            if (count0[T] > 0)
+                vp_log_debug("decimate: tissue %d: %lld -> %lld faces (target %d)", T, (long long)count0[T],
+                             (long long)count[T], target_nt[T]);
+    }
+    free(count), free(count0), free(tg);
+    r.nt_after = mm->m.nt;
+    r.q_min_after = min_quality(&mm->m);
+    if (!s && rep) *rep = r;
+    return s;
+}
