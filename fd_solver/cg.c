@@ -37,6 +37,17 @@ static void jacobi(const vp_mg_level *L, const float *invd, const double *r, flo
     for (size_t i = 1; i <= L->ncell; i++) z[i] = (float)(invd[i] * r[i]);
 }
 
+/* z = M r; returns r . z (from the cycle's last sweep when no projection follows) */
+static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, const double *r, float *z)
+{
+    const size_t n = mg->lev[0].ncell;
+    if (o->use_mg && !o->nparts) return vp_mg_precondition_dot(mg, r, z);
+    if (o->use_mg) vp_mg_precondition(mg, r, z);
+    else jacobi(&mg->lev[0], invd, r, z);
+    project(o, n, z);
+    return dot_rz(n, r, z);
+}
+
 vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int *it, double *rel, double bnorm)
 {
     const vp_mg_level *L = &mg->lev[0];
@@ -73,10 +84,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     vp_status st = VP_OK;
     if (bnorm == 0) goto done;
     const int lvl = o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG;
-    if (o->use_mg) vp_mg_precondition(mg, r, z);
-    else jacobi(L, invd, r, z);
-    project(o, n, z);
-    double rz = dot_rz(n, r, z);
+    double rz = precondition(mg, o, invd, r, z);
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n + 2; i++) p[i] = z[i];
     double relres = 1;
@@ -100,10 +108,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
         *rel = relres;
         vp_log(lvl, "solver: CG iteration %d, relative residual %.3e", k, relres);
         if (relres <= o->tol) goto done;
-        if (o->use_mg) vp_mg_precondition(mg, r, z);
-        else jacobi(L, invd, r, z);
-        project(o, n, z);
-        double rz1 = dot_rz(n, r, z);
+        double rz1 = precondition(mg, o, invd, r, z);
         const double beta = rz1 / rz;
         rz = rz1;
 #pragma omp parallel for schedule(static)

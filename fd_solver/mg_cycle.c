@@ -3,6 +3,7 @@
  * the Galerkin correction too small; over-correction after Braess 1995 and Vanek 1995), and
  * gamma coarse iterations per visit (1: V-cycle, 2: W-cycle). Every step is linear and the sweep
  * order is mirrored, so z = M b with M symmetric positive definite. */
+#include <math.h>
 #include <string.h>
 
 #include "vp_log.h"
@@ -10,9 +11,11 @@
 
 static void solve_level(vp_mg *mg, int l, const double *b, float *z);
 
-/* z ~ A_l^-1 b, one cycle from z = 0 */
-static void cycle(vp_mg *mg, int l, const double *b, float *z)
+/* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
+ * receives b . z from the last sweep, else is left as NaN */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
 {
+    if (dot) *dot = NAN;
     vp_mg_level *L = &mg->lev[l];
     L->n_visits++;
     double t0 = vp_time_now();
@@ -34,7 +37,10 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z)
     double t3 = vp_time_now();
     vp_mg_prolong_add(L, z, C, C->z, mg->scale);
     double t4 = vp_time_now();
-    for (int s = 0; s < nu; s++) vp_mg_smooth(L, b, z, 0);
+    for (int s = 0; s < nu; s++) {
+        if (dot && s == nu - 1) *dot = vp_mg_smooth_dot(L, b, z, 0);
+        else vp_mg_smooth(L, b, z, 0);
+    }
     double t5 = vp_time_now();
     L->t_smooth += (t1 - t0) + (t5 - t4);
     L->t_restrict += t2 - t1;
@@ -45,13 +51,13 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z)
 static void solve_level(vp_mg *mg, int l, const double *b, float *z)
 {
     vp_mg_level *L = &mg->lev[l];
-    cycle(mg, l, b, z);
+    cycle(mg, l, b, z, NULL);
     if (l == mg->nlev - 1) return;
     for (int v = 1; v < mg->gamma; v++) {
         double t0 = vp_time_now();
         vp_mg_residual(L, b, z, L->w);
         L->t_restrict += vp_time_now() - t0;
-        cycle(mg, l, L->w, L->z2);
+        cycle(mg, l, L->w, L->z2, NULL);
         t0 = vp_time_now();
         for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
         L->t_prolong += vp_time_now() - t0;
@@ -60,5 +66,18 @@ static void solve_level(vp_mg *mg, int l, const double *b, float *z)
 
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
 {
-    cycle(mg, 0, b, z);
+    cycle(mg, 0, b, z, NULL);
+}
+
+double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
+{
+    double d;
+    cycle(mg, 0, b, z, &d);
+    if (isnan(d)) { /* no post-smoothing: a separate pass */
+        const size_t n = mg->lev[0].ncell;
+        d = 0;
+#pragma omp parallel for reduction(+ : d) schedule(static) if (n > VP_MG_PAR_MIN)
+        for (size_t i = 1; i <= n; i++) d += b[i] * z[i];
+    }
+    return d;
 }

@@ -6,10 +6,13 @@
 
 #include "vp_mg.h"
 
-static void half_sweep(const vp_mg_level *L, const double *b, float *z, int colour)
+/* dot != NULL: also returns b . z after the sweep (the preconditioned residual's r.z for CG,
+ * saving CG a pass over r and z) */
+static double half_sweep(const vp_mg_level *L, const double *b, float *z, int colour, int dot)
 {
     const size_t n1 = (size_t)L->n[1];
-#pragma omp parallel if (L->ncell > VP_MG_PAR_MIN)
+    double bz = 0;
+#pragma omp parallel if (L->ncell > VP_MG_PAR_MIN) reduction(+ : bz)
     {
         /* the update is computed for every cell of a segment (one vectorised loop) and stored for
          * one colour only: cheaper than a strided scalar loop */
@@ -26,17 +29,25 @@ static void half_sweep(const vp_mg_level *L, const double *b, float *z, int colo
                 const long m = q->hi - q->lo;
 #pragma omp simd
                 for (long t = 0; t < m; t++) {
-                    double d, o;
-                    vp_mg_seg_cell(q, t, &d, &o);
+                    float d, o;
+                    vp_mg_seg_cell_f(q, t, &d, &o);
                     const int ok = (q->dg[t] >= 0) & (d > 0);
-                    const double v = (bq[t] + o) / (ok ? d : 1.0); /* no division by 0 to guard */
-                    buf[t] = ok ? (float)v : 0.0f;
+                    const float v = ((float)bq[t] + o) / (ok ? d : 1.0f); /* no division by 0 to guard */
+                    buf[t] = ok ? v : 0.0f;
                 }
-                for (long t = (q->lo - parity) & 1; t < m; t += 2) zq[t] = buf[t];
+                const long first = (q->lo - parity) & 1;
+                if (dot) {
+                    double acc = 0;
+#pragma omp simd reduction(+ : acc)
+                    for (long t = 0; t < m; t++) acc += bq[t] * (double)((t & 1) == first ? buf[t] : q->x[t]);
+                    bz += acc;
+                }
+                for (long t = first; t < m; t += 2) zq[t] = buf[t];
             }
         }
         free(buf);
     }
+    return bz;
 }
 
 /* The first forward sweep from z = 0: the red cells see zero neighbours (z = b / diag), the
@@ -58,20 +69,26 @@ void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
             const long red = (q->lo - parity) & 1;
 #pragma omp simd
             for (long t = 0; t < m; t++) {
-                double d = (double)q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
+                float d = q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
                 const int ok = (q->dg[t] >= 0) & (d > 0) & ((t & 1) == red);
-                const double v = bq[t] / (ok ? d : 1.0);
-                zq[t] = ok ? (float)v : 0.0f;
+                const float v = (float)bq[t] / (ok ? d : 1.0f);
+                zq[t] = ok ? v : 0.0f;
             }
         }
     }
-    half_sweep(L, b, z, 1);
+    half_sweep(L, b, z, 1, 0);
 }
 
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    half_sweep(L, b, z, forward ? 0 : 1);
-    half_sweep(L, b, z, forward ? 1 : 0);
+    half_sweep(L, b, z, forward ? 0 : 1, 0);
+    half_sweep(L, b, z, forward ? 1 : 0, 0);
+}
+
+double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
+{
+    half_sweep(L, b, z, forward ? 0 : 1, 0);
+    return half_sweep(L, b, z, forward ? 1 : 0, 1);
 }
 
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
@@ -85,9 +102,9 @@ void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, doubl
             const long m = q->hi - q->lo;
 #pragma omp simd
             for (long t = 0; t < m; t++) {
-                double d, o;
-                vp_mg_seg_cell(q, t, &d, &o);
-                w[q->s + t] = q->dg[t] >= 0 ? b[q->s + t] - (d * q->x[t] - o) : 0.0;
+                float d, o;
+                vp_mg_seg_cell_f(q, t, &d, &o);
+                w[q->s + t] = q->dg[t] >= 0 ? (double)((float)b[q->s + t] - (d * q->x[t] - o)) : 0.0;
             }
         }
     }

@@ -36,9 +36,9 @@ void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float 
                         const double *bq = b + q->s;
 #pragma omp simd
                         for (long t = 0; t < m; t++) {
-                            double d, o;
-                            vp_mg_seg_cell(q, t, &d, &o);
-                            res[t] = q->dg[t] >= 0 ? bq[t] - (d * q->x[t] - o) : 0.0;
+                            float d, o; /* preconditioner only: float arithmetic (see vp_mg_seg_cell_f) */
+                            vp_mg_seg_cell_f(q, t, &d, &o);
+                            res[t] = q->dg[t] >= 0 ? (double)((float)bq[t] - (d * q->x[t] - o)) : 0.0;
                         }
                         long t = 0;
                         double *bcq = bc + basec;

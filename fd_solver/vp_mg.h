@@ -164,12 +164,24 @@ static inline void vp_mg_seg_cell(const vp_mg_seg *q, long t, double *diag, doub
             gzp * q->xzp[t];
 }
 
+/* The same in single precision, for the smoother only: a preconditioner step needs no double
+ * arithmetic, and float SIMD lanes and divisions are twice as fast (CG's A p stays double). */
+static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, float *offd)
+{
+    float gxm = q->gx[t - 1], gxp = q->gx[t], gym = q->gym[t], gyp = q->gy[t], gzm = q->gzm[t], gzp = q->gz[t];
+    *diag = q->dg[t] + gxm + gxp + gym + gyp + gzm + gzp;
+    *offd = gxm * q->x[t - 1] + gxp * q->x[t + 1] + gym * q->xym[t] + gyp * q->xyp[t] + gzm * q->xzm[t] +
+            gzp * q->xzp[t];
+}
+
 /* y = A x on all stored cells (0 outside the solve); returns x . y. */
 double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
+/* vp_mg_smooth that also returns b . z after the sweep (fused into its last half-sweep). */
+double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward);
 /* The same forward sweep starting from z = 0 (z need not be cleared). */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
 /* w = b - A z. */
@@ -198,6 +210,8 @@ void vp_mg_free(vp_mg *mg); /* frees levels 1.. and the direct solver, not lev[0
 size_t vp_mg_bytes(const vp_mg *mg); /* levels 1.. and direct solver */
 /* z = M b: one cycle from z = 0 on level 0. */
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
+/* The same, returning b . z (computed in the last smoothing sweep when there is one). */
+double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z);
 void vp_mg_log_timers(const vp_mg *mg);
 
 /* Krylov (cg.c) ------------------------------------------------------------------------- */
