@@ -155,6 +155,7 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
             const frac_list *l = &lists[(r / ROWS_PER_CHUNK) % (size_t)used];
             size_t *c = &cur[(r / ROWS_PER_CHUNK) % (size_t)used];
             s->frow[r] = q;
+            if (!rowcount[r]) continue; /* a thread's list may be empty (NULL): memcpy must not see it */
             memcpy(s->frac_key + q, l->key + *c, rowcount[r] * sizeof *s->frac_key);
             memcpy(s->frac_val + q, l->val + *c, rowcount[r] * sizeof *s->frac_val);
             *c += rowcount[r], q += rowcount[r];
