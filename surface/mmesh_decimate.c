@@ -260,12 +260,14 @@ static int is_junction(const dctx *D, int32_t u, int32_t v)
     return a[0] != b[0] || a[1] != b[1] || runs(tri(D, e[0]), u, v) == runs(tri(D, e[1]), u, v);
 }
 
-/* Node set around n (excluding n), into out; returns the count (max cap). */
-static int ring(const dctx *D, int32_t n, int32_t *out, int cap)
+/* Node set around n (excluding n) over the faces with tissue T on a side (T's own surface), or
+ * over all its faces when T < 0, into out; returns the count (max cap). */
+static int ring_tissue(const dctx *D, int32_t n, int T, int32_t *out, int cap)
 {
     int k = 0;
     const flist *l = &D->vf[n];
     for (int32_t i = 0; i < l->n; i++) {
+        if (T >= 0 && !has_tissue(D->side + 2 * (size_t)l->f[i], T)) continue;
         const int32_t *t = tri(D, l->f[i]);
         for (int j = 0; j < 3; j++) {
             int32_t w = t[j];
@@ -278,24 +280,7 @@ static int ring(const dctx *D, int32_t n, int32_t *out, int cap)
     return k;
 }
 
-/* Same, over the faces with tissue T on a side (T's own surface). */
-static int ring_tissue(const dctx *D, int32_t n, int T, int32_t *out, int cap)
-{
-    int k = 0;
-    const flist *l = &D->vf[n];
-    for (int32_t i = 0; i < l->n; i++) {
-        if (!has_tissue(D->side + 2 * (size_t)l->f[i], T)) continue;
-        const int32_t *t = tri(D, l->f[i]);
-        for (int j = 0; j < 3; j++) {
-            int32_t w = t[j];
-            if (w == n) continue;
-            int seen = 0;
-            for (int q = 0; q < k; q++) seen |= out[q] == w;
-            if (!seen && k < cap) out[k++] = w;
-        }
-    }
-    return k;
-}
+static int ring(const dctx *D, int32_t n, int32_t *out, int cap) { return ring_tissue(D, n, -1, out, cap); }
 
 #define RING_MAX 256
 
