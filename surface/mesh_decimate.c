@@ -13,7 +13,7 @@ vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *re
     for (int32_t f = 0; f < m->nt; f++) mm.side[2 * (size_t)f] = 1, mm.side[2 * (size_t)f + 1] = 0;
     int32_t target[2] = {0, target_nt < 4 ? 4 : target_nt};
     vp_status s = vp_mmesh_decimate(&mm, target, 1, rep);
-    m->np = mm.m.np, m->nt = mm.m.nt; /* compacted in place (P, t and tissue keep their arrays) */
+    *m = mm.m; /* compacted in place, or new arrays when it went through slabs */
     free(mm.side);
     return s;
 }

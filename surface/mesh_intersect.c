@@ -138,8 +138,37 @@ static int edge_in_face(const double *const A[3], const double *const B[3])
     return 0;
 }
 
+static int same_point(const double *a, const double *b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
+
+/* The nodes of B that are not nodes of A all on one side of A's plane, farther than 100 times the
+ * tolerances of on_plane and straddles (and at least one such node). Then B meets A's plane only in
+ * the shared nodes, a node or an edge of A: no edge of B lies in A's plane but that shared edge (on
+ * A's border), B does not straddle the plane, and B's interior is too far from it for an edge of A
+ * to meet it in B's plane; so the pair neither crosses nor touches inside. Most pairs the face grids
+ * offer are neighbours sharing a node or an edge, and end here at the cost of one normal and three
+ * dot products (the full test was a quarter of the decimation time). */
+int vp_tris_apart(const double *const A[3], const double *const B[3])
+{
+    double e1[3], e2[3], n[3], d[3], x[3], l = 0;
+    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
+    cross(e1, e2, n);
+    int own[3], nown = 0;
+    for (int k = 0; k < 3; k++) {
+        own[k] = !same_point(B[k], A[0]) && !same_point(B[k], A[1]) && !same_point(B[k], A[2]);
+        nown += own[k];
+        sub(B[k], A[0], d), x[k] = dot(n, d), l = fmax(l, dot(d, d));
+    }
+    if (!nown) return 0;
+    double tol = 1e-8 * sqrt(dot(n, n) * fmax(l, fmax(dot(e1, e1), dot(e2, e2))));
+    int pos = 0, neg = 0;
+    for (int k = 0; k < 3; k++)
+        if (own[k]) pos += x[k] > tol, neg += x[k] < -tol;
+    return pos == nown || neg == nown;
+}
+
 int vp_tris_cross(const double *const A[3], const double *const B[3])
 {
+    if (vp_tris_apart(A, B) || vp_tris_apart(B, A)) return 0;
     /* in-plane contact (coplanar faces included: their overlap always puts an edge of one in the
      * other's interior or crossing its edges) */
     if (edge_in_face(A, B) || edge_in_face(B, A)) return 1;

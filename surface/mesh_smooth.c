@@ -118,7 +118,9 @@ vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, doub
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n3; i++) P[i] = (double)(float)P[i];
     int64_t back = 0;
+    double t0 = vp_time_now();
     s = vp_mesh_untangle(m, O, &back);
+    vp_log_debug("smooth: untangling %.1f s", vp_time_now() - t0);
     if (!s && back) vp_log_debug("smooth: %lld node(s) kept in place to avoid crossings", (long long)back);
     free(Q), free(O), free(B), free(start), free(nb);
     return s;

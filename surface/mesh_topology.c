@@ -4,34 +4,71 @@
 
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
+/* LSD radix on 16-bit digits, stable: equal keys keep their order, so the result is that of any
+ * stable sort. Each thread counts and places a fixed chunk of the input, chunks in order, so the
+ * placement is the serial one; digits that are the same in every key are skipped. */
 vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n)
 {
-    uint64_t *k2 = malloc(sizeof(uint64_t) * (n ? n : 1));
-    int64_t *v2 = malloc(sizeof(int64_t) * (n ? n : 1));
-    size_t *cnt = malloc(sizeof(size_t) * 65536);
+    uint64_t any = 0, all = ~(uint64_t)0;
+#pragma omp parallel for schedule(static) reduction(| : any) reduction(& : all)
+    for (size_t i = 0; i < n; i++) any |= key[i], all &= key[i];
+    int digit[4], nd = 0;
+    for (int d = 0; d < 4; d++)
+        if (((any ^ all) >> (16 * d)) & 0xffff) digit[nd++] = d;
+    if (n < 2 || !nd) return VP_OK;
+    int nth = 1;
+#ifdef _OPENMP
+    nth = n < 65536 ? 1 : omp_get_max_threads();
+#endif
+    uint64_t *k2 = malloc(sizeof(uint64_t) * n);
+    int64_t *v2 = malloc(sizeof(int64_t) * n);
+    size_t *cnt = malloc(sizeof(size_t) * 65536 * (size_t)nth);
     if (!k2 || !v2 || !cnt) {
         free(k2), free(v2), free(cnt);
         return vp_error_set(VP_ERR_MEM, "mesh: out of memory sorting edges");
     }
-    uint64_t all = 0;
-    for (size_t i = 0; i < n; i++) all |= key[i];
-    for (int pass = 0; pass < 4; pass++) {
-        int sh = 16 * pass;
-        if (!((all >> sh) & 0xffff)) continue;
-        memset(cnt, 0, sizeof(size_t) * 65536);
-        for (size_t i = 0; i < n; i++) cnt[(key[i] >> sh) & 0xffff]++;
-        size_t sum = 0;
-        for (int d = 0; d < 65536; d++) {
-            size_t c = cnt[d];
-            cnt[d] = sum, sum += c;
+#pragma omp parallel num_threads(nth)
+    {
+        int me = 0, T = 1;
+#ifdef _OPENMP
+        me = omp_get_thread_num(), T = omp_get_num_threads();
+#endif
+        size_t a = n / (size_t)T * (size_t)me + (n % (size_t)T < (size_t)me ? n % (size_t)T : (size_t)me);
+        size_t b = a + n / (size_t)T + ((size_t)me < n % (size_t)T);
+        uint64_t *ks = key, *kd = k2;
+        int64_t *vs = val, *vd = v2;
+        size_t *c = cnt + 65536 * (size_t)me;
+        for (int p = 0; p < nd; p++) {
+            int sh = 16 * digit[p];
+            memset(c, 0, sizeof(size_t) * 65536);
+            for (size_t i = a; i < b; i++) c[(ks[i] >> sh) & 0xffff]++;
+#pragma omp barrier
+#pragma omp single
+            {
+                size_t sum = 0;
+                for (int d = 0; d < 65536; d++)
+                    for (int t = 0; t < T; t++) {
+                        size_t x = cnt[65536 * (size_t)t + d];
+                        cnt[65536 * (size_t)t + d] = sum, sum += x;
+                    }
+            }
+            for (size_t i = a; i < b; i++) {
+                size_t d = c[(ks[i] >> sh) & 0xffff]++;
+                kd[d] = ks[i], vd[d] = vs[i];
+            }
+#pragma omp barrier
+            uint64_t *kt = ks;
+            int64_t *vt = vs;
+            ks = kd, vs = vd, kd = kt, vd = vt;
         }
-        for (size_t i = 0; i < n; i++) {
-            size_t d = cnt[(key[i] >> sh) & 0xffff]++;
-            k2[d] = key[i], v2[d] = val[i];
+        if (nd % 2) { /* the result is in the scratch arrays */
+            memcpy(key + a, k2 + a, sizeof(uint64_t) * (b - a));
+            memcpy(val + a, v2 + a, sizeof(int64_t) * (b - a));
         }
-        memcpy(key, k2, sizeof(uint64_t) * n);
-        memcpy(val, v2, sizeof(int64_t) * n);
     }
     free(k2), free(v2), free(cnt);
     return VP_OK;
@@ -119,6 +156,7 @@ vp_status vp_topo_components(const vp_mesh *m, const vp_topo *T, int32_t **comp_
     return VP_OK;
 }
 
+/* A face once per node (a degenerate face has a node twice): counted, placed in face order. */
 vp_status vp_node_faces(const vp_mesh *m, int32_t **start_out, int32_t **list_out)
 {
     int32_t *start = calloc((size_t)m->np + 1, sizeof(int32_t));
@@ -127,30 +165,22 @@ vp_status vp_node_faces(const vp_mesh *m, int32_t **start_out, int32_t **list_ou
         free(start), free(list);
         return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
     }
-    for (size_t i = 0; i < 3 * (size_t)m->nt; i++) start[m->t[i] + 1]++;
+#define FIRST_OF_FACE(t, k) ((k) == 0 || ((t)[k] != (t)[(k) - 1] && ((k) < 2 || (t)[2] != (t)[0])))
+    for (int32_t f = 0; f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        for (int k = 0; k < 3; k++)
+            if (FIRST_OF_FACE(t, k)) start[t[k] + 1]++;
+    }
     for (int32_t v = 0; v < m->np; v++) start[v + 1] += start[v];
-    int32_t *fill = malloc(sizeof(int32_t) * (size_t)(m->np ? m->np : 1));
-    if (!fill) {
-        free(start), free(list);
-        return vp_error_set(VP_ERR_MEM, "mesh: out of memory");
+    /* start[v] as v's cursor: it ends at start[v + 1]'s value, then all move up by one */
+    for (int32_t f = 0; f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        for (int k = 0; k < 3; k++)
+            if (FIRST_OF_FACE(t, k)) list[start[t[k]]++] = f;
     }
-    memcpy(fill, start, sizeof(int32_t) * (size_t)m->np);
-    for (int32_t f = 0; f < m->nt; f++)
-        for (int k = 0; k < 3; k++) {
-            int32_t v = m->t[3 * (size_t)f + k];
-            if (k > 0 && v == m->t[3 * (size_t)f + k - 1]) continue;
-            if (k == 2 && v == m->t[3 * (size_t)f]) continue;
-            list[fill[v]++] = f;
-        }
-    /* degenerate faces listed once: compact */
-    int32_t w = 0;
-    for (int32_t v = 0; v < m->np; v++) {
-        int32_t a = start[v], b = fill[v];
-        start[v] = w;
-        for (int32_t q = a; q < b; q++) list[w++] = list[q];
-    }
-    start[m->np] = w;
-    free(fill);
+#undef FIRST_OF_FACE
+    memmove(start + 1, start, sizeof(int32_t) * (size_t)m->np);
+    start[0] = 0;
     *start_out = start, *list_out = list;
     return VP_OK;
 }

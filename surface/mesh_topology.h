@@ -27,12 +27,18 @@ vp_status vp_node_faces(const vp_mesh *m, int32_t **start, int32_t **list);
 /* Number of fans (edge-connected groups of faces) around node v, given its faces. */
 int vp_node_fans(const vp_mesh *m, int32_t v, const int32_t *faces, int nf, int32_t *scratch);
 
-/* Sorts n 64-bit keys carrying 64-bit payloads (LSD radix). */
+/* Sorts n 64-bit keys carrying 64-bit payloads, stably (equal keys keep their order): LSD radix,
+ * threaded, the same result for any number of threads. */
 vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
 
 /* 1 when triangles A and B cross (an edge of one passes strictly through the other's interior);
  * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
 int vp_tris_cross(const double *const A[3], const double *const B[3]);
+
+/* 1 when the nodes of B that are not nodes of A lie strictly on one side of A's plane (with a
+ * margin): then vp_tris_cross is 0 for the pair in every orientation of either face, so callers
+ * that test several orientations can leave them all out (vp_tris_cross starts with it both ways). */
+int vp_tris_apart(const double *const A[3], const double *const B[3]);
 
 /* The undirected edges of a multi-material mesh, sorted by key (min << 32 | max), each with a flag:
  * 1 for a junction edge (vp_surface.h: not exactly two faces with the same ordered side pair running

@@ -53,44 +53,79 @@ vp_status vp_mmesh_tissue(const vp_mmesh *mm, uint16_t id, vp_mesh *out)
     return s;
 }
 
-/* Junction edges: sorted half-edges by undirected edge; an edge is regular when it has exactly two
- * half-edges running opposite ways on faces with the same ordered side pair. */
+/* Junction edges: the half-edges grouped by their lower node (counted, then placed), each group
+ * sorted by the upper node; an edge is regular when it has exactly two half-edges running opposite
+ * ways on faces with the same ordered side pair. */
 vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junction_out, size_t *n_out)
 {
     const vp_mesh *m = &mm->m;
-    size_t n = 3 * (size_t)m->nt;
-    uint64_t *key = malloc(sizeof(uint64_t) * (n ? n : 1));
-    int64_t *he = malloc(sizeof(int64_t) * (n ? n : 1));
-    if (!key || !he) {
-        free(key), free(he);
+    size_t n = 3 * (size_t)m->nt, np = (size_t)m->np;
+    if (n > UINT32_MAX) return vp_error_set(VP_ERR_ARG, "surface: too many faces (%zu half-edges)", n);
+    uint32_t *start = calloc(np + 1, sizeof(uint32_t)), *ne = calloc(np + 1, sizeof(uint32_t));
+    uint64_t *he = malloc(sizeof(uint64_t) * (n ? n : 1)); /* upper node << 32 | half-edge */
+    if (!start || !ne || !he) {
+        free(start), free(ne), free(he);
         return vp_error_set(VP_ERR_MEM, "surface: out of memory");
     }
+#define LOWER(h) (m->t[h] < m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3] ? m->t[h] : m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3])
+#define UPPER(h) (m->t[h] < m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3] ? m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3] : m->t[h])
+#pragma omp parallel for schedule(static)
     for (size_t h = 0; h < n; h++) {
-        int32_t a = m->t[h], b = m->t[3 * (h / 3) + (h % 3 + 1) % 3];
-        key[h] = a < b ? (uint64_t)(uint32_t)a << 32 | (uint32_t)b : (uint64_t)(uint32_t)b << 32 | (uint32_t)a;
-        he[h] = (int64_t)h;
+#pragma omp atomic
+        start[LOWER(h) + 1]++;
     }
-    vp_status s = vp_sort_keys(key, he, n);
-    uint8_t *junc = s ? NULL : malloc(n ? n : 1);
-    if (!s && !junc) s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
-    size_t w = 0;
-    for (size_t i = 0; !s && i < n;) {
-        size_t j = i;
-        while (j < n && key[j] == key[i]) j++;
-        int regular = 0;
-        if (j - i == 2) {
-            int64_t h0 = he[i], h1 = he[i + 1], f0 = h0 / 3, f1 = h1 / 3;
-            regular = m->t[h0] != m->t[h1] && mm->side[2 * f0] == mm->side[2 * f1] &&
-                      mm->side[2 * f0 + 1] == mm->side[2 * f1 + 1];
+    for (size_t v = 0; v < np; v++) start[v + 1] += start[v];
+    /* start[v] as v's cursor (it ends at v + 1's start), then all move up by one */
+#pragma omp parallel for schedule(static)
+    for (size_t h = 0; h < n; h++) {
+        uint32_t at;
+#pragma omp atomic capture
+        at = start[LOWER(h)]++;
+        he[at] = (uint64_t)(uint32_t)UPPER(h) << 32 | (uint64_t)h;
+    }
+#undef LOWER
+#undef UPPER
+    memmove(start + 1, start, sizeof(uint32_t) * np);
+    start[0] = 0;
+    /* each group in order (the half-edges are unique), and its number of edges */
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t v = 0; v < np; v++) {
+        uint64_t *g = he + start[v];
+        size_t c = start[v + 1] - start[v];
+        for (size_t i = 1; i < c; i++) {
+            uint64_t x = g[i];
+            size_t j = i;
+            for (; j > 0 && g[j - 1] > x; j--) g[j] = g[j - 1];
+            g[j] = x;
         }
-        key[w] = key[i], junc[w++] = (uint8_t)!regular;
-        i = j;
+        for (size_t i = 0; i < c; i++) ne[v + 1] += i == 0 || g[i] >> 32 != g[i - 1] >> 32;
     }
-    free(he);
-    if (s) {
-        free(key), free(junc);
-        return s;
+    for (size_t v = 0; v < np; v++) ne[v + 1] += ne[v];
+    size_t w = ne[np];
+    uint64_t *key = malloc(sizeof(uint64_t) * (w ? w : 1));
+    uint8_t *junc = malloc(w ? w : 1);
+    if (!key || !junc) {
+        free(start), free(ne), free(he), free(key), free(junc);
+        return vp_error_set(VP_ERR_MEM, "surface: out of memory");
     }
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t v = 0; v < np; v++) {
+        const uint64_t *g = he + start[v];
+        size_t c = start[v + 1] - start[v], o = ne[v];
+        for (size_t i = 0; i < c;) {
+            size_t j = i;
+            while (j < c && g[j] >> 32 == g[i] >> 32) j++;
+            int regular = 0;
+            if (j - i == 2) {
+                uint32_t h0 = (uint32_t)g[i], h1 = (uint32_t)g[i + 1], f0 = h0 / 3, f1 = h1 / 3;
+                regular = m->t[h0] != m->t[h1] && mm->side[2 * (size_t)f0] == mm->side[2 * (size_t)f1] &&
+                          mm->side[2 * (size_t)f0 + 1] == mm->side[2 * (size_t)f1 + 1];
+            }
+            key[o] = (uint64_t)v << 32 | g[i] >> 32, junc[o++] = (uint8_t)!regular;
+            i = j;
+        }
+    }
+    free(start), free(ne), free(he);
     *keys_out = key, *junction_out = junc, *n_out = w;
     return VP_OK;
 }

@@ -6,8 +6,10 @@
  * Guha & Nekhayev 1999), so it stays a closed 2-manifold; no flips, no quality collapse, and no new
  * crossing between any two faces (face grid over every interface at once). An exact first stage
  * (vp_mmesh_flatten) removes the nodes of flat regions and straight creases without any of the
- * geometric tests, which marching tetrahedra leave by the million. */
+ * geometric tests, which marching tetrahedra leave by the million. The first quadric pass of a
+ * large mesh runs on z-slabs in parallel (decimate_blocks). */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -54,7 +56,19 @@ typedef struct {
     uint64_t *ckey;
     flist *cell;
     size_t ccap, cells_used;
+    float *fbox;                 /* 6 per face: its box when it entered the face grid, rounded outwards */
+    const struct block_lim *lim; /* NULL: the whole mesh */
+    int32_t *pool;               /* the node lists' shared storage */
 } dctx;
+
+/* A block of the mesh decimated on its own, beside the others (decimate_blocks): its first n_halo
+ * faces are halo (not counted, never changed), lock marks the nodes that must neither move nor go,
+ * and a node that moves must stay strictly between z0 and z1. */
+typedef struct block_lim {
+    int32_t n_halo;
+    const uint8_t *lock;
+    double z0, z1;
+} block_lim;
 
 static int heap_push(heap *H, const cand *c)
 {
@@ -98,12 +112,15 @@ static inline int has_tissue(const uint16_t *s, int T) { return s[0] == T || s[1
 static inline const int32_t *tri(const dctx *D, int32_t f) { return D->m->t + 3 * (size_t)f; }
 static inline double *pos(const dctx *D, int32_t n) { return D->m->P + 3 * (size_t)n; }
 
+/* A negative cap marks a list in the shared pool of the node lists (one allocation instead of one
+ * per node: 8 M mallocs were a fifth of the flat stage); it moves to its own block when it grows. */
 static int fl_add(flist *l, int32_t f)
 {
-    if (l->n == l->cap) {
-        int32_t cap = l->cap ? 2 * l->cap : 8;
-        int32_t *n = realloc(l->f, sizeof(int32_t) * (size_t)cap);
+    if (l->n == l->cap || l->n == -l->cap) {
+        int32_t cap = l->cap ? 2 * abs(l->cap) : 8;
+        int32_t *n = l->cap < 0 ? malloc(sizeof(int32_t) * (size_t)cap) : realloc(l->f, sizeof(int32_t) * (size_t)cap);
         if (!n) return -1;
+        if (l->cap < 0) memcpy(n, l->f, sizeof(int32_t) * (size_t)l->n);
         l->f = n, l->cap = cap;
     }
     l->f[l->n++] = f;
@@ -370,6 +387,13 @@ static int grid_add(dctx *D, int32_t f)
     const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
     int64_t c0[3], c1[3];
     face_cells(D, V, c0, c1);
+    float *b = D->fbox + 6 * (size_t)f;
+    for (int a = 0; a < 3; a++) {
+        double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
+        b[a] = (float)lo, b[3 + a] = (float)hi;
+        if (b[a] > lo) b[a] = nextafterf(b[a], -INFINITY);
+        if (b[3 + a] < hi) b[3 + a] = nextafterf(b[3 + a], INFINITY);
+    }
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -462,14 +486,13 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
                     int32_t g = l->f[i];
                     if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
                     D->mark[g] = D->mark_id;
+                    /* the box kept with the face first: one cache line instead of its nodes */
+                    const float *wb = D->fbox + 6 * (size_t)g;
+                    if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
+                        continue;
                     const int32_t *tg = tri(D, g);
                     if (has_node(tg, u) || has_node(tg, v)) continue;
                     const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
-                    double wb[6];
-                    for (int a = 0; a < 3; a++)
-                        wb[a] = mn(W[0][a], mn(W[1][a], W[2][a])), wb[3 + a] = mx(W[0][a], mx(W[1][a], W[2][a]));
-                    if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
-                        continue;
                     for (int k = 0; k < nm; k++) {
                         if (wb[0] > fb[k][3] || wb[1] > fb[k][4] || wb[2] > fb[k][5] || wb[3] < fb[k][0] ||
                             wb[4] < fb[k][1] || wb[5] < fb[k][2])
@@ -644,6 +667,17 @@ static int star_face_folds(const dctx *D, int32_t u, int32_t v, const double *x,
     return 0;
 }
 
+static double fan_quality(const dctx *D, int32_t n)
+{
+    double q = 1;
+    const flist *l = &D->vf[n];
+    for (int32_t i = 0; i < l->n; i++) {
+        const int32_t *t = tri(D, l->f[i]);
+        q = mn(q, vp_tri_quality(pos(D, t[0]), pos(D, t[1]), pos(D, t[2])));
+    }
+    return q;
+}
+
 /* All the tests a collapse of v into u at x must pass. */
 static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
 {
@@ -653,8 +687,9 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
     /* faces that stay: no flip, quality kept, no new crossing (u's own faces do not move when x is u) */
     const double *pu = pos(D, u);
     int u_moves = x[0] != pu[0] || x[1] != pu[1] || x[2] != pu[2];
-    double qworst = 1;
-    for (int pass = 0; pass < 2; pass++) { /* worst quality; flips and quality */
+    if (u_moves && D->lim && !(x[2] > D->lim->z0 && x[2] < D->lim->z1)) return 0;
+    double qworst = -1; /* worst quality of the faces of u and v now, computed when needed */
+    {                   /* flips and quality */
         int32_t nodes[2] = {u, v};
         for (int w = 0; w < 2; w++) {
             const flist *l = &D->vf[nodes[w]];
@@ -666,11 +701,6 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
                     V[j] = pos(D, t[j]);
                     W[j] = (t[j] == u || t[j] == v) ? x : V[j];
                 }
-                if (pass == 0) {
-                    double q = vp_tri_quality(V[0], V[1], V[2]);
-                    if (q < qworst) qworst = q;
-                    continue;
-                }
                 if (hu && hv) continue;       /* removed */
                 if (hu && !u_moves) continue; /* unchanged */
                 double n0[3], n1[3];
@@ -679,7 +709,11 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
                 double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]),
                        l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
                 if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
-                if (vp_tri_quality(W[0], W[1], W[2]) < fmin(VP_DECIMATE_QFLOOR, qworst)) return 0;
+                double qn = vp_tri_quality(W[0], W[1], W[2]);
+                if (qn < VP_DECIMATE_QFLOOR) { /* below the floor only when the star is already worse */
+                    if (qworst < 0) qworst = mn(fan_quality(D, u), fan_quality(D, v));
+                    if (qn < qworst) return 0;
+                }
             }
         }
     }
@@ -760,17 +794,6 @@ static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
     return 0;
 }
 
-static double fan_quality(const dctx *D, int32_t n)
-{
-    double q = 1;
-    const flist *l = &D->vf[n];
-    for (int32_t i = 0; i < l->n; i++) {
-        const int32_t *t = tri(D, l->f[i]);
-        q = mn(q, vp_tri_quality(pos(D, t[0]), pos(D, t[1]), pos(D, t[2])));
-    }
-    return q;
-}
-
 static double plane_dist(const double *n, const double *o, const double *w)
 {
     return fabs(n[0] * (w[0] - o[0]) + n[1] * (w[1] - o[1]) + n[2] * (w[2] - o[2]));
@@ -822,7 +845,10 @@ static int64_t flat_sweep(dctx *D, double tol)
         int32_t r[RING_MAX], best = -1;
         int k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
-        double qv = fan_quality(D, v), best_q = -1;
+        double qv = -1; /* v's fan quality, computed when needed */
+        double cq[RING_MAX];
+        int32_t cu[RING_MAX], ce[RING_MAX][2];
+        int nc = 0;
         for (int c = 0; c < k; c++) {
             int32_t u = r[c], e[EDGE_MAX];
             const double *pu = pos(D, u);
@@ -841,9 +867,21 @@ static int64_t flat_sweep(dctx *D, double tol)
                 ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
                 qmin = mn(qmin, vp_tri_quality(W[0], W[1], W[2]));
             }
-            if (!ok || qmin <= best_q || qmin < mn(VP_DECIMATE_QFLOOR, mn(qv, fan_quality(D, u)))) continue;
-            if (topology_ok(D, u, v, e, 2)) best = u, best_q = qmin;
+            if (!ok) continue;
+            /* the fans' qualities only matter below the floor (they were 70 % of the sweep's quality calls) */
+            if (qmin < VP_DECIMATE_QFLOOR) {
+                if (qv < 0) qv = fan_quality(D, v);
+                if (qmin < mn(qv, fan_quality(D, u))) continue;
+            }
+            /* kept best first (stable: the earlier of equals first), for the topological tests below */
+            int at = nc++;
+            while (at > 0 && cq[at - 1] < qmin) cq[at] = cq[at - 1], cu[at] = cu[at - 1], ce[at][0] = ce[at - 1][0], ce[at][1] = ce[at - 1][1], at--;
+            cq[at] = qmin, cu[at] = u, ce[at][0] = e[0], ce[at][1] = e[1];
         }
+        /* the best quality whose collapse keeps the topology: the topological tests (the costly part)
+         * then run once or twice per node instead of once per improving neighbour */
+        for (int c = 0; c < nc && best < 0; c++)
+            if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
         if (best < 0) continue;
         if (rewire(D, best, v)) return -1;
         done++;
@@ -862,10 +900,10 @@ static double min_quality(const vp_mesh *m)
     return q;
 }
 
-static void count_tissues(const vp_mmesh *mm, int max_id, int64_t *count)
+static void count_tissues(const vp_mmesh *mm, int32_t from, int max_id, int64_t *count)
 {
     memset(count, 0, sizeof(int64_t) * (size_t)(max_id + 1));
-    for (int32_t f = 0; f < mm->m.nt; f++)
+    for (int32_t f = from; f < mm->m.nt; f++)
         for (int s = 0; s < 2; s++)
             if (mm->side[2 * (size_t)f + s] <= max_id) count[mm->side[2 * (size_t)f + s]]++;
 }
@@ -897,29 +935,31 @@ static vp_status compact(dctx *D)
 }
 
 /* One pass down to the targets tg[] from fresh quadrics; or, when flat, the flat sweeps alone. */
-static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat)
+static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
+                               const block_lim *lim)
 {
     vp_mesh *m = &mm->m;
     int32_t np0 = m->np;
     dctx D;
     memset(&D, 0, sizeof D);
-    D.m = m, D.side = mm->side, D.max_id = max_id, D.count = count, D.target = tg;
-    count_tissues(mm, max_id, count);
+    D.m = m, D.side = mm->side, D.max_id = max_id, D.count = count, D.target = tg, D.lim = lim;
+    count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
     for (int T = 0; T <= max_id; T++) D.open += tg[T] > 0 && count[T] > tg[T];
     if (!D.open) return VP_OK;
     D.vf = calloc((size_t)m->np, sizeof(flist));
-    D.Q = calloc(10 * (size_t)m->np, sizeof(double));
+    if (!flat) D.Q = calloc(10 * (size_t)m->np, sizeof(double));
     D.stamp = calloc((size_t)m->np, sizeof(uint32_t));
     D.dead_v = calloc((size_t)m->np, 1);
     D.kind = calloc((size_t)m->np, 1);
     D.dead_f = calloc((size_t)m->nt, 1);
+    if (!flat) D.fbox = malloc(sizeof(float) * 6 * ((size_t)m->nt + 1));
     D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
     D.ccap = 1 << 16;
     while (!flat && D.ccap < 4 * (size_t)m->nt) D.ccap <<= 1;
     D.ckey = malloc(sizeof(uint64_t) * D.ccap);
     D.cell = calloc(D.ccap, sizeof(flist));
     vp_status s = VP_OK;
-    if (!D.vf || !D.Q || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
+    if (!D.vf || (!flat && (!D.Q || !D.fbox)) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
@@ -938,12 +978,22 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
         memcpy(D.lo, lo, sizeof lo);
         D.h = 2 * elen; /* doubled each time the face count drops fourfold (grid_rebuild) */
     }
+    if (!s) { /* node lists in one pool, each with room for a few faces more than it has */
+        enum { SLACK = 4 };
+        for (size_t i = 0; i < 3 * (size_t)m->nt; i++) D.vf[m->t[i]].cap--;
+        size_t total = 0;
+        for (int32_t v = 0; v < m->np; v++) D.vf[v].cap -= SLACK, total += (size_t)-D.vf[v].cap;
+        D.pool = malloc(sizeof(int32_t) * (total ? total : 1));
+        if (!D.pool) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        for (int32_t v = 0, off = 0; !s && v < m->np; off += -D.vf[v].cap, v++) D.vf[v].f = D.pool + off;
+    }
     for (int32_t f = 0; !s && f < m->nt; f++) {
         const int32_t *t = m->t + 3 * (size_t)f;
-        for (int k = 0; k < 3; k++)
-            if (fl_add(&D.vf[t[k]], f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        for (int k = 0; k < 3; k++) D.vf[t[k]].f[D.vf[t[k]].n++] = f;
     }
     if (!s) s = vp_mmesh_node_kinds(mm, D.kind);
+    for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
+        if (lim->lock[v]) D.kind[v] = VP_MM_CORNER; /* corners neither move nor go */
     if (!s && flat) { /* sweeps until one removes less than 1 % of the faces */
         int64_t nf = m->nt, k;
         do {
@@ -1001,15 +1051,268 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
         alive -= ne;
     }
     if (!s) s = compact(&D);
-    free(D.Q), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
+    free(D.Q), free(D.fbox), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
     if (D.cell) {
         for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].f);
         free(D.cell);
     }
     if (D.vf) {
-        for (int32_t v = 0; v < np0; v++) free(D.vf[v].f);
+        for (int32_t v = 0; v < np0; v++)
+            if (D.vf[v].cap > 0) free(D.vf[v].f);
         free(D.vf);
     }
+    free(D.pool);
+    return s;
+}
+
+/* ---- blocks: the same pass on z-slabs at once ----
+ * The faces wholly strictly inside slab j are its own; a face across a slab bound (a straddler)
+ * belongs to no slab and is halo in each slab it reaches, with its nodes locked. A slab's changes
+ * then stay strictly inside it: a collapse removes a free node (no straddler on it), so the new
+ * faces join nodes of its own faces, and a node that moves stays strictly inside. So no slab
+ * changes a face another one sees, and the faces a slab's changes can meet are its own and its
+ * halo, all in its face grid; its free nodes keep all their faces, so the topological tests see
+ * what the whole mesh would. A node strictly inside a slab has all its faces there (own or halo).
+ * The slabs are fixed in number, not in threads, so the result does not depend on the machine; the
+ * whole-mesh pass after them then works on the seams. Four slabs: with eight, the 1 mm skull's
+ * Hausdorff distance after HC went to 3.3 mm (a ridge lying along a slab bound); with four it is
+ * 1.67 mm raw and 1.43 mm after HC (1.81 and 1.67 with no slabs). */
+#define BLOCKS 4
+#define BLOCK_MIN_FACES 300000
+
+typedef struct {
+    vp_mmesh mm;
+    int32_t n_halo, n_lock; /* halo faces and locked nodes first */
+    int32_t *node;          /* global node of each locked node */
+} block_mesh;
+
+/* Bounds z[0..BLOCKS] of the slabs at the quantiles of the face centroids' z (z[0], z[BLOCKS]
+ * infinite), at 0.37 of a histogram bin, off the round values where lattice nodes lie (a node on a
+ * bound is only locked, never wrong). */
+static void block_bounds(const vp_mesh *m, double *zb)
+{
+    enum { NBIN = 8192 };
+    double lo = INFINITY, hi = -INFINITY;
+    for (int32_t v = 0; v < m->np; v++) lo = mn(lo, m->P[3 * (size_t)v + 2]), hi = mx(hi, m->P[3 * (size_t)v + 2]);
+    int64_t *hist = calloc(NBIN, sizeof(int64_t));
+    double w = (hi - lo) / NBIN;
+    zb[0] = -INFINITY, zb[BLOCKS] = INFINITY;
+    for (int j = 1; j < BLOCKS; j++) zb[j] = lo + (hi - lo) * j / BLOCKS + 0.37 * w;
+    if (!hist || !(w > 0)) {
+        free(hist);
+        return;
+    }
+    for (int32_t f = 0; f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        double z = (m->P[3 * (size_t)t[0] + 2] + m->P[3 * (size_t)t[1] + 2] + m->P[3 * (size_t)t[2] + 2]) / 3;
+        int b = (int)((z - lo) / w);
+        hist[b < 0 ? 0 : b >= NBIN ? NBIN - 1 : b]++;
+    }
+    int64_t acc = 0;
+    for (int b = 0, j = 1; b < NBIN && j < BLOCKS; b++) {
+        acc += hist[b];
+        while (j < BLOCKS && acc * BLOCKS >= (int64_t)j * m->nt) zb[j++] = lo + (b + 1.37) * w;
+    }
+    free(hist);
+}
+
+/* Slab j's mesh: halo faces, then its own faces, in mesh order; locked nodes (those of the halo),
+ * then the others, in mesh order. map: a node -> -1 array (left so). */
+static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const double *zb, int j, int32_t *map,
+                             block_mesh *b)
+{
+    const vp_mesh *m = &mm->m;
+    memset(b, 0, sizeof *b);
+    vp_mmesh_init(&b->mm);
+    int32_t nh = 0, no = 0, nl = 0, nn = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        int32_t fh = 0, fo = nh, vl = 0, vo = nl;
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            int own = slab[t[0]] == j && slab[t[1]] == j && slab[t[2]] == j, halo = 0;
+            if (!own && !(slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0)) {
+                double z0 = mn(m->P[3 * (size_t)t[0] + 2], mn(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
+                double z1 = mx(m->P[3 * (size_t)t[0] + 2], mx(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
+                halo = z1 >= zb[j] && z0 <= zb[j + 1];
+            }
+            if (!own && !halo) continue;
+            if (!pass) {
+                nh += halo, no += own;
+                if (halo)
+                    for (int k = 0; k < 3; k++)
+                        if (map[t[k]] != -2) map[t[k]] = -2, nl++; /* -2: a locked node, counted */
+                continue;
+            }
+            int32_t g = halo ? fh++ : fo++;
+            for (int k = 0; k < 3; k++) {
+                if (map[t[k]] == -2) b->node[vl] = t[k], map[t[k]] = vl++;
+                else if (map[t[k]] == -1) map[t[k]] = vo++;
+                b->mm.m.t[3 * (size_t)g + k] = map[t[k]];
+            }
+            b->mm.side[2 * (size_t)g] = mm->side[2 * (size_t)f], b->mm.side[2 * (size_t)g + 1] = mm->side[2 * (size_t)f + 1];
+            if (m->tissue) b->mm.m.tissue[g] = m->tissue[f];
+        }
+        if (!pass) {
+            /* the free nodes: those of own faces not yet counted */
+            for (int32_t f = 0; f < m->nt; f++) {
+                const int32_t *t = m->t + 3 * (size_t)f;
+                if (slab[t[0]] != j || slab[t[1]] != j || slab[t[2]] != j) continue;
+                for (int k = 0; k < 3; k++)
+                    if (map[t[k]] == -1) map[t[k]] = -3, nn++;
+            }
+            for (int32_t f = 0; f < m->nt; f++) { /* back to -1 for the numbering pass (-2 kept) */
+                const int32_t *t = m->t + 3 * (size_t)f;
+                for (int k = 0; k < 3; k++)
+                    if (map[t[k]] == -3) map[t[k]] = -1;
+            }
+            vp_status s = vp_mesh_alloc(&b->mm.m, nl + nn, nh + no, m->tissue != NULL);
+            b->mm.side = malloc(sizeof(uint16_t) * 2 * ((size_t)(nh + no) + 1));
+            b->node = malloc(sizeof(int32_t) * ((size_t)nl + 1));
+            if (s || !b->mm.side || !b->node) {
+                vp_mmesh_free(&b->mm), free(b->node), b->node = NULL;
+                for (int32_t f = 0; f < m->nt; f++)
+                    for (int k = 0; k < 3; k++) map[m->t[3 * (size_t)f + k]] = -1;
+                return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            }
+            continue;
+        }
+        /* positions, then map back to -1 */
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            for (int k = 0; k < 3; k++)
+                if (map[t[k]] >= 0) {
+                    memcpy(b->mm.m.P + 3 * (size_t)map[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
+                    map[t[k]] = -1;
+                }
+        }
+    }
+    b->n_halo = nh, b->n_lock = nl;
+    return VP_OK;
+}
+
+/* One quadric pass on every slab, in parallel, then the slabs put back together: the straddlers
+ * and their nodes as they were, each slab's own faces and free nodes as it left them. (The flat
+ * stage stays whole: in slabs it took other, equally exact, collapses at the seams, and the
+ * surfaces that followed lost a NASTRAN rounding check and a gmsh run of the acceptance test.) */
+static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
+{
+    vp_mesh *m = &mm->m;
+    double zb[BLOCKS + 1];
+    block_bounds(m, zb);
+    int8_t *slab = malloc((size_t)m->np);
+    block_mesh *B = calloc(BLOCKS, sizeof *B);
+    int64_t *total = calloc((size_t)max_id + 1, sizeof(int64_t));
+    if (!slab || !B || !total) {
+        free(slab), free(B), free(total);
+        return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    }
+    for (int32_t v = 0; v < m->np; v++) {
+        double z = m->P[3 * (size_t)v + 2];
+        int j = 0;
+        while (j < BLOCKS - 1 && z >= zb[j + 1]) j++;
+        slab[v] = z > zb[j] && z < zb[j + 1] ? (int8_t)j : -1;
+    }
+    /* the targets are shared out over the faces the slabs own (straddlers are left to the end) */
+    for (int32_t f = 0; f < m->nt; f++) {
+        const int32_t *t = m->t + 3 * (size_t)f;
+        if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0)
+            for (int k = 0; k < 2; k++)
+                if (mm->side[2 * (size_t)f + k] <= max_id) total[mm->side[2 * (size_t)f + k]]++;
+    }
+    vp_status st[BLOCKS] = {VP_OK};
+    char err[BLOCKS][256] = {{0}};
+#pragma omp parallel
+    {
+        int32_t *map = malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+        int32_t *tgj = malloc(sizeof(int32_t) * ((size_t)max_id + 1));
+        int64_t *cnt = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
+        uint8_t *lock = NULL;
+        if (map)
+            for (int32_t v = 0; v < m->np; v++) map[v] = -1;
+#pragma omp for schedule(dynamic, 1)
+        for (int j = 0; j < BLOCKS; j++) {
+            vp_status s = map && tgj && cnt ? block_build(mm, slab, zb, j, map, &B[j])
+                                            : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            block_mesh *b = &B[j];
+            if (!s) {
+                free(lock);
+                lock = calloc((size_t)b->mm.m.np + 1, 1);
+                if (!lock) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            }
+            if (!s) {
+                memset(lock, 1, (size_t)b->n_lock);
+                count_tissues(&b->mm, b->n_halo, max_id, cnt);
+                /* the slab's share of each target, rounded up (the whole-mesh pass takes the rest) */
+                for (int T = 0; T <= max_id; T++)
+                    tgj[T] = tg[T] <= 0 ? 0 : (int32_t)mx(4, ceil((double)tg[T] * (double)cnt[T] / (double)(total[T] ? total[T] : 1)));
+                block_lim lim = {b->n_halo, lock, zb[j], zb[j + 1]};
+                s = decimate_pass(&b->mm, tgj, max_id, cnt, 0, &lim);
+            }
+            if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
+        }
+        free(map), free(tgj), free(cnt), free(lock);
+    }
+    vp_status s = VP_OK;
+    for (int j = 0; j < BLOCKS && !s; j++)
+        if (st[j]) s = vp_error_set(st[j], "%s", err[j]);
+    /* merge: straddler nodes (in mesh order), then each slab's free nodes; straddlers, then own faces */
+    int32_t *g2m = s ? NULL : malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+    if (!s && !g2m) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    if (!s) {
+        for (int32_t v = 0; v < m->np; v++) g2m[v] = -1;
+        int32_t np = 0, nt = 0;
+        for (int32_t f = 0; f < m->nt; f++) {
+            const int32_t *t = m->t + 3 * (size_t)f;
+            if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0) continue;
+            for (int k = 0; k < 3; k++)
+                if (g2m[t[k]] < 0) g2m[t[k]] = np++;
+            nt++;
+        }
+        int32_t n_strad_v = np, n_strad_f = nt;
+        for (int j = 0; j < BLOCKS; j++) np += B[j].mm.m.np - B[j].n_lock, nt += B[j].mm.m.nt - B[j].n_halo;
+        vp_mmesh out;
+        vp_mmesh_init(&out);
+        s = vp_mesh_alloc(&out.m, np, nt, m->tissue != NULL);
+        memcpy(out.m.name, m->name, sizeof out.m.name);
+        out.side = s ? NULL : malloc(sizeof(uint16_t) * 2 * ((size_t)nt + 1));
+        if (!s && !out.side) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        if (!s) {
+            int32_t fo = 0;
+            for (int32_t f = 0; f < m->nt; f++) {
+                const int32_t *t = m->t + 3 * (size_t)f;
+                if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0) continue;
+                for (int k = 0; k < 3; k++) {
+                    out.m.t[3 * (size_t)fo + k] = g2m[t[k]];
+                    memcpy(out.m.P + 3 * (size_t)g2m[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
+                }
+                out.side[2 * (size_t)fo] = mm->side[2 * (size_t)f], out.side[2 * (size_t)fo + 1] = mm->side[2 * (size_t)f + 1];
+                if (m->tissue) out.m.tissue[fo] = m->tissue[f];
+                fo++;
+            }
+            int32_t vo = n_strad_v;
+            for (int j = 0; j < BLOCKS; j++) {
+                const block_mesh *b = &B[j];
+                int32_t off = vo - b->n_lock;
+                memcpy(out.m.P + 3 * (size_t)vo, b->mm.m.P + 3 * (size_t)b->n_lock,
+                       sizeof(double) * 3 * (size_t)(b->mm.m.np - b->n_lock));
+                for (int32_t f = b->n_halo; f < b->mm.m.nt; f++, fo++) {
+                    for (int k = 0; k < 3; k++) {
+                        int32_t l = b->mm.m.t[3 * (size_t)f + k];
+                        out.m.t[3 * (size_t)fo + k] = l < b->n_lock ? g2m[b->node[l]] : off + l;
+                    }
+                    out.side[2 * (size_t)fo] = b->mm.side[2 * (size_t)f], out.side[2 * (size_t)fo + 1] = b->mm.side[2 * (size_t)f + 1];
+                    if (m->tissue) out.m.tissue[fo] = b->mm.m.tissue[f];
+                }
+                vo += b->mm.m.np - b->n_lock;
+            }
+            (void)n_strad_f;
+            vp_mmesh_free(mm);
+            *mm = out;
+        } else
+            vp_mmesh_free(&out);
+    }
+    for (int j = 0; j < BLOCKS; j++) vp_mmesh_free(&B[j].mm), free(B[j].node);
+    free(B), free(slab), free(total), free(g2m);
     return s;
 }
 
@@ -1025,7 +1328,7 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
     }
     for (int T = 0; T <= max_id; T++) tg[T] = 4; /* any tissue may lose faces: the shape does not change */
     int32_t nt0 = mm->m.nt;
-    vp_status s = decimate_pass(mm, tg, max_id, count, 1);
+    vp_status s = decimate_pass(mm, tg, max_id, count, 1, NULL);
     if (removed) *removed = nt0 - mm->m.nt;
     free(tg), free(count);
     return s;
@@ -1042,32 +1345,45 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
     if (max_id < 0 || max_id > UINT16_MAX) return vp_error_set(VP_ERR_ARG, "decimate: tissue ids up to %d", max_id);
     vp_decimate_report r = {min_quality(&mm->m), 0, mm->m.nt, mm->m.nt};
     int64_t *count = malloc(sizeof(int64_t) * (size_t)(max_id + 1)), *count0 = malloc(sizeof(int64_t) * (size_t)(max_id + 1));
-    int32_t *tg = malloc(sizeof(int32_t) * (size_t)(max_id + 1));
-    if (!count || !count0 || !tg) {
-        free(count), free(count0), free(tg);
+    int32_t *tg = malloc(sizeof(int32_t) * (size_t)(max_id + 1)), *tg2 = malloc(sizeof(int32_t) * (size_t)(max_id + 1));
+    if (!count || !count0 || !tg || !tg2) {
+        free(count), free(count0), free(tg), free(tg2);
         return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
-    count_tissues(mm, max_id, count0);
+    count_tissues(mm, 0, max_id, count0);
     vp_status s = VP_OK;
     for (int k = DECIMATE_PASSES - 1; k >= 0 && !s; k--) {
         int work = 0;
-        count_tissues(mm, max_id, count);
+        count_tissues(mm, 0, max_id, count);
         for (int T = 0; T <= max_id; T++) {
             int32_t t = target_nt[T];
             tg[T] = t > 0 ? (t < 4 ? 4 : t) << k : 0;
             work |= tg[T] > 0 && count[T] > (k > 0 ? 2 * (int64_t)tg[T] : tg[T]);
         }
-        if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1);
-        if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0);
+        double t0 = vp_time_now();
+        if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1, NULL);
+        double t1 = vp_time_now();
+        if (!s && work && k == DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_FACES) {
+            /* the slabs take each tissue to twice the first pass's target, each to its share: the
+             * shares do not follow the error (a curved slab gives up as many faces as a flat one),
+             * so the last half is left to the whole mesh's error order */
+            for (int T = 0; T <= max_id; T++) tg2[T] = 2 * tg[T];
+            s = decimate_blocks(mm, tg2, max_id);
+        }
+        double t2 = vp_time_now();
+        if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0, NULL);
+        if (work)
+            vp_log_debug("decimate: pass to %dx the targets: %.1f s flat, %.1f s in slabs, %.1f s whole, %d faces left",
+                         1 << k, t1 - t0, t2 - t1, vp_time_now() - t2, mm->m.nt);
     }
     if (!s && vp_log_get_level() >= VP_LOG_DEBUG) {
-        count_tissues(mm, max_id, count);
+        count_tissues(mm, 0, max_id, count);
         for (int T = 0; T <= max_id; T++)
             if (count0[T] > 0)
                 vp_log_debug("decimate: tissue %d: %lld -> %lld faces (target %d)", T, (long long)count0[T],
                              (long long)count[T], target_nt[T]);
     }
-    free(count), free(count0), free(tg);
+    free(count), free(count0), free(tg), free(tg2);
     r.nt_after = mm->m.nt;
     r.q_min_after = min_quality(&mm->m);
     if (!s && rep) *rep = r;

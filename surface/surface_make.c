@@ -66,11 +66,13 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     if (o.heal && (s = vp_surface_prune_labels(lab, g, 0.01, &moved))) goto done;
     if (moved) vp_log_info("surface: %lld voxels of components under 1%% of their tissue's largest reassigned", (long long)moved);
     double t1 = vp_time_now();
+    vp_log_debug("surface: label healing %.1f s", t1 - t0);
     if ((s = vp_mmesh_extract(lab, g, &mm))) goto done;
     free(lab), lab = NULL;
     keep_selected(&mm, want);
     per_tissue(&mm, nt, qmin);
     double t2 = vp_time_now();
+    vp_log_debug("surface: extraction %.1f s, %d faces", t2 - t1, mm.m.nt);
     int any = 0;
     for (int i = 0; i < n; i++) {
         int32_t x = o.target_triangles > 0                       ? o.target_triangles
@@ -83,9 +85,11 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
      * HC), so smoothing and the quadric collapse run on a fraction of the faces. */
     int64_t flat_removed = 0;
     if (any && (s = vp_mmesh_flatten(&mm, &flat_removed))) goto done;
-    if (any) vp_log_debug("surface: the flat stage removed %lld nodes", (long long)flat_removed);
+    if (any) vp_log_debug("surface: the flat stage removed %lld nodes, %d faces left (%.1f s)", (long long)flat_removed, mm.m.nt, vp_time_now() - t2);
+    double t25 = vp_time_now();
     if (o.smooth_iters > 0 && (s = vp_mmesh_smooth(&mm, o.smooth, o.smooth_iters, NAN, NAN))) goto done;
     double t3 = vp_time_now();
+    vp_log_debug("surface: smoothing %.1f s", t3 - t25);
     if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL))) goto done;
     double t4 = vp_time_now();
     /* the checks below must see what STL files keep (float32): a pair of faces that only touch in

@@ -44,7 +44,7 @@ int main(int argc, char **argv)
     }
     const vp_surface_info *I = &info[0];
     double t_check = t_all - I->seconds_heal - I->seconds_extract - I->seconds_smooth - I->seconds_decimate;
-    printf("stages (wall): label healing %.1f s, extraction %.1f s, HC smooth %.1f s, decimation %.1f s, "
+    printf("stages (wall): label healing %.1f s, extraction %.1f s, flat stage + HC smooth %.1f s, decimation %.1f s, "
            "surfaces + checks %.1f s\n",
            I->seconds_heal, I->seconds_extract, I->seconds_smooth, I->seconds_decimate, t_check);
     printf("all tissues: %ld -> %ld triangles (per-tissue sums), %ld defects, wall %.1f s (target 30 s: ratio %.2f)%s\n",
