@@ -875,7 +875,10 @@ static int64_t flat_sweep(dctx *D, double tol)
             }
             /* kept best first (stable: the earlier of equals first), for the topological tests below */
             int at = nc++;
-            while (at > 0 && cq[at - 1] < qmin) cq[at] = cq[at - 1], cu[at] = cu[at - 1], ce[at][0] = ce[at - 1][0], ce[at][1] = ce[at - 1][1], at--;
+            for (; at > 0 && cq[at - 1] < qmin; at--) {
+                cq[at] = cq[at - 1], cu[at] = cu[at - 1];
+                ce[at][0] = ce[at - 1][0], ce[at][1] = ce[at - 1][1];
+            }
             cq[at] = qmin, cu[at] = u, ce[at][0] = e[0], ce[at][1] = e[1];
         }
         /* the best quality whose collapse keeps the topology: the topological tests (the costly part)
@@ -1116,6 +1119,12 @@ static void block_bounds(const vp_mesh *m, double *zb)
     free(hist);
 }
 
+/* The slab that owns face t (all its nodes strictly inside it), or -1 for a straddler. */
+static int owner(const int8_t *slab, const int32_t *t)
+{
+    return slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] ? slab[t[0]] : -1;
+}
+
 /* Slab j's mesh: halo faces, then its own faces, in mesh order; locked nodes (those of the halo),
  * then the others, in mesh order. map: a node -> -1 array (left so). */
 static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const double *zb, int j, int32_t *map,
@@ -1129,8 +1138,8 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
         int32_t fh = 0, fo = nh, vl = 0, vo = nl;
         for (int32_t f = 0; f < m->nt; f++) {
             const int32_t *t = m->t + 3 * (size_t)f;
-            int own = slab[t[0]] == j && slab[t[1]] == j && slab[t[2]] == j, halo = 0;
-            if (!own && !(slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0)) {
+            int o = owner(slab, t), own = o == j, halo = 0;
+            if (o < 0) {
                 double z0 = mn(m->P[3 * (size_t)t[0] + 2], mn(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
                 double z1 = mx(m->P[3 * (size_t)t[0] + 2], mx(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
                 halo = z1 >= zb[j] && z0 <= zb[j + 1];
@@ -1156,7 +1165,7 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
             /* the free nodes: those of own faces not yet counted */
             for (int32_t f = 0; f < m->nt; f++) {
                 const int32_t *t = m->t + 3 * (size_t)f;
-                if (slab[t[0]] != j || slab[t[1]] != j || slab[t[2]] != j) continue;
+                if (owner(slab, t) != j) continue;
                 for (int k = 0; k < 3; k++)
                     if (map[t[k]] == -1) map[t[k]] = -3, nn++;
             }
@@ -1215,7 +1224,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
     /* the targets are shared out over the faces the slabs own (straddlers are left to the end) */
     for (int32_t f = 0; f < m->nt; f++) {
         const int32_t *t = m->t + 3 * (size_t)f;
-        if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0)
+        if (owner(slab, t) >= 0)
             for (int k = 0; k < 2; k++)
                 if (mm->side[2 * (size_t)f + k] <= max_id) total[mm->side[2 * (size_t)f + k]]++;
     }
@@ -1263,7 +1272,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
         int32_t np = 0, nt = 0;
         for (int32_t f = 0; f < m->nt; f++) {
             const int32_t *t = m->t + 3 * (size_t)f;
-            if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0) continue;
+            if (owner(slab, t) >= 0) continue;
             for (int k = 0; k < 3; k++)
                 if (g2m[t[k]] < 0) g2m[t[k]] = np++;
             nt++;
@@ -1280,7 +1289,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
             int32_t fo = 0;
             for (int32_t f = 0; f < m->nt; f++) {
                 const int32_t *t = m->t + 3 * (size_t)f;
-                if (slab[t[0]] == slab[t[1]] && slab[t[1]] == slab[t[2]] && slab[t[0]] >= 0) continue;
+                if (owner(slab, t) >= 0) continue;
                 for (int k = 0; k < 3; k++) {
                     out.m.t[3 * (size_t)fo + k] = g2m[t[k]];
                     memcpy(out.m.P + 3 * (size_t)g2m[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
