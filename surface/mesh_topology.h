@@ -35,6 +35,17 @@ vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
  * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
 int vp_tris_cross(const double *const A[3], const double *const B[3]);
 
+/* 1 when triangles A and B cross, or come nearer than a small perturbation of their nodes could
+ * undo: sharing no node, closer than gap; sharing one node, an edge of one from it within the angle
+ * asin(sin_max) of the other's plane and pointing into its corner there (mesh_clearance.c). Faces on
+ * one edge count only when they cross. The decimator refuses to make such pairs, whose 3-decimal
+ * NASTRAN rounding crossed (a flat sliver fold whose edges hugged each other within 1e-3 deg). */
+int vp_tris_near(const double *const A[3], const double *const B[3], double gap, double sin_max);
+/* The decimator's clearance: about 11 times the largest shift of a node rounded to 3 decimals
+ * (sqrt(3) 0.5e-3 mm), and 0.5 deg, which the rounding of an edge of 0.1 mm cannot undo */
+#define VP_CLEAR_GAP_MM 0.01
+#define VP_CLEAR_SIN 0.0087
+
 /* 1 when the nodes of B that are not nodes of A lie strictly on one side of A's plane (with a
  * margin): then vp_tris_cross is 0 for the pair in every orientation of either face, so callers
  * that test several orientations can leave them all out (vp_tris_cross starts with it both ways). */

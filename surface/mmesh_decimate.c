@@ -4,10 +4,11 @@
  * nodes carry edge-line quadrics (as G&H's boundary constraints) and collapse only along the curve,
  * corners never move. Each tissue's own sub-surface keeps the link condition (Dey, Edelsbrunner,
  * Guha & Nekhayev 1999), so it stays a closed 2-manifold; no flips, no quality collapse, and no new
- * crossing between any two faces (face grid over every interface at once). An exact first stage
- * (vp_mmesh_flatten) removes the nodes of flat regions and straight creases without any of the
- * geometric tests, which marching tetrahedra leave by the million. The first quadric pass of a
- * large mesh runs on z-slabs in parallel (decimate_blocks). */
+ * crossing or near contact between any two faces (vp_tris_near; face grid over every interface at
+ * once). An exact first stage (vp_mmesh_flatten) removes the nodes of flat regions and straight
+ * creases without any of the geometric tests, which marching tetrahedra leave by the million. The
+ * flat stage and the first quadric pass of a large mesh run on z-slabs in parallel
+ * (decimate_blocks). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +22,19 @@ typedef struct {
     int32_t *f;
     int32_t n, cap;
 } flist;
+
+/* A face in a face-grid cell, with its box when it entered the grid (rounded outwards): the crossing
+ * queries read the boxes in the cell's order instead of looking up each face's box elsewhere in
+ * memory, and skip the faces outside the query box without touching anything else. */
+typedef struct {
+    int32_t f;
+    float b[6];
+} centry;
+
+typedef struct {
+    centry *e;
+    int32_t n, cap;
+} clist;
 
 /* Heap entry: 24 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
  * the stamps guarantee unchanged); the heap is 4-ary. Both because popping this heap of several
@@ -54,11 +68,13 @@ typedef struct {
     /* face grid: cell hash -> list of faces (stale entries are filtered on use) */
     double lo[3], h;
     uint64_t *ckey;
-    flist *cell;
+    clist *cell;
     size_t ccap, cells_used;
-    float *fbox;                 /* 6 per face: its box when it entered the face grid, rounded outwards */
     const struct block_lim *lim; /* NULL: the whole mesh */
     int32_t *pool;               /* the node lists' shared storage */
+    /* flat sweeps: when each node was last looked at, and when its face list last changed (clock
+     * ticks once per collapse; 0: never looked at) */
+    uint32_t *seen_at, *changed_at, clock;
 } dctx;
 
 /* A block of the mesh decimated on its own, beside the others (decimate_blocks): its first n_halo
@@ -360,7 +376,7 @@ static uint64_t cell_key(int64_t x, int64_t y, int64_t z)
     return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
 }
 
-static flist *cell_get(dctx *D, uint64_t key, int create)
+static clist *cell_get(dctx *D, uint64_t key, int create)
 {
     size_t i = (key * 0x9e3779b97f4a7c15ull) >> 17 & (D->ccap - 1);
     while (D->ckey[i] != UINT64_MAX) {
@@ -387,7 +403,7 @@ static int grid_add(dctx *D, int32_t f)
     const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
     int64_t c0[3], c1[3];
     face_cells(D, V, c0, c1);
-    float *b = D->fbox + 6 * (size_t)f;
+    float b[6];
     for (int a = 0; a < 3; a++) {
         double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
         b[a] = (float)lo, b[3 + a] = (float)hi;
@@ -398,14 +414,24 @@ static int grid_add(dctx *D, int32_t f)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
                 if (2 * (D->cells_used + 1) > D->ccap) return -1;
-                flist *l = cell_get(D, cell_key(x, y, z), 1);
+                clist *l = cell_get(D, cell_key(x, y, z), 1);
                 if (!l->cap) D->cells_used++;
-                int present = 0; /* drop dead entries while looking for f */
+                centry *at = NULL; /* drop dead entries while looking for f */
                 for (int32_t i = 0; i < l->n;) {
-                    if (D->dead_f[l->f[i]]) l->f[i] = l->f[--l->n];
-                    else present |= l->f[i++] == f;
+                    if (D->dead_f[l->e[i].f]) l->e[i] = l->e[--l->n];
+                    else at = l->e[i].f == f ? &l->e[i] : at, i++;
                 }
-                if (!present && fl_add(l, f)) return -1;
+                if (!at) {
+                    if (l->n == l->cap) {
+                        int32_t cap = l->cap ? 2 * l->cap : 8;
+                        centry *e = realloc(l->e, sizeof(centry) * (size_t)cap);
+                        if (!e) return -1;
+                        l->e = e, l->cap = cap;
+                    }
+                    at = &l->e[l->n++];
+                }
+                at->f = f;
+                memcpy(at->b, b, sizeof b);
             }
     return 0;
 }
@@ -421,8 +447,12 @@ static void grid_remove(dctx *D, int32_t f)
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
-                flist *l = cell_get(D, cell_key(x, y, z), 0);
-                if (l) fl_remove(l, f);
+                clist *l = cell_get(D, cell_key(x, y, z), 0);
+                for (int32_t i = 0; l && i < l->n; i++)
+                    if (l->e[i].f == f) {
+                        l->e[i] = l->e[--l->n];
+                        break;
+                    }
             }
 }
 
@@ -430,7 +460,7 @@ static void grid_remove(dctx *D, int32_t f)
 static int grid_rebuild(dctx *D, double h)
 {
     memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
-    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].f), D->cell[i].f = NULL, D->cell[i].cap = D->cell[i].n = 0;
+    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].e), D->cell[i].e = NULL, D->cell[i].cap = D->cell[i].n = 0;
     D->cells_used = 0;
     D->h = h;
     for (int32_t f = 0; f < D->m->nt; f++)
@@ -438,23 +468,61 @@ static int grid_rebuild(dctx *D, double h)
     return 0;
 }
 
-/* W may cross or lie in the plane n.x = d: not all of its nodes strictly on one side. */
+/* W may cross, lie in or come within the clearance of the plane n.x = d: not all of its nodes
+ * strictly on one side, farther than the clearance. */
 static int may_touch_plane(const double *n, double d, const double *const W[3])
 {
-    double e = 1e-12 * (fabs(d) + sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) *
-                                      (fabs(W[0][0]) + fabs(W[0][1]) + fabs(W[0][2]) + 1));
+    double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    double e = 1e-12 * (fabs(d) + ln * (fabs(W[0][0]) + fabs(W[0][1]) + fabs(W[0][2]) + 1)) + VP_CLEAR_GAP_MM * ln;
     int p = 0, ng = 0;
     for (int k = 0; k < 3; k++) {
         double s = n[0] * W[k][0] + n[1] * W[k][1] + n[2] * W[k][2] - d;
         p += s > e, ng += s < -e;
     }
-    return p < 3 && ng < 3; /* not all on one side: crossing, or coplanar (an overlap) */
+    return p < 3 && ng < 3; /* not all on one side: crossing, coplanar (an overlap) or near */
 }
 
-/* Does a moved face of the new star S[0..ns) cross a live face not touching u or v? The face-grid
- * cells under the moved faces' joint box are gathered once, each face in them tested once (mark
- * stamps): the faces of a star overlap the same few cells, which per-face lookups scanned again and
- * again. */
+static inline int boxes_meet(const float *wb, const double *b)
+{
+    return !(wb[0] > b[3] || wb[1] > b[4] || wb[2] > b[5] || wb[3] < b[0] || wb[4] < b[1] || wb[5] < b[2]);
+}
+
+/* Does a face of cell l not yet seen in this query (mark stamps) cross or come near one of the moved
+ * faces (whose boxes fb are grown by the clearance)? */
+static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3], const double (*fb)[6],
+                            const double (*pn)[3], const double *pd, const int *idx, int nm, const double *blo,
+                            const double *bhi, int32_t u, int32_t v)
+{
+    if (!l) return 0;
+    for (int32_t i = 0; i < l->n; i++) {
+        /* the box kept in the cell first: most faces there lie outside the star's box */
+        const float *wb = l->e[i].b;
+        if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
+            continue;
+        /* then the moved faces' own boxes, before anything of the face is read: a face is looked
+         * up only when its box meets one of them (the same box in every cell, so the same answer) */
+        int k0 = 0;
+        while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
+        if (k0 == nm) continue;
+        int32_t g = l->e[i].f;
+        if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
+        D->mark[g] = D->mark_id;
+        const int32_t *tg = tri(D, g);
+        if (has_node(tg, u) || has_node(tg, v)) continue;
+        const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
+        for (int k = k0; k < nm; k++)
+            /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the new
+             * face's plane, beyond the clearance */
+            if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], W) &&
+                vp_tris_near(S[idx[k]], W, VP_CLEAR_GAP_MM, VP_CLEAR_SIN))
+                return 1;
+    }
+    return 0;
+}
+
+/* Does a moved face of the new star S[0..ns) cross or come near (vp_tris_near) a live face not
+ * touching u or v? Each face in the cells under the moved faces is tested once (mark stamps): the
+ * faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
 static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
 {
     enum { NB = 96 };
@@ -464,8 +532,9 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
     for (int i = 0; i < ns && i < NB; i++) {
         if (!moved[i]) continue;
         const double *const *V = S[i];
-        for (int a = 0; a < 3; a++) {
-            fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])), fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a]));
+        for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
+            fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
+            fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
             blo[a] = mn(blo[a], fb[nm][a]), bhi[a] = mx(bhi[a], fb[nm][3 + a]);
         }
         normal_of(V[0], V[1], V[2], pn[nm]);
@@ -474,34 +543,39 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
     }
     if (!nm) return 0;
     if (++D->mark_id == 0) memset(D->mark, 0, sizeof(uint32_t) * (size_t)D->m->nt), D->mark_id = 1;
-    int64_t c0[3], c1[3];
-    for (int a = 0; a < 3; a++)
-        c0[a] = (int64_t)floor((blo[a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((bhi[a] - D->lo[a]) / D->h);
-    for (int64_t z = c0[2]; z <= c1[2]; z++)
-        for (int64_t y = c0[1]; y <= c1[1]; y++)
-            for (int64_t x = c0[0]; x <= c1[0]; x++) {
-                flist *l = cell_get(D, cell_key(x, y, z), 0);
-                if (!l) continue;
-                for (int32_t i = 0; i < l->n; i++) {
-                    int32_t g = l->f[i];
-                    if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
-                    D->mark[g] = D->mark_id;
-                    /* the box kept with the face first: one cache line instead of its nodes */
-                    const float *wb = D->fbox + 6 * (size_t)g;
-                    if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
-                        continue;
-                    const int32_t *tg = tri(D, g);
-                    if (has_node(tg, u) || has_node(tg, v)) continue;
-                    const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
-                    for (int k = 0; k < nm; k++) {
-                        if (wb[0] > fb[k][3] || wb[1] > fb[k][4] || wb[2] > fb[k][5] || wb[3] < fb[k][0] ||
-                            wb[4] < fb[k][1] || wb[5] < fb[k][2])
-                            continue;
-                        /* a crossing or a coplanar overlap needs W not wholly on one side of the new face's plane */
-                        if (may_touch_plane(pn[k], pd[k], W) && vp_tris_cross(S[idx[k]], W)) return 1;
-                    }
+    /* the cells under the moved faces' own boxes, once each (the joint box of a star covers about
+     * three times as many, mostly empty or holding faces far from every moved face); a face whose
+     * box meets a moved face's box is in one of them */
+    enum { NCELL = 128 };
+    uint64_t keys[NCELL];
+    int nk = 0;
+    for (int k = 0; k < nm && nk >= 0; k++) {
+        int64_t c0[3], c1[3];
+        for (int a = 0; a < 3; a++)
+            c0[a] = (int64_t)floor((fb[k][a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((fb[k][3 + a] - D->lo[a]) / D->h);
+        for (int64_t z = c0[2]; z <= c1[2] && nk >= 0; z++)
+            for (int64_t y = c0[1]; y <= c1[1] && nk >= 0; y++)
+                for (int64_t x = c0[0]; x <= c1[0] && nk >= 0; x++) {
+                    uint64_t key = cell_key(x, y, z);
+                    int seen = 0;
+                    for (int i = 0; i < nk && !seen; i++) seen = keys[i] == key;
+                    if (seen) continue;
+                    if (nk == NCELL) nk = -1; /* too many: the joint box's cells instead */
+                    else keys[nk++] = key;
                 }
-            }
+    }
+    if (nk < 0) {
+        int64_t c0[3], c1[3];
+        for (int a = 0; a < 3; a++)
+            c0[a] = (int64_t)floor((blo[a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((bhi[a] - D->lo[a]) / D->h);
+        for (int64_t z = c0[2]; z <= c1[2]; z++)
+            for (int64_t y = c0[1]; y <= c1[1]; y++)
+                for (int64_t x = c0[0]; x <= c1[0]; x++)
+                    if (cell_faces_cross(D, cell_get(D, cell_key(x, y, z), 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
+        return 0;
+    }
+    for (int i = 0; i < nk; i++)
+        if (cell_faces_cross(D, cell_get(D, keys[i], 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
     return 0;
 }
 
@@ -717,9 +791,9 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
             }
         }
     }
-    /* no new crossing: within the new star (its faces all meet at x, which the face grid test skips,
-     * so one sheet of a junction pushed through another there is caught only here), then with the
-     * faces around it */
+    /* no new crossing or near contact: within the new star (its faces all meet at x, which the face
+     * grid test skips, so one sheet of a junction pushed through another there is caught only
+     * here), then with the faces around it */
     enum { STAR_MAX = 96 };
     const double *S[STAR_MAX][3];
     uint8_t moved[STAR_MAX];
@@ -738,7 +812,7 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
     }
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
-            if ((moved[i] || moved[j]) && vp_tris_cross(S[i], S[j])) return 0;
+            if ((moved[i] || moved[j]) && vp_tris_near(S[i], S[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
     return !star_crosses_grid(D, (const double *const(*)[3])S, moved, ns, u, v);
 }
 
@@ -813,6 +887,18 @@ static int64_t flat_sweep(dctx *D, double tol)
     int64_t done = 0;
     for (int32_t v = 0; v < D->m->np; v++) {
         if (D->dead_v[v] || D->kind[v] != VP_MM_REGULAR || D->vf[v].n < 3 || D->vf[v].n > 64 || D->open <= 0) continue;
+        /* A node refused before is refused again unless its face list or a neighbour's changed since:
+         * its tests read no other lists, and positions do not move here (the later sweeps then cost a
+         * ring each for most nodes; the result is the same as looking again) */
+        int32_t r[RING_MAX], best = -1;
+        int k = -1;
+        if (D->seen_at[v]) {
+            k = ring(D, v, r, RING_MAX);
+            int stale = k >= RING_MAX || D->changed_at[v] >= D->seen_at[v];
+            for (int c = 0; c < k && !stale; c++) stale = D->changed_at[r[c]] >= D->seen_at[v];
+            if (!stale) continue;
+        }
+        D->seen_at[v] = D->clock;
         const flist *lv = &D->vf[v];
         const double *pv = pos(D, v);
         double pl[2][3];
@@ -842,8 +928,7 @@ static int64_t flat_sweep(dctx *D, double tol)
             grp[i] = (uint8_t)g;
         }
         if (!flat) continue;
-        int32_t r[RING_MAX], best = -1;
-        int k = ring(D, v, r, RING_MAX);
+        if (k < 0) k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
         double qv = -1; /* v's fan quality, computed when needed */
         double cq[RING_MAX];
@@ -887,6 +972,8 @@ static int64_t flat_sweep(dctx *D, double tol)
             if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
         if (best < 0) continue;
         if (rewire(D, best, v)) return -1;
+        for (int c = 0; c < k; c++) D->changed_at[r[c]] = D->clock; /* best and v's other neighbours */
+        D->clock++;
         done++;
     }
     return done;
@@ -955,14 +1042,15 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
     D.dead_v = calloc((size_t)m->np, 1);
     D.kind = calloc((size_t)m->np, 1);
     D.dead_f = calloc((size_t)m->nt, 1);
-    if (!flat) D.fbox = malloc(sizeof(float) * 6 * ((size_t)m->nt + 1));
+    if (flat) D.seen_at = calloc((size_t)m->np + 1, sizeof(uint32_t)), D.changed_at = calloc((size_t)m->np + 1, sizeof(uint32_t));
+    D.clock = 1;
     D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
     D.ccap = 1 << 16;
     while (!flat && D.ccap < 4 * (size_t)m->nt) D.ccap <<= 1;
     D.ckey = malloc(sizeof(uint64_t) * D.ccap);
-    D.cell = calloc(D.ccap, sizeof(flist));
+    D.cell = calloc(D.ccap, sizeof(clist));
     vp_status s = VP_OK;
-    if (!D.vf || (!flat && (!D.Q || !D.fbox)) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
+    if (!D.vf || (!flat && !D.Q) || (flat && (!D.seen_at || !D.changed_at)) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
@@ -1000,9 +1088,11 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
     if (!s && flat) { /* sweeps until one removes less than 1 % of the faces */
         int64_t nf = m->nt, k;
         do {
+            double t0 = vp_time_now();
             k = flat_sweep(&D, 1e-9 * elen);
             if (k < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-            vp_log_debug("decimate: flat sweep: %lld of %lld faces removed", 2 * (long long)k, (long long)nf);
+            vp_log_debug("decimate: flat sweep: %lld of %lld faces removed (%.2f s)", 2 * (long long)k, (long long)nf,
+                         vp_time_now() - t0);
             nf -= 2 * k;
         } while (!s && k > 0 && 2 * k > nf / 100 && D.open > 0);
     }
@@ -1054,9 +1144,9 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
         alive -= ne;
     }
     if (!s) s = compact(&D);
-    free(D.Q), free(D.fbox), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
+    free(D.Q), free(D.seen_at), free(D.changed_at), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
     if (D.cell) {
-        for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].f);
+        for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].e);
         free(D.cell);
     }
     if (D.vf) {
@@ -1203,7 +1293,7 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
  * and their nodes as they were, each slab's own faces and free nodes as it left them. (The flat
  * stage stays whole: in slabs it took other, equally exact, collapses at the seams, and the
  * surfaces that followed lost a NASTRAN rounding check and a gmsh run of the acceptance test.) */
-static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
+static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat)
 {
     vp_mesh *m = &mm->m;
     double zb[BLOCKS + 1];
@@ -1253,9 +1343,11 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id)
                 count_tissues(&b->mm, b->n_halo, max_id, cnt);
                 /* the slab's share of each target, rounded up (the whole-mesh pass takes the rest) */
                 for (int T = 0; T <= max_id; T++)
-                    tgj[T] = tg[T] <= 0 ? 0 : (int32_t)mx(4, ceil((double)tg[T] * (double)cnt[T] / (double)(total[T] ? total[T] : 1)));
+                    tgj[T] = tg[T] <= 0 ? 0
+                             : flat    ? tg[T]
+                                       : (int32_t)mx(4, ceil((double)tg[T] * (double)cnt[T] / (double)(total[T] ? total[T] : 1)));
                 block_lim lim = {b->n_halo, lock, zb[j], zb[j + 1]};
-                s = decimate_pass(&b->mm, tgj, max_id, cnt, 0, &lim);
+                s = decimate_pass(&b->mm, tgj, max_id, cnt, flat, &lim);
             }
             if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
         }
@@ -1337,7 +1429,14 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
     }
     for (int T = 0; T <= max_id; T++) tg[T] = 4; /* any tissue may lose faces: the shape does not change */
     int32_t nt0 = mm->m.nt;
-    vp_status s = decimate_pass(mm, tg, max_id, count, 1, NULL);
+    vp_status s = VP_OK;
+    /* in slabs first, then the whole mesh for the faces across the slab bounds (and the few
+     * collapses the slabs' last sweeps left) */
+    double t0 = vp_time_now();
+    if (mm->m.nt > BLOCK_MIN_FACES) s = decimate_blocks(mm, tg, max_id, 1);
+    double t1 = vp_time_now();
+    if (!s) s = decimate_pass(mm, tg, max_id, count, 1, NULL);
+    vp_log_debug("decimate: flat stage: %.1f s in slabs, %.1f s whole", t1 - t0, vp_time_now() - t1);
     if (removed) *removed = nt0 - mm->m.nt;
     free(tg), free(count);
     return s;
@@ -1375,9 +1474,10 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
         if (!s && work && k == DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_FACES) {
             /* the slabs take each tissue to twice the first pass's target, each to its share: the
              * shares do not follow the error (a curved slab gives up as many faces as a flat one),
-             * so the last half is left to the whole mesh's error order */
+             * so the last half is left to the whole mesh's error order (all of it in the slabs: the
+             * HC skull of surface_decimate ends 8.5 mm from the original instead of 1.4 mm) */
             for (int T = 0; T <= max_id; T++) tg2[T] = 2 * tg[T];
-            s = decimate_blocks(mm, tg2, max_id);
+            s = decimate_blocks(mm, tg2, max_id, 0);
         }
         double t2 = vp_time_now();
         if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0, NULL);
