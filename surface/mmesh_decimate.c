@@ -1216,8 +1216,10 @@ static int owner(const int8_t *slab, const int32_t *t)
 }
 
 /* Slab j's mesh: halo faces, then its own faces, in mesh order; locked nodes (those of the halo),
- * then the others, in mesh order. map: a node -> -1 array (left so). */
-static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const double *zb, int j, int32_t *map,
+ * then the others, in mesh order. fown: each face's owner (-1: a straddler); map: a node -> -1
+ * array (left so). The faces other slabs own are passed over on their owner byte alone: each slab
+ * walks the whole face list five times. */
+static vp_status block_build(const vp_mmesh *mm, const int8_t *fown, const double *zb, int j, int32_t *map,
                              block_mesh *b)
 {
     const vp_mesh *m = &mm->m;
@@ -1227,8 +1229,9 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
     for (int pass = 0; pass < 2; pass++) {
         int32_t fh = 0, fo = nh, vl = 0, vo = nl;
         for (int32_t f = 0; f < m->nt; f++) {
+            int o = fown[f], own = o == j, halo = 0;
+            if (o >= 0 && !own) continue;
             const int32_t *t = m->t + 3 * (size_t)f;
-            int o = owner(slab, t), own = o == j, halo = 0;
             if (o < 0) {
                 double z0 = mn(m->P[3 * (size_t)t[0] + 2], mn(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
                 double z1 = mx(m->P[3 * (size_t)t[0] + 2], mx(m->P[3 * (size_t)t[1] + 2], m->P[3 * (size_t)t[2] + 2]));
@@ -1254,12 +1257,13 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
         if (!pass) {
             /* the free nodes: those of own faces not yet counted */
             for (int32_t f = 0; f < m->nt; f++) {
+                if (fown[f] != j) continue;
                 const int32_t *t = m->t + 3 * (size_t)f;
-                if (owner(slab, t) != j) continue;
                 for (int k = 0; k < 3; k++)
                     if (map[t[k]] == -1) map[t[k]] = -3, nn++;
             }
             for (int32_t f = 0; f < m->nt; f++) { /* back to -1 for the numbering pass (-2 kept) */
+                if (fown[f] != j) continue;
                 const int32_t *t = m->t + 3 * (size_t)f;
                 for (int k = 0; k < 3; k++)
                     if (map[t[k]] == -3) map[t[k]] = -1;
@@ -1275,8 +1279,9 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
             }
             continue;
         }
-        /* positions, then map back to -1 */
+        /* positions, then map back to -1 (the nodes of own faces and straddlers) */
         for (int32_t f = 0; f < m->nt; f++) {
+            if (fown[f] >= 0 && fown[f] != j) continue;
             const int32_t *t = m->t + 3 * (size_t)f;
             for (int k = 0; k < 3; k++)
                 if (map[t[k]] >= 0) {
@@ -1289,32 +1294,33 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *slab, const doubl
     return VP_OK;
 }
 
-/* One quadric pass on every slab, in parallel, then the slabs put back together: the straddlers
- * and their nodes as they were, each slab's own faces and free nodes as it left them. (The flat
- * stage stays whole: in slabs it took other, equally exact, collapses at the seams, and the
- * surfaces that followed lost a NASTRAN rounding check and a gmsh run of the acceptance test.) */
+/* One quadric pass (or the flat sweeps) on every slab, in parallel, then the slabs put back
+ * together: the straddlers and their nodes as they were, each slab's own faces and free nodes as
+ * it left them. */
 static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat)
 {
     vp_mesh *m = &mm->m;
     double zb[BLOCKS + 1];
     block_bounds(m, zb);
-    int8_t *slab = malloc((size_t)m->np);
+    int8_t *slab = malloc((size_t)m->np + 1), *fown = malloc((size_t)m->nt + 1);
     block_mesh *B = calloc(BLOCKS, sizeof *B);
     int64_t *total = calloc((size_t)max_id + 1, sizeof(int64_t));
-    if (!slab || !B || !total) {
-        free(slab), free(B), free(total);
+    if (!slab || !fown || !B || !total) {
+        free(slab), free(fown), free(B), free(total);
         return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
+#pragma omp parallel for schedule(static)
     for (int32_t v = 0; v < m->np; v++) {
         double z = m->P[3 * (size_t)v + 2];
         int j = 0;
         while (j < BLOCKS - 1 && z >= zb[j + 1]) j++;
         slab[v] = z > zb[j] && z < zb[j + 1] ? (int8_t)j : -1;
     }
+#pragma omp parallel for schedule(static)
+    for (int32_t f = 0; f < m->nt; f++) fown[f] = (int8_t)owner(slab, m->t + 3 * (size_t)f);
     /* the targets are shared out over the faces the slabs own (straddlers are left to the end) */
     for (int32_t f = 0; f < m->nt; f++) {
-        const int32_t *t = m->t + 3 * (size_t)f;
-        if (owner(slab, t) >= 0)
+        if (fown[f] >= 0)
             for (int k = 0; k < 2; k++)
                 if (mm->side[2 * (size_t)f + k] <= max_id) total[mm->side[2 * (size_t)f + k]]++;
     }
@@ -1330,7 +1336,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             for (int32_t v = 0; v < m->np; v++) map[v] = -1;
 #pragma omp for schedule(dynamic, 1)
         for (int j = 0; j < BLOCKS; j++) {
-            vp_status s = map && tgj && cnt ? block_build(mm, slab, zb, j, map, &B[j])
+            vp_status s = map && tgj && cnt ? block_build(mm, fown, zb, j, map, &B[j])
                                             : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             block_mesh *b = &B[j];
             if (!s) {
@@ -1363,8 +1369,8 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
         for (int32_t v = 0; v < m->np; v++) g2m[v] = -1;
         int32_t np = 0, nt = 0;
         for (int32_t f = 0; f < m->nt; f++) {
+            if (fown[f] >= 0) continue;
             const int32_t *t = m->t + 3 * (size_t)f;
-            if (owner(slab, t) >= 0) continue;
             for (int k = 0; k < 3; k++)
                 if (g2m[t[k]] < 0) g2m[t[k]] = np++;
             nt++;
@@ -1380,8 +1386,8 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
         if (!s) {
             int32_t fo = 0;
             for (int32_t f = 0; f < m->nt; f++) {
+                if (fown[f] >= 0) continue;
                 const int32_t *t = m->t + 3 * (size_t)f;
-                if (owner(slab, t) >= 0) continue;
                 for (int k = 0; k < 3; k++) {
                     out.m.t[3 * (size_t)fo + k] = g2m[t[k]];
                     memcpy(out.m.P + 3 * (size_t)g2m[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
@@ -1413,7 +1419,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             vp_mmesh_free(&out);
     }
     for (int j = 0; j < BLOCKS; j++) vp_mmesh_free(&B[j].mm), free(B[j].node);
-    free(B), free(slab), free(total), free(g2m);
+    free(B), free(slab), free(fown), free(total), free(g2m);
     return s;
 }
 
