@@ -1,7 +1,8 @@
 /* Clearance between two triangles: near contacts that are no crossing in the coordinates at hand
  * but become one after a small perturbation (the 3-decimal rounding of a NASTRAN file), or that a
  * mesher's exact predicates reject (TetGen: "two facets intersect"). Distances after Ericson,
- * "Real-Time Collision Detection" (2005), 5.1.5 (point-triangle) and 5.1.9 (segment-segment). */
+ * "Real-Time Collision Detection" (2005), 5.1.5 (point-triangle, vp_point_tri_d2) and 5.1.9
+ * (segment-segment). */
 #include <math.h>
 
 #include "mesh_topology.h"
@@ -14,46 +15,6 @@ static void cross(const double *a, const double *b, double *r)
 static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static int same(const double *a, const double *b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
 static double clamp01(double t) { return t < 0 ? 0 : t > 1 ? 1 : t; }
-
-/* Squared distance from p to triangle (a, b, c), by the Voronoi region of p. */
-static double point_tri_d2(const double *p, const double *a, const double *b, const double *c)
-{
-    double ab[3], ac[3], ap[3], bp[3], cp[3], q[3], d[3];
-    sub(b, a, ab), sub(c, a, ac), sub(p, a, ap);
-    double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return dot(ap, ap);
-    sub(p, b, bp);
-    double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return dot(bp, bp);
-    double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-        double t = d1 / (d1 - d3);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ab[k];
-        sub(p, q, d);
-        return dot(d, d);
-    }
-    sub(p, c, cp);
-    double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return dot(cp, cp);
-    double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-        double t = d2 / (d2 - d6);
-        for (int k = 0; k < 3; k++) q[k] = a[k] + t * ac[k];
-        sub(p, q, d);
-        return dot(d, d);
-    }
-    double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-        double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        for (int k = 0; k < 3; k++) q[k] = b[k] + t * (c[k] - b[k]);
-        sub(p, q, d);
-        return dot(d, d);
-    }
-    double den = 1 / (va + vb + vc), v = vb * den, w = vc * den;
-    for (int k = 0; k < 3; k++) q[k] = a[k] + v * ab[k] + w * ac[k];
-    sub(p, q, d);
-    return dot(d, d);
-}
 
 /* Squared distance between segments p1-q1 and p2-q2. */
 static double seg_seg_d2(const double *p1, const double *q1, const double *p2, const double *q2)
@@ -149,7 +110,7 @@ int vp_tris_near(const double *const A[3], const double *const B[3], double gap,
     if (beyond(A, nb, B[0], gap) || beyond(B, na, A[0], gap)) return 0;
     double g2 = gap * gap;
     for (int k = 0; k < 3; k++)
-        if (point_tri_d2(A[k], B[0], B[1], B[2]) < g2 || point_tri_d2(B[k], A[0], A[1], A[2]) < g2) return 1;
+        if (vp_point_tri_d2(A[k], B[0], B[1], B[2]) < g2 || vp_point_tri_d2(B[k], A[0], A[1], A[2]) < g2) return 1;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             if (seg_seg_d2(A[i], A[(i + 1) % 3], B[j], B[(j + 1) % 3]) < g2) return 1;

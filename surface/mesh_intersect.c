@@ -391,7 +391,7 @@ int vp_mesh_point_inside(const vp_mesh *m, const double p[3])
 }
 
 /* Closest point on triangle (Ericson, Real-Time Collision Detection 5.1.5); returns squared distance. */
-static double point_tri_d2(const double *p, const double *a, const double *b, const double *c)
+double vp_point_tri_d2(const double *p, const double *a, const double *b, const double *c)
 {
     double ab[3], ac[3], ap[3], bp[3], cp[3], r[3];
     sub(b, a, ab), sub(c, a, ac), sub(p, a, ap);
@@ -467,7 +467,7 @@ static vp_status one_sided(const vp_mesh *a, const vp_mesh *b, double *out)
                         uint64_t key = (uint64_t)((z * G.dim[1] + y) * G.dim[0] + x);
                         for (size_t i = lower_bound(G.key, G.npair, key); i < G.npair && G.key[i] == key; i++) {
                             int32_t f = (int32_t)G.face[i];
-                            double d2 = point_tri_d2(p, node(&G, f, 0), node(&G, f, 1), node(&G, f, 2));
+                            double d2 = vp_point_tri_d2(p, node(&G, f, 0), node(&G, f, 1), node(&G, f, 2));
                             if (d2 < best) best = d2;
                         }
                     }

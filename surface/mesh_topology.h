@@ -35,6 +35,10 @@ vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
  * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
 int vp_tris_cross(const double *const A[3], const double *const B[3]);
 
+/* Squared distance from p to triangle (a, b, c): the closest point by its Voronoi region (Ericson,
+ * "Real-Time Collision Detection" 2005, 5.1.5; mesh_intersect.c). */
+double vp_point_tri_d2(const double *p, const double *a, const double *b, const double *c);
+
 /* 1 when triangles A and B cross, or come nearer than a small perturbation of their nodes could
  * undo: sharing no node, closer than gap; sharing one node, an edge of one from it within the angle
  * asin(sin_max) of the other's plane and pointing into its corner there (mesh_clearance.c). Faces on

@@ -72,9 +72,6 @@ typedef struct {
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
     int32_t *pool;               /* the node lists' shared storage */
-    /* flat sweeps: when each node was last looked at, and when its face list last changed (clock
-     * ticks once per collapse; 0: never looked at) */
-    uint32_t *seen_at, *changed_at, clock;
 } dctx;
 
 /* A block of the mesh decimated on its own, beside the others (decimate_blocks): its first n_halo
@@ -543,39 +540,27 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
     }
     if (!nm) return 0;
     if (++D->mark_id == 0) memset(D->mark, 0, sizeof(uint32_t) * (size_t)D->m->nt), D->mark_id = 1;
-    /* the cells under the moved faces' own boxes, once each (the joint box of a star covers about
-     * three times as many, mostly empty or holding faces far from every moved face); a face whose
-     * box meets a moved face's box is in one of them */
+    /* the cells under the moved faces' own boxes, each once while the list of those seen has room
+     * (the joint box of a star covers about three times as many, mostly empty or holding faces far
+     * from every moved face); a face whose box meets a moved face's box is in one of them */
     enum { NCELL = 128 };
     uint64_t keys[NCELL];
     int nk = 0;
-    for (int k = 0; k < nm && nk >= 0; k++) {
+    for (int k = 0; k < nm; k++) {
         int64_t c0[3], c1[3];
         for (int a = 0; a < 3; a++)
             c0[a] = (int64_t)floor((fb[k][a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((fb[k][3 + a] - D->lo[a]) / D->h);
-        for (int64_t z = c0[2]; z <= c1[2] && nk >= 0; z++)
-            for (int64_t y = c0[1]; y <= c1[1] && nk >= 0; y++)
-                for (int64_t x = c0[0]; x <= c1[0] && nk >= 0; x++) {
+        for (int64_t z = c0[2]; z <= c1[2]; z++)
+            for (int64_t y = c0[1]; y <= c1[1]; y++)
+                for (int64_t x = c0[0]; x <= c1[0]; x++) {
                     uint64_t key = cell_key(x, y, z);
                     int seen = 0;
                     for (int i = 0; i < nk && !seen; i++) seen = keys[i] == key;
                     if (seen) continue;
-                    if (nk == NCELL) nk = -1; /* too many: the joint box's cells instead */
-                    else keys[nk++] = key;
+                    if (nk < NCELL) keys[nk++] = key;
+                    if (cell_faces_cross(D, cell_get(D, key, 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
                 }
     }
-    if (nk < 0) {
-        int64_t c0[3], c1[3];
-        for (int a = 0; a < 3; a++)
-            c0[a] = (int64_t)floor((blo[a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((bhi[a] - D->lo[a]) / D->h);
-        for (int64_t z = c0[2]; z <= c1[2]; z++)
-            for (int64_t y = c0[1]; y <= c1[1]; y++)
-                for (int64_t x = c0[0]; x <= c1[0]; x++)
-                    if (cell_faces_cross(D, cell_get(D, cell_key(x, y, z), 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
-        return 0;
-    }
-    for (int i = 0; i < nk; i++)
-        if (cell_faces_cross(D, cell_get(D, keys[i], 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
     return 0;
 }
 
@@ -887,18 +872,6 @@ static int64_t flat_sweep(dctx *D, double tol)
     int64_t done = 0;
     for (int32_t v = 0; v < D->m->np; v++) {
         if (D->dead_v[v] || D->kind[v] != VP_MM_REGULAR || D->vf[v].n < 3 || D->vf[v].n > 64 || D->open <= 0) continue;
-        /* A node refused before is refused again unless its face list or a neighbour's changed since:
-         * its tests read no other lists, and positions do not move here (the later sweeps then cost a
-         * ring each for most nodes; the result is the same as looking again) */
-        int32_t r[RING_MAX], best = -1;
-        int k = -1;
-        if (D->seen_at[v]) {
-            k = ring(D, v, r, RING_MAX);
-            int stale = k >= RING_MAX || D->changed_at[v] >= D->seen_at[v];
-            for (int c = 0; c < k && !stale; c++) stale = D->changed_at[r[c]] >= D->seen_at[v];
-            if (!stale) continue;
-        }
-        D->seen_at[v] = D->clock;
         const flist *lv = &D->vf[v];
         const double *pv = pos(D, v);
         double pl[2][3];
@@ -928,7 +901,8 @@ static int64_t flat_sweep(dctx *D, double tol)
             grp[i] = (uint8_t)g;
         }
         if (!flat) continue;
-        if (k < 0) k = ring(D, v, r, RING_MAX);
+        int32_t r[RING_MAX], best = -1;
+        int k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
         double qv = -1; /* v's fan quality, computed when needed */
         double cq[RING_MAX];
@@ -972,8 +946,6 @@ static int64_t flat_sweep(dctx *D, double tol)
             if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
         if (best < 0) continue;
         if (rewire(D, best, v)) return -1;
-        for (int c = 0; c < k; c++) D->changed_at[r[c]] = D->clock; /* best and v's other neighbours */
-        D->clock++;
         done++;
     }
     return done;
@@ -1042,15 +1014,13 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
     D.dead_v = calloc((size_t)m->np, 1);
     D.kind = calloc((size_t)m->np, 1);
     D.dead_f = calloc((size_t)m->nt, 1);
-    if (flat) D.seen_at = calloc((size_t)m->np + 1, sizeof(uint32_t)), D.changed_at = calloc((size_t)m->np + 1, sizeof(uint32_t));
-    D.clock = 1;
     D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
     D.ccap = 1 << 16;
     while (!flat && D.ccap < 4 * (size_t)m->nt) D.ccap <<= 1;
     D.ckey = malloc(sizeof(uint64_t) * D.ccap);
     D.cell = calloc(D.ccap, sizeof(clist));
     vp_status s = VP_OK;
-    if (!D.vf || (!flat && !D.Q) || (flat && (!D.seen_at || !D.changed_at)) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
+    if (!D.vf || (!flat && !D.Q) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
@@ -1144,7 +1114,7 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
         alive -= ne;
     }
     if (!s) s = compact(&D);
-    free(D.Q), free(D.seen_at), free(D.changed_at), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
+    free(D.Q), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
     if (D.cell) {
         for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].e);
         free(D.cell);
