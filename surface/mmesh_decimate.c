@@ -8,8 +8,9 @@
  * once). An exact first stage (vp_mmesh_flatten) removes the nodes of flat regions and straight
  * creases without any of the geometric tests, which marching tetrahedra leave by the million. The
  * flat stage and the first quadric pass of a large mesh run on z-slabs in parallel
- * (decimate_blocks). */
+ * (decimate_blocks); the later passes take their collapses under a cost bound there too (pass_tau). */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,21 +67,23 @@ typedef struct {
     const int32_t *target;
     int open; /* tissues with a target still above it */
     /* face grid: cell hash -> list of faces (stale entries are filtered on use) */
-    double lo[3], h;
+    double lo[3], h, elen;
     uint64_t *ckey;
     clist *cell;
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
     int32_t *pool;               /* the node lists' shared storage */
+    int32_t np0, alive, next_rebuild;
+    int flat;
 } dctx;
 
 /* A block of the mesh decimated on its own, beside the others (decimate_blocks): its first n_halo
  * faces are halo (not counted, never changed), lock marks the nodes that must neither move nor go,
- * and a node that moves must stay strictly between z0 and z1. */
+ * a node that moves must stay strictly between z0 and z1, and no collapse costs more than tau. */
 typedef struct block_lim {
     int32_t n_halo;
     const uint8_t *lock;
-    double z0, z1;
+    double z0, z1, tau;
 } block_lim;
 
 static int heap_push(heap *H, const cand *c)
@@ -737,12 +740,11 @@ static double fan_quality(const dctx *D, int32_t n)
     return q;
 }
 
-/* All the tests a collapse of v into u at x must pass. */
-static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
+/* All the tests a collapse of v into u at x must pass, past the targets (e[0..ne): the faces on
+ * the edge). The flip and quality tests come before the topological ones: they refuse about 40 %
+ * of the candidates in the quadric passes, the topological ones under 1 %, and cost less. */
+static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x, const int32_t *e, int ne)
 {
-    int32_t e[EDGE_MAX];
-    int ne = edge_faces(D, u, v, e, EDGE_MAX);
-    if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne) || !topology_ok(D, u, v, e, ne)) return 0;
     /* faces that stay: no flip, quality kept, no new crossing (u's own faces do not move when x is u) */
     const double *pu = pos(D, u);
     int u_moves = x[0] != pu[0] || x[1] != pu[1] || x[2] != pu[2];
@@ -776,6 +778,7 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x)
             }
         }
     }
+    if (!topology_ok(D, u, v, e, ne)) return 0;
     /* no new crossing or near contact: within the new star (its faces all meet at x, which the face
      * grid test skips, so one sheet of a junction pushed through another there is caught only
      * here), then with the faces around it */
@@ -981,6 +984,7 @@ static vp_status compact(dctx *D)
         map[v] = -1;
         if (!D->dead_v[v] && D->vf[v].n > 0) {
             memmove(m->P + 3 * (size_t)nn, m->P + 3 * (size_t)v, sizeof(double) * 3);
+            D->kind[nn] = D->kind[v];
             map[v] = nn++;
         }
     }
@@ -996,15 +1000,21 @@ static vp_status compact(dctx *D)
     return VP_OK;
 }
 
-/* One pass down to the targets tg[] from fresh quadrics; or, when flat, the flat sweeps alone. */
-static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
-                               const block_lim *lim)
+/* A pass down to the targets tg[] from fresh quadrics, or, when flat, the flat sweeps alone, in three
+ * steps (pass_begin, pass_run, pass_end; decimate_pass), so that slabs can choose their cost bound
+ * from all their candidates between the first two. kind: the nodes' kinds (vp_mmesh_node_kinds),
+ * taken over by pass_begin and handed back by pass_end for the mesh as the pass leaves it (the
+ * kinds of the nodes that stay do not change; computing them again was a third of a flat slab's
+ * time), or NULL to compute them here. With nothing to do, pass_begin leaves D->open at 0 and
+ * takes nothing. */
+static vp_status pass_begin(dctx *DD, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
+                            const block_lim *lim, uint8_t **kind)
 {
     vp_mesh *m = &mm->m;
-    int32_t np0 = m->np;
-    dctx D;
-    memset(&D, 0, sizeof D);
+    memset(DD, 0, sizeof *DD);
+#define D (*DD)
     D.m = m, D.side = mm->side, D.max_id = max_id, D.count = count, D.target = tg, D.lim = lim;
+    D.np0 = m->np, D.flat = flat;
     count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
     for (int T = 0; T <= max_id; T++) D.open += tg[T] > 0 && count[T] > tg[T];
     if (!D.open) return VP_OK;
@@ -1012,7 +1022,9 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
     if (!flat) D.Q = calloc(10 * (size_t)m->np, sizeof(double));
     D.stamp = calloc((size_t)m->np, sizeof(uint32_t));
     D.dead_v = calloc((size_t)m->np, 1);
-    D.kind = calloc((size_t)m->np, 1);
+    int kinds_given = kind && *kind;
+    D.kind = kinds_given ? *kind : calloc((size_t)m->np, 1);
+    if (kind) *kind = NULL;
     D.dead_f = calloc((size_t)m->nt, 1);
     D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
     D.ccap = 1 << 16;
@@ -1052,20 +1064,10 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
         const int32_t *t = m->t + 3 * (size_t)f;
         for (int k = 0; k < 3; k++) D.vf[t[k]].f[D.vf[t[k]].n++] = f;
     }
-    if (!s) s = vp_mmesh_node_kinds(mm, D.kind);
+    if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D.kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
-        if (lim->lock[v]) D.kind[v] = VP_MM_CORNER; /* corners neither move nor go */
-    if (!s && flat) { /* sweeps until one removes less than 1 % of the faces */
-        int64_t nf = m->nt, k;
-        do {
-            double t0 = vp_time_now();
-            k = flat_sweep(&D, 1e-9 * elen);
-            if (k < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-            vp_log_debug("decimate: flat sweep: %lld of %lld faces removed (%.2f s)", 2 * (long long)k, (long long)nf,
-                         vp_time_now() - t0);
-            nf -= 2 * k;
-        } while (!s && k > 0 && 2 * k > nf / 100 && D.open > 0);
-    }
+        if (lim->lock[v]) D.kind[v] = VP_MM_CORNER; /* corners neither move nor go (a slab's kinds of its locked nodes are dropped) */
+    D.elen = elen;
     for (int32_t f = 0; !s && !flat && f < m->nt; f++)
         if (grid_add(&D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
     if (!s && !flat) {
@@ -1095,37 +1097,77 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
             if (t[k] < t[(k + 1) % 3] && push_edge(&D, t[k], t[(k + 1) % 3]))
                 s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
-    int32_t alive = m->nt, next_rebuild = m->nt / 4;
-    while (!s && !flat && D.open > 0 && D.H.n) {
-        if (alive < next_rebuild) {
-            if (grid_rebuild(&D, 2 * D.h)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
-            next_rebuild = alive / 4;
+    D.alive = m->nt, D.next_rebuild = m->nt / 4;
+#undef D
+    return s;
+}
+
+static vp_status pass_run(dctx *D)
+{
+    vp_status s = VP_OK;
+    if (D->flat) { /* sweeps until one removes less than 1 % of the faces */
+        int64_t nf = D->m->nt, k;
+        do {
+            double t0 = vp_time_now();
+            k = flat_sweep(D, 1e-9 * D->elen);
+            if (k < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            vp_log_debug("decimate: flat sweep: %lld of %lld faces removed (%.2f s)", 2 * (long long)k, (long long)nf,
+                         vp_time_now() - t0);
+            nf -= 2 * k;
+        } while (!s && k > 0 && 2 * k > nf / 100 && D->open > 0);
+        return s;
+    }
+    double tau = D->lim ? D->lim->tau : INFINITY;
+    while (!s && D->open > 0 && D->H.n && D->H.a[0].cost <= tau) {
+        if (D->alive < D->next_rebuild) {
+            if (grid_rebuild(D, 2 * D->h)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
+            D->next_rebuild = D->alive / 4;
         }
-        cand c = heap_pop(&D.H);
-        if (D.dead_v[c.u] || D.dead_v[c.v] || D.stamp[c.u] != c.su || D.stamp[c.v] != c.sv) continue;
+        cand c = heap_pop(&D->H);
+        if (D->dead_v[c.u] || D->dead_v[c.v] || D->stamp[c.u] != c.su || D->stamp[c.v] != c.sv) continue;
+        /* the targets first: most live candidates of the later passes fail them (a tissue there) */
+        int32_t e[EDGE_MAX];
+        int ne = edge_faces(D, c.u, c.v, e, EDGE_MAX);
+        if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) continue;
         double x[3], cost;
         int32_t u, v;
-        if (!plan(&D, c.u, c.v, &u, &v, x, &cost)) continue;
+        if (!plan(D, c.u, c.v, &u, &v, x, &cost)) continue;
         to_float(x);
-        if (!collapse_ok(&D, u, v, x)) continue;
-        int32_t e[EDGE_MAX];
-        int ne = edge_faces(&D, u, v, e, EDGE_MAX);
-        if (do_collapse(&D, u, v, x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-        alive -= ne;
+        if (!collapse_ok(D, u, v, x, e, ne)) continue;
+        if (do_collapse(D, u, v, x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        D->alive -= ne;
     }
-    if (!s) s = compact(&D);
-    free(D.Q), free(D.stamp), free(D.dead_v), free(D.kind), free(D.dead_f), free(D.mark), free(D.H.a), free(D.ckey);
-    if (D.cell) {
-        for (size_t i = 0; i < D.ccap; i++) free(D.cell[i].e);
-        free(D.cell);
-    }
-    if (D.vf) {
-        for (int32_t v = 0; v < np0; v++)
-            if (D.vf[v].cap > 0) free(D.vf[v].f);
-        free(D.vf);
-    }
-    free(D.pool);
     return s;
+}
+
+/* Compacts the mesh (when s is VP_OK), hands the kinds back and frees the pass's state. */
+static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
+{
+    if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
+    if (!s) s = compact(D);
+    if (!s && kind) *kind = D->kind, D->kind = NULL;
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->mark), free(D->H.a), free(D->ckey);
+    if (D->cell) {
+        for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].e);
+        free(D->cell);
+    }
+    if (D->vf) {
+        for (int32_t v = 0; v < D->np0; v++)
+            if (D->vf[v].cap > 0) free(D->vf[v].f);
+        free(D->vf);
+    }
+    free(D->pool);
+    memset(D, 0, sizeof *D);
+    return s;
+}
+
+static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
+                               const block_lim *lim, uint8_t **kind)
+{
+    dctx D;
+    vp_status s = pass_begin(&D, mm, tg, max_id, count, flat, lim, kind);
+    if (!s && D.open) s = pass_run(&D);
+    return pass_end(&D, s, kind);
 }
 
 /* ---- blocks: the same pass on z-slabs at once ----
@@ -1142,11 +1184,18 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
  * 1.67 mm raw and 1.43 mm after HC (1.81 and 1.67 with no slabs). */
 #define BLOCKS 4
 #define BLOCK_MIN_FACES 300000
+/* Cost-bounded slab steps (pass_tau) from this many faces, so that surface_decimate's skull takes
+ * them too; the bound's factor: surface_decimate's skull raw / after HC at 2, 3 and 4 was 1.78 /
+ * 1.44, 1.90 / 1.74 and 1.68 / 1.65 mm (1.67 / 1.43 without), with 8 2.38 / 2.20 (the bound then
+ * reaches the largest cost, and the shares alone decide). */
+#define BLOCK_MIN_TAU 10000
+#define PASS_TAU_F 2
 
 typedef struct {
     vp_mmesh mm;
     int32_t n_halo, n_lock; /* halo faces and locked nodes first */
     int32_t *node;          /* global node of each locked node */
+    uint8_t *kind;          /* each node's kind, from the whole mesh's */
 } block_mesh;
 
 /* Bounds z[0..BLOCKS] of the slabs at the quantiles of the face centroids' z (z[0], z[BLOCKS]
@@ -1189,8 +1238,8 @@ static int owner(const int8_t *slab, const int32_t *t)
  * then the others, in mesh order. fown: each face's owner (-1: a straddler); map: a node -> -1
  * array (left so). The faces other slabs own are passed over on their owner byte alone: each slab
  * walks the whole face list five times. */
-static vp_status block_build(const vp_mmesh *mm, const int8_t *fown, const double *zb, int j, int32_t *map,
-                             block_mesh *b)
+static vp_status block_build(const vp_mmesh *mm, const uint8_t *kind, const int8_t *fown, const double *zb, int j,
+                             int32_t *map, block_mesh *b)
 {
     const vp_mesh *m = &mm->m;
     memset(b, 0, sizeof *b);
@@ -1241,21 +1290,23 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *fown, const doubl
             vp_status s = vp_mesh_alloc(&b->mm.m, nl + nn, nh + no, m->tissue != NULL);
             b->mm.side = malloc(sizeof(uint16_t) * 2 * ((size_t)(nh + no) + 1));
             b->node = malloc(sizeof(int32_t) * ((size_t)nl + 1));
-            if (s || !b->mm.side || !b->node) {
-                vp_mmesh_free(&b->mm), free(b->node), b->node = NULL;
+            b->kind = malloc((size_t)(nl + nn) + 1);
+            if (s || !b->mm.side || !b->node || !b->kind) {
+                vp_mmesh_free(&b->mm), free(b->node), free(b->kind), b->node = NULL, b->kind = NULL;
                 for (int32_t f = 0; f < m->nt; f++)
                     for (int k = 0; k < 3; k++) map[m->t[3 * (size_t)f + k]] = -1;
                 return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             }
             continue;
         }
-        /* positions, then map back to -1 (the nodes of own faces and straddlers) */
+        /* positions and kinds, then map back to -1 (the nodes of own faces and straddlers) */
         for (int32_t f = 0; f < m->nt; f++) {
             if (fown[f] >= 0 && fown[f] != j) continue;
             const int32_t *t = m->t + 3 * (size_t)f;
             for (int k = 0; k < 3; k++)
                 if (map[t[k]] >= 0) {
                     memcpy(b->mm.m.P + 3 * (size_t)map[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
+                    b->kind[map[t[k]]] = kind[t[k]];
                     map[t[k]] = -1;
                 }
         }
@@ -1264,10 +1315,64 @@ static vp_status block_build(const vp_mmesh *mm, const int8_t *fown, const doubl
     return VP_OK;
 }
 
+/* The k-th smallest of a[0..n) (a is reordered): Hoare's selection. */
+static double select_kth(double *a, size_t n, size_t k)
+{
+    ptrdiff_t lo = 0, hi = (ptrdiff_t)n - 1, K = (ptrdiff_t)k;
+    while (lo < hi) {
+        double p = a[lo + (hi - lo) / 2];
+        ptrdiff_t i = lo, j = hi;
+        while (i <= j) {
+            while (a[i] < p) i++;
+            while (a[j] > p) j--;
+            if (i <= j) {
+                double t = a[i];
+                a[i++] = a[j], a[j--] = t;
+            }
+        }
+        if (K <= j) hi = j;
+        else if (K >= i) lo = i;
+        else break; /* between j and i: all equal to p */
+    }
+    return a[K];
+}
+
+/* The cost bound of a quadric pass on slabs: the k-th smallest first cost of the slabs' candidates,
+ * k = f times the collapses the targets still ask for (each collapse removes two faces and each
+ * face counts for the tissues on its two sides: the sum of the excesses over four). The slabs then
+ * take the collapses the whole mesh's error order would take first, each in its own region, and
+ * stop where a flat region would be taken further than a curved one (what shares of the targets
+ * alone do); the whole-mesh pass after them goes on in the global error order. Costs grow as
+ * quadrics add up and each collapse takes three edges, so the slabs do fewer collapses than k. */
+static double pass_tau(const vp_mmesh *mm, const dctx *D, const int32_t *tg, int max_id, double f)
+{
+    int64_t *c = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
+    size_t n = 0;
+    for (int j = 0; j < BLOCKS; j++) n += D[j].H.n;
+    double *a = malloc(sizeof(double) * (n ? n : 1));
+    if (!c || !a || !n) {
+        free(c), free(a);
+        return 0; /* the whole-mesh pass then does it all */
+    }
+    count_tissues(mm, 0, max_id, c);
+    double need = 0;
+    for (int T = 0; T <= max_id; T++)
+        if (tg[T] > 0 && c[T] > tg[T]) need += (double)(c[T] - tg[T]);
+    for (int j = 0, i = 0; j < BLOCKS; j++)
+        for (size_t h = 0; h < D[j].H.n; h++) a[i++] = D[j].H.a[h].cost;
+    double k = f * need / 4;
+    double tau = select_kth(a, n, k < (double)(n - 1) ? (size_t)k : n - 1);
+    free(c), free(a);
+    return tau;
+}
+
 /* One quadric pass (or the flat sweeps) on every slab, in parallel, then the slabs put back
  * together: the straddlers and their nodes as they were, each slab's own faces and free nodes as
- * it left them. */
-static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat)
+ * it left them. Each slab takes its share of the targets (share times the target, in proportion to
+ * its own faces) and, when tau_f > 0, stops at the cost bound of pass_tau(tau_f). kind: the nodes'
+ * kinds, updated for the merged mesh. */
+static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f,
+                                 uint8_t **kind)
 {
     vp_mesh *m = &mm->m;
     double zb[BLOCKS + 1];
@@ -1296,39 +1401,53 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
     }
     vp_status st[BLOCKS] = {VP_OK};
     char err[BLOCKS][256] = {{0}};
+    dctx D[BLOCKS];
+    block_lim lim[BLOCKS];
+    int32_t *tgj[BLOCKS] = {NULL};
+    int64_t *cnt[BLOCKS] = {NULL};
+    uint8_t *lock[BLOCKS] = {NULL};
+    memset(D, 0, sizeof D);
 #pragma omp parallel
     {
         int32_t *map = malloc(sizeof(int32_t) * ((size_t)m->np + 1));
-        int32_t *tgj = malloc(sizeof(int32_t) * ((size_t)max_id + 1));
-        int64_t *cnt = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
-        uint8_t *lock = NULL;
         if (map)
             for (int32_t v = 0; v < m->np; v++) map[v] = -1;
 #pragma omp for schedule(dynamic, 1)
         for (int j = 0; j < BLOCKS; j++) {
-            vp_status s = map && tgj && cnt ? block_build(mm, fown, zb, j, map, &B[j])
-                                            : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            tgj[j] = malloc(sizeof(int32_t) * ((size_t)max_id + 1));
+            cnt[j] = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
+            vp_status s = map && tgj[j] && cnt[j] ? block_build(mm, *kind, fown, zb, j, map, &B[j])
+                                                  : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             block_mesh *b = &B[j];
+            if (!s && !(lock[j] = calloc((size_t)b->mm.m.np + 1, 1))) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             if (!s) {
-                free(lock);
-                lock = calloc((size_t)b->mm.m.np + 1, 1);
-                if (!lock) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-            }
-            if (!s) {
-                memset(lock, 1, (size_t)b->n_lock);
-                count_tissues(&b->mm, b->n_halo, max_id, cnt);
+                memset(lock[j], 1, (size_t)b->n_lock);
+                count_tissues(&b->mm, b->n_halo, max_id, cnt[j]);
                 /* the slab's share of each target, rounded up (the whole-mesh pass takes the rest) */
                 for (int T = 0; T <= max_id; T++)
-                    tgj[T] = tg[T] <= 0 ? 0
-                             : flat    ? tg[T]
-                                       : (int32_t)mx(4, ceil((double)tg[T] * (double)cnt[T] / (double)(total[T] ? total[T] : 1)));
-                block_lim lim = {b->n_halo, lock, zb[j], zb[j + 1]};
-                s = decimate_pass(&b->mm, tgj, max_id, cnt, flat, &lim);
+                    tgj[j][T] = tg[T] <= 0 ? 0
+                                : flat    ? tg[T]
+                                          : (int32_t)mx(4, ceil(share * tg[T] * (double)cnt[j][T] / (double)(total[T] ? total[T] : 1)));
+                lim[j] = (block_lim){b->n_halo, lock[j], zb[j], zb[j + 1], INFINITY};
+                s = pass_begin(&D[j], &b->mm, tgj[j], max_id, cnt[j], flat, &lim[j], &b->kind);
             }
             if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
         }
-        free(map), free(tgj), free(cnt), free(lock);
+        free(map);
+#pragma omp single
+        if (tau_f > 0) {
+            double tau = pass_tau(mm, D, tg, max_id, tau_f);
+            for (int j = 0; j < BLOCKS; j++) lim[j].tau = tau;
+        }
+#pragma omp for schedule(dynamic, 1)
+        for (int j = 0; j < BLOCKS; j++) {
+            vp_status s = st[j];
+            if (!s && D[j].open) s = pass_run(&D[j]);
+            s = pass_end(&D[j], s, &B[j].kind);
+            if (s && !st[j]) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
+        }
     }
+    for (int j = 0; j < BLOCKS; j++) free(tgj[j]), free(cnt[j]), free(lock[j]);
     vp_status s = VP_OK;
     for (int j = 0; j < BLOCKS && !s; j++)
         if (st[j]) s = vp_error_set(st[j], "%s", err[j]);
@@ -1352,7 +1471,8 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
         s = vp_mesh_alloc(&out.m, np, nt, m->tissue != NULL);
         memcpy(out.m.name, m->name, sizeof out.m.name);
         out.side = s ? NULL : malloc(sizeof(uint16_t) * 2 * ((size_t)nt + 1));
-        if (!s && !out.side) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        uint8_t *ok = s ? NULL : malloc((size_t)np + 1);
+        if (!s && (!out.side || !ok)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         if (!s) {
             int32_t fo = 0;
             for (int32_t f = 0; f < m->nt; f++) {
@@ -1361,6 +1481,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
                 for (int k = 0; k < 3; k++) {
                     out.m.t[3 * (size_t)fo + k] = g2m[t[k]];
                     memcpy(out.m.P + 3 * (size_t)g2m[t[k]], m->P + 3 * (size_t)t[k], sizeof(double) * 3);
+                    ok[g2m[t[k]]] = (*kind)[t[k]];
                 }
                 out.side[2 * (size_t)fo] = mm->side[2 * (size_t)f], out.side[2 * (size_t)fo + 1] = mm->side[2 * (size_t)f + 1];
                 if (m->tissue) out.m.tissue[fo] = m->tissue[f];
@@ -1372,6 +1493,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
                 int32_t off = vo - b->n_lock;
                 memcpy(out.m.P + 3 * (size_t)vo, b->mm.m.P + 3 * (size_t)b->n_lock,
                        sizeof(double) * 3 * (size_t)(b->mm.m.np - b->n_lock));
+                memcpy(ok + vo, b->kind + b->n_lock, (size_t)(b->mm.m.np - b->n_lock));
                 for (int32_t f = b->n_halo; f < b->mm.m.nt; f++, fo++) {
                     for (int k = 0; k < 3; k++) {
                         int32_t l = b->mm.m.t[3 * (size_t)f + k];
@@ -1385,10 +1507,12 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             (void)n_strad_f;
             vp_mmesh_free(mm);
             *mm = out;
+            free(*kind), *kind = ok, ok = NULL;
         } else
             vp_mmesh_free(&out);
+        free(ok);
     }
-    for (int j = 0; j < BLOCKS; j++) vp_mmesh_free(&B[j].mm), free(B[j].node);
+    for (int j = 0; j < BLOCKS; j++) vp_mmesh_free(&B[j].mm), free(B[j].node), free(B[j].kind);
     free(B), free(slab), free(fown), free(total), free(g2m);
     return s;
 }
@@ -1405,16 +1529,18 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
     }
     for (int T = 0; T <= max_id; T++) tg[T] = 4; /* any tissue may lose faces: the shape does not change */
     int32_t nt0 = mm->m.nt;
-    vp_status s = VP_OK;
+    /* the kinds once, for the slabs and the whole mesh */
+    uint8_t *kind = malloc((size_t)mm->m.np + 1);
+    vp_status s = kind ? vp_mmesh_node_kinds(mm, kind) : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     /* in slabs first, then the whole mesh for the faces across the slab bounds (and the few
      * collapses the slabs' last sweeps left) */
     double t0 = vp_time_now();
-    if (mm->m.nt > BLOCK_MIN_FACES) s = decimate_blocks(mm, tg, max_id, 1);
+    if (!s && mm->m.nt > BLOCK_MIN_FACES) s = decimate_blocks(mm, tg, max_id, 1, 1, 0, &kind);
     double t1 = vp_time_now();
-    if (!s) s = decimate_pass(mm, tg, max_id, count, 1, NULL);
+    if (!s) s = decimate_pass(mm, tg, max_id, count, 1, NULL, &kind);
     vp_log_debug("decimate: flat stage: %.1f s in slabs, %.1f s whole", t1 - t0, vp_time_now() - t1);
     if (removed) *removed = nt0 - mm->m.nt;
-    free(tg), free(count);
+    free(tg), free(count), free(kind);
     return s;
 }
 
@@ -1435,7 +1561,8 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
         return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
     count_tissues(mm, 0, max_id, count0);
-    vp_status s = VP_OK;
+    uint8_t *kind = malloc((size_t)mm->m.np + 1); /* the kinds once, for every pass */
+    vp_status s = kind ? vp_mmesh_node_kinds(mm, kind) : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     for (int k = DECIMATE_PASSES - 1; k >= 0 && !s; k--) {
         int work = 0;
         count_tissues(mm, 0, max_id, count);
@@ -1445,18 +1572,22 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
             work |= tg[T] > 0 && count[T] > (k > 0 ? 2 * (int64_t)tg[T] : tg[T]);
         }
         double t0 = vp_time_now();
-        if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1, NULL);
+        if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1, NULL, &kind);
         double t1 = vp_time_now();
         if (!s && work && k == DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_FACES) {
             /* the slabs take each tissue to twice the first pass's target, each to its share: the
              * shares do not follow the error (a curved slab gives up as many faces as a flat one),
-             * so the last half is left to the whole mesh's error order (all of it in the slabs: the
-             * HC skull of surface_decimate ends 8.5 mm from the original instead of 1.4 mm) */
-            for (int T = 0; T <= max_id; T++) tg2[T] = 2 * tg[T];
-            s = decimate_blocks(mm, tg2, max_id, 0);
+             * so the last half is left to the error order (all of it in the slabs: the HC skull of
+             * surface_decimate ends 8.5 mm from the original instead of 1.4 mm) */
+            s = decimate_blocks(mm, tg, max_id, 0, 2, 0, &kind);
         }
+        /* the later passes: the collapses under the cost bound in the slabs, the rest on the whole
+         * mesh (the first pass's whole-mesh part stays whole: with a bounded slab step there too,
+         * the raw skull of surface_decimate went to 1.9-2.3 mm) */
+        if (!s && work && k < DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_TAU)
+            s = decimate_blocks(mm, tg, max_id, 0, 1, PASS_TAU_F, &kind);
         double t2 = vp_time_now();
-        if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0, NULL);
+        if (!s && work) s = decimate_pass(mm, tg, max_id, count, 0, NULL, &kind);
         if (work)
             vp_log_debug("decimate: pass to %dx the targets: %.1f s flat, %.1f s in slabs, %.1f s whole, %d faces left",
                          1 << k, t1 - t0, t2 - t1, vp_time_now() - t2, mm->m.nt);
@@ -1468,7 +1599,7 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
                 vp_log_debug("decimate: tissue %d: %lld -> %lld faces (target %d)", T, (long long)count0[T],
                              (long long)count[T], target_nt[T]);
     }
-    free(count), free(count0), free(tg), free(tg2);
+    free(count), free(count0), free(tg), free(tg2), free(kind);
     r.nt_after = mm->m.nt;
     r.q_min_after = min_quality(&mm->m);
     if (!s && rep) *rep = r;
