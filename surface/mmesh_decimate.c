@@ -354,11 +354,31 @@ static void to_float(double *x)
     for (int k = 0; k < 3; k++) x[k] = (double)(float)x[k];
 }
 
+/* Removing faces e[0..ne) is allowed by the targets: every tissue on their sides is untargeted or
+ * above target, and at least one of them is targeted. */
+static int targets_allow(const dctx *D, const int32_t *e, int ne)
+{
+    int any = 0;
+    for (int i = 0; i < ne; i++)
+        for (int s = 0; s < 2; s++) {
+            int T = D->side[2 * (size_t)e[i] + s];
+            if (T > D->max_id || D->target[T] <= 0) continue;
+            if (D->count[T] <= D->target[T]) return 0;
+            any = 1;
+        }
+    return any;
+}
+
+/* An edge the targets refuse now is refused for the rest of the pass (the counts only fall, and a
+ * change of its faces pushes it again), so it does not go into the heap: in the later passes most
+ * of the live candidates popped were such. */
 static int push_edge(dctx *D, int32_t u, int32_t v)
 {
     cand c;
     double x[3];
-    int32_t k, g;
+    int32_t k, g, e[EDGE_MAX];
+    int ne = edge_faces(D, u, v, e, EDGE_MAX);
+    if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) return 0;
     if (!plan(D, u, v, &k, &g, x, &c.cost)) return 0;
     c.u = u, c.v = v, c.su = D->stamp[u], c.sv = D->stamp[v];
     return heap_push(&D->H, &c);
@@ -570,21 +590,6 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
 #ifndef VP_DECIMATE_QFLOOR
 #define VP_DECIMATE_QFLOOR 0.2
 #endif
-
-/* Removing faces e[0..ne) is allowed by the targets: every tissue on their sides is untargeted or
- * above target, and at least one of them is targeted. */
-static int targets_allow(const dctx *D, const int32_t *e, int ne)
-{
-    int any = 0;
-    for (int i = 0; i < ne; i++)
-        for (int s = 0; s < 2; s++) {
-            int T = D->side[2 * (size_t)e[i] + s];
-            if (T > D->max_id || D->target[T] <= 0) continue;
-            if (D->count[T] <= D->target[T]) return 0;
-            any = 1;
-        }
-    return any;
-}
 
 static int in_list(const int32_t *a, int n, int32_t x)
 {
@@ -1578,12 +1583,13 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
             /* the slabs take each tissue to twice the first pass's target, each to its share: the
              * shares do not follow the error (a curved slab gives up as many faces as a flat one),
              * so the last half is left to the error order (all of it in the slabs: the HC skull of
-             * surface_decimate ends 8.5 mm from the original instead of 1.4 mm) */
+             * surface_decimate ends 8.5 mm from the original instead of 1.4 mm; with 1.25 and 1.5
+             * times the targets, 4.5 and 2.0 mm) */
             s = decimate_blocks(mm, tg, max_id, 0, 2, 0, &kind);
         }
         /* the later passes: the collapses under the cost bound in the slabs, the rest on the whole
          * mesh (the first pass's whole-mesh part stays whole: with a bounded slab step there too,
-         * the raw skull of surface_decimate went to 1.9-2.3 mm) */
+         * the raw skull of surface_decimate went to 1.9-2.3 mm, bound factors 2-4) */
         if (!s && work && k < DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_TAU)
             s = decimate_blocks(mm, tg, max_id, 0, 1, PASS_TAU_F, &kind);
         double t2 = vp_time_now();
