@@ -1054,7 +1054,10 @@ static vp_status pass_begin(dctx *DD, vp_mmesh *mm, const int32_t *tg, int max_i
         }
         elen /= 3.0 * m->nt;
         memcpy(D.lo, lo, sizeof lo);
-        D.h = 2 * elen; /* doubled each time the face count drops fourfold (grid_rebuild) */
+        /* cells of 4 mean edge lengths, doubled each time the face count drops fourfold
+         * (grid_rebuild): against 2, fewer cells and hash lookups per query for a few more box
+         * tests; 1 mm bench decimation 22.7-24.4 s against 25.1-26.1 (6: 25.3, 8: 28.4) */
+        D.h = 4 * elen;
     }
     if (!s) { /* node lists in one pool, each with room for a few faces more than it has */
         enum { SLACK = 4 };
