@@ -1012,36 +1012,35 @@ static vp_status compact(dctx *D)
  * kinds of the nodes that stay do not change; computing them again was a third of a flat slab's
  * time), or NULL to compute them here. With nothing to do, pass_begin leaves D->open at 0 and
  * takes nothing. */
-static vp_status pass_begin(dctx *DD, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
+static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
                             const block_lim *lim, uint8_t **kind)
 {
     vp_mesh *m = &mm->m;
-    memset(DD, 0, sizeof *DD);
-#define D (*DD)
-    D.m = m, D.side = mm->side, D.max_id = max_id, D.count = count, D.target = tg, D.lim = lim;
-    D.np0 = m->np, D.flat = flat;
+    memset(D, 0, sizeof *D);
+    D->m = m, D->side = mm->side, D->max_id = max_id, D->count = count, D->target = tg, D->lim = lim;
+    D->np0 = m->np, D->flat = flat;
     count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
-    for (int T = 0; T <= max_id; T++) D.open += tg[T] > 0 && count[T] > tg[T];
-    if (!D.open) return VP_OK;
-    D.vf = calloc((size_t)m->np, sizeof(flist));
-    if (!flat) D.Q = calloc(10 * (size_t)m->np, sizeof(double));
-    D.stamp = calloc((size_t)m->np, sizeof(uint32_t));
-    D.dead_v = calloc((size_t)m->np, 1);
+    for (int T = 0; T <= max_id; T++) D->open += tg[T] > 0 && count[T] > tg[T];
+    if (!D->open) return VP_OK;
+    D->vf = calloc((size_t)m->np, sizeof(flist));
+    if (!flat) D->Q = calloc(10 * (size_t)m->np, sizeof(double));
+    D->stamp = calloc((size_t)m->np, sizeof(uint32_t));
+    D->dead_v = calloc((size_t)m->np, 1);
     int kinds_given = kind && *kind;
-    D.kind = kinds_given ? *kind : calloc((size_t)m->np, 1);
+    D->kind = kinds_given ? *kind : calloc((size_t)m->np, 1);
     if (kind) *kind = NULL;
-    D.dead_f = calloc((size_t)m->nt, 1);
-    D.mark = calloc((size_t)m->nt, sizeof(uint32_t));
-    D.ccap = 1 << 16;
-    while (!flat && D.ccap < 4 * (size_t)m->nt) D.ccap <<= 1;
-    D.ckey = malloc(sizeof(uint64_t) * D.ccap);
-    D.cell = calloc(D.ccap, sizeof(clist));
+    D->dead_f = calloc((size_t)m->nt, 1);
+    D->mark = calloc((size_t)m->nt, sizeof(uint32_t));
+    D->ccap = 1 << 16;
+    while (!flat && D->ccap < 4 * (size_t)m->nt) D->ccap <<= 1;
+    D->ckey = malloc(sizeof(uint64_t) * D->ccap);
+    D->cell = calloc(D->ccap, sizeof(clist));
     vp_status s = VP_OK;
-    if (!D.vf || (!flat && !D.Q) || !D.stamp || !D.dead_v || !D.kind || !D.dead_f || !D.mark || !D.ckey || !D.cell)
+    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->mark || !D->ckey || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
-        memset(D.ckey, 0xff, sizeof(uint64_t) * D.ccap);
+        memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
         double lo[3] = {INFINITY, INFINITY, INFINITY};
         for (int32_t v = 0; v < m->np; v++)
             for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], m->P[3 * (size_t)v + a]);
@@ -1053,60 +1052,59 @@ static vp_status pass_begin(dctx *DD, vp_mmesh *mm, const int32_t *tg, int max_i
             }
         }
         elen /= 3.0 * m->nt;
-        memcpy(D.lo, lo, sizeof lo);
+        memcpy(D->lo, lo, sizeof lo);
         /* cells of 4 mean edge lengths, doubled each time the face count drops fourfold
          * (grid_rebuild): against 2, fewer cells and hash lookups per query for a few more box
          * tests; 1 mm bench decimation 22.7-24.4 s against 25.1-26.1 (6: 25.3, 8: 28.4) */
-        D.h = 4 * elen;
+        D->h = 4 * elen;
     }
     if (!s) { /* node lists in one pool, each with room for a few faces more than it has */
         enum { SLACK = 4 };
-        for (size_t i = 0; i < 3 * (size_t)m->nt; i++) D.vf[m->t[i]].cap--;
+        for (size_t i = 0; i < 3 * (size_t)m->nt; i++) D->vf[m->t[i]].cap--;
         size_t total = 0;
-        for (int32_t v = 0; v < m->np; v++) D.vf[v].cap -= SLACK, total += (size_t)-D.vf[v].cap;
-        D.pool = malloc(sizeof(int32_t) * (total ? total : 1));
-        if (!D.pool) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-        for (int32_t v = 0, off = 0; !s && v < m->np; off += -D.vf[v].cap, v++) D.vf[v].f = D.pool + off;
+        for (int32_t v = 0; v < m->np; v++) D->vf[v].cap -= SLACK, total += (size_t)-D->vf[v].cap;
+        D->pool = malloc(sizeof(int32_t) * (total ? total : 1));
+        if (!D->pool) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        for (int32_t v = 0, off = 0; !s && v < m->np; off += -D->vf[v].cap, v++) D->vf[v].f = D->pool + off;
     }
     for (int32_t f = 0; !s && f < m->nt; f++) {
         const int32_t *t = m->t + 3 * (size_t)f;
-        for (int k = 0; k < 3; k++) D.vf[t[k]].f[D.vf[t[k]].n++] = f;
+        for (int k = 0; k < 3; k++) D->vf[t[k]].f[D->vf[t[k]].n++] = f;
     }
-    if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D.kind);
+    if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D->kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
-        if (lim->lock[v]) D.kind[v] = VP_MM_CORNER; /* corners neither move nor go (a slab's kinds of its locked nodes are dropped) */
-    D.elen = elen;
+        if (lim->lock[v]) D->kind[v] = VP_MM_CORNER; /* corners neither move nor go (a slab's kinds of its locked nodes are dropped) */
+    D->elen = elen;
     for (int32_t f = 0; !s && !flat && f < m->nt; f++)
-        if (grid_add(&D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
+        if (grid_add(D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
     if (!s && !flat) {
         /* node quadrics: the planes of its faces, and for junction nodes the lines of their junction edges */
         for (int32_t f = 0; f < m->nt; f++) {
             const int32_t *t = m->t + 3 * (size_t)f;
             double q[10] = {0};
-            face_plane_quadric(pos(&D, t[0]), pos(&D, t[1]), pos(&D, t[2]), q);
+            face_plane_quadric(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), q);
             for (int k = 0; k < 3; k++)
-                for (int i = 0; i < 10; i++) D.Q[10 * (size_t)t[k] + i] += q[i];
+                for (int i = 0; i < 10; i++) D->Q[10 * (size_t)t[k] + i] += q[i];
         }
         for (int32_t n = 0; n < m->np; n++) {
-            if (D.kind[n] == VP_MM_REGULAR) continue;
+            if (D->kind[n] == VP_MM_REGULAR) continue;
             int32_t r[RING_MAX];
-            int k = ring(&D, n, r, RING_MAX);
+            int k = ring(D, n, r, RING_MAX);
             for (int i = 0; i < k; i++)
-                if (n < r[i] && D.kind[r[i]] != VP_MM_REGULAR && is_junction(&D, n, r[i])) {
+                if (n < r[i] && D->kind[r[i]] != VP_MM_REGULAR && is_junction(D, n, r[i])) {
                     double q[10] = {0};
-                    edge_line_quadric(pos(&D, n), pos(&D, r[i]), q);
-                    for (int j = 0; j < 10; j++) D.Q[10 * (size_t)n + j] += q[j], D.Q[10 * (size_t)r[i] + j] += q[j];
+                    edge_line_quadric(pos(D, n), pos(D, r[i]), q);
+                    for (int j = 0; j < 10; j++) D->Q[10 * (size_t)n + j] += q[j], D->Q[10 * (size_t)r[i] + j] += q[j];
                 }
         }
     }
     for (int32_t f = 0; !s && !flat && f < m->nt; f++) {
         const int32_t *t = m->t + 3 * (size_t)f;
         for (int k = 0; k < 3; k++)
-            if (t[k] < t[(k + 1) % 3] && push_edge(&D, t[k], t[(k + 1) % 3]))
+            if (t[k] < t[(k + 1) % 3] && push_edge(D, t[k], t[(k + 1) % 3]))
                 s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
-    D.alive = m->nt, D.next_rebuild = m->nt / 4;
-#undef D
+    D->alive = m->nt, D->next_rebuild = m->nt / 4;
     return s;
 }
 
@@ -1133,7 +1131,7 @@ static vp_status pass_run(dctx *D)
         }
         cand c = heap_pop(&D->H);
         if (D->dead_v[c.u] || D->dead_v[c.v] || D->stamp[c.u] != c.su || D->stamp[c.v] != c.sv) continue;
-        /* the targets first: most live candidates of the later passes fail them (a tissue there) */
+        /* the targets first: a tissue may have reached its target since the edge was pushed */
         int32_t e[EDGE_MAX];
         int ne = edge_faces(D, c.u, c.v, e, EDGE_MAX);
         if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) continue;
