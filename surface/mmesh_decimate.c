@@ -1561,9 +1561,9 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
     if (max_id < 0 || max_id > UINT16_MAX) return vp_error_set(VP_ERR_ARG, "decimate: tissue ids up to %d", max_id);
     vp_decimate_report r = {min_quality(&mm->m), 0, mm->m.nt, mm->m.nt};
     int64_t *count = malloc(sizeof(int64_t) * (size_t)(max_id + 1)), *count0 = malloc(sizeof(int64_t) * (size_t)(max_id + 1));
-    int32_t *tg = malloc(sizeof(int32_t) * (size_t)(max_id + 1)), *tg2 = malloc(sizeof(int32_t) * (size_t)(max_id + 1));
-    if (!count || !count0 || !tg || !tg2) {
-        free(count), free(count0), free(tg), free(tg2);
+    int32_t *tg = malloc(sizeof(int32_t) * (size_t)(max_id + 1));
+    if (!count || !count0 || !tg) {
+        free(count), free(count0), free(tg);
         return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
     count_tissues(mm, 0, max_id, count0);
@@ -1606,7 +1606,7 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
                 vp_log_debug("decimate: tissue %d: %lld -> %lld faces (target %d)", T, (long long)count0[T],
                              (long long)count[T], target_nt[T]);
     }
-    free(count), free(count0), free(tg), free(tg2), free(kind);
+    free(count), free(count0), free(tg), free(kind);
     r.nt_after = mm->m.nt;
     r.q_min_after = min_quality(&mm->m);
     if (!s && rep) *rep = r;
