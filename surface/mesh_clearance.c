@@ -87,15 +87,21 @@ static int steep_one_side(const double *s, const double *w1, const double *w2, c
 
 int vp_tris_near(const double *const A[3], const double *const B[3], double gap, double sin_max)
 {
+    double na[3], nb[3], u[3], v[3];
+    sub(A[1], A[0], u), sub(A[2], A[0], v), cross(u, v, na);
+    sub(B[1], B[0], u), sub(B[2], B[0], v), cross(u, v, nb);
+    return vp_tris_near_n(A, B, na, nb, gap, sin_max);
+}
+
+int vp_tris_near_n(const double *const A[3], const double *const B[3], const double na[3], const double nb[3], double gap,
+                   double sin_max)
+{
     int ia = -1, ib = -1, shared = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             if (same(A[i], B[j])) ia = i, ib = j, shared++;
     if (shared > 1) return vp_tris_cross(A, B); /* faces on one edge: their fold is the dihedral test's */
     const double *a1 = A[(ia + 1) % 3], *a2 = A[(ia + 2) % 3], *b1 = B[(ib + 1) % 3], *b2 = B[(ib + 2) % 3];
-    double na[3], nb[3], u[3], v[3];
-    sub(A[1], A[0], u), sub(A[2], A[0], v), cross(u, v, na);
-    sub(B[1], B[0], u), sub(B[2], B[0], v), cross(u, v, nb);
     if (shared == 1) {
         /* the usual case, without the crossing test: B steep on one side of A's plane cannot cross
          * A (it meets the plane only in the shared node), and then only A's edges may hug B */

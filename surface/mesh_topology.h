@@ -45,6 +45,10 @@ double vp_point_tri_d2(const double *p, const double *a, const double *b, const 
  * one edge count only when they cross. The decimator refuses to make such pairs, whose 3-decimal
  * NASTRAN rounding crossed (a flat sliver fold whose edges hugged each other within 1e-3 deg). */
 int vp_tris_near(const double *const A[3], const double *const B[3], double gap, double sin_max);
+/* The same with the faces' normals given, na = (A1 - A0) x (A2 - A0) and nb alike (unnormalised), for
+ * callers that test one face against many (the decimator's crossing queries). */
+int vp_tris_near_n(const double *const A[3], const double *const B[3], const double na[3], const double nb[3], double gap,
+                   double sin_max);
 /* The decimator's clearance: about 11 times the largest shift of a node rounded to 3 decimals
  * (sqrt(3) 0.5e-3 mm), and 0.5 deg, which the rounding of an edge of 0.1 mm cannot undo */
 #define VP_CLEAR_GAP_MM 0.01

@@ -24,18 +24,16 @@ typedef struct {
     int32_t n, cap;
 } flist;
 
-/* A face in a face-grid cell, with its box when it entered the grid (rounded outwards): the crossing
- * queries read the boxes in the cell's order instead of looking up each face's box elsewhere in
- * memory, and skip the faces outside the query box without touching anything else. */
+/* The faces in a face-grid cell, with their boxes when they entered the grid (rounded outwards), as
+ * seven arrays in one block (min x, y, z, max x, y, z, then the face ids): the crossing queries test
+ * a cell's boxes against the query box in a loop the compiler vectorises, and read nothing else of
+ * the faces outside it (the scan of about 380 entries per query was 40 % of the query's time). */
 typedef struct {
-    int32_t f;
-    float b[6];
-} centry;
-
-typedef struct {
-    centry *e;
+    float *b; /* b[a * cap + i]: coordinate a (0-2 min, 3-5 max) of entry i; the ids follow at b + 6 cap */
     int32_t n, cap;
 } clist;
+
+static inline int32_t *cl_face(const clist *l) { return (int32_t *)(l->b + 6 * (size_t)l->cap); }
 
 /* Heap entry: 24 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
  * the stamps guarantee unchanged); the heap is 4-ary. Both because popping this heap of several
@@ -417,6 +415,25 @@ static void face_cells(const dctx *D, const double *const V[3], int64_t c0[3], i
     }
 }
 
+/* Entry i of l replaced by the last one. */
+static void cl_take(clist *l, int32_t i)
+{
+    int32_t last = --l->n, *lf = cl_face(l);
+    for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)i] = l->b[(size_t)a * (size_t)l->cap + (size_t)last];
+    lf[i] = lf[last];
+}
+
+static int cl_grow(clist *l)
+{
+    int32_t cap = l->cap ? 2 * l->cap : 8;
+    float *b = malloc(sizeof(float) * 7 * (size_t)cap);
+    if (!b) return -1;
+    for (int a = 0; a < 7 && l->b; a++) memcpy(b + (size_t)a * (size_t)cap, l->b + (size_t)a * (size_t)l->cap, sizeof(float) * (size_t)l->n);
+    free(l->b);
+    l->b = b, l->cap = cap;
+    return 0;
+}
+
 static int grid_add(dctx *D, int32_t f)
 {
     const int32_t *t = tri(D, f);
@@ -436,22 +453,17 @@ static int grid_add(dctx *D, int32_t f)
                 if (2 * (D->cells_used + 1) > D->ccap) return -1;
                 clist *l = cell_get(D, cell_key(x, y, z), 1);
                 if (!l->cap) D->cells_used++;
-                centry *at = NULL; /* drop dead entries while looking for f */
+                int32_t *lf = l->b ? cl_face(l) : NULL, at = -1; /* drop dead entries while looking for f */
                 for (int32_t i = 0; i < l->n;) {
-                    if (D->dead_f[l->e[i].f]) l->e[i] = l->e[--l->n];
-                    else at = l->e[i].f == f ? &l->e[i] : at, i++;
+                    if (D->dead_f[lf[i]]) cl_take(l, i);
+                    else at = lf[i] == f ? i : at, i++;
                 }
-                if (!at) {
-                    if (l->n == l->cap) {
-                        int32_t cap = l->cap ? 2 * l->cap : 8;
-                        centry *e = realloc(l->e, sizeof(centry) * (size_t)cap);
-                        if (!e) return -1;
-                        l->e = e, l->cap = cap;
-                    }
-                    at = &l->e[l->n++];
+                if (at < 0) {
+                    if (l->n == l->cap && cl_grow(l)) return -1;
+                    at = l->n++;
+                    cl_face(l)[at] = f;
                 }
-                at->f = f;
-                memcpy(at->b, b, sizeof b);
+                for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)at] = b[a];
             }
     return 0;
 }
@@ -468,9 +480,10 @@ static void grid_remove(dctx *D, int32_t f)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
                 clist *l = cell_get(D, cell_key(x, y, z), 0);
-                for (int32_t i = 0; l && i < l->n; i++)
-                    if (l->e[i].f == f) {
-                        l->e[i] = l->e[--l->n];
+                const int32_t *lf = l && l->b ? cl_face(l) : NULL;
+                for (int32_t i = 0; lf && i < l->n; i++)
+                    if (lf[i] == f) {
+                        cl_take(l, i);
                         break;
                     }
             }
@@ -480,7 +493,7 @@ static void grid_remove(dctx *D, int32_t f)
 static int grid_rebuild(dctx *D, double h)
 {
     memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
-    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].e), D->cell[i].e = NULL, D->cell[i].cap = D->cell[i].n = 0;
+    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b), D->cell[i].b = NULL, D->cell[i].cap = D->cell[i].n = 0;
     D->cells_used = 0;
     D->h = h;
     for (int32_t f = 0; f < D->m->nt; f++)
@@ -508,34 +521,51 @@ static inline int boxes_meet(const float *wb, const double *b)
 }
 
 /* Does a face of cell l not yet seen in this query (mark stamps) cross or come near one of the moved
- * faces (whose boxes fb are grown by the clearance)? */
+ * faces (whose boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them)?
+ * The cell's boxes are first tested against the query box qb (rounded outwards to float, so the
+ * test passes at least every face the double one would), 64 at a time. */
 static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3], const double (*fb)[6],
-                            const double (*pn)[3], const double *pd, const int *idx, int nm, const double *blo,
-                            const double *bhi, int32_t u, int32_t v)
+                            const double (*pn)[3], const double *pd, const int *idx, int nm, const float *qb, int32_t u,
+                            int32_t v)
 {
-    if (!l) return 0;
-    for (int32_t i = 0; i < l->n; i++) {
-        /* the box kept in the cell first: most faces there lie outside the star's box */
-        const float *wb = l->e[i].b;
-        if (wb[0] > bhi[0] || wb[1] > bhi[1] || wb[2] > bhi[2] || wb[3] < blo[0] || wb[4] < blo[1] || wb[5] < blo[2])
-            continue;
-        /* then the moved faces' own boxes, before anything of the face is read: a face is looked
-         * up only when its box meets one of them (the same box in every cell, so the same answer) */
-        int k0 = 0;
-        while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
-        if (k0 == nm) continue;
-        int32_t g = l->e[i].f;
-        if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
-        D->mark[g] = D->mark_id;
-        const int32_t *tg = tri(D, g);
-        if (has_node(tg, u) || has_node(tg, v)) continue;
-        const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
-        for (int k = k0; k < nm; k++)
-            /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the new
-             * face's plane, beyond the clearance */
-            if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], W) &&
-                vp_tris_near(S[idx[k]], W, VP_CLEAR_GAP_MM, VP_CLEAR_SIN))
-                return 1;
+    if (!l || !l->n) return 0;
+    const size_t cap = (size_t)l->cap;
+    const float *x0 = l->b, *y0 = l->b + cap, *z0 = l->b + 2 * cap, *x1 = l->b + 3 * cap, *y1 = l->b + 4 * cap,
+                *z1 = l->b + 5 * cap;
+    const int32_t *lf = cl_face(l);
+    for (int32_t i0 = 0; i0 < l->n; i0 += 64) {
+        int32_t n = l->n - i0 < 64 ? l->n - i0 : 64;
+        uint8_t in[64];
+        for (int32_t i = 0; i < n; i++) {
+            int32_t j = i0 + i;
+            in[i] = (x0[j] <= qb[3]) & (y0[j] <= qb[4]) & (z0[j] <= qb[5]) & (x1[j] >= qb[0]) & (y1[j] >= qb[1]) &
+                    (z1[j] >= qb[2]);
+        }
+        for (int32_t i = 0; i < n; i++) {
+            if (!in[i]) continue;
+            int32_t j = i0 + i;
+            const float wb[6] = {x0[j], y0[j], z0[j], x1[j], y1[j], z1[j]};
+            /* then the moved faces' own boxes, before anything of the face is read: a face is looked
+             * up only when its box meets one of them (the same box in every cell, so the same answer) */
+            int k0 = 0;
+            while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
+            if (k0 == nm) continue;
+            int32_t g = lf[j];
+            if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
+            D->mark[g] = D->mark_id;
+            const int32_t *tg = tri(D, g);
+            if (has_node(tg, u) || has_node(tg, v)) continue;
+            const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
+            double nw[3];
+            int have_nw = 0;
+            for (int k = k0; k < nm; k++)
+                /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the new
+                 * face's plane, beyond the clearance */
+                if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], W)) {
+                    if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
+                    if (vp_tris_near_n(S[idx[k]], W, pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
+                }
+        }
     }
     return 0;
 }
@@ -562,6 +592,12 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
         idx[nm++] = i;
     }
     if (!nm) return 0;
+    float qb[6];
+    for (int a = 0; a < 3; a++) {
+        qb[a] = (float)blo[a], qb[3 + a] = (float)bhi[a];
+        if (qb[a] > blo[a]) qb[a] = nextafterf(qb[a], -INFINITY);
+        if (qb[3 + a] < bhi[a]) qb[3 + a] = nextafterf(qb[3 + a], INFINITY);
+    }
     if (++D->mark_id == 0) memset(D->mark, 0, sizeof(uint32_t) * (size_t)D->m->nt), D->mark_id = 1;
     /* the cells under the moved faces' own boxes, each once while the list of those seen has room
      * (the joint box of a star covers about three times as many, mostly empty or holding faces far
@@ -581,7 +617,7 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
                     for (int i = 0; i < nk && !seen; i++) seen = keys[i] == key;
                     if (seen) continue;
                     if (nk < NCELL) keys[nk++] = key;
-                    if (cell_faces_cross(D, cell_get(D, key, 0), S, fb, pn, pd, idx, nm, blo, bhi, u, v)) return 1;
+                    if (cell_faces_cross(D, cell_get(D, key, 0), S, fb, pn, pd, idx, nm, qb, u, v)) return 1;
                 }
     }
     return 0;
@@ -789,6 +825,7 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x, const int
      * here), then with the faces around it */
     enum { STAR_MAX = 96 };
     const double *S[STAR_MAX][3];
+    double sn[STAR_MAX][3]; /* their normals, each computed once for the pair tests */
     uint8_t moved[STAR_MAX];
     int ns = 0;
     for (int w = 0; w < 2; w++) {
@@ -799,13 +836,14 @@ static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x, const int
             if (hu && hv) continue;
             if (ns == STAR_MAX) return 0;
             for (int j = 0; j < 3; j++) S[ns][j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
+            normal_of(S[ns][0], S[ns][1], S[ns][2], sn[ns]);
             moved[ns] = hv || u_moves;
             if (moved[ns++] && star_face_folds(D, u, v, x, l->f[i])) return 0;
         }
     }
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
-            if ((moved[i] || moved[j]) && vp_tris_near(S[i], S[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
+            if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
     return !star_crosses_grid(D, (const double *const(*)[3])S, moved, ns, u, v);
 }
 
@@ -1154,7 +1192,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!s && kind) *kind = D->kind, D->kind = NULL;
     free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->mark), free(D->H.a), free(D->ckey);
     if (D->cell) {
-        for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].e);
+        for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
         free(D->cell);
     }
     if (D->vf) {
