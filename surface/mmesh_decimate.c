@@ -29,7 +29,8 @@ typedef struct {
  * a cell's boxes against the query box in a loop the compiler vectorises, and read nothing else of
  * the faces outside it (the scan of about 380 entries per query was 40 % of the query's time). */
 typedef struct {
-    float *b; /* b[a * cap + i]: coordinate a (0-2 min, 3-5 max) of entry i; the ids follow at b + 6 cap */
+    uint64_t key; /* the cell's hash key, UINT64_MAX in an empty slot of the table */
+    float *b;     /* b[a * cap + i]: coordinate a (0-2 min, 3-5 max) of entry i; the ids follow at b + 6 cap */
     int32_t n, cap;
 } clist;
 
@@ -66,8 +67,7 @@ typedef struct {
     int open; /* tissues with a target still above it */
     /* face grid: cell hash -> list of faces (stale entries are filtered on use) */
     double lo[3], h, elen;
-    uint64_t *ckey;
-    clist *cell;
+    clist *cell; /* open addressing, at most half full (grid_grow) */
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
     int32_t *pool;               /* the node lists' shared storage */
@@ -394,16 +394,42 @@ static uint64_t cell_key(int64_t x, int64_t y, int64_t z)
     return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
 }
 
+static size_t cell_slot(const clist *cell, size_t cap, uint64_t key)
+{
+    size_t i = (key * 0x9e3779b97f4a7c15ull) >> 17 & (cap - 1);
+    while (cell[i].key != UINT64_MAX && cell[i].key != key) i = (i + 1) & (cap - 1);
+    return i;
+}
+
 static clist *cell_get(dctx *D, uint64_t key, int create)
 {
-    size_t i = (key * 0x9e3779b97f4a7c15ull) >> 17 & (D->ccap - 1);
-    while (D->ckey[i] != UINT64_MAX) {
-        if (D->ckey[i] == key) return &D->cell[i];
-        i = (i + 1) & (D->ccap - 1);
+    clist *l = &D->cell[cell_slot(D->cell, D->ccap, key)];
+    if (l->key == UINT64_MAX) {
+        if (!create) return NULL;
+        l->key = key;
     }
-    if (!create) return NULL;
-    D->ckey[i] = key;
-    return &D->cell[i];
+    return l;
+}
+
+static clist *cells_new(size_t cap)
+{
+    clist *c = calloc(cap, sizeof(clist));
+    for (size_t i = 0; c && i < cap; i++) c[i].key = UINT64_MAX;
+    return c;
+}
+
+/* Doubles the cell table. It starts small: sized for the worst case (4 slots per face), the table of
+ * a 1 mm slab was about 100 MB, mostly empty, and each lookup a cache and TLB miss. */
+static int grid_grow(dctx *D)
+{
+    size_t cap = 2 * D->ccap;
+    clist *c = cells_new(cap);
+    if (!c) return -1;
+    for (size_t i = 0; i < D->ccap; i++)
+        if (D->cell[i].key != UINT64_MAX) c[cell_slot(c, cap, D->cell[i].key)] = D->cell[i];
+    free(D->cell);
+    D->cell = c, D->ccap = cap;
+    return 0;
 }
 
 static void face_cells(const dctx *D, const double *const V[3], int64_t c0[3], int64_t c1[3])
@@ -450,7 +476,7 @@ static int grid_add(dctx *D, int32_t f)
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
-                if (2 * (D->cells_used + 1) > D->ccap) return -1;
+                if (2 * (D->cells_used + 1) > D->ccap && grid_grow(D)) return -1;
                 clist *l = cell_get(D, cell_key(x, y, z), 1);
                 if (!l->cap) D->cells_used++;
                 int32_t *lf = l->b ? cl_face(l) : NULL, at = -1; /* drop dead entries while looking for f */
@@ -492,8 +518,8 @@ static void grid_remove(dctx *D, int32_t f)
 /* Re-buckets the live faces with cell size h (faces grow as the mesh coarsens). */
 static int grid_rebuild(dctx *D, double h)
 {
-    memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
-    for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b), D->cell[i].b = NULL, D->cell[i].cap = D->cell[i].n = 0;
+    for (size_t i = 0; i < D->ccap; i++)
+        free(D->cell[i].b), D->cell[i] = (clist){UINT64_MAX, NULL, 0, 0};
     D->cells_used = 0;
     D->h = h;
     for (int32_t f = 0; f < D->m->nt; f++)
@@ -1069,16 +1095,14 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     if (kind) *kind = NULL;
     D->dead_f = calloc((size_t)m->nt, 1);
     D->mark = calloc((size_t)m->nt, sizeof(uint32_t));
-    D->ccap = 1 << 16;
-    while (!flat && D->ccap < 4 * (size_t)m->nt) D->ccap <<= 1;
-    D->ckey = malloc(sizeof(uint64_t) * D->ccap);
-    D->cell = calloc(D->ccap, sizeof(clist));
+    D->ccap = 1 << 12;
+    while (!flat && D->ccap < (size_t)m->nt / 8) D->ccap <<= 1;
+    D->cell = cells_new(D->ccap);
     vp_status s = VP_OK;
-    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->mark || !D->ckey || !D->cell)
+    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->mark || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
-        memset(D->ckey, 0xff, sizeof(uint64_t) * D->ccap);
         double lo[3] = {INFINITY, INFINITY, INFINITY};
         for (int32_t v = 0; v < m->np; v++)
             for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], m->P[3 * (size_t)v + a]);
@@ -1190,7 +1214,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->mark), free(D->H.a), free(D->ckey);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->mark), free(D->H.a);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
         free(D->cell);
