@@ -53,18 +53,16 @@ vp_status vp_mmesh_tissue(const vp_mmesh *mm, uint16_t id, vp_mesh *out)
     return s;
 }
 
-/* Junction edges: the half-edges grouped by their lower node (counted, then placed), each group
- * sorted by the upper node; an edge is regular when it has exactly two half-edges running opposite
- * ways on faces with the same ordered side pair. */
-vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junction_out, size_t *n_out)
+/* The half-edges grouped by their lower node (counted, then placed), each group sorted by the upper
+ * node: he[start[v] .. start[v + 1]) holds upper << 32 | half-edge for lower node v. */
+static vp_status edge_groups(const vp_mesh *m, uint32_t **start_out, uint64_t **he_out)
 {
-    const vp_mesh *m = &mm->m;
     size_t n = 3 * (size_t)m->nt, np = (size_t)m->np;
     if (n > UINT32_MAX) return vp_error_set(VP_ERR_ARG, "surface: too many faces (%zu half-edges)", n);
-    uint32_t *start = calloc(np + 1, sizeof(uint32_t)), *ne = calloc(np + 1, sizeof(uint32_t));
+    uint32_t *start = calloc(np + 1, sizeof(uint32_t));
     uint64_t *he = malloc(sizeof(uint64_t) * (n ? n : 1)); /* upper node << 32 | half-edge */
-    if (!start || !ne || !he) {
-        free(start), free(ne), free(he);
+    if (!start || !he) {
+        free(start), free(he);
         return vp_error_set(VP_ERR_MEM, "surface: out of memory");
     }
 #define LOWER(h) (m->t[h] < m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3] ? m->t[h] : m->t[3 * ((h) / 3) + ((h) % 3 + 1) % 3])
@@ -87,7 +85,7 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
 #undef UPPER
     memmove(start + 1, start, sizeof(uint32_t) * np);
     start[0] = 0;
-    /* each group in order (the half-edges are unique), and its number of edges */
+    /* each group in order (the half-edges are unique) */
 #pragma omp parallel for schedule(dynamic, 4096)
     for (size_t v = 0; v < np; v++) {
         uint64_t *g = he + start[v];
@@ -98,6 +96,37 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
             for (; j > 0 && g[j - 1] > x; j--) g[j] = g[j - 1];
             g[j] = x;
         }
+    }
+    *start_out = start, *he_out = he;
+    return VP_OK;
+}
+
+/* Whether the edge whose half-edges are g[0..c) (one group's run of one upper node) is a junction:
+ * an edge is regular when it has exactly two half-edges running opposite ways on faces with the
+ * same ordered side pair. */
+static int run_junction(const vp_mmesh *mm, const uint64_t *g, size_t c)
+{
+    if (c != 2) return 1;
+    uint32_t h0 = (uint32_t)g[0], h1 = (uint32_t)g[1], f0 = h0 / 3, f1 = h1 / 3;
+    return !(mm->m.t[h0] != mm->m.t[h1] && mm->side[2 * (size_t)f0] == mm->side[2 * (size_t)f1] &&
+             mm->side[2 * (size_t)f0 + 1] == mm->side[2 * (size_t)f1 + 1]);
+}
+
+/* Junction edges, from the sorted groups: their number per node, then the edges. */
+vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junction_out, size_t *n_out)
+{
+    size_t np = (size_t)mm->m.np;
+    uint32_t *start, *ne = calloc(np + 1, sizeof(uint32_t));
+    uint64_t *he;
+    vp_status s = ne ? edge_groups(&mm->m, &start, &he) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    if (s) {
+        free(ne);
+        return s;
+    }
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t v = 0; v < np; v++) {
+        const uint64_t *g = he + start[v];
+        size_t c = start[v + 1] - start[v];
         for (size_t i = 0; i < c; i++) ne[v + 1] += i == 0 || g[i] >> 32 != g[i - 1] >> 32;
     }
     for (size_t v = 0; v < np; v++) ne[v + 1] += ne[v];
@@ -115,13 +144,7 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
         for (size_t i = 0; i < c;) {
             size_t j = i;
             while (j < c && g[j] >> 32 == g[i] >> 32) j++;
-            int regular = 0;
-            if (j - i == 2) {
-                uint32_t h0 = (uint32_t)g[i], h1 = (uint32_t)g[i + 1], f0 = h0 / 3, f1 = h1 / 3;
-                regular = m->t[h0] != m->t[h1] && mm->side[2 * (size_t)f0] == mm->side[2 * (size_t)f1] &&
-                          mm->side[2 * (size_t)f0 + 1] == mm->side[2 * (size_t)f1 + 1];
-            }
-            key[o] = (uint64_t)v << 32 | g[i] >> 32, junc[o++] = (uint8_t)!regular;
+            key[o] = (uint64_t)v << 32 | g[i] >> 32, junc[o++] = (uint8_t)run_junction(mm, g + i, j - i);
             i = j;
         }
     }
@@ -130,19 +153,35 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
     return VP_OK;
 }
 
+/* The kinds from the junction edges at each node, counted straight from the groups: no edge list
+ * (at 1 mm, 23 M edges: writing them was a third of the time). A junction edge's lower node counts
+ * it in its own group; its upper node's count is taken in a second, serial sweep of the marks. */
 vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind)
 {
-    uint64_t *key;
-    uint8_t *junc;
-    size_t ne;
-    vp_status s = vp_mmesh_edges(mm, &key, &junc, &ne);
-    if (s) return s;
-    int32_t *nj = calloc((size_t)(mm->m.np ? mm->m.np : 1), sizeof(int32_t));
-    if (!nj) s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
-    for (size_t e = 0; !s && e < ne; e++)
-        if (junc[e]) nj[key[e] >> 32]++, nj[key[e] & 0xffffffffu]++;
-    for (int32_t v = 0; !s && v < mm->m.np; v++)
-        kind[v] = nj[v] == 0 ? VP_MM_REGULAR : nj[v] == 2 ? VP_MM_CURVE : VP_MM_CORNER;
-    free(nj), free(key), free(junc);
-    return s;
+    size_t np = (size_t)mm->m.np, n = 3 * (size_t)mm->m.nt;
+    uint32_t *start;
+    uint64_t *he;
+    int32_t *nj = calloc(np ? np : 1, sizeof(int32_t));
+    vp_status s = nj ? edge_groups(&mm->m, &start, &he) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    if (s) {
+        free(nj);
+        return s;
+    }
+    const uint64_t mark = (uint64_t)1 << 63; /* on a junction edge's first half-edge (upper nodes < 2^31) */
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t v = 0; v < np; v++) {
+        uint64_t *g = he + start[v];
+        size_t c = start[v + 1] - start[v];
+        for (size_t i = 0; i < c;) {
+            size_t j = i;
+            while (j < c && g[j] >> 32 == g[i] >> 32) j++;
+            if (run_junction(mm, g + i, j - i)) nj[v]++, g[i] |= mark;
+            i = j;
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        if (he[i] & mark) nj[(he[i] & ~mark) >> 32]++;
+    for (size_t v = 0; v < np; v++) kind[v] = nj[v] == 0 ? VP_MM_REGULAR : nj[v] == 2 ? VP_MM_CURVE : VP_MM_CORNER;
+    free(nj), free(start), free(he);
+    return VP_OK;
 }
