@@ -101,6 +101,14 @@ static vp_status edge_groups(const vp_mesh *m, uint32_t **start_out, uint64_t **
     return VP_OK;
 }
 
+/* The end of the run of one upper node that starts at g[i] (a group's runs are its edges). */
+static size_t run_end(const uint64_t *g, size_t c, size_t i)
+{
+    size_t j = i;
+    while (j < c && g[j] >> 32 == g[i] >> 32) j++;
+    return j;
+}
+
 /* Whether the edge whose half-edges are g[0..c) (one group's run of one upper node) is a junction:
  * an edge is regular when it has exactly two half-edges running opposite ways on faces with the
  * same ordered side pair. */
@@ -127,7 +135,7 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
     for (size_t v = 0; v < np; v++) {
         const uint64_t *g = he + start[v];
         size_t c = start[v + 1] - start[v];
-        for (size_t i = 0; i < c; i++) ne[v + 1] += i == 0 || g[i] >> 32 != g[i - 1] >> 32;
+        for (size_t i = 0; i < c; i = run_end(g, c, i)) ne[v + 1]++;
     }
     for (size_t v = 0; v < np; v++) ne[v + 1] += ne[v];
     size_t w = ne[np];
@@ -141,11 +149,9 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
     for (size_t v = 0; v < np; v++) {
         const uint64_t *g = he + start[v];
         size_t c = start[v + 1] - start[v], o = ne[v];
-        for (size_t i = 0; i < c;) {
-            size_t j = i;
-            while (j < c && g[j] >> 32 == g[i] >> 32) j++;
+        for (size_t i = 0, j; i < c; i = j) {
+            j = run_end(g, c, i);
             key[o] = (uint64_t)v << 32 | g[i] >> 32, junc[o++] = (uint8_t)run_junction(mm, g + i, j - i);
-            i = j;
         }
     }
     free(start), free(ne), free(he);
@@ -172,11 +178,9 @@ vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind)
     for (size_t v = 0; v < np; v++) {
         uint64_t *g = he + start[v];
         size_t c = start[v + 1] - start[v];
-        for (size_t i = 0; i < c;) {
-            size_t j = i;
-            while (j < c && g[j] >> 32 == g[i] >> 32) j++;
+        for (size_t i = 0, j; i < c; i = j) {
+            j = run_end(g, c, i);
             if (run_junction(mm, g + i, j - i)) nj[v]++, g[i] |= mark;
-            i = j;
         }
     }
     for (size_t i = 0; i < n; i++)
