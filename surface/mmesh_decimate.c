@@ -1434,6 +1434,17 @@ static double pass_tau(const vp_mmesh *mm, const dctx *D, const int32_t *tg, int
     return tau;
 }
 
+enum { SLAB_ERR = 256 }; /* room for a slab's error message */
+
+/* A slab's pass after pass_begin (st: its status so far, err: room for its message). */
+static void slab_run(dctx *D, block_mesh *b, vp_status *st, char *err)
+{
+    vp_status s = *st;
+    if (!s && D->open) s = pass_run(D);
+    s = pass_end(D, s, &b->kind);
+    if (s && !*st) *st = s, snprintf(err, SLAB_ERR, "%s", vp_error_message());
+}
+
 /* One quadric pass (or the flat sweeps) on every slab, in parallel, then the slabs put back
  * together: the straddlers and their nodes as they were, each slab's own faces and free nodes as
  * it left them. Each slab takes its share of the targets (share times the target, in proportion to
@@ -1468,7 +1479,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
                 if (mm->side[2 * (size_t)f + k] <= max_id) total[mm->side[2 * (size_t)f + k]]++;
     }
     vp_status st[BLOCKS] = {VP_OK};
-    char err[BLOCKS][256] = {{0}};
+    char err[BLOCKS][SLAB_ERR] = {{0}};
     dctx D[BLOCKS];
     block_lim lim[BLOCKS];
     int32_t *tgj[BLOCKS] = {NULL};
@@ -1500,6 +1511,10 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
                 s = pass_begin(&D[j], &b->mm, tgj[j], max_id, cnt[j], flat, &lim[j], &b->kind);
             }
             if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
+            /* with no bound to choose from all the slabs, the slab runs at once: a thread that set up a
+             * quick slab does not wait at the loop's end for the others to be set up (at 1 mm the
+             * setups took 0.07-0.57 s) */
+            if (!(tau_f > 0)) slab_run(&D[j], &B[j], &st[j], err[j]);
         }
         free(map);
 #pragma omp single
@@ -1508,12 +1523,8 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             for (int j = 0; j < BLOCKS; j++) lim[j].tau = tau;
         }
 #pragma omp for schedule(dynamic, 1)
-        for (int j = 0; j < BLOCKS; j++) {
-            vp_status s = st[j];
-            if (!s && D[j].open) s = pass_run(&D[j]);
-            s = pass_end(&D[j], s, &B[j].kind);
-            if (s && !st[j]) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
-        }
+        for (int j = 0; j < BLOCKS; j++)
+            if (tau_f > 0) slab_run(&D[j], &B[j], &st[j], err[j]);
     }
     for (int j = 0; j < BLOCKS; j++) free(tgj[j]), free(cnt[j]), free(lock[j]);
     vp_status s = VP_OK;
