@@ -65,7 +65,7 @@ typedef struct {
     int64_t *count;
     const int32_t *target;
     int open; /* tissues with a target still above it */
-    /* face grid: cell hash -> list of faces (stale entries are filtered on use) */
+    /* face grid: cell hash -> list of the live faces whose boxes meet the cell */
     double lo[3], h, elen;
     clist *cell; /* open addressing, at most half full (grid_grow) */
     size_t ccap, cells_used;
@@ -108,6 +108,13 @@ static cand heap_pop(heap *H)
     size_t i = 0;
     for (;;) {
         size_t c0 = 4 * i + 1, s = i;
+        /* the grandchildren, one of whose groups of four the next step reads: below the few levels
+         * that stay in cache each step was a cache miss, and the pops a third of pass_run */
+        if (16 * i + 5 < H->n) {
+            const char *g = (const char *)(H->a + 16 * i + 5);
+            for (size_t b = 0; b < 16 * sizeof(cand); b += 64) __builtin_prefetch(g + b);
+            __builtin_prefetch(g + 16 * sizeof(cand) - 1);
+        }
         double cs = last.cost;
         for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
             if (H->a[c].cost < cs) s = c, cs = H->a[c].cost;
@@ -479,23 +486,18 @@ static int grid_add(dctx *D, int32_t f)
                 if (2 * (D->cells_used + 1) > D->ccap && grid_grow(D)) return -1;
                 clist *l = cell_get(D, cell_key(x, y, z), 1);
                 if (!l->cap) D->cells_used++;
-                int32_t *lf = l->b ? cl_face(l) : NULL, at = -1; /* drop dead entries while looking for f */
-                for (int32_t i = 0; i < l->n;) {
-                    if (D->dead_f[lf[i]]) cl_take(l, i);
-                    else at = lf[i] == f ? i : at, i++;
-                }
-                if (at < 0) {
-                    if (l->n == l->cap && cl_grow(l)) return -1;
-                    at = l->n++;
-                    cl_face(l)[at] = f;
-                }
+                /* f is in no cell now (added once, or taken out by grid_remove before it changed), and
+                 * no dead face is in any: its faces leave the grid before a collapse kills them */
+                if (l->n == l->cap && cl_grow(l)) return -1;
+                int32_t at = l->n++;
+                cl_face(l)[at] = f;
                 for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)at] = b[a];
             }
     return 0;
 }
 
 /* Takes face f out of the cells of its current box: done before its nodes move, so that the cell
- * lists hold no stale faces for crosses_any to scan. */
+ * lists hold no stale or dead faces for star_crosses_grid to scan. */
 static void grid_remove(dctx *D, int32_t f)
 {
     const int32_t *t = tri(D, f);
@@ -577,7 +579,7 @@ static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3]
             while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
             if (k0 == nm) continue;
             int32_t g = lf[j];
-            if (D->dead_f[g] || D->mark[g] == D->mark_id) continue;
+            if (D->mark[g] == D->mark_id) continue; /* (the grid holds no dead face: grid_add) */
             D->mark[g] = D->mark_id;
             const int32_t *tg = tri(D, g);
             if (has_node(tg, u) || has_node(tg, v)) continue;
@@ -662,8 +664,11 @@ static int in_list(const int32_t *a, int n, int32_t x)
 
 /* The link condition of tissue T's own surface for the edge (u, v) whose faces are e[0..ne):
  * exactly two of them are T's, their opposite nodes are the only common neighbours of u and v in
- * T's surface and keep more than three of T's faces, and T's part there is more than a tetrahedron. */
-static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, int ne, int T)
+ * T's surface and keep more than three of T's faces, and T's part there is more than a tetrahedron.
+ * ru, rv: u's and v's rings over all their faces when T is on every one of them (then T's rings
+ * are those, in the same order), else NULL. */
+static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, int ne, int T, const int32_t *ru_all,
+                          int nu_all, const int32_t *rv_all, int nv_all)
 {
     int32_t opp[2];
     int k = 0;
@@ -676,8 +681,10 @@ static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e,
         k++;
     }
     if (k != 2 || opp[0] == opp[1]) return 0;
-    int32_t ru[RING_MAX], rv[RING_MAX];
-    int nu = ring_tissue(D, u, T, ru, RING_MAX), nv = ring_tissue(D, v, T, rv, RING_MAX);
+    int32_t ru_t[RING_MAX], rv_t[RING_MAX];
+    const int32_t *ru = ru_all, *rv = rv_all;
+    int nu = nu_all, nv = nv_all;
+    if (!ru) ru = ru_t, nu = ring_tissue(D, u, T, ru_t, RING_MAX), rv = rv_t, nv = ring_tissue(D, v, T, rv_t, RING_MAX);
     if (nu >= RING_MAX || nv >= RING_MAX || nu + nv - 4 < 3) return 0;
     int common = 0;
     for (int i = 0; i < nu; i++)
@@ -734,19 +741,24 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
             if (has_node(s, a) && has_node(s, b)) return 0;
         }
     }
-    /* each tissue met by both ends keeps its own surface a 2-manifold */
-    int tis[64], nts = 0;
+    /* each tissue met by both ends keeps its own surface a 2-manifold; a tissue on every face of u
+     * and v (both ends inside one sheet, the usual case) has the rings computed above as its own */
+    int tis[64], on_u[64], nts = 0;
     for (int32_t i = 0; i < lu->n; i++)
         for (int s = 0; s < 2; s++) {
-            int T = D->side[2 * (size_t)lu->f[i] + s], seen = 0;
-            for (int j = 0; j < nts; j++) seen |= tis[j] == T;
-            if (!seen && nts < 64) tis[nts++] = T;
+            int T = D->side[2 * (size_t)lu->f[i] + s], at = -1;
+            if (s == 1 && T == D->side[2 * (size_t)lu->f[i]]) continue; /* counted once per face */
+            for (int j = 0; j < nts && at < 0; j++) at = tis[j] == T ? j : -1;
+            if (at < 0 && nts < 64) at = nts, tis[nts] = T, on_u[nts++] = 0;
+            if (at >= 0) on_u[at]++;
         }
     for (int j = 0; j < nts; j++) {
         if (tis[j] == 0) continue; /* the outside is not a surface of its own */
-        int in_v = 0;
-        for (int32_t i = 0; i < lv->n && !in_v; i++) in_v = has_tissue(D->side + 2 * (size_t)lv->f[i], tis[j]);
-        if (in_v && !tissue_link_ok(D, u, v, e, ne, tis[j])) return 0;
+        int32_t on_v = 0;
+        for (int32_t i = 0; i < lv->n; i++) on_v += has_tissue(D->side + 2 * (size_t)lv->f[i], tis[j]);
+        if (!on_v) continue;
+        int all = on_u[j] == lu->n && on_v == lv->n;
+        if (!tissue_link_ok(D, u, v, e, ne, tis[j], all ? ru : NULL, nu, all ? rv : NULL, nv)) return 0;
     }
     return 1;
 }
