@@ -58,7 +58,6 @@ typedef struct {
     double *Q; /* 10 per node */
     uint32_t *stamp;
     uint8_t *dead_v, *dead_f;
-    uint32_t *mark, mark_id; /* per face: last crossing query that saw it */
     heap H;
     /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
     int max_id;
@@ -439,12 +438,20 @@ static int grid_grow(dctx *D)
     return 0;
 }
 
-static void face_cells(const dctx *D, const double *const V[3], int64_t c0[3], int64_t c1[3])
+static inline int64_t cell_of(const dctx *D, double x, int a) { return (int64_t)floor((x - D->lo[a]) / D->h); }
+
+/* Face f's box rounded outwards to float (b: min x, y, z, max x, y, z) and the cells it covers:
+ * the cells follow the float box, so that a point of it lies in one of them (star_crosses_grid). */
+static void face_cells(const dctx *D, int32_t f, float b[6], int64_t c0[3], int64_t c1[3])
 {
+    const int32_t *t = tri(D, f);
+    const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
     for (int a = 0; a < 3; a++) {
         double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
-        c0[a] = (int64_t)floor((lo - D->lo[a]) / D->h);
-        c1[a] = (int64_t)floor((hi - D->lo[a]) / D->h);
+        b[a] = (float)lo, b[3 + a] = (float)hi;
+        if (b[a] > lo) b[a] = nextafterf(b[a], -INFINITY);
+        if (b[3 + a] < hi) b[3 + a] = nextafterf(b[3 + a], INFINITY);
+        c0[a] = cell_of(D, b[a], a), c1[a] = cell_of(D, b[3 + a], a);
     }
 }
 
@@ -469,17 +476,9 @@ static int cl_grow(clist *l)
 
 static int grid_add(dctx *D, int32_t f)
 {
-    const int32_t *t = tri(D, f);
-    const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
     int64_t c0[3], c1[3];
-    face_cells(D, V, c0, c1);
     float b[6];
-    for (int a = 0; a < 3; a++) {
-        double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
-        b[a] = (float)lo, b[3 + a] = (float)hi;
-        if (b[a] > lo) b[a] = nextafterf(b[a], -INFINITY);
-        if (b[3 + a] < hi) b[3 + a] = nextafterf(b[3 + a], INFINITY);
-    }
+    face_cells(D, f, b, c0, c1);
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -500,10 +499,9 @@ static int grid_add(dctx *D, int32_t f)
  * lists hold no stale or dead faces for star_crosses_grid to scan. */
 static void grid_remove(dctx *D, int32_t f)
 {
-    const int32_t *t = tri(D, f);
-    const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
     int64_t c0[3], c1[3];
-    face_cells(D, V, c0, c1);
+    float b[6];
+    face_cells(D, f, b, c0, c1);
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -548,13 +546,13 @@ static inline int boxes_meet(const float *wb, const double *b)
     return !(wb[0] > b[3] || wb[1] > b[4] || wb[2] > b[5] || wb[3] < b[0] || wb[4] < b[1] || wb[5] < b[2]);
 }
 
-/* Does a face of cell l not yet seen in this query (mark stamps) cross or come near one of the moved
- * faces (whose boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them)?
- * The cell's boxes are first tested against the query box qb (rounded outwards to float, so the
- * test passes at least every face the double one would), 64 at a time. */
-static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3], const double (*fb)[6],
-                            const double (*pn)[3], const double *pd, const int *idx, int nm, const float *qb, int32_t u,
-                            int32_t v)
+/* Does a face of cell l (at cell coordinates c) cross or come near one of the moved faces (whose
+ * boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them)? The cell's
+ * boxes are first tested against the query box qb (rounded outwards to float, so the test passes
+ * at least every face the double one would), 64 at a time. */
+static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], const double *const (*S)[3],
+                            const double (*fb)[6], const double (*pn)[3], const double *pd, const int *idx, int nm,
+                            const float *qb, int32_t u, int32_t v)
 {
     if (!l || !l->n) return 0;
     const size_t cap = (size_t)l->cap;
@@ -578,9 +576,14 @@ static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3]
             int k0 = 0;
             while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
             if (k0 == nm) continue;
-            int32_t g = lf[j];
-            if (D->mark[g] == D->mark_id) continue; /* (the grid holds no dead face: grid_add) */
-            D->mark[g] = D->mark_id;
+            /* each face once per query, without a per-face stamp (whose read was a cache miss per
+             * face): in the cell of the low corner of its box's overlap with the first moved face's
+             * box it meets. That corner lies in both boxes, hence in a cell of the face (face_cells)
+             * and in one the query visits, and it is the same point in every cell. */
+            int at = 1;
+            for (int a = 0; a < 3 && at; a++) at = cell_of(D, mx(wb[a], fb[k0][a]), a) == c[a];
+            if (!at) continue;
+            int32_t g = lf[j]; /* (the grid holds no dead face: grid_add) */
             const int32_t *tg = tri(D, g);
             if (has_node(tg, u) || has_node(tg, v)) continue;
             const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
@@ -599,8 +602,8 @@ static int cell_faces_cross(dctx *D, const clist *l, const double *const (*S)[3]
 }
 
 /* Does a moved face of the new star S[0..ns) cross or come near (vp_tris_near) a live face not
- * touching u or v? Each face in the cells under the moved faces is tested once (mark stamps): the
- * faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
+ * touching u or v? Each face in the cells under the moved faces is tested once (cell_faces_cross):
+ * the faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
 static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
 {
     enum { NB = 96 };
@@ -626,7 +629,6 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
         if (qb[a] > blo[a]) qb[a] = nextafterf(qb[a], -INFINITY);
         if (qb[3 + a] < bhi[a]) qb[3 + a] = nextafterf(qb[3 + a], INFINITY);
     }
-    if (++D->mark_id == 0) memset(D->mark, 0, sizeof(uint32_t) * (size_t)D->m->nt), D->mark_id = 1;
     /* the cells under the moved faces' own boxes, each once while the list of those seen has room
      * (the joint box of a star covers about three times as many, mostly empty or holding faces far
      * from every moved face); a face whose box meets a moved face's box is in one of them */
@@ -635,8 +637,7 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
     int nk = 0;
     for (int k = 0; k < nm; k++) {
         int64_t c0[3], c1[3];
-        for (int a = 0; a < 3; a++)
-            c0[a] = (int64_t)floor((fb[k][a] - D->lo[a]) / D->h), c1[a] = (int64_t)floor((fb[k][3 + a] - D->lo[a]) / D->h);
+        for (int a = 0; a < 3; a++) c0[a] = cell_of(D, fb[k][a], a), c1[a] = cell_of(D, fb[k][3 + a], a);
         for (int64_t z = c0[2]; z <= c1[2]; z++)
             for (int64_t y = c0[1]; y <= c1[1]; y++)
                 for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -645,7 +646,8 @@ static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t
                     for (int i = 0; i < nk && !seen; i++) seen = keys[i] == key;
                     if (seen) continue;
                     if (nk < NCELL) keys[nk++] = key;
-                    if (cell_faces_cross(D, cell_get(D, key, 0), S, fb, pn, pd, idx, nm, qb, u, v)) return 1;
+                    const int64_t c[3] = {x, y, z};
+                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, pn, pd, idx, nm, qb, u, v)) return 1;
                 }
     }
     return 0;
@@ -1106,12 +1108,11 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     D->kind = kinds_given ? *kind : calloc((size_t)m->np, 1);
     if (kind) *kind = NULL;
     D->dead_f = calloc((size_t)m->nt, 1);
-    D->mark = calloc((size_t)m->nt, sizeof(uint32_t));
     D->ccap = 1 << 12;
     while (!flat && D->ccap < (size_t)m->nt / 8) D->ccap <<= 1;
     D->cell = cells_new(D->ccap);
     vp_status s = VP_OK;
-    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->mark || !D->cell)
+    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
@@ -1226,7 +1227,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->mark), free(D->H.a);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->H.a);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
         free(D->cell);
