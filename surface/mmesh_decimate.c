@@ -66,6 +66,7 @@ typedef struct {
     int open; /* tissues with a target still above it */
     /* face grid: cell hash -> list of the live faces whose boxes meet the cell */
     double lo[3], h, elen;
+    double emax; /* no edge is longer (pass_run_batched's read boxes) */
     clist *cell; /* open addressing, at most half full (grid_grow) */
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
@@ -83,6 +84,16 @@ typedef struct block_lim {
     double z0, z1, tau;
 } block_lim;
 
+/* The heap's order: by cost, then by the ends, so that no two candidates for different edges tie
+ * and the pops come in one order whatever the heap's shape (pass_run's batches rely on it). */
+static inline int cand_before(const cand *a, const cand *b)
+{
+    return a->cost < b->cost || (a->cost == b->cost && (a->u < b->u || (a->u == b->u && a->v < b->v)));
+}
+
+#ifndef HEAP_ARITY
+#define HEAP_ARITY 4
+#endif
 static int heap_push(heap *H, const cand *c)
 {
     if (H->n == H->cap) {
@@ -93,8 +104,8 @@ static int heap_push(heap *H, const cand *c)
     }
     size_t i = H->n++;
     while (i > 0) {
-        size_t p = (i - 1) / 4;
-        if (H->a[p].cost <= c->cost) break;
+        size_t p = (i - 1) / HEAP_ARITY;
+        if (!cand_before(c, &H->a[p])) break;
         H->a[i] = H->a[p], i = p;
     }
     H->a[i] = *c;
@@ -106,17 +117,18 @@ static cand heap_pop(heap *H)
     cand top = H->a[0], last = H->a[--H->n];
     size_t i = 0;
     for (;;) {
-        size_t c0 = 4 * i + 1, s = i;
-        /* the grandchildren, one of whose groups of four the next step reads: below the few levels
-         * that stay in cache each step was a cache miss, and the pops a third of pass_run */
-        if (16 * i + 5 < H->n) {
-            const char *g = (const char *)(H->a + 16 * i + 5);
-            for (size_t b = 0; b < 16 * sizeof(cand); b += 64) __builtin_prefetch(g + b);
-            __builtin_prefetch(g + 16 * sizeof(cand) - 1);
+        size_t c0 = HEAP_ARITY * i + 1, s = i;
+        /* the grandchildren, one of whose groups the next step reads: below the few levels that
+         * stay in cache each step was a cache miss */
+        const size_t g0 = HEAP_ARITY * HEAP_ARITY * i + HEAP_ARITY + 1;
+        if (g0 < H->n) {
+            const char *g = (const char *)(H->a + g0);
+            for (size_t b = 0; b < HEAP_ARITY * HEAP_ARITY * sizeof(cand); b += 64) __builtin_prefetch(g + b);
+            __builtin_prefetch(g + HEAP_ARITY * HEAP_ARITY * sizeof(cand) - 1);
         }
-        double cs = last.cost;
-        for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
-            if (H->a[c].cost < cs) s = c, cs = H->a[c].cost;
+        const cand *best = &last;
+        for (size_t c = c0; c < c0 + HEAP_ARITY && c < H->n; c++)
+            if (cand_before(&H->a[c], best)) s = c, best = &H->a[c];
         if (s == i) break;
         H->a[i] = H->a[s], i = s;
     }
@@ -407,7 +419,8 @@ static size_t cell_slot(const clist *cell, size_t cap, uint64_t key)
     return i;
 }
 
-static clist *cell_get(dctx *D, uint64_t key, int create)
+/* The cell of key, made when missing if create is set (then D is changed: never in a query). */
+static clist *cell_get(const dctx *D, uint64_t key, int create)
 {
     clist *l = &D->cell[cell_slot(D->cell, D->ccap, key)];
     if (l->key == UINT64_MAX) {
@@ -604,7 +617,7 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
 /* Does a moved face of the new star S[0..ns) cross or come near (vp_tris_near) a live face not
  * touching u or v? Each face in the cells under the moved faces is tested once (cell_faces_cross):
  * the faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
-static int star_crosses_grid(dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
+static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
 {
     enum { NB = 96 };
     double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -824,7 +837,7 @@ static double fan_quality(const dctx *D, int32_t n)
 /* All the tests a collapse of v into u at x must pass, past the targets (e[0..ne): the faces on
  * the edge). The flip and quality tests come before the topological ones: they refuse about 40 %
  * of the candidates in the quadric passes, the topological ones under 1 %, and cost less. */
-static int collapse_ok(dctx *D, int32_t u, int32_t v, const double *x, const int32_t *e, int ne)
+static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, const int32_t *e, int ne)
 {
     /* faces that stay: no flip, quality kept, no new crossing (u's own faces do not move when x is u) */
     const double *pu = pos(D, u);
@@ -936,6 +949,13 @@ static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
     int n = ring(D, u, r, RING_MAX);
     for (int i = 0; i < n; i++)
         if (push_edge(D, u, r[i])) return -1;
+    for (int32_t i = 0; i < lu->n; i++) { /* the only edges that changed length are u's */
+        const int32_t *t = tri(D, lu->f[i]);
+        for (int j = 0; j < 3; j++) {
+            const double *p = pos(D, t[j]);
+            D->emax = mx(D->emax, sqrt((x[0] - p[0]) * (x[0] - p[0]) + (x[1] - p[1]) * (x[1] - p[1]) + (x[2] - p[2]) * (x[2] - p[2])));
+        }
+    }
     return 0;
 }
 
@@ -1114,7 +1134,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     vp_status s = VP_OK;
     if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-    double elen = 0;
+    double elen = 0, emax = 0;
     if (!s) {
         double lo[3] = {INFINITY, INFINITY, INFINITY};
         for (int32_t v = 0; v < m->np; v++)
@@ -1123,7 +1143,8 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
             const int32_t *t = m->t + 3 * (size_t)f;
             for (int k = 0; k < 3; k++) {
                 const double *a = m->P + 3 * (size_t)t[k], *b = m->P + 3 * (size_t)t[(k + 1) % 3];
-                elen += sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+                double l = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+                elen += l, emax = mx(emax, l);
             }
         }
         elen /= 3.0 * m->nt;
@@ -1149,7 +1170,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D->kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
         if (lim->lock[v]) D->kind[v] = VP_MM_CORNER; /* corners neither move nor go (a slab's kinds of its locked nodes are dropped) */
-    D->elen = elen;
+    D->elen = elen, D->emax = emax;
     for (int32_t f = 0; !s && !flat && f < m->nt; f++)
         if (grid_add(D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
     if (!s && !flat) {
@@ -1183,6 +1204,178 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     return s;
 }
 
+/* ---- the quadric pass: candidates in heap order ---- */
+static int stale(const dctx *D, const cand *c)
+{
+    return D->dead_v[c->u] || D->dead_v[c->v] || D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv;
+}
+
+/* The number of faces on the live candidate c's edge, into e, when the targets allow their removal
+ * (a tissue may have reached its target since the edge was pushed), else 0. A candidate refused
+ * here stays refused: its edge keeps its faces while its ends keep their stamps, and the counts
+ * only fall. */
+static int usable(const dctx *D, const cand *c, int32_t *e)
+{
+    if (stale(D, c)) return 0;
+    int ne = edge_faces(D, c->u, c->v, e, EDGE_MAX);
+    return ne >= 2 && ne <= EDGE_MAX && targets_allow(D, e, ne) ? ne : 0;
+}
+
+/* May the usable candidate c collapse (faces e[0..ne) on its edge)? Then v goes into u at x. Reads
+ * the mesh only: the batches of pass_run_batched call it from several threads. */
+static int evaluate(const dctx *D, const cand *c, const int32_t *e, int ne, int32_t *u, int32_t *v, double *x)
+{
+    double cost;
+    if (!plan(D, c->u, c->v, u, v, x, &cost)) return 0;
+    to_float(x);
+    return collapse_ok(D, *u, *v, x, e, ne);
+}
+
+/* The box of the nodes of u's and v's faces, and of x when given. */
+static void star_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
+{
+    for (int a = 0; a < 3; a++) b[a] = INFINITY, b[3 + a] = -INFINITY;
+    for (int w = 0; w < 2; w++) {
+        const flist *l = &D->vf[w ? v : u];
+        for (int32_t i = 0; i < l->n; i++) {
+            const int32_t *t = tri(D, l->f[i]);
+            for (int j = 0; j < 3; j++)
+                for (int a = 0; a < 3; a++) {
+                    double c = pos(D, t[j])[a];
+                    b[a] = mn(b[a], c), b[3 + a] = mx(b[3 + a], c);
+                }
+        }
+    }
+    for (int a = 0; x && a < 3; a++) b[a] = mn(b[a], x[a]), b[3 + a] = mx(b[3 + a], x[a]);
+}
+
+/* The box of every node whose data evaluate(u, v) reads: the nodes of the faces of u, v and of
+ * their faces' nodes (the 2-ring), and x when given. */
+static void ring2_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
+{
+    int32_t r[2 * RING_MAX + 2];
+    int n = ring(D, u, r, RING_MAX);
+    n += ring(D, v, r + n, RING_MAX);
+    r[n++] = u, r[n++] = v;
+    for (int a = 0; a < 3; a++) b[a] = INFINITY, b[3 + a] = -INFINITY;
+    for (int k = 0; k < n; k++) {
+        const flist *l = &D->vf[r[k]];
+        for (int32_t i = 0; i < l->n; i++) {
+            const int32_t *t = tri(D, l->f[i]);
+            for (int j = 0; j < 3; j++)
+                for (int a = 0; a < 3; a++) {
+                    double c = pos(D, t[j])[a];
+                    b[a] = mn(b[a], c), b[3 + a] = mx(b[3 + a], c);
+                }
+        }
+    }
+    for (int a = 0; x && a < 3; a++) b[a] = mn(b[a], x[a]), b[3 + a] = mx(b[3 + a], x[a]);
+}
+
+static int boxes_overlap(const double *a, const double *b)
+{
+    return !(a[0] > b[3] || a[1] > b[4] || a[2] > b[5] || a[3] < b[0] || a[4] < b[1] || a[5] < b[2]);
+}
+
+/* A list of boxes (what the collapses of a batch changed). */
+typedef struct {
+    double (*b)[6];
+    size_t n, cap;
+} boxes;
+
+/* Collapses v into u at x (ne faces on the edge); with cb, first notes in it the box of everything
+ * the collapse changes: the nodes of u's and v's faces (their lists, positions, quadrics and stamps)
+ * and so the faces it takes out of the grid or puts back. */
+static vp_status collapse(dctx *D, int32_t u, int32_t v, const double *x, int ne, boxes *cb)
+{
+    if (cb) {
+        if (cb->n == cb->cap) {
+            size_t cap = cb->cap ? 2 * cb->cap : 256;
+            double(*b)[6] = realloc(cb->b, sizeof(double[6]) * cap);
+            if (!b) return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            cb->b = b, cb->cap = cap;
+        }
+        star_box(D, u, v, x, cb->b[cb->n++]);
+    }
+    if (do_collapse(D, u, v, x)) return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    D->alive -= ne;
+    return VP_OK;
+}
+
+/* Re-buckets the face grid when the faces have grown (a query's answer does not depend on it). */
+static vp_status grid_keep(dctx *D)
+{
+    if (D->alive >= D->next_rebuild) return VP_OK;
+    D->next_rebuild = D->alive / 4;
+    return grid_rebuild(D, 2 * D->h) ? vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)") : VP_OK;
+}
+
+/* A candidate of a batch: its edge's faces, and what evaluate answered at the batch's start. */
+typedef struct {
+    cand c;
+    int32_t e[EDGE_MAX], u, v;
+    int ne, ok;
+    double x[3];
+    double rb[6]; /* holds every node whose data evaluate read */
+} spec;
+
+/* The whole-mesh quadric pass, with the same collapses in the same order as the serial loop in
+ * pass_run, but with the tests run in parallel: the next BATCH usable candidates in heap order are
+ * evaluated at once on the mesh as it is, then taken in order. A candidate's answer still holds
+ * when no collapse taken since touched what its evaluation read: the nodes of its 2-ring (u's and
+ * v's faces and their nodes' faces, all within emax of its star's box) and the faces in its face-grid
+ * query (within the clearance of the star): a collapse changes only the nodes of its own star and
+ * faces within its star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a
+ * collapse that come before the batch's next one (the order is total: cand_before) are taken first,
+ * one by one, as the serial loop would take them. The other refusals (usable) are final, so the
+ * candidates a batch passes over would have been passed over. */
+static vp_status pass_run_batched(dctx *D)
+{
+    enum { BATCH = 64 };
+    spec *B = malloc(sizeof(spec) * BATCH);
+    boxes cb = {NULL, 0, 0};
+    vp_status s = B ? VP_OK : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+    while (!s && D->open > 0 && D->H.n) {
+        if ((s = grid_keep(D))) break;
+        int k = 0;
+        while (k < BATCH && D->H.n) {
+            B[k].c = heap_pop(&D->H);
+            if ((B[k].ne = usable(D, &B[k].c, B[k].e))) k++;
+        }
+#pragma omp parallel for schedule(dynamic, 2) if (k > 8)
+        for (int i = 0; i < k; i++) {
+            spec *b = &B[i];
+            b->ok = evaluate(D, &b->c, b->e, b->ne, &b->u, &b->v, b->x);
+            ring2_box(D, b->c.u, b->c.v, b->ok ? b->x : NULL, b->rb);
+            /* past the 2-ring, the clearance of the grid query and a margin for its float boxes */
+            for (int a = 0; a < 3; a++) {
+                double m = VP_CLEAR_GAP_MM + 1e-5 * (1 + mx(fabs(b->rb[a]), fabs(b->rb[3 + a])));
+                b->rb[a] -= m, b->rb[3 + a] += m;
+            }
+        }
+        cb.n = 0;
+        for (int i = 0; i < k && !s && D->open > 0; i++) {
+            spec *b = &B[i];
+            if (!stale(D, &b->c)) {
+                int hit = 0, ok;
+                for (size_t j = 0; j < cb.n && !hit; j++) hit = boxes_overlap(cb.b[j], b->rb);
+                if (hit) ok = (b->ne = usable(D, &b->c, b->e)) && evaluate(D, &b->c, b->e, b->ne, &b->u, &b->v, b->x);
+                else ok = b->ok && targets_allow(D, b->e, b->ne);
+                if (ok) s = collapse(D, b->u, b->v, b->x, b->ne, &cb);
+            }
+            while (!s && i + 1 < k && D->open > 0 && D->H.n && cand_before(&D->H.a[0], &B[i + 1].c)) {
+                cand c = heap_pop(&D->H);
+                int32_t e[EDGE_MAX], u, v;
+                double x[3];
+                int ne = usable(D, &c, e);
+                if (ne && evaluate(D, &c, e, ne, &u, &v, x)) s = collapse(D, u, v, x, ne, &cb);
+            }
+        }
+    }
+    free(B), free(cb.b);
+    return s;
+}
+
 static vp_status pass_run(dctx *D)
 {
     vp_status s = VP_OK;
@@ -1198,25 +1391,15 @@ static vp_status pass_run(dctx *D)
         } while (!s && k > 0 && 2 * k > nf / 100 && D->open > 0);
         return s;
     }
-    double tau = D->lim ? D->lim->tau : INFINITY;
+    if (!D->lim) return pass_run_batched(D);
+    const double tau = D->lim->tau;
     while (!s && D->open > 0 && D->H.n && D->H.a[0].cost <= tau) {
-        if (D->alive < D->next_rebuild) {
-            if (grid_rebuild(D, 2 * D->h)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
-            D->next_rebuild = D->alive / 4;
-        }
+        s = grid_keep(D);
         cand c = heap_pop(&D->H);
-        if (D->dead_v[c.u] || D->dead_v[c.v] || D->stamp[c.u] != c.su || D->stamp[c.v] != c.sv) continue;
-        /* the targets first: a tissue may have reached its target since the edge was pushed */
-        int32_t e[EDGE_MAX];
-        int ne = edge_faces(D, c.u, c.v, e, EDGE_MAX);
-        if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) continue;
-        double x[3], cost;
-        int32_t u, v;
-        if (!plan(D, c.u, c.v, &u, &v, x, &cost)) continue;
-        to_float(x);
-        if (!collapse_ok(D, u, v, x, e, ne)) continue;
-        if (do_collapse(D, u, v, x)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-        D->alive -= ne;
+        int32_t e[EDGE_MAX], u, v;
+        double x[3];
+        int ne = usable(D, &c, e);
+        if (!s && ne && evaluate(D, &c, e, ne, &u, &v, x)) s = collapse(D, u, v, x, ne, NULL);
     }
     return s;
 }
