@@ -36,9 +36,20 @@ static int mt_hit(const double *o, const double *d, const double *a, const doubl
     return 1;
 }
 
-/* Segment p->q crosses the interior of triangle (a,b,c) strictly. */
+static int same_point(const double *a, const double *b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
+
+/* Segment p->q crosses the interior of triangle (a,b,c) strictly. Never when p or q is a node of the
+ * triangle: the segment then meets the plane only there, or lies in it (edge_in_face's case). The
+ * Moller-Trumbore test does not see that when the other end is within about 1e-9 of the plane: the
+ * rounding of the shared node's distance to it then puts the hit anywhere on the segment and near
+ * the node, inside or outside the triangle depending on the order of its nodes (a pair touching
+ * at one node counted as a crossing in one tissue's orientation of the faces and not in the
+ * other's). */
 static int seg_crosses(const double *p, const double *q, const double *a, const double *b, const double *c)
 {
+    if (same_point(p, a) || same_point(p, b) || same_point(p, c) || same_point(q, a) || same_point(q, b) ||
+        same_point(q, c))
+        return 0;
     const double eps = 1e-9;
     double d[3], s, u, v;
     sub(q, p, d);
@@ -137,8 +148,6 @@ static int edge_in_face(const double *const A[3], const double *const B[3])
         if (on[k] && on[(k + 1) % 3] && seg_in_plane_hits(B[k], B[(k + 1) % 3], A, n)) return 1;
     return 0;
 }
-
-static int same_point(const double *a, const double *b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
 
 /* The nodes of B that are not nodes of A all on one side of A's plane, farther than 100 times the
  * tolerances of on_plane and straddles (and at least one such node). Then B meets A's plane only in

@@ -36,17 +36,22 @@ typedef struct {
 
 static inline int32_t *cl_face(const clist *l) { return (int32_t *)(l->b + 6 * (size_t)l->cap); }
 
-/* Heap entry: 24 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
- * the stamps guarantee unchanged); the heap is 4-ary. Both because popping this heap of several
- * million lazily invalidated entries was a third of the decimation time, in cache misses. */
+/* Heap entry: 32 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
+ * the stamps guarantee unchanged); the heap is 4-ary, its groups of four children on two cache
+ * lines. Both because popping this heap of several million lazily invalidated entries was a third
+ * of the decimation time, in cache misses. */
 typedef struct {
     double cost;
+    float len2; /* the edge's squared length when pushed: the first tie-break (cand_before) */
+    uint32_t pad;
     int32_t u, v;
     uint32_t su, sv;
 } cand;
+_Static_assert(sizeof(cand) == 32, "a heap entry fills a quarter of two cache lines");
 
 typedef struct {
-    cand *a;
+    cand *a;    /* base + 3: the four children of an entry, a[4 i + 1 .. 4 i + 4], fill two cache lines */
+    void *base; /* 64-byte aligned */
     size_t n, cap;
 } heap;
 
@@ -84,27 +89,43 @@ typedef struct block_lim {
     double z0, z1, tau;
 } block_lim;
 
-/* The heap's order: by cost, then by the ends, so that no two candidates for different edges tie
- * and the pops come in one order whatever the heap's shape (pass_run's batches rely on it). */
-static inline int cand_before(const cand *a, const cand *b)
+/* A mix of the ends (splitmix64's finaliser) for the order of equal costs. */
+static inline uint64_t ends_mix(const cand *c)
 {
-    return a->cost < b->cost || (a->cost == b->cost && (a->u < b->u || (a->u == b->u && a->v < b->v)));
+    uint64_t z = ((uint64_t)(uint32_t)c->u << 32 | (uint32_t)c->v) + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
 }
 
-#ifndef HEAP_ARITY
-#define HEAP_ARITY 4
-#endif
+/* The heap's order: by cost, then the shorter edge, then by a mix of the ends, then by the ends, so
+ * that no two candidates for different edges tie and the pops come in one order whatever the
+ * heap's shape (pass_run_batched relies on it). Equal costs are common (staircase regions). The
+ * 1 mm skull of surface_decimate, Hausdorff distance raw / after HC: 1.69 / 1.50 mm (1.78 / 1.44
+ * with the old order, by cost alone and the heap's shape). Before vp_tris_cross's shared-node rule
+ * (seg_crosses), ties taken in node order (region by region) gave 2.58 / 1.59 mm, four mixes of the
+ * ends alone 1.63-1.94 / 1.55-1.90, the shorter edge first 1.69 / 1.76. */
+static inline int cand_before(const cand *a, const cand *b)
+{
+    if (a->cost != b->cost) return a->cost < b->cost;
+    if (a->len2 != b->len2) return a->len2 < b->len2;
+    uint64_t ha = ends_mix(a), hb = ends_mix(b);
+    return ha < hb || (ha == hb && (a->u < b->u || (a->u == b->u && a->v < b->v)));
+}
+
 static int heap_push(heap *H, const cand *c)
 {
     if (H->n == H->cap) {
         size_t cap = H->cap ? 2 * H->cap : 4096;
-        cand *a = realloc(H->a, sizeof(cand) * cap);
-        if (!a) return -1;
-        H->a = a, H->cap = cap;
+        void *base = aligned_alloc(64, sizeof(cand) * (cap + 4));
+        if (!base) return -1;
+        if (H->n) memcpy((cand *)base + 3, H->a, sizeof(cand) * H->n);
+        free(H->base);
+        H->base = base, H->a = (cand *)base + 3, H->cap = cap;
     }
     size_t i = H->n++;
     while (i > 0) {
-        size_t p = (i - 1) / HEAP_ARITY;
+        size_t p = (i - 1) / 4;
         if (!cand_before(c, &H->a[p])) break;
         H->a[i] = H->a[p], i = p;
     }
@@ -117,17 +138,17 @@ static cand heap_pop(heap *H)
     cand top = H->a[0], last = H->a[--H->n];
     size_t i = 0;
     for (;;) {
-        size_t c0 = HEAP_ARITY * i + 1, s = i;
+        size_t c0 = 4 * i + 1, s = i;
         /* the grandchildren, one of whose groups the next step reads: below the few levels that
          * stay in cache each step was a cache miss */
-        const size_t g0 = HEAP_ARITY * HEAP_ARITY * i + HEAP_ARITY + 1;
+        const size_t g0 = 16 * i + 5;
         if (g0 < H->n) {
             const char *g = (const char *)(H->a + g0);
-            for (size_t b = 0; b < HEAP_ARITY * HEAP_ARITY * sizeof(cand); b += 64) __builtin_prefetch(g + b);
-            __builtin_prefetch(g + HEAP_ARITY * HEAP_ARITY * sizeof(cand) - 1);
+            for (size_t b = 0; b < 16 * sizeof(cand); b += 64) __builtin_prefetch(g + b);
+            __builtin_prefetch(g + 16 * sizeof(cand) - 1);
         }
         const cand *best = &last;
-        for (size_t c = c0; c < c0 + HEAP_ARITY && c < H->n; c++)
+        for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
             if (cand_before(&H->a[c], best)) s = c, best = &H->a[c];
         if (s == i) break;
         H->a[i] = H->a[s], i = s;
@@ -397,6 +418,9 @@ static int push_edge(dctx *D, int32_t u, int32_t v)
     if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) return 0;
     if (!plan(D, u, v, &k, &g, x, &c.cost)) return 0;
     c.u = u, c.v = v, c.su = D->stamp[u], c.sv = D->stamp[v];
+    const double *a = pos(D, u), *b = pos(D, v);
+    c.len2 = (float)((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    c.pad = 0;
     return heap_push(&D->H, &c);
 }
 
@@ -1329,10 +1353,13 @@ typedef struct {
  * collapse that come before the batch's next one (the order is total: cand_before) are taken first,
  * one by one, as the serial loop would take them. The other refusals (usable) are final, so the
  * candidates a batch passes over would have been passed over. */
+static int g_batch = 64;
+void vp_mmesh_decimate_set_batch(int n) { g_batch = n < 1 ? 1 : n > 1024 ? 1024 : n; }
+
 static vp_status pass_run_batched(dctx *D)
 {
-    enum { BATCH = 64 };
-    spec *B = malloc(sizeof(spec) * BATCH);
+    const int BATCH = g_batch;
+    spec *B = malloc(sizeof(spec) * (size_t)BATCH);
     boxes cb = {NULL, 0, 0};
     vp_status s = B ? VP_OK : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     while (!s && D->open > 0 && D->H.n) {
@@ -1410,7 +1437,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->H.a);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->H.base);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
         free(D->cell);

@@ -5,11 +5,14 @@
  * a ball split by the plane x = 0 into 1 and 2 inside a shell of 3, through vp_mmesh_extract
  * (junction nodes stay in the slab around the plane where the extraction put them, and near the
  * original junction polyline); (c) random labels: every tissue stays a closed 2-manifold without
- * crossings. */
+ * crossings; (d) the whole-mesh passes evaluate their candidates in parallel batches: batches of 3
+ * and 64 give the output of batches of 1 (each candidate evaluated just before it is taken) to the
+ * bit. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "mesh_topology.h"
 #include "vp_surface.h"
 #include "vp_test.h"
 
@@ -288,5 +291,52 @@ int main(void)
     VP_CHECK(defects == 0 && crossings == 0);
     for (int T = 1; T <= 3; T++) vp_mesh_free(&Sn[T]);
     vp_mmesh_free(&N);
+
+    /* (d) blobs of three tissues in a shell (many junctions close together, so batch candidates
+     * near a collapse taken before them, evaluated again, and candidates pushed in between) */
+    vp_grid gb = {40, 40, 40, {1, 1, 1}, {0, 0, 0}};
+    uint16_t *blobs = calloc(vp_grid_count(&gb), sizeof(uint16_t));
+    srand(11);
+    double ctr[12][3];
+    for (int c = 0; c < 12; c++)
+        for (int a = 0; a < 3; a++) ctr[c][a] = 8 + (rand() % 2400) / 100.0;
+    for (int k = 2; k < 38; k++)
+        for (int j = 2; j < 38; j++)
+            for (int i = 2; i < 38; i++) {
+                int best = 0;
+                double d2 = INFINITY;
+                for (int c = 0; c < 12; c++) {
+                    double d = (i - ctr[c][0]) * (i - ctr[c][0]) + (j - ctr[c][1]) * (j - ctr[c][1]) + (k - ctr[c][2]) * (k - ctr[c][2]);
+                    if (d < d2) d2 = d, best = c;
+                }
+                double r = sqrt((i - 19.5) * (i - 19.5) + (j - 19.5) * (j - 19.5) + (k - 19.5) * (k - 19.5));
+                blobs[vp_grid_index(&gb, i, j, k)] = r < 17 ? (uint16_t)(1 + best % 3) : r < 18.5 ? 4 : 0;
+            }
+    int32_t tgd[5] = {0, 300, 300, 300, 600};
+    vp_mmesh D1;
+    const int sizes[3] = {1, 3, 64};
+    for (int b = 0; b < 3; b++) {
+        vp_mmesh Db;
+        VP_CHECK_OK(vp_mmesh_extract(blobs, &gb, &Db));
+        vp_mmesh_decimate_set_batch(sizes[b]);
+        vp_decimate_report rd;
+        VP_CHECK_OK(vp_mmesh_decimate(&Db, tgd, 4, &rd));
+        if (b == 0) {
+            fprintf(stderr, "blobs: %d -> %d faces in batches of 1\n", rd.nt_before, rd.nt_after);
+            VP_CHECK(rd.nt_after < rd.nt_before / 10);
+            D1 = Db;
+            continue;
+        }
+        int same = Db.m.np == D1.m.np && Db.m.nt == D1.m.nt &&
+                   !memcmp(Db.m.P, D1.m.P, sizeof(double) * 3 * (size_t)D1.m.np) &&
+                   !memcmp(Db.m.t, D1.m.t, sizeof(int32_t) * 3 * (size_t)D1.m.nt) &&
+                   !memcmp(Db.side, D1.side, sizeof(uint16_t) * 2 * (size_t)D1.m.nt);
+        fprintf(stderr, "blobs: batches of %d: %d faces, %s\n", sizes[b], Db.m.nt, same ? "the same mesh" : "a different mesh");
+        VP_CHECK(same);
+        vp_mmesh_free(&Db);
+    }
+    vp_mmesh_decimate_set_batch(64);
+    vp_mmesh_free(&D1);
+    free(blobs);
     VP_TEST_END();
 }
