@@ -15,6 +15,9 @@ static void cross(const double *a, const double *b, double *r)
     r[0] = a[1] * b[2] - a[2] * b[1], r[1] = a[2] * b[0] - a[0] * b[2], r[2] = a[0] * b[1] - a[1] * b[0];
 }
 static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+/* fmax is a library call (its NaN rules), 1.5 % of the 1 mm chain's CPU time in the tests below;
+ * their arguments are never NaN */
+static inline double dmax(double a, double b) { return a > b ? a : b; }
 
 /* Moller-Trumbore: ray o + s d hits triangle (a,b,c) at s with barycentrics (u,v); 0 when
  * parallel. */
@@ -69,9 +72,9 @@ static int straddles(const double *const A[3], const double *const B[3])
     for (int k = 0; k < 3; k++) {
         double d[3];
         sub(B[k], A[0], d);
-        l = fmax(l, dot(d, d));
+        l = dmax(l, dot(d, d));
     }
-    double tol = 1e-10 * sqrt(dot(n, n) * fmax(l, fmax(dot(e1, e1), dot(e2, e2))));
+    double tol = 1e-10 * sqrt(dot(n, n) * dmax(l, dmax(dot(e1, e1), dot(e2, e2))));
     int pos = 0, neg = 0;
     for (int k = 0; k < 3; k++) {
         double d[3];
@@ -113,7 +116,7 @@ static int seg_in_plane_hits(const double *p, const double *q, const double *con
     plane_axes(n, &a, &b);
     double l = 0;
     for (int k = 0; k < 3; k++)
-        for (int c = 0; c < 3; c++) l = fmax(l, fmax(fabs(T[k][c] - p[c]), fabs(q[c] - p[c])));
+        for (int c = 0; c < 3; c++) l = dmax(l, dmax(fabs(T[k][c] - p[c]), fabs(q[c] - p[c])));
     double tol = 1e-10 * l * l;
     for (int j = 0; j < 3; j++) {
         const double *r = T[j], *s = T[(j + 1) % 3];
@@ -130,7 +133,7 @@ static int on_plane(const double *const T[3], const double n[3], const double *x
 {
     double d[3], e1[3], e2[3];
     sub(x, T[0], d), sub(T[1], T[0], e1), sub(T[2], T[0], e2);
-    double l = fmax(dot(d, d), fmax(dot(e1, e1), dot(e2, e2)));
+    double l = dmax(dot(d, d), dmax(dot(e1, e1), dot(e2, e2)));
     return fabs(dot(n, d)) <= 1e-10 * sqrt(dot(n, n) * l);
 }
 
@@ -165,10 +168,10 @@ int vp_tris_apart(const double *const A[3], const double *const B[3])
     for (int k = 0; k < 3; k++) {
         own[k] = !same_point(B[k], A[0]) && !same_point(B[k], A[1]) && !same_point(B[k], A[2]);
         nown += own[k];
-        sub(B[k], A[0], d), x[k] = dot(n, d), l = fmax(l, dot(d, d));
+        sub(B[k], A[0], d), x[k] = dot(n, d), l = dmax(l, dot(d, d));
     }
     if (!nown) return 0;
-    double tol = 1e-8 * sqrt(dot(n, n) * fmax(l, fmax(dot(e1, e1), dot(e2, e2))));
+    double tol = 1e-8 * sqrt(dot(n, n) * dmax(l, dmax(dot(e1, e1), dot(e2, e2))));
     int pos = 0, neg = 0;
     for (int k = 0; k < 3; k++)
         if (own[k]) pos += x[k] > tol, neg += x[k] < -tol;
@@ -336,7 +339,7 @@ static vp_status count_crossings(const vp_mesh *const *ms, int nm, int64_t *coun
                     int overlap = 1;
                     for (int q = 0; q < 3; q++) {
                         if (bf[q] > bg[3 + q] || bg[q] > bf[3 + q]) overlap = 0;
-                        mn[q] = fmax(bf[q], bg[q]);
+                        mn[q] = dmax(bf[q], bg[q]);
                     }
                     if (!overlap || cell_of(&G, mn) != G.key[i]) continue; /* each pair in one cell only */
                     const double *A[3] = {node(&G, f, 0), node(&G, f, 1), node(&G, f, 2)};

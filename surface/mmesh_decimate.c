@@ -564,11 +564,10 @@ static int grid_rebuild(dctx *D, double h)
     return 0;
 }
 
-/* W may cross, lie in or come within the clearance of the plane n.x = d: not all of its nodes
- * strictly on one side, farther than the clearance. */
-static int may_touch_plane(const double *n, double d, const double *const W[3])
+/* W may cross, lie in or come within the clearance of the plane n.x = d (ln: |n|): not all of its
+ * nodes strictly on one side, farther than the clearance. */
+static int may_touch_plane(const double *n, double d, double ln, const double *const W[3])
 {
-    double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     double e = 1e-12 * (fabs(d) + ln * (fabs(W[0][0]) + fabs(W[0][1]) + fabs(W[0][2]) + 1)) + VP_CLEAR_GAP_MM * ln;
     int p = 0, ng = 0;
     for (int k = 0; k < 3; k++) {
@@ -584,12 +583,13 @@ static inline int boxes_meet(const float *wb, const double *b)
 }
 
 /* Does a face of cell l (at cell coordinates c) cross or come near one of the moved faces (whose
- * boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them)? The cell's
- * boxes are first tested against the query box qb (rounded outwards to float, so the test passes
- * at least every face the double one would), 64 at a time. */
+ * boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them; pd, pl: the
+ * planes' offsets pn.x and the normals' lengths)? The cell's boxes are first tested against the
+ * query box qb (rounded outwards to float, so the test passes at least every face the double one
+ * would), 64 at a time. */
 static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], const double *const (*S)[3],
-                            const double (*fb)[6], const double (*pn)[3], const double *pd, const int *idx, int nm,
-                            const float *qb, int32_t u, int32_t v)
+                            const double (*fb)[6], const double (*pn)[3], const double *pd, const double *pl,
+                            const int *idx, int nm, const float *qb, int32_t u, int32_t v)
 {
     if (!l || !l->n) return 0;
     const size_t cap = (size_t)l->cap;
@@ -629,7 +629,7 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
             for (int k = k0; k < nm; k++)
                 /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the new
                  * face's plane, beyond the clearance */
-                if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], W)) {
+                if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], pl[k], W)) {
                     if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
                     if (vp_tris_near_n(S[idx[k]], W, pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
                 }
@@ -645,7 +645,7 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const u
 {
     enum { NB = 96 };
     double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    double fb[NB][6], pn[NB][3], pd[NB];
+    double fb[NB][6], pn[NB][3], pd[NB], pl[NB]; /* pl: |pn| */
     int idx[NB], nm = 0;
     for (int i = 0; i < ns && i < NB; i++) {
         if (!moved[i]) continue;
@@ -657,6 +657,7 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const u
         }
         normal_of(V[0], V[1], V[2], pn[nm]);
         pd[nm] = pn[nm][0] * V[0][0] + pn[nm][1] * V[0][1] + pn[nm][2] * V[0][2];
+        pl[nm] = sqrt(pn[nm][0] * pn[nm][0] + pn[nm][1] * pn[nm][1] + pn[nm][2] * pn[nm][2]);
         idx[nm++] = i;
     }
     if (!nm) return 0;
@@ -684,7 +685,7 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const u
                     if (seen) continue;
                     if (nk < NCELL) keys[nk++] = key;
                     const int64_t c[3] = {x, y, z};
-                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, pn, pd, idx, nm, qb, u, v)) return 1;
+                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, pn, pd, pl, idx, nm, qb, u, v)) return 1;
                 }
     }
     return 0;
@@ -802,46 +803,57 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
     return 1;
 }
 
-/* Unit normal of face t after v and u moved to x. */
-static void moved_normal(const dctx *D, const int32_t *t, int32_t u, int32_t v, const double *x, double *n)
+/* Unit normal of the face on nodes W (left as it is when its length is 0). */
+static void unit_normal(const double *const W[3], double *n)
 {
-    const double *W[3];
-    for (int j = 0; j < 3; j++) W[j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
     normal_of(W[0], W[1], W[2], n);
     double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
 }
 
-/* Does a tissue's surface fold onto itself (dihedral angle under 10 deg) across an edge of face f of
- * the new star? Gmsh rejects such nearly overlapping facets, and the crossing test does not see them
- * (the two faces only touch). */
-static int star_face_folds(const dctx *D, int32_t u, int32_t v, const double *x, int32_t f)
+/* Do faces f and g (sides sf, sg; unit normals nf, ng) fold a tissue's surface onto itself, the
+ * dihedral angle of a tissue on both under 10 deg? Gmsh rejects such nearly overlapping facets, and
+ * the crossing test does not see them (the two faces only touch). */
+static int folds(const uint16_t *sf, const double *nf, const uint16_t *sg, const double *ng)
 {
-    const int32_t *t = tri(D, f);
-    const uint16_t *sf = D->side + 2 * (size_t)f;
-    int32_t a[3];
-    for (int j = 0; j < 3; j++) a[j] = t[j] == v ? u : t[j];
-    double nf[3];
-    moved_normal(D, t, u, v, x, nf);
-    for (int k = 0; k < 3; k++) {
-        int32_t p = a[k], q = a[(k + 1) % 3];
-        for (int w = 0; w < (p == u ? 2 : 1); w++) {
-            const flist *l = &D->vf[w ? v : p];
-            for (int32_t i = 0; i < l->n; i++) {
-                int32_t g = l->f[i];
-                const int32_t *tg = tri(D, g);
-                if (g == f || (has_node(tg, u) && has_node(tg, v))) continue;
-                if (!(q == u ? has_node(tg, u) || has_node(tg, v) : has_node(tg, q))) continue;
-                const uint16_t *sg = D->side + 2 * (size_t)g;
-                for (int s = 0; s < 2; s++) {
-                    int T = sf[s];
-                    if (T == 0 || !has_tissue(sg, T)) continue;
-                    double ng[3];
-                    moved_normal(D, tg, u, v, x, ng);
-                    double o = (s == 0) == (sg[0] == T) ? 1 : -1; /* T's own orientation of both */
-                    if (o * (nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2]) < -0.985) return 1;
-                }
-            }
+    for (int s = 0; s < 2; s++) {
+        int T = sf[s];
+        if (T == 0 || !has_tissue(sg, T)) continue;
+        double o = (s == 0) == (sg[0] == T) ? 1 : -1; /* T's own orientation of both */
+        if (o * (nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2]) < -0.985) return 1;
+    }
+    return 0;
+}
+
+/* Does the new star (ns faces: ids f, nodes a with v as u, unit normals un) fold a tissue's surface
+ * across an edge of a moved face? Across an edge at u the neighbours are the star's faces on the
+ * same link node; across the link edge, the faces outside the star on both its nodes (a face of the
+ * star there would be a duplicate, which topology_ok refused). The dihedral test is symmetric, so
+ * a pair of the star is tested once. */
+static int star_folds(const dctx *D, int32_t u, int32_t v, const int32_t *f, const int32_t (*a)[3],
+                      const double (*un)[3], const uint8_t *moved, int ns)
+{
+    for (int i = 0; i < ns; i++) {
+        const uint16_t *si = D->side + 2 * (size_t)f[i];
+        for (int j = i + 1; j < ns; j++) {
+            if (!moved[i] && !moved[j]) continue;
+            int link = 0; /* a node other than u in both */
+            for (int p = 0; p < 3 && !link; p++)
+                link = a[i][p] != u && (a[j][0] == a[i][p] || a[j][1] == a[i][p] || a[j][2] == a[i][p]);
+            if (link && folds(si, un[i], D->side + 2 * (size_t)f[j], un[j])) return 1;
+        }
+        if (!moved[i]) continue;
+        int k = 0;
+        while (a[i][k] == u) k++;
+        int32_t p = a[i][k], q = a[i][(k + 1) % 3] == u ? a[i][(k + 2) % 3] : a[i][(k + 1) % 3];
+        const flist *l = &D->vf[p];
+        for (int32_t g = 0; g < l->n; g++) {
+            const int32_t *tg = tri(D, l->f[g]);
+            if (!has_node(tg, q) || has_node(tg, u) || has_node(tg, v)) continue;
+            const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
+            double ng[3];
+            unit_normal(W, ng);
+            if (folds(si, un[i], D->side + 2 * (size_t)l->f[g], ng)) return 1;
         }
     }
     return 0;
@@ -902,7 +914,8 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
      * here), then with the faces around it */
     enum { STAR_MAX = 96 };
     const double *S[STAR_MAX][3];
-    double sn[STAR_MAX][3]; /* their normals, each computed once for the pair tests */
+    double sn[STAR_MAX][3], un[STAR_MAX][3]; /* their normals, each computed once for the pair tests */
+    int32_t sf[STAR_MAX], sa[STAR_MAX][3];   /* their ids and nodes (v as u) */
     uint8_t moved[STAR_MAX];
     int ns = 0;
     for (int w = 0; w < 2; w++) {
@@ -912,12 +925,17 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
             int hu = has_node(t, u), hv = has_node(t, v);
             if (hu && hv) continue;
             if (ns == STAR_MAX) return 0;
-            for (int j = 0; j < 3; j++) S[ns][j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
+            for (int j = 0; j < 3; j++) {
+                S[ns][j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
+                sa[ns][j] = t[j] == v ? u : t[j];
+            }
             normal_of(S[ns][0], S[ns][1], S[ns][2], sn[ns]);
-            moved[ns] = hv || u_moves;
-            if (moved[ns++] && star_face_folds(D, u, v, x, l->f[i])) return 0;
+            unit_normal(S[ns], un[ns]);
+            sf[ns] = l->f[i];
+            moved[ns++] = hv || u_moves;
         }
     }
+    if (star_folds(D, u, v, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns)) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
