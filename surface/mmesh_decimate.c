@@ -1060,7 +1060,9 @@ static int64_t flat_sweep(dctx *D, double tol)
             int32_t u = r[c], e[EDGE_MAX];
             const double *pu = pos(D, u);
             if (np == 2 && (plane_dist(pl[0], pv, pu) > tol || plane_dist(pl[1], pv, pu) > tol)) continue;
-            if (edge_faces(D, u, v, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
+            /* from v's faces, in the cache already (u's were a fifth of the sweep's own time, in misses);
+             * the order of e does not matter to the tests below */
+            if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
             double qmin = 1;
             int ok = 1;
             for (int32_t i = 0; i < lv->n && ok; i++) {
@@ -1247,10 +1249,9 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
 }
 
 /* ---- the quadric pass: candidates in heap order ---- */
-static int stale(const dctx *D, const cand *c)
-{
-    return D->dead_v[c->u] || D->dead_v[c->v] || D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv;
-}
+/* A node that dies in a quadric pass takes a new stamp (do_collapse), so the stamps alone tell a
+ * stale candidate (reading dead_v too was two more cache misses per pop). */
+static int stale(const dctx *D, const cand *c) { return D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv; }
 
 /* The number of faces on the live candidate c's edge, into e, when the targets allow their removal
  * (a tissue may have reached its target since the edge was pushed), else 0. A candidate refused
