@@ -71,7 +71,6 @@ typedef struct {
     int open; /* tissues with a target still above it */
     /* face grid: cell hash -> list of the live faces whose boxes meet the cell */
     double lo[3], h, elen;
-    double emax; /* no edge is longer (pass_run_batched's read boxes) */
     clist *cell; /* open addressing, at most half full (grid_grow) */
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
@@ -991,13 +990,6 @@ static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
     int n = ring(D, u, r, RING_MAX);
     for (int i = 0; i < n; i++)
         if (push_edge(D, u, r[i])) return -1;
-    for (int32_t i = 0; i < lu->n; i++) { /* the only edges that changed length are u's */
-        const int32_t *t = tri(D, lu->f[i]);
-        for (int j = 0; j < 3; j++) {
-            const double *p = pos(D, t[j]);
-            D->emax = mx(D->emax, sqrt((x[0] - p[0]) * (x[0] - p[0]) + (x[1] - p[1]) * (x[1] - p[1]) + (x[2] - p[2]) * (x[2] - p[2])));
-        }
-    }
     return 0;
 }
 
@@ -1178,7 +1170,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     vp_status s = VP_OK;
     if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-    double elen = 0, emax = 0;
+    double elen = 0;
     if (!s) {
         double lo[3] = {INFINITY, INFINITY, INFINITY};
         for (int32_t v = 0; v < m->np; v++)
@@ -1187,8 +1179,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
             const int32_t *t = m->t + 3 * (size_t)f;
             for (int k = 0; k < 3; k++) {
                 const double *a = m->P + 3 * (size_t)t[k], *b = m->P + 3 * (size_t)t[(k + 1) % 3];
-                double l = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
-                elen += l, emax = mx(emax, l);
+                elen += sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
             }
         }
         elen /= 3.0 * m->nt;
@@ -1214,7 +1205,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D->kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
         if (lim->lock[v]) D->kind[v] = VP_MM_CORNER; /* corners neither move nor go (a slab's kinds of its locked nodes are dropped) */
-    D->elen = elen, D->emax = emax;
+    D->elen = elen;
     for (int32_t f = 0; !s && !flat && f < m->nt; f++)
         if (grid_add(D, f)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory (face grid)");
     if (!s && !flat) {
@@ -1366,9 +1357,9 @@ typedef struct {
  * pass_run, but with the tests run in parallel: the next BATCH usable candidates in heap order are
  * evaluated at once on the mesh as it is, then taken in order. A candidate's answer still holds
  * when no collapse taken since touched what its evaluation read: the nodes of its 2-ring (u's and
- * v's faces and their nodes' faces, all within emax of its star's box) and the faces in its face-grid
- * query (within the clearance of the star): a collapse changes only the nodes of its own star and
- * faces within its star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a
+ * v's faces and their nodes' faces: ring2_box) and the faces in its face-grid query (within the
+ * clearance of the star): a collapse changes only the nodes of its own star and faces within its
+ * star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a
  * collapse that come before the batch's next one (the order is total: cand_before) are taken first,
  * one by one, as the serial loop would take them. The other refusals (usable) are final, so the
  * candidates a batch passes over would have been passed over. */
