@@ -1350,7 +1350,8 @@ typedef struct {
     int32_t e[EDGE_MAX], u, v;
     int ne, ok;
     double x[3];
-    double rb[6]; /* holds every node whose data evaluate read */
+    double rb[6]; /* its 2-ring's box grown by the clearance: meets the box of every collapse that
+                   * changes what evaluate read (pass_run_batched) */
 } spec;
 
 /* The whole-mesh quadric pass, with the same collapses in the same order as the serial loop in
@@ -1359,9 +1360,9 @@ typedef struct {
  * when no collapse taken since touched what its evaluation read: the nodes of its 2-ring (u's and
  * v's faces and their nodes' faces: ring2_box) and the faces in its face-grid query (within the
  * clearance of the star): a collapse changes only the nodes of its own star and faces within its
- * star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a
- * collapse that come before the batch's next one (the order is total: cand_before) are taken first,
- * one by one, as the serial loop would take them. The other refusals (usable) are final, so the
+ * star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a collapse that
+ * come before the batch's next one (the order is total: cand_before) are taken first, one by one,
+ * as the serial loop would take them. The other refusals (usable) are final, so the
  * candidates a batch passes over would have been passed over. */
 static int g_batch = 64;
 void vp_mmesh_decimate_set_batch(int n) { g_batch = n < 1 ? 1 : n > 1024 ? 1024 : n; }
