@@ -1265,33 +1265,10 @@ static int evaluate(const dctx *D, const cand *c, const int32_t *e, int ne, int3
     return collapse_ok(D, *u, *v, x, e, ne);
 }
 
-/* The box of the nodes of u's and v's faces, and of x when given. */
-static void star_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
+/* The box b of the nodes of the faces of nodes r[0..n), and of x when given. */
+static void faces_box(const dctx *D, const int32_t *r, int n, const double *x, double *b)
 {
-    for (int a = 0; a < 3; a++) b[a] = INFINITY, b[3 + a] = -INFINITY;
-    for (int w = 0; w < 2; w++) {
-        const flist *l = &D->vf[w ? v : u];
-        for (int32_t i = 0; i < l->n; i++) {
-            const int32_t *t = tri(D, l->f[i]);
-            for (int j = 0; j < 3; j++)
-                for (int a = 0; a < 3; a++) {
-                    double c = pos(D, t[j])[a];
-                    b[a] = mn(b[a], c), b[3 + a] = mx(b[3 + a], c);
-                }
-        }
-    }
-    for (int a = 0; x && a < 3; a++) b[a] = mn(b[a], x[a]), b[3 + a] = mx(b[3 + a], x[a]);
-}
-
-/* The box of every node whose data evaluate(u, v) reads: the nodes of the faces of u, v and of
- * their faces' nodes (the 2-ring), and x when given. */
-static void ring2_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
-{
-    int32_t r[2 * RING_MAX + 2];
-    int n = ring(D, u, r, RING_MAX);
-    n += ring(D, v, r + n, RING_MAX);
-    r[n++] = u, r[n++] = v;
-    for (int a = 0; a < 3; a++) b[a] = INFINITY, b[3 + a] = -INFINITY;
+    for (int a = 0; a < 3; a++) b[a] = x ? x[a] : INFINITY, b[3 + a] = x ? x[a] : -INFINITY;
     for (int k = 0; k < n; k++) {
         const flist *l = &D->vf[r[k]];
         for (int32_t i = 0; i < l->n; i++) {
@@ -1303,7 +1280,24 @@ static void ring2_box(const dctx *D, int32_t u, int32_t v, const double *x, doub
                 }
         }
     }
-    for (int a = 0; x && a < 3; a++) b[a] = mn(b[a], x[a]), b[3 + a] = mx(b[3 + a], x[a]);
+}
+
+/* The box of the nodes of u's and v's faces (a collapse's star), and of x when given. */
+static void star_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
+{
+    const int32_t r[2] = {u, v};
+    faces_box(D, r, 2, x, b);
+}
+
+/* The box of every node whose data evaluate(u, v) reads: the nodes of the faces of u, v and of
+ * their faces' nodes (the 2-ring), and x when given. */
+static void ring2_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
+{
+    int32_t r[2 * RING_MAX + 2];
+    int n = ring(D, u, r, RING_MAX);
+    n += ring(D, v, r + n, RING_MAX);
+    r[n++] = u, r[n++] = v;
+    faces_box(D, r, n, x, b);
 }
 
 static int boxes_overlap(const double *a, const double *b)
