@@ -15,8 +15,8 @@ static void cross(const double *a, const double *b, double *r)
     r[0] = a[1] * b[2] - a[2] * b[1], r[1] = a[2] * b[0] - a[0] * b[2], r[2] = a[0] * b[1] - a[1] * b[0];
 }
 static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-/* fmax is a library call (its NaN rules), 1.5 % of the 1 mm chain's CPU time in the tests below;
- * their arguments are never NaN */
+/* fmax is a library call (its NaN rules): 1.5 % of the 1 mm bench's CPU samples (perf), most of
+ * them from the tests below, whose arguments are never NaN */
 static inline double dmax(double a, double b) { return a > b ? a : b; }
 
 /* Moller-Trumbore: ray o + s d hits triangle (a,b,c) at s with barycentrics (u,v); 0 when

@@ -1426,12 +1426,12 @@ static vp_status pass_run(dctx *D)
     if (!D->lim) return pass_run_batched(D);
     const double tau = D->lim->tau;
     while (!s && D->open > 0 && D->H.n && D->H.a[0].cost <= tau) {
-        s = grid_keep(D);
+        if ((s = grid_keep(D))) break;
         cand c = heap_pop(&D->H);
         int32_t e[EDGE_MAX], u, v;
         double x[3];
         int ne = usable(D, &c, e);
-        if (!s && ne && evaluate(D, &c, e, ne, &u, &v, x)) s = collapse(D, u, v, x, ne, NULL);
+        if (ne && evaluate(D, &c, e, ne, &u, &v, x)) s = collapse(D, u, v, x, ne, NULL);
     }
     return s;
 }
