@@ -158,5 +158,36 @@ int main(void)
             (long long)passed, (long long)crossed_after, (long long)flagged, (long long)would_cross);
     VP_CHECK(crossed_after == 0);
     VP_CHECK(would_cross > 100 && passed > 10000 && flagged > 10000);
+
+    /* two faces meeting only at node P, A's far node a2 within 1e-8 mm of B's plane and outside B's
+     * corner at P (from a decimated random-label volume): no crossing in any order of either face's
+     * nodes (Moller-Trumbore on the edge P-a2, nearly in B's plane, found one in 27 of these cases
+     * before seg_crosses' shared-node rule) */
+    {
+        double P[3] = {2.5, 4.75, 8.25}, a1[3] = {2.33333333, 4.87718221, 7.66666651}, a2[3] = {2.75, 4.5, 8.25};
+        double b1[3] = {1.51196495, 5.33333333, 7.84529829}, b2[3] = {2.5, 5.75, 9.25}, nb[3], d[3];
+        double e1[3] = {b1[0] - P[0], b1[1] - P[1], b1[2] - P[2]}, e2[3] = {b2[0] - P[0], b2[1] - P[1], b2[2] - P[2]};
+        nb[0] = e1[1] * e2[2] - e1[2] * e2[1], nb[1] = e1[2] * e2[0] - e1[0] * e2[2], nb[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        double ln = sqrt(nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2]);
+        for (int k = 0; k < 3; k++) d[k] = a2[k] - P[k];
+        double h = (nb[0] * d[0] + nb[1] * d[1] + nb[2] * d[2]) / ln;
+        const double *A0[3] = {a1, P, a2}, *B0[3] = {b1, b2, P};
+        double a2_0[3] = {a2[0], a2[1], a2[2]};
+        int hits = 0;
+        for (int off = -40; off <= 40; off++) { /* a2 0.25e-9 mm apart, from 1e-8 below to 1e-8 above */
+            for (int k = 0; k < 3; k++) a2[k] = a2_0[k] - (h + off * 0.25e-9) * nb[k] / ln;
+            for (int ra = 0; ra < 6; ra++) /* three rotations of each face, both orientations */
+                for (int rb = 0; rb < 6; rb++) {
+                    const double *A[3], *B[3];
+                    for (int k = 0; k < 3; k++) {
+                        A[k] = A0[ra < 3 ? (ra + k) % 3 : (ra - k + 3) % 3];
+                        B[k] = B0[rb < 3 ? (rb + k) % 3 : (rb - k + 3) % 3];
+                    }
+                    hits += vp_tris_cross(A, B);
+                }
+        }
+        fprintf(stderr, "faces touching at one node, an edge 0-1e-8 mm off the plane: %d of 2916 cases cross\n", hits);
+        VP_CHECK(hits == 0);
+    }
     VP_TEST_END();
 }
