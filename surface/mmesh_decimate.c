@@ -64,6 +64,7 @@ typedef struct {
     uint32_t *stamp;
     uint8_t *dead_v, *dead_f;
     heap H;
+    size_t stale_est; /* heap entries made stale since the last purge, about (heap_purge) */
     /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
     int max_id;
     int64_t *count;
@@ -977,6 +978,7 @@ static int rewire(dctx *D, int32_t u, int32_t v)
 static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
 {
     flist *lu = &D->vf[u], *lv = &D->vf[v];
+    D->stale_est += (size_t)(lu->n + lv->n); /* the entries of the edges at u and v (about one per face) */
     for (int32_t i = 0; i < lu->n; i++) grid_remove(D, lu->f[i]);
     for (int32_t i = 0; i < lv->n; i++) grid_remove(D, lv->f[i]);
     if (rewire(D, u, v)) return -1;
@@ -1244,6 +1246,35 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
  * stale candidate (reading dead_v too was two more cache misses per pop). */
 static int stale(const dctx *D, const cand *c) { return D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv; }
 
+/* Drops the stale entries once they are about half the heap, and puts the rest in heap order again
+ * (Floyd's bottom-up build). A pass pops every entry in the end (its heap runs empty), and at 1 mm
+ * 80 % of the pops were stale, each a sift through the heap's cache misses; a purge reads each
+ * entry once, in order. The pops' order does not change: cand_before is total, so it does not
+ * depend on the heap's shape. */
+static void heap_purge(dctx *D)
+{
+    heap *H = &D->H;
+    if (D->stale_est <= H->n / 2) return;
+    D->stale_est = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < H->n; i++)
+        if (!stale(D, &H->a[i])) H->a[n++] = H->a[i];
+    H->n = n;
+    for (size_t r = n / 4 + 1; n && r-- > 0;) { /* the last parent is (n - 2) / 4 */
+        cand x = H->a[r];
+        size_t i = r;
+        for (;;) {
+            size_t c0 = 4 * i + 1, m = i;
+            const cand *best = &x;
+            for (size_t c = c0; c < c0 + 4 && c < n; c++)
+                if (cand_before(&H->a[c], best)) m = c, best = &H->a[c];
+            if (m == i) break;
+            H->a[i] = H->a[m], i = m;
+        }
+        H->a[i] = x;
+    }
+}
+
 /* The number of faces on the live candidate c's edge, into e, when the targets allow their removal
  * (a tissue may have reached its target since the edge was pushed), else 0. A candidate refused
  * here stays refused: its edge keeps its faces while its ends keep their stamps, and the counts
@@ -1369,6 +1400,7 @@ static vp_status pass_run_batched(dctx *D)
     vp_status s = B ? VP_OK : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     while (!s && D->open > 0 && D->H.n) {
         if ((s = grid_keep(D))) break;
+        heap_purge(D);
         int k = 0;
         while (k < BATCH && D->H.n) {
             B[k].c = heap_pop(&D->H);
@@ -1425,8 +1457,10 @@ static vp_status pass_run(dctx *D)
     }
     if (!D->lim) return pass_run_batched(D);
     const double tau = D->lim->tau;
-    while (!s && D->open > 0 && D->H.n && D->H.a[0].cost <= tau) {
+    while (!s && D->open > 0) {
         if ((s = grid_keep(D))) break;
+        heap_purge(D);
+        if (!D->H.n || D->H.a[0].cost > tau) break;
         cand c = heap_pop(&D->H);
         int32_t e[EDGE_MAX], u, v;
         double x[3];
