@@ -1000,6 +1000,60 @@ static double plane_dist(const double *n, const double *o, const double *w)
     return fabs(n[0] * (w[0] - o[0]) + n[1] * (w[1] - o[1]) + n[2] * (w[2] - o[2]));
 }
 
+/* The flat sweep's candidates for removing v (its ring r[0..k), the np planes pl of its faces, the
+ * plane grp[i] of its face i): the neighbours u into which the targets let v go and every face of v
+ * re-attached to u stays positively oriented in its plane, the best worst quality first (stable:
+ * the earlier of equals first), into cq, cu and ce (the two faces on the edge); returns their
+ * number. With cut_on, a neighbour whose worst quality so far falls below the first one kept is
+ * passed over unfinished (*cut set): it would rank below that one whatever it ends at. About half
+ * the quality calls were such. qv: v's fan quality, or -1 until needed. */
+static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, const double (*pl)[3], int np,
+                           const uint8_t *grp, double tol, int cut_on, int *cut, double *qv, double *cq, int32_t *cu,
+                           int32_t (*ce)[2])
+{
+    const flist *lv = &D->vf[v];
+    const double *pv = pos(D, v);
+    int nc = 0;
+    for (int c = 0; c < k; c++) {
+        int32_t u = r[c], e[EDGE_MAX];
+        const double *pu = pos(D, u);
+        if (np == 2 && (plane_dist(pl[0], pv, pu) > tol || plane_dist(pl[1], pv, pu) > tol)) continue;
+        /* from v's faces, in the cache already (u's were a fifth of the sweep's own time, in misses);
+         * the order of e does not matter to the tests below */
+        if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
+        double qmin = 1;
+        int ok = 1, over = 0;
+        for (int32_t i = 0; i < lv->n && ok; i++) {
+            const int32_t *t = tri(D, lv->f[i]);
+            if (has_node(t, u)) continue;
+            const double *W[3];
+            for (int j = 0; j < 3; j++) W[j] = t[j] == v ? pu : pos(D, t[j]);
+            double nf[3];
+            normal_of(W[0], W[1], W[2], nf);
+            const double *n = pl[grp[i]];
+            ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
+            if (!over) qmin = mn(qmin, vp_tri_quality(W[0], W[1], W[2])), over = cut_on && nc && qmin < cq[0];
+        }
+        if (!ok) continue;
+        if (over) {
+            *cut = 1;
+            continue;
+        }
+        /* the fans' qualities only matter below the floor (they were 70 % of the sweep's quality calls) */
+        if (qmin < VP_DECIMATE_QFLOOR) {
+            if (*qv < 0) *qv = fan_quality(D, v);
+            if (qmin < mn(*qv, fan_quality(D, u))) continue;
+        }
+        int at = nc++;
+        for (; at > 0 && cq[at - 1] < qmin; at--) {
+            cq[at] = cq[at - 1], cu[at] = cu[at - 1];
+            ce[at][0] = ce[at - 1][0], ce[at][1] = ce[at - 1][1];
+        }
+        cq[at] = qmin, cu[at] = u, ce[at][0] = e[0], ce[at][1] = e[1];
+    }
+    return nc;
+}
+
 /* Half-edge collapses inside flat regions and along straight creases: a regular node whose faces lie
  * in one plane, or in two planes (then it is on their crease line), goes into the neighbour that
  * leaves the best worst quality, when that neighbour is in every one of those planes and every
@@ -1046,48 +1100,18 @@ static int64_t flat_sweep(dctx *D, double tol)
         int32_t r[RING_MAX], best = -1;
         int k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
-        double qv = -1; /* v's fan quality, computed when needed */
-        double cq[RING_MAX];
+        double qv = -1, cq[RING_MAX]; /* qv: v's fan quality, computed when needed */
         int32_t cu[RING_MAX], ce[RING_MAX][2];
-        int nc = 0;
-        for (int c = 0; c < k; c++) {
-            int32_t u = r[c], e[EDGE_MAX];
-            const double *pu = pos(D, u);
-            if (np == 2 && (plane_dist(pl[0], pv, pu) > tol || plane_dist(pl[1], pv, pu) > tol)) continue;
-            /* from v's faces, in the cache already (u's were a fifth of the sweep's own time, in misses);
-             * the order of e does not matter to the tests below */
-            if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
-            double qmin = 1;
-            int ok = 1;
-            for (int32_t i = 0; i < lv->n && ok; i++) {
-                const int32_t *t = tri(D, lv->f[i]);
-                if (has_node(t, u)) continue;
-                const double *W[3];
-                for (int j = 0; j < 3; j++) W[j] = t[j] == v ? pu : pos(D, t[j]);
-                double nf[3];
-                normal_of(W[0], W[1], W[2], nf);
-                const double *n = pl[grp[i]];
-                ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
-                qmin = mn(qmin, vp_tri_quality(W[0], W[1], W[2]));
-            }
-            if (!ok) continue;
-            /* the fans' qualities only matter below the floor (they were 70 % of the sweep's quality calls) */
-            if (qmin < VP_DECIMATE_QFLOOR) {
-                if (qv < 0) qv = fan_quality(D, v);
-                if (qmin < mn(qv, fan_quality(D, u))) continue;
-            }
-            /* kept best first (stable: the earlier of equals first), for the topological tests below */
-            int at = nc++;
-            for (; at > 0 && cq[at - 1] < qmin; at--) {
-                cq[at] = cq[at - 1], cu[at] = cu[at - 1];
-                ce[at][0] = ce[at - 1][0], ce[at][1] = ce[at - 1][1];
-            }
-            cq[at] = qmin, cu[at] = u, ce[at][0] = e[0], ce[at][1] = e[1];
-        }
+        int cut = 0, nc = flat_candidates(D, v, r, k, (const double(*)[3])pl, np, grp, tol, 1, &cut, &qv, cq, cu, ce);
         /* the best quality whose collapse keeps the topology: the topological tests (the costly part)
          * then run once or twice per node instead of once per improving neighbour */
-        for (int c = 0; c < nc && best < 0; c++)
-            if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
+        if (nc && topology_ok(D, cu[0], v, ce[0], 2)) best = cu[0];
+        else if (nc) {
+            /* the neighbours passed over ranked below the first, but maybe above the next ones */
+            if (cut) nc = flat_candidates(D, v, r, k, (const double(*)[3])pl, np, grp, tol, 0, &cut, &qv, cq, cu, ce);
+            for (int c = 1; c < nc && best < 0; c++)
+                if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
+        }
         if (best < 0) continue;
         if (rewire(D, best, v)) return -1;
         done++;
