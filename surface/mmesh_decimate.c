@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cand_queue.h"
 #include "mesh_topology.h"
 #include "vp_log.h"
 #include "vp_surface.h"
@@ -36,25 +37,6 @@ typedef struct {
 
 static inline int32_t *cl_face(const clist *l) { return (int32_t *)(l->b + 6 * (size_t)l->cap); }
 
-/* Heap entry: 32 bytes, no collapse point (recomputed at pop from the same quadrics and ends, which
- * the stamps guarantee unchanged); the heap is 4-ary, its groups of four children on two cache
- * lines. Both because popping this heap of several million lazily invalidated entries was a third
- * of the decimation time, in cache misses. */
-typedef struct {
-    double cost;
-    float len2; /* the edge's squared length when pushed: the first tie-break (cand_before) */
-    uint32_t pad;
-    int32_t u, v;
-    uint32_t su, sv;
-} cand;
-_Static_assert(sizeof(cand) == 32, "a heap entry fills a quarter of two cache lines");
-
-typedef struct {
-    cand *a;    /* base + 3: the four children of an entry, a[4 i + 1 .. 4 i + 4], fill two cache lines */
-    void *base; /* 64-byte aligned */
-    size_t n, cap;
-} heap;
-
 typedef struct {
     vp_mesh *m;
     uint16_t *side;    /* 2 per face */
@@ -63,8 +45,8 @@ typedef struct {
     double *Q; /* 10 per node */
     uint32_t *stamp;
     uint8_t *dead_v, *dead_f;
-    heap H;
-    size_t stale_est; /* heap entries made stale since the last purge, about (heap_purge) */
+    vp_cand_queue H;
+    size_t stale_est; /* queue entries made stale since the last purge, about (queue_purge) */
     /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
     int max_id;
     int64_t *count;
@@ -89,73 +71,13 @@ typedef struct block_lim {
     double z0, z1, tau;
 } block_lim;
 
-/* A mix of the ends (splitmix64's finaliser) for the order of equal costs. */
-static inline uint64_t ends_mix(const cand *c)
-{
-    uint64_t z = ((uint64_t)(uint32_t)c->u << 32 | (uint32_t)c->v) + 0x9e3779b97f4a7c15ull;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-
-/* The heap's order: by cost, then the shorter edge, then by a mix of the ends, then by the ends, so
- * that no two candidates for different edges tie and the pops come in one order whatever the
- * heap's shape (pass_run_batched relies on it). Equal costs are common (staircase regions). The
- * 1 mm skull of surface_decimate, Hausdorff distance raw / after HC: 1.69 / 1.50 mm (1.78 / 1.44
- * with the old order, by cost alone and the heap's shape). Before vp_tris_cross's shared-node rule
- * (seg_crosses), ties taken in node order (region by region) gave 2.58 / 1.59 mm, four mixes of the
- * ends alone 1.63-1.94 / 1.55-1.90, the shorter edge first 1.69 / 1.76. */
-static inline int cand_before(const cand *a, const cand *b)
-{
-    if (a->cost != b->cost) return a->cost < b->cost;
-    if (a->len2 != b->len2) return a->len2 < b->len2;
-    uint64_t ha = ends_mix(a), hb = ends_mix(b);
-    return ha < hb || (ha == hb && (a->u < b->u || (a->u == b->u && a->v < b->v)));
-}
-
-static int heap_push(heap *H, const cand *c)
-{
-    if (H->n == H->cap) {
-        size_t cap = H->cap ? 2 * H->cap : 4096;
-        void *base = aligned_alloc(64, sizeof(cand) * (cap + 4));
-        if (!base) return -1;
-        if (H->n) memcpy((cand *)base + 3, H->a, sizeof(cand) * H->n);
-        free(H->base);
-        H->base = base, H->a = (cand *)base + 3, H->cap = cap;
-    }
-    size_t i = H->n++;
-    while (i > 0) {
-        size_t p = (i - 1) / 4;
-        if (!cand_before(c, &H->a[p])) break;
-        H->a[i] = H->a[p], i = p;
-    }
-    H->a[i] = *c;
-    return 0;
-}
-
-static cand heap_pop(heap *H)
-{
-    cand top = H->a[0], last = H->a[--H->n];
-    size_t i = 0;
-    for (;;) {
-        size_t c0 = 4 * i + 1, s = i;
-        /* the grandchildren, one of whose groups the next step reads: below the few levels that
-         * stay in cache each step was a cache miss */
-        const size_t g0 = 16 * i + 5;
-        if (g0 < H->n) {
-            const char *g = (const char *)(H->a + g0);
-            for (size_t b = 0; b < 16 * sizeof(cand); b += 64) __builtin_prefetch(g + b);
-            __builtin_prefetch(g + 16 * sizeof(cand) - 1);
-        }
-        const cand *best = &last;
-        for (size_t c = c0; c < c0 + 4 && c < H->n; c++)
-            if (cand_before(&H->a[c], best)) s = c, best = &H->a[c];
-        if (s == i) break;
-        H->a[i] = H->a[s], i = s;
-    }
-    if (H->n) H->a[i] = last;
-    return top;
-}
+/* The candidates' order (vp_cand_before): by cost, then the shorter edge, then by a mix of the
+ * ends, then by the ends, so that the pops come in one order whatever the queue's shape
+ * (pass_run_batched relies on it). The 1 mm skull of surface_decimate, Hausdorff distance raw /
+ * after HC: 1.69 / 1.50 mm (1.78 / 1.44 with the old order, by cost alone and the heap's shape).
+ * Before vp_tris_cross's shared-node rule (seg_crosses), ties taken in node order (region by
+ * region) gave 2.58 / 1.59 mm, four mixes of the ends alone 1.63-1.94 / 1.55-1.90, the shorter
+ * edge first 1.69 / 1.76. */
 
 /* fmin/fmax are library calls (NaN rules) and were 7 % of the time in the box tests below */
 static inline double mn(double a, double b) { return a < b ? a : b; }
@@ -411,7 +333,7 @@ static int targets_allow(const dctx *D, const int32_t *e, int ne)
  * of the live candidates popped were such. */
 static int push_edge(dctx *D, int32_t u, int32_t v)
 {
-    cand c;
+    vp_cand c;
     double x[3];
     int32_t k, g, e[EDGE_MAX];
     int ne = edge_faces(D, u, v, e, EDGE_MAX);
@@ -421,7 +343,7 @@ static int push_edge(dctx *D, int32_t u, int32_t v)
     const double *a = pos(D, u), *b = pos(D, v);
     c.len2 = (float)((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
     c.pad = 0;
-    return heap_push(&D->H, &c);
+    return vp_cq_push(&D->H, &c);
 }
 
 static void normal_of(const double *a, const double *b, const double *c, double *n)
@@ -1177,6 +1099,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
 {
     vp_mesh *m = &mm->m;
     memset(D, 0, sizeof *D);
+    vp_cq_init(&D->H);
     D->m = m, D->side = mm->side, D->max_id = max_id, D->count = count, D->target = tg, D->lim = lim;
     D->np0 = m->np, D->flat = flat;
     count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
@@ -1268,42 +1191,28 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
 /* ---- the quadric pass: candidates in heap order ---- */
 /* A node that dies in a quadric pass takes a new stamp (do_collapse), so the stamps alone tell a
  * stale candidate (reading dead_v too was two more cache misses per pop). */
-static int stale(const dctx *D, const cand *c) { return D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv; }
+static int stale(const dctx *D, const vp_cand *c) { return D->stamp[c->u] != c->su || D->stamp[c->v] != c->sv; }
 
-/* Drops the stale entries once they are about half the heap, and puts the rest in heap order again
- * (Floyd's bottom-up build). A pass pops every entry in the end (its heap runs empty), and at 1 mm
- * 80 % of the pops were stale, each a sift through the heap's cache misses; a purge reads each
- * entry once, in order. The pops' order does not change: cand_before is total, so it does not
- * depend on the heap's shape. */
-static void heap_purge(dctx *D)
+static int live(const void *D, const vp_cand *c) { return !stale(D, c); }
+
+/* Drops the stale entries once they are about half the queue. A pass pops nearly every entry in
+ * the end, and at 1 mm 80 % of the pops were stale, each a sift through the heap; a purge reads each
+ * entry once, in order. The pops' order does not change (cand_queue.h). */
+static void queue_purge(dctx *D)
 {
-    heap *H = &D->H;
-    if (D->stale_est <= H->n / 2) return;
+    if (D->stale_est <= vp_cq_size(&D->H) / 2) return;
     D->stale_est = 0;
-    size_t n = 0;
-    for (size_t i = 0; i < H->n; i++)
-        if (!stale(D, &H->a[i])) H->a[n++] = H->a[i];
-    H->n = n;
-    for (size_t r = n / 4 + 1; n && r-- > 0;) { /* the last parent is (n - 2) / 4 */
-        cand x = H->a[r];
-        size_t i = r;
-        for (;;) {
-            size_t c0 = 4 * i + 1, m = i;
-            const cand *best = &x;
-            for (size_t c = c0; c < c0 + 4 && c < n; c++)
-                if (cand_before(&H->a[c], best)) m = c, best = &H->a[c];
-            if (m == i) break;
-            H->a[i] = H->a[m], i = m;
-        }
-        H->a[i] = x;
-    }
+    vp_cq_filter(&D->H, live, D);
 }
+
+/* The queue's first entry ready at D->H.a[0]: 1, or 0 when the queue is empty, or -1 when out of memory. */
+static int queue_ready(dctx *D) { return vp_cq_ready(&D->H, live, D); }
 
 /* The number of faces on the live candidate c's edge, into e, when the targets allow their removal
  * (a tissue may have reached its target since the edge was pushed), else 0. A candidate refused
  * here stays refused: its edge keeps its faces while its ends keep their stamps, and the counts
  * only fall. */
-static int usable(const dctx *D, const cand *c, int32_t *e)
+static int usable(const dctx *D, const vp_cand *c, int32_t *e)
 {
     if (stale(D, c)) return 0;
     int ne = edge_faces(D, c->u, c->v, e, EDGE_MAX);
@@ -1312,7 +1221,7 @@ static int usable(const dctx *D, const cand *c, int32_t *e)
 
 /* May the usable candidate c collapse (faces e[0..ne) on its edge)? Then v goes into u at x. Reads
  * the mesh only: the batches of pass_run_batched call it from several threads. */
-static int evaluate(const dctx *D, const cand *c, const int32_t *e, int ne, int32_t *u, int32_t *v, double *x)
+static int evaluate(const dctx *D, const vp_cand *c, const int32_t *e, int ne, int32_t *u, int32_t *v, double *x)
 {
     double cost;
     if (!plan(D, c->u, c->v, u, v, x, &cost)) return 0;
@@ -1395,7 +1304,7 @@ static vp_status grid_keep(dctx *D)
 
 /* A candidate of a batch: its edge's faces, and what evaluate answered at the batch's start. */
 typedef struct {
-    cand c;
+    vp_cand c;
     int32_t e[EDGE_MAX], u, v;
     int ne, ok;
     double x[3];
@@ -1410,7 +1319,7 @@ typedef struct {
  * v's faces and their nodes' faces: ring2_box) and the faces in its face-grid query (within the
  * clearance of the star): a collapse changes only the nodes of its own star and faces within its
  * star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a collapse that
- * come before the batch's next one (the order is total: cand_before) are taken first, one by one,
+ * come before the batch's next one (the order is total: vp_cand_before) are taken first, one by one,
  * as the serial loop would take them. The other refusals (usable) are final, so the
  * candidates a batch passes over would have been passed over. */
 static int g_batch = 64;
@@ -1422,14 +1331,16 @@ static vp_status pass_run_batched(dctx *D)
     spec *B = malloc(sizeof(spec) * (size_t)BATCH);
     boxes cb = {NULL, 0, 0};
     vp_status s = B ? VP_OK : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
-    while (!s && D->open > 0 && D->H.n) {
+    while (!s && D->open > 0) {
         if ((s = grid_keep(D))) break;
-        heap_purge(D);
-        int k = 0;
-        while (k < BATCH && D->H.n) {
-            B[k].c = heap_pop(&D->H);
+        queue_purge(D);
+        int k = 0, r = 1;
+        while (k < BATCH && (r = queue_ready(D)) > 0) {
+            B[k].c = vp_cq_pop(&D->H);
             if ((B[k].ne = usable(D, &B[k].c, B[k].e))) k++;
         }
+        if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        if (s || !k) break;
 #pragma omp parallel for schedule(dynamic, 2) if (k > 8)
         for (int i = 0; i < k; i++) {
             spec *b = &B[i];
@@ -1451,8 +1362,10 @@ static vp_status pass_run_batched(dctx *D)
                 else ok = b->ok && targets_allow(D, b->e, b->ne);
                 if (ok) s = collapse(D, b->u, b->v, b->x, b->ne, &cb);
             }
-            while (!s && i + 1 < k && D->open > 0 && D->H.n && cand_before(&D->H.a[0], &B[i + 1].c)) {
-                cand c = heap_pop(&D->H);
+            while (!s && i + 1 < k && D->open > 0) {
+                if ((r = queue_ready(D)) < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+                if (r <= 0 || !vp_cand_before(&D->H.a[0], &B[i + 1].c)) break;
+                vp_cand c = vp_cq_pop(&D->H);
                 int32_t e[EDGE_MAX], u, v;
                 double x[3];
                 int ne = usable(D, &c, e);
@@ -1483,9 +1396,11 @@ static vp_status pass_run(dctx *D)
     const double tau = D->lim->tau;
     while (!s && D->open > 0) {
         if ((s = grid_keep(D))) break;
-        heap_purge(D);
-        if (!D->H.n || D->H.a[0].cost > tau) break;
-        cand c = heap_pop(&D->H);
+        queue_purge(D);
+        int r = queue_ready(D);
+        if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+        if (r <= 0 || D->H.a[0].cost > tau) break;
+        vp_cand c = vp_cq_pop(&D->H);
         int32_t e[EDGE_MAX], u, v;
         double x[3];
         int ne = usable(D, &c, e);
@@ -1500,7 +1415,8 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f), free(D->H.base);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f);
+    vp_cq_free(&D->H);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
         free(D->cell);
@@ -1702,7 +1618,7 @@ static double pass_tau(const vp_mmesh *mm, const dctx *D, const int32_t *tg, int
 {
     int64_t *c = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
     size_t n = 0;
-    for (int j = 0; j < BLOCKS; j++) n += D[j].H.n;
+    for (int j = 0; j < BLOCKS; j++) n += vp_cq_size(&D[j].H);
     double *a = malloc(sizeof(double) * (n ? n : 1));
     if (!c || !a || !n) {
         free(c), free(a);
@@ -1712,8 +1628,11 @@ static double pass_tau(const vp_mmesh *mm, const dctx *D, const int32_t *tg, int
     double need = 0;
     for (int T = 0; T <= max_id; T++)
         if (tg[T] > 0 && c[T] > tg[T]) need += (double)(c[T] - tg[T]);
-    for (int j = 0, i = 0; j < BLOCKS; j++)
+    size_t i = 0;
+    for (int j = 0; j < BLOCKS; j++) {
         for (size_t h = 0; h < D[j].H.n; h++) a[i++] = D[j].H.a[h].cost;
+        for (size_t h = 0; h < D[j].H.nrest; h++) a[i++] = D[j].H.rest[h].cost;
+    }
     double k = f * need / 4;
     double tau = select_kth(a, n, k < (double)(n - 1) ? (size_t)k : n - 1);
     free(c), free(a);
