@@ -52,8 +52,8 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
 {
     const vp_mg_level *L = &mg->lev[0];
     const size_t n = L->ncell;
-    double *q = vp_fd_calloc(n + 2, sizeof *q);
-    float *p = vp_fd_calloc(n + 2, sizeof *p), *z = (float *)q, *invd = NULL;
+    double *q = vp_calloc_huge(n + 2, sizeof *q);
+    float *p = vp_calloc_huge(n + 2, sizeof *p), *z = (float *)q, *invd = NULL;
     if (!q || !p) {
         free(q);
         free(p);

@@ -38,9 +38,9 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
         d->grid.origin_mm[a] = g->origin_mm[a] + d->off[a] * g->spacing_mm[a];
     }
     size_t nc = vp_grid_count(&d->grid);
-    d->labels = vp_fd_calloc(nc, sizeof(uint16_t));
-    d->owner = vp_fd_calloc(nc, 1);
-    if (v->regions) d->regions = vp_fd_calloc(nc, sizeof(uint16_t));
+    d->labels = vp_calloc_huge(nc, sizeof(uint16_t));
+    d->owner = vp_calloc_huge(nc, 1);
+    if (v->regions) d->regions = vp_calloc_huge(nc, sizeof(uint16_t));
     if (!d->labels || !d->owner || (v->regions && !d->regions)) {
         vp_domain_free(d);
         return vp_error_set(VP_ERR_MEM, "solve domain: cannot allocate %zu cells", nc);

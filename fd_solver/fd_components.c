@@ -31,7 +31,7 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
     const vp_mg_level *L = &s->fine;
     if (L->ncell + 2 > (size_t)INT32_MAX)
         return vp_error_set(VP_ERR_MEM, "solver: %zu cells are too many for one system", L->ncell);
-    int32_t *p = vp_fd_malloc((L->ncell + 2) * sizeof *p);
+    int32_t *p = vp_malloc_huge((L->ncell + 2) * sizeof *p);
     if (!p) return vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < L->ncell + 2; c++) p[c] = (int32_t)c;
@@ -79,7 +79,7 @@ int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
     int32_t *root;
     if (vp_fd_components_roots(s, &root)) return -1;
     const vp_mg_level *L = &s->fine;
-    int32_t *label = vp_fd_calloc(L->ncell + 2, sizeof *label);
+    int32_t *label = vp_calloc_huge(L->ncell + 2, sizeof *label);
     if (!label) {
         free(root);
         vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");

@@ -51,15 +51,15 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     if (rc) return rc;
     /* per component: which boundary conditions touch it; indexed by root (a storage index),
      * kept sparse in a small table through a map from root to slot */
-    int32_t *slot = vp_fd_malloc((n + 2) * sizeof *slot);
+    int32_t *slot = vp_malloc_huge((n + 2) * sizeof *slot);
     size_t ncomp = 0;
     if (!slot) goto oom;
     for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
     for (size_t c = 1; c <= n; c++)
         if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
     ci = calloc(ncomp + 1, sizeof *ci);
-    b = vp_fd_calloc(n + 2, sizeof *b);
-    x = vp_fd_calloc(n + 2, sizeof *x);
+    b = vp_calloc_huge(n + 2, sizeof *b);
+    x = vp_calloc_huge(n + 2, sizeof *x);
     if (!ci || !b || !x) goto oom;
     for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
     free(slot);

@@ -269,7 +269,7 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
     st = vp_mg_level_alloc(&s->fine, m, ca, cl);
     if (st) goto fail;
     vp_mg_level *L = &s->fine;
-    s->sigma = vp_fd_calloc(L->ncell + 2, sizeof *s->sigma);
+    s->sigma = vp_calloc_huge(L->ncell + 2, sizeof *s->sigma);
     if (!s->sigma) {
         st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
         goto fail;

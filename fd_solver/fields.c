@@ -31,8 +31,8 @@ vp_status vp_solve_fields(vp_solution *sol)
 
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
-    sol->J = vp_fd_malloc(3 * n * sizeof(float));
-    sol->E = vp_fd_malloc(3 * n * sizeof(float));
+    sol->J = vp_malloc_huge(3 * n * sizeof(float));
+    sol->E = vp_malloc_huge(3 * n * sizeof(float));
     int16_t *row_of = malloc(65536 * sizeof(int16_t));
     int nt = omp_get_max_threads();
     double *acc = calloc((size_t)nt * (2 * nr + 1), sizeof(double)); /* per thread: power, sens, total */

@@ -26,10 +26,10 @@ vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, co
     L->off[L->nrow] = s;
     L->ncell = s - 1;
     for (int d = 0; d < 3; d++) {
-        L->g[d] = vp_fd_calloc(L->ncell + 2, sizeof(float));
+        L->g[d] = vp_calloc_huge(L->ncell + 2, sizeof(float));
         if (!L->g[d]) goto oom;
     }
-    L->dg = vp_fd_calloc(L->ncell + 2, sizeof(float));
+    L->dg = vp_calloc_huge(L->ncell + 2, sizeof(float));
     L->zeros = calloc((size_t)L->max_span + 2, sizeof(float));
     if (!L->dg || !L->zeros) goto oom;
     if (vp_mg_level_segments(L)) goto oom;

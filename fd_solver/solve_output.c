@@ -183,7 +183,7 @@ static vp_status write_regions_csv(const vp_solution *sol, const char *path)
 static vp_status write_fields(const vp_solution *sol, const char *dir)
 {
     size_t n = vp_grid_count(&sol->dom.grid);
-    float *phi = vp_fd_malloc(n * sizeof(float));
+    float *phi = vp_malloc_huge(n * sizeof(float));
     if (!phi) return vp_error_set(VP_ERR_MEM, "fields: out of memory");
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++) phi[i] = (float)sol->phi[i];

@@ -56,7 +56,7 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
 {
     const vp_grid *g = &sol->dom.grid;
     size_t n = vp_grid_count(g);
-    float *sigma = vp_fd_malloc(n * sizeof(float));
+    float *sigma = vp_malloc_huge(n * sizeof(float));
     if (!sigma) return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", n);
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
@@ -256,7 +256,7 @@ static double montage_v0(const vp_solution *sol, const double *V)
 static vp_status check_connectivity(vp_solution *sol)
 {
     size_t n = vp_grid_count(&sol->dom.grid);
-    int32_t *comp = vp_fd_malloc(n * sizeof(int32_t));
+    int32_t *comp = vp_malloc_huge(n * sizeof(int32_t));
     if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
     int nc = vp_fd_system_components(sol->sys, comp);
     uint8_t *has = calloc((size_t)nc + 1, 1);
@@ -299,7 +299,7 @@ static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
     const int m = sol->n_el;
     double *V = calloc((size_t)m, sizeof(double));
     size_t n = vp_grid_count(&sol->dom.grid);
-    double *phi = vp_fd_malloc(n * sizeof(double));
+    double *phi = vp_malloc_huge(n * sizeof(double));
     float *sig = malloc(65536 * sizeof(float));
     vp_status st = VP_OK;
     if (!V || !phi || !sig) {
@@ -397,7 +397,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
     if ((st = check_connectivity(sol))) goto fail;
     size_t n = vp_grid_count(&sol->dom.grid);
-    sol->phi = vp_fd_malloc(n * sizeof(double));
+    sol->phi = vp_malloc_huge(n * sizeof(double));
     double *V = calloc((size_t)c->n_el, sizeof(double));
     if (!sol->phi || !V) {
         free(V);

@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "vp_error.h"
+#include "vp_memory.h" /* the large arrays: vp_malloc_huge, vp_calloc_huge */
 
 #ifdef __cplusplus
 extern "C" {
@@ -77,11 +78,6 @@ typedef struct {
     size_t bytes;           /* solver memory (all levels, vectors) */
     double cpu_setup_s, cpu_solve_s; /* process CPU seconds (all threads) of the same two stages */
 } vp_fd_stats;
-
-/* malloc / calloc for large arrays, asking for transparent huge pages (fd_memory.c): first
- * touches of fresh memory are much cheaper so on virtual machines. free() as usual. */
-void *vp_fd_malloc(size_t bytes);
-void *vp_fd_calloc(size_t n, size_t size);
 
 /* Process CPU seconds so far, all threads (CLOCK_PROCESS_CPUTIME_ID): the time splits report
  * them beside wall seconds, which a shared machine inflates. */

@@ -6,12 +6,12 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
 #include "extract.h"
+#include "vp_memory.h"
 
 /* Node positions live on a lattice of 1/12 voxel: edge midpoints, triangle and tetrahedron
  * centroids of the integer lattice are all on it, and the triangulation's simplices, which have
@@ -56,19 +56,6 @@ static int slot_table_make(slot_table *st)
             st->lut[(x[0] * (LAT + 1) + x[1]) * (LAT + 1) + x[2]] = (uint8_t)(k | cell << 5);
         }
     return n == NSLOT ? 0 : -1;
-}
-
-/* malloc for the output arrays (hundreds of MB at 1 mm): asks for transparent huge pages, as the
- * first touch of fresh memory page by page costs more than filling it. */
-static void *big_alloc(size_t bytes)
-{
-    void *p = malloc(bytes ? bytes : 1);
-#ifdef MADV_HUGEPAGE
-    const uintptr_t huge = (uintptr_t)2 << 20;
-    uintptr_t a = ((uintptr_t)p + huge - 1) & ~(huge - 1), e = ((uintptr_t)p + bytes) & ~(huge - 1);
-    if (p && e > a) madvise((void *)a, e - a, MADV_HUGEPAGE);
-#endif
-    return p;
 }
 
 /* A node on the plane between two slabs: its place (cell * NPLANE + plane slot) and index. */
@@ -404,7 +391,7 @@ static vp_status merge(builder **B, int ns, const vp_grid *g, vp_mmesh *out)
         free(remap), free(poff);
         return vp_error_set(VP_ERR_ARG, "surface: more than %d nodes", INT32_MAX);
     }
-    double *P = bad ? NULL : big_alloc(sizeof(double) * 3 * (size_t)poff[ns]);
+    double *P = bad ? NULL : vp_malloc_huge(sizeof(double) * 3 * (size_t)poff[ns]);
     bad = bad || !P;
     /* new nodes numbered in slab order; then the dropped ones take their slab s-1 numbers, which
      * are final (a slab's lower-plane nodes are never on its upper plane), and faces are renumbered */
@@ -478,8 +465,8 @@ vp_status vp_mmesh_extract_box(const uint16_t *ids, const vp_grid *g, const int 
         return VP_OK;
     }
     if (!err && nt[layers]) {
-        out->m.t = big_alloc(sizeof(int32_t) * 3 * (size_t)nt[layers]);
-        out->side = big_alloc(sizeof(uint16_t) * 2 * (size_t)nt[layers]);
+        out->m.t = vp_malloc_huge(sizeof(int32_t) * 3 * (size_t)nt[layers]);
+        out->side = vp_malloc_huge(sizeof(uint16_t) * 2 * (size_t)nt[layers]);
         if (!out->m.t || !out->side) err = VP_ERR_MEM;
     }
     /* slab s starts at the first layer whose faces start at or after s / nslab of all (every slab has

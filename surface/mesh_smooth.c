@@ -11,6 +11,7 @@
 
 #include "mesh_topology.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_surface.h"
 
 /* Neighbour lists (CSR) under the junction rule: a regular node averages all its neighbours (they
@@ -23,8 +24,8 @@ static vp_status neighbours(const vp_mmesh *mm, int32_t **start_out, int32_t **n
     vp_status s = vp_mmesh_edges(mm, &key, &junc, &ne);
     if (s) return s;
     int32_t np = mm->m.np;
-    int32_t *nj = calloc((size_t)np + 1, sizeof(int32_t)), *start = calloc((size_t)np + 2, sizeof(int32_t));
-    int32_t *nb = malloc(sizeof(int32_t) * 2 * (ne ? ne : 1));
+    int32_t *nj = vp_calloc_huge((size_t)np + 1, sizeof(int32_t)), *start = vp_calloc_huge((size_t)np + 2, sizeof(int32_t));
+    int32_t *nb = vp_malloc_huge(sizeof(int32_t) * 2 * (ne ? ne : 1));
     if (!nj || !start || !nb) {
         free(key), free(junc), free(nj), free(start), free(nb);
         return vp_error_set(VP_ERR_MEM, "smooth: out of memory");
@@ -77,9 +78,9 @@ vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, doub
     vp_status s = neighbours(mm, &start, &nb);
     if (s) return s;
     size_t n3 = 3 * (size_t)m->np;
-    double *Q = malloc(sizeof(double) * n3), *O = malloc(sizeof(double) * n3), *B = NULL;
+    double *Q = vp_malloc_huge(sizeof(double) * n3), *O = vp_malloc_huge(sizeof(double) * n3), *B = NULL;
     if (O) memcpy(O, m->P, sizeof(double) * n3); /* the original: HC pulls back to it, untangling returns to it */
-    if (method == VP_SMOOTH_HC) B = malloc(sizeof(double) * n3);
+    if (method == VP_SMOOTH_HC) B = vp_malloc_huge(sizeof(double) * n3);
     if (!Q || !O || (method == VP_SMOOTH_HC && !B)) {
         free(Q), free(O), free(B), free(start), free(nb);
         return vp_error_set(VP_ERR_MEM, "smooth: out of memory");
@@ -133,7 +134,7 @@ vp_status vp_mesh_smooth(vp_mesh *m, vp_smooth_method method, int iters, double 
 {
     if (iters < 0) return vp_error_set(VP_ERR_ARG, "smooth: negative iteration count %d", iters);
     if (iters == 0 || m->nt == 0) return VP_OK;
-    vp_mmesh mm = {*m, malloc(sizeof(uint16_t) * 2 * (size_t)m->nt)};
+    vp_mmesh mm = {*m, vp_malloc_huge(sizeof(uint16_t) * 2 * (size_t)m->nt)};
     if (!mm.side) return vp_error_set(VP_ERR_MEM, "smooth: out of memory");
     for (int32_t f = 0; f < m->nt; f++) mm.side[2 * (size_t)f] = 1, mm.side[2 * (size_t)f + 1] = 0;
     vp_status s = vp_mmesh_smooth(&mm, method, iters, p1, p2);

@@ -9,6 +9,7 @@
 
 #include "mesh_topology.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 
 /* An entry: x << 53 | face << 22 | eighths << 4 | flags. Flag bit a is set when the cell is the
  * first of the face's cells along axis a, so that a query meets each face once, in the first cell
@@ -132,8 +133,8 @@ static vp_status bins_build(bins *B, const vp_mesh *m, const double *P0)
     if (!(B->h > 0)) B->h = 1;
     for (int a = 0; a < 3; a++) B->lo[a] = lo[a], B->dim[a] = (int64_t)((hi[a] - lo[a]) / B->h) + 1;
     size_t nrow = (size_t)(B->dim[1] * B->dim[2]), nt = (size_t)m->nt;
-    B->row = calloc(nrow + 1, sizeof(size_t));
-    B->box = malloc(sizeof(float) * 6 * (nt ? nt : 1));
+    B->row = vp_calloc_huge(nrow + 1, sizeof(size_t));
+    B->box = vp_malloc_huge(sizeof(float) * 6 * (nt ? nt : 1));
     if (!B->row || !B->box) return vp_error_set(VP_ERR_MEM, "smooth: out of memory");
     size_t *row = B->row;
 #pragma omp parallel for schedule(static)
@@ -149,7 +150,7 @@ static vp_status bins_build(bins *B, const vp_mesh *m, const double *P0)
         box_store(B, m, f);
     }
     for (size_t r = 0; r < nrow; r++) row[r + 1] += row[r];
-    B->ent = malloc(sizeof(uint64_t) * (row[nrow] ? row[nrow] : 1));
+    B->ent = vp_malloc_huge(sizeof(uint64_t) * (row[nrow] ? row[nrow] : 1));
     if (!B->ent) return vp_error_set(VP_ERR_MEM, "smooth: out of memory");
     /* place with row[r] as the cursor of row r (it ends at the start of row r + 1), then shift */
 #pragma omp parallel for schedule(static)
@@ -247,9 +248,9 @@ static int32_t crosses_any(const bins *B, const vp_mesh *m, const uint8_t *test,
 
 vp_status vp_mesh_untangle(vp_mesh *m, const double *P0, int64_t *reverted)
 {
-    uint8_t *test = malloc((size_t)(m->nt ? m->nt : 1));
-    int32_t *bad = malloc(sizeof(int32_t) * (size_t)(m->nt ? m->nt : 1));
-    uint8_t *back = calloc((size_t)(m->np ? m->np : 1), 1);
+    uint8_t *test = vp_malloc_huge((size_t)(m->nt ? m->nt : 1));
+    int32_t *bad = vp_malloc_huge(sizeof(int32_t) * (size_t)(m->nt ? m->nt : 1));
+    uint8_t *back = vp_calloc_huge((size_t)(m->np ? m->np : 1), 1);
     int32_t *fs = NULL, *fl = NULL;
     vp_status s = test && bad && back ? VP_OK : vp_error_set(VP_ERR_MEM, "smooth: out of memory");
     int64_t nrev = 0;

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "mesh_topology.h"
+#include "vp_memory.h"
 #include "vp_surface.h"
 
 void vp_mmesh_init(vp_mmesh *mm)
@@ -59,8 +60,8 @@ static vp_status edge_groups(const vp_mesh *m, uint32_t **start_out, uint64_t **
 {
     size_t n = 3 * (size_t)m->nt, np = (size_t)m->np;
     if (n > UINT32_MAX) return vp_error_set(VP_ERR_ARG, "surface: too many faces (%zu half-edges)", n);
-    uint32_t *start = calloc(np + 1, sizeof(uint32_t));
-    uint64_t *he = malloc(sizeof(uint64_t) * (n ? n : 1)); /* upper node << 32 | half-edge */
+    uint32_t *start = vp_calloc_huge(np + 1, sizeof(uint32_t));
+    uint64_t *he = vp_malloc_huge(sizeof(uint64_t) * (n ? n : 1)); /* upper node << 32 | half-edge */
     if (!start || !he) {
         free(start), free(he);
         return vp_error_set(VP_ERR_MEM, "surface: out of memory");
@@ -124,7 +125,7 @@ static int run_junction(const vp_mmesh *mm, const uint64_t *g, size_t c)
 vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junction_out, size_t *n_out)
 {
     size_t np = (size_t)mm->m.np;
-    uint32_t *start, *ne = calloc(np + 1, sizeof(uint32_t));
+    uint32_t *start, *ne = vp_calloc_huge(np + 1, sizeof(uint32_t));
     uint64_t *he;
     vp_status s = ne ? edge_groups(&mm->m, &start, &he) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
     if (s) {
@@ -139,8 +140,8 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
     }
     for (size_t v = 0; v < np; v++) ne[v + 1] += ne[v];
     size_t w = ne[np];
-    uint64_t *key = malloc(sizeof(uint64_t) * (w ? w : 1));
-    uint8_t *junc = malloc(w ? w : 1);
+    uint64_t *key = vp_malloc_huge(sizeof(uint64_t) * (w ? w : 1));
+    uint8_t *junc = vp_malloc_huge(w ? w : 1);
     if (!key || !junc) {
         free(start), free(ne), free(he), free(key), free(junc);
         return vp_error_set(VP_ERR_MEM, "surface: out of memory");
@@ -167,7 +168,7 @@ vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind)
     size_t np = (size_t)mm->m.np, n = 3 * (size_t)mm->m.nt;
     uint32_t *start;
     uint64_t *he;
-    int32_t *nj = calloc(np ? np : 1, sizeof(int32_t));
+    int32_t *nj = vp_calloc_huge(np ? np : 1, sizeof(int32_t));
     vp_status s = nj ? edge_groups(&mm->m, &start, &he) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
     if (s) {
         free(nj);

@@ -18,6 +18,7 @@
 #include "cand_queue.h"
 #include "mesh_topology.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_surface.h"
 
 typedef struct {
@@ -1064,7 +1065,7 @@ static void count_tissues(const vp_mmesh *mm, int32_t from, int max_id, int64_t 
 static vp_status compact(dctx *D)
 {
     vp_mesh *m = D->m;
-    int32_t *map = malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+    int32_t *map = vp_malloc_huge(sizeof(int32_t) * ((size_t)m->np + 1));
     if (!map) return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     int32_t nn = 0, nf = 0;
     for (int32_t v = 0; v < m->np; v++) {
@@ -1105,14 +1106,14 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
     for (int T = 0; T <= max_id; T++) D->open += tg[T] > 0 && count[T] > tg[T];
     if (!D->open) return VP_OK;
-    D->vf = calloc((size_t)m->np, sizeof(flist));
-    if (!flat) D->Q = calloc(10 * (size_t)m->np, sizeof(double));
-    D->stamp = calloc((size_t)m->np, sizeof(uint32_t));
-    D->dead_v = calloc((size_t)m->np, 1);
+    D->vf = vp_calloc_huge((size_t)m->np, sizeof(flist));
+    if (!flat) D->Q = vp_calloc_huge(10 * (size_t)m->np, sizeof(double));
+    D->stamp = vp_calloc_huge((size_t)m->np, sizeof(uint32_t));
+    D->dead_v = vp_calloc_huge((size_t)m->np, 1);
     int kinds_given = kind && *kind;
-    D->kind = kinds_given ? *kind : calloc((size_t)m->np, 1);
+    D->kind = kinds_given ? *kind : vp_calloc_huge((size_t)m->np, 1);
     if (kind) *kind = NULL;
-    D->dead_f = calloc((size_t)m->nt, 1);
+    D->dead_f = vp_calloc_huge((size_t)m->nt, 1);
     D->ccap = 1 << 12;
     while (!flat && D->ccap < (size_t)m->nt / 8) D->ccap <<= 1;
     D->cell = cells_new(D->ccap);
@@ -1143,7 +1144,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
         for (size_t i = 0; i < 3 * (size_t)m->nt; i++) D->vf[m->t[i]].cap--;
         size_t total = 0;
         for (int32_t v = 0; v < m->np; v++) D->vf[v].cap -= SLACK, total += (size_t)-D->vf[v].cap;
-        D->pool = malloc(sizeof(int32_t) * (total ? total : 1));
+        D->pool = vp_malloc_huge(sizeof(int32_t) * (total ? total : 1));
         if (!D->pool) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         for (int32_t v = 0, off = 0; !s && v < m->np; off += -D->vf[v].cap, v++) D->vf[v].f = D->pool + off;
     }
@@ -1558,9 +1559,9 @@ static vp_status block_build(const vp_mmesh *mm, const uint8_t *kind, const int8
                     if (map[t[k]] == -3) map[t[k]] = -1;
             }
             vp_status s = vp_mesh_alloc(&b->mm.m, nl + nn, nh + no, m->tissue != NULL);
-            b->mm.side = malloc(sizeof(uint16_t) * 2 * ((size_t)(nh + no) + 1));
-            b->node = malloc(sizeof(int32_t) * ((size_t)nl + 1));
-            b->kind = malloc((size_t)(nl + nn) + 1);
+            b->mm.side = vp_malloc_huge(sizeof(uint16_t) * 2 * ((size_t)(nh + no) + 1));
+            b->node = vp_malloc_huge(sizeof(int32_t) * ((size_t)nl + 1));
+            b->kind = vp_malloc_huge((size_t)(nl + nn) + 1);
             if (s || !b->mm.side || !b->node || !b->kind) {
                 vp_mmesh_free(&b->mm), free(b->node), free(b->kind), b->node = NULL, b->kind = NULL;
                 for (int32_t f = 0; f < m->nt; f++)
@@ -1661,7 +1662,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
     vp_mesh *m = &mm->m;
     double zb[BLOCKS + 1];
     block_bounds(m, zb);
-    int8_t *slab = malloc((size_t)m->np + 1), *fown = malloc((size_t)m->nt + 1);
+    int8_t *slab = vp_malloc_huge((size_t)m->np + 1), *fown = vp_malloc_huge((size_t)m->nt + 1);
     block_mesh *B = calloc(BLOCKS, sizeof *B);
     int64_t *total = calloc((size_t)max_id + 1, sizeof(int64_t));
     if (!slab || !fown || !B || !total) {
@@ -1693,7 +1694,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
     memset(D, 0, sizeof D);
 #pragma omp parallel
     {
-        int32_t *map = malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+        int32_t *map = vp_malloc_huge(sizeof(int32_t) * ((size_t)m->np + 1));
         if (map)
             for (int32_t v = 0; v < m->np; v++) map[v] = -1;
 #pragma omp for schedule(dynamic, 1)
@@ -1703,7 +1704,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             vp_status s = map && tgj[j] && cnt[j] ? block_build(mm, *kind, fown, zb, j, map, &B[j])
                                                   : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             block_mesh *b = &B[j];
-            if (!s && !(lock[j] = calloc((size_t)b->mm.m.np + 1, 1))) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
+            if (!s && !(lock[j] = vp_calloc_huge((size_t)b->mm.m.np + 1, 1))) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
             if (!s) {
                 memset(lock[j], 1, (size_t)b->n_lock);
                 count_tissues(&b->mm, b->n_halo, max_id, cnt[j]);
@@ -1736,7 +1737,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
     for (int j = 0; j < BLOCKS && !s; j++)
         if (st[j]) s = vp_error_set(st[j], "%s", err[j]);
     /* merge: straddler nodes (in mesh order), then each slab's free nodes; straddlers, then own faces */
-    int32_t *g2m = s ? NULL : malloc(sizeof(int32_t) * ((size_t)m->np + 1));
+    int32_t *g2m = s ? NULL : vp_malloc_huge(sizeof(int32_t) * ((size_t)m->np + 1));
     if (!s && !g2m) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     if (!s) {
         for (int32_t v = 0; v < m->np; v++) g2m[v] = -1;
@@ -1754,8 +1755,8 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
         vp_mmesh_init(&out);
         s = vp_mesh_alloc(&out.m, np, nt, m->tissue != NULL);
         memcpy(out.m.name, m->name, sizeof out.m.name);
-        out.side = s ? NULL : malloc(sizeof(uint16_t) * 2 * ((size_t)nt + 1));
-        uint8_t *ok = s ? NULL : malloc((size_t)np + 1);
+        out.side = s ? NULL : vp_malloc_huge(sizeof(uint16_t) * 2 * ((size_t)nt + 1));
+        uint8_t *ok = s ? NULL : vp_malloc_huge((size_t)np + 1);
         if (!s && (!out.side || !ok)) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         if (!s) {
             int32_t fo = 0;
@@ -1814,7 +1815,7 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
     for (int T = 0; T <= max_id; T++) tg[T] = 4; /* any tissue may lose faces: the shape does not change */
     int32_t nt0 = mm->m.nt;
     /* the kinds once, for the slabs and the whole mesh */
-    uint8_t *kind = malloc((size_t)mm->m.np + 1);
+    uint8_t *kind = vp_malloc_huge((size_t)mm->m.np + 1);
     vp_status s = kind ? vp_mmesh_node_kinds(mm, kind) : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     /* in slabs first, then the whole mesh for the faces across the slab bounds (and the few
      * collapses the slabs' last sweeps left) */
@@ -1845,7 +1846,7 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
         return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     }
     count_tissues(mm, 0, max_id, count0);
-    uint8_t *kind = malloc((size_t)mm->m.np + 1); /* the kinds once, for every pass */
+    uint8_t *kind = vp_malloc_huge((size_t)mm->m.np + 1); /* the kinds once, for every pass */
     vp_status s = kind ? vp_mmesh_node_kinds(mm, kind) : vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     for (int k = DECIMATE_PASSES - 1; k >= 0 && !s; k--) {
         int work = 0;

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_memory.h"
 #include "vp_surface.h"
 
 static const int nb14[14][3] = {{1, 0, 0},  {-1, 0, 0},  {0, 1, 0},  {0, -1, 0}, {0, 0, 1},  {0, 0, -1},  {1, 1, 0},
@@ -180,7 +181,7 @@ static vp_status give_away(uint16_t *ids, const vp_grid *g, int64_t seed, voxel_
 vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels)
 {
     int64_t rows = (int64_t)g->ny * g->nz, nrun = 0, moved = 0;
-    int64_t *row_start = malloc(sizeof(int64_t) * (size_t)(rows + 1));
+    int64_t *row_start = vp_malloc_huge(sizeof(int64_t) * (size_t)(rows + 1));
     run *r = NULL;
     vp_status s = row_start ? find_runs(ids, g, &r, &nrun, row_start) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
     /* components of every tissue (the background, id 0, is left alone) */
@@ -192,9 +193,9 @@ vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_fr
             if (j > 0 && k > 0) unite_rows(ids, g, r, row_start, a, a - g->ny - 1);
         }
     /* sizes at the roots, largest component per id */
-    int64_t *size = s ? NULL : calloc((size_t)(nrun ? nrun : 1), sizeof(int64_t));
+    int64_t *size = s ? NULL : vp_calloc_huge((size_t)(nrun ? nrun : 1), sizeof(int64_t));
     int64_t *largest = s ? NULL : calloc(65536, sizeof(int64_t));
-    uint16_t *lab = s ? NULL : malloc(sizeof(uint16_t) * (size_t)(nrun ? nrun : 1));
+    uint16_t *lab = s ? NULL : vp_malloc_huge(sizeof(uint16_t) * (size_t)(nrun ? nrun : 1));
     if (!s && (!size || !largest || !lab)) s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
     for (int64_t row = 0; !s && row < rows; row++)
         for (int64_t p = row_start[row]; p < row_start[row + 1]; p++) {

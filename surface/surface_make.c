@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_surface.h"
 
 vp_surface_opts vp_surface_defaults(void)
@@ -62,7 +63,7 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     int64_t *nvox = calloc(65536, sizeof(int64_t));
     int32_t *nt = calloc(65536, sizeof(int32_t)), *target = calloc(65536, sizeof(int32_t));
     double *qmin = malloc(sizeof(double) * 65536);
-    uint16_t *lab = malloc(sizeof(uint16_t) * nv);
+    uint16_t *lab = vp_malloc_huge(sizeof(uint16_t) * nv);
     vp_mmesh mm;
     vp_mmesh_init(&mm);
     vp_status s = want && nvox && nt && target && qmin && lab ? VP_OK : vp_error_set(VP_ERR_MEM, "surface: out of memory");
