@@ -499,6 +499,11 @@ vp_status vp_mmesh_extract_box(const uint16_t *ids, const vp_grid *g, const int 
                 b->st = &slots;
                 b->t = out->m.t + 3 * (size_t)nt[k0[s]], b->side = out->side + 2 * (size_t)nt[k0[s]];
                 b->quota = (int32_t)(nt[k0[s + 1]] - nt[k0[s]]);
+                /* room for the nodes at once (a closed surface has about half as many as faces):
+                 * doubling from small copied each slab's nodes twice and touched the copies page
+                 * by page */
+                int32_t cap = b->quota / 2 + 4096;
+                if ((b->X = vp_malloc_huge(sizeof *b->X * (size_t)cap))) b->cap_p = cap;
                 B[s] = b;
                 st = extract_slab(ids, g, lo, hi, lo[2] + k0[s], lo[2] + k0[s + 1] - 1, zero, win, off, b);
                 if (!st && (int64_t)off + b->np >= INT32_MAX) st = VP_ERR_ARG;
