@@ -162,7 +162,8 @@ vp_status vp_mmesh_edges(const vp_mmesh *mm, uint64_t **keys_out, uint8_t **junc
 
 /* The kinds from the junction edges at each node, counted straight from the groups: no edge list
  * (at 1 mm, 23 M edges: writing them was a third of the time). A junction edge's lower node counts
- * it in its own group; its upper node's count is taken in a second, serial sweep of the marks. */
+ * it in its own group; its upper node's count is taken in a second sweep of the marks (atomic
+ * increments: junction edges are few). */
 vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind)
 {
     size_t np = (size_t)mm->m.np, n = 3 * (size_t)mm->m.nt;
@@ -184,8 +185,13 @@ vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind)
             if (run_junction(mm, g + i, j - i)) nj[v]++, g[i] |= mark;
         }
     }
+#pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++)
-        if (he[i] & mark) nj[(he[i] & ~mark) >> 32]++;
+        if (he[i] & mark) {
+#pragma omp atomic
+            nj[(he[i] & ~mark) >> 32]++;
+        }
+#pragma omp parallel for schedule(static)
     for (size_t v = 0; v < np; v++) kind[v] = nj[v] == 0 ? VP_MM_REGULAR : nj[v] == 2 ? VP_MM_CURVE : VP_MM_CORNER;
     free(nj), free(start), free(he);
     return VP_OK;
