@@ -21,7 +21,7 @@ void vp_cq_init(vp_cand_queue *q)
 
 void vp_cq_free(vp_cand_queue *q)
 {
-    free(q->base), free(q->rest);
+    free(q->base), free(q->rest), free(q->cost);
     vp_cq_init(q);
 }
 
@@ -96,18 +96,17 @@ vp_cand vp_cq_pop(vp_cand_queue *q)
     return top;
 }
 
-/* The k-th smallest cost of a[0..n) (a is reordered): Hoare's selection. */
-static double select_cost(vp_cand *a, size_t n, size_t k)
+double vp_select_kth(double *a, size_t n, size_t k)
 {
     ptrdiff_t lo = 0, hi = (ptrdiff_t)n - 1, K = (ptrdiff_t)k;
     while (lo < hi) {
-        double p = a[lo + (hi - lo) / 2].cost;
+        double p = a[lo + (hi - lo) / 2];
         ptrdiff_t i = lo, j = hi;
         while (i <= j) {
-            while (a[i].cost < p) i++;
-            while (a[j].cost > p) j--;
+            while (a[i] < p) i++;
+            while (a[j] > p) j--;
             if (i <= j) {
-                vp_cand t = a[i];
+                double t = a[i];
                 a[i++] = a[j], a[j--] = t;
             }
         }
@@ -115,7 +114,7 @@ static double select_cost(vp_cand *a, size_t n, size_t k)
         else if (K >= i) lo = i;
         else break; /* between j and i: all equal to p */
     }
-    return a[K].cost;
+    return a[K];
 }
 
 static size_t keep_only(vp_cand *a, size_t n, vp_cand_keep keep, const void *ctx)
@@ -134,7 +133,16 @@ int vp_cq_ready(vp_cand_queue *q, vp_cand_keep keep, const void *ctx)
     if (!m) return 0;
     size_t k = m / REFILL_DIV > REFILL_MIN ? m / REFILL_DIV : REFILL_MIN;
     /* the new bound: every entry up to it moves, equal costs included, so the rest stays above it */
-    double b = m <= k ? INFINITY : select_cost(q->rest, m, k - 1);
+    double b = INFINITY;
+    if (m > k) {
+        if (m > q->capcost) {
+            double *c = realloc(q->cost, sizeof(double) * m);
+            if (!c) return -1;
+            q->cost = c, q->capcost = m;
+        }
+        for (size_t i = 0; i < m; i++) q->cost[i] = q->rest[i].cost;
+        b = vp_select_kth(q->cost, m, k - 1);
+    }
     size_t moved = 0;
     for (size_t i = 0; i < m; i++) moved += m <= k || q->rest[i].cost <= b;
     if (heap_reserve(q, moved)) return -1;

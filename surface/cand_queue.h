@@ -52,6 +52,8 @@ typedef struct {
     vp_cand *rest; /* the entries of cost above bound, unordered */
     size_t nrest, caprest;
     double bound;  /* -INFINITY until the first vp_cq_ready: pushes before it are appends */
+    double *cost;  /* room for the rest's costs, to choose the next bound from */
+    size_t capcost;
 } vp_cand_queue;
 
 void vp_cq_init(vp_cand_queue *q);
@@ -68,5 +70,8 @@ int vp_cq_ready(vp_cand_queue *q, vp_cand_keep keep, const void *ctx);
 vp_cand vp_cq_pop(vp_cand_queue *q);
 /* Drops every entry keep refuses. */
 void vp_cq_filter(vp_cand_queue *q, vp_cand_keep keep, const void *ctx);
+
+/* The k-th smallest of a[0..n) (a is reordered): Hoare's selection. */
+double vp_select_kth(double *a, size_t n, size_t k);
 
 #endif

@@ -1586,28 +1586,6 @@ static vp_status block_build(const vp_mmesh *mm, const uint8_t *kind, const int8
     return VP_OK;
 }
 
-/* The k-th smallest of a[0..n) (a is reordered): Hoare's selection. */
-static double select_kth(double *a, size_t n, size_t k)
-{
-    ptrdiff_t lo = 0, hi = (ptrdiff_t)n - 1, K = (ptrdiff_t)k;
-    while (lo < hi) {
-        double p = a[lo + (hi - lo) / 2];
-        ptrdiff_t i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < p) i++;
-            while (a[j] > p) j--;
-            if (i <= j) {
-                double t = a[i];
-                a[i++] = a[j], a[j--] = t;
-            }
-        }
-        if (K <= j) hi = j;
-        else if (K >= i) lo = i;
-        else break; /* between j and i: all equal to p */
-    }
-    return a[K];
-}
-
 /* The cost bound of a quadric pass on slabs: the k-th smallest first cost of the slabs' candidates,
  * k = f times the collapses the targets still ask for (each collapse removes two faces and each
  * face counts for the tissues on its two sides: the sum of the excesses over four). The slabs then
@@ -1635,7 +1613,7 @@ static double pass_tau(const vp_mmesh *mm, const dctx *D, const int32_t *tg, int
         for (size_t h = 0; h < D[j].H.nrest; h++) a[i++] = D[j].H.rest[h].cost;
     }
     double k = f * need / 4;
-    double tau = select_kth(a, n, k < (double)(n - 1) ? (size_t)k : n - 1);
+    double tau = vp_select_kth(a, n, k < (double)(n - 1) ? (size_t)k : n - 1);
     free(c), free(a);
     return tau;
 }
