@@ -33,7 +33,11 @@ static inline uint64_t vp_cand_mix(const vp_cand *c)
 
 /* The order: by cost, then the shorter edge, then by a mix of the ends, then by the ends, so that
  * no two candidates for different edges tie and the pops come in one order whatever the queue's
- * shape. Equal costs are common (staircase regions). Why this tie order: mmesh_decimate.c. */
+ * shape (the decimator's parallel batches rely on it). Equal costs are common (staircase regions).
+ * The 1 mm skull of surface_decimate, Hausdorff distance raw / after HC: 1.69 / 1.50 mm (1.78 /
+ * 1.44 by cost alone and the heap's shape). Before vp_tris_cross's shared-node rule, ties taken in
+ * node order (region by region) gave 2.58 / 1.59 mm, four mixes of the ends alone 1.63-1.94 /
+ * 1.55-1.90, the shorter edge first 1.69 / 1.76. */
 static inline int vp_cand_before(const vp_cand *a, const vp_cand *b)
 {
     if (a->cost != b->cost) return a->cost < b->cost;

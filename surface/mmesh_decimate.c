@@ -72,14 +72,6 @@ typedef struct block_lim {
     double z0, z1, tau;
 } block_lim;
 
-/* The candidates' order (vp_cand_before): by cost, then the shorter edge, then by a mix of the
- * ends, then by the ends, so that the pops come in one order whatever the queue's shape
- * (pass_run_batched relies on it). The 1 mm skull of surface_decimate, Hausdorff distance raw /
- * after HC: 1.69 / 1.50 mm (1.78 / 1.44 with the old order, by cost alone and the heap's shape).
- * Before vp_tris_cross's shared-node rule (seg_crosses), ties taken in node order (region by
- * region) gave 2.58 / 1.59 mm, four mixes of the ends alone 1.63-1.94 / 1.55-1.90, the shorter
- * edge first 1.69 / 1.76. */
-
 /* fmin/fmax are library calls (NaN rules) and were 7 % of the time in the box tests below */
 static inline double mn(double a, double b) { return a < b ? a : b; }
 static inline double mx(double a, double b) { return a > b ? a : b; }
