@@ -1,7 +1,6 @@
 /* Huge-page advice for large blocks (vp_memory.h). */
 #include <stdint.h>
 #include <stdlib.h>
-#include <string.h>
 #include <sys/mman.h>
 
 #include "vp_memory.h"
@@ -23,11 +22,9 @@ void *vp_malloc_huge(size_t bytes) { return advise(malloc(bytes ? bytes : 1), by
 
 void *vp_calloc_huge(size_t n, size_t size)
 {
-    if (n && size > SIZE_MAX / n) return NULL;
-    size_t bytes = n * size;
-    if (bytes < 2 * HUGE_PAGE) return calloc(n ? n : 1, size ? size : 1);
-    /* zeroed after the advice: calloc clears memory it reuses, and in a thread's arena also fresh
-     * memory, so its pages would be touched before the advice */
-    void *p = advise(malloc(bytes), bytes);
-    return p ? memset(p, 0, bytes) : NULL;
+    /* calloc leaves fresh pages of the main heap untouched (they are zero), so the advice still
+     * comes first there. In a thread's arena it clears them first: zeroing after the advice
+     * instead gave 97 k page faults for the 1 mm surface bench against 122 k, but it adds a pass
+     * over every large fresh array of the solver, which calloc skips. */
+    return n && size > SIZE_MAX / n ? NULL : advise(calloc(n ? n : 1, size ? size : 1), n * size);
 }
