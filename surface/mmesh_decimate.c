@@ -54,7 +54,7 @@ typedef struct {
     const int32_t *target;
     int open; /* tissues with a target still above it */
     /* face grid: cell hash -> list of the live faces whose boxes meet the cell */
-    double lo[3], h, elen;
+    double lo[3], h, ih, elen; /* ih: 1 / h */
     clist *cell; /* open addressing, at most half full (grid_grow) */
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
@@ -390,21 +390,36 @@ static int grid_grow(dctx *D)
     return 0;
 }
 
-static inline int64_t cell_of(const dctx *D, double x, int a) { return (int64_t)floor((x - D->lo[a]) / D->h); }
+/* The cell along axis a of coordinate x: floor((x - lo) / h) with the reciprocal of h and the floor
+ * in integers (a library call before; the coordinates are finite, the cells far within int64). Any
+ * rounding of the product will do, the same for every face and query. */
+static inline int64_t cell_of(const dctx *D, double x, int a)
+{
+    double t = (x - D->lo[a]) * D->ih;
+    int64_t i = (int64_t)t;
+    return i - (t < (double)i);
+}
 
 /* Face f's box rounded outwards to float (b: min x, y, z, max x, y, z) and the cells it covers:
  * the cells follow the float box, so that a point of it lies in one of them (star_crosses_grid). */
+/* The box d (min x, y, z, max x, y, z) rounded outwards to float. */
+static void box_to_float(const double *d, float *b)
+{
+    for (int a = 0; a < 3; a++) {
+        b[a] = (float)d[a], b[3 + a] = (float)d[3 + a];
+        if (b[a] > d[a]) b[a] = nextafterf(b[a], -INFINITY);
+        if (b[3 + a] < d[3 + a]) b[3 + a] = nextafterf(b[3 + a], INFINITY);
+    }
+}
+
 static void face_cells(const dctx *D, int32_t f, float b[6], int64_t c0[3], int64_t c1[3])
 {
     const int32_t *t = tri(D, f);
     const double *V[3] = {pos(D, t[0]), pos(D, t[1]), pos(D, t[2])};
-    for (int a = 0; a < 3; a++) {
-        double lo = mn(V[0][a], mn(V[1][a], V[2][a])), hi = mx(V[0][a], mx(V[1][a], V[2][a]));
-        b[a] = (float)lo, b[3 + a] = (float)hi;
-        if (b[a] > lo) b[a] = nextafterf(b[a], -INFINITY);
-        if (b[3 + a] < hi) b[3 + a] = nextafterf(b[3 + a], INFINITY);
-        c0[a] = cell_of(D, b[a], a), c1[a] = cell_of(D, b[3 + a], a);
-    }
+    double d[6];
+    for (int a = 0; a < 3; a++) d[a] = mn(V[0][a], mn(V[1][a], V[2][a])), d[3 + a] = mx(V[0][a], mx(V[1][a], V[2][a]));
+    box_to_float(d, b);
+    for (int a = 0; a < 3; a++) c0[a] = cell_of(D, b[a], a), c1[a] = cell_of(D, b[3 + a], a);
 }
 
 /* Entry i of l replaced by the last one. */
@@ -473,7 +488,7 @@ static int grid_rebuild(dctx *D, double h)
     for (size_t i = 0; i < D->ccap; i++)
         free(D->cell[i].b), D->cell[i] = (clist){UINT64_MAX, NULL, 0, 0};
     D->cells_used = 0;
-    D->h = h;
+    D->h = h, D->ih = 1 / h;
     for (int32_t f = 0; f < D->m->nt; f++)
         if (!D->dead_f[f] && grid_add(D, f)) return -1;
     return 0;
@@ -497,14 +512,20 @@ static inline int boxes_meet(const float *wb, const double *b)
     return !(wb[0] > b[3] || wb[1] > b[4] || wb[2] > b[5] || wb[3] < b[0] || wb[4] < b[1] || wb[5] < b[2]);
 }
 
+static inline int boxes_meet_f(const float *wb, const float *b)
+{
+    return (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) & (wb[5] >= b[2]);
+}
+
 /* Does a face of cell l (at cell coordinates c) cross or come near one of the moved faces (whose
- * boxes fb are grown by the clearance; pn: their normals, as vp_tris_near_n takes them; pd, pl: the
- * planes' offsets pn.x and the normals' lengths)? The cell's boxes are first tested against the
- * query box qb (rounded outwards to float, so the test passes at least every face the double one
- * would), 64 at a time. */
+ * boxes fb are grown by the clearance, fbf: the same rounded outwards to float; pn: their normals,
+ * as vp_tris_near_n takes them; pd, pl: the planes' offsets pn.x and the normals' lengths; fa:
+ * their nodes)? The cell's boxes are first tested against the query box qb (rounded outwards to
+ * float, so the test passes at least every face the double one would), 64 at a time. */
 static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], const double *const (*S)[3],
-                            const double (*fb)[6], const double (*pn)[3], const double *pd, const double *pl,
-                            const int *idx, int nm, const float *qb, int32_t u, int32_t v)
+                            const double (*fb)[6], const float (*fbf)[6], const double (*pn)[3], const double *pd,
+                            const double *pl, const int32_t (*fa)[3], const int *idx, int nm, const float *qb, int32_t u,
+                            int32_t v)
 {
     if (!l || !l->n) return 0;
     const size_t cap = (size_t)l->cap;
@@ -524,9 +545,10 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
             int32_t j = i0 + i;
             const float wb[6] = {x0[j], y0[j], z0[j], x1[j], y1[j], z1[j]};
             /* then the moved faces' own boxes, before anything of the face is read: a face is looked
-             * up only when its box meets one of them (the same box in every cell, so the same answer) */
+             * up only when its box meets one of them (the same box in every cell, so the same answer);
+             * the float boxes first, which pass a superset, without converting wb for each */
             int k0 = 0;
-            while (k0 < nm && !boxes_meet(wb, fb[k0])) k0++;
+            while (k0 < nm && !(boxes_meet_f(wb, fbf[k0]) && boxes_meet(wb, fb[k0]))) k0++;
             if (k0 == nm) continue;
             /* each face once per query, without a per-face stamp (whose read was a cache miss per
              * face): in the cell of the low corner of its box's overlap with the first moved face's
@@ -541,26 +563,33 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
             const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
             double nw[3];
             int have_nw = 0;
-            for (int k = k0; k < nm; k++)
-                /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the new
-                 * face's plane, beyond the clearance */
-                if (boxes_meet(wb, fb[k]) && may_touch_plane(pn[k], pd[k], pl[k], W)) {
-                    if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
-                    if (vp_tris_near_n(S[idx[k]], W, pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
-                }
+            for (int k = k0; k < nm; k++) {
+                if (k > k0 && !(boxes_meet_f(wb, fbf[k]) && boxes_meet(wb, fb[k]))) continue;
+                /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of
+                 * the new face's plane, beyond the clearance; a node of both lies in that plane, so
+                 * the plane test passes then and is left out */
+                const int32_t *a = fa[k];
+                int shared = has_node(tg, a[0]) || has_node(tg, a[1]) || has_node(tg, a[2]);
+                if (!shared && !may_touch_plane(pn[k], pd[k], pl[k], W)) continue;
+                if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
+                if (vp_tris_near_n(S[idx[k]], W, pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
+            }
         }
     }
     return 0;
 }
 
-/* Does a moved face of the new star S[0..ns) cross or come near (vp_tris_near) a live face not
- * touching u or v? Each face in the cells under the moved faces is tested once (cell_faces_cross):
+/* Does a moved face of the new star S[0..ns) (nodes sa, v as u) cross or come near (vp_tris_near)
+ * a live face not touching u or v? Each face in the cells under the moved faces is tested once (cell_faces_cross):
  * the faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
-static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const uint8_t *moved, int ns, int32_t u, int32_t v)
+static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const uint8_t *moved,
+                             int ns, int32_t u, int32_t v)
 {
     enum { NB = 96 };
-    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double qd[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
     double fb[NB][6], pn[NB][3], pd[NB], pl[NB]; /* pl: |pn| */
+    float fbf[NB][6];
+    int32_t fa[NB][3];
     int idx[NB], nm = 0;
     for (int i = 0; i < ns && i < NB; i++) {
         if (!moved[i]) continue;
@@ -568,20 +597,18 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const u
         for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
             fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
             fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
-            blo[a] = mn(blo[a], fb[nm][a]), bhi[a] = mx(bhi[a], fb[nm][3 + a]);
+            qd[a] = mn(qd[a], fb[nm][a]), qd[3 + a] = mx(qd[3 + a], fb[nm][3 + a]);
         }
+        box_to_float(fb[nm], fbf[nm]);
         normal_of(V[0], V[1], V[2], pn[nm]);
         pd[nm] = pn[nm][0] * V[0][0] + pn[nm][1] * V[0][1] + pn[nm][2] * V[0][2];
         pl[nm] = sqrt(pn[nm][0] * pn[nm][0] + pn[nm][1] * pn[nm][1] + pn[nm][2] * pn[nm][2]);
+        memcpy(fa[nm], sa[i], sizeof fa[nm]);
         idx[nm++] = i;
     }
     if (!nm) return 0;
     float qb[6];
-    for (int a = 0; a < 3; a++) {
-        qb[a] = (float)blo[a], qb[3 + a] = (float)bhi[a];
-        if (qb[a] > blo[a]) qb[a] = nextafterf(qb[a], -INFINITY);
-        if (qb[3 + a] < bhi[a]) qb[3 + a] = nextafterf(qb[3 + a], INFINITY);
-    }
+    box_to_float(qd, qb);
     /* the cells under the moved faces' own boxes, each once while the list of those seen has room
      * (the joint box of a star covers about three times as many, mostly empty or holding faces far
      * from every moved face); a face whose box meets a moved face's box is in one of them */
@@ -600,7 +627,9 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const u
                     if (seen) continue;
                     if (nk < NCELL) keys[nk++] = key;
                     const int64_t c[3] = {x, y, z};
-                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, pn, pd, pl, idx, nm, qb, u, v)) return 1;
+                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, (const float(*)[6])fbf, pn, pd, pl,
+                                         (const int32_t(*)[3])fa, idx, nm, qb, u, v))
+                        return 1;
                 }
     }
     return 0;
@@ -854,7 +883,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
-    return !star_crosses_grid(D, (const double *const(*)[3])S, moved, ns, u, v);
+    return !star_crosses_grid(D, (const double *const(*)[3])S, (const int32_t(*)[3])sa, moved, ns, u, v);
 }
 
 static void count_remove(dctx *D, int32_t f)
@@ -1129,7 +1158,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
         /* cells of 4 mean edge lengths, doubled each time the face count drops fourfold
          * (grid_rebuild): against 2, fewer cells and hash lookups per query for a few more box
          * tests; 1 mm bench decimation 22.7-24.4 s against 25.1-26.1 (6: 25.3, 8: 28.4) */
-        D->h = 4 * elen;
+        D->h = 4 * elen, D->ih = 1 / D->h;
     }
     if (!s) { /* node lists in one pool, each with room for a few faces more than it has */
         enum { SLACK = 4 };
