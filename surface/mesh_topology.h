@@ -4,6 +4,8 @@
 #define VP_MESH_TOPOLOGY_H
 
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "vp_mesh.h"
 #include "vp_surface.h"
@@ -59,6 +61,29 @@ void vp_mmesh_decimate_set_batch(int n);
 
 #define VP_CLEAR_GAP_MM 0.01
 #define VP_CLEAR_SIN 0.0087
+
+/* x rounded to float downwards (vp_float_down) or upwards (vp_float_up), for boxes that rounding
+ * must not shrink: the same floats as nextafterf after a rounding the wrong way, without its
+ * library call (a float box per face and per query in the decimator). */
+static inline float vp_float_step_(float f, int up)
+{
+    uint32_t b;
+    memcpy(&b, &f, sizeof b);
+    if (f == 0) b = 0x1u | (up ? 0 : 0x80000000u); /* the smallest subnormal of the sign wanted */
+    else b += (f > 0) == (up != 0) ? 1 : -1u;        /* one step away from zero, or towards it */
+    memcpy(&f, &b, sizeof f);
+    return f;
+}
+static inline float vp_float_down(double x)
+{
+    float f = (float)x;
+    return (double)f > x ? vp_float_step_(f, 0) : f;
+}
+static inline float vp_float_up(double x)
+{
+    float f = (float)x;
+    return (double)f < x ? vp_float_step_(f, 1) : f;
+}
 
 /* 1 when the nodes of B that are not nodes of A lie strictly on one side of A's plane (with a
  * margin): then vp_tris_cross is 0 for the pair in every orientation of either face, so callers

@@ -65,24 +65,12 @@ static void box_of(const double *P, const int32_t *t, double b[6])
     }
 }
 
-static float round_down(double x)
-{
-    float f = (float)x;
-    return (double)f > x ? nextafterf(f, -INFINITY) : f;
-}
-
-static float round_up(double x)
-{
-    float f = (float)x;
-    return (double)f < x ? nextafterf(f, INFINITY) : f;
-}
-
 static void box_store(bins *B, const vp_mesh *m, int32_t f)
 {
     double b[6];
     box_of(m->P, m->t + 3 * (size_t)f, b);
     float *o = B->box + 6 * (size_t)f;
-    for (int a = 0; a < 3; a++) o[a] = round_down(b[a]), o[3 + a] = round_up(b[3 + a]);
+    for (int a = 0; a < 3; a++) o[a] = vp_float_down(b[a]), o[3 + a] = vp_float_up(b[3 + a]);
 }
 
 /* Sorts a row's entries (keys unique: any sort gives the one order): quicksort on the median of

@@ -405,11 +405,7 @@ static inline int64_t cell_of(const dctx *D, double x, int a)
 /* The box d (min x, y, z, max x, y, z) rounded outwards to float. */
 static void box_to_float(const double *d, float *b)
 {
-    for (int a = 0; a < 3; a++) {
-        b[a] = (float)d[a], b[3 + a] = (float)d[3 + a];
-        if (b[a] > d[a]) b[a] = nextafterf(b[a], -INFINITY);
-        if (b[3 + a] < d[3 + a]) b[3 + a] = nextafterf(b[3 + a], INFINITY);
-    }
+    for (int a = 0; a < 3; a++) b[a] = vp_float_down(d[a]), b[3 + a] = vp_float_up(d[3 + a]);
 }
 
 static void face_cells(const dctx *D, int32_t f, float b[6], int64_t c0[3], int64_t c1[3])
