@@ -8,16 +8,7 @@
 #include "mesh_topology.h"
 #include "vp_surface.h"
 
-double vp_tri_quality(const double *A, const double *B, const double *C)
-{
-    double a = sqrt((B[0] - C[0]) * (B[0] - C[0]) + (B[1] - C[1]) * (B[1] - C[1]) + (B[2] - C[2]) * (B[2] - C[2]));
-    double b = sqrt((A[0] - C[0]) * (A[0] - C[0]) + (A[1] - C[1]) * (A[1] - C[1]) + (A[2] - C[2]) * (A[2] - C[2]));
-    double c = sqrt((A[0] - B[0]) * (A[0] - B[0]) + (A[1] - B[1]) * (A[1] - B[1]) + (A[2] - B[2]) * (A[2] - B[2]));
-    double abc = a * b * c;
-    if (!(abc > 0)) return 0;
-    double q = (b + c - a) * (c + a - b) * (a + b - c) / abc;
-    return q < 0 ? 0 : q > 1 ? 1 : q;
-}
+double vp_tri_quality(const double *A, const double *B, const double *C) { return vp_tri_quality_inl(A, B, C); }
 
 static double tri_area(const double *a, const double *b, const double *c, double n[3])
 {

@@ -3,6 +3,7 @@
 #ifndef VP_MESH_TOPOLOGY_H
 #define VP_MESH_TOPOLOGY_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
@@ -61,6 +62,19 @@ void vp_mmesh_decimate_set_batch(int n);
 
 #define VP_CLEAR_GAP_MM 0.01
 #define VP_CLEAR_SIN 0.0087
+
+/* vp_tri_quality (q = 2 r_in / r_out), inline for the decimator's loops, which call it tens of
+ * millions of times from another file. */
+static inline double vp_tri_quality_inl(const double *A, const double *B, const double *C)
+{
+    double a = sqrt((B[0] - C[0]) * (B[0] - C[0]) + (B[1] - C[1]) * (B[1] - C[1]) + (B[2] - C[2]) * (B[2] - C[2]));
+    double b = sqrt((A[0] - C[0]) * (A[0] - C[0]) + (A[1] - C[1]) * (A[1] - C[1]) + (A[2] - C[2]) * (A[2] - C[2]));
+    double c = sqrt((A[0] - B[0]) * (A[0] - B[0]) + (A[1] - B[1]) * (A[1] - B[1]) + (A[2] - B[2]) * (A[2] - B[2]));
+    double abc = a * b * c;
+    if (!(abc > 0)) return 0;
+    double q = (b + c - a) * (c + a - b) * (a + b - c) / abc;
+    return q < 0 ? 0 : q > 1 ? 1 : q;
+}
 
 /* x rounded to float downwards (vp_float_down) or upwards (vp_float_up), for boxes that rounding
  * must not shrink: the same floats as nextafterf after a rounding the wrong way, without its

@@ -805,7 +805,7 @@ static double fan_quality(const dctx *D, int32_t n)
     const flist *l = &D->vf[n];
     for (int32_t i = 0; i < l->n; i++) {
         const int32_t *t = tri(D, l->f[i]);
-        q = mn(q, vp_tri_quality(pos(D, t[0]), pos(D, t[1]), pos(D, t[2])));
+        q = mn(q, vp_tri_quality_inl(pos(D, t[0]), pos(D, t[1]), pos(D, t[2])));
     }
     return q;
 }
@@ -840,7 +840,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
                 double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]),
                        l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
                 if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
-                double qn = vp_tri_quality(W[0], W[1], W[2]);
+                double qn = vp_tri_quality_inl(W[0], W[1], W[2]);
                 if (qn < VP_DECIMATE_QFLOOR) { /* below the floor only when the star is already worse */
                     if (qworst < 0) qworst = mn(fan_quality(D, u), fan_quality(D, v));
                     if (qn < qworst) return 0;
@@ -972,7 +972,7 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
             normal_of(W[0], W[1], W[2], nf);
             const double *n = pl[grp[i]];
             ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
-            if (!over) qmin = mn(qmin, vp_tri_quality(W[0], W[1], W[2])), over = cut_on && nc && qmin < cq[0];
+            if (!over) qmin = mn(qmin, vp_tri_quality_inl(W[0], W[1], W[2])), over = cut_on && nc && qmin < cq[0];
         }
         if (!ok) continue;
         if (over) {
