@@ -38,6 +38,12 @@ typedef struct {
 
 static inline int32_t *cl_face(const clist *l) { return (int32_t *)(l->b + 6 * (size_t)l->cap); }
 
+/* A face of a collapse's star and the cells it was in before the collapse (do_collapse). */
+typedef struct {
+    int32_t f;
+    int64_t c0[3], c1[3];
+} moved_face;
+
 typedef struct {
     vp_mesh *m;
     uint16_t *side;    /* 2 per face */
@@ -59,6 +65,8 @@ typedef struct {
     size_t ccap, cells_used;
     const struct block_lim *lim; /* NULL: the whole mesh */
     int32_t *pool;               /* the node lists' shared storage */
+    moved_face *mv;              /* do_collapse's scratch */
+    size_t mv_cap;
     int32_t np0, alive, next_rebuild;
     int flat;
 } dctx;
@@ -437,19 +445,17 @@ static int cl_grow(clist *l)
     return 0;
 }
 
-static int grid_add(dctx *D, int32_t f)
+/* Puts face f (box b, cells c0..c1) into its cells. */
+static int grid_put(dctx *D, int32_t f, const float b[6], const int64_t c0[3], const int64_t c1[3])
 {
-    int64_t c0[3], c1[3];
-    float b[6];
-    face_cells(D, f, b, c0, c1);
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
                 if (2 * (D->cells_used + 1) > D->ccap && grid_grow(D)) return -1;
                 clist *l = cell_get(D, cell_key(x, y, z), 1);
                 if (!l->cap) D->cells_used++;
-                /* f is in no cell now (added once, or taken out by grid_remove before it changed), and
-                 * no dead face is in any: its faces leave the grid before a collapse kills them */
+                /* f is in no cell now (added once, or taken out by grid_edit before it changed), and
+                 * no dead face is in any: its faces leave the grid when a collapse kills them */
                 if (l->n == l->cap && cl_grow(l)) return -1;
                 int32_t at = l->n++;
                 cl_face(l)[at] = f;
@@ -458,13 +464,19 @@ static int grid_add(dctx *D, int32_t f)
     return 0;
 }
 
-/* Takes face f out of the cells of its current box: done before its nodes move, so that the cell
- * lists hold no stale or dead faces for star_crosses_grid to scan. */
-static void grid_remove(dctx *D, int32_t f)
+static int grid_add(dctx *D, int32_t f)
 {
     int64_t c0[3], c1[3];
     float b[6];
     face_cells(D, f, b, c0, c1);
+    return grid_put(D, f, b, c0, c1);
+}
+
+/* Face f's entries in the cells c0..c1 (those of its box when it entered them): taken out when b is
+ * NULL, so that the cell lists hold no stale or dead faces for star_crosses_grid to scan, else given
+ * the box b in place (a face that a collapse changed within the same cells). */
+static void grid_edit(dctx *D, int32_t f, const int64_t c0[3], const int64_t c1[3], const float *b)
+{
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -472,7 +484,9 @@ static void grid_remove(dctx *D, int32_t f)
                 const int32_t *lf = l && l->b ? cl_face(l) : NULL;
                 for (int32_t i = 0; lf && i < l->n; i++)
                     if (lf[i] == f) {
-                        cl_take(l, i);
+                        if (!b) cl_take(l, i);
+                        else
+                            for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)i] = b[a];
                         break;
                     }
             }
@@ -919,14 +933,42 @@ static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
 {
     flist *lu = &D->vf[u], *lv = &D->vf[v];
     D->stale_est += (size_t)(lu->n + lv->n); /* the entries of the edges at u and v (about one per face) */
-    for (int32_t i = 0; i < lu->n; i++) grid_remove(D, lu->f[i]);
-    for (int32_t i = 0; i < lv->n; i++) grid_remove(D, lv->f[i]);
+    /* the cells of the faces of u and v before the move (each once: v's faces on the edge are u's) */
+    size_t need = (size_t)(lu->n + lv->n), nm = 0;
+    if (need > D->mv_cap) {
+        moved_face *mv = realloc(D->mv, sizeof *mv * need);
+        if (!mv) return -1;
+        D->mv = mv, D->mv_cap = need;
+    }
+    float b[6];
+    for (int w = 0; w < 2; w++) {
+        const flist *l = w ? lv : lu;
+        for (int32_t i = 0; i < l->n; i++) {
+            if (w && has_node(tri(D, l->f[i]), u)) continue;
+            moved_face *o = &D->mv[nm++];
+            o->f = l->f[i];
+            face_cells(D, o->f, b, o->c0, o->c1);
+        }
+    }
     if (rewire(D, u, v)) return -1;
     memcpy(pos(D, u), x, sizeof(double) * 3);
     for (int i = 0; i < 10; i++) D->Q[10 * (size_t)u + i] += D->Q[10 * (size_t)v + i];
     D->stamp[u]++, D->stamp[v]++;
-    for (int32_t i = 0; i < lu->n; i++)
-        if (grid_add(D, lu->f[i])) return -1;
+    /* a face that stays in the same cells gets its new box in place (nine in ten of them at
+     * 1 mm): one cell lookup and no list shuffling instead of a removal and an append */
+    for (size_t i = 0; i < nm; i++) {
+        const moved_face *o = &D->mv[i];
+        if (D->dead_f[o->f]) {
+            grid_edit(D, o->f, o->c0, o->c1, NULL);
+            continue;
+        }
+        int64_t c0[3], c1[3];
+        face_cells(D, o->f, b, c0, c1);
+        int same = 1;
+        for (int a = 0; a < 3; a++) same &= c0[a] == o->c0[a] && c1[a] == o->c1[a];
+        grid_edit(D, o->f, o->c0, o->c1, same ? b : NULL);
+        if (!same && grid_put(D, o->f, b, c0, c1)) return -1;
+    }
     /* only the edges at u changed cost (the others keep their quadrics and ends) */
     int32_t r[RING_MAX];
     int n = ring(D, u, r, RING_MAX);
@@ -1444,7 +1486,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
             if (D->vf[v].cap > 0) free(D->vf[v].f);
         free(D->vf);
     }
-    free(D->pool);
+    free(D->pool), free(D->mv);
     memset(D, 0, sizeof *D);
     return s;
 }
