@@ -408,14 +408,14 @@ static inline int64_t cell_of(const dctx *D, double x, int a)
     return i - (t < (double)i);
 }
 
-/* Face f's box rounded outwards to float (b: min x, y, z, max x, y, z) and the cells it covers:
- * the cells follow the float box, so that a point of it lies in one of them (star_crosses_grid). */
 /* The box d (min x, y, z, max x, y, z) rounded outwards to float. */
 static void box_to_float(const double *d, float *b)
 {
     for (int a = 0; a < 3; a++) b[a] = vp_float_down(d[a]), b[3 + a] = vp_float_up(d[3 + a]);
 }
 
+/* Face f's box rounded outwards to float (b: min x, y, z, max x, y, z) and the cells it covers:
+ * the cells follow the float box, so that a point of it lies in one of them (star_crosses_grid). */
 static void face_cells(const dctx *D, int32_t f, float b[6], int64_t c0[3], int64_t c1[3])
 {
     const int32_t *t = tri(D, f);
@@ -590,8 +590,9 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
 }
 
 /* Does a moved face of the new star S[0..ns) (nodes sa, v as u) cross or come near (vp_tris_near)
- * a live face not touching u or v? Each face in the cells under the moved faces is tested once (cell_faces_cross):
- * the faces of a star overlap the same few cells, which per-face lookups scanned again and again. */
+ * a live face not touching u or v? Each face in the cells under the moved faces is tested once
+ * (cell_faces_cross): the faces of a star overlap the same few cells, which per-face lookups
+ * scanned again and again. */
 static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const uint8_t *moved,
                              int ns, int32_t u, int32_t v)
 {
