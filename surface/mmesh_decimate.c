@@ -78,6 +78,7 @@ typedef struct block_lim {
     int32_t n_halo;
     const uint8_t *lock;
     double z0, z1, tau;
+    const int *idle; /* threads of the slabs' loop with no slab left (NULL: none can help) */
 } block_lim;
 
 /* fmin/fmax are library calls (NaN rules) and were 7 % of the time in the box tests below */
@@ -1373,9 +1374,10 @@ typedef struct {
                    * changes what evaluate read (pass_run_batched) */
 } spec;
 
-/* The whole-mesh quadric pass, with the same collapses in the same order as the serial loop in
- * pass_run, but with the tests run in parallel: the next BATCH usable candidates in heap order are
- * evaluated at once on the mesh as it is, then taken in order. A candidate's answer still holds
+/* A quadric pass with the same collapses in the same order as the serial loop in pass_run, but
+ * with the tests run in parallel (the whole-mesh passes, and a slab's once a thread is idle): the
+ * next BATCH usable candidates in heap order are evaluated at once on the mesh as it is, then
+ * taken in order. A candidate's answer still holds
  * when no collapse taken since touched what its evaluation read: the nodes of its 2-ring (u's and
  * v's faces and their nodes' faces: ring2_box) and the faces in its face-grid query (within the
  * clearance of the star): a collapse changes only the nodes of its own star and faces within its
@@ -1386,7 +1388,23 @@ typedef struct {
 static int g_batch = 64;
 void vp_mmesh_decimate_set_batch(int n) { g_batch = n < 1 ? 1 : n > 1024 ? 1024 : n; }
 
-static vp_status pass_run_batched(dctx *D)
+/* What a batch knows of candidate b before any of the batch's collapses: evaluate's answer and
+ * the box of what it read. */
+static void spec_eval(const dctx *D, spec *b)
+{
+    b->ok = evaluate(D, &b->c, b->e, b->ne, &b->u, &b->v, b->x);
+    ring2_box(D, b->c.u, b->c.v, b->ok ? b->x : NULL, b->rb);
+    /* past the 2-ring, the clearance of the grid query and a margin for its float boxes */
+    for (int a = 0; a < 3; a++) {
+        double m = VP_CLEAR_GAP_MM + 1e-5 * (1 + mx(fabs(b->rb[a]), fabs(b->rb[3 + a])));
+        b->rb[a] -= m, b->rb[3 + a] += m;
+    }
+}
+
+/* The rest of a pass in batches, up to the cost bound tau. The batch's tests run on the team of
+ * threads (a whole-mesh pass), or as tasks when the pass is a slab's inside the slabs' parallel
+ * loop: threads with no slab left then run them while they wait at its end. */
+static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
 {
     const int BATCH = g_batch;
     spec *B = malloc(sizeof(spec) * (size_t)BATCH);
@@ -1396,22 +1414,18 @@ static vp_status pass_run_batched(dctx *D)
         if ((s = grid_keep(D))) break;
         queue_purge(D);
         int k = 0, r = 1;
-        while (k < BATCH && (r = queue_ready(D)) > 0) {
+        while (k < BATCH && (r = queue_ready(D)) > 0 && D->H.a[0].cost <= tau) {
             B[k].c = vp_cq_pop(&D->H);
             if ((B[k].ne = usable(D, &B[k].c, B[k].e))) k++;
         }
         if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         if (s || !k) break;
+        if (as_tasks) {
+#pragma omp taskloop grainsize(4)
+            for (int i = 0; i < k; i++) spec_eval(D, &B[i]);
+        } else {
 #pragma omp parallel for schedule(dynamic, 2) if (k > 8)
-        for (int i = 0; i < k; i++) {
-            spec *b = &B[i];
-            b->ok = evaluate(D, &b->c, b->e, b->ne, &b->u, &b->v, b->x);
-            ring2_box(D, b->c.u, b->c.v, b->ok ? b->x : NULL, b->rb);
-            /* past the 2-ring, the clearance of the grid query and a margin for its float boxes */
-            for (int a = 0; a < 3; a++) {
-                double m = VP_CLEAR_GAP_MM + 1e-5 * (1 + mx(fabs(b->rb[a]), fabs(b->rb[3 + a])));
-                b->rb[a] -= m, b->rb[3 + a] += m;
-            }
+            for (int i = 0; i < k; i++) spec_eval(D, &B[i]);
         }
         cb.n = 0;
         for (int i = 0; i < k && !s && D->open > 0; i++) {
@@ -1423,6 +1437,7 @@ static vp_status pass_run_batched(dctx *D)
                 else ok = b->ok && targets_allow(D, b->e, b->ne);
                 if (ok) s = collapse(D, b->u, b->v, b->x, b->ne, &cb);
             }
+            /* (what comes before the next candidate costs no more than it, so no more than tau) */
             while (!s && i + 1 < k && D->open > 0) {
                 if ((r = queue_ready(D)) < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
                 if (r <= 0 || !vp_cand_before(&D->H.a[0], &B[i + 1].c)) break;
@@ -1453,9 +1468,13 @@ static vp_status pass_run(dctx *D)
         } while (!s && k > 0 && 2 * k > nf / 100 && D->open > 0);
         return s;
     }
-    if (!D->lim) return pass_run_batched(D);
+    if (!D->lim) return pass_run_batched(D, INFINITY, 0);
+    /* a slab: one collapse at a time (a batch's speculative tests are extra work) while every
+     * thread has a slab of its own, then in batches whose tests the idle threads help with; both
+     * take the same collapses in the same order */
     const double tau = D->lim->tau;
     while (!s && D->open > 0) {
+        if (D->lim->idle && __atomic_load_n(D->lim->idle, __ATOMIC_RELAXED) > 0) return pass_run_batched(D, tau, 1);
         if ((s = grid_keep(D))) break;
         queue_purge(D);
         int r = queue_ready(D);
@@ -1730,13 +1749,15 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
     int64_t *cnt[BLOCKS] = {NULL};
     uint8_t *lock[BLOCKS] = {NULL};
     memset(D, 0, sizeof D);
+    /* the slabs go to the threads as they come free (next, next_run); idle counts the threads with
+     * none left, whose wait at the barrier then runs the batch tests of the slabs still going */
+    int next = 0, next_run = 0, idle = 0;
 #pragma omp parallel
     {
         int32_t *map = vp_malloc_huge(sizeof(int32_t) * ((size_t)m->np + 1));
         if (map)
             for (int32_t v = 0; v < m->np; v++) map[v] = -1;
-#pragma omp for schedule(dynamic, 1)
-        for (int j = 0; j < BLOCKS; j++) {
+        for (int j; (j = __atomic_fetch_add(&next, 1, __ATOMIC_RELAXED)) < BLOCKS;) {
             tgj[j] = malloc(sizeof(int32_t) * ((size_t)max_id + 1));
             cnt[j] = malloc(sizeof(int64_t) * ((size_t)max_id + 1));
             vp_status s = map && tgj[j] && cnt[j] ? block_build(mm, *kind, fown, zb, j, map, &B[j])
@@ -1751,7 +1772,7 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
                     tgj[j][T] = tg[T] <= 0 ? 0
                                 : flat    ? tg[T]
                                           : (int32_t)mx(4, ceil(share * tg[T] * (double)cnt[j][T] / (double)(total[T] ? total[T] : 1)));
-                lim[j] = (block_lim){b->n_halo, lock[j], zb[j], zb[j + 1], INFINITY};
+                lim[j] = (block_lim){b->n_halo, lock[j], zb[j], zb[j + 1], INFINITY, &idle};
                 s = pass_begin(&D[j], &b->mm, tgj[j], max_id, cnt[j], flat, &lim[j], &b->kind);
             }
             if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
@@ -1761,14 +1782,16 @@ static vp_status decimate_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, in
             if (!(tau_f > 0)) slab_run(&D[j], &B[j], &st[j], err[j]);
         }
         free(map);
-#pragma omp single
         if (tau_f > 0) {
-            double tau = pass_tau(mm, D, tg, max_id, tau_f);
-            for (int j = 0; j < BLOCKS; j++) lim[j].tau = tau;
+#pragma omp barrier
+#pragma omp single
+            {
+                double tau = pass_tau(mm, D, tg, max_id, tau_f);
+                for (int j = 0; j < BLOCKS; j++) lim[j].tau = tau;
+            }
+            for (int j; (j = __atomic_fetch_add(&next_run, 1, __ATOMIC_RELAXED)) < BLOCKS;) slab_run(&D[j], &B[j], &st[j], err[j]);
         }
-#pragma omp for schedule(dynamic, 1)
-        for (int j = 0; j < BLOCKS; j++)
-            if (tau_f > 0) slab_run(&D[j], &B[j], &st[j], err[j]);
+        __atomic_add_fetch(&idle, 1, __ATOMIC_RELAXED);
     }
     for (int j = 0; j < BLOCKS; j++) free(tgj[j]), free(cnt[j]), free(lock[j]);
     vp_status s = VP_OK;
