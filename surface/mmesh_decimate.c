@@ -590,12 +590,12 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
     return 0;
 }
 
-/* Does a moved face of the new star S[0..ns) (nodes sa, v as u) cross or come near (vp_tris_near)
- * a live face not touching u or v? Each face in the cells under the moved faces is tested once
+/* Does a moved face of the new star S[0..ns) (nodes sa, v as u; normals sn of lengths sl) cross or
+ * come near (vp_tris_near) a live face not touching u or v? Each face in the cells under the moved faces is tested once
  * (cell_faces_cross): the faces of a star overlap the same few cells, which per-face lookups
  * scanned again and again. */
-static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const uint8_t *moved,
-                             int ns, int32_t u, int32_t v)
+static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const double (*sn)[3],
+                             const double *sl, const uint8_t *moved, int ns, int32_t u, int32_t v)
 {
     enum { NB = 96 };
     double qd[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
@@ -612,9 +612,9 @@ static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const i
             qd[a] = mn(qd[a], fb[nm][a]), qd[3 + a] = mx(qd[3 + a], fb[nm][3 + a]);
         }
         box_to_float(fb[nm], fbf[nm]);
-        normal_of(V[0], V[1], V[2], pn[nm]);
+        memcpy(pn[nm], sn[i], sizeof pn[nm]);
         pd[nm] = pn[nm][0] * V[0][0] + pn[nm][1] * V[0][1] + pn[nm][2] * V[0][2];
-        pl[nm] = sqrt(pn[nm][0] * pn[nm][0] + pn[nm][1] * pn[nm][1] + pn[nm][2] * pn[nm][2]);
+        pl[nm] = sl[i];
         memcpy(fa[nm], sa[i], sizeof fa[nm]);
         idx[nm++] = i;
     }
@@ -835,32 +835,42 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
     const double *pu = pos(D, u);
     int u_moves = x[0] != pu[0] || x[1] != pu[1] || x[2] != pu[2];
     if (u_moves && D->lim && !(x[2] > D->lim->z0 && x[2] < D->lim->z1)) return 0;
+    /* the new star, each face's normal and its length computed once for all the tests below */
+    enum { STAR_MAX = 96 };
+    const double *S[STAR_MAX][3];
+    double sn[STAR_MAX][3], sl[STAR_MAX], un[STAR_MAX][3]; /* normals, their lengths, unit normals */
+    int32_t sf[STAR_MAX], sa[STAR_MAX][3];                  /* ids and nodes (v as u) */
+    uint8_t moved[STAR_MAX];
+    int ns = 0;
     double qworst = -1; /* worst quality of the faces of u and v now, computed when needed */
-    {                   /* flips and quality */
-        int32_t nodes[2] = {u, v};
-        for (int w = 0; w < 2; w++) {
-            const flist *l = &D->vf[nodes[w]];
-            for (int32_t i = 0; i < l->n; i++) {
-                const int32_t *t = tri(D, l->f[i]);
-                int hu = has_node(t, u), hv = has_node(t, v);
-                const double *V[3], *W[3];
-                for (int j = 0; j < 3; j++) {
-                    V[j] = pos(D, t[j]);
-                    W[j] = (t[j] == u || t[j] == v) ? x : V[j];
-                }
-                if (hu && hv) continue;       /* removed */
-                if (hu && !u_moves) continue; /* unchanged */
-                double n0[3], n1[3];
-                normal_of(V[0], V[1], V[2], n0);
-                normal_of(W[0], W[1], W[2], n1);
-                double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]),
-                       l1 = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
-                if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
-                double qn = vp_tri_quality_inl(W[0], W[1], W[2]);
-                if (qn < VP_DECIMATE_QFLOOR) { /* below the floor only when the star is already worse */
-                    if (qworst < 0) qworst = mn(fan_quality(D, u), fan_quality(D, v));
-                    if (qn < qworst) return 0;
-                }
+    for (int w = 0; w < 2; w++) {
+        const flist *l = &D->vf[w ? v : u];
+        for (int32_t i = 0; i < l->n; i++) {
+            const int32_t *t = tri(D, l->f[i]);
+            int hu = has_node(t, u), hv = has_node(t, v);
+            if (hu && hv) continue; /* removed */
+            if (ns == STAR_MAX) return 0;
+            const double *V[3], **W = S[ns];
+            for (int j = 0; j < 3; j++) {
+                V[j] = pos(D, t[j]);
+                W[j] = (t[j] == u || t[j] == v) ? x : V[j];
+                sa[ns][j] = t[j] == v ? u : t[j];
+            }
+            double *n1 = sn[ns];
+            normal_of(W[0], W[1], W[2], n1);
+            double l1 = sl[ns] = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
+            sf[ns] = l->f[i];
+            moved[ns++] = hv || u_moves;
+            if (hu && !u_moves) continue; /* unchanged */
+            /* a face that changes: no flip, quality kept */
+            double n0[3];
+            normal_of(V[0], V[1], V[2], n0);
+            double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]);
+            if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
+            double qn = vp_tri_quality_inl(W[0], W[1], W[2]);
+            if (qn < VP_DECIMATE_QFLOOR) { /* below the floor only when the star is already worse */
+                if (qworst < 0) qworst = mn(fan_quality(D, u), fan_quality(D, v));
+                if (qn < qworst) return 0;
             }
         }
     }
@@ -868,34 +878,14 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
     /* no new crossing or near contact: within the new star (its faces all meet at x, which the face
      * grid test skips, so one sheet of a junction pushed through another there is caught only
      * here), then with the faces around it */
-    enum { STAR_MAX = 96 };
-    const double *S[STAR_MAX][3];
-    double sn[STAR_MAX][3], un[STAR_MAX][3]; /* their normals, each computed once for the pair tests */
-    int32_t sf[STAR_MAX], sa[STAR_MAX][3];   /* their ids and nodes (v as u) */
-    uint8_t moved[STAR_MAX];
-    int ns = 0;
-    for (int w = 0; w < 2; w++) {
-        const flist *l = &D->vf[w ? v : u];
-        for (int32_t i = 0; i < l->n; i++) {
-            const int32_t *t = tri(D, l->f[i]);
-            int hu = has_node(t, u), hv = has_node(t, v);
-            if (hu && hv) continue;
-            if (ns == STAR_MAX) return 0;
-            for (int j = 0; j < 3; j++) {
-                S[ns][j] = (t[j] == u || t[j] == v) ? x : pos(D, t[j]);
-                sa[ns][j] = t[j] == v ? u : t[j];
-            }
-            normal_of(S[ns][0], S[ns][1], S[ns][2], sn[ns]);
-            unit_normal(S[ns], un[ns]);
-            sf[ns] = l->f[i];
-            moved[ns++] = hv || u_moves;
-        }
-    }
+    for (int i = 0; i < ns; i++) /* (a zero normal is left as it is) */
+        for (int k = 0; k < 3; k++) un[i][k] = sl[i] > 0 ? sn[i][k] / sl[i] : sn[i][k];
     if (star_folds(D, u, v, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns)) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
-    return !star_crosses_grid(D, (const double *const(*)[3])S, (const int32_t(*)[3])sa, moved, ns, u, v);
+    return !star_crosses_grid(D, (const double *const(*)[3])S, (const int32_t(*)[3])sa, (const double(*)[3])sn, sl, moved, ns,
+                              u, v);
 }
 
 static void count_remove(dctx *D, int32_t f)
