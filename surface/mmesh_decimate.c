@@ -1028,6 +1028,43 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
     return nc;
 }
 
+/* Do v's faces lie in one plane, or in two (v then on their crease)? pl: the planes' unit normals
+ * (*np of them), grp[i]: the plane of v's face i. Reads v's faces and their nodes' positions only. */
+static int flat_planes(const dctx *D, int32_t v, double tol, double (*pl)[3], uint8_t *grp, int *np)
+{
+    const flist *lv = &D->vf[v];
+    const double *pv = pos(D, v);
+    *np = 0;
+    for (int32_t i = 0; i < lv->n; i++) {
+        const int32_t *t = tri(D, lv->f[i]);
+        double nf[3];
+        normal_of(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), nf);
+        double l = sqrt(nf[0] * nf[0] + nf[1] * nf[1] + nf[2] * nf[2]);
+        if (!(l > 0)) return 0;
+        int g = -1;
+        for (int q = 0; q < *np && g < 0; q++) {
+            int in = pl[q][0] * nf[0] + pl[q][1] * nf[1] + pl[q][2] * nf[2] > 0;
+            for (int j = 0; j < 3 && in; j++) in = plane_dist(pl[q], pv, pos(D, t[j])) <= tol;
+            if (in) g = q;
+        }
+        if (g < 0 && *np < 2) {
+            g = (*np)++;
+            for (int k = 0; k < 3; k++) pl[g][k] = nf[k] / l;
+            for (int j = 0; j < 3; j++)
+                if (plane_dist(pl[g], pv, pos(D, t[j])) > tol) return 0;
+        }
+        if (g < 0) return 0;
+        grp[i] = (uint8_t)g;
+    }
+    return 1;
+}
+
+/* May node v go in a flat sweep at all (a regular node of 3 to 64 faces)? */
+static int flat_node(const dctx *D, int32_t v)
+{
+    return !D->dead_v[v] && D->kind[v] == VP_MM_REGULAR && D->vf[v].n >= 3 && D->vf[v].n <= 64;
+}
+
 /* Half-edge collapses inside flat regions and along straight creases: a regular node whose faces lie
  * in one plane, or in two planes (then it is on their crease line), goes into the neighbour that
  * leaves the best worst quality, when that neighbour is in every one of those planes and every
@@ -1036,41 +1073,34 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
  * neighbours), so they cannot cross anything the old ones did not (no face-grid test) and their
  * quadric error is zero (no heap). Marching tetrahedra cut every flat voxel face into ~8 triangles
  * and every voxel edge into straight creases, so this cheap sweep removes most faces before the
- * quadric passes. Returns the number of collapses. */
+ * quadric passes. Returns the number of collapses.
+ * On the whole mesh (one thread would do it all), the plane test of every node is made first by
+ * all threads: most nodes there fail it (1 mm head: after the slabs 10 % pass it, and in the
+ * decimation's first sweep 0.1 %, which then takes 0.05 s instead of 0.20), and a node's answer
+ * holds until a collapse changes its faces, which marks it (changed) for the serial sweep to test
+ * again. Node positions never change in this stage, so the nodes of the faces of the node that
+ * goes are all a collapse can change the answer of (those faces are the ones that change, and the
+ * node kept and the two opposite the edge are among their nodes). */
 static int64_t flat_sweep(dctx *D, double tol)
 {
     int64_t done = 0;
-    for (int32_t v = 0; v < D->m->np; v++) {
-        if (D->dead_v[v] || D->kind[v] != VP_MM_REGULAR || D->vf[v].n < 3 || D->vf[v].n > 64 || D->open <= 0) continue;
-        const flist *lv = &D->vf[v];
-        const double *pv = pos(D, v);
+    const int32_t np0 = D->m->np;
+    uint8_t *pre = NULL; /* bit 0: the plane test passed at the start, bit 1: changed since */
+    if (!D->lim && (pre = vp_malloc_huge((size_t)np0 + 1))) {
+#pragma omp parallel for schedule(dynamic, 4096)
+        for (int32_t v = 0; v < np0; v++) {
+            double pl[2][3];
+            uint8_t grp[64];
+            int np;
+            pre[v] = flat_node(D, v) && flat_planes(D, v, tol, pl, grp, &np);
+        }
+    }
+    for (int32_t v = 0; v < np0; v++) {
+        if (!flat_node(D, v) || D->open <= 0 || (pre && pre[v] == 0)) continue;
         double pl[2][3];
         uint8_t grp[64];
-        int np = 0, flat = 1;
-        for (int32_t i = 0; i < lv->n && flat; i++) {
-            const int32_t *t = tri(D, lv->f[i]);
-            double nf[3];
-            normal_of(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), nf);
-            double l = sqrt(nf[0] * nf[0] + nf[1] * nf[1] + nf[2] * nf[2]);
-            if (!(l > 0)) {
-                flat = 0;
-                break;
-            }
-            int g = -1;
-            for (int q = 0; q < np && g < 0; q++) {
-                int in = pl[q][0] * nf[0] + pl[q][1] * nf[1] + pl[q][2] * nf[2] > 0;
-                for (int j = 0; j < 3 && in; j++) in = plane_dist(pl[q], pv, pos(D, t[j])) <= tol;
-                if (in) g = q;
-            }
-            if (g < 0 && np < 2) {
-                g = np++;
-                for (int k = 0; k < 3; k++) pl[g][k] = nf[k] / l;
-                for (int j = 0; j < 3 && flat; j++) flat = plane_dist(pl[g], pv, pos(D, t[j])) <= tol;
-            }
-            if (g < 0) flat = 0;
-            grp[i] = (uint8_t)g;
-        }
-        if (!flat) continue;
+        int np;
+        if (!flat_planes(D, v, tol, pl, grp, &np)) continue;
         int32_t r[RING_MAX], best = -1;
         int k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
@@ -1087,9 +1117,16 @@ static int64_t flat_sweep(dctx *D, double tol)
                 if (topology_ok(D, cu[c], v, ce[c], 2)) best = cu[c];
         }
         if (best < 0) continue;
-        if (rewire(D, best, v)) return -1;
+        /* the nodes whose faces change: those of v's faces (the two that go included), before */
+        for (int32_t i = 0; pre && i < D->vf[v].n; i++)
+            for (int j = 0; j < 3; j++) pre[tri(D, D->vf[v].f[i])[j]] |= 2;
+        if (rewire(D, best, v)) {
+            free(pre);
+            return -1;
+        }
         done++;
     }
+    free(pre);
     return done;
 }
 
