@@ -591,9 +591,9 @@ static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], c
 }
 
 /* Does a moved face of the new star S[0..ns) (nodes sa, v as u; normals sn of lengths sl) cross or
- * come near (vp_tris_near) a live face not touching u or v? Each face in the cells under the moved faces is tested once
- * (cell_faces_cross): the faces of a star overlap the same few cells, which per-face lookups
- * scanned again and again. */
+ * come near (vp_tris_near) a live face not touching u or v? Each face in the cells under the moved
+ * faces is tested once (cell_faces_cross): the faces of a star overlap the same few cells, which
+ * per-face lookups scanned again and again. */
 static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const double (*sn)[3],
                              const double *sl, const uint8_t *moved, int ns, int32_t u, int32_t v)
 {
@@ -1404,14 +1404,14 @@ typedef struct {
 /* A quadric pass with the same collapses in the same order as the serial loop in pass_run, but
  * with the tests run in parallel (the whole-mesh passes, and a slab's once a thread is idle): the
  * next BATCH usable candidates in heap order are evaluated at once on the mesh as it is, then
- * taken in order. A candidate's answer still holds
- * when no collapse taken since touched what its evaluation read: the nodes of its 2-ring (u's and
- * v's faces and their nodes' faces: ring2_box) and the faces in its face-grid query (within the
- * clearance of the star): a collapse changes only the nodes of its own star and faces within its
- * star's box (collapse). Otherwise it is evaluated again. Candidates pushed by a collapse that
- * come before the batch's next one (the order is total: vp_cand_before) are taken first, one by one,
- * as the serial loop would take them. The other refusals (usable) are final, so the
- * candidates a batch passes over would have been passed over. */
+ * taken in order. A candidate's answer still holds when no collapse taken since touched what its
+ * evaluation read: the nodes of its 2-ring (u's and v's faces and their nodes' faces: ring2_box)
+ * and the faces in its face-grid query (within the clearance of the star): a collapse changes
+ * only the nodes of its own star and faces within its star's box (collapse). Otherwise it is
+ * evaluated again. Candidates pushed by a collapse that come before the batch's next one (the
+ * order is total: vp_cand_before) are taken first, one by one, as the serial loop would take them.
+ * The other refusals (usable) are final, so the candidates a batch passes over would have been
+ * passed over. */
 static int g_batch = 64;
 void vp_mmesh_decimate_set_batch(int n) { g_batch = n < 1 ? 1 : n > 1024 ? 1024 : n; }
 
