@@ -59,6 +59,9 @@ int vp_tris_near_n(const double *const A[3], const double *const B[3], const dou
  * and the output must be the same (test_surface_mmdecimate). Set it before decimating, from one
  * thread. */
 void vp_mmesh_decimate_set_batch(int n);
+/* The face count above which the flat stage and the first quadric pass run on slabs (default
+ * 300,000), for tests that need the slab passes on a small mesh. Set it from one thread. */
+void vp_mmesh_decimate_set_slab_min(int32_t n);
 
 #define VP_CLEAR_GAP_MM 0.01
 #define VP_CLEAR_SIN 0.0087

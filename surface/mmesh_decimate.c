@@ -1561,6 +1561,8 @@ static vp_status decimate_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int6
  * 1.67 mm raw and 1.43 mm after HC (1.81 and 1.67 with no slabs). */
 #define BLOCKS 4
 #define BLOCK_MIN_FACES 300000
+static int32_t g_block_min = BLOCK_MIN_FACES;
+void vp_mmesh_decimate_set_slab_min(int32_t n) { g_block_min = n < 0 ? 0 : n; }
 /* Cost-bounded slab steps (pass_tau) from this many faces, so that surface_decimate's skull takes
  * them too; the bound's factor: surface_decimate's skull raw / after HC at 2, 3 and 4 was 1.78 /
  * 1.44, 1.90 / 1.74 and 1.68 / 1.65 mm (1.67 / 1.43 without), with 8 2.38 / 2.20 (the bound then
@@ -1908,7 +1910,7 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed)
     /* in slabs first, then the whole mesh for the faces across the slab bounds (and the few
      * collapses the slabs' last sweeps left) */
     double t0 = vp_time_now();
-    if (!s && mm->m.nt > BLOCK_MIN_FACES) s = decimate_blocks(mm, tg, max_id, 1, 1, 0, &kind);
+    if (!s && mm->m.nt > g_block_min) s = decimate_blocks(mm, tg, max_id, 1, 1, 0, &kind);
     double t1 = vp_time_now();
     if (!s) s = decimate_pass(mm, tg, max_id, count, 1, NULL, &kind);
     vp_log_debug("decimate: flat stage: %.1f s in slabs, %.1f s whole", t1 - t0, vp_time_now() - t1);
@@ -1947,7 +1949,7 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
         double t0 = vp_time_now();
         if (work && k == DECIMATE_PASSES - 1) s = decimate_pass(mm, tg, max_id, count, 1, NULL, &kind);
         double t1 = vp_time_now();
-        if (!s && work && k == DECIMATE_PASSES - 1 && mm->m.nt > BLOCK_MIN_FACES) {
+        if (!s && work && k == DECIMATE_PASSES - 1 && mm->m.nt > g_block_min) {
             /* the slabs take each tissue to twice the first pass's target, each to its share: the
              * shares do not follow the error (a curved slab gives up as many faces as a flat one),
              * so the last half is left to the error order (all of it in the slabs: the HC skull of

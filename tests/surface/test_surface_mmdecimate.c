@@ -7,8 +7,9 @@
  * original junction polyline); (c) random labels: every tissue stays a closed 2-manifold without
  * crossings; (d) the whole-mesh passes evaluate their candidates in parallel batches: batches of 3
  * and 64 give the output of batches of 1 (each candidate evaluated just before it is taken) to the
- * bit. */
+ * bit; (e) a mesh large enough for the slabs gives the same output on 1, 3 and 5 threads. */
 #include <math.h>
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -337,6 +338,41 @@ int main(void)
     }
     vp_mmesh_decimate_set_batch(64);
     vp_mmesh_free(&D1);
+
+    /* (e) the slab passes (the threshold lowered to 1000 faces for the blobs) give one mesh
+     * whatever the number of threads: one thread takes every collapse itself; with three and five,
+     * threads run out of slabs and help the slabs still going with their batch tests (tasks), which
+     * must not change a collapse */
+    {
+        const int threads[3] = {1, 3, 5}, keep = omp_get_max_threads();
+        vp_mmesh_decimate_set_slab_min(1000);
+        vp_mmesh E1;
+        for (int r = 0; r < 3; r++) {
+            vp_mmesh E;
+            VP_CHECK_OK(vp_mmesh_extract(blobs, &gb, &E));
+            omp_set_num_threads(threads[r]);
+            int64_t flat;
+            VP_CHECK_OK(vp_mmesh_flatten(&E, &flat));
+            vp_decimate_report re;
+            VP_CHECK_OK(vp_mmesh_decimate(&E, tgd, 4, &re));
+            if (r == 0) {
+                fprintf(stderr, "blobs on slabs: %lld faces flattened away, %d -> %d faces on 1 thread\n", (long long)flat,
+                        re.nt_before, re.nt_after);
+                VP_CHECK(flat > 0 && re.nt_before > 1000 && re.nt_after < re.nt_before / 4);
+                E1 = E;
+                continue;
+            }
+            int same = E.m.np == E1.m.np && E.m.nt == E1.m.nt && !memcmp(E.m.P, E1.m.P, sizeof(double) * 3 * (size_t)E1.m.np) &&
+                       !memcmp(E.m.t, E1.m.t, sizeof(int32_t) * 3 * (size_t)E1.m.nt) &&
+                       !memcmp(E.side, E1.side, sizeof(uint16_t) * 2 * (size_t)E1.m.nt);
+            fprintf(stderr, "blobs on slabs, %d threads: %d faces, %s\n", threads[r], E.m.nt, same ? "the same mesh" : "a different mesh");
+            VP_CHECK(same);
+            vp_mmesh_free(&E);
+        }
+        omp_set_num_threads(keep);
+        vp_mmesh_decimate_set_slab_min(300000);
+        vp_mmesh_free(&E1);
+    }
     free(blobs);
     VP_TEST_END();
 }
