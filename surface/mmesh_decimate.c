@@ -276,6 +276,21 @@ static int ring_tissue(const dctx *D, int32_t n, int T, int32_t *out, int cap)
 
 static int ring(const dctx *D, int32_t n, int32_t *out, int cap) { return ring_tissue(D, n, -1, out, cap); }
 
+/* The same node set, in another order, without the search for repeats when n is regular: each edge
+ * at n then has two faces running it opposite ways, so each neighbour follows n in exactly one face
+ * (topology_ok's rings, whose order does not matter; they were a seventh of the flat stage). */
+static int ring_set(const dctx *D, int32_t n, int32_t *out, int cap)
+{
+    if (D->kind[n] != VP_MM_REGULAR) return ring(D, n, out, cap);
+    const flist *l = &D->vf[n];
+    if (l->n > cap) return cap;
+    for (int32_t i = 0; i < l->n; i++) {
+        const int32_t *t = tri(D, l->f[i]);
+        out[i] = t[0] == n ? t[1] : t[1] == n ? t[2] : t[0];
+    }
+    return l->n;
+}
+
 #define RING_MAX 256
 
 /* How (a, b) may collapse under the junction rule; 0 when never. A regular node goes into its
@@ -360,9 +375,12 @@ static uint64_t cell_key(int64_t x, int64_t y, int64_t z)
     return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
 }
 
+/* The slot where the search for key starts (the cell's own slot, mostly: the table is at most half full). */
+static inline size_t cell_slot_first(size_t cap, uint64_t key) { return (key * 0x9e3779b97f4a7c15ull) >> 17 & (cap - 1); }
+
 static size_t cell_slot(const clist *cell, size_t cap, uint64_t key)
 {
-    size_t i = (key * 0x9e3779b97f4a7c15ull) >> 17 & (cap - 1);
+    size_t i = cell_slot_first(cap, key);
     while (cell[i].key != UINT64_MAX && cell[i].key != key) i = (i + 1) & (cap - 1);
     return i;
 }
@@ -416,7 +434,7 @@ static void box_to_float(const double *d, float *b)
 }
 
 /* Face f's box rounded outwards to float (b: min x, y, z, max x, y, z) and the cells it covers:
- * the cells follow the float box, so that a point of it lies in one of them (star_crosses_grid). */
+ * the cells follow the float box, so that a point of it lies in one of them (cell_hits). */
 static void face_cells(const dctx *D, int32_t f, float b[6], int64_t c0[3], int64_t c1[3])
 {
     const int32_t *t = tri(D, f);
@@ -474,7 +492,7 @@ static int grid_add(dctx *D, int32_t f)
 }
 
 /* Face f's entries in the cells c0..c1 (those of its box when it entered them): taken out when b is
- * NULL, so that the cell lists hold no stale or dead faces for star_crosses_grid to scan, else given
+ * NULL, so that the cell lists hold no stale or dead faces for the crossing queries to scan, else given
  * the box b in place (a face that a collapse changed within the same cells). */
 static void grid_edit(dctx *D, int32_t f, const int64_t c0[3], const int64_t c1[3], const float *b)
 {
@@ -528,123 +546,236 @@ static inline int boxes_meet_f(const float *wb, const float *b)
     return (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) & (wb[5] >= b[2]);
 }
 
-/* Does a face of cell l (at cell coordinates c) cross or come near one of the moved faces (whose
- * boxes fb are grown by the clearance, fbf: the same rounded outwards to float; pn: their normals,
- * as vp_tris_near_n takes them; pd, pl: the planes' offsets pn.x and the normals' lengths; fa:
- * their nodes)? The cell's boxes are first tested against the query box qb (rounded outwards to
- * float, so the test passes at least every face the double one would), 64 at a time. */
-static int cell_faces_cross(const dctx *D, const clist *l, const int64_t c[3], const double *const (*S)[3],
-                            const double (*fb)[6], const float (*fbf)[6], const double (*pn)[3], const double *pd,
-                            const double *pl, const int32_t (*fa)[3], const int *idx, int nm, const float *qb, int32_t u,
-                            int32_t v)
+/* A crossing query of the face grid: does a moved face of a collapse's new star cross or come near
+ * (vp_tris_near) a live face not on u or v? It goes in three steps, so that collapse_ok's other
+ * tests run while its cells load: query_begin (the moved faces and the cells under them, whose
+ * slots in the cell table it prefetches), query_lists (the cells' lists, whose entries it
+ * prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb; fbf: the
+ * same rounded outwards to float), normals as vp_tris_near_n takes them (pn), the planes' offsets
+ * pn.x (pd) and the normals' lengths (pl), their nodes (fa) and their index in the star (idx). */
+enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
+typedef struct {
+    double fb[QUERY_MOVED][6], pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
+    float fbf[QUERY_MOVED][6], qb[6]; /* qb: the box of them all, rounded outwards to float */
+    int32_t fa[QUERY_MOVED][3];
+    int idx[QUERY_MOVED], nm;
+    /* the cells under the moved faces, each once (full: they outnumber the list, and query_cross
+     * walks them again in batches) */
+    uint64_t keys[QUERY_CELLS];
+    int64_t cc[QUERY_CELLS][3];
+    const clist *cl[QUERY_CELLS];
+    int nk, full;
+} query;
+
+/* A face of the cells that a query tests (its id, its box and the first moved face whose box meets
+ * that one). */
+typedef struct {
+    int32_t g;
+    int k0;
+    float wb[6];
+} query_hit;
+
+/* The faces of cell l (at cell coordinates c) that a query tests, appended to hit (room for 64 more):
+ * the cell's boxes are first tested against the query box qb (which passes at least every face the
+ * double test would), 64 at a time, then against the moved faces' own boxes, before anything of the
+ * face is read (the same box in every cell, so the same answer). Each face once per query, without a
+ * per-face stamp (whose read was a cache miss per face): in the cell of the low corner of its box's
+ * overlap with the first moved face's box it meets. That corner lies in both boxes, hence in a cell
+ * of the face (face_cells) and in one the query visits, and it is the same point in every cell. The
+ * faces' triangles are prefetched for the next step. Returns the new count; from is where to start in
+ * the cell, *next where to go on (l->n when done). */
+static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_t c[3], int32_t from, int32_t *next,
+                     query_hit *hit, int nh)
 {
-    if (!l || !l->n) return 0;
     const size_t cap = (size_t)l->cap;
     const float *x0 = l->b, *y0 = l->b + cap, *z0 = l->b + 2 * cap, *x1 = l->b + 3 * cap, *y1 = l->b + 4 * cap,
-                *z1 = l->b + 5 * cap;
+                *z1 = l->b + 5 * cap, *qb = q->qb;
     const int32_t *lf = cl_face(l);
-    for (int32_t i0 = 0; i0 < l->n; i0 += 64) {
-        int32_t n = l->n - i0 < 64 ? l->n - i0 : 64;
-        uint8_t in[64];
-        for (int32_t i = 0; i < n; i++) {
-            int32_t j = i0 + i;
-            in[i] = (x0[j] <= qb[3]) & (y0[j] <= qb[4]) & (z0[j] <= qb[5]) & (x1[j] >= qb[0]) & (y1[j] >= qb[1]) &
-                    (z1[j] >= qb[2]);
-        }
-        for (int32_t i = 0; i < n; i++) {
-            if (!in[i]) continue;
-            int32_t j = i0 + i;
-            const float wb[6] = {x0[j], y0[j], z0[j], x1[j], y1[j], z1[j]};
-            /* then the moved faces' own boxes, before anything of the face is read: a face is looked
-             * up only when its box meets one of them (the same box in every cell, so the same answer);
-             * the float boxes first, which pass a superset, without converting wb for each */
-            int k0 = 0;
-            while (k0 < nm && !(boxes_meet_f(wb, fbf[k0]) && boxes_meet(wb, fb[k0]))) k0++;
-            if (k0 == nm) continue;
-            /* each face once per query, without a per-face stamp (whose read was a cache miss per
-             * face): in the cell of the low corner of its box's overlap with the first moved face's
-             * box it meets. That corner lies in both boxes, hence in a cell of the face (face_cells)
-             * and in one the query visits, and it is the same point in every cell. */
-            int at = 1;
-            for (int a = 0; a < 3 && at; a++) at = cell_of(D, mx(wb[a], fb[k0][a]), a) == c[a];
-            if (!at) continue;
-            int32_t g = lf[j]; /* (the grid holds no dead face: grid_add) */
-            const int32_t *tg = tri(D, g);
-            if (has_node(tg, u) || has_node(tg, v)) continue;
-            const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
-            double nw[3];
-            int have_nw = 0;
-            for (int k = k0; k < nm; k++) {
-                if (k > k0 && !(boxes_meet_f(wb, fbf[k]) && boxes_meet(wb, fb[k]))) continue;
-                /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of
-                 * the new face's plane, beyond the clearance; a node of both lies in that plane, so
-                 * the plane test passes then and is left out */
-                const int32_t *a = fa[k];
-                int shared = has_node(tg, a[0]) || has_node(tg, a[1]) || has_node(tg, a[2]);
-                if (!shared && !may_touch_plane(pn[k], pd[k], pl[k], W)) continue;
-                if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
-                if (vp_tris_near_n(S[idx[k]], W, pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
-            }
+    int32_t n = l->n - from < 64 ? l->n - from : 64;
+    uint8_t in[64];
+    for (int32_t i = 0; i < n; i++) {
+        int32_t j = from + i;
+        in[i] = (x0[j] <= qb[3]) & (y0[j] <= qb[4]) & (z0[j] <= qb[5]) & (x1[j] >= qb[0]) & (y1[j] >= qb[1]) &
+                (z1[j] >= qb[2]);
+    }
+    for (int32_t i = 0; i < n; i++) {
+        if (!in[i]) continue;
+        int32_t j = from + i;
+        const float wb[6] = {x0[j], y0[j], z0[j], x1[j], y1[j], z1[j]};
+        /* the float boxes first, which pass a superset, without converting wb for each */
+        int k0 = 0;
+        while (k0 < q->nm && !(boxes_meet_f(wb, q->fbf[k0]) && boxes_meet(wb, q->fb[k0]))) k0++;
+        if (k0 == q->nm) continue;
+        int at = 1;
+        for (int a = 0; a < 3 && at; a++) at = cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
+        if (!at) continue;
+        query_hit *h = &hit[nh++];
+        h->g = lf[j], h->k0 = k0; /* (the grid holds no dead face: grid_add) */
+        memcpy(h->wb, wb, sizeof wb);
+        __builtin_prefetch(tri(D, h->g));
+    }
+    *next = from + n;
+    return nh;
+}
+
+/* Do faces hit[0..nh) cross or come near one of the query's moved faces S (vp_tris_near)? Those
+ * on u or v are left out (the star's own), and the nodes of the others are prefetched before any
+ * is tested: the faces' and nodes' loads, cache misses one after the other in a loop that tested
+ * each face as it came, were half the query's time (the same query run again took 47 % as long). */
+static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3], query_hit *hit, int nh, int32_t u,
+                      int32_t v)
+{
+    int nk = 0;
+    for (int i = 0; i < nh; i++) {
+        const int32_t *tg = tri(D, hit[i].g);
+        if (has_node(tg, u) || has_node(tg, v)) continue;
+        for (int k = 0; k < 3; k++) __builtin_prefetch(pos(D, tg[k]));
+        hit[nk++] = hit[i];
+    }
+    for (int i = 0; i < nk; i++) {
+        const query_hit *h = &hit[i];
+        const int32_t *tg = tri(D, h->g);
+        const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
+        double nw[3];
+        int have_nw = 0;
+        for (int k = h->k0; k < q->nm; k++) {
+            if (k > h->k0 && !(boxes_meet_f(h->wb, q->fbf[k]) && boxes_meet(h->wb, q->fb[k]))) continue;
+            /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the
+             * new face's plane, beyond the clearance; a node of both lies in that plane, so the plane
+             * test passes then and is left out */
+            const int32_t *a = q->fa[k];
+            int shared = has_node(tg, a[0]) || has_node(tg, a[1]) || has_node(tg, a[2]);
+            if (!shared && !may_touch_plane(q->pn[k], q->pd[k], q->pl[k], W)) continue;
+            if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
+            if (vp_tris_near_n(S[q->idx[k]], W, q->pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
         }
     }
     return 0;
 }
 
-/* Does a moved face of the new star S[0..ns) (nodes sa, v as u; normals sn of lengths sl) cross or
- * come near (vp_tris_near) a live face not touching u or v? Each face in the cells under the moved
- * faces is tested once (cell_faces_cross): the faces of a star overlap the same few cells, which
- * per-face lookups scanned again and again. */
-static int star_crosses_grid(const dctx *D, const double *const (*S)[3], const int32_t (*sa)[3], const double (*sn)[3],
-                             const double *sl, const uint8_t *moved, int ns, int32_t u, int32_t v)
+/* Do the faces of cells keys[0..nk) (at cell coordinates cc; their lists cl, or NULL to look them
+ * up) cross or come near a moved face of the query? The work goes in stages over all the cells at
+ * once, so that the loads of each stage (the faces, then their nodes) are under way together. */
+static int cells_cross(const dctx *D, const query *q, const uint64_t *keys, const int64_t (*cc)[3],
+                       const clist *const *cl, int nk, const double *const (*S)[3], int32_t u, int32_t v)
 {
-    enum { NB = 96 };
-    double qd[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
-    double fb[NB][6], pn[NB][3], pd[NB], pl[NB]; /* pl: |pn| */
-    float fbf[NB][6];
-    int32_t fa[NB][3];
-    int idx[NB], nm = 0;
-    for (int i = 0; i < ns && i < NB; i++) {
-        if (!moved[i]) continue;
-        const double *const *V = S[i];
-        for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
-            fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
-            fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
-            qd[a] = mn(qd[a], fb[nm][a]), qd[3 + a] = mx(qd[3 + a], fb[nm][3 + a]);
-        }
-        box_to_float(fb[nm], fbf[nm]);
-        memcpy(pn[nm], sn[i], sizeof pn[nm]);
-        pd[nm] = pn[nm][0] * V[0][0] + pn[nm][1] * V[0][1] + pn[nm][2] * V[0][2];
-        pl[nm] = sl[i];
-        memcpy(fa[nm], sa[i], sizeof fa[nm]);
-        idx[nm++] = i;
+    const clist *own[QUERY_CELLS];
+    if (!cl) {
+        for (int i = 0; i < nk; i++) own[i] = cell_get(D, keys[i], 0);
+        cl = own;
     }
-    if (!nm) return 0;
-    float qb[6];
-    box_to_float(qd, qb);
-    /* the cells under the moved faces' own boxes, each once while the list of those seen has room
-     * (the joint box of a star covers about three times as many, mostly empty or holding faces far
-     * from every moved face); a face whose box meets a moved face's box is in one of them */
-    enum { NCELL = 128 };
-    uint64_t keys[NCELL];
-    int nk = 0;
-    for (int k = 0; k < nm; k++) {
+    query_hit hit[QUERY_HITS + 64];
+    int nh = 0;
+    for (int i = 0; i < nk; i++)
+        for (int32_t from = 0; cl[i] && from < cl[i]->n;) {
+            nh = cell_hits(D, q, cl[i], cc[i], from, &from, hit, nh);
+            if (nh > QUERY_HITS) {
+                if (hits_cross(D, q, S, hit, nh, u, v)) return 1;
+                nh = 0;
+            }
+        }
+    return hits_cross(D, q, S, hit, nh, u, v);
+}
+
+/* Calls f(D, q, x, y, z, arg) for the cells under each moved face's own box (a cell under several
+ * comes once for each; cell_list_add keeps one): the joint box of a star covers about three times
+ * as many, mostly empty or holding faces far from every moved face, and a face whose box meets a
+ * moved face's box is in one of them. Stops when f returns non-zero, and returns that. */
+typedef int (*cell_fn)(const dctx *D, query *q, int64_t x, int64_t y, int64_t z, void *arg);
+static int query_cells(const dctx *D, query *q, cell_fn f, void *arg)
+{
+    for (int k = 0; k < q->nm; k++) {
         int64_t c0[3], c1[3];
-        for (int a = 0; a < 3; a++) c0[a] = cell_of(D, fb[k][a], a), c1[a] = cell_of(D, fb[k][3 + a], a);
+        for (int a = 0; a < 3; a++) c0[a] = cell_of(D, q->fb[k][a], a), c1[a] = cell_of(D, q->fb[k][3 + a], a);
         for (int64_t z = c0[2]; z <= c1[2]; z++)
             for (int64_t y = c0[1]; y <= c1[1]; y++)
                 for (int64_t x = c0[0]; x <= c1[0]; x++) {
-                    uint64_t key = cell_key(x, y, z);
-                    int seen = 0;
-                    for (int i = 0; i < nk && !seen; i++) seen = keys[i] == key;
-                    if (seen) continue;
-                    if (nk < NCELL) keys[nk++] = key;
-                    const int64_t c[3] = {x, y, z};
-                    if (cell_faces_cross(D, cell_get(D, key, 0), c, S, fb, (const float(*)[6])fbf, pn, pd, pl,
-                                         (const int32_t(*)[3])fa, idx, nm, qb, u, v))
-                        return 1;
+                    int r = f(D, q, x, y, z, arg);
+                    if (r) return r;
                 }
     }
     return 0;
+}
+
+/* Cell (x, y, z) into q's list unless there; 1 when the list is full. */
+static int cell_list_add(query *q, int64_t x, int64_t y, int64_t z)
+{
+    uint64_t key = cell_key(x, y, z);
+    for (int i = 0; i < q->nk; i++)
+        if (q->keys[i] == key) return 0;
+    if (q->nk == QUERY_CELLS) return 1;
+    q->keys[q->nk] = key, q->cc[q->nk][0] = x, q->cc[q->nk][1] = y, q->cc[q->nk][2] = z;
+    q->nk++;
+    return 0;
+}
+
+static int cell_collect(const dctx *D, query *q, int64_t x, int64_t y, int64_t z, void *arg)
+{
+    (void)D, (void)arg;
+    return cell_list_add(q, x, y, z);
+}
+
+/* The query of the new star S[0..ns) (nodes sa, v as u; normals sn of lengths sl; moved marks the
+ * faces that move) and its cells; prefetches their slots in the cell table. */
+static void query_begin(const dctx *D, query *q, const double *const (*S)[3], const int32_t (*sa)[3],
+                        const double (*sn)[3], const double *sl, const uint8_t *moved, int ns)
+{
+    double qd[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
+    int nm = 0;
+    for (int i = 0; i < ns && i < QUERY_MOVED; i++) {
+        if (!moved[i]) continue;
+        const double *const *V = S[i];
+        for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
+            q->fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
+            q->fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
+            qd[a] = mn(qd[a], q->fb[nm][a]), qd[3 + a] = mx(qd[3 + a], q->fb[nm][3 + a]);
+        }
+        box_to_float(q->fb[nm], q->fbf[nm]);
+        memcpy(q->pn[nm], sn[i], sizeof q->pn[nm]);
+        q->pd[nm] = q->pn[nm][0] * V[0][0] + q->pn[nm][1] * V[0][1] + q->pn[nm][2] * V[0][2];
+        q->pl[nm] = sl[i];
+        memcpy(q->fa[nm], sa[i], sizeof q->fa[nm]);
+        q->idx[nm++] = i;
+    }
+    q->nm = nm, q->nk = 0;
+    box_to_float(qd, q->qb);
+    q->full = query_cells(D, q, cell_collect, NULL);
+    for (int i = 0; i < q->nk && !q->full; i++) __builtin_prefetch(&D->cell[cell_slot_first(D->ccap, q->keys[i])]);
+}
+
+/* The lists of q's cells, their entries prefetched. */
+static void query_lists(const dctx *D, query *q)
+{
+    for (int i = 0; i < q->nk && !q->full; i++) {
+        q->cl[i] = cell_get(D, q->keys[i], 0);
+        if (q->cl[i] && q->cl[i]->n) __builtin_prefetch(q->cl[i]->b);
+    }
+}
+
+/* For a query with more cells than its list holds: each full list tested and emptied, so a cell may
+ * come again, which changes no answer. */
+typedef struct {
+    const double *const (*S)[3];
+    int32_t u, v;
+} batch_arg;
+
+static int cell_batch(const dctx *D, query *q, int64_t x, int64_t y, int64_t z, void *arg)
+{
+    const batch_arg *b = arg;
+    if (!cell_list_add(q, x, y, z)) return 0;
+    if (cells_cross(D, q, q->keys, (const int64_t(*)[3])q->cc, NULL, q->nk, b->S, b->u, b->v)) return 1;
+    q->nk = 0;
+    return cell_list_add(q, x, y, z);
+}
+
+static int query_cross(const dctx *D, query *q, const double *const (*S)[3], int32_t u, int32_t v)
+{
+    if (!q->nm) return 0;
+    if (!q->full) return cells_cross(D, q, q->keys, (const int64_t(*)[3])q->cc, q->cl, q->nk, S, u, v);
+    batch_arg b = {S, u, v};
+    q->nk = 0;
+    return query_cells(D, q, cell_batch, &b) ||
+           cells_cross(D, q, q->keys, (const int64_t(*)[3])q->cc, NULL, q->nk, S, u, v);
 }
 
 #ifndef VP_DECIMATE_QFLOOR
@@ -682,13 +813,16 @@ static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e,
     int nu = nu_all, nv = nv_all;
     if (!ru) ru = ru_t, nu = ring_tissue(D, u, T, ru_t, RING_MAX), rv = rv_t, nv = ring_tissue(D, v, T, rv_t, RING_MAX);
     if (nu >= RING_MAX || nv >= RING_MAX || nu + nv - 4 < 3) return 0;
+    /* T's common neighbours: with the whole rings (T on every face, so on all ne = k = 2 faces of the
+     * edge) they are those of the whole complex, which topology_ok found to be the two opposite
+     * nodes */
     int common = 0;
-    for (int i = 0; i < nu; i++)
+    for (int i = 0; i < nu && !ru_all; i++)
         if (in_list(rv, nv, ru[i])) {
             if (ru[i] != opp[0] && ru[i] != opp[1]) return 0;
             common++;
         }
-    if (common != 2) return 0;
+    if (!ru_all && common != 2) return 0;
     for (int o = 0; o < 2; o++) {
         int c = 0;
         const flist *l = &D->vf[opp[o]];
@@ -717,7 +851,7 @@ static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e,
 static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, int ne)
 {
     int32_t ru[RING_MAX], rv[RING_MAX];
-    int nu = ring(D, u, ru, RING_MAX), nv = ring(D, v, rv, RING_MAX);
+    int nu = ring_set(D, u, ru, RING_MAX), nv = ring_set(D, v, rv, RING_MAX);
     if (nu >= RING_MAX || nv >= RING_MAX) return 0;
     /* link condition of the whole complex: every common neighbour is opposite the edge ... */
     for (int i = 0; i < nu; i++) {
@@ -874,7 +1008,10 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
             }
         }
     }
+    query q; /* its cells load while the other tests run */
+    query_begin(D, &q, (const double *const(*)[3])S, (const int32_t(*)[3])sa, (const double(*)[3])sn, sl, moved, ns);
     if (!topology_ok(D, u, v, e, ne)) return 0;
+    query_lists(D, &q);
     /* no new crossing or near contact: within the new star (its faces all meet at x, which the face
      * grid test skips, so one sheet of a junction pushed through another there is caught only
      * here), then with the faces around it */
@@ -884,8 +1021,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
-    return !star_crosses_grid(D, (const double *const(*)[3])S, (const int32_t(*)[3])sa, (const double(*)[3])sn, sl, moved, ns,
-                              u, v);
+    return !query_cross(D, &q, (const double *const(*)[3])S, u, v);
 }
 
 static void count_remove(dctx *D, int32_t f)
@@ -1297,6 +1433,20 @@ static void queue_purge(dctx *D)
 /* The queue's first entry ready at D->H.a[0]: 1, or 0 when the queue is empty, or -1 when out of memory. */
 static int queue_ready(dctx *D) { return vp_cq_ready(&D->H, live, D); }
 
+/* Pops the queue's next candidate and prefetches the stamps and node lists of the one after it,
+ * which the staleness test and the edge's faces read first: the pops of a pass jump about the mesh
+ * (cost order), so these were cache misses, paid one after the other. */
+static vp_cand queue_pop(dctx *D)
+{
+    vp_cand c = vp_cq_pop(&D->H);
+    if (D->H.n) {
+        const vp_cand *t = &D->H.a[0];
+        __builtin_prefetch(&D->stamp[t->u]), __builtin_prefetch(&D->stamp[t->v]);
+        __builtin_prefetch(&D->vf[t->u]), __builtin_prefetch(&D->vf[t->v]);
+    }
+    return c;
+}
+
 /* The number of faces on the live candidate c's edge, into e, when the targets allow their removal
  * (a tissue may have reached its target since the edge was pushed), else 0. A candidate refused
  * here stays refused: its edge keeps its faces while its ends keep their stamps, and the counts
@@ -1442,7 +1592,7 @@ static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
         queue_purge(D);
         int k = 0, r = 1;
         while (k < BATCH && (r = queue_ready(D)) > 0 && D->H.a[0].cost <= tau) {
-            B[k].c = vp_cq_pop(&D->H);
+            B[k].c = queue_pop(D);
             if ((B[k].ne = usable(D, &B[k].c, B[k].e))) k++;
         }
         if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
@@ -1468,7 +1618,7 @@ static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
             while (!s && i + 1 < k && D->open > 0) {
                 if ((r = queue_ready(D)) < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
                 if (r <= 0 || !vp_cand_before(&D->H.a[0], &B[i + 1].c)) break;
-                vp_cand c = vp_cq_pop(&D->H);
+                vp_cand c = queue_pop(D);
                 int32_t e[EDGE_MAX], u, v;
                 double x[3];
                 int ne = usable(D, &c, e);
@@ -1507,7 +1657,7 @@ static vp_status pass_run(dctx *D)
         int r = queue_ready(D);
         if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         if (r <= 0 || D->H.a[0].cost > tau) break;
-        vp_cand c = vp_cq_pop(&D->H);
+        vp_cand c = queue_pop(D);
         int32_t e[EDGE_MAX], u, v;
         double x[3];
         int ne = usable(D, &c, e);
