@@ -567,13 +567,31 @@ typedef struct {
     int nk, full;
 } query;
 
-/* A face of the cells that a query tests (its id, its box and the first moved face whose box meets
- * that one). */
+/* A face of the cells that a query tests: its id, its box, the first moved face whose box meets that
+ * one (k0) and which of the first 64 moved faces' boxes meet it (bit k of meets). */
 typedef struct {
     int32_t g;
     int k0;
+    uint64_t meets;
     float wb[6];
 } query_hit;
+
+/* Which of the first 64 moved faces have boxes meeting wb (bit k), without a branch per face (the
+ * exits of the search loop before were mispredicted: the same query run again, its branches learnt,
+ * took half as long). The float box against the double ones, compared exactly in double. */
+static uint64_t boxes_meeting(const query *q, const float *wb)
+{
+    const double w[6] = {wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]};
+    int k1 = q->nm < 64 ? q->nm : 64;
+    uint64_t m = 0;
+    for (int k = 0; k < k1; k++) {
+        const double *b = q->fb[k];
+        m |= (uint64_t)((w[0] <= b[3]) & (w[1] <= b[4]) & (w[2] <= b[5]) & (w[3] >= b[0]) & (w[4] >= b[1]) &
+                        (w[5] >= b[2]))
+             << k;
+    }
+    return m;
+}
 
 /* The faces of cell l (at cell coordinates c) that a query tests, appended to hit (room for 64 more):
  * the cell's boxes are first tested against the query box qb (which passes at least every face the
@@ -598,21 +616,24 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
         in[i] = (x0[j] <= qb[3]) & (y0[j] <= qb[4]) & (z0[j] <= qb[5]) & (x1[j] >= qb[0]) & (y1[j] >= qb[1]) &
                 (z1[j] >= qb[2]);
     }
-    for (int32_t i = 0; i < n; i++) {
-        if (!in[i]) continue;
-        int32_t j = from + i;
+    int32_t sel[64], ns = 0; /* the entries that pass, gathered without a branch on each */
+    for (int32_t i = 0; i < n; i++) sel[ns] = from + i, ns += in[i];
+    for (int32_t i = 0; i < ns; i++) {
+        int32_t j = sel[i];
         const float wb[6] = {x0[j], y0[j], z0[j], x1[j], y1[j], z1[j]};
-        /* the float boxes first, which pass a superset, without converting wb for each */
-        int k0 = 0;
-        while (k0 < q->nm && !(boxes_meet_f(wb, q->fbf[k0]) && boxes_meet(wb, q->fb[k0]))) k0++;
-        if (k0 == q->nm) continue;
+        uint64_t m = boxes_meeting(q, wb);
+        int k0 = 64; /* past the first 64 (a star of more moved faces): one by one */
+        if (m) k0 = __builtin_ctzll(m);
+        else
+            while (k0 < q->nm && !(boxes_meet_f(wb, q->fbf[k0]) && boxes_meet(wb, q->fb[k0]))) k0++;
+        if (k0 >= q->nm) continue;
         int at = 1;
-        for (int a = 0; a < 3 && at; a++) at = cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
-        if (!at) continue;
-        query_hit *h = &hit[nh++];
-        h->g = lf[j], h->k0 = k0; /* (the grid holds no dead face: grid_add) */
+        for (int a = 0; a < 3; a++) at &= cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
+        query_hit *h = &hit[nh]; /* written, and kept when at */
+        h->g = lf[j], h->k0 = k0, h->meets = m; /* (the grid holds no dead face: grid_add) */
         memcpy(h->wb, wb, sizeof wb);
         __builtin_prefetch(tri(D, h->g));
+        nh += at;
     }
     *next = from + n;
     return nh;
@@ -626,11 +647,11 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
                       int32_t v)
 {
     int nk = 0;
-    for (int i = 0; i < nh; i++) {
+    for (int i = 0; i < nh; i++) { /* (kept without a branch on the outcome) */
         const int32_t *tg = tri(D, hit[i].g);
-        if (has_node(tg, u) || has_node(tg, v)) continue;
         for (int k = 0; k < 3; k++) __builtin_prefetch(pos(D, tg[k]));
-        hit[nk++] = hit[i];
+        hit[nk] = hit[i];
+        nk += !((tg[0] == u) | (tg[1] == u) | (tg[2] == u) | (tg[0] == v) | (tg[1] == v) | (tg[2] == v));
     }
     for (int i = 0; i < nk; i++) {
         const query_hit *h = &hit[i];
@@ -638,8 +659,16 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
         const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
         double nw[3];
         int have_nw = 0;
+        uint64_t m = h->meets;
         for (int k = h->k0; k < q->nm; k++) {
-            if (k > h->k0 && !(boxes_meet_f(h->wb, q->fbf[k]) && boxes_meet(h->wb, q->fb[k]))) continue;
+            if (k < 64) { /* the moved faces whose boxes meet the face's, from the bits */
+                if (!m) {
+                    k = 63;
+                    continue;
+                }
+                k = __builtin_ctzll(m), m &= m - 1;
+            } else if (k > h->k0 && !(boxes_meet_f(h->wb, q->fbf[k]) && boxes_meet(h->wb, q->fb[k])))
+                continue;
             /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the
              * new face's plane, beyond the clearance; a node of both lies in that plane, so the plane
              * test passes then and is left out */
