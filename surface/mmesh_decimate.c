@@ -576,9 +576,11 @@ typedef struct {
     float wb[6];
 } query_hit;
 
-/* Which of the first 64 moved faces have boxes meeting wb (bit k), without a branch per face (the
- * exits of the search loop before were mispredicted: the same query run again, its branches learnt,
- * took half as long). The float box against the double ones, compared exactly in double. */
+/* Which of the first 64 moved faces have boxes meeting wb (bit k), without a branch per face: the
+ * same query run again took half as long, also when the cells' entries, faces and nodes had all
+ * been read just before it, so what it learnt was its branches (the search loop's exits, as here
+ * before, and the filters' outcomes). The float box against the double ones, compared exactly in
+ * double. */
 static uint64_t boxes_meeting(const query *q, const float *wb)
 {
     const double w[6] = {wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]};
