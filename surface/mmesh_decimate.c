@@ -549,8 +549,8 @@ static inline int boxes_meet_f(const float *wb, const float *b)
 /* A crossing query of the face grid: does a moved face of a collapse's new star cross or come near
  * (vp_tris_near) a live face not on u or v? It goes in three steps, so that collapse_ok's other
  * tests run while its cells load: query_begin (the moved faces and the cells under them, whose
- * slots in the cell table it prefetches), query_lists (the cells' lists, whose entries it
- * prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb; fbf: the
+ * slots in the cell table it prefetches), query_lists (the cells' lists, the first line of whose
+ * entries it prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb; fbf: the
  * same rounded outwards to float), normals as vp_tris_near_n takes them (pn), the planes' offsets
  * pn.x (pd) and the normals' lengths (pl), their nodes (fa) and their index in the star (idx). */
 enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
@@ -643,8 +643,7 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
 
 /* Do faces hit[0..nh) cross or come near one of the query's moved faces S (vp_tris_near)? Those
  * on u or v are left out (the star's own), and the nodes of the others are prefetched before any
- * is tested: the faces' and nodes' loads, cache misses one after the other in a loop that tested
- * each face as it came, were half the query's time (the same query run again took 47 % as long). */
+ * is tested (a loop that tested each face as it came loaded them one after the other). */
 static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3], query_hit *hit, int nh, int32_t u,
                       int32_t v)
 {
@@ -664,7 +663,7 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
         uint64_t m = h->meets;
         for (int k = h->k0; k < q->nm; k++) {
             if (k < 64) { /* the moved faces whose boxes meet the face's, from the bits */
-                if (!m) {
+                if (!m) { /* none left among the first 64: on to the others, one by one */
                     k = 63;
                     continue;
                 }
