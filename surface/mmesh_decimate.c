@@ -541,22 +541,17 @@ static inline int boxes_meet(const float *wb, const double *b)
     return !(wb[0] > b[3] || wb[1] > b[4] || wb[2] > b[5] || wb[3] < b[0] || wb[4] < b[1] || wb[5] < b[2]);
 }
 
-static inline int boxes_meet_f(const float *wb, const float *b)
-{
-    return (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) & (wb[5] >= b[2]);
-}
-
 /* A crossing query of the face grid: does a moved face of a collapse's new star cross or come near
  * (vp_tris_near) a live face not on u or v? It goes in three steps, so that collapse_ok's other
  * tests run while its cells load: query_begin (the moved faces and the cells under them, whose
  * slots in the cell table it prefetches), query_lists (the cells' lists, the first line of whose
- * entries it prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb; fbf: the
- * same rounded outwards to float), normals as vp_tris_near_n takes them (pn), the planes' offsets
- * pn.x (pd) and the normals' lengths (pl), their nodes (fa) and their index in the star (idx). */
+ * entries it prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb),
+ * normals as vp_tris_near_n takes them (pn), the planes' offsets pn.x (pd) and the normals' lengths
+ * (pl), their nodes (fa) and their index in the star (idx). */
 enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
 typedef struct {
     double fb[QUERY_MOVED][6], pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
-    float fbf[QUERY_MOVED][6], qb[6]; /* qb: the box of them all, rounded outwards to float */
+    float qb[6]; /* the box of them all, rounded outwards to float */
     int32_t fa[QUERY_MOVED][3];
     int idx[QUERY_MOVED], nm;
     /* the cells under the moved faces, each once (full: they outnumber the list, and query_cross
@@ -627,7 +622,7 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
         int k0 = 64; /* past the first 64 (a star of more moved faces): one by one */
         if (m) k0 = __builtin_ctzll(m);
         else
-            while (k0 < q->nm && !(boxes_meet_f(wb, q->fbf[k0]) && boxes_meet(wb, q->fb[k0]))) k0++;
+            while (k0 < q->nm && !boxes_meet(wb, q->fb[k0])) k0++;
         if (k0 >= q->nm) continue;
         int at = 1;
         for (int a = 0; a < 3; a++) at &= cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
@@ -668,7 +663,7 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
                     continue;
                 }
                 k = __builtin_ctzll(m), m &= m - 1;
-            } else if (k > h->k0 && !(boxes_meet_f(h->wb, q->fbf[k]) && boxes_meet(h->wb, q->fb[k])))
+            } else if (k > h->k0 && !boxes_meet(h->wb, q->fb[k]))
                 continue;
             /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the
              * new face's plane, beyond the clearance; a node of both lies in that plane, so the plane
@@ -760,7 +755,6 @@ static void query_begin(const dctx *D, query *q, const double *const (*S)[3], co
             q->fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
             qd[a] = mn(qd[a], q->fb[nm][a]), qd[3 + a] = mx(qd[3 + a], q->fb[nm][3 + a]);
         }
-        box_to_float(q->fb[nm], q->fbf[nm]);
         memcpy(q->pn[nm], sn[i], sizeof q->pn[nm]);
         q->pd[nm] = q->pn[nm][0] * V[0][0] + q->pn[nm][1] * V[0][1] + q->pn[nm][2] * V[0][2];
         q->pl[nm] = sl[i];
