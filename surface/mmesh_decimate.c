@@ -542,17 +542,18 @@ static inline int boxes_meet(const float *wb, const double *b)
 }
 
 /* A crossing query of the face grid: does a moved face of a collapse's new star cross or come near
- * (vp_tris_near) a live face not on u or v? It goes in three steps, so that collapse_ok's other
- * tests run while its cells load: query_begin (the moved faces and the cells under them, whose
- * slots in the cell table it prefetches), query_lists (the cells' lists, the first line of whose
- * entries it prefetches) and query_cross. The moved faces: their boxes grown by the clearance (fb),
+ * (vp_tris_near) a live face not on u or v, or fold a tissue's surface across its link edge
+ * (across_folds)? It goes in three steps, so that collapse_ok's other tests run while its cells
+ * load: query_begin (the moved faces and the cells under them, whose slots in the cell table it
+ * prefetches), query_lists (the cells' lists, the first line of whose entries it prefetches) and
+ * query_cross. The moved faces: their boxes grown by the clearance (fb),
  * normals as vp_tris_near_n takes them (pn), the planes' offsets pn.x (pd) and the normals' lengths
- * (pl), their nodes (fa) and their index in the star (idx). */
+ * (pl), their nodes (fa), their ids (ff) and their index in the star (idx). */
 enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
 typedef struct {
     double fb[QUERY_MOVED][6], pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
     float qb[6]; /* the box of them all, rounded outwards to float */
-    int32_t fa[QUERY_MOVED][3];
+    int32_t fa[QUERY_MOVED][3], ff[QUERY_MOVED]; /* nodes (v as u) and face ids */
     int idx[QUERY_MOVED], nm;
     /* the cells under the moved faces, each once (full: they outnumber the list, and query_cross
      * walks them again in batches) */
@@ -636,6 +637,32 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
     return nh;
 }
 
+/* Do faces f and g (sides sf, sg; unit normals nf, ng) fold a tissue's surface onto itself, the
+ * dihedral angle of a tissue on both under 10 deg? Gmsh rejects such nearly overlapping facets, and
+ * the crossing test does not see them (the two faces only touch). */
+static int folds(const uint16_t *sf, const double *nf, const uint16_t *sg, const double *ng)
+{
+    for (int s = 0; s < 2; s++) {
+        int T = sf[s];
+        if (T == 0 || !has_tissue(sg, T)) continue;
+        double o = (s == 0) == (sg[0] == T) ? 1 : -1; /* T's own orientation of both */
+        if (o * (nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2]) < -0.985) return 1;
+    }
+    return 0;
+}
+
+/* Does face g (normal nw, not unit), across the link edge of the query's moved face k, fold a
+ * tissue's surface onto that face (folds)? */
+static int across_folds(const dctx *D, const query *q, int k, int32_t g, const double *nw)
+{
+    double un[3], ng[3], l = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
+    for (int a = 0; a < 3; a++) {
+        un[a] = q->pl[k] > 0 ? q->pn[k][a] / q->pl[k] : q->pn[k][a]; /* as collapse_ok's */
+        ng[a] = l > 0 ? nw[a] / l : nw[a];                           /* as unit_normal's */
+    }
+    return folds(D->side + 2 * (size_t)q->ff[k], un, D->side + 2 * (size_t)g, ng);
+}
+
 /* Do faces hit[0..nh) cross or come near one of the query's moved faces S (vp_tris_near)? Those
  * on u or v are left out (the star's own), and the nodes of the others are prefetched before any
  * is tested (a loop that tested each face as it came loaded them one after the other). */
@@ -669,9 +696,12 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
              * new face's plane, beyond the clearance; a node of both lies in that plane, so the plane
              * test passes then and is left out */
             const int32_t *a = q->fa[k];
-            int shared = has_node(tg, a[0]) || has_node(tg, a[1]) || has_node(tg, a[2]);
-            if (!shared && !may_touch_plane(q->pn[k], q->pd[k], q->pl[k], W)) continue;
+            int s0 = has_node(tg, a[0]), s1 = has_node(tg, a[1]), s2 = has_node(tg, a[2]);
+            if (!(s0 | s1 | s2) && !may_touch_plane(q->pn[k], q->pd[k], q->pl[k], W)) continue;
             if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
+            /* the face across the moved face's link edge (its two nodes other than u; the face has no
+             * u): the fold test, here where the face is loaded already */
+            if (s0 + s1 + s2 == 2 && across_folds(D, q, k, h->g, nw)) return 1;
             if (vp_tris_near_n(S[q->idx[k]], W, q->pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
         }
     }
@@ -742,7 +772,7 @@ static int cell_collect(const dctx *D, query *q, int64_t x, int64_t y, int64_t z
 
 /* The query of the new star S[0..ns) (nodes sa, v as u; normals sn of lengths sl; moved marks the
  * faces that move) and its cells; prefetches their slots in the cell table. */
-static void query_begin(const dctx *D, query *q, const double *const (*S)[3], const int32_t (*sa)[3],
+static void query_begin(const dctx *D, query *q, const double *const (*S)[3], const int32_t *sf, const int32_t (*sa)[3],
                         const double (*sn)[3], const double *sl, const uint8_t *moved, int ns)
 {
     double qd[6] = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
@@ -759,6 +789,7 @@ static void query_begin(const dctx *D, query *q, const double *const (*S)[3], co
         q->pd[nm] = q->pn[nm][0] * V[0][0] + q->pn[nm][1] * V[0][1] + q->pn[nm][2] * V[0][2];
         q->pl[nm] = sl[i];
         memcpy(q->fa[nm], sa[i], sizeof q->fa[nm]);
+        q->ff[nm] = sf[i];
         q->idx[nm++] = i;
     }
     q->nm = nm, q->nk = 0;
@@ -917,35 +948,13 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
     return 1;
 }
 
-/* Unit normal of the face on nodes W (left as it is when its length is 0). */
-static void unit_normal(const double *const W[3], double *n)
-{
-    normal_of(W[0], W[1], W[2], n);
-    double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
-}
-
-/* Do faces f and g (sides sf, sg; unit normals nf, ng) fold a tissue's surface onto itself, the
- * dihedral angle of a tissue on both under 10 deg? Gmsh rejects such nearly overlapping facets, and
- * the crossing test does not see them (the two faces only touch). */
-static int folds(const uint16_t *sf, const double *nf, const uint16_t *sg, const double *ng)
-{
-    for (int s = 0; s < 2; s++) {
-        int T = sf[s];
-        if (T == 0 || !has_tissue(sg, T)) continue;
-        double o = (s == 0) == (sg[0] == T) ? 1 : -1; /* T's own orientation of both */
-        if (o * (nf[0] * ng[0] + nf[1] * ng[1] + nf[2] * ng[2]) < -0.985) return 1;
-    }
-    return 0;
-}
-
 /* Does the new star (ns faces: ids f, nodes a with v as u, unit normals un) fold a tissue's surface
- * across an edge of a moved face? Across an edge at u the neighbours are the star's faces on the
- * same link node; across the link edge, the faces outside the star on both its nodes (a face of the
- * star there would be a duplicate, which topology_ok refused). The dihedral test is symmetric, so
- * a pair of the star is tested once. */
-static int star_folds(const dctx *D, int32_t u, int32_t v, const int32_t *f, const int32_t (*a)[3],
-                      const double (*un)[3], const uint8_t *moved, int ns)
+ * across an edge of a moved face at u? The neighbours there are the star's faces on the same link
+ * node. (Across the link edge they are the faces outside the star on both its nodes, which the
+ * grid query meets and tests: across_folds. A face of the star there would be a duplicate, which
+ * topology_ok refused.) The dihedral test is symmetric, so a pair of the star is tested once. */
+static int star_folds(const dctx *D, int32_t u, const int32_t *f, const int32_t (*a)[3], const double (*un)[3],
+                      const uint8_t *moved, int ns)
 {
     for (int i = 0; i < ns; i++) {
         const uint16_t *si = D->side + 2 * (size_t)f[i];
@@ -955,19 +964,6 @@ static int star_folds(const dctx *D, int32_t u, int32_t v, const int32_t *f, con
             for (int p = 0; p < 3 && !link; p++)
                 link = a[i][p] != u && (a[j][0] == a[i][p] || a[j][1] == a[i][p] || a[j][2] == a[i][p]);
             if (link && folds(si, un[i], D->side + 2 * (size_t)f[j], un[j])) return 1;
-        }
-        if (!moved[i]) continue;
-        int k = 0;
-        while (a[i][k] == u) k++;
-        int32_t p = a[i][k], q = a[i][(k + 1) % 3] == u ? a[i][(k + 2) % 3] : a[i][(k + 1) % 3];
-        const flist *l = &D->vf[p];
-        for (int32_t g = 0; g < l->n; g++) {
-            const int32_t *tg = tri(D, l->f[g]);
-            if (!has_node(tg, q) || has_node(tg, u) || has_node(tg, v)) continue;
-            const double *W[3] = {pos(D, tg[0]), pos(D, tg[1]), pos(D, tg[2])};
-            double ng[3];
-            unit_normal(W, ng);
-            if (folds(si, un[i], D->side + 2 * (size_t)l->f[g], ng)) return 1;
         }
     }
     return 0;
@@ -1033,7 +1029,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
         }
     }
     query q; /* its cells load while the other tests run */
-    query_begin(D, &q, (const double *const(*)[3])S, (const int32_t(*)[3])sa, (const double(*)[3])sn, sl, moved, ns);
+    query_begin(D, &q, (const double *const(*)[3])S, sf, (const int32_t(*)[3])sa, (const double(*)[3])sn, sl, moved, ns);
     if (!topology_ok(D, u, v, e, ne)) return 0;
     query_lists(D, &q);
     /* no new crossing or near contact: within the new star (its faces all meet at x, which the face
@@ -1041,7 +1037,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
      * here), then with the faces around it */
     for (int i = 0; i < ns; i++) /* (a zero normal is left as it is) */
         for (int k = 0; k < 3; k++) un[i][k] = sl[i] > 0 ? sn[i][k] / sl[i] : sn[i][k];
-    if (star_folds(D, u, v, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns)) return 0;
+    if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns)) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
