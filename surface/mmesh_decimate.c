@@ -1598,6 +1598,25 @@ static void spec_eval(const dctx *D, spec *b)
     }
 }
 
+/* The next usable candidates, at most n under the cost bound tau, popped into B; the tests of each
+ * start as a task once it is popped, so that another thread runs them while this one pops (they
+ * read the mesh, which popping leaves as it is: a batch's popping was a sixth of a whole-mesh
+ * pass, on one thread while the others waited). Returns their number; *r: queue_ready's last. */
+static int batch_pop(dctx *D, spec *B, int n, double tau, int *r)
+{
+    int k = 0;
+    *r = 1;
+    while (k < n && (*r = queue_ready(D)) > 0 && D->H.a[0].cost <= tau) {
+        spec *b = &B[k];
+        b->c = queue_pop(D);
+        if (!(b->ne = usable(D, &b->c, b->e))) continue;
+        k++;
+#pragma omp task firstprivate(b)
+        spec_eval(D, b);
+    }
+    return k;
+}
+
 /* The rest of a pass in batches, up to the cost bound tau. The batch's tests run on the team of
  * threads (a whole-mesh pass), or as tasks when the pass is a slab's inside the slabs' parallel
  * loop: threads with no slab left then run them while they wait at its end. */
@@ -1611,19 +1630,16 @@ static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
         if ((s = grid_keep(D))) break;
         queue_purge(D);
         int k = 0, r = 1;
-        while (k < BATCH && (r = queue_ready(D)) > 0 && D->H.a[0].cost <= tau) {
-            B[k].c = queue_pop(D);
-            if ((B[k].ne = usable(D, &B[k].c, B[k].e))) k++;
+        if (as_tasks) {
+            k = batch_pop(D, B, BATCH, tau, &r);
+#pragma omp taskwait
+        } else {
+#pragma omp parallel
+#pragma omp single
+            k = batch_pop(D, B, BATCH, tau, &r); /* (the tasks end at the region's barrier) */
         }
         if (r < 0) s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
         if (s || !k) break;
-        if (as_tasks) {
-#pragma omp taskloop grainsize(4)
-            for (int i = 0; i < k; i++) spec_eval(D, &B[i]);
-        } else {
-#pragma omp parallel for schedule(dynamic, 2) if (k > 8)
-            for (int i = 0; i < k; i++) spec_eval(D, &B[i]);
-        }
         cb.n = 0;
         for (int i = 0; i < k && !s && D->open > 0; i++) {
             spec *b = &B[i];
