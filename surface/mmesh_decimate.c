@@ -546,9 +546,9 @@ static inline int boxes_meet(const float *wb, const double *b)
  * (across_folds)? It goes in three steps, so that collapse_ok's other tests run while its cells
  * load: query_begin (the moved faces and the cells under them, whose slots in the cell table it
  * prefetches), query_lists (the cells' lists, the first line of whose entries it prefetches) and
- * query_cross. The moved faces: their boxes grown by the clearance (fb),
- * normals as vp_tris_near_n takes them (pn), the planes' offsets pn.x (pd) and the normals' lengths
- * (pl), their nodes (fa), their ids (ff) and their index in the star (idx). */
+ * query_cross. The moved faces: their boxes grown by the clearance (fb), normals as vp_tris_near_n
+ * takes them (pn), the planes' offsets pn.x (pd) and the normals' lengths (pl), their nodes (fa),
+ * their ids (ff) and their index in the star (idx). */
 enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
 typedef struct {
     double fb[QUERY_MOVED][6], pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
@@ -652,13 +652,14 @@ static int folds(const uint16_t *sf, const double *nf, const uint16_t *sg, const
 }
 
 /* Does face g (normal nw, not unit), across the link edge of the query's moved face k, fold a
- * tissue's surface onto that face (folds)? */
+ * tissue's surface onto that face (folds)? Both normals are made unit as collapse_ok makes the
+ * star's (a zero normal is left as it is). */
 static int across_folds(const dctx *D, const query *q, int k, int32_t g, const double *nw)
 {
     double un[3], ng[3], l = sqrt(nw[0] * nw[0] + nw[1] * nw[1] + nw[2] * nw[2]);
     for (int a = 0; a < 3; a++) {
-        un[a] = q->pl[k] > 0 ? q->pn[k][a] / q->pl[k] : q->pn[k][a]; /* as collapse_ok's */
-        ng[a] = l > 0 ? nw[a] / l : nw[a];                           /* as unit_normal's */
+        un[a] = q->pl[k] > 0 ? q->pn[k][a] / q->pl[k] : q->pn[k][a];
+        ng[a] = l > 0 ? nw[a] / l : nw[a];
     }
     return folds(D->side + 2 * (size_t)q->ff[k], un, D->side + 2 * (size_t)g, ng);
 }
@@ -1617,9 +1618,9 @@ static int batch_pop(dctx *D, spec *B, int n, double tau, int *r)
     return k;
 }
 
-/* The rest of a pass in batches, up to the cost bound tau. The batch's tests run on the team of
- * threads (a whole-mesh pass), or as tasks when the pass is a slab's inside the slabs' parallel
- * loop: threads with no slab left then run them while they wait at its end. */
+/* The rest of a pass in batches, up to the cost bound tau. The batch's tests are tasks (batch_pop):
+ * in a parallel region of their own (a whole-mesh pass), or, when the pass is a slab's inside the
+ * slabs' parallel loop, run by the threads with no slab left while they wait at its end. */
 static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
 {
     const int BATCH = g_batch;
