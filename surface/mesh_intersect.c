@@ -159,7 +159,7 @@ static int edge_in_face(const double *const A[3], const double *const B[3])
  * to meet it in B's plane; so the pair neither crosses nor touches inside. Most pairs the face grids
  * offer are neighbours sharing a node or an edge, and end here at the cost of one normal and three
  * dot products (the full test was a quarter of the decimation time). */
-int vp_tris_apart(const double *const A[3], const double *const B[3])
+static int tris_apart(const double *const A[3], const double *const B[3])
 {
     double e1[3], e2[3], n[3], d[3], x[3], l = 0;
     sub(A[1], A[0], e1), sub(A[2], A[0], e2);
@@ -178,19 +178,43 @@ int vp_tris_apart(const double *const A[3], const double *const B[3])
     return pos == nown || neg == nown;
 }
 
+/* An edge of one face passing through the other (both straddling each other's plane). */
+static int edges_cross(const double *const A[3], const double *const B[3])
+{
+    for (int k = 0; k < 3; k++) {
+        if (seg_crosses(A[k], A[(k + 1) % 3], B[0], B[1], B[2])) return 1;
+        if (seg_crosses(B[k], B[(k + 1) % 3], A[0], A[1], A[2])) return 1;
+    }
+    return 0;
+}
+
 int vp_tris_cross(const double *const A[3], const double *const B[3])
 {
-    if (vp_tris_apart(A, B) || vp_tris_apart(B, A)) return 0;
+    if (tris_apart(A, B) || tris_apart(B, A)) return 0;
     /* in-plane contact (coplanar faces included: their overlap always puts an edge of one in the
      * other's interior or crossing its edges) */
     if (edge_in_face(A, B) || edge_in_face(B, A)) return 1;
     /* a crossing edge has its ends strictly on both sides of the other face's plane, so each face
      * straddles the other's plane */
     if (!straddles(A, B) || !straddles(B, A)) return 0;
-    for (int k = 0; k < 3; k++) {
-        if (seg_crosses(A[k], A[(k + 1) % 3], B[0], B[1], B[2])) return 1;
-        if (seg_crosses(B[k], B[(k + 1) % 3], A[0], A[1], A[2])) return 1;
-    }
+    return edges_cross(A, B);
+}
+
+/* vp_tris_cross of the pair in any of the four orientations, each test made once where the
+ * orientation cannot change its answer: reversing a face negates its normal exactly (the same
+ * products, subtracted the other way round) and keeps its first node, so tris_apart and
+ * straddles give the same answer; the in-plane and edge tests start from other nodes and can
+ * differ in floating point for a pair that only touches. */
+int vp_tris_cross_any(const double *const A[3], const double *const B[3])
+{
+    if (tris_apart(A, B) || tris_apart(B, A)) return 0;
+    const double *Ar[3] = {A[0], A[2], A[1]}, *Br[3] = {B[0], B[2], B[1]};
+    const double *const *As[4] = {A, Ar, A, Ar}, *const *Bs[4] = {B, B, Br, Br};
+    for (int o = 0; o < 4; o++)
+        if (edge_in_face(As[o], Bs[o]) || edge_in_face(Bs[o], As[o])) return 1;
+    if (!straddles(A, B) || !straddles(B, A)) return 0;
+    for (int o = 0; o < 4; o++)
+        if (edges_cross(As[o], Bs[o])) return 1;
     return 0;
 }
 

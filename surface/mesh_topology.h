@@ -37,6 +37,9 @@ vp_status vp_sort_keys(uint64_t *key, int64_t *val, size_t n);
 /* 1 when triangles A and B cross (an edge of one passes strictly through the other's interior);
  * shared nodes, touching and coplanar coincident faces do not count (mesh_intersect.c). */
 int vp_tris_cross(const double *const A[3], const double *const B[3]);
+/* 1 when vp_tris_cross is 1 for A or A reversed against B or B reversed (the smoother's untangling
+ * counts such pairs: a pair that only touches can test differently in the two tissues' surfaces). */
+int vp_tris_cross_any(const double *const A[3], const double *const B[3]);
 
 /* Squared distance from p to triangle (a, b, c): the closest point by its Voronoi region (Ericson,
  * "Real-Time Collision Detection" 2005, 5.1.5; mesh_intersect.c). */
@@ -101,11 +104,6 @@ static inline float vp_float_up(double x)
     float f = (float)x;
     return (double)f < x ? vp_float_step_(f, 1) : f;
 }
-
-/* 1 when the nodes of B that are not nodes of A lie strictly on one side of A's plane (with a
- * margin): then vp_tris_cross is 0 for the pair in every orientation of either face, so callers
- * that test several orientations can leave them all out (vp_tris_cross starts with it both ways). */
-int vp_tris_apart(const double *const A[3], const double *const B[3]);
 
 /* The undirected edges of a multi-material mesh, sorted by key (min << 32 | max), each with a flag:
  * 1 for a junction edge (vp_surface.h: not exactly two faces with the same ordered side pair running

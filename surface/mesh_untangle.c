@@ -170,23 +170,56 @@ static vp_status bins_build(bins *B, const vp_mesh *m, const double *P0)
 
 static void bins_free(bins *B) { free(B->row), free(B->ent), free(B->box); }
 
-/* The first face in f's cells that f crosses, or -1. A pair counts when it crosses in any of the
- * orientations the tissues' surfaces will give it (each face as it is or reversed), because the
- * floating-point test of a pair that only touches can differ between them. The faces are met in
- * the order of the cells (z, y, x), each once (in the first cell the two share), and by index
- * within a cell. */
+/* What the pair test needs of a face: its nodes and their positions, its box, its normal (unit
+ * length not needed) and the tolerance of the plane test below. */
+typedef struct {
+    const int32_t *t;
+    const double *A[3];
+    double box[6], n[3], tol;
+} face_rec;
+
+static void face_rec_make(const bins *B, const vp_mesh *m, int32_t f, face_rec *F)
+{
+    F->t = m->t + 3 * (size_t)f;
+    for (int k = 0; k < 3; k++) F->A[k] = m->P + 3 * (size_t)F->t[k];
+    box_of(m->P, F->t, F->box);
+    double e1[3], e2[3];
+    for (int a = 0; a < 3; a++) e1[a] = F->A[1][a] - F->A[0][a], e2[a] = F->A[2][a] - F->A[0][a];
+    F->n[0] = e1[1] * e2[2] - e1[2] * e2[1], F->n[1] = e1[2] * e2[0] - e1[0] * e2[2], F->n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    F->tol = 1e-6 * sqrt(F->n[0] * F->n[0] + F->n[1] * F->n[1] + F->n[2] * F->n[2]) * B->h;
+}
+
+/* Do face F and face g cross in any of the orientations the tissues' surfaces will give them (each
+ * face as it is or reversed)? A pair counts then, because the floating-point test of a pair that
+ * only touches can differ between them. */
+static int pair_crosses(const vp_mesh *m, const face_rec *F, int32_t g)
+{
+    const int32_t *u = m->t + 3 * (size_t)g, *t = F->t;
+    const double *bf = F->box, *const *A = F->A;
+    double bg[6];
+    box_of(m->P, u, bg);
+    if (bf[0] > bg[3] || bg[0] > bf[3] || bf[1] > bg[4] || bg[1] > bf[4] || bf[2] > bg[5] || bg[2] > bf[5]) return 0;
+    const double *C[3] = {m->P + 3 * (size_t)u[0], m->P + 3 * (size_t)u[1], m->P + 3 * (size_t)u[2]};
+    /* g's own nodes all clearly on one side of F's plane: g meets that plane at most in nodes
+     * shared with F, on F's border, so neither can pass through the other */
+    int above = 0, below = 0, other = 0;
+    for (int k = 0; k < 3; k++) {
+        if (u[k] == t[0] || u[k] == t[1] || u[k] == t[2]) continue;
+        double d = F->n[0] * (C[k][0] - A[0][0]) + F->n[1] * (C[k][1] - A[0][1]) + F->n[2] * (C[k][2] - A[0][2]);
+        other++, above += d > F->tol, below += d < -F->tol;
+    }
+    return !(other && (above == other || below == other)) && vp_tris_cross_any(A, C);
+}
+
+/* The first face in f's cells that f crosses (pair_crosses), or -1. The faces are met in the order
+ * of the cells (z, y, x), each once (in the first cell the two share), and by index within a cell. */
 static int32_t crosses_any(const bins *B, const vp_mesh *m, const uint8_t *test, int32_t f)
 {
-    const int32_t *t = m->t + 3 * (size_t)f;
-    const double *A[3] = {m->P + 3 * (size_t)t[0], m->P + 3 * (size_t)t[1], m->P + 3 * (size_t)t[2]};
-    const double *Ar[3] = {A[0], A[2], A[1]};
-    double bf[6], bg[6], nA[3], e1[3], e2[3];
-    box_of(m->P, t, bf);
-    for (int a = 0; a < 3; a++) e1[a] = A[1][a] - A[0][a], e2[a] = A[2][a] - A[0][a];
-    nA[0] = e1[1] * e2[2] - e1[2] * e2[1], nA[1] = e1[2] * e2[0] - e1[0] * e2[2], nA[2] = e1[0] * e2[1] - e1[1] * e2[0];
-    double tol = 1e-6 * sqrt(nA[0] * nA[0] + nA[1] * nA[1] + nA[2] * nA[2]) * B->h;
+    face_rec F;
+    face_rec_make(B, m, f, &F);
+    const double *bf = F.box;
     int64_t c0[3], c1[3], q0[3], q1[3];
-    cell_range(B, m->P, NULL, t, c0, c1, q0, q1);
+    cell_range(B, m->P, NULL, F.t, c0, c1, q0, q1);
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++) {
             const uint64_t *e = B->ent + B->row[z * B->dim[1] + y], *end = B->ent + B->row[z * B->dim[1] + y + 1];
@@ -211,27 +244,59 @@ static int32_t crosses_any(const bins *B, const vp_mesh *m, const uint8_t *test,
                 const float *gb = B->box + 6 * (size_t)g;
                 if (bf[0] > gb[3] || gb[0] > bf[3] || bf[1] > gb[4] || gb[1] > bf[4] || bf[2] > gb[5] || gb[2] > bf[5])
                     continue;
-                const int32_t *u = m->t + 3 * (size_t)g;
-                box_of(m->P, u, bg);
-                if (bf[0] > bg[3] || bg[0] > bf[3] || bf[1] > bg[4] || bg[1] > bf[4] || bf[2] > bg[5] || bg[2] > bf[5])
-                    continue;
-                const double *C[3] = {m->P + 3 * (size_t)u[0], m->P + 3 * (size_t)u[1], m->P + 3 * (size_t)u[2]};
-                /* g's own nodes all clearly on one side of f's plane: g meets that plane at most in
-                 * nodes shared with f, on f's border, so neither can pass through the other */
-                int above = 0, below = 0, other = 0;
-                for (int k = 0; k < 3; k++) {
-                    if (u[k] == t[0] || u[k] == t[1] || u[k] == t[2]) continue;
-                    double d = nA[0] * (C[k][0] - A[0][0]) + nA[1] * (C[k][1] - A[0][1]) + nA[2] * (C[k][2] - A[0][2]);
-                    other++, above += d > tol, below += d < -tol;
-                }
-                if (other && (above == other || below == other)) continue;
-                if (vp_tris_apart(A, C) || vp_tris_apart(C, A)) continue;
-                const double *Cr[3] = {C[0], C[2], C[1]};
-                if (vp_tris_cross(A, C) || vp_tris_cross(Ar, C) || vp_tris_cross(A, Cr) || vp_tris_cross(Ar, Cr))
-                    return g;
+                if (pair_crosses(m, &F, g)) return g;
             }
         }
     return -1;
+}
+
+/* Does any face cross another with one of the two tested? The same answer as crosses_any >= 0 for
+ * some tested face, found cell by cell: each pair of a cell's entries once, in the first cell the
+ * two faces' boxes share (the cell at the larger of their first cells along each axis, where one
+ * of the two has its flag), after the eighths, the test flags and the float boxes; each face's
+ * record is made once per cell, not once per pair. The face-by-face scan meets each pair from both
+ * faces (and reads the neighbour's data each time); at 1 mm the first round finds nothing, so
+ * this answer alone ends the untangling there. */
+static int any_crossing(const bins *B, const vp_mesh *m, const uint8_t *test)
+{
+    enum { CELL_MAX = 256 };
+    int found = 0;
+    const size_t nrow = (size_t)(B->dim[1] * B->dim[2]);
+#pragma omp parallel for schedule(dynamic, 64)
+    for (size_t r = 0; r < nrow; r++) {
+        const uint64_t *e = B->ent + B->row[r], *end = B->ent + B->row[r + 1];
+        face_rec rec[CELL_MAX];
+        while (e < end && !__atomic_load_n(&found, __ATOMIC_RELAXED)) {
+            size_t n = 1;
+            while (e + n < end && ENT_X(e[n]) == ENT_X(*e)) n++;
+            for (size_t i = 0; i + 1 < n && !found; i++) {
+                int32_t f = ENT_FACE(e[i]);
+                const float *bf = B->box + 6 * (size_t)f;
+                int made = 0;
+                face_rec own, *F = i < CELL_MAX ? &rec[i] : &own;
+                for (size_t j = i + 1; j < n; j++) {
+                    uint64_t a = e[i], b = e[j];
+                    if (((a | b) & 7) != 7) continue; /* not the first cell the two share */
+                    if ((ENT_EIGHTHS(a, 0) > ENT_EIGHTHS(b, 1)) | (ENT_EIGHTHS(b, 0) > ENT_EIGHTHS(a, 1)) |
+                        (ENT_EIGHTHS(a, 2) > ENT_EIGHTHS(b, 3)) | (ENT_EIGHTHS(b, 2) > ENT_EIGHTHS(a, 3)) |
+                        (ENT_EIGHTHS(a, 4) > ENT_EIGHTHS(b, 5)) | (ENT_EIGHTHS(b, 4) > ENT_EIGHTHS(a, 5)))
+                        continue;
+                    int32_t g = ENT_FACE(b);
+                    if (!test[f] && !test[g]) continue;
+                    const float *gb = B->box + 6 * (size_t)g;
+                    if (bf[0] > gb[3] || gb[0] > bf[3] || bf[1] > gb[4] || gb[1] > bf[4] || bf[2] > gb[5] || gb[2] > bf[5])
+                        continue;
+                    if (!made) face_rec_make(B, m, f, F), made = 1;
+                    if (pair_crosses(m, F, g)) {
+                        __atomic_store_n(&found, 1, __ATOMIC_RELAXED);
+                        break;
+                    }
+                }
+            }
+            e += n;
+        }
+    }
+    return found;
 }
 
 vp_status vp_mesh_untangle(vp_mesh *m, const double *P0, int64_t *reverted)
@@ -259,8 +324,10 @@ vp_status vp_mesh_untangle(vp_mesh *m, const double *P0, int64_t *reverted)
     for (int round = 0; !s; round++) {
         t0 = vp_time_now();
         int64_t nbad = 0;
+        /* whether the first round finds anything at all, sooner (any_crossing) */
+        int none = round == 0 && !any_crossing(&B, m, test);
 #pragma omp parallel for schedule(dynamic, 4096) reduction(+ : nbad)
-        for (int32_t f = 0; f < m->nt; f++) {
+        for (int32_t f = 0; f < (none ? 0 : m->nt); f++) {
             bad[f] = test[f] ? crosses_any(&B, m, test, f) : -1;
             nbad += bad[f] >= 0;
         }
