@@ -1152,7 +1152,8 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
         /* from v's faces, in the cache already (u's were a fifth of the sweep's own time, in misses);
          * the order of e does not matter to the tests below */
         if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
-        double qmin = 1;
+        /* the orientations first: a third of the neighbours fail them (1 mm head), and a quarter of
+         * the quality calls were spent on those before they did */
         int ok = 1, over = 0;
         for (int32_t i = 0; i < lv->n && ok; i++) {
             const int32_t *t = tri(D, lv->f[i]);
@@ -1163,9 +1164,16 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
             normal_of(W[0], W[1], W[2], nf);
             const double *n = pl[grp[i]];
             ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
-            if (!over) qmin = mn(qmin, vp_tri_quality_inl(W[0], W[1], W[2])), over = cut_on && nc && qmin < cq[0];
         }
         if (!ok) continue;
+        double qmin = 1;
+        for (int32_t i = 0; i < lv->n && !over; i++) {
+            const int32_t *t = tri(D, lv->f[i]);
+            if (has_node(t, u)) continue;
+            const double *W[3];
+            for (int j = 0; j < 3; j++) W[j] = t[j] == v ? pu : pos(D, t[j]);
+            qmin = mn(qmin, vp_tri_quality_inl(W[0], W[1], W[2])), over = cut_on && nc && qmin < cq[0];
+        }
         if (over) {
             *cut = 1;
             continue;
