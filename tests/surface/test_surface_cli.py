@@ -7,11 +7,11 @@ smoothing and decimation), the NASTRAN file keeps its 3 decimals, bad input fail
 resampling never blends ids."""
 import os
 import re
-import subprocess
 
 import nibabel as nib
 import numpy as np
 
+from vpmesh import admesh_clean, gmsh_tetrahedralises
 from vptest import check, done, fails_cleanly, vp
 
 vp("phantom", "head", "--res", "2", "-o", "head.nii.gz")
@@ -43,12 +43,7 @@ check(tri and int(tri[0][16:24]) == 4, "CTRIA3 PID is the skull id 4")
 
 # admesh: nothing to fix in any STL
 for n in names:
-    a = subprocess.run(["admesh", f"surf/{n}.stl"], capture_output=True, text=True)
-    out = a.stdout
-    for key in ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
-                "Backwards edges"):
-        m = re.search(key + r"\s*:\s*(\d+)", out)
-        check(m is not None and int(m.group(1)) == 0, f"admesh {n}: {key} = {m.group(1) if m else '?'}")
+    admesh_clean(f"surf/{n}.stl")
 
 # all tissues at once, smoothed and decimated: still zero defects and zero crossings (the shared
 # multi-material surface is smoothed and decimated as a whole)
@@ -80,11 +75,7 @@ for n in every:
         others |= stl_nodes(f"all/{n}.stl")
 check(wm <= others, f"white matter nodes shared with its neighbours: {len(wm - others)} of {len(wm)} not")
 for n in every:
-    a = subprocess.run(["admesh", f"all/{n}.stl"], capture_output=True, text=True)
-    for key in ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
-                "Backwards edges"):
-        m = re.search(key + r"\s*:\s*(\d+)", a.stdout)
-        check(m is not None and int(m.group(1)) == 0, f"admesh all/{n}: {key} = {m.group(1) if m else '?'}")
+    admesh_clean(f"all/{n}.stl")
 
 # Gmsh reads STL and NASTRAN and tetrahedralises the volume of every decimated tissue (TetGen
 # rejects self-contacts that are no strict crossing, e.g. an edge lying in another face). Not the
@@ -93,14 +84,7 @@ for n in every:
 # not recover boundary mesh"), a known gap in docs/surface.md.
 for n in [t for t in every if t != "skin"]:
     for ext in ("stl", "nas"):
-        geo = f"m_{n}_{ext}.geo"
-        with open(geo, "w") as f:
-            f.write(f'Merge "all/{n}.{ext}";\nSurface Loop(1) = Surface{{:}};\nVolume(1) = {{1}};\n')
-        g = subprocess.run(["gmsh", "-3", "-nt", "1", geo, "-o", f"{n}_{ext}.msh"], capture_output=True, text=True)
-        ok = g.returncode == 0 and "Error" not in g.stdout + g.stderr
-        check(ok, f"gmsh -3 {n}.{ext}: rc {g.returncode} {(g.stdout + g.stderr)[-600:]}")
-        m = re.search(r"(\d+) tetrahedra", g.stdout)
-        check(m is not None and int(m.group(1)) > 10, f"gmsh made tetrahedra for {n}.{ext}")
+        gmsh_tetrahedralises(f"all/{n}.{ext}", f"m_{n}_{ext}")
 
 # round trip labels -> surfaces -> voxelize on the same grid: the raw surfaces of 8 tissues must give
 # Dice >= 0.97 (the issue's acceptance); the 20 smoothed and decimated ones (3000 triangles each at
