@@ -1522,13 +1522,16 @@ static void star_box(const dctx *D, int32_t u, int32_t v, const double *x, doubl
 }
 
 /* The box of every node whose data evaluate(u, v) reads: the nodes of the faces of u, v and of
- * their faces' nodes (the 2-ring), and x when given. */
+ * their faces' nodes (the 2-ring), and x when given. The faces of each node of u's and v's rings,
+ * each node once: u and v are in each other's ring, and the two nodes opposite the edge in both. */
 static void ring2_box(const dctx *D, int32_t u, int32_t v, const double *x, double *b)
 {
-    int32_t r[2 * RING_MAX + 2];
-    int n = ring(D, u, r, RING_MAX);
-    n += ring(D, v, r + n, RING_MAX);
-    r[n++] = u, r[n++] = v;
+    int32_t r[2 * RING_MAX + 2], rv[RING_MAX];
+    int n = ring(D, u, r, RING_MAX), nu = n, nv = ring(D, v, rv, RING_MAX);
+    for (int i = 0; i < nv; i++)
+        if (!in_list(r, nu, rv[i])) r[n++] = rv[i];
+    if (!in_list(r, n, u)) r[n++] = u; /* (a ring cut at RING_MAX may lack them) */
+    if (!in_list(r, n, v)) r[n++] = v;
     faces_box(D, r, n, x, b);
 }
 
