@@ -253,27 +253,25 @@ static int32_t crosses_any(const bins *B, const vp_mesh *m, const uint8_t *test,
 /* Does any face cross another with one of the two tested? The same answer as crosses_any >= 0 for
  * some tested face, found cell by cell: each pair of a cell's entries once, in the first cell the
  * two faces' boxes share (the cell at the larger of their first cells along each axis, where one
- * of the two has its flag), after the eighths, the test flags and the float boxes; each face's
- * record is made once per cell, not once per pair. The face-by-face scan meets each pair from both
- * faces (and reads the neighbour's data each time); at 1 mm the first round finds nothing, so
- * this answer alone ends the untangling there. */
+ * of the two has its flag), after the eighths, the test flags and the float boxes; the record of
+ * the first face of a pair is made once for all its pairs in the cell. The face-by-face scan meets
+ * each pair from both faces (and reads the neighbour's data each time); at 1 mm the first round
+ * finds nothing, so this answer alone ends the untangling there. */
 static int any_crossing(const bins *B, const vp_mesh *m, const uint8_t *test)
 {
-    enum { CELL_MAX = 256 };
     int found = 0;
     const size_t nrow = (size_t)(B->dim[1] * B->dim[2]);
 #pragma omp parallel for schedule(dynamic, 64)
     for (size_t r = 0; r < nrow; r++) {
         const uint64_t *e = B->ent + B->row[r], *end = B->ent + B->row[r + 1];
-        face_rec rec[CELL_MAX];
         while (e < end && !__atomic_load_n(&found, __ATOMIC_RELAXED)) {
             size_t n = 1;
             while (e + n < end && ENT_X(e[n]) == ENT_X(*e)) n++;
-            for (size_t i = 0; i + 1 < n && !found; i++) {
+            for (size_t i = 0; i + 1 < n && !__atomic_load_n(&found, __ATOMIC_RELAXED); i++) {
                 int32_t f = ENT_FACE(e[i]);
                 const float *bf = B->box + 6 * (size_t)f;
+                face_rec F; /* made at f's first pair past the filters */
                 int made = 0;
-                face_rec own, *F = i < CELL_MAX ? &rec[i] : &own;
                 for (size_t j = i + 1; j < n; j++) {
                     uint64_t a = e[i], b = e[j];
                     if (((a | b) & 7) != 7) continue; /* not the first cell the two share */
@@ -286,8 +284,8 @@ static int any_crossing(const bins *B, const vp_mesh *m, const uint8_t *test)
                     const float *gb = B->box + 6 * (size_t)g;
                     if (bf[0] > gb[3] || gb[0] > bf[3] || bf[1] > gb[4] || gb[1] > bf[4] || bf[2] > gb[5] || gb[2] > bf[5])
                         continue;
-                    if (!made) face_rec_make(B, m, f, F), made = 1;
-                    if (pair_crosses(m, F, g)) {
+                    if (!made) face_rec_make(B, m, f, &F), made = 1;
+                    if (pair_crosses(m, &F, g)) {
                         __atomic_store_n(&found, 1, __ATOMIC_RELAXED);
                         break;
                     }
@@ -324,7 +322,7 @@ vp_status vp_mesh_untangle(vp_mesh *m, const double *P0, int64_t *reverted)
     for (int round = 0; !s; round++) {
         t0 = vp_time_now();
         int64_t nbad = 0;
-        /* whether the first round finds anything at all, sooner (any_crossing) */
+        /* the first round: whether any pair crosses at all, known sooner cell by cell */
         int none = round == 0 && !any_crossing(&B, m, test);
 #pragma omp parallel for schedule(dynamic, 4096) reduction(+ : nbad)
         for (int32_t f = 0; f < (none ? 0 : m->nt); f++) {

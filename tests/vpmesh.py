@@ -1,6 +1,7 @@
 """The outside mesh tools the surface tests hold our files to: admesh (Debian's STL checker) and
 Gmsh (reads STL and NASTRAN, tetrahedralises the enclosed volume with its default 3D algorithm).
 """
+import json
 import re
 import subprocess
 
@@ -30,3 +31,19 @@ def gmsh_tetrahedralises(path, stem):
     check(ok, f"gmsh -3 {path}: rc {g.returncode} {(g.stdout + g.stderr)[-600:]}")
     m = re.search(r"(\d+) tetrahedra", g.stdout)
     check(m is not None and int(m.group(1)) > 10, f"gmsh made tetrahedra for {path}")
+
+
+def decimated_report(r, what, count=20):
+    """The report of a `surface ... --json` run r that decimates every tissue: exit 0, zero defects and
+    no crossings in all and in each of the count tissue surfaces, each with fewer triangles than it
+    was extracted with. Prints the counts; returns the tissues' names."""
+    check(r.returncode == 0, f"{what}: exit {r.returncode}\n{r.stderr[-1500:]}")
+    sj = json.loads(r.stdout)
+    check(sj["defects"] == 0 and sj["crossings"] == [], f"{what}: defects {sj['defects']}, crossings {sj['crossings']}")
+    names = [m["name"] for m in sj["surfaces"]]
+    check(len(names) == count, f"{what}: {count} tissue surfaces, got {len(names)}")
+    for m in sj["surfaces"]:
+        check(m["defects"] == 0, f"{what}: {m['name']}: {m['defects']} defects")
+        check(m["triangles"] < m["triangles_extracted"], f"{what}: {m['name']} decimated")
+        print(f"{what}: {m['name']}: {m['triangles_extracted']} -> {m['triangles']} triangles")
+    return names

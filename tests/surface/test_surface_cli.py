@@ -11,7 +11,7 @@ import re
 import nibabel as nib
 import numpy as np
 
-from vpmesh import admesh_clean, gmsh_tetrahedralises
+from vpmesh import admesh_clean, decimated_report, gmsh_tetrahedralises
 from vptest import check, done, fails_cleanly, vp
 
 vp("phantom", "head", "--res", "2", "-o", "head.nii.gz")
@@ -49,14 +49,7 @@ for n in names:
 # multi-material surface is smoothed and decimated as a whole)
 r = vp("surface", "head.nii.gz", "--out", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles",
        "3000", "--json", ok=False)
-check(r.returncode == 0, f"surface --smooth hc:2 --target-triangles 3000: exit {r.returncode}\n{r.stderr[-1500:]}")
-sj = json.loads(r.stdout)
-check(sj["defects"] == 0 and sj["crossings"] == [], f"smoothed+decimated: defects {sj['defects']}, crossings {sj['crossings']}")
-every = [m["name"] for m in sj["surfaces"]]
-check(len(every) == 20, f"20 tissue surfaces, got {len(every)}")
-for m in sj["surfaces"]:
-    check(m["defects"] == 0, f"{m['name']}: {m['defects']} defects after smoothing+decimation")
-    check(m["triangles"] < m["triangles_extracted"], f"{m['name']} decimated")
+every = decimated_report(r, "surface --smooth hc:2 --target-triangles 3000")
 # the independent check of all STL files together: manifold, outward, no crossings between any pair
 r = vp("check", *[f"all/{n}.stl" for n in every], "--json", ok=False)
 check(r.returncode == 0, f"check of all smoothed+decimated STL: exit {r.returncode}\n{r.stdout[-1500:]}")

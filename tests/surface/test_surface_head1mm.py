@@ -5,21 +5,13 @@ admesh finds nothing to repair in any STL. (test_surface_cli checks the same at 
 fails on the decimated skin: docs/surface.md, Known gaps.)"""
 import json
 
-from vpmesh import admesh_clean, gmsh_tetrahedralises
+from vpmesh import admesh_clean, decimated_report, gmsh_tetrahedralises
 from vptest import check, done, vp
 
 vp("phantom", "head", "--res", "1", "-o", "head.vdb")
 r = vp("surface", "head.vdb", "--out", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles", "5000",
        "--json", ok=False)
-check(r.returncode == 0, f"surface at 1 mm: exit {r.returncode}\n{r.stderr[-1500:]}")
-sj = json.loads(r.stdout)
-check(sj["defects"] == 0 and sj["crossings"] == [], f"1 mm: defects {sj['defects']}, crossings {sj['crossings']}")
-every = [m["name"] for m in sj["surfaces"]]
-check(len(every) == 20, f"20 tissue surfaces, got {len(every)}")
-for m in sj["surfaces"]:
-    check(m["defects"] == 0, f"{m['name']}: {m['defects']} defects")
-    check(m["triangles"] < m["triangles_extracted"], f"{m['name']} decimated")
-    print(f"{m['name']}: {m['triangles_extracted']} -> {m['triangles']} triangles")
+every = decimated_report(r, "surface at 1 mm")
 
 # the independent check of all the files together: manifold, outward, no crossings between any pair
 for ext in ("stl", "nas"):
