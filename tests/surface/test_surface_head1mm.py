@@ -1,8 +1,9 @@
 """The surfaces' acceptance on the 1 mm head phantom, all 20 tissues through the bench's chain
 (`surface --smooth hc:2 --target-triangles 5000`, STL and NASTRAN): zero defects and zero crossings,
-in surface's own report and in `check` of all the STL and of all the NASTRAN files together; Gmsh reads both formats of every tissue and tetrahedralises its volume;
-admesh finds nothing to repair in any STL. (test_surface_cli checks the same at 2 mm, where TetGen
-fails on the decimated skin: docs/surface.md, Known gaps.)"""
+in surface's own report and in `check` of all the STL and of all the NASTRAN files together; Gmsh
+reads both formats of every tissue and tetrahedralises its volume; admesh finds nothing to repair
+in any STL. (test_surface_cli checks the same at 2 mm, where TetGen fails on the decimated skin:
+docs/surface.md, Known gaps.)"""
 import json
 
 from vpmesh import admesh_clean, decimated_report, gmsh_tetrahedralises
