@@ -52,6 +52,9 @@ typedef struct {
     double *Q; /* 10 per node */
     uint32_t *stamp;
     uint8_t *dead_v, *dead_f;
+    /* per node: all its faces have one side pair (unordered); kept by rewire, the only change to a
+     * node's faces that adds any */
+    uint8_t *uni;
     vp_cand_queue H;
     size_t stale_est; /* queue entries made stale since the last purge, about (queue_purge) */
     /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
@@ -880,9 +883,14 @@ static int tissue_link_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e,
         }
     if (!ru_all && common != 2) return 0;
     for (int o = 0; o < 2; o++) {
-        int c = 0;
+        /* all its faces when they have one side pair: T is on one of them, the edge's face there (the
+         * count's loads of the faces' sides were a third of topology_ok's time) */
         const flist *l = &D->vf[opp[o]];
-        for (int32_t i = 0; i < l->n; i++) c += has_tissue(D->side + 2 * (size_t)l->f[i], T);
+        int32_t c = l->n;
+        if (!D->uni[opp[o]]) {
+            c = 0;
+            for (int32_t i = 0; i < l->n; i++) c += has_tissue(D->side + 2 * (size_t)l->f[i], T);
+        }
         if (c <= 3) return 0;
     }
     /* no component shrinks to a tetrahedron (u's new ring of three spanning one of T's faces): the
@@ -1059,6 +1067,9 @@ static void count_remove(dctx *D, int32_t f)
 static int rewire(dctx *D, int32_t u, int32_t v)
 {
     flist *lu = &D->vf[u], *lv = &D->vf[v];
+    /* u keeps its faces but the edge's, and takes v's: one side pair if u's and v's were the same */
+    const uint16_t *su = D->side + 2 * (size_t)lu->f[0], *sv = D->side + 2 * (size_t)lv->f[0];
+    D->uni[u] &= D->uni[v] & ((su[0] == sv[0] && su[1] == sv[1]) | (su[0] == sv[1] && su[1] == sv[0]));
     for (int32_t i = 0; i < lv->n; i++) {
         int32_t f = lv->f[i];
         int32_t *t = D->m->t + 3 * (size_t)f;
@@ -1363,6 +1374,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     if (!flat) D->Q = vp_calloc_huge(10 * (size_t)m->np, sizeof(double));
     D->stamp = vp_calloc_huge((size_t)m->np, sizeof(uint32_t));
     D->dead_v = vp_calloc_huge((size_t)m->np, 1);
+    D->uni = vp_malloc_huge((size_t)m->np + 1);
     int kinds_given = kind && *kind;
     D->kind = kinds_given ? *kind : vp_calloc_huge((size_t)m->np, 1);
     if (kind) *kind = NULL;
@@ -1371,7 +1383,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     while (!flat && D->ccap < (size_t)m->nt / 8) D->ccap <<= 1;
     D->cell = cells_new(D->ccap);
     vp_status s = VP_OK;
-    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->kind || !D->dead_f || !D->cell)
+    if (!D->vf || (!flat && !D->Q) || !D->stamp || !D->dead_v || !D->uni || !D->kind || !D->dead_f || !D->cell)
         s = vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     double elen = 0;
     if (!s) {
@@ -1404,6 +1416,16 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
     for (int32_t f = 0; !s && f < m->nt; f++) {
         const int32_t *t = m->t + 3 * (size_t)f;
         for (int k = 0; k < 3; k++) D->vf[t[k]].f[D->vf[t[k]].n++] = f;
+    }
+#pragma omp parallel for schedule(static) if (!s && !lim)
+    for (int32_t v = 0; v < m->np; v++) {
+        const flist *l = &D->vf[v];
+        int same = 1;
+        for (int32_t i = 1; !s && i < l->n && same; i++) {
+            const uint16_t *a = D->side + 2 * (size_t)l->f[0], *b = D->side + 2 * (size_t)l->f[i];
+            same = (a[0] == b[0] && a[1] == b[1]) || (a[0] == b[1] && a[1] == b[0]);
+        }
+        if (!s) D->uni[v] = (uint8_t)same;
     }
     if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D->kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
@@ -1720,7 +1742,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->kind), free(D->dead_f);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->uni), free(D->kind), free(D->dead_f);
     vp_cq_free(&D->H);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
