@@ -937,6 +937,15 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
     }
     /* each tissue met by both ends keeps its own surface a 2-manifold; a tissue on every face of u
      * and v (both ends inside one sheet, the usual case) has the rings computed above as its own */
+    const uint16_t *pu = D->side + 2 * (size_t)lu->f[0], *pv = D->side + 2 * (size_t)lv->f[0];
+    if (D->uni[u] && D->uni[v] && ((pu[0] == pv[0] && pu[1] == pv[1]) || (pu[0] == pv[1] && pu[1] == pv[0]))) {
+        /* one side pair on all their faces: its tissues are on all of them (without the loads of
+         * their sides below) */
+        for (int k = 0; k < 2; k++)
+            if (pu[k] != 0 && (k == 0 || pu[1] != pu[0]) && !tissue_link_ok(D, u, v, e, ne, pu[k], ru, nu, rv, nv))
+                return 0;
+        return 1;
+    }
     int tis[64], on_u[64], nts = 0;
     for (int32_t i = 0; i < lu->n; i++)
         for (int s = 0; s < 2; s++) {
