@@ -1141,6 +1141,8 @@ static int do_collapse(dctx *D, int32_t u, int32_t v, const double *x)
     /* only the edges at u changed cost (the others keep their quadrics and ends) */
     int32_t r[RING_MAX];
     int n = ring(D, u, r, RING_MAX);
+    for (int i = 0; i < n; i++) /* the neighbours' quadrics, for plan: a cache miss each, now together */
+        __builtin_prefetch(D->Q + 10 * (size_t)r[i]), __builtin_prefetch(D->Q + 10 * (size_t)r[i] + 8);
     for (int i = 0; i < n; i++)
         if (push_edge(D, u, r[i])) return -1;
     return 0;
@@ -1514,6 +1516,10 @@ static vp_cand queue_pop(dctx *D)
 static int usable(const dctx *D, const vp_cand *c, int32_t *e)
 {
     if (stale(D, c)) return 0;
+    for (int k = 0; k < 2 && D->Q; k++) { /* for plan, while the edge's faces load */
+        const double *q = D->Q + 10 * (size_t)(k ? c->v : c->u);
+        __builtin_prefetch(q), __builtin_prefetch(q + 8);
+    }
     int ne = edge_faces(D, c->u, c->v, e, EDGE_MAX);
     return ne >= 2 && ne <= EDGE_MAX && targets_allow(D, e, ne) ? ne : 0;
 }
