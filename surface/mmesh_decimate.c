@@ -52,7 +52,7 @@ typedef struct {
     double *Q; /* 10 per node */
     uint32_t *stamp;
     uint8_t *dead_v, *dead_f;
-    /* per node: all its faces have one side pair (unordered); kept by rewire, the only change to a
+    /* per node: all its faces have one (ordered) side pair; kept by rewire, the only change to a
      * node's faces that adds any */
     uint8_t *uni;
     vp_cand_queue H;
@@ -333,11 +333,13 @@ static void to_float(double *x)
     for (int k = 0; k < 3; k++) x[k] = (double)(float)x[k];
 }
 
-/* Removing faces e[0..ne) is allowed by the targets: every tissue on their sides is untargeted or
- * above target, and at least one of them is targeted. */
-static int targets_allow(const dctx *D, const int32_t *e, int ne)
+/* Removing faces e[0..ne) of node n is allowed by the targets: every tissue on their sides is
+ * untargeted or above target, and at least one of them is targeted. (One face tells when all of
+ * n's faces have one side pair.) */
+static int targets_allow(const dctx *D, const int32_t *e, int ne, int32_t n)
 {
     int any = 0;
+    if (D->uni[n]) ne = 1;
     for (int i = 0; i < ne; i++)
         for (int s = 0; s < 2; s++) {
             int T = D->side[2 * (size_t)e[i] + s];
@@ -357,7 +359,7 @@ static int push_edge(dctx *D, int32_t u, int32_t v)
     double x[3];
     int32_t k, g, e[EDGE_MAX];
     int ne = edge_faces(D, u, v, e, EDGE_MAX);
-    if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne)) return 0;
+    if (ne < 2 || ne > EDGE_MAX || !targets_allow(D, e, ne, u)) return 0;
     if (!plan(D, u, v, &k, &g, x, &c.cost)) return 0;
     c.u = u, c.v = v, c.su = D->stamp[u], c.sv = D->stamp[v];
     const double *a = pos(D, u), *b = pos(D, v);
@@ -938,7 +940,7 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
     /* each tissue met by both ends keeps its own surface a 2-manifold; a tissue on every face of u
      * and v (both ends inside one sheet, the usual case) has the rings computed above as its own */
     const uint16_t *pu = D->side + 2 * (size_t)lu->f[0], *pv = D->side + 2 * (size_t)lv->f[0];
-    if (D->uni[u] && D->uni[v] && ((pu[0] == pv[0] && pu[1] == pv[1]) || (pu[0] == pv[1] && pu[1] == pv[0]))) {
+    if (D->uni[u] && D->uni[v] && pu[0] == pv[0] && pu[1] == pv[1]) {
         /* one side pair on all their faces: its tissues are on all of them (without the loads of
          * their sides below) */
         for (int k = 0; k < 2; k++)
@@ -970,18 +972,19 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
  * across an edge of a moved face at u? The neighbours there are the star's faces on the same link
  * node. (Across the link edge they are the faces outside the star on both its nodes, which the
  * grid query meets and tests: across_folds. A face of the star there would be a duplicate, which
- * topology_ok refused.) The dihedral test is symmetric, so a pair of the star is tested once. */
+ * topology_ok refused.) The dihedral test is symmetric, so a pair of the star is tested once. one:
+ * the side pair of every face of the star when they all have the same, else NULL (each its own). */
 static int star_folds(const dctx *D, int32_t u, const int32_t *f, const int32_t (*a)[3], const double (*un)[3],
-                      const uint8_t *moved, int ns)
+                      const uint8_t *moved, int ns, const uint16_t *one)
 {
     for (int i = 0; i < ns; i++) {
-        const uint16_t *si = D->side + 2 * (size_t)f[i];
+        const uint16_t *si = one ? one : D->side + 2 * (size_t)f[i];
         for (int j = i + 1; j < ns; j++) {
             if (!moved[i] && !moved[j]) continue;
             int link = 0; /* a node other than u in both */
             for (int p = 0; p < 3 && !link; p++)
                 link = a[i][p] != u && (a[j][0] == a[i][p] || a[j][1] == a[i][p] || a[j][2] == a[i][p]);
-            if (link && folds(si, un[i], D->side + 2 * (size_t)f[j], un[j])) return 1;
+            if (link && folds(si, un[i], one ? one : D->side + 2 * (size_t)f[j], un[j])) return 1;
         }
     }
     return 0;
@@ -1055,7 +1058,10 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
      * here), then with the faces around it */
     for (int i = 0; i < ns; i++) /* (a zero normal is left as it is) */
         for (int k = 0; k < 3; k++) un[i][k] = sl[i] > 0 ? sn[i][k] / sl[i] : sn[i][k];
-    if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns)) return 0;
+    /* the side pair of every face of the star, when u's and v's faces all have the same one */
+    const uint16_t *su = D->side + 2 * (size_t)D->vf[u].f[0], *sv = D->side + 2 * (size_t)D->vf[v].f[0];
+    const uint16_t *one = D->uni[u] && D->uni[v] && su[0] == sv[0] && su[1] == sv[1] ? su : NULL;
+    if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns, one)) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
@@ -1078,7 +1084,7 @@ static int rewire(dctx *D, int32_t u, int32_t v)
     flist *lu = &D->vf[u], *lv = &D->vf[v];
     /* u keeps its faces but the edge's, and takes v's: one side pair if u's and v's were the same */
     const uint16_t *su = D->side + 2 * (size_t)lu->f[0], *sv = D->side + 2 * (size_t)lv->f[0];
-    D->uni[u] &= D->uni[v] & ((su[0] == sv[0] && su[1] == sv[1]) | (su[0] == sv[1] && su[1] == sv[0]));
+    D->uni[u] &= D->uni[v] & (su[0] == sv[0]) & (su[1] == sv[1]);
     for (int32_t i = 0; i < lv->n; i++) {
         int32_t f = lv->f[i];
         int32_t *t = D->m->t + 3 * (size_t)f;
@@ -1173,7 +1179,7 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
         if (np == 2 && (plane_dist(pl[0], pv, pu) > tol || plane_dist(pl[1], pv, pu) > tol)) continue;
         /* from v's faces, in the cache already (u's were a fifth of the sweep's own time, in misses);
          * the order of e does not matter to the tests below */
-        if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2)) continue;
+        if (edge_faces(D, v, u, e, EDGE_MAX) != 2 || !targets_allow(D, e, 2, v)) continue;
         /* the orientations first: a third of the neighbours fail them (1 mm head), and a quarter of
          * the quality calls were spent on those before they did */
         int ok = 1, over = 0;
@@ -1434,7 +1440,7 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
         int same = 1;
         for (int32_t i = 1; !s && i < l->n && same; i++) {
             const uint16_t *a = D->side + 2 * (size_t)l->f[0], *b = D->side + 2 * (size_t)l->f[i];
-            same = (a[0] == b[0] && a[1] == b[1]) || (a[0] == b[1] && a[1] == b[0]);
+            same = a[0] == b[0] && a[1] == b[1];
         }
         if (!s) D->uni[v] = (uint8_t)same;
     }
@@ -1521,7 +1527,7 @@ static int usable(const dctx *D, const vp_cand *c, int32_t *e)
         __builtin_prefetch(q), __builtin_prefetch(q + 8);
     }
     int ne = edge_faces(D, c->u, c->v, e, EDGE_MAX);
-    return ne >= 2 && ne <= EDGE_MAX && targets_allow(D, e, ne) ? ne : 0;
+    return ne >= 2 && ne <= EDGE_MAX && targets_allow(D, e, ne, c->u) ? ne : 0;
 }
 
 /* May the usable candidate c collapse (faces e[0..ne) on its edge)? Then v goes into u at x. Reads
@@ -1696,7 +1702,7 @@ static vp_status pass_run_batched(dctx *D, double tau, int as_tasks)
                 int hit = 0, ok;
                 for (size_t j = 0; j < cb.n && !hit; j++) hit = boxes_overlap(cb.b[j], b->rb);
                 if (hit) ok = (b->ne = usable(D, &b->c, b->e)) && evaluate(D, &b->c, b->e, b->ne, &b->u, &b->v, b->x);
-                else ok = b->ok && targets_allow(D, b->e, b->ne);
+                else ok = b->ok && targets_allow(D, b->e, b->ne, b->c.u);
                 if (ok) s = collapse(D, b->u, b->v, b->x, b->ne, &cb);
             }
             /* (what comes before the next candidate costs no more than it, so no more than tau) */
