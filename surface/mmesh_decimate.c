@@ -37,6 +37,9 @@ typedef struct {
 } clist;
 
 static inline int32_t *cl_face(const clist *l) { return (int32_t *)(l->b + 6 * (size_t)l->cap); }
+/* A face's entry in a cell list: its id, or ~id (negative) when its box covers more cells than one
+ * (cell_hits then needs to know in which of them a query meets it). */
+static inline int32_t cl_entry_face(int32_t e) { return e < 0 ? ~e : e; }
 
 /* A face of a collapse's star and the cells it was in before the collapse (do_collapse). */
 typedef struct {
@@ -472,6 +475,7 @@ static int cl_grow(clist *l)
 /* Puts face f (box b, cells c0..c1) into its cells. */
 static int grid_put(dctx *D, int32_t f, const float b[6], const int64_t c0[3], const int64_t c1[3])
 {
+    const int32_t entry = c0[0] == c1[0] && c0[1] == c1[1] && c0[2] == c1[2] ? f : ~f;
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -482,7 +486,7 @@ static int grid_put(dctx *D, int32_t f, const float b[6], const int64_t c0[3], c
                  * no dead face is in any: its faces leave the grid when a collapse kills them */
                 if (l->n == l->cap && cl_grow(l)) return -1;
                 int32_t at = l->n++;
-                cl_face(l)[at] = f;
+                cl_face(l)[at] = entry;
                 for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)at] = b[a];
             }
     return 0;
@@ -498,16 +502,17 @@ static int grid_add(dctx *D, int32_t f)
 
 /* Face f's entries in the cells c0..c1 (those of its box when it entered them): taken out when b is
  * NULL, so that the cell lists hold no stale or dead faces for the crossing queries to scan, else given
- * the box b in place (a face that a collapse changed within the same cells). */
+ * the box b in place (a face that a collapse changed within the same cells, so its entry stays). */
 static void grid_edit(dctx *D, int32_t f, const int64_t c0[3], const int64_t c1[3], const float *b)
 {
+    const int32_t entry = c0[0] == c1[0] && c0[1] == c1[1] && c0[2] == c1[2] ? f : ~f;
     for (int64_t z = c0[2]; z <= c1[2]; z++)
         for (int64_t y = c0[1]; y <= c1[1]; y++)
             for (int64_t x = c0[0]; x <= c1[0]; x++) {
                 clist *l = cell_get(D, cell_key(x, y, z), 0);
                 const int32_t *lf = l && l->b ? cl_face(l) : NULL;
                 for (int32_t i = 0; lf && i < l->n; i++)
-                    if (lf[i] == f) {
+                    if (lf[i] == entry) {
                         if (!b) cl_take(l, i);
                         else
                             for (int a = 0; a < 6; a++) l->b[(size_t)a * (size_t)l->cap + (size_t)i] = b[a];
@@ -630,10 +635,10 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
         else
             while (k0 < q->nm && !boxes_meet(wb, q->fb[k0])) k0++;
         if (k0 >= q->nm) continue;
-        int at = 1;
-        for (int a = 0; a < 3; a++) at &= cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
+        int at = 1; /* (a face in one cell only: in this one) */
+        for (int a = 0; a < 3 && lf[j] < 0; a++) at &= cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
         query_hit *h = &hit[nh]; /* written, and kept when at */
-        h->g = lf[j], h->k0 = k0, h->meets = m; /* (the grid holds no dead face: grid_add) */
+        h->g = cl_entry_face(lf[j]), h->k0 = k0, h->meets = m; /* (the grid holds no dead face: grid_add) */
         memcpy(h->wb, wb, sizeof wb);
         __builtin_prefetch(tri(D, h->g));
         nh += at;
