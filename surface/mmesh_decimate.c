@@ -546,9 +546,13 @@ static int may_touch_plane(const double *n, double d, double ln, const double *c
     return p < 3 && ng < 3; /* not all on one side: crossing, coplanar (an overlap) or near */
 }
 
-static inline int boxes_meet(const float *wb, const double *b)
+enum { QUERY_MOVED = 96, QUERY_MOVED_PAD = QUERY_MOVED + 4, QUERY_CELLS = 128, QUERY_HITS = 512 };
+
+/* Does box wb meet moved face k's float box (fs)? */
+static inline int boxes_meet(const float *wb, const float (*fs)[QUERY_MOVED_PAD], int k)
 {
-    return !(wb[0] > b[3] || wb[1] > b[4] || wb[2] > b[5] || wb[3] < b[0] || wb[4] < b[1] || wb[5] < b[2]);
+    return !(wb[0] > fs[3][k] || wb[1] > fs[4][k] || wb[2] > fs[5][k] || wb[3] < fs[0][k] || wb[4] < fs[1][k] ||
+             wb[5] < fs[2][k]);
 }
 
 /* A crossing query of the face grid: does a moved face of a collapse's new star cross or come near
@@ -556,12 +560,15 @@ static inline int boxes_meet(const float *wb, const double *b)
  * (across_folds)? It goes in three steps, so that collapse_ok's other tests run while its cells
  * load: query_begin (the moved faces and the cells under them, whose slots in the cell table it
  * prefetches), query_lists (the cells' lists, the first line of whose entries it prefetches) and
- * query_cross. The moved faces: their boxes grown by the clearance (fb), normals as vp_tris_near_n
+ * query_cross. The moved faces: their boxes grown by the clearance (fs), normals as vp_tris_near_n
  * takes them (pn), the planes' offsets pn.x (pd) and the normals' lengths (pl), their nodes (fa),
  * their ids (ff) and their index in the star (idx). */
-enum { QUERY_MOVED = 96, QUERY_CELLS = 128, QUERY_HITS = 512 };
 typedef struct {
-    double fb[QUERY_MOVED][6], pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
+    double pn[QUERY_MOVED][3], pd[QUERY_MOVED], pl[QUERY_MOVED];
+    /* the boxes rounded outwards to float, by coordinate (fs[a][k]: coordinate a of face k's), and
+     * past the last face boxes that meet nothing: the faces' boxes are tested against them four at a
+     * time, and the query's cells are those under them */
+    float fs[6][QUERY_MOVED_PAD];
     float qb[6]; /* the box of them all, rounded outwards to float */
     int32_t fa[QUERY_MOVED][3], ff[QUERY_MOVED]; /* nodes (v as u) and face ids */
     int idx[QUERY_MOVED], nm;
@@ -585,20 +592,24 @@ typedef struct {
 /* Which of the first 64 moved faces have boxes meeting wb (bit k), without a branch per face: the
  * same query run again took half as long, also when the cells' entries, faces and nodes had all
  * been read just before it, so what it learnt was its branches (the search loop's exits, as here
- * before, and the filters' outcomes). The float box against the double ones, compared exactly in
- * double. */
+ * before, and the filters' outcomes). Four faces at a time (GCC's vector extension), against the
+ * float boxes: rounded outwards, they meet at least every face the double ones would, and the
+ * faces that only they meet are tested in full like any other and pass. */
+typedef float vp_v4f __attribute__((vector_size(16)));
+typedef int32_t vp_v4i __attribute__((vector_size(16)));
 static uint64_t boxes_meeting(const query *q, const float *wb)
 {
-    const double w[6] = {wb[0], wb[1], wb[2], wb[3], wb[4], wb[5]};
     int k1 = q->nm < 64 ? q->nm : 64;
     uint64_t m = 0;
-    for (int k = 0; k < k1; k++) {
-        const double *b = q->fb[k];
-        m |= (uint64_t)((w[0] <= b[3]) & (w[1] <= b[4]) & (w[2] <= b[5]) & (w[3] >= b[0]) & (w[4] >= b[1]) &
-                        (w[5] >= b[2]))
-             << k;
+    const vp_v4i bit = {1, 2, 4, 8};
+    for (int k = 0; k < k1; k += 4) {
+        vp_v4f b[6];
+        for (int a = 0; a < 6; a++) memcpy(&b[a], &q->fs[a][k], sizeof b[a]);
+        vp_v4i r = (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) & (wb[5] >= b[2]);
+        r &= bit;
+        m |= (uint64_t)(uint32_t)(r[0] | r[1] | r[2] | r[3]) << k;
     }
-    return m;
+    return k1 < 64 ? m & ((UINT64_C(1) << k1) - 1) : m;
 }
 
 /* The faces of cell l (at cell coordinates c) that a query tests, appended to hit (room for 64 more):
@@ -633,10 +644,10 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
         int k0 = 64; /* past the first 64 (a star of more moved faces): one by one */
         if (m) k0 = __builtin_ctzll(m);
         else
-            while (k0 < q->nm && !boxes_meet(wb, q->fb[k0])) k0++;
+            while (k0 < q->nm && !boxes_meet(wb, (const float(*)[QUERY_MOVED_PAD])q->fs, k0)) k0++;
         if (k0 >= q->nm) continue;
         int at = 1; /* (a face in one cell only: in this one) */
-        for (int a = 0; a < 3 && lf[j] < 0; a++) at &= cell_of(D, mx(wb[a], q->fb[k0][a]), a) == c[a];
+        for (int a = 0; a < 3 && lf[j] < 0; a++) at &= cell_of(D, wb[a] > q->fs[a][k0] ? wb[a] : q->fs[a][k0], a) == c[a];
         query_hit *h = &hit[nh]; /* written, and kept when at */
         h->g = cl_entry_face(lf[j]), h->k0 = k0, h->meets = m; /* (the grid holds no dead face: grid_add) */
         memcpy(h->wb, wb, sizeof wb);
@@ -701,7 +712,7 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
                     continue;
                 }
                 k = __builtin_ctzll(m), m &= m - 1;
-            } else if (k > h->k0 && !boxes_meet(h->wb, q->fb[k]))
+            } else if (k > h->k0 && !boxes_meet(h->wb, (const float(*)[QUERY_MOVED_PAD])q->fs, k))
                 continue;
             /* a crossing, a coplanar overlap or a near contact needs W not wholly on one side of the
              * new face's plane, beyond the clearance; a node of both lies in that plane, so the plane
@@ -752,7 +763,7 @@ static int query_cells(const dctx *D, query *q, cell_fn f, void *arg)
 {
     for (int k = 0; k < q->nm; k++) {
         int64_t c0[3], c1[3];
-        for (int a = 0; a < 3; a++) c0[a] = cell_of(D, q->fb[k][a], a), c1[a] = cell_of(D, q->fb[k][3 + a], a);
+        for (int a = 0; a < 3; a++) c0[a] = cell_of(D, q->fs[a][k], a), c1[a] = cell_of(D, q->fs[3 + a][k], a);
         for (int64_t z = c0[2]; z <= c1[2]; z++)
             for (int64_t y = c0[1]; y <= c1[1]; y++)
                 for (int64_t x = c0[0]; x <= c1[0]; x++) {
@@ -792,9 +803,9 @@ static void query_begin(const dctx *D, query *q, const double *const (*S)[3], co
         if (!moved[i]) continue;
         const double *const *V = S[i];
         for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
-            q->fb[nm][a] = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
-            q->fb[nm][3 + a] = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
-            qd[a] = mn(qd[a], q->fb[nm][a]), qd[3 + a] = mx(qd[3 + a], q->fb[nm][3 + a]);
+            double lo = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM, hi = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
+            qd[a] = mn(qd[a], lo), qd[3 + a] = mx(qd[3 + a], hi);
+            q->fs[a][nm] = vp_float_down(lo), q->fs[3 + a][nm] = vp_float_up(hi);
         }
         memcpy(q->pn[nm], sn[i], sizeof q->pn[nm]);
         q->pd[nm] = q->pn[nm][0] * V[0][0] + q->pn[nm][1] * V[0][1] + q->pn[nm][2] * V[0][2];
@@ -804,6 +815,8 @@ static void query_begin(const dctx *D, query *q, const double *const (*S)[3], co
         q->idx[nm++] = i;
     }
     q->nm = nm, q->nk = 0;
+    for (int k = nm; k < nm + 4 && k < QUERY_MOVED_PAD; k++) /* boxes that meet none */
+        for (int a = 0; a < 3; a++) q->fs[a][k] = INFINITY, q->fs[3 + a][k] = -INFINITY;
     box_to_float(qd, q->qb);
     q->full = query_cells(D, q, cell_collect, NULL);
     for (int i = 0; i < q->nk && !q->full; i++) __builtin_prefetch(&D->cell[cell_slot_first(D->ccap, q->keys[i])]);
