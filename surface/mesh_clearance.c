@@ -100,6 +100,12 @@ int vp_tris_near_n(const double *const A[3], const double *const B[3], const dou
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             if (same(A[i], B[j])) ia = i, ib = j, shared++;
+    return vp_tris_near_shared(A, B, na, nb, shared, ia, ib, gap, sin_max);
+}
+
+int vp_tris_near_shared(const double *const A[3], const double *const B[3], const double na[3], const double nb[3],
+                        int shared, int ia, int ib, double gap, double sin_max)
+{
     if (shared > 1) return vp_tris_cross(A, B); /* faces on one edge: their fold is the dihedral test's */
     const double *a1 = A[(ia + 1) % 3], *a2 = A[(ia + 2) % 3], *b1 = B[(ib + 1) % 3], *b2 = B[(ib + 2) % 3];
     if (shared == 1) {

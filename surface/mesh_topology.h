@@ -55,6 +55,10 @@ int vp_tris_near(const double *const A[3], const double *const B[3], double gap,
  * callers that test one face against many (the decimator's crossing queries). */
 int vp_tris_near_n(const double *const A[3], const double *const B[3], const double na[3], const double nb[3], double gap,
                    double sin_max);
+/* The same with the shared nodes given: shared of them (by node number, which the caller knows),
+ * A[ia] being B[ib] when there is one; vp_tris_near_n finds them by coordinates. */
+int vp_tris_near_shared(const double *const A[3], const double *const B[3], const double na[3], const double nb[3],
+                        int shared, int ia, int ib, double gap, double sin_max);
 /* The decimator's clearance: about 11 times the largest shift of a node rounded to 3 decimals
  * (sqrt(3) 0.5e-3 mm), and 0.5 deg, which the rounding of an edge of 0.1 mm cannot undo */
 /* The batch size of the whole-mesh quadric passes (pass_run_batched in mmesh_decimate.c, default

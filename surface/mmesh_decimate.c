@@ -724,7 +724,11 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
             /* the face across the moved face's link edge (its two nodes other than u; the face has no
              * u): the fold test, here where the face is loaded already */
             if (s0 + s1 + s2 == 2 && across_folds(D, q, k, h->g, nw)) return 1;
-            if (vp_tris_near_n(S[q->idx[k]], W, q->pn[k], nw, VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 1;
+            /* the shared nodes by number, without the search by coordinates: a collapse point on
+             * another node then counts as the contact it is (distance 0) rather than as a shared node */
+            int ia = s0 ? 0 : s1 ? 1 : 2, ib = tg[0] == a[ia] ? 0 : tg[1] == a[ia] ? 1 : 2;
+            if (vp_tris_near_shared(S[q->idx[k]], W, q->pn[k], nw, s0 + s1 + s2, ia, ib, VP_CLEAR_GAP_MM, VP_CLEAR_SIN))
+                return 1;
         }
     }
     return 0;
