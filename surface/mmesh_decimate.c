@@ -1562,19 +1562,32 @@ static int evaluate(const dctx *D, const vp_cand *c, const int32_t *e, int ne, i
     return collapse_ok(D, *u, *v, x, e, ne);
 }
 
+/* Box b grown to take point c. */
+static void box_add(const double *c, double *b)
+{
+    for (int a = 0; a < 3; a++) b[a] = mn(b[a], c[a]), b[3 + a] = mx(b[3 + a], c[a]);
+}
+
 /* The box b of the nodes of the faces of nodes r[0..n), and of x when given. */
 static void faces_box(const dctx *D, const int32_t *r, int n, const double *x, double *b)
 {
     for (int a = 0; a < 3; a++) b[a] = x ? x[a] : INFINITY, b[3 + a] = x ? x[a] : -INFINITY;
     for (int k = 0; k < n; k++) {
-        const flist *l = &D->vf[r[k]];
+        const int32_t w = r[k];
+        const flist *l = &D->vf[w];
+        if (D->kind[w] == VP_MM_REGULAR && l->n) {
+            /* w and its neighbours: each follows w in exactly one of its faces (ring_set), so one node
+             * per face instead of three */
+            box_add(pos(D, w), b);
+            for (int32_t i = 0; i < l->n; i++) {
+                const int32_t *t = tri(D, l->f[i]);
+                box_add(pos(D, t[0] == w ? t[1] : t[1] == w ? t[2] : t[0]), b);
+            }
+            continue;
+        }
         for (int32_t i = 0; i < l->n; i++) {
             const int32_t *t = tri(D, l->f[i]);
-            for (int j = 0; j < 3; j++)
-                for (int a = 0; a < 3; a++) {
-                    double c = pos(D, t[j])[a];
-                    b[a] = mn(b[a], c), b[3 + a] = mx(b[3 + a], c);
-                }
+            for (int j = 0; j < 3; j++) box_add(pos(D, t[j]), b);
         }
     }
 }
