@@ -336,6 +336,13 @@ static void to_float(double *x)
     for (int k = 0; k < 3; k++) x[k] = (double)(float)x[k];
 }
 
+/* The side pair of every face of u and of v when they all have the same one, else NULL. */
+static const uint16_t *one_pair(const dctx *D, int32_t u, int32_t v)
+{
+    const uint16_t *su = D->side + 2 * (size_t)D->vf[u].f[0], *sv = D->side + 2 * (size_t)D->vf[v].f[0];
+    return D->uni[u] && D->uni[v] && su[0] == sv[0] && su[1] == sv[1] ? su : NULL;
+}
+
 /* Removing faces e[0..ne) of node n is allowed by the targets: every tissue on their sides is
  * untargeted or above target, and at least one of them is targeted. (One face tells when all of
  * n's faces have one side pair.) */
@@ -605,11 +612,12 @@ static uint64_t boxes_meeting(const query *q, const float *wb)
     for (int k = 0; k < k1; k += 4) {
         vp_v4f b[6];
         for (int a = 0; a < 6; a++) memcpy(&b[a], &q->fs[a][k], sizeof b[a]);
-        vp_v4i r = (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) & (wb[5] >= b[2]);
+        vp_v4i r = (wb[0] <= b[3]) & (wb[1] <= b[4]) & (wb[2] <= b[5]) & (wb[3] >= b[0]) & (wb[4] >= b[1]) &
+                   (wb[5] >= b[2]);
         r &= bit;
         m |= (uint64_t)(uint32_t)(r[0] | r[1] | r[2] | r[3]) << k;
     }
-    return k1 < 64 ? m & ((UINT64_C(1) << k1) - 1) : m;
+    return m; /* (the boxes past the last face meet nothing) */
 }
 
 /* The faces of cell l (at cell coordinates c) that a query tests, appended to hit (room for 64 more):
@@ -647,7 +655,8 @@ static int cell_hits(const dctx *D, const query *q, const clist *l, const int64_
             while (k0 < q->nm && !boxes_meet(wb, (const float(*)[QUERY_MOVED_PAD])q->fs, k0)) k0++;
         if (k0 >= q->nm) continue;
         int at = 1; /* (a face in one cell only: in this one) */
-        for (int a = 0; a < 3 && lf[j] < 0; a++) at &= cell_of(D, wb[a] > q->fs[a][k0] ? wb[a] : q->fs[a][k0], a) == c[a];
+        for (int a = 0; a < 3 && lf[j] < 0; a++)
+            at &= cell_of(D, wb[a] > q->fs[a][k0] ? wb[a] : q->fs[a][k0], a) == c[a];
         query_hit *h = &hit[nh]; /* written, and kept when at */
         h->g = cl_entry_face(lf[j]), h->k0 = k0, h->meets = m; /* (the grid holds no dead face: grid_add) */
         memcpy(h->wb, wb, sizeof wb);
@@ -807,7 +816,8 @@ static void query_begin(const dctx *D, query *q, const double *const (*S)[3], co
         if (!moved[i]) continue;
         const double *const *V = S[i];
         for (int a = 0; a < 3; a++) { /* boxes grown by the clearance */
-            double lo = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM, hi = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
+            double lo = mn(V[0][a], mn(V[1][a], V[2][a])) - VP_CLEAR_GAP_MM;
+            double hi = mx(V[0][a], mx(V[1][a], V[2][a])) + VP_CLEAR_GAP_MM;
             qd[a] = mn(qd[a], lo), qd[3 + a] = mx(qd[3 + a], hi);
             q->fs[a][nm] = vp_float_down(lo), q->fs[3 + a][nm] = vp_float_up(hi);
         }
@@ -961,8 +971,8 @@ static int topology_ok(const dctx *D, int32_t u, int32_t v, const int32_t *e, in
     }
     /* each tissue met by both ends keeps its own surface a 2-manifold; a tissue on every face of u
      * and v (both ends inside one sheet, the usual case) has the rings computed above as its own */
-    const uint16_t *pu = D->side + 2 * (size_t)lu->f[0], *pv = D->side + 2 * (size_t)lv->f[0];
-    if (D->uni[u] && D->uni[v] && pu[0] == pv[0] && pu[1] == pv[1]) {
+    const uint16_t *pu = one_pair(D, u, v);
+    if (pu) {
         /* one side pair on all their faces: its tissues are on all of them (without the loads of
          * their sides below) */
         for (int k = 0; k < 2; k++)
@@ -1080,10 +1090,7 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
      * here), then with the faces around it */
     for (int i = 0; i < ns; i++) /* (a zero normal is left as it is) */
         for (int k = 0; k < 3; k++) un[i][k] = sl[i] > 0 ? sn[i][k] / sl[i] : sn[i][k];
-    /* the side pair of every face of the star, when u's and v's faces all have the same one */
-    const uint16_t *su = D->side + 2 * (size_t)D->vf[u].f[0], *sv = D->side + 2 * (size_t)D->vf[v].f[0];
-    const uint16_t *one = D->uni[u] && D->uni[v] && su[0] == sv[0] && su[1] == sv[1] ? su : NULL;
-    if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns, one)) return 0;
+    if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns, one_pair(D, u, v))) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
             if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
@@ -1105,8 +1112,7 @@ static int rewire(dctx *D, int32_t u, int32_t v)
 {
     flist *lu = &D->vf[u], *lv = &D->vf[v];
     /* u keeps its faces but the edge's, and takes v's: one side pair if u's and v's were the same */
-    const uint16_t *su = D->side + 2 * (size_t)lu->f[0], *sv = D->side + 2 * (size_t)lv->f[0];
-    D->uni[u] &= D->uni[v] & (su[0] == sv[0]) & (su[1] == sv[1]);
+    D->uni[u] = one_pair(D, u, v) != NULL;
     for (int32_t i = 0; i < lv->n; i++) {
         int32_t f = lv->f[i];
         int32_t *t = D->m->t + 3 * (size_t)f;
@@ -1456,15 +1462,17 @@ static vp_status pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id
         const int32_t *t = m->t + 3 * (size_t)f;
         for (int k = 0; k < 3; k++) D->vf[t[k]].f[D->vf[t[k]].n++] = f;
     }
-#pragma omp parallel for schedule(static) if (!s && !lim)
-    for (int32_t v = 0; v < m->np; v++) {
-        const flist *l = &D->vf[v];
-        int same = 1;
-        for (int32_t i = 1; !s && i < l->n && same; i++) {
-            const uint16_t *a = D->side + 2 * (size_t)l->f[0], *b = D->side + 2 * (size_t)l->f[i];
-            same = a[0] == b[0] && a[1] == b[1];
+    if (!s) {
+#pragma omp parallel for schedule(static) if (!lim)
+        for (int32_t v = 0; v < m->np; v++) {
+            const flist *l = &D->vf[v];
+            int same = 1;
+            for (int32_t i = 1; i < l->n && same; i++) {
+                const uint16_t *a = D->side + 2 * (size_t)l->f[0], *b = D->side + 2 * (size_t)l->f[i];
+                same = a[0] == b[0] && a[1] == b[1];
+            }
+            D->uni[v] = (uint8_t)same;
         }
-        if (!s) D->uni[v] = (uint8_t)same;
     }
     if (!s && !kinds_given) s = vp_mmesh_node_kinds(mm, D->kind);
     for (int32_t v = 0; !s && lim && lim->lock && v < m->np; v++)
