@@ -58,6 +58,7 @@ typedef struct {
     /* per node: all its faces have one (ordered) side pair; kept by rewire, the only change to a
      * node's faces that adds any */
     uint8_t *uni;
+    uint8_t *flat_skip; /* per node, in the flat sweeps: fails the plane test (flat_sweep) */
     vp_cand_queue H;
     size_t stale_est; /* queue entries made stale since the last purge, about (queue_purge) */
     /* per tissue id 0..max_id: faces with it on a side, and this pass's target (<= 0: none) */
@@ -1033,6 +1034,17 @@ static double fan_quality(const dctx *D, int32_t n)
     return q;
 }
 
+/* Do faces i and j of a new star cross or come near (vp_tris_near)? Their shared nodes by number
+ * (every face of the star has u, v's renamed), not by a search of their coordinates. */
+static int star_pair_near(const double *const (*S)[3], const int32_t (*sa)[3], const double (*sn)[3], int i, int j)
+{
+    int shared = 0, ia = 0, ib = 0;
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+            if (sa[i][a] == sa[j][b]) shared++, ia = a, ib = b;
+    return vp_tris_near_shared(S[i], S[j], sn[i], sn[j], shared, ia, ib, VP_CLEAR_GAP_MM, VP_CLEAR_SIN);
+}
+
 /* All the tests a collapse of v into u at x must pass, past the targets (e[0..ne): the faces on
  * the edge). The flip and quality tests come before the topological ones: they refuse about 40 %
  * of the candidates in the quadric passes, the topological ones under 1 %, and cost less. */
@@ -1093,7 +1105,9 @@ static int collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
     if (star_folds(D, u, sf, (const int32_t(*)[3])sa, (const double(*)[3])un, moved, ns, one_pair(D, u, v))) return 0;
     for (int i = 0; i < ns; i++)
         for (int j = i + 1; j < ns; j++)
-            if ((moved[i] || moved[j]) && vp_tris_near_n(S[i], S[j], sn[i], sn[j], VP_CLEAR_GAP_MM, VP_CLEAR_SIN)) return 0;
+            if ((moved[i] || moved[j]) &&
+                star_pair_near((const double *const(*)[3])S, (const int32_t(*)[3])sa, (const double(*)[3])sn, i, j))
+                return 0;
     return !query_cross(D, &q, (const double *const(*)[3])S, u, v);
 }
 
@@ -1295,33 +1309,41 @@ static int flat_node(const dctx *D, int32_t v)
  * quadric error is zero (no heap). Marching tetrahedra cut every flat voxel face into ~8 triangles
  * and every voxel edge into straight creases, so this cheap sweep removes most faces before the
  * quadric passes. Returns the number of collapses.
- * On the whole mesh (one thread would do it all), the plane test of every node is made first by
- * all threads: most nodes there fail it (1 mm head: after the slabs 10 % pass it, and in the
- * decimation's first sweep 0.1 %, which then takes 0.05 s instead of 0.20), and a node's answer
- * holds until a collapse changes its faces, which marks it (changed) for the serial sweep to test
- * again. Node positions never change in this stage, so the nodes of the faces of the node that
- * goes are all a collapse can change the answer of (those faces are the ones that change, and the
- * node kept and the two opposite the edge are among their nodes). */
+ * A node's answer to the plane test (flat_node and flat_planes) holds until a collapse changes its
+ * faces: node positions never change in this stage, so the nodes of the faces of the node that goes
+ * are all a collapse can change that answer of (those faces are the ones that change, and the node
+ * kept and the two opposite the edge are among their nodes). So a node that fails it is marked
+ * (flat_skip) and passed over, in this sweep and the pass's later ones, until a collapse unmarks it.
+ * On the whole mesh (one thread would do it all), the first sweep's marks are made by all threads
+ * at once: most nodes there fail it (1 mm head: after the slabs 10 % pass it, and in the
+ * decimation's first sweep 0.1 %, which then takes 0.05 s instead of 0.20). */
 static int64_t flat_sweep(dctx *D, double tol)
 {
     int64_t done = 0;
     const int32_t np0 = D->m->np;
-    uint8_t *pre = NULL; /* bit 0: the plane test passed at the start, bit 1: changed since */
-    if (!D->lim && (pre = vp_malloc_huge((size_t)np0 + 1))) {
+    uint8_t *sk = D->flat_skip;
+    if (!sk) { /* the pass's first sweep */
+        if (!(sk = D->flat_skip = vp_malloc_huge((size_t)np0 + 1))) return -1;
+        if (D->lim) memset(sk, 0, (size_t)np0); /* (a slab: its thread tests them as it goes) */
+        else {
 #pragma omp parallel for schedule(dynamic, 4096)
-        for (int32_t v = 0; v < np0; v++) {
-            double pl[2][3];
-            uint8_t grp[64];
-            int np;
-            pre[v] = flat_node(D, v) && flat_planes(D, v, tol, pl, grp, &np);
+            for (int32_t v = 0; v < np0; v++) {
+                double pl[2][3];
+                uint8_t grp[64];
+                int np;
+                sk[v] = !(flat_node(D, v) && flat_planes(D, v, tol, pl, grp, &np));
+            }
         }
     }
-    for (int32_t v = 0; v < np0; v++) {
-        if (!flat_node(D, v) || D->open <= 0 || (pre && pre[v] == 0)) continue;
+    for (int32_t v = 0; v < np0 && D->open > 0; v++) {
+        if (sk[v]) continue;
         double pl[2][3];
         uint8_t grp[64];
         int np;
-        if (!flat_planes(D, v, tol, pl, grp, &np)) continue;
+        if (!flat_node(D, v) || !flat_planes(D, v, tol, pl, grp, &np)) {
+            sk[v] = 1;
+            continue;
+        }
         int32_t r[RING_MAX], best = -1;
         int k = ring(D, v, r, RING_MAX);
         if (k >= RING_MAX) continue;
@@ -1339,15 +1361,11 @@ static int64_t flat_sweep(dctx *D, double tol)
         }
         if (best < 0) continue;
         /* the nodes whose faces change: those of v's faces (the two that go included), before */
-        for (int32_t i = 0; pre && i < D->vf[v].n; i++)
-            for (int j = 0; j < 3; j++) pre[tri(D, D->vf[v].f[i])[j]] |= 2;
-        if (rewire(D, best, v)) {
-            free(pre);
-            return -1;
-        }
+        for (int32_t i = 0; i < D->vf[v].n; i++)
+            for (int j = 0; j < 3; j++) sk[tri(D, D->vf[v].f[i])[j]] = 0;
+        if (rewire(D, best, v)) return -1;
         done++;
     }
-    free(pre);
     return done;
 }
 
@@ -1806,7 +1824,7 @@ static vp_status pass_end(dctx *D, vp_status s, uint8_t **kind)
     if (!D->open && !D->vf && !D->kind) return s; /* pass_begin had nothing to do */
     if (!s) s = compact(D);
     if (!s && kind) *kind = D->kind, D->kind = NULL;
-    free(D->Q), free(D->stamp), free(D->dead_v), free(D->uni), free(D->kind), free(D->dead_f);
+    free(D->Q), free(D->stamp), free(D->dead_v), free(D->uni), free(D->flat_skip), free(D->kind), free(D->dead_f);
     vp_cq_free(&D->H);
     if (D->cell) {
         for (size_t i = 0; i < D->ccap; i++) free(D->cell[i].b);
