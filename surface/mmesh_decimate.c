@@ -1034,8 +1034,8 @@ static double fan_quality(const dctx *D, int32_t n)
     return q;
 }
 
-/* Do faces i and j of a new star cross or come near (vp_tris_near)? Their shared nodes by number
- * (every face of the star has u, v's renamed), not by a search of their coordinates. */
+/* Do faces i and j of a new star (nodes sa, v renamed u) cross or come near (vp_tris_near)? The
+ * shared nodes by number, u at least, not by a search of the coordinates. */
 static int star_pair_near(const double *const (*S)[3], const int32_t (*sa)[3], const double (*sn)[3], int i, int j)
 {
     int shared = 0, ia = 0, ib = 0;
