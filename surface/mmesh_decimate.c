@@ -283,6 +283,9 @@ static int ring_tissue(const dctx *D, int32_t n, int T, int32_t *out, int cap)
 
 static int ring(const dctx *D, int32_t n, int32_t *out, int cap) { return ring_tissue(D, n, -1, out, cap); }
 
+/* The node after n in face t (n one of its nodes). */
+static inline int32_t follows(const int32_t *t, int32_t n) { return t[0] == n ? t[1] : t[1] == n ? t[2] : t[0]; }
+
 /* The same node set, in another order, without the search for repeats when n is regular: each edge
  * at n then has two faces running it opposite ways, so each neighbour follows n in exactly one face
  * (topology_ok's rings, whose order does not matter; they were a seventh of the flat stage). */
@@ -291,10 +294,7 @@ static int ring_set(const dctx *D, int32_t n, int32_t *out, int cap)
     if (D->kind[n] != VP_MM_REGULAR) return ring(D, n, out, cap);
     const flist *l = &D->vf[n];
     if (l->n > cap) return cap;
-    for (int32_t i = 0; i < l->n; i++) {
-        const int32_t *t = tri(D, l->f[i]);
-        out[i] = t[0] == n ? t[1] : t[1] == n ? t[2] : t[0];
-    }
+    for (int32_t i = 0; i < l->n; i++) out[i] = follows(tri(D, l->f[i]), n);
     return l->n;
 }
 
@@ -1323,9 +1323,10 @@ static int64_t flat_sweep(dctx *D, double tol)
     const int32_t np0 = D->m->np;
     uint8_t *sk = D->flat_skip;
     if (!sk) { /* the pass's first sweep */
-        if (!(sk = D->flat_skip = vp_malloc_huge((size_t)np0 + 1))) return -1;
-        if (D->lim) memset(sk, 0, (size_t)np0); /* (a slab: its thread tests them as it goes) */
-        else {
+        /* (a slab's marks start clear: its thread tests the nodes as it goes) */
+        sk = D->flat_skip = D->lim ? vp_calloc_huge((size_t)np0 + 1, 1) : vp_malloc_huge((size_t)np0 + 1);
+        if (!sk) return -1;
+        if (!D->lim) {
 #pragma omp parallel for schedule(dynamic, 4096)
             for (int32_t v = 0; v < np0; v++) {
                 double pl[2][3];
@@ -1605,10 +1606,7 @@ static void faces_box(const dctx *D, const int32_t *r, int n, const double *x, d
             /* w and its neighbours: each follows w in exactly one of its faces (ring_set), so one node
              * per face instead of three */
             box_add(pos(D, w), b);
-            for (int32_t i = 0; i < l->n; i++) {
-                const int32_t *t = tri(D, l->f[i]);
-                box_add(pos(D, t[0] == w ? t[1] : t[1] == w ? t[2] : t[0]), b);
-            }
+            for (int32_t i = 0; i < l->n; i++) box_add(pos(D, follows(tri(D, l->f[i]), w)), b);
             continue;
         }
         for (int32_t i = 0; i < l->n; i++) {
