@@ -40,7 +40,17 @@ void vp_labels_free(vp_labels *v)
     free(v->provenance);
     vp_tissue_table_free(&v->tissues);
     vp_tissue_table_free(&v->regions_table);
+    vp_labels_set_geometry(v, NULL);
     vp_labels_init(v);
+}
+
+void vp_labels_set_geometry(vp_labels *v, vp_geometry *g)
+{
+    if (v->geometry && v->geometry != g) {
+        vp_geometry_free(v->geometry);
+        free(v->geometry);
+    }
+    v->geometry = g;
 }
 
 vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src)
@@ -62,6 +72,16 @@ vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src)
             vp_labels_free(dst);
             return s;
         }
+    if (src->geometry) {
+        vp_geometry *g = malloc(sizeof *g);
+        s = g ? vp_geometry_copy(g, src->geometry) : vp_error_set(VP_ERR_MEM, "label volume: out of memory for the geometry");
+        if (s) {
+            free(g);
+            vp_labels_free(dst);
+            return s;
+        }
+        vp_labels_set_geometry(dst, g);
+    }
     return VP_OK;
 }
 

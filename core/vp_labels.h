@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "vp_error.h"
+#include "vp_geometry.h"
 #include "vp_grid.h"
 #include "vp_tissue.h"
 
@@ -28,6 +29,7 @@ typedef struct {
     vp_landmark *landmarks;
     int n_landmarks;
     char *provenance;          /* free text (who made it, from what); may be NULL */
+    vp_geometry *geometry;     /* sub-voxel geometry on the same grid (level sets and rules), or NULL */
 } vp_labels;
 
 /* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS). */
@@ -37,6 +39,9 @@ void vp_labels_init(vp_labels *v);
 /* Allocates zeroed labels (and regions when with_regions) for grid g. */
 vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
 void vp_labels_free(vp_labels *v);
+/* Takes ownership of g (a finished geometry on v's grid), replacing any earlier one; NULL
+ * removes it. */
+void vp_labels_set_geometry(vp_labels *v, vp_geometry *g);
 /* Deep copy. */
 vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src);
 /* Adds or replaces a landmark. */

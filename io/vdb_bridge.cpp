@@ -90,6 +90,111 @@ template <typename T> bool get_meta(const openvdb::GridBase &g, const char *name
     }
 }
 
+// A sub-voxel geometry field as a FloatGrid "ls:NAME": allocated blocks become active leaves,
+// constant blocks inactive leaf-sized tiles, and the field's `outside` the background.
+openvdb::FloatGrid::Ptr field_grid(const vp_geom_field &f, const vp_grid *g)
+{
+    const vp_levelset &ls = f.ls;
+    openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(ls.outside);
+    grid->setName(std::string("ls:") + f.name);
+    grid->setTransform(grid_transform(g));
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    // half precision in the file: 11 bits of mantissa place an interface within 0.002 mm at
+    // 2 mm from a level, far below any voxel size, at half the file size
+    grid->setSaveFloatAsHalf(true);
+    openvdb::FloatTree &tree = grid->tree();
+    for (int tk = 0; tk < ls.bn[2]; tk++)
+        for (int tj = 0; tj < ls.bn[1]; tj++)
+            for (int ti = 0; ti < ls.bn[0]; ti++) {
+                size_t t = (size_t)ti + (size_t)ls.bn[0] * ((size_t)tj + (size_t)ls.bn[1] * (size_t)tk);
+                openvdb::Coord o((ls.blo[0] + ti) * VP_LS_DIM, (ls.blo[1] + tj) * VP_LS_DIM, (ls.blo[2] + tk) * VP_LS_DIM);
+                if (ls.idx[t] < 0) {
+                    if (ls.cval[t] != ls.outside) tree.addTile(1, o, ls.cval[t], false);
+                    continue;
+                }
+                const float *b = ls.val + (size_t)ls.idx[t] * VP_LS_VOXELS;
+                openvdb::FloatTree::LeafNodeType *leaf = tree.touchLeaf(o);
+                for (int k = 0; k < VP_LS_DIM; k++)
+                    for (int j = 0; j < VP_LS_DIM; j++)
+                        for (int i = 0; i < VP_LS_DIM; i++)
+                            leaf->setValueOn(openvdb::Coord(i, j, k), b[i + VP_LS_DIM * (j + VP_LS_DIM * k)]);
+            }
+    return grid;
+}
+
+// The inverse: the field's box from the grid's leaves and tiles, then blocks and constants.
+vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_geometry *geo, const char *name)
+{
+    const openvdb::FloatTree &tree = grid.tree();
+    openvdb::CoordBBox box;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) box.expand(leaf->getNodeBoundingBox());
+    for (auto it = tree.cbeginValueAll(); it; ++it)
+        if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
+    int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
+    if (!box.empty())
+        for (int a = 0; a < 3; a++) lo[a] = box.min()[a], hi[a] = box.max()[a];
+    int f;
+    vp_status s = vp_geometry_add_field(geo, name, lo, hi, grid.background(), &f);
+    if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
+    vp_levelset *ls = &geo->field[f].ls;
+    if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
+    for (auto it = tree.cbeginValueAll(); it; ++it) {
+        if (it.isVoxelValue()) continue;
+        openvdb::CoordBBox tb = it.getBoundingBox();
+        for (int bk = tb.min()[2] >> 3; bk <= tb.max()[2] >> 3; bk++)
+            for (int bj = tb.min()[1] >> 3; bj <= tb.max()[1] >> 3; bj++)
+                for (int bi = tb.min()[0] >> 3; bi <= tb.max()[0] >> 3; bi++)
+                    if (bi >= ls->blo[0] && bj >= ls->blo[1] && bk >= ls->blo[2] && bi < ls->blo[0] + ls->bn[0] &&
+                        bj < ls->blo[1] + ls->bn[1] && bk < ls->blo[2] + ls->bn[2])
+                        vp_levelset_set_const(ls, bi, bj, bk, *it);
+    }
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        openvdb::Coord o = leaf->origin();
+        float *b = vp_levelset_alloc_block(ls, o[0] >> 3, o[1] >> 3, o[2] >> 3);
+        if (!b) continue; /* beyond the label grid: not part of the geometry */
+        for (int k = 0; k < VP_LS_DIM; k++)
+            for (int j = 0; j < VP_LS_DIM; j++)
+                for (int i = 0; i < VP_LS_DIM; i++) b[i + VP_LS_DIM * (j + VP_LS_DIM * k)] = leaf->getValue(o + openvdb::Coord(i, j, k));
+    }
+    return VP_OK;
+}
+
+// The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none.
+vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out)
+{
+    std::string text;
+    if (!get_meta(lg, "geometry", &text)) return VP_OK;
+    char names[VP_GEOM_MAX_FIELDS][VP_NAME_MAX];
+    int nn = 0;
+    double band = 0;
+    vp_status s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, nullptr);
+    if (s) return s;
+    vp_geometry *geo = (vp_geometry *)malloc(sizeof *geo);
+    if (!geo) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the geometry", path);
+    int dims[3] = {out->grid.nx, out->grid.ny, out->grid.nz};
+    s = vp_geometry_init(geo, dims, band);
+    for (int f = 0; f < nn && !s; f++) {
+        std::string gname = std::string("ls:") + names[f];
+        if (!file.hasGrid(gname)) {
+            s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"%s\"", path, names[f],
+                             gname.c_str());
+            break;
+        }
+        openvdb::FloatGrid::Ptr fg = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(gname));
+        if (!fg) s = vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" is not a float grid", path, gname.c_str());
+        else s = field_from_grid(*fg, path, geo, names[f]);
+    }
+    if (!s) s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, geo);
+    if (!s) s = vp_geometry_finish(geo, &out->tissues);
+    if (s) {
+        vp_geometry_free(geo);
+        free(geo);
+        return vp_error_set(s, "%s", vp_error_message());
+    }
+    vp_labels_set_geometry(out, geo);
+    return VP_OK;
+}
+
 } // namespace
 
 struct vp_vdb_writer {
@@ -228,6 +333,12 @@ extern "C" vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta
         }
         openvdb::GridPtrVec grids;
         grids.push_back(w->labels);
+        if (meta && meta->geometry) {
+            char *rules = vp_geometry_rules_to_json(meta->geometry);
+            if (!rules) throw std::bad_alloc();
+            lg.insertMeta("geometry", openvdb::StringMetadata(take_json(rules)));
+            for (int f = 0; f < meta->geometry->n_field; f++) grids.push_back(field_grid(meta->geometry->field[f], &g));
+        }
         if (w->regions) {
             openvdb::tools::prune(w->regions->tree());
             if (meta)
@@ -349,7 +460,6 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
                 return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
             }
         }
-        file.close();
         vp_grid g;
         openvdb::Coord offset;
         vp_status s = label_geometry(*lg, path, &g, &offset);
@@ -364,6 +474,8 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         if (!s && get_meta(*lg, "regions_table", &text)) s = vp_table_from_json(text.c_str(), path, &out->regions_table);
         if (!s && get_meta(*lg, "landmarks", &text)) s = vp_landmarks_from_json(text.c_str(), path, out);
         if (!s && get_meta(*lg, "provenance", &text)) s = vp_labels_set_provenance(out, text.c_str());
+        if (!s) s = read_geometry(file, *lg, path, out);
+        file.close();
         return s;
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());

@@ -26,6 +26,18 @@ char *vp_landmarks_to_json(const vp_labels *v);
 /* Adds the landmarks in text to v. */
 vp_status vp_landmarks_from_json(const char *text, const char *what, vp_labels *v);
 
+/* The rules of a sub-voxel geometry (core/vp_geometry.h) as JSON text (malloc'd):
+ *   {"band_mm": 4, "fields": ["body", ...],
+ *    "rules": [{"tissue": 1, "when": [{"field": "body", "op": ">", "level_mm": -2}]}, ...]}
+ * (tissue 0 = outside; the first rule whose conditions all hold wins). The fields' values travel
+ * separately (OpenVDB float grids "ls:NAME"). */
+char *vp_geometry_rules_to_json(const vp_geometry *g);
+/* Parses that text: *band_mm, the field names (names[i], VP_NAME_MAX each, at most
+ * VP_GEOM_MAX_FIELDS) and the rules, which are added to g once its fields exist: call with
+ * g == NULL to get the names, then again with g after adding the fields in that order. */
+vp_status vp_geometry_rules_from_json(const char *text, const char *what, double *band_mm,
+                                      char names[][VP_NAME_MAX], int *n_names, vp_geometry *g);
+
 /* The whole document for v (grid, tables, landmarks, provenance), plus extra top-level
  * string members extra_keys[i] = extra_vals[i] (n_extra may be 0). malloc'd text. */
 char *vp_meta_to_json(const vp_labels *v, int n_extra, const char *const *extra_keys,

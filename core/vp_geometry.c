@@ -1,0 +1,238 @@
+/* Sub-voxel tissue geometry: fields, rules, the tissue at a point and the tissue pieces along a
+ * segment (level crossings of linearly interpolated fields). */
+#include "vp_geometry.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+vp_status vp_geometry_init(vp_geometry *g, const int n[3], double band_mm)
+{
+    memset(g, 0, sizeof *g);
+    for (int a = 0; a < 3; a++) {
+        if (n[a] <= 0) return vp_error_set(VP_ERR_ARG, "geometry: grid of %dx%dx%d voxels is empty", n[0], n[1], n[2]);
+        g->n[a] = n[a];
+        g->nb[a] = (n[a] + VP_LS_DIM - 1) / VP_LS_DIM;
+    }
+    if (!(band_mm > 0) || !isfinite(band_mm)) return vp_error_set(VP_ERR_ARG, "geometry: band %g mm is not positive", band_mm);
+    g->band_mm = band_mm;
+    return VP_OK;
+}
+
+void vp_geometry_free(vp_geometry *g)
+{
+    for (int f = 0; f < g->n_field; f++) vp_levelset_free(&g->field[f].ls);
+    free(g->field);
+    free(g->rule);
+    free(g->block_mask);
+    memset(g, 0, sizeof *g);
+}
+
+vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src)
+{
+    *dst = *src;
+    dst->field = calloc((size_t)src->n_field + 1, sizeof *dst->field);
+    dst->rule = malloc(((size_t)src->n_rule + 1) * sizeof *dst->rule);
+    size_t nb = (size_t)src->nb[0] * src->nb[1] * src->nb[2];
+    dst->block_mask = src->block_mask ? malloc(nb * sizeof *dst->block_mask) : NULL;
+    dst->n_field = 0;
+    if (!dst->field || !dst->rule || (src->block_mask && !dst->block_mask)) goto oom;
+    memcpy(dst->rule, src->rule, (size_t)src->n_rule * sizeof *dst->rule);
+    if (src->block_mask) memcpy(dst->block_mask, src->block_mask, nb * sizeof *dst->block_mask);
+    for (int f = 0; f < src->n_field; f++) {
+        dst->field[f] = src->field[f];
+        if (vp_levelset_copy(&dst->field[f].ls, &src->field[f].ls)) goto oom;
+        dst->n_field = f + 1;
+    }
+    return VP_OK;
+oom:
+    vp_geometry_free(dst);
+    return vp_error_set(VP_ERR_MEM, "geometry: out of memory for a copy");
+}
+
+vp_status vp_geometry_add_field(vp_geometry *g, const char *name, const int lo[3], const int hi[3], float outside,
+                                int *index)
+{
+    if (g->n_field >= VP_GEOM_MAX_FIELDS)
+        return vp_error_set(VP_ERR_ARG, "geometry: more than %d fields", VP_GEOM_MAX_FIELDS);
+    if (!name || !name[0] || strlen(name) >= VP_NAME_MAX)
+        return vp_error_set(VP_ERR_ARG, "geometry: field name '%s' is empty or too long", name ? name : "");
+    if (vp_geometry_find_field(g, name) >= 0) return vp_error_set(VP_ERR_ARG, "geometry: two fields named '%s'", name);
+    vp_geom_field *fs = realloc(g->field, ((size_t)g->n_field + 1) * sizeof *fs);
+    if (!fs) return vp_error_set(VP_ERR_MEM, "geometry: out of memory");
+    g->field = fs;
+    vp_geom_field *f = &fs[g->n_field];
+    memset(f, 0, sizeof *f);
+    snprintf(f->name, sizeof f->name, "%s", name);
+    vp_status st = vp_levelset_init(&f->ls, g->n, lo, hi, outside);
+    if (st) return st;
+    *index = g->n_field++;
+    return VP_OK;
+}
+
+int vp_geometry_find_field(const vp_geometry *g, const char *name)
+{
+    for (int f = 0; f < g->n_field; f++)
+        if (strcmp(g->field[f].name, name) == 0) return f;
+    return -1;
+}
+
+vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond, const vp_geom_cond *cond)
+{
+    if (ncond < 0 || ncond > VP_GEOM_MAX_COND)
+        return vp_error_set(VP_ERR_ARG, "geometry: a rule has %d conditions (at most %d)", ncond, VP_GEOM_MAX_COND);
+    for (int c = 0; c < ncond; c++)
+        if (cond[c].field >= g->n_field || !isfinite(cond[c].level_mm))
+            return vp_error_set(VP_ERR_ARG, "geometry: rule for tissue %u names field %u of %d or level %g", tissue,
+                                cond[c].field, g->n_field, cond[c].level_mm);
+    vp_geom_rule *r = realloc(g->rule, ((size_t)g->n_rule + 1) * sizeof *r);
+    if (!r) return vp_error_set(VP_ERR_MEM, "geometry: out of memory");
+    g->rule = r;
+    vp_geom_rule *q = &r[g->n_rule++];
+    memset(q, 0, sizeof *q);
+    q->tissue = tissue;
+    q->ncond = (uint8_t)ncond;
+    memcpy(q->cond, cond, (size_t)ncond * sizeof *cond);
+    return VP_OK;
+}
+
+vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues)
+{
+    for (int f = 0; f < g->n_field; f++) g->field[f].nlevel = 0;
+    for (int r = 0; r < g->n_rule; r++) {
+        const vp_geom_rule *q = &g->rule[r];
+        if (q->tissue && tissues && !vp_tissue_table_find_id(tissues, q->tissue))
+            return vp_error_set(VP_ERR_FORMAT, "geometry: rule %d gives tissue %u, which is not in the tissue table", r + 1,
+                                q->tissue);
+        for (int c = 0; c < q->ncond; c++) {
+            vp_geom_field *f = &g->field[q->cond[c].field];
+            int known = 0;
+            for (int l = 0; l < f->nlevel; l++) known |= f->level[l] == q->cond[c].level_mm;
+            if (known) continue;
+            if (f->nlevel == VP_GEOM_MAX_LEVELS)
+                return vp_error_set(VP_ERR_ARG, "geometry: field '%s' is compared with more than %d levels", f->name,
+                                    VP_GEOM_MAX_LEVELS);
+            f->level[f->nlevel++] = q->cond[c].level_mm;
+        }
+    }
+    size_t nb = (size_t)g->nb[0] * g->nb[1] * g->nb[2];
+    free(g->block_mask);
+    g->block_mask = calloc(nb ? nb : 1, sizeof *g->block_mask);
+    if (!g->block_mask) return vp_error_set(VP_ERR_MEM, "geometry: out of memory for %zu blocks", nb);
+    for (int f = 0; f < g->n_field; f++) {
+        const vp_levelset *ls = &g->field[f].ls;
+        for (int tk = 0; tk < ls->bn[2]; tk++)
+            for (int tj = 0; tj < ls->bn[1]; tj++)
+                for (int ti = 0; ti < ls->bn[0]; ti++) {
+                    size_t t = (size_t)ti + (size_t)ls->bn[0] * ((size_t)tj + (size_t)ls->bn[1] * tk);
+                    if (ls->idx[t] < 0) continue;
+                    int bi = ls->blo[0] + ti, bj = ls->blo[1] + tj, bk = ls->blo[2] + tk;
+                    g->block_mask[(size_t)bi + (size_t)g->nb[0] * ((size_t)bj + (size_t)g->nb[1] * bk)] |= 1ull << f;
+                }
+    }
+    return VP_OK;
+}
+
+/* Strict on both sides, as the phantoms' own definitions are: a point exactly on a level is
+ * neither above nor below it. */
+static inline int cond_holds(const vp_geom_cond *c, const float *v)
+{
+    return c->above ? v[c->field] > c->level_mm : v[c->field] < c->level_mm;
+}
+
+uint16_t vp_geometry_tissue(const vp_geometry *g, const float *v)
+{
+    for (int r = 0; r < g->n_rule; r++) {
+        const vp_geom_rule *q = &g->rule[r];
+        int ok = 1;
+        for (int c = 0; c < q->ncond && ok; c++) ok = cond_holds(&q->cond[c], v);
+        if (ok) return q->tissue;
+    }
+    return 0;
+}
+
+void vp_geometry_values(const vp_geometry *g, int i, int j, int k, float *v)
+{
+    for (int f = 0; f < g->n_field; f++) v[f] = vp_levelset_get(&g->field[f].ls, i, j, k);
+}
+
+void vp_geometry_values_at(const vp_geometry *g, const double ijk[3], float *v)
+{
+    int b[3];
+    double w[3];
+    for (int a = 0; a < 3; a++) {
+        double fl = floor(ijk[a]);
+        b[a] = (int)fl;
+        w[a] = ijk[a] - fl;
+    }
+    for (int f = 0; f < g->n_field; f++) {
+        const vp_levelset *ls = &g->field[f].ls;
+        double s = 0;
+        for (int c = 0; c < 8; c++) {
+            int di = c & 1, dj = (c >> 1) & 1, dk = c >> 2;
+            double wc = (di ? w[0] : 1 - w[0]) * (dj ? w[1] : 1 - w[1]) * (dk ? w[2] : 1 - w[2]);
+            if (wc != 0) s += wc * vp_levelset_get(ls, b[0] + di, b[1] + dj, b[2] + dk);
+        }
+        v[f] = (float)s;
+    }
+}
+
+int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, const float *vb)
+{
+    while (mask) {
+        int f = __builtin_ctzll(mask);
+        mask &= mask - 1;
+        const vp_geom_field *F = &g->field[f];
+        for (int l = 0; l < F->nlevel; l++)
+            if ((va[f] > F->level[l]) != (vb[f] > F->level[l])) return 1;
+    }
+    return 0;
+}
+
+int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, vp_geom_piece *out)
+{
+    float s[VP_GEOM_MAX_PIECES + 1];
+    int ns = 0;
+    for (int f = 0; f < g->n_field; f++) {
+        const vp_geom_field *F = &g->field[f];
+        for (int l = 0; l < F->nlevel; l++) {
+            float L = F->level[l];
+            if ((va[f] > L) == (vb[f] > L)) continue;
+            float t = (L - va[f]) / (vb[f] - va[f]);
+            t = t < 0 ? 0 : (t > 1 ? 1 : t);
+            if (ns < VP_GEOM_MAX_PIECES - 1) {
+                int p = ns++;
+                while (p > 0 && s[p - 1] > t) s[p] = s[p - 1], p--; /* insertion: a few crossings at most */
+                s[p] = t;
+            }
+        }
+    }
+    float v[VP_GEOM_MAX_FIELDS];
+    int np = 0;
+    float prev = 0;
+    for (int q = 0; q <= ns; q++) {
+        float next = q < ns ? s[q] : 1.0f;
+        if (!(next > prev)) continue; /* two crossings at one point, or one at an end */
+        float m = 0.5f * (prev + next);
+        for (int f = 0; f < g->n_field; f++) v[f] = va[f] + m * (vb[f] - va[f]);
+        uint16_t t = vp_geometry_tissue(g, v);
+        float len = next - prev;
+        if (np && out[np - 1].tissue == t) out[np - 1].len += len;
+        else out[np].tissue = t, out[np].len = len, np++;
+        prev = next;
+    }
+    if (np == 0) { /* a segment of zero length: the tissue at its start */
+        out[0].tissue = vp_geometry_tissue(g, va);
+        out[0].len = 1;
+        np = 1;
+    }
+    return np;
+}
+
+size_t vp_geometry_bytes(const vp_geometry *g)
+{
+    size_t b = (size_t)g->nb[0] * g->nb[1] * g->nb[2] * sizeof(uint64_t);
+    for (int f = 0; f < g->n_field; f++) b += vp_levelset_bytes(&g->field[f].ls);
+    return b;
+}
