@@ -3,8 +3,10 @@
  * Driscoll 1969 three-shell model; four shells with CSF). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "phantom_fields.h"
 #include "phantom_grid.h"
 #include "vp_phantom.h"
 
@@ -37,6 +39,38 @@ static vp_status sphere_table(const double *radii, const double *sigma, const ch
         vp_status s = vp_tissue_table_add(t, &row);
         if (s) return vp_error_set(s, "sphere phantom: %s", vp_error_message());
     }
+    return VP_OK;
+}
+
+static double sphere_field(const double p[3], const void *ctx)
+{
+    return sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - *(const double *)ctx;
+}
+
+/* The exact geometry: one field |p| - r_i per shell, shell i where field i < 0, innermost first. */
+static vp_status sphere_geometry(const double *radii_mm, int n, vp_labels *v)
+{
+    const vp_grid *g = &v->grid;
+    vp_geometry *geo = malloc(sizeof *geo);
+    if (!geo) return vp_error_set(VP_ERR_MEM, "sphere phantom: out of memory for the geometry");
+    int dims[3] = {g->nx, g->ny, g->nz};
+    vp_status s = vp_geometry_init(geo, dims, 2.0 * g->spacing_mm[0]);
+    const float level = 0;
+    for (int i = 0; i < n && !s; i++) {
+        double r = radii_mm[i] + 4 * g->spacing_mm[0], lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
+        int f;
+        s = ph_field_add(geo, g, v->tissues.rows[i].name, lo, hi, (float)(r - radii_mm[i]), &level, 1, 1.0, sphere_field,
+                         &radii_mm[i], &f);
+        vp_geom_cond c = {(uint8_t)f, 0, 0.0f};
+        if (!s) s = vp_geometry_add_rule(geo, (uint16_t)(i + 1), 1, &c);
+    }
+    if (!s) s = vp_geometry_finish(geo, &v->tissues);
+    if (s) {
+        vp_geometry_free(geo);
+        free(geo);
+        return s;
+    }
+    vp_labels_set_geometry(v, geo);
     return VP_OK;
 }
 
@@ -83,6 +117,7 @@ vp_status vp_phantom_sphere(const double *radii_mm, const double *sigma, const c
     snprintf(prov, sizeof prov, "voxphantom phantom sphere: %d concentric shells, outer radius %g mm, %g mm voxels", n,
              R, res_mm);
     if (!s) s = vp_labels_set_provenance(out, prov);
+    if (!s) s = sphere_geometry(radii_mm, n, out);
     if (s) vp_labels_free(out);
     return s;
 }
