@@ -73,8 +73,9 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
     const size_t n0 = (size_t)n[0], n1 = (size_t)n[1], mrow = L->nrow, m1 = (size_t)L->n[1];
     const int *lo = s->lo;
     const int sub = s->scheme == VP_FACES_SUBVOXEL && sv;
-    const int from_labels = sub && sv->labels && !sv->frac[0] && !sv->frac[1] && !sv->frac[2] && !sv->aperture[0] &&
-                            !sv->aperture[1] && !sv->aperture[2];
+    const int from_model = sub && sv->face_g;
+    const int from_labels = sub && !from_model && sv->labels && !sv->frac[0] && !sv->frac[1] && !sv->frac[2] &&
+                            !sv->aperture[0] && !sv->aperture[1] && !sv->aperture[2];
     vp_sv_ctx x;
     if (from_labels) {
         vp_status st = vp_sv_init(&x, n, sv->labels, sigma, sv->smooth_vox);
@@ -121,6 +122,10 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                     if (!cn) continue;
                     double s2 = s->sigma[cn];
                     float f = 0.5f, ap = 1.0f;
+                    if (from_model) {
+                        if (s2 > 0) L->g[d][c] = (float)sv->face_g(sv->face_ctx, lo[0] + ijk[0], lo[1] + j, lo[2] + k, d);
+                        continue;
+                    }
                     if (from_labels) {
                         if (!(s2 > 0)) continue;
                         if (near_air < 0) near_air = vp_sv_near_air(&x, lo[0] + ijk[0], lo[1] + j, lo[2] + k);
@@ -254,6 +259,7 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
         m[d] = hi[d] - lo[d] + 1;
     }
     s->scheme = scheme;
+    s->face_model = scheme == VP_FACES_SUBVOXEL && sv && sv->face_g;
     const size_t mrow = (size_t)m[1] * (size_t)m[2];
     int32_t *ca = malloc(mrow * sizeof *ca), *cl = malloc(mrow * sizeof *cl);
     vp_status st = VP_OK;
@@ -298,6 +304,34 @@ fail:
     free(ra), free(rb), free(ca), free(cl);
     vp_fd_system_free(s);
     return st;
+}
+
+vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
+                                 const void *ctx)
+{
+    vp_mg_level *L = &s->fine;
+    const size_t mrow = L->nrow, m1 = (size_t)L->n[1];
+#pragma omp parallel for schedule(dynamic, 16)
+    for (size_t r = 0; r < mrow; r++) {
+        size_t len = L->off[r + 1] - L->off[r];
+        int j = (int)(r % m1), k = (int)(r / m1);
+        for (size_t t = 0; t < len; t++) {
+            size_t c = L->off[r] + t;
+            if (!(s->sigma[c] > 0)) continue;
+            int ijk[3] = {L->a[r] + (int)t, j, k};
+            for (int d = 0; d < 3; d++) {
+                int nb[3] = {ijk[0], ijk[1], ijk[2]};
+                nb[d]++;
+                size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
+                if (!cn || !(s->sigma[cn] > 0)) continue;
+                L->g[d][c] = (float)face_g(ctx, s->lo[0] + ijk[0], s->lo[1] + j, s->lo[2] + k, d);
+            }
+        }
+    }
+    if (s->mg_ready) vp_mg_free(&s->mg); /* the coarse operators were made from the old faces */
+    s->mg_ready = 0;
+    s->face_model = 1;
+    return VP_OK;
 }
 
 void vp_fd_system_free(vp_fd_system *s)
@@ -402,6 +436,7 @@ double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, in
     if (!c) return 0;
     double g = s->fine.g[axis][c];
     if (g == 0) return 0;
+    if (s->face_model) return NAN; /* the caller's face model has the derivatives */
     const size_t r = (size_t)(ijk[1] - s->lo[1]) + (size_t)s->fine.n[1] * (size_t)(ijk[2] - s->lo[2]);
     ijk[axis]++;
     size_t cn = vp_mg_level_index(&s->fine, ijk[0] - s->lo[0], ijk[1] - s->lo[1], ijk[2] - s->lo[2]);

@@ -9,6 +9,7 @@
  * Voltage response (docs/solver.md): with fixed electrode currents, P = I^T Z I and
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P. */
+#include "vp_face_geom.h"
 #include "vp_solve.h"
 
 #include <math.h>
@@ -35,7 +36,7 @@ vp_status vp_solve_fields(vp_solution *sol)
     sol->E = vp_malloc_huge(3 * n * sizeof(float));
     int16_t *row_of = malloc(65536 * sizeof(int16_t));
     int nt = omp_get_max_threads();
-    double *acc = calloc((size_t)nt * (2 * nr + 1), sizeof(double)); /* per thread: power, sens, total */
+    double *acc = calloc((size_t)nt * (nr + 1), sizeof(double)); /* per thread: per tissue sigma dP/dsigma, total */
     if (!sol->metrics.tissue || !sol->J || !sol->E || !row_of || !acc) {
         free(row_of), free(acc);
         return vp_error_set(VP_ERR_MEM, "fields: cannot allocate the fields of %zu cells", n);
@@ -55,6 +56,12 @@ vp_status vp_solve_fields(vp_solution *sol)
     const float *sig = sol->sigma_of_id;
     float *J = sol->J, *E = sol->E;
     const vp_fd_system *sys = sol->sys;
+    vp_face_geom fgm;
+    const vp_face_geom *fg = NULL;
+    if (sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
+        vp_face_geom_init(&fgm, sol->geo, &sol->dom, sol->sigma_of_id);
+        fg = &fgm;
+    }
 
     /* pass 1: the + face of every conducting cell along each axis: its current density (half,
      * kept in E for now), the power and the responses. A face inside one tissue gives that tissue
@@ -64,8 +71,8 @@ vp_status vp_solve_fields(vp_solution *sol)
      * span are outside the solve (NaN). */
 #pragma omp parallel
     {
-        double *my = acc + (size_t)omp_get_thread_num() * (2 * nr + 1);
-        double *pw = my, *sens = my + nr;
+        double *my = acc + (size_t)omp_get_thread_num() * (nr + 1);
+        double *sens = my;
 #pragma omp for collapse(2) schedule(static)
         for (int k = 0; k < dims[2]; k++)
             for (int j = 0; j < dims[1]; j++) {
@@ -96,13 +103,18 @@ vp_status vp_solve_fields(vp_solution *sol)
                                 double d = pc - phi[nb];
                                 fp = gp * d;
                                 double w = d * d;
-                                my[2 * nr] += gp * w;
-                                if (lab[nb] == lab[c]) {
-                                    pw[rc] += gp * w;
+                                my[nr] += gp * w;
+                                if (fg) {
+                                    vp_face_comp cp;
+                                    uint16_t tis[VP_GEOM_MAX_PIECES];
+                                    double sdg[VP_GEOM_MAX_PIECES];
+                                    vp_face_geom_compose(fg, i, j, k, a, &cp);
+                                    int nt = vp_face_geom_sdg(fg, a, &cp, tis, sdg);
+                                    for (int q = 0; q < nt; q++) sens[row_of[tis[q]]] += w * sdg[q];
+                                } else if (lab[nb] == lab[c]) {
                                     sens[rc] += gp * w;
                                 } else {
                                     int rn = row_of[lab[nb]];
-                                    pw[rc] += 0.5 * gp * w, pw[rn] += 0.5 * gp * w;
                                     sens[rc] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[c]];
                                     sens[rn] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
                                 }
@@ -116,10 +128,10 @@ vp_status vp_solve_fields(vp_solution *sol)
     /* boundary-condition faces: their current goes into the face slots (a face on the - side of
      * a cell uses the slot of the air cell beyond; the neighbour across is air, so such a face
      * counts as "not the voxel's tissue" below), and voltage electrodes dissipate power */
-    double *pw0 = acc, *sens0 = acc + nr;
+    double *sens0 = acc;
     for (int t = 1; t < nt; t++)
-        for (int r = 0; r < 2 * nr + 1; r++) acc[r] += acc[(size_t)t * (2 * nr + 1) + r];
-    double P = acc[2 * nr];
+        for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
+    double P = acc[nr];
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         double atot = 0;
@@ -133,7 +145,6 @@ vp_status vp_solve_fields(vp_solution *sol)
                 flux_out = gs * d;
                 int r = row_of[lab[f->cell]];
                 P += gs * d * d;
-                pw0[r] += gs * d * d;
                 sens0[r] += gs * d * d; /* sigma d(g_S)/d(sigma) = g_S */
             } else {
                 flux_out = -sol->el[e].spec.current_A * area[f->axis] / atot;
@@ -180,7 +191,9 @@ vp_status vp_solve_fields(vp_solution *sol)
         }
     sol->power_W = P;
     for (int r = 0; r < nr; r++) {
-        sol->metrics.tissue[r].power_W = pw0[r];
+        /* the power of a face is split between its tissues as sigma dP/dsigma splits it (g is
+         * homogeneous of degree 1 in the conductivities), so power_W = S P: the split S uses */
+        sol->metrics.tissue[r].power_W = sens0[r];
         sol->metrics.tissue[r].S = P > 0 ? sens0[r] / P : NAN;
     }
     /* pass 3: E = J / sigma on the stored spans (both NaN outside) */

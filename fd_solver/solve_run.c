@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_face_geom.h"
 #include "vp_log.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
@@ -47,8 +48,8 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
     return VP_OK;
 }
 
-/* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces:
- * one voxel removes the staircase without moving thin layers (docs/solver.md). */
+/* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
+ * when the volume has no geometry of its own (docs/solver.md). */
 #define VP_SUBVOXEL_SMOOTH 1.0
 
 static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
@@ -62,12 +63,19 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
     int dims[3] = {g->nx, g->ny, g->nz};
     double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
-    /* sub-voxel interfaces from the domain's labels (pads included: they are a tissue too),
-     * derived face by face during the assembly */
+    /* sub-voxel faces: from the volume's own geometry when it has one, else from the domain's
+     * labels (pads included: they are a tissue too); either way face by face during the assembly */
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
-    sv.labels = sol->dom.labels;
-    sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
+    vp_face_geom fg;
+    if (sol->geo) {
+        vp_face_geom_init(&fg, sol->geo, &sol->dom, sigma_of_id);
+        sv.face_g = vp_face_geom_face_g;
+        sv.face_ctx = &fg;
+    } else {
+        sv.labels = sol->dom.labels;
+        sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
+    }
     vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
     free(sigma);
     return st;
@@ -346,6 +354,13 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     if ((st = vp_montage_check(c))) return st;
     sol->bc = c->bc;
     sol->faces = c->faces;
+    if (c->faces == VP_FACES_SUBVOXEL && v->geometry) {
+        const vp_geometry *geo = v->geometry;
+        if (geo->n[0] != v->grid.nx || geo->n[1] != v->grid.ny || geo->n[2] != v->grid.nz)
+            return vp_error_set(VP_ERR_ARG, "the volume's geometry (%dx%dx%d) is not on its label grid (%dx%dx%d)", geo->n[0],
+                                geo->n[1], geo->n[2], v->grid.nx, v->grid.ny, v->grid.nz);
+        sol->geo = geo;
+    }
     sol->n_el = c->n_el;
     sol->el = calloc((size_t)c->n_el, sizeof *sol->el);
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");

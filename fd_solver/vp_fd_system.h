@@ -48,6 +48,13 @@ typedef struct {
     const float *aperture[3];
     const uint16_t *labels;
     double smooth_vox;
+    /* A face model of the caller's (sub-voxel geometry, fd_solver/vp_face_geom.h): when face_g
+     * is set, the face between stored cell (i,j,k) of the box and its conducting + neighbour
+     * along axis gets g = face_g(face_ctx, i, j, k, axis) in S, and the members above are not
+     * used. Called from several threads at once. vp_fd_system_face_dsigma then returns NAN: the
+     * model knows the derivatives (vp_face_geom_sdg). */
+    double (*face_g)(const void *face_ctx, int i, int j, int k, int axis);
+    const void *face_ctx;
 } vp_fd_subvoxel;
 
 typedef struct vp_fd_system vp_fd_system; /* opaque */
@@ -94,6 +101,11 @@ void vp_fd_system_free(vp_fd_system *s);
 
 vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
 vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
+/* Replaces every face conductance between two conducting stored cells with face_g(ctx, i, j, k,
+ * axis) (S; box cell (i,j,k) and its + neighbour), as a caller's face model computes it (called
+ * from several threads at once); the next solve rebuilds the multigrid hierarchy. */
+vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
+                                 const void *ctx);
 /* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
  * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
 void vp_fd_system_clear_bc(vp_fd_system *s);

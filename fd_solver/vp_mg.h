@@ -78,6 +78,7 @@ struct vp_fd_system {
     int lo[3];         /* crop: cell (i,j,k) of level 0 is full cell (lo + ijk) */
     double h[3];       /* spacing (m) */
     vp_face_scheme scheme;
+    int face_model;    /* faces came from the caller's model (vp_fd_subvoxel.face_g) */
     vp_mg_level fine;  /* g, spans; dg is rebuilt per solve */
     float *sigma;      /* per stored cell (S/m), 0 for non-conducting */
     /* sub-voxel interface fractions f != 1/2 (VP_FACES_SUBVOXEL only; what dg/dsigma needs), stored

@@ -107,6 +107,8 @@ typedef struct {
     int n_el;
     vp_bc_kind bc;
     vp_face_scheme faces;
+    const vp_geometry *geo;   /* the volume's sub-voxel geometry the faces came from, or NULL
+                                 (borrowed from the label volume during vp_solve_run) */
     double I_in;              /* sum of the positive currents (A) */
     double V0, impedance, power_W;
     double J_in;              /* I_in / anode pad area (A/m^2) */

@@ -1,0 +1,55 @@
+/* Face conductances from a label volume's sub-voxel geometry (core/vp_geometry.h), for the
+ * solve domain of fd_solver/vp_electrode.h. The face between cell c and its + neighbour along an
+ * axis is the series connection of the tissue pieces that the centre-centre segment crosses
+ * (each field interpolated linearly along it, so every level crossing is exact for a planar
+ * interface and a layer thinner than a voxel keeps its thickness), times the fraction of the
+ * face's own area that conducts (its aperture, sampled at 4 x 4 points of the face where a
+ * non-conducting region cuts it: cut cells at the body surface):
+ *     g = aperture * A/h / sum_p (len_p / sigma_p).
+ * Outside pieces of a pad's faces are the pad's saline: the pad fills the air up to the true
+ * skin. Series pieces make the normal current through a layer of any orientation and thickness
+ * exact (the flux through each face crossing a planar interface equals the continuum's); current
+ * along an oblique layer is underestimated by O(h), which is the first-order error that remains
+ * (docs/solver.md, "Sub-voxel geometry"). The scheme is symmetric (one value per face) and
+ * conservative (the same current leaves one cell and enters the other). */
+#ifndef VP_FACE_GEOM_H
+#define VP_FACE_GEOM_H
+
+#include "vp_electrode.h"
+#include "vp_geometry.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    const vp_geometry *geo;
+    const vp_domain *dom;     /* labels (pads included), owner, pad_id, grid, offset to the labels */
+    const float *sigma_of_id; /* S/m per tissue id */
+    double Aoh[3];            /* face area over centre distance per axis (m) */
+} vp_face_geom;
+
+#define VP_FACE_SAMPLES 4 /* aperture samples along each edge of a cut face */
+
+typedef struct {
+    int n;                    /* pieces along the centre-centre segment */
+    vp_geom_piece p[VP_GEOM_MAX_PIECES];
+    float aperture;           /* conducting fraction of the face's area, (0, 1] */
+} vp_face_comp;
+
+void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain *dom, const float *sigma_of_id);
+/* The pieces of the face from domain cell (i,j,k) to its + neighbour along axis (both cells in
+ * the domain; tissue 0 pieces beside a pad are already the pad's tissue). */
+void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out);
+/* Conductance (S) of a composed face with conductivities sigma_of_id. */
+double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, const float *sigma_of_id);
+/* sigma_t * dg/dsigma_t of a composed face for each tissue t in it (tissue[q], sdg[q], at most
+ * VP_GEOM_MAX_PIECES entries); returns the count. The sum over t is g. */
+int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uint16_t *tissue, double *sdg);
+/* The face_g callback of vp_fd_subvoxel: ctx is a vp_face_geom. */
+double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
