@@ -39,9 +39,37 @@ static const vp_opt_def opts[] = {
     {"threads", 0, "N", "threads (default: all cores)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
+    {"fields", 0, "LIST", "fields to write: phi,E,J,magE (default magE,phi) or none (metrics only)"},
+    {"fields-format", 0, "LIST", "nifti (.nii.gz, default), nii (uncompressed) and/or vdb (fields.vdb, active voxels)"},
+    {"crop", 0, "BOX", "box of the field files: body (default, the conducting body and pads) or head"},
     VP_OPT_END};
 
 static int fail_usage(const vp_cmd *cmd) { return vp_cli_usage_error(cmd, "%s", vp_error_message()); }
+
+/* --fields, --fields-format and --crop into the output options */
+static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
+{
+    const char *v;
+    vp_status st;
+    if ((v = vp_opts_get(o, "fields")) && (st = vp_solve_fields_parse(v, &oo->fields))) return st;
+    if ((v = vp_opts_get(o, "fields-format"))) {
+        oo->nifti = 0, oo->vdb = 0;
+        char buf[128];
+        snprintf(buf, sizeof buf, "%s", v);
+        for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+            if (strcmp(t, "nifti") == 0) oo->nifti = 1;
+            else if (strcmp(t, "nii") == 0) oo->nifti = 2;
+            else if (strcmp(t, "vdb") == 0) oo->vdb = 1;
+            else return vp_error_set(VP_ERR_ARG, "--fields-format: '%s' is not nifti, nii or vdb", t);
+        }
+    }
+    if ((v = vp_opts_get(o, "crop"))) {
+        if (strcmp(v, "body") == 0) oo->crop = VP_CROP_BODY;
+        else if (strcmp(v, "head") == 0) oo->crop = VP_CROP_HEAD;
+        else return vp_error_set(VP_ERR_ARG, "--crop: '%s' is neither body nor head", v);
+    }
+    return VP_OK;
+}
 
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
@@ -151,8 +179,11 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         for (int i = 0; i < o->n_hits && len < sizeof cmdline; i++)
             len += (size_t)snprintf(cmdline + len, sizeof cmdline - len, " --%s%s%s", o->hits[i].def->name,
                                     o->hits[i].value ? " " : "", o->hits[i].value ? o->hits[i].value : "");
-        vp_solve_output_opts oo = {.png = !vp_opts_has(o, "no-png"), .input_path = o->pos[0], .command_line = cmdline};
-        st = vp_solve_write(&sol, &lab, &c, &oo, out);
+        vp_solve_output_opts oo;
+        vp_solve_output_opts_default(&oo);
+        oo.png = !vp_opts_has(o, "no-png"), oo.input_path = o->pos[0], oo.command_line = cmdline;
+        st = output_options(o, &oo);
+        if (!st) st = vp_solve_write(&sol, &lab, &c, &oo, out);
         if (!st)
             printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W, %d iterations (%d solves) -> %s\n", sol.V0, sol.impedance,
                    sol.power_W, sol.stats.iterations, sol.n_solves, out);

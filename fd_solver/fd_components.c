@@ -102,3 +102,26 @@ int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
     free(label);
     return n;
 }
+
+int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp)
+{
+    int32_t *root;
+    if (vp_fd_components_roots(s, &root)) return -1;
+    const vp_mg_level *L = &s->fine;
+    int32_t *label = vp_calloc_huge(L->ncell + 2, sizeof *label);
+    if (!label) {
+        free(root);
+        vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
+        return -1;
+    }
+    int n = 0;
+    for (size_t c = 0; c < L->ncell + 2; c++) {
+        comp[c] = 0;
+        if (root[c] < 0) continue;
+        if (!label[root[c]]) label[root[c]] = ++n;
+        comp[c] = label[root[c]];
+    }
+    free(root);
+    free(label);
+    return n;
+}

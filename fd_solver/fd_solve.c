@@ -6,6 +6,7 @@
 #include <omp.h>
 #include <stdlib.h>
 #include <string.h>
+#include <stdint.h>
 #include <time.h>
 
 #include "vp_log.h"
@@ -37,7 +38,44 @@ typedef struct {
     size_t count;
 } comp_info;
 
-static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
+/* y = A x in double on the fine level (diagonal recomputed from the faces, as the kernels do),
+ * for the initial residual of a warm start; cells outside the solve (dg < 0) give 0. */
+static void apply_double(const vp_mg_level *L, const double *x, double *y)
+{
+    const size_t m1 = (size_t)L->n[1], m2 = (size_t)L->n[2];
+#pragma omp parallel for schedule(dynamic, 16)
+    for (size_t r = 0; r < L->nrow; r++) {
+        const size_t len = L->off[r + 1] - L->off[r], s0 = L->off[r];
+        if (!len) continue;
+        const size_t j = r % m1, k = r / m1;
+        const size_t nbr[4] = {j > 0 ? r - 1 : SIZE_MAX, j + 1 < m1 ? r + 1 : SIZE_MAX, k > 0 ? r - m1 : SIZE_MAX,
+                               k + 1 < m2 ? r + m1 : SIZE_MAX};
+        const int a = L->a[r];
+        for (size_t t = 0; t < len; t++) {
+            const size_t c = s0 + t;
+            if (L->dg[c] < 0) {
+                y[c] = 0;
+                continue;
+            }
+            double diag = L->dg[c], off = 0;
+            const int i = a + (int)t;
+            if (t > 0) diag += L->g[0][c - 1], off += L->g[0][c - 1] * x[c - 1];
+            if (t + 1 < len) diag += L->g[0][c], off += L->g[0][c] * x[c + 1];
+            for (int q = 0; q < 4; q++) {
+                if (nbr[q] == SIZE_MAX) continue;
+                const size_t rn = nbr[q], ln = L->off[rn + 1] - L->off[rn];
+                const int an = L->a[rn];
+                if (i < an || i >= an + (int)ln) continue;
+                const size_t cn = L->off[rn] + (size_t)(i - an);
+                const float g = q & 1 ? L->g[1 + q / 2][c] : L->g[1 + q / 2][cn]; /* + faces live on the lower cell */
+                diag += g, off += g * x[cn];
+            }
+            y[c] = diag * x[c] - off;
+        }
+    }
+}
+
+static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *xout, vp_fd_stats *st)
 {
     double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     vp_mg_level *L = &s->fine;
@@ -187,7 +225,24 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
                      root, n_neumann, part_count};
     int it = 0;
     double rel = 0, t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    double *x0 = NULL;
+    if (o->x0 && bnorm > 0) {
+        /* warm start: solve A d = b - A x0 for the correction d, to the same ||r|| <= tol ||b|| */
+        x0 = vp_malloc_huge((n + 2) * sizeof *x0);
+        if (!x0) goto oom;
+#pragma omp parallel for schedule(static)
+        for (size_t c = 0; c < n + 2; c++) x0[c] = c && c <= n && L->dg[c] >= 0 && isfinite(o->x0[c]) ? o->x0[c] : 0;
+        apply_double(L, x0, x);
+        /* (on a pure-current part A x0 sums to zero like b after its projection: the residual stays in the range) */
+#pragma omp parallel for schedule(static)
+        for (size_t c = 1; c <= n; c++) b[c] -= x[c];
+    }
     rc = vp_cg_solve(&s->mg, &co, b, x, &it, &rel, bnorm);
+    if (x0) {
+#pragma omp parallel for schedule(static)
+        for (size_t c = 0; c < n + 2; c++) x[c] += x0[c];
+        free(x0);
+    }
     double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
     if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
     if (st) {
@@ -221,21 +276,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         for (size_t c = 1; c <= n; c++)
             if (root[c] >= 0) x[c] -= psum[root[c]] / part_count[root[c]];
     }
-    /* scatter */
-    const size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1], total = n0 * n1 * (size_t)s->nfull[2];
+    /* out, in storage order: NAN outside the solve */
 #pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < total; c++) phi[c] = NAN;
-    const size_t m1 = (size_t)L->n[1];
-#pragma omp parallel for schedule(dynamic, 16)
-    for (size_t r = 0; r < L->nrow; r++) {
-        size_t len = L->off[r + 1] - L->off[r];
-        size_t f0 = (size_t)s->lo[0] + (size_t)L->a[r] +
-                    n0 * ((size_t)s->lo[1] + r % m1 + n1 * ((size_t)s->lo[2] + r / m1));
-        for (size_t t = 0; t < len; t++) {
-            size_t c = L->off[r] + t;
-            if (L->dg[c] >= 0) phi[f0 + t] = x[c];
-        }
-    }
+    for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
     free(root), free(slot), free(ci), free(b), free(x), free(psum), free(part_count);
     return VP_OK;
 oom:
@@ -245,7 +288,7 @@ fail:
     return rc;
 }
 
-vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
+vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st)
 {
     vp_fd_solve_opts def;
     if (!o) {
@@ -254,7 +297,31 @@ vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, v
     }
     int saved = omp_get_max_threads();
     if (o->n_threads > 0) omp_set_num_threads(o->n_threads);
-    vp_status rc = solve_impl(s, o, phi, st);
+    vp_status rc = solve_impl(s, o, x, st);
     if (o->n_threads > 0) omp_set_num_threads(saved);
     return rc;
+}
+
+vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st)
+{
+    const vp_mg_level *L = &s->fine;
+    double *x = vp_malloc_huge((L->ncell + 2) * sizeof *x);
+    if (!x) return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
+    vp_status rc = vp_fd_solve_x(s, o, x, st);
+    if (rc) {
+        free(x);
+        return rc;
+    }
+    const size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1], total = n0 * n1 * (size_t)s->nfull[2];
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < total; c++) phi[c] = NAN;
+    const size_t m1 = (size_t)L->n[1];
+#pragma omp parallel for schedule(dynamic, 16)
+    for (size_t r = 0; r < L->nrow; r++) {
+        size_t len = L->off[r + 1] - L->off[r];
+        size_t f0 = (size_t)s->lo[0] + (size_t)L->a[r] + n0 * ((size_t)s->lo[1] + r % m1 + n1 * ((size_t)s->lo[2] + r / m1));
+        memcpy(phi + f0, x + L->off[r], len * sizeof *phi);
+    }
+    free(x);
+    return VP_OK;
 }

@@ -415,6 +415,30 @@ double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell)
     return c ? s->fine.g[axis][c] : 0;
 }
 
+size_t vp_fd_system_size(const vp_fd_system *s) { return s->fine.ncell + 2; }
+
+size_t vp_fd_system_index(const vp_fd_system *s, size_t cell)
+{
+    size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
+    return cell < total ? full_to_store(s, cell, NULL) : 0;
+}
+
+int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, size_t *first)
+{
+    const vp_mg_level *L = &s->fine;
+    j -= s->lo[1], k -= s->lo[2];
+    if (j < 0 || k < 0 || j >= L->n[1] || k >= L->n[2]) return 0;
+    const size_t r = (size_t)j + (size_t)L->n[1] * (size_t)k;
+    *i0 = s->lo[0] + L->a[r];
+    *first = L->off[r];
+    return (int)(L->off[r + 1] - L->off[r]);
+}
+
+void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3])
+{
+    for (int a = 0; a < 3; a++) lo[a] = s->lo[a], hi[a] = s->lo[a] + s->fine.n[a] - 1;
+}
+
 int vp_fd_system_row(const vp_fd_system *s, int j, int k, int *i0, const float *g[3])
 {
     const vp_mg_level *L = &s->fine;

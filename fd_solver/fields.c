@@ -1,45 +1,197 @@
-/* Fields at voxel centres from the solved potential, in one pass that also sums the dissipated
- * power and the exact voltage responses. Per axis, J_a at a voxel is sigma times the potential
- * difference to its same-tissue neighbours (the central difference inside a tissue; one-sided
- * where the other neighbour is another tissue, air or an electrode face), and the mean of the
- * current densities through its two faces where neither neighbour is of its tissue (thin layers);
- * E = J / sigma. Both are NaN outside the solve (air, non-conducting tissue, parts without an
- * electrode). Inside a tissue the face current is sigma A dphi / h, so this is the face current
- * density of the conserved system, read on the voxel's own side of every interface.
+/* Fields at voxel centres from the solved potential, computed row by row when asked (nothing is
+ * stored: metrics, figures and writers each take the rows they need), and the power pass that
+ * gives the dissipated power and the exact voltage responses.
+ * Per axis, J_a at a voxel is sigma times the potential difference to its same-tissue neighbours
+ * (the central difference inside a tissue; one-sided where the other neighbour is another
+ * tissue, air or an electrode face), and the mean of the current densities through its two faces
+ * where neither neighbour is of its tissue (thin layers); E = J / sigma. Both are NaN outside the
+ * solve (air, non-conducting tissue, parts without an electrode). Inside a tissue the face
+ * current is sigma A dphi / h, so this is the face current density of the conserved system, read
+ * on the voxel's own side of every interface.
  * Voltage response (docs/solver.md): with fixed electrode currents, P = I^T Z I and
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
- * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P. */
+ * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
+ * face is split between its tissues in the same proportions (power_W = S P). */
 #include "vp_face_geom.h"
 #include "vp_solve.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <omp.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-vp_status vp_solve_fields(vp_solution *sol)
+double vp_solution_phi(const vp_solution *sol, size_t cell)
+{
+    size_t x = vp_fd_system_index(sol->sys, cell);
+    return x ? sol->phi[x] : NAN;
+}
+
+/* A boundary-condition face: the current (A) leaving `cell` through its face on side dir of axis. */
+typedef struct {
+    size_t cell;
+    int8_t axis, dir;
+    double out_A;
+} bc_flux;
+
+struct vp_field_rows {
+    const vp_solution *sol;
+    bc_flux *bc;  /* sorted by cell */
+    size_t nbc;
+    double area[3];
+};
+
+static int cmp_bc(const void *a, const void *b)
+{
+    size_t x = ((const bc_flux *)a)->cell, y = ((const bc_flux *)b)->cell;
+    return (x > y) - (x < y);
+}
+
+/* Current leaving the body through electrode e's face i: the Dirichlet conductance times the
+ * drop to the electrode (voltage BC), or the face's share of the injected current. */
+static double bc_out(const vp_solution *sol, int e, size_t i, double atot)
+{
+    const vp_pad *p = &sol->el[e].pad;
+    const vp_bc_face *f = &p->outer[i];
+    const vp_grid *g = &sol->dom.grid;
+    double A = vp_face_area_m2(g, f->axis);
+    if (sol->bc == VP_BC_CURRENT) return -sol->el[e].spec.current_A * A / atot;
+    double gs = 2.0 * sol->sigma_of_id[sol->dom.labels[f->cell]] * A / (g->spacing_mm[f->axis] * 1e-3);
+    return gs * (sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V);
+}
+
+vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **out)
+{
+    vp_field_rows *fr = calloc(1, sizeof *fr);
+    size_t n = 0;
+    for (int e = 0; e < sol->n_el; e++) n += sol->el[e].pad.n_outer;
+    if (fr) fr->bc = malloc((n ? n : 1) * sizeof *fr->bc);
+    if (!fr || !fr->bc) {
+        free(fr);
+        return vp_error_set(VP_ERR_MEM, "fields: out of memory");
+    }
+    fr->sol = sol;
+    for (int a = 0; a < 3; a++) fr->area[a] = vp_face_area_m2(&sol->dom.grid, a);
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        double atot = 0;
+        for (size_t i = 0; i < p->n_outer; i++) atot += fr->area[p->outer[i].axis];
+        for (size_t i = 0; i < p->n_outer; i++)
+            fr->bc[fr->nbc++] = (bc_flux){p->outer[i].cell, p->outer[i].axis, p->outer[i].dir, bc_out(sol, e, i, atot)};
+    }
+    qsort(fr->bc, fr->nbc, sizeof *fr->bc, cmp_bc);
+    *out = fr;
+    return VP_OK;
+}
+
+void vp_field_rows_free(vp_field_rows *fr)
+{
+    if (!fr) return;
+    free(fr->bc);
+    free(fr);
+}
+
+/* A row of the solve as the field pass reads it: potential and face conductances of its stored
+ * span (len 0: no stored cell). */
+typedef struct {
+    int i0, len;
+    const double *phi;
+    const float *g[3];
+} row_view;
+
+static void row_at(const vp_solution *sol, int j, int k, row_view *r)
 {
     const vp_grid *g = &sol->dom.grid;
-    const size_t n = vp_grid_count(g);
-    const int nr = sol->tissues.n;
-    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    double area[3];
-    double area_h[3]; /* A / h of a face normal to each axis (m) */
-    for (int a = 0; a < 3; a++) area[a] = vp_face_area_m2(g, a), area_h[a] = area[a] / (g->spacing_mm[a] * 1e-3);
-    const int harmonic = sol->faces == VP_FACES_HARMONIC;
+    r->len = 0;
+    if (j < 0 || k < 0 || j >= g->ny || k >= g->nz) return;
+    size_t first;
+    int i0;
+    int len = vp_fd_system_row_span(sol->sys, j, k, &i0, &first);
+    if (!len) return;
+    const float *gg[3];
+    vp_fd_system_row(sol->sys, j, k, &i0, gg);
+    r->i0 = i0, r->len = len, r->phi = sol->phi + first;
+    for (int a = 0; a < 3; a++) r->g[a] = gg[a];
+}
 
+static inline double row_phi(const row_view *r, int i)
+{
+    return i >= r->i0 && i < r->i0 + r->len ? r->phi[i - r->i0] : NAN;
+}
+
+void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, float *J, float *E)
+{
+    const vp_solution *sol = fr->sol;
+    const vp_grid *g = &sol->dom.grid;
+    const size_t sy = (size_t)g->nx, sz = (size_t)g->nx * g->ny, row = vp_grid_index(g, 0, j, k);
+    const uint16_t *lab = sol->dom.labels;
+    row_view R, Ym, Yp, Zm, Zp;
+    row_at(sol, j, k, &R);
+    row_at(sol, j - 1, k, &Ym), row_at(sol, j + 1, k, &Yp), row_at(sol, j, k - 1, &Zm), row_at(sol, j, k + 1, &Zp);
+    /* the boundary faces of this row's cells, in cell order */
+    size_t lo = 0, hi = fr->nbc;
+    while (lo < hi) {
+        size_t m = lo + (hi - lo) / 2;
+        if (fr->bc[m].cell < row + (size_t)(i0 > 0 ? i0 : 0)) lo = m + 1;
+        else hi = m;
+    }
+    for (int i = i0; i < i1; i++) {
+        float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
+        const size_t c = row + (size_t)i;
+        double pc = row_phi(&R, i);
+        if (!isfinite(pc)) {
+            for (int a = 0; a < 3; a++) {
+                Jc[a] = NAN;
+                if (Ec) Ec[a] = NAN;
+            }
+            while (lo < fr->nbc && fr->bc[lo].cell <= c) lo++;
+            continue;
+        }
+        const int t = i - R.i0;
+        /* face currents (A) in the + direction of each axis through the cell's + and - faces */
+        double fp[3] = {0, 0, 0}, fm[3] = {0, 0, 0};
+        int sp[3] = {0, 0, 0}, sm[3] = {0, 0, 0};
+        double pn = row_phi(&R, i + 1), pm = row_phi(&R, i - 1);
+        if (isfinite(pn)) fp[0] = R.g[0][t] * (pc - pn), sp[0] = lab[c + 1] == lab[c];
+        if (isfinite(pm)) fm[0] = R.g[0][t - 1] * (pm - pc), sm[0] = lab[c - 1] == lab[c];
+        const row_view *nb[2][2] = {{&Ym, &Yp}, {&Zm, &Zp}};
+        const size_t st[2] = {sy, sz};
+        for (int q = 0; q < 2; q++) {
+            const row_view *M = nb[q][0], *P = nb[q][1];
+            double pp = row_phi(P, i), pq = row_phi(M, i);
+            if (isfinite(pp)) fp[1 + q] = R.g[1 + q][t] * (pc - pp), sp[1 + q] = lab[c + st[q]] == lab[c];
+            if (isfinite(pq)) fm[1 + q] = M->g[1 + q][i - M->i0] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
+        }
+        for (; lo < fr->nbc && fr->bc[lo].cell <= c; lo++) {
+            if (fr->bc[lo].cell != c) continue;
+            const bc_flux *b = &fr->bc[lo];
+            if (b->dir > 0) fp[b->axis] += b->out_A;
+            else fm[b->axis] -= b->out_A; /* leaving through the - face is a current in the - direction */
+        }
+        const float inv = 1.0f / sol->sigma_of_id[lab[c]];
+        for (int a = 0; a < 3; a++) {
+            double dp = fp[a] / fr->area[a], dm = fm[a] / fr->area[a];
+            double Ja = sp[a] == sm[a] ? 0.5 * (dp + dm) : sp[a] ? dp : dm;
+            Jc[a] = (float)Ja;
+            if (Ec) Ec[a] = (float)Ja * inv;
+        }
+    }
+}
+
+vp_status vp_solve_power(vp_solution *sol)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int nr = sol->tissues.n;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
-    sol->J = vp_malloc_huge(3 * n * sizeof(float));
-    sol->E = vp_malloc_huge(3 * n * sizeof(float));
     int16_t *row_of = malloc(65536 * sizeof(int16_t));
     int nt = omp_get_max_threads();
     double *acc = calloc((size_t)nt * (nr + 1), sizeof(double)); /* per thread: per tissue sigma dP/dsigma, total */
-    if (!sol->metrics.tissue || !sol->J || !sol->E || !row_of || !acc) {
+    if (!sol->metrics.tissue || !row_of || !acc) {
         free(row_of), free(acc);
-        return vp_error_set(VP_ERR_MEM, "fields: cannot allocate the fields of %zu cells", n);
+        return vp_error_set(VP_ERR_MEM, "fields: out of memory for the power pass");
     }
     sol->metrics.n_tissue = nr;
     for (int i = 0; i < 65536; i++) row_of[i] = -1;
@@ -51,10 +203,8 @@ vp_status vp_solve_fields(vp_solution *sol)
         m->sigma = sol->sigma_of_id[m->id];
         m->S_fd = NAN;
     }
-    const double *phi = sol->phi;
     const uint16_t *lab = sol->dom.labels;
     const float *sig = sol->sigma_of_id;
-    float *J = sol->J, *E = sol->E;
     const vp_fd_system *sys = sol->sys;
     vp_face_geom fgm;
     const vp_face_geom *fg = NULL;
@@ -62,159 +212,77 @@ vp_status vp_solve_fields(vp_solution *sol)
         vp_face_geom_init(&fgm, sol->geo, &sol->dom, sol->sigma_of_id);
         fg = &fgm;
     }
-
-    /* pass 1: the + face of every conducting cell along each axis: its current density (half,
-     * kept in E for now), the power and the responses. A face inside one tissue gives that tissue
-     * sigma dg/dsigma summed over both sides = g (g is homogeneous of degree 1 in the two
-     * conductivities), so only faces between tissues ask the system for dg/dsigma. The system's
-     * rows give the conducting span of each box row and its face conductances: cells outside a
-     * span are outside the solve (NaN). */
+    /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives
+     * that tissue sigma dg/dsigma summed over both sides = g (g is homogeneous of degree 1 in the
+     * two conductivities), so only faces between tissues ask for the split */
 #pragma omp parallel
     {
-        double *my = acc + (size_t)omp_get_thread_num() * (nr + 1);
-        double *sens = my;
+        double *sens = acc + (size_t)omp_get_thread_num() * (nr + 1);
 #pragma omp for collapse(2) schedule(static)
         for (int k = 0; k < dims[2]; k++)
             for (int j = 0; j < dims[1]; j++) {
-                const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
-                int i0 = 0;
-                const float *gr[3];
-                const int len = vp_fd_system_row(sys, j, k, &i0, gr);
-                for (int i = 0; i < dims[0]; i++)
-                    if (i < i0 || i >= i0 + len)
-                        for (int a = 0; a < 3; a++) E[3 * (row + (size_t)i) + a] = NAN;
-                const int inner[3] = {0, j + 1 < dims[1], k + 1 < dims[2]}; /* + neighbour in the box */
-                for (int t = 0; t < len; t++) {
-                    const int i = i0 + t;
+                row_view R, nbr[2];
+                row_at(sol, j, k, &R);
+                if (!R.len) continue;
+                row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
+                const size_t row = vp_grid_index(g, 0, j, k);
+                for (int t = 0; t < R.len; t++) {
+                    const int i = R.i0 + t;
                     const size_t c = row + (size_t)i;
-                    double pc = phi[c];
-                    if (!isfinite(pc)) {
-                        for (int a = 0; a < 3; a++) E[3 * c + a] = NAN;
-                        continue;
-                    }
-                    int rc = row_of[lab[c]];
+                    double pc = R.phi[t];
+                    if (!isfinite(pc)) continue;
                     for (int a = 0; a < 3; a++) {
-                        double fp = 0;
-                        size_t nb = c + stride[a];
-                        if ((a ? inner[a] : i + 1 < dims[0]) && isfinite(phi[nb])) {
-                            /* inside one tissue a harmonic face is sigma A / h */
-                            double gp = harmonic && lab[nb] == lab[c] ? sig[lab[c]] * area_h[a] : gr[a][t];
-                            if (gp > 0) {
-                                double d = pc - phi[nb];
-                                fp = gp * d;
-                                double w = d * d;
-                                my[nr] += gp * w;
-                                if (fg) {
-                                    vp_face_comp cp;
-                                    uint16_t tis[VP_GEOM_MAX_PIECES];
-                                    double sdg[VP_GEOM_MAX_PIECES];
-                                    vp_face_geom_compose(fg, i, j, k, a, &cp);
-                                    int nt = vp_face_geom_sdg(fg, a, &cp, tis, sdg);
-                                    for (int q = 0; q < nt; q++) sens[row_of[tis[q]]] += w * sdg[q];
-                                } else if (lab[nb] == lab[c]) {
-                                    sens[rc] += gp * w;
-                                } else {
-                                    int rn = row_of[lab[nb]];
-                                    sens[rc] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[c]];
-                                    sens[rn] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
-                                }
-                            }
+                        double gp = R.g[a][t], pn = a == 0 ? row_phi(&R, i + 1) : row_phi(&nbr[a - 1], i);
+                        if (!(gp > 0) || !isfinite(pn)) continue;
+                        const size_t nb = c + stride[a];
+                        double d = pc - pn, w = d * d;
+                        sens[nr] += gp * w;
+                        if (fg) {
+                            vp_face_comp cp;
+                            uint16_t tis[VP_GEOM_MAX_PIECES];
+                            double sdg[VP_GEOM_MAX_PIECES];
+                            vp_face_geom_compose(fg, i, j, k, a, &cp);
+                            int ntis = vp_face_geom_sdg(fg, a, &cp, tis, sdg);
+                            for (int q = 0; q < ntis; q++) sens[row_of[tis[q]]] += w * sdg[q];
+                        } else if (lab[nb] == lab[c]) {
+                            sens[row_of[lab[c]]] += gp * w;
+                        } else {
+                            sens[row_of[lab[c]]] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[c]];
+                            sens[row_of[lab[nb]]] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
                         }
-                        E[3 * c + a] = (float)(fp / (2 * area[a]));
                     }
                 }
             }
     }
-    /* boundary-condition faces: their current goes into the face slots (a face on the - side of
-     * a cell uses the slot of the air cell beyond; the neighbour across is air, so such a face
-     * counts as "not the voxel's tissue" below), and voltage electrodes dissipate power */
-    double *sens0 = acc;
     for (int t = 1; t < nt; t++)
         for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
     double P = acc[nr];
+    /* electrode faces: a voltage electrode's Dirichlet conductance (the pad's outer half cell) and
+     * a current electrode's outer half cell between its face and its cell's centre, where the
+     * injected current I_f dissipates I_f^2 h / (2 sigma A); sigma dP/dsigma of either is its power */
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         double atot = 0;
-        for (size_t i = 0; i < p->n_outer; i++) atot += area[p->outer[i].axis];
+        for (size_t i = 0; i < p->n_outer; i++) atot += vp_face_area_m2(g, p->outer[i].axis);
         for (size_t i = 0; i < p->n_outer; i++) {
             const vp_bc_face *f = &p->outer[i];
-            double flux_out; /* current leaving the cell through the face */
+            double A = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3, pw;
             if (sol->bc == VP_BC_VOLTAGE) {
-                double gs = 2.0 * sig[lab[f->cell]] * area[f->axis] / (g->spacing_mm[f->axis] * 1e-3);
-                double d = phi[f->cell] - sol->el[e].voltage_V;
-                flux_out = gs * d;
-                int r = row_of[lab[f->cell]];
-                P += gs * d * d;
-                sens0[r] += gs * d * d; /* sigma d(g_S)/d(sigma) = g_S */
+                double d = sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V;
+                pw = 2.0 * sig[lab[f->cell]] * A / h * d * d;
             } else {
-                flux_out = -sol->el[e].spec.current_A * area[f->axis] / atot;
+                double I = sol->el[e].spec.current_A * A / atot;
+                pw = I * I * h / (2 * sig[lab[f->cell]] * A);
             }
-            size_t slot = f->dir > 0 ? f->cell : f->cell - stride[f->axis];
-            float h = (float)(f->dir * flux_out / (2 * area[f->axis]));
-            E[3 * slot + f->axis] = isfinite(E[3 * slot + f->axis]) ? E[3 * slot + f->axis] + h : h;
+            P += pw;
+            acc[row_of[lab[f->cell]]] += pw;
         }
     }
-    /* pass 2: J at the centre, per axis from the half face densities h+ (own slot) and h- (the
-     * - neighbour's slot): 2h on the side of a same-tissue neighbour, both where both or neither
-     * neighbour is of the voxel's tissue */
-#pragma omp parallel for collapse(2) schedule(static)
-    for (int k = 0; k < dims[2]; k++)
-        for (int j = 0; j < dims[1]; j++) {
-            const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
-            int i0 = 0;
-            const float *gr[3];
-            const int len = vp_fd_system_row(sys, j, k, &i0, gr);
-            int ijk[3] = {0, j, k};
-            for (int i = 0; i < dims[0]; i++) {
-                ijk[0] = i;
-                size_t c = row + (size_t)i;
-                if (i < i0 || i >= i0 + len || !isfinite(phi[c])) {
-                    for (int a = 0; a < 3; a++) J[3 * c + a] = NAN;
-                    continue;
-                }
-                for (int a = 0; a < 3; a++) {
-                    float hp = E[3 * c + a], hm = 0;
-                    int sp = 0, sm = 0;
-                    if (ijk[a] + 1 < dims[a]) {
-                        size_t nb = c + stride[a];
-                        sp = lab[nb] == lab[c] && isfinite(phi[nb]);
-                    }
-                    if (ijk[a] > 0) {
-                        size_t nb = c - stride[a];
-                        float m = E[3 * nb + a];
-                        if (isfinite(m)) hm = m;
-                        sm = lab[nb] == lab[c] && isfinite(phi[nb]);
-                    }
-                    J[3 * c + a] = sp == sm ? hp + hm : sp ? 2 * hp : 2 * hm;
-                }
-            }
-        }
     sol->power_W = P;
     for (int r = 0; r < nr; r++) {
-        /* the power of a face is split between its tissues as sigma dP/dsigma splits it (g is
-         * homogeneous of degree 1 in the conductivities), so power_W = S P: the split S uses */
-        sol->metrics.tissue[r].power_W = sens0[r];
-        sol->metrics.tissue[r].S = P > 0 ? sens0[r] / P : NAN;
+        sol->metrics.tissue[r].power_W = acc[r];
+        sol->metrics.tissue[r].S = P > 0 ? acc[r] / P : NAN;
     }
-    /* pass 3: E = J / sigma on the stored spans (both NaN outside) */
-#pragma omp parallel for collapse(2) schedule(static)
-    for (int k = 0; k < dims[2]; k++)
-        for (int j = 0; j < dims[1]; j++) {
-            const size_t row = stride[1] * ((size_t)j + (size_t)dims[1] * k);
-            int i0 = 0;
-            const float *gr[3];
-            const int len = vp_fd_system_row(sys, j, k, &i0, gr);
-            for (int i = 0; i < dims[0]; i++) {
-                const size_t c = row + (size_t)i;
-                if (i < i0 || i >= i0 + len) {
-                    for (int a = 0; a < 3; a++) E[3 * c + a] = NAN;
-                    continue;
-                }
-                float sg = sig[lab[c]];
-                float inv = sg > 0 ? 1.0f / sg : 0.0f;
-                for (int a = 0; a < 3; a++) E[3 * c + a] = J[3 * c + a] * inv;
-            }
-        }
     free(row_of), free(acc);
     return VP_OK;
 }

@@ -77,10 +77,9 @@ static void normalise(double *a)
         for (int i = 0; i < 3; i++) a[i] /= n;
 }
 
-static vp_status render(const vp_solution *sol, const plane *pl, const char *dir)
+static vp_status render(const vp_solution *sol, const vp_field_rows *fr, const plane *pl, const char *dir)
 {
     const vp_grid *g = &sol->dom.grid;
-    const size_t n = vp_grid_count(g);
     double h = fmin(g->spacing_mm[0], fmin(g->spacing_mm[1], g->spacing_mm[2]));
     /* extent: the domain box corners projected onto the plane axes */
     double umin = INFINITY, umax = -INFINITY, vmin = INFINITY, vmax = -INFINITY;
@@ -121,9 +120,10 @@ static vp_status render(const vp_solution *sol, const plane *pl, const char *dir
             if (vp_grid_nearest(g, w, ijk)) {
                 size_t c = vp_grid_index(g, ijk[0], ijk[1], ijk[2]);
                 id = sol->dom.labels[c];
-                for (int a = 0; a < 3; a++) q[a] = sol->J[3 * c + a];
+                float J[3];
+                vp_field_rows_get(fr, ijk[1], ijk[2], ijk[0], ijk[0] + 1, J, NULL);
+                for (int a = 0; a < 3; a++) q[a] = J[a];
                 val = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]) / sol->J_in;
-                (void)n;
             }
             lab[(size_t)y * iw + x] = id;
             uint8_t col[3];
@@ -210,9 +210,9 @@ vp_status vp_solve_figures(const vp_solution *sol, const char *dir)
     };
     if (hypot(pl[3].u[0], pl[3].u[1]) < 1e-6 * (1 + fabs(ca[2] - an[2]))) pl[3].u[0] = 1, pl[3].u[1] = 1;
     normalise(pl[3].u);
-    for (int i = 0; i < 4; i++) {
-        vp_status st = render(sol, &pl[i], dir);
-        if (st) return st;
-    }
-    return VP_OK;
+    vp_field_rows *fr;
+    vp_status st = vp_field_rows_init(sol, &fr);
+    for (int i = 0; i < 4 && !st; i++) st = render(sol, fr, &pl[i], dir);
+    vp_field_rows_free(fr);
+    return st;
 }

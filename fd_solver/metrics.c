@@ -36,38 +36,6 @@ double vp_percentile(float *x, size_t n, double p)
 /* Sums per class (tissue row or region row): count, |Jz|, |Jxy|, |E|, |J|. */
 enum { A_N, A_JZ, A_JXY, A_E, A_J, A_K };
 
-static vp_status accumulate(const vp_solution *sol, const uint16_t *ids, const int16_t *row_of, int nr, double *out)
-{
-    const size_t n = vp_grid_count(&sol->dom.grid);
-    int nt = omp_get_max_threads();
-    double *acc = calloc((size_t)nt * nr * A_K, sizeof(double));
-    if (!acc) return vp_error_set(VP_ERR_MEM, "metrics: out of memory");
-    const float *J = sol->J, *E = sol->E;
-#pragma omp parallel
-    {
-        double *my = acc + (size_t)omp_get_thread_num() * nr * A_K;
-#pragma omp for schedule(static)
-        for (size_t c = 0; c < n; c++) {
-            int r = row_of[ids[c]];
-            if (r < 0) continue;
-            double jx = J[3 * c], jy = J[3 * c + 1], jz = J[3 * c + 2];
-            double ex = E[3 * c], ey = E[3 * c + 1], ez = E[3 * c + 2];
-            double *m = my + (size_t)r * A_K;
-            m[A_N] += 1;
-            if (!isfinite(jx)) continue; /* no current there: counts in the volume only */
-            m[A_JZ] += fabs(jz);
-            m[A_JXY] += sqrt(jx * jx + jy * jy);
-            m[A_E] += sqrt(ex * ex + ey * ey + ez * ez);
-            m[A_J] += sqrt(jx * jx + jy * jy + jz * jz);
-        }
-    }
-    memset(out, 0, sizeof(double) * nr * A_K);
-    for (int t = 0; t < nt; t++)
-        for (int i = 0; i < nr * A_K; i++) out[i] += acc[(size_t)t * nr * A_K + i];
-    free(acc);
-    return VP_OK;
-}
-
 static void fill_row(vp_metric_row *row, const double *m, double voxel_m3)
 {
     row->n_cells = (size_t)m[A_N];
@@ -79,81 +47,139 @@ static void fill_row(vp_metric_row *row, const double *m, double voxel_m3)
     row->j_mean = m[A_J] * inv;
 }
 
-vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
+static void add_cell(double *m, const float *J, const float *E)
+{
+    double jx = J[0], jy = J[1], jz = J[2], ex = E[0], ey = E[1], ez = E[2];
+    m[A_N] += 1;
+    if (!isfinite(jx)) return; /* no current there: counts in the volume only */
+    m[A_JZ] += fabs(jz);
+    m[A_JXY] += sqrt(jx * jx + jy * jy);
+    m[A_E] += sqrt(ex * ex + ey * ey + ez * ez);
+    m[A_J] += sqrt(jx * jx + jy * jy + jz * jz);
+}
+
+vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx)
 {
     vp_metrics *mt = &sol->metrics;
-    const size_t n = vp_grid_count(&sol->dom.grid);
-    const double voxel_m3 = vp_grid_voxel_mm3(&sol->dom.grid) * 1e-9;
-    int16_t *row_of = malloc(65536 * sizeof(int16_t));
-    int nmax = mt->n_tissue > v->regions_table.n ? mt->n_tissue : v->regions_table.n;
-    double *sums = malloc(sizeof(double) * (size_t)(nmax > 0 ? nmax : 1) * A_K);
+    const vp_grid *g = &sol->dom.grid;
+    const double voxel_m3 = vp_grid_voxel_mm3(g) * 1e-9;
+    const int nt = mt->n_tissue, nreg = sol->dom.regions ? v->regions_table.n : 0, nth = omp_get_max_threads();
+    int16_t *row_t = malloc(65536 * sizeof(int16_t)), *row_r = malloc(65536 * sizeof(int16_t));
+    double *acc = calloc((size_t)nth * (size_t)(nt + nreg + 1) * A_K, sizeof(double));
     vp_status st = VP_OK;
-    if (!row_of || !sums) {
+    float *egm = NULL;
+    size_t *gm_off = NULL;
+    if (!row_t || !row_r || !acc) {
         st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
         goto done;
     }
-    /* tissues (rows were made by vp_solve_fields, in table order) */
-    for (int i = 0; i < 65536; i++) row_of[i] = -1;
-    for (int r = 0; r < mt->n_tissue; r++) row_of[mt->tissue[r].id] = (int16_t)r;
-    if ((st = accumulate(sol, sol->dom.labels, row_of, mt->n_tissue, sums))) goto done;
-    for (int r = 0; r < mt->n_tissue; r++) fill_row(&mt->tissue[r], sums + (size_t)r * A_K, voxel_m3);
-    /* regions */
+    for (int i = 0; i < 65536; i++) row_t[i] = row_r[i] = -1;
+    for (int r = 0; r < nt; r++) row_t[mt->tissue[r].id] = (int16_t)r;
     free(mt->region);
     mt->region = NULL, mt->n_region = 0;
-    if (sol->dom.regions && v->regions_table.n > 0) {
-        mt->region = calloc((size_t)v->regions_table.n, sizeof(vp_metric_row));
+    if (nreg > 0) {
+        mt->region = calloc((size_t)nreg, sizeof(vp_metric_row));
         if (!mt->region) {
             st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
             goto done;
         }
-        mt->n_region = v->regions_table.n;
-        for (int i = 0; i < 65536; i++) row_of[i] = -1;
-        for (int r = 0; r < mt->n_region; r++) {
+        mt->n_region = nreg;
+        for (int r = 0; r < nreg; r++) {
             const vp_tissue *t = &v->regions_table.rows[r];
-            row_of[t->id] = (int16_t)r;
+            row_r[t->id] = (int16_t)r;
             snprintf(mt->region[r].name, sizeof mt->region[r].name, "%s", t->name);
             mt->region[r].id = t->id;
             mt->region[r].sigma = NAN, mt->region[r].S = NAN, mt->region[r].S_fd = NAN, mt->region[r].power_W = NAN;
         }
-        if ((st = accumulate(sol, sol->dom.regions, row_of, mt->n_region, sums))) goto done;
-        for (int r = 0; r < mt->n_region; r++) fill_row(&mt->region[r], sums + (size_t)r * A_K, voxel_m3);
     }
-    /* grey matter |E|: percentiles and focality */
-    mt->have_gm = 0;
+    /* grey matter |E|: each row's cells go to its own stretch of one array (order does not
+     * matter: the percentiles sort it) */
     const vp_tissue *gm = vp_tissue_table_find_name(&sol->tissues, "grey_matter");
     if (!gm) gm = vp_tissue_table_find_name(&sol->tissues, "gray_matter");
+    const size_t nrow = (size_t)g->ny * g->nz;
     size_t ngm = 0;
-    for (int r = 0; gm && r < mt->n_tissue; r++)
-        if (mt->tissue[r].id == gm->id) ngm = mt->tissue[r].n_cells;
-    if (ngm > 0) {
-        float *e = malloc(ngm * sizeof(float));
-        if (!e) {
+    if (gm) {
+        gm_off = calloc(nrow + 1, sizeof *gm_off);
+        if (!gm_off) {
             st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
             goto done;
         }
-        size_t k = 0;
-        for (size_t c = 0; c < n && k < ngm; c++)
-            if (sol->dom.labels[c] == gm->id) {
-                double ex = sol->E[3 * c], ey = sol->E[3 * c + 1], ez = sol->E[3 * c + 2];
-                double em = sqrt(ex * ex + ey * ey + ez * ez);
-                e[k++] = isfinite(em) ? (float)em : 0.0f;
+        for (size_t r = 0; r < nrow; r++) {
+            const uint16_t *lab = sol->dom.labels + r * (size_t)g->nx;
+            size_t c = 0;
+            for (int i = 0; i < g->nx; i++) c += lab[i] == gm->id;
+            gm_off[r + 1] = gm_off[r] + c;
+        }
+        ngm = gm_off[nrow];
+        if (ngm && !(egm = malloc(ngm * sizeof *egm))) {
+            st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
+            goto done;
+        }
+    }
+#pragma omp parallel
+    {
+        double *my = acc + (size_t)omp_get_thread_num() * (size_t)(nt + nreg + 1) * A_K;
+        float *J = malloc(6 * (size_t)g->nx * sizeof *J), *E = J ? J + 3 * (size_t)g->nx : NULL;
+#pragma omp for schedule(dynamic, 16)
+        for (size_t r = 0; r < nrow; r++) {
+            if (!J) continue;
+            const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
+            const uint16_t *lab = sol->dom.labels + r * (size_t)g->nx;
+            const uint16_t *reg = sol->dom.regions ? sol->dom.regions + r * (size_t)g->nx : NULL;
+            int any = 0;
+            for (int i = 0; i < g->nx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
+            if (!any) continue;
+            fn(ctx, j, k, 0, g->nx, J, E);
+            size_t q = gm ? gm_off[r] : 0;
+            for (int i = 0; i < g->nx; i++) {
+                const float *Jc = J + 3 * (size_t)i, *Ec = E + 3 * (size_t)i;
+                if (row_t[lab[i]] >= 0) add_cell(my + (size_t)row_t[lab[i]] * A_K, Jc, Ec);
+                if (reg && row_r[reg[i]] >= 0) add_cell(my + (size_t)(nt + row_r[reg[i]]) * A_K, Jc, Ec);
+                if (gm && lab[i] == gm->id) {
+                    double em = sqrt((double)Ec[0] * Ec[0] + (double)Ec[1] * Ec[1] + (double)Ec[2] * Ec[2]);
+                    egm[q++] = isfinite(em) ? (float)em : 0.0f;
+                }
             }
-        qsort(e, k, sizeof *e, cmp_float);
+        }
+        free(J);
+    }
+    for (int t = 1; t < nth; t++)
+        for (size_t i = 0; i < (size_t)(nt + nreg + 1) * A_K; i++) acc[i] += acc[(size_t)t * (nt + nreg + 1) * A_K + i];
+    for (int r = 0; r < nt; r++) fill_row(&mt->tissue[r], acc + (size_t)r * A_K, voxel_m3);
+    for (int r = 0; r < nreg; r++) fill_row(&mt->region[r], acc + (size_t)(nt + r) * A_K, voxel_m3);
+    /* grey matter |E|: percentiles and focality */
+    mt->have_gm = 0;
+    if (ngm > 0) {
+        qsort(egm, ngm, sizeof *egm, cmp_float);
         mt->have_gm = 1;
-        mt->gm_cells = k;
-        mt->gm_p95 = percentile_sorted(e, k, 95);
-        mt->gm_p99 = percentile_sorted(e, k, 99);
-        mt->gm_p999 = percentile_sorted(e, k, 99.9);
+        mt->gm_cells = ngm;
+        mt->gm_p95 = percentile_sorted(egm, ngm, 95);
+        mt->gm_p99 = percentile_sorted(egm, ngm, 99);
+        mt->gm_p999 = percentile_sorted(egm, ngm, 99.9);
         size_t n50 = 0, n75 = 0;
-        for (size_t i = 0; i < k; i++) {
-            n50 += e[i] >= 0.5 * mt->gm_p999;
-            n75 += e[i] >= 0.75 * mt->gm_p999;
+        for (size_t i = 0; i < ngm; i++) {
+            n50 += egm[i] >= 0.5 * mt->gm_p999;
+            n75 += egm[i] >= 0.75 * mt->gm_p999;
         }
         mt->gm_focal50_m3 = n50 * voxel_m3;
         mt->gm_focal75_m3 = n75 * voxel_m3;
-        free(e);
     }
 done:
-    free(row_of), free(sums);
+    free(row_t), free(row_r), free(acc), free(egm), free(gm_off);
+    return st;
+}
+
+static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)
+{
+    vp_field_rows_get(ctx, j, k, i0, i1, J, E);
+}
+
+vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
+{
+    vp_field_rows *fr;
+    vp_status st = vp_field_rows_init(sol, &fr);
+    if (st) return st;
+    st = vp_solve_metrics_from(sol, v, rows_fn, fr);
+    vp_field_rows_free(fr);
     return st;
 }

@@ -6,6 +6,7 @@
 #include <ftw.h>
 #include <libgen.h>
 #include <math.h>
+#include <strings.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +16,19 @@
 #include "vp_fields_io.h"
 #include "vp_log.h"
 #include "vp_solve.h"
+
+/* The fields a solve can write, their files and units. */
+static const struct {
+    const char *name, *file, *descr, *units;
+    unsigned bit;
+    int ncomp;
+} k_fields[] = {
+    {"phi", "phi", "phi (V)", "V", VP_OUT_PHI, 1},
+    {"E", "E", "E (V/m)", "V/m", VP_OUT_E, 3},
+    {"J", "J", "J (A/m^2)", "A/m^2", VP_OUT_J, 3},
+    {"magE", "magE", "|E| (V/m)", "V/m", VP_OUT_MAGE, 1},
+};
+#define N_FIELDS 4
 
 static int rm_one(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
 {
@@ -59,7 +73,8 @@ static cJSON *metric_json(const vp_metric_row *r, double J_in, int tissue)
 }
 
 static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
-                                    const vp_solve_output_opts *o, const char *path, const double *t_write)
+                                    const vp_solve_output_opts *o, const char *path, const double *t_write,
+                                    const vp_grid *fg)
 {
     cJSON *root = cJSON_CreateObject();
     cJSON *in = cJSON_AddObjectToObject(root, "input");
@@ -70,6 +85,21 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
     int dims[3] = {sol->dom.grid.nx, sol->dom.grid.ny, sol->dom.grid.nz};
     cJSON_AddItemToObject(dom, "dims", cJSON_CreateIntArray(dims, 3));
     cJSON_AddItemToObject(dom, "origin_mm", vec3(sol->dom.grid.origin_mm));
+    cJSON *fj = cJSON_AddObjectToObject(in, "fields");
+    int fdims[3] = {fg->nx, fg->ny, fg->nz};
+    cJSON_AddItemToObject(fj, "dims", cJSON_CreateIntArray(fdims, 3));
+    cJSON_AddItemToObject(fj, "origin_mm", vec3(fg->origin_mm));
+    cJSON_AddStringToObject(fj, "crop", o->crop == VP_CROP_HEAD ? "head" : "body");
+    cJSON *fl = cJSON_AddArrayToObject(fj, "files");
+    for (int f = 0; f < N_FIELDS; f++) {
+        if (!(o->fields & k_fields[f].bit)) continue;
+        char name[64];
+        if (o->nifti) {
+            snprintf(name, sizeof name, "%s%s", k_fields[f].file, o->nifti == 2 ? ".nii" : ".nii.gz");
+            cJSON_AddItemToArray(fl, cJSON_CreateString(name));
+        }
+    }
+    if (o->vdb && o->fields) cJSON_AddItemToArray(fl, cJSON_CreateString("fields.vdb"));
     cJSON_AddStringToObject(in, "bc", sol->bc == VP_BC_VOLTAGE ? "voltage" : "current");
     cJSON_AddStringToObject(in, "faces", c->faces == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic");
     cJSON_AddNumberToObject(in, "current_A", sol->I_in);
@@ -177,51 +207,167 @@ static vp_status write_regions_csv(const vp_solution *sol, const char *path)
     return VP_OK;
 }
 
-/* phi, E, J as NIfTI and the three in fields.vdb: four independent files (gzip and blosc are
- * single-threaded), written concurrently, one thread each. The error message is per thread:
- * the first failure's is set again on the caller's thread. */
-static vp_status write_fields(const vp_solution *sol, const char *dir)
+void vp_solve_output_opts_default(vp_solve_output_opts *o)
 {
-    size_t n = vp_grid_count(&sol->dom.grid);
-    float *phi = vp_malloc_huge(n * sizeof(float));
-    if (!phi) return vp_error_set(VP_ERR_MEM, "fields: out of memory");
-#pragma omp parallel for schedule(static)
-    for (size_t i = 0; i < n; i++) phi[i] = (float)sol->phi[i];
+    memset(o, 0, sizeof *o);
+    o->png = 1;
+    o->fields = VP_OUT_DEFAULT;
+    o->nifti = 1;
+    o->crop = VP_CROP_BODY;
+}
+
+
+vp_status vp_solve_fields_parse(const char *s, unsigned *bits)
+{
+    *bits = 0;
+    if (strcmp(s, "none") == 0) return VP_OK;
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", s);
+    for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        int f = 0;
+        while (f < N_FIELDS && strcasecmp(t, k_fields[f].name) != 0) f++;
+        if (f == N_FIELDS) return vp_error_set(VP_ERR_ARG, "--fields: unknown field '%s' (phi, E, J, magE or none)", t);
+        *bits |= k_fields[f].bit;
+    }
+    if (!*bits) return vp_error_set(VP_ERR_ARG, "--fields: '%s' names no field", s);
+    return VP_OK;
+}
+
+/* The box the fields are written on: the stored cells of the solve (the conducting body and the
+ * pads), or for the head the part of it above the brain's lowest voxel less 40 mm (chin and jaw
+ * included, neck and shoulders not). */
+static vp_status field_box(const vp_solution *sol, vp_crop crop, int lo[3], int hi[3])
+{
+    vp_fd_system_box(sol->sys, lo, hi);
+    if (crop != VP_CROP_HEAD) return VP_OK;
+    static const char *const brain[] = {"grey_matter", "white_matter", "cerebellum", "brain", NULL};
+    uint8_t *is = calloc(65536, 1);
+    if (!is) return vp_error_set(VP_ERR_MEM, "fields: out of memory");
+    int any = 0;
+    for (int i = 0; brain[i]; i++) {
+        const vp_tissue *t = vp_tissue_table_find_name(&sol->tissues, brain[i]);
+        if (t) is[t->id] = 1, any = 1;
+    }
     const vp_grid *g = &sol->dom.grid;
-    vp_status st[4] = {VP_OK, VP_OK, VP_OK, VP_OK};
-    char msg[4][1024];
-#pragma omp parallel sections
-    {
-#pragma omp section
-        {
+    int kmin = -1;
+    for (int k = lo[2]; k <= hi[2] && kmin < 0 && any; k++)
+        for (size_t q = vp_grid_index(g, 0, 0, k); q < vp_grid_index(g, 0, 0, k + 1) && kmin < 0; q++)
+            if (is[sol->dom.labels[q]]) kmin = k;
+    free(is);
+    if (kmin < 0)
+        return vp_error_set(VP_ERR_ARG, "--crop head: the volume has no brain tissue (grey_matter, white_matter, "
+                                        "cerebellum or brain)");
+    int k0 = kmin - (int)ceil(40.0 / g->spacing_mm[2]);
+    if (k0 > lo[2]) lo[2] = k0;
+    return VP_OK;
+}
+
+/* phi of the domain cells i0 .. i0 + n - 1 of row (j,k) (NAN outside the solve) */
+static void phi_row(const vp_solution *sol, int j, int k, int i0, int n, float *out)
+{
+    int s0;
+    size_t first;
+    int len = vp_fd_system_row_span(sol->sys, j, k, &s0, &first);
+    for (int t = 0; t < n; t++) {
+        int i = i0 + t;
+        out[t] = i >= s0 && i < s0 + len ? (float)sol->phi[first + (size_t)(i - s0)] : NAN;
+    }
+}
+
+#define SLAB 8
+
+/* The chosen fields on the field box, slab by slab: each slab's rows computed in parallel, then
+ * each file's slab compressed and written (one thread per file). */
+static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, vp_grid *fg)
+{
+    int lo[3], hi[3];
+    vp_status st = field_box(sol, o->crop, lo, hi);
+    if (st) return st;
+    const vp_grid *g = &sol->dom.grid;
+    *fg = *g;
+    fg->nx = hi[0] - lo[0] + 1, fg->ny = hi[1] - lo[1] + 1, fg->nz = hi[2] - lo[2] + 1;
+    for (int a = 0; a < 3; a++) fg->origin_mm[a] = g->origin_mm[a] + lo[a] * g->spacing_mm[a];
+    if (!o->fields || (!o->nifti && !o->vdb)) return VP_OK;
+    const size_t nxy = (size_t)fg->nx * fg->ny, nslab = nxy * SLAB;
+    vp_nifti_stream *ns[N_FIELDS] = {NULL};
+    vp_vdb_fields_writer *vw = NULL;
+    float *buf[N_FIELDS] = {NULL};
+    int vdb_of[N_FIELDS], nv = 0;
+    vp_field vf[N_FIELDS];
+    vp_field_rows *fr = NULL;
+    for (int f = 0; f < N_FIELDS && !st; f++) {
+        vdb_of[f] = -1;
+        if (!(o->fields & k_fields[f].bit)) continue;
+        if (!(buf[f] = malloc(nslab * (size_t)k_fields[f].ncomp * sizeof(float))))
+            st = vp_error_set(VP_ERR_MEM, "fields: out of memory");
+        if (!st && o->nifti) {
             char path[8400];
-            snprintf(path, sizeof path, "%s/phi.nii.gz", dir);
-            if ((st[0] = vp_nifti_write_scalar(path, g, phi, "phi (V)"))) snprintf(msg[0], sizeof msg[0], "%s", vp_error_message());
+            snprintf(path, sizeof path, "%s/%s%s", dir, k_fields[f].file, o->nifti == 2 ? ".nii" : ".nii.gz");
+            st = vp_nifti_stream_open(&ns[f], path, fg, k_fields[f].ncomp, k_fields[f].descr, 1);
         }
-#pragma omp section
-        {
-            char path[8400];
-            snprintf(path, sizeof path, "%s/E.nii.gz", dir);
-            if ((st[1] = vp_nifti_write_vector(path, g, sol->E, "E (V/m)"))) snprintf(msg[1], sizeof msg[1], "%s", vp_error_message());
-        }
-#pragma omp section
-        {
-            char path[8400];
-            snprintf(path, sizeof path, "%s/J.nii.gz", dir);
-            if ((st[2] = vp_nifti_write_vector(path, g, sol->J, "J (A/m^2)"))) snprintf(msg[2], sizeof msg[2], "%s", vp_error_message());
-        }
-#pragma omp section
-        {
-            char path[8400];
-            vp_field f[3] = {{"phi", 1, phi, "V"}, {"E", 3, sol->E, "V/m"}, {"J", 3, sol->J, "A/m^2"}};
-            snprintf(path, sizeof path, "%s/fields.vdb", dir);
-            if ((st[3] = vp_vdb_write_fields(path, g, f, 3))) snprintf(msg[3], sizeof msg[3], "%s", vp_error_message());
+        if (o->vdb) {
+            vf[nv] = (vp_field){k_fields[f].name, k_fields[f].ncomp, NULL, k_fields[f].units};
+            vdb_of[f] = nv++;
         }
     }
-    free(phi);
-    for (int q = 0; q < 4; q++)
-        if (st[q]) return vp_error_set(st[q], "%s", msg[q]);
-    return VP_OK;
+    if (!st && o->vdb) {
+        char path[8400];
+        snprintf(path, sizeof path, "%s/fields.vdb", dir);
+        st = vp_vdb_fields_open(&vw, path, fg, vf, nv);
+    }
+    if (!st) st = vp_field_rows_init(sol, &fr);
+    for (int k0 = 0; k0 < fg->nz && !st; k0 += SLAB) {
+        const int nk = k0 + SLAB <= fg->nz ? SLAB : fg->nz - k0;
+        int oom = 0;
+#pragma omp parallel reduction(| : oom)
+        {
+            float *J = malloc(6 * (size_t)fg->nx * sizeof *J), *E = J ? J + 3 * (size_t)fg->nx : NULL;
+            oom = !J;
+#pragma omp for schedule(dynamic, 4)
+            for (int r = 0; r < nk * fg->ny; r++) {
+                if (!J) continue;
+                const int kk = r / fg->ny, jj = r % fg->ny, j = lo[1] + jj, k = lo[2] + k0 + kk;
+                const size_t at = (size_t)kk * nxy + (size_t)jj * fg->nx;
+                if (buf[0]) phi_row(sol, j, k, lo[0], fg->nx, buf[0] + at);
+                if (!buf[1] && !buf[2] && !buf[3]) continue;
+                vp_field_rows_get(fr, j, k, lo[0], lo[0] + fg->nx, J, E);
+                if (buf[1]) memcpy(buf[1] + 3 * at, E, 3 * (size_t)fg->nx * sizeof *E);
+                if (buf[2]) memcpy(buf[2] + 3 * at, J, 3 * (size_t)fg->nx * sizeof *J);
+                if (buf[3])
+                    for (int i = 0; i < fg->nx; i++) {
+                        const float *e = E + 3 * (size_t)i;
+                        buf[3][at + (size_t)i] = sqrtf(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+                    }
+            }
+            free(J);
+        }
+        if (oom) {
+            st = vp_error_set(VP_ERR_MEM, "fields: out of memory");
+            break;
+        }
+        /* one task per file: the NIfTI streams, then the .vdb (its grids are not thread-safe together) */
+        vp_status ts[N_FIELDS + 1] = {VP_OK};
+        char msg[N_FIELDS + 1][512];
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int t = 0; t <= N_FIELDS; t++) {
+            if (t < N_FIELDS && ns[t]) ts[t] = vp_nifti_stream_slab(ns[t], buf[t], nk);
+            if (t == N_FIELDS && vw)
+                for (int f = 0; f < N_FIELDS && !ts[t]; f++)
+                    if (vdb_of[f] >= 0) ts[t] = vp_vdb_fields_slab(vw, vdb_of[f], k0, nk, buf[f]);
+            if (ts[t]) snprintf(msg[t], sizeof msg[t], "%s", vp_error_message());
+        }
+        for (int t = 0; t <= N_FIELDS && !st; t++)
+            if (ts[t]) st = vp_error_set(ts[t], "%s", msg[t]);
+    }
+    for (int f = 0; f < N_FIELDS; f++) {
+        if (ns[f] && !st) st = vp_nifti_stream_close(ns[f]);
+        else if (ns[f]) vp_nifti_stream_abort(ns[f]);
+        free(buf[f]);
+    }
+    if (vw && !st) st = vp_vdb_fields_close(vw);
+    else if (vw) vp_vdb_fields_abort(vw);
+    vp_field_rows_free(fr);
+    return st;
 }
 
 vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
@@ -246,14 +392,15 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
     vp_status st;
     double tw[4] = {0, 0, 0, 0}, t0 = vp_time_now(), c0 = vp_fd_cpu_now(); /* wall, wall, cpu, cpu */
     snprintf(path, sizeof path, "%s/regions.csv", tmp);
+    vp_grid fg;
     if ((st = write_regions_csv(sol, path))) goto fail;
-    if ((st = write_fields(sol, tmp))) goto fail;
+    if ((st = write_fields(sol, o, tmp, &fg))) goto fail;
     tw[0] = vp_time_now() - t0, tw[2] = vp_fd_cpu_now() - c0;
     t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     if (o->png && (st = vp_solve_figures(sol, tmp))) goto fail;
     tw[1] = vp_time_now() - t0, tw[3] = vp_fd_cpu_now() - c0;
     snprintf(path, sizeof path, "%s/results.json", tmp);
-    if ((st = write_results_json(sol, v, c, o, path, tw))) goto fail;
+    if ((st = write_results_json(sol, v, c, o, path, tw, &fg))) goto fail;
     /* into place: an earlier output is moved aside first and removed after */
     int had_old = stat(out_dir, &sb) == 0;
     if (had_old && rename(out_dir, old) != 0) {

@@ -121,7 +121,7 @@ static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, doub
 {
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
-    vp_status s = vp_fd_solve(sys, &c->solve, phi, &st);
+    vp_status s = vp_fd_solve_x(sys, &c->solve, phi, &st);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;
@@ -146,20 +146,26 @@ static double electrode_current(const vp_solution *sol, const float *sigma_of_id
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[p->outer[i].cell]);
+        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[sol->el[e].outer_x[i]]);
     return I;
 }
 
-/* Potential of a current electrode: the face-area-weighted mean over its faces, which makes
- * sum_e I_e V_e the dissipated power exactly (discrete Tellegen). */
-static double electrode_mean_phi(const vp_solution *sol, int e, const double *phi)
+/* Potential of a current electrode: the face-area-weighted mean of the potential on its faces,
+ * each the cell's potential plus the drop of its share of the current across the outer half
+ * cell (as the Dirichlet conductance of a voltage electrode covers it), which makes sum_e I_e V_e
+ * the dissipated power exactly (discrete Tellegen). */
+static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *phi)
 {
     const vp_pad *p = &sol->el[e].pad;
+    const vp_grid *g = &sol->dom.grid;
     double s = 0, a = 0;
+    for (size_t i = 0; i < p->n_outer; i++) a += vp_face_area_m2(g, p->outer[i].axis);
+    const double J = sol->el[e].spec.current_A / a; /* A/m^2 into the body */
     for (size_t i = 0; i < p->n_outer; i++) {
-        double fa = vp_face_area_m2(&sol->dom.grid, p->outer[i].axis);
-        s += fa * phi[p->outer[i].cell];
-        a += fa;
+        const vp_bc_face *f = &p->outer[i];
+        double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
+        double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
+        s += fa * (phi[sol->el[e].outer_x[i]] + drop);
     }
     return s / a;
 }
@@ -171,7 +177,7 @@ static double electrode_mean_phi(const vp_solution *sol, int e, const double *ph
 static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c,
                                double *phi, double *V)
 {
-    const size_t n = vp_grid_count(&sol->dom.grid);
+    const size_t n = vp_fd_system_size(sys);
     const int m = sol->n_el;
     vp_status st;
     double *val = calloc((size_t)m, sizeof(double));
@@ -179,7 +185,7 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     if (sol->bc == VP_BC_CURRENT) {
         for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
         if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, phi, sol))) goto done;
-        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, e, phi);
+        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, sigma_of_id, e, phi);
         double ref = V[m - 1];
         for (int e = 0; e < m; e++) V[e] -= ref;
 #pragma omp parallel for schedule(static)
@@ -263,22 +269,22 @@ static double montage_v0(const vp_solution *sol, const double *V)
  * left out of the solve (the solver sets phi = NAN there): say so. */
 static vp_status check_connectivity(vp_solution *sol)
 {
-    size_t n = vp_grid_count(&sol->dom.grid);
+    size_t n = vp_fd_system_size(sol->sys);
     int32_t *comp = vp_malloc_huge(n * sizeof(int32_t));
     if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
-    int nc = vp_fd_system_components(sol->sys, comp);
+    int nc = vp_fd_system_components_x(sol->sys, comp);
     uint8_t *has = calloc((size_t)nc + 1, 1);
     size_t *cnt = calloc((size_t)nc + 1, sizeof(size_t));
     vp_status st = VP_OK;
-    if (!has || !cnt) {
+    if (nc < 0 || !has || !cnt) {
         st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
         goto done;
     }
-    int32_t c0 = comp[sol->el[0].pad.outer[0].cell];
+    int32_t c0 = comp[sol->el[0].outer_x[0]];
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         for (size_t i = 0; i < p->n_outer; i++) {
-            int32_t ci = comp[p->outer[i].cell];
+            int32_t ci = comp[sol->el[e].outer_x[i]];
             if (ci != c0) {
                 st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue",
                                   sol->el[0].spec.name, p == &sol->el[0].pad ? "itself" : sol->el[e].spec.name);
@@ -302,11 +308,24 @@ done:
     return st;
 }
 
+/* The storage index of every electrode face's cell in sol->sys. */
+static vp_status index_electrodes(vp_solution *sol)
+{
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        free(sol->el[e].outer_x);
+        sol->el[e].outer_x = malloc((p->n_outer ? p->n_outer : 1) * sizeof(size_t));
+        if (!sol->el[e].outer_x) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_x[i] = vp_fd_system_index(sol->sys, p->outer[i].cell);
+    }
+    return VP_OK;
+}
+
 static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
 {
     const int m = sol->n_el;
     double *V = calloc((size_t)m, sizeof(double));
-    size_t n = vp_grid_count(&sol->dom.grid);
+    size_t n = vp_fd_system_size(sol->sys);
     double *phi = vp_malloc_huge(n * sizeof(double));
     float *sig = malloc(65536 * sizeof(float));
     vp_status st = VP_OK;
@@ -339,8 +358,8 @@ void vp_solution_free(vp_solution *sol)
     vp_tissue_table_free(&sol->tissues);
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
-    free(sol->phi), free(sol->J), free(sol->E);
-    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad);
+    free(sol->phi);
+    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x);
     free(sol->el);
     free(sol->metrics.tissue), free(sol->metrics.region);
     memset(sol, 0, sizeof *sol);
@@ -400,18 +419,18 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
                     p->skin_mm[1], p->skin_mm[2], p->n_contact,
                     p->n_contact * vp_face_area_m2(&sol->dom.grid, 0) * 1e4, p->n_pad);
     }
+    /* J_in: the injected current over the anodes' nominal area (Table 5.3: 2 mA on 25 cm^2) */
+    double anode_area = 0;
     for (int e = 0; e < c->n_el; e++)
-        if (c->el[e].current_A > 0) {
-            sol->J_in = sol->I_in / sol->el[e].pad.area_m2;
-            break;
-        }
+        if (c->el[e].current_A > 0) anode_area += sol->el[e].pad.area_m2;
+    sol->J_in = sol->I_in / anode_area;
     sol->times.t_pads = vp_time_now() - t1;
     sol->cpu.t_pads = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
     if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
-    if ((st = check_connectivity(sol))) goto fail;
-    size_t n = vp_grid_count(&sol->dom.grid);
+    if ((st = index_electrodes(sol)) || (st = check_connectivity(sol))) goto fail;
+    size_t n = vp_fd_system_size(sol->sys);
     sol->phi = vp_malloc_huge(n * sizeof(double));
     double *V = calloc((size_t)c->n_el, sizeof(double));
     if (!sol->phi || !V) {
@@ -437,7 +456,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
                 sol->V0, sol->impedance);
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
-    if ((st = vp_solve_fields(sol))) goto fail;
+    if ((st = vp_solve_power(sol))) goto fail;
     sol->times.t_fields = vp_time_now() - t1;
     sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();

@@ -71,6 +71,7 @@ typedef struct {
     int mg_sweeps;    /* symmetric Gauss-Seidel sweeps before and after on the fine level, default 1 */
     int mg_direct_max;/* coarsest level solved directly below this many cells, default 400 */
     int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
+    const double *x0; /* initial guess in storage order (vp_fd_solve_x), or NULL for 0 */
 } vp_fd_solve_opts;
 
 typedef struct {
@@ -112,6 +113,24 @@ void vp_fd_system_clear_bc(vp_fd_system *s);
 
 /* Solves; phi has n0*n1*n2 entries (V), NAN outside the solve. */
 vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st);
+
+/* Storage order: the system keeps, for each row (j,k) of the box, the cells from its first to its
+ * last conducting cell (vp_fd_system_row_span); an array in storage order has
+ * vp_fd_system_size(s) entries (index 0 and the last are unused pads) and holds one value per
+ * such cell, so that a potential costs the body, not the box. */
+size_t vp_fd_system_size(const vp_fd_system *s);
+/* Storage index of box cell `cell`, 0 when it is not stored. */
+size_t vp_fd_system_index(const vp_fd_system *s, size_t cell);
+/* Row (j,k) of the box: stored cells i0 .. i0 + len - 1 at storage indices first .. first + len - 1
+ * (returns len, 0 for a row without a stored cell). */
+int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, size_t *first);
+/* The box of stored cells: lo[a] .. hi[a] (inclusive) along each axis. */
+void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
+/* Solves into x in storage order (V; NAN outside the solve). With o->x0 set, CG starts from it
+ * (a warm start: the potential of a neighbouring case, in storage order). */
+vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
+/* vp_fd_system_components in storage order: comp[storage index]. */
+int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
 
 /* Face conductance (S) between cell and its + neighbour along axis (0 where none). */
 double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);

@@ -89,7 +89,9 @@ typedef struct {
     vp_electrode_spec spec;
     double position_mm[3]; /* resolved, before projection onto the skin */
     vp_pad pad;
-    double voltage_V;      /* electrode potential (current-weighted mean for --bc current) */
+    size_t *outer_x;       /* storage index (vp_fd_system_index) of each outer face's cell */
+    double voltage_V;      /* electrode potential (for --bc current: the face-area-weighted mean
+                              of the potential on its faces, outer half cells included) */
 } vp_electrode_state;
 
 typedef struct {
@@ -101,8 +103,8 @@ typedef struct {
     vp_tissue_table tissues;  /* as solved (overrides applied, saline row for the pads) */
     float *sigma_of_id;       /* 65536 entries, S/m */
     vp_fd_system *sys;
-    double *phi;              /* V per domain cell; NAN outside the solve */
-    float *J, *E;             /* x,y,z interleaved per cell: A/m^2 and V/m; NaN outside the solve */
+    double *phi;              /* V in the system's storage order (vp_fd_system_size entries); NAN
+                                 outside the solve: vp_solution_phi reads it by domain cell */
     vp_electrode_state *el;
     int n_el;
     vp_bc_kind bc;
@@ -127,9 +129,26 @@ typedef struct {
 vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 void vp_solution_free(vp_solution *sol);
 
-/* Fields and metrics of a solution (called by vp_solve_run; exposed for tests). */
-vp_status vp_solve_fields(vp_solution *sol);
+/* Potential (V) of domain cell `cell`; NAN outside the solve. */
+double vp_solution_phi(const vp_solution *sol, size_t cell);
+
+/* Fields at voxel centres, computed row by row when asked (fd_solver/fields.c): no field is
+ * stored, so a solution costs its potential, not three vector fields over the box. */
+typedef struct vp_field_rows vp_field_rows;
+vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **fr);
+/* J (A/m^2) and E (V/m) of domain cells i0 .. i1-1 of row (j,k), 3 floats per cell (x,y,z),
+ * NaN outside the solve; E may be NULL. Thread-safe. */
+void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, float *J, float *E);
+void vp_field_rows_free(vp_field_rows *fr);
+/* Any source of such rows (the solution's, or a test's). */
+typedef void (*vp_field_row_fn)(const void *ctx, int j, int k, int i0, int i1, float *J, float *E);
+
+/* The power pass (P, per-tissue power and exact voltage responses S) and the metrics of a
+ * solution (called by vp_solve_run; exposed for tests). vp_solve_power fills the tissue rows
+ * that vp_solve_metrics completes; vp_solve_metrics_from takes the fields from fn. */
+vp_status vp_solve_power(vp_solution *sol);
 vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v);
+vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx);
 /* Percentile p (0..100) of n values by linear interpolation between order statistics (the
  * array is reordered). */
 double vp_percentile(float *x, size_t n, double p);
@@ -137,13 +156,31 @@ double vp_percentile(float *x, size_t n, double p);
 /* The four PNG cut planes of |J|/J_in (fd_solver/figure.c) into folder dir. */
 vp_status vp_solve_figures(const vp_solution *sol, const char *dir);
 
-/* The output folder: results.json, regions.csv, phi/E/J.nii.gz, fields.vdb and (png) the
- * figures; written into a temporary folder beside out_dir and renamed into place at the end. */
+/* The output folder: results.json, regions.csv, the chosen fields (NIfTI and/or fields.vdb) and
+ * (png) the figures; written into a temporary folder beside out_dir and renamed into place at
+ * the end. Fields are float32 on the box of the conducting body (pads included) or of the head,
+ * computed and written slab by slab. */
+enum {
+    VP_OUT_PHI = 1,  /* phi (V) */
+    VP_OUT_E = 2,    /* E (V/m), vector */
+    VP_OUT_J = 4,    /* J (A/m^2), vector */
+    VP_OUT_MAGE = 8  /* |E| (V/m), as SimNIBS's magnE */
+};
+#define VP_OUT_DEFAULT (VP_OUT_MAGE | VP_OUT_PHI)
+typedef enum { VP_CROP_BODY = 0, VP_CROP_HEAD = 1 } vp_crop;
 typedef struct {
     int png;
     const char *input_path;
     const char *command_line;
+    unsigned fields;   /* VP_OUT_* bits; 0: metrics only */
+    int nifti;         /* 0: none, 1: .nii.gz (zlib level 1), 2: .nii */
+    int vdb;           /* also fields.vdb (active voxels only) */
+    vp_crop crop;
 } vp_solve_output_opts;
+/* Defaults: png, VP_OUT_DEFAULT as .nii.gz, no .vdb, cropped to the body. */
+void vp_solve_output_opts_default(vp_solve_output_opts *o);
+/* Parses "E,J,phi,magE" or "none" into VP_OUT_* bits. */
+vp_status vp_solve_fields_parse(const char *s, unsigned *bits);
 vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
                          const vp_solve_output_opts *o, const char *out_dir);
 

@@ -26,11 +26,11 @@ static mat44 grid_affine(const vp_grid *g)
     return m;
 }
 
-nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *descrip)
+static nifti_image *new_image(const vp_grid *g, int datatype, int nu, const char *descrip, int with_data)
 {
     int dims[8] = {nu > 1 ? 5 : 3, g->nx, g->ny, g->nz, 1, nu > 1 ? nu : 1, 1, 1};
     nifti_set_debug_level(0);
-    nifti_image *nim = nifti_make_new_nim(dims, datatype, 1);
+    nifti_image *nim = nifti_make_new_nim(dims, datatype, with_data);
     if (!nim) return NULL;
     nim->dx = nim->pixdim[1] = (float)g->spacing_mm[0];
     nim->dy = nim->pixdim[2] = (float)g->spacing_mm[1];
@@ -49,6 +49,25 @@ nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *de
                            &nim->qoffset_z, &dx, &dy, &dz, &nim->qfac);
     if (descrip) snprintf(nim->descrip, sizeof nim->descrip, "%s", descrip);
     return nim;
+}
+
+nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *descrip)
+{
+    return new_image(g, datatype, nu, descrip, 1);
+}
+
+nifti_image *vp_nifti_new_header(const vp_grid *g, int datatype, int nu, const char *descrip)
+{
+    return new_image(g, datatype, nu, descrip, 0);
+}
+
+void vp_nifti_header_bytes(const nifti_image *nim, unsigned char out[VP_NIFTI_HEADER_BYTES])
+{
+    nifti_1_header h = nifti_convert_nim2nhdr(nim);
+    h.vox_offset = VP_NIFTI_HEADER_BYTES;
+    memcpy(h.magic, "n+1", 4);
+    memset(out, 0, VP_NIFTI_HEADER_BYTES); /* the 4 bytes after the header: no extensions */
+    memcpy(out, &h, sizeof h);
 }
 
 vp_status vp_nifti_save(nifti_image *nim, const char *tmp, const char *target, const char *mode)

@@ -529,3 +529,94 @@ extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, 
         return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
     }
 }
+
+// Fields slab by slab: one FloatGrid or Vec3SGrid per field, NaN voxels left inactive.
+struct vp_vdb_fields_writer {
+    std::string path;
+    vp_grid grid;
+    std::vector<openvdb::GridBase::Ptr> grids;
+    std::vector<int> ncomp;
+};
+
+extern "C" vp_status vp_vdb_fields_open(vp_vdb_fields_writer **out, const char *path, const vp_grid *grid,
+                                        const vp_field *fields, int n)
+{
+    *out = nullptr;
+    if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
+    vdb_init();
+    try {
+        vp_vdb_fields_writer *w = new vp_vdb_fields_writer;
+        w->path = path;
+        w->grid = *grid;
+        for (int f = 0; f < n; f++) {
+            if (fields[f].ncomp != 1 && fields[f].ncomp != 3) {
+                delete w;
+                return vp_error_set(VP_ERR_ARG, "%s: field %s has %d components (1 or 3)", path, fields[f].name,
+                                    fields[f].ncomp);
+            }
+            openvdb::GridBase::Ptr g;
+            if (fields[f].ncomp == 1) g = openvdb::FloatGrid::create(0.0f);
+            else {
+                openvdb::Vec3SGrid::Ptr v = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+                v->setVectorType(openvdb::VEC_INVARIANT);
+                g = v;
+            }
+            g->setName(fields[f].name);
+            g->setTransform(grid_transform(grid));
+            g->insertMeta("units", openvdb::StringMetadata(fields[f].units ? fields[f].units : ""));
+            g->insertMeta("dims", openvdb::Vec3IMetadata(openvdb::Vec3i(grid->nx, grid->ny, grid->nz)));
+            w->grids.push_back(g);
+            w->ncomp.push_back(fields[f].ncomp);
+        }
+        *out = w;
+        return VP_OK;
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    }
+}
+
+extern "C" vp_status vp_vdb_fields_slab(vp_vdb_fields_writer *w, int f, int k0, int nk, const float *data)
+{
+    const vp_grid &g = w->grid;
+    if (f < 0 || f >= (int)w->grids.size() || k0 < 0 || nk < 0 || k0 + nk > g.nz)
+        return vp_error_set(VP_ERR_ARG, "%s: slab %d+%d of field %d out of range", w->path.c_str(), k0, nk, f);
+    try {
+        const size_t nxy = (size_t)g.nx * (size_t)g.ny;
+        if (w->ncomp[f] == 1) {
+            openvdb::FloatGrid::Accessor acc = openvdb::gridPtrCast<openvdb::FloatGrid>(w->grids[f])->getAccessor();
+            for (int k = 0; k < nk; k++)
+                for (size_t q = 0; q < nxy; q++) {
+                    float v = data[(size_t)k * nxy + q];
+                    if (!std::isnan(v))
+                        acc.setValueOn(openvdb::Coord((int)(q % (size_t)g.nx), (int)(q / (size_t)g.nx), k0 + k), v);
+                }
+        } else {
+            openvdb::Vec3SGrid::Accessor acc = openvdb::gridPtrCast<openvdb::Vec3SGrid>(w->grids[f])->getAccessor();
+            for (int k = 0; k < nk; k++)
+                for (size_t q = 0; q < nxy; q++) {
+                    const float *p = data + 3 * ((size_t)k * nxy + q);
+                    if (!std::isnan(p[0]) && !std::isnan(p[1]) && !std::isnan(p[2]))
+                        acc.setValueOn(openvdb::Coord((int)(q % (size_t)g.nx), (int)(q / (size_t)g.nx), k0 + k),
+                                       openvdb::Vec3s(p[0], p[1], p[2]));
+                }
+        }
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", w->path.c_str(), e.what());
+    }
+    return VP_OK;
+}
+
+extern "C" vp_status vp_vdb_fields_close(vp_vdb_fields_writer *w)
+{
+    vp_status s;
+    try {
+        openvdb::GridPtrVec grids(w->grids.begin(), w->grids.end());
+        s = write_file(w->path.c_str(), grids);
+    } catch (const std::exception &e) {
+        s = vp_error_set(VP_ERR_IO, "%s: %s", w->path.c_str(), e.what());
+    }
+    delete w;
+    return s;
+}
+
+extern "C" void vp_vdb_fields_abort(vp_vdb_fields_writer *w) { delete w; }

@@ -12,6 +12,12 @@
 /* A zero-filled image of nx,ny,nz[,1,nu] voxels of datatype (DT_UINT16, DT_FLOAT32, ...);
  * nu = 1 for a 3-D image. NULL when out of memory. */
 nifti_image *vp_nifti_new(const vp_grid *g, int datatype, int nu, const char *descrip);
+/* The same without the voxel array (for writers that stream the data themselves). */
+nifti_image *vp_nifti_new_header(const vp_grid *g, int datatype, int nu, const char *descrip);
+/* The single-file (.nii) header of nim as bytes: the 348-byte NIfTI-1 header, vox_offset 352,
+ * and the 4-byte extension flag (none). */
+#define VP_NIFTI_HEADER_BYTES 352
+void vp_nifti_header_bytes(const nifti_image *nim, unsigned char out[VP_NIFTI_HEADER_BYTES]);
 /* Writes nim to file `tmp` (whose name ends like the target's: .nii or .nii.gz picks compression);
  * `target` names the file in errors. */
 /* mode is libniftiio's fopen/gzopen mode: NULL or "wb" (gzip level 6 for .gz), "wb1" for

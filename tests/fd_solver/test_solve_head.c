@@ -27,8 +27,8 @@ static double plane_current(const vp_solution *sol, int k)
     for (int j = 0; j < g->ny; j++)
         for (int i = 0; i < g->nx; i++) {
             size_t c = vp_grid_index(g, i, j, k), up = vp_grid_index(g, i, j, k + 1);
-            double gf = vp_fd_system_face(sol->sys, 2, c);
-            if (gf > 0 && isfinite(sol->phi[c]) && isfinite(sol->phi[up])) I += gf * (sol->phi[up] - sol->phi[c]);
+            double gf = vp_fd_system_face(sol->sys, 2, c), pc = vp_solution_phi(sol, c), pu = vp_solution_phi(sol, up);
+            if (gf > 0 && isfinite(pc) && isfinite(pu)) I += gf * (pu - pc);
         }
     return I;
 }
@@ -69,7 +69,7 @@ int main(void)
     for (size_t i = 0; i < pa->n_outer; i++) {
         const vp_bc_face *f = &pa->outer[i];
         double gs = 2.0 * sol.sigma_of_id[sol.dom.labels[f->cell]] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
-        Ia += gs * (sol.el[0].voltage_V - sol.phi[f->cell]);
+        Ia += gs * (sol.el[0].voltage_V - vp_solution_phi(&sol, f->cell));
     }
     VP_CHECK_REL(Ia, 0.002, 1e-6);
     VP_CHECK_REL(sol.power_W, sol.V0 * 0.002, 1e-6);

@@ -20,6 +20,20 @@ static void add_row(vp_tissue_table *t, uint16_t id, const char *name, double si
     VP_CHECK_OK(vp_tissue_table_add(t, &r));
 }
 
+/* The synthetic fields, given to the metrics as rows (as the solution's field rows are) */
+typedef struct {
+    const vp_grid *g;
+    const float *J, *E;
+} synth;
+
+static void synth_rows(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)
+{
+    const synth *s = ctx;
+    size_t c = vp_grid_index(s->g, i0, j, k);
+    memcpy(J, s->J + 3 * c, 3 * (size_t)(i1 - i0) * sizeof *J);
+    if (E) memcpy(E, s->E + 3 * c, 3 * (size_t)(i1 - i0) * sizeof *E);
+}
+
 static void test_metrics(void)
 {
     vp_solution sol;
@@ -29,8 +43,7 @@ static void test_metrics(void)
     size_t n = vp_grid_count(&g);
     sol.dom.labels = calloc(n, sizeof(uint16_t));
     sol.dom.regions = calloc(n, sizeof(uint16_t));
-    sol.J = calloc(3 * n, sizeof(float));
-    sol.E = calloc(3 * n, sizeof(float));
+    float *Jf = calloc(3 * n, sizeof(float)), *Ef = calloc(3 * n, sizeof(float));
     vp_tissue_table_init(&sol.tissues);
     add_row(&sol.tissues, 1, "grey_matter", 0.5);
     add_row(&sol.tissues, 2, "skin", 0.25);
@@ -53,16 +66,17 @@ static void test_metrics(void)
                 if (i < 5) {
                     sol.dom.labels[c] = 1;
                     rank++;
-                    sol.E[3 * c] = (float)rank;
-                    sol.J[3 * c] = (float)(0.5 * rank);
+                    Ef[3 * c] = (float)rank;
+                    Jf[3 * c] = (float)(0.5 * rank);
                 } else {
                     sol.dom.labels[c] = 2;
-                    sol.J[3 * c] = 1, sol.J[3 * c + 1] = 2, sol.J[3 * c + 2] = -3;
-                    sol.E[3 * c] = 4, sol.E[3 * c + 1] = 8, sol.E[3 * c + 2] = -12;
+                    Jf[3 * c] = 1, Jf[3 * c + 1] = 2, Jf[3 * c + 2] = -3;
+                    Ef[3 * c] = 4, Ef[3 * c + 1] = 8, Ef[3 * c + 2] = -12;
                 }
                 sol.dom.regions[c] = k < 5 ? 1 : 0;
             }
-    VP_CHECK_OK(vp_solve_metrics(&sol, &v));
+    synth src = {&g, Jf, Ef};
+    VP_CHECK_OK(vp_solve_metrics_from(&sol, &v, synth_rows, &src));
     const vp_metric_row *gm = &sol.metrics.tissue[0], *sk = &sol.metrics.tissue[1];
     VP_CHECK(gm->n_cells == 500 && sk->n_cells == 500);
     VP_CHECK_REL(gm->volume_m3, 500e-9, 1e-12);
@@ -86,6 +100,7 @@ static void test_metrics(void)
     VP_CHECK_REL(vp_percentile(x, 5, 90), 4.6, 1e-6);
     vp_labels_free(&v);
     vp_solution_free(&sol);
+    free(Jf), free(Ef);
 }
 
 static void test_parsers(void)

@@ -16,7 +16,8 @@ from vptest import check, check_near, done, vp
 vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "3", "-o", "s3.vdb")
 
 # 1. two voltage pads, C3 -> Fp2, 2 mA
-vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--out", "o1")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--fields", "phi,E,J,magE",
+   "--fields-format", "nifti,vdb", "--out", "o1")
 r = json.load(open("o1/results.json"))
 I = 0.002
 check_near(r["input"]["current_A"], I, 1e-15, "current")
@@ -38,13 +39,19 @@ check(np.linalg.norm(np.array(an["skin_mm"])) > 90, "anode on the scalp")
 
 phi_img = nib.load("o1/phi.nii.gz")
 E_img, J_img = nib.load("o1/E.nii.gz"), nib.load("o1/J.nii.gz")
-dims = r["input"]["domain"]["dims"]
+magE_img = nib.load("o1/magE.nii.gz")
+# the fields lie on the box of the conducting body and the pads, inside the solve domain
+dims = r["input"]["fields"]["dims"]
+check(all(0 < f <= d for f, d in zip(dims, r["input"]["domain"]["dims"])), f"field box {dims} inside the domain")
+check(sorted(r["input"]["fields"]["files"]) == sorted(["phi.nii.gz", "E.nii.gz", "J.nii.gz", "magE.nii.gz",
+                                                      "fields.vdb"]), f"files {r['input']['fields']['files']}")
 check(list(phi_img.shape) == dims, f"phi shape {phi_img.shape} vs {dims}")
 check(E_img.shape == tuple(dims) + (1, 3) and J_img.shape == tuple(dims) + (1, 3), f"vector shapes {E_img.shape}")
 check(E_img.header.get_intent()[0] == "vector", "E has the vector intent")
 aff = phi_img.affine
-check(np.allclose(np.diag(aff)[:3], [3, 3, 3]) and np.allclose(aff[:3, 3], r["input"]["domain"]["origin_mm"]),
+check(np.allclose(np.diag(aff)[:3], [3, 3, 3]) and np.allclose(aff[:3, 3], r["input"]["fields"]["origin_mm"]),
       f"affine {aff}")
+check(all(np.allclose(img.affine, aff) for img in (E_img, J_img, magE_img)), "one affine for every field file")
 phi = np.asarray(phi_img.dataobj)
 E = np.asarray(E_img.dataobj)[:, :, :, 0, :]
 J = np.asarray(J_img.dataobj)[:, :, :, 0, :]
@@ -58,6 +65,9 @@ brain, skull = inside & (rad <= 85), inside & (rad > 85) & (rad <= 90)
 check(np.allclose(J[brain], E[brain], rtol=1e-5, atol=1e-12), "J = E in the brain (1 S/m)")
 check(np.allclose(J[skull], 0.01 * E[skull], rtol=1e-4, atol=1e-12), "J = 0.01 E in the skull")
 check(np.all(np.isnan(E[~inside])), "E is NaN outside the body")
+magE = np.asarray(magE_img.dataobj)
+check(np.allclose(magE[inside], np.linalg.norm(E[inside], axis=1), rtol=1e-5, atol=1e-12), "magE = |E|")
+check(np.all(np.isnan(magE[~inside])), "magE is NaN outside the body")
 
 try:
     import pyopenvdb as vdb
@@ -77,6 +87,21 @@ for name in ("J_sagittal_anode.png", "J_axial_brain.png", "J_coronal_anode.png",
     ok = head[:8] == b"\x89PNG\r\n\x1a\n"
     w, h = struct.unpack(">II", head[16:24]) if ok else (0, 0)
     check(ok and w >= 300 and h >= 200, f"{name}: PNG {w}x{h}")
+
+# the default outputs: magE and phi as .nii.gz on the body's box, no fields.vdb; --fields none
+# writes no field file; an uncompressed .nii reads back with the same values
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--out", "od")
+check(sorted(f for f in os.listdir("od") if "nii" in f or f.endswith(".vdb")) ==
+      ["magE.nii.gz", "phi.nii.gz"], f"default field files {sorted(os.listdir('od'))}")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "none",
+   "--out", "on")
+check(not [f for f in os.listdir("on") if "nii" in f or f.endswith(".vdb")], f"--fields none: {sorted(os.listdir('on'))}")
+check_near(json.load(open("on/results.json"))["V0_V"], V0, 1e-12 * V0, "--fields none: the same V0")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "J",
+   "--fields-format", "nii", "--out", "ou")
+Ju = np.asarray(nib.load("ou/J.nii").dataobj)[:, :, :, 0, :]
+check(np.array_equal(np.isnan(Ju), np.isnan(J)) and np.allclose(Ju[inside], J[inside], rtol=1e-6, atol=1e-9),
+      "J.nii (uncompressed) equals J.nii.gz to the solver's run-to-run rounding")
 
 # 2. current electrodes: exact responses against the +20% re-solves of Table 5.3
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--bc", "current", "--pad-thickness", "0", "--pad-shape",

@@ -88,22 +88,29 @@ static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, dou
     /* brain voxels (tissue id 1), every stride-th along each axis to bound the reference's cost */
     const vp_grid *g = &sol.dom.grid;
     size_t nb = 0, n = vp_grid_count(g);
-    for (size_t i = 0; i < n; i++) nb += sol.dom.labels[i] == 1 && isfinite(sol.E[3 * i]);
+    for (size_t i = 0; i < n; i++) nb += sol.dom.labels[i] == 1 && isfinite(vp_solution_phi(&sol, i));
     int stride = 1;
     while (nb / ((size_t)stride * stride * stride) > MAX_POINTS) stride++;
     double *E = malloc(sizeof(double) * 3 * (nb + 1)), *Er = malloc(sizeof(double) * 3 * (nb + 1));
+    float *Jrow = malloc(6 * (size_t)g->nx * sizeof *Jrow), *Erow = Jrow + 3 * (size_t)g->nx;
+    vp_field_rows *fr;
+    VP_CHECK_OK(vp_field_rows_init(&sol, &fr));
     size_t m = 0;
     for (int k = 0; k < g->nz; k += stride)
-        for (int j = 0; j < g->ny; j += stride)
+        for (int j = 0; j < g->ny; j += stride) {
+            vp_field_rows_get(fr, j, k, 0, g->nx, Jrow, Erow);
             for (int i = 0; i < g->nx; i += stride) {
                 size_t cc = vp_grid_index(g, i, j, k);
-                if (sol.dom.labels[cc] != 1 || !isfinite(sol.E[3 * cc])) continue;
+                if (sol.dom.labels[cc] != 1 || !isfinite(Erow[3 * i])) continue;
                 double x[3], p[3], phi;
                 vp_grid_to_world(g, i, j, k, x);
-                for (int a = 0; a < 3; a++) p[a] = x[a] * 1e-3, E[3 * m + a] = sol.E[3 * cc + a];
+                for (int a = 0; a < 3; a++) p[a] = x[a] * 1e-3, E[3 * m + a] = Erow[3 * i + a];
                 vp_sphere_eval(&s, ref, 2, p, &phi, Er + 3 * m);
                 m++;
             }
+        }
+    vp_field_rows_free(fr);
+    free(Jrow);
     *rdm = vp_sphere_rdm(E, Er, m);
     *mag = vp_sphere_mag(E, Er, m);
     *npts = m;
