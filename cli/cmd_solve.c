@@ -12,6 +12,7 @@
 
 #include "vp_cli.h"
 #include "vp_dielectric.h"
+#include "vp_head_opts.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
 #include "vp_solve.h"
@@ -34,6 +35,7 @@ static const vp_opt_def opts[] = {
     {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25,csf=1.79"},
     {"sigma-from", 0, "MODEL", "conductivities from the Gabriel 1996 model at a frequency: gabriel:1kHz"},
     {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
+    VP_HEAD_OPT_DEFS,
     {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
     {"threads", 0, "N", "threads (default: all cores)"},
@@ -125,6 +127,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_labels lab;
     vp_labels_init(&lab);
     vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
+    if (!st) st = vp_cli_head_apply(o, &lab, o->pos[0]);
     if (!st && (v = vp_opts_get(o, "sigma-from"))) {
         double f;
         if (strncasecmp(v, "gabriel:", 8) != 0)

@@ -2,6 +2,7 @@
  * current densities (Eq. 5.1: Jz_avg = mean |Jz|, Jxy_avg = mean sqrt(Jx^2 + Jy^2)), mean |E|
  * and |J|, and for grey matter the |E| percentiles and focality as SimNIBS reports them (volume
  * above 50% and 75% of the 99.9th percentile). */
+#include "vp_regions.h"
 #include "vp_solve.h"
 
 #include <math.h>
@@ -79,6 +80,30 @@ static void fill_row(vp_metric_row *row, const double *m, double voxel_m3)
     row->j_mean = m[A_J] * inv;
 }
 
+/* Without a regions layer: grey matter, white matter and the whole brain as regions, from the
+ * tissue classes (fd_solver/vp_regions.h), one pass each (the brain overlaps the other two). */
+static vp_status default_regions(const vp_solution *sol, vp_metrics *mt, int16_t *row_of, double *sums, double voxel_m3)
+{
+    mt->region = calloc(VP_DEFAULT_REGIONS, sizeof(vp_metric_row));
+    if (!mt->region) return vp_error_set(VP_ERR_MEM, "metrics: out of memory");
+    for (int r = 0; r < VP_DEFAULT_REGIONS; r++) {
+        vp_metric_row *row = &mt->region[mt->n_region];
+        int any = 0;
+        for (int i = 0; i < 65536; i++) row_of[i] = -1;
+        for (int t = 0; t < sol->tissues.n; t++)
+            if (vp_default_region_has(r, sol->tissues.rows[t].name)) row_of[sol->tissues.rows[t].id] = 0, any = 1;
+        if (!any) continue;
+        snprintf(row->name, sizeof row->name, "%s", vp_default_region_names[r]);
+        row->id = (uint16_t)(r + 1);
+        row->sigma = NAN, row->S = NAN, row->S_fd = NAN, row->power_W = NAN;
+        vp_status st = accumulate(sol, sol->dom.labels, row_of, 1, sums);
+        if (st) return st;
+        fill_row(row, sums, voxel_m3);
+        mt->n_region++;
+    }
+    return VP_OK;
+}
+
 vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
 {
     vp_metrics *mt = &sol->metrics;
@@ -117,11 +142,12 @@ vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
         }
         if ((st = accumulate(sol, sol->dom.regions, row_of, mt->n_region, sums))) goto done;
         for (int r = 0; r < mt->n_region; r++) fill_row(&mt->region[r], sums + (size_t)r * A_K, voxel_m3);
+    } else if ((st = default_regions(sol, mt, row_of, sums, voxel_m3))) {
+        goto done;
     }
     /* grey matter |E|: percentiles and focality */
     mt->have_gm = 0;
-    const vp_tissue *gm = vp_tissue_table_find_name(&sol->tissues, "grey_matter");
-    if (!gm) gm = vp_tissue_table_find_name(&sol->tissues, "gray_matter");
+    const vp_tissue *gm = vp_tissue_find_class(&sol->tissues, VP_CLASS_GM);
     size_t ngm = 0;
     for (int r = 0; gm && r < mt->n_tissue; r++)
         if (mt->tissue[r].id == gm->id) ngm = mt->tissue[r].n_cells;

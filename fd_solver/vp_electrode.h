@@ -10,12 +10,13 @@
 
 #include "vp_error.h"
 #include "vp_labels.h"
+#include "vp_positions.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* ---- positions (fd_solver/positions1020.c) ---- */
+/* ---- positions (fd_solver/positions1010.c; the 10-10 system, landmarks and caps: vp_positions.h) ---- */
 
 /* The 10-20 names this module knows, NULL-terminated (Nz Fpz Fp1 Fp2 Fz F3 F4 F7 F8 Cz C3 C4
  * T7 T8 P7 P8 Pz P3 P4 O1 O2 Oz Iz, and the old names T3 T4 T5 T6). */
@@ -27,8 +28,9 @@ extern const char *const vp_1020_names[];
  * landmark is missing. */
 vp_status vp_1020_position(const vp_labels *v, const char *name, double xyz_mm[3]);
 
-/* Resolves a position given as a 10-20 name, a landmark name or "x,y,z" in RAS mm. The point is
- * not yet projected onto the skin (vp_pad_build does that). */
+/* Resolves a position given as a landmark name (given, detected, measured or placed by a cap), a
+ * 10-10 name (10-20 names included) or "x,y,z" in RAS mm. The point is not yet projected onto the
+ * skin (vp_pad_build does that). */
 vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_mm[3]);
 
 /* ---- the solve domain (fd_solver/electrode_domain.c) ---- */

@@ -7,6 +7,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include "vp_data.h"
 #include "vp_labels_io.h"
 #include "vp_labels_nifti.h"
 #include "vp_labels_simple.h"
@@ -102,6 +103,13 @@ vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *o
     const char *what = path;
     if (tissues_tsv) {
         vp_tissue_table t;
+        /* a shipped table by its short name (--tissues colin27, charm, roast, table51) */
+        char shipped[4096], rel[256];
+        snprintf(rel, sizeof rel, "tissues_%s.tsv", tissues_tsv);
+        if (!strchr(tissues_tsv, '/') && access(tissues_tsv, F_OK) != 0 && strlen(tissues_tsv) < 200 &&
+            vp_data_path(rel, shipped, sizeof shipped) == VP_OK)
+            tissues_tsv = shipped;
+        vp_error_clear();
         if ((s = vp_tissue_table_read_tsv(tissues_tsv, &t))) {
             vp_labels_free(out);
             return s;
