@@ -38,8 +38,9 @@ static vp_status add_point(vp_cap *cap, int **line, int *capacity, const char *p
         if (!isfinite(xyz[a]))
             return vp_error_set(VP_ERR_FORMAT, "%s%s%s: '%s' has a coordinate that is not a finite number", path, where,
                                 ln, name);
+    /* a cap may name a position both as a fiducial and as an electrode (SimNIBS: Nz, Iz) */
     for (int i = 0; i < cap->n; i++)
-        if (strcasecmp(cap->name[i], name) == 0)
+        if (strcasecmp(cap->name[i], name) == 0 && cap->fiducial[i] == fiducial)
             return vp_error_set(VP_ERR_FORMAT, "%s%s%s: '%s' is given twice", path, where, ln, name);
     if (cap->n == *capacity) {
         int nc = *capacity ? 2 * *capacity : 64;

@@ -7,7 +7,8 @@
 #include "vp_positions.h"
 
 /* Reads path into cap (initialised here; names as written, unchecked but non-empty and unique
- * ignoring case). line[i] is the source line of point i (0 for JSON). */
+ * ignoring case among the fiducials and among the other points). line[i] is the source line of
+ * point i (0 for JSON). */
 vp_status vp_points_read(const char *path, vp_cap *cap, int **line);
 
 /* The MNI method of vp_landmarks_detect (landmarks_mni.c). */
