@@ -12,8 +12,12 @@
 #include <unistd.h>
 
 #include "points_file.h"
+#include "scalp_arc.h"
 #include "vp_data.h"
 #include "vp_log.h"
+
+/* A fit worse than this is a cap that does not belong to the head (another frame, mislabelled names). */
+#define MAX_FIT_RMS_MM 15.0
 
 vp_status vp_cap_read(const char *path, vp_cap *cap)
 {
@@ -182,12 +186,13 @@ vp_status vp_cap_apply(vp_labels *v, const vp_cap *cap, const char *what, double
         n++;
     }
     double m[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}, rms = 0;
+    char how[128];
     if (!have_landmarks) {
-        vp_log_info("%s: the volume has no landmarks; cap positions are taken in the volume's own frame", what);
+        snprintf(how, sizeof how, "in the volume's own frame (it has no landmarks)");
     } else if (fit_affine((const double(*)[3])x, (const double(*)[3])y, n, m, &rms)) {
-        vp_log_info("%s: placed by an affine fit to %d shared names, rms %.1f mm", what, n, rms);
+        snprintf(how, sizeof how, "by an affine fit to %d shared names, rms %.1f mm", n, rms);
     } else if (fit_fiducials(v, cap, m)) {
-        vp_log_info("%s: placed by its fiducials (Nz, Iz, LPA, RPA) on the volume's landmarks", what);
+        snprintf(how, sizeof how, "by its fiducials (Nz, Iz, LPA, RPA) on the volume's landmarks");
     } else {
         st = vp_error_set(VP_ERR_ARG,
                           "%s: the cap shares %d names with the volume's landmarks and 10-10 positions, too few to place "
@@ -196,19 +201,49 @@ vp_status vp_cap_apply(vp_labels *v, const vp_cap *cap, const char *what, double
         goto done;
     }
     if (rms_mm) *rms_mm = rms;
-    if ((st = vp_skin_build(v, &skin))) goto done;
+    if (have_landmarks && rms > MAX_FIT_RMS_MM) {
+        st = vp_error_set(VP_ERR_ARG, "%s: the cap does not fit the head (rms %.1f mm over %d shared names)", what, rms, n);
+        goto done;
+    }
+    /* a fitted cap goes onto the scalp along rays from the head's centre (the landmarks' mean), as
+     * a cap sits on a head; a cap in the volume's own frame to the nearest skin, within a limit */
+    double centre[3] = {0, 0, 0};
+    int nc = 0;
+    for (int i = 0; i < v->n_landmarks; i++) {
+        const char *c = v->landmarks[i].name;
+        if (strcmp(c, "nasion") && strcmp(c, "inion") && strcmp(c, "preauricular_left") && strcmp(c, "preauricular_right"))
+            continue;
+        for (int a = 0; a < 3; a++) centre[a] += v->landmarks[i].xyz_mm[a];
+        nc++;
+    }
+    for (int a = 0; a < 3 && nc; a++) centre[a] /= nc;
+    if (!have_landmarks && (st = vp_skin_build(v, &skin))) goto done;
     for (int i = 0; i < cap->n && !st; i++) {
         if (cap->fiducial[i]) continue; /* the cap's fiducials place it; the volume keeps its own */
         double p[3], s[3];
         for (int a = 0; a < 3; a++)
             p[a] = m[a][0] * cap->xyz[i][0] + m[a][1] * cap->xyz[i][1] + m[a][2] * cap->xyz[i][2] + m[a][3];
-        double d = vp_skin_nearest(&skin, p, s);
-        if (d > VP_LANDMARK_MAX_OFF_SKIN_MM)
-            st = vp_error_set(VP_ERR_ARG, "%s: position '%s' lands %.1f mm from the skin (more than %g mm)%s", what,
-                              cap->name[i], d, VP_LANDMARK_MAX_OFF_SKIN_MM,
-                              have_landmarks ? "" : ": give the volume's landmarks so that the cap can be fitted");
-        else st = vp_labels_set_landmark(v, cap->name[i], s);
+        if (have_landmarks) {
+            double d[3] = {p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]};
+            double t = vp_normalise3(d) ? vp_ray_to_scalp(v, centre, d) : -1;
+            if (t < 0) {
+                st = vp_error_set(VP_ERR_ARG, "%s: no scalp in the direction of position '%s'", what, cap->name[i]);
+                break;
+            }
+            for (int a = 0; a < 3; a++) s[a] = centre[a] + t * d[a];
+        } else {
+            double dist = vp_skin_nearest(&skin, p, s);
+            if (dist > VP_LANDMARK_MAX_OFF_SKIN_MM) {
+                st = vp_error_set(VP_ERR_ARG,
+                                  "%s: position '%s' lies %.1f mm from the skin (more than %g mm): give the volume's "
+                                  "landmarks so that the cap can be fitted",
+                                  what, cap->name[i], dist, VP_LANDMARK_MAX_OFF_SKIN_MM);
+                break;
+            }
+        }
+        st = vp_labels_set_landmark(v, cap->name[i], s);
     }
+    if (!st) vp_log_info("%s: %d positions placed %s", what, cap->n, how);
 done:
     vp_skin_free(&skin);
     free(pos), free(x), free(y);

@@ -15,7 +15,7 @@ static vp_status apply_landmarks(vp_labels *v, const char *spec)
         vp_detect_method m = strcasecmp(spec, "mni") == 0 ? VP_DETECT_MNI : VP_DETECT_GEOMETRY;
         if ((st = vp_landmarks_detect(v, m, &r))) return st;
         for (int k = 0; k < VP_DETECT_N && !st; k++) {
-            vp_log_info("landmark %s found (%s) at %.1f, %.1f, %.1f mm", vp_detect_names[k],
+            vp_log_debug("landmark %s found (%s) at %.1f, %.1f, %.1f mm", vp_detect_names[k],
                         m == VP_DETECT_MNI ? "mni" : "geometry", r.xyz_mm[k][0], r.xyz_mm[k][1], r.xyz_mm[k][2]);
             st = vp_labels_set_landmark(v, vp_detect_names[k], r.xyz_mm[k]);
         }

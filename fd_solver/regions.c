@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "vp_labels_io.h"
+#include "vp_log.h"
 
 /* ---- tissue classes ---- */
 
@@ -205,13 +206,19 @@ static double rotation_between(const double a[3][4], const double b[3][4])
 vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *regions_path, const char *table_path)
 {
     vp_labels r;
+    /* the reader's notes (no table in the file, oblique axes) are settled here, by the table given
+     * and by the orientation check */
+    vp_log_level lvl = vp_log_get_level();
+    if (lvl > VP_LOG_ERROR) vp_log_set_level(VP_LOG_ERROR);
     vp_status st = vp_labels_read(regions_path, NULL, &r);
+    vp_log_set_level(lvl);
     if (st) return st;
     double ml[3][4], mr[3][4];
     int dl[3], dr[3];
     vp_tissue_table tab;
     vp_tissue_table_init(&tab);
     uint16_t *reg = NULL;
+    uint8_t *brain = NULL;
     if (!(st = vp_labels_file_affine(regions_path, &r, mr, dr)) &&
         !(st = vp_labels_file_affine(labels_path ? labels_path : "", v, ml, dl))) {
         double ang = rotation_between(ml, mr);
@@ -239,14 +246,23 @@ vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *re
     free(counts);
     if (st) goto done;
     const vp_grid *g = &v->grid;
-    size_t n = vp_grid_count(g), inside = 0, outside = 0;
+    size_t n = vp_grid_count(g), inside = 0, outside = 0, in_brain = 0;
+    /* brain tissue (CSF included), for the check that a brain atlas sits on the brain */
+    brain = calloc(65536, 1);
+    if (!brain) {
+        st = vp_error_set(VP_ERR_MEM, "%s: out of memory", regions_path);
+        goto done;
+    }
+    int any_brain = 0;
+    for (int t = 0; t < v->tissues.n; t++)
+        if (vp_tissue_class_of(v->tissues.rows[t].name) != VP_CLASS_OTHER) brain[v->tissues.rows[t].id] = 1, any_brain = 1;
     reg = calloc(n, sizeof *reg);
     if (!reg) {
         st = vp_error_set(VP_ERR_MEM, "%s: out of memory", regions_path);
         goto done;
     }
     int same = vp_grid_equal(g, &r.grid, 1e-6);
-#pragma omp parallel for collapse(2) reduction(+ : inside, outside) schedule(static)
+#pragma omp parallel for collapse(2) reduction(+ : inside, outside, in_brain) schedule(static)
     for (int k = 0; k < g->nz; k++)
         for (int j = 0; j < g->ny; j++)
             for (int i = 0; i < g->nx; i++) {
@@ -264,6 +280,7 @@ vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *re
                 if (id) {
                     if (v->labels[c]) inside++;
                     else outside++;
+                    in_brain += brain[v->labels[c]];
                 }
             }
     if (inside + outside == 0)
@@ -273,6 +290,11 @@ vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *re
                           "%s: %.0f%% of its region voxels fall outside the body of the labels (another orientation "
                           "or space?)",
                           regions_path, 100.0 * (double)outside / (double)(inside + outside));
+    else if (any_brain && in_brain < 0.5 * (double)(inside + outside))
+        st = vp_error_set(VP_ERR_ARG,
+                          "%s: only %.0f%% of its region voxels fall on the brain of the labels (another orientation or "
+                          "space?)",
+                          regions_path, 100.0 * (double)in_brain / (double)(inside + outside));
     if (st) goto done;
     free(v->regions);
     v->regions = reg, reg = NULL;
@@ -280,7 +302,7 @@ vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *re
     v->regions_table = tab;
     vp_tissue_table_init(&tab);
 done:
-    free(reg);
+    free(reg), free(brain);
     vp_tissue_table_free(&tab);
     vp_labels_free(&r);
     return st;

@@ -106,11 +106,14 @@ typedef struct {
 vp_status vp_cap_read(const char *path, vp_cap *cap);
 void vp_cap_free(vp_cap *cap);
 /* Places the cap on v: an affine map from the cap's frame to v's, fitted by least squares to the
- * names both know (the cap's fiducials against v's landmarks, its 10-10 names against v's
- * arcs), or the identity when v has no landmarks; each mapped position is projected onto the
- * skin and stored as a landmark of v under the cap's name (so vp_position_resolve finds it). A
- * position more than VP_LANDMARK_MAX_OFF_SKIN_MM from the skin after the map is an error naming
- * `what`. rms_mm (may be NULL) receives the fit residual. */
+ * names both know (the cap's fiducials against v's landmarks, its 10-10 names against v's arcs),
+ * else (a cap with the fiducials and names of its own, such as an EGI net) the map of the cap's
+ * fiducial frame onto v's; each mapped position goes onto the scalp along the ray from the
+ * landmarks' centre and is stored as a landmark of v under the cap's name (so that
+ * vp_position_resolve finds it). When v has no landmarks the cap is taken in v's own frame and
+ * each position goes to the nearest skin point, refused beyond VP_LANDMARK_MAX_OFF_SKIN_MM. A fit
+ * with an rms residual over 15 mm is refused. Errors name `what`; rms_mm (may be NULL) receives
+ * the fit residual (0 for the other maps). */
 vp_status vp_cap_apply(vp_labels *v, const vp_cap *cap, const char *what, double *rms_mm);
 
 #ifdef __cplusplus

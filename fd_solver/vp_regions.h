@@ -46,7 +46,9 @@ vp_status vp_region_table_read(const char *path, vp_tissue_table *t);
  * layer and table (replacing any). The table comes from table_path, else from the file (or its
  * sidecars; generic names otherwise). Refused, naming the file: voxel axes rotated against those
  * of labels_path (another orientation), region ids missing from the table, a map that does not
- * overlap v, or one whose regions fall outside v's body for more than 10% of their voxels. */
+ * overlap v, one whose regions fall outside v's body for more than 10% of their voxels, or (when
+ * v has brain tissues) on the brain or CSF for less than half of them: a brain atlas turned or
+ * flipped against the head. */
 vp_status vp_regions_apply(vp_labels *v, const char *labels_path, const char *regions_path, const char *table_path);
 
 #ifdef __cplusplus
