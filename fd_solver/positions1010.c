@@ -198,6 +198,13 @@ vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_m
         free(pos);
         return st;
     }
+    /* a landmark by an alias (LPA, NAS, RPA, IN) */
+    const char *canon = vp_landmark_canonical(spec);
+    const vp_landmark *l = canon ? vp_labels_find_landmark(v, canon) : NULL;
+    if (l) {
+        memcpy(xyz_mm, l->xyz_mm, sizeof l->xyz_mm);
+        return VP_OK;
+    }
     char known[512] = "";
     for (int i = 0; i < v->n_landmarks; i++) {
         size_t n = strlen(known);

@@ -99,12 +99,12 @@ vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *o
         vp_labels_free(out);
         return s;
     }
-    char side[4096];
+    char side[4096], shipped[4096];
     const char *what = path;
     if (tissues_tsv) {
         vp_tissue_table t;
         /* a shipped table by its short name (--tissues colin27, charm, roast, table51) */
-        char shipped[4096], rel[256];
+        char rel[256];
         snprintf(rel, sizeof rel, "tissues_%s.tsv", tissues_tsv);
         if (!strchr(tissues_tsv, '/') && access(tissues_tsv, F_OK) != 0 && strlen(tissues_tsv) < 200 &&
             vp_data_path(rel, shipped, sizeof shipped) == VP_OK)

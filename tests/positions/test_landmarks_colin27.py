@@ -95,7 +95,7 @@ print(f"Colin27 cap placed by the affine fit: mean {np.mean(list(dc.values())):.
 check(len(placed) == 77 and max(dc.values()) <= 10.0, f"cap positions within 10 mm of the published ones ({max(dc.values()):.1f})")
 
 # the solve of the issue, with the found landmarks
-vp("solve", "colin.vdb", "--landmarks", "lm.json", "--anode", "C3", "--cathode", "Fp2", "--no-png", "-o", "sol")
+vp("solve", "colin.vdb", "--landmarks", "lm.json", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--tol", "1e-6", "-o", "sol")
 res = json.load(open("sol/results.json"))
 p99 = res["grey_matter"]["E_p99_V_per_m"]
 print(f"Colin27 C3-Fp2, 2 mA: grey-matter |E| p99 {p99:.3f} V/m")

@@ -149,6 +149,8 @@ int main(void)
     VP_CHECK_OK(vp_position_resolve(&v, "fc1", p));
     VP_CHECK(dist(p, pos[vp_1010_index("FC1")]) < 1e-9);
     VP_CHECK(vp_position_resolve(&v, "C9", p) == VP_ERR_ARG);
+    VP_CHECK_OK(vp_position_resolve(&v, "LPA", p)); /* a landmark by its alias */
+    VP_CHECK(dist(p, vp_labels_find_landmark(&v, "preauricular_left")->xyz_mm) < 1e-12);
 
     /* a measured position stored as a landmark wins over the arcs (also through an alias) */
     double t7[3] = {-90, 1, 30};
