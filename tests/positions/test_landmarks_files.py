@@ -27,30 +27,32 @@ forms = {
     "d.csv": "# comment\nname,x,y,z\nnasion,%r,%r,%r\nLPA,%r,%r,%r\n" % (*nas, *lpa),
     "e.csv": "Fiducial,%r,%r,%r,Nz\nFiducial,%r,%r,%r,LPA\n" % (*nas, *lpa),
 }
+
+
+def stored(path):
+    """The landmarks in a NIfTI's voxphantom JSON header extension, read by nibabel."""
+    for e in nib.load(path).header.extensions:
+        c = e.get_content()
+        text = c.decode() if isinstance(c, bytes) else str(c)
+        if '"voxphantom"' in text:
+            return {l["name"]: l["xyz_mm"] for l in json.loads(text.rstrip("\0"))["landmarks"]}
+    return {}
+
+
 for name, text in forms.items():
     open(name, "w").write(text)
     out = f"set_{name.split('.')[0]}.nii.gz"
     r = vp("landmarks", "set", "head.nii.gz", name, "-o", out)
     check("from the skin" in r.stdout, f"{name}: set reports each landmark's skin distance: {r.stdout!r}")
-    got = {l["name"]: l["xyz_mm"] for l in json.loads(vp("info", out, "--json").stdout)["landmarks"]}
+    got = stored(out)
     for k in ("nasion", "preauricular_left"):
         want = nas if k == "nasion" else lpa
         check(k in got and all(abs(a - b) < 1e-9 for a, b in zip(got[k], want)), f"{name}: {k} {got.get(k)}")
     # the other built-in landmarks are kept
     check(all(k in got for k in builtin), f"{name}: landmarks kept {sorted(got)}")
-
-# nibabel reads the metadata from the NIfTI header extension: an independent reader of what was stored
-img = nib.load("set_a.nii.gz")
-docs = [e.get_content() for e in img.header.extensions]
-meta = None
-for d in docs:
-    text = d.decode() if isinstance(d, bytes) else str(d)
-    if '"voxphantom"' in text:
-        meta = json.loads(text.rstrip("\0"))
-check(meta is not None, "a voxphantom JSON extension in the NIfTI header")
-if meta:
-    lm = {l["name"]: l["xyz_mm"] for l in meta["landmarks"]}
-    check_near(lm["nasion"][1], nas[1], 1e-9, "nasion y in the header extension")
+# `info` shows them
+shown = {l["name"]: l["xyz_mm"] for l in json.loads(vp("info", "set_a.nii.gz", "--json").stdout)["landmarks"]}
+check(shown == stored("set_a.nii.gz"), f"info shows the stored landmarks: {shown}")
 
 # the stored landmark is reported against the old one
 r = vp("landmarks", "set", "set_a.nii.gz", "d.csv", "-o", "again.vdb")
