@@ -2,6 +2,7 @@
  * current densities (Eq. 5.1: Jz_avg = mean |Jz|, Jxy_avg = mean sqrt(Jx^2 + Jy^2)), mean |E|
  * and |J|, and for grey matter the |E| percentiles and focality as SimNIBS reports them (volume
  * above 50% and 75% of the 99.9th percentile). */
+#include "vp_regions.h"
 #include "vp_solve.h"
 
 #include <math.h>
@@ -63,13 +64,27 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
     vp_metrics *mt = &sol->metrics;
     const vp_grid *g = &sol->dom.grid;
     const double voxel_m3 = vp_grid_voxel_mm3(g) * 1e-9;
-    const int nt = mt->n_tissue, nreg = sol->dom.regions ? v->regions_table.n : 0, nth = omp_get_max_threads();
+    const int nt = mt->n_tissue, nth = omp_get_max_threads();
+    /* without a regions layer: grey matter, white matter and the whole brain (which holds the
+     * other two) as regions, from the tissue classes (fd_solver/vp_regions.h) */
+    const int layer = sol->dom.regions && v->regions_table.n > 0;
+    uint8_t def_of[VP_DEFAULT_REGIONS], ndef = 0;
+    uint8_t *dmask = layer ? NULL : calloc(65536, 1);
+    if (!layer && dmask)
+        for (int r = 0; r < VP_DEFAULT_REGIONS; r++) {
+            int any = 0;
+            for (int t = 0; t < sol->tissues.n; t++)
+                if (vp_default_region_has(r, sol->tissues.rows[t].name))
+                    dmask[sol->tissues.rows[t].id] |= (uint8_t)(1u << ndef), any = 1;
+            if (any) def_of[ndef++] = (uint8_t)r;
+        }
+    const int nreg = layer ? v->regions_table.n : ndef;
     int16_t *row_t = malloc(65536 * sizeof(int16_t)), *row_r = malloc(65536 * sizeof(int16_t));
     double *acc = calloc((size_t)nth * (size_t)(nt + nreg + 1) * A_K, sizeof(double));
     vp_status st = VP_OK;
     float *egm = NULL;
     size_t *gm_off = NULL;
-    if (!row_t || !row_r || !acc) {
+    if (!row_t || !row_r || !acc || (!layer && !dmask)) {
         st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
         goto done;
     }
@@ -85,17 +100,22 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
         }
         mt->n_region = nreg;
         for (int r = 0; r < nreg; r++) {
-            const vp_tissue *t = &v->regions_table.rows[r];
-            row_r[t->id] = (int16_t)r;
-            snprintf(mt->region[r].name, sizeof mt->region[r].name, "%s", t->name);
-            mt->region[r].id = t->id;
-            mt->region[r].sigma = NAN, mt->region[r].S = NAN, mt->region[r].S_fd = NAN, mt->region[r].power_W = NAN;
+            vp_metric_row *row = &mt->region[r];
+            if (layer) {
+                const vp_tissue *t = &v->regions_table.rows[r];
+                row_r[t->id] = (int16_t)r;
+                snprintf(row->name, sizeof row->name, "%s", t->name);
+                row->id = t->id;
+            } else {
+                snprintf(row->name, sizeof row->name, "%s", vp_default_region_names[def_of[r]]);
+                row->id = (uint16_t)(def_of[r] + 1);
+            }
+            row->sigma = NAN, row->S = NAN, row->S_fd = NAN, row->power_W = NAN;
         }
     }
     /* grey matter |E|: each row's cells go to its own stretch of one array (order does not
      * matter: the percentiles sort it) */
-    const vp_tissue *gm = vp_tissue_table_find_name(&sol->tissues, "grey_matter");
-    if (!gm) gm = vp_tissue_table_find_name(&sol->tissues, "gray_matter");
+    const vp_tissue *gm = vp_tissue_find_class(&sol->tissues, VP_CLASS_GM);
     const size_t nrow = (size_t)g->ny * g->nz;
     size_t ngm = 0;
     if (gm) {
@@ -125,7 +145,7 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
             if (!J) continue;
             const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
             const uint16_t *lab = sol->dom.labels + r * (size_t)g->nx;
-            const uint16_t *reg = sol->dom.regions ? sol->dom.regions + r * (size_t)g->nx : NULL;
+            const uint16_t *reg = layer ? sol->dom.regions + r * (size_t)g->nx : NULL;
             int any = 0;
             for (int i = 0; i < g->nx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
             if (!any) continue;
@@ -135,6 +155,9 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
                 const float *Jc = J + 3 * (size_t)i, *Ec = E + 3 * (size_t)i;
                 if (row_t[lab[i]] >= 0) add_cell(my + (size_t)row_t[lab[i]] * A_K, Jc, Ec);
                 if (reg && row_r[reg[i]] >= 0) add_cell(my + (size_t)(nt + row_r[reg[i]]) * A_K, Jc, Ec);
+                if (dmask)
+                    for (unsigned m = dmask[lab[i]]; m; m &= m - 1)
+                        add_cell(my + (size_t)(nt + __builtin_ctz(m)) * A_K, Jc, Ec);
                 if (gm && lab[i] == gm->id) {
                     double em = sqrt((double)Ec[0] * Ec[0] + (double)Ec[1] * Ec[1] + (double)Ec[2] * Ec[2]);
                     egm[q++] = isfinite(em) ? (float)em : 0.0f;
@@ -165,7 +188,7 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
         mt->gm_focal75_m3 = n75 * voxel_m3;
     }
 done:
-    free(row_t), free(row_r), free(acc), free(egm), free(gm_off);
+    free(row_t), free(row_r), free(acc), free(egm), free(gm_off), free(dmask);
     return st;
 }
 
