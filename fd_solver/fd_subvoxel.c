@@ -2,12 +2,16 @@
  * VP_FACES_SUBVOXEL face conductances: each tissue's indicator is smoothed with a Gaussian
  * (sigma in voxels) around the two cells of a face, the interface is placed where the level set
  * u_A - u_B of the two tissues crosses zero on the centre-centre segment (linear interpolation),
+ * except beside a layer at most the window's half width thick along the axis, which keeps its
+ * staircase faces (and so its thickness),
  * and at the body surface the face aperture follows from the distance to the smoothed surface of
  * the conducting region, d = sigma * Phi^-1(u), as for a locally planar surface. A smooth
  * level-set surface instead of the staircase is what halves the field error of a resistive
  * skull (issue 3); with grid-aligned interfaces it reproduces f = 1/2 and aperture 1. The
  * per-face kernel (vp_sv_face) serves both the full-box arrays of vp_fd_subvoxel_from_labels and
- * the assembly, which derives the faces on the fly (fd_system.c). */
+ * the assembly, which derives the faces on the fly (fd_system.c). This is the scheme for label
+ * volumes without a geometry of their own (segmented, NIfTI); the phantoms and voxelized meshes
+ * carry one (core/vp_geometry.h, fd_solver/face_geometry.c). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -116,6 +120,19 @@ static void smoothed(const vp_sv_ctx *x, int i, int j, int k, uint16_t A, uint16
     *uA = sa / sw, *uB = sb / sw, *uC = sc / sw;
 }
 
+/* How many cells of tissue t follow each other from cell c along axis d in direction dir (c
+ * included), counted up to the window's half width + 1. */
+static int run_length(const vp_sv_ctx *x, size_t c, int d, int dir, uint16_t t)
+{
+    int pos = (int)(c / x->stride[d] % (size_t)x->n[d]), run = 0;
+    while (run <= x->W && pos >= 0 && pos < x->n[d] && x->lab[c] == t) {
+        run++;
+        pos += dir;
+        c = dir > 0 ? c + x->stride[d] : c - x->stride[d];
+    }
+    return run;
+}
+
 void vp_sv_face(const vp_sv_ctx *x, int i, int j, int k, int d, int near_air, vp_sv_cache *cache, float *frac,
                 float *aperture)
 {
@@ -140,7 +157,12 @@ void vp_sv_face(const vp_sv_ctx *x, int i, int j, int k, int d, int near_air, vp
         }
     }
     smoothed(x, nb[0], nb[1], nb[2], A, B, near_air, &a1, &b1, &c1);
-    if (A != B) {
+    if (A != B && (run_length(x, c, d, -1, A) <= x->W || run_length(x, cn, d, +1, B) <= x->W)) {
+        /* a layer at most the window's half width thick along the axis: its smoothed indicator
+         * never reaches 1/2 (one voxel: 0.40) and the window sees its far side, so any level of
+         * it would thin the layer; the staircase face keeps its thickness exactly */
+        *frac = 0.5f;
+    } else if (A != B) {
         double p0 = a0 - b0, p1 = a1 - b1; /* > 0 on c's side */
         double f = 0.5;
         if (p0 > 0 && p1 < 0) f = p0 / (p0 - p1);

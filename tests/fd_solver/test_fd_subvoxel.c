@@ -89,14 +89,14 @@ int main(void)
     VP_CHECK(vp_fd_subvoxel_from_labels(n, lab, sig, 0.0, &sv) == VP_ERR_ARG);
 
     /* 4: the assembly's face-by-face path (sv.labels) builds exactly the system of the full-box
-     * arrays: nested spheres in air, two tissues of equal conductivity, every face and both
-     * dg/dsigma compared bit for bit */
+     * arrays: nested spheres in air (a core, a shell three voxels thick and a one-voxel shell,
+     * which keeps its staircase faces), every face and both dg/dsigma compared bit for bit */
     for (int k = 0; k < N; k++)
         for (int j = 0; j < N; j++)
             for (int i = 0; i < N; i++) {
                 size_t c = idx(i, j, k);
                 double r = sqrt((i - 7.6) * (i - 7.6) + (j - 8.2) * (j - 8.2) + (k - 7.9) * (k - 7.9));
-                lab[c] = r < 3.1 ? 1 : (r < 4.4 ? 2 : (r < 5.3 ? 3 : (r < 6.6 ? 4 : 0)));
+                lab[c] = r < 3.1 ? 1 : (r < 6.1 ? 2 : (r < 7.0 ? 3 : 0));
                 static const float sg[5] = {0.0f, 0.33f, 1.79f, 0.01f, 0.33f};
                 sig[c] = sg[lab[c]];
             }
