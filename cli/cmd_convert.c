@@ -8,9 +8,12 @@
 #include "vp_cli.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_topology.h"
 
 static const vp_opt_def opts[] = {
     {"tissues", 't', "TSV", "tissue table for IN (overrides the one in the file), e.g. data/tissues_colin27.tsv"},
+    {"close-shells", 0, "T,..", "close the shells of these tissues, outermost first (e.g. skin,fat,skull,csf): a voxel "
+                                "enclosed by a shell that touches the outside through a face joins the shell"},
     VP_OPT_END};
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -31,13 +34,25 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     }
     vp_labels v;
     if (vp_labels_read(in, vp_opts_get(o, "tissues"), &v)) return vp_cli_fail(cmd);
-    vp_status s = vp_labels_write(out, &v);
+    vp_status s = VP_OK;
+    const char *shells = vp_opts_get(o, "close-shells");
+    if (shells) {
+        char buf[1024];
+        const char *names[64];
+        int n = 0;
+        snprintf(buf, sizeof buf, "%s", shells);
+        for (char *save = NULL, *t = strtok_r(buf, ",", &save); t && n < 64; t = strtok_r(NULL, ",", &save)) names[n++] = t;
+        size_t changed = 0;
+        if (!(s = vp_labels_close_shells(&v, names, n, &changed)))
+            vp_log_info("%s: %zu voxels relabelled to close the shells %s", in, changed, shells);
+    }
+    if (!s) s = vp_labels_write(out, &v);
     if (!s) vp_log_info("%s -> %s: %d x %d x %d voxels", in, out, v.grid.nx, v.grid.ny, v.grid.nz);
     vp_labels_free(&v);
     return s ? vp_cli_fail(cmd) : 0;
 }
 
-const vp_cmd vp_cmd_convert = {"convert", "convert IN OUT [--tissues T.tsv]",
+const vp_cmd vp_cmd_convert = {"convert", "convert IN OUT [--tissues T.tsv] [--close-shells T,..]",
                                "convert a label volume between formats (.vdb .nii .nii.gz .hdr/.img .mha -> .vdb .nii .nii.gz .mha .vti)",
                                "The format of each file follows from its extension. NIfTI output also writes\n"
                                "OUT_BASE.label.txt (ITK-SNAP) and OUT_BASE.ctbl (3D Slicer), and OUT_BASE_regions.nii[.gz]\n"

@@ -48,6 +48,30 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
     return VP_OK;
 }
 
+/* With a geometry, every cell takes the tissue at its centre from it (the labels may differ
+ * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h), so
+ * that a cell's conductivity is the one its faces were composed with. Only cells where a field
+ * varies can differ. */
+static void geometry_tissues(vp_solution *sol)
+{
+    const vp_geometry *geo = sol->geo;
+    const vp_grid *g = &sol->dom.grid;
+    const int *off = sol->dom.off;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < g->nz; k++) {
+        float vals[VP_GEOM_MAX_FIELDS];
+        for (int j = 0; j < g->ny; j++)
+            for (int i = 0; i < g->nx; i++) {
+                const int p[3] = {i + off[0], j + off[1], k + off[2]};
+                if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[0] >= geo->n[0] || p[1] >= geo->n[1] || p[2] >= geo->n[2] ||
+                    !vp_geometry_mask(geo, p[0], p[1], p[2]))
+                    continue;
+                vp_geometry_values(geo, p[0], p[1], p[2], vals);
+                sol->dom.labels[vp_grid_index(g, i, j, k)] = vp_geometry_tissue(geo, vals);
+            }
+    }
+}
+
 /* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
  * when the volume has no geometry of its own (docs/solver.md). */
 #define VP_SUBVOXEL_SMOOTH 1.0
@@ -403,6 +427,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
         if (mg > margin) margin = mg;
     }
     if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
+    if (sol->geo) geometry_tissues(sol);
     sol->times.t_domain = vp_time_now() - t0;
     sol->cpu.t_domain = vp_fd_cpu_now() - c0;
     double t1 = vp_time_now();

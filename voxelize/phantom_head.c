@@ -15,6 +15,7 @@
 #include "phantom_grid.h"
 #include "phantom_head_geometry.h"
 #include "phantom_regions.h"
+#include "vp_topology.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
 #include "vp_phantom.h"
@@ -95,6 +96,43 @@ static vp_status set_landmarks(vp_labels *v)
     return s;
 }
 
+/* The shells stay closed at every resolution: where a voxel centre misses a shell thinner than
+ * a voxel (the 2 mm skin at 4 mm, the 3 mm CSF at 2 mm), the voxel under the hole that touches the
+ * outside through a face joins the shell (vp_labels_close_shell). Outermost first; each shell
+ * with the tissues it encloses. The solve takes its cells' tissues from the geometry, so this
+ * changes the labels users see, not the physics. */
+static vp_status close_shells(vp_labels *v)
+{
+    static const char *const cavity[] = {"csf", "grey_matter", "white_matter", "cerebellum", "ventricles", NULL};
+    static const struct {
+        const char *shell;
+        int skip; /* inside: all body tissues but the shells before (and this one), or the cavity list */
+    } shells[] = {{"skin", 1}, {"fat", 2}, {"skull", -1}, {"csf", -2}};
+    uint8_t *inside = malloc(65536);
+    if (!inside) return vp_error_set(VP_ERR_MEM, "head phantom: out of memory");
+    vp_status st = VP_OK;
+    for (size_t q = 0; q < sizeof shells / sizeof shells[0] && !st; q++) {
+        memset(inside, 0, 65536);
+        if (shells[q].skip > 0) {
+            for (int r = 0; r < v->tissues.n; r++) inside[v->tissues.rows[r].id] = 1;
+            for (int p = 0; p < shells[q].skip; p++) inside[vp_tissue_table_find_name(&v->tissues, shells[p].shell)->id] = 0;
+        } else {
+            for (int c = shells[q].skip == -1 ? 0 : 1; cavity[c]; c++) inside[vp_tissue_table_find_name(&v->tissues, cavity[c])->id] = 1;
+        }
+        const vp_tissue *t = vp_tissue_table_find_name(&v->tissues, shells[q].shell);
+        size_t changed = 0;
+        st = vp_labels_close_shell(v, t->id, inside, &changed);
+        if (!st) vp_log_debug("head phantom: %zu voxels close the %s shell", changed, t->name);
+    }
+    free(inside);
+    /* a cortex voxel that joined the CSF shell is no longer cortex */
+    const vp_tissue *grey = vp_tissue_table_find_name(&v->tissues, "grey_matter");
+    const size_t n = vp_grid_count(&v->grid);
+    for (size_t c = 0; c < n && !st && grey; c++)
+        if (v->regions[c] && v->labels[c] != grey->id) v->regions[c] = 0;
+    return st;
+}
+
 static vp_status head_tables(vp_labels *v)
 {
     vp_status s = vp_tissue_table_read_shipped("tissues_table51.tsv", &v->tissues);
@@ -133,6 +171,10 @@ vp_status vp_phantom_head(double res_mm, vp_labels *out)
             vp_progress_step(&prog, (size_t)d);
     }
     vp_progress_end(&prog);
+    if ((s = close_shells(out))) {
+        vp_labels_free(out);
+        return s;
+    }
     vp_log_debug("head phantom: %d x %d x %d voxels of %g mm in %.2f s", g->nx, g->ny, g->nz, res_mm,
                  vp_time_now() - t0);
     char prov[256];
