@@ -12,7 +12,7 @@ vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *re
     if (!mm.side) return vp_error_set(VP_ERR_MEM, "decimate: out of memory");
     for (int32_t f = 0; f < m->nt; f++) mm.side[2 * (size_t)f] = 1, mm.side[2 * (size_t)f + 1] = 0;
     int32_t target[2] = {0, target_nt < 4 ? 4 : target_nt};
-    vp_status s = vp_mmesh_decimate(&mm, target, 1, rep);
+    vp_status s = vp_mmesh_decimate(&mm, target, 1, NULL, rep);
     *m = mm.m; /* compacted in place, or new arrays when it went through slabs */
     free(mm.side);
     return s;

@@ -61,15 +61,6 @@ int vp_tris_near_shared(const double *const A[3], const double *const B[3], cons
                         int shared, int ia, int ib, double gap, double sin_max);
 /* The decimator's clearance: about 11 times the largest shift of a node rounded to 3 decimals
  * (sqrt(3) 0.5e-3 mm), and 0.5 deg, which the rounding of an edge of 0.1 mm cannot undo */
-/* The batch size of the whole-mesh quadric passes (pass_run_batched in mmesh_decimate.c, default
- * 64, at most 1024): with 1 each candidate is evaluated just before it is taken, as by one thread,
- * and the output must be the same (test_surface_mmdecimate). Set it before decimating, from one
- * thread. */
-void vp_mmesh_decimate_set_batch(int n);
-/* The face count above which the flat stage and the first quadric pass run on slabs (default
- * 300,000), for tests that need the slab passes on a small mesh. Set it from one thread. */
-void vp_mmesh_decimate_set_slab_min(int32_t n);
-
 #define VP_CLEAR_GAP_MM 0.01
 #define VP_CLEAR_SIN 0.0087
 

@@ -95,7 +95,7 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
      * nodes marching tetrahedra put in grid-plane interfaces (76 % of a skull's faces, 12 % after
      * HC), so smoothing and the quadric collapse run on a fraction of the faces. */
     int64_t flat_removed = 0;
-    if (any && (s = vp_mmesh_flatten(&mm, &flat_removed))) goto done;
+    if (any && (s = vp_mmesh_flatten(&mm, NULL, &flat_removed))) goto done;
     double t_flat = vp_time_now(); /* the flat stage's end: the bench's "flat stage + HC smooth" is t3 - t2 */
     if (any)
         vp_log_debug("surface: the flat stage removed %lld nodes, %d faces left (%.1f s)", (long long)flat_removed, mm.m.nt,
@@ -103,7 +103,7 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     if (o.smooth_iters > 0 && (s = vp_mmesh_smooth(&mm, o.smooth, o.smooth_iters, NAN, NAN))) goto done;
     double t3 = vp_time_now();
     vp_log_debug("surface: smoothing %.1f s", t3 - t_flat);
-    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL))) goto done;
+    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL, NULL))) goto done;
     double t4 = vp_time_now();
     /* the checks below must see what STL files keep (float32): a pair of faces that only touch in
      * double precision can cross after rounding */

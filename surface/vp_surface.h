@@ -1,13 +1,22 @@
 /* Closed tissue surfaces and the mesh toolkit, on plain arrays in the study's notation
  * (core/vp_mesh.h: P #P x 3 nodes in mm, t #t x 3 faces, counter-clockwise seen from outside).
- *   extract.c       label grid -> every interface once (multi-material marching tetrahedra)
- *   mmesh.c         the multi-material surface: junctions, each tissue's closed surface
- *   mmesh_prune.c   label-level removal of small components (healing before extraction)
- *   mesh_topology.c edges, fans, components (shared by check and heal)
- *   mesh_check.c    the manifold / orientation / quality report of `voxphantom check`
- *   mesh_intersect.c triangle-triangle intersections over a uniform grid
- *   mesh_heal.c     healing;  mesh_decimate.c quadric edge collapse;  mesh_smooth.c smoothing
- *   surface_make.c  the chain: prune, extract, smooth, decimate, split, check
+ *   extract.c          label grid -> every interface once (multi-material marching tetrahedra)
+ *   mmesh.c            the multi-material surface: junctions, each tissue's closed surface
+ *   mmesh_prune.c      label-level removal of small components (healing before extraction)
+ *   mesh_topology.c    edges, fans, components, radix sort (shared by check, heal, smoothing)
+ *   mesh_check.c       the manifold / orientation / quality report of `voxphantom check`
+ *   mesh_report.c      that report as text and JSON
+ *   mesh_intersect.c   triangle-triangle crossings over a uniform grid, ray parity, Hausdorff
+ *   mesh_clearance.c   near contacts that rounding could turn into crossings (the decimator's)
+ *   mesh_heal.c        healing of a triangle soup
+ *   mesh_smooth.c      Laplace, Taubin and HC smoothing with the junction rule
+ *   mesh_untangle.c    smoothed nodes put back until no face crosses
+ *   mmesh_decimate.c   the decimator's entries (quadric edge collapse; its parts:
+ *                      decimate_internal.h, decimate_*.c, cand_queue.c);
+ *                      mesh_decimate.c its one-tissue case
+ *   mesh_split.c       a multi-tissue mesh -> one mesh per tissue
+ *   mesh_round.c       coordinates rounded to a file's decimals
+ *   surface_make.c     the chain: prune, extract, flatten, smooth, decimate, each tissue, check
  * See docs/surface.md. */
 #ifndef VP_SURFACE_H
 #define VP_SURFACE_H
@@ -115,6 +124,18 @@ typedef struct {
     int32_t nt_before, nt_after;
 } vp_decimate_report;
 
+/* How the decimator schedules its work (vp_mmesh_decimate, vp_mmesh_flatten). */
+typedef struct {
+    int batch;        /* candidates tested at once, in parallel, in the whole-mesh quadric passes (default
+                         64, 1 to 1024): any size gives the same mesh, 1 tests each candidate just before
+                         it is taken */
+    int32_t slab_min; /* above this many faces the flat stage and the first quadric pass run on four
+                         z-slabs at once (default 300000); it changes the collapses made, the number of
+                         threads does not */
+} vp_decimate_opts;
+
+vp_decimate_opts vp_decimate_defaults(void);
+
 /* Quadric edge collapse (Garland & Heckbert 1997) down to target_nt faces, in up to three passes
  * (4x, 2x, 1x the target). A collapse is refused when it would break the link condition
  * (non-manifold result), flip a face, make a face of quality below min(0.2, the worst quality
@@ -179,15 +200,17 @@ vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, doub
  * rule above, and no collapse that makes any tissue's surface non-manifold or makes any two faces
  * cross). target_nt[id] (for id in 0..max_id) is the number of faces tissue id's surface should
  * keep (<= 0: no limit for that tissue; a collapse proceeds only while every tissue whose surface
- * it removes faces from is above its target). r may be NULL; it reports the whole mesh. */
-vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, vp_decimate_report *r);
+ * it removes faces from is above its target). o: NULL for the defaults. r may be NULL; it reports
+ * the whole mesh. */
+vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, const vp_decimate_opts *o,
+                            vp_decimate_report *r);
 /* Exact reduction of flat regions and straight creases (the first stage of vp_mmesh_decimate, on
  * its own): regular nodes whose faces lie in one plane, or in two planes meeting on a straight line
  * through the node, go into a neighbour in those planes when the re-triangulated faces stay positively
  * oriented and of quality >= min(0.2, the worst around), with the decimator's link conditions. Every
  * interface keeps its point set, so no crossing can appear; best called right after extraction,
- * before smoothing destroys flatness. removed (may be NULL): faces removed. */
-vp_status vp_mmesh_flatten(vp_mmesh *mm, int64_t *removed);
+ * before smoothing destroys flatness. o: NULL for the defaults. removed (may be NULL): faces removed. */
+vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *o, int64_t *removed);
 
 /* ---- the chain ------------------------------------------------------------------------------ */
 

@@ -74,7 +74,7 @@ static void decimate_and_check(const vp_mmesh *orig, const int32_t *target, int 
     mm.side = malloc(2 * sizeof(uint16_t) * (size_t)orig->m.nt);
     memcpy(mm.side, orig->side, 2 * sizeof(uint16_t) * (size_t)orig->m.nt);
     vp_decimate_report r;
-    VP_CHECK_OK(vp_mmesh_decimate(&mm, target, max_id, &r));
+    VP_CHECK_OK(vp_mmesh_decimate(&mm, target, max_id, NULL, &r));
     fprintf(stderr, "mm mesh %d -> %d faces, q_min %.3f -> %.3f\n", r.nt_before, r.nt_after, r.q_min_before, r.q_min_after);
     VP_CHECK(r.q_min_after >= fmin(0.2, r.q_min_before) - 1e-9);
     vp_mesh *S = calloc((size_t)max_id + 1, sizeof(vp_mesh));
@@ -218,7 +218,7 @@ int main(void)
         F.side = malloc(2 * sizeof(uint16_t) * (size_t)B.m.nt);
         memcpy(F.side, B.side, 2 * sizeof(uint16_t) * (size_t)B.m.nt);
         int64_t removed = 0;
-        VP_CHECK_OK(vp_mmesh_flatten(&F, &removed));
+        VP_CHECK_OK(vp_mmesh_flatten(&F, NULL, &removed));
         fprintf(stderr, "flatten: %d -> %d faces (%lld removed)\n", B.m.nt, F.m.nt, (long long)removed);
         VP_CHECK(removed == B.m.nt - F.m.nt && F.m.nt < B.m.nt / 2);
         for (int T = 1; T <= 3; T++) {
@@ -274,7 +274,7 @@ int main(void)
         vp_mesh_free(&Sn[T]);
     }
     vp_decimate_report rn;
-    VP_CHECK_OK(vp_mmesh_decimate(&N, tgn, 3, &rn));
+    VP_CHECK_OK(vp_mmesh_decimate(&N, tgn, 3, NULL, &rn));
     int64_t defects = 0, cn[9], crossings = 0;
     for (int T = 1; T <= 3; T++) {
         VP_CHECK_OK(vp_mmesh_tissue(&N, (uint16_t)T, &Sn[T]));
@@ -319,9 +319,10 @@ int main(void)
     for (int b = 0; b < 3; b++) {
         vp_mmesh Db;
         VP_CHECK_OK(vp_mmesh_extract(blobs, &gb, &Db));
-        vp_mmesh_decimate_set_batch(sizes[b]);
+        vp_decimate_opts bo = vp_decimate_defaults();
+        bo.batch = sizes[b];
         vp_decimate_report rd;
-        VP_CHECK_OK(vp_mmesh_decimate(&Db, tgd, 4, &rd));
+        VP_CHECK_OK(vp_mmesh_decimate(&Db, tgd, 4, &bo, &rd));
         if (b == 0) {
             fprintf(stderr, "blobs: %d -> %d faces in batches of 1\n", rd.nt_before, rd.nt_after);
             VP_CHECK(rd.nt_after < rd.nt_before / 10);
@@ -336,7 +337,6 @@ int main(void)
         VP_CHECK(same);
         vp_mmesh_free(&Db);
     }
-    vp_mmesh_decimate_set_batch(64);
     vp_mmesh_free(&D1);
 
     /* (e) the slab passes (the threshold lowered to 1000 faces for the blobs) give one mesh
@@ -345,16 +345,17 @@ int main(void)
      * must not change a collapse */
     {
         const int threads[3] = {1, 3, 5}, keep = omp_get_max_threads();
-        vp_mmesh_decimate_set_slab_min(1000);
+        vp_decimate_opts so = vp_decimate_defaults();
+        so.slab_min = 1000;
         vp_mmesh E1;
         for (int r = 0; r < 3; r++) {
             vp_mmesh E;
             VP_CHECK_OK(vp_mmesh_extract(blobs, &gb, &E));
             omp_set_num_threads(threads[r]);
             int64_t flat;
-            VP_CHECK_OK(vp_mmesh_flatten(&E, &flat));
+            VP_CHECK_OK(vp_mmesh_flatten(&E, &so, &flat));
             vp_decimate_report re;
-            VP_CHECK_OK(vp_mmesh_decimate(&E, tgd, 4, &re));
+            VP_CHECK_OK(vp_mmesh_decimate(&E, tgd, 4, &so, &re));
             if (r == 0) {
                 fprintf(stderr, "blobs on slabs: %lld faces flattened away, %d -> %d faces on 1 thread\n", (long long)flat,
                         re.nt_before, re.nt_after);
@@ -370,7 +371,6 @@ int main(void)
             vp_mmesh_free(&E);
         }
         omp_set_num_threads(keep);
-        vp_mmesh_decimate_set_slab_min(300000);
         vp_mmesh_free(&E1);
     }
     free(blobs);
