@@ -4,24 +4,7 @@
 #include <stdlib.h>
 
 #include "vp_mg.h"
-
-static inline int32_t uf_find(int32_t *p, int32_t x)
-{
-    while (p[x] != x) {
-        p[x] = p[p[x]];
-        x = p[x];
-    }
-    return x;
-}
-
-static inline void uf_union(int32_t *p, int32_t a, int32_t b)
-{
-    a = uf_find(p, a);
-    b = uf_find(p, b);
-    if (a == b) return;
-    if (a < b) p[b] = a;
-    else p[a] = b;
-}
+#include "vp_union_find.h"
 
 /* root[c] = smallest storage index of c's component for conducting cells, -1 for the others */
 vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
@@ -41,7 +24,7 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
         if (!len) continue;
         const size_t s0 = L->off[r];
         for (size_t t = 0; t + 1 < len; t++)
-            if (L->g[0][s0 + t] > 0) uf_union(p, (int32_t)(s0 + t), (int32_t)(s0 + t + 1));
+            if (L->g[0][s0 + t] > 0) vp_uf_union(p, (int32_t)(s0 + t), (int32_t)(s0 + t + 1));
         const size_t nb[2] = {r + 1, r + n1};
         const int ok[2] = {(r % n1) + 1 < n1, (r / n1) + 1 < (size_t)L->n[2]};
         for (int d = 0; d < 2; d++) {
@@ -53,7 +36,7 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
             const float *g = L->g[1 + d];
             for (int i = lo; i < hi; i++) {
                 size_t c = s0 + (size_t)(i - a);
-                if (g[c] > 0) uf_union(p, (int32_t)c, (int32_t)(L->off[rn] + (size_t)(i - an)));
+                if (g[c] > 0) vp_uf_union(p, (int32_t)c, (int32_t)(L->off[rn] + (size_t)(i - an)));
             }
         }
     }

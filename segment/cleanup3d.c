@@ -7,18 +7,7 @@
 #include <string.h>
 
 #include "vp_seg2d.h"
-
-static uint32_t find(uint32_t *p, uint32_t i)
-{
-    while (p[i] != i) p[i] = p[p[i]], i = p[i];
-    return i;
-}
-
-static void unite(uint32_t *p, uint32_t a, uint32_t b)
-{
-    a = find(p, a), b = find(p, b);
-    if (a != b) p[a < b ? b : a] = a < b ? a : b;
-}
+#include "vp_union_find.h"
 
 vp_status vp_seg_cleanup3d(vp_labels *v, long min_voxels, const uint16_t *keep_largest, int n_keep)
 {
@@ -39,11 +28,11 @@ vp_status vp_seg_cleanup3d(vp_labels *v, long min_voxels, const uint16_t *keep_l
         for (int j = 0; j < g->ny; j++)
             for (int i = 0; i < g->nx; i++) {
                 size_t q = i * sx + j * sy + k * sz;
-                if (i && L[q - sx] == L[q]) unite(p, (uint32_t)q, (uint32_t)(q - sx));
-                if (j && L[q - sy] == L[q]) unite(p, (uint32_t)q, (uint32_t)(q - sy));
-                if (k && L[q - sz] == L[q]) unite(p, (uint32_t)q, (uint32_t)(q - sz));
+                if (i && L[q - sx] == L[q]) vp_uf_union(p, (uint32_t)q, (uint32_t)(q - sx));
+                if (j && L[q - sy] == L[q]) vp_uf_union(p, (uint32_t)q, (uint32_t)(q - sy));
+                if (k && L[q - sz] == L[q]) vp_uf_union(p, (uint32_t)q, (uint32_t)(q - sz));
             }
-    for (size_t i = 0; i < n; i++) size[find(p, (uint32_t)i)]++;
+    for (size_t i = 0; i < n; i++) size[vp_uf_find(p, (uint32_t)i)]++;
     /* The root of the largest component of each kept tissue (voxel 0 is always a root). */
     uint32_t *best = malloc(65536 * sizeof *best);
     uint8_t *drop = calloc(n, 1);
@@ -57,7 +46,7 @@ vp_status vp_seg_cleanup3d(vp_labels *v, long min_voxels, const uint16_t *keep_l
             best[L[i]] = (uint32_t)i;
     long removed = 0;
     for (size_t i = 0; i < n; i++) {
-        uint32_t r = find(p, (uint32_t)i);
+        uint32_t r = vp_uf_find(p, (uint32_t)i);
         if ((long)size[r] < min_voxels || (keep_id[L[i]] && r != best[L[i]])) drop[i] = 1, removed++;
     }
     for (size_t i = 0; i < n; i++)

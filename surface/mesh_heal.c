@@ -8,6 +8,7 @@
 
 #include "mesh_topology.h"
 #include "vp_surface.h"
+#include "vp_union_find.h"
 
 vp_heal_opts vp_heal_defaults(void)
 {
@@ -28,14 +29,10 @@ static void keep_faces(vp_mesh *m, const uint8_t *keep)
     m->nt = w;
 }
 
-static int32_t uf(int32_t *p, int32_t x)
-{
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-}
-
 /* Merges nodes that fall in the same tol-sized cell, and the two ends of the shortest edge of
- * every zero-area face (so that the face becomes degenerate and is dropped). */
+ * every zero-area face (so that the face becomes degenerate and is dropped). The merged nodes'
+ * union-find (core/vp_union_find.h) links a's set under b's root, not the smaller one: the root is
+ * the node kept, at its own position. */
 static vp_status merge_nodes(vp_mesh *m, double tol, int64_t *merged)
 {
     int32_t *par = malloc(sizeof(int32_t) * (size_t)(m->np ? m->np : 1));
@@ -62,7 +59,7 @@ static vp_status merge_nodes(vp_mesh *m, double tol, int64_t *merged)
             int same = 1;
             for (int k = 0; k < 3; k++)
                 same &= floor(m->P[3 * (size_t)a + k] / tol + 0.5) == floor(m->P[3 * (size_t)b + k] / tol + 0.5);
-            if (same) par[uf(par, a)] = uf(par, b);
+            if (same) par[vp_uf_find(par, a)] = vp_uf_find(par, b);
         }
     free(key), free(idx);
     for (int32_t f = 0; !s && f < m->nt; f++) {
@@ -79,14 +76,14 @@ static vp_status merge_nodes(vp_mesh *m, double tol, int64_t *merged)
         double emax = fmax(e[0], fmax(e[1], e[2]));
         if (sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) > 1e-12 * emax) continue;
         int k = e[0] <= e[1] && e[0] <= e[2] ? 0 : e[1] <= e[2] ? 1 : 2;
-        int32_t a = uf(par, t[k]), b = uf(par, t[(k + 1) % 3]);
+        int32_t a = vp_uf_find(par, t[k]), b = vp_uf_find(par, t[(k + 1) % 3]);
         if (a != b) par[a] = b;
     }
     for (int32_t v = 0; v < m->np; v++) {
-        int32_t r = uf(par, v);
+        int32_t r = vp_uf_find(par, v);
         if (r != v) (*merged)++;
     }
-    for (size_t i = 0; i < 3 * (size_t)m->nt; i++) m->t[i] = uf(par, m->t[i]);
+    for (size_t i = 0; i < 3 * (size_t)m->nt; i++) m->t[i] = vp_uf_find(par, m->t[i]);
     free(par);
     return s;
 }
@@ -299,8 +296,7 @@ static vp_status split_nonmanifold_nodes(vp_mesh *m, int64_t *split)
         int32_t root0 = -1;
         for (int i = 0; i < nf; i++) newid[i] = -1;
         for (int i = 0; i < nf && !s; i++) {
-            int32_t r = i;
-            while (par[r] != r) r = par[r];
+            int32_t r = vp_uf_find(par, (int32_t)i);
             if (root0 < 0) root0 = r;
             if (r == root0) continue;
             if (newid[r] < 0) {

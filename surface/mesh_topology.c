@@ -8,6 +8,8 @@
 #include <omp.h>
 #endif
 
+#include "vp_union_find.h"
+
 /* LSD radix on 16-bit digits, stable: equal keys keep their order, so the result is that of any
  * stable sort. Each thread counts and places a fixed chunk of the input, chunks in order, so the
  * placement is the serial one; digits that are the same in every key are skipped. */
@@ -185,12 +187,6 @@ vp_status vp_node_faces(const vp_mesh *m, int32_t **start_out, int32_t **list_ou
     return VP_OK;
 }
 
-static int32_t uf_find(int32_t *p, int32_t x)
-{
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-}
-
 int vp_node_fans(const vp_mesh *m, int32_t v, const int32_t *faces, int nf, int32_t *scratch)
 {
     /* union the faces that share an edge through v: faces i and j share (v, w) */
@@ -204,13 +200,10 @@ int vp_node_fans(const vp_mesh *m, int32_t v, const int32_t *faces, int nf, int3
             for (int a = 0; a < 3; a++)
                 for (int b = 0; b < 3; b++)
                     if (ti[a] == tj[b] && ti[a] != v) share = 1;
-            if (share) {
-                int32_t ri = uf_find(parent, i), rj = uf_find(parent, j);
-                if (ri != rj) parent[ri] = rj;
-            }
+            if (share) vp_uf_union(parent, (int32_t)i, (int32_t)j);
         }
     }
     int fans = 0;
-    for (int i = 0; i < nf; i++) fans += uf_find(parent, i) == i;
+    for (int i = 0; i < nf; i++) fans += vp_uf_find(parent, (int32_t)i) == i;
     return fans;
 }

@@ -27,7 +27,9 @@ vp_status vp_topo_components(const vp_mesh *m, const vp_topo *T, int32_t **comp,
 /* Faces around each node: CSR (start[np+1], list). */
 vp_status vp_node_faces(const vp_mesh *m, int32_t **start, int32_t **list);
 
-/* Number of fans (edge-connected groups of faces) around node v, given its faces. */
+/* Number of fans (edge-connected groups of faces) around node v, given its faces (nf of them);
+ * scratch (nf entries) is left holding the fans' union-find (core/vp_union_find.h): faces i and j
+ * are in one fan when vp_uf_find gives them one root. */
 int vp_node_fans(const vp_mesh *m, int32_t v, const int32_t *faces, int nf, int32_t *scratch);
 
 /* Sorts n 64-bit keys carrying 64-bit payloads, stably (equal keys keep their order): LSD radix,

@@ -10,30 +10,16 @@
 
 #include "vp_memory.h"
 #include "vp_surface.h"
+#include "vp_union_find.h"
 
 static const int nb14[14][3] = {{1, 0, 0},  {-1, 0, 0},  {0, 1, 0},  {0, -1, 0}, {0, 0, 1},  {0, 0, -1},  {1, 1, 0},
                                 {-1, -1, 0}, {1, 0, 1},  {-1, 0, -1}, {0, 1, 1},  {0, -1, -1}, {1, 1, 1}, {-1, -1, -1}};
 
-/* A run of one non-zero id along x in one row (row = j + ny k). */
+/* A run of one non-zero id along x in one row (row = j + ny k). The runs' union-find is an array
+ * beside them (core/vp_union_find.h): a root is its component's first run in raster order. */
 typedef struct {
     int32_t x0, x1; /* inclusive */
-    int64_t parent; /* union-find; a root is its component's first run in raster order */
 } run;
-
-static int64_t find(run *r, int64_t a)
-{
-    while (r[a].parent != a) a = r[a].parent = r[r[a].parent].parent;
-    return a;
-}
-
-static void unite(run *r, int64_t a, int64_t b)
-{
-    a = find(r, a), b = find(r, b);
-    if (a < b)
-        r[b].parent = a;
-    else if (b < a)
-        r[a].parent = b;
-}
 
 /* Voxel states of the walk over small components, in an open-addressing set (they are few). */
 typedef struct {
@@ -99,7 +85,7 @@ static vp_status find_runs(const uint16_t *ids, const vp_grid *g, run **out, int
                     }
                     r = r2;
                 }
-                r[n] = (run){x, x1, n};
+                r[n] = (run){x, x1};
                 n++;
             }
             x = x1 + 1;
@@ -112,13 +98,14 @@ static vp_status find_runs(const uint16_t *ids, const vp_grid *g, run **out, int
 
 /* Unites the runs of row a with those of the earlier row b that touch them in the 14-neighbourhood
  * (the earlier rows (j-1,k), (j,k-1), (j-1,k-1) all reach x-1..x) and have the same id. */
-static void unite_rows(const uint16_t *ids, const vp_grid *g, run *r, const int64_t *row_start, int64_t a, int64_t b)
+static void unite_rows(const uint16_t *ids, const vp_grid *g, const run *r, int64_t *parent, const int64_t *row_start,
+                       int64_t a, int64_t b)
 {
     const uint16_t *va = ids + a * g->nx, *vb = ids + b * g->nx;
     int64_t p = row_start[a], q = row_start[b];
     while (p < row_start[a + 1] && q < row_start[b + 1]) {
         int32_t lo = r[p].x0 - 1, hi = r[p].x1;
-        if (r[q].x0 <= hi && r[q].x1 >= lo && va[r[p].x0] == vb[r[q].x0]) unite(r, p, q);
+        if (r[q].x0 <= hi && r[q].x1 >= lo && va[r[p].x0] == vb[r[q].x0]) vp_uf_union(parent, p, q);
         if (r[q].x1 < hi)
             q++;
         else
@@ -184,13 +171,16 @@ vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_fr
     int64_t *row_start = vp_malloc_huge(sizeof(int64_t) * (size_t)(rows + 1));
     run *r = NULL;
     vp_status s = row_start ? find_runs(ids, g, &r, &nrun, row_start) : vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    int64_t *parent = s ? NULL : vp_malloc_huge(sizeof(int64_t) * (size_t)(nrun ? nrun : 1));
+    if (!s && !parent) s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    for (int64_t p = 0; !s && p < nrun; p++) parent[p] = p;
     /* components of every tissue (the background, id 0, is left alone) */
     for (int k = 0; !s && k < g->nz; k++)
         for (int j = 0; j < g->ny; j++) {
             int64_t a = j + (int64_t)g->ny * k;
-            if (j > 0) unite_rows(ids, g, r, row_start, a, a - 1);
-            if (k > 0) unite_rows(ids, g, r, row_start, a, a - g->ny);
-            if (j > 0 && k > 0) unite_rows(ids, g, r, row_start, a, a - g->ny - 1);
+            if (j > 0) unite_rows(ids, g, r, parent, row_start, a, a - 1);
+            if (k > 0) unite_rows(ids, g, r, parent, row_start, a, a - g->ny);
+            if (j > 0 && k > 0) unite_rows(ids, g, r, parent, row_start, a, a - g->ny - 1);
         }
     /* sizes at the roots, largest component per id */
     int64_t *size = s ? NULL : vp_calloc_huge((size_t)(nrun ? nrun : 1), sizeof(int64_t));
@@ -200,16 +190,16 @@ vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_fr
     for (int64_t row = 0; !s && row < rows; row++)
         for (int64_t p = row_start[row]; p < row_start[row + 1]; p++) {
             lab[p] = ids[row * g->nx + r[p].x0];
-            size[find(r, p)] += r[p].x1 - r[p].x0 + 1;
+            size[vp_uf_find(parent, p)] += r[p].x1 - r[p].x0 + 1;
         }
     for (int64_t p = 0; !s && p < nrun; p++)
-        if (r[p].parent == p && size[p] > largest[lab[p]]) largest[lab[p]] = size[p];
+        if (parent[p] == p && size[p] > largest[lab[p]]) largest[lab[p]] = size[p];
     /* each small component, in the order of its first voxel, goes to the id that borders it most */
     voxel_set st = {NULL, NULL, 1024, 0};
     int64_t qcap = 1024, *queue = NULL;
     int small = 0;
     for (int64_t p = 0; !s && p < nrun && !small; p++)
-        small = r[p].parent == p && (double)size[p] < min_frac * (double)largest[lab[p]];
+        small = parent[p] == p && (double)size[p] < min_frac * (double)largest[lab[p]];
     if (small) {
         st.key = malloc(sizeof(int64_t) * st.cap), st.val = malloc(st.cap), queue = malloc(sizeof(int64_t) * (size_t)qcap);
         if (!st.key || !st.val || !queue) s = vp_error_set(VP_ERR_MEM, "surface: out of memory");
@@ -217,10 +207,10 @@ vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_fr
     }
     for (int64_t row = 0; small && !s && row < rows; row++)
         for (int64_t p = row_start[row]; !s && p < row_start[row + 1]; p++)
-            if (r[p].parent == p && (double)size[p] < min_frac * (double)largest[lab[p]])
+            if (parent[p] == p && (double)size[p] < min_frac * (double)largest[lab[p]])
                 s = give_away(ids, g, row * g->nx + r[p].x0, &st, &queue, &qcap, &moved);
     free(st.key), free(st.val), free(queue);
-    free(lab), free(largest), free(size), free(r), free(row_start);
+    free(lab), free(largest), free(size), free(parent), free(r), free(row_start);
     if (moved_voxels) *moved_voxels = moved;
     return s;
 }
