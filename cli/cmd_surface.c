@@ -14,6 +14,7 @@
 #include "vp_cli.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_mesh_io.h"
 #include "vp_surface.h"
 
@@ -192,6 +193,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         vp_surface_info *inf = calloc((size_t)nj, sizeof(vp_surface_info));
         vp_status st = sel && ms && inf ? VP_OK : vp_error_set(VP_ERR_MEM, "surface: out of memory");
         for (int i = 0; !st && i < nj; i++) sel[i] = J[i].id;
+        vp_tune_allocator(); /* the chain's passes allocate and free arrays of hundreds of MB */
         if (!st) st = vp_surfaces_make(ids, &L.grid, sel, nj, &so, ms, inf);
         for (int i = 0; !st && i < nj; i++) {
             J[i].m = ms[i], J[i].info = inf[i];

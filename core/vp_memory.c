@@ -1,7 +1,11 @@
-/* Huge-page advice for large blocks (vp_memory.h). */
+/* Huge-page advice for large blocks, and the program-wide malloc settings (vp_memory.h). */
+#include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/mman.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "vp_memory.h"
 
@@ -27,4 +31,12 @@ void *vp_calloc_huge(size_t n, size_t size)
      * instead gave 97 k page faults for the 1 mm surface bench against 122 k, but it adds a pass
      * over every large fresh array of the solver, which calloc skips. */
     return n && size > SIZE_MAX / n ? NULL : advise(calloc(n ? n : 1, size ? size : 1), n * size);
+}
+
+void vp_tune_allocator(void)
+{
+#ifdef __GLIBC__
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
+#endif
 }

@@ -11,4 +11,13 @@
 void *vp_malloc_huge(size_t bytes);
 void *vp_calloc_huge(size_t n, size_t size);
 
+/* For programs, not libraries: process-wide malloc settings for a program whose stages allocate and
+ * free arrays of hundreds of MB one after another (the surface chain's passes and slabs, the
+ * solver's stages, the segmentation's frames). glibc maps each such block fresh and unmaps it on
+ * free, and on a virtual machine every first touch of a page is a costly fault; with these settings
+ * freed memory stays in the heap (no mmap for large blocks, no trimming) and later stages reuse it.
+ * The process keeps its peak memory until it exits. The library never calls it: the command line
+ * (cli/) and the benchmarks do, once, before the work. Does nothing outside glibc. */
+void vp_tune_allocator(void);
+
 #endif

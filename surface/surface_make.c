@@ -2,8 +2,6 @@
  * multi-material surface: label-level healing, extraction of every interface once, smoothing and
  * decimation of the shared mesh (so touching tissues keep identical faces and cannot cross), then
  * each selected tissue's closed surface and the final check whose report travels with it. */
-#include <limits.h>
-#include <malloc.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,14 +47,6 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
                            vp_mesh *out, vp_surface_info *info)
 {
     vp_surface_opts o = opts ? *opts : vp_surface_defaults();
-#ifdef __GLIBC__
-    /* Every decimation pass and slab allocates and frees arrays of up to hundreds of MB; glibc maps
-     * each fresh and unmaps it on free, and every first touch of a page is then a fault (at 1 mm:
-     * 0.9 M faults, 6.5 s of system time). Kept in the heap, later passes reuse the memory: 0.45 M
-     * faults, 3.4 s, and 2-4 s less wall time (the solver does the same, cli/cmd_solve.c). */
-    mallopt(M_MMAP_MAX, 0);
-    mallopt(M_TRIM_THRESHOLD, INT_MAX);
-#endif
     for (int i = 0; i < n; i++) vp_mesh_init(&out[i]);
     size_t nv = vp_grid_count(g);
     uint8_t *want = calloc(65536, 1);

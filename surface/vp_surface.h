@@ -237,7 +237,9 @@ vp_surface_opts vp_surface_defaults(void);
  * only the faces with a selected tissue on a side are kept, so where a selected tissue's
  * neighbours change the junction rule holds the curve. Targets (target_triangles, reduction) are
  * per tissue. info (n entries) may be NULL; the stage times in it are those of the whole chain,
- * nt_extracted / q_min_extracted the tissue's faces right after extraction. */
+ * nt_extracted / q_min_extracted the tissue's faces right after extraction. A program that runs it
+ * on large grids calls vp_tune_allocator (core/vp_memory.h) first: its passes allocate and free
+ * arrays of hundreds of MB, and reusing them saves seconds of page faults. */
 vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t *sel, int n, const vp_surface_opts *o,
                            vp_mesh *out, vp_surface_info *info);
 /* Label-level healing before extraction: every component of a tissue (14-neighbourhood of the

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_phantom.h"
 #include "vp_surface.h"
 
@@ -29,6 +30,7 @@ int main(int argc, char **argv)
     for (int i = 0; i < n; i++) sel[i] = L.tissues.rows[i].id;
     vp_surface_opts o = vp_surface_defaults();
     o.smooth_iters = 2, o.target_triangles = 5000;
+    vp_tune_allocator(); /* as the command does before the chain (cli/cmd_surface.c) */
     double t1 = vp_time_now();
     int failed = vp_surfaces_make(L.labels, &L.grid, sel, n, &o, ms, info) != VP_OK;
     double t_all = vp_time_now() - t1;
