@@ -5,14 +5,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "vp_cli.h"
 #include "vp_cryosim.h"
 #include "vp_image_io.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_outdir.h"
 
 static const vp_opt_def opts[] = {
     {"output", 'o', "DIR", "output folder (created; must not exist or be empty)"},
@@ -23,19 +22,6 @@ static const vp_opt_def opts[] = {
     {"seed", 0, "N", "random seed (default 1)"},
     {"slices", 0, "A:B", "render only z slices A..B (inclusive, 0-based; default all)"},
     VP_OPT_END};
-
-static void remove_tree(const char *dir, int n)
-{
-    char p[4400];
-    for (int k = 0; k < n; k++) {
-        snprintf(p, sizeof p, "%s/slice_%04d.png", dir, k), unlink(p);
-        snprintf(p, sizeof p, "%s/truth_%04d.png", dir, k), unlink(p);
-    }
-    snprintf(p, sizeof p, "%s/truth.vdb", dir), unlink(p);
-    snprintf(p, sizeof p, "%s/tissues.tsv", dir), unlink(p);
-    snprintf(p, sizeof p, "%s/shifts.csv", dir), unlink(p);
-    rmdir(dir);
-}
 
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
@@ -60,19 +46,12 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         vp_labels_free(&v);
         return vp_cli_usage_error(cmd, "--slices %s: needs A:B within 0..%d", sl, v.grid.nz - 1);
     }
-    struct stat sb;
-    if (stat(out, &sb) == 0 && rmdir(out) != 0) {
-        vp_labels_free(&v);
-        vp_error_set(VP_ERR_IO, "%s: exists and is not an empty folder", out);
-        return vp_cli_fail(cmd);
-    }
-    char tmp[4200];
-    snprintf(tmp, sizeof tmp, "%s.vp-tmp-%ld", out, (long)getpid());
-    if (mkdir(tmp, 0777) != 0) {
-        vp_error_set(VP_ERR_IO, "%s: cannot create folder: %s", out, strerror(errno));
+    vp_outdir od; /* all files or none: written into od.tmp, put in place at the end */
+    if (vp_outdir_begin(&od, out, VP_OUTDIR_NEW, NULL)) {
         vp_labels_free(&v);
         return vp_cli_fail(cmd);
     }
+    const char *tmp = od.tmp;
     const int n = k1 - k0 + 1, nx = v.grid.nx, ny = v.grid.ny;
     vp_labels truth;
     vp_labels_init(&truth);
@@ -128,8 +107,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             if (fclose(f) != 0) st = vp_error_set(VP_ERR_IO, "%s: write failed", p);
         }
     }
-    if (!st && rename(tmp, out) != 0) st = vp_error_set(VP_ERR_IO, "%s: cannot move the output into place: %s", out, strerror(errno));
-    if (st) remove_tree(tmp, n);
+    if (!st) st = vp_outdir_commit(&od);
+    if (st) vp_outdir_abort(&od);
     else vp_log_info("cryosim: %d slices of %d x %d written to %s", n, nx, ny, out);
     vp_labels_free(&truth);
     vp_labels_free(&v);

@@ -1,15 +1,13 @@
 /* `voxphantom surface LABELS --out DIR`: one closed, outward, 2-manifold surface per tissue (or
  * region), all taken from one multi-material surface that is smoothed and decimated as a whole (so
- * they share their interfaces and never cross), written as STL / NASTRAN / OBJ / PLY / OFF;
- * NASTRAN files are checked again after rounding to their precision. */
+ * they share their interfaces and never cross), written as STL / NASTRAN / OBJ / PLY / OFF, all
+ * files or none (vp_surfaces_write: NASTRAN files are checked again after rounding to their
+ * precision). A thin layer: the options, then the library's steps. */
 #include <cjson/cJSON.h>
-#include <errno.h>
-#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "vp_cli.h"
 #include "vp_labels_io.h"
@@ -34,14 +32,63 @@ static const vp_opt_def opts[] = {
     {"json", 0, NULL, "print the per-surface report as JSON"},
     VP_OPT_END};
 
+/* A surface to make: the tissue (or region) id and the name its files take. */
 typedef struct {
     uint16_t id;
     char name[VP_NAME_MAX];
-    vp_mesh m;
-    vp_surface_info info;
-    vp_status st;
-    char err[512];
 } job;
+
+/* What the options ask for. */
+typedef struct {
+    const char *dir;
+    vp_surface_opts make;
+    vp_surfaces_write_opts write;
+    int regions, json;
+} surface_args;
+
+static int parse_args(const vp_cmd *cmd, vp_opts *o, surface_args *a)
+{
+    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
+    a->dir = vp_opts_get(o, "out");
+    if (!a->dir) return vp_cli_usage_error(cmd, "--out DIR is required");
+    vp_surface_opts *so = &a->make;
+    *so = vp_surface_defaults();
+    if (vp_opts_int(o, "target-triangles", &so->target_triangles) || vp_opts_double(o, "reduction", &so->reduction))
+        return vp_cli_fail(cmd);
+    if (vp_opts_has(o, "target-triangles") && vp_opts_has(o, "reduction"))
+        return vp_cli_usage_error(cmd, "give --target-triangles or --reduction, not both");
+    if (vp_opts_has(o, "target-triangles") && so->target_triangles < 4)
+        return vp_cli_usage_error(cmd, "--target-triangles must be at least 4");
+    if (vp_opts_has(o, "reduction") && !(so->reduction > 0 && so->reduction < 1))
+        return vp_cli_usage_error(cmd, "--reduction must lie between 0 and 1");
+    if (vp_opts_has(o, "smooth") && vp_smooth_parse(vp_opts_get(o, "smooth"), &so->smooth, &so->smooth_iters))
+        return vp_cli_fail(cmd);
+    vp_surfaces_write_opts *w = &a->write;
+    *w = vp_surfaces_write_defaults();
+    w->write.stl_ascii = vp_opts_has(o, "stl-ascii");
+    if (vp_opts_int(o, "precision", &w->write.nas_decimals)) return vp_cli_fail(cmd);
+    if (w->write.nas_decimals < 0 || w->write.nas_decimals > 12) return vp_cli_usage_error(cmd, "--precision must be 0..12");
+    const char *field = vp_opts_get(o, "nas-field");
+    if (field) {
+        if (!strcasecmp(field, "small")) w->write.nas_field = VP_NAS_SMALL;
+        else if (!strcasecmp(field, "large")) w->write.nas_field = VP_NAS_LARGE;
+        else if (!strcasecmp(field, "free")) w->write.nas_field = VP_NAS_FREE;
+        else return vp_cli_usage_error(cmd, "--nas-field: '%s' is not small, large or free", field);
+    }
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", vp_opts_get(o, "format") ? vp_opts_get(o, "format") : "stl");
+    w->n_formats = 0;
+    for (char *tok = strtok(buf, ","); tok && w->n_formats < 8; tok = strtok(NULL, ",")) {
+        vp_mesh_format f = vp_mesh_format_from_name(tok);
+        if (f == VP_MESH_FMT_UNKNOWN || f == VP_MESH_FMT_ASC)
+            return vp_cli_usage_error(cmd, "--format: '%s' is not stl, nas, obj, ply or off", tok);
+        w->formats[w->n_formats++] = f;
+    }
+    w->combined = vp_opts_has(o, "combined");
+    a->regions = vp_opts_has(o, "regions");
+    a->json = vp_opts_has(o, "json");
+    return 0;
+}
 
 static int select_ids(const vp_cmd *cmd, const vp_labels *L, const vp_tissue_table *tab, const uint16_t *ids,
                       const char *list, job **jobs, int *n)
@@ -96,244 +143,137 @@ static int select_ids(const vp_cmd *cmd, const vp_labels *L, const vp_tissue_tab
     return 0;
 }
 
-/* Rounds a copy to the NASTRAN precision and checks it again; heals it when rounding broke it. */
-static vp_status nastran_ready(const vp_mesh *m, int decimals, vp_mesh *out, int64_t *defects_left)
+/* The jobs' surfaces, all from one multi-material surface (vp_surfaces_make), named after them;
+ * ms and inf: nj entries each. */
+static vp_status make_surfaces(const uint16_t *ids, const vp_grid *g, const vp_surface_opts *so, const job *J, int nj,
+                               vp_mesh *ms, vp_surface_info *inf)
 {
-    vp_status s = vp_mesh_copy(out, m);
+    uint16_t *sel = malloc(sizeof(uint16_t) * (size_t)nj);
+    if (!sel) return vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    for (int i = 0; i < nj; i++) sel[i] = J[i].id;
+    vp_tune_allocator(); /* the chain's passes allocate and free arrays of hundreds of MB */
+    vp_status st = vp_surfaces_make(ids, g, sel, nj, so, ms, inf);
+    for (int i = 0; !st && i < nj; i++) snprintf(ms[i].name, sizeof ms[i].name, "%s", J[i].name);
+    free(sel);
+    return st;
+}
+
+/* Crossing face pairs between every two surfaces into cross (nj x nj, the diagonal 0: each
+ * surface's self-intersections are in its report), each pair that crosses warned about; *sum: all. */
+static vp_status count_crossings(const job *J, const vp_mesh *ms, int nj, int64_t *cross, int64_t *sum)
+{
+    const vp_mesh **mp = malloc(sizeof(vp_mesh *) * (size_t)nj);
+    if (!mp) return vp_error_set(VP_ERR_MEM, "surface: out of memory");
+    for (int i = 0; i < nj; i++) mp[i] = &ms[i];
+    vp_status s = vp_mesh_crossings(mp, nj, cross);
+    free(mp);
     if (s) return s;
-    vp_mesh_round(out, decimals);
-    vp_mesh_report r;
-    if ((s = vp_mesh_check(out, &r))) return s;
-    *defects_left = vp_mesh_report_defects(&r);
-    if (*defects_left) {
-        vp_log_warn("surface %s: %lld defect(s) after rounding to %d decimals; healing", m->name,
-                    (long long)*defects_left, decimals);
-        vp_heal_opts ho = vp_heal_defaults();
-        ho.merge_tol_mm = 0.5 * pow(10.0, -decimals);
-        ho.min_component_frac = 0;
-        if ((s = vp_mesh_heal(out, &ho, NULL))) return s;
-        vp_mesh_round(out, decimals);
-        if ((s = vp_mesh_check(out, &r))) return s;
-        *defects_left = vp_mesh_report_defects(&r);
-    }
+    *sum = 0;
+    for (int i = 0; i < nj; i++) cross[i * nj + i] = 0;
+    for (int p = 0; p < nj * nj; p++)
+        if (cross[p]) {
+            vp_log_warn("surface: %s and %s cross in %lld face pairs", J[p / nj].name, J[p % nj].name, (long long)cross[p]);
+            *sum += cross[p];
+        }
     return VP_OK;
 }
 
-static void remove_written(char **paths, int n)
+static void report_json(const job *J, const vp_surface_info *inf, int nj, const int64_t *cross, int64_t defects,
+                        int64_t nas_left, double seconds)
 {
-    for (int i = 0; i < n; i++) unlink(paths[i]), free(paths[i]);
+    cJSON *root = cJSON_CreateObject(), *arr = cJSON_AddArrayToObject(root, "surfaces");
+    for (int i = 0; i < nj; i++) {
+        cJSON *r = vp_mesh_report_json(&inf[i].report, J[i].name);
+        cJSON_AddNumberToObject(r, "id", J[i].id);
+        cJSON_AddNumberToObject(r, "triangles_extracted", inf[i].nt_extracted);
+        cJSON_AddNumberToObject(r, "q_min_extracted", inf[i].q_min_extracted);
+        cJSON_AddNumberToObject(r, "voxel_volume_mm3", inf[i].volume_voxels_mm3);
+        cJSON_AddItemToArray(arr, r);
+    }
+    cJSON *cr = cJSON_AddArrayToObject(root, "crossings");
+    for (int p = 0; p < nj * nj; p++)
+        if (cross[p]) {
+            cJSON *c = cJSON_CreateObject();
+            cJSON_AddStringToObject(c, "a", J[p / nj].name);
+            cJSON_AddStringToObject(c, "b", J[p % nj].name);
+            cJSON_AddNumberToObject(c, "crossing_face_pairs", (double)cross[p]);
+            cJSON_AddItemToArray(cr, c);
+        }
+    cJSON_AddNumberToObject(root, "defects", (double)defects);
+    cJSON_AddNumberToObject(root, "nastran_defects_after_rounding", (double)nas_left);
+    cJSON_AddNumberToObject(root, "seconds", seconds);
+    char *txt = cJSON_Print(root);
+    if (txt) puts(txt);
+    free(txt);
+    cJSON_Delete(root);
 }
 
+static void report_text(const job *J, const vp_surface_info *inf, int nj, const char *dir, int64_t defects,
+                        double seconds)
+{
+    printf("%-16s %5s %10s %9s %7s %7s %12s %12s %7s\n", "surface", "id", "extracted", "triangles", "q_min0", "q_min",
+           "volume_mm3", "voxels_mm3", "defects");
+    for (int i = 0; i < nj; i++) {
+        const vp_surface_info *I = &inf[i];
+        printf("%-16s %5u %10d %9d %7.3f %7.3f %12.1f %12.1f %7lld\n", J[i].name, J[i].id, I->nt_extracted,
+               I->report.triangles, I->q_min_extracted, I->q_min_final, I->report.signed_volume_mm3, I->volume_voxels_mm3,
+               (long long)vp_mesh_report_defects(&I->report));
+    }
+    printf("%d surfaces in %.1f s -> %s; %lld defect(s)\n", nj, seconds, dir, (long long)defects);
+}
+
+/* The steps: options, labels and the tissues to mesh, the surfaces, their crossings, the files
+ * (all or none), the report. Exit status 1 when a surface written keeps a defect. */
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
-    if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
-    const char *dir = vp_opts_get(o, "out");
-    if (!dir) return vp_cli_usage_error(cmd, "--out DIR is required");
-    vp_surface_opts so = vp_surface_defaults();
-    if (vp_opts_int(o, "target-triangles", &so.target_triangles) || vp_opts_double(o, "reduction", &so.reduction))
-        return vp_cli_fail(cmd);
-    if (vp_opts_has(o, "target-triangles") && vp_opts_has(o, "reduction"))
-        return vp_cli_usage_error(cmd, "give --target-triangles or --reduction, not both");
-    if (vp_opts_has(o, "target-triangles") && so.target_triangles < 4)
-        return vp_cli_usage_error(cmd, "--target-triangles must be at least 4");
-    if (vp_opts_has(o, "reduction") && !(so.reduction > 0 && so.reduction < 1))
-        return vp_cli_usage_error(cmd, "--reduction must lie between 0 and 1");
-    if (vp_opts_has(o, "smooth") && vp_smooth_parse(vp_opts_get(o, "smooth"), &so.smooth, &so.smooth_iters))
-        return vp_cli_fail(cmd);
-    vp_mesh_write_opts wo = vp_mesh_write_defaults();
-    wo.stl_ascii = vp_opts_has(o, "stl-ascii");
-    if (vp_opts_int(o, "precision", &wo.nas_decimals)) return vp_cli_fail(cmd);
-    if (wo.nas_decimals < 0 || wo.nas_decimals > 12) return vp_cli_usage_error(cmd, "--precision must be 0..12");
-    const char *field = vp_opts_get(o, "nas-field");
-    if (field) {
-        if (!strcasecmp(field, "small")) wo.nas_field = VP_NAS_SMALL;
-        else if (!strcasecmp(field, "large")) wo.nas_field = VP_NAS_LARGE;
-        else if (!strcasecmp(field, "free")) wo.nas_field = VP_NAS_FREE;
-        else return vp_cli_usage_error(cmd, "--nas-field: '%s' is not small, large or free", field);
-    }
-    vp_mesh_format fmts[8];
-    int nf = 0;
-    {
-        char buf[256];
-        snprintf(buf, sizeof buf, "%s", vp_opts_get(o, "format") ? vp_opts_get(o, "format") : "stl");
-        for (char *tok = strtok(buf, ","); tok && nf < 8; tok = strtok(NULL, ",")) {
-            vp_mesh_format f = vp_mesh_format_from_name(tok);
-            if (f == VP_MESH_FMT_UNKNOWN || f == VP_MESH_FMT_ASC)
-                return vp_cli_usage_error(cmd, "--format: '%s' is not stl, nas, obj, ply or off", tok);
-            fmts[nf++] = f;
-        }
-    }
-
+    surface_args a;
+    int rc = parse_args(cmd, o, &a);
+    if (rc) return rc;
     vp_labels L;
     if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissue-table"), &L)) return vp_cli_fail(cmd);
-    int regions = vp_opts_has(o, "regions");
-    if (regions && !L.regions) {
+    if (a.regions && !L.regions) {
         vp_labels_free(&L);
         vp_error_set(VP_ERR_ARG, "%s: --regions given but the volume has no region layer", o->pos[0]);
         return vp_cli_fail(cmd);
     }
-    const uint16_t *ids = regions ? L.regions : L.labels;
+    const uint16_t *ids = a.regions ? L.regions : L.labels;
     job *J = NULL;
     int nj = 0;
-    int rc = select_ids(cmd, &L, regions ? &L.regions_table : &L.tissues, ids, vp_opts_get(o, "tissues"), &J, &nj);
-    if (rc) {
-        vp_labels_free(&L);
-        return rc;
-    }
-    if (nj == 0) {
-        vp_labels_free(&L);
-        free(J);
+    rc = select_ids(cmd, &L, a.regions ? &L.regions_table : &L.tissues, ids, vp_opts_get(o, "tissues"), &J, &nj);
+    if (!rc && nj == 0) {
         vp_error_set(VP_ERR_ARG, "%s: no tissue to mesh", o->pos[0]);
-        return vp_cli_fail(cmd);
+        rc = vp_cli_fail(cmd);
+    }
+    vp_mesh *ms = rc ? NULL : calloc((size_t)nj, sizeof(vp_mesh));
+    vp_surface_info *inf = rc ? NULL : calloc((size_t)nj, sizeof(vp_surface_info));
+    int64_t *cross = rc ? NULL : calloc((size_t)nj * (size_t)nj, sizeof(int64_t));
+    if (!rc && (!ms || !inf || !cross)) {
+        vp_error_set(VP_ERR_MEM, "surface: out of memory");
+        rc = vp_cli_fail(cmd);
     }
     double t0 = vp_time_now();
-    {
-        uint16_t *sel = malloc(sizeof(uint16_t) * (size_t)nj);
-        vp_mesh *ms = calloc((size_t)nj, sizeof(vp_mesh));
-        vp_surface_info *inf = calloc((size_t)nj, sizeof(vp_surface_info));
-        vp_status st = sel && ms && inf ? VP_OK : vp_error_set(VP_ERR_MEM, "surface: out of memory");
-        for (int i = 0; !st && i < nj; i++) sel[i] = J[i].id;
-        vp_tune_allocator(); /* the chain's passes allocate and free arrays of hundreds of MB */
-        if (!st) st = vp_surfaces_make(ids, &L.grid, sel, nj, &so, ms, inf);
-        for (int i = 0; !st && i < nj; i++) {
-            J[i].m = ms[i], J[i].info = inf[i];
-            snprintf(J[i].m.name, sizeof J[i].m.name, "%s", J[i].name);
-        }
-        if (st) {
-            J[0].st = st;
-            snprintf(J[0].err, sizeof J[0].err, "%s", vp_error_message());
-        }
-        free(sel), free(ms), free(inf);
-    }
+    vp_status st = rc ? VP_OK : make_surfaces(ids, &L.grid, &a.make, J, nj, ms, inf);
     double t_make = vp_time_now() - t0;
-    int failed = -1;
-    for (int i = 0; i < nj && failed < 0; i++)
-        if (J[i].st) failed = i;
-    char **written = calloc((size_t)(nj * nf + nf + 1), sizeof(char *));
-    int nw = 0;
-    int64_t defects = 0;
-    if (failed >= 0) {
-        vp_error_set(J[failed].st, "%s: %s", o->pos[0], J[failed].err);
+    if (st) {
+        char msg[512];
+        snprintf(msg, sizeof msg, "%s", vp_error_message());
+        vp_error_set(st, "%s: %s", o->pos[0], msg);
         rc = vp_cli_fail(cmd);
-        goto out;
     }
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        vp_error_set(VP_ERR_IO, "%s: cannot create folder: %s", dir, strerror(errno));
-        rc = vp_cli_fail(cmd);
-        goto out;
+    int64_t defects = 0, crossings = 0, nas_left = 0;
+    if (!rc && count_crossings(J, ms, nj, cross, &crossings)) rc = vp_cli_fail(cmd);
+    for (int i = 0; !rc && i < nj; i++) defects += vp_mesh_report_defects(&inf[i].report);
+    defects += crossings;
+    if (!rc && vp_surfaces_write(ms, nj, a.dir, &a.write, &nas_left)) rc = vp_cli_fail(cmd);
+    if (!rc && a.json) report_json(J, inf, nj, cross, defects, nas_left, t_make);
+    else if (!rc) report_text(J, inf, nj, a.dir, defects, t_make);
+    if (!rc && (defects || nas_left)) {
+        rc = 1;
+        fprintf(stderr, "voxphantom surface: %lld defect(s) in the surfaces written (see the report)\n",
+                (long long)(defects + nas_left));
     }
-    /* crossings between the tissue surfaces */
-    int64_t *cross = calloc((size_t)nj * (size_t)nj, sizeof(int64_t));
-    for (int i = 0; i < nj; i++) defects += vp_mesh_report_defects(&J[i].info.report);
-    {
-        const vp_mesh **ms = malloc(sizeof(vp_mesh *) * (size_t)nj);
-        for (int i = 0; ms && i < nj; i++) ms[i] = &J[i].m;
-        if (!ms || !cross || vp_mesh_crossings(ms, nj, cross)) {
-            free(ms);
-            rc = vp_cli_fail(cmd);
-            free(cross);
-            goto out;
-        }
-        free(ms);
-        for (int i = 0; i < nj; i++) cross[i * nj + i] = 0; /* self-intersections are in the reports */
-    }
-    for (int p = 0; cross && p < nj * nj; p++)
-        if (cross[p]) {
-            vp_log_warn("surface: %s and %s cross in %lld face pairs", J[p / nj].name, J[p % nj].name,
-                        (long long)cross[p]);
-            defects += cross[p];
-        }
-    vp_mesh *all = malloc(sizeof(vp_mesh) * (size_t)nj);
-    int64_t nas_left = 0;
-    for (int i = 0; i < nj && !rc; i++) {
-        for (int k = 0; k < nf && !rc; k++) {
-            char path[4096];
-            snprintf(path, sizeof path, "%s/%s.%s", dir, J[i].name, vp_mesh_format_ext(fmts[k]));
-            vp_status s;
-            if (fmts[k] == VP_MESH_FMT_NASTRAN) {
-                vp_mesh r;
-                int64_t left = 0;
-                s = nastran_ready(&J[i].m, wo.nas_decimals, &r, &left);
-                if (!s) s = vp_mesh_write(path, &r, &wo);
-                nas_left += left;
-                if (left) vp_log_warn("surface: %s keeps %lld defect(s) at %d decimals", path, (long long)left, wo.nas_decimals);
-                vp_mesh_free(&r);
-            } else s = vp_mesh_write(path, &J[i].m, &wo);
-            if (s) rc = vp_cli_fail(cmd);
-            else written[nw++] = strdup(path);
-        }
-        all[i] = J[i].m;
-    }
-    if (!rc && vp_opts_has(o, "combined"))
-        for (int k = 0; k < nf && !rc; k++) {
-            char path[4096];
-            snprintf(path, sizeof path, "%s/tissues.%s", dir, vp_mesh_format_ext(fmts[k]));
-            vp_status s;
-            if (fmts[k] == VP_MESH_FMT_NASTRAN) {
-                vp_mesh *r = calloc((size_t)nj, sizeof(vp_mesh));
-                int64_t left = 0;
-                s = r ? VP_OK : vp_error_set(VP_ERR_MEM, "out of memory");
-                for (int i = 0; i < nj && !s; i++) s = nastran_ready(&J[i].m, wo.nas_decimals, &r[i], &left);
-                if (!s) s = vp_mesh_write_many(path, r, nj, &wo);
-                for (int i = 0; r && i < nj; i++) vp_mesh_free(&r[i]);
-                free(r);
-            } else s = vp_mesh_write_many(path, all, nj, &wo);
-            if (s) rc = vp_cli_fail(cmd);
-            else written[nw++] = strdup(path);
-        }
-    free(all);
-    if (rc) {
-        remove_written(written, nw);
-        nw = 0;
-        free(cross);
-        goto out;
-    }
-    if (vp_opts_has(o, "json")) {
-        cJSON *root = cJSON_CreateObject(), *arr = cJSON_AddArrayToObject(root, "surfaces");
-        for (int i = 0; i < nj; i++) {
-            cJSON *r = vp_mesh_report_json(&J[i].info.report, J[i].name);
-            cJSON_AddNumberToObject(r, "id", J[i].id);
-            cJSON_AddNumberToObject(r, "triangles_extracted", J[i].info.nt_extracted);
-            cJSON_AddNumberToObject(r, "q_min_extracted", J[i].info.q_min_extracted);
-            cJSON_AddNumberToObject(r, "voxel_volume_mm3", J[i].info.volume_voxels_mm3);
-            cJSON_AddItemToArray(arr, r);
-        }
-        cJSON *cr = cJSON_AddArrayToObject(root, "crossings");
-        for (int p = 0; cross && p < nj * nj; p++)
-            if (cross[p]) {
-                cJSON *c = cJSON_CreateObject();
-                cJSON_AddStringToObject(c, "a", J[p / nj].name);
-                cJSON_AddStringToObject(c, "b", J[p % nj].name);
-                cJSON_AddNumberToObject(c, "crossing_face_pairs", (double)cross[p]);
-                cJSON_AddItemToArray(cr, c);
-            }
-        cJSON_AddNumberToObject(root, "defects", (double)defects);
-        cJSON_AddNumberToObject(root, "nastran_defects_after_rounding", (double)nas_left);
-        cJSON_AddNumberToObject(root, "seconds", t_make);
-        char *txt = cJSON_Print(root);
-        if (txt) puts(txt);
-        free(txt);
-        cJSON_Delete(root);
-    } else {
-        printf("%-16s %5s %10s %9s %7s %7s %12s %12s %7s\n", "surface", "id", "extracted", "triangles", "q_min0",
-               "q_min", "volume_mm3", "voxels_mm3", "defects");
-        for (int i = 0; i < nj; i++) {
-            const vp_surface_info *I = &J[i].info;
-            printf("%-16s %5u %10d %9d %7.3f %7.3f %12.1f %12.1f %7lld\n", J[i].name, J[i].id, I->nt_extracted,
-                   I->report.triangles, I->q_min_extracted, I->q_min_final, I->report.signed_volume_mm3,
-                   I->volume_voxels_mm3, (long long)vp_mesh_report_defects(&I->report));
-        }
-        printf("%d surfaces in %.1f s -> %s; %lld defect(s)\n", nj, t_make, dir, (long long)defects);
-    }
-    free(cross);
-    rc = defects || nas_left ? 1 : 0;
-    if (rc) fprintf(stderr, "voxphantom surface: %lld defect(s) in the surfaces written (see the report)\n",
-                    (long long)(defects + nas_left));
-out:
-    for (int i = 0; i < nw; i++) free(written[i]);
-    free(written);
-    for (int i = 0; i < nj; i++) vp_mesh_free(&J[i].m);
-    free(J);
+    for (int i = 0; ms && i < nj; i++) vp_mesh_free(&ms[i]);
+    free(ms), free(inf), free(cross), free(J);
     vp_labels_free(&L);
     return rc;
 }

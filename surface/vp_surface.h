@@ -17,6 +17,7 @@
  *   mesh_split.c       a multi-tissue mesh -> one mesh per tissue
  *   mesh_round.c       coordinates rounded to a file's decimals
  *   surface_make.c     the chain: prune, extract, flatten, smooth, decimate, each tissue, check
+ *   surface_write.c    a set of surfaces written into a folder, all or nothing
  * See docs/surface.md. */
 #ifndef VP_SURFACE_H
 #define VP_SURFACE_H
@@ -26,6 +27,7 @@
 
 #include "vp_grid.h"
 #include "vp_mesh.h"
+#include "vp_mesh_io.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -249,6 +251,25 @@ vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_fr
 /* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
 vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
+
+/* ---- writing -------------------------------------------------------------------------------- */
+
+typedef struct {
+    vp_mesh_format formats[8]; /* the formats written (default STL) */
+    int n_formats;
+    vp_mesh_write_opts write;  /* STL ASCII or binary, NASTRAN field format and decimals */
+    int combined;              /* also all surfaces in one file per format (tissues.EXT) */
+} vp_surfaces_write_opts;
+
+vp_surfaces_write_opts vp_surfaces_write_defaults(void);
+/* Writes the n surfaces ms[] into folder dir, all of them or none (core/vp_outdir.h: dir is made
+ * when missing; an existing one keeps its other files and has those of the same names replaced):
+ * NAME.EXT for each surface (its name) and format, and with combined tissues.EXT holding them all.
+ * A NASTRAN file is written from a copy rounded to its decimals and checked again; a copy the
+ * rounding broke is healed (nodes merged within half a unit of the last decimal) and rounded again.
+ * nas_defects (may be NULL): the defects the checks of the surfaces' own NASTRAN files still find. */
+vp_status vp_surfaces_write(const vp_mesh *ms, int n, const char *dir, const vp_surfaces_write_opts *o,
+                            int64_t *nas_defects);
 
 #ifdef __cplusplus
 }
