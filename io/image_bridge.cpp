@@ -11,6 +11,7 @@
 #include <string>
 #include <sys/stat.h>
 
+#include "bridge_guard.hpp"
 #include "vp_atomic.h"
 
 using namespace OIIO;
@@ -18,14 +19,7 @@ using namespace OIIO;
 namespace {
 
 // OpenImageIO messages can span lines; our errors are one line.
-std::string one_line(std::string s)
-{
-    for (char &c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    if (s.empty()) s = "unknown error";
-    return s;
-}
+std::string one_line(std::string s) { return vp_bridge_one_line(std::move(s)); }
 
 bool ends_with_ci(const char *s, const char *suffix)
 {
@@ -93,7 +87,11 @@ void vp_image_free(vp_image *img)
     vp_image_init(img);
 }
 
-vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
+} // extern "C"
+
+namespace {
+
+vp_status probe_image(const char *path, int *w, int *h, int *channels)
 {
     if (ends_with_ci(path, ".raw")) {
         struct stat st;
@@ -115,9 +113,8 @@ vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
     return VP_OK;
 }
 
-vp_status vp_image_read(const char *path, vp_image *img)
+vp_status read_image(const char *path, vp_image *img)
 {
-    vp_image_init(img);
     if (ends_with_ci(path, ".raw")) return read_vhp_raw(path, img);
     struct stat st;
     if (stat(path, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -144,7 +141,7 @@ vp_status vp_image_read(const char *path, vp_image *img)
     return VP_OK;
 }
 
-vp_status vp_image_write(const char *path, const vp_image *img)
+vp_status write_image(const char *path, const vp_image *img)
 {
     if (!img->data || img->w <= 0 || img->h <= 0 || (img->channels != 1 && img->channels != 3) ||
         (img->bits != 8 && img->bits != 16))
@@ -171,6 +168,29 @@ vp_status vp_image_write(const char *path, const vp_image *img)
         return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, e.c_str());
     }
     return vp_atomic_commit(&a);
+}
+
+} // namespace
+
+// The entry points: C callers, no exception may leave them (bridge_guard.hpp).
+extern "C" {
+
+vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
+{
+    return vp_bridge_guard(path, VP_ERR_FORMAT, [&] { return probe_image(path, w, h, channels); });
+}
+
+vp_status vp_image_read(const char *path, vp_image *img)
+{
+    vp_image_init(img);
+    vp_status s = vp_bridge_guard(path, VP_ERR_FORMAT, [&] { return read_image(path, img); });
+    if (s) vp_image_free(img); // (an exception may have left the pixels allocated)
+    return s;
+}
+
+vp_status vp_image_write(const char *path, const vp_image *img)
+{
+    return vp_bridge_guard(path, VP_ERR_IO, [&] { return write_image(path, img); });
 }
 
 vp_status vp_image_write_rgb8(const char *path, int w, int h, const uint8_t *rgb)

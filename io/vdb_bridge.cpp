@@ -74,6 +74,9 @@ vp_status write_file(const char *path, const openvdb::GridPtrVec &grids)
     } catch (const std::exception &e) {
         vp_atomic_abort(&a);
         return vp_error_set(VP_ERR_IO, "%s: OpenVDB write failed: %s", path, e.what());
+    } catch (...) {
+        vp_atomic_abort(&a);
+        return vp_error_set(VP_ERR_IO, "%s: OpenVDB write failed: unknown C++ exception", path);
     }
     return vp_atomic_commit(&a);
 }
@@ -85,7 +88,7 @@ template <typename T> bool get_meta(const openvdb::GridBase &g, const char *name
     try {
         *out = g.metaValue<T>(name);
         return true;
-    } catch (const std::exception &) {
+    } catch (...) {
         return false;
     }
 }
@@ -116,9 +119,9 @@ extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, c
 {
     *out = nullptr;
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
-    vdb_init();
     vp_vdb_writer *w = nullptr;
     try {
+        vdb_init();
         w = new vp_vdb_writer;
         w->path = path;
         w->grid = *grid;
@@ -140,6 +143,9 @@ extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, c
     } catch (const std::exception &e) {
         delete w;
         return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    } catch (...) {
+        delete w;
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", path);
     }
     *out = w;
     return VP_OK;
@@ -188,6 +194,8 @@ extern "C" vp_status vp_vdb_writer_slice(vp_vdb_writer *w, int k, const uint16_t
         }
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_MEM, "%s: %s", w->path.c_str(), e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", w->path.c_str());
     }
     return VP_OK;
 }
@@ -238,11 +246,14 @@ extern "C" vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta
         s = write_file(w->path.c_str(), grids);
     } catch (const std::exception &e) {
         s = vp_error_set(VP_ERR_IO, "%s: %s", w->path.c_str(), e.what());
+    } catch (...) {
+        s = vp_error_set(VP_ERR_IO, "%s: unknown C++ exception", w->path.c_str());
     }
     vp_vdb_writer_abort(w);
     return s;
 }
 
+// (its steps are entry points that catch everything themselves)
 extern "C" vp_status vp_vdb_write_labels(const char *path, const vp_labels *v)
 {
     vp_vdb_writer *w;
@@ -324,11 +335,11 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
 extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
 {
     *has_table = 0;
-    vdb_init();
     FILE *probe = fopen(path, "rb");
     if (!probe) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     fclose(probe);
     try {
+        vdb_init();
         openvdb::io::File file(path);
         file.open(false);
         if (!file.hasGrid("labels")) {
@@ -367,14 +378,16 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         return s;
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: unknown C++ exception", path);
     }
 }
 
 extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n)
 {
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
-    vdb_init();
     try {
+        vdb_init();
         openvdb::GridPtrVec grids;
         const size_t nv = vp_grid_count(grid);
         for (int f = 0; f < n; f++) {
@@ -415,5 +428,7 @@ extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, 
         return write_file(path, grids);
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", path);
     }
 }
