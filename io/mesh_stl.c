@@ -8,6 +8,7 @@
 
 #include "mesh_build.h"
 #include "vp_mesh_io.h"
+#include "vp_vec3.h"
 
 static vp_status read_binary(const char *path, const unsigned char *b, size_t len, vp_mesh_build *mb)
 {
@@ -116,8 +117,8 @@ vp_status vp_mesh_read_stl(const char *path, vp_mesh *m)
 
 static void normal(const double *a, const double *b, const double *c, float n[3])
 {
-    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    double w[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double w[3];
+    vp_v3_normal(a, b, c, w);
     double l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     for (int k = 0; k < 3; k++) n[k] = l > 0 ? (float)(w[k] / l) : 0.f;
 }

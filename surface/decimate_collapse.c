@@ -215,14 +215,14 @@ int vp_dec_collapse_ok(const dctx *D, int32_t u, int32_t v, const double *x, con
                 sa[ns][j] = t[j] == v ? u : t[j];
             }
             double *n1 = sn[ns];
-            normal_of(W[0], W[1], W[2], n1);
+            vp_v3_normal(W[0], W[1], W[2], n1);
             double l1 = sl[ns] = sqrt(n1[0] * n1[0] + n1[1] * n1[1] + n1[2] * n1[2]);
             sf[ns] = l->f[i];
             moved[ns++] = hv || u_moves;
             if (hu && !u_moves) continue; /* unchanged */
             /* a face that changes: no flip, quality kept */
             double n0[3];
-            normal_of(V[0], V[1], V[2], n0);
+            vp_v3_normal(V[0], V[1], V[2], n0);
             double l0 = sqrt(n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2]);
             if (!(l1 > 0) || n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] < 0.3 * l0 * l1) return 0;
             double qn = vp_tri_quality_inl(W[0], W[1], W[2]);

@@ -43,7 +43,7 @@ static int flat_candidates(const dctx *D, int32_t v, const int32_t *r, int k, co
             const double *W[3];
             for (int j = 0; j < 3; j++) W[j] = t[j] == v ? pu : pos(D, t[j]);
             double nf[3];
-            normal_of(W[0], W[1], W[2], nf);
+            vp_v3_normal(W[0], W[1], W[2], nf);
             const double *n = pl[grp[i]];
             ok = n[0] * nf[0] + n[1] * nf[1] + n[2] * nf[2] > 0;
         }
@@ -85,7 +85,7 @@ static int flat_planes(const dctx *D, int32_t v, double tol, double (*pl)[3], ui
     for (int32_t i = 0; i < lv->n; i++) {
         const int32_t *t = tri(D, lv->f[i]);
         double nf[3];
-        normal_of(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), nf);
+        vp_v3_normal(pos(D, t[0]), pos(D, t[1]), pos(D, t[2]), nf);
         double l = sqrt(nf[0] * nf[0] + nf[1] * nf[1] + nf[2] * nf[2]);
         if (!(l > 0)) return 0;
         int g = -1;

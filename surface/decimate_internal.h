@@ -23,6 +23,7 @@
 #include "cand_queue.h"
 #include "mesh_topology.h"
 #include "vp_surface.h"
+#include "vp_vec3.h"
 
 /* A node's faces. A negative cap marks a list in the pass's shared pool (vp_dec_pass_begin: one
  * allocation instead of one per node, millions of them); it moves to its own block when it grows
@@ -119,12 +120,6 @@ static inline int in_list(const int32_t *a, int n, int32_t x)
 
 /* The node after n in face t (n one of its nodes). */
 static inline int32_t follows(const int32_t *t, int32_t n) { return t[0] == n ? t[1] : t[1] == n ? t[2] : t[0]; }
-
-static inline void normal_of(const double *a, const double *b, const double *c, double *n)
-{
-    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
-}
 
 /* Faces on edge (u, v), into out (up to cap); returns the count. */
 static inline int edge_faces(const dctx *D, int32_t u, int32_t v, int32_t *out, int cap)

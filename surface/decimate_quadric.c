@@ -18,8 +18,8 @@ static void quadric_add_outer(double *q, const double p[4], double w)
 
 void vp_dec_face_plane_quadric(const double *a, const double *b, const double *c, double *q)
 {
-    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double n[3];
+    vp_v3_normal(a, b, c, n);
     double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     if (!(l > 0)) return;
     for (int k = 0; k < 3; k++) n[k] /= l;

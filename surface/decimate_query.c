@@ -155,7 +155,7 @@ static int hits_cross(const dctx *D, const query *q, const double *const (*S)[3]
             const int32_t *a = q->fa[k];
             int s0 = has_node(tg, a[0]), s1 = has_node(tg, a[1]), s2 = has_node(tg, a[2]);
             if (!(s0 | s1 | s2) && !may_touch_plane(q->pn[k], q->pd[k], q->pl[k], W)) continue;
-            if (!have_nw) normal_of(W[0], W[1], W[2], nw), have_nw = 1;
+            if (!have_nw) vp_v3_normal(W[0], W[1], W[2], nw), have_nw = 1;
             /* the face across the moved face's link edge (its two nodes other than u; the face has no
              * u): the fold test, here where the face is loaded already */
             if (s0 + s1 + s2 == 2 && across_folds(D, q, k, h->g, nw)) return 1;

@@ -7,13 +7,13 @@
 
 #include "mesh_topology.h"
 #include "vp_surface.h"
+#include "vp_vec3.h"
 
 double vp_tri_quality(const double *A, const double *B, const double *C) { return vp_tri_quality_inl(A, B, C); }
 
 static double tri_area(const double *a, const double *b, const double *c, double n[3])
 {
-    double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+    vp_v3_normal(a, b, c, n);
     return 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
 }
 

@@ -6,13 +6,8 @@
 #include <math.h>
 
 #include "mesh_topology.h"
+#include "vp_vec3.h"
 
-static void sub(const double *a, const double *b, double *r) { r[0] = a[0] - b[0], r[1] = a[1] - b[1], r[2] = a[2] - b[2]; }
-static void cross(const double *a, const double *b, double *r)
-{
-    r[0] = a[1] * b[2] - a[2] * b[1], r[1] = a[2] * b[0] - a[0] * b[2], r[2] = a[0] * b[1] - a[1] * b[0];
-}
-static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static int same(const double *a, const double *b) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
 static double clamp01(double t) { return t < 0 ? 0 : t > 1 ? 1 : t; }
 
@@ -20,15 +15,15 @@ static double clamp01(double t) { return t < 0 ? 0 : t > 1 ? 1 : t; }
 static double seg_seg_d2(const double *p1, const double *q1, const double *p2, const double *q2)
 {
     double d1[3], d2[3], r[3], c1[3], c2[3], d[3];
-    sub(q1, p1, d1), sub(q2, p2, d2), sub(p1, p2, r);
-    double a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r), s, t;
-    if (a <= 0 && e <= 0) return dot(r, r);
+    vp_v3_sub(q1, p1, d1), vp_v3_sub(q2, p2, d2), vp_v3_sub(p1, p2, r);
+    double a = vp_v3_dot(d1, d1), e = vp_v3_dot(d2, d2), f = vp_v3_dot(d2, r), s, t;
+    if (a <= 0 && e <= 0) return vp_v3_dot(r, r);
     if (a <= 0) s = 0, t = clamp01(f / e);
     else {
-        double c = dot(d1, r);
+        double c = vp_v3_dot(d1, r);
         if (e <= 0) t = 0, s = clamp01(-c / a);
         else {
-            double b = dot(d1, d2), den = a * e - b * b;
+            double b = vp_v3_dot(d1, d2), den = a * e - b * b;
             s = den > 0 ? clamp01((b * f - c * e) / den) : 0;
             t = (b * s + f) / e;
             if (t < 0) t = 0, s = clamp01(-c / a);
@@ -36,8 +31,8 @@ static double seg_seg_d2(const double *p1, const double *q1, const double *p2, c
         }
     }
     for (int k = 0; k < 3; k++) c1[k] = p1[k] + d1[k] * s, c2[k] = p2[k] + d2[k] * t;
-    sub(c1, c2, d);
-    return dot(d, d);
+    vp_v3_sub(c1, c2, d);
+    return vp_v3_dot(d, d);
 }
 
 /* Edge s-w of one face, from the node s it shares with face (s, a, b) of normal n = (a-s) x (b-s),
@@ -48,28 +43,28 @@ static int edge_hugs(const double *s, const double *w, const double *a, const do
                      double sin_max)
 {
     double e[3], ea[3], eb[3], p[3], t[3];
-    sub(w, s, e);
-    double nn = dot(n, n), h = dot(n, e);
-    if (!(nn > 0) || h * h > sin_max * sin_max * nn * dot(e, e)) return 0;
-    sub(a, s, ea), sub(b, s, eb);
+    vp_v3_sub(w, s, e);
+    double nn = vp_v3_dot(n, n), h = vp_v3_dot(n, e);
+    if (!(nn > 0) || h * h > sin_max * sin_max * nn * vp_v3_dot(e, e)) return 0;
+    vp_v3_sub(a, s, ea), vp_v3_sub(b, s, eb);
     for (int k = 0; k < 3; k++) p[k] = e[k] - h / nn * n[k]; /* e projected into the face's plane */
-    double lp = sqrt(dot(p, p)), la = sqrt(dot(ea, ea)), lb = sqrt(dot(eb, eb)), ln = sqrt(nn);
-    if (!(lp > 0) || dot(p, ea) * lb + dot(p, eb) * la <= 0) return 0; /* not towards the corner's side */
+    double lp = sqrt(vp_v3_dot(p, p)), la = sqrt(vp_v3_dot(ea, ea)), lb = sqrt(vp_v3_dot(eb, eb)), ln = sqrt(nn);
+    if (!(lp > 0) || vp_v3_dot(p, ea) * lb + vp_v3_dot(p, eb) * la <= 0) return 0; /* not towards the corner's side */
     /* the signed sines of the angles from the corner's first side to p and from p to its second */
-    cross(ea, p, t);
-    if (dot(t, n) < -sin_max * la * lp * ln) return 0;
-    cross(p, eb, t);
-    return dot(t, n) >= -sin_max * lp * lb * ln;
+    vp_v3_cross(ea, p, t);
+    if (vp_v3_dot(t, n) < -sin_max * la * lp * ln) return 0;
+    vp_v3_cross(p, eb, t);
+    return vp_v3_dot(t, n) >= -sin_max * lp * lb * ln;
 }
 
 /* The nodes of T all farther than gap on one side of the plane through o with normal n. */
 static int beyond(const double *const T[3], const double *n, const double *o, double gap)
 {
-    double m = gap * sqrt(dot(n, n)), d[3];
+    double m = gap * sqrt(vp_v3_dot(n, n)), d[3];
     int p = 0, q = 0;
     for (int k = 0; k < 3; k++) {
-        sub(T[k], o, d);
-        double x = dot(n, d);
+        vp_v3_sub(T[k], o, d);
+        double x = vp_v3_dot(n, d);
         p += x > m, q += x < -m;
     }
     return p == 3 || q == 3;
@@ -80,16 +75,16 @@ static int beyond(const double *const T[3], const double *n, const double *o, do
 static int steep_one_side(const double *s, const double *w1, const double *w2, const double *n, double sin_max)
 {
     double e1[3], e2[3];
-    sub(w1, s, e1), sub(w2, s, e2);
-    double h1 = dot(n, e1), h2 = dot(n, e2), m = sin_max * sin_max * dot(n, n);
-    return h1 * h2 > 0 && h1 * h1 > m * dot(e1, e1) && h2 * h2 > m * dot(e2, e2);
+    vp_v3_sub(w1, s, e1), vp_v3_sub(w2, s, e2);
+    double h1 = vp_v3_dot(n, e1), h2 = vp_v3_dot(n, e2), m = sin_max * sin_max * vp_v3_dot(n, n);
+    return h1 * h2 > 0 && h1 * h1 > m * vp_v3_dot(e1, e1) && h2 * h2 > m * vp_v3_dot(e2, e2);
 }
 
 int vp_tris_near(const double *const A[3], const double *const B[3], double gap, double sin_max)
 {
     double na[3], nb[3], u[3], v[3];
-    sub(A[1], A[0], u), sub(A[2], A[0], v), cross(u, v, na);
-    sub(B[1], B[0], u), sub(B[2], B[0], v), cross(u, v, nb);
+    vp_v3_sub(A[1], A[0], u), vp_v3_sub(A[2], A[0], v), vp_v3_cross(u, v, na);
+    vp_v3_sub(B[1], B[0], u), vp_v3_sub(B[2], B[0], v), vp_v3_cross(u, v, nb);
     return vp_tris_near_n(A, B, na, nb, gap, sin_max);
 }
 

@@ -9,6 +9,7 @@
 #include "mesh_topology.h"
 #include "vp_surface.h"
 #include "vp_union_find.h"
+#include "vp_vec3.h"
 
 vp_heal_opts vp_heal_defaults(void)
 {
@@ -65,9 +66,8 @@ static vp_status merge_nodes(vp_mesh *m, double tol, int64_t *merged)
     for (int32_t f = 0; !s && f < m->nt; f++) {
         int32_t *t = m->t + 3 * (size_t)f;
         double *p[3] = {m->P + 3 * (size_t)t[0], m->P + 3 * (size_t)t[1], m->P + 3 * (size_t)t[2]};
-        double e[3], u[3], v[3], n[3];
-        for (int k = 0; k < 3; k++) u[k] = p[1][k] - p[0][k], v[k] = p[2][k] - p[0][k];
-        n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+        double e[3], n[3];
+        vp_v3_normal(p[0], p[1], p[2], n);
         for (int k = 0; k < 3; k++) {
             double d2 = 0;
             for (int a = 0; a < 3; a++) d2 += (p[(k + 1) % 3][a] - p[k][a]) * (p[(k + 1) % 3][a] - p[k][a]);
@@ -353,9 +353,8 @@ static vp_status orient(vp_mesh *m, int64_t *flipped)
             int32_t f = queue[qh++];
             const int32_t *t = m->t + 3 * (size_t)f;
             double *a = m->P + 3 * (size_t)t[0], *b = m->P + 3 * (size_t)t[1], *c = m->P + 3 * (size_t)t[2];
-            double u[3], v[3], n[3];
-            for (int k = 0; k < 3; k++) u[k] = b[k] - a[k], v[k] = c[k] - a[k];
-            n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+            double n[3];
+            vp_v3_normal(a, b, c, n);
             double ar = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
             if (ar > best_area) best_area = ar, best = f;
             for (int k = 0; k < 3; k++) {
@@ -376,10 +375,9 @@ static vp_status orient(vp_mesh *m, int64_t *flipped)
         }
         /* outward: a point just outside the largest face must be outside the whole mesh */
         const int32_t *t = m->t + 3 * (size_t)best;
-        double p[3], u[3], v[3], n[3];
+        double p[3], n[3];
         double *a = m->P + 3 * (size_t)t[0], *b = m->P + 3 * (size_t)t[1], *c = m->P + 3 * (size_t)t[2];
-        for (int k = 0; k < 3; k++) u[k] = b[k] - a[k], v[k] = c[k] - a[k];
-        n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+        vp_v3_normal(a, b, c, n);
         double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         if (len > 0) {
             double eps = 1e-3 * sqrt(0.5 * len);

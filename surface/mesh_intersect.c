@@ -8,13 +8,8 @@
 
 #include "mesh_topology.h"
 #include "vp_surface.h"
+#include "vp_vec3.h"
 
-static void sub(const double *a, const double *b, double *r) { r[0] = a[0] - b[0], r[1] = a[1] - b[1], r[2] = a[2] - b[2]; }
-static void cross(const double *a, const double *b, double *r)
-{
-    r[0] = a[1] * b[2] - a[2] * b[1], r[1] = a[2] * b[0] - a[0] * b[2], r[2] = a[0] * b[1] - a[1] * b[0];
-}
-static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 /* fmax is a library call (its NaN rules): 1.5 % of the 1 mm bench's CPU samples (perf), most of
  * them from the tests below, whose arguments are never NaN */
 static inline double dmax(double a, double b) { return a > b ? a : b; }
@@ -25,17 +20,17 @@ static int mt_hit(const double *o, const double *d, const double *a, const doubl
                   double *u, double *v)
 {
     double e1[3], e2[3], pv[3], tv[3], qv[3];
-    sub(b, a, e1), sub(c, a, e2);
-    cross(d, e2, pv);
-    double det = dot(e1, pv);
-    double scale = sqrt(dot(e1, e1) * dot(e2, e2) * dot(d, d));
+    vp_v3_sub(b, a, e1), vp_v3_sub(c, a, e2);
+    vp_v3_cross(d, e2, pv);
+    double det = vp_v3_dot(e1, pv);
+    double scale = sqrt(vp_v3_dot(e1, e1) * vp_v3_dot(e2, e2) * vp_v3_dot(d, d));
     if (fabs(det) <= 1e-12 * scale) return 0;
     double inv = 1.0 / det;
-    sub(o, a, tv);
-    *u = dot(tv, pv) * inv;
-    cross(tv, e1, qv);
-    *v = dot(d, qv) * inv;
-    *s = dot(e2, qv) * inv;
+    vp_v3_sub(o, a, tv);
+    *u = vp_v3_dot(tv, pv) * inv;
+    vp_v3_cross(tv, e1, qv);
+    *v = vp_v3_dot(d, qv) * inv;
+    *s = vp_v3_dot(e2, qv) * inv;
     return 1;
 }
 
@@ -55,7 +50,7 @@ static int seg_crosses(const double *p, const double *q, const double *a, const 
         return 0;
     const double eps = 1e-9;
     double d[3], s, u, v;
-    sub(q, p, d);
+    vp_v3_sub(q, p, d);
     if (!mt_hit(p, d, a, b, c, &s, &u, &v)) return 0;
     return s > eps && s < 1 - eps && u > eps && v > eps && u + v < 1 - eps;
 }
@@ -66,20 +61,20 @@ static int seg_crosses(const double *p, const double *q, const double *a, const 
 static int straddles(const double *const A[3], const double *const B[3])
 {
     double e1[3], e2[3], n[3];
-    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
-    cross(e1, e2, n);
+    vp_v3_sub(A[1], A[0], e1), vp_v3_sub(A[2], A[0], e2);
+    vp_v3_cross(e1, e2, n);
     double l = 0;
     for (int k = 0; k < 3; k++) {
         double d[3];
-        sub(B[k], A[0], d);
-        l = dmax(l, dot(d, d));
+        vp_v3_sub(B[k], A[0], d);
+        l = dmax(l, vp_v3_dot(d, d));
     }
-    double tol = 1e-10 * sqrt(dot(n, n) * dmax(l, dmax(dot(e1, e1), dot(e2, e2))));
+    double tol = 1e-10 * sqrt(vp_v3_dot(n, n) * dmax(l, dmax(vp_v3_dot(e1, e1), vp_v3_dot(e2, e2))));
     int pos = 0, neg = 0;
     for (int k = 0; k < 3; k++) {
         double d[3];
-        sub(B[k], A[0], d);
-        double x = dot(n, d);
+        vp_v3_sub(B[k], A[0], d);
+        double x = vp_v3_dot(n, d);
         pos |= x > tol, neg |= x < -tol;
     }
     return pos && neg;
@@ -132,9 +127,9 @@ static int seg_in_plane_hits(const double *p, const double *q, const double *con
 static int on_plane(const double *const T[3], const double n[3], const double *x)
 {
     double d[3], e1[3], e2[3];
-    sub(x, T[0], d), sub(T[1], T[0], e1), sub(T[2], T[0], e2);
-    double l = dmax(dot(d, d), dmax(dot(e1, e1), dot(e2, e2)));
-    return fabs(dot(n, d)) <= 1e-10 * sqrt(dot(n, n) * l);
+    vp_v3_sub(x, T[0], d), vp_v3_sub(T[1], T[0], e1), vp_v3_sub(T[2], T[0], e2);
+    double l = dmax(vp_v3_dot(d, d), dmax(vp_v3_dot(e1, e1), vp_v3_dot(e2, e2)));
+    return fabs(vp_v3_dot(n, d)) <= 1e-10 * sqrt(vp_v3_dot(n, n) * l);
 }
 
 /* An edge of B lying in A's plane that meets A's interior: the faces touch along a line inside
@@ -143,8 +138,8 @@ static int on_plane(const double *const T[3], const double n[3], const double *x
 static int edge_in_face(const double *const A[3], const double *const B[3])
 {
     double e1[3], e2[3], n[3];
-    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
-    cross(e1, e2, n);
+    vp_v3_sub(A[1], A[0], e1), vp_v3_sub(A[2], A[0], e2);
+    vp_v3_cross(e1, e2, n);
     int on[3];
     for (int k = 0; k < 3; k++) on[k] = on_plane(A, n, B[k]);
     for (int k = 0; k < 3; k++)
@@ -162,16 +157,16 @@ static int edge_in_face(const double *const A[3], const double *const B[3])
 static int tris_apart(const double *const A[3], const double *const B[3])
 {
     double e1[3], e2[3], n[3], d[3], x[3], l = 0;
-    sub(A[1], A[0], e1), sub(A[2], A[0], e2);
-    cross(e1, e2, n);
+    vp_v3_sub(A[1], A[0], e1), vp_v3_sub(A[2], A[0], e2);
+    vp_v3_cross(e1, e2, n);
     int own[3], nown = 0;
     for (int k = 0; k < 3; k++) {
         own[k] = !same_point(B[k], A[0]) && !same_point(B[k], A[1]) && !same_point(B[k], A[2]);
         nown += own[k];
-        sub(B[k], A[0], d), x[k] = dot(n, d), l = dmax(l, dot(d, d));
+        vp_v3_sub(B[k], A[0], d), x[k] = vp_v3_dot(n, d), l = dmax(l, vp_v3_dot(d, d));
     }
     if (!nown) return 0;
-    double tol = 1e-8 * sqrt(dot(n, n) * dmax(l, dmax(dot(e1, e1), dot(e2, e2))));
+    double tol = 1e-8 * sqrt(vp_v3_dot(n, n) * dmax(l, dmax(vp_v3_dot(e1, e1), vp_v3_dot(e2, e2))));
     int pos = 0, neg = 0;
     for (int k = 0; k < 3; k++)
         if (own[k]) pos += x[k] > tol, neg += x[k] < -tol;
@@ -430,36 +425,36 @@ int vp_mesh_point_inside(const vp_mesh *m, const double p[3])
 double vp_point_tri_d2(const double *p, const double *a, const double *b, const double *c)
 {
     double ab[3], ac[3], ap[3], bp[3], cp[3], r[3];
-    sub(b, a, ab), sub(c, a, ac), sub(p, a, ap);
-    double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return dot(ap, ap);
-    sub(p, b, bp);
-    double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return dot(bp, bp);
+    vp_v3_sub(b, a, ab), vp_v3_sub(c, a, ac), vp_v3_sub(p, a, ap);
+    double d1 = vp_v3_dot(ab, ap), d2 = vp_v3_dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return vp_v3_dot(ap, ap);
+    vp_v3_sub(p, b, bp);
+    double d3 = vp_v3_dot(ab, bp), d4 = vp_v3_dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return vp_v3_dot(bp, bp);
     double vc = d1 * d4 - d3 * d2;
     if (vc <= 0 && d1 >= 0 && d3 <= 0) {
         double v = d1 / (d1 - d3);
         for (int k = 0; k < 3; k++) r[k] = ap[k] - v * ab[k];
-        return dot(r, r);
+        return vp_v3_dot(r, r);
     }
-    sub(p, c, cp);
-    double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return dot(cp, cp);
+    vp_v3_sub(p, c, cp);
+    double d5 = vp_v3_dot(ab, cp), d6 = vp_v3_dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return vp_v3_dot(cp, cp);
     double vb = d5 * d2 - d1 * d6;
     if (vb <= 0 && d2 >= 0 && d6 <= 0) {
         double w = d2 / (d2 - d6);
         for (int k = 0; k < 3; k++) r[k] = ap[k] - w * ac[k];
-        return dot(r, r);
+        return vp_v3_dot(r, r);
     }
     double va = d3 * d6 - d5 * d4;
     if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
         double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
         for (int k = 0; k < 3; k++) r[k] = p[k] - (b[k] + w * (c[k] - b[k]));
-        return dot(r, r);
+        return vp_v3_dot(r, r);
     }
     double den = 1.0 / (va + vb + vc), v = vb * den, w = vc * den;
     for (int k = 0; k < 3; k++) r[k] = p[k] - (a[k] + ab[k] * v + ac[k] * w);
-    return dot(r, r);
+    return vp_v3_dot(r, r);
 }
 
 static size_t lower_bound(const uint64_t *k, size_t n, uint64_t x)

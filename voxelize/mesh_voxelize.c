@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_vec3.h"
 #include "vp_voxelize.h"
 
 static int cmp_u64(const void *a, const void *b)
@@ -121,8 +122,8 @@ vp_status vp_mesh_inside_mask(const vp_mesh *m, const vp_grid *g, uint8_t *mask,
                 int s0 = edge_sign(A, B, py, pz), s1 = edge_sign(B, C, py, pz), s2 = edge_sign(C, A, py, pz);
                 if (!(s0 == s1 && s1 == s2 && s0 != 0)) continue;
                 /* x where the row meets the face's plane */
-                double u[3] = {B[0] - A[0], B[1] - A[1], B[2] - A[2]}, v[3] = {C[0] - A[0], C[1] - A[1], C[2] - A[2]};
-                double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+                double n[3];
+                vp_v3_normal(A, B, C, n);
                 double x = A[0] - (n[1] * (py - A[1]) + n[2] * (pz - A[2])) / n[0];
                 if (nx == cap) {
                     double *nxs = realloc(xs, sizeof(double) * cap * 2);
