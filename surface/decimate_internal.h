@@ -319,7 +319,8 @@ vp_status vp_dec_flat_run(dctx *D);
  * (-1: out of memory), and the quadric pass itself. */
 int vp_dec_push_edge(dctx *D, int32_t u, int32_t v);
 vp_status vp_dec_quadric_run(dctx *D);
-/* decimate_pass.c */
+/* decimate_pass.c: count[T], T = 0..max_id, the faces from face `from` on with T on a side; a
+ * pass's three steps (decimate_pass.c says what each does) and the three in a row on the whole mesh. */
 void vp_dec_count_tissues(const vp_mmesh *mm, int32_t from, int max_id, int64_t *count);
 vp_status vp_dec_pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
                             const block_lim *lim, int batch, uint8_t **kind);
