@@ -10,8 +10,8 @@
 #include "vp_surface.h"
 #include "vp_vec3.h"
 
-/* fmax is a library call (its NaN rules): 1.5 % of the 1 mm bench's CPU samples (perf), most of
- * them from the tests below, whose arguments are never NaN */
+/* fmax is a library call (its NaN rules), a visible cost in the tests below, whose arguments are
+ * never NaN */
 static inline double dmax(double a, double b) { return a > b ? a : b; }
 
 /* Moller-Trumbore: ray o + s d hits triangle (a,b,c) at s with barycentrics (u,v); 0 when
