@@ -101,6 +101,10 @@ typedef struct block_lim {
 #define VP_DECIMATE_QFLOOR 0.2
 #endif
 
+/* The vp_dec_* functions below are the decimator's own: hidden from libvoxphantom's exports (as
+ * when they were static in one file), so calls between the parts stay direct. */
+#pragma GCC visibility push(hidden)
+
 /* ---- hot helpers ---- */
 
 /* fmin/fmax are library calls (NaN rules), too slow for the box tests */
@@ -330,5 +334,7 @@ vp_status vp_dec_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *coun
 /* decimate_slab.c: one pass (or the flat sweeps) on four z-slabs in parallel, then put together. */
 vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f, int batch,
                         uint8_t **kind);
+
+#pragma GCC visibility pop
 
 #endif
