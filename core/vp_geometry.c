@@ -93,7 +93,7 @@ vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond, const
     memset(q, 0, sizeof *q);
     q->tissue = tissue;
     q->ncond = (uint8_t)ncond;
-    memcpy(q->cond, cond, (size_t)ncond * sizeof *cond);
+    if (ncond) memcpy(q->cond, cond, (size_t)ncond * sizeof *cond); /* cond may be NULL when ncond is 0 */
     return VP_OK;
 }
 
