@@ -92,6 +92,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (strcmp(v, "voltage") == 0) c.bc = VP_BC_VOLTAGE;
         else if (strcmp(v, "current") == 0) c.bc = VP_BC_CURRENT;
         else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
+        c.bc_given = 1;
     }
     if ((v = vp_opts_get(o, "faces"))) {
         if (strcmp(v, "harmonic") == 0) c.faces = VP_FACES_HARMONIC;

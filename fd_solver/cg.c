@@ -90,9 +90,10 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     double relres = 1;
     for (int k = 1; k <= o->max_iter; k++) {
         double pq = vp_mg_apply(L, p, q);
-        if (!(pq > 0) || !isfinite(rz)) {
-            st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g): the system "
-                              "or the preconditioner is not positive definite", k, pq);
+        /* both curvatures must be positive: p'Ap for the system, r'z for the preconditioner */
+        if (!(pq > 0) || !(rz > 0) || !isfinite(rz)) {
+            st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g, r'z = %g): the "
+                              "system or the preconditioner is not positive definite", k, pq, rz);
             goto done;
         }
         const double alpha = rz / pq;

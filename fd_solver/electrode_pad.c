@@ -4,6 +4,7 @@
  * thickness (Euclidean distance to the nearest contact face, propagated cell to cell as in
  * Danielsson's vector distance transform), so the pad is conformal to the skin with no gap. */
 #include "vp_electrode.h"
+#include "vp_log.h"
 
 #include <float.h>
 #include <math.h>
@@ -330,6 +331,14 @@ vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const 
         st = vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", what);
         goto fail;
     }
+    /* the area of skin the pad really covers: each staircase face projected on the tangent plane */
+    for (size_t i = 0; i < pad->n_contact; i++) {
+        const vp_bc_face *f = &pad->contact[i];
+        pad->contact_area_m2 += vp_face_area_m2(g, f->axis) * fabs(fp.n[f->axis]);
+    }
+    if (pad->contact_area_m2 < 0.8 * pad->area_m2)
+        vp_log_warn("%s: the pad touches %.1f cm^2 of skin, less than 80%% of its %.1f cm^2 (does it hang over an edge?)",
+                    what, pad->contact_area_m2 * 1e4, pad->area_m2 * 1e4);
 
     if (spec->thickness_mm <= 0) {
         pad->outer = pad->contact;

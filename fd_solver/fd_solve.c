@@ -75,6 +75,47 @@ static void apply_double(const vp_mg_level *L, const double *x, double *y)
     }
 }
 
+/* The boundary conditions' part of the right-hand side, added to b: a Dirichlet term uses the
+ * conductance as rounded onto the diagonal, so that the system stays consistent (with several
+ * terms on one cell: their conductance-weighted mean voltage); scratch holds zeros on entry and
+ * on return. */
+static void rhs_terms(const vp_fd_system *s, const vp_mg_level *L, double *b, double *scratch)
+{
+    for (size_t q = 0; q < s->nd; q++) b[s->d_cell[q]] += s->d_g[q] * s->d_v[q];
+    for (size_t q = 0; q < s->nd; q++) scratch[s->d_cell[q]] += s->d_g[q];
+    for (size_t q = 0; q < s->nd; q++) {
+        size_t c = s->d_cell[q];
+        if (scratch[c] != 0) b[c] *= (double)L->dg[c] / scratch[c], scratch[c] = 0;
+    }
+    for (size_t q = 0; q < s->nc; q++) b[s->c_cell[q]] += s->c_amps[q];
+}
+
+/* ||b - A x|| / bnorm from scratch: the residual CG's recursion tracks drifts from the true one
+ * by rounding, so the solve reports both. work: n + 2 doubles (overwritten). */
+static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const double *x, const int32_t *root,
+                            const double *bmean, double bnorm, double *work)
+{
+    const size_t n = L->ncell;
+    double *b = vp_calloc_huge(n + 2, sizeof *b);
+    if (!b || !(bnorm > 0)) {
+        free(b);
+        return NAN;
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < n + 2; c++) work[c] = 0;
+    rhs_terms(s, L, b, work);
+    apply_double(L, x, work);
+    double rr = 0;
+#pragma omp parallel for reduction(+ : rr) schedule(static)
+    for (size_t c = 1; c <= n; c++) {
+        if (L->dg[c] < 0) continue;
+        double r = b[c] - (root && root[c] >= 0 ? bmean[root[c]] : 0) - work[c];
+        rr += r * r;
+    }
+    free(b);
+    return sqrt(rr) / bnorm;
+}
+
 static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *xout, vp_fd_stats *st)
 {
     double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
@@ -198,21 +239,17 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
      * the system stays consistent (with several terms on one cell: their conductance-weighted
      * mean voltage) */
-    for (size_t q = 0; q < s->nd; q++) b[s->d_cell[q]] += s->d_g[q] * s->d_v[q];
-    for (size_t q = 0; q < s->nd; q++) x[s->d_cell[q]] += s->d_g[q];
-    for (size_t q = 0; q < s->nd; q++) {
-        size_t c = s->d_cell[q];
-        if (x[c] != 0) b[c] *= (double)L->dg[c] / x[c], x[c] = 0;
-    }
-    for (size_t q = 0; q < s->nc; q++) b[s->c_cell[q]] += s->c_amps[q];
-    psum = calloc((size_t)n_neumann + 1, sizeof *psum);
+    rhs_terms(s, L, b, x);
+    psum = calloc(2 * ((size_t)n_neumann + 1), sizeof *psum);
     if (!psum) goto oom;
+    double *bmean = psum + n_neumann + 1; /* per pure-current part: the mean removed from b */
     if (n_neumann) {
         for (size_t c = 1; c <= n; c++)
             if (root[c] >= 0) psum[root[c]] += b[c];
+        for (int q = 0; q < n_neumann; q++) bmean[q] = psum[q] / part_count[q];
 #pragma omp parallel for schedule(static)
         for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) b[c] -= psum[root[c]] / part_count[root[c]];
+            if (root[c] >= 0) b[c] -= bmean[root[c]];
     } else {
         free(root); /* not needed any more: its memory goes back before CG */
         root = NULL;
@@ -244,11 +281,13 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         free(x0);
     }
     double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
+    const double true_rel = rc ? NAN : true_residual(s, L, x, n_neumann ? root : NULL, bmean, bnorm, xout);
     if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
     if (st) {
         memset(st, 0, sizeof *st);
         st->iterations = it;
         st->rel_residual = rel;
+        st->true_rel_residual = true_rel;
         st->converged = rc == VP_OK;
         st->levels = s->mg.nlev;
         st->n_active = nact;
@@ -265,8 +304,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     }
     if (rc) goto fail;
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
-           "solver: %zu cells, %d levels, %d CG iterations to relative residual %.2e; setup %.2f s, solve %.2f s",
-           nact, s->mg.nlev, it, rel, t_setup, t_solve);
+           "solver: %zu cells, %d levels, %d CG iterations to relative residual %.2e (true %.2e); setup %.2f s, "
+           "solve %.2f s",
+           nact, s->mg.nlev, it, rel, true_rel, t_setup, t_solve);
     /* zero mean on pure-current components */
     if (n_neumann) {
         for (int q = 0; q < n_neumann; q++) psum[q] = 0;

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "vp_montage_json.h"
 #include "vp_units.h"
 
 
@@ -93,8 +94,9 @@ static vp_status json_number_or_quantity(const cJSON *it, const char *unit, cons
     return vp_error_set(VP_ERR_FORMAT, "%s: expected a number", what);
 }
 
-vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_solve_config *c)
+vp_status vp_json_file_text(const char *path, const char *what_kind, char **out)
 {
+    *out = NULL;
     FILE *fp = fopen(path, "rb");
     if (!fp) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     fseek(fp, 0, SEEK_END);
@@ -102,7 +104,7 @@ vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_s
     fseek(fp, 0, SEEK_SET);
     if (len < 0 || len > (1 << 24)) {
         fclose(fp);
-        return vp_error_set(VP_ERR_FORMAT, "%s: not a montage file", path);
+        return vp_error_set(VP_ERR_FORMAT, "%s: not a %s file", path, what_kind);
     }
     char *txt = malloc((size_t)len + 1);
     if (!txt || fread(txt, 1, (size_t)len, fp) != (size_t)len) {
@@ -111,19 +113,67 @@ vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_s
     }
     fclose(fp);
     txt[len] = '\0';
+    *out = txt;
+    return VP_OK;
+}
+
+vp_status vp_pad_from_json(const cJSON *e, const char *what, vp_pad_spec *pad)
+{
+    const cJSON *it;
+    if ((it = cJSON_GetObjectItemCaseSensitive(e, "shape"))) {
+        if (cJSON_IsString(it) && strcmp(it->valuestring, "rect") == 0) pad->shape = VP_PAD_RECT;
+        else if (cJSON_IsString(it) && strcmp(it->valuestring, "disc") == 0) pad->shape = VP_PAD_DISC;
+        else return vp_error_set(VP_ERR_FORMAT, "%s: \"shape\" must be \"rect\" or \"disc\"", what);
+    }
+    if ((it = cJSON_GetObjectItemCaseSensitive(e, "size"))) {
+        if (cJSON_IsNumber(it) && it->valuedouble > 0) pad->size_mm[0] = pad->size_mm[1] = it->valuedouble;
+        else if (!cJSON_IsString(it) || vp_pad_size_parse(it->valuestring, pad))
+            return vp_error_set(VP_ERR_FORMAT, "%s: \"size\" must be \"WxH\" or a diameter in mm", what);
+    }
+    if ((it = cJSON_GetObjectItemCaseSensitive(e, "thickness"))) {
+        if (!cJSON_IsNumber(it) || !(it->valuedouble >= 0))
+            return vp_error_set(VP_ERR_FORMAT, "%s: \"thickness\" must be a number of mm >= 0", what);
+        pad->thickness_mm = it->valuedouble;
+    }
+    if ((it = cJSON_GetObjectItemCaseSensitive(e, "angle"))) {
+        if (!cJSON_IsNumber(it)) return vp_error_set(VP_ERR_FORMAT, "%s: \"angle\" must be a number of degrees", what);
+        pad->angle_deg = it->valuedouble;
+    }
+    return VP_OK;
+}
+
+vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_solve_config *c)
+{
+    char *txt;
+    vp_status st = vp_json_file_text(path, "montage", &txt);
+    if (st) return st;
     cJSON *root = cJSON_Parse(txt);
     free(txt);
+    if (!root) return vp_error_set(VP_ERR_FORMAT, "%s: invalid JSON", path);
+    st = vp_montage_from_json(root, path, pad_default, c);
+    cJSON_Delete(root);
+    return st;
+}
+
+vp_status vp_montage_from_json(const cJSON *root, const char *path, const vp_pad_spec *pad_default, vp_solve_config *c)
+{
     vp_status st = VP_OK;
     char what[4200];
-    if (!root) return vp_error_set(VP_ERR_FORMAT, "%s: invalid JSON", path);
     const cJSON *bc = cJSON_GetObjectItemCaseSensitive(root, "bc");
     if (bc) {
-        if (cJSON_IsString(bc) && strcmp(bc->valuestring, "voltage") == 0) c->bc = VP_BC_VOLTAGE;
-        else if (cJSON_IsString(bc) && strcmp(bc->valuestring, "current") == 0) c->bc = VP_BC_CURRENT;
+        vp_bc_kind k;
+        if (cJSON_IsString(bc) && strcmp(bc->valuestring, "voltage") == 0) k = VP_BC_VOLTAGE;
+        else if (cJSON_IsString(bc) && strcmp(bc->valuestring, "current") == 0) k = VP_BC_CURRENT;
         else {
             st = vp_error_set(VP_ERR_FORMAT, "%s: \"bc\" must be \"voltage\" or \"current\"", path);
             goto done;
         }
+        if (c->bc_given && k != c->bc) {
+            st = vp_error_set(VP_ERR_ARG, "%s: \"bc\": \"%s\" disagrees with --bc %s (give one of them)", path,
+                              bc->valuestring, c->bc == VP_BC_VOLTAGE ? "voltage" : "current");
+            goto done;
+        }
+        c->bc = k;
     }
     const cJSON *els = cJSON_GetObjectItemCaseSensitive(root, "electrodes");
     int n = cJSON_GetArraySize(els);
@@ -163,23 +213,7 @@ vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_s
             goto done;
         }
         if ((st = json_number_or_quantity(it, "A", what, &s->current_A))) goto done;
-        if ((it = cJSON_GetObjectItemCaseSensitive(e, "shape"))) {
-            if (cJSON_IsString(it) && strcmp(it->valuestring, "rect") == 0) s->pad.shape = VP_PAD_RECT;
-            else if (cJSON_IsString(it) && strcmp(it->valuestring, "disc") == 0) s->pad.shape = VP_PAD_DISC;
-            else goto bad_field;
-        }
-        if ((it = cJSON_GetObjectItemCaseSensitive(e, "size"))) {
-            if (cJSON_IsNumber(it)) s->pad.size_mm[0] = s->pad.size_mm[1] = it->valuedouble;
-            else if (!cJSON_IsString(it) || vp_pad_size_parse(it->valuestring, &s->pad)) goto bad_field;
-        }
-        if ((it = cJSON_GetObjectItemCaseSensitive(e, "thickness"))) {
-            if (!cJSON_IsNumber(it) || !(it->valuedouble >= 0)) goto bad_field;
-            s->pad.thickness_mm = it->valuedouble;
-        }
-        if ((it = cJSON_GetObjectItemCaseSensitive(e, "angle"))) {
-            if (!cJSON_IsNumber(it)) goto bad_field;
-            s->pad.angle_deg = it->valuedouble;
-        }
+        if ((st = vp_pad_from_json(e, what, &s->pad))) goto done;
         c->n_el++, i++;
         continue;
     bad_field:
@@ -188,7 +222,6 @@ vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_s
         goto done;
     }
 done:
-    cJSON_Delete(root);
     return st;
 }
 

@@ -16,6 +16,7 @@
 #include "vp_fields_io.h"
 #include "vp_log.h"
 #include "vp_solve.h"
+#include "vp_solve_json.h"
 
 /* The fields a solve can write, their files and units. */
 static const struct {
@@ -72,6 +73,33 @@ static cJSON *metric_json(const vp_metric_row *r, double J_in, int tissue)
     return o;
 }
 
+void vp_solution_results_json(const vp_solution *sol, cJSON *root)
+{
+    cJSON_AddNumberToObject(root, "V0_V", sol->V0);
+    cJSON_AddNumberToObject(root, "impedance_ohm", sol->impedance);
+    cJSON_AddNumberToObject(root, "power_W", sol->power_W);
+    cJSON_AddNumberToObject(root, "J_in_A_per_m2", sol->J_in);
+    cJSON *tis = cJSON_AddArrayToObject(root, "tissues");
+    double Ssum = 0;
+    for (int r = 0; r < sol->metrics.n_tissue; r++) {
+        if (sol->metrics.tissue[r].n_cells == 0) continue;
+        cJSON_AddItemToArray(tis, metric_json(&sol->metrics.tissue[r], sol->J_in, 1));
+        if (isfinite(sol->metrics.tissue[r].S)) Ssum += sol->metrics.tissue[r].S;
+    }
+    cJSON_AddNumberToObject(root, "S_sum", Ssum);
+    cJSON *reg = cJSON_AddArrayToObject(root, "regions");
+    for (int r = 0; r < sol->metrics.n_region; r++) cJSON_AddItemToArray(reg, metric_json(&sol->metrics.region[r], sol->J_in, 0));
+    if (sol->metrics.have_gm) {
+        cJSON *gm = cJSON_AddObjectToObject(root, "grey_matter");
+        cJSON_AddNumberToObject(gm, "voxels", (double)sol->metrics.gm_cells);
+        add_num(gm, "E_p95_V_per_m", sol->metrics.gm_p95);
+        add_num(gm, "E_p99_V_per_m", sol->metrics.gm_p99);
+        add_num(gm, "E_p99_9_V_per_m", sol->metrics.gm_p999);
+        cJSON_AddNumberToObject(gm, "focality_50pct_mL", sol->metrics.gm_focal50_m3 * 1e6);
+        cJSON_AddNumberToObject(gm, "focality_75pct_mL", sol->metrics.gm_focal75_m3 * 1e6);
+    }
+}
+
 static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
                                     const vp_solve_output_opts *o, const char *path, const double *t_write,
                                     const vp_grid *fg)
@@ -118,6 +146,7 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
         cJSON_AddNumberToObject(j, "thickness_mm", s->spec.pad.thickness_mm);
         cJSON_AddNumberToObject(j, "angle_deg", s->spec.pad.angle_deg);
         cJSON_AddNumberToObject(j, "area_cm2", s->pad.area_m2 * 1e4);
+        cJSON_AddNumberToObject(j, "contact_area_cm2", s->pad.contact_area_m2 * 1e4);
         cJSON_AddNumberToObject(j, "contact_faces", (double)s->pad.n_contact);
         cJSON_AddNumberToObject(j, "pad_voxels", (double)s->pad.n_pad);
         cJSON_AddNumberToObject(j, "voltage_V", s->voltage_V);
@@ -131,6 +160,12 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
     cJSON_AddNumberToObject(sv, "solves", sol->n_solves);
     cJSON_AddNumberToObject(sv, "iterations", st->iterations);
     cJSON_AddNumberToObject(sv, "rel_residual", st->rel_residual);
+    add_num(sv, "true_rel_residual", st->true_rel_residual);
+    if (c->check_sensitivity) {
+        cJSON *sr = cJSON_AddObjectToObject(sv, "sensitivity_resolves");
+        cJSON_AddNumberToObject(sr, "solves", sol->sens_solves);
+        cJSON_AddNumberToObject(sr, "iterations", sol->sens_iterations);
+    }
     cJSON_AddBoolToObject(sv, "converged", st->converged);
     cJSON_AddNumberToObject(sv, "tol", c->solve.tol);
     cJSON_AddNumberToObject(sv, "max_iter", c->solve.max_iter);
@@ -158,29 +193,7 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
         cJSON_AddNumberToObject(tm, "write_png", t_write[2 * q + 1]);
     }
 
-    cJSON_AddNumberToObject(root, "V0_V", sol->V0);
-    cJSON_AddNumberToObject(root, "impedance_ohm", sol->impedance);
-    cJSON_AddNumberToObject(root, "power_W", sol->power_W);
-    cJSON_AddNumberToObject(root, "J_in_A_per_m2", sol->J_in);
-    cJSON *tis = cJSON_AddArrayToObject(root, "tissues");
-    double Ssum = 0;
-    for (int r = 0; r < sol->metrics.n_tissue; r++) {
-        if (sol->metrics.tissue[r].n_cells == 0) continue;
-        cJSON_AddItemToArray(tis, metric_json(&sol->metrics.tissue[r], sol->J_in, 1));
-        if (isfinite(sol->metrics.tissue[r].S)) Ssum += sol->metrics.tissue[r].S;
-    }
-    cJSON_AddNumberToObject(root, "S_sum", Ssum);
-    cJSON *reg = cJSON_AddArrayToObject(root, "regions");
-    for (int r = 0; r < sol->metrics.n_region; r++) cJSON_AddItemToArray(reg, metric_json(&sol->metrics.region[r], sol->J_in, 0));
-    if (sol->metrics.have_gm) {
-        cJSON *gm = cJSON_AddObjectToObject(root, "grey_matter");
-        cJSON_AddNumberToObject(gm, "voxels", (double)sol->metrics.gm_cells);
-        add_num(gm, "E_p95_V_per_m", sol->metrics.gm_p95);
-        add_num(gm, "E_p99_V_per_m", sol->metrics.gm_p99);
-        add_num(gm, "E_p99_9_V_per_m", sol->metrics.gm_p999);
-        cJSON_AddNumberToObject(gm, "focality_50pct_mL", sol->metrics.gm_focal50_m3 * 1e6);
-        cJSON_AddNumberToObject(gm, "focality_75pct_mL", sol->metrics.gm_focal75_m3 * 1e6);
-    }
+    vp_solution_results_json(sol, root);
     char *txt = cJSON_Print(root);
     cJSON_Delete(root);
     if (!txt) return vp_error_set(VP_ERR_MEM, "%s: out of memory", path);

@@ -389,7 +389,7 @@ void vp_solution_free(vp_solution *sol)
     memset(sol, 0, sizeof *sol);
 }
 
-vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     memset(sol, 0, sizeof *sol);
     vp_status st;
@@ -407,10 +407,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     sol->n_el = c->n_el;
     sol->el = calloc((size_t)c->n_el, sizeof *sol->el);
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
-    for (int e = 0; e < c->n_el; e++) {
-        sol->el[e].spec = c->el[e];
-        if (c->el[e].current_A > 0) sol->I_in += c->el[e].current_A;
-    }
+    for (int e = 0; e < c->n_el; e++) sol->el[e].spec = c->el[e];
     if ((st = tissues_setup(v, c, sol))) goto fail;
     /* positions on the source volume, then the domain that holds the thickest pad */
     int margin = 0;
@@ -441,58 +438,125 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
             goto fail;
         const vp_pad *p = &sol->el[e].pad;
         vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
-                    p->skin_mm[1], p->skin_mm[2], p->n_contact,
-                    p->n_contact * vp_face_area_m2(&sol->dom.grid, 0) * 1e4, p->n_pad);
+                     p->skin_mm[1], p->skin_mm[2], p->n_contact, p->contact_area_m2 * 1e4, p->n_pad);
     }
-    /* J_in: the injected current over the anodes' nominal area (Table 5.3: 2 mA on 25 cm^2) */
-    double anode_area = 0;
-    for (int e = 0; e < c->n_el; e++)
-        if (c->el[e].current_A > 0) anode_area += sol->el[e].pad.area_m2;
-    sol->J_in = sol->I_in / anode_area;
     sol->times.t_pads = vp_time_now() - t1;
     sol->cpu.t_pads = vp_fd_cpu_now() - c1;
-    t1 = vp_time_now();
-    c1 = vp_fd_cpu_now();
-    if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
-    if ((st = index_electrodes(sol)) || (st = check_connectivity(sol))) goto fail;
+    return VP_OK;
+fail:
+    vp_solution_free(sol);
+    return st;
+}
+
+/* The system's faces for the solution's conductivities, as a callback for vp_fd_system_set_faces */
+static double refresh_face(const void *ctx, int i, int j, int k, int axis)
+{
+    return vp_face_geom_face_g(ctx, i, j, k, axis);
+}
+
+vp_status vp_solve_assemble(vp_solution *sol)
+{
+    double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    vp_status st;
+    if (sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
+        /* the same cells and pads: only the face conductances change with the conductivities */
+        vp_face_geom fg;
+        vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
+        st = vp_fd_system_set_faces(sol->sys, refresh_face, &fg);
+    } else {
+        if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
+        st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys);
+        if (!st) st = index_electrodes(sol);
+        if (!st) st = check_connectivity(sol);
+    }
+    sol->times.t_assembly += vp_time_now() - t1;
+    sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
+    return st;
+}
+
+/* I_in, J_in, the electrode voltages, V0 and the impedance of the currents in sol->el after V */
+static void montage_results(vp_solution *sol, const double *V)
+{
+    sol->I_in = 0;
+    double anode_area = 0;
+    for (int e = 0; e < sol->n_el; e++) {
+        sol->el[e].voltage_V = V[e];
+        if (sol->el[e].spec.current_A > 0) sol->I_in += sol->el[e].spec.current_A, anode_area += sol->el[e].pad.area_m2;
+    }
+    /* J_in: the injected current over the anodes' nominal area (Table 5.3: 2 mA on 25 cm^2) */
+    sol->J_in = anode_area > 0 ? sol->I_in / anode_area : NAN;
+    sol->V0 = montage_v0(sol, V);
+    sol->impedance = sol->V0 / sol->I_in;
+}
+
+vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0)
+{
     size_t n = vp_fd_system_size(sol->sys);
-    sol->phi = vp_malloc_huge(n * sizeof(double));
-    double *V = calloc((size_t)c->n_el, sizeof(double));
-    if (!sol->phi || !V) {
-        free(V);
-        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
-        goto fail;
-    }
-    sol->times.t_assembly = vp_time_now() - t1;
-    sol->cpu.t_assembly = vp_fd_cpu_now() - c1;
-    st = solve_montage(sol, sol->sys, sol->sigma_of_id, c, sol->phi, V);
-    if (!st) {
-        for (int e = 0; e < c->n_el; e++) sol->el[e].voltage_V = V[e];
-        sol->V0 = montage_v0(sol, V);
-        sol->impedance = sol->V0 / sol->I_in;
-    }
+    if (!sol->phi && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        return vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    double *V = calloc((size_t)sol->n_el, sizeof(double));
+    if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    vp_solve_config cc = *c;
+    cc.solve.x0 = x0;
+    const double s0 = sol->stats.setup_s, v0 = sol->stats.solve_s, cs0 = sol->stats.cpu_setup_s, cv0 = sol->stats.cpu_solve_s;
+    vp_status st = solve_montage(sol, sol->sys, sol->sigma_of_id, &cc, sol->phi, V);
+    if (!st) montage_results(sol, V);
     free(V);
-    if (st) goto fail;
-    sol->times.t_setup = sol->stats.setup_s;
-    sol->times.t_solve = sol->stats.solve_s;
-    sol->cpu.t_setup = sol->stats.cpu_setup_s;
-    sol->cpu.t_solve = sol->stats.cpu_solve_s;
-    vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves, sol->stats.iterations,
-                sol->V0, sol->impedance);
-    t1 = vp_time_now();
-    c1 = vp_fd_cpu_now();
-    if ((st = vp_solve_power(sol))) goto fail;
+    sol->times.t_setup += sol->stats.setup_s - s0, sol->times.t_solve += sol->stats.solve_s - v0;
+    sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
+    if (!st)
+        vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves,
+                     sol->stats.iterations, sol->V0, sol->impedance);
+    return st;
+}
+
+vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
+{
+    if (sol->bc != VP_BC_CURRENT) return vp_error_set(VP_ERR_ARG, "solve: a potential can be given for current electrodes only");
+    size_t n = vp_fd_system_size(sol->sys);
+    if (!sol->phi && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        return vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    double *V = calloc((size_t)sol->n_el, sizeof(double));
+    if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    if (phi != sol->phi) memcpy(sol->phi, phi, n * sizeof(double));
+    for (int e = 0; e < sol->n_el; e++) V[e] = electrode_mean_phi(sol, sol->sigma_of_id, e, sol->phi);
+    const double ref = V[sol->n_el - 1];
+    for (int e = 0; e < sol->n_el; e++) V[e] -= ref;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) sol->phi[i] -= ref;
+    montage_results(sol, V);
+    free(V);
+    return VP_OK;
+}
+
+vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
+{
+    double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    vp_status st = vp_solve_power(sol);
     sol->times.t_fields = vp_time_now() - t1;
     sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
-    if ((st = vp_solve_metrics(sol, v))) goto fail;
+    if (!st) st = vp_solve_metrics(sol, v);
     sol->times.t_metrics = vp_time_now() - t1;
     sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
+    return st;
+}
+
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    vp_status st = vp_solve_prepare(v, c, sol);
+    if (st) return st;
+    if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v))) goto fail;
     if (c->check_sensitivity) {
-        t1 = vp_time_now();
-        c1 = vp_fd_cpu_now();
-        if ((st = check_sensitivity(sol, c))) goto fail;
+        double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+        /* the re-solves' statistics are reported apart: the solver's are those of the solve */
+        const vp_fd_stats keep = sol->stats;
+        const int keep_solves = sol->n_solves;
+        st = check_sensitivity(sol, c);
+        sol->sens_solves = sol->n_solves - keep_solves, sol->sens_iterations = sol->stats.iterations - keep.iterations;
+        sol->stats = keep, sol->n_solves = keep_solves;
+        if (st) goto fail;
         sol->times.t_sensitivity = vp_time_now() - t1;
         sol->cpu.t_sensitivity = vp_fd_cpu_now() - c1;
     }

@@ -74,6 +74,8 @@ typedef struct {
     double normal[3];    /* outward unit normal there */
     double t1[3], t2[3]; /* footprint axes (after --pad-angle) */
     double area_m2;      /* nominal footprint area (50x50 mm: 25 cm^2) */
+    double contact_area_m2; /* the contact faces' area projected on the tangent plane (sum of
+                               A_f |e_f . n|): the skin the pad really touches */
     size_t *pad;         /* pad cells */
     size_t n_pad;
     vp_bc_face *contact; /* skin faces under the footprint (skin cell side) */

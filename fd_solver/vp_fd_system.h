@@ -76,7 +76,8 @@ typedef struct {
 
 typedef struct {
     int iterations;
-    double rel_residual;
+    double rel_residual;      /* CG's recursive residual ||r|| / ||b|| at the stop */
+    double true_rel_residual; /* ||b - A x|| / ||b|| recomputed from the solution */
     int converged;
     int levels;
     size_t n_active;        /* cells in the solve */

@@ -39,6 +39,7 @@ typedef struct {
     vp_electrode_spec *el;
     int n_el;
     vp_bc_kind bc;
+    int bc_given;              /* the user chose bc (--bc): a montage file's "bc" must agree */
     double pad_sigma;          /* S/m; < 0: the tissue table's saline row, else 2 */
     vp_face_scheme faces;
     vp_fd_solve_opts solve;
@@ -116,6 +117,7 @@ typedef struct {
     double J_in;              /* I_in / anode pad area (A/m^2) */
     vp_fd_stats stats;        /* of the last solve; iterations summed over solves */
     int n_solves;
+    int sens_solves, sens_iterations; /* of the --check-sensitivity re-solves, kept apart */
     size_t n_floating;
     int n_floating_parts;
     vp_metrics metrics;
@@ -128,6 +130,22 @@ typedef struct {
  * metrics and sensitivities. On failure sol is freed and the message set. */
 vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 void vp_solution_free(vp_solution *sol);
+
+/* The stages of vp_solve_run, for callers that share work between solves (sweep, leadfield):
+ *   prepare:  conductivity table, positions, the domain and a pad for every electrode of c;
+ *   assemble: the system for sol->sigma_of_id (again after a change of conductivities: with a
+ *             geometry only the face conductances are recomputed, the cells and pads stay);
+ *   currents: the solve of the currents in sol->el[e].spec.current_A (x0: a guess for the first
+ *             solve in storage order, e.g. the previous case's potential, or NULL);
+ *   finish:   power, exact responses and metrics.
+ * vp_solve_set_potential puts a potential made by superposition of current-electrode solves
+ * (storage order) in place, with the electrode voltages, V0 and J_in of sol->el's currents. On
+ * failure the stages leave sol for vp_solution_free. */
+vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+vp_status vp_solve_assemble(vp_solution *sol);
+vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
+vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
+vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v);
 
 /* Potential (V) of domain cell `cell`; NAN outside the solve. */
 double vp_solution_phi(const vp_solution *sol, size_t cell);

@@ -32,6 +32,11 @@ with open("unbalanced.json", "w") as f:
     json.dump({"electrodes": [{"position": "C3", "current": "2mA"}, {"position": "Fp2", "current": "-1mA"}]}, f)
 fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "unbalanced.json"], out, must_say="sum")
 fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "missing.json"], out, must_say="missing.json")
+# a montage file's "bc" and --bc must agree (the file used to win silently)
+with open("bc_current.json", "w") as f:
+    json.dump({"bc": "current", "electrodes": [{"position": "C3", "current": "2mA"}, {"position": "Fp2", "current": "-2mA"}]}, f)
+fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "bc_current.json", "--bc", "voltage"], out,
+              must_say="bc_current.json")
 
 # two separate conducting blocks: no conducting path between the electrodes
 lab = np.zeros((40, 20, 20), dtype=np.int16)

@@ -29,6 +29,16 @@ check_near(r["power_W"], V0 * I, 1e-6 * V0 * I, "power = V0 I")
 check_near(r["S_sum"], 1.0, 1e-6, "exact responses sum to 1")
 check(all(t["S"] >= -1e-12 for t in r["tissues"]), "responses are positive")
 check_near(r["J_in_A_per_m2"], I / 12e-4, 1e-9, "J_in = I / (40 x 30 mm)")
+# per-tissue power uses the split of S: power_W = S P in every tissue, summing to P
+for t in r["tissues"]:
+    check_near(t["power_W"], t["S"] * r["power_W"], 1e-9 * r["power_W"], f"{t['name']}: power_W = S P")
+check_near(sum(t["power_W"] for t in r["tissues"]), r["power_W"], 1e-6 * r["power_W"], "tissue powers sum to P")
+# the true residual recomputed after CG agrees with the requested tolerance
+check(r["solver"]["true_rel_residual"] <= 10 * r["solver"]["tol"], f"true residual {r['solver']['true_rel_residual']}")
+# the pad's real contact: the staircase faces projected on the tangent plane, a little under the
+# nominal 12 cm^2 on a 95 mm sphere (the footprint's corners reach down the curve)
+for e in r["input"]["montage"]:
+    check(0.85 * 12 <= e["contact_area_cm2"] <= 1.02 * 12, f"{e['name']}: contact {e['contact_area_cm2']:.2f} cm^2")
 check(r["solver"]["converged"] and r["solver"]["iterations"] > 0, "solver statistics")
 for k in ("assembly", "solver_setup", "solver_solve", "fields", "metrics", "write_fields"):
     check(k in r["solver"]["time_s"], f"time split has {k}")
@@ -110,6 +120,10 @@ r2 = json.load(open("o2/results.json"))
 check_near(r2["S_sum"], 1.0, 1e-6, "current BC: responses sum to 1")
 check_near(r2["power_W"], r2["V0_V"] * I, 1e-6 * r2["power_W"], "current BC: power = V0 I (Tellegen)")
 check(r2["input"]["montage"][0]["pad_voxels"] == 0, "no pad voxels with --pad-thickness 0")
+# the re-solves' statistics are kept apart from the solve's
+check(r2["solver"]["solves"] == 1, f"one solve, got {r2['solver']['solves']}")
+nres = sum(1 for t in r2["tissues"] if t["S_resolve_20pct"] is not None)
+check(r2["solver"]["sensitivity_resolves"]["solves"] == nres, f"{nres} re-solves: {r2['solver']['sensitivity_resolves']}")
 for t in r2["tissues"]:
     S, Sfd = t["S"], t["S_resolve_20pct"]
     check(Sfd is not None, f"{t['name']}: re-solve done")
@@ -130,4 +144,27 @@ P = sum(e["current_A"] * e["voltage_V"] for e in els)
 check_near(r3["power_W"], P, 1e-6 * P, "power = sum of I V over the electrodes")
 check(els[0]["voltage_V"] > els[1]["voltage_V"] and els[0]["voltage_V"] > els[2]["voltage_V"], "anode highest")
 check_near(els[2]["voltage_V"], 0.0, 1e-15, "last electrode is the reference")
+
+# 4. two anodes: J_in is the injected current over their summed area (Table 5.3's definition)
+with open("m4.json", "w") as f:
+    json.dump({"electrodes": [{"name": "a1", "position": "C3", "current": "1mA", "size": "30x30"},
+                              {"name": "a2", "position": "C4", "current": "1mA", "size": "30x30"},
+                              {"name": "c", "position": "Oz", "current": "-2mA", "size": "30x30"}]}, f)
+vp("solve", "s3.vdb", "--montage", "m4.json", "--no-png", "--fields", "none", "--out", "o4")
+r4 = json.load(open("o4/results.json"))
+check_near(r4["J_in_A_per_m2"], 2e-3 / (2 * 9e-4), 1e-9, "J_in = 2 mA / (2 x 9 cm^2)")
+
+# 5. the same pads with voltage and with current electrodes: V0 includes each current electrode's
+# outer half cell, as the voltage electrodes' Dirichlet conductance does. The two then differ only
+# by the current distribution (uniform under a current electrode, equipotential under a voltage
+# one; Thomson's principle puts the current BC above), which a resistive skin under a sponge two
+# voxels thick or more makes small: within 1% (pads one voxel thick at 3 mm differ by 2-5%).
+vp("phantom", "sphere", "--radii", "80,88,95", "--sigma", "0.3,0.01,0.002", "--res", "2", "-o", "s5.vdb")
+V5 = {}
+for bc in ("voltage", "current"):
+    vp("solve", "s5.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--bc", bc, "--no-png",
+       "--fields", "none", "--out", "o5" + bc)
+    V5[bc] = json.load(open(f"o5{bc}/results.json"))["V0_V"]
+check(V5["current"] >= V5["voltage"] * (1 - 1e-9), f"current BC V0 {V5['current']:.6g} >= voltage BC {V5['voltage']:.6g}")
+check_near(V5["current"], V5["voltage"], 0.01 * V5["voltage"], "V0 current BC vs voltage BC")
 done()
