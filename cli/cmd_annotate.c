@@ -16,13 +16,14 @@
 #include "vp_stack.h"
 
 static const vp_opt_def opts[] = {
-    {"images", 'i', "SPEC", "slices: a folder, a glob ('dir/*.png') or a list file; PNG/JPEG/TIFF or VHP .raw"},
-    {"tissues", 'T', "TSV", "tissue table (names and display colours)"},
+    {"images", 'i', "SPEC", "slices: a folder, a glob ('dir/*.png') or a list file; PNG/JPEG/TIFF or VHP .raw", NULL,
+     VP_OPT_REQUIRED},
+    {"tissues", 'T', "TSV", "tissue table (names and display colours)", NULL, VP_OPT_REQUIRED},
     {"tissue", 0, "NAME", "tissue to start with (default: the table's first; \"outside\" for background)"},
     {"polygons", 0, "POLY", "polygons to start from (shown and kept; default: the output file when it exists)"},
-    {"output", 'o', "POLY", "polygon file to write (JSON, pixel units; saved after every image)"},
-    {"zoom", 'z', "F", "initial zoom, screen pixels per image pixel (default 1; 0.5 for a VHP frame on a small screen)"},
-    {"view", 0, "W,H", "largest view in screen pixels (default 1600,1000)"},
+    {"output", 'o', "POLY", "polygon file to write (JSON, pixel units; saved after every image)", NULL, VP_OPT_REQUIRED},
+    {"zoom", 'z', "F", "initial zoom, screen pixels per image pixel (0.5 for a VHP frame on a small screen)", "1"},
+    {"view", 0, "W,H", "largest view in screen pixels", "1600,1000"},
     {"script", 0, "FILE", "read events from FILE instead of a window (tests, reproducible demos)"},
     VP_OPT_END};
 
@@ -142,7 +143,6 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     const char *images = vp_opts_get(o, "images"), *tsv = vp_opts_get(o, "tissues"), *out = vp_opts_get(o, "output"),
                *script = vp_opts_get(o, "script"), *in = vp_opts_get(o, "polygons");
     if (o->n_pos) return vp_cli_usage_error(cmd, "takes no positional arguments (use --images)");
-    if (!images || !tsv || !out) return vp_cli_usage_error(cmd, "--images, --tissues and -o are required");
     double zoom = 1, view[2] = {1600, 1000};
     int nv = 2;
     if (vp_opts_double(o, "zoom", &zoom) || vp_opts_doubles(o, "view", view, 2, &nv)) return vp_cli_fail(cmd);

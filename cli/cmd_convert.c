@@ -11,9 +11,10 @@
 #include "vp_topology.h"
 
 static const vp_opt_def opts[] = {
-    {"tissues", 't', "TSV", "tissue table for IN (overrides the one in the file), e.g. data/tissues_colin27.tsv"},
+    {"tissues", 'T', "TSV", "tissue table for IN (overrides the one in the file), e.g. data/tissues_colin27.tsv"},
     {"close-shells", 0, "T,..", "close the shells of these tissues, outermost first (e.g. skin,fat,skull,csf): a voxel "
                                 "enclosed by a shell that touches the outside through a face joins the shell"},
+    VP_OPT_DEPRECATED(NULL, 't', "tissues"),
     VP_OPT_END};
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -52,7 +53,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     return s ? vp_cli_fail(cmd) : 0;
 }
 
-const vp_cmd vp_cmd_convert = {"convert", "convert IN OUT [--tissues T.tsv] [--close-shells T,..]",
+const vp_cmd vp_cmd_convert = {"convert", "convert IN OUT [-T T.tsv] [--close-shells T,..]",
                                "convert a label volume between formats (.vdb .nii .nii.gz .hdr/.img .mha -> .vdb .nii .nii.gz .mha .vti)",
                                "The format of each file follows from its extension. NIfTI output also writes\n"
                                "OUT_BASE.label.txt (ITK-SNAP) and OUT_BASE.ctbl (3D Slicer), and OUT_BASE_regions.nii[.gz]\n"

@@ -14,12 +14,12 @@
 #include "vp_outdir.h"
 
 static const vp_opt_def opts[] = {
-    {"output", 'o', "DIR", "output folder (created; must not exist or be empty)"},
-    {"noise", 0, "S", "per-pixel noise standard deviation, 8-bit units (default 6)"},
-    {"jitter", 0, "PX", "slice-to-slice shift, up to PX whole pixels in x and y (default 0)"},
-    {"texture", 0, "A", "relative tissue texture amplitude (default 0.04)"},
-    {"gradient", 0, "G", "relative illumination change across the frame (default 0.06)"},
-    {"seed", 0, "N", "random seed (default 1)"},
+    {"output", 'o', "DIR", "output folder (created; must not exist or be empty)", NULL, VP_OPT_REQUIRED},
+    {"noise", 0, "S", "per-pixel noise standard deviation, 8-bit units", "6"},
+    {"jitter", 0, "PX", "slice-to-slice shift, up to PX whole pixels in x and y", "0"},
+    {"texture", 0, "A", "relative tissue texture amplitude", "0.04"},
+    {"gradient", 0, "G", "relative illumination change across the frame", "0.06"},
+    {"seed", 0, "N", "random seed", "1"},
     {"slices", 0, "A:B", "render only z slices A..B (inclusive, 0-based; default all)"},
     VP_OPT_END};
 
@@ -27,7 +27,6 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 {
     const char *out = vp_opts_get(o, "output");
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expects one label volume");
-    if (!out) return vp_cli_usage_error(cmd, "-o DIR is required");
     vp_cryosim_opts so;
     vp_cryosim_defaults(&so);
     int seed = 1;

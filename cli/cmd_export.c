@@ -10,20 +10,20 @@
 #include "vp_resample.h"
 
 static const vp_opt_def opts[] = {
-    {"to", 't', "FORMAT", "openems, gprmax, meep, vpop, nict, nifti, mha or vti"},
-    {"output", 'o', "OUT", "output file (its extension is added when missing); sidecars go beside it"},
+    {"to", 0, "FORMAT", "openems, gprmax, meep, vpop, nict, nifti, mha or vti", NULL, VP_OPT_REQUIRED},
+    {"output", 'o', "OUT", "output file (its extension is added when missing); sidecars go beside it", NULL,
+     VP_OPT_REQUIRED},
     {"res", 'r', "MM", "resample to isotropic voxels of MM mm (majority vote) before exporting"},
     {"freq", 'f', "F", "frequency of the tissue properties, e.g. 900MHz (needed by openems, gprmax, meep)"},
-    {"tissues", 0, "TSV", "tissue table for label files that do not carry one"},
+    {"tissues", 'T', "TSV", "tissue table for label files that do not carry one"},
     {"boxes", 0, NULL, "openems: tissues as Material boxes in the XML instead of a DiscMaterial HDF5"},
+    VP_OPT_DEPRECATED(NULL, 't', "to"),
     VP_OPT_END};
 
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "give exactly one label volume");
     const char *to = vp_opts_get(o, "to"), *out = vp_opts_get(o, "output");
-    if (!to) return vp_cli_usage_error(cmd, "--to FORMAT is required");
-    if (!out) return vp_cli_usage_error(cmd, "-o OUT is required");
     vp_export_format f;
     if (vp_export_format_parse(to, &f)) return vp_cli_fail(cmd);
     vp_export_options eo = {0};

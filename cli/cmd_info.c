@@ -36,7 +36,8 @@ static vp_status print_topology(const vp_labels *v, int json)
 static const vp_opt_def opts[] = {
     {"json", 0, NULL, "print JSON instead of text"},
     {"topology", 0, NULL, "per tissue: voxels, components, cavities, genus of its boundary (tunnels), Euler characteristic"},
-    {"tissues", 't', "TSV", "tissue table for a file that carries none (e.g. data/tissues_colin27.tsv)"},
+    {"tissues", 'T', "TSV", "tissue table for a file that carries none (e.g. data/tissues_colin27.tsv)"},
+    VP_OPT_DEPRECATED(NULL, 't', "tissues"),
     VP_OPT_END};
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -50,7 +51,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     return s ? vp_cli_fail(cmd) : 0;
 }
 
-const vp_cmd vp_cmd_info = {"info", "info FILE [--json] [--topology] [--tissues T.tsv]",
+const vp_cmd vp_cmd_info = {"info", "info FILE [--json] [--topology] [-T T.tsv]",
                             "summary of a label volume: geometry, tissue and region volumes, landmarks",
                             "FILE is any readable label format (.vdb .nii .nii.gz .hdr/.img .mha). Volumes in mL; the bounding\n"
                             "box is that of the labelled (non-zero) voxels, by their outer faces, in RAS mm.\n"

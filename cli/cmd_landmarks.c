@@ -16,15 +16,17 @@
 #include "vp_log.h"
 
 static const vp_opt_def opts[] = {
-    {"out", 'o', "OUT", "detect, set: write the label volume with the landmarks stored to OUT (any writable format); "
+    {"output", 'o', "OUT", "detect, set: write the label volume with the landmarks stored to OUT (any writable format); "
                         "positions: write the CSV to OUT instead of printing it"},
-    {"method", 0, "M", "detect: geometry (default; the skin profile and the head's proportions) or mni (published MNI "
-                       "coordinates projected onto the skin, for volumes in MNI space)"},
+    {"method", 0, "M", "detect: geometry (the skin profile and the head's proportions) or mni (published MNI "
+                       "coordinates projected onto the skin, for volumes in MNI space)", "geometry"},
     {"landmarks", 0, "FILE", "the user's landmarks (JSON or CSV, RAS mm): detect reports the distance to each; "
                              "positions uses them ('auto', 'mni': found on the skin)"},
     {"positions", 0, "CAP", "positions: a cap file to place instead of the 10-10 system (e.g. caps/EEG10-10.csv)"},
     {"json", 0, NULL, "detect: print JSON (a landmark file --landmarks reads) instead of text"},
-    {"tissues", 't', "TSV", "tissue table for a label file that carries none (or a shipped name: colin27, charm, roast)"},
+    {"tissues", 'T', "TSV", "tissue table for a label file that carries none (or a shipped name: colin27, charm, roast)"},
+    VP_OPT_DEPRECATED("out", 0, "output"),
+    VP_OPT_DEPRECATED(NULL, 't', "tissues"),
     VP_OPT_END};
 
 static vp_status read_volume(const vp_opts *o, const char *path, vp_labels *v)
@@ -61,7 +63,7 @@ static double dist3(const double *a, const double *b)
 static int run_detect(const vp_cmd *cmd, vp_opts *o)
 {
     if (o->n_pos != 2) return vp_cli_usage_error(cmd, "detect: expected one label volume");
-    const char *path = o->pos[1], *m = vp_opts_get(o, "method"), *out = vp_opts_get(o, "out");
+    const char *path = o->pos[1], *m = vp_opts_value(o, "method"), *out = vp_opts_get(o, "output");
     vp_detect_method method = VP_DETECT_GEOMETRY;
     if (m && strcmp(m, "mni") == 0) method = VP_DETECT_MNI;
     else if (m && strcmp(m, "geometry") != 0) return vp_cli_usage_error(cmd, "--method: '%s' is neither geometry nor mni", m);
@@ -123,7 +125,7 @@ static int run_detect(const vp_cmd *cmd, vp_opts *o)
 static int run_set(const vp_cmd *cmd, vp_opts *o)
 {
     if (o->n_pos != 3) return vp_cli_usage_error(cmd, "set: expected LABELS and a landmark FILE");
-    const char *path = o->pos[1], *file = o->pos[2], *out = vp_opts_get(o, "out");
+    const char *path = o->pos[1], *file = o->pos[2], *out = vp_opts_get(o, "output");
     if (!out) return vp_cli_usage_error(cmd, "set: missing -o OUT");
     if (vp_format_from_path(out) == VP_FMT_UNKNOWN || vp_format_from_path(out) == VP_FMT_ANALYZE)
         return vp_cli_usage_error(cmd, "%s: cannot write this format (use .vdb .nii .nii.gz .mha .vti)", out);
@@ -159,7 +161,7 @@ static int run_set(const vp_cmd *cmd, vp_opts *o)
 static int run_positions(const vp_cmd *cmd, vp_opts *o)
 {
     if (o->n_pos != 2) return vp_cli_usage_error(cmd, "positions: expected one label volume");
-    const char *path = o->pos[1], *out = vp_opts_get(o, "out"), *capf = vp_opts_get(o, "positions");
+    const char *path = o->pos[1], *out = vp_opts_get(o, "output"), *capf = vp_opts_get(o, "positions");
     vp_labels v;
     if (read_volume(o, path, &v)) return vp_cli_fail(cmd);
     vp_head_opts h = {vp_opts_get(o, "landmarks"), NULL, NULL, NULL};

@@ -9,10 +9,10 @@
 #include "vp_phantom.h"
 
 static const vp_opt_def opts[] = {
-    {"output", 'o', "OUT", "label file to write (.vdb .nii .nii.gz .mha .vti)"},
-    {"res", 'r', "MM", "voxel size in mm (default 1)"},
-    {"radii", 0, "R1,R2,..", "sphere: outer radii of the shells in mm, innermost first (default 85,90,95)"},
-    {"sigma", 0, "S1,S2,..", "sphere: conductivity of each shell in S/m (default 0.33,0.0042,0.33)"},
+    {"output", 'o', "OUT", "label file to write (.vdb .nii .nii.gz .mha .vti)", NULL, VP_OPT_REQUIRED},
+    {"res", 'r', "MM", "voxel size in mm", "1"},
+    {"radii", 0, "R1,R2,..", "sphere: outer radii of the shells in mm, innermost first", "85,90,95"},
+    {"sigma", 0, "S1,S2,..", "sphere: conductivity of each shell in S/m", "0.33,0.0042,0.33"},
     {"names", 0, "N1,N2,..", "sphere: tissue names of the shells (default brain,skull,scalp for 3 shells, "
                              "brain,csf,skull,scalp for 4, else shell1..N)"},
     VP_OPT_END};
@@ -30,11 +30,11 @@ static int split_names(char *buf, char **names, int max)
 
 static vp_status make_sphere(const vp_cmd *cmd, vp_opts *o, double res, vp_labels *v, int *usage)
 {
-    double radii[VP_PHANTOM_MAX_SHELLS] = {85, 90, 95}, sigma[VP_PHANTOM_MAX_SHELLS] = {0.33, 0.0042, 0.33};
-    int nr = 3, ns = 3;
-    vp_status s;
-    if (vp_opts_has(o, "radii") && (s = vp_opts_doubles(o, "radii", radii, VP_PHANTOM_MAX_SHELLS, &nr))) return s;
-    if (vp_opts_has(o, "sigma") && (s = vp_opts_doubles(o, "sigma", sigma, VP_PHANTOM_MAX_SHELLS, &ns))) return s;
+    double radii[VP_PHANTOM_MAX_SHELLS], sigma[VP_PHANTOM_MAX_SHELLS];
+    int nr = 0, ns = 0;
+    vp_status s; /* the defaults come from the option table */
+    if ((s = vp_opts_doubles(o, "radii", radii, VP_PHANTOM_MAX_SHELLS, &nr))) return s;
+    if ((s = vp_opts_doubles(o, "sigma", sigma, VP_PHANTOM_MAX_SHELLS, &ns))) return s;
     if (nr != ns) {
         *usage = vp_cli_usage_error(cmd, "--radii has %d values but --sigma has %d", nr, ns);
         return VP_ERR_ARG;

@@ -12,13 +12,15 @@
 #include "vp_log.h"
 
 static const vp_opt_def opts[] = {
-    {"tissue", 't', "NAME", "Gabriel tissue name or alias (repeatable), e.g. muscle, grey_matter"},
+    {"tissue", 0, "NAME", "Gabriel tissue name or alias (repeatable), e.g. muscle, grey_matter"},
     {"freq", 'f', "F", "frequency with unit, e.g. 900MHz, 1kHz (plain numbers are Hz)"},
     {"sweep", 0, "A:B:N", "N log-spaced frequencies from A to B instead of --freq, e.g. 10Hz:100GHz:50"},
-    {"table", 0, "TSV", "every row of a tissue table (its gabriel column), e.g. data/tissues_table51.tsv"},
+    {"tissues", 'T', "TSV", "every row of a tissue table (its gabriel column), e.g. data/tissues_table51.tsv"},
     {"list", 'l', NULL, "list the Gabriel tissues and their aliases"},
     {"json", 0, NULL, "print JSON"},
     {"csv", 0, NULL, "print CSV"},
+    VP_OPT_DEPRECATED(NULL, 't', "tissue"),
+    VP_OPT_DEPRECATED("table", 0, "tissues"),
     VP_OPT_END};
 
 typedef struct {
@@ -152,9 +154,9 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     }
     const char *names[256];
     int nn = vp_opts_all(o, "tissue", names, 256);
-    const char *table = vp_opts_get(o, "table");
+    const char *table = vp_opts_get(o, "tissues");
     if (!nn && !table) {
-        rc = vp_cli_usage_error(cmd, "give --tissue NAME, --table TSV or --list");
+        rc = vp_cli_usage_error(cmd, "give --tissue NAME, --tissues TSV or --list");
         goto done;
     }
     int nf = 0;
@@ -212,12 +214,12 @@ done:
 }
 
 const vp_cmd vp_cmd_props = {
-    "props", "props --tissue NAME --freq F [--json|--csv] | --sweep A:B:N | --table TSV | --list",
+    "props", "props --tissue NAME --freq F [--json|--csv] | --sweep A:B:N | --tissues TSV | --list",
     "tissue permittivity and conductivity (Gabriel 1996 Cole-Cole model, 10 Hz to 100 GHz)",
     "Relative permittivity eps_r = Re eps and conductivity sigma = -Im(eps) w eps0 in S/m of the 4-term\n"
     "Cole-Cole model of Gabriel, Lau & Gabriel, Phys. Med. Biol. 41 (1996) 2271, with the parameters in\n"
     "data/gabriel1996.tsv. Names match ignoring case, spaces and '_'.\n"
     "  voxphantom props --tissue muscle --freq 900MHz --json\n"
     "  voxphantom props --tissue blood --sweep 10Hz:100GHz:41 --csv\n"
-    "  voxphantom props --table data/tissues_table51.tsv --freq 1kHz",
+    "  voxphantom props --tissues data/tissues_table51.tsv --freq 1kHz",
     opts, run};

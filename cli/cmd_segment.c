@@ -10,10 +10,12 @@
 #include "vp_log.h"
 #include "vp_segment.h"
 
+/* Options override the --config file, so the defaults below are those of vp_seg_config_init,
+ * stated in the help text rather than as table defaults (which would override the config). */
 static const vp_opt_def opts[] = {
     {"images", 'i', "SPEC", "slices: a folder, a glob ('dir/*.png') or a list file; PNG/JPEG/TIFF or VHP .raw"},
     {"config", 'c', "JSON", "segmentation configuration (options given here override it)"},
-    {"train", 't', "IMG=LABELS", "training pair: image and its label image (grey tissue ids; 0 = outside); repeatable"},
+    {"train", 0, "IMG=LABELS", "training pair: image and its label image (grey tissue ids; 0 = outside); repeatable"},
     {"train-polygons", 0, "IMG=POLY", "training pair: image and a polygon file (examples/vhp/); repeatable"},
     {"tissues", 'T', "TSV", "tissue table (id name r g b conductivity gabriel priority)"},
     {"spacing", 's', "X,Y,Z", "pixel x, pixel y and slice spacing in mm (default 0.33,0.33,0.33, VHP-F)"},
@@ -35,8 +37,9 @@ static const vp_opt_def opts[] = {
     {"keep-largest", 0, "TISSUE", "keep only the largest 3D component of TISSUE; repeatable"},
     {"context-mm", 0, "MM", "classifier context features over MM mm (at least 5 pixels; default off)"},
     {"threshold", 0, "TISSUE=P", "confidence threshold of a tissue (posterior 0..1); repeatable"},
-    {"output", 'o', "OUT", "label volume (.vdb streamed; .nii.gz .mha .vti)"},
+    {"output", 'o', "OUT", "label volume (.vdb streamed; .nii.gz .mha .vti)", NULL, VP_OPT_REQUIRED},
     {"json", 0, NULL, "print a JSON summary"},
+    VP_OPT_DEPRECATED(NULL, 't', "train"),
     VP_OPT_END};
 
 static int split_pair(const char *s, char *a, size_t na, char *b, size_t nb)
@@ -57,7 +60,6 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 #define FAIL_USAGE(...) do { rc = vp_cli_usage_error(cmd, __VA_ARGS__); goto out; } while (0)
 #define FAIL() do { rc = vp_cli_fail(cmd); goto out; } while (0)
     const char *outp = vp_opts_get(o, "output");
-    if (!outp) FAIL_USAGE("-o OUT is required");
     if (o->n_pos) FAIL_USAGE("unexpected argument '%s'", o->pos[0]);
     if ((v = vp_opts_get(o, "config")) && vp_seg_config_read(v, &c)) FAIL();
     if ((v = vp_opts_get(o, "tissues"))) {

@@ -18,32 +18,34 @@
 #include "vp_solve.h"
 
 static const vp_opt_def opts[] = {
-    {"out", 'o', "DIR", "output folder (results.json, regions.csv, phi/E/J.nii.gz, fields.vdb, PNGs)"},
+    {"output", 'o', "DIR", "output folder (results.json, regions.csv, phi/E/J.nii.gz, fields.vdb, PNGs)", NULL,
+     VP_OPT_REQUIRED},
     {"anode", 0, "POS", "anode position: 10-20 name (C3), landmark (shoulder_left) or x,y,z in RAS mm"},
     {"cathode", 0, "POS", "cathode position (same forms as --anode)"},
     {"montage", 0, "FILE", "montage JSON with several electrodes (currents sum to zero), instead of --anode/--cathode"},
-    {"current", 0, "I", "current through the anode (default 2mA)"},
+    {"current", 0, "I", "current through the anode", "2mA"},
     {"bc", 0, "KIND", "voltage (default: fixed voltage on the pads' outer faces, scaled to the current) or current "
                       "(uniform normal current density, Neumann)"},
     {"faces", 0, "SCHEME", "face conductances: harmonic (harmonic mean of the two voxels) or subvoxel (interfaces from "
-                           "smoothed tissue level sets, cut-cell apertures at the skin); default " VP_FACES_DEFAULT_NAME},
-    {"pad-shape", 0, "SHAPE", "rect (default) or disc"},
+                           "smoothed tissue level sets, cut-cell apertures at the skin)", VP_FACES_DEFAULT_NAME},
+    {"pad-shape", 0, "SHAPE", "rect or disc", "rect"},
     {"pad-size", 0, "SIZE", "WxH in mm for rect (default 50x50), diameter in mm for disc"},
-    {"pad-thickness", 0, "MM", "saline pad thickness in mm (default 3; 0: no pad voxels)"},
+    {"pad-thickness", 0, "MM", "saline pad thickness in mm; 0: no pad voxels", "3"},
     {"pad-sigma", 0, "S", "pad conductivity in S/m (default: the table's saline, else 2)"},
-    {"pad-angle", 0, "DEG", "rotation of the pads about the skin normal in degrees (default 0)"},
+    {"pad-angle", 0, "DEG", "rotation of the pads about the skin normal in degrees", "0"},
     {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25,csf=1.79"},
     {"sigma-from", 0, "MODEL", "conductivities from the Gabriel 1996 model at a frequency: gabriel:1kHz"},
-    {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
+    {"tissues", 'T', "TSV", "tissue table for label formats without one (.nii, .hdr)"},
     VP_HEAD_OPT_DEFS,
-    {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
-    {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
+    {"tol", 0, "X", "relative residual to reach", "1e-8"},
+    {"max-iter", 0, "N", "iteration limit; not converging is an error", "200"},
     {"threads", 0, "N", "threads (default: all cores)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
-    {"fields", 0, "LIST", "fields to write: phi,E,J,magE (default magE,phi) or none (metrics only)"},
-    {"fields-format", 0, "LIST", "nifti (.nii.gz, default), nii (uncompressed) and/or vdb (fields.vdb, active voxels)"},
-    {"crop", 0, "BOX", "box of the field files: body (default, the conducting body and pads) or head"},
+    {"fields", 0, "LIST", "fields to write: phi,E,J,magE or none (metrics only)", "magE,phi"},
+    {"fields-format", 0, "LIST", "nifti (.nii.gz), nii (uncompressed) and/or vdb (fields.vdb, active voxels)", "nifti"},
+    {"crop", 0, "BOX", "box of the field files: body (the conducting body and pads) or head", "body"},
+    VP_OPT_DEPRECATED("out", 0, "output"),
     VP_OPT_END};
 
 static int fail_usage(const vp_cmd *cmd) { return vp_cli_usage_error(cmd, "%s", vp_error_message()); }
@@ -53,8 +55,8 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
 {
     const char *v;
     vp_status st;
-    if ((v = vp_opts_get(o, "fields")) && (st = vp_solve_fields_parse(v, &oo->fields))) return st;
-    if ((v = vp_opts_get(o, "fields-format"))) {
+    if ((v = vp_opts_value(o, "fields")) && (st = vp_solve_fields_parse(v, &oo->fields))) return st;
+    if ((v = vp_opts_value(o, "fields-format"))) {
         oo->nifti = 0, oo->vdb = 0;
         char buf[128];
         snprintf(buf, sizeof buf, "%s", v);
@@ -65,7 +67,7 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
             else return vp_error_set(VP_ERR_ARG, "--fields-format: '%s' is not nifti, nii or vdb", t);
         }
     }
-    if ((v = vp_opts_get(o, "crop"))) {
+    if ((v = vp_opts_value(o, "crop"))) {
         if (strcmp(v, "body") == 0) oo->crop = VP_CROP_BODY;
         else if (strcmp(v, "head") == 0) oo->crop = VP_CROP_HEAD;
         else return vp_error_set(VP_ERR_ARG, "--crop: '%s' is neither body nor head", v);
@@ -76,8 +78,7 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
-    const char *out = vp_opts_get(o, "out");
-    if (!out) return vp_cli_usage_error(cmd, "missing --out DIR");
+    const char *out = vp_opts_get(o, "output");
     const char *montage = vp_opts_get(o, "montage");
     const char *anode = vp_opts_get(o, "anode"), *cathode = vp_opts_get(o, "cathode");
     if (montage && (anode || cathode)) return vp_cli_usage_error(cmd, "give either --montage or --anode/--cathode");
@@ -94,12 +95,12 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
         c.bc_given = 1;
     }
-    if ((v = vp_opts_get(o, "faces"))) {
+    if ((v = vp_opts_value(o, "faces"))) {
         if (strcmp(v, "harmonic") == 0) c.faces = VP_FACES_HARMONIC;
         else if (strcmp(v, "subvoxel") == 0) c.faces = VP_FACES_SUBVOXEL;
         else return vp_cli_usage_error(cmd, "--faces: '%s' is neither harmonic nor subvoxel", v);
     }
-    if ((v = vp_opts_get(o, "pad-shape"))) {
+    if ((v = vp_opts_value(o, "pad-shape"))) {
         if (strcmp(v, "rect") == 0) base.pad.shape = VP_PAD_RECT;
         else if (strcmp(v, "disc") == 0) base.pad.shape = VP_PAD_DISC;
         else return vp_cli_usage_error(cmd, "--pad-shape: '%s' is neither rect nor disc", v);
@@ -135,8 +136,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             return vp_cli_fail(cmd);
         }
     } else {
-        double I = 0.002;
-        if ((v = vp_opts_get(o, "current")) && vp_parse_quantity(v, "A", "--current", &I)) return fail_usage(cmd);
+        double I;
+        if (vp_parse_quantity((v = vp_opts_value(o, "current")), "A", "--current", &I)) return fail_usage(cmd);
         if (!(I > 0)) return vp_cli_usage_error(cmd, "--current must be > 0 (got %s): nothing to solve", v);
         c.el = calloc(2, sizeof *c.el);
         if (!c.el) return vp_cli_fail(cmd);
@@ -199,7 +200,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 }
 
 const vp_cmd vp_cmd_solve = {
-    "solve", "solve LABELS (--anode POS --cathode POS | --montage M.json) [options] --out DIR",
+    "solve", "solve LABELS (--anode POS --cathode POS | --montage M.json) [options] -o DIR",
     "tDCS current flow: multigrid finite differences, fields, region metrics, voltage responses",
     "Positions: 10-20 names (Nz Fpz Fp1 Fp2 Fz F3 F4 F7 F8 Cz C3 C4 T7 T8 P7 P8 Pz P3 P4 O1 O2 Oz Iz)\n"
     "  from the landmarks nasion, inion, preauricular_left/right and vertex; a landmark name; or\n"

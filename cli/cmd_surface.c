@@ -1,4 +1,4 @@
-/* `voxphantom surface LABELS --out DIR`: one closed, outward, 2-manifold surface per tissue (or
+/* `voxphantom surface LABELS -o DIR`: one closed, outward, 2-manifold surface per tissue (or
  * region), all taken from one multi-material surface that is smoothed and decimated as a whole (so
  * they share their interfaces and never cross), written as STL / NASTRAN / OBJ / PLY / OFF, all
  * files or none (vp_surfaces_write: NASTRAN files are checked again after rounding to their
@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 
 #include "vp_cli.h"
 #include "vp_labels_io.h"
@@ -17,19 +18,23 @@
 #include "vp_surface.h"
 
 static const vp_opt_def opts[] = {
-    {"out", 'o', "DIR", "output folder (created if missing) (required)"},
-    {"tissues", 't', "LIST", "tissue names or ids, comma-separated (default: every tissue present)"},
+    {"output", 'o', "DIR", "output folder (created if missing)", NULL, VP_OPT_REQUIRED},
+    {"only", 0, "LIST", "tissue names or ids to mesh, comma-separated (default: every tissue present)"},
     {"regions", 0, NULL, "surfaces of the atlas regions instead of the tissues"},
-    {"format", 'f', "LIST", "stl,nas,obj,ply,off (default stl)"},
+    {"format", 0, "LIST", "stl,nas,obj,ply,off", "stl"},
     {"target-triangles", 'n', "N", "decimate each tissue's surface to N triangles"},
     {"reduction", 0, "R", "decimate each surface to the fraction R of its triangles (0 < R < 1)"},
     {"smooth", 0, "METHOD:N", "hc:N (alpha 0.1, beta 0.6), taubin:N or laplace:N iterations (default none)"},
-    {"nas-field", 0, "FIELD", "NASTRAN field format: small, large or free (default small)"},
-    {"precision", 0, "D", "NASTRAN decimals of the coordinates (default 3, as in the study)"},
+    {"nas-field", 0, "FIELD", "NASTRAN field format: small, large or free", "small"},
+    {"precision", 0, "D", "NASTRAN decimals of the coordinates, 3 as in the study", "3"},
     {"stl-ascii", 0, NULL, "ASCII STL instead of binary"},
     {"combined", 0, NULL, "also write all surfaces into one file per format (tissues.EXT)"},
-    {"tissue-table", 0, "TSV", "tissue table for a label file that carries none"},
+    {"tissues", 'T', "TSV", "tissue table for a label file that carries none"},
     {"json", 0, NULL, "print the per-surface report as JSON"},
+    VP_OPT_DEPRECATED("out", 0, "output"),
+    VP_OPT_DEPRECATED("tissue-table", 0, "tissues"),
+    VP_OPT_DEPRECATED(NULL, 't', "only"),
+    VP_OPT_DEPRECATED(NULL, 'f', "format"),
     VP_OPT_END};
 
 /* A surface to make: the tissue (or region) id and the name its files take. */
@@ -49,8 +54,7 @@ typedef struct {
 static int parse_args(const vp_cmd *cmd, vp_opts *o, surface_args *a)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
-    a->dir = vp_opts_get(o, "out");
-    if (!a->dir) return vp_cli_usage_error(cmd, "--out DIR is required");
+    a->dir = vp_opts_get(o, "output");
     vp_surface_opts *so = &a->make;
     *so = vp_surface_defaults();
     if (vp_opts_int(o, "target-triangles", &so->target_triangles) || vp_opts_double(o, "reduction", &so->reduction))
@@ -68,7 +72,7 @@ static int parse_args(const vp_cmd *cmd, vp_opts *o, surface_args *a)
     w->write.stl_ascii = vp_opts_has(o, "stl-ascii");
     if (vp_opts_int(o, "precision", &w->write.nas_decimals)) return vp_cli_fail(cmd);
     if (w->write.nas_decimals < 0 || w->write.nas_decimals > 12) return vp_cli_usage_error(cmd, "--precision must be 0..12");
-    const char *field = vp_opts_get(o, "nas-field");
+    const char *field = vp_opts_value(o, "nas-field");
     if (field) {
         if (!strcasecmp(field, "small")) w->write.nas_field = VP_NAS_SMALL;
         else if (!strcasecmp(field, "large")) w->write.nas_field = VP_NAS_LARGE;
@@ -76,7 +80,7 @@ static int parse_args(const vp_cmd *cmd, vp_opts *o, surface_args *a)
         else return vp_cli_usage_error(cmd, "--nas-field: '%s' is not small, large or free", field);
     }
     char buf[256];
-    snprintf(buf, sizeof buf, "%s", vp_opts_get(o, "format") ? vp_opts_get(o, "format") : "stl");
+    snprintf(buf, sizeof buf, "%s", vp_opts_value(o, "format"));
     w->n_formats = 0;
     for (char *tok = strtok(buf, ","); tok && w->n_formats < 8; tok = strtok(NULL, ",")) {
         vp_mesh_format f = vp_mesh_format_from_name(tok);
@@ -112,7 +116,7 @@ static int select_ids(const vp_cmd *cmd, const vp_labels *L, const vp_tissue_tab
             if (!t && !*e && v > 0 && v < 65536) t = vp_tissue_table_find_id(tab, (uint16_t)v);
             if (!t) {
                 free(present);
-                return vp_cli_usage_error(cmd, "--tissues: '%s' is not in the table of %s", tok, "the label volume");
+                return vp_cli_usage_error(cmd, "--only: '%s' is not in the table of %s", tok, "the label volume");
             }
             if (nc < 1024) chosen[nc++] = t->id;
         }
@@ -222,6 +226,19 @@ static void report_text(const job *J, const vp_surface_info *inf, int nj, const 
     printf("%d surfaces in %.1f s -> %s; %lld defect(s)\n", nj, seconds, dir, (long long)defects);
 }
 
+/* --tissues names a tissue table, as in every command. Until the next release a value that is no
+ * file and looks like no path is the old `--tissues A,B` (now --only), with a note on stderr. */
+static void old_tissues_list(const vp_opts *o, const char **table, const char **only)
+{
+    *table = vp_opts_get(o, "tissues"), *only = vp_opts_get(o, "only");
+    const char *t = *table;
+    size_t n = t ? strlen(t) : 0;
+    if (!t || *only || access(t, F_OK) == 0 || strchr(t, '/') || (n > 4 && strcasecmp(t + n - 4, ".tsv") == 0)) return;
+    fprintf(stderr, "voxphantom surface: --tissues LIST is deprecated and goes in the next release; use --only LIST "
+                    "(-T/--tissues names a tissue table)\n");
+    *only = t, *table = NULL;
+}
+
 /* The steps: options, labels and the tissues to mesh, the surfaces, their crossings, the files
  * (all or none), the report. Exit status 1 when a surface written keeps a defect. */
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -229,8 +246,10 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     surface_args a;
     int rc = parse_args(cmd, o, &a);
     if (rc) return rc;
+    const char *table, *only;
+    old_tissues_list(o, &table, &only);
     vp_labels L;
-    if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissue-table"), &L)) return vp_cli_fail(cmd);
+    if (vp_labels_read(o->pos[0], table, &L)) return vp_cli_fail(cmd);
     if (a.regions && !L.regions) {
         vp_labels_free(&L);
         vp_error_set(VP_ERR_ARG, "%s: --regions given but the volume has no region layer", o->pos[0]);
@@ -239,7 +258,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     const uint16_t *ids = a.regions ? L.regions : L.labels;
     job *J = NULL;
     int nj = 0;
-    rc = select_ids(cmd, &L, a.regions ? &L.regions_table : &L.tissues, ids, vp_opts_get(o, "tissues"), &J, &nj);
+    rc = select_ids(cmd, &L, a.regions ? &L.regions_table : &L.tissues, ids, only, &J, &nj);
     if (!rc && nj == 0) {
         vp_error_set(VP_ERR_ARG, "%s: no tissue to mesh", o->pos[0]);
         rc = vp_cli_fail(cmd);
@@ -279,7 +298,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 }
 
 const vp_cmd vp_cmd_surface = {
-    "surface", "surface LABELS --out DIR [--tissues A,B] [--format stl,nas,obj] [--target-triangles N | --reduction R] [--smooth hc:2]",
+    "surface", "surface LABELS -o DIR [--only A,B] [--format stl,nas,obj] [--target-triangles N | --reduction R] [--smooth hc:2]",
     "closed tissue surfaces (STL, NASTRAN, OBJ, PLY, OFF) from a label volume",
     "Every interface of the label volume is extracted once (multi-material marching tetrahedra,\n"
     "docs/surface.md) with the tissue on each side; components under 1 % of a tissue's largest are first\n"

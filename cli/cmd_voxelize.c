@@ -12,14 +12,15 @@
 
 static const vp_opt_def opts[] = {
     {"mesh", 'm', "FILE[:TISSUE]", "a closed mesh and its tissue name (default: the file's base name); repeat"},
-    {"tissues", 't', "TSV", "tissue table giving ids, colours, conductivities and priorities of the names"},
-    {"res", 'r', "MM", "voxel size in mm (default 1)"},
+    {"tissues", 'T', "TSV", "tissue table giving ids, colours, conductivities and priorities of the names"},
+    {"res", 'r', "MM", "voxel size in mm", "1"},
     {"like", 0, "LABELS", "take the grid (dims, spacing, origin) from this label volume instead"},
     {"mesh-frame", 0, "world|tkr",
-     "frame of the mesh coordinates: world (RAS mm, default); tkr = FreeSurfer surface RAS of the --like volume "
-     "(0 mm at its file voxel index n/2 per axis, RAS axes)"},
+     "frame of the mesh coordinates: world (RAS mm); tkr = FreeSurfer surface RAS of the --like volume "
+     "(0 mm at its file voxel index n/2 per axis, RAS axes)", "world"},
     {"heal", 0, NULL, "heal meshes with holes or non-manifold edges instead of rejecting them"},
-    {"output", 'o', "FILE", "label volume to write (.vdb .nii .nii.gz .mha .vti) (required)"},
+    {"output", 'o', "FILE", "label volume to write (.vdb .nii .nii.gz .mha .vti)", NULL, VP_OPT_REQUIRED},
+    VP_OPT_DEPRECATED(NULL, 't', "tissues"),
     VP_OPT_END};
 
 #define MAXM 256
@@ -44,10 +45,9 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     for (int i = 0; i < o->n_pos && ns < MAXM; i++) specs[ns++] = o->pos[i];
     if (ns == 0) return vp_cli_usage_error(cmd, "give at least one --mesh FILE[:TISSUE]");
     const char *outp = vp_opts_get(o, "output");
-    if (!outp) return vp_cli_usage_error(cmd, "-o FILE is required");
     double res = 1;
     if (vp_opts_double(o, "res", &res)) return vp_cli_fail(cmd);
-    const char *frame = vp_opts_get(o, "mesh-frame");
+    const char *frame = vp_opts_value(o, "mesh-frame");
     int tkr = 0;
     if (frame && !strcmp(frame, "tkr")) tkr = 1;
     else if (frame && strcmp(frame, "world"))
@@ -171,7 +171,7 @@ out:
 }
 
 const vp_cmd vp_cmd_voxelize = {
-    "voxelize", "voxelize --mesh FILE[:TISSUE] ... [--tissues T.tsv] [--res MM | --like LABELS] -o OUT",
+    "voxelize", "voxelize --mesh FILE[:TISSUE] ... [-T T.tsv] [--res MM | --like LABELS] -o OUT",
     "closed surface meshes to a label volume",
     "Every voxel whose centre lies inside a mesh (exact scanline ray parity) takes that mesh's tissue.\n"
     "Where meshes overlap the tissue of higher priority (from --tissues) wins, and at equal priority the\n"

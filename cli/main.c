@@ -18,11 +18,18 @@ static const int n_commands = (int)(sizeof commands / sizeof commands[0]) - 1;
 
 static void print_usage(FILE *fp)
 {
-    fprintf(fp, "usage: voxphantom COMMAND [options]   (voxphantom COMMAND --help for its options)\n\n"
+    fprintf(fp, "usage: voxphantom COMMAND [options]   (voxphantom help COMMAND for its options)\n\n"
                 "Anatomy to numbers: tissue label volumes, closed tissue surfaces, voxel phantoms and\n"
                 "a multigrid finite-difference tDCS solver. Lengths in mm, fields in SI units, RAS+ axes.\n\n"
                 "commands:\n");
     for (int i = 0; i < n_commands; i++) fprintf(fp, "  %-14s %s\n", commands[i]->name, commands[i]->summary);
+}
+
+static const vp_cmd *find_command(const char *name)
+{
+    for (int i = 0; i < n_commands; i++)
+        if (strcmp(name, commands[i]->name) == 0) return commands[i];
+    return NULL;
 }
 
 int main(int argc, char **argv)
@@ -30,6 +37,16 @@ int main(int argc, char **argv)
     if (argc < 2) {
         print_usage(stderr);
         return 2;
+    }
+    if (strcmp(argv[1], "help") == 0 && argc > 2) {
+        /* `voxphantom help CMD` is `voxphantom CMD --help` */
+        const vp_cmd *c = find_command(argv[2]);
+        if (!c) {
+            fprintf(stderr, "voxphantom: unknown command '%s' (voxphantom --help lists them)\n", argv[2]);
+            return 2;
+        }
+        vp_cmd_print_help(c, stdout);
+        return 0;
     }
     if (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "help") == 0) {
         print_usage(stdout);
@@ -39,11 +56,11 @@ int main(int argc, char **argv)
         printf("voxphantom %s\n", VP_VERSION);
         return 0;
     }
-    for (int i = 0; i < n_commands; i++) {
-        if (strcmp(argv[1], commands[i]->name) != 0) continue;
+    const vp_cmd *c = find_command(argv[1]);
+    if (c) {
         vp_opts o;
-        int r = vp_opts_parse(commands[i], argc - 1, argv + 1, &o);
-        if (r == 0) r = commands[i]->run(commands[i], &o);
+        int r = vp_opts_parse(c, argc - 1, argv + 1, &o);
+        if (r == 0) r = c->run(c, &o);
         else r = r > 0 ? 0 : 2;
         vp_opts_free(&o);
         return r;

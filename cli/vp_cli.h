@@ -10,14 +10,27 @@
 #include "vp_error.h"
 #include "vp_units.h"
 
+/* One option of a command. The table is the single source of --help and of the checks: the
+ * parser rejects a missing VP_OPT_REQUIRED option, --help prints "(required)" and "(default DEF)"
+ * after the help line, and the typed getters fall back to DEF when the option is absent.
+ * Short letters keep one meaning across every command: -o --output, -T --tissues (a tissue
+ * table), -r --res, -f --freq, -i --images, -n --target-triangles, ... (docs/cli.md lists them). */
 typedef struct {
-    const char *name;  /* long name without "--", e.g. "res" */
-    char short_name;   /* 'o' for -o, or 0 */
-    const char *arg;   /* metavariable ("MM") for an option that takes a value; NULL for a flag */
-    const char *help;  /* one line; say the unit and the default */
+    const char *name;     /* long name without "--", e.g. "res" */
+    char short_name;      /* 'o' for -o, or 0 */
+    const char *arg;      /* metavariable ("MM") for an option that takes a value; NULL for a flag */
+    const char *help;     /* one line; say the unit; the default goes in def */
+    const char *def;      /* the default value ("2mA", "1e-8"), or NULL */
+    unsigned flags;       /* VP_OPT_REQUIRED */
+    const char *alias_of; /* a deprecated spelling: the option it now is (name/short_name: the old one) */
 } vp_opt_def;
 
-#define VP_OPT_END {NULL, 0, NULL, NULL}
+#define VP_OPT_REQUIRED 1u
+
+#define VP_OPT_END {NULL, 0, NULL, NULL, NULL, 0, NULL}
+/* A spelling kept for one release: accepted with a one-line note on stderr, not listed as an
+ * option in --help. OLD is the old long name (or NULL), LETTER the old short letter (or 0). */
+#define VP_OPT_DEPRECATED(OLD, LETTER, NEW) {OLD, LETTER, NULL, NULL, NULL, 0, NEW}
 
 typedef struct {
     const vp_opt_def *def;
@@ -48,15 +61,19 @@ typedef struct vp_cmd {
 int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o);
 void vp_opts_free(vp_opts *o);
 void vp_cmd_print_help(const vp_cmd *cmd, FILE *fp);
+/* The option NAME of cmd's table (not a deprecated spelling), or NULL. */
+const vp_opt_def *vp_cmd_find_opt(const vp_cmd *cmd, const char *name);
 
 /* Last value of an option, or NULL when not given. */
 const char *vp_opts_get(const vp_opts *o, const char *name);
+/* Last value of an option, else its table default (NULL when it has none). */
+const char *vp_opts_value(const vp_opts *o, const char *name);
 /* 1 when a flag or option was given at least once. */
 int vp_opts_has(const vp_opts *o, const char *name);
 /* All values of a repeatable option, in order; returns the count (values points into o). */
 int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max);
 
-/* Typed getters: keep *out at its default when absent; a malformed value is an error naming the
+/* Typed getters: when absent, parse the table default, or keep *out when there is none; a malformed value is an error naming the
  * option ("--res: 'abc' is not a number"). */
 vp_status vp_opts_double(const vp_opts *o, const char *name, double *out);
 vp_status vp_opts_int(const vp_opts *o, const char *name, int *out);

@@ -17,29 +17,78 @@ static const vp_opt_def common_opts[] = {
     VP_OPT_END,
 };
 
+/* The end of a table: VP_OPT_END (a deprecated short letter has no name but an alias_of). */
+static int is_end(const vp_opt_def *d) { return !d->name && !d->alias_of; }
+
 static const vp_opt_def *find_def(const vp_opt_def *defs, const char *name, size_t len, char short_name)
 {
     for (const vp_opt_def *tabs[2] = {defs, common_opts}, **t = tabs; t < tabs + 2; t++)
-        for (const vp_opt_def *d = *t; d && d->name; d++) {
+        for (const vp_opt_def *d = *t; d && !is_end(d); d++) {
             if (short_name && d->short_name == short_name) return d;
-            if (!short_name && strlen(d->name) == len && strncmp(d->name, name, len) == 0) return d;
+            if (!short_name && d->name && strlen(d->name) == len && strncmp(d->name, name, len) == 0) return d;
         }
     return NULL;
+}
+
+const vp_opt_def *vp_cmd_find_opt(const vp_cmd *cmd, const char *name)
+{
+    for (const vp_opt_def *tabs[2] = {cmd->opts, common_opts}, **t = tabs; t < tabs + 2; t++)
+        for (const vp_opt_def *d = *t; d && !is_end(d); d++)
+            if (!d->alias_of && strcmp(d->name, name) == 0) return d;
+    return NULL;
+}
+
+/* "-o/--output" or "--output": how messages name an option. */
+static void opt_label(const vp_opt_def *d, char *buf, size_t size)
+{
+    if (d->short_name) snprintf(buf, size, "-%c/--%s", d->short_name, d->name);
+    else snprintf(buf, size, "--%s", d->name);
+}
+
+/* "--out" or "-t": a deprecated spelling as the user typed it. */
+static void old_label(const vp_opt_def *d, char *buf, size_t size)
+{
+    if (d->name) snprintf(buf, size, "--%s", d->name);
+    else snprintf(buf, size, "-%c", d->short_name);
 }
 
 void vp_cmd_print_help(const vp_cmd *cmd, FILE *fp)
 {
     fprintf(fp, "usage: voxphantom %s\n\n%s\n\noptions:\n", cmd->usage, cmd->summary);
     for (const vp_opt_def *tabs[2] = {cmd->opts, common_opts}, **t = tabs; t < tabs + 2; t++)
-        for (const vp_opt_def *d = *t; d && d->name; d++) {
+        for (const vp_opt_def *d = *t; d && !is_end(d); d++) {
+            if (d->alias_of) continue;
             char left[96];
             int n = 0;
             if (d->short_name) n = snprintf(left, sizeof left, "-%c, ", d->short_name);
             else n = snprintf(left, sizeof left, "    ");
             snprintf(left + n, sizeof left - (size_t)n, "--%s%s%s", d->name, d->arg ? " " : "", d->arg ? d->arg : "");
-            fprintf(fp, "  %-30s %s\n", left, d->help);
+            fprintf(fp, "  %-30s %s%s", left, d->help, (d->flags & VP_OPT_REQUIRED) ? " (required)" : "");
+            if (d->def) fprintf(fp, " (default %s)", d->def);
+            fputc('\n', fp);
         }
+    int n_old = 0;
+    for (const vp_opt_def *d = cmd->opts; d && !is_end(d); d++) {
+        if (!d->alias_of) continue;
+        char old[64], now[96];
+        old_label(d, old, sizeof old);
+        opt_label(vp_cmd_find_opt(cmd, d->alias_of), now, sizeof now);
+        fprintf(fp, "%s%s (use %s)", n_old++ ? ", " : "\ndeprecated spellings, accepted until the next release: ", old, now);
+    }
+    if (n_old) fputc('\n', fp);
     if (cmd->details) fprintf(fp, "\n%s\n", cmd->details);
+}
+
+/* A deprecated spelling: one note on stderr, then the option it now is. */
+static const vp_opt_def *resolve_alias(const vp_cmd *cmd, const vp_opt_def *d)
+{
+    if (!d->alias_of) return d;
+    const vp_opt_def *to = vp_cmd_find_opt(cmd, d->alias_of);
+    char old[64], now[96];
+    old_label(d, old, sizeof old);
+    opt_label(to, now, sizeof now);
+    fprintf(stderr, "voxphantom %s: %s is deprecated and goes in the next release; use %s\n", cmd->name, old, now);
+    return to;
 }
 
 static int add_hit(vp_opts *o, const vp_opt_def *d, const char *value)
@@ -96,6 +145,7 @@ int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o)
                 return -1;
             }
         }
+        d = resolve_alias(cmd, d);
         if (d->arg && !value) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "voxphantom %s: option '--%s' needs a value (%s)\n", cmd->name, d->name, d->arg);
@@ -109,6 +159,14 @@ int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o)
         }
         if (add_hit(o, d, value)) return -1;
     }
+    for (const vp_opt_def *d = cmd->opts; d && !is_end(d); d++)
+        if ((d->flags & VP_OPT_REQUIRED) && !d->alias_of && !vp_opts_has(o, d->name)) {
+            char what[96];
+            opt_label(d, what, sizeof what);
+            fprintf(stderr, "voxphantom %s: %s%s%s is required (see voxphantom %s --help)\n", cmd->name, what,
+                    d->arg ? " " : "", d->arg ? d->arg : "", cmd->name);
+            return -1;
+        }
     int verbose = 0;
     for (int i = 0; i < o->n_hits; i++) verbose += strcmp(o->hits[i].def->name, "verbose") == 0;
     if (vp_opts_has(o, "quiet")) vp_log_set_level(VP_LOG_ERROR);
@@ -130,6 +188,20 @@ const char *vp_opts_get(const vp_opts *o, const char *name)
     return NULL;
 }
 
+/* The table default of NAME in the command's table or the common one. */
+static const char *table_default(const vp_opts *o, const char *name)
+{
+    for (const vp_opt_def *d = o->defs; d && !is_end(d); d++)
+        if (!d->alias_of && strcmp(d->name, name) == 0) return d->def;
+    return NULL;
+}
+
+const char *vp_opts_value(const vp_opts *o, const char *name)
+{
+    const char *v = vp_opts_get(o, name);
+    return v ? v : table_default(o, name);
+}
+
 int vp_opts_has(const vp_opts *o, const char *name)
 {
     for (int i = 0; i < o->n_hits; i++)
@@ -147,7 +219,7 @@ int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max
 
 vp_status vp_opts_double(const vp_opts *o, const char *name, double *out)
 {
-    const char *v = vp_opts_get(o, name);
+    const char *v = vp_opts_value(o, name);
     if (!v) return VP_OK;
     char what[80];
     snprintf(what, sizeof what, "--%s", name);
@@ -156,7 +228,7 @@ vp_status vp_opts_double(const vp_opts *o, const char *name, double *out)
 
 vp_status vp_opts_int(const vp_opts *o, const char *name, int *out)
 {
-    const char *v = vp_opts_get(o, name);
+    const char *v = vp_opts_value(o, name);
     if (!v) return VP_OK;
     char *end;
     long x = strtol(v, &end, 10);
@@ -168,7 +240,7 @@ vp_status vp_opts_int(const vp_opts *o, const char *name, int *out)
 
 vp_status vp_opts_doubles(const vp_opts *o, const char *name, double *out, int max, int *n)
 {
-    const char *v = vp_opts_get(o, name);
+    const char *v = vp_opts_value(o, name);
     if (!v) return VP_OK;
     char what[80];
     snprintf(what, sizeof what, "--%s", name);

@@ -10,10 +10,10 @@ out=${2:-tdcs_out}
 vp=${VP_BIN:-voxphantom}
 mkdir -p "$out"
 "$vp" phantom head --res "$res" -o "$out/head.vdb"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --out "$out/c3_fp2"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_right --out "$out/c3_shoulder_contra"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_left --out "$out/c3_shoulder_ipsi"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --sigma skin=0.25 --out "$out/c3_fp2_wet"
+"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 -o "$out/c3_fp2"
+"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_right -o "$out/c3_shoulder_contra"
+"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_left -o "$out/c3_shoulder_ipsi"
+"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --sigma skin=0.25 -o "$out/c3_fp2_wet"
 for d in c3_fp2 c3_shoulder_contra c3_shoulder_ipsi c3_fp2_wet; do
   python3 - "$out/$d/results.json" <<'PY'
 import json, sys

@@ -398,7 +398,7 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
         snprintf(path, sizeof path, "%s/results.json", out_dir);
         struct stat rb;
         if (!S_ISDIR(sb.st_mode) || (stat(path, &rb) != 0 && rmdir(out_dir) != 0 && errno != ENOENT))
-            return vp_error_set(VP_ERR_IO, "%s: exists and is not an earlier solve output (remove it or choose another --out)",
+            return vp_error_set(VP_ERR_IO, "%s: exists and is not an earlier solve output (remove it or choose another -o/--output)",
                                 out_dir);
     }
     if (mkdir(tmp, 0777) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));

@@ -17,7 +17,7 @@ echo "== 1. head phantom at 1 mm"
 "$vp" convert "$out/head.vdb" "$out/head.nii.gz"
 
 echo "== 2. tDCS, C3-Fp2, 2 mA (study, chapter 5)"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --current 2mA --out "$out/tdcs_c3_fp2"
+"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --current 2mA -o "$out/tdcs_c3_fp2"
 /usr/bin/python3 - "$out/tdcs_c3_fp2/results.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
@@ -32,7 +32,7 @@ PY
 # smoothing work per tissue and can make neighbours cross; `surface` reports that, see docs/surface.md.)
 echo "== 3. closed tissue surfaces (2 mm)"
 "$vp" resample "$out/head.vdb" --res 2 -o "$out/head_2mm.vdb"
-"$vp" surface "$out/head_2mm.vdb" --out "$out/surfaces" --tissues skin,skull,csf,grey_matter,white_matter \
+"$vp" surface "$out/head_2mm.vdb" -o "$out/surfaces" --only skin,skull,csf,grey_matter,white_matter \
     --format stl,nas
 "$vp" check "$out"/surfaces/*.stl
 

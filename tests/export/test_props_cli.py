@@ -47,9 +47,9 @@ for name in tables:
     for row in unmapped:
         print(f"{name}: tissue {row[0]} '{row[1]}' has no Gabriel mapping ('{row[2]}')")
     check(all(r[1] in NOT_TISSUE for r in unmapped), f"{name}: body tissues without a Gabriel mapping")
-    # props --table: one row per tissue, values of the mapped ones, '-' and no values for the rest.
-    out = list(csv.DictReader(io.StringIO(vp("props", "--table", path, "--freq", "1kHz", "--csv").stdout)))
-    check(len(out) == len(body), f"{name}: props --table gives one row per tissue")
+    # props --tissues: one row per tissue, values of the mapped ones, '-' and no values for the rest.
+    out = list(csv.DictReader(io.StringIO(vp("props", "--tissues", path, "--freq", "1kHz", "--csv").stdout)))
+    check(len(out) == len(body), f"{name}: props --tissues gives one row per tissue")
     for r in out:
         if r["gabriel"] == "-":
             check(r["tissue"] in {u[1] for u in unmapped} and r["sigma_S_per_m"] == "", f"{name}: {r}")
@@ -59,7 +59,7 @@ for name in tables:
 
 with open("bad_table.tsv", "w") as f:
     f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tgoo\t1\t2\t3\t0.1\tUnobtainium\t0\n")
-fails_cleanly(["props", "--table", "bad_table.tsv", "--freq", "1kHz"], [], "Unobtainium")
+fails_cleanly(["props", "--tissues", "bad_table.tsv", "--freq", "1kHz"], [], "Unobtainium")
 fails_cleanly(["props", "--tissue", "muscle", "--freq", "5Hz"], [], "10 Hz to 100 GHz")
 fails_cleanly(["props", "--tissue", "unobtainium", "--freq", "1MHz"], [], "unobtainium")
 fails_cleanly(["props", "--tissue", "muscle", "--freq", "9 parsecs"], [], "--freq")

@@ -15,7 +15,7 @@ for d in ['out', 'g2']:  # a rerun in the same work folder starts clean
     shutil.rmtree(d, ignore_errors=True)
 
 vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
-base = ["solve", "s4.vdb", "--out", "out", "--no-png"]
+base = ["solve", "s4.vdb", "--output", "out", "--no-png"]
 out = ["out"]
 
 fails_cleanly(base + ["--anode", "0,0,300", "--cathode", "Fp2"], out, must_say="off the body")
@@ -30,12 +30,12 @@ fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--pad-sigma", "-2"],
 
 with open("unbalanced.json", "w") as f:
     json.dump({"electrodes": [{"position": "C3", "current": "2mA"}, {"position": "Fp2", "current": "-1mA"}]}, f)
-fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "unbalanced.json"], out, must_say="sum")
-fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "missing.json"], out, must_say="missing.json")
+fails_cleanly(["solve", "s4.vdb", "--output", "out", "--montage", "unbalanced.json"], out, must_say="sum")
+fails_cleanly(["solve", "s4.vdb", "--output", "out", "--montage", "missing.json"], out, must_say="missing.json")
 # a montage file's "bc" and --bc must agree (the file used to win silently)
 with open("bc_current.json", "w") as f:
     json.dump({"bc": "current", "electrodes": [{"position": "C3", "current": "2mA"}, {"position": "Fp2", "current": "-2mA"}]}, f)
-fails_cleanly(["solve", "s4.vdb", "--out", "out", "--montage", "bc_current.json", "--bc", "voltage"], out,
+fails_cleanly(["solve", "s4.vdb", "--output", "out", "--montage", "bc_current.json", "--bc", "voltage"], out,
               must_say="bc_current.json")
 
 # two separate conducting blocks: no conducting path between the electrodes
@@ -47,11 +47,11 @@ aff[:3, 3] = [-39, -19, -19]
 nib.save(nib.Nifti1Image(lab, aff), "two.nii")
 with open("two.tsv", "w") as f:
     f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
-fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--out", "out", "--pad-size", "10x10", "--anode", "-20,0,17",
+fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", "10x10", "--anode", "-20,0,17",
                "--cathode", "20,0,17"], out, must_say="not connected")
 
 # and the same command on one block succeeds (the failures above are not the set-up's fault)
-r = vp("solve", "two.nii", "--tissues", "two.tsv", "--out", "out", "--pad-size", "10x10", "--no-png", "--anode",
+r = vp("solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", "10x10", "--no-png", "--anode",
        "-20,0,17", "--cathode", "-20,0,-17")
 check(os.path.exists("out/results.json"), "a good run writes results.json")
 check("left out" in r.stderr, f"the block without an electrode is reported: {r.stderr!r}")

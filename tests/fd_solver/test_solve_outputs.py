@@ -17,7 +17,7 @@ vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "
 
 # 1. two voltage pads, C3 -> Fp2, 2 mA
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--fields", "phi,E,J,magE",
-   "--fields-format", "nifti,vdb", "--out", "o1")
+   "--fields-format", "nifti,vdb", "--output", "o1")
 r = json.load(open("o1/results.json"))
 I = 0.002
 check_near(r["input"]["current_A"], I, 1e-15, "current")
@@ -100,22 +100,22 @@ for name in ("J_sagittal_anode.png", "J_axial_brain.png", "J_coronal_anode.png",
 
 # the default outputs: magE and phi as .nii.gz on the body's box, no fields.vdb; --fields none
 # writes no field file; an uncompressed .nii reads back with the same values
-vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--out", "od")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--output", "od")
 check(sorted(f for f in os.listdir("od") if "nii" in f or f.endswith(".vdb")) ==
       ["magE.nii.gz", "phi.nii.gz"], f"default field files {sorted(os.listdir('od'))}")
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "none",
-   "--out", "on")
+   "--output", "on")
 check(not [f for f in os.listdir("on") if "nii" in f or f.endswith(".vdb")], f"--fields none: {sorted(os.listdir('on'))}")
 check_near(json.load(open("on/results.json"))["V0_V"], V0, 1e-12 * V0, "--fields none: the same V0")
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "J",
-   "--fields-format", "nii", "--out", "ou")
+   "--fields-format", "nii", "--output", "ou")
 Ju = np.asarray(nib.load("ou/J.nii").dataobj)[:, :, :, 0, :]
 check(np.array_equal(np.isnan(Ju), np.isnan(J)) and np.allclose(Ju[inside], J[inside], rtol=1e-6, atol=1e-9),
       "J.nii (uncompressed) equals J.nii.gz to the solver's run-to-run rounding")
 
 # 2. current electrodes: exact responses against the +20% re-solves of Table 5.3
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--bc", "current", "--pad-thickness", "0", "--pad-shape",
-   "disc", "--pad-size", "20", "--check-sensitivity", "--no-png", "--out", "o2")
+   "disc", "--pad-size", "20", "--check-sensitivity", "--no-png", "--output", "o2")
 r2 = json.load(open("o2/results.json"))
 check_near(r2["S_sum"], 1.0, 1e-6, "current BC: responses sum to 1")
 check_near(r2["power_W"], r2["V0_V"] * I, 1e-6 * r2["power_W"], "current BC: power = V0 I (Tellegen)")
@@ -136,7 +136,7 @@ with open("m3.json", "w") as f:
     json.dump({"electrodes": [{"name": "a", "position": "Cz", "current": "2mA"},
                               {"name": "b", "position": "T7", "current": "-1.5mA"},
                               {"name": "c", "position": "T8", "current": "-0.5mA", "size": "30x30"}]}, f)
-vp("solve", "s3.vdb", "--montage", "m3.json", "--no-png", "--out", "o3")
+vp("solve", "s3.vdb", "--montage", "m3.json", "--no-png", "--output", "o3")
 r3 = json.load(open("o3/results.json"))
 els = r3["input"]["montage"]
 check(r3["solver"]["solves"] == 2, f"two basis solves for three electrodes, got {r3['solver']['solves']}")
@@ -150,7 +150,7 @@ with open("m4.json", "w") as f:
     json.dump({"electrodes": [{"name": "a1", "position": "C3", "current": "1mA", "size": "30x30"},
                               {"name": "a2", "position": "C4", "current": "1mA", "size": "30x30"},
                               {"name": "c", "position": "Oz", "current": "-2mA", "size": "30x30"}]}, f)
-vp("solve", "s3.vdb", "--montage", "m4.json", "--no-png", "--fields", "none", "--out", "o4")
+vp("solve", "s3.vdb", "--montage", "m4.json", "--no-png", "--fields", "none", "--output", "o4")
 r4 = json.load(open("o4/results.json"))
 check_near(r4["J_in_A_per_m2"], 2e-3 / (2 * 9e-4), 1e-9, "J_in = 2 mA / (2 x 9 cm^2)")
 
@@ -163,7 +163,7 @@ vp("phantom", "sphere", "--radii", "80,88,95", "--sigma", "0.3,0.01,0.002", "--r
 V5 = {}
 for bc in ("voltage", "current"):
     vp("solve", "s5.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--bc", bc, "--no-png",
-       "--fields", "none", "--out", "o5" + bc)
+       "--fields", "none", "--output", "o5" + bc)
     V5[bc] = json.load(open(f"o5{bc}/results.json"))["V0_V"]
 check(V5["current"] >= V5["voltage"] * (1 - 1e-9), f"current BC V0 {V5['current']:.6g} >= voltage BC {V5['voltage']:.6g}")
 check_near(V5["current"], V5["voltage"], 0.01 * V5["voltage"], "V0 current BC vs voltage BC")

@@ -7,7 +7,7 @@ import json
 from vptest import check, done, vp
 
 vp("phantom", "head", "--res", "2", "-o", "head2.vdb")
-vp("solve", "head2.vdb", "--anode", "C3", "--cathode", "Fp2", "--current", "2mA", "--no-png", "--out", "dry")
+vp("solve", "head2.vdb", "--anode", "C3", "--cathode", "Fp2", "--current", "2mA", "--no-png", "--output", "dry")
 r = json.load(open("dry/results.json"))
 S = {t["name"]: t["S"] for t in r["tissues"]}
 print(f"dry skin: V0 {r['V0_V']:.3f} V, S = " + ", ".join(f"{k} {v:.4f}" for k, v in S.items() if v > 1e-4))
@@ -17,7 +17,7 @@ check(abs(sum(S.values()) - 1) < 1e-6, f"responses sum to 1: {sum(S.values())}")
 check(S["skin"] > 0.5, f"skin dominates S: {S['skin']}")
 check(all(v < 0.1 * S["skin"] for k, v in S.items() if k != "skin"), "every other tissue below a tenth of the skin")
 check(S.get("muscle", 0) < S["fat"], "C3-Fp2: muscle below fat (little muscle in the current path)")
-vp("solve", "head2.vdb", "--anode", "C3", "--cathode", "Fp2", "--sigma", "skin=0.25", "--no-png", "--out", "wet")
+vp("solve", "head2.vdb", "--anode", "C3", "--cathode", "Fp2", "--sigma", "skin=0.25", "--no-png", "--output", "wet")
 w = json.load(open("wet/results.json"))
 Sw = {t["name"]: t["S"] for t in w["tissues"]}
 print(f"wet skin: V0 {w['V0_V']:.3f} V, S_skin {Sw['skin']:.4f}")

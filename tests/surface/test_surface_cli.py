@@ -16,7 +16,7 @@ from vptest import check, done, fails_cleanly, vp
 
 vp("phantom", "head", "--res", "2", "-o", "head.nii.gz")
 tissues = "skull,csf,grey_matter,white_matter,eye,sinus,ventricles,jaw"
-r = vp("surface", "head.nii.gz", "--out", "surf", "--tissues", tissues, "--format", "stl,nas")
+r = vp("surface", "head.nii.gz", "--output", "surf", "--only", tissues, "--format", "stl,nas")
 names = tissues.split(",")
 for n in names:
     for ext in ("stl", "nas"):
@@ -47,7 +47,7 @@ for n in names:
 
 # all tissues at once, smoothed and decimated: still zero defects and zero crossings (the shared
 # multi-material surface is smoothed and decimated as a whole)
-r = vp("surface", "head.nii.gz", "--out", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles",
+r = vp("surface", "head.nii.gz", "--output", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles",
        "3000", "--json", ok=False)
 every = decimated_report(r, "surface --smooth hc:2 --target-triangles 3000")
 # the independent check of all STL files together: manifold, outward, no crossings between any pair

@@ -10,7 +10,7 @@ from vpmesh import admesh_clean, decimated_report, gmsh_tetrahedralises
 from vptest import check, done, vp
 
 vp("phantom", "head", "--res", "1", "-o", "head.vdb")
-r = vp("surface", "head.vdb", "--out", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles", "5000",
+r = vp("surface", "head.vdb", "--output", "all", "--format", "stl,nas", "--smooth", "hc:2", "--target-triangles", "5000",
        "--json", ok=False)
 every = decimated_report(r, "surface at 1 mm")
 

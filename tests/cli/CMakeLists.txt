@@ -1,0 +1,3 @@
+# The command line itself: one option vocabulary across the commands, --help generated from the
+# option tables (required options and defaults), the deprecated spellings still working.
+vp_py_test(cli_options test_cli_options.py)
