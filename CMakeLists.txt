@@ -58,6 +58,11 @@ function(vp_module name)
   endif()
   set_property(GLOBAL APPEND PROPERTY VP_MODULES ${name})
   add_library(${name} OBJECT ${srcs})
+  # Only what the public headers declare VP_API (core/vp_api.h) leaves libvoxphantom.so. The C++
+  # bridges keep the default: OpenVDB's header templates must stay one copy per program (hidden
+  # copies in the command crash openvdb::initialize); the version script keeps them inside the
+  # shared library all the same.
+  set_target_properties(${name} PROPERTIES C_VISIBILITY_PRESET hidden)
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${ARGN})
 endfunction()
@@ -73,11 +78,23 @@ get_property(VP_MODULES GLOBAL PROPERTY VP_MODULES)
 add_library(voxphantom_lib SHARED)
 set_target_properties(voxphantom_lib PROPERTIES OUTPUT_NAME voxphantom VERSION ${PROJECT_VERSION}
                                                 SOVERSION ${PROJECT_VERSION_MAJOR})
-# Linking an OBJECT library directly puts its objects into libvoxphantom (once); consumers
-# (the command, tests, benchmarks) get only its include directories and dependencies.
+# Hidden visibility (vp_module) decides which of our functions leave the library; the version
+# script also keeps the C++ template code of the bridges and OpenMP's symbols out of it.
+set(VP_EXPORT_MAP ${CMAKE_SOURCE_DIR}/scripts/libvoxphantom.map)
+target_link_options(voxphantom_lib PRIVATE "LINKER:--version-script=${VP_EXPORT_MAP}")
+set_target_properties(voxphantom_lib PROPERTIES LINK_DEPENDS ${VP_EXPORT_MAP})
+# The same objects in a static archive for the programs of this tree (the command, tests,
+# benchmarks), which also call functions the shared library keeps hidden. Linking an OBJECT
+# library directly puts its objects into the library (once); consumers get only its include
+# directories and dependencies.
+add_library(voxphantom_internal STATIC)
 foreach(m ${VP_MODULES})
   target_link_libraries(voxphantom_lib PUBLIC $<BUILD_INTERFACE:${m}>)
+  target_link_libraries(voxphantom_internal PUBLIC ${m})
 endforeach()
+# The bridges are C++: programs linking the archive link the C++ runtime too.
+set_target_properties(voxphantom_internal PROPERTIES LINKER_LANGUAGE CXX)
+target_link_libraries(voxphantom_internal PUBLIC stdc++)
 
 include(GNUInstallDirs)
 add_subdirectory(cli)
@@ -92,13 +109,28 @@ endif()
 
 # Install: the command, the library, the headers and a pkg-config file. The installed command
 # finds libvoxphantom beside it ($ORIGIN/../lib), so any --prefix works without ldconfig.
-set_target_properties(voxphantom PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS voxphantom voxphantom_lib
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-file(GLOB VP_PUBLIC_HEADERS CONFIGURE_DEPENDS
-     ${CMAKE_SOURCE_DIR}/core/vp_*.h ${CMAKE_SOURCE_DIR}/io/vp_*.h ${CMAKE_SOURCE_DIR}/voxelize/vp_*.h
-     ${CMAKE_SOURCE_DIR}/segment/vp_*.h ${CMAKE_SOURCE_DIR}/surface/vp_*.h ${CMAKE_SOURCE_DIR}/fd_solver/vp_*.h)
+# The public API: these headers, whose functions are declared VP_API, and nothing else. Left out:
+# the solver's internals (vp_mg.h, vp_face_geom.h), the format back ends behind vp_labels_io.h
+# (vp_vdb.h, vp_labels_nifti.h, vp_labels_simple.h, vp_labels_meta.h, vp_nifti_common.h, which
+# includes nifti1_io.h), the cJSON records (vp_montage_json.h, vp_solve_json.h) and the inline
+# helpers of our own loops (vp_vec3.h, vp_union_find.h, vp_outdir.h).
+set(VP_PUBLIC_HEADERS
+    core/vp_api.h core/vp_atomic.h core/vp_data.h core/vp_dielectric.h core/vp_error.h core/vp_geometry.h
+    core/vp_grid.h core/vp_labels.h core/vp_levelset.h core/vp_log.h core/vp_memory.h core/vp_mesh.h
+    core/vp_tissue.h core/vp_units.h
+    io/vp_export.h io/vp_fields_io.h io/vp_image_io.h io/vp_label_sidecars.h io/vp_labels_info.h
+    io/vp_labels_io.h io/vp_mesh_io.h io/vp_outset.h
+    voxelize/vp_phantom.h voxelize/vp_resample.h voxelize/vp_topology.h voxelize/vp_voxelize.h
+    segment/vp_annotate.h segment/vp_classifier.h segment/vp_cleanup3d.h segment/vp_cryosim.h
+    segment/vp_polygons.h segment/vp_polygons_write.h segment/vp_register.h segment/vp_seg2d.h
+    segment/vp_segment.h segment/vp_stack.h
+    surface/vp_surface.h
+    fd_solver/vp_electrode.h fd_solver/vp_fd_system.h fd_solver/vp_head.h fd_solver/vp_positions.h
+    fd_solver/vp_regions.h fd_solver/vp_solve.h)
+list(TRANSFORM VP_PUBLIC_HEADERS PREPEND ${CMAKE_SOURCE_DIR}/)
 install(FILES ${VP_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxphantom)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/voxphantom)
 configure_file(${CMAKE_SOURCE_DIR}/scripts/voxphantom.pc.in ${CMAKE_BINARY_DIR}/voxphantom.pc @ONLY)

@@ -5,6 +5,8 @@
 #ifndef VP_ATOMIC_H
 #define VP_ATOMIC_H
 
+#include "vp_api.h"
+
 #include <stdio.h>
 
 #include "vp_error.h"
@@ -20,13 +22,13 @@ typedef struct {
 } vp_atomic;
 
 /* Chooses a temporary path for target (nothing is created). */
-vp_status vp_atomic_begin(vp_atomic *a, const char *target);
+VP_API vp_status vp_atomic_begin(vp_atomic *a, const char *target);
 /* vp_atomic_begin + fopen(tmp, "wb"). */
-vp_status vp_atomic_fopen(vp_atomic *a, const char *target);
+VP_API vp_status vp_atomic_fopen(vp_atomic *a, const char *target);
 /* Closes fp if open (checking for write errors) and renames tmp onto target. */
-vp_status vp_atomic_commit(vp_atomic *a);
+VP_API vp_status vp_atomic_commit(vp_atomic *a);
 /* Closes fp if open and removes tmp. Safe to call after a failed begin or twice. */
-void vp_atomic_abort(vp_atomic *a);
+VP_API void vp_atomic_abort(vp_atomic *a);
 
 #ifdef __cplusplus
 }

@@ -7,6 +7,8 @@
 #ifndef VP_DIELECTRIC_H
 #define VP_DIELECTRIC_H
 
+#include "vp_api.h"
+
 #include "vp_error.h"
 #include "vp_tissue.h"
 
@@ -35,28 +37,28 @@ typedef struct {
 
 /* Loads a parameter table (TSV, header "name ef del1 tau1 alf1 ... del4 tau4 alf4 sig [aliases]",
  * '#' comment lines). path NULL loads the shipped data/gabriel1996.tsv. */
-vp_status vp_dielectric_load(const char *path, vp_dielectric_table *t);
-void vp_dielectric_free(vp_dielectric_table *t);
+VP_API vp_status vp_dielectric_load(const char *path, vp_dielectric_table *t);
+VP_API void vp_dielectric_free(vp_dielectric_table *t);
 
 /* Row of a tissue name or alias (normalised as above); NULL when absent. */
-const vp_dielectric_params *vp_dielectric_find(const vp_dielectric_table *t, const char *name);
+VP_API const vp_dielectric_params *vp_dielectric_find(const vp_dielectric_table *t, const char *name);
 
 /* Fails (VP_ERR_ARG) unless freq_hz is finite and within 10 Hz..100 GHz. */
-vp_status vp_dielectric_check_freq(double freq_hz);
+VP_API vp_status vp_dielectric_check_freq(double freq_hz);
 
 /* Relative permittivity and conductivity (S/m) at freq_hz. Either output may be NULL. */
-vp_status vp_dielectric_eval(const vp_dielectric_params *p, double freq_hz, double *eps_r,
+VP_API vp_status vp_dielectric_eval(const vp_dielectric_params *p, double freq_hz, double *eps_r,
                              double *sigma_S_per_m);
 
 /* Properties of every row of a tissue table, through its `gabriel` column: eps_r[i], sigma[i]
  * for tissues->rows[i] (either array may be NULL). A row with an empty or unknown gabriel name
  * fails naming the tissue. */
-vp_status vp_dielectric_for_tissues(const vp_dielectric_table *d, const vp_tissue_table *tissues,
+VP_API vp_status vp_dielectric_for_tissues(const vp_dielectric_table *d, const vp_tissue_table *tissues,
                                     double freq_hz, double *eps_r, double *sigma_S_per_m);
 
 /* Loads the shipped table and overwrites every row's `sigma` with its Gabriel conductivity at
  * freq_hz (what `solve --sigma-from gabriel:1kHz` needs). Nothing changes on failure. */
-vp_status vp_dielectric_set_sigma(vp_tissue_table *tissues, double freq_hz);
+VP_API vp_status vp_dielectric_set_sigma(vp_tissue_table *tissues, double freq_hz);
 
 #ifdef __cplusplus
 }

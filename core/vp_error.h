@@ -3,6 +3,8 @@
 #ifndef VP_ERROR_H
 #define VP_ERROR_H
 
+#include "vp_api.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -19,18 +21,18 @@ typedef enum {
 
 /* Sets the thread's last error message (printf-style) and returns code, so that
  * `return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));` reads well. */
-vp_status vp_error_set(vp_status code, const char *fmt, ...)
+VP_API vp_status vp_error_set(vp_status code, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
 
 /* The last message of this thread ("" when none). */
-const char *vp_error_message(void);
-void vp_error_clear(void);
+VP_API const char *vp_error_message(void);
+VP_API void vp_error_clear(void);
 
 /* Short name of a status ("io error", "format error", ...). */
-const char *vp_status_name(vp_status s);
+VP_API const char *vp_status_name(vp_status s);
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,8 @@
 #ifndef VP_GEOMETRY_H
 #define VP_GEOMETRY_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -67,33 +69,33 @@ typedef struct {
 
 /* An empty geometry on an n-voxel grid whose field values are exact within band_mm of their
  * levels. */
-vp_status vp_geometry_init(vp_geometry *g, const int n[3], double band_mm);
-void vp_geometry_free(vp_geometry *g);
-vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src);
+VP_API vp_status vp_geometry_init(vp_geometry *g, const int n[3], double band_mm);
+VP_API void vp_geometry_free(vp_geometry *g);
+VP_API vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src);
 
 /* Adds a field whose non-constant part lies in the voxel box [lo, hi] (constant `outside`, a
  * value above every level, beyond it); *index receives its number. */
-vp_status vp_geometry_add_field(vp_geometry *g, const char *name, const int lo[3], const int hi[3], float outside,
+VP_API vp_status vp_geometry_add_field(vp_geometry *g, const char *name, const int lo[3], const int hi[3], float outside,
                                 int *index);
-int vp_geometry_find_field(const vp_geometry *g, const char *name);
+VP_API int vp_geometry_find_field(const vp_geometry *g, const char *name);
 /* Appends a rule (conditions on fields already added). */
-vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond, const vp_geom_cond *cond);
+VP_API vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond, const vp_geom_cond *cond);
 /* After the fields are filled: collects each field's levels and the block masks; checks that
  * every rule's tissue is in `tissues` (or 0). */
-vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues);
+VP_API vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues);
 
 /* Tissue id at a point whose field values are v[0..n_field-1]. */
-uint16_t vp_geometry_tissue(const vp_geometry *g, const float *v);
+VP_API uint16_t vp_geometry_tissue(const vp_geometry *g, const float *v);
 /* Field values at voxel (i,j,k) into v (n_field entries). */
-void vp_geometry_values(const vp_geometry *g, int i, int j, int k, float *v);
+VP_API void vp_geometry_values(const vp_geometry *g, int i, int j, int k, float *v);
 /* Values at a continuous voxel position (trilinear between the 8 surrounding voxels). */
-void vp_geometry_values_at(const vp_geometry *g, const double ijk[3], float *v);
+VP_API void vp_geometry_values_at(const vp_geometry *g, const double ijk[3], float *v);
 /* Tissue pieces along the segment from values va to values vb (each field linear in between):
  * the level crossings, sorted, with the tissue of each interval; adjacent intervals of one
  * tissue are merged. Returns the number of pieces (>= 1). */
-int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, vp_geom_piece *out);
+VP_API int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, vp_geom_piece *out);
 /* 1 when any field of `mask` crosses one of its levels between va and vb. */
-int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, const float *vb);
+VP_API int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, const float *vb);
 /* Bit mask of the fields allocated in the block of voxel (i,j,k) (0 beyond the grid). */
 static inline uint64_t vp_geometry_mask(const vp_geometry *g, int i, int j, int k)
 {
@@ -103,7 +105,7 @@ static inline uint64_t vp_geometry_mask(const vp_geometry *g, int i, int j, int 
     return g->block_mask[(size_t)bi + (size_t)g->nb[0] * ((size_t)bj + (size_t)g->nb[1] * (size_t)bk)];
 }
 /* Bytes held by the fields and tables. */
-size_t vp_geometry_bytes(const vp_geometry *g);
+VP_API size_t vp_geometry_bytes(const vp_geometry *g);
 
 #ifdef __cplusplus
 }

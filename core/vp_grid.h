@@ -3,6 +3,8 @@
 #ifndef VP_GRID_H
 #define VP_GRID_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -41,7 +43,7 @@ static inline void vp_grid_to_index(const vp_grid *g, const double xyz_mm[3], do
 }
 
 /* Nearest voxel of a RAS mm point; returns 0 when it lies outside the grid. */
-int vp_grid_nearest(const vp_grid *g, const double xyz_mm[3], int ijk[3]);
+VP_API int vp_grid_nearest(const vp_grid *g, const double xyz_mm[3], int ijk[3]);
 
 /* Voxel volume in mm^3. */
 static inline double vp_grid_voxel_mm3(const vp_grid *g)
@@ -50,10 +52,10 @@ static inline double vp_grid_voxel_mm3(const vp_grid *g)
 }
 
 /* Returns 1 when dims are positive and spacing finite and positive. */
-int vp_grid_valid(const vp_grid *g);
+VP_API int vp_grid_valid(const vp_grid *g);
 
 /* Two geometries equal within tol_mm on spacing and origin, dims exact. */
-int vp_grid_equal(const vp_grid *a, const vp_grid *b, double tol_mm);
+VP_API int vp_grid_equal(const vp_grid *a, const vp_grid *b, double tol_mm);
 
 #ifdef __cplusplus
 }

@@ -4,6 +4,8 @@
 #ifndef VP_LABELS_H
 #define VP_LABELS_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -35,24 +37,24 @@ typedef struct {
 /* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS). */
 #define VP_LABELS_MAX_VOXELS ((size_t)2000000000u)
 
-void vp_labels_init(vp_labels *v);
+VP_API void vp_labels_init(vp_labels *v);
 /* Allocates zeroed labels (and regions when with_regions) for grid g. */
-vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
-void vp_labels_free(vp_labels *v);
+VP_API vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
+VP_API void vp_labels_free(vp_labels *v);
 /* Takes ownership of g (a finished geometry on v's grid), replacing any earlier one; NULL
  * removes it. */
-void vp_labels_set_geometry(vp_labels *v, vp_geometry *g);
+VP_API void vp_labels_set_geometry(vp_labels *v, vp_geometry *g);
 /* Deep copy. */
-vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src);
+VP_API vp_status vp_labels_copy(vp_labels *dst, const vp_labels *src);
 /* Adds or replaces a landmark. */
-vp_status vp_labels_set_landmark(vp_labels *v, const char *name, const double xyz_mm[3]);
-const vp_landmark *vp_labels_find_landmark(const vp_labels *v, const char *name);
+VP_API vp_status vp_labels_set_landmark(vp_labels *v, const char *name, const double xyz_mm[3]);
+VP_API const vp_landmark *vp_labels_find_landmark(const vp_labels *v, const char *name);
 /* Replaces the provenance text. */
-vp_status vp_labels_set_provenance(vp_labels *v, const char *text);
+VP_API vp_status vp_labels_set_provenance(vp_labels *v, const char *text);
 /* Fails naming `what` (usually a file) when a label id is not in the tissue table. */
-vp_status vp_labels_check_ids(const vp_labels *v, const char *what);
+VP_API vp_status vp_labels_check_ids(const vp_labels *v, const char *what);
 /* Voxel count per id: counts[id] for id in 0..65535 (caller gives 65536 entries). */
-void vp_labels_histogram(const uint16_t *ids, size_t n, uint64_t *counts);
+VP_API void vp_labels_histogram(const uint16_t *ids, size_t n, uint64_t *counts);
 
 #ifdef __cplusplus
 }

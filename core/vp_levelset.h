@@ -10,6 +10,8 @@
 #ifndef VP_LEVELSET_H
 #define VP_LEVELSET_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -36,9 +38,9 @@ typedef struct {
 
 /* A field on an n[0] x n[1] x n[2] grid whose non-constant part lies inside the voxel box
  * [lo, hi] (inclusive; clipped to the grid); every block starts as the constant `outside`. */
-vp_status vp_levelset_init(vp_levelset *f, const int n[3], const int lo[3], const int hi[3], float outside);
-void vp_levelset_free(vp_levelset *f);
-vp_status vp_levelset_copy(vp_levelset *dst, const vp_levelset *src);
+VP_API vp_status vp_levelset_init(vp_levelset *f, const int n[3], const int lo[3], const int hi[3], float outside);
+VP_API void vp_levelset_free(vp_levelset *f);
+VP_API vp_status vp_levelset_copy(vp_levelset *dst, const vp_levelset *src);
 
 /* Block (bi,bj,bk) in block coordinates: NULL when constant (then *c holds the constant). */
 static inline const float *vp_levelset_block(const vp_levelset *f, int bi, int bj, int bk, float *c)
@@ -69,11 +71,11 @@ static inline float vp_levelset_get(const vp_levelset *f, int i, int j, int k)
 /* Sets block (bi,bj,bk) to the constant c, or allocates it and returns its 512 values to fill
  * (NULL on failure or outside the table). Not thread-safe: fill blocks from one thread, or
  * allocate first and fill in parallel. */
-vp_status vp_levelset_set_const(vp_levelset *f, int bi, int bj, int bk, float c);
-float *vp_levelset_alloc_block(vp_levelset *f, int bi, int bj, int bk);
+VP_API vp_status vp_levelset_set_const(vp_levelset *f, int bi, int bj, int bk, float c);
+VP_API float *vp_levelset_alloc_block(vp_levelset *f, int bi, int bj, int bk);
 
 /* Bytes held (table and blocks). */
-size_t vp_levelset_bytes(const vp_levelset *f);
+VP_API size_t vp_levelset_bytes(const vp_levelset *f);
 
 #ifdef __cplusplus
 }

@@ -3,6 +3,8 @@
 #ifndef VP_LOG_H
 #define VP_LOG_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -11,9 +13,9 @@ extern "C" {
 
 typedef enum { VP_LOG_ERROR = 0, VP_LOG_WARN = 1, VP_LOG_INFO = 2, VP_LOG_DEBUG = 3 } vp_log_level;
 
-void vp_log_set_level(vp_log_level level);
-vp_log_level vp_log_get_level(void);
-void vp_log(vp_log_level level, const char *fmt, ...)
+VP_API void vp_log_set_level(vp_log_level level);
+VP_API vp_log_level vp_log_get_level(void);
+VP_API void vp_log(vp_log_level level, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
@@ -33,12 +35,12 @@ typedef struct {
     int enabled;
 } vp_progress;
 
-vp_progress vp_progress_start(const char *label, size_t total);
-void vp_progress_step(vp_progress *p, size_t done);
-void vp_progress_end(vp_progress *p);
+VP_API vp_progress vp_progress_start(const char *label, size_t total);
+VP_API void vp_progress_step(vp_progress *p, size_t done);
+VP_API void vp_progress_end(vp_progress *p);
 
 /* Wall-clock seconds (monotonic). */
-double vp_time_now(void);
+VP_API double vp_time_now(void);
 
 #ifdef __cplusplus
 }

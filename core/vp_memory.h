@@ -6,10 +6,12 @@
 #ifndef VP_MEMORY_H
 #define VP_MEMORY_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 
-void *vp_malloc_huge(size_t bytes);
-void *vp_calloc_huge(size_t n, size_t size);
+VP_API void *vp_malloc_huge(size_t bytes);
+VP_API void *vp_calloc_huge(size_t n, size_t size);
 
 /* For programs, not libraries: process-wide malloc settings for a program whose stages allocate and
  * free arrays of hundreds of MB one after another (the surface chain's passes and slabs, the
@@ -18,6 +20,6 @@ void *vp_calloc_huge(size_t n, size_t size);
  * freed memory stays in the heap (no mmap for large blocks, no trimming) and later stages reuse it.
  * The process keeps its peak memory until it exits. The library never calls it: the command line
  * (cli/) and the benchmarks do, once, before the work. Does nothing outside glibc. */
-void vp_tune_allocator(void);
+VP_API void vp_tune_allocator(void);
 
 #endif

@@ -4,6 +4,8 @@
 #ifndef VP_MESH_H
 #define VP_MESH_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -20,11 +22,11 @@ typedef struct {
     char name[64];    /* e.g. the tissue name; "" when none */
 } vp_mesh;
 
-void vp_mesh_init(vp_mesh *m);
+VP_API void vp_mesh_init(vp_mesh *m);
 /* Allocates P and t (and tissue when with_tissue) for np nodes and nt faces. */
-vp_status vp_mesh_alloc(vp_mesh *m, int32_t np, int32_t nt, int with_tissue);
-void vp_mesh_free(vp_mesh *m);
-vp_status vp_mesh_copy(vp_mesh *dst, const vp_mesh *src);
+VP_API vp_status vp_mesh_alloc(vp_mesh *m, int32_t np, int32_t nt, int with_tissue);
+VP_API void vp_mesh_free(vp_mesh *m);
+VP_API vp_status vp_mesh_copy(vp_mesh *dst, const vp_mesh *src);
 
 #ifdef __cplusplus
 }

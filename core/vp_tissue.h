@@ -6,6 +6,8 @@
 #ifndef VP_TISSUE_H
 #define VP_TISSUE_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -31,17 +33,17 @@ typedef struct {
     int cap;
 } vp_tissue_table;
 
-void vp_tissue_table_init(vp_tissue_table *t);
-void vp_tissue_table_free(vp_tissue_table *t);
-vp_status vp_tissue_table_copy(vp_tissue_table *dst, const vp_tissue_table *src);
+VP_API void vp_tissue_table_init(vp_tissue_table *t);
+VP_API void vp_tissue_table_free(vp_tissue_table *t);
+VP_API vp_status vp_tissue_table_copy(vp_tissue_table *dst, const vp_tissue_table *src);
 /* Appends a row; fails on a duplicate id or name, or id 0. */
-vp_status vp_tissue_table_add(vp_tissue_table *t, const vp_tissue *row);
+VP_API vp_status vp_tissue_table_add(vp_tissue_table *t, const vp_tissue *row);
 /* Row of an id or a (case-insensitive) name; NULL when absent. */
-const vp_tissue *vp_tissue_table_find_id(const vp_tissue_table *t, uint16_t id);
-const vp_tissue *vp_tissue_table_find_name(const vp_tissue_table *t, const char *name);
-vp_tissue *vp_tissue_table_find_id_mut(vp_tissue_table *t, uint16_t id);
+VP_API const vp_tissue *vp_tissue_table_find_id(const vp_tissue_table *t, uint16_t id);
+VP_API const vp_tissue *vp_tissue_table_find_name(const vp_tissue_table *t, const char *name);
+VP_API vp_tissue *vp_tissue_table_find_id_mut(vp_tissue_table *t, uint16_t id);
 /* Largest id in the table (0 for an empty table). */
-uint16_t vp_tissue_table_max_id(const vp_tissue_table *t);
+VP_API uint16_t vp_tissue_table_max_id(const vp_tissue_table *t);
 
 #ifdef __cplusplus
 }

@@ -2,6 +2,8 @@
 #ifndef VP_UNITS_H
 #define VP_UNITS_H
 
+#include "vp_api.h"
+
 #include "vp_error.h"
 
 #ifdef __cplusplus
@@ -9,12 +11,12 @@ extern "C" {
 #endif
 
 /* One finite number; `what` names it in errors ("--res: 'abc' is not a number"). */
-vp_status vp_parse_double(const char *s, const char *what, double *out);
+VP_API vp_status vp_parse_double(const char *s, const char *what, double *out);
 /* Comma-separated numbers "85,90,95" into out[0..max); *n receives the count. */
-vp_status vp_parse_doubles(const char *s, const char *what, double *out, int max, int *n);
+VP_API vp_status vp_parse_doubles(const char *s, const char *what, double *out, int max, int *n);
 /* A value with an optional unit suffix: "2mA" -> 0.002 with base unit "A"; "900MHz" with "Hz";
  * plain numbers are taken in the base unit. Prefixes: p n u m k M G. */
-vp_status vp_parse_quantity(const char *s, const char *unit, const char *what, double *out);
+VP_API vp_status vp_parse_quantity(const char *s, const char *unit, const char *what, double *out);
 
 #ifdef __cplusplus
 }

@@ -8,6 +8,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -190,270 +191,332 @@ static vp_status overlap_error(const char *what, int other)
                         what, other);
 }
 
-vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what, const double p_mm[3],
-                       const vp_pad_spec *spec, vp_pad *pad)
-{
-    memset(pad, 0, sizeof *pad);
-    const vp_grid *g = &d->grid;
-    const uint8_t me = (uint8_t)(index + 1);
-    double hmin = hmin_of(g), hmax = hmax_of(g);
-    if (index < 0 || index > 253) return vp_error_set(VP_ERR_ARG, "%s: too many electrodes (at most 254)", what);
-    if (!(spec->size_mm[0] > 0) || (spec->shape == VP_PAD_RECT && !(spec->size_mm[1] > 0)) ||
-        !(spec->thickness_mm >= 0) || !isfinite(spec->angle_deg))
-        return vp_error_set(VP_ERR_ARG, "%s: pad size and thickness must be positive numbers", what);
+/* What the steps of vp_pad_build share: the domain, the footprint, the local box around it and
+ * the box's work arrays. */
+typedef struct {
+    vp_domain *d;
+    const float *sigma_of_id;
+    const vp_grid *g;
+    const vp_pad_spec *spec;
+    const char *what;
+    uint8_t me; /* the owner mark of this pad's cells */
+    double hmin, hmax;
+    int sc[3]; /* the conducting surface cell nearest the position */
+    footprint fp;
+    box b;
+    size_t nb;           /* cells in b */
+    uint8_t *cmask;      /* candidate contact faces (bit f) */
+    uint8_t *reached;    /* 1 contact cell, 2 pad cell */
+    float *dist;         /* distance to the nearest contact face, mm */
+    int32_t *src;        /* that face */
+    size_t *queue;
+    size_t capc, capo, capp; /* capacities of pad->contact, ->outer, ->pad */
+} pad_work;
 
-    /* 1. project onto the skin */
-    int sc[3];
+/* The grid indices of box cell q. */
+static void box_cell(const box *b, size_t q, int *i, int *j, int *k)
+{
+    *i = b->lo[0] + (int)(q % b->n[0]);
+    *j = b->lo[1] + (int)((q / b->n[0]) % b->n[1]);
+    *k = b->lo[2] + (int)(q / ((size_t)b->n[0] * b->n[1]));
+}
+
+/* The grid indices of cell c. */
+static void grid_cell(const vp_grid *g, size_t c, int *i, int *j, int *k)
+{
+    *i = (int)(c % g->nx), *j = (int)((c / g->nx) % g->ny), *k = (int)(c / ((size_t)g->nx * g->ny));
+}
+
+/* 1. project onto the skin: the nearest surface cell, the normal there, the footprint's centre
+ * and frame; the pad's placement and nominal area */
+static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
+{
+    const vp_grid *g = w->g;
+    const vp_pad_spec *spec = w->spec;
     double d2;
-    if (!nearest_surface_cell(d, sigma_of_id, p_mm, sc, &d2))
-        return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", what);
-    double tol = fmax(10.0, 2 * hmax);
+    if (!nearest_surface_cell(w->d, w->sigma_of_id, p_mm, w->sc, &d2))
+        return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", w->what);
+    double tol = fmax(10.0, 2 * w->hmax);
     if (sqrt(d2) > tol)
         return vp_error_set(VP_ERR_ARG, "%s: position (%.1f, %.1f, %.1f) mm is off the body (the skin is %.1f mm away)",
-                            what, p_mm[0], p_mm[1], p_mm[2], sqrt(d2));
-    footprint fp = {.spec = spec};
-    vp_grid_to_world(g, sc[0], sc[1], sc[2], fp.s);
-    surface_normal(d, fp.s, fmax(8.0, 3 * hmax), fp.n);
+                            w->what, p_mm[0], p_mm[1], p_mm[2], sqrt(d2));
+    footprint *fp = &w->fp;
+    fp->spec = spec;
+    vp_grid_to_world(g, w->sc[0], w->sc[1], w->sc[2], fp->s);
+    surface_normal(w->d, fp->s, fmax(8.0, 3 * w->hmax), fp->n);
     /* the footprint centre: p moved along the normal onto the outer face of that cell, so that a
      * position between voxel centres keeps its place in the tangent plane */
-    {
-        double x[3] = {fp.s[0], fp.s[1], fp.s[2]};
-        double r[3] = {p_mm[0] - x[0], p_mm[1] - x[1], p_mm[2] - x[2]};
-        double off = dot3(r, fp.n) - 0.5 * hmin;
-        for (int a = 0; a < 3; a++) fp.s[a] = p_mm[a] - off * fp.n[a];
-    }
-    make_frame(fp.n, spec->angle_deg, fp.t1, fp.t2);
-    memcpy(pad->skin_mm, fp.s, sizeof fp.s);
-    memcpy(pad->normal, fp.n, sizeof fp.n);
-    memcpy(pad->t1, fp.t1, sizeof fp.t1);
-    memcpy(pad->t2, fp.t2, sizeof fp.t2);
+    double x[3] = {fp->s[0], fp->s[1], fp->s[2]};
+    double r[3] = {p_mm[0] - x[0], p_mm[1] - x[1], p_mm[2] - x[2]};
+    double off = dot3(r, fp->n) - 0.5 * w->hmin;
+    for (int a = 0; a < 3; a++) fp->s[a] = p_mm[a] - off * fp->n[a];
+    make_frame(fp->n, spec->angle_deg, fp->t1, fp->t2);
+    memcpy(pad->skin_mm, fp->s, sizeof fp->s);
+    memcpy(pad->normal, fp->n, sizeof fp->n);
+    memcpy(pad->t1, fp->t1, sizeof fp->t1);
+    memcpy(pad->t2, fp->t2, sizeof fp->t2);
     pad->area_m2 = spec->shape == VP_PAD_DISC ? M_PI * 0.25 * spec->size_mm[0] * spec->size_mm[0] * 1e-6
                                               : spec->size_mm[0] * spec->size_mm[1] * 1e-6;
+    return VP_OK;
+}
 
-    /* 2. local box holding the footprint, the curvature under it and the pad */
+/* 2. local box holding the footprint, the curvature under it and the pad, and its arrays */
+static vp_status pad_box(pad_work *w)
+{
+    const vp_grid *g = w->g;
+    const vp_pad_spec *spec = w->spec;
     double half = spec->shape == VP_PAD_DISC ? 0.5 * spec->size_mm[0]
                                              : 0.5 * hypot(spec->size_mm[0], spec->size_mm[1]);
-    double reach = half + spec->thickness_mm + 3 * hmax;
-    box b;
+    double reach = half + spec->thickness_mm + 3 * w->hmax;
     const int dims[3] = {g->nx, g->ny, g->nz};
     for (int a = 0; a < 3; a++) {
         int r = (int)ceil(reach / g->spacing_mm[a]);
-        b.lo[a] = sc[a] - r < 0 ? 0 : sc[a] - r;
-        int h = sc[a] + r > dims[a] - 1 ? dims[a] - 1 : sc[a] + r;
-        b.n[a] = h - b.lo[a] + 1;
+        w->b.lo[a] = w->sc[a] - r < 0 ? 0 : w->sc[a] - r;
+        int h = w->sc[a] + r > dims[a] - 1 ? dims[a] - 1 : w->sc[a] + r;
+        w->b.n[a] = h - w->b.lo[a] + 1;
     }
-    size_t nb = (size_t)b.n[0] * b.n[1] * b.n[2];
-    uint8_t *cmask = calloc(nb, 1);   /* candidate contact faces (bit f) */
-    uint8_t *reached = calloc(nb, 1); /* 1 contact cell, 2 pad cell */
-    float *dist = NULL;
-    int32_t *src = NULL;
-    size_t *queue = malloc(nb * sizeof(size_t));
-    size_t capc = 0, capo = 0, capp = 0;
-    vp_status st = VP_OK;
-    if (!cmask || !reached || !queue) {
-        st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
-        goto fail;
-    }
+    w->nb = (size_t)w->b.n[0] * w->b.n[1] * w->b.n[2];
+    w->cmask = calloc(w->nb, 1);
+    w->reached = calloc(w->nb, 1);
+    w->queue = malloc(w->nb * sizeof(size_t));
+    if (!w->cmask || !w->reached || !w->queue) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", w->what);
+    return VP_OK;
+}
 
-    /* 3. candidate faces: conducting surface cells whose air face looks along the normal and
-     * whose face centre lies in the footprint */
-    for (int k = b.lo[2]; k < b.lo[2] + b.n[2]; k++)
-        for (int j = b.lo[1]; j < b.lo[1] + b.n[1]; j++)
-            for (int i = b.lo[0]; i < b.lo[0] + b.n[0]; i++) {
+/* 3. candidate faces: conducting surface cells whose air face looks along the normal and
+ * whose face centre lies in the footprint */
+static void pad_candidates(pad_work *w)
+{
+    const vp_grid *g = w->g;
+    const vp_domain *d = w->d;
+    const box *b = &w->b;
+    for (int k = b->lo[2]; k < b->lo[2] + b->n[2]; k++)
+        for (int j = b->lo[1]; j < b->lo[1] + b->n[1]; j++)
+            for (int i = b->lo[0]; i < b->lo[0] + b->n[0]; i++) {
                 size_t c = vp_grid_index(g, i, j, k);
-                if (!is_conducting_body(d, sigma_of_id, d->labels[c])) continue;
+                if (!is_conducting_body(d, w->sigma_of_id, d->labels[c])) continue;
                 uint8_t m = 0;
                 for (int f = 0; f < 6; f++) {
                     int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
                     uint16_t nid = d->labels[vp_grid_index(g, ii, jj, kk)];
                     if (nid != 0 && nid != d->pad_id) continue;
                     double e[3] = {NB[f][0], NB[f][1], NB[f][2]};
-                    if (dot3(e, fp.n) <= 0) continue;
+                    if (dot3(e, w->fp.n) <= 0) continue;
                     double x[3];
                     face_centre(g, i, j, k, f, x);
-                    if (in_footprint(&fp, x)) m |= (uint8_t)(1u << f);
+                    if (in_footprint(&w->fp, x)) m |= (uint8_t)(1u << f);
                 }
-                cmask[box_index(&b, i, j, k)] = m;
+                w->cmask[box_index(b, i, j, k)] = m;
             }
+}
 
-    /* 4. the contact: candidate cells 26-connected to the projected point */
-    size_t qh = 0, qt = 0;
-    {
-        size_t s0 = box_index(&b, sc[0], sc[1], sc[2]);
-        if (!cmask[s0]) {
-            /* the nearest cell's air faces look away from the normal: seed at the nearest candidate */
-            double bd = DBL_MAX;
-            for (size_t q = 0; q < nb; q++)
-                if (cmask[q]) {
-                    int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
-                        k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
-                    double x[3];
-                    vp_grid_to_world(g, i, j, k, x);
-                    double e[3] = {x[0] - fp.s[0], x[1] - fp.s[1], x[2] - fp.s[2]};
-                    if (dot3(e, e) < bd) bd = dot3(e, e), s0 = q;
-                }
-            if (bd == DBL_MAX) {
-                st = vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", what);
-                goto fail;
-            }
+/* The seed of the contact: the projected cell, or where its air faces look away from the normal
+ * the candidate nearest the footprint centre; SIZE_MAX when there is no candidate. */
+static size_t contact_seed(const pad_work *w)
+{
+    size_t s0 = box_index(&w->b, w->sc[0], w->sc[1], w->sc[2]);
+    if (w->cmask[s0]) return s0;
+    double bd = DBL_MAX;
+    for (size_t q = 0; q < w->nb; q++)
+        if (w->cmask[q]) {
+            int i, j, k;
+            box_cell(&w->b, q, &i, &j, &k);
+            double x[3];
+            vp_grid_to_world(w->g, i, j, k, x);
+            double e[3] = {x[0] - w->fp.s[0], x[1] - w->fp.s[1], x[2] - w->fp.s[2]};
+            if (dot3(e, e) < bd) bd = dot3(e, e), s0 = q;
         }
-        reached[s0] = 1;
-        queue[qt++] = s0;
-    }
+    return bd == DBL_MAX ? SIZE_MAX : s0;
+}
+
+/* 4. the contact: candidate cells 26-connected to the projected point, and the area of skin the
+ * pad really covers */
+static vp_status pad_contact(pad_work *w, vp_pad *pad)
+{
+    const vp_grid *g = w->g;
+    const vp_domain *d = w->d;
+    const box *b = &w->b;
+    vp_status st;
+    size_t qh = 0, qt = 0, s0 = contact_seed(w);
+    if (s0 == SIZE_MAX) return vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", w->what);
+    w->reached[s0] = 1;
+    w->queue[qt++] = s0;
     while (qh < qt) {
-        size_t q = queue[qh++];
-        int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
-            k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
+        size_t q = w->queue[qh++];
+        int i, j, k;
+        box_cell(b, q, &i, &j, &k);
         size_t c = vp_grid_index(g, i, j, k);
-        if (d->owner[c] && d->owner[c] != me) {
-            st = overlap_error(what, d->owner[c]);
-            goto fail;
-        }
+        if (d->owner[c] && d->owner[c] != w->me) return overlap_error(w->what, d->owner[c]);
         for (int f = 0; f < 6; f++) {
-            if (!(cmask[q] >> f & 1)) continue;
+            if (!(w->cmask[q] >> f & 1)) continue;
             size_t nbc = vp_grid_index(g, i + NB[f][0], j + NB[f][1], k + NB[f][2]);
-            if (d->labels[nbc] == d->pad_id) {
-                st = overlap_error(what, d->owner[nbc]);
-                goto fail;
-            }
-            if ((st = push_face(&pad->contact, &pad->n_contact, &capc, c, f))) goto fail;
+            if (d->labels[nbc] == d->pad_id) return overlap_error(w->what, d->owner[nbc]);
+            if ((st = push_face(&pad->contact, &pad->n_contact, &w->capc, c, f))) return st;
         }
         for (int dk = -1; dk <= 1; dk++)
             for (int dj = -1; dj <= 1; dj++)
                 for (int di = -1; di <= 1; di++) {
                     int ii = i + di, jj = j + dj, kk = k + dk;
-                    if (!in_box(&b, ii, jj, kk)) continue;
-                    size_t r = box_index(&b, ii, jj, kk);
-                    if (cmask[r] && !reached[r]) reached[r] = 1, queue[qt++] = r;
+                    if (!in_box(b, ii, jj, kk)) continue;
+                    size_t r = box_index(b, ii, jj, kk);
+                    if (w->cmask[r] && !w->reached[r]) w->reached[r] = 1, w->queue[qt++] = r;
                 }
     }
-    if (pad->n_contact == 0) {
-        st = vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", what);
-        goto fail;
-    }
-    /* the area of skin the pad really covers: each staircase face projected on the tangent plane */
+    if (pad->n_contact == 0) return vp_error_set(VP_ERR_ARG, "%s: no skin under the pad footprint", w->what);
+    /* each staircase face projected on the tangent plane */
     for (size_t i = 0; i < pad->n_contact; i++) {
         const vp_bc_face *f = &pad->contact[i];
-        pad->contact_area_m2 += vp_face_area_m2(g, f->axis) * fabs(fp.n[f->axis]);
+        pad->contact_area_m2 += vp_face_area_m2(g, f->axis) * fabs(w->fp.n[f->axis]);
     }
     if (pad->contact_area_m2 < 0.8 * pad->area_m2)
         vp_log_warn("%s: the pad touches %.1f cm^2 of skin, less than 80%% of its %.1f cm^2 (does it hang over an edge?)",
-                    what, pad->contact_area_m2 * 1e4, pad->area_m2 * 1e4);
+                    w->what, pad->contact_area_m2 * 1e4, pad->area_m2 * 1e4);
+    return VP_OK;
+}
 
-    if (spec->thickness_mm <= 0) {
-        pad->outer = pad->contact;
-        pad->n_outer = pad->n_contact;
-    } else {
-        /* 5. grow the pad: air cells in the footprint within the thickness of the contact */
-        int layers = (int)lround(spec->thickness_mm / hmin);
-        if (layers < 1) layers = 1;
-        double tacc = layers * hmin;
-        dist = malloc(nb * sizeof(float));
-        src = malloc(nb * sizeof(int32_t));
-        if (!dist || !src) {
-            st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
-            goto fail;
-        }
-        for (size_t q = 0; q < nb; q++) dist[q] = INFINITY, src[q] = -1;
-        /* a FIFO with re-insertion on improvement; cells can re-enter, so it is a ring */
-        size_t cap = nb, head = 0, count = 0;
+/* 5. grow the pad: air cells in the footprint within the thickness of the contact, by distance
+ * to the nearest contact face propagated cell to cell (reached = 2) */
+static vp_status pad_grow(pad_work *w, const vp_pad *pad)
+{
+    const vp_grid *g = w->g;
+    const box *b = &w->b;
+    size_t nb = w->nb, *queue = w->queue;
+    int layers = (int)lround(w->spec->thickness_mm / w->hmin);
+    if (layers < 1) layers = 1;
+    double tacc = layers * w->hmin;
+    float *dist = w->dist = malloc(nb * sizeof(float));
+    int32_t *src = w->src = malloc(nb * sizeof(int32_t));
+    if (!dist || !src) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", w->what);
+    for (size_t q = 0; q < nb; q++) dist[q] = INFINITY, src[q] = -1;
+    /* a FIFO with re-insertion on improvement; cells can re-enter, so it is a ring */
+    size_t cap = nb, head = 0, count = 0;
 #define RING_PUSH(x)                                                   \
     do {                                                               \
         if (count < cap) queue[(head + count++) % cap] = (x);          \
     } while (0)
-        for (size_t fi = 0; fi < pad->n_contact; fi++) {
-            const vp_bc_face *cf = &pad->contact[fi];
-            int f = 2 * cf->axis + (cf->dir < 0);
-            int ci = (int)(cf->cell % g->nx), cj = (int)((cf->cell / g->nx) % g->ny),
-                ck = (int)(cf->cell / ((size_t)g->nx * g->ny));
-            int ii = ci + NB[f][0], jj = cj + NB[f][1], kk = ck + NB[f][2];
-            if (!in_box(&b, ii, jj, kk)) continue;
-            size_t r = box_index(&b, ii, jj, kk);
-            float dd = (float)(0.5 * g->spacing_mm[cf->axis]);
+    for (size_t fi = 0; fi < pad->n_contact; fi++) {
+        const vp_bc_face *cf = &pad->contact[fi];
+        int f = 2 * cf->axis + (cf->dir < 0);
+        int ci, cj, ck;
+        grid_cell(g, cf->cell, &ci, &cj, &ck);
+        int ii = ci + NB[f][0], jj = cj + NB[f][1], kk = ck + NB[f][2];
+        if (!in_box(b, ii, jj, kk)) continue;
+        size_t r = box_index(b, ii, jj, kk);
+        float dd = (float)(0.5 * g->spacing_mm[cf->axis]);
+        if (dd < dist[r]) {
+            dist[r] = dd, src[r] = (int32_t)fi;
+            RING_PUSH(r);
+        }
+    }
+    while (count) {
+        size_t q = queue[head];
+        head = (head + 1) % cap, count--;
+        int i, j, k;
+        box_cell(b, q, &i, &j, &k);
+        double x[3];
+        vp_grid_to_world(g, i, j, k, x);
+        if (!(dist[q] < tacc) || !in_footprint(&w->fp, x)) continue; /* visited, but not pad */
+        w->reached[q] = 2;
+        const vp_bc_face *cf = &pad->contact[src[q]];
+        int ci, cj, ck;
+        grid_cell(g, cf->cell, &ci, &cj, &ck);
+        double fc[3];
+        face_centre(g, ci, cj, ck, 2 * cf->axis + (cf->dir < 0), fc);
+        for (int f = 0; f < 6; f++) {
+            int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
+            if (!in_box(b, ii, jj, kk)) continue;
+            size_t c2 = vp_grid_index(g, ii, jj, kk);
+            if (w->d->labels[c2] != 0) continue;
+            size_t r = box_index(b, ii, jj, kk);
+            double y[3];
+            vp_grid_to_world(g, ii, jj, kk, y);
+            double e[3] = {y[0] - fc[0], y[1] - fc[1], y[2] - fc[2]};
+            float dd = (float)sqrt(dot3(e, e));
             if (dd < dist[r]) {
-                dist[r] = dd, src[r] = (int32_t)fi;
-                RING_PUSH(r);
+                dist[r] = dd, src[r] = src[q];
+                if (w->reached[r] != 2) RING_PUSH(r);
             }
         }
-        while (count) {
-            size_t q = queue[head];
-            head = (head + 1) % cap, count--;
-            int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
-                k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
-            double x[3];
-            vp_grid_to_world(g, i, j, k, x);
-            if (!(dist[q] < tacc) || !in_footprint(&fp, x)) continue; /* visited, but not pad */
-            reached[q] = 2;
-            const vp_bc_face *cf = &pad->contact[src[q]];
-            int ci = (int)(cf->cell % g->nx), cj = (int)((cf->cell / g->nx) % g->ny),
-                ck = (int)(cf->cell / ((size_t)g->nx * g->ny));
-            double fc[3];
-            face_centre(g, ci, cj, ck, 2 * cf->axis + (cf->dir < 0), fc);
-            for (int f = 0; f < 6; f++) {
-                int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
-                if (!in_box(&b, ii, jj, kk)) continue;
-                size_t c2 = vp_grid_index(g, ii, jj, kk);
-                if (d->labels[c2] != 0) continue;
-                size_t r = box_index(&b, ii, jj, kk);
-                double y[3];
-                vp_grid_to_world(g, ii, jj, kk, y);
-                double e[3] = {y[0] - fc[0], y[1] - fc[1], y[2] - fc[2]};
-                float dd = (float)sqrt(dot3(e, e));
-                if (dd < dist[r]) {
-                    dist[r] = dd, src[r] = src[q];
-                    if (reached[r] != 2) RING_PUSH(r);
-                }
-            }
-        }
+    }
 #undef RING_PUSH
-        /* 6. pad cells, their outer faces (to air in the footprint beyond the thickness) and
-         * the check that they neither overlap nor touch another pad */
-        for (size_t q = 0; q < nb; q++) {
-            if (reached[q] != 2) continue;
-            int i = b.lo[0] + (int)(q % b.n[0]), j = b.lo[1] + (int)((q / b.n[0]) % b.n[1]),
-                k = b.lo[2] + (int)(q / ((size_t)b.n[0] * b.n[1]));
-            size_t c = vp_grid_index(g, i, j, k);
-            if (pad->n_pad == capp) {
-                capp = capp ? 2 * capp : 1024;
-                size_t *r = realloc(pad->pad, capp * sizeof(size_t));
-                if (!r) {
-                    st = vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", what);
-                    goto fail;
-                }
-                pad->pad = r;
-            }
-            pad->pad[pad->n_pad++] = c;
-            for (int f = 0; f < 6; f++) {
-                int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
-                size_t c2 = vp_grid_index(g, ii, jj, kk);
-                if (d->owner[c2] && d->owner[c2] != me) {
-                    st = overlap_error(what, d->owner[c2]);
-                    goto fail;
-                }
-                if (d->labels[c2] != 0 || !in_box(&b, ii, jj, kk)) continue;
-                size_t r = box_index(&b, ii, jj, kk);
-                if (reached[r] == 2) continue;
-                double y[3];
-                vp_grid_to_world(g, ii, jj, kk, y);
-                if (!in_footprint(&fp, y)) continue; /* the rim: no current */
-                if ((st = push_face(&pad->outer, &pad->n_outer, &capo, c, f))) goto fail;
-            }
-        }
-        if (pad->n_outer == 0) {
-            st = vp_error_set(VP_ERR_ARG, "%s: the pad has no outer face (grid too coarse for the pad?)", what);
-            goto fail;
-        }
-    }
-    /* 7. claim the cells */
-    for (size_t i = 0; i < pad->n_pad; i++) {
-        d->labels[pad->pad[i]] = d->pad_id;
-        d->owner[pad->pad[i]] = me;
-    }
-    for (size_t i = 0; i < pad->n_contact; i++) d->owner[pad->contact[i].cell] = me;
-    free(cmask), free(reached), free(dist), free(src), free(queue);
     return VP_OK;
-fail:
-    free(cmask), free(reached), free(dist), free(src), free(queue);
-    vp_pad_free(pad);
+}
+
+/* 6. pad cells, their outer faces (to air in the footprint beyond the thickness) and the check
+ * that they neither overlap nor touch another pad */
+static vp_status pad_cells(pad_work *w, vp_pad *pad)
+{
+    const vp_grid *g = w->g;
+    const vp_domain *d = w->d;
+    const box *b = &w->b;
+    vp_status st;
+    for (size_t q = 0; q < w->nb; q++) {
+        if (w->reached[q] != 2) continue;
+        int i, j, k;
+        box_cell(b, q, &i, &j, &k);
+        size_t c = vp_grid_index(g, i, j, k);
+        if (pad->n_pad == w->capp) {
+            w->capp = w->capp ? 2 * w->capp : 1024;
+            size_t *r = realloc(pad->pad, w->capp * sizeof(size_t));
+            if (!r) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the pad", w->what);
+            pad->pad = r;
+        }
+        pad->pad[pad->n_pad++] = c;
+        for (int f = 0; f < 6; f++) {
+            int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
+            size_t c2 = vp_grid_index(g, ii, jj, kk);
+            if (d->owner[c2] && d->owner[c2] != w->me) return overlap_error(w->what, d->owner[c2]);
+            if (d->labels[c2] != 0 || !in_box(b, ii, jj, kk)) continue;
+            size_t r = box_index(b, ii, jj, kk);
+            if (w->reached[r] == 2) continue;
+            double y[3];
+            vp_grid_to_world(g, ii, jj, kk, y);
+            if (!in_footprint(&w->fp, y)) continue; /* the rim: no current */
+            if ((st = push_face(&pad->outer, &pad->n_outer, &w->capo, c, f))) return st;
+        }
+    }
+    if (pad->n_outer == 0)
+        return vp_error_set(VP_ERR_ARG, "%s: the pad has no outer face (grid too coarse for the pad?)", w->what);
+    return VP_OK;
+}
+
+/* 7. claim the cells: the pad's become pad_id, and both the pad's and the contact's are marked
+ * as this electrode's */
+static void pad_claim(pad_work *w, const vp_pad *pad)
+{
+    for (size_t i = 0; i < pad->n_pad; i++) {
+        w->d->labels[pad->pad[i]] = w->d->pad_id;
+        w->d->owner[pad->pad[i]] = w->me;
+    }
+    for (size_t i = 0; i < pad->n_contact; i++) w->d->owner[pad->contact[i].cell] = w->me;
+}
+
+vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what, const double p_mm[3],
+                       const vp_pad_spec *spec, vp_pad *pad)
+{
+    memset(pad, 0, sizeof *pad);
+    if (index < 0 || index > 253) return vp_error_set(VP_ERR_ARG, "%s: too many electrodes (at most 254)", what);
+    if (!(spec->size_mm[0] > 0) || (spec->shape == VP_PAD_RECT && !(spec->size_mm[1] > 0)) ||
+        !(spec->thickness_mm >= 0) || !isfinite(spec->angle_deg))
+        return vp_error_set(VP_ERR_ARG, "%s: pad size and thickness must be positive numbers", what);
+    pad_work w = {.d = d, .sigma_of_id = sigma_of_id, .g = &d->grid, .spec = spec, .what = what,
+                  .me = (uint8_t)(index + 1), .hmin = hmin_of(&d->grid), .hmax = hmax_of(&d->grid)};
+    vp_status st = pad_place(&w, p_mm, pad);
+    if (st) return st;
+    st = pad_box(&w);
+    if (!st) {
+        pad_candidates(&w);
+        st = pad_contact(&w, pad);
+    }
+    if (!st && spec->thickness_mm <= 0) {
+        pad->outer = pad->contact;
+        pad->n_outer = pad->n_contact;
+    } else if (!st) {
+        st = pad_grow(&w, pad);
+        if (!st) st = pad_cells(&w, pad);
+    }
+    if (!st) pad_claim(&w, pad);
+    free(w.cmask), free(w.reached), free(w.dist), free(w.src), free(w.queue);
+    if (st) vp_pad_free(pad);
     return st;
 }

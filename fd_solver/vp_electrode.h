@@ -5,6 +5,8 @@
 #ifndef VP_ELECTRODE_H
 #define VP_ELECTRODE_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -20,18 +22,18 @@ extern "C" {
 
 /* The 10-20 names this module knows, NULL-terminated (Nz Fpz Fp1 Fp2 Fz F3 F4 F7 F8 Cz C3 C4
  * T7 T8 P7 P8 Pz P3 P4 O1 O2 Oz Iz, and the old names T3 T4 T5 T6). */
-extern const char *const vp_1020_names[];
+extern VP_API const char *const vp_1020_names[];
 
 /* A 10-20 position on the scalp of v, by the standard proportional arcs measured over the
  * scalp surface (the 0.5 level of the trilinear body indicator) from the landmarks nasion,
  * inion, preauricular_left, preauricular_right and vertex. Fails for an unknown name or when a
  * landmark is missing. */
-vp_status vp_1020_position(const vp_labels *v, const char *name, double xyz_mm[3]);
+VP_API vp_status vp_1020_position(const vp_labels *v, const char *name, double xyz_mm[3]);
 
 /* Resolves a position given as a landmark name (given, detected, measured or placed by a cap), a
  * 10-10 name (10-20 names included) or "x,y,z" in RAS mm. The point is not yet projected onto the
  * skin (vp_pad_build does that). */
-vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_mm[3]);
+VP_API vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_mm[3]);
 
 /* ---- the solve domain (fd_solver/electrode_domain.c) ---- */
 
@@ -47,8 +49,8 @@ typedef struct {
 /* Crops v to the bounding box of its body (label != 0) grown by margin cells on every side
  * (cells beyond the source grid are air). pad_id must be a tissue id (the caller adds the
  * saline row when the volume has none). */
-vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d);
-void vp_domain_free(vp_domain *d);
+VP_API vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d);
+VP_API void vp_domain_free(vp_domain *d);
 
 /* ---- pads (fd_solver/electrode_pad.c) ---- */
 
@@ -86,7 +88,7 @@ typedef struct {
 } vp_pad;
 
 /* Cells a pad of this thickness needs beyond the body (for vp_domain_build's margin). */
-int vp_pad_margin(const vp_grid *g, double thickness_mm);
+VP_API int vp_pad_margin(const vp_grid *g, double thickness_mm);
 
 /* Builds pad number `index` (0-based, < 254) at position p_mm (RAS): projects p onto the skin
  * (the nearest conducting body cell with a face to the air), takes the outward normal there,
@@ -94,9 +96,9 @@ int vp_pad_margin(const vp_grid *g, double thickness_mm);
  * cells outward into the air up to the thickness, labelling them d->pad_id. Fails when p is
  * more than max(10 mm, 2 voxels) from the skin ("off the body") or when the pad would overlap or
  * touch an earlier pad. `what` names the electrode in errors. */
-vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what,
+VP_API vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what,
                        const double p_mm[3], const vp_pad_spec *spec, vp_pad *pad);
-void vp_pad_free(vp_pad *pad);
+VP_API void vp_pad_free(vp_pad *pad);
 
 /* Area (m^2) of a face of the domain grid normal to axis. */
 static inline double vp_face_area_m2(const vp_grid *g, int axis)

@@ -20,6 +20,8 @@
 #ifndef VP_FD_SYSTEM_H
 #define VP_FD_SYSTEM_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -90,62 +92,62 @@ typedef struct {
 
 /* Process CPU seconds so far, all threads (CLOCK_PROCESS_CPUTIME_ID): the time splits report
  * them beside wall seconds, which a shared machine inflates. */
-double vp_fd_cpu_now(void);
+VP_API double vp_fd_cpu_now(void);
 
-void vp_fd_solve_opts_default(vp_fd_solve_opts *o);
+VP_API void vp_fd_solve_opts_default(vp_fd_solve_opts *o);
 
 /* Builds the system from per-cell conductivities (S/m) on a box of n cells, spacing h (m).
  * sigma is copied (or turned into face conductances) and may be freed afterwards. NaN or
  * negative sigma is an error. sv is used only with VP_FACES_SUBVOXEL and may be NULL. */
-vp_status vp_fd_system_create(vp_fd_system **s, const int n[3], const double h_m[3], const float *sigma,
+VP_API vp_status vp_fd_system_create(vp_fd_system **s, const int n[3], const double h_m[3], const float *sigma,
                               vp_face_scheme scheme, const vp_fd_subvoxel *sv);
-void vp_fd_system_free(vp_fd_system *s);
+VP_API void vp_fd_system_free(vp_fd_system *s);
 
-vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
-vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
+VP_API vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
+VP_API vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
 /* Replaces every face conductance between two conducting stored cells with face_g(ctx, i, j, k,
  * axis) (S; box cell (i,j,k) and its + neighbour), as a caller's face model computes it (called
  * from several threads at once); the next solve rebuilds the multigrid hierarchy. */
-vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
+VP_API vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
                                  const void *ctx);
 /* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
  * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
-void vp_fd_system_clear_bc(vp_fd_system *s);
+VP_API void vp_fd_system_clear_bc(vp_fd_system *s);
 
 /* Solves; phi has n0*n1*n2 entries (V), NAN outside the solve. */
-vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st);
+VP_API vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st);
 
 /* Storage order: the system keeps, for each row (j,k) of the box, the cells from its first to its
  * last conducting cell (vp_fd_system_row_span); an array in storage order has
  * vp_fd_system_size(s) entries (index 0 and the last are unused pads) and holds one value per
  * such cell, so that a potential costs the body, not the box. */
-size_t vp_fd_system_size(const vp_fd_system *s);
+VP_API size_t vp_fd_system_size(const vp_fd_system *s);
 /* Storage index of box cell `cell`, 0 when it is not stored. */
-size_t vp_fd_system_index(const vp_fd_system *s, size_t cell);
+VP_API size_t vp_fd_system_index(const vp_fd_system *s, size_t cell);
 /* Row (j,k) of the box: stored cells i0 .. i0 + len - 1 at storage indices first .. first + len - 1
  * (returns len, 0 for a row without a stored cell). */
-int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, size_t *first);
+VP_API int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, size_t *first);
 /* The box of stored cells: lo[a] .. hi[a] (inclusive) along each axis. */
-void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
+VP_API void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
 /* Solves into x in storage order (V; NAN outside the solve). With o->x0 set, CG starts from it
  * (a warm start: the potential of a neighbouring case, in storage order). */
-vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
+VP_API vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
 /* vp_fd_system_components in storage order: comp[storage index]. */
-int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
+VP_API int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
 
 /* Face conductance (S) between cell and its + neighbour along axis (0 where none). */
-double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);
+VP_API double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);
 /* d g / d sigma of that face with respect to the conductivity of the cell on `side` (0: cell,
  * 1: the + neighbour), in S per S/m: what exact sensitivities (voltage response S) need. */
-double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side);
+VP_API double vp_fd_system_face_dsigma(const vp_fd_system *s, int axis, size_t cell, int side);
 /* Row access for sweeps over the box (fields): of the box row (j,k), the stored cells are
  * i0 .. i0 + len - 1 (returns len; 0 when the row has no conducting cell, and every cell outside
  * that range is non-conducting); g[a][t] is the face conductance along axis a of cell i0 + t, as
  * vp_fd_system_face returns it. */
-int vp_fd_system_row(const vp_fd_system *s, int j, int k, int *i0, const float *g[3]);
+VP_API int vp_fd_system_row(const vp_fd_system *s, int j, int k, int *i0, const float *g[3]);
 /* Connected components of conducting cells (through faces with g > 0): comp[c] = 0 for
  * non-conducting cells, 1..n otherwise; returns n. */
-int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);
+VP_API int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);
 
 /* Sub-voxel data from a label volume (fd_subvoxel.c): every tissue's indicator smoothed with a
  * Gaussian of smooth_vox voxels (about 1; at most 2), the interface between the tissues of two
@@ -153,9 +155,9 @@ int vp_fd_system_components(const vp_fd_system *s, int32_t *comp);
  * [0.05, 0.95]), and at the body surface the face aperture from the distance to the smoothed
  * surface of the conducting cells (sigma > 0). labels and sigma: one entry per cell of the n box.
  * Allocates sv's arrays (full box, 24 bytes per cell); free them with vp_fd_subvoxel_free. */
-vp_status vp_fd_subvoxel_from_labels(const int n[3], const uint16_t *labels, const float *sigma, double smooth_vox,
+VP_API vp_status vp_fd_subvoxel_from_labels(const int n[3], const uint16_t *labels, const float *sigma, double smooth_vox,
                                      vp_fd_subvoxel *sv);
-void vp_fd_subvoxel_free(vp_fd_subvoxel *sv);
+VP_API void vp_fd_subvoxel_free(vp_fd_subvoxel *sv);
 
 #ifdef __cplusplus
 }

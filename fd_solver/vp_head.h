@@ -5,6 +5,8 @@
 #ifndef VP_HEAD_H
 #define VP_HEAD_H
 
+#include "vp_api.h"
+
 #include "vp_labels.h"
 #include "vp_positions.h"
 #include "vp_regions.h"
@@ -26,7 +28,7 @@ typedef struct {
  * "mni" detect nasion, inion, preauricular points and vertex), then the cap's positions as
  * landmarks, then the regions layer and table. On failure v may hold part of the changes; the
  * message names the file and the problem. */
-vp_status vp_head_apply(vp_labels *v, const char *labels_path, const vp_head_opts *o);
+VP_API vp_status vp_head_apply(vp_labels *v, const char *labels_path, const vp_head_opts *o);
 
 #ifdef __cplusplus
 }

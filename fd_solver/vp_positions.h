@@ -6,6 +6,8 @@
 #ifndef VP_POSITIONS_H
 #define VP_POSITIONS_H
 
+#include "vp_api.h"
+
 #include "vp_error.h"
 #include "vp_labels.h"
 
@@ -19,15 +21,15 @@ extern "C" {
  * positions of the unambiguously illustrated 10-10 system (Jurcak, Tsuzuki and Dan 2007) from Nz
  * to Iz, I1 and I2. The 10-20 names (vp_1020_names) are a subset; the old names T3 T4 T5 T6 and
  * O9 O10 (for I1 I2) are accepted as aliases by vp_1010_index but not listed. */
-extern const char *const vp_1010_names[];
+extern VP_API const char *const vp_1010_names[];
 #define VP_1010_COUNT 77
 /* Index of a (case-insensitive) 10-10 name or alias in vp_1010_names; -1 when it is none. */
-int vp_1010_index(const char *name);
+VP_API int vp_1010_index(const char *name);
 /* All 10-10 positions at once (xyz_mm[i] for vp_1010_names[i]), on the scalp of v (the 0.5 level of
  * the trilinear body indicator), from the landmarks nasion, inion, preauricular_left,
  * preauricular_right and vertex (when vertex is missing: the scalp point above the preauricular
  * midpoint, perpendicular to the fiducials). Fails when a landmark is missing. */
-vp_status vp_1010_positions(const vp_labels *v, double (*xyz_mm)[3]);
+VP_API vp_status vp_1010_positions(const vp_labels *v, double (*xyz_mm)[3]);
 
 /* ---- the skin (fd_solver/skin.c) ---- */
 
@@ -42,10 +44,10 @@ typedef struct {
     size_t *order;
 } vp_skin;
 
-vp_status vp_skin_build(const vp_labels *v, vp_skin *s);
-void vp_skin_free(vp_skin *s);
+VP_API vp_status vp_skin_build(const vp_labels *v, vp_skin *s);
+VP_API void vp_skin_free(vp_skin *s);
 /* Distance (mm) from p to the nearest skin face centre, which goes to out (may be NULL). */
-double vp_skin_nearest(const vp_skin *s, const double p[3], double out[3]);
+VP_API double vp_skin_nearest(const vp_skin *s, const double p[3], double out[3]);
 
 /* ---- landmark files (fd_solver/landmarks_file.c) ---- */
 
@@ -57,17 +59,17 @@ double vp_skin_nearest(const vp_skin *s, const double p[3], double out[3]);
  * shoulder_left, shoulder_right, a 10-10 name (an electrode position measured on the head, e.g.
  * digitised, which then replaces the arcs' position), or a name starting with "custom" (ROAST's
  * convention for user-defined positions). Case-insensitive; the result is static text or name. */
-const char *vp_landmark_canonical(const char *name);
+VP_API const char *vp_landmark_canonical(const char *name);
 
 /* Reads a landmark file: JSON ({"landmarks": [{"name": .., "xyz_mm": [x, y, z]}]}, a bare list of
  * such objects, or {"nasion": [x, y, z], ...}) or CSV (name,x,y,z rows, or SimNIBS cap rows
  * Type,x,y,z,name; '#' comments and a header row allowed), RAS mm. Unknown names, non-finite
  * coordinates, duplicates and malformed rows are errors naming the file (and line). *out is
  * malloc'd (free it), *n its count. */
-vp_status vp_landmarks_read(const char *path, vp_landmark **out, int *n);
+VP_API vp_status vp_landmarks_read(const char *path, vp_landmark **out, int *n);
 /* Fails naming `what` when a landmark lies more than VP_LANDMARK_MAX_OFF_SKIN_MM from the skin of v;
  * dist_mm (may be NULL) receives each landmark's distance. */
-vp_status vp_landmarks_check_skin(const vp_skin *skin, const vp_landmark *l, int n, const char *what,
+VP_API vp_status vp_landmarks_check_skin(const vp_skin *skin, const vp_landmark *l, int n, const char *what,
                                   double *dist_mm);
 
 /* ---- landmarks found on the skin (fd_solver/landmarks_detect.c, landmarks_mni.c) ---- */
@@ -78,7 +80,7 @@ typedef enum {
 } vp_detect_method;
 
 #define VP_DETECT_N 5 /* nasion, inion, preauricular_left, preauricular_right, vertex */
-extern const char *const vp_detect_names[VP_DETECT_N];
+extern VP_API const char *const vp_detect_names[VP_DETECT_N];
 
 typedef struct {
     vp_detect_method method;
@@ -89,7 +91,7 @@ typedef struct {
 
 /* Finds the landmarks of a head label volume (RAS orientation, superior up); the method and its
  * measured accuracy are in docs/positions.md. Fails with a message naming what was not found. */
-vp_status vp_landmarks_detect(const vp_labels *v, vp_detect_method m, vp_detect_result *r);
+VP_API vp_status vp_landmarks_detect(const vp_labels *v, vp_detect_method m, vp_detect_result *r);
 
 /* ---- caps: files of named positions (fd_solver/cap.c) ---- */
 
@@ -103,8 +105,8 @@ typedef struct {
 /* Reads a cap file: SimNIBS CSV (Type,x,y,z,name with Type Electrode, ReferenceElectrode or
  * Fiducial) or name,x,y,z rows, in the cap's own frame (mm). A relative path that does not exist
  * is looked up among the shipped caps (data/caps/...). */
-vp_status vp_cap_read(const char *path, vp_cap *cap);
-void vp_cap_free(vp_cap *cap);
+VP_API vp_status vp_cap_read(const char *path, vp_cap *cap);
+VP_API void vp_cap_free(vp_cap *cap);
 /* Places the cap on v: an affine map from the cap's frame to v's, fitted by least squares to the
  * names both know (the cap's fiducials against v's landmarks, its 10-10 names against v's arcs),
  * else (a cap with the fiducials and names of its own, such as an EGI net) the map of the cap's
@@ -114,7 +116,7 @@ void vp_cap_free(vp_cap *cap);
  * each position goes to the nearest skin point, refused beyond VP_LANDMARK_MAX_OFF_SKIN_MM. A fit
  * with an rms residual over 15 mm is refused. Errors name `what`; rms_mm (may be NULL) receives
  * the fit residual (0 for the other maps). */
-vp_status vp_cap_apply(vp_labels *v, const vp_cap *cap, const char *what, double *rms_mm);
+VP_API vp_status vp_cap_apply(vp_labels *v, const vp_cap *cap, const char *what, double *rms_mm);
 
 #ifdef __cplusplus
 }

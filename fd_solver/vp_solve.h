@@ -6,6 +6,8 @@
 #ifndef VP_SOLVE_H
 #define VP_SOLVE_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -46,22 +48,22 @@ typedef struct {
     int check_sensitivity;     /* also re-solve with each conductivity +20% */
 } vp_solve_config;
 
-void vp_solve_config_default(vp_solve_config *c);
+VP_API void vp_solve_config_default(vp_solve_config *c);
 /* Default electrode: 50 x 50 mm rectangle, 3 mm thick, angle 0. */
-void vp_electrode_spec_default(vp_electrode_spec *e);
+VP_API void vp_electrode_spec_default(vp_electrode_spec *e);
 
 /* Parses "skin=0.25,csf=1.79" and applies it to t (names case-insensitive); NaN, negative or
  * unknown names are errors. */
-vp_status vp_sigma_overrides_apply(vp_tissue_table *t, const char *spec);
+VP_API vp_status vp_sigma_overrides_apply(vp_tissue_table *t, const char *spec);
 /* Parses a montage file (JSON, see docs/solver.md): {"bc": "voltage"|"current", "electrodes":
  * [{"name", "position", "current" (A or "2mA"), "shape", "size", "thickness", "angle"}]}; the
  * pad fields default to *pad_default. Appends to c->el (freed by vp_solve_config_free). */
-vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_solve_config *c);
+VP_API vp_status vp_montage_read(const char *path, const vp_pad_spec *pad_default, vp_solve_config *c);
 /* "50x50" or "10" (disc diameter) into spec->size_mm. */
-vp_status vp_pad_size_parse(const char *s, vp_pad_spec *spec);
+VP_API vp_status vp_pad_size_parse(const char *s, vp_pad_spec *spec);
 /* Checks the currents: finite, not all zero, summing to zero (relative 1e-9). */
-vp_status vp_montage_check(const vp_solve_config *c);
-void vp_solve_config_free(vp_solve_config *c);
+VP_API vp_status vp_montage_check(const vp_solve_config *c);
+VP_API void vp_solve_config_free(vp_solve_config *c);
 
 typedef struct {
     char name[VP_NAME_MAX];
@@ -128,8 +130,8 @@ typedef struct {
 /* Runs the whole solve on v with conductivities from v->tissues (after the caller's overrides):
  * domain, pads, system, boundary conditions, superposition, scaling to the currents, fields,
  * metrics and sensitivities. On failure sol is freed and the message set. */
-vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
-void vp_solution_free(vp_solution *sol);
+VP_API vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+VP_API void vp_solution_free(vp_solution *sol);
 
 /* The stages of vp_solve_run, for callers that share work between solves (sweep, leadfield):
  *   prepare:  conductivity table, positions, the domain and a pad for every electrode of c;
@@ -141,38 +143,38 @@ void vp_solution_free(vp_solution *sol);
  * vp_solve_set_potential puts a potential made by superposition of current-electrode solves
  * (storage order) in place, with the electrode voltages, V0 and J_in of sol->el's currents. On
  * failure the stages leave sol for vp_solution_free. */
-vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
-vp_status vp_solve_assemble(vp_solution *sol);
-vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
-vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
-vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v);
+VP_API vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+VP_API vp_status vp_solve_assemble(vp_solution *sol);
+VP_API vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
+VP_API vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
+VP_API vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v);
 
 /* Potential (V) of domain cell `cell`; NAN outside the solve. */
-double vp_solution_phi(const vp_solution *sol, size_t cell);
+VP_API double vp_solution_phi(const vp_solution *sol, size_t cell);
 
 /* Fields at voxel centres, computed row by row when asked (fd_solver/fields.c): no field is
  * stored, so a solution costs its potential, not three vector fields over the box. */
 typedef struct vp_field_rows vp_field_rows;
-vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **fr);
+VP_API vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **fr);
 /* J (A/m^2) and E (V/m) of domain cells i0 .. i1-1 of row (j,k), 3 floats per cell (x,y,z),
  * NaN outside the solve; E may be NULL. Thread-safe. */
-void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, float *J, float *E);
-void vp_field_rows_free(vp_field_rows *fr);
+VP_API void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, float *J, float *E);
+VP_API void vp_field_rows_free(vp_field_rows *fr);
 /* Any source of such rows (the solution's, or a test's). */
 typedef void (*vp_field_row_fn)(const void *ctx, int j, int k, int i0, int i1, float *J, float *E);
 
 /* The power pass (P, per-tissue power and exact voltage responses S) and the metrics of a
  * solution (called by vp_solve_run; exposed for tests). vp_solve_power fills the tissue rows
  * that vp_solve_metrics completes; vp_solve_metrics_from takes the fields from fn. */
-vp_status vp_solve_power(vp_solution *sol);
-vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v);
-vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx);
+VP_API vp_status vp_solve_power(vp_solution *sol);
+VP_API vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v);
+VP_API vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx);
 /* Percentile p (0..100) of n values by linear interpolation between order statistics (the
  * array is reordered). */
-double vp_percentile(float *x, size_t n, double p);
+VP_API double vp_percentile(float *x, size_t n, double p);
 
 /* The four PNG cut planes of |J|/J_in (fd_solver/figure.c) into folder dir. */
-vp_status vp_solve_figures(const vp_solution *sol, const char *dir);
+VP_API vp_status vp_solve_figures(const vp_solution *sol, const char *dir);
 
 /* The output folder: results.json, regions.csv, the chosen fields (NIfTI and/or fields.vdb) and
  * (png) the figures; written into a temporary folder beside out_dir and renamed into place at
@@ -196,10 +198,10 @@ typedef struct {
     vp_crop crop;
 } vp_solve_output_opts;
 /* Defaults: png, VP_OUT_DEFAULT as .nii.gz, no .vdb, cropped to the body. */
-void vp_solve_output_opts_default(vp_solve_output_opts *o);
+VP_API void vp_solve_output_opts_default(vp_solve_output_opts *o);
 /* Parses "E,J,phi,magE" or "none" into VP_OUT_* bits. */
-vp_status vp_solve_fields_parse(const char *s, unsigned *bits);
-vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
+VP_API vp_status vp_solve_fields_parse(const char *s, unsigned *bits);
+VP_API vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
                          const vp_solve_output_opts *o, const char *out_dir);
 
 #ifdef __cplusplus

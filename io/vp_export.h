@@ -14,6 +14,8 @@
 #ifndef VP_EXPORT_H
 #define VP_EXPORT_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_dielectric.h"
@@ -50,18 +52,18 @@ typedef struct {
 } vp_export_materials;
 
 /* Format from its name ("openems", "gprmax", "meep", "vpop", "nict", "nifti", "mha", "vti"). */
-vp_status vp_export_format_parse(const char *name, vp_export_format *f);
-const char *vp_export_format_name(vp_export_format f);
+VP_API vp_status vp_export_format_parse(const char *name, vp_export_format *f);
+VP_API const char *vp_export_format_name(vp_export_format f);
 /* Comma-separated list of the format names, for help texts. */
-const char *vp_export_format_list(void);
+VP_API const char *vp_export_format_list(void);
 
 /* Builds the index table of v's tissues, with properties when freq_hz > 0 (every tissue must
  * map to a Gabriel tissue). max_index limits the indices (255 for uint8 formats). */
-vp_status vp_export_materials_build(const vp_labels *v, double freq_hz, int max_index, vp_export_materials *m);
-void vp_export_materials_free(vp_export_materials *m);
+VP_API vp_status vp_export_materials_build(const vp_labels *v, double freq_hz, int max_index, vp_export_materials *m);
+VP_API void vp_export_materials_free(vp_export_materials *m);
 
 /* Writes v in format f to out (the main file; its extension is added when missing). */
-vp_status vp_export_write(const vp_labels *v, vp_export_format f, const vp_export_options *opt, const char *out);
+VP_API vp_status vp_export_write(const vp_labels *v, vp_export_format f, const vp_export_options *opt, const char *out);
 
 #ifdef __cplusplus
 }

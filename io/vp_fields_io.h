@@ -9,6 +9,8 @@
 #ifndef VP_FIELDS_IO_H
 #define VP_FIELDS_IO_H
 
+#include "vp_api.h"
+
 #include "vp_error.h"
 #include "vp_grid.h"
 
@@ -26,34 +28,34 @@ typedef struct {
 
 /* Scalar field as float32 NIfTI; description goes into the header's descrip (80 chars) and
  * intent_name. NaN is written as NaN. */
-vp_status vp_nifti_write_scalar(const char *path, const vp_grid *grid, const float *data, const char *description);
+VP_API vp_status vp_nifti_write_scalar(const char *path, const vp_grid *grid, const float *data, const char *description);
 /* Vector field xyz (3 components interleaved per voxel) as a float32 NIfTI vector image. */
-vp_status vp_nifti_write_vector(const char *path, const vp_grid *grid, const float *xyz, const char *description);
+VP_API vp_status vp_nifti_write_vector(const char *path, const vp_grid *grid, const float *xyz, const char *description);
 /* A float32 NIfTI field written slab by slab (io/fields_stream.c): no writer holds the whole
  * field. .nii: each component's slab at its offset; .nii.gz: one gzip member per slab and
  * component at zlib `level` (1 is the fast default the solve uses), which every gzip reader takes
  * as one stream. ncomp 1 (scalar) or 3 (vector image nx,ny,nz,1,3, intent VECTOR). Atomic. */
 typedef struct vp_nifti_stream vp_nifti_stream;
-vp_status vp_nifti_stream_open(vp_nifti_stream **s, const char *path, const vp_grid *grid, int ncomp,
+VP_API vp_status vp_nifti_stream_open(vp_nifti_stream **s, const char *path, const vp_grid *grid, int ncomp,
                                const char *description, int level);
 /* The next nk z slices: nx*ny*nk voxels, ncomp floats each (components interleaved, x fastest). */
-vp_status vp_nifti_stream_slab(vp_nifti_stream *s, const float *data, int nk);
+VP_API vp_status vp_nifti_stream_slab(vp_nifti_stream *s, const float *data, int nk);
 /* Checks that every slice came, finishes the file and renames it into place; frees s. */
-vp_status vp_nifti_stream_close(vp_nifti_stream *s);
-void vp_nifti_stream_abort(vp_nifti_stream *s);
+VP_API vp_status vp_nifti_stream_close(vp_nifti_stream *s);
+VP_API void vp_nifti_stream_abort(vp_nifti_stream *s);
 
 /* The same for a .vdb of several fields (names, components, units as vp_field; data NULL):
  * slabs of all fields together, NaN voxels inactive, so the file holds the body only. */
 typedef struct vp_vdb_fields_writer vp_vdb_fields_writer;
-vp_status vp_vdb_fields_open(vp_vdb_fields_writer **w, const char *path, const vp_grid *grid, const vp_field *fields,
+VP_API vp_status vp_vdb_fields_open(vp_vdb_fields_writer **w, const char *path, const vp_grid *grid, const vp_field *fields,
                              int n);
 /* slab k0 .. k0 + nk - 1 of field f (nx*ny*nk*ncomp floats); any order */
-vp_status vp_vdb_fields_slab(vp_vdb_fields_writer *w, int f, int k0, int nk, const float *data);
-vp_status vp_vdb_fields_close(vp_vdb_fields_writer *w);
-void vp_vdb_fields_abort(vp_vdb_fields_writer *w);
+VP_API vp_status vp_vdb_fields_slab(vp_vdb_fields_writer *w, int f, int k0, int nk, const float *data);
+VP_API vp_status vp_vdb_fields_close(vp_vdb_fields_writer *w);
+VP_API void vp_vdb_fields_abort(vp_vdb_fields_writer *w);
 
 /* Several fields in one .vdb file; NaN voxels (any component NaN) are left inactive. */
-vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n);
+VP_API vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n);
 
 #ifdef __cplusplus
 }

@@ -4,6 +4,8 @@
 #ifndef VP_LABEL_SIDECARS_H
 #define VP_LABEL_SIDECARS_H
 
+#include "vp_api.h"
+
 #include <stdio.h>
 
 #include "vp_outset.h"
@@ -14,11 +16,11 @@ extern "C" {
 #endif
 
 /* ITK-SNAP: "IDX -R- -G- -B- -A-- VIS MSH LABEL" rows. */
-void vp_write_itksnap_labels(FILE *fp, const vp_tissue_table *t);
+VP_API void vp_write_itksnap_labels(FILE *fp, const vp_tissue_table *t);
 /* Slicer: "id name r g b a" rows (spaces in names become underscores). */
-void vp_write_slicer_ctbl(FILE *fp, const vp_tissue_table *t);
+VP_API void vp_write_slicer_ctbl(FILE *fp, const vp_tissue_table *t);
 /* Adds BASE.label.txt and BASE.ctbl for table t to the output set. */
-vp_status vp_label_sidecars_add(vp_outset *o, const char *base, const vp_tissue_table *t);
+VP_API vp_status vp_label_sidecars_add(vp_outset *o, const char *base, const vp_tissue_table *t);
 
 #ifdef __cplusplus
 }

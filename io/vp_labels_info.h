@@ -4,6 +4,8 @@
 #ifndef VP_LABELS_INFO_H
 #define VP_LABELS_INFO_H
 
+#include "vp_api.h"
+
 #include <stdio.h>
 
 #include "vp_labels.h"
@@ -13,7 +15,7 @@ extern "C" {
 #endif
 
 /* Prints the summary of v (read from `name`, which is printed as is) to fp. */
-vp_status vp_labels_info_print(FILE *fp, const vp_labels *v, const char *name, int json);
+VP_API vp_status vp_labels_info_print(FILE *fp, const vp_labels *v, const char *name, int json);
 
 #ifdef __cplusplus
 }

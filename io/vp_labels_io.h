@@ -12,6 +12,8 @@
 #ifndef VP_LABELS_IO_H
 #define VP_LABELS_IO_H
 
+#include "vp_api.h"
+
 #include <stdio.h>
 
 #include "vp_labels.h"
@@ -30,26 +32,26 @@ typedef enum {
 } vp_format;
 
 /* Format from a file name's extension. */
-vp_format vp_format_from_path(const char *path);
+VP_API vp_format vp_format_from_path(const char *path);
 
 /* Reads any supported label format. tissues_tsv may be NULL. The result is checked: a label id
  * absent from the tissue table is an error naming the file. */
-vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out);
+VP_API vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out);
 /* The voxel-to-RAS affine (3 x 4, voxel centres, mm) of the file's own voxel axes, before the
  * reader reorders them onto the RAS grid, and its voxel counts: NIfTI and Analyze from the header;
  * for the other formats, v's grid (v: the volume read from path). Frames defined on a file's voxel
  * indices (FreeSurfer's surface RAS) need it. */
-vp_status vp_labels_file_affine(const char *path, const vp_labels *v, double m[3][4], int dims[3]);
+VP_API vp_status vp_labels_file_affine(const char *path, const vp_labels *v, double m[3][4], int dims[3]);
 /* Writes by extension, atomically (temporary file + rename); unknown extension is an error. */
-vp_status vp_labels_write(const char *path, const vp_labels *v);
+VP_API vp_status vp_labels_write(const char *path, const vp_labels *v);
 
 /* Tissue tables as TSV with header "id name r g b conductivity gabriel priority". */
-vp_status vp_tissue_table_read_tsv(const char *path, vp_tissue_table *t);
-vp_status vp_tissue_table_write_tsv(const char *path, const vp_tissue_table *t);
+VP_API vp_status vp_tissue_table_read_tsv(const char *path, vp_tissue_table *t);
+VP_API vp_status vp_tissue_table_write_tsv(const char *path, const vp_tissue_table *t);
 /* The same text to an open stream (no checks; names must not contain tabs). */
-void vp_tissue_table_print_tsv(FILE *fp, const vp_tissue_table *t);
+VP_API void vp_tissue_table_print_tsv(FILE *fp, const vp_tissue_table *t);
 /* A shipped table by file name in data/ (e.g. "tissues_table51.tsv"). */
-vp_status vp_tissue_table_read_shipped(const char *name, vp_tissue_table *t);
+VP_API vp_status vp_tissue_table_read_shipped(const char *name, vp_tissue_table *t);
 
 #ifdef __cplusplus
 }

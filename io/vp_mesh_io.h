@@ -10,6 +10,8 @@
 #ifndef VP_MESH_IO_H
 #define VP_MESH_IO_H
 
+#include "vp_api.h"
+
 #include "vp_mesh.h"
 
 #ifdef __cplusplus
@@ -35,29 +37,29 @@ typedef struct {
 } vp_mesh_write_opts;
 
 /* The defaults: binary STL, small-field NASTRAN with 3 decimals. */
-vp_mesh_write_opts vp_mesh_write_defaults(void);
+VP_API vp_mesh_write_opts vp_mesh_write_defaults(void);
 
-vp_mesh_format vp_mesh_format_from_path(const char *path);
+VP_API vp_mesh_format vp_mesh_format_from_path(const char *path);
 /* Format from a name such as "stl", "nas", "obj" (case-insensitive); UNKNOWN when none. */
-vp_mesh_format vp_mesh_format_from_name(const char *name);
+VP_API vp_mesh_format vp_mesh_format_from_name(const char *name);
 /* The usual file extension of a format (without the dot). */
-const char *vp_mesh_format_ext(vp_mesh_format f);
+VP_API const char *vp_mesh_format_ext(vp_mesh_format f);
 
 /* Reads a mesh; per-face tissue ids are set from NASTRAN PIDs and from STL solids / OBJ objects
  * (1, 2, ... in file order) when the file has several. m->name takes the first solid/object name
  * or the file's base name. */
-vp_status vp_mesh_read(const char *path, vp_mesh *m);
+VP_API vp_status vp_mesh_read(const char *path, vp_mesh *m);
 
 /* Writes one mesh (opts NULL = defaults). */
-vp_status vp_mesh_write(const char *path, const vp_mesh *m, const vp_mesh_write_opts *opts);
+VP_API vp_status vp_mesh_write(const char *path, const vp_mesh *m, const vp_mesh_write_opts *opts);
 /* Writes several meshes into one file: one STL solid / OBJ object / NASTRAN PID per mesh (the
  * PID is the mesh's first tissue id when it has them, else its position 1, 2, ...). */
-vp_status vp_mesh_write_many(const char *path, const vp_mesh *meshes, int n, const vp_mesh_write_opts *opts);
+VP_API vp_status vp_mesh_write_many(const char *path, const vp_mesh *meshes, int n, const vp_mesh_write_opts *opts);
 
 /* Validates a mesh read from `what`: finite coordinates, indices in range, at least one face. */
-vp_status vp_mesh_validate(const vp_mesh *m, const char *what);
+VP_API vp_status vp_mesh_validate(const vp_mesh *m, const char *what);
 /* Merges nodes with bitwise-equal coordinates (STL soups) and drops unused nodes. */
-vp_status vp_mesh_weld_exact(vp_mesh *m);
+VP_API vp_status vp_mesh_weld_exact(vp_mesh *m);
 
 #ifdef __cplusplus
 }

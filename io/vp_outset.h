@@ -5,6 +5,8 @@
 #ifndef VP_OUTSET_H
 #define VP_OUTSET_H
 
+#include "vp_api.h"
+
 #include "vp_atomic.h"
 
 #ifdef __cplusplus
@@ -18,15 +20,15 @@ typedef struct {
     int n, cap;
 } vp_outset;
 
-void vp_outset_init(vp_outset *o);
+VP_API void vp_outset_init(vp_outset *o);
 /* Adds target; with open_fp its temporary file is opened for writing (fp). *out points to the
  * entry: write to (*out)->tmp or (*out)->fp. Every set that was added to ends in vp_outset_commit or
  * vp_outset_abort, which free it. */
-vp_status vp_outset_add(vp_outset *o, const char *target, int open_fp, vp_atomic **out);
+VP_API vp_status vp_outset_add(vp_outset *o, const char *target, int open_fp, vp_atomic **out);
 /* Renames every file into place; on a failure removes what it had put in place. */
-vp_status vp_outset_commit(vp_outset *o);
+VP_API vp_status vp_outset_commit(vp_outset *o);
 /* Removes every temporary file. */
-void vp_outset_abort(vp_outset *o);
+VP_API void vp_outset_abort(vp_outset *o);
 
 #ifdef __cplusplus
 }

@@ -8,6 +8,8 @@
 #ifndef VP_VDB_H
 #define VP_VDB_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_labels.h"
@@ -19,24 +21,24 @@ extern "C" {
 /* Reads a .vdb with an Int32Grid "labels" (and optionally "regions"). Without dims metadata
  * (a file from another tool) the grid covers the active bounding box. *has_table = 1 when the
  * file carried a tissue table. */
-vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table);
+VP_INTERNAL vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table);
 /* Writes v atomically. */
-vp_status vp_vdb_write_labels(const char *path, const vp_labels *v);
+VP_INTERNAL vp_status vp_vdb_write_labels(const char *path, const vp_labels *v);
 
 /* Streaming writer: the volume arrives one z slice at a time (any order, each slice once). Slices
  * wait in slabs of 8 (an OpenVDB leaf's depth) until their slab is complete, so with slices in
  * order memory is the sparse grid plus one slab. Nothing appears at path before close succeeds. */
 typedef struct vp_vdb_writer vp_vdb_writer;
-vp_status vp_vdb_writer_open(vp_vdb_writer **w, const char *path, const vp_grid *grid,
+VP_INTERNAL vp_status vp_vdb_writer_open(vp_vdb_writer **w, const char *path, const vp_grid *grid,
                              const vp_tissue_table *tissues);
 /* Slice k: nx*ny ids (x fastest); regions may be NULL. Ids not in the tissue table are an
  * error. */
-vp_status vp_vdb_writer_slice(vp_vdb_writer *w, int k, const uint16_t *labels, const uint16_t *regions);
+VP_INTERNAL vp_status vp_vdb_writer_slice(vp_vdb_writer *w, int k, const uint16_t *labels, const uint16_t *regions);
 /* Writes the file with the region table, landmarks and provenance of meta (its voxel arrays and
  * tissue table are not used; meta may be NULL), frees w. On failure nothing is left at path. */
-vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta);
+VP_INTERNAL vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta);
 /* Drops everything written so far and frees w (w may be NULL). */
-void vp_vdb_writer_abort(vp_vdb_writer *w);
+VP_INTERNAL void vp_vdb_writer_abort(vp_vdb_writer *w);
 
 #ifdef __cplusplus
 }

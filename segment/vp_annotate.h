@@ -6,6 +6,8 @@
 #ifndef VP_ANNOTATE_H
 #define VP_ANNOTATE_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -78,34 +80,34 @@ typedef struct {
 /* Starts an editor over n image names, first image w x h, with the polygons of ps (taken over;
  * ps is emptied) and the first tissue selected (or `tissue_name`, "outside" allowed). zoom is the
  * initial zoom; the view is at most max_w x max_h screen pixels. */
-vp_status vp_annot_init(vp_annot_state *s, char (*names)[128], int n, int w, int h, const vp_tissue_table *t,
+VP_API vp_status vp_annot_init(vp_annot_state *s, char (*names)[128], int n, int w, int h, const vp_tissue_table *t,
                         const char *tissue_name, vp_polyset *ps, double zoom, int max_w, int max_h,
                         const char *out_path);
-void vp_annot_free(vp_annot_state *s);
+VP_API void vp_annot_free(vp_annot_state *s);
 
 /* Applies one event. Changing image or quitting closes the open ring (dropped when shorter than
  * 3 nodes) and saves the file; a failed save returns its error. */
-vp_status vp_annot_handle(vp_annot_state *s, const vp_annot_event *ev);
+VP_API vp_status vp_annot_handle(vp_annot_state *s, const vp_annot_event *ev);
 /* Sets the size of the current image after the caller loaded it; zoom and pan are kept (the
  * pan is reset when the size differs). Clears image_changed. */
-void vp_annot_set_image_size(vp_annot_state *s, int w, int h);
+VP_API void vp_annot_set_image_size(vp_annot_state *s, int w, int h);
 
 /* The view transform (see vp_annot_view). */
-void vp_annot_screen_to_image(const vp_annot_view *v, double sx, double sy, double *ux, double *uy);
-void vp_annot_image_to_screen(const vp_annot_view *v, double ux, double uy, double *sx, double *sy);
+VP_API void vp_annot_screen_to_image(const vp_annot_view *v, double sx, double sy, double *ux, double *uy);
+VP_API void vp_annot_image_to_screen(const vp_annot_view *v, double ux, double uy, double *sx, double *sy);
 
 /* Name and colour of the current tissue, and of a polygon's tissue id ("outside": white). */
-const char *vp_annot_tissue_name(const vp_annot_state *s, uint16_t id);
-void vp_annot_tissue_rgb(const vp_annot_state *s, uint16_t id, uint8_t rgb[3]);
-uint16_t vp_annot_current_id(const vp_annot_state *s);
+VP_API const char *vp_annot_tissue_name(const vp_annot_state *s, uint16_t id);
+VP_API void vp_annot_tissue_rgb(const vp_annot_state *s, uint16_t id, uint8_t rgb[3]);
+VP_API uint16_t vp_annot_current_id(const vp_annot_state *s);
 /* Whether polygon k is drawn on the current image (its slice or "*"). */
-int vp_annot_on_image(const vp_annot_state *s, int k);
+VP_API int vp_annot_on_image(const vp_annot_state *s, int k);
 /* The status line: "avf1432a (3/10)  tissue fat  nodes 5  zoom 2x  | message". */
-void vp_annot_status(const vp_annot_state *s, char *buf, size_t n);
+VP_API void vp_annot_status(const vp_annot_state *s, char *buf, size_t n);
 
 /* Writes the polygons as a polygon file: closed rings of every image, the open ring too when it
  * has at least 3 nodes (an open ring of fewer is left out). Atomic. */
-vp_status vp_annot_save(const vp_annot_state *s);
+VP_API vp_status vp_annot_save(const vp_annot_state *s);
 
 /* Event scripts (`annotate --script`): one event a line, '#' starts a comment:
  *   click X Y [left|right]   move X Y   resize W H
@@ -116,27 +118,27 @@ typedef struct {
     vp_annot_event ev;
     char snapshot[512]; /* non-empty: a snapshot line (ev unused) */
 } vp_annot_script_line;
-vp_status vp_annot_script_read(const char *path, vp_annot_script_line **lines, int *n);
+VP_API vp_status vp_annot_script_read(const char *path, vp_annot_script_line **lines, int *n);
 /* Translates a HighGUI waitKeyEx code (GTK or Qt backend, X11 keysyms or Qt key codes) into a
  * key code; VP_KEY_NONE for keys the editor does not use. */
-int vp_annot_key_from_highgui(int raw);
+VP_API int vp_annot_key_from_highgui(int raw);
 
 /* ---- the window (segment/annotate_bridge.cpp, OpenCV HighGUI) ---- */
 typedef struct vp_annot_window vp_annot_window;
 /* Opens the window; no display (or a HighGUI failure) is an error saying so. */
-vp_status vp_annot_window_open(const char *title, vp_annot_window **w);
+VP_API vp_status vp_annot_window_open(const char *title, vp_annot_window **w);
 /* Draws the current image (8/16-bit, grey or RGB), the polygons of this image in their tissue
  * colours, the traced ring with its nodes and the status line. */
-vp_status vp_annot_window_draw(vp_annot_window *w, const vp_annot_state *s, const vp_image *img);
+VP_API vp_status vp_annot_window_draw(vp_annot_window *w, const vp_annot_state *s, const vp_image *img);
 /* What the window shows (the view, then the status line below it) as an 8-bit RGB image of
  * max(view.w, VP_ANNOT_MIN_W) x (view.h + VP_ANNOT_STATUS_H) pixels (wide enough for the status
  * line; clicks right of the view are ignored); needs no display. */
 #define VP_ANNOT_STATUS_H 24
 #define VP_ANNOT_MIN_W 480
-vp_status vp_annot_render(const vp_annot_state *s, const vp_image *img, vp_image *out);
+VP_API vp_status vp_annot_render(const vp_annot_state *s, const vp_image *img, vp_image *out);
 /* Waits for the next event; returns 0 when the window was closed by the user. */
-int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev);
-void vp_annot_window_close(vp_annot_window *w);
+VP_API int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev);
+VP_API void vp_annot_window_close(vp_annot_window *w);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,8 @@
 #ifndef VP_CLASSIFIER_H
 #define VP_CLASSIFIER_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -24,29 +26,29 @@ typedef struct vp_classifier vp_classifier;
 #define VP_CLASSIFIER_FEATURES 10
 #define VP_CLASSIFIER_MAX_CLASSES 256
 
-vp_status vp_classifier_new(vp_classifier **c);
-void vp_classifier_free(vp_classifier *c);
+VP_API vp_status vp_classifier_new(vp_classifier **c);
+VP_API void vp_classifier_free(vp_classifier *c);
 
 /* Side of the context window in pixels (odd, 3..255; 0 = no context features, the default);
  * call before adding training slices (it drops the pixels added so far). */
-vp_status vp_classifier_set_context(vp_classifier *c, int px);
+VP_API vp_status vp_classifier_set_context(vp_classifier *c, int px);
 
 /* Adds the pixels of one annotated slice: labels[i] is the tissue id of pixel i (0 = outside,
  * VP_SEG_UNSET = not annotated, ignored). `what` names the slice in errors. */
-vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const char *what);
+VP_API vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const char *what);
 /* Fits the per-tissue Gaussians; a tissue with fewer than 20 training pixels is left out (with a
  * warning); fails when none is left. */
-vp_status vp_classifier_train(vp_classifier *c);
+VP_API vp_status vp_classifier_train(vp_classifier *c);
 
-int vp_classifier_n_classes(const vp_classifier *c);
-uint16_t vp_classifier_class_id(const vp_classifier *c, int k);
-int64_t vp_classifier_class_pixels(const vp_classifier *c, int k);
+VP_API int vp_classifier_n_classes(const vp_classifier *c);
+VP_API uint16_t vp_classifier_class_id(const vp_classifier *c, int k);
+VP_API int64_t vp_classifier_class_pixels(const vp_classifier *c, int k);
 /* Confidence threshold (posterior probability, 0..1) of one tissue; default 0. */
-vp_status vp_classifier_set_threshold(vp_classifier *c, uint16_t id, double p);
+VP_API vp_status vp_classifier_set_threshold(vp_classifier *c, uint16_t id, double p);
 
 /* Classifies the pixels where mask is non-zero (all when mask is NULL); others get 0. Pixels
  * below their threshold get VP_SEG_UNSET. Thread-safe for concurrent calls after training. */
-vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const uint8_t *mask, uint16_t *out);
+VP_API vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const uint8_t *mask, uint16_t *out);
 
 #ifdef __cplusplus
 }

@@ -4,6 +4,8 @@
 #ifndef VP_CLEANUP3D_H
 #define VP_CLEANUP3D_H
 
+#include "vp_api.h"
+
 #include "vp_labels.h"
 #include "vp_seg2d.h"
 
@@ -13,7 +15,7 @@ extern "C" {
 
 /* min_voxels applies to every tissue (id 0 included, so enclosed pockets of outside close);
  * keep_largest lists tissues of which only the largest component stays. */
-vp_status vp_seg_cleanup3d(vp_labels *v, long min_voxels, const uint16_t *keep_largest, int n_keep);
+VP_API vp_status vp_seg_cleanup3d(vp_labels *v, long min_voxels, const uint16_t *keep_largest, int n_keep);
 
 #ifdef __cplusplus
 }

@@ -5,6 +5,8 @@
 #ifndef VP_CRYOSIM_H
 #define VP_CRYOSIM_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_labels.h"
@@ -21,18 +23,18 @@ typedef struct {
     uint64_t seed;
 } vp_cryosim_opts;
 
-void vp_cryosim_defaults(vp_cryosim_opts *o);
+VP_API void vp_cryosim_defaults(vp_cryosim_opts *o);
 
 /* The photograph colour of a tissue: a VHP-like colour by name (skin, fat, muscle, bones, brain,
  * ...), else the table's display colour moved away from blue (blue is the gelatin). */
-void vp_cryosim_tissue_rgb(const vp_tissue *t, uint8_t rgb[3]);
+VP_API void vp_cryosim_tissue_rgb(const vp_tissue *t, uint8_t rgb[3]);
 
 /* The whole-pixel shift of slice k: the photograph shows the anatomy moved by (dx, dy). */
-void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int *dx, int *dy);
+VP_API void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int *dx, int *dy);
 
 /* Renders slice k (z index) of v: rgb gets nx * ny * 3 bytes (row j of the image is y index j),
  * truth the nx * ny tissue ids actually shown (after jitter). Thread-safe. */
-vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, uint8_t *rgb, uint16_t *truth);
+VP_API vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, uint8_t *rgb, uint16_t *truth);
 
 #ifdef __cplusplus
 }

@@ -9,6 +9,8 @@
 #ifndef VP_POLYGONS_H
 #define VP_POLYGONS_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -32,13 +34,13 @@ typedef struct {
 } vp_polyset;
 
 /* Reads a polygon file; tissue names are looked up in t (an unknown name is an error). */
-vp_status vp_polyset_read(const char *path, const vp_tissue_table *t, vp_polyset *ps);
-void vp_polyset_free(vp_polyset *ps);
+VP_API vp_status vp_polyset_read(const char *path, const vp_tissue_table *t, vp_polyset *ps);
+VP_API void vp_polyset_free(vp_polyset *ps);
 
 /* Paints the polygons of slice `slice` (base name) into lab (w x h, the processed image), in
  * file order, later ones on top. Coordinates map from the original image by the crop offset
  * (cx, cy) and downsampling factor ds. Returns the number of polygons painted in *n_painted. */
-vp_status vp_polyset_paint(const vp_polyset *ps, const char *slice, int cx, int cy, int ds, uint16_t *lab, int w,
+VP_API vp_status vp_polyset_paint(const vp_polyset *ps, const char *slice, int cx, int cy, int ds, uint16_t *lab, int w,
                            int h, int *n_painted);
 
 #ifdef __cplusplus

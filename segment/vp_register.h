@@ -7,6 +7,8 @@
 #ifndef VP_REGISTER_H
 #define VP_REGISTER_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -17,11 +19,11 @@ extern "C" {
 
 /* Translation of img against ref (both w x h float, row-major): img(x, y) ~ ref(x - dx, y - dy),
  * sub-pixel; *response (may be NULL) is the correlation peak's strength (0..1). */
-vp_status vp_seg_phase_shift(const float *ref, const float *img, int w, int h, double *dx, double *dy,
+VP_API vp_status vp_seg_phase_shift(const float *ref, const float *img, int w, int h, double *dx, double *dy,
                              double *response);
 
 /* The registration signal of an 8-bit RGB frame: its grey value (R + G + B) / 3 as float. */
-void vp_seg_register_signal(const uint8_t *rgb, int w, int h, float *out);
+VP_API void vp_seg_register_signal(const uint8_t *rgb, int w, int h, float *out);
 
 /* Correlation peaks weaker than this (a featureless slice) give no step. */
 #define VP_REGISTER_MIN_RESPONSE 0.3
@@ -31,14 +33,14 @@ void vp_seg_register_signal(const uint8_t *rgb, int w, int h, float *out);
  * (the circular mean of the fractional parts over +-window frames: anatomy changing from slice
  * to slice) is rounded, the whole-pixel steps are chained, and the chain less its local
  * straight-line fit over +-window frames (the reference the stack is aligned to) is the shift. */
-void vp_seg_register_chain(const double *step_x, const double *step_y, const double *response, int n, int window,
+VP_API void vp_seg_register_chain(const double *step_x, const double *step_y, const double *response, int n, int window,
                            int *sx, int *sy);
 
 /* Shifts an 8-bit RGB frame in place: out(x, y) = in(x + sx, y + sy), edge pixels repeated. */
-vp_status vp_seg_shift_rgb(uint8_t *rgb, int w, int h, int sx, int sy);
+VP_API vp_status vp_seg_shift_rgb(uint8_t *rgb, int w, int h, int sx, int sy);
 
 /* out(x, y) = in(x + sx, y + sy) for a float image, edge pixels repeated (out != in). */
-void vp_seg_shift_float(const float *in, int w, int h, int sx, int sy, float *out);
+VP_API void vp_seg_shift_float(const float *in, int w, int h, int sx, int sy, float *out);
 
 #ifdef __cplusplus
 }

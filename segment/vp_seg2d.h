@@ -5,6 +5,8 @@
 #ifndef VP_SEG2D_H
 #define VP_SEG2D_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 
 #include "vp_error.h"
@@ -21,18 +23,18 @@ extern "C" {
  * black surround and everything outside the gel tray (Kodak grey scale, slice card). The body is
  * the union of the holes of the gel region larger than min_area_px; holes inside the body (air
  * spaces) stay body. */
-vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mask);
+VP_API vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mask);
 
 /* Rasterises polygons into mask (value 1), even-odd over all rings, so that a ring inside
  * another is a hole. xy holds the rings' vertices (pixel coordinates, x right, y down; the
  * centre of pixel (0,0) is (0,0)), counts[r] the vertex count of ring r. */
-vp_status vp_seg_fill_polygons(uint8_t *mask, int w, int h, const double *xy, const int *counts, int n_rings);
+VP_API vp_status vp_seg_fill_polygons(uint8_t *mask, int w, int h, const double *xy, const int *counts, int n_rings);
 
 /* Seeded region growing: the 4-connected region around each seed whose CIELAB colour (8-bit
  * OpenCV scaling) lies within tol in each of L, a, b of the seed pixel's colour, after a 5x5
  * median that suppresses noise. mask gets 1 there;
  * pixels where limit is 0 (when limit is non-NULL) are never entered. */
-vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_seeds, double tol,
+VP_API vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_seeds, double tol,
                              const uint8_t *limit, uint8_t *mask);
 
 /* Per-tissue clean-up rule. Radii in pixels (0 = off). */
@@ -53,19 +55,19 @@ typedef struct {
 /* Applies the rules (in order) and then removes small components: removed pixels are filled
  * from the surrounding tissues (vp_seg_fill_unset). Background (id 0) is treated as a
  * tissue, so small islands of background inside the body are closed too. */
-vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean);
+VP_API vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean);
 
 /* Shape-based interpolation (Raya & Udupa 1990, extended to many labels): the n_between slices
  * between keyframes a and b, slice i at t = (i+1)/(n_between+1), each pixel taking the tissue
  * with the smallest linearly interpolated signed distance (negative inside). */
-vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, uint16_t **out);
+VP_API vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, uint16_t **out);
 
 /* Resolves undecided pixels (VP_SEG_UNSET: unsure, removed by clean-up) from their
  * neighbours: each takes the tissue of the nearest decided pixel. */
-vp_status vp_seg_fill_unset(uint16_t *lab, int w, int h);
+VP_API vp_status vp_seg_fill_unset(uint16_t *lab, int w, int h);
 
 /* Threads OpenCV may use inside one call (1 while slices are processed in parallel). */
-void vp_seg_set_cv_threads(int n);
+VP_API void vp_seg_set_cv_threads(int n);
 
 #ifdef __cplusplus
 }

@@ -6,6 +6,8 @@
 #ifndef VP_SEGMENT_H
 #define VP_SEGMENT_H
 
+#include "vp_api.h"
+
 #include "vp_labels.h"
 #include "vp_polygons.h"
 #include "vp_seg2d.h"
@@ -76,11 +78,11 @@ typedef struct {
     char provenance_cmd[1024];
 } vp_seg_config;
 
-void vp_seg_config_init(vp_seg_config *c);
-void vp_seg_config_free(vp_seg_config *c);
+VP_API void vp_seg_config_init(vp_seg_config *c);
+VP_API void vp_seg_config_free(vp_seg_config *c);
 /* Reads a JSON configuration into c (on top of what is set); paths in it are relative to the
  * file's folder. */
-vp_status vp_seg_config_read(const char *path, vp_seg_config *c);
+VP_API vp_status vp_seg_config_read(const char *path, vp_seg_config *c);
 
 typedef struct {
     int slices_segmented, slices_interpolated, gaps_filled;
@@ -91,11 +93,11 @@ typedef struct {
     int n_shifts;
     int *shifts;
 } vp_seg_report;
-void vp_seg_report_free(vp_seg_report *r);
+VP_API void vp_seg_report_free(vp_seg_report *r);
 
 /* Runs the pipeline and writes the label volume to out_path (any vp_labels_write format),
  * atomically: on any error nothing is written. */
-vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_report *rep);
+VP_API vp_status vp_segment_run(const vp_seg_config *c, const char *out_path, vp_seg_report *rep);
 
 /* Per-tissue agreement of a segmentation with a reference on the same grid. */
 typedef struct {
@@ -107,7 +109,7 @@ typedef struct {
 
 /* Scores every tissue present in either volume (id 0 excluded); *scores is malloc'd. Groups:
  * "name=a+b+c" lines score the union of the named tissues as one. */
-vp_status vp_seg_evaluate(const vp_labels *seg, const vp_labels *ref, const char *const *groups, int n_groups,
+VP_API vp_status vp_seg_evaluate(const vp_labels *seg, const vp_labels *ref, const char *const *groups, int n_groups,
                           vp_seg_score **scores, int *n);
 
 #ifdef __cplusplus

@@ -4,6 +4,8 @@
 #ifndef VP_STACK_H
 #define VP_STACK_H
 
+#include "vp_api.h"
+
 #include "vp_error.h"
 
 #ifdef __cplusplus
@@ -27,16 +29,16 @@ typedef struct {
  * folder; '#' starts a comment). Files are ordered by their sequence number (lexically when
  * unnumbered). An empty stack, a mix of numbered and unnumbered names or a duplicate number is
  * an error naming spec. */
-vp_status vp_stack_list(const char *spec, vp_stack *s);
-void vp_stack_free(vp_stack *s);
+VP_API vp_status vp_stack_list(const char *spec, vp_stack *s);
+VP_API void vp_stack_free(vp_stack *s);
 
 /* Sequence index of a file name: VHP "avf1432a" -> 3 * 1432 + 0; otherwise the last run of
  * digits in the base name; -1 when none. *vhp is set to 1 for VHP names. */
-long vp_stack_name_index(const char *path, int *vhp);
+VP_API long vp_stack_name_index(const char *path, int *vhp);
 
 /* Gaps: positions where consecutive indices differ by more than the stride. Writes up to max
  * (index after which a gap starts, number of missing slices) pairs; returns the gap count. */
-int vp_stack_gaps(const vp_stack *s, long *after, long *missing, int max);
+VP_API int vp_stack_gaps(const vp_stack *s, long *after, long *missing, int max);
 
 #ifdef __cplusplus
 }

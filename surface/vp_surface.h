@@ -22,6 +22,8 @@
 #ifndef VP_SURFACE_H
 #define VP_SURFACE_H
 
+#include "vp_api.h"
+
 #include <stdint.h>
 #include <stdio.h>
 
@@ -41,7 +43,7 @@ extern "C" {
  * 2-manifold with every voxel centre of the tissue inside and every other one outside. Two
  * tissues' surfaces share their nodes and faces where the tissues touch and never cross (see
  * docs/surface.md). A tissue with no voxels gives an empty mesh (nt = 0). out->tissue = id. */
-vp_status vp_surface_extract(const uint16_t *ids, const vp_grid *g, uint16_t id, vp_mesh *out);
+VP_API vp_status vp_surface_extract(const uint16_t *ids, const vp_grid *g, uint16_t id, vp_mesh *out);
 
 /* ---- checks -------------------------------------------------------------------------------- */
 
@@ -67,36 +69,36 @@ typedef struct {
 } vp_mesh_report;
 
 /* Full check (self-intersections included). */
-vp_status vp_mesh_check(const vp_mesh *m, vp_mesh_report *r);
+VP_API vp_status vp_mesh_check(const vp_mesh *m, vp_mesh_report *r);
 /* Number of defects in a report (0 = a closed, outward, intersection-free 2-manifold). */
-int64_t vp_mesh_report_defects(const vp_mesh_report *r);
+VP_API int64_t vp_mesh_report_defects(const vp_mesh_report *r);
 
 /* The report as a JSON object (cJSON; the caller owns it), and as the text lines of `check`. */
 struct cJSON;
 struct cJSON *vp_mesh_report_json(const vp_mesh_report *r, const char *name);
-void vp_mesh_report_print(FILE *fp, const vp_mesh_report *r, const char *name);
+VP_API void vp_mesh_report_print(FILE *fp, const vp_mesh_report *r, const char *name);
 
 /* Triangle quality q = 2 r_in / r_out = (b+c-a)(c+a-b)(a+b-c)/(abc) (study Eq. 2.2). */
-double vp_tri_quality(const double *a, const double *b, const double *c);
+VP_API double vp_tri_quality(const double *a, const double *b, const double *c);
 /* Signed enclosed volume (mm^3, divergence theorem) and area (mm^2). */
-double vp_mesh_volume(const vp_mesh *m);
-double vp_mesh_area(const vp_mesh *m);
+VP_API double vp_mesh_volume(const vp_mesh *m);
+VP_API double vp_mesh_area(const vp_mesh *m);
 
 /* Ray parity (study 2.3.8): 1 when point p is inside the closed mesh (odd number of crossings
  * of a ray with a fixed irrational direction; Moller-Trumbore). */
-int vp_mesh_point_inside(const vp_mesh *m, const double p[3]);
+VP_API int vp_mesh_point_inside(const vp_mesh *m, const double p[3]);
 
 /* Pairs of faces of m that cross each other (faces that share nodes, or only touch, or are
  * coplanar and coincident, do not count). Uniform grid index; OpenMP. */
-vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs);
+VP_API vp_status vp_mesh_self_intersections(const vp_mesh *m, int64_t *pairs);
 /* Pairs (face of a, face of b) that cross; coincident shared faces do not count. */
-vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs);
+VP_API vp_status vp_mesh_intersections(const vp_mesh *a, const vp_mesh *b, int64_t *pairs);
 /* All at once: counts[i * n + j] for i < j are the crossing pairs between meshes i and j,
  * counts[i * n + i] the self-intersections of mesh i (n*n entries; one grid for all). */
-vp_status vp_mesh_crossings(const vp_mesh *const *meshes, int n, int64_t *counts);
+VP_API vp_status vp_mesh_crossings(const vp_mesh *const *meshes, int n, int64_t *counts);
 /* Hausdorff distance (mm) between the node sets of a and b measured to the other's surface
  * (symmetric, nodes to nearest triangle). */
-vp_status vp_mesh_hausdorff(const vp_mesh *a, const vp_mesh *b, double *dist_mm);
+VP_API vp_status vp_mesh_hausdorff(const vp_mesh *a, const vp_mesh *b, double *dist_mm);
 
 /* ---- healing ------------------------------------------------------------------------------- */
 
@@ -112,12 +114,12 @@ typedef struct {
         split_vertices, nonmanifold_faces_removed, holes_filled, flipped_faces;
 } vp_heal_report;
 
-vp_heal_opts vp_heal_defaults(void);
+VP_API vp_heal_opts vp_heal_defaults(void);
 /* Heals m in place: merge duplicate nodes, drop degenerate and duplicate faces, drop small
  * components (which removes fins hanging off non-manifold edges), remove faces left on
  * non-manifold edges, fill holes, split non-manifold vertices, orient each component
  * consistently and outward (ray parity). r may be NULL. */
-vp_status vp_mesh_heal(vp_mesh *m, const vp_heal_opts *o, vp_heal_report *r);
+VP_API vp_status vp_mesh_heal(vp_mesh *m, const vp_heal_opts *o, vp_heal_report *r);
 
 /* ---- decimation ---------------------------------------------------------------------------- */
 
@@ -136,13 +138,13 @@ typedef struct {
                          threads does not */
 } vp_decimate_opts;
 
-vp_decimate_opts vp_decimate_defaults(void);
+VP_API vp_decimate_opts vp_decimate_defaults(void);
 
 /* Quadric edge collapse (Garland & Heckbert 1997) down to target_nt faces, in up to three passes
  * (4x, 2x, 1x the target). A collapse is refused when it would break the link condition
  * (non-manifold result), flip a face, make a face of quality below min(0.2, the worst quality
  * around the edge), or make a new face cross another face. r may be NULL. */
-vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *r);
+VP_API vp_status vp_mesh_decimate(vp_mesh *m, int32_t target_nt, vp_decimate_report *r);
 
 /* ---- smoothing ----------------------------------------------------------------------------- */
 
@@ -151,16 +153,16 @@ typedef enum { VP_SMOOTH_LAPLACE = 0, VP_SMOOTH_TAUBIN, VP_SMOOTH_HC } vp_smooth
 /* iters iterations. Parameters: Laplace p1 = lambda (0.5); Taubin p1 = lambda (0.5),
  * p2 = mu (-0.53); HC (Vollmer, Mencl & Mueller 1999) p1 = alpha (0.1), p2 = beta (0.6).
  * Pass NAN for a default. */
-vp_status vp_mesh_smooth(vp_mesh *m, vp_smooth_method method, int iters, double p1, double p2);
+VP_API vp_status vp_mesh_smooth(vp_mesh *m, vp_smooth_method method, int iters, double p1, double p2);
 /* "hc:2", "taubin:10", "laplace:3" -> method and iterations. */
-vp_status vp_smooth_parse(const char *spec, vp_smooth_method *method, int *iters);
+VP_API vp_status vp_smooth_parse(const char *spec, vp_smooth_method *method, int *iters);
 
 /* Splits a mesh with per-face tissue ids into one mesh per id (ascending; nodes renumbered,
  * name "NAME:ID"). A mesh without ids, or with one id, gives one copy. */
-vp_status vp_mesh_split_tissues(const vp_mesh *m, vp_mesh **parts, int *n);
+VP_API vp_status vp_mesh_split_tissues(const vp_mesh *m, vp_mesh **parts, int *n);
 
 /* Rounds node coordinates to `decimals` decimals (what a NASTRAN file keeps). */
-void vp_mesh_round(vp_mesh *m, int decimals);
+VP_API void vp_mesh_round(vp_mesh *m, int decimals);
 
 /* ---- multi-material surfaces ---------------------------------------------------------------- */
 
@@ -181,30 +183,30 @@ typedef struct {
 
 enum { VP_MM_REGULAR = 0, VP_MM_CURVE = 1, VP_MM_CORNER = 2 };
 
-void vp_mmesh_init(vp_mmesh *mm);
-void vp_mmesh_free(vp_mmesh *mm);
+VP_API void vp_mmesh_init(vp_mmesh *mm);
+VP_API void vp_mmesh_free(vp_mmesh *mm);
 /* Every interface of the label grid (outside the grid counts as id 0), by multi-material
  * marching tetrahedra on the Kuhn split of every cube with the separating surface of Nielson &
  * Franke 1997: nodes at midpoints of tetrahedron edges between different ids, at centroids of
  * triangles with three ids and of tetrahedra with four. Each face has side[2f] < side[2f+1].
  * Every tissue's surface taken from it is a closed, outward 2-manifold (docs/surface.md). */
-vp_status vp_mmesh_extract(const uint16_t *ids, const vp_grid *g, vp_mmesh *out);
+VP_API vp_status vp_mmesh_extract(const uint16_t *ids, const vp_grid *g, vp_mmesh *out);
 /* Node kinds (VP_MM_*), one per node (np bytes, caller allocates). */
-vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind);
+VP_API vp_status vp_mmesh_node_kinds(const vp_mmesh *mm, uint8_t *kind);
 /* The closed surface of tissue id (out initialised here; faces oriented outward from the tissue,
  * unused nodes dropped, out->tissue = id, name left ""); an absent tissue gives nt = 0. */
-vp_status vp_mmesh_tissue(const vp_mmesh *mm, uint16_t id, vp_mesh *out);
+VP_API vp_status vp_mmesh_tissue(const vp_mmesh *mm, uint16_t id, vp_mesh *out);
 /* Smoothing of every interface at once with the junction rule above (parameters as
  * vp_mesh_smooth): a regular node moves towards all its neighbours, a curve node towards its two
  * neighbours on the curve, a corner stays. vp_mesh_smooth is the case of one tissue. */
-vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, double p1, double p2);
+VP_API vp_status vp_mmesh_smooth(vp_mmesh *mm, vp_smooth_method method, int iters, double p1, double p2);
 /* Quadric edge collapse of every interface at once (the rules of vp_mesh_decimate, the junction
  * rule above, and no collapse that makes any tissue's surface non-manifold or makes any two faces
  * cross). target_nt[id] (for id in 0..max_id) is the number of faces tissue id's surface should
  * keep (<= 0: no limit for that tissue; a collapse proceeds only while every tissue whose surface
  * it removes faces from is above its target). o: NULL for the defaults. r may be NULL; it reports
  * the whole mesh. */
-vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, const vp_decimate_opts *o,
+VP_API vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, const vp_decimate_opts *o,
                             vp_decimate_report *r);
 /* Exact reduction of flat regions and straight creases (the first stage of vp_mmesh_decimate, on
  * its own): regular nodes whose faces lie in one plane, or in two planes meeting on a straight line
@@ -212,7 +214,7 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
  * oriented and of quality >= min(0.2, the worst around), with the decimator's link conditions. Every
  * interface keeps its point set, so no crossing can appear; best called right after extraction,
  * before smoothing destroys flatness. o: NULL for the defaults. removed (may be NULL): faces removed. */
-vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *o, int64_t *removed);
+VP_API vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *o, int64_t *removed);
 
 /* ---- the chain ------------------------------------------------------------------------------ */
 
@@ -234,7 +236,7 @@ typedef struct {
     double seconds_extract, seconds_heal, seconds_smooth, seconds_decimate;
 } vp_surface_info;
 
-vp_surface_opts vp_surface_defaults(void);
+VP_API vp_surface_opts vp_surface_defaults(void);
 /* The chain for the n tissues sel[] of ids (grid g) at once into out[0..n) (initialised here);
  * only the faces with a selected tissue on a side are kept, so where a selected tissue's
  * neighbours change the junction rule holds the curve. Targets (target_triangles, reduction) are
@@ -242,14 +244,14 @@ vp_surface_opts vp_surface_defaults(void);
  * nt_extracted / q_min_extracted the tissue's faces right after extraction. A program that runs it
  * on large grids calls vp_tune_allocator (core/vp_memory.h) first: its passes allocate and free
  * arrays of hundreds of MB, and reusing them saves seconds of page faults. */
-vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t *sel, int n, const vp_surface_opts *o,
+VP_API vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t *sel, int n, const vp_surface_opts *o,
                            vp_mesh *out, vp_surface_info *info);
 /* Label-level healing before extraction: every component of a tissue (14-neighbourhood of the
  * Kuhn split, as the extraction connects voxels) smaller than min_frac of that tissue's largest
  * component is given to the id that borders it most; id 0 is left alone. moved may be NULL. */
-vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels);
+VP_API vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels);
 /* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
-vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
+VP_API vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
 
 /* ---- writing -------------------------------------------------------------------------------- */
@@ -261,14 +263,14 @@ typedef struct {
     int combined;              /* also all surfaces in one file per format (tissues.EXT) */
 } vp_surfaces_write_opts;
 
-vp_surfaces_write_opts vp_surfaces_write_defaults(void);
+VP_API vp_surfaces_write_opts vp_surfaces_write_defaults(void);
 /* Writes the n surfaces ms[] into folder dir, all of them or none (core/vp_outdir.h: dir is made
  * when missing; an existing one keeps its other files and has those of the same names replaced):
  * NAME.EXT for each surface (its name) and format, and with combined tissues.EXT holding them all.
  * A NASTRAN file is written from a copy rounded to its decimals and checked again; a copy the
  * rounding broke is healed (nodes merged within half a unit of the last decimal) and rounded again.
  * nas_defects (may be NULL): the defects the checks of the surfaces' own NASTRAN files still find. */
-vp_status vp_surfaces_write(const vp_mesh *ms, int n, const char *dir, const vp_surfaces_write_opts *o,
+VP_API vp_status vp_surfaces_write(const vp_mesh *ms, int n, const char *dir, const vp_surfaces_write_opts *o,
                             int64_t *nas_defects);
 
 #ifdef __cplusplus

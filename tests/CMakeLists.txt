@@ -23,7 +23,7 @@ endfunction()
 # vp_c_test(NAME src.c ...): a C test linked against libvoxphantom.
 function(vp_c_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE voxphantom_lib vp_test_util m)
+  target_link_libraries(${name} PRIVATE voxphantom_internal vp_test_util m)
   add_test(NAME ${name} COMMAND ${name})
   vp_test_env(${name})
 endfunction()

@@ -10,6 +10,8 @@
 #ifndef VP_PHANTOM_H
 #define VP_PHANTOM_H
 
+#include "vp_api.h"
+
 #include "vp_labels.h"
 
 #ifdef __cplusplus
@@ -29,7 +31,7 @@ extern "C" {
  * the landmarks nasion (0,+R,0), inion (0,-R,0), preauricular_left (-R,0,0),
  * preauricular_right (+R,0,0), vertex (0,0,+R) on the outer sphere of radius R, so that 10-20
  * electrode positions work on spheres too. */
-vp_status vp_phantom_sphere(const double *radii_mm, const double *sigma, const char *const *names, int n,
+VP_API vp_status vp_phantom_sphere(const double *radii_mm, const double *sigma, const char *const *names, int n,
                             double res_mm, vp_labels *out);
 
 /* The procedural head-neck-shoulders phantom at voxel size res_mm, tissues from the shipped
@@ -37,7 +39,7 @@ vp_status vp_phantom_sphere(const double *radii_mm, const double *sigma, const c
  * somatosensory on the grey matter, landmarks nasion, inion, preauricular_left,
  * preauricular_right, vertex, shoulder_left and shoulder_right on the skin. Origin midway
  * between the preauricular points. `out` is initialised here. */
-vp_status vp_phantom_head(double res_mm, vp_labels *out);
+VP_API vp_status vp_phantom_head(double res_mm, vp_labels *out);
 
 /* Region ids of the head phantom's regions layer. */
 enum {

@@ -5,6 +5,8 @@
 #ifndef VP_RESAMPLE_H
 #define VP_RESAMPLE_H
 
+#include "vp_api.h"
+
 #include "vp_labels.h"
 
 #ifdef __cplusplus
@@ -14,10 +16,10 @@ extern "C" {
 /* Resamples `in` to isotropic voxels of res_mm. The new grid covers the same box as the old one
  * (its number of voxels per axis is the rounded ratio of extent to res_mm, at least 1) and is
  * centred on it. `out` is initialised here; free it with vp_labels_free. */
-vp_status vp_labels_resample(const vp_labels *in, double res_mm, vp_labels *out);
+VP_API vp_status vp_labels_resample(const vp_labels *in, double res_mm, vp_labels *out);
 
 /* The same with a spacing triple (x, y, z in mm). */
-vp_status vp_labels_resample_spacing(const vp_labels *in, const double spacing_mm[3], vp_labels *out);
+VP_API vp_status vp_labels_resample_spacing(const vp_labels *in, const double spacing_mm[3], vp_labels *out);
 
 #ifdef __cplusplus
 }

@@ -8,6 +8,8 @@
 #ifndef VP_TOPOLOGY_H
 #define VP_TOPOLOGY_H
 
+#include "vp_api.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -25,19 +27,19 @@ typedef struct {
 } vp_tissue_topology;
 
 /* Topology of every tissue of v's table that has voxels (out: n rows, malloc'd, table order). */
-vp_status vp_labels_topology(const vp_labels *v, vp_tissue_topology **out, int *n);
+VP_API vp_status vp_labels_topology(const vp_labels *v, vp_tissue_topology **out, int *n);
 
 /* Closes the shell of tissue `shell`: every voxel of a tissue in `inside` (inside[id] != 0 for
  * ids enclosed by the shell) that touches, through a face, a voxel of neither the shell nor an
  * inside tissue becomes shell. Afterwards no inside voxel touches the outside through a face, so
  * the shell is a 6-closed layer at least one voxel thick. *changed counts the voxels relabelled. */
-vp_status vp_labels_close_shell(vp_labels *v, uint16_t shell, const uint8_t *inside, size_t *changed);
+VP_API vp_status vp_labels_close_shell(vp_labels *v, uint16_t shell, const uint8_t *inside, size_t *changed);
 
 /* The same for a list of shells given by name, outermost first, on any label volume: the tissues
  * inside each shell are found from the volume itself (those whose voxels mostly lie out of reach
  * of the box's border when the shell, grown by one voxel to bridge its holes, blocks the way).
  * Unknown names are an error. */
-vp_status vp_labels_close_shells(vp_labels *v, const char *const *names, int n, size_t *changed);
+VP_API vp_status vp_labels_close_shells(vp_labels *v, const char *const *names, int n, size_t *changed);
 
 #ifdef __cplusplus
 }

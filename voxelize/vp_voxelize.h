@@ -5,6 +5,8 @@
 #ifndef VP_VOXELIZE_H
 #define VP_VOXELIZE_H
 
+#include "vp_api.h"
+
 #include "vp_grid.h"
 #include "vp_mesh.h"
 
@@ -21,17 +23,17 @@ typedef struct {
 
 /* Inside mask (1 = voxel centre inside) of one closed mesh over grid g; rejects a mesh with
  * holes or non-manifold edges with an error naming `what`. */
-vp_status vp_mesh_inside_mask(const vp_mesh *m, const vp_grid *g, uint8_t *mask, const char *what);
+VP_API vp_status vp_mesh_inside_mask(const vp_mesh *m, const vp_grid *g, uint8_t *mask, const char *what);
 
 /* Labels (vp_grid_count(g) ids, zero outside every mesh) from n meshes. */
-vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels);
+VP_API vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels);
 
 /* A grid of res_mm voxels covering the meshes with one voxel of margin, voxel centres at
  * (k + 1/2) res_mm like the built-in phantoms. */
-vp_status vp_voxelize_grid_for(const vp_mesh *const *meshes, int n, double res_mm, vp_grid *g);
+VP_API vp_status vp_voxelize_grid_for(const vp_mesh *const *meshes, int n, double res_mm, vp_grid *g);
 
 /* Number of boundary and non-manifold edges of m (0 and 0 for a closed surface). */
-vp_status vp_mesh_open_edges(const vp_mesh *m, int64_t *boundary, int64_t *nonmanifold);
+VP_API vp_status vp_mesh_open_edges(const vp_mesh *m, int64_t *boundary, int64_t *nonmanifold);
 
 #ifdef __cplusplus
 }

@@ -7,7 +7,7 @@ vp_py_test(export_props_cli test_props_cli.py)
 
 # The test volume writer (not a test itself): OUT.vdb plus its ground truth.
 add_executable(export_make_labels ${CMAKE_CURRENT_SOURCE_DIR}/make_labels.c)
-target_link_libraries(export_make_labels PRIVATE voxphantom_lib m)
+target_link_libraries(export_make_labels PRIVATE voxphantom_internal m)
 foreach(t openems gprmax meep raw images errors head)
   vp_py_test(export_${t} test_export_${t}.py $<TARGET_FILE:export_make_labels>)
 endforeach()

@@ -6,7 +6,7 @@ vp_c_test(io_tsv ${CMAKE_CURRENT_SOURCE_DIR}/test_io_tsv.c)
 
 # Writes the fields that test_io_fields.py reads back with pyopenvdb and nibabel.
 add_executable(io_fields_writer ${CMAKE_CURRENT_SOURCE_DIR}/io_fields_writer.c)
-target_link_libraries(io_fields_writer PRIVATE voxphantom_lib vp_test_util m)
+target_link_libraries(io_fields_writer PRIVATE voxphantom_internal vp_test_util m)
 vp_py_test(io_fields test_io_fields.py $<TARGET_FILE:io_fields_writer>)
 
 vp_py_test(io_nibabel test_io_nibabel.py)

@@ -1,0 +1,114 @@
+"""The installed library as a user meets it: `cmake --install` into a temporary prefix, a small C
+program compiled and linked through pkg-config alone, run, and its output file read back with
+nibabel. Also: the installed headers are the public list (no solver internals, nothing that needs
+nifti1_io.h or cJSON) and include only each other, and `nm -D` of libvoxphantom.so lists exactly
+the functions and data those headers declare VP_API."""
+import glob
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+from vptest import check, done, skip
+
+build = sys.argv[1]
+if len(sys.argv) > 2 and sys.argv[2].upper() in ("ON", "TRUE", "1"):
+    skip("sanitizer build: a plain program cannot load the instrumented library (the plain build checks it)")
+for tool in ["pkg-config", "cc", "nm"]:
+    if not shutil.which(tool):
+        skip(f"{tool} not found")
+try:
+    import nibabel
+    import numpy as np
+except ImportError:
+    skip("nibabel not installed")
+
+prefix = os.path.abspath("prefix")
+shutil.rmtree(prefix, ignore_errors=True)
+r = subprocess.run(["cmake", "--install", build, "--prefix", prefix], capture_output=True, text=True)
+check(r.returncode == 0, f"cmake --install: {r.stderr}")
+pcs = glob.glob(f"{prefix}/**/pkgconfig/voxphantom.pc", recursive=True)
+check(len(pcs) == 1, f"one voxphantom.pc installed: {pcs}")
+if not pcs:
+    done()
+env = dict(os.environ, PKG_CONFIG_PATH=os.path.dirname(pcs[0]))
+
+
+def pkg(*args):
+    p = subprocess.run(["pkg-config", *args, "voxphantom"], capture_output=True, text=True, env=env)
+    check(p.returncode == 0, f"pkg-config {args}: {p.stderr}")
+    return p.stdout.split()
+
+
+incdir = [f[2:] for f in pkg("--cflags") if f.startswith("-I")][0]
+libdir = pkg("--variable=libdir")[0]
+headers = sorted(os.path.basename(h) for h in glob.glob(f"{incdir}/*.h"))
+check(len(headers) >= 30, f"public headers installed: {headers}")
+for internal in ["vp_mg.h", "vp_nifti_common.h", "vp_face_geom.h", "vp_montage_json.h", "vp_solve_json.h",
+                 "decimate_internal.h", "vp_vdb.h"]:
+    check(internal not in headers, f"{internal} is not installed")
+declared = set()
+for h in headers:
+    text = open(f"{incdir}/{h}").read()
+    for inc in re.findall(r'#include\s+"([^"]+)"', text):
+        check(inc in headers, f"{h} includes {inc}, which is not installed")
+    for inc in re.findall(r"#include\s+<([^>]+)>", text):
+        check("nifti" not in inc and "cjson" not in inc and "openvdb" not in inc, f"{h} includes <{inc}>")
+    # VP_API TYPE NAME( ... or extern VP_API TYPE NAME[ ...
+    for m in re.finditer(r"VP_API\s+[^;(]*?\b([A-Za-z_]\w*)\s*[\[(]", text):
+        declared.add(m.group(1))
+check(len(declared) > 250, f"{len(declared)} VP_API declarations")
+
+lib = os.path.realpath(f"{libdir}/libvoxphantom.so")
+nm = subprocess.run(["nm", "-D", "--defined-only", lib], capture_output=True, text=True)
+check(nm.returncode == 0, f"nm -D {lib}: {nm.stderr}")
+exported = {l.split()[-1] for l in nm.stdout.splitlines() if len(l.split()) == 3 and l.split()[1] in "TDRBVW"}
+exported = {s.split("@")[0] for s in exported}
+ours = {s for s in exported if not s.startswith("_")}
+check(ours == declared,
+      f"exported but not declared VP_API: {sorted(ours - declared)[:20]}; declared but not exported: "
+      f"{sorted(declared - ours)[:20]}")
+foreign = sorted(s for s in exported if s.startswith("_Z"))
+check(not foreign, f"{len(foreign)} C++ symbols exported, e.g. {foreign[:5]}")
+
+# A user's program: every public header, a two-shell sphere phantom, written as NIfTI.
+with open("user.c", "w") as f:
+    for h in headers:
+        f.write(f"#include <{h}>\n")
+    f.write(r'''
+#include <stdio.h>
+int main(void)
+{
+    const double radii[2] = {20, 40}, sigma[2] = {0.3, 0.01};
+    const char *const names[2] = {"core", "shell"};
+    vp_labels v;
+    if (vp_phantom_sphere(radii, sigma, names, 2, 2.0, &v) || vp_labels_write("sphere.nii.gz", &v)) {
+        fprintf(stderr, "user: %s\n", vp_error_message());
+        return 1;
+    }
+    for (int i = 0; i < v.tissues.n; i++) printf("%u %s\n", v.tissues.rows[i].id, v.tissues.rows[i].name);
+    vp_labels_free(&v);
+    return 0;
+}
+''')
+cc = ["cc", "-std=c17", "-Wall", "-Wextra", "-Werror", "user.c", "-o", "user", *pkg("--cflags"), *pkg("--libs"),
+      f"-Wl,-rpath,{libdir}"]
+r = subprocess.run(cc, capture_output=True, text=True)
+check(r.returncode == 0, f"{' '.join(cc)}:\n{r.stderr}")
+if r.returncode == 0:
+    r = subprocess.run(["./user"], capture_output=True, text=True)
+    check(r.returncode == 0, f"./user: {r.returncode} {r.stderr}")
+    ids = {line.split()[1]: int(line.split()[0]) for line in r.stdout.splitlines()}
+    check(set(ids) == {"core", "shell"}, f"tissues {ids}")
+    if r.returncode == 0 and set(ids) == {"core", "shell"}:
+        img = nibabel.load("sphere.nii.gz")
+        a = np.asarray(img.dataobj)
+        vox = abs(np.linalg.det(img.affine[:3, :3]))
+        check(abs(vox - 8.0) < 1e-9, f"voxel volume {vox} mm^3")
+        v_core = (a == ids["core"]).sum() * vox
+        v_shell = (a == ids["shell"]).sum() * vox
+        exact_core, exact_shell = 4 / 3 * np.pi * 20**3, 4 / 3 * np.pi * (40**3 - 20**3)
+        check(abs(v_core / exact_core - 1) < 0.03, f"core volume {v_core:.0f} vs {exact_core:.0f} mm^3")
+        check(abs(v_shell / exact_shell - 1) < 0.03, f"shell volume {v_shell:.0f} vs {exact_shell:.0f} mm^3")
+done()
