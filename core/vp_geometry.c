@@ -236,3 +236,20 @@ size_t vp_geometry_bytes(const vp_geometry *g)
     for (int f = 0; f < g->n_field; f++) b += vp_levelset_bytes(&g->field[f].ls);
     return b;
 }
+
+void vp_geometry_scale(vp_geometry *g, double s)
+{
+    const float f = (float)s;
+    g->band_mm *= s;
+    for (int k = 0; k < g->n_field; k++) {
+        vp_geom_field *fd = &g->field[k];
+        vp_levelset *ls = &fd->ls;
+        for (size_t i = 0; i < ls->n_alloc * 512; i++) ls->val[i] *= f;
+        const size_t nb = (size_t)ls->bn[0] * ls->bn[1] * ls->bn[2];
+        for (size_t b = 0; b < nb; b++) ls->cval[b] *= f;
+        ls->outside *= f;
+        for (int l = 0; l < fd->nlevel; l++) fd->level[l] *= f;
+    }
+    for (int r = 0; r < g->n_rule; r++)
+        for (int c = 0; c < g->rule[r].ncond; c++) g->rule[r].cond[c].level_mm *= f;
+}

@@ -70,6 +70,9 @@ typedef struct {
 vp_status vp_geometry_init(vp_geometry *g, const int n[3], double band_mm);
 void vp_geometry_free(vp_geometry *g);
 vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src);
+/* The geometry of the body scaled by s about any point (the grid's spacing times s): every
+ * distance (values, levels, band) times s, so that the voxel fractions it gives stay the same. */
+void vp_geometry_scale(vp_geometry *g, double s);
 
 /* Adds a field whose non-constant part lies in the voxel box [lo, hi] (constant `outside`, a
  * value above every level, beyond it); *index receives its number. */
