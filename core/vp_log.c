@@ -43,7 +43,7 @@ static int progress_wanted(void)
 
 vp_progress vp_progress_start(const char *label, size_t total)
 {
-    vp_progress p = {label, total, vp_time_now(), 0.0, progress_wanted()};
+    vp_progress p = {label, total, vp_time_now(), 0.0, progress_wanted(), ""};
     return p;
 }
 
@@ -59,8 +59,13 @@ void vp_progress_step(vp_progress *p, size_t done)
     double eta = done > 0 ? (now - p->t0) * (1.0 - frac) / frac : 0.0;
     fprintf(stderr, "\r%s [", p->label);
     for (int i = 0; i < width; i++) fputc(i < fill ? '=' : (i == fill ? '>' : ' '), stderr);
-    fprintf(stderr, "] %zu/%zu ETA %.0fs  ", done, p->total, eta);
+    fprintf(stderr, "] %zu/%zu ETA %.0fs  %-40.40s", done, p->total, eta, p->note);
     fflush(stderr);
+}
+
+void vp_progress_note(vp_progress *p, const char *note)
+{
+    snprintf(p->note, sizeof p->note, "%s", note ? note : "");
 }
 
 void vp_progress_end(vp_progress *p)

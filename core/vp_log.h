@@ -31,11 +31,14 @@ typedef struct {
     double t0;
     double last_draw;
     int enabled;
+    char note[64];  /* shown after the ETA (vp_progress_note), e.g. the item just finished */
 } vp_progress;
 
 vp_progress vp_progress_start(const char *label, size_t total);
 void vp_progress_step(vp_progress *p, size_t done);
 void vp_progress_end(vp_progress *p);
+/* Sets the note drawn after the ETA at the next step (cut to fit). */
+void vp_progress_note(vp_progress *p, const char *note);
 
 /* Wall-clock seconds (monotonic). */
 double vp_time_now(void);

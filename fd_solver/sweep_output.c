@@ -187,6 +187,7 @@ void sweep_record(vp_sweep_log *log, const char *out_dir, const vp_sweep_spec *s
         vp_log_warn("sweep: case %s failed: %s", name, msg);
     }
     log->n_done++;
+    vp_progress_note(&log->prog, name);
     vp_progress_step(&log->prog, log->n_done);
 }
 
