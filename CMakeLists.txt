@@ -129,7 +129,7 @@ set(VP_PUBLIC_HEADERS
     segment/vp_segment.h segment/vp_stack.h
     surface/vp_surface.h
     fd_solver/vp_electrode.h fd_solver/vp_fd_system.h fd_solver/vp_head.h fd_solver/vp_positions.h
-    fd_solver/vp_regions.h fd_solver/vp_solve.h)
+    fd_solver/vp_regions.h fd_solver/vp_solve.h fd_solver/vp_sweep.h)
 list(TRANSFORM VP_PUBLIC_HEADERS PREPEND ${CMAKE_SOURCE_DIR}/)
 install(FILES ${VP_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxphantom)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/voxphantom)

@@ -33,11 +33,14 @@ typedef struct {
     double t0;
     double last_draw;
     int enabled;
+    char note[64];  /* shown after the ETA (vp_progress_note), e.g. the item just finished */
 } vp_progress;
 
 VP_API vp_progress vp_progress_start(const char *label, size_t total);
 VP_API void vp_progress_step(vp_progress *p, size_t done);
 VP_API void vp_progress_end(vp_progress *p);
+/* Sets the note drawn after the ETA at the next step (cut to fit). */
+VP_API void vp_progress_note(vp_progress *p, const char *note);
 
 /* Wall-clock seconds (monotonic). */
 VP_API double vp_time_now(void);

@@ -15,7 +15,7 @@ from vptest import check, done, vp
 REQUIRED = {
     "solve": ["output"], "surface": ["output"], "resample": ["res", "output"], "voxelize": ["output"],
     "phantom": ["output"], "export": ["to", "output"], "cryosim": ["output"], "segment": ["output"],
-    "annotate": ["images", "tissues", "output"],
+    "annotate": ["images", "tissues", "output"], "sweep": ["spec", "output"],
 }
 DEFAULTS = {
     ("solve", "current"): "2mA", ("solve", "tol"): "1e-8", ("solve", "max-iter"): "200",
@@ -23,9 +23,9 @@ DEFAULTS = {
     ("solve", "crop"): "body", ("surface", "format"): "stl", ("surface", "precision"): "3",
     ("surface", "nas-field"): "small", ("phantom", "res"): "1", ("phantom", "radii"): "85,90,95",
     ("voxelize", "res"): "1", ("cryosim", "noise"): "6", ("cryosim", "seed"): "1",
-    ("landmarks", "method"): "geometry",
+    ("landmarks", "method"): "geometry", ("sweep", "res"): "2",
 }
-WRITERS = ["solve", "surface", "resample", "voxelize", "phantom", "export", "cryosim", "segment", "annotate",
+WRITERS = ["solve", "sweep", "surface", "resample", "voxelize", "phantom", "export", "cryosim", "segment", "annotate",
            "landmarks"]
 
 
