@@ -307,5 +307,6 @@ const vp_cmd vp_cmd_surface = {
     "themselves; then each tissue's closed, outward, 2-manifold surface is taken from it, so touching\n"
     "tissues share nodes and faces and never cross. Each is checked, and the crossings between all of them\n"
     "counted. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
-    "again. Exit status 1 when a written surface still has a defect or two surfaces cross.",
+    "again. Exit status 1 when a written surface still has a defect or two surfaces cross.\n"
+    "Until the next release --tissues A,B (no file: the old spelling of --only) is read as --only A,B.",
     opts, run};
