@@ -55,8 +55,8 @@ for h in headers:
         check(inc in headers, f"{h} includes {inc}, which is not installed")
     for inc in re.findall(r"#include\s+<([^>]+)>", text):
         check("nifti" not in inc and "cjson" not in inc and "openvdb" not in inc, f"{h} includes <{inc}>")
-    # VP_API TYPE NAME( ... or extern VP_API TYPE NAME[ ...
-    for m in re.finditer(r"VP_API\s+[^;(]*?\b([A-Za-z_]\w*)\s*[\[(]", text):
+    # a line "VP_API TYPE NAME(..." or "extern VP_API TYPE NAME[..."
+    for m in re.finditer(r"^(?:extern\s+)?VP_API\s+[^;(]*?\b([A-Za-z_]\w*)\s*[\[(]", text, re.M):
         declared.add(m.group(1))
 check(len(declared) > 250, f"{len(declared)} VP_API declarations")
 
