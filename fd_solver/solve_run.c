@@ -475,7 +475,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
 }
 
 /* I_in, J_in, the electrode voltages, V0 and the impedance of the currents in sol->el after V */
-static void montage_results(vp_solution *sol, const double *V)
+void vp_solution_set_voltages(vp_solution *sol, const double *V)
 {
     sol->I_in = 0;
     double anode_area = 0;
@@ -500,7 +500,7 @@ vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const do
     cc.solve.x0 = x0;
     const double s0 = sol->stats.setup_s, v0 = sol->stats.solve_s, cs0 = sol->stats.cpu_setup_s, cv0 = sol->stats.cpu_solve_s;
     vp_status st = solve_montage(sol, sol->sys, sol->sigma_of_id, &cc, sol->phi, V);
-    if (!st) montage_results(sol, V);
+    if (!st) vp_solution_set_voltages(sol, V);
     free(V);
     sol->times.t_setup += sol->stats.setup_s - s0, sol->times.t_solve += sol->stats.solve_s - v0;
     sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
@@ -524,7 +524,7 @@ vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
     for (int e = 0; e < sol->n_el; e++) V[e] -= ref;
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < n; i++) sol->phi[i] -= ref;
-    montage_results(sol, V);
+    vp_solution_set_voltages(sol, V);
     free(V);
     return VP_OK;
 }

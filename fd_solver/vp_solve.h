@@ -146,6 +146,9 @@ vp_status vp_solve_assemble(vp_solution *sol);
 vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
 vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
 vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v);
+/* The electrode voltages V[e] (reference at 0) of sol->el's currents into sol, with I_in, J_in
+ * (over the anodes' nominal area), V0 = sum_e I_e V_e / I_in and the impedance. */
+void vp_solution_set_voltages(vp_solution *sol, const double *V);
 
 /* Potential (V) of domain cell `cell`; NAN outside the solve. */
 double vp_solution_phi(const vp_solution *sol, size_t cell);
