@@ -1,26 +1,33 @@
 #!/usr/bin/env bash
-# The three montages of the study's chapter 5 (C3-Fp2, C3 to the contralateral and to the
-# ipsilateral shoulder; 5 x 5 cm saline pads, 2 mA) with dry skin, and C3-Fp2 with wet skin, on the
-# built-in head phantom. Each output folder has results.json (V0, impedance, Eq. 5.1 averages per
-# lobe, voltage responses S of Eq. 5.2), regions.csv, the fields and the cut-plane figures.
+# The study's chapter 5 reproduced on the built-in head phantom (docs/study.md): C3-Fp2, C3 to the
+# contralateral (right) and to the ipsilateral (left) shoulder; 5 x 5 cm saline pads, 2 mA; dry and
+# wet skin (study.json, six cases, fields of the three dry cases), then Table 5.3 (table53.json:
+# V0 and V for +20% of each tissue group, 21 cases, metrics only), and the cephalic montage on the
+# real Colin27 head when ../shared/data/colin27 is there (colin27_c3fp2.json). Prints the tables
+# beside the study's numbers (tdcs_montages/tables.py).
 # Usage: examples/tdcs_montages.sh [RES_MM] [OUT_DIR]   (voxphantom on PATH, or VP_BIN=...)
+# At 1 mm (the default) expect about 15 min of CPU time on 2 cores; 2 mm takes about a tenth.
 set -euo pipefail
-res=${1:-2}
+here=$(cd "$(dirname "$0")" && pwd)
+res=${1:-1}
 out=${2:-tdcs_out}
 vp=${VP_BIN:-voxphantom}
+colin=${COLIN27:-$here/../../shared/data/colin27/atlas.hdr}
 mkdir -p "$out"
 "$vp" phantom head --res "$res" -o "$out/head.vdb"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --out "$out/c3_fp2"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_right --out "$out/c3_shoulder_contra"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode shoulder_left --out "$out/c3_shoulder_ipsi"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --sigma skin=0.25 --out "$out/c3_fp2_wet"
-for d in c3_fp2 c3_shoulder_contra c3_shoulder_ipsi c3_fp2_wet; do
-  python3 - "$out/$d/results.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-S = {t["name"]: t["S"] for t in r["tissues"]}
-motor = next((g for g in r["regions"] if g["name"] == "motor"), None)
-print(f"{sys.argv[1]}: V0 {r['V0_V']:.2f} V, S skin {S.get('skin', 0):.3f} fat {S.get('fat', 0):.3f} "
-      f"muscle {S.get('muscle', 0):.3f}" + (f", motor Jz/Jin {motor['Jz_avg_per_J_in']:.4f}" if motor else ""))
+"$vp" sweep "$out/head.vdb" --spec "$here/tdcs_montages/study.json" -o "$out/study"
+"$vp" sweep "$out/head.vdb" --spec "$here/tdcs_montages/table53.json" -o "$out/table53"
+python3 "$here/tdcs_montages/tables.py" "$out/study" "$out/table53"
+if [ -f "$colin" ]; then
+  "$vp" convert "$colin" "$out/colin27.vdb" --tissues colin27
+  "$vp" sweep "$out/colin27.vdb" --landmarks auto --spec "$here/tdcs_montages/colin27_c3fp2.json" -o "$out/colin27"
+  python3 - "$out/colin27/sweep.csv" <<'PY'
+import csv, sys
+print("\nColin27, C3-Fp2 (Table 5.1 conductivities): V0, S skin, mean |J| in grey and white matter (A/m^2)")
+for r in csv.DictReader(open(sys.argv[1])):
+    print(f"{r['case']:14s} V0 {float(r['V0_V']):7.3f} V  S skin {1e3 * float(r['tissue_skin_S']):4.0f}e-3  "
+          f"GM {float(r['region_grey_matter_J_mean_A_per_m2']):.5f}  WM {float(r['region_white_matter_J_mean_A_per_m2']):.5f}")
 PY
-done
+else
+  echo "Colin27 not found at $colin (set COLIN27=.../atlas.hdr): its part is skipped"
+fi
