@@ -147,7 +147,7 @@ for x in (CONTRA, IPSI):
 # Table 5.3: +20% of each tissue bracket the exact S (C3-Fp2 and the contralateral shoulder)
 spec = json.load(open(os.path.join(EX, "table53.json")))
 spec["axes"][0]["montages"] = spec["axes"][0]["montages"][:2]
-spec["tol"] = 1e-9
+check(spec["tol"] <= 1e-9, "Table 5.3 at a tight tolerance: a response of 1e-3 moves V0 by 2e-4 of itself")
 json.dump(spec, open("t53.json", "w"))
 vp("sweep", "head2.vdb", "--spec", "t53.json", "-o", "t53")
 T = {r["case"]: r for r in csv.DictReader(open("t53/sweep.csv"))}
