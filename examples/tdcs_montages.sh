@@ -6,7 +6,8 @@
 # real Colin27 head when ../shared/data/colin27 is there (colin27_c3fp2.json). Prints the tables
 # beside the study's numbers (tdcs_montages/tables.py).
 # Usage: examples/tdcs_montages.sh [RES_MM] [OUT_DIR]   (voxphantom on PATH, or VP_BIN=...)
-# At 1 mm (the default) expect about 15 min of CPU time on 2 cores; 2 mm takes about a tenth.
+# CPU time (docs/study.md): study.json 136 s at 1 mm (the default), 18 s at 2 mm; table53.json
+# 56 s at 2 mm (21 cases at tolerance 1e-9; at 1 mm expect about eight times that); Colin27 21 s.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 res=${1:-1}
