@@ -34,3 +34,5 @@ add_test(NAME test_solve_sphere_subvoxel_gain COMMAND test_solve_sphere 3shell 2
 vp_test_env(test_solve_sphere_subvoxel_gain)
 vp_py_test(test_sweep test_sweep.py)
 vp_py_test(test_leadfield test_leadfield.py)
+vp_py_test(test_study test_study.py)
+vp_py_test(test_study_colin27 test_study_colin27.py)
