@@ -1,6 +1,8 @@
 /* The `voxphantom` command: dispatches to the subcommand named by argv[1]. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "vp_cli.h"
 
@@ -25,6 +27,21 @@ static void print_usage(FILE *fp)
     for (int i = 0; i < n_commands; i++) fprintf(fp, "  %-14s %s\n", commands[i]->name, commands[i]->summary);
 }
 
+/* Idle OpenMP threads must sleep, not spin: on a shared machine a spinning thread takes the core
+ * its partner needs, and every barrier then waits for a scheduler slice (a 2 mm solve 3-6 times
+ * slower while one other process is busy; bench/solver/busy.sh). libgomp reads OMP_WAIT_POLICY
+ * once, in its constructor before main, so setenv here alone changes nothing (checked: a worker
+ * spinning after setenv("OMP_WAIT_POLICY", "active") in main burns no CPU, one started with it
+ * in the environment does). Hence one re-exec of ourselves with the variable set, only when the
+ * user has set neither it nor GOMP_SPINCOUNT; their choice is kept. If the exec fails the run
+ * goes on with the library's default. */
+static void ensure_passive_openmp(char **argv)
+{
+    if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT")) return;
+    if (setenv("OMP_WAIT_POLICY", "passive", 1)) return;
+    execv("/proc/self/exe", argv);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -41,6 +58,7 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < n_commands; i++) {
         if (strcmp(argv[1], commands[i]->name) != 0) continue;
+        ensure_passive_openmp(argv);
         vp_opts o;
         int r = vp_opts_parse(commands[i], argc - 1, argv + 1, &o);
         if (r == 0) r = commands[i]->run(commands[i], &o);
