@@ -6,6 +6,7 @@
  * Cells outside the solve get an identity row (diag 1, rhs 0) in hypre. hypre's setup time is
  * matrix assembly plus PCG/PFMG setup; our setup is system assembly plus hierarchy. */
 #include <HYPRE_struct_ls.h>
+#include <malloc.h>
 #include <math.h>
 #include <mpi.h>
 #include <omp.h>
@@ -22,7 +23,30 @@ typedef struct {
     int it;
     double setup, solve, rel, cpu;
     size_t bytes, active;
+    double peak_mb; /* peak resident memory above the level before the run */
 } result;
+
+/* Peak resident memory of a run: the kernel's high-water mark is reset (clear_refs 5) and read
+ * back (VmHWM) against the resident size before the run, after the heap gave back what it could */
+static double status_mb(const char *key)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    char line[256];
+    double kb = NAN;
+    size_t n = strlen(key);
+    while (f && fgets(line, sizeof line, f))
+        if (!strncmp(line, key, n)) kb = atof(line + n);
+    if (f) fclose(f);
+    return kb / 1024;
+}
+
+static double peak_start(void)
+{
+    malloc_trim(0);
+    FILE *f = fopen("/proc/self/clear_refs", "w");
+    if (f) fputs("5", f), fclose(f);
+    return status_mb("VmRSS:");
+}
 
 /* CPU seconds of the process: with one thread, the work done, whatever else runs on the machine */
 static double cpu_now(void)
@@ -37,6 +61,7 @@ static int run_ours(const bench_model *m, int threads, double *phi, result *r)
     omp_set_num_threads(threads);
     const int n[3] = {m->n[0], m->n[1], m->n[2]};
     const double hh[3] = {m->h, m->h, m->h};
+    const double rss0 = peak_start();
     double t0 = vp_time_now(), c0 = cpu_now();
     vp_fd_system *s;
     if (vp_fd_system_create(&s, n, hh, m->sigma, VP_FACES_HARMONIC, NULL)) return -1;
@@ -48,6 +73,7 @@ static int run_ours(const bench_model *m, int threads, double *phi, result *r)
     vp_fd_stats st;
     vp_status rc = vp_fd_solve(s, &o, phi, &st);
     r->cpu = cpu_now() - c0;
+    r->peak_mb = status_mb("VmHWM:") - rss0;
     vp_fd_system_free(s);
     if (rc) {
         fprintf(stderr, "bench: ours: %s\n", vp_error_message());
@@ -85,6 +111,7 @@ static int run_hypre(const bench_model *m, const double *phi_ours, result *r, do
         gd[m->pad[q]] += g;
         rhs[m->pad[q]] += g * m->pad_v[q];
     }
+    const double rss0 = peak_start();
     double t0 = vp_time_now(), c0 = cpu_now();
     HYPRE_StructGrid grid;
     HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &grid);
@@ -160,6 +187,7 @@ static int run_hypre(const bench_model *m, const double *phi_ours, result *r, do
     HYPRE_StructPCGSolve(pcg, A, b, x);
     double t3 = vp_time_now();
     r->cpu = cpu_now() - c1;
+    r->peak_mb = status_mb("VmHWM:") - rss0;
     int it = 0;
     double rel = 0;
     HYPRE_StructPCGGetNumIterations(pcg, &it);
@@ -210,9 +238,10 @@ int main(int argc, char **argv)
     printf("# ours: %d threads (and 1 thread); hypre %s: 1 process (Debian's build has no OpenMP)\n", threads,
            HYPRE_RELEASE_VERSION);
     printf("# total = setup (assembly + hierarchy) + solve, wall s; cpu1, cpuH: CPU s of the 1-thread runs\n");
-    printf("%-10s %10s | %4s %7s %7s %7s %6s | %4s %7s %7s | %4s %7s %7s %7s | %9s %9s %9s | %9s\n", "model", "active",
-           "it", "setup_s", "solve_s", "total_s", "B/vox", "it1", "total1", "cpu1", "itH", "setupH", "solveH", "cpuH",
-           "ours/hyp", "ours1/hyp", "cpu1/cpuH", "max|dphi|");
+    printf("# MB, MBH: peak resident memory of the run (ours 2 threads, hypre) above the level before it\n");
+    printf("%-10s %10s | %4s %7s %7s %7s %6s %6s | %4s %7s %7s | %4s %7s %7s %7s %6s | %9s %9s %9s | %9s\n", "model",
+           "active", "it", "setup_s", "solve_s", "total_s", "B/vox", "MB", "it1", "total1", "cpu1", "itH", "setupH",
+           "solveH", "cpuH", "MBH", "ours/hyp", "ours1/hyp", "cpu1/cpuH", "max|dphi|");
     for (int q = 0; q < ncases; q++) {
         char kind[32];
         double res = 1;
@@ -224,6 +253,7 @@ int main(int argc, char **argv)
         }
         size_t N = (size_t)m.n[0] * m.n[1] * m.n[2];
         double *phi = malloc(N * sizeof *phi);
+        memset(phi, 0, N * sizeof *phi); /* the output array is the caller's, not the solver's memory */
         result a, a1, h;
         if (run_ours(&m, threads, phi, &a) || run_ours(&m, 1, phi, &a1)) {
             printf("%-10s failed\n", cases[q]);
@@ -233,11 +263,11 @@ int main(int argc, char **argv)
         double md = NAN;
         int hyp = getenv("VP_BENCH_NO_HYPRE") ? -1 : run_hypre(&m, phi, &h, &md);
         double to = a.setup + a.solve, t1 = a1.setup + a1.solve, th = hyp ? NAN : h.setup + h.solve;
-        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f | %9.3f %9.3f %9.3f | "
-               "%9.2e\n",
-               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a1.it, t1, a1.cpu,
-               hyp ? -1 : h.it, hyp ? NAN : h.setup, hyp ? NAN : h.solve, hyp ? NAN : h.cpu, to / th, t1 / th,
-               hyp ? NAN : a1.cpu / h.cpu, md);
+        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f %6.0f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f %6.0f | "
+               "%9.3f %9.3f %9.3f | %9.2e\n",
+               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a.peak_mb, a1.it, t1, a1.cpu,
+               hyp ? -1 : h.it, hyp ? NAN : h.setup, hyp ? NAN : h.solve, hyp ? NAN : h.cpu, hyp ? NAN : h.peak_mb,
+               to / th, t1 / th, hyp ? NAN : a1.cpu / h.cpu, md);
         fflush(stdout);
         free(phi);
         bench_model_free(&m);

@@ -6,8 +6,9 @@
 #   spin3ms   GOMP_SPINCOUNT=300000: what libgomp does when nothing is set (spin about 3 ms, then sleep)
 #   active    OMP_WAIT_POLICY=active: spin (about 5 minutes) before sleeping
 # Prints the median solver wall seconds (results.json solver.time_s.solver_solve) and the whole
-# computation (total_without_output) per policy and state, and busy/quiet per policy; the fair
-# share of one core out of two is 2.0.
+# computation (total_without_output) per policy and state, busy/quiet per policy (the fair share
+# of one core out of two is 2.0), and each policy's solve time over the default's in the same
+# state (on a machine that other jobs load already, "quiet" is contended too).
 #   bash bench/solver/busy.sh BUILD_DIR [res_mm] [repeats]     (default 2 mm, 3 repeats)
 set -euo pipefail
 build=${1:-build}
@@ -55,12 +56,16 @@ done
 echo "# voxphantom solve, head phantom ${res} mm, C3-Fp2, --fields none, $(nproc) cores, OpenMP threads: default"
 echo "# quiet: the machine as it is; busy: plus one process spinning on a core. Medians of $reps runs, wall s."
 echo "# load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
-printf "%-8s | %8s %8s %10s | %8s %8s %10s\n" policy solve_q solve_b busy/quiet total_q total_b busy/quiet
+printf "%-8s | %8s %8s %10s | %8s %8s %10s | %9s %9s\n" policy solve_q solve_b busy/quiet total_q total_b busy/quiet \
+  q/default b/default
+sq0= sb0=
 for p in "${policies[@]}"; do
   sq=$(tr ' ' '\n' <<<"${solve[quiet,$p]}" | grep . | median)
   sb=$(tr ' ' '\n' <<<"${solve[busy,$p]}" | grep . | median)
   tq=$(tr ' ' '\n' <<<"${total[quiet,$p]}" | grep . | median)
   tb=$(tr ' ' '\n' <<<"${total[busy,$p]}" | grep . | median)
-  awk -v p="$p" -v sq="$sq" -v sb="$sb" -v tq="$tq" -v tb="$tb" \
-    'BEGIN {printf "%-8s | %8.2f %8.2f %10.2f | %8.2f %8.2f %10.2f\n", p, sq, sb, sb / sq, tq, tb, tb / tq}'
+  [ -z "$sq0" ] && sq0=$sq sb0=$sb
+  awk -v p="$p" -v sq="$sq" -v sb="$sb" -v tq="$tq" -v tb="$tb" -v sq0="$sq0" -v sb0="$sb0" \
+    'BEGIN {printf "%-8s | %8.2f %8.2f %10.2f | %8.2f %8.2f %10.2f | %9.2f %9.2f\n", p, sq, sb, sb / sq, tq, tb, tb / tq,
+            sq / sq0, sb / sb0}'
 done
