@@ -1,15 +1,16 @@
 /* The solver against the machine's memory bandwidth.
  *
  * 1. A STREAM triad a[i] = b[i] + s c[i] over three double arrays far larger than the caches,
- *    OpenMP static, first touch by the same threads; best of 10 passes, 24 bytes per element
- *    (STREAM's convention: write-allocate traffic not counted).
- * 2. One MG-PCG solve of a benchmark model (bench_model.h) and, per multigrid level, the bytes
+ *    OpenMP static, first touch by the same threads; best (and median) of 10 passes, 24 bytes
+ *    per element (STREAM's convention: write-allocate traffic not counted).
+ * 2. The fastest of `reps` MG-PCG solves of a benchmark model (bench_model.h; a best window
+ *    like the triad's, on a shared machine) and, per multigrid level, the bytes
  *    the cycle must move between memory and the cores, counted from the data structures
  *    (vp_mg.h) with the same convention as the triad: every array a kernel reads or writes is
  *    counted once per pass (neighbour rows are assumed to come from cache), plus the seconds the
  *    solver's own per-level timers measured, hence GB/s and the fraction of the triad's.
  *
- *   bench_bandwidth [model:res_mm]     (default head:2)
+ *   bench_bandwidth [model:res_mm] [reps]     (default head:2, 3)
  *
  * Bytes per stored cell of a level (g: 3 float face conductances, dg: float, b: double right-hand
  * side, z: float correction; Nc: cells of the next coarser level):
@@ -35,7 +36,14 @@
 #include "vp_log.h"
 #include "vp_mg.h"
 
-static double triad_gbs(size_t n, int threads)
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* GB/s of the best pass; *median: of the median pass */
+static double triad_gbs(size_t n, int threads, double *median)
 {
     double *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b), *c = malloc(n * sizeof *c);
     if (!a || !b || !c) {
@@ -44,35 +52,38 @@ static double triad_gbs(size_t n, int threads)
     }
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (size_t i = 0; i < n; i++) a[i] = 0, b[i] = 1, c[i] = 2;
-    double best = INFINITY;
+    double t[10];
     const double s = 3.0;
     for (int rep = 0; rep < 10; rep++) {
         double t0 = vp_time_now();
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (size_t i = 0; i < n; i++) a[i] = b[i] + s * c[i];
-        double t = vp_time_now() - t0;
-        if (t < best) best = t;
+        t[rep] = vp_time_now() - t0;
     }
     volatile double sink = a[n / 2];
     (void)sink;
     free(a), free(b), free(c);
-    return 24.0 * (double)n / best * 1e-9;
+    qsort(t, 10, sizeof *t, cmp_double);
+    *median = 24.0 * (double)n / (0.5 * (t[4] + t[5])) * 1e-9;
+    return 24.0 * (double)n / t[0] * 1e-9;
 }
 
 int main(int argc, char **argv)
 {
     const char *spec = argc > 1 ? argv[1] : "head:2";
+    const int reps = argc > 2 ? atoi(argv[2]) : 3;
     char kind[32];
     double res = 2;
-    if (sscanf(spec, "%31[^:]:%lf", kind, &res) != 2) {
-        fprintf(stderr, "usage: bench_bandwidth [model:res_mm]   (model shell or head; default head:2)\n");
+    if (sscanf(spec, "%31[^:]:%lf", kind, &res) != 2 || reps < 1) {
+        fprintf(stderr, "usage: bench_bandwidth [model:res_mm] [reps]   (model shell or head; default head:2 3)\n");
         return 2;
     }
     const int threads = omp_get_max_threads();
     const size_t n = (size_t)1 << 25; /* 3 x 256 MiB */
-    const double bw1 = triad_gbs(n, 1), bw = triad_gbs(n, threads);
-    printf("# STREAM triad, 3 x %zu MiB doubles, best of 10: %.2f GB/s on %d threads, %.2f GB/s on 1\n",
-           n * sizeof(double) >> 20, bw, threads, bw1);
+    double med1, med;
+    const double bw1 = triad_gbs(n, 1, &med1), bw = triad_gbs(n, threads, &med);
+    printf("# STREAM triad, 3 x %zu MiB doubles, best (median) of 10: %.2f (%.2f) GB/s on %d threads, %.2f (%.2f) on 1\n",
+           n * sizeof(double) >> 20, bw, med, threads, bw1, med1);
 
     bench_model m;
     if (bench_model_make(&m, kind, res)) return 1;
@@ -87,21 +98,31 @@ int main(int argc, char **argv)
     double *phi = malloc(N * sizeof *phi);
     vp_fd_solve_opts o;
     vp_fd_solve_opts_default(&o);
-    vp_fd_stats st;
-    /* the first solve builds the hierarchy and touches the memory; the second is measured */
-    if (!phi || vp_fd_solve(s, &o, phi, &st) || vp_fd_solve(s, &o, phi, &st)) {
+    vp_fd_stats st = {0}, one;
+    /* the first solve builds the hierarchy and touches the memory; the fastest of the next
+     * `reps` is reported, with its per-level timers */
+    vp_mg_level timers[VP_MG_MAX_LEVELS];
+    st.solve_s = INFINITY;
+    if (!phi || vp_fd_solve(s, &o, phi, &one)) {
         fprintf(stderr, "bench: %s\n", vp_error_message());
         return 1;
     }
     const vp_mg *mg = &s->mg;
-    printf("# %s: %zu active voxels, %d levels, %d CG iterations, solve %.3f s wall\n", spec, st.n_active, mg->nlev,
-           st.iterations, st.solve_s);
+    for (int rep = 0; rep < reps; rep++) {
+        if (vp_fd_solve(s, &o, phi, &one)) {
+            fprintf(stderr, "bench: %s\n", vp_error_message());
+            return 1;
+        }
+        if (one.solve_s < st.solve_s) st = one, memcpy(timers, mg->lev, sizeof timers);
+    }
+    printf("# %s: %zu active voxels, %d levels, %d CG iterations, solve %.3f s wall (fastest of %d)\n", spec,
+           st.n_active, mg->nlev, st.iterations, st.solve_s, reps);
     printf("%-5s %10s %7s %10s %9s %8s %8s %8s\n", "level", "cells", "visits", "B/cell/vis", "GB", "s", "GB/s",
            "of_triad");
     double t_levels = 0, gb_all = 0;
     for (int l = 0; l < mg->nlev; l++) {
-        const vp_mg_level *L = &mg->lev[l];
-        const double nf = (double)L->ncell, nc = l + 1 < mg->nlev ? (double)mg->lev[l + 1].ncell : 0;
+        const vp_mg_level *L = &timers[l];
+        const double nf = (double)L->ncell, nc = l + 1 < mg->nlev ? (double)timers[l + 1].ncell : 0;
         const double t = L->t_smooth + L->t_restrict + L->t_prolong + L->t_direct;
         t_levels += t;
         if (l == mg->nlev - 1) {
@@ -121,7 +142,7 @@ int main(int argc, char **argv)
         printf("%-5d %10.0f %7ld %10.1f %9.2f %8.3f %8.2f %8.2f\n", l, nf, L->n_visits, bytes / (visits * nf), gb, t,
                gb / t, gb / t / bw);
     }
-    const double nf = (double)mg->lev[0].ncell, its = st.iterations;
+    const double nf = (double)timers[0].ncell, its = st.iterations;
     const double t_cg = st.solve_s - t_levels;
     /* the initial z and p = z, and per iteration A p, the updates, p = z + beta p (none after the last) */
     const double cg_gb = (its * (28 + 44) + (its - 1) * 12) * nf * 1e-9;
