@@ -28,9 +28,9 @@ typedef struct {
 
 /* Peak resident memory of a run: the kernel's high-water mark is reset (clear_refs 5) and read
  * back (VmHWM) against the resident size before the run, after the heap gave back what it could */
-static double status_mb(const char *key)
+static double proc_mb(const char *file, const char *key)
 {
-    FILE *f = fopen("/proc/self/status", "r");
+    FILE *f = fopen(file, "r");
     char line[256];
     double kb = NAN;
     size_t n = strlen(key);
@@ -39,6 +39,8 @@ static double status_mb(const char *key)
     if (f) fclose(f);
     return kb / 1024;
 }
+static double status_mb(const char *key) { return proc_mb("/proc/self/status", key); }
+static double meminfo_mb(const char *key) { return proc_mb("/proc/meminfo", key); }
 
 static double peak_start(void)
 {
@@ -261,7 +263,17 @@ int main(int argc, char **argv)
         }
         omp_set_num_threads(threads);
         double md = NAN;
-        int hyp = getenv("VP_BENCH_NO_HYPRE") ? -1 : run_hypre(&m, phi, &h, &md);
+        /* hypre's struct solver holds about 270 bytes per cell of the box (2 mm head: 1.9 GB for
+         * 7.1 M cells); on a shared machine it runs only when that fits in the available memory */
+        const double need_mb = 270.0 * (double)N / (1 << 20), avail_mb = meminfo_mb("MemAvailable:");
+        int hyp = -1;
+        if (getenv("VP_BENCH_NO_HYPRE")) {
+        } else if (!(need_mb < 0.8 * avail_mb)) {
+            printf("# %s: hypre skipped, needs about %.1f GB, %.1f GB available\n", cases[q], need_mb / 1024,
+                   avail_mb / 1024);
+        } else {
+            hyp = run_hypre(&m, phi, &h, &md);
+        }
         double to = a.setup + a.solve, t1 = a1.setup + a1.solve, th = hyp ? NAN : h.setup + h.solve;
         printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f %6.0f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f %6.0f | "
                "%9.3f %9.3f %9.3f | %9.2e\n",
