@@ -81,9 +81,11 @@ int main(int argc, char **argv)
     const int threads = omp_get_max_threads();
     const size_t n = (size_t)1 << 25; /* 3 x 256 MiB */
     double med1, med;
-    const double bw1 = triad_gbs(n, 1, &med1), bw = triad_gbs(n, threads, &med);
-    printf("# STREAM triad, 3 x %zu MiB doubles, best (median) of 10: %.2f (%.2f) GB/s on %d threads, %.2f (%.2f) on 1\n",
-           n * sizeof(double) >> 20, bw, med, threads, bw1, med1);
+    const double bwt = triad_gbs(n, threads, &med), bw1 = triad_gbs(n, 1, &med1);
+    const double bw = bwt > bw1 ? bwt : bw1; /* the machine's bandwidth: the better of the two */
+    printf("# STREAM triad, 3 x %zu MiB doubles, best (median) of 10: %.2f (%.2f) GB/s on %d threads, %.2f (%.2f) on 1;"
+           " of_triad below: of %.2f GB/s\n",
+           n * sizeof(double) >> 20, bwt, med, threads, bw1, med1, bw);
 
     bench_model m;
     if (bench_model_make(&m, kind, res)) return 1;
