@@ -1,8 +1,9 @@
 /* The solver against the machine's memory bandwidth.
  *
  * 1. A STREAM triad a[i] = b[i] + s c[i] over three double arrays far larger than the caches,
- *    OpenMP static, first touch by the same threads; best (and median) of 10 passes, 24 bytes
- *    per element (STREAM's convention: write-allocate traffic not counted).
+ *    OpenMP static, first touch by the same threads; best (and median) of 10 passes, on all
+ *    threads and on one, 24 bytes per element (STREAM's convention: write-allocate traffic not
+ *    counted). The better of the two best passes is the reference bandwidth.
  * 2. The fastest of `reps` MG-PCG solves of a benchmark model (bench_model.h; a best window
  *    like the triad's, on a shared machine) and, per multigrid level, the bytes
  *    the cycle must move between memory and the cores, counted from the data structures
