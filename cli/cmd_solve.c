@@ -15,6 +15,7 @@
 #include "vp_head_opts.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_petsc.h"
 #include "vp_solve.h"
 
 static const vp_opt_def opts[] = {
@@ -39,6 +40,9 @@ static const vp_opt_def opts[] = {
     {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
     {"threads", 0, "N", "threads (default: all cores)"},
+    {"backend", 0, "NAME", "native (default: multigrid CG) or petsc (PETSc's KSP, run under mpirun -n N; "
+                           "default -ksp_type cg -pc_type gamg)"},
+    {"petsc-options", 0, "STR", "PETSc options for --backend petsc, e.g. \"-pc_type hypre\" (PETSC_OPTIONS works too)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
     {"fields", 0, "LIST", "fields to write: phi,E,J,magE (default magE,phi) or none (metrics only)"},
@@ -73,7 +77,7 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
     return VP_OK;
 }
 
-static int run(const vp_cmd *cmd, vp_opts *o)
+static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
     const char *out = vp_opts_get(o, "out");
@@ -85,6 +89,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 
     vp_solve_config c;
     vp_solve_config_default(&c);
+    c.backend = backend;
     vp_electrode_spec base;
     vp_electrode_spec_default(&base);
     const char *v;
@@ -187,7 +192,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         vp_solve_output_opts_default(&oo);
         oo.png = !vp_opts_has(o, "no-png"), oo.input_path = o->pos[0], oo.command_line = cmdline;
         st = output_options(o, &oo);
-        if (!st) st = vp_solve_write(&sol, &lab, &c, &oo, out);
+        if (!st && vp_petsc_rank() == 0) st = vp_solve_write(&sol, &lab, &c, &oo, out); /* MPI: rank 0 writes */
         if (!st)
             printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W, %d iterations (%d solves) -> %s\n", sol.V0, sol.impedance,
                    sol.power_W, sol.stats.iterations, sol.n_solves, out);
@@ -196,6 +201,26 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_labels_free(&lab);
     vp_solve_config_free(&c);
     return st ? vp_cli_fail(cmd) : 0;
+}
+
+/* --backend petsc: MPI and PETSc around the whole command, so that ranks other than 0 stay
+ * silent from the first message on */
+static int run(const vp_cmd *cmd, vp_opts *o)
+{
+    const char *b = vp_opts_get(o, "backend");
+    if (b && strcmp(b, "native") != 0 && strcmp(b, "petsc") != 0)
+        return vp_cli_usage_error(cmd, "--backend: '%s' is neither native nor petsc", b);
+    if (!b || strcmp(b, "native") == 0) {
+        if (vp_opts_has(o, "petsc-options")) return vp_cli_usage_error(cmd, "--petsc-options needs --backend petsc");
+        return run_solve(cmd, o, VP_BACKEND_NATIVE);
+    }
+    if (vp_petsc_init(vp_opts_get(o, "petsc-options"))) {
+        vp_petsc_finalize();
+        return vp_cli_fail(cmd);
+    }
+    int r = run_solve(cmd, o, VP_BACKEND_PETSC);
+    vp_petsc_finalize();
+    return r;
 }
 
 const vp_cmd vp_cmd_solve = {

@@ -38,38 +38,46 @@ typedef struct {
     size_t count;
 } comp_info;
 
+int vp_fd_stencil(const vp_mg_level *L, size_t r, size_t t, size_t nb[6], float g[6])
+{
+    const size_t m1 = (size_t)L->n[1], m2 = (size_t)L->n[2];
+    const size_t len = L->off[r + 1] - L->off[r], c = L->off[r] + t;
+    const size_t j = r % m1, k = r / m1;
+    const int i = L->a[r] + (int)t;
+    int m = 0;
+    if (t > 0) nb[m] = c - 1, g[m++] = L->g[0][c - 1];
+    if (t + 1 < len) nb[m] = c + 1, g[m++] = L->g[0][c];
+    const size_t nbr[4] = {j > 0 ? r - 1 : SIZE_MAX, j + 1 < m1 ? r + 1 : SIZE_MAX, k > 0 ? r - m1 : SIZE_MAX,
+                           k + 1 < m2 ? r + m1 : SIZE_MAX};
+    for (int q = 0; q < 4; q++) {
+        if (nbr[q] == SIZE_MAX) continue;
+        const size_t rn = nbr[q], ln = L->off[rn + 1] - L->off[rn];
+        const int an = L->a[rn];
+        if (i < an || i >= an + (int)ln) continue;
+        const size_t cn = L->off[rn] + (size_t)(i - an);
+        nb[m] = cn, g[m++] = q & 1 ? L->g[1 + q / 2][c] : L->g[1 + q / 2][cn]; /* + faces live on the lower cell */
+    }
+    return m;
+}
+
 /* y = A x in double on the fine level (diagonal recomputed from the faces, as the kernels do),
  * for the initial residual of a warm start; cells outside the solve (dg < 0) give 0. */
 static void apply_double(const vp_mg_level *L, const double *x, double *y)
 {
-    const size_t m1 = (size_t)L->n[1], m2 = (size_t)L->n[2];
 #pragma omp parallel for schedule(dynamic, 16)
     for (size_t r = 0; r < L->nrow; r++) {
         const size_t len = L->off[r + 1] - L->off[r], s0 = L->off[r];
-        if (!len) continue;
-        const size_t j = r % m1, k = r / m1;
-        const size_t nbr[4] = {j > 0 ? r - 1 : SIZE_MAX, j + 1 < m1 ? r + 1 : SIZE_MAX, k > 0 ? r - m1 : SIZE_MAX,
-                               k + 1 < m2 ? r + m1 : SIZE_MAX};
-        const int a = L->a[r];
         for (size_t t = 0; t < len; t++) {
             const size_t c = s0 + t;
             if (L->dg[c] < 0) {
                 y[c] = 0;
                 continue;
             }
+            size_t nb[6];
+            float g[6];
+            const int m = vp_fd_stencil(L, r, t, nb, g);
             double diag = L->dg[c], off = 0;
-            const int i = a + (int)t;
-            if (t > 0) diag += L->g[0][c - 1], off += L->g[0][c - 1] * x[c - 1];
-            if (t + 1 < len) diag += L->g[0][c], off += L->g[0][c] * x[c + 1];
-            for (int q = 0; q < 4; q++) {
-                if (nbr[q] == SIZE_MAX) continue;
-                const size_t rn = nbr[q], ln = L->off[rn + 1] - L->off[rn];
-                const int an = L->a[rn];
-                if (i < an || i >= an + (int)ln) continue;
-                const size_t cn = L->off[rn] + (size_t)(i - an);
-                const float g = q & 1 ? L->g[1 + q / 2][c] : L->g[1 + q / 2][cn]; /* + faces live on the lower cell */
-                diag += g, off += g * x[cn];
-            }
+            for (int q = 0; q < m; q++) diag += g[q], off += g[q] * x[nb[q]];
             y[c] = diag * x[c] - off;
         }
     }
@@ -92,12 +100,12 @@ static void rhs_terms(const vp_fd_system *s, const vp_mg_level *L, double *b, do
 
 /* ||b - A x|| / bnorm from scratch: the residual CG's recursion tracks drifts from the true one
  * by rounding, so the solve reports both. work: n + 2 doubles (overwritten). */
-static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const double *x, const int32_t *root,
-                            const double *bmean, double bnorm, double *work)
+static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const double *x, const vp_fd_problem *P,
+                            double *work)
 {
     const size_t n = L->ncell;
     double *b = vp_calloc_huge(n + 2, sizeof *b);
-    if (!b || !(bnorm > 0)) {
+    if (!b || !(P->bnorm > 0)) {
         free(b);
         return NAN;
     }
@@ -109,23 +117,29 @@ static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const d
 #pragma omp parallel for reduction(+ : rr) schedule(static)
     for (size_t c = 1; c <= n; c++) {
         if (L->dg[c] < 0) continue;
-        double r = b[c] - (root && root[c] >= 0 ? bmean[root[c]] : 0) - work[c];
+        double r = b[c] - (P->part && P->part[c] >= 0 ? P->bmean[P->part[c]] : 0) - work[c];
         rr += r * r;
     }
     free(b);
-    return sqrt(rr) / bnorm;
+    return sqrt(rr) / P->bnorm;
 }
 
-static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *xout, vp_fd_stats *st)
+void vp_fd_problem_free(vp_fd_problem *P)
 {
-    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
+    free(P->b), free(P->part), free(P->part_count);
+    memset(P, 0, sizeof *P);
+}
+
+vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
+{
+    memset(P, 0, sizeof *P);
     vp_mg_level *L = &s->fine;
     const size_t n = L->ncell;
     if (s->nd == 0 && s->nc == 0)
         return vp_error_set(VP_ERR_ARG, "solver: no boundary condition (no electrode) was given");
     int32_t *root = NULL;
     comp_info *ci = NULL;
-    double *b = NULL, *x = NULL, *psum = NULL, *part_count = NULL;
+    double *b = NULL, *part_count = NULL, *scratch = NULL;
     vp_status rc = vp_fd_components_roots(s, &root);
     if (rc) return rc;
     /* per component: which boundary conditions touch it; indexed by root (a storage index),
@@ -138,8 +152,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
     ci = calloc(ncomp + 1, sizeof *ci);
     b = vp_calloc_huge(n + 2, sizeof *b);
-    x = vp_calloc_huge(n + 2, sizeof *x);
-    if (!ci || !b || !x) goto oom;
+    if (!ci || !b) goto oom;
     for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
     free(slot);
     slot = NULL;
@@ -167,8 +180,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
             }
         }
     }
-    /* from here on root[] holds the index among pure-current components, or -1 */
-    part_count = calloc((size_t)n_neumann + 1, sizeof *part_count);
+    /* from here on root[] holds the index among pure-current components, or -1; per such part:
+     * its cell count, then (bmean) the mean removed from b */
+    part_count = calloc(2 * ((size_t)n_neumann + 1), sizeof *part_count);
     int32_t *neu = malloc((ncomp + 1) * sizeof *neu);
     if (!part_count || !neu) {
         free(neu);
@@ -206,6 +220,79 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
 #pragma omp parallel for reduction(+ : nact)
     for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
     L->n_active = nact;
+    /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
+     * the system stays consistent (with several terms on one cell: their conductance-weighted
+     * mean voltage) */
+    if (!(scratch = vp_calloc_huge(n + 2, sizeof *scratch))) goto oom;
+    rhs_terms(s, L, b, scratch);
+    free(scratch);
+    scratch = NULL;
+    double *psum = calloc((size_t)n_neumann + 1, sizeof *psum), *bmean = part_count + n_neumann + 1;
+    if (!psum) goto oom;
+    if (n_neumann) {
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) psum[root[c]] += b[c];
+        for (int q = 0; q < n_neumann; q++) bmean[q] = psum[q] / part_count[q];
+#pragma omp parallel for schedule(static)
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) b[c] -= bmean[root[c]];
+    } else {
+        free(root); /* not needed any more: its memory goes back before the solve */
+        root = NULL;
+    }
+    free(psum);
+    double bb = 0;
+#pragma omp parallel for reduction(+ : bb)
+    for (size_t c = 1; c <= n; c++) bb += b[c] * b[c];
+    free(ci);
+    P->n = n;
+    P->b = b;
+    P->part = root;
+    P->n_neumann = n_neumann;
+    P->part_count = part_count;
+    P->bmean = bmean;
+    P->n_active = nact;
+    P->n_float = n_float;
+    P->n_float_parts = n_float_parts;
+    P->bnorm = sqrt(bb);
+    return VP_OK;
+oom:
+    rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
+fail:
+    free(root), free(slot), free(ci), free(b), free(part_count), free(scratch);
+    return rc;
+}
+
+void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double *x, double *xout)
+{
+    const vp_mg_level *L = &s->fine;
+    const size_t n = L->ncell;
+    if (P->n_neumann) {
+        double *psum = calloc((size_t)P->n_neumann, sizeof *psum);
+        if (psum) { /* (without memory the potential keeps its constant: the outputs subtract a reference anyway) */
+            for (size_t c = 1; c <= n; c++)
+                if (P->part[c] >= 0) psum[P->part[c]] += x[c];
+#pragma omp parallel for schedule(static)
+            for (size_t c = 1; c <= n; c++)
+                if (P->part[c] >= 0) x[c] -= psum[P->part[c]] / P->part_count[P->part[c]];
+        }
+        free(psum);
+    }
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
+}
+
+static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *xout, vp_fd_stats *st)
+{
+    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
+    vp_mg_level *L = &s->fine;
+    const size_t n = L->ncell;
+    vp_fd_problem P;
+    vp_status rc = vp_fd_problem_setup(s, &P);
+    if (rc) return rc;
+    double *b = P.b, *x = vp_calloc_huge(n + 2, sizeof *x);
+    if (!x) goto oom;
+    const size_t nact = P.n_active;
     /* hierarchy */
     const int gamma = o->mg_gamma > 0 ? o->mg_gamma : 2;
     const double scale = o->mg_scale > 0 ? o->mg_scale : 1.6;
@@ -236,30 +323,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         M->n_visits = 0;
     }
     double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
-    /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
-     * the system stays consistent (with several terms on one cell: their conductance-weighted
-     * mean voltage) */
-    rhs_terms(s, L, b, x);
-    psum = calloc(2 * ((size_t)n_neumann + 1), sizeof *psum);
-    if (!psum) goto oom;
-    double *bmean = psum + n_neumann + 1; /* per pure-current part: the mean removed from b */
-    if (n_neumann) {
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) psum[root[c]] += b[c];
-        for (int q = 0; q < n_neumann; q++) bmean[q] = psum[q] / part_count[q];
-#pragma omp parallel for schedule(static)
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) b[c] -= bmean[root[c]];
-    } else {
-        free(root); /* not needed any more: its memory goes back before CG */
-        root = NULL;
-    }
-    double bb = 0;
-#pragma omp parallel for reduction(+ : bb)
-    for (size_t c = 1; c <= n; c++) bb += b[c] * b[c];
-    const double bnorm = sqrt(bb);
+    const double bnorm = P.bnorm;
     vp_cg_opts co = {o->tol > 0 ? o->tol : 1e-8, o->max_iter > 0 ? o->max_iter : 200, o->verbose, !o->jacobi,
-                     root, n_neumann, part_count};
+                     P.part, P.n_neumann, P.part_count};
     int it = 0;
     double rel = 0, t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     double *x0 = NULL;
@@ -281,7 +347,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         free(x0);
     }
     double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
-    const double true_rel = rc ? NAN : true_residual(s, L, x, n_neumann ? root : NULL, bmean, bnorm, xout);
+    const double true_rel = rc ? NAN : true_residual(s, L, x, &P, xout);
     if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
     if (st) {
         memset(st, 0, sizeof *st);
@@ -291,8 +357,8 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         st->converged = rc == VP_OK;
         st->levels = s->mg.nlev;
         st->n_active = nact;
-        st->n_floating = n_float;
-        st->n_floating_parts = n_float_parts;
+        st->n_floating = P.n_float;
+        st->n_floating_parts = P.n_float_parts;
         st->setup_s = t_setup;
         st->solve_s = t_solve;
         st->cpu_setup_s = c_setup;
@@ -307,24 +373,15 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
            "solver: %zu cells, %d levels, %d CG iterations to relative residual %.2e (true %.2e); setup %.2f s, "
            "solve %.2f s",
            nact, s->mg.nlev, it, rel, true_rel, t_setup, t_solve);
-    /* zero mean on pure-current components */
-    if (n_neumann) {
-        for (int q = 0; q < n_neumann; q++) psum[q] = 0;
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) psum[root[c]] += x[c];
-#pragma omp parallel for schedule(static)
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) x[c] -= psum[root[c]] / part_count[root[c]];
-    }
-    /* out, in storage order: NAN outside the solve */
-#pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
-    free(root), free(slot), free(ci), free(b), free(x), free(psum), free(part_count);
+    vp_fd_problem_output(s, &P, x, xout);
+    vp_fd_problem_free(&P);
+    free(x);
     return VP_OK;
 oom:
     rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
 fail:
-    free(root), free(slot), free(ci), free(b), free(x), free(psum), free(part_count);
+    vp_fd_problem_free(&P);
+    free(x);
     return rc;
 }
 

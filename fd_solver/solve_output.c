@@ -15,6 +15,7 @@
 
 #include "vp_fields_io.h"
 #include "vp_log.h"
+#include "vp_petsc.h"
 #include "vp_solve.h"
 #include "vp_solve_json.h"
 
@@ -157,6 +158,8 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
 
     cJSON *sv = cJSON_AddObjectToObject(root, "solver");
     const vp_fd_stats *st = &sol->stats;
+    cJSON_AddStringToObject(sv, "backend", c->backend == VP_BACKEND_PETSC ? "petsc" : "native");
+    cJSON_AddNumberToObject(sv, "ranks", c->backend == VP_BACKEND_PETSC ? vp_petsc_size() : 1);
     cJSON_AddNumberToObject(sv, "solves", sol->n_solves);
     cJSON_AddNumberToObject(sv, "iterations", st->iterations);
     cJSON_AddNumberToObject(sv, "rel_residual", st->rel_residual);

@@ -12,6 +12,7 @@
 
 #include "vp_face_geom.h"
 #include "vp_log.h"
+#include "vp_petsc.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
  * saline row of the pads. */
@@ -145,7 +146,8 @@ static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, doub
 {
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
-    vp_status s = vp_fd_solve_x(sys, &c->solve, phi, &st);
+    vp_status s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &c->solve, phi, &st)
+                                                 : vp_fd_solve_x(sys, &c->solve, phi, &st);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;

@@ -99,6 +99,31 @@ struct vp_fd_system {
     uint64_t mg_sig;   /* hash of the dg pattern the hierarchy was built for */
 };
 
+/* One solve's linear problem (fd_solve.c), the single definition of the equations that the
+ * native CG and the PETSc backend (petsc_solve.c) both solve: vp_fd_problem_setup finds the
+ * floating parts, sets the fine level's dg (Dirichlet conductances, -1 outside the solve) and
+ * builds b (boundary terms, projected onto the range of A on every pure-current part); with
+ * vp_fd_stencil's faces, row c of A is diag = dg[c] + sum g, off-diagonals -g. */
+typedef struct {
+    size_t n;             /* stored cells (b, part: n + 2 entries in storage order) */
+    double *b;
+    int32_t *part;        /* pure-current part of each cell (its null vector), -1 elsewhere; NULL: none */
+    int n_neumann;        /* pure-current parts */
+    double *part_count;   /* cells per pure-current part */
+    double *bmean;        /* per pure-current part: the mean removed from b */
+    size_t n_active, n_float;
+    int n_float_parts;
+    double bnorm;         /* ||b|| */
+} vp_fd_problem;
+vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P);
+/* x (storage order, n + 2) to xout: zero mean on every pure-current part, NAN outside the solve. */
+void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double *x, double *xout);
+void vp_fd_problem_free(vp_fd_problem *P);
+/* The off-diagonal neighbours of stored cell c = off[r] + t of the fine level: their storage
+ * indices and face conductances (S; 0 where the face carries no current), at most 6; returns
+ * how many. Order: x-, x+, y-, y+, z-, z+. */
+int vp_fd_stencil(const vp_mg_level *L, size_t r, size_t t, size_t nb[6], float g[6]);
+
 /* Sub-voxel faces (fd_subvoxel.c) ------------------------------------------------------ */
 #define VP_SV_MAXW 4
 /* Label volume, conductivities and the Gaussian window of vp_fd_subvoxel_from_labels. */

@@ -35,9 +35,15 @@ typedef struct {
 #define VP_FACES_DEFAULT VP_FACES_SUBVOXEL
 #define VP_FACES_DEFAULT_NAME "subvoxel"
 
+typedef enum {
+    VP_BACKEND_NATIVE = 0, /* multigrid-preconditioned CG (vp_fd_solve_x) */
+    VP_BACKEND_PETSC = 1   /* PETSc's KSP over MPI ranks (vp_petsc.h; after vp_petsc_init) */
+} vp_solve_backend;
+
 typedef struct {
     vp_electrode_spec *el;
     int n_el;
+    vp_solve_backend backend;
     vp_bc_kind bc;
     int bc_given;              /* the user chose bc (--bc): a montage file's "bc" must agree */
     double pad_sigma;          /* S/m; < 0: the tissue table's saline row, else 2 */

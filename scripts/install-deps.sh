@@ -14,6 +14,7 @@ build_pkgs=(
   zlib1g-dev
   libhypre-dev                                                     # benchmark peer (bench/solver)
   mpi-default-dev                 # hypre is built with MPI: mpi.h and libmpi for bench/solver
+  petsc-dev openmpi-bin           # solve --backend petsc: PETSc 3.18 (KSP, GAMG, hypre) over Open MPI, and mpirun
 )
 test_pkgs=(
   python3 python3-numpy python3-nibabel python3-h5py python3-vtk9 # real readers in tests

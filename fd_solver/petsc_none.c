@@ -1,0 +1,22 @@
+/* The PETSc backend's entry points in a build without PETSc (CMake found no PETSc.pc): the
+ * backend is reported as absent and the native solver is the only one (vp_petsc.h). */
+#include "vp_petsc.h"
+
+int vp_petsc_available(void) { return 0; }
+int vp_petsc_rank(void) { return 0; }
+int vp_petsc_size(void) { return 1; }
+void vp_petsc_finalize(void) {}
+vp_status vp_petsc_agree(vp_status st) { return st; }
+
+vp_status vp_petsc_init(const char *options)
+{
+    (void)options;
+    return vp_error_set(VP_ERR_ARG, "--backend petsc: this voxphantom was built without PETSc "
+                                    "(install petsc-dev, scripts/install-deps.sh, and rebuild)");
+}
+
+vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st)
+{
+    (void)s, (void)o, (void)x, (void)st;
+    return vp_petsc_init(NULL);
+}

@@ -1,0 +1,108 @@
+"""voxphantom solve --backend petsc under mpirun (1 and 2 ranks) against the native solver on the
+same problem: the 4 mm head phantom (C3 -> Fp2, voltage BC), the 3-shell sphere (4 mm; voltage
+BC with GAMG and with hypre's BoomerAMG) and on it a three-electrode montage with the current BC
+(the null space through MatNullSpace). Both solve to a relative residual of 1e-10, so V0, every
+electrode voltage, every tissue's S and every region's Jz_avg / Jxy_avg agree within 1e-6
+relative, and phi (read with nibabel) within 1e-6 of its range. A missing labels file under
+mpirun gives one error line and no output. Run by ctest only when PETSc was found
+(argv[1]: the mpiexec program)."""
+import json
+import os
+import subprocess
+import sys
+
+import nibabel as nib
+import numpy as np
+
+from vptest import VP_BIN, check, done, vp
+
+MPIEXEC = sys.argv[1]
+# Open MPI refuses root without these (CI containers run as root); one thread per rank on 2 cores
+# (and waiting ranks yield their core instead of spinning: the machine is shared)
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
+           OMPI_MCA_mpi_yield_when_idle="1")
+TOL = ["--tol", "1e-10", "--max-iter", "1000", "--no-png", "--fields", "phi", "--fields-format", "nii"]
+
+
+def mpi(n, *args, ok=True):
+    cmd = [MPIEXEC, "--oversubscribe", "-n", str(n), VP_BIN, *map(str, args)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
+    if ok and r.returncode != 0:
+        print(f"{' '.join(cmd)} exited {r.returncode}\n{r.stdout}\n{r.stderr}")
+        sys.exit(1)
+    return r
+
+
+def rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def compare(nat, par, what):
+    """The PETSc run `par` against the native run `nat` (output folders)."""
+    a, b = json.load(open(f"{nat}/results.json")), json.load(open(f"{par}/results.json"))
+    check(b["solver"]["backend"] == "petsc" and a["solver"]["backend"] == "native", f"{what}: backends")
+    check(b["solver"]["converged"] and b["solver"]["true_rel_residual"] <= 1e-9,
+          f"{what}: PETSc true residual {b['solver']['true_rel_residual']}")
+    check(rel(b["V0_V"], a["V0_V"]) <= 1e-6, f"{what}: V0 {b['V0_V']} vs native {a['V0_V']}")
+    for ea, eb in zip(a["input"]["montage"], b["input"]["montage"]):
+        check(abs(eb["voltage_V"] - ea["voltage_V"]) <= 1e-6 * abs(a["V0_V"]),
+              f"{what}: electrode {ea['name']} at {eb['voltage_V']} V vs {ea['voltage_V']} V")
+    ta = {t["name"]: t for t in a["tissues"]}
+    for t in b["tissues"]:
+        if t.get("S") is not None and ta[t["name"]].get("S") is not None:
+            check(abs(t["S"] - ta[t["name"]]["S"]) <= 1e-6 * max(abs(ta[t["name"]]["S"]), 1e-3),
+                  f"{what}: S of {t['name']} {t['S']} vs {ta[t['name']]['S']}")
+    ra = {r["name"]: r for r in a["regions"]}
+    check(len(ra) == len(b["regions"]), f"{what}: region count")
+    for r in b["regions"]:
+        for k in ("Jz_avg_A_per_m2", "Jxy_avg_A_per_m2"):
+            x, y = r.get(k), ra[r["name"]].get(k)
+            if x is None or y is None:
+                check(x is None and y is None, f"{what}: {r['name']} {k} null in one run only")
+                continue
+            scale = max(abs(ra[r["name"]]["Jz_avg_A_per_m2"] or 0), abs(ra[r["name"]]["Jxy_avg_A_per_m2"] or 0))
+            check(abs(x - y) <= 1e-6 * scale, f"{what}: region {r['name']} {k} {x} vs {y}")
+    pa = np.asarray(nib.load(f"{nat}/phi.nii").dataobj, dtype=np.float64)
+    pb = np.asarray(nib.load(f"{par}/phi.nii").dataobj, dtype=np.float64)
+    same_mask = np.array_equal(np.isfinite(pa), np.isfinite(pb))
+    check(same_mask, f"{what}: phi defined on the same voxels")
+    if same_mask:
+        m = np.isfinite(pa)
+        span = np.ptp(pa[m])
+        err = np.max(np.abs(pa[m] - pb[m])) / span
+        check(err <= 1e-6, f"{what}: max |phi - phi_native| / range = {err:.2e}")
+
+
+vp("phantom", "head", "--res", "4", "-o", "h4.vdb")
+vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
+with open("m3.json", "w") as f:
+    json.dump({"electrodes": [{"name": "a", "position": "Cz", "current": "2mA"},
+                              {"name": "b", "position": "T7", "current": "-1.5mA"},
+                              {"name": "c", "position": "T8", "current": "-0.5mA", "size": "30x30"}]}, f)
+
+cases = [  # name, volume, electrode options, ranks
+    ("head_voltage", "h4.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2)),
+    ("sphere_voltage", "s4.vdb", ["--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30"], (2,)),
+    ("sphere_montage_current", "s4.vdb", ["--montage", "m3.json", "--bc", "current"], (2,)),
+]
+for name, vol, el, ranks in cases:
+    vp("solve", vol, *el, *TOL, "--out", f"{name}_native")
+    for n in ranks:
+        r = mpi(n, "solve", vol, *el, *TOL, "--backend", "petsc", "--out", f"{name}_petsc{n}")
+        check(len(r.stdout.strip().splitlines()) == 1, f"{name}: one summary line from rank 0, got {r.stdout!r}")
+        compare(f"{name}_native", f"{name}_petsc{n}", f"{name} ({n} ranks)")
+        res = json.load(open(f"{name}_petsc{n}/results.json"))
+        check(res["solver"]["ranks"] == n, f"{name}: results.json says {res['solver']['ranks']} ranks, ran {n}")
+
+# hypre's BoomerAMG through PETSc's own options
+r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
+        "--petsc-options", "-pc_type hypre -pc_hypre_type boomeramg", "--out", "sphere_hypre")
+compare("sphere_voltage_native", "sphere_hypre", "sphere, hypre (2 ranks)")
+
+# a missing labels file: one error line (rank 0 speaks for all), non-zero exit, no output
+r = mpi(2, "solve", "missing.vdb", "--anode", "C3", "--cathode", "Fp2", "--backend", "petsc", "--out", "bad", ok=False)
+err = r.stderr.strip().splitlines()
+check(r.returncode != 0, f"missing labels: exit {r.returncode}")
+check(len([l for l in err if "missing.vdb" in l]) == 1, f"missing labels: one error line naming the file, got {err}")
+check(not os.path.exists("bad"), "missing labels: no output folder")
+done()
