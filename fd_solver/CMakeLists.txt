@@ -7,14 +7,15 @@ set_source_files_properties(${vp_fd_kernels} PROPERTIES COMPILE_OPTIONS "-fno-tr
 # The PETSc backend (--backend petsc, vp_petsc.h): petsc_*.c when pkg-config finds PETSc (Debian's
 # petsc-dev installs PETSc.pc, an alternative pointing under /usr/lib/petscdir) and MPI, else
 # petsc_none.c, which reports the backend as absent.
+option(VP_PETSC "Build the PETSc backend when PETSc is found" ON)
 find_package(PkgConfig QUIET)
-if(PkgConfig_FOUND)
+if(VP_PETSC AND PkgConfig_FOUND)
   pkg_check_modules(PETSC QUIET PETSc)
 endif()
 find_package(MPI QUIET COMPONENTS C)
 get_target_property(vp_fd_srcs vp_fd_solver SOURCES)
 list(FILTER vp_fd_srcs EXCLUDE REGEX "/petsc_[^/]*\\.c$")
-if(PETSC_FOUND AND MPI_C_FOUND)
+if(VP_PETSC AND PETSC_FOUND AND MPI_C_FOUND)
   file(GLOB vp_petsc_srcs ${CMAKE_CURRENT_SOURCE_DIR}/petsc_*.c)
   list(FILTER vp_petsc_srcs EXCLUDE REGEX "/petsc_none\\.c$")
   # PETSc.pc's Cflags also carry Debian's build flags (-D_FORTIFY_SOURCE=2): only its include

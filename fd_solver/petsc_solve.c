@@ -58,11 +58,6 @@ vp_status vp_petsc_agree(vp_status st)
     return (vp_status)all;
 }
 
-void vp_petsc_finalize(void)
-{
-    if (g_init) PetscFinalize();
-    g_init = 0;
-}
 
 /* Row gid[c] of A: the diagonal first, then the conducting neighbours; returns the count. */
 static int row_entries(const vp_mg_level *L, const PetscInt *gid, size_t r, size_t t, PetscInt *cols, PetscScalar *vals)
@@ -135,21 +130,68 @@ static PetscErrorCode set_null_space(Mat A, const vp_fd_problem *P, const PetscI
     return 0;
 }
 
-/* Assembles A and b on this rank's rows, solves with a KSP from the options and gathers the
- * solution into xs (storage order, every rank). */
-static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_fd_problem *P, const vp_fd_solve_opts *o, double *xs,
-                                vp_fd_stats *st, double t0, double c0)
+/* The operator of the last solve: matrix, KSP (its preconditioner set up) and numbering, kept
+ * while the system's spans, faces, diagonal and tolerances are unchanged, so that the basis
+ * solves of a montage, which differ only in b, set up the preconditioner once (as the native
+ * solver keeps its hierarchy). */
+typedef struct {
+    int valid;
+    uint64_t sig;
+    Mat A;
+    KSP ksp;
+    PetscInt *gid; /* storage index -> unknown, -1 outside the solve */
+    PetscInt lo, hi; /* this rank's unknowns */
+    size_t c_lo, c_hi; /* and their storage indices */
+} petsc_op;
+static petsc_op g_op;
+
+static void op_free(petsc_op *op)
+{
+    if (!op->valid) return;
+    KSPDestroy(&op->ksp);
+    MatDestroy(&op->A);
+    PetscFree(op->gid);
+    memset(op, 0, sizeof *op);
+}
+
+static uint64_t hash_words(uint64_t h, const void *p, size_t bytes)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i + 4 <= bytes; i += 4) {
+        uint32_t u;
+        memcpy(&u, b + i, 4);
+        h = (h ^ u) * 1099511628211ull;
+    }
+    return h ^ bytes;
+}
+
+static uint64_t op_signature(const vp_fd_system *s, const vp_fd_solve_opts *o)
+{
+    const vp_mg_level *L = &s->fine;
+    const size_t n = L->ncell;
+    uint64_t h = 1469598103934665603ull;
+    h = hash_words(h, L->off, (L->nrow + 1) * sizeof *L->off);
+    h = hash_words(h, L->a, L->nrow * sizeof *L->a);
+    for (int d = 0; d < 3; d++) h = hash_words(h, L->g[d], (n + 2) * sizeof(float));
+    h = hash_words(h, L->dg, (n + 2) * sizeof(float));
+    const double tol = o->tol;
+    const int it = o->max_iter;
+    h = hash_words(h, &tol, sizeof tol);
+    return hash_words(h, &it, sizeof it);
+}
+
+/* The matrix of P on this rank's rows and its KSP, set up (g_op). */
+static PetscErrorCode op_build(const vp_fd_system *s, const vp_fd_problem *P, const vp_fd_solve_opts *o, petsc_op *op)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
     const vp_mg_level *L = &s->fine;
     const size_t n = L->ncell;
-    PetscLogDouble mem0, mem1;
-    PetscCall(PetscMemoryGetCurrentUsage(&mem0));
     /* the unknowns: the cells in the solve, numbered in storage order, split in contiguous blocks */
-    PetscInt *gid, N = 0, nloc = PETSC_DECIDE, hi;
+    PetscInt N = 0, nloc = PETSC_DECIDE, hi;
     if (P->n_active >= (size_t)PETSC_MAX_INT)
         SETERRQ(comm, PETSC_ERR_SUP, "%zu unknowns need PETSc with 64-bit indices", P->n_active);
-    PetscCall(PetscMalloc1(n + 2, &gid));
+    PetscCall(PetscMalloc1(n + 2, &op->gid));
+    PetscInt *gid = op->gid;
     gid[0] = gid[n + 1] = -1;
     for (size_t c = 1; c <= n; c++) gid[c] = L->dg[c] >= 0 ? N++ : -1;
     PetscCall(PetscSplitOwnership(comm, &nloc, &N));
@@ -162,56 +204,77 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_fd_problem *P, const v
             c_hi = c;
             break;
         }
+    op->lo = lo, op->hi = hi, op->c_lo = c_lo, op->c_hi = c_hi;
     PetscInt *d_nnz, *o_nnz;
-    Mat A;
     PetscCall(PetscCalloc2(nloc, &d_nnz, nloc, &o_nnz));
     PetscCall(assemble_rows(L, gid, lo, hi, c_lo, c_hi, NULL, d_nnz, o_nnz));
-    PetscCall(MatCreateAIJ(comm, nloc, nloc, N, N, 0, d_nnz, 0, o_nnz, &A));
+    PetscCall(MatCreateAIJ(comm, nloc, nloc, N, N, 0, d_nnz, 0, o_nnz, &op->A));
     PetscCall(PetscFree2(d_nnz, o_nnz));
-    PetscCall(MatSetOption(A, MAT_SYMMETRIC, PETSC_TRUE));
-    PetscCall(assemble_rows(L, gid, lo, hi, c_lo, c_hi, A, NULL, NULL));
-    PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
-    PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
-    if (P->n_neumann) PetscCall(set_null_space(A, P, gid, lo, c_lo, c_hi));
+    PetscCall(MatSetOption(op->A, MAT_SYMMETRIC, PETSC_TRUE));
+    PetscCall(assemble_rows(L, gid, lo, hi, c_lo, c_hi, op->A, NULL, NULL));
+    PetscCall(MatAssemblyBegin(op->A, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(op->A, MAT_FINAL_ASSEMBLY));
+    if (P->n_neumann) PetscCall(set_null_space(op->A, P, gid, lo, c_lo, c_hi));
+    /* the solver: CG + GAMG unless PETSc's options say otherwise; the native stopping test */
+    PC pc;
+    PetscCall(KSPCreate(comm, &op->ksp));
+    PetscCall(KSPSetOperators(op->ksp, op->A, op->A));
+    PetscCall(KSPSetType(op->ksp, KSPCG));
+    PetscCall(KSPGetPC(op->ksp, &pc));
+    PetscCall(PCSetType(pc, PCGAMG));
+    PetscCall(KSPSetNormType(op->ksp, KSP_NORM_UNPRECONDITIONED));
+    PetscCall(KSPSetTolerances(op->ksp, o->tol > 0 ? o->tol : 1e-8, PETSC_DEFAULT, PETSC_DEFAULT,
+                               o->max_iter > 0 ? o->max_iter : 200));
+    PetscCall(KSPSetFromOptions(op->ksp));
+    PetscCall(KSPSetUp(op->ksp));
+    op->valid = 1;
+    return 0;
+}
+
+/* Solves P with the operator of s (built, or kept from the last solve) and gathers the solution
+ * into xs (storage order, every rank). */
+static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_fd_problem *P, const vp_fd_solve_opts *o, double *xs,
+                                vp_fd_stats *st, double t0, double c0)
+{
+    const size_t n = s->fine.ncell;
+    PetscLogDouble mem0, mem1;
+    PetscCall(PetscMemoryGetCurrentUsage(&mem0));
+    const uint64_t sig = op_signature(s, o);
+    const int reuse = g_op.valid && g_op.sig == sig;
+    if (!reuse) {
+        op_free(&g_op);
+        PetscCall(op_build(s, P, o, &g_op));
+        g_op.sig = sig;
+    }
+    const petsc_op *op = &g_op;
+    const PetscInt *gid = op->gid, lo = op->lo;
     Vec x, b, r;
     PetscScalar *xa, *ba;
-    PetscCall(MatCreateVecs(A, &x, &b));
+    PetscCall(MatCreateVecs(op->A, &x, &b));
     PetscCall(VecGetArray(b, &ba));
     PetscCall(VecGetArray(x, &xa));
-    for (size_t c = c_lo; c < c_hi; c++)
+    for (size_t c = op->c_lo; c < op->c_hi; c++)
         if (gid[c] >= 0) ba[gid[c] - lo] = P->b[c], xa[gid[c] - lo] = o->x0 && isfinite(o->x0[c]) ? o->x0[c] : 0;
     PetscCall(VecRestoreArray(b, &ba));
     PetscCall(VecRestoreArray(x, &xa));
-    const double t_asm = vp_time_now() - t0;
-    /* the solver: CG + GAMG unless PETSc's options say otherwise; the native stopping test */
-    KSP ksp;
-    PC pc;
-    PetscCall(KSPCreate(comm, &ksp));
-    PetscCall(KSPSetOperators(ksp, A, A));
-    PetscCall(KSPSetType(ksp, KSPCG));
-    PetscCall(KSPGetPC(ksp, &pc));
-    PetscCall(PCSetType(pc, PCGAMG));
-    PetscCall(KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED));
-    PetscCall(KSPSetTolerances(ksp, o->tol > 0 ? o->tol : 1e-8, PETSC_DEFAULT, PETSC_DEFAULT,
-                               o->max_iter > 0 ? o->max_iter : 200));
-    PetscCall(KSPSetInitialGuessNonzero(ksp, o->x0 ? PETSC_TRUE : PETSC_FALSE));
-    PetscCall(KSPSetFromOptions(ksp));
-    PetscCall(KSPSetUp(ksp));
+    PetscCall(KSPSetInitialGuessNonzero(op->ksp, o->x0 ? PETSC_TRUE : PETSC_FALSE));
     const double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    PetscCall(KSPSolve(ksp, b, x));
+    PetscCall(KSPSolve(op->ksp, b, x));
     KSPConvergedReason reason;
     PetscInt its, levels = 0;
     PetscReal rnorm, tnorm;
     PetscBool is_mg;
-    PetscCall(KSPGetConvergedReason(ksp, &reason));
-    PetscCall(KSPGetIterationNumber(ksp, &its));
-    PetscCall(KSPGetResidualNorm(ksp, &rnorm));
+    PC pc;
+    PetscCall(KSPGetPC(op->ksp, &pc));
+    PetscCall(KSPGetConvergedReason(op->ksp, &reason));
+    PetscCall(KSPGetIterationNumber(op->ksp, &its));
+    PetscCall(KSPGetResidualNorm(op->ksp, &rnorm));
     PetscCall(PetscObjectTypeCompareAny((PetscObject)pc, &is_mg, PCMG, PCGAMG, ""));
     if (is_mg) PetscCall(PCMGGetLevels(pc, &levels));
     /* the true residual ||b - A x|| */
     PetscCall(VecDuplicate(b, &r));
-    PetscCall(MatMult(A, x, r));
+    PetscCall(MatMult(op->A, x, r));
     PetscCall(VecAYPX(r, -1.0, b));
     PetscCall(VecNorm(r, NORM_2, &tnorm));
     /* every rank gets the whole solution: the electrode and metric code runs on each */
@@ -228,7 +291,7 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_fd_problem *P, const v
     PetscCall(PetscMemoryGetCurrentUsage(&mem1));
     KSPType kt;
     PCType pt;
-    PetscCall(KSPGetType(ksp, &kt));
+    PetscCall(KSPGetType(op->ksp, &kt));
     PetscCall(PCGetType(pc, &pt));
     memset(st, 0, sizeof *st);
     st->iterations = (int)its;
@@ -243,18 +306,15 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_fd_problem *P, const v
     st->cpu_setup_s = c_setup, st->cpu_solve_s = c_solve;
     st->bytes = (size_t)mpi_max(mem1 - mem0); /* the largest rank's growth over the solve */
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
-           "petsc: %d rank(s), %zu unknowns, %s/%s (%d levels), %d iterations to relative residual %.2e (true %.2e, "
-           "reason %d); assembly %.2f s, setup %.2f s, solve %.2f s",
-           g_size, P->n_active, kt, pt, (int)levels, (int)its, st->rel_residual, st->true_rel_residual, (int)reason,
-           mpi_max(t_asm), st->setup_s, st->solve_s);
+           "petsc: %d rank(s), %zu unknowns, %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, "
+           "reason %d); setup %.2f s, solve %.2f s",
+           g_size, P->n_active, kt, pt, (int)levels, reuse ? ", kept" : "", (int)its, st->rel_residual,
+           st->true_rel_residual, (int)reason, st->setup_s, st->solve_s);
     PetscCall(VecScatterDestroy(&sc));
     PetscCall(VecDestroy(&xall));
     PetscCall(VecDestroy(&r));
     PetscCall(VecDestroy(&x));
     PetscCall(VecDestroy(&b));
-    PetscCall(KSPDestroy(&ksp));
-    PetscCall(MatDestroy(&A));
-    PetscCall(PetscFree(gid));
     return 0;
 }
 
@@ -277,4 +337,11 @@ vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x
     free(xs);
     vp_fd_problem_free(&P);
     return rc;
+}
+
+void vp_petsc_finalize(void)
+{
+    op_free(&g_op);
+    if (g_init) PetscFinalize();
+    g_init = 0;
 }

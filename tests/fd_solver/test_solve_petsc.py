@@ -1,7 +1,7 @@
 """voxphantom solve --backend petsc under mpirun (1 and 2 ranks) against the native solver on the
 same problem: the 4 mm head phantom (C3 -> Fp2, voltage BC), the 3-shell sphere (4 mm; voltage
 BC with GAMG and with hypre's BoomerAMG) and on it a three-electrode montage with the current BC
-(the null space through MatNullSpace). Both solve to a relative residual of 1e-10, so V0, every
+(the null space through MatNullSpace) and the voltage BC (two basis solves). Both solve to a relative residual of 1e-10, so V0, every
 electrode voltage, every tissue's S and every region's Jz_avg / Jxy_avg agree within 1e-6
 relative, and phi (read with nibabel) within 1e-6 of its range. A missing labels file under
 mpirun gives one error line and no output. Run by ctest only when PETSc was found
@@ -84,6 +84,8 @@ cases = [  # name, volume, electrode options, ranks
     ("head_voltage", "h4.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2)),
     ("sphere_voltage", "s4.vdb", ["--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30"], (2,)),
     ("sphere_montage_current", "s4.vdb", ["--montage", "m3.json", "--bc", "current"], (2,)),
+    # two basis solves with one operator: the second keeps the first's matrix and preconditioner
+    ("sphere_montage_voltage", "s4.vdb", ["--montage", "m3.json"], (2,)),
 ]
 for name, vol, el, ranks in cases:
     vp("solve", vol, *el, *TOL, "--out", f"{name}_native")
