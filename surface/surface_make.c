@@ -63,7 +63,11 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     for (int i = 0; i < 65536; i++) qmin[i] = 1;
     double t0 = vp_time_now();
     memcpy(lab, ids, sizeof(uint16_t) * nv);
-    int64_t moved = 0;
+    /* sealing first: a diagonal it breaks can leave a corner-attached piece of a tissue on its own,
+     * which the pruning then gives to its neighbour */
+    int64_t moved = 0, sealed = 0;
+    if (o.heal && (s = vp_surface_seal_labels(lab, g, &sealed))) goto done;
+    if (sealed) vp_log_info("surface: %lld voxels reassigned to seal edge- and corner-only contacts", (long long)sealed);
     if (o.heal && (s = vp_surface_prune_labels(lab, g, 0.01, &moved))) goto done;
     if (moved) vp_log_info("surface: %lld voxels of components under 1%% of their tissue's largest reassigned", (long long)moved);
     double t1 = vp_time_now();
@@ -81,6 +85,11 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
                                                                   : 0;
         if (x > 0 && x < nt[sel[i]]) target[sel[i]] = x, any = 1;
     }
+    /* a selected tissue already at or under the target keeps all its faces: untargeted, its faces
+     * would go with every collapse a bulkier neighbour asks for (the 2 mm tongue, 17,288 faces under a
+     * 20,000 target, fell to 66 faces and lost 77 % of its volume to the muscle's decimation) */
+    for (int i = 0; i < n && any; i++)
+        if (!target[sel[i]] && nt[sel[i]] > 0) target[sel[i]] = nt[sel[i]];
     /* Before smoothing, which destroys flatness: the exact flat stage then removes most of the
      * nodes marching tetrahedra put in grid-plane interfaces (76 % of a skull's faces, 12 % after
      * HC), so smoothing and the quadric collapse run on a fraction of the faces. */

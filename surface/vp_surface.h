@@ -248,6 +248,11 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
  * Kuhn split, as the extraction connects voxels) smaller than min_frac of that tissue's largest
  * component is given to the id that borders it most; id 0 is left alone. moved may be NULL. */
 vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels);
+/* Label-level sealing before extraction (label_seal.c): every edge or corner contact between two
+ * voxels of one id gets a face-connected path inside its square or cube (voxels in between given
+ * to that id, from bulkier ids), so each tissue's surface has the topology of its voxels taken as
+ * closed cubes (what `info --topology` reports). moved may be NULL. */
+vp_status vp_surface_seal_labels(uint16_t *ids, const vp_grid *g, int64_t *moved_voxels);
 /* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
 vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
