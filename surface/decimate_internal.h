@@ -80,6 +80,7 @@ typedef struct {
     int32_t np0, alive, next_rebuild;
     int flat;
     int batch; /* candidates tested at once in the batched quadric passes (vp_decimate_opts) */
+    double err2; /* a collapse's quadric error per unit of quadric area at most this (mm^2); 0: no bound */
 } dctx;
 
 /* A block of the mesh decimated on its own, beside the others (vp_dec_blocks): its first n_halo
@@ -327,13 +328,14 @@ vp_status vp_dec_quadric_run(dctx *D);
  * pass's three steps (decimate_pass.c says what each does) and the three in a row on the whole mesh. */
 void vp_dec_count_tissues(const vp_mmesh *mm, int32_t from, int max_id, int64_t *count);
 vp_status vp_dec_pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
-                            const block_lim *lim, int batch, uint8_t **kind);
+                            const block_lim *lim, const vp_decimate_opts *o, uint8_t **kind);
 vp_status vp_dec_pass_run(dctx *D);
 vp_status vp_dec_pass_end(dctx *D, vp_status s, uint8_t **kind);
-vp_status vp_dec_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat, int batch, uint8_t **kind);
+vp_status vp_dec_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat, const vp_decimate_opts *o,
+                      uint8_t **kind);
 /* decimate_slab.c: one pass (or the flat sweeps) on four z-slabs in parallel, then put together. */
-vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f, int batch,
-                        uint8_t **kind);
+vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f,
+                        const vp_decimate_opts *o, uint8_t **kind);
 
 #pragma GCC visibility pop
 

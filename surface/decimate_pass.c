@@ -52,13 +52,14 @@ static vp_status compact(dctx *D)
  * batch size of the quadric pass (vp_decimate_opts). With nothing to do, vp_dec_pass_begin leaves
  * D->open at 0 and takes nothing. */
 vp_status vp_dec_pass_begin(dctx *D, vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat,
-                            const block_lim *lim, int batch, uint8_t **kind)
+                            const block_lim *lim, const vp_decimate_opts *o, uint8_t **kind)
 {
     vp_mesh *m = &mm->m;
     memset(D, 0, sizeof *D);
     vp_cq_init(&D->H);
     D->m = m, D->side = mm->side, D->max_id = max_id, D->count = count, D->target = tg, D->lim = lim;
-    D->np0 = m->np, D->flat = flat, D->batch = batch;
+    D->np0 = m->np, D->flat = flat, D->batch = o->batch;
+    D->err2 = o->max_error_mm * o->max_error_mm;
     vp_dec_count_tissues(mm, lim ? lim->n_halo : 0, max_id, count);
     for (int T = 0; T <= max_id; T++) D->open += tg[T] > 0 && count[T] > tg[T];
     if (!D->open) return VP_OK;
@@ -183,10 +184,11 @@ vp_status vp_dec_pass_end(dctx *D, vp_status s, uint8_t **kind)
 }
 
 /* A whole-mesh pass, its three steps in a row. */
-vp_status vp_dec_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat, int batch, uint8_t **kind)
+vp_status vp_dec_pass(vp_mmesh *mm, const int32_t *tg, int max_id, int64_t *count, int flat, const vp_decimate_opts *o,
+                      uint8_t **kind)
 {
     dctx D;
-    vp_status s = vp_dec_pass_begin(&D, mm, tg, max_id, count, flat, NULL, batch, kind);
+    vp_status s = vp_dec_pass_begin(&D, mm, tg, max_id, count, flat, NULL, o, kind);
     if (!s && D.open) s = vp_dec_pass_run(&D);
     return vp_dec_pass_end(&D, s, kind);
 }

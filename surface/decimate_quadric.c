@@ -119,11 +119,24 @@ static void best_free(const double *q, const double *pu, const double *pv, doubl
 /* How (a, b) may collapse under the junction rule; 0 when never. A regular node goes into its
  * neighbour (any kind) at that neighbour's place when the neighbour is on a junction; two curve
  * nodes of a junction edge meet on that edge; a curve node goes into a corner at the corner. */
+static int plan(const dctx *D, int32_t a, int32_t b, int32_t *keep, int32_t *gone, double *x, double *cost, double *area);
+
+/* The collapse under the error bound: the area-weighted plane quadrics sum their weights on the
+ * diagonal (a11 + a22 + a33 = sum of w |n|^2), so cost / area is the mean squared distance of the new
+ * point from the planes the collapse merges. */
 int vp_dec_plan(const dctx *D, int32_t a, int32_t b, int32_t *keep, int32_t *gone, double *x, double *cost)
+{
+    double area;
+    if (!plan(D, a, b, keep, gone, x, cost, &area)) return 0;
+    return !(D->err2 > 0 && *cost > D->err2 * area);
+}
+
+static int plan(const dctx *D, int32_t a, int32_t b, int32_t *keep, int32_t *gone, double *x, double *cost, double *area)
 {
     int ka = D->kind[a], kb = D->kind[b];
     double q[10];
     for (int i = 0; i < 10; i++) q[i] = D->Q[10 * (size_t)a + i] + D->Q[10 * (size_t)b + i];
+    *area = q[0] + q[4] + q[7];
     if (ka == VP_MM_REGULAR && kb == VP_MM_REGULAR) {
         *keep = a, *gone = b;
         best_free(q, pos(D, a), pos(D, b), x, cost);

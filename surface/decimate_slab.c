@@ -194,8 +194,8 @@ static void slab_run(dctx *D, block_mesh *b, vp_status *st, char *err)
  * it left them. Each slab takes its share of the targets (share times the target, in proportion to
  * its own faces) and, when tau_f > 0, stops at the cost bound of pass_tau(tau_f). kind: the nodes'
  * kinds, updated for the merged mesh. */
-vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f, int batch,
-                        uint8_t **kind)
+vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, double share, double tau_f,
+                        const vp_decimate_opts *o, uint8_t **kind)
 {
     vp_mesh *m = &mm->m;
     double zb[BLOCKS + 1];
@@ -254,7 +254,7 @@ vp_status vp_dec_blocks(vp_mmesh *mm, const int32_t *tg, int max_id, int flat, d
                                 : flat    ? tg[T]
                                           : (int32_t)mx(4, ceil(share * tg[T] * (double)cnt[j][T] / (double)(total[T] ? total[T] : 1)));
                 lim[j] = (block_lim){b->n_halo, lock[j], zb[j], zb[j + 1], INFINITY, &idle};
-                s = vp_dec_pass_begin(&D[j], &b->mm, tgj[j], max_id, cnt[j], flat, &lim[j], batch, &b->kind);
+                s = vp_dec_pass_begin(&D[j], &b->mm, tgj[j], max_id, cnt[j], flat, &lim[j], o, &b->kind);
             }
             if (s) st[j] = s, snprintf(err[j], sizeof err[j], "%s", vp_error_message());
             /* with no bound to choose from all the slabs, the slab runs at once: a thread that set up a

@@ -29,7 +29,7 @@
 
 vp_decimate_opts vp_decimate_defaults(void)
 {
-    vp_decimate_opts o = {64, 300000};
+    vp_decimate_opts o = {64, 300000, 0};
     return o;
 }
 
@@ -38,6 +38,7 @@ static vp_status opts_get(const vp_decimate_opts *o, vp_decimate_opts *out)
     *out = o ? *o : vp_decimate_defaults();
     if (out->batch < 1 || out->batch > 1024)
         return vp_error_set(VP_ERR_ARG, "decimate: a batch of %d candidates (1 to 1024)", out->batch);
+    if (!(out->max_error_mm >= 0)) return vp_error_set(VP_ERR_ARG, "decimate: a maximal error of %g mm", out->max_error_mm);
     if (out->slab_min < 0) return vp_error_set(VP_ERR_ARG, "decimate: a slab threshold of %d faces", out->slab_min);
     return VP_OK;
 }
@@ -74,9 +75,9 @@ vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *opts, int64_t *
     /* in slabs first, then the whole mesh for the faces across the slab bounds (and the few
      * collapses the slabs' last sweeps left) */
     double t0 = vp_time_now();
-    if (!s && mm->m.nt > o.slab_min) s = vp_dec_blocks(mm, tg, max_id, 1, 1, 0, o.batch, &kind);
+    if (!s && mm->m.nt > o.slab_min) s = vp_dec_blocks(mm, tg, max_id, 1, 1, 0, &o, &kind);
     double t1 = vp_time_now();
-    if (!s) s = vp_dec_pass(mm, tg, max_id, count, 1, o.batch, &kind);
+    if (!s) s = vp_dec_pass(mm, tg, max_id, count, 1, &o, &kind);
     vp_log_debug("decimate: flat stage: %.1f s in slabs, %.1f s whole", t1 - t0, vp_time_now() - t1);
     if (removed) *removed = nt0 - mm->m.nt;
     free(tg), free(count), free(kind);
@@ -110,20 +111,20 @@ vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int max_id, 
             work |= tg[T] > 0 && count[T] > (k > 0 ? 2 * (int64_t)tg[T] : tg[T]);
         }
         double t0 = vp_time_now();
-        if (work && first) s = vp_dec_pass(mm, tg, max_id, count, 1, o.batch, &kind);
+        if (work && first) s = vp_dec_pass(mm, tg, max_id, count, 1, &o, &kind);
         double t1 = vp_time_now();
         /* the first pass's slabs take each tissue to twice the pass's target, each to its share: the
          * shares do not follow the error (a curved slab gives up as many faces as a flat one), so the
          * last half is left to the error order (all of it in the slabs, or 1.25 or 1.5 times the
          * targets, left the HC skull of surface_decimate past its bound) */
-        if (!s && work && first && mm->m.nt > o.slab_min) s = vp_dec_blocks(mm, tg, max_id, 0, 2, 0, o.batch, &kind);
+        if (!s && work && first && mm->m.nt > o.slab_min) s = vp_dec_blocks(mm, tg, max_id, 0, 2, 0, &o, &kind);
         /* the later passes: the collapses under the cost bound in the slabs, the rest on the whole
          * mesh (the first pass's whole-mesh part stays whole: with a bounded slab step there too,
          * the raw skull of surface_decimate went past its bound) */
         if (!s && work && !first && mm->m.nt > BLOCK_MIN_TAU)
-            s = vp_dec_blocks(mm, tg, max_id, 0, 1, PASS_TAU_F, o.batch, &kind);
+            s = vp_dec_blocks(mm, tg, max_id, 0, 1, PASS_TAU_F, &o, &kind);
         double t2 = vp_time_now();
-        if (!s && work) s = vp_dec_pass(mm, tg, max_id, count, 0, o.batch, &kind);
+        if (!s && work) s = vp_dec_pass(mm, tg, max_id, count, 0, &o, &kind);
         if (work)
             vp_log_debug("decimate: pass to %dx the targets: %.1f s flat, %.1f s in slabs, %.1f s whole, %d faces left",
                          1 << k, t1 - t0, t2 - t1, vp_time_now() - t2, mm->m.nt);

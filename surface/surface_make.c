@@ -10,6 +10,9 @@
 #include "vp_memory.h"
 #include "vp_surface.h"
 
+/* the decimation error bound of the chain, in voxels (vp_decimate_opts.max_error_mm) */
+#define SURFACE_MAX_ERROR_VOXELS 0.25
+
 vp_surface_opts vp_surface_defaults(void)
 {
     vp_surface_opts o = {0, VP_SMOOTH_HC, 0, 0, 1};
@@ -102,7 +105,13 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     if (o.smooth_iters > 0 && (s = vp_mmesh_smooth(&mm, o.smooth, o.smooth_iters, NAN, NAN))) goto done;
     double t3 = vp_time_now();
     vp_log_debug("surface: smoothing %.1f s", t3 - t_flat);
-    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL, NULL))) goto done;
+    /* each collapse keeps its point within a quarter voxel (rms) of the planes it merges: without a
+     * bound a tissue that cannot reach its target goes on giving up faces wherever collapses are
+     * still allowed, and at 2 mm the neck's fat-muscle interface became a square prism (fat +34 %,
+     * muscle -10 % at 3000 triangles) */
+    vp_decimate_opts dopt = vp_decimate_defaults();
+    dopt.max_error_mm = SURFACE_MAX_ERROR_VOXELS * fmin(g->spacing_mm[0], fmin(g->spacing_mm[1], g->spacing_mm[2]));
+    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, &dopt, NULL))) goto done;
     double t4 = vp_time_now();
     /* the checks below must see what STL files keep (float32): a pair of faces that only touch in
      * double precision can cross after rounding */

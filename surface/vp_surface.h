@@ -134,6 +134,10 @@ typedef struct {
     int32_t slab_min; /* above this many faces the flat stage and the first quadric pass run on four
                          z-slabs at once (default 300000); it changes the collapses made, the number of
                          threads does not */
+    double max_error_mm; /* refuse a collapse whose quadric error (area-weighted squared distance to the
+                            planes of the faces it merges, per unit area) exceeds this squared, so a
+                            tissue that cannot reach its target without moving an interface further stops
+                            above it; 0 (default): no bound */
 } vp_decimate_opts;
 
 vp_decimate_opts vp_decimate_defaults(void);
