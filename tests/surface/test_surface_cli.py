@@ -70,12 +70,10 @@ check(wm <= others, f"white matter nodes shared with its neighbours: {len(wm - o
 for n in every:
     admesh_clean(f"all/{n}.stl")
 
-# Gmsh reads STL and NASTRAN and tetrahedralises the volume of every decimated tissue (TetGen
-# rejects self-contacts that are no strict crossing, e.g. an edge lying in another face). Not the
-# skin: TetGen's boundary recovery on the decimated 2 mm skin (q_min 0.12) succeeds or fails with
-# the last bits of the node positions (release build: meshed; the sanitizer build's rounding: "could
-# not recover boundary mesh"), a known gap in docs/surface.md.
-for n in [t for t in every if t != "skin"]:
+# Gmsh reads STL and NASTRAN and tetrahedralises the volume of every decimated tissue, the skin
+# included (TetGen rejects self-contacts that are no strict crossing, e.g. an edge lying in another
+# face; the skin's thin handles, which made its boundary recovery fail, are sealed at the labels)
+for n in every:
     for ext in ("stl", "nas"):
         gmsh_tetrahedralises(f"all/{n}.{ext}", f"m_{n}_{ext}")
 
