@@ -1,15 +1,15 @@
 """The 2 mm head's surfaces are usable by a mesher: `gmsh -3` tetrahedralises every one of the 20
-tissue surfaces (skin included) lightly decimated (`--target-triangles 20000`) and decimated and
-smoothed (`--smooth hc:2 --target-triangles 3000`), and the tetrahedra fill the volume the STL
-encloses; the thin shells (skin, fat, skull, CSF) keep their volume through smoothing and
+tissue surfaces (skin included) decimated and smoothed (`--smooth hc:2 --target-triangles 3000`)
+and, with --light (bench/surface/head2mm.sh), lightly decimated (`--target-triangles 20000`), and
+the tetrahedra fill the volume the STL's outer surfaces enclose; the thin shells (skin, fat, skull, CSF) keep their volume through smoothing and
 decimation within 2 % of the raw surfaces'; the skin is two genus-0 surfaces. Every figure here is
 computed from the written files by numpy or gmsh, not taken from voxphantom's own report. The
 round-trip Dice of the 3000-triangle surfaces (voxelized back on the grid, against the labels) is
 printed per tissue (docs/surface.md tables it)."""
 import json
 import os
-import re
 import subprocess
+import sys
 
 import nibabel as nib
 import numpy as np
@@ -37,16 +37,24 @@ def enclosed_volume(tri):
 
 
 def components_and_genus(tri):
-    """Components of the surface (nodes merged by position) and the genus summed over them, from
-    the Euler characteristic V - E + F = sum over components of (2 - 2 g)."""
+    """Components of the surface (nodes merged by position), the genus summed over them, from the
+    Euler characteristic V - E + F = sum over components of (2 - 2 g), and each face's component."""
     v, inv = np.unique(tri.reshape(-1, 3), axis=0, return_inverse=True)
     f = inv.reshape(-1, 3)
     e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     e = np.unique(e, axis=0)
     g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(len(v), len(v)))
-    nc = connected_components(g, directed=False)[0]
+    nc, lab = connected_components(g, directed=False)
     chi = len(v) - len(e) + len(f)
-    return nc, (2 * nc - chi) // 2
+    return nc, (2 * nc - chi) // 2, lab[f[:, 0]]
+
+
+def outer_volume(tri):
+    """What the outward components enclose (sum of the positive component volumes): a shell's STL is
+    one surface to gmsh, which fills its cavity (the inner component, negative volume) as well."""
+    comp = components_and_genus(tri)[2]
+    vols = [enclosed_volume(tri[comp == c]) for c in np.unique(comp)]
+    return sum(v for v in vols if v > 0)
 
 
 def gmsh_volume(path, stem):
@@ -88,12 +96,14 @@ ids = {l.split("\t")[1]: int(l.split("\t")[0]) for l in open(table) if l[0].isdi
 vp("surface", "head.nii.gz", "--out", "raw", "--tissues", ",".join(SHELLS), "--format", "stl")
 raw = {n: stl_triangles(f"raw/{n}.stl") for n in SHELLS}
 v_raw = {n: enclosed_volume(raw[n]) for n in SHELLS}
-nc, genus = components_and_genus(raw["skin"])
+nc, genus, _ = components_and_genus(raw["skin"])
 print(f"raw skin: {len(raw['skin'])} triangles, {nc} components, genus {genus}")
 check(nc == 2 and genus == 0, f"raw skin is two genus-0 surfaces (outer, inner): {nc} components, genus {genus}")
 del raw
 
-runs = (("light", ["--target-triangles", "20000"]), ("hc3k", ["--smooth", "hc:2", "--target-triangles", "3000"]))
+# the lightly decimated set (skin 52 k, muscle 101 k triangles) takes gmsh minutes: bench only
+runs = (("light", ["--target-triangles", "20000"]),) if "--light" in sys.argv else ()
+runs += (("hc3k", ["--smooth", "hc:2", "--target-triangles", "3000"]),)
 for folder, opts in runs:
     r = vp("surface", "head.nii.gz", "--out", folder, "--format", "stl", *opts, "--json")
     names = [m["name"] for m in json.loads(r.stdout)["surfaces"]]
@@ -101,17 +111,20 @@ for folder, opts in runs:
     for n in names:
         tri = stl_triangles(f"{folder}/{n}.stl")
         v = enclosed_volume(tri)
+        vo = 0.0
         ok, ntet, vtet, log = gmsh_volume(f"{folder}/{n}.stl", f"g_{folder}_{n}")
         check(ok, f"gmsh -3 {folder}/{n}.stl: {log}")
         if ok:
-            check(abs(vtet / v - 1) < 1e-3, f"{folder}/{n}: tetrahedra {vtet:.0f} mm^3 vs enclosed {v:.0f} mm^3")
-        line = f"{folder} {n}: {len(tri)} triangles, {v / 1000:.1f} mL, gmsh {ntet} tetrahedra {vtet / 1000:.1f} mL"
+            vo = outer_volume(tri)
+            check(abs(vtet / vo - 1) < 1e-3, f"{folder}/{n}: tetrahedra {vtet:.0f} mm^3 vs enclosed {vo:.0f} mm^3")
+        line = (f"{folder} {n}: {len(tri)} triangles, {v / 1000:.1f} mL, gmsh {ntet} tetrahedra {vtet / 1000:.1f} mL"
+                f" (outer surfaces enclose {vo / 1000:.1f} mL)")
         if n in SHELLS:
             dv = v / v_raw[n] - 1
             line += f", volume vs raw {100 * dv:+.2f} %"
             check(abs(dv) < 0.02, f"{folder}/{n}: volume change {100 * dv:+.2f} % through smoothing and decimation")
             if n == "skin":
-                nc, genus = components_and_genus(tri)
+                nc, genus, _ = components_and_genus(tri)
                 check(nc == 2 and genus == 0, f"{folder} skin: {nc} components, genus {genus}")
         print(line)
 
@@ -127,5 +140,6 @@ for n in names:
     x, y = a == ids[n], b == ids[n]
     dice = 2 * (x & y).sum() / (x.sum() + y.sum())
     print(f"round trip hc:2 + 3000 {n}: Dice {dice:.4f}")
-    check(dice > 0.5, f"round trip Dice of {n} = {dice:.4f}")
+    # the skin is lowest (0.881): one voxel thick, and its sealed voxels count against it
+    check(dice > 0.85, f"round trip Dice of {n} = {dice:.4f}")
 done()
