@@ -11,3 +11,4 @@ vp_c_test(surface_extract_parallel ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_extr
 vp_c_test(surface_topology ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_topology.c)
 vp_c_test(surface_clearance ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_clearance.c)
 vp_py_test(surface_head2mm test_surface_head2mm.py)
+vp_c_test(surface_seal ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_seal.c)
