@@ -134,6 +134,10 @@ typedef struct {
     int32_t slab_min; /* above this many faces the flat stage and the first quadric pass run on four
                          z-slabs at once (default 300000); it changes the collapses made, the number of
                          threads does not */
+    double max_error_mm; /* refuse a collapse whose quadric error (area-weighted squared distance to the
+                            planes of the faces it merges, per unit area) exceeds this squared, so a
+                            tissue that cannot reach its target without moving an interface further stops
+                            above it; 0 (default): no bound */
 } vp_decimate_opts;
 
 vp_decimate_opts vp_decimate_defaults(void);
@@ -248,6 +252,11 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
  * Kuhn split, as the extraction connects voxels) smaller than min_frac of that tissue's largest
  * component is given to the id that borders it most; id 0 is left alone. moved may be NULL. */
 vp_status vp_surface_prune_labels(uint16_t *ids, const vp_grid *g, double min_frac, int64_t *moved_voxels);
+/* Label-level sealing before extraction (label_seal.c): every edge or corner contact between two
+ * voxels of one id gets a face-connected path inside its square or cube (voxels in between given
+ * to that id, from bulkier ids), so each tissue's surface has the topology of its voxels taken as
+ * closed cubes (what `info --topology` reports). moved may be NULL. */
+vp_status vp_surface_seal_labels(uint16_t *ids, const vp_grid *g, int64_t *moved_voxels);
 /* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
 vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
