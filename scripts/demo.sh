@@ -1,43 +1,74 @@
 #!/usr/bin/env bash
-# The main job on the built-in head phantom (make demo): the phantom as a label volume (.vdb and
-# .nii.gz), the study's C3-Fp2 tDCS simulation (2 mA, dry skin, 5x5 cm saline pads), closed tissue
-# surfaces for CAD/FEM tools, and a voxel phantom for openEMS at 900 MHz. Outputs go to out/demo/.
+# The whole pipeline on the built-in head phantom (make demo), into out/demo/report.html:
+# head phantom -> synthetic cryosections (cryosim) -> segment (trained on 5 slices) -> label grid
+# and its Dice against the truth -> closed surfaces (STL, NASTRAN) of the segmented labels ->
+# voxel phantom at 2 mm (landmarks and cortex regions of the phantom) -> the study's six tDCS cases
+# (examples/tdcs_montages/study.json) as one sweep -> one self-contained HTML report.
+# Usage: scripts/demo.sh [BUILD_DIR] [OUT_DIR] [RES_MM]   (defaults build, out/demo, 2)
 set -euo pipefail
 build=${1:-build}
+out=${2:-out/demo}
+res=${3:-2}
 vp="$build/cli/voxphantom"
-out=out/demo
+src=$(cd "$(dirname "$0")/.." && pwd)
+[ -x "$vp" ] || { echo "demo: $vp not found (build first: make build)" >&2; exit 1; }
 rm -rf "$out"
 mkdir -p "$out"
 # The solver spins no idle threads, so it does not slow down a shared machine.
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
+timings="$out/timings.tsv"
+: >"$timings.tmp"
 
-echo "== 1. head phantom at 1 mm"
-"$vp" phantom head --res 1 -o "$out/head.vdb"
-"$vp" info "$out/head.vdb"
-"$vp" convert "$out/head.vdb" "$out/head.nii.gz"
+# stage NAME COMMAND...: runs it, prints and records its wall time
+stage() {
+  local name=$1
+  shift
+  echo "== $name"
+  local t0 t1
+  t0=$(date +%s.%N)
+  "$@"
+  t1=$(date +%s.%N)
+  local dt
+  dt=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }')
+  printf '%s\t%s\t%s\n' "$name" "$dt" "${*//$out\//}" >>"$timings.tmp"
+  echo "   $name: $dt s"
+}
 
-echo "== 2. tDCS, C3-Fp2, 2 mA (study, chapter 5)"
-"$vp" solve "$out/head.vdb" --anode C3 --cathode Fp2 --current 2mA --out "$out/tdcs_c3_fp2"
-/usr/bin/python3 - "$out/tdcs_c3_fp2/results.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-s = r["solver"]
-print(f"V0 = {r['V0_V']:.3f} V, impedance = {r['impedance_ohm']:.0f} ohm, power = {1e3 * r['power_W']:.3f} mW")
-print(f"solver: {s['active_voxels']} active voxels, {s['iterations']} CG iterations, "
-      f"{s['bytes_per_active_voxel']:.1f} bytes/voxel, {s['time_s']['total_without_output']:.1f} s")
-print("voltage response S (Eq. 5.2):", ", ".join(f"{t['name']} {t['S']:.3f}" for t in r["tissues"] if t.get("S", 0) > 0.005))
-PY
+stage phantom "$vp" phantom head --res "$res" -o "$out/head.vdb"
+# The truth's cortex regions (frontal ... somatosensory) as a region map for the sweep's metrics.
+stage regions "$vp" convert "$out/head.vdb" "$out/head.nii"
+stage cryosim "$vp" cryosim "$out/head.vdb" -o "$out/cryo" --noise 6 --seed 7
 
-# Raw conformal surfaces: touching tissues share faces, so no two surfaces cross. (Decimation and
-# smoothing work per tissue and can make neighbours cross; `surface` reports that, see docs/surface.md.)
-echo "== 3. closed tissue surfaces (2 mm)"
-"$vp" resample "$out/head.vdb" --res 2 -o "$out/head_2mm.vdb"
-"$vp" surface "$out/head_2mm.vdb" --out "$out/surfaces" --tissues skin,skull,csf,grey_matter,white_matter \
-    --format stl,nas
-"$vp" check "$out"/surfaces/*.stl
+# Training slices an annotator would pick: the 1 mm phantom's slices 64, 282, 340, 386, 364
+# (docs/segmentation.md) at this resolution, so every tissue of at least 1 mL is shown once.
+nz=$(ls "$out/cryo" | grep -c '^slice_')
+train=()
+for k1 in 64 282 340 386 364; do
+  k=$(awk -v k="$k1" -v r="$res" -v n="$nz" 'BEGIN { k = int(k / r + 0.5); if (k > n - 1) k = n - 1; printf "%04d", k }')
+  train+=(--train "$out/cryo/slice_$k.png=$out/cryo/truth_$k.png")
+done
+stage segment "$vp" segment --images "$out/cryo" "${train[@]}" --tissues "$out/cryo/tissues.tsv" \
+  --like "$out/head.vdb" -o "$out/segmented.vdb" -q
+stage dice sh -c "'$vp' segment-eval '$out/segmented.vdb' '$out/cryo/truth.vdb' --json \
+  --group skin_fat=skin+fat --group bone=skull+jaw+spine+scapula+humerus --group brain=grey_matter+white_matter \
+  >'$out/dice.json.tmp' && mv '$out/dice.json.tmp' '$out/dice.json'"
 
-echo "== 4. voxel phantom for openEMS at 900 MHz (2 mm)"
-mkdir -p "$out/openems"
-"$vp" export "$out/head.vdb" --to openems --res 2 --freq 900MHz -o "$out/openems/head"
+# Raw conformal surfaces of the segmented labels: touching tissues share faces, none cross.
+stage surfaces "$vp" surface "$out/segmented.vdb" --out "$out/surfaces" \
+  --tissues skin,skull,csf,grey_matter,white_matter --format stl,nas -q
 
-echo "demo: results in $out/ (head.vdb, head.nii.gz, tdcs_c3_fp2/, surfaces/, openems/)"
+# The voxel phantom: the segmented labels at 2 mm with the head's fiducials and shoulder points
+# (as digitised on the subject: here taken from the phantom).
+"$vp" info "$out/head.vdb" | awk '/^landmarks/ { f = 1; next } f && NF == 4 { print $1 "," $2 "," $3 "," $4 } f && NF == 0 { f = 0 }' \
+  >"$out/landmarks.csv"
+stage voxel_phantom sh -c "'$vp' resample '$out/segmented.vdb' --res 2 -o '$out/phantom_2mm_nolm.vdb' -q && \
+  '$vp' landmarks set '$out/phantom_2mm_nolm.vdb' '$out/landmarks.csv' -o '$out/phantom_2mm.vdb' && rm '$out/phantom_2mm_nolm.vdb'"
+
+stage sweep "$vp" sweep "$out/phantom_2mm.vdb" --spec "$src/examples/tdcs_montages/study.json" \
+  --regions "$out/head_regions.nii" --region-table "$out/head_regions.label.txt" -o "$out/sweep"
+
+mv "$timings.tmp" "$timings"
+t0=$(date +%s.%N)
+"$vp" report "$out" -o "$out/report.html" >/dev/null
+echo "== report: $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }') s"
+echo "demo: open $out/report.html"
