@@ -9,7 +9,7 @@
 #include "vp_labels_io.h"
 #include "vp_report.h"
 
-/* the most telling slice: the most tissues of at least 20 voxels, then the most brain */
+/* the most telling head slice: with brain, the most tissues of at least 20 voxels, then the most brain */
 static int pick_slice(const vp_labels *t)
 {
     const vp_tissue *gm = vp_tissue_table_find_name(&t->tissues, "grey_matter");
@@ -26,6 +26,7 @@ static int pick_slice(const vp_labels *t)
         int kinds = 0;
         for (int id = 1; id < 65536; id++) kinds += cnt[id] >= 20;
         size_t brain = (gm ? cnt[gm->id] : 0) + (wm ? cnt[wm->id] : 0);
+        if (brain < 20) kinds -= 1000; /* a torso slice only where no slice shows brain */
         if (kinds > best_kinds || (kinds == best_kinds && brain > best_brain)) best = k, best_kinds = kinds, best_brain = brain;
     }
     free(cnt);

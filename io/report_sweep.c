@@ -236,7 +236,7 @@ static void table_regions(vp_html *h, const cJSON *cases)
     vp_html_printf(h, "</table></details>\n");
 }
 
-/* Table 5.3: V0 and S x 10^3 of the tissues that take at least 0.05 % of the power in some case */
+/* Table 5.3: V0 and S x 10^3 of the tissues that take at least 0.1 % of the power in some case */
 static void table_53(vp_html *h, const cJSON *cases)
 {
     const cJSON *c, *t, *first = NULL;
@@ -255,12 +255,12 @@ static void table_53(vp_html *h, const cJSON *cases)
         cJSON_ArrayForEach(c, cases)
         {
             const cJSON *e = find_named(cJSON_GetObjectItemCaseSensitive(c, "tissues"), name);
-            if (e && num(e, "S") >= 5e-4) keep = 1;
+            if (e && num(e, "S") >= 1e-3) keep = 1;
         }
         if (keep && n < 32) shown[n++] = name;
     }
     vp_html_printf(h, "<p>V0: the anode voltage for 2 mA (cathode at 0 V); S = P<sub>tissue</sub> / P<sub>total</sub> "
-                      "(Eq. 5.2) x 10<sup>3</sup>, for the tissues with S &ge; 0.5 x 10<sup>-3</sup> in some case. The "
+                      "(Eq. 5.2) x 10<sup>3</sup>, for the tissues with S &ge; 10<sup>-3</sup> in some case. The "
                       "study's values (dry skin, VHP-Female at 1 mm) in <span class=\"study\">italics</span>.</p>\n"
                       "<table id=\"table53\"><tr><th>case</th><th>V0 (V)</th><th class=\"study\">study V0 (V)</th>");
     for (int i = 0; i < n; i++) {

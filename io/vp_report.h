@@ -63,8 +63,8 @@ struct cJSON *vp_report_json_read(const char *path, vp_status *st);
 vp_status vp_report_sweep(vp_html *h, const char *sweep_dir, const char *href);
 
 /* The segmentation overlay of one axial slice k (photo | segmentation over the photo | where it
- * differs from the truth, in red), anterior up, written to png_out. k < 0: the slice that shows the
- * most tissues (then the most brain) in truth. The grids of seg and truth must be equal. */
+ * differs from the truth, in red), anterior up, written to png_out. k < 0: of the slices with brain,
+ * the one that shows the most tissues (then the most brain) in truth. The grids of seg and truth must be equal. */
 vp_status vp_report_overlay(const char *photo_fmt, const char *seg_path, const char *truth_path, int k,
                             const char *png_out, int *k_used);
 
