@@ -2,7 +2,7 @@
 # The whole pipeline on the built-in head phantom (make demo), into out/demo/report.html:
 # head phantom -> synthetic cryosections (cryosim) -> segment (trained on 5 slices) -> label grid
 # and its Dice against the truth -> closed surfaces (STL, NASTRAN) of the segmented labels ->
-# voxel phantom at 2 mm (landmarks and cortex regions of the phantom) -> the study's six tDCS cases
+# voxel phantom at 2 mm (landmarks and cortex regions of the phantom, openEMS export) -> the study's six tDCS cases
 # (examples/tdcs_montages/study.json) as one sweep -> one self-contained HTML report.
 # Usage: scripts/demo.sh [BUILD_DIR] [OUT_DIR] [RES_MM]   (defaults build, out/demo, 2)
 set -euo pipefail
@@ -19,18 +19,22 @@ export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 timings="$out/timings.tsv"
 : >"$timings.tmp"
 
-# stage NAME COMMAND...: runs it, prints and records its wall time
+# stage NAME COMMAND...: runs it, prints and records its wall time and the command (as a user
+# would type it in the output folder; $show instead when set, for the stages that are functions)
 stage() {
   local name=$1
   shift
   echo "== $name"
-  local t0 t1
+  local t0 t1 dt cmd
   t0=$(date +%s.%N)
   "$@"
   t1=$(date +%s.%N)
-  local dt
   dt=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }')
-  printf '%s\t%s\t%s\n' "$name" "$dt" "${*//$out\//}" >>"$timings.tmp"
+  cmd=${show:-$*}
+  cmd=${cmd//$vp/voxphantom}
+  cmd=${cmd//$out\//}
+  cmd=${cmd//$src\//}
+  printf '%s\t%s\t%s\n' "$name" "$dt" "$cmd" >>"$timings.tmp"
   echo "   $name: $dt s"
 }
 
@@ -47,24 +51,34 @@ for k1 in 64 282 340 386 364; do
   k=$(awk -v k="$k1" -v r="$res" -v n="$nz" 'BEGIN { k = int(k / r + 0.5); if (k > n - 1) k = n - 1; printf "%04d", k }')
   train+=(--train "$out/cryo/slice_$k.png=$out/cryo/truth_$k.png")
 done
-stage segment "$vp" segment --images "$out/cryo" "${train[@]}" --tissues "$out/cryo/tissues.tsv" \
+stage segment "$vp" segment --images "$out/cryo/slice_*.png" "${train[@]}" --tissues "$out/cryo/tissues.tsv" \
   --like "$out/head.vdb" -o "$out/segmented.vdb" -q
-stage dice sh -c "'$vp' segment-eval '$out/segmented.vdb' '$out/cryo/truth.vdb' --json \
-  --group skin_fat=skin+fat --group bone=skull+jaw+spine+scapula+humerus --group brain=grey_matter+white_matter \
-  >'$out/dice.json.tmp' && mv '$out/dice.json.tmp' '$out/dice.json'"
+dice() {
+  "$vp" segment-eval "$out/segmented.vdb" "$out/cryo/truth.vdb" --json --group skin_fat=skin+fat \
+    --group bone=skull+jaw+spine+scapula+humerus --group brain=grey_matter+white_matter >"$out/dice.json.tmp"
+  mv "$out/dice.json.tmp" "$out/dice.json"
+}
+show="voxphantom segment-eval segmented.vdb cryo/truth.vdb --json --group ... > dice.json" stage dice dice
 
 # Raw conformal surfaces of the segmented labels: touching tissues share faces, none cross.
 stage surfaces "$vp" surface "$out/segmented.vdb" --out "$out/surfaces" \
   --tissues skin,skull,csf,grey_matter,white_matter --format stl,nas -q
 
-# The voxel phantom: the segmented labels at 2 mm with the head's fiducials and shoulder points
-# (as digitised on the subject: here taken from the phantom).
+# The voxel phantom: the segmented labels at RES_MM with the head's fiducials and shoulder points
+# (as digitised on the subject; here taken from the phantom), and its openEMS export (900 MHz).
 "$vp" info "$out/head.vdb" | awk '/^landmarks/ { f = 1; next } f && NF == 4 { print $1 "," $2 "," $3 "," $4 } f && NF == 0 { f = 0 }' \
   >"$out/landmarks.csv"
-stage voxel_phantom sh -c "'$vp' resample '$out/segmented.vdb' --res 2 -o '$out/phantom_2mm_nolm.vdb' -q && \
-  '$vp' landmarks set '$out/phantom_2mm_nolm.vdb' '$out/landmarks.csv' -o '$out/phantom_2mm.vdb' && rm '$out/phantom_2mm_nolm.vdb'"
+voxel_phantom() {
+  "$vp" resample "$out/segmented.vdb" --res "$res" -o "$out/segmented_res.vdb" -q
+  "$vp" landmarks set "$out/segmented_res.vdb" "$out/landmarks.csv" -o "$out/phantom.vdb" -q
+  rm "$out/segmented_res.vdb"
+  mkdir -p "$out/openems"
+  "$vp" export "$out/phantom.vdb" --to openems --res "$res" --freq 900MHz -o "$out/openems/head" -q
+}
+show="voxphantom resample segmented.vdb --res $res; voxphantom landmarks set ... -o phantom.vdb; voxphantom export phantom.vdb --to openems --res $res --freq 900MHz -o openems/head" \
+  stage voxel_phantom voxel_phantom
 
-stage sweep "$vp" sweep "$out/phantom_2mm.vdb" --spec "$src/examples/tdcs_montages/study.json" \
+stage sweep "$vp" sweep "$out/phantom.vdb" --spec "$src/examples/tdcs_montages/study.json" \
   --regions "$out/head_regions.nii" --region-table "$out/head_regions.label.txt" -o "$out/sweep"
 
 mv "$timings.tmp" "$timings"

@@ -27,7 +27,6 @@ import vptest
 from vptest import check, check_near
 
 SRC = os.environ["VP_SRC"]
-BUILD = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(vptest.VP_BIN)))))
 work = os.getcwd()
 out = os.path.join(work, "demo4")
 
