@@ -4,6 +4,7 @@
 #include <cjson/cJSON.h>
 #include <dirent.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,17 @@ static const vp_opt_def opts[] = {
     {"title", 0, "TEXT", "page title (default: voxphantom demo report)"},
     {"slice", 0, "K", "axial slice of the segmentation overlay (default: the one with the most brain)"},
     VP_OPT_END};
+
+/* snprintf for paths; a path that does not fit becomes "" (then reads as missing) */
+static void pathf(char *buf, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void pathf(char *buf, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int r = vsnprintf(buf, n, fmt, ap);
+    va_end(ap);
+    if (r < 0 || (size_t)r >= n) buf[0] = 0;
+}
 
 static int exists(const char *p)
 {
@@ -80,11 +92,11 @@ static void dice_rows(vp_html *h, const cJSON *arr, int bold)
 static vp_status segmentation(vp_html *h, const char *dir, const char *out_dir, int slice)
 {
     char photo[4096], seg[4096], truth[4096], png[4096], dice[4096];
-    snprintf(photo, sizeof photo, "%s/cryo/slice_%%04d.png", dir);
-    snprintf(seg, sizeof seg, "%s/segmented.vdb", dir);
-    snprintf(truth, sizeof truth, "%s/cryo/truth.vdb", dir);
-    snprintf(png, sizeof png, "%s/report_overlay.png", out_dir);
-    snprintf(dice, sizeof dice, "%s/dice.json", dir);
+    pathf(photo, sizeof photo, "%s/cryo/slice_%%04d.png", dir);
+    pathf(seg, sizeof seg, "%s/segmented.vdb", dir);
+    pathf(truth, sizeof truth, "%s/cryo/truth.vdb", dir);
+    pathf(png, sizeof png, "%s/report_overlay.png", out_dir);
+    pathf(dice, sizeof dice, "%s/dice.json", dir);
     vp_html_printf(h, "<h2 id=\"segmentation\">Segmentation of the synthetic cryosections</h2>\n");
     if (!exists(seg) || !exists(truth)) {
         vp_html_printf(h, "<p class=\"note\">No segmentation in this folder (segmented.vdb, cryo/truth.vdb).</p>\n");
@@ -114,7 +126,7 @@ static void surface_style(const char *name, uint8_t rgb[3], double *alpha)
         const char *name;
         uint8_t rgb[3];
         double alpha;
-    } S[] = {{"skin", {235, 190, 160}, 0.25}, {"skull", {240, 235, 215}, 0.35}, {"csf", {120, 170, 255}, 0.3},
+    } S[] = {{"skin", {235, 190, 160}, 0.18}, {"skull", {240, 235, 215}, 0.22}, {"csf", {120, 170, 255}, 0.15},
              {"grey_matter", {200, 120, 120}, 1}, {"white_matter", {245, 245, 245}, 1}};
     for (size_t i = 0; i < sizeof S / sizeof S[0]; i++)
         if (strcmp(S[i].name, name) == 0) {
@@ -129,8 +141,8 @@ static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *
 static vp_status surfaces(vp_html *h, const char *dir, const char *out_dir)
 {
     char sdir[4096], png[4096];
-    snprintf(sdir, sizeof sdir, "%s/surfaces", dir);
-    snprintf(png, sizeof png, "%s/report_surfaces.png", out_dir);
+    pathf(sdir, sizeof sdir, "%s/surfaces", dir);
+    pathf(png, sizeof png, "%s/report_surfaces.png", out_dir);
     vp_html_printf(h, "<h2 id=\"surfaces\">Closed tissue surfaces</h2>\n");
     DIR *d = opendir(sdir);
     if (!d) {
@@ -153,7 +165,7 @@ static vp_status surfaces(vp_html *h, const char *dir, const char *out_dir)
     int nm = 0;
     for (int i = 0; i < n && !st; i++) {
         char p[4096];
-        snprintf(p, sizeof p, "%s/%s", sdir, names[i]);
+        pathf(p, sizeof p, "%s/%s", sdir, names[i]);
         if (!(st = vp_mesh_read(p, &m[nm]))) {
             names[i][strlen(names[i]) - 4] = 0;
             surface_style(names[i], rgb + 3 * nm, alpha + nm);
@@ -166,14 +178,14 @@ static vp_status surfaces(vp_html *h, const char *dir, const char *out_dir)
         uint8_t *img = malloc((size_t)2 * w * hh * 3), *view = malloc((size_t)w * hh * 3);
         if (!img || !view) st = vp_error_set(VP_ERR_MEM, "surfaces: out of memory");
         for (int v = 0; v < 2 && !st; v++) {
-            st = vp_mesh_render(m, nm, rgb, alpha, v ? 90 : 35, 15, w, hh, view);
+            st = vp_mesh_render(m, nm, rgb, alpha, v ? -90 : -35, 15, w, hh, view);
             for (int y = 0; y < hh && !st; y++) memcpy(img + 3 * ((size_t)y * 2 * w + (size_t)v * w), view + 3 * (size_t)y * w, 3 * (size_t)w);
         }
         if (!st) st = vp_image_write_rgb8(png, 2 * w, hh, img);
         free(img), free(view);
         if (!st) {
             vp_html_printf(h, "<p>Rendered by voxphantom's own z-buffer rasteriser (io/report_render.c), orthographic, "
-                              "from the front-left and from the left; skin, skull and CSF translucent.</p>\n");
+                              "from the front-left and from the left (the C3 side); skin, skull and CSF translucent.</p>\n");
             st = vp_html_img_png(h, png, "tissue surfaces", NULL);
         }
         vp_html_printf(h, "<table id=\"surfaces\"><tr><th>surface</th><th>nodes #P</th><th>triangles #t</th><th>files</th></tr>\n");
@@ -183,7 +195,7 @@ static vp_status surfaces(vp_html *h, const char *dir, const char *out_dir)
             vp_html_printf(h, "</td><td class=\"num\">%d</td><td class=\"num\">%d</td><td><a href=\"surfaces/%s.stl\">STL</a>",
                            m[i].np, m[i].nt, names[i]);
             char nas[4096];
-            snprintf(nas, sizeof nas, "%s/%s.nas", sdir, names[i]);
+            pathf(nas, sizeof nas, "%s/%s.nas", sdir, names[i]);
             if (exists(nas)) vp_html_printf(h, " <a href=\"surfaces/%s.nas\">NASTRAN</a>", names[i]);
             vp_html_printf(h, "</td></tr>\n");
         }
@@ -209,7 +221,7 @@ static void files(vp_html *h, const char *dir)
     qsort(names, (size_t)n, sizeof names[0], cmp_str);
     for (int i = 0; i < n; i++) {
         char p[4096];
-        snprintf(p, sizeof p, "%s/%s", dir, names[i]);
+        pathf(p, sizeof p, "%s/%s", dir, names[i]);
         struct stat st;
         if (stat(p, &st) != 0) continue;
         vp_html_printf(h, "<li><a href=\"%s%s\">", names[i], S_ISDIR(st.st_mode) ? "/" : "");
@@ -233,21 +245,21 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     const char *dir = o->pos[0];
     char out[4096], sweep[4096], tpath[4096];
     const char *out_opt = vp_opts_get(o, "output");
-    snprintf(out, sizeof out, "%s", out_opt ? out_opt : "");
-    if (!out_opt) snprintf(out, sizeof out, "%s/report.html", dir);
+    pathf(out, sizeof out, "%s", out_opt ? out_opt : "");
+    if (!out_opt) pathf(out, sizeof out, "%s/report.html", dir);
     int slice = -1;
     if (vp_opts_int(o, "slice", &slice)) return vp_cli_usage_error(cmd, "%s", vp_error_message());
-    snprintf(sweep, sizeof sweep, "%s/sweep/sweep.json", dir);
+    pathf(sweep, sizeof sweep, "%s/sweep/sweep.json", dir);
     if (!exists(sweep)) {
         vp_error_set(VP_ERR_IO, "%s: no sweep results (run the demo, or `voxphantom sweep ... -o %s/sweep`)", sweep, dir);
         return vp_cli_fail(cmd);
     }
     /* the page's own pictures go beside the page, so its links and the files stay together */
     char out_dir[4096];
-    snprintf(out_dir, sizeof out_dir, "%s", out);
+    pathf(out_dir, sizeof out_dir, "%s", out);
     char *slash = strrchr(out_dir, '/');
     if (slash) *slash = 0;
-    else snprintf(out_dir, sizeof out_dir, ".");
+    else pathf(out_dir, sizeof out_dir, ".");
     const char *title = vp_opts_get(o, "title");
     if (!title) title = "voxphantom demo report";
     vp_html h;
@@ -262,11 +274,11 @@ static int run(const vp_cmd *cmd, vp_opts *o)
                        "<a href=\"#segmentation\">segmentation</a>, <a href=\"#surfaces\">surfaces</a>, "
                        "<a href=\"#fields\">|J| figures</a>, <a href=\"#table53\">Table 5.3</a>, "
                        "<a href=\"#fig510\">Fig. 5.10</a>, <a href=\"#files\">files</a>.</p>\n");
-    snprintf(tpath, sizeof tpath, "%s/timings.tsv", dir);
+    pathf(tpath, sizeof tpath, "%s/timings.tsv", dir);
     timings(&h, tpath);
     vp_status st = segmentation(&h, dir, out_dir, slice);
     if (!st) st = surfaces(&h, dir, out_dir);
-    snprintf(sweep, sizeof sweep, "%s/sweep", dir);
+    pathf(sweep, sizeof sweep, "%s/sweep", dir);
     if (!st) {
         vp_html_printf(&h, "<h2>tDCS: the study's montages</h2>\n");
         st = vp_report_sweep(&h, sweep, "sweep");

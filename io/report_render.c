@@ -1,6 +1,7 @@
 /* A picture of closed tissue surfaces for `voxphantom report`: orthographic projection, a
  * per-pixel z-buffer with barycentric triangle rasterisation, Lambert shading (two-sided, so a
- * clipped or inward face still shows) and translucent surfaces blended over the opaque ones. */
+ * clipped or inward face still shows) and translucent surfaces (their front faces only) blended
+ * over the opaque ones. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,6 +41,9 @@ static void draw_mesh(view *v, const vp_mesh *m, const uint8_t col[3], double al
         double n[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
         double nn = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
         if (nn <= 0) continue;
+        /* a translucent surface shows only its side facing the viewer (outward normals), so that
+         * its far side does not darken the picture a second time */
+        if (pass == 1 && n[2] < 0) continue;
         double lam = fabs(n[0] * light[0] + n[1] * light[1] + n[2] * light[2]) / nn;
         double shade = 0.3 + 0.7 * lam;
         int x0 = (int)floor(fmin(q[0][0], fmin(q[1][0], q[2][0]))), x1 = (int)ceil(fmax(q[0][0], fmax(q[1][0], q[2][0])));
