@@ -54,23 +54,30 @@ static void timings(vp_html *h, const char *path)
         vp_html_printf(h, "<p class=\"note\">No timings (%s).</p>\n", "timings.tsv");
         return;
     }
-    vp_html_printf(h, "<table id=\"timings\"><tr><th>stage</th><th>wall time (s)</th><th>command</th></tr>\n");
+    vp_html_printf(h, "<table id=\"timings\"><tr><th>stage</th><th>wall time (s)</th><th>CPU time (s)</th><th>command</th></tr>\n");
     char line[4096];
-    double total = 0;
+    double total = 0, total_cpu = 0;
     while (fgets(line, sizeof line, f)) {
         line[strcspn(line, "\r\n")] = 0;
-        char *stage = strtok(line, "\t"), *sec = strtok(NULL, "\t"), *cmd = strtok(NULL, "");
+        /* stage, wall s, [CPU s (user + system of the stage's processes),] command */
+        char *stage = strtok(line, "\t"), *sec = strtok(NULL, "\t"), *cpu = strtok(NULL, "\t"), *cmd = strtok(NULL, "");
         if (!stage || !sec) continue;
-        double s = atof(sec);
+        if (cpu && !cmd && strspn(cpu, "0123456789.") != strlen(cpu)) cmd = cpu, cpu = NULL;
+        double s = atof(sec), c = cpu ? atof(cpu) : NAN;
         total += s;
+        if (cpu) total_cpu += c;
         vp_html_printf(h, "<tr><td>");
         vp_html_text(h, stage);
-        vp_html_printf(h, "</td><td class=\"num\" data-key=\"time.%s\" data-value=\"%g\">%.1f</td><td><code>", stage, s, s);
+        vp_html_printf(h, "</td><td class=\"num\" data-key=\"time.%s\" data-value=\"%g\">%.1f</td><td class=\"num\">", stage, s, s);
+        if (cpu) vp_html_printf(h, "%.1f", c);
+        vp_html_printf(h, "</td><td><code>");
         vp_html_text(h, cmd ? cmd : "");
         vp_html_printf(h, "</code></td></tr>\n");
     }
     fclose(f);
-    vp_html_printf(h, "<tr><th>total</th><th class=\"num\">%.1f</th><th></th></tr></table>\n", total);
+    vp_html_printf(h, "<tr><th>total</th><th class=\"num\">%.1f</th><th class=\"num\">%.1f</th><th></th></tr></table>\n"
+                      "<p>CPU time: user + system seconds of the stage's processes; on a busy machine the wall time "
+                      "grows with the load, the CPU time much less.</p>\n", total, total_cpu);
 }
 
 static void dice_rows(vp_html *h, const cJSON *arr, int bold)
@@ -299,7 +306,7 @@ const vp_cmd vp_cmd_report = {
     "one self-contained HTML page from a demo folder (figures, tables, timings, links)",
     "DIR holds sweep/ (voxphantom sweep: sweep.json, fields/CASE/J_*.png), and optionally cryo/ (cryosim:\n"
     "slice_NNNN.png, truth.vdb), segmented.vdb, dice.json (segment-eval --json), surfaces/*.stl|.nas and\n"
-    "timings.tsv (stage<TAB>seconds<TAB>command). Images are embedded as base64 PNG, charts are inline SVG;\n"
+    "timings.tsv (stage<TAB>wall s<TAB>[CPU s<TAB>]command). Images are embedded as base64 PNG, charts are inline SVG;\n"
     "the page needs no network and no scripts. Beside the page: report_overlay.png, report_surfaces.png.\n"
     "Written through a temporary file and a rename.",
     opts, run};

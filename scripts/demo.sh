@@ -19,23 +19,35 @@ export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 timings="$out/timings.tsv"
 : >"$timings.tmp"
 
-# stage NAME COMMAND...: runs it, prints and records its wall time and the command (as a user
+# stage NAME COMMAND...: runs it, prints and records its wall and CPU time and the command (as a user
 # would type it in the output folder; $show instead when set, for the stages that are functions)
 stage() {
   local name=$1
   shift
   echo "== $name"
-  local t0 t1 dt cmd
+  local t0 t1 dt cmd c0 c1
   t0=$(date +%s.%N)
+  cpu_now
+  c0=$cpu
   "$@"
   t1=$(date +%s.%N)
+  cpu_now
+  c1=$cpu
   dt=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.2f", b - a }')
   cmd=${show:-$*}
   cmd=${cmd//$vp/voxphantom}
   cmd=${cmd//$out\//}
   cmd=${cmd//$src\//}
-  printf '%s\t%s\t%s\n' "$name" "$dt" "$cmd" >>"$timings.tmp"
+  printf '%s\t%s\t%s\t%s\n' "$name" "$dt" "$(awk -v a="$c0" -v b="$c1" 'BEGIN { printf "%.2f", b - a }')" "$cmd" >>"$timings.tmp"
   echo "   $name: $dt s"
+}
+
+# cpu=user + system CPU seconds of this shell's finished children (bash's `times`, second line;
+# in the shell itself, not a subshell, which would count only its own)
+cpu_now() {
+  times >"$out/.times"
+  cpu=$(awk 'NR == 2 { n = split($0, f, " "); s = 0
+    for (i = 1; i <= n; i++) { split(f[i], p, "m"); s += p[1] * 60 + p[2] } printf "%.2f", s }' "$out/.times")
 }
 
 stage phantom "$vp" phantom head --res "$res" -o "$out/head.vdb"
@@ -82,6 +94,7 @@ stage sweep "$vp" sweep "$out/phantom.vdb" --spec "$src/examples/tdcs_montages/s
   --regions "$out/head_regions.nii" --region-table "$out/head_regions.label.txt" -o "$out/sweep"
 
 mv "$timings.tmp" "$timings"
+rm -f "$out/.times"
 t0=$(date +%s.%N)
 "$vp" report "$out" -o "$out/report.html" >/dev/null
 echo "== report: $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }') s"
