@@ -46,8 +46,8 @@ typedef struct {
 void vp_html_bar_chart(vp_html *h, const vp_bar_chart *c);
 
 /* Renders meshes (P in mm) into an RGB8 picture, w x h pixels, with a z-buffer: orthographic
- * view from azimuth az_deg (0 = from the front, +y towards the viewer turns to the left side) and
- * elevation el_deg, Lambert shading plus ambient light, each mesh in its colour rgb[3 * i] with
+ * view from azimuth az_deg (0 = from the front, +y; 90 = from the patient's right, +x; -90 from
+ * the left) and elevation el_deg (up), Lambert shading plus ambient light, each mesh in its colour rgb[3 * i] with
  * opacity alpha[i] (1 = opaque; < 1 is drawn after the opaque ones, blended, without z-write),
  * so inner surfaces show through a translucent skin. rgb_out holds w * h * 3 bytes. */
 vp_status vp_mesh_render(const vp_mesh *meshes, int n, const uint8_t *rgb, const double *alpha, double az_deg,
