@@ -8,6 +8,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 option(VP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VP_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# libFuzzer build (clang only; `make fuzz`): every file gets coverage instrumentation and ASan+UBSan,
+# tests/ holds only the fuzz targets of tests/fuzz/.
+option(VP_FUZZ "Build the libFuzzer targets in tests/fuzz/ (needs clang)" OFF)
 
 # Several build trees of one checkout (developers, sanitizer builds) share compiled objects.
 find_program(VP_CCACHE ccache)
@@ -29,6 +32,15 @@ add_compile_options(-Wall -Wextra "$<$<COMPILE_LANGUAGE:C>:-Werror>")
 add_compile_definitions(_GNU_SOURCE)
 if(VP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VP_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VP_FUZZ needs clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # -Wno-error: gcc's build is the warning gate; clang under instrumentation adds its own remarks
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g
+                      -Wno-error)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

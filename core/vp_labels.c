@@ -11,14 +11,27 @@ void vp_labels_init(vp_labels *v)
     vp_tissue_table_init(&v->regions_table);
 }
 
+/* VP_LABELS_MAX_VOXELS, or the lower limit VP_MAX_VOXELS set in the environment. */
+static size_t max_voxels(void)
+{
+    const char *e = getenv("VP_MAX_VOXELS");
+    char *end;
+    double x = e ? strtod(e, &end) : 0;
+    if (e && end != e && *end == '\0' && x >= 1 && x < (double)VP_LABELS_MAX_VOXELS) return (size_t)x;
+    return VP_LABELS_MAX_VOXELS;
+}
+
 vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions)
 {
     if (!vp_grid_valid(g))
         return vp_error_set(VP_ERR_ARG, "label volume: invalid grid %d x %d x %d", g->nx, g->ny, g->nz);
+    /* in double: three large dims overflow size_t (2^22 cubed wraps to a small count) */
+    double total = (double)g->nx * (double)g->ny * (double)g->nz;
+    size_t limit = max_voxels();
+    if (total > (double)limit)
+        return vp_error_set(VP_ERR_MEM, "label volume: %d x %d x %d = %.4g voxels is too large for memory (limit %zu)",
+                            g->nx, g->ny, g->nz, total, limit);
     size_t n = vp_grid_count(g);
-    if (n > VP_LABELS_MAX_VOXELS)
-        return vp_error_set(VP_ERR_MEM, "label volume: %d x %d x %d = %zu voxels is too large for memory (limit %zu)",
-                            g->nx, g->ny, g->nz, n, VP_LABELS_MAX_VOXELS);
     v->grid = *g;
     v->labels = calloc(n, sizeof(uint16_t));
     if (!v->labels) return vp_error_set(VP_ERR_MEM, "label volume: cannot allocate %zu voxels", n);

@@ -30,7 +30,8 @@ typedef struct {
     char *provenance;          /* free text (who made it, from what); may be NULL */
 } vp_labels;
 
-/* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS). */
+/* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS, or fewer when
+ * the environment sets VP_MAX_VOXELS: shared machines, the fuzz targets of tests/fuzz). */
 #define VP_LABELS_MAX_VOXELS ((size_t)2000000000u)
 
 void vp_labels_init(vp_labels *v);

@@ -22,6 +22,7 @@ test_pkgs=(
   openems                            # export tests: the real openEMS reads our DiscMaterial phantom
   python3-meep python3-matplotlib    # export tests: MEEP loads our eps/sigma grids (meep imports matplotlib)
   xvfb xdotool                       # annotate test: the real HighGUI window in a virtual X server, clicked by xdotool
+  clang libclang-rt-14-dev libomp-dev llvm  # make fuzz: libFuzzer + ASan/UBSan, OpenMP for clang, llvm-cov
 )
 
 missing=()

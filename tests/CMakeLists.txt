@@ -34,6 +34,12 @@ function(vp_py_test name script)
   vp_test_env(${name})
 endfunction()
 
+# A fuzz build (VP_FUZZ) holds the fuzz targets only.
+if(VP_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
+
 file(GLOB vp_test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(d ${vp_test_dirs})
   if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt)
