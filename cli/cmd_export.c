@@ -12,7 +12,7 @@
 static const vp_opt_def opts[] = {
     {"to", 't', "FORMAT", "openems, gprmax, meep, vpop, nict, nifti, mha or vti"},
     {"output", 'o', "OUT", "output file (its extension is added when missing); sidecars go beside it"},
-    {"res", 'r', "MM", "resample to isotropic voxels of MM mm (majority vote) before exporting"},
+    {"res", 'r', "MM", "resample to isotropic voxels of MM mm (0.05 to 50; majority vote) before exporting"},
     {"freq", 'f', "F", "frequency of the tissue properties, e.g. 900MHz (needed by openems, gprmax, meep)"},
     {"tissues", 0, "TSV", "tissue table for label files that do not carry one"},
     {"boxes", 0, NULL, "openems: tissues as Material boxes in the XML instead of a DiscMaterial HDF5"},

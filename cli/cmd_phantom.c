@@ -10,7 +10,7 @@
 
 static const vp_opt_def opts[] = {
     {"output", 'o', "OUT", "label file to write (.vdb .nii .nii.gz .mha .vti)"},
-    {"res", 'r', "MM", "voxel size in mm (default 1)"},
+    {"res", 'r', "MM", "voxel size in mm, 0.05 to 50 (default 1)"},
     {"radii", 0, "R1,R2,..", "sphere: outer radii of the shells in mm, innermost first (default 85,90,95)"},
     {"sigma", 0, "S1,S2,..", "sphere: conductivity of each shell in S/m (default 0.33,0.0042,0.33)"},
     {"names", 0, "N1,N2,..", "sphere: tissue names of the shells (default brain,skull,scalp for 3 shells, "

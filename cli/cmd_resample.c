@@ -8,7 +8,7 @@
 #include "vp_resample.h"
 
 static const vp_opt_def opts[] = {
-    {"res", 'r', "MM", "new voxel size in mm: one number (isotropic) or x,y,z (required)"},
+    {"res", 'r', "MM", "new voxel size in mm, 0.05 to 50: one number (isotropic) or x,y,z (required)"},
     {"output", 'o', "FILE", "output label volume (.vdb .nii .nii.gz .mha .vti) (required)"},
     {"tissues", 't', "TSV", "tissue table for inputs that do not carry one (default: the sidecar)"},
     VP_OPT_END};
@@ -20,9 +20,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (!outp) return vp_cli_usage_error(cmd, "-o FILE is required");
     double s[3];
     int n = 0;
-    const char *res = vp_opts_get(o, "res");
-    if (!res) return vp_cli_usage_error(cmd, "--res MM is required");
-    if (vp_parse_doubles(res, "--res", s, 3, &n)) return vp_cli_fail(cmd);
+    if (!vp_opts_has(o, "res")) return vp_cli_usage_error(cmd, "--res MM is required");
+    if (vp_opts_doubles(o, "res", s, 3, &n)) return vp_cli_fail(cmd);
     if (n == 1) s[1] = s[2] = s[0];
     else if (n != 3) return vp_cli_usage_error(cmd, "--res takes one number or three (x,y,z)");
 

@@ -4,7 +4,6 @@
 #include <limits.h>
 #include <malloc.h>
 #include <math.h>
-#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,7 +35,6 @@ static const vp_opt_def opts[] = {
     {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
     {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
-    {"threads", 0, "N", "threads (default: all cores)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
     VP_OPT_END};
@@ -84,8 +82,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
     if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
     if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
-    if (c.solve.n_threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
-    if (c.solve.n_threads > 0) omp_set_num_threads(c.solve.n_threads); /* our loops too, not only the solver's */
+    /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
 #ifdef __GLIBC__
     /* The solve allocates and frees arrays of hundreds of MB stage after stage (domain, system,
      * potential, fields, file buffers). glibc maps each such block fresh and unmaps it on free,

@@ -13,7 +13,7 @@
 static const vp_opt_def opts[] = {
     {"mesh", 'm', "FILE[:TISSUE]", "a closed mesh and its tissue name (default: the file's base name); repeat"},
     {"tissues", 't', "TSV", "tissue table giving ids, colours, conductivities and priorities of the names"},
-    {"res", 'r', "MM", "voxel size in mm (default 1)"},
+    {"res", 'r', "MM", "voxel size in mm, 0.05 to 50 (default 1)"},
     {"like", 0, "LABELS", "take the grid (dims, spacing, origin) from this label volume instead"},
     {"mesh-frame", 0, "world|tkr",
      "frame of the mesh coordinates: world (RAS mm, default); tkr = FreeSurfer surface RAS of the --like volume "

@@ -41,7 +41,10 @@ typedef struct vp_cmd {
     int (*run)(const struct vp_cmd *cmd, vp_opts *o);
 } vp_cmd;
 
-/* Every command also accepts -h/--help, -v/--verbose (repeatable) and -q/--quiet. */
+/* Every command also accepts -h/--help, -v/--verbose (repeatable), -q/--quiet and --threads N
+ * (0..vp_cli_max_threads(); the parser sets OpenMP's thread count, an out-of-range value is a
+ * usage error). */
+int vp_cli_max_threads(void);
 
 /* Parses argv (argv[0] is the subcommand name). Returns 0 on success, 1 when --help was printed
  * (the caller exits 0), -1 on a usage error (message printed). */
@@ -56,8 +59,13 @@ int vp_opts_has(const vp_opts *o, const char *name);
 /* All values of a repeatable option, in order; returns the count (values points into o). */
 int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max);
 
+/* Voxel sizes that --res accepts in every command (mm); vp_opts.c says why. */
+#define VP_RES_MIN_MM 0.05
+#define VP_RES_MAX_MM 50.0
+
 /* Typed getters: keep *out at its default when absent; a malformed value is an error naming the
- * option ("--res: 'abc' is not a number"). */
+ * option ("--res: 'abc' is not a number"), and so is one outside the option's range in the bound
+ * table of vp_opts.c (--res: VP_RES_MIN_MM..VP_RES_MAX_MM). */
 vp_status vp_opts_double(const vp_opts *o, const char *name, double *out);
 vp_status vp_opts_int(const vp_opts *o, const char *name, int *out);
 /* Comma-separated numbers "85,90,95" into out[0..max); *n receives the count. */

@@ -3,8 +3,10 @@
 #include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "vp_cli.h"
 #include "vp_units.h"
@@ -14,6 +16,7 @@ static const vp_opt_def common_opts[] = {
     {"help", 'h', NULL, "show this help and exit"},
     {"verbose", 'v', NULL, "more output (repeat for debug output)"},
     {"quiet", 'q', NULL, "errors only"},
+    {"threads", 0, "N", "threads for the parallel stages (default: all cores; at most 4 per core, 64 at least)"},
     VP_OPT_END,
 };
 
@@ -50,6 +53,37 @@ static int add_hit(vp_opts *o, const vp_opt_def *d, const char *value)
     o->hits[o->n_hits].def = d;
     o->hits[o->n_hits].value = value;
     o->n_hits++;
+    return 0;
+}
+
+int vp_cli_max_threads(void)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    long cap = 4 * (cores > 0 ? cores : 1);
+    return (int)(cap < 64 ? 64 : cap > 4096 ? 4096 : cap);
+}
+
+/* --threads N: 0 = all cores; more than vp_cli_max_threads() only adds overhead, and tens of
+ * thousands crash the OpenMP runtime (libgomp's team start overflows the stack). */
+static int apply_threads(const vp_cmd *cmd, const vp_opts *o)
+{
+    const char *v = vp_opts_get(o, "threads");
+    int n = -1, cap = vp_cli_max_threads();
+    if (!v) {
+        /* OMP_NUM_THREADS=100000 crashes libgomp at the first parallel region (its per-thread
+         * team data on the stack): the same bound applies to the environment */
+        if (omp_get_max_threads() <= cap) return 0;
+        fprintf(stderr, "voxphantom %s: OMP_NUM_THREADS asks for %d threads; at most %d (4 per core, 64 at least)\n",
+                cmd->name, omp_get_max_threads(), cap);
+        return -1;
+    }
+    if (vp_opts_int(o, "threads", &n) || n < 0 || n > cap) {
+        fprintf(stderr, "voxphantom %s: --threads '%s' must be a whole number from 0 (all cores) to %d (4 per core, "
+                        "64 at least) (see voxphantom %s --help)\n",
+                cmd->name, v, cap, cmd->name);
+        return -1;
+    }
+    if (n > 0) omp_set_num_threads(n);
     return 0;
 }
 
@@ -113,7 +147,7 @@ int vp_opts_parse(const vp_cmd *cmd, int argc, char **argv, vp_opts *o)
     for (int i = 0; i < o->n_hits; i++) verbose += strcmp(o->hits[i].def->name, "verbose") == 0;
     if (vp_opts_has(o, "quiet")) vp_log_set_level(VP_LOG_ERROR);
     else if (verbose) vp_log_set_level(VP_LOG_DEBUG);
-    return 0;
+    return apply_threads(cmd, o);
 }
 
 void vp_opts_free(vp_opts *o)
@@ -145,13 +179,38 @@ int vp_opts_all(const vp_opts *o, const char *name, const char **values, int max
     return n;
 }
 
+/* Ranges of numeric options, the same for every command that takes them; vp_opts_double and
+ * vp_opts_doubles check them. --res: 0.05 mm is finer than any anatomical image (micro-CT; the
+ * VHP photographs are 0.33 mm) and 50 mm coarser than any useful body phantom (a head is about
+ * 200 mm across), so a value outside is a typo or a unit mistake (metres, micrometres). */
+static const struct {
+    const char *name;
+    double lo, hi;
+    const char *unit;
+} k_bounds[] = {
+    {"res", VP_RES_MIN_MM, VP_RES_MAX_MM, "mm"},
+};
+
+static vp_status check_bounds(const char *name, const double *x, int n)
+{
+    for (size_t b = 0; b < sizeof k_bounds / sizeof k_bounds[0]; b++) {
+        if (strcmp(k_bounds[b].name, name) != 0) continue;
+        for (int i = 0; i < n; i++)
+            if (!(x[i] >= k_bounds[b].lo && x[i] <= k_bounds[b].hi))
+                return vp_error_set(VP_ERR_ARG, "--%s %g %s is outside %g..%g %s", name, x[i], k_bounds[b].unit,
+                                    k_bounds[b].lo, k_bounds[b].hi, k_bounds[b].unit);
+    }
+    return VP_OK;
+}
+
 vp_status vp_opts_double(const vp_opts *o, const char *name, double *out)
 {
     const char *v = vp_opts_get(o, name);
     if (!v) return VP_OK;
     char what[80];
     snprintf(what, sizeof what, "--%s", name);
-    return vp_parse_double(v, what, out);
+    vp_status s = vp_parse_double(v, what, out);
+    return s ? s : check_bounds(name, out, 1);
 }
 
 vp_status vp_opts_int(const vp_opts *o, const char *name, int *out)
@@ -172,22 +231,32 @@ vp_status vp_opts_doubles(const vp_opts *o, const char *name, double *out, int m
     if (!v) return VP_OK;
     char what[80];
     snprintf(what, sizeof what, "--%s", name);
-    return vp_parse_doubles(v, what, out, max, n);
+    vp_status s = vp_parse_doubles(v, what, out, max, n);
+    return s ? s : check_bounds(name, out, *n);
+}
+
+/* The message without a leading "NAME: " when NAME is the command's own name: library messages
+ * say which stage failed ("resample: voxel size 0 mm ..."), and the command already said it. */
+static const char *without_own_prefix(const vp_cmd *cmd, const char *msg)
+{
+    size_t n = strlen(cmd->name);
+    while (strncmp(msg, cmd->name, n) == 0 && msg[n] == ':' && msg[n + 1] == ' ') msg += n + 2;
+    return msg;
 }
 
 int vp_cli_fail(const vp_cmd *cmd)
 {
-    fprintf(stderr, "voxphantom %s: %s\n", cmd->name, vp_error_message());
+    fprintf(stderr, "voxphantom %s: %s\n", cmd->name, without_own_prefix(cmd, vp_error_message()));
     return 1;
 }
 
 int vp_cli_usage_error(const vp_cmd *cmd, const char *fmt, ...)
 {
+    char msg[1024];
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "voxphantom %s: ", cmd->name);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, " (see voxphantom %s --help)\n", cmd->name);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    fprintf(stderr, "voxphantom %s: %s (see voxphantom %s --help)\n", cmd->name, without_own_prefix(cmd, msg), cmd->name);
     return 2;
 }

@@ -3,6 +3,8 @@
 #ifndef VP_ERROR_H
 #define VP_ERROR_H
 
+#include <stddef.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -25,7 +27,13 @@ vp_status vp_error_set(vp_status code, const char *fmt, ...)
 #endif
     ;
 
-/* The last message of this thread ("" when none). */
+/* Text from a file, made fit to quote in a one-line message: at most size - 1 bytes into out,
+ * in single quotes, up to the first line break or NUL of text[0..len); bytes that are not
+ * printable ASCII become '?'; "..." follows when anything was cut. Returns out. */
+const char *vp_quote(const char *text, size_t len, char *out, size_t size);
+
+/* The last message of this thread ("" when none). Messages are one line: vp_error_set turns line
+ * breaks and other control bytes into spaces and '?'. */
 const char *vp_error_message(void);
 void vp_error_clear(void);
 

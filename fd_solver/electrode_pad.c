@@ -189,6 +189,29 @@ static vp_status overlap_error(const char *what, int other)
                         what, other);
 }
 
+/* 1 + the index of another electrode whose pad has a cell within r mm of p, else 0. */
+static int pad_near(const vp_domain *d, uint8_t me, const double p[3], double r)
+{
+    const vp_grid *g = &d->grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        double q = (p[a] - g->origin_mm[a]) / g->spacing_mm[a], w = r / g->spacing_mm[a];
+        lo[a] = (int)fmax(0, floor(q - w)), hi[a] = (int)fmin(dims[a] - 1, ceil(q + w));
+        if (lo[a] > hi[a]) return 0;
+    }
+    for (int k = lo[2]; k <= hi[2]; k++)
+        for (int j = lo[1]; j <= hi[1]; j++)
+            for (int i = lo[0]; i <= hi[0]; i++) {
+                uint8_t o = d->owner[vp_grid_index(g, i, j, k)];
+                double x[3];
+                vp_grid_to_world(g, i, j, k, x);
+                double e[3] = {x[0] - p[0], x[1] - p[1], x[2] - p[2]};
+                if (o && o != me && dot3(e, e) <= r * r) return o;
+            }
+    return 0;
+}
+
 vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what, const double p_mm[3],
                        const vp_pad_spec *spec, vp_pad *pad)
 {
@@ -201,15 +224,34 @@ vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const 
         !(spec->thickness_mm >= 0) || !isfinite(spec->angle_deg))
         return vp_error_set(VP_ERR_ARG, "%s: pad size and thickness must be positive numbers", what);
 
-    /* 1. project onto the skin */
+    /* 1. project onto the skin; a position beyond the grid by more than the projection's reach
+     * can only be a mistake (and 1e308 would overflow the distances) */
+    double tol = fmax(10.0, 2 * hmax), glo[3], ghi[3];
+    const int gn[3] = {g->nx, g->ny, g->nz};
+    for (int a = 0; a < 3; a++) {
+        glo[a] = g->origin_mm[a] - 0.5 * g->spacing_mm[a];
+        ghi[a] = g->origin_mm[a] + (gn[a] - 0.5) * g->spacing_mm[a];
+    }
+    for (int a = 0; a < 3; a++)
+        if (!(p_mm[a] >= glo[a] - tol && p_mm[a] <= ghi[a] + tol))
+            return vp_error_set(VP_ERR_ARG,
+                                "%s: position (%g, %g, %g) mm is outside the grid (x %.1f to %.1f, y %.1f to %.1f, "
+                                "z %.1f to %.1f mm)",
+                                what, p_mm[0], p_mm[1], p_mm[2], glo[0], ghi[0], glo[1], ghi[1], glo[2], ghi[2]);
     int sc[3];
     double d2;
-    if (!nearest_surface_cell(d, sigma_of_id, p_mm, sc, &d2))
-        return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", what);
-    double tol = fmax(10.0, 2 * hmax);
-    if (sqrt(d2) > tol)
+    int found = nearest_surface_cell(d, sigma_of_id, p_mm, sc, &d2);
+    if (!found || sqrt(d2) > tol) {
+        /* the skin here may be covered by a pad already: then the electrodes share a place */
+        int other = pad_near(d, me, p_mm, tol);
+        if (other)
+            return vp_error_set(VP_ERR_ARG, "%s: the pads overlap: position (%.1f, %.1f, %.1f) mm lies under the pad of "
+                                "electrode %d (give the electrodes different positions)",
+                                what, p_mm[0], p_mm[1], p_mm[2], other);
+        if (!found) return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", what);
         return vp_error_set(VP_ERR_ARG, "%s: position (%.1f, %.1f, %.1f) mm is off the body (the skin is %.1f mm away)",
                             what, p_mm[0], p_mm[1], p_mm[2], sqrt(d2));
+    }
     footprint fp = {.spec = spec};
     vp_grid_to_world(g, sc[0], sc[1], sc[2], fp.s);
     surface_normal(d, fp.s, fmax(8.0, 3 * hmax), fp.n);

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include <zlib.h>
 
@@ -106,7 +107,11 @@ static vp_status read_header(FILE *fp, const char *path, mha_header *h)
     char line[2048];
     while (fgets(line, sizeof line, fp)) {
         char *eq = strchr(line, '=');
-        if (!eq) return vp_error_set(VP_ERR_FORMAT, "%s: not a MetaImage header line: %.40s", path, line);
+        if (!eq) {
+            char q[48];
+            return vp_error_set(VP_ERR_FORMAT, "%s: not a MetaImage header line: %s", path,
+                                vp_quote(line, strlen(line), q, sizeof q));
+        }
         char *k = line, *v = eq + 1;
         *eq = '\0';
         while (*k == ' ') k++;
@@ -135,43 +140,61 @@ static vp_status read_header(FILE *fp, const char *path, mha_header *h)
     return vp_error_set(VP_ERR_FORMAT, "%s: MetaImage header without ElementDataFile", path);
 }
 
-/* Reads the element bytes (decompressed) of a header. */
-static vp_status read_elements(FILE *fp, const char *path, const mha_header *h, unsigned char *dst, size_t want)
+/* The stream holding the element bytes (fp itself for LOCAL, else the data file, opened here)
+ * and how many bytes it has left. */
+static vp_status open_data(FILE *fp, const char *path, const mha_header *h, FILE **df, size_t *avail)
 {
-    FILE *df = fp;
-    char dpath[4096];
+    *df = fp;
+    if (!h->datafile[0]) return vp_error_set(VP_ERR_FORMAT, "%s: ElementDataFile is empty", path);
     if (strcasecmp(h->datafile, "LOCAL") != 0) {
+        char dpath[4096], q[48];
         if (strchr(h->datafile, ' ') || strchr(h->datafile, '%'))
-            return vp_error_set(VP_ERR_FORMAT, "%s: lists of data files are not supported", path);
+            return vp_error_set(VP_ERR_FORMAT, "%s: lists of data files are not supported (ElementDataFile %s)", path,
+                                vp_quote(h->datafile, strlen(h->datafile), q, sizeof q));
         const char *slash = strrchr(path, '/');
         if (h->datafile[0] == '/') snprintf(dpath, sizeof dpath, "%s", h->datafile);
         else snprintf(dpath, sizeof dpath, "%.*s%s", slash ? (int)(slash - path + 1) : 0, path, h->datafile);
-        df = fopen(dpath, "rb");
-        if (!df) return vp_error_set(VP_ERR_IO, "%s: cannot open its data file %s: %s", path, dpath, strerror(errno));
+        *df = fopen(dpath, "rb");
+        if (!*df) return vp_error_set(VP_ERR_IO, "%s: cannot open its data file %s: %s", path, dpath, strerror(errno));
     }
-    vp_status s = VP_OK;
-    if (!h->compressed) {
-        if (fread(dst, 1, want, df) != want) s = vp_error_set(VP_ERR_FORMAT, "%s: voxel data truncated", path);
-    } else {
-        z_stream z;
-        memset(&z, 0, sizeof z);
-        if (inflateInit(&z) != Z_OK) s = vp_error_set(VP_ERR_MEM, "%s: zlib init failed", path);
-        z.next_out = dst;
-        z.avail_out = (uInt)want;
-        unsigned char buf[1 << 16];
-        int zr = Z_OK;
-        while (!s && z.avail_out > 0 && zr != Z_STREAM_END) {
+    long here = ftell(*df);
+    struct stat st;
+    if (here < 0 || fstat(fileno(*df), &st) != 0 || !S_ISREG(st.st_mode)) {
+        if (*df != fp) fclose(*df);
+        *df = NULL;
+        return vp_error_set(VP_ERR_IO, "%s: its voxel data is not a regular file", path);
+    }
+    *avail = st.st_size > here ? (size_t)(st.st_size - here) : 0;
+    return VP_OK;
+}
+
+/* Reads `want` element bytes (decompressed) from df. */
+static vp_status read_elements(FILE *df, const char *path, const mha_header *h, unsigned char *dst, size_t want)
+{
+    if (!h->compressed)
+        return fread(dst, 1, want, df) == want ? VP_OK : vp_error_set(VP_ERR_FORMAT, "%s: voxel data truncated", path);
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit(&z) != Z_OK) return vp_error_set(VP_ERR_MEM, "%s: zlib init failed", path);
+    unsigned char buf[1 << 16];
+    size_t done = 0;
+    int zr = Z_OK;
+    while (done < want && zr != Z_STREAM_END) {
+        if (!z.avail_in) {
             z.avail_in = (uInt)fread(buf, 1, sizeof buf, df);
             if (!z.avail_in) break;
             z.next_in = buf;
-            zr = inflate(&z, Z_NO_FLUSH);
-            if (zr != Z_OK && zr != Z_STREAM_END) break;
         }
-        if (!s && z.avail_out > 0) s = vp_error_set(VP_ERR_FORMAT, "%s: compressed voxel data truncated or corrupt", path);
-        inflateEnd(&z);
+        /* avail_out is 32 bits: large volumes inflate in 1 GiB pieces */
+        size_t piece = want - done < ((size_t)1 << 30) ? want - done : (size_t)1 << 30;
+        z.next_out = dst + done;
+        z.avail_out = (uInt)piece;
+        zr = inflate(&z, Z_NO_FLUSH);
+        done += piece - z.avail_out;
+        if (zr != Z_OK && zr != Z_STREAM_END) break;
     }
-    if (df != fp) fclose(df);
-    return s;
+    inflateEnd(&z);
+    return done == want ? VP_OK : vp_error_set(VP_ERR_FORMAT, "%s: compressed voxel data truncated or corrupt", path);
 }
 
 vp_status vp_mha_read_labels(const char *path, vp_labels *out)
@@ -188,7 +211,11 @@ vp_status vp_mha_read_labels(const char *path, vp_labels *out)
         if (!strcmp(h.type, types[i].name)) size = types[i].size, sgn = types[i].is_signed;
     if (!s && (h.ndims != 3 || !h.has_dims || h.channels != 1))
         s = vp_error_set(VP_ERR_FORMAT, "%s: a label map is a 3-D scalar MetaImage", path);
-    if (!s && !size) s = vp_error_set(VP_ERR_FORMAT, "%s: element type '%s' cannot hold label ids", path, h.type);
+    if (!s && !size) {
+        char q[40];
+        s = vp_error_set(VP_ERR_FORMAT, "%s: element type %s cannot hold label ids", path,
+                         vp_quote(h.type, strlen(h.type), q, sizeof q));
+    }
     vp_grid g;
     vp_nifti_orient o;
     if (!s) {
@@ -201,14 +228,25 @@ vp_status vp_mha_read_labels(const char *path, vp_labels *out)
         s = vp_affine_grid(m, h.dims, path, &g, &o);
     }
     unsigned char *raw = NULL;
-    size_t n = 0;
+    size_t n = 0, avail = 0;
+    FILE *df = NULL;
+    if (!s) s = open_data(fp, path, &h, &df, &avail);
+    /* The data must be able to hold what the header says before anything that large is
+     * allocated: raw bytes one for one, zlib streams at most 1032 bytes per byte (deflate's
+     * limit). */
+    double want = s ? 0 : (double)h.dims[0] * h.dims[1] * h.dims[2] * size;
+    if (!s && (h.compressed ? want > 1032.0 * (double)avail + 64 : want > (double)avail))
+        s = vp_error_set(VP_ERR_FORMAT, "%s: header says %d x %d x %d voxels of %d bytes (%.4g bytes), but the %s holds "
+                         "%zu bytes: truncated", path, h.dims[0], h.dims[1], h.dims[2], size, want,
+                         h.compressed ? "compressed data" : "data", avail);
     if (!s) s = vp_labels_alloc(out, &g, 0);
     if (!s) {
         n = vp_grid_count(&g);
         raw = malloc(n * (size_t)size);
         if (!raw) s = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
     }
-    if (!s) s = read_elements(fp, path, &h, raw, n * (size_t)size);
+    if (!s) s = read_elements(df, path, &h, raw, n * (size_t)size);
+    if (df && df != fp) fclose(df);
     fclose(fp);
     const uint16_t probe = 1;
     int swap = h.msb != (*(const unsigned char *)&probe == 0);

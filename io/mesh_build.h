@@ -14,6 +14,11 @@ typedef struct {
 
 void vp_mb_init(vp_mesh_build *b);
 vp_status vp_mb_node(vp_mesh_build *b, double x, double y, double z);
+/* vp_mb_node after a check that names the element when a coordinate is NaN or Inf:
+ * "PATH: KIND N has a non-finite coordinate (NaN or Inf)", e.g. kind "facet", "vertex", "line". */
+vp_status vp_mb_node_of(vp_mesh_build *b, const double x[3], const char *path, const char *kind, long n);
+/* An index read as a number: 1 and *out set when v is a whole number in [0, n); n <= INT32_MAX. */
+int vp_mb_index(double v, long n, int32_t *out);
 vp_status vp_mb_face(vp_mesh_build *b, int32_t a, int32_t c, int32_t d, uint16_t tissue);
 /* Moves the result into m (trimming, dropping tissue ids when all faces have none). */
 void vp_mb_finish(vp_mesh_build *b, vp_mesh *m);

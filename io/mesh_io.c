@@ -25,6 +25,21 @@ vp_status vp_mb_node(vp_mesh_build *b, double x, double y, double z)
     return VP_OK;
 }
 
+vp_status vp_mb_node_of(vp_mesh_build *b, const double x[3], const char *path, const char *kind, long n)
+{
+    if (!isfinite(x[0]) || !isfinite(x[1]) || !isfinite(x[2]))
+        return vp_error_set(VP_ERR_NUMERIC, "%s: %s %ld has a non-finite coordinate (NaN or Inf)", path, kind, n);
+    return vp_mb_node(b, x[0], x[1], x[2]);
+}
+
+int vp_mb_index(double v, long n, int32_t *out)
+{
+    /* compared as doubles first: a cast of NaN or 1e30 to an integer is undefined */
+    if (!(v >= 0 && v < (double)n && v < 2147483647.0 && v == floor(v))) return 0;
+    *out = (int32_t)v;
+    return 1;
+}
+
 vp_status vp_mb_face(vp_mesh_build *b, int32_t a, int32_t c, int32_t d, uint16_t tissue)
 {
     if (b->m.nt == b->cap_t) {

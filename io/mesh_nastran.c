@@ -2,6 +2,7 @@
  * columns), large (16 columns, "*" continuation) or free (comma) field format. PID is the
  * tissue id. A file with BEGIN BULK must end with ENDDATA, which is how truncation shows. */
 #include <ctype.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -165,7 +166,10 @@ vp_status vp_mesh_read_nastran(const char *path, vp_mesh *m)
             }
             map[nmap].id = id, map[nmap].idx = mb.m.np;
             nmap++;
-            s = vp_mb_node(&mb, x[0], x[1], x[2]);
+            if (!isfinite(x[0]) || !isfinite(x[1]) || !isfinite(x[2]))
+                s = vp_error_set(VP_ERR_NUMERIC, "%s:%d: GRID %ld has a non-finite coordinate (NaN or Inf)", path, lineno,
+                                 id);
+            else s = vp_mb_node(&mb, x[0], x[1], x[2]);
         } else if (strcasecmp(nm, "CTRIA3") == 0 || strcasecmp(nm, "CQUAD4") == 0) {
             int quad = strcasecmp(nm, "CQUAD4") == 0;
             long v[6];
@@ -174,6 +178,11 @@ vp_status vp_mesh_read_nastran(const char *path, vp_mesh *m)
             for (int k = 1; ok && k < need; k++) ok = nas_int(c.f[k], &v[k - 1]);
             if (!ok) {
                 s = vp_error_set(VP_ERR_FORMAT, "%s:%d: incomplete or malformed %s card", path, lineno, nm);
+                break;
+            }
+            if (v[1] < 0 || v[1] > 65535) { /* the PID becomes a tissue id */
+                s = vp_error_set(VP_ERR_FORMAT, "%s:%d: %s %ld has PID %ld; tissue ids are 0..65535", path, lineno, nm,
+                                 v[0], v[1]);
                 break;
             }
             for (int tri = 0; tri < (quad ? 2 : 1); tri++) {
@@ -195,8 +204,11 @@ vp_status vp_mesh_read_nastran(const char *path, vp_mesh *m)
     }
     if (!s && begin && !end) s = vp_error_set(VP_ERR_FORMAT, "%s: no ENDDATA card: the file is truncated", path);
     if (!s && nel == 0) s = vp_error_set(VP_ERR_FORMAT, "%s: no CTRIA3 elements found", path);
+    if (!s && nmap == 0) s = vp_error_set(VP_ERR_FORMAT, "%s: no GRID cards found", path);
     if (!s) {
         qsort(map, (size_t)nmap, sizeof *map, cmp_id);
+        for (int32_t i = 1; i < nmap && !s; i++)
+            if (map[i].id == map[i - 1].id) s = vp_error_set(VP_ERR_FORMAT, "%s: GRID %ld is defined twice", path, map[i].id);
         for (size_t e = 0; e < nel && !s; e += 4) {
             int32_t g[3];
             for (int k = 0; k < 3 && !s; k++) {
@@ -205,7 +217,7 @@ vp_status vp_mesh_read_nastran(const char *path, vp_mesh *m)
                     s = vp_error_set(VP_ERR_FORMAT, "%s: element %zu refers to GRID %ld, which is not defined", path,
                                      e / 4 + 1, elems[e + k]);
             }
-            if (!s) s = vp_mb_face(&mb, g[0], g[1], g[2], (uint16_t)(elems[e + 3] > 0 ? elems[e + 3] : 0));
+            if (!s) s = vp_mb_face(&mb, g[0], g[1], g[2], (uint16_t)elems[e + 3]);
         }
     }
     free(map), free(elems), free(buf);

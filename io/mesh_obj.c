@@ -29,7 +29,7 @@ vp_status vp_mesh_read_obj(const char *path, vp_mesh *m)
                 if (e == q) s = vp_error_set(VP_ERR_FORMAT, "%s:%d: malformed vertex", path, lineno);
                 q = e;
             }
-            if (!s) s = vp_mb_node(&mb, x[0], x[1], x[2]);
+            if (!s) s = vp_mb_node_of(&mb, x, path, "vertex on line", lineno);
         } else if ((p[0] == 'o' || p[0] == 'g') && (p[1] == ' ' || p[1] == '\t')) {
             if (last_face_group == group) group++;
             if (!name[0]) snprintf(name, sizeof name, "%s", p + 2);
@@ -37,13 +37,21 @@ vp_status vp_mesh_read_obj(const char *path, vp_mesh *m)
             int32_t idx[64];
             int k = 0;
             char *q = p + 2;
-            while (*q && k < 64) {
+            while (*q) {
                 while (*q == ' ' || *q == '\t' || *q == '\r') q++;
                 if (!*q) break;
                 char *e;
                 long v = strtol(q, &e, 10);
                 if (e == q) {
                     s = vp_error_set(VP_ERR_FORMAT, "%s:%d: malformed face", path, lineno);
+                    break;
+                }
+                /* 1-based, or negative: relative to the vertices read so far; beyond int32 the
+                 * cast would wrap onto a valid-looking index */
+                if (k == 64 || v == 0 || v > INT32_MAX || (v < 0 && -v > mb.m.np)) {
+                    s = k == 64 ? vp_error_set(VP_ERR_FORMAT, "%s:%d: face with more than 64 vertices", path, lineno)
+                                : vp_error_set(VP_ERR_FORMAT, "%s:%d: face refers to vertex %ld, but %d are defined so far",
+                                               path, lineno, v, (int)mb.m.np);
                     break;
                 }
                 idx[k++] = (int32_t)(v < 0 ? mb.m.np + v : v - 1);

@@ -1,6 +1,7 @@
 /* OFF (Object File Format): "OFF", counts, vertices, then "k i j l ..." faces (fanned). Also
  * the FreeSurfer ASCII surface (.asc): a comment line, "nverts nfaces", "x y z 0" rows and
  * "i j k 0" rows with 0-based indices. Both are plain number streams, read the same way. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -31,7 +32,9 @@ static int next_num(numstream *ns, double *x)
 static vp_status read_counts(numstream *ns, long *nv, long *nf)
 {
     double a, b;
-    if (!next_num(ns, &a) || !next_num(ns, &b) || a < 0 || b < 0 || a > 1e9 || b > 1e9)
+    /* whole numbers up to 1e9 (compared before the casts: NaN passes no test) */
+    if (!next_num(ns, &a) || !next_num(ns, &b) || !(a >= 0 && a <= 1e9 && a == floor(a)) ||
+        !(b >= 0 && b <= 1e9 && b == floor(b)))
         return vp_error_set(VP_ERR_FORMAT, "%s: missing or bad vertex/face counts", ns->path);
     *nv = (long)a, *nf = (long)b;
     return VP_OK;
@@ -54,16 +57,23 @@ static vp_status read_stream(const char *path, const char *text, int asc, vp_mes
         int ok = next_num(&ns, &x[0]) && next_num(&ns, &x[1]) && next_num(&ns, &x[2]);
         if (ok && asc) ok = next_num(&ns, &x[3]);
         if (!ok) s = vp_error_set(VP_ERR_FORMAT, "%s: truncated: vertex %ld of %ld missing or malformed", path, v + 1, nv);
-        else s = vp_mb_node(&mb, x[0], x[1], x[2]);
+        else s = vp_mb_node_of(&mb, x, path, "vertex", v + 1);
     }
     for (long f = 0; f < nf && !s; f++) {
-        double k = 3, idx[64];
-        if (!asc && (!next_num(&ns, &k) || k < 3 || k > 64)) {
+        double k = 3, v;
+        int32_t idx[64];
+        if (!asc && (!next_num(&ns, &k) || !(k >= 3 && k <= 64 && k == floor(k)))) {
             s = vp_error_set(VP_ERR_FORMAT, "%s: truncated or bad face %ld of %ld", path, f + 1, nf);
             break;
         }
         int ok = 1;
-        for (int j = 0; j < (int)k && ok; j++) ok = next_num(&ns, &idx[j]);
+        for (int j = 0; j < (int)k && ok && !s; j++) {
+            ok = next_num(&ns, &v);
+            if (ok && !vp_mb_index(v, nv, &idx[j]))
+                s = vp_error_set(VP_ERR_FORMAT, "%s: face %ld refers to vertex %g, but the vertices are 0..%ld", path,
+                                 f + 1, v, nv - 1);
+        }
+        if (s) break;
         double dummy;
         if (ok && asc) ok = next_num(&ns, &dummy);
         if (!ok) {
@@ -72,8 +82,7 @@ static vp_status read_stream(const char *path, const char *text, int asc, vp_mes
         }
         if (!asc) /* OFF may carry colours after the indices */
             while (*ns.p && *ns.p != '\n') ns.p++;
-        for (int j = 1; j + 1 < (int)k && !s; j++)
-            s = vp_mb_face(&mb, (int32_t)idx[0], (int32_t)idx[j], (int32_t)idx[j + 1], 0);
+        for (int j = 1; j + 1 < (int)k && !s; j++) s = vp_mb_face(&mb, idx[0], idx[j], idx[j + 1], 0);
     }
     if (s) {
         vp_mb_free(&mb);

@@ -1,5 +1,6 @@
 /* PLY (Turk 1994): ASCII write; ASCII and binary little-endian read of "element vertex" with
  * x, y, z (any scalar type) and "element face" with a vertex_indices list (polygons fanned). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -86,17 +87,22 @@ vp_status vp_mesh_read_ply(const char *path, vp_mesh *m)
             cur = strcmp(b, "vertex") == 0 ? 0 : strcmp(b, "face") == 0 ? 1 : -2;
             if (cur >= 0) el[cur].count = atol(c);
             else s = vp_error_set(VP_ERR_FORMAT, "%s: PLY element %s is not supported", path, b);
-        } else if (k >= 3 && strcmp(a, "property") == 0 && cur >= 0 && el[cur].nprop < MAXPROP) {
+        } else if (k >= 3 && strcmp(a, "property") == 0 && cur >= 0) {
             element *E = &el[cur];
-            int i = E->nprop++;
-            if (strcmp(b, "list") == 0 && k >= 5) {
+            if (E->nprop == MAXPROP) {
+                s = vp_error_set(VP_ERR_FORMAT, "%s: more than %d PLY properties in one element", path, MAXPROP);
+                break;
+            }
+            int i = E->nprop++, list = strcmp(b, "list") == 0;
+            if (list && k >= 5) {
                 E->list_count[i] = type_of(c), E->type[i] = type_of(d);
                 snprintf(E->name[i], 32, "%s", e);
             } else {
-                E->list_count[i] = T_NONE, E->type[i] = type_of(b);
+                E->list_count[i] = T_NONE, E->type[i] = list ? T_NONE : type_of(b);
                 snprintf(E->name[i], 32, "%s", c);
             }
-            if (E->type[i] == T_NONE) s = vp_error_set(VP_ERR_FORMAT, "%s: unknown PLY property type", path);
+            if (E->type[i] == T_NONE || (list && E->list_count[i] == T_NONE))
+                s = vp_error_set(VP_ERR_FORMAT, "%s: unknown PLY property type in '%s %s %s'", path, a, b, c);
         }
         p = nl + 1;
     }
@@ -105,6 +111,11 @@ vp_status vp_mesh_read_ply(const char *path, vp_mesh *m)
     const unsigned char *q = (const unsigned char *)body, *qend = (const unsigned char *)buf + len;
     char *tp = body;
     for (int E = 0; E < 2 && !s; E++) {
+        /* every row takes at least one byte of the file: a count beyond its size is corrupt, and
+         * rows without properties would otherwise be counted out one by one */
+        if (el[E].count < 0 || (el[E].count > 0 && (el[E].nprop == 0 || (size_t)el[E].count > len)))
+            s = vp_error_set(VP_ERR_FORMAT, "%s: PLY element %s says %ld rows%s, more than a file of %zu bytes holds", path,
+                             E ? "face" : "vertex", el[E].count, el[E].nprop ? "" : " of no properties", len);
         for (long r = 0; r < el[E].count && !s; r++) {
             double xyz[3] = {0, 0, 0};
             for (int i = 0; i < el[E].nprop && !s; i++) {
@@ -121,8 +132,9 @@ vp_status vp_mesh_read_ply(const char *path, vp_mesh *m)
                         if (e2 == tp) goto trunc;
                         tp = e2;
                     }
-                    if (cnt < 0 || cnt > 64) {
-                        s = vp_error_set(VP_ERR_FORMAT, "%s: PLY list of %g items", path, cnt);
+                    if (!(cnt >= 0 && cnt <= 64 && cnt == floor(cnt))) {
+                        s = vp_error_set(VP_ERR_FORMAT, "%s: PLY list of %g items (%s %ld)", path, cnt,
+                                         E ? "face" : "vertex", r + 1);
                         break;
                     }
                     nitems = (int)cnt;
@@ -145,11 +157,15 @@ vp_status vp_mesh_read_ply(const char *path, vp_mesh *m)
                     else if (!strcmp(nm, "z")) xyz[2] = vals[0];
                 } else if (E == 1 && el[E].list_count[i] != T_NONE &&
                            (!strcmp(el[E].name[i], "vertex_indices") || !strcmp(el[E].name[i], "vertex_index"))) {
-                    for (int j = 1; j + 1 < nitems && !s; j++)
-                        s = vp_mb_face(&mb, (int32_t)vals[0], (int32_t)vals[j], (int32_t)vals[j + 1], 0);
+                    int32_t idx[64];
+                    for (int j = 0; j < nitems && !s; j++)
+                        if (!vp_mb_index(vals[j], el[0].count, &idx[j]))
+                            s = vp_error_set(VP_ERR_FORMAT, "%s: face %ld refers to vertex %g, but the vertices are 0..%ld",
+                                             path, r + 1, vals[j], el[0].count - 1);
+                    for (int j = 1; j + 1 < nitems && !s; j++) s = vp_mb_face(&mb, idx[0], idx[j], idx[j + 1], 0);
                 }
             }
-            if (!s && E == 0) s = vp_mb_node(&mb, xyz[0], xyz[1], xyz[2]);
+            if (!s && E == 0) s = vp_mb_node_of(&mb, xyz, path, "vertex", r + 1);
         }
     }
     goto done;

@@ -23,7 +23,8 @@ static vp_status read_binary(const char *path, const unsigned char *b, size_t le
         for (int v = 0; v < 3; v++) {
             float x[3];
             memcpy(x, r + 12 * v, 12);
-            vp_status s = vp_mb_node(mb, x[0], x[1], x[2]);
+            double xd[3] = {x[0], x[1], x[2]};
+            vp_status s = vp_mb_node_of(mb, xd, path, "facet", (long)f + 1);
             if (s) return s;
         }
         vp_status s = vp_mb_face(mb, 3 * (int32_t)f, 3 * (int32_t)f + 1, 3 * (int32_t)f + 2, 0);
@@ -46,7 +47,8 @@ static int word_is(const char *p, const char *w)
 
 static vp_status read_ascii(const char *path, const char *p, vp_mesh_build *mb, char *name)
 {
-    int solid = 0, nv = 0, line = 1;
+    int solid = 0, nv = 0;
+    long facets = 0;
     for (;;) {
         p = skip_ws(p);
         if (!*p) break;
@@ -67,20 +69,20 @@ static vp_status read_ascii(const char *path, const char *p, vp_mesh_build *mb, 
                 if (e == q) return vp_error_set(VP_ERR_FORMAT, "%s: bad vertex line in ASCII STL", path);
                 q = e;
             }
-            vp_status s = vp_mb_node(mb, x[0], x[1], x[2]);
+            if (nv == 3) return vp_error_set(VP_ERR_FORMAT, "%s: facet %ld has more than 3 vertices", path, facets + 1);
+            vp_status s = vp_mb_node_of(mb, x, path, "facet", facets + 1);
             if (s) return s;
             nv++;
         } else if (word_is(p, "endloop")) {
-            if (nv != 3) return vp_error_set(VP_ERR_FORMAT, "%s: facet with %d vertices in ASCII STL", path, nv);
+            if (nv != 3) return vp_error_set(VP_ERR_FORMAT, "%s: facet %ld has %d vertices", path, facets + 1, nv);
             int32_t b0 = mb->m.np - 3;
             vp_status s = vp_mb_face(mb, b0, b0 + 1, b0 + 2, (uint16_t)solid);
             if (s) return s;
             nv = 0;
+            facets++;
         }
         while (*p && *p != '\n') p++;
-        line++;
     }
-    (void)line;
     if (solid == 0) return vp_error_set(VP_ERR_FORMAT, "%s: not an STL file", path);
     if (nv != 0) return vp_error_set(VP_ERR_FORMAT, "%s: truncated ASCII STL (facet not closed)", path);
     if (solid == 1) mb->any_tissue = 0;

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -13,6 +14,52 @@
 
 #include "vp_log.h"
 #include "vp_nifti_common.h"
+
+/* libniftiio prints some of its errors itself ("** ERROR: nifti_convert_nhdr2nim: bad datatype"),
+ * whatever its debug level. While it reads, stderr goes to a memory file; what it printed is
+ * dropped, or becomes the reason in our one-line message. The redirection is process-wide:
+ * nothing else may print from another thread meanwhile (readers run on the calling thread). */
+typedef struct {
+    int saved, fd;
+} err_catch;
+
+static void catch_begin(err_catch *c)
+{
+    fflush(stderr);
+    c->fd = memfd_create("vp-nifti-stderr", 0);
+    c->saved = c->fd >= 0 ? dup(STDERR_FILENO) : -1;
+    if (c->saved < 0 || dup2(c->fd, STDERR_FILENO) < 0) {
+        if (c->saved >= 0) close(c->saved);
+        if (c->fd >= 0) close(c->fd);
+        c->fd = c->saved = -1;
+    }
+}
+
+/* Restores stderr; the library's last message, without its "** ERROR: function:" prefix, into
+ * why (empty when it printed nothing). */
+static void catch_end(err_catch *c, char *why, size_t n)
+{
+    why[0] = '\0';
+    if (c->fd < 0) return;
+    fflush(stderr);
+    dup2(c->saved, STDERR_FILENO);
+    close(c->saved);
+    char buf[1024];
+    ssize_t got = pread(c->fd, buf, sizeof buf - 1, 0);
+    close(c->fd);
+    if (got <= 0) return;
+    buf[got] = '\0';
+    char *line = buf, *nl;
+    while ((nl = strchr(line, '\n')) && nl[1]) line = nl + 1; /* the last line says most */
+    line[strcspn(line, "\n")] = '\0';
+    char *p = strstr(line, "ERROR:");
+    if (p) line = p + 6;
+    while (*line == ' ') line++;
+    size_t id = strspn(line, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_");
+    if (id && line[id] == ':') line += id + 1; /* "nifti_convert_nhdr2nim: bad datatype" */
+    while (*line == ' ') line++;
+    vp_quote(line, strlen(line), why, n);
+}
 
 static mat44 grid_affine(const vp_grid *g)
 {
@@ -103,22 +150,42 @@ static vp_status check_complete(const nifti_image *nim, const char *path)
     return VP_OK;
 }
 
+/* nifti_image_read(path, 0) with libniftiio's own messages caught; NULL with our error set. */
+static nifti_image *read_header(const char *path)
+{
+    nifti_set_debug_level(0);
+    err_catch c;
+    char why[160];
+    catch_begin(&c);
+    nifti_image *nim = nifti_image_read(path, 0);
+    catch_end(&c, why, sizeof why);
+    if (!nim)
+        vp_error_set(VP_ERR_FORMAT, "%s: not a readable NIfTI-1 or Analyze 7.5 file%s%s%s", path,
+                     why[0] ? " (libniftiio: " : "", why, why[0] ? ")" : "");
+    return nim;
+}
+
 vp_status vp_nifti_open(const char *path, nifti_image **out)
 {
     *out = NULL;
     struct stat st;
     if (stat(path, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-    nifti_set_debug_level(0);
-    nifti_image *nim = nifti_image_read(path, 0);
-    if (!nim) return vp_error_set(VP_ERR_FORMAT, "%s: not a readable NIfTI-1 or Analyze 7.5 file", path);
+    nifti_image *nim = read_header(path);
+    if (!nim) return VP_ERR_FORMAT;
     vp_status s = check_complete(nim, path);
     if (s) {
         nifti_image_free(nim);
         return s;
     }
-    if (nifti_image_load(nim) != 0 || !nim->data) {
+    err_catch c;
+    char why[160];
+    catch_begin(&c);
+    int bad = nifti_image_load(nim) != 0 || !nim->data;
+    catch_end(&c, why, sizeof why);
+    if (bad) {
         nifti_image_free(nim);
-        return vp_error_set(VP_ERR_FORMAT, "%s: image data missing or truncated", path);
+        return vp_error_set(VP_ERR_FORMAT, "%s: image data missing or truncated%s%s%s", path, why[0] ? " (libniftiio: " : "",
+                            why, why[0] ? ")" : "");
     }
     *out = nim;
     return VP_OK;
@@ -202,9 +269,8 @@ vp_status vp_nifti_file_affine(const char *path, double m[3][4], int dims[3])
 {
     struct stat st;
     if (stat(path, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-    nifti_set_debug_level(0);
-    nifti_image *nim = nifti_image_read(path, 0);
-    if (!nim) return vp_error_set(VP_ERR_FORMAT, "%s: not a readable NIfTI-1 or Analyze 7.5 file", path);
+    nifti_image *nim = read_header(path);
+    if (!nim) return VP_ERR_FORMAT;
     vp_nifti_affine(nim, m);
     dims[0] = nim->nx, dims[1] = nim->ny, dims[2] = nim->nz;
     nifti_image_free(nim);

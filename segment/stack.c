@@ -3,6 +3,7 @@
 #include "vp_stack.h"
 
 #include <ctype.h>
+#include <limits.h>
 #include <dirent.h>
 #include <errno.h>
 #include <glob.h>
@@ -32,7 +33,7 @@ long vp_stack_name_index(const char *path, int *vhp)
         char *end;
         long num = strtol(base + 3, &end, 10);
         char letter = (char)tolower((unsigned char)*end);
-        if (letter >= 'a' && letter <= 'c' && end[1] == '.') {
+        if (letter >= 'a' && letter <= 'c' && end[1] == '.' && num < LONG_MAX / 4) { /* 3 * num must not overflow */
             *vhp = 1;
             return 3 * num + (letter - 'a');
         }

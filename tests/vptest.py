@@ -2,8 +2,17 @@
 
 Tests run with Debian's /usr/bin/python3 so that the real readers from Debian packages
 (nibabel, h5py, vtk, openvdb, meep) are importable. ctest sets VP_BIN, VP_DATA and VP_SRC.
+
+Skips: a skip after a failed check fails the test (what was checked before stays checked).
+A reader or program from a package that scripts/install-deps.sh installs (need_module,
+need_program) is a skip on a developer's machine but a failure in CI (VP_CI=1, set by .ci/run,
+or CI set by the CI system): there every such package must be present, so its test must run.
+Missing ../shared/data (need_data) stays a skip everywhere.
 """
+import importlib
 import os
+import re
+import shutil
 import subprocess
 import sys
 
@@ -15,8 +24,56 @@ _failures = 0
 
 
 def skip(why):
+    """Ends the test as skipped (exit 77), or as failed when a check failed before."""
+    if _failures:
+        print(f"{_failures} check(s) failed before the skip ({why})")
+        sys.exit(1)
     print(f"SKIP: {why}")
     sys.exit(77)
+
+
+def in_ci():
+    """True in CI: .ci/run exports VP_CI=1; CI systems set CI (GitHub, GitLab, ...)."""
+    ci = os.environ.get("CI", "").lower()
+    return os.environ.get("VP_CI") == "1" or ci not in ("", "0", "false", "no")
+
+
+def install_script_packages():
+    """The Debian packages scripts/install-deps.sh installs (empty when the script is not found)."""
+    path = os.path.join(VP_SRC, "scripts", "install-deps.sh")
+    if not VP_SRC or not os.path.exists(path):
+        return set()
+    text = open(path).read()
+    pkgs = set()
+    for block in re.findall(r"_pkgs=\((.*?)\n\)", text, re.S):
+        for line in block.splitlines():
+            pkgs.update(line.split("#", 1)[0].split())
+    return pkgs
+
+
+def skip_missing(pkg, why):
+    """`why`: something from Debian package pkg is missing. In CI, when scripts/install-deps.sh
+    installs pkg, that is a failure; otherwise a skip."""
+    if in_ci() and pkg in install_script_packages():
+        print(f"FAIL: {why}; {pkg} is installed by scripts/install-deps.sh, so in CI its absence fails the test")
+        sys.exit(1)
+    skip(f"{why} (apt-get install {pkg}, or scripts/install-deps.sh)")
+
+
+def need_module(name, pkg):
+    """Imports Python module `name` (from Debian package pkg), or skip_missing."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as e:
+        skip_missing(pkg, f"Python module {name} is not importable ({e})")
+
+
+def need_program(name, pkg):
+    """Path of program `name` (from Debian package pkg) on PATH, or skip_missing."""
+    exe = shutil.which(name)
+    if not exe:
+        skip_missing(pkg, f"{name} is not installed")
+    return exe
 
 
 def need_data(rel):
@@ -27,9 +84,12 @@ def need_data(rel):
     return p
 
 
-def vp(*args, ok=True, **kw):
-    """Runs `voxphantom args...`; with ok=True a non-zero exit fails the test at once."""
-    r = subprocess.run([VP_BIN, *map(str, args)], capture_output=True, text=True, **kw)
+def vp(*args, ok=True, env=None, **kw):
+    """Runs `voxphantom args...`; with ok=True a non-zero exit fails the test at once. env: extra
+    environment variables."""
+    if env is not None:
+        env = {**os.environ, **env}
+    r = subprocess.run([VP_BIN, *map(str, args)], capture_output=True, text=True, env=env, **kw)
     if ok and r.returncode != 0:
         print(f"voxphantom {' '.join(map(str, args))} exited {r.returncode}\n{r.stdout}\n{r.stderr}")
         sys.exit(1)
@@ -47,9 +107,9 @@ def check_near(a, b, tol, what):
     check(abs(a - b) <= tol, f"{what}: {a!r} vs {b!r} (tol {tol})")
 
 
-def fails_cleanly(args, outputs, must_say=None):
+def fails_cleanly(args, outputs, must_say=None, env=None):
     """The command must exit non-zero with a one-line error and leave none of `outputs`."""
-    r = vp(*args, ok=False)
+    r = vp(*args, ok=False, env=env)
     check(r.returncode != 0, f"{args}: exit code {r.returncode} should be non-zero")
     err = r.stderr.strip()
     check(err != "" and len(err.splitlines()) == 1, f"{args}: expected one error line, got {err!r}")

@@ -8,10 +8,9 @@ import subprocess
 import numpy as np
 
 from exportlib import cole_cole, gabriel_table, norm, openems_dump_errors
-from vptest import check, check_near, done, skip, vp
+from vptest import check, check_near, done, need_program, vp
 
-if subprocess.run(["sh", "-c", "command -v openEMS"], capture_output=True).returncode != 0:
-    skip("openEMS not installed (apt-get install openems)")
+need_program("openEMS", "openems")
 FREQ = 433e6
 vp("phantom", "head", "--res", "4", "-o", "head.vdb")
 vp("export", "head.vdb", "--to", "nict", "--res", "12", "--freq", "433MHz", "-o", "head12")

@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 
 from exportlib import EPS0, Volume
-from vptest import check, check_near, done, skip, vp
+from vptest import check, check_near, done, need_module, vp
 
 FREQ = 900e6
 vol = Volume("vol.vdb")
@@ -28,10 +28,7 @@ with h5py.File("head.h5", "r") as f:
     check_near(float(np.abs(np.asarray(f.attrs["origin_mm"]) - vol.origin).max()), 0, 1e-12, "origin_mm")
     check_near(float(f.attrs["frequency_Hz"]), FREQ, 0, "frequency_Hz")
 
-try:
-    import meep as mp
-except ImportError as e:
-    skip(f"python3-meep not importable ({e}); apt-get install python3-meep python3-matplotlib")
+mp = need_module("meep", "python3-meep")
 sys.path.insert(0, os.path.join(os.environ["VP_SRC"], "examples", "meep"))
 from load_phantom import A_M, C0, Phantom  # noqa: E402
 

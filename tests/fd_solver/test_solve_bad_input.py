@@ -18,7 +18,12 @@ vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "
 base = ["solve", "s4.vdb", "--out", "out", "--no-png"]
 out = ["out"]
 
-fails_cleanly(base + ["--anode", "0,0,300", "--cathode", "Fp2"], out, must_say="off the body")
+fails_cleanly(base + ["--anode", "0,0,108", "--cathode", "Fp2"], out, must_say="off the body")
+fails_cleanly(base + ["--anode", "0,0,300", "--cathode", "Fp2"], out, must_say="outside the grid")
+fails_cleanly(base + ["--anode", "1e308,0,0", "--cathode", "Fp2"], out, must_say="outside the grid")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "C3"], out, must_say="the pads overlap")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--threads", "100000"], out, must_say="--threads")
+fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--threads", "-1"], out, must_say="--threads")
 fails_cleanly(base + ["--anode", "C9", "--cathode", "Fp2"], out, must_say="C9")
 fails_cleanly(base + ["--anode", "C3", "--cathode", "-70,0,60"], out, must_say="overlaps")
 fails_cleanly(base + ["--anode", "C3", "--cathode", "Fp2", "--sigma", "brain=nan"], out, must_say="brain")

@@ -7,7 +7,7 @@ import sys
 import nibabel as nib
 import numpy as np
 
-from vptest import check, check_near, done, skip
+from vptest import check, check_near, done, need_module
 
 subprocess.run([sys.argv[1]], check=True)
 dims, sp, org = (9, 7, 5), (0.5, 1.5, 2.0), (-10.0, 20.0, 3.25)
@@ -17,10 +17,7 @@ phi = (x + 2 * y - 3 * z).astype(np.float32)
 phi[0] = np.nan
 E = np.stack([1.0 * (i + 1), -2.0 * (i + 1), 0.5 * (i + 1)], axis=-1).astype(np.float32)
 
-try:
-    import pyopenvdb as vdb
-except ImportError:
-    skip("pyopenvdb not installed (apt-get install python3-openvdb)")
+vdb = need_module("pyopenvdb", "python3-openvdb")
 g = vdb.read("fields.vdb", "phi")
 check(g.valueTypeName == "float", f"phi type {g.valueTypeName}")
 check(g.activeVoxelCount() == int(np.isfinite(phi).sum()), f"active {g.activeVoxelCount()}")

@@ -3,17 +3,14 @@ trees "labels" and "regions" with the right active voxel counts, and the metadat
 docs/formats.md (dims, tissues, landmarks, exact geometry)."""
 import json
 import re
-import shutil
 import subprocess
 
 import numpy as np
 
 import iotest_data as D
-from vptest import check, done, skip, vp
+from vptest import check, done, need_program, vp
 
-exe = shutil.which("vdb_print")
-if not exe:
-    skip("vdb_print not installed (apt-get install libopenvdb-tools)")
+exe = need_program("vdb_print", "libopenvdb-tools")
 lab, doc = D.write_with_meta("in")
 vp("convert", "in.nii.gz", "head.vdb")
 out = subprocess.run([exe, "-l", "-m", "head.vdb"], capture_output=True, text=True, check=True).stdout

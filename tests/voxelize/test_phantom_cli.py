@@ -53,10 +53,14 @@ except json.JSONDecodeError:
     check(False, f"info --json output is JSON: {info.stdout[:200]!r}")
 
 # Bad arguments: one line, non-zero exit, nothing written.
-fails_cleanly(["phantom", "head", "--res", "0", "-o", "bad.vdb"], ["bad.vdb"], "resolution")
-fails_cleanly(["phantom", "head", "--res", "-2", "-o", "bad.vdb"], ["bad.vdb"], "resolution")
+# --res outside the bound every command shares (cli/vp_opts.c: 0.05..50 mm)
+fails_cleanly(["phantom", "head", "--res", "0", "-o", "bad.vdb"], ["bad.vdb"], "--res 0 mm is outside 0.05..50 mm")
+fails_cleanly(["phantom", "head", "--res", "-2", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
+fails_cleanly(["phantom", "head", "--res", "1e30", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
+fails_cleanly(["phantom", "head", "--res", "0.005", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
 fails_cleanly(["phantom", "head", "--res", "abc", "-o", "bad.vdb"], ["bad.vdb"])
-fails_cleanly(["phantom", "head", "--res", "0.005", "-o", "bad.vdb"], ["bad.vdb"], "memory")
+# in range, but a 0.05 mm head does not fit this machine's memory
+fails_cleanly(["phantom", "head", "--res", "0.05", "-o", "bad.vdb"], ["bad.vdb"], "memory")
 fails_cleanly(["phantom", "sphere", "--radii", "90,85,95", "--sigma", "1,1,1", "-o", "bad.vdb"], ["bad.vdb"])
 fails_cleanly(["phantom", "sphere", "--radii", "85,90", "--sigma", "1,1,1", "-o", "bad.vdb"], ["bad.vdb"])
 fails_cleanly(["phantom", "sphere", "--names", "a,b", "-o", "bad.vdb"], ["bad.vdb"])
