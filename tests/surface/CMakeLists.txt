@@ -10,3 +10,4 @@ vp_c_test(surface_mmdecimate ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_mmdecimate
 vp_c_test(surface_extract_parallel ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_extract_parallel.c)
 vp_c_test(surface_topology ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_topology.c)
 vp_c_test(surface_clearance ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_clearance.c)
+vp_c_test(surface_check_oracle ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_check_oracle.c)
