@@ -2,3 +2,4 @@
 vp_c_test(phantom_sphere ${CMAKE_CURRENT_SOURCE_DIR}/test_phantom_sphere.c)
 vp_c_test(phantom_head ${CMAKE_CURRENT_SOURCE_DIR}/test_phantom_head.c)
 vp_py_test(phantom_cli test_phantom_cli.py)
+vp_py_test(phantom_muscle test_phantom_muscle.py)

@@ -80,7 +80,9 @@ static void check_volumes(const vp_labels *v)
                  {"lung", 1000, 4000},       {"trachea", 10, 80},        {"aorta", 50, 200},
                  {"vena_cava", 15, 80},      {"jaw", 20, 120},           {"spine", 80, 400},
                  {"scapula", 80, 400},       {"humerus", 80, 400},       {"skin", 400, 1500},
-                 {"fat", 1000, 5000},        {"muscle", 3000, 20000}};
+                 {"fat", 1000, 5000}};
+    /* muscle, "what is left inside", is bracketed from the phantom's definition (body field,
+     * skin and fat depths) in test_phantom_muscle.py rather than by a range of adult values */
     for (size_t i = 0; i < sizeof range / sizeof range[0]; i++) {
         double ml = volume_ml(v, id_of(v, range[i].name));
         if (ml < range[i].lo || ml > range[i].hi)
