@@ -107,11 +107,17 @@ static vp_status table_parse(const cJSON *arr, const char *what, vp_tissue_table
         r.id = (uint16_t)id;
         strcpy(r.name, name->valuestring);
         get_doubles(o, "rgb", rgb, 3);
-        for (int c = 0; c < 3; c++) r.rgb[c] = (uint8_t)(rgb[c] < 0 ? 0 : rgb[c] > 255 ? 255 : rgb[c]);
+        /* NaN passes no comparison: it must not reach the integer casts */
+        for (int c = 0; c < 3; c++) r.rgb[c] = (uint8_t)(rgb[c] >= 0 ? (rgb[c] <= 255 ? rgb[c] : 255) : 0);
         if (!get_number(o, "conductivity", &r.sigma)) r.sigma = NAN;
         const cJSON *g = cJSON_GetObjectItemCaseSensitive(o, "gabriel");
         if (cJSON_IsString(g) && strlen(g->valuestring) < VP_NAME_MAX) strcpy(r.gabriel, g->valuestring);
         get_number(o, "priority", &pr);
+        if ((!isnan(r.sigma) && !(r.sigma >= 0 && isfinite(r.sigma))) || !(fabs(pr) <= 1e6 && pr == floor(pr))) {
+            vp_tissue_table_free(t);
+            return vp_error_set(VP_ERR_FORMAT, "%s: tissue %d in the metadata has conductivity %g S/m and priority %g "
+                                "(needs a number >= 0 or null, and a whole number within +-1e6)", what, (int)id, r.sigma, pr);
+        }
         r.priority = (int)pr;
         vp_status s = vp_tissue_table_add(t, &r);
         if (s) {
@@ -193,13 +199,19 @@ vp_status vp_meta_from_json(const char *text, const char *what, vp_labels *v, vp
     double d[3];
     if (g && get_doubles(g, "dims", d, 3) && get_doubles(g, "spacing_mm", info->grid.spacing_mm, 3) &&
         get_doubles(g, "origin_mm", info->grid.origin_mm, 3)) {
-        info->grid.nx = (int)d[0], info->grid.ny = (int)d[1], info->grid.nz = (int)d[2];
-        info->has_grid = 1;
+        for (int a = 0; a < 3 && !s; a++)
+            if (!(d[a] >= 1 && d[a] <= 2147483647.0 && d[a] == floor(d[a])))
+                s = vp_error_set(VP_ERR_FORMAT, "%s: metadata grid dims %g x %g x %g are not positive whole numbers", what,
+                                 d[0], d[1], d[2]);
+        if (!s) {
+            info->grid.nx = (int)d[0], info->grid.ny = (int)d[1], info->grid.nz = (int)d[2];
+            info->has_grid = 1;
+        }
     }
     const cJSON *t = cJSON_GetObjectItemCaseSensitive(j, "tissues");
     if (t) {
         info->has_tissues = 1;
-        s = table_parse(t, what, &v->tissues);
+        if (!s) s = table_parse(t, what, &v->tissues);
     }
     const cJSON *r = cJSON_GetObjectItemCaseSensitive(j, "regions");
     if (!s && r) s = table_parse(r, what, &v->regions_table);

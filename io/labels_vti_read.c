@@ -119,7 +119,10 @@ static vp_status binary_block(const vti_file *f, const char *src, int b64, unsig
         unsigned char first[12];
         const char *peek = src;
         if (!b64_decode(&peek, first, (size_t)hs)) goto short_data;
-        size_t n = (size_t)read_uint(f, first, hs);
+        uint64_t n64 = read_uint(f, first, hs);
+        /* base64 holds 3 bytes per 4 characters: more than the text left is a corrupt count */
+        if (n64 > (uint64_t)(limit - src) / 4 * 3 + 3) goto short_data;
+        size_t n = (size_t)n64;
         unsigned char *all = malloc((size_t)hs + n);
         if (!all) return vp_error_set(VP_ERR_MEM, "%s: out of memory", f->path);
         if (!b64_decode(&src, all, (size_t)hs + n)) {
@@ -145,8 +148,18 @@ static vp_status binary_block(const vti_file *f, const char *src, int b64, unsig
         goto short_data;
     }
     uint64_t bs = read_uint(f, hdr + hs, hs), last = read_uint(f, hdr + 2 * hs, hs);
-    size_t total = nb ? (size_t)((nb - 1) * bs + (last ? last : bs)) : 0, csum = 0;
-    for (uint64_t b = 0; b < nb; b++) csum += (size_t)read_uint(f, hdr + (3 + b) * hs, hs);
+    /* Sizes from the file, checked before anything that large is allocated (in double: they
+     * may overflow): the compressed blocks must fit in what is left of the text (3/4 of it in
+     * base64), and inflate cannot give more than 1032 bytes per byte (deflate's limit). */
+    double dtotal = nb ? (double)(nb - 1) * (double)bs + (double)(last ? last : bs) : 0, dcsum = 0;
+    for (uint64_t b = 0; b < nb; b++) dcsum += (double)read_uint(f, hdr + (3 + b) * hs, hs);
+    double room = (double)(limit - src) * (b64 ? 0.75 : 1.0) + 3;
+    if (dcsum > room || dtotal > 1032.0 * dcsum + 64.0 * (double)nb || (last > bs && nb > 0)) {
+        free(hdr);
+        return vp_error_set(VP_ERR_FORMAT, "%s: zlib block header says %.4g compressed and %.4g plain bytes, more than "
+                            "the file holds", f->path, dcsum, dtotal);
+    }
+    size_t total = (size_t)dtotal, csum = (size_t)dcsum;
     unsigned char *comp = malloc(csum ? csum : 1), *dst = malloc(total ? total : 1);
     vp_status s = VP_OK;
     if (!comp || !dst) s = vp_error_set(VP_ERR_MEM, "%s: out of memory", f->path);
@@ -317,7 +330,11 @@ static vp_status parse(vti_file *f, vp_labels *out)
     /* Points: voxel (i) at origin + ext_lo*spacing; cells: their centres, half a spacing in. */
     int fd[3];
     double m[3][4];
-    for (int a = 0; a < 3; a++) fd[a] = ext[2 * a + 1] - ext[2 * a] + (cells ? 0 : 1);
+    for (int a = 0; a < 3; a++) {
+        long long n = (long long)ext[2 * a + 1] - ext[2 * a] + (cells ? 0 : 1); /* int would overflow */
+        if (n < 1 || n > 2147483647LL) return vp_error_set(VP_ERR_FORMAT, "%s: empty or bad extent", f->path);
+        fd[a] = (int)n;
+    }
     for (int r = 0; r < 3; r++) {
         m[r][3] = org[r];
         for (int a = 0; a < 3; a++) {
@@ -326,6 +343,12 @@ static vp_status parse(vti_file *f, vp_labels *out)
         }
     }
     if (fd[0] < 1 || fd[1] < 1 || fd[2] < 1) return vp_error_set(VP_ERR_FORMAT, "%s: empty extent", f->path);
+    /* Before the volume is allocated: a file of len bytes holds at most 1032 len values (zlib's
+     * ratio; raw and base64 data hold fewer), so a larger extent is corrupt or truncated. */
+    double nvox = (double)fd[0] * fd[1] * fd[2];
+    if (nvox > 1032.0 * (double)f->len + 1032)
+        return vp_error_set(VP_ERR_FORMAT, "%s: WholeExtent gives %d x %d x %d voxels, more than a file of %zu bytes holds",
+                            f->path, fd[0], fd[1], fd[2], f->len);
     vp_grid g;
     vp_nifti_orient o;
     vp_status s = vp_affine_grid(m, fd, f->path, &g, &o);

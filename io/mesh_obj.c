@@ -48,7 +48,7 @@ vp_status vp_mesh_read_obj(const char *path, vp_mesh *m)
                 }
                 /* 1-based, or negative: relative to the vertices read so far; beyond int32 the
                  * cast would wrap onto a valid-looking index */
-                if (k == 64 || v == 0 || v > INT32_MAX || (v < 0 && -v > mb.m.np)) {
+                if (k == 64 || v == 0 || v > INT32_MAX || (v < 0 && v < -(long)mb.m.np)) {
                     s = k == 64 ? vp_error_set(VP_ERR_FORMAT, "%s:%d: face with more than 64 vertices", path, lineno)
                                 : vp_error_set(VP_ERR_FORMAT, "%s:%d: face refers to vertex %ld, but %d are defined so far",
                                                path, lineno, v, (int)mb.m.np);

@@ -2,6 +2,7 @@
  * keyframes in one file; the schema is documented in docs/segmentation.md. */
 #include <cjson/cJSON.h>
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,7 +32,8 @@ static vp_status numbers(const cJSON *a, const char *path, const char *key, doub
         return vp_error_set(VP_ERR_FORMAT, "%s: \"%s\" must be an array of %d numbers", path, key, n);
     for (int i = 0; i < n; i++) {
         const cJSON *v = cJSON_GetArrayItem(a, i);
-        if (!cJSON_IsNumber(v)) return vp_error_set(VP_ERR_FORMAT, "%s: \"%s\" must be an array of %d numbers", path, key, n);
+        if (!cJSON_IsNumber(v) || !isfinite(v->valuedouble))
+            return vp_error_set(VP_ERR_FORMAT, "%s: \"%s\" must be an array of %d finite numbers", path, key, n);
         out[i] = v->valuedouble;
     }
     return VP_OK;
@@ -58,7 +60,11 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
     if ((v = item(r, "register_window")) && cJSON_IsNumber(v)) c->register_window = v->valueint;
     if ((v = item(r, "crop"))) {
         if ((st = numbers(v, path, "crop", d, 4))) return st;
-        for (int i = 0; i < 4; i++) c->crop[i] = (int)d[i];
+        for (int i = 0; i < 4; i++) {
+            if (!(fabs(d[i]) < 2147483647.0)) /* the cast would be undefined */
+                return vp_error_set(VP_ERR_FORMAT, "%s: \"crop\" value %g is out of range", path, d[i]);
+            c->crop[i] = (int)d[i];
+        }
     }
     if ((v = item(r, "spacing_mm")) && (st = numbers(v, path, "spacing_mm", c->spacing_mm, 3))) return st;
     if ((v = item(r, "origin_mm"))) {
@@ -121,6 +127,8 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
             double xy[2] = {0, 0};
             if (g->n_seeds >= VP_SEG_MAX_SEEDS) return vp_error_set(VP_ERR_FORMAT, "%s: too many seeds", path);
             if ((st = numbers(e, path, "seeds", xy, 2))) return st;
+            if (!(fabs(xy[0]) < 2147483647.0 && fabs(xy[1]) < 2147483647.0))
+                return vp_error_set(VP_ERR_FORMAT, "%s: seed (%g, %g) is out of range", path, xy[0], xy[1]);
             g->xy[2 * g->n_seeds] = (int)xy[0], g->xy[2 * g->n_seeds + 1] = (int)xy[1];
             g->n_seeds++;
         }

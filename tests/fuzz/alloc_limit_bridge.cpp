@@ -8,9 +8,11 @@
 #include <new>
 
 namespace {
-// A fuzz input is at most a few hundred KB: no block of a reader's C++ part may be 256 MB (the
-// dense label volumes are C allocations, capped by VP_MAX_VOXELS in fuzz_targets.c).
-const std::size_t k_limit = std::size_t(256) << 20;
+// A fuzz input is at most a few hundred KB: a C++ block of 32 MB while reading one is a length
+// field of a corrupt file taken at its word (OpenVDB 10.0 also copies such a string whole, which
+// takes seconds under ASan); the dense label volumes are C allocations, capped by VP_MAX_VOXELS
+// in fuzz_targets.c.
+const std::size_t k_limit = std::size_t(32) << 20;
 
 void *take(std::size_t n)
 {

@@ -175,6 +175,10 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
      * sparse grid of air). Inputs are a few KB: a million voxels exercises every path of a reader
      * and keeps each input fast and far under libFuzzer's memory limit. */
     setenv("VP_MAX_VOXELS", "1000000", 0);
+    /* One empty input before the clock starts: libraries that initialise on first use
+     * (OpenImageIO's plugins, DCMTK's dictionary under its DICOM reader: seconds) do it here,
+     * not inside the first input's 5 s. */
+    VP_FUZZ_ENTRY((const uint8_t *)"", 0);
     return 0;
 }
 

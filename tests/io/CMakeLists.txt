@@ -3,6 +3,7 @@
 vp_c_test(io_roundtrip ${CMAKE_CURRENT_SOURCE_DIR}/test_io_roundtrip.c)
 vp_c_test(io_vdb_stream ${CMAKE_CURRENT_SOURCE_DIR}/test_io_vdb_stream.c)
 vp_c_test(io_tsv ${CMAKE_CURRENT_SOURCE_DIR}/test_io_tsv.c)
+vp_c_test(io_fuzz_crashes ${CMAKE_CURRENT_SOURCE_DIR}/test_io_fuzz_crashes.c)
 
 # Writes the fields that test_io_fields.py reads back with pyopenvdb and nibabel.
 add_executable(io_fields_writer ${CMAKE_CURRENT_SOURCE_DIR}/io_fields_writer.c)
