@@ -1,6 +1,7 @@
 /* openEMS export: a CSXCAD model (XML) whose FDTD mesh lines are the voxel faces, with the
  * tissues as a DiscMaterial (HDF5 file v2 as CSXCAD's CSPropDiscMaterial::ReadHDF5 reads it) or
  * as one Material per tissue built from merged voxel boxes (readable by every openEMS). */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,23 +33,60 @@ static void write_lines(FILE *fp, const vp_grid *g, int a, const char *tag)
     fprintf(fp, "</%s>\n", tag);
 }
 
-static void write_box(FILE *fp, const vp_grid *g, const int lo[3], const int hi[3])
+static void write_box(FILE *fp, const vp_grid *g, const int lo[3], const int hi[3], int priority)
 {
-    fprintf(fp, "          <Box Priority=\"10\"><P1 X=\"%.10g\" Y=\"%.10g\" Z=\"%.10g\"/>"
+    fprintf(fp, "          <Box Priority=\"%d\"><P1 X=\"%.10g\" Y=\"%.10g\" Z=\"%.10g\"/>"
                 "<P2 X=\"%.10g\" Y=\"%.10g\" Z=\"%.10g\"/></Box>\n",
-            line_mm(g, 0, lo[0]), line_mm(g, 1, lo[1]), line_mm(g, 2, lo[2]), line_mm(g, 0, hi[0]),
+            priority, line_mm(g, 0, lo[0]), line_mm(g, 1, lo[1]), line_mm(g, 2, lo[2]), line_mm(g, 0, hi[0]),
             line_mm(g, 1, hi[1]), line_mm(g, 2, hi[2]));
 }
 
-/* Greedy cover of each tissue by boxes: grow a run along x, then the run's rectangle along y,
- * then the rectangle along z, over voxels of one index not yet covered. Writes one <Material>
- * per index with its boxes. */
+/* Painter's order of the material indices: larger bounding boxes first (outer tissues: skin,
+ * fat, muscle, ...), ties by index. A tissue's boxes may run through the voxels of every tissue
+ * painted after it, which overwrite them by their higher Priority, so shells and tissues with
+ * holes need far fewer boxes (the 4 mm head: 9,191 instead of 14,601 disjoint ones). */
+static void paint_order(const vp_grid *g, const uint8_t *idx, int n, int *rank)
+{
+    int lo[256][3], hi[256][3], order[256];
+    double vol[256];
+    for (int t = 0; t < n; t++) lo[t][0] = lo[t][1] = lo[t][2] = INT32_MAX, hi[t][0] = hi[t][1] = hi[t][2] = -1;
+    for (int k = 0; k < g->nz; k++)
+        for (int j = 0; j < g->ny; j++)
+            for (int i = 0; i < g->nx; i++) {
+                int t = idx[vp_grid_index(g, i, j, k)], c[3] = {i, j, k};
+                for (int a = 0; a < 3; a++) {
+                    if (c[a] < lo[t][a]) lo[t][a] = c[a];
+                    if (c[a] > hi[t][a]) hi[t][a] = c[a];
+                }
+            }
+    for (int t = 0; t < n; t++) {
+        vol[t] = hi[t][0] < 0 ? 0 : 1;
+        for (int a = 0; a < 3 && vol[t] > 0; a++) vol[t] *= hi[t][a] - lo[t][a] + 1;
+        order[t] = t;
+    }
+    for (int a = 2; a < n; a++) /* insertion sort of 1..n-1 by volume, descending */
+        for (int b = a; b > 1 && vol[order[b]] > vol[order[b - 1]]; b--) {
+            int x = order[b];
+            order[b] = order[b - 1], order[b - 1] = x;
+        }
+    rank[0] = 0;
+    for (int r = 1; r < n; r++) rank[order[r]] = r;
+}
+
+/* Greedy cover of each tissue by boxes, in painter's order: from each of its voxels not yet
+ * covered grow a run along x, then the run's rectangle along y, then the rectangle along z, over
+ * voxels of this tissue or of tissues painted later (never air or earlier tissues). Writes one
+ * <Material> per index with its boxes, Priority 10 + its rank. */
 static vp_status write_boxes(FILE *fp, const vp_grid *g, const uint8_t *idx, const vp_export_materials *m)
 {
     size_t n = vp_grid_count(g);
-    uint8_t *done = calloc(n ? n : 1, 1);
+    uint8_t *done = calloc(n ? n : 1, 1); /* the index whose boxes covered the voxel last */
     if (!done) return vp_error_set(VP_ERR_MEM, "out of memory (%zu voxels)", n);
-    for (int t = 1; t < m->n; t++) {
+    int rank[256];
+    paint_order(g, idx, m->n, rank);
+    for (int r = 1; r < m->n; r++) {
+        int t = 1;
+        while (rank[t] != r) t++;
         fprintf(fp, "      <Material ID=\"%d\" Name=\"", t);
         xml_escape(fp, m->row[t]->name);
         fprintf(fp, "\">\n        <Property Epsilon=\"%.9g\" Kappa=\"%.9g\" Mue=\"1\" Sigma=\"0\"/>\n"
@@ -58,8 +96,9 @@ static vp_status write_boxes(FILE *fp, const vp_grid *g, const uint8_t *idx, con
             for (int j = 0; j < g->ny; j++)
                 for (int i = 0; i < g->nx; i++) {
                     size_t p = vp_grid_index(g, i, j, k);
-                    if (idx[p] != t || done[p]) continue;
-#define FREE(ii, jj, kk) (idx[vp_grid_index(g, ii, jj, kk)] == t && !done[vp_grid_index(g, ii, jj, kk)])
+                    if (idx[p] != t || done[p] == t) continue;
+#define FREE(ii, jj, kk) (idx[vp_grid_index(g, ii, jj, kk)] && rank[idx[vp_grid_index(g, ii, jj, kk)]] >= r && \
+                          done[vp_grid_index(g, ii, jj, kk)] != t)
                     int i1 = i + 1, j1 = j + 1, k1 = k + 1;
                     while (i1 < g->nx && FREE(i1, j, k)) i1++;
                     for (int ok = 1; ok && j1 < g->ny;) {
@@ -73,8 +112,8 @@ static vp_status write_boxes(FILE *fp, const vp_grid *g, const uint8_t *idx, con
                     }
 #undef FREE
                     for (int c = k; c < k1; c++)
-                        for (int b = j; b < j1; b++) memset(done + vp_grid_index(g, i, b, c), 1, (size_t)(i1 - i));
-                    write_box(fp, g, (int[3]){i, j, k}, (int[3]){i1, j1, k1});
+                        for (int b = j; b < j1; b++) memset(done + vp_grid_index(g, i, b, c), t, (size_t)(i1 - i));
+                    write_box(fp, g, (int[3]){i, j, k}, (int[3]){i1, j1, k1}, 10 + r);
                 }
         fprintf(fp, "        </Primitives>\n      </Material>\n");
     }
@@ -187,7 +226,7 @@ vp_status vp_export_openems(const vp_labels *v, const vp_export_materials *m, co
         fprintf(fp, "\" Type=\"0\" UseDBBackground=\"1\" Scale=\"1\">\n"
                     "        <Property Epsilon=\"1\" Kappa=\"0\" Mue=\"1\" Sigma=\"0\"/>\n"
                     "        <Primitives>\n");
-        write_box(fp, g, (int[3]){0, 0, 0}, (int[3]){g->nx, g->ny, g->nz});
+        write_box(fp, g, (int[3]){0, 0, 0}, (int[3]){g->nx, g->ny, g->nz}, 10);
         fprintf(fp, "        </Primitives>\n      </DiscMaterial>\n");
     }
     fprintf(fp, "    </Properties>\n    <RectilinearGrid DeltaUnit=\"0.001\" CoordSystem=\"0\">\n");

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <string>
 #include <sys/stat.h>
 
@@ -93,7 +94,15 @@ void vp_image_free(vp_image *img)
     vp_image_init(img);
 }
 
-vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
+/* OpenImageIO and the libraries under it may throw (std::bad_alloc for a header's huge size);
+ * no exception may cross into C, where it would end the program. */
+static vp_status from_exception(const char *path, const std::exception &e)
+{
+    if (dynamic_cast<const std::bad_alloc *>(&e)) return vp_error_set(VP_ERR_MEM, "%s: out of memory reading the image", path);
+    return vp_error_set(VP_ERR_FORMAT, "%s: not a readable image: %s", path, one_line(e.what()).c_str());
+}
+
+static vp_status probe_image(const char *path, int *w, int *h, int *channels)
 {
     if (ends_with_ci(path, ".raw")) {
         struct stat st;
@@ -115,9 +124,17 @@ vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
     return VP_OK;
 }
 
-vp_status vp_image_read(const char *path, vp_image *img)
+vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
 {
-    vp_image_init(img);
+    try {
+        return probe_image(path, w, h, channels);
+    } catch (const std::exception &e) {
+        return from_exception(path, e);
+    }
+}
+
+static vp_status read_image(const char *path, vp_image *img)
+{
     if (ends_with_ci(path, ".raw")) return read_vhp_raw(path, img);
     struct stat st;
     if (stat(path, &st) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -144,6 +161,17 @@ vp_status vp_image_read(const char *path, vp_image *img)
     return VP_OK;
 }
 
+vp_status vp_image_read(const char *path, vp_image *img)
+{
+    vp_image_init(img);
+    try {
+        return read_image(path, img);
+    } catch (const std::exception &e) {
+        vp_image_free(img);
+        return from_exception(path, e);
+    }
+}
+
 vp_status vp_image_write(const char *path, const vp_image *img)
 {
     if (!img->data || img->w <= 0 || img->h <= 0 || (img->channels != 1 && img->channels != 3) ||
@@ -157,18 +185,26 @@ vp_status vp_image_write(const char *path, const vp_image *img)
     vp_atomic a;
     vp_status s = vp_atomic_begin(&a, path);
     if (s) return s;
-    auto out = ImageOutput::create(a.tmp);
-    if (!out) return vp_error_set(VP_ERR_IO, "%s: no writer: %s", path, one_line(OIIO::geterror()).c_str());
-    TypeDesc td = img->bits == 8 ? TypeDesc::UINT8 : TypeDesc::UINT16;
-    ImageSpec spec(img->w, img->h, img->channels, td);
-    if (ends_with_ci(path, ".png")) spec.attribute("png:compressionLevel", 3); // fast, still small
-    bool ok = out->open(a.tmp, spec) && out->write_image(td, img->data);
-    std::string e = ok ? std::string() : one_line(out->geterror());
-    ok = out->close() && ok;
-    if (!ok) {
-        if (e.empty()) e = one_line(out->geterror());
+    try {
+        auto out = ImageOutput::create(a.tmp);
+        if (!out) {
+            vp_atomic_abort(&a);
+            return vp_error_set(VP_ERR_IO, "%s: no writer: %s", path, one_line(OIIO::geterror()).c_str());
+        }
+        TypeDesc td = img->bits == 8 ? TypeDesc::UINT8 : TypeDesc::UINT16;
+        ImageSpec spec(img->w, img->h, img->channels, td);
+        if (ends_with_ci(path, ".png")) spec.attribute("png:compressionLevel", 3); // fast, still small
+        bool ok = out->open(a.tmp, spec) && out->write_image(td, img->data);
+        std::string e = ok ? std::string() : one_line(out->geterror());
+        ok = out->close() && ok;
+        if (!ok) {
+            if (e.empty()) e = one_line(out->geterror());
+            vp_atomic_abort(&a);
+            return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, e.c_str());
+        }
+    } catch (const std::exception &e) {
         vp_atomic_abort(&a);
-        return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, e.c_str());
+        return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, one_line(e.what()).c_str());
     }
     return vp_atomic_commit(&a);
 }

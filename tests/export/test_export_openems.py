@@ -10,15 +10,14 @@ import xml.etree.ElementTree as ET
 import h5py
 import numpy as np
 from exportlib import Volume, openems_dump_errors
-from vptest import check, check_near, done, skip, vp
+from vptest import check, check_near, done, need_program, vp
 
 FREQ = 900e6
 # CSXCAD 0.6.2 (Debian 12) compares a 64-bit HDF5 type id with an int and rejects every
 # DiscMaterial file ("ReadDataSet: Error, unknown data type"; thliebig/CSXCAD issue #21).
 CSXCAD_HID_BUG = "ReadDataSet: Error, unknown data type"
 
-if subprocess.run(["sh", "-c", "command -v openEMS"], capture_output=True).returncode != 0:
-    skip("openEMS not installed (apt-get install openems)")
+need_program("openEMS", "openems")
 vol = Volume("vol.vdb")
 nx, ny, nz = vol.dims
 eps, sig = vol.maps(FREQ)
@@ -107,10 +106,18 @@ with h5py.File("disc.h5", "r") as f:
 
 log = run_openems("disc.xml")
 if CSXCAD_HID_BUG in log:
-    print("note: this openEMS/CSXCAD cannot read any DiscMaterial file (CSXCAD issue #21, fixed upstream); "
-          "the DiscMaterial HDF5 was checked against ReadHDF5's rules above and the same mesh with "
-          "--boxes by the binary itself")
+    # Debian 12's CSXCAD 0.6.2 (hid_t truncated to int, fixed upstream): it drops the property and
+    # goes on with vacuum everywhere, exit code 0. That silent failure is why docs/formats.md
+    # sends its users to --boxes; check that it is still exactly that, so a fixed openEMS (which
+    # takes the branch below) or a new failure mode is noticed.
+    print("this openEMS cannot read DiscMaterial files (CSXCAD's ReadDataSet hid_t bug): checking its failure mode")
+    check("Unknown Property" in log, f"the dropped DiscMaterial shows as 'Unknown Property':\n{log}")
+    check(os.path.exists("material_dump.vtr"), "openEMS went on and dumped the materials")
+    if os.path.exists("material_dump.vtr"):
+        _, _, _, arrays = openems_dump_errors("material_dump.vtr", eps, sig)
+        check(np.allclose(arrays["epsilon"], 1) and np.allclose(arrays["kappa"], 0),
+              "with the DiscMaterial dropped the whole model is vacuum (eps 1, kappa 0)")
 else:
-    check("Error" not in log, f"openEMS reported an error on disc.xml:\n{log}")
+    check("Error" not in log and "Unknown Property" not in log, f"openEMS reported an error on disc.xml:\n{log}")
     check_dump("DiscMaterial")
 done()

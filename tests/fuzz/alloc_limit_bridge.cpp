@@ -8,15 +8,25 @@
 #include <new>
 
 namespace {
-// A fuzz input is at most a few hundred KB: a C++ block of 32 MB while reading one is a length
+// A fuzz input is at most a few hundred KB: a C++ block over 32 MB while reading one is a length
 // field of a corrupt file taken at its word (OpenVDB 10.0 also copies such a string whole, which
-// takes seconds under ASan); the dense label volumes are C allocations, capped by VP_MAX_VOXELS
-// in fuzz_targets.c.
-const std::size_t k_limit = std::size_t(32) << 20;
+// takes seconds under ASan). OpenImageIO's scanline reader takes 64 MB chunks, so scripts/fuzz.sh
+// gives the image targets VP_FUZZ_NEW_LIMIT_MB=128. The dense label volumes are C allocations,
+// capped by VP_MAX_VOXELS in fuzz_targets.c.
+std::size_t limit()
+{
+    static std::size_t bytes;
+    if (!bytes) {
+        const char *e = std::getenv("VP_FUZZ_NEW_LIMIT_MB");
+        long mb = e ? std::strtol(e, nullptr, 10) : 0;
+        bytes = std::size_t(mb > 0 ? mb : 32) << 20;
+    }
+    return bytes;
+}
 
 void *take(std::size_t n)
 {
-    if (n > k_limit) throw std::bad_alloc();
+    if (n > limit()) throw std::bad_alloc();
     void *p = std::malloc(n ? n : 1);
     if (!p) throw std::bad_alloc();
     return p;
@@ -24,7 +34,7 @@ void *take(std::size_t n)
 
 void *take_aligned(std::size_t n, std::align_val_t a)
 {
-    if (n > k_limit) throw std::bad_alloc();
+    if (n > limit()) throw std::bad_alloc();
     std::size_t al = static_cast<std::size_t>(a);
     void *p = std::aligned_alloc(al, (n + al - 1) / al * al);
     if (!p) throw std::bad_alloc();
@@ -36,11 +46,11 @@ void *operator new(std::size_t n) { return take(n); }
 void *operator new[](std::size_t n) { return take(n); }
 void *operator new(std::size_t n, const std::nothrow_t &) noexcept
 {
-    return n > k_limit ? nullptr : std::malloc(n ? n : 1);
+    return n > limit() ? nullptr : std::malloc(n ? n : 1);
 }
 void *operator new[](std::size_t n, const std::nothrow_t &) noexcept
 {
-    return n > k_limit ? nullptr : std::malloc(n ? n : 1);
+    return n > limit() ? nullptr : std::malloc(n ? n : 1);
 }
 void *operator new(std::size_t n, std::align_val_t a) { return take_aligned(n, a); }
 void *operator new[](std::size_t n, std::align_val_t a) { return take_aligned(n, a); }
