@@ -15,7 +15,7 @@ static const vp_opt_def opts[] = {
     {"res", 'r', "MM", "resample to isotropic voxels of MM mm (0.05 to 50; majority vote) before exporting"},
     {"freq", 'f', "F", "frequency of the tissue properties, e.g. 900MHz (needed by openems, gprmax, meep)"},
     {"tissues", 0, "TSV", "tissue table for label files that do not carry one"},
-    {"boxes", 0, NULL, "openems: tissues as Material boxes in the XML instead of a DiscMaterial HDF5"},
+    {"boxes", 0, NULL, "openems: only the XML with the tissues as Material boxes (no DiscMaterial HDF5)"},
     VP_OPT_END};
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -59,7 +59,8 @@ const vp_cmd vp_cmd_export = {
     "export", "export LABELS --to FORMAT [--res MM] [--freq F] -o OUT",
     "voxel phantom for FDTD tools (openEMS, gprMax, MEEP, raw, NIfTI/MHA/VTI) with tissue properties",
     "Files written per format (docs/formats.md, section Exports, gives axis order, units, origin, cells):\n"
-    "  openems  OUT.xml + OUT.h5 (DiscMaterial), or OUT.xml alone with --boxes\n"
+    "  openems  OUT.xml + OUT.h5 (DiscMaterial) and OUT_boxes.xml (Material boxes: Debian 12's openEMS\n"
+    "           cannot read DiscMaterial files), or OUT.xml alone (boxes) with --boxes\n"
     "  gprmax   OUT.h5 + OUT_materials.txt        meep  OUT.h5 (eps_r, sigma, labels)\n"
     "  vpop     OUT.raw + OUT.txt                 nict  OUT.raw + OUT.txt\n"
     "  nifti/mha/vti  the label map (+ OUT_eps_r and OUT_sigma maps with --freq)\n"

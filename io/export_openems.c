@@ -182,29 +182,12 @@ static vp_status write_h5(const char *tmp, const char *shown, const vp_labels *v
     return s ? s : c;
 }
 
-vp_status vp_export_openems(const vp_labels *v, const vp_export_materials *m, const vp_export_options *o,
-                            const char *base, vp_outset *os)
+/* The whole model: FDTD settings, the tissues (a DiscMaterial reading h5_name, or boxes when
+ * h5_name is NULL) and the mesh lines. */
+static vp_status write_model(FILE *fp, const vp_grid *g, const uint8_t *idx, const vp_export_materials *m, double f,
+                             const char *h5_name)
 {
-    const vp_grid *g = &v->grid;
-    uint8_t *idx;
-    vp_status s = vp_export_index_volume(v, m, &idx);
-    if (s) return s;
-    char xml_path[4096], h5_path[4096];
-    snprintf(xml_path, sizeof xml_path, "%s.xml", base);
-    snprintf(h5_path, sizeof h5_path, "%s.h5", base);
-    const char *h5_name = strrchr(h5_path, '/') ? strrchr(h5_path, '/') + 1 : h5_path;
-    vp_atomic *h5 = NULL, *xml = NULL;
-    if (!o->openems_boxes) {
-        s = vp_outset_add(os, h5_path, 0, &h5);
-        if (!s) s = write_h5(h5->tmp, h5_path, v, m, idx);
-    }
-    if (!s) s = vp_outset_add(os, xml_path, 1, &xml);
-    if (s) {
-        free(idx);
-        return s;
-    }
-    FILE *fp = xml->fp;
-    double f = o->freq_hz;
+    vp_status s = VP_OK;
     fprintf(fp, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
                 "<!-- voxphantom phantom for openEMS: %d x %d x %d voxels of %g x %g x %g mm, tissue properties of\n"
                 "     Gabriel et al. 1996 at %.9g Hz. Lengths in mm (DeltaUnit 1e-3); mesh lines are the voxel faces,\n"
@@ -217,7 +200,7 @@ vp_status vp_export_openems(const vp_labels *v, const vp_export_materials *m, co
                 "  <ContinuousStructure CoordSystem=\"0\">\n"
                 "    <Properties>\n",
             g->nx, g->ny, g->nz, g->spacing_mm[0], g->spacing_mm[1], g->spacing_mm[2], f, 2 * f, f, f / 2);
-    if (o->openems_boxes) {
+    if (!h5_name) {
         s = write_boxes(fp, g, idx, m);
     } else {
         /* Debian's openEMS 0.0.35 (CSXCAD 0.6.2) reads the file attributes from this element. */
@@ -234,6 +217,33 @@ vp_status vp_export_openems(const vp_labels *v, const vp_export_materials *m, co
     write_lines(fp, g, 1, "YLines");
     write_lines(fp, g, 2, "ZLines");
     fprintf(fp, "    </RectilinearGrid>\n  </ContinuousStructure>\n</openEMS>\n");
+    return s;
+}
+
+/* Default: OUT.xml + OUT.h5 (DiscMaterial, for an openEMS whose CSXCAD reads it) and
+ * OUT_boxes.xml (boxes, which every openEMS reads, Debian 12's included); --boxes: OUT.xml alone,
+ * boxes. */
+vp_status vp_export_openems(const vp_labels *v, const vp_export_materials *m, const vp_export_options *o,
+                            const char *base, vp_outset *os)
+{
+    const vp_grid *g = &v->grid;
+    uint8_t *idx;
+    vp_status s = vp_export_index_volume(v, m, &idx);
+    if (s) return s;
+    char xml_path[4096], h5_path[4096], boxes_path[4096];
+    snprintf(xml_path, sizeof xml_path, "%s.xml", base);
+    snprintf(h5_path, sizeof h5_path, "%s.h5", base);
+    snprintf(boxes_path, sizeof boxes_path, "%s_boxes.xml", base);
+    const char *h5_name = strrchr(h5_path, '/') ? strrchr(h5_path, '/') + 1 : h5_path;
+    vp_atomic *h5 = NULL, *xml = NULL, *boxes = NULL;
+    if (!o->openems_boxes) {
+        s = vp_outset_add(os, h5_path, 0, &h5);
+        if (!s) s = write_h5(h5->tmp, h5_path, v, m, idx);
+        if (!s) s = vp_outset_add(os, boxes_path, 1, &boxes);
+        if (!s) s = write_model(boxes->fp, g, idx, m, o->freq_hz, NULL);
+    }
+    if (!s) s = vp_outset_add(os, xml_path, 1, &xml);
+    if (!s) s = write_model(xml->fp, g, idx, m, o->freq_hz, o->openems_boxes ? NULL : h5_name);
     free(idx);
     return s;
 }

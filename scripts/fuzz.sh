@@ -35,7 +35,7 @@ run_one() {
     # OpenImageIO and libpng have no frame pointers: the PNG reader's known leak (lsan.supp)
     # matches only with full unwinding, ten times slower, so only these targets pay for it.
     # OpenImageIO also reads in 64 MB chunks: a higher bound on C++ blocks (alloc_limit_bridge.cpp).
-    local lsan=$LSAN_OPTIONS newmb=32
+    local lsan=$LSAN_OPTIONS newmb=24
     case $t in png|tiff) lsan="$lsan:fast_unwind_on_malloc=0" newmb=128 ;; esac
     # New units go into the work folder (first corpus argument); the seeds in the tree stay as they are.
     LSAN_OPTIONS=$lsan VP_FUZZ_NEW_LIMIT_MB=$newmb "$bin" "${args[@]}" "$work" "$seeds" > "$log" 2>&1

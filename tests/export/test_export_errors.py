@@ -14,7 +14,7 @@ Volume("vol.vdb")
 Volume("unmapped.vdb", "unmapped")
 many = Volume("many.vdb", "many")
 
-disc = ["bad.xml", "bad.h5"]
+disc = ["bad.xml", "bad.h5", "bad_boxes.xml"]
 fails_cleanly(["export", "vol.vdb", "--to", "openems", "--freq", "5Hz", "-o", "bad"], disc, "10 Hz to 100 GHz")
 fails_cleanly(["export", "vol.vdb", "--to", "meep", "--freq", "200GHz", "-o", "bad.h5"], ["bad.h5"], "10 Hz to 100 GHz")
 fails_cleanly(["export", "vol.vdb", "--to", "openems", "-o", "bad"], disc, "--freq")

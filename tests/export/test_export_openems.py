@@ -104,6 +104,11 @@ with h5py.File("disc.h5", "r") as f:
         check_near(float(attrs["kappa"][idx[tid]]), s, 1e-5 * max(s, 1e-3), f"kappa of tissue {tid}")
     check((attrs["mueR"] == 1).all() and (attrs["sigma"] == 0).all(), "mueR 1, magnetic sigma 0")
 
+# The default export also writes disc_boxes.xml, the boxes model every openEMS reads.
+check(os.path.exists("disc_boxes.xml"), "the default export writes disc_boxes.xml")
+log = run_openems("disc_boxes.xml")
+check("Error" not in log and "Unknown Property" not in log, f"openEMS reported an error on disc_boxes.xml:\n{log}")
+check_dump("default export, _boxes.xml")
 log = run_openems("disc.xml")
 if CSXCAD_HID_BUG in log:
     # Debian 12's CSXCAD 0.6.2 (hid_t truncated to int, fixed upstream): it drops the property and

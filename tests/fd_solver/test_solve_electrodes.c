@@ -108,9 +108,9 @@ int main(void)
     double near[3] = {c3[0], c3[1] + 20, c3[2]};
     VP_CHECK(vp_pad_build(&d, sig, 2, "extra", near, &rect, &x) == VP_ERR_ARG);
     VP_CHECK(strstr(vp_error_message(), "overlaps") != NULL);
-    double off[3] = {0, 0, 200};
+    double off[3] = {0, 0, 200}; /* beyond the grid: said so (off the body is for points inside it) */
     VP_CHECK(vp_pad_build(&d, sig, 2, "extra", off, &rect, &x) == VP_ERR_ARG);
-    VP_CHECK(strstr(vp_error_message(), "off the body") != NULL);
+    VP_CHECK(strstr(vp_error_message(), "outside the grid") != NULL);
     /* a 20 mm disc without thickness at the south pole: contact only, area of the disc */
     vp_pad_spec disc = {VP_PAD_DISC, {20, 20}, 0, 0};
     double sp[3] = {0, 0, -95};

@@ -8,7 +8,7 @@
 #include <new>
 
 namespace {
-// A fuzz input is at most a few hundred KB: a C++ block over 32 MB while reading one is a length
+// A fuzz input is at most a few hundred KB: a C++ block over 24 MB while reading one is a length
 // field of a corrupt file taken at its word (OpenVDB 10.0 also copies such a string whole, which
 // takes seconds under ASan). OpenImageIO's scanline reader takes 64 MB chunks, so scripts/fuzz.sh
 // gives the image targets VP_FUZZ_NEW_LIMIT_MB=128. The dense label volumes are C allocations,
@@ -19,7 +19,7 @@ std::size_t limit()
     if (!bytes) {
         const char *e = std::getenv("VP_FUZZ_NEW_LIMIT_MB");
         long mb = e ? std::strtol(e, nullptr, 10) : 0;
-        bytes = std::size_t(mb > 0 ? mb : 32) << 20;
+        bytes = std::size_t(mb > 0 ? mb : 24) << 20;
     }
     return bytes;
 }

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "vp_image_io.h"
 #include "vp_labels_io.h"
 #include "vp_labels_meta.h"
 #include "vp_mesh_io.h"
@@ -98,6 +99,11 @@ static void replay(const char *target, const char *input)
         put(file = "in.json", d, n);
         s = vp_seg_config_read(file, &c);
         vp_seg_config_free(&c);
+    }
+    if (!strcmp(target, "png") || !strcmp(target, "tiff")) {
+        vp_image img;
+        put(file = target[0] == 'p' ? "in.png" : "in.tif", d, n);
+        if (!(s = vp_image_read(file, &img))) vp_image_free(&img);
     }
     if (!strcmp(target, "stack_list")) {
         vp_stack st;
