@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_face_geom.h"
 #include "vp_log.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
@@ -47,8 +48,32 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
     return VP_OK;
 }
 
-/* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces:
- * one voxel removes the staircase without moving thin layers (docs/solver.md). */
+/* With a geometry, every cell takes the tissue at its centre from it (the labels may differ
+ * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h), so
+ * that a cell's conductivity is the one its faces were composed with. Only cells where a field
+ * varies can differ. */
+static void geometry_tissues(vp_solution *sol)
+{
+    const vp_geometry *geo = sol->geo;
+    const vp_grid *g = &sol->dom.grid;
+    const int *off = sol->dom.off;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int k = 0; k < g->nz; k++) {
+        float vals[VP_GEOM_MAX_FIELDS];
+        for (int j = 0; j < g->ny; j++)
+            for (int i = 0; i < g->nx; i++) {
+                const int p[3] = {i + off[0], j + off[1], k + off[2]};
+                if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[0] >= geo->n[0] || p[1] >= geo->n[1] || p[2] >= geo->n[2] ||
+                    !vp_geometry_mask(geo, p[0], p[1], p[2]))
+                    continue;
+                vp_geometry_values(geo, p[0], p[1], p[2], vals);
+                sol->dom.labels[vp_grid_index(g, i, j, k)] = vp_geometry_tissue(geo, vals);
+            }
+    }
+}
+
+/* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
+ * when the volume has no geometry of its own (docs/solver.md). */
 #define VP_SUBVOXEL_SMOOTH 1.0
 
 static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
@@ -62,12 +87,19 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
     int dims[3] = {g->nx, g->ny, g->nz};
     double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
-    /* sub-voxel interfaces from the domain's labels (pads included: they are a tissue too),
-     * derived face by face during the assembly */
+    /* sub-voxel faces: from the volume's own geometry when it has one, else from the domain's
+     * labels (pads included: they are a tissue too); either way face by face during the assembly */
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
-    sv.labels = sol->dom.labels;
-    sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
+    vp_face_geom fg;
+    if (sol->geo) {
+        vp_face_geom_init(&fg, sol->geo, &sol->dom, sigma_of_id);
+        sv.face_g = vp_face_geom_face_g;
+        sv.face_ctx = &fg;
+    } else {
+        sv.labels = sol->dom.labels;
+        sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
+    }
     vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
     free(sigma);
     return st;
@@ -113,7 +145,7 @@ static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, doub
 {
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
-    vp_status s = vp_fd_solve(sys, &c->solve, phi, &st);
+    vp_status s = vp_fd_solve_x(sys, &c->solve, phi, &st);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;
@@ -138,20 +170,26 @@ static double electrode_current(const vp_solution *sol, const float *sigma_of_id
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[p->outer[i].cell]);
+        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[sol->el[e].outer_x[i]]);
     return I;
 }
 
-/* Potential of a current electrode: the face-area-weighted mean over its faces, which makes
- * sum_e I_e V_e the dissipated power exactly (discrete Tellegen). */
-static double electrode_mean_phi(const vp_solution *sol, int e, const double *phi)
+/* Potential of a current electrode: the face-area-weighted mean of the potential on its faces,
+ * each the cell's potential plus the drop of its share of the current across the outer half
+ * cell (as the Dirichlet conductance of a voltage electrode covers it), which makes sum_e I_e V_e
+ * the dissipated power exactly (discrete Tellegen). */
+static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *phi)
 {
     const vp_pad *p = &sol->el[e].pad;
+    const vp_grid *g = &sol->dom.grid;
     double s = 0, a = 0;
+    for (size_t i = 0; i < p->n_outer; i++) a += vp_face_area_m2(g, p->outer[i].axis);
+    const double J = sol->el[e].spec.current_A / a; /* A/m^2 into the body */
     for (size_t i = 0; i < p->n_outer; i++) {
-        double fa = vp_face_area_m2(&sol->dom.grid, p->outer[i].axis);
-        s += fa * phi[p->outer[i].cell];
-        a += fa;
+        const vp_bc_face *f = &p->outer[i];
+        double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
+        double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
+        s += fa * (phi[sol->el[e].outer_x[i]] + drop);
     }
     return s / a;
 }
@@ -163,7 +201,7 @@ static double electrode_mean_phi(const vp_solution *sol, int e, const double *ph
 static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c,
                                double *phi, double *V)
 {
-    const size_t n = vp_grid_count(&sol->dom.grid);
+    const size_t n = vp_fd_system_size(sys);
     const int m = sol->n_el;
     vp_status st;
     double *val = calloc((size_t)m, sizeof(double));
@@ -171,7 +209,7 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     if (sol->bc == VP_BC_CURRENT) {
         for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
         if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, phi, sol))) goto done;
-        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, e, phi);
+        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, sigma_of_id, e, phi);
         double ref = V[m - 1];
         for (int e = 0; e < m; e++) V[e] -= ref;
 #pragma omp parallel for schedule(static)
@@ -255,22 +293,22 @@ static double montage_v0(const vp_solution *sol, const double *V)
  * left out of the solve (the solver sets phi = NAN there): say so. */
 static vp_status check_connectivity(vp_solution *sol)
 {
-    size_t n = vp_grid_count(&sol->dom.grid);
+    size_t n = vp_fd_system_size(sol->sys);
     int32_t *comp = vp_malloc_huge(n * sizeof(int32_t));
     if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
-    int nc = vp_fd_system_components(sol->sys, comp);
+    int nc = vp_fd_system_components_x(sol->sys, comp);
     uint8_t *has = calloc((size_t)nc + 1, 1);
     size_t *cnt = calloc((size_t)nc + 1, sizeof(size_t));
     vp_status st = VP_OK;
-    if (!has || !cnt) {
+    if (nc < 0 || !has || !cnt) {
         st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
         goto done;
     }
-    int32_t c0 = comp[sol->el[0].pad.outer[0].cell];
+    int32_t c0 = comp[sol->el[0].outer_x[0]];
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         for (size_t i = 0; i < p->n_outer; i++) {
-            int32_t ci = comp[p->outer[i].cell];
+            int32_t ci = comp[sol->el[e].outer_x[i]];
             if (ci != c0) {
                 st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue",
                                   sol->el[0].spec.name, p == &sol->el[0].pad ? "itself" : sol->el[e].spec.name);
@@ -294,11 +332,24 @@ done:
     return st;
 }
 
+/* The storage index of every electrode face's cell in sol->sys. */
+static vp_status index_electrodes(vp_solution *sol)
+{
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        free(sol->el[e].outer_x);
+        sol->el[e].outer_x = malloc((p->n_outer ? p->n_outer : 1) * sizeof(size_t));
+        if (!sol->el[e].outer_x) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_x[i] = vp_fd_system_index(sol->sys, p->outer[i].cell);
+    }
+    return VP_OK;
+}
+
 static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
 {
     const int m = sol->n_el;
     double *V = calloc((size_t)m, sizeof(double));
-    size_t n = vp_grid_count(&sol->dom.grid);
+    size_t n = vp_fd_system_size(sol->sys);
     double *phi = vp_malloc_huge(n * sizeof(double));
     float *sig = malloc(65536 * sizeof(float));
     vp_status st = VP_OK;
@@ -331,14 +382,14 @@ void vp_solution_free(vp_solution *sol)
     vp_tissue_table_free(&sol->tissues);
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
-    free(sol->phi), free(sol->J), free(sol->E);
-    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad);
+    free(sol->phi);
+    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x);
     free(sol->el);
     free(sol->metrics.tissue), free(sol->metrics.region);
     memset(sol, 0, sizeof *sol);
 }
 
-vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     memset(sol, 0, sizeof *sol);
     vp_status st;
@@ -346,13 +397,17 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     if ((st = vp_montage_check(c))) return st;
     sol->bc = c->bc;
     sol->faces = c->faces;
+    if (c->faces == VP_FACES_SUBVOXEL && v->geometry) {
+        const vp_geometry *geo = v->geometry;
+        if (geo->n[0] != v->grid.nx || geo->n[1] != v->grid.ny || geo->n[2] != v->grid.nz)
+            return vp_error_set(VP_ERR_ARG, "the volume's geometry (%dx%dx%d) is not on its label grid (%dx%dx%d)", geo->n[0],
+                                geo->n[1], geo->n[2], v->grid.nx, v->grid.ny, v->grid.nz);
+        sol->geo = geo;
+    }
     sol->n_el = c->n_el;
     sol->el = calloc((size_t)c->n_el, sizeof *sol->el);
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
-    for (int e = 0; e < c->n_el; e++) {
-        sol->el[e].spec = c->el[e];
-        if (c->el[e].current_A > 0) sol->I_in += c->el[e].current_A;
-    }
+    for (int e = 0; e < c->n_el; e++) sol->el[e].spec = c->el[e];
     if ((st = tissues_setup(v, c, sol))) goto fail;
     /* positions on the source volume, then the domain that holds the thickest pad */
     int margin = 0;
@@ -369,6 +424,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
         if (mg > margin) margin = mg;
     }
     if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
+    if (sol->geo) geometry_tissues(sol);
     sol->times.t_domain = vp_time_now() - t0;
     sol->cpu.t_domain = vp_fd_cpu_now() - c0;
     double t1 = vp_time_now();
@@ -382,58 +438,125 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
             goto fail;
         const vp_pad *p = &sol->el[e].pad;
         vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
-                    p->skin_mm[1], p->skin_mm[2], p->n_contact,
-                    p->n_contact * vp_face_area_m2(&sol->dom.grid, 0) * 1e4, p->n_pad);
+                     p->skin_mm[1], p->skin_mm[2], p->n_contact, p->contact_area_m2 * 1e4, p->n_pad);
     }
-    for (int e = 0; e < c->n_el; e++)
-        if (c->el[e].current_A > 0) {
-            sol->J_in = sol->I_in / sol->el[e].pad.area_m2;
-            break;
-        }
     sol->times.t_pads = vp_time_now() - t1;
     sol->cpu.t_pads = vp_fd_cpu_now() - c1;
-    t1 = vp_time_now();
-    c1 = vp_fd_cpu_now();
-    if ((st = build_system(sol, sol->sigma_of_id, c->faces, &sol->sys))) goto fail;
-    if ((st = check_connectivity(sol))) goto fail;
-    size_t n = vp_grid_count(&sol->dom.grid);
-    sol->phi = vp_malloc_huge(n * sizeof(double));
-    double *V = calloc((size_t)c->n_el, sizeof(double));
-    if (!sol->phi || !V) {
-        free(V);
-        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
-        goto fail;
+    return VP_OK;
+fail:
+    vp_solution_free(sol);
+    return st;
+}
+
+/* The system's faces for the solution's conductivities, as a callback for vp_fd_system_set_faces */
+static double refresh_face(const void *ctx, int i, int j, int k, int axis)
+{
+    return vp_face_geom_face_g(ctx, i, j, k, axis);
+}
+
+vp_status vp_solve_assemble(vp_solution *sol)
+{
+    double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    vp_status st;
+    if (sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
+        /* the same cells and pads: only the face conductances change with the conductivities */
+        vp_face_geom fg;
+        vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
+        st = vp_fd_system_set_faces(sol->sys, refresh_face, &fg);
+    } else {
+        if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
+        st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys);
+        if (!st) st = index_electrodes(sol);
+        if (!st) st = check_connectivity(sol);
     }
-    sol->times.t_assembly = vp_time_now() - t1;
-    sol->cpu.t_assembly = vp_fd_cpu_now() - c1;
-    st = solve_montage(sol, sol->sys, sol->sigma_of_id, c, sol->phi, V);
-    if (!st) {
-        for (int e = 0; e < c->n_el; e++) sol->el[e].voltage_V = V[e];
-        sol->V0 = montage_v0(sol, V);
-        sol->impedance = sol->V0 / sol->I_in;
+    sol->times.t_assembly += vp_time_now() - t1;
+    sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
+    return st;
+}
+
+/* I_in, J_in, the electrode voltages, V0 and the impedance of the currents in sol->el after V */
+static void montage_results(vp_solution *sol, const double *V)
+{
+    sol->I_in = 0;
+    double anode_area = 0;
+    for (int e = 0; e < sol->n_el; e++) {
+        sol->el[e].voltage_V = V[e];
+        if (sol->el[e].spec.current_A > 0) sol->I_in += sol->el[e].spec.current_A, anode_area += sol->el[e].pad.area_m2;
     }
+    /* J_in: the injected current over the anodes' nominal area (Table 5.3: 2 mA on 25 cm^2) */
+    sol->J_in = anode_area > 0 ? sol->I_in / anode_area : NAN;
+    sol->V0 = montage_v0(sol, V);
+    sol->impedance = sol->V0 / sol->I_in;
+}
+
+vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0)
+{
+    size_t n = vp_fd_system_size(sol->sys);
+    if (!sol->phi && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        return vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    double *V = calloc((size_t)sol->n_el, sizeof(double));
+    if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    vp_solve_config cc = *c;
+    cc.solve.x0 = x0;
+    const double s0 = sol->stats.setup_s, v0 = sol->stats.solve_s, cs0 = sol->stats.cpu_setup_s, cv0 = sol->stats.cpu_solve_s;
+    vp_status st = solve_montage(sol, sol->sys, sol->sigma_of_id, &cc, sol->phi, V);
+    if (!st) montage_results(sol, V);
     free(V);
-    if (st) goto fail;
-    sol->times.t_setup = sol->stats.setup_s;
-    sol->times.t_solve = sol->stats.solve_s;
-    sol->cpu.t_setup = sol->stats.cpu_setup_s;
-    sol->cpu.t_solve = sol->stats.cpu_solve_s;
-    vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves, sol->stats.iterations,
-                sol->V0, sol->impedance);
-    t1 = vp_time_now();
-    c1 = vp_fd_cpu_now();
-    if ((st = vp_solve_fields(sol))) goto fail;
+    sol->times.t_setup += sol->stats.setup_s - s0, sol->times.t_solve += sol->stats.solve_s - v0;
+    sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
+    if (!st)
+        vp_log_debug("solve: %d solve(s), %d iterations, V0 = %.6g V, impedance %.6g ohm", sol->n_solves,
+                     sol->stats.iterations, sol->V0, sol->impedance);
+    return st;
+}
+
+vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
+{
+    if (sol->bc != VP_BC_CURRENT) return vp_error_set(VP_ERR_ARG, "solve: a potential can be given for current electrodes only");
+    size_t n = vp_fd_system_size(sol->sys);
+    if (!sol->phi && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        return vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    double *V = calloc((size_t)sol->n_el, sizeof(double));
+    if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    if (phi != sol->phi) memcpy(sol->phi, phi, n * sizeof(double));
+    for (int e = 0; e < sol->n_el; e++) V[e] = electrode_mean_phi(sol, sol->sigma_of_id, e, sol->phi);
+    const double ref = V[sol->n_el - 1];
+    for (int e = 0; e < sol->n_el; e++) V[e] -= ref;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) sol->phi[i] -= ref;
+    montage_results(sol, V);
+    free(V);
+    return VP_OK;
+}
+
+vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
+{
+    double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    vp_status st = vp_solve_power(sol);
     sol->times.t_fields = vp_time_now() - t1;
     sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
-    if ((st = vp_solve_metrics(sol, v))) goto fail;
+    if (!st) st = vp_solve_metrics(sol, v);
     sol->times.t_metrics = vp_time_now() - t1;
     sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
+    return st;
+}
+
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    vp_status st = vp_solve_prepare(v, c, sol);
+    if (st) return st;
+    if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v))) goto fail;
     if (c->check_sensitivity) {
-        t1 = vp_time_now();
-        c1 = vp_fd_cpu_now();
-        if ((st = check_sensitivity(sol, c))) goto fail;
+        double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+        /* the re-solves' statistics are reported apart: the solver's are those of the solve */
+        const vp_fd_stats keep = sol->stats;
+        const int keep_solves = sol->n_solves;
+        st = check_sensitivity(sol, c);
+        sol->sens_solves = sol->n_solves - keep_solves, sol->sens_iterations = sol->stats.iterations - keep.iterations;
+        sol->stats = keep, sol->n_solves = keep_solves;
+        if (st) goto fail;
         sol->times.t_sensitivity = vp_time_now() - t1;
         sol->cpu.t_sensitivity = vp_fd_cpu_now() - c1;
     }

@@ -48,6 +48,13 @@ typedef struct {
     const float *aperture[3];
     const uint16_t *labels;
     double smooth_vox;
+    /* A face model of the caller's (sub-voxel geometry, fd_solver/vp_face_geom.h): when face_g
+     * is set, the face between stored cell (i,j,k) of the box and its conducting + neighbour
+     * along axis gets g = face_g(face_ctx, i, j, k, axis) in S, and the members above are not
+     * used. Called from several threads at once. vp_fd_system_face_dsigma then returns NAN: the
+     * model knows the derivatives (vp_face_geom_sdg). */
+    double (*face_g)(const void *face_ctx, int i, int j, int k, int axis);
+    const void *face_ctx;
 } vp_fd_subvoxel;
 
 typedef struct vp_fd_system vp_fd_system; /* opaque */
@@ -64,11 +71,13 @@ typedef struct {
     int mg_sweeps;    /* symmetric Gauss-Seidel sweeps before and after on the fine level, default 1 */
     int mg_direct_max;/* coarsest level solved directly below this many cells, default 400 */
     int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
+    const double *x0; /* initial guess in storage order (vp_fd_solve_x), or NULL for 0 */
 } vp_fd_solve_opts;
 
 typedef struct {
     int iterations;
-    double rel_residual;
+    double rel_residual;      /* CG's recursive residual ||r|| / ||b|| at the stop */
+    double true_rel_residual; /* ||b - A x|| / ||b|| recomputed from the solution */
     int converged;
     int levels;
     size_t n_active;        /* cells in the solve */
@@ -94,12 +103,35 @@ void vp_fd_system_free(vp_fd_system *s);
 
 vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
 vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
+/* Replaces every face conductance between two conducting stored cells with face_g(ctx, i, j, k,
+ * axis) (S; box cell (i,j,k) and its + neighbour), as a caller's face model computes it (called
+ * from several threads at once); the next solve rebuilds the multigrid hierarchy. */
+vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
+                                 const void *ctx);
 /* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
  * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
 void vp_fd_system_clear_bc(vp_fd_system *s);
 
 /* Solves; phi has n0*n1*n2 entries (V), NAN outside the solve. */
 vp_status vp_fd_solve(vp_fd_system *s, const vp_fd_solve_opts *o, double *phi, vp_fd_stats *st);
+
+/* Storage order: the system keeps, for each row (j,k) of the box, the cells from its first to its
+ * last conducting cell (vp_fd_system_row_span); an array in storage order has
+ * vp_fd_system_size(s) entries (index 0 and the last are unused pads) and holds one value per
+ * such cell, so that a potential costs the body, not the box. */
+size_t vp_fd_system_size(const vp_fd_system *s);
+/* Storage index of box cell `cell`, 0 when it is not stored. */
+size_t vp_fd_system_index(const vp_fd_system *s, size_t cell);
+/* Row (j,k) of the box: stored cells i0 .. i0 + len - 1 at storage indices first .. first + len - 1
+ * (returns len, 0 for a row without a stored cell). */
+int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, size_t *first);
+/* The box of stored cells: lo[a] .. hi[a] (inclusive) along each axis. */
+void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
+/* Solves into x in storage order (V; NAN outside the solve). With o->x0 set, CG starts from it
+ * (a warm start: the potential of a neighbouring case, in storage order). */
+vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
+/* vp_fd_system_components in storage order: comp[storage index]. */
+int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
 
 /* Face conductance (S) between cell and its + neighbour along axis (0 where none). */
 double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);

@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <string>
 #include <sys/stat.h>
 
+#include "bridge_guard.hpp"
 #include "vp_atomic.h"
 
 using namespace OIIO;
@@ -19,14 +19,7 @@ using namespace OIIO;
 namespace {
 
 // OpenImageIO messages can span lines; our errors are one line.
-std::string one_line(std::string s)
-{
-    for (char &c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    if (s.empty()) s = "unknown error";
-    return s;
-}
+std::string one_line(std::string s) { return vp_bridge_one_line(std::move(s)); }
 
 bool ends_with_ci(const char *s, const char *suffix)
 {
@@ -94,15 +87,11 @@ void vp_image_free(vp_image *img)
     vp_image_init(img);
 }
 
-/* OpenImageIO and the libraries under it may throw (std::bad_alloc for a header's huge size);
- * no exception may cross into C, where it would end the program. */
-static vp_status from_exception(const char *path, const std::exception &e)
-{
-    if (dynamic_cast<const std::bad_alloc *>(&e)) return vp_error_set(VP_ERR_MEM, "%s: out of memory reading the image", path);
-    return vp_error_set(VP_ERR_FORMAT, "%s: not a readable image: %s", path, one_line(e.what()).c_str());
-}
+} // extern "C"
 
-static vp_status probe_image(const char *path, int *w, int *h, int *channels)
+namespace {
+
+vp_status probe_image(const char *path, int *w, int *h, int *channels)
 {
     if (ends_with_ci(path, ".raw")) {
         struct stat st;
@@ -124,16 +113,7 @@ static vp_status probe_image(const char *path, int *w, int *h, int *channels)
     return VP_OK;
 }
 
-vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
-{
-    try {
-        return probe_image(path, w, h, channels);
-    } catch (const std::exception &e) {
-        return from_exception(path, e);
-    }
-}
-
-static vp_status read_image(const char *path, vp_image *img)
+vp_status read_image(const char *path, vp_image *img)
 {
     if (ends_with_ci(path, ".raw")) return read_vhp_raw(path, img);
     struct stat st;
@@ -161,18 +141,7 @@ static vp_status read_image(const char *path, vp_image *img)
     return VP_OK;
 }
 
-vp_status vp_image_read(const char *path, vp_image *img)
-{
-    vp_image_init(img);
-    try {
-        return read_image(path, img);
-    } catch (const std::exception &e) {
-        vp_image_free(img);
-        return from_exception(path, e);
-    }
-}
-
-vp_status vp_image_write(const char *path, const vp_image *img)
+vp_status write_image(const char *path, const vp_image *img)
 {
     if (!img->data || img->w <= 0 || img->h <= 0 || (img->channels != 1 && img->channels != 3) ||
         (img->bits != 8 && img->bits != 16))
@@ -185,28 +154,43 @@ vp_status vp_image_write(const char *path, const vp_image *img)
     vp_atomic a;
     vp_status s = vp_atomic_begin(&a, path);
     if (s) return s;
-    try {
-        auto out = ImageOutput::create(a.tmp);
-        if (!out) {
-            vp_atomic_abort(&a);
-            return vp_error_set(VP_ERR_IO, "%s: no writer: %s", path, one_line(OIIO::geterror()).c_str());
-        }
-        TypeDesc td = img->bits == 8 ? TypeDesc::UINT8 : TypeDesc::UINT16;
-        ImageSpec spec(img->w, img->h, img->channels, td);
-        if (ends_with_ci(path, ".png")) spec.attribute("png:compressionLevel", 3); // fast, still small
-        bool ok = out->open(a.tmp, spec) && out->write_image(td, img->data);
-        std::string e = ok ? std::string() : one_line(out->geterror());
-        ok = out->close() && ok;
-        if (!ok) {
-            if (e.empty()) e = one_line(out->geterror());
-            vp_atomic_abort(&a);
-            return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, e.c_str());
-        }
-    } catch (const std::exception &e) {
+    auto out = ImageOutput::create(a.tmp);
+    if (!out) return vp_error_set(VP_ERR_IO, "%s: no writer: %s", path, one_line(OIIO::geterror()).c_str());
+    TypeDesc td = img->bits == 8 ? TypeDesc::UINT8 : TypeDesc::UINT16;
+    ImageSpec spec(img->w, img->h, img->channels, td);
+    if (ends_with_ci(path, ".png")) spec.attribute("png:compressionLevel", 3); // fast, still small
+    bool ok = out->open(a.tmp, spec) && out->write_image(td, img->data);
+    std::string e = ok ? std::string() : one_line(out->geterror());
+    ok = out->close() && ok;
+    if (!ok) {
+        if (e.empty()) e = one_line(out->geterror());
         vp_atomic_abort(&a);
-        return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, one_line(e.what()).c_str());
+        return vp_error_set(VP_ERR_IO, "%s: write failed: %s", path, e.c_str());
     }
     return vp_atomic_commit(&a);
+}
+
+} // namespace
+
+// The entry points: C callers, no exception may leave them (bridge_guard.hpp).
+extern "C" {
+
+vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)
+{
+    return vp_bridge_guard(path, VP_ERR_FORMAT, [&] { return probe_image(path, w, h, channels); });
+}
+
+vp_status vp_image_read(const char *path, vp_image *img)
+{
+    vp_image_init(img);
+    vp_status s = vp_bridge_guard(path, VP_ERR_FORMAT, [&] { return read_image(path, img); });
+    if (s) vp_image_free(img); // (an exception may have left the pixels allocated)
+    return s;
+}
+
+vp_status vp_image_write(const char *path, const vp_image *img)
+{
+    return vp_bridge_guard(path, VP_ERR_IO, [&] { return write_image(path, img); });
 }
 
 vp_status vp_image_write_rgb8(const char *path, int w, int h, const uint8_t *rgb)

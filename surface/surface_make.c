@@ -2,8 +2,6 @@
  * multi-material surface: label-level healing, extraction of every interface once, smoothing and
  * decimation of the shared mesh (so touching tissues keep identical faces and cannot cross), then
  * each selected tissue's closed surface and the final check whose report travels with it. */
-#include <limits.h>
-#include <malloc.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -49,14 +47,6 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
                            vp_mesh *out, vp_surface_info *info)
 {
     vp_surface_opts o = opts ? *opts : vp_surface_defaults();
-#ifdef __GLIBC__
-    /* Every decimation pass and slab allocates and frees arrays of up to hundreds of MB; glibc maps
-     * each fresh and unmaps it on free, and every first touch of a page is then a fault (at 1 mm:
-     * 0.9 M faults, 6.5 s of system time). Kept in the heap, later passes reuse the memory: 0.45 M
-     * faults, 3.4 s, and 2-4 s less wall time (the solver does the same, cli/cmd_solve.c). */
-    mallopt(M_MMAP_MAX, 0);
-    mallopt(M_TRIM_THRESHOLD, INT_MAX);
-#endif
     for (int i = 0; i < n; i++) vp_mesh_init(&out[i]);
     size_t nv = vp_grid_count(g);
     uint8_t *want = calloc(65536, 1);
@@ -95,7 +85,7 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
      * nodes marching tetrahedra put in grid-plane interfaces (76 % of a skull's faces, 12 % after
      * HC), so smoothing and the quadric collapse run on a fraction of the faces. */
     int64_t flat_removed = 0;
-    if (any && (s = vp_mmesh_flatten(&mm, &flat_removed))) goto done;
+    if (any && (s = vp_mmesh_flatten(&mm, NULL, &flat_removed))) goto done;
     double t_flat = vp_time_now(); /* the flat stage's end: the bench's "flat stage + HC smooth" is t3 - t2 */
     if (any)
         vp_log_debug("surface: the flat stage removed %lld nodes, %d faces left (%.1f s)", (long long)flat_removed, mm.m.nt,
@@ -103,7 +93,7 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     if (o.smooth_iters > 0 && (s = vp_mmesh_smooth(&mm, o.smooth, o.smooth_iters, NAN, NAN))) goto done;
     double t3 = vp_time_now();
     vp_log_debug("surface: smoothing %.1f s", t3 - t_flat);
-    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL))) goto done;
+    if (any && (s = vp_mmesh_decimate(&mm, target, 65535, NULL, NULL))) goto done;
     double t4 = vp_time_now();
     /* the checks below must see what STL files keep (float32): a pair of faces that only touch in
      * double precision can cross after rounding */

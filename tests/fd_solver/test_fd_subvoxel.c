@@ -25,7 +25,7 @@ int main(void)
     /* 1: the face formula with given fractions and apertures */
     float *fx = malloc(sizeof(float) * N * N * N), *ax = malloc(sizeof(float) * N * N * N);
     for (size_t c = 0; c < (size_t)N * N * N; c++) sig[c] = (c % N) < 8 ? 0.3f : 0.01f, fx[c] = 0.8f, ax[c] = 0.6f;
-    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}, NULL, 0};
+    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}, NULL, 0, NULL, NULL};
     vp_fd_system *s = NULL;
     VP_CHECK_OK(vp_fd_system_create(&s, n, h, sig, VP_FACES_SUBVOXEL, &sv));
     if (!s) VP_TEST_END();
@@ -89,21 +89,21 @@ int main(void)
     VP_CHECK(vp_fd_subvoxel_from_labels(n, lab, sig, 0.0, &sv) == VP_ERR_ARG);
 
     /* 4: the assembly's face-by-face path (sv.labels) builds exactly the system of the full-box
-     * arrays: nested spheres in air, two tissues of equal conductivity, every face and both
-     * dg/dsigma compared bit for bit */
+     * arrays: nested spheres in air (a core, a shell three voxels thick and a one-voxel shell,
+     * which keeps its staircase faces), every face and both dg/dsigma compared bit for bit */
     for (int k = 0; k < N; k++)
         for (int j = 0; j < N; j++)
             for (int i = 0; i < N; i++) {
                 size_t c = idx(i, j, k);
                 double r = sqrt((i - 7.6) * (i - 7.6) + (j - 8.2) * (j - 8.2) + (k - 7.9) * (k - 7.9));
-                lab[c] = r < 3.1 ? 1 : (r < 4.4 ? 2 : (r < 5.3 ? 3 : (r < 6.6 ? 4 : 0)));
+                lab[c] = r < 3.1 ? 1 : (r < 6.1 ? 2 : (r < 7.0 ? 3 : 0));
                 static const float sg[5] = {0.0f, 0.33f, 1.79f, 0.01f, 0.33f};
                 sig[c] = sg[lab[c]];
             }
     VP_CHECK_OK(vp_fd_subvoxel_from_labels(n, lab, sig, 1.0, &sv));
     vp_fd_system *sa = NULL, *sb = NULL;
     VP_CHECK_OK(vp_fd_system_create(&sa, n, h, sig, VP_FACES_SUBVOXEL, &sv));
-    vp_fd_subvoxel sl = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, lab, 1.0};
+    vp_fd_subvoxel sl = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, lab, 1.0, NULL, NULL};
     VP_CHECK_OK(vp_fd_system_create(&sb, n, h, sig, VP_FACES_SUBVOXEL, &sl));
     if (!sa || !sb) VP_TEST_END();
     int diff = 0, cut = 0, moved = 0;
