@@ -42,9 +42,17 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (vp_labels_read(o->pos[0], NULL, &v)) return vp_cli_fail(cmd);
     int k0 = 0, k1 = v.grid.nz - 1;
     const char *sl = vp_opts_get(o, "slices");
-    if (sl && (sscanf(sl, "%d:%d", &k0, &k1) != 2 || k0 < 0 || k1 >= v.grid.nz || k1 < k0)) {
-        vp_labels_free(&v);
-        return vp_cli_usage_error(cmd, "--slices %s: needs A:B within 0..%d", sl, v.grid.nz - 1);
+    if (sl) {
+        char end;
+        const char *why = NULL;
+        if (sscanf(sl, "%d:%d%c", &k0, &k1, &end) != 2) why = "is not A:B (two whole numbers)";
+        else if (k1 < k0) why = "ends before it starts (A must not exceed B)";
+        else if (k0 < 0 || k1 >= v.grid.nz) why = "is outside the volume's slices";
+        if (why) {
+            int nz = v.grid.nz;
+            vp_labels_free(&v);
+            return vp_cli_usage_error(cmd, "--slices %s %s: z slices of %s are 0..%d", sl, why, o->pos[0], nz - 1);
+        }
     }
     vp_outdir od; /* all files or none: written into od.tmp, put in place at the end */
     if (vp_outdir_begin(&od, out, VP_OUTDIR_NEW, NULL)) {

@@ -5,7 +5,8 @@ file and the problem, a non-zero exit, no output.
 - a NIfTI header libniftiio rejects: libniftiio's own '** ERROR' line does not reach the terminal;
 - no doubled prefix ("voxphantom resample: resample: ...");
 - --res outside 0.05..50 mm in every command that takes it;
-- --threads and OMP_NUM_THREADS beyond the bound (OpenMP used to crash at 100000)."""
+- --threads and OMP_NUM_THREADS beyond the bound (OpenMP used to crash at 100000);
+- cryosim --slices: what is wrong with the range, and the volume's real one (not "0..-1")."""
 import os
 import struct
 
@@ -14,7 +15,7 @@ import nibabel as nib
 
 from vptest import check, done, fails_cleanly, vp
 
-for f in ("out.vdb", "x.vdb", "x.nii", "t.vdb", "r.vdb", "v.vdb", "e.nii"):  # from an earlier run in this folder
+for f in ("out.vdb", "x.vdb", "x.nii", "t.vdb", "r.vdb", "v.vdb", "e.nii", "s8.nii"):  # from an earlier run in this folder
     if os.path.exists(f):
         os.remove(f)
 TET = [(0.0, 0.0, 0.0), (20.0, 0.0, 0.0), (0.0, 20.0, 0.0), (0.0, 0.0, 20.0)]
@@ -141,4 +142,12 @@ for args in (["phantom", "sphere", "--res", "8", "-o", "t.vdb"], ["convert", "s8
     fails_cleanly(args, ["t.vdb"], must_say="OMP_NUM_THREADS", env={"OMP_NUM_THREADS": "100000"})
     vp(*args, "--threads", "3")
     os.remove("t.vdb")
+
+# cryosim --slices: the 8 mm sphere has 25 z slices (0..24); each wrong range says what is wrong.
+vp("export", "s8.vdb", "--to", "nifti", "-o", "s8.nii")
+nz = nib.load("s8.nii").shape[2]  # read by nibabel, not by us
+for sl, say in (("5:2", "ends before it starts"), ("0:%d" % nz, "outside the volume's slices"),
+                ("-1:3", "outside the volume's slices"), ("2", "is not A:B"), ("1:2x", "is not A:B")):
+    r = fails_cleanly(["cryosim", "s8.vdb", "-o", "frames", "--slices", sl], ["frames"], must_say=say)
+    check(f"0..{nz - 1}" in r.stderr, f"--slices {sl}: the real range 0..{nz - 1} in {r.stderr!r}")
 done()
