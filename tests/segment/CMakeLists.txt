@@ -14,3 +14,5 @@ vp_c_test(segment_cleanup3d ${CMAKE_CURRENT_SOURCE_DIR}/test_cleanup3d.c)
 vp_c_test(segment_register ${CMAKE_CURRENT_SOURCE_DIR}/test_register.c)
 vp_c_test(segment_annotate ${CMAKE_CURRENT_SOURCE_DIR}/test_annotate.c)
 vp_py_test(segment_annotate_gui test_annotate_gui.py)
+# vp_seg_evaluate (the acceptance tests' Dice) against planted overlaps and NumPy's scores.
+vp_py_test(segment_eval test_segment_eval.py)
