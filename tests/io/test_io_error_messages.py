@@ -143,7 +143,7 @@ for args in (["phantom", "sphere", "--res", "8", "-o", "t.vdb"], ["convert", "s8
     vp(*args, "--threads", "3")
     os.remove("t.vdb")
 
-# cryosim --slices: the 8 mm sphere has 25 z slices (0..24); each wrong range says what is wrong.
+# cryosim --slices: the 8 mm sphere has 28 z slices (0..27); each wrong range says what is wrong.
 vp("export", "s8.vdb", "--to", "nifti", "-o", "s8.nii")
 nz = nib.load("s8.nii").shape[2]  # read by nibabel, not by us
 for sl, say in (("5:2", "ends before it starts"), ("0:%d" % nz, "outside the volume's slices"),
