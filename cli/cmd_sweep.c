@@ -2,7 +2,6 @@
  * scaling, resolution) on one head, the work shared between cases (fd_solver/vp_sweep.h,
  * docs/sweep.md). */
 #include <math.h>
-#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,7 +22,6 @@ static const vp_opt_def opts[] = {
     {"resume", 0, NULL, "finish an interrupted sweep in DIR: finished cases are kept, the others solved"},
     {"res", 0, "MM", "voxel size of phantom:head when the spec has no resolution axis (default 2)"},
     {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
-    {"threads", 0, "N", "threads (default: all cores)"},
     VP_HEAD_OPT_DEFS,
     VP_OPT_END};
 
@@ -49,11 +47,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     const char *spec_path = vp_opts_get(o, "spec"), *out = vp_opts_get(o, "out");
     if (!spec_path) return vp_cli_usage_error(cmd, "missing --spec FILE");
     if (!out) return vp_cli_usage_error(cmd, "missing --out DIR");
-    int threads = 0;
-    double res = 2.0;
-    if (vp_opts_int(o, "threads", &threads) || vp_opts_double(o, "res", &res)) return vp_cli_usage_error(cmd, "%s", vp_error_message());
-    if (threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
-    if (threads > 0) omp_set_num_threads(threads);
+    double res = 2.0; /* --threads is a common option: vp_opts_parse checked it and set OpenMP's count */
+    if (vp_opts_double(o, "res", &res)) return vp_cli_usage_error(cmd, "%s", vp_error_message());
     vp_tune_allocator();
     source src = {strcmp(o->pos[0], "phantom:head") == 0, NULL};
     vp_labels lab;

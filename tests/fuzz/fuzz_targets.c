@@ -150,6 +150,21 @@ __attribute__((unused)) static int fuzz_polygons(const uint8_t *d, size_t n)
     return 0;
 }
 
+/* A sweep spec names tissues of the volume it runs on: the study's Table 5.1 as shipped. */
+__attribute__((unused)) static int fuzz_sweep(const uint8_t *d, size_t n)
+{
+    static vp_tissue_table t;
+    static int loaded;
+    if (!loaded) {
+        if (vp_tissue_table_read_shipped("tissues_table51.tsv", &t)) abort();
+        loaded = 1;
+    }
+    vp_sweep_spec s;
+    memset(&s, 0, sizeof s);
+    if (vp_sweep_spec_read(vp_fuzz_file("in.json", d, n), &t, &s) == VP_OK) vp_sweep_spec_free(&s);
+    return 0;
+}
+
 /* A VHP frame has one valid size (2048 x 1216 x 3 bytes): an input whose first byte is odd is
  * tiled to exactly that size, so the decoding path runs too; the others test the size checks. */
 __attribute__((unused)) static int fuzz_vhp_raw(const uint8_t *d, size_t n)

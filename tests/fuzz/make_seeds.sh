@@ -11,7 +11,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp"
 for t in nifti nifti_gz nifti_json analyze mha mhd vti vdb stl nastran obj ply off asc tissue_tsv montage \
-         seg_config polygons vhp_raw png tiff stack_list; do
+         seg_config polygons sweep vhp_raw png tiff stack_list; do
     rm -rf "${c:?}/$t"
     mkdir -p "$c/$t"
 done
@@ -156,6 +156,13 @@ cat > "$c/seg_config/all_keys" <<'J'
 J
 cp "$src/examples/vhp/avf1432a_train.json" "$c/polygons/train"
 echo '{"units": "mm", "spacing_mm": [0.33, 0.33], "image_size": [2048, 1216], "polygons": [{"tissue": "fat", "slice": "*", "rings": [[[0, 0], [10, 0], [10, 10]], [[2, 2], [3, 2], [3, 3]]]}]}' > "$c/polygons/mm_hole"
+cp "$src/examples/tdcs_montages/study.json" "$c/sweep/study"
+cat > "$c/sweep/voltage_axes" <<'J'
+{"current": "2mA", "bc": "voltage", "pad": {"shape": "rect", "size": "50x50", "thickness": 3}, "axes": [{"name": "montage", "montages": [{"name": "C3-Fp2", "anode": "C3", "cathode": "Fp2"}, {"name": "off", "anode": "C3", "cathode": "0,0,900"}]}, {"name": "sigma", "conductivities": [{"name": "dry", "set": {"skin": 0.0002}}, {"each_tissue": "+-20%", "tissues": ["skull"]}, {"name": "hbrain", "homogeneous": ["grey_matter", "white_matter"]}]}], "fields": ["C3-Fp2/dry"], "field_list": "magE", "png": false, "tol": 1e-10}
+J
+cat > "$c/sweep/current_scale_res" <<'J'
+{"current": "1mA", "bc": "current", "superposition": true, "pad": {"shape": "disc", "size": "40"}, "max_iter": 50, "axes": [{"name": "montage", "montages": [{"name": "three", "electrodes": [{"name": "a", "position": "C3", "current": "1mA"}, {"name": "b", "position": "-70,0,60", "current": "1mA"}, {"name": "c", "position": "Fp2", "current": "-2mA"}]}]}, {"name": "scale", "scale": [0.9, 1.0, 1.1]}, {"name": "res", "resolution_mm": [4, 2]}], "fields": {"max": 2}, "faces": "harmonic", "measure_cold": true}
+J
 printf '\001\002\003\004\005' > "$c/vhp_raw/tiled"
 printf '\000\002\003\004' > "$c/vhp_raw/short"
 oiiotool --pattern checker:width=2:height=2 6x4 3 -d uint8 -o "$c/png/rgb8.png" > /dev/null
