@@ -142,6 +142,8 @@ for args in (["phantom", "sphere", "--res", "8", "-o", "t.vdb"], ["convert", "s8
     fails_cleanly(args, ["t.vdb"], must_say="OMP_NUM_THREADS", env={"OMP_NUM_THREADS": "100000"})
     vp(*args, "--threads", "3")
     os.remove("t.vdb")
+# sweep came with its own unbounded --threads; it has the common one now
+fails_cleanly(["sweep", "s8.vdb", "--spec", "none.json", "-o", "sw", "--threads", "100000"], ["sw"], must_say="--threads")
 
 # cryosim --slices: the 8 mm sphere has 28 z slices (0..27); each wrong range says what is wrong.
 vp("export", "s8.vdb", "--to", "nifti", "-o", "s8.nii")
