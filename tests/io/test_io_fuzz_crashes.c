@@ -15,6 +15,21 @@
 #include "vp_stack.h"
 #include "vp_test.h"
 
+/* AddressSanitizer reports a request of terabytes and aborts, where a real allocator (and the
+ * fuzz targets' one, tests/fuzz/alloc_limit_bridge.cpp) throws std::bad_alloc, which vdb_bridge.cpp
+ * turns into an error. OpenVDB 10.0 asks for what a corrupt blosc size says (docs/reliability.md,
+ * known gaps): that input is replayed in the ordinary build only. */
+#if defined(__SANITIZE_ADDRESS__)
+#define VP_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VP_ASAN 1
+#endif
+#endif
+#ifndef VP_ASAN
+#define VP_ASAN 0
+#endif
+
 static char *slurp(const char *path, size_t *n)
 {
     FILE *fp = fopen(path, "rb");
@@ -139,6 +154,10 @@ int main(void)
             const char *nm = e->d_name;
             if (strncmp(nm, "crash-", 6) && strncmp(nm, "hang-", 5) && strncmp(nm, "oom-", 4) && strncmp(nm, "timeout-", 8))
                 continue;
+            if (VP_ASAN && !strcmp(t->d_name, "vdb") && !strcmp(nm, "crash-blosc-size")) {
+                printf("vdb/%s: not under AddressSanitizer (OpenVDB asks for 94 TB)\n", nm);
+                continue;
+            }
             char input[5000];
             snprintf(input, sizeof input, "%s/%s", dir, nm);
             replay(t->d_name, input);
