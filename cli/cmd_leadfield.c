@@ -1,7 +1,6 @@
 /* `voxphantom leadfield`: one current-electrode solve per electrode of a cap against a
  * reference, into an HDF5 leadfield (fd_solver/vp_leadfield.h, docs/sweep.md). */
 #include <math.h>
-#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,7 +29,6 @@ static const vp_opt_def opts[] = {
     {"faces", 0, "SCHEME", "subvoxel (default) or harmonic"},
     {"tol", 0, "X", "relative residual of each solve (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit per solve (default 200)"},
-    {"threads", 0, "N", "threads (default: all cores)"},
     {"float16", 0, NULL, "store E in half precision (half the file; about 3 significant digits)"},
     VP_HEAD_OPT_DEFS,
     VP_OPT_END};
@@ -118,18 +116,15 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         else if (strcmp(v, "subvoxel") == 0) lo.base.faces = VP_FACES_SUBVOXEL;
         else return vp_cli_usage_error(cmd, "--faces: '%s' is neither harmonic nor subvoxel", v);
     }
-    int threads = 0;
+    /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
     if (vp_opts_double(o, "pad-thickness", &lo.pad.thickness_mm) || vp_opts_double(o, "pad-sigma", &lo.base.pad_sigma) ||
-        vp_opts_double(o, "tol", &lo.base.solve.tol) || vp_opts_int(o, "max-iter", &lo.base.solve.max_iter) ||
-        vp_opts_int(o, "threads", &threads))
+        vp_opts_double(o, "tol", &lo.base.solve.tol) || vp_opts_int(o, "max-iter", &lo.base.solve.max_iter))
         return vp_cli_usage_error(cmd, "%s", vp_error_message());
     if (!(lo.pad.thickness_mm >= 0)) return vp_cli_usage_error(cmd, "--pad-thickness must be >= 0 mm");
     if (vp_opts_has(o, "pad-sigma") && !(lo.base.pad_sigma > 0 && isfinite(lo.base.pad_sigma)))
         return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
     if (!(lo.base.solve.tol > 0 && lo.base.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
     if (lo.base.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
-    if (threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
-    if (threads > 0) omp_set_num_threads(threads), lo.base.solve.n_threads = threads;
     lo.progress = isatty(2) && vp_log_get_level() < VP_LOG_DEBUG;
     vp_tune_allocator();
 

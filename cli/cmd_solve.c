@@ -4,7 +4,6 @@
 #include <limits.h>
 #include <malloc.h>
 #include <math.h>
-#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,7 +38,6 @@ static const vp_opt_def opts[] = {
     VP_HEAD_OPT_DEFS,
     {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
-    {"threads", 0, "N", "threads (default: all cores)"},
     {"backend", 0, "NAME", "native (default: multigrid CG) or petsc (PETSc's KSP, run under mpirun -n N; "
                            "default -ksp_type cg -pc_type gamg)"},
     {"petsc-options", 0, "STR", "PETSc options for --backend petsc, e.g. \"-pc_type hypre\" (PETSC_OPTIONS works too)"},
@@ -120,8 +118,7 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
         return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
     if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
     if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
-    if (c.solve.n_threads < 0) return vp_cli_usage_error(cmd, "--threads must be >= 0");
-    if (c.solve.n_threads > 0) omp_set_num_threads(c.solve.n_threads); /* our loops too, not only the solver's */
+    /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
 #ifdef __GLIBC__
     /* The solve allocates and frees arrays of hundreds of MB stage after stage (domain, system,
      * potential, fields, file buffers). glibc maps each such block fresh and unmaps it on free,
