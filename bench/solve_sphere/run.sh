@@ -17,7 +17,7 @@ echo "load: $(uptime | sed 's/.*load average/load average/')"
 echo
 echo "| case | h (mm) | faces | RDM | MAG | brain voxels | CG iterations | solve wall (s) |"
 echo "|---|---|---|---|---|---|---|---|"
-for c in 3shell 4shell; do
+for c in 3shell 4shell 4thin; do
   for h in "${res[@]}"; do
     # "3shell 2 mm harmonic: RDM 0.1 MAG 0.1 (N brain voxels, I iterations, T s)", one line per scheme
     "$bin" "$c" "$h" compare | sed -E 's/^([^ ]+) ([^ ]+) mm ([a-z]+): RDM ([^ ]+) MAG ([^ ]+) \(([0-9]+) brain voxels, ([0-9]+) iterations, ([^ ]+) s\)$/| \1 | \2 | \3 | \4 | \5 | \6 | \7 | \8 |/' | grep '^|'

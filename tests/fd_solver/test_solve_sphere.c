@@ -3,6 +3,7 @@
  * with --pad-thickness 0, fields at voxel centres): E in the brain against the Legendre-series
  * reference of tests/fd_solver/sphere_ref.h, RDM < 0.1 and MAG < ln(1.1) at 1 mm.
  *   3shell: radii 85/90/95 mm, sigma 1/0.01/1, discs at (0,0,+95) and (0,0,-95);
+ *   4thin: brain 78, CSF 81, skull 87, scalp 92 mm, sigma 0.275/1.654/0.010/0.465 (same discs);
  *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
  *           at C3-like and Fp2-like directions (not on a common axis).
  * Run as `test_solve_sphere CASE RES_MM [harmonic|subvoxel|default [check]]`: prints RDM and MAG
@@ -30,6 +31,8 @@ typedef struct {
 static const sphere_case CASES[] = {
     {"3shell", 3, {85, 90, 95}, {1, 0.01, 1}, {{0, 0, 1}, {0, 0, -1}}},
     {"4shell", 4, {82, 85, 90, 95}, {0.33, 1.79, 0.01, 0.43}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
+    /* the thin-layer case of the resolution issue: a 3 mm CSF and a 5 mm scalp over a 6 mm skull */
+    {"4thin", 4, {78, 81, 87, 92}, {0.275, 1.654, 0.010, 0.465}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
 };
 
 #define DISC_MM 10.0
@@ -135,7 +138,7 @@ int main(int argc, char **argv)
     vp_log_set_level(VP_LOG_WARN);
     vp_face_scheme faces = VP_FACES_DEFAULT;
     if (argc < 3 || (argc > 3 && strcmp(argv[3], "compare") != 0 && parse_scheme(argv[3], &faces))) {
-        fprintf(stderr, "usage: %s 3shell|4shell RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
+        fprintf(stderr, "usage: %s 3shell|4shell|4thin RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
         return 2;
     }
     const int compare = argc > 3 && strcmp(argv[3], "compare") == 0;
