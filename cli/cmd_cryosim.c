@@ -18,7 +18,11 @@ static const vp_opt_def opts[] = {
     {"output", 'o', "DIR", "output folder (created; must not exist or be empty)"},
     {"noise", 0, "S", "per-pixel noise standard deviation, 8-bit units (default 6)"},
     {"jitter", 0, "PX", "slice-to-slice shift, up to PX whole pixels in x and y (default 0)"},
+    {"drift", 0, "PX", "plus a slow drift over the volume's slices: D in x, D/2 (a half sine) in y (default 0)"},
     {"texture", 0, "A", "relative tissue texture amplitude (default 0.04)"},
+    {"texture-cell", 0, "PX", "size of the texture's cells in pixels (default 5)"},
+    {"palette", 0, "TSV", "photograph colours: the r g b columns of this tissue table, by id (default: VHP-like)"},
+    {"gel", 0, "R,G,B", "colour of the gelatin around the body (default 40,130,192)"},
     {"gradient", 0, "G", "relative illumination change across the frame (default 0.06)"},
     {"seed", 0, "N", "random seed (default 1)"},
     {"slices", 0, "A:B", "render only z slices A..B (inclusive, 0-based; default all)"},
@@ -46,23 +50,50 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_cryosim_defaults(&so);
     int seed = 1;
     if (vp_opts_double(o, "noise", &so.noise) || vp_opts_double(o, "jitter", &so.jitter_px) ||
+        vp_opts_double(o, "drift", &so.drift_px) ||
         vp_opts_double(o, "texture", &so.texture) || vp_opts_double(o, "gradient", &so.gradient) ||
         vp_opts_int(o, "seed", &seed))
         return vp_cli_fail(cmd);
-    if (so.noise < 0 || so.jitter_px < 0 || so.texture < 0 || so.texture > 0.5)
-        return vp_cli_usage_error(cmd, "--noise and --jitter must be >= 0, --texture in 0..0.5");
+    if (vp_opts_double(o, "texture-cell", &so.texture_cell_px)) return vp_cli_fail(cmd);
+    if (so.noise < 0 || so.jitter_px < 0 || so.drift_px < 0 || so.texture < 0 || so.texture > 0.5)
+        return vp_cli_usage_error(cmd, "--noise, --jitter and --drift must be >= 0, --texture in 0..0.5");
+    if (!(so.texture_cell_px >= 1 && so.texture_cell_px <= 1000))
+        return vp_cli_usage_error(cmd, "--texture-cell must be in 1..1000 pixels");
+    if (vp_opts_has(o, "gel")) {
+        double gel[3];
+        int nd = 0;
+        if (vp_opts_doubles(o, "gel", gel, 3, &nd)) return vp_cli_fail(cmd);
+        for (int c = 0; c < 3; c++)
+            if (nd != 3 || !(gel[c] >= 0 && gel[c] <= 255) || gel[c] != (int)gel[c])
+                return vp_cli_usage_error(cmd, "--gel: needs R,G,B, three integers in 0..255");
+        for (int c = 0; c < 3; c++) so.gel[c] = (uint8_t)gel[c];
+    }
     so.seed = (uint64_t)seed;
-    vp_labels v;
-    if (vp_labels_read(o->pos[0], NULL, &v)) return vp_cli_fail(cmd);
-    int k0 = 0, k1 = v.grid.nz - 1;
     const char *sl = vp_opts_get(o, "slices");
-    if (sl && (sscanf(sl, "%d:%d", &k0, &k1) != 2 || k0 < 0 || k1 >= v.grid.nz || k1 < k0)) {
-        vp_labels_free(&v);
-        return vp_cli_usage_error(cmd, "--slices %s: needs A:B within 0..%d", sl, v.grid.nz - 1);
+    int k0 = 0, k1 = -1;
+    char tail;
+    /* the form first (before the volume is read), the range once its slice count is known */
+    if (sl && (sscanf(sl, "%d:%d%c", &k0, &k1, &tail) != 2 || k0 < 0 || k1 < k0))
+        return vp_cli_usage_error(cmd, "--slices %s: needs A:B with 0 <= A <= B", sl);
+    vp_tissue_table palette;
+    vp_tissue_table_init(&palette);
+    const char *pal = vp_opts_get(o, "palette");
+    if (pal && vp_tissue_table_read_tsv(pal, &palette)) return vp_cli_fail(cmd);
+    if (pal) so.palette = &palette;
+    vp_labels v;
+    if (vp_labels_read(o->pos[0], NULL, &v)) {
+        vp_tissue_table_free(&palette);
+        return vp_cli_fail(cmd);
+    }
+    const int nz = v.grid.nz;
+    if (!sl) k1 = nz - 1;
+    if (k1 >= nz) {
+        vp_labels_free(&v), vp_tissue_table_free(&palette);
+        return vp_cli_usage_error(cmd, "--slices %s: %s has slices 0..%d", sl, o->pos[0], nz - 1);
     }
     struct stat sb;
     if (stat(out, &sb) == 0 && rmdir(out) != 0) {
-        vp_labels_free(&v);
+        vp_labels_free(&v), vp_tissue_table_free(&palette);
         vp_error_set(VP_ERR_IO, "%s: exists and is not an empty folder", out);
         return vp_cli_fail(cmd);
     }
@@ -70,7 +101,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     snprintf(tmp, sizeof tmp, "%s.vp-tmp-%ld", out, (long)getpid());
     if (mkdir(tmp, 0777) != 0) {
         vp_error_set(VP_ERR_IO, "%s: cannot create folder: %s", out, strerror(errno));
-        vp_labels_free(&v);
+        vp_labels_free(&v), vp_tissue_table_free(&palette);
         return vp_cli_fail(cmd);
     }
     const int n = k1 - k0 + 1, nx = v.grid.nx, ny = v.grid.ny;
@@ -108,8 +139,9 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     char p[4300];
     if (!st) {
         char prov[512];
-        snprintf(prov, sizeof prov, "voxphantom cryosim ground truth: slices %d..%d of %s, noise %g, jitter %g px, seed %d",
-                 k0, k1, o->pos[0], so.noise, so.jitter_px, seed);
+        snprintf(prov, sizeof prov,
+                 "voxphantom cryosim ground truth: slices %d..%d of %s, noise %g, jitter %g px, drift %g px, seed %d", k0,
+                 k1, o->pos[0], so.noise, so.jitter_px, so.drift_px, seed);
         st = vp_labels_set_provenance(&truth, prov);
     }
     if (!st) snprintf(p, sizeof p, "%s/truth.vdb", tmp), st = vp_labels_write(p, &truth);
@@ -122,7 +154,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             fprintf(f, "slice,dx_px,dy_px\n");
             for (int i = 0; i < n; i++) {
                 int dx, dy;
-                vp_cryosim_jitter(&so, k0 + i, &dx, &dy);
+                vp_cryosim_jitter(&so, k0 + i, nz, &dx, &dy);
                 fprintf(f, "%d,%d,%d\n", i, dx, dy);
             }
             if (fclose(f) != 0) st = vp_error_set(VP_ERR_IO, "%s: write failed", p);
@@ -132,7 +164,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (st) remove_tree(tmp, n);
     else vp_log_info("cryosim: %d slices of %d x %d written to %s", n, nx, ny, out);
     vp_labels_free(&truth);
-    vp_labels_free(&v);
+    vp_labels_free(&v), vp_tissue_table_free(&palette);
     return st ? vp_cli_fail(cmd) : 0;
 }
 

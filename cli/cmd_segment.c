@@ -24,8 +24,9 @@ static const vp_opt_def opts[] = {
     {"downsample", 0, "D", "average D x D pixel blocks (default 1)"},
     {"crop", 0, "X,Y,W,H", "crop box in original pixels"},
     {"keyframes", 'k', "K", "segment every K-th slice, interpolate the rest (shape-based; default 1)"},
-    {"register", 0, NULL, "align every slice to the previous one first (phase correlation, whole pixels; off by default)"},
-    {"register-window", 0, "N", "registration drift removal: straight-line fit over +-N slices (default 10)"},
+    {"interpolate", 0, "METHOD", "between keyframes: nested (boundaries from the outside in; default) or per-tissue"},
+    {"register", 0, NULL, "align the slices first (phase correlation, significant whole-pixel shifts only; off by default)"},
+    {"register-window", 0, "N", "leave a slow drift alone: shifts relative to a straight-line fit over +-N slices (default 0: corrected)"},
     {"fill-gaps", 0, NULL, "interpolate missing numbers in the sequence instead of failing"},
     {"vhp-background", 0, NULL, "remove the blue gelatin, black surround, grey scale and slice card"},
     {"body-min-area", 0, "MM2", "VHP background removal keeps body parts of at least MM2 mm^2 (default 300)"},
@@ -133,6 +134,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (!t) FAIL_USAGE("--keep-largest %s: unknown tissue", vals[i]);
         if (c.n_keep3d < VP_SEG_MAX_RULES) c.keep3d[c.n_keep3d++] = t->id;
     }
+    if ((v = vp_opts_get(o, "interpolate")) && vp_seg_interp_parse(v, &c.interpolation))
+        FAIL_USAGE("--interpolate %s: expected nested or per-tissue", v);
     if (vp_opts_has(o, "fill-gaps")) c.fill_gaps = 1;
     if (vp_opts_has(o, "register")) c.register_slices = 1;
     if (vp_opts_int(o, "register-window", &c.register_window)) FAIL();

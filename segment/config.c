@@ -53,6 +53,10 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
     if ((v = item(r, "step")) && cJSON_IsNumber(v)) c->step = v->valueint;
     if ((v = item(r, "downsample")) && cJSON_IsNumber(v)) c->downsample = v->valueint;
     if ((v = item(r, "keyframes")) && cJSON_IsNumber(v)) c->keyframes = v->valueint;
+    if ((v = item(r, "interpolate"))) {
+        if (!cJSON_IsString(v) || vp_seg_interp_parse(v->valuestring, &c->interpolation))
+            return vp_error_set(VP_ERR_FORMAT, "%s: \"interpolate\" must be \"nested\" or \"per-tissue\"", path);
+    }
     if ((v = item(r, "fill_gaps"))) c->fill_gaps = cJSON_IsTrue(v);
     if ((v = item(r, "register"))) c->register_slices = cJSON_IsTrue(v);
     if ((v = item(r, "register_window")) && cJSON_IsNumber(v)) c->register_window = v->valueint;

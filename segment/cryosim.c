@@ -12,9 +12,13 @@ void vp_cryosim_defaults(vp_cryosim_opts *o)
 {
     o->noise = 6.0;
     o->jitter_px = 0.0;
+    o->drift_px = 0.0;
     o->texture = 0.04;
+    o->texture_cell_px = 5.0;
     o->gradient = 0.06;
     o->seed = 1;
+    o->palette = NULL;
+    o->gel[0] = 40, o->gel[1] = 130, o->gel[2] = 192;
 }
 
 typedef struct {
@@ -32,8 +36,6 @@ static const named_rgb k_palette[] = {
     {"sinus", {18, 16, 16}},          {"lung", {205, 120, 128}},       {"trachea", {150, 160, 140}},
     {"aorta", {110, 20, 30}},         {"vena_cava", {80, 30, 62}},     {"bone", {232, 228, 205}},
 };
-
-static const uint8_t k_gel[3] = {40, 130, 192};
 
 void vp_cryosim_tissue_rgb(const vp_tissue *t, uint8_t rgb[3])
 {
@@ -80,13 +82,18 @@ static double value_noise(uint64_t seed, int tissue, int k, double x, double y, 
     return (v[0] * (1 - tx) + v[1] * tx) * (1 - ty) + (v[2] * (1 - tx) + v[3] * tx) * ty;
 }
 
-void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int *dx, int *dy)
+void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int nz, int *dx, int *dy)
 {
     *dx = *dy = 0;
     if (o->jitter_px > 0) {
         int J = (int)floor(o->jitter_px);
         *dx = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 1, 0)) * (2 * J + 1)) - J;
         *dy = (int)floor(u01(key(o->seed, 0xD1, (uint64_t)k, 2, 0)) * (2 * J + 1)) - J;
+    }
+    if (o->drift_px > 0 && nz > 1) {
+        double t = (double)k / (nz - 1);
+        *dx += (int)lround(o->drift_px * t);
+        *dy += (int)lround(0.5 * o->drift_px * sin(3.141592653589793 * t));
     }
 }
 
@@ -96,7 +103,7 @@ vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, 
     if (k < 0 || k >= g->nz) return vp_error_set(VP_ERR_ARG, "cryosim: slice %d outside 0..%d", k, g->nz - 1);
     static const uint8_t unknown[3] = {128, 128, 100};
     int dx, dy;
-    vp_cryosim_jitter(o, k, &dx, &dy);
+    vp_cryosim_jitter(o, k, g->nz, &dx, &dy);
     const int nx = g->nx, ny = g->ny;
     const uint16_t *sl = v->labels + (size_t)nx * ny * k;
     uint16_t last_id = 0xFFFF;
@@ -108,18 +115,20 @@ vp_status vp_cryosim_slice(const vp_labels *v, int k, const vp_cryosim_opts *o, 
             truth[(size_t)j * nx + i] = id;
             const uint8_t *base;
             if (id == 0) {
-                base = k_gel;
+                base = o->gel;
             } else {
                 if (id != last_id) {
+                    const vp_tissue *p = o->palette ? vp_tissue_table_find_id(o->palette, id) : NULL;
                     const vp_tissue *t = vp_tissue_table_find_id(&v->tissues, id);
-                    if (t) vp_cryosim_tissue_rgb(t, last_rgb);
+                    if (p) memcpy(last_rgb, p->rgb, 3);
+                    else if (t) vp_cryosim_tissue_rgb(t, last_rgb);
                     else memcpy(last_rgb, unknown, 3);
                     last_id = id;
                 }
                 base = last_rgb;
             }
             /* Texture is attached to the anatomy (source coordinates), illumination to the frame. */
-            double tex = 1 + o->texture * value_noise(o->seed, id, k, si, sj, 5.0);
+            double tex = 1 + o->texture * value_noise(o->seed, id, k, si, sj, o->texture_cell_px);
             double ill = 1 + o->gradient * ((double)i / nx - 0.5 + 0.5 * ((double)j / ny - 0.5));
             uint64_t h = key(o->seed, 0xA0, (uint64_t)k, (uint64_t)j, (uint64_t)i);
             for (int c = 0; c < 3; c++) {

@@ -1,5 +1,6 @@
-/* Slice registration, the stack-level part (vp_register.h): the registration signal, chaining
- * sub-pixel steps into whole-pixel shifts with local-fit drift removal, and shifting frames. */
+/* Slice registration, the stack-level part (vp_register.h): the registration signal, the
+ * whole-pixel shifts of the photographs that make the anatomy's own motion smoothest (dynamic
+ * programming over the steps between consecutive frames), and shifting frames. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,20 +13,82 @@ void vp_seg_register_signal(const uint8_t *rgb, int w, int h, float *out)
     for (size_t i = 0; i < n; i++) out[i] = (float)(rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2]) * (1.0f / 3.0f);
 }
 
-/* The smooth sub-pixel part of the steps around frame i: the circular mean of their fractional
- * parts over +-window frames (the jitter steps are whole pixels, so they drop out). */
-static double smooth_part(const double *d, const double *resp, int n, int i, int window)
+/* The cost of a change of the anatomy's share between consecutive steps (x px): its size in
+ * units of VP_REGISTER_ANATOMY_SD, capped at 8 px so that one odd pair of sections does not pull
+ * the shifts of all the others. Linear (the total variation of the anatomy's motion), so that
+ * one sudden change of the anatomy's motion (a structure that begins) costs what it costs
+ * whether it is taken at once or spread over a run of shifted frames. */
+static double rho(double x)
 {
-    double c = 0, sn = 0;
-    for (int j = (i - window < 1 ? 1 : i - window); j <= i + window && j < n; j++) {
-        if (!(resp[j] >= VP_REGISTER_MIN_RESPONSE)) continue;
-        c += cos(6.283185307179586 * d[j]), sn += sin(6.283185307179586 * d[j]);
+    double a = fabs(x) < 8 ? fabs(x) : 8;
+    return a / VP_REGISTER_ANATOMY_SD;
+}
+
+/* The prior cost of the shift pair (j_{k-1}, j_k) = (p - R, q - R) at frame k. */
+static double prior(int p, int q, int R, double reference)
+{
+    return reference * abs(q - R) + VP_REGISTER_STEP_COST * abs(q - p);
+}
+
+/* One axis: the integer shifts j[0..n) in -R..R that make the anatomy's share a_k = s_k - (j_k -
+ * j_{k-1}) smoothest, by dynamic programming over the states (j_{k-1}, j_k): V(p, q) is the least
+ * cost of frames 0..k with j_{k-1} = p - R, j_k = q - R; back[k - 2](p, q) the j_{k-2} it took. */
+static void solve_axis(const double *s, const double *wt, int n, int R, double reference, int *j, double *V,
+                       double *Vn, uint8_t *back)
+{
+    const int S = 2 * R + 1;
+    const size_t SS = (size_t)S * S;
+    for (int p = 0; p < S; p++)
+        for (int q = 0; q < S; q++) V[p * S + q] = reference * abs(p - R) + prior(p, q, R, reference);
+    for (int k = 2; k < n; k++) {
+        /* a_k - a_{k-1} = (s_k - s_{k-1}) - (j_k - 2 j_{k-1} + j_{k-2}) */
+        const double c = wt[k] < wt[k - 1] ? wt[k] : wt[k - 1], ds = s[k] - s[k - 1];
+        uint8_t *bk = back + SS * (size_t)(k - 2);
+        for (int p = 0; p < S; p++)
+            for (int q = 0; q < S; q++) {
+                double best = 1e300;
+                int arg = 0;
+                const double base = ds - (q - 2 * p);
+                for (int r = 0; r < S; r++) {
+                    double v = V[r * S + p] + c * rho(base - r);
+                    if (v < best) best = v, arg = r;
+                }
+                Vn[p * S + q] = best + prior(p, q, R, reference);
+                bk[p * S + q] = (uint8_t)arg;
+            }
+        memcpy(V, Vn, SS * sizeof *V);
     }
-    return c == 0 && sn == 0 ? 0 : atan2(sn, c) / 6.283185307179586;
+    size_t best = 0;
+    for (size_t i = 1; i < SS; i++)
+        if (V[i] < V[best]) best = i;
+    int p = (int)(best / S), q = (int)(best % S);
+    j[n - 1] = q - R, j[n - 2] = p - R;
+    for (int k = n - 1; k >= 2; k--) {
+        int r = back[SS * (size_t)(k - 2) + (size_t)p * S + q];
+        j[k - 2] = r - R;
+        q = p, p = r;
+    }
+}
+
+static int cmp_int(const void *a, const void *b) { return *(const int *)a - *(const int *)b; }
+
+/* The median distance of the shifts from their median, over the frames with a weight. */
+static double spread(const int *j, const double *wt, int n, int *tmp)
+{
+    int m = 0;
+    for (int i = 0; i < n; i++)
+        if (wt[i] > 0) tmp[m++] = j[i];
+    if (!m) return 0;
+    qsort(tmp, (size_t)m, sizeof *tmp, cmp_int);
+    int med = tmp[m / 2], q = 0;
+    for (int i = 0; i < n; i++)
+        if (wt[i] > 0) tmp[q++] = abs(j[i] - med);
+    qsort(tmp, (size_t)q, sizeof *tmp, cmp_int);
+    return tmp[q / 2];
 }
 
 /* Local straight-line fit of p over +-window around i, its value at i. */
-static double line_fit(const double *p, int n, int i, int window)
+static double line_fit(const int *p, int n, int i, int window)
 {
     int a = i - window < 0 ? 0 : i - window, b = i + window >= n ? n - 1 : i + window;
     double m = b - a + 1, sj = 0, sjj = 0, sp = 0, sjp = 0;
@@ -37,32 +100,42 @@ static double line_fit(const double *p, int n, int i, int window)
     return den > 0 ? (sp * sjj - sj * sjp) / den : p[i];
 }
 
-void vp_seg_register_chain(const double *step_x, const double *step_y, const double *response, int n, int window,
-                           int *sx, int *sy)
+vp_status vp_seg_register_solve(const double *step_x, const double *step_y, const double *significance, int n,
+                                int drift_window, int *sx, int *sy)
 {
-    double *px = malloc((size_t)n * sizeof *px), *py = malloc((size_t)n * sizeof *py);
-    if (!px || !py) {
-        /* no memory for the fit (n is the slice count: tiny): leave the frames as they are */
-        for (int i = 0; i < n; i++) sx[i] = sy[i] = 0;
-        free(px), free(py);
-        return;
+    for (int i = 0; i < n; i++) sx[i] = sy[i] = 0;
+    if (n < 3) return VP_OK; /* two frames: a shift cannot be told from the anatomy */
+    const int R = VP_REGISTER_MAX_SHIFT, S = 2 * R + 1;
+    const size_t SS = (size_t)S * S;
+    double *V = malloc(SS * sizeof *V), *Vn = malloc(SS * sizeof *Vn);
+    uint8_t *back = malloc(SS * (size_t)(n - 2));
+    double *wt = malloc((size_t)n * sizeof *wt);
+    int *t = malloc((size_t)n * sizeof *t);
+    if (!V || !Vn || !back || !wt || !t) {
+        free(V), free(Vn), free(back), free(wt), free(t);
+        return vp_error_set(VP_ERR_MEM, "registration: out of memory (%d frames)", n);
     }
-    /* Whole-pixel steps (after taking off the smooth part), chained without the sub-pixel noise
-     * of each estimate; a weak correlation peak (featureless slice) counts as no step. */
-    for (int i = 0; i < n; i++) {
-        double ox = 0, oy = 0;
-        if (i && response[i] >= VP_REGISTER_MIN_RESPONSE) {
-            ox = (double)lround(step_x[i] - smooth_part(step_x, response, n, i, window));
-            oy = (double)lround(step_y[i] - smooth_part(step_y, response, n, i, window));
-        }
-        px[i] = i ? px[i - 1] + ox : 0;
-        py[i] = i ? py[i - 1] + oy : 0;
+    /* an insignificant step says nothing about the anatomy's motion or the shifts */
+    for (int i = 0; i < n; i++) wt[i] = i > 0 && significance[i] >= VP_REGISTER_MIN_SIGNIFICANCE;
+    /* The reference cost is the prior of how far the photographs move: learnt from the stack
+     * (empirical Bayes). A first pass with a weak one measures the shifts' spread; the second
+     * takes VP_REGISTER_REFERENCE / (1 + spread)^2: strong for a stack that is aligned or nearly
+     * (a smooth if fast change of the anatomy's motion stays the anatomy's), weak for one whose
+     * every frame jumps (the shifts are then what the data say). */
+    for (int axis = 0; axis < 2; axis++) {
+        const double *s = axis ? step_y : step_x;
+        int *j = axis ? sy : sx;
+        solve_axis(s, wt, n, R, 0.01 * VP_REGISTER_REFERENCE, j, V, Vn, back);
+        double sp = spread(j, wt, n, t);
+        solve_axis(s, wt, n, R, VP_REGISTER_REFERENCE / ((1 + sp) * (1 + sp)), j, V, Vn, back);
     }
-    for (int i = 0; i < n; i++) {
-        sx[i] = (int)lround(px[i] - line_fit(px, n, i, window));
-        sy[i] = (int)lround(py[i] - line_fit(py, n, i, window));
+    for (int axis = 0; drift_window > 0 && axis < 2; axis++) {
+        int *j = axis ? sy : sx;
+        for (int i = 0; i < n; i++) t[i] = (int)lround(j[i] - line_fit(j, n, i, drift_window));
+        memcpy(j, t, (size_t)n * sizeof *t);
     }
-    free(px), free(py);
+    free(V), free(Vn), free(back), free(wt), free(t);
+    return VP_OK;
 }
 
 void vp_seg_shift_float(const float *in, int w, int h, int sx, int sy, float *out)

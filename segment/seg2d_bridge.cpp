@@ -1,7 +1,5 @@
-// OpenCV implementation of segment/vp_seg2d.h: body mask, polygons, region growing, clean-up,
-// filling undecided pixels and shape-based (signed distance) interpolation between keyframes
-// (G. J. Grevera & J. K. Udupa, "Shape-based interpolation of multidimensional grey-level
-// images", IEEE TMI 15(6), 1996; here per label, the label of least signed distance wins).
+// OpenCV implementation of segment/vp_seg2d.h: body mask, region growing, clean-up and filling
+// undecided pixels (the interpolation between keyframes is interpolate_bridge.cpp).
 #include "vp_seg2d.h"
 
 #include <opencv2/core.hpp>
@@ -113,36 +111,42 @@ cv::Mat holes_of(const cv::Mat &mask)
 // Fills holes of a binary mask (0/255): background not connected to the border becomes 255.
 cv::Mat fill_holes(const cv::Mat &mask) { return mask | holes_of(mask); }
 
+// The component labels found on the frame's border (each once).
+std::vector<int> border_labels(const cv::Mat &cc, int n)
+{
+    std::vector<uint8_t> seen(n, 0);
+    const int w = cc.cols, h = cc.rows;
+    for (int x = 0; x < w; x++) seen[cc.at<int>(0, x)] = seen[cc.at<int>(h - 1, x)] = 1;
+    for (int y = 0; y < h; y++) seen[cc.at<int>(y, 0)] = seen[cc.at<int>(y, w - 1)] = 1;
+    std::vector<int> out;
+    for (int i = 0; i < n; i++)
+        if (seen[i]) out.push_back(i);
+    return out;
+}
+
+// The share of the frame's border pixels set in a binary mask.
+double border_share(const cv::Mat &m)
+{
+    const int w = m.cols, h = m.rows;
+    if (w < 3 || h < 3) return 0;
+    int n = cv::countNonZero(m.row(0)) + cv::countNonZero(m.row(h - 1)) + cv::countNonZero(m.col(0)) +
+            cv::countNonZero(m.col(w - 1));
+    return n / (2.0 * (w + h));
+}
+
+// The border pixels outside the tray take the body value of their inward neighbour (after the
+// border was closed with gel to find the body).
+void reopen_border(const cv::Mat &tray, cv::Mat &body)
+{
+    const int w = body.cols, h = body.rows;
+    auto fix = [&](int x, int y, int ix, int iy) {
+        if (!tray.at<uint8_t>(y, x)) body.at<uint8_t>(y, x) = body.at<uint8_t>(iy, ix);
+    };
+    for (int x = 0; x < w; x++) fix(x, 0, x, 1), fix(x, h - 1, x, h - 2);
+    for (int y = 0; y < h; y++) fix(0, y, 1, y), fix(w - 1, y, w - 2, y);
+}
+
 cv::Mat disk(int r) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)); }
-
-// Signed distances are clamped to +-kClamp pixels: beyond that a tissue's shape no longer
-// matters, and an all-background keyframe must not outweigh every tissue by the image size.
-constexpr float kClamp = 64.f;
-
-// Signed distance of a binary mask: negative inside, positive outside (pixels).
-void signed_distance(const cv::Mat &mask, cv::Mat &sdf)
-{
-    cv::Mat din, dout;
-    cv::distanceTransform(mask, din, cv::DIST_L2, cv::DIST_MASK_5);
-    cv::distanceTransform(~mask, dout, cv::DIST_L2, cv::DIST_MASK_5);
-    sdf = dout - din;
-    cv::min(sdf, kClamp, sdf);
-    cv::max(sdf, -kClamp, sdf);
-}
-
-// A tissue missing from one keyframe is taken there as a point at the centroid of its shape in
-// the other keyframe, so that it shrinks towards that point between the two.
-void point_distance(const cv::Mat &other, cv::Mat &sdf)
-{
-    cv::Moments mo = cv::moments(other, true);
-    double cx = mo.m10 / mo.m00, cy = mo.m01 / mo.m00;
-    sdf.create(other.size(), CV_32F);
-    for (int y = 0; y < sdf.rows; y++) {
-        float *p = sdf.ptr<float>(y);
-        for (int x = 0; x < sdf.cols; x++)
-            p[x] = std::min(kClamp, (float)std::sqrt((x - cx) * (x - cx) + (y - cy) * (y - cy)) + 1.f);
-    }
-}
 
 } // namespace
 
@@ -181,7 +185,28 @@ vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mas
         int best = 1;
         for (int i = 2; i < n; i++)
             if (area[i] > area[best]) best = i;
-        cv::Mat tray = cc == best;
+        // A photograph cropped inside the gel may cut the body at the frame's edge, which can split
+        // the gel in two (a head touching the left and right edges): every large gel component at
+        // the frame's edge is tray too. And where the tray makes most of the frame's border, the
+        // body at the edge is no hole of it: the border is closed with gel, and given back to the
+        // body below. A VHP frame's border is the black surround, where neither applies.
+        std::vector<uint8_t> in_tray(n, 0);
+        in_tray[best] = 255;
+        for (int i : border_labels(cc, n))
+            if (i && area[i] >= min_area_px) in_tray[i] = 255;
+        cv::Mat tray(cc.size(), CV_8U);
+        for (int y = 0; y < cc.rows; y++) {
+            const int *c = cc.ptr<int>(y);
+            uint8_t *t = tray.ptr<uint8_t>(y);
+            for (int x = 0; x < cc.cols; x++) t[x] = in_tray[c[x]];
+        }
+        const bool closed = border_share(tray) >= 0.5;
+        cv::Mat tray0;
+        if (closed) {
+            tray0 = tray.clone();
+            tray.row(0).setTo(255), tray.row(tray.rows - 1).setTo(255);
+            tray.col(0).setTo(255), tray.col(tray.cols - 1).setTo(255);
+        }
         cv::Mat body = holes_of(tray);
         // Holes smaller than min_area_px, and holes that are not tissue: shadows and pale streaks
         // in the gel, markers. Tissue is red to yellow on average; these are grey or bluish.
@@ -202,6 +227,7 @@ vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mas
             for (int x = 0; x < im.cols; x++) b[x] = keep[c[x]];
         }
         body = fill_holes(body);
+        if (closed) reopen_border(tray0, body);
         cv::Mat out(rgb->h, rgb->w, CV_8U, mask);
         cv::threshold(body, out, 0, 1, cv::THRESH_BINARY);
     } catch (const cv::Exception &e) {
@@ -337,44 +363,6 @@ vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean)
         if (st) return st;
     } catch (const cv::Exception &e) {
         return vp_error_set(VP_ERR_INTERNAL, "clean-up: %s", e.what());
-    }
-    return VP_OK;
-}
-
-vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, uint16_t **out)
-{
-    if (n_between <= 0) return VP_OK;
-    try {
-        cv::Mat A(h, w, CV_16U, (void *)a), B(h, w, CV_16U, (void *)b);
-        std::vector<uint16_t> ids;
-        {
-            std::vector<uint8_t> seen(65536, 0);
-            for (size_t i = 0; i < (size_t)w * h; i++) seen[a[i]] = seen[b[i]] = 1;
-            for (int v = 0; v < 65536; v++)
-                if (seen[v]) ids.push_back((uint16_t)v);
-        }
-        std::vector<cv::Mat> best(n_between);
-        for (int i = 0; i < n_between; i++) {
-            best[i] = cv::Mat(h, w, CV_32F, cv::Scalar(1e30f));
-            std::fill(out[i], out[i] + (size_t)w * h, ids.empty() ? 0 : ids[0]);
-        }
-        cv::Mat sa, sb, s;
-        for (uint16_t id : ids) {
-            cv::Mat ma = A == id, mb = B == id;
-            bool ina = cv::countNonZero(ma) > 0, inb = cv::countNonZero(mb) > 0;
-            if (ina) signed_distance(ma, sa); else point_distance(mb, sa);
-            if (inb) signed_distance(mb, sb); else point_distance(ma, sb);
-            for (int i = 0; i < n_between; i++) {
-                double t = (double)(i + 1) / (n_between + 1);
-                cv::addWeighted(sa, 1.0 - t, sb, t, 0.0, s);
-                cv::Mat win = s < best[i];
-                s.copyTo(best[i], win);
-                cv::Mat O(h, w, CV_16U, out[i]);
-                O.setTo(id, win);
-            }
-        }
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "interpolation: %s", e.what());
     }
     return VP_OK;
 }

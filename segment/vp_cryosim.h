@@ -16,9 +16,15 @@ extern "C" {
 typedef struct {
     double noise;     /* standard deviation of the per-pixel noise, 8-bit units (default 6) */
     double jitter_px; /* slices are shifted by whole pixels, uniformly in [-jitter, +jitter] */
+    double drift_px;  /* plus a slow drift: (D k / (nz - 1), D / 2 sin(pi k / (nz - 1))), rounded */
     double texture;   /* relative amplitude of the tissue texture (default 0.04) */
+    double texture_cell_px; /* size of the texture's cells (default 5 pixels) */
     double gradient;  /* relative illumination change across the frame (default 0.06) */
     uint64_t seed;
+    /* photograph colours: the r g b of this table's row of each tissue id (NULL: the built-in
+     * VHP-like colours of vp_cryosim_tissue_rgb); tissues missing from it take the built-in */
+    const vp_tissue_table *palette;
+    uint8_t gel[3];   /* the gelatin's colour (default 40, 130, 192) */
 } vp_cryosim_opts;
 
 void vp_cryosim_defaults(vp_cryosim_opts *o);
@@ -27,8 +33,8 @@ void vp_cryosim_defaults(vp_cryosim_opts *o);
  * ...), else the table's display colour moved away from blue (blue is the gelatin). */
 void vp_cryosim_tissue_rgb(const vp_tissue *t, uint8_t rgb[3]);
 
-/* The whole-pixel shift of slice k: the photograph shows the anatomy moved by (dx, dy). */
-void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int *dx, int *dy);
+/* The whole-pixel shift of slice k of nz: the photograph shows the anatomy moved by (dx, dy). */
+void vp_cryosim_jitter(const vp_cryosim_opts *o, int k, int nz, int *dx, int *dy);
 
 /* Renders slice k (z index) of v: rgb gets nx * ny * 3 bytes (row j of the image is y index j),
  * truth the nx * ny tissue ids actually shown (after jitter). Thread-safe. */

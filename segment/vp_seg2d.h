@@ -1,7 +1,7 @@
 /* Per-slice segmentation operators on 2D label images (uint16 tissue ids, row-major, w x h):
  * VHP background removal, polygon rasterisation, seeded region growing, clean-up and shape-based
- * interpolation between keyframes. OpenCV implements them in segment/seg2d_bridge.cpp, except
- * the polygon scanline fill (polygons.c). */
+ * interpolation between keyframes. OpenCV implements them in segment/seg2d_bridge.cpp and
+ * segment/interpolate_bridge.cpp, except the polygon scanline fill (polygons.c). */
 #ifndef VP_SEG2D_H
 #define VP_SEG2D_H
 
@@ -55,10 +55,22 @@ typedef struct {
  * tissue, so small islands of background inside the body are closed too. */
 vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean);
 
-/* Shape-based interpolation (Raya & Udupa 1990, extended to many labels): the n_between slices
- * between keyframes a and b, slice i at t = (i+1)/(n_between+1), each pixel taking the tissue
- * with the smallest linearly interpolated signed distance (negative inside). */
-vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, uint16_t **out);
+/* Shape-based interpolation between keyframes (interpolate_bridge.cpp): the n_between slices
+ * between keyframes a and b, slice i at t = (i+1)/(n_between+1), from linearly interpolated
+ * signed distances (negative inside), clamped at 64 pixels.
+ * - VP_SEG_INTERP_NESTED: of nested boundaries. The tissues are put in order from the outside
+ *   in (by the 10th percentile of their pixels' distance to the body's surface in the two
+ *   keyframes: skin, fat, skull, CSF, brain); boundary j encloses the tissues from the j-th on
+ *   (outer skin, outer skull, inner skull, brain surface, ...), and a pixel takes the innermost
+ *   tissue whose boundary encloses it. A shell between two boundaries stays a closed shell whose
+ *   thickness goes linearly from one keyframe's to the other's.
+ * - VP_SEG_INTERP_PER_TISSUE: of each tissue's own mask (Raya & Udupa 1990, extended to many
+ *   labels): each pixel takes the tissue of least distance. A shell thinner than the distance
+ *   it moves between the keyframes can break.
+ * A tissue or boundary present in one keyframe only shrinks to its centroid in the other. */
+typedef enum { VP_SEG_INTERP_NESTED = 0, VP_SEG_INTERP_PER_TISSUE = 1 } vp_seg_interp;
+vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, vp_seg_interp method,
+                             uint16_t **out);
 
 /* Resolves undecided pixels (VP_SEG_UNSET: unsure, removed by clean-up) from their
  * neighbours: each takes the tissue of the nearest decided pixel. */

@@ -68,8 +68,10 @@ typedef struct {
     int n_rules;
     int min_area_px;      /* small-component removal of every tissue (2D) */
     int keyframes;        /* segment every k-th slice, interpolate the rest (1: all) */
+    vp_seg_interp interpolation; /* between keyframes (nested boundaries, the default) */
     int register_slices;  /* align every frame to its predecessor first (0: off, the default) */
-    int register_window;  /* drift removal: local straight-line fit over +-window slices (10) */
+    int register_window;  /* drift removal: local straight-line fit over +-window slices (0: none,
+                             the drift is corrected) */
     long min_voxels3d;    /* 3D small-component removal (0: off) */
     uint16_t keep3d[VP_SEG_MAX_RULES]; /* tissues keeping only their largest 3D component */
     int n_keep3d;         /* either 3D step holds the whole volume in memory before writing */
@@ -77,6 +79,8 @@ typedef struct {
 } vp_seg_config;
 
 void vp_seg_config_init(vp_seg_config *c);
+/* "nested" or "per-tissue" into *m; -1 for anything else. */
+int vp_seg_interp_parse(const char *name, vp_seg_interp *m);
 void vp_seg_config_free(vp_seg_config *c);
 /* Reads a JSON configuration into c (on top of what is set); paths in it are relative to the
  * file's folder. */

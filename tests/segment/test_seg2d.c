@@ -1,5 +1,6 @@
 /* The per-slice operators against analytic answers: polygon areas with a hole, shape-based
- * interpolation of two discs (the middle slice is the disc of the mean radius), clean-up of
+ * interpolation of two discs (the middle slice is the disc of the mean radius) and of nested
+ * shells moved by more than their thickness (they stay closed shells), clean-up of
  * small components, filling undecided pixels, region growing, and the body mask of a synthetic
  * frame with a grey scale and a card outside the gel. */
 #include <math.h>
@@ -26,6 +27,47 @@ static void disc(uint16_t *l, double cx, double cy, double r, uint16_t v)
             if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) l[y * W + x] = v;
 }
 
+/* The label sequence along a ray from (cx, cy) at angle a: how many times it changes, and
+ * whether it is 3 (brain), 2 (skull), 1 (skin), 0 in that order with each present. */
+static int ray_nested(const uint16_t *l, double cx, double cy, double a)
+{
+    const uint16_t want[4] = {3, 2, 1, 0};
+    int k = 0;
+    for (double r = 0; r < 70; r += 0.25) {
+        int x = (int)lround(cx + r * cos(a)), y = (int)lround(cy + r * sin(a));
+        uint16_t v = (x >= 0 && y >= 0 && x < W && y < H) ? l[y * W + x] : 0;
+        if (v == want[k]) continue;
+        if (k < 3 && v == want[k + 1]) k++;
+        else return 0;
+    }
+    return k == 3;
+}
+
+/* Concentric skin (r 46-50), skull (42-46) and brain (< 42) moved by 12 pixels, three times the
+ * skull's thickness, between the keyframes: the nested boundaries keep a closed skull of the
+ * right area halfway; each tissue's own distance breaks it where it moved across itself. */
+static void shells(uint16_t **outs)
+{
+    static uint16_t A[W * H], B[W * H];
+    memset(A, 0, sizeof A), memset(B, 0, sizeof B);
+    const double r[3] = {50, 46, 42};
+    for (int t = 0; t < 3; t++) disc(A, 90, 80, r[t], (uint16_t)(t + 1)), disc(B, 102, 80, r[t], (uint16_t)(t + 1));
+    VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, VP_SEG_INTERP_NESTED, outs));
+    const double ring = M_PI * (46 * 46 - 42 * 42);
+    fprintf(stderr, "nested: skull %ld px halfway (ring %.0f)\n", count(outs[1], 2), ring);
+    VP_CHECK_REL(count(outs[1], 2), ring, 0.05);
+    VP_CHECK_REL(count(outs[1], 1), M_PI * (50 * 50 - 46 * 46), 0.05);
+    int closed = 0;
+    for (int i = 0; i < 72; i++) closed += ray_nested(outs[1], 96, 80, i * M_PI / 36);
+    VP_CHECK(closed == 72); /* every ray from the centre: brain, skull, skin, outside */
+    VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, VP_SEG_INTERP_PER_TISSUE, outs));
+    closed = 0;
+    for (int i = 0; i < 72; i++) closed += ray_nested(outs[1], 96, 80, i * M_PI / 36);
+    fprintf(stderr, "per tissue: skull %ld px halfway, %d of 72 rays cross brain, skull, skin in order\n",
+            count(outs[1], 2), closed);
+    VP_CHECK(closed < 72);
+}
+
 int main(void)
 {
     /* Square 100 x 80 with a 40 x 20 hole: 8000 - 800 pixels (pixel centres inside). */
@@ -38,19 +80,24 @@ int main(void)
     VP_CHECK_NEAR(a, 8000 - 800, 0);
     VP_CHECK(m[40 * W + 60] == 0 && m[20 * W + 20] == 1);
 
-    /* Interpolation: discs r = 20 and r = 40 -> the middle of 3 slices has r = 30 (area pi r^2). */
+    /* Interpolation, both methods: discs r = 20 and r = 40 -> the middle of 3 slices has r = 30
+     * (area pi r^2). */
     static uint16_t A[W * H], B[W * H], O1[W * H], O2[W * H], O3[W * H];
-    disc(A, 100, 80, 20, 5);
-    disc(B, 100, 80, 40, 5);
     uint16_t *outs[3] = {O1, O2, O3};
-    VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, outs));
-    VP_CHECK_REL(count(O2, 5), M_PI * 30 * 30, 0.03);
-    VP_CHECK_REL(count(O1, 5), M_PI * 25 * 25, 0.04);
-    VP_CHECK_REL(count(O3, 5), M_PI * 35 * 35, 0.03);
-    /* A tissue in one keyframe only shrinks away: present near it, gone near the other. */
-    memset(B, 0, sizeof B);
-    VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, outs));
-    VP_CHECK(count(O1, 5) > 0 && count(O3, 5) < count(O1, 5));
+    for (int method = 0; method < 2; method++) {
+        memset(A, 0, sizeof A), memset(B, 0, sizeof B);
+        disc(A, 100, 80, 20, 5);
+        disc(B, 100, 80, 40, 5);
+        VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, (vp_seg_interp)method, outs));
+        VP_CHECK_REL(count(O2, 5), M_PI * 30 * 30, 0.03);
+        VP_CHECK_REL(count(O1, 5), M_PI * 25 * 25, 0.04);
+        VP_CHECK_REL(count(O3, 5), M_PI * 35 * 35, 0.03);
+        /* A tissue in one keyframe only shrinks away: present near it, gone near the other. */
+        memset(B, 0, sizeof B);
+        VP_CHECK_OK(vp_seg_interpolate(A, B, W, H, 3, (vp_seg_interp)method, outs));
+        VP_CHECK(count(O1, 5) > 0 && count(O3, 5) < count(O1, 5));
+    }
+    shells(outs);
 
     /* Clean-up: a 3 x 3 island of tissue 7 in tissue 2 is removed (min area 20) and filled by 2;
      * the big disc stays; keep_largest drops the smaller of two discs of tissue 9. */
