@@ -24,7 +24,7 @@ static const vp_opt_def opts[] = {
     {"downsample", 0, "D", "average D x D pixel blocks (default 1)"},
     {"crop", 0, "X,Y,W,H", "crop box in original pixels"},
     {"keyframes", 'k', "K", "segment every K-th slice, interpolate the rest (shape-based; default 1)"},
-    {"interpolate", 0, "METHOD", "between keyframes: nested (boundaries from the outside in; default) or per-tissue"},
+    {"interpolate", 0, "METHOD", "between keyframes: guided (nested, then each photograph classified with it as prior; default), nested or per-tissue"},
     {"register", 0, NULL, "align the slices first (phase correlation, significant whole-pixel shifts only; off by default)"},
     {"register-window", 0, "N", "leave a slow drift alone: shifts relative to a straight-line fit over +-N slices (default 0: corrected)"},
     {"fill-gaps", 0, NULL, "interpolate missing numbers in the sequence instead of failing"},
@@ -35,6 +35,7 @@ static const vp_opt_def opts[] = {
     {"min-volume", 0, "VOX", "remove 3D components smaller than VOX voxels (holds the volume in memory; default 0)"},
     {"keep-largest", 0, "TISSUE", "keep only the largest 3D component of TISSUE; repeatable"},
     {"context-mm", 0, "MM", "classifier context features over MM mm (at least 5 pixels; default off)"},
+    {"no-depth", 0, NULL, "classifier without its depth prior (how deep under the body's surface each tissue lies)"},
     {"threshold", 0, "TISSUE=P", "confidence threshold of a tissue (posterior 0..1); repeatable"},
     {"output", 'o', "OUT", "label volume (.vdb streamed; .nii.gz .mha .vti)"},
     {"json", 0, NULL, "print a JSON summary"},
@@ -135,12 +136,13 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (c.n_keep3d < VP_SEG_MAX_RULES) c.keep3d[c.n_keep3d++] = t->id;
     }
     if ((v = vp_opts_get(o, "interpolate")) && vp_seg_interp_parse(v, &c.interpolation))
-        FAIL_USAGE("--interpolate %s: expected nested or per-tissue", v);
+        FAIL_USAGE("--interpolate %s: expected guided, nested or per-tissue", v);
     if (vp_opts_has(o, "fill-gaps")) c.fill_gaps = 1;
     if (vp_opts_has(o, "register")) c.register_slices = 1;
     if (vp_opts_int(o, "register-window", &c.register_window)) FAIL();
     if (c.register_window < 0) FAIL_USAGE("--register-window must be >= 0");
     if (vp_opts_has(o, "vhp-background")) c.body_mask = 1;
+    if (vp_opts_has(o, "no-depth")) c.depth_prior = 0;
     if (vp_format_from_path(outp) == VP_FMT_UNKNOWN) FAIL_USAGE("%s: unknown output format (use .vdb, .nii.gz, .mha, .vti)", outp);
     vp_seg_report rep;
     if (vp_segment_run(&c, outp, &rep)) FAIL();

@@ -38,11 +38,21 @@ struct Acc {
 // in the neighbours). A thin layer (skin) is almost all boundary in the training slices; the
 // first part still knows it where a slice cuts it obliquely and it shows its own colour over a
 // wide band.
+// The depth prior's bins: the distance to the body's surface (mm), upper edges; the last bin
+// is open.
+constexpr int kDepthBins = 19;
+constexpr float kDepthEdge[kDepthBins - 1] = {1, 2, 3, 4, 5, 6, 7, 8, 10, 12, 14, 17, 20, 25, 30, 40, 50, 70};
+// The share of a tissue's depth prior spread over all bins: a depth not seen in training
+// costs at most -log(0.05 / 19) = 6 nats, so that colour still decides where it is clear.
+constexpr double kDepthFloor = 0.05;
+
 struct ClassModel {
     uint16_t id;
     Acc part[2];
     int64_t n = 0;
     float threshold = 0.f;
+    int64_t depth_n[kDepthBins] = {};
+    float depth_cost[kDepthBins] = {}; // -log P(depth bin | tissue)
 };
 
 // One fitted Gaussian: mean, inverse Cholesky factor (lower triangle), 0.5*log det; cls is the
@@ -65,18 +75,24 @@ constexpr int64_t kMinPart = 50;
 // arithmetic). The context means (optional) are a float box filter of the whole frame.
 struct Features {
     int w = 0, h = 0, ctx = 0;
+    bool has_depth = false;
     cv::Mat lab;            // CV_8UC3
     cv::Mat cmean;          // CV_32FC3, context means (ctx > 0)
+    cv::Mat depth;          // CV_8U, the depth bin of every pixel (has_depth)
     std::vector<int> xi;    // reflected column of x - 2, for x in [0, w + 4)
     std::vector<int> yi;    // reflected row of y - 2, for y in [0, h + 4)
     std::vector<int> s3;    // 3-row sums of L, a, b (interleaved), padded columns
     std::vector<int> s5, q5; // 5-row sums of L and L^2, padded columns
 
     // Converts the frame to CIELAB where features will be asked for: the box around the pixels
-    // where `want` is non-zero (all when `want` is NULL) plus the 2 pixels the windows reach.
-    template <typename T> void load(const vp_image *img, int ctx_px, const T *want, T skip)
+    // where `want` is not `skip` (all when `want` is NULL) plus the 2 pixels the windows reach;
+    // with a body mask and its pixel size (mm, > 0) the depth bins too.
+    template <typename T> void load(const vp_image *img, int ctx_px, const uint8_t *body, double mm_per_px,
+                                    const T *want, T skip)
     {
         w = img->w, h = img->h, ctx = ctx_px;
+        has_depth = body && mm_per_px > 0;
+        if (has_depth) depth_bins(body, mm_per_px);
         xi.resize((size_t)w + 4), yi.resize((size_t)h + 4);
         for (int x = 0; x < w + 4; x++) xi[x] = cv::borderInterpolate(x - 2, w, cv::BORDER_REFLECT);
         for (int y = 0; y < h + 4; y++) yi[y] = cv::borderInterpolate(y - 2, h, cv::BORDER_REFLECT);
@@ -139,6 +155,21 @@ struct Features {
             const float *cm = cmean.ptr<float>(y);
             for (int x = x0; x < x1; x++)
                 for (int ch = 0; ch < 3; ch++) f[7 + ch][x - x0] = cm[3 * x + ch];
+        }
+    }
+
+    // The depth bin of every pixel: its distance to the border of the body mask.
+    void depth_bins(const uint8_t *body, double mm_per_px)
+    {
+        cv::Mat b(h, w, CV_8U, const_cast<uint8_t *>(body)), d;
+        cv::distanceTransform(b != 0, d, cv::DIST_L2, cv::DIST_MASK_5);
+        depth.create(h, w, CV_8U);
+        for (int y = 0; y < h; y++) {
+            const float *s = d.ptr<float>(y);
+            uint8_t *o = depth.ptr<uint8_t>(y);
+            for (int x = 0; x < w; x++)
+                o[x] = (uint8_t)(std::upper_bound(kDepthEdge, kDepthEdge + kDepthBins - 1, (float)(s[x] * mm_per_px)) -
+                                 kDepthEdge);
         }
     }
 
@@ -263,10 +294,26 @@ struct vp_classifier {
     std::vector<ClassModel> cls;
     std::vector<Gauss> gauss;
     int slot[65536];
-    int ctx = 0; // context window (px), 0: off
-    int nf = 7;  // features in use: 7, or 10 with the context window
+    int ctx = 0;         // context window (px), 0: off
+    int nf = 7;          // features in use: 7, or 10 with the context window
+    double depth_mm = 0; // pixel size of the depth prior (mm), 0: off
     bool trained = false;
 };
+
+namespace {
+// Adds the depth prior's cost of each Gaussian's tissue to its scores of row y (pixels x0 ..
+// x0 + n), when the frame has a body mask.
+void add_depth_cost(const vp_classifier *c, const Features &F, int y, int x0, int n, int ws, float *score)
+{
+    if (!(c->depth_mm > 0) || !F.has_depth) return;
+    const uint8_t *b = F.depth.ptr<uint8_t>(y) + x0;
+    for (size_t g = 0; g < c->gauss.size(); g++) {
+        const float *dc = c->cls[c->gauss[g].cls].depth_cost;
+        float *sc = score + g * (size_t)ws;
+        for (int j = 0; j < n; j++) sc[j] += dc[b[j]];
+    }
+}
+} // namespace
 
 extern "C" {
 
@@ -280,14 +327,17 @@ vp_status vp_classifier_new(vp_classifier **c)
 
 void vp_classifier_free(vp_classifier *c) { delete c; }
 
-vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const char *what)
+vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const uint8_t *body,
+                            const char *what)
 {
     if (rgb->channels != 3 || rgb->bits != 8)
         return vp_error_set(VP_ERR_FORMAT, "%s: the classifier needs an 8-bit colour image (got %d channel(s), %d bits)",
                             what, rgb->channels, rgb->bits);
     try {
         Features &F = thread_features();
-        F.load<uint16_t>(rgb, c->ctx, labels, VP_SEG_UNSET);
+        if (c->depth_mm > 0 && !body)
+            return vp_error_set(VP_ERR_ARG, "%s: the classifier's depth prior needs the body mask", what);
+        F.load<uint16_t>(rgb, c->ctx, body, c->depth_mm, labels, VP_SEG_UNSET);
         const int nf = c->nf, w = rgb->w;
         std::vector<float> buf((size_t)nf * w);
         float *fp[NF];
@@ -319,6 +369,7 @@ vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_
                 for (int k = 7; k < nf; k++) own[k] = x[k];
                 m.part[0].add(own, nf);
                 if (edge) m.part[1].add(x, nf);
+                if (F.has_depth) m.depth_n[F.depth.at<uint8_t>(y, i)]++;
                 m.n++;
             }
         }
@@ -343,6 +394,8 @@ vp_status vp_classifier_train(vp_classifier *c)
     if (c->cls.empty()) return vp_error_set(VP_ERR_ARG, "classifier: no annotated pixels to train on");
     const int nf = c->nf;
     c->gauss.clear();
+    double total = 0;
+    for (const ClassModel &m : c->cls) total += (double)m.n;
     for (size_t k = 0; k < c->cls.size(); k++) {
         const ClassModel &m = c->cls[k];
         // too few boundary pixels for a Gaussian of their own: one for the tissue
@@ -352,9 +405,17 @@ vp_status vp_classifier_train(vp_classifier *c)
             Gauss gs;
             gs.cls = (int)k;
             if (!fit(parts[q], nf, gs)) return vp_error_set(VP_ERR_NUMERIC, "classifier: tissue %u: singular covariance", m.id);
+            // the tissue's prior, its share of the training pixels: a tissue seen on a few hundred
+            // pixels (glial matter) does not take its look-alikes' (grey matter) pixels
+            gs.half_logdet -= (float)std::log((double)m.n / total);
             c->gauss.push_back(gs);
         }
     }
+    for (ClassModel &m : c->cls)
+        for (int b = 0; b < kDepthBins; b++)
+            m.depth_cost[b] = c->depth_mm > 0 ? (float)-std::log((1 - kDepthFloor) * (double)m.depth_n[b] / (double)m.n +
+                                                                   kDepthFloor / kDepthBins)
+                                              : 0.f;
     c->trained = true;
     return VP_OK;
 }
@@ -365,6 +426,17 @@ vp_status vp_classifier_set_context(vp_classifier *c, int px)
         return vp_error_set(VP_ERR_ARG, "classifier: context window %d px not in 3..255", px);
     c->ctx = px ? px | 1 : 0;
     c->nf = px ? NF : NF - 3;
+    c->trained = false;
+    c->cls.clear();
+    c->gauss.clear();
+    for (int &s : c->slot) s = -1;
+    return VP_OK;
+}
+
+vp_status vp_classifier_set_depth(vp_classifier *c, double mm_per_px)
+{
+    if (!(mm_per_px >= 0 && mm_per_px < 1e3)) return vp_error_set(VP_ERR_ARG, "classifier: pixel size %g mm", mm_per_px);
+    c->depth_mm = mm_per_px;
     c->trained = false;
     c->cls.clear();
     c->gauss.clear();
@@ -393,7 +465,7 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
     const int K = (int)c->gauss.size(), w = rgb->w, h = rgb->h, nf = c->nf;
     try {
         Features &F = thread_features();
-        F.load<uint8_t>(rgb, c->ctx, mask, 0);
+        F.load<uint8_t>(rgb, c->ctx, mask, c->depth_mm, mask, (uint8_t)0);
         const int ws = w + 8; // rows padded for score_span's 8-pixel steps
         std::vector<float> x((size_t)nf * ws, 0.f), score((size_t)K * ws);
         float *xp[NF];
@@ -411,6 +483,7 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
             if (n <= 0) continue;
             F.row(y, x0, x1, nf, xp);
             score_span(c->gauss.data(), K, nf, xp, n, ws, score.data());
+            add_depth_cost(c, F, y, x0, n, ws, score.data());
             for (int j = 0; j < n; j++) {
                 if (mk && !mk[x0 + j]) {
                     o[x0 + j] = 0;
@@ -437,6 +510,99 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
         }
     } catch (const cv::Exception &e) {
         return vp_error_set(VP_ERR_INTERNAL, "classifier: %s", e.what());
+    }
+    return VP_OK;
+}
+
+// The distance (pixels, eighths, up to 255) of every pixel to the pixels of `id` in the prior,
+// within the tissue's bounding box plus radius (farther: 255).
+static void prior_distance(const cv::Mat &P, uint16_t id, double radius, cv::Mat &d8)
+{
+    cv::Mat in = P == id;
+    cv::Rect bb = cv::boundingRect(in);
+    const int r = (int)std::ceil(radius) + 1;
+    cv::Rect box(std::max(0, bb.x - r), std::max(0, bb.y - r), 0, 0);
+    box.width = std::min(P.cols, bb.x + bb.width + r) - box.x;
+    box.height = std::min(P.rows, bb.y + bb.height + r) - box.y;
+    d8.create(P.size(), CV_8U);
+    d8.setTo(255);
+    cv::Mat dist;
+    cv::distanceTransform(~in(box), dist, cv::DIST_L2, cv::DIST_MASK_5);
+    cv::Mat sub = d8(box);
+    dist.convertTo(sub, CV_8U, 8.0); // saturates at 255 (32 px)
+}
+
+vp_status vp_classifier_apply_prior(const vp_classifier *c, const vp_image *rgb, const uint8_t *mask,
+                                    const uint16_t *prior, double radius_px, double cost_per_px, uint16_t *out)
+{
+    if (!c->trained) return vp_error_set(VP_ERR_ARG, "classifier: not trained");
+    if (rgb->channels != 3 || rgb->bits != 8)
+        return vp_error_set(VP_ERR_FORMAT, "classifier: needs an 8-bit colour image (got %d channel(s), %d bits)",
+                            rgb->channels, rgb->bits);
+    if (!(radius_px > 0 && radius_px < 31) || !(cost_per_px >= 0))
+        return vp_error_set(VP_ERR_ARG, "classifier: prior radius %g px not in (0, 31)", radius_px);
+    const int K = (int)c->gauss.size(), C = (int)c->cls.size(), w = rgb->w, h = rgb->h, nf = c->nf;
+    try {
+        const cv::Mat P(h, w, CV_16U, const_cast<uint16_t *>(prior));
+        // the trained tissues of the prior and their distance maps
+        std::vector<uint8_t> seen(65536, 0);
+        for (size_t i = 0; i < (size_t)w * h; i++) seen[prior[i]] = 1;
+        std::vector<int> present;
+        std::vector<cv::Mat> dist(C);
+        for (int k = 0; k < C; k++)
+            if (seen[c->cls[k].id]) present.push_back(k), prior_distance(P, c->cls[k].id, radius_px, dist[k]);
+        const int reach = (int)std::lround(8 * radius_px);
+        Features &F = thread_features();
+        F.load<uint8_t>(rgb, c->ctx, mask, c->depth_mm, mask, (uint8_t)0);
+        const int ws = w + 8;
+        std::vector<float> x((size_t)nf * ws, 0.f), score((size_t)K * ws), cs(C);
+        float *xp[NF];
+        for (int k = 0; k < nf; k++) xp[k] = &x[(size_t)k * ws];
+        for (int y = 0; y < h; y++) {
+            uint16_t *o = out + (size_t)y * w;
+            const uint16_t *pr = prior + (size_t)y * w;
+            const uint8_t *mk = mask ? mask + (size_t)y * w : nullptr;
+            int x0 = 0, x1 = w;
+            if (mk) {
+                while (x0 < w && !mk[x0]) o[x0++] = 0;
+                while (x1 > x0 && !mk[x1 - 1]) o[--x1] = 0;
+            }
+            const int n = x1 - x0;
+            if (n <= 0) continue;
+            F.row(y, x0, x1, nf, xp);
+            score_span(c->gauss.data(), K, nf, xp, n, ws, score.data());
+            add_depth_cost(c, F, y, x0, n, ws, score.data());
+            for (int j = 0; j < n; j++) {
+                const int xx = x0 + j;
+                if (mk && !mk[xx]) {
+                    o[xx] = 0;
+                    continue;
+                }
+                // a tissue the classifier does not know keeps the prior's label
+                if (c->slot[pr[xx]] < 0) {
+                    o[xx] = pr[xx];
+                    continue;
+                }
+                for (int k : present) cs[k] = 1e30f;
+                for (int g = 0; g < K; g++) {
+                    const int k = c->gauss[g].cls;
+                    cs[k] = std::min(cs[k], score[(size_t)g * ws + j]);
+                }
+                int best = c->slot[pr[xx]];
+                float sb = cs[best];
+                for (int k : present) {
+                    const int d = dist[k].at<uint8_t>(y, xx);
+                    if (d > reach) continue;
+                    const float v = cs[k] + (float)(cost_per_px * d / 8.0);
+                    if (v < sb) sb = v, best = k;
+                }
+                o[xx] = c->cls[best].id;
+            }
+        }
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_INTERNAL, "classifier: %s", e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_INTERNAL, "classifier: unknown exception");
     }
     return VP_OK;
 }

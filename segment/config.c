@@ -55,7 +55,7 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
     if ((v = item(r, "keyframes")) && cJSON_IsNumber(v)) c->keyframes = v->valueint;
     if ((v = item(r, "interpolate"))) {
         if (!cJSON_IsString(v) || vp_seg_interp_parse(v->valuestring, &c->interpolation))
-            return vp_error_set(VP_ERR_FORMAT, "%s: \"interpolate\" must be \"nested\" or \"per-tissue\"", path);
+            return vp_error_set(VP_ERR_FORMAT, "%s: \"interpolate\" must be \"guided\", \"nested\" or \"per-tissue\"", path);
     }
     if ((v = item(r, "fill_gaps"))) c->fill_gaps = cJSON_IsTrue(v);
     if ((v = item(r, "register"))) c->register_slices = cJSON_IsTrue(v);
@@ -78,6 +78,7 @@ static vp_status parse(const cJSON *r, const char *path, const char *dir, vp_seg
     if ((v = item(r, "polygons")) && cJSON_IsString(v)) rel_path(c->polygons, sizeof c->polygons, dir, v->valuestring);
     const cJSON *cl = item(r, "classifier");
     if (cl) {
+        if ((v = item(cl, "depth_prior"))) c->depth_prior = cJSON_IsTrue(v);
         const cJSON *tr = item(cl, "train"), *e;
         cJSON_ArrayForEach(e, tr)
         {

@@ -23,14 +23,16 @@ void vp_seg_config_init(vp_seg_config *c)
     snprintf(c->ref_slice, sizeof c->ref_slice, "avf1152a");
     c->body_min_area_mm2 = 300;
     c->context_mm = 0;
+    c->depth_prior = 1;
     c->register_window = 0;
-    c->interpolation = VP_SEG_INTERP_NESTED;
+    c->interpolation = VP_SEG_INTERP_GUIDED;
     vp_tissue_table_init(&c->tissues);
 }
 
 int vp_seg_interp_parse(const char *name, vp_seg_interp *m)
 {
-    if (strcmp(name, "nested") == 0) *m = VP_SEG_INTERP_NESTED;
+    if (strcmp(name, "guided") == 0) *m = VP_SEG_INTERP_GUIDED;
+    else if (strcmp(name, "nested") == 0) *m = VP_SEG_INTERP_NESTED;
     else if (strcmp(name, "per-tissue") == 0) *m = VP_SEG_INTERP_PER_TISSUE;
     else return -1;
     return 0;
@@ -168,13 +170,29 @@ static vp_status segment_batch(run_state *R, const int *todo, int nt, int pend0,
         for (int i = 0; i < nt; i++) {
             if (bad) continue;
             int m = todo[i];
-            keep_error(R, &bad, vp_seg_frame_segment(&R->M, R->s.files[p->file[m]].path, R->shx[m], R->shy[m], R->buf[m]));
+            keep_error(R, &bad, vp_seg_frame_segment(&R->M, R->s.files[p->file[m]].path, R->shx[m], R->shy[m], NULL, R->buf[m]));
         }
     }
     R->t_seg += vp_time_now() - tp;
     if (bad) return vp_error_set(bad, "%s", R->msg);
     if (sbad) return vp_error_set(sbad, "%s", smsg);
     return VP_OK;
+}
+
+/* The slices between keyframes a and b: shape-based interpolation; guided, each slice's own
+ * photograph is then classified with the interpolation as its prior (a missing frame keeps
+ * the interpolation). */
+static vp_status interpolate_run(run_state *R, int a, int b)
+{
+    const vp_seg_geom *g = &R->M.g;
+    const vp_seg_interp m = R->c->interpolation;
+    vp_status st = vp_seg_interpolate(R->buf[a], R->buf[b], g->w, g->h, b - a - 1,
+                                      m == VP_SEG_INTERP_PER_TISSUE ? m : VP_SEG_INTERP_NESTED, &R->buf[a + 1]);
+    for (int q = a + 1; !st && m == VP_SEG_INTERP_GUIDED && R->clf && q < b; q++) {
+        int f = R->p.file[q];
+        if (f >= 0) st = vp_seg_frame_segment(&R->M, R->s.files[f].path, R->shx[q], R->shy[q], R->buf[q], R->buf[q]);
+    }
+    return st;
 }
 
 /* The interpolated runs between each segmented slice of the batch and the one before it. */
@@ -196,8 +214,7 @@ static vp_status interpolate_runs(run_state *R, const int *todo, int nt, int pre
         for (int i = 0; i < nt; i++) {
             int a = i ? todo[i - 1] : prev, b = todo[i];
             if (bad || a < 0 || b - a < 2) continue;
-            keep_error(R, &bad,
-                       vp_seg_interpolate(R->buf[a], R->buf[b], g->w, g->h, b - a - 1, R->c->interpolation, &R->buf[a + 1]));
+            keep_error(R, &bad, interpolate_run(R, a, b));
         }
     }
     R->t_interp += vp_time_now() - tp;
@@ -255,7 +272,9 @@ static vp_status run_finish(run_state *R, const char *out_path)
              "voxphantom segment: %s (%d file(s), step %d, downsample %d, keyframes every %d, %d interpolated (%s), %d "
              "gap slice(s) filled%s); %s%s%s; geometry %s",
              c->images, R->s.n, c->step, c->downsample, c->keyframes, R->rep->slices_interpolated,
-             c->interpolation == VP_SEG_INTERP_NESTED ? "nested boundaries" : "per tissue", R->rep->gaps_filled,
+             c->interpolation == VP_SEG_INTERP_PER_TISSUE ? "per tissue"
+             : c->interpolation == VP_SEG_INTERP_NESTED || !R->clf ? "nested boundaries"
+                                                                  : "nested boundaries, guided by each photograph", R->rep->gaps_filled,
              c->register_slices ? ", slices registered by phase correlation" : "",
              R->clf ? "colour classifier" : "no classifier", c->body_mask ? " + VHP background removal" : "",
              c->polygons[0] ? " + polygons" : "",

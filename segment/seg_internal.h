@@ -55,8 +55,14 @@ void vp_seg_plan_free(vp_seg_plan *p);
 vp_status vp_seg_plan_grid(const vp_seg_config *c, const vp_stack *s, const vp_seg_plan *p, const vp_seg_geom *g,
                            vp_grid *grid);
 
-/* slice.c: segments one frame, shifted by (sx, sy) whole pixels first (registration) */
-vp_status vp_seg_frame_segment(const vp_seg_methods *M, const char *path, int sx, int sy, uint16_t *lab);
+/* slice.c: segments one frame, shifted by (sx, sy) whole pixels first (registration); with a
+ * prior (the interpolation between keyframes; may be lab itself) the classifier is guided by it
+ * (vp_classifier_apply_prior): a tissue is looked for within VP_SEG_GUIDE_MM of where the prior
+ * has it, at a cost of VP_SEG_GUIDE_COST_MM per mm away. */
+#define VP_SEG_GUIDE_MM 3.0
+#define VP_SEG_GUIDE_COST_MM 2.0
+vp_status vp_seg_frame_segment(const vp_seg_methods *M, const char *path, int sx, int sy, const uint16_t *prior,
+                               uint16_t *lab);
 /* Polygons of higher-priority tissues are painted last, so they win overlaps (stable). */
 void vp_seg_polys_sort(vp_polyset *ps, const vp_tissue_table *t);
 

@@ -1,5 +1,6 @@
 /* The method chain on one slice: registration shift, VHP background removal, the colour
- * classifier, region growing, polygons, clean-up (docs/segmentation.md, Methods). */
+ * classifier (guided by the interpolation between keyframes on the slices between them),
+ * region growing, polygons, clean-up (docs/segmentation.md, Methods). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,7 +9,24 @@
 #include "vp_register.h"
 #include "vp_seg2d.h"
 
-vp_status vp_seg_frame_segment(const vp_seg_methods *M, const char *path, int sx, int sy, uint16_t *lab)
+/* The classifier, guided by the prior when there is one (a copy: prior may be lab). */
+static vp_status classify(const vp_seg_methods *M, const vp_image *fr, const uint8_t *mask, const uint16_t *prior,
+                          uint16_t *lab)
+{
+    if (!prior) return vp_classifier_apply(M->clf, fr, mask, lab);
+    size_t np = (size_t)fr->w * fr->h;
+    uint16_t *p = malloc(np * sizeof *p);
+    if (!p) return vp_error_set(VP_ERR_MEM, "guided interpolation: out of memory");
+    memcpy(p, prior, np * sizeof *p);
+    double r = VP_SEG_GUIDE_MM / M->pixel_mm;
+    vp_status st = vp_classifier_apply_prior(M->clf, fr, mask, p, r < 1 ? 1 : r > 30 ? 30 : r,
+                                             VP_SEG_GUIDE_COST_MM * M->pixel_mm, lab);
+    free(p);
+    return st;
+}
+
+vp_status vp_seg_frame_segment(const vp_seg_methods *M, const char *path, int sx, int sy, const uint16_t *prior,
+                               uint16_t *lab)
 {
     const vp_seg_geom *g = &M->g;
     vp_status st = VP_OK;
@@ -20,7 +38,7 @@ vp_status vp_seg_frame_segment(const vp_seg_methods *M, const char *path, int sx
     vp_image fr = {g->w, g->h, 3, 8, rgb};
     if (!st && mask) st = vp_seg_body_mask(&fr, M->body_min_area_px, mask);
     if (!st) {
-        if (M->clf) st = vp_classifier_apply(M->clf, &fr, mask, lab);
+        if (M->clf) st = classify(M, &fr, mask, prior, lab);
         else if (mask)
             for (size_t i = 0; i < np; i++) lab[i] = 0;
         else memset(lab, 0, np * sizeof *lab);

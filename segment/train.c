@@ -26,16 +26,20 @@ vp_status vp_seg_train_classifier(const vp_seg_config *c, const vp_stack *s, con
     vp_classifier *clf;
     vp_status st = vp_classifier_new(&clf);
     if (st) return st;
-    int ctx = c->context_mm > 0 ? (int)(c->context_mm / (c->spacing_mm[0] * g->ds) + 0.5) | 1 : 0;
+    int ctx = c->context_mm > 0 ? (int)(c->context_mm / M->pixel_mm + 0.5) | 1 : 0;
     if (ctx && ctx < 5) ctx = 5;
-    if ((st = vp_classifier_set_context(clf, ctx > 255 ? 255 : ctx))) {
+    st = vp_classifier_set_context(clf, ctx > 255 ? 255 : ctx);
+    /* the depth prior needs the body's surface: the VHP background removal finds it */
+    const int depth = c->depth_prior && c->body_mask;
+    if (!st && depth) st = vp_classifier_set_depth(clf, M->pixel_mm);
+    if (st) {
         vp_classifier_free(clf);
         return st;
     }
     size_t np = (size_t)g->w * g->h;
-    uint8_t *rgb = malloc(3 * np);
+    uint8_t *rgb = malloc(3 * np), *body = depth ? malloc(np) : NULL;
     uint16_t *lab = malloc(np * sizeof *lab);
-    if (!rgb || !lab) st = vp_error_set(VP_ERR_MEM, "training: out of memory");
+    if (!rgb || !lab || (depth && !body)) st = vp_error_set(VP_ERR_MEM, "training: out of memory");
     for (int t = 0; !st && t < c->n_train; t++) {
         const vp_seg_train *tr = &c->train[t];
         vp_image im, li;
@@ -67,9 +71,10 @@ vp_status vp_seg_train_classifier(const vp_seg_config *c, const vp_stack *s, con
             if (st) break;
         }
         vp_image fr = {g->w, g->h, 3, 8, rgb};
-        st = vp_classifier_add(clf, &fr, lab, ipath);
+        if (body) st = vp_seg_body_mask(&fr, M->body_min_area_px, body);
+        if (!st) st = vp_classifier_add(clf, &fr, lab, body, ipath);
     }
-    free(rgb), free(lab);
+    free(rgb), free(lab), free(body);
     if (!st) st = vp_classifier_train(clf);
     for (int i = 0; !st && i < c->n_thresholds; i++) st = vp_classifier_set_threshold(clf, c->thresholds[i].id, c->thresholds[i].p);
     for (int k = 0; !st && k < vp_classifier_n_classes(clf); k++) {

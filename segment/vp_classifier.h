@@ -31,9 +31,20 @@ void vp_classifier_free(vp_classifier *c);
  * call before adding training slices (it drops the pixels added so far). */
 vp_status vp_classifier_set_context(vp_classifier *c, int px);
 
+/* The depth prior (mm_per_px > 0; 0 = off, the default): each tissue also learns how deep under
+ * the body's surface it lies, as a histogram of the distances (mm) of its training pixels to
+ * the border of the body mask, and every pixel's score gets -log P(its depth | tissue) (with a
+ * floor, so that colour decides where it is clear). Skin and grey matter, skull and white
+ * matter can look alike; they are never at the same depth. The body is the mask given to
+ * vp_classifier_add and vp_classifier_apply (without one, no depth term). Call before adding
+ * training slices (it drops the pixels added so far). */
+vp_status vp_classifier_set_depth(vp_classifier *c, double mm_per_px);
+
 /* Adds the pixels of one annotated slice: labels[i] is the tissue id of pixel i (0 = outside,
- * VP_SEG_UNSET = not annotated, ignored). `what` names the slice in errors. */
-vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const char *what);
+ * VP_SEG_UNSET = not annotated, ignored); body is the slice's body mask (needed with the depth
+ * prior, else may be NULL). `what` names the slice in errors. */
+vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_t *labels, const uint8_t *body,
+                            const char *what);
 /* Fits the per-tissue Gaussians; a tissue with fewer than 20 training pixels is left out (with a
  * warning); fails when none is left. */
 vp_status vp_classifier_train(vp_classifier *c);
@@ -47,6 +58,15 @@ vp_status vp_classifier_set_threshold(vp_classifier *c, uint16_t id, double p);
 /* Classifies the pixels where mask is non-zero (all when mask is NULL); others get 0. Pixels
  * below their threshold get VP_SEG_UNSET. Thread-safe for concurrent calls after training. */
 vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const uint8_t *mask, uint16_t *out);
+
+/* Classifies like vp_classifier_apply, guided by a prior label image (the shape-based
+ * interpolation between two keyframes): each pixel takes, of the tissues the prior puts within
+ * radius_px of it (0 < radius < 31), the one of least cost, its score under the tissue's
+ * Gaussians (the negative log-likelihood) plus cost_per_px times the distance to the tissue in
+ * the prior. Pixels the prior gives a tissue the classifier was not trained on keep it;
+ * thresholds are not used. prior and out must not overlap. */
+vp_status vp_classifier_apply_prior(const vp_classifier *c, const vp_image *rgb, const uint8_t *mask,
+                                    const uint16_t *prior, double radius_px, double cost_per_px, uint16_t *out);
 
 #ifdef __cplusplus
 }

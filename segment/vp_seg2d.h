@@ -67,8 +67,10 @@ vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean)
  * - VP_SEG_INTERP_PER_TISSUE: of each tissue's own mask (Raya & Udupa 1990, extended to many
  *   labels): each pixel takes the tissue of least distance. A shell thinner than the distance
  *   it moves between the keyframes can break.
- * A tissue or boundary present in one keyframe only shrinks to its centroid in the other. */
-typedef enum { VP_SEG_INTERP_NESTED = 0, VP_SEG_INTERP_PER_TISSUE = 1 } vp_seg_interp;
+ * A tissue or boundary present in one keyframe only shrinks to its centroid in the other.
+ * VP_SEG_INTERP_GUIDED is the pipeline's: nested here, then each slice's photograph is
+ * classified with the interpolation as its prior (segment/slice.c). */
+typedef enum { VP_SEG_INTERP_NESTED = 0, VP_SEG_INTERP_PER_TISSUE = 1, VP_SEG_INTERP_GUIDED = 2 } vp_seg_interp;
 vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, int w, int h, int n_between, vp_seg_interp method,
                              uint16_t **out);
 

@@ -59,6 +59,7 @@ typedef struct {
     vp_seg_train train[VP_SEG_MAX_TRAIN];
     int n_train;
     double context_mm;    /* classifier context window (0 = off, the default; else at least 5 px) */
+    int depth_prior;      /* classifier depth prior (vp_classifier_set_depth; with body_mask; on) */
     vp_seg_threshold thresholds[VP_SEG_MAX_RULES];
     int n_thresholds;
     char polygons[4096];  /* polygons painted over the result (method 1), or "" */
@@ -68,7 +69,7 @@ typedef struct {
     int n_rules;
     int min_area_px;      /* small-component removal of every tissue (2D) */
     int keyframes;        /* segment every k-th slice, interpolate the rest (1: all) */
-    vp_seg_interp interpolation; /* between keyframes (nested boundaries, the default) */
+    vp_seg_interp interpolation; /* between keyframes (guided, the default) */
     int register_slices;  /* align every frame to its predecessor first (0: off, the default) */
     int register_window;  /* drift removal: local straight-line fit over +-window slices (0: none,
                              the drift is corrected) */
@@ -79,7 +80,7 @@ typedef struct {
 } vp_seg_config;
 
 void vp_seg_config_init(vp_seg_config *c);
-/* "nested" or "per-tissue" into *m; -1 for anything else. */
+/* "guided", "nested" or "per-tissue" into *m; -1 for anything else. */
 int vp_seg_interp_parse(const char *name, vp_seg_interp *m);
 void vp_seg_config_free(vp_seg_config *c);
 /* Reads a JSON configuration into c (on top of what is set); paths in it are relative to the

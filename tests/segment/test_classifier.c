@@ -47,7 +47,7 @@ int main(void)
     lab[W * H - 1] = 7; /* a tissue with 1 annotated pixel is left out */
     vp_classifier *c;
     VP_CHECK_OK(vp_classifier_new(&c));
-    VP_CHECK_OK(vp_classifier_add(c, &im, lab, "train"));
+    VP_CHECK_OK(vp_classifier_add(c, &im, lab, NULL, "train"));
     VP_CHECK_OK(vp_classifier_train(c));
     VP_CHECK(vp_classifier_n_classes(c) == 2);
     render(rgb, truth, 8); /* a new noise draw */
