@@ -1,11 +1,12 @@
 # Segmentation: image I/O, the classifier on synthetic cryosections, keyframes, the real VHP frame.
 vp_c_test(segment_image_io ${CMAKE_CURRENT_SOURCE_DIR}/test_image_io.c)
-vp_c_test(segment_classifier_head ${CMAKE_CURRENT_SOURCE_DIR}/test_classifier_head.c)
-# The issue's letter on the head slab (skull base to vertex): 3 annotated slices show every tissue.
-vp_c_test(segment_classifier_slab ${CMAKE_CURRENT_SOURCE_DIR}/test_classifier_head.c)
-target_compile_definitions(segment_classifier_slab PRIVATE SEG_SLAB=150)
-vp_c_test(segment_keyframes_head ${CMAKE_CURRENT_SOURCE_DIR}/test_classifier_head.c)
-target_compile_definitions(segment_keyframes_head PRIVATE SEG_KEYFRAMES=1)
+# The head phantom: the whole of it, the head slab (3 annotated slices suffice there) and keyframes
+# with registration; Dice computed with NumPy.
+vp_py_test(segment_classifier_head test_segment_phantom.py whole)
+vp_py_test(segment_classifier_slab test_segment_phantom.py slab)
+vp_py_test(segment_keyframes_head test_segment_phantom.py keyframes)
+# Real anatomy: cryosim stacks of the Colin27 labels, two palettes, keyframes 1/2/5, registration.
+vp_py_test(segment_colin27 test_segment_colin27.py)
 vp_c_test(segment_vhp_frame ${CMAKE_CURRENT_SOURCE_DIR}/test_vhp_frame.c)
 vp_c_test(segment_seg2d ${CMAKE_CURRENT_SOURCE_DIR}/test_seg2d.c)
 vp_c_test(segment_stack_input ${CMAKE_CURRENT_SOURCE_DIR}/test_stack_input.c)
