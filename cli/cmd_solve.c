@@ -12,6 +12,7 @@
 
 #include "vp_cli.h"
 #include "vp_dielectric.h"
+#include "vp_head_opts.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
 #include "vp_solve.h"
@@ -34,14 +35,43 @@ static const vp_opt_def opts[] = {
     {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25,csf=1.79"},
     {"sigma-from", 0, "MODEL", "conductivities from the Gabriel 1996 model at a frequency: gabriel:1kHz"},
     {"tissues", 0, "TSV", "tissue table for label formats without one (.nii, .hdr)"},
+    VP_HEAD_OPT_DEFS,
     {"tol", 0, "X", "relative residual to reach (default 1e-8)"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error (default 200)"},
     {"threads", 0, "N", "threads (default: all cores)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
+    {"fields", 0, "LIST", "fields to write: phi,E,J,magE (default magE,phi) or none (metrics only)"},
+    {"fields-format", 0, "LIST", "nifti (.nii.gz, default), nii (uncompressed) and/or vdb (fields.vdb, active voxels)"},
+    {"crop", 0, "BOX", "box of the field files: body (default, the conducting body and pads) or head"},
     VP_OPT_END};
 
 static int fail_usage(const vp_cmd *cmd) { return vp_cli_usage_error(cmd, "%s", vp_error_message()); }
+
+/* --fields, --fields-format and --crop into the output options */
+static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
+{
+    const char *v;
+    vp_status st;
+    if ((v = vp_opts_get(o, "fields")) && (st = vp_solve_fields_parse(v, &oo->fields))) return st;
+    if ((v = vp_opts_get(o, "fields-format"))) {
+        oo->nifti = 0, oo->vdb = 0;
+        char buf[128];
+        snprintf(buf, sizeof buf, "%s", v);
+        for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+            if (strcmp(t, "nifti") == 0) oo->nifti = 1;
+            else if (strcmp(t, "nii") == 0) oo->nifti = 2;
+            else if (strcmp(t, "vdb") == 0) oo->vdb = 1;
+            else return vp_error_set(VP_ERR_ARG, "--fields-format: '%s' is not nifti, nii or vdb", t);
+        }
+    }
+    if ((v = vp_opts_get(o, "crop"))) {
+        if (strcmp(v, "body") == 0) oo->crop = VP_CROP_BODY;
+        else if (strcmp(v, "head") == 0) oo->crop = VP_CROP_HEAD;
+        else return vp_error_set(VP_ERR_ARG, "--crop: '%s' is neither body nor head", v);
+    }
+    return VP_OK;
+}
 
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
@@ -62,6 +92,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if (strcmp(v, "voltage") == 0) c.bc = VP_BC_VOLTAGE;
         else if (strcmp(v, "current") == 0) c.bc = VP_BC_CURRENT;
         else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
+        c.bc_given = 1;
     }
     if ((v = vp_opts_get(o, "faces"))) {
         if (strcmp(v, "harmonic") == 0) c.faces = VP_FACES_HARMONIC;
@@ -125,6 +156,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_labels lab;
     vp_labels_init(&lab);
     vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
+    if (!st) st = vp_cli_head_apply(o, &lab, o->pos[0]);
     if (!st && (v = vp_opts_get(o, "sigma-from"))) {
         double f;
         if (strncasecmp(v, "gabriel:", 8) != 0)
@@ -151,8 +183,11 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         for (int i = 0; i < o->n_hits && len < sizeof cmdline; i++)
             len += (size_t)snprintf(cmdline + len, sizeof cmdline - len, " --%s%s%s", o->hits[i].def->name,
                                     o->hits[i].value ? " " : "", o->hits[i].value ? o->hits[i].value : "");
-        vp_solve_output_opts oo = {.png = !vp_opts_has(o, "no-png"), .input_path = o->pos[0], .command_line = cmdline};
-        st = vp_solve_write(&sol, &lab, &c, &oo, out);
+        vp_solve_output_opts oo;
+        vp_solve_output_opts_default(&oo);
+        oo.png = !vp_opts_has(o, "no-png"), oo.input_path = o->pos[0], oo.command_line = cmdline;
+        st = output_options(o, &oo);
+        if (!st) st = vp_solve_write(&sol, &lab, &c, &oo, out);
         if (!st)
             printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W, %d iterations (%d solves) -> %s\n", sol.V0, sol.impedance,
                    sol.power_W, sol.stats.iterations, sol.n_solves, out);

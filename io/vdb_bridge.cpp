@@ -74,6 +74,9 @@ vp_status write_file(const char *path, const openvdb::GridPtrVec &grids)
     } catch (const std::exception &e) {
         vp_atomic_abort(&a);
         return vp_error_set(VP_ERR_IO, "%s: OpenVDB write failed: %s", path, e.what());
+    } catch (...) {
+        vp_atomic_abort(&a);
+        return vp_error_set(VP_ERR_IO, "%s: OpenVDB write failed: unknown C++ exception", path);
     }
     return vp_atomic_commit(&a);
 }
@@ -85,9 +88,114 @@ template <typename T> bool get_meta(const openvdb::GridBase &g, const char *name
     try {
         *out = g.metaValue<T>(name);
         return true;
-    } catch (const std::exception &) {
+    } catch (...) {
         return false;
     }
+}
+
+// A sub-voxel geometry field as a FloatGrid "ls:NAME": allocated blocks become active leaves,
+// constant blocks inactive leaf-sized tiles, and the field's `outside` the background.
+openvdb::FloatGrid::Ptr field_grid(const vp_geom_field &f, const vp_grid *g)
+{
+    const vp_levelset &ls = f.ls;
+    openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(ls.outside);
+    grid->setName(std::string("ls:") + f.name);
+    grid->setTransform(grid_transform(g));
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    // half precision in the file: 11 bits of mantissa place an interface within 0.002 mm at
+    // 2 mm from a level, far below any voxel size, at half the file size
+    grid->setSaveFloatAsHalf(true);
+    openvdb::FloatTree &tree = grid->tree();
+    for (int tk = 0; tk < ls.bn[2]; tk++)
+        for (int tj = 0; tj < ls.bn[1]; tj++)
+            for (int ti = 0; ti < ls.bn[0]; ti++) {
+                size_t t = (size_t)ti + (size_t)ls.bn[0] * ((size_t)tj + (size_t)ls.bn[1] * (size_t)tk);
+                openvdb::Coord o((ls.blo[0] + ti) * VP_LS_DIM, (ls.blo[1] + tj) * VP_LS_DIM, (ls.blo[2] + tk) * VP_LS_DIM);
+                if (ls.idx[t] < 0) {
+                    if (ls.cval[t] != ls.outside) tree.addTile(1, o, ls.cval[t], false);
+                    continue;
+                }
+                const float *b = ls.val + (size_t)ls.idx[t] * VP_LS_VOXELS;
+                openvdb::FloatTree::LeafNodeType *leaf = tree.touchLeaf(o);
+                for (int k = 0; k < VP_LS_DIM; k++)
+                    for (int j = 0; j < VP_LS_DIM; j++)
+                        for (int i = 0; i < VP_LS_DIM; i++)
+                            leaf->setValueOn(openvdb::Coord(i, j, k), b[i + VP_LS_DIM * (j + VP_LS_DIM * k)]);
+            }
+    return grid;
+}
+
+// The inverse: the field's box from the grid's leaves and tiles, then blocks and constants.
+vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_geometry *geo, const char *name)
+{
+    const openvdb::FloatTree &tree = grid.tree();
+    openvdb::CoordBBox box;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) box.expand(leaf->getNodeBoundingBox());
+    for (auto it = tree.cbeginValueAll(); it; ++it)
+        if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
+    int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
+    if (!box.empty())
+        for (int a = 0; a < 3; a++) lo[a] = box.min()[a], hi[a] = box.max()[a];
+    int f;
+    vp_status s = vp_geometry_add_field(geo, name, lo, hi, grid.background(), &f);
+    if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
+    vp_levelset *ls = &geo->field[f].ls;
+    if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
+    for (auto it = tree.cbeginValueAll(); it; ++it) {
+        if (it.isVoxelValue()) continue;
+        openvdb::CoordBBox tb = it.getBoundingBox();
+        for (int bk = tb.min()[2] >> 3; bk <= tb.max()[2] >> 3; bk++)
+            for (int bj = tb.min()[1] >> 3; bj <= tb.max()[1] >> 3; bj++)
+                for (int bi = tb.min()[0] >> 3; bi <= tb.max()[0] >> 3; bi++)
+                    if (bi >= ls->blo[0] && bj >= ls->blo[1] && bk >= ls->blo[2] && bi < ls->blo[0] + ls->bn[0] &&
+                        bj < ls->blo[1] + ls->bn[1] && bk < ls->blo[2] + ls->bn[2])
+                        vp_levelset_set_const(ls, bi, bj, bk, *it);
+    }
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        openvdb::Coord o = leaf->origin();
+        float *b = vp_levelset_alloc_block(ls, o[0] >> 3, o[1] >> 3, o[2] >> 3);
+        if (!b) continue; /* beyond the label grid: not part of the geometry */
+        for (int k = 0; k < VP_LS_DIM; k++)
+            for (int j = 0; j < VP_LS_DIM; j++)
+                for (int i = 0; i < VP_LS_DIM; i++) b[i + VP_LS_DIM * (j + VP_LS_DIM * k)] = leaf->getValue(o + openvdb::Coord(i, j, k));
+    }
+    return VP_OK;
+}
+
+// The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none.
+vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out)
+{
+    std::string text;
+    if (!get_meta(lg, "geometry", &text)) return VP_OK;
+    char names[VP_GEOM_MAX_FIELDS][VP_NAME_MAX];
+    int nn = 0;
+    double band = 0;
+    vp_status s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, nullptr);
+    if (s) return s;
+    vp_geometry *geo = (vp_geometry *)malloc(sizeof *geo);
+    if (!geo) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the geometry", path);
+    int dims[3] = {out->grid.nx, out->grid.ny, out->grid.nz};
+    s = vp_geometry_init(geo, dims, band);
+    for (int f = 0; f < nn && !s; f++) {
+        std::string gname = std::string("ls:") + names[f];
+        if (!file.hasGrid(gname)) {
+            s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"%s\"", path, names[f],
+                             gname.c_str());
+            break;
+        }
+        openvdb::FloatGrid::Ptr fg = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(gname));
+        if (!fg) s = vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" is not a float grid", path, gname.c_str());
+        else s = field_from_grid(*fg, path, geo, names[f]);
+    }
+    if (!s) s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, geo);
+    if (!s) s = vp_geometry_finish(geo, &out->tissues);
+    if (s) {
+        vp_geometry_free(geo);
+        free(geo);
+        return vp_error_set(s, "%s", vp_error_message());
+    }
+    vp_labels_set_geometry(out, geo);
+    return VP_OK;
 }
 
 } // namespace
@@ -116,9 +224,9 @@ extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, c
 {
     *out = nullptr;
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
-    vdb_init();
     vp_vdb_writer *w = nullptr;
     try {
+        vdb_init();
         w = new vp_vdb_writer;
         w->path = path;
         w->grid = *grid;
@@ -140,6 +248,9 @@ extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, c
     } catch (const std::exception &e) {
         delete w;
         return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    } catch (...) {
+        delete w;
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", path);
     }
     *out = w;
     return VP_OK;
@@ -188,6 +299,8 @@ extern "C" vp_status vp_vdb_writer_slice(vp_vdb_writer *w, int k, const uint16_t
         }
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_MEM, "%s: %s", w->path.c_str(), e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", w->path.c_str());
     }
     return VP_OK;
 }
@@ -228,6 +341,12 @@ extern "C" vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta
         }
         openvdb::GridPtrVec grids;
         grids.push_back(w->labels);
+        if (meta && meta->geometry) {
+            char *rules = vp_geometry_rules_to_json(meta->geometry);
+            if (!rules) throw std::bad_alloc();
+            lg.insertMeta("geometry", openvdb::StringMetadata(take_json(rules)));
+            for (int f = 0; f < meta->geometry->n_field; f++) grids.push_back(field_grid(meta->geometry->field[f], &g));
+        }
         if (w->regions) {
             openvdb::tools::prune(w->regions->tree());
             if (meta)
@@ -238,11 +357,14 @@ extern "C" vp_status vp_vdb_writer_close(vp_vdb_writer *w, const vp_labels *meta
         s = write_file(w->path.c_str(), grids);
     } catch (const std::exception &e) {
         s = vp_error_set(VP_ERR_IO, "%s: %s", w->path.c_str(), e.what());
+    } catch (...) {
+        s = vp_error_set(VP_ERR_IO, "%s: unknown C++ exception", w->path.c_str());
     }
     vp_vdb_writer_abort(w);
     return s;
 }
 
+// (its steps are entry points that catch everything themselves)
 extern "C" vp_status vp_vdb_write_labels(const char *path, const vp_labels *v)
 {
     vp_vdb_writer *w;
@@ -324,11 +446,11 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
 extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
 {
     *has_table = 0;
-    vdb_init();
     FILE *probe = fopen(path, "rb");
     if (!probe) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     fclose(probe);
     try {
+        vdb_init();
         openvdb::io::File file(path);
         file.open(false);
         if (!file.hasGrid("labels")) {
@@ -349,7 +471,6 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
                 return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
             }
         }
-        file.close();
         vp_grid g;
         openvdb::Coord offset;
         vp_status s = label_geometry(*lg, path, &g, &offset);
@@ -364,17 +485,21 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         if (!s && get_meta(*lg, "regions_table", &text)) s = vp_table_from_json(text.c_str(), path, &out->regions_table);
         if (!s && get_meta(*lg, "landmarks", &text)) s = vp_landmarks_from_json(text.c_str(), path, out);
         if (!s && get_meta(*lg, "provenance", &text)) s = vp_labels_set_provenance(out, text.c_str());
+        if (!s) s = read_geometry(file, *lg, path, out);
+        file.close();
         return s;
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: unknown C++ exception", path);
     }
 }
 
 extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n)
 {
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
-    vdb_init();
     try {
+        vdb_init();
         openvdb::GridPtrVec grids;
         const size_t nv = vp_grid_count(grid);
         for (int f = 0; f < n; f++) {
@@ -415,5 +540,98 @@ extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, 
         return write_file(path, grids);
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    } catch (...) {
+        return vp_error_set(VP_ERR_MEM, "%s: unknown C++ exception", path);
     }
 }
+
+// Fields slab by slab: one FloatGrid or Vec3SGrid per field, NaN voxels left inactive.
+struct vp_vdb_fields_writer {
+    std::string path;
+    vp_grid grid;
+    std::vector<openvdb::GridBase::Ptr> grids;
+    std::vector<int> ncomp;
+};
+
+extern "C" vp_status vp_vdb_fields_open(vp_vdb_fields_writer **out, const char *path, const vp_grid *grid,
+                                        const vp_field *fields, int n)
+{
+    *out = nullptr;
+    if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
+    vdb_init();
+    try {
+        vp_vdb_fields_writer *w = new vp_vdb_fields_writer;
+        w->path = path;
+        w->grid = *grid;
+        for (int f = 0; f < n; f++) {
+            if (fields[f].ncomp != 1 && fields[f].ncomp != 3) {
+                delete w;
+                return vp_error_set(VP_ERR_ARG, "%s: field %s has %d components (1 or 3)", path, fields[f].name,
+                                    fields[f].ncomp);
+            }
+            openvdb::GridBase::Ptr g;
+            if (fields[f].ncomp == 1) g = openvdb::FloatGrid::create(0.0f);
+            else {
+                openvdb::Vec3SGrid::Ptr v = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+                v->setVectorType(openvdb::VEC_INVARIANT);
+                g = v;
+            }
+            g->setName(fields[f].name);
+            g->setTransform(grid_transform(grid));
+            g->insertMeta("units", openvdb::StringMetadata(fields[f].units ? fields[f].units : ""));
+            g->insertMeta("dims", openvdb::Vec3IMetadata(openvdb::Vec3i(grid->nx, grid->ny, grid->nz)));
+            w->grids.push_back(g);
+            w->ncomp.push_back(fields[f].ncomp);
+        }
+        *out = w;
+        return VP_OK;
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", path, e.what());
+    }
+}
+
+extern "C" vp_status vp_vdb_fields_slab(vp_vdb_fields_writer *w, int f, int k0, int nk, const float *data)
+{
+    const vp_grid &g = w->grid;
+    if (f < 0 || f >= (int)w->grids.size() || k0 < 0 || nk < 0 || k0 + nk > g.nz)
+        return vp_error_set(VP_ERR_ARG, "%s: slab %d+%d of field %d out of range", w->path.c_str(), k0, nk, f);
+    try {
+        const size_t nxy = (size_t)g.nx * (size_t)g.ny;
+        if (w->ncomp[f] == 1) {
+            openvdb::FloatGrid::Accessor acc = openvdb::gridPtrCast<openvdb::FloatGrid>(w->grids[f])->getAccessor();
+            for (int k = 0; k < nk; k++)
+                for (size_t q = 0; q < nxy; q++) {
+                    float v = data[(size_t)k * nxy + q];
+                    if (!std::isnan(v))
+                        acc.setValueOn(openvdb::Coord((int)(q % (size_t)g.nx), (int)(q / (size_t)g.nx), k0 + k), v);
+                }
+        } else {
+            openvdb::Vec3SGrid::Accessor acc = openvdb::gridPtrCast<openvdb::Vec3SGrid>(w->grids[f])->getAccessor();
+            for (int k = 0; k < nk; k++)
+                for (size_t q = 0; q < nxy; q++) {
+                    const float *p = data + 3 * ((size_t)k * nxy + q);
+                    if (!std::isnan(p[0]) && !std::isnan(p[1]) && !std::isnan(p[2]))
+                        acc.setValueOn(openvdb::Coord((int)(q % (size_t)g.nx), (int)(q / (size_t)g.nx), k0 + k),
+                                       openvdb::Vec3s(p[0], p[1], p[2]));
+                }
+        }
+    } catch (const std::exception &e) {
+        return vp_error_set(VP_ERR_MEM, "%s: %s", w->path.c_str(), e.what());
+    }
+    return VP_OK;
+}
+
+extern "C" vp_status vp_vdb_fields_close(vp_vdb_fields_writer *w)
+{
+    vp_status s;
+    try {
+        openvdb::GridPtrVec grids(w->grids.begin(), w->grids.end());
+        s = write_file(w->path.c_str(), grids);
+    } catch (const std::exception &e) {
+        s = vp_error_set(VP_ERR_IO, "%s: %s", w->path.c_str(), e.what());
+    }
+    delete w;
+    return s;
+}
+
+extern "C" void vp_vdb_fields_abort(vp_vdb_fields_writer *w) { delete w; }
