@@ -11,7 +11,7 @@
 #include <string>
 #include <sys/stat.h>
 
-#include "bridge_guard.hpp"
+#include "vp_bridge_guard.hpp"
 #include "vp_atomic.h"
 
 using namespace OIIO;
@@ -172,7 +172,7 @@ vp_status write_image(const char *path, const vp_image *img)
 
 } // namespace
 
-// The entry points: C callers, no exception may leave them (bridge_guard.hpp).
+// The entry points: C callers, no exception may leave them (vp_bridge_guard.hpp).
 extern "C" {
 
 vp_status vp_image_probe(const char *path, int *w, int *h, int *channels)

@@ -11,21 +11,13 @@
 #include <vector>
 
 #include "vp_annotate.h"
+#include "vp_bridge_guard.hpp"
 #include "vp_log.h"
 
 struct vp_annot_window {
     std::string title;
     std::deque<vp_annot_event> queue;
 };
-
-// OpenCV's messages span lines; ours stay one line.
-static std::string one_line(const char *what)
-{
-    std::string s = what;
-    for (char &c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    return s;
-}
 
 static void on_mouse(int event, int x, int y, int, void *user)
 {
@@ -57,7 +49,10 @@ extern "C" vp_status vp_annot_window_open(const char *title, vp_annot_window **o
     } catch (const std::exception &e) {
         delete w;
         return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md): %s",
-                            one_line(e.what()).c_str());
+                            vp_bridge_one_line(e.what()).c_str());
+    } catch (...) {
+        delete w;
+        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md)");
     }
     *out = w;
     return VP_OK;
@@ -133,30 +128,28 @@ static cv::Mat render(const vp_annot_state *s, const vp_image *img)
 extern "C" vp_status vp_annot_render(const vp_annot_state *s, const vp_image *img, vp_image *out)
 {
     vp_image_init(out);
-    try {
+    vp_status st = vp_bridge_guard("window: drawing failed", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat c = render(s, img);
-        vp_status st = vp_image_alloc(out, c.cols, c.rows, 3, 8);
-        if (st) return st;
+        vp_status a = vp_image_alloc(out, c.cols, c.rows, 3, 8);
+        if (a) return a;
         cv::Mat rgb(c.rows, c.cols, CV_8UC3, out->data);
         cv::cvtColor(c, rgb, cv::COLOR_BGR2RGB);
-    } catch (const std::exception &e) {
-        vp_image_free(out);
-        return vp_error_set(VP_ERR_INTERNAL, "window: drawing failed: %s", one_line(e.what()).c_str());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
+    if (st) vp_image_free(out);
+    return st;
 }
 
 extern "C" vp_status vp_annot_window_draw(vp_annot_window *w, const vp_annot_state *s, const vp_image *img)
 {
-    try {
+    return vp_bridge_guard("window: drawing failed", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::imshow(w->title, render(s, img));
-    } catch (const std::exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "window: drawing failed: %s", one_line(e.what()).c_str());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
-extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
+// vp_annot_window_next, which may throw (HighGUI, the event queue).
+static int next_event(vp_annot_window *w, vp_annot_event *ev)
 {
     for (;;) {
         if (!w->queue.empty()) {
@@ -165,11 +158,7 @@ extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
             return 1;
         }
         int raw = cv::waitKeyEx(30);
-        try {
-            if (cv::getWindowProperty(w->title, cv::WND_PROP_VISIBLE) < 1) return 0;
-        } catch (const std::exception &) {
-            return 0;
-        }
+        if (cv::getWindowProperty(w->title, cv::WND_PROP_VISIBLE) < 1) return 0;
         int key = vp_annot_key_from_highgui(raw);
         if (raw >= 0) vp_log_debug("annotate: HighGUI key code 0x%x -> %d", (unsigned)raw, key);
         if (key != VP_KEY_NONE) {
@@ -181,13 +170,25 @@ extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
     }
 }
 
+extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
+{
+    // a window that fails (closed under us, no memory) ends the session like closing it: the
+    // caller saves and quits
+    try {
+        return next_event(w, ev);
+    } catch (...) {
+        return 0;
+    }
+}
+
 extern "C" void vp_annot_window_close(vp_annot_window *w)
 {
     if (!w) return;
     try {
         cv::destroyWindow(w->title);
         cv::waitKey(1);
-    } catch (const std::exception &) {
+    } catch (...) {
+        // the window is gone already
     }
     delete w;
 }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <vector>
 
+#include "vp_bridge_guard.hpp"
 #include "vp_log.h"
 #include "vp_seg2d.h"
 
@@ -333,7 +334,7 @@ vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_
     if (rgb->channels != 3 || rgb->bits != 8)
         return vp_error_set(VP_ERR_FORMAT, "%s: the classifier needs an 8-bit colour image (got %d channel(s), %d bits)",
                             what, rgb->channels, rgb->bits);
-    try {
+    return vp_bridge_guard(what, VP_ERR_INTERNAL, [&]() -> vp_status {
         Features &F = thread_features();
         if (c->depth_mm > 0 && !body)
             return vp_error_set(VP_ERR_ARG, "%s: the classifier's depth prior needs the body mask", what);
@@ -373,14 +374,13 @@ vp_status vp_classifier_add(vp_classifier *c, const vp_image *rgb, const uint16_
                 m.n++;
             }
         }
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "%s: %s", what, e.what());
-    }
-    c->trained = false;
-    return VP_OK;
+        c->trained = false;
+        return VP_OK;
+    });
 }
 
-vp_status vp_classifier_train(vp_classifier *c)
+// vp_classifier_train, which may throw (out of memory).
+static vp_status train_models(vp_classifier *c)
 {
     // A tissue with too few annotated pixels cannot be modelled: it is left out, with a warning.
     std::vector<ClassModel> kept;
@@ -418,6 +418,11 @@ vp_status vp_classifier_train(vp_classifier *c)
                                               : 0.f;
     c->trained = true;
     return VP_OK;
+}
+
+vp_status vp_classifier_train(vp_classifier *c)
+{
+    return vp_bridge_guard("classifier", VP_ERR_INTERNAL, [&] { return train_models(c); });
 }
 
 vp_status vp_classifier_set_context(vp_classifier *c, int px)
@@ -463,7 +468,7 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
         return vp_error_set(VP_ERR_FORMAT, "classifier: needs an 8-bit colour image (got %d channel(s), %d bits)",
                             rgb->channels, rgb->bits);
     const int K = (int)c->gauss.size(), w = rgb->w, h = rgb->h, nf = c->nf;
-    try {
+    return vp_bridge_guard("classifier", VP_ERR_INTERNAL, [&]() -> vp_status {
         Features &F = thread_features();
         F.load<uint8_t>(rgb, c->ctx, mask, c->depth_mm, mask, (uint8_t)0);
         const int ws = w + 8; // rows padded for score_span's 8-pixel steps
@@ -508,10 +513,8 @@ vp_status vp_classifier_apply(const vp_classifier *c, const vp_image *rgb, const
                 o[x0 + j] = lab;
             }
         }
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "classifier: %s", e.what());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 // The distance (pixels, eighths, up to 255) of every pixel to the pixels of `id` in the prior,
@@ -542,7 +545,7 @@ vp_status vp_classifier_apply_prior(const vp_classifier *c, const vp_image *rgb,
     if (!(radius_px > 0 && radius_px < 31) || !(cost_per_px >= 0))
         return vp_error_set(VP_ERR_ARG, "classifier: prior radius %g px not in (0, 31)", radius_px);
     const int K = (int)c->gauss.size(), C = (int)c->cls.size(), w = rgb->w, h = rgb->h, nf = c->nf;
-    try {
+    return vp_bridge_guard("classifier", VP_ERR_INTERNAL, [&]() -> vp_status {
         const cv::Mat P(h, w, CV_16U, const_cast<uint16_t *>(prior));
         // the trained tissues of the prior and their distance maps
         std::vector<uint8_t> seen(65536, 0);
@@ -599,12 +602,8 @@ vp_status vp_classifier_apply_prior(const vp_classifier *c, const vp_image *rgb,
                 o[xx] = c->cls[best].id;
             }
         }
-    } catch (const std::exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "classifier: %s", e.what());
-    } catch (...) {
-        return vp_error_set(VP_ERR_INTERNAL, "classifier: unknown exception");
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 } // extern "C"

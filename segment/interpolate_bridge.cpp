@@ -11,8 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
 #include <vector>
+
+#include "vp_bridge_guard.hpp"
 
 namespace {
 
@@ -165,15 +166,11 @@ extern "C" vp_status vp_seg_interpolate(const uint16_t *a, const uint16_t *b, in
                                         vp_seg_interp method, uint16_t **out)
 {
     if (n_between <= 0) return VP_OK;
-    try {
+    return vp_bridge_guard("interpolation", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat A(h, w, CV_16U, (void *)a), B(h, w, CV_16U, (void *)b);
         std::vector<uint16_t> ids = ids_present(a, b, (size_t)w * h);
         if (method == VP_SEG_INTERP_PER_TISSUE) per_tissue(A, B, ids, n_between, out);
         else nested(A, B, ids, n_between, out);
-    } catch (const std::exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "interpolation: %s", e.what());
-    } catch (...) {
-        return vp_error_set(VP_ERR_INTERNAL, "interpolation: unknown exception");
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }

@@ -8,7 +8,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <exception>
+
+#include "vp_bridge_guard.hpp"
 
 namespace {
 
@@ -47,7 +48,7 @@ double peak_offset(double l, double c, double r)
 extern "C" vp_status vp_seg_phase_shift(const float *ref, const float *img, int w, int h, double *dx, double *dy,
                                         double *significance)
 {
-    try {
+    return vp_bridge_guard("registration", VP_ERR_INTERNAL, [&]() -> vp_status {
         if (w < 2 * kPeakRadius + 3 || h < 2 * kPeakRadius + 3)
             return vp_error_set(VP_ERR_ARG, "registration: a %d x %d frame is too small to register", w, h);
         const int M = cv::getOptimalDFTSize(h), N = cv::getOptimalDFTSize(w);
@@ -97,10 +98,6 @@ extern "C" vp_status vp_seg_phase_shift(const float *ref, const float *img, int 
         }
         const double mean = s / n, sd = std::sqrt(std::max(ss / n - mean * mean, 1e-30));
         if (significance) *significance = (top - mean) / sd;
-    } catch (const std::exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "registration: %s", e.what());
-    } catch (...) {
-        return vp_error_set(VP_ERR_INTERNAL, "registration: unknown exception");
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }

@@ -9,6 +9,8 @@
 #include <cstring>
 #include <vector>
 
+#include "vp_bridge_guard.hpp"
+
 namespace {
 
 cv::Mat wrap_rgb(const vp_image *img) { return cv::Mat(img->h, img->w, CV_8UC3, img->data); }
@@ -152,14 +154,21 @@ cv::Mat disk(int r) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Si
 
 extern "C" {
 
-void vp_seg_set_cv_threads(int n) { cv::setNumThreads(n); }
+void vp_seg_set_cv_threads(int n)
+{
+    try {
+        cv::setNumThreads(n);
+    } catch (...) {
+        // OpenCV keeps its own thread count: slower, never wrong
+    }
+}
 
 vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mask)
 {
     if (rgb->channels != 3 || rgb->bits != 8)
         return vp_error_set(VP_ERR_ARG, "body mask: needs an 8-bit colour image (got %d channel(s), %d bits)",
                             rgb->channels, rgb->bits);
-    try {
+    return vp_bridge_guard("body mask", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat im = wrap_rgb(rgb);
         cv::Mat gel(rgb->h, rgb->w, CV_8U);
         for (int y = 0; y < im.rows; y++) {
@@ -230,10 +239,8 @@ vp_status vp_seg_body_mask(const vp_image *rgb, double min_area_px, uint8_t *mas
         if (closed) reopen_border(tray0, body);
         cv::Mat out(rgb->h, rgb->w, CV_8U, mask);
         cv::threshold(body, out, 0, 1, cv::THRESH_BINARY);
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "body mask: %s", e.what());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_seeds, double tol,
@@ -241,7 +248,7 @@ vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_see
 {
     if (rgb->channels != 3 || rgb->bits != 8)
         return vp_error_set(VP_ERR_ARG, "region growing: needs an 8-bit colour image");
-    try {
+    return vp_bridge_guard("region growing", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat lab, sm;
         cv::cvtColor(wrap_rgb(rgb), lab, cv::COLOR_RGB2Lab);
         cv::medianBlur(lab, sm, 5);
@@ -262,15 +269,13 @@ vp_status vp_seg_region_grow(const vp_image *rgb, const int *seeds_xy, int n_see
         cv::Mat out(rgb->h, rgb->w, CV_8U, mask);
         cv::Mat grown = fm(cv::Rect(1, 1, rgb->w, rgb->h)) == 2;
         out.setTo(1, grown);
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "region growing: %s", e.what());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 vp_status vp_seg_fill_unset(uint16_t *lab, int w, int h)
 {
-    try {
+    return vp_bridge_guard("fill undecided pixels", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat L(h, w, CV_16U, lab);
         cv::Mat decided = L != VP_SEG_UNSET;
         if (cv::countNonZero(decided) == (int)((size_t)w * h)) return VP_OK;
@@ -313,15 +318,13 @@ vp_status vp_seg_fill_unset(uint16_t *lab, int w, int h)
             }
             break;
         }
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "fill undecided pixels: %s", e.what());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean)
 {
-    try {
+    return vp_bridge_guard("clean-up", VP_ERR_INTERNAL, [&]() -> vp_status {
         cv::Mat L(h, w, CV_16U, lab);
         for (int k = 0; k < clean->n_rules; k++) {
             const vp_seg_rule *r = &clean->rules[k];
@@ -361,10 +364,8 @@ vp_status vp_seg_cleanup(uint16_t *lab, int w, int h, const vp_seg_clean *clean)
         }
         vp_status st = vp_seg_fill_unset(lab, w, h);
         if (st) return st;
-    } catch (const cv::Exception &e) {
-        return vp_error_set(VP_ERR_INTERNAL, "clean-up: %s", e.what());
-    }
-    return VP_OK;
+        return VP_OK;
+    });
 }
 
 } // extern "C"

@@ -1,7 +1,8 @@
-// For the *_bridge.cpp files only (C++): runs the body of an extern "C" entry point so that no C++
-// exception crosses into C, where nothing can catch it and the process would abort. An exception
-// becomes a status and a one-line message naming what failed (the file, usually): std::bad_alloc
-// VP_ERR_MEM, any other std::exception or anything else thrown the given code.
+// For the *_bridge.cpp files only (C++, in io/ and segment/): runs the body of an extern "C" entry
+// point so that no C++ exception crosses into C, where nothing can catch it and the process would
+// abort. An exception becomes a status and a one-line message naming what failed (the file,
+// usually): std::bad_alloc VP_ERR_MEM, any other std::exception or anything else thrown the given
+// code.
 //     extern "C" vp_status vp_image_read(const char *path, vp_image *img)
 //     {
 //         return vp_bridge_guard(path, VP_ERR_FORMAT, [&] { return read_image(path, img); });
