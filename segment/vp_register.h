@@ -1,8 +1,9 @@
 /* Slice-to-slice registration of a cryosection stack: every frame's translation against the
  * previous one by phase correlation (C. D. Kuglin & D. C. Hines, "The phase correlation image
- * alignment method", IEEE Conf. Cybernetics and Society, 1975; on OpenCV's DFT); the smooth part of the steps (anatomy that changes shape from slice to slice)
- * is removed, and only significant shifts are applied, so that an aligned stack stays as it is
- * and the slice-to-slice jitter and drift of the photographs are corrected, in whole pixels. */
+ * alignment method", IEEE Conf. Cybernetics and Society, 1975; on OpenCV's DFT); the smooth part
+ * of the steps (anatomy that changes shape from slice to slice) is removed, and only significant
+ * shifts are applied, so that an aligned stack stays as it is and the slice-to-slice jitter and
+ * drift of the photographs are corrected, in whole pixels. */
 #ifndef VP_REGISTER_H
 #define VP_REGISTER_H
 

@@ -11,11 +11,16 @@ on the aligned stacks --register shifts no slice and changes no tissue's Dice by
 Registration: a stack with random shifts of up to 10 px and a slow drift (cryosim --jitter 10
 --drift 6) gets every shift back within 1 px (up to the stack's one reference offset) on every
 slice whose section is at least half the largest; its --json summary lists the shifts applied.
-Prints the Dice tables (docs/segmentation.md)."""
+Prints the Dice tables (docs/segmentation.md).
+
+With the argument `methods` (not part of the suite: bench/segment/run.sh runs it) it compares the
+interpolations between keyframes instead: --interpolate per-tissue, nested and guided at
+--keyframes 2 and 5 on both stacks, without --register, and prints their Dice table."""
 import gzip
 import json
 import os
 import shutil
+import sys
 import time
 
 import nibabel as nib
@@ -39,9 +44,22 @@ TISSUES = {1: "CSF", 2: "grey", 3: "white", 4: "fat", 5: "muscle/skin", 6: "skin
 TARGETS = {1: {"brain": 0.95, "skull": 0.90, "skin+fat": 0.95}, 5: {"brain": 0.93, "skull": 0.85, "skin+fat": 0.90}}
 
 
-def dice(seg, ids):
-    x, y = np.isin(seg, ids), np.isin(atlas, ids)
-    return 2.0 * np.count_nonzero(x & y) / (np.count_nonzero(x) + np.count_nonzero(y))
+NL = 16  # the atlas's labels are 0..9
+check(atlas.max() < NL, f"atlas labels up to {atlas.max()}")
+atlas_flat = atlas.ravel().astype(np.int64)
+
+
+def scores_of(seg):
+    """Dice of every group and tissue of GROUPS and TISSUES, from one confusion matrix (NumPy)."""
+    check(seg.max() < NL, f"segmentation labels up to {seg.max()}")
+    cm = np.bincount(seg.ravel().astype(np.int64) * NL + atlas_flat, minlength=NL * NL).reshape(NL, NL)
+
+    def dice(ids):
+        both = cm[np.ix_(ids, ids)].sum()
+        return 2.0 * both / (cm[ids, :].sum() + cm[:, ids].sum())
+    s = {g: dice(ids) for g, ids in GROUPS.items()}
+    s.update({t: dice([i]) for i, t in TISSUES.items()})
+    return s
 
 
 # Training slices: a quarter, half and three quarters up the head (its labelled z range).
@@ -69,15 +87,39 @@ STACKS = {
 SEGMENT = ["--vhp-background", "--min-area", "3", "--context-mm", "15"]
 
 
-def segment(sim, k, register, out):
+def segment(sim, k, register, out, *extra):
     train = []
     for z in picks:
         train += ["--train", f"{sim}/slice_{z:04d}.png={sim}/truth_{z:04d}.png"]
     args = ["segment", "--images", f"{sim}/slice_*.png", *train, "--tissues", f"{sim}/tissues.tsv", "--like",
             f"{sim}/truth.vdb", *SEGMENT, "--keyframes", str(k), "--json", "-q", "-o", out]
-    r = vp(*args, *(["--register"] if register else []))
+    r = vp(*args, *(["--register"] if register else []), *extra)
     return json.loads(r.stdout)
 
+
+def methods():
+    """The interpolations between keyframes side by side (docs/segmentation.md)."""
+    rows = []
+    for name, opts in STACKS.items():
+        sim = "sim_" + name.replace(" ", "")
+        shutil.rmtree(sim, ignore_errors=True)
+        vp("cryosim", "colin.vdb", "-o", sim, *opts, "-q")
+        for k in (2, 5):
+            for how in ("per-tissue", "nested", "guided"):
+                segment(sim, k, False, "seg.nii", "--interpolate", how)
+                seg = np.asarray(nib.load("seg.nii").dataobj)
+                s = scores_of(seg)
+                rows.append((name, k, how, s))
+                print(f"{name:9s} k={k} {how:10s} " + " ".join(f"{g} {v:.3f}" for g, v in s.items()), flush=True)
+    print("\n| stack | k | interpolation | " + " | ".join(rows[0][3]) + " |")
+    print("|---|---|---|" + "---|" * len(rows[0][3]))
+    for name, k, how, sc in rows:
+        print(f"| {name} | {k} | {how} | " + " | ".join(f"{v:.3f}" for v in sc.values()) + " |")
+
+
+if sys.argv[1:] == ["methods"]:
+    methods()
+    sys.exit(0)
 
 table = []
 for name, opts in STACKS.items():
@@ -88,11 +130,10 @@ for name, opts in STACKS.items():
         scores = {}
         for register in (False, True):
             t0 = time.time()
-            summary = segment(sim, k, register, "seg.nii.gz")
-            seg = np.asarray(nib.load("seg.nii.gz").dataobj)
+            summary = segment(sim, k, register, "seg.nii")
+            seg = np.asarray(nib.load("seg.nii").dataobj)
             check(seg.shape == atlas.shape, f"{name} k={k}: shape {seg.shape}")
-            s = {g: dice(seg, ids) for g, ids in GROUPS.items()}
-            s.update({t: dice(seg, [i]) for i, t in TISSUES.items()})
+            s = scores_of(seg)
             scores[register] = s
             moved = [x for x in summary.get("shifts_px", []) if x["dx"] or x["dy"]]
             table.append((name, k, register, s, time.time() - t0))
