@@ -8,12 +8,14 @@
  * transform, key codes and the polygon writer on their own; and bad input: unknown tissue, empty
  * images folder, unwritable output, bad script, bad input polygons, no display. */
 #include <dirent.h>
+#include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "seg_test_util.h"
 #include "vp_annotate.h"
 #include "vp_image_io.h"
+#include "vp_labels_io.h"
 #include "vp_polygons.h"
 #include "vp_polygons_write.h"
 #include "vp_test.h"

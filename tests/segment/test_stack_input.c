@@ -4,11 +4,13 @@
  * numbering (or, with --fill-gaps, an interpolated slice), a grey image where colour is needed,
  * a missing file in a list, a wrong-size .raw and an unknown tissue id in a label image. */
 #include <dirent.h>
+#include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "seg_test_util.h"
 #include "vp_image_io.h"
+#include "vp_labels_io.h"
 #include "vp_test.h"
 
 #define W 64

@@ -4,10 +4,14 @@
  * avf1432a_train.json, clean-up), fat, muscle and lung are separated, checked against the
  * separate reference polygons of avf1432a_reference.json.
  * Writes overlay.png (the result over the photograph; docs/img/vhp_avf1432a_overlay.png). */
+#include <string.h>
 #include <unistd.h>
 
 #include "seg_test_util.h"
 #include "vp_image_io.h"
+#include "vp_labels_io.h"
+#include "vp_polygons.h"
+#include "vp_seg2d.h"
 #include "vp_test.h"
 
 int main(void)
