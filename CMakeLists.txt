@@ -8,6 +8,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 option(VP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VP_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# libFuzzer build (clang only; `make fuzz`): every file gets coverage instrumentation and ASan+UBSan,
+# tests/ holds only the fuzz targets of tests/fuzz/.
+option(VP_FUZZ "Build the libFuzzer targets in tests/fuzz/ (needs clang)" OFF)
 
 # Several build trees of one checkout (developers, sanitizer builds) share compiled objects.
 find_program(VP_CCACHE ccache)
@@ -29,6 +32,15 @@ add_compile_options(-Wall -Wextra "$<$<COMPILE_LANGUAGE:C>:-Werror>")
 add_compile_definitions(_GNU_SOURCE)
 if(VP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VP_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VP_FUZZ needs clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # -Wno-error: gcc's build is the warning gate; clang under instrumentation adds its own remarks
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g
+                      -Wno-error)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -122,14 +134,14 @@ set(VP_PUBLIC_HEADERS
     core/vp_grid.h core/vp_labels.h core/vp_levelset.h core/vp_log.h core/vp_memory.h core/vp_mesh.h
     core/vp_tissue.h core/vp_units.h
     io/vp_export.h io/vp_fields_io.h io/vp_image_io.h io/vp_label_sidecars.h io/vp_labels_info.h
-    io/vp_labels_io.h io/vp_mesh_io.h io/vp_outset.h
+    io/vp_labels_io.h io/vp_leadfield_io.h io/vp_mesh_io.h io/vp_outset.h
     voxelize/vp_phantom.h voxelize/vp_resample.h voxelize/vp_topology.h voxelize/vp_voxelize.h
     segment/vp_annotate.h segment/vp_classifier.h segment/vp_cleanup3d.h segment/vp_cryosim.h
     segment/vp_polygons.h segment/vp_polygons_write.h segment/vp_register.h segment/vp_seg2d.h
     segment/vp_segment.h segment/vp_stack.h
     surface/vp_surface.h
     fd_solver/vp_electrode.h fd_solver/vp_fd_system.h fd_solver/vp_head.h fd_solver/vp_positions.h
-    fd_solver/vp_regions.h fd_solver/vp_solve.h fd_solver/vp_sweep.h)
+    fd_solver/vp_regions.h fd_solver/vp_solve.h fd_solver/vp_sweep.h fd_solver/vp_leadfield.h)
 list(TRANSFORM VP_PUBLIC_HEADERS PREPEND ${CMAKE_SOURCE_DIR}/)
 install(FILES ${VP_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/voxphantom)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/voxphantom)

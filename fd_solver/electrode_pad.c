@@ -191,6 +191,29 @@ static vp_status overlap_error(const char *what, int other)
                         what, other);
 }
 
+/* 1 + the index of another electrode whose pad has a cell within r mm of p, else 0. */
+static int pad_near(const vp_domain *d, uint8_t me, const double p[3], double r)
+{
+    const vp_grid *g = &d->grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        double q = (p[a] - g->origin_mm[a]) / g->spacing_mm[a], w = r / g->spacing_mm[a];
+        lo[a] = (int)fmax(0, floor(q - w)), hi[a] = (int)fmin(dims[a] - 1, ceil(q + w));
+        if (lo[a] > hi[a]) return 0;
+    }
+    for (int k = lo[2]; k <= hi[2]; k++)
+        for (int j = lo[1]; j <= hi[1]; j++)
+            for (int i = lo[0]; i <= hi[0]; i++) {
+                uint8_t o = d->owner[vp_grid_index(g, i, j, k)];
+                double x[3];
+                vp_grid_to_world(g, i, j, k, x);
+                double e[3] = {x[0] - p[0], x[1] - p[1], x[2] - p[2]};
+                if (o && o != me && dot3(e, e) <= r * r) return o;
+            }
+    return 0;
+}
+
 /* What the steps of vp_pad_build share: the domain, the footprint, the local box around it and
  * the box's work arrays. */
 typedef struct {
@@ -233,13 +256,33 @@ static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
 {
     const vp_grid *g = w->g;
     const vp_pad_spec *spec = w->spec;
+    /* a position beyond the grid by more than the projection's reach can only be a mistake (and
+     * 1e308 would overflow the distances) */
+    double tol = fmax(10.0, 2 * w->hmax), glo[3], ghi[3];
+    const int gn[3] = {g->nx, g->ny, g->nz};
+    for (int a = 0; a < 3; a++) {
+        glo[a] = g->origin_mm[a] - 0.5 * g->spacing_mm[a];
+        ghi[a] = g->origin_mm[a] + (gn[a] - 0.5) * g->spacing_mm[a];
+    }
+    for (int a = 0; a < 3; a++)
+        if (!(p_mm[a] >= glo[a] - tol && p_mm[a] <= ghi[a] + tol))
+            return vp_error_set(VP_ERR_ARG,
+                                "%s: position (%g, %g, %g) mm is outside the grid (x %.1f to %.1f, y %.1f to %.1f, "
+                                "z %.1f to %.1f mm)",
+                                w->what, p_mm[0], p_mm[1], p_mm[2], glo[0], ghi[0], glo[1], ghi[1], glo[2], ghi[2]);
     double d2;
-    if (!nearest_surface_cell(w->d, w->sigma_of_id, p_mm, w->sc, &d2))
-        return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", w->what);
-    double tol = fmax(10.0, 2 * w->hmax);
-    if (sqrt(d2) > tol)
+    int found = nearest_surface_cell(w->d, w->sigma_of_id, p_mm, w->sc, &d2);
+    if (!found || sqrt(d2) > tol) {
+        /* the skin here may be covered by a pad already: then the electrodes share a place */
+        int other = pad_near(w->d, w->me, p_mm, tol);
+        if (other)
+            return vp_error_set(VP_ERR_ARG, "%s: the pads overlap: position (%.1f, %.1f, %.1f) mm lies under the pad of "
+                                "electrode %d (give the electrodes different positions)",
+                                w->what, p_mm[0], p_mm[1], p_mm[2], other);
+        if (!found) return vp_error_set(VP_ERR_ARG, "%s: the volume has no conducting skin", w->what);
         return vp_error_set(VP_ERR_ARG, "%s: position (%.1f, %.1f, %.1f) mm is off the body (the skin is %.1f mm away)",
                             w->what, p_mm[0], p_mm[1], p_mm[2], sqrt(d2));
+    }
     footprint *fp = &w->fp;
     fp->spec = spec;
     vp_grid_to_world(g, w->sc[0], w->sc[1], w->sc[2], fp->s);

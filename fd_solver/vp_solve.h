@@ -37,9 +37,15 @@ typedef struct {
 #define VP_FACES_DEFAULT VP_FACES_SUBVOXEL
 #define VP_FACES_DEFAULT_NAME "subvoxel"
 
+typedef enum {
+    VP_BACKEND_NATIVE = 0, /* multigrid-preconditioned CG (vp_fd_solve_x) */
+    VP_BACKEND_PETSC = 1   /* PETSc's KSP over MPI ranks (vp_petsc.h; after vp_petsc_init) */
+} vp_solve_backend;
+
 typedef struct {
     vp_electrode_spec *el;
     int n_el;
+    vp_solve_backend backend;
     vp_bc_kind bc;
     int bc_given;              /* the user chose bc (--bc): a montage file's "bc" must agree */
     double pad_sigma;          /* S/m; < 0: the tissue table's saline row, else 2 */
@@ -148,6 +154,9 @@ VP_API vp_status vp_solve_assemble(vp_solution *sol);
 VP_API vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
 VP_API vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
 VP_API vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v);
+/* The electrode voltages V[e] (reference at 0) of sol->el's currents into sol, with I_in, J_in
+ * (over the anodes' nominal area), V0 = sum_e I_e V_e / I_in and the impedance. */
+VP_API void vp_solution_set_voltages(vp_solution *sol, const double *V);
 
 /* Potential (V) of domain cell `cell`; NAN outside the solve. */
 VP_API double vp_solution_phi(const vp_solution *sol, size_t cell);

@@ -14,6 +14,7 @@ build_pkgs=(
   zlib1g-dev
   libhypre-dev                                                     # benchmark peer (bench/solver)
   mpi-default-dev                 # hypre is built with MPI: mpi.h and libmpi for bench/solver
+  petsc-dev openmpi-bin           # solve --backend petsc: PETSc 3.18 (KSP, GAMG, hypre) over Open MPI, and mpirun
 )
 test_pkgs=(
   python3 python3-numpy python3-nibabel python3-h5py python3-vtk9 # real readers in tests
@@ -22,6 +23,8 @@ test_pkgs=(
   openems                            # export tests: the real openEMS reads our DiscMaterial phantom
   python3-meep python3-matplotlib    # export tests: MEEP loads our eps/sigma grids (meep imports matplotlib)
   xvfb xdotool                       # annotate test: the real HighGUI window in a virtual X server, clicked by xdotool
+  chromium                           # report test: the page opened in headless Chromium, every image decoded
+  clang libclang-rt-14-dev libomp-dev llvm  # make fuzz: libFuzzer + ASan/UBSan, OpenMP for clang, llvm-cov
 )
 
 missing=()

@@ -6,6 +6,7 @@
  * Cells outside the solve get an identity row (diag 1, rhs 0) in hypre. hypre's setup time is
  * matrix assembly plus PCG/PFMG setup; our setup is system assembly plus hierarchy. */
 #include <HYPRE_struct_ls.h>
+#include <malloc.h>
 #include <math.h>
 #include <mpi.h>
 #include <omp.h>
@@ -14,86 +15,40 @@
 #include <string.h>
 #include <time.h>
 
+#include "bench_model.h"
 #include "vp_fd_system.h"
 #include "vp_log.h"
-#include "vp_phantom.h"
-
-typedef struct {
-    int n[3];
-    double h;      /* m */
-    float *sigma;  /* per cell */
-    size_t *pad;   /* pad cells and their voltages */
-    double *pad_v;
-    int npad;
-} model;
-
-static int is_surface(const model *m, int i, int j, int k)
-{
-    const int d[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    for (int q = 0; q < 6; q++) {
-        int a = i + d[q][0], b = j + d[q][1], c = k + d[q][2];
-        if (a < 0 || b < 0 || c < 0 || a >= m->n[0] || b >= m->n[1] || c >= m->n[2]) return 1;
-        if (!(m->sigma[(size_t)a + (size_t)m->n[0] * ((size_t)b + (size_t)m->n[1] * c)] > 0)) return 1;
-    }
-    return 0;
-}
-
-/* surface cells within 20 mm of a landmark */
-static void add_pad(model *m, const vp_labels *v, const char *name, double volts)
-{
-    const vp_landmark *L = vp_labels_find_landmark(v, name);
-    if (!L) return;
-    double ijk[3];
-    vp_grid_to_index(&v->grid, L->xyz_mm, ijk);
-    const double rad = 20.0 / v->grid.spacing_mm[0];
-    for (int k = (int)(ijk[2] - rad) - 1; k <= (int)(ijk[2] + rad) + 1; k++)
-        for (int j = (int)(ijk[1] - rad) - 1; j <= (int)(ijk[1] + rad) + 1; j++)
-            for (int i = (int)(ijk[0] - rad) - 1; i <= (int)(ijk[0] + rad) + 1; i++) {
-                if (i < 0 || j < 0 || k < 0 || i >= m->n[0] || j >= m->n[1] || k >= m->n[2]) continue;
-                double d2 = (i - ijk[0]) * (i - ijk[0]) + (j - ijk[1]) * (j - ijk[1]) + (k - ijk[2]) * (k - ijk[2]);
-                size_t c = (size_t)i + (size_t)m->n[0] * ((size_t)j + (size_t)m->n[1] * k);
-                if (d2 > rad * rad || !(m->sigma[c] > 0) || !is_surface(m, i, j, k)) continue;
-                m->pad = realloc(m->pad, (m->npad + 1) * sizeof *m->pad);
-                m->pad_v = realloc(m->pad_v, (m->npad + 1) * sizeof *m->pad_v);
-                m->pad[m->npad] = c;
-                m->pad_v[m->npad++] = volts;
-            }
-}
-
-static int make_model(model *m, const char *kind, double res_mm)
-{
-    memset(m, 0, sizeof *m);
-    vp_labels v;
-    vp_status st;
-    if (!strcmp(kind, "shell")) {
-        const double r[4] = {80, 83, 89, 95}, s[4] = {0.33, 1.79, 0.01, 0.43};
-        st = vp_phantom_sphere(r, s, NULL, 4, res_mm, &v);
-    } else {
-        st = vp_phantom_head(res_mm, &v);
-    }
-    if (st) {
-        fprintf(stderr, "bench: %s phantom: %s\n", kind, vp_error_message());
-        return -1;
-    }
-    m->n[0] = v.grid.nx, m->n[1] = v.grid.ny, m->n[2] = v.grid.nz;
-    m->h = res_mm * 1e-3;
-    size_t N = vp_grid_count(&v.grid);
-    float *lut = calloc(65536, sizeof *lut);
-    for (int t = 0; t < v.tissues.n; t++) lut[v.tissues.rows[t].id] = (float)v.tissues.rows[t].sigma;
-    m->sigma = malloc(N * sizeof *m->sigma);
-    for (size_t c = 0; c < N; c++) m->sigma[c] = lut[v.labels[c]];
-    free(lut);
-    add_pad(m, &v, "vertex", 1.0);
-    add_pad(m, &v, "nasion", 0.0);
-    vp_labels_free(&v);
-    return m->npad > 0 ? 0 : -1;
-}
 
 typedef struct {
     int it;
     double setup, solve, rel, cpu;
     size_t bytes, active;
+    double peak_mb; /* peak resident memory above the level before the run */
 } result;
+
+/* Peak resident memory of a run: the kernel's high-water mark is reset (clear_refs 5) and read
+ * back (VmHWM) against the resident size before the run, after the heap gave back what it could */
+static double proc_mb(const char *file, const char *key)
+{
+    FILE *f = fopen(file, "r");
+    char line[256];
+    double kb = NAN;
+    size_t n = strlen(key);
+    while (f && fgets(line, sizeof line, f))
+        if (!strncmp(line, key, n)) kb = atof(line + n);
+    if (f) fclose(f);
+    return kb / 1024;
+}
+static double status_mb(const char *key) { return proc_mb("/proc/self/status", key); }
+static double meminfo_mb(const char *key) { return proc_mb("/proc/meminfo", key); }
+
+static double peak_start(void)
+{
+    malloc_trim(0);
+    FILE *f = fopen("/proc/self/clear_refs", "w");
+    if (f) fputs("5", f), fclose(f);
+    return status_mb("VmRSS:");
+}
 
 /* CPU seconds of the process: with one thread, the work done, whatever else runs on the machine */
 static double cpu_now(void)
@@ -103,11 +58,12 @@ static double cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static int run_ours(const model *m, int threads, double *phi, result *r)
+static int run_ours(const bench_model *m, int threads, double *phi, result *r)
 {
     omp_set_num_threads(threads);
     const int n[3] = {m->n[0], m->n[1], m->n[2]};
     const double hh[3] = {m->h, m->h, m->h};
+    const double rss0 = peak_start();
     double t0 = vp_time_now(), c0 = cpu_now();
     vp_fd_system *s;
     if (vp_fd_system_create(&s, n, hh, m->sigma, VP_FACES_HARMONIC, NULL)) return -1;
@@ -119,6 +75,7 @@ static int run_ours(const model *m, int threads, double *phi, result *r)
     vp_fd_stats st;
     vp_status rc = vp_fd_solve(s, &o, phi, &st);
     r->cpu = cpu_now() - c0;
+    r->peak_mb = status_mb("VmHWM:") - rss0;
     vp_fd_system_free(s);
     if (rc) {
         fprintf(stderr, "bench: ours: %s\n", vp_error_message());
@@ -134,7 +91,7 @@ static int run_ours(const model *m, int threads, double *phi, result *r)
 }
 
 /* the same system through hypre's struct interface, on the conducting cells' bounding box */
-static int run_hypre(const model *m, const double *phi_ours, result *r, double *maxdiff)
+static int run_hypre(const bench_model *m, const double *phi_ours, result *r, double *maxdiff)
 {
     const int n[3] = {m->n[0], m->n[1], m->n[2]};
     const double hh[3] = {m->h, m->h, m->h};
@@ -156,6 +113,7 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
         gd[m->pad[q]] += g;
         rhs[m->pad[q]] += g * m->pad_v[q];
     }
+    const double rss0 = peak_start();
     double t0 = vp_time_now(), c0 = cpu_now();
     HYPRE_StructGrid grid;
     HYPRE_StructGridCreate(MPI_COMM_WORLD, 3, &grid);
@@ -231,6 +189,7 @@ static int run_hypre(const model *m, const double *phi_ours, result *r, double *
     HYPRE_StructPCGSolve(pcg, A, b, x);
     double t3 = vp_time_now();
     r->cpu = cpu_now() - c1;
+    r->peak_mb = status_mb("VmHWM:") - rss0;
     int it = 0;
     double rel = 0;
     HYPRE_StructPCGGetNumIterations(pcg, &it);
@@ -281,20 +240,22 @@ int main(int argc, char **argv)
     printf("# ours: %d threads (and 1 thread); hypre %s: 1 process (Debian's build has no OpenMP)\n", threads,
            HYPRE_RELEASE_VERSION);
     printf("# total = setup (assembly + hierarchy) + solve, wall s; cpu1, cpuH: CPU s of the 1-thread runs\n");
-    printf("%-10s %10s | %4s %7s %7s %7s %6s | %4s %7s %7s | %4s %7s %7s %7s | %9s %9s %9s | %9s\n", "model", "active",
-           "it", "setup_s", "solve_s", "total_s", "B/vox", "it1", "total1", "cpu1", "itH", "setupH", "solveH", "cpuH",
-           "ours/hyp", "ours1/hyp", "cpu1/cpuH", "max|dphi|");
+    printf("# MB, MBH: peak resident memory of the run (ours 2 threads, hypre) above the level before it\n");
+    printf("%-10s %10s | %4s %7s %7s %7s %6s %6s | %4s %7s %7s | %4s %7s %7s %7s %6s | %9s %9s %9s | %9s\n", "model",
+           "active", "it", "setup_s", "solve_s", "total_s", "B/vox", "MB", "it1", "total1", "cpu1", "itH", "setupH",
+           "solveH", "cpuH", "MBH", "ours/hyp", "ours1/hyp", "cpu1/cpuH", "max|dphi|");
     for (int q = 0; q < ncases; q++) {
         char kind[32];
         double res = 1;
         if (sscanf(cases[q], "%31[^:]:%lf", kind, &res) != 2) continue;
-        model m;
-        if (make_model(&m, kind, res)) {
+        bench_model m;
+        if (bench_model_make(&m, kind, res)) {
             printf("%-10s skipped (no phantom or no pads)\n", cases[q]);
             continue;
         }
         size_t N = (size_t)m.n[0] * m.n[1] * m.n[2];
         double *phi = malloc(N * sizeof *phi);
+        memset(phi, 0, N * sizeof *phi); /* the output array is the caller's, not the solver's memory */
         result a, a1, h;
         if (run_ours(&m, threads, phi, &a) || run_ours(&m, 1, phi, &a1)) {
             printf("%-10s failed\n", cases[q]);
@@ -302,15 +263,26 @@ int main(int argc, char **argv)
         }
         omp_set_num_threads(threads);
         double md = NAN;
-        int hyp = getenv("VP_BENCH_NO_HYPRE") ? -1 : run_hypre(&m, phi, &h, &md);
+        /* hypre's struct solver holds about 270 bytes per cell of the box (2 mm head: 1.9 GB for
+         * 7.1 M cells); on a shared machine it runs only when that fits in the available memory */
+        const double need_mb = 270.0 * (double)N / (1 << 20), avail_mb = meminfo_mb("MemAvailable:");
+        int hyp = -1;
+        if (getenv("VP_BENCH_NO_HYPRE")) {
+        } else if (!(need_mb < 0.8 * avail_mb)) {
+            printf("# %s: hypre skipped, needs about %.1f GB, %.1f GB available\n", cases[q], need_mb / 1024,
+                   avail_mb / 1024);
+        } else {
+            hyp = run_hypre(&m, phi, &h, &md);
+        }
         double to = a.setup + a.solve, t1 = a1.setup + a1.solve, th = hyp ? NAN : h.setup + h.solve;
-        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f | %9.3f %9.3f %9.3f | "
-               "%9.2e\n",
-               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a1.it, t1, a1.cpu,
-               hyp ? -1 : h.it, hyp ? NAN : h.setup, hyp ? NAN : h.solve, hyp ? NAN : h.cpu, to / th, t1 / th,
-               hyp ? NAN : a1.cpu / h.cpu, md);
+        printf("%-10s %10zu | %4d %7.2f %7.2f %7.2f %6.1f %6.0f | %4d %7.2f %7.2f | %4d %7.2f %7.2f %7.2f %6.0f | "
+               "%9.3f %9.3f %9.3f | %9.2e\n",
+               cases[q], a.active, a.it, a.setup, a.solve, to, (double)a.bytes / a.active, a.peak_mb, a1.it, t1, a1.cpu,
+               hyp ? -1 : h.it, hyp ? NAN : h.setup, hyp ? NAN : h.solve, hyp ? NAN : h.cpu, hyp ? NAN : h.peak_mb,
+               to / th, t1 / th, hyp ? NAN : a1.cpu / h.cpu, md);
         fflush(stdout);
-        free(phi), free(m.sigma), free(m.pad), free(m.pad_v);
+        free(phi);
+        bench_model_free(&m);
     }
     MPI_Finalize();
     return 0;

@@ -15,7 +15,8 @@ from vptest import check, done, vp
 REQUIRED = {
     "solve": ["output"], "surface": ["output"], "resample": ["res", "output"], "voxelize": ["output"],
     "phantom": ["output"], "export": ["to", "output"], "cryosim": ["output"], "segment": ["output"],
-    "annotate": ["images", "tissues", "output"], "sweep": ["spec", "output"],
+    "annotate": ["images", "tissues", "output"], "sweep": ["spec", "output"], "leadfield": ["output"],
+    "leadfield-eval": ["montage"],
 }
 DEFAULTS = {
     ("solve", "current"): "2mA", ("solve", "tol"): "1e-8", ("solve", "max-iter"): "200",
@@ -23,10 +24,11 @@ DEFAULTS = {
     ("solve", "crop"): "body", ("surface", "format"): "stl", ("surface", "precision"): "3",
     ("surface", "nas-field"): "small", ("phantom", "res"): "1", ("phantom", "radii"): "85,90,95",
     ("voxelize", "res"): "1", ("cryosim", "noise"): "6", ("cryosim", "seed"): "1",
-    ("landmarks", "method"): "geometry", ("sweep", "res"): "2",
+    ("landmarks", "method"): "geometry", ("sweep", "res"): "2", ("leadfield", "reference"): "Cz",
+    ("leadfield", "pad-shape"): "disc", ("solve", "backend"): "native",
 }
 WRITERS = ["solve", "sweep", "surface", "resample", "voxelize", "phantom", "export", "cryosim", "segment", "annotate",
-           "landmarks"]
+           "landmarks", "leadfield", "leadfield-eval", "report"]
 
 
 def commands():

@@ -46,7 +46,7 @@ libdir = pkg("--variable=libdir")[0]
 headers = sorted(os.path.basename(h) for h in glob.glob(f"{incdir}/*.h"))
 check(len(headers) >= 30, f"public headers installed: {headers}")
 for internal in ["vp_mg.h", "vp_nifti_common.h", "vp_face_geom.h", "vp_montage_json.h", "vp_solve_json.h",
-                 "decimate_internal.h", "vp_vdb.h"]:
+                 "decimate_internal.h", "vp_vdb.h", "vp_report.h"]:
     check(internal not in headers, f"{internal} is not installed")
 declared = set()
 for h in headers:
