@@ -9,7 +9,7 @@ target_include_directories(vp_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Sanitizer builds: suppress the known third-party leaks; full unwinding so suppressions match.
 if(VP_SANITIZE)
-  set(VP_SANITIZER_ENV "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:fast_unwind_on_malloc=0;")
+  set(VP_SANITIZER_ENV "VP_SANITIZED=1;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:fast_unwind_on_malloc=0;")
 endif()
 
 # Environment every test sees: the command under test, the shared data, the sources.

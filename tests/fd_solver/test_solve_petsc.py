@@ -14,9 +14,14 @@ import sys
 import nibabel as nib
 import numpy as np
 
-from vptest import VP_BIN, check, done, vp
+from vptest import VP_BIN, check, done, skip, vp
 
 MPIEXEC = sys.argv[1]
+if os.environ.get("VP_SANITIZED") == "1":
+    # Open MPI's memory hooks and its never-freed start-up state are not made for AddressSanitizer
+    # and LeakSanitizer; the sanitizer pass checks our code through the native backend, and the
+    # ordinary pass runs this test
+    skip("the PETSc backend runs under mpirun, which is not checked in a sanitizer build")
 # Open MPI refuses root without these (CI containers run as root); one thread per rank on 2 cores
 # (and waiting ranks yield their core instead of spinning: the machine is shared)
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
