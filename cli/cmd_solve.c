@@ -2,7 +2,6 @@
  * or a montage, boundary conditions, the multigrid solve, fields, metrics and figures into an
  * output folder. */
 #include <limits.h>
-#include <malloc.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +13,7 @@
 #include "vp_head_opts.h"
 #include "vp_labels_io.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_petsc.h"
 #include "vp_solve.h"
 
@@ -120,14 +120,7 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
     if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
     /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
-#ifdef __GLIBC__
-    /* The solve allocates and frees arrays of hundreds of MB stage after stage (domain, system,
-     * potential, fields, file buffers). glibc maps each such block fresh and unmaps it on free,
-     * and on a virtual machine every first touch of a page is a costly fault (measured: 4-8 s per
-     * GB); keeping freed memory in the heap lets later stages reuse it. */
-    mallopt(M_MMAP_MAX, 0);
-    mallopt(M_TRIM_THRESHOLD, INT_MAX);
-#endif
+    vp_tune_allocator(); /* freed arrays stay in the heap for the next stage (core/vp_memory.h) */
     c.solve.verbose = vp_log_get_level() >= VP_LOG_DEBUG;
     c.check_sensitivity = vp_opts_has(o, "check-sensitivity");
 
