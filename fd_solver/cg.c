@@ -17,18 +17,30 @@ static double dot_rz(size_t n, const double *r, const float *z)
     return s;
 }
 
-static void project(const vp_cg_opts *o, size_t n, float *z)
+/* z -= its mean on each pure-current part; returns r . z after. One part (the usual case: one
+ * body) takes two parallel passes; several take a serial sum first. */
+static double project_dot(const vp_cg_opts *o, size_t n, const double *r, float *z)
 {
-    if (!o->nparts) return;
-    double *sum = calloc((size_t)o->nparts, sizeof *sum);
-    if (!sum) return;
-    for (size_t i = 1; i <= n; i++)
-        if (o->part[i] >= 0) sum[o->part[i]] += z[i];
+    if (!o->nparts) return dot_rz(n, r, z);
+    double one = 0, *sum = &one;
+    if (o->nparts == 1) {
+#pragma omp parallel for reduction(+ : one) schedule(static) if (n > VP_MG_PAR_MIN)
+        for (size_t i = 1; i <= n; i++)
+            if (o->part[i] >= 0) one += z[i];
+    } else {
+        if (!(sum = calloc((size_t)o->nparts, sizeof *sum))) return dot_rz(n, r, z);
+        for (size_t i = 1; i <= n; i++)
+            if (o->part[i] >= 0) sum[o->part[i]] += z[i];
+    }
     for (int q = 0; q < o->nparts; q++) sum[q] /= o->part_count[q];
-#pragma omp parallel for schedule(static)
-    for (size_t i = 1; i <= n; i++)
+    double rz = 0;
+#pragma omp parallel for reduction(+ : rz) schedule(static) if (n > VP_MG_PAR_MIN)
+    for (size_t i = 1; i <= n; i++) {
         if (o->part[i] >= 0) z[i] = (float)(z[i] - sum[o->part[i]]);
-    free(sum);
+        rz += r[i] * z[i];
+    }
+    if (sum != &one) free(sum);
+    return rz;
 }
 
 static void jacobi(const vp_mg_level *L, const float *invd, const double *r, float *z)
@@ -38,14 +50,15 @@ static void jacobi(const vp_mg_level *L, const float *invd, const double *r, flo
 }
 
 /* z = M r; returns r . z (from the cycle's last sweep when no projection follows) */
-static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, const double *r, float *z)
+static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, double *r, float *z)
 {
     const size_t n = mg->lev[0].ncell;
-    if (o->use_mg && !o->nparts) return vp_mg_precondition_dot(mg, r, z);
-    if (o->use_mg) vp_mg_precondition(mg, r, z);
+    const int defl = o->use_mg && o->defl && o->defl->m > 0;
+    if (o->use_mg && !o->nparts && !defl) return vp_mg_precondition_dot(mg, r, z);
+    if (defl) vp_cg_deflation_apply(o->defl, mg, r, z, vp_mg_precondition);
+    else if (o->use_mg) vp_mg_precondition(mg, r, z);
     else jacobi(&mg->lev[0], invd, r, z);
-    project(o, n, z);
-    return dot_rz(n, r, z);
+    return project_dot(o, n, r, z);
 }
 
 vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int *it, double *rel, double bnorm)

@@ -282,12 +282,25 @@ void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double 
     for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
 }
 
+/* The caller's deflation sets in storage indices (cells outside the solve dropped by the setup). */
+static vp_status deflation_sets(const vp_fd_system *s, const vp_fd_solve_opts *o, vp_cg_deflation *D)
+{
+    size_t *cell = malloc((o->n_defl_cell + 1) * sizeof *cell);
+    if (!cell) return vp_error_set(VP_ERR_MEM, "solver: out of memory for the deflation sets");
+    for (size_t q = 0; q < o->n_defl_cell; q++) cell[q] = vp_fd_system_index(s, o->defl_cell[q]);
+    vp_status rc = vp_cg_deflation_setup(D, &s->fine, cell, o->defl_set, o->n_defl_cell, o->n_defl);
+    free(cell);
+    return rc;
+}
+
 static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *xout, vp_fd_stats *st)
 {
     double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     vp_mg_level *L = &s->fine;
     const size_t n = L->ncell;
     vp_fd_problem P;
+    vp_cg_deflation defl;
+    memset(&defl, 0, sizeof defl);
     vp_status rc = vp_fd_problem_setup(s, &P);
     if (rc) return rc;
     double *b = P.b, *x = vp_calloc_huge(n + 2, sizeof *x);
@@ -324,8 +337,9 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     }
     double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     const double bnorm = P.bnorm;
+    if (o->n_defl > 0 && !o->jacobi && (rc = deflation_sets(s, o, &defl))) goto fail;
     vp_cg_opts co = {o->tol > 0 ? o->tol : 1e-8, o->max_iter > 0 ? o->max_iter : 200, o->verbose, !o->jacobi,
-                     P.part, P.n_neumann, P.part_count};
+                     P.part, P.n_neumann, P.part_count, defl.m > 0 ? &defl : NULL};
     int it = 0;
     double rel = 0, t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     double *x0 = NULL;
@@ -341,6 +355,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         for (size_t c = 1; c <= n; c++) b[c] -= x[c];
     }
     rc = vp_cg_solve(&s->mg, &co, b, x, &it, &rel, bnorm);
+    vp_cg_deflation_free(&defl);
     if (x0) {
 #pragma omp parallel for schedule(static)
         for (size_t c = 0; c < n + 2; c++) x[c] += x0[c];
@@ -380,6 +395,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
 oom:
     rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
 fail:
+    vp_cg_deflation_free(&defl);
     vp_fd_problem_free(&P);
     free(x);
     return rc;

@@ -189,7 +189,10 @@ vp_status vp_leadfield_compute(const vp_labels *v, const char *labels_path, cons
     for (int b = 0; !st && b < nb; b++) {
         for (int e = 0; e < ne; e++) sol.el[e].spec.current_A = e == b ? I0 : (e == ne - 1 ? -I0 : 0);
         st = vp_solve_currents(&sol, &c, NULL);
-        if (!st) st = vp_solve_finish(&sol, v);
+        /* the leadfield keeps the voltages, E and the region metrics, none of the per-tissue power
+         * and S that vp_solve_power adds (a pass over every face, as long as a solve): the first
+         * basis makes the tissue rows the metrics fill, the others only refill them */
+        if (!st) st = b == 0 ? vp_solve_finish(&sol, v) : vp_solve_metrics(&sol, v);
         if (!st) st = take_field(&sol, lf, lo, b);
         for (int e = 0; !st && e < ne; e++) lf->V[(size_t)b * ne + e] = sol.el[e].voltage_V;
         if (!st && b == 0 && sol.metrics.n_region) {

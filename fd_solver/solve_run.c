@@ -142,12 +142,35 @@ static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const floa
     return VP_OK;
 }
 
+/* With current electrodes every pad is a conductor joined to the body only through the skin:
+ * its constant mode is deflated (vp_fd_solve_opts.defl_cell): without it each pad costs CG
+ * several iterations more (test_solve_deflation). Voltage pads are held by their Dirichlet
+ * faces and need nothing. */
+static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_t **cell, int32_t **set)
+{
+    size_t n = 0;
+    for (int e = 0; e < sol->n_el; e++) n += sol->el[e].pad.n_pad;
+    if (sol->bc != VP_BC_CURRENT || n == 0 || o->no_deflation) return VP_OK;
+    *cell = malloc(n * sizeof **cell);
+    *set = malloc(n * sizeof **set);
+    if (!*cell || !*set) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the pads' cells");
+    size_t q = 0;
+    for (int e = 0; e < sol->n_el; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_pad; i++) (*cell)[q] = sol->el[e].pad.pad[i], (*set)[q++] = e;
+    o->defl_cell = *cell, o->defl_set = *set, o->n_defl_cell = n, o->n_defl = sol->n_el;
+    return VP_OK;
+}
+
 static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, double *phi, vp_solution *sol)
 {
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
-    vp_status s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &c->solve, phi, &st)
-                                                 : vp_fd_solve_x(sys, &c->solve, phi, &st);
+    vp_fd_solve_opts so = c->solve;
+    size_t *dcell = NULL;
+    int32_t *dset = NULL;
+    vp_status s = c->backend == VP_BACKEND_PETSC ? VP_OK : deflate_pads(sol, &so, &dcell, &dset);
+    if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &so, phi, &st) : vp_fd_solve_x(sys, &so, phi, &st);
+    free(dcell), free(dset);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;

@@ -74,6 +74,14 @@ typedef struct {
     int mg_direct_max;/* coarsest level solved directly below this many cells, default 400 */
     int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
     const double *x0; /* initial guess in storage order (vp_fd_solve_x), or NULL for 0 */
+    /* cell sets whose constant modes the preconditioner deflates (box cells defl_cell[q] in set
+     * defl_set[q] of 0..n_defl-1; disjoint; none may be a whole body part): the saline pads of
+     * current electrodes, which cost the plain multigrid-CG tens of iterations each */
+    const size_t *defl_cell;
+    const int32_t *defl_set;
+    size_t n_defl_cell;
+    int n_defl;
+    int no_deflation; /* 1: the caller adds no deflation sets (comparisons in tests) */
 } vp_fd_solve_opts;
 
 typedef struct {

@@ -240,6 +240,31 @@ void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z);
 void vp_mg_log_timers(const vp_mg *mg);
 
+/* Deflation (cg_deflation.c) --------------------------------------------------------------- */
+/* A few disjoint cell sets whose constant modes the 2x2x2 agglomeration cannot represent: the
+ * saline pads of current electrodes, conductors a voxel or two thick joined to the body only
+ * through the resistive skin. Each such pad is an almost free constant mode of A that costs CG
+ * tens of iterations; deflating the pads' indicators removes them. */
+typedef struct {
+    int m;             /* sets */
+    size_t nh;         /* halo: the set cells and their neighbours, sorted storage indices */
+    size_t *hcell;
+    int32_t *hset;     /* set of each halo cell, -1 for a neighbour outside every set */
+    size_t (*hnb)[6];  /* its stencil: neighbours (0: none), conductances, diagonal */
+    int32_t (*hnbset)[6];
+    float (*hg)[6];
+    double *hdiag;
+    double *einv;      /* m x m: (Z^T A Z)^-1 */
+    double *w, *saved; /* work: 2m, nh */
+} vp_cg_deflation;
+/* cell[q] (storage indices) belongs to set set[q] in 0..m-1. */
+vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const size_t *cell, const int32_t *set,
+                                size_t nc, int m);
+void vp_cg_deflation_free(vp_cg_deflation *D);
+/* z = P^T M P r + Q r (M: the multigrid cycle); r is restored on return. */
+void vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z,
+                           void (*M)(vp_mg *, const double *, float *));
+
 /* Krylov (cg.c) ------------------------------------------------------------------------- */
 typedef struct {
     double tol;
@@ -251,6 +276,7 @@ typedef struct {
     const int32_t *part; /* per storage cell: component index 0..nparts-1, or -1 */
     int nparts;
     const double *part_count; /* cells per component */
+    vp_cg_deflation *defl;    /* NULL, or sets to deflate (multigrid only) */
 } vp_cg_opts;
 /* Solves A x = b on level 0 of mg (x starts at 0). x, b: ncell+2 doubles; b is overwritten by
  * the residual. Returns iterations in *it and the relative residual in *rel. */

@@ -1,0 +1,64 @@
+/* Deflation of the pads' constant modes (fd_solver/cg_deflation.c) with current electrodes: on
+ * the 4 mm head phantom, dry skin, C3 -> Fp2 with four more pads that carry no current (a
+ * leadfield's situation), the solve with the pads deflated gives the same electrode voltages as
+ * the plain multigrid-CG (1e-7 relative, both to a 1e-11 residual) in at most 60% of its
+ * iterations. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_phantom.h"
+#include "vp_solve.h"
+#include "vp_test.h"
+
+static const char *const positions[6] = {"C3", "Fp2", "O1", "O2", "T7", "T8"};
+
+static int solve(const vp_labels *v, int no_deflation, double V[6])
+{
+    vp_solve_config c;
+    vp_solve_config_default(&c);
+    c.bc = VP_BC_CURRENT;
+    c.solve.tol = 1e-11;
+    c.solve.max_iter = 1000;
+    c.solve.no_deflation = no_deflation;
+    c.n_el = 6;
+    c.el = calloc(6, sizeof *c.el);
+    for (int e = 0; e < 6; e++) {
+        vp_electrode_spec_default(&c.el[e]);
+        snprintf(c.el[e].name, sizeof c.el[e].name, "%s", positions[e]);
+        snprintf(c.el[e].position, sizeof c.el[e].position, "%s", positions[e]);
+        c.el[e].pad.shape = VP_PAD_DISC;
+        c.el[e].pad.size_mm[0] = c.el[e].pad.size_mm[1] = 12;
+        c.el[e].current_A = e == 0 ? 1e-3 : e == 1 ? -1e-3 : 0;
+    }
+    vp_solution sol;
+    int it = -1;
+    VP_CHECK_OK(vp_solve_run(v, &c, &sol));
+    if (!vp_test_failures) {
+        for (int e = 0; e < 6; e++) V[e] = sol.el[e].voltage_V;
+        it = sol.stats.iterations;
+        vp_solution_free(&sol);
+    }
+    vp_solve_config_free(&c);
+    return it;
+}
+
+int main(void)
+{
+    vp_labels v;
+    VP_CHECK_OK(vp_phantom_head(4.0, &v));
+    if (vp_test_failures) VP_TEST_END();
+    double Vd[6], Vp[6];
+    const int itd = solve(&v, 0, Vd), itp = solve(&v, 1, Vp);
+    fprintf(stderr, "CG iterations: %d deflated, %d plain\n", itd, itp);
+    VP_CHECK(itd > 0 && itp > 0);
+    VP_CHECK(itd <= 0.6 * itp);
+    for (int e = 0; e < 6; e++) {
+        fprintf(stderr, "%s: %.9g V deflated, %.9g V plain\n", positions[e], Vd[e], Vp[e]);
+        VP_CHECK(fabs(Vd[e] - Vp[e]) <= 1e-7 * fabs(Vd[0] - Vd[1]));
+    }
+    VP_CHECK(fabs(Vd[0] - Vd[1]) > 1.0); /* dry skin: hundreds of volts per mA over 12 mm discs */
+    vp_labels_free(&v);
+    VP_TEST_END();
+}
