@@ -131,7 +131,10 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     const openvdb::FloatTree &tree = grid.tree();
     openvdb::CoordBBox box;
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) box.expand(leaf->getNodeBoundingBox());
-    for (auto it = tree.cbeginValueAll(); it; ++it)
+    // the tiles only: a value iterator that descends into the leaves visits every voxel, on or off
+    openvdb::FloatTree::ValueAllCIter tiles = tree.cbeginValueAll();
+    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (auto it = tiles; it; ++it)
         if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
     int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
     if (!box.empty())
@@ -141,23 +144,28 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
     vp_levelset *ls = &geo->field[f].ls;
     if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
-    for (auto it = tree.cbeginValueAll(); it; ++it) {
+    for (auto it = tiles; it; ++it) {
         if (it.isVoxelValue()) continue;
+        // the tile's blocks inside the field's box (an internal node's tile spans 128^3 voxels
+        // or more, most of it outside)
         openvdb::CoordBBox tb = it.getBoundingBox();
-        for (int bk = tb.min()[2] >> 3; bk <= tb.max()[2] >> 3; bk++)
-            for (int bj = tb.min()[1] >> 3; bj <= tb.max()[1] >> 3; bj++)
-                for (int bi = tb.min()[0] >> 3; bi <= tb.max()[0] >> 3; bi++)
-                    if (bi >= ls->blo[0] && bj >= ls->blo[1] && bk >= ls->blo[2] && bi < ls->blo[0] + ls->bn[0] &&
-                        bj < ls->blo[1] + ls->bn[1] && bk < ls->blo[2] + ls->bn[2])
-                        vp_levelset_set_const(ls, bi, bj, bk, *it);
+        int b0[3], b1[3];
+        for (int a = 0; a < 3; a++)
+            b0[a] = std::max(tb.min()[a] >> 3, ls->blo[a]), b1[a] = std::min(tb.max()[a] >> 3, ls->blo[a] + ls->bn[a] - 1);
+        for (int bk = b0[2]; bk <= b1[2]; bk++)
+            for (int bj = b0[1]; bj <= b1[1]; bj++)
+                for (int bi = b0[0]; bi <= b1[0]; bi++) vp_levelset_set_const(ls, bi, bj, bk, *it);
     }
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
         openvdb::Coord o = leaf->origin();
         float *b = vp_levelset_alloc_block(ls, o[0] >> 3, o[1] >> 3, o[2] >> 3);
         if (!b) continue; /* beyond the label grid: not part of the geometry */
+        // a leaf stores its voxels z fastest (offset 64 i + 8 j + k), the block x fastest
+        const float *src = leaf->buffer().data();
         for (int k = 0; k < VP_LS_DIM; k++)
             for (int j = 0; j < VP_LS_DIM; j++)
-                for (int i = 0; i < VP_LS_DIM; i++) b[i + VP_LS_DIM * (j + VP_LS_DIM * k)] = leaf->getValue(o + openvdb::Coord(i, j, k));
+                for (int i = 0; i < VP_LS_DIM; i++)
+                    b[i + VP_LS_DIM * (j + VP_LS_DIM * k)] = src[(i << 6) | (j << 3) | k];
     }
     return VP_OK;
 }
