@@ -24,22 +24,26 @@ static double rho(double x)
     return a / VP_REGISTER_ANATOMY_SD;
 }
 
-/* The prior cost of the shift pair (j_{k-1}, j_k) = (p - R, q - R) at frame k. */
-static double prior(int p, int q, int R, double reference)
+/* The cost of the shift pair (j_{k-1}, j_k) = (p - R, q - R) at frame k on its own: the priors on
+ * the shifts, in the stack's scale ps, and for a centroid step of weight c1 (0 otherwise) the size
+ * of its anatomy motion s - (q - p). */
+static double prior(int p, int q, int R, double ps, double s, double c1)
 {
-    return reference * abs(q - R) + VP_REGISTER_STEP_COST * abs(q - p);
+    double a = c1 > 0 ? c1 * fabs(s - (q - p)) / VP_REGISTER_CENTROID_SD : 0;
+    return ps * (VP_REGISTER_REFERENCE * abs(q - R) + VP_REGISTER_STEP_COST * abs(q - p)) + a;
 }
 
 /* One axis: the integer shifts j[0..n) in -R..R that make the anatomy's share a_k = s_k - (j_k -
  * j_{k-1}) smoothest, by dynamic programming over the states (j_{k-1}, j_k): V(p, q) is the least
- * cost of frames 0..k with j_{k-1} = p - R, j_k = q - R; back[k - 2](p, q) the j_{k-2} it took. */
-static void solve_axis(const double *s, const double *wt, int n, int R, double reference, int *j, double *V,
+ * cost of frames 0..k with j_{k-1} = p - R, j_k = q - R; back[k - 2](p, q) the j_{k-2} it took.
+ * wt[k] is step k's weight, c1[k] its centroid weight (0 for phase correlation). */
+static void solve_axis(const double *s, const double *wt, const double *c1, int n, int R, double ps, int *j, double *V,
                        double *Vn, uint8_t *back)
 {
     const int S = 2 * R + 1;
     const size_t SS = (size_t)S * S;
     for (int p = 0; p < S; p++)
-        for (int q = 0; q < S; q++) V[p * S + q] = reference * abs(p - R) + prior(p, q, R, reference);
+        for (int q = 0; q < S; q++) V[p * S + q] = ps * VP_REGISTER_REFERENCE * abs(p - R) + prior(p, q, R, ps, s[1], c1[1]);
     for (int k = 2; k < n; k++) {
         /* a_k - a_{k-1} = (s_k - s_{k-1}) - (j_k - 2 j_{k-1} + j_{k-2}) */
         const double c = wt[k] < wt[k - 1] ? wt[k] : wt[k - 1], ds = s[k] - s[k - 1];
@@ -53,7 +57,7 @@ static void solve_axis(const double *s, const double *wt, int n, int R, double r
                     double v = V[r * S + p] + c * rho(base - r);
                     if (v < best) best = v, arg = r;
                 }
-                Vn[p * S + q] = best + prior(p, q, R, reference);
+                Vn[p * S + q] = best + prior(p, q, R, ps, s[k], c1[k]);
                 bk[p * S + q] = (uint8_t)arg;
             }
         memcpy(V, Vn, SS * sizeof *V);
@@ -100,8 +104,7 @@ static double line_fit(const int *p, int n, int i, int window)
     return den > 0 ? (sp * sjj - sj * sjp) / den : p[i];
 }
 
-vp_status vp_seg_register_solve(const double *step_x, const double *step_y, const double *significance, int n,
-                                int drift_window, int *sx, int *sy)
+vp_status vp_seg_register_solve(const vp_seg_reg_step *step, int n, int drift_window, int *sx, int *sy)
 {
     for (int i = 0; i < n; i++) sx[i] = sy[i] = 0;
     if (n < 3) return VP_OK; /* two frames: a shift cannot be told from the anatomy */
@@ -109,32 +112,36 @@ vp_status vp_seg_register_solve(const double *step_x, const double *step_y, cons
     const size_t SS = (size_t)S * S;
     double *V = malloc(SS * sizeof *V), *Vn = malloc(SS * sizeof *Vn);
     uint8_t *back = malloc(SS * (size_t)(n - 2));
-    double *wt = malloc((size_t)n * sizeof *wt);
+    double *wt = malloc((size_t)n * sizeof *wt), *c1 = malloc((size_t)n * sizeof *c1);
+    double *sa = malloc((size_t)n * sizeof *sa);
     int *t = malloc((size_t)n * sizeof *t);
-    if (!V || !Vn || !back || !wt || !t) {
-        free(V), free(Vn), free(back), free(wt), free(t);
+    if (!V || !Vn || !back || !wt || !c1 || !sa || !t) {
+        free(V), free(Vn), free(back), free(wt), free(c1), free(sa), free(t);
         return vp_error_set(VP_ERR_MEM, "registration: out of memory (%d frames)", n);
     }
-    /* an insignificant step says nothing about the anatomy's motion or the shifts */
-    for (int i = 0; i < n; i++) wt[i] = i > 0 && significance[i] >= VP_REGISTER_MIN_SIGNIFICANCE;
-    /* The reference cost is the prior of how far the photographs move: learnt from the stack
-     * (empirical Bayes). A first pass with a weak one measures the shifts' spread; the second
-     * takes VP_REGISTER_REFERENCE / (1 + spread)^2: strong for a stack that is aligned or nearly
-     * (a smooth if fast change of the anatomy's motion stays the anatomy's), weak for one whose
-     * every frame jumps (the shifts are then what the data say). */
+    for (int i = 0; i < n; i++) {
+        wt[i] = i > 0 && step[i].weight > 0 ? (step[i].weight < 1 ? step[i].weight : 1) : 0;
+        c1[i] = step[i].centroid ? wt[i] : 0;
+    }
+    /* The priors on the shifts (their size and their changes) say how far and how often the
+     * photographs move: learnt from the stack (empirical Bayes). A first pass with weak ones
+     * measures the shifts' spread; the second scales them by 1 / (1 + spread)^2: strong for a
+     * stack that is aligned or nearly (a smooth if fast change of the anatomy's motion stays the
+     * anatomy's), weak for one whose every frame jumps (the shifts are then what the data say,
+     * also where a step weighs little, as at the tips of the sections towards the vertex). */
     for (int axis = 0; axis < 2; axis++) {
-        const double *s = axis ? step_y : step_x;
+        for (int i = 0; i < n; i++) sa[i] = axis ? step[i].dy : step[i].dx;
         int *j = axis ? sy : sx;
-        solve_axis(s, wt, n, R, 0.01 * VP_REGISTER_REFERENCE, j, V, Vn, back);
+        solve_axis(sa, wt, c1, n, R, 0.01, j, V, Vn, back);
         double sp = spread(j, wt, n, t);
-        solve_axis(s, wt, n, R, VP_REGISTER_REFERENCE / ((1 + sp) * (1 + sp)), j, V, Vn, back);
+        solve_axis(sa, wt, c1, n, R, 1 / ((1 + sp) * (1 + sp)), j, V, Vn, back);
     }
     for (int axis = 0; drift_window > 0 && axis < 2; axis++) {
         int *j = axis ? sy : sx;
         for (int i = 0; i < n; i++) t[i] = (int)lround(j[i] - line_fit(j, n, i, drift_window));
         memcpy(j, t, (size_t)n * sizeof *t);
     }
-    free(V), free(Vn), free(back), free(wt), free(t);
+    free(V), free(Vn), free(back), free(wt), free(c1), free(sa), free(t);
     return VP_OK;
 }
 

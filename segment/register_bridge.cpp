@@ -1,13 +1,16 @@
 // Phase correlation behind segment/vp_register.h (C. D. Kuglin & D. C. Hines 1975), on OpenCV's
 // DFT: the translation of one slice's grey image against another, with the significance of its
 // peak. Not cv::phaseCorrelate: on frames of odd size it reports half a pixel for identical
-// images, and its 5 x 5 centroid puts a 1-pixel shift at 1.4-1.9 pixels on a real section.
+// images, and its 5 x 5 centroid puts a 1-pixel shift at 1.4-1.9 pixels on a real section. And
+// the body's centroid in a frame (its contrast against the border's colour), for small sections.
 #include "vp_register.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "vp_bridge_guard.hpp"
 
@@ -98,6 +101,51 @@ extern "C" vp_status vp_seg_phase_shift(const float *ref, const float *img, int 
         }
         const double mean = s / n, sd = std::sqrt(std::max(ss / n - mean * mean, 1e-30));
         if (significance) *significance = (top - mean) / sd;
+        return VP_OK;
+    });
+}
+
+extern "C" vp_status vp_seg_body_centroid(const uint8_t *rgb, int w, int h, double *area, double *cx, double *cy)
+{
+    return vp_bridge_guard("registration", VP_ERR_INTERNAL, [&]() -> vp_status {
+        *area = *cx = *cy = 0;
+        if (w < 3 || h < 3) return vp_error_set(VP_ERR_ARG, "registration: a %d x %d frame is too small", w, h);
+        cv::Mat in(h, w, CV_8UC3, const_cast<uint8_t *>(rgb)), sm;
+        // The 5 x 5 mean takes the per-pixel noise (and most of the texture) out of the contrast.
+        cv::blur(in, sm, cv::Size(5, 5), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+        std::vector<cv::Vec3b> border;
+        for (int x = 0; x < w; x++) {
+            border.push_back(sm.at<cv::Vec3b>(0, x));
+            border.push_back(sm.at<cv::Vec3b>(h - 1, x));
+        }
+        for (int y = 1; y < h - 1; y++) {
+            border.push_back(sm.at<cv::Vec3b>(y, 0));
+            border.push_back(sm.at<cv::Vec3b>(y, w - 1));
+        }
+        // The background: the border's median colour, channel by channel (a body that touches the
+        // border on less than half of it does not move it).
+        double bg[3];
+        std::vector<uint8_t> ch(border.size());
+        for (int c = 0; c < 3; c++) {
+            for (size_t i = 0; i < border.size(); i++) ch[i] = border[i][c];
+            std::nth_element(ch.begin(), ch.begin() + ch.size() / 2, ch.end());
+            bg[c] = ch[ch.size() / 2];
+        }
+        auto dist = [&](const cv::Vec3b &v) {
+            double a = v[0] - bg[0], b = v[1] - bg[1], c = v[2] - bg[2];
+            return std::sqrt(a * a + b * b + c * c);
+        };
+        std::vector<double> bd(border.size());
+        for (size_t i = 0; i < border.size(); i++) bd[i] = dist(border[i]);
+        std::nth_element(bd.begin(), bd.begin() + bd.size() / 2, bd.end());
+        const double thr = std::max(VP_REGISTER_BODY_CONTRAST, 4 * bd[bd.size() / 2]);
+        double n = 0, sx = 0, sy = 0;
+        for (int y = 0; y < h; y++) {
+            const cv::Vec3b *r = sm.ptr<cv::Vec3b>(y);
+            for (int x = 0; x < w; x++)
+                if (dist(r[x]) > thr) n++, sx += x, sy += y;
+        }
+        if (n > 0) *area = n, *cx = sx / n, *cy = sy / n;
         return VP_OK;
     });
 }

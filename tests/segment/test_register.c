@@ -103,17 +103,17 @@ static int median_shift(int (*j)[2], int axis)
 static void solver(void)
 {
     int j[N][2], sx[N], sy[N];
-    double stx[N], sty[N], sg[N];
+    vp_seg_reg_step st[N];
     unsigned r = 12345;
     /* random whole-pixel shifts in -10..10 and a drift of 6 px in x over the stack */
     for (int i = 0; i < N; i++)
         for (int d = 0; d < 2; d++) j[i][d] = (int)(rnd(&r) % 21) - 10 + (d ? 0 : (int)lround(6.0 * i / (N - 1)));
     for (int i = 0; i < N; i++) {
-        stx[i] = i ? j[i][0] - j[i - 1][0] + anatomy_step(i, 0) : 0;
-        sty[i] = i ? j[i][1] - j[i - 1][1] + anatomy_step(i, 1) : 0;
-        sg[i] = 60;
+        st[i].dx = i ? j[i][0] - j[i - 1][0] + anatomy_step(i, 0) : 0;
+        st[i].dy = i ? j[i][1] - j[i - 1][1] + anatomy_step(i, 1) : 0;
+        st[i].weight = 1, st[i].centroid = 0;
     }
-    VP_CHECK_OK(vp_seg_register_solve(stx, sty, sg, N, 0, sx, sy));
+    VP_CHECK_OK(vp_seg_register_solve(st, N, 0, sx, sy));
     /* shifts are relative: the solution may differ from j by one constant offset, which takes
      * the stack's median frame as the reference (the drift's half in x) */
     int ox = sx[0] - j[0][0], oy = sy[0] - j[0][1], good = 0;
@@ -128,8 +128,8 @@ static void solver(void)
     VP_CHECK(abs(ox + mx) <= 1 && abs(oy + my) <= 1);
 
     /* aligned: the same anatomy, no shifts at all */
-    for (int i = 0; i < N; i++) stx[i] = i ? anatomy_step(i, 0) : 0, sty[i] = i ? anatomy_step(i, 1) : 0;
-    VP_CHECK_OK(vp_seg_register_solve(stx, sty, sg, N, 0, sx, sy));
+    for (int i = 0; i < N; i++) st[i].dx = i ? anatomy_step(i, 0) : 0, st[i].dy = i ? anatomy_step(i, 1) : 0;
+    VP_CHECK_OK(vp_seg_register_solve(st, N, 0, sx, sy));
     int moved = 0;
     for (int i = 0; i < N; i++) moved += sx[i] || sy[i];
     fprintf(stderr, "aligned: %d of %d frames moved\n", moved, N);
@@ -140,12 +140,12 @@ static void solver(void)
     for (int i = 0; i < N; i++) j[i][0] = j[i][1] = 0;
     j[40][0] = 2, j[41][1] = -3;
     for (int i = 0; i < N; i++) {
-        stx[i] = i ? j[i][0] - j[i - 1][0] + anatomy_step(i, 0) : 0;
-        sty[i] = i ? j[i][1] - j[i - 1][1] + anatomy_step(i, 1) : 0;
-        sg[i] = i == 80 ? 5 : 60;
+        st[i].dx = i ? j[i][0] - j[i - 1][0] + anatomy_step(i, 0) : 0;
+        st[i].dy = i ? j[i][1] - j[i - 1][1] + anatomy_step(i, 1) : 0;
+        st[i].weight = i != 80;
     }
-    stx[80] = 17, sty[80] = -9; /* a wild step, but insignificant */
-    VP_CHECK_OK(vp_seg_register_solve(stx, sty, sg, N, 0, sx, sy));
+    st[80].dx = 17, st[80].dy = -9; /* a wild step, but insignificant */
+    VP_CHECK_OK(vp_seg_register_solve(st, N, 0, sx, sy));
     good = 0;
     for (int i = 0; i < N; i++) good += sx[i] == j[i][0] && sy[i] == j[i][1];
     fprintf(stderr, "one frame moved: %d of %d frames exact\n", good, N);
