@@ -3,7 +3,10 @@
  * reports a significant peak for them and an insignificant one for unrelated noise; shifting back
  * restores the image; the solver turns steps made of random whole-pixel shifts of up to 10 px, a
  * slow drift, an anatomy that moves by up to 4 px a slice and noise back into the exact shifts,
- * and leaves the frames of an aligned stack (the same anatomy, no shifts) exactly where they are. */
+ * and leaves the frames of an aligned stack (the same anatomy, no shifts) exactly where they are;
+ * with the body's centroid steps of a skull cap (the anatomy motion measured on the Colin27
+ * sections below the vertex) at the end of the stack, the same. The body's centroid: area and
+ * centroid of a tissue ellipse on noisy gel with an illumination gradient, nothing on gel alone. */
 #include <math.h>
 #include <stdlib.h>
 
@@ -152,10 +155,106 @@ static void solver(void)
     VP_CHECK(good == N);
 }
 
+/* The anatomy's own motion (px per slice) of the centroid steps between the 31 small sections of
+ * the cryosim Colin27 stack below the vertex (under half the largest section; measured against
+ * cryosim's known shifts), and their weights (tips weigh less): x is still (the head is
+ * symmetric), y moves back by up to 0.7 px a slice and turns over the last 5 sections. */
+static const double cap_x[] = {-0.01, 0.07, 0.04,  -0.01, -0.01, 0.03, 0.01,  -0.02, 0.07, -0.04, 0.05,
+                               -0.03, -0.03, 0.06, 0.02, 0.05,  -0.03, 0.08,  0.10, 0.02,  0.10, 0.11,
+                               -0.01, 0.17,  -0.06, -0.15, 0.23, 0.10,  -0.06, -0.37, 0.95};
+static const double cap_y[] = {-0.15, -0.16, -0.12, -0.21, -0.24, -0.19, -0.21, -0.30, -0.19, -0.31, -0.38,
+                               -0.31, -0.41, -0.46, -0.42, -0.53, -0.50, -0.53, -0.73, -0.63, -0.44, -0.30,
+                               -0.05, -0.51, -0.21, -0.56, 0.05,  0.37,  0.10,  -0.03, -0.03};
+static const double cap_w[] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
+                               0.97, 0.79, 0.61, 0.44, 0.25, 0.05};
+enum { NP = 40, NC = sizeof cap_x / sizeof *cap_x, NE = 6, NS = NP + NC + NE };
+
+/* A stack that ends in a skull cap: NP frames registered by phase correlation, NC by their
+ * body's centroid, NE without a body (wild steps of weight 0); shifted by j (NULL: aligned). */
+static void cap_steps(const int (*j)[2], unsigned *r, vp_seg_reg_step *st)
+{
+    for (int i = 0; i < NS; i++) {
+        double ax, ay, w = 1;
+        int c = 0;
+        if (i < NP) ax = 0.1 * sin(6.0 * i / NS), ay = -0.3 * i / NS + 0.06 * sin(i * 2.3) * cos(i * 1.7);
+        else if (i < NP + NC) ax = cap_x[i - NP], ay = cap_y[i - NP], w = cap_w[i - NP], c = 1;
+        else ax = (int)(rnd(r) % 41) - 20, ay = (int)(rnd(r) % 41) - 20, w = 0;
+        st[i].dx = i ? (j ? j[i][0] - j[i - 1][0] : 0) + ax : 0;
+        st[i].dy = i ? (j ? j[i][1] - j[i - 1][1] : 0) + ay : 0;
+        st[i].weight = i ? w : 0, st[i].centroid = c;
+    }
+}
+
+static void solver_cap(void)
+{
+    int j[NS][2], sx[NS], sy[NS];
+    vp_seg_reg_step st[NS];
+    for (unsigned seed = 1; seed <= 8; seed++) {
+        unsigned r = seed * 7919u;
+        for (int i = 0; i < NS; i++)
+            for (int d = 0; d < 2; d++) j[i][d] = (int)(rnd(&r) % 21) - 10 + (d ? 0 : (int)lround(6.0 * i / NS));
+        cap_steps(j, &r, st);
+        VP_CHECK_OK(vp_seg_register_solve(st, NS, 0, sx, sy));
+        int ox = sx[0] - j[0][0], oy = sy[0] - j[0][1], exact = 0, near = 0;
+        for (int i = 0; i < NP + NC; i++) {
+            int e = abs(sx[i] - j[i][0] - ox) > abs(sy[i] - j[i][1] - oy) ? abs(sx[i] - j[i][0] - ox)
+                                                                          : abs(sy[i] - j[i][1] - oy);
+            exact += e == 0, near += e <= 1;
+        }
+        fprintf(stderr, "skull cap, seed %u: %d of %d frames with a body exact, %d within 1 px\n", seed, exact,
+                NP + NC, near);
+        /* the tip's centroid moves by 0.95 px: a pixel either way is what it can say */
+        VP_CHECK(near == NP + NC && exact >= NP + NC - 1);
+    }
+    unsigned r = 99;
+    cap_steps(NULL, &r, st);
+    VP_CHECK_OK(vp_seg_register_solve(st, NS, 0, sx, sy));
+    int moved = 0;
+    for (int i = 0; i < NS; i++) moved += sx[i] || sy[i];
+    fprintf(stderr, "skull cap, aligned: %d of %d frames moved\n", moved, NS);
+    VP_CHECK(moved == 0);
+}
+
+/* A tissue ellipse (centre 70.3, 52.6; semi-axes 23 and 14 px) on gel with noise and a gradient. */
+static void body_centroid(void)
+{
+    uint8_t *rgb = malloc(3 * W * H);
+    unsigned r = 5;
+    double area, cx, cy;
+    for (int pass = 0; pass < 2; pass++) {
+        long inside = 0, grown = 0; /* the ellipse, and the ellipse 2 px larger all round */
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) {
+                double u = (x - 70.3) / 23, v = (y - 52.6) / 14, light = 0.95 + 0.1 * x / W;
+                double ug = (x - 70.3) / 25, vg = (y - 52.6) / 16;
+                int in = pass && u * u + v * v <= 1;
+                const double col[2][3] = {{40, 130, 192}, {200, 150, 120}};
+                inside += in, grown += ug * ug + vg * vg <= 1;
+                for (int c = 0; c < 3; c++) {
+                    double val = col[in][c] * light + ((int)(rnd(&r) % 25) - 12);
+                    rgb[3 * (y * W + x) + c] = (uint8_t)(val < 0 ? 0 : val > 255 ? 255 : val);
+                }
+            }
+        VP_CHECK_OK(vp_seg_body_centroid(rgb, W, H, &area, &cx, &cy));
+        fprintf(stderr, "body: %.0f px (ellipse %ld), centroid (%.2f, %.2f)\n", area, inside, cx, cy);
+        if (!pass) {
+            VP_CHECK(area == 0); /* gel alone: no body */
+            continue;
+        }
+        /* the 5 x 5 mean spreads the contrast: the body is found a pixel or so larger */
+        VP_CHECK(area >= inside && area <= grown);
+        VP_CHECK_NEAR(cx, 70.3, 0.2);
+        VP_CHECK_NEAR(cy, 52.6, 0.2);
+    }
+    free(rgb);
+}
+
 int main(void)
 {
     phase_correlation(W, H);
     phase_correlation(W + 1, H + 1);
     solver();
+    solver_cap();
+    body_centroid();
     VP_TEST_END();
 }

@@ -10,12 +10,15 @@ evaluator. Targets (issue 29): every slice classified, brain (grey + white matte
 on the aligned stacks --register shifts no slice and changes no tissue's Dice by more than 0.005.
 Registration: a stack with random shifts of up to 10 px and a slow drift (cryosim --jitter 10
 --drift 6) gets every shift back within 1 px (up to the stack's one reference offset) on every
-slice whose section is at least half the largest; its --json summary lists the shifts applied.
+slice with tissue, those whose section is under half the largest (the skull cap below the vertex,
+registered by the body's centroid) included; its --json summary lists the shifts applied.
 Prints the Dice tables (docs/segmentation.md).
 
 With the argument `methods` (not part of the suite: bench/segment/run.sh runs it) it compares the
 interpolations between keyframes instead: --interpolate per-tissue, nested and guided at
---keyframes 2 and 5 on both stacks, without --register, and prints their Dice table."""
+--keyframes 2 and 5 on both stacks, without --register, and prints their Dice table. With
+`registration` (bench/segment/run.sh too) it prints the registration's counts on jittered stacks
+of cryosim's palette (--seed 3 to 10) and the second palette (--seed 5 to 8)."""
 import gzip
 import json
 import os
@@ -97,6 +100,39 @@ def segment(sim, k, register, out, *extra):
     return json.loads(r.stdout)
 
 
+def registration(sim, opts):
+    """Renders a stack with known shifts (cryosim --jitter 10 --drift 6, opts), registers it with
+    --register --json and compares: per slice whether its section is at least half the largest
+    (big), smaller but with tissue (small), and how far off its shift is (px, the larger axis),
+    up to the stack's one reference offset. Prints the counts."""
+    shutil.rmtree(sim, ignore_errors=True)
+    vp("cryosim", "colin.vdb", "-o", sim, "--jitter", "10", "--drift", "6", *opts, "-q")
+    summary = segment(sim, 1, True, f"{sim}.vdb")
+    got = {x["z"]: (x["dx"], x["dy"]) for x in summary["shifts_px"]}
+    true = np.loadtxt(f"{sim}/shifts.csv", delimiter=",", skiprows=1, dtype=int)
+    check(sorted(got) == list(true[:, 0]), f"{sim}: the shifts of slices {sorted(got)[:3]}...")
+    err = np.array([[got[z][0] - dx, got[z][1] - dy] for z, dx, dy in true])
+    err -= np.median(err, axis=0).astype(int)  # the stack's reference: one offset for all
+    area = np.array([np.count_nonzero(np.array(Image.open(f"{sim}/truth_{z:04d}.png"))) for z in true[:, 0]])
+    big = area >= 0.5 * area.max()
+    small = ~big & (area > 0)
+    off = np.abs(err).max(axis=1)
+    name = ("palette 2 " if "--palette" in opts else "") + " ".join(opts[-2:])
+    print(f"registration {name}: {np.count_nonzero(off[big] <= 1)} of {np.count_nonzero(big)} slices with "
+          f"at least half the largest section within 1 px ({np.count_nonzero(off[big] == 0)} exact); of the smaller "
+          f"ones with tissue {np.count_nonzero(off[small] <= 1)} of {np.count_nonzero(small)} "
+          f"({np.count_nonzero(off[small] == 0)} exact); moved by up to {np.abs(true[:, 1:]).max()} px", flush=True)
+    return big, small, off
+
+
+def registrations():
+    """Registration on jittered stacks of both palettes, other seeds (docs/segmentation.md)."""
+    for seed in range(3, 11):
+        registration("sim_jitter", ["--seed", str(seed)])
+    for seed in range(5, 9):
+        registration("sim_jitter", STACKS["palette 2"][:-1] + [str(seed)])
+
+
 def methods():
     """The interpolations between keyframes side by side (docs/segmentation.md)."""
     rows = []
@@ -119,6 +155,9 @@ def methods():
 
 if sys.argv[1:] == ["methods"]:
     methods()
+    sys.exit(0)
+if sys.argv[1:] == ["registration"]:
+    registrations()
     sys.exit(0)
 
 table = []
@@ -150,22 +189,12 @@ for name, opts in STACKS.items():
     if name != "cryosim":
         continue
     # Known shifts: up to 10 px at random and a slow drift (6 px in x, a 3 px half sine in y).
-    shutil.rmtree("sim_jitter", ignore_errors=True)
-    vp("cryosim", "colin.vdb", "-o", "sim_jitter", "--jitter", "10", "--drift", "6", "--seed", "3", "-q")
-    summary = segment("sim_jitter", 1, True, "seg_jitter.vdb")
-    got = {x["z"]: (x["dx"], x["dy"]) for x in summary["shifts_px"]}
-    true = np.loadtxt("sim_jitter/shifts.csv", delimiter=",", skiprows=1, dtype=int)
-    err = np.array([[got[z][0] - dx, got[z][1] - dy] for z, dx, dy in true])
-    err -= np.median(err, axis=0).astype(int)  # the stack's reference: one offset for all
-    area = np.array([np.count_nonzero(np.array(Image.open(f"sim_jitter/truth_{z:04d}.png"))) for z in true[:, 0]])
-    big = area >= 0.5 * area.max()
-    off = np.abs(err).max(axis=1)
-    print(f"registration: {np.count_nonzero(off[big] <= 1)} of {np.count_nonzero(big)} slices with at least half "
-          f"the largest section within 1 px ({np.count_nonzero(off[big] == 0)} exact); of the smaller ones "
-          f"{np.count_nonzero(off[~big] <= 1)} of {np.count_nonzero(~big & (area > 0))} with tissue; moved by up to "
-          f"{np.abs(true[:, 1:]).max()} px")
-    check(np.all(off[big] <= 1), f"registration: shifts off by more than 1 px on slices {true[big & (off > 1), 0]}")
+    big, small, off = registration("sim_jitter", ["--seed", "3"])
+    tissue = big | small
+    check(np.all(off[tissue] <= 1),
+          f"registration: shifts off by more than 1 px on slices {np.nonzero(tissue & (off > 1))[0]}")
     check(np.count_nonzero(big) >= 120, f"only {np.count_nonzero(big)} slices with at least half the largest section")
+    check(np.count_nonzero(small) >= 25, f"only {np.count_nonzero(small)} slices with a smaller section")
 print("\n| stack | k | register | " + " | ".join(table[0][3]) + " | s |")
 print("|---|---|---|" + "---|" * (len(table[0][3]) + 1))
 for name, k, register, sc, sec in table:
