@@ -71,6 +71,7 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
 
 void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
 {
+    if (m->cache && vp_face_cache_get(m->cache, i, j, k, axis, out)) return;
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
     const vp_geometry *geo = m->geo;

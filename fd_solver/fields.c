@@ -210,6 +210,7 @@ vp_status vp_solve_power(vp_solution *sol)
     const vp_face_geom *fg = NULL;
     if (sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
         vp_face_geom_init(&fgm, sol->geo, &sol->dom, sol->sigma_of_id);
+        vp_face_geom_use_cache(&fgm, sol->face_cache);
         fg = &fgm;
     }
     /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives

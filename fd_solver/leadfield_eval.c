@@ -154,7 +154,7 @@ vp_status vp_leadfield_eval(const vp_leadfield *lf, const vp_solve_config *m, vp
             for (size_t v = 0; out && v < lf->nv; v++) {
                 double e[3] = {0, 0, 0};
                 for (int b = 0; b < nb; b++)
-                    for (int a = 0; a < 3; a++) e[a] += w[b] * lf->E[((size_t)b * lf->nv + v) * 3 + a];
+                    for (int a = 0; a < 3 && w[b] != 0; a++) e[a] += w[b] * lf->E[((size_t)b * lf->nv + v) * 3 + a];
                 out[vp_grid_index(&lf->grid, lf->ijk[3 * v], lf->ijk[3 * v + 1], lf->ijk[3 * v + 2])] =
                     (float)sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
             }

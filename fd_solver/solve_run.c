@@ -95,6 +95,7 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     vp_face_geom fg;
     if (sol->geo) {
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sigma_of_id);
+        vp_face_geom_use_cache(&fg, sol->face_cache);
         sv.face_g = vp_face_geom_face_g;
         sv.face_ctx = &fg;
     } else {
@@ -384,6 +385,7 @@ void vp_solution_free(vp_solution *sol)
     vp_tissue_table_free(&sol->tissues);
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
+    vp_face_cache_free(sol->face_cache);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x);
     free(sol->el);
@@ -459,13 +461,20 @@ static double refresh_face(const void *ctx, int i, int j, int k, int axis)
 vp_status vp_solve_assemble(vp_solution *sol)
 {
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    vp_status st;
-    if (sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
+    vp_status st = VP_OK;
+    if (sol->geo && sol->faces == VP_FACES_SUBVOXEL && !sol->face_cache) {
+        /* every face composed once: the system, the power pass and later assemblies read them */
+        vp_face_geom fg;
+        vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
+        st = vp_face_cache_build(&fg, &sol->face_cache);
+    }
+    if (!st && sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
         /* the same cells and pads: only the face conductances change with the conductivities */
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
+        vp_face_geom_use_cache(&fg, sol->face_cache);
         st = vp_fd_system_set_faces(sol->sys, refresh_face, &fg);
-    } else {
+    } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
         st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys);
         if (!st) st = index_electrodes(sol);

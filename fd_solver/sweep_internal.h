@@ -12,11 +12,17 @@ typedef struct {
 static inline void sweep_timer_start(sweep_timer *t) { t->t0 = vp_time_now(); }
 static inline double sweep_timer_wall(const sweep_timer *t) { return vp_time_now() - t->t0; }
 
+/* What one case cost. Work shared by several cases (a montage's domain and pads, a basis of
+ * superposed cases) is charged to the first case that needed it. Wall seconds. */
 typedef struct {
     int iterations;       /* CG iterations of the case's own solves (the basis's, shared) */
     int iterations_cold;  /* the same without the warm start (measure_cold), else -1 */
     int solves;
-    double t_assembly, t_solve, t_case; /* wall s: the operator, the solves, the rest of the case */
+    double t_prepare;     /* domain and pads */
+    double t_assembly;    /* conductivities and the operator's faces */
+    double t_setup;       /* the multigrid hierarchy */
+    double t_solve;       /* CG (without the cold re-solves of measure_cold) */
+    double t_metrics;     /* superposition, power pass and metrics */
 } sweep_case_stats;
 
 typedef struct {

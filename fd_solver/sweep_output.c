@@ -170,9 +170,11 @@ void sweep_record(vp_sweep_log *log, const char *out_dir, const vp_sweep_spec *s
         cJSON_AddNumberToObject(sv, "solves", cst->solves);
         cJSON_AddNumberToObject(sv, "active_voxels", (double)sol->stats.n_active);
         cJSON *tm = cJSON_AddObjectToObject(sv, "time_s");
+        cJSON_AddNumberToObject(tm, "prepare", cst->t_prepare);
         cJSON_AddNumberToObject(tm, "assembly", cst->t_assembly);
+        cJSON_AddNumberToObject(tm, "setup", cst->t_setup);
         cJSON_AddNumberToObject(tm, "solve", cst->t_solve);
-        cJSON_AddNumberToObject(tm, "metrics", cst->t_case);
+        cJSON_AddNumberToObject(tm, "metrics", cst->t_metrics);
         cJSON_AddNumberToObject(tm, "output", vp_time_now() - t0);
     }
     case_path(log, name, path, sizeof path);
@@ -217,6 +219,8 @@ static void csv_num(FILE *fp, const cJSON *n)
 static const char *const k_row_cols[] = {"Jz_avg_per_J_in", "Jxy_avg_per_J_in", "Jz_avg_A_per_m2", "Jxy_avg_A_per_m2",
                                          "E_mean_V_per_m", "J_mean_A_per_m2", NULL};
 static const char *const k_tissue_cols[] = {"S", "power_W", NULL};
+/* a case's time_s entries (sweep_record), as columns time_NAME_s */
+static const char *const k_time_cols[] = {"prepare", "assembly", "setup", "solve", "metrics", "output", NULL};
 static const char *const k_gm_cols[] = {"E_p95_V_per_m", "E_p99_V_per_m", "E_p99_9_V_per_m", "focality_50pct_mL",
                                         "focality_75pct_mL", NULL};
 
@@ -232,6 +236,7 @@ static vp_status write_csv(const char *path, cJSON *const *cases, size_t n, cons
     fputs("case", fp);
     for (int x = 0; x < spec->n_axis; x++) fputc(',', fp), csv_str(fp, spec->axis[x].name);
     fputs(",ok,error,V0_V,impedance_ohm,power_W,J_in_A_per_m2,iterations,iterations_cold", fp);
+    for (int c = 0; k_time_cols[c]; c++) fprintf(fp, ",time_%s_s", k_time_cols[c]);
     const cJSON *regs = proto ? cJSON_GetObjectItemCaseSensitive(proto, "regions") : NULL;
     const cJSON *tis = proto ? cJSON_GetObjectItemCaseSensitive(proto, "tissues") : NULL, *r;
     cJSON_ArrayForEach(r, regs) for (int c = 0; k_row_cols[c]; c++) fprintf(fp, ",region_%s_%s",
@@ -264,6 +269,8 @@ static vp_status write_csv(const char *path, cJSON *const *cases, size_t n, cons
         const cJSON *sv = cJSON_GetObjectItemCaseSensitive(j, "solver");
         fputc(',', fp), csv_num(fp, cJSON_GetObjectItemCaseSensitive(sv, "iterations"));
         fputc(',', fp), csv_num(fp, cJSON_GetObjectItemCaseSensitive(sv, "iterations_cold"));
+        const cJSON *tm = cJSON_GetObjectItemCaseSensitive(sv, "time_s");
+        for (int c = 0; k_time_cols[c]; c++) fputc(',', fp), csv_num(fp, cJSON_GetObjectItemCaseSensitive(tm, k_time_cols[c]));
         /* the prototype's rows by name, so that a column always means one thing */
         const cJSON *mine = cJSON_GetObjectItemCaseSensitive(j, "regions");
         cJSON_ArrayForEach(r, regs)

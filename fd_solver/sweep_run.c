@@ -127,6 +127,8 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
     vp_tissue_table_init(&base);
     vp_status st = maps ? union_pads(ma, &u, maps) : vp_error_set(VP_ERR_MEM, "sweep: out of memory");
     const double I0 = 1e-3;
+    sweep_timer tp;
+    sweep_timer_start(&tp);
     if (!st) {
         u.bc = VP_BC_CURRENT, u.faces = spec->base.faces, u.solve = spec->base.solve, u.pad_sigma = spec->base.pad_sigma;
         /* a valid montage for the preparation: the first pad against the last */
@@ -136,6 +138,7 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
     if (!st) st = vp_tissue_table_copy(&base, &sol.tissues);
     if (!st && !(counts = calloc(65536, sizeof *counts))) st = vp_error_set(VP_ERR_MEM, "sweep: out of memory");
     if (!st) vp_labels_histogram(sol.dom.labels, vp_grid_count(&sol.dom.grid), counts);
+    double t_prep = sweep_timer_wall(&tp); /* the pads of every montage, charged to the first case solved */
     const int nb = u.n_el - 1;
     if (!st && !(basis = calloc((size_t)nb, sizeof *basis))) st = vp_error_set(VP_ERR_MEM, "sweep: out of memory");
     /* the cases in groups of one conductivity variant: all montages of a variant come from one basis */
@@ -160,13 +163,15 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
         sweep_timer_start(&t);
         vp_status cs = apply_sigma(&sol, &base, spec, idx0, counts);
         if (!cs) cs = vp_solve_assemble(&sol);
-        double t_asm = sweep_timer_wall(&t);
+        double t_asm = sweep_timer_wall(&t), t_setup = 0, t_solve = 0;
         int iters = 0, cold = 0;
         for (int b = 0; b < nb && !cs; b++) {
             for (int e = 0; e < u.n_el; e++) sol.el[e].spec.current_A = e == b ? I0 : (e == nb ? -I0 : 0);
             int it0 = sol.stats.iterations;
+            const double s0 = sol.times.t_setup, v0 = sol.times.t_solve;
             cs = vp_solve_currents(&sol, &u, basis[b]); /* warm: the basis of the previous variant */
             iters += sol.stats.iterations - it0;
+            t_setup += sol.times.t_setup - s0, t_solve += sol.times.t_solve - v0;
             if (!cs && spec->measure_cold && basis[b]) {
                 size_t n = vp_fd_system_size(sol.sys);
                 double *keep = vp_malloc_huge(n * sizeof(double));
@@ -184,7 +189,7 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
             if (!basis[b] && !(basis[b] = vp_malloc_huge(n * sizeof(double)))) cs = vp_error_set(VP_ERR_MEM, "sweep: out of memory");
             else memcpy(basis[b], sol.phi, n * sizeof(double));
         }
-        double t_solve = sweep_timer_wall(&t) - t_asm;
+        int charged = 0; /* the variant's assembly and bases go to its first case */
         for (size_t c = c0; c < c1; c++) {
             if (case_done(x, cases[c])) continue;
             vp_sweep_case(spec, cases[c], idx, name);
@@ -205,8 +210,9 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
                 s2 = vp_solve_set_potential(&sol, sol.phi);
                 if (!s2) s2 = vp_solve_finish(&sol, v);
             }
-            sweep_case_stats cst = {iters, spec->measure_cold ? cold : -1, nb, c == c0 ? t_asm : 0, c == c0 ? t_solve : 0,
-                                    sweep_timer_wall(&tc)};
+            sweep_case_stats cst = {iters, spec->measure_cold ? cold : -1, nb, charged ? 0 : t_prep, charged ? 0 : t_asm,
+                                    charged ? 0 : t_setup, charged ? 0 : t_solve, sweep_timer_wall(&tc)};
+            charged = 1, t_prep = 0;
             sweep_record(x->log, x->out, spec, v, cases[c], name, s2 ? NULL : &sol, &cst, s2 ? vp_error_message() : NULL,
                          x->o);
         }
@@ -242,10 +248,13 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
     vp_tissue_table_init(&base);
     uint64_t *counts = NULL;
     double *prev = NULL, prev_v = 0;
+    sweep_timer tp;
+    sweep_timer_start(&tp);
     vp_status st = vp_solve_prepare(v, &c, &sol);
     if (!st) st = vp_tissue_table_copy(&base, &sol.tissues);
     if (!st && !(counts = calloc(65536, sizeof *counts))) st = vp_error_set(VP_ERR_MEM, "sweep: out of memory");
     if (!st) vp_labels_histogram(sol.dom.labels, vp_grid_count(&sol.dom.grid), counts);
+    double t_prep = sweep_timer_wall(&tp); /* the montage's domain and pads, charged to its first case */
     for (size_t q = 0; q < ncases; q++) {
         if (case_done(x, cases[q])) continue;
         int idx[VP_SWEEP_MAX_AXES];
@@ -263,8 +272,10 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
         size_t n = sol.sys ? vp_fd_system_size(sol.sys) : 0;
         if (!cs && prev && c.bc == VP_BC_VOLTAGE && prev_v != 0)
             for (size_t i = 0; i < n; i++) prev[i] /= prev_v;
+        const double s0 = sol.times.t_setup, v0 = sol.times.t_solve;
         if (!cs) cs = vp_solve_currents(&sol, &c, prev);
         iters = sol.stats.iterations - it0;
+        const double t_setup = sol.times.t_setup - s0, t_solve = sol.times.t_solve - v0;
         if (!cs && spec->measure_cold && prev) {
             double *keep = vp_malloc_huge(n * sizeof(double));
             if (keep) {
@@ -278,13 +289,15 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
                 free(keep);
             }
         }
-        double t_solve = sweep_timer_wall(&t) - t_asm;
+        sweep_timer tm;
+        sweep_timer_start(&tm);
         if (!cs) {
             if (!prev) prev = vp_malloc_huge(n * sizeof(double));
             if (prev) memcpy(prev, sol.phi, n * sizeof(double)), prev_v = sol.el[0].voltage_V;
             cs = vp_solve_finish(&sol, v);
         }
-        sweep_case_stats cst = {iters, cold, 1, t_asm, t_solve, 0};
+        sweep_case_stats cst = {iters, cold, 1, t_prep, t_asm, t_setup, t_solve, sweep_timer_wall(&tm)};
+        t_prep = 0;
         sweep_record(x->log, x->out, spec, v, cases[q], name, cs ? NULL : &sol, &cst, cs ? vp_error_message() : NULL, x->o);
     }
     free(prev), free(counts);

@@ -22,11 +22,14 @@
 extern "C" {
 #endif
 
+typedef struct vp_face_cache vp_face_cache;
+
 typedef struct {
     const vp_geometry *geo;
     const vp_domain *dom;     /* labels (pads included), owner, pad_id, grid, offset to the labels */
     const float *sigma_of_id; /* S/m per tissue id */
     double Aoh[3];            /* face area over centre distance per axis (m) */
+    const vp_face_cache *cache; /* compositions made earlier, or NULL (vp_face_geom_use_cache) */
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4 /* aperture samples along each edge of a cut face */
@@ -48,6 +51,19 @@ double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, co
 int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uint16_t *tissue, double *sdg);
 /* The face_g callback of vp_fd_subvoxel: ctx is a vp_face_geom. */
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis);
+
+/* The compositions of every face between two conducting cells of a domain, kept so that the
+ * conductances for other conductivities (sweep variants, sensitivity re-solves, the power pass)
+ * cost a look-up instead of composing the face again (fd_solver/face_cache.c). A composition
+ * depends on the conductivities only through which tissues conduct, so the cache serves any
+ * sigma_of_id with the same conducting tissues as m's at its making; the results are those of
+ * vp_face_geom_compose bit for bit. About 5 bytes per cell of the body's rows. */
+vp_status vp_face_cache_build(const vp_face_geom *m, vp_face_cache **out);
+void vp_face_cache_free(vp_face_cache *c);
+/* m takes its compositions from c where c fits m's conductivities (else m composes afresh). */
+void vp_face_geom_use_cache(vp_face_geom *m, const vp_face_cache *c);
+/* The kept composition of a face into out (1), or 0 when c does not hold that face. */
+int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_face_comp *out);
 
 #ifdef __cplusplus
 }

@@ -5,9 +5,11 @@
 #include "vp_leadfield_io.h"
 
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "export_writers.h"
 #include "vp_atomic.h"
@@ -317,7 +319,65 @@ static vp_status get_table(hid_t f, const char *group, int sigma, vp_tissue_tabl
     return st;
 }
 
-static vp_status read_all(hid_t f, vp_leadfield *lf, const char *shown)
+/* The stored box and the source volume's grid must agree: the same voxel size, and the box's
+ * voxels on the source's lattice (the box is the solve domain's crop of it). */
+static vp_status check_grids(const vp_leadfield *lf, const char *shown)
+{
+    for (int a = 0; a < 3; a++) {
+        const double h = lf->src_spacing_mm[a], off = (lf->grid.origin_mm[a] - lf->src_origin_mm[a]) / h;
+        if (lf->src_dims[a] < 1 || !(h > 0) || fabs(lf->grid.spacing_mm[a] - h) > 1e-6 * h)
+            return vp_error_set(VP_ERR_FORMAT, "%s: the voxels' grid (spacing %g mm) is not the source volume's (%d voxels of %g mm "
+                                "along axis %d)", shown, lf->grid.spacing_mm[a], lf->src_dims[a], h, a);
+        if (!isfinite(off) || fabs(off - round(off)) > 1e-3)
+            return vp_error_set(VP_ERR_FORMAT, "%s: the voxels' origin %g mm is not on the source volume's grid (origin %g mm, "
+                                "spacing %g mm, axis %d)", shown, lf->grid.origin_mm[a], lf->src_origin_mm[a], h, a);
+    }
+    return VP_OK;
+}
+
+/* E of the bases marked in want (NULL: all) into lf->E, (n_el - 1) x nv x 3; the others are
+ * left 0. Each basis is one contiguous hyperslab of /E. */
+static vp_status read_E(hid_t f, vp_leadfield *lf, const uint8_t *want, const char *shown)
+{
+    const hsize_t nb = (hsize_t)lf->n_el - 1;
+    if (H5Lexists(f, "E", H5P_DEFAULT) <= 0) return vp_error_set(VP_ERR_FORMAT, "%s: not a voxphantom leadfield (no dataset E)", shown);
+    hid_t d = H5Dopen2(f, "E", H5P_DEFAULT);
+    hid_t t = d < 0 ? -1 : H5Dget_type(d), s = d < 0 ? -1 : H5Dget_space(d);
+    hsize_t de[3] = {0, 0, 0};
+    vp_status st = t < 0 || s < 0 ? vp_error_set(VP_ERR_FORMAT, "%s: cannot open dataset E", shown) : VP_OK;
+    if (!st && (H5Sget_simple_extent_ndims(s) != 3 || H5Sget_simple_extent_dims(s, de, NULL) < 0 || de[0] != nb ||
+                de[1] != lf->nv || de[2] != 3))
+        st = vp_error_set(VP_ERR_FORMAT, "%s: E is %llu x %llu x %llu, not %llu x %zu x 3", shown, (unsigned long long)de[0],
+                          (unsigned long long)de[1], (unsigned long long)de[2], (unsigned long long)nb, lf->nv);
+    if (!st) lf->half = H5Tget_class(t) == H5T_FLOAT && H5Tget_size(t) == 2;
+    const size_t per = (size_t)lf->nv * 3;
+    if (!st && (size_t)nb * per > ((size_t)1 << 34)) st = vp_error_set(VP_ERR_FORMAT, "%s: dataset E is too large", shown);
+    uint16_t *h = NULL;
+    const size_t nE = (size_t)nb * per;
+    if (!st && !(lf->E = calloc(nE ? nE : 1, sizeof *lf->E)))
+        st = vp_error_set(VP_ERR_MEM, "%s: out of memory for E", shown);
+    if (!st && lf->half && !(h = malloc((per ? per : 1) * sizeof *h))) st = vp_error_set(VP_ERR_MEM, "%s: out of memory for E", shown);
+    hid_t mt = lf->half ? half_type() : H5Tcopy(H5T_NATIVE_FLOAT);
+    hsize_t cnt[3] = {1, (hsize_t)lf->nv, 3};
+    hid_t ms = H5Screate_simple(3, cnt, NULL);
+    for (hsize_t b = 0; !st && b < nb && per; b++) {
+        if (want && !want[b]) continue;
+        hsize_t start[3] = {b, 0, 0};
+        float *dst = lf->E + (size_t)b * per;
+        if (H5Sselect_hyperslab(s, H5S_SELECT_SET, start, NULL, cnt, NULL) < 0 ||
+            H5Dread(d, mt, ms, s, H5P_DEFAULT, lf->half ? (void *)h : (void *)dst) < 0)
+            st = vp_error_set(VP_ERR_FORMAT, "%s: cannot read dataset E (basis %llu)", shown, (unsigned long long)b);
+        for (size_t i = 0; !st && lf->half && i < per; i++) dst[i] = from_half(h[i]);
+    }
+    free(h);
+    H5Sclose(ms), H5Tclose(mt);
+    if (s >= 0) H5Sclose(s);
+    if (t >= 0) H5Tclose(t);
+    if (d >= 0) H5Dclose(d);
+    return st;
+}
+
+static vp_status read_all(hid_t f, vp_leadfield *lf, const char *const *only, int n_only, const char *shown)
 {
     char fmt[64] = "";
     int version = 0;
@@ -332,7 +392,7 @@ static vp_status read_all(hid_t f, vp_leadfield *lf, const char *shown)
     if (!st) st = get_attr(f, "source_dims", H5T_NATIVE_INT, 3, lf->src_dims, shown);
     if (!st) st = get_attr(f, "source_spacing_mm", H5T_NATIVE_DOUBLE, 3, lf->src_spacing_mm, shown);
     if (!st) st = get_attr(f, "source_origin_mm", H5T_NATIVE_DOUBLE, 3, lf->src_origin_mm, shown);
-    hsize_t ne = 0, d2[2], d1, dv[2], di[2], dt, dr, de[3];
+    hsize_t ne = 0, d2[2], d1, dv[2], di[2], dt, dr;
     if (!st) st = get_names(f, "electrodes/name", &lf->name, &ne, shown);
     if (!st && (ne < 2 || ne > 100000)) st = vp_error_set(VP_ERR_FORMAT, "%s: %llu electrodes", shown, (unsigned long long)ne);
     lf->n_el = (int)ne;
@@ -372,32 +432,24 @@ static vp_status read_all(hid_t f, vp_leadfield *lf, const char *shown)
     for (size_t v = 0; !st && v < lf->nv; v++)
         if (!vp_tissue_table_find_id(&lf->tissues, lf->tissue[v]))
             st = vp_error_set(VP_ERR_FORMAT, "%s: voxel %zu has tissue %u, which the tissue table lacks", shown, v, lf->tissue[v]);
-    if (!st) {
-        hid_t d = H5Dopen2(f, "E", H5P_DEFAULT);
-        hid_t t = d < 0 ? -1 : H5Dget_type(d);
-        lf->half = t >= 0 && H5Tget_class(t) == H5T_FLOAT && H5Tget_size(t) == 2;
-        if (t >= 0) H5Tclose(t);
-        if (d >= 0) H5Dclose(d);
-        if (lf->half) {
-            hid_t ht = half_type();
-            uint16_t *h = NULL;
-            st = get(f, "E", ht, 2, 3, de, (void **)&h, shown);
-            H5Tclose(ht);
-            const size_t n = st ? 0 : (size_t)de[0] * de[1] * de[2];
-            if (!st && !(lf->E = malloc((n ? n : 1) * sizeof *lf->E))) st = vp_error_set(VP_ERR_MEM, "%s: out of memory for E", shown);
-            for (size_t i = 0; !st && i < n; i++) lf->E[i] = from_half(h[i]);
-            free(h);
-        } else {
-            st = get(f, "E", H5T_NATIVE_FLOAT, 4, 3, de, (void **)&lf->E, shown);
-        }
+    if (!st) st = check_grids(lf, shown);
+    uint8_t *want = NULL;
+    if (!st && only) {
+        if (!(want = calloc((size_t)lf->n_el, 1))) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", shown);
+        for (int e = 0; !st && e < lf->n_el - 1; e++)
+            for (int q = 0; q < n_only; q++) want[e] |= strcasecmp(lf->name[e], only[q]) == 0;
     }
-    if (!st && (de[0] != ne - 1 || de[1] != lf->nv || de[2] != 3))
-        st = vp_error_set(VP_ERR_FORMAT, "%s: E is %llu x %llu x %llu, not %llu x %zu x 3", shown, (unsigned long long)de[0],
-                          (unsigned long long)de[1], (unsigned long long)de[2], (unsigned long long)(ne - 1), lf->nv);
+    if (!st) st = read_E(f, lf, want, shown);
+    free(want);
     return st;
 }
 
 vp_status vp_leadfield_read(const char *path, vp_leadfield *lf)
+{
+    return vp_leadfield_read_bases(path, NULL, 0, lf);
+}
+
+vp_status vp_leadfield_read_bases(const char *path, const char *const *only, int n_only, vp_leadfield *lf)
 {
     vp_leadfield_init(lf);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* our one-line messages replace the library's stack dumps */
@@ -409,7 +461,7 @@ vp_status vp_leadfield_read(const char *path, vp_leadfield *lf)
     }
     hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f < 0) return vp_error_set(VP_ERR_FORMAT, "%s: cannot open as HDF5", path);
-    vp_status st = read_all(f, lf, path);
+    vp_status st = read_all(f, lf, only, n_only, path);
     H5Fclose(f);
     if (st) vp_leadfield_free(lf);
     return st;

@@ -143,13 +143,16 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
     for (auto it = tree.cbeginValueAll(); it; ++it) {
         if (it.isVoxelValue()) continue;
+        // the tile's blocks inside the field's box (an upper-level tile spans 4096^3 voxels)
         openvdb::CoordBBox tb = it.getBoundingBox();
-        for (int bk = tb.min()[2] >> 3; bk <= tb.max()[2] >> 3; bk++)
-            for (int bj = tb.min()[1] >> 3; bj <= tb.max()[1] >> 3; bj++)
-                for (int bi = tb.min()[0] >> 3; bi <= tb.max()[0] >> 3; bi++)
-                    if (bi >= ls->blo[0] && bj >= ls->blo[1] && bk >= ls->blo[2] && bi < ls->blo[0] + ls->bn[0] &&
-                        bj < ls->blo[1] + ls->bn[1] && bk < ls->blo[2] + ls->bn[2])
-                        vp_levelset_set_const(ls, bi, bj, bk, *it);
+        int b0[3], b1[3];
+        for (int a = 0; a < 3; a++) {
+            b0[a] = std::max(tb.min()[a] >> 3, ls->blo[a]);
+            b1[a] = std::min(tb.max()[a] >> 3, ls->blo[a] + ls->bn[a] - 1);
+        }
+        for (int bk = b0[2]; bk <= b1[2]; bk++)
+            for (int bj = b0[1]; bj <= b1[1]; bj++)
+                for (int bi = b0[0]; bi <= b1[0]; bi++) vp_levelset_set_const(ls, bi, bj, bk, *it);
     }
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
         openvdb::Coord o = leaf->origin();

@@ -51,9 +51,13 @@ VP_API void vp_leadfield_init(vp_leadfield *lf);
 VP_API void vp_leadfield_free(vp_leadfield *lf);
 /* Writes lf to path (temporary file, then rename). */
 VP_API vp_status vp_leadfield_write(const char *path, const vp_leadfield *lf);
-/* Reads a file written by vp_leadfield_write; a file that is not one, of another version, or whose
- * datasets disagree in size is an error naming it. */
+/* Reads a file written by vp_leadfield_write; a file that is not one, of another version, whose
+ * datasets disagree in size, or whose voxels' grid is not on the source volume's grid is an error
+ * naming it. */
 VP_API vp_status vp_leadfield_read(const char *path, vp_leadfield *lf);
+/* The same, with E read only for the bases of the electrodes named in only[0 .. n_only-1]
+ * (case-insensitive; the others' E stays 0): what one montage needs. only NULL: every basis. */
+VP_API vp_status vp_leadfield_read_bases(const char *path, const char *const *only, int n_only, vp_leadfield *lf);
 
 #ifdef __cplusplus
 }
