@@ -101,7 +101,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             st = vp_error_set(st, "%s: %s", mpath, msg);
         }
     }
-    double t_eval = vp_time_now() - t1;
+    double t_eval = vp_time_now() - t1, t2 = vp_time_now();
     if (!st && out) {
         vp_outdir od;
         st = vp_outdir_begin(&od, out, VP_OUTDIR_REPLACE, "results.json");
@@ -138,8 +138,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         }
     }
     if (!st)
-        printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W (read %.3f s, superposition %.3f s)%s%s\n", sol.V0, sol.impedance,
-               sol.power_W, t_read, t_eval, out ? " -> " : "", out ? out : "");
+        printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W (read %.3f s, superposition %.3f s, output %.3f s)%s%s\n", sol.V0,
+               sol.impedance, sol.power_W, t_read, t_eval, vp_time_now() - t2, out ? " -> " : "", out ? out : "");
     free(magE);
     vp_labels_free(&lab);
     vp_solution_free(&sol);

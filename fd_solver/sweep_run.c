@@ -235,8 +235,64 @@ static void run_superposed(run_ctx *x, const vp_labels *v, size_t *cases, size_t
     vp_solution_free(&sol);
 }
 
+/* Finished potentials kept as first guesses for later cases of a montage, with the conductivities
+ * they were solved for: the previous case, and the last SWEEP_ANCHORS cases that start a run of
+ * the innermost conductivity axis (the `table` of each skin, say). A case starts from the nearest
+ * of them in conductivities (sum over tissues of |log sigma ratio|): a variant that sets one tissue
+ * +20% is nearer to its run's first case than to the previous variant, which differs in two. */
+#define SWEEP_ANCHORS 2
+typedef struct {
+    double *phi;  /* storage order; voltage electrodes: over V_1 (the first basis at 1 V) */
+    double *sig;  /* conductivity per tissue row */
+    size_t when;  /* 1 + the case counter when kept; 0: empty */
+} sweep_guess;
+
+static double sigma_distance(const vp_solution *sol, const double *sig)
+{
+    double d = 0;
+    for (int r = 0; r < sol->tissues.n; r++) {
+        const double a = sol->tissues.rows[r].sigma, b = sig[r];
+        if (a == b) continue;
+        d += a > 0 && b > 0 ? fabs(log(a / b)) : 1e3;
+    }
+    return d;
+}
+
+/* the kept potential nearest to sol's conductivities (the newest among equals), or NULL */
+static const double *nearest_guess(const vp_solution *sol, const sweep_guess *g, int ng)
+{
+    const sweep_guess *best = NULL;
+    double bd = INFINITY;
+    for (int q = 0; q < ng; q++) {
+        if (!g[q].when) continue;
+        const double d = sigma_distance(sol, g[q].sig);
+        if (d < bd || (d == bd && g[q].when > best->when)) bd = d, best = &g[q];
+    }
+    return best ? best->phi : NULL;
+}
+
+/* keeps sol's potential (times scale) in g (allocated on first use); 0 when out of memory */
+static int keep_guess(const vp_solution *sol, size_t n, double scale, size_t when, sweep_guess *g)
+{
+    if (!g->phi && !(g->phi = vp_malloc_huge(n * sizeof(double)))) return 0;
+    if (!g->sig && !(g->sig = malloc(((size_t)sol->tissues.n + 1) * sizeof(double)))) return 0;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) g->phi[i] = sol->phi[i] * scale;
+    for (int r = 0; r < sol->tissues.n; r++) g->sig[r] = sol->tissues.rows[r].sigma;
+    g->when = when;
+    return 1;
+}
+
+/* whether the case starts a run of the innermost conductivity axis with more than one value */
+static int starts_run(const vp_sweep_spec *spec, const int *idx)
+{
+    for (int a = spec->n_axis - 1; a >= 0; a--)
+        if (spec->axis[a].kind == VP_AXIS_SIGMA && spec->axis[a].n > 1) return idx[a] == 0;
+    return 0;
+}
+
 /* The cases of one montage on one geometry: pads once, each conductivity variant re-assembled
- * and solved from the previous potential. */
+ * and solved from the nearest finished potential. */
 static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t ncases, const vp_solve_config *mc)
 {
     const vp_sweep_spec *spec = x->spec;
@@ -247,7 +303,9 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
     vp_tissue_table base;
     vp_tissue_table_init(&base);
     uint64_t *counts = NULL;
-    double *prev = NULL, prev_v = 0;
+    sweep_guess guess[1 + SWEEP_ANCHORS]; /* [0]: the previous case; then the anchors */
+    memset(guess, 0, sizeof guess);
+    size_t n_solved = 0;
     sweep_timer tp;
     sweep_timer_start(&tp);
     vp_status st = vp_solve_prepare(v, &c, &sol);
@@ -267,11 +325,10 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
         if (!cs) cs = vp_solve_assemble(&sol);
         double t_asm = sweep_timer_wall(&t);
         int it0 = sol.stats.iterations, iters = 0, cold = -1;
-        /* the previous potential is a guess for the first basis solve: with voltage electrodes that
-         * basis is the potential for the first electrode at 1 V, the previous one divided by its V_1 */
+        /* a kept potential is a guess for the first basis solve: with voltage electrodes that basis
+         * is the potential for the first electrode at 1 V, a kept one divided by its V_1 */
         size_t n = sol.sys ? vp_fd_system_size(sol.sys) : 0;
-        if (!cs && prev && c.bc == VP_BC_VOLTAGE && prev_v != 0)
-            for (size_t i = 0; i < n; i++) prev[i] /= prev_v;
+        const double *prev = cs ? NULL : nearest_guess(&sol, guess, 1 + SWEEP_ANCHORS);
         const double s0 = sol.times.t_setup, v0 = sol.times.t_solve;
         if (!cs) cs = vp_solve_currents(&sol, &c, prev);
         iters = sol.stats.iterations - it0;
@@ -292,15 +349,23 @@ static void run_montage(run_ctx *x, const vp_labels *v, size_t *cases, size_t nc
         sweep_timer tm;
         sweep_timer_start(&tm);
         if (!cs) {
-            if (!prev) prev = vp_malloc_huge(n * sizeof(double));
-            if (prev) memcpy(prev, sol.phi, n * sizeof(double)), prev_v = sol.el[0].voltage_V;
+            const double v1 = sol.el[0].voltage_V, scale = c.bc == VP_BC_VOLTAGE && v1 != 0 ? 1 / v1 : 1;
+            n_solved++;
+            keep_guess(&sol, n, scale, n_solved, &guess[0]);
+            if (starts_run(spec, idx)) { /* in the oldest anchor's place */
+                int o = 1;
+                for (int a = 2; a <= SWEEP_ANCHORS; a++)
+                    if (guess[a].when < guess[o].when) o = a;
+                keep_guess(&sol, n, scale, n_solved, &guess[o]);
+            }
             cs = vp_solve_finish(&sol, v);
         }
         sweep_case_stats cst = {iters, cold, 1, t_prep, t_asm, t_setup, t_solve, sweep_timer_wall(&tm)};
         t_prep = 0;
         sweep_record(x->log, x->out, spec, v, cases[q], name, cs ? NULL : &sol, &cst, cs ? vp_error_message() : NULL, x->o);
     }
-    free(prev), free(counts);
+    for (int g = 0; g <= SWEEP_ANCHORS; g++) free(guess[g].phi), free(guess[g].sig);
+    free(counts);
     vp_tissue_table_free(&base);
     vp_solution_free(&sol);
 }

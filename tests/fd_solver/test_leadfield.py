@@ -3,8 +3,9 @@
 type, the reference's voltage 0), a three-electrode montage by superposition against a direct
 `solve --bc current` with the same pads on the head (V0, electrode voltages, every region's
 Eq. 5.1 averages, mean |E|, the grey-matter percentiles, |E| voxel by voxel read with nibabel,
-within 1e-6 relative), the float16 file, and bad input (an electrode the leadfield lacks, a file
-that is not a leadfield, a truncated one)."""
+within 1e-6 relative), the float16 file, |E| on the label volume's grid (--labels), and bad input
+(an electrode the leadfield lacks, a file that is not a leadfield, a truncated one, a label volume
+of another grid, a file whose voxels' grid is not its source volume's)."""
 import json
 import os
 
@@ -15,6 +16,7 @@ import numpy as np
 from vptest import check, check_near, done, fails_cleanly, vp
 
 vp("phantom", "head", "--res", "4", "-o", "h.vdb")
+vp("convert", "h.vdb", "h.nii.gz")
 els = ["C3", "Fp2", "O1"]
 vp("leadfield", "h.vdb", "--electrodes", ",".join(els), "--reference", "Cz", "--tol", "1e-10", "-o", "lf.h5")
 vp("leadfield", "h.vdb", "--electrodes", ",".join(els), "--reference", "Cz", "--tol", "1e-10", "--float16",
@@ -100,4 +102,27 @@ with open("lf.h5", "rb") as src, open("trunc.h5", "wb") as dst:
     dst.write(src.read(os.path.getsize("lf.h5") // 2))
 fails_cleanly(["leadfield-eval", "trunc.h5", "--montage", "m.json", "-o", "bad3"], ["bad3"], must_say="trunc.h5")
 fails_cleanly(["leadfield", "h.vdb", "--electrodes", "C3,C3", "-o", "bad4.h5"], ["bad4.h5"], must_say="C3")
+
+# 4. a leadfield of another grid: a label volume of another resolution given with --labels, and
+# files whose voxels' grid disagrees with the source volume's grid (voxel size, origin off its
+# lattice), each edited with h5py
+vp("phantom", "head", "--res", "6", "-o", "h6.vdb")
+r = fails_cleanly(["leadfield-eval", "lf.h5", "--montage", "m.json", "--labels", "h6.vdb", "-o", "bad5"], ["bad5"],
+                  must_say="h6.vdb")
+check("lf.h5" in r.stderr and "grid" in r.stderr, f"the error names the leadfield and the grid: {r.stderr.strip()!r}")
+for name, attr, change in (("sp.h5", "spacing_mm", lambda v: v * 1.5), ("org.h5", "origin_mm", lambda v: v + 1.3)):
+    with open("lf.h5", "rb") as src, open(name, "wb") as dst:
+        dst.write(src.read())
+    with h5py.File(name, "r+") as g:
+        g["voxels"].attrs[attr] = change(g["voxels"].attrs[attr])
+    r = fails_cleanly(["leadfield-eval", name, "--montage", "m.json", "-o", "bad6"], ["bad6"], must_say=name)
+    check("source volume" in r.stderr, f"{name}: the error says the grids disagree: {r.stderr.strip()!r}")
+# --labels of the volume it was computed on: |E| on that volume's grid, equal to the box's by position
+vp("leadfield-eval", "lf.h5", "--montage", "m.json", "--labels", "h.vdb", "-o", "evl")
+el, hv = nib.load("evl/magE.nii.gz"), nib.load("h.nii.gz")
+check(el.shape == hv.shape and np.allclose(el.affine, hv.affine), f"magE on the labels' grid: {el.shape} vs {hv.shape}")
+L = np.asarray(el.dataobj)
+jl = np.rint(nib.affines.apply_affine(np.linalg.inv(el.affine), world)).astype(int)
+check(np.array_equal(L[jl[:, 0], jl[:, 1], jl[:, 2]], A[tuple(idx.T)]) and np.count_nonzero(L) == len(idx),
+      "the same |E| values at the same positions, nothing else")
 done()
