@@ -146,12 +146,13 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
     for (auto it = tiles; it; ++it) {
         if (it.isVoxelValue()) continue;
-        // the tile's blocks inside the field's box (an internal node's tile spans 128^3 voxels
-        // or more, most of it outside)
+        // the tile's blocks inside the field's box (an upper-level tile spans 4096^3 voxels)
         openvdb::CoordBBox tb = it.getBoundingBox();
         int b0[3], b1[3];
-        for (int a = 0; a < 3; a++)
-            b0[a] = std::max(tb.min()[a] >> 3, ls->blo[a]), b1[a] = std::min(tb.max()[a] >> 3, ls->blo[a] + ls->bn[a] - 1);
+        for (int a = 0; a < 3; a++) {
+            b0[a] = std::max(tb.min()[a] >> 3, ls->blo[a]);
+            b1[a] = std::min(tb.max()[a] >> 3, ls->blo[a] + ls->bn[a] - 1);
+        }
         for (int bk = b0[2]; bk <= b1[2]; bk++)
             for (int bj = b0[1]; bj <= b1[1]; bj++)
                 for (int bi = b0[0]; bi <= b1[0]; bi++) vp_levelset_set_const(ls, bi, bj, bk, *it);
