@@ -1,6 +1,5 @@
 /* `voxphantom leadfield`: one current-electrode solve per electrode of a cap against a
  * reference, into an HDF5 leadfield (fd_solver/vp_leadfield.h, docs/sweep.md). */
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,6 +13,7 @@
 #include "vp_log.h"
 #include "vp_memory.h"
 #include "vp_positions.h"
+#include "vp_solver_opts.h"
 
 static const vp_opt_def opts[] = {
     {"output", 'o', "FILE", "the leadfield file (.h5)", NULL, VP_OPT_REQUIRED},
@@ -23,7 +23,7 @@ static const vp_opt_def opts[] = {
     {"pad-shape", 0, "SHAPE", "disc or rect", "disc"},
     {"pad-size", 0, "SIZE", "diameter in mm for disc (default 12), WxH in mm for rect"},
     {"pad-thickness", 0, "MM", "saline pad thickness in mm", "3"},
-    {"pad-sigma", 0, "S", "pad conductivity in S/m (default: the table's saline, else 2)"},
+    VP_PAD_SIGMA_OPT_DEF,
     {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25"},
     {"tissues", 'T', "TSV", "tissue table for label formats without one (.nii, .hdr)"},
     {"faces", 0, "SCHEME", "subvoxel or harmonic", VP_FACES_DEFAULT_NAME},
@@ -105,26 +105,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     lo.pad.shape = VP_PAD_DISC, lo.pad.size_mm[0] = lo.pad.size_mm[1] = 12;
     lo.reference = vp_opts_value(o, "reference");
     lo.half = vp_opts_has(o, "float16");
-    if ((v = vp_opts_value(o, "pad-shape"))) {
-        if (strcmp(v, "rect") == 0) lo.pad.shape = VP_PAD_RECT;
-        else if (strcmp(v, "disc") == 0) lo.pad.shape = VP_PAD_DISC;
-        else return vp_cli_usage_error(cmd, "--pad-shape: '%s' is neither rect nor disc", v);
-    }
-    if ((v = vp_opts_get(o, "pad-size")) && vp_pad_size_parse(v, &lo.pad)) return vp_cli_usage_error(cmd, "%s", vp_error_message());
-    if ((v = vp_opts_value(o, "faces"))) {
-        if (strcmp(v, "harmonic") == 0) lo.base.faces = VP_FACES_HARMONIC;
-        else if (strcmp(v, "subvoxel") == 0) lo.base.faces = VP_FACES_SUBVOXEL;
-        else return vp_cli_usage_error(cmd, "--faces: '%s' is neither harmonic nor subvoxel", v);
-    }
     /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
-    if (vp_opts_double(o, "pad-thickness", &lo.pad.thickness_mm) || vp_opts_double(o, "pad-sigma", &lo.base.pad_sigma) ||
-        vp_opts_double(o, "tol", &lo.base.solve.tol) || vp_opts_int(o, "max-iter", &lo.base.solve.max_iter))
-        return vp_cli_usage_error(cmd, "%s", vp_error_message());
-    if (!(lo.pad.thickness_mm >= 0)) return vp_cli_usage_error(cmd, "--pad-thickness must be >= 0 mm");
-    if (vp_opts_has(o, "pad-sigma") && !(lo.base.pad_sigma > 0 && isfinite(lo.base.pad_sigma)))
-        return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
-    if (!(lo.base.solve.tol > 0 && lo.base.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
-    if (lo.base.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
+    if (vp_cli_solver_apply(o, &lo.pad, &lo.base)) return vp_cli_usage_error(cmd, "%s", vp_error_message());
     lo.progress = isatty(2) && vp_log_get_level() < VP_LOG_DEBUG;
     vp_tune_allocator();
 

@@ -2,7 +2,6 @@
  * or a montage, boundary conditions, the multigrid solve, fields, metrics and figures into an
  * output folder. */
 #include <limits.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,6 +15,7 @@
 #include "vp_memory.h"
 #include "vp_petsc.h"
 #include "vp_solve.h"
+#include "vp_solver_opts.h"
 
 static const vp_opt_def opts[] = {
     {"output", 'o', "DIR", "output folder (results.json, regions.csv, phi/E/J.nii.gz, fields.vdb, PNGs)", NULL,
@@ -31,7 +31,7 @@ static const vp_opt_def opts[] = {
     {"pad-shape", 0, "SHAPE", "rect or disc", "rect"},
     {"pad-size", 0, "SIZE", "WxH in mm for rect (default 50x50), diameter in mm for disc"},
     {"pad-thickness", 0, "MM", "saline pad thickness in mm; 0: no pad voxels", "3"},
-    {"pad-sigma", 0, "S", "pad conductivity in S/m (default: the table's saline, else 2)"},
+    VP_PAD_SIGMA_OPT_DEF,
     {"pad-angle", 0, "DEG", "rotation of the pads about the skin normal in degrees", "0"},
     {"sigma", 0, "T=S,..", "conductivity overrides in S/m, e.g. skin=0.25,csf=1.79"},
     {"sigma-from", 0, "MODEL", "conductivities from the Gabriel 1996 model at a frequency: gabriel:1kHz"},
@@ -77,6 +77,35 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
     return VP_OK;
 }
 
+/* --sigma-from gabriel:FREQ: every row of the table but the pads' saline from the Gabriel 1996
+ * model at FREQ */
+static vp_status sigma_from(const char *v, vp_tissue_table *tissues)
+{
+    double f;
+    if (strncasecmp(v, "gabriel:", 8) != 0)
+        return vp_error_set(VP_ERR_ARG, "--sigma-from: '%s' should be gabriel:FREQ (e.g. gabriel:1kHz)", v);
+    vp_status st = vp_parse_quantity(v + 8, "Hz", "--sigma-from", &f);
+    if (st) return st;
+    /* the pads stay saline (no Gabriel tissue): the model sets every other row */
+    vp_tissue_table t;
+    vp_tissue_table_init(&t);
+    for (int i = 0; i < tissues->n && !st; i++)
+        if (strcasecmp(tissues->rows[i].name, "saline") != 0) st = vp_tissue_table_add(&t, &tissues->rows[i]);
+    if (!st) st = vp_dielectric_set_sigma(&t, f);
+    for (int i = 0; i < t.n && !st; i++) vp_tissue_table_find_id_mut(tissues, t.rows[i].id)->sigma = t.rows[i].sigma;
+    vp_tissue_table_free(&t);
+    return st;
+}
+
+/* The command as given (options in the parser's order), for results.json. */
+static void command_line(const vp_opts *o, char *buf, size_t size)
+{
+    size_t len = (size_t)snprintf(buf, size, "voxphantom solve %s", o->pos[0]);
+    for (int i = 0; i < o->n_hits && len < size; i++)
+        len += (size_t)snprintf(buf + len, size - len, " --%s%s%s", o->hits[i].def->name, o->hits[i].value ? " " : "",
+                                o->hits[i].value ? o->hits[i].value : "");
+}
+
 static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
@@ -98,27 +127,9 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
         else return vp_cli_usage_error(cmd, "--bc: '%s' is neither voltage nor current", v);
         c.bc_given = 1;
     }
-    if ((v = vp_opts_value(o, "faces"))) {
-        if (strcmp(v, "harmonic") == 0) c.faces = VP_FACES_HARMONIC;
-        else if (strcmp(v, "subvoxel") == 0) c.faces = VP_FACES_SUBVOXEL;
-        else return vp_cli_usage_error(cmd, "--faces: '%s' is neither harmonic nor subvoxel", v);
-    }
-    if ((v = vp_opts_value(o, "pad-shape"))) {
-        if (strcmp(v, "rect") == 0) base.pad.shape = VP_PAD_RECT;
-        else if (strcmp(v, "disc") == 0) base.pad.shape = VP_PAD_DISC;
-        else return vp_cli_usage_error(cmd, "--pad-shape: '%s' is neither rect nor disc", v);
-    }
-    if ((v = vp_opts_get(o, "pad-size")) && vp_pad_size_parse(v, &base.pad)) return fail_usage(cmd);
-    if (vp_opts_double(o, "pad-thickness", &base.pad.thickness_mm) || vp_opts_double(o, "pad-angle", &base.pad.angle_deg) ||
-        vp_opts_double(o, "pad-sigma", &c.pad_sigma) || vp_opts_double(o, "tol", &c.solve.tol) ||
-        vp_opts_int(o, "max-iter", &c.solve.max_iter) || vp_opts_int(o, "threads", &c.solve.n_threads))
+    if (vp_cli_solver_apply(o, &base.pad, &c) || vp_opts_double(o, "pad-angle", &base.pad.angle_deg) ||
+        vp_opts_int(o, "threads", &c.solve.n_threads))
         return fail_usage(cmd);
-    if (!(base.pad.thickness_mm >= 0) || !isfinite(base.pad.thickness_mm))
-        return vp_cli_usage_error(cmd, "--pad-thickness must be >= 0 mm");
-    if (vp_opts_has(o, "pad-sigma") && !(c.pad_sigma > 0 && isfinite(c.pad_sigma)))
-        return vp_cli_usage_error(cmd, "--pad-sigma must be a conductivity > 0 S/m");
-    if (!(c.solve.tol > 0 && c.solve.tol < 1)) return vp_cli_usage_error(cmd, "--tol must be in (0, 1)");
-    if (c.solve.max_iter < 1) return vp_cli_usage_error(cmd, "--max-iter must be >= 1");
     /* --threads is a common option: vp_opts_parse checked its range and set OpenMP's count */
     vp_tune_allocator(); /* freed arrays stay in the heap for the next stage (core/vp_memory.h) */
     c.solve.verbose = vp_log_get_level() >= VP_LOG_DEBUG;
@@ -153,32 +164,14 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     vp_labels_init(&lab);
     vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
     if (!st) st = vp_cli_head_apply(o, &lab, o->pos[0]);
-    if (!st && (v = vp_opts_get(o, "sigma-from"))) {
-        double f;
-        if (strncasecmp(v, "gabriel:", 8) != 0)
-            st = vp_error_set(VP_ERR_ARG, "--sigma-from: '%s' should be gabriel:FREQ (e.g. gabriel:1kHz)", v);
-        else if (!(st = vp_parse_quantity(v + 8, "Hz", "--sigma-from", &f))) {
-            /* the pads stay saline (no Gabriel tissue): the model sets every other row */
-            vp_tissue_table t;
-            vp_tissue_table_init(&t);
-            for (int i = 0; i < lab.tissues.n && !st; i++)
-                if (strcasecmp(lab.tissues.rows[i].name, "saline") != 0) st = vp_tissue_table_add(&t, &lab.tissues.rows[i]);
-            if (!st) st = vp_dielectric_set_sigma(&t, f);
-            for (int i = 0; i < t.n && !st; i++) vp_tissue_table_find_id_mut(&lab.tissues, t.rows[i].id)->sigma = t.rows[i].sigma;
-            vp_tissue_table_free(&t);
-        }
-    }
+    if (!st && (v = vp_opts_get(o, "sigma-from"))) st = sigma_from(v, &lab.tissues);
     if (!st && (v = vp_opts_get(o, "sigma"))) st = vp_sigma_overrides_apply(&lab.tissues, v);
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
     if (!st) st = vp_solve_run(&lab, &c, &sol);
     if (!st) {
-        /* the command as given (options in the parser's order), for results.json */
         char cmdline[4096];
-        size_t len = (size_t)snprintf(cmdline, sizeof cmdline, "voxphantom solve %s", o->pos[0]);
-        for (int i = 0; i < o->n_hits && len < sizeof cmdline; i++)
-            len += (size_t)snprintf(cmdline + len, sizeof cmdline - len, " --%s%s%s", o->hits[i].def->name,
-                                    o->hits[i].value ? " " : "", o->hits[i].value ? o->hits[i].value : "");
+        command_line(o, cmdline, sizeof cmdline);
         vp_solve_output_opts oo;
         vp_solve_output_opts_default(&oo);
         oo.png = !vp_opts_has(o, "no-png"), oo.input_path = o->pos[0], oo.command_line = cmdline;
