@@ -37,12 +37,6 @@ static const vp_opt_def opts[] = {
     VP_OPT_DEPRECATED(NULL, 'f', "format"),
     VP_OPT_END};
 
-/* A surface to make: the tissue (or region) id and the name its files take. */
-typedef struct {
-    uint16_t id;
-    char name[VP_NAME_MAX];
-} job;
-
 /* What the options ask for. */
 typedef struct {
     const char *dir;
@@ -94,101 +88,41 @@ static int parse_args(const vp_cmd *cmd, vp_opts *o, surface_args *a)
     return 0;
 }
 
-static int select_ids(const vp_cmd *cmd, const vp_labels *L, const vp_tissue_table *tab, const uint16_t *ids,
-                      const char *list, job **jobs, int *n)
+/* --only as ids of tab into *only (malloc'd, at most 1024), *n; no --only: *only NULL (every tissue
+ * present). A name or id that tab lacks is a usage error. */
+static int only_ids(const vp_cmd *cmd, const vp_tissue_table *tab, const char *list, uint16_t **only, int *n)
 {
-    uint8_t *present = calloc(65536, 1);
-    if (!present) return vp_cli_fail(cmd);
-    size_t nv = vp_grid_count(&L->grid);
-    for (size_t i = 0; i < nv; i++) present[ids[i]] = 1;
-    present[0] = 0;
-    job *J = NULL;
-    int cap = 0, k = 0;
-    uint16_t chosen[1024];
+    *only = NULL, *n = 0;
+    if (!list) return 0;
+    uint16_t *chosen = malloc(sizeof(uint16_t) * 1024);
+    if (!chosen) return vp_cli_fail(cmd);
     int nc = 0;
-    if (list) {
-        char buf[4096];
-        snprintf(buf, sizeof buf, "%s", list);
-        for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
-            const vp_tissue *t = vp_tissue_table_find_name(tab, tok);
-            char *e;
-            long v = strtol(tok, &e, 10);
-            if (!t && !*e && v > 0 && v < 65536) t = vp_tissue_table_find_id(tab, (uint16_t)v);
-            if (!t) {
-                free(present);
-                return vp_cli_usage_error(cmd, "--only: '%s' is not in the table of %s", tok, "the label volume");
-            }
-            if (nc < 1024) chosen[nc++] = t->id;
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *tok = strtok(buf, ","); tok; tok = strtok(NULL, ",")) {
+        const vp_tissue *t = vp_tissue_table_find_name(tab, tok);
+        char *e;
+        long v = strtol(tok, &e, 10);
+        if (!t && !*e && v > 0 && v < 65536) t = vp_tissue_table_find_id(tab, (uint16_t)v);
+        if (!t) {
+            free(chosen);
+            return vp_cli_usage_error(cmd, "--only: '%s' is not in the table of %s", tok, "the label volume");
         }
-    } else
-        for (unsigned id = 1; id < 65536 && nc < 1024; id++)
-            if (present[id]) chosen[nc++] = (uint16_t)id;
-    for (int i = 0; i < nc; i++) {
-        if (!present[chosen[i]]) {
-            const vp_tissue *t = vp_tissue_table_find_id(tab, chosen[i]);
-            vp_log_warn("surface: %s has no voxels; skipped", t ? t->name : "?");
-            continue;
-        }
-        if (k == cap) {
-            cap = cap ? 2 * cap : 32;
-            job *nj = realloc(J, sizeof(job) * (size_t)cap);
-            if (!nj) break;
-            J = nj;
-        }
-        memset(&J[k], 0, sizeof(job));
-        J[k].id = chosen[i];
-        const vp_tissue *t = vp_tissue_table_find_id(tab, chosen[i]);
-        if (t) snprintf(J[k].name, sizeof J[k].name, "%s", t->name);
-        else snprintf(J[k].name, sizeof J[k].name, "id%u", chosen[i]);
-        k++;
+        if (nc < 1024) chosen[nc++] = t->id;
     }
-    free(present);
-    *jobs = J, *n = k;
+    *only = chosen, *n = nc;
     return 0;
 }
 
-/* The jobs' surfaces, all from one multi-material surface (vp_surfaces_make), named after them;
- * ms and inf: nj entries each. */
-static vp_status make_surfaces(const uint16_t *ids, const vp_grid *g, const vp_surface_opts *so, const job *J, int nj,
-                               vp_mesh *ms, vp_surface_info *inf)
+static void report_json(const vp_surface_set *S, int64_t nas_left)
 {
-    uint16_t *sel = malloc(sizeof(uint16_t) * (size_t)nj);
-    if (!sel) return vp_error_set(VP_ERR_MEM, "surface: out of memory");
-    for (int i = 0; i < nj; i++) sel[i] = J[i].id;
-    vp_tune_allocator(); /* the chain's passes allocate and free arrays of hundreds of MB */
-    vp_status st = vp_surfaces_make(ids, g, sel, nj, so, ms, inf);
-    for (int i = 0; !st && i < nj; i++) snprintf(ms[i].name, sizeof ms[i].name, "%s", J[i].name);
-    free(sel);
-    return st;
-}
-
-/* Crossing face pairs between every two surfaces into cross (nj x nj, the diagonal 0: each
- * surface's self-intersections are in its report), each pair that crosses warned about; *sum: all. */
-static vp_status count_crossings(const job *J, const vp_mesh *ms, int nj, int64_t *cross, int64_t *sum)
-{
-    const vp_mesh **mp = malloc(sizeof(vp_mesh *) * (size_t)nj);
-    if (!mp) return vp_error_set(VP_ERR_MEM, "surface: out of memory");
-    for (int i = 0; i < nj; i++) mp[i] = &ms[i];
-    vp_status s = vp_mesh_crossings(mp, nj, cross);
-    free(mp);
-    if (s) return s;
-    *sum = 0;
-    for (int i = 0; i < nj; i++) cross[i * nj + i] = 0;
-    for (int p = 0; p < nj * nj; p++)
-        if (cross[p]) {
-            vp_log_warn("surface: %s and %s cross in %lld face pairs", J[p / nj].name, J[p % nj].name, (long long)cross[p]);
-            *sum += cross[p];
-        }
-    return VP_OK;
-}
-
-static void report_json(const job *J, const vp_surface_info *inf, int nj, const int64_t *cross, int64_t defects,
-                        int64_t nas_left, double seconds)
-{
+    const vp_surface_info *inf = S->info;
+    const int64_t *cross = S->crossings;
+    const int nj = S->n;
     cJSON *root = cJSON_CreateObject(), *arr = cJSON_AddArrayToObject(root, "surfaces");
     for (int i = 0; i < nj; i++) {
-        cJSON *r = vp_mesh_report_json(&inf[i].report, J[i].name);
-        cJSON_AddNumberToObject(r, "id", J[i].id);
+        cJSON *r = vp_mesh_report_json(&inf[i].report, S->meshes[i].name);
+        cJSON_AddNumberToObject(r, "id", S->id[i]);
         cJSON_AddNumberToObject(r, "triangles_extracted", inf[i].nt_extracted);
         cJSON_AddNumberToObject(r, "q_min_extracted", inf[i].q_min_extracted);
         cJSON_AddNumberToObject(r, "voxel_volume_mm3", inf[i].volume_voxels_mm3);
@@ -198,32 +132,31 @@ static void report_json(const job *J, const vp_surface_info *inf, int nj, const 
     for (int p = 0; p < nj * nj; p++)
         if (cross[p]) {
             cJSON *c = cJSON_CreateObject();
-            cJSON_AddStringToObject(c, "a", J[p / nj].name);
-            cJSON_AddStringToObject(c, "b", J[p % nj].name);
+            cJSON_AddStringToObject(c, "a", S->meshes[p / nj].name);
+            cJSON_AddStringToObject(c, "b", S->meshes[p % nj].name);
             cJSON_AddNumberToObject(c, "crossing_face_pairs", (double)cross[p]);
             cJSON_AddItemToArray(cr, c);
         }
-    cJSON_AddNumberToObject(root, "defects", (double)defects);
+    cJSON_AddNumberToObject(root, "defects", (double)S->defects);
     cJSON_AddNumberToObject(root, "nastran_defects_after_rounding", (double)nas_left);
-    cJSON_AddNumberToObject(root, "seconds", seconds);
+    cJSON_AddNumberToObject(root, "seconds", S->seconds);
     char *txt = cJSON_Print(root);
     if (txt) puts(txt);
     free(txt);
     cJSON_Delete(root);
 }
 
-static void report_text(const job *J, const vp_surface_info *inf, int nj, const char *dir, int64_t defects,
-                        double seconds)
+static void report_text(const vp_surface_set *S, const char *dir)
 {
     printf("%-16s %5s %10s %9s %7s %7s %12s %12s %7s\n", "surface", "id", "extracted", "triangles", "q_min0", "q_min",
            "volume_mm3", "voxels_mm3", "defects");
-    for (int i = 0; i < nj; i++) {
-        const vp_surface_info *I = &inf[i];
-        printf("%-16s %5u %10d %9d %7.3f %7.3f %12.1f %12.1f %7lld\n", J[i].name, J[i].id, I->nt_extracted,
+    for (int i = 0; i < S->n; i++) {
+        const vp_surface_info *I = &S->info[i];
+        printf("%-16s %5u %10d %9d %7.3f %7.3f %12.1f %12.1f %7lld\n", S->meshes[i].name, S->id[i], I->nt_extracted,
                I->report.triangles, I->q_min_extracted, I->q_min_final, I->report.signed_volume_mm3, I->volume_voxels_mm3,
                (long long)vp_mesh_report_defects(&I->report));
     }
-    printf("%d surfaces in %.1f s -> %s; %lld defect(s)\n", nj, seconds, dir, (long long)defects);
+    printf("%d surfaces in %.1f s -> %s; %lld defect(s)\n", S->n, S->seconds, dir, (long long)S->defects);
 }
 
 /* --tissues names a tissue table, as in every command. Until the next release a value that is no
@@ -239,15 +172,16 @@ static void old_tissues_list(const vp_opts *o, const char **table, const char **
     *only = t, *table = NULL;
 }
 
-/* The steps: options, labels and the tissues to mesh, the surfaces, their crossings, the files
- * (all or none), the report. Exit status 1 when a surface written keeps a defect. */
+/* The steps: options, labels and the tissues asked for, the surfaces and their crossings
+ * (vp_surface_set_make), the files (all or none), the report. Exit status 1 when a surface written
+ * keeps a defect. */
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
     surface_args a;
     int rc = parse_args(cmd, o, &a);
     if (rc) return rc;
-    const char *table, *only;
-    old_tissues_list(o, &table, &only);
+    const char *table, *list;
+    old_tissues_list(o, &table, &list);
     vp_labels L;
     if (vp_labels_read(o->pos[0], table, &L)) return vp_cli_fail(cmd);
     if (a.regions && !L.regions) {
@@ -256,43 +190,31 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_fail(cmd);
     }
     const uint16_t *ids = a.regions ? L.regions : L.labels;
-    job *J = NULL;
-    int nj = 0;
-    rc = select_ids(cmd, &L, a.regions ? &L.regions_table : &L.tissues, ids, only, &J, &nj);
-    if (!rc && nj == 0) {
-        vp_error_set(VP_ERR_ARG, "%s: no tissue to mesh", o->pos[0]);
-        rc = vp_cli_fail(cmd);
-    }
-    vp_mesh *ms = rc ? NULL : calloc((size_t)nj, sizeof(vp_mesh));
-    vp_surface_info *inf = rc ? NULL : calloc((size_t)nj, sizeof(vp_surface_info));
-    int64_t *cross = rc ? NULL : calloc((size_t)nj * (size_t)nj, sizeof(int64_t));
-    if (!rc && (!ms || !inf || !cross)) {
-        vp_error_set(VP_ERR_MEM, "surface: out of memory");
-        rc = vp_cli_fail(cmd);
-    }
-    double t0 = vp_time_now();
-    vp_status st = rc ? VP_OK : make_surfaces(ids, &L.grid, &a.make, J, nj, ms, inf);
-    double t_make = vp_time_now() - t0;
+    const vp_tissue_table *tab = a.regions ? &L.regions_table : &L.tissues;
+    uint16_t *only = NULL;
+    int n_only = 0;
+    rc = only_ids(cmd, tab, list, &only, &n_only);
+    vp_surface_set S;
+    vp_surface_set_init(&S);
+    vp_tune_allocator(); /* the chain's passes allocate and free arrays of hundreds of MB */
+    vp_status st = rc ? VP_OK : vp_surface_set_make(ids, &L.grid, tab, only, n_only, &a.make, &S);
     if (st) {
         char msg[512];
         snprintf(msg, sizeof msg, "%s", vp_error_message());
         vp_error_set(st, "%s: %s", o->pos[0], msg);
         rc = vp_cli_fail(cmd);
     }
-    int64_t defects = 0, crossings = 0, nas_left = 0;
-    if (!rc && count_crossings(J, ms, nj, cross, &crossings)) rc = vp_cli_fail(cmd);
-    for (int i = 0; !rc && i < nj; i++) defects += vp_mesh_report_defects(&inf[i].report);
-    defects += crossings;
-    if (!rc && vp_surfaces_write(ms, nj, a.dir, &a.write, &nas_left)) rc = vp_cli_fail(cmd);
-    if (!rc && a.json) report_json(J, inf, nj, cross, defects, nas_left, t_make);
-    else if (!rc) report_text(J, inf, nj, a.dir, defects, t_make);
-    if (!rc && (defects || nas_left)) {
+    int64_t nas_left = 0;
+    if (!rc && vp_surfaces_write(S.meshes, S.n, a.dir, &a.write, &nas_left)) rc = vp_cli_fail(cmd);
+    if (!rc && a.json) report_json(&S, nas_left);
+    else if (!rc) report_text(&S, a.dir);
+    if (!rc && (S.defects || nas_left)) {
         rc = 1;
         fprintf(stderr, "voxphantom surface: %lld defect(s) in the surfaces written (see the report)\n",
-                (long long)(defects + nas_left));
+                (long long)(S.defects + nas_left));
     }
-    for (int i = 0; ms && i < nj; i++) vp_mesh_free(&ms[i]);
-    free(ms), free(inf), free(cross), free(J);
+    vp_surface_set_free(&S);
+    free(only);
     vp_labels_free(&L);
     return rc;
 }

@@ -17,6 +17,7 @@
  *   mesh_split.c       a multi-tissue mesh -> one mesh per tissue
  *   mesh_round.c       coordinates rounded to a file's decimals
  *   surface_make.c     the chain: prune, extract, flatten, smooth, decimate, each tissue, check
+ *   surface_set.c      the tissues asked for, their surfaces named and checked against each other
  *   surface_write.c    a set of surfaces written into a folder, all or nothing
  * See docs/surface.md. */
 #ifndef VP_SURFACE_H
@@ -30,6 +31,7 @@
 #include "vp_grid.h"
 #include "vp_mesh.h"
 #include "vp_mesh_io.h"
+#include "vp_tissue.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -262,6 +264,31 @@ VP_API vp_status vp_surface_seal_labels(uint16_t *ids, const vp_grid *g, int64_t
 /* The chain for one tissue (vp_surfaces_make with n = 1); info may be NULL. */
 VP_API vp_status vp_surface_make(const uint16_t *ids, const vp_grid *g, uint16_t id, const vp_surface_opts *o, vp_mesh *out,
                           vp_surface_info *info);
+
+/* ---- a set of surfaces ------------------------------------------------------------------------ */
+
+/* What `voxphantom surface` makes before it writes: one surface per tissue (or region) asked for
+ * that has voxels, checked on its own and against every other. */
+typedef struct {
+    int n;
+    uint16_t *id;          /* n: the tissue (or region) id of each surface */
+    vp_mesh *meshes;       /* n: named after the table's tissue, or "idN" for an id it lacks */
+    vp_surface_info *info; /* n */
+    int64_t *crossings;    /* n x n: [i n + j] the face pairs where surfaces i and j cross; the diagonal
+                              is 0 (each surface's self-intersections are in its info.report) */
+    int64_t defects;       /* every report's defects plus every crossing */
+    double seconds;        /* of the chain (vp_surfaces_make) */
+} vp_surface_set;
+
+VP_API void vp_surface_set_init(vp_surface_set *s);
+VP_API void vp_surface_set_free(vp_surface_set *s);
+/* The set for the ids only[0..n_only) of ids (grid g; only NULL: every id present but 0, at most
+ * 1024 surfaces), their names from tab: an id without voxels is warned about and skipped, none left
+ * is an error ("no tissue to mesh"); the chain (vp_surfaces_make) for all of them at once, then the
+ * crossings between every two (each pair that crosses warned about). s is initialised here and
+ * left empty on an error. */
+VP_API vp_status vp_surface_set_make(const uint16_t *ids, const vp_grid *g, const vp_tissue_table *tab, const uint16_t *only,
+                                     int n_only, const vp_surface_opts *o, vp_surface_set *s);
 
 /* ---- writing -------------------------------------------------------------------------------- */
 
