@@ -178,24 +178,11 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
     }
 }
 
-vp_status vp_solve_power(vp_solution *sol)
+/* One row of the power pass per tissue: name, id, conductivity; row_of[id] = the row (-1: none). */
+static void metric_rows_init(vp_solution *sol, int16_t *row_of)
 {
-    const vp_grid *g = &sol->dom.grid;
-    const int nr = sol->tissues.n;
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    free(sol->metrics.tissue);
-    sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
-    int16_t *row_of = malloc(65536 * sizeof(int16_t));
-    int nt = omp_get_max_threads();
-    double *acc = calloc((size_t)nt * (nr + 1), sizeof(double)); /* per thread: per tissue sigma dP/dsigma, total */
-    if (!sol->metrics.tissue || !row_of || !acc) {
-        free(row_of), free(acc);
-        return vp_error_set(VP_ERR_MEM, "fields: out of memory for the power pass");
-    }
-    sol->metrics.n_tissue = nr;
     for (int i = 0; i < 65536; i++) row_of[i] = -1;
-    for (int r = 0; r < nr; r++) {
+    for (int r = 0; r < sol->tissues.n; r++) {
         row_of[sol->tissues.rows[r].id] = (int16_t)r;
         vp_metric_row *m = &sol->metrics.tissue[r];
         snprintf(m->name, sizeof m->name, "%s", sol->tissues.rows[r].name);
@@ -203,6 +190,16 @@ vp_status vp_solve_power(vp_solution *sol)
         m->sigma = sol->sigma_of_id[m->id];
         m->S_fd = NAN;
     }
+}
+
+/* The conducting faces between cells: acc[t (nr + 1) + r] += tissue r's sigma dP/dsigma and
+ * acc[t (nr + 1) + nr] += the power of the faces thread t took (nt threads' rows of nr + 1). */
+static void interior_power(const vp_solution *sol, const int16_t *row_of, double *acc)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int nr = sol->tissues.n;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
     const uint16_t *lab = sol->dom.labels;
     const float *sig = sol->sigma_of_id;
     const vp_fd_system *sys = sol->sys;
@@ -254,12 +251,17 @@ vp_status vp_solve_power(vp_solution *sol)
                 }
             }
     }
-    for (int t = 1; t < nt; t++)
-        for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
-    double P = acc[nr];
-    /* electrode faces: a voltage electrode's Dirichlet conductance (the pad's outer half cell) and
-     * a current electrode's outer half cell between its face and its cell's centre, where the
-     * injected current I_f dissipates I_f^2 h / (2 sigma A); sigma dP/dsigma of either is its power */
+}
+
+/* The electrode faces' power added to *P and to their tissues' acc[r]: a voltage electrode's
+ * Dirichlet conductance (the pad's outer half cell) and a current electrode's outer half cell
+ * between its face and its cell's centre, where the injected current I_f dissipates
+ * I_f^2 h / (2 sigma A); sigma dP/dsigma of either is its power. */
+static void electrode_power(const vp_solution *sol, const int16_t *row_of, double *acc, double *P)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const uint16_t *lab = sol->dom.labels;
+    const float *sig = sol->sigma_of_id;
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         double atot = 0;
@@ -274,10 +276,31 @@ vp_status vp_solve_power(vp_solution *sol)
                 double I = sol->el[e].spec.current_A * A / atot;
                 pw = I * I * h / (2 * sig[lab[f->cell]] * A);
             }
-            P += pw;
+            *P += pw;
             acc[row_of[lab[f->cell]]] += pw;
         }
     }
+}
+
+vp_status vp_solve_power(vp_solution *sol)
+{
+    const int nr = sol->tissues.n;
+    free(sol->metrics.tissue);
+    sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
+    int16_t *row_of = malloc(65536 * sizeof(int16_t));
+    int nt = omp_get_max_threads();
+    double *acc = calloc((size_t)nt * (nr + 1), sizeof(double)); /* per thread: per tissue sigma dP/dsigma, total */
+    if (!sol->metrics.tissue || !row_of || !acc) {
+        free(row_of), free(acc);
+        return vp_error_set(VP_ERR_MEM, "fields: out of memory for the power pass");
+    }
+    sol->metrics.n_tissue = nr;
+    metric_rows_init(sol, row_of);
+    interior_power(sol, row_of, acc);
+    for (int t = 1; t < nt; t++)
+        for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
+    double P = acc[nr];
+    electrode_power(sol, row_of, acc, &P);
     sol->power_W = P;
     for (int r = 0; r < nr; r++) {
         sol->metrics.tissue[r].power_W = acc[r];
