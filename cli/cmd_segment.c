@@ -53,6 +53,20 @@ static int split_pair(const char *s, char *a, size_t na, char *b, size_t nb)
     return 0;
 }
 
+/* A training pair IMAGE=LABELS (polygons: IMAGE=POLYGONS) appended to c->train; -1 when it is
+ * malformed or the list is full. */
+static int add_train(vp_seg_config *c, const char *pair, int polygons)
+{
+    if (c->n_train >= VP_SEG_MAX_TRAIN) return -1;
+    vp_seg_train *t = &c->train[c->n_train];
+    memset(t, 0, sizeof *t);
+    char *b = polygons ? t->polygons : t->labels;
+    size_t nb = polygons ? sizeof t->polygons : sizeof t->labels;
+    if (split_pair(pair, t->image, sizeof t->image, b, nb)) return -1;
+    c->n_train++;
+    return 0;
+}
+
 static int run(const vp_cmd *cmd, vp_opts *o)
 {
     static vp_seg_config c; /* large: keep it off the stack */
@@ -73,21 +87,11 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     if (!c.images[0]) FAIL_USAGE("--images is required");
     const char *vals[VP_SEG_MAX_TRAIN];
     int n = vp_opts_all(o, "train", vals, VP_SEG_MAX_TRAIN);
-    for (int i = 0; i < n; i++) {
-        vp_seg_train *t = &c.train[c.n_train];
-        memset(t, 0, sizeof *t);
-        if (c.n_train >= VP_SEG_MAX_TRAIN || split_pair(vals[i], t->image, sizeof t->image, t->labels, sizeof t->labels))
-            FAIL_USAGE("--train %s: expected IMAGE=LABELS", vals[i]);
-        c.n_train++;
-    }
+    for (int i = 0; i < n; i++)
+        if (add_train(&c, vals[i], 0)) FAIL_USAGE("--train %s: expected IMAGE=LABELS", vals[i]);
     n = vp_opts_all(o, "train-polygons", vals, VP_SEG_MAX_TRAIN);
-    for (int i = 0; i < n; i++) {
-        vp_seg_train *t = &c.train[c.n_train];
-        memset(t, 0, sizeof *t);
-        if (c.n_train >= VP_SEG_MAX_TRAIN || split_pair(vals[i], t->image, sizeof t->image, t->polygons, sizeof t->polygons))
-            FAIL_USAGE("--train-polygons %s: expected IMAGE=POLYGONS", vals[i]);
-        c.n_train++;
-    }
+    for (int i = 0; i < n; i++)
+        if (add_train(&c, vals[i], 1)) FAIL_USAGE("--train-polygons %s: expected IMAGE=POLYGONS", vals[i]);
     n = vp_opts_all(o, "threshold", vals, VP_SEG_MAX_RULES);
     for (int i = 0; i < n; i++) {
         char name[VP_NAME_MAX], num[64];

@@ -55,10 +55,10 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
     return VP_OK;
 }
 
-int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
+/* *num_out[c] = the number (1..n, in storage order of first appearance) of conducting cell c's
+ * component, 0 for the others (malloc'd, ncell + 2 entries); returns n, or -1 on an error. */
+static int components_numbered(const vp_fd_system *s, int32_t **num_out)
 {
-    const size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
-    for (size_t c = 0; c < total; c++) comp[c] = 0;
     int32_t *root;
     if (vp_fd_components_roots(s, &root)) return -1;
     const vp_mg_level *L = &s->fine;
@@ -68,43 +68,46 @@ int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
         vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
         return -1;
     }
+    /* root[c] <= c, and label is indexed by roots: c's own entry is read before it is replaced */
     int n = 0;
+    for (size_t c = 0; c < L->ncell + 2; c++) {
+        if (root[c] < 0) {
+            root[c] = 0;
+            continue;
+        }
+        if (!label[root[c]]) label[root[c]] = ++n;
+        root[c] = label[root[c]];
+    }
+    free(label);
+    *num_out = root;
+    return n;
+}
+
+int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
+{
+    const size_t total = (size_t)s->nfull[0] * (size_t)s->nfull[1] * (size_t)s->nfull[2];
+    for (size_t c = 0; c < total; c++) comp[c] = 0;
+    int32_t *num;
+    int n = components_numbered(s, &num);
+    if (n < 0) return -1;
+    const vp_mg_level *L = &s->fine;
     const size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1], m1 = (size_t)L->n[1];
     for (size_t r = 0; r < L->nrow; r++) {
         size_t len = L->off[r + 1] - L->off[r];
         size_t f0 = (size_t)s->lo[0] + (size_t)L->a[r] +
                     n0 * ((size_t)s->lo[1] + r % m1 + n1 * ((size_t)s->lo[2] + r / m1));
-        for (size_t t = 0; t < len; t++) {
-            size_t c = L->off[r] + t;
-            if (root[c] < 0) continue;
-            if (!label[root[c]]) label[root[c]] = ++n;
-            comp[f0 + t] = label[root[c]];
-        }
+        for (size_t t = 0; t < len; t++) comp[f0 + t] = num[L->off[r] + t];
     }
-    free(root);
-    free(label);
+    free(num);
     return n;
 }
 
 int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp)
 {
-    int32_t *root;
-    if (vp_fd_components_roots(s, &root)) return -1;
-    const vp_mg_level *L = &s->fine;
-    int32_t *label = vp_calloc_huge(L->ncell + 2, sizeof *label);
-    if (!label) {
-        free(root);
-        vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
-        return -1;
-    }
-    int n = 0;
-    for (size_t c = 0; c < L->ncell + 2; c++) {
-        comp[c] = 0;
-        if (root[c] < 0) continue;
-        if (!label[root[c]]) label[root[c]] = ++n;
-        comp[c] = label[root[c]];
-    }
-    free(root);
-    free(label);
+    int32_t *num;
+    int n = components_numbered(s, &num);
+    if (n < 0) return -1;
+    for (size_t c = 0; c < s->fine.ncell + 2; c++) comp[c] = num[c];
+    free(num);
     return n;
 }
