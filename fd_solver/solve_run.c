@@ -144,21 +144,25 @@ static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const floa
 }
 
 /* With current electrodes every pad is a conductor joined to the body only through the skin:
- * its constant mode is deflated (vp_fd_solve_opts.defl_cell): without it each pad costs CG
- * several iterations more (test_solve_deflation). Voltage pads are held by their Dirichlet
- * faces and need nothing. */
+ * its constant mode is deflated (vp_fd_solve_opts.defl_cell), and so is that of the skin cells
+ * under it, as a set of their own (the mode's drop lies across the skin: one set of both does
+ * worse than the pad alone, two sets better). Without it each pad costs CG several iterations
+ * more (test_solve_deflation). Voltage pads are held by their Dirichlet faces and need nothing. */
 static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_t **cell, int32_t **set)
 {
-    size_t n = 0;
-    for (int e = 0; e < sol->n_el; e++) n += sol->el[e].pad.n_pad;
-    if (sol->bc != VP_BC_CURRENT || n == 0 || o->no_deflation) return VP_OK;
+    size_t npad = 0, n = 0;
+    for (int e = 0; e < sol->n_el; e++) npad += sol->el[e].pad.n_pad, n += sol->el[e].pad.n_pad + sol->el[e].pad.n_contact;
+    if (sol->bc != VP_BC_CURRENT || npad == 0 || o->no_deflation) return VP_OK;
     *cell = malloc(n * sizeof **cell);
     *set = malloc(n * sizeof **set);
     if (!*cell || !*set) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the pads' cells");
     size_t q = 0;
-    for (int e = 0; e < sol->n_el; e++)
-        for (size_t i = 0; i < sol->el[e].pad.n_pad; i++) (*cell)[q] = sol->el[e].pad.pad[i], (*set)[q++] = e;
-    o->defl_cell = *cell, o->defl_set = *set, o->n_defl_cell = n, o->n_defl = sol->n_el;
+    for (int e = 0; e < sol->n_el; e++) {
+        const vp_pad *p = &sol->el[e].pad;
+        for (size_t i = 0; i < p->n_pad; i++) (*cell)[q] = p->pad[i], (*set)[q++] = 2 * e;
+        for (size_t i = 0; i < p->n_contact; i++) (*cell)[q] = p->contact[i].cell, (*set)[q++] = 2 * e + 1;
+    }
+    o->defl_cell = *cell, o->defl_set = *set, o->n_defl_cell = q, o->n_defl = 2 * sol->n_el;
     return VP_OK;
 }
 
