@@ -38,21 +38,24 @@ void vp_solve_config_free(vp_solve_config *c)
     c->el = NULL, c->n_el = 0;
 }
 
+/* a positive decimal number of mm filling [s, e) (strtod alone would also take hexadecimal,
+ * "0x50" as 80, and "inf") */
+static int mm_number(const char *s, const char *e, double *v)
+{
+    if (e == s || (size_t)(e - s) >= 64 || strspn(s, "0123456789.eE+-") < (size_t)(e - s)) return 0;
+    char buf[64], *end;
+    memcpy(buf, s, (size_t)(e - s));
+    buf[e - s] = '\0';
+    *v = strtod(buf, &end);
+    return *end == '\0' && isfinite(*v) && *v > 0;
+}
+
 vp_status vp_pad_size_parse(const char *s, vp_pad_spec *spec)
 {
     double v[2];
-    char *end;
-    v[0] = strtod(s, &end);
-    if (end == s || !isfinite(v[0]) || v[0] <= 0) goto bad;
-    if (*end == 'x' || *end == 'X') {
-        const char *t = end + 1;
-        v[1] = strtod(t, &end);
-        if (end == t || !isfinite(v[1]) || v[1] <= 0 || *end) goto bad;
-    } else if (*end == '\0') {
-        v[1] = v[0];
-    } else {
-        goto bad;
-    }
+    const char *x = strpbrk(s, "xX"), *e = s + strlen(s);
+    if (!mm_number(s, x ? x : e, &v[0]) || (x && !mm_number(x + 1, e, &v[1]))) goto bad;
+    if (!x) v[1] = v[0];
     spec->size_mm[0] = v[0], spec->size_mm[1] = v[1];
     return VP_OK;
 bad:

@@ -55,6 +55,11 @@ with open("two.tsv", "w") as f:
 fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", "10x10", "--anode", "-20,0,17",
                "--cathode", "20,0,17"], out, must_say="not connected")
 
+# pad sizes are decimal millimetres: strtod's hexadecimal ("0x50" would be 80 mm) and infinities are refused
+for size in ("0x50", "0X5", "inf", "50xinf", "10x", "nan"):
+    fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", size, "--anode",
+                   "-20,0,17", "--cathode", "-20,0,-17"], out, must_say="pad size")
+
 # and the same command on one block succeeds (the failures above are not the set-up's fault)
 r = vp("solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", "10x10", "--no-png", "--anode",
        "-20,0,17", "--cathode", "-20,0,-17")
