@@ -53,7 +53,7 @@ for r in res:
           f"{x['V0_V']:.3f} | {x['V0_V'] / f['V0_V'] - 1:+.1%} | " + " | ".join(cells) + " |")
 if store:
     ref = {"what": "head phantom, voxphantom solve --anode C3 --cathode Fp2 (2 mA, dry skin, 5x5 cm voltage pads)",
-           "made_by": "bash bench/solve_head/run.sh build --store", "res_mm": float(fine),
+           "regenerate_with": "bash bench/solve_head/run.sh build --store", "res_mm": float(fine),
            "V0_V": f["V0_V"], "regions": f["regions"]}
     with open(ref_path, "w") as out:
         json.dump(ref, out, indent=1)
