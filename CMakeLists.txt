@@ -79,6 +79,10 @@ function(vp_module name)
   target_link_libraries(${name} PUBLIC ${ARGN})
 endfunction()
 
+# Before the modules: core/ compiles the installed data folder in (CMAKE_INSTALL_FULL_DATADIR).
+include(GNUInstallDirs)
+# Modules loaded on first use (core/vp_module.h) go here in the build tree.
+set(VP_MODULE_DIR_BUILD ${CMAKE_BINARY_DIR}/modules)
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(voxelize)
@@ -104,11 +108,13 @@ foreach(m ${VP_MODULES})
   target_link_libraries(voxphantom_lib PUBLIC $<BUILD_INTERFACE:${m}>)
   target_link_libraries(voxphantom_internal PUBLIC ${m})
 endforeach()
+# Whatever links either library may load the modules: they are built with it.
+add_dependencies(voxphantom_lib vp_image_oiio)
+add_dependencies(voxphantom_internal vp_image_oiio)
 # The bridges are C++: programs linking the archive link the C++ runtime too.
 set_target_properties(voxphantom_internal PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(voxphantom_internal PUBLIC stdc++)
 
-include(GNUInstallDirs)
 add_subdirectory(cli)
 
 include(CTest)

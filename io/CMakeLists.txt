@@ -1,7 +1,9 @@
-# File formats: OpenVDB and OpenImageIO (behind the *_bridge.cpp files, so private: their headers
-# and flags reach no other module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables, HDF5.
+# File formats: OpenVDB (behind vdb_bridge.cpp, so private: its headers and flags reach no other
+# module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables, HDF5; PNG/JPEG/TIFF through
+# OpenImageIO in a module loaded on first use (oiio/).
 vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson hdf5::hdf5)
-target_link_libraries(vp_io PRIVATE OpenVDB::openvdb OpenImageIO::OpenImageIO)
+target_link_libraries(vp_io PRIVATE OpenVDB::openvdb)
+add_subdirectory(oiio)
 if(VP_FUZZ)
   # OpenVDB 10.0's RootNode::readTopology (a header template, so compiled here) loads a byte of
   # a corrupt file as a bool: UB in the library that stopped the vdb target within seconds and

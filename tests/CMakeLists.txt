@@ -7,17 +7,28 @@ set(VP_SHARED_DATA ${CMAKE_SOURCE_DIR}/../shared/data)
 add_library(vp_test_util INTERFACE)
 target_include_directories(vp_test_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# Sanitizer builds: suppress the known third-party leaks; full unwinding so suppressions match.
+# Sanitizer builds: suppress the known third-party leaks (sanitizer/lsan.supp). The stack of every
+# allocation is taken by the fast frame-pointer unwinder, except in the tests below, whose leak
+# lies under a third-party function that only the full unwinder sees (it makes every malloc about
+# twice as slow: the whole suite's time).
+#   segment_image_io: OpenImageIO's PNG read callback on a truncated file (a C++ frame of a
+#   library built without frame pointers)
+set(VP_SLOW_UNWIND_TESTS segment_image_io)
 if(VP_SANITIZE)
-  set(VP_SANITIZER_ENV "VP_SANITIZED=1;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:fast_unwind_on_malloc=0;")
+  set(VP_SANITIZER_ENV "VP_SANITIZED=1;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp;")
 endif()
 
 # Environment every test sees: the command under test, the shared data, the sources.
 function(vp_test_env name)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name})
+  set(unwind "")
+  if(VP_SANITIZE AND name IN_LIST VP_SLOW_UNWIND_TESTS)
+    set(unwind ":fast_unwind_on_malloc=0")
+  endif()
+  string(REPLACE "lsan.supp;" "lsan.supp${unwind};" sanitizer_env "${VP_SANITIZER_ENV}")
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests/work/${name}
-    ENVIRONMENT "${VP_SANITIZER_ENV}OMP_WAIT_POLICY=passive;VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
+    ENVIRONMENT "${sanitizer_env}OMP_WAIT_POLICY=passive;VP_BIN=$<TARGET_FILE:voxphantom>;VP_DATA=${VP_SHARED_DATA};VP_SRC=${CMAKE_SOURCE_DIR};PYTHONPATH=${CMAKE_SOURCE_DIR}/tests;PYTHONDONTWRITEBYTECODE=1;VP_DATA_DIR=${CMAKE_SOURCE_DIR}/data")
 endfunction()
 
 # vp_c_test(NAME src.c ...): a C test linked against libvoxphantom.

@@ -1,21 +1,24 @@
 """The installed library as a user meets it: `cmake --install` into a temporary prefix, a small C
 program compiled and linked through pkg-config alone, run, and its output file read back with
-nibabel. Also: the installed headers are the public list (no solver internals, nothing that needs
+nibabel. The installed command and library load OpenImageIO's module (libvp_image_oiio.so) from
+the prefix when, and only when, an image is written: a PNG checked with oiiotool. Also: the installed headers are the public list (no solver internals, nothing that needs
 nifti1_io.h or cJSON) and include only each other, and `nm -D` of libvoxphantom.so lists exactly
 the functions and data those headers declare VP_API."""
+import atexit
 import glob
 import os
 import re
 import shutil
 import subprocess
 import sys
+import tempfile
 
 from vptest import check, done, skip
 
 build = sys.argv[1]
 if len(sys.argv) > 2 and sys.argv[2].upper() in ("ON", "TRUE", "1"):
     skip("sanitizer build: a plain program cannot load the instrumented library (the plain build checks it)")
-for tool in ["pkg-config", "cc", "nm"]:
+for tool in ["pkg-config", "cc", "nm", "oiiotool"]:
     if not shutil.which(tool):
         skip(f"{tool} not found")
 try:
@@ -24,8 +27,9 @@ try:
 except ImportError:
     skip("nibabel not installed")
 
-prefix = os.path.abspath("prefix")
-shutil.rmtree(prefix, ignore_errors=True)
+# Outside the build tree: a program inside it may also load the build tree's modules.
+prefix = tempfile.mkdtemp(prefix="vp-install-")
+atexit.register(shutil.rmtree, prefix, True)
 r = subprocess.run(["cmake", "--install", build, "--prefix", prefix], capture_output=True, text=True)
 check(r.returncode == 0, f"cmake --install: {r.stderr}")
 pcs = glob.glob(f"{prefix}/**/pkgconfig/voxphantom.pc", recursive=True)
@@ -89,6 +93,13 @@ int main(void)
     }
     for (int i = 0; i < v.tissues.n; i++) printf("%u %s\n", v.tissues.rows[i].id, v.tissues.rows[i].name);
     vp_labels_free(&v);
+    /* a 4 x 2 RGB gradient through the image module */
+    unsigned char rgb[4 * 2 * 3];
+    for (int i = 0; i < 4 * 2 * 3; i++) rgb[i] = (unsigned char)(10 * i);
+    if (vp_image_write_rgb8("grad.png", 4, 2, rgb)) {
+        fprintf(stderr, "user: %s\n", vp_error_message());
+        return 1;
+    }
     return 0;
 }
 ''')
@@ -111,4 +122,46 @@ if r.returncode == 0:
         exact_core, exact_shell = 4 / 3 * np.pi * 20**3, 4 / 3 * np.pi * (40**3 - 20**3)
         check(abs(v_core / exact_core - 1) < 0.03, f"core volume {v_core:.0f} vs {exact_core:.0f} mm^3")
         check(abs(v_shell / exact_shell - 1) < 0.03, f"shell volume {v_shell:.0f} vs {exact_shell:.0f} mm^3")
+    if r.returncode == 0:
+        o = subprocess.run(["oiiotool", "--dumpdata:empty=1", "grad.png"], capture_output=True, text=True)
+        vals = [int(x) for line in o.stdout.splitlines() if "Pixel (" in line
+                for x in line.split(":", 1)[1].split("(")[0].split()]
+        check(vals == [10 * i for i in range(24)], f"grad.png read back by oiiotool: {vals} {o.stderr}")
+
+
+def loaded(args, env_extra=None):
+    """The shared objects the dynamic loader opened for the installed command (LD_DEBUG=files)."""
+    e = dict(os.environ, LD_DEBUG="files", LD_DEBUG_OUTPUT=os.path.abspath("ld"), **(env_extra or {}))
+    for f in glob.glob("ld.*"):
+        os.remove(f)
+    p = subprocess.run([f"{prefix}/bin/voxphantom", *args], capture_output=True, text=True, env=e)
+    check(p.returncode == 0, f"voxphantom {args}: {p.stderr}")
+    text = "".join(open(f).read() for f in glob.glob("ld.*"))
+    return set(re.findall(r"file=(\S+)\s+\[\d+\];\s+(?:dynamically\s+)?loaded by", text)) | \
+        set(re.findall(r"calling init: (\S+)", text))
+
+
+# The installed command: no OpenImageIO for a command without images; the prefix's module for one with.
+objs = loaded(["info", "sphere.nii.gz"])
+check(not any("OpenImageIO" in o or "vp_image_oiio" in o for o in objs),
+      f"info loads no image library: {sorted(o for o in objs if 'Image' in o or 'vp_' in o)}")
+shutil.rmtree("cryo", ignore_errors=True)
+objs = loaded(["cryosim", "sphere.nii.gz", "-o", "cryo"])
+mods = sorted(o for o in objs if "libvp_image_oiio" in o)
+check(len(mods) >= 1 and all(os.path.realpath(m).startswith(os.path.realpath(prefix)) for m in mods),
+      f"cryosim loads the installed module: {mods}")
+check(len(glob.glob("cryo/slice_*.png")) > 0, "cryosim wrote slices")
+# Without its module an image command fails with one line naming it; others still run.
+moved = glob.glob(f"{prefix}/lib*/voxphantom/libvp_image_oiio.so") + glob.glob(f"{prefix}/lib/*/voxphantom/libvp_image_oiio.so")
+check(len(moved) == 1, f"one installed module: {moved}")
+if moved:
+    os.rename(moved[0], moved[0] + ".off")
+    shutil.rmtree("cryo2", ignore_errors=True)
+    p = subprocess.run([f"{prefix}/bin/voxphantom", "cryosim", "sphere.nii.gz", "-o", "cryo2"], capture_output=True,
+                       text=True)
+    lines = p.stderr.strip().splitlines()
+    check(p.returncode != 0 and len(lines) == 1 and "libvp_image_oiio.so" in lines[0],
+          f"missing module: exit {p.returncode}, {p.stderr!r}")
+    check(not os.path.exists("cryo2") or not os.listdir("cryo2"), "no partial output without the module")
+    os.rename(moved[0] + ".off", moved[0])
 done()

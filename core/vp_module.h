@@ -1,0 +1,26 @@
+/* Optional parts of the program loaded on first use (dlopen): a library that only some commands
+ * need (OpenImageIO pulls in about 260 shared libraries, a quarter of a second of every process
+ * start) lives in a module of its own, so `voxphantom info` or `leadfield-eval` never loads it.
+ * A module is a shared object libvp_NAME.so exporting one C function, NAME_v1, that returns its
+ * table of entry points; it calls nothing of ours back (errors come back as text), so it needs
+ * none of our symbols and works the same under the command, the tests and libvoxphantom.so. */
+#ifndef VP_MODULE_H
+#define VP_MODULE_H
+
+#include "vp_error.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The module's entry function NAME_v1 (e.g. "image_oiio"), loading libvp_NAME.so once per
+ * process. Searched in this order: the folder $VP_MODULE_DIR; beside the object holding this
+ * code, ../LIBDIR/voxphantom (the installed command in bin/) and voxphantom/ (the installed
+ * library in lib/); the build tree's modules/ folder, for programs inside the build tree. NULL with a one-line error naming the
+ * module and every place searched when it is nowhere or does not load. Thread-safe. */
+void *vp_module_entry(const char *name);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
