@@ -1,48 +1,99 @@
 /* Red-black Gauss-Seidel on a span level, in place. Cells of one colour couple only to the
- * other colour, so each half-sweep is one parallel loop over rows. The sweep order (red-black
- * before, black-red after the coarse correction) makes the V/W-cycle a symmetric operator, as CG
- * requires. */
+ * other colour, so a sweep is exact whatever the order of its rows as long as every cell of the
+ * second colour sees its neighbours' new first-colour values and every first-colour cell the old
+ * second-colour ones. The sweep order (red-black before, black-red after the coarse correction)
+ * makes the V/W-cycle a symmetric operator, as CG requires.
+ *
+ * One pass instead of two (a wavefront): the planes are cut into blocks; in a block, row s of the
+ * second colour is updated right after row s + n1 of the first (one plane ahead), while that
+ * plane's data are still in cache, so each cell is read from memory once per sweep. The first
+ * colour of each block's first and last planes is updated beforehand (phase 1): the rows of the
+ * neighbouring blocks that the wavefront reads across a block boundary are then final (first
+ * colour) or still old (second colour), as the two-pass sweep has them, whatever order the
+ * threads take the blocks in. The result is the two-pass sweep's, bit for bit. */
+#include <omp.h>
 #include <stdlib.h>
 
 #include "vp_mg.h"
 
-/* dot != NULL: also returns b . z after the sweep (the preconditioned residual's r.z for CG,
- * saving CG a pass over r and z) */
-static double half_sweep(const vp_mg_level *L, const double *b, float *z, int colour, int dot)
+/* The half-sweep of one colour on row r (from_zero: z taken as 0 on entry, the other colour's
+ * cells set to 0); with bz != NULL adds b . z of the row after the update. buf: max_span + 2. */
+static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z, int colour, int from_zero,
+                       float *buf, double *bz)
 {
+    vp_mg_seg seg[9];
+    const int ns = vp_mg_row_segments(L, r, z, seg);
     const size_t n1 = (size_t)L->n[1];
-    double bz = 0;
-#pragma omp parallel if (L->ncell > VP_MG_PAR_MIN) reduction(+ : bz)
-    {
+    const int parity = (int)((r % n1 + r / n1 + (size_t)colour) & 1);
+    for (int p = 0; p < ns; p++) {
+        const vp_mg_seg *q = &seg[p];
+        float *zq = z + q->s;
+        const double *bq = b + q->s;
+        const long m = q->hi - q->lo;
+        const long first = (q->lo - parity) & 1;
+        if (from_zero) { /* the first colour sees zero neighbours: z = b / diag */
+#pragma omp simd
+            for (long t = 0; t < m; t++) {
+                float d = q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
+                const int ok = (q->dg[t] >= 0) & (d > 0) & ((t & 1) == first);
+                const float v = (float)bq[t] / (ok ? d : 1.0f);
+                zq[t] = ok ? v : 0.0f;
+            }
+            continue;
+        }
         /* the update is computed for every cell of a segment (one vectorised loop) and stored for
          * one colour only: cheaper than a strided scalar loop */
-        float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
-#pragma omp for schedule(dynamic, 16)
-        for (size_t r = 0; r < L->nrow; r++) {
-            vp_mg_seg seg[9];
-            int ns = vp_mg_row_segments(L, r, z, seg);
-            const int parity = (int)((r % n1 + r / n1 + (size_t)colour) & 1);
-            for (int p = 0; p < ns; p++) {
-                const vp_mg_seg *q = &seg[p];
-                float *zq = z + q->s;
-                const double *bq = b + q->s;
-                const long m = q->hi - q->lo;
 #pragma omp simd
-                for (long t = 0; t < m; t++) {
-                    float d, o;
-                    vp_mg_seg_cell_f(q, t, &d, &o);
-                    const int ok = (q->dg[t] >= 0) & (d > 0);
-                    const float v = ((float)bq[t] + o) / (ok ? d : 1.0f); /* no division by 0 to guard */
-                    buf[t] = ok ? v : 0.0f;
-                }
-                const long first = (q->lo - parity) & 1;
-                if (dot) {
-                    double acc = 0;
+        for (long t = 0; t < m; t++) {
+            float d, o;
+            vp_mg_seg_cell_f(q, t, &d, &o);
+            const int ok = (q->dg[t] >= 0) & (d > 0);
+            const float v = ((float)bq[t] + o) / (ok ? d : 1.0f); /* no division by 0 to guard */
+            buf[t] = ok ? v : 0.0f;
+        }
+        if (bz) {
+            double acc = 0;
 #pragma omp simd reduction(+ : acc)
-                    for (long t = 0; t < m; t++) acc += bq[t] * (double)((t & 1) == first ? buf[t] : q->x[t]);
-                    bz += acc;
-                }
-                for (long t = first; t < m; t += 2) zq[t] = buf[t];
+            for (long t = 0; t < m; t++) acc += bq[t] * (double)((t & 1) == first ? buf[t] : q->x[t]);
+            *bz += acc;
+        }
+        for (long t = first; t < m; t += 2) zq[t] = buf[t];
+    }
+}
+
+/* One sweep, colour c0 first; from_zero: z = 0 on entry (it need not be cleared); dot: returns
+ * b . z after the sweep (the preconditioned residual's r.z for CG, saving CG a pass), else 0. */
+static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int from_zero, int dot)
+{
+    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2];
+    const int par = L->ncell > VP_MG_PAR_MIN;
+    /* about four blocks per thread for the dynamic schedule (a starved thread's share moves),
+     * thick enough that phase 1 rereads little: 2 of every bk planes */
+    const size_t nt = par ? (size_t)omp_get_max_threads() : 1;
+    size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
+    if (bk < 8) bk = 8;
+    const size_t nb = (n2 + bk - 1) / bk;
+    if (from_zero) z[0] = z[L->ncell + 1] = 0;
+    double bz = 0;
+#pragma omp parallel if (par) reduction(+ : bz)
+    {
+        float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
+        /* phase 1: the first colour on the first and last plane of every block */
+#pragma omp for schedule(dynamic, 16)
+        for (size_t q = 0; q < 2 * nb * n1; q++) {
+            const size_t blk = q / (2 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+            const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
+            if ((q / n1) & 1 && k == k0) continue;
+            row_update(L, q % n1 + n1 * k, b, z, c0, from_zero, buf, NULL);
+        }
+        /* phase 2: the wavefront, the first colour one plane ahead of the second */
+#pragma omp for schedule(dynamic, 1)
+        for (size_t blk = 0; blk < nb; blk++) {
+            const size_t k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+            const size_t r0 = k0 * n1, r1 = k1 * n1;
+            for (size_t s = r0; s < r1; s++) {
+                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, from_zero, buf, NULL);
+                row_update(L, s, b, z, 1 - c0, 0, buf, dot ? &bz : NULL);
             }
         }
         free(buf);
@@ -50,47 +101,20 @@ static double half_sweep(const vp_mg_level *L, const double *b, float *z, int co
     return bz;
 }
 
-/* The first forward sweep from z = 0: the red cells see zero neighbours (z = b / diag), the
- * black ones are then a normal half-sweep; no clearing pass and no neighbour reads needed. */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
 {
-    const size_t n1 = (size_t)L->n[1];
-    z[0] = z[L->ncell + 1] = 0;
-#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) {
-        vp_mg_seg seg[9];
-        int ns = vp_mg_row_segments(L, r, z, seg);
-        const int parity = (int)((r % n1 + r / n1) & 1);
-        for (int p = 0; p < ns; p++) {
-            const vp_mg_seg *q = &seg[p];
-            float *zq = z + q->s;
-            const double *bq = b + q->s;
-            const long m = q->hi - q->lo;
-            const long red = (q->lo - parity) & 1;
-#pragma omp simd
-            for (long t = 0; t < m; t++) {
-                float d = q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
-                const int ok = (q->dg[t] >= 0) & (d > 0) & ((t & 1) == red);
-                const float v = (float)bq[t] / (ok ? d : 1.0f);
-                zq[t] = ok ? v : 0.0f;
-            }
-        }
-    }
-    half_sweep(L, b, z, 1, 0);
+    sweep(L, b, z, 0, 1, 0);
 }
 
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    half_sweep(L, b, z, forward ? 0 : 1, 0);
-    half_sweep(L, b, z, forward ? 1 : 0, 0);
+    sweep(L, b, z, forward ? 0 : 1, 0, 0);
 }
 
 double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    half_sweep(L, b, z, forward ? 0 : 1, 0);
-    return half_sweep(L, b, z, forward ? 1 : 0, 1);
+    return sweep(L, b, z, forward ? 0 : 1, 0, 1);
 }
-
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
 {
 #pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
