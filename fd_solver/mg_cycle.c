@@ -27,11 +27,15 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     }
     vp_mg_level *C = &mg->lev[l + 1];
     const int nu = l ? mg->nu_coarse : mg->nu;
-    if (nu > 0) vp_mg_smooth_from_zero(L, b, z);
-    else memset(z, 0, (L->ncell + 2) * sizeof *z);
-    for (int s = 1; s < nu; s++) vp_mg_smooth(L, b, z, 1);
+    /* the last pre-smoothing sweep restricts its residual on the way (one pass over the level) */
+    if (nu > 1) vp_mg_smooth_from_zero(L, b, z);
+    for (int s = 1; s < nu - 1; s++) vp_mg_smooth(L, b, z, 1);
     double t1 = vp_time_now();
-    vp_mg_restrict_residual(L, b, z, C, C->b);
+    if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1, C, C->b);
+    else {
+        memset(z, 0, (L->ncell + 2) * sizeof *z);
+        vp_mg_restrict_residual(L, b, z, C, C->b);
+    }
     double t2 = vp_time_now();
     solve_level(mg, l + 1, C->b, C->z);
     double t3 = vp_time_now();

@@ -62,22 +62,29 @@ static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z
 }
 
 /* One sweep, colour c0 first; from_zero: z = 0 on entry (it need not be cleared); dot: returns
- * b . z after the sweep (the preconditioned residual's r.z for CG, saving CG a pass), else 0. */
-static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int from_zero, int dot)
+ * b . z after the sweep (the preconditioned residual's r.z for CG, saving CG a pass), else 0.
+ * C != NULL: then bc = P^T (b - A z) of the swept z, the coarse rows of a block's inner coarse
+ * planes on the wavefront (a third row, one plane behind the second colour), those of its first
+ * and last coarse planes after it (their fine rows need the neighbouring blocks' final z). */
+static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int from_zero, int dot,
+                    const vp_mg_level *C, double *bc)
 {
-    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2];
+    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = C ? (size_t)C->n[1] : 0;
     const int par = L->ncell > VP_MG_PAR_MIN;
     /* about four blocks per thread for the dynamic schedule (a starved thread's share moves),
-     * thick enough that phase 1 rereads little: 2 of every bk planes */
+     * thick enough that phase 1 rereads little: 2 of every bk planes; even, so that a coarse
+     * plane never straddles two blocks */
     const size_t nt = par ? (size_t)omp_get_max_threads() : 1;
     size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
     if (bk < 8) bk = 8;
+    bk += bk & 1;
     const size_t nb = (n2 + bk - 1) / bk;
     if (from_zero) z[0] = z[L->ncell + 1] = 0;
     double bz = 0;
 #pragma omp parallel if (par) reduction(+ : bz)
     {
         float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
+        double *res = C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
         /* phase 1: the first colour on the first and last plane of every block */
 #pragma omp for schedule(dynamic, 16)
         for (size_t q = 0; q < 2 * nb * n1; q++) {
@@ -94,27 +101,50 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int
             for (size_t s = r0; s < r1; s++) {
                 if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, from_zero, buf, NULL);
                 row_update(L, s, b, z, 1 - c0, 0, buf, dot ? &bz : NULL);
+                if (!C || s < r0 + n1) continue;
+                /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
+                 * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
+                const size_t f = s - n1, jf = f % n1, kf = f / n1;
+                if ((kf & 1) && kf >= k0 + 3 && kf + 2 <= k1 && ((jf & 1) || jf + 1 == n1))
+                    vp_mg_restrict_row(L, b, z, C, jf / 2 + nc1 * (kf / 2), bc, res);
+            }
+        }
+        /* phase 3: the restriction of every block's first and last coarse plane */
+        if (C) {
+#pragma omp for schedule(dynamic, 16)
+            for (size_t q = 0; q < 2 * nb * nc1; q++) {
+                const size_t blk = q / (2 * nc1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+                const size_t K = (q / nc1) & 1 ? (k1 - 1) / 2 : k0 / 2;
+                if ((q / nc1) & 1 && K == k0 / 2) continue;
+                vp_mg_restrict_row(L, b, z, C, q % nc1 + nc1 * K, bc, res);
             }
         }
         free(buf);
+        free(res);
     }
     return bz;
 }
 
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
 {
-    sweep(L, b, z, 0, 1, 0);
+    sweep(L, b, z, 0, 1, 0, NULL, NULL);
 }
 
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    sweep(L, b, z, forward ? 0 : 1, 0, 0);
+    sweep(L, b, z, forward ? 0 : 1, 0, 0, NULL, NULL);
 }
 
 double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    return sweep(L, b, z, forward ? 0 : 1, 0, 1);
+    return sweep(L, b, z, forward ? 0 : 1, 0, 1, NULL, NULL);
 }
+void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
+                           double *bc)
+{
+    sweep(L, b, z, 0, from_zero, 0, C, bc);
+}
+
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
 {
 #pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)

@@ -10,44 +10,48 @@
 
 static inline size_t row_len(const vp_mg_level *L, size_t r) { return L->off[r + 1] - L->off[r]; }
 
+void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
+                        double *bc, double *res)
+{
+    const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
+    size_t lenc = row_len(C, R);
+    if (!lenc) return;
+    const long basec = (long)C->off[R] - C->a[R];
+    memset(bc + C->off[R], 0, lenc * sizeof *bc);
+    const size_t J = R % nc1, K = R / nc1;
+    for (int dk = 0; dk < 2; dk++)
+        for (int dj = 0; dj < 2; dj++) {
+            size_t jf = 2 * J + (size_t)dj, kf = 2 * K + (size_t)dk;
+            if (jf >= nf1 || kf >= (size_t)F->n[2]) continue;
+            vp_mg_seg seg[9];
+            int ns = vp_mg_row_segments(F, jf + nf1 * kf, z, seg);
+            for (int p = 0; p < ns; p++) {
+                const vp_mg_seg *q = &seg[p];
+                const long m = q->hi - q->lo;
+                const double *bq = b + q->s;
+#pragma omp simd
+                for (long t = 0; t < m; t++) {
+                    float d, o; /* preconditioner only: float arithmetic (see vp_mg_seg_cell_f) */
+                    vp_mg_seg_cell_f(q, t, &d, &o);
+                    res[t] = q->dg[t] >= 0 ? (double)((float)bq[t] - (d * q->x[t] - o)) : 0.0;
+                }
+                long t = 0;
+                double *bcq = bc + basec;
+                if (q->lo & 1) bcq[q->lo / 2] += res[t++];
+                for (; t + 1 < m; t += 2) bcq[(q->lo + t) / 2] += res[t] + res[t + 1];
+                if (t < m) bcq[(q->lo + t) / 2] += res[t];
+            }
+        }
+}
+
 void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C,
                              double *bc)
 {
-    const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
 #pragma omp parallel if (F->ncell > VP_MG_PAR_MIN)
     {
         double *res = malloc(((size_t)F->max_span + 2) * sizeof *res);
 #pragma omp for schedule(dynamic, 8)
-        for (size_t R = 0; R < C->nrow; R++) {
-            size_t lenc = row_len(C, R);
-            if (!lenc) continue;
-            const long basec = (long)C->off[R] - C->a[R];
-            memset(bc + C->off[R], 0, lenc * sizeof *bc);
-            const size_t J = R % nc1, K = R / nc1;
-            for (int dk = 0; dk < 2; dk++)
-                for (int dj = 0; dj < 2; dj++) {
-                    size_t jf = 2 * J + (size_t)dj, kf = 2 * K + (size_t)dk;
-                    if (jf >= nf1 || kf >= (size_t)F->n[2]) continue;
-                    vp_mg_seg seg[9];
-                    int ns = vp_mg_row_segments(F, jf + nf1 * kf, z, seg);
-                    for (int p = 0; p < ns; p++) {
-                        const vp_mg_seg *q = &seg[p];
-                        const long m = q->hi - q->lo;
-                        const double *bq = b + q->s;
-#pragma omp simd
-                        for (long t = 0; t < m; t++) {
-                            float d, o; /* preconditioner only: float arithmetic (see vp_mg_seg_cell_f) */
-                            vp_mg_seg_cell_f(q, t, &d, &o);
-                            res[t] = q->dg[t] >= 0 ? (double)((float)bq[t] - (d * q->x[t] - o)) : 0.0;
-                        }
-                        long t = 0;
-                        double *bcq = bc + basec;
-                        if (q->lo & 1) bcq[q->lo / 2] += res[t++];
-                        for (; t + 1 < m; t += 2) bcq[(q->lo + t) / 2] += res[t] + res[t + 1];
-                        if (t < m) bcq[(q->lo + t) / 2] += res[t];
-                    }
-                }
-        }
+        for (size_t R = 0; R < C->nrow; R++) vp_mg_restrict_row(F, b, z, C, R, bc, res);
         free(res);
     }
 }

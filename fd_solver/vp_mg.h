@@ -210,6 +210,10 @@ void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
 double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward);
 /* The same forward sweep starting from z = 0 (z need not be cleared). */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
+/* A forward sweep (from z = 0 when from_zero) and then bc = P^T (b - A z), in one pass over the
+ * level: vp_mg_smooth or vp_mg_smooth_from_zero followed by vp_mg_restrict_residual, bit for bit. */
+void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
+                           double *bc);
 /* w = b - A z. */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
@@ -217,6 +221,9 @@ void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, doubl
 /* bc = P^T (b - A z): residual of the fine level summed over each 2x2x2 aggregate. */
 void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C,
                              double *bc);
+/* The same for coarse row R only (bc's other rows untouched); res: F->max_span + 2 doubles. */
+void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
+                        double *bc, double *res);
 /* z += scale * P zc (piecewise constant). */
 void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale);
 /* Galerkin coarse level C = P^T A P of F: coarse face conductance = sum of the fine ones crossing
