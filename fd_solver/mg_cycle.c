@@ -39,11 +39,14 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     double t2 = vp_time_now();
     solve_level(mg, l + 1, C->b, C->z);
     double t3 = vp_time_now();
-    vp_mg_prolong_add(L, z, C, C->z, mg->scale);
+    /* the prolongation rides on the first post-smoothing sweep's pass */
+    if (!nu) vp_mg_prolong_add(L, z, C, C->z, mg->scale);
     double t4 = vp_time_now();
     for (int s = 0; s < nu; s++) {
-        if (dot && s == nu - 1) *dot = vp_mg_smooth_dot(L, b, z, 0);
-        else vp_mg_smooth(L, b, z, 0);
+        const int last = dot && s == nu - 1;
+        double d = s == 0 ? vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, last)
+                          : last ? vp_mg_smooth_dot(L, b, z, 0) : (vp_mg_smooth(L, b, z, 0), 0.0);
+        if (last) *dot = d;
     }
     double t5 = vp_time_now();
     L->t_smooth += (t1 - t0) + (t5 - t4);

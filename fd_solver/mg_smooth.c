@@ -61,16 +61,27 @@ static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z
     }
 }
 
-/* One sweep, colour c0 first; from_zero: z = 0 on entry (it need not be cleared); dot: returns
- * b . z after the sweep (the preconditioned residual's r.z for CG, saving CG a pass), else 0.
- * C != NULL: then bc = P^T (b - A z) of the swept z, the coarse rows of a block's inner coarse
- * planes on the wavefront (a third row, one plane behind the second colour), those of its first
- * and last coarse planes after it (their fine rows need the neighbouring blocks' final z). */
-static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int from_zero, int dot,
-                    const vp_mg_level *C, double *bc)
+/* One sweep and what rides on its pass over the level. */
+typedef struct {
+    int c0;                 /* the colour updated first */
+    int from_zero;          /* z = 0 on entry (it need not be cleared) */
+    int dot;                /* return b . z after the sweep (CG's r.z, saving CG a pass) */
+    const vp_mg_level *C;   /* != NULL: after the sweep bc = P^T (b - A z) on C */
+    double *bc;
+    const vp_mg_level *Cp;  /* != NULL: before the sweep z += scale * P zc from Cp */
+    const float *zc;
+    double scale;
+} sweep_job;
+
+/* The rows of the prolongation: a block's first two and last two planes before the sweep (phase
+ * 0: what phase 1 reads across block boundaries), the others two planes ahead of the second
+ * colour on the wavefront. The restriction: the coarse rows of a block's inner coarse planes
+ * one plane behind the second colour, those of its first and last coarse planes after the sweep
+ * (phase 3: their fine rows need the neighbouring blocks' final z). */
+static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
 {
-    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = C ? (size_t)C->n[1] : 0;
-    const int par = L->ncell > VP_MG_PAR_MIN;
+    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = w->C ? (size_t)w->C->n[1] : 0;
+    const int par = L->ncell > VP_MG_PAR_MIN, c0 = w->c0;
     /* about four blocks per thread for the dynamic schedule (a starved thread's share moves),
      * thick enough that phase 1 rereads little: 2 of every bk planes; even, so that a coarse
      * plane never straddles two blocks */
@@ -79,19 +90,28 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int
     if (bk < 8) bk = 8;
     bk += bk & 1;
     const size_t nb = (n2 + bk - 1) / bk;
-    if (from_zero) z[0] = z[L->ncell + 1] = 0;
+    if (w->from_zero) z[0] = z[L->ncell + 1] = 0;
     double bz = 0;
 #pragma omp parallel if (par) reduction(+ : bz)
     {
         float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
-        double *res = C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
+        double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
+        if (w->Cp) { /* phase 0 */
+#pragma omp for schedule(dynamic, 16)
+            for (size_t q = 0; q < 4 * nb * n1; q++) {
+                const size_t blk = q / (4 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+                const size_t which = (q / n1) % 4, k = which < 2 ? k0 + which : k1 + which - 4;
+                if (k >= k1 || (which >= 2 && k < k0 + 2)) continue; /* (outside, or done as which 0, 1) */
+                vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, q % n1 + n1 * k);
+            }
+        }
         /* phase 1: the first colour on the first and last plane of every block */
 #pragma omp for schedule(dynamic, 16)
         for (size_t q = 0; q < 2 * nb * n1; q++) {
             const size_t blk = q / (2 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
             const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
             if ((q / n1) & 1 && k == k0) continue;
-            row_update(L, q % n1 + n1 * k, b, z, c0, from_zero, buf, NULL);
+            row_update(L, q % n1 + n1 * k, b, z, c0, w->from_zero, buf, NULL);
         }
         /* phase 2: the wavefront, the first colour one plane ahead of the second */
 #pragma omp for schedule(dynamic, 1)
@@ -99,24 +119,24 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int
             const size_t k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
             const size_t r0 = k0 * n1, r1 = k1 * n1;
             for (size_t s = r0; s < r1; s++) {
-                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, from_zero, buf, NULL);
-                row_update(L, s, b, z, 1 - c0, 0, buf, dot ? &bz : NULL);
-                if (!C || s < r0 + n1) continue;
+                if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
+                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, buf, NULL);
+                row_update(L, s, b, z, 1 - c0, 0, buf, w->dot ? &bz : NULL);
+                if (!w->C || s < r0 + n1) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
                  * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
                 const size_t f = s - n1, jf = f % n1, kf = f / n1;
                 if ((kf & 1) && kf >= k0 + 3 && kf + 2 <= k1 && ((jf & 1) || jf + 1 == n1))
-                    vp_mg_restrict_row(L, b, z, C, jf / 2 + nc1 * (kf / 2), bc, res);
+                    vp_mg_restrict_row(L, b, z, w->C, jf / 2 + nc1 * (kf / 2), w->bc, res);
             }
         }
-        /* phase 3: the restriction of every block's first and last coarse plane */
-        if (C) {
+        if (w->C) { /* phase 3 */
 #pragma omp for schedule(dynamic, 16)
             for (size_t q = 0; q < 2 * nb * nc1; q++) {
                 const size_t blk = q / (2 * nc1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
                 const size_t K = (q / nc1) & 1 ? (k1 - 1) / 2 : k0 / 2;
                 if ((q / nc1) & 1 && K == k0 / 2) continue;
-                vp_mg_restrict_row(L, b, z, C, q % nc1 + nc1 * K, bc, res);
+                vp_mg_restrict_row(L, b, z, w->C, q % nc1 + nc1 * K, w->bc, res);
             }
         }
         free(buf);
@@ -127,22 +147,34 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, int c0, int
 
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
 {
-    sweep(L, b, z, 0, 1, 0, NULL, NULL);
+    const sweep_job w = {.c0 = 0, .from_zero = 1};
+    sweep(L, b, z, &w);
 }
 
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    sweep(L, b, z, forward ? 0 : 1, 0, 0, NULL, NULL);
+    const sweep_job w = {.c0 = !forward};
+    sweep(L, b, z, &w);
 }
 
 double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
 {
-    return sweep(L, b, z, forward ? 0 : 1, 0, 1, NULL, NULL);
+    const sweep_job w = {.c0 = !forward, .dot = 1};
+    return sweep(L, b, z, &w);
 }
+
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
                            double *bc)
 {
-    sweep(L, b, z, 0, from_zero, 0, C, bc);
+    const sweep_job w = {.c0 = 0, .from_zero = from_zero, .C = C, .bc = bc};
+    sweep(L, b, z, &w);
+}
+
+double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                            double scale, int dot)
+{
+    const sweep_job w = {.c0 = 1, .dot = dot, .Cp = C, .zc = zc, .scale = scale};
+    return sweep(L, b, z, &w);
 }
 
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)

@@ -56,20 +56,23 @@ void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float 
     }
 }
 
-void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale)
+void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
 {
     const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
+    size_t len = row_len(F, r);
+    if (!len) return;
+    size_t R = (r % nf1) / 2 + nc1 * ((r / nf1) / 2);
+    const long basec = (long)C->off[R] - C->a[R];
+    const int a = F->a[r];
+    const size_t s0 = F->off[r];
+    for (size_t t = 0; t < len; t++)
+        if (F->dg[s0 + t] >= 0) z[s0 + t] += (float)(scale * zc[basec + (a + (long)t) / 2]);
+}
+
+void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale)
+{
 #pragma omp parallel for schedule(dynamic, 16) if (F->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < F->nrow; r++) {
-        size_t len = row_len(F, r);
-        if (!len) continue;
-        size_t R = (r % nf1) / 2 + nc1 * ((r / nf1) / 2);
-        const long basec = (long)C->off[R] - C->a[R];
-        const int a = F->a[r];
-        const size_t s0 = F->off[r];
-        for (size_t t = 0; t < len; t++)
-            if (F->dg[s0 + t] >= 0) z[s0 + t] += (float)(scale * zc[basec + (a + (long)t) / 2]);
-    }
+    for (size_t r = 0; r < F->nrow; r++) vp_mg_prolong_row(F, z, C, zc, scale, r);
 }
 
 vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C)

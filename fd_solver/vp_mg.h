@@ -214,6 +214,10 @@ void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
  * level: vp_mg_smooth or vp_mg_smooth_from_zero followed by vp_mg_restrict_residual, bit for bit. */
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
                            double *bc);
+/* z += scale * P zc, then a backward sweep (returning b . z after it when dot), in one pass:
+ * vp_mg_prolong_add followed by vp_mg_smooth(_dot)(L, b, z, 0), bit for bit. */
+double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                            double scale, int dot);
 /* w = b - A z. */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
@@ -226,6 +230,8 @@ void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, c
                         double *bc, double *res);
 /* z += scale * P zc (piecewise constant). */
 void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale);
+/* The same on fine row r only. */
+void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r);
 /* Galerkin coarse level C = P^T A P of F: coarse face conductance = sum of the fine ones crossing
  * the coarse face, coarse dg = sum of the fine dg (cells outside the solve excluded). */
 vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C);
