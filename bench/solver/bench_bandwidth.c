@@ -14,18 +14,21 @@
  *   bench_bandwidth [model:res_mm] [reps]     (default head:2, 3)
  *
  * Bytes per stored cell of a level (g: 3 float face conductances, dg: float, b: double right-hand
- * side, z: float correction; Nc: cells of the next coarser level):
- *   half-sweep of red-black GS   read g, dg, b, z; write z                  12+4+8+4+4 = 32
- *   first half-sweep from z = 0  read g, dg, b; write z                                  28
- *   restriction of the residual  read g, dg, b, z (per fine cell); write bc (8 per Nc)   28
- *   prolongation                 read dg, z, zc (4 per Nc); write z                      12
- *   W-cycle second visit         residual: read g, dg, b, z; write w (double)            36
- *                                z += z2: read z, z2; write z                            12
- *   CG iteration (fine level)    A p: read g, dg, p; write q (double)                    28
- *                                x += a p, r -= a q, r.r: read x, p, r, q; write x, r    44
- *                                p = z + beta p: read z, p; write p                      12
- * A visit of a level with nu sweeps smooths 28 + 32 + 64 (nu - 1) before and 64 nu after the
- * coarse correction. The fine level's CG time is the solve time less the levels' timers. */
+ * side, z: float correction; Nc: cells of the next coarser level). A red-black sweep is one pass
+ * (a wavefront: mg_smooth.c), the restriction rides on the last sweep before the coarse
+ * correction and the prolongation on the first after it, reading from cache:
+ *   sweep of red-black GS              read g, dg, b, z; write z              12+4+8+4+4 = 32
+ *   first sweep from z = 0             read g, dg, b; write z                             28
+ *   + restriction (last sweep before)  write bc                                      + 8 Nc
+ *   + prolongation (first sweep after) read zc                                       + 4 Nc
+ *   W-cycle second visit               residual: read g, dg, b, z; write w (double)       36
+ *                                      z += z2: read z, z2; write z                       12
+ *   CG iteration (fine level)          A p: read g, dg, p; write q (double)               28
+ *                                      x += a p, r -= a q, r.r: read x, p, r, q; write x, r 44
+ *                                      p = z + beta p: read z, p; write p                 12
+ * A visit of a level with nu >= 1 sweeps moves 28 + 32 (nu - 1) before and 32 nu after the
+ * coarse correction, + 12 Nc. The fine level's CG time is the solve time less the levels'
+ * timers. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -136,9 +139,8 @@ int main(int argc, char **argv)
         const int nu = l ? mg->nu_coarse : mg->nu;
         const double visits = (double)L->n_visits;
         const double second = l ? visits / mg->gamma * (mg->gamma - 1) : 0; /* W-cycle second visits */
-        double bytes = visits * (nu ? (28 + 32 + 64.0 * (nu - 1) + 64.0 * nu) * nf : 0); /* smoothing */
-        bytes += visits * (28 * nf + 8 * nc);                                           /* restriction */
-        bytes += visits * (12 * nf + 4 * nc);                                           /* prolongation */
+        double bytes = visits * (nu ? (28 + 32.0 * (nu - 1) + 32.0 * nu) * nf + 12 * nc /* sweeps, transfers */
+                                    : 28 * nf + 8 * nc + 12 * nf + 4 * nc); /* (nu = 0: passes of their own) */
         bytes += second * (36 + 12) * nf;                                               /* second visit */
         const double gb = bytes * 1e-9;
         gb_all += gb;
