@@ -293,7 +293,7 @@ static void phi_row(const vp_solution *sol, int j, int k, int i0, int n, float *
 #define SLAB 8
 
 /* The chosen fields on the field box, slab by slab: each slab's rows computed in parallel, then
- * each file's slab compressed and written (one thread per file). */
+ * each file's slab compressed (slice by slice, in parallel) and written. */
 static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, vp_grid *fg)
 {
     int lo[3], hi[3];
@@ -361,19 +361,11 @@ static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts
             st = vp_error_set(VP_ERR_MEM, "fields: out of memory");
             break;
         }
-        /* one task per file: the NIfTI streams, then the .vdb (its grids are not thread-safe together) */
-        vp_status ts[N_FIELDS + 1] = {VP_OK};
-        char msg[N_FIELDS + 1][512];
-#pragma omp parallel for schedule(dynamic, 1)
-        for (int t = 0; t <= N_FIELDS; t++) {
-            if (t < N_FIELDS && ns[t]) ts[t] = vp_nifti_stream_slab(ns[t], buf[t], nk);
-            if (t == N_FIELDS && vw)
-                for (int f = 0; f < N_FIELDS && !ts[t]; f++)
-                    if (vdb_of[f] >= 0) ts[t] = vp_vdb_fields_slab(vw, vdb_of[f], k0, nk, buf[f]);
-            if (ts[t]) snprintf(msg[t], sizeof msg[t], "%s", vp_error_message());
-        }
-        for (int t = 0; t <= N_FIELDS && !st; t++)
-            if (ts[t]) st = vp_error_set(ts[t], "%s", msg[t]);
+        /* each NIfTI stream compresses its slab's slices on all threads; the .vdb after them */
+        for (int f = 0; f < N_FIELDS && !st; f++)
+            if (ns[f]) st = vp_nifti_stream_slab(ns[f], buf[f], nk);
+        for (int f = 0; f < N_FIELDS && !st && vw; f++)
+            if (vdb_of[f] >= 0) st = vp_vdb_fields_slab(vw, vdb_of[f], k0, nk, buf[f]);
     }
     for (int f = 0; f < N_FIELDS; f++) {
         if (ns[f] && !st) st = vp_nifti_stream_close(ns[f]);

@@ -4,8 +4,11 @@
  * Python's gzip in nibabel) read as one stream (RFC 1952, section 2.2). The NIfTI vector layout
  * puts the component slowest, so components 1 and 2 go to side files appended at the end. The
  * members come from libdeflate, whose level 1 compressed the 1 mm head's |E| and phi slabs 2-3
- * times faster than zlib's level 1 and 1-2% smaller (one-shot buffers: a slab is in memory). */
+ * times faster than zlib's level 1 and 1-2% smaller (one-shot buffers: a slab is in memory). A
+ * slab's members are one per slice and component, compressed on all threads (one compressor
+ * each) when the caller is not in a parallel region, then written in order. */
 #include <errno.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,25 +26,37 @@ struct vp_nifti_stream {
     int gz, level, ncomp;
     size_t nxy, nvox;
     int nz, k;            /* slices in all, slices written */
-    float *buf;           /* one component of one slab */
-    unsigned char *zbuf;  /* its compressed member */
-    struct libdeflate_compressor *dc;
-    size_t cap, zcap;
+    float *buf;           /* .nii: one component of one slab; .nii.gz: one slice per thread */
+    unsigned char *zbuf;  /* .nii.gz: the members of one slab, zstride bytes apart */
+    size_t *zlen;         /* their sizes */
+    size_t cap, zcap, zstride;
+    int nthr;             /* compressors */
+    struct libdeflate_compressor **dc;
 };
 
-static vp_status put_member(vp_nifti_stream *s, FILE *fp, const void *data, size_t n)
+static vp_status write_bytes(vp_nifti_stream *s, FILE *fp, const void *data, size_t n)
 {
-    size_t need = libdeflate_gzip_compress_bound(s->dc, n);
-    if (need > s->zcap) {
-        unsigned char *z = realloc(s->zbuf, need);
-        if (!z) return vp_error_set(VP_ERR_MEM, "%s: out of memory", s->main.target);
-        s->zbuf = z, s->zcap = need;
-    }
-    size_t out = libdeflate_gzip_compress(s->dc, data, n, s->zbuf, s->zcap);
-    if (!out) return vp_error_set(VP_ERR_IO, "%s: compression failed", s->main.target);
-    if (fwrite(s->zbuf, 1, out, fp) != out)
+    if (fwrite(data, 1, n, fp) != n)
         return vp_error_set(VP_ERR_IO, "%s: cannot write: %s", s->main.target, strerror(errno));
     return VP_OK;
+}
+
+/* The header's member (the slabs' come from vp_nifti_stream_slab). */
+static vp_status put_member(vp_nifti_stream *s, FILE *fp, const void *data, size_t n)
+{
+    unsigned char z[2 * VP_NIFTI_HEADER_BYTES + 64];
+    if (libdeflate_gzip_compress_bound(s->dc[0], n) > sizeof z)
+        return vp_error_set(VP_ERR_INTERNAL, "%s: header member too large", s->main.target);
+    size_t out = libdeflate_gzip_compress(s->dc[0], data, n, z, sizeof z);
+    if (!out) return vp_error_set(VP_ERR_IO, "%s: compression failed", s->main.target);
+    return write_bytes(s, fp, z, out);
+}
+
+static void free_stream(vp_nifti_stream *s)
+{
+    for (int t = 0; s->dc && t < s->nthr; t++)
+        if (s->dc[t]) libdeflate_free_compressor(s->dc[t]);
+    free(s->dc), free(s->buf), free(s->zbuf), free(s->zlen), free(s);
 }
 
 vp_status vp_nifti_stream_open(vp_nifti_stream **out, const char *path, const vp_grid *grid, int ncomp,
@@ -74,7 +89,15 @@ vp_status vp_nifti_stream_open(vp_nifti_stream **out, const char *path, const vp
     vp_nifti_header_bytes(nim, hdr);
     nifti_image_free(nim);
     if (gz) {
-        if (!(s->dc = libdeflate_alloc_compressor(s->level))) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
+        s->nthr = omp_in_parallel() ? 1 : omp_get_max_threads();
+        if ((s->dc = calloc((size_t)s->nthr, sizeof *s->dc)))
+            for (int t = 0; t < s->nthr && s->dc; t++)
+                if (!(s->dc[t] = libdeflate_alloc_compressor(s->level))) s->nthr = t; /* (fewer threads then) */
+        if (s->dc && s->nthr) {
+            s->zstride = libdeflate_gzip_compress_bound(s->dc[0], s->nxy * sizeof(float));
+            s->buf = malloc((size_t)s->nthr * s->nxy * sizeof *s->buf);
+        }
+        if (!s->buf) st = vp_error_set(VP_ERR_MEM, "%s: out of memory", path);
         if (!st) st = put_member(s, s->main.fp, hdr, sizeof hdr);
         for (int c = 1; c < ncomp && !st; c++) {
             snprintf(s->side_path[c], sizeof s->side_path[c], "%s.c%d", s->main.tmp, c);
@@ -92,10 +115,51 @@ vp_status vp_nifti_stream_open(vp_nifti_stream **out, const char *path, const vp
     return VP_OK;
 }
 
+/* The slab's members, one per slice and component, on up to s->nthr threads; then in order to
+ * the main and side files. */
+static vp_status slab_gz(vp_nifti_stream *s, const float *data, int nk)
+{
+    const size_t nm = (size_t)s->ncomp * (size_t)nk;
+    if (nm * s->zstride > s->zcap) {
+        unsigned char *z = realloc(s->zbuf, nm * s->zstride);
+        size_t *l = realloc(s->zlen, nm * sizeof *l);
+        if (z) s->zbuf = z;
+        if (l) s->zlen = l;
+        if (!z || !l) return vp_error_set(VP_ERR_MEM, "%s: out of memory", s->main.target);
+        s->zcap = nm * s->zstride;
+    }
+    const int nthr = omp_in_parallel() ? 1 : s->nthr;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(nthr)
+    for (size_t m = 0; m < nm; m++) {
+        const int t = omp_get_thread_num();
+        const size_t c = m / (size_t)nk, z = m % (size_t)nk;
+        const float *slice = data + (size_t)s->ncomp * s->nxy * z;
+        if (s->ncomp > 1) { /* the component's slice, contiguous */
+            float *b = s->buf + (size_t)t * s->nxy;
+            for (size_t q = 0; q < s->nxy; q++) b[q] = slice[(size_t)s->ncomp * q + c];
+            slice = b;
+        }
+        s->zlen[m] = libdeflate_gzip_compress(s->dc[t], slice, s->nxy * sizeof(float), s->zbuf + m * s->zstride,
+                                              s->zstride);
+    }
+    for (size_t m = 0; m < nm; m++) {
+        if (!s->zlen[m]) return vp_error_set(VP_ERR_IO, "%s: compression failed", s->main.target);
+        vp_status st = write_bytes(s, m < (size_t)nk ? s->main.fp : s->side[m / (size_t)nk], s->zbuf + m * s->zstride,
+                                   s->zlen[m]);
+        if (st) return st;
+    }
+    return VP_OK;
+}
+
 vp_status vp_nifti_stream_slab(vp_nifti_stream *s, const float *data, int nk)
 {
     if (nk <= 0 || s->k + nk > s->nz)
         return vp_error_set(VP_ERR_ARG, "%s: slab of %d slices after %d of %d", s->main.target, nk, s->k, s->nz);
+    if (s->gz) {
+        vp_status st = slab_gz(s, data, nk);
+        if (!st) s->k += nk;
+        return st;
+    }
     const size_t nv = s->nxy * (size_t)nk;
     if (s->ncomp > 1 && nv > s->cap) {
         float *b = realloc(s->buf, nv * sizeof *b);
@@ -108,15 +172,10 @@ vp_status vp_nifti_stream_slab(vp_nifti_stream *s, const float *data, int nk)
             for (size_t q = 0; q < nv; q++) s->buf[q] = data[(size_t)s->ncomp * q + (size_t)c];
             comp = s->buf;
         }
-        vp_status st;
-        if (s->gz) {
-            st = put_member(s, c ? s->side[c] : s->main.fp, comp, nv * sizeof(float));
-        } else {
-            long off = (long)(VP_NIFTI_HEADER_BYTES + ((size_t)c * s->nvox + s->nxy * (size_t)s->k) * sizeof(float));
-            st = fseek(s->main.fp, off, SEEK_SET) == 0 && fwrite(comp, sizeof(float), nv, s->main.fp) == nv
-                     ? VP_OK
-                     : vp_error_set(VP_ERR_IO, "%s: cannot write: %s", s->main.target, strerror(errno));
-        }
+        long off = (long)(VP_NIFTI_HEADER_BYTES + ((size_t)c * s->nvox + s->nxy * (size_t)s->k) * sizeof(float));
+        vp_status st = fseek(s->main.fp, off, SEEK_SET) == 0 && fwrite(comp, sizeof(float), nv, s->main.fp) == nv
+                           ? VP_OK
+                           : vp_error_set(VP_ERR_IO, "%s: cannot write: %s", s->main.target, strerror(errno));
         if (st) return st;
     }
     s->k += nk;
@@ -145,8 +204,7 @@ vp_status vp_nifti_stream_close(vp_nifti_stream *s)
     for (int c = 1; c < 3; c++)
         if (s->side[c]) fclose(s->side[c]), remove(s->side_path[c]);
     st = vp_atomic_commit(&s->main);
-    if (s->dc) libdeflate_free_compressor(s->dc);
-    free(s->buf), free(s->zbuf), free(s);
+    free_stream(s);
     return st;
 }
 
@@ -156,6 +214,5 @@ void vp_nifti_stream_abort(vp_nifti_stream *s)
     for (int c = 1; c < 3; c++)
         if (s->side[c]) fclose(s->side[c]), remove(s->side_path[c]);
     vp_atomic_abort(&s->main);
-    if (s->dc) libdeflate_free_compressor(s->dc);
-    free(s->buf), free(s->zbuf), free(s);
+    free_stream(s);
 }
