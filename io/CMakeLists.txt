@@ -2,7 +2,8 @@
 # module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables, HDF5; PNG/JPEG/TIFF through
 # OpenImageIO in a module loaded on first use (oiio/).
 vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson hdf5::hdf5)
-target_link_libraries(vp_io PRIVATE OpenVDB::openvdb)
+target_link_libraries(vp_io PRIVATE OpenVDB::openvdb ${VP_DEFLATE_LIB})
+target_include_directories(vp_io PRIVATE ${VP_DEFLATE_INCLUDE})
 add_subdirectory(oiio)
 if(VP_FUZZ)
   # OpenVDB 10.0's RootNode::readTopology (a header template, so compiled here) loads a byte of
