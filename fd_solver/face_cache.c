@@ -1,10 +1,14 @@
 /* The face compositions of a domain kept between passes (vp_face_geom.h, vp_face_cache_build):
- * composing a face (the tissue pieces along the centre-centre segment and the aperture of a cut
- * face) costs many level-set reads, and an assembly, a power pass or a sensitivity re-solve asks
- * for every face again with only the conductivities changed. Most faces lie inside one tissue:
- * they keep 2 bits; the others keep their pieces. Cells are those of each row of the box from its
- * first to its last conducting cell. */
-#include "vp_face_geom.h"
+ * composing a face (the tissue pieces along the centre-centre segment, the aperture of a cut
+ * face, the moved tangential conductances of its neighbours) costs many level-set reads, and an
+ * assembly, a power pass or a sensitivity re-solve asks for every face again with only the
+ * conductivities changed. Most faces lie inside one tissue: they keep 2 bits; the others keep a
+ * record: their pieces, and a cut face between two tissues its donor geometry (made once here,
+ * however many faces ask), a face that may receive its directions and the body beside air.
+ * Cells are those of each row of the box from its first to its last conducting cell. The build
+ * reads each cell's field values once for the three faces it starts and the next cell's along
+ * the row. */
+#include "face_geom_internal.h"
 
 #include <omp.h>
 #include <stdlib.h>
@@ -15,10 +19,17 @@
 enum { F_NONE = 0, F_ONE = 1, F_REC = 2 }; /* per face: not kept, one piece of the cell's tissue, a record */
 
 typedef struct {
-    uint32_t p0; /* first piece in the pool */
-    uint16_t n;
+    uint32_t p0;    /* first piece in the pool */
+    uint32_t w0;    /* first entry in wpool: a donor's dual-cell fractions (n > 1), a receiver's lin (n = 1) */
     float aperture;
+    float coef;     /* a donor's vp_fg_donor.coef */
+    uint16_t n;
+    uint8_t nw;     /* entries at w0 */
+    uint8_t code;   /* n > 1: DONOR_VALID | t << 1 | (sign > 0) << 3; n = 1: 2 bits per direction q, 1 + qc of
+                       the donor there, 0 none (during the build: 1 for a candidate) */
 } face_rec;
+
+enum { DONOR_VALID = 1 };
 
 struct vp_face_cache {
     const vp_domain *dom;
@@ -30,6 +41,7 @@ struct vp_face_cache {
     uint32_t *idx;     /* per kept cell: its first record (then one per F_REC axis, in axis order) */
     face_rec *rec;
     vp_geom_piece *piece;
+    vp_geom_piece *wpool;
     uint8_t conducts[65536 / 8]; /* bit t: tissue t conducted when the cache was made */
 };
 
@@ -38,37 +50,143 @@ static inline int conducts(const float *sig, uint16_t t) { return sig[t] > 0; }
 typedef struct { /* one thread's records while building */
     face_rec *rec;
     size_t nrec, caprec;
-    vp_geom_piece *piece;
-    size_t npiece, cappiece;
+    vp_geom_piece *piece, *w;
+    size_t npiece, cappiece, nw, capw;
     int fail;
 } pool;
 
-static int pool_add(pool *p, const vp_face_comp *c)
+/* Room for n more entries of a growing array (cap doubling from cap0). */
+static int grow(void **a, size_t *cap, size_t used, size_t n, size_t size, size_t cap0)
 {
-    if (p->nrec == p->caprec) {
-        size_t cap = p->caprec ? 2 * p->caprec : 4096;
-        face_rec *r = realloc(p->rec, cap * sizeof *r);
-        if (!r) return -1;
-        p->rec = r, p->caprec = cap;
-    }
-    if (p->npiece + (size_t)c->n > p->cappiece) {
-        size_t cap = p->cappiece ? 2 * p->cappiece : 16384;
-        while (cap < p->npiece + (size_t)c->n) cap *= 2;
-        vp_geom_piece *q = realloc(p->piece, cap * sizeof *q);
-        if (!q) return -1;
-        p->piece = q, p->cappiece = cap;
-    }
-    p->rec[p->nrec++] = (face_rec){(uint32_t)p->npiece, (uint16_t)c->n, c->aperture};
+    if (used + n <= *cap) return 0;
+    size_t c = *cap ? 2 * *cap : cap0;
+    while (c < used + n) c *= 2;
+    void *q = realloc(*a, c * size);
+    if (!q) return -1;
+    *a = q, *cap = c;
+    return 0;
+}
+
+/* A record of composition c (its lin, when it has one) and donor geometry dg (or NULL). */
+static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8_t code)
+{
+    const int nw = dg ? dg->nw : c->nl;
+    const vp_geom_piece *w = dg ? dg->w : c->lin;
+    if (grow((void **)&p->rec, &p->caprec, p->nrec, 1, sizeof *p->rec, 4096) ||
+        grow((void **)&p->piece, &p->cappiece, p->npiece, (size_t)c->n, sizeof *p->piece, 16384) ||
+        grow((void **)&p->w, &p->capw, p->nw, (size_t)nw, sizeof *p->w, 4096))
+        return -1;
+    p->rec[p->nrec++] = (face_rec){(uint32_t)p->npiece, (uint32_t)p->nw, c->aperture, dg ? dg->coef : 0.0f,
+                                   (uint16_t)c->n, (uint8_t)nw, code};
     memcpy(p->piece + p->npiece, c->p, (size_t)c->n * sizeof *c->p);
     p->npiece += (size_t)c->n;
+    memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w);
+    p->nw += (size_t)nw;
     return 0;
+}
+
+/* The record of the face from cell (i,j,k) along axis, or NULL where c keeps none (both
+ * cells conducting and in the domain: a face of one tissue, F_ONE). */
+static const face_rec *rec_of(const vp_face_cache *c, int i, int j, int k, int axis)
+{
+    if (j < 0 || k < 0 || j >= c->ny || k >= c->nz) return NULL;
+    const size_t r = (size_t)j + (size_t)c->ny * k;
+    const long rel = (long)i - c->i0[r];
+    if (rel < 0 || (size_t)rel >= c->off[r + 1] - c->off[r]) return NULL;
+    const size_t x = c->off[r] + (size_t)rel;
+    const unsigned f = c->flag[x];
+    if (((f >> (2 * axis)) & 3u) != F_REC) return NULL;
+    uint32_t q = c->idx[x];
+    for (int a = 0; a < axis; a++) q += ((f >> (2 * a)) & 3u) == F_REC;
+    return &c->rec[q];
 }
 
 void vp_face_cache_free(vp_face_cache *c)
 {
     if (!c) return;
-    free(c->i0), free(c->off), free(c->flag), free(c->idx), free(c->rec), free(c->piece);
+    free(c->i0), free(c->off), free(c->flag), free(c->idx), free(c->rec), free(c->piece), free(c->wpool);
     free(c);
+}
+
+/* Pass 1 over row r: the composition of every face between two conducting cells that starts
+ * there, the donor geometry of the cut ones between two tissues, the candidate directions and
+ * lin of the ones that may receive. */
+static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p)
+{
+    const vp_domain *d = m->dom;
+    const vp_grid *g = &d->grid;
+    const float *sig = m->sigma_of_id;
+    const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
+    const size_t len = c->off[r + 1] - c->off[r];
+    vp_fg_vals buf[2], vq;
+    vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
+    cur->ok = 0;
+    for (size_t t = 0; t < len && !p->fail; t++) {
+        const int i = c->i0[r] + (int)t;
+        const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
+        const uint16_t lc = d->labels[cell];
+        nxt->ok = 0;
+        uint8_t f = 0;
+        c->idx[x] = (uint32_t)p->nrec; /* made global after the pass */
+        for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
+            int n[3] = {i, j, k};
+            n[axis]++;
+            if (n[0] >= g->nx || n[1] >= g->ny || n[2] >= g->nz) continue;
+            const uint16_t ln = d->labels[vp_grid_index(g, n[0], n[1], n[2])];
+            if (!conducts(sig, ln)) continue;
+            vp_fg_vals *q = axis == 0 ? nxt : &vq; /* the next cell's values serve it in turn */
+            if (axis) vq.ok = 0;
+            vp_face_comp cp;
+            vp_fg_own(m, i, j, k, axis, &cp, cur, q);
+            const unsigned cand = vp_fg_receive(m, i, j, k, axis, &cp);
+            vp_fg_donor dg;
+            int donor = cp.n > 1 && lc != ln;
+            if (donor) vp_fg_donor_make(m, i, j, k, axis, &cp, cur, q, &dg);
+            uint8_t code = 0;
+            for (int e = 0; e < 4; e++) code |= (uint8_t)((cand >> e & 1u) << (2 * e));
+            if (donor && dg.valid) code = (uint8_t)(DONOR_VALID | dg.t << 1 | (dg.sign > 0) << 3);
+            if (cp.n == 1 && cp.p[0].tissue == lc && cp.p[0].len == 1.0f && cp.aperture == 1.0f && !cp.nl && !cand) {
+                f |= (uint8_t)(F_ONE << (2 * axis));
+            } else if (pool_add(p, &cp, donor && dg.valid ? &dg : NULL, code) == 0) {
+                f |= (uint8_t)(F_REC << (2 * axis));
+            } else {
+                p->fail = 1;
+                break;
+            }
+        }
+        c->flag[x] = f;
+        vp_fg_vals *sw = cur;
+        cur = nxt, nxt = sw;
+    }
+}
+
+/* Pass 2 over row r: each candidate direction of a receiving face becomes 1 + the qc under
+ * which the cut face there gives to it, or 0 where it never does. */
+static void resolve_row(vp_face_cache *c, size_t r)
+{
+    const vp_grid *g = &c->dom->grid;
+    const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
+    for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
+        const unsigned f = c->flag[x];
+        uint32_t q = c->idx[x];
+        for (int axis = 0; axis < 3; axis++) {
+            if (((f >> (2 * axis)) & 3u) != F_REC) continue;
+            face_rec *fr = &c->rec[q++];
+            if (fr->n != 1 || !fr->code) continue;
+            uint8_t code = 0;
+            for (int e = 0; e < 4; e++) {
+                if (!(fr->code >> (2 * e) & 3u)) continue;
+                int cc[3] = {c->i0[r] + (int)(x - c->off[r]), j, k};
+                cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
+                const face_rec *dr = rec_of(c, cc[0], cc[1], cc[2], axis);
+                if (!dr || dr->n < 2 || !(dr->code & DONOR_VALID)) continue;
+                const vp_fg_donor dg = {1, (dr->code >> 1) & 3, dr->code & 8 ? 1 : -1, 0, 0, {{0, 0}}};
+                const int qc = vp_fg_donor_qc(&dg, axis, e);
+                if (qc >= 0) code |= (uint8_t)((1 + qc) << (2 * e));
+            }
+            fr->code = code;
+        }
+    }
 }
 
 vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
@@ -113,70 +231,50 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
-            if (p->fail) continue;
-            const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
-            const size_t len = c->off[r + 1] - c->off[r];
-            for (size_t t = 0; t < len && !p->fail; t++) {
-                const int i = c->i0[r] + (int)t;
-                const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
-                const uint16_t lc = d->labels[cell];
-                if (!conducts(sig, lc)) continue;
-                uint8_t f = 0;
-                c->idx[x] = (uint32_t)p->nrec; /* made global after the pass */
-                for (int axis = 0; axis < 3; axis++) {
-                    int n[3] = {i, j, k};
-                    n[axis]++;
-                    if (n[0] >= g->nx || n[1] >= g->ny || n[2] >= g->nz ||
-                        !conducts(sig, d->labels[vp_grid_index(g, n[0], n[1], n[2])]))
-                        continue;
-                    vp_face_comp cp;
-                    vp_face_geom_compose(&m, i, j, k, axis, &cp);
-                    if (cp.n == 1 && cp.p[0].tissue == lc && cp.p[0].len == 1.0f && cp.aperture == 1.0f) {
-                        f |= (uint8_t)(F_ONE << (2 * axis));
-                    } else if (pool_add(p, &cp) == 0) {
-                        f |= (uint8_t)(F_REC << (2 * axis));
-                    } else {
-                        p->fail = 1;
-                        break;
-                    }
-                }
-                c->flag[x] = f;
-            }
+            if (!p->fail) build_row(&m, c, r, p);
         }
     }
-    size_t nrec = 0, npiece = 0;
-    size_t *rbase = calloc((size_t)nth * 2, sizeof *rbase);
+    size_t nrec = 0, npiece = 0, nw = 0;
+    size_t *rbase = calloc((size_t)nth * 3, sizeof *rbase);
     for (int t = 0; t < nth; t++) st = st ? st : pl[t].fail ? vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache") : VP_OK;
     if (!st && !rbase) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
-    for (int t = 0; !st && t < nth; t++) rbase[2 * t] = nrec, rbase[2 * t + 1] = npiece, nrec += pl[t].nrec, npiece += pl[t].npiece;
-    if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
+    for (int t = 0; !st && t < nth; t++) {
+        rbase[3 * t] = nrec, rbase[3 * t + 1] = npiece, rbase[3 * t + 2] = nw;
+        nrec += pl[t].nrec, npiece += pl[t].npiece, nw += pl[t].nw;
+    }
+    if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX || nw >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
     if (!st) {
         c->rec = malloc((nrec ? nrec : 1) * sizeof *c->rec);
         c->piece = malloc((npiece ? npiece : 1) * sizeof *c->piece);
-        if (!c->rec || !c->piece) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
+        c->wpool = malloc((nw ? nw : 1) * sizeof *c->wpool);
+        if (!c->rec || !c->piece || !c->wpool) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     }
     for (int t = 0; !st && t < nth; t++) {
         for (size_t q = 0; q < pl[t].nrec; q++) {
             face_rec r = pl[t].rec[q];
-            r.p0 += (uint32_t)rbase[2 * t + 1];
-            c->rec[rbase[2 * t] + q] = r;
+            r.p0 += (uint32_t)rbase[3 * t + 1];
+            r.w0 += (uint32_t)rbase[3 * t + 2];
+            c->rec[rbase[3 * t] + q] = r;
         }
-        if (pl[t].npiece) memcpy(c->piece + rbase[2 * t + 1], pl[t].piece, pl[t].npiece * sizeof *c->piece);
+        if (pl[t].npiece) memcpy(c->piece + rbase[3 * t + 1], pl[t].piece, pl[t].npiece * sizeof *c->piece);
+        if (pl[t].nw) memcpy(c->wpool + rbase[3 * t + 2], pl[t].w, pl[t].nw * sizeof *c->wpool);
     }
     if (!st) {
 #pragma omp parallel for schedule(static)
         for (size_t r = 0; r < nrow; r++)
-            for (size_t x = c->off[r]; x < c->off[r + 1]; x++) c->idx[x] += (uint32_t)rbase[2 * row_t[r]];
+            for (size_t x = c->off[r]; x < c->off[r + 1]; x++) c->idx[x] += (uint32_t)rbase[3 * row_t[r]];
+#pragma omp parallel for schedule(dynamic, 16)
+        for (size_t r = 0; r < nrow; r++) resolve_row(c, r);
     }
     free(rbase);
-    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece);
+    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
     free(pl), free(row_t);
     if (st) {
         vp_face_cache_free(c);
         return st;
     }
     vp_log_debug("faces: %zu cells, %zu composed faces kept (%.1f MB)", ncell, nrec,
-                 (ncell * 5.0 + nrec * sizeof(face_rec) + npiece * sizeof(vp_geom_piece)) / 1048576.0);
+                 (ncell * 5.0 + nrec * sizeof(face_rec) + (npiece + nw) * sizeof(vp_geom_piece)) / 1048576.0);
     *out = c;
     return VP_OK;
 fail:
@@ -203,10 +301,13 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     const size_t x = c->off[r] + (size_t)rel;
     const unsigned f = c->flag[x], kind = (f >> (2 * axis)) & 3u;
     if (kind == F_NONE) return 0;
+    const vp_grid *g = &c->dom->grid;
+    const uint16_t *lab = c->dom->labels;
     out->aperture = 1.0f;
+    out->nd = out->nl = 0;
     if (kind == F_ONE) {
         out->n = 1;
-        out->p[0] = (vp_geom_piece){c->dom->labels[vp_grid_index(&c->dom->grid, i, j, k)], 1.0f};
+        out->p[0] = (vp_geom_piece){lab[vp_grid_index(g, i, j, k)], 1.0f};
         return 1;
     }
     uint32_t q = c->idx[x];
@@ -215,5 +316,21 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     out->n = rc->n;
     out->aperture = rc->aperture;
     memcpy(out->p, c->piece + rc->p0, (size_t)rc->n * sizeof *out->p);
+    if (rc->n != 1) return 1;
+    out->nl = rc->nw;
+    memcpy(out->lin, c->wpool + rc->w0, (size_t)rc->nw * sizeof *out->lin);
+    for (int e = 0; e < 4 && rc->code; e++) {
+        const unsigned qc1 = rc->code >> (2 * e) & 3u;
+        if (!qc1) continue;
+        int cc[3] = {i, j, k};
+        cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
+        const face_rec *dr = rec_of(c, cc[0], cc[1], cc[2], axis);
+        int cn[3] = {cc[0], cc[1], cc[2]};
+        cn[axis]++;
+        out->d[out->nd++] = (vp_face_donor){c->piece + dr->p0, c->wpool + dr->w0, dr->coef,
+                                            lab[vp_grid_index(g, cc[0], cc[1], cc[2])],
+                                            lab[vp_grid_index(g, cn[0], cn[1], cn[2])], (uint8_t)dr->n, dr->nw,
+                                            (uint8_t)(qc1 - 1)};
+    }
     return 1;
 }

@@ -1,7 +1,9 @@
 /* Face conductances from the sub-voxel geometry (vp_face_geom.h): the tissue pieces along the
  * centre-centre segment, the conducting aperture of faces that a non-conducting region cuts,
- * their series conductance, and its conductivity derivatives for the voltage responses. */
-#include "vp_face_geom.h"
+ * their series conductance plus the tangential conductance moved in from cut neighbours
+ * (fd_solver/face_moved.c), and the conductivity derivatives of both for the voltage
+ * responses. */
+#include "face_geom_internal.h"
 
 #include <math.h>
 #include <string.h>
@@ -16,14 +18,6 @@ void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain 
     for (int a = 0; a < 3; a++) m->Aoh[a] = vp_face_area_m2(g, a) / (g->spacing_mm[a] * 1e-3);
 }
 
-/* Field values at label voxel (i,j,k): exact where the field is sampled, else its block's
- * constant (on the same side of every level as every voxel of the block). */
-static void gather(const vp_geometry *g, int i, int j, int k, float *v)
-{
-    for (int f = 0; f < g->n_field; f++) v[f] = vp_levelset_get(&g->field[f].ls, i, j, k);
-}
-
-static inline int tissue_conducts(const vp_face_geom *m, uint16_t t) { return t != 0 && m->sigma_of_id[t] > 0; }
 
 /* Conducting fraction of the face from label voxel P to P + e_axis: the tissue at
  * VP_FACE_SAMPLES^2 points of its square in the plane halfway between the centres, where each
@@ -63,15 +57,14 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
                 v[f] = (float)((1 - a1) * (1 - a2) * c00[f] + a1 * (1 - a2) * c10[f] + (1 - a1) * a2 * c01[f] +
                                a1 * a2 * c11[f]);
             }
-            on += tissue_conducts(m, vp_geometry_tissue(geo, v));
+            on += vp_fg_conducts(m, vp_geometry_tissue(geo, v));
         }
     /* a face between two conducting centres conducts: at least one sample's share */
     return (float)(on ? on : 1) / (VP_FACE_SAMPLES * VP_FACE_SAMPLES);
 }
 
-void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
+void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq)
 {
-    if (m->cache && vp_face_cache_get(m->cache, i, j, k, axis, out)) return;
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
     const vp_geometry *geo = m->geo;
@@ -87,10 +80,11 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
     out->aperture = 1.0f;
     out->n = 1;
     out->p[0] = (vp_geom_piece){lc, 1.0f};
+    out->nd = out->nl = 0;
     if (!mk && lc == ln) return; /* no field varies here (so no surface passes near): one tissue */
-    float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
-    gather(geo, P[0], P[1], P[2], va);
-    gather(geo, Q[0], Q[1], Q[2], vb);
+    if (!vp->ok) vp_fg_gather(geo, P[0], P[1], P[2], vp->v), vp->ok = 1;
+    if (!vq->ok) vp_fg_gather(geo, Q[0], Q[1], Q[2], vq->v), vq->ok = 1;
+    const float *va = vp->v, *vb = vq->v;
     const int pad = lc == d->pad_id || ln == d->pad_id;
     if (lc != ln || vp_geometry_crosses(geo, mk, va, vb)) {
         out->n = vp_geometry_compose(geo, va, vb, out->p);
@@ -119,6 +113,35 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
     out->aperture = aperture(m, mk, va, P, axis);
 }
 
+void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
+{
+    if (m->cache && vp_face_cache_get(m->cache, i, j, k, axis, out)) return;
+    vp_fg_vals vp = {0}, vq = {0};
+    vp_fg_own(m, i, j, k, axis, out, &vp, &vq);
+    const unsigned cand = vp_fg_receive(m, i, j, k, axis, out);
+    for (int q = 0; q < 4; q++) {
+        if (!(cand >> q & 1)) continue;
+        int c[3] = {i, j, k};
+        c[vp_fg_dir_axis(axis, q)] += vp_fg_dir_step(q);
+        vp_fg_vals cp = {0}, cq = {0};
+        vp_face_comp C;
+        vp_fg_own(m, c[0], c[1], c[2], axis, &C, &cp, &cq);
+        vp_fg_donor dg;
+        vp_fg_donor_make(m, c[0], c[1], c[2], axis, &C, &cp, &cq, &dg);
+        const int qc = vp_fg_donor_qc(&dg, axis, q);
+        if (qc < 0) continue;
+        vp_geom_piece *sp = out->store + 2 * VP_GEOM_MAX_PIECES * out->nd, *sw = sp + VP_GEOM_MAX_PIECES;
+        memcpy(sp, C.p, (size_t)C.n * sizeof *sp);
+        memcpy(sw, dg.w, (size_t)dg.nw * sizeof *sw);
+        int cn[3] = {c[0], c[1], c[2]};
+        cn[axis]++;
+        const vp_grid *g = &m->dom->grid;
+        out->d[out->nd++] = (vp_face_donor){sp, sw, dg.coef, m->dom->labels[vp_grid_index(g, c[0], c[1], c[2])],
+                                            m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])], (uint8_t)C.n,
+                                            (uint8_t)dg.nw, (uint8_t)qc};
+    }
+}
+
 /* series resistance factor sum len / sigma (INFINITY when a piece does not conduct) */
 static double pieces_r(const vp_face_comp *c, const float *sig)
 {
@@ -131,27 +154,65 @@ static double pieces_r(const vp_face_comp *c, const float *sig)
     return r;
 }
 
+/* The deficit donor x gives to face c with conductivities sig (0 where it gives nothing). */
+static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float *sig, double *r_out)
+{
+    const float s0 = sig[x->l0], s1 = sig[x->l1];
+    if ((s1 > s0) != (x->qc != 0) || sig[c->p[0].tissue] < fmaxf(s0, s1)) return 0;
+    double r = 0, mean = 0;
+    for (int q = 0; q < x->n; q++) r += x->p[q].len / sig[x->p[q].tissue];
+    for (int q = 0; q < x->nw; q++) mean += x->w[q].len * sig[x->w[q].tissue];
+    const double D = x->coef * (mean - 1 / r);
+    *r_out = r;
+    return D > 0 ? D : 0;
+}
+
 double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, const float *sigma_of_id)
 {
     double r = pieces_r(c, sigma_of_id);
-    return isfinite(r) && r > 0 ? c->aperture * m->Aoh[axis] / r : 0;
+    if (!(isfinite(r) && r > 0)) return 0;
+    double gv = c->aperture * m->Aoh[axis] / r, lin = 0, rd;
+    for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, &rd);
+    for (int q = 0; q < c->nl; q++) lin += c->lin[q].len * sigma_of_id[c->lin[q].tissue];
+    return gv + m->Aoh[axis] * lin;
+}
+
+/* Adds v to tissue t's entry of (tissue, sdg, *nt). */
+static void sdg_add(uint16_t *tissue, double *sdg, int *nt, uint16_t t, double v)
+{
+    int s = 0;
+    while (s < *nt && tissue[s] != t) s++;
+    if (s == *nt) {
+        if (s == VP_GEOM_MAX_PIECES) return; /* cannot happen: a few tissues meet at a face */
+        tissue[s] = t, sdg[s] = 0, (*nt)++;
+    }
+    sdg[s] += v;
 }
 
 int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uint16_t *tissue, double *sdg)
 {
     /* g = a A/h / R with R = sum_p len_p / sigma_p: sigma_t dg/dsigma_t =
-     * a A/h (sum_{p of t} len_p / sigma_t) / R^2, which sums to g over t */
-    double r = pieces_r(c, m->sigma_of_id);
+     * a A/h (sum_{p of t} len_p / sigma_t) / R^2, which sums to g over t; a donor's
+     * D = coef (sum_t w_t sigma_t - 1/R_C) likewise gives coef w_t sigma_t and
+     * -coef (len_p / sigma_p) / R_C^2, and the body beside air A/h w_t sigma_t */
+    const float *sig = m->sigma_of_id;
+    double r = pieces_r(c, sig);
     if (!(isfinite(r) && r > 0)) return 0;
     int nt = 0;
     for (int q = 0; q < c->n; q++) {
         uint16_t t = c->p[q].tissue;
-        double v = c->aperture * m->Aoh[axis] * (c->p[q].len / m->sigma_of_id[t]) / (r * r);
-        int s = 0;
-        while (s < nt && tissue[s] != t) s++;
-        if (s == nt) tissue[nt] = t, sdg[nt++] = 0;
-        sdg[s] += v;
+        sdg_add(tissue, sdg, &nt, t, c->aperture * m->Aoh[axis] * (c->p[q].len / sig[t]) / (r * r));
     }
+    for (int q = 0; q < c->nd; q++) {
+        const vp_face_donor *x = &c->d[q];
+        double rd;
+        if (!(donor_g(c, x, sig, &rd) > 0)) continue;
+        for (int p = 0; p < x->nw; p++) sdg_add(tissue, sdg, &nt, x->w[p].tissue, x->coef * x->w[p].len * sig[x->w[p].tissue]);
+        for (int p = 0; p < x->n; p++)
+            sdg_add(tissue, sdg, &nt, x->p[p].tissue, -x->coef * (x->p[p].len / sig[x->p[p].tissue]) / (rd * rd));
+    }
+    for (int q = 0; q < c->nl; q++)
+        sdg_add(tissue, sdg, &nt, c->lin[q].tissue, m->Aoh[axis] * c->lin[q].len * sig[c->lin[q].tissue]);
     return nt;
 }
 

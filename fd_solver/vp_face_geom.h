@@ -8,10 +8,19 @@
  *     g = aperture * A/h / sum_p (len_p / sigma_p).
  * Outside pieces of a pad's faces are the pad's saline: the pad fills the air up to the true
  * skin. Series pieces make the normal current through a layer of any orientation and thickness
- * exact (the flux through each face crossing a planar interface equals the continuum's); current
- * along an oblique layer is underestimated by O(h), which is the first-order error that remains
- * (docs/solver.md, "Sub-voxel geometry"). The scheme is symmetric (one value per face) and
- * conservative (the same current leaves one cell and enters the other). */
+ * exact (the flux through each face crossing a planar interface equals the continuum's), but
+ * they throttle the current along an oblique layer on every cut face, and the body beyond the
+ * outermost faces carries none: both are an O(h) loss of a conducting layer's tangential
+ * conductance. What a cut face leaves out (its dual cell's tensor average less its series
+ * value, tangential share), and the body inside a face that air takes out of the system, are
+ * moved onto the parallel face one cell over on the conducting side, which keeps the normal
+ * resistance the series one (docs/solver.md, "Sub-voxel interfaces"). The scheme is symmetric
+ * (one value per face) and conservative (the same current leaves one cell and enters the other).
+ *
+ * A composition (vp_face_comp) holds geometry only: pieces, aperture, the donors' pieces,
+ * normal shares and dual-cell volume fractions. It depends on the conductivities only through
+ * which tissues conduct; the conductance for any conductivities is formed from it
+ * (vp_face_geom_g), so one composition serves every sweep variant and sensitivity re-solve. */
 #ifndef VP_FACE_GEOM_H
 #define VP_FACE_GEOM_H
 
@@ -32,22 +41,43 @@ typedef struct {
     const vp_face_cache *cache; /* compositions made earlier, or NULL (vp_face_geom_use_cache) */
 } vp_face_geom;
 
-#define VP_FACE_SAMPLES 4 /* aperture samples along each edge of a cut face */
+#define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
+#define VP_FACE_VSAMPLES 3 /* dual-cell samples along each edge where an interface cuts a face */
+
+/* A cut face C beside this one (one cell over along a tangential axis) that gives it the
+ * tangential conductance its series value leaves out,
+ *     D = coef (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),   when D > 0,
+ * provided its conducting side lies this way ((sigma[l1] > sigma[l0]) == qc) and this face's
+ * tissue conducts at least as well as both of C's centres. */
+typedef struct {
+    const vp_geom_piece *p;   /* C's series pieces */
+    const vp_geom_piece *w;   /* C's dual cell: conducting tissues and volume fractions (of the conducting samples) */
+    float coef;               /* C's aperture A/h (1 - n_a^2), n_a the axis component of the interface normal (m) */
+    uint16_t l0, l1;          /* tissues of C's two centres (lower, upper along the axis) */
+    uint8_t n, nw, qc;
+} vp_face_donor;
 
 typedef struct {
     int n;                    /* pieces along the centre-centre segment */
     vp_geom_piece p[VP_GEOM_MAX_PIECES];
     float aperture;           /* conducting fraction of the face's area, (0, 1] */
+    int nd;                   /* cut faces that may give this face their tangential deficit */
+    vp_face_donor d[4];
+    int nl;                   /* body beside it that air takes out of the system: + A/h sum w sigma */
+    vp_geom_piece lin[VP_GEOM_MAX_PIECES]; /* tissue, volume fraction of the faces' dual cells */
+    vp_geom_piece store[8 * VP_GEOM_MAX_PIECES]; /* the donors' pieces when composed afresh (d points here) */
 } vp_face_comp;
 
 void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain *dom, const float *sigma_of_id);
-/* The pieces of the face from domain cell (i,j,k) to its + neighbour along axis (both cells in
- * the domain; tissue 0 pieces beside a pad are already the pad's tissue). */
+/* The composition of the face from domain cell (i,j,k) to its + neighbour along axis (both cells
+ * in the domain; tissue 0 pieces beside a pad are already the pad's tissue). A composition's
+ * donors may point into itself: use it where it was made, do not copy it. */
 void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out);
-/* Conductance (S) of a composed face with conductivities sigma_of_id. */
+/* Conductance (S) of a composed face with conductivities sigma_of_id (any with the conducting
+ * tissues of m's). */
 double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, const float *sigma_of_id);
 /* sigma_t * dg/dsigma_t of a composed face for each tissue t in it (tissue[q], sdg[q], at most
- * VP_GEOM_MAX_PIECES entries); returns the count. The sum over t is g. */
+ * VP_GEOM_MAX_PIECES entries) at m's conductivities; returns the count. The sum over t is g. */
 int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uint16_t *tissue, double *sdg);
 /* The face_g callback of vp_fd_subvoxel: ctx is a vp_face_geom. */
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis);

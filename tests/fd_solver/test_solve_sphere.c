@@ -7,8 +7,10 @@
  *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
  *           at C3-like and Fp2-like directions (not on a common axis).
  * Run as `test_solve_sphere CASE RES_MM [harmonic|subvoxel|default [check]]`: prints RDM and MAG
- * (one row of the convergence table) and, with `check`, asserts the limits (ctest, at 1 mm, the
- * default face scheme); `test_solve_sphere CASE RES_MM compare` runs both schemes (the rows of
+ * (one row of the convergence table) and, with `check`, asserts the limits (ctest, the default
+ * face scheme): every case RDM < 0.1 and MAG < ln(1.1) (SimNIBS's acceptance), and 4thin, the
+ * resolution issue's case, those at 2 mm and RDM <= 0.025, MAG <= 0.04 at 1 mm or finer;
+ * `test_solve_sphere CASE RES_MM compare` runs both schemes (the rows of
  * bench/solve_sphere/run.sh) and asserts that the sub-voxel faces lower both errors. */
 #include <math.h>
 #include <stdio.h>
@@ -159,6 +161,10 @@ int main(int argc, char **argv)
         if (check) {
             VP_CHECK(rdm[0] < 0.1);
             VP_CHECK(mag[0] < log(1.1));
+            if (strcmp(argv[1], "4thin") == 0 && atof(argv[2]) <= 1.0) {
+                VP_CHECK(rdm[0] <= 0.025);
+                VP_CHECK(mag[0] <= 0.04);
+            }
         }
         if (compare) { /* the sub-voxel interfaces must lower both errors */
             VP_CHECK(rdm[1] < rdm[0]);

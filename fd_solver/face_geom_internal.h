@@ -1,0 +1,59 @@
+/* The parts of a face composition (vp_face_geom.h) that fd_solver/face_cache.c assembles in its
+ * own order: the face's own pieces and aperture, the donor geometry of a cut face (moved once
+ * per face, however many faces ask), and the directions from which a face may receive. */
+#ifndef VP_FACE_GEOM_INTERNAL_H
+#define VP_FACE_GEOM_INTERNAL_H
+
+#include "vp_face_geom.h"
+
+/* The field values of one voxel, gathered on first use (ok) and shared by the faces that meet
+ * there. */
+typedef struct {
+    int ok;
+    float v[VP_GEOM_MAX_FIELDS];
+} vp_fg_vals;
+
+/* Field values at label voxel (i,j,k): exact where the field is sampled, else its block's
+ * constant (on the same side of every level as every voxel of the block). */
+static inline void vp_fg_gather(const vp_geometry *g, int i, int j, int k, float *v)
+{
+    for (int f = 0; f < g->n_field; f++) v[f] = vp_levelset_get(&g->field[f].ls, i, j, k);
+}
+
+static inline int vp_fg_conducts(const vp_face_geom *m, uint16_t t) { return t != 0 && m->sigma_of_id[t] > 0; }
+
+/* Pieces and aperture of the face from domain cell (i,j,k) along axis (no donors); vp and vq
+ * hold (or receive) the values at the face's two label voxels. */
+void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq);
+
+/* What a cut face between two conducting tissues gives away, for conductivities under which its
+ * upper centre's tissue is the better conductor (qc = 1): the receiving direction (tangential
+ * axis t, step sign towards the conductor; the other way for qc = 0), coef and its dual cell's
+ * conducting volume fractions. valid = 0 where it gives nothing whatever the conductivities. */
+typedef struct {
+    int valid, t, sign;
+    float coef;
+    int nw;
+    vp_geom_piece w[VP_GEOM_MAX_PIECES];
+} vp_fg_donor;
+
+/* Donor geometry of the face from domain cell (i,j,k) along axis, own its vp_fg_own
+ * composition (vp, vq as there). */
+void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, const vp_face_comp *own, vp_fg_vals *vp,
+                      vp_fg_vals *vq, vp_fg_donor *out);
+/* The receiver's tangential directions q = 0..3: axis t = (axis + 1 + q / 2) % 3, step s = +1
+ * for odd q, else -1; the donor candidate is the parallel face one cell over, at cell + s e_t. */
+static inline int vp_fg_dir_axis(int axis, int q) { return (axis + 1 + (q >> 1)) % 3; }
+static inline int vp_fg_dir_step(int q) { return q & 1 ? 1 : -1; }
+/* qc under which donor dg, in direction q of a face along axis, gives to it; -1 for never. */
+static inline int vp_fg_donor_qc(const vp_fg_donor *dg, int axis, int q)
+{
+    if (!dg->valid || dg->t != vp_fg_dir_axis(axis, q)) return -1;
+    return dg->sign == -vp_fg_dir_step(q); /* the donor steps back towards this face */
+}
+/* Of a face with its own composition in out: the body beside it that air takes out of the
+ * system into out->lin (out->nl), and the directions whose parallel face is a cut face between
+ * two tissues that may give to it (bit q). Both empty where the face cannot receive. */
+unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out);
+
+#endif

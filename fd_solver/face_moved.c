@@ -1,0 +1,249 @@
+/* The tangential conductance that the series value of a cut face leaves out, and the body that
+ * air takes out of the system at the body surface, moved onto the parallel face one cell over
+ * on the conducting side (vp_face_geom.h, docs/solver.md "Sub-voxel interfaces"). Everything
+ * here is geometry: normal shares and volume fractions of dual cells, which tissues conduct
+ * counts, their conductivities do not (vp_face_geom_g forms the conductance from it). */
+#include <math.h>
+#include <string.h>
+
+#include "face_geom_internal.h"
+
+/* The dual cell of a face (centre P to centre P + e_axis, half a voxel either side across): the
+ * values of the fields of mask at its 2 x 3 x 3 voxels; the other fields are va's constants. */
+typedef struct {
+    uint64_t mask;
+    int axis;
+    float col[2][3][3][VP_GEOM_MAX_FIELDS]; /* [side][u + 1][v + 1], u along axis + 1, v along axis + 2 */
+} dual_cell;
+
+static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], int axis, const float *va,
+                        const float *vb, dual_cell *dc)
+{
+    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+    dc->mask = mask, dc->axis = axis;
+    for (int side = 0; side < 2; side++)
+        for (int u = -1; u <= 1; u++)
+            for (int v = -1; v <= 1; v++) {
+                float *o = dc->col[side][u + 1][v + 1];
+                if (!u && !v) { /* the face's own centres: known already */
+                    const float *c = side ? vb : va;
+                    for (uint64_t mk = mask; mk; mk &= mk - 1) o[__builtin_ctzll(mk)] = c[__builtin_ctzll(mk)];
+                    continue;
+                }
+                int a[3] = {P[0], P[1], P[2]};
+                a[axis] += side, a[t1] += u, a[t2] += v;
+                for (uint64_t mk = mask; mk; mk &= mk - 1) {
+                    int f = __builtin_ctzll(mk);
+                    o[f] = vp_levelset_get(&geo->field[f].ls, a[0], a[1], a[2]);
+                }
+            }
+}
+
+/* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, s1, s2 in
+ * [-1/2, 1/2] across: each field linear along the axis, bilinear across (v holds va's values). */
+static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, double s1, double s2, float *v)
+{
+    const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
+    const double a1 = fabs(s1), a2 = fabs(s2);
+    const double w00 = (1 - a1) * (1 - a2), w10 = a1 * (1 - a2), w01 = (1 - a1) * a2, w11 = a1 * a2;
+    for (uint64_t mk = dc->mask; mk; mk &= mk - 1) {
+        int f = __builtin_ctzll(mk);
+        double x[2];
+        for (int sd = 0; sd < 2; sd++)
+            x[sd] = w00 * dc->col[sd][1][1][f] + w10 * dc->col[sd][u][1][f] + w01 * dc->col[sd][1][w][f] +
+                    w11 * dc->col[sd][u][w][f];
+        v[f] = (float)((1 - s0) * x[0] + s0 * x[1]);
+    }
+    return vp_geometry_tissue(geo, v);
+}
+
+/* Of a face whose segment crosses a level of the fields of cross (all in dc's mask), for a
+ * conductor towards its upper centre Q: the squared axis component n2 of the interface normal
+ * and the step (t, sign) across the face towards the conducting side, both from the gradients
+ * across the dual cell of the crossing fields (each turned to point towards the conductor,
+ * summed): t the tangential axis where the normal leans most. Returns 0 where none has one.
+ * With the conductor towards P every turned gradient flips: the same t, the other sign. */
+static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross, double *n2, int *t, int *sign)
+{
+    const double *sp = m->dom->grid.spacing_mm;
+    const int axis = dc->axis, t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+    double sn2 = 0, gs[3] = {0, 0, 0};
+    int ncross = 0;
+    for (uint64_t mk = cross; mk; mk &= mk - 1) {
+        int f = __builtin_ctzll(mk);
+        const float(*c0)[3][VP_GEOM_MAX_FIELDS] = dc->col[0], (*c1)[3][VP_GEOM_MAX_FIELDS] = dc->col[1];
+        double g[3];
+        g[0] = (c1[1][1][f] - c0[1][1][f]) / sp[axis];
+        g[1] = (c0[2][1][f] - c0[0][1][f] + c1[2][1][f] - c1[0][1][f]) / (4 * sp[t1]);
+        g[2] = (c0[1][2][f] - c0[1][0][f] + c1[1][2][f] - c1[1][0][f]) / (4 * sp[t2]);
+        double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+        if (!(gg > 0) || g[0] == 0) continue;
+        double o = (g[0] > 0 ? 1 : -1) / sqrt(gg); /* along the axis the conductor lies towards Q */
+        for (int e = 0; e < 3; e++) gs[e] += o * g[e];
+        sn2 += g[0] * g[0] / gg;
+        ncross++;
+    }
+    if (!ncross) return 0;
+    *n2 = sn2 / ncross;
+    const int big = fabs(gs[2]) > fabs(gs[1]);
+    if (gs[1 + big] == 0) return 0;
+    *t = big ? t2 : t1, *sign = gs[1 + big] > 0 ? 1 : -1;
+    return 1;
+}
+
+/* The conducting tissues of a dual cell and their volume fractions (VP_FACE_VSAMPLES^3 points)
+ * into w, as fractions of all the cell's samples (rel_all) or of its conducting ones. Returns
+ * the count of w. */
+static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const float *va, int rel_all, vp_geom_piece *w)
+{
+    const vp_geometry *geo = m->geo;
+    float v[VP_GEOM_MAX_FIELDS];
+    memcpy(v, va, (size_t)geo->n_field * sizeof *v);
+    int nw = 0, on = 0;
+    for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
+        for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
+            for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
+                uint16_t ts = dual_tissue(geo, dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5,
+                                          (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5, v);
+                if (!vp_fg_conducts(m, ts)) continue;
+                int q = 0;
+                while (q < nw && w[q].tissue != ts) q++;
+                if (q == nw) {
+                    if (q == VP_GEOM_MAX_PIECES) continue; /* cannot happen: a few tissues meet at a face */
+                    w[nw++] = (vp_geom_piece){ts, 0.0f};
+                }
+                w[q].len += 1.0f;
+                on++;
+            }
+    const float all = rel_all ? (float)(VP_FACE_VSAMPLES * VP_FACE_VSAMPLES * VP_FACE_VSAMPLES) : (float)on;
+    for (int q = 0; q < nw; q++) w[q].len /= all;
+    return nw;
+}
+
+/* A cut face C gives F = C + sign e_t the tangential conductance that its series connection
+ * leaves out, when its conducting side lies that way:
+ *     D = aperture A/h (1 - n2) (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),
+ * the tensor (Kottke) average of its dual cell less the series value, in the tangential share
+ * of the normal. Kept on C itself it would tie C's resistive-side cell to the conductor and thin
+ * the resistive layer; one cell over it lies inside the conducting layer, so the layer carries
+ * its full tangential current and the normal resistance stays the series one. */
+void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, const vp_face_comp *own, vp_fg_vals *vp,
+                      vp_fg_vals *vq, vp_fg_donor *out)
+{
+    out->valid = 0, out->nw = 0;
+    const vp_domain *d = m->dom;
+    const vp_geometry *geo = m->geo;
+    const int P[3] = {i + d->off[0], j + d->off[1], k + d->off[2]};
+    int Q[3] = {P[0], P[1], P[2]};
+    Q[axis]++;
+    const uint64_t mk = vp_geometry_mask(geo, P[0], P[1], P[2]) | vp_geometry_mask(geo, Q[0], Q[1], Q[2]);
+    if (own->n < 2 || !mk) return;
+    for (int q = 0; q < own->n; q++)
+        if (!vp_fg_conducts(m, own->p[q].tissue)) return; /* no series value to add to */
+    if (!vp->ok) vp_fg_gather(geo, P[0], P[1], P[2], vp->v), vp->ok = 1;
+    if (!vq->ok) vp_fg_gather(geo, Q[0], Q[1], Q[2], vq->v), vq->ok = 1;
+    const float *va = vp->v, *vb = vq->v;
+    uint64_t cross = 0; /* the fields that cross a level between the centres give the normal */
+    for (uint64_t f = mk; f; f &= f - 1) {
+        int x = __builtin_ctzll(f);
+        const vp_geom_field *F = &geo->field[x];
+        for (int l = 0; l < F->nlevel; l++)
+            if ((va[x] > F->level[l]) != (vb[x] > F->level[l])) cross |= 1ull << x;
+    }
+    if (!cross) return;
+    dual_cell dc;
+    dual_gather(geo, mk, P, axis, va, vb, &dc);
+    double n2;
+    if (!cut_normal(m, &dc, cross, &n2, &out->t, &out->sign)) return;
+    out->nw = dual_fractions(m, &dc, va, 0, out->w);
+    out->coef = (float)(own->aperture * m->Aoh[axis] * (1 - n2));
+    out->valid = out->nw > 0 && out->coef > 0;
+}
+
+/* Face C of cell c along axis, outside the system because one of its cells does not conduct
+ * (air, at the body surface), gives F = C + sign e_t the conductance of the body inside its dual
+ * cell, A/h sum_t w_t sigma_t (w_t the volume fraction of conducting tissue t, sampled as in
+ * cut_cell), when the body lies on F's side: the cut cells of F's own aperture reach half a
+ * voxel beyond its centres, and without this the body between there and the surface (up to
+ * half a voxel) would carry no tangential current. Adds to F's lin. */
+static void take_surface(const vp_face_geom *m, const int c[3], int axis, int t, int sign, vp_face_comp *F)
+{
+    const vp_domain *d = m->dom;
+    const vp_geometry *geo = m->geo;
+    const int P[3] = {c[0] + d->off[0], c[1] + d->off[1], c[2] + d->off[2]};
+    int Q[3] = {P[0], P[1], P[2]};
+    Q[axis]++;
+    const uint64_t mk = vp_geometry_mask(geo, P[0], P[1], P[2]) | vp_geometry_mask(geo, Q[0], Q[1], Q[2]);
+    if (!mk) return;
+    /* the body side: the tangential step whose two cells beside C's conduct most (the first
+     * such step in a tie), from the labels alone, so that one face gets C's body */
+    const vp_grid *g = &d->grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int best = -1, bq = -1;
+    for (int q = 0; q < 4; q++) {
+        const int tq = vp_fg_dir_axis(axis, q), sq = vp_fg_dir_step(q);
+        int cnt = 0;
+        for (int side = 0; side < 2; side++) {
+            int e[3] = {c[0], c[1], c[2]};
+            e[axis] += side, e[tq] += sq;
+            if (e[tq] >= 0 && e[tq] < dims[tq] && vp_fg_conducts(m, d->labels[vp_grid_index(g, e[0], e[1], e[2])]))
+                cnt++;
+        }
+        if (cnt > best) best = cnt, bq = q;
+    }
+    if (best <= 0 || vp_fg_dir_axis(axis, bq) != t || vp_fg_dir_step(bq) != sign) return;
+    float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
+    vp_fg_gather(geo, P[0], P[1], P[2], va);
+    vp_fg_gather(geo, Q[0], Q[1], Q[2], vb);
+    dual_cell dc;
+    dual_gather(geo, mk, P, axis, va, vb, &dc);
+    vp_geom_piece w[VP_GEOM_MAX_PIECES];
+    const int nw = dual_fractions(m, &dc, va, 1, w);
+    for (int q = 0; q < nw; q++) {
+        int x = 0;
+        while (x < F->nl && F->lin[x].tissue != w[q].tissue) x++;
+        if (x == F->nl) {
+            if (x == VP_GEOM_MAX_PIECES) continue; /* cannot happen: a few tissues meet at a face */
+            F->lin[F->nl++] = (vp_geom_piece){w[q].tissue, 0.0f};
+        }
+        F->lin[x].len += w[q].len;
+    }
+}
+
+unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
+{
+    out->nl = 0;
+    /* a face inside one conducting tissue near a surface takes what its cut neighbours leave out */
+    if (out->n != 1 || !vp_fg_conducts(m, out->p[0].tissue)) return 0;
+    const vp_domain *d = m->dom;
+    const vp_grid *g = &d->grid;
+    const int P[3] = {i + d->off[0], j + d->off[1], k + d->off[2]};
+    int Q[3] = {P[0], P[1], P[2]};
+    Q[axis]++;
+    if (!(vp_geometry_mask(m->geo, P[0], P[1], P[2]) | vp_geometry_mask(m->geo, Q[0], Q[1], Q[2]))) return 0;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int in[3] = {i, j, k};
+    in[axis]++;
+    if (d->labels[vp_grid_index(g, i, j, k)] == d->pad_id || d->labels[vp_grid_index(g, in[0], in[1], in[2])] == d->pad_id)
+        return 0;
+    unsigned cand = 0;
+    for (int q = 0; q < 4; q++) {
+        const int t = vp_fg_dir_axis(axis, q), s = vp_fg_dir_step(q);
+        int c[3] = {i, j, k};
+        c[t] += s;
+        int cn[3] = {c[0], c[1], c[2]};
+        cn[axis]++;
+        if (c[t] < 0 || c[t] >= dims[t] || cn[axis] >= dims[axis]) continue;
+        const uint16_t l0 = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
+        const uint16_t l1 = d->labels[vp_grid_index(g, cn[0], cn[1], cn[2])];
+        if ((!vp_fg_conducts(m, l0) || !vp_fg_conducts(m, l1)) && l0 != d->pad_id && l1 != d->pad_id) {
+            take_surface(m, c, axis, t, -s, out);
+            continue;
+        }
+        /* C cuts an interface between its two centres' tissues (thin layers crossed by a face
+         * between two cells of one tissue keep their series faces); whether this face lies in
+         * the better conducting of them is the conductivities' to say (vp_face_geom_g) */
+        if (l0 != l1 && vp_fg_conducts(m, l0) && vp_fg_conducts(m, l1)) cand |= 1u << q;
+    }
+    return cand;
+}
