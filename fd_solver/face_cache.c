@@ -120,12 +120,12 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
     const size_t len = c->off[r + 1] - c->off[r];
     vp_fg_vals buf[2], vq;
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
-    cur->ok = 0;
+    cur->have = 0;
     for (size_t t = 0; t < len && !p->fail; t++) {
         const int i = c->i0[r] + (int)t;
         const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
         const uint16_t lc = d->labels[cell];
-        nxt->ok = 0;
+        nxt->have = 0;
         uint8_t f = 0;
         c->idx[x] = (uint32_t)p->nrec; /* made global after the pass */
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
@@ -135,10 +135,11 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
             const uint16_t ln = d->labels[vp_grid_index(g, n[0], n[1], n[2])];
             if (!conducts(sig, ln)) continue;
             vp_fg_vals *q = axis == 0 ? nxt : &vq; /* the next cell's values serve it in turn */
-            if (axis) vq.ok = 0;
+            if (axis) vq.have = 0;
             vp_face_comp cp;
-            vp_fg_own(m, i, j, k, axis, &cp, cur, q);
-            const unsigned cand = vp_fg_receive(m, i, j, k, axis, &cp);
+            vp_fg_ring ring;
+            vp_fg_own(m, i, j, k, axis, &cp, cur, q, &ring);
+            const unsigned cand = vp_fg_receive(m, i, j, k, axis, &cp, &ring);
             vp_fg_donor dg;
             int donor = cp.n > 1 && lc != ln;
             if (donor) vp_fg_donor_make(m, i, j, k, axis, &cp, cur, q, &dg);

@@ -6,25 +6,42 @@
 
 #include "vp_face_geom.h"
 
-/* The field values of one voxel, gathered on first use (ok) and shared by the faces that meet
- * there. */
+/* The field values of one voxel, each gathered on first use (bit f of have) and shared by the
+ * faces that meet there. */
 typedef struct {
-    int ok;
+    uint64_t have;
     float v[VP_GEOM_MAX_FIELDS];
 } vp_fg_vals;
 
-/* Field values at label voxel (i,j,k): exact where the field is sampled, else its block's
- * constant (on the same side of every level as every voxel of the block). */
-static inline void vp_fg_gather(const vp_geometry *g, int i, int j, int k, float *v)
+static inline uint64_t vp_fg_all(const vp_geometry *g) { return g->n_field >= 64 ? ~0ull : (1ull << g->n_field) - 1; }
+
+/* x's values at label voxel P of the fields of mask (the others as they are). */
+static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const int P[3], uint64_t mask)
 {
-    for (int f = 0; f < g->n_field; f++) v[f] = vp_levelset_get(&g->field[f].ls, i, j, k);
+    for (uint64_t miss = mask & ~x->have; miss; miss &= miss - 1) {
+        const int f = __builtin_ctzll(miss);
+        x->v[f] = vp_levelset_get(&g->field[f].ls, P[0], P[1], P[2]);
+    }
+    x->have |= mask;
+    return x->v;
 }
 
 static inline int vp_fg_conducts(const vp_face_geom *m, uint16_t t) { return t != 0 && m->sigma_of_id[t] > 0; }
 
+/* The labels of the eight cells beside a face's two along its tangential axes, lab[side][q] for
+ * the cell (side 0) or its + neighbour (side 1) stepped as direction q (vp_fg_dir_axis,
+ * vp_fg_dir_step); bit 4 side + q of inside where that cell lies in the domain. ok = 0 where the
+ * face's composition did not need them (then it cannot receive). */
+typedef struct {
+    int ok;
+    unsigned inside;
+    uint16_t lab[2][4];
+} vp_fg_ring;
+
 /* Pieces and aperture of the face from domain cell (i,j,k) along axis (no donors); vp and vq
- * hold (or receive) the values at the face's two label voxels. */
-void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq);
+ * hold (or receive) the values at the face's two label voxels; ring receives its ring. */
+void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq,
+               vp_fg_ring *ring);
 
 /* What a cut face between two conducting tissues gives away, for conductivities under which its
  * upper centre's tissue is the better conductor (qc = 1): the receiving direction (tangential
@@ -53,7 +70,8 @@ static inline int vp_fg_donor_qc(const vp_fg_donor *dg, int axis, int q)
 }
 /* Of a face with its own composition in out: the body beside it that air takes out of the
  * system into out->lin (out->nl), and the directions whose parallel face is a cut face between
- * two tissues that may give to it (bit q). Both empty where the face cannot receive. */
-unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out);
+ * two tissues that may give to it (bit q). Both empty where the face cannot receive. ring: the
+ * face's own, from vp_fg_own. */
+unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, const vp_fg_ring *ring);
 
 #endif

@@ -12,9 +12,31 @@
  * values of the fields of mask at its 2 x 3 x 3 voxels; the other fields are va's constants. */
 typedef struct {
     uint64_t mask;
+    uint64_t vary; /* the fields of mask whose 18 values are not all on one side of each of their levels */
     int axis;
     float col[2][3][3][VP_GEOM_MAX_FIELDS]; /* [side][u + 1][v + 1], u along axis + 1, v along axis + 2 */
 } dual_cell;
+
+/* The fields of dc's mask that change side somewhere in the cell: the others keep one side at
+ * every point (a convex combination of values above a level stays above it), so their value at
+ * the centre P says as much as the interpolated one. */
+static uint64_t dual_vary(const vp_geometry *geo, const dual_cell *dc)
+{
+    uint64_t vary = 0;
+    for (uint64_t mk = dc->mask; mk; mk &= mk - 1) {
+        const int f = __builtin_ctzll(mk);
+        const vp_geom_field *F = &geo->field[f];
+        const float *c = &dc->col[0][0][0][0];
+        float lo = c[f], hi = c[f];
+        for (int q = 1; q < 18; q++) {
+            const float x = c[(size_t)q * VP_GEOM_MAX_FIELDS + f];
+            lo = x < lo ? x : lo, hi = x > hi ? x : hi;
+        }
+        for (int l = 0; l < F->nlevel; l++) /* strict both ways: a value at a level is on neither side */
+            if ((lo > F->level[l]) != (hi > F->level[l]) || (lo < F->level[l]) != (hi < F->level[l])) vary |= 1ull << f;
+    }
+    return vary;
+}
 
 static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], int axis, const float *va,
                         const float *vb, dual_cell *dc)
@@ -37,6 +59,7 @@ static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], i
                     o[f] = vp_levelset_get(&geo->field[f].ls, a[0], a[1], a[2]);
                 }
             }
+    dc->vary = dual_vary(geo, dc);
 }
 
 /* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, s1, s2 in
@@ -46,7 +69,7 @@ static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double 
     const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
     const double a1 = fabs(s1), a2 = fabs(s2);
     const double w00 = (1 - a1) * (1 - a2), w10 = a1 * (1 - a2), w01 = (1 - a1) * a2, w11 = a1 * a2;
-    for (uint64_t mk = dc->mask; mk; mk &= mk - 1) {
+    for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
         int f = __builtin_ctzll(mk);
         double x[2];
         for (int sd = 0; sd < 2; sd++)
@@ -100,6 +123,12 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, va, (size_t)geo->n_field * sizeof *v);
     int nw = 0, on = 0;
+    if (!dc->vary) { /* one tissue fills the cell */
+        const uint16_t ts = vp_geometry_tissue(geo, v);
+        if (!vp_fg_conducts(m, ts)) return 0;
+        w[0] = (vp_geom_piece){ts, 1.0f};
+        return 1;
+    }
     for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
         for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
@@ -140,9 +169,7 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     if (own->n < 2 || !mk) return;
     for (int q = 0; q < own->n; q++)
         if (!vp_fg_conducts(m, own->p[q].tissue)) return; /* no series value to add to */
-    if (!vp->ok) vp_fg_gather(geo, P[0], P[1], P[2], vp->v), vp->ok = 1;
-    if (!vq->ok) vp_fg_gather(geo, Q[0], Q[1], Q[2], vq->v), vq->ok = 1;
-    const float *va = vp->v, *vb = vq->v;
+    const float *va = vp_fg_get(geo, vp, P, vp_fg_all(geo)), *vb = vp_fg_get(geo, vq, Q, mk);
     uint64_t cross = 0; /* the fields that cross a level between the centres give the normal */
     for (uint64_t f = mk; f; f &= f - 1) {
         int x = __builtin_ctzll(f);
@@ -192,9 +219,8 @@ static void take_surface(const vp_face_geom *m, const int c[3], int axis, int t,
         if (cnt > best) best = cnt, bq = q;
     }
     if (best <= 0 || vp_fg_dir_axis(axis, bq) != t || vp_fg_dir_step(bq) != sign) return;
-    float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
-    vp_fg_gather(geo, P[0], P[1], P[2], va);
-    vp_fg_gather(geo, Q[0], Q[1], Q[2], vb);
+    vp_fg_vals xa = {0}, xb = {0};
+    const float *va = vp_fg_get(geo, &xa, P, vp_fg_all(geo)), *vb = vp_fg_get(geo, &xb, Q, mk);
     dual_cell dc;
     dual_gather(geo, mk, P, axis, va, vb, &dc);
     vp_geom_piece w[VP_GEOM_MAX_PIECES];
@@ -210,33 +236,25 @@ static void take_surface(const vp_face_geom *m, const int c[3], int axis, int t,
     }
 }
 
-unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
+unsigned vp_fg_receive(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, const vp_fg_ring *ring)
 {
     out->nl = 0;
-    /* a face inside one conducting tissue near a surface takes what its cut neighbours leave out */
-    if (out->n != 1 || !vp_fg_conducts(m, out->p[0].tissue)) return 0;
+    /* a face inside one conducting tissue near a surface takes what its cut neighbours leave out;
+     * its composition read the ring wherever a field varies near it and no pad is its cell */
+    if (!ring->ok || out->n != 1 || !vp_fg_conducts(m, out->p[0].tissue)) return 0;
     const vp_domain *d = m->dom;
-    const vp_grid *g = &d->grid;
     const int P[3] = {i + d->off[0], j + d->off[1], k + d->off[2]};
     int Q[3] = {P[0], P[1], P[2]};
     Q[axis]++;
     if (!(vp_geometry_mask(m->geo, P[0], P[1], P[2]) | vp_geometry_mask(m->geo, Q[0], Q[1], Q[2]))) return 0;
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    int in[3] = {i, j, k};
-    in[axis]++;
-    if (d->labels[vp_grid_index(g, i, j, k)] == d->pad_id || d->labels[vp_grid_index(g, in[0], in[1], in[2])] == d->pad_id)
-        return 0;
     unsigned cand = 0;
     for (int q = 0; q < 4; q++) {
+        if ((ring->inside >> q & 0x11u) != 0x11u) continue; /* C's cells beyond the domain */
         const int t = vp_fg_dir_axis(axis, q), s = vp_fg_dir_step(q);
-        int c[3] = {i, j, k};
-        c[t] += s;
-        int cn[3] = {c[0], c[1], c[2]};
-        cn[axis]++;
-        if (c[t] < 0 || c[t] >= dims[t] || cn[axis] >= dims[axis]) continue;
-        const uint16_t l0 = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
-        const uint16_t l1 = d->labels[vp_grid_index(g, cn[0], cn[1], cn[2])];
+        const uint16_t l0 = ring->lab[0][q], l1 = ring->lab[1][q];
         if ((!vp_fg_conducts(m, l0) || !vp_fg_conducts(m, l1)) && l0 != d->pad_id && l1 != d->pad_id) {
+            int c[3] = {i, j, k};
+            c[t] += s;
             take_surface(m, c, axis, t, -s, out);
             continue;
         }
