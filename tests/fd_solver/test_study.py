@@ -14,11 +14,13 @@ and each of the study's conclusions is checked as it turns out on our phantom:
 Independent checks: the spec carries the study's setup (Table 5.1 in the volume, 5 x 5 cm saline
 pads, 2 mA), V0 I equals the dissipated power summed over the voxel faces (Tellegen), the exact
 responses S sum to one, J_in = I / 25 cm^2. Table 5.3's +20% cases (examples/tdcs_montages/
-table53.json, C3-Fp2 and the right shoulder) bracket the exact S by the variational principles:
-with one tissue's sigma times 1.2, Thomson's principle (the old currents as a trial flow) and
-Dirichlet's (the old potential as a trial field) give S/1.2 <= -(dV/V0)/0.2 <= S/(1 + 0.2 S)."""
+table53.json, C3-Fp2 and the right shoulder) against the exact S at both ends of the step:
+d ln V0 / d ln sigma_t = -S_t, so -ln(V/V0) / ln 1.2 is S's mean over the step and lies between
+S before and S after it (see the comment at the check for why this, and not the closed-form
+bracket of the variational principles, is what holds for the discrete scheme)."""
 import csv
 import json
+import math
 import os
 import shutil
 
@@ -162,11 +164,33 @@ for m in (CEPH, CONTRA):
     line = []
     for var, ts in GROUPS.items():
         s = sum(float(b[f"tissue_{t}_S"]) for t in ts)
+        s1 = sum(float(T[f"{m}/{var}"][f"tissue_{t}_S"]) for t in ts)
         v = float(T[f"{m}/{var}"]["V0_V"])
         sfd = (v0 - v) / v0 / 0.2
         line.append(f"{var[:-4]} V {v:.3f} S_fd {1e3 * sfd:.0f} S {1e3 * s:.0f}")
         check(v <= v0 * (1 + 1e-6), f"{m} {var}: V {v} not above V0 {v0}")
-        check(s / 1.2 - 1e-5 <= sfd <= s / (1 + 0.2 * s) + 1e-5,
-              f"{m} {var}: S/1.2 = {s / 1.2:.5f} <= S_fd {sfd:.5f} <= S/(1+0.2S) = {s / (1 + 0.2 * s):.5f}")
+        # The exact responses are the derivative of ln V0: d ln V0 / d ln lambda = -S(lambda) for
+        # the group's conductivities times lambda, so L = -ln(V / V0) / ln 1.2 is the mean of S
+        # over the step and lies between S at its two ends (the sweep writes both) wherever S
+        # changes monotonically over the step: it falls for a tissue in series (the skin) and
+        # rises for a shunted one (the brain beside the CSF). The exact S come from the faces'
+        # sigma dg/dsigma split and the re-solves from assembling the faces anew, so the two
+        # ends check one against the other. The allowance is the old one, 1e-5: it covers the
+        # solves' tolerance and S's curvature inside the step where S hardly changes (muscle
+        # for C3-Fp2 at 2 mm: S 6.26e-4 and 6.24e-4 at the ends, mean 6.20e-4).
+        # What this replaces: Thomson's and Dirichlet's principles with the old currents and
+        # potential as trial fields give S/1.2 <= S_fd <= S/(1 + 0.2 S), true of the continuum
+        # and of face conductances that are passive in sigma (each concave in sigma and its
+        # resistance concave in resistivity: series and parallel connections of the tissues).
+        # The sub-voxel faces' moved tangential conductance D = coef (sum w_t sigma_t - series
+        # value) is not: D >= 0, D = 0 when the conductivities are equal, D is homogeneous of
+        # degree 1, and such a function is concave only if it is 0 everywhere (a concave
+        # function with a minimum of 0 at an interior point is 0 on every line through it). No
+        # face scheme that hands a cut face's deficit to another face can meet the closed form
+        # exactly; the discrete V0 leaves it by D's curvature (about 2e-5 in S_fd at 2 mm),
+        # which goes with D's O(h) share of the conductance, while the mean-value bracket holds.
+        L = -math.log(v / v0) / math.log(1.2)
+        check(min(s, s1) - 1e-5 <= L <= max(s, s1) + 1e-5,
+              f"{m} {var}: -ln(V/V0)/ln 1.2 = {L:.6f} between S = {s:.6f} before and {s1:.6f} after the step")
     print(f"Table 5.3 {m}: V0 {v0:.3f} V; " + "; ".join(line))
 done()
