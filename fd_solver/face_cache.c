@@ -16,7 +16,10 @@
 
 #include "vp_log.h"
 
-enum { F_NONE = 0, F_ONE = 1, F_REC = 2 }; /* per face: not kept, one piece of the cell's tissue, a record */
+/* per face: not kept, one piece of the cell's tissue, a record, one piece of the cell's tissue
+ * whose record slot (held since the build could not know) receives nothing */
+enum { F_NONE = 0, F_ONE = 1, F_REC = 2, F_HELD = 3 };
+static inline int has_slot(unsigned kind) { return kind >= F_REC; }
 
 typedef struct {
     uint32_t p0;    /* first piece in the pool */
@@ -97,7 +100,7 @@ static const face_rec *rec_of(const vp_face_cache *c, int i, int j, int k, int a
     const unsigned f = c->flag[x];
     if (((f >> (2 * axis)) & 3u) != F_REC) return NULL;
     uint32_t q = c->idx[x];
-    for (int a = 0; a < axis; a++) q += ((f >> (2 * a)) & 3u) == F_REC;
+    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
     return &c->rec[q];
 }
 
@@ -170,6 +173,7 @@ static void resolve_row(vp_face_cache *c, size_t r)
     for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
         const unsigned f = c->flag[x];
         uint32_t q = c->idx[x];
+        const int i = c->i0[r] + (int)(x - c->off[r]);
         for (int axis = 0; axis < 3; axis++) {
             if (((f >> (2 * axis)) & 3u) != F_REC) continue;
             face_rec *fr = &c->rec[q++];
@@ -177,7 +181,7 @@ static void resolve_row(vp_face_cache *c, size_t r)
             uint8_t code = 0;
             for (int e = 0; e < 4; e++) {
                 if (!(fr->code >> (2 * e) & 3u)) continue;
-                int cc[3] = {c->i0[r] + (int)(x - c->off[r]), j, k};
+                int cc[3] = {i, j, k};
                 cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
                 const face_rec *dr = rec_of(c, cc[0], cc[1], cc[2], axis);
                 if (!dr || dr->n < 2 || !(dr->code & DONOR_VALID)) continue;
@@ -186,6 +190,28 @@ static void resolve_row(vp_face_cache *c, size_t r)
                 if (qc >= 0) code |= (uint8_t)((1 + qc) << (2 * e));
             }
             fr->code = code;
+        }
+    }
+}
+
+/* Pass 3 over row r (after pass 2 everywhere: it reads other rows' flags): a receiving face
+ * left with nothing is a plain face of its cell's tissue (F_HELD keeps its record slot). */
+static void demote_row(vp_face_cache *c, size_t r)
+{
+    const vp_grid *g = &c->dom->grid;
+    const uint16_t *lab = c->dom->labels;
+    const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
+    for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
+        const unsigned f = c->flag[x];
+        uint32_t q = c->idx[x];
+        const int i = c->i0[r] + (int)(x - c->off[r]);
+        for (int axis = 0; axis < 3; axis++) {
+            if (((f >> (2 * axis)) & 3u) != F_REC) continue;
+            const face_rec *fr = &c->rec[q++];
+            const vp_geom_piece *p0 = c->piece + fr->p0;
+            if (fr->n == 1 && !fr->code && !fr->nw && fr->aperture == 1.0f && p0->len == 1.0f &&
+                p0->tissue == lab[vp_grid_index(g, i, j, k)])
+                c->flag[x] = (uint8_t)(c->flag[x] | F_HELD << (2 * axis));
         }
     }
 }
@@ -266,6 +292,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
             for (size_t x = c->off[r]; x < c->off[r + 1]; x++) c->idx[x] += (uint32_t)rbase[3 * row_t[r]];
 #pragma omp parallel for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) resolve_row(c, r);
+#pragma omp parallel for schedule(dynamic, 16)
+        for (size_t r = 0; r < nrow; r++) demote_row(c, r);
     }
     free(rbase);
     for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
@@ -306,13 +334,13 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     const uint16_t *lab = c->dom->labels;
     out->aperture = 1.0f;
     out->nd = out->nl = 0;
-    if (kind == F_ONE) {
+    if (kind == F_ONE || kind == F_HELD) {
         out->n = 1;
         out->p[0] = (vp_geom_piece){lab[vp_grid_index(g, i, j, k)], 1.0f};
         return 1;
     }
     uint32_t q = c->idx[x];
-    for (int a = 0; a < axis; a++) q += ((f >> (2 * a)) & 3u) == F_REC;
+    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
     const face_rec *rc = &c->rec[q];
     out->n = rc->n;
     out->aperture = rc->aperture;
