@@ -18,7 +18,6 @@ void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain 
     for (int a = 0; a < 3; a++) m->Aoh[a] = vp_face_area_m2(g, a) / (g->spacing_mm[a] * 1e-3);
 }
 
-
 /* Conducting fraction of the face from label voxel P to P + e_axis: the tissue at
  * VP_FACE_SAMPLES^2 points of its square in the plane halfway between the centres, where each
  * field of mask is the mean of its two centre planes, bilinear between the 3 x 3 voxels around
