@@ -83,7 +83,7 @@ static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8
                                    (uint16_t)c->n, (uint8_t)nw, code};
     memcpy(p->piece + p->npiece, c->p, (size_t)c->n * sizeof *c->p);
     p->npiece += (size_t)c->n;
-    memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w);
+    if (nw) memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w); /* p->w stays NULL until one has a list */
     p->nw += (size_t)nw;
     return 0;
 }
