@@ -15,8 +15,9 @@ vp_status vp_petsc_init(const char *options)
                                     "(install petsc-dev, scripts/install-deps.sh, and rebuild)");
 }
 
-vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st)
+vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_petsc_box *box, const vp_fd_solve_opts *o, double *x,
+                           vp_fd_stats *st)
 {
-    (void)s, (void)o, (void)x, (void)st;
+    (void)s, (void)box, (void)o, (void)x, (void)st;
     return vp_petsc_init(NULL);
 }

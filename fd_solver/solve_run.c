@@ -77,34 +77,100 @@ static void geometry_tissues(vp_solution *sol)
  * when the volume has no geometry of its own (docs/solver.md). */
 #define VP_SUBVOXEL_SMOOTH 1.0
 
-static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
-                              vp_fd_system **sys)
+/* A box of the domain's grid (cells lo .. lo + n - 1) as the system builder sees it: its
+ * labels (the domain's own array for the whole grid, a copy for a sub-box) and the offset the
+ * geometry's face model adds to the box's cell coordinates. */
+typedef struct {
+    const vp_face_geom *fg;
+    int lo[3];
+} box_faces;
+
+static double box_face_g(const void *ctx, int i, int j, int k, int axis)
+{
+    const box_faces *b = ctx;
+    return vp_face_geom_face_g(b->fg, i + b->lo[0], j + b->lo[1], k + b->lo[2], axis);
+}
+
+/* The system of the cells lo .. lo + n - 1 of the domain (all of it: lo 0, n the grid). One
+ * assembly for the native solver (the whole grid) and the PETSc backend (each rank's sub-box,
+ * vp_petsc_box): the same conductivities and face code; a sub-box's faces equal the whole
+ * grid's wherever the sub-voxel window fits inside it (vp_petsc_box says how far). */
+static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
+                                  const int lo[3], const int n[3], vp_fd_system **sys)
 {
     const vp_grid *g = &sol->dom.grid;
-    size_t n = vp_grid_count(g);
-    float *sigma = vp_malloc_huge(n * sizeof(float));
-    if (!sigma) return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", n);
+    const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && n[0] == g->nx && n[1] == g->ny && n[2] == g->nz;
+    const size_t nb = (size_t)n[0] * (size_t)n[1] * (size_t)n[2];
+    float *sigma = vp_malloc_huge(nb * sizeof(float));
+    uint16_t *lab = whole ? NULL : vp_malloc_huge(nb * sizeof *lab);
+    if (!sigma || (!whole && !lab)) {
+        free(sigma);
+        return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", nb);
+    }
+    if (!whole) {
 #pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < n; c++) sigma[c] = sigma_of_id[sol->dom.labels[c]];
-    int dims[3] = {g->nx, g->ny, g->nz};
+        for (int k = 0; k < n[2]; k++)
+            for (int j = 0; j < n[1]; j++)
+                memcpy(lab + (size_t)n[0] * ((size_t)j + (size_t)n[1] * (size_t)k),
+                       sol->dom.labels + vp_grid_index(g, lo[0], lo[1] + j, lo[2] + k), (size_t)n[0] * sizeof *lab);
+    }
+    const uint16_t *labels = whole ? sol->dom.labels : lab;
+    size_t conducting = 0;
+#pragma omp parallel for schedule(static) reduction(+ : conducting)
+    for (size_t c = 0; c < nb; c++) sigma[c] = sigma_of_id[labels[c]], conducting += sigma[c] > 0;
+    if (!whole && !conducting) { /* a sub-box in the air: no system (vp_petsc_box) */
+        free(sigma), free(lab);
+        *sys = NULL;
+        return VP_OK;
+    }
     double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
     /* sub-voxel faces: from the volume's own geometry when it has one, else from the domain's
      * labels (pads included: they are a tissue too); either way face by face during the assembly */
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
     vp_face_geom fg;
+    box_faces bf = {&fg, {lo[0], lo[1], lo[2]}};
     if (sol->geo) {
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sigma_of_id);
         vp_face_geom_use_cache(&fg, sol->face_cache);
-        sv.face_g = vp_face_geom_face_g;
-        sv.face_ctx = &fg;
+        sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
+        sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
     } else {
-        sv.labels = sol->dom.labels;
+        sv.labels = labels;
         sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
     }
-    vp_status st = vp_fd_system_create(sys, dims, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
-    free(sigma);
+    vp_status st = vp_fd_system_create(sys, n, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
+    free(sigma), free(lab);
     return st;
+}
+
+static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
+                              vp_fd_system **sys)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
+    return build_system_box(sol, sigma_of_id, scheme, lo, n, sys);
+}
+
+/* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it). */
+typedef struct {
+    const vp_solution *sol;
+    const float *sigma_of_id;
+    vp_face_scheme scheme;
+} petsc_box_ctx;
+
+static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3])
+{
+    const petsc_box_ctx *b = ctx;
+    const vp_grid *g = &b->sol->dom.grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int n[3];
+    for (int a = 0; a < 3; a++) {
+        box_lo[a] = lo[a] < 0 ? 0 : lo[a];
+        n[a] = (hi[a] > dims[a] ? dims[a] : hi[a]) - box_lo[a];
+        if (n[a] <= 0) return vp_error_set(VP_ERR_INTERNAL, "solve: empty sub-box along axis %d", a);
+    }
+    return build_system_box(b->sol, b->sigma_of_id, b->scheme, box_lo, n, sys);
 }
 
 /* Conductance (S) of the half cell between a cell centre and its face along axis. */
@@ -166,15 +232,18 @@ static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_
     return VP_OK;
 }
 
-static vp_status solve_checked(vp_fd_system *sys, const vp_solve_config *c, double *phi, vp_solution *sol)
+static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c, double *phi,
+                               vp_solution *sol)
 {
+    const petsc_box_ctx bctx = {sol, sigma_of_id, c->faces};
+    const vp_petsc_box box = {petsc_box_build, &bctx};
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
     vp_fd_solve_opts so = c->solve;
     size_t *dcell = NULL;
     int32_t *dset = NULL;
     vp_status s = c->backend == VP_BACKEND_PETSC ? VP_OK : deflate_pads(sol, &so, &dcell, &dset);
-    if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &so, phi, &st) : vp_fd_solve_x(sys, &so, phi, &st);
+    if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &box, &so, phi, &st) : vp_fd_solve_x(sys, &so, phi, &st);
     free(dcell), free(dset);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
@@ -238,7 +307,7 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     if (!val) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     if (sol->bc == VP_BC_CURRENT) {
         for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
-        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, phi, sol))) goto done;
+        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, sigma_of_id, c, phi, sol))) goto done;
         for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, sigma_of_id, e, phi);
         double ref = V[m - 1];
         for (int e = 0; e < m; e++) V[e] -= ref;
@@ -261,7 +330,7 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
         if (!(basis[j] = malloc(n * sizeof(double)))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for %d basis solutions", nb);
     for (int j = 0; j < nb && !st; j++) {
         for (int e = 0; e < m; e++) val[e] = e == j ? 1.0 : 0.0;
-        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, c, basis[j], sol))) break;
+        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, sigma_of_id, c, basis[j], sol))) break;
         for (int i = 0; i < nb; i++) G[i * nb + j] = electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, basis[j]);
     }
     if (!st) {

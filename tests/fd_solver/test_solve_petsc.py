@@ -1,11 +1,14 @@
-"""voxphantom solve --backend petsc under mpirun (1 and 2 ranks) against the native solver on the
-same problem: the 4 mm head phantom (C3 -> Fp2, voltage BC), the 3-shell sphere (4 mm; voltage
-BC with GAMG and with hypre's BoomerAMG) and on it a three-electrode montage with the current BC
-(the null space through MatNullSpace) and the voltage BC (two basis solves). Both solve to a relative residual of 1e-10, so V0, every
-electrode voltage, every tissue's S and every region's Jz_avg / Jxy_avg agree within 1e-6
-relative, and phi (read with nibabel) within 1e-6 of its range. A missing labels file under
-mpirun gives one error line and no output. Run by ctest only when PETSc was found
-(argv[1]: the mpiexec program)."""
+"""voxphantom solve --backend petsc under mpirun against the native solver on the same problem:
+the 2 mm head phantom (C3 -> Fp2, voltage BC) with 1, 2 and 3 ranks (DMDA sub-boxes meeting
+inside the head, each rank's rows from its own sub-box system), the 3-shell sphere (4 mm, 2
+ranks; voltage BC with GAMG, with hypre's BoomerAMG and with PETSc's geometric multigrid on the
+DMDA) and on it a three-electrode montage with the current BC (the null space through
+MatNullSpace) and the voltage BC (two basis solves). Both solve to a relative residual of 1e-10,
+so V0, every electrode voltage, every tissue's S and every region's Jz_avg / Jxy_avg agree within
+1e-6 relative, phi (read with nibabel) within 1e-6 of its range and E within 1e-5 in the L2
+norm. A missing labels file and an electrode off the body under mpirun give one error line from
+rank 0, a non-zero exit and no output. Run by ctest only when PETSc was found (argv[1]: the
+mpiexec program)."""
 import json
 import os
 import subprocess
@@ -26,7 +29,7 @@ if os.environ.get("VP_SANITIZED") == "1":
 # (and waiting ranks yield their core instead of spinning: the machine is shared)
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1",
            OMPI_MCA_mpi_yield_when_idle="1")
-TOL = ["--tol", "1e-10", "--max-iter", "1000", "--no-png", "--fields", "phi", "--fields-format", "nii"]
+TOL = ["--tol", "1e-10", "--max-iter", "1000", "--no-png", "--fields", "phi,E", "--fields-format", "nii"]
 
 
 def mpi(n, *args, ok=True):
@@ -76,9 +79,15 @@ def compare(nat, par, what):
         span = np.ptp(pa[m])
         err = np.max(np.abs(pa[m] - pb[m])) / span
         check(err <= 1e-6, f"{what}: max |phi - phi_native| / range = {err:.2e}")
+    ea = np.asarray(nib.load(f"{nat}/E.nii").dataobj, dtype=np.float64)
+    eb = np.asarray(nib.load(f"{par}/E.nii").dataobj, dtype=np.float64)
+    m = np.isfinite(ea) & np.isfinite(eb)
+    check(np.array_equal(m, np.isfinite(ea)), f"{what}: E defined on the same voxels")
+    err = np.linalg.norm(eb[m] - ea[m]) / np.linalg.norm(ea[m])
+    check(err <= 1e-5, f"{what}: ||E - E_native|| / ||E_native|| = {err:.2e}")
 
 
-vp("phantom", "head", "--res", "4", "-o", "h4.vdb")
+vp("phantom", "head", "--res", "2", "-o", "h2.vdb")
 vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
 with open("m3.json", "w") as f:
     json.dump({"electrodes": [{"name": "a", "position": "Cz", "current": "2mA"},
@@ -86,7 +95,7 @@ with open("m3.json", "w") as f:
                               {"name": "c", "position": "T8", "current": "-0.5mA", "size": "30x30"}]}, f)
 
 cases = [  # name, volume, electrode options, ranks
-    ("head_voltage", "h4.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2)),
+    ("head_voltage", "h2.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2, 3)),
     ("sphere_voltage", "s4.vdb", ["--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30"], (2,)),
     ("sphere_montage_current", "s4.vdb", ["--montage", "m3.json", "--bc", "current"], (2,)),
     # two basis solves with one operator: the second keeps the first's matrix and preconditioner
@@ -105,6 +114,10 @@ for name, vol, el, ranks in cases:
 r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
         "--petsc-options", "-pc_type hypre -pc_hypre_type boomeramg", "--output", "sphere_hypre")
 compare("sphere_voltage_native", "sphere_hypre", "sphere, hypre (2 ranks)")
+# PETSc's geometric multigrid on the DMDA's coarsening, Galerkin coarse operators
+r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
+        "--petsc-options", "-pc_type mg -pc_mg_levels 4 -pc_mg_galerkin pmat", "--output", "sphere_mg")
+compare("sphere_voltage_native", "sphere_mg", "sphere, DMDA multigrid (2 ranks)")
 
 # a missing labels file: one error line (rank 0 speaks for all), non-zero exit, no output
 r = mpi(2, "solve", "missing.vdb", "--anode", "C3", "--cathode", "Fp2", "--backend", "petsc", "--output", "bad", ok=False)
@@ -112,4 +125,11 @@ err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"missing labels: exit {r.returncode}")
 check(len([l for l in err if "missing.vdb" in l]) == 1, f"missing labels: one error line naming the file, got {err}")
 check(not os.path.exists("bad"), "missing labels: no output folder")
+# an electrode off the body: the same, found before any solve
+r = mpi(2, "solve", "s4.vdb", "--anode", "0,0,108", "--cathode", "Fp2", "--backend", "petsc", "--output", "bad",
+        ok=False)
+err = r.stderr.strip().splitlines()
+check(r.returncode != 0, f"electrode off the body: exit {r.returncode}")
+check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the body: one error line, got {err}")
+check(not os.path.exists("bad"), "electrode off the body: no output folder")
 done()
