@@ -22,7 +22,10 @@ typedef struct {
     size_t nloc;       /* xm[0] * xm[1] * xm[2] */
     size_t *sidx;      /* per owned cell (DMDA local order, i fastest): storage index in the whole
                           system, 0 when not stored */
-    PetscInt n_solve;  /* rows in the solve, all ranks; the others are identity rows */
+    int eliminate;     /* 1: only the cells in the solve are unknowns (-vp_air eliminate); 0: the
+                          DMDA's cells, the others identity rows (-vp_air identity) */
+    PetscInt *row_of;  /* per owned cell: its row among this rank's rows, -1 when not an unknown */
+    PetscInt n_solve;  /* cells in the solve, all ranks */
     int sub_cells[3];  /* the sub-box system's box (cells), for the log */
 } vp_petsc_op;
 
@@ -31,6 +34,8 @@ typedef struct {
 PetscErrorCode vp_petsc_op_build(const vp_fd_system *s, const vp_petsc_box *box, const vp_fd_problem *P,
                                  const vp_fd_solve_opts *o, vp_petsc_op *op);
 void vp_petsc_op_free(vp_petsc_op *op);
+/* A vector of the operator's rows. */
+PetscErrorCode vp_petsc_op_vec(const vp_petsc_op *op, Vec *v);
 /* b (and the initial guess x from o->x0, when given) on this rank's rows, from P. */
 PetscErrorCode vp_petsc_op_rhs(const vp_petsc_op *op, const vp_fd_problem *P, const double *x0, Vec b, Vec x);
 /* The DMDA vector x gathered to every rank, in the whole system's storage order (xs, n + 2). */

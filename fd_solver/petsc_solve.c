@@ -112,7 +112,7 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     }
     const vp_petsc_op *op = &g_op;
     Vec x, b, r;
-    PetscCall(DMCreateGlobalVector(op->da, &x));
+    PetscCall(vp_petsc_op_vec(op, &x));
     PetscCall(VecDuplicate(x, &b));
     PetscCall(vp_petsc_op_rhs(op, P, o->x0, b, x));
     PetscCall(KSPSetInitialGuessNonzero(op->ksp, o->x0 ? PETSC_TRUE : PETSC_FALSE));
@@ -156,13 +156,14 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     st->cpu_setup_s = c_setup, st->cpu_solve_s = c_solve;
     st->bytes = (size_t)mpi_max(mem1 - mem0); /* the largest rank's growth over the solve */
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
-           "petsc: %d rank(s), DMDA %dx%dx%d (rank 0: %dx%dx%d cells, sub-box system %dx%dx%d), %d of %d rows in the "
-           "solve, %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, reason %d); setup %.2f s, "
-           "solve %.2f s",
+           "petsc: %d rank(s), DMDA %dx%dx%d (rank 0: %dx%dx%d cells, sub-box system %dx%dx%d), %d of its %d cells in "
+           "the solve (%s), %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, reason %d); "
+           "setup %.2f s, solve %.2f s",
            g_size, (int)op->M[0], (int)op->M[1], (int)op->M[2], (int)op->xm[0], (int)op->xm[1], (int)op->xm[2],
            op->sub_cells[0], op->sub_cells[1], op->sub_cells[2], (int)op->n_solve,
-           (int)(op->M[0] * op->M[1] * op->M[2]), kt, pt, (int)levels, reuse ? ", kept" : "", (int)its,
-           st->rel_residual, st->true_rel_residual, (int)reason, st->setup_s, st->solve_s);
+           (int)(op->M[0] * op->M[1] * op->M[2]), op->eliminate ? "the unknowns" : "the others identity rows", kt, pt,
+           (int)levels, reuse ? ", kept" : "", (int)its, st->rel_residual, st->true_rel_residual, (int)reason,
+           st->setup_s, st->solve_s);
     if ((size_t)op->n_solve != P->n_active)
         SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_PLIB, "%d rows in the solve, the system has %zu", (int)op->n_solve,
                 P->n_active);
