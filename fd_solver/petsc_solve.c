@@ -139,6 +139,15 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     PetscCall(vp_petsc_op_gather(op, s, x, xs));
     const double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
     PetscCall(PetscMemoryGetCurrentUsage(&mem1));
+    /* halo: the values a rank receives per MatMult (the off-diagonal block's columns), largest rank */
+    PetscInt ghosts = 0;
+    if (g_size > 1) {
+        Mat Ad, Ao;
+        const PetscInt *colmap;
+        PetscCall(MatMPIAIJGetSeqAIJ(op->A, &Ad, &Ao, &colmap));
+        PetscCall(MatGetSize(Ao, NULL, &ghosts));
+    }
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPIU_INT, MPI_MAX, PETSC_COMM_WORLD));
     KSPType kt;
     PCType pt;
     PetscCall(KSPGetType(op->ksp, &kt));
@@ -158,12 +167,12 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
            "petsc: %d rank(s), DMDA %dx%dx%d (rank 0: %dx%dx%d cells, sub-box system %dx%dx%d), %d of its %d cells in "
            "the solve (%s), %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, reason %d); "
-           "setup %.2f s, solve %.2f s",
+           "setup %.2f s, solve %.2f s; halo %d values (%.1f kB) per product on the largest rank",
            g_size, (int)op->M[0], (int)op->M[1], (int)op->M[2], (int)op->xm[0], (int)op->xm[1], (int)op->xm[2],
            op->sub_cells[0], op->sub_cells[1], op->sub_cells[2], (int)op->n_solve,
            (int)(op->M[0] * op->M[1] * op->M[2]), op->eliminate ? "the unknowns" : "the others identity rows", kt, pt,
            (int)levels, reuse ? ", kept" : "", (int)its, st->rel_residual, st->true_rel_residual, (int)reason,
-           st->setup_s, st->solve_s);
+           st->setup_s, st->solve_s, (int)ghosts, ghosts * 8e-3);
     if ((size_t)op->n_solve != P->n_active)
         SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_PLIB, "%d rows in the solve, the system has %zu", (int)op->n_solve,
                 P->n_active);

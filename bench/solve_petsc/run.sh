@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# `voxphantom solve --backend petsc` against the native solver on the head phantom (C3 -> Fp2,
-# voltage BC, --tol 1e-8): CG iterations, solver set-up (PETSc: matrix fill and preconditioner
-# set-up) and solve wall seconds, and the peak resident memory of the largest rank (whole process:
-# labels, native system, PETSc), for CG + GAMG and CG + BoomerAMG (hypre) at 1 and 2 ranks. Wall
-# seconds are the slowest rank's; CPU seconds are rank 0's process CPU (the robust figure on a
-# shared machine). Waiting ranks yield their core (mpi_yield_when_idle) instead of spinning.
-# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM]   (docs/solver.md, "PETSc backend", shows its output)
+# `voxphantom solve --backend petsc` against the native solver in the same run, on the head
+# phantom (C3 -> Fp2, voltage BC, --tol 1e-8), one thread per rank:
+#  1. preconditioners at 1 and 2 ranks (strong scaling, RES_MM): CG + GAMG (air eliminated and
+#     as identity rows), CG + BoomerAMG (hypre), CG + PETSc's geometric multigrid on the DMDA
+#     (Galerkin coarse operators; identity rows): iterations, set-up and solve wall and CPU
+#     seconds, peak resident memory of the largest rank, halo values per matrix product;
+#  2. weak scaling: the default solver with about the same cells per rank, 1 rank at
+#     RES_MM * 2^(1/3), 2 ranks at RES_MM.
+# Wall seconds are the slowest rank's; CPU seconds are rank 0's process CPU (the robust figure
+# on a shared machine). Waiting ranks yield their core (mpi_yield_when_idle) instead of spinning.
+# Memory: each PETSc rank still holds the labels and the whole native system (about 57 B per
+# voxel) besides its share of PETSc's matrix and preconditioner; check `free -g` first.
+# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM]   (docs/solver.md, "PETSc backend", and
+# docs/scaling.md show its output)
 set -euo pipefail
 build=${1:?usage: run.sh BUILD_DIR [RES_MM]}
 res=${2:-2}
@@ -18,32 +25,60 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_WAIT_POLICY
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
+weak=$(python3 -c "print(f'{$res * 2 ** (1 / 3):.3f}')")
 "$vp" phantom head --res "$res" -o head.vdb >/dev/null
-args=(solve head.vdb --anode C3 --cathode Fp2 --no-png --fields none --tol 1e-8 --max-iter 1000)
+"$vp" phantom head --res "$weak" -o weak.vdb >/dev/null
+args=(--anode C3 --cathode Fp2 --no-png --fields none --tol 1e-8 --max-iter 300 -v)
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-echo "load: $(uptime | sed 's/.*load average/load average/')"
+echo "load before: $(uptime | sed 's/.*load average/load average/')"
 echo
-echo "head phantom, ${res} mm, C3 -> Fp2, one thread per rank"
-echo
-echo "| solver | ranks | unknowns | iterations | set-up wall (s) | solve wall (s) | set-up CPU (s) | solve CPU (s) | peak memory per rank (MB) |"
-echo "|---|---|---|---|---|---|---|---|---|"
-row() { # label ranks results.json rss-file
+row() { # label ranks results.json rss-file log
   python3 - "$@" <<'PY'
-import json, sys
-label, n, path, rss = sys.argv[1:5]
-r = json.load(open(path))["solver"]
+import json, re, sys
+label, n, path, rss, log = sys.argv[1:6]
+try:
+    r = json.load(open(path))["solver"]
+except OSError:
+    err = [l for l in open(log) if "error" in l.lower()][:1]
+    print(f"| {label} | {n} | - | failed: {err[0].strip() if err else 'no results.json'} |||||||")
+    sys.exit(0)
 t, c = r["time_s"], r["cpu_s"]
 mb = max(int(l.split()[-1]) for l in open(rss) if l.startswith("rss")) / 1024
+m = re.search(r"halo (\d+) values", open(log).read())
+halo = f"{int(m.group(1)):,}" if m else "-"
 print(f"| {label} | {n} | {r['active_voxels']:,} | {r['iterations']} | {t['solver_setup']:.2f} | {t['solver_solve']:.2f} "
-      f"| {c['solver_setup']:.2f} | {c['solver_solve']:.2f} | {mb:.0f} |")
+      f"| {c['solver_setup']:.2f} | {c['solver_solve']:.2f} | {mb:.0f} | {halo} |")
 PY
 }
-OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o native.rss "$vp" "${args[@]}" -o native >/dev/null
-row "native (multigrid CG)" 1 native/results.json native.rss
-for pc in gamg hypre; do
-  for n in 1 2; do
-    mpirun --oversubscribe -n "$n" -x OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -a -o "$pc$n.rss" \
-      "$vp" "${args[@]}" --backend petsc --petsc-options "-pc_type $pc" -o "$pc$n" >/dev/null
-    row "PETSc CG + $pc" "$n" "$pc$n/results.json" "$pc$n.rss"
-  done
+header() {
+  echo "| solver | ranks | unknowns | iterations | set-up wall (s) | solve wall (s) | set-up CPU (s) | solve CPU (s) | peak memory per rank (MB) | halo values per product |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
+}
+native() { # volume tag
+  OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -o "$2.rss" "$vp" solve "$1" "${args[@]}" -o "$2" >/dev/null 2>"$2.log"
+  row "native (multigrid CG)" 1 "$2/results.json" "$2.rss" "$2.log"
+}
+petsc() { # label ranks volume tag petsc-options
+  mpirun --oversubscribe -n "$2" -x OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -a -o "$4.rss" \
+    "$vp" solve "$3" "${args[@]}" --backend petsc --petsc-options "$5" -o "$4" >/dev/null 2>"$4.log" || true
+  row "$1" "$2" "$4/results.json" "$4.rss" "$4.log"
+}
+echo "head phantom, ${res} mm, C3 -> Fp2: preconditioners, 1 and 2 ranks"
+echo
+header
+native head.vdb native
+for n in 1 2; do
+  petsc "PETSc CG + GAMG (default)" "$n" head.vdb "gamg$n" "-pc_type gamg"
+  petsc "PETSc CG + GAMG, identity rows" "$n" head.vdb "gamgid$n" "-pc_type gamg -vp_air identity"
+  petsc "PETSc CG + BoomerAMG" "$n" head.vdb "hypre$n" "-pc_type hypre -pc_hypre_type boomeramg"
+  petsc "PETSc CG + DMDA multigrid" "$n" head.vdb "mg$n" "-pc_type mg -pc_mg_levels 5 -pc_mg_galerkin pmat"
 done
+echo
+echo "weak scaling: head phantom at ${weak} mm on 1 rank, ${res} mm on 2 ranks (default solver)"
+echo
+header
+native weak.vdb wnative
+petsc "PETSc CG + GAMG, ${weak} mm" 1 weak.vdb weak1 "-pc_type gamg"
+row "PETSc CG + GAMG, ${res} mm" 2 gamg2/results.json gamg2.rss gamg2.log
+echo
+echo "load after: $(uptime | sed 's/.*load average/load average/')"
