@@ -39,7 +39,7 @@ label, n, path, rss, log = sys.argv[1:6]
 try:
     r = json.load(open(path))["solver"]
 except OSError:
-    err = [l for l in open(log) if "error" in l.lower()][:1]
+    err = [l.split(": ", 1)[-1] for l in open(log) if l.startswith("voxphantom solve:")][:1]
     print(f"| {label} | {n} | - | failed: {err[0].strip() if err else 'no results.json'} |||||||")
     sys.exit(0)
 t, c = r["time_s"], r["cpu_s"]
