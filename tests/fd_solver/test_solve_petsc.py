@@ -1,6 +1,7 @@
 """voxphantom solve --backend petsc under mpirun against the native solver on the same problem:
 the 2 mm head phantom (C3 -> Fp2, voltage BC) with 1, 2 and 3 ranks (DMDA sub-boxes meeting
-inside the head, each rank's rows from its own sub-box system), the 3-shell sphere (4 mm, 2
+inside the head, each rank's rows from its own sub-box system), the 4 mm head as a NIfTI (faces
+from the labels' smoothed indicators) with 3 ranks, the 3-shell sphere (4 mm, 2
 ranks; voltage BC with GAMG, with hypre's BoomerAMG and with PETSc's geometric multigrid on the
 DMDA) and on it a three-electrode montage with the current BC (the null space through
 MatNullSpace) and the voltage BC (two basis solves). Both solve to a relative residual of 1e-10,
@@ -88,6 +89,10 @@ def compare(nat, par, what):
 
 
 vp("phantom", "head", "--res", "2", "-o", "h2.vdb")
+# a NIfTI has no geometry: the sub-voxel faces come from the labels, through a smoothing window
+# that each rank's sub-box must hold whole
+vp("phantom", "head", "--res", "4", "-o", "h4.vdb")
+vp("convert", "h4.vdb", "h4.nii.gz")
 vp("phantom", "sphere", "--radii", "85,90,95", "--sigma", "1,0.01,1", "--res", "4", "-o", "s4.vdb")
 with open("m3.json", "w") as f:
     json.dump({"electrodes": [{"name": "a", "position": "Cz", "current": "2mA"},
@@ -96,6 +101,7 @@ with open("m3.json", "w") as f:
 
 cases = [  # name, volume, electrode options, ranks
     ("head_voltage", "h2.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2, 3)),
+    ("head_labels_voltage", "h4.nii.gz", ["--anode", "C3", "--cathode", "Fp2"], (3,)),
     ("sphere_voltage", "s4.vdb", ["--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30"], (2,)),
     ("sphere_montage_current", "s4.vdb", ["--montage", "m3.json", "--bc", "current"], (2,)),
     # two basis solves with one operator: the second keeps the first's matrix and preconditioner
