@@ -223,10 +223,9 @@ static PetscErrorCode air_layout(vp_petsc_op *op)
 {
     const char *names[] = {"identity", "eliminate", "VpAir", "", NULL};
     char pc[64] = "";
-    PetscBool set = PETSC_FALSE;
     PetscCall(PetscOptionsGetString(NULL, NULL, "-pc_type", pc, sizeof pc, NULL));
     PetscInt which = strcmp(pc, PCMG) == 0 ? 0 : 1;
-    PetscCall(PetscOptionsGetEList(NULL, NULL, "-vp_air", names, 2, &which, &set));
+    PetscCall(PetscOptionsGetEList(NULL, NULL, "-vp_air", names, 2, &which, NULL));
     op->eliminate = which == 1;
     return 0;
 }
@@ -281,7 +280,7 @@ PetscErrorCode vp_petsc_op_build(const vp_fd_system *s, const vp_petsc_box *box,
 
 void vp_petsc_op_free(vp_petsc_op *op)
 {
-    if (!op->valid) return;
+    /* also what a failed vp_petsc_op_build left: PETSc's destructors take NULL */
     KSPDestroy(&op->ksp);
     MatDestroy(&op->A);
     DMDestroy(&op->da);

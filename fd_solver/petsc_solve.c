@@ -206,7 +206,6 @@ vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_petsc_box *box, const vp_fd
 
 void vp_petsc_finalize(void)
 {
-    vp_petsc_op_free(&g_op);
-    if (g_init) PetscFinalize();
+    if (g_init) vp_petsc_op_free(&g_op), PetscFinalize();
     g_init = 0;
 }

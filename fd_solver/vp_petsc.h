@@ -7,7 +7,8 @@
  * Decomposition: the DMDA splits the box of conducting cells into one sub-box per rank; each
  * rank builds the native system of its sub-box (widened by the sub-voxel window) with the
  * caller's builder, the one assembly of the native solver (vp_petsc_box), and fills its own
- * rows of the matrix from those faces; cells outside the solve are decoupled identity rows. The
+ * rows of the matrix from those faces; cells outside the solve are not unknowns (or, with
+ * -vp_air identity and by default for -pc_type mg, decoupled identity rows). The
  * boundary terms and the solve's parts still come from the whole system, which every rank
  * holds, and the solution is gathered to every rank, which then runs the same electrode and
  * metric code. Only rank 0 writes outputs and prints. */
