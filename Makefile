@@ -32,7 +32,8 @@ test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) $(CTEST_FLAGS)
 
 test-sanitize:
-	$(MAKE) test BUILD_DIR=build-sanitize BUILD_TYPE=RelWithDebInfo CMAKE_FLAGS="-DVP_SANITIZE=ON -DVP_BUILD_BENCH=OFF"
+	$(MAKE) test BUILD_DIR=build-sanitize BUILD_TYPE=RelWithDebInfo CMAKE_FLAGS="-DVP_SANITIZE=ON -DVP_BUILD_BENCH=OFF" \
+	  CTEST_FLAGS="-LE long $(CTEST_FLAGS)"
 
 # The fuzz targets and the library under them built by clang with -fsanitize=fuzzer,address,undefined;
 # scripts/fuzz.sh runs them (CI: FUZZ_SECONDS=20) and fails on any crash, leak, hang or huge allocation.

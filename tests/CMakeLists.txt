@@ -57,3 +57,8 @@ foreach(d ${vp_test_dirs})
     add_subdirectory(${d})
   endif()
 endforeach()
+
+# The sanitizer pass of CI (`make test-sanitize`) leaves out the tests labelled `long`
+# (set_tests_properties(NAME PROPERTIES LABELS long) beside the test, with the reason): the same
+# code at a size the sanitizers make slow (4-6 minutes each under ASan on 2 cores), whose paths
+# smaller tests already take under the sanitizers. The ordinary build runs them all.

@@ -7,6 +7,9 @@ vp_py_test(segment_classifier_slab test_segment_phantom.py slab)
 vp_py_test(segment_keyframes_head test_segment_phantom.py keyframes)
 # Real anatomy: cryosim stacks of the Colin27 labels, two palettes, keyframes 1/2/5, registration.
 vp_py_test(segment_colin27 test_segment_colin27.py)
+# long (no sanitizer pass, tests/CMakeLists.txt): the classifier and registration of
+# segment_classifier_*, segment_register and segment_stack_input, on the Colin27-sized stacks
+set_tests_properties(segment_colin27 PROPERTIES LABELS long)
 vp_c_test(segment_vhp_frame ${CMAKE_CURRENT_SOURCE_DIR}/test_vhp_frame.c)
 vp_c_test(segment_seg2d ${CMAKE_CURRENT_SOURCE_DIR}/test_seg2d.c)
 vp_c_test(segment_stack_input ${CMAKE_CURRENT_SOURCE_DIR}/test_stack_input.c)

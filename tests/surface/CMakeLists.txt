@@ -4,6 +4,8 @@ vp_c_test(surface_extract ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_extract.c)
 vp_c_test(surface_heal ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_heal.c)
 vp_py_test(surface_cli test_surface_cli.py)
 vp_py_test(surface_head1mm test_surface_head1mm.py)
+# long (no sanitizer pass, tests/CMakeLists.txt): the chain of surface_head2mm and surface_cli at 1 mm
+set_tests_properties(surface_head1mm PROPERTIES LABELS long)
 vp_c_test(surface_decimate ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_decimate.c)
 vp_py_test(surface_colin27 test_surface_colin27.py)
 vp_c_test(surface_mmdecimate ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_mmdecimate.c)
