@@ -16,8 +16,9 @@ extern "C" {
 /* The module's entry function NAME_v1 (e.g. "image_oiio"), loading libvp_NAME.so once per
  * process. Searched in this order: the folder $VP_MODULE_DIR; beside the object holding this
  * code, ../LIBDIR/voxphantom (the installed command in bin/) and voxphantom/ (the installed
- * library in lib/); the build tree's modules/ folder, for programs inside the build tree. NULL with a one-line error naming the
- * module and every place searched when it is nowhere or does not load. Thread-safe. */
+ * library in lib/); the build tree's modules/ folder, for programs inside the build tree.
+ * NULL with a one-line error naming the module and every place searched when it is nowhere or
+ * does not load. Thread-safe. */
 void *vp_module_entry(const char *name);
 
 #ifdef __cplusplus

@@ -12,20 +12,17 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <utility>
+
+#include "vp_bridge_guard.hpp"
 
 using namespace OIIO;
 
 namespace {
 
-// OpenImageIO messages can span lines; our errors are one line.
-std::string one_line(std::string s)
-{
-    for (char &c : s)
-        if (c == '\n' || c == '\r') c = ' ';
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    if (s.empty()) s = "unknown error";
-    return s;
-}
+// OpenImageIO messages can span lines; our errors are one line (the header-only helper of the
+// other bridges; its guard, which sets our error state, is not used here).
+std::string one_line(std::string s) { return vp_bridge_one_line(std::move(s)); }
 
 vp_status fail(char *err, size_t n, vp_status code, const std::string &why)
 {
