@@ -7,6 +7,7 @@
 #include "vp_cli.h"
 #include "vp_labels_io.h"
 #include "vp_phantom.h"
+#include "vp_vdb.h"
 
 static const vp_opt_def opts[] = {
     {"output", 'o', "OUT", "label file to write (.vdb .nii .nii.gz .mha .vti)", NULL, VP_OPT_REQUIRED},
@@ -52,13 +53,11 @@ static vp_status make_sphere(const vp_cmd *cmd, vp_opts *o, double res, vp_label
     return vp_phantom_sphere(radii, sigma, names_opt ? (const char *const *)names : NULL, nr, res, v);
 }
 
-static void print_summary(const char *kind, const char *path, const vp_labels *v)
+/* counts[id]: voxels of each label (65536 entries). */
+static void print_summary(const char *kind, const char *path, const vp_labels *v, const uint64_t *counts)
 {
     const vp_grid *g = &v->grid;
     size_t n = vp_grid_count(g);
-    uint64_t *counts = calloc(65536, sizeof *counts);
-    if (!counts) return;
-    vp_labels_histogram(v->labels, n, counts);
     double ml = vp_grid_voxel_mm3(g) / 1000.0;
     printf("%s phantom: %d x %d x %d voxels of %g mm (%zu voxels, %.0f mL of tissue) -> %s\n", kind, g->nx, g->ny,
            g->nz, g->spacing_mm[0], n, (double)(n - counts[0]) * ml, path);
@@ -68,7 +67,37 @@ static void print_summary(const char *kind, const char *path, const vp_labels *v
         if (!counts[t->id]) continue;
         printf("%-14s %4u %12.1f %10.4g\n", t->name, (unsigned)t->id, (double)counts[t->id] * ml, t->sigma);
     }
-    free(counts);
+}
+
+/* The head phantom into a .vdb slab by slab as it is made, never the whole dense volume. Its grid
+ * and tables are known only inside vp_phantom_head_stream, before its first slice: the first
+ * slice opens the writer. */
+typedef struct {
+    vp_vdb_writer *w;
+    const char *out;
+    const vp_labels *meta;
+    uint64_t *counts;
+} stream_ctx;
+
+static vp_status stream_slice(void *ctx, int k, const uint16_t *labels, const uint16_t *regions)
+{
+    stream_ctx *c = ctx;
+    vp_status st;
+    if (!c->w && (st = vp_vdb_writer_open(&c->w, c->out, &c->meta->grid, &c->meta->tissues))) return st;
+    const size_t plane = (size_t)c->meta->grid.nx * c->meta->grid.ny;
+    for (size_t i = 0; i < plane; i++) c->counts[labels[i]]++;
+    return vp_vdb_writer_slice(c->w, k, labels, regions);
+}
+
+static vp_status write_head_vdb(const char *out, double res, vp_labels *meta, uint64_t *counts)
+{
+    stream_ctx c = {NULL, out, meta, counts};
+    vp_status s = vp_phantom_head_stream(res, meta, stream_slice, &c);
+    if (s) {
+        vp_vdb_writer_abort(c.w);
+        return s;
+    }
+    return vp_vdb_writer_close(c.w, meta);
 }
 
 static int run(const vp_cmd *cmd, vp_opts *o)
@@ -77,19 +106,33 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_usage_error(cmd, "expected the phantom kind: sphere or head");
     const char *out = vp_opts_get(o, "output");
     if (!out) return vp_cli_usage_error(cmd, "missing -o OUT");
-    if (vp_format_from_path(out) == VP_FMT_UNKNOWN || vp_format_from_path(out) == VP_FMT_ANALYZE)
+    vp_format fmt = vp_format_from_path(out);
+    if (fmt == VP_FMT_UNKNOWN || fmt == VP_FMT_ANALYZE)
         return vp_cli_usage_error(cmd, "%s: unknown output format (use .vdb .nii .nii.gz .mha .vti)", out);
     double res = 1.0;
     if (vp_opts_double(o, "res", &res)) return vp_cli_fail(cmd);
+    uint64_t *counts = calloc(65536, sizeof *counts);
+    if (!counts) {
+        vp_error_set(VP_ERR_MEM, "out of memory");
+        return vp_cli_fail(cmd);
+    }
     vp_labels v;
     vp_labels_init(&v);
     int usage = 0;
-    vp_status s = strcmp(o->pos[0], "sphere") == 0 ? make_sphere(cmd, o, res, &v, &usage) : vp_phantom_head(res, &v);
-    if (usage) return usage;
-    if (s) return vp_cli_fail(cmd);
-    s = vp_labels_write(out, &v);
-    if (!s) print_summary(o->pos[0], out, &v);
+    vp_status s;
+    if (strcmp(o->pos[0], "head") == 0 && fmt == VP_FMT_VDB) {
+        s = write_head_vdb(out, res, &v, counts);
+    } else {
+        s = strcmp(o->pos[0], "sphere") == 0 ? make_sphere(cmd, o, res, &v, &usage) : vp_phantom_head(res, &v);
+        if (!s && !usage) {
+            vp_labels_histogram(v.labels, vp_grid_count(&v.grid), counts);
+            s = vp_labels_write(out, &v);
+        }
+    }
+    if (!s && !usage) print_summary(o->pos[0], out, &v, counts);
     vp_labels_free(&v);
+    free(counts);
+    if (usage) return usage;
     return s ? vp_cli_fail(cmd) : 0;
 }
 
@@ -103,6 +146,9 @@ const vp_cmd vp_cmd_phantom = {
     "  cerebellum, ventricles, eye, tongue, sinus, lung, trachea, aorta, vena cava), cortex regions\n"
     "  (frontal, parietal, occipital, temporal, motor, somatosensory) and landmarks (nasion, inion,\n"
     "  preauricular_left/right, vertex, shoulder_left/right). The same anatomy at every --res.\n"
+    "  Into a .vdb the head is written slab by slab as it is made, never whole, so resolutions whose\n"
+    "  dense volume exceeds memory work (0.25 mm: 3.6e9 voxels in about 128 MB of slabs plus the\n"
+    "  sparse grid and the level sets).\n"
     "Both grids have voxel centres at (k + 1/2) * res mm, symmetric about the origin (RAS+ mm).\n"
     "See docs/phantoms.md.",
     opts, run};

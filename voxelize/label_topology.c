@@ -4,6 +4,7 @@
  * of the vertex, its three + edges, three + faces and one + cube belong to a tissue, so one pass
  * gives every tissue's chi (a 256-entry table per configuration). */
 #include "vp_topology.h"
+#include "close_shell_slab.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -223,34 +224,46 @@ done:
     return st;
 }
 
-vp_status vp_labels_close_shell(vp_labels *v, uint16_t shell, const uint8_t *inside, size_t *changed)
+size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int b1, int m0, int m1, uint16_t shell,
+                           const uint8_t *inside, uint8_t *mark)
 {
-    const vp_grid *g = &v->grid;
-    const size_t n = vp_grid_count(g), st[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    uint8_t *mark = calloc(n, 1);
-    if (!mark) return vp_error_set(VP_ERR_MEM, "close shells: out of memory");
+    const size_t plane = (size_t)g->nx * g->ny, st[3] = {1, (size_t)g->nx, plane};
     size_t cnt = 0;
-#pragma omp parallel for schedule(static) reduction(+ : cnt)
-    for (int k = 0; k < g->nz; k++)
+    /* lab holds slices b0 .. b1 - 1; a slice of the grid outside the buffer is never read, since
+     * m0 > b0 or m0 = 0 (and m1 < b1 or m1 = nz) */
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : cnt)
+    for (int k = m0; k < m1; k++)
         for (int j = 0; j < g->ny; j++)
             for (int i = 0; i < g->nx; i++) {
-                size_t c = vp_grid_index(g, i, j, k);
-                if (!inside[v->labels[c]]) continue;
+                size_t c = (size_t)i + (size_t)g->nx * j + plane * (size_t)(k - b0);
+                mark[c - plane * (size_t)(m0 - b0)] = 0;
+                if (!inside[lab[c]]) continue;
                 const int p[3] = {i, j, k}, dims[3] = {g->nx, g->ny, g->nz};
                 int out = 0;
                 for (int a = 0; a < 3 && !out; a++)
                     for (int s = -1; s <= 1 && !out; s += 2) {
                         int q = p[a] + s;
-                        uint16_t u = q < 0 || q >= dims[a] ? 0 : v->labels[s > 0 ? c + st[a] : c - st[a]];
+                        uint16_t u = q < 0 || q >= dims[a] ? 0 : lab[s > 0 ? c + st[a] : c - st[a]];
                         out = u != shell && !inside[u];
                     }
-                if (out) mark[c] = 1, cnt++;
+                if (out) mark[c - plane * (size_t)(m0 - b0)] = 1, cnt++;
             }
+    (void)b1;
+    uint16_t *first = lab + plane * (size_t)(m0 - b0);
+    const size_t n = plane * (size_t)(m1 - m0);
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < n; c++)
-        if (mark[c]) v->labels[c] = shell;
+        if (mark[c]) first[c] = shell;
+    return cnt;
+}
+
+vp_status vp_labels_close_shell(vp_labels *v, uint16_t shell, const uint8_t *inside, size_t *changed)
+{
+    const vp_grid *g = &v->grid;
+    uint8_t *mark = malloc(vp_grid_count(g) ? vp_grid_count(g) : 1);
+    if (!mark) return vp_error_set(VP_ERR_MEM, "close shells: out of memory");
+    *changed = vp_close_shell_slab(g, v->labels, 0, g->nz, 0, g->nz, shell, inside, mark);
     free(mark);
-    *changed = cnt;
     return VP_OK;
 }
 

@@ -6,6 +6,12 @@
 
 #include "vp_labels.h"
 
+/* The grid covering [lo, hi] mm, refused when a volume held whole at dense_bytes_per_voxel
+ * would not fit in memory, or, with dense_bytes_per_voxel = 0 (a volume made slab by slab),
+ * when a slab of 64 of its slices would not. */
+vp_status ph_grid_of(const char *what, const double lo[3], const double hi[3], double res_mm, double dense_bytes_per_voxel,
+                     vp_grid *out);
+
 /* Allocates out (initialised here) on the grid covering [lo, hi] mm; `what` names the phantom in
  * error messages. */
 vp_status ph_grid_alloc(const char *what, const double lo[3], const double hi[3], double res_mm, int with_regions,

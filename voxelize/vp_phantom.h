@@ -41,6 +41,18 @@ VP_API vp_status vp_phantom_sphere(const double *radii_mm, const double *sigma, 
  * between the preauricular points. `out` is initialised here. */
 VP_API vp_status vp_phantom_head(double res_mm, vp_labels *out);
 
+/* Receives a volume slice by slice, k = 0 .. nz - 1 in order: the labels and regions of the
+ * slice's nx * ny voxels (x fastest), valid during the call only. Non-zero stops the making. */
+typedef vp_status (*vp_slice_sink)(void *ctx, int k, const uint16_t *labels, const uint16_t *regions);
+
+/* The same head phantom made slab by slab and never held whole, for resolutions whose dense
+ * volume does not fit in memory (0.25 mm: 3.6e9 voxels): meta (initialised here) receives the
+ * grid, tables, geometry (narrow-band level sets), landmarks and provenance but no labels
+ * (meta->labels and ->regions stay NULL); sink receives every slice in order. Memory: the
+ * geometry and about 128 MB of slab buffers. vp_phantom_head is this with a sink that fills the
+ * dense volume, so the two give the same labels voxel for voxel. */
+VP_API vp_status vp_phantom_head_stream(double res_mm, vp_labels *meta, vp_slice_sink sink, void *ctx);
+
 /* Region ids of the head phantom's regions layer. */
 enum {
     VP_REGION_FRONTAL = 1,

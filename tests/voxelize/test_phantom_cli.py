@@ -52,6 +52,30 @@ try:
 except json.JSONDecodeError:
     check(False, f"info --json output is JSON: {info.stdout[:200]!r}")
 
+# The head written into .vdb slab by slab as it is made (slabs of 3 slices, so that the four
+# shell-closing passes cross slab boundaries: at 4 mm they relabel about 14,000 voxels) against
+# the dense volume written as NIfTI: the same labels and regions voxel for voxel (nibabel reads
+# both, the .vdb through `convert`), and OpenVDB's vdb_print counts the streamed file's active
+# voxels and their bounding box as the tissue voxels of the dense one.
+vp("phantom", "head", "--res", "4", "-o", "dense.nii.gz")
+vp("phantom", "head", "--res", "4", "-o", "slabs.vdb", env={"VP_PHANTOM_SLAB": "3"})
+vp("convert", "slabs.vdb", "slabs.nii.gz")
+for suffix in ["", "_regions"]:
+    a = np.asarray(nibabel.load(f"dense{suffix}.nii.gz").dataobj)
+    b = np.asarray(nibabel.load(f"slabs{suffix}.nii.gz").dataobj)
+    check(a.shape == b.shape and np.array_equal(a, b),
+          f"slab-written{suffix or ' labels'} equal the dense ones ({int((a != b).sum()) if a.shape == b.shape else a.shape} differ)")
+dense = np.asarray(nibabel.load("dense.nii.gz").dataobj)
+if shutil.which("vdb_print"):
+    p = subprocess.run(["vdb_print", "-l", "slabs.vdb"], capture_output=True, text=True)
+    grid = p.stdout.split("Name: labels", 1)[-1].split("Name:", 1)[0]
+    line = [x for x in grid.splitlines() if "Number of active voxels" in x]
+    count = int(line[0].split(":")[1].replace(",", "")) if line else -1
+    check(count == np.count_nonzero(dense), f"vdb_print: {count} active voxels, {np.count_nonzero(dense)} tissue voxels")
+    nz = np.argwhere(dense)
+    want = f"[{', '.join(map(str, nz.min(0)))}] -> [{', '.join(map(str, nz.max(0)))}]"
+    check(want in grid, f"vdb_print's bounding box of active voxels is {want}")
+
 # Bad arguments: one line, non-zero exit, nothing written.
 # --res outside the bound every command shares (cli/vp_opts.c: 0.05..50 mm)
 fails_cleanly(["phantom", "head", "--res", "0", "-o", "bad.vdb"], ["bad.vdb"], "--res 0 mm is outside 0.05..50 mm")
