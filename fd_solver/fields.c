@@ -3,8 +3,10 @@
  * gives the dissipated power and the exact voltage responses.
  * Per axis, J_a at a voxel is sigma times the potential difference to its same-tissue neighbours
  * (the central difference inside a tissue; one-sided where the other neighbour is another
- * tissue, air or an electrode face), and the mean of the current densities through its two faces
- * where neither neighbour is of its tissue (thin layers); E = J / sigma. Both are NaN outside the
+ * tissue, air or an electrode face), and where neither neighbour is of its tissue (thin layers)
+ * the current density through the face whose conductance is nearer the voxel's own tissue's
+ * (the mean of the two faces where they are alike, or one side is air or an electrode); E = J /
+ * sigma. Both are NaN outside the
  * solve (air, non-conducting tissue, parts without an electrode). Inside a tissue the face
  * current is sigma A dphi / h, so this is the face current density of the conserved system, read
  * on the voxel's own side of every interface.
@@ -91,6 +93,10 @@ void vp_field_rows_free(vp_field_rows *fr)
     free(fr);
 }
 
+/* Two faces' conductances count as alike within this ratio (log): the thin-layer rule of
+ * vp_field_rows_get then averages them. */
+#define LIKE_LOG 0.1
+
 /* A row of the solve as the field pass reads it: potential and face conductances of its stored
  * span (len 0: no stored cell). */
 typedef struct {
@@ -150,28 +156,40 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
         const int t = i - R.i0;
         /* face currents (A) in the + direction of each axis through the cell's + and - faces */
         double fp[3] = {0, 0, 0}, fm[3] = {0, 0, 0};
+        double gp[3] = {0, 0, 0}, gm[3] = {0, 0, 0}; /* the two faces' conductances (S), 0: no face */
         int sp[3] = {0, 0, 0}, sm[3] = {0, 0, 0};
         double pn = row_phi(&R, i + 1), pm = row_phi(&R, i - 1);
-        if (isfinite(pn)) fp[0] = R.g[0][t] * (pc - pn), sp[0] = lab[c + 1] == lab[c];
-        if (isfinite(pm)) fm[0] = R.g[0][t - 1] * (pm - pc), sm[0] = lab[c - 1] == lab[c];
+        if (isfinite(pn)) gp[0] = R.g[0][t], fp[0] = gp[0] * (pc - pn), sp[0] = lab[c + 1] == lab[c];
+        if (isfinite(pm)) gm[0] = R.g[0][t - 1], fm[0] = gm[0] * (pm - pc), sm[0] = lab[c - 1] == lab[c];
         const row_view *nb[2][2] = {{&Ym, &Yp}, {&Zm, &Zp}};
         const size_t st[2] = {sy, sz};
         for (int q = 0; q < 2; q++) {
             const row_view *M = nb[q][0], *P = nb[q][1];
             double pp = row_phi(P, i), pq = row_phi(M, i);
-            if (isfinite(pp)) fp[1 + q] = R.g[1 + q][t] * (pc - pp), sp[1 + q] = lab[c + st[q]] == lab[c];
-            if (isfinite(pq)) fm[1 + q] = M->g[1 + q][i - M->i0] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
+            if (isfinite(pp)) gp[1 + q] = R.g[1 + q][t], fp[1 + q] = gp[1 + q] * (pc - pp), sp[1 + q] = lab[c + st[q]] == lab[c];
+            if (isfinite(pq))
+                gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
         }
         for (; lo < fr->nbc && fr->bc[lo].cell <= c; lo++) {
             if (fr->bc[lo].cell != c) continue;
             const bc_flux *b = &fr->bc[lo];
-            if (b->dir > 0) fp[b->axis] += b->out_A;
-            else fm[b->axis] -= b->out_A; /* leaving through the - face is a current in the - direction */
+            if (b->dir > 0) fp[b->axis] += b->out_A, gp[b->axis] = 0;
+            else fm[b->axis] -= b->out_A, gm[b->axis] = 0; /* leaving through the - face: a current in the - direction */
         }
         const float inv = 1.0f / sol->sigma_of_id[lab[c]];
         for (int a = 0; a < 3; a++) {
             double dp = fp[a] / fr->area[a], dm = fm[a] / fr->area[a];
             double Ja = sp[a] == sm[a] ? 0.5 * (dp + dm) : sp[a] ? dp : dm;
+            if (!sp[a] && !sm[a] && gp[a] > 0 && gm[a] > 0) {
+                /* a layer one voxel thin along a, between two other tissues: a current across it
+                 * passes both faces alike, a current along it (axis a tangential) passes the
+                 * face towards a better conductor as that conductor's current (grey matter
+                 * beside CSF). The face whose conductance is nearer sigma A / h of the voxel's
+                 * own tissue is right in both cases. */
+                const double g0 = sol->sigma_of_id[lab[c]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
+                const double lp = fabs(log(gp[a] / g0)), lm = fabs(log(gm[a] / g0));
+                if (fabs(lp - lm) > LIKE_LOG) Ja = lp < lm ? dp : dm;
+            }
             Jc[a] = (float)Ja;
             if (Ec) Ec[a] = (float)Ja * inv;
         }
