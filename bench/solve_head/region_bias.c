@@ -1,14 +1,20 @@
 /* Where the head phantom's region averages (Eq. 5.1) differ between resolutions: solves
- * C3 -> Fp2 (2 mA, dry skin, 5x5 cm voltage pads) on a head phantom file and prints, per cortex
- * region, the grey-matter voxel count and volume, the volume of grey matter the geometry puts
- * in the region's voxels (4^3 samples per voxel), and Jz_avg / Jxy_avg (A/m^2) three ways:
- *   face   J from the face currents F/A of the voxel's same-tissue faces (the metric before
- *          the per-voxel J became sigma E), split into voxels touching CSF and the rest;
- *   sE     J = sigma_GM E with E from the potential differences to same-tissue neighbours
- *          (the face current's density where neither neighbour is grey matter);
- *   rep    what results.json reports (the library's metric as built).
- * and how many same-tissue faces of grey-matter voxels carry a conductance other than
- * sigma A / h (a segment crossing another tissue, or a moved tangential conductance).
+ * C3 -> Fp2 (2 mA, dry skin, 5x5 cm voltage pads) on a head phantom file (one with level sets:
+ * `voxphantom phantom head --res H -o hH.vdb`) and prints, per cortex region:
+ *  - the grey-matter voxels, those of them touching CSF through a face, and those with no grey
+ *    neighbour along some axis (a ribbon one voxel thin there); their volume, and the volume of
+ *    grey matter the geometry puts inside them (4^3 samples a voxel): the region masks;
+ *  - Jz_avg and Jxy_avg (A/m^2) with the library's per-voxel J ("lib", fd_solver/fields.c),
+ *    with J = sigma_GM E from the central potential difference across the two neighbours
+ *    where neither is grey matter ("cd", the tangential E is continuous), and as results.json
+ *    reports them ("rep", the same as lib: a check of this program);
+ *  - lib and cd split into voxels touching CSF and the rest, and lib weighted by each voxel's
+ *    grey-matter volume fraction;
+ * the count of grey-matter faces (inside grey matter) whose conductance is not sigma A / h, the
+ * count of grey and white matter cells touching the skull through a face (a hole in the CSF as
+ * the solve's cells see it), |mean Jz| / mean |Jz| per region (1: Jz of one sign), and the
+ * tissue rows (white matter: a tissue no thin-layer rule touches, so its change with resolution
+ * is the solution's).
  *   region_bias HEAD.vdb  */
 #include <math.h>
 #include <stdio.h>
@@ -20,7 +26,7 @@
 #include "vp_solve.h"
 
 #define NREG 8
-enum { S_N, S_JZ_FACE, S_JXY_FACE, S_JZ_SE, S_JXY_SE, S_JZ_CD, S_JXY_CD, S_THIN, S_K };
+enum { S_N, S_JZ_FACE, S_JXY_FACE, S_JZ_SE, S_JXY_SE, S_JZ_CD, S_JXY_CD, S_THIN, S_W, S_JZ_W, S_JXY_W, S_JZ_SIGNED, S_K };
 
 static void electrode(vp_electrode_spec *e, const char *name, const char *pos, double I)
 {
@@ -119,6 +125,23 @@ int main(int argc, char **argv)
                 double *m = acc[reg[cc]][touch];
                 const float *Jf = J + 3 * (size_t)i;
                 m[S_N] += 1;
+                /* weighted by the voxel's grey-matter volume fraction (4^3 samples) */
+                double fgm = 1;
+                if (geo) {
+                    int ns = 0;
+                    for (int q = 0; q < 64; q++) {
+                        double p[3] = {i + sol.dom.off[0] + ((q & 3) + 0.5) / 4 - 0.5,
+                                       j + sol.dom.off[1] + (((q >> 2) & 3) + 0.5) / 4 - 0.5,
+                                       k + sol.dom.off[2] + ((q >> 4) + 0.5) / 4 - 0.5};
+                        vp_geometry_values_at(geo, p, vals);
+                        ns += vp_geometry_tissue(geo, vals) == gm->id;
+                    }
+                    fgm = ns / 64.0;
+                }
+                m[S_W] += fgm;
+                m[S_JZ_SIGNED] += J[3 * i + 2];
+                m[S_JZ_W] += fgm * fabs(J[3 * i + 2]);
+                m[S_JXY_W] += fgm * hypot(J[3 * i], J[3 * i + 1]);
                 m[S_JZ_FACE] += fabs(Jf[2]);
                 m[S_JXY_FACE] += hypot(Jf[0], Jf[1]);
                 m[S_JZ_SE] += fabs(Jse[2]);
@@ -150,18 +173,20 @@ int main(int argc, char **argv)
            "(mean ratio %.2f; %zu at voxels touching CSF)\n",
            argv[1], sol.V0, g->spacing_mm[0], faces_same, faces_off, 100.0 * faces_off / (double)faces_same,
            faces_off ? off_ratio / faces_off : 0, faces_off_csf);
-    printf("region          n_vox  touchCSF thin V_vox_cm3  V_gm_cm3 | Jz face   Jz cd    Jz rep  | Jxy face  Jxy cd   Jxy rep"
-           " | Jz face touch, rest | Jz cd touch, rest\n");
+    printf("region          n_vox  touchCSF thin V_vox_cm3  V_gm_cm3 | Jz lib    Jz cd    Jz rep  | Jxy lib   Jxy cd   Jxy rep"
+           " | Jz lib touch, rest | Jz cd touch, rest | Jz Jxy lib GM-weighted\n");
     for (int r = 0; r < sol.metrics.n_region; r++) {
         const vp_metric_row *row = &sol.metrics.region[r];
         int id = row->id;
         if (id >= NREG) continue;
         double *a = acc[id][0], *b = acc[id][1], n = a[S_N] + b[S_N];
-        printf("%-14s %6.0f %8.0f %5.0f %9.2f %9.2f | %.5f %.5f %.5f | %.5f %.5f %.5f | %.5f %.5f | %.5f %.5f\n", row->name, n,
+        printf("%-14s %6.0f %8.0f %5.0f %9.2f %9.2f | %.5f %.5f %.5f | %.5f %.5f %.5f | %.5f %.5f | %.5f %.5f | %.5f %.5f\n",
+               row->name, n,
                b[S_N], a[S_THIN] + b[S_THIN], n * vox * 1e6, gmvol[id] * 1e6, (a[S_JZ_FACE] + b[S_JZ_FACE]) / n,
                (a[S_JZ_CD] + b[S_JZ_CD]) / n, row->jz_avg, (a[S_JXY_FACE] + b[S_JXY_FACE]) / n,
                (a[S_JXY_CD] + b[S_JXY_CD]) / n, row->jxy_avg, b[S_JZ_FACE] / b[S_N], a[S_JZ_FACE] / a[S_N],
-               b[S_JZ_CD] / b[S_N], a[S_JZ_CD] / a[S_N]);
+               b[S_JZ_CD] / b[S_N], a[S_JZ_CD] / a[S_N], (a[S_JZ_W] + b[S_JZ_W]) / (a[S_W] + b[S_W]),
+               (a[S_JXY_W] + b[S_JXY_W]) / (a[S_W] + b[S_W]));
     }
     /* the CSF shell: brain voxels that touch the skull through a face (a hole in the CSF) */
     const vp_tissue *skull = vp_tissue_table_find_name(&sol.tissues, "skull");
@@ -178,6 +203,13 @@ int main(int argc, char **argv)
                 holes += t;
             }
     printf("grey and white matter voxels touching the skull through a face: %zu of %zu\n", holes, nbrain);
+    printf("region         |mean Jz| / mean |Jz| (1: one sign throughout)\n");
+    for (int r = 0; r < sol.metrics.n_region; r++) {
+        int id = sol.metrics.region[r].id;
+        if (id >= NREG) continue;
+        double *a = acc[id][0], *b = acc[id][1];
+        printf("%-14s %.3f\n", sol.metrics.region[r].name, fabs(a[S_JZ_SIGNED] + b[S_JZ_SIGNED]) / (a[S_JZ_FACE] + b[S_JZ_FACE]));
+    }
     printf("tissue          volume_cm3  Jz_avg   Jxy_avg  |E|_mean  |J|_mean\n");
     for (int t = 0; t < sol.metrics.n_tissue; t++) {
         const vp_metric_row *row = &sol.metrics.tissue[t];

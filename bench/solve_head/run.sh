@@ -3,7 +3,8 @@
 # dry skin, 5x5 cm voltage pads, at 4, 2, 1 and 0.5 mm; V0 and every region's Jz_avg and Jxy_avg
 # against the finest run, with each run's seconds and peak memory. With --store the finest run's
 # figures become the reference that test_solve_head_reference checks 4 and 2 mm against
-# (tests/fd_solver/head_reference.json). The 0.5 mm run needs about 15 GB and minutes.
+# (tests/fd_solver/head_reference.json); a list without 0.5 mm (e.g. `4 2 1`) is compared with that
+# stored reference. The 0.5 mm run needs about 15 GB and minutes.
 #   bash bench/solve_head/run.sh [BUILD] [--store] [RES_MM ...]
 set -euo pipefail
 build=${1:-build}
@@ -37,6 +38,10 @@ for r in res:
                            for g in j["regions"]}}
 fine = res[-1]
 f = runs[fine]
+if not store and float(fine) > 0.5:
+    # without the finest run, against the stored reference (what test_solve_head_reference checks)
+    ref = json.load(open(ref_path))
+    fine, f = f"{ref['res_mm']:g} (stored)", ref
 names = list(f["regions"])
 print(f"relative differences against the {fine} mm run (C3-Fp2, dry skin, 2 mA):")
 print("| res mm | active voxels | iterations | wall s | peak MB | V0 V | dV0 | " +

@@ -3,9 +3,11 @@
 0.5 mm run needs about 15 GB and is not part of the suite): C3 -> Fp2, 2 mA, dry skin, 5x5 cm
 voltage pads. Asserted, as issue 23 asks: V0 within 5 % of the reference at 2 mm and within 10 %
 at 4 mm. The region averages (Jz_avg, Jxy_avg) are printed beside the issue's 10 % (2 mm) and
-25 % (4 mm): they do not hold yet and are a known gap (docs/validation.md), so they are not
-asserted; the test checks instead that every one is positive and nearer the reference at 2 mm
-than at 4 mm (the solve converges), so a broken region metric still fails."""
+25 % (4 mm), which six of the twelve meet at 2 mm and none at 4 mm (docs/validation.md: the
+rest is the solution's own error at those resolutions, seen as well in white matter, which no
+region metric touches). What holds is asserted: every region within 16 % at 2 mm and 210 % at
+4 mm (with the grey-matter J taken through the face towards its own side of CSF, fd_solver/fields.c;
+before it, 4 mm was up to +278 %), and nearer the reference at 2 mm than at 4 mm."""
 import json
 import os
 
@@ -14,7 +16,7 @@ from vptest import check, done, vp
 dev = {}
 ref = json.load(open(os.path.join(os.environ["VP_SRC"], "tests", "fd_solver", "head_reference.json")))
 print(f"reference: {ref['res_mm']} mm, V0 {ref['V0_V']:.3f} V ({ref['regenerate_with']})")
-for res, v0_tol, reg_target in (("4", 0.10, 0.25), ("2", 0.05, 0.10)):
+for res, v0_tol, reg_target, reg_bound in (("4", 0.10, 0.25, 2.10), ("2", 0.05, 0.10, 0.16)):
     vp("phantom", "head", "--res", res, "-o", f"head{res}.vdb")
     vp("solve", f"head{res}.vdb", "--anode", "C3", "--cathode", "Fp2", "--fields", "none", "--no-png", "-o", f"s{res}")
     r = json.load(open(f"s{res}/results.json"))
@@ -32,6 +34,7 @@ for res, v0_tol, reg_target in (("4", 0.10, 0.25), ("2", 0.05, 0.10)):
             print(f"  {name:14s} {key[:6]:6s} {a:.5f} against {b:.5f} ({d:+.1%}; issue target {reg_target:.0%}"
                   f"{'' if abs(d) <= reg_target else ', not met'})")
             check(a > 0 and b > 0, f"{res} mm {name} {key} {a} and the reference {b} positive")
+            check(abs(d) <= reg_bound, f"{res} mm {name} {key} {d:+.1%} off the reference, within {reg_bound:.0%}")
             dev[(res, name, key)] = abs(d)
     os.remove(f"head{res}.vdb")
 for (res, name, key), d in dev.items():
