@@ -5,11 +5,10 @@
  * (the central difference inside a tissue; one-sided where the other neighbour is another
  * tissue, air or an electrode face), and where neither neighbour is of its tissue (thin layers)
  * the current density through the face whose conductance is nearer the voxel's own tissue's
- * (the mean of the two faces where they are alike, or one side is air or an electrode); E = J /
- * sigma. Both are NaN outside the
- * solve (air, non-conducting tissue, parts without an electrode). Inside a tissue the face
- * current is sigma A dphi / h, so this is the face current density of the conserved system, read
- * on the voxel's own side of every interface.
+ * (the mean of the two faces where they are alike, or one side is air or an electrode);
+ * E = J / sigma. Both are NaN outside the solve (air, non-conducting tissue, parts without an
+ * electrode). Inside a tissue the face current is sigma A dphi / h, so this is the face current
+ * density of the conserved system, read on the voxel's own side of every interface.
  * Voltage response (docs/solver.md): with fixed electrode currents, P = I^T Z I and
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
