@@ -6,8 +6,9 @@ at 4 mm. The region averages (Jz_avg, Jxy_avg) are printed beside the issue's 10
 25 % (4 mm), which six of the twelve meet at 2 mm and none at 4 mm (docs/validation.md: the
 rest is the solution's own error at those resolutions, seen as well in white matter, which no
 region metric touches). What holds is asserted: every region within 16 % at 2 mm and 210 % at
-4 mm (with the grey-matter J taken through the face towards its own side of CSF, fd_solver/fields.c;
-before it, 4 mm was up to +278 %), and nearer the reference at 2 mm than at 4 mm."""
+4 mm (the 4 mm bound needs fd_solver/fields.c's J of a ribbon one voxel thin, taken through the
+face towards the like tissue rather than the CSF: with the mean of both faces the 4 mm frontal
+Jz was +278 %), and nearer the reference at 2 mm than at 4 mm."""
 import json
 import os
 
