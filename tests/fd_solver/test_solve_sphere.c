@@ -5,7 +5,9 @@
  *   3shell: radii 85/90/95 mm, sigma 1/0.01/1, discs at (0,0,+95) and (0,0,-95);
  *   4thin: brain 78, CSF 81, skull 87, scalp 92 mm, sigma 0.275/1.654/0.010/0.465 (same discs);
  *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
- *           at C3-like and Fp2-like directions (not on a common axis).
+ *           at C3-like and Fp2-like directions (not on a common axis);
+ *   4head: brain 75, CSF 78, skull 84.5, fat 88 mm, sigma 0.0275/2.0/0.0756/0.0377 (the head
+ *           phantom's), the 4shell discs (no ctest case).
  * Run as `test_solve_sphere CASE RES_MM [harmonic|subvoxel|default [check]]`: prints RDM and MAG
  * (one row of the convergence table) and, with `check`, asserts the limits (ctest, the default
  * face scheme): every case RDM < 0.1 and MAG < ln(1.1) (SimNIBS's acceptance), and 4thin, the
@@ -35,6 +37,10 @@ static const sphere_case CASES[] = {
     {"4shell", 4, {82, 85, 90, 95}, {0.33, 1.79, 0.01, 0.43}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
     /* the thin-layer case of the resolution issue: a 3 mm CSF and a 5 mm scalp over a 6 mm skull */
     {"4thin", 4, {78, 81, 87, 92}, {0.275, 1.654, 0.010, 0.465}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
+    /* the head phantom's layers and conductivities (Table 5.1: brain as grey matter, a 3 mm CSF
+     * 73 times as conductive, 6.5 mm of skull, 3.5 mm of fat; no skin): the error of its region
+     * averages at coarse resolution (docs/validation.md); not a ctest case */
+    {"4head", 4, {75, 78, 84.5, 88}, {0.0275, 2.0, 0.0756, 0.0377}, {{-0.6, 0, 0.8}, {0.31, 0.95, 0}}},
 };
 
 #define DISC_MM 10.0
@@ -140,7 +146,7 @@ int main(int argc, char **argv)
     vp_log_set_level(VP_LOG_WARN);
     vp_face_scheme faces = VP_FACES_DEFAULT;
     if (argc < 3 || (argc > 3 && strcmp(argv[3], "compare") != 0 && parse_scheme(argv[3], &faces))) {
-        fprintf(stderr, "usage: %s 3shell|4shell|4thin RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
+        fprintf(stderr, "usage: %s 3shell|4shell|4thin|4head RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
         return 2;
     }
     const int compare = argc > 3 && strcmp(argv[3], "compare") == 0;
