@@ -11,6 +11,7 @@
 
 #include "vp_log.h"
 #include "vp_mg.h"
+#include "vp_union_find.h"
 
 vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
 
@@ -31,12 +32,6 @@ static uint64_t hash_floats(const float *v, size_t n)
     }
     return h ^ n;
 }
-
-typedef struct {
-    int has_dir, has_cur;
-    double amps, abs_amps, bsum;
-    size_t count;
-} comp_info;
 
 int vp_fd_stencil(const vp_mg_level *L, size_t r, size_t t, size_t nb[6], float g[6])
 {
@@ -130,52 +125,101 @@ void vp_fd_problem_free(vp_fd_problem *P)
     memset(P, 0, sizeof *P);
 }
 
+/* The components of a split system's owned cells (vp_fd_problem_dist), through their faces with
+ * g > 0 to owned cells: root[c] as vp_fd_components_roots gives it, -1 for cells not owned (a
+ * component that leaves the rank's cells is joined to the rest by the caller's merge). */
+static vp_status own_roots(const vp_fd_system *s, const uint8_t *own, int32_t **root_out)
+{
+    const vp_mg_level *L = &s->fine;
+    const size_t n = L->ncell;
+    int32_t *p = vp_malloc_huge((n + 2) * sizeof *p);
+    if (!p) return vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
+    for (size_t c = 0; c < n + 2; c++) p[c] = (int32_t)c;
+    for (size_t r = 0; r < L->nrow; r++)
+        for (size_t t = 0, len = L->off[r + 1] - L->off[r]; t < len; t++) {
+            const size_t c = L->off[r] + t;
+            if (!own[c] || !(s->sigma[c] > 0)) continue;
+            size_t nb[6];
+            float g[6];
+            const int m = vp_fd_stencil(L, r, t, nb, g);
+            for (int q = 0; q < m; q++)
+                if (g[q] > 0 && own[nb[q]]) vp_uf_union(p, (int32_t)c, (int32_t)nb[q]);
+        }
+    for (size_t c = 0; c < n + 2; c++) {
+        const int32_t x = vp_uf_find(p, (int32_t)c);
+        p[c] = c && c <= n && own[c] && s->sigma[c] > 0 ? x : -1;
+    }
+    *root_out = p;
+    return VP_OK;
+}
+
 vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
 {
+    return vp_fd_problem_setup_dist(s, NULL, P);
+}
+
+vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d, vp_fd_problem *P)
+{
     memset(P, 0, sizeof *P);
-    vp_mg_level *L = &s->fine;
-    const size_t n = L->ncell;
-    if (s->nd == 0 && s->nc == 0)
+    P->dist = d;
+    vp_mg_level *L = s ? &s->fine : NULL;
+    const size_t n = s ? L->ncell : 0;
+    if (!d && s->nd == 0 && s->nc == 0)
         return vp_error_set(VP_ERR_ARG, "solver: no boundary condition (no electrode) was given");
-    int32_t *root = NULL;
-    comp_info *ci = NULL;
-    double *b = NULL, *part_count = NULL, *scratch = NULL;
-    vp_status rc = vp_fd_components_roots(s, &root);
-    if (rc) return rc;
-    /* per component: which boundary conditions touch it; indexed by root (a storage index),
-     * kept sparse in a small table through a map from root to slot */
-    int32_t *slot = vp_malloc_huge((n + 2) * sizeof *slot);
-    size_t ncomp = 0;
-    if (!slot) goto oom;
-    for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
-    for (size_t c = 1; c <= n; c++)
-        if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
-    ci = calloc(ncomp + 1, sizeof *ci);
-    b = vp_calloc_huge(n + 2, sizeof *b);
-    if (!ci || !b) goto oom;
-    for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
-    free(slot);
-    slot = NULL;
-    for (size_t c = 1; c <= n; c++)
-        if (root[c] >= 0) ci[root[c]].count++;
-    for (size_t q = 0; q < s->nd; q++) ci[root[s->d_cell[q]]].has_dir = 1;
-    for (size_t q = 0; q < s->nc; q++) {
-        comp_info *c = &ci[root[s->c_cell[q]]];
-        c->has_cur = 1;
-        c->amps += s->c_amps[q];
-        c->abs_amps += fabs(s->c_amps[q]);
+    int32_t *root = NULL, *slot = NULL, *map = NULL, *neu = NULL;
+    vp_fd_comp *ci = NULL, *gci = NULL;
+    double *b = NULL, *part_count = NULL, *scratch = NULL, *red = NULL;
+    size_t ncomp = 0, nglob = 0;
+    vp_status rc = VP_OK;
+    if (s) {
+        rc = d ? own_roots(s, d->own, &root) : vp_fd_components_roots(s, &root);
+        if (rc) return rc;
+        /* per component: which boundary conditions touch it; indexed by root (a storage index),
+         * kept sparse in a small table through a map from root to slot */
+        slot = vp_malloc_huge((n + 2) * sizeof *slot);
+        if (!slot) goto oom;
+        for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
+        ci = calloc(ncomp + 1, sizeof *ci);
+        b = vp_calloc_huge(n + 2, sizeof *b);
+        if (!ci || !b) goto oom;
+        for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
+        free(slot);
+        slot = NULL;
+        for (size_t c = 1; c <= n; c++)
+            if (root[c] >= 0) ci[root[c]].count++;
+        for (size_t q = 0; q < s->nd; q++) ci[root[s->d_cell[q]]].has_dir = 1;
+        for (size_t q = 0; q < s->nc; q++) {
+            vp_fd_comp *c = &ci[root[s->c_cell[q]]];
+            c->has_cur = 1;
+            c->amps += s->c_amps[q];
+            c->abs_amps += fabs(s->c_amps[q]);
+        }
     }
+    if (d) { /* the components over all ranks */
+        if (!(map = malloc((ncomp + 1) * sizeof *map))) goto oom;
+        if ((rc = d->merge(d->ctx, root, ncomp, ci, &nglob, &gci, map))) goto fail;
+        for (size_t c = 0; s && c < n + 2; c++) root[c] = root[c] >= 0 ? map[root[c]] : -1;
+        int any = 0;
+        for (size_t q = 0; q < nglob; q++) any |= gci[q].has_dir | gci[q].has_cur;
+        if (!any) {
+            rc = vp_error_set(VP_ERR_ARG, "solver: no boundary condition (no electrode) was given");
+            goto fail;
+        }
+    } else
+        nglob = ncomp, gci = ci;
     size_t n_float = 0;
     int n_float_parts = 0, n_neumann = 0;
-    for (size_t q = 0; q < ncomp; q++) {
-        if (!ci[q].has_dir && !ci[q].has_cur) {
-            n_float += ci[q].count;
+    for (size_t q = 0; q < nglob; q++) {
+        if (!gci[q].has_dir && !gci[q].has_cur) {
+            n_float += gci[q].count;
             n_float_parts++;
-        } else if (!ci[q].has_dir) {
+        } else if (!gci[q].has_dir) {
             n_neumann++;
-            if (fabs(ci[q].amps) > 1e-6 * ci[q].abs_amps) {
+            if (fabs(gci[q].amps) > 1e-6 * gci[q].abs_amps) {
                 rc = vp_error_set(VP_ERR_ARG, "solver: the currents into a body part without a voltage "
-                                  "electrode sum to %g A, not 0 (%g A injected in all)", ci[q].amps, ci[q].abs_amps);
+                                  "electrode sum to %g A, not 0 (%g A injected in all)", gci[q].amps, gci[q].abs_amps);
                 goto fail;
             }
         }
@@ -183,56 +227,56 @@ vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
     /* from here on root[] holds the index among pure-current components, or -1; per such part:
      * its cell count, then (bmean) the mean removed from b */
     part_count = calloc(2 * ((size_t)n_neumann + 1), sizeof *part_count);
-    int32_t *neu = malloc((ncomp + 1) * sizeof *neu);
-    if (!part_count || !neu) {
-        free(neu);
-        goto oom;
-    }
+    neu = malloc((nglob + 1) * sizeof *neu);
+    if (!part_count || !neu) goto oom;
     {
         int m = 0;
-        for (size_t q = 0; q < ncomp; q++) {
-            neu[q] = (ci[q].has_cur && !ci[q].has_dir) ? m++ : -1;
-            if (neu[q] >= 0) part_count[neu[q]] = (double)ci[q].count;
+        for (size_t q = 0; q < nglob; q++) {
+            neu[q] = (gci[q].has_cur && !gci[q].has_dir) ? m++ : -1;
+            if (neu[q] >= 0) part_count[neu[q]] = (double)gci[q].count;
         }
     }
     if (n_float_parts)
         vp_log_debug("solver: %d floating part(s) with %zu cells have no electrode and are left out", n_float_parts,
                      n_float);
-    /* the diagonal's Dirichlet part; -1 marks cells outside the solve */
+    /* red: the cells in the solve, then per pure-current part the sum of b (over the ranks) */
+    if (!(red = calloc((size_t)n_neumann + 1, sizeof *red))) goto oom;
+    size_t nact = 0;
+    if (s) {
+        /* the diagonal's Dirichlet part; -1 marks cells outside the solve */
 #pragma omp parallel for schedule(static)
-    for (size_t c = 1; c <= n; c++) {
-        const comp_info *q = root[c] >= 0 ? &ci[root[c]] : NULL;
-        L->dg[c] = (q && (q->has_dir || q->has_cur)) ? 0.0f : -1.0f;
-    }
-    L->dg[0] = L->dg[n + 1] = 0;
-    {
+        for (size_t c = 1; c <= n; c++) {
+            const vp_fd_comp *q = root[c] >= 0 ? &gci[root[c]] : NULL;
+            L->dg[c] = (q && (q->has_dir || q->has_cur)) ? 0.0f : -1.0f;
+        }
+        L->dg[0] = L->dg[n + 1] = 0;
         double *gd = b; /* accumulate in double, then round once */
         for (size_t q = 0; q < s->nd; q++) gd[s->d_cell[q]] += s->d_g[q];
         for (size_t q = 0; q < s->nd; q++) {
             size_t c = s->d_cell[q];
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
-    }
 #pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
-    free(neu);
-    size_t nact = 0;
+        for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)
-    for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
-    L->n_active = nact;
-    /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so that
-     * the system stays consistent (with several terms on one cell: their conductance-weighted
-     * mean voltage) */
-    if (!(scratch = vp_calloc_huge(n + 2, sizeof *scratch))) goto oom;
-    rhs_terms(s, L, b, scratch);
-    free(scratch);
-    scratch = NULL;
-    double *psum = calloc((size_t)n_neumann + 1, sizeof *psum), *bmean = part_count + n_neumann + 1;
-    if (!psum) goto oom;
+        for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
+        L->n_active = nact;
+        /* right-hand side; a Dirichlet term uses the conductance as rounded onto the diagonal, so
+         * that the system stays consistent (with several terms on one cell: their
+         * conductance-weighted mean voltage) */
+        if (!(scratch = vp_calloc_huge(n + 2, sizeof *scratch))) goto oom;
+        rhs_terms(s, L, b, scratch);
+        free(scratch);
+        scratch = NULL;
+        for (size_t c = 1; n_neumann && c <= n; c++)
+            if (root[c] >= 0) red[1 + root[c]] += b[c];
+    }
+    red[0] = (double)nact;
+    if (d && (rc = d->sum(d->ctx, red, (size_t)n_neumann + 1))) goto fail;
+    nact = (size_t)red[0];
+    double *bmean = part_count + n_neumann + 1;
     if (n_neumann) {
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) psum[root[c]] += b[c];
-        for (int q = 0; q < n_neumann; q++) bmean[q] = psum[q] / part_count[q];
+        for (int q = 0; q < n_neumann; q++) bmean[q] = red[1 + q] / part_count[q];
 #pragma omp parallel for schedule(static)
         for (size_t c = 1; c <= n; c++)
             if (root[c] >= 0) b[c] -= bmean[root[c]];
@@ -240,11 +284,12 @@ vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
         free(root); /* not needed any more: its memory goes back before the solve */
         root = NULL;
     }
-    free(psum);
     double bb = 0;
 #pragma omp parallel for reduction(+ : bb)
     for (size_t c = 1; c <= n; c++) bb += b[c] * b[c];
-    free(ci);
+    if (d && (rc = d->sum(d->ctx, &bb, 1))) goto fail;
+    if (gci != ci) free(gci);
+    free(ci), free(map), free(neu), free(red);
     P->n = n;
     P->b = b;
     P->part = root;
@@ -259,25 +304,31 @@ vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
 oom:
     rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
 fail:
-    free(root), free(slot), free(ci), free(b), free(part_count), free(scratch);
+    if (gci != ci) free(gci);
+    free(root), free(slot), free(ci), free(b), free(part_count), free(scratch), free(map), free(neu), free(red);
     return rc;
 }
 
 void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double *x, double *xout)
 {
-    const vp_mg_level *L = &s->fine;
-    const size_t n = L->ncell;
+    const size_t n = s ? s->fine.ncell : 0;
     if (P->n_neumann) {
         double *psum = calloc((size_t)P->n_neumann, sizeof *psum);
-        if (psum) { /* (without memory the potential keeps its constant: the outputs subtract a reference anyway) */
-            for (size_t c = 1; c <= n; c++)
+        /* (without memory the potential keeps its constant: the outputs subtract a reference
+         * anyway; split over ranks, every rank must take part in the sum) */
+        if (psum || P->dist) {
+            double dummy = 0;
+            for (size_t c = 1; psum && c <= n; c++)
                 if (P->part[c] >= 0) psum[P->part[c]] += x[c];
+            if (P->dist) P->dist->sum(P->dist->ctx, psum ? psum : &dummy, psum ? (size_t)P->n_neumann : 1);
 #pragma omp parallel for schedule(static)
             for (size_t c = 1; c <= n; c++)
-                if (P->part[c] >= 0) x[c] -= psum[P->part[c]] / P->part_count[P->part[c]];
+                if (psum && P->part[c] >= 0) x[c] -= psum[P->part[c]] / P->part_count[P->part[c]];
         }
         free(psum);
     }
+    if (!s) return;
+    const vp_mg_level *L = &s->fine;
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
 }

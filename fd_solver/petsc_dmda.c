@@ -1,17 +1,21 @@
 /* The PETSc backend's distributed operator (petsc_op.h): a DMDA over the box of conducting cells,
- * one sub-box per rank; each rank builds the native system of its sub-box with the caller's
- * builder (the native solver's assembly: conductivities, pads, harmonic or sub-voxel faces) and
- * fills its own rows from those face conductances: diag = dg + sum g, -g per conducting
- * neighbour, as vp_fd_stencil's rows of the native operator. Cells outside the solve (air,
- * sinus, floating parts, the DMDA's padding) are either not unknowns (-vp_air eliminate: each
- * rank numbers its cells in the solve, the halo exchange of the DMDA tells it its neighbours'
- * numbers) or identity rows with b = 0 (-vp_air identity: decoupled, they cost the Krylov
- * method no iterations and keep the grid structured for -pc_type mg, which needs them). */
+ * one sub-box per rank; each rank builds the native system of its sub-box only, with the caller's
+ * builder (the native solver's assembly: conductivities, pads, harmonic or sub-voxel faces), adds
+ * its own cells' boundary conditions with the caller's code, sets up the problem with the parts
+ * reduced over the ranks (vp_fd_problem_setup_dist: components of the owned cells joined across
+ * the sub-boxes' sides through the DMDA's halo) and fills its own rows from those face
+ * conductances: diag = dg + sum g, -g per conducting neighbour, as vp_fd_stencil's rows of the
+ * native operator. Cells outside the solve (air, sinus, floating parts, the DMDA's padding) are
+ * either not unknowns (-vp_air eliminate: each rank numbers its cells in the solve, the halo
+ * exchange of the DMDA tells it its neighbours' numbers) or identity rows with b = 0 (-vp_air
+ * identity: decoupled, they cost the Krylov method no iterations and keep the grid structured
+ * for -pc_type mg, which needs them). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "petsc_op.h"
+#include "vp_union_find.h"
 
 /* Cells of the sub-box the face code reads beyond the faces asked for: the sub-voxel window
  * (VP_SV_MAXW cells around a face's two cells) and the face's far cell. */
@@ -72,8 +76,9 @@ static int owned(const vp_petsc_op *op, const PetscInt t[3])
 }
 
 /* The constant of every pure-current part on its cells, normalised: A's null space. */
-static PetscErrorCode set_null_space(const vp_petsc_op *op, const vp_fd_problem *P)
+static PetscErrorCode set_null_space(const vp_petsc_op *op)
 {
+    const vp_fd_problem *P = &op->P;
     Vec *v;
     PetscScalar **a;
     MatNullSpace ns;
@@ -176,22 +181,13 @@ static PetscErrorCode fill_rows(const vp_petsc_op *op, const vp_fd_system *sub, 
     return 0;
 }
 
-/* The sub-box system of this rank's rows and their - neighbours, and A from it. */
-static PetscErrorCode assemble(const vp_fd_system *s, const vp_petsc_box *box, vp_petsc_op *op)
+/* A from this rank's sub-box system. */
+static PetscErrorCode assemble(vp_petsc_op *op)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
-    const float *dg = s->fine.dg;
-    int lo[3], hi[3], box_lo[3] = {0, 0, 0};
-    for (int a = 0; a < 3; a++)
-        lo[a] = op->clo[a] + (int)op->xs[a] - 1 - SUBBOX_HALO, hi[a] = op->clo[a] + (int)(op->xs[a] + op->xm[a]) + SUBBOX_HALO;
-    vp_fd_system *sub = NULL;
-    const vp_status st = box->build(box->ctx, lo, hi, &sub, box_lo);
-    int bad = st != VP_OK, any = bad;
-    PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, comm));
-    if (any) {
-        vp_fd_system_free(sub);
-        SETERRQ(comm, PETSC_ERR_LIB, "the sub-box system of a rank: %s", bad ? vp_error_message() : "another rank failed");
-    }
+    const vp_fd_system *sub = op->sub;
+    const int *box_lo = op->box_lo;
+    const float *dg = sub ? sub->fine.dg : NULL;
     PetscInt *num, gxs[3], gxm[3];
     PetscErrorCode ierr = number_rows(op, dg, &num, gxs, gxm);
     if (!ierr && op->eliminate) {
@@ -209,7 +205,6 @@ static PetscErrorCode assemble(const vp_fd_system *s, const vp_petsc_box *box, v
     if (!ierr) ierr = MatSetOption(op->A, MAT_SYMMETRIC, PETSC_TRUE);
     for (int a = 0; a < 3; a++) op->sub_cells[a] = sub ? sub->nfull[a] : 0;
     if (!ierr) ierr = fill_rows(op, sub, box_lo, dg, num, gxs, gxm, op->A, NULL, NULL);
-    vp_fd_system_free(sub);
     PetscCall(PetscFree(num));
     PetscCall(ierr);
     PetscCall(MatAssemblyBegin(op->A, MAT_FINAL_ASSEMBLY));
@@ -230,33 +225,240 @@ static PetscErrorCode air_layout(vp_petsc_op *op)
     return 0;
 }
 
-PetscErrorCode vp_petsc_op_build(const vp_fd_system *s, const vp_petsc_box *box, const vp_fd_problem *P,
-                                 const vp_fd_solve_opts *o, vp_petsc_op *op)
+/* vp_fd_problem_dist's merge: the components of this rank's cells (comp, by storage index of
+ * sub) numbered globally (rank offsets), joined to the neighbours' across every face with g > 0
+ * between an owned cell and a halo cell (both sides' sub-box systems hold that face, equal to the
+ * whole grid's), then one union-find over all ranks' components, on every rank. */
+static vp_status merge_parts(void *ctx, const int32_t *comp, size_t ncomp, const vp_fd_comp *ci, size_t *nglob,
+                             vp_fd_comp **gci, int32_t *map)
 {
+    const vp_petsc_op *op = ctx;
     const MPI_Comm comm = PETSC_COMM_WORLD;
-    int lo[3], hi[3];
-    vp_fd_system_box(s, lo, hi);
-    for (int a = 0; a < 3; a++) op->clo[a] = lo[a], op->M[a] = padded(hi[a] - lo[a] + 1);
-    PetscCall(DMDACreate3d(comm, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_STAR, op->M[0],
-                           op->M[1], op->M[2], PETSC_DECIDE, PETSC_DECIDE, PETSC_DECIDE, 1, 1, NULL, NULL, NULL, &op->da));
+    int size;
+    MPI_Comm_size(comm, &size);
+    int64_t mine = (int64_t)ncomp, first = 0, total = 0;
+    MPI_Scan(&mine, &first, 1, MPI_INT64_T, MPI_SUM, comm);
+    first -= mine;
+    MPI_Allreduce(&mine, &total, 1, MPI_INT64_T, MPI_SUM, comm);
+    /* every owned cell's global component (-1: none), and the halo's from the neighbours */
+    Vec g, loc;
+    PetscScalar *ga;
+    const PetscScalar *la;
+    PetscInt gxs[3], gxm[3];
+    int64_t *edge = NULL, *all_edge = NULL, *p = NULL;
+    double *pack = NULL, *all_pack = NULL;
+    int *cnt = NULL, *disp = NULL;
+    size_t ne = 0, cap = 0;
+    vp_status rc = VP_OK;
+    if (DMCreateGlobalVector(op->da, &g) || DMCreateLocalVector(op->da, &loc))
+        return vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts' halo");
+    VecGetArray(g, &ga);
+    for (size_t l = 0; l < op->nloc; l++) {
+        const size_t c = op->sidx[l];
+        ga[l] = c && comp[c] >= 0 ? (PetscScalar)(first + comp[c]) : -1.0;
+    }
+    VecRestoreArray(g, &ga);
+    DMGlobalToLocalBegin(op->da, g, INSERT_VALUES, loc);
+    DMGlobalToLocalEnd(op->da, g, INSERT_VALUES, loc);
+    DMDAGetGhostCorners(op->da, &gxs[0], &gxs[1], &gxs[2], &gxm[0], &gxm[1], &gxm[2]);
+    VecGetArrayRead(loc, &la);
+    PetscInt ijk[3];
+    for (ijk[2] = op->xs[2]; ijk[2] < op->xs[2] + op->xm[2]; ijk[2]++)
+        for (ijk[1] = op->xs[1]; ijk[1] < op->xs[1] + op->xm[1]; ijk[1]++)
+            for (ijk[0] = op->xs[0]; ijk[0] < op->xs[0] + op->xm[0]; ijk[0]++) {
+                const PetscInt lq = (ijk[0] - gxs[0]) + gxm[0] * ((ijk[1] - gxs[1]) + gxm[1] * (ijk[2] - gxs[2]));
+                const int64_t me = (int64_t)la[lq];
+                if (me < 0) continue;
+                for (int a = 0; a < 3; a++)
+                    for (int side = 0; side < 2; side++) {
+                        PetscInt t[3] = {ijk[0], ijk[1], ijk[2]};
+                        t[a] += side ? 1 : -1;
+                        if (t[a] < 0 || t[a] >= op->M[a] || owned(op, t)) continue;
+                        const int64_t other =
+                            (int64_t)la[(t[0] - gxs[0]) + gxm[0] * ((t[1] - gxs[1]) + gxm[1] * (t[2] - gxs[2]))];
+                        int q[3] = {op->clo[0] + (int)ijk[0], op->clo[1] + (int)ijk[1], op->clo[2] + (int)ijk[2]};
+                        if (!side) q[a]--;
+                        if (other < 0 || !((float)sub_face(op->sub, op->box_lo, q, a) > 0)) continue;
+                        if (ne + 2 > cap) {
+                            cap = cap ? 2 * cap : 1024;
+                            int64_t *e2 = realloc(edge, cap * sizeof *edge);
+                            if (!e2) {
+                                rc = vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts' halo");
+                                goto scan_done;
+                            }
+                            edge = e2;
+                        }
+                        edge[ne++] = me, edge[ne++] = other;
+                    }
+            }
+scan_done:
+    VecRestoreArrayRead(loc, &la);
+    VecDestroy(&loc);
+    VecDestroy(&g);
+    rc = vp_petsc_agree(rc);
+    if (rc) goto done;
+    /* every rank's components (5 numbers each) and edges, on every rank */
+    cnt = malloc(2 * (size_t)size * sizeof *cnt), disp = cnt ? cnt + size : NULL;
+    pack = malloc((5 * ncomp + 1) * sizeof *pack);
+    all_pack = malloc((5 * (size_t)total + 1) * sizeof *all_pack);
+    p = malloc(((size_t)total + 1) * sizeof *p);
+    rc = vp_petsc_agree(cnt && pack && all_pack && p ? VP_OK : vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts"));
+    if (rc) goto done;
+    for (size_t q = 0; q < ncomp; q++) {
+        double *r = pack + 5 * q;
+        r[0] = ci[q].has_dir, r[1] = ci[q].has_cur, r[2] = ci[q].amps, r[3] = ci[q].abs_amps, r[4] = (double)ci[q].count;
+    }
+    int n5 = (int)(5 * ncomp), ne_i = (int)ne;
+    (void)MPI_Allgather(&n5, 1, MPI_INT, cnt, 1, MPI_INT, comm);
+    for (int r = 0, o = 0; r < size; r++) disp[r] = o, o += cnt[r];
+    (void)MPI_Allgatherv(pack, n5, MPI_DOUBLE, all_pack, cnt, disp, MPI_DOUBLE, comm);
+    (void)MPI_Allgather(&ne_i, 1, MPI_INT, cnt, 1, MPI_INT, comm);
+    int ne_all = 0;
+    for (int r = 0; r < size; r++) disp[r] = ne_all, ne_all += cnt[r];
+    all_edge = malloc(((size_t)ne_all + 1) * sizeof *all_edge);
+    rc = vp_petsc_agree(all_edge ? VP_OK : vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts"));
+    if (rc) goto done;
+    (void)MPI_Allgatherv(edge, ne_i, MPI_INT64_T, all_edge, cnt, disp, MPI_INT64_T, comm);
+    for (int64_t q = 0; q < total; q++) p[q] = q;
+    for (int q = 0; q + 1 < ne_all; q += 2) vp_uf_union(p, all_edge[q], all_edge[q + 1]);
+    /* global components in the order of their smallest member (a root is its component's
+     * smallest member: it comes first); a root's p becomes -1 - its number */
+    for (int64_t q = 0; q < total; q++) p[q] = vp_uf_find(p, q);
+    *gci = calloc((size_t)total + 1, sizeof **gci);
+    rc = vp_petsc_agree(*gci ? VP_OK : vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts"));
+    if (rc) goto done;
+    size_t m = 0;
+    for (int64_t q = 0; q < total; q++) {
+        size_t k;
+        if (p[q] == q) k = m++, p[q] = -1 - (int64_t)k;
+        else k = (size_t)(-1 - p[p[q]]);
+        const double *u = all_pack + 5 * q;
+        vp_fd_comp *c = &(*gci)[k];
+        c->has_dir |= u[0] != 0, c->has_cur |= u[1] != 0;
+        c->amps += u[2], c->abs_amps += u[3], c->count += (size_t)u[4];
+        if (q >= first && q < first + mine) map[q - first] = (int32_t)k;
+    }
+    *nglob = m;
+done:
+    free(edge), free(all_edge), free(p), free(pack), free(all_pack), free(cnt);
+    return rc;
+}
+
+static vp_status sum_ranks(void *ctx, double *v, size_t n)
+{
+    (void)ctx;
+    MPI_Allreduce(MPI_IN_PLACE, v, (int)n, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+    return VP_OK;
+}
+
+/* The DMDA over box's cells (padded), once per box. */
+static PetscErrorCode make_dmda(const vp_petsc_box *box, vp_petsc_op *op)
+{
+    if (op->da && !memcmp(op->clo, box->lo, sizeof op->clo) && !memcmp(op->chi, box->hi, sizeof op->chi)) return 0;
+    vp_petsc_op_free(op, 0);
+    for (int a = 0; a < 3; a++)
+        op->dims[a] = box->dims[a], op->clo[a] = box->lo[a], op->chi[a] = box->hi[a],
+        op->M[a] = padded(box->hi[a] - box->lo[a] + 1);
+    PetscCall(DMDACreate3d(PETSC_COMM_WORLD, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_STAR,
+                           op->M[0], op->M[1], op->M[2], PETSC_DECIDE, PETSC_DECIDE, PETSC_DECIDE, 1, 1, NULL, NULL, NULL,
+                           &op->da));
     PetscCall(DMSetOptionsPrefix(op->da, "vp_"));
     PetscCall(DMSetFromOptions(op->da));
     PetscCall(DMSetUp(op->da));
     PetscCall(DMDAGetCorners(op->da, &op->xs[0], &op->xs[1], &op->xs[2], &op->xm[0], &op->xm[1], &op->xm[2]));
     op->nloc = (size_t)op->xm[0] * (size_t)op->xm[1] * (size_t)op->xm[2];
-    /* the storage index of every owned cell in the whole system (its diagonal, b and x) */
-    PetscCall(PetscMalloc1(op->nloc + 1, &op->sidx));
-    const size_t n0 = (size_t)s->nfull[0], n1 = (size_t)s->nfull[1];
+    PetscCall(air_layout(op));
+    return 0;
+}
+
+/* This rank's sub-box system (its cells, the - neighbours and the sub-voxel window), the storage
+ * index of every owned cell in it and the owned mask. */
+static vp_status make_sub(const vp_petsc_box *box, vp_petsc_op *op)
+{
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; a++)
+        lo[a] = op->clo[a] + (int)op->xs[a] - 1 - SUBBOX_HALO, hi[a] = op->clo[a] + (int)(op->xs[a] + op->xm[a]) + SUBBOX_HALO;
+    vp_status st = box->build(box->ctx, lo, hi, &op->sub, op->box_lo);
+    if (st) return st;
+    op->has_sub = 1, op->key = box->key;
+    free(op->sidx), free(op->own);
+    op->sidx = calloc(op->nloc + 1, sizeof *op->sidx);
+    op->own = op->sub ? calloc(vp_fd_system_size(op->sub), 1) : NULL;
+    if (!op->sidx || (op->sub && !op->own)) return vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the sub-box");
+    if (!op->sub) return VP_OK;
+    const vp_fd_system *sub = op->sub;
+    const size_t n0 = (size_t)sub->nfull[0], n1 = (size_t)sub->nfull[1];
     size_t l = 0;
     for (PetscInt k = op->xs[2]; k < op->xs[2] + op->xm[2]; k++)
         for (PetscInt j = op->xs[1]; j < op->xs[1] + op->xm[1]; j++)
             for (PetscInt i = op->xs[0]; i < op->xs[0] + op->xm[0]; i++, l++) {
-                const size_t gi = (size_t)(lo[0] + i), gj = (size_t)(lo[1] + j), gk = (size_t)(lo[2] + k);
-                op->sidx[l] = gi < n0 && gj < n1 && (int)gk < s->nfull[2] ? vp_fd_system_index(s, gi + n0 * (gj + n1 * gk)) : 0;
+                const int q[3] = {op->clo[0] + (int)i - op->box_lo[0], op->clo[1] + (int)j - op->box_lo[1],
+                                  op->clo[2] + (int)k - op->box_lo[2]};
+                if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= sub->nfull[0] || q[1] >= sub->nfull[1] || q[2] >= sub->nfull[2])
+                    continue;
+                op->sidx[l] = vp_fd_system_index(sub, (size_t)q[0] + n0 * ((size_t)q[1] + n1 * (size_t)q[2]));
+                op->own[op->sidx[l]] = op->sidx[l] != 0;
             }
-    PetscCall(air_layout(op));
-    PetscCall(assemble(s, box, op));
-    if (P->n_neumann) PetscCall(set_null_space(op, P));
+    op->own[0] = 0;
+    return VP_OK;
+}
+
+PetscErrorCode vp_petsc_op_problem(const vp_petsc_box *box, vp_petsc_op *op, vp_status *st)
+{
+    PetscCall(make_dmda(box, op));
+    *st = VP_OK;
+    if (!op->has_sub || op->key != box->key) {
+        if (op->has_P) vp_fd_problem_free(&op->P), op->has_P = 0;
+        vp_petsc_op_free(op, 1);
+        vp_fd_system_free(op->sub), op->sub = NULL, op->has_sub = 0;
+        *st = vp_petsc_agree(make_sub(box, op));
+        if (*st) return 0;
+    }
+    if (op->has_P) vp_fd_problem_free(&op->P), op->has_P = 0;
+    if (op->sub) {
+        vp_fd_system *sub = op->sub;
+        vp_fd_system_clear_bc(sub);
+        int own_lo[3], own_hi[3];
+        for (int a = 0; a < 3; a++)
+            own_lo[a] = op->clo[a] + (int)op->xs[a], own_hi[a] = op->clo[a] + (int)(op->xs[a] + op->xm[a]);
+        *st = box->bcs(box->ctx, sub, op->box_lo, sub->nfull, own_lo, own_hi);
+    }
+    if ((*st = vp_petsc_agree(*st))) return 0;
+    static vp_fd_problem_dist dist;
+    dist = (vp_fd_problem_dist){op->own, merge_parts, sum_ranks, op};
+    *st = vp_petsc_agree(vp_fd_problem_setup_dist(op->sub, &dist, &op->P));
+    op->has_P = *st == VP_OK;
+    return 0;
+}
+
+static uint64_t hash_words(uint64_t h, const void *p, size_t bytes)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i + 4 <= bytes; i += 4) {
+        uint32_t u;
+        memcpy(&u, b + i, 4);
+        h = (h ^ u) * 1099511628211ull;
+    }
+    return h ^ bytes;
+}
+
+PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, int *reused)
+{
+    const MPI_Comm comm = PETSC_COMM_WORLD;
+    /* the matrix depends on the sub-box system (its key) and the Dirichlet part of its diagonal */
+    uint64_t h = hash_words(1469598103934665603ull, &op->key, sizeof op->key);
+    if (op->sub) h = hash_words(h, op->sub->fine.dg, (op->sub->fine.ncell + 2) * sizeof(float));
+    const double tol = o->tol;
+    const int it = o->max_iter;
+    h = hash_words(hash_words(h, &tol, sizeof tol), &it, sizeof it);
+    int same = op->valid && op->sig == h, all = same;
+    PetscCallMPI(MPI_Allreduce(&same, &all, 1, MPI_INT, MPI_MIN, comm));
+    *reused = all;
+    if (all) return 0;
+    vp_petsc_op_free(op, 1);
+    op->sig = h;
+    PetscCall(assemble(op));
+    if (op->P.n_neumann) PetscCall(set_null_space(op));
     /* the solver: CG + GAMG unless PETSc's options say otherwise; the native stopping test. The
      * DM gives -pc_type mg its coarsening (with -pc_mg_galerkin: Galerkin coarse operators) */
     PC pc;
@@ -278,14 +480,18 @@ PetscErrorCode vp_petsc_op_build(const vp_fd_system *s, const vp_petsc_box *box,
     return 0;
 }
 
-void vp_petsc_op_free(vp_petsc_op *op)
+void vp_petsc_op_free(vp_petsc_op *op, int matrix_only)
 {
-    /* also what a failed vp_petsc_op_build left: PETSc's destructors take NULL */
+    /* also what a failed build left: PETSc's destructors take NULL */
     KSPDestroy(&op->ksp);
     MatDestroy(&op->A);
-    DMDestroy(&op->da);
-    PetscFree(op->sidx);
     PetscFree(op->row_of);
+    op->valid = 0;
+    if (matrix_only) return;
+    if (op->has_P) vp_fd_problem_free(&op->P);
+    vp_fd_system_free(op->sub);
+    free(op->sidx), free(op->own);
+    DMDestroy(&op->da);
     memset(op, 0, sizeof *op);
 }
 
@@ -295,59 +501,97 @@ PetscErrorCode vp_petsc_op_vec(const vp_petsc_op *op, Vec *v)
     return DMCreateGlobalVector(op->da, v);
 }
 
-PetscErrorCode vp_petsc_op_rhs(const vp_petsc_op *op, const vp_fd_problem *P, const double *x0, Vec b, Vec x)
+PetscErrorCode vp_petsc_op_rhs(const vp_petsc_op *op, Vec b)
 {
-    PetscScalar *ba, *xa;
+    PetscScalar *ba;
     PetscCall(VecGetArray(b, &ba));
-    PetscCall(VecGetArray(x, &xa));
     for (size_t l = 0; l < op->nloc; l++) {
         const size_t c = op->sidx[l];
         const PetscInt r = op->row_of[l];
-        if (r < 0) continue;
-        /* b is 0 outside the solve, x0 NAN there */
-        ba[r] = c ? P->b[c] : 0;
-        xa[r] = c && x0 && isfinite(x0[c]) ? x0[c] : 0;
+        if (r >= 0) ba[r] = c ? op->P.b[c] : 0; /* b is 0 outside the solve */
     }
     PetscCall(VecRestoreArray(b, &ba));
-    PetscCall(VecRestoreArray(x, &xa));
     return 0;
 }
 
-PetscErrorCode vp_petsc_op_gather(const vp_petsc_op *op, const vp_fd_system *s, Vec x, double *xs)
+PetscErrorCode vp_petsc_op_output(const vp_petsc_op *op, Vec x, Vec *g)
 {
-    Vec nat, all, g = x;
+    const size_t n = op->sub ? vp_fd_system_size(op->sub) : 0;
+    double *xs = n ? vp_calloc_huge(n, sizeof *xs) : NULL;
+    int bad = n && !xs, any = bad;
+    PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD));
+    if (any) {
+        free(xs);
+        SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_MEM, "out of memory for the potential of a sub-box");
+    }
+    const PetscScalar *xa;
+    PetscScalar *ga;
+    PetscCall(VecGetArrayRead(x, &xa));
+    for (size_t l = 0; l < op->nloc; l++)
+        if (op->sidx[l] && op->row_of[l] >= 0) xs[op->sidx[l]] = xa[op->row_of[l]];
+    PetscCall(VecRestoreArrayRead(x, &xa));
+    vp_fd_problem_output(op->sub, &op->P, xs, xs); /* collective: the parts' means */
+    PetscCall(DMCreateGlobalVector(op->da, g));
+    PetscCall(VecGetArray(*g, &ga));
+    for (size_t l = 0; l < op->nloc; l++) ga[l] = op->sidx[l] ? xs[op->sidx[l]] : NAN;
+    PetscCall(VecRestoreArray(*g, &ga));
+    free(xs);
+    return 0;
+}
+
+PetscErrorCode vp_petsc_op_gather(const vp_petsc_op *op, Vec g, const vp_fd_system *s, int all, double *xs)
+{
+    Vec nat, whole;
     VecScatter sc;
     const PetscScalar *xa;
-    if (op->eliminate) { /* the unknowns onto the DMDA's cells */
-        PetscScalar *ga;
-        PetscCall(DMCreateGlobalVector(op->da, &g));
-        PetscCall(VecGetArray(g, &ga));
-        PetscCall(VecGetArrayRead(x, &xa));
-        for (size_t l = 0; l < op->nloc; l++) ga[l] = op->row_of[l] >= 0 ? xa[op->row_of[l]] : 0;
-        PetscCall(VecRestoreArrayRead(x, &xa));
-        PetscCall(VecRestoreArray(g, &ga));
-    }
+    int rank;
+    PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
     PetscCall(DMDACreateNaturalVector(op->da, &nat));
     PetscCall(DMDAGlobalToNaturalBegin(op->da, g, INSERT_VALUES, nat));
     PetscCall(DMDAGlobalToNaturalEnd(op->da, g, INSERT_VALUES, nat));
-    if (g != x) PetscCall(VecDestroy(&g));
-    PetscCall(VecScatterCreateToAll(nat, &sc, &all));
-    PetscCall(VecScatterBegin(sc, nat, all, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(VecScatterEnd(sc, nat, all, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(VecGetArrayRead(all, &xa));
-    const size_t M0 = (size_t)op->M[0], M1 = (size_t)op->M[1];
-    memset(xs, 0, vp_fd_system_size(s) * sizeof *xs);
-    for (PetscInt k = 0; k < op->M[2]; k++)
-        for (PetscInt j = 0; j < op->M[1]; j++) {
-            int i0;
-            size_t first;
-            const int len = vp_fd_system_row_span(s, op->clo[1] + (int)j, op->clo[2] + (int)k, &i0, &first);
-            const size_t base = (size_t)(i0 - op->clo[0]) + M0 * ((size_t)j + M1 * (size_t)k);
-            for (int t = 0; t < len; t++) xs[first + (size_t)t] = xa[base + (size_t)t];
-        }
-    PetscCall(VecRestoreArrayRead(all, &xa));
+    if (all) PetscCall(VecScatterCreateToAll(nat, &sc, &whole));
+    else PetscCall(VecScatterCreateToZero(nat, &sc, &whole));
+    PetscCall(VecScatterBegin(sc, nat, whole, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecScatterEnd(sc, nat, whole, INSERT_VALUES, SCATTER_FORWARD));
+    if (all || rank == 0) {
+        PetscCall(VecGetArrayRead(whole, &xa));
+        const size_t M0 = (size_t)op->M[0], M1 = (size_t)op->M[1], n = vp_fd_system_size(s);
+        for (size_t c = 0; c < n; c++) xs[c] = NAN;
+        for (PetscInt k = 0; k < op->M[2]; k++)
+            for (PetscInt j = 0; j < op->M[1]; j++) {
+                int i0;
+                size_t first;
+                if (op->clo[1] + j > op->chi[1] || op->clo[2] + k > op->chi[2]) continue;
+                const int len = vp_fd_system_row_span(s, op->clo[1] + (int)j, op->clo[2] + (int)k, &i0, &first);
+                const size_t base = (size_t)(i0 - op->clo[0]) + M0 * ((size_t)j + M1 * (size_t)k);
+                for (int t = 0; t < len; t++) xs[first + (size_t)t] = xa[base + (size_t)t];
+            }
+        PetscCall(VecRestoreArrayRead(whole, &xa));
+    }
     PetscCall(VecScatterDestroy(&sc));
-    PetscCall(VecDestroy(&all));
+    PetscCall(VecDestroy(&whole));
     PetscCall(VecDestroy(&nat));
+    return 0;
+}
+
+PetscErrorCode vp_petsc_op_values(const vp_petsc_op *op, Vec g, const size_t *cell, size_t n, double *v)
+{
+    double *val, *found;
+    const PetscScalar *ga;
+    PetscCall(PetscCalloc1(2 * n + 1, &val));
+    found = val + n;
+    PetscCall(VecGetArrayRead(g, &ga));
+    const size_t d0 = (size_t)op->dims[0], d1 = (size_t)op->dims[1];
+    for (size_t q = 0; q < n; q++) {
+        const PetscInt t[3] = {(PetscInt)(cell[q] % d0) - op->clo[0], (PetscInt)(cell[q] / d0 % d1) - op->clo[1],
+                               (PetscInt)(cell[q] / (d0 * d1)) - op->clo[2]};
+        if (!owned(op, t)) continue;
+        val[q] = ga[(t[0] - op->xs[0]) + op->xm[0] * ((t[1] - op->xs[1]) + op->xm[1] * (t[2] - op->xs[2]))];
+        found[q] = 1;
+    }
+    PetscCall(VecRestoreArrayRead(g, &ga));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, val, (int)(2 * n), MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
+    for (size_t q = 0; q < n; q++) v[q] = found[q] > 0 ? val[q] : NAN;
+    PetscCall(PetscFree(val));
     return 0;
 }

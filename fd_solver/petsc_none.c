@@ -15,9 +15,28 @@ vp_status vp_petsc_init(const char *options)
                                     "(install petsc-dev, scripts/install-deps.sh, and rebuild)");
 }
 
-vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_petsc_box *box, const vp_fd_solve_opts *o, double *x,
-                           vp_fd_stats *st)
+vp_status vp_petsc_solve_box(const vp_petsc_box *box, const vp_fd_solve_opts *o, int slot, vp_fd_stats *st)
 {
-    (void)s, (void)box, (void)o, (void)x, (void)st;
+    (void)box, (void)o, (void)slot, (void)st;
     return vp_petsc_init(NULL);
 }
+
+vp_status vp_petsc_values(int slot, const size_t *cell, size_t n, double *v)
+{
+    (void)slot, (void)cell, (void)n, (void)v;
+    return vp_petsc_init(NULL);
+}
+
+vp_status vp_petsc_combine(int dst, const double *w, int m, double shift)
+{
+    (void)dst, (void)w, (void)m, (void)shift;
+    return vp_petsc_init(NULL);
+}
+
+vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x)
+{
+    (void)slot, (void)s, (void)all, (void)x;
+    return vp_petsc_init(NULL);
+}
+
+void vp_petsc_release(int keep) { (void)keep; }

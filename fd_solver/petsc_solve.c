@@ -64,58 +64,32 @@ static double mpi_max(double v)
     return m;
 }
 
-/* The operator of the last solve (vp_petsc_op: DMDA, matrix, KSP with its preconditioner set
- * up), kept while the system's spans, faces, diagonal and tolerances are unchanged, so that the
- * basis solves of a montage, which differ only in b, set up the preconditioner once (as the
- * native solver keeps its hierarchy). */
+/* The operator of the last solve (vp_petsc_op: DMDA, sub-box system, matrix, KSP with its
+ * preconditioner set up), kept while the sub-box system and its Dirichlet terms are unchanged, so
+ * that the basis solves of a montage, which differ only in b, set up the preconditioner once (as
+ * the native solver keeps its hierarchy); and the solutions, DMDA global vectors. */
 static vp_petsc_op g_op;
+#define VP_PETSC_SLOTS 64
+static Vec g_slot[VP_PETSC_SLOTS];
 
-static uint64_t hash_words(uint64_t h, const void *p, size_t bytes)
+static PetscErrorCode solve_ksp(const vp_petsc_box *box, const vp_fd_solve_opts *o, int slot, vp_fd_stats *st,
+                                vp_status *vst)
 {
-    const unsigned char *b = p;
-    for (size_t i = 0; i + 4 <= bytes; i += 4) {
-        uint32_t u;
-        memcpy(&u, b + i, 4);
-        h = (h ^ u) * 1099511628211ull;
-    }
-    return h ^ bytes;
-}
-
-static uint64_t op_signature(const vp_fd_system *s, const vp_fd_solve_opts *o)
-{
-    const vp_mg_level *L = &s->fine;
-    const size_t n = L->ncell;
-    uint64_t h = 1469598103934665603ull;
-    h = hash_words(h, L->off, (L->nrow + 1) * sizeof *L->off);
-    h = hash_words(h, L->a, L->nrow * sizeof *L->a);
-    for (int d = 0; d < 3; d++) h = hash_words(h, L->g[d], (n + 2) * sizeof(float));
-    h = hash_words(h, L->dg, (n + 2) * sizeof(float));
-    const double tol = o->tol;
-    const int it = o->max_iter;
-    h = hash_words(h, &tol, sizeof tol);
-    return hash_words(h, &it, sizeof it);
-}
-
-/* Solves P with the operator of s (built, or kept from the last solve) and gathers the solution
- * into xs (storage order, every rank). */
-static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const vp_fd_problem *P,
-                                const vp_fd_solve_opts *o, double *xs, vp_fd_stats *st, double t0, double c0)
-{
+    const double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     PetscLogDouble mem0, mem1;
     PetscCall(PetscMemoryGetCurrentUsage(&mem0));
-    const uint64_t sig = op_signature(s, o);
-    const int reuse = g_op.valid && g_op.sig == sig;
-    if (!reuse) {
-        vp_petsc_op_free(&g_op);
-        PetscCall(vp_petsc_op_build(s, box, P, o, &g_op));
-        g_op.sig = sig;
-    }
+    PetscCall(vp_petsc_op_problem(box, &g_op, vst));
+    if (*vst) return 0;
+    int reuse;
+    PetscCall(vp_petsc_op_matrix(&g_op, o, &reuse));
     const vp_petsc_op *op = &g_op;
+    const vp_fd_problem *P = &op->P;
     Vec x, b, r;
     PetscCall(vp_petsc_op_vec(op, &x));
     PetscCall(VecDuplicate(x, &b));
-    PetscCall(vp_petsc_op_rhs(op, P, o->x0, b, x));
-    PetscCall(KSPSetInitialGuessNonzero(op->ksp, o->x0 ? PETSC_TRUE : PETSC_FALSE));
+    PetscCall(vp_petsc_op_rhs(op, b));
+    PetscCall(VecSet(x, 0));
+    PetscCall(KSPSetInitialGuessNonzero(op->ksp, PETSC_FALSE));
     const double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     PetscCall(KSPSolve(op->ksp, b, x));
@@ -135,8 +109,9 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     PetscCall(MatMult(op->A, x, r));
     PetscCall(VecAYPX(r, -1.0, b));
     PetscCall(VecNorm(r, NORM_2, &tnorm));
-    /* every rank gets the whole solution: the electrode and metric code runs on each */
-    PetscCall(vp_petsc_op_gather(op, s, x, xs));
+    /* the potential stays distributed: the slot's DMDA vector */
+    PetscCall(VecDestroy(&g_slot[slot]));
+    PetscCall(vp_petsc_op_output(op, x, &g_slot[slot]));
     const double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
     PetscCall(PetscMemoryGetCurrentUsage(&mem1));
     /* halo: the values a rank receives per MatMult (the off-diagonal block's columns), largest rank */
@@ -148,6 +123,7 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
         PetscCall(MatGetSize(Ao, NULL, &ghosts));
     }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPIU_INT, MPI_MAX, PETSC_COMM_WORLD));
+    /* the largest sub-box system (bytes of the rank's own problem data) */
     KSPType kt;
     PCType pt;
     PetscCall(KSPGetType(op->ksp, &kt));
@@ -174,7 +150,7 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
            (int)levels, reuse ? ", kept" : "", (int)its, st->rel_residual, st->true_rel_residual, (int)reason,
            st->setup_s, st->solve_s, (int)ghosts, ghosts * 8e-3);
     if ((size_t)op->n_solve != P->n_active)
-        SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_PLIB, "%d rows in the solve, the system has %zu", (int)op->n_solve,
+        SETERRQ(PETSC_COMM_WORLD, PETSC_ERR_PLIB, "%d rows in the solve, the problem has %zu", (int)op->n_solve,
                 P->n_active);
     PetscCall(VecDestroy(&r));
     PetscCall(VecDestroy(&x));
@@ -182,30 +158,74 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     return 0;
 }
 
-vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_petsc_box *box, const vp_fd_solve_opts *o, double *x,
-                           vp_fd_stats *st)
+static vp_status check_slot(int slot)
 {
     if (!g_init) return vp_error_set(VP_ERR_INTERNAL, "PETSc backend used before vp_petsc_init");
+    if (slot < 0 || slot >= VP_PETSC_SLOTS) return vp_error_set(VP_ERR_INTERNAL, "PETSc: no solution slot %d", slot);
+    return VP_OK;
+}
+
+vp_status vp_petsc_solve_box(const vp_petsc_box *box, const vp_fd_solve_opts *o, int slot, vp_fd_stats *st)
+{
+    vp_status rc = check_slot(slot);
+    if (rc) return rc;
     vp_fd_solve_opts def;
     if (!o) vp_fd_solve_opts_default(&def), o = &def;
+    if (o->x0) return vp_error_set(VP_ERR_ARG, "--backend petsc: a warm start (initial guess) is not supported");
     vp_fd_stats local;
     if (!st) st = &local;
-    const double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
-    vp_fd_problem P;
-    vp_status rc = vp_petsc_agree(vp_fd_problem_setup(s, &P));
-    if (rc) return rc;
-    double *xs = vp_malloc_huge((P.n + 2) * sizeof *xs);
-    rc = vp_petsc_agree(xs ? VP_OK : vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", P.n));
-    if (!rc && solve_ksp(s, box, &P, o, xs, st, t0, c0))
+    if (solve_ksp(box, o, slot, st, &rc) && !rc)
         rc = vp_error_set(VP_ERR_NUMERIC, "PETSc: the solve failed (PETSc's message above)");
-    if (!rc) vp_fd_problem_output(s, &P, xs, x);
-    free(xs);
-    vp_fd_problem_free(&P);
     return rc;
+}
+
+vp_status vp_petsc_values(int slot, const size_t *cell, size_t n, double *v)
+{
+    vp_status rc = check_slot(slot);
+    if (!rc && !g_slot[slot]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", slot);
+    if (!rc && vp_petsc_op_values(&g_op, g_slot[slot], cell, n, v)) rc = vp_error_set(VP_ERR_MEM, "PETSc: reading the potential failed");
+    return rc;
+}
+
+vp_status vp_petsc_combine(int dst, const double *w, int m, double shift)
+{
+    vp_status rc = check_slot(dst);
+    for (int j = 0; !rc && j < m; j++)
+        if ((rc = check_slot(j)) == VP_OK && !g_slot[j]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", j);
+    if (rc) return rc;
+    Vec y;
+    if (VecDuplicate(g_slot[0], &y) || VecSet(y, 0)) return vp_error_set(VP_ERR_MEM, "PETSc: out of memory for a potential");
+    for (int j = 0; j < m; j++) VecAXPY(y, w[j], g_slot[j]);
+    if (shift != 0) VecShift(y, shift);
+    VecDestroy(&g_slot[dst]);
+    g_slot[dst] = y;
+    return VP_OK;
+}
+
+vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x)
+{
+    vp_status rc = check_slot(slot);
+    if (!rc && !g_slot[slot]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", slot);
+    if (!rc && vp_petsc_op_gather(&g_op, g_slot[slot], s, all, x)) rc = vp_error_set(VP_ERR_MEM, "PETSc: gathering the potential failed");
+    return rc;
+}
+
+void vp_petsc_release(int keep)
+{
+    if (!g_init) return;
+    for (int j = 0; j < VP_PETSC_SLOTS; j++)
+        if (j != keep) VecDestroy(&g_slot[j]);
+    /* the matrix, the preconditioner and the sub-box system; the DMDA stays for the kept slot */
+    if (g_op.has_P) vp_fd_problem_free(&g_op.P), g_op.has_P = 0;
+    vp_petsc_op_free(&g_op, 1);
+    vp_fd_system_free(g_op.sub), g_op.sub = NULL, g_op.has_sub = 0;
 }
 
 void vp_petsc_finalize(void)
 {
-    if (g_init) vp_petsc_op_free(&g_op), PetscFinalize();
+    if (g_init) {
+        for (int j = 0; j < VP_PETSC_SLOTS; j++) VecDestroy(&g_slot[j]);
+        vp_petsc_op_free(&g_op, 0), PetscFinalize();
+    }
     g_init = 0;
 }

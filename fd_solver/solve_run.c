@@ -152,11 +152,13 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     return build_system_box(sol, sigma_of_id, scheme, lo, n, sys);
 }
 
-/* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it). */
+/* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it), and the values of
+ * the electrodes' boundary conditions (apply_bcs_box). */
 typedef struct {
     const vp_solution *sol;
     const float *sigma_of_id;
     vp_face_scheme scheme;
+    const double *val;
 } petsc_box_ctx;
 
 static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3])
@@ -186,12 +188,14 @@ static double electrode_face_area(const vp_grid *g, const vp_pad *p)
     return a;
 }
 
-/* Boundary conditions of every electrode: voltage volts[e] (voltage BC) or current amps[e]. One
- * call per cell: its faces are merged (they belong to one electrode). */
-static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val)
+/* Boundary conditions of every electrode: voltage volts[e] (voltage BC) or current amps[e], on
+ * the system of the box lo .. lo + n - 1 of the grid, for the cells own_lo .. own_hi - 1 of it
+ * (the whole grid for the native solver; a PETSc rank's own cells, vp_petsc_box). One call per
+ * cell: its faces are merged (they belong to one electrode). */
+static vp_status apply_bcs_box(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val,
+                               const int lo[3], const int n[3], const int own_lo[3], const int own_hi[3])
 {
     const vp_grid *g = &sol->dom.grid;
-    vp_fd_system_clear_bc(sys);
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
         double area = electrode_face_area(g, p);
@@ -201,12 +205,69 @@ static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const floa
             for (; i < p->n_outer && p->outer[i].cell == cell; i++)
                 acc += sol->bc == VP_BC_VOLTAGE ? half_cell_g(g, sigma_of_id, sol->dom.labels, &p->outer[i])
                                                 : val[e] * vp_face_area_m2(g, p->outer[i].axis) / area;
-            vp_status st = sol->bc == VP_BC_VOLTAGE ? vp_fd_system_add_dirichlet(sys, cell, acc, val[e])
-                                                    : vp_fd_system_add_current(sys, cell, acc);
+            const int q[3] = {(int)(cell % (size_t)g->nx), (int)(cell / (size_t)g->nx % (size_t)g->ny),
+                              (int)(cell / ((size_t)g->nx * (size_t)g->ny))};
+            if (q[0] < own_lo[0] || q[1] < own_lo[1] || q[2] < own_lo[2] || q[0] >= own_hi[0] || q[1] >= own_hi[1] ||
+                q[2] >= own_hi[2])
+                continue;
+            const size_t bc = (size_t)(q[0] - lo[0]) + (size_t)n[0] * ((size_t)(q[1] - lo[1]) + (size_t)n[1] * (size_t)(q[2] - lo[2]));
+            vp_status st = sol->bc == VP_BC_VOLTAGE ? vp_fd_system_add_dirichlet(sys, bc, acc, val[e])
+                                                    : vp_fd_system_add_current(sys, bc, acc);
             if (st) return st;
         }
     }
     return VP_OK;
+}
+
+static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
+    vp_fd_system_clear_bc(sys);
+    return apply_bcs_box(sol, sys, sigma_of_id, val, lo, n, lo, n);
+}
+
+static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
+                               const int own_lo[3], const int own_hi[3])
+{
+    const petsc_box_ctx *b = ctx;
+    return apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
+}
+
+/* The box of conducting cells of the domain (inclusive), which the whole grid's system stores:
+ * the PETSc backend's DMDA. */
+static void conducting_box(const vp_solution *sol, const float *sigma_of_id, int lo[3], int hi[3])
+{
+    const vp_grid *g = &sol->dom.grid;
+    int l0 = g->nx, l1 = g->ny, l2 = g->nz, h0 = -1, h1 = -1, h2 = -1;
+#pragma omp parallel for schedule(static) reduction(min : l0, l1, l2) reduction(max : h0, h1, h2)
+    for (int k = 0; k < g->nz; k++)
+        for (int j = 0; j < g->ny; j++) {
+            const uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, j, k);
+            int i0 = -1, i1 = -1;
+            for (int i = 0; i < g->nx; i++)
+                if (sigma_of_id[row[i]] > 0) i1 = i, i0 = i0 < 0 ? i : i0;
+            if (i0 < 0) continue;
+            if (i0 < l0) l0 = i0;
+            if (i1 > h0) h0 = i1;
+            if (j < l1) l1 = j;
+            if (j > h1) h1 = j;
+            if (k < l2) l2 = k;
+            if (k > h2) h2 = k;
+        }
+    lo[0] = l0, lo[1] = l1, lo[2] = l2, hi[0] = h0, hi[1] = h1, hi[2] = h2;
+}
+
+/* The sub-box systems' identity for the PETSc backend: the conductivity table and face scheme. */
+static uint64_t sigma_key(const float *sigma_of_id, vp_face_scheme scheme)
+{
+    uint64_t h = 1469598103934665603ull ^ (uint64_t)scheme;
+    for (int i = 0; i < 65536; i++) {
+        uint32_t u;
+        memcpy(&u, &sigma_of_id[i], 4);
+        h = (h ^ u) * 1099511628211ull;
+    }
+    return h;
 }
 
 /* With current electrodes every pad is a conductor joined to the body only through the skin:
@@ -232,18 +293,25 @@ static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_
     return VP_OK;
 }
 
-static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c, double *phi,
-                               vp_solution *sol)
+/* One solve: natively of sys (its boundary conditions applied) into phi; with the PETSc backend
+ * (sys NULL) of the boundary conditions val on every rank's sub-box, into solution slot `slot`. */
+static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c, const double *val,
+                               double *phi, int slot, vp_solution *sol)
 {
-    const petsc_box_ctx bctx = {sol, sigma_of_id, c->faces};
-    const vp_petsc_box box = {petsc_box_build, &bctx};
+    const petsc_box_ctx bctx = {sol, sigma_of_id, c->faces, val};
+    vp_petsc_box box = {petsc_box_build, petsc_box_bcs, &bctx, {sol->dom.grid.nx, sol->dom.grid.ny, sol->dom.grid.nz},
+                        {0, 0, 0}, {0, 0, 0}, 0};
+    if (c->backend == VP_BACKEND_PETSC) {
+        conducting_box(sol, sigma_of_id, box.lo, box.hi);
+        box.key = sigma_key(sigma_of_id, c->faces);
+    }
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
     vp_fd_solve_opts so = c->solve;
     size_t *dcell = NULL;
     int32_t *dset = NULL;
     vp_status s = c->backend == VP_BACKEND_PETSC ? VP_OK : deflate_pads(sol, &so, &dcell, &dset);
-    if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_x(sys, &box, &so, phi, &st) : vp_fd_solve_x(sys, &so, phi, &st);
+    if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_box(&box, &so, slot, &st) : vp_fd_solve_x(sys, &so, phi, &st);
     free(dcell), free(dset);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
@@ -263,13 +331,39 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
     return VP_OK;
 }
 
-/* Current into the body from electrode e (voltage BC, electrode at volts). */
-static double electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *phi)
+/* The potential at the cells of electrode e's outer faces, po[i] for face i: from phi (storage
+ * order of sol->sys) or, with the PETSc backend (phi NULL), from solution slot `slot`. */
+static vp_status outer_phi(const vp_solution *sol, int e, const double *phi, int slot, double *po)
+{
+    const vp_pad *p = &sol->el[e].pad;
+    if (phi) {
+        for (size_t i = 0; i < p->n_outer; i++) po[i] = phi[sol->el[e].outer_x[i]];
+        return VP_OK;
+    }
+    size_t *cell = malloc((p->n_outer + 1) * sizeof *cell);
+    if (!cell) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    for (size_t i = 0; i < p->n_outer; i++) cell[i] = p->outer[i].cell;
+    vp_status st = vp_petsc_values(slot, cell, p->n_outer, po);
+    free(cell);
+    return st;
+}
+
+static vp_status outer_alloc(const vp_solution *sol, double **po)
+{
+    size_t m = 1;
+    for (int e = 0; e < sol->n_el; e++)
+        if (sol->el[e].pad.n_outer > m) m = sol->el[e].pad.n_outer;
+    *po = malloc(m * sizeof **po);
+    return *po ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory");
+}
+
+/* Current into the body from electrode e (voltage BC, electrode at volts; po: outer_phi). */
+static double electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *po)
 {
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[sol->el[e].outer_x[i]]);
+        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - po[i]);
     return I;
 }
 
@@ -277,7 +371,7 @@ static double electrode_current(const vp_solution *sol, const float *sigma_of_id
  * each the cell's potential plus the drop of its share of the current across the outer half
  * cell (as the Dirichlet conductance of a voltage electrode covers it), which makes sum_e I_e V_e
  * the dissipated power exactly (discrete Tellegen). */
-static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *phi)
+static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *po)
 {
     const vp_pad *p = &sol->el[e].pad;
     const vp_grid *g = &sol->dom.grid;
@@ -288,29 +382,43 @@ static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_i
         const vp_bc_face *f = &p->outer[i];
         double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
         double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
-        s += fa * (phi[sol->el[e].outer_x[i]] + drop);
+        s += fa * (po[i] + drop);
     }
     return s / a;
 }
 
 /* Solves the montage on sys: phi (V) and the electrode voltages V[e] for the specified
- * currents. Voltage BC: m-1 basis solves (electrode j at 1 V, the others at 0 V), the
+ * currents (with the PETSc backend, sys and phi NULL: the potential in solution slot 0, the
+ * basis solutions in slots 0 .. m - 2). Voltage BC: m-1 basis solves (electrode j at 1 V, the others at 0 V), the
  * conductance matrix G from their currents, G V = I, phi = sum_j V_j phi_j. Current BC: one
  * solve with all currents (superposition is the linearity of that solve). */
 static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c,
                                double *phi, double *V)
 {
-    const size_t n = vp_fd_system_size(sys);
+    const int petsc = sys == NULL;
+    const size_t n = petsc ? 0 : vp_fd_system_size(sys);
     const int m = sol->n_el;
     vp_status st;
-    double *val = calloc((size_t)m, sizeof(double));
-    if (!val) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    double *val = calloc((size_t)m, sizeof(double)), *po = NULL;
+    if (!val || outer_alloc(sol, &po)) {
+        free(val), free(po);
+        return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    }
     if (sol->bc == VP_BC_CURRENT) {
         for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
-        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, sigma_of_id, c, phi, sol))) goto done;
-        for (int e = 0; e < m; e++) V[e] = electrode_mean_phi(sol, sigma_of_id, e, phi);
+        if ((!petsc && (st = apply_bcs(sol, sys, sigma_of_id, val))) || (st = solve_checked(sys, sigma_of_id, c, val, phi, 0, sol)))
+            goto done;
+        for (int e = 0; e < m; e++) {
+            if ((st = outer_phi(sol, e, phi, 0, po))) goto done;
+            V[e] = electrode_mean_phi(sol, sigma_of_id, e, po);
+        }
         double ref = V[m - 1];
         for (int e = 0; e < m; e++) V[e] -= ref;
+        if (petsc) {
+            const double one = 1;
+            st = vp_petsc_combine(0, &one, 1, -ref);
+            goto done;
+        }
 #pragma omp parallel for schedule(static)
         for (size_t i = 0; i < n; i++) phi[i] -= ref;
         st = VP_OK;
@@ -326,12 +434,16 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     }
     basis[0] = phi;
     st = VP_OK;
-    for (int j = 1; j < nb && !st; j++)
+    for (int j = 1; j < nb && !st && !petsc; j++)
         if (!(basis[j] = malloc(n * sizeof(double)))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for %d basis solutions", nb);
     for (int j = 0; j < nb && !st; j++) {
         for (int e = 0; e < m; e++) val[e] = e == j ? 1.0 : 0.0;
-        if ((st = apply_bcs(sol, sys, sigma_of_id, val)) || (st = solve_checked(sys, sigma_of_id, c, basis[j], sol))) break;
-        for (int i = 0; i < nb; i++) G[i * nb + j] = electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, basis[j]);
+        if ((!petsc && (st = apply_bcs(sol, sys, sigma_of_id, val))) ||
+            (st = solve_checked(sys, sigma_of_id, c, val, basis[j], j, sol)))
+            break;
+        for (int i = 0; i < nb && !st; i++)
+            if (!(st = outer_phi(sol, i, basis[j], j, po)))
+                G[i * nb + j] = electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, po);
     }
     if (!st) {
         /* G V = I by Gaussian elimination with partial pivoting (G is small, symmetric) */
@@ -364,7 +476,8 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
             V[r] = s / G[r * nb + r];
         }
         V[m - 1] = 0;
-        if (!st) {
+        if (!st && petsc) st = vp_petsc_combine(0, V, nb, 0);
+        else if (!st) {
 #pragma omp parallel for schedule(static)
             for (size_t i = 0; i < n; i++) {
                 double s = V[0] * basis[0][i];
@@ -376,7 +489,7 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     for (int j = 1; j < nb; j++) free(basis[j]);
     free(basis), free(G);
 done:
-    free(val);
+    free(val), free(po);
     return st;
 }
 
@@ -448,7 +561,7 @@ static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
 {
     const int m = sol->n_el;
     double *V = calloc((size_t)m, sizeof(double));
-    size_t n = vp_fd_system_size(sol->sys);
+    size_t n = sol->sys ? vp_fd_system_size(sol->sys) : 1;
     double *phi = vp_malloc_huge(n * sizeof(double));
     float *sig = malloc(65536 * sizeof(float));
     vp_status st = VP_OK;
@@ -461,9 +574,9 @@ static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
         if (row->n_cells == 0 || !(row->sigma > 0)) continue;
         memcpy(sig, sol->sigma_of_id, 65536 * sizeof(float));
         sig[row->id] = (float)(1.2 * row->sigma);
-        vp_fd_system *sys = NULL;
-        if ((st = build_system(sol, sig, c->faces, &sys))) goto done;
-        st = solve_montage(sol, sys, sig, c, phi, V);
+        vp_fd_system *sys = NULL; /* the PETSc backend builds each rank's own part */
+        if (c->backend != VP_BACKEND_PETSC && (st = build_system(sol, sig, c->faces, &sys))) goto done;
+        st = solve_montage(sol, sys, sig, c, sys ? phi : NULL, V);
         vp_fd_system_free(sys);
         if (st) goto done;
         double v0 = montage_v0(sol, V);
@@ -626,7 +739,15 @@ vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
     double *V = calloc((size_t)sol->n_el, sizeof(double));
     if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     if (phi != sol->phi) memcpy(sol->phi, phi, n * sizeof(double));
-    for (int e = 0; e < sol->n_el; e++) V[e] = electrode_mean_phi(sol, sol->sigma_of_id, e, sol->phi);
+    double *po = NULL;
+    vp_status st = outer_alloc(sol, &po);
+    for (int e = 0; e < sol->n_el && !st; e++)
+        if (!(st = outer_phi(sol, e, sol->phi, 0, po))) V[e] = electrode_mean_phi(sol, sol->sigma_of_id, e, po);
+    free(po);
+    if (st) {
+        free(V);
+        return st;
+    }
     const double ref = V[sol->n_el - 1];
     for (int e = 0; e < sol->n_el; e++) V[e] -= ref;
 #pragma omp parallel for schedule(static)
@@ -650,11 +771,51 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
     return st;
 }
 
+/* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system for the solves
+ * (each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, and the whole
+ * system and the potential gathered in its storage order are made for the field and metric code:
+ * on rank 0, which writes the outputs, or on every rank when `all` (the sensitivity re-solves
+ * need every rank's metrics). */
+static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int all)
+{
+    double *V = calloc((size_t)sol->n_el, sizeof(double));
+    if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+    const double s0 = sol->stats.setup_s, v0 = sol->stats.solve_s, cs0 = sol->stats.cpu_setup_s, cv0 = sol->stats.cpu_solve_s;
+    vp_status st = solve_montage(sol, NULL, sol->sigma_of_id, c, NULL, V);
+    if (!st) vp_solution_set_voltages(sol, V);
+    free(V);
+    sol->times.t_setup += sol->stats.setup_s - s0, sol->times.t_solve += sol->stats.solve_s - v0;
+    sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
+    if (st) return st;
+    sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
+    if (sol->n_floating_parts)
+        vp_log_warn("solve: %d body part(s) without an electrode (%zu voxels, %.1f mL) are left out of the solve",
+                    sol->n_floating_parts, sol->n_floating, sol->n_floating * vp_grid_voxel_mm3(&sol->dom.grid) * 1e-3);
+    vp_petsc_release(0);
+    const int mine = all || vp_petsc_rank() == 0;
+    const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    if (mine && !(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
+        !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
+        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
+    sol->times.t_assembly += vp_time_now() - t1;
+    sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
+    if ((st = vp_petsc_agree(st))) return st;
+    st = vp_petsc_gather(0, sol->sys, all, sol->phi);
+    vp_petsc_release(-1);
+    return vp_petsc_agree(st);
+}
+
 vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     vp_status st = vp_solve_prepare(v, c, sol);
     if (st) return st;
-    if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v))) goto fail;
+    if (c->backend == VP_BACKEND_PETSC) {
+        /* ranks other than 0 hold no whole-grid data after the solve (unless the sensitivity
+         * re-solves need their metrics): rank 0 computes the fields and metrics and writes */
+        if ((st = petsc_currents(sol, c, c->check_sensitivity))) goto fail;
+        if ((c->check_sensitivity || vp_petsc_rank() == 0) && (st = vp_solve_finish(sol, v))) goto fail;
+    } else if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v)))
+        goto fail;
     if (c->check_sensitivity) {
         double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
         /* the re-solves' statistics are reported apart: the solver's are those of the solve */

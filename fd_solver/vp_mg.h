@@ -114,8 +114,34 @@ typedef struct {
     size_t n_active, n_float;
     int n_float_parts;
     double bnorm;         /* ||b|| */
+    const struct vp_fd_problem_dist *dist; /* split over ranks (vp_fd_problem_setup_dist), else NULL */
 } vp_fd_problem;
 vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P);
+/* What a connected component of conducting cells touches: its cells, boundary conditions and
+ * injected currents (sums over the cells a rank owns, then over the ranks). */
+typedef struct {
+    int has_dir, has_cur;
+    double amps, abs_amps;
+    size_t count;
+} vp_fd_comp;
+/* A problem split over ranks (the PETSc backend, petsc_dmda.c): each rank's system holds the
+ * cells it owns (own[c] = 1, storage index c) and a halo, with the boundary conditions of its own
+ * cells only. merge(ctx, comp, ncomp, ci, nglob, gci, map) receives the components of the owned
+ * cells (comp[c]: 0..ncomp-1, -1 elsewhere; ci: their sums over this rank) and returns the
+ * components over all ranks (*nglob, *gci malloc'd, the same on every rank) and map[q], the global
+ * component of local component q; sum(ctx, v, n) adds v over the ranks in place. Collective: a
+ * rank without conducting cells calls vp_fd_problem_setup_dist with s = NULL. */
+typedef struct vp_fd_problem_dist {
+    const uint8_t *own;
+    vp_status (*merge)(void *ctx, const int32_t *comp, size_t ncomp, const vp_fd_comp *ci, size_t *nglob,
+                       vp_fd_comp **gci, int32_t *map);
+    vp_status (*sum)(void *ctx, double *v, size_t n);
+    void *ctx;
+} vp_fd_problem_dist;
+/* vp_fd_problem_setup of the owned cells of a split problem: the floating and pure-current parts,
+ * their cell counts, the projection of b and ||b|| over all ranks (d: NULL for the whole system,
+ * which is vp_fd_problem_setup). Only owned cells' dg, b and part are meaningful. */
+vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d, vp_fd_problem *P);
 /* x (storage order, n + 2) to xout: zero mean on every pure-current part, NAN outside the solve. */
 void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double *x, double *xout);
 void vp_fd_problem_free(vp_fd_problem *P);

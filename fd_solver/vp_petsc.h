@@ -5,13 +5,21 @@
  * docs/solver.md, "PETSc backend".
  *
  * Decomposition: the DMDA splits the box of conducting cells into one sub-box per rank; each
- * rank builds the native system of its sub-box (widened by the sub-voxel window) with the
- * caller's builder, the one assembly of the native solver (vp_petsc_box), and fills its own
- * rows of the matrix from those faces; cells outside the solve are not unknowns (or, with
- * -vp_air identity and by default for -pc_type mg, decoupled identity rows). The
- * boundary terms and the solve's parts still come from the whole system, which every rank
- * holds, and the solution is gathered to every rank, which then runs the same electrode and
- * metric code. Only rank 0 writes outputs and prints. */
+ * rank builds the native system of its sub-box only (widened by the sub-voxel window) with the
+ * caller's builder, the one assembly of the native solver (vp_petsc_box), adds the boundary
+ * terms of the cells it owns with the caller's code, and fills its own rows of the matrix from
+ * those faces; cells outside the solve are not unknowns (or, with -vp_air identity and by
+ * default for -pc_type mg, decoupled identity rows). The floating and pure-current parts, the
+ * projection of b and its norm are reductions over the ranks (vp_fd_problem_setup_dist): no rank
+ * holds the whole system during a solve.
+ *
+ * What a rank holds after a solve: its sub-box system (its own cells and a halo of
+ * VP_SV_MAXW + 3 cells, clipped to the grid) and, per solution slot, the potential on its own
+ * cells (a PETSc Vec in the operator's layout: NAN outside the solve). vp_petsc_values reads the
+ * potential at a few cells on every rank (electrode faces), vp_petsc_combine superposes slots,
+ * vp_petsc_gather copies a slot into the storage order of a whole-grid system on rank 0 (or on
+ * every rank): the existing field and metric code runs on that gathered potential. Only rank 0
+ * writes outputs and prints. */
 #ifndef VP_PETSC_H
 #define VP_PETSC_H
 
@@ -34,22 +42,39 @@ int vp_petsc_size(void);
 /* Largest status over the ranks: every rank learns whether any failed (collective). */
 vp_status vp_petsc_agree(vp_status st);
 void vp_petsc_finalize(void);
-/* The caller's system builder for a sub-box: build(ctx, lo, hi, sys, box_lo) builds the native
- * system, without boundary conditions, of the grid's cells lo .. hi - 1 (clipped to the grid;
- * box_lo: the first cell it holds), with the faces the whole grid's system has there except
- * within the sub-voxel window of the sub-box's sides; *sys = NULL (VP_OK) when the sub-box holds
- * no conducting cell. */
+/* The caller's problem, per rank: build(ctx, lo, hi, sys, box_lo) builds the native system,
+ * without boundary conditions, of the grid's cells lo .. hi - 1 (clipped to the grid; box_lo: the
+ * first cell it holds), with the faces the whole grid's system has there except within the
+ * sub-voxel window of the sub-box's sides; *sys = NULL (VP_OK) when the sub-box holds no
+ * conducting cell. bcs(ctx, sys, box_lo, box_n, own_lo, own_hi) adds to that system the boundary
+ * conditions of the grid cells own_lo .. own_hi - 1 only (each cell's on the rank that owns it).
+ * dims: the grid; lo, hi: the box of conducting cells of the grid (inclusive), the DMDA's box. key: the sub-box
+ * systems' identity (the conductivities): the same key keeps the system of the last solve. */
 typedef struct {
     vp_status (*build)(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3]);
+    vp_status (*bcs)(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3], const int own_lo[3],
+                     const int own_hi[3]);
     const void *ctx;
+    int dims[3];  /* the grid's cells per axis */
+    int lo[3], hi[3];
+    uint64_t key;
 } vp_petsc_box;
 
-/* vp_fd_solve_x with PETSc's KSP (collective: every rank calls it with the same system):
- * default -ksp_type cg -pc_type gamg, tolerances o->tol (||r||/||b||, unpreconditioned norm)
- * and o->max_iter, overridden by PETSc's options; x in storage order on every rank. s: the
- * whole system with its boundary conditions, box: its builder for sub-boxes. */
-vp_status vp_petsc_solve_x(vp_fd_system *s, const vp_petsc_box *box, const vp_fd_solve_opts *o, double *x,
-                           vp_fd_stats *st);
+/* Solves the caller's problem with PETSc's KSP (collective): default -ksp_type cg -pc_type gamg,
+ * tolerances o->tol (||r||/||b||, unpreconditioned norm) and o->max_iter, overridden by PETSc's
+ * options; the potential (zero mean on every pure-current part, NAN outside the solve) stays
+ * distributed in solution slot `slot` (0 .. 63). o->x0 is not supported (NULL). */
+vp_status vp_petsc_solve_box(const vp_petsc_box *box, const vp_fd_solve_opts *o, int slot, vp_fd_stats *st);
+/* The potential of slot at grid cells cell[0..n-1] (grid index of the caller's grid) on every
+ * rank: NAN outside the solve (collective). */
+vp_status vp_petsc_values(int slot, const size_t *cell, size_t n, double *v);
+/* Slot dst = sum_j w[j] * slot j (j = 0 .. m - 1) + shift (collective). */
+vp_status vp_petsc_combine(int dst, const double *w, int m, double shift);
+/* Slot `slot` in the storage order of s, the whole grid's system on the receiving ranks (rank 0,
+ * or every rank when all is 1; s and x are not read elsewhere); collective. */
+vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x);
+/* Frees the operator and the sub-box system, keeping slot `keep` (-1: none). */
+void vp_petsc_release(int keep);
 
 #ifdef __cplusplus
 }

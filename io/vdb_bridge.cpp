@@ -125,8 +125,10 @@ openvdb::FloatGrid::Ptr field_grid(const vp_geom_field &f, const vp_grid *g)
     return grid;
 }
 
-// The inverse: the field's box from the grid's leaves and tiles, then blocks and constants.
-vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_geometry *geo, const char *name)
+// The inverse: the field's box from the grid's leaves and tiles, then blocks and constants. boff:
+// the first block of the geometry's box in the file's blocks (a box read: its cell lo / 8).
+vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_geometry *geo, const char *name,
+                          const int boff[3])
 {
     const openvdb::FloatTree &tree = grid.tree();
     openvdb::CoordBBox box;
@@ -138,7 +140,7 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
         if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
     int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
     if (!box.empty())
-        for (int a = 0; a < 3; a++) lo[a] = box.min()[a], hi[a] = box.max()[a];
+        for (int a = 0; a < 3; a++) lo[a] = box.min()[a] - VP_LS_DIM * boff[a], hi[a] = box.max()[a] - VP_LS_DIM * boff[a];
     int f;
     vp_status s = vp_geometry_add_field(geo, name, lo, hi, grid.background(), &f);
     if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
@@ -150,8 +152,8 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
         openvdb::CoordBBox tb = it.getBoundingBox();
         int b0[3], b1[3];
         for (int a = 0; a < 3; a++) {
-            b0[a] = std::max(tb.min()[a] >> 3, ls->blo[a]);
-            b1[a] = std::min(tb.max()[a] >> 3, ls->blo[a] + ls->bn[a] - 1);
+            b0[a] = std::max((tb.min()[a] >> 3) - boff[a], ls->blo[a]);
+            b1[a] = std::min((tb.max()[a] >> 3) - boff[a], ls->blo[a] + ls->bn[a] - 1);
         }
         for (int bk = b0[2]; bk <= b1[2]; bk++)
             for (int bj = b0[1]; bj <= b1[1]; bj++)
@@ -159,8 +161,8 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     }
     for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
         openvdb::Coord o = leaf->origin();
-        float *b = vp_levelset_alloc_block(ls, o[0] >> 3, o[1] >> 3, o[2] >> 3);
-        if (!b) continue; /* beyond the label grid: not part of the geometry */
+        float *b = vp_levelset_alloc_block(ls, (o[0] >> 3) - boff[0], (o[1] >> 3) - boff[1], (o[2] >> 3) - boff[2]);
+        if (!b) continue; /* beyond the label grid (or the box): not part of the geometry */
         // a leaf stores its voxels z fastest (offset 64 i + 8 j + k), the block x fastest
         const float *src = leaf->buffer().data();
         for (int k = 0; k < VP_LS_DIM; k++)
@@ -171,8 +173,18 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     return VP_OK;
 }
 
-// The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none.
-vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out)
+// The world box (mm) of the centres of cells lo .. hi, which OpenVDB's clipped read turns back
+// into those cells (rounding to the nearest cell).
+openvdb::BBoxd world_box(const openvdb::math::Transform &xf, const int lo[3], const int hi[3])
+{
+    return openvdb::BBoxd(xf.indexToWorld(openvdb::Vec3d(lo[0], lo[1], lo[2])),
+                          xf.indexToWorld(openvdb::Vec3d(hi[0], hi[1], hi[2])));
+}
+
+// The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none; on
+// out's grid, which starts at cell lo of the file's (a box read; lo a multiple of 8, NULL: 0).
+vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out,
+                        const int *lo)
 {
     std::string text;
     if (!get_meta(lg, "geometry", &text)) return VP_OK;
@@ -192,9 +204,16 @@ vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, c
                              gname.c_str());
             break;
         }
-        openvdb::FloatGrid::Ptr fg = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(gname));
+        // a box read reads the blocks of the box only (OpenVDB's clipped read of the leaves)
+        const int boff[3] = {lo ? lo[0] / VP_LS_DIM : 0, lo ? lo[1] / VP_LS_DIM : 0, lo ? lo[2] / VP_LS_DIM : 0};
+        // (widened to whole blocks: a clipped read turns a tile that straddles the box into a leaf,
+        // which would mark its block as allocated where the whole read has a constant)
+        int hi[3] = {0, 0, 0};
+        for (int a = 0; lo && a < 3; a++) hi[a] = lo[a] + (dims[a] + VP_LS_DIM - 1) / VP_LS_DIM * VP_LS_DIM - 1;
+        openvdb::GridBase::Ptr gb = lo ? file.readGrid(gname, world_box(lg.transform(), lo, hi)) : file.readGrid(gname);
+        openvdb::FloatGrid::Ptr fg = openvdb::gridPtrCast<openvdb::FloatGrid>(gb);
         if (!fg) s = vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" is not a float grid", path, gname.c_str());
-        else s = field_from_grid(*fg, path, geo, names[f]);
+        else s = field_from_grid(*fg, path, geo, names[f], boff);
     }
     if (!s) s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, geo);
     if (!s) s = vp_geometry_finish(geo, &out->tissues);
@@ -434,12 +453,13 @@ vp_status label_geometry(const openvdb::Int32Grid &lg, const char *path, vp_grid
 // The values of an Int32Grid into a dense uint16 array over g (threaded); every active voxel must
 // lie inside the dense box and hold an id in 0..65535.
 vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *what, const vp_grid *g,
-                  const openvdb::Coord &offset, uint16_t *dst)
+                  const openvdb::Coord &offset, uint16_t *dst, bool box)
 {
     openvdb::CoordBBox dense(offset, offset + openvdb::Coord(g->nx - 1, g->ny - 1, g->nz - 1));
     if (src.activeVoxelCount() == 0) return VP_OK;
     openvdb::CoordBBox act = src.evalActiveVoxelBoundingBox();
-    if (!dense.isInside(act))
+    // (a box read holds the leaves that meet the box: voxels outside it are not copied)
+    if (!box && !dense.isInside(act))
         return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" has active voxels outside its dims", path, what);
     openvdb::math::MinMax<int32_t> mm = openvdb::tools::minMax(src.tree());
     if (mm.min() < 0 || mm.max() > 65535)
@@ -452,7 +472,8 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
 
 } // namespace
 
-extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
+// vp_vdb_read_labels, or with lo (and hi) the box lo .. hi of its cells (vp_vdb_read_labels_box).
+static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_labels *out, int *has_table)
 {
     *has_table = 0;
     FILE *probe = fopen(path, "rb");
@@ -466,7 +487,25 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
             file.close();
             return vp_error_set(VP_ERR_FORMAT, "%s: no grid named \"labels\"", path);
         }
-        openvdb::GridBase::Ptr base = file.readGrid("labels");
+        // a box read reads only the leaves that meet the box (the file's dims are its metadata)
+        openvdb::Vec3i fdims;
+        openvdb::GridBase::Ptr meta = lo ? file.readGridMetadata("labels") : nullptr;
+        const bool box = lo && get_meta(*meta, "dims", &fdims);
+        if (lo && !box) {
+            file.close();
+            return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" has no dims metadata: it cannot be read by box", path);
+        }
+        openvdb::BBoxd bbox;
+        if (box) {
+            for (int a = 0; a < 3; a++)
+                if (lo[a] < 0 || hi[a] < lo[a] || hi[a] >= fdims[a]) {
+                    file.close();
+                    return vp_error_set(VP_ERR_ARG, "%s: box %d..%d along axis %d is not inside the grid's 0..%d", path,
+                                        lo[a], hi[a], a, fdims[a] - 1);
+                }
+            bbox = world_box(meta->transform(), lo, hi);
+        }
+        openvdb::GridBase::Ptr base = box ? file.readGrid("labels", bbox) : file.readGrid("labels");
         openvdb::Int32Grid::Ptr lg = openvdb::gridPtrCast<openvdb::Int32Grid>(base);
         if (!lg) {
             file.close();
@@ -474,7 +513,7 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         }
         openvdb::Int32Grid::Ptr rg;
         if (file.hasGrid("regions")) {
-            rg = openvdb::gridPtrCast<openvdb::Int32Grid>(file.readGrid("regions"));
+            rg = openvdb::gridPtrCast<openvdb::Int32Grid>(box ? file.readGrid("regions", bbox) : file.readGrid("regions"));
             if (!rg) {
                 file.close();
                 return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
@@ -483,9 +522,14 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         vp_grid g;
         openvdb::Coord offset;
         vp_status s = label_geometry(*lg, path, &g, &offset);
+        if (!s && box) { /* the box's grid: its first cell is the file's lo */
+            for (int a = 0; a < 3; a++) g.origin_mm[a] += lo[a] * g.spacing_mm[a];
+            g.nx = hi[0] - lo[0] + 1, g.ny = hi[1] - lo[1] + 1, g.nz = hi[2] - lo[2] + 1;
+            offset = openvdb::Coord(lo[0], lo[1], lo[2]);
+        }
         if (!s) s = vp_labels_alloc(out, &g, rg != nullptr);
-        if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels);
-        if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions);
+        if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels, box);
+        if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions, box);
         std::string text;
         if (!s && get_meta(*lg, "tissues", &text)) {
             s = vp_table_from_json(text.c_str(), path, &out->tissues);
@@ -494,7 +538,10 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
         if (!s && get_meta(*lg, "regions_table", &text)) s = vp_table_from_json(text.c_str(), path, &out->regions_table);
         if (!s && get_meta(*lg, "landmarks", &text)) s = vp_landmarks_from_json(text.c_str(), path, out);
         if (!s && get_meta(*lg, "provenance", &text)) s = vp_labels_set_provenance(out, text.c_str());
-        if (!s) s = read_geometry(file, *lg, path, out);
+        if (!s && box && (lo[0] % VP_LS_DIM || lo[1] % VP_LS_DIM || lo[2] % VP_LS_DIM) && get_meta(*lg, "geometry", &text))
+            s = vp_error_set(VP_ERR_ARG, "%s: a box read of a volume with a geometry must start at a multiple of %d cells", path,
+                             VP_LS_DIM);
+        if (!s) s = read_geometry(file, *lg, path, out, box ? lo : nullptr);
         file.close();
         return s;
     } catch (const std::exception &e) {
@@ -502,6 +549,17 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
     } catch (...) {
         return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: unknown C++ exception", path);
     }
+}
+
+extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
+{
+    return read_labels(path, nullptr, nullptr, out, has_table);
+}
+
+extern "C" vp_status vp_vdb_read_labels_box(const char *path, const int lo[3], const int hi[3], vp_labels *out,
+                                            int *has_table)
+{
+    return read_labels(path, lo, hi, out, has_table);
 }
 
 extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n)
