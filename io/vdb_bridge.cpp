@@ -476,6 +476,7 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
 static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_labels *out, int *has_table)
 {
     *has_table = 0;
+    const double t0 = vp_time_now();
     FILE *probe = fopen(path, "rb");
     if (!probe) return vp_error_set(VP_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     fclose(probe);
@@ -519,6 +520,7 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
                 return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
             }
         }
+        const double t1 = vp_time_now();
         vp_grid g;
         openvdb::Coord offset;
         vp_status s = label_geometry(*lg, path, &g, &offset);
@@ -530,6 +532,7 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
         if (!s) s = vp_labels_alloc(out, &g, rg != nullptr);
         if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels, box);
         if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions, box);
+        const double t2 = vp_time_now();
         std::string text;
         if (!s && get_meta(*lg, "tissues", &text)) {
             s = vp_table_from_json(text.c_str(), path, &out->tissues);
@@ -543,6 +546,10 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
                              VP_LS_DIM);
         if (!s) s = read_geometry(file, *lg, path, out, box ? lo : nullptr);
         file.close();
+        // where a read's time goes (docs/scaling.md measures the 1 mm head's)
+        if (!s)
+            vp_log_debug("%s: %dx%dx%d cells read in %.2f s: grids %.2f s, dense copy %.2f s, geometry %.2f s", path, g.nx,
+                         g.ny, g.nz, vp_time_now() - t0, t1 - t0, t2 - t1, vp_time_now() - t2);
         return s;
     } catch (const std::exception &e) {
         return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());

@@ -138,4 +138,46 @@ err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"electrode off the body: exit {r.returncode}")
 check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the body: one error line, got {err}")
 check(not os.path.exists("bad"), "electrode off the body: no output folder")
+
+
+def peak_rss_mb(n, out, *args):
+    """Every rank's peak resident set (MB, Debian's /usr/bin/time) of an n-rank solve."""
+    path = f"{out}.rss"
+    if os.path.exists(path):
+        os.remove(path)
+    cmd = [MPIEXEC, "--oversubscribe", "-n", str(n), "/usr/bin/time", "-f", "rss %M", "-a", "-o", path, VP_BIN,
+           "solve", *map(str, args), "--output", out]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=ENV)
+    return r, [int(l.split()[1]) / 1024 for l in open(path) if l.startswith("rss ")]
+
+
+def test_memory_falls_with_ranks():
+    """No rank holds the whole grid's system during the solves: on the 2 mm head (2.0 million
+    cells in the solve), the largest rank's peak memory at 3 ranks, less the baseline (libraries,
+    labels, domain and pads: a run that stops at an electrode off the body), is under 0.65 of the
+    1-rank run's. Measured 0.54 (the middle rank holds 55 % of the unknowns); a copy of the whole
+    system per rank (about 160 MB here: faces, b, parts, the gathered potential) would make it
+    0.75 or more. The preconditioner is Jacobi, whose memory is the matrix's: GAMG's parallel
+    set-up costs more per unknown than its serial one (docs/scaling.md), which would hide ours."""
+    if not os.path.exists("/usr/bin/time"):
+        print("memory per rank: not checked (no /usr/bin/time: Debian package time)")
+        return
+    el = ["--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--backend", "petsc"]
+    r, base = peak_rss_mb(1, "mem_base", "h2.vdb", "--anode", "C3", "--cathode", "0,0,300", "--no-png", "--backend",
+                          "petsc")
+    check(r.returncode != 0 and len(base) == 1, f"memory baseline: exit {r.returncode}, {base}")
+    jacobi = ["--tol", "1e-4", "--max-iter", "3000", "--petsc-options", "-pc_type jacobi"]
+    peaks = {}
+    for n in (1, 3):
+        r, peaks[n] = peak_rss_mb(n, f"mem{n}", "h2.vdb", *el, *jacobi)
+        check(r.returncode == 0 and len(peaks[n]) == n, f"memory, {n} ranks: exit {r.returncode}\n{r.stderr}")
+    if not (base and len(peaks[1]) == 1 and len(peaks[3]) == 3):
+        return
+    ratio = (max(peaks[3]) - base[0]) / (peaks[1][0] - base[0])
+    print(f"peak memory per rank (MB): baseline {base[0]:.0f}, 1 rank {peaks[1][0]:.0f}, 3 ranks "
+          f"{', '.join(f'{m:.0f}' for m in peaks[3])}: largest above the baseline {ratio:.2f} of 1 rank's")
+    check(ratio < 0.65, f"memory: the largest of 3 ranks holds {ratio:.2f} of the 1-rank run's data")
+
+
+test_memory_falls_with_ranks()
 done()
