@@ -114,7 +114,7 @@ static PetscErrorCode number_rows(vp_petsc_op *op, const float *dg, PetscInt **n
         op->row_of[l] = op->eliminate ? (in ? nmine : -1) : (PetscInt)l;
         nmine += in;
     }
-    op->n_solve = nmine;
+    op->n_solve = op->n_mine = nmine;
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &op->n_solve, 1, MPIU_INT, MPI_SUM, comm));
     *num = NULL;
     if (!op->eliminate) return 0;
@@ -351,7 +351,32 @@ static vp_status sum_ranks(void *ctx, double *v, size_t n)
     return VP_OK;
 }
 
-/* The DMDA over box's cells (padded), once per box. */
+/* l[0..parts-1]: M cells split into parts of about equal weight w (w[i] for i < len, 0 beyond),
+ * each at least one cell. */
+static void balanced_split(const size_t *w, int len, PetscInt M, PetscInt parts, PetscInt *l)
+{
+    double tot = 0;
+    for (int i = 0; i < len; i++) tot += (double)w[i];
+    PetscInt b = 0, i = 0;
+    double acc = 0; /* the weight of cells 0 .. i - 1 */
+    for (PetscInt q = 0; q < parts; q++) {
+        PetscInt e = M;
+        if (q + 1 < parts) {
+            const double target = tot * (double)(q + 1) / (double)parts;
+            while (i < M && acc < target) acc += i < len ? (double)w[i] : 0, i++;
+            e = i;
+            if (e < b + 1) e = b + 1;
+            if (e > M - (parts - 1 - q)) e = M - (parts - 1 - q);
+            for (; i < e; i++) acc += i < len ? (double)w[i] : 0; /* acc: the weight of cells 0 .. i - 1 */
+            for (; i > e; i--) acc -= i - 1 < len ? (double)w[i - 1] : 0;
+        }
+        l[q] = e - b, b = e;
+    }
+}
+
+/* The DMDA over box's cells (padded), once per box; with -vp_air eliminate each axis is split
+ * so that the ranks get about as many conducting cells (PETSc's own split is even in cells: the
+ * middle of a head holds most of them), with identity rows (-pc_type mg's coarsening) evenly. */
 static PetscErrorCode make_dmda(const vp_petsc_box *box, vp_petsc_op *op)
 {
     if (op->da && !memcmp(op->clo, box->lo, sizeof op->clo) && !memcmp(op->chi, box->hi, sizeof op->chi)) return 0;
@@ -365,9 +390,22 @@ static PetscErrorCode make_dmda(const vp_petsc_box *box, vp_petsc_op *op)
     PetscCall(DMSetOptionsPrefix(op->da, "vp_"));
     PetscCall(DMSetFromOptions(op->da));
     PetscCall(DMSetUp(op->da));
+    PetscCall(air_layout(op));
+    if (op->eliminate && box->planes[0] && box->planes[1] && box->planes[2]) {
+        /* PETSc's process grid, each axis split by the conducting cells of its planes */
+        PetscInt np[3], *l[3];
+        PetscCall(DMDAGetInfo(op->da, NULL, NULL, NULL, NULL, &np[0], &np[1], &np[2], NULL, NULL, NULL, NULL, NULL, NULL));
+        PetscCall(PetscMalloc3(np[0], &l[0], np[1], &l[1], np[2], &l[2]));
+        for (int a = 0; a < 3; a++) balanced_split(box->planes[a], box->hi[a] - box->lo[a] + 1, op->M[a], np[a], l[a]);
+        PetscCall(DMDestroy(&op->da));
+        PetscCall(DMDACreate3d(PETSC_COMM_WORLD, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_STAR,
+                               op->M[0], op->M[1], op->M[2], np[0], np[1], np[2], 1, 1, l[0], l[1], l[2], &op->da));
+        PetscCall(PetscFree3(l[0], l[1], l[2]));
+        PetscCall(DMSetOptionsPrefix(op->da, "vp_"));
+        PetscCall(DMSetUp(op->da));
+    }
     PetscCall(DMDAGetCorners(op->da, &op->xs[0], &op->xs[1], &op->xs[2], &op->xm[0], &op->xm[1], &op->xm[2]));
     op->nloc = (size_t)op->xm[0] * (size_t)op->xm[1] * (size_t)op->xm[2];
-    PetscCall(air_layout(op));
     return 0;
 }
 

@@ -37,6 +37,7 @@ typedef struct {
                           DMDA's cells, the others identity rows (-vp_air identity) */
     PetscInt *row_of;  /* per owned cell: its row among this rank's rows, -1 when not an unknown */
     PetscInt n_solve;  /* cells in the solve, all ranks */
+    PetscInt n_mine;   /* of them this rank's */
     int sub_cells[3];  /* the sub-box system's box (cells), for the log */
 } vp_petsc_op;
 

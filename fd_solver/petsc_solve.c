@@ -123,6 +123,9 @@ static PetscErrorCode solve_ksp(const vp_petsc_box *box, const vp_fd_solve_opts 
         PetscCall(MatGetSize(Ao, NULL, &ghosts));
     }
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPIU_INT, MPI_MAX, PETSC_COMM_WORLD));
+    PetscInt most = op->n_mine, least = op->n_mine;
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &most, 1, MPIU_INT, MPI_MAX, PETSC_COMM_WORLD));
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &least, 1, MPIU_INT, MPI_MIN, PETSC_COMM_WORLD));
     /* the largest sub-box system (bytes of the rank's own problem data) */
     KSPType kt;
     PCType pt;
@@ -142,11 +145,12 @@ static PetscErrorCode solve_ksp(const vp_petsc_box *box, const vp_fd_solve_opts 
     st->bytes = (size_t)mpi_max(mem1 - mem0); /* the largest rank's growth over the solve */
     vp_log(o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG,
            "petsc: %d rank(s), DMDA %dx%dx%d (rank 0: %dx%dx%d cells, sub-box system %dx%dx%d), %d of its %d cells in "
-           "the solve (%s), %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, reason %d); "
+           "the solve (%s; %d to %d per rank), %s/%s (%d levels%s), %d iterations to relative residual %.2e (true %.2e, reason %d); "
            "setup %.2f s, solve %.2f s; halo %d values (%.1f kB) per product on the largest rank",
            g_size, (int)op->M[0], (int)op->M[1], (int)op->M[2], (int)op->xm[0], (int)op->xm[1], (int)op->xm[2],
            op->sub_cells[0], op->sub_cells[1], op->sub_cells[2], (int)op->n_solve,
-           (int)(op->M[0] * op->M[1] * op->M[2]), op->eliminate ? "the unknowns" : "the others identity rows", kt, pt,
+           (int)(op->M[0] * op->M[1] * op->M[2]), op->eliminate ? "the unknowns" : "the others identity rows", (int)least,
+           (int)most, kt, pt,
            (int)levels, reuse ? ", kept" : "", (int)its, st->rel_residual, st->true_rel_residual, (int)reason,
            st->setup_s, st->solve_s, (int)ghosts, ghosts * 8e-3);
     if ((size_t)op->n_solve != P->n_active)

@@ -235,7 +235,27 @@ static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box
 }
 
 /* The box of conducting cells of the domain (inclusive), which the whole grid's system stores:
- * the PETSc backend's DMDA. */
+ * the PETSc backend's DMDA; with planes, the conducting cells of every plane of the box along
+ * each axis (planes[a]: hi[a] - lo[a] + 1 entries, malloc'd; NULL without memory). */
+static void conducting_planes(const vp_solution *sol, const float *sigma_of_id, const int lo[3], const int hi[3],
+                              size_t *planes[3])
+{
+    const vp_grid *g = &sol->dom.grid;
+    for (int a = 0; a < 3; a++) planes[a] = calloc((size_t)(hi[a] - lo[a] + 1), sizeof *planes[a]);
+    if (!planes[0] || !planes[1] || !planes[2]) {
+        for (int a = 0; a < 3; a++) free(planes[a]), planes[a] = NULL;
+        return;
+    }
+    for (int k = lo[2]; k <= hi[2]; k++)
+        for (int j = lo[1]; j <= hi[1]; j++) {
+            const uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, j, k);
+            size_t n = 0;
+            for (int i = lo[0]; i <= hi[0]; i++)
+                if (sigma_of_id[row[i]] > 0) planes[0][i - lo[0]]++, n++;
+            planes[1][j - lo[1]] += n, planes[2][k - lo[2]] += n;
+        }
+}
+
 static void conducting_box(const vp_solution *sol, const float *sigma_of_id, int lo[3], int hi[3])
 {
     const vp_grid *g = &sol->dom.grid;
@@ -300,9 +320,12 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
 {
     const petsc_box_ctx bctx = {sol, sigma_of_id, c->faces, val};
     vp_petsc_box box = {petsc_box_build, petsc_box_bcs, &bctx, {sol->dom.grid.nx, sol->dom.grid.ny, sol->dom.grid.nz},
-                        {0, 0, 0}, {0, 0, 0}, 0};
+                        {0, 0, 0}, {0, 0, 0}, {NULL, NULL, NULL}, 0};
+    size_t *planes[3] = {NULL, NULL, NULL};
     if (c->backend == VP_BACKEND_PETSC) {
         conducting_box(sol, sigma_of_id, box.lo, box.hi);
+        conducting_planes(sol, sigma_of_id, box.lo, box.hi, planes);
+        for (int a = 0; a < 3; a++) box.planes[a] = planes[a];
         box.key = sigma_key(sigma_of_id, c->faces);
     }
     vp_fd_stats st;
@@ -313,6 +336,7 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
     vp_status s = c->backend == VP_BACKEND_PETSC ? VP_OK : deflate_pads(sol, &so, &dcell, &dset);
     if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_box(&box, &so, slot, &st) : vp_fd_solve_x(sys, &so, phi, &st);
     free(dcell), free(dset);
+    free(planes[0]), free(planes[1]), free(planes[2]);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;

@@ -48,7 +48,8 @@ void vp_petsc_finalize(void);
  * sub-voxel window of the sub-box's sides; *sys = NULL (VP_OK) when the sub-box holds no
  * conducting cell. bcs(ctx, sys, box_lo, box_n, own_lo, own_hi) adds to that system the boundary
  * conditions of the grid cells own_lo .. own_hi - 1 only (each cell's on the rank that owns it).
- * dims: the grid; lo, hi: the box of conducting cells of the grid (inclusive), the DMDA's box. key: the sub-box
+ * dims: the grid; lo, hi: the box of conducting cells of the grid (inclusive), the DMDA's box,
+ * split so that every rank gets about as many conducting cells (planes). key: the sub-box
  * systems' identity (the conductivities): the same key keeps the system of the last solve. */
 typedef struct {
     vp_status (*build)(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3]);
@@ -57,6 +58,7 @@ typedef struct {
     const void *ctx;
     int dims[3];  /* the grid's cells per axis */
     int lo[3], hi[3];
+    const size_t *planes[3]; /* conducting cells per plane lo[a] .. hi[a] of each axis (NULL: even split) */
     uint64_t key;
 } vp_petsc_box;
 

@@ -9,13 +9,18 @@
 #     RES_MM * 2^(1/3), 2 ranks at RES_MM.
 # Wall seconds are the slowest rank's; CPU seconds are rank 0's process CPU (the robust figure
 # on a shared machine). Waiting ranks yield their core (mpi_yield_when_idle) instead of spinning.
-# Memory: each PETSc rank still holds the labels and the whole native system (about 57 B per
-# voxel) besides its share of PETSc's matrix and preconditioner; check `free -g` first.
-# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM]   (docs/solver.md, "PETSc backend", and
-# docs/scaling.md show its output)
+#  3. memory per rank (`memory` as the third argument: this part only): every rank's peak
+#     resident set at 1 and 3 ranks, with GAMG and with Jacobi (whose memory is the matrix's),
+#     and the baseline of a run stopped after the labels, domain and pads (electrode off the body).
+# Memory: each PETSc rank holds the labels, the domain and the pads, its sub-box system and its
+# share of PETSc's matrix and preconditioner; rank 0 also the whole native system after the
+# solves (fields and metrics); check `free -g` first.
+# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory]]   (docs/solver.md, "PETSc backend",
+# and docs/scaling.md show its output)
 set -euo pipefail
 build=${1:?usage: run.sh BUILD_DIR [RES_MM]}
 res=${2:-2}
+part=${3:-all}
 vp="$(cd "$build" && pwd)/cli/voxphantom"
 [ -x "$vp" ] || { echo "run.sh: $vp not built" >&2; exit 1; }
 if ! ldd "$vp" | grep -q libpetsc || ! command -v mpirun >/dev/null; then
@@ -63,6 +68,25 @@ petsc() { # label ranks volume tag petsc-options
     "$vp" solve "$3" "${args[@]}" --backend petsc --petsc-options "$5" -o "$4" >/dev/null 2>"$4.log" || true
   row "$1" "$2" "$4/results.json" "$4.rss" "$4.log"
 }
+ranks_rss() { # label ranks tag petsc-options [electrode]: every rank's peak memory (MB), rank order
+  rm -f "$3".rss.*
+  mpirun --oversubscribe -n "$2" -x OMP_NUM_THREADS=1 sh -c '/usr/bin/time -f "rss %M" -o "$0.rss.$OMPI_COMM_WORLD_RANK" "$@"' \
+    "$3" "$vp" solve head.vdb --anode C3 --cathode "${5:-Fp2}" --no-png --fields none --tol 1e-4 --max-iter 3000 \
+    --backend petsc --petsc-options "$4" -o "$3" >/dev/null 2>&1 || true
+  echo "| $1 | $2 | $(for f in $(ls "$3".rss.* | sort -t. -k3 -n); do awk '/^rss/ {printf "%.0f ", $2 / 1024}' "$f"; done)|"
+}
+if [ "$part" = memory ]; then
+  echo "head phantom, ${res} mm, C3 -> Fp2: peak memory of every rank (MB), --tol 1e-4"
+  echo
+  echo "| run | ranks | peak memory of rank 0, 1, ... (MB) |"
+  echo "|---|---|---|"
+  ranks_rss "baseline: stopped after the domain (electrode off the body)" 1 base "-pc_type gamg" 0,0,300
+  for n in 1 3; do ranks_rss "CG + GAMG (default)" "$n" "mg$n" "-pc_type gamg"; done
+  for n in 1 3; do ranks_rss "CG + Jacobi" "$n" "jac$n" "-pc_type jacobi"; done
+  echo
+  echo "load after: $(uptime | sed 's/.*load average/load average/')"
+  exit 0
+fi
 echo "head phantom, ${res} mm, C3 -> Fp2: preconditioners, 1 and 2 ranks"
 echo
 header
