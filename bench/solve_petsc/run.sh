@@ -23,7 +23,7 @@ res=${2:-2}
 part=${3:-all}
 vp="$(cd "$build" && pwd)/cli/voxphantom"
 [ -x "$vp" ] || { echo "run.sh: $vp not built" >&2; exit 1; }
-if ! ldd "$vp" | grep -q libpetsc || ! command -v mpirun >/dev/null; then
+if ! ldd "$vp" | grep libpetsc >/dev/null || ! command -v mpirun >/dev/null; then
   echo "run.sh: no PETSc backend in this build (or no mpirun): skipped"; exit 0
 fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_WAIT_POLICY=passive OMPI_MCA_mpi_yield_when_idle=1

@@ -155,9 +155,9 @@ def test_memory_falls_with_ranks():
     """No rank holds the whole grid's system during the solves: on the 2 mm head (2.0 million
     cells in the solve), the largest rank's peak memory at 3 ranks, less the baseline (libraries,
     labels, domain and pads: a run that stops at an electrode off the body), is under 0.65 of the
-    1-rank run's. Measured 0.54 (the middle rank holds 55 % of the unknowns); a copy of the whole
-    system per rank (about 160 MB here: faces, b, parts, the gathered potential) would make it
-    0.75 or more. The preconditioner is Jacobi, whose memory is the matrix's: GAMG's parallel
+    1-rank run's. Measured 0.46 (rank 0, which builds the whole system after the solves for the
+    fields and metrics; the others 0.26 and 0.41); a copy of the whole system per rank (about
+    160 MB here: faces, b, parts, the gathered potential) would add about 0.2. The preconditioner is Jacobi, whose memory is the matrix's: GAMG's parallel
     set-up costs more per unknown than its serial one (docs/scaling.md), which would hide ours."""
     if not os.path.exists("/usr/bin/time"):
         print("memory per rank: not checked (no /usr/bin/time: Debian package time)")
