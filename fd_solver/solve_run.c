@@ -812,14 +812,13 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int 
     sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
     if (st) return st;
     sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
-    if (sol->n_floating_parts)
-        vp_log_warn("solve: %d body part(s) without an electrode (%zu voxels, %.1f mL) are left out of the solve",
-                    sol->n_floating_parts, sol->n_floating, sol->n_floating * vp_grid_voxel_mm3(&sol->dom.grid) * 1e-3);
     vp_petsc_release(0);
     const int mine = all || vp_petsc_rank() == 0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    /* (with the whole system, the native connectivity check: electrodes on parts apart fail here,
+     * after the solves rather than before, with the native message) */
     if (mine && !(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
-        !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
+        !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
         st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
