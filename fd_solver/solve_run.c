@@ -13,6 +13,7 @@
 #include "vp_face_geom.h"
 #include "vp_log.h"
 #include "vp_petsc.h"
+#include "solve_box.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
  * saline row of the pads. */
@@ -234,62 +235,6 @@ static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box
     return apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
 }
 
-/* The box of conducting cells of the domain (inclusive), which the whole grid's system stores:
- * the PETSc backend's DMDA; with planes, the conducting cells of every plane of the box along
- * each axis (planes[a]: hi[a] - lo[a] + 1 entries, malloc'd; NULL without memory). */
-static void conducting_planes(const vp_solution *sol, const float *sigma_of_id, const int lo[3], const int hi[3],
-                              size_t *planes[3])
-{
-    const vp_grid *g = &sol->dom.grid;
-    for (int a = 0; a < 3; a++) planes[a] = calloc((size_t)(hi[a] - lo[a] + 1), sizeof *planes[a]);
-    if (!planes[0] || !planes[1] || !planes[2]) {
-        for (int a = 0; a < 3; a++) free(planes[a]), planes[a] = NULL;
-        return;
-    }
-    for (int k = lo[2]; k <= hi[2]; k++)
-        for (int j = lo[1]; j <= hi[1]; j++) {
-            const uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, j, k);
-            size_t n = 0;
-            for (int i = lo[0]; i <= hi[0]; i++)
-                if (sigma_of_id[row[i]] > 0) planes[0][i - lo[0]]++, n++;
-            planes[1][j - lo[1]] += n, planes[2][k - lo[2]] += n;
-        }
-}
-
-static void conducting_box(const vp_solution *sol, const float *sigma_of_id, int lo[3], int hi[3])
-{
-    const vp_grid *g = &sol->dom.grid;
-    int l0 = g->nx, l1 = g->ny, l2 = g->nz, h0 = -1, h1 = -1, h2 = -1;
-#pragma omp parallel for schedule(static) reduction(min : l0, l1, l2) reduction(max : h0, h1, h2)
-    for (int k = 0; k < g->nz; k++)
-        for (int j = 0; j < g->ny; j++) {
-            const uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, j, k);
-            int i0 = -1, i1 = -1;
-            for (int i = 0; i < g->nx; i++)
-                if (sigma_of_id[row[i]] > 0) i1 = i, i0 = i0 < 0 ? i : i0;
-            if (i0 < 0) continue;
-            if (i0 < l0) l0 = i0;
-            if (i1 > h0) h0 = i1;
-            if (j < l1) l1 = j;
-            if (j > h1) h1 = j;
-            if (k < l2) l2 = k;
-            if (k > h2) h2 = k;
-        }
-    lo[0] = l0, lo[1] = l1, lo[2] = l2, hi[0] = h0, hi[1] = h1, hi[2] = h2;
-}
-
-/* The sub-box systems' identity for the PETSc backend: the conductivity table and face scheme. */
-static uint64_t sigma_key(const float *sigma_of_id, vp_face_scheme scheme)
-{
-    uint64_t h = 1469598103934665603ull ^ (uint64_t)scheme;
-    for (int i = 0; i < 65536; i++) {
-        uint32_t u;
-        memcpy(&u, &sigma_of_id[i], 4);
-        h = (h ^ u) * 1099511628211ull;
-    }
-    return h;
-}
-
 /* With current electrodes every pad is a conductor joined to the body only through the skin:
  * its constant mode is deflated (vp_fd_solve_opts.defl_cell), and so is that of the skin cells
  * under it, as a set of their own (the mode's drop lies across the skin: one set of both does
@@ -323,10 +268,9 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
                         {0, 0, 0}, {0, 0, 0}, {NULL, NULL, NULL}, 0};
     size_t *planes[3] = {NULL, NULL, NULL};
     if (c->backend == VP_BACKEND_PETSC) {
-        conducting_box(sol, sigma_of_id, box.lo, box.hi);
-        conducting_planes(sol, sigma_of_id, box.lo, box.hi, planes);
+        vp_solve_conducting_box(sol, sigma_of_id, box.lo, box.hi, planes);
         for (int a = 0; a < 3; a++) box.planes[a] = planes[a];
-        box.key = sigma_key(sigma_of_id, c->faces);
+        box.key = vp_solve_sigma_key(sigma_of_id, c->faces);
     }
     vp_fd_stats st;
     memset(&st, 0, sizeof st);
@@ -372,11 +316,10 @@ static vp_status outer_phi(const vp_solution *sol, int e, const double *phi, int
     return st;
 }
 
-static vp_status outer_alloc(const vp_solution *sol, double **po)
+static vp_status outer_alloc(const vp_solution *sol, double **po) /* room for any electrode's po */
 {
     size_t m = 1;
-    for (int e = 0; e < sol->n_el; e++)
-        if (sol->el[e].pad.n_outer > m) m = sol->el[e].pad.n_outer;
+    for (int e = 0; e < sol->n_el; e++) m = sol->el[e].pad.n_outer > m ? sol->el[e].pad.n_outer : m;
     *po = malloc(m * sizeof **po);
     return *po ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory");
 }
@@ -815,8 +758,7 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int 
     vp_petsc_release(0);
     const int mine = all || vp_petsc_rank() == 0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    /* (with the whole system, the native connectivity check: electrodes on parts apart fail here,
-     * after the solves rather than before, with the native message) */
+    /* the native connectivity check on it: electrodes on parts apart fail after the solves */
     if (mine && !(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
         !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
         st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
@@ -833,8 +775,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     vp_status st = vp_solve_prepare(v, c, sol);
     if (st) return st;
     if (c->backend == VP_BACKEND_PETSC) {
-        /* ranks other than 0 hold no whole-grid data after the solve (unless the sensitivity
-         * re-solves need their metrics): rank 0 computes the fields and metrics and writes */
+        /* rank 0 alone computes the fields and metrics (every rank for the sensitivity re-solves) */
         if ((st = petsc_currents(sol, c, c->check_sensitivity))) goto fail;
         if ((c->check_sensitivity || vp_petsc_rank() == 0) && (st = vp_solve_finish(sol, v))) goto fail;
     } else if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v)))
