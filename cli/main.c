@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include "vp_cli.h"
+#include "vp_openmp.h"
 
 #define VP_COMMAND(name) extern const vp_cmd vp_cmd_##name;
 #include "vp_commands.def"
@@ -34,21 +35,6 @@ static const vp_cmd *find_command(const char *name)
     return NULL;
 }
 
-/* Idle OpenMP threads must sleep, not spin: on a shared machine a spinning thread takes the core
- * its partner needs, and every barrier then waits for a scheduler slice (a 2 mm solve 3-6 times
- * slower while one other process is busy; bench/solver/busy.sh). libgomp reads OMP_WAIT_POLICY
- * once, in its constructor before main, so setenv here alone changes nothing (checked: a worker
- * spinning after setenv("OMP_WAIT_POLICY", "active") in main burns no CPU, one started with it
- * in the environment does). Hence one re-exec of ourselves with the variable set, only when the
- * user has set neither it nor GOMP_SPINCOUNT; their choice is kept. If the exec fails the run
- * goes on with the library's default. */
-static void ensure_passive_openmp(char **argv)
-{
-    if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT")) return;
-    if (setenv("OMP_WAIT_POLICY", "passive", 1)) return;
-    execv("/proc/self/exe", argv);
-}
-
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -75,7 +61,7 @@ int main(int argc, char **argv)
     }
     const vp_cmd *c = find_command(argv[1]);
     if (c) {
-        ensure_passive_openmp(argv);
+        vp_openmp_passive_default(argv); /* core/vp_openmp.h: before the first parallel region */
         vp_opts o;
         int r = vp_opts_parse(c, argc - 1, argv + 1, &o);
         if (r == 0) r = c->run(c, &o);

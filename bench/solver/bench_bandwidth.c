@@ -38,6 +38,7 @@
 #include "bench_model.h"
 #include "vp_fd_system.h"
 #include "vp_log.h"
+#include "vp_openmp.h"
 #include "vp_mg.h"
 
 static int cmp_double(const void *a, const void *b)
@@ -74,6 +75,7 @@ static double triad_gbs(size_t n, int threads, double *median)
 
 int main(int argc, char **argv)
 {
+    vp_openmp_passive_default(argv); /* core/vp_openmp.h: idle threads sleep on a shared machine */
     const char *spec = argc > 1 ? argv[1] : "head:2";
     const int reps = argc > 2 ? atoi(argv[2]) : 3;
     char kind[32];

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Solver benchmarks:
 #   bench_bandwidth   STREAM triad and the bytes per multigrid level against it (1 mm head)
-#   bench_solver      ours vs hypre PFMG-PCG on the 4-shell sphere and the head phantom
+#   bench_solver      ours vs hypre PFMG-PCG and BoomerAMG-PCG on the head phantom, hypre on 1
+#                     and on NRANKS MPI ranks, ours on as many threads (and on 1)
 #   busy.sh           the 2 mm solve with and without a competing busy process, per wait policy
 #   bash bench/solver/run.sh BUILD_DIR [model:res_mm ...]     (bench_solver's cases; default
-#                     shell:2 shell:1 head:2 head:1 head:0.75, hypre where its memory fits)
+#                     head:2 head:1 head:0.75, hypre where its memory fits in VP_BENCH_MEM_MB)
+#   NRANKS (default: the cores) sets the ranks and threads
 set -euo pipefail
 build=${1:-build}
 shift || true
@@ -14,9 +16,11 @@ export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 "$build/bench/solver/bench_bandwidth" head:1 3
 exe="$build/bench/solver/bench_solver"
 if [ -x "$exe" ]; then
-  # one MPI process, OpenMP on all cores for our solver; Open MPI may warn when run as root
+  # NRANKS processes; rank 0 runs ours on NRANKS OpenMP threads while the others sleep, so no
+  # binding of a rank to a core (--bind-to none); Open MPI may refuse root without the two variables
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-  "$exe" "$@"
+  np=${NRANKS:-$(nproc)}
+  OMP_NUM_THREADS=$np mpirun -n "$np" --bind-to none --oversubscribe "$exe" "$@"
 else
   echo "bench/solver: $exe not built (needs libhypre-dev and an MPI -dev package)"
 fi

@@ -8,12 +8,14 @@
 #include <stdlib.h>
 
 #include "vp_log.h"
+#include "vp_openmp.h"
 #include "vp_memory.h"
 #include "vp_phantom.h"
 #include "vp_surface.h"
 
 int main(int argc, char **argv)
 {
+    vp_openmp_passive_default(argv); /* core/vp_openmp.h: idle threads sleep on a shared machine */
     double res = argc > 1 ? atof(argv[1]) : 1.0;
     vp_labels L;
     double t0 = vp_time_now();
