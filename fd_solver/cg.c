@@ -12,7 +12,7 @@
 static double dot_rz(size_t n, const double *r, const float *z)
 {
     double s = 0;
-#pragma omp parallel for reduction(+ : s) schedule(static) if (n > VP_MG_PAR_MIN)
+#pragma omp parallel for reduction(+ : s) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
     for (size_t i = 1; i <= n; i++) s += r[i] * z[i];
     return s;
 }
@@ -24,7 +24,7 @@ static double project_dot(const vp_cg_opts *o, size_t n, const double *r, float 
     if (!o->nparts) return dot_rz(n, r, z);
     double one = 0, *sum = &one;
     if (o->nparts == 1) {
-#pragma omp parallel for reduction(+ : one) schedule(static) if (n > VP_MG_PAR_MIN)
+#pragma omp parallel for reduction(+ : one) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
         for (size_t i = 1; i <= n; i++)
             if (o->part[i] >= 0) one += z[i];
     } else {
@@ -34,7 +34,7 @@ static double project_dot(const vp_cg_opts *o, size_t n, const double *r, float 
     }
     for (int q = 0; q < o->nparts; q++) sum[q] /= o->part_count[q];
     double rz = 0;
-#pragma omp parallel for reduction(+ : rz) schedule(static) if (n > VP_MG_PAR_MIN)
+#pragma omp parallel for reduction(+ : rz) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
     for (size_t i = 1; i <= n; i++) {
         if (o->part[i] >= 0) z[i] = (float)(z[i] - sum[o->part[i]]);
         rz += r[i] * z[i];
@@ -111,7 +111,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
         }
         const double alpha = rz / pq;
         double rr = 0;
-#pragma omp parallel for reduction(+ : rr) schedule(static) if (n > VP_MG_PAR_MIN)
+#pragma omp parallel for reduction(+ : rr) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
         for (size_t i = 1; i <= n; i++) {
             x[i] += alpha * p[i];
             r[i] -= alpha * q[i];
@@ -125,7 +125,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
         double rz1 = precondition(mg, o, invd, r, z);
         const double beta = rz1 / rz;
         rz = rz1;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t i = 1; i <= n; i++) p[i] = (float)(z[i] + beta * p[i]);
     }
     st = vp_error_set(VP_ERR_NUMERIC, "solver: no convergence: relative residual %.3e after %d CG iterations "

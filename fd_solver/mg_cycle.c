@@ -83,7 +83,7 @@ double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
     if (isnan(d)) { /* no post-smoothing: a separate pass */
         const size_t n = mg->lev[0].ncell;
         d = 0;
-#pragma omp parallel for reduction(+ : d) schedule(static) if (n > VP_MG_PAR_MIN)
+#pragma omp parallel for reduction(+ : d) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
         for (size_t i = 1; i <= n; i++) d += b[i] * z[i];
     }
     return d;

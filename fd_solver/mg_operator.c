@@ -110,11 +110,10 @@ int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg
     return (int)ns;
 }
 
-double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
+VP_MG_KERNEL static double apply_row(const vp_mg_level *L, const float *x, double *y, size_t r)
 {
     double xy = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) {
+    {
         vp_mg_seg seg[9];
         int ns = vp_mg_row_segments(L, r, x, seg);
         for (int p = 0; p < ns; p++) {
@@ -131,5 +130,13 @@ double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
             }
         }
     }
+    return xy;
+}
+
+double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
+{
+    double xy = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) xy += apply_row(L, x, y, r);
     return xy;
 }

@@ -18,7 +18,7 @@
 
 /* The half-sweep of one colour on row r (from_zero: z taken as 0 on entry, the other colour's
  * cells set to 0); with bz != NULL adds b . z of the row after the update. buf: max_span + 2. */
-static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z, int colour, int from_zero,
+VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z, int colour, int from_zero,
                        float *buf, double *bz)
 {
     vp_mg_seg seg[9];
@@ -177,10 +177,9 @@ double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, con
     return sweep(L, b, z, &w);
 }
 
-void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
+VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)
 {
-#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) {
+    {
         vp_mg_seg seg[9];
         int ns = vp_mg_row_segments(L, r, z, seg);
         for (int p = 0; p < ns; p++) {
@@ -194,4 +193,10 @@ void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, doubl
             }
         }
     }
+}
+
+void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)
+{
+#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) residual_row(L, b, z, w, r);
 }

@@ -10,7 +10,7 @@
 
 static inline size_t row_len(const vp_mg_level *L, size_t r) { return L->off[r + 1] - L->off[r]; }
 
-void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
+VP_MG_KERNEL void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
                         double *bc, double *res)
 {
     const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
@@ -56,7 +56,7 @@ void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float 
     }
 }
 
-void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
+VP_MG_KERNEL void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
 {
     const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
     size_t len = row_len(F, r);

@@ -27,6 +27,21 @@ extern "C" {
 /* levels with fewer stored cells run their kernels on one thread: a parallel region costs more
  * than the work there, worst on a loaded machine */
 #define VP_MG_PAR_MIN 65536
+/* cells per chunk of the vector loops (CG's updates and dot products), scheduled dynamically: a
+ * thread that another process starves of its core takes fewer chunks instead of holding up the
+ * barrier with a fixed half (bench/shared_core/run.sh) */
+#define VP_MG_CHUNK 16384
+
+/* The per-row kernels (sweeps, A x, residual, transfers) in an AVX2 version beside the baseline
+ * x86-64 one (SSE2), the loader picking one for the CPU at hand (gcc's function multiversioning,
+ * an ifunc): the build stays portable and the vector loops get 32-byte lanes where the CPU has
+ * them. "avx2" implies no FMA, so both versions round every cell alike (only the order of the
+ * simd reductions differs). -DVP_MG_NO_CLONES builds the baseline alone. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(VP_MG_NO_CLONES)
+#define VP_MG_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define VP_MG_KERNEL
+#endif
 
 typedef struct {
     int n[3];          /* cells per axis */

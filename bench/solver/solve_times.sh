@@ -5,6 +5,7 @@
 # Given a second build (a peer: main's, say), both run interleaved in the same run and the table
 # ends with each one's best wall time and the ratio: on a shared machine only that ratio is robust.
 #   bash bench/solver/solve_times.sh BUILD [PEER_BUILD] [REPS] [RES_MM ...]   (default 3; 2 1)
+#   VP_HEAD_DIR=DIR: use DIR/hRES.vdb (made by `voxphantom phantom head`) instead of making them
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
 peer=${2:-}
@@ -20,10 +21,14 @@ names=(ours)
 bins=("$build/cli/voxphantom")
 [ -n "$peer" ] && names+=(peer) && bins+=("$peer/cli/voxphantom")
 echo "# $(nproc) cores, load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
-printf "%-4s %-4s %-8s %3s %6s %6s %6s %5s %3s | %6s %6s %6s %6s %6s %6s %6s %6s %6s\n" res mode build rep load wall \
-  "RSS_GB" out_MB it domain asm setup solve fields metr writef png untimed
+printf "%-4s %-4s %-8s %3s %6s %6s %6s %5s %3s | %6s %6s %6s %6s %6s %6s %6s %6s %6s %14s\n" res mode build rep load wall \
+  "RSS_GB" out_MB it domain asm setup solve fields metr writef png untimed V0_V
 for r in "${res[@]}"; do
-  "${bins[0]}" phantom head --res "$r" -o "$work/h$r.vdb" >/dev/null
+  if [ -n "${VP_HEAD_DIR:-}" ] && [ -f "$VP_HEAD_DIR/h$r.vdb" ]; then # phantoms made before (hR.vdb)
+    ln -s "$VP_HEAD_DIR/h$r.vdb" "$work/h$r.vdb"
+  else
+    "${bins[0]}" phantom head --res "$r" -o "$work/h$r.vdb" >/dev/null
+  fi
   for mode in default none; do
     extra=()
     [ "$mode" = none ] && extra=(--fields none)
@@ -44,7 +49,7 @@ timed = t["total_without_output"] + t["write_fields"] + t["write_png"]
 print(f"{r:4s} {mode:4s} {name:8s} {k:3s} {float(load):6.2f} {float(wall):6.2f} {int(kb) / 1e6:6.3f} {size:5.0f} "
       f"{j['solver']['iterations']:3d} | {t['domain']:6.2f} {t['assembly']:6.2f} {t['solver_setup']:6.2f} "
       f"{t['solver_solve']:6.2f} {t['fields']:6.2f} {t['metrics']:6.2f} {t['write_fields']:6.2f} {t['write_png']:6.2f} "
-      f"{float(wall) - timed:6.2f}")
+      f"{float(wall) - timed:6.2f} {j['V0_V']:14.10f}")
 PY
         tail -1 "$work/rows.txt"
       done
@@ -52,18 +57,20 @@ PY
   done
   rm -f "$work/h$r.vdb"
 done
-# best wall per resolution, mode and build, and ours / peer
+# best wall per resolution, mode and build, and ours / peer; V0 of ours against the peer's
 python3 - "$work/rows.txt" <<'PY'
 import sys
-best = {}
+best, v0 = {}, {}
 for line in open(sys.argv[1]):
     f = line.split()
     key = (f[0], f[1], f[2])
     best[key] = min(best.get(key, 1e30), float(f[5]))
+    v0[key] = float(f[-1])
 print("# best wall s (of the runs above):")
 for (r, mode, name), w in sorted(best.items(), key=lambda x: (-float(x[0][0]), x[0][1], x[0][2])):
     line = f"#   {r} mm {mode:7s} {name:5s} {w:6.2f}"
     if name == "ours" and (r, mode, "peer") in best:
-        line += f"   ours/peer {w / best[(r, mode, 'peer')]:.3f}"
+        p = (r, mode, "peer")
+        line += f"   ours/peer {w / best[p]:.3f}   V0 relative difference {abs(v0[(r, mode, name)] / v0[p] - 1):.1e}"
     print(line)
 PY
