@@ -3,6 +3,7 @@
 #ifndef VP_OPENMP_H
 #define VP_OPENMP_H
 
+#include <limits.h>
 #include <stdlib.h>
 #include <unistd.h>
 
@@ -13,11 +14,18 @@
  * nothing (checked: a worker spinning after setenv("OMP_WAIT_POLICY", "active") in main burns no
  * CPU, one started with it in the environment does). Hence one re-exec of ourselves with the
  * variable set, only when the user has set neither it nor GOMP_SPINCOUNT; their choice is kept.
- * If the exec fails the run goes on with the library's default. Call it before anything else. */
+ * If the exec fails the run goes on with the library's default. Call it before anything else.
+ * The executable's own path, not /proc/self/exe, is exec'd, so that ps and top keep its name. */
 static inline void vp_openmp_passive_default(char **argv)
 {
     if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT")) return;
     if (setenv("OMP_WAIT_POLICY", "passive", 1)) return;
+    char self[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (n > 0) {
+        self[n] = 0;
+        execv(self, argv);
+    }
     execv("/proc/self/exe", argv);
 }
 

@@ -35,11 +35,12 @@
 #include "vp_openmp.h"
 
 /* hypre's memory per cell, measured on the 2 mm head (bench output, MB column): the struct
- * solver about 270 bytes per cell of the box, BoomerAMG about AMG_BYTES per cell in the solve.
+ * solver about 270 bytes per cell of the conducting box (970 per cell in the solve), BoomerAMG
+ * about 521 per cell in the solve (the IJ matrix, the hierarchy and the Krylov vectors).
  * A run whose estimate exceeds VP_BENCH_MEM_MB (default 4096, the limit of a run on the shared
  * machine) is skipped with the estimate printed. */
 #define PFMG_BYTES 270.0
-#define AMG_BYTES 1000.0
+#define AMG_BYTES 550.0
 
 typedef struct {
     int it, ok;
