@@ -9,15 +9,16 @@
 #   solve    voxphantom solve HEAD --anode C3 --cathode Fp2 --fields none --no-png (head phantom
 #            SOLVE_RES mm): results.json solver_solve and total_without_output, and the wall time
 #   surface  bench_surface SURFACE_RES (every tissue of the head phantom): decimation and all
-#   segment  bench_segment (SEG_FRAMES synthetic VHP-size frames through `voxphantom segment`)
+#   segment  bench_segment (SEG_FRAMES synthetic VHP-size frames through `voxphantom segment`;
+#            it runs SEG_FRAMES / 2 first, whose time is not counted)
 #   bash bench/shared_core/run.sh BUILD_DIR [ROUNDS] [SOLVE_RES] [SURFACE_RES] [SEG_FRAMES]
-#                                 (default 3 rounds, 2 mm, 2 mm, 40 frames)
+#                                 (default 3 rounds, 2 mm, 2 mm, 20 frames)
 set -euo pipefail
 build=$(cd "${1:-build}" && pwd)
 rounds=${2:-3}
 solve_res=${3:-2}
 surf_res=${4:-2}
-frames=${5:-40}
+frames=${5:-20}
 vox="$build/cli/voxphantom"
 surf="$build/bench/surface/bench_surface"
 seg="$build/bench/segment/bench_segment"
@@ -65,9 +66,9 @@ run_surface() {
 }
 run_segment() {
   rm -rf "$tmp/seg" && mkdir "$tmp/seg"
-  "${clean_env[@]}" "$seg" "$vox" "$tmp/seg" "$frames" "$frames" >"$tmp/seg.txt" 2>&1
-  # the second of its two identical runs (the first warms the page cache)
-  sed -n "s/^ *$frames frames: *\([0-9.]*\) s.*/segment_wall \1/p" "$tmp/seg.txt" | tail -1
+  # two stacks (bench_segment needs two lengths): the shorter one warms the page cache
+  "${clean_env[@]}" "$seg" "$vox" "$tmp/seg" "$((frames / 2))" "$frames" >"$tmp/seg.txt" 2>&1
+  sed -n "s/^ *$frames frames: *\([0-9.]*\) s.*/segment_wall \1/p" "$tmp/seg.txt"
 }
 
 : >"$tmp/rows"
