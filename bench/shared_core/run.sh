@@ -79,7 +79,11 @@ for ((r = 1; r <= rounds; r++)); do
       busy_pid=$!
     fi
     for stage in solve surface segment; do
-      "run_$stage" | sed "s/^/$state $r /" >>"$tmp/rows"
+      if ! "run_$stage" >"$tmp/one" || [ ! -s "$tmp/one" ]; then
+        echo "bench/shared_core: $stage failed ($state, round $r)" >&2
+        exit 1
+      fi
+      sed "s/^/$state $r /" "$tmp/one" >>"$tmp/rows"
     done
     if [ $state = busy ]; then kill "$busy_pid"; wait "$busy_pid" 2>/dev/null || true; busy_pid=; fi
     echo "# round $r $state done, load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
