@@ -45,7 +45,8 @@ static const vp_opt_def opts[] = {
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
     {"fields", 0, "LIST", "fields to write: phi,E,J,magE or none (metrics only)", "magE,phi"},
-    {"fields-format", 0, "LIST", "nifti (.nii.gz), nii (uncompressed) and/or vdb (fields.vdb, active voxels)", "nifti"},
+    {"fields-format", 0, "LIST", "nifti (.nii.gz), nii (uncompressed), vdb (fields.vdb, active voxels) and/or hdf5 "
+                                 "(fields.h5, every rank writing its part; --backend petsc)", "nifti"},
     {"crop", 0, "BOX", "box of the field files: body (the conducting body and pads) or head", "body"},
     VP_OPT_DEPRECATED("out", 0, "output"),
     VP_OPT_END};
@@ -59,14 +60,15 @@ static vp_status output_options(const vp_opts *o, vp_solve_output_opts *oo)
     vp_status st;
     if ((v = vp_opts_value(o, "fields")) && (st = vp_solve_fields_parse(v, &oo->fields))) return st;
     if ((v = vp_opts_value(o, "fields-format"))) {
-        oo->nifti = 0, oo->vdb = 0;
+        oo->nifti = 0, oo->vdb = 0, oo->hdf5 = 0;
         char buf[128];
         snprintf(buf, sizeof buf, "%s", v);
         for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
             if (strcmp(t, "nifti") == 0) oo->nifti = 1;
             else if (strcmp(t, "nii") == 0) oo->nifti = 2;
             else if (strcmp(t, "vdb") == 0) oo->vdb = 1;
-            else return vp_error_set(VP_ERR_ARG, "--fields-format: '%s' is not nifti, nii or vdb", t);
+            else if (strcmp(t, "hdf5") == 0) oo->hdf5 = 1;
+            else return vp_error_set(VP_ERR_ARG, "--fields-format: '%s' is not nifti, nii, vdb or hdf5", t);
         }
     }
     if ((v = vp_opts_value(o, "crop"))) {
@@ -160,6 +162,19 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
         return vp_cli_fail(cmd);
     }
 
+    /* the output options before the solve: a bad one costs no solve */
+    vp_solve_output_opts oo;
+    vp_solve_output_opts_default(&oo);
+    oo.png = !vp_opts_has(o, "no-png");
+    if (output_options(o, &oo)) {
+        vp_solve_config_free(&c);
+        return fail_usage(cmd);
+    }
+    if (oo.hdf5 && oo.fields && backend != VP_BACKEND_PETSC) {
+        vp_solve_config_free(&c);
+        return vp_cli_usage_error(cmd, "--fields-format hdf5 is written by the PETSc backend (--backend petsc under mpirun); "
+                                       "the native solve writes nifti, nii or vdb");
+    }
     vp_labels lab;
     vp_labels_init(&lab);
     vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
@@ -172,11 +187,8 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (!st) {
         char cmdline[4096];
         command_line(o, cmdline, sizeof cmdline);
-        vp_solve_output_opts oo;
-        vp_solve_output_opts_default(&oo);
-        oo.png = !vp_opts_has(o, "no-png"), oo.input_path = o->pos[0], oo.command_line = cmdline;
-        st = output_options(o, &oo);
-        if (!st && vp_petsc_rank() == 0) st = vp_solve_write(&sol, &lab, &c, &oo, out); /* MPI: rank 0 writes */
+        oo.input_path = o->pos[0], oo.command_line = cmdline;
+        st = vp_solve_write(&sol, &lab, &c, &oo, out); /* MPI: collective, rank 0 makes the folder */
         if (!st)
             printf("V0 = %.6g V, impedance %.6g ohm, power %.6g W, %d iterations (%d solves) -> %s\n", sol.V0, sol.impedance,
                    sol.power_W, sol.stats.iterations, sol.n_solves, out);

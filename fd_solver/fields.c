@@ -13,6 +13,7 @@
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
  * face is split between its tissues in the same proportions (power_W = S P). */
 #include "vp_face_geom.h"
+#include "vp_metrics_box.h"
 #include "vp_solve.h"
 
 #include <math.h>
@@ -194,11 +195,10 @@ static void metric_rows_init(vp_solution *sol, int16_t *row_of)
 
 /* The conducting faces between cells: acc[t (nr + 1) + r] += tissue r's sigma dP/dsigma and
  * acc[t (nr + 1) + nr] += the power of the faces thread t took (nt threads' rows of nr + 1). */
-static void interior_power(const vp_solution *sol, const int16_t *row_of, double *acc)
+static void interior_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc)
 {
     const vp_grid *g = &sol->dom.grid;
     const int nr = sol->tissues.n;
-    const int dims[3] = {g->nx, g->ny, g->nz};
     const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
     const uint16_t *lab = sol->dom.labels;
     const float *sig = sol->sigma_of_id;
@@ -217,14 +217,16 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, double
     {
         double *sens = acc + (size_t)omp_get_thread_num() * (nr + 1);
 #pragma omp for collapse(2) schedule(static)
-        for (int k = 0; k < dims[2]; k++)
-            for (int j = 0; j < dims[1]; j++) {
+        for (int k = lo[2]; k < hi[2]; k++)
+            for (int j = lo[1]; j < hi[1]; j++) {
                 row_view R, nbr[2];
                 row_at(sol, j, k, &R);
                 if (!R.len) continue;
                 row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
                 const size_t row = vp_grid_index(g, 0, j, k);
-                for (int t = 0; t < R.len; t++) {
+                /* the stored cells of the row within lo[0] .. hi[0] - 1 */
+                const int t0 = lo[0] > R.i0 ? lo[0] - R.i0 : 0, t1 = hi[0] - R.i0 < R.len ? hi[0] - R.i0 : R.len;
+                for (int t = t0; t < t1; t++) {
                     const int i = R.i0 + t;
                     const size_t c = row + (size_t)i;
                     double pc = R.phi[t];
@@ -258,7 +260,8 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, double
  * Dirichlet conductance (the pad's outer half cell) and a current electrode's outer half cell
  * between its face and its cell's centre, where the injected current I_f dissipates
  * I_f^2 h / (2 sigma A); sigma dP/dsigma of either is its power. */
-static void electrode_power(const vp_solution *sol, const int16_t *row_of, double *acc, double *P)
+static void electrode_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc,
+                            double *P)
 {
     const vp_grid *g = &sol->dom.grid;
     const uint16_t *lab = sol->dom.labels;
@@ -269,6 +272,9 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, doubl
         for (size_t i = 0; i < p->n_outer; i++) atot += vp_face_area_m2(g, p->outer[i].axis);
         for (size_t i = 0; i < p->n_outer; i++) {
             const vp_bc_face *f = &p->outer[i];
+            const int q[3] = {(int)(f->cell % (size_t)g->nx), (int)(f->cell / (size_t)g->nx % (size_t)g->ny),
+                              (int)(f->cell / ((size_t)g->nx * g->ny))};
+            if (q[0] < lo[0] || q[1] < lo[1] || q[2] < lo[2] || q[0] >= hi[0] || q[1] >= hi[1] || q[2] >= hi[2]) continue;
             double A = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3, pw;
             if (sol->bc == VP_BC_VOLTAGE) {
                 double d = sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V;
@@ -285,6 +291,14 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, doubl
 
 vp_status vp_solve_power(vp_solution *sol)
 {
+    const vp_grid *g = &sol->dom.grid;
+    const int lo[3] = {0, 0, 0}, hi[3] = {g->nx, g->ny, g->nz};
+    const vp_metrics_reduce one_box = {NULL, NULL, NULL};
+    return vp_solve_power_box(sol, lo, hi, &one_box);
+}
+
+vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3], const vp_metrics_reduce *red)
+{
     const int nr = sol->tissues.n;
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
@@ -297,11 +311,12 @@ vp_status vp_solve_power(vp_solution *sol)
     }
     sol->metrics.n_tissue = nr;
     metric_rows_init(sol, row_of);
-    interior_power(sol, row_of, acc);
+    interior_power(sol, row_of, lo, hi, acc);
     for (int t = 1; t < nt; t++)
         for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
+    electrode_power(sol, row_of, lo, hi, acc, &acc[nr]);
+    if (red->sum) red->sum(red->ctx, acc, (size_t)nr + 1); /* the other boxes' faces */
     double P = acc[nr];
-    electrode_power(sol, row_of, acc, &P);
     sol->power_W = P;
     for (int r = 0; r < nr; r++) {
         sol->metrics.tissue[r].power_W = acc[r];

@@ -2,6 +2,7 @@
  * current densities (Eq. 5.1: Jz_avg = mean |Jz|, Jxy_avg = mean sqrt(Jx^2 + Jy^2)), mean |E|
  * and |J|, and for grey matter the |E| percentiles and focality as SimNIBS reports them (volume
  * above 50% and 75% of the 99.9th percentile). */
+#include "vp_metrics_box.h"
 #include "vp_regions.h"
 #include "vp_solve.h"
 
@@ -18,20 +19,30 @@ static int cmp_float(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double percentile_sorted(const float *x, size_t n, double p)
+static float kth_sorted(void *ctx, float *x, size_t n, size_t k)
+{
+    (void)ctx, (void)n;
+    return x[k];
+}
+
+static const vp_metrics_reduce one_box = {NULL, kth_sorted, NULL};
+
+/* Percentile p of the n values of all boxes by linear interpolation between order statistics
+ * (x: this box's nloc values, sorted when red is one_box). */
+static double percentile_kth(const vp_metrics_reduce *red, float *x, size_t nloc, size_t n, double p)
 {
     if (n == 0) return NAN;
     double pos = p / 100.0 * (double)(n - 1);
     size_t i = (size_t)floor(pos);
-    if (i >= n - 1) return x[n - 1];
+    if (i >= n - 1) return red->kth(red->ctx, x, nloc, n - 1);
     double f = pos - (double)i;
-    return (1 - f) * x[i] + f * x[i + 1];
+    return (1 - f) * red->kth(red->ctx, x, nloc, i) + f * red->kth(red->ctx, x, nloc, i + 1);
 }
 
 double vp_percentile(float *x, size_t n, double p)
 {
     qsort(x, n, sizeof *x, cmp_float);
-    return percentile_sorted(x, n, p);
+    return percentile_kth(&one_box, x, n, n, p);
 }
 
 /* Sums per class (tissue row or region row): count, |Jz|, |Jxy|, |E|, |J|. */
@@ -59,15 +70,21 @@ static void add_cell(double *m, const float *J, const float *E)
     m[A_J] += sqrt(jx * jx + jy * jy + jz * jz);
 }
 
-vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx)
+vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_metrics_box *b,
+                               const vp_metrics_reduce *red)
 {
     vp_metrics *mt = &sol->metrics;
     const vp_grid *g = &sol->dom.grid;
+    const vp_field_row_fn fn = b->fields;
+    const void *ctx = b->fields_ctx;
+    /* the owned box's rows (j, k) and cells i0 .. i1 - 1; the arrays' rows of an[0] cells */
+    const int i0 = b->lo[0], i1 = b->hi[0], bny = b->hi[1] - b->lo[1], bnx = i1 - i0;
+    const size_t ax = (size_t)b->an[0], axy = ax * (size_t)b->an[1];
     const double voxel_m3 = vp_grid_voxel_mm3(g) * 1e-9;
     const int nt = mt->n_tissue, nth = omp_get_max_threads();
     /* without a regions layer: grey matter, white matter and the whole brain (which holds the
      * other two) as regions, from the tissue classes (fd_solver/vp_regions.h) */
-    const int layer = sol->dom.regions && v->regions_table.n > 0;
+    const int layer = b->regions && v->regions_table.n > 0;
     uint8_t def_of[VP_DEFAULT_REGIONS], ndef = 0;
     uint8_t *dmask = layer ? NULL : calloc(65536, 1);
     if (!layer && dmask)
@@ -116,7 +133,9 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
     /* grey matter |E|: each row's cells go to its own stretch of one array (order does not
      * matter: the percentiles sort it) */
     const vp_tissue *gm = vp_tissue_find_class(&sol->tissues, VP_CLASS_GM);
-    const size_t nrow = (size_t)g->ny * g->nz;
+    const size_t nrow = bny > 0 && bnx > 0 && b->hi[2] > b->lo[2] ? (size_t)bny * (size_t)(b->hi[2] - b->lo[2]) : 0;
+#define BOX_ROW(arr, r) ((arr) + (size_t)(b->lo[1] + (int)((r) % (size_t)bny) - b->alo[1]) * ax + \
+                         (size_t)(b->lo[2] + (int)((r) / (size_t)bny) - b->alo[2]) * axy + (size_t)(i0 - b->alo[0]))
     size_t ngm = 0;
     if (gm) {
         gm_off = calloc(nrow + 1, sizeof *gm_off);
@@ -125,9 +144,9 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
             goto done;
         }
         for (size_t r = 0; r < nrow; r++) {
-            const uint16_t *lab = sol->dom.labels + r * (size_t)g->nx;
+            const uint16_t *lab = BOX_ROW(b->labels, r);
             size_t c = 0;
-            for (int i = 0; i < g->nx; i++) c += lab[i] == gm->id;
+            for (int i = 0; i < bnx; i++) c += lab[i] == gm->id;
             gm_off[r + 1] = gm_off[r] + c;
         }
         ngm = gm_off[nrow];
@@ -139,19 +158,19 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
 #pragma omp parallel
     {
         double *my = acc + (size_t)omp_get_thread_num() * (size_t)(nt + nreg + 1) * A_K;
-        float *J = malloc(6 * (size_t)g->nx * sizeof *J), *E = J ? J + 3 * (size_t)g->nx : NULL;
+        float *J = malloc(6 * (size_t)bnx * sizeof *J), *E = J ? J + 3 * (size_t)bnx : NULL;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             if (!J) continue;
-            const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
-            const uint16_t *lab = sol->dom.labels + r * (size_t)g->nx;
-            const uint16_t *reg = layer ? sol->dom.regions + r * (size_t)g->nx : NULL;
+            const int j = b->lo[1] + (int)(r % (size_t)bny), k = b->lo[2] + (int)(r / (size_t)bny);
+            const uint16_t *lab = BOX_ROW(b->labels, r);
+            const uint16_t *reg = layer ? BOX_ROW(b->regions, r) : NULL;
             int any = 0;
-            for (int i = 0; i < g->nx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
+            for (int i = 0; i < bnx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
             if (!any) continue;
-            fn(ctx, j, k, 0, g->nx, J, E);
+            fn(ctx, j, k, i0, i1, J, E);
             size_t q = gm ? gm_off[r] : 0;
-            for (int i = 0; i < g->nx; i++) {
+            for (int i = 0; i < bnx; i++) {
                 const float *Jc = J + 3 * (size_t)i, *Ec = E + 3 * (size_t)i;
                 if (row_t[lab[i]] >= 0) add_cell(my + (size_t)row_t[lab[i]] * A_K, Jc, Ec);
                 if (reg && row_r[reg[i]] >= 0) add_cell(my + (size_t)(nt + row_r[reg[i]]) * A_K, Jc, Ec);
@@ -166,30 +185,45 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
         }
         free(J);
     }
+#undef BOX_ROW
     for (int t = 1; t < nth; t++)
         for (size_t i = 0; i < (size_t)(nt + nreg + 1) * A_K; i++) acc[i] += acc[(size_t)t * (nt + nreg + 1) * A_K + i];
+    /* the other boxes' sums, and the grey-matter cells of all of them (in the spare row) */
+    double *all_gm = acc + (size_t)(nt + nreg) * A_K;
+    all_gm[0] = (double)ngm;
+    if (red->sum) red->sum(red->ctx, acc, (size_t)(nt + nreg + 1) * A_K);
+    const size_t ngm_all = (size_t)all_gm[0];
     for (int r = 0; r < nt; r++) fill_row(&mt->tissue[r], acc + (size_t)r * A_K, voxel_m3);
     for (int r = 0; r < nreg; r++) fill_row(&mt->region[r], acc + (size_t)(nt + r) * A_K, voxel_m3);
     /* grey matter |E|: percentiles and focality */
     mt->have_gm = 0;
-    if (ngm > 0) {
-        qsort(egm, ngm, sizeof *egm, cmp_float);
+    if (ngm_all > 0) {
+        if (!red->sum) qsort(egm, ngm, sizeof *egm, cmp_float);
         mt->have_gm = 1;
-        mt->gm_cells = ngm;
-        mt->gm_p95 = percentile_sorted(egm, ngm, 95);
-        mt->gm_p99 = percentile_sorted(egm, ngm, 99);
-        mt->gm_p999 = percentile_sorted(egm, ngm, 99.9);
-        size_t n50 = 0, n75 = 0;
+        mt->gm_cells = ngm_all;
+        mt->gm_p95 = percentile_kth(red, egm, ngm, ngm_all, 95);
+        mt->gm_p99 = percentile_kth(red, egm, ngm, ngm_all, 99);
+        mt->gm_p999 = percentile_kth(red, egm, ngm, ngm_all, 99.9);
+        double n[2] = {0, 0};
         for (size_t i = 0; i < ngm; i++) {
-            n50 += egm[i] >= 0.5 * mt->gm_p999;
-            n75 += egm[i] >= 0.75 * mt->gm_p999;
+            n[0] += egm[i] >= 0.5 * mt->gm_p999;
+            n[1] += egm[i] >= 0.75 * mt->gm_p999;
         }
-        mt->gm_focal50_m3 = n50 * voxel_m3;
-        mt->gm_focal75_m3 = n75 * voxel_m3;
+        if (red->sum) red->sum(red->ctx, n, 2);
+        mt->gm_focal50_m3 = (size_t)n[0] * voxel_m3;
+        mt->gm_focal75_m3 = (size_t)n[1] * voxel_m3;
     }
 done:
     free(row_t), free(row_r), free(acc), free(egm), free(gm_off), free(dmask);
     return st;
+}
+
+vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_row_fn fn, const void *ctx)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const vp_metrics_box b = {{0, 0, 0}, {g->nx, g->ny, g->nz}, {0, 0, 0}, {g->nx, g->ny, g->nz},
+                              sol->dom.labels, sol->dom.regions, fn, ctx};
+    return vp_solve_metrics_box(sol, v, &b, &one_box);
 }
 
 static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)

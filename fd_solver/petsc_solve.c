@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "vp_log.h"
+#include "vp_petsc_out.h"
 #include "petsc_op.h"
 
 static int g_init, g_rank, g_size = 1;
@@ -116,6 +117,7 @@ static PetscErrorCode solve_ksp(vp_fd_system *s, const vp_petsc_box *box, const 
     PetscCall(VecDuplicate(x, &b));
     PetscCall(vp_petsc_op_rhs(op, P, o->x0, b, x));
     PetscCall(KSPSetInitialGuessNonzero(op->ksp, o->x0 ? PETSC_TRUE : PETSC_FALSE));
+    if (vp_petsc_test_hook(op->ksp)) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_LIB, "VP_TEST_KILL_RANK: no monitor");
     const double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     PetscCall(KSPSolve(op->ksp, b, x));

@@ -16,6 +16,7 @@
 #include "vp_fields_io.h"
 #include "vp_log.h"
 #include "vp_petsc.h"
+#include "vp_petsc_out.h"
 #include "vp_solve.h"
 #include "vp_solve_json.h"
 
@@ -129,6 +130,7 @@ static vp_status write_results_json(const vp_solution *sol, const vp_labels *v, 
         }
     }
     if (o->vdb && o->fields) cJSON_AddItemToArray(fl, cJSON_CreateString("fields.vdb"));
+    if (o->hdf5 && o->fields) cJSON_AddItemToArray(fl, cJSON_CreateString("fields.h5"));
     cJSON_AddStringToObject(in, "bc", sol->bc == VP_BC_VOLTAGE ? "voltage" : "current");
     cJSON_AddStringToObject(in, "faces", c->faces == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic");
     cJSON_AddNumberToObject(in, "current_A", sol->I_in);
@@ -290,19 +292,65 @@ static void phi_row(const vp_solution *sol, int j, int k, int i0, int n, float *
     }
 }
 
+void vp_solve_fields_row(const vp_solution *sol, const vp_field_rows *fr, int j, int k, int i0, int n, float *const out[4],
+                         float *J, float *E)
+{
+    if (out[0]) phi_row(sol, j, k, i0, n, out[0]);
+    if (!out[1] && !out[2] && !out[3]) return;
+    vp_field_rows_get(fr, j, k, i0, i0 + n, J, E);
+    if (out[1]) memcpy(out[1], E, 3 * (size_t)n * sizeof *E);
+    if (out[2]) memcpy(out[2], J, 3 * (size_t)n * sizeof *J);
+    if (out[3])
+        for (int i = 0; i < n; i++) {
+            const float *e = E + 3 * (size_t)i;
+            out[3][i] = sqrtf(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        }
+}
+
 #define SLAB 8
 
 /* The chosen fields on the field box, slab by slab: each slab's rows computed in parallel, then
  * each file's slab compressed (slice by slice, in parallel) and written. */
-static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, vp_grid *fg)
+/* The grid of the field files: the field box's cells, its first one domain cell lo. */
+static vp_status fields_grid(const vp_solution *sol, const vp_solve_output_opts *o, vp_grid *fg, int lo[3])
 {
-    int lo[3], hi[3];
+    int hi[3];
     vp_status st = field_box(sol, o->crop, lo, hi);
     if (st) return st;
     const vp_grid *g = &sol->dom.grid;
     *fg = *g;
     fg->nx = hi[0] - lo[0] + 1, fg->ny = hi[1] - lo[1] + 1, fg->nz = hi[2] - lo[2] + 1;
     for (int a = 0; a < 3; a++) fg->origin_mm[a] = g->origin_mm[a] + lo[a] * g->spacing_mm[a];
+    return VP_OK;
+}
+
+/* Under --backend petsc rank 0 alone writes NIfTI and .vdb files, which asks it to hold (once
+ * the ranks hold only their parts: to gather) a whole field: refused above this many bytes of
+ * the largest chosen field as float32 (VP_PETSC_GATHER_MAX_BYTES in the environment lowers it,
+ * for tests). */
+#define VP_PETSC_GATHER_MAX_BYTES (1ull << 30)
+
+static vp_status gather_limit(const vp_solve_config *c, const vp_solve_output_opts *o, const vp_grid *fg)
+{
+    if (c->backend != VP_BACKEND_PETSC || !o->fields || (!o->nifti && !o->vdb)) return VP_OK;
+    unsigned long long lim = VP_PETSC_GATHER_MAX_BYTES;
+    const char *e = getenv("VP_PETSC_GATHER_MAX_BYTES");
+    if (e && *e) lim = strtoull(e, NULL, 10);
+    int nc = 1;
+    for (int f = 0; f < N_FIELDS; f++)
+        if ((o->fields & k_fields[f].bit) && k_fields[f].ncomp > nc) nc = k_fields[f].ncomp;
+    const unsigned long long bytes = (unsigned long long)vp_grid_count(fg) * 4ull * (unsigned long long)nc;
+    if (bytes <= lim) return VP_OK;
+    return vp_error_set(VP_ERR_ARG,
+                        "fields: a field of the %dx%dx%d field box is %.3g GB, over the %.3g GB rank 0 may gather for "
+                        "NIfTI or .vdb under --backend petsc: use --fields-format hdf5 (written by every rank)",
+                        fg->nx, fg->ny, fg->nz, bytes * 1e-9, lim * 1e-9);
+}
+
+static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, const vp_grid *fg,
+                              const int lo[3])
+{
+    vp_status st = VP_OK;
     if (!o->fields || (!o->nifti && !o->vdb)) return VP_OK;
     const size_t nxy = (size_t)fg->nx * fg->ny, nslab = nxy * SLAB;
     vp_nifti_stream *ns[N_FIELDS] = {NULL};
@@ -344,16 +392,9 @@ static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts
                 if (!J) continue;
                 const int kk = r / fg->ny, jj = r % fg->ny, j = lo[1] + jj, k = lo[2] + k0 + kk;
                 const size_t at = (size_t)kk * nxy + (size_t)jj * fg->nx;
-                if (buf[0]) phi_row(sol, j, k, lo[0], fg->nx, buf[0] + at);
-                if (!buf[1] && !buf[2] && !buf[3]) continue;
-                vp_field_rows_get(fr, j, k, lo[0], lo[0] + fg->nx, J, E);
-                if (buf[1]) memcpy(buf[1] + 3 * at, E, 3 * (size_t)fg->nx * sizeof *E);
-                if (buf[2]) memcpy(buf[2] + 3 * at, J, 3 * (size_t)fg->nx * sizeof *J);
-                if (buf[3])
-                    for (int i = 0; i < fg->nx; i++) {
-                        const float *e = E + 3 * (size_t)i;
-                        buf[3][at + (size_t)i] = sqrtf(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-                    }
+                float *const out[4] = {buf[0] ? buf[0] + at : NULL, buf[1] ? buf[1] + 3 * at : NULL,
+                                       buf[2] ? buf[2] + 3 * at : NULL, buf[3] ? buf[3] + at : NULL};
+                vp_solve_fields_row(sol, fr, j, k, lo[0], fg->nx, out, J, E);
             }
             free(J);
         }
@@ -383,47 +424,69 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
 {
     char parent[4096], base[1024], tmp[6000], old[6000], path[6100];
     struct stat sb;
+    /* several ranks: rank 0 makes the folder and writes the files of one writer, every rank its
+     * part of fields.h5; each step ends with every rank learning whether any failed */
+    const int r0 = vp_petsc_rank() == 0;
+    vp_status st = VP_OK;
+    if (o->hdf5 && o->fields && c->backend != VP_BACKEND_PETSC)
+        return vp_error_set(VP_ERR_ARG, "--fields-format hdf5: written by the PETSc backend only (--backend petsc under "
+                                        "mpirun); the native solve writes nifti, nii or vdb");
     if (strlen(out_dir) >= sizeof parent) return vp_error_set(VP_ERR_ARG, "%s: path too long", out_dir);
+    long pid = (long)getpid(); /* rank 0's: the ranks write into one temporary folder */
+    if (vp_petsc_size() > 1) vp_petsc_bcast_long(&pid);
     snprintf(parent, sizeof parent, "%s", out_dir);
     snprintf(base, sizeof base, "%s", out_dir);
-    snprintf(tmp, sizeof tmp, "%s/.vp-tmp-%ld-%s", dirname(parent), (long)getpid(), basename(base));
+    snprintf(tmp, sizeof tmp, "%s/.vp-tmp-%ld-%s", dirname(parent), pid, basename(base));
     snprintf(parent, sizeof parent, "%s", out_dir);
-    snprintf(old, sizeof old, "%s/.vp-old-%ld-%s", dirname(parent), (long)getpid(), basename(base));
-    if (stat(out_dir, &sb) == 0) {
+    snprintf(old, sizeof old, "%s/.vp-old-%ld-%s", dirname(parent), pid, basename(base));
+    if (r0 && stat(out_dir, &sb) == 0) {
         snprintf(path, sizeof path, "%s/results.json", out_dir);
         struct stat rb;
         if (!S_ISDIR(sb.st_mode) || (stat(path, &rb) != 0 && rmdir(out_dir) != 0 && errno != ENOENT))
-            return vp_error_set(VP_ERR_IO, "%s: exists and is not an earlier solve output (remove it or choose another -o/--output)",
-                                out_dir);
+            st = vp_error_set(VP_ERR_IO, "%s: exists and is not an earlier solve output (remove it or choose another -o/--output)",
+                              out_dir);
     }
-    if (mkdir(tmp, 0777) != 0) return vp_error_set(VP_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
-    vp_status st;
+    vp_grid fg;
+    int flo[3];
+    if ((st = vp_petsc_agree(st)) || (st = vp_petsc_agree(fields_grid(sol, o, &fg, flo))) ||
+        (st = vp_petsc_agree(gather_limit(c, o, &fg))))
+        return st;
+    if (r0 && mkdir(tmp, 0777) != 0) st = vp_error_set(VP_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
+    if ((st = vp_petsc_agree(st))) return st;
     double tw[4] = {0, 0, 0, 0}, t0 = vp_time_now(), c0 = vp_fd_cpu_now(); /* wall, wall, cpu, cpu */
     snprintf(path, sizeof path, "%s/regions.csv", tmp);
-    vp_grid fg;
-    if ((st = write_regions_csv(sol, path))) goto fail;
-    if ((st = write_fields(sol, o, tmp, &fg))) goto fail;
+    if (r0 && !(st = write_regions_csv(sol, path))) st = write_fields(sol, o, tmp, &fg, flo);
+    if ((st = vp_petsc_agree(st))) goto fail;
+    if (o->hdf5 && o->fields) {
+        snprintf(path, sizeof path, "%s/fields.h5", tmp);
+        if ((st = vp_petsc_write_fields_h5(sol, &fg, flo, o->fields, path))) goto fail;
+    }
     tw[0] = vp_time_now() - t0, tw[2] = vp_fd_cpu_now() - c0;
     t0 = vp_time_now(), c0 = vp_fd_cpu_now();
-    if (o->png && (st = vp_solve_figures(sol, tmp))) goto fail;
+    if (r0 && o->png) st = vp_solve_figures(sol, tmp);
+    if ((st = vp_petsc_agree(st))) goto fail;
     tw[1] = vp_time_now() - t0, tw[3] = vp_fd_cpu_now() - c0;
+    if (!r0) return vp_petsc_agree(VP_OK); /* rank 0's results.json and rename */
     snprintf(path, sizeof path, "%s/results.json", tmp);
-    if ((st = write_results_json(sol, v, c, o, path, tw, &fg))) goto fail;
+    if ((st = write_results_json(sol, v, c, o, path, tw, &fg))) goto fail_r0;
     /* into place: an earlier output is moved aside first and removed after */
     int had_old = stat(out_dir, &sb) == 0;
     if (had_old && rename(out_dir, old) != 0) {
         st = vp_error_set(VP_ERR_IO, "%s: cannot replace: %s", out_dir, strerror(errno));
-        goto fail;
+        goto fail_r0;
     }
     if (rename(tmp, out_dir) != 0) {
         st = vp_error_set(VP_ERR_IO, "%s: cannot create: %s", out_dir, strerror(errno));
         if (had_old) rename(old, out_dir);
-        goto fail;
+        goto fail_r0;
     }
     if (had_old) rm_tree(old);
     vp_log_debug("solve: wrote %s (fields %.2f s, figures %.2f s)", out_dir, tw[0], tw[1]);
-    return VP_OK;
+    return vp_petsc_agree(VP_OK);
 fail:
-    rm_tree(tmp);
+    if (r0) rm_tree(tmp);
     return st;
+fail_r0: /* after the others' last step: they learn it here */
+    rm_tree(tmp);
+    return vp_petsc_agree(st);
 }

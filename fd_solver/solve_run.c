@@ -13,6 +13,7 @@
 #include "vp_face_geom.h"
 #include "vp_log.h"
 #include "vp_petsc.h"
+#include "vp_petsc_out.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
  * saline row of the pads. */
@@ -263,13 +264,29 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
     return VP_OK;
 }
 
+/* Several ranks: 1 when electrode face cell `cell` lies in this rank's box of the grid
+ * (vp_petsc_rank_box), whose faces it sums before the sums are reduced; one rank sums all. */
+static int face_mine(const vp_solution *sol, size_t cell)
+{
+    if (vp_petsc_size() == 1) return 1;
+    const vp_grid *g = &sol->dom.grid;
+    const int n[3] = {g->nx, g->ny, g->nz};
+    const int q[3] = {(int)(cell % (size_t)g->nx), (int)(cell / (size_t)g->nx % (size_t)g->ny),
+                      (int)(cell / ((size_t)g->nx * g->ny))};
+    int lo[3], hi[3];
+    vp_petsc_rank_box(n, lo, hi);
+    return q[0] >= lo[0] && q[1] >= lo[1] && q[2] >= lo[2] && q[0] < hi[0] && q[1] < hi[1] && q[2] < hi[2];
+}
+
 /* Current into the body from electrode e (voltage BC, electrode at volts). */
 static double electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *phi)
 {
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[sol->el[e].outer_x[i]]);
+        if (face_mine(sol, p->outer[i].cell))
+            I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - phi[sol->el[e].outer_x[i]]);
+    if (vp_petsc_size() > 1) vp_petsc_sum(&I, 1);
     return I;
 }
 
@@ -288,8 +305,9 @@ static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_i
         const vp_bc_face *f = &p->outer[i];
         double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
         double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
-        s += fa * (phi[sol->el[e].outer_x[i]] + drop);
+        if (face_mine(sol, f->cell)) s += fa * (phi[sol->el[e].outer_x[i]] + drop);
     }
+    if (vp_petsc_size() > 1) vp_petsc_sum(&s, 1);
     return s / a;
 }
 
@@ -639,12 +657,14 @@ vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
 vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 {
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    vp_status st = vp_solve_power(sol);
+    /* several ranks: each its own box of the grid, the sums reduced (vp_petsc_out.h) */
+    const int dist = vp_petsc_size() > 1;
+    vp_status st = dist ? vp_petsc_power(sol) : vp_solve_power(sol);
     sol->times.t_fields = vp_time_now() - t1;
     sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
-    if (!st) st = vp_solve_metrics(sol, v);
+    if (!st) st = dist ? vp_petsc_metrics(sol, v) : vp_solve_metrics(sol, v);
     sol->times.t_metrics = vp_time_now() - t1;
     sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
     return st;

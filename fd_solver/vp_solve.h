@@ -206,6 +206,7 @@ typedef struct {
     unsigned fields;   /* VP_OUT_* bits; 0: metrics only */
     int nifti;         /* 0: none, 1: .nii.gz (zlib level 1), 2: .nii */
     int vdb;           /* also fields.vdb (active voxels only) */
+    int hdf5;          /* also fields.h5, written by every rank in parallel (--backend petsc) */
     vp_crop crop;
 } vp_solve_output_opts;
 /* Defaults: png, VP_OUT_DEFAULT as .nii.gz, no .vdb, cropped to the body. */
