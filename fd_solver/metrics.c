@@ -1,7 +1,9 @@
 /* Tissue and region metrics of a solution: volume, the study's average vertical and horizontal
  * current densities (Eq. 5.1: Jz_avg = mean |Jz|, Jxy_avg = mean sqrt(Jx^2 + Jy^2)), mean |E|
  * and |J|, and for grey matter the |E| percentiles and focality as SimNIBS reports them (volume
- * above 50% and 75% of the 99.9th percentile). */
+ * above 50% and 75% of the 99.9th percentile). One box of the grid at a time
+ * (vp_solve_metrics_box, fd_solver/vp_metrics_box.h): the native solver's box is the whole grid,
+ * a PETSc rank's its own part, whose sums and order statistics the caller's reduction joins. */
 #include "vp_metrics_box.h"
 #include "vp_regions.h"
 #include "vp_solve.h"
@@ -198,7 +200,7 @@ vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_me
     /* grey matter |E|: percentiles and focality */
     mt->have_gm = 0;
     if (ngm_all > 0) {
-        if (!red->sum) qsort(egm, ngm, sizeof *egm, cmp_float);
+        if (red->kth == kth_sorted) qsort(egm, ngm, sizeof *egm, cmp_float); /* one box: sorted, then read */
         mt->have_gm = 1;
         mt->gm_cells = ngm_all;
         mt->gm_p95 = percentile_kth(red, egm, ngm, ngm_all, 95);

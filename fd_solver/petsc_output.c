@@ -62,6 +62,9 @@ static PetscErrorCode write_h5(const vp_solution *sol, const vp_grid *fg, const 
     free(buf);
     vp_field_rows_free(fr);
     PetscCall(PetscViewerHDF5Open(PETSC_COMM_WORLD, path, FILE_MODE_WRITE, &vw));
+    /* float32 on disk, as the NIfTI files (the fields are float32 values), in collective MPI-IO */
+    PetscCall(PetscViewerHDF5SetSPOutput(vw, PETSC_TRUE));
+    PetscCall(PetscViewerHDF5SetCollective(vw, PETSC_TRUE));
     for (int f = 0; f < 4; f++) {
         if (!vec[f]) continue;
         PetscCall(VecRestoreArray(vec[f], &arr[f]));

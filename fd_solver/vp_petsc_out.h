@@ -30,7 +30,7 @@ void vp_petsc_bcast_long(long *x);
 
 /* The fields VP_OUT_* `fields` of the field box (grid fg, whose cell (0,0,0) is domain cell lo)
  * into the HDF5 file path with PETSc's HDF5 viewer, each rank writing its part of a DMDA over
- * the box: datasets /phi, /magE (nz, ny, nx) and /E, /J (nz, ny, nx, 3), float64, NaN outside
+ * the box: datasets /phi, /magE (nz, ny, nx) and /E, /J (nz, ny, nx, 3), float32, NaN outside
  * the solve, with attributes units; the root group has the grid (dims, origin_mm, spacing_mm,
  * the voxel-to-RAS-mm affine). */
 vp_status vp_petsc_write_fields_h5(const vp_solution *sol, const vp_grid *fg, const int lo[3], unsigned fields,

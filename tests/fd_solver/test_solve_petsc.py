@@ -18,7 +18,7 @@ import sys
 import nibabel as nib
 import numpy as np
 
-from vptest import VP_BIN, check, done, skip, vp
+from vptest import VP_BIN, check, done, need_module, skip, vp
 
 MPIEXEC = sys.argv[1]
 if os.environ.get("VP_SANITIZED") == "1":
@@ -138,4 +138,144 @@ err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"electrode off the body: exit {r.returncode}")
 check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the body: one error line, got {err}")
 check(not os.path.exists("bad"), "electrode off the body: no output folder")
+
+# ---- the output side: metrics reduced over the ranks (each its own box of the grid), the
+# grey-matter percentiles by the distributed selection (judged by numpy on the run's own E.nii),
+# fields.h5 written by every rank (read with h5py), the NIfTI limit, a rank killed mid-solve ----
+h5py = need_module("h5py", "python3-h5py")
+
+
+def gm_percentiles(run, labels_nii):
+    """The grey-matter |E| percentiles and focality of a run, recomputed with numpy from its E.nii
+    and the labels (a NIfTI without geometry: the solve's cells carry its labels): the judge of the
+    distributed selection, which must pick the same voxel values."""
+    res = json.load(open(f"{run}/results.json"))
+    gm_id = next(t["id"] for t in res["tissues"] if t["name"] == "grey_matter")
+    img = nib.load(labels_nii)
+    lab = np.asarray(img.dataobj)
+    e = np.asarray(nib.load(f"{run}/E.nii").dataobj, dtype=np.float32)
+    e = e.reshape(e.shape[0], e.shape[1], e.shape[2], 3)
+    origin = np.asarray(res["input"]["fields"]["origin_mm"])
+    off = np.rint((origin - img.affine[:3, 3]) / np.diag(img.affine)[:3]).astype(int)
+    sub = np.zeros(e.shape[:3], dtype=lab.dtype)  # the labels on the field box (outside the file: air)
+    src = [slice(max(o, 0), min(o + n, m)) for o, n, m in zip(off, e.shape[:3], lab.shape)]
+    dst = [slice(s.start - o, s.stop - o) for s, o in zip(src, off)]
+    sub[tuple(dst)] = lab[tuple(src)]
+    m = sub == gm_id
+    ed = e[m].astype(np.float64)
+    em = np.sqrt(ed[:, 0] * ed[:, 0] + ed[:, 1] * ed[:, 1] + ed[:, 2] * ed[:, 2])
+    em = np.where(np.isfinite(em), em, 0).astype(np.float32)
+    x = np.sort(em)
+    n = len(x)
+
+    def pct(p):
+        pos = p / 100.0 * (n - 1)
+        i = int(np.floor(pos))
+        if i >= n - 1:
+            return float(x[n - 1])
+        f = pos - i
+        return (1 - f) * float(x[i]) + f * float(x[i + 1])
+
+    vox_ml = abs(np.linalg.det(img.affine[:3, :3])) * 1e-3
+    p999 = pct(99.9)
+    return res["grey_matter"], {"voxels": n, "E_p95_V_per_m": pct(95), "E_p99_V_per_m": pct(99), "E_p99_9_V_per_m": p999,
+                                "focality_50pct_mL": int(np.sum(x >= 0.5 * p999)) * vox_ml,
+                                "focality_75pct_mL": int(np.sum(x >= 0.75 * p999)) * vox_ml}
+
+
+ALL = ["--tol", "1e-10", "--max-iter", "1000", "--no-png", "--fields", "phi,E,J,magE"]
+vp("convert", "h4.vdb", "h4.nii")
+vp("solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2", *ALL, "--fields-format", "nii", "--output", "out_native")
+for n in (2, 4):  # 4 ranks: the grid split along two axes (vp_petsc_rank_box)
+    run = f"out_petsc{n}"
+    mpi(n, "solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2", *ALL, "--fields-format", "nii,hdf5",
+        "--backend", "petsc", "--output", run)
+    compare("out_native", run, f"output side ({n} ranks)")
+    for r in ("out_native", run):
+        got, want = gm_percentiles(r, "h4.nii")
+        check(got["voxels"] == want["voxels"], f"{r}: grey matter voxels {got['voxels']} vs {want['voxels']}")
+        for k, w in want.items():
+            check(abs(got[k] - w) <= 1e-12 * abs(w), f"{r}: grey matter {k} {got[k]!r} vs numpy's {w!r}")
+    # power and S of every tissue, reduced over the ranks, against the native pass
+    a, b = json.load(open("out_native/results.json")), json.load(open(f"{run}/results.json"))
+    check(rel(b["power_W"], a["power_W"]) <= 1e-6, f"{n} ranks: power {b['power_W']} vs {a['power_W']}")
+    ta = {t["name"]: t for t in a["tissues"]}
+    for t in b["tissues"]:
+        for k in ("voxels", "volume_mL"):
+            check(t[k] == ta[t["name"]][k], f"{n} ranks: {t['name']} {k} {t[k]} vs {ta[t['name']][k]}")
+        if t.get("power_W") is not None and ta[t["name"]].get("power_W"):
+            check(abs(t["power_W"] - ta[t["name"]]["power_W"]) <= 1e-6 * a["power_W"], f"{n} ranks: {t['name']} power")
+    for ra, rb in zip(a["regions"], b["regions"]):
+        check(ra["voxels"] == rb["voxels"], f"{n} ranks: region {ra['name']} voxels {rb['voxels']} vs {ra['voxels']}")
+        for k in ("E_mean_V_per_m", "J_mean_A_per_m2"):
+            check(rel(rb[k], ra[k]) <= 1e-6, f"{n} ranks: region {ra['name']} {k} {rb[k]} vs {ra[k]}")
+    csv_a = open("out_native/regions.csv").read().splitlines()
+    csv_b = open(f"{run}/regions.csv").read().splitlines()
+    check(len(csv_a) == len(csv_b) and csv_a[0] == csv_b[0], f"{n} ranks: regions.csv rows")
+    for la, lb in zip(csv_a[1:], csv_b[1:]):
+        fa, fb = la.split(","), lb.split(",")
+        check(fa[:3] == fb[:3], f"{n} ranks: regions.csv {fa[:3]} vs {fb[:3]}")
+        for x, y in zip(fa[3:], fb[3:]):
+            check(abs(float(x) - float(y)) <= 1e-5 * max(abs(float(y)), 1e-30), f"{n} ranks: regions.csv {x} vs {y}")
+    # fields.h5, written by every rank, read with h5py: the same values as this run's NIfTI (each
+    # rank's part in its place), the native run's within the solvers' agreement, the grid as attributes
+    check("fields.h5" in b["input"]["fields"]["files"], f"{n} ranks: results.json lists fields.h5")
+    with h5py.File(f"{run}/fields.h5", "r") as f:
+        aff = np.array([float(v) for v in f.attrs["affine_voxel_to_ras_mm"].split()]).reshape(4, 4)
+        nat = nib.load("out_native/phi.nii")
+        check(np.allclose(aff, nat.affine, rtol=0, atol=1e-9), f"{n} ranks: fields.h5 affine {aff} vs NIfTI {nat.affine}")
+        check([int(f.attrs[k]) for k in ("nx", "ny", "nz")] == list(nat.shape[:3]), f"{n} ranks: fields.h5 dims")
+        for name, units in (("phi", "V"), ("E", "V/m"), ("J", "A/m^2"), ("magE", "V/m")):
+            h = np.asarray(f[name])  # [k][j][i](, component)
+            own = np.asarray(nib.load(f"{run}/{name}.nii").dataobj, dtype=np.float64)
+            own = own.reshape(own.shape[0], own.shape[1], own.shape[2], -1)
+            hh = np.moveaxis(h.reshape(h.shape[0], h.shape[1], h.shape[2], -1), (0, 1, 2), (2, 1, 0))
+            check(hh.shape == own.shape, f"{n} ranks: fields.h5 {name} shape {h.shape} vs NIfTI {own.shape}")
+            if hh.shape == own.shape:
+                check(np.array_equal(hh, own, equal_nan=True), f"{n} ranks: fields.h5 {name} differs from the NIfTI")
+                ref = np.asarray(nib.load(f"out_native/{name}.nii").dataobj, dtype=np.float64).reshape(own.shape)
+                m = np.isfinite(ref)
+                check(np.array_equal(m, np.isfinite(hh)), f"{n} ranks: fields.h5 {name} defined where the native is")
+                err = np.linalg.norm(hh[m] - ref[m]) / np.linalg.norm(ref[m])
+                check(err <= 1e-5, f"{n} ranks: fields.h5 {name} vs native: {err:.2e} in the L2 norm")
+            u = f[name].attrs["units"]
+            u = u.decode() if isinstance(u, bytes) else str(u)
+            check(u == units, f"{n} ranks: {name} units {u!r}")
+
+# NIfTI under --backend petsc only while rank 0 may hold a whole field: a one-line error naming hdf5, no output
+env_small = dict(ENV, VP_PETSC_GATHER_MAX_BYTES="1000")
+r = subprocess.run([MPIEXEC, "--oversubscribe", "-n", "2", VP_BIN, "solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2",
+                    *ALL, "--fields-format", "nii", "--backend", "petsc", "--output", "big"],
+                   capture_output=True, text=True, env=env_small, timeout=600)
+err = r.stderr.strip().splitlines()
+check(r.returncode != 0, f"NIfTI over the limit: exit {r.returncode}")
+check(len([l for l in err if "hdf5" in l]) == 1, f"NIfTI over the limit: one line naming hdf5, got {err}")
+check(not os.path.exists("big"), "NIfTI over the limit: no output folder")
+# hdf5 alone is not held by that limit
+r = subprocess.run([MPIEXEC, "--oversubscribe", "-n", "2", VP_BIN, "solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2",
+                    *ALL, "--fields-format", "hdf5", "--backend", "petsc", "--output", "big_h5"],
+                   capture_output=True, text=True, env=env_small, timeout=600)
+check(r.returncode == 0 and os.path.exists("big_h5/fields.h5"), f"hdf5 over the NIfTI limit: {r.returncode} {r.stderr}")
+# hdf5 with the native solver: refused before the solve
+r = vp("solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2", "--fields-format", "hdf5", "--output", "nat_h5", ok=False)
+check(r.returncode != 0 and not os.path.exists("nat_h5"), "hdf5 with the native backend: refused, no output")
+
+# a rank killed mid-solve (test hook VP_TEST_KILL_RANK=rank:iteration): mpirun fails, nothing written
+for n, hook in ((2, "1:3"), (3, "2:2")):
+    r = subprocess.run([MPIEXEC, "--oversubscribe", "-n", str(n), VP_BIN, "solve", "h4.nii", "--anode", "C3", "--cathode",
+                        "Fp2", *ALL, "--fields-format", "hdf5", "--backend", "petsc", "--output", "killed"],
+                       capture_output=True, text=True, env=dict(ENV, VP_TEST_KILL_RANK=hook), timeout=600)
+    check(r.returncode != 0, f"rank killed ({hook}): mpirun exit {r.returncode}")
+    check(not os.path.exists("killed") and not os.path.exists("killed/results.json"), f"rank killed ({hook}): no output")
+    check(not [p for p in os.listdir(".") if p.startswith(".vp-tmp-")], f"rank killed ({hook}): no temporary folder left")
+# a missing labels file and an electrode off the body with 3 ranks: every rank ends (no hang), one line
+for args, what in ((["missing.nii"], "missing.nii"), (["s4.vdb", "--anode", "0,0,108"], "off the body")):
+    el = [] if "--anode" in args else ["--anode", "C3"]
+    r = subprocess.run([MPIEXEC, "--oversubscribe", "-n", "3", VP_BIN, "solve", *args, *el, "--cathode", "Fp2",
+                        "--backend", "petsc", "--fields-format", "hdf5", "--output", "bad3"],
+                       capture_output=True, text=True, env=ENV, timeout=300)
+    err = [l for l in r.stderr.splitlines() if l.startswith("voxphantom")]  # ours, not mpirun's
+    check(r.returncode != 0, f"{what} (3 ranks): exit {r.returncode}")
+    check(len(err) == 1 and what in err[0], f"{what} (3 ranks): one error line, got {err}")
+    check(not os.path.exists("bad3"), f"{what} (3 ranks): no output folder")
 done()
