@@ -14,8 +14,9 @@
 extern "C" {
 #endif
 
-/* This rank's box of a grid of n cells: the grid split into MPI_Dims_create's ranks per axis,
- * near-equal parts, rank r at (r % p0, r / p0 % p1, r / (p0 p1)); the whole grid on one rank. */
+/* This rank's box of a grid of n cells (lo .. hi - 1): MPI_Dims_create's factors of the ranks,
+ * the largest on the longest axis, q[a] near-equal parts along axis a, rank r at
+ * (r % q0, r / q0 % q1, r / (q0 q1)); the whole grid on one rank. */
 void vp_petsc_rank_box(const int n[3], int lo[3], int hi[3]);
 /* The power pass and the metrics (vp_solve_finish's two stages) with each rank on its box of
  * the domain grid and the sums, counts and grey-matter percentiles (an exact distributed
