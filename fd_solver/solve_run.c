@@ -14,6 +14,7 @@
 #include "vp_log.h"
 #include "vp_petsc.h"
 #include "solve_box.h"
+#include "vp_petsc_out.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
  * saline row of the pads. */
@@ -727,12 +728,14 @@ vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
 vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 {
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    vp_status st = vp_solve_power(sol);
+    /* several ranks: each its own box of the grid, the sums reduced (vp_petsc_out.h) */
+    const int dist = vp_petsc_size() > 1;
+    vp_status st = dist ? vp_petsc_power(sol) : vp_solve_power(sol);
     sol->times.t_fields = vp_time_now() - t1;
     sol->cpu.t_fields = vp_fd_cpu_now() - c1;
     t1 = vp_time_now();
     c1 = vp_fd_cpu_now();
-    if (!st) st = vp_solve_metrics(sol, v);
+    if (!st) st = dist ? vp_petsc_metrics(sol, v) : vp_solve_metrics(sol, v);
     sol->times.t_metrics = vp_time_now() - t1;
     sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
     return st;
@@ -741,8 +744,8 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 /* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system for the solves
  * (each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, and the whole
  * system and the potential gathered in its storage order are made for the field and metric code:
- * on rank 0, which writes the outputs, or on every rank when `all` (the sensitivity re-solves
- * need every rank's metrics). */
+ * on rank 0, or on every rank when `all` (the metrics are reduced over every rank's box, and the
+ * sensitivity re-solves need them on every rank). */
 static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int all)
 {
     double *V = calloc((size_t)sol->n_el, sizeof(double));
@@ -775,9 +778,9 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     vp_status st = vp_solve_prepare(v, c, sol);
     if (st) return st;
     if (c->backend == VP_BACKEND_PETSC) {
-        /* rank 0 alone computes the fields and metrics (every rank for the sensitivity re-solves) */
-        if ((st = petsc_currents(sol, c, c->check_sensitivity))) goto fail;
-        if ((c->check_sensitivity || vp_petsc_rank() == 0) && (st = vp_solve_finish(sol, v))) goto fail;
+        /* every rank computes the fields and metrics of its own box of the grid, reduced over
+         * the ranks (vp_solve_finish, vp_petsc_out.h), from the gathered whole arrays */
+        if ((st = petsc_currents(sol, c, 1)) || (st = vp_solve_finish(sol, v))) goto fail;
     } else if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v)))
         goto fail;
     if (c->check_sensitivity) {

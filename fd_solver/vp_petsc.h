@@ -18,8 +18,9 @@
  * cells (a PETSc Vec in the operator's layout: NAN outside the solve). vp_petsc_values reads the
  * potential at a few cells on every rank (electrode faces), vp_petsc_combine superposes slots,
  * vp_petsc_gather copies a slot into the storage order of a whole-grid system on rank 0 (or on
- * every rank): the existing field and metric code runs on that gathered potential. Only rank 0
- * writes outputs and prints. */
+ * every rank): the field and metric code runs on that gathered potential, each rank on its own
+ * box with the sums reduced (vp_petsc_out.h). Rank 0 alone prints and writes results.json,
+ * regions.csv, figures and NIfTI/.vdb fields; every rank writes its part of fields.h5. */
 #ifndef VP_PETSC_H
 #define VP_PETSC_H
 
