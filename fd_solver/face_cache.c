@@ -5,9 +5,11 @@
  * conductivities changed. Most faces lie inside one tissue: they keep 2 bits; the others keep a
  * record: their pieces, and a cut face between two tissues its donor geometry (made once here,
  * however many faces ask), a face that may receive its directions and the body beside air.
- * Cells are those of each row of the box from its first to its last conducting cell. The build
- * reads each cell's field values once for the three faces it starts and the next cell's along
- * the row. */
+ * Cells are those of each row of the box from its first to its last conducting cell; the
+ * records follow the cells' order, so a cell finds its first record from the one of its group
+ * of GROUP cells and the flags before it in the group (4 bytes per GROUP cells instead of 4 per
+ * cell). The build reads each cell's field values once for the three faces it starts and the
+ * next cell's along the row. */
 #include "face_geom_internal.h"
 
 #include <omp.h>
@@ -24,13 +26,20 @@ static inline int has_slot(unsigned kind) { return kind >= F_REC; }
 typedef struct {
     uint32_t p0;    /* first piece in the pool */
     uint32_t w0;    /* first entry in wpool: a donor's dual-cell fractions (n > 1), a receiver's lin (n = 1) */
-    float aperture;
     float coef;     /* a donor's vp_fg_donor.coef */
-    uint16_t n;
+    uint8_t n;      /* pieces (at most VP_GEOM_MAX_PIECES) */
     uint8_t nw;     /* entries at w0 */
     uint8_t code;   /* n > 1: DONOR_VALID | t << 1 | (sign > 0) << 3; n = 1: 2 bits per direction q, 1 + qc of
                        the donor there, 0 none (during the build: 1 for a candidate) */
+    uint8_t ap;     /* aperture times AP_DEN: the aperture is a count of the face's samples over their number */
 } face_rec;
+
+#define AP_DEN (VP_FACE_SAMPLES * VP_FACE_SAMPLES)
+_Static_assert(AP_DEN <= 255 && VP_GEOM_MAX_PIECES <= 255, "face_rec's aperture and piece count are bytes");
+static inline float rec_aperture(const face_rec *r) { return (float)r->ap / AP_DEN; }
+
+/* cells per entry of the group index */
+#define GROUP 8
 
 enum { DONOR_VALID = 1 };
 
@@ -39,9 +48,10 @@ struct vp_face_cache {
     const vp_geometry *geo;
     int ny, nz;
     int *i0;           /* per row r = j + ny k: its first kept cell */
-    size_t *off;       /* per row: index of that cell in flag and idx; off[nrow] = all kept cells */
+    size_t *off;       /* per row: index of that cell in flag; off[nrow] = all kept cells */
     uint8_t *flag;     /* per kept cell: 2 bits per axis (F_*) */
-    uint32_t *idx;     /* per kept cell: its first record (then one per F_REC axis, in axis order) */
+    uint32_t *gidx;    /* per GROUP kept cells: the first record of the group's cells (a cell's records
+                          follow those of the cells before it, one per slot axis, in axis order) */
     face_rec *rec;
     vp_geom_piece *piece;
     vp_geom_piece *wpool;
@@ -49,6 +59,25 @@ struct vp_face_cache {
 };
 
 static inline int conducts(const float *sig, uint16_t t) { return sig[t] > 0; }
+
+/* record slots of a cell's flag byte (an F_REC or F_HELD face holds one) */
+static inline uint32_t nslot(unsigned f) { return (uint32_t)(has_slot(f & 3u) + has_slot(f >> 2 & 3u) + has_slot(f >> 4 & 3u)); }
+
+/* The first record of kept cell x: its group's, then the slots of the cells before it there. */
+static inline uint32_t first_rec(const vp_face_cache *c, size_t x)
+{
+    uint32_t q = c->gidx[x / GROUP];
+    for (size_t y = x - x % GROUP; y < x; y++) q += nslot(c->flag[y]);
+    return q;
+}
+
+/* The record of the face along axis of kept cell x with flag f (F_REC or F_HELD there). */
+static inline uint32_t rec_index(const vp_face_cache *c, size_t x, unsigned f, int axis)
+{
+    uint32_t q = first_rec(c, x);
+    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
+    return q;
+}
 
 typedef struct { /* one thread's records while building */
     face_rec *rec;
@@ -79,8 +108,10 @@ static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8
         grow((void **)&p->piece, &p->cappiece, p->npiece, (size_t)c->n, sizeof *p->piece, 16384) ||
         grow((void **)&p->w, &p->capw, p->nw, (size_t)nw, sizeof *p->w, 4096))
         return -1;
-    p->rec[p->nrec++] = (face_rec){(uint32_t)p->npiece, (uint32_t)p->nw, c->aperture, dg ? dg->coef : 0.0f,
-                                   (uint16_t)c->n, (uint8_t)nw, code};
+    const int ap = (int)(c->aperture * AP_DEN + 0.5f);
+    if (rec_aperture(&(face_rec){.ap = (uint8_t)ap}) != c->aperture || ap < 1 || ap > AP_DEN) return -1; /* cannot happen */
+    p->rec[p->nrec++] = (face_rec){(uint32_t)p->npiece, (uint32_t)p->nw, dg ? dg->coef : 0.0f, (uint8_t)c->n, (uint8_t)nw,
+                                   code, (uint8_t)ap};
     memcpy(p->piece + p->npiece, c->p, (size_t)c->n * sizeof *c->p);
     p->npiece += (size_t)c->n;
     if (nw) memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w); /* p->w stays NULL until one has a list */
@@ -99,22 +130,20 @@ static const face_rec *rec_of(const vp_face_cache *c, int i, int j, int k, int a
     const size_t x = c->off[r] + (size_t)rel;
     const unsigned f = c->flag[x];
     if (((f >> (2 * axis)) & 3u) != F_REC) return NULL;
-    uint32_t q = c->idx[x];
-    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
-    return &c->rec[q];
+    return &c->rec[rec_index(c, x, f, axis)];
 }
 
 void vp_face_cache_free(vp_face_cache *c)
 {
     if (!c) return;
-    free(c->i0), free(c->off), free(c->flag), free(c->idx), free(c->rec), free(c->piece), free(c->wpool);
+    free(c->i0), free(c->off), free(c->flag), free(c->gidx), free(c->rec), free(c->piece), free(c->wpool);
     free(c);
 }
 
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
  * there, the donor geometry of the cut ones between two tissues, the candidate directions and
  * lin of the ones that may receive. */
-static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p)
+static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc, uint32_t *rcnt)
 {
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
@@ -124,13 +153,13 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
     vp_fg_vals buf[2], vq;
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
     cur->have = 0;
+    const size_t first = p->nrec;
     for (size_t t = 0; t < len && !p->fail; t++) {
         const int i = c->i0[r] + (int)t;
         const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
         const uint16_t lc = d->labels[cell];
         nxt->have = 0;
         uint8_t f = 0;
-        c->idx[x] = (uint32_t)p->nrec; /* made global after the pass */
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
             int n[3] = {i, j, k};
             n[axis]++;
@@ -162,17 +191,18 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
         vp_fg_vals *sw = cur;
         cur = nxt, nxt = sw;
     }
+    rloc[r] = (uint32_t)first, rcnt[r] = (uint32_t)(p->nrec - first); /* the pool's records of the row */
 }
 
 /* Pass 2 over row r: each candidate direction of a receiving face becomes 1 + the qc under
  * which the cut face there gives to it, or 0 where it never does. */
-static void resolve_row(vp_face_cache *c, size_t r)
+static void resolve_row(vp_face_cache *c, size_t r, uint32_t q)
 {
     const vp_grid *g = &c->dom->grid;
     const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
     for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
         const unsigned f = c->flag[x];
-        uint32_t q = c->idx[x];
+        const uint32_t next = q + nslot(f);
         const int i = c->i0[r] + (int)(x - c->off[r]);
         for (int axis = 0; axis < 3; axis++) {
             if (((f >> (2 * axis)) & 3u) != F_REC) continue;
@@ -191,28 +221,30 @@ static void resolve_row(vp_face_cache *c, size_t r)
             }
             fr->code = code;
         }
+        q = next;
     }
 }
 
 /* Pass 3 over row r (after pass 2 everywhere: it reads other rows' flags): a receiving face
  * left with nothing is a plain face of its cell's tissue (F_HELD keeps its record slot). */
-static void demote_row(vp_face_cache *c, size_t r)
+static void demote_row(vp_face_cache *c, size_t r, uint32_t q)
 {
     const vp_grid *g = &c->dom->grid;
     const uint16_t *lab = c->dom->labels;
     const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
     for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
         const unsigned f = c->flag[x];
-        uint32_t q = c->idx[x];
+        const uint32_t next = q + nslot(f);
         const int i = c->i0[r] + (int)(x - c->off[r]);
         for (int axis = 0; axis < 3; axis++) {
             if (((f >> (2 * axis)) & 3u) != F_REC) continue;
             const face_rec *fr = &c->rec[q++];
             const vp_geom_piece *p0 = c->piece + fr->p0;
-            if (fr->n == 1 && !fr->code && !fr->nw && fr->aperture == 1.0f && p0->len == 1.0f &&
+            if (fr->n == 1 && !fr->code && !fr->nw && fr->ap == AP_DEN && p0->len == 1.0f &&
                 p0->tissue == lab[vp_grid_index(g, i, j, k)])
                 c->flag[x] = (uint8_t)(c->flag[x] | F_HELD << (2 * axis));
         }
+        q = next;
     }
 }
 
@@ -235,7 +267,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     c->dom = d, c->geo = m.geo, c->ny = g->ny, c->nz = g->nz;
     for (int t = 0; t < 65536; t++)
         if (conducts(sig, (uint16_t)t)) c->conducts[t >> 3] |= (uint8_t)(1u << (t & 7));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 256)
     for (size_t r = 0; r < nrow; r++) {
         const uint16_t *lab = d->labels + r * (size_t)g->nx;
         int a = 0, b = g->nx - 1;
@@ -245,10 +277,13 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         c->off[r + 1] = b >= a ? (size_t)(b - a + 1) : 0;
     }
     for (size_t r = 0; r < nrow; r++) c->off[r + 1] += c->off[r];
-    const size_t ncell = c->off[nrow];
+    const size_t ncell = c->off[nrow], ngroup = ncell / GROUP + 1;
     c->flag = calloc(ncell ? ncell : 1, 1);
-    c->idx = calloc(ncell ? ncell : 1, sizeof *c->idx);
-    if (!c->flag || !c->idx) {
+    c->gidx = malloc(ngroup * sizeof *c->gidx);
+    uint32_t *rloc = malloc((nrow ? nrow : 1) * sizeof *rloc), *rcnt = calloc(nrow ? nrow : 1, sizeof *rcnt);
+    size_t *rglob = malloc((nrow + 1) * sizeof *rglob);
+    if (!c->flag || !c->gidx || !rloc || !rcnt || !rglob) {
+        free(rloc), free(rcnt), free(rglob);
         st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache (%zu cells)", ncell);
         goto fail;
     }
@@ -258,17 +293,21 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
-            if (!p->fail) build_row(&m, c, r, p);
+            if (!p->fail) build_row(&m, c, r, p, rloc, rcnt);
         }
     }
-    size_t nrec = 0, npiece = 0, nw = 0;
-    size_t *rbase = calloc((size_t)nth * 3, sizeof *rbase);
+    size_t npiece = 0, nw = 0;
+    size_t *rbase = calloc((size_t)nth * 2, sizeof *rbase);
     for (int t = 0; t < nth; t++) st = st ? st : pl[t].fail ? vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache") : VP_OK;
     if (!st && !rbase) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     for (int t = 0; !st && t < nth; t++) {
-        rbase[3 * t] = nrec, rbase[3 * t + 1] = npiece, rbase[3 * t + 2] = nw;
-        nrec += pl[t].nrec, npiece += pl[t].npiece, nw += pl[t].nw;
+        rbase[2 * t] = npiece, rbase[2 * t + 1] = nw;
+        npiece += pl[t].npiece, nw += pl[t].nw;
     }
+    /* the records in the cells' order: row after row, each row's from its thread's pool */
+    rglob[0] = 0;
+    for (size_t r = 0; r < nrow; r++) rglob[r + 1] = rglob[r] + rcnt[r];
+    const size_t nrec = rglob[nrow];
     if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX || nw >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
     if (!st) {
         c->rec = malloc((nrec ? nrec : 1) * sizeof *c->rec);
@@ -276,26 +315,37 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         c->wpool = malloc((nw ? nw : 1) * sizeof *c->wpool);
         if (!c->rec || !c->piece || !c->wpool) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     }
-    for (int t = 0; !st && t < nth; t++) {
-        for (size_t q = 0; q < pl[t].nrec; q++) {
-            face_rec r = pl[t].rec[q];
-            r.p0 += (uint32_t)rbase[3 * t + 1];
-            r.w0 += (uint32_t)rbase[3 * t + 2];
-            c->rec[rbase[3 * t] + q] = r;
-        }
-        if (pl[t].npiece) memcpy(c->piece + rbase[3 * t + 1], pl[t].piece, pl[t].npiece * sizeof *c->piece);
-        if (pl[t].nw) memcpy(c->wpool + rbase[3 * t + 2], pl[t].w, pl[t].nw * sizeof *c->wpool);
-    }
     if (!st) {
-#pragma omp parallel for schedule(static)
-        for (size_t r = 0; r < nrow; r++)
-            for (size_t x = c->off[r]; x < c->off[r + 1]; x++) c->idx[x] += (uint32_t)rbase[3 * row_t[r]];
+#pragma omp parallel for schedule(dynamic, 64)
+        for (size_t r = 0; r < nrow; r++) {
+            const int t = row_t[r];
+            const face_rec *src = pl[t].rec + rloc[r];
+            face_rec *dst = c->rec + rglob[r];
+            for (uint32_t q = 0; q < rcnt[r]; q++) {
+                face_rec x = src[q];
+                x.p0 += (uint32_t)rbase[2 * t], x.w0 += (uint32_t)rbase[2 * t + 1];
+                dst[q] = x;
+            }
+            /* the group index: each group's first cell lies in one row */
+            uint32_t q = (uint32_t)rglob[r];
+            for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
+                if (x % GROUP == 0) c->gidx[x / GROUP] = q;
+                q += nslot(c->flag[x]);
+            }
+        }
+        if (ncell % GROUP == 0) c->gidx[ncell / GROUP] = (uint32_t)nrec;
+        for (int t = 0; t < nth; t++) {
+            free(pl[t].rec), pl[t].rec = NULL; /* before the pieces' copies: less memory at once */
+            if (pl[t].npiece) memcpy(c->piece + rbase[2 * t], pl[t].piece, pl[t].npiece * sizeof *c->piece);
+            if (pl[t].nw) memcpy(c->wpool + rbase[2 * t + 1], pl[t].w, pl[t].nw * sizeof *c->wpool);
+            free(pl[t].piece), free(pl[t].w), pl[t].piece = pl[t].w = NULL;
+        }
 #pragma omp parallel for schedule(dynamic, 16)
-        for (size_t r = 0; r < nrow; r++) resolve_row(c, r);
+        for (size_t r = 0; r < nrow; r++) resolve_row(c, r, (uint32_t)rglob[r]);
 #pragma omp parallel for schedule(dynamic, 16)
-        for (size_t r = 0; r < nrow; r++) demote_row(c, r);
+        for (size_t r = 0; r < nrow; r++) demote_row(c, r, (uint32_t)rglob[r]);
     }
-    free(rbase);
+    free(rbase), free(rloc), free(rcnt), free(rglob);
     for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
     free(pl), free(row_t);
     if (st) {
@@ -303,7 +353,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         return st;
     }
     vp_log_debug("faces: %zu cells, %zu composed faces kept (%.1f MB)", ncell, nrec,
-                 (ncell * 5.0 + nrec * sizeof(face_rec) + (npiece + nw) * sizeof(vp_geom_piece)) / 1048576.0);
+                 (ncell + ngroup * 4.0 + nrec * sizeof(face_rec) + (npiece + nw) * sizeof(vp_geom_piece)) / 1048576.0);
     *out = c;
     return VP_OK;
 fail:
@@ -339,11 +389,9 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
         out->p[0] = (vp_geom_piece){lab[vp_grid_index(g, i, j, k)], 1.0f};
         return 1;
     }
-    uint32_t q = c->idx[x];
-    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
-    const face_rec *rc = &c->rec[q];
+    const face_rec *rc = &c->rec[rec_index(c, x, f, axis)];
     out->n = rc->n;
-    out->aperture = rc->aperture;
+    out->aperture = rec_aperture(rc);
     memcpy(out->p, c->piece + rc->p0, (size_t)rc->n * sizeof *out->p);
     if (rc->n != 1) return 1;
     out->nl = rc->nw;

@@ -187,8 +187,37 @@ static double frac_of(const vp_fd_system *s, int axis, size_t c, size_t r)
     return a < s->frow[r + 1] && s->frac_key[a] == key ? s->frac_val[a] : 0.5;
 }
 
+/* Conductivities of the box: an array per cell, or a table per label (then sigma is NULL). */
+typedef struct {
+    const float *sigma;
+    const uint16_t *labels;
+    const float *of_id;
+} box_sigma;
+
+static inline float sigma_at(const box_sigma *b, size_t c) { return b->sigma ? b->sigma[c] : b->of_id[b->labels[c]]; }
+
+static vp_status system_create(vp_fd_system **out, const int n[3], const double h_m[3], const box_sigma *bs,
+                               vp_face_scheme scheme, const vp_fd_subvoxel *sv);
+
 vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h_m[3], const float *sigma,
                               vp_face_scheme scheme, const vp_fd_subvoxel *sv)
+{
+    const box_sigma bs = {sigma, NULL, NULL};
+    return system_create(out, n, h_m, &bs, scheme, sv);
+}
+
+vp_status vp_fd_system_create_labels(vp_fd_system **out, const int n[3], const double h_m[3], const uint16_t *labels,
+                                     const float *sigma_of_id, vp_face_scheme scheme, const vp_fd_subvoxel *sv)
+{
+    *out = NULL;
+    if (scheme == VP_FACES_SUBVOXEL && sv && !sv->face_g)
+        return vp_error_set(VP_ERR_INTERNAL, "solver: sub-voxel faces from labels need a box of conductivities");
+    const box_sigma bs = {NULL, labels, sigma_of_id};
+    return system_create(out, n, h_m, &bs, scheme, sv);
+}
+
+static vp_status system_create(vp_fd_system **out, const int n[3], const double h_m[3], const box_sigma *bs,
+                               vp_face_scheme scheme, const vp_fd_subvoxel *sv)
 {
     *out = NULL;
     for (int d = 0; d < 3; d++) {
@@ -206,12 +235,11 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
         return vp_error_set(VP_ERR_MEM, "solver: out of memory for a %dx%dx%d grid", n[0], n[1], n[2]);
     }
     size_t bad = (size_t)-1;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 64)
     for (size_t r = 0; r < nrow; r++) {
-        const float *row = sigma + r * n0;
         int a = -1, b = -1;
         for (size_t i = 0; i < n0; i++) {
-            float v = row[i];
+            float v = sigma_at(bs, r * n0 + i);
             if (!(v >= 0) || isinf(v)) {
 #pragma omp critical
                 if (r * n0 + i < bad) bad = r * n0 + i;
@@ -227,9 +255,9 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
     }
     if (bad != (size_t)-1) {
         free(ra), free(rb);
-        return vp_error_set(VP_ERR_ARG, "solver: conductivity %g S/m at cell (%zu,%zu,%zu) is %s", sigma[bad],
-                            bad % n0, (bad / n0) % n1, bad / (n0 * n1),
-                            isnan(sigma[bad]) ? "not a number" : "negative or infinite");
+        const float v = sigma_at(bs, bad);
+        return vp_error_set(VP_ERR_ARG, "solver: conductivity %g S/m at cell (%zu,%zu,%zu) is %s", v, bad % n0,
+                            (bad / n0) % n1, bad / (n0 * n1), isnan(v) ? "not a number" : "negative or infinite");
     }
     int lo[3] = {n[0], n[1], n[2]}, hi[3] = {-1, -1, -1};
     for (size_t r = 0; r < nrow; r++) {
@@ -287,9 +315,9 @@ vp_status vp_fd_system_create(vp_fd_system **out, const int n[3], const double h
         size_t len = L->off[r + 1] - L->off[r];
         size_t j = r % (size_t)m[1], k = r / (size_t)m[1];
         size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + j + n1 * ((size_t)lo[2] + k));
-        for (size_t t = 0; t < len; t++) s->sigma[L->off[r] + t] = sigma[f0 + t];
+        for (size_t t = 0; t < len; t++) s->sigma[L->off[r] + t] = sigma_at(bs, f0 + t);
     }
-    st = faces_build(s, n, sigma, sv, Aoh);
+    st = faces_build(s, n, bs->sigma, sv, Aoh);
     if (st) goto fail;
     size_t nact = 0;
 #pragma omp parallel for reduction(+ : nact)

@@ -73,6 +73,23 @@ static void geometry_tissues(vp_solution *sol)
     }
 }
 
+/* With -v -v: the resident and peak memory (MB, /proc/self/status) after a stage, to trace
+ * what sets the peak. */
+static void log_memory(const char *stage)
+{
+    if (vp_log_get_level() < VP_LOG_DEBUG) return;
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f) return;
+    char line[256];
+    long rss = -1, hwm = -1;
+    while (fgets(line, sizeof line, f)) {
+        if (!strncmp(line, "VmRSS:", 6)) rss = strtol(line + 6, NULL, 10);
+        if (!strncmp(line, "VmHWM:", 6)) hwm = strtol(line + 6, NULL, 10);
+    }
+    fclose(f);
+    vp_log_debug("solve: memory after %s: resident %.1f MB, peak %.1f MB", stage, rss / 1024.0, hwm / 1024.0);
+}
+
 /* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
  * when the volume has no geometry of its own (docs/solver.md). */
 #define VP_SUBVOXEL_SMOOTH 1.0
@@ -101,14 +118,17 @@ static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_
     const vp_grid *g = &sol->dom.grid;
     const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && n[0] == g->nx && n[1] == g->ny && n[2] == g->nz;
     const size_t nb = (size_t)n[0] * (size_t)n[1] * (size_t)n[2];
-    float *sigma = vp_malloc_huge(nb * sizeof(float));
+    /* a box of conductivities only where the faces come from smoothed labels (vp_sv_*): else the
+     * system reads them through the table, and the whole grid needs no copy of the labels */
+    const int box_sigma = scheme == VP_FACES_SUBVOXEL && !sol->geo;
+    float *sigma = box_sigma ? vp_malloc_huge(nb * sizeof(float)) : NULL;
     uint16_t *lab = whole ? NULL : vp_malloc_huge(nb * sizeof *lab);
-    if (!sigma || (!whole && !lab)) {
-        free(sigma);
+    if ((box_sigma && !sigma) || (!whole && !lab)) {
+        free(sigma), free(lab);
         return vp_error_set(VP_ERR_MEM, "solve: cannot allocate conductivities for %zu cells", nb);
     }
     if (!whole) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 4)
         for (int k = 0; k < n[2]; k++)
             for (int j = 0; j < n[1]; j++)
                 memcpy(lab + (size_t)n[0] * ((size_t)j + (size_t)n[1] * (size_t)k),
@@ -116,8 +136,13 @@ static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_
     }
     const uint16_t *labels = whole ? sol->dom.labels : lab;
     size_t conducting = 0;
-#pragma omp parallel for schedule(static) reduction(+ : conducting)
-    for (size_t c = 0; c < nb; c++) sigma[c] = sigma_of_id[labels[c]], conducting += sigma[c] > 0;
+    if (sigma) {
+#pragma omp parallel for schedule(dynamic, 65536) reduction(+ : conducting)
+        for (size_t c = 0; c < nb; c++) sigma[c] = sigma_of_id[labels[c]], conducting += sigma[c] > 0;
+    } else if (!whole) {
+#pragma omp parallel for schedule(dynamic, 65536) reduction(+ : conducting)
+        for (size_t c = 0; c < nb; c++) conducting += sigma_of_id[labels[c]] > 0;
+    }
     if (!whole && !conducting) { /* a sub-box in the air: no system (vp_petsc_box) */
         free(sigma), free(lab);
         *sys = NULL;
@@ -139,7 +164,9 @@ static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_
         sv.labels = labels;
         sv.smooth_vox = VP_SUBVOXEL_SMOOTH;
     }
-    vp_status st = vp_fd_system_create(sys, n, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL);
+    const vp_fd_subvoxel *svp = scheme == VP_FACES_SUBVOXEL ? &sv : NULL;
+    vp_status st = sigma ? vp_fd_system_create(sys, n, h, sigma, scheme, svp)
+                         : vp_fd_system_create_labels(sys, n, h, labels, sigma_of_id, scheme, svp);
     free(sigma), free(lab);
     return st;
 }
@@ -492,6 +519,7 @@ void vp_solution_free(vp_solution *sol)
 vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     memset(sol, 0, sizeof *sol);
+    log_memory("reading the volume");
     vp_status st;
     double t0 = vp_time_now(), c0 = vp_fd_cpu_now(), c1;
     if ((st = vp_montage_check(c))) return st;
@@ -525,6 +553,7 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
     }
     if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
     if (sol->geo) geometry_tissues(sol);
+    log_memory("the domain");
     sol->times.t_domain = vp_time_now() - t0;
     sol->cpu.t_domain = vp_fd_cpu_now() - c0;
     double t1 = vp_time_now();
@@ -540,8 +569,11 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
         vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
                      p->skin_mm[1], p->skin_mm[2], p->n_contact, p->contact_area_m2 * 1e4, p->n_pad);
     }
+    /* the owner marks only keep pads apart while they are placed */
+    free(sol->dom.owner), sol->dom.owner = NULL;
     sol->times.t_pads = vp_time_now() - t1;
     sol->cpu.t_pads = vp_fd_cpu_now() - c1;
+    log_memory("the pads");
     return VP_OK;
 fail:
     vp_solution_free(sol);
@@ -563,6 +595,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         st = vp_face_cache_build(&fg, &sol->face_cache);
+        log_memory("the face cache");
     }
     if (!st && sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
         /* the same cells and pads: only the face conductances change with the conductivities */
@@ -578,6 +611,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
     }
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
+    log_memory("the assembly");
     return st;
 }
 
@@ -607,6 +641,7 @@ vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const do
     cc.solve.x0 = x0;
     const double s0 = sol->stats.setup_s, v0 = sol->stats.solve_s, cs0 = sol->stats.cpu_setup_s, cv0 = sol->stats.cpu_solve_s;
     vp_status st = solve_montage(sol, sol->sys, sol->sigma_of_id, &cc, sol->phi, V);
+    log_memory("the solve");
     if (!st) vp_solution_set_voltages(sol, V);
     free(V);
     sol->times.t_setup += sol->stats.setup_s - s0, sol->times.t_solve += sol->stats.solve_s - v0;
@@ -647,6 +682,7 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
     if (!st) st = vp_solve_metrics(sol, v);
     sol->times.t_metrics = vp_time_now() - t1;
     sol->cpu.t_metrics = vp_fd_cpu_now() - c1;
+    log_memory("the fields and metrics");
     return st;
 }
 
@@ -655,6 +691,11 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     vp_status st = vp_solve_prepare(v, c, sol);
     if (st) return st;
     if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v))) goto fail;
+    if (!c->check_sensitivity) {
+        /* the power pass was the cache's last reader: its memory goes to writing the fields */
+        vp_face_cache_free(sol->face_cache);
+        sol->face_cache = NULL;
+    }
     if (c->check_sensitivity) {
         double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
         /* the re-solves' statistics are reported apart: the solver's are those of the solve */

@@ -87,7 +87,7 @@ double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis);
  * cost a look-up instead of composing the face again (fd_solver/face_cache.c). A composition
  * depends on the conductivities only through which tissues conduct, so the cache serves any
  * sigma_of_id with the same conducting tissues as m's at its making; the results are those of
- * vp_face_geom_compose bit for bit. About 5 bytes per cell of the body's rows. */
+ * vp_face_geom_compose bit for bit. About 1.5 bytes per cell of the body's rows and 16 per face record. */
 vp_status vp_face_cache_build(const vp_face_geom *m, vp_face_cache **out);
 void vp_face_cache_free(vp_face_cache *c);
 /* m takes its compositions from c where c fits m's conductivities (else m composes afresh). */

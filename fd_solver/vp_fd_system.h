@@ -109,6 +109,11 @@ VP_API void vp_fd_solve_opts_default(vp_fd_solve_opts *o);
  * negative sigma is an error. sv is used only with VP_FACES_SUBVOXEL and may be NULL. */
 VP_API vp_status vp_fd_system_create(vp_fd_system **s, const int n[3], const double h_m[3], const float *sigma,
                               vp_face_scheme scheme, const vp_fd_subvoxel *sv);
+/* The same system for the conductivities sigma_of_id[labels[c]] (a table per label id), without
+ * a box of conductivities: for VP_FACES_HARMONIC and face models (sv->face_g); sub-voxel faces
+ * from the labels need vp_fd_system_create. */
+VP_API vp_status vp_fd_system_create_labels(vp_fd_system **s, const int n[3], const double h_m[3], const uint16_t *labels,
+                                            const float *sigma_of_id, vp_face_scheme scheme, const vp_fd_subvoxel *sv);
 VP_API void vp_fd_system_free(vp_fd_system *s);
 
 VP_API vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
