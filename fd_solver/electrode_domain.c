@@ -12,7 +12,7 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
     memset(d, 0, sizeof *d);
     const vp_grid *g = &v->grid;
     int lo[3] = {g->nx, g->ny, g->nz}, hi[3] = {-1, -1, -1};
-#pragma omp parallel for reduction(min : lo[ : 3]) reduction(max : hi[ : 3])
+#pragma omp parallel for schedule(dynamic, 4) reduction(min : lo[ : 3]) reduction(max : hi[ : 3])
     for (int k = 0; k < g->nz; k++)
         for (int j = 0; j < g->ny; j++) {
             const uint16_t *row = v->labels + vp_grid_index(g, 0, j, k);
@@ -48,7 +48,7 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
     d->pad_id = pad_id;
     /* rows of the body box copy straight across; the margin stays air */
     int bx = hi[0] - lo[0] + 1;
-#pragma omp parallel for collapse(2)
+#pragma omp parallel for collapse(2) schedule(dynamic, 64)
     for (int k = lo[2]; k <= hi[2]; k++)
         for (int j = lo[1]; j <= hi[1]; j++) {
             size_t src = vp_grid_index(g, lo[0], j, k);

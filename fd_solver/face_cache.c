@@ -226,7 +226,7 @@ static void resolve_row(vp_face_cache *c, size_t r, uint32_t q)
 }
 
 /* Pass 3 over row r (after pass 2 everywhere: it reads other rows' flags): a receiving face
- * left with nothing is a plain face of its cell's tissue (F_HELD keeps its record slot). */
+ * left with nothing is a plain face of its cell's tissue (F_HELD keeps its record slot until pass 4). */
 static void demote_row(vp_face_cache *c, size_t r, uint32_t q)
 {
     const vp_grid *g = &c->dom->grid;
@@ -246,6 +246,27 @@ static void demote_row(vp_face_cache *c, size_t r, uint32_t q)
         }
         q = next;
     }
+}
+
+/* Pass 4 (one thread: the records move down in place): the demoted faces' records dropped and
+ * their faces made F_ONE, the group index anew. Returns the records left. */
+static size_t drop_held(vp_face_cache *c, size_t ncell)
+{
+    size_t q = 0, w = 0; /* read, write */
+    for (size_t x = 0; x < ncell; x++) {
+        if (x % GROUP == 0) c->gidx[x / GROUP] = (uint32_t)w;
+        unsigned f = c->flag[x];
+        for (int axis = 0; axis < 3; axis++) {
+            const unsigned kind = (f >> (2 * axis)) & 3u;
+            if (!has_slot(kind)) continue;
+            if (kind == F_REC) c->rec[w++] = c->rec[q];
+            else f = (f & ~(3u << (2 * axis))) | (unsigned)F_ONE << (2 * axis);
+            q++;
+        }
+        c->flag[x] = (uint8_t)f;
+    }
+    if (ncell % GROUP == 0) c->gidx[ncell / GROUP] = (uint32_t)w;
+    return w;
 }
 
 vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
@@ -308,6 +329,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     rglob[0] = 0;
     for (size_t r = 0; r < nrow; r++) rglob[r + 1] = rglob[r] + rcnt[r];
     const size_t nrec = rglob[nrow];
+    size_t nkept = nrec;
     if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX || nw >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
     if (!st) {
         c->rec = malloc((nrec ? nrec : 1) * sizeof *c->rec);
@@ -344,6 +366,9 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         for (size_t r = 0; r < nrow; r++) resolve_row(c, r, (uint32_t)rglob[r]);
 #pragma omp parallel for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) demote_row(c, r, (uint32_t)rglob[r]);
+        nkept = drop_held(c, ncell);
+        face_rec *shrunk = realloc(c->rec, (nkept ? nkept : 1) * sizeof *c->rec);
+        if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
     for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
@@ -352,8 +377,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         vp_face_cache_free(c);
         return st;
     }
-    vp_log_debug("faces: %zu cells, %zu composed faces kept (%.1f MB)", ncell, nrec,
-                 (ncell + ngroup * 4.0 + nrec * sizeof(face_rec) + (npiece + nw) * sizeof(vp_geom_piece)) / 1048576.0);
+    vp_log_debug("faces: %zu cells, %zu composed faces kept of %zu made (%.1f MB)", ncell, nkept, nrec,
+                 (ncell + ngroup * 4.0 + nkept * sizeof(face_rec) + (npiece + nw) * sizeof(vp_geom_piece)) / 1048576.0);
     *out = c;
     return VP_OK;
 fail:

@@ -41,8 +41,9 @@ static inline double face_g(double A_over_h, double s1, double s2, double f, dou
 /* One face conductance per stored cell and axis, and the sparse list of the sub-voxel
  * fractions f != 1/2 (what dg/dsigma needs later). The fractions come from sv's arrays, or face
  * by face from sv->labels (vp_sv_face), so the solve never holds full-box sub-voxel arrays. Rows
- * are dealt to the threads in chunks of ROWS_PER_CHUNK, round robin, so that every thread's list
- * is in row order and the lists merge by a walk over the rows. */
+ * go to the threads in chunks of ROWS_PER_CHUNK as they ask (a thread slowed by another process
+ * takes fewer); each chunk notes its thread and where its entries start in that thread's list,
+ * and the lists merge by a walk over the rows. */
 #define ROWS_PER_CHUNK 16
 typedef struct {
     uint32_t *key;
@@ -89,23 +90,25 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
 #endif
     frac_list *lists = calloc((size_t)nt, sizeof *lists);
     size_t *rowcount = sub ? calloc(mrow + 1, sizeof *rowcount) : NULL;
-    if (!lists || (sub && !rowcount)) {
-        free(lists), free(rowcount);
+    const size_t nchunk = mrow / ROWS_PER_CHUNK + 1;
+    int *chunk_t = sub ? malloc(nchunk * sizeof *chunk_t) : NULL;
+    size_t *chunk_at = sub ? malloc(nchunk * sizeof *chunk_at) : NULL;
+    if (!lists || (sub && (!rowcount || !chunk_t || !chunk_at))) {
+        free(lists), free(rowcount), free(chunk_t), free(chunk_at);
         return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
     }
-    int badf = 0, oom = 0, used = 1;
+    int badf = 0, oom = 0;
 #pragma omp parallel reduction(| : badf, oom)
     {
         int me = 0;
 #ifdef _OPENMP
         me = omp_get_thread_num();
-#pragma omp single
-        used = omp_get_num_threads();
 #endif
         frac_list *my = &lists[me];
-#pragma omp for schedule(static, ROWS_PER_CHUNK)
+#pragma omp for schedule(dynamic, ROWS_PER_CHUNK)
         for (size_t r = 0; r < mrow; r++) {
             size_t len = L->off[r + 1] - L->off[r], before = my->n;
+            if (sub && r % ROWS_PER_CHUNK == 0) chunk_t[r / ROWS_PER_CHUNK] = me, chunk_at[r / ROWS_PER_CHUNK] = my->n;
             int j = (int)(r % m1), k = (int)(r / m1);
             size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
             for (size_t t = 0; t < len; t++) {
@@ -154,22 +157,20 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
         if (!s->frow || !s->frac_key || !s->frac_val) st = vp_error_set(VP_ERR_MEM, "solver: out of memory for sub-voxel faces");
     }
     if (!st && total) {
-        size_t *cur = calloc((size_t)nt, sizeof *cur), q = 0;
-        if (!cur) st = vp_error_set(VP_ERR_MEM, "solver: out of memory for sub-voxel faces");
-        for (size_t r = 0; cur && r < mrow; r++) {
-            const frac_list *l = &lists[(r / ROWS_PER_CHUNK) % (size_t)used];
-            size_t *c = &cur[(r / ROWS_PER_CHUNK) % (size_t)used];
+        size_t q = 0, at = 0;
+        const frac_list *l = NULL;
+        for (size_t r = 0; r < mrow; r++) {
+            if (r % ROWS_PER_CHUNK == 0) l = &lists[chunk_t[r / ROWS_PER_CHUNK]], at = chunk_at[r / ROWS_PER_CHUNK];
             s->frow[r] = q;
             if (!rowcount[r]) continue; /* a thread's list may be empty (NULL): memcpy must not see it */
-            memcpy(s->frac_key + q, l->key + *c, rowcount[r] * sizeof *s->frac_key);
-            memcpy(s->frac_val + q, l->val + *c, rowcount[r] * sizeof *s->frac_val);
-            *c += rowcount[r], q += rowcount[r];
+            memcpy(s->frac_key + q, l->key + at, rowcount[r] * sizeof *s->frac_key);
+            memcpy(s->frac_val + q, l->val + at, rowcount[r] * sizeof *s->frac_val);
+            at += rowcount[r], q += rowcount[r];
         }
-        if (cur) s->frow[mrow] = q, s->nfrac = q;
-        free(cur);
+        s->frow[mrow] = q, s->nfrac = q;
     }
     for (int t = 0; t < nt; t++) free(lists[t].key), free(lists[t].val);
-    free(lists), free(rowcount);
+    free(lists), free(rowcount), free(chunk_t), free(chunk_at);
     return st;
 }
 
@@ -320,7 +321,7 @@ static vp_status system_create(vp_fd_system **out, const int n[3], const double 
     st = faces_build(s, n, bs->sigma, sv, Aoh);
     if (st) goto fail;
     size_t nact = 0;
-#pragma omp parallel for reduction(+ : nact)
+#pragma omp parallel for schedule(dynamic, 65536) reduction(+ : nact)
     for (size_t c = 1; c <= L->ncell; c++) nact += s->sigma[c] > 0;
     L->n_active = nact;
     free(ra), free(rb), free(ca), free(cl);

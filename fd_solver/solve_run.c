@@ -58,18 +58,43 @@ static void geometry_tissues(vp_solution *sol)
     const vp_geometry *geo = sol->geo;
     const vp_grid *g = &sol->dom.grid;
     const int *off = sol->dom.off;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    /* block by block of the fields (8^3 voxels): a block without a varying field keeps the
+     * labels, and in the others every field's block is looked up once, not once per voxel */
+    int blo[3], bhi[3];
+    for (int a = 0; a < 3; a++) {
+        int lo = off[a] < 0 ? 0 : off[a], hi = off[a] + dims[a] - 1;
+        if (hi > geo->n[a] - 1) hi = geo->n[a] - 1;
+        blo[a] = lo >> VP_LS_LOG2, bhi[a] = hi < lo ? blo[a] - 1 : hi >> VP_LS_LOG2;
+    }
+    const int nbj = bhi[1] - blo[1] + 1, nbk = bhi[2] - blo[2] + 1;
+    if (bhi[0] < blo[0] || nbj <= 0 || nbk <= 0) return;
 #pragma omp parallel for schedule(dynamic, 1)
-    for (int k = 0; k < g->nz; k++) {
-        float vals[VP_GEOM_MAX_FIELDS];
-        for (int j = 0; j < g->ny; j++)
-            for (int i = 0; i < g->nx; i++) {
-                const int p[3] = {i + off[0], j + off[1], k + off[2]};
-                if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[0] >= geo->n[0] || p[1] >= geo->n[1] || p[2] >= geo->n[2] ||
-                    !vp_geometry_mask(geo, p[0], p[1], p[2]))
-                    continue;
-                vp_geometry_values(geo, p[0], p[1], p[2], vals);
-                sol->dom.labels[vp_grid_index(g, i, j, k)] = vp_geometry_tissue(geo, vals);
+    for (int bjk = 0; bjk < nbj * nbk; bjk++) {
+        const int bj = blo[1] + bjk % nbj, bk = blo[2] + bjk / nbj;
+        float vals[VP_GEOM_MAX_FIELDS], cst[VP_GEOM_MAX_FIELDS];
+        const float *blk[VP_GEOM_MAX_FIELDS];
+        for (int bi = blo[0]; bi <= bhi[0]; bi++) {
+            const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
+            if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
+            for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
+            int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
+            for (int a = 0; a < 3; a++) {
+                lo[a] = P0[a] > off[a] ? P0[a] : off[a];
+                hi[a] = P0[a] + VP_LS_DIM - 1;
+                if (hi[a] > off[a] + dims[a] - 1) hi[a] = off[a] + dims[a] - 1;
+                if (hi[a] > geo->n[a] - 1) hi[a] = geo->n[a] - 1;
             }
+            for (int pk = lo[2]; pk <= hi[2]; pk++)
+                for (int pj = lo[1]; pj <= hi[1]; pj++) {
+                    uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
+                    for (int pi = lo[0]; pi <= hi[0]; pi++) {
+                        const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
+                        for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];
+                        row[pi - off[0]] = vp_geometry_tissue(geo, vals);
+                    }
+                }
+        }
     }
 }
 
