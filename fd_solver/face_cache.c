@@ -417,10 +417,11 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     const face_rec *rc = &c->rec[rec_index(c, x, f, axis)];
     out->n = rc->n;
     out->aperture = rec_aperture(rc);
-    memcpy(out->p, c->piece + rc->p0, (size_t)rc->n * sizeof *out->p);
+    /* a few pieces: a loop, not a call */
+    for (int q = 0; q < rc->n; q++) out->p[q] = c->piece[rc->p0 + q];
     if (rc->n != 1) return 1;
     out->nl = rc->nw;
-    memcpy(out->lin, c->wpool + rc->w0, (size_t)rc->nw * sizeof *out->lin);
+    for (int q = 0; q < rc->nw; q++) out->lin[q] = c->wpool[rc->w0 + q];
     for (int e = 0; e < 4 && rc->code; e++) {
         const unsigned qc1 = rc->code >> (2 * e) & 3u;
         if (!qc1) continue;

@@ -9,14 +9,11 @@
 /* root[c] = smallest storage index of c's component for conducting cells, -1 for the others */
 vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
 
-vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
+/* The roots into p (ncell + 2 entries). */
+static void roots_fill(const vp_fd_system *s, int32_t *p)
 {
     const vp_mg_level *L = &s->fine;
-    if (L->ncell + 2 > (size_t)INT32_MAX)
-        return vp_error_set(VP_ERR_MEM, "solver: %zu cells are too many for one system", L->ncell);
-    int32_t *p = vp_malloc_huge((L->ncell + 2) * sizeof *p);
-    if (!p) return vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 65536)
     for (size_t c = 0; c < L->ncell + 2; c++) p[c] = (int32_t)c;
     const size_t n1 = (size_t)L->n[1];
     for (size_t r = 0; r < L->nrow; r++) {
@@ -40,7 +37,7 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
             }
         }
     }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 65536)
     for (size_t c = 0; c < L->ncell + 2; c++) {
         int32_t x = (int32_t)c;
         while (p[x] != x) x = p[x];
@@ -48,39 +45,44 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
     }
     p[0] = -1;
     p[L->ncell + 1] = -1;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 65536)
     for (size_t c = 1; c <= L->ncell; c++)
         if (!(s->sigma[c] > 0)) p[c] = -1;
+}
+
+vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out)
+{
+    const vp_mg_level *L = &s->fine;
+    if (L->ncell + 2 > (size_t)INT32_MAX)
+        return vp_error_set(VP_ERR_MEM, "solver: %zu cells are too many for one system", L->ncell);
+    int32_t *p = vp_malloc_huge((L->ncell + 2) * sizeof *p);
+    if (!p) return vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
+    roots_fill(s, p);
     *root_out = p;
     return VP_OK;
+}
+
+/* Roots to component numbers in place (1..n in storage order of first appearance, 0 for
+ * non-conducting cells): a root is its component's smallest cell (root[c] <= c), so by the
+ * time c is reached its root's entry already holds the root's number. Returns n. */
+static int number_in_place(const vp_fd_system *s, int32_t *root)
+{
+    int n = 0;
+    for (size_t c = 0; c < s->fine.ncell + 2; c++) {
+        const int32_t r = root[c];
+        root[c] = r < 0 ? 0 : (size_t)r == c ? ++n : root[r];
+    }
+    return n;
 }
 
 /* *num_out[c] = the number (1..n, in storage order of first appearance) of conducting cell c's
  * component, 0 for the others (malloc'd, ncell + 2 entries); returns n, or -1 on an error. */
 static int components_numbered(const vp_fd_system *s, int32_t **num_out)
 {
-    int32_t *root;
+    int32_t *root = NULL;
     if (vp_fd_components_roots(s, &root)) return -1;
-    const vp_mg_level *L = &s->fine;
-    int32_t *label = vp_calloc_huge(L->ncell + 2, sizeof *label);
-    if (!label) {
-        free(root);
-        vp_error_set(VP_ERR_MEM, "solver: out of memory labelling components");
-        return -1;
-    }
-    /* root[c] <= c, and label is indexed by roots: c's own entry is read before it is replaced */
-    int n = 0;
-    for (size_t c = 0; c < L->ncell + 2; c++) {
-        if (root[c] < 0) {
-            root[c] = 0;
-            continue;
-        }
-        if (!label[root[c]]) label[root[c]] = ++n;
-        root[c] = label[root[c]];
-    }
-    free(label);
     *num_out = root;
-    return n;
+    return number_in_place(s, root);
 }
 
 int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
@@ -104,10 +106,10 @@ int vp_fd_system_components(const vp_fd_system *s, int32_t *comp)
 
 int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp)
 {
-    int32_t *num;
-    int n = components_numbered(s, &num);
-    if (n < 0) return -1;
-    for (size_t c = 0; c < s->fine.ncell + 2; c++) comp[c] = num[c];
-    free(num);
-    return n;
+    if (s->fine.ncell + 2 > (size_t)INT32_MAX) {
+        vp_error_set(VP_ERR_MEM, "solver: %zu cells are too many for one system", s->fine.ncell);
+        return -1;
+    }
+    roots_fill(s, comp); /* comp's own storage: no second array */
+    return number_in_place(s, comp);
 }

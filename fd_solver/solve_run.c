@@ -620,6 +620,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         st = vp_face_cache_build(&fg, &sol->face_cache);
+        vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
         log_memory("the face cache");
     }
     if (!st && sol->sys && sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
@@ -630,9 +631,13 @@ vp_status vp_solve_assemble(vp_solution *sol)
         st = vp_fd_system_set_faces(sol->sys, refresh_face, &fg);
     } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
+        const double t2 = vp_time_now(), c2 = vp_fd_cpu_now();
         st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys);
+        const double t3 = vp_time_now(), c3 = vp_fd_cpu_now();
         if (!st) st = index_electrodes(sol);
         if (!st) st = check_connectivity(sol);
+        vp_log_debug("solve: system %.2f s (%.2f s CPU), connectivity %.2f s (%.2f s CPU)", t3 - t2, c3 - c2,
+                     vp_time_now() - t3, vp_fd_cpu_now() - c3);
     }
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
