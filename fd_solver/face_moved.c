@@ -62,9 +62,37 @@ static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], i
     dc->vary = dual_vary(geo, dc);
 }
 
+/* The tissues of a dual cell's samples already met, by the side of each level that its varying
+ * fields lie on (the rules compare fields with their levels and nothing else, and the other
+ * fields keep one value in the cell): the rules run once per such signature, not per sample. */
+typedef struct {
+    int n;
+    uint64_t sig[8];
+    uint16_t tissue[8];
+} tissue_memo;
+
+static uint16_t sample_tissue(const vp_geometry *geo, uint64_t vary, const float *v, tissue_memo *memo)
+{
+    uint64_t sig = 0;
+    int bit = 0;
+    for (uint64_t mk = vary; mk; mk &= mk - 1) {
+        const int f = __builtin_ctzll(mk);
+        const vp_geom_field *F = &geo->field[f];
+        if (bit + 2 * F->nlevel > 64) return vp_geometry_tissue(geo, v); /* too many to key: no memo */
+        for (int l = 0; l < F->nlevel; l++, bit += 2)
+            sig |= (uint64_t)((v[f] > F->level[l]) | (v[f] < F->level[l]) << 1) << bit;
+    }
+    for (int q = 0; q < memo->n; q++)
+        if (memo->sig[q] == sig) return memo->tissue[q];
+    const uint16_t t = vp_geometry_tissue(geo, v);
+    if (memo->n < 8) memo->sig[memo->n] = sig, memo->tissue[memo->n++] = t;
+    return t;
+}
+
 /* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, s1, s2 in
  * [-1/2, 1/2] across: each field linear along the axis, bilinear across (v holds va's values). */
-static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, double s1, double s2, float *v)
+static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, double s1, double s2, float *v,
+                            tissue_memo *memo)
 {
     const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
     const double a1 = fabs(s1), a2 = fabs(s2);
@@ -77,7 +105,7 @@ static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double 
                     w11 * dc->col[sd][u][w][f];
         v[f] = (float)((1 - s0) * x[0] + s0 * x[1]);
     }
-    return vp_geometry_tissue(geo, v);
+    return sample_tissue(geo, dc->vary, v, memo);
 }
 
 /* Of a face whose segment crosses a level of the fields of cross (all in dc's mask), for a
@@ -123,6 +151,7 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, va, (size_t)geo->n_field * sizeof *v);
     int nw = 0, on = 0;
+    tissue_memo memo = {0};
     if (!dc->vary) { /* one tissue fills the cell */
         const uint16_t ts = vp_geometry_tissue(geo, v);
         if (!vp_fg_conducts(m, ts)) return 0;
@@ -133,7 +162,7 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
         for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
                 uint16_t ts = dual_tissue(geo, dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5,
-                                          (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5, v);
+                                          (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5, v, &memo);
                 if (!vp_fg_conducts(m, ts)) continue;
                 int q = 0;
                 while (q < nw && w[q].tissue != ts) q++;
