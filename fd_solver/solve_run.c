@@ -14,6 +14,7 @@
 #include "vp_log.h"
 #include "vp_petsc.h"
 #include "solve_box.h"
+#include "solve_electrodes.h"
 #include "vp_petsc_out.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
@@ -229,63 +230,11 @@ static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[
     return build_system_box(b->sol, b->sigma_of_id, b->scheme, box_lo, n, sys);
 }
 
-/* Conductance (S) of the half cell between a cell centre and its face along axis. */
-static double half_cell_g(const vp_grid *g, const float *sigma_of_id, const uint16_t *labels, const vp_bc_face *f)
-{
-    return 2.0 * sigma_of_id[labels[f->cell]] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
-}
-
-static double electrode_face_area(const vp_grid *g, const vp_pad *p)
-{
-    double a = 0;
-    for (size_t i = 0; i < p->n_outer; i++) a += vp_face_area_m2(g, p->outer[i].axis);
-    return a;
-}
-
-/* Boundary conditions of every electrode: voltage volts[e] (voltage BC) or current amps[e], on
- * the system of the box lo .. lo + n - 1 of the grid, for the cells own_lo .. own_hi - 1 of it
- * (the whole grid for the native solver; a PETSc rank's own cells, vp_petsc_box). One call per
- * cell: its faces are merged (they belong to one electrode). */
-static vp_status apply_bcs_box(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val,
-                               const int lo[3], const int n[3], const int own_lo[3], const int own_hi[3])
-{
-    const vp_grid *g = &sol->dom.grid;
-    for (int e = 0; e < sol->n_el; e++) {
-        const vp_pad *p = &sol->el[e].pad;
-        double area = electrode_face_area(g, p);
-        for (size_t i = 0; i < p->n_outer;) {
-            size_t cell = p->outer[i].cell;
-            double acc = 0;
-            for (; i < p->n_outer && p->outer[i].cell == cell; i++)
-                acc += sol->bc == VP_BC_VOLTAGE ? half_cell_g(g, sigma_of_id, sol->dom.labels, &p->outer[i])
-                                                : val[e] * vp_face_area_m2(g, p->outer[i].axis) / area;
-            const int q[3] = {(int)(cell % (size_t)g->nx), (int)(cell / (size_t)g->nx % (size_t)g->ny),
-                              (int)(cell / ((size_t)g->nx * (size_t)g->ny))};
-            if (q[0] < own_lo[0] || q[1] < own_lo[1] || q[2] < own_lo[2] || q[0] >= own_hi[0] || q[1] >= own_hi[1] ||
-                q[2] >= own_hi[2])
-                continue;
-            const size_t bc = (size_t)(q[0] - lo[0]) + (size_t)n[0] * ((size_t)(q[1] - lo[1]) + (size_t)n[1] * (size_t)(q[2] - lo[2]));
-            vp_status st = sol->bc == VP_BC_VOLTAGE ? vp_fd_system_add_dirichlet(sys, bc, acc, val[e])
-                                                    : vp_fd_system_add_current(sys, bc, acc);
-            if (st) return st;
-        }
-    }
-    return VP_OK;
-}
-
-static vp_status apply_bcs(const vp_solution *sol, vp_fd_system *sys, const float *sigma_of_id, const double *val)
-{
-    const vp_grid *g = &sol->dom.grid;
-    const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
-    vp_fd_system_clear_bc(sys);
-    return apply_bcs_box(sol, sys, sigma_of_id, val, lo, n, lo, n);
-}
-
 static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
                                const int own_lo[3], const int own_hi[3])
 {
     const petsc_box_ctx *b = ctx;
-    return apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
+    return vp_electrode_apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
 }
 
 /* With current electrodes every pad is a conductor joined to the body only through the skin:
@@ -352,61 +301,6 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
     return VP_OK;
 }
 
-/* The potential at the cells of electrode e's outer faces, po[i] for face i: from phi (storage
- * order of sol->sys) or, with the PETSc backend (phi NULL), from solution slot `slot`. */
-static vp_status outer_phi(const vp_solution *sol, int e, const double *phi, int slot, double *po)
-{
-    const vp_pad *p = &sol->el[e].pad;
-    if (phi) {
-        for (size_t i = 0; i < p->n_outer; i++) po[i] = phi[sol->el[e].outer_x[i]];
-        return VP_OK;
-    }
-    size_t *cell = malloc((p->n_outer + 1) * sizeof *cell);
-    if (!cell) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
-    for (size_t i = 0; i < p->n_outer; i++) cell[i] = p->outer[i].cell;
-    vp_status st = vp_petsc_values(slot, cell, p->n_outer, po);
-    free(cell);
-    return st;
-}
-
-static vp_status outer_alloc(const vp_solution *sol, double **po) /* room for any electrode's po */
-{
-    size_t m = 1;
-    for (int e = 0; e < sol->n_el; e++) m = sol->el[e].pad.n_outer > m ? sol->el[e].pad.n_outer : m;
-    *po = malloc(m * sizeof **po);
-    return *po ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory");
-}
-
-/* Current into the body from electrode e (voltage BC, electrode at volts; po: outer_phi). */
-static double electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *po)
-{
-    const vp_pad *p = &sol->el[e].pad;
-    double I = 0;
-    for (size_t i = 0; i < p->n_outer; i++)
-        I += half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - po[i]);
-    return I;
-}
-
-/* Potential of a current electrode: the face-area-weighted mean of the potential on its faces,
- * each the cell's potential plus the drop of its share of the current across the outer half
- * cell (as the Dirichlet conductance of a voltage electrode covers it), which makes sum_e I_e V_e
- * the dissipated power exactly (discrete Tellegen). */
-static double electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *po)
-{
-    const vp_pad *p = &sol->el[e].pad;
-    const vp_grid *g = &sol->dom.grid;
-    double s = 0, a = 0;
-    for (size_t i = 0; i < p->n_outer; i++) a += vp_face_area_m2(g, p->outer[i].axis);
-    const double J = sol->el[e].spec.current_A / a; /* A/m^2 into the body */
-    for (size_t i = 0; i < p->n_outer; i++) {
-        const vp_bc_face *f = &p->outer[i];
-        double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
-        double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
-        s += fa * (po[i] + drop);
-    }
-    return s / a;
-}
-
 /* Solves the montage on sys: phi (V) and the electrode voltages V[e] for the specified
  * currents (with the PETSc backend, sys and phi NULL: the potential in solution slot 0, the
  * basis solutions in slots 0 .. m - 2). Voltage BC: m-1 basis solves (electrode j at 1 V, the others at 0 V), the
@@ -420,17 +314,17 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
     const int m = sol->n_el;
     vp_status st;
     double *val = calloc((size_t)m, sizeof(double)), *po = NULL;
-    if (!val || outer_alloc(sol, &po)) {
+    if (!val || vp_electrode_outer_alloc(sol, &po)) {
         free(val), free(po);
         return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     }
     if (sol->bc == VP_BC_CURRENT) {
         for (int e = 0; e < m; e++) val[e] = sol->el[e].spec.current_A;
-        if ((!petsc && (st = apply_bcs(sol, sys, sigma_of_id, val))) || (st = solve_checked(sys, sigma_of_id, c, val, phi, 0, sol)))
+        if ((!petsc && (st = vp_electrode_apply_bcs(sol, sys, sigma_of_id, val))) || (st = solve_checked(sys, sigma_of_id, c, val, phi, 0, sol)))
             goto done;
         for (int e = 0; e < m; e++) {
-            if ((st = outer_phi(sol, e, phi, 0, po))) goto done;
-            V[e] = electrode_mean_phi(sol, sigma_of_id, e, po);
+            if ((st = vp_electrode_outer_phi(sol, e, phi, 0, po))) goto done;
+            V[e] = vp_electrode_mean_phi(sol, sigma_of_id, e, po);
         }
         double ref = V[m - 1];
         for (int e = 0; e < m; e++) V[e] -= ref;
@@ -458,12 +352,12 @@ static vp_status solve_montage(vp_solution *sol, vp_fd_system *sys, const float 
         if (!(basis[j] = malloc(n * sizeof(double)))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for %d basis solutions", nb);
     for (int j = 0; j < nb && !st; j++) {
         for (int e = 0; e < m; e++) val[e] = e == j ? 1.0 : 0.0;
-        if ((!petsc && (st = apply_bcs(sol, sys, sigma_of_id, val))) ||
+        if ((!petsc && (st = vp_electrode_apply_bcs(sol, sys, sigma_of_id, val))) ||
             (st = solve_checked(sys, sigma_of_id, c, val, basis[j], j, sol)))
             break;
         for (int i = 0; i < nb && !st; i++)
-            if (!(st = outer_phi(sol, i, basis[j], j, po)))
-                G[i * nb + j] = electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, po);
+            if (!(st = vp_electrode_outer_phi(sol, i, basis[j], j, po)))
+                G[i * nb + j] = vp_electrode_current(sol, sigma_of_id, i, i == j ? 1.0 : 0.0, po);
     }
     if (!st) {
         /* G V = I by Gaussian elimination with partial pivoting (G is small, symmetric) */
@@ -773,9 +667,9 @@ vp_status vp_solve_set_potential(vp_solution *sol, const double *phi)
     if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     if (phi != sol->phi) memcpy(sol->phi, phi, n * sizeof(double));
     double *po = NULL;
-    vp_status st = outer_alloc(sol, &po);
+    vp_status st = vp_electrode_outer_alloc(sol, &po);
     for (int e = 0; e < sol->n_el && !st; e++)
-        if (!(st = outer_phi(sol, e, sol->phi, 0, po))) V[e] = electrode_mean_phi(sol, sol->sigma_of_id, e, po);
+        if (!(st = vp_electrode_outer_phi(sol, e, sol->phi, 0, po))) V[e] = vp_electrode_mean_phi(sol, sol->sigma_of_id, e, po);
     free(po);
     if (st) {
         free(V);
