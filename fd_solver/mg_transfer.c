@@ -10,8 +10,8 @@
 
 static inline size_t row_len(const vp_mg_level *L, size_t r) { return L->off[r + 1] - L->off[r]; }
 
-VP_MG_KERNEL void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
-                        double *bc, double *res)
+VP_MG_KERNEL static void restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R,
+                                      double *bc, double *res)
 {
     const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
     size_t lenc = row_len(C, R);
@@ -51,12 +51,12 @@ void vp_mg_restrict_residual(const vp_mg_level *F, const double *b, const float 
     {
         double *res = malloc(((size_t)F->max_span + 2) * sizeof *res);
 #pragma omp for schedule(dynamic, 8)
-        for (size_t R = 0; R < C->nrow; R++) vp_mg_restrict_row(F, b, z, C, R, bc, res);
+        for (size_t R = 0; R < C->nrow; R++) restrict_row(F, b, z, C, R, bc, res);
         free(res);
     }
 }
 
-VP_MG_KERNEL void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
+VP_MG_KERNEL static void prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
 {
     const size_t nf1 = (size_t)F->n[1], nc1 = (size_t)C->n[1];
     size_t len = row_len(F, r);
@@ -72,7 +72,7 @@ VP_MG_KERNEL void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_
 void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale)
 {
 #pragma omp parallel for schedule(dynamic, 16) if (F->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < F->nrow; r++) vp_mg_prolong_row(F, z, C, zc, scale, r);
+    for (size_t r = 0; r < F->nrow; r++) prolong_row(F, z, C, zc, scale, r);
 }
 
 vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C)
@@ -149,4 +149,19 @@ vp_status vp_mg_coarsen(const vp_mg_level *F, vp_mg_level *C)
     }
     C->n_active = nact;
     return VP_OK;
+}
+
+/* The row kernels for the fused sweeps (mg_smooth.c) through plain functions: a cloned
+ * (VP_MG_KERNEL) function with external linkage gets an ifunc resolver of default visibility
+ * whatever -fvisibility says, which would leave libvoxphantom.so; one call per row costs nothing
+ * beside the row's work. */
+void vp_mg_restrict_row(const vp_mg_level *F, const double *b, const float *z, const vp_mg_level *C, size_t R, double *bc,
+                        double *res)
+{
+    restrict_row(F, b, z, C, R, bc, res);
+}
+
+void vp_mg_prolong_row(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale, size_t r)
+{
+    prolong_row(F, z, C, zc, scale, r);
 }

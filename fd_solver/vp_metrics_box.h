@@ -44,11 +44,11 @@ typedef struct {
 
 /* The tissue and region rows and the grey-matter |E| percentiles of sol (after the power pass)
  * from box b, reduced by red (collective when red reduces). */
-VP_API vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_metrics_box *b,
+VP_INTERNAL vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_metrics_box *b,
                                       const vp_metrics_reduce *red);
 /* The power pass (vp_solve_power) over the stored cells of lo .. hi - 1 and the electrode faces
  * of those cells, reduced by red. */
-VP_API vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3], const vp_metrics_reduce *red);
+VP_INTERNAL vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3], const vp_metrics_reduce *red);
 
 #ifdef __cplusplus
 }
