@@ -566,7 +566,10 @@ extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *h
 extern "C" vp_status vp_vdb_read_labels_box(const char *path, const int lo[3], const int hi[3], vp_labels *out,
                                             int *has_table)
 {
-    return read_labels(path, lo, hi, out, has_table);
+    vp_labels_init(out);
+    vp_status s = read_labels(path, lo, hi, out, has_table);
+    if (s) vp_labels_free(out); /* a check after the arrays (the geometry's box) must not leave them */
+    return s;
 }
 
 extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, const vp_field *fields, int n)

@@ -26,7 +26,8 @@ VP_INTERNAL vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *
  * as a volume of their own (origin at cell lo; the tables, landmarks and provenance as
  * vp_vdb_read_labels gives them): OpenVDB reads only the leaves that meet the box, so memory and
  * time go with the box, not the file. With a geometry, lo must be a multiple of 8 on every axis
- * (its 8^3 blocks); its fields are read by the same box. */
+ * (its 8^3 blocks); its fields are read by the same box. out is initialised here and holds
+ * nothing after a failure. */
 VP_INTERNAL vp_status vp_vdb_read_labels_box(const char *path, const int lo[3], const int hi[3], vp_labels *out,
                                              int *has_table);
 /* Writes v atomically. */
