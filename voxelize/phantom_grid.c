@@ -7,7 +7,7 @@
 #include <math.h>
 #include <unistd.h>
 
-static double physical_memory_bytes(void)
+double ph_physical_memory_bytes(void)
 {
     long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
     if (pages <= 0 || page <= 0) return 0;
@@ -28,13 +28,14 @@ vp_status ph_grid_of(const char *what, const double lo[3], const double hi[3], d
     /* the whole volume (held whole) or one slice of it (a volume made slab by slab) */
     double held = dense_bytes_per_voxel > 0 ? total : n[0] * n[1] * 64;
     double bytes = held * (dense_bytes_per_voxel > 0 ? dense_bytes_per_voxel : 6);
-    double mem = physical_memory_bytes();
+    double mem = ph_physical_memory_bytes();
     if ((dense_bytes_per_voxel > 0 && total > (double)VP_LABELS_MAX_VOXELS) || n[0] * n[1] > 1e9 || n[2] > 1e9 ||
         (mem > 0 && bytes > 0.5 * mem))
         return vp_error_set(VP_ERR_MEM,
-                            "%s phantom: %g mm voxels give %.0f x %.0f x %.0f = %.3g voxels (%.3g GB), too large for "
+                            "%s phantom: %g mm voxels give %.0f x %.0f x %.0f = %.3g voxels (%.3g GB%s), too large for "
                             "memory (%.3g GB); use a coarser --res",
-                            what, res_mm, n[0], n[1], n[2], total, bytes / 1e9, mem / 1e9);
+                            what, res_mm, n[0], n[1], n[2], total, bytes / 1e9,
+                            dense_bytes_per_voxel > 0 ? "" : " for a slab of 64 slices", mem / 1e9);
     *out = (vp_grid){(int)n[0], (int)n[1], (int)n[2], {res_mm, res_mm, res_mm},
                      {(kmin[0] + 0.5) * res_mm, (kmin[1] + 0.5) * res_mm, (kmin[2] + 0.5) * res_mm}};
     return VP_OK;

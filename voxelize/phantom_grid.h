@@ -12,6 +12,9 @@
 vp_status ph_grid_of(const char *what, const double lo[3], const double hi[3], double res_mm, double dense_bytes_per_voxel,
                      vp_grid *out);
 
+/* The machine's physical memory in bytes (0 when unknown). */
+double ph_physical_memory_bytes(void);
+
 /* Allocates out (initialised here) on the grid covering [lo, hi] mm; `what` names the phantom in
  * error messages. */
 vp_status ph_grid_alloc(const char *what, const double lo[3], const double hi[3], double res_mm, int with_regions,

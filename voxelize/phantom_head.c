@@ -251,6 +251,14 @@ vp_status vp_phantom_head_stream(double res_mm, vp_labels *meta, vp_slice_sink s
     ph_body_box(lo, hi);
     vp_labels_init(meta);
     vp_status s = ph_grid_of("head", lo, hi, res_mm, 0, &meta->grid);
+    /* the level sets' narrow bands grow as 1/res^2: 2.7 GB measured at 0.25 mm (0.62 at 0.5),
+     * held whole and copied once more while a .vdb is written */
+    const double geo_bytes = 2.8e9 * (0.25 / res_mm) * (0.25 / res_mm), mem = ph_physical_memory_bytes();
+    if (!s && mem > 0 && 2 * geo_bytes > 0.8 * mem)
+        s = vp_error_set(VP_ERR_MEM,
+                         "head phantom: %g mm voxels need about %.3g GB for the level sets and their copy in the file, "
+                         "more than this machine's %.3g GB allow; use a coarser --res",
+                         res_mm, 2 * geo_bytes / 1e9, mem / 1e9);
     if (!s) s = head_make(meta, sink, ctx);
     if (s) vp_labels_free(meta);
     return s;

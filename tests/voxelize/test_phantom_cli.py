@@ -82,6 +82,9 @@ fails_cleanly(["phantom", "head", "--res", "0", "-o", "bad.vdb"], ["bad.vdb"], "
 fails_cleanly(["phantom", "head", "--res", "-2", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
 fails_cleanly(["phantom", "head", "--res", "1e30", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
 fails_cleanly(["phantom", "head", "--res", "0.005", "-o", "bad.vdb"], ["bad.vdb"], "outside 0.05..50 mm")
+# the finest --res into .vdb (streamed): refused before any work for the memory its level sets
+# would need (about 140 GB at 0.05 mm), not killed by the system hours later
+fails_cleanly(["phantom", "head", "--res", "0.05", "-o", "big.vdb"], ["big.vdb"], "use a coarser --res")
 fails_cleanly(["phantom", "head", "--res", "abc", "-o", "bad.vdb"], ["bad.vdb"])
 # in range, but a 0.05 mm head does not fit this machine's memory
 fails_cleanly(["phantom", "head", "--res", "0.05", "-o", "bad.vdb"], ["bad.vdb"], "memory")
