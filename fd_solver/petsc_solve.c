@@ -171,6 +171,14 @@ static vp_status check_slot(int slot)
     return VP_OK;
 }
 
+/* check_slot, and the slot holds a potential */
+static vp_status filled_slot(int slot)
+{
+    vp_status rc = check_slot(slot);
+    if (!rc && !g_slot[slot]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", slot);
+    return rc;
+}
+
 vp_status vp_petsc_solve_box(const vp_petsc_box *box, const vp_fd_solve_opts *o, int slot, vp_fd_stats *st)
 {
     vp_status rc = check_slot(slot);
@@ -187,8 +195,7 @@ vp_status vp_petsc_solve_box(const vp_petsc_box *box, const vp_fd_solve_opts *o,
 
 vp_status vp_petsc_values(int slot, const size_t *cell, size_t n, double *v)
 {
-    vp_status rc = check_slot(slot);
-    if (!rc && !g_slot[slot]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", slot);
+    vp_status rc = filled_slot(slot);
     if (!rc && vp_petsc_op_values(&g_op, g_slot[slot], cell, n, v)) rc = vp_error_set(VP_ERR_MEM, "PETSc: reading the potential failed");
     return rc;
 }
@@ -197,7 +204,7 @@ vp_status vp_petsc_combine(int dst, const double *w, int m, double shift)
 {
     vp_status rc = check_slot(dst);
     for (int j = 0; !rc && j < m; j++)
-        if ((rc = check_slot(j)) == VP_OK && !g_slot[j]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", j);
+        rc = filled_slot(j);
     if (rc) return rc;
     Vec y;
     if (VecDuplicate(g_slot[0], &y) || VecSet(y, 0)) return vp_error_set(VP_ERR_MEM, "PETSc: out of memory for a potential");
@@ -210,8 +217,7 @@ vp_status vp_petsc_combine(int dst, const double *w, int m, double shift)
 
 vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x)
 {
-    vp_status rc = check_slot(slot);
-    if (!rc && !g_slot[slot]) rc = vp_error_set(VP_ERR_INTERNAL, "PETSc: solution slot %d is empty", slot);
+    vp_status rc = filled_slot(slot);
     if (!rc && vp_petsc_op_gather(&g_op, g_slot[slot], s, all, x)) rc = vp_error_set(VP_ERR_MEM, "PETSc: gathering the potential failed");
     return rc;
 }

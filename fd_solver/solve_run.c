@@ -703,10 +703,10 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 
 /* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system for the solves
  * (each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, and the whole
- * system and the potential gathered in its storage order are made for the field and metric code:
- * on rank 0, or on every rank when `all` (the metrics are reduced over every rank's box, and the
- * sensitivity re-solves need them on every rank). */
-static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int all)
+ * system and the potential gathered in its storage order are made on every rank for the field and
+ * metric code, which reads each rank's own box and reduces over the ranks (the sensitivity
+ * re-solves need the metrics on every rank too). */
+static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
 {
     double *V = calloc((size_t)sol->n_el, sizeof(double));
     if (!V) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
@@ -719,16 +719,15 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c, int 
     if (st) return st;
     sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
     vp_petsc_release(0);
-    const int mine = all || vp_petsc_rank() == 0;
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     /* the native connectivity check on it: electrodes on parts apart fail after the solves */
-    if (mine && !(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
+    if (!(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
         !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
         st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
     if ((st = vp_petsc_agree(st))) return st;
-    st = vp_petsc_gather(0, sol->sys, all, sol->phi);
+    st = vp_petsc_gather(0, sol->sys, 1, sol->phi);
     vp_petsc_release(-1);
     return vp_petsc_agree(st);
 }
@@ -740,7 +739,7 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
     if (c->backend == VP_BACKEND_PETSC) {
         /* every rank computes the fields and metrics of its own box of the grid, reduced over
          * the ranks (vp_solve_finish, vp_petsc_out.h), from the gathered whole arrays */
-        if ((st = petsc_currents(sol, c, 1)) || (st = vp_solve_finish(sol, v))) goto fail;
+        if ((st = petsc_currents(sol, c)) || (st = vp_solve_finish(sol, v))) goto fail;
     } else if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v)))
         goto fail;
     if (!c->check_sensitivity) {

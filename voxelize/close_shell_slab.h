@@ -10,12 +10,12 @@
 
 #include "vp_grid.h"
 
-/* lab: slices b0 .. b1 - 1 of grid g (x fastest); relabels as `shell` every voxel of slices
- * m0 .. m1 - 1 (b0 <= m0, m1 <= b1, and m0 > b0 unless m0 = 0, m1 < b1 unless m1 = g->nz) whose
+/* lab: slices b0 .. of grid g (x fastest), at least through slice m1 (or the grid's last);
+ * relabels as `shell` every voxel of slices m0 .. m1 - 1 (m0 > b0 unless m0 = 0) whose
  * tissue is inside and that touches through a face a voxel of neither shell nor an inside
  * tissue (outside the grid counts as outside). mark: scratch of (m1 - m0) slices. Returns the
  * number of voxels relabelled. */
-size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int b1, int m0, int m1, uint16_t shell,
-                           const uint8_t *inside, uint8_t *mark);
+size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int m0, int m1, uint16_t shell, const uint8_t *inside,
+                           uint8_t *mark);
 
 #endif

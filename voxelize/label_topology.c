@@ -224,13 +224,13 @@ done:
     return st;
 }
 
-size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int b1, int m0, int m1, uint16_t shell,
-                           const uint8_t *inside, uint8_t *mark)
+size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int m0, int m1, uint16_t shell, const uint8_t *inside,
+                           uint8_t *mark)
 {
     const size_t plane = (size_t)g->nx * g->ny, st[3] = {1, (size_t)g->nx, plane};
     size_t cnt = 0;
-    /* lab holds slices b0 .. b1 - 1; a slice of the grid outside the buffer is never read, since
-     * m0 > b0 or m0 = 0 (and m1 < b1 or m1 = nz) */
+    /* a slice of the grid outside the buffer is never read: m0 > b0 or m0 = 0, and the buffer
+     * holds slice m1 unless m1 = nz (close_shell_slab.h) */
 #pragma omp parallel for schedule(dynamic, 1) reduction(+ : cnt)
     for (int k = m0; k < m1; k++)
         for (int j = 0; j < g->ny; j++)
@@ -248,7 +248,6 @@ size_t vp_close_shell_slab(const vp_grid *g, uint16_t *lab, int b0, int b1, int 
                     }
                 if (out) mark[c - plane * (size_t)(m0 - b0)] = 1, cnt++;
             }
-    (void)b1;
     uint16_t *first = lab + plane * (size_t)(m0 - b0);
     const size_t n = plane * (size_t)(m1 - m0);
 #pragma omp parallel for schedule(static)
@@ -262,7 +261,7 @@ vp_status vp_labels_close_shell(vp_labels *v, uint16_t shell, const uint8_t *ins
     const vp_grid *g = &v->grid;
     uint8_t *mark = malloc(vp_grid_count(g) ? vp_grid_count(g) : 1);
     if (!mark) return vp_error_set(VP_ERR_MEM, "close shells: out of memory");
-    *changed = vp_close_shell_slab(g, v->labels, 0, g->nz, 0, g->nz, shell, inside, mark);
+    *changed = vp_close_shell_slab(g, v->labels, 0, 0, g->nz, shell, inside, mark);
     free(mark);
     return VP_OK;
 }

@@ -172,7 +172,7 @@ static vp_status make_slabs(const vp_labels *v, const shell_set *sets, slab_buff
         memcpy(b->work, b->raw, plane * (size_t)(r1 - r0) * sizeof *b->work);
         for (int q = 0; q < N_SHELLS; q++) {
             int m0 = k0 - N_SHELLS + q + 1, m1 = k1 + N_SHELLS - q - 1;
-            changed[q] += vp_close_shell_slab(g, b->work, r0, r1, m0 > 0 ? m0 : 0, m1 < g->nz ? m1 : g->nz, sets[q].id,
+            changed[q] += vp_close_shell_slab(g, b->work, r0, m0 > 0 ? m0 : 0, m1 < g->nz ? m1 : g->nz, sets[q].id,
                                               sets[q].inside, b->mark);
         }
         for (int k = k0; k < k1 && !st; k++) {
