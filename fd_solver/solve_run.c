@@ -732,10 +732,18 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
     return vp_petsc_agree(st);
 }
 
-vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+/* vp_solve_run; with `consume` (v itself) the input's voxel arrays are freed once the domain
+ * holds its cropped copy: nothing after the domain reads them (the outputs use the domain's), and
+ * at 0.5 mm they are 1.8 GB of the solve's peak. */
+static vp_status solve_run(const vp_labels *v, vp_labels *consume, const vp_solve_config *c, vp_solution *sol)
 {
     vp_status st = vp_solve_prepare(v, c, sol);
     if (st) return st;
+    if (consume) {
+        free(consume->labels), consume->labels = NULL;
+        free(consume->regions), consume->regions = NULL;
+        log_memory("freeing the input's voxels");
+    }
     if (c->backend == VP_BACKEND_PETSC) {
         /* every rank computes the fields and metrics of its own box of the grid, reduced over
          * the ranks (vp_solve_finish, vp_petsc_out.h), from the gathered whole arrays */
@@ -763,4 +771,14 @@ vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution
 fail:
     vp_solution_free(sol);
     return st;
+}
+
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    return solve_run(v, NULL, c, sol);
+}
+
+vp_status vp_solve_run_consuming(vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    return solve_run(v, v, c, sol);
 }

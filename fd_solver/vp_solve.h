@@ -139,6 +139,9 @@ typedef struct {
  * domain, pads, system, boundary conditions, superposition, scaling to the currents, fields,
  * metrics and sensitivities. On failure sol is freed and the message set. */
 VP_API vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+/* vp_solve_run that frees v->labels and v->regions (leaving them NULL) once the solve domain
+ * holds its copy; v's grid, tables and geometry stay for the outputs (the `solve` command). */
+VP_API vp_status vp_solve_run_consuming(vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 VP_API void vp_solution_free(vp_solution *sol);
 
 /* The stages of vp_solve_run, for callers that share work between solves (sweep, leadfield):
