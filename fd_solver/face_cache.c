@@ -84,6 +84,8 @@ typedef struct { /* one thread's records while building */
     size_t nrec, caprec;
     vp_geom_piece *piece, *w;
     size_t npiece, cappiece, nw, capw;
+    uint64_t *side;  /* the row scan's side signatures and inner marks (row_scan), 3 rows each */
+    uint8_t *inner;
     int fail;
 } pool;
 
@@ -140,10 +142,78 @@ void vp_face_cache_free(vp_face_cache *c)
     free(c);
 }
 
+/* Most faces lie deep inside one tissue, and composing them (the fields of every level set
+ * allocated near them, the eight cells around them) costs most of the build: a face whose two
+ * cells are inner (the cell and its six neighbours in the domain, of one conducting tissue) and
+ * have the same side signature (bit bit[f] + l: field f's value above its level l, the test of
+ * vp_geometry_crosses) crosses no level and touches no other tissue, so vp_fg_own gives it the
+ * cell's tissue whole, uncut, and vp_fg_receive no direction: F_ONE, decided from two row scans
+ * without composing. The rest are composed as before. bit[0] < 0: more levels than a signature
+ * holds (then every face is composed). */
+typedef struct {
+    int bit[VP_GEOM_MAX_FIELDS];
+} side_bits;
+
+static void side_bits_make(const vp_geometry *geo, side_bits *sb)
+{
+    int b = 0;
+    for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
+    if (b > 64) sb->bit[0] = -1;
+}
+
+/* The side signatures of label voxels (a + x + off[0], j + off[1], k + off[2]), x < n, as
+ * vp_levelset_get reads them: one block look-up per field and run of 8 voxels. */
+static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, int j, int k, uint64_t *out)
+{
+    const vp_geometry *geo = m->geo;
+    const int *off = m->dom->off, J = j + off[1], K = k + off[2];
+    memset(out, 0, (size_t)n * sizeof *out);
+    for (int f = 0; f < geo->n_field; f++) {
+        const vp_geom_field *F = &geo->field[f];
+        for (int x = 0; x < n;) {
+            const int I = a + x + off[0];
+            const int run = 8 - (I & 7) < n - x ? 8 - (I & 7) : n - x;
+            float cv = 0.0f;
+            const float *b = vp_levelset_block(&F->ls, I >> VP_LS_LOG2, J >> VP_LS_LOG2, K >> VP_LS_LOG2, &cv);
+            if (!b) {
+                uint64_t s = 0;
+                for (int l = 0; l < F->nlevel; l++) s |= (uint64_t)(cv > F->level[l]) << (sb->bit[f] + l);
+                for (int q = 0; q < run; q++) out[x + q] |= s;
+            } else {
+                const float *v = b + (I & 7) + VP_LS_DIM * ((J & 7) + VP_LS_DIM * (K & 7));
+                for (int l = 0; l < F->nlevel; l++) {
+                    const float L = F->level[l];
+                    const int sh = sb->bit[f] + l;
+                    for (int q = 0; q < run; q++) out[x + q] |= (uint64_t)(v[q] > L) << sh;
+                }
+            }
+            x += run;
+        }
+    }
+}
+
+/* 1 where domain cell (a + x, j, k), x < n, is inner: it and its six neighbours lie in the domain
+ * and hold one conducting tissue (not 0). */
+static void row_inner(const vp_domain *d, const float *sig, int a, int n, int j, int k, uint8_t *out)
+{
+    const vp_grid *g = &d->grid;
+    memset(out, 0, (size_t)n);
+    if (j < 1 || k < 1 || j >= g->ny - 1 || k >= g->nz - 1) return;
+    const uint16_t *l0 = d->labels + vp_grid_index(g, 0, j, k);
+    const uint16_t *ym = l0 - g->nx, *yp = l0 + g->nx, *zm = l0 - (size_t)g->nx * g->ny, *zp = l0 + (size_t)g->nx * g->ny;
+    const int lo = a > 1 ? a : 1, hi = a + n < g->nx - 1 ? a + n : g->nx - 1;
+    for (int i = lo; i < hi; i++) {
+        const uint16_t t = l0[i];
+        out[i - a] = (uint8_t)((t == l0[i - 1]) & (t == l0[i + 1]) & (t == ym[i]) & (t == yp[i]) & (t == zm[i]) & (t == zp[i]));
+    }
+    for (int i = lo; i < hi; i++) out[i - a] &= (uint8_t)(l0[i] != 0 && conducts(sig, l0[i]));
+}
+
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
  * there, the donor geometry of the cut ones between two tissues, the candidate directions and
  * lin of the ones that may receive. */
-static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc, uint32_t *rcnt)
+static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc,
+                      uint32_t *rcnt)
 {
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
@@ -154,6 +224,18 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
     cur->have = 0;
     const size_t first = p->nrec;
+    /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
+    const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
+    uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
+    uint8_t *inner[3] = {p->inner, p->inner + g->nx + 1, p->inner + 2 * ((size_t)g->nx + 1)};
+    if (scan) {
+        row_inner(d, sig, a, n, j, k, inner[0]);
+        row_inner(d, sig, a, n, j + 1, k, inner[1]);
+        row_inner(d, sig, a, n, j, k + 1, inner[2]);
+        row_side(m, sb, a, n, j, k, side[0]);
+        row_side(m, sb, a, n, j + 1, k, side[1]);
+        row_side(m, sb, a, n, j, k + 1, side[2]);
+    }
     for (size_t t = 0; t < len && !p->fail; t++) {
         const int i = c->i0[r] + (int)t;
         const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
@@ -161,6 +243,13 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
         nxt->have = 0;
         uint8_t f = 0;
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
+            if (scan && inner[0][t]) {
+                const size_t y = axis == 0 ? t + 1 : t;
+                if (inner[axis][y] && side[axis][y] == side[0][t]) {
+                    f |= (uint8_t)(F_ONE << (2 * axis));
+                    continue;
+                }
+            }
             int n[3] = {i, j, k};
             n[axis]++;
             if (n[0] >= g->nx || n[1] >= g->ny || n[2] >= g->nz) continue;
@@ -308,13 +397,18 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache (%zu cells)", ncell);
         goto fail;
     }
+    side_bits sb;
+    side_bits_make(m.geo, &sb);
 #pragma omp parallel
     {
         pool *p = &pl[omp_get_thread_num()];
+        p->side = malloc(3 * ((size_t)g->nx + 1) * sizeof *p->side);
+        p->inner = malloc(3 * ((size_t)g->nx + 1));
+        p->fail = !p->side || !p->inner;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
-            if (!p->fail) build_row(&m, c, r, p, rloc, rcnt);
+            if (!p->fail) build_row(&m, &sb, c, r, p, rloc, rcnt);
         }
     }
     size_t npiece = 0, nw = 0;
@@ -371,7 +465,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
+    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side), free(pl[t].inner);
     free(pl), free(row_t);
     if (st) {
         vp_face_cache_free(c);
