@@ -7,6 +7,10 @@
 #include "vp_cli.h"
 #include "vp_openmp.h"
 
+/* core/vp_openmp.h: idle OpenMP threads sleep on a shared machine, unless the user says otherwise
+ * (every subcommand: libgomp reads the policy before main) */
+VP_OPENMP_PASSIVE_DEFAULT
+
 #define VP_COMMAND(name) extern const vp_cmd vp_cmd_##name;
 #include "vp_commands.def"
 #undef VP_COMMAND
@@ -61,7 +65,6 @@ int main(int argc, char **argv)
     }
     const vp_cmd *c = find_command(argv[1]);
     if (c) {
-        vp_openmp_passive_default(argv); /* core/vp_openmp.h: before the first parallel region */
         vp_opts o;
         int r = vp_opts_parse(c, argc - 1, argv + 1, &o);
         if (r == 0) r = c->run(c, &o);

@@ -4,8 +4,8 @@
 # applies), with the machine as it is ("quiet") and with one extra process spinning on a core
 # ("busy"), quiet and busy alternating in every round so that a change of the other jobs' load
 # hits both. Prints per stage the median wall seconds of each state and busy/quiet (the target is
-# at most 2.2: the fair share of one core out of two is 2.0), and first checks, from
-# /proc/PID/environ of each running executable, that it set the passive wait policy itself.
+# at most 2.2: the fair share of one core out of two is 2.0), and first checks, from what libgomp
+# prints as each executable starts (OMP_DISPLAY_ENV=verbose), that it runs the passive policy.
 #   solve    voxphantom solve HEAD --anode C3 --cathode Fp2 --fields none --no-png (head phantom
 #            SOLVE_RES mm): results.json solver_solve and total_without_output, and the wall time
 #   surface  bench_surface SURFACE_RES (every tissue of the head phantom): decimation and all
@@ -30,20 +30,13 @@ trap cleanup EXIT
 clean_env=(env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT)
 "${clean_env[@]}" "$vox" phantom head --res "$solve_res" -o "$tmp/head.vdb" >/dev/null
 
-# the wait policy an executable runs with, read from its environment while it runs
+# the wait policy an executable runs with, as libgomp prints it when it starts (OMP_DISPLAY_ENV=verbose):
+# the policy and its spin count (0: an idle thread sleeps at once)
 policy_of() {
-  "${clean_env[@]}" "$@" >/dev/null 2>&1 &
-  local pid=$! v=
-  for _ in $(seq 40); do
-    sleep 0.05
-    v=$(tr '\0' '\n' 2>/dev/null </proc/$pid/environ | sed -n 's/^OMP_WAIT_POLICY=//p') || true
-    [ -n "$v" ] && break
-  done
-  kill "$pid" 2>/dev/null || true
-  wait "$pid" 2>/dev/null || true
-  echo "${v:-unset}"
+  "${clean_env[@]}" OMP_DISPLAY_ENV=verbose timeout 5 "$@" 2>&1 >/dev/null | tr -d "'" |
+    awk '/OMP_WAIT_POLICY =/ {p = $3} /GOMP_SPINCOUNT =/ {s = $3} END {print (p ? p : "unknown") ", spin count " (s != "" ? s : "unknown")}' || true
 }
-echo "# OpenMP wait policy each executable runs with when the user sets none (from /proc/PID/environ):"
+echo "# OpenMP wait policy each executable runs with when the user sets none (libgomp's OMP_DISPLAY_ENV):"
 echo "#   voxphantom solve: $(policy_of "$vox" solve "$tmp/head.vdb" --anode C3 --cathode Fp2 --fields none --no-png -o "$tmp/p")"
 echo "#   bench_surface:    $(policy_of "$surf" "$surf_res")"
 echo "#   voxphantom segment (bench_segment's child): $(policy_of "$vox" segment --help)"

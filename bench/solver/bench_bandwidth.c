@@ -41,6 +41,9 @@
 #include "vp_openmp.h"
 #include "vp_mg.h"
 
+/* core/vp_openmp.h: idle OpenMP threads sleep on a shared machine, unless the user says otherwise */
+VP_OPENMP_PASSIVE_DEFAULT
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -75,7 +78,6 @@ static double triad_gbs(size_t n, int threads, double *median)
 
 int main(int argc, char **argv)
 {
-    vp_openmp_passive_default(argv); /* core/vp_openmp.h: idle threads sleep on a shared machine */
     const char *spec = argc > 1 ? argv[1] : "head:2";
     const int reps = argc > 2 ? atoi(argv[2]) : 3;
     char kind[32];

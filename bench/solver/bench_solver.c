@@ -34,6 +34,9 @@
 #include "vp_log.h"
 #include "vp_openmp.h"
 
+/* core/vp_openmp.h: idle OpenMP threads sleep on a shared machine, unless the user says otherwise */
+VP_OPENMP_PASSIVE_DEFAULT
+
 /* hypre's memory per cell, measured on the 2 mm head (bench output, MB column): the struct
  * solver about 270 bytes per cell of the conducting box (970 per cell in the solve), BoomerAMG
  * about 521 per cell in the solve (the IJ matrix, the hierarchy and the Krylov vectors).
@@ -504,7 +507,6 @@ static void print_row(const char *model, size_t active, const char *solver, int 
 
 int main(int argc, char **argv)
 {
-    vp_openmp_passive_default(argv); /* core/vp_openmp.h: our threads sleep when idle */
     MPI_Init(&argc, &argv);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &nranks);

@@ -2,7 +2,7 @@
 # The solve under a competing busy process: `voxphantom solve` on the head phantom (C3-Fp2,
 # --fields none) with the machine as it is ("quiet") and with one extra process spinning on a
 # core ("busy"), for three OpenMP wait policies:
-#   default   nothing set: voxphantom re-executes itself with OMP_WAIT_POLICY=passive (core/vp_openmp.h)
+#   default   nothing set: voxphantom's getenv gives libgomp OMP_WAIT_POLICY=passive (core/vp_openmp.h)
 #   spin3ms   GOMP_SPINCOUNT=300000: what libgomp does when nothing is set (spin about 3 ms, then sleep)
 #   active    OMP_WAIT_POLICY=active: spin (about 5 minutes) before sleeping
 # Prints the median solver wall seconds (results.json solver.time_s.solver_solve) and the whole

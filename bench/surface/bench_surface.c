@@ -13,9 +13,11 @@
 #include "vp_phantom.h"
 #include "vp_surface.h"
 
+/* core/vp_openmp.h: idle OpenMP threads sleep on a shared machine, unless the user says otherwise */
+VP_OPENMP_PASSIVE_DEFAULT
+
 int main(int argc, char **argv)
 {
-    vp_openmp_passive_default(argv); /* core/vp_openmp.h: idle threads sleep on a shared machine */
     double res = argc > 1 ? atof(argv[1]) : 1.0;
     vp_labels L;
     double t0 = vp_time_now();
