@@ -4,6 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_memory.h"
+
 vp_status vp_levelset_init(vp_levelset *f, const int n[3], const int lo[3], const int hi[3], float outside)
 {
     memset(f, 0, sizeof *f);
@@ -74,6 +76,17 @@ vp_status vp_levelset_set_const(vp_levelset *f, int bi, int bj, int bk, float c)
     if (t < 0) return vp_error_set(VP_ERR_ARG, "level set: block (%d,%d,%d) outside the field's box", bi, bj, bk);
     f->cval[t] = c; /* an allocated block's storage stays in the pool, unused */
     f->idx[t] = -1;
+    return VP_OK;
+}
+
+vp_status vp_levelset_reserve(vp_levelset *f, size_t n)
+{
+    if (n <= f->cap) return VP_OK;
+    float *v = vp_malloc_huge(n * VP_LS_VOXELS * sizeof(float));
+    if (!v) return vp_error_set(VP_ERR_MEM, "level set: out of memory for %zu blocks", n);
+    if (f->n_alloc) memcpy(v, f->val, f->n_alloc * VP_LS_VOXELS * sizeof(float));
+    free(f->val);
+    f->val = v, f->cap = n;
     return VP_OK;
 }
 

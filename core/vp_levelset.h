@@ -71,6 +71,9 @@ static inline float vp_levelset_get(const vp_levelset *f, int i, int j, int k)
 /* Sets block (bi,bj,bk) to the constant c, or allocates it and returns its 512 values to fill
  * (NULL on failure or outside the table). Not thread-safe: fill blocks from one thread, or
  * allocate first and fill in parallel. */
+/* Room for n allocated blocks in all (one array, with huge-page advice: a reader that knows its
+ * block count avoids the doubling copies of vp_levelset_alloc_block). */
+VP_API vp_status vp_levelset_reserve(vp_levelset *f, size_t n);
 VP_API vp_status vp_levelset_set_const(vp_levelset *f, int bi, int bj, int bk, float c);
 VP_API float *vp_levelset_alloc_block(vp_levelset *f, int bi, int bj, int bk);
 

@@ -22,6 +22,8 @@ static void *advise(void *p, size_t bytes)
     return p;
 }
 
+void vp_advise_huge(void *p, size_t bytes) { (void)advise(p, bytes); }
+
 void *vp_malloc_huge(size_t bytes) { return advise(malloc(bytes ? bytes : 1), bytes); }
 
 void *vp_calloc_huge(size_t n, size_t size)

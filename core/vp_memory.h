@@ -12,6 +12,8 @@
 
 VP_API void *vp_malloc_huge(size_t bytes);
 VP_API void *vp_calloc_huge(size_t n, size_t size);
+/* The same advice for a block allocated elsewhere, before it is first touched (p may be NULL). */
+VP_API void vp_advise_huge(void *p, size_t bytes);
 
 /* For programs, not libraries: process-wide malloc settings for a program whose stages allocate and
  * free arrays of hundreds of MB one after another (the surface chain's passes and slabs, the

@@ -22,6 +22,7 @@ extern "C" {
 #include "vp_fields_io.h"
 #include "vp_labels_meta.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_vdb.h"
 }
 
@@ -146,6 +147,8 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
     vp_levelset *ls = &geo->field[f].ls;
     if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
+    // every leaf's block in one array made once (at most one block per leaf)
+    if ((s = vp_levelset_reserve(ls, tree.leafCount()))) return vp_error_set(s, "%s: %s", path, vp_error_message());
     for (auto it = tiles; it; ++it) {
         if (it.isVoxelValue()) continue;
         // the tile's blocks inside the field's box (an upper-level tile spans 4096^3 voxels)
@@ -465,6 +468,8 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
     if (mm.min() < 0 || mm.max() > 65535)
         return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" holds values %d..%d, not ids in 0..65535", path, what,
                             mm.min(), mm.max());
+    // the dense array is fresh (calloc leaves it untouched): huge pages before the copy touches it
+    vp_advise_huge(dst, (size_t)g->nx * g->ny * g->nz * sizeof *dst);
     openvdb::tools::Dense<uint16_t, openvdb::tools::LayoutXYZ> d(dense, dst);
     openvdb::tools::copyToDense(src, d, false);
     return VP_OK;
