@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "vp_log.h"
+#include "vp_memory.h"
 
 /* per face: not kept, one piece of the cell's tissue, a record, one piece of the cell's tissue
  * whose record slot (held since the build could not know) receives nothing */
@@ -89,14 +90,18 @@ typedef struct { /* one thread's records while building */
     int fail;
 } pool;
 
-/* Room for n more entries of a growing array (cap doubling from cap0). */
+/* Room for n more entries of a growing array (cap doubling from cap0). A new block with huge-page
+ * advice rather than a realloc: the pools reach tens of MB, and on a virtual machine the first
+ * touch of each 4 KiB page of a fresh block costs more than the copy (core/vp_memory.h). */
 static int grow(void **a, size_t *cap, size_t used, size_t n, size_t size, size_t cap0)
 {
     if (used + n <= *cap) return 0;
     size_t c = *cap ? 2 * *cap : cap0;
     while (c < used + n) c *= 2;
-    void *q = realloc(*a, c * size);
+    void *q = vp_malloc_huge(c * size);
     if (!q) return -1;
+    if (used) memcpy(q, *a, used * size);
+    free(*a);
     *a = q, *cap = c;
     return 0;
 }
@@ -152,43 +157,79 @@ void vp_face_cache_free(vp_face_cache *c)
  * holds (then every face is composed). */
 typedef struct {
     int bit[VP_GEOM_MAX_FIELDS];
+    uint64_t *alloc; /* per block of the geometry's grid: the fields allocated there */
+    uint64_t *cside; /* per block: the side bits of the others (constant there) */
 } side_bits;
 
+/* The side bits of a field's value v. */
+static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
+{
+    uint64_t s = 0;
+    for (int l = 0; l < F->nlevel; l++) s |= (uint64_t)(v > F->level[l]) << (bit + l);
+    return s;
+}
+
+/* sb's bits, and its block tables (alloc NULL where they do not fit in memory: then every run
+ * reads every field) */
 static void side_bits_make(const vp_geometry *geo, side_bits *sb)
 {
     int b = 0;
     for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
     if (b > 64) sb->bit[0] = -1;
+    const size_t nb = (size_t)geo->nb[0] * geo->nb[1] * geo->nb[2];
+    sb->alloc = malloc((nb ? nb : 1) * sizeof *sb->alloc), sb->cside = malloc((nb ? nb : 1) * sizeof *sb->cside);
+    if (!sb->alloc || !sb->cside) {
+        free(sb->alloc), free(sb->cside), sb->alloc = sb->cside = NULL;
+        return;
+    }
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t q = 0; q < nb; q++) {
+        const int bi = (int)(q % (size_t)geo->nb[0]), bj = (int)(q / geo->nb[0] % (size_t)geo->nb[1]),
+                  bk = (int)(q / ((size_t)geo->nb[0] * geo->nb[1]));
+        uint64_t al = 0, cs = 0;
+        for (int f = 0; f < geo->n_field; f++) {
+            float cv = 0.0f;
+            if (vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cv)) al |= 1ull << f;
+            else cs |= side_of(&geo->field[f], sb->bit[f], cv);
+        }
+        sb->alloc[q] = al, sb->cside[q] = cs;
+    }
 }
 
 /* The side signatures of label voxels (a + x + off[0], j + off[1], k + off[2]), x < n, as
- * vp_levelset_get reads them: one block look-up per field and run of 8 voxels. */
+ * vp_levelset_get reads them, run by run of the voxels of one block: the constant fields' bits
+ * from the block's table, the allocated ones' voxel by voxel. */
 static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, int j, int k, uint64_t *out)
 {
     const vp_geometry *geo = m->geo;
     const int *off = m->dom->off, J = j + off[1], K = k + off[2];
-    memset(out, 0, (size_t)n * sizeof *out);
-    for (int f = 0; f < geo->n_field; f++) {
-        const vp_geom_field *F = &geo->field[f];
-        for (int x = 0; x < n;) {
-            const int I = a + x + off[0];
-            const int run = 8 - (I & 7) < n - x ? 8 - (I & 7) : n - x;
+    const int bj = J >> VP_LS_LOG2, bk = K >> VP_LS_LOG2;
+    for (int x = 0; x < n;) {
+        const int I = a + x + off[0], bi = I >> VP_LS_LOG2;
+        const int run = 8 - (I & 7) < n - x ? 8 - (I & 7) : n - x;
+        const int in = sb->alloc && (unsigned)bi < (unsigned)geo->nb[0] && (unsigned)bj < (unsigned)geo->nb[1] &&
+                       (unsigned)bk < (unsigned)geo->nb[2];
+        const size_t q = in ? (size_t)bi + (size_t)geo->nb[0] * ((size_t)bj + (size_t)geo->nb[1] * bk) : 0;
+        const uint64_t cs = in ? sb->cside[q] : 0;
+        for (int y = 0; y < run; y++) out[x + y] = cs;
+        for (uint64_t mk = in ? sb->alloc[q] : vp_fg_all(geo); mk; mk &= mk - 1) {
+            const int f = __builtin_ctzll(mk);
+            const vp_geom_field *F = &geo->field[f];
             float cv = 0.0f;
-            const float *b = vp_levelset_block(&F->ls, I >> VP_LS_LOG2, J >> VP_LS_LOG2, K >> VP_LS_LOG2, &cv);
+            const float *b = vp_levelset_block(&F->ls, bi, bj, bk, &cv);
             if (!b) {
-                uint64_t s = 0;
-                for (int l = 0; l < F->nlevel; l++) s |= (uint64_t)(cv > F->level[l]) << (sb->bit[f] + l);
-                for (int q = 0; q < run; q++) out[x + q] |= s;
-            } else {
-                const float *v = b + (I & 7) + VP_LS_DIM * ((J & 7) + VP_LS_DIM * (K & 7));
-                for (int l = 0; l < F->nlevel; l++) {
-                    const float L = F->level[l];
-                    const int sh = sb->bit[f] + l;
-                    for (int q = 0; q < run; q++) out[x + q] |= (uint64_t)(v[q] > L) << sh;
-                }
+                const uint64_t s = side_of(F, sb->bit[f], cv);
+                for (int y = 0; y < run; y++) out[x + y] |= s;
+                continue;
             }
-            x += run;
+            const float *v = b + (I & 7) + VP_LS_DIM * ((J & 7) + VP_LS_DIM * (K & 7));
+            for (int l = 0; l < F->nlevel; l++) {
+                const float L = F->level[l];
+                const int sh = sb->bit[f] + l;
+                for (int y = 0; y < run; y++) out[x + y] |= (uint64_t)(v[y] > L) << sh;
+            }
         }
+        x += run;
     }
 }
 
@@ -388,8 +429,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     for (size_t r = 0; r < nrow; r++) c->off[r + 1] += c->off[r];
     const size_t ncell = c->off[nrow], ngroup = ncell / GROUP + 1;
-    c->flag = calloc(ncell ? ncell : 1, 1);
-    c->gidx = malloc(ngroup * sizeof *c->gidx);
+    c->flag = vp_calloc_huge(ncell ? ncell : 1, 1);
+    c->gidx = vp_malloc_huge(ngroup * sizeof *c->gidx);
     uint32_t *rloc = malloc((nrow ? nrow : 1) * sizeof *rloc), *rcnt = calloc(nrow ? nrow : 1, sizeof *rcnt);
     size_t *rglob = malloc((nrow + 1) * sizeof *rglob);
     if (!c->flag || !c->gidx || !rloc || !rcnt || !rglob) {
@@ -426,9 +467,9 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     size_t nkept = nrec;
     if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX || nw >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
     if (!st) {
-        c->rec = malloc((nrec ? nrec : 1) * sizeof *c->rec);
-        c->piece = malloc((npiece ? npiece : 1) * sizeof *c->piece);
-        c->wpool = malloc((nw ? nw : 1) * sizeof *c->wpool);
+        c->rec = vp_malloc_huge((nrec ? nrec : 1) * sizeof *c->rec);
+        c->piece = vp_malloc_huge((npiece ? npiece : 1) * sizeof *c->piece);
+        c->wpool = vp_malloc_huge((nw ? nw : 1) * sizeof *c->wpool);
         if (!c->rec || !c->piece || !c->wpool) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     }
     if (!st) {
@@ -466,7 +507,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
     for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side), free(pl[t].inner);
-    free(pl), free(row_t);
+    free(pl), free(row_t), free(sb.alloc), free(sb.cside);
     if (st) {
         vp_face_cache_free(c);
         return st;
