@@ -42,3 +42,10 @@ void vp_tune_allocator(void)
     mallopt(M_TRIM_THRESHOLD, INT_MAX);
 #endif
 }
+
+void vp_heap_advise_huge(size_t bytes)
+{
+    void *p = malloc(bytes);
+    vp_advise_huge(p, bytes);
+    free(p);
+}

@@ -23,5 +23,10 @@ VP_API void vp_advise_huge(void *p, size_t bytes);
  * The process keeps its peak memory until it exits. The library never calls it: the command line
  * (cli/) and the benchmarks do, once, before the work. Does nothing outside glibc. */
 VP_API void vp_tune_allocator(void);
+/* After vp_tune_allocator: the next `bytes` of the heap with huge-page advice, for a stage that
+ * fills it with many small blocks (a reader's tree nodes): a block that size is taken, advised and
+ * freed, and stays the heap's free top, which the small blocks are then cut from. Untouched, it
+ * costs no memory. Without the tuning (the block is then mapped on its own) it does nothing. */
+VP_API void vp_heap_advise_huge(size_t bytes);
 
 #endif

@@ -565,6 +565,9 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
 
 extern "C" vp_status vp_vdb_read_labels(const char *path, vp_labels *out, int *has_table)
 {
+    // OpenVDB's trees are hundreds of thousands of small nodes (the 1 mm head: 4 of 5 page faults
+    // of its read were theirs): huge pages for them where the program tuned the heap
+    vp_heap_advise_huge((size_t)1 << 30);
     return read_labels(path, nullptr, nullptr, out, has_table);
 }
 
