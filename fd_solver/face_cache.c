@@ -85,7 +85,7 @@ typedef struct { /* one thread's records while building */
     size_t nrec, caprec;
     vp_geom_piece *piece, *w;
     size_t npiece, cappiece, nw, capw;
-    uint64_t *side;  /* the row scan's side signatures and inner marks (row_scan), 3 rows each */
+    uint64_t *side;  /* build_row's side signatures and inner marks of 3 rows (row_side, row_inner) */
     uint8_t *inner;
     int fail;
 } pool;
@@ -169,13 +169,18 @@ static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
     return s;
 }
 
-/* sb's bits, and its block tables (alloc NULL where they do not fit in memory: then every run
- * reads every field) */
+/* sb's bits, and its block tables (alloc NULL where they do not fit in memory or the bits do not
+ * fit: then every run reads every field) */
 static void side_bits_make(const vp_geometry *geo, side_bits *sb)
 {
     int b = 0;
+    sb->alloc = sb->cside = NULL;
+    sb->bit[0] = 0; /* (no fields: every signature 0) */
     for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
-    if (b > 64) sb->bit[0] = -1;
+    if (b > 64) {
+        sb->bit[0] = -1;
+        return;
+    }
     const size_t nb = (size_t)geo->nb[0] * geo->nb[1] * geo->nb[2];
     sb->alloc = malloc((nb ? nb : 1) * sizeof *sb->alloc), sb->cside = malloc((nb ? nb : 1) * sizeof *sb->cside);
     if (!sb->alloc || !sb->cside) {
