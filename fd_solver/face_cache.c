@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "vp_log.h"
+#include "vp_memory.h"
 
 /* per face: not kept, one piece of the cell's tissue, a record, one piece of the cell's tissue
  * whose record slot (held since the build could not know) receives nothing */
@@ -84,17 +85,23 @@ typedef struct { /* one thread's records while building */
     size_t nrec, caprec;
     vp_geom_piece *piece, *w;
     size_t npiece, cappiece, nw, capw;
+    uint64_t *side;  /* build_row's side signatures and inner marks of 3 rows (row_side, row_inner) */
+    uint8_t *inner;
     int fail;
 } pool;
 
-/* Room for n more entries of a growing array (cap doubling from cap0). */
+/* Room for n more entries of a growing array (cap doubling from cap0). A new block with huge-page
+ * advice rather than a realloc: the pools reach tens of MB, and on a virtual machine the first
+ * touch of each 4 KiB page of a fresh block costs more than the copy (core/vp_memory.h). */
 static int grow(void **a, size_t *cap, size_t used, size_t n, size_t size, size_t cap0)
 {
     if (used + n <= *cap) return 0;
     size_t c = *cap ? 2 * *cap : cap0;
     while (c < used + n) c *= 2;
-    void *q = realloc(*a, c * size);
+    void *q = vp_malloc_huge(c * size);
     if (!q) return -1;
+    if (used) memcpy(q, *a, used * size);
+    free(*a);
     *a = q, *cap = c;
     return 0;
 }
@@ -140,10 +147,119 @@ void vp_face_cache_free(vp_face_cache *c)
     free(c);
 }
 
+/* Most faces lie deep inside one tissue, and composing them (the fields of every level set
+ * allocated near them, the eight cells around them) costs most of the build: a face whose two
+ * cells are inner (the cell and its six neighbours in the domain, of one conducting tissue) and
+ * have the same side signature (bit bit[f] + l: field f's value above its level l, the test of
+ * vp_geometry_crosses) crosses no level and touches no other tissue, so vp_fg_own gives it the
+ * cell's tissue whole, uncut, and vp_fg_receive no direction: F_ONE, decided from two row scans
+ * without composing. The rest are composed as before. bit[0] < 0: more levels than a signature
+ * holds (then every face is composed). */
+typedef struct {
+    int bit[VP_GEOM_MAX_FIELDS];
+    uint64_t *alloc; /* per block of the geometry's grid: the fields allocated there */
+    uint64_t *cside; /* per block: the side bits of the others (constant there) */
+} side_bits;
+
+/* The side bits of a field's value v. */
+static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
+{
+    uint64_t s = 0;
+    for (int l = 0; l < F->nlevel; l++) s |= (uint64_t)(v > F->level[l]) << (bit + l);
+    return s;
+}
+
+/* sb's bits, and its block tables (alloc NULL where they do not fit in memory or the bits do not
+ * fit: then every run reads every field) */
+static void side_bits_make(const vp_geometry *geo, side_bits *sb)
+{
+    int b = 0;
+    sb->alloc = sb->cside = NULL;
+    sb->bit[0] = 0; /* (no fields: every signature 0) */
+    for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
+    if (b > 64) {
+        sb->bit[0] = -1;
+        return;
+    }
+    const size_t nb = (size_t)geo->nb[0] * geo->nb[1] * geo->nb[2];
+    sb->alloc = malloc((nb ? nb : 1) * sizeof *sb->alloc), sb->cside = malloc((nb ? nb : 1) * sizeof *sb->cside);
+    if (!sb->alloc || !sb->cside) {
+        free(sb->alloc), free(sb->cside), sb->alloc = sb->cside = NULL;
+        return;
+    }
+#pragma omp parallel for schedule(dynamic, 4096)
+    for (size_t q = 0; q < nb; q++) {
+        const int bi = (int)(q % (size_t)geo->nb[0]), bj = (int)(q / geo->nb[0] % (size_t)geo->nb[1]),
+                  bk = (int)(q / ((size_t)geo->nb[0] * geo->nb[1]));
+        uint64_t al = 0, cs = 0;
+        for (int f = 0; f < geo->n_field; f++) {
+            float cv = 0.0f;
+            if (vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cv)) al |= 1ull << f;
+            else cs |= side_of(&geo->field[f], sb->bit[f], cv);
+        }
+        sb->alloc[q] = al, sb->cside[q] = cs;
+    }
+}
+
+/* The side signatures of label voxels (a + x + off[0], j + off[1], k + off[2]), x < n, as
+ * vp_levelset_get reads them, run by run of the voxels of one block: the constant fields' bits
+ * from the block's table, the allocated ones' voxel by voxel. */
+static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, int j, int k, uint64_t *out)
+{
+    const vp_geometry *geo = m->geo;
+    const int *off = m->dom->off, J = j + off[1], K = k + off[2];
+    const int bj = J >> VP_LS_LOG2, bk = K >> VP_LS_LOG2;
+    for (int x = 0; x < n;) {
+        const int I = a + x + off[0], bi = I >> VP_LS_LOG2;
+        const int run = 8 - (I & 7) < n - x ? 8 - (I & 7) : n - x;
+        const int in = sb->alloc && (unsigned)bi < (unsigned)geo->nb[0] && (unsigned)bj < (unsigned)geo->nb[1] &&
+                       (unsigned)bk < (unsigned)geo->nb[2];
+        const size_t q = in ? (size_t)bi + (size_t)geo->nb[0] * ((size_t)bj + (size_t)geo->nb[1] * bk) : 0;
+        const uint64_t cs = in ? sb->cside[q] : 0;
+        for (int y = 0; y < run; y++) out[x + y] = cs;
+        for (uint64_t mk = in ? sb->alloc[q] : vp_fg_all(geo); mk; mk &= mk - 1) {
+            const int f = __builtin_ctzll(mk);
+            const vp_geom_field *F = &geo->field[f];
+            float cv = 0.0f;
+            const float *b = vp_levelset_block(&F->ls, bi, bj, bk, &cv);
+            if (!b) {
+                const uint64_t s = side_of(F, sb->bit[f], cv);
+                for (int y = 0; y < run; y++) out[x + y] |= s;
+                continue;
+            }
+            const float *v = b + (I & 7) + VP_LS_DIM * ((J & 7) + VP_LS_DIM * (K & 7));
+            for (int l = 0; l < F->nlevel; l++) {
+                const float L = F->level[l];
+                const int sh = sb->bit[f] + l;
+                for (int y = 0; y < run; y++) out[x + y] |= (uint64_t)(v[y] > L) << sh;
+            }
+        }
+        x += run;
+    }
+}
+
+/* 1 where domain cell (a + x, j, k), x < n, is inner: it and its six neighbours lie in the domain
+ * and hold one conducting tissue (not 0). */
+static void row_inner(const vp_domain *d, const float *sig, int a, int n, int j, int k, uint8_t *out)
+{
+    const vp_grid *g = &d->grid;
+    memset(out, 0, (size_t)n);
+    if (j < 1 || k < 1 || j >= g->ny - 1 || k >= g->nz - 1) return;
+    const uint16_t *l0 = d->labels + vp_grid_index(g, 0, j, k);
+    const uint16_t *ym = l0 - g->nx, *yp = l0 + g->nx, *zm = l0 - (size_t)g->nx * g->ny, *zp = l0 + (size_t)g->nx * g->ny;
+    const int lo = a > 1 ? a : 1, hi = a + n < g->nx - 1 ? a + n : g->nx - 1;
+    for (int i = lo; i < hi; i++) {
+        const uint16_t t = l0[i];
+        out[i - a] = (uint8_t)((t == l0[i - 1]) & (t == l0[i + 1]) & (t == ym[i]) & (t == yp[i]) & (t == zm[i]) & (t == zp[i]));
+    }
+    for (int i = lo; i < hi; i++) out[i - a] &= (uint8_t)(l0[i] != 0 && conducts(sig, l0[i]));
+}
+
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
  * there, the donor geometry of the cut ones between two tissues, the candidate directions and
  * lin of the ones that may receive. */
-static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc, uint32_t *rcnt)
+static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc,
+                      uint32_t *rcnt)
 {
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
@@ -154,6 +270,18 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
     cur->have = 0;
     const size_t first = p->nrec;
+    /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
+    const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
+    uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
+    uint8_t *inner[3] = {p->inner, p->inner + g->nx + 1, p->inner + 2 * ((size_t)g->nx + 1)};
+    if (scan) {
+        row_inner(d, sig, a, n, j, k, inner[0]);
+        row_inner(d, sig, a, n, j + 1, k, inner[1]);
+        row_inner(d, sig, a, n, j, k + 1, inner[2]);
+        row_side(m, sb, a, n, j, k, side[0]);
+        row_side(m, sb, a, n, j + 1, k, side[1]);
+        row_side(m, sb, a, n, j, k + 1, side[2]);
+    }
     for (size_t t = 0; t < len && !p->fail; t++) {
         const int i = c->i0[r] + (int)t;
         const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
@@ -161,6 +289,13 @@ static void build_row(const vp_face_geom *m, vp_face_cache *c, size_t r, pool *p
         nxt->have = 0;
         uint8_t f = 0;
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
+            if (scan && inner[0][t]) {
+                const size_t y = axis == 0 ? t + 1 : t;
+                if (inner[axis][y] && side[axis][y] == side[0][t]) {
+                    f |= (uint8_t)(F_ONE << (2 * axis));
+                    continue;
+                }
+            }
             int n[3] = {i, j, k};
             n[axis]++;
             if (n[0] >= g->nx || n[1] >= g->ny || n[2] >= g->nz) continue;
@@ -299,8 +434,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     for (size_t r = 0; r < nrow; r++) c->off[r + 1] += c->off[r];
     const size_t ncell = c->off[nrow], ngroup = ncell / GROUP + 1;
-    c->flag = calloc(ncell ? ncell : 1, 1);
-    c->gidx = malloc(ngroup * sizeof *c->gidx);
+    c->flag = vp_calloc_huge(ncell ? ncell : 1, 1);
+    c->gidx = vp_malloc_huge(ngroup * sizeof *c->gidx);
     uint32_t *rloc = malloc((nrow ? nrow : 1) * sizeof *rloc), *rcnt = calloc(nrow ? nrow : 1, sizeof *rcnt);
     size_t *rglob = malloc((nrow + 1) * sizeof *rglob);
     if (!c->flag || !c->gidx || !rloc || !rcnt || !rglob) {
@@ -308,13 +443,18 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache (%zu cells)", ncell);
         goto fail;
     }
+    side_bits sb;
+    side_bits_make(m.geo, &sb);
 #pragma omp parallel
     {
         pool *p = &pl[omp_get_thread_num()];
+        p->side = malloc(3 * ((size_t)g->nx + 1) * sizeof *p->side);
+        p->inner = malloc(3 * ((size_t)g->nx + 1));
+        p->fail = !p->side || !p->inner;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
-            if (!p->fail) build_row(&m, c, r, p, rloc, rcnt);
+            if (!p->fail) build_row(&m, &sb, c, r, p, rloc, rcnt);
         }
     }
     size_t npiece = 0, nw = 0;
@@ -332,9 +472,9 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     size_t nkept = nrec;
     if (!st && (nrec >= UINT32_MAX || npiece >= UINT32_MAX || nw >= UINT32_MAX)) st = vp_error_set(VP_ERR_MEM, "faces: too many faces for the cache");
     if (!st) {
-        c->rec = malloc((nrec ? nrec : 1) * sizeof *c->rec);
-        c->piece = malloc((npiece ? npiece : 1) * sizeof *c->piece);
-        c->wpool = malloc((nw ? nw : 1) * sizeof *c->wpool);
+        c->rec = vp_malloc_huge((nrec ? nrec : 1) * sizeof *c->rec);
+        c->piece = vp_malloc_huge((npiece ? npiece : 1) * sizeof *c->piece);
+        c->wpool = vp_malloc_huge((nw ? nw : 1) * sizeof *c->wpool);
         if (!c->rec || !c->piece || !c->wpool) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     }
     if (!st) {
@@ -371,8 +511,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w);
-    free(pl), free(row_t);
+    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side), free(pl[t].inner);
+    free(pl), free(row_t), free(sb.alloc), free(sb.cside);
     if (st) {
         vp_face_cache_free(c);
         return st;
