@@ -183,7 +183,10 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (!st && (v = vp_opts_get(o, "sigma"))) st = vp_sigma_overrides_apply(&lab.tissues, v);
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
-    if (!st) st = vp_solve_run(&lab, &c, &sol);
+    if (!st) st = vp_solve_prepare(&lab, &c, &sol);
+    /* what the writer would refuse, before the solve (vp_solve_output_check) */
+    if (!st && (st = vp_solve_output_check(&sol, &c, &oo))) vp_solution_free(&sol);
+    if (!st) st = vp_solve_run_prepared(&lab, &c, &sol);
     if (!st) {
         char cmdline[4096];
         command_line(o, cmdline, sizeof cmdline);

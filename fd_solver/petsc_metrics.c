@@ -1,5 +1,7 @@
 /* The metrics of a PETSc solve reduced over the ranks (vp_petsc_out.h): each rank runs the
- * native metric code (fd_solver/metrics.c, fields.c) on its own box of the domain grid and the
+ * native metric code (fd_solver/metrics.c, fields.c) on its own box of the domain grid
+ * (vp_petsc_own_box: the DMDA's split, balanced by conducting cells), from the system and the
+ * potential of that box and a halo (vp_solve_finish), and the
  * sums meet in MPI_Allreduce; the grey-matter |E| percentiles are order statistics found by an
  * exact distributed selection, a bisection on the values' bit patterns with one MPI_Allreduce of
  * counts per step, so no rank ever holds another's values. */
@@ -56,46 +58,24 @@ static float mpi_kth(void *ctx, float *x, size_t n, size_t k)
 
 static const vp_metrics_reduce mpi_reduce = {mpi_sum, mpi_kth, NULL};
 
-void vp_petsc_rank_box(const int n[3], int lo[3], int hi[3])
-{
-    int size = 1, rank = 0, p[3] = {0, 0, 0};
-    MPI_Comm_size(PETSC_COMM_WORLD, &size);
-    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
-    MPI_Dims_create(size, 3, p);
-    /* MPI_Dims_create puts the most ranks on the first axis: give them to the longest one */
-    int ax[3] = {0, 1, 2};
-    for (int i = 0; i < 3; i++)
-        for (int j = i + 1; j < 3; j++)
-            if (n[ax[j]] > n[ax[i]]) {
-                int t = ax[i];
-                ax[i] = ax[j], ax[j] = t;
-            }
-    int q[3];
-    for (int i = 0; i < 3; i++) q[ax[i]] = p[i];
-    const int c[3] = {rank % q[0], rank / q[0] % q[1], rank / (q[0] * q[1])};
-    for (int a = 0; a < 3; a++) {
-        lo[a] = (int)((long long)n[a] * c[a] / q[a]);
-        hi[a] = (int)((long long)n[a] * (c[a] + 1) / q[a]);
-    }
-}
-
-static void domain_box(const vp_solution *sol, int lo[3], int hi[3])
-{
-    const vp_grid *g = &sol->dom.grid;
-    const int n[3] = {g->nx, g->ny, g->nz};
-    vp_petsc_rank_box(n, lo, hi);
-}
-
 vp_status vp_petsc_power(vp_solution *sol)
 {
     int lo[3], hi[3];
-    domain_box(sol, lo, hi);
-    return vp_petsc_agree(vp_solve_power_box(sol, lo, hi, &mpi_reduce));
+    vp_status st = vp_petsc_own_box(lo, hi);
+    /* a rank whose box and halo hold no conducting cell has no system and no faces */
+    if (!st && !sol->sys) memcpy(hi, lo, sizeof hi);
+    if (!st) st = vp_solve_power_box(sol, lo, hi, &mpi_reduce);
+    return vp_petsc_agree(st);
 }
 
 static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)
 {
-    vp_field_rows_get(ctx, j, k, i0, i1, J, E);
+    const vp_field_rows *fr = ctx;
+    if (fr) {
+        vp_field_rows_get(fr, j, k, i0, i1, J, E);
+        return;
+    }
+    for (size_t q = 0; q < 3 * (size_t)(i1 - i0); q++) J[q] = NAN, E[q] = NAN;
 }
 
 vp_status vp_petsc_metrics(vp_solution *sol, const vp_labels *v)
@@ -104,11 +84,12 @@ vp_status vp_petsc_metrics(vp_solution *sol, const vp_labels *v)
     vp_field_rows *fr = NULL;
     vp_status st = vp_petsc_agree(vp_field_rows_init(sol, &fr));
     if (st) return st;
-    /* today every rank holds the whole arrays: its box's views of them (vp_metrics_box.h) */
+    /* the rank's system and potential cover its box and a halo; the labels are still whole */
     vp_metrics_box b = {.alo = {0, 0, 0}, .an = {g->nx, g->ny, g->nz}, .labels = sol->dom.labels,
-                        .regions = sol->dom.regions, .fields = rows_fn, .fields_ctx = fr};
-    domain_box(sol, b.lo, b.hi);
-    st = vp_petsc_agree(vp_solve_metrics_box(sol, v, &b, &mpi_reduce));
+                        .regions = sol->dom.regions, .fields = rows_fn, .fields_ctx = sol->sys ? fr : NULL};
+    st = vp_petsc_own_box(b.lo, b.hi);
+    if (!st) st = vp_solve_metrics_box(sol, v, &b, &mpi_reduce);
+    st = vp_petsc_agree(st);
     vp_field_rows_free(fr);
     return st;
 }

@@ -40,3 +40,21 @@ vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x)
 }
 
 void vp_petsc_release(int keep) { (void)keep; }
+
+vp_status vp_petsc_own_box(int lo[3], int hi[3])
+{
+    (void)lo, (void)hi;
+    return vp_petsc_init(NULL);
+}
+
+vp_status vp_petsc_box_potential(int slot, const vp_fd_system *s, double *x)
+{
+    (void)slot, (void)s, (void)x;
+    return vp_petsc_init(NULL);
+}
+
+vp_status vp_petsc_components(const size_t *cell, size_t n, int64_t *comp)
+{
+    (void)cell, (void)n, (void)comp;
+    return vp_petsc_init(NULL);
+}

@@ -2,10 +2,6 @@
  * since vp_petsc_size() is 1 and --backend petsc fails first (petsc_none.c). */
 #include "vp_petsc_out.h"
 
-void vp_petsc_rank_box(const int n[3], int lo[3], int hi[3])
-{
-    for (int a = 0; a < 3; a++) lo[a] = 0, hi[a] = n[a];
-}
 vp_status vp_petsc_power(vp_solution *sol) { return vp_solve_power(sol); }
 vp_status vp_petsc_metrics(vp_solution *sol, const vp_labels *v) { return vp_solve_metrics(sol, v); }
 void vp_petsc_bcast_long(long *x) { (void)x; }

@@ -26,6 +26,8 @@ typedef struct {
     size_t *sidx;      /* per owned cell (DMDA local order, i fastest): storage index in sub, 0 when
                           not stored */
     uint8_t *own;      /* per storage index of sub: 1 for this rank's cells */
+    int32_t *gcomp;    /* per owned cell (DMDA local order): its connected component over all ranks
+                          in the last problem set-up (merge_parts), -1 when not conducting */
     vp_fd_problem P;   /* the problem of the last solve (sub's dg: its Dirichlet part) */
     int has_P;
     /* the matrix and the solver, kept while sub, its dg and the tolerances are unchanged */
@@ -62,5 +64,31 @@ PetscErrorCode vp_petsc_op_output(const vp_petsc_op *op, Vec x, Vec *g);
 PetscErrorCode vp_petsc_op_gather(const vp_petsc_op *op, Vec g, const vp_fd_system *s, int all, double *xs);
 /* g at grid cells cell[0..n-1] on every rank (NAN outside the DMDA). Collective. */
 PetscErrorCode vp_petsc_op_values(const vp_petsc_op *op, Vec g, const size_t *cell, size_t n, double *v);
+/* The grid cells of process p = 0 .. np - 1 along axis a: start[p] .. start[p + 1] - 1, the DMDA's
+ * split of its box in grid cells, the first process's range widened to the grid's first cell and
+ * the last's to its last (clipped to the grid: a range may be empty); start has np + 1 entries
+ * (malloc'd). *me: this rank's process along a. Every cell of the grid lies in one range. */
+PetscErrorCode vp_petsc_op_axis(const vp_petsc_op *op, int a, int *np, int **start, int *me);
+/* g at the stored cells of s (a system of a box of the grid, in grid coordinates; NULL: none)
+ * into xs in s's storage order (NAN outside the DMDA and the solve), each rank receiving only
+ * those cells (a VecScatter of them). Collective. */
+PetscErrorCode vp_petsc_op_box_values(const vp_petsc_op *op, Vec g, const vp_fd_system *s, double *xs);
+/* The connected component over all ranks (the last problem set-up's) of grid cells
+ * cell[0..n-1] on every rank, -1 for a cell that is not a conducting cell of the DMDA.
+ * Collective. */
+PetscErrorCode vp_petsc_op_components(const vp_petsc_op *op, const size_t *cell, size_t n, int64_t *comp);
+/* A DMDA's global (PETSc) numbering, by rank, each rank's cells i fastest: per axis the first
+ * DMDA cell of every process (np[a] + 1 starts), and the first number of every rank. */
+typedef struct {
+    PetscInt np[3];
+    PetscInt *s[3];
+    PetscInt *first;
+} vp_petsc_numbering;
+PetscErrorCode vp_petsc_numbering_init(DM da, vp_petsc_numbering *N);
+void vp_petsc_numbering_free(vp_petsc_numbering *N);
+/* The global number of DMDA cell t. */
+PetscInt vp_petsc_numbering_at(const vp_petsc_numbering *N, const PetscInt t[3]);
+/* The operator of the backend's last solve (petsc_solve.c), for the output side. */
+const vp_petsc_op *vp_petsc_op_current(void);
 
 #endif

@@ -233,6 +233,38 @@ void vp_petsc_release(int keep)
     vp_fd_system_free(g_op.sub), g_op.sub = NULL, g_op.has_sub = 0;
 }
 
+const vp_petsc_op *vp_petsc_op_current(void)
+{
+    return &g_op;
+}
+
+vp_status vp_petsc_own_box(int lo[3], int hi[3])
+{
+    if (!g_init || !g_op.da) return vp_error_set(VP_ERR_INTERNAL, "PETSc: no decomposition before a solve");
+    for (int a = 0; a < 3; a++) {
+        int np, me, *start;
+        if (vp_petsc_op_axis(&g_op, a, &np, &start, &me)) return vp_error_set(VP_ERR_MEM, "PETSc: out of memory");
+        lo[a] = start[me], hi[a] = start[me + 1];
+        free(start);
+    }
+    return VP_OK;
+}
+
+vp_status vp_petsc_box_potential(int slot, const vp_fd_system *s, double *x)
+{
+    vp_status rc = filled_slot(slot);
+    if (!rc && vp_petsc_op_box_values(&g_op, g_slot[slot], s, x))
+        rc = vp_error_set(VP_ERR_MEM, "PETSc: receiving the potential of the rank's box failed");
+    return rc;
+}
+
+vp_status vp_petsc_components(const size_t *cell, size_t n, int64_t *comp)
+{
+    if (!g_init || !g_op.da) return vp_error_set(VP_ERR_INTERNAL, "PETSc: no decomposition before a solve");
+    if (vp_petsc_op_components(&g_op, cell, n, comp)) return vp_error_set(VP_ERR_MEM, "PETSc: reading the parts failed");
+    return VP_OK;
+}
+
 void vp_petsc_finalize(void)
 {
     if (g_init) {

@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "vp_mg.h"
+
 /* planes[a][i]: the conducting cells of plane lo[a] + i of the box along axis a (NULL without
  * memory). */
 static void conducting_planes(const vp_solution *sol, const float *sigma_of_id, const int lo[3], const int hi[3],
@@ -58,4 +60,10 @@ uint64_t vp_solve_sigma_key(const float *sigma_of_id, vp_face_scheme scheme)
         h = (h ^ u) * 1099511628211ull;
     }
     return h;
+}
+
+void vp_solve_box_regrid(vp_fd_system *s, const int lo[3], const int dims[3])
+{
+    /* a system's queries map its caller's cells through nfull and its crop lo alone */
+    for (int a = 0; a < 3; a++) s->nfull[a] = dims[a], s->lo[a] += lo[a];
 }

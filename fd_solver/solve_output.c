@@ -15,6 +15,7 @@
 
 #include "vp_fields_io.h"
 #include "vp_log.h"
+#include "solve_box.h"
 #include "vp_petsc.h"
 #include "vp_petsc_out.h"
 #include "vp_solve.h"
@@ -256,7 +257,8 @@ vp_status vp_solve_fields_parse(const char *s, unsigned *bits)
  * included, neck and shoulders not). */
 static vp_status field_box(const vp_solution *sol, vp_crop crop, int lo[3], int hi[3])
 {
-    vp_fd_system_box(sol->sys, lo, hi);
+    /* the whole system's box, known before the solve (a PETSc rank's system is its own box's) */
+    vp_solve_conducting_box(sol, sol->sigma_of_id, lo, hi, NULL);
     if (crop != VP_CROP_HEAD) return VP_OK;
     static const char *const brain[] = {"grey_matter", "white_matter", "cerebellum", "brain", NULL};
     uint8_t *is = calloc(65536, 1);
@@ -347,6 +349,14 @@ static vp_status gather_limit(const vp_solve_config *c, const vp_solve_output_op
                         fg->nx, fg->ny, fg->nz, bytes * 1e-9, lim * 1e-9);
 }
 
+vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
+{
+    vp_grid fg;
+    int lo[3];
+    vp_status st = fields_grid(sol, o, &fg, lo);
+    return st ? st : gather_limit(c, o, &fg);
+}
+
 static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, const vp_grid *fg,
                               const int lo[3])
 {
@@ -424,6 +434,8 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
 {
     char parent[4096], base[1024], tmp[6000], old[6000], path[6100];
     struct stat sb;
+    vp_solution whole;
+    memset(&whole, 0, sizeof whole);
     /* several ranks: rank 0 makes the folder and writes the files of one writer, every rank its
      * part of fields.h5; each step ends with every rank learning whether any failed */
     const int r0 = vp_petsc_rank() == 0;
@@ -454,8 +466,11 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
     if (r0 && mkdir(tmp, 0777) != 0) st = vp_error_set(VP_ERR_IO, "%s: cannot create: %s", tmp, strerror(errno));
     if ((st = vp_petsc_agree(st))) return st;
     double tw[4] = {0, 0, 0, 0}, t0 = vp_time_now(), c0 = vp_fd_cpu_now(); /* wall, wall, cpu, cpu */
+    /* several ranks: rank 0 writes NIfTI, .vdb and figures from a whole view (vp_petsc_out.h) */
+    if (((o->fields && (o->nifti || o->vdb)) || o->png) && (st = vp_solve_whole_view(sol, &whole))) goto fail;
+    const vp_solution *ws = whole.sys ? &whole : sol;
     snprintf(path, sizeof path, "%s/regions.csv", tmp);
-    if (r0 && !(st = write_regions_csv(sol, path))) st = write_fields(sol, o, tmp, &fg, flo);
+    if (r0 && !(st = write_regions_csv(sol, path))) st = write_fields(ws, o, tmp, &fg, flo);
     if ((st = vp_petsc_agree(st))) goto fail;
     if (o->hdf5 && o->fields) {
         snprintf(path, sizeof path, "%s/fields.h5", tmp);
@@ -463,7 +478,8 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
     }
     tw[0] = vp_time_now() - t0, tw[2] = vp_fd_cpu_now() - c0;
     t0 = vp_time_now(), c0 = vp_fd_cpu_now();
-    if (r0 && o->png) st = vp_solve_figures(sol, tmp);
+    if (r0 && o->png) st = vp_solve_figures(ws, tmp);
+    vp_solve_whole_view_free(&whole);
     if ((st = vp_petsc_agree(st))) goto fail;
     tw[1] = vp_time_now() - t0, tw[3] = vp_fd_cpu_now() - c0;
     if (!r0) return vp_petsc_agree(VP_OK); /* rank 0's results.json and rename */
@@ -484,6 +500,7 @@ vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_so
     vp_log_debug("solve: wrote %s (fields %.2f s, figures %.2f s)", out_dir, tw[0], tw[1]);
     return vp_petsc_agree(VP_OK);
 fail:
+    vp_solve_whole_view_free(&whole);
     if (r0) rm_tree(tmp);
     return st;
 fail_r0: /* after the others' last step: they learn it here */

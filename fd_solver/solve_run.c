@@ -12,6 +12,7 @@
 
 #include "vp_face_geom.h"
 #include "vp_log.h"
+#include "vp_mg.h" /* VP_SV_MAXW */
 #include "vp_petsc.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
@@ -458,7 +459,7 @@ done:
     return st;
 }
 
-/* The storage index of every electrode face's cell in sol->sys. */
+/* The storage index of every electrode face's cell in sol->sys (0: not stored, or no system). */
 static vp_status index_electrodes(vp_solution *sol)
 {
     for (int e = 0; e < sol->n_el; e++) {
@@ -466,7 +467,8 @@ static vp_status index_electrodes(vp_solution *sol)
         free(sol->el[e].outer_x);
         sol->el[e].outer_x = malloc((p->n_outer ? p->n_outer : 1) * sizeof(size_t));
         if (!sol->el[e].outer_x) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
-        for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_x[i] = vp_fd_system_index(sol->sys, p->outer[i].cell);
+        for (size_t i = 0; i < p->n_outer; i++)
+            sol->el[e].outer_x[i] = sol->sys ? vp_fd_system_index(sol->sys, p->outer[i].cell) : 0;
     }
     return VP_OK;
 }
@@ -701,11 +703,63 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
     return st;
 }
 
-/* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system for the solves
- * (each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, and the whole
- * system and the potential gathered in its storage order are made on every rank for the field and
- * metric code, which reads each rank's own box and reduces over the ranks (the sensitivity
- * re-solves need the metrics on every rank too). */
+/* The native connectivity check (check_connectivity) with the components of the last PETSc
+ * solve's problem, joined over the ranks: every electrode face on the part of the first one's. */
+static vp_status petsc_connectivity(const vp_solution *sol)
+{
+    size_t n = 0;
+    for (int e = 0; e < sol->n_el; e++) n += sol->el[e].pad.n_outer;
+    size_t *cell = malloc((n ? n : 1) * sizeof *cell);
+    int64_t *comp = malloc((n ? n : 1) * sizeof *comp);
+    vp_status st = cell && comp ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
+    for (int e = 0, q = 0; e < sol->n_el && !st; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_outer; i++) cell[q++] = sol->el[e].pad.outer[i].cell;
+    if ((st = vp_petsc_agree(st)) || (st = vp_petsc_components(cell, n, comp))) goto done;
+    for (int e = 0, q = 0; e < sol->n_el && !st; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_outer && !st; i++, q++)
+            if (comp[q] != comp[0])
+                st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue", sol->el[0].spec.name,
+                                  e == 0 ? "itself" : sol->el[e].spec.name);
+done:
+    free(cell), free(comp);
+    return st;
+}
+
+/* Cells around a rank's own box that its output system holds: the one-cell stencil of the fields
+ * and the power pass, and the sub-voxel window that makes the faces there the whole grid's
+ * (the sub-box systems of the solve are widened as far, petsc_dmda.c). */
+#define OUTPUT_HALO (VP_SV_MAXW + 3)
+
+/* This rank's system of its own box (vp_petsc_own_box) and the halo, in grid coordinates (NULL
+ * when none of those cells conducts), and its potential from the kept slot: the input of the
+ * field and metric code. With one rank the box is the grid and the system the native one. */
+static vp_status petsc_box_output(vp_solution *sol)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int lo[3], hi[3], wlo[3], wn[3], empty = 0;
+    vp_status st = vp_petsc_own_box(lo, hi);
+    for (int a = 0; a < 3 && !st; a++) {
+        const int whi = hi[a] + OUTPUT_HALO < dims[a] ? hi[a] + OUTPUT_HALO : dims[a];
+        wlo[a] = lo[a] - OUTPUT_HALO > 0 ? lo[a] - OUTPUT_HALO : 0, wn[a] = whi - wlo[a];
+        empty |= hi[a] <= lo[a];
+    }
+    if (!st && !empty) st = build_system_box(sol, sol->sigma_of_id, sol->faces, wlo, wn, &sol->sys);
+    if (!st && sol->sys) vp_solve_box_regrid(sol->sys, wlo, dims);
+    const size_t n = sol->sys ? vp_fd_system_size(sol->sys) : 2;
+    if (!st) st = index_electrodes(sol);
+    if (!st && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    if ((st = vp_petsc_agree(st))) return st;
+    if (!sol->sys) sol->phi[0] = sol->phi[1] = NAN; /* what the electrode faces read (index 0) */
+    return vp_petsc_agree(vp_petsc_box_potential(VP_PETSC_KEPT, sol->sys, sol->phi));
+}
+
+/* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system (for the
+ * solves each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, the
+ * potential kept in its slot, and each rank builds the system of its own box and a halo and
+ * receives that box's potential, for the field and metric code, which reads the rank's own box
+ * and reduces over the ranks (the sensitivity re-solves need the metrics on every rank too). */
 static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
 {
     double *V = calloc((size_t)sol->n_el, sizeof(double));
@@ -718,24 +772,58 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
     sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
     if (st) return st;
     sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
-    vp_petsc_release(0);
+    /* electrodes on parts apart fail after the solves, as natively */
+    const double one = 1;
+    if ((st = petsc_connectivity(sol)) || (st = vp_petsc_agree(vp_petsc_combine(VP_PETSC_KEPT, &one, 1, 0)))) return st;
+    vp_petsc_release(VP_PETSC_KEPT);
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    /* the native connectivity check on it: electrodes on parts apart fail after the solves */
-    if (!(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
-        !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
-        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
+    st = petsc_box_output(sol);
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
-    if ((st = vp_petsc_agree(st))) return st;
-    st = vp_petsc_gather(0, sol->sys, 1, sol->phi);
-    vp_petsc_release(-1);
-    return vp_petsc_agree(st);
+    log_memory("the rank's output box");
+    return st;
+}
+
+vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
+{
+    memset(view, 0, sizeof *view);
+    if (vp_petsc_size() == 1) return VP_OK;
+    vp_status st = VP_OK;
+    if (vp_petsc_rank() == 0) {
+        /* a shallow copy with its own system, potential and electrode indices */
+        *view = *sol;
+        view->sys = NULL, view->phi = NULL;
+        view->el = malloc((size_t)sol->n_el * sizeof *view->el);
+        if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;
+        if (!st) st = build_system(view, view->sigma_of_id, view->faces, &view->sys);
+        if (!st) st = index_electrodes(view);
+        if (!st && !(view->phi = vp_malloc_huge(vp_fd_system_size(view->sys) * sizeof(double))))
+            st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(view->sys));
+    }
+    if (!(st = vp_petsc_agree(st))) st = vp_petsc_agree(vp_petsc_gather(VP_PETSC_KEPT, view->sys, 0, view->phi));
+    return st;
+}
+
+void vp_solve_whole_view_free(vp_solution *view)
+{
+    if (view->el)
+        for (int e = 0; e < view->n_el; e++) free(view->el[e].outer_x);
+    free(view->el);
+    vp_fd_system_free(view->sys);
+    free(view->phi);
+    memset(view, 0, sizeof *view);
 }
 
 vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     vp_status st = vp_solve_prepare(v, c, sol);
-    if (st) return st;
+    return st ? st : vp_solve_run_prepared(v, c, sol);
+}
+
+vp_status vp_solve_run_prepared(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    vp_status st;
     if (c->backend == VP_BACKEND_PETSC) {
         /* every rank computes the fields and metrics of its own box of the grid, reduced over
          * the ranks (vp_solve_finish, vp_petsc_out.h), from the gathered whole arrays */

@@ -17,10 +17,12 @@
  * VP_SV_MAXW + 3 cells, clipped to the grid) and, per solution slot, the potential on its own
  * cells (a PETSc Vec in the operator's layout: NAN outside the solve). vp_petsc_values reads the
  * potential at a few cells on every rank (electrode faces), vp_petsc_combine superposes slots,
- * vp_petsc_gather copies a slot into the storage order of a whole-grid system on rank 0 (or on
- * every rank): the field and metric code runs on that gathered potential, each rank on its own
- * box with the sums reduced (vp_petsc_out.h). Rank 0 alone prints and writes results.json,
- * regions.csv, figures and NIfTI/.vdb fields; every rank writes its part of fields.h5. */
+ * after the solves each rank receives the potential of its own box and a halo only
+ * (vp_petsc_box_potential) into the system of that box: the field and metric code runs on it,
+ * each rank on its own box with the sums reduced (vp_petsc_out.h); vp_petsc_gather copies a slot
+ * into the storage order of a whole-grid system on rank 0, for the NIfTI/.vdb fields and figures
+ * rank 0 writes. Rank 0 alone prints and writes results.json, regions.csv, figures and NIfTI/.vdb
+ * fields; every rank writes its part of fields.h5. */
 #ifndef VP_PETSC_H
 #define VP_PETSC_H
 
@@ -76,8 +78,21 @@ vp_status vp_petsc_combine(int dst, const double *w, int m, double shift);
 /* Slot `slot` in the storage order of s, the whole grid's system on the receiving ranks (rank 0,
  * or every rank when all is 1; s and x are not read elsewhere); collective. */
 vp_status vp_petsc_gather(int slot, const vp_fd_system *s, int all, double *x);
-/* Frees the operator and the sub-box system, keeping slot `keep` (-1: none). */
+/* Frees the operator and the sub-box system, keeping slot `keep` (-1: none) and the DMDA. */
 void vp_petsc_release(int keep);
+/* The slot the output side keeps the solution in (the sensitivity re-solves use slots from 0). */
+#define VP_PETSC_KEPT 63
+/* This rank's box of the grid, cells lo .. hi - 1: the DMDA's part of the rank in grid cells
+ * (the ranks' boxes split the box of conducting cells by conducting cells), widened to the
+ * grid's sides on the outer ranks, so that the ranks' boxes partition the grid (a box may be
+ * empty). After a solve. */
+vp_status vp_petsc_own_box(int lo[3], int hi[3]);
+/* Slot `slot` at the stored cells of s, a system of a box of the grid in grid coordinates (NULL:
+ * none on this rank), in its storage order; each rank receives only those cells. Collective. */
+vp_status vp_petsc_box_potential(int slot, const vp_fd_system *s, double *x);
+/* The connected components (over all ranks, of the last solve's problem) of grid cells
+ * cell[0..n-1] on every rank: -1 for a cell outside the conducting cells. Collective. */
+vp_status vp_petsc_components(const size_t *cell, size_t n, int64_t *comp);
 
 #ifdef __cplusplus
 }

@@ -14,15 +14,18 @@
 extern "C" {
 #endif
 
-/* This rank's box of a grid of n cells (lo .. hi - 1): MPI_Dims_create's factors of the ranks,
- * the largest on the longest axis, q[a] near-equal parts along axis a, rank r at
- * (r % q0, r / q0 % q1, r / (q0 q1)); the whole grid on one rank. */
-void vp_petsc_rank_box(const int n[3], int lo[3], int hi[3]);
-/* The power pass and the metrics (vp_solve_finish's two stages) with each rank on its box of
- * the domain grid and the sums, counts and grey-matter percentiles (an exact distributed
+/* The power pass and the metrics (vp_solve_finish's two stages) with each rank on its own box
+ * of the domain grid (vp_petsc_own_box), from sol->sys and sol->phi of that box and a halo, and the sums, counts and grey-matter percentiles (an exact distributed
  * selection) reduced over the ranks. */
 vp_status vp_petsc_power(vp_solution *sol);
 vp_status vp_petsc_metrics(vp_solution *sol, const vp_labels *v);
+
+/* For the files rank 0 writes from whole fields (NIfTI, .vdb, figures) after a solve on several
+ * ranks: on rank 0 a view of sol with the whole grid's system and the potential gathered into
+ * it (the other ranks send their parts; their view stays empty); with one rank, an empty view
+ * (sol itself holds the whole grid). Collective. Free with vp_solve_whole_view_free. */
+vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view);
+void vp_solve_whole_view_free(vp_solution *view);
 
 /* x summed over the ranks, in place. */
 void vp_petsc_sum(double *x, size_t n);

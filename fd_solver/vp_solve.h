@@ -139,6 +139,10 @@ typedef struct {
  * domain, pads, system, boundary conditions, superposition, scaling to the currents, fields,
  * metrics and sensitivities. On failure sol is freed and the message set. */
 VP_API vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+/* The part of vp_solve_run after vp_solve_prepare: the solve, fields, metrics and
+ * sensitivities; frees sol on failure. Between the two a caller may check what depends on the
+ * domain and pads (vp_solve_output_check), so that a doomed run fails before its solve. */
+VP_API vp_status vp_solve_run_prepared(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 VP_API void vp_solution_free(vp_solution *sol);
 
 /* The stages of vp_solve_run, for callers that share work between solves (sweep, leadfield):
@@ -215,6 +219,9 @@ VP_API void vp_solve_output_opts_default(vp_solve_output_opts *o);
 VP_API vp_status vp_solve_fields_parse(const char *s, unsigned *bits);
 VP_API vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
                          const vp_solve_output_opts *o, const char *out_dir);
+/* What vp_solve_write would refuse once the domain and pads are built (vp_solve_prepare), checked
+ * before the solve: under --backend petsc a NIfTI or .vdb field over the size rank 0 may hold. */
+VP_API vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
 
 #ifdef __cplusplus
 }

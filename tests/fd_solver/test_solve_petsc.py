@@ -286,11 +286,12 @@ for n in (2, 4):  # 4 ranks: the grid split along two axes (vp_petsc_rank_box)
             u = u.decode() if isinstance(u, bytes) else str(u)
             check(u == units, f"{n} ranks: {name} units {u!r}")
 
-# NIfTI under --backend petsc only while rank 0 may hold a whole field: a one-line error naming hdf5, no output
+# NIfTI under --backend petsc only while rank 0 may hold a whole field: a one-line error naming hdf5, no output,
+# before the solve (rank 1 would be killed at its first Krylov iteration: the solve never starts)
 env_small = dict(ENV, VP_PETSC_GATHER_MAX_BYTES="1000")
 r = subprocess.run([MPIEXEC, "--oversubscribe", "-n", "2", VP_BIN, "solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2",
                     *ALL, "--fields-format", "nii", "--backend", "petsc", "--output", "big"],
-                   capture_output=True, text=True, env=env_small, timeout=600)
+                   capture_output=True, text=True, env=dict(env_small, VP_TEST_KILL_RANK="1:1"), timeout=600)
 err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"NIfTI over the limit: exit {r.returncode}")
 check(len([l for l in err if "hdf5" in l]) == 1, f"NIfTI over the limit: one line naming hdf5, got {err}")
