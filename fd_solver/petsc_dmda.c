@@ -489,6 +489,30 @@ static uint64_t hash_words(uint64_t h, const void *p, size_t bytes)
     return h ^ bytes;
 }
 
+#if defined(PETSC_HAVE_HYPRE)
+/* BoomerAMG's settings for 3-D problems (hypre's own are for 2-D: Falgout coarsening at strength
+ * 0.25 and classical interpolation grow the coarse operators' stencils level by level): HMIS
+ * coarsening, extended+i interpolation of at most 4 entries per row, strength 0.5, one level of
+ * aggressive coarsening. On the 2 mm head they take 8.9 s of set-up CPU and 1.33 GB against
+ * hypre's defaults' 15.2 s and 2.15 GB and GAMG's 15.1 s and 1.41 GB, for 12 iterations of CG
+ * (docs/solver.md, "PETSc backend"). Into the options database unless the user set them, so
+ * that PETSc's options still choose. */
+static PetscErrorCode boomeramg_defaults(void)
+{
+    static const char *const opt[][2] = {{"-pc_hypre_boomeramg_coarsen_type", "HMIS"},
+                                         {"-pc_hypre_boomeramg_interp_type", "ext+i"},
+                                         {"-pc_hypre_boomeramg_P_max", "4"},
+                                         {"-pc_hypre_boomeramg_strong_threshold", "0.5"},
+                                         {"-pc_hypre_boomeramg_agg_nl", "1"}};
+    for (size_t q = 0; q < sizeof opt / sizeof opt[0]; q++) {
+        PetscBool set;
+        PetscCall(PetscOptionsHasName(NULL, NULL, opt[q][0], &set));
+        if (!set) PetscCall(PetscOptionsSetValue(NULL, opt[q][0], opt[q][1]));
+    }
+    return 0;
+}
+#endif
+
 PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, int *reused)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
@@ -506,7 +530,8 @@ PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, in
     op->sig = h;
     PetscCall(assemble(op));
     if (op->P.n_neumann) PetscCall(set_null_space(op));
-    /* the solver: CG + GAMG unless PETSc's options say otherwise; the native stopping test. The
+    /* the solver: CG + BoomerAMG (GAMG without hypre) unless PETSc's options say otherwise; the
+     * native stopping test. The
      * DM gives -pc_type mg its coarsening (with -pc_mg_galerkin: Galerkin coarse operators) */
     PC pc;
     PetscCall(KSPCreate(comm, &op->ksp));
@@ -517,7 +542,13 @@ PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, in
     PetscCall(KSPSetOperators(op->ksp, op->A, op->A));
     PetscCall(KSPSetType(op->ksp, KSPCG));
     PetscCall(KSPGetPC(op->ksp, &pc));
+#if defined(PETSC_HAVE_HYPRE)
+    PetscCall(PCSetType(pc, PCHYPRE));
+    PetscCall(PCHYPRESetType(pc, "boomeramg"));
+    PetscCall(boomeramg_defaults());
+#else
     PetscCall(PCSetType(pc, PCGAMG));
+#endif
     PetscCall(KSPSetNormType(op->ksp, KSP_NORM_UNPRECONDITIONED));
     PetscCall(KSPSetTolerances(op->ksp, o->tol > 0 ? o->tol : 1e-8, PETSC_DEFAULT, PETSC_DEFAULT,
                                o->max_iter > 0 ? o->max_iter : 200));

@@ -751,6 +751,8 @@ static vp_status petsc_box_output(vp_solution *sol)
     if (!st && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
         st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
     if ((st = vp_petsc_agree(st))) return st;
+    vp_log_debug("solve: output system of rank %d's box %d..%d x %d..%d x %d..%d and a halo of %d cells: %zu cells stored",
+                 vp_petsc_rank(), lo[0], hi[0] - 1, lo[1], hi[1] - 1, lo[2], hi[2] - 1, OUTPUT_HALO, n - 2);
     if (!sol->sys) sol->phi[0] = sol->phi[1] = NAN; /* what the electrode faces read (index 0) */
     return vp_petsc_agree(vp_petsc_box_potential(VP_PETSC_KEPT, sol->sys, sol->phi));
 }

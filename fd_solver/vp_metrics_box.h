@@ -13,7 +13,9 @@
  *   - for the power pass (vp_solve_power_box), the potential and face conductances of the owned
  *     box and the one-cell halo on its + sides (every face is counted once, by its lower cell),
  *     the electrode faces of its cells and the sigma of every tissue.
- * Today the ranks hold the whole arrays and pass views of them (alo 0, an the grid). */
+ * The PETSc backend's owned boxes are the DMDA's parts (vp_petsc_own_box); its system and
+ * potential are those of the owned box widened by VP_SV_MAXW + 3 cells (fd_solver/solve_run.c,
+ * petsc_box_output), the labels still the whole arrays (alo 0, an the grid). */
 #ifndef VP_METRICS_BOX_H
 #define VP_METRICS_BOX_H
 

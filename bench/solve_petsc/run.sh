@@ -1,21 +1,24 @@
 #!/usr/bin/env bash
 # `voxphantom solve --backend petsc` against the native solver in the same run, on the head
 # phantom (C3 -> Fp2, voltage BC, --tol 1e-8), one thread per rank:
-#  1. preconditioners at 1 and 2 ranks (strong scaling, RES_MM): CG + GAMG (air eliminated and
-#     as identity rows), CG + BoomerAMG (hypre), CG + PETSc's geometric multigrid on the DMDA
-#     (Galerkin coarse operators; identity rows): iterations, set-up and solve wall and CPU
-#     seconds, peak resident memory of the largest rank, halo values per matrix product;
+#  1. preconditioners at 1 and 2 ranks (strong scaling, RES_MM): CG + BoomerAMG with 3-D settings
+#     (the default) and with hypre's own, CG + GAMG, CG + PETSc's geometric multigrid on the DMDA
+#     (Galerkin coarse operators; identity rows; 50 iterations, it does not converge here):
+#     iterations, set-up and solve wall and CPU seconds, peak resident memory of the largest
+#     rank, halo values per matrix product;
 #  2. weak scaling: the default solver with about the same cells per rank, 1 rank at
 #     RES_MM * 2^(1/3), 2 ranks at RES_MM.
 # Wall seconds are the slowest rank's; CPU seconds are rank 0's process CPU (the robust figure
 # on a shared machine). Waiting ranks yield their core (mpi_yield_when_idle) instead of spinning.
 #  3. memory per rank (`memory` as the third argument: this part only): every rank's peak
-#     resident set at 1 and 3 ranks, with GAMG and with Jacobi (whose memory is the matrix's),
+#     resident set at 1 and 3 ranks, with the default, GAMG and Jacobi (whose memory is the matrix's),
 #     and the baseline of a run stopped after the labels, domain and pads (electrode off the body).
 # Memory: each PETSc rank holds the labels, the domain and the pads, its sub-box system and its
-# share of PETSc's matrix and preconditioner; rank 0 also the whole native system after the
-# solves (fields and metrics); check `free -g` first.
-# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory]]   (docs/solver.md, "PETSc backend",
+# share of PETSc's matrix and preconditioner, after the solves its own box's system and potential
+# (rank 0 also the whole grid's for NIfTI, .vdb and figures: not asked for here); check `free -g`
+# first.
+#  4. `strong` as the third argument: the default solver at 1 and 2 ranks and the native one only.
+# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory|strong]]   (docs/solver.md, "PETSc backend",
 # and docs/scaling.md show its output)
 set -euo pipefail
 build=${1:?usage: run.sh BUILD_DIR [RES_MM]}
@@ -32,7 +35,7 @@ trap 'rm -rf "$work"' EXIT
 cd "$work"
 weak=$(python3 -c "print(f'{$res * 2 ** (1 / 3):.3f}')")
 "$vp" phantom head --res "$res" -o head.vdb >/dev/null
-"$vp" phantom head --res "$weak" -o weak.vdb >/dev/null
+[ "$part" = all ] && "$vp" phantom head --res "$weak" -o weak.vdb >/dev/null
 args=(--anode C3 --cathode Fp2 --no-png --fields none --tol 1e-8 --max-iter 300 -v)
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
 echo "load before: $(uptime | sed 's/.*load average/load average/')"
@@ -44,11 +47,22 @@ label, n, path, rss, log = sys.argv[1:6]
 try:
     r = json.load(open(path))["solver"]
 except OSError:
-    err = [l.split(": ", 1)[-1] for l in open(log) if l.startswith("voxphantom solve:")][:1]
-    print(f"| {label} | {n} | - | failed: {err[0].strip() if err else 'no results.json'} |||||||")
+    # not converged (or failed): the iterations, wall seconds and residual of PETSc's log line,
+    # the largest rank's memory and process CPU seconds (set-up and solve together)
+    txt = open(log).read()
+    m = re.search(r"(\d+) iterations to relative residual (\S+) .*setup ([\d.]+) s, solve ([\d.]+) s", txt)
+    rows = [l.split() for l in open(rss) if l.startswith("rss")]
+    mb = max(int(r[1]) for r in rows) / 1024 if rows else 0
+    cpu = max(float(r[3]) + float(r[4]) for r in rows if len(r) > 4) if rows else 0
+    if not m:
+        err = [l.split(": ", 1)[-1] for l in txt.splitlines() if l.startswith("voxphantom solve:")][:1]
+        print(f"| {label} | {n} | - | failed: {err[0].strip() if err else 'no results.json'} |||||||")
+        sys.exit(0)
+    print(f"| {label} | {n} | - | {m.group(1)}, not converged (relative residual {m.group(2)}) | {m.group(3)} | {m.group(4)} "
+          f"| {cpu:.2f} (set-up + solve, whole process) || {mb:.0f} | - |")
     sys.exit(0)
 t, c = r["time_s"], r["cpu_s"]
-mb = max(int(l.split()[-1]) for l in open(rss) if l.startswith("rss")) / 1024
+mb = max(int(l.split()[1]) for l in open(rss) if l.startswith("rss")) / 1024
 m = re.search(r"halo (\d+) values", open(log).read())
 halo = f"{int(m.group(1)):,}" if m else "-"
 print(f"| {label} | {n} | {r['active_voxels']:,} | {r['iterations']} | {t['solver_setup']:.2f} | {t['solver_solve']:.2f} "
@@ -64,7 +78,7 @@ native() { # volume tag
   row "native (multigrid CG)" 1 "$2/results.json" "$2.rss" "$2.log"
 }
 petsc() { # label ranks volume tag petsc-options
-  mpirun --oversubscribe -n "$2" -x OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M" -a -o "$4.rss" \
+  mpirun --oversubscribe -n "$2" -x OMP_NUM_THREADS=1 /usr/bin/time -f "rss %M cpu %U %S" -a -o "$4.rss" \
     "$vp" solve "$3" "${args[@]}" --backend petsc --petsc-options "$5" -o "$4" >/dev/null 2>"$4.log" || true
   row "$1" "$2" "$4/results.json" "$4.rss" "$4.log"
 }
@@ -75,14 +89,31 @@ ranks_rss() { # label ranks tag petsc-options [electrode]: every rank's peak mem
     --backend petsc --petsc-options "$4" -o "$3" >/dev/null 2>&1 || true
   echo "| $1 | $2 | $(for f in $(ls "$3".rss.* | sort -t. -k3 -n); do awk '/^rss/ {printf "%.0f ", $2 / 1024}' "$f"; done)|"
 }
+# BoomerAMG's 3-D settings (HMIS coarsening, ext+i interpolation of at most 4 entries, strength
+# 0.5, one level of aggressive coarsening): the default (fd_solver/petsc_dmda.c)
+h3d="-pc_hypre_boomeramg_coarsen_type HMIS -pc_hypre_boomeramg_interp_type ext+i -pc_hypre_boomeramg_P_max 4"
+h3d="$h3d -pc_hypre_boomeramg_strong_threshold 0.5 -pc_hypre_boomeramg_agg_nl 1"
 if [ "$part" = memory ]; then
   echo "head phantom, ${res} mm, C3 -> Fp2: peak memory of every rank (MB), --tol 1e-4"
   echo
   echo "| run | ranks | peak memory of rank 0, 1, ... (MB) |"
   echo "|---|---|---|"
   ranks_rss "baseline: stopped after the domain (electrode off the body)" 1 base "-pc_type gamg" 0,0,300
-  for n in 1 3; do ranks_rss "CG + GAMG (default)" "$n" "mg$n" "-pc_type gamg"; done
+  for n in 1 3; do ranks_rss "CG + BoomerAMG 3-D (default)" "$n" "h3d$n" "-pc_type hypre $h3d"; done
+  for n in 1 3; do ranks_rss "CG + GAMG" "$n" "mg$n" "-pc_type gamg"; done
   for n in 1 3; do ranks_rss "CG + Jacobi" "$n" "jac$n" "-pc_type jacobi"; done
+  echo
+  echo "load after: $(uptime | sed 's/.*load average/load average/')"
+  exit 0
+fi
+if [ "$part" = strong ]; then
+  # strong scaling of the default solver against the native one, 1 and 2 ranks (RES_MM 1: the
+  # 1 mm head, about 9 GB per rank with the default: check `free -g` first)
+  echo "head phantom, ${res} mm, C3 -> Fp2: the default solver at 1 and 2 ranks"
+  echo
+  header
+  native head.vdb native
+  for n in 1 2; do petsc "PETSc CG + BoomerAMG 3-D (default)" "$n" head.vdb "h3d$n" "-pc_type hypre $h3d"; done
   echo
   echo "load after: $(uptime | sed 's/.*load average/load average/')"
   exit 0
@@ -92,17 +123,22 @@ echo
 header
 native head.vdb native
 for n in 1 2; do
-  petsc "PETSc CG + GAMG (default)" "$n" head.vdb "gamg$n" "-pc_type gamg"
-  petsc "PETSc CG + GAMG, identity rows" "$n" head.vdb "gamgid$n" "-pc_type gamg -vp_air identity"
-  petsc "PETSc CG + BoomerAMG" "$n" head.vdb "hypre$n" "-pc_type hypre -pc_hypre_type boomeramg"
-  petsc "PETSc CG + DMDA multigrid" "$n" head.vdb "mg$n" "-pc_type mg -pc_mg_levels 5 -pc_mg_galerkin pmat"
+  petsc "PETSc CG + BoomerAMG 3-D (default)" "$n" head.vdb "h3d$n" "-pc_type hypre $h3d"
+  petsc "PETSc CG + BoomerAMG, hypre's defaults" "$n" head.vdb "hypre$n" \
+    "-pc_type hypre -pc_hypre_type boomeramg -pc_hypre_boomeramg_coarsen_type Falgout \
+     -pc_hypre_boomeramg_interp_type classical -pc_hypre_boomeramg_P_max 0 -pc_hypre_boomeramg_strong_threshold 0.25 \
+     -pc_hypre_boomeramg_agg_nl 0"
+  petsc "PETSc CG + GAMG" "$n" head.vdb "gamg$n" "-pc_type gamg"
+  # DMDA multigrid does not converge on the head: 50 iterations give its memory and cost per iteration
+  petsc "PETSc CG + DMDA multigrid (50 iterations)" "$n" head.vdb "mg$n" \
+    "-pc_type mg -pc_mg_levels 5 -pc_mg_galerkin pmat -ksp_max_it 50"
 done
 echo
 echo "weak scaling: head phantom at ${weak} mm on 1 rank, ${res} mm on 2 ranks (default solver)"
 echo
 header
 native weak.vdb wnative
-petsc "PETSc CG + GAMG, ${weak} mm" 1 weak.vdb weak1 "-pc_type gamg"
-row "PETSc CG + GAMG, ${res} mm" 2 gamg2/results.json gamg2.rss gamg2.log
+petsc "PETSc CG + BoomerAMG 3-D, ${weak} mm" 1 weak.vdb weak1 "-pc_type hypre $h3d"
+row "PETSc CG + BoomerAMG 3-D, ${res} mm" 2 h3d2/results.json h3d2.rss h3d2.log
 echo
 echo "load after: $(uptime | sed 's/.*load average/load average/')"

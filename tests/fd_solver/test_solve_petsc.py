@@ -12,6 +12,7 @@ rank 0, a non-zero exit and no output. Run by ctest only when PETSc was found (a
 mpiexec program)."""
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -116,10 +117,10 @@ for name, vol, el, ranks in cases:
         res = json.load(open(f"{name}_petsc{n}/results.json"))
         check(res["solver"]["ranks"] == n, f"{name}: results.json says {res['solver']['ranks']} ranks, ran {n}")
 
-# hypre's BoomerAMG through PETSc's own options
+# GAMG instead of the default BoomerAMG, through PETSc's own options
 r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
-        "--petsc-options", "-pc_type hypre -pc_hypre_type boomeramg", "--output", "sphere_hypre")
-compare("sphere_voltage_native", "sphere_hypre", "sphere, hypre (2 ranks)")
+        "--petsc-options", "-pc_type gamg", "--output", "sphere_gamg")
+compare("sphere_voltage_native", "sphere_gamg", "sphere, GAMG (2 ranks)")
 # PETSc's geometric multigrid on the DMDA's coarsening, Galerkin coarse operators
 r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
         "--petsc-options", "-pc_type mg -pc_mg_levels 4 -pc_mg_galerkin pmat", "--output", "sphere_mg")
@@ -138,6 +139,22 @@ err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"electrode off the body: exit {r.returncode}")
 check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the body: one error line, got {err}")
 check(not os.path.exists("bad"), "electrode off the body: no output folder")
+# electrodes on two blocks apart (the voltage BC solves both): the native connectivity error after the
+# solves, from the components joined over the ranks
+lab = np.zeros((40, 20, 20), dtype=np.int16)
+lab[2:18, 2:18, 2:18] = 1
+lab[22:38, 2:18, 2:18] = 1
+aff = np.diag([2.0, 2.0, 2.0, 1.0])
+aff[:3, 3] = [-39, -19, -19]
+nib.save(nib.Nifti1Image(lab, aff), "two.nii")
+with open("two.tsv", "w") as f:
+    f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
+r = mpi(2, "solve", "two.nii", "--tissues", "two.tsv", "--pad-size", "10x10", "--anode", "-20,0,17", "--cathode", "20,0,17",
+        "--backend", "petsc", "--output", "bad", ok=False)
+err = r.stderr.strip().splitlines()
+check(r.returncode != 0 and len([l for l in err if "not connected" in l]) == 1,
+      f"electrodes apart: exit {r.returncode}, one error line, got {err}")
+check(not os.path.exists("bad"), "electrodes apart: no output folder")
 
 
 def peak_rss_mb(n, out, *args):
@@ -163,15 +180,21 @@ def test_memory_falls_with_ranks():
     if not os.path.exists("/usr/bin/time"):
         print("memory per rank: not checked (no /usr/bin/time: Debian package time)")
         return
-    el = ["--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--backend", "petsc"]
+    el = ["--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--backend", "petsc", "-v", "-v"]
     r, base = peak_rss_mb(1, "mem_base", "h2.vdb", "--anode", "C3", "--cathode", "0,0,300", "--no-png", "--backend",
                           "petsc")
     check(r.returncode != 0 and len(base) == 1, f"memory baseline: exit {r.returncode}, {base}")
     jacobi = ["--tol", "1e-4", "--max-iter", "3000", "--petsc-options", "-pc_type jacobi"]
-    peaks = {}
+    peaks, stored = {}, {}
     for n in (1, 3):
         r, peaks[n] = peak_rss_mb(n, f"mem{n}", "h2.vdb", *el, *jacobi)
         check(r.returncode == 0 and len(peaks[n]) == n, f"memory, {n} ranks: exit {r.returncode}\n{r.stderr}")
+        # the system rank 0 builds after the solves: its own box's and a halo, not the whole grid's
+        m = re.findall(r"output system of rank 0's box .*: (\d+) cells stored", r.stderr)
+        check(len(m) == 1, f"memory, {n} ranks: one log line of rank 0's output system, got {m}")
+        stored[n] = int(m[0]) if m else 0
+    print(f"cells stored in rank 0's output system: 1 rank {stored[1]:,}, 3 ranks {stored[3]:,}")
+    check(0 < stored[3] < 0.6 * stored[1], f"memory: rank 0's output system at 3 ranks holds {stored[3]} of {stored[1]} cells")
     if not (base and len(peaks[1]) == 1 and len(peaks[3]) == 3):
         return
     ratio = (max(peaks[3]) - base[0]) / (peaks[1][0] - base[0])
