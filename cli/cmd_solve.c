@@ -40,7 +40,7 @@ static const vp_opt_def opts[] = {
     {"tol", 0, "X", "relative residual to reach", "1e-8"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error", "200"},
     {"backend", 0, "NAME", "native (multigrid CG) or petsc (PETSc's KSP, run under mpirun -n N; "
-                           "default -ksp_type cg -pc_type gamg)", "native"},
+                           "default -ksp_type cg -pc_type hypre: BoomerAMG, 3-D settings)", "native"},
     {"petsc-options", 0, "STR", "PETSc options for --backend petsc, e.g. \"-pc_type hypre\" (PETSC_OPTIONS works too)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},

@@ -43,6 +43,14 @@ typedef struct {
     int sub_cells[3];  /* the sub-box system's box (cells), for the log */
 } vp_petsc_op;
 
+/* 1 when DMDA cell t is this rank's. */
+static inline int vp_petsc_op_owns(const vp_petsc_op *op, const PetscInt t[3])
+{
+    for (int a = 0; a < 3; a++)
+        if (t[a] < op->xs[a] || t[a] >= op->xs[a] + op->xm[a]) return 0;
+    return 1;
+}
+
 /* The DMDA over box's cells and this rank's sub-box system (kept while box->key is unchanged),
  * its own cells' boundary conditions and the problem reduced over the ranks. Collective. */
 PetscErrorCode vp_petsc_op_problem(const vp_petsc_box *box, vp_petsc_op *op, vp_status *st);
@@ -64,7 +72,7 @@ PetscErrorCode vp_petsc_op_output(const vp_petsc_op *op, Vec x, Vec *g);
 PetscErrorCode vp_petsc_op_gather(const vp_petsc_op *op, Vec g, const vp_fd_system *s, int all, double *xs);
 /* g at grid cells cell[0..n-1] on every rank (NAN outside the DMDA). Collective. */
 PetscErrorCode vp_petsc_op_values(const vp_petsc_op *op, Vec g, const size_t *cell, size_t n, double *v);
-/* The grid cells of process p = 0 .. np - 1 along axis a: start[p] .. start[p + 1] - 1, the DMDA's
+/* petsc_box.c: the output side. The grid cells of process p = 0 .. np - 1 along axis a: start[p] .. start[p + 1] - 1, the DMDA's
  * split of its box in grid cells, the first process's range widened to the grid's first cell and
  * the last's to its last (clipped to the grid: a range may be empty); start has np + 1 entries
  * (malloc'd). *me: this rank's process along a. Every cell of the grid lies in one range. */

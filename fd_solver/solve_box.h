@@ -19,6 +19,17 @@ void vp_solve_conducting_box(const vp_solution *sol, const float *sigma_of_id, i
  * outside the box are not stored. The field and metric code then reads a rank's box system as
  * it reads the whole grid's (the output side of the PETSc backend). No solve on it afterwards. */
 void vp_solve_box_regrid(vp_fd_system *s, const int lo[3], const int dims[3]);
+/* solve_run.c's assembly (the native system of the domain cells lo .. lo + n - 1, NULL for a
+ * sub-box without a conducting cell) and the electrode faces' storage indices in sol->sys (0
+ * where not stored or without a system), for solve_petsc_out.c. */
+vp_status vp_solve_system_box(const vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys);
+vp_status vp_solve_index_electrodes(vp_solution *sol);
+/* After the PETSc solves (solve_petsc_out.c): the native connectivity check on the components
+ * of the last solve joined over the ranks; each rank's system of its own box (vp_petsc_own_box)
+ * and a halo of VP_SV_MAXW + 3 cells, in grid coordinates (NULL when none of those cells
+ * conducts), into sol->sys, with its potential from slot VP_PETSC_KEPT into sol->phi. Collective. */
+vp_status vp_solve_petsc_connectivity(const vp_solution *sol);
+vp_status vp_solve_petsc_box_output(vp_solution *sol);
 /* A key of the conductivity table and face scheme: the same key, the same sub-box systems. */
 uint64_t vp_solve_sigma_key(const float *sigma_of_id, vp_face_scheme scheme);
 

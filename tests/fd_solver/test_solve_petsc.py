@@ -169,14 +169,15 @@ def peak_rss_mb(n, out, *args):
 
 
 def test_memory_falls_with_ranks():
-    """No rank holds the whole grid's system during the solves: on the 2 mm head (2.0 million
-    cells in the solve), the largest rank's peak memory at 3 ranks, less the baseline (libraries,
-    labels, domain and pads: a run that stops at an electrode off the body), is under 0.65 of the
-    1-rank run's. Measured 0.46-0.51 (every rank builds the whole system after the solves, once
-    the operator is freed, for its box's fields and metrics: that peak lies below the solve's);
-    a copy of the whole system per rank during the solves (about 160 MB here: faces, b, parts,
-    the gathered potential) would add about 0.2. The preconditioner is Jacobi, whose memory is the matrix's: GAMG's parallel
-    set-up costs more per unknown than its serial one (docs/scaling.md), which would hide ours."""
+    """No rank holds the whole grid's system: on the 2 mm head (2.0 million cells in the solve),
+    the largest rank's peak memory at 3 ranks, less the baseline (libraries, labels, domain and
+    pads: a run that stops at an electrode off the body), is under 0.55 of the 1-rank run's
+    (measured 0.42; 0.46-0.51 while every rank built the whole system after the solves), and the
+    system rank 0 builds after the solves (its own box and halo, logged with -v -v) holds under
+    0.6 of the 1-rank run's cells (measured 0.40). A copy of the whole system per rank during the
+    solves (about 160 MB here: faces, b, parts) would add about 0.2. The preconditioner is Jacobi,
+    whose memory is the matrix's: GAMG's parallel set-up costs more per unknown than its serial
+    one (docs/scaling.md), which would hide ours."""
     if not os.path.exists("/usr/bin/time"):
         print("memory per rank: not checked (no /usr/bin/time: Debian package time)")
         return
@@ -200,7 +201,7 @@ def test_memory_falls_with_ranks():
     ratio = (max(peaks[3]) - base[0]) / (peaks[1][0] - base[0])
     print(f"peak memory per rank (MB): baseline {base[0]:.0f}, 1 rank {peaks[1][0]:.0f}, 3 ranks "
           f"{', '.join(f'{m:.0f}' for m in peaks[3])}: largest above the baseline {ratio:.2f} of 1 rank's")
-    check(ratio < 0.65, f"memory: the largest of 3 ranks holds {ratio:.2f} of the 1-rank run's data")
+    check(ratio < 0.55, f"memory: the largest of 3 ranks holds {ratio:.2f} of the 1-rank run's data")
 
 
 test_memory_falls_with_ranks()
@@ -253,7 +254,7 @@ def gm_percentiles(run, labels_nii):
 ALL = ["--tol", "1e-10", "--max-iter", "1000", "--no-png", "--fields", "phi,E,J,magE"]
 vp("convert", "h4.vdb", "h4.nii")
 vp("solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2", *ALL, "--fields-format", "nii", "--output", "out_native")
-for n in (2, 4):  # 4 ranks: the grid split along two axes (vp_petsc_rank_box)
+for n in (2, 4):  # 4 ranks: the grid split along two axes (the DMDA's split, vp_petsc_own_box)
     run = f"out_petsc{n}"
     mpi(n, "solve", "h4.nii", "--anode", "C3", "--cathode", "Fp2", *ALL, "--fields-format", "nii,hdf5",
         "--backend", "petsc", "--output", run)

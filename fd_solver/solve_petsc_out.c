@@ -1,0 +1,101 @@
+/* The output side of a PETSc solve in the solution (fd_solver/solve_run.c calls it after the
+ * solves; vp_petsc_out.h, solve_box.h): the native connectivity check on the components joined
+ * over the ranks, each rank's system and potential of its own box and a halo, and rank 0's whole
+ * view for the files it writes from whole fields. See docs/solver.md, "PETSc backend". */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "solve_box.h"
+#include "vp_log.h"
+#include "vp_mg.h" /* VP_SV_MAXW */
+#include "vp_petsc.h"
+#include "vp_petsc_out.h"
+
+/* The native connectivity check (check_connectivity) with the components of the last PETSc
+ * solve's problem, joined over the ranks: every electrode face on the part of the first one's. */
+vp_status vp_solve_petsc_connectivity(const vp_solution *sol)
+{
+    size_t n = 0;
+    for (int e = 0; e < sol->n_el; e++) n += sol->el[e].pad.n_outer;
+    size_t *cell = malloc((n ? n : 1) * sizeof *cell);
+    int64_t *comp = malloc((n ? n : 1) * sizeof *comp);
+    vp_status st = cell && comp ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
+    for (int e = 0, q = 0; e < sol->n_el && !st; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_outer; i++) cell[q++] = sol->el[e].pad.outer[i].cell;
+    if ((st = vp_petsc_agree(st)) || (st = vp_petsc_components(cell, n, comp))) goto done;
+    for (int e = 0, q = 0; e < sol->n_el && !st; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_outer && !st; i++, q++)
+            if (comp[q] != comp[0])
+                st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue", sol->el[0].spec.name,
+                                  e == 0 ? "itself" : sol->el[e].spec.name);
+done:
+    free(cell), free(comp);
+    return st;
+}
+
+/* Cells around a rank's own box that its output system holds: the one-cell stencil of the fields
+ * and the power pass, and the sub-voxel window that makes the faces there the whole grid's
+ * (the sub-box systems of the solve are widened as far, petsc_dmda.c). */
+#define OUTPUT_HALO (VP_SV_MAXW + 3)
+
+/* This rank's system of its own box (vp_petsc_own_box) and the halo, in grid coordinates (NULL
+ * when none of those cells conducts), and its potential from the kept slot: the input of the
+ * field and metric code. With one rank the box is the grid and the system the native one. */
+vp_status vp_solve_petsc_box_output(vp_solution *sol)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int lo[3], hi[3], wlo[3], wn[3], empty = 0;
+    vp_status st = vp_petsc_own_box(lo, hi);
+    for (int a = 0; a < 3 && !st; a++) {
+        const int whi = hi[a] + OUTPUT_HALO < dims[a] ? hi[a] + OUTPUT_HALO : dims[a];
+        wlo[a] = lo[a] - OUTPUT_HALO > 0 ? lo[a] - OUTPUT_HALO : 0, wn[a] = whi - wlo[a];
+        empty |= hi[a] <= lo[a];
+    }
+    if (!st && !empty) st = vp_solve_system_box(sol, wlo, wn, &sol->sys);
+    if (!st && sol->sys) vp_solve_box_regrid(sol->sys, wlo, dims);
+    const size_t n = sol->sys ? vp_fd_system_size(sol->sys) : 2;
+    if (!st) st = vp_solve_index_electrodes(sol);
+    if (!st && !(sol->phi = vp_malloc_huge(n * sizeof(double))))
+        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", n);
+    if ((st = vp_petsc_agree(st))) return st;
+    vp_log_debug("solve: output system of rank %d's box %d..%d x %d..%d x %d..%d and a halo of %d cells: %zu cells stored",
+                 vp_petsc_rank(), lo[0], hi[0] - 1, lo[1], hi[1] - 1, lo[2], hi[2] - 1, OUTPUT_HALO, n - 2);
+    if (!sol->sys) sol->phi[0] = sol->phi[1] = NAN; /* what the electrode faces read (index 0) */
+    return vp_petsc_agree(vp_petsc_box_potential(VP_PETSC_KEPT, sol->sys, sol->phi));
+}
+
+vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
+{
+    memset(view, 0, sizeof *view);
+    if (vp_petsc_size() == 1) return VP_OK;
+    vp_status st = VP_OK;
+    if (vp_petsc_rank() == 0) {
+        /* a shallow copy with its own system, potential and electrode indices */
+        *view = *sol;
+        view->sys = NULL, view->phi = NULL;
+        view->el = malloc((size_t)sol->n_el * sizeof *view->el);
+        if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;
+        const vp_grid *g = &view->dom.grid;
+        const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
+        if (!st) st = vp_solve_system_box(view, lo, n, &view->sys);
+        if (!st) st = vp_solve_index_electrodes(view);
+        if (!st && !(view->phi = vp_malloc_huge(vp_fd_system_size(view->sys) * sizeof(double))))
+            st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(view->sys));
+    }
+    if (!(st = vp_petsc_agree(st))) st = vp_petsc_agree(vp_petsc_gather(VP_PETSC_KEPT, view->sys, 0, view->phi));
+    return st;
+}
+
+void vp_solve_whole_view_free(vp_solution *view)
+{
+    if (view->el)
+        for (int e = 0; e < view->n_el; e++) free(view->el[e].outer_x);
+    free(view->el);
+    vp_fd_system_free(view->sys);
+    free(view->phi);
+    memset(view, 0, sizeof *view);
+}
+
