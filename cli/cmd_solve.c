@@ -40,7 +40,7 @@ static const vp_opt_def opts[] = {
     {"tol", 0, "X", "relative residual to reach", "1e-8"},
     {"max-iter", 0, "N", "iteration limit; not converging is an error", "200"},
     {"backend", 0, "NAME", "native (multigrid CG) or petsc (PETSc's KSP, run under mpirun -n N; "
-                           "default -ksp_type cg -pc_type gamg)", "native"},
+                           "default -ksp_type cg -pc_type hypre: BoomerAMG, 3-D settings)", "native"},
     {"petsc-options", 0, "STR", "PETSc options for --backend petsc, e.g. \"-pc_type hypre\" (PETSC_OPTIONS works too)"},
     {"check-sensitivity", 0, NULL, "also re-solve with each conductivity +20% (Table 5.3) besides the exact responses"},
     {"no-png", 0, NULL, "skip the PNG figures"},
@@ -183,7 +183,13 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (!st && (v = vp_opts_get(o, "sigma"))) st = vp_sigma_overrides_apply(&lab.tissues, v);
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
-    if (!st) st = vp_solve_run_consuming(&lab, &c, &sol); /* lab's voxels freed after the domain */
+    if (!st) st = vp_solve_prepare(&lab, &c, &sol);
+    /* what the writer would refuse, before the solve (vp_solve_output_check) */
+    if (!st && (st = vp_solve_output_check(&sol, &c, &oo))) vp_solution_free(&sol);
+    /* the domain holds a cropped copy and nothing after it reads the input's voxels: the heap
+     * reuses their space for the face cache, the system and the solver (1.8 GB at 0.5 mm) */
+    if (!st) vp_labels_free_voxels(&lab);
+    if (!st) st = vp_solve_run_prepared(&lab, &c, &sol);
     if (!st) {
         char cmdline[4096];
         command_line(o, cmdline, sizeof cmdline);

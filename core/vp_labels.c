@@ -57,6 +57,12 @@ void vp_labels_free(vp_labels *v)
     vp_labels_init(v);
 }
 
+void vp_labels_free_voxels(vp_labels *v)
+{
+    free(v->labels), v->labels = NULL;
+    free(v->regions), v->regions = NULL;
+}
+
 void vp_labels_set_geometry(vp_labels *v, vp_geometry *g)
 {
     if (v->geometry && v->geometry != g) {

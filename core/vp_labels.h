@@ -42,6 +42,9 @@ VP_API void vp_labels_init(vp_labels *v);
 /* Allocates zeroed labels (and regions when with_regions) for grid g. */
 VP_API vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
 VP_API void vp_labels_free(vp_labels *v);
+/* Frees the voxel arrays (labels and regions, left NULL); the grid, the tables, the landmarks
+ * and the geometry stay (a caller that has copied what it needs of the voxels). */
+VP_API void vp_labels_free_voxels(vp_labels *v);
 /* Takes ownership of g (a finished geometry on v's grid), replacing any earlier one; NULL
  * removes it. */
 VP_API void vp_labels_set_geometry(vp_labels *v, vp_geometry *g);

@@ -68,13 +68,6 @@ static int row_entries(const vp_petsc_op *op, const vp_fd_system *sub, const int
     return m;
 }
 
-static int owned(const vp_petsc_op *op, const PetscInt t[3])
-{
-    for (int a = 0; a < 3; a++)
-        if (t[a] < op->xs[a] || t[a] >= op->xs[a] + op->xm[a]) return 0;
-    return 1;
-}
-
 /* The constant of every pure-current part on its cells, normalised: A's null space. */
 static PetscErrorCode set_null_space(const vp_petsc_op *op)
 {
@@ -174,7 +167,7 @@ static PetscErrorCode fill_rows(const vp_petsc_op *op, const vp_fd_system *sub, 
                     cols[q] = num_at(num, gxs, gxm, nb[q]);
                     /* a conducting neighbour is in the cell's own part: in the solve as well */
                     if (cols[q] < 0) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_PLIB, "a neighbour of a cell in the solve is not");
-                    if (!A) (owned(op, nb[q]) ? d_nnz : o_nnz)[op->row_of[l]]++;
+                    if (!A) (vp_petsc_op_owns(op, nb[q]) ? d_nnz : o_nnz)[op->row_of[l]]++;
                 }
                 if (A) PetscCall(MatSetValues(A, 1, cols, m, cols, val, INSERT_VALUES));
             }
@@ -232,7 +225,7 @@ static PetscErrorCode air_layout(vp_petsc_op *op)
 static vp_status merge_parts(void *ctx, const int32_t *comp, size_t ncomp, const vp_fd_comp *ci, size_t *nglob,
                              vp_fd_comp **gci, int32_t *map)
 {
-    const vp_petsc_op *op = ctx;
+    vp_petsc_op *op = ctx;
     const MPI_Comm comm = PETSC_COMM_WORLD;
     int size;
     MPI_Comm_size(comm, &size);
@@ -273,7 +266,7 @@ static vp_status merge_parts(void *ctx, const int32_t *comp, size_t ncomp, const
                     for (int side = 0; side < 2; side++) {
                         PetscInt t[3] = {ijk[0], ijk[1], ijk[2]};
                         t[a] += side ? 1 : -1;
-                        if (t[a] < 0 || t[a] >= op->M[a] || owned(op, t)) continue;
+                        if (t[a] < 0 || t[a] >= op->M[a] || vp_petsc_op_owns(op, t)) continue;
                         const int64_t other =
                             (int64_t)la[(t[0] - gxs[0]) + gxm[0] * ((t[1] - gxs[1]) + gxm[1] * (t[2] - gxs[2]))];
                         int q[3] = {op->clo[0] + (int)ijk[0], op->clo[1] + (int)ijk[1], op->clo[2] + (int)ijk[2]};
@@ -339,6 +332,14 @@ scan_done:
         if (q >= first && q < first + mine) map[q - first] = (int32_t)k;
     }
     *nglob = m;
+    /* every owned cell's global component: the connectivity check after the solves */
+    free(op->gcomp);
+    if (!(op->gcomp = malloc((op->nloc + 1) * sizeof *op->gcomp)))
+        rc = vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the parts");
+    for (size_t l = 0; op->gcomp && l < op->nloc; l++) {
+        const size_t c = op->sidx[l];
+        op->gcomp[l] = c && comp[c] >= 0 ? map[comp[c]] : -1;
+    }
 done:
     free(edge), free(all_edge), free(p), free(pack), free(all_pack), free(cnt);
     return rc;
@@ -419,7 +420,8 @@ static vp_status make_sub(const vp_petsc_box *box, vp_petsc_op *op)
     vp_status st = box->build(box->ctx, lo, hi, &op->sub, op->box_lo);
     if (st) return st;
     op->has_sub = 1, op->key = box->key;
-    free(op->sidx), free(op->own);
+    free(op->sidx), free(op->own), free(op->gcomp);
+    op->gcomp = NULL;
     op->sidx = calloc(op->nloc + 1, sizeof *op->sidx);
     op->own = op->sub ? calloc(vp_fd_system_size(op->sub), 1) : NULL;
     if (!op->sidx || (op->sub && !op->own)) return vp_error_set(VP_ERR_MEM, "PETSc: out of memory for the sub-box");
@@ -480,6 +482,30 @@ static uint64_t hash_words(uint64_t h, const void *p, size_t bytes)
     return h ^ bytes;
 }
 
+#if defined(PETSC_HAVE_HYPRE)
+/* BoomerAMG's settings for 3-D problems (hypre's own are for 2-D: Falgout coarsening at strength
+ * 0.25 and classical interpolation grow the coarse operators' stencils level by level): HMIS
+ * coarsening, extended+i interpolation of at most 4 entries per row, strength 0.5, one level of
+ * aggressive coarsening. On the 2 mm head they take 8.9 s of set-up CPU and 1.33 GB against
+ * hypre's defaults' 15.2 s and 2.15 GB and GAMG's 15.1 s and 1.41 GB, for 12 iterations of CG
+ * (docs/solver.md, "PETSc backend"). Into the options database unless the user set them, so
+ * that PETSc's options still choose. */
+static PetscErrorCode boomeramg_defaults(void)
+{
+    static const char *const opt[][2] = {{"-pc_hypre_boomeramg_coarsen_type", "HMIS"},
+                                         {"-pc_hypre_boomeramg_interp_type", "ext+i"},
+                                         {"-pc_hypre_boomeramg_P_max", "4"},
+                                         {"-pc_hypre_boomeramg_strong_threshold", "0.5"},
+                                         {"-pc_hypre_boomeramg_agg_nl", "1"}};
+    for (size_t q = 0; q < sizeof opt / sizeof opt[0]; q++) {
+        PetscBool set;
+        PetscCall(PetscOptionsHasName(NULL, NULL, opt[q][0], &set));
+        if (!set) PetscCall(PetscOptionsSetValue(NULL, opt[q][0], opt[q][1]));
+    }
+    return 0;
+}
+#endif
+
 PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, int *reused)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
@@ -497,7 +523,8 @@ PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, in
     op->sig = h;
     PetscCall(assemble(op));
     if (op->P.n_neumann) PetscCall(set_null_space(op));
-    /* the solver: CG + GAMG unless PETSc's options say otherwise; the native stopping test. The
+    /* the solver: CG + BoomerAMG (GAMG without hypre) unless PETSc's options say otherwise; the
+     * native stopping test. The
      * DM gives -pc_type mg its coarsening (with -pc_mg_galerkin: Galerkin coarse operators) */
     PC pc;
     PetscCall(KSPCreate(comm, &op->ksp));
@@ -508,7 +535,13 @@ PetscErrorCode vp_petsc_op_matrix(vp_petsc_op *op, const vp_fd_solve_opts *o, in
     PetscCall(KSPSetOperators(op->ksp, op->A, op->A));
     PetscCall(KSPSetType(op->ksp, KSPCG));
     PetscCall(KSPGetPC(op->ksp, &pc));
+#if defined(PETSC_HAVE_HYPRE)
+    PetscCall(PCSetType(pc, PCHYPRE));
+    PetscCall(PCHYPRESetType(pc, "boomeramg"));
+    PetscCall(boomeramg_defaults());
+#else
     PetscCall(PCSetType(pc, PCGAMG));
+#endif
     PetscCall(KSPSetNormType(op->ksp, KSP_NORM_UNPRECONDITIONED));
     PetscCall(KSPSetTolerances(op->ksp, o->tol > 0 ? o->tol : 1e-8, PETSC_DEFAULT, PETSC_DEFAULT,
                                o->max_iter > 0 ? o->max_iter : 200));
@@ -528,7 +561,7 @@ void vp_petsc_op_free(vp_petsc_op *op, int matrix_only)
     if (matrix_only) return;
     if (op->has_P) vp_fd_problem_free(&op->P);
     vp_fd_system_free(op->sub);
-    free(op->sidx), free(op->own);
+    free(op->sidx), free(op->own), free(op->gcomp);
     DMDestroy(&op->da);
     memset(op, 0, sizeof *op);
 }
@@ -623,7 +656,7 @@ PetscErrorCode vp_petsc_op_values(const vp_petsc_op *op, Vec g, const size_t *ce
     for (size_t q = 0; q < n; q++) {
         const PetscInt t[3] = {(PetscInt)(cell[q] % d0) - op->clo[0], (PetscInt)(cell[q] / d0 % d1) - op->clo[1],
                                (PetscInt)(cell[q] / (d0 * d1)) - op->clo[2]};
-        if (!owned(op, t)) continue;
+        if (!vp_petsc_op_owns(op, t)) continue;
         val[q] = ga[(t[0] - op->xs[0]) + op->xm[0] * ((t[1] - op->xs[1]) + op->xm[1] * (t[2] - op->xs[2]))];
         found[q] = 1;
     }

@@ -458,7 +458,7 @@ done:
     return st;
 }
 
-/* The storage index of every electrode face's cell in sol->sys. */
+/* The storage index of every electrode face's cell in sol->sys (0: not stored, or no system). */
 static vp_status index_electrodes(vp_solution *sol)
 {
     for (int e = 0; e < sol->n_el; e++) {
@@ -466,7 +466,8 @@ static vp_status index_electrodes(vp_solution *sol)
         free(sol->el[e].outer_x);
         sol->el[e].outer_x = malloc((p->n_outer ? p->n_outer : 1) * sizeof(size_t));
         if (!sol->el[e].outer_x) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
-        for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_x[i] = vp_fd_system_index(sol->sys, p->outer[i].cell);
+        for (size_t i = 0; i < p->n_outer; i++)
+            sol->el[e].outer_x[i] = sol->sys ? vp_fd_system_index(sol->sys, p->outer[i].cell) : 0;
     }
     return VP_OK;
 }
@@ -701,11 +702,22 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
     return st;
 }
 
-/* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system for the solves
- * (each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, and the whole
- * system and the potential gathered in its storage order are made on every rank for the field and
- * metric code, which reads each rank's own box and reduces over the ranks (the sensitivity
- * re-solves need the metrics on every rank too). */
+/* The assembly and the electrode indices of this file for solve_petsc_out.c (solve_box.h). */
+vp_status vp_solve_system_box(const vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys)
+{
+    return build_system_box(sol, sol->sigma_of_id, sol->faces, lo, n, sys);
+}
+
+vp_status vp_solve_index_electrodes(vp_solution *sol)
+{
+    return index_electrodes(sol);
+}
+
+/* vp_solve_currents with the PETSc backend: no rank builds the whole grid's system (for the
+ * solves each builds its own sub-box's, vp_petsc_box); afterwards the operator is freed, the
+ * potential kept in its slot, and each rank builds the system of its own box and a halo and
+ * receives that box's potential, for the field and metric code, which reads the rank's own box
+ * and reduces over the ranks (the sensitivity re-solves need the metrics on every rank too). */
 static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
 {
     double *V = calloc((size_t)sol->n_el, sizeof(double));
@@ -718,35 +730,30 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
     sol->cpu.t_setup += sol->stats.cpu_setup_s - cs0, sol->cpu.t_solve += sol->stats.cpu_solve_s - cv0;
     if (st) return st;
     sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
-    vp_petsc_release(0);
+    /* electrodes on parts apart fail after the solves, as natively */
+    const double one = 1;
+    if ((st = vp_solve_petsc_connectivity(sol)) || (st = vp_petsc_agree(vp_petsc_combine(VP_PETSC_KEPT, &one, 1, 0)))) return st;
+    vp_petsc_release(VP_PETSC_KEPT);
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    /* the native connectivity check on it: electrodes on parts apart fail after the solves */
-    if (!(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
-        !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))
-        st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(sol->sys));
+    st = vp_solve_petsc_box_output(sol);
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
-    if ((st = vp_petsc_agree(st))) return st;
-    st = vp_petsc_gather(0, sol->sys, 1, sol->phi);
-    vp_petsc_release(-1);
-    return vp_petsc_agree(st);
+    log_memory("the rank's output box");
+    return st;
 }
 
-/* vp_solve_run; with `consume` (v itself) the input's voxel arrays are freed once the domain
- * holds its cropped copy: nothing after the domain reads them (the outputs use the domain's), and
- * at 0.5 mm they are 1.8 GB of the solve's peak. */
-static vp_status solve_run(const vp_labels *v, vp_labels *consume, const vp_solve_config *c, vp_solution *sol)
+vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
 {
     vp_status st = vp_solve_prepare(v, c, sol);
-    if (st) return st;
-    if (consume) {
-        free(consume->labels), consume->labels = NULL;
-        free(consume->regions), consume->regions = NULL;
-        log_memory("freeing the input's voxels");
-    }
+    return st ? st : vp_solve_run_prepared(v, c, sol);
+}
+
+vp_status vp_solve_run_prepared(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    vp_status st;
     if (c->backend == VP_BACKEND_PETSC) {
         /* every rank computes the fields and metrics of its own box of the grid, reduced over
-         * the ranks (vp_solve_finish, vp_petsc_out.h), from the gathered whole arrays */
+         * the ranks (vp_solve_finish, vp_petsc_out.h), from its own box's system and potential */
         if ((st = petsc_currents(sol, c)) || (st = vp_solve_finish(sol, v))) goto fail;
     } else if ((st = vp_solve_assemble(sol)) || (st = vp_solve_currents(sol, c, NULL)) || (st = vp_solve_finish(sol, v)))
         goto fail;
@@ -771,14 +778,4 @@ static vp_status solve_run(const vp_labels *v, vp_labels *consume, const vp_solv
 fail:
     vp_solution_free(sol);
     return st;
-}
-
-vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
-{
-    return solve_run(v, NULL, c, sol);
-}
-
-vp_status vp_solve_run_consuming(vp_labels *v, const vp_solve_config *c, vp_solution *sol)
-{
-    return solve_run(v, v, c, sol);
 }
