@@ -108,6 +108,29 @@ static void command_line(const vp_opts *o, char *buf, size_t size)
                                 o->hits[i].value ? o->hits[i].value : "");
 }
 
+/* The label file read box by box (vp_labels_source) for the PETSc ranks. */
+typedef struct {
+    const char *path, *tissues;
+} box_reader;
+
+static vp_status read_box(void *ctx, const int lo[3], const int hi[3], vp_labels *out)
+{
+    const box_reader *r = ctx;
+    return vp_labels_read_box(r->path, r->tissues, lo, hi, out);
+}
+
+/* --backend petsc on several ranks reads a .vdb by box: rank 0 the whole file (it places the
+ * electrodes, which needs the whole head), every other rank only the tables here and its own
+ * sub-box during the solve (vp_solve_config.source). The options that edit the whole volume
+ * (--landmarks, --positions, --regions) and the other formats keep the whole read on every rank. */
+static int read_by_box(const vp_opts *o, vp_solve_backend backend)
+{
+    const char *path = o->pos[0];
+    const size_t n = strlen(path);
+    return backend == VP_BACKEND_PETSC && vp_petsc_size() > 1 && n > 4 && strcmp(path + n - 4, ".vdb") == 0 &&
+           !vp_opts_has(o, "landmarks") && !vp_opts_has(o, "positions") && !vp_opts_has(o, "regions");
+}
+
 static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
 {
     if (o->n_pos != 1) return vp_cli_usage_error(cmd, "expected one label volume");
@@ -177,10 +200,19 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     }
     vp_labels lab;
     vp_labels_init(&lab);
-    vp_status st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
+    box_reader br = {o->pos[0], vp_opts_get(o, "tissues")};
+    const vp_labels_source src = {read_box, &br};
+    const int zero[3] = {0, 0, 0};
+    vp_status st;
+    if (read_by_box(o, backend)) {
+        c.source = &src;
+        st = vp_petsc_rank() == 0 ? vp_labels_read(br.path, br.tissues, &lab) : read_box(&br, zero, zero, &lab);
+    } else
+        st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
     if (!st) st = vp_cli_head_apply(o, &lab, o->pos[0]);
     if (!st && (v = vp_opts_get(o, "sigma-from"))) st = sigma_from(v, &lab.tissues);
     if (!st && (v = vp_opts_get(o, "sigma"))) st = vp_sigma_overrides_apply(&lab.tissues, v);
+    if (backend == VP_BACKEND_PETSC) st = vp_petsc_agree(st); /* a read that failed on one rank stops all */
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
     if (!st) st = vp_solve_run(&lab, &c, &sol);

@@ -1,5 +1,7 @@
 /* The PETSc backend's entry points in a build without PETSc (CMake found no PETSc.pc): the
  * backend is reported as absent and the native solver is the only one (vp_petsc.h). */
+#include <string.h>
+
 #include "vp_petsc.h"
 
 int vp_petsc_available(void) { return 0; }
@@ -7,6 +9,12 @@ int vp_petsc_rank(void) { return 0; }
 int vp_petsc_size(void) { return 1; }
 void vp_petsc_finalize(void) {}
 vp_status vp_petsc_agree(vp_status st) { return st; }
+vp_status vp_petsc_bcast(void *buf, size_t bytes) { return (void)buf, (void)bytes, VP_OK; }
+vp_status vp_petsc_gather_bytes(const void *mine, size_t bytes, void *all)
+{
+    memcpy(all, mine, bytes);
+    return VP_OK;
+}
 
 vp_status vp_petsc_init(const char *options)
 {

@@ -6,9 +6,9 @@
 #include "vp_petsc.h"
 
 /* Conductance (S) of the half cell between a cell centre and its face along axis. */
-double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, const uint16_t *labels, const vp_bc_face *f)
+double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, uint16_t id, const vp_bc_face *f)
 {
-    return 2.0 * sigma_of_id[labels[f->cell]] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
+    return 2.0 * sigma_of_id[id] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
 }
 
 double vp_electrode_face_area(const vp_grid *g, const vp_pad *p)
@@ -33,7 +33,7 @@ vp_status vp_electrode_apply_bcs_box(const vp_solution *sol, vp_fd_system *sys, 
             size_t cell = p->outer[i].cell;
             double acc = 0;
             for (; i < p->n_outer && p->outer[i].cell == cell; i++)
-                acc += sol->bc == VP_BC_VOLTAGE ? vp_electrode_half_cell_g(g, sigma_of_id, sol->dom.labels, &p->outer[i])
+                acc += sol->bc == VP_BC_VOLTAGE ? vp_electrode_half_cell_g(g, sigma_of_id, sol->el[e].outer_id[i], &p->outer[i])
                                                 : val[e] * vp_face_area_m2(g, p->outer[i].axis) / area;
             const int q[3] = {(int)(cell % (size_t)g->nx), (int)(cell / (size_t)g->nx % (size_t)g->ny),
                               (int)(cell / ((size_t)g->nx * (size_t)g->ny))};
@@ -88,7 +88,7 @@ double vp_electrode_current(const vp_solution *sol, const float *sigma_of_id, in
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += vp_electrode_half_cell_g(&sol->dom.grid, sigma_of_id, sol->dom.labels, &p->outer[i]) * (volts - po[i]);
+        I += vp_electrode_half_cell_g(&sol->dom.grid, sigma_of_id, sol->el[e].outer_id[i], &p->outer[i]) * (volts - po[i]);
     return I;
 }
 
@@ -106,7 +106,7 @@ double vp_electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, i
     for (size_t i = 0; i < p->n_outer; i++) {
         const vp_bc_face *f = &p->outer[i];
         double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
-        double drop = J * h / (2 * sigma_of_id[sol->dom.labels[f->cell]]);
+        double drop = J * h / (2 * sigma_of_id[sol->el[e].outer_id[i]]);
         s += fa * (po[i] + drop);
     }
     return s / a;

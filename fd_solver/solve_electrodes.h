@@ -8,8 +8,9 @@
 #include "vp_fd_system.h"
 #include "vp_solve.h"
 
-/* Conductance (S) of the half cell between a cell centre and its face along the face's axis. */
-double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, const uint16_t *labels, const vp_bc_face *f);
+/* Conductance (S) of the half cell between a cell centre (tissue id) and its face along the
+ * face's axis. */
+double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, uint16_t id, const vp_bc_face *f);
 /* Area (m^2) of pad p's outer faces. */
 double vp_electrode_face_area(const vp_grid *g, const vp_pad *p);
 /* Boundary terms of every electrode (val[e]: volts or amps) on the system of the box lo .. lo +

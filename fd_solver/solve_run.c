@@ -15,6 +15,7 @@
 #include "vp_petsc.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
+#include "solve_part.h"
 #include "vp_petsc_out.h"
 
 /* Conductivity table of the solve: the volume's rows (overrides already applied) plus the
@@ -54,52 +55,8 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
 
 /* With a geometry, every cell takes the tissue at its centre from it (the labels may differ
  * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h), so
- * that a cell's conductivity is the one its faces were composed with. Only cells where a field
- * varies can differ. */
-static void geometry_tissues(vp_solution *sol)
-{
-    const vp_geometry *geo = sol->geo;
-    const vp_grid *g = &sol->dom.grid;
-    const int *off = sol->dom.off;
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    /* block by block of the fields (8^3 voxels): a block without a varying field keeps the
-     * labels, and in the others every field's block is looked up once, not once per voxel */
-    int blo[3], bhi[3];
-    for (int a = 0; a < 3; a++) {
-        int lo = off[a] < 0 ? 0 : off[a], hi = off[a] + dims[a] - 1;
-        if (hi > geo->n[a] - 1) hi = geo->n[a] - 1;
-        blo[a] = lo >> VP_LS_LOG2, bhi[a] = hi < lo ? blo[a] - 1 : hi >> VP_LS_LOG2;
-    }
-    const int nbj = bhi[1] - blo[1] + 1, nbk = bhi[2] - blo[2] + 1;
-    if (bhi[0] < blo[0] || nbj <= 0 || nbk <= 0) return;
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int bjk = 0; bjk < nbj * nbk; bjk++) {
-        const int bj = blo[1] + bjk % nbj, bk = blo[2] + bjk / nbj;
-        float vals[VP_GEOM_MAX_FIELDS], cst[VP_GEOM_MAX_FIELDS];
-        const float *blk[VP_GEOM_MAX_FIELDS];
-        for (int bi = blo[0]; bi <= bhi[0]; bi++) {
-            const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
-            if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
-            for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
-            int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
-            for (int a = 0; a < 3; a++) {
-                lo[a] = P0[a] > off[a] ? P0[a] : off[a];
-                hi[a] = P0[a] + VP_LS_DIM - 1;
-                if (hi[a] > off[a] + dims[a] - 1) hi[a] = off[a] + dims[a] - 1;
-                if (hi[a] > geo->n[a] - 1) hi[a] = geo->n[a] - 1;
-            }
-            for (int pk = lo[2]; pk <= hi[2]; pk++)
-                for (int pj = lo[1]; pj <= hi[1]; pj++) {
-                    uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
-                    for (int pi = lo[0]; pi <= hi[0]; pi++) {
-                        const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
-                        for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];
-                        row[pi - off[0]] = vp_geometry_tissue(geo, vals);
-                    }
-                }
-        }
-    }
-}
+ * that a cell's conductivity is the one its faces were composed with (vp_solve_geometry_tissues,
+ * solve_part.c). */
 
 /* With -v -v: the resident and peak memory (MB, /proc/self/status) after a stage, to trace
  * what sets the peak. */
@@ -140,15 +97,16 @@ static double box_face_g(const void *ctx, int i, int j, int k, int axis)
  * assembly for the native solver (the whole grid) and the PETSc backend (each rank's sub-box,
  * vp_petsc_box): the same conductivities and face code; a sub-box's faces equal the whole
  * grid's wherever the sub-voxel window fits inside it (vp_petsc_box says how far). */
-static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme,
-                                  const int lo[3], const int n[3], vp_fd_system **sys)
+static vp_status build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
+                                  const float *sigma_of_id, vp_face_scheme scheme, const int lo[3], const int n[3],
+                                  vp_fd_system **sys)
 {
-    const vp_grid *g = &sol->dom.grid;
+    const vp_grid *g = &dom->grid;
     const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && n[0] == g->nx && n[1] == g->ny && n[2] == g->nz;
     const size_t nb = (size_t)n[0] * (size_t)n[1] * (size_t)n[2];
     /* a box of conductivities only where the faces come from smoothed labels (vp_sv_*): else the
      * system reads them through the table, and the whole grid needs no copy of the labels */
-    const int box_sigma = scheme == VP_FACES_SUBVOXEL && !sol->geo;
+    const int box_sigma = scheme == VP_FACES_SUBVOXEL && !geo;
     float *sigma = box_sigma ? vp_malloc_huge(nb * sizeof(float)) : NULL;
     uint16_t *lab = whole ? NULL : vp_malloc_huge(nb * sizeof *lab);
     if ((box_sigma && !sigma) || (!whole && !lab)) {
@@ -160,9 +118,9 @@ static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_
         for (int k = 0; k < n[2]; k++)
             for (int j = 0; j < n[1]; j++)
                 memcpy(lab + (size_t)n[0] * ((size_t)j + (size_t)n[1] * (size_t)k),
-                       sol->dom.labels + vp_grid_index(g, lo[0], lo[1] + j, lo[2] + k), (size_t)n[0] * sizeof *lab);
+                       dom->labels + vp_grid_index(g, lo[0], lo[1] + j, lo[2] + k), (size_t)n[0] * sizeof *lab);
     }
-    const uint16_t *labels = whole ? sol->dom.labels : lab;
+    const uint16_t *labels = whole ? dom->labels : lab;
     size_t conducting = 0;
     if (sigma) {
 #pragma omp parallel for schedule(dynamic, 65536) reduction(+ : conducting)
@@ -183,9 +141,9 @@ static vp_status build_system_box(const vp_solution *sol, const float *sigma_of_
     memset(&sv, 0, sizeof sv);
     vp_face_geom fg;
     box_faces bf = {&fg, {lo[0], lo[1], lo[2]}};
-    if (sol->geo) {
-        vp_face_geom_init(&fg, sol->geo, &sol->dom, sigma_of_id);
-        vp_face_geom_use_cache(&fg, sol->face_cache);
+    if (geo) {
+        vp_face_geom_init(&fg, geo, dom, sigma_of_id);
+        vp_face_geom_use_cache(&fg, cache);
         sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
         sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
     } else {
@@ -204,13 +162,13 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
 {
     const vp_grid *g = &sol->dom.grid;
     const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
-    return build_system_box(sol, sigma_of_id, scheme, lo, n, sys);
+    return build_system_box(&sol->dom, sol->geo, sol->face_cache, sigma_of_id, scheme, lo, n, sys);
 }
 
 /* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it), and the values of
  * the electrodes' boundary conditions (apply_bcs_box). */
 typedef struct {
-    const vp_solution *sol;
+    vp_solution *sol; /* not const: a box read keeps its box in sol->part */
     const float *sigma_of_id;
     vp_face_scheme scheme;
     const double *val;
@@ -227,7 +185,17 @@ static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[
         n[a] = (hi[a] > dims[a] ? dims[a] : hi[a]) - box_lo[a];
         if (n[a] <= 0) return vp_error_set(VP_ERR_INTERNAL, "solve: empty sub-box along axis %d", a);
     }
-    return build_system_box(b->sol, b->sigma_of_id, b->scheme, box_lo, n, sys);
+    const vp_solution *sol = b->sol;
+    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, b->sigma_of_id, b->scheme, box_lo, n, sys);
+    /* the labels read by box: this rank's box of the domain, which holds the sub-box */
+    const vp_domain *pd;
+    const vp_geometry *pg;
+    int plo[3], q[3];
+    vp_status st = vp_solve_part_box(b->sol, box_lo, n, &pd, &pg, plo);
+    for (int a = 0; a < 3; a++) q[a] = box_lo[a] - plo[a];
+    if (!st) st = build_system_box(pd, pg, NULL, b->sigma_of_id, b->scheme, q, n, sys);
+    vp_solve_part_drop(b->sol); /* the system holds its faces: the box's memory goes to PETSc */
+    return st;
 }
 
 static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
@@ -270,7 +238,8 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
                         {0, 0, 0}, {0, 0, 0}, {NULL, NULL, NULL}, 0};
     size_t *planes[3] = {NULL, NULL, NULL};
     if (c->backend == VP_BACKEND_PETSC) {
-        vp_solve_conducting_box(sol, sigma_of_id, box.lo, box.hi, planes);
+        if (sol->dom.labels) vp_solve_conducting_box(sol, sigma_of_id, box.lo, box.hi, planes);
+        else vp_solve_part_conducting(sol, box.lo, box.hi, planes); /* rank 0's (the same cells conduct) */
         for (int a = 0; a < 3; a++) box.planes[a] = planes[a];
         box.key = vp_solve_sigma_key(sigma_of_id, c->faces);
     }
@@ -510,10 +479,57 @@ void vp_solution_free(vp_solution *sol)
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
     free(sol->phi);
-    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x);
+    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id);
+    vp_solve_part_free(sol->part);
     free(sol->el);
     free(sol->metrics.tissue), free(sol->metrics.region);
     memset(sol, 0, sizeof *sol);
+}
+
+/* Positions on the volume, the domain that holds the thickest pad (*margin cells) and the pads,
+ * with the tissue id of every outer face's cell. */
+static vp_status place_electrodes(const vp_labels *v, const vp_solve_config *c, vp_solution *sol, int *margin)
+{
+    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
+    vp_status st;
+    *margin = 0;
+    for (int e = 0; e < c->n_el; e++) {
+        char what[320];
+        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
+        if ((st = vp_position_resolve(v, c->el[e].position, sol->el[e].position_mm))) {
+            char msg[1024];
+            snprintf(msg, sizeof msg, "%s", vp_error_message());
+            return vp_error_set(st, "%s: %s", what, msg);
+        }
+        int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
+        if (mg > *margin) *margin = mg;
+    }
+    if ((st = vp_domain_build(v, *margin, sol->dom.pad_id, &sol->dom))) return st;
+    if (sol->geo) vp_solve_geometry_tissues(sol->geo, &sol->dom);
+    log_memory("the domain");
+    sol->times.t_domain = vp_time_now() - t0;
+    sol->cpu.t_domain = vp_fd_cpu_now() - c0;
+    double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    for (int e = 0; e < c->n_el; e++) {
+        char what[320];
+        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
+        if (c->bc == VP_BC_VOLTAGE && c->el[e].pad.thickness_mm <= 0)
+            vp_log_debug("%s: no pad: the fixed voltage acts on the skin", what);
+        if ((st = vp_pad_build(&sol->dom, sol->sigma_of_id, e, what, sol->el[e].position_mm, &c->el[e].pad, &sol->el[e].pad)))
+            return st;
+        const vp_pad *p = &sol->el[e].pad;
+        vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
+                     p->skin_mm[1], p->skin_mm[2], p->n_contact, p->contact_area_m2 * 1e4, p->n_pad);
+        if (!(sol->el[e].outer_id = malloc((p->n_outer + 1) * sizeof *sol->el[e].outer_id)))
+            return vp_error_set(VP_ERR_MEM, "solve: out of memory");
+        for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_id[i] = sol->dom.labels[p->outer[i].cell];
+    }
+    /* the owner marks only keep pads apart while they are placed */
+    free(sol->dom.owner), sol->dom.owner = NULL;
+    sol->times.t_pads = vp_time_now() - t1;
+    sol->cpu.t_pads = vp_fd_cpu_now() - c1;
+    log_memory("the pads");
+    return VP_OK;
 }
 
 vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
@@ -521,7 +537,6 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
     memset(sol, 0, sizeof *sol);
     log_memory("reading the volume");
     vp_status st;
-    double t0 = vp_time_now(), c0 = vp_fd_cpu_now(), c1;
     if ((st = vp_montage_check(c))) return st;
     sol->bc = c->bc;
     sol->faces = c->faces;
@@ -537,43 +552,17 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     for (int e = 0; e < c->n_el; e++) sol->el[e].spec = c->el[e];
     if ((st = tissues_setup(v, c, sol))) goto fail;
-    /* positions on the source volume, then the domain that holds the thickest pad */
+    /* read by box: rank 0, which holds the whole volume, places the domain and the pads; the
+     * other ranks hold only the volume's tables until they learn them (solve_part.h) */
+    const int boxed = vp_solve_part_wanted(c), root = vp_petsc_rank() == 0;
     int margin = 0;
-    for (int e = 0; e < c->n_el; e++) {
-        char what[320];
-        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
-        if ((st = vp_position_resolve(v, c->el[e].position, sol->el[e].position_mm))) {
-            char msg[1024];
-            snprintf(msg, sizeof msg, "%s", vp_error_message());
-            vp_error_set(st, "%s: %s", what, msg);
-            goto fail;
-        }
-        int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
-        if (mg > margin) margin = mg;
+    if (!boxed || root) st = place_electrodes(v, c, sol, &margin);
+    if (boxed) {
+        const int use_geo = sol->geo != NULL;
+        if (!root) sol->geo = NULL; /* the geometry of the tables' box: the faces take each box's */
+        st = vp_solve_part_share(sol, v, c, margin, use_geo, st);
     }
-    if ((st = vp_domain_build(v, margin, sol->dom.pad_id, &sol->dom))) goto fail;
-    if (sol->geo) geometry_tissues(sol);
-    log_memory("the domain");
-    sol->times.t_domain = vp_time_now() - t0;
-    sol->cpu.t_domain = vp_fd_cpu_now() - c0;
-    double t1 = vp_time_now();
-    c1 = vp_fd_cpu_now();
-    for (int e = 0; e < c->n_el; e++) {
-        char what[320];
-        snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
-        if (c->bc == VP_BC_VOLTAGE && c->el[e].pad.thickness_mm <= 0)
-            vp_log_debug("%s: no pad: the fixed voltage acts on the skin", what);
-        if ((st = vp_pad_build(&sol->dom, sol->sigma_of_id, e, what, sol->el[e].position_mm, &c->el[e].pad, &sol->el[e].pad)))
-            goto fail;
-        const vp_pad *p = &sol->el[e].pad;
-        vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels", what, p->skin_mm[0],
-                     p->skin_mm[1], p->skin_mm[2], p->n_contact, p->contact_area_m2 * 1e4, p->n_pad);
-    }
-    /* the owner marks only keep pads apart while they are placed */
-    free(sol->dom.owner), sol->dom.owner = NULL;
-    sol->times.t_pads = vp_time_now() - t1;
-    sol->cpu.t_pads = vp_fd_cpu_now() - c1;
-    log_memory("the pads");
+    if (st) goto fail;
     return VP_OK;
 fail:
     vp_solution_free(sol);
@@ -720,6 +709,7 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
     sol->n_floating = sol->stats.n_floating, sol->n_floating_parts = sol->stats.n_floating_parts;
     vp_petsc_release(0);
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
+    if ((st = vp_solve_part_whole(sol))) return st; /* labels read by box: the whole domain again */
     /* the native connectivity check on it: electrodes on parts apart fail after the solves */
     if (!(st = build_system(sol, sol->sigma_of_id, sol->faces, &sol->sys)) && !(st = index_electrodes(sol)) &&
         !(st = check_connectivity(sol)) && !(sol->phi = vp_malloc_huge(vp_fd_system_size(sol->sys) * sizeof(double))))

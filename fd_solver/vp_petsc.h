@@ -42,6 +42,10 @@ int vp_petsc_rank(void);
 int vp_petsc_size(void);
 /* Largest status over the ranks: every rank learns whether any failed (collective). */
 vp_status vp_petsc_agree(vp_status st);
+/* Rank 0's bytes to every rank (collective; nothing to do on one rank). */
+vp_status vp_petsc_bcast(void *buf, size_t bytes);
+/* Every rank's `bytes` bytes into all (rank r's at r * bytes) on rank 0 (collective). */
+vp_status vp_petsc_gather_bytes(const void *mine, size_t bytes, void *all);
 void vp_petsc_finalize(void);
 /* The caller's problem, per rank: build(ctx, lo, hi, sys, box_lo) builds the native system,
  * without boundary conditions, of the grid's cells lo .. hi - 1 (clipped to the grid; box_lo: the

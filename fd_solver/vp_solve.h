@@ -42,6 +42,15 @@ typedef enum {
     VP_BACKEND_PETSC = 1   /* PETSc's KSP over MPI ranks (vp_petsc.h; after vp_petsc_init) */
 } vp_solve_backend;
 
+/* Where a label volume can be read box by box (the PETSc backend on several ranks, which reads
+ * each rank's sub-box): read(ctx, lo, hi, out) reads the cells lo .. hi (inclusive) of the
+ * volume's grid into out, a volume of its own with origin at cell lo and the whole volume's
+ * tables; with a geometry, lo is a multiple of 8 (VP_LS_DIM) on every axis. */
+typedef struct {
+    vp_status (*read)(void *ctx, const int lo[3], const int hi[3], vp_labels *out);
+    void *ctx;
+} vp_labels_source;
+
 typedef struct {
     vp_electrode_spec *el;
     int n_el;
@@ -52,6 +61,11 @@ typedef struct {
     vp_face_scheme faces;
     vp_fd_solve_opts solve;
     int check_sensitivity;     /* also re-solve with each conductivity +20% */
+    const vp_labels_source *source; /* NULL: the volume given to vp_solve_run is whole on every
+                                  rank. Else, with the PETSc backend on several ranks, it is whole
+                                  on rank 0 only (on the others: its tables and grid spacing, as
+                                  a box read gives them): rank 0 places the domain and the pads
+                                  and every rank reads its sub-box from here (solve_part.c) */
 } vp_solve_config;
 
 VP_API void vp_solve_config_default(vp_solve_config *c);
@@ -99,6 +113,8 @@ typedef struct {
     double position_mm[3]; /* resolved, before projection onto the skin */
     vp_pad pad;
     size_t *outer_x;       /* storage index (vp_fd_system_index) of each outer face's cell */
+    uint16_t *outer_id;    /* tissue id of each outer face's cell (pads included): the faces'
+                              conductances without the domain's labels */
     double voltage_V;      /* electrode potential (for --bc current: the face-area-weighted mean
                               of the potential on its faces, outer half cells included) */
 } vp_electrode_state;
@@ -133,6 +149,9 @@ typedef struct {
     vp_metrics metrics;
     vp_solve_times times;
     vp_solve_times cpu;       /* the same stages in process CPU seconds (all threads) */
+    struct vp_solve_part *part; /* with cfg.source on several ranks: what rank 0 placed and this
+                                 rank's box of the domain (fd_solver/solve_part.h); while it holds
+                                 the box, dom.labels is NULL; else NULL */
 } vp_solution;
 
 /* Runs the whole solve on v with conductivities from v->tissues (after the caller's overrides):

@@ -82,23 +82,11 @@ static int sidecar_tsv(const char *path, char *out, size_t n)
     return access(out, R_OK) == 0;
 }
 
-vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out)
+/* The tissue table of a volume just read from path: --tissues, else the file's own, else a
+ * sidecar .tsv, else generic names; then every id checked against it. */
+static vp_status read_tables(const char *path, const char *tissues_tsv, vp_labels *out, int has_table)
 {
-    vp_labels_init(out);
-    int has_table = 0;
     vp_status s;
-    switch (vp_format_from_path(path)) {
-    case VP_FMT_NIFTI:
-    case VP_FMT_ANALYZE: s = vp_nifti_read_labels(path, out, &has_table); break;
-    case VP_FMT_VDB: s = vp_vdb_read_labels(path, out, &has_table); break;
-    case VP_FMT_MHA: s = vp_mha_read_labels(path, out); break;
-    case VP_FMT_VTI: s = vp_vti_read_labels(path, out); break;
-    default: return unknown_ext(path);
-    }
-    if (s) {
-        vp_labels_free(out);
-        return s;
-    }
     char side[4096], shipped[4096];
     const char *what = path;
     if (tissues_tsv) {
@@ -136,6 +124,36 @@ vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *o
     }
     if (s) vp_labels_free(out);
     return s;
+}
+
+vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out)
+{
+    vp_labels_init(out);
+    int has_table = 0;
+    vp_status s;
+    switch (vp_format_from_path(path)) {
+    case VP_FMT_NIFTI:
+    case VP_FMT_ANALYZE: s = vp_nifti_read_labels(path, out, &has_table); break;
+    case VP_FMT_VDB: s = vp_vdb_read_labels(path, out, &has_table); break;
+    case VP_FMT_MHA: s = vp_mha_read_labels(path, out); break;
+    case VP_FMT_VTI: s = vp_vti_read_labels(path, out); break;
+    default: return unknown_ext(path);
+    }
+    if (s) {
+        vp_labels_free(out);
+        return s;
+    }
+    return read_tables(path, tissues_tsv, out, has_table);
+}
+
+vp_status vp_labels_read_box(const char *path, const char *tissues_tsv, const int lo[3], const int hi[3], vp_labels *out)
+{
+    vp_labels_init(out);
+    if (vp_format_from_path(path) != VP_FMT_VDB)
+        return vp_error_set(VP_ERR_ARG, "%s: only a .vdb label volume can be read by box", path);
+    int has_table = 0;
+    vp_status s = vp_vdb_read_labels_box(path, lo, hi, out, &has_table);
+    return s ? s : read_tables(path, tissues_tsv, out, has_table);
 }
 
 vp_status vp_labels_file_affine(const char *path, const vp_labels *v, double m[3][4], int dims[3])

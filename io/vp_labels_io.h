@@ -37,6 +37,12 @@ VP_API vp_format vp_format_from_path(const char *path);
 /* Reads any supported label format. tissues_tsv may be NULL. The result is checked: a label id
  * absent from the tissue table is an error naming the file. */
 VP_API vp_status vp_labels_read(const char *path, const char *tissues_tsv, vp_labels *out);
+/* The cells lo .. hi (inclusive) of a .vdb label volume (ours: with dims metadata) as a volume of
+ * their own (origin at cell lo), with the tables of vp_labels_read (tissues_tsv as there): OpenVDB
+ * reads only the leaves that meet the box. With a sub-voxel geometry lo must be a multiple of 8
+ * on every axis. Other formats are refused. */
+VP_API vp_status vp_labels_read_box(const char *path, const char *tissues_tsv, const int lo[3], const int hi[3],
+                                    vp_labels *out);
 /* The voxel-to-RAS affine (3 x 4, voxel centres, mm) of the file's own voxel axes, before the
  * reader reorders them onto the RAS grid, and its voxel counts: NIfTI and Analyze from the header;
  * for the other formats, v's grid (v: the volume read from path). Frames defined on a file's voxel

@@ -12,9 +12,10 @@
 #  3. memory per rank (`memory` as the third argument: this part only): every rank's peak
 #     resident set at 1 and 3 ranks, with GAMG and with Jacobi (whose memory is the matrix's),
 #     and the baseline of a run stopped after the labels, domain and pads (electrode off the body).
-# Memory: each PETSc rank holds the labels, the domain and the pads, its sub-box system and its
-# share of PETSc's matrix and preconditioner; rank 0 also the whole native system after the
-# solves (fields and metrics); check `free -g` first.
+# Memory: during the solves each PETSc rank holds its box of the labels (read by box; rank 0 also
+# the whole volume, from which it placed the electrodes), its sub-box system and its share of
+# PETSc's matrix and preconditioner; after the solves every rank builds the whole native system
+# (fields and metrics); check `free -g` first.
 # Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory]]   (docs/solver.md, "PETSc backend",
 # and docs/scaling.md show its output)
 set -euo pipefail
@@ -72,8 +73,11 @@ ranks_rss() { # label ranks tag petsc-options [electrode]: every rank's peak mem
   rm -f "$3".rss.*
   mpirun --oversubscribe -n "$2" -x OMP_NUM_THREADS=1 sh -c '/usr/bin/time -f "rss %M" -o "$0.rss.$OMPI_COMM_WORLD_RANK" "$@"' \
     "$3" "$vp" solve head.vdb --anode C3 --cathode "${5:-Fp2}" --no-png --fields none --tol 1e-4 --max-iter 3000 \
-    --backend petsc --petsc-options "$4" -o "$3" >/dev/null 2>&1 || true
+    --backend petsc --petsc-options "$4" -v -o "$3" >/dev/null 2>"$3.log" || true
   echo "| $1 | $2 | $(for f in $(ls "$3".rss.* | sort -t. -k3 -n); do awk '/^rss/ {printf "%.0f ", $2 / 1024}' "$f"; done)|"
+  # the label file read by box (several ranks): each rank's box, its read time and its peak
+  # during the solves, printed after the table
+  grep -h "solve: rank [0-9]* \(read\|took\)" "$3.log" | sed "s/^debug: solve: /  $1, $2 ranks: /" >>reads.txt || true
 }
 if [ "$part" = memory ]; then
   echo "head phantom, ${res} mm, C3 -> Fp2: peak memory of every rank (MB), --tol 1e-4"
@@ -84,6 +88,7 @@ if [ "$part" = memory ]; then
   for n in 1 3; do ranks_rss "CG + GAMG (default)" "$n" "mg$n" "-pc_type gamg"; done
   for n in 1 3; do ranks_rss "CG + Jacobi" "$n" "jac$n" "-pc_type jacobi"; done
   echo
+  if [ -s reads.txt ]; then echo "the labels read by box:"; cat reads.txt; echo; fi
   echo "load after: $(uptime | sed 's/.*load average/load average/')"
   exit 0
 fi

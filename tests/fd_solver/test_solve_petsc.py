@@ -322,4 +322,52 @@ for args, what in ((["missing.nii"], "missing.nii"), (["s4.vdb", "--anode", "0,0
     check(r.returncode != 0, f"{what} (3 ranks): exit {r.returncode}")
     check(len(err) == 1 and what in err[0], f"{what} (3 ranks): one error line, got {err}")
     check(not os.path.exists("bad3"), f"{what} (3 ranks): no output folder")
+# ---- the label file read by box: under several ranks each rank reads its sub-box of the .vdb ----
+def test_ranks_read_their_box():
+    """On the 2 mm head with 3 ranks, -v: rank 0 takes its box from the whole volume it holds
+    (it places the electrodes) and ranks 1 and 2 read only their boxes of the file (their DMDA
+    sub-box widened by the sub-voxel window and the face code's ring). Each read box holds under
+    0.6 of the file's cells (a third of the body plus the halo: about 0.35 here); every body voxel
+    of the file (read with nibabel from its NIfTI conversion, the whole-file reader) lies in some
+    rank's box, and rank 0's box holds its sub-box system as the PETSc log gives it. The solve
+    is the one the 1- to 3-rank comparison with the native solver above checked."""
+    import re
+    r = mpi(3, "solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
+            "--backend", "petsc", "--petsc-options", "-pc_type jacobi", "--max-iter", "3000", "--output", "box3")
+    pat = re.compile(r"rank (\d) (read|took \(from its whole volume\)) cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x "
+                     r"(\d+)\.\.(\d+) of the labels \(([\d.]+) MB")
+    boxes = {}
+    for line in r.stderr.splitlines():
+        m = pat.search(line)
+        if m:
+            q = [int(x) for x in m.groups()[2:8]]
+            boxes[int(m.group(1))] = (m.group(2) == "read", (q[0], q[2], q[4]), (q[1], q[3], q[5]), float(m.group(9)))
+    check(sorted(boxes) == [0, 1, 2], f"box read: one line per rank, got {sorted(boxes)}\n{r.stderr[-3000:]}")
+    if sorted(boxes) != [0, 1, 2]:
+        return
+    check(not boxes[0][0] and boxes[1][0] and boxes[2][0], "box read: rank 0 takes its box, ranks 1 and 2 read theirs")
+    vp("convert", "h2.vdb", "h2_box.nii")
+    lab = np.asarray(nib.load("h2_box.nii").dataobj)
+    total = lab.size
+    covered = np.zeros(lab.shape, dtype=bool)
+    for rank, (was_read, lo, hi, mb) in sorted(boxes.items()):
+        cells = np.prod([h - l + 1 for l, h in zip(lo, hi)])
+        check(all(0 <= l <= h < n for l, h, n in zip(lo, hi, lab.shape)), f"rank {rank}'s box {lo}..{hi} in {lab.shape}")
+        check(cells < 0.6 * total, f"rank {rank} holds {cells / total:.2f} of the file's cells")
+        if was_read:  # 2 B of labels and 2 B of regions per cell, and the level sets' blocks
+            check(mb >= cells * 4e-6 - 0.05, f"rank {rank}: {mb} MB read for {cells} cells")
+        covered[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1] = True
+        print(f"rank {rank}: cells {lo}..{hi} of {lab.shape}, {cells / total:.2f} of the file, {mb} MB")
+    check(not np.any((lab != 0) & ~covered), "every body voxel lies in some rank's box")
+    m = re.search(r"rank 0: \d+x\d+x\d+ cells, sub-box system (\d+)x(\d+)x(\d+)", r.stderr)
+    check(m is not None, "the PETSc log gives rank 0's sub-box system")
+    if m:
+        sub = [int(x) for x in m.groups()]
+        ext = [h - l + 1 for l, h in zip(boxes[0][1], boxes[0][2])]
+        # the box may stop at the body's box (the domain's margin is air, not read) where the
+        # sub-box reaches into the margin: at most the pads' margin short per side
+        check(all(e + 2 * 3 >= s for e, s in zip(ext, sub)), f"rank 0's box {ext} holds its sub-box system {sub}")
+
+
+test_ranks_read_their_box()
 done()

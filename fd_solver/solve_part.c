@@ -1,0 +1,373 @@
+/* The solve's label volume read box by box (solve_part.h): what is global (the domain's grid,
+ * the pads' cells, the conducting box and its planes, from which the DMDA is split) is decided
+ * by rank 0 and broadcast; every rank then holds only the box of the domain its sub-box system
+ * is built from, read from the file by box (OpenVDB reads only the leaves that meet it). */
+#include "solve_part.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "solve_box.h"
+#include "vp_log.h"
+#include "vp_memory.h"
+#include "vp_petsc.h"
+
+/* Cells a box holds beyond the sub-box asked for: the face code's ring of neighbours and the
+ * level sets beside the sub-box's outermost faces (whose conductances are not used, vp_petsc_box,
+ * but must be computed from cells that exist). */
+#define PART_PAD 2
+
+struct vp_solve_part {
+    const vp_labels_source *src;
+    const vp_labels *v0;  /* rank 0: the whole volume (the caller's, during vp_solve_run) */
+    int vdims[3];         /* the volume's grid */
+    int margin, use_geo, has_regions;
+    int clo[3], chi[3];   /* the conducting box (domain cells, inclusive) and its planes */
+    size_t *planes[3];
+    /* this rank's box of the domain: cells blo .. blo + box.grid.n - 1 */
+    int has_box, blo[3];
+    vp_domain box;
+    vp_labels read;       /* what was read for it (ranks other than 0) */
+    /* the reads, for the log */
+    int rlo[3], rhi[3];   /* the volume's cells of the last read (rhi < rlo: none) */
+    double read_mb, read_s, read_cpu_s;
+    int n_reads;
+    vp_labels whole;      /* the whole volume read after the solves (ranks other than 0) */
+};
+
+void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
+{
+    const vp_grid *g = &dom->grid;
+    const int *off = dom->off;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    /* block by block of the fields (8^3 voxels): a block without a varying field keeps the
+     * labels, and in the others every field's block is looked up once, not once per voxel */
+    int blo[3], bhi[3];
+    for (int a = 0; a < 3; a++) {
+        int lo = off[a] < 0 ? 0 : off[a], hi = off[a] + dims[a] - 1;
+        if (hi > geo->n[a] - 1) hi = geo->n[a] - 1;
+        blo[a] = lo >> VP_LS_LOG2, bhi[a] = hi < lo ? blo[a] - 1 : hi >> VP_LS_LOG2;
+    }
+    const int nbj = bhi[1] - blo[1] + 1, nbk = bhi[2] - blo[2] + 1;
+    if (bhi[0] < blo[0] || nbj <= 0 || nbk <= 0) return;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int bjk = 0; bjk < nbj * nbk; bjk++) {
+        const int bj = blo[1] + bjk % nbj, bk = blo[2] + bjk / nbj;
+        float vals[VP_GEOM_MAX_FIELDS], cst[VP_GEOM_MAX_FIELDS];
+        const float *blk[VP_GEOM_MAX_FIELDS];
+        for (int bi = blo[0]; bi <= bhi[0]; bi++) {
+            const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
+            if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
+            for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
+            int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
+            for (int a = 0; a < 3; a++) {
+                lo[a] = P0[a] > off[a] ? P0[a] : off[a];
+                hi[a] = P0[a] + VP_LS_DIM - 1;
+                if (hi[a] > off[a] + dims[a] - 1) hi[a] = off[a] + dims[a] - 1;
+                if (hi[a] > geo->n[a] - 1) hi[a] = geo->n[a] - 1;
+            }
+            for (int pk = lo[2]; pk <= hi[2]; pk++)
+                for (int pj = lo[1]; pj <= hi[1]; pj++) {
+                    uint16_t *row = dom->labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
+                    for (int pi = lo[0]; pi <= hi[0]; pi++) {
+                        const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
+                        for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];
+                        row[pi - off[0]] = vp_geometry_tissue(geo, vals);
+                    }
+                }
+        }
+    }
+}
+
+int vp_solve_part_wanted(const vp_solve_config *c)
+{
+    return c->source && c->backend == VP_BACKEND_PETSC && vp_petsc_size() > 1;
+}
+
+/* The pads' cells (domain grid indices) inside d, a box of the domain whose cell 0 is domain
+ * cell lo, labelled as pads. */
+static void paint_pads(const vp_solution *sol, vp_domain *d, const int lo[3])
+{
+    const vp_grid *g = &sol->dom.grid, *b = &d->grid;
+    for (int e = 0; e < sol->n_el; e++)
+        for (size_t i = 0; i < sol->el[e].pad.n_pad; i++) {
+            const size_t c = sol->el[e].pad.pad[i];
+            const int q[3] = {(int)(c % (size_t)g->nx) - lo[0], (int)(c / (size_t)g->nx % (size_t)g->ny) - lo[1],
+                              (int)(c / ((size_t)g->nx * (size_t)g->ny)) - lo[2]};
+            if (q[0] >= 0 && q[1] >= 0 && q[2] >= 0 && q[0] < b->nx && q[1] < b->ny && q[2] < b->nz)
+                d->labels[vp_grid_index(b, q[0], q[1], q[2])] = sol->dom.pad_id;
+        }
+}
+
+/* What rank 0 sends before the pads' arrays. */
+typedef struct {
+    vp_grid grid;
+    int off[3], vdims[3], margin, use_geo, has_regions, clo[3], chi[3];
+    uint16_t pad_id;
+} share_head;
+
+typedef struct {
+    double position_mm[3];
+    vp_pad pad; /* its arrays' pointers are rank 0's: replaced on the others */
+    int outer_is_contact;
+} share_el;
+
+/* A rank's failure to allocate, known to every rank (collective). */
+static vp_status all_alloc(int ok, const char *what)
+{
+    return vp_petsc_agree(ok ? VP_OK : vp_error_set(VP_ERR_MEM, "solve: out of memory for %s", what));
+}
+
+static vp_status share_electrode(vp_solution *sol, int e, int root)
+{
+    vp_electrode_state *es = &sol->el[e];
+    share_el s;
+    memset(&s, 0, sizeof s);
+    if (root) memcpy(s.position_mm, es->position_mm, sizeof s.position_mm), s.pad = es->pad,
+              s.outer_is_contact = es->pad.outer == es->pad.contact;
+    vp_status st = vp_petsc_bcast(&s, sizeof s);
+    if (st) return st;
+    vp_pad *p = &es->pad;
+    if (!root) {
+        memcpy(es->position_mm, s.position_mm, sizeof s.position_mm);
+        *p = s.pad;
+        p->pad = malloc((p->n_pad + 1) * sizeof *p->pad);
+        p->contact = malloc((p->n_contact + 1) * sizeof *p->contact);
+        p->outer = s.outer_is_contact ? p->contact : malloc((p->n_outer + 1) * sizeof *p->outer);
+        es->outer_id = malloc((p->n_outer + 1) * sizeof *es->outer_id);
+    }
+    if ((st = all_alloc(p->pad && p->contact && p->outer && es->outer_id, "the pads"))) return st;
+    if ((st = vp_petsc_bcast(p->pad, p->n_pad * sizeof *p->pad)) ||
+        (st = vp_petsc_bcast(p->contact, p->n_contact * sizeof *p->contact)) ||
+        (!s.outer_is_contact && (st = vp_petsc_bcast(p->outer, p->n_outer * sizeof *p->outer))))
+        return st;
+    return vp_petsc_bcast(es->outer_id, p->n_outer * sizeof *es->outer_id);
+}
+
+vp_status vp_solve_part_share(vp_solution *sol, const vp_labels *v, const vp_solve_config *c, int margin, int use_geo,
+                              vp_status st)
+{
+    if ((st = vp_petsc_agree(st))) return st;
+    const int root = vp_petsc_rank() == 0;
+    struct vp_solve_part *p = sol->part = calloc(1, sizeof *sol->part);
+    if ((st = all_alloc(p != NULL, "the box read"))) return st;
+    p->src = c->source, p->v0 = root ? v : NULL;
+    share_head h;
+    memset(&h, 0, sizeof h);
+    if (root) {
+        h.grid = sol->dom.grid, h.pad_id = sol->dom.pad_id, h.margin = margin, h.use_geo = use_geo;
+        h.has_regions = sol->dom.regions != NULL;
+        memcpy(h.off, sol->dom.off, sizeof h.off);
+        h.vdims[0] = v->grid.nx, h.vdims[1] = v->grid.ny, h.vdims[2] = v->grid.nz;
+        vp_solve_conducting_box(sol, sol->sigma_of_id, h.clo, h.chi, p->planes);
+    }
+    if ((st = all_alloc(!root || (p->planes[0] && p->planes[1] && p->planes[2]), "the conducting planes")) ||
+        (st = vp_petsc_bcast(&h, sizeof h)))
+        return st;
+    sol->dom.grid = h.grid, sol->dom.pad_id = h.pad_id;
+    memcpy(sol->dom.off, h.off, sizeof h.off);
+    memcpy(p->vdims, h.vdims, sizeof h.vdims), memcpy(p->clo, h.clo, sizeof h.clo), memcpy(p->chi, h.chi, sizeof h.chi);
+    p->margin = h.margin, p->use_geo = h.use_geo, p->has_regions = h.has_regions;
+    for (int e = 0; e < sol->n_el; e++)
+        if ((st = share_electrode(sol, e, root))) return st;
+    for (int a = 0; a < 3 && !root; a++) p->planes[a] = malloc((size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
+    if ((st = all_alloc(p->planes[0] && p->planes[1] && p->planes[2], "the conducting planes"))) return st;
+    for (int a = 0; a < 3 && !st; a++) st = vp_petsc_bcast(p->planes[a], (size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
+    /* from here to the whole domain after the solves, every rank holds its box only */
+    free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
+    sol->dom.labels = sol->dom.regions = NULL, sol->dom.owner = NULL;
+    return st;
+}
+
+void vp_solve_part_conducting(const vp_solution *sol, int lo[3], int hi[3], size_t *planes[3])
+{
+    const struct vp_solve_part *p = sol->part;
+    memcpy(lo, p->clo, sizeof p->clo), memcpy(hi, p->chi, sizeof p->chi);
+    for (int a = 0; a < 3 && planes; a++) {
+        const size_t n = (size_t)(hi[a] - lo[a] + 1);
+        if ((planes[a] = malloc(n * sizeof *planes[a]))) memcpy(planes[a], p->planes[a], n * sizeof *planes[a]);
+    }
+}
+
+static void drop_box(struct vp_solve_part *p)
+{
+    vp_domain_free(&p->box);
+    vp_labels_free(&p->read);
+    p->has_box = 0;
+}
+
+void vp_solve_part_drop(vp_solution *sol)
+{
+    if (sol->part) drop_box(sol->part);
+}
+
+vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], const vp_domain **dom,
+                            const vp_geometry **geo, int plo[3])
+{
+    struct vp_solve_part *p = sol->part;
+    const vp_grid *g = &sol->dom.grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int held = p->has_box;
+    const int bn0[3] = {p->box.grid.nx, p->box.grid.ny, p->box.grid.nz};
+    for (int a = 0; a < 3 && held; a++) held = lo[a] >= p->blo[a] && lo[a] + n[a] <= p->blo[a] + bn0[a];
+    if (!held) {
+        const double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
+        drop_box(p);
+        int bhi[3], rlo[3], rhi[3], empty = 0;
+        for (int a = 0; a < 3; a++) {
+            p->blo[a] = lo[a] - PART_PAD < 0 ? 0 : lo[a] - PART_PAD;
+            bhi[a] = lo[a] + n[a] + PART_PAD > dims[a] ? dims[a] : lo[a] + n[a] + PART_PAD;
+            /* the volume's cells under the box (the domain's margin may reach past the volume) */
+            rlo[a] = p->blo[a] + sol->dom.off[a] < 0 ? 0 : p->blo[a] + sol->dom.off[a];
+            rhi[a] = bhi[a] - 1 + sol->dom.off[a] > p->vdims[a] - 1 ? p->vdims[a] - 1 : bhi[a] - 1 + sol->dom.off[a];
+            rlo[a] &= ~(VP_LS_DIM - 1); /* a volume's geometry is read in whole 8^3 blocks */
+            empty |= rhi[a] < rlo[a];
+        }
+        const vp_labels *src = p->v0;
+        int src_lo[3] = {0, 0, 0}; /* the volume's cell of src's cell 0 */
+        vp_status st = VP_OK;
+        if (!src && !empty) {
+            st = p->src->read(p->src->ctx, rlo, rhi, &p->read);
+            src = &p->read;
+            memcpy(src_lo, rlo, sizeof src_lo);
+        }
+        vp_domain *b = &p->box;
+        b->grid = *g;
+        b->grid.nx = bhi[0] - p->blo[0], b->grid.ny = bhi[1] - p->blo[1], b->grid.nz = bhi[2] - p->blo[2];
+        for (int a = 0; a < 3; a++) {
+            b->grid.origin_mm[a] = g->origin_mm[a] + p->blo[a] * g->spacing_mm[a];
+            b->off[a] = p->blo[a] + sol->dom.off[a] - src_lo[a]; /* box cell + off: src's cell */
+        }
+        b->pad_id = sol->dom.pad_id;
+        const size_t nc = vp_grid_count(&b->grid);
+        if (!st && !(b->labels = vp_calloc_huge(nc, sizeof *b->labels))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for a box of %zu cells", nc);
+        if (!st && p->has_regions && !(b->regions = vp_calloc_huge(nc, sizeof *b->regions)))
+            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for a box of %zu cells", nc);
+        if (st) {
+            drop_box(p);
+            return st;
+        }
+        if (!empty) {
+            const vp_grid *sg = &src->grid;
+            /* the labels and regions of the body's box, as vp_domain_build copies them (its margin
+             * stays air); the geometry's tissues on every cell of the volume, as on the whole domain */
+            int c0[3], c1[3], none = 0; /* the volume's cells to copy */
+            for (int a = 0; a < 3; a++) {
+                const int body0 = p->margin + sol->dom.off[a], body1 = dims[a] - p->margin - 1 + sol->dom.off[a];
+                c0[a] = p->blo[a] + sol->dom.off[a] > body0 ? p->blo[a] + sol->dom.off[a] : body0;
+                c1[a] = rhi[a] < body1 ? rhi[a] : body1;
+                none |= c1[a] < c0[a];
+            }
+            for (int k = c0[2]; k <= c1[2] && !none; k++)
+                for (int j = c0[1]; j <= c1[1]; j++) {
+                    const size_t s = vp_grid_index(sg, c0[0] - src_lo[0], j - src_lo[1], k - src_lo[2]);
+                    const size_t d = vp_grid_index(&b->grid, c0[0] - sol->dom.off[0] - p->blo[0], j - sol->dom.off[1] - p->blo[1],
+                                                   k - sol->dom.off[2] - p->blo[2]);
+                    memcpy(b->labels + d, src->labels + s, (size_t)(c1[0] - c0[0] + 1) * sizeof *b->labels);
+                    if (b->regions && src->regions) memcpy(b->regions + d, src->regions + s, (size_t)(c1[0] - c0[0] + 1) * sizeof *b->regions);
+                }
+            if (p->use_geo && src->geometry) vp_solve_geometry_tissues(src->geometry, b);
+        }
+        paint_pads(sol, b, p->blo);
+        p->has_box = 1, p->n_reads++;
+        memcpy(p->rlo, rlo, sizeof rlo), memcpy(p->rhi, rhi, sizeof rhi);
+        if (!empty && !p->v0) {
+            const double cells = (double)(rhi[0] - rlo[0] + 1) * (rhi[1] - rlo[1] + 1) * (rhi[2] - rlo[2] + 1);
+            p->read_mb += cells * 2 * (1 + (p->read.regions != NULL)) / 1e6;
+            const vp_geometry *rg = p->read.geometry;
+            for (int f = 0; rg && f < rg->n_field; f++) p->read_mb += rg->field[f].ls.n_alloc * 512.0 * sizeof(float) / 1e6;
+            /* copied into the box: only the level sets are read again (by the faces) */
+            free(p->read.labels), free(p->read.regions);
+            p->read.labels = p->read.regions = NULL;
+        }
+        p->read_s += vp_time_now() - t0, p->read_cpu_s += vp_fd_cpu_now() - c0;
+        if (empty) p->rhi[0] = p->rlo[0] - 1;
+    }
+    *dom = &p->box;
+    *geo = p->use_geo ? (p->v0 ? p->v0->geometry : p->read.geometry) : NULL;
+    memcpy(plo, p->blo, sizeof p->blo);
+    return VP_OK;
+}
+
+/* Peak resident memory of this process so far (MB; -1 unknown). */
+static double peak_mb(void)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f) return -1;
+    char line[256];
+    double hwm = -1;
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, "VmHWM:", 6)) hwm = strtol(line + 6, NULL, 10) / 1024.0;
+    fclose(f);
+    return hwm;
+}
+
+/* One rank's read for rank 0's log. */
+typedef struct {
+    int rlo[3], rhi[3], n_reads, from_whole;
+    double read_mb, read_s, read_cpu_s, peak_mb;
+} read_note;
+
+static void log_reads(const struct vp_solve_part *p)
+{
+    read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads, p->v0 != NULL,
+                    p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
+    const int n = vp_petsc_size();
+    read_note *all = vp_petsc_rank() == 0 ? calloc((size_t)n, sizeof *all) : NULL;
+    read_note dummy[1];
+    if (vp_petsc_gather_bytes(&me, sizeof me, all ? all : dummy) || !all) {
+        free(all);
+        return;
+    }
+    for (int r = 0; r < n; r++) {
+        const read_note *q = &all[r];
+        if (q->rhi[0] < q->rlo[0])
+            vp_log_debug("solve: rank %d read nothing of the labels (its box is air), peak %.0f MB", r, q->peak_mb);
+        else
+            vp_log_debug("solve: rank %d %s cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and level sets, "
+                         "%d read(s), %.2f s, %.2f s CPU), peak %.0f MB during the solves",
+                         r, q->from_whole ? "took (from its whole volume)" : "read", q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1],
+                         q->rlo[2], q->rhi[2], q->read_mb, q->n_reads, q->read_s, q->read_cpu_s, q->peak_mb);
+    }
+    free(all);
+}
+
+vp_status vp_solve_part_whole(vp_solution *sol)
+{
+    struct vp_solve_part *p = sol->part;
+    if (!p || sol->dom.labels) return VP_OK;
+    log_reads(p);
+    drop_box(p);
+    vp_status st = VP_OK;
+    const vp_labels *src = p->v0;
+    if (!src) {
+        const int lo[3] = {0, 0, 0}, hi[3] = {p->vdims[0] - 1, p->vdims[1] - 1, p->vdims[2] - 1};
+        st = p->src->read(p->src->ctx, lo, hi, &p->whole);
+        src = &p->whole;
+    }
+    vp_domain d;
+    memset(&d, 0, sizeof d);
+    if (!st) st = vp_domain_build(src, p->margin, sol->dom.pad_id, &d);
+    if (!st && (d.grid.nx != sol->dom.grid.nx || d.grid.ny != sol->dom.grid.ny || d.grid.nz != sol->dom.grid.nz ||
+                memcmp(d.off, sol->dom.off, sizeof d.off)))
+        st = vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain read again is not rank 0's");
+    if (!st) {
+        free(d.owner), d.owner = NULL;
+        if (p->use_geo) vp_solve_geometry_tissues(src->geometry, &d), sol->geo = src->geometry;
+        paint_pads(sol, &d, (const int[3]){0, 0, 0});
+        free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
+        sol->dom = d;
+    } else
+        vp_domain_free(&d);
+    return vp_petsc_agree(st);
+}
+
+void vp_solve_part_free(struct vp_solve_part *p)
+{
+    if (!p) return;
+    drop_box(p);
+    vp_labels_free(&p->whole);
+    for (int a = 0; a < 3; a++) free(p->planes[a]);
+    free(p);
+}
