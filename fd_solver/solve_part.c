@@ -358,6 +358,9 @@ vp_status vp_solve_part_whole(vp_solution *sol)
         paint_pads(sol, &d, (const int[3]){0, 0, 0});
         free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
         sol->dom = d;
+        /* the domain holds the labels now: of the read only the level sets are read again */
+        free(p->whole.labels), free(p->whole.regions);
+        p->whole.labels = p->whole.regions = NULL;
     } else
         vp_domain_free(&d);
     return vp_petsc_agree(st);
