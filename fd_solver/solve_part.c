@@ -173,7 +173,8 @@ vp_status vp_solve_part_share(vp_solution *sol, const vp_labels *v, const vp_sol
         if ((st = share_electrode(sol, e, root))) return st;
     for (int a = 0; a < 3 && !root; a++) p->planes[a] = malloc((size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
     if ((st = all_alloc(p->planes[0] && p->planes[1] && p->planes[2], "the conducting planes"))) return st;
-    for (int a = 0; a < 3 && !st; a++) st = vp_petsc_bcast(p->planes[a], (size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
+    for (int a = 0; a < 3 && !st; a++)
+        st = vp_petsc_bcast(p->planes[a], (size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
     /* from here to the whole domain after the solves, every rank holds its box only */
     free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
     sol->dom.labels = sol->dom.regions = NULL, sol->dom.owner = NULL;
@@ -241,8 +242,8 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
         }
         b->pad_id = sol->dom.pad_id;
         const size_t nc = vp_grid_count(&b->grid);
-        if (!st && !(b->labels = vp_calloc_huge(nc, sizeof *b->labels))) st = vp_error_set(VP_ERR_MEM, "solve: out of memory for a box of %zu cells", nc);
-        if (!st && p->has_regions && !(b->regions = vp_calloc_huge(nc, sizeof *b->regions)))
+        if (!st && (!(b->labels = vp_calloc_huge(nc, sizeof *b->labels)) ||
+                    (p->has_regions && !(b->regions = vp_calloc_huge(nc, sizeof *b->regions)))))
             st = vp_error_set(VP_ERR_MEM, "solve: out of memory for a box of %zu cells", nc);
         if (st) {
             drop_box(p);
@@ -264,8 +265,9 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
                     const size_t s = vp_grid_index(sg, c0[0] - src_lo[0], j - src_lo[1], k - src_lo[2]);
                     const size_t d = vp_grid_index(&b->grid, c0[0] - sol->dom.off[0] - p->blo[0], j - sol->dom.off[1] - p->blo[1],
                                                    k - sol->dom.off[2] - p->blo[2]);
-                    memcpy(b->labels + d, src->labels + s, (size_t)(c1[0] - c0[0] + 1) * sizeof *b->labels);
-                    if (b->regions && src->regions) memcpy(b->regions + d, src->regions + s, (size_t)(c1[0] - c0[0] + 1) * sizeof *b->regions);
+                    const size_t len = (size_t)(c1[0] - c0[0] + 1);
+                    memcpy(b->labels + d, src->labels + s, len * sizeof *b->labels);
+                    if (b->regions && src->regions) memcpy(b->regions + d, src->regions + s, len * sizeof *b->regions);
                 }
             if (p->use_geo && src->geometry) vp_solve_geometry_tissues(src->geometry, b);
         }
@@ -325,8 +327,8 @@ static void log_reads(const struct vp_solve_part *p)
         if (q->rhi[0] < q->rlo[0])
             vp_log_debug("solve: rank %d read nothing of the labels (its box is air), peak %.0f MB", r, q->peak_mb);
         else
-            vp_log_debug("solve: rank %d %s cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and level sets, "
-                         "%d read(s), %.2f s, %.2f s CPU), peak %.0f MB during the solves",
+            vp_log_debug("solve: rank %d %s cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and "
+                         "level sets, %d read(s), %.2f s, %.2f s CPU), peak %.0f MB during the solves",
                          r, q->from_whole ? "took (from its whole volume)" : "read", q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1],
                          q->rlo[2], q->rhi[2], q->read_mb, q->n_reads, q->read_s, q->read_cpu_s, q->peak_mb);
     }

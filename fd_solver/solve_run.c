@@ -53,11 +53,6 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
     return VP_OK;
 }
 
-/* With a geometry, every cell takes the tissue at its centre from it (the labels may differ
- * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h), so
- * that a cell's conductivity is the one its faces were composed with (vp_solve_geometry_tissues,
- * solve_part.c). */
-
 /* With -v -v: the resident and peak memory (MB, /proc/self/status) after a stage, to trace
  * what sets the peak. */
 static void log_memory(const char *stage)
@@ -505,6 +500,9 @@ static vp_status place_electrodes(const vp_labels *v, const vp_solve_config *c, 
         if (mg > *margin) *margin = mg;
     }
     if ((st = vp_domain_build(v, *margin, sol->dom.pad_id, &sol->dom))) return st;
+    /* with a geometry, every cell takes the tissue at its centre from it (the labels may differ
+     * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h),
+     * so that a cell's conductivity is the one its faces were composed with */
     if (sol->geo) vp_solve_geometry_tissues(sol->geo, &sol->dom);
     log_memory("the domain");
     sol->times.t_domain = vp_time_now() - t0;
