@@ -42,6 +42,7 @@ static inline float rec_aperture(const face_rec *r) { return (float)r->ap / AP_D
 #define GROUP 8
 
 enum { DONOR_VALID = 1 };
+#define DONOR_KEYS 2 /* wpool entries after a donor's fractions: its vp_face_donor beyond[] and next[] */
 
 struct vp_face_cache {
     const vp_domain *dom;
@@ -102,11 +103,11 @@ static int grow(void **a, size_t *cap, size_t used, size_t n, size_t size, size_
 /* A record of composition c (its lin, when it has one) and donor geometry dg (or NULL). */
 static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8_t code)
 {
-    const int nw = dg ? dg->nw : c->nl;
+    const int nw = dg ? dg->nw : c->nl, nkey = dg ? DONOR_KEYS : 0;
     const vp_geom_piece *w = dg ? dg->w : c->lin;
     if (grow((void **)&p->rec, &p->caprec, p->nrec, 1, sizeof *p->rec, 4096) ||
         grow((void **)&p->piece, &p->cappiece, p->npiece, (size_t)c->n, sizeof *p->piece, 16384) ||
-        grow((void **)&p->w, &p->capw, p->nw, (size_t)nw, sizeof *p->w, 4096))
+        grow((void **)&p->w, &p->capw, p->nw, (size_t)(nw + nkey), sizeof *p->w, 4096))
         return -1;
     const int ap = (int)(c->aperture * AP_DEN + 0.5f);
     if (rec_aperture(&(face_rec){.ap = (uint8_t)ap}) != c->aperture || ap < 1 || ap > AP_DEN) return -1; /* cannot happen */
@@ -116,7 +117,31 @@ static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8
     p->npiece += (size_t)c->n;
     if (nw) memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w); /* p->w stays NULL until one has a list */
     p->nw += (size_t)nw;
+    if (nkey) { /* a donor's keys after its fractions: beyond[0], (beyond[1]); next[0], (next[1]) */
+        p->w[p->nw++] = (vp_geom_piece){dg->beyond[0], (float)dg->beyond[1]};
+        p->w[p->nw++] = (vp_geom_piece){dg->next[0], (float)dg->next[1]};
+    }
     return 0;
+}
+
+/* The donor entry of cut-face record dr (DONOR_VALID) of the face from cell cc along axis. */
+static vp_face_donor rec_donor(const vp_face_cache *c, const face_rec *dr, const int cc[3], int axis, uint8_t qc)
+{
+    const vp_grid *g = &c->dom->grid;
+    const uint16_t *lab = c->dom->labels;
+    int cn[3] = {cc[0], cc[1], cc[2]};
+    cn[axis]++;
+    const vp_geom_piece *key = c->wpool + dr->w0 + dr->nw;
+    return (vp_face_donor){c->piece + dr->p0,
+                           c->wpool + dr->w0,
+                           dr->coef,
+                           lab[vp_grid_index(g, cc[0], cc[1], cc[2])],
+                           lab[vp_grid_index(g, cn[0], cn[1], cn[2])],
+                           {key[0].tissue, (uint16_t)key[0].len},
+                           {key[1].tissue, (uint16_t)key[1].len},
+                           dr->n,
+                           dr->nw,
+                           qc};
 }
 
 /* The record of the face from cell (i,j,k) along axis, or NULL where c keeps none (both
@@ -215,7 +240,7 @@ static void resolve_row(vp_face_cache *c, size_t r, uint32_t q)
                 cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
                 const face_rec *dr = rec_of(c, cc[0], cc[1], cc[2], axis);
                 if (!dr || dr->n < 2 || !(dr->code & DONOR_VALID)) continue;
-                const vp_fg_donor dg = {1, (dr->code >> 1) & 3, dr->code & 8 ? 1 : -1, 0, 0, {{0, 0}}};
+                const vp_fg_donor dg = {1, (dr->code >> 1) & 3, dr->code & 8 ? 1 : -1, 0, 0, {{0, 0}}, {0, 0}, {0, 0}};
                 const int qc = vp_fg_donor_qc(&dg, axis, e);
                 if (qc >= 0) code |= (uint8_t)((1 + qc) << (2 * e));
             }
@@ -408,7 +433,7 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     const vp_grid *g = &c->dom->grid;
     const uint16_t *lab = c->dom->labels;
     out->aperture = 1.0f;
-    out->nd = out->nl = 0;
+    out->nd = out->nl = out->ns = 0;
     if (kind == F_ONE || kind == F_HELD) {
         out->n = 1;
         out->p[0] = (vp_geom_piece){lab[vp_grid_index(g, i, j, k)], 1.0f};
@@ -419,7 +444,15 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
     out->aperture = rec_aperture(rc);
     /* a few pieces: a loop, not a call */
     for (int q = 0; q < rc->n; q++) out->p[q] = c->piece[rc->p0 + q];
-    if (rc->n != 1) return 1;
+    if (rc->n != 1) {
+        if (rc->code & DONOR_VALID) {
+            const int cc[3] = {i, j, k};
+            out->self = rec_donor(c, rc, cc, axis, VP_DONOR_SELF);
+            out->self.p = out->p; /* as a fresh composition has it */
+            out->ns = 1;
+        }
+        return 1;
+    }
     out->nl = rc->nw;
     for (int q = 0; q < rc->nw; q++) out->lin[q] = c->wpool[rc->w0 + q];
     for (int e = 0; e < 4 && rc->code; e++) {
@@ -427,13 +460,7 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
         if (!qc1) continue;
         int cc[3] = {i, j, k};
         cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
-        const face_rec *dr = rec_of(c, cc[0], cc[1], cc[2], axis);
-        int cn[3] = {cc[0], cc[1], cc[2]};
-        cn[axis]++;
-        out->d[out->nd++] = (vp_face_donor){c->piece + dr->p0, c->wpool + dr->w0, dr->coef,
-                                            lab[vp_grid_index(g, cc[0], cc[1], cc[2])],
-                                            lab[vp_grid_index(g, cn[0], cn[1], cn[2])], (uint8_t)dr->n, dr->nw,
-                                            (uint8_t)(qc1 - 1)};
+        out->d[out->nd++] = rec_donor(c, rec_of(c, cc[0], cc[1], cc[2], axis), cc, axis, (uint8_t)(qc1 - 1));
     }
     return 1;
 }

@@ -52,6 +52,7 @@ typedef struct {
     float coef;
     int nw;
     vp_geom_piece w[VP_GEOM_MAX_PIECES];
+    uint16_t beyond[2], next[2]; /* as vp_face_donor's */
 } vp_fg_donor;
 
 /* Donor geometry of the face from domain cell (i,j,k) along axis, own its vp_fg_own

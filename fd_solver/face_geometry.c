@@ -96,7 +96,7 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_com
     out->aperture = 1.0f;
     out->n = 1;
     out->p[0] = (vp_geom_piece){lc, 1.0f};
-    out->nd = out->nl = 0;
+    out->nd = out->nl = out->ns = 0;
     if (!mk && lc == ln) return; /* no field varies here (so no surface passes near): one tissue */
     /* the fields that vary here first: most faces of the band cross nothing and are not cut */
     const float *va = vp_fg_get(geo, vp, P, mk), *vb = vp_fg_get(geo, vq, Q, mk);
@@ -161,9 +161,30 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
         int cn[3] = {c[0], c[1], c[2]};
         cn[axis]++;
         const vp_grid *g = &m->dom->grid;
-        out->d[out->nd++] = (vp_face_donor){sp, sw, dg.coef, m->dom->labels[vp_grid_index(g, c[0], c[1], c[2])],
-                                            m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])], (uint8_t)C.n,
-                                            (uint8_t)dg.nw, (uint8_t)qc};
+        out->d[out->nd++] = (vp_face_donor){sp,
+                                            sw,
+                                            dg.coef,
+                                            m->dom->labels[vp_grid_index(g, c[0], c[1], c[2])],
+                                            m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])],
+                                            {dg.beyond[0], dg.beyond[1]},
+                                            {dg.next[0], dg.next[1]},
+                                            (uint8_t)C.n,
+                                            (uint8_t)dg.nw,
+                                            (uint8_t)qc};
+    }
+    out->ns = 0;
+    const vp_grid *g = &m->dom->grid;
+    int cn[3] = {i, j, k};
+    cn[axis]++;
+    const uint16_t l0 = m->dom->labels[vp_grid_index(g, i, j, k)], l1 = m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])];
+    if (out->n > 1 && l0 != l1) { /* a cut face between two tissues: its own deficit, which it may keep */
+        vp_fg_donor dg;
+        vp_fg_donor_make(m, i, j, k, axis, out, &vp, &vq, &dg);
+        if (!dg.valid) return;
+        memcpy(out->self_w, dg.w, (size_t)dg.nw * sizeof *out->self_w);
+        out->self = (vp_face_donor){out->p,          out->self_w, dg.coef, l0, l1, {dg.beyond[0], dg.beyond[1]},
+                                    {dg.next[0], dg.next[1]}, (uint8_t)out->n, (uint8_t)dg.nw, VP_DONOR_SELF};
+        out->ns = 1;
     }
 }
 
@@ -179,11 +200,35 @@ static double pieces_r(const vp_face_comp *c, const float *sig)
     return r;
 }
 
-/* The deficit donor x gives to face c with conductivities sig (0 where it gives nothing). */
+/* Whether cut face x keeps its deficit with conductivities sig (vp_face_donor): its conductor
+ * K ends there in the receiving direction, its pieces are its two centres' tissues, and its
+ * other tissue X, along the axis, is neither a resistive layer between better conductors nor
+ * the worse of K's two neighbours. Kept on x, D ties X's centre to K across X's piece of the
+ * segment; X is then the side whose centre lies nearer the layer in resistance, and no
+ * resistive layer that the current must cross is bridged. */
+static inline float key_sigma(const float *sig, uint16_t t) { return t ? sig[t] : 0.0f; } /* 0: none */
+
+static int donor_keeps(const vp_face_donor *x, const float *sig)
+{
+    const float s0 = sig[x->l0], s1 = sig[x->l1];
+    const int qc = s1 > s0; /* K: the upper centre's tissue */
+    const float sk = qc ? s1 : s0, sx = qc ? s0 : s1;
+    if (key_sigma(sig, x->next[qc]) >= sk) return 0; /* K goes on: a parallel face inside it may take D */
+    for (int q = 0; q < x->n; q++)
+        if (x->p[q].tissue != x->l0 && x->p[q].tissue != x->l1) return 0; /* a layer between the centres */
+    /* beyond X (away from K) and beyond K (away from X) */
+    return !(key_sigma(sig, x->beyond[qc ? 0 : 1]) > sx) && !(key_sigma(sig, x->beyond[qc ? 1 : 0]) > sx);
+}
+
+/* The deficit donor x gives to face c with conductivities sig (0 where it gives nothing); x
+ * may be c's own (qc = VP_DONOR_SELF). */
 static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float *sig, double *r_out)
 {
     const float s0 = sig[x->l0], s1 = sig[x->l1];
-    if ((s1 > s0) != (x->qc != 0) || sig[c->p[0].tissue] < fmaxf(s0, s1)) return 0;
+    /* a face that may take D lies inside a tissue as good as K, so next[qc] is that tissue and
+     * x does not keep D: each deficit goes to one face at most */
+    if (x->qc == VP_DONOR_SELF ? !donor_keeps(x, sig) : (s1 > s0) != (x->qc != 0) || sig[c->p[0].tissue] < fmaxf(s0, s1))
+        return 0;
     double r = 0, mean = 0;
     for (int q = 0; q < x->n; q++) r += x->p[q].len / sig[x->p[q].tissue];
     for (int q = 0; q < x->nw; q++) mean += x->w[q].len * sig[x->w[q].tissue];
@@ -198,6 +243,7 @@ double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, co
     if (!(isfinite(r) && r > 0)) return 0;
     double gv = c->aperture * m->Aoh[axis] / r, lin = 0, rd;
     for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, &rd);
+    if (c->ns) gv += donor_g(c, &c->self, sigma_of_id, &rd);
     for (int q = 0; q < c->nl; q++) lin += c->lin[q].len * sigma_of_id[c->lin[q].tissue];
     return gv + m->Aoh[axis] * lin;
 }
@@ -228,8 +274,8 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
         uint16_t t = c->p[q].tissue;
         sdg_add(tissue, sdg, &nt, t, c->aperture * m->Aoh[axis] * (c->p[q].len / sig[t]) / (r * r));
     }
-    for (int q = 0; q < c->nd; q++) {
-        const vp_face_donor *x = &c->d[q];
+    for (int q = 0; q < c->nd + c->ns; q++) {
+        const vp_face_donor *x = q < c->nd ? &c->d[q] : &c->self;
         double rd;
         if (!(donor_g(c, x, sig, &rd) > 0)) continue;
         for (int p = 0; p < x->nw; p++) sdg_add(tissue, sdg, &nt, x->w[p].tissue, x->coef * x->w[p].len * sig[x->w[p].tissue]);

@@ -178,6 +178,45 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     return nw;
 }
 
+/* How far along the axis donor_keys looks for the tissues beyond a cut face's two cells (a
+ * layer thinner than this sees both its neighbours). */
+#define BEYOND_CELLS 6
+
+/* The labels that say whether a cut face keeps its deficit (vp_face_donor): along the axis,
+ * the first tissue other than each centre's beyond it (below the lower cell, above the upper),
+ * and for each conducting side qc the tissue one cell over from that side's cell in the
+ * direction its deficit would move (where K's cells continue, a parallel face inside K may
+ * take it; where they end, none can). Labels only: which of them conduct better is the
+ * conductivities' to say (vp_face_geom_g). */
+static void donor_keys(const vp_face_geom *m, int i, int j, int k, int axis, vp_fg_donor *out)
+{
+    const vp_domain *d = m->dom;
+    const vp_grid *g = &d->grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    for (int side = 0; side < 2; side++) {
+        int c[3] = {i, j, k};
+        c[axis] += side;
+        const uint16_t own = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
+        out->beyond[side] = 0;
+        for (int s = 0; s < BEYOND_CELLS; s++) {
+            c[axis] += side ? 1 : -1;
+            if (c[axis] < 0 || c[axis] >= dims[axis]) break;
+            const uint16_t l = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
+            if (l != own) {
+                out->beyond[side] = l;
+                break;
+            }
+        }
+        /* for qc = side: the cell beside the conducting (side's) cell, towards the receiver (sign for qc = 1) */
+        int r[3] = {i, j, k};
+        r[out->t] += side ? out->sign : -out->sign;
+        out->next[side] = 0;
+        if (r[out->t] < 0 || r[out->t] >= dims[out->t]) continue;
+        r[axis] += side;
+        out->next[side] = d->labels[vp_grid_index(g, r[0], r[1], r[2])];
+    }
+}
+
 /* A cut face C gives F = C + sign e_t the tangential conductance that its series connection
  * leaves out, when its conducting side lies that way:
  *     D = aperture A/h (1 - n2) (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),
@@ -214,6 +253,7 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     out->nw = dual_fractions(m, &dc, va, 0, out->w);
     out->coef = (float)(own->aperture * m->Aoh[axis] * (1 - n2));
     out->valid = out->nw > 0 && out->coef > 0;
+    if (out->valid) donor_keys(m, i, j, k, axis, out);
 }
 
 /* Face C of cell c along axis, outside the system because one of its cells does not conduct

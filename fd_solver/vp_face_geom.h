@@ -47,15 +47,26 @@ typedef struct {
 /* A cut face C beside this one (one cell over along a tangential axis) that gives it the
  * tangential conductance its series value leaves out,
  *     D = coef (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),   when D > 0,
- * provided its conducting side lies this way ((sigma[l1] > sigma[l0]) == qc) and this face's
- * tissue conducts at least as well as both of C's centres. */
+ * provided its conducting side lies this way ((sigma[l1] > sigma[l0]) == qc), this face's
+ * tissue conducts at least as well as both of C's centres, and C does not keep D itself.
+ * C keeps D (an entry with qc = VP_DONOR_SELF, C's own) where its conductor K ends at C in the
+ * receiving direction (next[] on K's side conducts worse than K: no parallel face inside K can
+ * take D), its two pieces are its centres' tissues K and X, and along the axis X is neither a
+ * resistive layer between better conductors (beyond[] on X's side conducts no better than X)
+ * nor the worse of K's two neighbours (beyond[] on K's side conducts no better than X): a
+ * conducting layer too thin for its cells to join through faces joins the cells on its less
+ * resistive side (docs/solver.md, "Sub-voxel interfaces"). */
 typedef struct {
     const vp_geom_piece *p;   /* C's series pieces */
     const vp_geom_piece *w;   /* C's dual cell: conducting tissues and volume fractions (of the conducting samples) */
     float coef;               /* C's aperture A/h (1 - n_a^2), n_a the axis component of the interface normal (m) */
     uint16_t l0, l1;          /* tissues of C's two centres (lower, upper along the axis) */
+    uint16_t beyond[2];       /* along the axis, the first other tissue below l0's cell, above l1's (0: none) */
+    uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none) */
     uint8_t n, nw, qc;
 } vp_face_donor;
+
+#define VP_DONOR_SELF 2
 
 typedef struct {
     int n;                    /* pieces along the centre-centre segment */
@@ -63,6 +74,9 @@ typedef struct {
     float aperture;           /* conducting fraction of the face's area, (0, 1] */
     int nd;                   /* cut faces that may give this face their tangential deficit */
     vp_face_donor d[4];
+    int ns;                   /* 1: a cut face's own donor geometry in self, which it may keep */
+    vp_face_donor self;
+    vp_geom_piece self_w[VP_GEOM_MAX_PIECES];
     int nl;                   /* body beside it that air takes out of the system: + A/h sum w sigma */
     vp_geom_piece lin[VP_GEOM_MAX_PIECES]; /* tissue, volume fraction of the faces' dual cells */
     vp_geom_piece store[8 * VP_GEOM_MAX_PIECES]; /* the donors' pieces when composed afresh (d points here) */
