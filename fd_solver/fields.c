@@ -170,6 +170,15 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
             if (isfinite(pq))
                 gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
         }
+        for (int a = 0; a < 3; a++) {
+            /* a face between two cells of the tissue that carries more than the tissue's own
+             * sigma A / h carries a neighbouring layer's moved tangential conductance
+             * (docs/solver.md, "Sub-voxel interfaces"): that current is the layer's, and the
+             * tissue's own is sigma A / h times the potential difference */
+            const double gs = sol->sigma_of_id[lab[c]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
+            if (sp[a] && gp[a] > gs) fp[a] *= gs / gp[a];
+            if (sm[a] && gm[a] > gs) fm[a] *= gs / gm[a];
+        }
         for (; lo < fr->nbc && fr->bc[lo].cell <= c; lo++) {
             if (fr->bc[lo].cell != c) continue;
             const bc_flux *b = &fr->bc[lo];
