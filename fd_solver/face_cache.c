@@ -128,15 +128,14 @@ static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8
 static vp_face_donor rec_donor(const vp_face_cache *c, const face_rec *dr, const int cc[3], int axis, uint8_t qc)
 {
     const vp_grid *g = &c->dom->grid;
+    const size_t x = vp_grid_index(g, cc[0], cc[1], cc[2]);
     const uint16_t *lab = c->dom->labels;
-    int cn[3] = {cc[0], cc[1], cc[2]};
-    cn[axis]++;
     const vp_geom_piece *key = c->wpool + dr->w0 + dr->nw;
     return (vp_face_donor){c->piece + dr->p0,
                            c->wpool + dr->w0,
                            dr->coef,
-                           lab[vp_grid_index(g, cc[0], cc[1], cc[2])],
-                           lab[vp_grid_index(g, cn[0], cn[1], cn[2])],
+                           lab[x],
+                           lab[x + (axis == 0 ? 1 : axis == 1 ? (size_t)g->nx : (size_t)g->nx * g->ny)],
                            {key[0].tissue, (uint16_t)key[0].len},
                            {key[1].tissue, (uint16_t)key[1].len},
                            dr->n,

@@ -213,9 +213,9 @@ static int donor_keeps(const vp_face_donor *x, const float *sig)
     const float s0 = sig[x->l0], s1 = sig[x->l1];
     const int qc = s1 > s0; /* K: the upper centre's tissue */
     const float sk = qc ? s1 : s0, sx = qc ? s0 : s1;
-    if (key_sigma(sig, x->next[qc]) >= sk) return 0; /* K goes on: a parallel face inside it may take D */
-    for (int q = 0; q < x->n; q++)
-        if (x->p[q].tissue != x->l0 && x->p[q].tissue != x->l1) return 0; /* a layer between the centres */
+    /* K goes on: a parallel face inside it may take D (next[] is K itself where a third
+     * tissue's piece lies between the centres) */
+    if (key_sigma(sig, x->next[qc]) >= sk) return 0;
     /* beyond X (away from K) and beyond K (away from X) */
     return !(key_sigma(sig, x->beyond[qc ? 0 : 1]) > sx) && !(key_sigma(sig, x->beyond[qc ? 1 : 0]) > sx);
 }

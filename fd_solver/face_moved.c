@@ -188,32 +188,31 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
  * direction its deficit would move (where K's cells continue, a parallel face inside K may
  * take it; where they end, none can). Labels only: which of them conduct better is the
  * conductivities' to say (vp_face_geom_g). */
-static void donor_keys(const vp_face_geom *m, int i, int j, int k, int axis, vp_fg_donor *out)
+static void donor_keys(const vp_face_geom *m, int i, int j, int k, int axis, const vp_face_comp *own, vp_fg_donor *out)
 {
     const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
-    const int dims[3] = {g->nx, g->ny, g->nz};
+    const int dims[3] = {g->nx, g->ny, g->nz}, c[3] = {i, j, k};
+    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny}, sa = stride[axis], st = stride[out->t];
+    const size_t at[2] = {vp_grid_index(g, i, j, k), vp_grid_index(g, i, j, k) + sa};
+    const uint16_t l[2] = {d->labels[at[0]], d->labels[at[1]]};
+    for (int side = 0; side < 2; side++) out->beyond[side] = 0, out->next[side] = l[side];
+    for (int q = 0; q < own->n; q++) /* a layer between the centres: it never keeps (next[] is K itself) */
+        if (own->p[q].tissue != l[0] && own->p[q].tissue != l[1]) return;
     for (int side = 0; side < 2; side++) {
-        int c[3] = {i, j, k};
-        c[axis] += side;
-        const uint16_t own = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
-        out->beyond[side] = 0;
-        for (int s = 0; s < BEYOND_CELLS; s++) {
-            c[axis] += side ? 1 : -1;
-            if (c[axis] < 0 || c[axis] >= dims[axis]) break;
-            const uint16_t l = d->labels[vp_grid_index(g, c[0], c[1], c[2])];
-            if (l != own) {
-                out->beyond[side] = l;
+        size_t x = at[side];
+        for (int s = 0, a = c[axis] + side; s < BEYOND_CELLS; s++) {
+            a += side ? 1 : -1;
+            if (a < 0 || a >= dims[axis]) break;
+            x = side ? x + sa : x - sa;
+            if (d->labels[x] != l[side]) {
+                out->beyond[side] = d->labels[x];
                 break;
             }
         }
         /* for qc = side: the cell beside the conducting (side's) cell, towards the receiver (sign for qc = 1) */
-        int r[3] = {i, j, k};
-        r[out->t] += side ? out->sign : -out->sign;
-        out->next[side] = 0;
-        if (r[out->t] < 0 || r[out->t] >= dims[out->t]) continue;
-        r[axis] += side;
-        out->next[side] = d->labels[vp_grid_index(g, r[0], r[1], r[2])];
+        const int step = side ? out->sign : -out->sign, b = c[out->t] + step;
+        out->next[side] = b < 0 || b >= dims[out->t] ? 0 : d->labels[step > 0 ? at[side] + st : at[side] - st];
     }
 }
 
@@ -253,7 +252,7 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     out->nw = dual_fractions(m, &dc, va, 0, out->w);
     out->coef = (float)(own->aperture * m->Aoh[axis] * (1 - n2));
     out->valid = out->nw > 0 && out->coef > 0;
-    if (out->valid) donor_keys(m, i, j, k, axis, out);
+    if (out->valid) donor_keys(m, i, j, k, axis, own, out);
 }
 
 /* Face C of cell c along axis, outside the system because one of its cells does not conduct

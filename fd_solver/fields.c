@@ -7,8 +7,9 @@
  * the current density through the face whose conductance is nearer the voxel's own tissue's
  * (the mean of the two faces where they are alike, or one side is air or an electrode);
  * E = J / sigma. Both are NaN outside the solve (air, non-conducting tissue, parts without an
- * electrode). Inside a tissue the face current is sigma A dphi / h, so this is the face current
- * density of the conserved system, read on the voxel's own side of every interface.
+ * electrode). Through a face inside a tissue J is sigma dphi / h even where the face also holds
+ * a neighbouring layer's moved conductance (that current is the layer's); elsewhere this is the
+ * face current density of the conserved system, read on the voxel's own side of every interface.
  * Voltage response (docs/solver.md): with fixed electrode currents, P = I^T Z I and
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
@@ -141,6 +142,8 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
         if (fr->bc[m].cell < row + (size_t)(i0 > 0 ? i0 : 0)) lo = m + 1;
         else hi = m;
     }
+    double aoh[3]; /* face area over centre distance (m) */
+    for (int a = 0; a < 3; a++) aoh[a] = fr->area[a] / (g->spacing_mm[a] * 1e-3);
     for (int i = i0; i < i1; i++) {
         float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
         const size_t c = row + (size_t)i;
@@ -170,12 +173,13 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
             if (isfinite(pq))
                 gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
         }
+        const double sc = sol->sigma_of_id[lab[c]];
         for (int a = 0; a < 3; a++) {
             /* a face between two cells of the tissue that carries more than the tissue's own
              * sigma A / h carries a neighbouring layer's moved tangential conductance
              * (docs/solver.md, "Sub-voxel interfaces"): that current is the layer's, and the
              * tissue's own is sigma A / h times the potential difference */
-            const double gs = sol->sigma_of_id[lab[c]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
+            const double gs = sc * aoh[a];
             if (sp[a] && gp[a] > gs) fp[a] *= gs / gp[a];
             if (sm[a] && gm[a] > gs) fm[a] *= gs / gm[a];
         }

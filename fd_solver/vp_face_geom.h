@@ -62,7 +62,8 @@ typedef struct {
     float coef;               /* C's aperture A/h (1 - n_a^2), n_a the axis component of the interface normal (m) */
     uint16_t l0, l1;          /* tissues of C's two centres (lower, upper along the axis) */
     uint16_t beyond[2];       /* along the axis, the first other tissue below l0's cell, above l1's (0: none) */
-    uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none) */
+    uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none;
+                                 K's own where a third tissue lies between the centres) */
     uint8_t n, nw, qc;
 } vp_face_donor;
 
