@@ -3,12 +3,13 @@
 0.5 mm run needs about 15 GB and is not part of the suite): C3 -> Fp2, 2 mA, dry skin, 5x5 cm
 voltage pads. Asserted, as issue 23 asks: V0 within 5 % of the reference at 2 mm and within 10 %
 at 4 mm. The region averages (Jz_avg, Jxy_avg) are printed beside the issue's 10 % (2 mm) and
-25 % (4 mm), which six of the twelve meet at 2 mm and none at 4 mm (docs/validation.md: the
+25 % (4 mm), which six of the twelve meet at 2 mm and two at 4 mm (docs/validation.md: the
 rest is the solution's own error at those resolutions, seen as well in white matter, which no
-region metric touches). What holds is asserted: every region within 16 % at 2 mm and 210 % at
-4 mm (the 4 mm bound needs fd_solver/fields.c's J of a ribbon one voxel thin, taken through the
-face towards the like tissue rather than the CSF: with the mean of both faces the 4 mm frontal
-Jz was +278 %), and nearer the reference at 2 mm than at 4 mm."""
+region metric touches). What holds is asserted: every region within 16 % at 2 mm and 130 % at
+4 mm (the 4 mm bound needs the cut faces that keep a thin CSF's tangential conductance,
+fd_solver/face_geometry.c, where the 4 mm frontal Jz was +198 % without them, and
+fd_solver/fields.c's J of a ribbon one voxel thin, taken through the face towards the like
+tissue rather than the CSF), and nearer the reference at 2 mm than at 4 mm."""
 import json
 import os
 
@@ -17,7 +18,7 @@ from vptest import check, done, vp
 dev = {}
 ref = json.load(open(os.path.join(os.environ["VP_SRC"], "tests", "fd_solver", "head_reference.json")))
 print(f"reference: {ref['res_mm']} mm, V0 {ref['V0_V']:.3f} V ({ref['regenerate_with']})")
-for res, v0_tol, reg_target, reg_bound in (("4", 0.10, 0.25, 2.10), ("2", 0.05, 0.10, 0.16)):
+for res, v0_tol, reg_target, reg_bound in (("4", 0.10, 0.25, 1.30), ("2", 0.05, 0.10, 0.16)):
     vp("phantom", "head", "--res", res, "-o", f"head{res}.vdb")
     vp("solve", f"head{res}.vdb", "--anode", "C3", "--cathode", "Fp2", "--fields", "none", "--no-png", "-o", f"s{res}")
     r = json.load(open(f"s{res}/results.json"))

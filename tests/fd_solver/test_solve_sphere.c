@@ -46,7 +46,8 @@ static const sphere_case CASES[] = {
 #define DISC_MM 10.0
 #define MAX_POINTS 400000
 
-static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, double *rdm, double *mag, int *iters, size_t *npts, double *secs)
+static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, double *rdm, double *mag, double *ratio, int *iters,
+                    size_t *npts, double *secs)
 {
     vp_labels v;
     if (vp_phantom_sphere(sc->radii_mm, sc->sigma, NULL, sc->n, res, &v)) {
@@ -124,6 +125,9 @@ static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, dou
     free(Jrow);
     *rdm = vp_sphere_rdm(E, Er, m);
     *mag = vp_sphere_mag(E, Er, m);
+    double ne = 0, nr = 0;
+    for (size_t q = 0; q < 3 * m; q++) ne += E[q] * E[q], nr += Er[q] * Er[q];
+    *ratio = sqrt(ne / nr);
     *npts = m;
     free(E), free(Er);
     vp_sphere_free(&s);
@@ -154,14 +158,15 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof CASES / sizeof CASES[0]; i++) {
         if (strcmp(argv[1], CASES[i].name) != 0) continue;
         const vp_face_scheme run[2] = {compare ? VP_FACES_HARMONIC : faces, VP_FACES_SUBVOXEL};
-        double rdm[2] = {1, 1}, mag[2] = {1, 1};
+        double rdm[2] = {1, 1}, mag[2] = {1, 1}, ratio[2] = {1, 1};
         for (int r = 0; r < 1 + compare; r++) {
             double secs = 0;
             int it = 0;
             size_t np = 0;
-            VP_CHECK(run_case(&CASES[i], atof(argv[2]), run[r], &rdm[r], &mag[r], &it, &np, &secs) == 0);
-            printf("%s %s mm %s: RDM %.4f MAG %.4f (%zu brain voxels, %d iterations, %.1f s)\n", argv[1], argv[2],
-                   run[r] == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic", rdm[r], mag[r], np, it, secs);
+            VP_CHECK(run_case(&CASES[i], atof(argv[2]), run[r], &rdm[r], &mag[r], &ratio[r], &it, &np, &secs) == 0);
+            printf("%s %s mm %s: RDM %.4f MAG %.4f, ||E|| %.3f x the reference's (%zu brain voxels, %d iterations, %.1f s)\n",
+                   argv[1], argv[2], run[r] == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic", rdm[r], mag[r], ratio[r], np, it,
+                   secs);
             VP_CHECK(np > 1000);
         }
         if (check) {
