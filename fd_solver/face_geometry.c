@@ -176,7 +176,8 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
     const vp_grid *g = &m->dom->grid;
     int cn[3] = {i, j, k};
     cn[axis]++;
-    const uint16_t l0 = m->dom->labels[vp_grid_index(g, i, j, k)], l1 = m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])];
+    const uint16_t l0 = m->dom->labels[vp_grid_index(g, i, j, k)];
+    const uint16_t l1 = m->dom->labels[vp_grid_index(g, cn[0], cn[1], cn[2])];
     if (out->n > 1 && l0 != l1) { /* a cut face between two tissues: its own deficit, which it may keep */
         vp_fg_donor dg;
         vp_fg_donor_make(m, i, j, k, axis, out, &vp, &vq, &dg);
@@ -227,8 +228,9 @@ static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float
     const float s0 = sig[x->l0], s1 = sig[x->l1];
     /* a face that may take D lies inside a tissue as good as K, so next[qc] is that tissue and
      * x does not keep D: each deficit goes to one face at most */
-    if (x->qc == VP_DONOR_SELF ? !donor_keeps(x, sig) : (s1 > s0) != (x->qc != 0) || sig[c->p[0].tissue] < fmaxf(s0, s1))
-        return 0;
+    const int gives = x->qc == VP_DONOR_SELF ? donor_keeps(x, sig)
+                                              : (s1 > s0) == (x->qc != 0) && sig[c->p[0].tissue] >= fmaxf(s0, s1);
+    if (!gives) return 0;
     double r = 0, mean = 0;
     for (int q = 0; q < x->n; q++) r += x->p[q].len / sig[x->p[q].tissue];
     for (int q = 0; q < x->nw; q++) mean += x->w[q].len * sig[x->w[q].tissue];
