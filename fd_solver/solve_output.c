@@ -16,6 +16,7 @@
 #include "vp_fields_io.h"
 #include "vp_log.h"
 #include "solve_box.h"
+#include "solve_part.h"
 #include "vp_petsc.h"
 #include "vp_petsc_out.h"
 #include "vp_solve.h"
@@ -257,7 +258,14 @@ vp_status vp_solve_fields_parse(const char *s, unsigned *bits)
  * included, neck and shoulders not). */
 static vp_status field_box(const vp_solution *sol, vp_crop crop, int lo[3], int hi[3])
 {
-    /* the whole system's box, known before the solve (a PETSc rank's system is its own box's) */
+    /* the whole system's box, known before the solve (a PETSc rank's system is its own box's);
+     * with the labels read by box (no rank holds the domain's labels before the solve) rank 0's
+     * box as it shared it, and --crop head left to the writer: the check before the solve is
+     * then an upper bound */
+    if (!sol->dom.labels) {
+        vp_solve_part_conducting(sol, lo, hi, NULL);
+        return VP_OK;
+    }
     vp_solve_conducting_box(sol, sol->sigma_of_id, lo, hi, NULL);
     if (crop != VP_CROP_HEAD) return VP_OK;
     static const char *const brain[] = {"grey_matter", "white_matter", "cerebellum", "brain", NULL};
