@@ -122,6 +122,22 @@ def fails_cleanly(args, outputs, must_say=None, env=None):
     return r
 
 
+def write_two_blocks(nii="two.nii", tsv="two.tsv"):
+    """Two conducting 32 mm blocks of muscle 8 mm apart in air (no conducting path between them,
+    2 mm voxels) and their tissue table: the electrodes at (-20,0,17) and (20,0,17) mm sit on
+    one block each. Needs nibabel and numpy (the caller imports them first, need_module)."""
+    import nibabel as nib
+    import numpy as np
+    lab = np.zeros((40, 20, 20), dtype=np.int16)
+    lab[2:18, 2:18, 2:18] = 1
+    lab[22:38, 2:18, 2:18] = 1
+    aff = np.diag([2.0, 2.0, 2.0, 1.0])
+    aff[:3, 3] = [-39, -19, -19]
+    nib.save(nib.Nifti1Image(lab, aff), nii)
+    with open(tsv, "w") as f:
+        f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
+
+
 def done():
     if _failures:
         print(f"{_failures} check(s) failed")

@@ -9,7 +9,7 @@ import os
 import nibabel as nib
 import numpy as np
 
-from vptest import check, done, fails_cleanly, vp
+from vptest import check, done, fails_cleanly, vp, write_two_blocks
 
 for d in ['out', 'g2']:  # a rerun in the same work folder starts clean
     shutil.rmtree(d, ignore_errors=True)
@@ -44,14 +44,7 @@ fails_cleanly(["solve", "s4.vdb", "--output", "out", "--montage", "bc_current.js
               must_say="bc_current.json")
 
 # two separate conducting blocks: no conducting path between the electrodes
-lab = np.zeros((40, 20, 20), dtype=np.int16)
-lab[2:18, 2:18, 2:18] = 1
-lab[22:38, 2:18, 2:18] = 1
-aff = np.diag([2.0, 2.0, 2.0, 1.0])
-aff[:3, 3] = [-39, -19, -19]
-nib.save(nib.Nifti1Image(lab, aff), "two.nii")
-with open("two.tsv", "w") as f:
-    f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
+write_two_blocks()
 fails_cleanly(["solve", "two.nii", "--tissues", "two.tsv", "--output", "out", "--pad-size", "10x10", "--anode", "-20,0,17",
                "--cathode", "20,0,17"], out, must_say="not connected")
 

@@ -19,7 +19,7 @@ import sys
 import nibabel as nib
 import numpy as np
 
-from vptest import VP_BIN, check, done, need_module, skip, vp
+from vptest import VP_BIN, check, done, need_module, skip, vp, write_two_blocks
 
 MPIEXEC = sys.argv[1]
 if os.environ.get("VP_SANITIZED") == "1":
@@ -141,14 +141,7 @@ check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the bod
 check(not os.path.exists("bad"), "electrode off the body: no output folder")
 # electrodes on two blocks apart (the voltage BC solves both): the native connectivity error after the
 # solves, from the components joined over the ranks
-lab = np.zeros((40, 20, 20), dtype=np.int16)
-lab[2:18, 2:18, 2:18] = 1
-lab[22:38, 2:18, 2:18] = 1
-aff = np.diag([2.0, 2.0, 2.0, 1.0])
-aff[:3, 3] = [-39, -19, -19]
-nib.save(nib.Nifti1Image(lab, aff), "two.nii")
-with open("two.tsv", "w") as f:
-    f.write("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\tmuscle\t200\t50\t50\t0.2\tMuscle\t1\n")
+write_two_blocks()
 r = mpi(2, "solve", "two.nii", "--tissues", "two.tsv", "--pad-size", "10x10", "--anode", "-20,0,17", "--cathode", "20,0,17",
         "--backend", "petsc", "--output", "bad", ok=False)
 err = r.stderr.strip().splitlines()
