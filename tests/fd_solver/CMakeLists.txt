@@ -5,7 +5,7 @@ target_include_directories(vp_sphere_ref PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vp_sphere_ref PUBLIC m)
 
 foreach(t test_fd_slabs test_fd_multigrid test_fd_neumann test_fd_reciprocity test_fd_floating test_fd_subvoxel
-          test_fd_thin_layers)
+          test_fd_thin_layers test_fd_slabs_tangential)
   vp_c_test(${t} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.c)
   target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/fd_solver)
 endforeach()

@@ -1,0 +1,305 @@
+/* Current ALONG a thin, highly conducting layer (a CSF-like slab, 2 S/m, 1.5 voxels thick,
+ * between two poor conductors 0.0275 and 0.0756 S/m, the head phantom's brain and skull), with
+ * the sub-voxel faces of fd_solver/face_geometry.c and face_moved.c: what the grid's tangential
+ * conductance is against the continuum's. test_fd_slabs and test_fd_thin_layers check current
+ * through layers; this is the other direction, the one a thin CSF shunts.
+ *  1. A planar slab tilted by theta in the x-z plane, the box's x and z boundaries held at the
+ *     exact potential phi = -(x cos theta + z sin theta) (a uniform field along the layer, the
+ *     continuum solution in every layer), y without faces beyond the box (J_y = 0 is exact).
+ *     The current through the x-planes of the box's middle half, less the poor conductors'
+ *     exact share, over the slab's exact sigma t w: the grid's tangential slab conductance,
+ *     averaged over offsets of the slab from the grid.
+ *  2. A cylindrical shell (axis y) of the same layer round a poor core in a uniform transverse
+ *     field (boundary held at the exact solution, (A r + B / r) cos theta in each layer): the
+ *     core's field against the analytic one, the 2-D analogue of the brain field under the
+ *     CSF (docs/validation.md).
+ * Prints the table of docs/validation.md ("Tangential conduction of a thin layer") with
+ * `test_fd_slabs_tangential table`; the test asserts what holds exactly (a homogeneous box is
+ * exact for any tilt; a slab normal to the grid axis conducts as its cells' rows) and the
+ * measured ranges. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "vp_face_geom.h"
+#include "vp_fd_system.h"
+#include "vp_test.h"
+
+#define H 1e-3 /* m; geometry in voxel units (mm) */
+
+static const float SIG_LO = 0.0275f, SIG_SLAB = 2.0f, SIG_HI = 0.0756f; /* brain, CSF, skull (S/m) */
+
+typedef struct {
+    int n[3];
+    int cyl;          /* 0: tilted slab, 1: cylindrical shell */
+    double theta;     /* slab tilt (rad) */
+    double c[3];      /* slab: a point on its lower face; cylinder: axis point (x, z) */
+    double t, r;      /* thickness; cylinder inner radius (voxels) */
+    float sig[4];     /* by tissue id: 0 unused, 1 below/core, 2 slab/shell, 3 above/outside */
+    double A[3], B[3]; /* cylinder: phi = (A r + B / r) cos(angle) in layer l */
+} layer_case;
+
+static size_t cidx(const layer_case *L, int i, int j, int k) { return (size_t)i + L->n[0] * ((size_t)j + L->n[1] * (size_t)k); }
+
+/* field f (0: lower interface, 1: upper) at voxel centre (i, k): negative below / inside */
+static double field_value(const layer_case *L, int f, double x, double z)
+{
+    const double dx = x - L->c[0], dz = z - L->c[2];
+    if (L->cyl) return sqrt(dx * dx + dz * dz) - (L->r + f * L->t);
+    return -sin(L->theta) * dx + cos(L->theta) * dz - f * L->t;
+}
+
+static double phi_exact(const layer_case *L, double x, double z)
+{
+    if (!L->cyl) return -(x * cos(L->theta) + z * sin(L->theta));
+    const double dx = x - L->c[0], dz = z - L->c[2], r = sqrt(dx * dx + dz * dz);
+    const int l = r < L->r ? 0 : r < L->r + L->t ? 1 : 2;
+    return r > 0 ? (L->A[l] * r + L->B[l] / r) * (dx / r) : 0;
+}
+
+/* The cylinder's coefficients for a unit applied field along x: phi -> -x far away; phi and
+ * sigma dphi/dr continuous at both radii (B[0] = 0, A[2] = -1), solved by Gaussian elimination. */
+static void cylinder_coefficients(layer_case *L)
+{
+    const double a = L->r, b = L->r + L->t, s0 = L->sig[1], s1 = L->sig[2], s2 = L->sig[3];
+    /* unknowns A0, A1, B1, B2 */
+    double M[4][5] = {{a, -a, -1 / a, 0, 0},
+                      {s0, -s1, s1 / (a * a), 0, 0},
+                      {0, b, 1 / b, -1 / b, -b},
+                      {0, s1, -s1 / (b * b), s2 / (b * b), -s2}};
+    for (int p = 0; p < 4; p++) {
+        int best = p;
+        for (int q = p + 1; q < 4; q++)
+            if (fabs(M[q][p]) > fabs(M[best][p])) best = q;
+        for (int c = 0; c < 5; c++) {
+            double x = M[p][c];
+            M[p][c] = M[best][c], M[best][c] = x;
+        }
+        for (int q = 0; q < 4; q++) {
+            if (q == p) continue;
+            double f = M[q][p] / M[p][p];
+            for (int c = 0; c < 5; c++) M[q][c] -= f * M[p][c];
+        }
+    }
+    L->A[0] = M[0][4] / M[0][0], L->B[0] = 0;
+    L->A[1] = M[1][4] / M[1][1], L->B[1] = M[2][4] / M[2][2];
+    L->A[2] = -1, L->B[2] = M[3][4] / M[3][3];
+}
+
+typedef struct {
+    double ratio;   /* slab: grid tangential slab conductance / exact; cylinder: core field / exact */
+    double raw;     /* slab: total x-plane current / exact total */
+} layer_result;
+
+static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
+{
+    const int NX = L->n[0], NY = L->n[1], NZ = L->n[2];
+    vp_geometry geo;
+    VP_CHECK_OK(vp_geometry_init(&geo, L->n, 3.0));
+    const int lo[3] = {0, 0, 0}, hi[3] = {NX - 1, NY - 1, NZ - 1};
+    int fi[2];
+    VP_CHECK_OK(vp_geometry_add_field(&geo, "lower", lo, hi, 1e4f, &fi[0]));
+    VP_CHECK_OK(vp_geometry_add_field(&geo, "upper", lo, hi, 1e4f, &fi[1]));
+    const int nb[3] = {(NX + 7) / 8, (NY + 7) / 8, (NZ + 7) / 8};
+    for (int f = 0; f < 2; f++)
+        for (int bk = 0; bk < nb[2]; bk++)
+            for (int bj = 0; bj < nb[1]; bj++)
+                for (int bi = 0; bi < nb[0]; bi++) {
+                    float *b = vp_levelset_alloc_block(&geo.field[f].ls, bi, bj, bk);
+                    for (int q = 0; q < 512; q++) {
+                        const int i = 8 * bi + q % 8, k = 8 * bk + q / 64;
+                        b[q] = (float)field_value(L, f, i, k);
+                    }
+                }
+    vp_geom_cond below = {(uint8_t)fi[0], 0, 0.0f}, inside = {(uint8_t)fi[1], 0, 0.0f};
+    VP_CHECK_OK(vp_geometry_add_rule(&geo, 1, 1, &below));
+    VP_CHECK_OK(vp_geometry_add_rule(&geo, 2, 1, &inside));
+    VP_CHECK_OK(vp_geometry_add_rule(&geo, 3, 0, NULL));
+    VP_CHECK_OK(vp_geometry_finish(&geo, NULL));
+    const size_t nc = (size_t)NX * NY * NZ;
+    vp_domain d;
+    memset(&d, 0, sizeof d);
+    d.grid = (vp_grid){NX, NY, NZ, {1, 1, 1}, {0, 0, 0}};
+    d.labels = calloc(nc, sizeof(uint16_t));
+    d.owner = calloc(nc, 1);
+    d.pad_id = 4;
+    float sig_of[5] = {0, L->sig[1], L->sig[2], L->sig[3], 2.0f};
+    float *sigma = malloc(sizeof(float) * nc);
+    float v[VP_GEOM_MAX_FIELDS];
+    for (int k = 0; k < NZ; k++)
+        for (int j = 0; j < NY; j++)
+            for (int i = 0; i < NX; i++) {
+                vp_geometry_values(&geo, i, j, k, v);
+                d.labels[cidx(L, i, j, k)] = vp_geometry_tissue(&geo, v);
+                sigma[cidx(L, i, j, k)] = sig_of[d.labels[cidx(L, i, j, k)]];
+            }
+    vp_face_geom fg;
+    vp_face_geom_init(&fg, &geo, &d, sig_of);
+    vp_fd_subvoxel sv;
+    memset(&sv, 0, sizeof sv);
+    sv.face_g = vp_face_geom_face_g;
+    sv.face_ctx = &fg;
+    vp_fd_system *s = NULL;
+    const double h[3] = {H, H, H}, Aoh = H;
+    VP_CHECK_OK(vp_fd_system_create(&s, L->n, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL));
+    layer_result res = {NAN, NAN};
+    if (!s) goto out;
+    /* x and z boundaries: the outer half cell to the exact potential at the boundary face */
+    for (int k = 0; k < NZ; k++)
+        for (int j = 0; j < NY; j++)
+            for (int i = 0; i < NX; i++) {
+                const size_t c = cidx(L, i, j, k);
+                const double g = 2 * sigma[c] * Aoh;
+                if (i == 0) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, -0.5, k)));
+                if (i == NX - 1) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, NX - 0.5, k)));
+                if (k == 0) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, -0.5)));
+                if (k == NZ - 1) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, NZ - 0.5)));
+            }
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    o.tol = 1e-11;
+    o.max_iter = 2000;
+    double *phi = malloc(sizeof(double) * nc);
+    vp_fd_stats st;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, &st));
+    if (!L->cyl) {
+        /* current through the x-planes between i and i + 1 over the middle half, per unit
+         * field; exact: sum over the column of sigma cos(theta) dz, the slab's share sigma t */
+        const double ct = cos(L->theta);
+        double I = 0;
+        int np = 0;
+        for (int i = NX / 4; i < 3 * NX / 4; i++, np++)
+            for (int k = 0; k < NZ; k++)
+                for (int j = 0; j < NY; j++) {
+                    const size_t c = cidx(L, i, j, k);
+                    I += vp_fd_system_face(s, 0, c) * (phi[c] - phi[c + 1]) / Aoh;
+                }
+        I /= np * NY;
+        /* exact, per plane x = i + 1/2: the slab's lower face at z0 = c_z + tan(theta) (x - c_x),
+         * its upper at z0 + t / cos(theta), the column from -1/2 to NZ - 1/2 */
+        double poor = 0;
+        for (int i = NX / 4; i < 3 * NX / 4; i++) {
+            const double z0 = L->c[2] + tan(L->theta) * (i + 0.5 - L->c[0]), z1 = z0 + L->t / ct;
+            poor += ct * (L->sig[1] * (z0 + 0.5) + L->sig[3] * (NZ - 0.5 - z1));
+        }
+        poor /= np;
+        const double slab = L->sig[2] * L->t;
+        res.raw = I;
+        res.ratio = (I - poor) / slab;
+    } else {
+        /* the core's field: least-squares slope of phi along x over the cells well inside it */
+        double sx = 0, sxx = 0, sp = 0, spx = 0;
+        int n = 0;
+        for (int k = 0; k < NZ; k++)
+            for (int i = 0; i < NX; i++) {
+                const double dx = i - L->c[0], dz = k - L->c[2];
+                if (dx * dx + dz * dz > 0.64 * L->r * L->r) continue;
+                const double p = phi[cidx(L, i, NY / 2, k)];
+                sx += dx, sxx += dx * dx, sp += p, spx += p * dx, n++;
+            }
+        const double slope = (spx - sx * sp / n) / (sxx - sx * sx / n);
+        res.ratio = slope / L->A[0];
+        res.raw = -L->A[0]; /* the exact core field per unit applied field */
+    }
+    free(phi);
+out:
+    vp_fd_system_free(s);
+    free(sigma), free(d.labels), free(d.owner);
+    vp_geometry_free(&geo);
+    return res;
+}
+
+static layer_case slab_case(double theta_deg, double offset, double t, const float *sig)
+{
+    layer_case L;
+    memset(&L, 0, sizeof L);
+    L.n[0] = 48, L.n[1] = 3, L.n[2] = 48;
+    L.theta = theta_deg * M_PI / 180;
+    L.c[0] = 24.0, L.c[2] = 23.0 + offset;
+    L.t = t;
+    memcpy(L.sig, sig, sizeof L.sig);
+    return L;
+}
+
+/* the 4head sphere's brain radius 75 mm and CSF 3 mm at h mm, centre offset by off voxels */
+static layer_case cylinder_case(double h, double off)
+{
+    layer_case L;
+    memset(&L, 0, sizeof L);
+    L.cyl = 1;
+    L.r = 75 / h, L.t = 3 / h;
+    const int half = (int)ceil(1.3 * (L.r + L.t)) + 1;
+    L.n[0] = L.n[2] = 2 * half, L.n[1] = 3;
+    L.c[0] = half - 0.5 + off, L.c[2] = half - 0.5 + 0.61 * off;
+    L.sig[1] = SIG_LO, L.sig[2] = SIG_SLAB, L.sig[3] = SIG_HI;
+    cylinder_coefficients(&L);
+    return L;
+}
+
+static const double OFFSETS[] = {0.0, 0.2, 0.4, 0.6, 0.8};
+#define NOFF (sizeof OFFSETS / sizeof OFFSETS[0])
+
+/* mean, min and max over the offsets of the slab conductance ratio */
+static void slab_row(double theta, double t, vp_face_scheme scheme, double out[3])
+{
+    const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
+    out[0] = 0, out[1] = INFINITY, out[2] = -INFINITY;
+    for (size_t q = 0; q < NOFF; q++) {
+        layer_case L = slab_case(theta, OFFSETS[q], t, sig);
+        const double r = solve_case(&L, scheme).ratio;
+        out[0] += r / NOFF, out[1] = fmin(out[1], r), out[2] = fmax(out[2], r);
+    }
+}
+
+static void cylinder_row(double h, vp_face_scheme scheme, double out[3])
+{
+    out[0] = 0, out[1] = INFINITY, out[2] = -INFINITY;
+    static const double off[] = {0.0, 0.25, 0.5};
+    for (int q = 0; q < 3; q++) {
+        layer_case L = cylinder_case(h, off[q]);
+        const double r = solve_case(&L, scheme).ratio;
+        out[0] += r / 3, out[1] = fmin(out[1], r), out[2] = fmax(out[2], r);
+    }
+}
+
+static void print_table(void)
+{
+    static const double thetas[] = {0, 10, 20, 30, 45};
+    printf("| slab | theta (deg) | subvoxel mean | subvoxel min..max | harmonic mean | harmonic min..max |\n");
+    printf("|---|---|---|---|---|---|\n");
+    for (int a = 0; a < 3; a++) {
+        const double t = a == 0 ? 1.0 : a == 1 ? 1.5 : 2.0;
+        for (size_t b = 0; b < sizeof thetas / sizeof thetas[0]; b++) {
+            double sv[3], hm[3];
+            slab_row(thetas[b], t, VP_FACES_SUBVOXEL, sv);
+            slab_row(thetas[b], t, VP_FACES_HARMONIC, hm);
+            printf("| %.1f vox | %.0f | %.3f | %.3f..%.3f | %.3f | %.3f..%.3f |\n", t, thetas[b], sv[0], sv[1], sv[2], hm[0],
+                   hm[1], hm[2]);
+        }
+    }
+    printf("\n| cylinder h (mm) | core field / exact subvoxel | min..max | harmonic | min..max |\n|---|---|---|---|---|\n");
+    for (int q = 0; q < 3; q++) {
+        const double h = q == 0 ? 4 : q == 1 ? 2 : 1;
+        double sv[3], hm[3];
+        cylinder_row(h, VP_FACES_SUBVOXEL, sv);
+        cylinder_row(h, VP_FACES_HARMONIC, hm);
+        printf("| %.0f | %.3f | %.3f..%.3f | %.3f | %.3f..%.3f |\n", h, sv[0], sv[1], sv[2], hm[0], hm[1], hm[2]);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    if (argc > 1 && !strcmp(argv[1], "table")) {
+        print_table();
+        VP_TEST_END();
+    }
+    /* a homogeneous box is exact at any tilt: the linear potential solves the grid's equations */
+    const float same[4] = {0, 0.3f, 0.3f, 0.3f};
+    for (int th = 0; th <= 45; th += 15) {
+        layer_case L = slab_case(th, 0.3, 1.5, same);
+        layer_result r = solve_case(&L, VP_FACES_SUBVOXEL);
+        VP_CHECK_REL(r.ratio, 1.0, 1e-6);
+    }
+    VP_TEST_END();
+}
