@@ -109,16 +109,17 @@ static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double 
 }
 
 /* Of a face whose segment crosses a level of the fields of cross (all in dc's mask), for a
- * conductor towards its upper centre Q: the squared axis component n2 of the interface normal
- * and the step (t, sign) across the face towards the conducting side, both from the gradients
- * across the dual cell of the crossing fields (each turned to point towards the conductor,
- * summed): t the tangential axis where the normal leans most. Returns 0 where none has one.
- * With the conductor towards P every turned gradient flips: the same t, the other sign. */
-static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross, double *n2, int *t, int *sign)
+ * conductor towards its upper centre Q: the step (t, sign) across the face towards the
+ * conducting side, from the gradients across the dual cell of the crossing fields (each turned
+ * to point towards the conductor, summed): t the tangential axis where the normal leans most.
+ * Returns 0 where none has one (an interface normal to the axis: no current along the layer
+ * crosses the face). With the conductor towards P every turned gradient flips: the same t, the
+ * other sign. */
+static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross, int *t, int *sign)
 {
     const double *sp = m->dom->grid.spacing_mm;
     const int axis = dc->axis, t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
-    double sn2 = 0, gs[3] = {0, 0, 0};
+    double gs[3] = {0, 0, 0};
     int ncross = 0;
     for (uint64_t mk = cross; mk; mk &= mk - 1) {
         int f = __builtin_ctzll(mk);
@@ -131,11 +132,9 @@ static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross
         if (!(gg > 0) || g[0] == 0) continue;
         double o = (g[0] > 0 ? 1 : -1) / sqrt(gg); /* along the axis the conductor lies towards Q */
         for (int e = 0; e < 3; e++) gs[e] += o * g[e];
-        sn2 += g[0] * g[0] / gg;
         ncross++;
     }
     if (!ncross) return 0;
-    *n2 = sn2 / ncross;
     const int big = fabs(gs[2]) > fabs(gs[1]);
     if (gs[1 + big] == 0) return 0;
     *t = big ? t2 : t1, *sign = gs[1 + big] > 0 ? 1 : -1;
@@ -218,11 +217,17 @@ static void donor_keys(const vp_face_geom *m, int i, int j, int k, int axis, con
 
 /* A cut face C gives F = C + sign e_t the tangential conductance that its series connection
  * leaves out, when its conducting side lies that way:
- *     D = aperture A/h (1 - n2) (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),
- * the tensor (Kottke) average of its dual cell less the series value, in the tangential share
- * of the normal. Kept on C itself it would tie C's resistive-side cell to the conductor and thin
- * the resistive layer; one cell over it lies inside the conducting layer, so the layer carries
- * its full tangential current and the normal resistance stays the series one. */
+ *     D = aperture A/h (sum_t w_t sigma_t - 1 / sum_p (len_p / sigma_p)),
+ * its dual cell's mean less the series value. Under a field along the layer the flux through a
+ * face is A/h times that mean whatever the angle between the layer and the axis; under a field
+ * across it, the series value. The part moved lies inside the better conductor K, where the
+ * field runs along the layer (its normal part is J_n / sigma_K, the contrast times smaller than
+ * on the resistive side), so it takes the whole deficit: the tensor (Kottke) weight 1 - n_a^2
+ * of an isotropic field lost 14-25% of a 1.5-voxel tilted layer's tangential conductance
+ * (test_fd_slabs_tangential) and left the brain field of the 4-shell spheres 5-8% strong at
+ * 2 mm (docs/validation.md). Kept on C itself it would tie C's resistive-side cell to the
+ * conductor and thin the resistive layer; one cell over it lies inside the conducting layer, so
+ * the layer carries its full tangential current and the normal resistance stays the series one. */
 void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, const vp_face_comp *own, vp_fg_vals *vp,
                       vp_fg_vals *vq, vp_fg_donor *out)
 {
@@ -247,10 +252,9 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     if (!cross) return;
     dual_cell dc;
     dual_gather(geo, mk, P, axis, va, vb, &dc);
-    double n2;
-    if (!cut_normal(m, &dc, cross, &n2, &out->t, &out->sign)) return;
+    if (!cut_normal(m, &dc, cross, &out->t, &out->sign)) return;
     out->nw = dual_fractions(m, &dc, va, 0, out->w);
-    out->coef = (float)(own->aperture * m->Aoh[axis] * (1 - n2));
+    out->coef = (float)(own->aperture * m->Aoh[axis]);
     out->valid = out->nw > 0 && out->coef > 0;
     if (out->valid) donor_keys(m, i, j, k, axis, own, out);
 }

@@ -59,7 +59,7 @@ typedef struct {
 typedef struct {
     const vp_geom_piece *p;   /* C's series pieces */
     const vp_geom_piece *w;   /* C's dual cell: conducting tissues and volume fractions (of the conducting samples) */
-    float coef;               /* C's aperture A/h (1 - n_a^2), n_a the axis component of the interface normal (m) */
+    float coef;               /* C's aperture A/h (m) */
     uint16_t l0, l1;          /* tissues of C's two centres (lower, upper along the axis) */
     uint16_t beyond[2];       /* along the axis, the first other tissue below l0's cell, above l1's (0: none) */
     uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none;

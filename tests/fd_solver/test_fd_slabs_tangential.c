@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "face_geom_internal.h"
 #include "vp_face_geom.h"
 #include "vp_fd_system.h"
 #include "vp_test.h"
@@ -32,7 +33,7 @@ static const float SIG_LO = 0.0275f, SIG_SLAB = 2.0f, SIG_HI = 0.0756f; /* brain
 
 typedef struct {
     int n[3];
-    int cyl;          /* 0: tilted slab, 1: cylindrical shell */
+    int cyl;          /* 0: tilted slab, field along it; 1: cylindrical shell; 2: tilted slab, current across it */
     double theta;     /* slab tilt (rad) */
     double c[3];      /* slab: a point on its lower face; cylinder: axis point (x, z) */
     double t, r;      /* thickness; cylinder inner radius (voxels) */
@@ -46,13 +47,17 @@ static size_t cidx(const layer_case *L, int i, int j, int k) { return (size_t)i 
 static double field_value(const layer_case *L, int f, double x, double z)
 {
     const double dx = x - L->c[0], dz = z - L->c[2];
-    if (L->cyl) return sqrt(dx * dx + dz * dz) - (L->r + f * L->t);
+    if (L->cyl == 1) return sqrt(dx * dx + dz * dz) - (L->r + f * L->t);
     return -sin(L->theta) * dx + cos(L->theta) * dz - f * L->t;
 }
 
 static double phi_exact(const layer_case *L, double x, double z)
 {
     if (!L->cyl) return -(x * cos(L->theta) + z * sin(L->theta));
+    if (L->cyl == 2) { /* unit current density along the normal: phi(s), s the height above the lower face */
+        const double sn = field_value(L, 0, x, z);
+        return sn < 0 ? -sn / L->sig[1] : sn < L->t ? -sn / L->sig[2] : -L->t / L->sig[2] - (sn - L->t) / L->sig[3];
+    }
     const double dx = x - L->c[0], dz = z - L->c[2], r = sqrt(dx * dx + dz * dz);
     const int l = r < L->r ? 0 : r < L->r + L->t ? 1 : 2;
     return r > 0 ? (L->A[l] * r + L->B[l] / r) * (dx / r) : 0;
@@ -90,6 +95,7 @@ static void cylinder_coefficients(layer_case *L)
 typedef struct {
     double ratio;   /* slab: grid tangential slab conductance / exact; cylinder: core field / exact */
     double raw;     /* slab: total x-plane current / exact total */
+    double lin;     /* slab: the ratio with the exact potential at the cell centres instead of the solve's */
 } layer_result;
 
 static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
@@ -143,7 +149,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     vp_fd_system *s = NULL;
     const double h[3] = {H, H, H}, Aoh = H;
     VP_CHECK_OK(vp_fd_system_create(&s, L->n, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL));
-    layer_result res = {NAN, NAN};
+    layer_result res = {NAN, NAN, NAN};
     if (!s) goto out;
     /* x and z boundaries: the outer half cell to the exact potential at the boundary face */
     for (int k = 0; k < NZ; k++)
@@ -156,6 +162,35 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                 if (k == 0) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, -0.5)));
                 if (k == NZ - 1) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, NZ - 0.5)));
             }
+    if (getenv("TANG_DEBUG") && scheme == VP_FACES_SUBVOXEL) {
+        /* per axis over the middle: series sum, deficits available, deficits placed */
+        double ser[3] = {0}, avail[3] = {0}, placed[3] = {0}, plain[3] = {0};
+        int ncut[3] = {0}, nrecv[3] = {0};
+        for (int k = 1; k < NZ - 2; k++)
+            for (int i = NX / 4; i < 3 * NX / 4; i++)
+                for (int a = 0; a < 3; a += 2) {
+                    const int j = 1;
+                    vp_face_comp C;
+                    vp_face_geom_compose(&fg, i, j, k, a, &C);
+                    double r = 0;
+                    for (int q = 0; q < C.n; q++) r += C.p[q].len / sig_of[C.p[q].tissue];
+                    const double gs = C.aperture * fg.Aoh[a] / r, g = vp_face_geom_g(&fg, a, &C, sig_of);
+                    ser[a] += gs / Aoh, placed[a] += (g - gs) / Aoh;
+                    if (C.nd) nrecv[a]++;
+                    if (C.n == 1) plain[a] += gs / Aoh;
+                    vp_fg_vals vp = {0}, vq = {0};
+                    vp_fg_donor dg;
+                    vp_fg_donor_make(&fg, i, j, k, a, &C, &vp, &vq, &dg);
+                    if (!dg.valid) continue;
+                    double mean = 0;
+                    for (int q = 0; q < dg.nw; q++) mean += dg.w[q].len * sig_of[dg.w[q].tissue];
+                    const double D = dg.coef * (mean - 1 / r);
+                    if (D > 0) avail[a] += D / Aoh, ncut[a]++;
+                }
+        for (int a = 0; a < 3; a += 2)
+            printf("axis %d: series %.3f (plain %.3f) deficits available %.3f on %d cut faces, placed %.3f (%d receivers)\n",
+                   a, ser[a], plain[a], avail[a], ncut[a], placed[a], nrecv[a]);
+    }
     vp_fd_solve_opts o;
     vp_fd_solve_opts_default(&o);
     o.tol = 1e-11;
@@ -167,15 +202,16 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
         /* current through the x-planes between i and i + 1 over the middle half, per unit
          * field; exact: sum over the column of sigma cos(theta) dz, the slab's share sigma t */
         const double ct = cos(L->theta);
-        double I = 0;
+        double I = 0, Il = 0;
         int np = 0;
         for (int i = NX / 4; i < 3 * NX / 4; i++, np++)
             for (int k = 0; k < NZ; k++)
                 for (int j = 0; j < NY; j++) {
                     const size_t c = cidx(L, i, j, k);
                     I += vp_fd_system_face(s, 0, c) * (phi[c] - phi[c + 1]) / Aoh;
+                    Il += vp_fd_system_face(s, 0, c) * (phi_exact(L, i, k) - phi_exact(L, i + 1, k)) / Aoh;
                 }
-        I /= np * NY;
+        I /= np * NY, Il /= np * NY;
         /* exact, per plane x = i + 1/2: the slab's lower face at z0 = c_z + tan(theta) (x - c_x),
          * its upper at z0 + t / cos(theta), the column from -1/2 to NZ - 1/2 */
         double poor = 0;
@@ -187,6 +223,21 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
         const double slab = L->sig[2] * L->t;
         res.raw = I;
         res.ratio = (I - poor) / slab;
+        res.lin = (Il - poor) / slab;
+    } else if (L->cyl == 2) {
+        /* the current through the z-planes a quarter and three quarters up, over the middle half
+         * in x, against the exact J_z = cos(theta) per unit area */
+        double I = 0;
+        int np = 0;
+        for (int kk = 0; kk < 2; kk++) {
+            const int k = kk ? 3 * NZ / 4 : NZ / 4;
+            for (int i = NX / 4; i < 3 * NX / 4; i++, np++)
+                for (int j = 0; j < NY; j++) {
+                    const size_t c = cidx(L, i, j, k);
+                    I += vp_fd_system_face(s, 2, c) * (phi[c] - phi[c + (size_t)NX * NY]) / Aoh;
+                }
+        }
+        res.ratio = res.raw = I / (np * NY) / cos(L->theta);
     } else {
         /* the core's field: least-squares slope of phi along x over the cells well inside it */
         double sx = 0, sxx = 0, sp = 0, spx = 0;
@@ -241,14 +292,15 @@ static const double OFFSETS[] = {0.0, 0.2, 0.4, 0.6, 0.8};
 #define NOFF (sizeof OFFSETS / sizeof OFFSETS[0])
 
 /* mean, min and max over the offsets of the slab conductance ratio */
-static void slab_row(double theta, double t, vp_face_scheme scheme, double out[3])
+static void slab_row(double theta, double t, vp_face_scheme scheme, double out[4])
 {
     const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
-    out[0] = 0, out[1] = INFINITY, out[2] = -INFINITY;
+    out[0] = 0, out[1] = INFINITY, out[2] = -INFINITY, out[3] = 0;
     for (size_t q = 0; q < NOFF; q++) {
         layer_case L = slab_case(theta, OFFSETS[q], t, sig);
-        const double r = solve_case(&L, scheme).ratio;
-        out[0] += r / NOFF, out[1] = fmin(out[1], r), out[2] = fmax(out[2], r);
+        const layer_result x = solve_case(&L, scheme);
+        const double r = x.ratio;
+        out[0] += r / NOFF, out[1] = fmin(out[1], r), out[2] = fmax(out[2], r), out[3] += x.lin / NOFF;
     }
 }
 
@@ -263,18 +315,43 @@ static void cylinder_row(double h, vp_face_scheme scheme, double out[3])
     }
 }
 
+/* a resistive slab (0.01 S/m, t voxels) between a scalp (0.465) and a CSF (2.0), current across */
+static void across_row(double theta, double t, vp_face_scheme scheme, double out[3])
+{
+    const float sig[4] = {0, 0.465f, 0.01f, 2.0f};
+    out[0] = 0, out[1] = INFINITY, out[2] = -INFINITY;
+    for (size_t q = 0; q < NOFF; q++) {
+        layer_case L = slab_case(theta, OFFSETS[q], t, sig);
+        L.cyl = 2;
+        const double r = solve_case(&L, scheme).ratio;
+        out[0] += r / NOFF, out[1] = fmin(out[1], r), out[2] = fmax(out[2], r);
+    }
+}
+
 static void print_table(void)
 {
     static const double thetas[] = {0, 10, 20, 30, 45};
-    printf("| slab | theta (deg) | subvoxel mean | subvoxel min..max | harmonic mean | harmonic min..max |\n");
-    printf("|---|---|---|---|---|---|\n");
+    printf("| slab | theta (deg) | subvoxel mean | subvoxel min..max | subvoxel, exact phi | harmonic mean | harmonic min..max |\n");
+    printf("|---|---|---|---|---|---|---|\n");
     for (int a = 0; a < 3; a++) {
         const double t = a == 0 ? 1.0 : a == 1 ? 1.5 : 2.0;
         for (size_t b = 0; b < sizeof thetas / sizeof thetas[0]; b++) {
-            double sv[3], hm[3];
+            double sv[4], hm[4];
             slab_row(thetas[b], t, VP_FACES_SUBVOXEL, sv);
             slab_row(thetas[b], t, VP_FACES_HARMONIC, hm);
-            printf("| %.1f vox | %.0f | %.3f | %.3f..%.3f | %.3f | %.3f..%.3f |\n", t, thetas[b], sv[0], sv[1], sv[2], hm[0],
+            printf("| %.1f vox | %.0f | %.3f | %.3f..%.3f | %.3f | %.3f | %.3f..%.3f |\n", t, thetas[b], sv[0], sv[1], sv[2],
+                   sv[3], hm[0], hm[1], hm[2]);
+        }
+    }
+    printf("\n| resistive slab, current across | theta (deg) | subvoxel mean | min..max | harmonic mean | min..max |\n");
+    printf("|---|---|---|---|---|---|\n");
+    for (int a = 0; a < 2; a++) {
+        const double t = a == 0 ? 1.5 : 3.0;
+        for (size_t b = 0; b < sizeof thetas / sizeof thetas[0]; b++) {
+            double sv[3], hm[3];
+            across_row(thetas[b], t, VP_FACES_SUBVOXEL, sv);
+            across_row(thetas[b], t, VP_FACES_HARMONIC, hm);
+            printf("| %.1f vox | %.0f | %.4f | %.4f..%.4f | %.4f | %.4f..%.4f |\n", t, thetas[b], sv[0], sv[1], sv[2], hm[0],
                    hm[1], hm[2]);
         }
     }
@@ -290,6 +367,25 @@ static void print_table(void)
 
 int main(int argc, char **argv)
 {
+    if (argc > 2 && !strcmp(argv[1], "slab")) { /* one case: slab THETA T OFFSET [harmonic] */
+        const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
+        layer_case L = slab_case(atof(argv[2]), argc > 4 ? atof(argv[4]) : 0, argc > 3 ? atof(argv[3]) : 1.5, sig);
+        layer_result r = solve_case(&L, argc > 5 ? VP_FACES_HARMONIC : VP_FACES_SUBVOXEL);
+        printf("ratio %.4f (exact phi %.4f)\n", r.ratio, r.lin);
+        VP_TEST_END();
+    }
+    if (argc > 2 && !strcmp(argv[1], "cyl")) { /* one cylinder resolution: cyl H [harmonic] */
+        double r[3];
+        cylinder_row(atof(argv[2]), argc > 3 ? VP_FACES_HARMONIC : VP_FACES_SUBVOXEL, r);
+        printf("core field / exact %.4f (%.4f..%.4f)\n", r[0], r[1], r[2]);
+        VP_TEST_END();
+    }
+    if (argc > 2 && !strcmp(argv[1], "across")) { /* across THETA T [harmonic] */
+        double r[3];
+        across_row(atof(argv[2]), argc > 3 ? atof(argv[3]) : 1.5, argc > 4 ? VP_FACES_HARMONIC : VP_FACES_SUBVOXEL, r);
+        printf("through-current / exact %.4f (%.4f..%.4f)\n", r[0], r[1], r[2]);
+        VP_TEST_END();
+    }
     if (argc > 1 && !strcmp(argv[1], "table")) {
         print_table();
         VP_TEST_END();
