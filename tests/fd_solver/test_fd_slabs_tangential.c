@@ -41,6 +41,8 @@ typedef struct {
     double A[3], B[3]; /* cylinder: phi = (A r + B / r) cos(angle) in layer l */
 } layer_case;
 
+static int print_deficits; /* `slab ... deficits`: where the tangential conductance goes */
+
 static size_t cidx(const layer_case *L, int i, int j, int k) { return (size_t)i + L->n[0] * ((size_t)j + L->n[1] * (size_t)k); }
 
 /* field f (0: lower interface, 1: upper) at voxel centre (i, k): negative below / inside */
@@ -162,8 +164,9 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                 if (k == 0) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, -0.5)));
                 if (k == NZ - 1) VP_CHECK_OK(vp_fd_system_add_dirichlet(s, c, g, phi_exact(L, i, NZ - 0.5)));
             }
-    if (getenv("TANG_DEBUG") && scheme == VP_FACES_SUBVOXEL) {
-        /* per axis over the middle: series sum, deficits available, deficits placed */
+    if (print_deficits && scheme == VP_FACES_SUBVOXEL) {
+        /* per axis over the middle (one y row), per unit length of the row: the series
+         * conductances, the deficits the cut faces have, and what the faces received or kept */
         double ser[3] = {0}, avail[3] = {0}, placed[3] = {0}, plain[3] = {0};
         int ncut[3] = {0}, nrecv[3] = {0};
         for (int k = 1; k < NZ - 2; k++)
@@ -188,7 +191,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                     if (D > 0) avail[a] += D / Aoh, ncut[a]++;
                 }
         for (int a = 0; a < 3; a += 2)
-            printf("axis %d: series %.3f (plain %.3f) deficits available %.3f on %d cut faces, placed %.3f (%d receivers)\n",
+            printf("axis %d: series %.3f (faces of one tissue %.3f), deficits %.3f on %d cut faces, placed %.3f (%d receivers)\n",
                    a, ser[a], plain[a], avail[a], ncut[a], placed[a], nrecv[a]);
     }
     vp_fd_solve_opts o;
@@ -367,10 +370,11 @@ static void print_table(void)
 
 int main(int argc, char **argv)
 {
-    if (argc > 2 && !strcmp(argv[1], "slab")) { /* one case: slab THETA T OFFSET [harmonic] */
+    if (argc > 2 && !strcmp(argv[1], "slab")) { /* one case: slab THETA [T [OFFSET [deficits|harmonic]]] */
         const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
         layer_case L = slab_case(atof(argv[2]), argc > 4 ? atof(argv[4]) : 0, argc > 3 ? atof(argv[3]) : 1.5, sig);
-        layer_result r = solve_case(&L, argc > 5 ? VP_FACES_HARMONIC : VP_FACES_SUBVOXEL);
+        print_deficits = argc > 5 && !strcmp(argv[5], "deficits");
+        layer_result r = solve_case(&L, argc > 5 && !strcmp(argv[5], "harmonic") ? VP_FACES_HARMONIC : VP_FACES_SUBVOXEL);
         printf("ratio %.4f (exact phi %.4f)\n", r.ratio, r.lin);
         VP_TEST_END();
     }
@@ -397,5 +401,40 @@ int main(int argc, char **argv)
         layer_result r = solve_case(&L, VP_FACES_SUBVOXEL);
         VP_CHECK_REL(r.ratio, 1.0, 1e-6);
     }
+    /* a grid-aligned slab conducts along itself as the rows of cells whose centres it holds */
+    const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
+    for (size_t q = 0; q < NOFF; q++) {
+        layer_case L = slab_case(0, OFFSETS[q], 1.5, sig);
+        const layer_result r = solve_case(&L, VP_FACES_SUBVOXEL);
+        double rows = 0; /* the exact column is sigma over lengths; the grid's, sigma of each centre */
+        for (int k = 0; k < L.n[2]; k++) {
+            const double z = k - L.c[2];
+            rows += z < 0 ? SIG_LO : z < L.t ? SIG_SLAB : SIG_HI;
+        }
+        VP_CHECK_REL(r.raw, rows, 1e-6);
+    }
+    /* a 1.5-voxel layer tilted 10-30 degrees keeps at least 84% of its tangential conductance
+     * (0.86-0.88 measured; 0.75-0.86 with the moved deficits in the tensor share 1 - n_a^2) */
+    for (int th = 10; th <= 30; th += 10) {
+        double r[4];
+        slab_row(th, 1.5, VP_FACES_SUBVOXEL, r);
+        printf("slab 1.5 voxels at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1], r[2]);
+        VP_CHECK(r[0] >= 0.84);
+    }
+    /* and a resistive layer between conductors keeps its through-resistance within 2% (the
+     * harmonic faces: 7% too little at 10-30 degrees) */
+    for (int th = 10; th <= 45; th += 35) {
+        double r[3];
+        across_row(th, 1.5, VP_FACES_SUBVOXEL, r);
+        printf("resistive slab 1.5 voxels at %d degrees: through-current %.4f of the exact (%.4f..%.4f)\n", th, r[0], r[1],
+               r[2]);
+        VP_CHECK(r[1] >= 0.98 && r[2] <= 1.02);
+    }
+    /* the core under the shell at 2 mm: within 4% of the analytic field at every offset
+     * (1.022-1.037 measured; 1.041-1.057 with the tensor share, 1.079-1.096 harmonic) */
+    double c[3];
+    cylinder_row(2, VP_FACES_SUBVOXEL, c);
+    printf("cylinder at 2 mm: core field %.4f of the exact (%.4f..%.4f)\n", c[0], c[1], c[2]);
+    VP_CHECK(c[1] >= 0.96 && c[2] <= 1.04);
     VP_TEST_END();
 }

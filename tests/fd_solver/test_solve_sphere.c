@@ -7,11 +7,13 @@
  *   4shell: brain 82, CSF 85 (3 mm), skull 90, scalp 95 mm, sigma 0.33/1.79/0.01/0.43, discs
  *           at C3-like and Fp2-like directions (not on a common axis);
  *   4head: brain 75, CSF 78, skull 84.5, fat 88 mm, sigma 0.0275/2.0/0.0756/0.0377 (the head
- *           phantom's), the 4shell discs (no ctest case).
+ *           phantom's), the 4shell discs.
  * Run as `test_solve_sphere CASE RES_MM [harmonic|subvoxel|default [check]]`: prints RDM and MAG
  * (one row of the convergence table) and, with `check`, asserts the limits (ctest, the default
  * face scheme): every case RDM < 0.1 and MAG < ln(1.1) (SimNIBS's acceptance), and 4thin, the
- * resolution issue's case, those at 2 mm and RDM <= 0.025, MAG <= 0.04 at 1 mm or finer;
+ * resolution issue's case, and 4head, its thin CSF 73 times the brain's conductivity, those at
+ * 2 mm and RDM <= 0.025, MAG <= 0.04 at 1 mm or finer (4head at 1 mm: RDM 0.027, MAG 0.046
+ * while the moved tangential deficits took the tensor share 1 - n_a^2 only);
  * `test_solve_sphere CASE RES_MM compare` runs both schemes (the rows of
  * bench/solve_sphere/run.sh) and asserts that the sub-voxel faces lower both errors. */
 #include <math.h>
@@ -172,7 +174,7 @@ int main(int argc, char **argv)
         if (check) {
             VP_CHECK(rdm[0] < 0.1);
             VP_CHECK(mag[0] < log(1.1));
-            if (strcmp(argv[1], "4thin") == 0 && atof(argv[2]) <= 1.0) {
+            if ((strcmp(argv[1], "4thin") == 0 || strcmp(argv[1], "4head") == 0) && atof(argv[2]) <= 1.0) {
                 VP_CHECK(rdm[0] <= 0.025);
                 VP_CHECK(mag[0] <= 0.04);
             }
