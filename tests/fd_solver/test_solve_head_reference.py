@@ -3,9 +3,9 @@
 0.5 mm run needs about 15 GB and is not part of the suite): C3 -> Fp2, 2 mA, dry skin, 5x5 cm
 voltage pads. Asserted, as issue 23 asks: V0 within 5 % of the reference at 2 mm and within 10 %
 at 4 mm. The region averages (Jz_avg, Jxy_avg) are printed beside the issue's 10 % (2 mm) and
-25 % (4 mm), which six of the twelve meet at 2 mm and two at 4 mm (docs/validation.md: the
-rest is the solution's own error at those resolutions, seen as well in white matter, which no
-region metric touches). What holds is asserted: every region within 16 % at 2 mm and 130 % at
+25 % (4 mm), which all twelve meet at 2 mm (against stored figures solved before the cut faces
+moved their whole tangential deficit; docs/validation.md) and one meets at 4 mm (the rest is
+the solution's own error at 4 mm, seen as well in white matter, which no region metric touches). What holds is asserted: every region within 16 % at 2 mm and 130 % at
 4 mm (the 4 mm bound needs the cut faces that keep a thin CSF's tangential conductance,
 fd_solver/face_geometry.c, where the 4 mm frontal Jz was +198 % without them, and
 fd_solver/fields.c's J of a ribbon one voxel thin, taken through the face towards the like
