@@ -1,7 +1,7 @@
 /* The tangential conductance that the series value of a cut face leaves out, and the body that
  * air takes out of the system at the body surface, moved onto the parallel face one cell over
  * on the conducting side (vp_face_geom.h, docs/solver.md "Sub-voxel interfaces"). Everything
- * here is geometry: normal shares and volume fractions of dual cells, which tissues conduct
+ * here is geometry: normal directions and volume fractions of dual cells, which tissues conduct
  * counts, their conductivities do not (vp_face_geom_g forms the conductance from it). */
 #include <math.h>
 #include <string.h>
