@@ -14,8 +14,9 @@
  * conductance. What a cut face leaves out (its dual cell's mean less its series value, all of
  * it: the field inside the conductor runs along the layer), and the body inside a face that air
  * takes out of the system, are moved onto the parallel face one cell over on the conducting
- * side, which keeps the normal resistance the series one (docs/solver.md, "Sub-voxel interfaces"). The scheme is symmetric
- * (one value per face) and conservative (the same current leaves one cell and enters the other).
+ * side, which keeps the normal resistance the series one (docs/solver.md, "Sub-voxel
+ * interfaces"). The scheme is symmetric (one value per face) and conservative (the same current
+ * leaves one cell and enters the other).
  *
  * A composition (vp_face_comp) holds geometry only: pieces, aperture, the donors' pieces,
  * normal shares and dual-cell volume fractions. It depends on the conductivities only through
