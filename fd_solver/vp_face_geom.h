@@ -11,11 +11,12 @@
  * exact (the flux through each face crossing a planar interface equals the continuum's), but
  * they throttle the current along an oblique layer on every cut face, and the body beyond the
  * outermost faces carries none: both are an O(h) loss of a conducting layer's tangential
- * conductance. What a cut face leaves out (its dual cell's tensor average less its series
- * value, tangential share), and the body inside a face that air takes out of the system, are
- * moved onto the parallel face one cell over on the conducting side, which keeps the normal
- * resistance the series one (docs/solver.md, "Sub-voxel interfaces"). The scheme is symmetric
- * (one value per face) and conservative (the same current leaves one cell and enters the other).
+ * conductance. What a cut face leaves out (its dual cell's mean less its series value, all of
+ * it: the field inside the conductor runs along the layer), and the body inside a face that air
+ * takes out of the system, are moved onto the parallel face one cell over on the conducting
+ * side, which keeps the normal resistance the series one (docs/solver.md, "Sub-voxel
+ * interfaces"). The scheme is symmetric (one value per face) and conservative (the same current
+ * leaves one cell and enters the other).
  *
  * A composition (vp_face_comp) holds geometry only: pieces, aperture, the donors' pieces,
  * normal shares and dual-cell volume fractions. It depends on the conductivities only through
@@ -59,7 +60,7 @@ typedef struct {
 typedef struct {
     const vp_geom_piece *p;   /* C's series pieces */
     const vp_geom_piece *w;   /* C's dual cell: conducting tissues and volume fractions (of the conducting samples) */
-    float coef;               /* C's aperture A/h (1 - n_a^2), n_a the axis component of the interface normal (m) */
+    float coef;               /* C's aperture A/h (m) */
     uint16_t l0, l1;          /* tissues of C's two centres (lower, upper along the axis) */
     uint16_t beyond[2];       /* along the axis, the first other tissue below l0's cell, above l1's (0: none) */
     uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none;
