@@ -14,6 +14,7 @@
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
  * face is split between its tissues in the same proportions (power_W = S P). */
+#include "solve_part.h"
 #include "vp_face_geom.h"
 #include "vp_metrics_box.h"
 #include "vp_solve.h"
@@ -59,7 +60,7 @@ static double bc_out(const vp_solution *sol, int e, size_t i, double atot)
     const vp_grid *g = &sol->dom.grid;
     double A = vp_face_area_m2(g, f->axis);
     if (sol->bc == VP_BC_CURRENT) return -sol->el[e].spec.current_A * A / atot;
-    double gs = 2.0 * sol->sigma_of_id[sol->dom.labels[f->cell]] * A / (g->spacing_mm[f->axis] * 1e-3);
+    double gs = 2.0 * sol->sigma_of_id[sol->el[e].outer_id[i]] * A / (g->spacing_mm[f->axis] * 1e-3);
     return gs * (sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V);
 }
 
@@ -130,8 +131,15 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
 {
     const vp_solution *sol = fr->sol;
     const vp_grid *g = &sol->dom.grid;
-    const size_t sy = (size_t)g->nx, sz = (size_t)g->nx * g->ny, row = vp_grid_index(g, 0, j, k);
-    const uint16_t *lab = sol->dom.labels;
+    const size_t row = vp_grid_index(g, 0, j, k);
+    /* the labels of the domain or of this rank's box of it (solve_part.h): cell i of this row is
+     * lab[lrow + i] (unsigned arithmetic: lrow wraps below 0 when the box starts past i = 0) */
+    const vp_geometry *vg;
+    int vlo[3];
+    const vp_domain *vd = vp_solve_domain_view(sol, &vg, vlo);
+    const uint16_t *lab = vd->labels;
+    const size_t sy = (size_t)vd->grid.nx, sz = (size_t)vd->grid.nx * vd->grid.ny,
+                 lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
     row_view R, Ym, Yp, Zm, Zp;
     row_at(sol, j, k, &R);
     row_at(sol, j - 1, k, &Ym), row_at(sol, j + 1, k, &Yp), row_at(sol, j, k - 1, &Zm), row_at(sol, j, k + 1, &Zp);
@@ -146,7 +154,7 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
     for (int a = 0; a < 3; a++) aoh[a] = fr->area[a] / (g->spacing_mm[a] * 1e-3);
     for (int i = i0; i < i1; i++) {
         float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
-        const size_t c = row + (size_t)i;
+        const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* the cell in the grid, in the labels */
         double pc = row_phi(&R, i);
         if (!isfinite(pc)) {
             for (int a = 0; a < 3; a++) {
@@ -162,18 +170,19 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
         double gp[3] = {0, 0, 0}, gm[3] = {0, 0, 0}; /* the two faces' conductances (S), 0: no face */
         int sp[3] = {0, 0, 0}, sm[3] = {0, 0, 0};
         double pn = row_phi(&R, i + 1), pm = row_phi(&R, i - 1);
-        if (isfinite(pn)) gp[0] = R.g[0][t], fp[0] = gp[0] * (pc - pn), sp[0] = lab[c + 1] == lab[c];
-        if (isfinite(pm)) gm[0] = R.g[0][t - 1], fm[0] = gm[0] * (pm - pc), sm[0] = lab[c - 1] == lab[c];
+        if (isfinite(pn)) gp[0] = R.g[0][t], fp[0] = gp[0] * (pc - pn), sp[0] = lab[lc + 1] == lab[lc];
+        if (isfinite(pm)) gm[0] = R.g[0][t - 1], fm[0] = gm[0] * (pm - pc), sm[0] = lab[lc - 1] == lab[lc];
         const row_view *nb[2][2] = {{&Ym, &Yp}, {&Zm, &Zp}};
         const size_t st[2] = {sy, sz};
         for (int q = 0; q < 2; q++) {
             const row_view *M = nb[q][0], *P = nb[q][1];
             double pp = row_phi(P, i), pq = row_phi(M, i);
-            if (isfinite(pp)) gp[1 + q] = R.g[1 + q][t], fp[1 + q] = gp[1 + q] * (pc - pp), sp[1 + q] = lab[c + st[q]] == lab[c];
+            if (isfinite(pp))
+                gp[1 + q] = R.g[1 + q][t], fp[1 + q] = gp[1 + q] * (pc - pp), sp[1 + q] = lab[lc + st[q]] == lab[lc];
             if (isfinite(pq))
-                gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[c - st[q]] == lab[c];
+                gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[lc - st[q]] == lab[lc];
         }
-        const double sc = sol->sigma_of_id[lab[c]];
+        const double sc = sol->sigma_of_id[lab[lc]];
         for (int a = 0; a < 3; a++) {
             /* a face between two cells of the tissue that carries more than the tissue's own
              * sigma A / h carries a neighbouring layer's moved tangential conductance
@@ -189,7 +198,7 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
             if (b->dir > 0) fp[b->axis] += b->out_A, gp[b->axis] = 0;
             else fm[b->axis] -= b->out_A, gm[b->axis] = 0; /* leaving through the - face: a current in the - direction */
         }
-        const float inv = 1.0f / sol->sigma_of_id[lab[c]];
+        const float inv = 1.0f / sol->sigma_of_id[lab[lc]];
         for (int a = 0; a < 3; a++) {
             double dp = fp[a] / fr->area[a], dm = fm[a] / fr->area[a];
             double Ja = sp[a] == sm[a] ? 0.5 * (dp + dm) : sp[a] ? dp : dm;
@@ -199,7 +208,7 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
                  * face towards a better conductor as that conductor's current (grey matter
                  * beside CSF). The face whose conductance is nearer sigma A / h of the voxel's
                  * own tissue is right in both cases. */
-                const double g0 = sol->sigma_of_id[lab[c]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
+                const double g0 = sol->sigma_of_id[lab[lc]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
                 const double lp = fabs(log(gp[a] / g0)), lm = fabs(log(gm[a] / g0));
                 if (fabs(lp - lm) > LIKE_LOG) Ja = lp < lm ? dp : dm;
             }
@@ -229,15 +238,20 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
 {
     const vp_grid *g = &sol->dom.grid;
     const int nr = sol->tissues.n;
-    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    const uint16_t *lab = sol->dom.labels;
+    /* the labels and the geometry of the domain or of this rank's box of it (solve_part.h):
+     * grid cell (i, j, k) is the box's cell (i, j, k) - vlo */
+    const vp_geometry *vg;
+    int vlo[3];
+    const vp_domain *vd = vp_solve_domain_view(sol, &vg, vlo);
+    const size_t stride[3] = {1, (size_t)vd->grid.nx, (size_t)vd->grid.nx * vd->grid.ny};
+    const uint16_t *lab = vd->labels;
     const float *sig = sol->sigma_of_id;
     const vp_fd_system *sys = sol->sys;
     vp_face_geom fgm;
     const vp_face_geom *fg = NULL;
-    if (sol->geo && sol->faces == VP_FACES_SUBVOXEL) {
-        vp_face_geom_init(&fgm, sol->geo, &sol->dom, sol->sigma_of_id);
-        vp_face_geom_use_cache(&fgm, sol->face_cache);
+    if (vg && sol->faces == VP_FACES_SUBVOXEL) {
+        vp_face_geom_init(&fgm, vg, vd, sol->sigma_of_id);
+        vp_face_geom_use_cache(&fgm, vd == &sol->dom ? sol->face_cache : NULL);
         fg = &fgm;
     }
     /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives
@@ -254,30 +268,31 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
                 if (!R.len) continue;
                 row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
                 const size_t row = vp_grid_index(g, 0, j, k);
+                const size_t lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
                 /* the stored cells of the row within lo[0] .. hi[0] - 1 */
                 const int t0 = lo[0] > R.i0 ? lo[0] - R.i0 : 0, t1 = hi[0] - R.i0 < R.len ? hi[0] - R.i0 : R.len;
                 for (int t = t0; t < t1; t++) {
                     const int i = R.i0 + t;
-                    const size_t c = row + (size_t)i;
+                    const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* in the grid, in the labels */
                     double pc = R.phi[t];
                     if (!isfinite(pc)) continue;
                     for (int a = 0; a < 3; a++) {
                         double gp = R.g[a][t], pn = a == 0 ? row_phi(&R, i + 1) : row_phi(&nbr[a - 1], i);
                         if (!(gp > 0) || !isfinite(pn)) continue;
-                        const size_t nb = c + stride[a];
+                        const size_t nb = lc + stride[a];
                         double d = pc - pn, w = d * d;
                         sens[nr] += gp * w;
                         if (fg) {
                             vp_face_comp cp;
                             uint16_t tis[VP_GEOM_MAX_PIECES];
                             double sdg[VP_GEOM_MAX_PIECES];
-                            vp_face_geom_compose(fg, i, j, k, a, &cp);
+                            vp_face_geom_compose(fg, i - vlo[0], j - vlo[1], k - vlo[2], a, &cp);
                             int ntis = vp_face_geom_sdg(fg, a, &cp, tis, sdg);
                             for (int q = 0; q < ntis; q++) sens[row_of[tis[q]]] += w * sdg[q];
-                        } else if (lab[nb] == lab[c]) {
-                            sens[row_of[lab[c]]] += gp * w;
+                        } else if (lab[nb] == lab[lc]) {
+                            sens[row_of[lab[lc]]] += gp * w;
                         } else {
-                            sens[row_of[lab[c]]] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[c]];
+                            sens[row_of[lab[lc]]] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[lc]];
                             sens[row_of[lab[nb]]] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
                         }
                     }
@@ -294,9 +309,9 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, const
                             double *P)
 {
     const vp_grid *g = &sol->dom.grid;
-    const uint16_t *lab = sol->dom.labels;
     const float *sig = sol->sigma_of_id;
     for (int e = 0; e < sol->n_el; e++) {
+        const uint16_t *id = sol->el[e].outer_id; /* the faces' cells' tissues */
         const vp_pad *p = &sol->el[e].pad;
         double atot = 0;
         for (size_t i = 0; i < p->n_outer; i++) atot += vp_face_area_m2(g, p->outer[i].axis);
@@ -308,13 +323,13 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, const
             double A = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3, pw;
             if (sol->bc == VP_BC_VOLTAGE) {
                 double d = sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V;
-                pw = 2.0 * sig[lab[f->cell]] * A / h * d * d;
+                pw = 2.0 * sig[id[i]] * A / h * d * d;
             } else {
                 double I = sol->el[e].spec.current_A * A / atot;
-                pw = I * I * h / (2 * sig[lab[f->cell]] * A);
+                pw = I * I * h / (2 * sig[id[i]] * A);
             }
             *P += pw;
-            acc[row_of[lab[f->cell]]] += pw;
+            acc[row_of[id[i]]] += pw;
         }
     }
 }

@@ -1,7 +1,8 @@
 /* The metrics of a PETSc solve reduced over the ranks (vp_petsc_out.h): each rank runs the
  * native metric code (fd_solver/metrics.c, fields.c) on its own box of the domain grid
  * (vp_petsc_own_box: the DMDA's split, balanced by conducting cells), from the system and the
- * potential of that box and a halo (vp_solve_finish), and the
+ * potential of that box and a halo (vp_solve_finish) and the labels of that box (with the labels
+ * read by box no rank holds more of the domain, solve_part.h), and the
  * sums meet in MPI_Allreduce; the grey-matter |E| percentiles are order statistics found by an
  * exact distributed selection, a bisection on the values' bit patterns with one MPI_Allreduce of
  * counts per step, so no rank ever holds another's values. */
@@ -11,6 +12,7 @@
 
 #include <petscsys.h>
 
+#include "solve_part.h"
 #include "vp_petsc.h"
 #include "vp_petsc_out.h"
 
@@ -80,15 +82,22 @@ static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, flo
 
 vp_status vp_petsc_metrics(vp_solution *sol, const vp_labels *v)
 {
-    const vp_grid *g = &sol->dom.grid;
     vp_field_rows *fr = NULL;
     vp_status st = vp_petsc_agree(vp_field_rows_init(sol, &fr));
     if (st) return st;
-    /* the rank's system and potential cover its box and a halo; the labels are still whole */
-    vp_metrics_box b = {.alo = {0, 0, 0}, .an = {g->nx, g->ny, g->nz}, .labels = sol->dom.labels,
-                        .regions = sol->dom.regions, .fields = rows_fn, .fields_ctx = sol->sys ? fr : NULL};
+    /* the rank's system and potential cover its box and a halo; the labels are the whole
+     * domain's, or with the labels read by box the rank's box of it (solve_part.h), which holds
+     * the same box */
+    const vp_geometry *geo;
+    vp_metrics_box b = {.fields = rows_fn, .fields_ctx = sol->sys ? fr : NULL};
+    const vp_domain *d = vp_solve_domain_view(sol, &geo, b.alo);
+    b.an[0] = d->grid.nx, b.an[1] = d->grid.ny, b.an[2] = d->grid.nz;
+    b.labels = d->labels, b.regions = d->regions;
     st = vp_petsc_own_box(b.lo, b.hi);
-    if (!st) st = vp_solve_metrics_box(sol, v, &b, &mpi_reduce);
+    int owns = !st, held = d->labels != NULL;
+    for (int a = 0; a < 3; a++) owns &= b.lo[a] < b.hi[a], held &= b.lo[a] >= b.alo[a] && b.hi[a] <= b.alo[a] + b.an[a];
+    if (owns && !held) st = vp_error_set(VP_ERR_INTERNAL, "metrics: rank %d's labels do not hold its own box", vp_petsc_rank());
+    if (!(st = vp_petsc_agree(st))) st = vp_solve_metrics_box(sol, v, &b, &mpi_reduce);
     st = vp_petsc_agree(st);
     vp_field_rows_free(fr);
     return st;

@@ -21,8 +21,9 @@ void vp_solve_conducting_box(const vp_solution *sol, const float *sigma_of_id, i
 void vp_solve_box_regrid(vp_fd_system *s, const int lo[3], const int dims[3]);
 /* solve_run.c's assembly (the native system of the domain cells lo .. lo + n - 1, NULL for a
  * sub-box without a conducting cell) and the electrode faces' storage indices in sol->sys (0
- * where not stored or without a system), for solve_petsc_out.c. */
-vp_status vp_solve_system_box(const vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys);
+ * where not stored or without a system), for solve_petsc_out.c; with the labels read by box
+ * (no whole domain), the system of the rank's box taken by vp_solve_part_box, which stays held. */
+vp_status vp_solve_system_box(vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys);
 vp_status vp_solve_index_electrodes(vp_solution *sol);
 /* After the PETSc solves (solve_petsc_out.c): the native connectivity check on the components
  * of the last solve joined over the ranks; each rank's system of its own box (vp_petsc_own_box)

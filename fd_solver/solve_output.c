@@ -259,14 +259,12 @@ vp_status vp_solve_fields_parse(const char *s, unsigned *bits)
 static vp_status field_box(const vp_solution *sol, vp_crop crop, int lo[3], int hi[3])
 {
     /* the whole system's box, known before the solve (a PETSc rank's system is its own box's);
-     * with the labels read by box (no rank holds the domain's labels before the solve) rank 0's
-     * box as it shared it, and --crop head left to the writer: the check before the solve is
-     * then an upper bound */
-    if (!sol->dom.labels) {
-        vp_solve_part_conducting(sol, lo, hi, NULL);
-        return VP_OK;
-    }
-    vp_solve_conducting_box(sol, sol->sigma_of_id, lo, hi, NULL);
+     * with the labels read by box (no rank holds the whole domain) rank 0's box as it shared it,
+     * and --crop head found over the ranks' own boxes after the solves: the check before the
+     * solve is then an upper bound */
+    const int boxed = !sol->dom.labels;
+    if (boxed) vp_solve_part_conducting(sol, lo, hi, NULL);
+    else vp_solve_conducting_box(sol, sol->sigma_of_id, lo, hi, NULL);
     if (crop != VP_CROP_HEAD) return VP_OK;
     static const char *const brain[] = {"grey_matter", "white_matter", "cerebellum", "brain", NULL};
     uint8_t *is = calloc(65536, 1);
@@ -277,8 +275,12 @@ static vp_status field_box(const vp_solution *sol, vp_crop crop, int lo[3], int 
         if (t) is[t->id] = 1, any = 1;
     }
     const vp_grid *g = &sol->dom.grid;
-    int kmin = -1;
-    for (int k = lo[2]; k <= hi[2] && kmin < 0 && any; k++)
+    int kmin = boxed ? vp_solve_part_lowest(sol, is, lo[2], hi[2]) : -1;
+    if (kmin == -2) { /* before the solves */
+        free(is);
+        return VP_OK;
+    }
+    for (int k = lo[2]; k <= hi[2] && kmin < 0 && any && !boxed; k++)
         for (size_t q = vp_grid_index(g, 0, 0, k); q < vp_grid_index(g, 0, 0, k + 1) && kmin < 0; q++)
             if (is[sol->dom.labels[q]]) kmin = k;
     free(is);

@@ -12,6 +12,7 @@
 #include "vp_log.h"
 #include "vp_memory.h"
 #include "vp_petsc.h"
+#include "vp_petsc_out.h" /* vp_petsc_sum */
 
 /* Cells a box holds beyond the sub-box asked for: the face code's ring of neighbours and the
  * level sets beside the sub-box's outermost faces (whose conductances are not used, vp_petsc_box,
@@ -33,7 +34,13 @@ struct vp_solve_part {
     int rlo[3], rhi[3];   /* the volume's cells of the last read (rhi < rlo: none) */
     double read_mb, read_s, read_cpu_s;
     int n_reads;
-    vp_labels whole;      /* the whole volume read after the solves (ranks other than 0) */
+    double read_s0, read_cpu_s0; /* read_s, read_cpu_s when the solves' reads were logged */
+    /* after the solves: the box the field and metric code reads (vp_solve_domain_view), its cell
+     * 0 at domain cell olo, and what was read for it; has_out on every rank once kept */
+    int has_out, olo[3];
+    vp_domain out;
+    vp_labels out_read;
+    vp_domain whole;      /* rank 0: the whole domain, while its whole view is asked for */
 };
 
 void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
@@ -175,7 +182,7 @@ vp_status vp_solve_part_share(vp_solution *sol, const vp_labels *v, const vp_sol
     if ((st = all_alloc(p->planes[0] && p->planes[1] && p->planes[2], "the conducting planes"))) return st;
     for (int a = 0; a < 3 && !st; a++)
         st = vp_petsc_bcast(p->planes[a], (size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
-    /* from here to the whole domain after the solves, every rank holds its box only */
+    /* from here on every rank holds boxes of the domain only (its sub-boxes, then its own box) */
     free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
     sol->dom.labels = sol->dom.regions = NULL, sol->dom.owner = NULL;
     return st;
@@ -292,17 +299,23 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
     return VP_OK;
 }
 
-/* Peak resident memory of this process so far (MB; -1 unknown). */
-static double peak_mb(void)
+/* Resident memory of this process (MB; -1 unknown): its peak so far (key "VmHWM:") or now
+ * ("VmRSS:"). */
+static double status_mb(const char *key)
 {
     FILE *f = fopen("/proc/self/status", "r");
     if (!f) return -1;
     char line[256];
-    double hwm = -1;
+    double mb = -1;
     while (fgets(line, sizeof line, f))
-        if (!strncmp(line, "VmHWM:", 6)) hwm = strtol(line + 6, NULL, 10) / 1024.0;
+        if (!strncmp(line, key, strlen(key))) mb = strtol(line + strlen(key), NULL, 10) / 1024.0;
     fclose(f);
-    return hwm;
+    return mb;
+}
+
+static double peak_mb(void)
+{
+    return status_mb("VmHWM:");
 }
 
 /* One rank's read for rank 0's log. */
@@ -311,18 +324,23 @@ typedef struct {
     double read_mb, read_s, read_cpu_s, peak_mb;
 } read_note;
 
-static void log_reads(const struct vp_solve_part *p)
+/* Every rank's note (n bytes each) on rank 0 (NULL on the others, or without memory). */
+static void *gather_notes(const void *me, size_t n)
 {
+    char *all = vp_petsc_rank() == 0 ? calloc((size_t)vp_petsc_size(), n) : NULL;
+    char dummy[sizeof(read_note) + 64];
+    if (vp_petsc_gather_bytes(me, n, all ? (void *)all : (void *)dummy)) free(all), all = NULL;
+    return all;
+}
+
+void vp_solve_part_log_reads(const vp_solution *sol)
+{
+    struct vp_solve_part *p = sol->part;
+    p->read_s0 = p->read_s, p->read_cpu_s0 = p->read_cpu_s;
     read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads, p->v0 != NULL,
                     p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
-    const int n = vp_petsc_size();
-    read_note *all = vp_petsc_rank() == 0 ? calloc((size_t)n, sizeof *all) : NULL;
-    read_note dummy[1];
-    if (vp_petsc_gather_bytes(&me, sizeof me, all ? all : dummy) || !all) {
-        free(all);
-        return;
-    }
-    for (int r = 0; r < n; r++) {
+    read_note *all = gather_notes(&me, sizeof me);
+    for (int r = 0; all && r < vp_petsc_size(); r++) {
         const read_note *q = &all[r];
         if (q->rhi[0] < q->rlo[0])
             vp_log_debug("solve: rank %d read nothing of the labels (its box is air), peak %.0f MB", r, q->peak_mb);
@@ -335,44 +353,118 @@ static void log_reads(const struct vp_solve_part *p)
     free(all);
 }
 
-vp_status vp_solve_part_whole(vp_solution *sol)
+/* One rank's box after the solves for rank 0's log. */
+typedef struct {
+    int lo[3], n[3];
+    double read_s, read_cpu_s, rss_mb;
+} held_note;
+
+void vp_solve_part_keep(vp_solution *sol)
 {
     struct vp_solve_part *p = sol->part;
-    if (!p || sol->dom.labels) return VP_OK;
-    log_reads(p);
-    drop_box(p);
-    vp_status st = VP_OK;
-    const vp_labels *src = p->v0;
-    if (!src) {
-        const int lo[3] = {0, 0, 0}, hi[3] = {p->vdims[0] - 1, p->vdims[1] - 1, p->vdims[2] - 1};
-        st = p->src->read(p->src->ctx, lo, hi, &p->whole);
-        src = &p->whole;
+    vp_domain_free(&p->out);
+    vp_labels_free(&p->out_read);
+    held_note me;
+    memset(&me, 0, sizeof me);
+    if (p->has_box) {
+        p->out = p->box, p->out_read = p->read;
+        memcpy(p->olo, p->blo, sizeof p->olo);
+        memset(&p->box, 0, sizeof p->box), memset(&p->read, 0, sizeof p->read);
+        p->has_box = 0;
+        memcpy(me.lo, p->olo, sizeof me.lo);
+        me.n[0] = p->out.grid.nx, me.n[1] = p->out.grid.ny, me.n[2] = p->out.grid.nz;
     }
-    vp_domain d;
-    memset(&d, 0, sizeof d);
-    if (!st) st = vp_domain_build(src, p->margin, sol->dom.pad_id, &d);
-    if (!st && (d.grid.nx != sol->dom.grid.nx || d.grid.ny != sol->dom.grid.ny || d.grid.nz != sol->dom.grid.nz ||
-                memcmp(d.off, sol->dom.off, sizeof d.off)))
-        st = vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain read again is not rank 0's");
-    if (!st) {
-        free(d.owner), d.owner = NULL;
-        if (p->use_geo) vp_solve_geometry_tissues(src->geometry, &d), sol->geo = src->geometry;
-        paint_pads(sol, &d, (const int[3]){0, 0, 0});
-        free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
-        sol->dom = d;
-        /* the domain holds the labels now: of the read only the level sets are read again */
-        free(p->whole.labels), free(p->whole.regions);
-        p->whole.labels = p->whole.regions = NULL;
-    } else
-        vp_domain_free(&d);
-    return vp_petsc_agree(st);
+    p->has_out = 1;
+    /* the time of the output box's read: what vp_solve_part_box added since the log of the reads */
+    me.read_s = p->read_s - p->read_s0, me.read_cpu_s = p->read_cpu_s - p->read_cpu_s0, me.rss_mb = status_mb("VmRSS:");
+    held_note *all = gather_notes(&me, sizeof me);
+    const vp_grid *g = &sol->dom.grid;
+    for (int r = 0; all && r < vp_petsc_size(); r++) {
+        const held_note *q = &all[r];
+        const double cells = (double)q->n[0] * q->n[1] * q->n[2];
+        vp_log_debug("solve: rank %d holds cells %d..%d x %d..%d x %d..%d of the domain after the solves (%.0f of the grid's "
+                     "%zu cells; taken in %.2f s, %.2f s CPU), resident %.0f MB",
+                     r, q->lo[0], q->lo[0] + q->n[0] - 1, q->lo[1], q->lo[1] + q->n[1] - 1, q->lo[2], q->lo[2] + q->n[2] - 1,
+                     cells, vp_grid_count(g), q->read_s, q->read_cpu_s, q->rss_mb);
+    }
+    free(all);
+}
+
+const vp_domain *vp_solve_domain_view(const vp_solution *sol, const vp_geometry **geo, int lo[3])
+{
+    const struct vp_solve_part *p = sol->part;
+    if (sol->dom.labels || !p) {
+        *geo = sol->geo;
+        lo[0] = lo[1] = lo[2] = 0;
+        return &sol->dom;
+    }
+    *geo = p->use_geo ? (p->v0 ? p->v0->geometry : p->out_read.geometry) : NULL;
+    memcpy(lo, p->olo, sizeof p->olo);
+    return &p->out;
+}
+
+vp_status vp_solve_part_whole_domain(const vp_solution *sol, const vp_domain **dom)
+{
+    struct vp_solve_part *p = sol->part;
+    const vp_labels *src = p->v0;
+    vp_domain *d = &p->whole;
+    vp_status st = VP_OK;
+    if (!src) return vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain asked of a rank without the whole volume");
+    if (!d->labels) {
+        st = vp_domain_build(src, p->margin, sol->dom.pad_id, d);
+        if (!st && (d->grid.nx != sol->dom.grid.nx || d->grid.ny != sol->dom.grid.ny || d->grid.nz != sol->dom.grid.nz ||
+                    memcmp(d->off, sol->dom.off, sizeof d->off)))
+            st = vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain built again is not the one placed");
+        if (st) {
+            vp_domain_free(d);
+            return st;
+        }
+        free(d->owner), d->owner = NULL;
+        if (p->use_geo) vp_solve_geometry_tissues(src->geometry, d);
+        paint_pads(sol, d, (const int[3]){0, 0, 0});
+    }
+    *dom = d;
+    return VP_OK;
+}
+
+void vp_solve_part_whole_free(struct vp_solve_part *p)
+{
+    if (p) vp_domain_free(&p->whole);
+}
+
+int vp_solve_part_lowest(const vp_solution *sol, const uint8_t *is, int k0, int k1)
+{
+    const struct vp_solve_part *p = sol->part;
+    if (!p || !p->has_out) return -2;
+    /* this rank's lowest plane in its own box (the boxes of all ranks tile the grid), then the
+     * lowest over the ranks: a plane's flag summed */
+    int lo[3], hi[3];
+    const int nk = k1 - k0 + 1;
+    double *hit = calloc((size_t)(nk > 0 ? nk : 1), sizeof *hit);
+    if (vp_petsc_agree(hit ? VP_OK : vp_error_set(VP_ERR_MEM, "fields: out of memory"))) {
+        free(hit);
+        return -1;
+    }
+    if (vp_petsc_own_box(lo, hi)) memset(lo, 0, sizeof lo), memset(hi, 0, sizeof hi);
+    const vp_grid *b = &p->out.grid;
+    for (int k = lo[2] > k0 ? lo[2] : k0; p->out.labels && k < hi[2] && k <= k1; k++)
+        for (int j = lo[1]; j < hi[1] && !hit[k - k0]; j++) {
+            const uint16_t *row = p->out.labels + vp_grid_index(b, lo[0] - p->olo[0], j - p->olo[1], k - p->olo[2]);
+            for (int i = 0; i < hi[0] - lo[0] && !hit[k - k0]; i++) hit[k - k0] = is[row[i]];
+        }
+    int kmin = -1;
+    vp_petsc_sum(hit, (size_t)(nk > 0 ? nk : 0));
+    for (int k = 0; k < nk && kmin < 0; k++)
+        if (hit[k] > 0) kmin = k0 + k;
+    free(hit);
+    return kmin;
 }
 
 void vp_solve_part_free(struct vp_solve_part *p)
 {
     if (!p) return;
     drop_box(p);
-    vp_labels_free(&p->whole);
+    vp_domain_free(&p->out), vp_labels_free(&p->out_read), vp_domain_free(&p->whole);
     for (int a = 0; a < 3; a++) free(p->planes[a]);
     free(p);
 }

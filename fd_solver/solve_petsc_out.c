@@ -1,12 +1,14 @@
 /* The output side of a PETSc solve in the solution (fd_solver/solve_run.c calls it after the
  * solves; vp_petsc_out.h, solve_box.h): the native connectivity check on the components joined
- * over the ranks, each rank's system and potential of its own box and a halo, and rank 0's whole
- * view for the files it writes from whole fields. See docs/solver.md, "PETSc backend". */
+ * over the ranks, each rank's system and potential of its own box and a halo (with the labels
+ * read by box, from its own box of the domain, which it keeps for the field and metric code), and
+ * rank 0's whole view for the files it writes from whole fields. See docs/solver.md, "PETSc backend". */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "solve_box.h"
+#include "solve_part.h"
 #include "vp_log.h"
 #include "vp_mg.h" /* VP_SV_MAXW */
 #include "vp_petsc.h"
@@ -53,7 +55,11 @@ vp_status vp_solve_petsc_box_output(vp_solution *sol)
         wlo[a] = lo[a] - OUTPUT_HALO > 0 ? lo[a] - OUTPUT_HALO : 0, wn[a] = whi - wlo[a];
         empty |= hi[a] <= lo[a];
     }
+    /* the labels read by box: the solves' reads logged, then the box of this system kept for
+     * the field and metric code (no rank builds the whole domain) */
+    if (sol->part) vp_solve_part_log_reads(sol);
     if (!st && !empty) st = vp_solve_system_box(sol, wlo, wn, &sol->sys);
+    if (sol->part) vp_solve_part_keep(sol);
     if (!st && sol->sys) vp_solve_box_regrid(sol->sys, wlo, dims);
     const size_t n = sol->sys ? vp_fd_system_size(sol->sys) : 2;
     if (!st) st = vp_solve_index_electrodes(sol);
@@ -78,6 +84,9 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
         view->el = malloc((size_t)sol->n_el * sizeof *view->el);
         if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
         for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;
+        /* the labels read by box: the whole domain from rank 0's whole volume, for the view only */
+        const vp_domain *wd;
+        if (!st && !sol->dom.labels && !(st = vp_solve_part_whole_domain(sol, &wd))) view->dom = *wd;
         const vp_grid *g = &view->dom.grid;
         const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
         if (!st) st = vp_solve_system_box(view, lo, n, &view->sys);
@@ -91,6 +100,7 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
 
 void vp_solve_whole_view_free(vp_solution *view)
 {
+    if (view->part && view->dom.labels) vp_solve_part_whole_free(view->part); /* the whole domain built for it */
     if (view->el)
         for (int e = 0; e < view->n_el; e++) free(view->el[e].outer_x);
     free(view->el);

@@ -690,9 +690,15 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 }
 
 /* The assembly and the electrode indices of this file for solve_petsc_out.c (solve_box.h). */
-vp_status vp_solve_system_box(const vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys)
+vp_status vp_solve_system_box(vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys)
 {
-    return build_system_box(&sol->dom, sol->geo, sol->face_cache, sol->sigma_of_id, sol->faces, lo, n, sys);
+    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, sol->sigma_of_id, sol->faces, lo, n, sys);
+    const vp_domain *pd; /* the labels read by box: the rank's box of the domain, kept afterwards */
+    const vp_geometry *pg;
+    int plo[3], q[3];
+    vp_status st = vp_solve_part_box(sol, lo, n, &pd, &pg, plo);
+    for (int a = 0; a < 3; a++) q[a] = lo[a] - plo[a];
+    return st ? st : build_system_box(pd, pg, NULL, sol->sigma_of_id, sol->faces, q, n, sys);
 }
 
 vp_status vp_solve_index_electrodes(vp_solution *sol)
@@ -722,9 +728,9 @@ static vp_status petsc_currents(vp_solution *sol, const vp_solve_config *c)
     if ((st = vp_solve_petsc_connectivity(sol)) || (st = vp_petsc_agree(vp_petsc_combine(VP_PETSC_KEPT, &one, 1, 0)))) return st;
     vp_petsc_release(VP_PETSC_KEPT);
     const double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
-    /* labels read by box: every rank builds the whole domain again (2-4 B per cell; the field
-     * and metric code reads the domain in grid indices), then only its own box's system */
-    if (!(st = vp_solve_part_whole(sol))) st = vp_solve_petsc_box_output(sol);
+    /* labels read by box: each rank takes its own box of the domain again, for its system and
+     * for the field and metric code (vp_solve_domain_view) */
+    st = vp_solve_petsc_box_output(sol);
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
     log_memory("the rank's output box");

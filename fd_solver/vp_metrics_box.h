@@ -14,8 +14,9 @@
  *     box and the one-cell halo on its + sides (every face is counted once, by its lower cell),
  *     the electrode faces of its cells and the sigma of every tissue.
  * The PETSc backend's owned boxes are the DMDA's parts (vp_petsc_own_box); its system and
- * potential are those of the owned box widened by VP_SV_MAXW + 3 cells (fd_solver/solve_run.c,
- * petsc_box_output), the labels still the whole arrays (alo 0, an the grid). */
+ * potential are those of the owned box widened by VP_SV_MAXW + 3 cells (fd_solver/solve_petsc_out.c),
+ * the labels the whole domain's (alo 0, an the grid) or, with the label file read by box, the
+ * rank's box of the domain that system was built from (vp_solve_domain_view, solve_part.h). */
 #ifndef VP_METRICS_BOX_H
 #define VP_METRICS_BOX_H
 

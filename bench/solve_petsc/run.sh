@@ -15,9 +15,9 @@
 #     and the baseline of a run stopped after the labels, domain and pads (electrode off the body).
 # Memory: during the solves each PETSc rank holds its box of the labels (read by box; rank 0 also
 # the whole volume, from which it placed the electrodes), its sub-box system and its share of
-# PETSc's matrix and preconditioner; after the solves every rank builds the whole domain again
-# (labels and regions) and its own box's system and potential (rank 0 also the whole grid's for
-# NIfTI, .vdb and figures: not asked for here); check `free -g` first.
+# PETSc's matrix and preconditioner; after the solves each rank takes its own box of the domain
+# again (labels and regions) and builds that box's system and potential (rank 0 also the whole
+# grid's for NIfTI, .vdb and figures: not asked for here); check `free -g` first.
 #  4. `strong` as the third argument: the default solver at 1 and 2 ranks and the native one only.
 # Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory|strong]]   (docs/solver.md, "PETSc backend",
 # and docs/scaling.md show its output)
@@ -90,8 +90,8 @@ ranks_rss() { # label ranks tag petsc-options [electrode]: every rank's peak mem
     --backend petsc --petsc-options "$4" -v -o "$3" >/dev/null 2>"$3.log" || true
   echo "| $1 | $2 | $(for f in $(ls "$3".rss.* | sort -t. -k3 -n); do awk '/^rss/ {printf "%.0f ", $2 / 1024}' "$f"; done)|"
   # the label file read by box (several ranks): each rank's box, its read time and its peak
-  # during the solves, printed after the table
-  grep -h "solve: rank [0-9]* \(read\|took\)" "$3.log" | sed "s/^debug: solve: /  $1, $2 ranks: /" >>reads.txt || true
+  # during the solves, and the box of the domain it holds after them, printed after the table
+  grep -h "solve: rank [0-9]* \(read\|took\|holds\)" "$3.log" | sed "s/^debug: solve: /  $1, $2 ranks: /" >>reads.txt || true
 }
 # BoomerAMG's 3-D settings (HMIS coarsening, ext+i interpolation of at most 4 entries, strength
 # 0.5, one level of aggressive coarsening): the default (fd_solver/petsc_dmda.c)

@@ -347,11 +347,15 @@ def test_ranks_read_their_box():
     sub-box widened by the sub-voxel window and the face code's ring). Each read box holds under
     0.6 of the file's cells (a third of the body plus the halo: about 0.35 here); every body voxel
     of the file (read with nibabel from its NIfTI conversion, the whole-file reader) lies in some
-    rank's box, and rank 0's box holds its sub-box system as the PETSc log gives it. The solve
-    is the one the 1- to 3-rank comparison with the native solver above checked."""
+    rank's box, and rank 0's box holds its sub-box system as the PETSc log gives it. After the
+    solves each rank holds only its own box of the domain (under 0.6 of the domain's cells; the
+    boxes cover it), not the whole domain, and --crop head, found over those boxes, gives the
+    native field box. The solve is the one the 1- to 3-rank comparison with the native solver
+    above checked."""
     import re
     r = mpi(3, "solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
-            "--backend", "petsc", "--petsc-options", "-pc_type jacobi", "--max-iter", "3000", "--output", "box3")
+            "--crop", "head", "--backend", "petsc", "--petsc-options", "-pc_type jacobi", "--max-iter", "3000",
+            "--output", "box3")
     pat = re.compile(r"rank (\d) (read|took \(from its whole volume\)) cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x "
                      r"(\d+)\.\.(\d+) of the labels \(([\d.]+) MB")
     boxes = {}
@@ -385,6 +389,31 @@ def test_ranks_read_their_box():
         # the box may stop at the body's box (the domain's margin is air, not read) where the
         # sub-box reaches into the margin: at most the pads' margin short per side
         check(all(e + 2 * 3 >= s for e, s in zip(ext, sub)), f"rank 0's box {ext} holds its sub-box system {sub}")
+    # after the solves no rank holds the whole domain: each keeps the box of the domain its output
+    # system was built from (its own part of the grid and a halo), and the boxes tile the grid
+    held = {}
+    for m in re.finditer(r"rank (\d) holds cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x (\d+)\.\.(\d+) of the domain after the "
+                         r"solves \((\d+) of the grid's (\d+) cells", r.stderr):
+        q = [int(x) for x in m.groups()]
+        held[q[0]] = (q[1:7], q[7], q[8])
+    check(sorted(held) == [0, 1, 2], f"domain after the solves: one line per rank, got {sorted(held)}")
+    if sorted(held) == [0, 1, 2]:
+        dims = json.load(open("box3/results.json"))["input"]["domain"]["dims"]
+        grid = int(np.prod(dims))
+        cover = np.zeros(dims, dtype=bool)
+        for rank, (q, cells, total) in sorted(held.items()):
+            check(total == grid and cells == np.prod([q[1] - q[0] + 1, q[3] - q[2] + 1, q[5] - q[4] + 1]),
+                  f"rank {rank}: {cells} cells held of {total}, the domain has {grid}")
+            check(cells < 0.6 * grid, f"rank {rank} holds {cells / grid:.2f} of the domain's cells after the solves")
+            cover[q[0]:q[1] + 1, q[2]:q[3] + 1, q[4]:q[5] + 1] = True
+            print(f"rank {rank}: holds {cells / grid:.2f} of the domain's {grid} cells after the solves")
+        check(cover.all(), "the boxes held after the solves cover the domain")
+    # --crop head from the ranks' boxes: the native field box
+    vp("solve", "h2.vdb", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4", "--crop", "head",
+       "--output", "box_native")
+    fa, fb = (json.load(open(f"{d}/results.json"))["input"]["fields"] for d in ("box_native", "box3"))
+    check(fa["dims"] == fb["dims"] and np.allclose(fa["origin_mm"], fb["origin_mm"], rtol=0, atol=1e-9),
+          f"--crop head: field box {fb['dims']} at {fb['origin_mm']}, native {fa['dims']} at {fa['origin_mm']}")
 
 
 test_ranks_read_their_box()
