@@ -165,7 +165,7 @@ def test_memory_falls_with_ranks():
     """No rank holds the whole grid's system: on the 2 mm head (2.0 million cells in the solve),
     the largest rank's peak memory at 3 ranks, less the baseline (libraries, labels, domain and
     pads: a run that stops at an electrode off the body), is under 0.55 of the 1-rank run's
-    (measured 0.42; 0.46-0.51 while every rank built the whole system after the solves), and the
+    (measured 0.36, docs/scaling.md), and the
     system rank 0 builds after the solves (its own box and halo, logged with -v -v) holds under
     0.6 of the 1-rank run's cells (measured 0.40). A copy of the whole system per rank during the
     solves (about 160 MB here: faces, b, parts) would add about 0.2. The preconditioner is Jacobi,
