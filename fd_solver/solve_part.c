@@ -1,7 +1,8 @@
 /* The solve's label volume read box by box (solve_part.h): what is global (the domain's grid,
  * the pads' cells, the conducting box and its planes, from which the DMDA is split) is decided
  * by rank 0 and broadcast; every rank then holds only the box of the domain its sub-box system
- * is built from, read from the file by box (OpenVDB reads only the leaves that meet it). */
+ * is built from, read from the file by box (OpenVDB reads only the leaves that meet it), and
+ * after the solves the box of its own part of the grid, kept for the fields and metrics. */
 #include "solve_part.h"
 
 #include <stdio.h>

@@ -2,7 +2,8 @@
  * vp_solve_config.source, fd_solver/solve_part.c): rank 0, which holds the whole volume, places
  * the domain and the pads and finds the box of conducting cells and its planes (the DMDA's
  * split); every rank receives those and reads only the box of the domain its sub-box system
- * needs. Internal to fd_solver. */
+ * needs, and after the solves the box of its own part of the grid, which it keeps for the field
+ * and metric code (vp_solve_domain_view). Internal to fd_solver. */
 #ifndef VP_SOLVE_PART_H
 #define VP_SOLVE_PART_H
 
