@@ -1,8 +1,10 @@
 /* Preconditioned conjugate gradients (Hestenes & Stiefel 1952) on the fine level, with the
  * multigrid cycle (or Jacobi, for reference) as preconditioner. Storage after the memory budget:
- * x, r and q = A p in double (their updates decide the attainable residual), the search
- * direction p and the preconditioned residual z in float (z shares q's memory, which is dead
- * while z lives). Reductions in double. */
+ * x and r in double (their updates decide the attainable residual), the search direction p and
+ * the preconditioned residual z in float. No q = A p is stored: one pass computes p . A p, the
+ * next recomputes A p (the same doubles) while it updates x and r (vp_mg_cg_update), which
+ * moves as many bytes as storing q and reading it back and saves its 8 bytes per cell.
+ * Reductions in double. */
 #include <math.h>
 #include <stdlib.h>
 
@@ -65,10 +67,10 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
 {
     const vp_mg_level *L = &mg->lev[0];
     const size_t n = L->ncell;
-    double *q = vp_calloc_huge(n + 2, sizeof *q);
-    float *p = vp_calloc_huge(n + 2, sizeof *p), *z = (float *)q, *invd = NULL;
-    if (!q || !p) {
-        free(q);
+    float *z = vp_calloc_huge(n + 2, sizeof *z);
+    float *p = vp_calloc_huge(n + 2, sizeof *p), *invd = NULL;
+    if (!z || !p) {
+        free(z);
         free(p);
         return vp_error_set(VP_ERR_MEM, "solver: out of memory for CG vectors (%zu cells)", n);
     }
@@ -77,7 +79,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     if (!o->use_mg) {
         invd = calloc(n + 2, sizeof *invd);
         if (!invd) {
-            free(q), free(p);
+            free(z), free(p);
             return vp_error_set(VP_ERR_MEM, "solver: out of memory for CG vectors (%zu cells)", n);
         }
 #pragma omp parallel for schedule(dynamic, 16)
@@ -102,7 +104,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     for (size_t i = 0; i < n + 2; i++) p[i] = z[i];
     double relres = 1;
     for (int k = 1; k <= o->max_iter; k++) {
-        double pq = vp_mg_apply(L, p, q);
+        double pq = vp_mg_apply(L, p, NULL);
         /* both curvatures must be positive: p'Ap for the system, r'z for the preconditioner */
         if (!(pq > 0) || !(rz > 0) || !isfinite(rz)) {
             st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g, r'z = %g): the "
@@ -110,13 +112,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
             goto done;
         }
         const double alpha = rz / pq;
-        double rr = 0;
-#pragma omp parallel for reduction(+ : rr) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-        for (size_t i = 1; i <= n; i++) {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-            rr += r[i] * r[i];
-        }
+        const double rr = vp_mg_cg_update(L, p, alpha, x, r);
         relres = sqrt(rr) / bnorm;
         *it = k;
         *rel = relres;
@@ -131,7 +127,7 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     st = vp_error_set(VP_ERR_NUMERIC, "solver: no convergence: relative residual %.3e after %d CG iterations "
                       "(tolerance %.1e); raise --max-iter or check the conductivities", relres, o->max_iter, o->tol);
 done:
-    free(q);
+    free(z);
     free(p);
     free(invd);
     return st;

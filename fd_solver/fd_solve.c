@@ -369,7 +369,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         memset(&s->mg, 0, sizeof s->mg);
         s->mg.gamma = gamma;
         s->mg.lev[0] = *L;
-        s->mg.lev[0].z = NULL, s->mg.lev[0].b = NULL, s->mg.lev[0].w = NULL, s->mg.lev[0].z2 = NULL;
+        s->mg.lev[0].z = NULL, s->mg.lev[0].b = NULL;
         rc = vp_mg_setup(&s->mg, direct_max);
         if (rc) {
             vp_mg_free(&s->mg);
@@ -429,8 +429,8 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         st->solve_s = t_solve;
         st->cpu_setup_s = c_setup;
         st->cpu_solve_s = c_solve;
-        /* persistent: fine level + sigma + coarse levels; CG: x, r, q (double) and p (float) */
-        st->bytes = vp_mg_level_bytes(L, 0) + (n + 2) * (sizeof(float) + 3 * sizeof(double) + sizeof(float)) +
+        /* persistent: fine level + sigma + coarse levels; CG: x, r (double) and p, z (float) */
+        st->bytes = vp_mg_level_bytes(L, 0) + (n + 2) * (sizeof(float) + 2 * sizeof(double) + 2 * sizeof(float)) +
                     vp_mg_bytes(&s->mg);
         if (s->nfrac) st->bytes += s->nfrac * (sizeof *s->frac_key + sizeof *s->frac_val) + (L->nrow + 1) * sizeof *s->frow;
     }

@@ -11,9 +11,10 @@
 
 static void solve_level(vp_mg *mg, int l, const double *b, float *z);
 
-/* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
- * receives b . z from the last sweep, else is left as NaN */
-static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
+/* z ~ A_l^-1 b, one cycle from z = 0, or from the z given when warm (the W-cycle's second visit);
+ * *dot (when dot != NULL and there is a post-smoothing sweep) receives b . z from the last sweep,
+ * else is left as NaN */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, int warm, double *dot)
 {
     if (dot) *dot = NAN;
     vp_mg_level *L = &mg->lev[l];
@@ -28,12 +29,15 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     vp_mg_level *C = &mg->lev[l + 1];
     const int nu = l ? mg->nu_coarse : mg->nu;
     /* the last pre-smoothing sweep restricts its residual on the way (one pass over the level) */
-    if (nu > 1) vp_mg_smooth_from_zero(L, b, z);
+    if (nu > 1) {
+        if (warm) vp_mg_smooth(L, b, z, 1);
+        else vp_mg_smooth_from_zero(L, b, z);
+    }
     for (int s = 1; s < nu - 1; s++) vp_mg_smooth(L, b, z, 1);
     double t1 = vp_time_now();
-    if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1, C, C->b);
+    if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1 && !warm, C, C->b);
     else {
-        memset(z, 0, (L->ncell + 2) * sizeof *z);
+        if (!warm) memset(z, 0, (L->ncell + 2) * sizeof *z);
         vp_mg_restrict_residual(L, b, z, C, C->b);
     }
     double t2 = vp_time_now();
@@ -54,32 +58,25 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     L->t_prolong += t4 - t3;
 }
 
-/* gamma iterations of the cycle on level l (the coarsest is solved exactly once) */
+/* gamma iterations of the cycle on level l (the coarsest is solved exactly once). The second
+ * starts from the first's z: the sweeps and the coarse correction are affine in z, so this is the
+ * correction cycle on the residual b - A z added to z, without the residual's vector and pass. */
 static void solve_level(vp_mg *mg, int l, const double *b, float *z)
 {
-    vp_mg_level *L = &mg->lev[l];
-    cycle(mg, l, b, z, NULL);
+    cycle(mg, l, b, z, 0, NULL);
     if (l == mg->nlev - 1) return;
-    for (int v = 1; v < mg->gamma; v++) {
-        double t0 = vp_time_now();
-        vp_mg_residual(L, b, z, L->w);
-        L->t_restrict += vp_time_now() - t0;
-        cycle(mg, l, L->w, L->z2, NULL);
-        t0 = vp_time_now();
-        for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
-        L->t_prolong += vp_time_now() - t0;
-    }
+    for (int v = 1; v < mg->gamma; v++) cycle(mg, l, b, z, 1, NULL);
 }
 
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
 {
-    cycle(mg, 0, b, z, NULL);
+    cycle(mg, 0, b, z, 0, NULL);
 }
 
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
 {
     double d;
-    cycle(mg, 0, b, z, &d);
+    cycle(mg, 0, b, z, 0, &d);
     if (isnan(d)) { /* no post-smoothing: a separate pass */
         const size_t n = mg->lev[0].ncell;
         d = 0;

@@ -118,8 +118,17 @@ VP_MG_KERNEL static double apply_row(const vp_mg_level *L, const float *x, doubl
         int ns = vp_mg_row_segments(L, r, x, seg);
         for (int p = 0; p < ns; p++) {
             const vp_mg_seg *q = &seg[p];
-            double *yq = y + q->s;
             const long m = q->hi - q->lo;
+            if (!y) { /* x . A x only (CG's curvature; A p itself is recomputed by the update) */
+#pragma omp simd reduction(+ : xy)
+                for (long t = 0; t < m; t++) {
+                    double d, o;
+                    vp_mg_seg_cell(q, t, &d, &o);
+                    xy += (q->dg[t] >= 0 ? d * q->x[t] - o : 0.0) * q->x[t];
+                }
+                continue;
+            }
+            double *yq = y + q->s;
 #pragma omp simd reduction(+ : xy)
             for (long t = 0; t < m; t++) {
                 double d, o;
@@ -139,4 +148,39 @@ double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
 #pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
     for (size_t r = 0; r < L->nrow; r++) xy += apply_row(L, x, y, r);
     return xy;
+}
+
+/* x += alpha p, r -= alpha A p with A p recomputed exactly as vp_mg_apply computes it (the same
+ * expression, so the same doubles): CG keeps no q = A p vector (8 bytes per cell), and the
+ * recomputation reads g, dg and p (20 bytes) where storing q and reading it back moved 16. */
+VP_MG_KERNEL static double update_row(const vp_mg_level *L, const float *p, double alpha, double *x, double *rv,
+                                      size_t r)
+{
+    double rr = 0;
+    vp_mg_seg seg[9];
+    int ns = vp_mg_row_segments(L, r, p, seg);
+    for (int k = 0; k < ns; k++) {
+        const vp_mg_seg *q = &seg[k];
+        double *xq = x + q->s, *rq = rv + q->s;
+        const long m = q->hi - q->lo;
+#pragma omp simd reduction(+ : rr)
+        for (long t = 0; t < m; t++) {
+            double d, o;
+            vp_mg_seg_cell(q, t, &d, &o);
+            const double v = q->dg[t] >= 0 ? d * q->x[t] - o : 0.0;
+            xq[t] += alpha * q->x[t];
+            const double rn = rq[t] - alpha * v;
+            rq[t] = rn;
+            rr += rn * rn;
+        }
+    }
+    return rr;
+}
+
+double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r)
+{
+    double rr = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : rr) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t k = 0; k < L->nrow; k++) rr += update_row(L, p, alpha, x, r, k);
+    return rr;
 }

@@ -61,8 +61,6 @@ typedef struct {
     /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
     float *z;          /* correction */
     double *b;         /* right-hand side */
-    double *w;         /* residual for the second visit of a W-cycle */
-    float *z2;         /* correction of the second visit */
     /* per-level timers (s) */
     double t_smooth, t_restrict, t_prolong, t_direct;
     long n_visits;
@@ -241,8 +239,11 @@ static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, flo
             gzp * q->xzp[t];
 }
 
-/* y = A x on all stored cells (0 outside the solve); returns x . y. */
+/* y = A x on all stored cells (0 outside the solve); returns x . y. y = NULL: x . A x only. */
 double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
+/* CG's update x += alpha p, r -= alpha A p over all stored cells, A p recomputed as vp_mg_apply
+ * computes it (bit for bit); returns r . r after. */
+double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
