@@ -17,9 +17,11 @@
 #include "vp_mg.h"
 
 /* The half-sweep of one colour on row r (from_zero: z taken as 0 on entry, the other colour's
- * cells set to 0); with bz != NULL adds b . z of the row after the update. buf: max_span + 2. */
+ * cells set to 0); with bz != NULL adds b . z of the row after the update. The loops run over the
+ * cells of the colour only (stride 2: the compiler vectorises them with interleaved loads), so
+ * the update of the other colour is not computed and thrown away. */
 VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z, int colour, int from_zero,
-                       float *buf, double *bz)
+                       double *bz)
 {
     vp_mg_seg seg[9];
     const int ns = vp_mg_row_segments(L, r, z, seg);
@@ -33,31 +35,31 @@ VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double
         const long first = (q->lo - parity) & 1;
         if (from_zero) { /* the first colour sees zero neighbours: z = b / diag */
 #pragma omp simd
-            for (long t = 0; t < m; t++) {
+            for (long t = first; t < m; t += 2) {
                 float d = q->dg[t] + q->gx[t - 1] + q->gx[t] + q->gym[t] + q->gy[t] + q->gzm[t] + q->gz[t];
-                const int ok = (q->dg[t] >= 0) & (d > 0) & ((t & 1) == first);
+                const int ok = (q->dg[t] >= 0) & (d > 0);
                 const float v = (float)bq[t] / (ok ? d : 1.0f);
                 zq[t] = ok ? v : 0.0f;
             }
+#pragma omp simd
+            for (long t = 1 - first; t < m; t += 2) zq[t] = 0.0f;
             continue;
         }
-        /* the update is computed for every cell of a segment (one vectorised loop) and stored for
-         * one colour only: cheaper than a strided scalar loop */
+        /* (zq is q->x: the loop writes cells of one colour and reads only the other's) */
 #pragma omp simd
-        for (long t = 0; t < m; t++) {
+        for (long t = first; t < m; t += 2) {
             float d, o;
             vp_mg_seg_cell_f(q, t, &d, &o);
             const int ok = (q->dg[t] >= 0) & (d > 0);
             const float v = ((float)bq[t] + o) / (ok ? d : 1.0f); /* no division by 0 to guard */
-            buf[t] = ok ? v : 0.0f;
+            zq[t] = ok ? v : 0.0f;
         }
         if (bz) {
             double acc = 0;
 #pragma omp simd reduction(+ : acc)
-            for (long t = 0; t < m; t++) acc += bq[t] * (double)((t & 1) == first ? buf[t] : q->x[t]);
+            for (long t = 0; t < m; t++) acc += bq[t] * (double)zq[t];
             *bz += acc;
         }
-        for (long t = first; t < m; t += 2) zq[t] = buf[t];
     }
 }
 
@@ -94,7 +96,6 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
     double bz = 0;
 #pragma omp parallel if (par) reduction(+ : bz)
     {
-        float *buf = malloc(((size_t)L->max_span + 2) * sizeof *buf);
         double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
         if (w->Cp) { /* phase 0 */
 #pragma omp for schedule(dynamic, 16)
@@ -111,7 +112,7 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
             const size_t blk = q / (2 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
             const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
             if ((q / n1) & 1 && k == k0) continue;
-            row_update(L, q % n1 + n1 * k, b, z, c0, w->from_zero, buf, NULL);
+            row_update(L, q % n1 + n1 * k, b, z, c0, w->from_zero, NULL);
         }
         /* phase 2: the wavefront, the first colour one plane ahead of the second */
 #pragma omp for schedule(dynamic, 1)
@@ -120,8 +121,8 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
             const size_t r0 = k0 * n1, r1 = k1 * n1;
             for (size_t s = r0; s < r1; s++) {
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
-                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, buf, NULL);
-                row_update(L, s, b, z, 1 - c0, 0, buf, w->dot ? &bz : NULL);
+                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
+                row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
                 if (!w->C || s < r0 + n1) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
                  * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
@@ -139,7 +140,6 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
                 vp_mg_restrict_row(L, b, z, w->C, q % nc1 + nc1 * K, w->bc, res);
             }
         }
-        free(buf);
         free(res);
     }
     return bz;
