@@ -21,10 +21,11 @@
  *   first sweep from z = 0             read g, dg, b; write z                             28
  *   + restriction (last sweep before)  write bc                                      + 8 Nc
  *   + prolongation (first sweep after) read zc                                       + 4 Nc
- *   W-cycle second visit               residual: read g, dg, b, z; write w (double)       36
- *                                      z += z2: read z, z2; write z                       12
- *   CG iteration (fine level)          A p: read g, dg, p; write q (double)               28
- *                                      x += a p, r -= a q, r.r: read x, p, r, q; write x, r 44
+ *   W-cycle second visit               the same passes from the first visit's z: its first
+ *                                      sweep reads z                                  + 4
+ *   CG iteration (fine level)          p . A p: read g, dg, p                             20
+ *                                      x += a p, r -= a A p (A p recomputed), r.r:
+ *                                        read g, dg, p, x, r; write x, r                  52
  *                                      p = z + beta p: read z, p; write p                 12
  * A visit of a level with nu >= 1 sweeps moves 28 + 32 (nu - 1) before and 32 nu after the
  * coarse correction, + 12 Nc. The fine level's CG time is the solve time less the levels'
@@ -125,8 +126,10 @@ int main(int argc, char **argv)
         }
         if (one.solve_s < st.solve_s) st = one, memcpy(timers, mg->lev, sizeof timers);
     }
-    printf("# %s: %zu active voxels, %d levels, %d CG iterations, solve %.3f s wall (fastest of %d)\n", spec,
-           st.n_active, mg->nlev, st.iterations, st.solve_s, reps);
+    printf("# %s: %zu active voxels, %d levels, %d CG iterations, solve %.3f s wall (fastest of %d), %.3f s CPU (all "
+           "threads), %.1f B per active voxel, true relative residual %.2e\n",
+           spec, st.n_active, mg->nlev, st.iterations, st.solve_s, reps, st.cpu_solve_s,
+           (double)st.bytes / (double)st.n_active, st.true_rel_residual);
     printf("%-5s %10s %7s %10s %9s %8s %8s %8s\n", "level", "cells", "visits", "B/cell/vis", "GB", "s", "GB/s",
            "of_triad");
     double t_levels = 0, gb_all = 0;
@@ -145,7 +148,7 @@ int main(int argc, char **argv)
         const double second = l ? visits / mg->gamma * (mg->gamma - 1) : 0; /* W-cycle second visits */
         double bytes = visits * (nu ? (28 + 32.0 * (nu - 1) + 32.0 * nu) * nf + 12 * nc /* sweeps, transfers */
                                     : 28 * nf + 8 * nc + 12 * nf + 4 * nc); /* (nu = 0: passes of their own) */
-        bytes += second * (36 + 12) * nf;                                               /* second visit */
+        bytes += second * 4 * nf; /* second visit: its first sweep reads z */
         const double gb = bytes * 1e-9;
         gb_all += gb;
         printf("%-5d %10.0f %7ld %10.1f %9.2f %8.3f %8.2f %8.2f\n", l, nf, L->n_visits, bytes / (visits * nf), gb, t,
@@ -154,7 +157,7 @@ int main(int argc, char **argv)
     const double nf = (double)timers[0].ncell, its = st.iterations;
     const double t_cg = st.solve_s - t_levels;
     /* the initial z and p = z, and per iteration A p, the updates, p = z + beta p (none after the last) */
-    const double cg_gb = (its * (28 + 44) + (its - 1) * 12) * nf * 1e-9;
+    const double cg_gb = (its * (20 + 52) + (its - 1) * 12) * nf * 1e-9;
     gb_all += cg_gb;
     printf("%-5s %10.0f %7.0f %10.1f %9.2f %8.3f %8.2f %8.2f\n", "CG", nf, its, 84.0, cg_gb, t_cg, cg_gb / t_cg,
            cg_gb / t_cg / bw);
