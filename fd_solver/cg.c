@@ -1,9 +1,10 @@
 /* Preconditioned conjugate gradients (Hestenes & Stiefel 1952) on the fine level, with the
  * multigrid cycle (or Jacobi, for reference) as preconditioner. Storage after the memory budget:
  * x and r in double (their updates decide the attainable residual), the search direction p and
- * the preconditioned residual z in float. No q = A p is stored: one pass computes p . A p, the
- * next recomputes A p (the same doubles) while it updates x and r (vp_mg_cg_update), which
- * moves as many bytes as storing q and reading it back and saves its 8 bytes per cell.
+ * the preconditioned residual z in float. No q = A p is stored: one pass computes p . A p from
+ * the faces (vp_mg_energy), the next computes A p in double while it updates x and r
+ * (vp_mg_cg_update), which moves as many bytes as storing q and reading it back and saves its 8
+ * bytes per cell.
  * Reductions in double. */
 #include <math.h>
 #include <stdlib.h>
@@ -104,7 +105,8 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     for (size_t i = 0; i < n + 2; i++) p[i] = z[i];
     double relres = 1;
     for (int k = 1; k <= o->max_iter; k++) {
-        double pq = vp_mg_apply(L, p, NULL);
+        /* (p . A p only sets the step: its float terms perturb alpha as little as p's own rounding) */
+        double pq = vp_mg_energy(L, p);
         /* both curvatures must be positive: p'Ap for the system, r'z for the preconditioner */
         if (!(pq > 0) || !(rz > 0) || !isfinite(rz)) {
             st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g, r'z = %g): the "

@@ -110,49 +110,38 @@ int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg
     return (int)ns;
 }
 
-VP_MG_KERNEL static double apply_row(const vp_mg_level *L, const float *x, double *y, size_t r)
+/* x . A x as the sum over faces of g (x_i - x_j)^2 plus dg x^2: every term is positive, so single
+ * precision per cell loses nothing to cancellation (A x itself cancels: diag x_c against its
+ * neighbours), and each cell visits only its three + faces. */
+VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size_t r)
 {
-    double xy = 0;
-    {
-        vp_mg_seg seg[9];
-        int ns = vp_mg_row_segments(L, r, x, seg);
-        for (int p = 0; p < ns; p++) {
-            const vp_mg_seg *q = &seg[p];
-            const long m = q->hi - q->lo;
-            if (!y) { /* x . A x only (CG's curvature; A p itself is recomputed by the update) */
-#pragma omp simd reduction(+ : xy)
-                for (long t = 0; t < m; t++) {
-                    double d, o;
-                    vp_mg_seg_cell(q, t, &d, &o);
-                    xy += (q->dg[t] >= 0 ? d * q->x[t] - o : 0.0) * q->x[t];
-                }
-                continue;
-            }
-            double *yq = y + q->s;
-#pragma omp simd reduction(+ : xy)
-            for (long t = 0; t < m; t++) {
-                double d, o;
-                vp_mg_seg_cell(q, t, &d, &o);
-                double v = q->dg[t] >= 0 ? d * q->x[t] - o : 0.0;
-                yq[t] = v;
-                xy += v * q->x[t];
-            }
+    double e = 0;
+    vp_mg_seg seg[9];
+    int ns = vp_mg_row_segments(L, r, x, seg);
+    for (int p = 0; p < ns; p++) {
+        const vp_mg_seg *q = &seg[p];
+        const long m = q->hi - q->lo;
+#pragma omp simd reduction(+ : e)
+        for (long t = 0; t < m; t++) {
+            const float xc = q->x[t], dx = xc - q->x[t + 1], dy = xc - q->xyp[t], dz = xc - q->xzp[t];
+            const float c = q->dg[t] >= 0 ? q->dg[t] * xc * xc : 0.0f;
+            e += (double)(c + q->gx[t] * dx * dx + q->gy[t] * dy * dy + q->gz[t] * dz * dz);
         }
     }
-    return xy;
+    return e;
 }
 
-double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
+double vp_mg_energy(const vp_mg_level *L, const float *x)
 {
-    double xy = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) xy += apply_row(L, x, y, r);
-    return xy;
+    double e = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : e) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) e += energy_row(L, x, r);
+    return e;
 }
 
-/* x += alpha p, r -= alpha A p with A p recomputed exactly as vp_mg_apply computes it (the same
- * expression, so the same doubles): CG keeps no q = A p vector (8 bytes per cell), and the
- * recomputation reads g, dg and p (20 bytes) where storing q and reading it back moved 16. */
+/* x += alpha p, r -= alpha A p with A p computed here, in double (the recursive residual must
+ * follow the true one to the tolerance): CG keeps no q = A p vector (8 bytes per cell), and this
+ * pass reads g, dg and p (20 bytes) where storing q and reading it back moved 16. */
 VP_MG_KERNEL static double update_row(const vp_mg_level *L, const float *p, double alpha, double *x, double *rv,
                                       size_t r)
 {

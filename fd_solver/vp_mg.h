@@ -239,10 +239,11 @@ static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, flo
             gzp * q->xzp[t];
 }
 
-/* y = A x on all stored cells (0 outside the solve); returns x . y. y = NULL: x . A x only. */
-double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
-/* CG's update x += alpha p, r -= alpha A p over all stored cells, A p recomputed as vp_mg_apply
- * computes it (bit for bit); returns r . r after. */
+/* x . A x from the faces (sum of g (x_i - x_j)^2 and dg x^2, float per cell, double sum); x must
+ * be 0 outside the solve. */
+double vp_mg_energy(const vp_mg_level *L, const float *x);
+/* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
+ * solve); returns r . r after. */
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
