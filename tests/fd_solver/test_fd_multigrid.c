@@ -2,7 +2,8 @@
  * skin 0.0002, skull 0.01, CSF 2, brain 0.3 S/m): CG converges to 1e-8 in a bounded number of
  * iterations that hardly changes with resolution; the preconditioner is symmetric and positive
  * (x'My = y'Mx) as CG requires; multigrid and Jacobi-CG agree on the solution; the smoother and
- * residual kernels (float arithmetic, segment loops) match a plain double-precision reference. */
+ * residual kernels (float arithmetic, segment loops) and CG's curvature and update kernels match a
+ * plain double-precision reference. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -174,6 +175,49 @@ static void check_kernels(const vp_mg_level *L)
     free(b), free(w), free(z), free(zr);
 }
 
+/* CG's kernels on level l: p . A p from the faces (float terms) and the update x += alpha p,
+ * r -= alpha A p (A p in double) against the double reference */
+static void check_cg_kernels(const vp_mg_level *L)
+{
+    const size_t m = L->ncell + 2;
+    double *x = calloc(m, sizeof *x), *r = calloc(m, sizeof *r), *x0 = calloc(m, sizeof *x0), *r0 = calloc(m, sizeof *r0);
+    float *p = calloc(m, sizeof *p);
+    srand(17);
+    for (size_t c = 1; c + 1 < m; c++)
+        if (L->dg[c] >= 0) {
+            /* a smooth field plus noise: A p cancels strongly, as in CG's late iterations */
+            p[c] = (float)(1.0 + 1e-3 * (rand() / (double)RAND_MAX - 0.5));
+            x[c] = x0[c] = rand() / (double)RAND_MAX;
+            r[c] = r0[c] = 1e-3 * (rand() / (double)RAND_MAX - 0.5);
+        }
+    const double alpha = 0.37;
+    const double e = vp_mg_energy(L, p), rr = vp_mg_cg_update(L, p, alpha, x, r);
+    double eref = 0, rrref = 0, xerr = 0, rerr = 0, apmax = 0;
+    for (int k = 0; k < L->n[2]; k++)
+        for (int j = 0; j < L->n[1]; j++)
+            for (int i = 0; i < L->n[0]; i++) {
+                size_t c = vp_mg_level_index(L, i, j, k);
+                if (!c) continue;
+                double d, o;
+                ref_cell(L, p, i, j, k, &d, &o);
+                const double ap = L->dg[c] >= 0 ? d * p[c] - o : 0.0, rn = r0[c] - alpha * ap;
+                eref += ap * p[c];
+                rrref += rn * rn;
+                apmax = fmax(apmax, fabs(ap));
+                xerr = fmax(xerr, fabs(x[c] - (x0[c] + alpha * p[c])));
+                rerr = fmax(rerr, fabs(r[c] - rn));
+            }
+    fprintf(stderr, "p.Ap from the faces %.12g, reference %.12g; update: max |dx| %.3g, max |dr| %.3g of max |Ap| %.3g\n",
+            e, eref, xerr, rerr, apmax);
+    VP_CHECK(eref > 0);
+    VP_CHECK_REL(e, eref, 1e-6);
+    VP_CHECK(xerr <= 1e-15);
+    /* the recursive residual must follow the true one: A p to double rounding of its terms */
+    VP_CHECK(rerr <= 1e-12 * apmax);
+    VP_CHECK_REL(rr, rrref, 1e-10);
+    free(x), free(r), free(x0), free(r0), free(p);
+}
+
 static void check_all_kernels(int n)
 {
     float *sig;
@@ -183,6 +227,7 @@ static void check_all_kernels(int n)
     double *phi = malloc((size_t)n * n * n * sizeof *phi);
     VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
     for (int l = 0; l < 2 && l < s->mg.nlev; l++) check_kernels(&s->mg.lev[l]);
+    check_cg_kernels(&s->mg.lev[0]);
     /* the fused r.z of the cycle's last sweep against the unfused cycle and an explicit dot */
     const size_t m = s->mg.lev[0].ncell + 2;
     double *r = calloc(m, sizeof *r);
