@@ -369,7 +369,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         memset(&s->mg, 0, sizeof s->mg);
         s->mg.gamma = gamma;
         s->mg.lev[0] = *L;
-        s->mg.lev[0].z = NULL, s->mg.lev[0].b = NULL;
+        s->mg.lev[0].z = NULL, s->mg.lev[0].b = NULL, s->mg.lev[0].z2 = NULL;
         rc = vp_mg_setup(&s->mg, direct_max);
         if (rc) {
             vp_mg_free(&s->mg);

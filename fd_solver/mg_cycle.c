@@ -9,12 +9,11 @@
 #include "vp_log.h"
 #include "vp_mg.h"
 
-static void solve_level(vp_mg *mg, int l, const double *b, float *z);
+static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
-/* z ~ A_l^-1 b, one cycle from z = 0, or from the z given when warm (the W-cycle's second visit);
- * *dot (when dot != NULL and there is a post-smoothing sweep) receives b . z from the last sweep,
- * else is left as NaN */
-static void cycle(vp_mg *mg, int l, const double *b, float *z, int warm, double *dot)
+/* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
+ * receives b . z from the last sweep, else is left as NaN */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
 {
     if (dot) *dot = NAN;
     vp_mg_level *L = &mg->lev[l];
@@ -29,15 +28,12 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, int warm, double 
     vp_mg_level *C = &mg->lev[l + 1];
     const int nu = l ? mg->nu_coarse : mg->nu;
     /* the last pre-smoothing sweep restricts its residual on the way (one pass over the level) */
-    if (nu > 1) {
-        if (warm) vp_mg_smooth(L, b, z, 1);
-        else vp_mg_smooth_from_zero(L, b, z);
-    }
+    if (nu > 1) vp_mg_smooth_from_zero(L, b, z);
     for (int s = 1; s < nu - 1; s++) vp_mg_smooth(L, b, z, 1);
     double t1 = vp_time_now();
-    if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1 && !warm, C, C->b);
+    if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1, C, C->b);
     else {
-        if (!warm) memset(z, 0, (L->ncell + 2) * sizeof *z);
+        memset(z, 0, (L->ncell + 2) * sizeof *z);
         vp_mg_restrict_residual(L, b, z, C, C->b);
     }
     double t2 = vp_time_now();
@@ -58,25 +54,39 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, int warm, double 
     L->t_prolong += t4 - t3;
 }
 
-/* gamma iterations of the cycle on level l (the coarsest is solved exactly once). The second
- * starts from the first's z: the sweeps and the coarse correction are affine in z, so this is the
- * correction cycle on the residual b - A z added to z, without the residual's vector and pass. */
-static void solve_level(vp_mg *mg, int l, const double *b, float *z)
+/* gamma iterations of the cycle on level l (the coarsest is solved exactly once). Each further
+ * one solves for a correction z2 from the residual, which overwrites b: the caller's b is the
+ * level's own (the restriction rewrites it on every visit), so no residual vector is kept. The
+ * correction form matters: a cycle started from the first one's z in place (affine, so the same
+ * in exact arithmetic) computes the small update at the float precision of z itself, and took the
+ * 1 mm head from 21 to 25 CG iterations to 1e-10. */
+static void solve_level(vp_mg *mg, int l, double *b, float *z)
 {
-    cycle(mg, l, b, z, 0, NULL);
+    vp_mg_level *L = &mg->lev[l];
+    cycle(mg, l, b, z, NULL);
     if (l == mg->nlev - 1) return;
-    for (int v = 1; v < mg->gamma; v++) cycle(mg, l, b, z, 1, NULL);
+    const float *last = z; /* b - A z = (b - A z_before) - A (last correction) */
+    for (int v = 1; v < mg->gamma; v++) {
+        double t0 = vp_time_now();
+        vp_mg_residual(L, b, last, b);
+        L->t_restrict += vp_time_now() - t0;
+        cycle(mg, l, b, L->z2, NULL);
+        t0 = vp_time_now();
+        for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
+        L->t_prolong += vp_time_now() - t0;
+        last = L->z2;
+    }
 }
 
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
 {
-    cycle(mg, 0, b, z, 0, NULL);
+    cycle(mg, 0, b, z, NULL);
 }
 
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
 {
     double d;
-    cycle(mg, 0, b, z, 0, &d);
+    cycle(mg, 0, b, z, &d);
     if (isnan(d)) { /* no post-smoothing: a separate pass */
         const size_t n = mg->lev[0].ncell;
         d = 0;

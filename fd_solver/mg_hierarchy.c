@@ -20,7 +20,8 @@ vp_status vp_mg_setup(vp_mg *mg, int direct_max)
         mg->nlev++;
         C->z = vp_calloc_huge(C->ncell + 2, sizeof *C->z);
         C->b = vp_calloc_huge(C->ncell + 2, sizeof *C->b);
-        if (!C->z || !C->b)
+        if (mg->gamma > 1) C->z2 = vp_calloc_huge(C->ncell + 2, sizeof *C->z2);
+        if (!C->z || !C->b || (mg->gamma > 1 && !C->z2))
             return vp_error_set(VP_ERR_MEM, "solver: out of memory for multigrid vectors");
     }
     vp_mg_level *Lc = &mg->lev[mg->nlev - 1];

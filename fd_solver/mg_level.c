@@ -51,6 +51,7 @@ void vp_mg_level_free(vp_mg_level *L)
     free(L->seg_nb);
     free(L->z);
     free(L->b);
+    free(L->z2);
     memset(L, 0, sizeof *L);
 }
 
@@ -81,7 +82,7 @@ void vp_mg_level_ijk(const vp_mg_level *L, size_t s, int ijk[3])
 size_t vp_mg_level_bytes(const vp_mg_level *L, int with_vectors)
 {
     size_t per = 4 * sizeof(float);
-    if (with_vectors) per += sizeof(float) + sizeof(double);
+    if (with_vectors) per += sizeof(float) + sizeof(double) + (L->z2 ? sizeof(float) : 0);
     /* the row table and the segment tables (a few segments per row) */
     const size_t nseg = L->seg_off ? L->seg_off[L->nrow] : 0;
     return (L->ncell + 2) * per + (L->nrow + 1) * (sizeof(size_t) + sizeof(int32_t) + sizeof(uint32_t)) +

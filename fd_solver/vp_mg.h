@@ -60,7 +60,8 @@ typedef struct {
     size_t n_active;   /* cells with dg >= 0 */
     /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
     float *z;          /* correction */
-    double *b;         /* right-hand side */
+    double *b;         /* right-hand side (overwritten by the residual for a W-cycle's second visit) */
+    float *z2;         /* correction of the second visit */
     /* per-level timers (s) */
     double t_smooth, t_restrict, t_prolong, t_direct;
     long n_visits;
@@ -261,7 +262,7 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
  * vp_mg_prolong_add followed by vp_mg_smooth(_dot)(L, b, z, 0), bit for bit. */
 double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
                             double scale, int dot);
-/* w = b - A z. */
+/* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
 /* Transfers (mg_transfer.c) -------------------------------------------------------------- */
