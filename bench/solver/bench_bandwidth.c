@@ -21,8 +21,8 @@
  *   first sweep from z = 0             read g, dg, b; write z                             28
  *   + restriction (last sweep before)  write bc                                      + 8 Nc
  *   + prolongation (first sweep after) read zc                                       + 4 Nc
- *   W-cycle second visit               the same passes from the first visit's z: its first
- *                                      sweep reads z                                  + 4
+ *   W-cycle second visit               residual into b: read g, dg, b, z; write b          36
+ *                                      z += z2: read z, z2; write z                       12
  *   CG iteration (fine level)          p . A p: read g, dg, p                             20
  *                                      x += a p, r -= a A p (A p recomputed), r.r:
  *                                        read g, dg, p, x, r; write x, r                  52
@@ -148,7 +148,7 @@ int main(int argc, char **argv)
         const double second = l ? visits / mg->gamma * (mg->gamma - 1) : 0; /* W-cycle second visits */
         double bytes = visits * (nu ? (28 + 32.0 * (nu - 1) + 32.0 * nu) * nf + 12 * nc /* sweeps, transfers */
                                     : 28 * nf + 8 * nc + 12 * nf + 4 * nc); /* (nu = 0: passes of their own) */
-        bytes += second * 4 * nf; /* second visit: its first sweep reads z */
+        bytes += second * (36 + 12) * nf; /* second visit: residual, z += z2 */
         const double gb = bytes * 1e-9;
         gb_all += gb;
         printf("%-5d %10.0f %7ld %10.1f %9.2f %8.3f %8.2f %8.2f\n", l, nf, L->n_visits, bytes / (visits * nf), gb, t,
