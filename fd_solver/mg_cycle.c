@@ -9,7 +9,7 @@
 #include "vp_log.h"
 #include "vp_mg.h"
 
-static void solve_level(vp_mg *mg, int l, const double *b, float *z);
+static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
 /* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
  * receives b . z from the last sweep, else is left as NaN */
@@ -54,20 +54,27 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     L->t_prolong += t4 - t3;
 }
 
-/* gamma iterations of the cycle on level l (the coarsest is solved exactly once) */
-static void solve_level(vp_mg *mg, int l, const double *b, float *z)
+/* gamma iterations of the cycle on level l (the coarsest is solved exactly once). Each further
+ * one solves for a correction z2 from the residual, which overwrites b: the caller's b is the
+ * level's own (the restriction rewrites it on every visit), so no residual vector is kept. The
+ * correction form matters: a cycle started from the first one's z in place (affine, so the same
+ * in exact arithmetic) computes the small update at the float precision of z itself, and took the
+ * 1 mm head from 21 to 25 CG iterations to 1e-10. */
+static void solve_level(vp_mg *mg, int l, double *b, float *z)
 {
     vp_mg_level *L = &mg->lev[l];
     cycle(mg, l, b, z, NULL);
     if (l == mg->nlev - 1) return;
+    const float *last = z; /* b - A z = (b - A z_before) - A (last correction) */
     for (int v = 1; v < mg->gamma; v++) {
         double t0 = vp_time_now();
-        vp_mg_residual(L, b, z, L->w);
+        vp_mg_residual(L, b, last, b);
         L->t_restrict += vp_time_now() - t0;
-        cycle(mg, l, L->w, L->z2, NULL);
+        cycle(mg, l, b, L->z2, NULL);
         t0 = vp_time_now();
         for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
         L->t_prolong += vp_time_now() - t0;
+        last = L->z2;
     }
 }
 

@@ -110,33 +110,66 @@ int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg
     return (int)ns;
 }
 
-VP_MG_KERNEL static double apply_row(const vp_mg_level *L, const float *x, double *y, size_t r)
+/* x . A x as the sum over faces of g (x_i - x_j)^2 plus dg x^2: every term is positive, so single
+ * precision per cell loses nothing to cancellation (A x itself cancels: diag x_c against its
+ * neighbours), and each cell visits only its three + faces. */
+VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size_t r)
 {
-    double xy = 0;
-    {
-        vp_mg_seg seg[9];
-        int ns = vp_mg_row_segments(L, r, x, seg);
-        for (int p = 0; p < ns; p++) {
-            const vp_mg_seg *q = &seg[p];
-            double *yq = y + q->s;
-            const long m = q->hi - q->lo;
-#pragma omp simd reduction(+ : xy)
-            for (long t = 0; t < m; t++) {
-                double d, o;
-                vp_mg_seg_cell(q, t, &d, &o);
-                double v = q->dg[t] >= 0 ? d * q->x[t] - o : 0.0;
-                yq[t] = v;
-                xy += v * q->x[t];
-            }
+    double e = 0;
+    vp_mg_seg seg[9];
+    int ns = vp_mg_row_segments(L, r, x, seg);
+    for (int p = 0; p < ns; p++) {
+        const vp_mg_seg *q = &seg[p];
+        const long m = q->hi - q->lo;
+#pragma omp simd reduction(+ : e)
+        for (long t = 0; t < m; t++) {
+            const float xc = q->x[t], dx = xc - q->x[t + 1], dy = xc - q->xyp[t], dz = xc - q->xzp[t];
+            const float c = q->dg[t] >= 0 ? q->dg[t] * xc * xc : 0.0f;
+            e += (double)(c + q->gx[t] * dx * dx + q->gy[t] * dy * dy + q->gz[t] * dz * dz);
         }
     }
-    return xy;
+    return e;
 }
 
-double vp_mg_apply(const vp_mg_level *L, const float *x, double *y)
+double vp_mg_energy(const vp_mg_level *L, const float *x)
 {
-    double xy = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(+ : xy) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) xy += apply_row(L, x, y, r);
-    return xy;
+    double e = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : e) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) e += energy_row(L, x, r);
+    return e;
+}
+
+/* x += alpha p, r -= alpha A p with A p computed here, in double (the recursive residual must
+ * follow the true one to the tolerance): CG keeps no q = A p vector (8 bytes per cell), and this
+ * pass reads g, dg and p (20 bytes) where storing q and reading it back moved 16. */
+VP_MG_KERNEL static double update_row(const vp_mg_level *L, const float *p, double alpha, double *x, double *rv,
+                                      size_t r)
+{
+    double rr = 0;
+    vp_mg_seg seg[9];
+    int ns = vp_mg_row_segments(L, r, p, seg);
+    for (int k = 0; k < ns; k++) {
+        const vp_mg_seg *q = &seg[k];
+        double *xq = x + q->s, *rq = rv + q->s;
+        const long m = q->hi - q->lo;
+#pragma omp simd reduction(+ : rr)
+        for (long t = 0; t < m; t++) {
+            double d, o;
+            vp_mg_seg_cell(q, t, &d, &o);
+            const double v = q->dg[t] >= 0 ? d * q->x[t] - o : 0.0;
+            xq[t] += alpha * q->x[t];
+            const double rn = rq[t] - alpha * v;
+            rq[t] = rn;
+            rr += rn * rn;
+        }
+    }
+    return rr;
+}
+
+double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r)
+{
+    double rr = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : rr) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t k = 0; k < L->nrow; k++) rr += update_row(L, p, alpha, x, r, k);
+    return rr;
 }

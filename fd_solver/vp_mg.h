@@ -60,8 +60,7 @@ typedef struct {
     size_t n_active;   /* cells with dg >= 0 */
     /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
     float *z;          /* correction */
-    double *b;         /* right-hand side */
-    double *w;         /* residual for the second visit of a W-cycle */
+    double *b;         /* right-hand side (overwritten by the residual for a W-cycle's second visit) */
     float *z2;         /* correction of the second visit */
     /* per-level timers (s) */
     double t_smooth, t_restrict, t_prolong, t_direct;
@@ -241,8 +240,12 @@ static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, flo
             gzp * q->xzp[t];
 }
 
-/* y = A x on all stored cells (0 outside the solve); returns x . y. */
-double vp_mg_apply(const vp_mg_level *L, const float *x, double *y);
+/* x . A x from the faces (sum of g (x_i - x_j)^2 and dg x^2, float per cell, double sum); x must
+ * be 0 outside the solve. */
+double vp_mg_energy(const vp_mg_level *L, const float *x);
+/* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
+ * solve); returns r . r after. */
+double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
@@ -259,7 +262,7 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
  * vp_mg_prolong_add followed by vp_mg_smooth(_dot)(L, b, z, 0), bit for bit. */
 double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
                             double scale, int dot);
-/* w = b - A z. */
+/* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
 /* Transfers (mg_transfer.c) -------------------------------------------------------------- */
