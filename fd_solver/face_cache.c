@@ -86,8 +86,7 @@ typedef struct { /* one thread's records while building */
     size_t nrec, caprec;
     vp_geom_piece *piece, *w;
     size_t npiece, cappiece, nw, capw;
-    uint64_t *side;  /* build_row's side signatures and inner marks of 3 rows (row_side, row_inner) */
-    uint8_t *inner;
+    uint64_t *side;  /* build_row's side signatures of 3 rows (row_side) */
     int fail;
 } pool;
 
@@ -173,11 +172,11 @@ void vp_face_cache_free(vp_face_cache *c)
 
 /* Most faces lie deep inside one tissue, and composing them (the fields of every level set
  * allocated near them, the eight cells around them) costs most of the build: a face whose two
- * cells are inner (the cell and its six neighbours in the domain, of one conducting tissue) and
- * have the same side signature (bit bit[f] + l: field f's value above its level l, the test of
- * vp_geometry_crosses) crosses no level and touches no other tissue, so vp_fg_own gives it the
- * cell's tissue whole, uncut, and vp_fg_receive no direction: F_ONE, decided from two row scans
- * without composing. The rest are composed as before. bit[0] < 0: more levels than a signature
+ * cells have the same side signature (bit bit[f] + l: field f's value above its level l, the
+ * test of vp_geometry_crosses) and which is plain (plain_face: one conducting tissue in both
+ * cells, a conducting ring of equal pairs) crosses no level and is cut by nothing, so vp_fg_own
+ * gives it the cell's tissue whole, uncut, and vp_fg_receive no direction: F_ONE, decided from
+ * a row scan and the labels without composing. The rest are composed as before. bit[0] < 0: more levels than a signature
  * holds (then every face is composed). */
 typedef struct {
     int bit[VP_GEOM_MAX_FIELDS];
@@ -262,21 +261,27 @@ static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, i
     }
 }
 
-/* 1 where domain cell (a + x, j, k), x < n, is inner: it and its six neighbours lie in the domain
- * and hold one conducting tissue (not 0). */
-static void row_inner(const vp_domain *d, const float *sig, int a, int n, int j, int k, uint8_t *out)
+/* 1 where the face from domain cell c = (i,j,k) along axis has the same conducting tissue in
+ * both cells and an equal pair in each of the four directions of its ring (the cells beside c and
+ * beside c + e_axis, one tangential step over; all in the domain and conducting): vp_fg_own then
+ * finds it uncut, and vp_fg_receive finds no surface to take and no interface to receive from. */
+static int plain_face(const vp_face_geom *m, int i, int j, int k, int axis)
 {
+    const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
-    memset(out, 0, (size_t)n);
-    if (j < 1 || k < 1 || j >= g->ny - 1 || k >= g->nz - 1) return;
-    const uint16_t *l0 = d->labels + vp_grid_index(g, 0, j, k);
-    const uint16_t *ym = l0 - g->nx, *yp = l0 + g->nx, *zm = l0 - (size_t)g->nx * g->ny, *zp = l0 + (size_t)g->nx * g->ny;
-    const int lo = a > 1 ? a : 1, hi = a + n < g->nx - 1 ? a + n : g->nx - 1;
-    for (int i = lo; i < hi; i++) {
-        const uint16_t t = l0[i];
-        out[i - a] = (uint8_t)((t == l0[i - 1]) & (t == l0[i + 1]) & (t == ym[i]) & (t == yp[i]) & (t == zm[i]) & (t == zp[i]));
+    const int c[3] = {i, j, k}, dims[3] = {g->nx, g->ny, g->nz};
+    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
+    if (c[axis] + 1 >= dims[axis]) return 0;
+    const size_t x = vp_grid_index(g, i, j, k), sa = stride[axis];
+    const uint16_t *lab = d->labels;
+    if (lab[x] != lab[x + sa]) return 0;
+    for (int q = 0; q < 4; q++) {
+        const int t = vp_fg_dir_axis(axis, q), s = vp_fg_dir_step(q);
+        if (c[t] + s < 0 || c[t] + s >= dims[t]) return 0;
+        const size_t e = s > 0 ? x + stride[t] : x - stride[t];
+        if (lab[e] != lab[e + sa] || !vp_fg_conducts(m, lab[e])) return 0;
     }
-    for (int i = lo; i < hi; i++) out[i - a] &= (uint8_t)(l0[i] != 0 && conducts(sig, l0[i]));
+    return 1;
 }
 
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
@@ -297,11 +302,7 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
     /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
     const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
     uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
-    uint8_t *inner[3] = {p->inner, p->inner + g->nx + 1, p->inner + 2 * ((size_t)g->nx + 1)};
     if (scan) {
-        row_inner(d, sig, a, n, j, k, inner[0]);
-        row_inner(d, sig, a, n, j + 1, k, inner[1]);
-        row_inner(d, sig, a, n, j, k + 1, inner[2]);
         row_side(m, sb, a, n, j, k, side[0]);
         row_side(m, sb, a, n, j + 1, k, side[1]);
         row_side(m, sb, a, n, j, k + 1, side[2]);
@@ -313,12 +314,9 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
         nxt->have = 0;
         uint8_t f = 0;
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
-            if (scan && inner[0][t]) {
-                const size_t y = axis == 0 ? t + 1 : t;
-                if (inner[axis][y] && side[axis][y] == side[0][t]) {
-                    f |= (uint8_t)(F_ONE << (2 * axis));
-                    continue;
-                }
+            if (scan && side[axis][axis == 0 ? t + 1 : t] == side[0][t] && plain_face(m, i, j, k, axis)) {
+                f |= (uint8_t)(F_ONE << (2 * axis));
+                continue;
             }
             int n[3] = {i, j, k};
             n[axis]++;
@@ -473,8 +471,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     {
         pool *p = &pl[omp_get_thread_num()];
         p->side = malloc(3 * ((size_t)g->nx + 1) * sizeof *p->side);
-        p->inner = malloc(3 * ((size_t)g->nx + 1));
-        p->fail = !p->side || !p->inner;
+        p->fail = !p->side;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
@@ -535,7 +532,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side), free(pl[t].inner);
+    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side);
     free(pl), free(row_t), free(sb.alloc), free(sb.cside);
     if (st) {
         vp_face_cache_free(c);
