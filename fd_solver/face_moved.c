@@ -43,22 +43,32 @@ static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], i
 {
     const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
     dc->mask = mask, dc->axis = axis;
-    for (int side = 0; side < 2; side++)
-        for (int u = -1; u <= 1; u++)
-            for (int v = -1; v <= 1; v++) {
-                float *o = dc->col[side][u + 1][v + 1];
-                if (!u && !v) { /* the face's own centres: known already */
-                    const float *c = side ? vb : va;
-                    for (uint64_t mk = mask; mk; mk &= mk - 1) o[__builtin_ctzll(mk)] = c[__builtin_ctzll(mk)];
-                    continue;
+    /* the 2 x 3 x 3 voxels inside one block of every field (about half the cells): the block's
+     * values read by offset, without a lookup per voxel */
+    int lo[3] = {P[0], P[1], P[2]}, hi[3] = {P[0], P[1], P[2]};
+    hi[axis]++, lo[t1]--, hi[t1]++, lo[t2]--, hi[t2]++;
+    int one = 1;
+    for (int a = 0; a < 3; a++) one &= (lo[a] >> VP_LS_LOG2) == (hi[a] >> VP_LS_LOG2);
+    const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
+    for (uint64_t mk = mask; mk; mk &= mk - 1) {
+        const int f = __builtin_ctzll(mk);
+        const vp_levelset *ls = &geo->field[f].ls;
+        float cv = 0.0f;
+        const float *b = one ? vp_levelset_block(ls, P[0] >> VP_LS_LOG2, P[1] >> VP_LS_LOG2, P[2] >> VP_LS_LOG2, &cv) : NULL;
+        const int o = (P[0] & 7) + VP_LS_DIM * ((P[1] & 7) + VP_LS_DIM * (P[2] & 7));
+        for (int side = 0; side < 2; side++)
+            for (int u = -1; u <= 1; u++)
+                for (int v = -1; v <= 1; v++) {
+                    float *x = &dc->col[side][u + 1][v + 1][f];
+                    if (!u && !v) *x = side ? vb[f] : va[f]; /* the face's own centres: known already */
+                    else if (one) *x = b ? b[o + side * st[axis] + u * st[t1] + v * st[t2]] : cv;
+                    else {
+                        int a[3] = {P[0], P[1], P[2]};
+                        a[axis] += side, a[t1] += u, a[t2] += v;
+                        *x = vp_levelset_get(ls, a[0], a[1], a[2]);
+                    }
                 }
-                int a[3] = {P[0], P[1], P[2]};
-                a[axis] += side, a[t1] += u, a[t2] += v;
-                for (uint64_t mk = mask; mk; mk &= mk - 1) {
-                    int f = __builtin_ctzll(mk);
-                    o[f] = vp_levelset_get(&geo->field[f].ls, a[0], a[1], a[2]);
-                }
-            }
+    }
     dc->vary = dual_vary(geo, dc);
 }
 
@@ -89,21 +99,29 @@ static uint16_t sample_tissue(const vp_geometry *geo, uint64_t vary, const float
     return t;
 }
 
-/* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, s1, s2 in
- * [-1/2, 1/2] across: each field linear along the axis, bilinear across (v holds va's values). */
-static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, double s1, double s2, float *v,
-                            tissue_memo *memo)
+/* The values across the dual cell at (s1, s2), s1, s2 in [-1/2, 1/2], of its varying fields,
+ * bilinear on each side: x[f][side]. */
+static void dual_across(const dual_cell *dc, double s1, double s2, double (*x)[2])
 {
     const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
     const double a1 = fabs(s1), a2 = fabs(s2);
     const double w00 = (1 - a1) * (1 - a2), w10 = a1 * (1 - a2), w01 = (1 - a1) * a2, w11 = a1 * a2;
     for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
         int f = __builtin_ctzll(mk);
-        double x[2];
         for (int sd = 0; sd < 2; sd++)
-            x[sd] = w00 * dc->col[sd][1][1][f] + w10 * dc->col[sd][u][1][f] + w01 * dc->col[sd][1][w][f] +
-                    w11 * dc->col[sd][u][w][f];
-        v[f] = (float)((1 - s0) * x[0] + s0 * x[1]);
+            x[f][sd] = w00 * dc->col[sd][1][1][f] + w10 * dc->col[sd][u][1][f] + w01 * dc->col[sd][1][w][f] +
+                       w11 * dc->col[sd][u][w][f];
+    }
+}
+
+/* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, its across
+ * values x (dual_across at s1, s2): each field linear along the axis (v holds va's values). */
+static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, const double (*x)[2], float *v,
+                            tissue_memo *memo)
+{
+    for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
+        int f = __builtin_ctzll(mk);
+        v[f] = (float)((1 - s0) * x[f][0] + s0 * x[f][1]);
     }
     return sample_tissue(geo, dc->vary, v, memo);
 }
@@ -158,11 +176,18 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
         w[0] = (vp_geom_piece){ts, 1.0f};
         return 1;
     }
+    /* the across values once per (q1, q2), for the samples along the axis (in the same order:
+     * the memo's entries follow it) */
+    double across[VP_FACE_VSAMPLES * VP_FACE_VSAMPLES][VP_GEOM_MAX_FIELDS][2];
+    for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
+        for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++)
+            dual_across(dc, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5, (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5,
+                        across[q1 * VP_FACE_VSAMPLES + q2]);
     for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
         for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
-                uint16_t ts = dual_tissue(geo, dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5,
-                                          (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5, v, &memo);
+                uint16_t ts = dual_tissue(geo, dc, (q0 + 0.5) / VP_FACE_VSAMPLES,
+                                          (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v, &memo);
                 if (!vp_fg_conducts(m, ts)) continue;
                 int q = 0;
                 while (q < nw && w[q].tissue != ts) q++;
