@@ -215,11 +215,13 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (backend == VP_BACKEND_PETSC) st = vp_petsc_agree(st); /* a read that failed on one rank stops all */
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
-    if (!st) st = vp_solve_prepare(&lab, &c, &sol);
+    /* natively nothing after the domain reads the input's voxels: it takes them (below) */
+    if (!st) st = backend != VP_BACKEND_PETSC ? vp_solve_prepare_taking(&lab, &c, &sol) : vp_solve_prepare(&lab, &c, &sol);
     /* what the writer would refuse, before the solve (vp_solve_output_check) */
     if (!st && (st = vp_solve_output_check(&sol, &c, &oo))) vp_solution_free(&sol);
-    /* the domain holds a cropped copy and nothing after it reads the input's voxels: the heap
-     * reuses their space for the face cache, the system and the solver (1.8 GB at 0.5 mm). The
+    /* the domain holds its cells (the input's own, cropped in place, or a cropped copy where its
+     * margin reaches beyond the volume) and nothing after it reads the input's voxels: what is
+     * left of them goes back to the heap for the face cache, the system and the solver. The
      * PETSc backend keeps them: rank 0 builds the whole domain again from them after the solves
      * (fd_solver/solve_part.c) */
     if (!st && backend != VP_BACKEND_PETSC) vp_labels_free_voxels(&lab);

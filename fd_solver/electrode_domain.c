@@ -7,7 +7,38 @@
 
 #include "vp_fd_system.h"
 
-vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d)
+/* The domain's cells taken from the volume's own arrays: every cell of the grown box lies in the
+ * volume (off >= 0, off + n <= the volume's dims), so a domain cell's index is at most its
+ * volume cell's, and rows moved in storage order overwrite only cells already moved or beyond
+ * the body (serial: a later row's destination may cover an earlier row's source). The cells
+ * the copy leaves air (beyond the body's box) are cleared: a volume's regions may hold ids
+ * there. */
+static void crop_in_place(uint16_t *a, const vp_grid *g, const vp_domain *d, int margin, const int lo[3], const int hi[3])
+{
+    const vp_grid *dg = &d->grid;
+    const int bx = hi[0] - lo[0] + 1;
+    for (int k = 0; k < dg->nz; k++)
+        for (int j = 0; j < dg->ny; j++) {
+            uint16_t *dst = a + vp_grid_index(dg, 0, j, k);
+            const int sj = j + d->off[1], sk = k + d->off[2];
+            if (sj < lo[1] || sj > hi[1] || sk < lo[2] || sk > hi[2]) {
+                memset(dst, 0, (size_t)dg->nx * sizeof *dst);
+                continue;
+            }
+            memmove(dst + margin, a + vp_grid_index(g, lo[0], sj, sk), (size_t)bx * sizeof *dst);
+            memset(dst, 0, (size_t)margin * sizeof *dst);
+            memset(dst + margin + bx, 0, (size_t)(dg->nx - margin - bx) * sizeof *dst);
+        }
+}
+
+/* The array of n cells in a block that held more: its tail back to the heap (a shrink in place) */
+static uint16_t *shrink(uint16_t *a, size_t n)
+{
+    uint16_t *r = realloc(a, n * sizeof *a);
+    return r ? r : a;
+}
+
+static vp_status domain_build(const vp_labels *v, vp_labels *take, int margin, uint16_t pad_id, vp_domain *d)
 {
     memset(d, 0, sizeof *d);
     const vp_grid *g = &v->grid;
@@ -38,6 +69,20 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
         d->grid.origin_mm[a] = g->origin_mm[a] + d->off[a] * g->spacing_mm[a];
     }
     size_t nc = vp_grid_count(&d->grid);
+    d->pad_id = pad_id;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    int inside = take != NULL;
+    for (int a = 0; a < 3; a++) inside &= d->off[a] >= 0 && d->off[a] + n[a] <= dims[a];
+    if (inside) {
+        if (!(d->owner = vp_calloc_huge(nc, 1))) return vp_error_set(VP_ERR_MEM, "solve domain: cannot allocate %zu cells", nc);
+        crop_in_place(take->labels, g, d, margin, lo, hi);
+        d->labels = shrink(take->labels, nc), take->labels = NULL;
+        if (take->regions) {
+            crop_in_place(take->regions, g, d, margin, lo, hi);
+            d->regions = shrink(take->regions, nc), take->regions = NULL;
+        }
+        return VP_OK;
+    }
     d->labels = vp_calloc_huge(nc, sizeof(uint16_t));
     d->owner = vp_calloc_huge(nc, 1);
     if (v->regions) d->regions = vp_calloc_huge(nc, sizeof(uint16_t));
@@ -45,7 +90,6 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
         vp_domain_free(d);
         return vp_error_set(VP_ERR_MEM, "solve domain: cannot allocate %zu cells", nc);
     }
-    d->pad_id = pad_id;
     /* rows of the body box copy straight across; the margin stays air */
     int bx = hi[0] - lo[0] + 1;
 #pragma omp parallel for collapse(2) schedule(dynamic, 64)
@@ -57,6 +101,16 @@ vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_do
             if (d->regions) memcpy(d->regions + dst, v->regions + src, (size_t)bx * sizeof(uint16_t));
         }
     return VP_OK;
+}
+
+vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d)
+{
+    return domain_build(v, NULL, margin, pad_id, d);
+}
+
+vp_status vp_domain_build_taking(vp_labels *v, int margin, uint16_t pad_id, vp_domain *d)
+{
+    return domain_build(v, v, margin, pad_id, d);
 }
 
 void vp_domain_free(vp_domain *d)

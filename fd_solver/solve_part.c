@@ -36,6 +36,36 @@ struct vp_solve_part {
     vp_labels whole;      /* the whole volume read after the solves (ranks other than 0) */
 };
 
+/* 1 when every condition of every rule holds at all voxels of a block or at none (then the
+ * block is one tissue, the one at the values v); 0 when one may differ, or a value is NaN. A
+ * condition "f > L" or "f < L" is the same everywhere when the field's values all lie above L,
+ * all below it, or are all one value. */
+static int block_uniform(const vp_geometry *geo, const float *const *blk, const float *cst, float *v)
+{
+    float mn[VP_GEOM_MAX_FIELDS], mx[VP_GEOM_MAX_FIELDS];
+    for (int f = 0; f < geo->n_field; f++) {
+        if (!blk[f]) {
+            mn[f] = mx[f] = v[f] = cst[f];
+            continue;
+        }
+        const float *b = blk[f];
+        float lo = b[0], hi = b[0];
+        int num = 1;
+        for (int x = 0; x < VP_LS_VOXELS; x++) {
+            lo = b[x] < lo ? b[x] : lo, hi = b[x] > hi ? b[x] : hi;
+            num &= b[x] == b[x];
+        }
+        if (!num) return 0;
+        mn[f] = lo, mx[f] = hi, v[f] = b[0];
+    }
+    for (int r = 0; r < geo->n_rule; r++)
+        for (int c = 0; c < geo->rule[r].ncond; c++) {
+            const vp_geom_cond *q = &geo->rule[r].cond[c];
+            if (!(mn[q->field] > q->level_mm || mx[q->field] < q->level_mm || mn[q->field] == mx[q->field])) return 0;
+        }
+    return 1;
+}
+
 void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
 {
     const vp_grid *g = &dom->grid;
@@ -60,6 +90,8 @@ void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
             const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
             if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
             for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
+            const int one = block_uniform(geo, blk, cst, vals);
+            const uint16_t t = one ? vp_geometry_tissue(geo, vals) : 0;
             int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
             for (int a = 0; a < 3; a++) {
                 lo[a] = P0[a] > off[a] ? P0[a] : off[a];
@@ -70,6 +102,10 @@ void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
             for (int pk = lo[2]; pk <= hi[2]; pk++)
                 for (int pj = lo[1]; pj <= hi[1]; pj++) {
                     uint16_t *row = dom->labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
+                    if (one) {
+                        for (int pi = lo[0]; pi <= hi[0]; pi++) row[pi - off[0]] = t;
+                        continue;
+                    }
                     for (int pi = lo[0]; pi <= hi[0]; pi++) {
                         const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
                         for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];

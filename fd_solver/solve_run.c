@@ -484,7 +484,8 @@ void vp_solution_free(vp_solution *sol)
 
 /* Positions on the volume, the domain that holds the thickest pad (*margin cells) and the pads,
  * with the tissue id of every outer face's cell. */
-static vp_status place_electrodes(const vp_labels *v, const vp_solve_config *c, vp_solution *sol, int *margin)
+static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_solve_config *c, vp_solution *sol,
+                                  int *margin)
 {
     double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     vp_status st;
@@ -500,7 +501,9 @@ static vp_status place_electrodes(const vp_labels *v, const vp_solve_config *c, 
         int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
         if (mg > *margin) *margin = mg;
     }
-    if ((st = vp_domain_build(v, *margin, sol->dom.pad_id, &sol->dom))) return st;
+    if ((st = take ? vp_domain_build_taking(take, *margin, sol->dom.pad_id, &sol->dom)
+                   : vp_domain_build(v, *margin, sol->dom.pad_id, &sol->dom)))
+        return st;
     /* with a geometry, every cell takes the tissue at its centre from it (the labels may differ
      * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h),
      * so that a cell's conductivity is the one its faces were composed with */
@@ -531,7 +534,8 @@ static vp_status place_electrodes(const vp_labels *v, const vp_solve_config *c, 
     return VP_OK;
 }
 
-vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+/* take: v itself, whose voxel arrays the domain may take, or NULL */
+static vp_status prepare(const vp_labels *v, vp_labels *take, const vp_solve_config *c, vp_solution *sol)
 {
     memset(sol, 0, sizeof *sol);
     log_memory("reading the volume");
@@ -555,7 +559,7 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
      * other ranks hold only the volume's tables until they learn them (solve_part.h) */
     const int boxed = vp_solve_part_wanted(c), root = vp_petsc_rank() == 0;
     int margin = 0;
-    if (!boxed || root) st = place_electrodes(v, c, sol, &margin);
+    if (!boxed || root) st = place_electrodes(v, boxed ? NULL : take, c, sol, &margin);
     if (boxed) {
         const int use_geo = sol->geo != NULL;
         if (!root) sol->geo = NULL; /* the geometry of the tables' box: the faces take each box's */
@@ -566,6 +570,16 @@ vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solu
 fail:
     vp_solution_free(sol);
     return st;
+}
+
+vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    return prepare(v, NULL, c, sol);
+}
+
+vp_status vp_solve_prepare_taking(vp_labels *v, const vp_solve_config *c, vp_solution *sol)
+{
+    return prepare(v, v, c, sol);
 }
 
 /* The system's faces for the solution's conductivities, as a callback for vp_fd_system_set_faces */

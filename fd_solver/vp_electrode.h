@@ -50,6 +50,10 @@ typedef struct {
  * (cells beyond the source grid are air). pad_id must be a tissue id (the caller adds the
  * saline row when the volume has none). */
 VP_API vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id, vp_domain *d);
+/* The same domain, but where the grown box lies inside the volume it is cropped in place in
+ * v's own arrays, which it takes (v->labels and v->regions become NULL): for a caller that
+ * frees them next, no second copy of the cells is allocated and first touched. */
+VP_API vp_status vp_domain_build_taking(vp_labels *v, int margin, uint16_t pad_id, vp_domain *d);
 VP_API void vp_domain_free(vp_domain *d);
 
 /* ---- pads (fd_solver/electrode_pad.c) ---- */

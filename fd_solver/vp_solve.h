@@ -175,6 +175,10 @@ VP_API void vp_solution_free(vp_solution *sol);
  * (storage order) in place, with the electrode voltages, V0 and J_in of sol->el's currents. On
  * failure the stages leave sol for vp_solution_free. */
 VP_API vp_status vp_solve_prepare(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
+/* vp_solve_prepare for a caller that frees v's voxels next (vp_labels_free_voxels): the domain
+ * may take v->labels and v->regions and crop them in place (they become NULL), so that no
+ * second copy of the cells is made (vp_domain_build_taking). */
+VP_API vp_status vp_solve_prepare_taking(vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 VP_API vp_status vp_solve_assemble(vp_solution *sol);
 VP_API vp_status vp_solve_currents(vp_solution *sol, const vp_solve_config *c, const double *x0);
 VP_API vp_status vp_solve_set_potential(vp_solution *sol, const double *phi);
