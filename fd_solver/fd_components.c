@@ -13,15 +13,22 @@ vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
 static void roots_fill(const vp_fd_system *s, int32_t *p)
 {
     const vp_mg_level *L = &s->fine;
-#pragma omp parallel for schedule(dynamic, 65536)
-    for (size_t c = 0; c < L->ncell + 2; c++) p[c] = (int32_t)c;
+    /* the links along x first, row by row in parallel: each cell points to the first cell of
+     * its run of linked cells, the run's smallest index and so its root, as the unions would
+     * leave it (a component's root is its smallest element whatever the order of the unions,
+     * vp_union_find.h); then the links across rows join the runs */
+    p[0] = 0, p[L->ncell + 1] = (int32_t)(L->ncell + 1); /* the rows hold cells 1 .. ncell */
+#pragma omp parallel for schedule(dynamic, 256)
+    for (size_t r = 0; r < L->nrow; r++) {
+        const size_t s0 = L->off[r], len = L->off[r + 1] - s0;
+        const float *g0 = L->g[0];
+        for (size_t t = 0; t < len; t++) p[s0 + t] = t && g0[s0 + t - 1] > 0 ? p[s0 + t - 1] : (int32_t)(s0 + t);
+    }
     const size_t n1 = (size_t)L->n[1];
     for (size_t r = 0; r < L->nrow; r++) {
         size_t len = L->off[r + 1] - L->off[r];
         if (!len) continue;
         const size_t s0 = L->off[r];
-        for (size_t t = 0; t + 1 < len; t++)
-            if (L->g[0][s0 + t] > 0) vp_uf_union(p, (int32_t)(s0 + t), (int32_t)(s0 + t + 1));
         const size_t nb[2] = {r + 1, r + n1};
         const int ok[2] = {(r % n1) + 1 < n1, (r / n1) + 1 < (size_t)L->n[2]};
         for (int d = 0; d < 2; d++) {
