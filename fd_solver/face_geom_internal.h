@@ -26,6 +26,36 @@ static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const 
     return x->v;
 }
 
+/* Level set f at the 2 x 3 x 3 voxels P + s e_axis + u e_t1 + v e_t2 around the face from P along
+ * axis (s = 0, 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), as out[s][u + 1][v + 1]:
+ * read by offset from the one block that holds them all where there is one (most faces), else
+ * voxel by voxel; the same values as vp_levelset_get either way. */
+static inline void vp_fg_stencil(const vp_levelset *f, const int P[3], int axis, float out[2][3][3])
+{
+    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+    int lo[3] = {P[0], P[1], P[2]}, hi[3] = {P[0], P[1], P[2]};
+    hi[axis]++, lo[t1]--, hi[t1]++, lo[t2]--, hi[t2]++;
+    int one = 1;
+    for (int a = 0; a < 3; a++) one &= (lo[a] >> VP_LS_LOG2) == (hi[a] >> VP_LS_LOG2);
+    if (one) {
+        const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
+        const int o = (P[0] & 7) + VP_LS_DIM * ((P[1] & 7) + VP_LS_DIM * (P[2] & 7));
+        float c = 0.0f;
+        const float *b = vp_levelset_block(f, P[0] >> VP_LS_LOG2, P[1] >> VP_LS_LOG2, P[2] >> VP_LS_LOG2, &c);
+        for (int s = 0; s < 2; s++)
+            for (int u = -1; u <= 1; u++)
+                for (int v = -1; v <= 1; v++) out[s][u + 1][v + 1] = b ? b[o + s * st[axis] + u * st[t1] + v * st[t2]] : c;
+        return;
+    }
+    for (int s = 0; s < 2; s++)
+        for (int u = -1; u <= 1; u++)
+            for (int v = -1; v <= 1; v++) {
+                int a[3] = {P[0], P[1], P[2]};
+                a[axis] += s, a[t1] += u, a[t2] += v;
+                out[s][u + 1][v + 1] = vp_levelset_get(f, a[0], a[1], a[2]);
+            }
+}
+
 static inline int vp_fg_conducts(const vp_face_geom *m, uint16_t t) { return t != 0 && m->sigma_of_id[t] > 0; }
 
 /* The labels of the eight cells beside a face's two along its tangential axes, lab[side][q] for

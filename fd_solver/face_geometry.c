@@ -25,36 +25,14 @@ void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain 
 static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, const int P[3], int axis)
 {
     const vp_geometry *geo = m->geo;
-    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
     float mid[3][3][VP_GEOM_MAX_FIELDS]; /* [u + 1][v + 1]: midplane values at tangential offsets u, v */
     memcpy(mid[1][1], base, (size_t)geo->n_field * sizeof mid[1][1][0]); /* the others: mask's fields only */
-    /* the 2 x 3 x 3 voxels inside one block of every field (most faces): the block's values read
-     * by offset, without a lookup per voxel (the same values vp_levelset_get returns) */
-    int lo[3] = {P[0], P[1], P[2]}, hi[3] = {P[0], P[1], P[2]};
-    hi[axis]++, lo[t1]--, hi[t1]++, lo[t2]--, hi[t2]++;
-    int one = 1;
-    for (int a = 0; a < 3; a++) one &= (lo[a] >> VP_LS_LOG2) == (hi[a] >> VP_LS_LOG2);
-    const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
-    const int o = (P[0] & 7) + VP_LS_DIM * ((P[1] & 7) + VP_LS_DIM * (P[2] & 7));
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        const vp_levelset *ls = &geo->field[f].ls;
-        float cv = 0.0f;
-        const float *blk = one ? vp_levelset_block(ls, P[0] >> VP_LS_LOG2, P[1] >> VP_LS_LOG2, P[2] >> VP_LS_LOG2, &cv) : NULL;
-        for (int u = -1; u <= 1; u++)
-            for (int v = -1; v <= 1; v++) {
-                float *out = &mid[u + 1][v + 1][f];
-                if (one) {
-                    const int x = o + u * st[t1] + v * st[t2];
-                    *out = blk ? 0.5f * (blk[x] + blk[x + st[axis]]) : 0.5f * (cv + cv);
-                    continue;
-                }
-                int a[3] = {P[0], P[1], P[2]};
-                a[t1] += u, a[t2] += v;
-                int b[3] = {a[0], a[1], a[2]};
-                b[axis]++;
-                *out = 0.5f * (vp_levelset_get(ls, a[0], a[1], a[2]) + vp_levelset_get(ls, b[0], b[1], b[2]));
-            }
+        float st[2][3][3];
+        vp_fg_stencil(&geo->field[f].ls, P, axis, st);
+        for (int u = 0; u < 3; u++)
+            for (int v = 0; v < 3; v++) mid[u][v][f] = 0.5f * (st[0][u][v] + st[1][u][v]);
     }
     /* only the fields that change side across the face need interpolating (a convex combination
      * of values on one side of a level stays there); with none, one tissue fills the face */

@@ -41,33 +41,16 @@ static uint64_t dual_vary(const vp_geometry *geo, const dual_cell *dc)
 static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], int axis, const float *va,
                         const float *vb, dual_cell *dc)
 {
-    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
     dc->mask = mask, dc->axis = axis;
-    /* the 2 x 3 x 3 voxels inside one block of every field (about half the cells): the block's
-     * values read by offset, without a lookup per voxel */
-    int lo[3] = {P[0], P[1], P[2]}, hi[3] = {P[0], P[1], P[2]};
-    hi[axis]++, lo[t1]--, hi[t1]++, lo[t2]--, hi[t2]++;
-    int one = 1;
-    for (int a = 0; a < 3; a++) one &= (lo[a] >> VP_LS_LOG2) == (hi[a] >> VP_LS_LOG2);
-    const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        const vp_levelset *ls = &geo->field[f].ls;
-        float cv = 0.0f;
-        const float *b = one ? vp_levelset_block(ls, P[0] >> VP_LS_LOG2, P[1] >> VP_LS_LOG2, P[2] >> VP_LS_LOG2, &cv) : NULL;
-        const int o = (P[0] & 7) + VP_LS_DIM * ((P[1] & 7) + VP_LS_DIM * (P[2] & 7));
+        float st[2][3][3];
+        vp_fg_stencil(&geo->field[f].ls, P, axis, st);
         for (int side = 0; side < 2; side++)
-            for (int u = -1; u <= 1; u++)
-                for (int v = -1; v <= 1; v++) {
-                    float *x = &dc->col[side][u + 1][v + 1][f];
-                    if (!u && !v) *x = side ? vb[f] : va[f]; /* the face's own centres: known already */
-                    else if (one) *x = b ? b[o + side * st[axis] + u * st[t1] + v * st[t2]] : cv;
-                    else {
-                        int a[3] = {P[0], P[1], P[2]};
-                        a[axis] += side, a[t1] += u, a[t2] += v;
-                        *x = vp_levelset_get(ls, a[0], a[1], a[2]);
-                    }
-                }
+            for (int u = 0; u < 3; u++)
+                for (int v = 0; v < 3; v++) dc->col[side][u][v][f] = st[side][u][v];
+        /* the face's own centres: known already */
+        dc->col[0][1][1][f] = va[f], dc->col[1][1][1][f] = vb[f];
     }
     dc->vary = dual_vary(geo, dc);
 }
