@@ -21,7 +21,8 @@ static size_t max_voxels(void)
     return VP_LABELS_MAX_VOXELS;
 }
 
-vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions)
+/* The arrays of vp_labels_alloc, zeroed (calloc) or not (malloc: the caller writes every voxel). */
+static vp_status labels_alloc(vp_labels *v, const vp_grid *g, int with_regions, int zero)
 {
     if (!vp_grid_valid(g))
         return vp_error_set(VP_ERR_ARG, "label volume: invalid grid %d x %d x %d", g->nx, g->ny, g->nz);
@@ -33,16 +34,26 @@ vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions)
                             g->nx, g->ny, g->nz, total, limit);
     size_t n = vp_grid_count(g);
     v->grid = *g;
-    v->labels = calloc(n, sizeof(uint16_t));
+    v->labels = zero ? calloc(n, sizeof(uint16_t)) : malloc(n * sizeof(uint16_t));
     if (!v->labels) return vp_error_set(VP_ERR_MEM, "label volume: cannot allocate %zu voxels", n);
     if (with_regions) {
-        v->regions = calloc(n, sizeof(uint16_t));
+        v->regions = zero ? calloc(n, sizeof(uint16_t)) : malloc(n * sizeof(uint16_t));
         if (!v->regions) {
             free(v->labels), v->labels = NULL;
             return vp_error_set(VP_ERR_MEM, "label volume: cannot allocate %zu region voxels", n);
         }
     }
     return VP_OK;
+}
+
+vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions)
+{
+    return labels_alloc(v, g, with_regions, 1);
+}
+
+vp_status vp_labels_alloc_unset(vp_labels *v, const vp_grid *g, int with_regions)
+{
+    return labels_alloc(v, g, with_regions, 0);
 }
 
 void vp_labels_free(vp_labels *v)

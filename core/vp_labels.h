@@ -41,6 +41,10 @@ typedef struct {
 VP_API void vp_labels_init(vp_labels *v);
 /* Allocates zeroed labels (and regions when with_regions) for grid g. */
 VP_API vp_status vp_labels_alloc(vp_labels *v, const vp_grid *g, int with_regions);
+/* vp_labels_alloc with the arrays left unset, for a reader that writes every voxel itself (a
+ * 1 mm volume's zeroing is a serial pass that pays every page's first touch; the reader's own
+ * threaded copy pays it instead, in parallel). */
+VP_API vp_status vp_labels_alloc_unset(vp_labels *v, const vp_grid *g, int with_regions);
 VP_API void vp_labels_free(vp_labels *v);
 /* Frees the voxel arrays (labels and regions, left NULL); the grid, the tables, the landmarks
  * and the geometry stay (a caller that has copied what it needs of the voxels). */

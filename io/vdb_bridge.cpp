@@ -6,6 +6,8 @@
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Prune.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <cerrno>
 #include <cmath>
@@ -126,29 +128,15 @@ openvdb::FloatGrid::Ptr field_grid(const vp_geom_field &f, const vp_grid *g)
     return grid;
 }
 
-// The inverse: the field's box from the grid's leaves and tiles, then blocks and constants. boff:
-// the first block of the geometry's box in the file's blocks (a box read: its cell lo / 8).
-vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_geometry *geo, const char *name,
-                          const int boff[3])
+// Field ls's blocks and constants from its grid (tiles: its iterator over the tiles only).
+vp_status field_fill(const openvdb::FloatGrid &grid, const char *path, vp_levelset *ls, const int boff[3],
+                     const openvdb::FloatTree::ValueAllCIter &tiles)
 {
-    const openvdb::FloatTree &tree = grid.tree();
-    openvdb::CoordBBox box;
-    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) box.expand(leaf->getNodeBoundingBox());
-    // the tiles only: a value iterator that descends into the leaves visits every voxel, on or off
-    openvdb::FloatTree::ValueAllCIter tiles = tree.cbeginValueAll();
-    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
-    for (auto it = tiles; it; ++it)
-        if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
-    int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
-    if (!box.empty())
-        for (int a = 0; a < 3; a++) lo[a] = box.min()[a] - VP_LS_DIM * boff[a], hi[a] = box.max()[a] - VP_LS_DIM * boff[a];
-    int f;
-    vp_status s = vp_geometry_add_field(geo, name, lo, hi, grid.background(), &f);
-    if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
-    vp_levelset *ls = &geo->field[f].ls;
     if (ls->bn[0] * ls->bn[1] * ls->bn[2] == 0) return VP_OK;
+    const openvdb::FloatTree &tree = grid.tree();
     // every leaf's block in one array made once (at most one block per leaf)
-    if ((s = vp_levelset_reserve(ls, tree.leafCount()))) return vp_error_set(s, "%s: %s", path, vp_error_message());
+    vp_status s = vp_levelset_reserve(ls, tree.leafCount());
+    if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
     for (auto it = tiles; it; ++it) {
         if (it.isVoxelValue()) continue;
         // the tile's blocks inside the field's box (an upper-level tile spans 4096^3 voxels)
@@ -176,6 +164,50 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, vp_g
     return VP_OK;
 }
 
+// The inverse: field ls's box from the grid's leaves and tiles, then its blocks and constants.
+// boff: the first block of the geometry's box in the file's blocks (a box read: its cell lo / 8).
+// On an error, the message is this thread's (each_field).
+vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, const vp_grid *g, vp_levelset *ls,
+                          const int boff[3])
+{
+    const openvdb::FloatTree &tree = grid.tree();
+    openvdb::CoordBBox box;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) box.expand(leaf->getNodeBoundingBox());
+    // the tiles only: a value iterator that descends into the leaves visits every voxel, on or off
+    openvdb::FloatTree::ValueAllCIter tiles = tree.cbeginValueAll();
+    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (auto it = tiles; it; ++it)
+        if (!it.isVoxelValue()) box.expand(it.getBoundingBox());
+    int lo[3] = {0, 0, 0}, hi[3] = {-1, -1, -1};
+    if (!box.empty())
+        for (int a = 0; a < 3; a++) lo[a] = box.min()[a] - VP_LS_DIM * boff[a], hi[a] = box.max()[a] - VP_LS_DIM * boff[a];
+    const int n[3] = {g->nx, g->ny, g->nz};
+    vp_levelset_free(ls); /* read_geometry's empty placeholder */
+    vp_status s = vp_levelset_init(ls, n, lo, hi, grid.background());
+    if (s) return vp_error_set(s, "%s: %s", path, vp_error_message());
+    return field_fill(grid, path, ls, boff, tiles);
+}
+
+// Runs job(f) for f = 0 .. n - 1 on TBB's threads (OpenVDB's own pool), one task each; the first
+// failure's status and message (job's thread's vp_error_message) come back on this thread. The
+// fields of the 1 mm head are 20 grids, two of them two thirds of the voxels: one task per field
+// lets those two go to the two cores.
+template <typename Job> vp_status each_field(int n, const Job &job)
+{
+    std::vector<vp_status> st((size_t)n, VP_OK);
+    std::vector<std::string> msg((size_t)n);
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, n, 1),
+        [&](const tbb::blocked_range<int> &r) {
+            for (int f = r.begin(); f != r.end(); f++)
+                if ((st[(size_t)f] = job(f))) msg[(size_t)f] = vp_error_message();
+        },
+        tbb::simple_partitioner());
+    for (int f = 0; f < n; f++)
+        if (st[(size_t)f]) return vp_error_set(st[(size_t)f], "%s", msg[(size_t)f].c_str());
+    return VP_OK;
+}
+
 // The world box (mm) of the centres of cells lo .. hi, which OpenVDB's clipped read turns back
 // into those cells (rounding to the nearest cell).
 openvdb::BBoxd world_box(const openvdb::math::Transform &xf, const int lo[3], const int hi[3])
@@ -200,24 +232,41 @@ vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, c
     if (!geo) return vp_error_set(VP_ERR_MEM, "%s: out of memory for the geometry", path);
     int dims[3] = {out->grid.nx, out->grid.ny, out->grid.nz};
     s = vp_geometry_init(geo, dims, band);
-    for (int f = 0; f < nn && !s; f++) {
-        std::string gname = std::string("ls:") + names[f];
-        if (!file.hasGrid(gname)) {
-            s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"%s\"", path, names[f],
-                             gname.c_str());
-            break;
-        }
-        // a box read reads the blocks of the box only (OpenVDB's clipped read of the leaves)
-        const int boff[3] = {lo ? lo[0] / VP_LS_DIM : 0, lo ? lo[1] / VP_LS_DIM : 0, lo ? lo[2] / VP_LS_DIM : 0};
-        // (widened to whole blocks: a clipped read turns a tile that straddles the box into a leaf,
-        // which would mark its block as allocated where the whole read has a constant)
-        int hi[3] = {0, 0, 0};
-        for (int a = 0; lo && a < 3; a++) hi[a] = lo[a] + (dims[a] + VP_LS_DIM - 1) / VP_LS_DIM * VP_LS_DIM - 1;
-        openvdb::GridBase::Ptr gb = lo ? file.readGrid(gname, world_box(lg.transform(), lo, hi)) : file.readGrid(gname);
-        openvdb::FloatGrid::Ptr fg = openvdb::gridPtrCast<openvdb::FloatGrid>(gb);
-        if (!fg) s = vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" is not a float grid", path, gname.c_str());
-        else s = field_from_grid(*fg, path, geo, names[f], boff);
-    }
+    // a box read reads the blocks of the box only (OpenVDB's clipped read of the leaves)
+    const int boff[3] = {lo ? lo[0] / VP_LS_DIM : 0, lo ? lo[1] / VP_LS_DIM : 0, lo ? lo[2] / VP_LS_DIM : 0};
+    // (widened to whole blocks: a clipped read turns a tile that straddles the box into a leaf,
+    // which would mark its block as allocated where the whole read has a constant)
+    int hi[3] = {0, 0, 0};
+    for (int a = 0; lo && a < 3; a++) hi[a] = lo[a] + (dims[a] + VP_LS_DIM - 1) / VP_LS_DIM * VP_LS_DIM - 1;
+    for (int f = 0; f < nn && !s; f++)
+        if (!file.hasGrid(std::string("ls:") + names[f]))
+            s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"ls:%s\"", path,
+                             names[f], names[f]);
+    // the fields in parallel, each read from a File of its own (one stream per reader: a File is
+    // not to be shared between threads) into its place, added empty first in the fields' order,
+    // and its tree dropped before the next (two trees at a time, not all): the reads and copies
+    // were most of a 1 mm head's read, on one thread
+    const int none[3] = {0, 0, 0}, empty[3] = {-1, -1, -1};
+    for (int f = 0, x; f < nn && !s; f++)
+        if ((s = vp_geometry_add_field(geo, names[f], none, empty, 0.0f, &x))) s = vp_error_set(s, "%s: %s", path, vp_error_message());
+    if (!s)
+        s = each_field(nn, [&](int f) -> vp_status {
+            const std::string gname = std::string("ls:") + names[f];
+            openvdb::FloatGrid::Ptr fg;
+            try {
+                openvdb::io::File own(path);
+                own.open(false);
+                openvdb::GridBase::Ptr gb = lo ? own.readGrid(gname, world_box(lg.transform(), lo, hi)) : own.readGrid(gname);
+                own.close();
+                fg = openvdb::gridPtrCast<openvdb::FloatGrid>(gb);
+            } catch (const std::exception &e) { /* as the reads on this thread say it */
+                return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());
+            } catch (...) {
+                return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: unknown C++ exception", path);
+            }
+            if (!fg) return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" is not a float grid", path, gname.c_str());
+            return field_from_grid(*fg, path, &out->grid, &geo->field[f].ls, boff);
+        });
     if (!s) s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, geo);
     if (!s) s = vp_geometry_finish(geo, &out->tissues);
     if (s) {
@@ -453,13 +502,17 @@ vp_status label_geometry(const openvdb::Int32Grid &lg, const char *path, vp_grid
     return VP_OK;
 }
 
-// The values of an Int32Grid into a dense uint16 array over g (threaded); every active voxel must
-// lie inside the dense box and hold an id in 0..65535.
+// The values of an Int32Grid into a dense uint16 array over g (threaded), every voxel of it
+// written (dst comes unset: vp_labels_alloc_unset); every active voxel must lie inside the dense
+// box and hold an id in 0..65535.
 vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *what, const vp_grid *g,
                   const openvdb::Coord &offset, uint16_t *dst, bool box)
 {
     openvdb::CoordBBox dense(offset, offset + openvdb::Coord(g->nx - 1, g->ny - 1, g->nz - 1));
-    if (src.activeVoxelCount() == 0) return VP_OK;
+    if (src.activeVoxelCount() == 0) {
+        memset(dst, 0, (size_t)g->nx * g->ny * g->nz * sizeof *dst);
+        return VP_OK;
+    }
     openvdb::CoordBBox act = src.evalActiveVoxelBoundingBox();
     // (a box read holds the leaves that meet the box: voxels outside it are not copied)
     if (!box && !dense.isInside(act))
@@ -468,7 +521,8 @@ vp_status densify(const openvdb::Int32Grid &src, const char *path, const char *w
     if (mm.min() < 0 || mm.max() > 65535)
         return vp_error_set(VP_ERR_FORMAT, "%s: grid \"%s\" holds values %d..%d, not ids in 0..65535", path, what,
                             mm.min(), mm.max());
-    // the dense array is fresh (calloc leaves it untouched): huge pages before the copy touches it
+    // the dense array is fresh and untouched: huge pages before the copy touches it, which writes
+    // every voxel of the box (the tree's background where it has no node), in parallel
     vp_advise_huge(dst, (size_t)g->nx * g->ny * g->nz * sizeof *dst);
     openvdb::tools::Dense<uint16_t, openvdb::tools::LayoutXYZ> d(dense, dst);
     openvdb::tools::copyToDense(src, d, false);
@@ -534,7 +588,7 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
             g.nx = hi[0] - lo[0] + 1, g.ny = hi[1] - lo[1] + 1, g.nz = hi[2] - lo[2] + 1;
             offset = openvdb::Coord(lo[0], lo[1], lo[2]);
         }
-        if (!s) s = vp_labels_alloc(out, &g, rg != nullptr);
+        if (!s) s = vp_labels_alloc_unset(out, &g, rg != nullptr);
         if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels, box);
         if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions, box);
         const double t2 = vp_time_now();
