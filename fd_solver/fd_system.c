@@ -301,14 +301,18 @@ static vp_status system_create(vp_fd_system **out, const int n[3], const double 
         ca[r] = ra[fr] >= 0 ? ra[fr] - lo[0] : 0;
         cl[r] = ra[fr] >= 0 ? rb[fr] - ra[fr] + 1 : 0;
     }
-    st = vp_mg_level_alloc(&s->fine, m, ca, cl);
+    /* the fine level's arrays unset: the row loop below zeroes them row by row, so that the
+     * threads share the first touch of their pages (a serial calloc pass paid it alone) */
+    st = vp_mg_level_alloc_unset(&s->fine, m, ca, cl);
     if (st) goto fail;
     vp_mg_level *L = &s->fine;
-    s->sigma = vp_calloc_huge(L->ncell + 2, sizeof *s->sigma);
+    s->sigma = vp_malloc_huge((L->ncell + 2) * sizeof *s->sigma);
     if (!s->sigma) {
         st = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", L->ncell);
         goto fail;
     }
+    float *cells[5] = {s->sigma, L->g[0], L->g[1], L->g[2], L->dg};
+    for (int a = 0; a < 5; a++) cells[a][0] = cells[a][L->ncell + 1] = 0; /* the pads around the rows' cells */
     const double Aoh[3] = {h_m[1] * h_m[2] / h_m[0], h_m[0] * h_m[2] / h_m[1], h_m[0] * h_m[1] / h_m[2]};
     /* copy sigma into storage first (faces read the neighbour's stored sigma) */
 #pragma omp parallel for schedule(dynamic, 16)
@@ -316,6 +320,7 @@ static vp_status system_create(vp_fd_system **out, const int n[3], const double 
         size_t len = L->off[r + 1] - L->off[r];
         size_t j = r % (size_t)m[1], k = r / (size_t)m[1];
         size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + j + n1 * ((size_t)lo[2] + k));
+        for (int a = 1; a < 5 && len; a++) memset(cells[a] + L->off[r], 0, len * sizeof(float));
         for (size_t t = 0; t < len; t++) s->sigma[L->off[r] + t] = sigma_at(bs, f0 + t);
     }
     st = faces_build(s, n, bs->sigma, sv, Aoh);

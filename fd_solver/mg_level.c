@@ -6,7 +6,8 @@
 
 #include "vp_mg.h"
 
-vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len)
+/* vp_mg_level_alloc, the cell arrays zeroed or left unset (vp_mg_level_alloc_unset) */
+static vp_status level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len, int zero)
 {
     memset(L, 0, sizeof *L);
     for (int d = 0; d < 3; d++) L->n[d] = n[d];
@@ -26,10 +27,10 @@ vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, co
     L->off[L->nrow] = s;
     L->ncell = s - 1;
     for (int d = 0; d < 3; d++) {
-        L->g[d] = vp_calloc_huge(L->ncell + 2, sizeof(float));
+        L->g[d] = zero ? vp_calloc_huge(L->ncell + 2, sizeof(float)) : vp_malloc_huge((L->ncell + 2) * sizeof(float));
         if (!L->g[d]) goto oom;
     }
-    L->dg = vp_calloc_huge(L->ncell + 2, sizeof(float));
+    L->dg = zero ? vp_calloc_huge(L->ncell + 2, sizeof(float)) : vp_malloc_huge((L->ncell + 2) * sizeof(float));
     L->zeros = calloc((size_t)L->max_span + 2, sizeof(float));
     if (!L->dg || !L->zeros) goto oom;
     if (vp_mg_level_segments(L)) goto oom;
@@ -37,6 +38,16 @@ vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, co
 oom:
     vp_mg_level_free(L);
     return vp_error_set(VP_ERR_MEM, "solver: out of memory for a grid level of %dx%dx%d cells", n[0], n[1], n[2]);
+}
+
+vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len)
+{
+    return level_alloc(L, n, a, len, 1);
+}
+
+vp_status vp_mg_level_alloc_unset(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len)
+{
+    return level_alloc(L, n, a, len, 0);
 }
 
 void vp_mg_level_free(vp_mg_level *L)

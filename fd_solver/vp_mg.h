@@ -196,6 +196,9 @@ void vp_sv_face(const vp_sv_ctx *x, int i, int j, int k, int d, int near_air, vp
 /* Level storage --------------------------------------------------------------------------- */
 /* Allocates g/dg for spans given by a[r] and len[r] (len 0: empty row); zeroes them. */
 vp_status vp_mg_level_alloc(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len);
+/* The same with g and dg left unset: the caller writes all ncell + 2 entries (in parallel, so that
+ * the first touch of a fine level's pages is not one thread's serial pass). */
+vp_status vp_mg_level_alloc_unset(vp_mg_level *L, const int n[3], const int32_t *a, const int32_t *len);
 void vp_mg_level_free(vp_mg_level *L);
 /* Storage index of cell (i,j,k) or 0 when it is not stored. */
 size_t vp_mg_level_index(const vp_mg_level *L, int i, int j, int k);
