@@ -426,6 +426,16 @@ static size_t drop_held(vp_face_cache *c, size_t ncell)
     return w;
 }
 
+/* memcpy of n bytes in 2 MB chunks on the threads: dst is fresh (the 1 mm head's pieces are
+ * over 100 MB), and its pages' first touch, most of a copy's cost, is then shared */
+static void copy_threaded(void *dst, const void *src, size_t n)
+{
+    const size_t chunk = (size_t)2 << 20, nchunk = (n + chunk - 1) / chunk;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t q = 0; q < nchunk; q++)
+        memcpy((char *)dst + q * chunk, (const char *)src + q * chunk, q + 1 < nchunk ? chunk : n - q * chunk);
+}
+
 vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
 {
     *out = NULL;
@@ -519,8 +529,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (ncell % GROUP == 0) c->gidx[ncell / GROUP] = (uint32_t)nrec;
         for (int t = 0; t < nth; t++) {
             free(pl[t].rec), pl[t].rec = NULL; /* before the pieces' copies: less memory at once */
-            if (pl[t].npiece) memcpy(c->piece + rbase[2 * t], pl[t].piece, pl[t].npiece * sizeof *c->piece);
-            if (pl[t].nw) memcpy(c->wpool + rbase[2 * t + 1], pl[t].w, pl[t].nw * sizeof *c->wpool);
+            if (pl[t].npiece) copy_threaded(c->piece + rbase[2 * t], pl[t].piece, pl[t].npiece * sizeof *c->piece);
+            if (pl[t].nw) copy_threaded(c->wpool + rbase[2 * t + 1], pl[t].w, pl[t].nw * sizeof *c->wpool);
             free(pl[t].piece), free(pl[t].w), pl[t].piece = pl[t].w = NULL;
         }
 #pragma omp parallel for schedule(dynamic, 16)

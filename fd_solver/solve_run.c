@@ -508,9 +508,10 @@ static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_
      * where a shell thinner than a voxel was closed for its topology, voxelize/vp_topology.h),
      * so that a cell's conductivity is the one its faces were composed with */
     if (sol->geo) vp_solve_geometry_tissues(sol->geo, &sol->dom);
-    log_memory("the domain");
     sol->times.t_domain = vp_time_now() - t0;
     sol->cpu.t_domain = vp_fd_cpu_now() - c0;
+    vp_log_debug("solve: positions and domain %.2f s (%.2f s CPU)", sol->times.t_domain, sol->cpu.t_domain);
+    log_memory("the domain");
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     for (int e = 0; e < c->n_el; e++) {
         char what[320];
