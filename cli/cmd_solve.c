@@ -204,7 +204,8 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     const vp_labels_source src = {read_box, &br};
     const int zero[3] = {0, 0, 0};
     vp_status st;
-    if (read_by_box(o, backend)) {
+    const int boxed = read_by_box(o, backend);
+    if (boxed) {
         c.source = &src;
         st = vp_petsc_rank() == 0 ? vp_labels_read(br.path, br.tissues, &lab) : read_box(&br, zero, zero, &lab);
     } else
@@ -215,16 +216,18 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     if (backend == VP_BACKEND_PETSC) st = vp_petsc_agree(st); /* a read that failed on one rank stops all */
     vp_solution sol;
     memset(&sol, 0, sizeof sol);
-    /* natively nothing after the domain reads the input's voxels: it takes them (below) */
-    if (!st) st = backend != VP_BACKEND_PETSC ? vp_solve_prepare_taking(&lab, &c, &sol) : vp_solve_prepare(&lab, &c, &sol);
+    /* natively, and by box (every rank then reads its boxes of the file), nothing after the
+     * domain reads the input's voxels: it takes them (below) */
+    const int taking = backend != VP_BACKEND_PETSC || boxed;
+    if (!st) st = taking ? vp_solve_prepare_taking(&lab, &c, &sol) : vp_solve_prepare(&lab, &c, &sol);
     /* what the writer would refuse, before the solve (vp_solve_output_check) */
     if (!st && (st = vp_solve_output_check(&sol, &c, &oo))) vp_solution_free(&sol);
     /* the domain holds its cells (the input's own, cropped in place, or a cropped copy where its
      * margin reaches beyond the volume) and nothing after it reads the input's voxels: what is
-     * left of them goes back to the heap for the face cache, the system and the solver. The
-     * PETSc backend keeps them: rank 0 builds the whole domain again from them after the solves
-     * (fd_solver/solve_part.c) */
-    if (!st && backend != VP_BACKEND_PETSC) vp_labels_free_voxels(&lab);
+     * left of them goes back to the heap for the face cache, the system and the solver. Read by
+     * box the geometry goes too (each box read carries its own: fd_solver/solve_part.c) */
+    if (!st && taking) vp_labels_free_voxels(&lab);
+    if (!st && boxed) vp_labels_set_geometry(&lab, NULL);
     if (!st) st = vp_solve_run_prepared(&lab, &c, &sol);
     if (!st) {
         char cmdline[4096];

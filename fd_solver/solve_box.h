@@ -30,6 +30,10 @@ vp_status vp_solve_index_electrodes(vp_solution *sol);
  * and a halo of VP_SV_MAXW + 3 cells, in grid coordinates (NULL when none of those cells
  * conducts), into sol->sys, with its potential from slot VP_PETSC_KEPT into sol->phi. Collective. */
 vp_status vp_solve_petsc_connectivity(const vp_solution *sol);
+/* This rank's own box (vp_petsc_own_box: lo .. hi - 1) and the box of the grid its output system
+ * spans, that box widened by the output halo and clipped to the grid (wlo .. wlo + wn - 1); *empty
+ * 1 where the rank owns no cell. Known once the DMDA is (the first solve's sub-box system). */
+vp_status vp_solve_output_box(const vp_solution *sol, int lo[3], int hi[3], int wlo[3], int wn[3], int *empty);
 vp_status vp_solve_petsc_box_output(vp_solution *sol);
 /* A key of the conductivity table and face scheme: the same key, the same sub-box systems. */
 uint64_t vp_solve_sigma_key(const float *sigma_of_id, vp_face_scheme scheme);

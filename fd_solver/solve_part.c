@@ -22,7 +22,6 @@
 
 struct vp_solve_part {
     const vp_labels_source *src;
-    const vp_labels *v0;  /* rank 0: the whole volume (the caller's, during vp_solve_run) */
     int vdims[3];         /* the volume's grid */
     int margin, use_geo, has_regions;
     int clo[3], chi[3];   /* the conducting box (domain cells, inclusive) and its planes */
@@ -41,7 +40,8 @@ struct vp_solve_part {
     int has_out, olo[3];
     vp_domain out;
     vp_labels out_read;
-    vp_domain whole;      /* rank 0: the whole domain, while its whole view is asked for */
+    vp_domain whole;      /* rank 0: the whole domain, while its whole view is asked for, */
+    vp_labels whole_read; /* and the whole file read again for it (its geometry) */
 };
 
 /* 1 when every condition of every rule holds at all voxels of a block or at none (then the
@@ -196,7 +196,7 @@ vp_status vp_solve_part_share(vp_solution *sol, const vp_labels *v, const vp_sol
     const int root = vp_petsc_rank() == 0;
     struct vp_solve_part *p = sol->part = calloc(1, sizeof *sol->part);
     if ((st = all_alloc(p != NULL, "the box read"))) return st;
-    p->src = c->source, p->v0 = root ? v : NULL;
+    p->src = c->source;
     share_head h;
     memset(&h, 0, sizeof h);
     if (root) {
@@ -242,15 +242,27 @@ static void drop_box(struct vp_solve_part *p)
     p->has_box = 0;
 }
 
-void vp_solve_part_drop(vp_solution *sol)
+/* lo .. lo + n - 1 grown to hold the rank's output box too, once the DMDA gives it (a clipped
+ * read walks the whole file whatever the box's size, docs/scaling.md: one read, not two). */
+static void widen_to_output(const vp_solution *sol, int lo[3], int n[3])
 {
-    if (sol->part) drop_box(sol->part);
+    int olo[3], ohi[3], wlo[3], wn[3], empty;
+    if (vp_solve_output_box(sol, olo, ohi, wlo, wn, &empty)) {
+        vp_error_clear(); /* no DMDA yet: the box asked for only */
+        return;
+    }
+    for (int a = 0; a < 3 && !empty; a++) {
+        const int hi = lo[a] + n[a] > wlo[a] + wn[a] ? lo[a] + n[a] : wlo[a] + wn[a];
+        lo[a] = lo[a] < wlo[a] ? lo[a] : wlo[a], n[a] = hi - lo[a];
+    }
 }
 
-vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], const vp_domain **dom,
+vp_status vp_solve_part_box(vp_solution *sol, const int ask_lo[3], const int ask_n[3], const vp_domain **dom,
                             const vp_geometry **geo, int plo[3])
 {
     struct vp_solve_part *p = sol->part;
+    int lo[3], n[3];
+    memcpy(lo, ask_lo, sizeof lo), memcpy(n, ask_n, sizeof n);
     const vp_grid *g = &sol->dom.grid;
     const int dims[3] = {g->nx, g->ny, g->nz};
     int held = p->has_box;
@@ -259,6 +271,7 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
     if (!held) {
         const double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
         drop_box(p);
+        widen_to_output(sol, lo, n);
         int bhi[3], rlo[3], rhi[3], empty = 0;
         for (int a = 0; a < 3; a++) {
             p->blo[a] = lo[a] - PART_PAD < 0 ? 0 : lo[a] - PART_PAD;
@@ -269,14 +282,12 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
             rlo[a] &= ~(VP_LS_DIM - 1); /* a volume's geometry is read in whole 8^3 blocks */
             empty |= rhi[a] < rlo[a];
         }
-        const vp_labels *src = p->v0;
-        int src_lo[3] = {0, 0, 0}; /* the volume's cell of src's cell 0 */
-        vp_status st = VP_OK;
-        if (!src && !empty) {
-            st = p->src->read(p->src->ctx, rlo, rhi, &p->read);
-            src = &p->read;
-            memcpy(src_lo, rlo, sizeof src_lo);
-        }
+        /* every rank reads its box of the file, rank 0 too: it took its whole volume into the
+         * domain it placed, and freed both (vp_solve_part_share) */
+        const vp_labels *src = &p->read;
+        int src_lo[3]; /* the volume's cell of src's cell 0 */
+        memcpy(src_lo, rlo, sizeof src_lo);
+        vp_status st = empty ? VP_OK : p->src->read(p->src->ctx, rlo, rhi, &p->read);
         vp_domain *b = &p->box;
         b->grid = *g;
         b->grid.nx = bhi[0] - p->blo[0], b->grid.ny = bhi[1] - p->blo[1], b->grid.nz = bhi[2] - p->blo[2];
@@ -318,7 +329,7 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
         paint_pads(sol, b, p->blo);
         p->has_box = 1, p->n_reads++;
         memcpy(p->rlo, rlo, sizeof rlo), memcpy(p->rhi, rhi, sizeof rhi);
-        if (!empty && !p->v0) {
+        if (!empty) {
             const double cells = (double)(rhi[0] - rlo[0] + 1) * (rhi[1] - rlo[1] + 1) * (rhi[2] - rlo[2] + 1);
             p->read_mb += cells * 2 * (1 + (p->read.regions != NULL)) / 1e6;
             const vp_geometry *rg = p->read.geometry;
@@ -331,7 +342,7 @@ vp_status vp_solve_part_box(vp_solution *sol, const int lo[3], const int n[3], c
         if (empty) p->rhi[0] = p->rlo[0] - 1;
     }
     *dom = &p->box;
-    *geo = p->use_geo ? (p->v0 ? p->v0->geometry : p->read.geometry) : NULL;
+    *geo = p->use_geo ? p->read.geometry : NULL;
     memcpy(plo, p->blo, sizeof p->blo);
     return VP_OK;
 }
@@ -357,7 +368,7 @@ static double peak_mb(void)
 
 /* One rank's read for rank 0's log. */
 typedef struct {
-    int rlo[3], rhi[3], n_reads, from_whole;
+    int rlo[3], rhi[3], n_reads;
     double read_mb, read_s, read_cpu_s, peak_mb;
 } read_note;
 
@@ -374,17 +385,16 @@ void vp_solve_part_log_reads(const vp_solution *sol)
 {
     struct vp_solve_part *p = sol->part;
     p->read_s0 = p->read_s, p->read_cpu_s0 = p->read_cpu_s;
-    read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads, p->v0 != NULL,
-                    p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
+    read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads, p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
     read_note *all = gather_notes(&me, sizeof me);
     for (int r = 0; all && r < vp_petsc_size(); r++) {
         const read_note *q = &all[r];
         if (q->rhi[0] < q->rlo[0])
             vp_log_debug("solve: rank %d read nothing of the labels (its box is air), peak %.0f MB", r, q->peak_mb);
         else
-            vp_log_debug("solve: rank %d %s cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and "
+            vp_log_debug("solve: rank %d read cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and "
                          "level sets, %d read(s), %.2f s, %.2f s CPU), peak %.0f MB during the solves",
-                         r, q->from_whole ? "took (from its whole volume)" : "read", q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1],
+                         r, q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1],
                          q->rlo[2], q->rhi[2], q->read_mb, q->n_reads, q->read_s, q->read_cpu_s, q->peak_mb);
     }
     free(all);
@@ -435,38 +445,43 @@ const vp_domain *vp_solve_domain_view(const vp_solution *sol, const vp_geometry 
         lo[0] = lo[1] = lo[2] = 0;
         return &sol->dom;
     }
-    *geo = p->use_geo ? (p->v0 ? p->v0->geometry : p->out_read.geometry) : NULL;
+    *geo = p->use_geo ? p->out_read.geometry : NULL;
     memcpy(lo, p->olo, sizeof p->olo);
     return &p->out;
 }
 
-vp_status vp_solve_part_whole_domain(const vp_solution *sol, const vp_domain **dom)
+vp_status vp_solve_part_whole_domain(const vp_solution *sol, const vp_domain **dom, const vp_geometry **geo)
 {
     struct vp_solve_part *p = sol->part;
-    const vp_labels *src = p->v0;
     vp_domain *d = &p->whole;
-    vp_status st = VP_OK;
-    if (!src) return vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain asked of a rank without the whole volume");
+    if (vp_petsc_rank() != 0) return vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain asked of a rank other than 0");
     if (!d->labels) {
-        st = vp_domain_build(src, p->margin, sol->dom.pad_id, d);
+        /* the whole file read again (no rank kept it through the solves) and taken into the
+         * domain, as the placement built it */
+        const int lo[3] = {0, 0, 0}, hi[3] = {p->vdims[0] - 1, p->vdims[1] - 1, p->vdims[2] - 1};
+        vp_labels *w = &p->whole_read;
+        vp_status st = p->src->read(p->src->ctx, lo, hi, w);
+        if (!st) st = vp_domain_build_taking(w, p->margin, sol->dom.pad_id, d);
         if (!st && (d->grid.nx != sol->dom.grid.nx || d->grid.ny != sol->dom.grid.ny || d->grid.nz != sol->dom.grid.nz ||
                     memcmp(d->off, sol->dom.off, sizeof d->off)))
             st = vp_error_set(VP_ERR_INTERNAL, "solve: the whole domain built again is not the one placed");
         if (st) {
-            vp_domain_free(d);
+            vp_solve_part_whole_free(p);
             return st;
         }
+        vp_labels_free_voxels(w); /* what the domain did not take (its margin past the volume) */
         free(d->owner), d->owner = NULL;
-        if (p->use_geo) vp_solve_geometry_tissues(src->geometry, d);
+        if (p->use_geo) vp_solve_geometry_tissues(w->geometry, d);
         paint_pads(sol, d, (const int[3]){0, 0, 0});
     }
     *dom = d;
+    *geo = p->use_geo ? p->whole_read.geometry : NULL;
     return VP_OK;
 }
 
 void vp_solve_part_whole_free(struct vp_solve_part *p)
 {
-    if (p) vp_domain_free(&p->whole);
+    if (p) vp_domain_free(&p->whole), vp_labels_free(&p->whole_read);
 }
 
 int vp_solve_part_lowest(const vp_solution *sol, const uint8_t *is, int k0, int k1)
@@ -501,7 +516,8 @@ void vp_solve_part_free(struct vp_solve_part *p)
 {
     if (!p) return;
     drop_box(p);
-    vp_domain_free(&p->out), vp_labels_free(&p->out_read), vp_domain_free(&p->whole);
+    vp_domain_free(&p->out), vp_labels_free(&p->out_read);
+    vp_solve_part_whole_free(p);
     for (int a = 0; a < 3; a++) free(p->planes[a]);
     free(p);
 }

@@ -41,6 +41,20 @@ done:
  * (the sub-box systems of the solve are widened as far, petsc_dmda.c). */
 #define OUTPUT_HALO (VP_SV_MAXW + 3)
 
+vp_status vp_solve_output_box(const vp_solution *sol, int lo[3], int hi[3], int wlo[3], int wn[3], int *empty)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    vp_status st = vp_petsc_own_box(lo, hi);
+    *empty = 0;
+    for (int a = 0; a < 3 && !st; a++) {
+        const int whi = hi[a] + OUTPUT_HALO < dims[a] ? hi[a] + OUTPUT_HALO : dims[a];
+        wlo[a] = lo[a] - OUTPUT_HALO > 0 ? lo[a] - OUTPUT_HALO : 0, wn[a] = whi - wlo[a];
+        *empty |= hi[a] <= lo[a];
+    }
+    return st;
+}
+
 /* This rank's system of its own box (vp_petsc_own_box) and the halo, in grid coordinates (NULL
  * when none of those cells conducts), and its potential from the kept slot: the input of the
  * field and metric code. With one rank the box is the grid and the system the native one. */
@@ -48,13 +62,8 @@ vp_status vp_solve_petsc_box_output(vp_solution *sol)
 {
     const vp_grid *g = &sol->dom.grid;
     const int dims[3] = {g->nx, g->ny, g->nz};
-    int lo[3], hi[3], wlo[3], wn[3], empty = 0;
-    vp_status st = vp_petsc_own_box(lo, hi);
-    for (int a = 0; a < 3 && !st; a++) {
-        const int whi = hi[a] + OUTPUT_HALO < dims[a] ? hi[a] + OUTPUT_HALO : dims[a];
-        wlo[a] = lo[a] - OUTPUT_HALO > 0 ? lo[a] - OUTPUT_HALO : 0, wn[a] = whi - wlo[a];
-        empty |= hi[a] <= lo[a];
-    }
+    int lo[3], hi[3], wlo[3], wn[3], empty;
+    vp_status st = vp_solve_output_box(sol, lo, hi, wlo, wn, &empty);
     /* the labels read by box: the solves' reads logged, then the box of this system kept for
      * the field and metric code (no rank builds the whole domain) */
     if (sol->part) vp_solve_part_log_reads(sol);
@@ -84,9 +93,10 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
         view->el = malloc((size_t)sol->n_el * sizeof *view->el);
         if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
         for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;
-        /* the labels read by box: the whole domain from rank 0's whole volume, for the view only */
+        /* the labels read by box: the whole domain from the whole file read again, for the view only */
         const vp_domain *wd;
-        if (!st && !sol->dom.labels && !(st = vp_solve_part_whole_domain(sol, &wd))) view->dom = *wd;
+        const vp_geometry *wg;
+        if (!st && !sol->dom.labels && !(st = vp_solve_part_whole_domain(sol, &wd, &wg))) view->dom = *wd, view->geo = wg;
         const vp_grid *g = &view->dom.grid;
         const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
         if (!st) st = vp_solve_system_box(view, lo, n, &view->sys);

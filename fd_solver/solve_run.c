@@ -188,9 +188,8 @@ static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[
     int plo[3], q[3];
     vp_status st = vp_solve_part_box(b->sol, box_lo, n, &pd, &pg, plo);
     for (int a = 0; a < 3; a++) q[a] = box_lo[a] - plo[a];
-    if (!st) st = build_system_box(pd, pg, NULL, b->sigma_of_id, b->scheme, q, n, sys);
-    vp_solve_part_drop(b->sol); /* the system holds its faces: the box's memory goes to PETSc */
-    return st;
+    /* the box stays held: it covers the rank's output box too, read once (solve_part.c) */
+    return st ? st : build_system_box(pd, pg, NULL, b->sigma_of_id, b->scheme, q, n, sys);
 }
 
 static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
@@ -555,14 +554,15 @@ static vp_status prepare(const vp_labels *v, vp_labels *take, const vp_solve_con
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     for (int e = 0; e < c->n_el; e++) sol->el[e].spec = c->el[e];
     if ((st = tissues_setup(v, c, sol))) goto fail;
-    /* read by box: rank 0, which holds the whole volume, places the domain and the pads; the
-     * other ranks hold only the volume's tables until they learn them (solve_part.h) */
+    /* read by box: rank 0, which holds the whole volume, places the domain and the pads (taking
+     * the volume's voxels where the caller allows); the other ranks hold only the volume's tables
+     * until they learn them (solve_part.h) */
     const int boxed = vp_solve_part_wanted(c), root = vp_petsc_rank() == 0;
     int margin = 0;
-    if (!boxed || root) st = place_electrodes(v, boxed ? NULL : take, c, sol, &margin);
+    if (!boxed || root) st = place_electrodes(v, take, c, sol, &margin);
     if (boxed) {
         const int use_geo = sol->geo != NULL;
-        if (!root) sol->geo = NULL; /* the geometry of the tables' box: the faces take each box's */
+        sol->geo = NULL; /* every rank's faces take the geometry of the box it reads */
         st = vp_solve_part_share(sol, v, c, margin, use_geo, st);
     }
     if (st) goto fail;
