@@ -402,7 +402,7 @@ void vp_solve_part_log_reads(const vp_solution *sol)
 
 /* One rank's box after the solves for rank 0's log. */
 typedef struct {
-    int lo[3], n[3];
+    int lo[3], n[3], n_reads;
     double read_s, read_cpu_s, rss_mb;
 } held_note;
 
@@ -424,15 +424,16 @@ void vp_solve_part_keep(vp_solution *sol)
     p->has_out = 1;
     /* the time of the output box's read: what vp_solve_part_box added since the log of the reads */
     me.read_s = p->read_s - p->read_s0, me.read_cpu_s = p->read_cpu_s - p->read_cpu_s0, me.rss_mb = status_mb("VmRSS:");
+    me.n_reads = p->n_reads;
     held_note *all = gather_notes(&me, sizeof me);
     const vp_grid *g = &sol->dom.grid;
     for (int r = 0; all && r < vp_petsc_size(); r++) {
         const held_note *q = &all[r];
         const double cells = (double)q->n[0] * q->n[1] * q->n[2];
         vp_log_debug("solve: rank %d holds cells %d..%d x %d..%d x %d..%d of the domain after the solves (%.0f of the grid's "
-                     "%zu cells; taken in %.2f s, %.2f s CPU), resident %.0f MB",
+                     "%zu cells; taken in %.2f s, %.2f s CPU; %d read(s) of the file in all), resident %.0f MB",
                      r, q->lo[0], q->lo[0] + q->n[0] - 1, q->lo[1], q->lo[1] + q->n[1] - 1, q->lo[2], q->lo[2] + q->n[2] - 1,
-                     cells, vp_grid_count(g), q->read_s, q->read_cpu_s, q->rss_mb);
+                     cells, vp_grid_count(g), q->read_s, q->read_cpu_s, q->n_reads, q->rss_mb);
     }
     free(all);
 }

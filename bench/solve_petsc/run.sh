@@ -12,15 +12,20 @@
 # on a shared machine). Waiting ranks yield their core (mpi_yield_when_idle) instead of spinning.
 #  3. memory per rank (`memory` as the third argument: this part only): every rank's peak
 #     resident set at 1 and 3 ranks, with the default, GAMG and Jacobi (whose memory is the matrix's),
-#     and the baseline of a run stopped after the labels, domain and pads (electrode off the body).
-# Memory: during the solves each PETSc rank holds its box of the labels (read by box; rank 0 also
-# the whole volume, from which it placed the electrodes), its sub-box system and its share of
-# PETSc's matrix and preconditioner; after the solves each rank takes its own box of the domain
-# again (labels and regions) and builds that box's system and potential (rank 0 also the whole
-# grid's for NIfTI, .vdb and figures: not asked for here); check `free -g` first.
+#     and the baseline of a run stopped after the labels, domain and pads (electrode off the body)
+#     at 1 and 3 ranks (rank 0's placement).
+# Memory: rank 0 places the electrodes on the whole volume, taken into the domain, and frees both
+# before the solves; during the solves each PETSc rank holds its one box of the labels (read by
+# box: its sub-box and its own box with the output halo), its sub-box system and its share of
+# PETSc's matrix and preconditioner; after the solves each rank builds its own box's system and
+# potential from the box it holds (rank 0 also the whole grid's for NIfTI, .vdb and figures: not
+# asked for here); check `free -g` first.
 #  4. `strong` as the third argument: the default solver at 1 and 2 ranks and the native one only.
-# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory|strong]]   (docs/solver.md, "PETSc backend",
-# and docs/scaling.md show its output)
+#  5. `placement` as the third argument: the baseline at 1 and 3 ranks only (no solve: fits the
+#     1 mm head here), and the placement's summaries from one streamed pass over the file
+#     (bench_labels_scan) against a whole read (`voxphantom info`), peak memory and seconds.
+# Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory|strong|placement]]   (docs/solver.md,
+# "PETSc backend", and docs/scaling.md show its output)
 set -euo pipefail
 build=${1:?usage: run.sh BUILD_DIR [RES_MM]}
 res=${2:-2}
@@ -35,6 +40,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 weak=$(python3 -c "print(f'{$res * 2 ** (1 / 3):.3f}')")
+scan="$(cd "$build" && pwd)/bench/solve_petsc/bench_labels_scan"
 "$vp" phantom head --res "$res" -o head.vdb >/dev/null
 [ "$part" = all ] && "$vp" phantom head --res "$weak" -o weak.vdb >/dev/null
 args=(--anode C3 --cathode Fp2 --no-png --fields none --tol 1e-8 --max-iter 300 -v)
@@ -102,12 +108,26 @@ if [ "$part" = memory ]; then
   echo
   echo "| run | ranks | peak memory of rank 0, 1, ... (MB) |"
   echo "|---|---|---|"
-  ranks_rss "baseline: stopped after the domain (electrode off the body)" 1 base "-pc_type gamg" 0,0,300
+  for n in 1 3; do ranks_rss "baseline: stopped after the domain (electrode off the body)" "$n" "base$n" "-pc_type gamg" 0,0,300; done
   for n in 1 3; do ranks_rss "CG + BoomerAMG 3-D (default)" "$n" "h3d$n" "-pc_type hypre $h3d"; done
   for n in 1 3; do ranks_rss "CG + GAMG" "$n" "mg$n" "-pc_type gamg"; done
   for n in 1 3; do ranks_rss "CG + Jacobi" "$n" "jac$n" "-pc_type jacobi"; done
   echo
   if [ -s reads.txt ]; then echo "the labels read by box:"; cat reads.txt; echo; fi
+  echo "load after: $(uptime | sed 's/.*load average/load average/')"
+  exit 0
+fi
+if [ "$part" = placement ]; then
+  echo "head phantom, ${res} mm: the placement (a run stopped after the domain: electrode off the body), peak memory (MB)"
+  echo
+  echo "| run | ranks | peak memory of rank 0, 1, ... (MB) |"
+  echo "|---|---|---|"
+  for n in 1 3; do ranks_rss "baseline: stopped after the domain (electrode off the body)" "$n" "base$n" "-pc_type gamg" 0,0,300; done
+  echo
+  if [ -x "$scan" ]; then
+    /usr/bin/time -f "  peak %M kB, %e s wall, %U s user, %S s system" "$scan" head.vdb 2>&1
+    /usr/bin/time -f "  whole read (voxphantom info): peak %M kB, %e s wall, %U s user, %S s system" "$vp" info head.vdb 2>&1 >/dev/null
+  fi
   echo "load after: $(uptime | sed 's/.*load average/load average/')"
   exit 0
 fi

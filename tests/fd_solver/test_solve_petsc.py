@@ -342,42 +342,45 @@ for args, what in ((["missing.nii"], "missing.nii"), (["s4.vdb", "--anode", "0,0
     check(not os.path.exists("bad3"), f"{what} (3 ranks): no output folder")
 # ---- the label file read by box: under several ranks each rank reads its sub-box of the .vdb ----
 def test_ranks_read_their_box():
-    """On the 2 mm head with 3 ranks, -v: rank 0 takes its box from the whole volume it holds
-    (it places the electrodes) and ranks 1 and 2 read only their boxes of the file (their DMDA
-    sub-box widened by the sub-voxel window and the face code's ring). Each read box holds under
-    0.6 of the file's cells (a third of the body plus the halo: about 0.35 here); every body voxel
-    of the file (read with nibabel from its NIfTI conversion, the whole-file reader) lies in some
-    rank's box, and rank 0's box holds its sub-box system as the PETSc log gives it. After the
-    solves each rank holds only its own box of the domain (under 0.6 of the domain's cells; the
-    boxes cover it), not the whole domain, and --crop head, found over those boxes, gives the
-    native field box. The solve is the one the 1- to 3-rank comparison with the native solver
+    """On the 2 mm head with 3 ranks, -v: every rank, rank 0 included (it places the electrodes on
+    the whole volume, takes it into the domain and frees both), reads only its box of the file
+    (its DMDA sub-box widened by the sub-voxel window and the face code's ring, and its own box
+    widened by the output halo), once. Each read box holds under 0.6 of the file's cells (a third
+    of the body plus the halo: about 0.35-0.47 here); every body voxel of the file (read with
+    nibabel from its NIfTI conversion, the whole-file reader) lies in some rank's box, and rank
+    0's box holds its sub-box system as the PETSc log gives it. After the solves each rank holds
+    only its own box of the domain (under 0.6 of the domain's cells; the boxes cover it), not the
+    whole domain, from that one read, and --crop head, found over those boxes, gives the native
+    field box. Rank 0's resident memory (/proc, its -v log) grows at the domain by less than half
+    the domain's labels and regions (one whole copy at placement, not two) and by no more than the
+    native solver's does. The solve is the one the 1- to 3-rank comparison with the native solver
     above checked."""
     import re
     r = mpi(3, "solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
             "--crop", "head", "--backend", "petsc", "--petsc-options", "-pc_type jacobi", "--max-iter", "3000",
             "--output", "box3")
-    pat = re.compile(r"rank (\d) (read|took \(from its whole volume\)) cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x "
-                     r"(\d+)\.\.(\d+) of the labels \(([\d.]+) MB")
+    pat = re.compile(r"rank (\d) (read) cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x "
+                     r"(\d+)\.\.(\d+) of the labels \(([\d.]+) MB of labels, regions and level sets, (\d+) read")
     boxes = {}
     for line in r.stderr.splitlines():
         m = pat.search(line)
         if m:
             q = [int(x) for x in m.groups()[2:8]]
-            boxes[int(m.group(1))] = (m.group(2) == "read", (q[0], q[2], q[4]), (q[1], q[3], q[5]), float(m.group(9)))
+            boxes[int(m.group(1))] = (int(m.group(10)), (q[0], q[2], q[4]), (q[1], q[3], q[5]), float(m.group(9)))
     check(sorted(boxes) == [0, 1, 2], f"box read: one line per rank, got {sorted(boxes)}\n{r.stderr[-3000:]}")
     if sorted(boxes) != [0, 1, 2]:
         return
-    check(not boxes[0][0] and boxes[1][0] and boxes[2][0], "box read: rank 0 takes its box, ranks 1 and 2 read theirs")
+    check(all(b[0] == 1 for b in boxes.values()), f"box read: every rank reads its box once, got {boxes}")
     vp("convert", "h2.vdb", "h2_box.nii")
     lab = np.asarray(nib.load("h2_box.nii").dataobj)
     total = lab.size
     covered = np.zeros(lab.shape, dtype=bool)
-    for rank, (was_read, lo, hi, mb) in sorted(boxes.items()):
+    for rank, (_, lo, hi, mb) in sorted(boxes.items()):
         cells = np.prod([h - l + 1 for l, h in zip(lo, hi)])
         check(all(0 <= l <= h < n for l, h, n in zip(lo, hi, lab.shape)), f"rank {rank}'s box {lo}..{hi} in {lab.shape}")
         check(cells < 0.6 * total, f"rank {rank} holds {cells / total:.2f} of the file's cells")
-        if was_read:  # 2 B of labels and 2 B of regions per cell, and the level sets' blocks
-            check(mb >= cells * 4e-6 - 0.05, f"rank {rank}: {mb} MB read for {cells} cells")
+        # 2 B of labels and 2 B of regions per cell, and the level sets' blocks
+        check(mb >= cells * 4e-6 - 0.05, f"rank {rank}: {mb} MB read for {cells} cells")
         covered[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1] = True
         print(f"rank {rank}: cells {lo}..{hi} of {lab.shape}, {cells / total:.2f} of the file, {mb} MB")
     check(not np.any((lab != 0) & ~covered), "every body voxel lies in some rank's box")
@@ -393,9 +396,10 @@ def test_ranks_read_their_box():
     # system was built from (its own part of the grid and a halo), and the boxes tile the grid
     held = {}
     for m in re.finditer(r"rank (\d) holds cells (\d+)\.\.(\d+) x (\d+)\.\.(\d+) x (\d+)\.\.(\d+) of the domain after the "
-                         r"solves \((\d+) of the grid's (\d+) cells", r.stderr):
+                         r"solves \((\d+) of the grid's (\d+) cells; .*?(\d+) read\(s\) of the file in all", r.stderr):
         q = [int(x) for x in m.groups()]
         held[q[0]] = (q[1:7], q[7], q[8])
+        check(q[9] == 1, f"rank {q[0]}: its box after the solves from the one read of the solves, got {q[9]} reads")
     check(sorted(held) == [0, 1, 2], f"domain after the solves: one line per rank, got {sorted(held)}")
     if sorted(held) == [0, 1, 2]:
         dims = json.load(open("box3/results.json"))["input"]["domain"]["dims"]
@@ -409,8 +413,21 @@ def test_ranks_read_their_box():
             print(f"rank {rank}: holds {cells / grid:.2f} of the domain's {grid} cells after the solves")
         check(cover.all(), "the boxes held after the solves cover the domain")
     # --crop head from the ranks' boxes: the native field box
-    vp("solve", "h2.vdb", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4", "--crop", "head",
-       "--output", "box_native")
+    rn = vp("solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
+            "--crop", "head", "--output", "box_native")
+    # rank 0's placement holds one whole copy of the labels, as natively: its resident memory
+    # grows at the domain by less than half the domain's labels and regions (2 B each per cell)
+    def domain_growth(log):
+        mb = {m.group(1): float(m.group(2)) for m in
+              re.finditer(r"solve: memory after (reading the volume|the domain): resident ([\d.]+) MB", log)}
+        return mb["the domain"] - mb["reading the volume"] if len(mb) == 2 else None
+    g0, gn = domain_growth(r.stderr), domain_growth(rn.stderr)
+    dom_mb = np.prod(json.load(open("box3/results.json"))["input"]["domain"]["dims"]) * 4 / 2**20
+    check(g0 is not None and gn is not None, "-v logs rank 0's and the native run's memory at the domain")
+    if g0 is not None and gn is not None:
+        check(g0 < 0.5 * dom_mb and g0 <= gn + 0.1 * dom_mb,
+              f"rank 0's memory grows {g0:.1f} MB at the domain (native {gn:.1f} MB; the domain's labels: {dom_mb:.1f} MB)")
+        print(f"rank 0: +{g0:.1f} MB at the domain, native +{gn:.1f} MB, the domain's labels and regions {dom_mb:.1f} MB")
     fa, fb = (json.load(open(f"{d}/results.json"))["input"]["fields"] for d in ("box_native", "box3"))
     check(fa["dims"] == fb["dims"] and np.allclose(fa["origin_mm"], fb["origin_mm"], rtol=0, atol=1e-9),
           f"--crop head: field box {fb['dims']} at {fb['origin_mm']}, native {fa['dims']} at {fa['origin_mm']}")

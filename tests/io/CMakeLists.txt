@@ -3,6 +3,7 @@
 vp_c_test(io_roundtrip ${CMAKE_CURRENT_SOURCE_DIR}/test_io_roundtrip.c)
 vp_c_test(io_vdb_stream ${CMAKE_CURRENT_SOURCE_DIR}/test_io_vdb_stream.c)
 vp_c_test(io_vdb_box ${CMAKE_CURRENT_SOURCE_DIR}/test_io_vdb_box.c)
+vp_c_test(io_vdb_scan ${CMAKE_CURRENT_SOURCE_DIR}/test_io_vdb_scan.c)
 vp_c_test(io_tsv ${CMAKE_CURRENT_SOURCE_DIR}/test_io_tsv.c)
 vp_c_test(io_fuzz_crashes ${CMAKE_CURRENT_SOURCE_DIR}/test_io_fuzz_crashes.c)
 
