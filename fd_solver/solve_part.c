@@ -385,7 +385,8 @@ void vp_solve_part_log_reads(const vp_solution *sol)
 {
     struct vp_solve_part *p = sol->part;
     p->read_s0 = p->read_s, p->read_cpu_s0 = p->read_cpu_s;
-    read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads, p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
+    read_note me = {{p->rlo[0], p->rlo[1], p->rlo[2]}, {p->rhi[0], p->rhi[1], p->rhi[2]}, p->n_reads,
+                    p->read_mb, p->read_s, p->read_cpu_s, peak_mb()};
     read_note *all = gather_notes(&me, sizeof me);
     for (int r = 0; all && r < vp_petsc_size(); r++) {
         const read_note *q = &all[r];
@@ -394,8 +395,8 @@ void vp_solve_part_log_reads(const vp_solution *sol)
         else
             vp_log_debug("solve: rank %d read cells %d..%d x %d..%d x %d..%d of the labels (%.1f MB of labels, regions and "
                          "level sets, %d read(s), %.2f s, %.2f s CPU), peak %.0f MB during the solves",
-                         r, q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1],
-                         q->rlo[2], q->rhi[2], q->read_mb, q->n_reads, q->read_s, q->read_cpu_s, q->peak_mb);
+                         r, q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1], q->rlo[2], q->rhi[2], q->read_mb, q->n_reads,
+                         q->read_s, q->read_cpu_s, q->peak_mb);
     }
     free(all);
 }

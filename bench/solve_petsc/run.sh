@@ -31,6 +31,7 @@ build=${1:?usage: run.sh BUILD_DIR [RES_MM]}
 res=${2:-2}
 part=${3:-all}
 vp="$(cd "$build" && pwd)/cli/voxphantom"
+scan="$(cd "$build" && pwd)/bench/solve_petsc/bench_labels_scan"
 [ -x "$vp" ] || { echo "run.sh: $vp not built" >&2; exit 1; }
 if ! ldd "$vp" | grep libpetsc >/dev/null || ! command -v mpirun >/dev/null; then
   echo "run.sh: no PETSc backend in this build (or no mpirun): skipped"; exit 0
@@ -40,7 +41,6 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work"
 weak=$(python3 -c "print(f'{$res * 2 ** (1 / 3):.3f}')")
-scan="$(cd "$build" && pwd)/bench/solve_petsc/bench_labels_scan"
 "$vp" phantom head --res "$res" -o head.vdb >/dev/null
 [ "$part" = all ] && "$vp" phantom head --res "$weak" -o weak.vdb >/dev/null
 args=(--anode C3 --cathode Fp2 --no-png --fields none --tol 1e-8 --max-iter 300 -v)
