@@ -30,8 +30,8 @@ typedef struct {
 
 /* One pass over path's labels (a .vdb with dims metadata: ours). counted: 65536 flags, the
  * labels the planes count (NULL: every non-zero label); coarse: F >= 1. */
-VP_API vp_status vp_labels_scan_vdb(const char *path, const uint8_t *counted, int coarse, vp_labels_scan *out);
-VP_API void vp_labels_scan_free(vp_labels_scan *s);
+VP_INTERNAL vp_status vp_labels_scan_vdb(const char *path, const uint8_t *counted, int coarse, vp_labels_scan *out);
+VP_INTERNAL void vp_labels_scan_free(vp_labels_scan *s);
 
 #ifdef __cplusplus
 }
