@@ -60,6 +60,7 @@ target_include_directories(vp_nifti INTERFACE ${VP_NIFTI_INCLUDE})
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(cJSON REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED) # PNG figures without the OpenImageIO module (io/png_write.c)
 # libdeflate (no CMake config in Debian 12's 1.14): the gzip members of the streamed field files
 find_library(VP_DEFLATE_LIB deflate REQUIRED)
 find_path(VP_DEFLATE_INCLUDE libdeflate.h REQUIRED)

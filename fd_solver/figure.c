@@ -109,6 +109,8 @@ static vp_status render(const vp_solution *sol, const vp_field_rows *fr, const p
     }
     memset(cv.rgb, 255, (size_t)cv.w * cv.h * 3);
     const uint8_t air[3] = {255, 255, 255}, dead[3] = {200, 200, 200}, line[3] = {40, 40, 40}, black[3] = {0, 0, 0};
+    /* every pixel on its own (one voxel's fields, its own canvas and label cells): rows in parallel */
+#pragma omp parallel for schedule(dynamic, 8)
     for (int y = 0; y < ih; y++)
         for (int x = 0; x < iw; x++) {
             double uu = umin + (x + 0.5) * px, vv = vmax - (y + 0.5) * px;
@@ -165,7 +167,8 @@ static vp_status render(const vp_solution *sol, const vp_field_rows *fr, const p
 }
 
 /* Centre of the brain's bounding box (grey/white matter, cerebellum, ventricles), else of the
- * domain. */
+ * domain. The box is found in voxel indices (rows in parallel), then its two corners placed:
+ * world coordinates grow with the index along each axis, so they are the extreme voxels' own. */
 static void brain_centre(const vp_solution *sol, double c[3])
 {
     const vp_grid *g = &sol->dom.grid;
@@ -176,17 +179,25 @@ static void brain_centre(const vp_solution *sol, double c[3])
         const vp_tissue *t = vp_tissue_table_find_name(&sol->tissues, brain[i]);
         if (t) is[t->id] = 1, any = 1;
     }
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    if (any)
+    int i0 = g->nx, j0 = g->ny, k0 = g->nz, i1 = -1, j1 = -1, k1 = -1;
+    if (any) {
+#pragma omp parallel for collapse(2) schedule(static) reduction(min : i0, j0, k0) reduction(max : i1, j1, k1)
         for (int k = 0; k < g->nz; k++)
-            for (int j = 0; j < g->ny; j++)
-                for (int i = 0; i < g->nx; i++)
-                    if (is[sol->dom.labels[vp_grid_index(g, i, j, k)]]) {
-                        double x[3];
-                        vp_grid_to_world(g, i, j, k, x);
-                        for (int a = 0; a < 3; a++) lo[a] = fmin(lo[a], x[a]), hi[a] = fmax(hi[a], x[a]);
-                    }
-    if (!(lo[0] <= hi[0])) {
+            for (int j = 0; j < g->ny; j++) {
+                const uint16_t *row = sol->dom.labels + vp_grid_index(g, 0, j, k);
+                int a = 0, b = g->nx - 1;
+                while (a <= b && !is[row[a]]) a++;
+                while (b >= a && !is[row[b]]) b--;
+                if (a > b) continue;
+                i0 = a < i0 ? a : i0, i1 = b > i1 ? b : i1;
+                j0 = j < j0 ? j : j0, j1 = j > j1 ? j : j1, k0 = k < k0 ? k : k0, k1 = k > k1 ? k : k1;
+            }
+    }
+    double lo[3], hi[3];
+    if (i1 >= 0) {
+        vp_grid_to_world(g, i0, j0, k0, lo);
+        vp_grid_to_world(g, i1, j1, k1, hi);
+    } else {
         vp_grid_to_world(g, 0, 0, 0, lo);
         vp_grid_to_world(g, g->nx - 1, g->ny - 1, g->nz - 1, hi);
     }

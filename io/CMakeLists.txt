@@ -1,8 +1,8 @@
 # File formats: OpenVDB (behind vdb_bridge.cpp, so private: its headers and flags reach no other
 # module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables, HDF5; PNG/JPEG/TIFF through
-# OpenImageIO in a module loaded on first use (oiio/).
+# OpenImageIO in a module loaded on first use (oiio/), PNG writing through libpng (png_write.c).
 vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson hdf5::hdf5)
-target_link_libraries(vp_io PRIVATE OpenVDB::openvdb ${VP_DEFLATE_LIB})
+target_link_libraries(vp_io PRIVATE OpenVDB::openvdb ${VP_DEFLATE_LIB} PNG::PNG)
 target_include_directories(vp_io PRIVATE ${VP_DEFLATE_INCLUDE})
 add_subdirectory(oiio)
 if(VP_FUZZ)

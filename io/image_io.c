@@ -1,6 +1,7 @@
 /* Image read/write behind vp_image_io.h: the VHP planar-RGB .raw frames read here, everything
  * else decoded and encoded by the OpenImageIO module (vp_image_module.h), loaded on the first
- * call that needs it. */
+ * call that needs it, except PNG writing: libpng (png_write.h) spares a command that only writes
+ * figures the module's load. */
 #include "vp_image_io.h"
 
 #include <errno.h>
@@ -13,6 +14,7 @@
 #include "vp_atomic.h"
 #include "vp_image_module.h"
 #include "vp_module.h"
+#include "png_write.h"
 
 static int ends_with_ci(const char *s, const char *suffix)
 {
@@ -138,6 +140,12 @@ vp_status vp_image_write(const char *path, const vp_image *img)
         return vp_error_set(VP_ERR_ARG, "%s: unknown image extension (use .png, .jpg, .tif)", path);
     if (img->bits == 16 && (ends_with_ci(path, ".jpg") || ends_with_ci(path, ".jpeg")))
         return vp_error_set(VP_ERR_ARG, "%s: JPEG cannot hold 16-bit samples", path);
+    if (ends_with_ci(path, ".png")) {
+        vp_atomic a;
+        vp_status s = vp_atomic_fopen(&a, path);
+        if (!s && (s = vp_png_write(a.fp, path, img))) vp_atomic_abort(&a);
+        return s ? s : vp_atomic_commit(&a);
+    }
     const vp_image_codec *c = codec();
     if (!c) return VP_ERR_IO; /* (vp_module_entry said why) */
     vp_atomic a;

@@ -12,6 +12,7 @@ build_pkgs=(
   libhdf5-dev                                                      # openEMS/gprMax/MEEP exports
   libcjson-dev                                                     # JSON results and configs
   zlib1g-dev
+  libpng-dev                                                       # PNG writing without the OIIO module
   libdeflate-dev                                                   # gzip members of the .nii.gz fields
   libhypre-dev                                                     # benchmark peer (bench/solver)
   mpi-default-dev                 # hypre is built with MPI: mpi.h and libmpi for bench/solver
