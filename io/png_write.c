@@ -22,8 +22,9 @@ static void on_error(png_structp png, png_const_charp msg)
 
 static void on_warning(png_structp png, png_const_charp msg) { (void)png, (void)msg; }
 
-/* The encoding itself: rows point into img's data; a libpng error returns through setjmp with
- * the message in e (volatile-free: nothing set after setjmp is read after the jump). */
+/* The encoding itself: rows point into img's data. A libpng error jumps back to the setjmp here
+ * with its message in the error pointer's png_err; no local set after setjmp is read after the
+ * jump, so none needs to be volatile. */
 static int encode(png_structp png, png_infop info, FILE *fp, const vp_image *img, png_bytep *rows)
 {
     if (setjmp(png_jmpbuf(png))) return -1;
