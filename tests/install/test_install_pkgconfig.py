@@ -1,7 +1,8 @@
 """The installed library as a user meets it: `cmake --install` into a temporary prefix, a small C
 program compiled and linked through pkg-config alone, run, and its output file read back with
-nibabel. The installed command and library load OpenImageIO's module (libvp_image_oiio.so) from
-the prefix when, and only when, an image is written: a PNG checked with oiiotool. Also: the installed headers are the public list (no solver internals, nothing that needs
+nibabel, and a PNG it writes (libpng) checked with oiiotool. The installed command loads
+OpenImageIO's module (libvp_image_oiio.so) from the prefix when, and only when, an image is read
+(writing PNGs needs no module). Also: the installed headers are the public list (no solver internals, nothing that needs
 nifti1_io.h or cJSON) and include only each other, and `nm -D` of libvoxphantom.so lists exactly
 the functions and data those headers declare VP_API."""
 import atexit
@@ -93,7 +94,7 @@ int main(void)
     }
     for (int i = 0; i < v.tissues.n; i++) printf("%u %s\n", v.tissues.rows[i].id, v.tissues.rows[i].name);
     vp_labels_free(&v);
-    /* a 4 x 2 RGB gradient through the image module */
+    /* a 4 x 2 RGB gradient written as PNG */
     unsigned char rgb[4 * 2 * 3];
     for (int i = 0; i < 4 * 2 * 3; i++) rgb[i] = (unsigned char)(10 * i);
     if (vp_image_write_rgb8("grad.png", 4, 2, rgb)) {
@@ -141,27 +142,31 @@ def loaded(args, env_extra=None):
         set(re.findall(r"calling init: (\S+)", text))
 
 
-# The installed command: no OpenImageIO for a command without images; the prefix's module for one with.
+# The installed command: no OpenImageIO for a command that reads no image (PNGs are written with
+# libpng, io/png_write.c); the prefix's module for one that reads them.
 objs = loaded(["info", "sphere.nii.gz"])
 check(not any("OpenImageIO" in o or "vp_image_oiio" in o for o in objs),
       f"info loads no image library: {sorted(o for o in objs if 'Image' in o or 'vp_' in o)}")
 shutil.rmtree("cryo", ignore_errors=True)
 objs = loaded(["cryosim", "sphere.nii.gz", "-o", "cryo"])
+check(not any("OpenImageIO" in o or "vp_image_oiio" in o for o in objs),
+      f"cryosim writes its PNGs without the module: {sorted(o for o in objs if 'Image' in o or 'vp_' in o)}")
+check(len(glob.glob("cryo/slice_*.png")) > 0, "cryosim wrote slices")
+segment = ["segment", "--images", "cryo/slice_*.png", "--train", "cryo/slice_0020.png=cryo/truth_0020.png",
+           "--tissues", "cryo/tissues.tsv", "-o"]
+objs = loaded([*segment, "seg.vdb"])
 mods = sorted(o for o in objs if "libvp_image_oiio" in o)
 check(len(mods) >= 1 and all(os.path.realpath(m).startswith(os.path.realpath(prefix)) for m in mods),
-      f"cryosim loads the installed module: {mods}")
-check(len(glob.glob("cryo/slice_*.png")) > 0, "cryosim wrote slices")
-# Without its module an image command fails with one line naming it; others still run.
+      f"segment reads its slices through the installed module: {mods}")
+# Without its module an image reader fails with one line naming it; others still run.
 moved = glob.glob(f"{prefix}/lib*/voxphantom/libvp_image_oiio.so") + glob.glob(f"{prefix}/lib/*/voxphantom/libvp_image_oiio.so")
 check(len(moved) == 1, f"one installed module: {moved}")
 if moved:
     os.rename(moved[0], moved[0] + ".off")
-    shutil.rmtree("cryo2", ignore_errors=True)
-    p = subprocess.run([f"{prefix}/bin/voxphantom", "cryosim", "sphere.nii.gz", "-o", "cryo2"], capture_output=True,
-                       text=True)
+    p = subprocess.run([f"{prefix}/bin/voxphantom", *segment, "seg2.vdb"], capture_output=True, text=True)
     lines = p.stderr.strip().splitlines()
     check(p.returncode != 0 and len(lines) == 1 and "libvp_image_oiio.so" in lines[0],
           f"missing module: exit {p.returncode}, {p.stderr!r}")
-    check(not os.path.exists("cryo2") or not os.listdir("cryo2"), "no partial output without the module")
+    check(not os.path.exists("seg2.vdb"), "no partial output without the module")
     os.rename(moved[0] + ".off", moved[0])
 done()
