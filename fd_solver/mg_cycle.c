@@ -12,10 +12,10 @@
 static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
 /* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
- * receives b . z from the last sweep, else is left as NaN */
-static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
+ * receives CG's sums from the last sweep, else is left as NaN */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, vp_mg_dots *dot)
 {
-    if (dot) *dot = NAN;
+    if (dot) dot->bz = dot->zaz = dot->zap = NAN;
     vp_mg_level *L = &mg->lev[l];
     L->n_visits++;
     double t0 = vp_time_now();
@@ -43,10 +43,10 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     if (!nu) vp_mg_prolong_add(L, z, C, C->z, mg->scale);
     double t4 = vp_time_now();
     for (int s = 0; s < nu; s++) {
-        const int last = dot && s == nu - 1;
-        double d = s == 0 ? vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, last)
-                          : last ? vp_mg_smooth_dot(L, b, z, 0) : (vp_mg_smooth(L, b, z, 0), 0.0);
-        if (last) *dot = d;
+        vp_mg_dots *d = s == nu - 1 ? dot : NULL;
+        if (s == 0) vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, d);
+        else if (d) vp_mg_smooth_dots(L, b, z, 0, d);
+        else vp_mg_smooth(L, b, z, 0);
     }
     double t5 = vp_time_now();
     L->t_smooth += (t1 - t0) + (t5 - t4);
@@ -83,15 +83,21 @@ void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
     cycle(mg, 0, b, z, NULL);
 }
 
+void vp_mg_precondition_dots(vp_mg *mg, const double *b, float *z, vp_mg_dots *d)
+{
+    cycle(mg, 0, b, z, d);
+    if (isnan(d->bz)) { /* no post-smoothing: a separate pass */
+        const size_t n = mg->lev[0].ncell;
+        double bz = 0;
+#pragma omp parallel for reduction(+ : bz) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
+        for (size_t i = 1; i <= n; i++) bz += b[i] * z[i];
+        d->bz = bz;
+    }
+}
+
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
 {
-    double d;
-    cycle(mg, 0, b, z, &d);
-    if (isnan(d)) { /* no post-smoothing: a separate pass */
-        const size_t n = mg->lev[0].ncell;
-        d = 0;
-#pragma omp parallel for reduction(+ : d) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-        for (size_t i = 1; i <= n; i++) d += b[i] * z[i];
-    }
-    return d;
+    vp_mg_dots d = {.p = NULL};
+    vp_mg_precondition_dots(mg, b, z, &d);
+    return d.bz;
 }

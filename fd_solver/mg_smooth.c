@@ -11,6 +11,7 @@
  * neighbouring blocks that the wavefront reads across a block boundary are then final (first
  * colour) or still old (second colour), as the two-pass sweep has them, whatever order the
  * threads take the blocks in. The result is the two-pass sweep's, bit for bit. */
+#include <math.h>
 #include <omp.h>
 #include <stdlib.h>
 
@@ -67,7 +68,7 @@ VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double
 typedef struct {
     int c0;                 /* the colour updated first */
     int from_zero;          /* z = 0 on entry (it need not be cleared) */
-    int dot;                /* return b . z after the sweep (CG's r.z, saving CG a pass) */
+    vp_mg_dots *dot;        /* != NULL: CG's sums after the sweep (saving CG its passes) */
     const vp_mg_level *C;   /* != NULL: after the sweep bc = P^T (b - A z) on C */
     double *bc;
     const vp_mg_level *Cp;  /* != NULL: before the sweep z += scale * P zc from Cp */
@@ -75,27 +76,35 @@ typedef struct {
     double scale;
 } sweep_job;
 
+size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb)
+{
+    const size_t n2 = (size_t)L->n[2], nt = par ? (size_t)omp_get_max_threads() : 1;
+    size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
+    if (bk < 8) bk = 8;
+    bk += bk & 1;
+    *nb = (n2 + bk - 1) / bk;
+    return bk;
+}
+
 /* The rows of the prolongation: a block's first two and last two planes before the sweep (phase
  * 0: what phase 1 reads across block boundaries), the others two planes ahead of the second
  * colour on the wavefront. The restriction: the coarse rows of a block's inner coarse planes
  * one plane behind the second colour, those of its first and last coarse planes after the sweep
- * (phase 3: their fine rows need the neighbouring blocks' final z). */
-static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
+ * (phase 3: their fine rows need the neighbouring blocks' final z). CG's energies need a row's
+ * + neighbours final (face sums): one plane behind the second colour, a block's last plane after
+ * the sweep (phase 3). */
+static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
 {
     const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = w->C ? (size_t)w->C->n[1] : 0;
     const int par = L->ncell > VP_MG_PAR_MIN, c0 = w->c0;
-    /* about four blocks per thread for the dynamic schedule (a starved thread's share moves),
-     * thick enough that phase 1 rereads little: 2 of every bk planes; even, so that a coarse
-     * plane never straddles two blocks */
-    const size_t nt = par ? (size_t)omp_get_max_threads() : 1;
-    size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
-    if (bk < 8) bk = 8;
-    bk += bk & 1;
-    const size_t nb = (n2 + bk - 1) / bk;
+    size_t nb;
+    const size_t bk = vp_mg_plane_blocks(L, par, &nb);
+    const float *ep = w->dot ? w->dot->p : NULL;
     if (w->from_zero) z[0] = z[L->ncell + 1] = 0;
-    double bz = 0;
-#pragma omp parallel if (par) reduction(+ : bz)
+    double bz = 0, ezz = 0, ezp = 0;
+#pragma omp parallel if (par) reduction(+ : bz, ezz, ezp)
     {
+        double e[2] = {0, 0};
         double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
         if (w->Cp) { /* phase 0 */
 #pragma omp for schedule(dynamic, 16)
@@ -109,10 +118,8 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
         /* phase 1: the first colour on the first and last plane of every block */
 #pragma omp for schedule(dynamic, 16)
         for (size_t q = 0; q < 2 * nb * n1; q++) {
-            const size_t blk = q / (2 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
-            const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
-            if ((q / n1) & 1 && k == k0) continue;
-            row_update(L, q % n1 + n1 * k, b, z, c0, w->from_zero, NULL);
+            const size_t r = vp_mg_edge_row(L, bk, q);
+            if (r != (size_t)-1) row_update(L, r, b, z, c0, w->from_zero, NULL);
         }
         /* phase 2: the wavefront, the first colour one plane ahead of the second */
 #pragma omp for schedule(dynamic, 1)
@@ -123,7 +130,9 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
                 if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
                 row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
-                if (!w->C || s < r0 + n1) continue;
+                if (s < r0 + n1) continue;
+                if (ep) vp_mg_energy2_row(L, z, ep, s - n1, e);
+                if (!w->C) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
                  * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
                 const size_t f = s - n1, jf = f % n1, kf = f / n1;
@@ -140,9 +149,22 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
                 vp_mg_restrict_row(L, b, z, w->C, q % nc1 + nc1 * K, w->bc, res);
             }
         }
+        if (ep) { /* phase 3 of the energies: every block's last plane */
+#pragma omp for schedule(dynamic, 16)
+            for (size_t q = 0; q < nb * n1; q++) {
+                const size_t k1 = (q / n1 + 1) * bk < n2 ? (q / n1 + 1) * bk : n2;
+                vp_mg_energy2_row(L, z, ep, q % n1 + n1 * (k1 - 1), e);
+            }
+        }
+        ezz += e[0];
+        ezp += e[1];
         free(res);
     }
-    return bz;
+    if (w->dot) {
+        w->dot->bz = bz;
+        w->dot->zaz = ep ? ezz : NAN;
+        w->dot->zap = ep ? ezp : NAN;
+    }
 }
 
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
@@ -157,10 +179,10 @@ void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
     sweep(L, b, z, &w);
 }
 
-double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
+void vp_mg_smooth_dots(const vp_mg_level *L, const double *b, float *z, int forward, vp_mg_dots *d)
 {
-    const sweep_job w = {.c0 = !forward, .dot = 1};
-    return sweep(L, b, z, &w);
+    const sweep_job w = {.c0 = !forward, .dot = d};
+    sweep(L, b, z, &w);
 }
 
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
@@ -170,11 +192,11 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
     sweep(L, b, z, &w);
 }
 
-double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                            double scale, int dot)
+void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                          double scale, vp_mg_dots *d)
 {
-    const sweep_job w = {.c0 = 1, .dot = dot, .Cp = C, .zc = zc, .scale = scale};
-    return sweep(L, b, z, &w);
+    const sweep_job w = {.c0 = 1, .dot = d, .Cp = C, .zc = zc, .scale = scale};
+    sweep(L, b, z, &w);
 }
 
 VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)

@@ -243,25 +243,57 @@ static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, flo
 /* x . A x from the faces (sum of g (x_i - x_j)^2 and dg x^2, float per cell, double sum); x must
  * be 0 outside the solve. */
 double vp_mg_energy(const vp_mg_level *L, const float *x);
+/* The same face sums on row r only for z . A z (e[0]) and z . A p (e[1], sum of
+ * g (z_i - z_j)(p_i - p_j) and dg z p), added to e; z and p 0 outside the solve. */
+void vp_mg_energy2_row(const vp_mg_level *L, const float *z, const float *p, size_t r, double e[2]);
 /* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
  * solve); returns r . r after. */
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
+/* p = z + beta p, then vp_mg_cg_update, in one pass over the level (a wavefront: the direction
+ * one plane ahead of the update that reads it); p, x and r as the two passes give them, bit for
+ * bit. */
+double vp_mg_cg_step(const vp_mg_level *L, const float *z, double beta, float *p, double alpha, double *x, double *r);
+
+/* The plane blocks of the one-pass wavefronts (the sweeps, vp_mg_cg_step): about four per thread
+ * for the dynamic schedule (a starved thread's share moves), at least 8 planes thick (the edge
+ * planes done beforehand are 2 of every bk) and even, so that a coarse plane never straddles two
+ * blocks. Returns the thickness bk; *nb: the number of blocks. */
+size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb);
+/* Row q of the list of the blocks' edge rows, 2 n1 per block (its first plane's rows, then its
+ * last plane's): the row index, or (size_t)-1 for the last plane of a one-plane block (it is the
+ * first). */
+static inline size_t vp_mg_edge_row(const vp_mg_level *L, size_t bk, size_t q)
+{
+    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2];
+    const size_t k0 = q / (2 * n1) * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+    const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
+    if ((q / n1) & 1 && k == k0) return (size_t)-1;
+    return q % n1 + n1 * k;
+}
+
+/* What a sweep sums on its pass for CG, after it: bz = b . z, and when p != NULL zaz = z . A z and
+ * zap = z . A p (vp_mg_energy2_row), from which CG gets the next p . A p without a pass of its
+ * own: p' = z + beta p gives p' . A p' = zaz + 2 beta zap + beta^2 p . A p. */
+typedef struct {
+    const float *p;
+    double bz, zaz, zap;
+} vp_mg_dots;
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
-/* vp_mg_smooth that also returns b . z after the sweep (fused into its last half-sweep). */
-double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward);
+/* vp_mg_smooth that also sums *d after the sweep (fused into its pass). */
+void vp_mg_smooth_dots(const vp_mg_level *L, const double *b, float *z, int forward, vp_mg_dots *d);
 /* The same forward sweep starting from z = 0 (z need not be cleared). */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
 /* A forward sweep (from z = 0 when from_zero) and then bc = P^T (b - A z), in one pass over the
  * level: vp_mg_smooth or vp_mg_smooth_from_zero followed by vp_mg_restrict_residual, bit for bit. */
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
                            double *bc);
-/* z += scale * P zc, then a backward sweep (returning b . z after it when dot), in one pass:
- * vp_mg_prolong_add followed by vp_mg_smooth(_dot)(L, b, z, 0), bit for bit. */
-double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                            double scale, int dot);
+/* z += scale * P zc, then a backward sweep (summing *d after it when d != NULL), in one pass:
+ * vp_mg_prolong_add followed by vp_mg_smooth(_dots)(L, b, z, 0), bit for bit. */
+void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                          double scale, vp_mg_dots *d);
 /* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
@@ -295,6 +327,9 @@ size_t vp_mg_bytes(const vp_mg *mg); /* levels 1.. and direct solver */
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
 /* The same, returning b . z (computed in the last smoothing sweep when there is one). */
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z);
+/* The same, summing *d (d->p: CG's direction, or NULL) in the last smoothing sweep; where there is
+ * none, d->bz comes from a pass of its own and d->zaz, d->zap are NaN. */
+void vp_mg_precondition_dots(vp_mg *mg, const double *b, float *z, vp_mg_dots *d);
 void vp_mg_log_timers(const vp_mg *mg);
 
 /* Deflation (cg_deflation.c) --------------------------------------------------------------- */
