@@ -11,10 +11,20 @@
 
 static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
-/* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
- * receives CG's sums from the last sweep, else is left as NaN */
-static void cycle(vp_mg *mg, int l, const double *b, float *z, vp_mg_dots *dot)
+/* What a post-smoothing sweep would have done on its way, in passes of their own (no sweep):
+ * the residual and the added correction; CG's sums stay NaN. */
+static void post_passes(const vp_mg_level *L, const double *b, const float *z, const vp_mg_post *post)
 {
+    if (post->res) vp_mg_residual(L, b, z, post->res);
+    if (post->add)
+        for (size_t s = 1; s <= L->ncell; s++) post->add[s] += z[s];
+}
+
+/* z ~ A_l^-1 b, one cycle from z = 0, and *post (NULL: nothing) after it: on the last
+ * post-smoothing sweep's pass, CG's sums (left NaN where there is no such sweep) */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, const vp_mg_post *post)
+{
+    vp_mg_dots *dot = post ? post->dot : NULL;
     if (dot) dot->bz = dot->zaz = dot->zap = NAN;
     vp_mg_level *L = &mg->lev[l];
     L->n_visits++;
@@ -43,11 +53,11 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, vp_mg_dots *dot)
     if (!nu) vp_mg_prolong_add(L, z, C, C->z, mg->scale);
     double t4 = vp_time_now();
     for (int s = 0; s < nu; s++) {
-        vp_mg_dots *d = s == nu - 1 ? dot : NULL;
-        if (s == 0) vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, d);
-        else if (d) vp_mg_smooth_dots(L, b, z, 0, d);
-        else vp_mg_smooth(L, b, z, 0);
+        const vp_mg_post *o = s == nu - 1 ? post : NULL;
+        if (s == 0) vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, o);
+        else vp_mg_smooth_post(L, b, z, 0, o);
     }
+    if (!nu && post) post_passes(L, b, z, post);
     double t5 = vp_time_now();
     L->t_smooth += (t1 - t0) + (t5 - t4);
     L->t_restrict += t2 - t1;
@@ -57,24 +67,17 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, vp_mg_dots *dot)
 /* gamma iterations of the cycle on level l (the coarsest is solved exactly once). Each further
  * one solves for a correction z2 from the residual, which overwrites b: the caller's b is the
  * level's own (the restriction rewrites it on every visit), so no residual vector is kept. The
- * correction form matters: a cycle started from the first one's z in place (affine, so the same
- * in exact arithmetic) computes the small update at the float precision of z itself, and took the
- * 1 mm head from 21 to 25 CG iterations to 1e-10. */
+ * residual b - A z (= (b - A z_before) - A (last correction)) and z += z2 ride on the visits' last
+ * sweeps. The correction form matters: a cycle started from the first one's z in place (affine,
+ * so the same in exact arithmetic) computes the small update at the float precision of z itself,
+ * and took the 1 mm head from 21 to 25 CG iterations to 1e-10. */
 static void solve_level(vp_mg *mg, int l, double *b, float *z)
 {
     vp_mg_level *L = &mg->lev[l];
-    cycle(mg, l, b, z, NULL);
-    if (l == mg->nlev - 1) return;
-    const float *last = z; /* b - A z = (b - A z_before) - A (last correction) */
-    for (int v = 1; v < mg->gamma; v++) {
-        double t0 = vp_time_now();
-        vp_mg_residual(L, b, last, b);
-        L->t_restrict += vp_time_now() - t0;
-        cycle(mg, l, b, L->z2, NULL);
-        t0 = vp_time_now();
-        for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
-        L->t_prolong += vp_time_now() - t0;
-        last = L->z2;
+    const int visits = l == mg->nlev - 1 ? 1 : mg->gamma;
+    for (int v = 0; v < visits; v++) {
+        const vp_mg_post post = {.res = v + 1 < visits ? b : NULL, .add = v ? z : NULL};
+        cycle(mg, l, b, v ? L->z2 : z, &post);
     }
 }
 
@@ -85,7 +88,8 @@ void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
 
 void vp_mg_precondition_dots(vp_mg *mg, const double *b, float *z, vp_mg_dots *d)
 {
-    cycle(mg, 0, b, z, d);
+    const vp_mg_post post = {.dot = d};
+    cycle(mg, 0, b, z, &post);
     if (isnan(d->bz)) { /* no post-smoothing: a separate pass */
         const size_t n = mg->lev[0].ncell;
         double bz = 0;

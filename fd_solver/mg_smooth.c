@@ -64,11 +64,19 @@ VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double
     }
 }
 
+/* add += z on row r */
+static void add_row(const vp_mg_level *L, const float *z, float *add, size_t r)
+{
+    for (size_t c = L->off[r]; c < L->off[r + 1]; c++) add[c] += z[c];
+}
+
 /* One sweep and what rides on its pass over the level. */
 typedef struct {
     int c0;                 /* the colour updated first */
     int from_zero;          /* z = 0 on entry (it need not be cleared) */
     vp_mg_dots *dot;        /* != NULL: CG's sums after the sweep (saving CG its passes) */
+    double *res;            /* != NULL: res = b - A z after the sweep (a W-cycle's next visit) */
+    float *add;             /* != NULL: add += z after the sweep (its correction to the first visit's) */
     const vp_mg_level *C;   /* != NULL: after the sweep bc = P^T (b - A z) on C */
     double *bc;
     const vp_mg_level *Cp;  /* != NULL: before the sweep z += scale * P zc from Cp */
@@ -92,7 +100,8 @@ size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb)
  * one plane behind the second colour, those of its first and last coarse planes after the sweep
  * (phase 3: their fine rows need the neighbouring blocks' final z). CG's energies need a row's
  * + neighbours final (face sums): one plane behind the second colour, a block's last plane after
- * the sweep (phase 3). */
+ * the sweep (phase 3). The residual needs all six: one plane behind, a block's first and last
+ * planes after the sweep. add += z needs the row itself final: right after its second colour. */
 static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
 {
     const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = w->C ? (size_t)w->C->n[1] : 0;
@@ -130,8 +139,10 @@ static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_j
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
                 if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
                 row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
+                if (w->add) add_row(L, z, w->add, s);
                 if (s < r0 + n1) continue;
                 if (ep) vp_mg_energy2_row(L, z, ep, s - n1, e);
+                if (w->res && s >= r0 + 2 * n1) vp_mg_residual_row(L, b, z, w->res, s - n1);
                 if (!w->C) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
                  * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
@@ -147,6 +158,13 @@ static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_j
                 const size_t K = (q / nc1) & 1 ? (k1 - 1) / 2 : k0 / 2;
                 if ((q / nc1) & 1 && K == k0 / 2) continue;
                 vp_mg_restrict_row(L, b, z, w->C, q % nc1 + nc1 * K, w->bc, res);
+            }
+        }
+        if (w->res) { /* phase 3 of the residual: every block's first and last plane */
+#pragma omp for schedule(dynamic, 16)
+            for (size_t q = 0; q < 2 * nb * n1; q++) {
+                const size_t r = vp_mg_edge_row(L, bk, q);
+                if (r != (size_t)-1) vp_mg_residual_row(L, b, z, w->res, r);
             }
         }
         if (ep) { /* phase 3 of the energies: every block's last plane */
@@ -179,9 +197,10 @@ void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
     sweep(L, b, z, &w);
 }
 
-void vp_mg_smooth_dots(const vp_mg_level *L, const double *b, float *z, int forward, vp_mg_dots *d)
+void vp_mg_smooth_post(const vp_mg_level *L, const double *b, float *z, int forward, const vp_mg_post *post)
 {
-    const sweep_job w = {.c0 = !forward, .dot = d};
+    const vp_mg_post none = {0}, *o = post ? post : &none;
+    const sweep_job w = {.c0 = !forward, .dot = o->dot, .res = o->res, .add = o->add};
     sweep(L, b, z, &w);
 }
 
@@ -193,9 +212,10 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
 }
 
 void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                          double scale, vp_mg_dots *d)
+                          double scale, const vp_mg_post *post)
 {
-    const sweep_job w = {.c0 = 1, .dot = d, .Cp = C, .zc = zc, .scale = scale};
+    const vp_mg_post none = {0}, *o = post ? post : &none;
+    const sweep_job w = {.c0 = 1, .dot = o->dot, .res = o->res, .add = o->add, .Cp = C, .zc = zc, .scale = scale};
     sweep(L, b, z, &w);
 }
 
@@ -215,6 +235,11 @@ VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, con
             }
         }
     }
+}
+
+void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)
+{
+    residual_row(L, b, z, w, r);
 }
 
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)

@@ -279,21 +279,34 @@ typedef struct {
     double bz, zaz, zap;
 } vp_mg_dots;
 
+/* What rides on a cycle's last post-smoothing sweep, after it, instead of passes of their own:
+ * CG's sums (dot != NULL, the fine level), and for a W-cycle's further visit of a coarse level
+ * res = b - A z (res != NULL; it may be b itself: vp_mg_residual) and add += z (add != NULL: the
+ * visit's correction added to the first visit's z). */
+typedef struct {
+    vp_mg_dots *dot;
+    double *res;
+    float *add;
+} vp_mg_post;
+
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
-/* vp_mg_smooth that also sums *d after the sweep (fused into its pass). */
-void vp_mg_smooth_dots(const vp_mg_level *L, const double *b, float *z, int forward, vp_mg_dots *d);
+/* vp_mg_smooth with *post (NULL: nothing) fused into its pass; the results are those of the
+ * separate passes bit for bit (the sums change order only). */
+void vp_mg_smooth_post(const vp_mg_level *L, const double *b, float *z, int forward, const vp_mg_post *post);
 /* The same forward sweep starting from z = 0 (z need not be cleared). */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
 /* A forward sweep (from z = 0 when from_zero) and then bc = P^T (b - A z), in one pass over the
  * level: vp_mg_smooth or vp_mg_smooth_from_zero followed by vp_mg_restrict_residual, bit for bit. */
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
                            double *bc);
-/* z += scale * P zc, then a backward sweep (summing *d after it when d != NULL), in one pass:
- * vp_mg_prolong_add followed by vp_mg_smooth(_dots)(L, b, z, 0), bit for bit. */
+/* z += scale * P zc, then a backward sweep with *post (NULL: nothing), in one pass:
+ * vp_mg_prolong_add followed by vp_mg_smooth_post(L, b, z, 0, post), bit for bit. */
 void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                          double scale, vp_mg_dots *d);
+                          double scale, const vp_mg_post *post);
+/* The same row kernels on row r only (the fused sweeps' trailing rows). */
+void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
 /* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 
