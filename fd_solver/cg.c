@@ -1,14 +1,10 @@
 /* Preconditioned conjugate gradients (Hestenes & Stiefel 1952) on the fine level, with the
  * multigrid cycle (or Jacobi, for reference) as preconditioner. Storage after the memory budget:
  * x and r in double (their updates decide the attainable residual), the search direction p and
- * the preconditioned residual z in float. No q = A p is stored: A p is computed in double in the
- * pass that updates x and r (vp_mg_cg_update), which moves as many bytes as storing q and reading
- * it back and saves its 8 bytes per cell. One pass over the fine level per iteration besides the
- * cycle: the cycle's last sweep also sums z . A z and z . A p (vp_mg_dots), which give the next
- * direction's p . A p without forming it, and the direction p = z + beta p is formed in the
- * update's pass (vp_mg_cg_step). Where the cycle cannot give them (pure-current parts, deflation:
- * z changes after the cycle) p is formed and p . A p summed from its faces (vp_mg_energy) in
- * passes of their own.
+ * the preconditioned residual z in float. No q = A p is stored: one pass computes p . A p from
+ * the faces (vp_mg_energy), the next computes A p in double while it updates x and r
+ * (vp_mg_cg_update), which moves as many bytes as storing q and reading it back and saves its 8
+ * bytes per cell.
  * Reductions in double. */
 #include <math.h>
 #include <stdlib.h>
@@ -56,30 +52,16 @@ static void jacobi(const vp_mg_level *L, const float *invd, const double *r, flo
     for (size_t i = 1; i <= L->ncell; i++) z[i] = (float)(invd[i] * r[i]);
 }
 
-/* z = M r; returns r . z. d->p is CG's direction: d's energies come from the cycle's last sweep
- * when no projection follows, else they are NaN (and r . z is a pass of its own). */
-static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, double *r, float *z, vp_mg_dots *d)
+/* z = M r; returns r . z (from the cycle's last sweep when no projection follows) */
+static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, double *r, float *z)
 {
     const size_t n = mg->lev[0].ncell;
     const int defl = o->use_mg && o->defl && o->defl->m > 0;
-    if (o->use_mg && !o->nparts && !defl) {
-        vp_mg_precondition_dots(mg, r, z, d);
-        return d->bz;
-    }
-    d->zaz = d->zap = NAN;
+    if (o->use_mg && !o->nparts && !defl) return vp_mg_precondition_dot(mg, r, z);
     if (defl) vp_cg_deflation_apply(o->defl, mg, r, z, vp_mg_precondition);
     else if (o->use_mg) vp_mg_precondition(mg, r, z);
     else jacobi(&mg->lev[0], invd, r, z);
     return project_dot(o, n, r, z);
-}
-
-/* p . A p of the next direction p' = z + beta p from the sweep's sums (pap: p . A p of p), or NaN
- * where they are missing or cancel: the new direction's energy must not be a small difference
- * of the terms (their float rounding would then set the step). */
-static double next_energy(const vp_mg_dots *d, double beta, double pap)
-{
-    const double e = d->zaz + 2 * beta * d->zap + beta * beta * pap;
-    return e > 1e-3 * (d->zaz + beta * beta * pap) ? e : NAN;
 }
 
 vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int *it, double *rel, double bnorm)
@@ -118,21 +100,13 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
     vp_status st = VP_OK;
     if (bnorm == 0) goto done;
     const int lvl = o->verbose ? VP_LOG_INFO : VP_LOG_DEBUG;
-    /* p starts at 0 (calloc), so the first direction z + 0 p is z */
-    vp_mg_dots d = {.p = p};
-    double rz = precondition(mg, o, invd, r, z, &d), beta = 0, pq = 0;
+    double rz = precondition(mg, o, invd, r, z);
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n + 2; i++) p[i] = z[i];
     double relres = 1;
     for (int k = 1; k <= o->max_iter; k++) {
-        /* p . A p only sets the step: its float terms perturb alpha as little as p's own rounding.
-         * From the cycle's sums when it has them (no pass over p of CG's own, and the direction
-         * is formed in the update's pass), else from the faces of p once formed. */
-        pq = next_energy(&d, beta, pq);
-        const int fused = !isnan(pq);
-        if (!fused) {
-#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
-            for (size_t i = 1; i <= n; i++) p[i] = (float)(z[i] + beta * p[i]);
-            pq = vp_mg_energy(L, p);
-        }
+        /* (p . A p only sets the step: its float terms perturb alpha as little as p's own rounding) */
+        double pq = vp_mg_energy(L, p);
         /* both curvatures must be positive: p'Ap for the system, r'z for the preconditioner */
         if (!(pq > 0) || !(rz > 0) || !isfinite(rz)) {
             st = vp_error_set(VP_ERR_NUMERIC, "solver: CG breakdown at iteration %d (p'Ap = %g, r'z = %g): the "
@@ -140,15 +114,17 @@ vp_status vp_cg_solve(vp_mg *mg, const vp_cg_opts *o, double *r, double *x, int 
             goto done;
         }
         const double alpha = rz / pq;
-        const double rr = fused ? vp_mg_cg_step(L, z, beta, p, alpha, x, r) : vp_mg_cg_update(L, p, alpha, x, r);
+        const double rr = vp_mg_cg_update(L, p, alpha, x, r);
         relres = sqrt(rr) / bnorm;
         *it = k;
         *rel = relres;
         vp_log(lvl, "solver: CG iteration %d, relative residual %.3e", k, relres);
         if (relres <= o->tol) goto done;
-        const double rz1 = precondition(mg, o, invd, r, z, &d);
-        beta = rz1 / rz;
+        double rz1 = precondition(mg, o, invd, r, z);
+        const double beta = rz1 / rz;
         rz = rz1;
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
+        for (size_t i = 1; i <= n; i++) p[i] = (float)(z[i] + beta * p[i]);
     }
     st = vp_error_set(VP_ERR_NUMERIC, "solver: no convergence: relative residual %.3e after %d CG iterations "
                       "(tolerance %.1e); raise --max-iter or check the conductivities", relres, o->max_iter, o->tol);

@@ -12,7 +12,7 @@
 static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
 /* What a post-smoothing sweep would have done on its way, in passes of their own (no sweep):
- * the residual and the added correction; CG's sums stay NaN. */
+ * the residual and the added correction; CG's r . z stays NaN. */
 static void post_passes(const vp_mg_level *L, const double *b, const float *z, const vp_mg_post *post)
 {
     if (post->res) vp_mg_residual(L, b, z, post->res);
@@ -21,11 +21,10 @@ static void post_passes(const vp_mg_level *L, const double *b, const float *z, c
 }
 
 /* z ~ A_l^-1 b, one cycle from z = 0, and *post (NULL: nothing) after it: on the last
- * post-smoothing sweep's pass, CG's sums (left NaN where there is no such sweep) */
+ * post-smoothing sweep's pass (CG's r . z left NaN where there is no such sweep) */
 static void cycle(vp_mg *mg, int l, const double *b, float *z, const vp_mg_post *post)
 {
-    vp_mg_dots *dot = post ? post->dot : NULL;
-    if (dot) dot->bz = dot->zaz = dot->zap = NAN;
+    if (post && post->bz) *post->bz = NAN;
     vp_mg_level *L = &mg->lev[l];
     L->n_visits++;
     double t0 = vp_time_now();
@@ -86,22 +85,16 @@ void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
     cycle(mg, 0, b, z, NULL);
 }
 
-void vp_mg_precondition_dots(vp_mg *mg, const double *b, float *z, vp_mg_dots *d)
-{
-    const vp_mg_post post = {.dot = d};
-    cycle(mg, 0, b, z, &post);
-    if (isnan(d->bz)) { /* no post-smoothing: a separate pass */
-        const size_t n = mg->lev[0].ncell;
-        double bz = 0;
-#pragma omp parallel for reduction(+ : bz) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-        for (size_t i = 1; i <= n; i++) bz += b[i] * z[i];
-        d->bz = bz;
-    }
-}
-
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
 {
-    vp_mg_dots d = {.p = NULL};
-    vp_mg_precondition_dots(mg, b, z, &d);
-    return d.bz;
+    double d;
+    const vp_mg_post post = {.bz = &d};
+    cycle(mg, 0, b, z, &post);
+    if (isnan(d)) { /* no post-smoothing: a separate pass */
+        const size_t n = mg->lev[0].ncell;
+        d = 0;
+#pragma omp parallel for reduction(+ : d) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
+        for (size_t i = 1; i <= n; i++) d += b[i] * z[i];
+    }
+    return d;
 }

@@ -131,34 +131,6 @@ VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size
     return e;
 }
 
-/* z . A z and z . A p of row r as energy_row's face sums. The mixed terms cancel in part, but
- * they only set CG's step: p' . A p' = zaz + 2 beta zap + beta^2 p . A p, in which p' . A p' stays
- * positive by a wide margin (the new direction is A-orthogonal to p: 2 beta zap is about
- * -2 beta^2 p . A p, under zaz whenever the cycle is a good preconditioner). */
-VP_MG_KERNEL static void energy2_row(const vp_mg_level *L, const float *z, const float *p, size_t r, double e[2])
-{
-    double ezz = 0, ezp = 0;
-    vp_mg_seg seg[9];
-    const int ns = vp_mg_row_segments(L, r, z, seg);
-    for (int k = 0; k < ns; k++) {
-        const vp_mg_seg *q = &seg[k];
-        const long m = q->hi - q->lo;
-        /* p's rows where z's are (an absent neighbour row reads zeros for both) */
-        const float *pc = p + q->s, *pyp = q->xyp == L->zeros ? L->zeros : p + (q->xyp - z),
-                    *pzp = q->xzp == L->zeros ? L->zeros : p + (q->xzp - z);
-#pragma omp simd reduction(+ : ezz, ezp)
-        for (long t = 0; t < m; t++) {
-            const float zc = q->x[t], dx = zc - q->x[t + 1], dy = zc - q->xyp[t], dz = zc - q->xzp[t];
-            const float pp = pc[t], ex = pp - pc[t + 1], ey = pp - pyp[t], ez = pp - pzp[t];
-            const float dgc = q->dg[t] >= 0 ? q->dg[t] : 0.0f;
-            ezz += (double)(dgc * zc * zc + q->gx[t] * dx * dx + q->gy[t] * dy * dy + q->gz[t] * dz * dz);
-            ezp += (double)(dgc * zc * pp + q->gx[t] * dx * ex + q->gy[t] * dy * ey + q->gz[t] * dz * ez);
-        }
-    }
-    e[0] += ezz;
-    e[1] += ezp;
-}
-
 double vp_mg_energy(const vp_mg_level *L, const float *x)
 {
     double e = 0;
@@ -200,51 +172,4 @@ double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, doubl
 #pragma omp parallel for schedule(dynamic, 16) reduction(+ : rr) if (L->ncell > VP_MG_PAR_MIN)
     for (size_t k = 0; k < L->nrow; k++) rr += update_row(L, p, alpha, x, r, k);
     return rr;
-}
-
-/* p = z + beta p on row r (every stored cell: z and p are 0 outside the solve) */
-VP_MG_KERNEL static void direction_row(const vp_mg_level *L, const float *z, double beta, float *p, size_t r)
-{
-    const size_t s0 = L->off[r], m = L->off[r + 1] - s0;
-    float *pq = p + s0;
-    const float *zq = z + s0;
-#pragma omp simd
-    for (size_t t = 0; t < m; t++) pq[t] = (float)(zq[t] + beta * pq[t]);
-}
-
-/* The update of row s reads p on rows s +- 1 and s +- n1: the direction runs one plane ahead of
- * it, the first and last plane of every block beforehand (what the neighbouring blocks read, as
- * the sweeps' wavefront does), so each plane's p is formed once and read from cache. */
-double vp_mg_cg_step(const vp_mg_level *L, const float *z, double beta, float *p, double alpha, double *x, double *r)
-{
-    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2];
-    const int par = L->ncell > VP_MG_PAR_MIN;
-    size_t nb;
-    const size_t bk = vp_mg_plane_blocks(L, par, &nb);
-    double rr = 0;
-#pragma omp parallel if (par) reduction(+ : rr)
-    {
-#pragma omp for schedule(dynamic, 16)
-        for (size_t q = 0; q < 2 * nb * n1; q++) {
-            const size_t row = vp_mg_edge_row(L, bk, q);
-            if (row != (size_t)-1) direction_row(L, z, beta, p, row);
-        }
-#pragma omp for schedule(dynamic, 1)
-        for (size_t blk = 0; blk < nb; blk++) {
-            const size_t k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
-            const size_t r0 = k0 * n1, r1 = k1 * n1;
-            for (size_t s = r0; s < r1; s++) {
-                if (s + 2 * n1 < r1) direction_row(L, z, beta, p, s + n1); /* planes k0 + 1 .. k1 - 2 */
-                rr += update_row(L, p, alpha, x, r, s);
-            }
-        }
-    }
-    return rr;
-}
-
-/* The row kernel for the sweeps' fused energies (mg_smooth.c) through a plain function (see
- * vp_mg_restrict_row in mg_transfer.c for why). */
-void vp_mg_energy2_row(const vp_mg_level *L, const float *z, const float *p, size_t r, double e[2])
-{
-    energy2_row(L, z, p, r, e);
 }

@@ -11,7 +11,6 @@
  * neighbouring blocks that the wavefront reads across a block boundary are then final (first
  * colour) or still old (second colour), as the two-pass sweep has them, whatever order the
  * threads take the blocks in. The result is the two-pass sweep's, bit for bit. */
-#include <math.h>
 #include <omp.h>
 #include <stdlib.h>
 
@@ -74,7 +73,7 @@ static void add_row(const vp_mg_level *L, const float *z, float *add, size_t r)
 typedef struct {
     int c0;                 /* the colour updated first */
     int from_zero;          /* z = 0 on entry (it need not be cleared) */
-    vp_mg_dots *dot;        /* != NULL: CG's sums after the sweep (saving CG its passes) */
+    int dot;                /* return b . z after the sweep (CG's r.z, saving CG a pass) */
     double *res;            /* != NULL: res = b - A z after the sweep (a W-cycle's next visit) */
     float *add;             /* != NULL: add += z after the sweep (its correction to the first visit's) */
     const vp_mg_level *C;   /* != NULL: after the sweep bc = P^T (b - A z) on C */
@@ -98,22 +97,19 @@ size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb)
  * 0: what phase 1 reads across block boundaries), the others two planes ahead of the second
  * colour on the wavefront. The restriction: the coarse rows of a block's inner coarse planes
  * one plane behind the second colour, those of its first and last coarse planes after the sweep
- * (phase 3: their fine rows need the neighbouring blocks' final z). CG's energies need a row's
- * + neighbours final (face sums): one plane behind the second colour, a block's last plane after
- * the sweep (phase 3). The residual needs all six: one plane behind, a block's first and last
- * planes after the sweep. add += z needs the row itself final: right after its second colour. */
-static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
+ * (phase 3: their fine rows need the neighbouring blocks' final z). The residual needs a row's six
+ * neighbours final: one plane behind the second colour, a block's first and last planes after
+ * the sweep (phase 3). add += z needs the row itself final: right after its second colour. */
+static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
 {
     const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = w->C ? (size_t)w->C->n[1] : 0;
     const int par = L->ncell > VP_MG_PAR_MIN, c0 = w->c0;
     size_t nb;
     const size_t bk = vp_mg_plane_blocks(L, par, &nb);
-    const float *ep = w->dot ? w->dot->p : NULL;
     if (w->from_zero) z[0] = z[L->ncell + 1] = 0;
-    double bz = 0, ezz = 0, ezp = 0;
-#pragma omp parallel if (par) reduction(+ : bz, ezz, ezp)
+    double bz = 0;
+#pragma omp parallel if (par) reduction(+ : bz)
     {
-        double e[2] = {0, 0};
         double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
         if (w->Cp) { /* phase 0 */
 #pragma omp for schedule(dynamic, 16)
@@ -141,7 +137,6 @@ static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_j
                 row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
                 if (w->add) add_row(L, z, w->add, s);
                 if (s < r0 + n1) continue;
-                if (ep) vp_mg_energy2_row(L, z, ep, s - n1, e);
                 if (w->res && s >= r0 + 2 * n1) vp_mg_residual_row(L, b, z, w->res, s - n1);
                 if (!w->C) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
@@ -167,22 +162,9 @@ static void sweep(const vp_mg_level *L, const double *b, float *z, const sweep_j
                 if (r != (size_t)-1) vp_mg_residual_row(L, b, z, w->res, r);
             }
         }
-        if (ep) { /* phase 3 of the energies: every block's last plane */
-#pragma omp for schedule(dynamic, 16)
-            for (size_t q = 0; q < nb * n1; q++) {
-                const size_t k1 = (q / n1 + 1) * bk < n2 ? (q / n1 + 1) * bk : n2;
-                vp_mg_energy2_row(L, z, ep, q % n1 + n1 * (k1 - 1), e);
-            }
-        }
-        ezz += e[0];
-        ezp += e[1];
         free(res);
     }
-    if (w->dot) {
-        w->dot->bz = bz;
-        w->dot->zaz = ep ? ezz : NAN;
-        w->dot->zap = ep ? ezp : NAN;
-    }
+    return bz;
 }
 
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z)
@@ -200,8 +182,9 @@ void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
 void vp_mg_smooth_post(const vp_mg_level *L, const double *b, float *z, int forward, const vp_mg_post *post)
 {
     const vp_mg_post none = {0}, *o = post ? post : &none;
-    const sweep_job w = {.c0 = !forward, .dot = o->dot, .res = o->res, .add = o->add};
-    sweep(L, b, z, &w);
+    const sweep_job w = {.c0 = !forward, .dot = o->bz != NULL, .res = o->res, .add = o->add};
+    const double bz = sweep(L, b, z, &w);
+    if (o->bz) *o->bz = bz;
 }
 
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
@@ -215,8 +198,10 @@ void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const
                           double scale, const vp_mg_post *post)
 {
     const vp_mg_post none = {0}, *o = post ? post : &none;
-    const sweep_job w = {.c0 = 1, .dot = o->dot, .res = o->res, .add = o->add, .Cp = C, .zc = zc, .scale = scale};
-    sweep(L, b, z, &w);
+    const sweep_job w = {.c0 = 1, .dot = o->bz != NULL, .res = o->res, .add = o->add, .Cp = C, .zc = zc,
+                         .scale = scale};
+    const double bz = sweep(L, b, z, &w);
+    if (o->bz) *o->bz = bz;
 }
 
 VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)

@@ -243,19 +243,11 @@ static inline void vp_mg_seg_cell_f(const vp_mg_seg *q, long t, float *diag, flo
 /* x . A x from the faces (sum of g (x_i - x_j)^2 and dg x^2, float per cell, double sum); x must
  * be 0 outside the solve. */
 double vp_mg_energy(const vp_mg_level *L, const float *x);
-/* The same face sums on row r only for z . A z (e[0]) and z . A p (e[1], sum of
- * g (z_i - z_j)(p_i - p_j) and dg z p), added to e; z and p 0 outside the solve. */
-void vp_mg_energy2_row(const vp_mg_level *L, const float *z, const float *p, size_t r, double e[2]);
 /* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
  * solve); returns r . r after. */
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
-/* p = z + beta p, then vp_mg_cg_update, in one pass over the level (a wavefront: the direction
- * one plane ahead of the update that reads it); p, x and r as the two passes give them, bit for
- * bit. */
-double vp_mg_cg_step(const vp_mg_level *L, const float *z, double beta, float *p, double alpha, double *x, double *r);
-
-/* The plane blocks of the one-pass wavefronts (the sweeps, vp_mg_cg_step): about four per thread
- * for the dynamic schedule (a starved thread's share moves), at least 8 planes thick (the edge
+/* The plane blocks of the one-pass sweeps (mg_smooth.c): about four per thread for the dynamic
+ * schedule (a starved thread's share moves), at least 8 planes thick (the edge
  * planes done beforehand are 2 of every bk) and even, so that a coarse plane never straddles two
  * blocks. Returns the thickness bk; *nb: the number of blocks. */
 size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb);
@@ -271,20 +263,12 @@ static inline size_t vp_mg_edge_row(const vp_mg_level *L, size_t bk, size_t q)
     return q % n1 + n1 * k;
 }
 
-/* What a sweep sums on its pass for CG, after it: bz = b . z, and when p != NULL zaz = z . A z and
- * zap = z . A p (vp_mg_energy2_row), from which CG gets the next p . A p without a pass of its
- * own: p' = z + beta p gives p' . A p' = zaz + 2 beta zap + beta^2 p . A p. */
-typedef struct {
-    const float *p;
-    double bz, zaz, zap;
-} vp_mg_dots;
-
 /* What rides on a cycle's last post-smoothing sweep, after it, instead of passes of their own:
- * CG's sums (dot != NULL, the fine level), and for a W-cycle's further visit of a coarse level
- * res = b - A z (res != NULL; it may be b itself: vp_mg_residual) and add += z (add != NULL: the
- * visit's correction added to the first visit's z). */
+ * CG's r . z (*bz = b . z when bz != NULL, the fine level), and for a W-cycle's further visit of
+ * a coarse level res = b - A z (res != NULL; it may be b itself: vp_mg_residual) and add += z
+ * (add != NULL: the visit's correction added to the first visit's z). */
 typedef struct {
-    vp_mg_dots *dot;
+    double *bz;
     double *res;
     float *add;
 } vp_mg_post;
@@ -305,10 +289,10 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
  * vp_mg_prolong_add followed by vp_mg_smooth_post(L, b, z, 0, post), bit for bit. */
 void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
                           double scale, const vp_mg_post *post);
-/* The same row kernels on row r only (the fused sweeps' trailing rows). */
-void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
 /* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
+/* The same on row r only (the rows a fused sweep trails). */
+void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
 
 /* Transfers (mg_transfer.c) -------------------------------------------------------------- */
 /* bc = P^T (b - A z): residual of the fine level summed over each 2x2x2 aggregate. */
@@ -340,9 +324,6 @@ size_t vp_mg_bytes(const vp_mg *mg); /* levels 1.. and direct solver */
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
 /* The same, returning b . z (computed in the last smoothing sweep when there is one). */
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z);
-/* The same, summing *d (d->p: CG's direction, or NULL) in the last smoothing sweep; where there is
- * none, d->bz comes from a pass of its own and d->zaz, d->zap are NaN. */
-void vp_mg_precondition_dots(vp_mg *mg, const double *b, float *z, vp_mg_dots *d);
 void vp_mg_log_timers(const vp_mg *mg);
 
 /* Deflation (cg_deflation.c) --------------------------------------------------------------- */

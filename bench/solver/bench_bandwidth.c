@@ -21,15 +21,16 @@
  *   first sweep from z = 0             read g, dg, b; write z                             28
  *   + restriction (last sweep before)  write bc                                      + 8 Nc
  *   + prolongation (first sweep after) read zc                                       + 4 Nc
- *   W-cycle second visit               residual into b: read g, dg, b, z; write b          36
- *                                      z += z2: read z, z2; write z                       12
- *   + CG's z . A z, z . A p (fine level's last sweep)  read p                          + 4
- *   CG iteration (fine level)          p = z + beta p, x += a p, r -= a A p (A p
- *                                        recomputed), r.r, one pass (vp_mg_cg_step):
- *                                        read z, p, g, dg, x, r; write p, x, r            60
+ *   W-cycle second visit, on the last sweeps of both visits (mg_cycle.c):
+ *                                      residual into b: write b                         + 8
+ *                                      z += z2: read z; write z                         + 8
+ *   CG iteration (fine level)          p . A p: read g, dg, p                             20
+ *                                      x += a p, r -= a A p (A p recomputed), r.r:
+ *                                        read g, dg, p, x, r; write x, r                  52
+ *                                      p = z + beta p: read z, p; write p                 12
  * A visit of a level with nu >= 1 sweeps moves 28 + 32 (nu - 1) before and 32 nu after the
- * coarse correction, + 12 Nc (+ 4 on the fine level). The fine level's CG time is the solve time
- * less the levels' timers. */
+ * coarse correction, + 12 Nc. The fine level's CG time is the solve time less the levels'
+ * timers. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -148,8 +149,7 @@ int main(int argc, char **argv)
         const double second = l ? visits / mg->gamma * (mg->gamma - 1) : 0; /* W-cycle second visits */
         double bytes = visits * (nu ? (28 + 32.0 * (nu - 1) + 32.0 * nu) * nf + 12 * nc /* sweeps, transfers */
                                     : 28 * nf + 8 * nc + 12 * nf + 4 * nc); /* (nu = 0: passes of their own) */
-        bytes += second * (36 + 12) * nf; /* second visit: residual, z += z2 */
-        if (!l) bytes += visits * 4 * nf;  /* the last sweep reads CG's p for its energies */
+        bytes += second * (8 + 8) * nf; /* second visit: residual, z += z2 on the sweeps */
         const double gb = bytes * 1e-9;
         gb_all += gb;
         printf("%-5d %10.0f %7ld %10.1f %9.2f %8.3f %8.2f %8.2f\n", l, nf, L->n_visits, bytes / (visits * nf), gb, t,
@@ -157,10 +157,10 @@ int main(int argc, char **argv)
     }
     const double nf = (double)timers[0].ncell, its = st.iterations;
     const double t_cg = st.solve_s - t_levels;
-    /* per iteration one pass: the direction, A p and the updates */
-    const double cg_gb = its * 60 * nf * 1e-9;
+    /* the initial z and p = z, and per iteration A p, the updates, p = z + beta p (none after the last) */
+    const double cg_gb = (its * (20 + 52) + (its - 1) * 12) * nf * 1e-9;
     gb_all += cg_gb;
-    printf("%-5s %10.0f %7.0f %10.1f %9.2f %8.3f %8.2f %8.2f\n", "CG", nf, its, 60.0, cg_gb, t_cg, cg_gb / t_cg,
+    printf("%-5s %10.0f %7.0f %10.1f %9.2f %8.3f %8.2f %8.2f\n", "CG", nf, its, 84.0, cg_gb, t_cg, cg_gb / t_cg,
            cg_gb / t_cg / bw);
     printf("%-5s %10s %7s %10.1f %9.2f %8.3f %8.2f %8.2f   (per CG iteration: %.3f s, %.2f GB)\n", "all", "", "",
            gb_all * 1e9 / (its * nf), gb_all, st.solve_s, gb_all / st.solve_s, gb_all / st.solve_s / bw,

@@ -218,11 +218,10 @@ static void check_cg_kernels(const vp_mg_level *L)
     free(x), free(r), free(x0), free(r0), free(p);
 }
 
-/* CG's fused passes against the separate ones: the cycle's last sweep also sums z . A z (as
- * vp_mg_energy sums it) and z . A p (against the double reference), with z itself unchanged, and
- * vp_mg_cg_step forms p = z + beta p in the update's pass, p, x and r bit for bit as the two
- * passes give them. n > 40 makes the fine level large enough for the parallel wavefronts. */
-static void check_cg_fused(int n)
+/* What rides on a W-cycle visit's last sweep against the separate passes, bit for bit: the
+ * residual written over b in place and the sum add += z. n > 40 makes the fine level large
+ * enough for the parallel wavefront (its blocks' edge planes). */
+static void check_post_sweep(int n)
 {
     float *sig;
     vp_fd_system *s = build(n, &sig);
@@ -232,52 +231,29 @@ static void check_cg_fused(int n)
     VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
     const vp_mg_level *L = &s->mg.lev[0];
     const size_t m = L->ncell + 2;
-    double *r = calloc(m, sizeof *r), *x1 = calloc(m, sizeof *x1), *x2 = calloc(m, sizeof *x2);
-    double *r1 = calloc(m, sizeof *r1), *r2 = calloc(m, sizeof *r2);
-    float *z1 = calloc(m, sizeof *z1), *z2 = calloc(m, sizeof *z2), *p = calloc(m, sizeof *p);
-    float *p1 = calloc(m, sizeof *p1), *p2 = calloc(m, sizeof *p2);
+    double *b1 = calloc(m, sizeof *b1), *b2 = calloc(m, sizeof *b2);
+    float *z1 = calloc(m, sizeof *z1), *z2 = calloc(m, sizeof *z2), *a1 = calloc(m, sizeof *a1),
+          *a2 = calloc(m, sizeof *a2);
     srand(11);
     for (size_t c = 1; c + 1 < m; c++)
         if (L->dg[c] >= 0) {
-            r[c] = rand() / (double)RAND_MAX - 0.5;
-            p[c] = (float)(rand() / (double)RAND_MAX - 0.5);
-            x1[c] = x2[c] = rand() / (double)RAND_MAX;
+            b1[c] = b2[c] = rand() / (double)RAND_MAX - 0.5;
+            z1[c] = z2[c] = (float)(rand() / (double)RAND_MAX - 0.5);
+            a1[c] = a2[c] = (float)(rand() / (double)RAND_MAX);
         }
-    vp_mg_precondition(&s->mg, r, z1);
-    vp_mg_dots d = {.p = p};
-    vp_mg_precondition_dots(&s->mg, r, z2, &d);
+    const vp_mg_post post = {.res = b1, .add = a1};
+    vp_mg_smooth_post(L, b1, z1, 0, &post);
+    vp_mg_smooth(L, b2, z2, 0);
+    vp_mg_residual(L, b2, z2, b2);
+    for (size_t c = 1; c + 1 < m; c++) a2[c] += z2[c];
     int same = 1;
-    double bz = 0, zap = 0;
-    for (size_t c = 0; c < m; c++) same &= z1[c] == z2[c], bz += r[c] * z1[c];
-    for (int k = 0; k < L->n[2]; k++)
-        for (int j = 0; j < L->n[1]; j++)
-            for (int i = 0; i < L->n[0]; i++) {
-                size_t c = vp_mg_level_index(L, i, j, k);
-                if (!c || L->dg[c] < 0) continue;
-                double dd, od;
-                ref_cell(L, p, i, j, k, &dd, &od);
-                zap += z1[c] * (dd * p[c] - od);
-            }
-    const double zaz = vp_mg_energy(L, z1);
-    fprintf(stderr, "fused sums: r.z %.12g (explicit %.12g), z.Az %.12g (%.12g), z.Ap %.12g (reference %.12g)\n",
-            d.bz, bz, d.zaz, zaz, d.zap, zap);
+    double rmax = 0;
+    for (size_t c = 0; c < m; c++) same &= z1[c] == z2[c] && b1[c] == b2[c] && a1[c] == a2[c], rmax = fmax(rmax, fabs(b1[c]));
+    fprintf(stderr, "sweep with residual and sum (%zu cells): same as the separate passes %d, max |r| %.3g\n",
+            L->ncell, same, rmax);
     VP_CHECK(same);
-    VP_CHECK(zaz > 0 && fabs(zap) > 0);
-    VP_CHECK_REL(d.bz, bz, 1e-12);
-    VP_CHECK_REL(d.zaz, zaz, 1e-12);
-    VP_CHECK_REL(d.zap, zap, 1e-5);
-    /* the step: one pass against p = z + beta p and vp_mg_cg_update */
-    const double beta = 0.37, alpha = 0.61;
-    for (size_t c = 0; c < m; c++) r1[c] = r2[c] = r[c], p1[c] = p2[c] = p[c];
-    for (size_t c = 1; c + 1 < m; c++) p1[c] = (float)(z1[c] + beta * p1[c]);
-    const double rr1 = vp_mg_cg_update(L, p1, alpha, x1, r1);
-    const double rr2 = vp_mg_cg_step(L, z1, beta, p2, alpha, x2, r2);
-    same = 1;
-    for (size_t c = 0; c < m; c++) same &= p1[c] == p2[c] && x1[c] == x2[c] && r1[c] == r2[c];
-    fprintf(stderr, "fused step: r.r %.12g, separate passes %.12g\n", rr2, rr1);
-    VP_CHECK(same);
-    VP_CHECK_REL(rr2, rr1, 1e-12);
-    free(r), free(x1), free(x2), free(r1), free(r2), free(z1), free(z2), free(p), free(p1), free(p2);
+    VP_CHECK(rmax > 0);
+    free(b1), free(b2), free(z1), free(z2), free(a1), free(a2);
     vp_fd_system_free(s);
     free(sig), free(phi);
 }
@@ -325,7 +301,7 @@ int main(void)
     (void)d2;
     check_symmetry(40);
     check_all_kernels(40);
-    check_cg_fused(40);
-    check_cg_fused(56);
+    check_post_sweep(40);
+    check_post_sweep(56);
     VP_TEST_END();
 }
