@@ -11,11 +11,20 @@
 
 static void solve_level(vp_mg *mg, int l, double *b, float *z);
 
-/* z ~ A_l^-1 b, one cycle from z = 0; *dot (when dot != NULL and there is a post-smoothing sweep)
- * receives b . z from the last sweep, else is left as NaN */
-static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
+/* What a post-smoothing sweep would have done on its way, in passes of their own (no sweep):
+ * the residual and the added correction; CG's r . z stays NaN. */
+static void post_passes(const vp_mg_level *L, const double *b, const float *z, const vp_mg_post *post)
 {
-    if (dot) *dot = NAN;
+    if (post->res) vp_mg_residual(L, b, z, post->res);
+    if (post->add)
+        for (size_t s = 1; s <= L->ncell; s++) post->add[s] += z[s];
+}
+
+/* z ~ A_l^-1 b, one cycle from z = 0, and *post (NULL: nothing) after it: on the last
+ * post-smoothing sweep's pass (CG's r . z left NaN where there is no such sweep) */
+static void cycle(vp_mg *mg, int l, const double *b, float *z, const vp_mg_post *post)
+{
+    if (post && post->bz) *post->bz = NAN;
     vp_mg_level *L = &mg->lev[l];
     L->n_visits++;
     double t0 = vp_time_now();
@@ -43,11 +52,11 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
     if (!nu) vp_mg_prolong_add(L, z, C, C->z, mg->scale);
     double t4 = vp_time_now();
     for (int s = 0; s < nu; s++) {
-        const int last = dot && s == nu - 1;
-        double d = s == 0 ? vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, last)
-                          : last ? vp_mg_smooth_dot(L, b, z, 0) : (vp_mg_smooth(L, b, z, 0), 0.0);
-        if (last) *dot = d;
+        const vp_mg_post *o = s == nu - 1 ? post : NULL;
+        if (s == 0) vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, o);
+        else vp_mg_smooth_post(L, b, z, 0, o);
     }
+    if (!nu && post) post_passes(L, b, z, post);
     double t5 = vp_time_now();
     L->t_smooth += (t1 - t0) + (t5 - t4);
     L->t_restrict += t2 - t1;
@@ -57,24 +66,17 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, double *dot)
 /* gamma iterations of the cycle on level l (the coarsest is solved exactly once). Each further
  * one solves for a correction z2 from the residual, which overwrites b: the caller's b is the
  * level's own (the restriction rewrites it on every visit), so no residual vector is kept. The
- * correction form matters: a cycle started from the first one's z in place (affine, so the same
- * in exact arithmetic) computes the small update at the float precision of z itself, and took the
- * 1 mm head from 21 to 25 CG iterations to 1e-10. */
+ * residual b - A z (= (b - A z_before) - A (last correction)) and z += z2 ride on the visits' last
+ * sweeps. The correction form matters: a cycle started from the first one's z in place (affine,
+ * so the same in exact arithmetic) computes the small update at the float precision of z itself,
+ * and took the 1 mm head from 21 to 25 CG iterations to 1e-10. */
 static void solve_level(vp_mg *mg, int l, double *b, float *z)
 {
     vp_mg_level *L = &mg->lev[l];
-    cycle(mg, l, b, z, NULL);
-    if (l == mg->nlev - 1) return;
-    const float *last = z; /* b - A z = (b - A z_before) - A (last correction) */
-    for (int v = 1; v < mg->gamma; v++) {
-        double t0 = vp_time_now();
-        vp_mg_residual(L, b, last, b);
-        L->t_restrict += vp_time_now() - t0;
-        cycle(mg, l, b, L->z2, NULL);
-        t0 = vp_time_now();
-        for (size_t s = 1; s <= L->ncell; s++) z[s] += L->z2[s];
-        L->t_prolong += vp_time_now() - t0;
-        last = L->z2;
+    const int visits = l == mg->nlev - 1 ? 1 : mg->gamma;
+    for (int v = 0; v < visits; v++) {
+        const vp_mg_post post = {.res = v + 1 < visits ? b : NULL, .add = v ? z : NULL};
+        cycle(mg, l, b, v ? L->z2 : z, &post);
     }
 }
 
@@ -86,7 +88,8 @@ void vp_mg_precondition(vp_mg *mg, const double *b, float *z)
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
 {
     double d;
-    cycle(mg, 0, b, z, &d);
+    const vp_mg_post post = {.bz = &d};
+    cycle(mg, 0, b, z, &post);
     if (isnan(d)) { /* no post-smoothing: a separate pass */
         const size_t n = mg->lev[0].ncell;
         d = 0;

@@ -63,11 +63,19 @@ VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double
     }
 }
 
+/* add += z on row r */
+static void add_row(const vp_mg_level *L, const float *z, float *add, size_t r)
+{
+    for (size_t c = L->off[r]; c < L->off[r + 1]; c++) add[c] += z[c];
+}
+
 /* One sweep and what rides on its pass over the level. */
 typedef struct {
     int c0;                 /* the colour updated first */
     int from_zero;          /* z = 0 on entry (it need not be cleared) */
     int dot;                /* return b . z after the sweep (CG's r.z, saving CG a pass) */
+    double *res;            /* != NULL: res = b - A z after the sweep (a W-cycle's next visit) */
+    float *add;             /* != NULL: add += z after the sweep (its correction to the first visit's) */
     const vp_mg_level *C;   /* != NULL: after the sweep bc = P^T (b - A z) on C */
     double *bc;
     const vp_mg_level *Cp;  /* != NULL: before the sweep z += scale * P zc from Cp */
@@ -75,23 +83,29 @@ typedef struct {
     double scale;
 } sweep_job;
 
+size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb)
+{
+    const size_t n2 = (size_t)L->n[2], nt = par ? (size_t)omp_get_max_threads() : 1;
+    size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
+    if (bk < 8) bk = 8;
+    bk += bk & 1;
+    *nb = (n2 + bk - 1) / bk;
+    return bk;
+}
+
 /* The rows of the prolongation: a block's first two and last two planes before the sweep (phase
  * 0: what phase 1 reads across block boundaries), the others two planes ahead of the second
  * colour on the wavefront. The restriction: the coarse rows of a block's inner coarse planes
  * one plane behind the second colour, those of its first and last coarse planes after the sweep
- * (phase 3: their fine rows need the neighbouring blocks' final z). */
+ * (phase 3: their fine rows need the neighbouring blocks' final z). The residual needs a row's six
+ * neighbours final: one plane behind the second colour, a block's first and last planes after
+ * the sweep (phase 3). add += z needs the row itself final: right after its second colour. */
 static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep_job *w)
 {
     const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2], nc1 = w->C ? (size_t)w->C->n[1] : 0;
     const int par = L->ncell > VP_MG_PAR_MIN, c0 = w->c0;
-    /* about four blocks per thread for the dynamic schedule (a starved thread's share moves),
-     * thick enough that phase 1 rereads little: 2 of every bk planes; even, so that a coarse
-     * plane never straddles two blocks */
-    const size_t nt = par ? (size_t)omp_get_max_threads() : 1;
-    size_t bk = (n2 + 4 * nt - 1) / (4 * nt);
-    if (bk < 8) bk = 8;
-    bk += bk & 1;
-    const size_t nb = (n2 + bk - 1) / bk;
+    size_t nb;
+    const size_t bk = vp_mg_plane_blocks(L, par, &nb);
     if (w->from_zero) z[0] = z[L->ncell + 1] = 0;
     double bz = 0;
 #pragma omp parallel if (par) reduction(+ : bz)
@@ -109,10 +123,8 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
         /* phase 1: the first colour on the first and last plane of every block */
 #pragma omp for schedule(dynamic, 16)
         for (size_t q = 0; q < 2 * nb * n1; q++) {
-            const size_t blk = q / (2 * n1), k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
-            const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
-            if ((q / n1) & 1 && k == k0) continue;
-            row_update(L, q % n1 + n1 * k, b, z, c0, w->from_zero, NULL);
+            const size_t r = vp_mg_edge_row(L, bk, q);
+            if (r != (size_t)-1) row_update(L, r, b, z, c0, w->from_zero, NULL);
         }
         /* phase 2: the wavefront, the first colour one plane ahead of the second */
 #pragma omp for schedule(dynamic, 1)
@@ -123,7 +135,10 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
                 if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
                 row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
-                if (!w->C || s < r0 + n1) continue;
+                if (w->add) add_row(L, z, w->add, s);
+                if (s < r0 + n1) continue;
+                if (w->res && s >= r0 + 2 * n1) vp_mg_residual_row(L, b, z, w->res, s - n1);
+                if (!w->C) continue;
                 /* fine row f = s - n1 and its neighbours are final: when f is the last fine row of
                  * a coarse row of an inner coarse plane (fine planes k0 + 2 .. k1 - 2), restrict it */
                 const size_t f = s - n1, jf = f % n1, kf = f / n1;
@@ -138,6 +153,13 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
                 const size_t K = (q / nc1) & 1 ? (k1 - 1) / 2 : k0 / 2;
                 if ((q / nc1) & 1 && K == k0 / 2) continue;
                 vp_mg_restrict_row(L, b, z, w->C, q % nc1 + nc1 * K, w->bc, res);
+            }
+        }
+        if (w->res) { /* phase 3 of the residual: every block's first and last plane */
+#pragma omp for schedule(dynamic, 16)
+            for (size_t q = 0; q < 2 * nb * n1; q++) {
+                const size_t r = vp_mg_edge_row(L, bk, q);
+                if (r != (size_t)-1) vp_mg_residual_row(L, b, z, w->res, r);
             }
         }
         free(res);
@@ -157,10 +179,12 @@ void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward)
     sweep(L, b, z, &w);
 }
 
-double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward)
+void vp_mg_smooth_post(const vp_mg_level *L, const double *b, float *z, int forward, const vp_mg_post *post)
 {
-    const sweep_job w = {.c0 = !forward, .dot = 1};
-    return sweep(L, b, z, &w);
+    const vp_mg_post none = {0}, *o = post ? post : &none;
+    const sweep_job w = {.c0 = !forward, .dot = o->bz != NULL, .res = o->res, .add = o->add};
+    const double bz = sweep(L, b, z, &w);
+    if (o->bz) *o->bz = bz;
 }
 
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
@@ -170,11 +194,14 @@ void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int 
     sweep(L, b, z, &w);
 }
 
-double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                            double scale, int dot)
+void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                          double scale, const vp_mg_post *post)
 {
-    const sweep_job w = {.c0 = 1, .dot = dot, .Cp = C, .zc = zc, .scale = scale};
-    return sweep(L, b, z, &w);
+    const vp_mg_post none = {0}, *o = post ? post : &none;
+    const sweep_job w = {.c0 = 1, .dot = o->bz != NULL, .res = o->res, .add = o->add, .Cp = C, .zc = zc,
+                         .scale = scale};
+    const double bz = sweep(L, b, z, &w);
+    if (o->bz) *o->bz = bz;
 }
 
 VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)
@@ -193,6 +220,11 @@ VP_MG_KERNEL static void residual_row(const vp_mg_level *L, const double *b, con
             }
         }
     }
+}
+
+void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r)
+{
+    residual_row(L, b, z, w, r);
 }
 
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w)

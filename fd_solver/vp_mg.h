@@ -249,24 +249,53 @@ double vp_mg_energy(const vp_mg_level *L, const float *x);
 /* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
  * solve); returns r . r after. */
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
+/* The plane blocks of the one-pass sweeps (mg_smooth.c): about four per thread for the dynamic
+ * schedule (a starved thread's share moves), at least 8 planes thick (the edge
+ * planes done beforehand are 2 of every bk) and even, so that a coarse plane never straddles two
+ * blocks. Returns the thickness bk; *nb: the number of blocks. */
+size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb);
+/* Row q of the list of the blocks' edge rows, 2 n1 per block (its first plane's rows, then its
+ * last plane's): the row index, or (size_t)-1 for the last plane of a one-plane block (it is the
+ * first). */
+static inline size_t vp_mg_edge_row(const vp_mg_level *L, size_t bk, size_t q)
+{
+    const size_t n1 = (size_t)L->n[1], n2 = (size_t)L->n[2];
+    const size_t k0 = q / (2 * n1) * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
+    const size_t k = (q / n1) & 1 ? k1 - 1 : k0;
+    if ((q / n1) & 1 && k == k0) return (size_t)-1;
+    return q % n1 + n1 * k;
+}
+
+/* What rides on a cycle's last post-smoothing sweep, after it, instead of passes of their own:
+ * CG's r . z (*bz = b . z when bz != NULL, the fine level), and for a W-cycle's further visit of
+ * a coarse level res = b - A z (res != NULL; it may be b itself: vp_mg_residual) and add += z
+ * (add != NULL: the visit's correction added to the first visit's z). */
+typedef struct {
+    double *bz;
+    double *res;
+    float *add;
+} vp_mg_post;
 
 /* Smoother (mg_smooth.c): one red-black Gauss-Seidel sweep, red first when `forward`, black
  * first otherwise (the adjoint), so a forward pre- and backward post-sweep keep M symmetric. */
 void vp_mg_smooth(const vp_mg_level *L, const double *b, float *z, int forward);
-/* vp_mg_smooth that also returns b . z after the sweep (fused into its last half-sweep). */
-double vp_mg_smooth_dot(const vp_mg_level *L, const double *b, float *z, int forward);
+/* vp_mg_smooth with *post (NULL: nothing) fused into its pass; the results are those of the
+ * separate passes bit for bit (the sums change order only). */
+void vp_mg_smooth_post(const vp_mg_level *L, const double *b, float *z, int forward, const vp_mg_post *post);
 /* The same forward sweep starting from z = 0 (z need not be cleared). */
 void vp_mg_smooth_from_zero(const vp_mg_level *L, const double *b, float *z);
 /* A forward sweep (from z = 0 when from_zero) and then bc = P^T (b - A z), in one pass over the
  * level: vp_mg_smooth or vp_mg_smooth_from_zero followed by vp_mg_restrict_residual, bit for bit. */
 void vp_mg_smooth_restrict(const vp_mg_level *L, const double *b, float *z, int from_zero, const vp_mg_level *C,
                            double *bc);
-/* z += scale * P zc, then a backward sweep (returning b . z after it when dot), in one pass:
- * vp_mg_prolong_add followed by vp_mg_smooth(_dot)(L, b, z, 0), bit for bit. */
-double vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
-                            double scale, int dot);
+/* z += scale * P zc, then a backward sweep with *post (NULL: nothing), in one pass:
+ * vp_mg_prolong_add followed by vp_mg_smooth_post(L, b, z, 0, post), bit for bit. */
+void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const vp_mg_level *C, const float *zc,
+                          double scale, const vp_mg_post *post);
 /* w = b - A z (w may be b itself: each cell reads only its own b). */
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
+/* The same on row r only (the rows a fused sweep trails). */
+void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
 
 /* Transfers (mg_transfer.c) -------------------------------------------------------------- */
 /* bc = P^T (b - A z): residual of the fine level summed over each 2x2x2 aggregate. */

@@ -218,6 +218,46 @@ static void check_cg_kernels(const vp_mg_level *L)
     free(x), free(r), free(x0), free(r0), free(p);
 }
 
+/* What rides on a W-cycle visit's last sweep against the separate passes, bit for bit: the
+ * residual written over b in place and the sum add += z. n > 40 makes the fine level large
+ * enough for the parallel wavefront (its blocks' edge planes). */
+static void check_post_sweep(int n)
+{
+    float *sig;
+    vp_fd_system *s = build(n, &sig);
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    double *phi = malloc((size_t)n * n * n * sizeof *phi);
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    const vp_mg_level *L = &s->mg.lev[0];
+    const size_t m = L->ncell + 2;
+    double *b1 = calloc(m, sizeof *b1), *b2 = calloc(m, sizeof *b2);
+    float *z1 = calloc(m, sizeof *z1), *z2 = calloc(m, sizeof *z2), *a1 = calloc(m, sizeof *a1),
+          *a2 = calloc(m, sizeof *a2);
+    srand(11);
+    for (size_t c = 1; c + 1 < m; c++)
+        if (L->dg[c] >= 0) {
+            b1[c] = b2[c] = rand() / (double)RAND_MAX - 0.5;
+            z1[c] = z2[c] = (float)(rand() / (double)RAND_MAX - 0.5);
+            a1[c] = a2[c] = (float)(rand() / (double)RAND_MAX);
+        }
+    const vp_mg_post post = {.res = b1, .add = a1};
+    vp_mg_smooth_post(L, b1, z1, 0, &post);
+    vp_mg_smooth(L, b2, z2, 0);
+    vp_mg_residual(L, b2, z2, b2);
+    for (size_t c = 1; c + 1 < m; c++) a2[c] += z2[c];
+    int same = 1;
+    double rmax = 0;
+    for (size_t c = 0; c < m; c++) same &= z1[c] == z2[c] && b1[c] == b2[c] && a1[c] == a2[c], rmax = fmax(rmax, fabs(b1[c]));
+    fprintf(stderr, "sweep with residual and sum (%zu cells): same as the separate passes %d, max |r| %.3g\n",
+            L->ncell, same, rmax);
+    VP_CHECK(same);
+    VP_CHECK(rmax > 0);
+    free(b1), free(b2), free(z1), free(z2), free(a1), free(a2);
+    vp_fd_system_free(s);
+    free(sig), free(phi);
+}
+
 static void check_all_kernels(int n)
 {
     float *sig;
@@ -261,5 +301,7 @@ int main(void)
     (void)d2;
     check_symmetry(40);
     check_all_kernels(40);
+    check_post_sweep(40);
+    check_post_sweep(56);
     VP_TEST_END();
 }
