@@ -103,13 +103,17 @@ typedef struct {
 static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
 {
     const int NX = L->n[0], NY = L->n[1], NZ = L->n[2];
+    /* the geometry one voxel beyond the box on every side (the domain's cell (i,j,k) is its voxel
+     * (i+1, j+1, k+1)): the faces on the box's sides read the level sets there, as a solve's
+     * domain, grown by a margin, reads the volume's */
+    const int gn[3] = {NX + 2, NY + 2, NZ + 2};
     vp_geometry geo;
-    VP_CHECK_OK(vp_geometry_init(&geo, L->n, 3.0));
-    const int lo[3] = {0, 0, 0}, hi[3] = {NX - 1, NY - 1, NZ - 1};
+    VP_CHECK_OK(vp_geometry_init(&geo, gn, 3.0));
+    const int lo[3] = {0, 0, 0}, hi[3] = {gn[0] - 1, gn[1] - 1, gn[2] - 1};
     int fi[2];
     VP_CHECK_OK(vp_geometry_add_field(&geo, "lower", lo, hi, 1e4f, &fi[0]));
     VP_CHECK_OK(vp_geometry_add_field(&geo, "upper", lo, hi, 1e4f, &fi[1]));
-    const int nb[3] = {(NX + 7) / 8, (NY + 7) / 8, (NZ + 7) / 8};
+    const int nb[3] = {(gn[0] + 7) / 8, (gn[1] + 7) / 8, (gn[2] + 7) / 8};
     for (int f = 0; f < 2; f++)
         for (int bk = 0; bk < nb[2]; bk++)
             for (int bj = 0; bj < nb[1]; bj++)
@@ -117,7 +121,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                     float *b = vp_levelset_alloc_block(&geo.field[f].ls, bi, bj, bk);
                     for (int q = 0; q < 512; q++) {
                         const int i = 8 * bi + q % 8, k = 8 * bk + q / 64;
-                        b[q] = (float)field_value(L, f, i, k);
+                        b[q] = (float)field_value(L, f, i - 1, k - 1);
                     }
                 }
     vp_geom_cond below = {(uint8_t)fi[0], 0, 0.0f}, inside = {(uint8_t)fi[1], 0, 0.0f};
@@ -129,6 +133,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     vp_domain d;
     memset(&d, 0, sizeof d);
     d.grid = (vp_grid){NX, NY, NZ, {1, 1, 1}, {0, 0, 0}};
+    d.off[0] = d.off[1] = d.off[2] = 1;
     d.labels = calloc(nc, sizeof(uint16_t));
     d.owner = calloc(nc, 1);
     d.pad_id = 4;
@@ -138,7 +143,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     for (int k = 0; k < NZ; k++)
         for (int j = 0; j < NY; j++)
             for (int i = 0; i < NX; i++) {
-                vp_geometry_values(&geo, i, j, k, v);
+                vp_geometry_values(&geo, i + 1, j + 1, k + 1, v);
                 d.labels[cidx(L, i, j, k)] = vp_geometry_tissue(&geo, v);
                 sigma[cidx(L, i, j, k)] = sig_of[d.labels[cidx(L, i, j, k)]];
             }
@@ -413,13 +418,13 @@ int main(int argc, char **argv)
         }
         VP_CHECK_REL(r.raw, rows, 1e-6);
     }
-    /* a 1.5-voxel layer tilted 10-30 degrees keeps at least 84% of its tangential conductance
-     * (0.86-0.88 measured; 0.75-0.86 with the moved deficits in the tensor share 1 - n_a^2) */
+    /* a 1.5-voxel layer tilted 10-30 degrees keeps at least 89% of its tangential conductance
+     * (0.91-0.97 measured, the harmonic faces 0.59-0.78) */
     for (int th = 10; th <= 30; th += 10) {
         double r[4];
         slab_row(th, 1.5, VP_FACES_SUBVOXEL, r);
         printf("slab 1.5 voxels at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1], r[2]);
-        VP_CHECK(r[0] >= 0.84);
+        VP_CHECK(r[0] >= 0.89);
     }
     /* and a resistive layer between conductors keeps its through-resistance within 2% (the
      * harmonic faces: 7% too little at 10-30 degrees) */
@@ -430,11 +435,11 @@ int main(int argc, char **argv)
                r[2]);
         VP_CHECK(r[1] >= 0.98 && r[2] <= 1.02);
     }
-    /* the core under the shell at 2 mm: within 4% of the analytic field at every offset
-     * (1.022-1.037 measured; 1.041-1.057 with the tensor share, 1.079-1.096 harmonic) */
+    /* the core under the shell at 2 mm: within 2.5% of the analytic field at every offset
+     * (1.002-1.017 measured, harmonic 1.079-1.096) */
     double c[3];
     cylinder_row(2, VP_FACES_SUBVOXEL, c);
     printf("cylinder at 2 mm: core field %.4f of the exact (%.4f..%.4f)\n", c[0], c[1], c[2]);
-    VP_CHECK(c[1] >= 0.96 && c[2] <= 1.04);
+    VP_CHECK(c[1] >= 0.975 && c[2] <= 1.025);
     VP_TEST_END();
 }
