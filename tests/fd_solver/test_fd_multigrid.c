@@ -30,6 +30,16 @@ static vp_fd_system *build(int n, float **sig_out)
     return s;
 }
 
+/* build(n) solved once with the default options: the hierarchy the checks below read */
+static vp_fd_system *build_solved(int n, float **sig_out, double **phi_out, vp_fd_solve_opts *o)
+{
+    vp_fd_system *s = build(n, sig_out);
+    vp_fd_solve_opts_default(o);
+    *phi_out = malloc((size_t)n * n * n * sizeof **phi_out);
+    VP_CHECK_OK(vp_fd_solve(s, o, *phi_out, NULL));
+    return s;
+}
+
 static int solve_iterations(int n, int with_ref, double *phi_out_diff)
 {
     float *sig;
@@ -68,11 +78,9 @@ out:
 static void check_symmetry(int n)
 {
     float *sig;
-    vp_fd_system *s = build(n, &sig);
+    double *phi;
     vp_fd_solve_opts o;
-    vp_fd_solve_opts_default(&o);
-    double *phi = malloc((size_t)n * n * n * sizeof *phi);
-    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    vp_fd_system *s = build_solved(n, &sig, &phi, &o);
     vp_mg *mg = &s->mg;
     const size_t m = mg->lev[0].ncell + 2;
     double *x = calloc(m, sizeof *x), *y = calloc(m, sizeof *y);
@@ -224,11 +232,9 @@ static void check_cg_kernels(const vp_mg_level *L)
 static void check_post_sweep(int n)
 {
     float *sig;
-    vp_fd_system *s = build(n, &sig);
+    double *phi;
     vp_fd_solve_opts o;
-    vp_fd_solve_opts_default(&o);
-    double *phi = malloc((size_t)n * n * n * sizeof *phi);
-    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    vp_fd_system *s = build_solved(n, &sig, &phi, &o);
     const vp_mg_level *L = &s->mg.lev[0];
     const size_t m = L->ncell + 2;
     double *b1 = calloc(m, sizeof *b1), *b2 = calloc(m, sizeof *b2);
@@ -261,11 +267,9 @@ static void check_post_sweep(int n)
 static void check_all_kernels(int n)
 {
     float *sig;
-    vp_fd_system *s = build(n, &sig);
+    double *phi;
     vp_fd_solve_opts o;
-    vp_fd_solve_opts_default(&o);
-    double *phi = malloc((size_t)n * n * n * sizeof *phi);
-    VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
+    vp_fd_system *s = build_solved(n, &sig, &phi, &o);
     for (int l = 0; l < 2 && l < s->mg.nlev; l++) check_kernels(&s->mg.lev[l]);
     check_cg_kernels(&s->mg.lev[0]);
     /* the fused r.z of the cycle's last sweep against the unfused cycle and an explicit dot */
