@@ -264,6 +264,13 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
     const float *sig = m->sigma_of_id;
     double r = pieces_r(c, sig);
     if (!(isfinite(r) && r > 0)) return 0;
+    if (c->n == 1 && c->nd == 0 && c->ns == 0 && c->nl == 0) {
+        /* nine faces in ten of a power pass: one piece, nothing moved onto it; the general
+         * loops' one term, in their order of operations (the same bits) */
+        tissue[0] = c->p[0].tissue;
+        sdg[0] = 0.0 + c->aperture * m->Aoh[axis] * (c->p[0].len / sig[c->p[0].tissue]) / (r * r);
+        return 1;
+    }
     int nt = 0;
     for (int q = 0; q < c->n; q++) {
         uint16_t t = c->p[q].tissue;

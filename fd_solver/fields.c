@@ -233,22 +233,11 @@ static void metric_rows_init(vp_solution *sol, int16_t *row_of)
 }
 
 /* sens[row of t] += w sigma_t dg/dsigma_t for each tissue t of the sub-voxel face from domain
- * cell (i,j,k) along axis a. Most faces are one piece of one tissue, with nothing moved onto
- * them: vp_face_geom_sdg's terms for that case are formed here, in its order of operations (the
- * same bits), which spares its general loops on nine faces in ten. */
+ * cell (i,j,k) along axis a */
 static void face_sens(const vp_face_geom *fg, int i, int j, int k, int a, double w, const int16_t *row_of, double *sens)
 {
     vp_face_comp cp;
     vp_face_geom_compose(fg, i, j, k, a, &cp);
-    if (cp.n == 1 && cp.nd == 0 && cp.ns == 0 && cp.nl == 0) {
-        const uint16_t t = cp.p[0].tissue;
-        const float s = fg->sigma_of_id[t];
-        if (!(s > 0)) return; /* vp_face_geom_sdg: no conducting path, no entry */
-        const double r = 0.0 + cp.p[0].len / s; /* its pieces_r */
-        if (!(isfinite(r) && r > 0)) return;
-        sens[row_of[t]] += w * (0.0 + cp.aperture * fg->Aoh[a] * (cp.p[0].len / fg->sigma_of_id[t]) / (r * r));
-        return;
-    }
     uint16_t tis[VP_GEOM_MAX_PIECES];
     double sdg[VP_GEOM_MAX_PIECES];
     const int ntis = vp_face_geom_sdg(fg, a, &cp, tis, sdg);

@@ -160,6 +160,21 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
     return build_system_box(&sol->dom, sol->geo, sol->face_cache, sigma_of_id, scheme, lo, n, sys);
 }
 
+/* The system of the domain cells lo .. lo + n - 1: from the whole domain where this rank holds
+ * it, else (the labels read by box) from this rank's box of the domain, which holds them and
+ * stays held: it covers the rank's output box too, read once (solve_part.c). */
+static vp_status system_of_cells(vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme, const int lo[3],
+                                 const int n[3], vp_fd_system **sys)
+{
+    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, sigma_of_id, scheme, lo, n, sys);
+    const vp_domain *pd;
+    const vp_geometry *pg;
+    int plo[3], q[3];
+    vp_status st = vp_solve_part_box(sol, lo, n, &pd, &pg, plo);
+    for (int a = 0; a < 3; a++) q[a] = lo[a] - plo[a];
+    return st ? st : build_system_box(pd, pg, NULL, sigma_of_id, scheme, q, n, sys);
+}
+
 /* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it), and the values of
  * the electrodes' boundary conditions (apply_bcs_box). */
 typedef struct {
@@ -180,16 +195,7 @@ static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[
         n[a] = (hi[a] > dims[a] ? dims[a] : hi[a]) - box_lo[a];
         if (n[a] <= 0) return vp_error_set(VP_ERR_INTERNAL, "solve: empty sub-box along axis %d", a);
     }
-    const vp_solution *sol = b->sol;
-    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, b->sigma_of_id, b->scheme, box_lo, n, sys);
-    /* the labels read by box: this rank's box of the domain, which holds the sub-box */
-    const vp_domain *pd;
-    const vp_geometry *pg;
-    int plo[3], q[3];
-    vp_status st = vp_solve_part_box(b->sol, box_lo, n, &pd, &pg, plo);
-    for (int a = 0; a < 3; a++) q[a] = box_lo[a] - plo[a];
-    /* the box stays held: it covers the rank's output box too, read once (solve_part.c) */
-    return st ? st : build_system_box(pd, pg, NULL, b->sigma_of_id, b->scheme, q, n, sys);
+    return system_of_cells(b->sol, b->sigma_of_id, b->scheme, box_lo, n, sys);
 }
 
 static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
@@ -707,13 +713,7 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
 /* The assembly and the electrode indices of this file for solve_petsc_out.c (solve_box.h). */
 vp_status vp_solve_system_box(vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys)
 {
-    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, sol->sigma_of_id, sol->faces, lo, n, sys);
-    const vp_domain *pd; /* the labels read by box: the rank's box of the domain, kept afterwards */
-    const vp_geometry *pg;
-    int plo[3], q[3];
-    vp_status st = vp_solve_part_box(sol, lo, n, &pd, &pg, plo);
-    for (int a = 0; a < 3; a++) q[a] = lo[a] - plo[a];
-    return st ? st : build_system_box(pd, pg, NULL, sol->sigma_of_id, sol->faces, q, n, sys);
+    return system_of_cells(sol, sol->sigma_of_id, sol->faces, lo, n, sys);
 }
 
 vp_status vp_solve_index_electrodes(vp_solution *sol)
