@@ -5,43 +5,84 @@
  * the faces (vp_mg_energy), the next computes A p in double while it updates x and r
  * (vp_mg_cg_update), which moves as many bytes as storing q and reading it back and saves its 8
  * bytes per cell.
- * Reductions in double. */
+ * Reductions in double, in blocks whose sums are added in a fixed order (vp_blocksum.h): a solve
+ * gives the same result bit for bit on any number of threads. */
 #include <math.h>
 #include <stdlib.h>
 
+#include "vp_blocksum.h"
 #include "vp_log.h"
 #include "vp_mg.h"
 
-static double dot_rz(size_t n, const double *r, const float *z)
+typedef struct {
+    const double *r;
+    float *z;
+    const vp_cg_opts *o;
+    const double *mean; /* z's mean on each part, or NULL: not projected */
+} dot_job;
+
+/* cells lo + 1 .. hi (cell indices start at 1) */
+static void dot_block(void *ctx, size_t lo, size_t hi, double *acc)
 {
+    const dot_job *d = ctx;
+    const double *r = d->r;
+    const float *z = d->z;
     double s = 0;
-#pragma omp parallel for reduction(+ : s) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-    for (size_t i = 1; i <= n; i++) s += r[i] * z[i];
+#pragma omp simd reduction(+ : s)
+    for (size_t i = lo + 1; i <= hi; i++) s += r[i] * z[i];
+    *acc = s;
+}
+
+double vp_mg_dot(size_t n, const double *r, const float *z)
+{
+    dot_job d = {.r = r, .z = (float *)z};
+    double s;
+    vp_blocksum(n, VP_MG_CHUNK, 1, n > VP_MG_PAR_MIN, dot_block, &d, &s);
     return s;
+}
+
+/* the sum of z over the cells of the one pure-current part */
+static void part_sum_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const dot_job *d = ctx;
+    double s = 0;
+    for (size_t i = lo + 1; i <= hi; i++)
+        if (d->o->part[i] >= 0) s += d->z[i];
+    *acc = s;
+}
+
+/* z -= its part's mean, then r . z */
+static void project_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const dot_job *d = ctx;
+    const int32_t *part = d->o->part;
+    double s = 0;
+    for (size_t i = lo + 1; i <= hi; i++) {
+        if (part[i] >= 0) d->z[i] = (float)(d->z[i] - d->mean[part[i]]);
+        s += d->r[i] * d->z[i];
+    }
+    *acc = s;
 }
 
 /* z -= its mean on each pure-current part; returns r . z after. One part (the usual case: one
  * body) takes two parallel passes; several take a serial sum first. */
 static double project_dot(const vp_cg_opts *o, size_t n, const double *r, float *z)
 {
-    if (!o->nparts) return dot_rz(n, r, z);
+    if (!o->nparts) return vp_mg_dot(n, r, z);
+    const int par = n > VP_MG_PAR_MIN;
+    dot_job d = {.r = r, .z = z, .o = o};
     double one = 0, *sum = &one;
     if (o->nparts == 1) {
-#pragma omp parallel for reduction(+ : one) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-        for (size_t i = 1; i <= n; i++)
-            if (o->part[i] >= 0) one += z[i];
+        vp_blocksum(n, VP_MG_CHUNK, 1, par, part_sum_block, &d, &one);
     } else {
-        if (!(sum = calloc((size_t)o->nparts, sizeof *sum))) return dot_rz(n, r, z);
+        if (!(sum = calloc((size_t)o->nparts, sizeof *sum))) return vp_mg_dot(n, r, z);
         for (size_t i = 1; i <= n; i++)
             if (o->part[i] >= 0) sum[o->part[i]] += z[i];
     }
     for (int q = 0; q < o->nparts; q++) sum[q] /= o->part_count[q];
-    double rz = 0;
-#pragma omp parallel for reduction(+ : rz) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-    for (size_t i = 1; i <= n; i++) {
-        if (o->part[i] >= 0) z[i] = (float)(z[i] - sum[o->part[i]]);
-        rz += r[i] * z[i];
-    }
+    d.mean = sum;
+    double rz;
+    vp_blocksum(n, VP_MG_CHUNK, 1, par, project_block, &d, &rz);
     if (sum != &one) free(sum);
     return rz;
 }

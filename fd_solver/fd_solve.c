@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <time.h>
 
+#include "vp_blocksum.h"
 #include "vp_log.h"
 #include "vp_mg.h"
 #include "vp_union_find.h"
@@ -93,6 +94,35 @@ static void rhs_terms(const vp_fd_system *s, const vp_mg_level *L, double *b, do
     for (size_t q = 0; q < s->nc; q++) b[s->c_cell[q]] += s->c_amps[q];
 }
 
+typedef struct {
+    const vp_mg_level *L;
+    const vp_fd_problem *P;
+    const double *b, *ax; /* b before its projection, A x */
+} res_job;
+
+/* |b - A x|^2 over the solved cells lo + 1 .. hi, b projected as the solve has it */
+static void res_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const res_job *j = ctx;
+    const vp_fd_problem *P = j->P;
+    double rr = 0;
+    for (size_t c = lo + 1; c <= hi; c++) {
+        if (j->L->dg[c] < 0) continue;
+        double r = j->b[c] - (P->part && P->part[c] >= 0 ? P->bmean[P->part[c]] : 0) - j->ax[c];
+        rr += r * r;
+    }
+    *acc = rr;
+}
+
+/* |b|^2 over cells lo + 1 .. hi */
+static void norm_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const double *b = ctx;
+    double bb = 0;
+    for (size_t c = lo + 1; c <= hi; c++) bb += b[c] * b[c];
+    *acc = bb;
+}
+
 /* ||b - A x|| / bnorm from scratch: the residual CG's recursion tracks drifts from the true one
  * by rounding, so the solve reports both. work: n + 2 doubles (overwritten). */
 static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const double *x, const vp_fd_problem *P,
@@ -108,13 +138,9 @@ static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const d
     for (size_t c = 0; c < n + 2; c++) work[c] = 0;
     rhs_terms(s, L, b, work);
     apply_double(L, x, work);
-    double rr = 0;
-#pragma omp parallel for reduction(+ : rr) schedule(static)
-    for (size_t c = 1; c <= n; c++) {
-        if (L->dg[c] < 0) continue;
-        double r = b[c] - (P->part && P->part[c] >= 0 ? P->bmean[P->part[c]] : 0) - work[c];
-        rr += r * r;
-    }
+    const res_job j = {.L = L, .P = P, .b = b, .ax = work};
+    double rr;
+    vp_blocksum(n, VP_MG_CHUNK, 1, n > VP_MG_PAR_MIN, res_block, (void *)&j, &rr);
     free(b);
     return sqrt(rr) / P->bnorm;
 }
@@ -284,9 +310,8 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
         free(root); /* not needed any more: its memory goes back before the solve */
         root = NULL;
     }
-    double bb = 0;
-#pragma omp parallel for reduction(+ : bb)
-    for (size_t c = 1; c <= n; c++) bb += b[c] * b[c];
+    double bb;
+    vp_blocksum(n, VP_MG_CHUNK, 1, n > VP_MG_PAR_MIN, norm_block, b, &bb);
     if (d && (rc = d->sum(d->ctx, &bb, 1))) goto fail;
     if (gci != ci) free(gci);
     free(ci), free(map), free(neu), free(red);

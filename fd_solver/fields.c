@@ -20,7 +20,6 @@
 #include "vp_solve.h"
 
 #include <math.h>
-#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -245,7 +244,9 @@ static void face_sens(const vp_face_geom *fg, int i, int j, int k, int a, double
 }
 
 /* The conducting faces between cells: acc[t (nr + 1) + r] += tissue r's sigma dP/dsigma and
- * acc[t (nr + 1) + nr] += the power of the faces thread t took (nt threads' rows of nr + 1). */
+ * acc[t (nr + 1) + nr] += the power of the faces of block t of the rows (POWER_BLOCKS fixed
+ * blocks, added in order by the caller: the same sums on any number of threads) */
+enum { POWER_BLOCKS = 64 };
 static void interior_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc)
 {
     const vp_grid *g = &sol->dom.grid;
@@ -269,42 +270,43 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
     /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives
      * that tissue sigma dg/dsigma summed over both sides = g (g is homogeneous of degree 1 in the
      * two conductivities), so only faces between tissues ask for the split */
-#pragma omp parallel
-    {
-        double *sens = acc + (size_t)omp_get_thread_num() * (nr + 1);
-#pragma omp for collapse(2) schedule(static)
-        for (int k = lo[2]; k < hi[2]; k++)
-            for (int j = lo[1]; j < hi[1]; j++) {
-                row_view R, nbr[2];
-                row_at(sol, j, k, &R);
-                if (!R.len) continue;
-                row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
-                const size_t row = vp_grid_index(g, 0, j, k);
-                const size_t lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
-                /* the stored cells of the row within lo[0] .. hi[0] - 1 */
-                const int t0 = lo[0] > R.i0 ? lo[0] - R.i0 : 0, t1 = hi[0] - R.i0 < R.len ? hi[0] - R.i0 : R.len;
-                for (int t = t0; t < t1; t++) {
-                    const int i = R.i0 + t;
-                    const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* in the grid, in the labels */
-                    double pc = R.phi[t];
-                    if (!isfinite(pc)) continue;
-                    for (int a = 0; a < 3; a++) {
-                        double gp = R.g[a][t], pn = a == 0 ? row_phi(&R, i + 1) : row_phi(&nbr[a - 1], i);
-                        if (!(gp > 0) || !isfinite(pn)) continue;
-                        const size_t nb = lc + stride[a];
-                        double d = pc - pn, w = d * d;
-                        sens[nr] += gp * w;
-                        if (fg) {
-                            face_sens(fg, i - vlo[0], j - vlo[1], k - vlo[2], a, w, row_of, sens);
-                        } else if (lab[nb] == lab[lc]) {
-                            sens[row_of[lab[lc]]] += gp * w;
-                        } else {
-                            sens[row_of[lab[lc]]] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[lc]];
-                            sens[row_of[lab[nb]]] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
-                        }
+    const size_t ny = hi[1] > lo[1] ? (size_t)(hi[1] - lo[1]) : 0, nrow = hi[2] > lo[2] ? ny * (size_t)(hi[2] - lo[2]) : 0;
+    const size_t bs = nrow / POWER_BLOCKS + 1;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t blk = 0; blk < POWER_BLOCKS; blk++) {
+        double *sens = acc + blk * (size_t)(nr + 1);
+        for (size_t rw = blk * bs; rw < nrow && rw < blk * bs + bs; rw++) {
+            const int j = lo[1] + (int)(rw % ny), k = lo[2] + (int)(rw / ny);
+            row_view R, nbr[2];
+            row_at(sol, j, k, &R);
+            if (!R.len) continue;
+            row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
+            const size_t row = vp_grid_index(g, 0, j, k);
+            const size_t lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
+            /* the stored cells of the row within lo[0] .. hi[0] - 1 */
+            const int t0 = lo[0] > R.i0 ? lo[0] - R.i0 : 0, t1 = hi[0] - R.i0 < R.len ? hi[0] - R.i0 : R.len;
+            for (int t = t0; t < t1; t++) {
+                const int i = R.i0 + t;
+                const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* in the grid, in the labels */
+                double pc = R.phi[t];
+                if (!isfinite(pc)) continue;
+                for (int a = 0; a < 3; a++) {
+                    double gp = R.g[a][t], pn = a == 0 ? row_phi(&R, i + 1) : row_phi(&nbr[a - 1], i);
+                    if (!(gp > 0) || !isfinite(pn)) continue;
+                    const size_t nb = lc + stride[a];
+                    double d = pc - pn, w = d * d;
+                    sens[nr] += gp * w;
+                    if (fg) {
+                        face_sens(fg, i - vlo[0], j - vlo[1], k - vlo[2], a, w, row_of, sens);
+                    } else if (lab[nb] == lab[lc]) {
+                        sens[row_of[lab[lc]]] += gp * w;
+                    } else {
+                        sens[row_of[lab[lc]]] += w * vp_fd_system_face_dsigma(sys, a, c, 0) * sig[lab[lc]];
+                        sens[row_of[lab[nb]]] += w * vp_fd_system_face_dsigma(sys, a, c, 1) * sig[lab[nb]];
                     }
                 }
             }
+        }
     }
 }
 
@@ -355,8 +357,7 @@ vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3],
     free(sol->metrics.tissue);
     sol->metrics.tissue = calloc((size_t)nr, sizeof(vp_metric_row));
     int16_t *row_of = malloc(65536 * sizeof(int16_t));
-    int nt = omp_get_max_threads();
-    double *acc = calloc((size_t)nt * (nr + 1), sizeof(double)); /* per thread: per tissue sigma dP/dsigma, total */
+    double *acc = calloc((size_t)POWER_BLOCKS * (nr + 1), sizeof(double)); /* per block: per tissue, total */
     if (!sol->metrics.tissue || !row_of || !acc) {
         free(row_of), free(acc);
         return vp_error_set(VP_ERR_MEM, "fields: out of memory for the power pass");
@@ -364,7 +365,7 @@ vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3],
     sol->metrics.n_tissue = nr;
     metric_rows_init(sol, row_of);
     interior_power(sol, row_of, lo, hi, acc);
-    for (int t = 1; t < nt; t++)
+    for (int t = 1; t < POWER_BLOCKS; t++)
         for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
     electrode_power(sol, row_of, lo, hi, acc, &acc[nr]);
     if (red->sum) red->sum(red->ctx, acc, (size_t)nr + 1); /* the other boxes' faces */

@@ -10,7 +10,6 @@
 
 #include <math.h>
 #include <stdio.h>
-#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -49,6 +48,7 @@ double vp_percentile(float *x, size_t n, double p)
 
 /* Sums per class (tissue row or region row): count, |Jz|, |Jxy|, |E|, |J|. */
 enum { A_N, A_JZ, A_JXY, A_E, A_J, A_K };
+enum { NBLK = 64 }; /* blocks of rows summed apart */
 
 static void fill_row(vp_metric_row *row, const double *m, double voxel_m3)
 {
@@ -83,7 +83,7 @@ vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_me
     const int i0 = b->lo[0], i1 = b->hi[0], bny = b->hi[1] - b->lo[1], bnx = i1 - i0;
     const size_t ax = (size_t)b->an[0], axy = ax * (size_t)b->an[1];
     const double voxel_m3 = vp_grid_voxel_mm3(g) * 1e-9;
-    const int nt = mt->n_tissue, nth = omp_get_max_threads();
+    const int nt = mt->n_tissue;
     /* without a regions layer: grey matter, white matter and the whole brain (which holds the
      * other two) as regions, from the tissue classes (fd_solver/vp_regions.h) */
     const int layer = b->regions && v->regions_table.n > 0;
@@ -99,11 +99,11 @@ vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_me
         }
     const int nreg = layer ? v->regions_table.n : ndef;
     int16_t *row_t = malloc(65536 * sizeof(int16_t)), *row_r = malloc(65536 * sizeof(int16_t));
-    double *acc = calloc((size_t)nth * (size_t)(nt + nreg + 1) * A_K, sizeof(double));
     vp_status st = VP_OK;
     float *egm = NULL;
     size_t *gm_off = NULL;
-    if (!row_t || !row_r || !acc || (!layer && !dmask)) {
+    double *acc = NULL;
+    if (!row_t || !row_r || (!layer && !dmask)) {
         st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
         goto done;
     }
@@ -157,39 +157,53 @@ vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_me
             goto done;
         }
     }
-#pragma omp parallel
+    /* the sums of each of NBLK fixed blocks of rows, added in block order: the same bit for bit
+     * on any number of threads (vp_blocksum.h) */
+    const size_t W = (size_t)(nt + nreg + 1) * A_K, bs = nrow / NBLK + 1;
+    if (!(acc = calloc(NBLK * W, sizeof(double)))) {
+        st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
+        goto done;
+    }
+    int oom = 0;
+#pragma omp parallel reduction(| : oom)
     {
-        double *my = acc + (size_t)omp_get_thread_num() * (size_t)(nt + nreg + 1) * A_K;
         float *J = malloc(6 * (size_t)bnx * sizeof *J), *E = J ? J + 3 * (size_t)bnx : NULL;
-#pragma omp for schedule(dynamic, 16)
-        for (size_t r = 0; r < nrow; r++) {
-            if (!J) continue;
-            const int j = b->lo[1] + (int)(r % (size_t)bny), k = b->lo[2] + (int)(r / (size_t)bny);
-            const uint16_t *lab = BOX_ROW(b->labels, r);
-            const uint16_t *reg = layer ? BOX_ROW(b->regions, r) : NULL;
-            int any = 0;
-            for (int i = 0; i < bnx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
-            if (!any) continue;
-            fn(ctx, j, k, i0, i1, J, E);
-            size_t q = gm ? gm_off[r] : 0;
-            for (int i = 0; i < bnx; i++) {
-                const float *Jc = J + 3 * (size_t)i, *Ec = E + 3 * (size_t)i;
-                if (row_t[lab[i]] >= 0) add_cell(my + (size_t)row_t[lab[i]] * A_K, Jc, Ec);
-                if (reg && row_r[reg[i]] >= 0) add_cell(my + (size_t)(nt + row_r[reg[i]]) * A_K, Jc, Ec);
-                if (dmask)
-                    for (unsigned m = dmask[lab[i]]; m; m &= m - 1)
-                        add_cell(my + (size_t)(nt + __builtin_ctz(m)) * A_K, Jc, Ec);
-                if (gm && lab[i] == gm->id) {
-                    double em = sqrt((double)Ec[0] * Ec[0] + (double)Ec[1] * Ec[1] + (double)Ec[2] * Ec[2]);
-                    egm[q++] = isfinite(em) ? (float)em : 0.0f;
+        oom = !J;
+#pragma omp for schedule(dynamic, 1)
+        for (size_t blk = 0; blk < NBLK; blk++) {
+            for (size_t r = blk * bs; J && r < nrow && r < blk * bs + bs; r++) {
+                double *my = acc + blk * W;
+                const int j = b->lo[1] + (int)(r % (size_t)bny), k = b->lo[2] + (int)(r / (size_t)bny);
+                const uint16_t *lab = BOX_ROW(b->labels, r);
+                const uint16_t *reg = layer ? BOX_ROW(b->regions, r) : NULL;
+                int any = 0;
+                for (int i = 0; i < bnx && !any; i++) any = row_t[lab[i]] >= 0 || (reg && row_r[reg[i]] >= 0);
+                if (!any) continue;
+                fn(ctx, j, k, i0, i1, J, E);
+                size_t q = gm ? gm_off[r] : 0;
+                for (int i = 0; i < bnx; i++) {
+                    const float *Jc = J + 3 * (size_t)i, *Ec = E + 3 * (size_t)i;
+                    if (row_t[lab[i]] >= 0) add_cell(my + (size_t)row_t[lab[i]] * A_K, Jc, Ec);
+                    if (reg && row_r[reg[i]] >= 0) add_cell(my + (size_t)(nt + row_r[reg[i]]) * A_K, Jc, Ec);
+                    if (dmask)
+                        for (unsigned m = dmask[lab[i]]; m; m &= m - 1)
+                            add_cell(my + (size_t)(nt + __builtin_ctz(m)) * A_K, Jc, Ec);
+                    if (gm && lab[i] == gm->id) {
+                        double em = sqrt((double)Ec[0] * Ec[0] + (double)Ec[1] * Ec[1] + (double)Ec[2] * Ec[2]);
+                        egm[q++] = isfinite(em) ? (float)em : 0.0f;
+                    }
                 }
             }
         }
         free(J);
     }
 #undef BOX_ROW
-    for (int t = 1; t < nth; t++)
-        for (size_t i = 0; i < (size_t)(nt + nreg + 1) * A_K; i++) acc[i] += acc[(size_t)t * (nt + nreg + 1) * A_K + i];
+    if (oom) {
+        st = vp_error_set(VP_ERR_MEM, "metrics: out of memory");
+        goto done;
+    }
+    for (size_t t = 1; t < NBLK; t++)
+        for (size_t i = 0; i < W; i++) acc[i] += acc[t * W + i];
     /* the other boxes' sums, and the grey-matter cells of all of them (in the spare row) */
     double *all_gm = acc + (size_t)(nt + nreg) * A_K;
     all_gm[0] = (double)ngm;

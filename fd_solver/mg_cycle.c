@@ -90,11 +90,6 @@ double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z)
     double d;
     const vp_mg_post post = {.bz = &d};
     cycle(mg, 0, b, z, &post);
-    if (isnan(d)) { /* no post-smoothing: a separate pass */
-        const size_t n = mg->lev[0].ncell;
-        d = 0;
-#pragma omp parallel for reduction(+ : d) schedule(dynamic, VP_MG_CHUNK) if (n > VP_MG_PAR_MIN)
-        for (size_t i = 1; i <= n; i++) d += b[i] * z[i];
-    }
+    if (isnan(d)) d = vp_mg_dot(mg->lev[0].ncell, b, z); /* no post-smoothing: a separate pass */
     return d;
 }

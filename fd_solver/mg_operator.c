@@ -3,6 +3,7 @@
  * stencil loop over a segment has no bounds tests and vectorises (see vp_mg.h). */
 #include <stdlib.h>
 
+#include "vp_blocksum.h"
 #include "vp_mg.h"
 
 /* The cuts of row r: where a neighbour row's span starts or ends inside r's span. */
@@ -131,11 +132,25 @@ VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size
     return e;
 }
 
+typedef struct {
+    const vp_mg_level *L;
+    const float *p;
+    double alpha, *x, *r;
+} row_job;
+
+static void energy_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const row_job *j = ctx;
+    double e = 0;
+    for (size_t r = lo; r < hi; r++) e += energy_row(j->L, j->p, r);
+    *acc = e;
+}
+
 double vp_mg_energy(const vp_mg_level *L, const float *x)
 {
-    double e = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(+ : e) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t r = 0; r < L->nrow; r++) e += energy_row(L, x, r);
+    row_job j = {.L = L, .p = x};
+    double e;
+    vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, energy_block, &j, &e);
     return e;
 }
 
@@ -166,10 +181,18 @@ VP_MG_KERNEL static double update_row(const vp_mg_level *L, const float *p, doub
     return rr;
 }
 
+static void update_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const row_job *j = ctx;
+    double rr = 0;
+    for (size_t k = lo; k < hi; k++) rr += update_row(j->L, j->p, j->alpha, j->x, j->r, k);
+    *acc = rr;
+}
+
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r)
 {
-    double rr = 0;
-#pragma omp parallel for schedule(dynamic, 16) reduction(+ : rr) if (L->ncell > VP_MG_PAR_MIN)
-    for (size_t k = 0; k < L->nrow; k++) rr += update_row(L, p, alpha, x, r, k);
+    row_job j = {.L = L, .p = p, .alpha = alpha, .x = x, .r = r};
+    double rr;
+    vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, update_block, &j, &rr);
     return rr;
 }

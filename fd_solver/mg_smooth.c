@@ -11,9 +11,11 @@
  * neighbouring blocks that the wavefront reads across a block boundary are then final (first
  * colour) or still old (second colour), as the two-pass sweep has them, whatever order the
  * threads take the blocks in. The result is the two-pass sweep's, bit for bit. */
+#include <math.h>
 #include <omp.h>
 #include <stdlib.h>
 
+#include "vp_blocksum.h"
 #include "vp_mg.h"
 
 /* The half-sweep of one colour on row r (from_zero: z taken as 0 on entry, the other colour's
@@ -83,6 +85,14 @@ typedef struct {
     double scale;
 } sweep_job;
 
+static void sum_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const double *v = ctx;
+    double s = 0;
+    for (size_t i = lo; i < hi; i++) s += v[i];
+    *acc = s;
+}
+
 size_t vp_mg_plane_blocks(const vp_mg_level *L, int par, size_t *nb)
 {
     const size_t n2 = (size_t)L->n[2], nt = par ? (size_t)omp_get_max_threads() : 1;
@@ -107,8 +117,9 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
     size_t nb;
     const size_t bk = vp_mg_plane_blocks(L, par, &nb);
     if (w->from_zero) z[0] = z[L->ncell + 1] = 0;
-    double bz = 0;
-#pragma omp parallel if (par) reduction(+ : bz)
+    /* b . z row by row, added up in row order afterwards (the same on any number of threads) */
+    double *row_bz = w->dot ? calloc(L->nrow ? L->nrow : 1, sizeof *row_bz) : NULL;
+#pragma omp parallel if (par)
     {
         double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
         if (w->Cp) { /* phase 0 */
@@ -134,7 +145,7 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
             for (size_t s = r0; s < r1; s++) {
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
                 if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
-                row_update(L, s, b, z, 1 - c0, 0, w->dot ? &bz : NULL);
+                row_update(L, s, b, z, 1 - c0, 0, row_bz ? row_bz + s : NULL);
                 if (w->add) add_row(L, z, w->add, s);
                 if (s < r0 + n1) continue;
                 if (w->res && s >= r0 + 2 * n1) vp_mg_residual_row(L, b, z, w->res, s - n1);
@@ -164,6 +175,9 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
         }
         free(res);
     }
+    double bz = NAN; /* (no memory for the rows' sums: the caller takes a separate pass) */
+    if (row_bz) vp_blocksum(L->nrow, 16, 1, par, sum_block, row_bz, &bz);
+    free(row_bz);
     return bz;
 }
 

@@ -327,6 +327,8 @@ size_t vp_mg_bytes(const vp_mg *mg); /* levels 1.. and direct solver */
 void vp_mg_precondition(vp_mg *mg, const double *b, float *z);
 /* The same, returning b . z (computed in the last smoothing sweep when there is one). */
 double vp_mg_precondition_dot(vp_mg *mg, const double *b, float *z);
+/* r . z over cells 1 .. n, the same bit for bit on any number of threads (cg.c) */
+double vp_mg_dot(size_t n, const double *r, const float *z);
 void vp_mg_log_timers(const vp_mg *mg);
 
 /* Deflation (cg_deflation.c) --------------------------------------------------------------- */

@@ -106,7 +106,39 @@ check(sorted(f for f in os.listdir("od") if "nii" in f or f.endswith(".vdb")) ==
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "none",
    "--output", "on")
 check(not [f for f in os.listdir("on") if "nii" in f or f.endswith(".vdb")], f"--fields none: {sorted(os.listdir('on'))}")
-check_near(json.load(open("on/results.json"))["V0_V"], V0, 1e-12 * V0, "--fields none: the same V0")
+# the outputs do not touch the solve, and its sums come out the same on any number of threads
+# (fixed blocks added in a fixed order): the same V0 bit for bit
+check(json.load(open("on/results.json"))["V0_V"] == V0, "--fields none: the same V0 bit for bit")
+
+# 1b. one thread and three threads (more than the cores here, so the dynamic schedule hands the
+# blocks out differently): every number of results.json and regions.csv, and phi, identical
+
+
+def numbers(x, path=""):
+    """The results' numbers and strings by path, without the timings and the thread count."""
+    if isinstance(x, dict):
+        out = {}
+        for k, v in x.items():
+            if k not in ("time_s", "cpu_s", "command", "output", "threads"):
+                out.update(numbers(v, f"{path}/{k}"))
+        return out
+    if isinstance(x, list):
+        out = {}
+        for i, v in enumerate(x):
+            out.update(numbers(v, f"{path}/{i}"))
+        return out
+    return {path: x}
+
+
+for t in ("1", "3"):
+    vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "phi",
+       "--bc", "current", "--output", "ot" + t, env={"OMP_NUM_THREADS": t})
+n1, n3 = (numbers(json.load(open(f"ot{t}/results.json"))) for t in ("1", "3"))
+differ = sorted(k for k in set(n1) | set(n3) if n1.get(k) != n3.get(k))
+check(len(n1) > 100 and not differ, f"1 vs 3 threads: {len(differ)} of {len(n1)} values differ {differ[:4]}")
+check(open("ot1/regions.csv").read() == open("ot3/regions.csv").read(), "1 vs 3 threads: regions.csv identical")
+phi1, phi3 = (np.asarray(nib.load(f"ot{t}/phi.nii.gz").dataobj) for t in ("1", "3"))
+check(np.array_equal(phi1, phi3, equal_nan=True), "1 vs 3 threads: phi identical")
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "J",
    "--fields-format", "nii", "--output", "ou")
 Ju = np.asarray(nib.load("ou/J.nii").dataobj)[:, :, :, 0, :]
