@@ -48,7 +48,7 @@ list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenMP REQUIRED COMPONENTS C CXX)
 find_package(OpenVDB REQUIRED)
 find_package(OpenImageIO REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc ml highgui) # highgui: the `annotate` window
+find_package(OpenCV REQUIRED COMPONENTS core imgproc ml highgui) # highgui: the `annotate` window (a module)
 # Debian's NIFTIConfig.cmake points at /usr/lib/libznz.so.3.0.0, which does not exist: find the
 # nifti1_io library and header directly.
 find_library(VP_NIFTIIO_LIB niftiio REQUIRED)
@@ -87,6 +87,27 @@ endfunction()
 include(GNUInstallDirs)
 # Modules loaded on first use (core/vp_module.h) go here in the build tree.
 set(VP_MODULE_DIR_BUILD ${CMAKE_BINARY_DIR}/modules)
+
+# Helper: TARGET, the module libvp_NAME.so loaded on first use (core/vp_module.h) from SOURCES.
+# A MODULE (dlopen only, never linked) in the build tree's modules/ folder, where the programs of
+# the build tree find it, and in LIBDIR/voxphantom/ when installed; built with whatever links
+# libvoxphantom or the archive. Only NAME_v1 leaves it (a version script: a module may define
+# functions of ours, vp_petsc_module.h), and an undefined symbol is a link error here, not a
+# load error later (not under clang's sanitizers, whose runtime only the executable carries).
+function(vp_loadable_module target name)
+  add_library(${target} MODULE ${ARGN})
+  set_target_properties(${target} PROPERTIES PREFIX "lib" OUTPUT_NAME vp_${name}
+                        LIBRARY_OUTPUT_DIRECTORY ${VP_MODULE_DIR_BUILD}
+                        C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  set(map ${CMAKE_BINARY_DIR}/CMakeFiles/vp_${name}.map)
+  file(WRITE ${map} "{ global: ${name}_v1; local: *; };\n")
+  target_link_options(${target} PRIVATE "LINKER:--version-script=${map}")
+  if(NOT VP_FUZZ)
+    target_link_options(${target} PRIVATE "LINKER:--no-undefined")
+  endif()
+  install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/voxphantom)
+  set_property(GLOBAL APPEND PROPERTY VP_LOADABLE_MODULES ${target})
+endfunction()
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(voxelize)
@@ -113,8 +134,9 @@ foreach(m ${VP_MODULES})
   target_link_libraries(voxphantom_internal PUBLIC ${m})
 endforeach()
 # Whatever links either library may load the modules: they are built with it.
-add_dependencies(voxphantom_lib vp_image_oiio)
-add_dependencies(voxphantom_internal vp_image_oiio)
+get_property(VP_LOADABLE_MODULES GLOBAL PROPERTY VP_LOADABLE_MODULES)
+add_dependencies(voxphantom_lib ${VP_LOADABLE_MODULES})
+add_dependencies(voxphantom_internal ${VP_LOADABLE_MODULES})
 # The bridges are C++: programs linking the archive link the C++ runtime too.
 set_target_properties(voxphantom_internal PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(voxphantom_internal PUBLIC stdc++)

@@ -2,8 +2,10 @@
  * need (OpenImageIO pulls in about 260 shared libraries, a quarter of a second of every process
  * start) lives in a module of its own, so `voxphantom info` or `leadfield-eval` never loads it.
  * A module is a shared object libvp_NAME.so exporting one C function, NAME_v1, that returns its
- * table of entry points; it calls nothing of ours back (errors come back as text), so it needs
- * none of our symbols and works the same under the command, the tests and libvoxphantom.so. */
+ * table of entry points; it links none of our symbols (errors come back as text), so it works
+ * the same under the command, the tests and libvoxphantom.so. A module that must call us back
+ * (the PETSc backend, fd_solver/vp_petsc_module.h) gets a table of those functions from NAME_v1's
+ * argument. */
 #ifndef VP_MODULE_H
 #define VP_MODULE_H
 

@@ -1,8 +1,9 @@
 /* The PETSc backend of the solve (`voxphantom solve --backend petsc`, under mpirun): the same
  * linear problem as the native multigrid CG (vp_fd_problem of fd_solver/vp_mg.h: one set of
  * boundary terms) on a PETSc DMDA over the cropped grid, solved by a PETSc KSP. Built when CMake
- * finds PETSc (petsc_solve.c, petsc_dmda.c); otherwise petsc_none.c says so. See
- * docs/solver.md, "PETSc backend".
+ * finds PETSc (petsc_solve.c, petsc_dmda.c), as the module libvp_petsc.so that vp_petsc_init
+ * loads (petsc_load.c, vp_petsc_module.h); before that, or without it, the process is rank 0 of 1
+ * and vp_petsc_init says why the backend is absent. See docs/solver.md, "PETSc backend".
  *
  * Decomposition: the DMDA splits the box of conducting cells into one sub-box per rank; each
  * rank builds the native system of its sub-box only (widened by the sub-voxel window) with the

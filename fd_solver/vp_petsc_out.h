@@ -1,5 +1,5 @@
 /* The output side of the PETSc backend (fd_solver/petsc_metrics.c, petsc_output.c; without
- * PETSc, petsc_none_out.c): the power pass and the metrics of a solution reduced over the MPI
+ * the backend loaded, petsc_load.c: the native passes): the power pass and the metrics of a solution reduced over the MPI
  * ranks, each rank on its own box of the domain grid (fd_solver/vp_metrics_box.h says what a
  * rank must hold), the fields written in parallel with PETSc's HDF5 viewer, and the collective
  * helpers of the output folder. Collective: every rank calls them in the same order. See

@@ -1,62 +1,13 @@
-// The window of `voxphantom annotate` (OpenCV HighGUI): mouse and keys become vp_annot_event,
-// and the editor state is drawn (image through the view transform, polygons, status line).
-// No editing logic lives here; it is all in annotate.c.
-#include <opencv2/highgui.hpp>
+// What the window of `voxphantom annotate` shows, drawn with OpenCV's imgproc: the image through
+// the view transform, the polygons, the status line (vp_annot_render). No editing logic lives
+// here (annotate.c), and no window: that is HighGUI's, in its module (annotate_window.c).
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cstdlib>
-#include <deque>
-#include <string>
 #include <vector>
 
 #include "vp_annotate.h"
 #include "vp_bridge_guard.hpp"
-#include "vp_log.h"
-
-struct vp_annot_window {
-    std::string title;
-    std::deque<vp_annot_event> queue;
-};
-
-static void on_mouse(int event, int x, int y, int, void *user)
-{
-    auto *w = static_cast<vp_annot_window *>(user);
-    vp_annot_event ev = {};
-    ev.x = x, ev.y = y;
-    if (event == cv::EVENT_LBUTTONDOWN) ev.type = VP_ANNOT_CLICK, ev.button = VP_ANNOT_LEFT;
-    else if (event == cv::EVENT_RBUTTONDOWN) ev.type = VP_ANNOT_CLICK, ev.button = VP_ANNOT_RIGHT;
-    else if (event == cv::EVENT_MOUSEMOVE) {
-        ev.type = VP_ANNOT_MOVE;
-        if (!w->queue.empty() && w->queue.back().type == VP_ANNOT_MOVE) w->queue.pop_back(); // coalesce
-    } else return;
-    w->queue.push_back(ev);
-}
-
-extern "C" vp_status vp_annot_window_open(const char *title, vp_annot_window **out)
-{
-    *out = nullptr;
-    const char *d = std::getenv("DISPLAY"), *wl = std::getenv("WAYLAND_DISPLAY");
-    if (!(d && *d) && !(wl && *wl))
-        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md)");
-    auto *w = new (std::nothrow) vp_annot_window;
-    if (!w) return vp_error_set(VP_ERR_MEM, "window: out of memory");
-    w->title = title;
-    try {
-        // GUI_NORMAL: no toolbar or context menu in the Qt backend, so right clicks reach us
-        cv::namedWindow(w->title, cv::WINDOW_AUTOSIZE | cv::WINDOW_GUI_NORMAL);
-        cv::setMouseCallback(w->title, on_mouse, w);
-    } catch (const std::exception &e) {
-        delete w;
-        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md): %s",
-                            vp_bridge_one_line(e.what()).c_str());
-    } catch (...) {
-        delete w;
-        return vp_error_set(VP_ERR_IO, "no display (set DISPLAY, or write polygon files by hand: docs/segmentation.md)");
-    }
-    *out = w;
-    return VP_OK;
-}
 
 static cv::Mat to_bgr8(const vp_image *img)
 {
@@ -138,57 +89,4 @@ extern "C" vp_status vp_annot_render(const vp_annot_state *s, const vp_image *im
     });
     if (st) vp_image_free(out);
     return st;
-}
-
-extern "C" vp_status vp_annot_window_draw(vp_annot_window *w, const vp_annot_state *s, const vp_image *img)
-{
-    return vp_bridge_guard("window: drawing failed", VP_ERR_INTERNAL, [&]() -> vp_status {
-        cv::imshow(w->title, render(s, img));
-        return VP_OK;
-    });
-}
-
-// vp_annot_window_next, which may throw (HighGUI, the event queue).
-static int next_event(vp_annot_window *w, vp_annot_event *ev)
-{
-    for (;;) {
-        if (!w->queue.empty()) {
-            *ev = w->queue.front();
-            w->queue.pop_front();
-            return 1;
-        }
-        int raw = cv::waitKeyEx(30);
-        if (cv::getWindowProperty(w->title, cv::WND_PROP_VISIBLE) < 1) return 0;
-        int key = vp_annot_key_from_highgui(raw);
-        if (raw >= 0) vp_log_debug("annotate: HighGUI key code 0x%x -> %d", (unsigned)raw, key);
-        if (key != VP_KEY_NONE) {
-            // clicks that came in while waiting happened before this key
-            vp_annot_event k = {};
-            k.type = VP_ANNOT_KEY, k.key = key;
-            w->queue.push_back(k);
-        }
-    }
-}
-
-extern "C" int vp_annot_window_next(vp_annot_window *w, vp_annot_event *ev)
-{
-    // a window that fails (closed under us, no memory) ends the session like closing it: the
-    // caller saves and quits
-    try {
-        return next_event(w, ev);
-    } catch (...) {
-        return 0;
-    }
-}
-
-extern "C" void vp_annot_window_close(vp_annot_window *w)
-{
-    if (!w) return;
-    try {
-        cv::destroyWindow(w->title);
-        cv::waitKey(1);
-    } catch (...) {
-        // the window is gone already
-    }
-    delete w;
 }

@@ -123,7 +123,8 @@ VP_API vp_status vp_annot_script_read(const char *path, vp_annot_script_line **l
  * key code; VP_KEY_NONE for keys the editor does not use. */
 VP_API int vp_annot_key_from_highgui(int raw);
 
-/* ---- the window (segment/annotate_bridge.cpp, OpenCV HighGUI) ---- */
+/* ---- the window (segment/annotate_window.c: OpenCV HighGUI in a module loaded on first use;
+ * vp_annot_render in annotate_bridge.cpp) ---- */
 typedef struct vp_annot_window vp_annot_window;
 /* Opens the window; no display (or a HighGUI failure) is an error saying so. */
 VP_API vp_status vp_annot_window_open(const char *title, vp_annot_window **w);

@@ -122,6 +122,26 @@ def fails_cleanly(args, outputs, must_say=None, env=None):
     return r
 
 
+def loaded_objects(cmd, env=None):
+    """Runs cmd (a list) under LD_DEBUG=files: the process and the shared objects the dynamic
+    loader opened for it, at start-up and by dlopen (set of paths as the loader names them; a
+    path it only tried, which does not exist, is left out). env: extra environment variables."""
+    import glob
+    import re
+    out = os.path.abspath(".ld-debug")
+    for f in glob.glob(out + ".*"):
+        os.remove(f)
+    e = {**os.environ, **(env or {}), "LD_DEBUG": "files", "LD_DEBUG_OUTPUT": out}
+    p = subprocess.run(list(map(str, cmd)), capture_output=True, text=True, env=e)
+    text = ""
+    for f in glob.glob(out + ".*"):
+        text += open(f).read()
+        os.remove(f)
+    objs = set(re.findall(r"file=(\S+)\s+\[\d+\];\s+(?:dynamically\s+)?loaded by", text)) | \
+        set(re.findall(r"calling init: (\S+)", text))
+    return p, {o for o in objs if os.path.exists(o)}
+
+
 def write_two_blocks(nii="two.nii", tsv="two.tsv"):
     """Two conducting 32 mm blocks of muscle 8 mm apart in air (no conducting path between them,
     2 mm voxels) and their tissue table: the electrodes at (-20,0,17) and (20,0,17) mm sit on

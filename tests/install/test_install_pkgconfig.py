@@ -2,7 +2,9 @@
 program compiled and linked through pkg-config alone, run, and its output file read back with
 nibabel, and a PNG it writes (libpng) checked with oiiotool. The installed command loads
 OpenImageIO's module (libvp_image_oiio.so) from the prefix when, and only when, an image is read
-(writing PNGs needs no module). Also: the installed headers are the public list (no solver internals, nothing that needs
+(writing PNGs needs no module); the PETSc backend's module (libvp_petsc.so) only for
+`solve --backend petsc`, and with it missing that solve fails with one line naming it; `info`
+loads no PETSc, MPI, HighGUI or Qt library. Also: the installed headers are the public list (no solver internals, nothing that needs
 nifti1_io.h or cJSON) and include only each other, and `nm -D` of libvoxphantom.so lists exactly
 the functions and data those headers declare VP_API."""
 import atexit
@@ -14,9 +16,10 @@ import subprocess
 import sys
 import tempfile
 
-from vptest import check, done, skip
+from vptest import check, done, loaded_objects, skip
 
 build = sys.argv[1]
+have_petsc = len(sys.argv) > 3 and sys.argv[3].upper() in ("ON", "TRUE", "1")
 if len(sys.argv) > 2 and sys.argv[2].upper() in ("ON", "TRUE", "1"):
     skip("sanitizer build: a plain program cannot load the instrumented library (the plain build checks it)")
 for tool in ["pkg-config", "cc", "nm", "oiiotool"]:
@@ -130,21 +133,37 @@ if r.returncode == 0:
         check(vals == [10 * i for i in range(24)], f"grad.png read back by oiiotool: {vals} {o.stderr}")
 
 
-def loaded(args, env_extra=None):
-    """The shared objects the dynamic loader opened for the installed command (LD_DEBUG=files)."""
-    e = dict(os.environ, LD_DEBUG="files", LD_DEBUG_OUTPUT=os.path.abspath("ld"), **(env_extra or {}))
-    for f in glob.glob("ld.*"):
-        os.remove(f)
-    p = subprocess.run([f"{prefix}/bin/voxphantom", *args], capture_output=True, text=True, env=e)
+def loaded(args):
+    """The shared objects the dynamic loader opened for the installed command."""
+    p, objs = loaded_objects([f"{prefix}/bin/voxphantom", *args])
     check(p.returncode == 0, f"voxphantom {args}: {p.stderr}")
-    text = "".join(open(f).read() for f in glob.glob("ld.*"))
-    return set(re.findall(r"file=(\S+)\s+\[\d+\];\s+(?:dynamically\s+)?loaded by", text)) | \
-        set(re.findall(r"calling init: (\S+)", text))
+    return objs
+
+
+def installed_module(name):
+    """The installed libvp_NAME.so (LIBDIR/voxphantom/), or None after a failed check."""
+    found = glob.glob(f"{prefix}/lib*/voxphantom/libvp_{name}.so") + glob.glob(f"{prefix}/lib/*/voxphantom/libvp_{name}.so")
+    check(len(found) == 1, f"one installed libvp_{name}.so: {found}")
+    return found[0] if len(found) == 1 else None
+
+
+def fails_without(module, args, output):
+    """With the installed module moved away, the command fails with one line naming it and
+    writes nothing."""
+    if not module:
+        return
+    os.rename(module, module + ".off")
+    p = subprocess.run([f"{prefix}/bin/voxphantom", *args], capture_output=True, text=True)
+    lines = p.stderr.strip().splitlines()
+    check(p.returncode != 0 and len(lines) == 1 and os.path.basename(module) in lines[0],
+          f"missing module: exit {p.returncode}, {p.stderr!r}")
+    check(not os.path.exists(output), f"no partial output without the module ({output})")
+    os.rename(module + ".off", module)
 
 
 # The installed command: no OpenImageIO for a command that reads no image (PNGs are written with
 # libpng, io/png_write.c); the prefix's module for one that reads them.
-objs = loaded(["info", "sphere.nii.gz"])
+objs = info_objs = loaded(["info", "sphere.nii.gz"])
 check(not any("OpenImageIO" in o or "vp_image_oiio" in o for o in objs),
       f"info loads no image library: {sorted(o for o in objs if 'Image' in o or 'vp_' in o)}")
 shutil.rmtree("cryo", ignore_errors=True)
@@ -159,14 +178,23 @@ mods = sorted(o for o in objs if "libvp_image_oiio" in o)
 check(len(mods) >= 1 and all(os.path.realpath(m).startswith(os.path.realpath(prefix)) for m in mods),
       f"segment reads its slices through the installed module: {mods}")
 # Without its module an image reader fails with one line naming it; others still run.
-moved = glob.glob(f"{prefix}/lib*/voxphantom/libvp_image_oiio.so") + glob.glob(f"{prefix}/lib/*/voxphantom/libvp_image_oiio.so")
-check(len(moved) == 1, f"one installed module: {moved}")
-if moved:
-    os.rename(moved[0], moved[0] + ".off")
-    p = subprocess.run([f"{prefix}/bin/voxphantom", *segment, "seg2.vdb"], capture_output=True, text=True)
-    lines = p.stderr.strip().splitlines()
-    check(p.returncode != 0 and len(lines) == 1 and "libvp_image_oiio.so" in lines[0],
-          f"missing module: exit {p.returncode}, {p.stderr!r}")
-    check(not os.path.exists("seg2.vdb"), "no partial output without the module")
-    os.rename(moved[0] + ".off", moved[0])
+fails_without(installed_module("image_oiio"), [*segment, "seg2.vdb"], "seg2.vdb")
+
+# PETSc, MPI, HighGUI and Qt are in modules: a command that uses none of them loads none of them
+heavy = re.compile(r"libpetsc|libmpi|libopen-(pal|rte)|libQt|opencv_highgui|libvp_petsc|libvp_annot_window")
+check(not any(heavy.search(o) for o in info_objs),
+      f"info loads no PETSc or Qt: {sorted(o for o in info_objs if heavy.search(o))}")
+check(installed_module("annot_window"), "the annotate window's module is installed")
+if have_petsc:
+    shutil.rmtree("ps", ignore_errors=True)
+    r = subprocess.run([f"{prefix}/bin/voxphantom", "phantom", "sphere", "--res", "6", "-o", "s6.vdb", "-q"],
+                       capture_output=True, text=True)
+    check(r.returncode == 0, f"phantom sphere: {r.stderr}")
+    solve = ["solve", "s6.vdb", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--backend", "petsc"]
+    objs = loaded([*solve, "--output", "ps"])
+    mods = sorted(o for o in objs if o.endswith("/libvp_petsc.so"))
+    check(len(mods) == 1 and os.path.realpath(mods[0]).startswith(os.path.realpath(prefix)),
+          f"solve --backend petsc loads the installed module: {mods}")
+    check(os.path.exists("ps/results.json"), "the installed PETSc backend solved")
+    fails_without(installed_module("petsc"), [*solve, "--output", "ps2"], "ps2")
 done()
