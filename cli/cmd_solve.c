@@ -11,6 +11,7 @@
 #include "vp_dielectric.h"
 #include "vp_head_opts.h"
 #include "vp_labels_io.h"
+#include "vp_labels_scan.h"
 #include "vp_log.h"
 #include "vp_memory.h"
 #include "vp_petsc.h"
@@ -119,9 +120,16 @@ static vp_status read_box(void *ctx, const int lo[3], const int hi[3], vp_labels
     return vp_labels_read_box(r->path, r->tissues, lo, hi, out);
 }
 
-/* --backend petsc on several ranks reads a .vdb by box: rank 0 the whole file (it places the
- * electrodes, which needs the whole head), every other rank only the tables here and its own
- * sub-box during the solve (vp_solve_config.source). The options that edit the whole volume
+static vp_status scan_labels(void *ctx, struct vp_labels_scan *out)
+{
+    const box_reader *r = ctx;
+    /* the body's box and mask are what the placement takes: the coarse view at its smallest */
+    return vp_labels_scan_vdb(r->path, NULL, 64, out);
+}
+
+/* --backend petsc on several ranks reads a .vdb by box: every rank only the tables here and its
+ * own boxes of the file during the solve (vp_solve_config.source); rank 0 places the electrodes
+ * from a streamed pass over the file and boxes of it. The options that edit the whole volume
  * (--landmarks, --positions, --regions) and the other formats keep the whole read on every rank. */
 static int read_by_box(const vp_opts *o, vp_solve_backend backend)
 {
@@ -201,13 +209,13 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
     vp_labels lab;
     vp_labels_init(&lab);
     box_reader br = {o->pos[0], vp_opts_get(o, "tissues")};
-    const vp_labels_source src = {read_box, &br};
+    const vp_labels_source src = {read_box, scan_labels, &br};
     const int zero[3] = {0, 0, 0};
     vp_status st;
     const int boxed = read_by_box(o, backend);
     if (boxed) {
         c.source = &src;
-        st = vp_petsc_rank() == 0 ? vp_labels_read(br.path, br.tissues, &lab) : read_box(&br, zero, zero, &lab);
+        st = read_box(&br, zero, zero, &lab);
     } else
         st = vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &lab);
     if (!st) st = vp_cli_head_apply(o, &lab, o->pos[0]);

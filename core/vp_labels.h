@@ -32,6 +32,8 @@ typedef struct {
     int n_landmarks;
     char *provenance;          /* free text (who made it, from what); may be NULL */
     vp_geometry *geometry;     /* sub-voxel geometry on the same grid (level sets and rules), or NULL */
+    const struct vp_body_mask *body; /* where labels is NULL: which cells are body (io/vp_labels_scan.h),
+                                  for the scalp arcs of the positions; not owned, NULL elsewhere */
 } vp_labels;
 
 /* Refuses volumes that would not fit in memory (more than VP_LABELS_MAX_VOXELS, or fewer when

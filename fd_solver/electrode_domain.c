@@ -38,6 +38,22 @@ static uint16_t *shrink(uint16_t *a, size_t n)
     return r ? r : a;
 }
 
+vp_status vp_domain_grid(const vp_grid *g, const int lo[3], const int hi[3], int margin, vp_domain *d)
+{
+    if (hi[0] < 0 || hi[0] < lo[0]) return vp_error_set(VP_ERR_ARG, "the label volume has no body (every voxel is 0)");
+    int n[3];
+    for (int a = 0; a < 3; a++) {
+        d->off[a] = lo[a] - margin;
+        n[a] = hi[a] - lo[a] + 1 + 2 * margin;
+    }
+    d->grid.nx = n[0], d->grid.ny = n[1], d->grid.nz = n[2];
+    for (int a = 0; a < 3; a++) {
+        d->grid.spacing_mm[a] = g->spacing_mm[a];
+        d->grid.origin_mm[a] = g->origin_mm[a] + d->off[a] * g->spacing_mm[a];
+    }
+    return VP_OK;
+}
+
 static vp_status domain_build(const vp_labels *v, vp_labels *take, int margin, uint16_t pad_id, vp_domain *d)
 {
     memset(d, 0, sizeof *d);
@@ -57,17 +73,9 @@ static vp_status domain_build(const vp_labels *v, vp_labels *take, int margin, u
                     if (k > hi[2]) hi[2] = k;
                 }
         }
-    if (hi[0] < 0) return vp_error_set(VP_ERR_ARG, "the label volume has no body (every voxel is 0)");
-    int n[3];
-    for (int a = 0; a < 3; a++) {
-        d->off[a] = lo[a] - margin;
-        n[a] = hi[a] - lo[a] + 1 + 2 * margin;
-    }
-    d->grid.nx = n[0], d->grid.ny = n[1], d->grid.nz = n[2];
-    for (int a = 0; a < 3; a++) {
-        d->grid.spacing_mm[a] = g->spacing_mm[a];
-        d->grid.origin_mm[a] = g->origin_mm[a] + d->off[a] * g->spacing_mm[a];
-    }
+    vp_status st = vp_domain_grid(g, lo, hi, margin, d);
+    if (st) return st;
+    const int n[3] = {d->grid.nx, d->grid.ny, d->grid.nz};
     size_t nc = vp_grid_count(&d->grid);
     d->pad_id = pad_id;
     const int dims[3] = {g->nx, g->ny, g->nz};

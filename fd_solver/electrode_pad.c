@@ -26,6 +26,16 @@ static int normalise3(double *a)
 
 static double hmin_of(const vp_grid *g) { return fmin(g->spacing_mm[0], fmin(g->spacing_mm[1], g->spacing_mm[2])); }
 static double hmax_of(const vp_grid *g) { return fmax(g->spacing_mm[0], fmax(g->spacing_mm[1], g->spacing_mm[2])); }
+/* How far a position may lie from the skin it is projected onto (mm). */
+static double projection_reach(double hmax) { return fmax(10.0, 2 * hmax); }
+/* The radius of the body cells the outward normal is taken from (mm). */
+static double normal_radius(double hmax) { return fmax(8.0, 3 * hmax); }
+/* The half-width of the pad's local box around its skin cell (mm). */
+static double box_reach(const vp_pad_spec *spec, double hmax)
+{
+    double half = spec->shape == VP_PAD_DISC ? 0.5 * spec->size_mm[0] : 0.5 * hypot(spec->size_mm[0], spec->size_mm[1]);
+    return half + spec->thickness_mm + 3 * hmax;
+}
 
 int vp_pad_margin(const vp_grid *g, double thickness_mm)
 {
@@ -62,35 +72,53 @@ static inline int is_conducting_body(const vp_domain *d, const float *sigma_of_i
     return id != 0 && id != d->pad_id && sigma_of_id[id] > 0;
 }
 
+/* Where grid cell (i, j, k) of d is stored: the whole grid's index, or its window's (win_n). */
+static inline size_t at(const vp_domain *d, int i, int j, int k)
+{
+    if (!d->win_n[0]) return vp_grid_index(&d->grid, i, j, k);
+    return (size_t)(i - d->win_lo[0]) +
+           (size_t)d->win_n[0] * ((size_t)(j - d->win_lo[1]) + (size_t)d->win_n[1] * (size_t)(k - d->win_lo[2]));
+}
+
+/* The cells d holds along each axis (lo .. hi): the grid, or its window. */
+static void held(const vp_domain *d, int lo[3], int hi[3])
+{
+    const int dims[3] = {d->grid.nx, d->grid.ny, d->grid.nz};
+    for (int a = 0; a < 3; a++)
+        lo[a] = d->win_n[0] ? d->win_lo[a] : 0, hi[a] = d->win_n[0] ? d->win_lo[a] + d->win_n[a] - 1 : dims[a] - 1;
+}
+
 /* Nearest conducting body cell with a face to the air (label 0). */
 static int nearest_surface_cell(const vp_domain *d, const float *sigma_of_id, const double p[3], int best[3],
                                 double *best_d2)
 {
     const vp_grid *g = &d->grid;
     double bd = DBL_MAX;
-    int bi[3] = {-1, -1, -1};
+    int bi[3] = {-1, -1, -1}, lo[3], hi[3];
+    /* the cells whose six neighbours are held: on the whole grid all but its outer layer */
+    held(d, lo, hi);
+    for (int a = 0; a < 3; a++) lo[a] += 1, hi[a] -= 1;
 #pragma omp parallel
     {
         double td = DBL_MAX;
         int ti[3] = {-1, -1, -1};
 #pragma omp for collapse(2) nowait
-        for (int k = 1; k < g->nz - 1; k++)
-            for (int j = 1; j < g->ny - 1; j++) {
+        for (int k = lo[2]; k <= hi[2]; k++)
+            for (int j = lo[1]; j <= hi[1]; j++) {
                 double x[3];
                 vp_grid_to_world(g, 0, j, k, x);
                 double dy = x[1] - p[1], dz = x[2] - p[2];
                 double dyz = dy * dy + dz * dz;
                 if (dyz >= td) continue;
-                for (int i = 1; i < g->nx - 1; i++) {
-                    size_t c = vp_grid_index(g, i, j, k);
-                    uint16_t id = d->labels[c];
+                for (int i = lo[0]; i <= hi[0]; i++) {
+                    uint16_t id = d->labels[at(d, i, j, k)];
                     if (!is_conducting_body(d, sigma_of_id, id)) continue;
                     double dx = g->origin_mm[0] + i * g->spacing_mm[0] - p[0];
                     double d2 = dx * dx + dyz;
                     if (d2 >= td) continue;
                     int surf = 0;
                     for (int f = 0; f < 6 && !surf; f++)
-                        surf = d->labels[vp_grid_index(g, i + NB[f][0], j + NB[f][1], k + NB[f][2])] == 0;
+                        surf = d->labels[at(d, i + NB[f][0], j + NB[f][1], k + NB[f][2])] == 0;
                     if (surf) td = d2, ti[0] = i, ti[1] = j, ti[2] = k;
                 }
             }
@@ -110,17 +138,18 @@ static void surface_normal(const vp_domain *d, const double s[3], double r, doub
     const vp_grid *g = &d->grid;
     double q[3];
     vp_grid_to_index(g, s, q);
-    int lo[3], hi[3], dims[3] = {g->nx, g->ny, g->nz};
+    int lo[3], hi[3], hl[3], hh[3];
+    held(d, hl, hh);
     for (int a = 0; a < 3; a++) {
-        lo[a] = (int)fmax(0, floor(q[a] - r / g->spacing_mm[a]));
-        hi[a] = (int)fmin(dims[a] - 1, ceil(q[a] + r / g->spacing_mm[a]));
+        lo[a] = (int)fmax(hl[a], floor(q[a] - r / g->spacing_mm[a]));
+        hi[a] = (int)fmin(hh[a], ceil(q[a] + r / g->spacing_mm[a]));
     }
     double sum[3] = {0, 0, 0};
     double cnt = 0;
     for (int k = lo[2]; k <= hi[2]; k++)
         for (int j = lo[1]; j <= hi[1]; j++)
             for (int i = lo[0]; i <= hi[0]; i++) {
-                uint16_t id = d->labels[vp_grid_index(g, i, j, k)];
+                uint16_t id = d->labels[at(d, i, j, k)];
                 if (id == 0 || id == d->pad_id) continue;
                 double x[3];
                 vp_grid_to_world(g, i, j, k, x);
@@ -195,17 +224,17 @@ static vp_status overlap_error(const char *what, int other)
 static int pad_near(const vp_domain *d, uint8_t me, const double p[3], double r)
 {
     const vp_grid *g = &d->grid;
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    int lo[3], hi[3];
+    int lo[3], hi[3], hl[3], hh[3];
+    held(d, hl, hh);
     for (int a = 0; a < 3; a++) {
         double q = (p[a] - g->origin_mm[a]) / g->spacing_mm[a], w = r / g->spacing_mm[a];
-        lo[a] = (int)fmax(0, floor(q - w)), hi[a] = (int)fmin(dims[a] - 1, ceil(q + w));
+        lo[a] = (int)fmax(hl[a], floor(q - w)), hi[a] = (int)fmin(hh[a], ceil(q + w));
         if (lo[a] > hi[a]) return 0;
     }
     for (int k = lo[2]; k <= hi[2]; k++)
         for (int j = lo[1]; j <= hi[1]; j++)
             for (int i = lo[0]; i <= hi[0]; i++) {
-                uint8_t o = d->owner[vp_grid_index(g, i, j, k)];
+                uint8_t o = d->owner[at(d, i, j, k)];
                 double x[3];
                 vp_grid_to_world(g, i, j, k, x);
                 double e[3] = {x[0] - p[0], x[1] - p[1], x[2] - p[2]};
@@ -258,7 +287,7 @@ static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
     const vp_pad_spec *spec = w->spec;
     /* a position beyond the grid by more than the projection's reach can only be a mistake (and
      * 1e308 would overflow the distances) */
-    double tol = fmax(10.0, 2 * w->hmax), glo[3], ghi[3];
+    double tol = projection_reach(w->hmax), glo[3], ghi[3];
     const int gn[3] = {g->nx, g->ny, g->nz};
     for (int a = 0; a < 3; a++) {
         glo[a] = g->origin_mm[a] - 0.5 * g->spacing_mm[a];
@@ -286,7 +315,7 @@ static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
     footprint *fp = &w->fp;
     fp->spec = spec;
     vp_grid_to_world(g, w->sc[0], w->sc[1], w->sc[2], fp->s);
-    surface_normal(w->d, fp->s, fmax(8.0, 3 * w->hmax), fp->n);
+    surface_normal(w->d, fp->s, normal_radius(w->hmax), fp->n);
     /* the footprint centre: p moved along the normal onto the outer face of that cell, so that a
      * position between voxel centres keeps its place in the tangent plane */
     double x[3] = {fp->s[0], fp->s[1], fp->s[2]};
@@ -308,15 +337,18 @@ static vp_status pad_box(pad_work *w)
 {
     const vp_grid *g = w->g;
     const vp_pad_spec *spec = w->spec;
-    double half = spec->shape == VP_PAD_DISC ? 0.5 * spec->size_mm[0]
-                                             : 0.5 * hypot(spec->size_mm[0], spec->size_mm[1]);
-    double reach = half + spec->thickness_mm + 3 * w->hmax;
+    double reach = box_reach(spec, w->hmax);
     const int dims[3] = {g->nx, g->ny, g->nz};
+    int hl[3], hh[3];
+    held(w->d, hl, hh);
     for (int a = 0; a < 3; a++) {
         int r = (int)ceil(reach / g->spacing_mm[a]);
         w->b.lo[a] = w->sc[a] - r < 0 ? 0 : w->sc[a] - r;
         int h = w->sc[a] + r > dims[a] - 1 ? dims[a] - 1 : w->sc[a] + r;
         w->b.n[a] = h - w->b.lo[a] + 1;
+        /* the box and the neighbours of its cells must be held (vp_pad_window's window) */
+        if (w->b.lo[a] - (w->b.lo[a] > 0) < hl[a] || h + (h < dims[a] - 1) > hh[a])
+            return vp_error_set(VP_ERR_INTERNAL, "%s: the pad's box reaches past the window of the domain held", w->what);
     }
     w->nb = (size_t)w->b.n[0] * w->b.n[1] * w->b.n[2];
     w->cmask = calloc(w->nb, 1);
@@ -336,12 +368,11 @@ static void pad_candidates(pad_work *w)
     for (int k = b->lo[2]; k < b->lo[2] + b->n[2]; k++)
         for (int j = b->lo[1]; j < b->lo[1] + b->n[1]; j++)
             for (int i = b->lo[0]; i < b->lo[0] + b->n[0]; i++) {
-                size_t c = vp_grid_index(g, i, j, k);
-                if (!is_conducting_body(d, w->sigma_of_id, d->labels[c])) continue;
+                if (!is_conducting_body(d, w->sigma_of_id, d->labels[at(d, i, j, k)])) continue;
                 uint8_t m = 0;
                 for (int f = 0; f < 6; f++) {
                     int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
-                    uint16_t nid = d->labels[vp_grid_index(g, ii, jj, kk)];
+                    uint16_t nid = d->labels[at(d, ii, jj, kk)];
                     if (nid != 0 && nid != d->pad_id) continue;
                     double e[3] = {NB[f][0], NB[f][1], NB[f][2]};
                     if (dot3(e, w->fp.n) <= 0) continue;
@@ -389,10 +420,11 @@ static vp_status pad_contact(pad_work *w, vp_pad *pad)
         int i, j, k;
         box_cell(b, q, &i, &j, &k);
         size_t c = vp_grid_index(g, i, j, k);
-        if (d->owner[c] && d->owner[c] != w->me) return overlap_error(w->what, d->owner[c]);
+        const uint8_t oc = d->owner[at(d, i, j, k)];
+        if (oc && oc != w->me) return overlap_error(w->what, oc);
         for (int f = 0; f < 6; f++) {
             if (!(w->cmask[q] >> f & 1)) continue;
-            size_t nbc = vp_grid_index(g, i + NB[f][0], j + NB[f][1], k + NB[f][2]);
+            size_t nbc = at(d, i + NB[f][0], j + NB[f][1], k + NB[f][2]);
             if (d->labels[nbc] == d->pad_id) return overlap_error(w->what, d->owner[nbc]);
             if ((st = push_face(&pad->contact, &pad->n_contact, &w->capc, c, f))) return st;
         }
@@ -468,8 +500,7 @@ static vp_status pad_grow(pad_work *w, const vp_pad *pad)
         for (int f = 0; f < 6; f++) {
             int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
             if (!in_box(b, ii, jj, kk)) continue;
-            size_t c2 = vp_grid_index(g, ii, jj, kk);
-            if (w->d->labels[c2] != 0) continue;
+            if (w->d->labels[at(w->d, ii, jj, kk)] != 0) continue;
             size_t r = box_index(b, ii, jj, kk);
             double y[3];
             vp_grid_to_world(g, ii, jj, kk, y);
@@ -507,7 +538,7 @@ static vp_status pad_cells(pad_work *w, vp_pad *pad)
         pad->pad[pad->n_pad++] = c;
         for (int f = 0; f < 6; f++) {
             int ii = i + NB[f][0], jj = j + NB[f][1], kk = k + NB[f][2];
-            size_t c2 = vp_grid_index(g, ii, jj, kk);
+            size_t c2 = at(d, ii, jj, kk);
             if (d->owner[c2] && d->owner[c2] != w->me) return overlap_error(w->what, d->owner[c2]);
             if (d->labels[c2] != 0 || !in_box(b, ii, jj, kk)) continue;
             size_t r = box_index(b, ii, jj, kk);
@@ -528,10 +559,11 @@ static vp_status pad_cells(pad_work *w, vp_pad *pad)
 static void pad_claim(pad_work *w, const vp_pad *pad)
 {
     for (size_t i = 0; i < pad->n_pad; i++) {
-        w->d->labels[pad->pad[i]] = w->d->pad_id;
-        w->d->owner[pad->pad[i]] = w->me;
+        const size_t c = vp_domain_at(w->d, pad->pad[i]);
+        w->d->labels[c] = w->d->pad_id;
+        w->d->owner[c] = w->me;
     }
-    for (size_t i = 0; i < pad->n_contact; i++) w->d->owner[pad->contact[i].cell] = w->me;
+    for (size_t i = 0; i < pad->n_contact; i++) w->d->owner[vp_domain_at(w->d, pad->contact[i].cell)] = w->me;
 }
 
 vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what, const double p_mm[3],
@@ -562,4 +594,29 @@ vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const 
     free(w.cmask), free(w.reached), free(w.dist), free(w.src), free(w.queue);
     if (st) vp_pad_free(pad);
     return st;
+}
+
+void vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3], int hi[3])
+{
+    const double hmax = hmax_of(g);
+    /* the skin cell lies within the reach of p; around it the pad's box, the normal's ball and
+     * (for the message of a position off the body) the pads within the projection's reach; one
+     * cell more for the neighbours read, one for rounding */
+    if (*reach_mm < projection_reach(hmax)) *reach_mm = projection_reach(hmax);
+    const double r = *reach_mm + fmax(box_reach(spec, hmax), normal_radius(hmax));
+    const int dims[3] = {g->nx, g->ny, g->nz};
+    for (int a = 0; a < 3; a++) {
+        const double q = (p_mm[a] - g->origin_mm[a]) / g->spacing_mm[a], w = r / g->spacing_mm[a] + 2;
+        const double l = fmax(0, floor(q - w)), h = fmin(dims[a] - 1, ceil(q + w));
+        lo[a] = (int)fmin(l, dims[a] - 1), hi[a] = (int)fmax(h, 0);
+    }
+}
+
+int vp_pad_skin_distance(const vp_domain *d, const float *sigma_of_id, const double p_mm[3], double *d_mm)
+{
+    int c[3];
+    double d2;
+    const int found = nearest_surface_cell(d, sigma_of_id, p_mm, c, &d2);
+    *d_mm = found ? sqrt(d2) : 0;
+    return found;
 }

@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "vp_labels_scan.h" /* vp_body_mask_at */
+
 int vp_normalise3(double *a)
 {
     double n = sqrt(vp_dot3(a, a));
@@ -37,7 +39,10 @@ double vp_body_indicator(const vp_labels *v, const double x_mm[3])
         if (wgt == 0) continue;
         int inside = 1;
         for (int a = 0; a < 3; a++) inside &= ii[a] >= 0 && ii[a] < n[a];
-        if (inside && v->labels[vp_grid_index(g, ii[0], ii[1], ii[2])] != 0) val += wgt;
+        /* the labels, or without them (a placement from the streamed pass) the body mask */
+        if (inside && (v->labels ? v->labels[vp_grid_index(g, ii[0], ii[1], ii[2])] != 0
+                                 : vp_body_mask_at(v->body, ii[0], ii[1], ii[2])))
+            val += wgt;
     }
     return val;
 }

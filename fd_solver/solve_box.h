@@ -35,6 +35,9 @@ vp_status vp_solve_petsc_connectivity(const vp_solution *sol);
  * 1 where the rank owns no cell. Known once the DMDA is (the first solve's sub-box system). */
 vp_status vp_solve_output_box(const vp_solution *sol, int lo[3], int hi[3], int wlo[3], int wn[3], int *empty);
 vp_status vp_solve_petsc_box_output(vp_solution *sol);
+/* solve_run.c: every electrode's position on v (sol->el[e].position_mm) and the domain's margin,
+ * the cells the thickest pad needs beyond the body. */
+vp_status vp_solve_positions(const vp_labels *v, const vp_solve_config *c, vp_solution *sol, int *margin);
 /* A key of the conductivity table and face scheme: the same key, the same sub-box systems. */
 uint64_t vp_solve_sigma_key(const float *sigma_of_id, vp_face_scheme scheme);
 

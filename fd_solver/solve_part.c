@@ -1,8 +1,9 @@
 /* The solve's label volume read box by box (solve_part.h): what is global (the domain's grid,
- * the pads' cells, the conducting box and its planes, from which the DMDA is split) is decided
- * by rank 0 and broadcast; every rank then holds only the box of the domain its sub-box system
- * is built from, read from the file by box (OpenVDB reads only the leaves that meet it), and
- * after the solves the box of its own part of the grid, kept for the fields and metrics. */
+ * the pads' cells, the conducting box and its planes, from which the DMDA is split) is placed by
+ * rank 0 and counted by the ranks together (solve_part_place.c) and shared; every rank then
+ * holds only the box of the domain its sub-box system is built from, read from the file by box
+ * (OpenVDB reads only the leaves that meet it), and after the solves the box of its own part of
+ * the grid, kept for the fields and metrics. */
 #include "solve_part.h"
 
 #include <stdio.h>
@@ -35,6 +36,8 @@ struct vp_solve_part {
     double read_mb, read_s, read_cpu_s;
     int n_reads;
     double read_s0, read_cpu_s0; /* read_s, read_cpu_s when the solves' reads were logged */
+    int place_reads;      /* the placement's reads (vp_solve_part_placed), kept apart from the solves' */
+    double place_mb, place_s, place_cpu_s;
     /* after the solves: the box the field and metric code reads (vp_solve_domain_view), its cell
      * 0 at domain cell olo, and what was read for it; has_out on every rank once kept */
     int has_out, olo[3];
@@ -147,7 +150,7 @@ static void paint_pads(const vp_solution *sol, vp_domain *d, const int lo[3])
 /* What rank 0 sends before the pads' arrays. */
 typedef struct {
     vp_grid grid;
-    int off[3], vdims[3], margin, use_geo, has_regions, clo[3], chi[3];
+    int off[3], vdims[3], margin, use_geo, has_regions;
     uint16_t pad_id;
 } share_head;
 
@@ -189,40 +192,43 @@ static vp_status share_electrode(vp_solution *sol, int e, int root)
     return vp_petsc_bcast(es->outer_id, p->n_outer * sizeof *es->outer_id);
 }
 
-vp_status vp_solve_part_share(vp_solution *sol, const vp_labels *v, const vp_solve_config *c, int margin, int use_geo,
-                              vp_status st)
+vp_status vp_solve_part_open(vp_solution *sol, const vp_solve_config *c, const int vdims[3], int margin, int use_geo,
+                             int has_regions)
+{
+    struct vp_solve_part *p = sol->part ? sol->part : (sol->part = calloc(1, sizeof *sol->part));
+    if (!p) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the box read");
+    p->src = c->source;
+    memcpy(p->vdims, vdims, sizeof p->vdims);
+    p->margin = margin, p->use_geo = use_geo, p->has_regions = has_regions;
+    return VP_OK;
+}
+
+vp_status vp_solve_part_share(vp_solution *sol, const vp_solve_config *c, vp_status st)
 {
     if ((st = vp_petsc_agree(st))) return st;
     const int root = vp_petsc_rank() == 0;
-    struct vp_solve_part *p = sol->part = calloc(1, sizeof *sol->part);
-    if ((st = all_alloc(p != NULL, "the box read"))) return st;
-    p->src = c->source;
     share_head h;
     memset(&h, 0, sizeof h);
     if (root) {
-        h.grid = sol->dom.grid, h.pad_id = sol->dom.pad_id, h.margin = margin, h.use_geo = use_geo;
-        h.has_regions = sol->dom.regions != NULL;
-        memcpy(h.off, sol->dom.off, sizeof h.off);
-        h.vdims[0] = v->grid.nx, h.vdims[1] = v->grid.ny, h.vdims[2] = v->grid.nz;
-        vp_solve_conducting_box(sol, sol->sigma_of_id, h.clo, h.chi, p->planes);
+        const struct vp_solve_part *p = sol->part;
+        h.grid = sol->dom.grid, h.pad_id = sol->dom.pad_id, h.margin = p->margin, h.use_geo = p->use_geo;
+        h.has_regions = p->has_regions;
+        memcpy(h.off, sol->dom.off, sizeof h.off), memcpy(h.vdims, p->vdims, sizeof h.vdims);
     }
-    if ((st = all_alloc(!root || (p->planes[0] && p->planes[1] && p->planes[2]), "the conducting planes")) ||
-        (st = vp_petsc_bcast(&h, sizeof h)))
-        return st;
+    if ((st = vp_petsc_bcast(&h, sizeof h))) return st;
     sol->dom.grid = h.grid, sol->dom.pad_id = h.pad_id;
     memcpy(sol->dom.off, h.off, sizeof h.off);
-    memcpy(p->vdims, h.vdims, sizeof h.vdims), memcpy(p->clo, h.clo, sizeof h.clo), memcpy(p->chi, h.chi, sizeof h.chi);
-    p->margin = h.margin, p->use_geo = h.use_geo, p->has_regions = h.has_regions;
-    for (int e = 0; e < sol->n_el; e++)
-        if ((st = share_electrode(sol, e, root))) return st;
-    for (int a = 0; a < 3 && !root; a++) p->planes[a] = malloc((size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
-    if ((st = all_alloc(p->planes[0] && p->planes[1] && p->planes[2], "the conducting planes"))) return st;
-    for (int a = 0; a < 3 && !st; a++)
-        st = vp_petsc_bcast(p->planes[a], (size_t)(h.chi[a] - h.clo[a] + 1) * sizeof *p->planes[a]);
-    /* from here on every rank holds boxes of the domain only (its sub-boxes, then its own box) */
-    free(sol->dom.labels), free(sol->dom.regions), free(sol->dom.owner);
-    sol->dom.labels = sol->dom.regions = NULL, sol->dom.owner = NULL;
+    if ((st = all_alloc(!vp_solve_part_open(sol, c, h.vdims, h.margin, h.use_geo, h.has_regions), "the box read")))
+        return st;
+    for (int e = 0; e < sol->n_el && !st; e++) st = share_electrode(sol, e, root);
     return st;
+}
+
+void vp_solve_part_set_conducting(vp_solution *sol, const int lo[3], const int hi[3], size_t *planes[3])
+{
+    struct vp_solve_part *p = sol->part;
+    memcpy(p->clo, lo, sizeof p->clo), memcpy(p->chi, hi, sizeof p->chi);
+    for (int a = 0; a < 3; a++) free(p->planes[a]), p->planes[a] = planes[a];
 }
 
 void vp_solve_part_conducting(const vp_solution *sol, int lo[3], int hi[3], size_t *planes[3])
@@ -240,6 +246,11 @@ static void drop_box(struct vp_solve_part *p)
     vp_domain_free(&p->box);
     vp_labels_free(&p->read);
     p->has_box = 0;
+}
+
+void vp_solve_part_drop(vp_solution *sol)
+{
+    drop_box(sol->part);
 }
 
 /* lo .. lo + n - 1 grown to hold the rank's output box too, once the DMDA gives it (a clipped
@@ -282,8 +293,8 @@ vp_status vp_solve_part_box(vp_solution *sol, const int ask_lo[3], const int ask
             rlo[a] &= ~(VP_LS_DIM - 1); /* a volume's geometry is read in whole 8^3 blocks */
             empty |= rhi[a] < rlo[a];
         }
-        /* every rank reads its box of the file, rank 0 too: it took its whole volume into the
-         * domain it placed, and freed both (vp_solve_part_share) */
+        /* every rank reads its box of the file, rank 0 too: no rank holds the whole volume
+         * (solve_part_place.c) */
         const vp_labels *src = &p->read;
         int src_lo[3]; /* the volume's cell of src's cell 0 */
         memcpy(src_lo, rlo, sizeof src_lo);
@@ -398,6 +409,23 @@ void vp_solve_part_log_reads(const vp_solution *sol)
                          r, q->rlo[0], q->rhi[0], q->rlo[1], q->rhi[1], q->rlo[2], q->rhi[2], q->read_mb, q->n_reads,
                          q->read_s, q->read_cpu_s, q->peak_mb);
     }
+    free(all);
+}
+
+void vp_solve_part_placed(vp_solution *sol)
+{
+    struct vp_solve_part *p = sol->part;
+    drop_box(p);
+    /* the placement's reads (rank 0's pads, every rank's planes) apart from the solves' */
+    p->place_reads += p->n_reads, p->place_mb += p->read_mb, p->place_s += p->read_s, p->place_cpu_s += p->read_cpu_s;
+    p->n_reads = 0, p->read_mb = p->read_s = p->read_cpu_s = 0;
+    p->rhi[0] = p->rlo[0] - 1;
+    read_note me = {{0, 0, 0}, {0, 0, 0}, p->place_reads, p->place_mb, p->place_s, p->place_cpu_s, peak_mb()};
+    read_note *all = gather_notes(&me, sizeof me);
+    for (int r = 0; all && r < vp_petsc_size(); r++)
+        vp_log_debug("solve: rank %d placed the domain from %d box read(s) of the labels (%.1f MB of labels, regions and "
+                     "level sets, %.2f s, %.2f s CPU), peak %.0f MB",
+                     r, all[r].n_reads, all[r].read_mb, all[r].read_s, all[r].read_cpu_s, all[r].peak_mb);
     free(all);
 }
 

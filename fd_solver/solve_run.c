@@ -487,12 +487,8 @@ void vp_solution_free(vp_solution *sol)
     memset(sol, 0, sizeof *sol);
 }
 
-/* Positions on the volume, the domain that holds the thickest pad (*margin cells) and the pads,
- * with the tissue id of every outer face's cell. */
-static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_solve_config *c, vp_solution *sol,
-                                  int *margin)
+vp_status vp_solve_positions(const vp_labels *v, const vp_solve_config *c, vp_solution *sol, int *margin)
 {
-    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
     vp_status st;
     *margin = 0;
     for (int e = 0; e < c->n_el; e++) {
@@ -506,6 +502,17 @@ static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_
         int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
         if (mg > *margin) *margin = mg;
     }
+    return VP_OK;
+}
+
+/* Positions on the volume, the domain that holds the thickest pad (*margin cells) and the pads,
+ * with the tissue id of every outer face's cell. */
+static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_solve_config *c, vp_solution *sol,
+                                  int *margin)
+{
+    double t0 = vp_time_now(), c0 = vp_fd_cpu_now();
+    vp_status st = vp_solve_positions(v, c, sol, margin);
+    if (st) return st;
     if ((st = take ? vp_domain_build_taking(take, *margin, sol->dom.pad_id, &sol->dom)
                    : vp_domain_build(v, *margin, sol->dom.pad_id, &sol->dom)))
         return st;
@@ -561,17 +568,15 @@ static vp_status prepare(const vp_labels *v, vp_labels *take, const vp_solve_con
     if (!sol->el) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
     for (int e = 0; e < c->n_el; e++) sol->el[e].spec = c->el[e];
     if ((st = tissues_setup(v, c, sol))) goto fail;
-    /* read by box: rank 0, which holds the whole volume, places the domain and the pads (taking
-     * the volume's voxels where the caller allows); the other ranks hold only the volume's tables
-     * until they learn them (solve_part.h) */
-    const int boxed = vp_solve_part_wanted(c), root = vp_petsc_rank() == 0;
+    /* read by box: no rank holds the whole volume (each its tables only); rank 0 places the
+     * domain and the pads from a streamed pass and boxes of the file, and every rank learns them
+     * (solve_part.h) */
     int margin = 0;
-    if (!boxed || root) st = place_electrodes(v, take, c, sol, &margin);
-    if (boxed) {
-        const int use_geo = sol->geo != NULL;
-        sol->geo = NULL; /* every rank's faces take the geometry of the box it reads */
-        st = vp_solve_part_share(sol, v, c, margin, use_geo, st);
-    }
+    if (vp_solve_part_wanted(c)) {
+        st = vp_solve_part_place(sol, v, c);
+        log_memory("the domain");
+    } else
+        st = place_electrodes(v, take, c, sol, &margin);
     if (st) goto fail;
     return VP_OK;
 fail:

@@ -44,6 +44,9 @@ typedef struct {
     uint16_t *regions;   /* region id per cell, or NULL */
     uint16_t pad_id;     /* tissue id of the pads (the "saline" row) */
     uint8_t *owner;      /* per cell: 0, or 1 + the electrode whose pad or contact it is */
+    int win_lo[3], win_n[3]; /* win_n[0] > 0: labels and owner hold only the window of cells win_lo ..
+                                win_lo + win_n - 1 of grid (x fastest), for vp_pad_build on a box
+                                of the file (fd_solver/solve_part_place.c); 0: the whole grid */
 } vp_domain;
 
 /* Crops v to the bounding box of its body (label != 0) grown by margin cells on every side
@@ -55,6 +58,18 @@ VP_API vp_status vp_domain_build(const vp_labels *v, int margin, uint16_t pad_id
  * frees them next, no second copy of the cells is allocated and first touched. */
 VP_API vp_status vp_domain_build_taking(vp_labels *v, int margin, uint16_t pad_id, vp_domain *d);
 VP_API void vp_domain_free(vp_domain *d);
+/* The domain's grid and offset (d->grid, d->off) for the body's box lo .. hi of volume grid g (the
+ * cells with a label, inclusive) grown by margin cells; fails when the box is empty. */
+vp_status vp_domain_grid(const vp_grid *g, const int lo[3], const int hi[3], int margin, vp_domain *d);
+/* Where grid index c of d's grid is stored in d's arrays: c, or its place in d's window. */
+static inline size_t vp_domain_at(const vp_domain *d, size_t c)
+{
+    if (!d->win_n[0]) return c;
+    const size_t nx = (size_t)d->grid.nx, ny = (size_t)d->grid.ny;
+    const size_t i = c % nx - (size_t)d->win_lo[0], j = c / nx % ny - (size_t)d->win_lo[1],
+                 k = c / (nx * ny) - (size_t)d->win_lo[2];
+    return i + (size_t)d->win_n[0] * (j + (size_t)d->win_n[1] * k);
+}
 
 /* ---- pads (fd_solver/electrode_pad.c) ---- */
 
@@ -103,6 +118,15 @@ VP_API int vp_pad_margin(const vp_grid *g, double thickness_mm);
 VP_API vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const char *what,
                        const double p_mm[3], const vp_pad_spec *spec, vp_pad *pad);
 VP_API void vp_pad_free(vp_pad *pad);
+/* The window of d's grid (cells lo .. hi, clipped to the grid) that vp_pad_build needs for a pad
+ * at p_mm when the skin lies within reach_mm of p (at least the projection's reach): every cell
+ * it reads then lies inside, so that the pad built on a domain of that window only (vp_domain's
+ * win_n) is the one the whole domain gives. *reach_mm: the reach used. */
+void vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3],
+                   int hi[3]);
+/* The distance (mm) from p to the nearest conducting skin cell of d (of its window): 0 when
+ * there is none. */
+int vp_pad_skin_distance(const vp_domain *d, const float *sigma_of_id, const double p_mm[3], double *d_mm);
 
 /* Area (m^2) of a face of the domain grid normal to axis. */
 static inline double vp_face_area_m2(const vp_grid *g, int axis)

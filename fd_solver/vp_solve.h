@@ -45,9 +45,13 @@ typedef enum {
 /* Where a label volume can be read box by box (the PETSc backend on several ranks, which reads
  * each rank's sub-box): read(ctx, lo, hi, out) reads the cells lo .. hi (inclusive) of the
  * volume's grid into out, a volume of its own with origin at cell lo and the whole volume's
- * tables; with a geometry, lo is a multiple of 8 (VP_LS_DIM) on every axis. */
+ * tables; with a geometry, lo is a multiple of 8 (VP_LS_DIM) on every axis. scan(ctx, out): one
+ * streamed pass over the volume's labels (io/vp_labels_scan.h: the body's box and mask), from
+ * which rank 0 places the domain. */
+struct vp_labels_scan;
 typedef struct {
     vp_status (*read)(void *ctx, const int lo[3], const int hi[3], vp_labels *out);
+    vp_status (*scan)(void *ctx, struct vp_labels_scan *out);
     void *ctx;
 } vp_labels_source;
 
@@ -62,10 +66,11 @@ typedef struct {
     vp_fd_solve_opts solve;
     int check_sensitivity;     /* also re-solve with each conductivity +20% */
     const vp_labels_source *source; /* NULL: the volume given to vp_solve_run is whole on every
-                                  rank. Else, with the PETSc backend on several ranks, it is whole
-                                  on rank 0 only (on the others: its tables and grid spacing, as
-                                  a box read gives them): rank 0 places the domain and the pads
-                                  and every rank reads its sub-box from here (solve_part.c) */
+                                  rank. Else, with the PETSc backend on several ranks, it is its
+                                  tables and grid spacing only, as a box read gives them, on every
+                                  rank: rank 0 places the domain and the pads from the source's
+                                  pass and boxes, and every rank reads its boxes from here
+                                  (solve_part.c, solve_part_place.c) */
 } vp_solve_config;
 
 VP_API void vp_solve_config_default(vp_solve_config *c);

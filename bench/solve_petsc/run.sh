@@ -14,15 +14,18 @@
 #     resident set at 1 and 3 ranks, with the default, GAMG and Jacobi (whose memory is the matrix's),
 #     and the baseline of a run stopped after the labels, domain and pads (electrode off the body)
 #     at 1 and 3 ranks (rank 0's placement).
-# Memory: rank 0 places the electrodes on the whole volume, taken into the domain, and frees both
-# before the solves; during the solves each PETSc rank holds its one box of the labels (read by
+# Memory: several ranks read a .vdb by box: rank 0 places the electrodes from a streamed pass
+# over the file and a box of it per pad, and the ranks count the planes of the DMDA's split on
+# slabs of the domain, without the whole volume (1 rank reads it whole); during the solves each PETSc rank holds its one box of the labels (read by
 # box: its sub-box and its own box with the output halo), its sub-box system and its share of
 # PETSc's matrix and preconditioner; after the solves each rank builds its own box's system and
 # potential from the box it holds (rank 0 also the whole grid's for NIfTI, .vdb and figures: not
 # asked for here); check `free -g` first.
 #  4. `strong` as the third argument: the default solver at 1 and 2 ranks and the native one only.
-#  5. `placement` as the third argument: the baseline at 1 and 3 ranks only (no solve: fits the
-#     1 mm head here), and the placement's summaries from one streamed pass over the file
+#  5. `placement` as the third argument: the baseline at 1 and 3 ranks, a 3-rank run through the
+#     placement (stopped at its first iteration: -ksp_max_it 1 with Jacobi; no solve: fits the
+#     1 mm head here), with every rank's placement reads and peak and rank 0's memory before and
+#     after it (-v), and the placement's summaries from one streamed pass over the file
 #     (bench_labels_scan) against a whole read (`voxphantom info`), peak memory and seconds.
 # Usage: bench/solve_petsc/run.sh BUILD_DIR [RES_MM [memory|strong|placement]]   (docs/solver.md,
 # "PETSc backend", and docs/scaling.md show its output)
@@ -97,7 +100,8 @@ ranks_rss() { # label ranks tag petsc-options [electrode]: every rank's peak mem
   echo "| $1 | $2 | $(for f in $(ls "$3".rss.* | sort -t. -k3 -n); do awk '/^rss/ {printf "%.0f ", $2 / 1024}' "$f"; done)|"
   # the label file read by box (several ranks): each rank's box, its read time and its peak
   # during the solves, and the box of the domain it holds after them, printed after the table
-  grep -h "solve: rank [0-9]* \(read\|took\|holds\)" "$3.log" | sed "s/^debug: solve: /  $1, $2 ranks: /" >>reads.txt || true
+  grep -h "solve: rank [0-9]* \(read\|took\|holds\|placed\)\|solve: memory after \(reading the volume\|the domain\):" "$3.log" |
+    sed "s/^debug: solve: /  $1, $2 ranks: /" >>reads.txt || true
 }
 # BoomerAMG's 3-D settings (HMIS coarsening, ext+i interpolation of at most 4 entries, strength
 # 0.5, one level of aggressive coarsening): the default (fd_solver/petsc_dmda.c)
@@ -123,7 +127,9 @@ if [ "$part" = placement ]; then
   echo "| run | ranks | peak memory of rank 0, 1, ... (MB) |"
   echo "|---|---|---|"
   for n in 1 3; do ranks_rss "baseline: stopped after the domain (electrode off the body)" "$n" "base$n" "-pc_type gamg" 0,0,300; done
+  ranks_rss "through the placement, stopped at the first iteration" 3 place3 "-pc_type jacobi -ksp_max_it 1"
   echo
+  if [ -s reads.txt ]; then echo "the placement (-v):"; grep "placed\|memory after" reads.txt; echo; fi
   if [ -x "$scan" ]; then
     /usr/bin/time -f "  peak %M kB, %e s wall, %U s user, %S s system" "$scan" head.vdb 2>&1
     /usr/bin/time -f "  whole read (voxphantom info): peak %M kB, %e s wall, %U s user, %S s system" "$vp" info head.vdb 2>&1 >/dev/null

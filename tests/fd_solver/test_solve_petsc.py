@@ -342,19 +342,25 @@ for args, what in ((["missing.nii"], "missing.nii"), (["s4.vdb", "--anode", "0,0
     check(not os.path.exists("bad3"), f"{what} (3 ranks): no output folder")
 # ---- the label file read by box: under several ranks each rank reads its sub-box of the .vdb ----
 def test_ranks_read_their_box():
-    """On the 2 mm head with 3 ranks, -v: every rank, rank 0 included (it places the electrodes on
-    the whole volume, takes it into the domain and frees both), reads only its box of the file
-    (its DMDA sub-box widened by the sub-voxel window and the face code's ring, and its own box
-    widened by the output halo), once. Each read box holds under 0.6 of the file's cells (a third
+    """On the 2 mm head with 3 ranks, -v: every rank, rank 0 included (it places the electrodes from
+    a streamed pass over the file and boxes of it, below), reads only its box of the file for the
+    solves (its DMDA sub-box widened by the sub-voxel window and the face code's ring, and its own
+    box widened by the output halo), once. Each read box holds under 0.6 of the file's cells (a third
     of the body plus the halo: about 0.35-0.47 here); every body voxel of the file (read with
     nibabel from its NIfTI conversion, the whole-file reader) lies in some rank's box, and rank
     0's box holds its sub-box system as the PETSc log gives it. After the solves each rank holds
     only its own box of the domain (under 0.6 of the domain's cells; the boxes cover it), not the
     whole domain, from that one read, and --crop head, found over those boxes, gives the native
-    field box. Rank 0's resident memory (/proc, its -v log) grows at the domain by less than half
-    the domain's labels and regions (one whole copy at placement, not two) and by no more than the
-    native solver's does. The solve is the one the 1- to 3-rank comparison with the native solver
-    above checked."""
+    field box. Rank 0 places the domain without the whole volume (its -v log, /proc's resident
+    set): it reads the tables only (its memory then is under a 1-rank run's, which holds the whole
+    volume, by more than the volume's labels), its peak over the placement (the streamed pass, the
+    body mask, one box per pad, its slabs of the planes' counts) rises by under 0.6 of the
+    domain's labels and regions (measured 0.40: the slabs' reads, each 1/16 of the domain with its
+    level sets, OpenVDB's grids of it and their copies; 0.65 with 8 slabs; a whole read is more
+    than 1) and stays under the 1-rank run's by more than half of them; the other ranks'
+    placement reads are their slabs only. The solve is the one the 1- to 3-rank
+    comparison with the native solver above checked: the placement gives the same domain, pads
+    and DMDA split as the whole volume's."""
     import re
     r = mpi(3, "solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
             "--crop", "head", "--backend", "petsc", "--petsc-options", "-pc_type jacobi", "--max-iter", "3000",
@@ -415,19 +421,33 @@ def test_ranks_read_their_box():
     # --crop head from the ranks' boxes: the native field box
     rn = vp("solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "Fp2", "--no-png", "--fields", "none", "--tol", "1e-4",
             "--crop", "head", "--output", "box_native")
-    # rank 0's placement holds one whole copy of the labels, as natively: its resident memory
-    # grows at the domain by less than half the domain's labels and regions (2 B each per cell)
-    def domain_growth(log):
-        mb = {m.group(1): float(m.group(2)) for m in
-              re.finditer(r"solve: memory after (reading the volume|the domain): resident ([\d.]+) MB", log)}
-        return mb["the domain"] - mb["reading the volume"] if len(mb) == 2 else None
-    g0, gn = domain_growth(r.stderr), domain_growth(rn.stderr)
-    dom_mb = np.prod(json.load(open("box3/results.json"))["input"]["domain"]["dims"]) * 4 / 2**20
-    check(g0 is not None and gn is not None, "-v logs rank 0's and the native run's memory at the domain")
-    if g0 is not None and gn is not None:
-        check(g0 < 0.5 * dom_mb and g0 <= gn + 0.1 * dom_mb,
-              f"rank 0's memory grows {g0:.1f} MB at the domain (native {gn:.1f} MB; the domain's labels: {dom_mb:.1f} MB)")
-        print(f"rank 0: +{g0:.1f} MB at the domain, native +{gn:.1f} MB, the domain's labels and regions {dom_mb:.1f} MB")
+    # rank 0's placement without the whole volume: the tables read (its memory then), the peak
+    # over the placement, against a 1-rank run, which reads the whole volume (it stops at a cathode
+    # off the grid, after the read)
+    def memory(log, stage, what="resident"):
+        m = re.search(rf"solve: memory after {stage}: resident ([\d.]+) MB, peak ([\d.]+) MB", log)
+        return None if m is None else float(m.group(1 if what == "resident" else 2))
+    r1 = mpi(1, "solve", "h2.vdb", "-v", "--anode", "C3", "--cathode", "0,0,300", "--no-png", "--backend", "petsc",
+             "--output", "whole1", ok=False)
+    read0, peak0, whole = memory(r.stderr, "reading the volume"), memory(r.stderr, "the domain", "peak"), \
+        memory(r1.stderr, "reading the volume")
+    dims = json.load(open("box3/results.json"))["input"]["domain"]["dims"]
+    dom_mb = np.prod(dims) * 4 / 2**20  # the domain's labels and regions, 2 B each per cell
+    vol_mb = lab.size * 4 / 2**20
+    check(None not in (read0, peak0, whole), f"-v logs rank 0's memory at the read and the domain, and the 1-rank run's")
+    if None not in (read0, peak0, whole):
+        print(f"rank 0: {read0:.1f} MB after the tables, peak {peak0:.1f} MB over the placement (+{peak0 - read0:.1f} MB, "
+              f"{(peak0 - read0) / dom_mb:.2f} of the domain's {dom_mb:.1f} MB of labels and regions); a 1-rank run holds "
+              f"{whole:.1f} MB after its whole read")
+        check(read0 + vol_mb < whole, f"rank 0 read the tables only: {read0:.1f} MB against the whole read's {whole:.1f} MB")
+        check(peak0 - read0 < 0.6 * dom_mb, f"rank 0's placement rises {peak0 - read0:.1f} MB, the domain's labels {dom_mb:.1f} MB")
+        check(peak0 < whole - 0.5 * dom_mb, f"rank 0's placement peak {peak0:.1f} MB against the whole read's {whole:.1f} MB")
+    placed = {int(m.group(1)): (int(m.group(2)), float(m.group(3))) for m in
+              re.finditer(r"rank (\d) placed the domain from (\d+) box read\(s\) of the labels \(([\d.]+) MB", r.stderr)}
+    check(sorted(placed) == [0, 1, 2], f"placement reads: one line per rank, got {placed}")
+    if sorted(placed) == [0, 1, 2]:
+        # 16 slabs of the domain dealt out over 3 ranks, and rank 0's box per pad
+        check([placed[q][0] for q in (0, 1, 2)] == [6 + 2, 5, 5], f"placement reads per rank: {placed}")
     fa, fb = (json.load(open(f"{d}/results.json"))["input"]["fields"] for d in ("box_native", "box3"))
     check(fa["dims"] == fb["dims"] and np.allclose(fa["origin_mm"], fb["origin_mm"], rtol=0, atol=1e-9),
           f"--crop head: field box {fb['dims']} at {fb['origin_mm']}, native {fa['dims']} at {fa['origin_mm']}")

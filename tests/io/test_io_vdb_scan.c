@@ -1,8 +1,9 @@
 /* vp_labels_scan_vdb (one streamed pass over a .vdb's leaves and tiles) against the dense read
  * (vp_labels_read, OpenVDB's copyToDense) of the same file, the 4 mm head phantom (pruned tiles
  * inside the tissues, leaves at their borders): the body's box, the counted cells of every plane
- * along each axis, and the coarse view's cells per block, for blocks that divide the grid and
- * blocks that do not, all exactly; a missing file and one that is not OpenVDB fail with a message
+ * along each axis, the coarse view's cells per block, for blocks that divide the grid and
+ * blocks that do not, and the body mask at every cell (blocks all air, all body and mixed), all
+ * exactly; a missing file and one that is not OpenVDB fail with a message
  * naming the file. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +28,7 @@ static size_t differences(const vp_labels *w, const uint8_t *counted, const vp_l
         for (int j = 0; j < g->ny; j++)
             for (int i = 0; i < g->nx; i++) {
                 const uint16_t id = w->labels[vp_grid_index(g, i, j, k)];
+                bad += vp_body_mask_at(&s->body, i, j, k) != (id != 0);
                 if (!id) continue;
                 const int q[3] = {i, j, k};
                 for (int a = 0; a < 3; a++) {
@@ -64,6 +66,12 @@ int main(void)
                s.dims[1], s.dims[2], s.lo[0], s.hi[0], s.lo[1], s.hi[1], s.lo[2], s.hi[2], s.n_leaves, bad);
         VP_CHECK(bad == 0);
         VP_CHECK(s.n_leaves > 0 && s.hi[0] > s.lo[0]);
+        /* the mask is sparse: mixed blocks (the body's surfaces) are a part of the grid's blocks */
+        const size_t nb = (size_t)s.body.bdims[0] * s.body.bdims[1] * s.body.bdims[2];
+        size_t n_body = 0;
+        for (size_t b = 0; b < nb; b++) n_body += s.body.block[b] == VP_MASK_BODY;
+        printf("body mask: %zu blocks, %zu all body, %zu mixed\n", nb, n_body, s.body.n_mixed);
+        VP_CHECK(n_body > 0 && s.body.n_mixed > 0 && s.body.n_mixed < nb / 2);
         vp_labels_scan_free(&s);
     }
     vp_labels_scan s;
