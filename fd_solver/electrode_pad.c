@@ -279,6 +279,19 @@ static void grid_cell(const vp_grid *g, size_t c, int *i, int *j, int *k)
     *i = (int)(c % g->nx), *j = (int)((c / g->nx) % g->ny), *k = (int)(c / ((size_t)g->nx * g->ny));
 }
 
+/* 1 when p lies within tol of the grid's extent glo .. ghi (mm, the outer faces of its cells). */
+static int on_grid(const vp_grid *g, const double p[3], double tol, double glo[3], double ghi[3])
+{
+    const int gn[3] = {g->nx, g->ny, g->nz};
+    int on = 1;
+    for (int a = 0; a < 3; a++) {
+        glo[a] = g->origin_mm[a] - 0.5 * g->spacing_mm[a];
+        ghi[a] = g->origin_mm[a] + (gn[a] - 0.5) * g->spacing_mm[a];
+        on &= p[a] >= glo[a] - tol && p[a] <= ghi[a] + tol;
+    }
+    return on;
+}
+
 /* 1. project onto the skin: the nearest surface cell, the normal there, the footprint's centre
  * and frame; the pad's placement and nominal area */
 static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
@@ -288,17 +301,11 @@ static vp_status pad_place(pad_work *w, const double p_mm[3], vp_pad *pad)
     /* a position beyond the grid by more than the projection's reach can only be a mistake (and
      * 1e308 would overflow the distances) */
     double tol = projection_reach(w->hmax), glo[3], ghi[3];
-    const int gn[3] = {g->nx, g->ny, g->nz};
-    for (int a = 0; a < 3; a++) {
-        glo[a] = g->origin_mm[a] - 0.5 * g->spacing_mm[a];
-        ghi[a] = g->origin_mm[a] + (gn[a] - 0.5) * g->spacing_mm[a];
-    }
-    for (int a = 0; a < 3; a++)
-        if (!(p_mm[a] >= glo[a] - tol && p_mm[a] <= ghi[a] + tol))
-            return vp_error_set(VP_ERR_ARG,
-                                "%s: position (%g, %g, %g) mm is outside the grid (x %.1f to %.1f, y %.1f to %.1f, "
-                                "z %.1f to %.1f mm)",
-                                w->what, p_mm[0], p_mm[1], p_mm[2], glo[0], ghi[0], glo[1], ghi[1], glo[2], ghi[2]);
+    if (!on_grid(g, p_mm, tol, glo, ghi))
+        return vp_error_set(VP_ERR_ARG,
+                            "%s: position (%g, %g, %g) mm is outside the grid (x %.1f to %.1f, y %.1f to %.1f, "
+                            "z %.1f to %.1f mm)",
+                            w->what, p_mm[0], p_mm[1], p_mm[2], glo[0], ghi[0], glo[1], ghi[1], glo[2], ghi[2]);
     double d2;
     int found = nearest_surface_cell(w->d, w->sigma_of_id, p_mm, w->sc, &d2);
     if (!found || sqrt(d2) > tol) {
@@ -596,7 +603,7 @@ vp_status vp_pad_build(vp_domain *d, const float *sigma_of_id, int index, const 
     return st;
 }
 
-void vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3], int hi[3])
+int vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3], int hi[3])
 {
     const double hmax = hmax_of(g);
     /* the skin cell lies within the reach of p; around it the pad's box, the normal's ball and
@@ -610,6 +617,8 @@ void vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[
         const double l = fmax(0, floor(q - w)), h = fmin(dims[a] - 1, ceil(q + w));
         lo[a] = (int)fmin(l, dims[a] - 1), hi[a] = (int)fmax(h, 0);
     }
+    double glo[3], ghi[3];
+    return on_grid(g, p_mm, projection_reach(hmax), glo, ghi);
 }
 
 int vp_pad_skin_distance(const vp_domain *d, const float *sigma_of_id, const double p_mm[3], double *d_mm)

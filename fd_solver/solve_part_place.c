@@ -61,8 +61,9 @@ static vp_status place_pad(vp_solution *sol, const vp_solve_config *c, int e)
     vp_pad *pad = &sol->el[e].pad;
     double reach = 0;
     for (;;) {
-        int lo[3], hi[3], n[3], plo[3], whole = 1;
-        vp_pad_window(g, &c->el[e].pad, sol->el[e].position_mm, &reach, lo, hi);
+        int lo[3], hi[3], n[3], plo[3];
+        /* off the grid: the pad code's message needs no cell, and no wider window */
+        int whole = !vp_pad_window(g, &c->el[e].pad, sol->el[e].position_mm, &reach, lo, hi);
         for (int a = 0; a < 3; a++) n[a] = hi[a] - lo[a] + 1;
         const vp_domain *box;
         const vp_geometry *geo;
@@ -73,7 +74,9 @@ static vp_status place_pad(vp_solution *sol, const vp_solve_config *c, int e)
         vp_domain w = {.grid = *g, .labels = box->labels, .pad_id = sol->dom.pad_id};
         memcpy(w.off, sol->dom.off, sizeof w.off), memcpy(w.win_lo, plo, sizeof w.win_lo);
         w.win_n[0] = box->grid.nx, w.win_n[1] = box->grid.ny, w.win_n[2] = box->grid.nz;
-        for (int a = 0; a < 3; a++) whole &= plo[a] == 0 && w.win_n[a] == dims[a];
+        int all = 1;
+        for (int a = 0; a < 3; a++) all &= plo[a] == 0 && w.win_n[a] == dims[a];
+        whole |= all;
         if (!(w.owner = calloc(vp_grid_count(&box->grid), 1))) return vp_error_set(VP_ERR_MEM, "solve: out of memory");
         mark_owners(sol, e, &w);
         if (!(st = vp_pad_build(&w, sol->sigma_of_id, e, what, sol->el[e].position_mm, &c->el[e].pad, pad))) {

@@ -121,8 +121,9 @@ VP_API void vp_pad_free(vp_pad *pad);
 /* The window of d's grid (cells lo .. hi, clipped to the grid) that vp_pad_build needs for a pad
  * at p_mm when the skin lies within reach_mm of p (at least the projection's reach): every cell
  * it reads then lies inside, so that the pad built on a domain of that window only (vp_domain's
- * win_n) is the one the whole domain gives. *reach_mm: the reach used. */
-void vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3],
+ * win_n) is the one the whole domain gives. *reach_mm: the reach used. 0 when p is outside the
+ * grid by more than the projection's reach (vp_pad_build then fails before it reads a cell). */
+int vp_pad_window(const vp_grid *g, const vp_pad_spec *spec, const double p_mm[3], double *reach_mm, int lo[3],
                    int hi[3]);
 /* The distance (mm) from p to the nearest conducting skin cell of d (of its window): 0 when
  * there is none. */

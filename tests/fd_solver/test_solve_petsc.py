@@ -139,6 +139,15 @@ err = r.stderr.strip().splitlines()
 check(r.returncode != 0, f"electrode off the body: exit {r.returncode}")
 check(len([l for l in err if "off the body" in l]) == 1, f"electrode off the body: one error line, got {err}")
 check(not os.path.exists("bad"), "electrode off the body: no output folder")
+# the same message as the native solver's, the distance to the skin included: 14 mm off (within the
+# box rank 0 reads around a pad) and 91 mm off (the sphere's centre: the box grows to the skin)
+for pos in ("0,0,108", "0,0,0"):
+    rn = vp("solve", "s4.vdb", "--anode", pos, "--cathode", "Fp2", "--output", "bad", ok=False)
+    rp = mpi(2, "solve", "s4.vdb", "--anode", pos, "--cathode", "Fp2", "--backend", "petsc", "--output", "bad", ok=False)
+    en = [l for l in rn.stderr.splitlines() if "off the body" in l]
+    ep = [l for l in rp.stderr.splitlines() if "off the body" in l]
+    check(len(en) == 1 and en == ep, f"electrode at {pos}: the native message {en}, the PETSc ranks' {ep}")
+    check(not os.path.exists("bad"), f"electrode at {pos}: no output folder")
 # electrodes on two blocks apart (the voltage BC solves both): the native connectivity error after the
 # solves, from the components joined over the ranks
 write_two_blocks()
