@@ -14,7 +14,11 @@
 #include "vp_mg.h"
 #include "vp_union_find.h"
 
-vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
+vp_status vp_fd_components_take(vp_fd_system *s, int32_t **root_out);
+
+/* cells per block of the passes over all cells (dynamic scheduling: a thread slowed by another
+ * process takes fewer) */
+#define CELL_BLOCK 65536
 
 double vp_fd_cpu_now(void)
 {
@@ -23,14 +27,25 @@ double vp_fd_cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* FNV-1a of every block of CELL_BLOCK floats on the threads, the blocks' hashes then hashed in
+ * order: the same value for any number of threads. */
 static uint64_t hash_floats(const float *v, size_t n)
 {
-    uint64_t h = 1469598103934665603ull;
-    for (size_t i = 0; i < n; i++) {
-        uint32_t u;
-        memcpy(&u, &v[i], 4);
-        h = (h ^ u) * 1099511628211ull;
+    const size_t nb = (n + CELL_BLOCK - 1) / CELL_BLOCK;
+    uint64_t *hb = malloc((nb ? nb : 1) * sizeof *hb), h = 1469598103934665603ull;
+#pragma omp parallel for schedule(dynamic, 1) if (hb)
+    for (size_t q = 0; q < nb; q++) {
+        uint64_t x = 1469598103934665603ull;
+        for (size_t i = q * CELL_BLOCK; i < n && i < (q + 1) * CELL_BLOCK; i++) {
+            uint32_t u;
+            memcpy(&u, &v[i], 4);
+            x = (x ^ u) * 1099511628211ull;
+        }
+        if (hb) hb[q] = x;
+        else h = (h ^ x) * 1099511628211ull; /* no memory for the table: in order on one thread */
     }
+    for (size_t q = 0; hb && q < nb; q++) h = (h ^ hb[q]) * 1099511628211ull;
+    free(hb);
     return h ^ n;
 }
 
@@ -179,6 +194,62 @@ static vp_status own_roots(const vp_fd_system *s, const uint8_t *own, int32_t **
     return VP_OK;
 }
 
+/* Roots (root[c]: a cell whose entry is its own, -1 off the components) to component numbers in
+ * place: 0 .. *ncomp - 1 in the storage order of the roots, -1 kept. In blocks on the threads:
+ * the roots counted per block, their numbers in order from the blocks' offsets, stored in the
+ * roots' own entries as -2 - number (the other cells still read them there), then copied to
+ * the other cells and decoded. */
+static vp_status number_components(size_t n, int32_t *root, size_t *ncomp)
+{
+    const size_t nb = (n + 2 + CELL_BLOCK - 1) / CELL_BLOCK;
+    size_t *first = malloc((nb + 1) * sizeof *first);
+    if (!first) return vp_error_set(VP_ERR_MEM, "solver: out of memory numbering components");
+    first[0] = 0;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t q = 0; q < nb; q++) {
+        size_t m = 0;
+        for (size_t c = q * CELL_BLOCK; c < n + 2 && c < (q + 1) * CELL_BLOCK; c++) m += root[c] == (int32_t)c;
+        first[q + 1] = m;
+    }
+    for (size_t q = 0; q < nb; q++) first[q + 1] += first[q];
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t q = 0; q < nb; q++) {
+        size_t m = first[q];
+        for (size_t c = q * CELL_BLOCK; c < n + 2 && c < (q + 1) * CELL_BLOCK; c++)
+            if (root[c] == (int32_t)c) root[c] = -2 - (int32_t)m++;
+    }
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+    for (size_t c = 0; c < n + 2; c++)
+        if (root[c] >= 0) root[c] = root[root[c]];
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+    for (size_t c = 0; c < n + 2; c++)
+        if (root[c] <= -2) root[c] = -2 - root[c];
+    *ncomp = first[nb];
+    free(first);
+    return VP_OK;
+}
+
+/* ci[q].count += the cells of component q (comp[c], -1 off them): per-thread tables, as many
+ * threads as keep them within 8 bytes a cell, added up after (integers: the same in any order). */
+static vp_status count_components(size_t n, const int32_t *comp, vp_fd_comp *ci, size_t ncomp)
+{
+    int nt = omp_get_max_threads();
+    if ((size_t)nt * ncomp > n) nt = 1;
+    size_t *cnt = calloc((size_t)nt * ncomp + 1, sizeof *cnt);
+    if (!cnt) return vp_error_set(VP_ERR_MEM, "solver: out of memory counting components");
+#pragma omp parallel num_threads(nt)
+    {
+        size_t *my = cnt + (size_t)omp_get_thread_num() * ncomp;
+#pragma omp for schedule(dynamic, CELL_BLOCK)
+        for (size_t c = 1; c <= n; c++)
+            if (comp[c] >= 0) my[comp[c]]++;
+    }
+    for (int t = 0; t < nt; t++)
+        for (size_t q = 0; q < ncomp; q++) ci[q].count += cnt[(size_t)t * ncomp + q];
+    free(cnt);
+    return VP_OK;
+}
+
 vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
 {
     return vp_fd_problem_setup_dist(s, NULL, P);
@@ -192,29 +263,20 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
     const size_t n = s ? L->ncell : 0;
     if (!d && s->nd == 0 && s->nc == 0)
         return vp_error_set(VP_ERR_ARG, "solver: no boundary condition (no electrode) was given");
-    int32_t *root = NULL, *slot = NULL, *map = NULL, *neu = NULL;
+    int32_t *root = NULL, *map = NULL, *neu = NULL;
     vp_fd_comp *ci = NULL, *gci = NULL;
     double *b = NULL, *part_count = NULL, *scratch = NULL, *red = NULL;
     size_t ncomp = 0, nglob = 0;
     vp_status rc = VP_OK;
     if (s) {
-        rc = d ? own_roots(s, d->own, &root) : vp_fd_components_roots(s, &root);
+        rc = d ? own_roots(s, d->own, &root) : vp_fd_components_take(s, &root);
         if (rc) return rc;
-        /* per component: which boundary conditions touch it; indexed by root (a storage index),
-         * kept sparse in a small table through a map from root to slot */
-        slot = vp_malloc_huge((n + 2) * sizeof *slot);
-        if (!slot) goto oom;
-        for (size_t c = 0; c < n + 2; c++) slot[c] = -1;
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] == (int32_t)c) slot[c] = (int32_t)ncomp++;
+        /* per component (numbered in place of the roots): which boundary conditions touch it */
+        if ((rc = number_components(n, root, &ncomp))) goto fail;
         ci = calloc(ncomp + 1, sizeof *ci);
         b = vp_calloc_huge(n + 2, sizeof *b);
         if (!ci || !b) goto oom;
-        for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? slot[root[c]] : -1;
-        free(slot);
-        slot = NULL;
-        for (size_t c = 1; c <= n; c++)
-            if (root[c] >= 0) ci[root[c]].count++;
+        if ((rc = count_components(n, root, ci, ncomp))) goto fail;
         for (size_t q = 0; q < s->nd; q++) ci[root[s->d_cell[q]]].has_dir = 1;
         for (size_t q = 0; q < s->nc; q++) {
             vp_fd_comp *c = &ci[root[s->c_cell[q]]];
@@ -270,7 +332,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
     size_t nact = 0;
     if (s) {
         /* the diagonal's Dirichlet part; -1 marks cells outside the solve */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
         for (size_t c = 1; c <= n; c++) {
             const vp_fd_comp *q = root[c] >= 0 ? &gci[root[c]] : NULL;
             L->dg[c] = (q && (q->has_dir || q->has_cur)) ? 0.0f : -1.0f;
@@ -282,7 +344,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
             size_t c = s->d_cell[q];
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
         for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)
         for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
@@ -303,7 +365,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
     double *bmean = part_count + n_neumann + 1;
     if (n_neumann) {
         for (int q = 0; q < n_neumann; q++) bmean[q] = red[1 + q] / part_count[q];
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
         for (size_t c = 1; c <= n; c++)
             if (root[c] >= 0) b[c] -= bmean[root[c]];
     } else {
@@ -330,7 +392,7 @@ oom:
     rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
 fail:
     if (gci != ci) free(gci);
-    free(root), free(slot), free(ci), free(b), free(part_count), free(scratch), free(map), free(neu), free(red);
+    free(root), free(ci), free(b), free(part_count), free(scratch), free(map), free(neu), free(red);
     return rc;
 }
 
@@ -346,7 +408,7 @@ void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double 
             for (size_t c = 1; psum && c <= n; c++)
                 if (P->part[c] >= 0) psum[P->part[c]] += x[c];
             if (P->dist) P->dist->sum(P->dist->ctx, psum ? psum : &dummy, psum ? (size_t)P->n_neumann : 1);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
             for (size_t c = 1; c <= n; c++)
                 if (psum && P->part[c] >= 0) x[c] -= psum[P->part[c]] / P->part_count[P->part[c]];
         }
@@ -354,7 +416,7 @@ void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double 
     }
     if (!s) return;
     const vp_mg_level *L = &s->fine;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
     for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
 }
 

@@ -364,6 +364,8 @@ vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *c
     }
     if (s->mg_ready) vp_mg_free(&s->mg); /* the coarse operators were made from the old faces */
     s->mg_ready = 0;
+    free(s->comp_root); /* and the components (a face may have become 0) */
+    s->comp_root = NULL;
     s->face_model = 1;
     return VP_OK;
 }
@@ -373,7 +375,7 @@ void vp_fd_system_free(vp_fd_system *s)
     if (!s) return;
     if (s->mg_ready) vp_mg_free(&s->mg);
     vp_mg_level_free(&s->fine);
-    free(s->sigma);
+    free(s->sigma), free(s->comp_root);
     free(s->frac_key), free(s->frac_val), free(s->frow);
     free(s->d_cell), free(s->d_g), free(s->d_v), free(s->c_cell), free(s->c_amps);
     free(s);

@@ -388,43 +388,22 @@ static double montage_v0(const vp_solution *sol, const double *V)
  * left out of the solve (the solver sets phi = NAN there): say so. */
 static vp_status check_connectivity(vp_solution *sol)
 {
-    size_t n = vp_fd_system_size(sol->sys);
-    int32_t *comp = vp_malloc_huge(n * sizeof(int32_t));
-    if (!comp) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
-    int nc = vp_fd_system_components_x(sol->sys, comp);
-    uint8_t *has = calloc((size_t)nc + 1, 1);
-    size_t *cnt = calloc((size_t)nc + 1, sizeof(size_t));
-    vp_status st = VP_OK;
-    if (nc < 0 || !has || !cnt) {
-        st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
-        goto done;
-    }
-    int32_t c0 = comp[sol->el[0].outer_x[0]];
-    for (int e = 0; e < sol->n_el; e++) {
-        const vp_pad *p = &sol->el[e].pad;
-        for (size_t i = 0; i < p->n_outer; i++) {
-            int32_t ci = comp[sol->el[e].outer_x[i]];
-            if (ci != c0) {
-                st = vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue",
-                                  sol->el[0].spec.name, p == &sol->el[0].pad ? "itself" : sol->el[e].spec.name);
-                goto done;
-            }
-        }
-    }
-    has[c0] = 1;
-    for (size_t i = 0; i < n; i++)
-        if (comp[i] > 0) cnt[comp[i]]++;
+    const size_t **cell = malloc((size_t)sol->n_el * sizeof *cell);
+    size_t *n = malloc((size_t)sol->n_el * sizeof *n);
     size_t left = 0;
-    int parts = 0;
-    for (int i = 1; i <= nc; i++)
-        if (!has[i] && cnt[i]) left += cnt[i], parts++;
+    int parts = 0, bad = cell && n ? -1 : -2;
+    for (int e = 0; bad == -1 && e < sol->n_el; e++) cell[e] = sol->el[e].outer_x, n[e] = sol->el[e].pad.n_outer;
+    if (bad == -1) bad = vp_fd_system_connected(sol->sys, (const size_t *const *)cell, n, sol->n_el, &left, &parts);
+    free(cell), free(n);
+    if (bad == -2) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the connectivity check");
+    if (bad >= 0)
+        return vp_error_set(VP_ERR_ARG, "electrodes %s and %s are not connected by conducting tissue", sol->el[0].spec.name,
+                            bad == 0 ? "itself" : sol->el[bad].spec.name);
     sol->n_floating = left, sol->n_floating_parts = parts;
     if (parts)
         vp_log_warn("solve: %d body part(s) without an electrode (%zu voxels, %.1f mL) are left out of the solve", parts, left,
                     left * vp_grid_voxel_mm3(&sol->dom.grid) * 1e-3);
-done:
-    free(comp), free(has), free(cnt);
-    return st;
+    return VP_OK;
 }
 
 /* The storage index of every electrode face's cell in sol->sys (0: not stored, or no system). */

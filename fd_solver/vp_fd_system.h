@@ -147,6 +147,13 @@ VP_API void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
 VP_API vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
 /* vp_fd_system_components in storage order: comp[storage index]. */
 VP_API int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
+/* The connectivity check before a solve: whether the storage cells cell[e][0 .. n[e] - 1] of every
+ * set e < nset lie in the component of cell[0][0] (returns -1; else the first set with a cell
+ * elsewhere), and then the conducting cells (*left) and components (*parts) outside it; -2 on an
+ * error (vp_error set). The components stay kept in s for the next solve's set-up, which would
+ * otherwise label them again. */
+VP_API int vp_fd_system_connected(vp_fd_system *s, const size_t *const *cell, const size_t *n, int nset, size_t *left,
+                                  int *parts);
 
 /* Face conductance (S) between cell and its + neighbour along axis (0 where none). */
 VP_API double vp_fd_system_face(const vp_fd_system *s, int axis, size_t cell);

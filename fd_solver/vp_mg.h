@@ -111,6 +111,10 @@ struct vp_fd_system {
     vp_mg mg;
     int mg_ready;
     uint64_t mg_sig;   /* hash of the dg pattern the hierarchy was built for */
+    /* component roots of the faces as they are (vp_fd_components_roots), labelled by the
+     * connectivity check (vp_fd_system_connected) and taken by the next solve's set-up; NULL:
+     * none kept (vp_fd_system_set_faces drops them) */
+    int32_t *comp_root;
 };
 
 /* One solve's linear problem (fd_solve.c), the single definition of the equations that the
