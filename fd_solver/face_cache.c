@@ -275,12 +275,13 @@ static int plain_face(const vp_face_geom *m, int i, int j, int k, int axis)
     const size_t x = vp_grid_index(g, i, j, k), sa = stride[axis];
     const uint16_t *lab = d->labels;
     if (lab[x] != lab[x + sa]) return 0;
-    for (int q = 0; q < 4; q++) {
-        const int t = vp_fg_dir_axis(axis, q), s = vp_fg_dir_step(q);
-        if (c[t] + s < 0 || c[t] + s >= dims[t]) return 0;
-        const size_t e = s > 0 ? x + stride[t] : x - stride[t];
-        if (lab[e] != lab[e + sa] || !vp_fg_conducts(m, lab[e])) return 0;
-    }
+    /* the ring's four directions (vp_fg_dir_axis, vp_fg_dir_step) spelt out: this runs for nearly
+     * every face of the grid */
+    const int t1 = axis == 2 ? 0 : axis + 1, t2 = axis == 0 ? 2 : axis - 1;
+    if (c[t1] < 1 || c[t1] + 1 >= dims[t1] || c[t2] < 1 || c[t2] + 1 >= dims[t2]) return 0;
+    const size_t e[4] = {x - stride[t1], x + stride[t1], x - stride[t2], x + stride[t2]};
+    for (int q = 0; q < 4; q++)
+        if (lab[e[q]] != lab[e[q] + sa] || !vp_fg_conducts(m, lab[e[q]])) return 0;
     return 1;
 }
 

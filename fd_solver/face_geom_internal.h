@@ -28,8 +28,9 @@ static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const 
 
 /* Level set f at the 2 x 3 x 3 voxels P + s e_axis + u e_t1 + v e_t2 around the face from P along
  * axis (s = 0, 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), as out[s][u + 1][v + 1]:
- * read by offset from the one block that holds them all where there is one (most faces), else
- * voxel by voxel; the same values as vp_levelset_get either way. */
+ * read by offset from the one block that holds them all where there is one (half the faces),
+ * else from each of the (at most eight) blocks they straddle, each looked up once; the same
+ * values as vp_levelset_get either way. */
 static inline void vp_fg_stencil(const vp_levelset *f, const int P[3], int axis, float out[2][3][3])
 {
     const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
@@ -47,12 +48,19 @@ static inline void vp_fg_stencil(const vp_levelset *f, const int P[3], int axis,
                 for (int v = -1; v <= 1; v++) out[s][u + 1][v + 1] = b ? b[o + s * st[axis] + u * st[t1] + v * st[t2]] : c;
         return;
     }
+    const float *bp[8];
+    float bc[8];
+    unsigned got = 0; /* bit q: block q (its offset from lo's block: bit a along axis a) looked up */
     for (int s = 0; s < 2; s++)
         for (int u = -1; u <= 1; u++)
             for (int v = -1; v <= 1; v++) {
                 int a[3] = {P[0], P[1], P[2]};
                 a[axis] += s, a[t1] += u, a[t2] += v;
-                out[s][u + 1][v + 1] = vp_levelset_get(f, a[0], a[1], a[2]);
+                const int b[3] = {a[0] >> VP_LS_LOG2, a[1] >> VP_LS_LOG2, a[2] >> VP_LS_LOG2};
+                const int q = (b[0] - (lo[0] >> VP_LS_LOG2)) | (b[1] - (lo[1] >> VP_LS_LOG2)) << 1 |
+                              (b[2] - (lo[2] >> VP_LS_LOG2)) << 2;
+                if (!(got >> q & 1u)) bc[q] = 0.0f, bp[q] = vp_levelset_block(f, b[0], b[1], b[2], &bc[q]), got |= 1u << q;
+                out[s][u + 1][v + 1] = bp[q] ? bp[q][(a[0] & 7) + VP_LS_DIM * ((a[1] & 7) + VP_LS_DIM * (a[2] & 7))] : bc[q];
             }
 }
 

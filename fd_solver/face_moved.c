@@ -64,17 +64,25 @@ typedef struct {
     uint16_t tissue[8];
 } tissue_memo;
 
-static uint16_t sample_tissue(const vp_geometry *geo, uint64_t vary, const float *v, tissue_memo *memo)
+/* The memo key of sample values v: the side of each level of the varying fields; 0 in *ok
+ * where they have too many levels to key. */
+static uint64_t sample_key(const vp_geometry *geo, uint64_t vary, const float *v, int *ok)
 {
     uint64_t sig = 0;
     int bit = 0;
+    *ok = 1;
     for (uint64_t mk = vary; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
         const vp_geom_field *F = &geo->field[f];
-        if (bit + 2 * F->nlevel > 64) return vp_geometry_tissue(geo, v); /* too many to key: no memo */
+        if (bit + 2 * F->nlevel > 64) return *ok = 0;
         for (int l = 0; l < F->nlevel; l++, bit += 2)
             sig |= (uint64_t)((v[f] > F->level[l]) | (v[f] < F->level[l]) << 1) << bit;
     }
+    return sig;
+}
+
+static uint16_t memo_tissue(const vp_geometry *geo, uint64_t sig, const float *v, tissue_memo *memo)
+{
     for (int q = 0; q < memo->n; q++)
         if (memo->sig[q] == sig) return memo->tissue[q];
     const uint16_t t = vp_geometry_tissue(geo, v);
@@ -97,16 +105,14 @@ static void dual_across(const dual_cell *dc, double s1, double s2, double (*x)[2
     }
 }
 
-/* The tissue at (s0, s1, s2) of the dual cell, s0 in [0,1] along the axis from P, its across
- * values x (dual_across at s1, s2): each field linear along the axis (v holds va's values). */
-static uint16_t dual_tissue(const vp_geometry *geo, const dual_cell *dc, double s0, const double (*x)[2], float *v,
-                            tissue_memo *memo)
+/* The values at (s0, s1, s2) of the dual cell's varying fields into v, s0 in [0,1] along the
+ * axis from P, its across values x (dual_across at s1, s2): each field linear along the axis. */
+static void dual_values(const dual_cell *dc, double s0, const double (*x)[2], float *v)
 {
     for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
         int f = __builtin_ctzll(mk);
         v[f] = (float)((1 - s0) * x[f][0] + s0 * x[f][1]);
     }
-    return sample_tissue(geo, dc->vary, v, memo);
 }
 
 /* Of a face whose segment crosses a level of the fields of cross (all in dc's mask), for a
@@ -165,18 +171,28 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
         for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++)
             dual_across(dc, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5, (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5,
                         across[q1 * VP_FACE_VSAMPLES + q2]);
+    /* most samples share the last one's key: then its piece of w (-1: none) without a look-up */
+    uint64_t last = 0;
+    int last_q = -2; /* -2: no last key */
     for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
         for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
-                uint16_t ts = dual_tissue(geo, dc, (q0 + 0.5) / VP_FACE_VSAMPLES,
-                                          (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v, &memo);
-                if (!vp_fg_conducts(m, ts)) continue;
-                int q = 0;
-                while (q < nw && w[q].tissue != ts) q++;
-                if (q == nw) {
-                    if (q == VP_GEOM_MAX_PIECES) continue; /* cannot happen: a few tissues meet at a face */
-                    w[nw++] = (vp_geom_piece){ts, 0.0f};
+                dual_values(dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v);
+                int keyed, q = -1;
+                const uint64_t key = sample_key(geo, dc->vary, v, &keyed);
+                if (keyed && last_q > -2 && key == last) {
+                    q = last_q;
+                } else {
+                    const uint16_t ts = keyed ? memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v);
+                    if (vp_fg_conducts(m, ts)) {
+                        q = 0;
+                        while (q < nw && w[q].tissue != ts) q++;
+                        if (q == nw && q == VP_GEOM_MAX_PIECES) q = -1; /* cannot happen: a few tissues meet at a face */
+                        else if (q == nw) w[nw++] = (vp_geom_piece){ts, 0.0f};
+                    }
+                    if (keyed) last = key, last_q = q;
                 }
+                if (q < 0) continue;
                 w[q].len += 1.0f;
                 on++;
             }
