@@ -149,15 +149,23 @@ static vp_face_donor rec_donor(const vp_face_cache *c, const face_rec *dr, const
                            qc};
 }
 
+/* The kept cell of cell (i,j,k) into *x (1), or 0 where c keeps none. */
+static inline int kept_cell(const vp_face_cache *c, int i, int j, int k, size_t *x)
+{
+    if (j < 0 || k < 0 || j >= c->ny || k >= c->nz) return 0;
+    const size_t r = (size_t)j + (size_t)c->ny * k;
+    const long rel = (long)i - c->i0[r];
+    if (rel < 0 || (size_t)rel >= c->off[r + 1] - c->off[r]) return 0;
+    *x = c->off[r] + (size_t)rel;
+    return 1;
+}
+
 /* The record of the face from cell (i,j,k) along axis, or NULL where c keeps none (both
  * cells conducting and in the domain: a face of one tissue, F_ONE). */
 static const face_rec *rec_of(const vp_face_cache *c, int i, int j, int k, int axis)
 {
-    if (j < 0 || k < 0 || j >= c->ny || k >= c->nz) return NULL;
-    const size_t r = (size_t)j + (size_t)c->ny * k;
-    const long rel = (long)i - c->i0[r];
-    if (rel < 0 || (size_t)rel >= c->off[r + 1] - c->off[r]) return NULL;
-    const size_t x = c->off[r] + (size_t)rel;
+    size_t x;
+    if (!kept_cell(c, i, j, k, &x)) return NULL;
     const unsigned f = c->flag[x];
     if (((f >> (2 * axis)) & 3u) != F_REC) return NULL;
     return &c->rec[rec_index(c, x, f, axis)];
@@ -566,15 +574,23 @@ void vp_face_geom_use_cache(vp_face_geom *m, const vp_face_cache *c)
     for (int t = 0; t < 65536; t++)
         if (conducts(m->sigma_of_id, (uint16_t)t) != ((c->conducts[t >> 3] >> (t & 7)) & 1)) return;
     m->cache = c;
+    vp_face_geom_one_table(m);
+}
+
+int vp_face_cache_one(const vp_face_cache *c, int i, int j, int k, int axis, uint16_t *tissue)
+{
+    size_t x;
+    if (!kept_cell(c, i, j, k, &x)) return 0;
+    const unsigned kind = (c->flag[x] >> (2 * axis)) & 3u;
+    if (kind != F_ONE && kind != F_HELD) return 0;
+    *tissue = c->dom->labels[vp_grid_index(&c->dom->grid, i, j, k)];
+    return 1;
 }
 
 int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_face_comp *out)
 {
-    if (j < 0 || k < 0 || j >= c->ny || k >= c->nz) return 0;
-    const size_t r = (size_t)j + (size_t)c->ny * k;
-    const long rel = (long)i - c->i0[r];
-    if (rel < 0 || (size_t)rel >= c->off[r + 1] - c->off[r]) return 0;
-    const size_t x = c->off[r] + (size_t)rel;
+    size_t x;
+    if (!kept_cell(c, i, j, k, &x)) return 0;
     const unsigned f = c->flag[x], kind = (f >> (2 * axis)) & 3u;
     if (kind == F_NONE) return 0;
     const vp_grid *g = &c->dom->grid;

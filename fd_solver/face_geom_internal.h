@@ -27,42 +27,75 @@ static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const 
 }
 
 /* Level set f at the 2 x 3 x 3 voxels P + s e_axis + u e_t1 + v e_t2 around the face from P along
- * axis (s = 0, 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), as out[s][u + 1][v + 1]:
- * read by offset from the one block that holds them all where there is one (half the faces),
- * else from each of the (at most eight) blocks they straddle, each looked up once; the same
- * values as vp_levelset_get either way. */
+ * axis (s = 0, 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), as out[s][u + 1][v + 1]: the
+ * (at most eight) blocks they straddle looked up once each, every voxel then read by its block
+ * and offset; the same values as vp_levelset_get. */
 static inline void vp_fg_stencil(const vp_levelset *f, const int P[3], int axis, float out[2][3][3])
 {
-    const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
-    int lo[3] = {P[0], P[1], P[2]}, hi[3] = {P[0], P[1], P[2]};
-    hi[axis]++, lo[t1]--, hi[t1]++, lo[t2]--, hi[t2]++;
-    int one = 1;
-    for (int a = 0; a < 3; a++) one &= (lo[a] >> VP_LS_LOG2) == (hi[a] >> VP_LS_LOG2);
-    if (one) {
-        const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
-        const int o = (P[0] & 7) + VP_LS_DIM * ((P[1] & 7) + VP_LS_DIM * (P[2] & 7));
-        float c = 0.0f;
-        const float *b = vp_levelset_block(f, P[0] >> VP_LS_LOG2, P[1] >> VP_LS_LOG2, P[2] >> VP_LS_LOG2, &c);
-        for (int s = 0; s < 2; s++)
-            for (int u = -1; u <= 1; u++)
-                for (int v = -1; v <= 1; v++) out[s][u + 1][v + 1] = b ? b[o + s * st[axis] + u * st[t1] + v * st[t2]] : c;
-        return;
+    const int dir[3] = {axis, (axis + 1) % 3, (axis + 2) % 3}, first[3] = {0, -1, -1}, count[3] = {2, 3, 3};
+    const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
+    int b0[3], span = 0; /* the lowest voxel's block; bit a of span: the voxels reach the next block along a */
+    int qb[3][3], ob[3][3]; /* per direction d and offset m: bit of the block (along dir[d]) and offset in it */
+    for (int d = 0; d < 3; d++) {
+        const int a = dir[d], lo = P[a] + first[d];
+        b0[a] = lo >> VP_LS_LOG2;
+        for (int m = 0; m < count[d]; m++) {
+            const int x = lo + m, q = (x >> VP_LS_LOG2) - b0[a];
+            qb[d][m] = q << a, ob[d][m] = (x & (VP_LS_DIM - 1)) * st[a];
+            span |= q << a;
+        }
     }
     const float *bp[8];
     float bc[8];
-    unsigned got = 0; /* bit q: block q (its offset from lo's block: bit a along axis a) looked up */
+    for (int q = 0; q < 8; q++)
+        if ((q & span) == q) bc[q] = 0.0f, bp[q] = vp_levelset_block(f, b0[0] + (q & 1), b0[1] + (q >> 1 & 1), b0[2] + (q >> 2), &bc[q]);
     for (int s = 0; s < 2; s++)
-        for (int u = -1; u <= 1; u++)
-            for (int v = -1; v <= 1; v++) {
-                int a[3] = {P[0], P[1], P[2]};
-                a[axis] += s, a[t1] += u, a[t2] += v;
-                const int b[3] = {a[0] >> VP_LS_LOG2, a[1] >> VP_LS_LOG2, a[2] >> VP_LS_LOG2};
-                const int q = (b[0] - (lo[0] >> VP_LS_LOG2)) | (b[1] - (lo[1] >> VP_LS_LOG2)) << 1 |
-                              (b[2] - (lo[2] >> VP_LS_LOG2)) << 2;
-                if (!(got >> q & 1u)) bc[q] = 0.0f, bp[q] = vp_levelset_block(f, b[0], b[1], b[2], &bc[q]), got |= 1u << q;
-                out[s][u + 1][v + 1] = bp[q] ? bp[q][(a[0] & 7) + VP_LS_DIM * ((a[1] & 7) + VP_LS_DIM * (a[2] & 7))] : bc[q];
+        for (int u = 0; u < 3; u++)
+            for (int v = 0; v < 3; v++) {
+                const int q = qb[0][s] | qb[1][u] | qb[2][v];
+                out[s][u][v] = bp[q] ? bp[q][ob[0][s] + ob[1][u] + ob[2][v]] : bc[q];
             }
 }
+
+/* The tissues of a cell's samples already met (a dual cell's, a cut face's), by the side of each
+ * level that its varying fields lie on (the rules compare fields with their levels and nothing
+ * else, and the other fields keep one value in the cell): the rules run once per such key, not
+ * per sample. */
+typedef struct {
+    int n;
+    uint64_t sig[8];
+    uint16_t tissue[8];
+} vp_fg_memo;
+
+/* The memo key of sample values v: the side of each level of the varying fields; 0 in *ok
+ * where they have too many levels to key. */
+static inline uint64_t vp_fg_sample_key(const vp_geometry *geo, uint64_t vary, const float *v, int *ok)
+{
+    uint64_t sig = 0;
+    int bit = 0;
+    *ok = 1;
+    for (uint64_t mk = vary; mk; mk &= mk - 1) {
+        const int f = __builtin_ctzll(mk);
+        const vp_geom_field *F = &geo->field[f];
+        if (bit + 2 * F->nlevel > 64) return *ok = 0;
+        for (int l = 0; l < F->nlevel; l++, bit += 2)
+            sig |= (uint64_t)((v[f] > F->level[l]) | (v[f] < F->level[l]) << 1) << bit;
+    }
+    return sig;
+}
+
+/* The tissue of a sample with key sig and values v, from the memo where it has the key. */
+static inline uint16_t vp_fg_memo_tissue(const vp_geometry *geo, uint64_t sig, const float *v, vp_fg_memo *memo)
+{
+    for (int q = 0; q < memo->n; q++)
+        if (memo->sig[q] == sig) return memo->tissue[q];
+    const uint16_t t = vp_geometry_tissue(geo, v);
+    if (memo->n < 8) memo->sig[memo->n] = sig, memo->tissue[memo->n++] = t;
+    return t;
+}
+
+/* m->g_one for m's conductivities (a table of every tissue id: vp_face_geom_use_cache's). */
+void vp_face_geom_one_table(vp_face_geom *m);
 
 static inline int vp_fg_conducts(const vp_face_geom *m, uint16_t t) { return t != 0 && m->sigma_of_id[t] > 0; }
 

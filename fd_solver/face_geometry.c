@@ -18,6 +18,17 @@ void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain 
     for (int a = 0; a < 3; a++) m->Aoh[a] = vp_face_area_m2(g, a) / (g->spacing_mm[a] * 1e-3);
 }
 
+void vp_face_geom_one_table(vp_face_geom *m)
+{
+    vp_face_comp one;
+    one.n = 1, one.aperture = 1.0f, one.nd = one.ns = one.nl = 0;
+    for (int t = 0; t < VP_FG_ONE_TISSUES; t++)
+        for (int a = 0; a < 3; a++) {
+            one.p[0] = (vp_geom_piece){(uint16_t)t, 1.0f};
+            m->g_one[t][a] = vp_face_geom_g(m, a, &one, m->sigma_of_id);
+        }
+}
+
 /* Conducting fraction of the face from label voxel P to P + e_axis: the tissue at
  * VP_FACE_SAMPLES^2 points of its square in the plane halfway between the centres, where each
  * field of mask is the mean of its two centre planes, bilinear between the 3 x 3 voxels around
@@ -52,6 +63,7 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, mid[1][1], (size_t)geo->n_field * sizeof *v);
     if (!vary) on = vp_fg_conducts(m, vp_geometry_tissue(geo, v)) ? VP_FACE_SAMPLES * VP_FACE_SAMPLES : 0;
+    vp_fg_memo memo = {0};
     for (int q1 = 0; q1 < VP_FACE_SAMPLES && vary; q1++)
         for (int q2 = 0; q2 < VP_FACE_SAMPLES; q2++) {
             /* sample (s1, s2) in (-1/2, 1/2)^2: bilinear in the quadrant of the 3 x 3 that holds it */
@@ -64,7 +76,9 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
                 v[f] = (float)((1 - a1) * (1 - a2) * c00[f] + a1 * (1 - a2) * c10[f] + (1 - a1) * a2 * c01[f] +
                                a1 * a2 * c11[f]);
             }
-            on += vp_fg_conducts(m, vp_geometry_tissue(geo, v));
+            int keyed;
+            const uint64_t key = vp_fg_sample_key(geo, vary, v, &keyed);
+            on += vp_fg_conducts(m, keyed ? vp_fg_memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v));
         }
     /* a face between two conducting centres conducts: at least one sample's share */
     return (float)(on ? on : 1) / (VP_FACE_SAMPLES * VP_FACE_SAMPLES);
@@ -292,6 +306,9 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis)
 {
     const vp_face_geom *m = ctx;
+    uint16_t t;
+    /* a face of one tissue: its conductance from the table, without composing it */
+    if (m->cache && vp_face_cache_one(m->cache, i, j, k, axis, &t) && t < VP_FG_ONE_TISSUES) return m->g_one[t][axis];
     vp_face_comp c;
     vp_face_geom_compose(m, i, j, k, axis, &c);
     return vp_face_geom_g(m, axis, &c, m->sigma_of_id);

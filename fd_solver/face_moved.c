@@ -55,41 +55,6 @@ static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], i
     dc->vary = dual_vary(geo, dc);
 }
 
-/* The tissues of a dual cell's samples already met, by the side of each level that its varying
- * fields lie on (the rules compare fields with their levels and nothing else, and the other
- * fields keep one value in the cell): the rules run once per such signature, not per sample. */
-typedef struct {
-    int n;
-    uint64_t sig[8];
-    uint16_t tissue[8];
-} tissue_memo;
-
-/* The memo key of sample values v: the side of each level of the varying fields; 0 in *ok
- * where they have too many levels to key. */
-static uint64_t sample_key(const vp_geometry *geo, uint64_t vary, const float *v, int *ok)
-{
-    uint64_t sig = 0;
-    int bit = 0;
-    *ok = 1;
-    for (uint64_t mk = vary; mk; mk &= mk - 1) {
-        const int f = __builtin_ctzll(mk);
-        const vp_geom_field *F = &geo->field[f];
-        if (bit + 2 * F->nlevel > 64) return *ok = 0;
-        for (int l = 0; l < F->nlevel; l++, bit += 2)
-            sig |= (uint64_t)((v[f] > F->level[l]) | (v[f] < F->level[l]) << 1) << bit;
-    }
-    return sig;
-}
-
-static uint16_t memo_tissue(const vp_geometry *geo, uint64_t sig, const float *v, tissue_memo *memo)
-{
-    for (int q = 0; q < memo->n; q++)
-        if (memo->sig[q] == sig) return memo->tissue[q];
-    const uint16_t t = vp_geometry_tissue(geo, v);
-    if (memo->n < 8) memo->sig[memo->n] = sig, memo->tissue[memo->n++] = t;
-    return t;
-}
-
 /* The values across the dual cell at (s1, s2), s1, s2 in [-1/2, 1/2], of its varying fields,
  * bilinear on each side: x[f][side]. */
 static void dual_across(const dual_cell *dc, double s1, double s2, double (*x)[2])
@@ -157,7 +122,7 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, va, (size_t)geo->n_field * sizeof *v);
     int nw = 0, on = 0;
-    tissue_memo memo = {0};
+    vp_fg_memo memo = {0};
     if (!dc->vary) { /* one tissue fills the cell */
         const uint16_t ts = vp_geometry_tissue(geo, v);
         if (!vp_fg_conducts(m, ts)) return 0;
@@ -179,11 +144,11 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
                 dual_values(dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v);
                 int keyed, q = -1;
-                const uint64_t key = sample_key(geo, dc->vary, v, &keyed);
+                const uint64_t key = vp_fg_sample_key(geo, dc->vary, v, &keyed);
                 if (keyed && last_q > -2 && key == last) {
                     q = last_q;
                 } else {
-                    const uint16_t ts = keyed ? memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v);
+                    const uint16_t ts = keyed ? vp_fg_memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v);
                     if (vp_fg_conducts(m, ts)) {
                         q = 0;
                         while (q < nw && w[q].tissue != ts) q++;

@@ -34,12 +34,18 @@ extern "C" {
 
 typedef struct vp_face_cache vp_face_cache;
 
+#define VP_FG_ONE_TISSUES 128 /* tissue ids with a one-piece conductance in vp_face_geom.g_one */
+
 typedef struct {
     const vp_geometry *geo;
     const vp_domain *dom;     /* labels (pads included), owner, pad_id, grid, offset to the labels */
     const float *sigma_of_id; /* S/m per tissue id */
     double Aoh[3];            /* face area over centre distance per axis (m) */
     const vp_face_cache *cache; /* compositions made earlier, or NULL (vp_face_geom_use_cache) */
+    /* with a cache: vp_face_geom_g of a face inside one tissue t < VP_FG_ONE_TISSUES (one piece,
+     * whole, nothing moved onto it: nine faces in ten) per axis, for the conductivities as they
+     * were at vp_face_geom_use_cache (use it again after changing them) */
+    double g_one[VP_FG_ONE_TISSUES][3];
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
@@ -110,6 +116,9 @@ void vp_face_cache_free(vp_face_cache *c);
 void vp_face_geom_use_cache(vp_face_geom *m, const vp_face_cache *c);
 /* The kept composition of a face into out (1), or 0 when c does not hold that face. */
 int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_face_comp *out);
+/* 1 where c keeps the face as one piece of its cell's tissue (*tissue), as vp_face_cache_get would
+ * give it; 0 elsewhere. */
+int vp_face_cache_one(const vp_face_cache *c, int i, int j, int k, int axis, uint16_t *tissue);
 
 #ifdef __cplusplus
 }
