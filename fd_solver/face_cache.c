@@ -81,51 +81,74 @@ static inline uint32_t rec_index(const vp_face_cache *c, size_t x, unsigned f, i
     return q;
 }
 
+/* A thread's growing list of entries in chunks of CHUNK (8 MiB of pieces: vp_malloc_huge gives
+ * blocks from 4 MiB huge pages, whose first touch is a fraction of 4 KiB pages'), never moved: a doubling array copied the 1 mm head's pools at every step into fresh pages, whose
+ * first touch costs more than the copy on a virtual machine (core/vp_memory.h). Entry v lies in
+ * chunk v / CHUNK; a run of entries that would cross a chunk's end starts the next chunk instead,
+ * so that every record's pieces lie together (the gap is never read). */
+#define CHUNK_LOG2 20
+#define CHUNK ((size_t)1 << CHUNK_LOG2)
+typedef struct {
+    void **chunk;
+    size_t nchunk, cap, n; /* n: entries used, gaps included */
+} chunked;
+
+/* Room for m entries of size bytes together: their first entry's pointer (n advanced past them),
+ * or NULL without memory. */
+static void *chunked_take(chunked *a, size_t m, size_t size)
+{
+    size_t at = a->n;
+    if ((at & (CHUNK - 1)) + m > CHUNK) at = (at | (CHUNK - 1)) + 1; /* to the next chunk's start */
+    if (at + m > a->nchunk * CHUNK) {
+        if (a->nchunk == a->cap) {
+            const size_t cap = a->cap ? 2 * a->cap : 16;
+            void **q = realloc(a->chunk, cap * sizeof *q);
+            if (!q) return NULL;
+            a->chunk = q, a->cap = cap;
+        }
+        if (!(a->chunk[a->nchunk] = vp_malloc_huge(CHUNK * size))) return NULL;
+        a->nchunk++;
+    }
+    a->n = at + m;
+    return (char *)a->chunk[at >> CHUNK_LOG2] + (at & (CHUNK - 1)) * size;
+}
+
+static inline void *chunked_at(const chunked *a, size_t v, size_t size)
+{
+    return (char *)a->chunk[v >> CHUNK_LOG2] + (v & (CHUNK - 1)) * size;
+}
+
+static void chunked_free(chunked *a)
+{
+    for (size_t q = 0; q < a->nchunk; q++) free(a->chunk[q]);
+    free(a->chunk);
+    memset(a, 0, sizeof *a);
+}
+
 typedef struct { /* one thread's records while building */
-    face_rec *rec;
-    size_t nrec, caprec;
-    vp_geom_piece *piece, *w;
-    size_t npiece, cappiece, nw, capw;
+    chunked rec, piece, w; /* face_rec, vp_geom_piece, vp_geom_piece */
     uint64_t *side;  /* build_row's side signatures of 3 rows (row_side) */
     int fail;
 } pool;
-
-/* Room for n more entries of a growing array (cap doubling from cap0). A new block with huge-page
- * advice rather than a realloc: the pools reach tens of MB, and on a virtual machine the first
- * touch of each 4 KiB page of a fresh block costs more than the copy (core/vp_memory.h). */
-static int grow(void **a, size_t *cap, size_t used, size_t n, size_t size, size_t cap0)
-{
-    if (used + n <= *cap) return 0;
-    size_t c = *cap ? 2 * *cap : cap0;
-    while (c < used + n) c *= 2;
-    void *q = vp_malloc_huge(c * size);
-    if (!q) return -1;
-    if (used) memcpy(q, *a, used * size);
-    free(*a);
-    *a = q, *cap = c;
-    return 0;
-}
 
 /* A record of composition c (its lin, when it has one) and donor geometry dg (or NULL). */
 static int pool_add(pool *p, const vp_face_comp *c, const vp_fg_donor *dg, uint8_t code)
 {
     const int nw = dg ? dg->nw : c->nl, nkey = dg ? DONOR_KEYS : 0;
     const vp_geom_piece *w = dg ? dg->w : c->lin;
-    if (grow((void **)&p->rec, &p->caprec, p->nrec, 1, sizeof *p->rec, 4096) ||
-        grow((void **)&p->piece, &p->cappiece, p->npiece, (size_t)c->n, sizeof *p->piece, 16384) ||
-        grow((void **)&p->w, &p->capw, p->nw, (size_t)(nw + nkey), sizeof *p->w, 4096))
-        return -1;
     const int ap = (int)(c->aperture * AP_DEN + 0.5f);
     if (rec_aperture(&(face_rec){.ap = (uint8_t)ap}) != c->aperture || ap < 1 || ap > AP_DEN) return -1; /* cannot happen */
-    p->rec[p->nrec++] = (face_rec){(uint32_t)p->npiece, (uint32_t)p->nw, dg ? dg->coef : 0.0f, (uint8_t)c->n, (uint8_t)nw,
-                                   code, (uint8_t)ap};
-    memcpy(p->piece + p->npiece, c->p, (size_t)c->n * sizeof *c->p);
-    p->npiece += (size_t)c->n;
-    if (nw) memcpy(p->w + p->nw, w, (size_t)nw * sizeof *w); /* p->w stays NULL until one has a list */
-    p->nw += (size_t)nw;
+    face_rec *r = chunked_take(&p->rec, 1, sizeof *r);
+    vp_geom_piece *pp = chunked_take(&p->piece, (size_t)c->n, sizeof *pp);
+    vp_geom_piece *pw = nw + nkey ? chunked_take(&p->w, (size_t)(nw + nkey), sizeof *pw) : NULL;
+    if (!r || !pp || (nw + nkey && !pw)) return -1;
+    const size_t p0 = p->piece.n - (size_t)c->n, w0 = nw + nkey ? p->w.n - (size_t)(nw + nkey) : p->w.n;
+    *r = (face_rec){(uint32_t)p0, (uint32_t)w0, dg ? dg->coef : 0.0f, (uint8_t)c->n, (uint8_t)nw, code, (uint8_t)ap};
+    memcpy(pp, c->p, (size_t)c->n * sizeof *c->p);
+    if (nw) memcpy(pw, w, (size_t)nw * sizeof *w);
     if (nkey) { /* a donor's keys after its fractions: beyond[0], (beyond[1]); next[0], (next[1]) */
-        p->w[p->nw++] = (vp_geom_piece){dg->beyond[0], (float)dg->beyond[1]};
-        p->w[p->nw++] = (vp_geom_piece){dg->next[0], (float)dg->next[1]};
+        pw[nw] = (vp_geom_piece){dg->beyond[0], (float)dg->beyond[1]};
+        pw[nw + 1] = (vp_geom_piece){dg->next[0], (float)dg->next[1]};
     }
     return 0;
 }
@@ -307,7 +330,7 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
     vp_fg_vals buf[2], vq;
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
     cur->have = 0;
-    const size_t first = p->nrec;
+    const size_t first = p->rec.n;
     /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
     const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
     uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
@@ -357,7 +380,7 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
         vp_fg_vals *sw = cur;
         cur = nxt, nxt = sw;
     }
-    rloc[r] = (uint32_t)first, rcnt[r] = (uint32_t)(p->nrec - first); /* the pool's records of the row */
+    rloc[r] = (uint32_t)first, rcnt[r] = (uint32_t)(p->rec.n - first); /* the pool's records of the row */
 }
 
 /* Pass 2 over row r: each candidate direction of a receiving face becomes 1 + the qc under
@@ -435,14 +458,27 @@ static size_t drop_held(vp_face_cache *c, size_t ncell)
     return w;
 }
 
-/* memcpy of n bytes in 2 MB chunks on the threads: dst is fresh (the 1 mm head's pieces are
- * over 100 MB), and its pages' first touch, most of a copy's cost, is then shared */
-static void copy_threaded(void *dst, const void *src, size_t n)
+/* The threads' pieces and donor lists into the cache's arrays (thread t's from rbase[2t] and
+ * rbase[2t + 1]), chunk by chunk on the threads: the arrays are fresh (the 1 mm head's pieces
+ * are over 100 MB), and their pages' first touch, most of a copy's cost, is then shared. Each
+ * chunk freed once copied. */
+static void copy_chunks(pool *pl, int nth, const size_t *rbase, vp_geom_piece *piece, vp_geom_piece *wpool)
 {
-    const size_t chunk = (size_t)2 << 20, nchunk = (n + chunk - 1) / chunk;
+    size_t njob = 0;
+    for (int t = 0; t < nth; t++) njob += pl[t].piece.nchunk + pl[t].w.nchunk;
 #pragma omp parallel for schedule(dynamic, 1)
-    for (size_t q = 0; q < nchunk; q++)
-        memcpy((char *)dst + q * chunk, (const char *)src + q * chunk, q + 1 < nchunk ? chunk : n - q * chunk);
+    for (size_t q = 0; q < njob; q++) {
+        size_t x = q;
+        int t = 0, wl = 0;
+        while (x >= pl[t].piece.nchunk + pl[t].w.nchunk) x -= pl[t].piece.nchunk + pl[t].w.nchunk, t++;
+        if (x >= pl[t].piece.nchunk) x -= pl[t].piece.nchunk, wl = 1;
+        chunked *a = wl ? &pl[t].w : &pl[t].piece;
+        vp_geom_piece *dst = (wl ? wpool + rbase[2 * t + 1] : piece + rbase[2 * t]) + x * CHUNK;
+        const size_t m = x + 1 < a->nchunk ? CHUNK : a->n - x * CHUNK;
+        memcpy(dst, a->chunk[x], m * sizeof *dst);
+        free(a->chunk[x]);
+        a->chunk[x] = NULL;
+    }
 }
 
 vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
@@ -503,7 +539,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     if (!st && !rbase) st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     for (int t = 0; !st && t < nth; t++) {
         rbase[2 * t] = npiece, rbase[2 * t + 1] = nw;
-        npiece += pl[t].npiece, nw += pl[t].nw;
+        npiece += pl[t].piece.n, nw += pl[t].w.n;
     }
     /* the records in the cells' order: row after row, each row's from its thread's pool */
     rglob[0] = 0;
@@ -521,10 +557,9 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
 #pragma omp parallel for schedule(dynamic, 64)
         for (size_t r = 0; r < nrow; r++) {
             const int t = row_t[r];
-            const face_rec *src = pl[t].rec + rloc[r];
             face_rec *dst = c->rec + rglob[r];
             for (uint32_t q = 0; q < rcnt[r]; q++) {
-                face_rec x = src[q];
+                face_rec x = *(const face_rec *)chunked_at(&pl[t].rec, rloc[r] + (size_t)q, sizeof x);
                 x.p0 += (uint32_t)rbase[2 * t], x.w0 += (uint32_t)rbase[2 * t + 1];
                 dst[q] = x;
             }
@@ -536,12 +571,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
             }
         }
         if (ncell % GROUP == 0) c->gidx[ncell / GROUP] = (uint32_t)nrec;
-        for (int t = 0; t < nth; t++) {
-            free(pl[t].rec), pl[t].rec = NULL; /* before the pieces' copies: less memory at once */
-            if (pl[t].npiece) copy_threaded(c->piece + rbase[2 * t], pl[t].piece, pl[t].npiece * sizeof *c->piece);
-            if (pl[t].nw) copy_threaded(c->wpool + rbase[2 * t + 1], pl[t].w, pl[t].nw * sizeof *c->wpool);
-            free(pl[t].piece), free(pl[t].w), pl[t].piece = pl[t].w = NULL;
-        }
+        for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec); /* before the pieces' copies: less memory at once */
+        copy_chunks(pl, nth, rbase, c->piece, c->wpool);
 #pragma omp parallel for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) resolve_row(c, r, (uint32_t)rglob[r]);
 #pragma omp parallel for schedule(dynamic, 16)
@@ -551,7 +582,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) free(pl[t].rec), free(pl[t].piece), free(pl[t].w), free(pl[t].side);
+    for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side);
     free(pl), free(row_t), free(sb.alloc), free(sb.cside);
     if (st) {
         vp_face_cache_free(c);
