@@ -30,6 +30,31 @@ static size_t full_to_store(const vp_fd_system *s, size_t cell, int ijk[3])
     return vp_mg_level_index(&s->fine, i - s->lo[0], j - s->lo[1], k - s->lo[2]);
 }
 
+/* The rows that hold the + neighbours of row r's cells along each axis (r itself, r + 1, r + n1),
+ * for the neighbours' storage indices without a look-up per cell (vp_mg_level_index's values). */
+typedef struct {
+    size_t off[3];
+    long a[3], len[3];
+} row_nb;
+
+static void row_nb_init(const vp_mg_level *L, size_t r, row_nb *q)
+{
+    const size_t m1 = (size_t)L->n[1], j = r % m1, k = r / m1;
+    const size_t rn[3] = {r, j + 1 < m1 ? r + 1 : SIZE_MAX, k + 1 < (size_t)L->n[2] ? r + m1 : SIZE_MAX};
+    for (int d = 0; d < 3; d++) {
+        q->off[d] = rn[d] == SIZE_MAX ? 0 : L->off[rn[d]];
+        q->a[d] = rn[d] == SIZE_MAX ? 0 : L->a[rn[d]];
+        q->len[d] = rn[d] == SIZE_MAX ? 0 : (long)(L->off[rn[d] + 1] - L->off[rn[d]]);
+    }
+}
+
+/* The storage index of the + neighbour along d of the row's cell at i (0: none stored). */
+static inline size_t row_nb_index(const row_nb *q, int d, int i)
+{
+    const long x = (long)i + (d == 0) - q->a[d];
+    return x >= 0 && x < q->len[d] ? q->off[d] + (size_t)x : 0;
+}
+
 /* Conductance of a face of area A between centres h apart, interface at fraction f from cell 1:
  * the series resistance h (f/s1 + (1-f)/s2) / A; f = 1/2 gives the harmonic mean. */
 static inline double face_g(double A_over_h, double s1, double s2, double f, double ap)
@@ -111,6 +136,8 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
             if (sub && r % ROWS_PER_CHUNK == 0) chunk_t[r / ROWS_PER_CHUNK] = me, chunk_at[r / ROWS_PER_CHUNK] = my->n;
             int j = (int)(r % m1), k = (int)(r / m1);
             size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
+            row_nb rq;
+            row_nb_init(L, r, &rq);
             for (size_t t = 0; t < len; t++) {
                 size_t c = L->off[r] + t;
                 double s1 = s->sigma[c];
@@ -119,9 +146,7 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                 int near_air = -1; /* not known yet */
                 vp_sv_cache cache = {0};
                 for (int d = 0; d < 3; d++) {
-                    int nb[3] = {ijk[0], ijk[1], ijk[2]};
-                    nb[d]++;
-                    size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
+                    const size_t cn = row_nb_index(&rq, d, ijk[0]);
                     if (!cn) continue;
                     double s2 = s->sigma[cn];
                     float f = 0.5f, ap = 1.0f;
@@ -349,14 +374,14 @@ vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *c
     for (size_t r = 0; r < mrow; r++) {
         size_t len = L->off[r + 1] - L->off[r];
         int j = (int)(r % m1), k = (int)(r / m1);
+        row_nb rq;
+        row_nb_init(L, r, &rq);
         for (size_t t = 0; t < len; t++) {
             size_t c = L->off[r] + t;
             if (!(s->sigma[c] > 0)) continue;
             int ijk[3] = {L->a[r] + (int)t, j, k};
             for (int d = 0; d < 3; d++) {
-                int nb[3] = {ijk[0], ijk[1], ijk[2]};
-                nb[d]++;
-                size_t cn = vp_mg_level_index(L, nb[0], nb[1], nb[2]);
+                const size_t cn = row_nb_index(&rq, d, ijk[0]);
                 if (!cn || !(s->sigma[cn] > 0)) continue;
                 L->g[d][c] = (float)face_g(ctx, s->lo[0] + ijk[0], s->lo[1] + j, s->lo[2] + k, d);
             }
