@@ -67,19 +67,38 @@ typedef struct {
     uint16_t tissue[8];
 } vp_fg_memo;
 
-/* The memo key of sample values v: the side of each level of the varying fields; 0 in *ok
- * where they have too many levels to key. */
-static inline uint64_t vp_fg_sample_key(const vp_geometry *geo, uint64_t vary, const float *v, int *ok)
+/* The (field, level) pairs of a cell's varying fields in field order, then level order: bits
+ * 2q, 2q + 1 of a sample's memo key say whether its value of pair q's field lies above, below
+ * its level (neither: on it). n = -1 where they are more than a key holds. */
+typedef struct {
+    int n;
+    int field[32];
+    float level[32];
+} vp_fg_keys;
+
+static inline void vp_fg_keys_make(const vp_geometry *geo, uint64_t vary, vp_fg_keys *k)
 {
-    uint64_t sig = 0;
-    int bit = 0;
-    *ok = 1;
+    k->n = 0;
     for (uint64_t mk = vary; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
         const vp_geom_field *F = &geo->field[f];
-        if (bit + 2 * F->nlevel > 64) return *ok = 0;
-        for (int l = 0; l < F->nlevel; l++, bit += 2)
-            sig |= (uint64_t)((v[f] > F->level[l]) | (v[f] < F->level[l]) << 1) << bit;
+        for (int l = 0; l < F->nlevel; l++) {
+            if (k->n == 32) {
+                k->n = -1;
+                return;
+            }
+            k->field[k->n] = f, k->level[k->n++] = F->level[l];
+        }
+    }
+}
+
+/* The memo key of sample values v (k->n >= 0). */
+static inline uint64_t vp_fg_sample_key(const vp_fg_keys *k, const float *v)
+{
+    uint64_t sig = 0;
+    for (int q = 0; q < k->n; q++) {
+        const float x = v[k->field[q]], L = k->level[q];
+        sig |= (uint64_t)((x > L) | (x < L) << 1) << (2 * q);
     }
     return sig;
 }

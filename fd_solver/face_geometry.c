@@ -64,6 +64,8 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
     memcpy(v, mid[1][1], (size_t)geo->n_field * sizeof *v);
     if (!vary) on = vp_fg_conducts(m, vp_geometry_tissue(geo, v)) ? VP_FACE_SAMPLES * VP_FACE_SAMPLES : 0;
     vp_fg_memo memo = {0};
+    vp_fg_keys keys;
+    vp_fg_keys_make(geo, vary, &keys);
     for (int q1 = 0; q1 < VP_FACE_SAMPLES && vary; q1++)
         for (int q2 = 0; q2 < VP_FACE_SAMPLES; q2++) {
             /* sample (s1, s2) in (-1/2, 1/2)^2: bilinear in the quadrant of the 3 x 3 that holds it */
@@ -76,9 +78,8 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
                 v[f] = (float)((1 - a1) * (1 - a2) * c00[f] + a1 * (1 - a2) * c10[f] + (1 - a1) * a2 * c01[f] +
                                a1 * a2 * c11[f]);
             }
-            int keyed;
-            const uint64_t key = vp_fg_sample_key(geo, vary, v, &keyed);
-            on += vp_fg_conducts(m, keyed ? vp_fg_memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v));
+            on += vp_fg_conducts(m, keys.n >= 0 ? vp_fg_memo_tissue(geo, vp_fg_sample_key(&keys, v), v, &memo)
+                                                : vp_geometry_tissue(geo, v));
         }
     /* a face between two conducting centres conducts: at least one sample's share */
     return (float)(on ? on : 1) / (VP_FACE_SAMPLES * VP_FACE_SAMPLES);

@@ -139,12 +139,15 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     /* most samples share the last one's key: then its piece of w (-1: none) without a look-up */
     uint64_t last = 0;
     int last_q = -2; /* -2: no last key */
+    vp_fg_keys keys;
+    vp_fg_keys_make(geo, dc->vary, &keys);
+    const int keyed = keys.n >= 0;
     for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
         for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
             for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
                 dual_values(dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v);
-                int keyed, q = -1;
-                const uint64_t key = vp_fg_sample_key(geo, dc->vary, v, &keyed);
+                int q = -1;
+                const uint64_t key = keyed ? vp_fg_sample_key(&keys, v) : 0;
                 if (keyed && last_q > -2 && key == last) {
                     q = last_q;
                 } else {
