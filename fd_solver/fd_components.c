@@ -11,10 +11,6 @@
 vp_status vp_fd_components_roots(const vp_fd_system *s, int32_t **root_out);
 vp_status vp_fd_components_take(vp_fd_system *s, int32_t **root_out);
 
-/* cells per block of the passes over all cells (dynamic scheduling: a thread slowed by another
- * process takes fewer) */
-#define CELL_BLOCK 65536
-
 /* The unions across the faces from row r to row r + 1 (d = 0, along y) or r + n1 (d = 1, z). */
 static void link_rows(const vp_mg_level *L, int32_t *p, size_t r, int d)
 {
@@ -59,7 +55,7 @@ static void roots_fill(const vp_fd_system *s, int32_t *p)
         for (size_t k = w - 1; k < n2 - 1; k += 2 * w)
             for (size_t j = 0; j < n1; j++) link_rows(L, p, j + n1 * k, 1);
     }
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
     for (size_t c = 0; c < L->ncell + 2; c++) {
         int32_t x = (int32_t)c;
         while (p[x] != x) x = p[x];
@@ -67,7 +63,7 @@ static void roots_fill(const vp_fd_system *s, int32_t *p)
     }
     p[0] = -1;
     p[L->ncell + 1] = -1;
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
     for (size_t c = 1; c <= L->ncell; c++)
         if (!(s->sigma[c] > 0)) p[c] = -1;
 }
@@ -107,7 +103,7 @@ int vp_fd_system_connected(vp_fd_system *s, const size_t *const *cell, const siz
             if (root[cell[e][i]] != r0) return e;
     /* r0 < 0 (a set on no conducting cell): every component lies outside */
     size_t out = 0, roots = 0;
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK) reduction(+ : out, roots)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK) reduction(+ : out, roots)
     for (size_t c = 1; c <= s->fine.ncell; c++)
         if (root[c] >= 0 && root[c] != r0) out++, roots += (size_t)root[c] == c;
     *left = out, *parts = (int)roots;

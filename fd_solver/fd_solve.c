@@ -16,10 +16,6 @@
 
 vp_status vp_fd_components_take(vp_fd_system *s, int32_t **root_out);
 
-/* cells per block of the passes over all cells (dynamic scheduling: a thread slowed by another
- * process takes fewer) */
-#define CELL_BLOCK 65536
-
 double vp_fd_cpu_now(void)
 {
     struct timespec t;
@@ -27,16 +23,16 @@ double vp_fd_cpu_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* FNV-1a of every block of CELL_BLOCK floats on the threads, the blocks' hashes then hashed in
+/* FNV-1a of every block of VP_MG_CHUNK floats on the threads, the blocks' hashes then hashed in
  * order: the same value for any number of threads. */
 static uint64_t hash_floats(const float *v, size_t n)
 {
-    const size_t nb = (n + CELL_BLOCK - 1) / CELL_BLOCK;
+    const size_t nb = (n + VP_MG_CHUNK - 1) / VP_MG_CHUNK;
     uint64_t *hb = malloc((nb ? nb : 1) * sizeof *hb), h = 1469598103934665603ull;
 #pragma omp parallel for schedule(dynamic, 1) if (hb)
     for (size_t q = 0; q < nb; q++) {
         uint64_t x = 1469598103934665603ull;
-        for (size_t i = q * CELL_BLOCK; i < n && i < (q + 1) * CELL_BLOCK; i++) {
+        for (size_t i = q * VP_MG_CHUNK; i < n && i < (q + 1) * VP_MG_CHUNK; i++) {
             uint32_t u;
             memcpy(&u, &v[i], 4);
             x = (x ^ u) * 1099511628211ull;
@@ -201,27 +197,27 @@ static vp_status own_roots(const vp_fd_system *s, const uint8_t *own, int32_t **
  * the other cells and decoded. */
 static vp_status number_components(size_t n, int32_t *root, size_t *ncomp)
 {
-    const size_t nb = (n + 2 + CELL_BLOCK - 1) / CELL_BLOCK;
+    const size_t nb = (n + 2 + VP_MG_CHUNK - 1) / VP_MG_CHUNK;
     size_t *first = malloc((nb + 1) * sizeof *first);
     if (!first) return vp_error_set(VP_ERR_MEM, "solver: out of memory numbering components");
     first[0] = 0;
 #pragma omp parallel for schedule(dynamic, 1)
     for (size_t q = 0; q < nb; q++) {
         size_t m = 0;
-        for (size_t c = q * CELL_BLOCK; c < n + 2 && c < (q + 1) * CELL_BLOCK; c++) m += root[c] == (int32_t)c;
+        for (size_t c = q * VP_MG_CHUNK; c < n + 2 && c < (q + 1) * VP_MG_CHUNK; c++) m += root[c] == (int32_t)c;
         first[q + 1] = m;
     }
     for (size_t q = 0; q < nb; q++) first[q + 1] += first[q];
 #pragma omp parallel for schedule(dynamic, 1)
     for (size_t q = 0; q < nb; q++) {
         size_t m = first[q];
-        for (size_t c = q * CELL_BLOCK; c < n + 2 && c < (q + 1) * CELL_BLOCK; c++)
+        for (size_t c = q * VP_MG_CHUNK; c < n + 2 && c < (q + 1) * VP_MG_CHUNK; c++)
             if (root[c] == (int32_t)c) root[c] = -2 - (int32_t)m++;
     }
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
     for (size_t c = 0; c < n + 2; c++)
         if (root[c] >= 0) root[c] = root[root[c]];
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
     for (size_t c = 0; c < n + 2; c++)
         if (root[c] <= -2) root[c] = -2 - root[c];
     *ncomp = first[nb];
@@ -240,7 +236,7 @@ static vp_status count_components(size_t n, const int32_t *comp, vp_fd_comp *ci,
 #pragma omp parallel num_threads(nt)
     {
         size_t *my = cnt + (size_t)omp_get_thread_num() * ncomp;
-#pragma omp for schedule(dynamic, CELL_BLOCK)
+#pragma omp for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 1; c <= n; c++)
             if (comp[c] >= 0) my[comp[c]]++;
     }
@@ -332,7 +328,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
     size_t nact = 0;
     if (s) {
         /* the diagonal's Dirichlet part; -1 marks cells outside the solve */
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 1; c <= n; c++) {
             const vp_fd_comp *q = root[c] >= 0 ? &gci[root[c]] : NULL;
             L->dg[c] = (q && (q->has_dir || q->has_cur)) ? 0.0f : -1.0f;
@@ -344,7 +340,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
             size_t c = s->d_cell[q];
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)
         for (size_t c = 1; c <= n; c++) nact += L->dg[c] >= 0;
@@ -365,7 +361,7 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
     double *bmean = part_count + n_neumann + 1;
     if (n_neumann) {
         for (int q = 0; q < n_neumann; q++) bmean[q] = red[1 + q] / part_count[q];
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 1; c <= n; c++)
             if (root[c] >= 0) b[c] -= bmean[root[c]];
     } else {
@@ -408,7 +404,7 @@ void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double 
             for (size_t c = 1; psum && c <= n; c++)
                 if (P->part[c] >= 0) psum[P->part[c]] += x[c];
             if (P->dist) P->dist->sum(P->dist->ctx, psum ? psum : &dummy, psum ? (size_t)P->n_neumann : 1);
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
             for (size_t c = 1; c <= n; c++)
                 if (psum && P->part[c] >= 0) x[c] -= psum[P->part[c]] / P->part_count[P->part[c]];
         }
@@ -416,7 +412,7 @@ void vp_fd_problem_output(const vp_fd_system *s, const vp_fd_problem *P, double 
     }
     if (!s) return;
     const vp_mg_level *L = &s->fine;
-#pragma omp parallel for schedule(dynamic, CELL_BLOCK)
+#pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
     for (size_t c = 0; c < n + 2; c++) xout[c] = c && c <= n && L->dg[c] >= 0 ? x[c] : NAN;
 }
 
