@@ -184,7 +184,9 @@ static vp_status share_electrode(vp_solution *sol, int e, int root)
         p->outer = s.outer_is_contact ? p->contact : malloc((p->n_outer + 1) * sizeof *p->outer);
         es->outer_id = malloc((p->n_outer + 1) * sizeof *es->outer_id);
     }
-    if ((st = all_alloc(p->pad && p->contact && p->outer && es->outer_id, "the pads"))) return st;
+    /* rank 0's arrays are the pad code's: an empty one may be NULL (no pad cells at
+     * --pad-thickness 0) */
+    if ((st = all_alloc(root || (p->pad && p->contact && p->outer && es->outer_id), "the pads"))) return st;
     if ((st = vp_petsc_bcast(p->pad, p->n_pad * sizeof *p->pad)) ||
         (st = vp_petsc_bcast(p->contact, p->n_contact * sizeof *p->contact)) ||
         (!s.outer_is_contact && (st = vp_petsc_bcast(p->outer, p->n_outer * sizeof *p->outer))))
