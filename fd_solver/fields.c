@@ -14,6 +14,7 @@
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
  * face is split between its tissues in the same proportions (power_W = S P). */
+#include "solve_electrodes.h"
 #include "solve_part.h"
 #include "vp_face_geom.h"
 #include "vp_metrics_box.h"
@@ -59,8 +60,7 @@ static double bc_out(const vp_solution *sol, int e, size_t i, double atot)
     const vp_grid *g = &sol->dom.grid;
     double A = vp_face_area_m2(g, f->axis);
     if (sol->bc == VP_BC_CURRENT) return -sol->el[e].spec.current_A * A / atot;
-    double gs = 2.0 * sol->sigma_of_id[sol->el[e].outer_id[i]] * A / (g->spacing_mm[f->axis] * 1e-3);
-    return gs * (sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V);
+    return vp_electrode_outer_g(sol, sol->sigma_of_id, e, i) * (sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V);
 }
 
 vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **out)
@@ -320,7 +320,6 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, const
     const vp_grid *g = &sol->dom.grid;
     const float *sig = sol->sigma_of_id;
     for (int e = 0; e < sol->n_el; e++) {
-        const uint16_t *id = sol->el[e].outer_id; /* the faces' cells' tissues */
         const vp_pad *p = &sol->el[e].pad;
         double atot = 0;
         for (size_t i = 0; i < p->n_outer; i++) atot += vp_face_area_m2(g, p->outer[i].axis);
@@ -329,16 +328,21 @@ static void electrode_power(const vp_solution *sol, const int16_t *row_of, const
             const int q[3] = {(int)(f->cell % (size_t)g->nx), (int)(f->cell / (size_t)g->nx % (size_t)g->ny),
                               (int)(f->cell / ((size_t)g->nx * g->ny))};
             if (q[0] < lo[0] || q[1] < lo[1] || q[2] < lo[2] || q[0] >= hi[0] || q[1] >= hi[1] || q[2] >= hi[2]) continue;
-            double A = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3, pw;
+            const double A = vp_face_area_m2(g, f->axis), gs = vp_electrode_outer_g(sol, sig, e, i);
+            double pw;
             if (sol->bc == VP_BC_VOLTAGE) {
                 double d = sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V;
-                pw = 2.0 * sig[id[i]] * A / h * d * d;
+                pw = gs * d * d;
             } else {
                 double I = sol->el[e].spec.current_A * A / atot;
-                pw = I * I * h / (2 * sig[id[i]] * A);
+                pw = I * I / gs;
             }
             *P += pw;
-            acc[row_of[id[i]]] += pw;
+            /* the half cell's tissues in series: each takes the power of its resistance */
+            uint16_t t[VP_GEOM_MAX_PIECES];
+            double share[VP_GEOM_MAX_PIECES];
+            const int nt = vp_electrode_outer_shares(sol, sig, e, i, t, share);
+            for (int q = 0; q < nt; q++) acc[row_of[t[q]]] += pw * share[q];
         }
     }
 }

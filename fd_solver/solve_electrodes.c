@@ -1,14 +1,97 @@
 /* The electrodes' boundary terms and read-outs (solve_electrodes.h). */
 #include "solve_electrodes.h"
 
+#include <math.h>
 #include <stdlib.h>
 
 #include "vp_petsc.h"
 
-/* Conductance (S) of the half cell between a cell centre and its face along axis. */
-double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, uint16_t id, const vp_bc_face *f)
+/* sum_p len_p / sigma_p of a half cell's pieces (INFINITY where one does not conduct) */
+static double half_r(const vp_half_cell *hc, const float *sigma_of_id)
 {
-    return 2.0 * sigma_of_id[id] * vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
+    double r = 0;
+    for (int q = 0; q < hc->n; q++) {
+        const float s = sigma_of_id[hc->p[q].tissue];
+        if (!(s > 0)) return INFINITY;
+        r += hc->p[q].len / s;
+    }
+    return r;
+}
+
+double vp_electrode_outer_g(const vp_solution *sol, const float *sigma_of_id, int e, size_t i)
+{
+    const vp_grid *g = &sol->dom.grid;
+    const vp_bc_face *f = &sol->el[e].pad.outer[i];
+    const double Aoh = vp_face_area_m2(g, f->axis) / (g->spacing_mm[f->axis] * 1e-3);
+    const vp_half_cell *hc = sol->el[e].outer_half ? &sol->el[e].outer_half[i] : NULL;
+    if (!hc || hc->n == 0) return 2.0 * sigma_of_id[sol->el[e].outer_id[i]] * Aoh;
+    const double r = half_r(hc, sigma_of_id);
+    return isfinite(r) && r > 0 ? Aoh / r : 0;
+}
+
+int vp_electrode_outer_shares(const vp_solution *sol, const float *sigma_of_id, int e, size_t i, uint16_t *tissue,
+                              double *share)
+{
+    const vp_half_cell *hc = sol->el[e].outer_half ? &sol->el[e].outer_half[i] : NULL;
+    const double r = hc && hc->n ? half_r(hc, sigma_of_id) : 0;
+    if (!(isfinite(r) && r > 0)) {
+        tissue[0] = sol->el[e].outer_id[i], share[0] = 1;
+        return 1;
+    }
+    int nt = 0;
+    for (int q = 0; q < hc->n; q++) {
+        int s = 0;
+        while (s < nt && tissue[s] != hc->p[q].tissue) s++;
+        if (s == nt) tissue[nt] = hc->p[q].tissue, share[nt++] = 0;
+        share[s] += hc->p[q].len / sigma_of_id[hc->p[q].tissue] / r;
+    }
+    return nt;
+}
+
+/* The pieces outward from cell P (geometry voxel) to its neighbour Q up to the first one outside
+ * the body (the true surface, where the electrode is); where the geometry puts body all the way
+ * to Q's centre (the domain's labels call Q air), the half cell up to the face. 0: no body piece
+ * (the cell's tissue over half a cell, as without a geometry). */
+static int half_pieces(const vp_geometry *geo, const int P[3], const int Q[3], vp_half_cell *hc)
+{
+    float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
+    vp_geom_piece pc[VP_GEOM_MAX_PIECES];
+    vp_geometry_values(geo, P[0], P[1], P[2], va);
+    vp_geometry_values(geo, Q[0], Q[1], Q[2], vb);
+    const int np = vp_geometry_compose(geo, va, vb, pc);
+    int n = 0, out = 0;
+    for (int q = 0; q < np && !out; q++)
+        if (!(out = pc[q].tissue == 0)) hc->p[n++] = pc[q];
+    if (!out) { /* body through Q's centre: its first half only */
+        double at = 0;
+        int m = 0;
+        while (m < n && at + hc->p[m].len < 0.5) at += hc->p[m++].len;
+        if (m < n) hc->p[m].len = (float)(0.5 - at), n = m + 1;
+    }
+    return hc->n = (uint8_t)n;
+}
+
+vp_status vp_electrode_outer_geometry(vp_solution *sol, int e, const vp_domain *d, const int at[3], const vp_geometry *geo)
+{
+    const vp_pad *p = &sol->el[e].pad;
+    const vp_grid *g = &sol->dom.grid;
+    vp_half_cell *hc = calloc(p->n_outer + 1, sizeof *hc);
+    if (!hc) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the electrode faces");
+    for (size_t i = 0; i < p->n_outer; i++) {
+        const vp_bc_face *f = &p->outer[i];
+        int P[3] = {(int)(f->cell % (size_t)g->nx), (int)(f->cell / (size_t)g->nx % (size_t)g->ny),
+                    (int)(f->cell / ((size_t)g->nx * g->ny))};
+        for (int a = 0; a < 3; a++) P[a] -= at[a];
+        if (d->labels[vp_grid_index(&d->grid, P[0], P[1], P[2])] == d->pad_id) continue; /* a pad's face: saline */
+        for (int a = 0; a < 3; a++) P[a] += d->off[a];
+        int Q[3] = {P[0], P[1], P[2]}, in = 1;
+        Q[f->axis] += f->dir;
+        for (int a = 0; a < 3; a++) in &= P[a] >= 0 && Q[a] >= 0 && P[a] < geo->n[a] && Q[a] < geo->n[a];
+        if (in) half_pieces(geo, P, Q, &hc[i]);
+    }
+    free(sol->el[e].outer_half);
+    sol->el[e].outer_half = hc;
+    return VP_OK;
 }
 
 double vp_electrode_face_area(const vp_grid *g, const vp_pad *p)
@@ -33,7 +116,7 @@ vp_status vp_electrode_apply_bcs_box(const vp_solution *sol, vp_fd_system *sys, 
             size_t cell = p->outer[i].cell;
             double acc = 0;
             for (; i < p->n_outer && p->outer[i].cell == cell; i++)
-                acc += sol->bc == VP_BC_VOLTAGE ? vp_electrode_half_cell_g(g, sigma_of_id, sol->el[e].outer_id[i], &p->outer[i])
+                acc += sol->bc == VP_BC_VOLTAGE ? vp_electrode_outer_g(sol, sigma_of_id, e, i)
                                                 : val[e] * vp_face_area_m2(g, p->outer[i].axis) / area;
             const int q[3] = {(int)(cell % (size_t)g->nx), (int)(cell / (size_t)g->nx % (size_t)g->ny),
                               (int)(cell / ((size_t)g->nx * (size_t)g->ny))};
@@ -88,7 +171,7 @@ double vp_electrode_current(const vp_solution *sol, const float *sigma_of_id, in
     const vp_pad *p = &sol->el[e].pad;
     double I = 0;
     for (size_t i = 0; i < p->n_outer; i++)
-        I += vp_electrode_half_cell_g(&sol->dom.grid, sigma_of_id, sol->el[e].outer_id[i], &p->outer[i]) * (volts - po[i]);
+        I += vp_electrode_outer_g(sol, sigma_of_id, e, i) * (volts - po[i]);
     return I;
 }
 
@@ -105,8 +188,7 @@ double vp_electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, i
     const double J = sol->el[e].spec.current_A / a; /* A/m^2 into the body */
     for (size_t i = 0; i < p->n_outer; i++) {
         const vp_bc_face *f = &p->outer[i];
-        double fa = vp_face_area_m2(g, f->axis), h = g->spacing_mm[f->axis] * 1e-3;
-        double drop = J * h / (2 * sigma_of_id[sol->el[e].outer_id[i]]);
+        const double fa = vp_face_area_m2(g, f->axis), drop = J * fa / vp_electrode_outer_g(sol, sigma_of_id, e, i);
         s += fa * (po[i] + drop);
     }
     return s / a;

@@ -8,9 +8,20 @@
 #include "vp_fd_system.h"
 #include "vp_solve.h"
 
-/* Conductance (S) of the half cell between a cell centre (tissue id) and its face along the
- * face's axis. */
-double vp_electrode_half_cell_g(const vp_grid *g, const float *sigma_of_id, uint16_t id, const vp_bc_face *f);
+/* Conductance (S) of electrode e's outer face i for conductivities sigma_of_id: its outer half
+ * cell, between its cell's centre and the electrode: 2 sigma A / h of the cell's tissue
+ * (outer_id), or, where the geometry gave the face pieces (outer_half: the body's true surface
+ * nearer or farther than the face, another tissue between), A/h / sum_p len_p / sigma_p. */
+double vp_electrode_outer_g(const vp_solution *sol, const float *sigma_of_id, int e, size_t i);
+/* The tissues of that half cell (at most VP_GEOM_MAX_PIECES) and each one's share of its
+ * resistance (summing to 1; its power splits so); returns their count. */
+int vp_electrode_outer_shares(const vp_solution *sol, const float *sigma_of_id, int e, size_t i, uint16_t *tissue,
+                              double *share);
+/* Electrode e's outer_half from geometry geo, for the faces on body cells (a pad's faces keep
+ * the saline's half cell): d is a domain whose cell 0 is the whole domain's cell `at` (the whole
+ * domain: at = 0), its off giving geo's voxel of each of its cells. */
+vp_status vp_electrode_outer_geometry(vp_solution *sol, int e, const vp_domain *d, const int at[3],
+                                      const vp_geometry *geo);
 /* Area (m^2) of pad p's outer faces. */
 double vp_electrode_face_area(const vp_grid *g, const vp_pad *p);
 /* Boundary terms of every electrode (val[e]: volts or amps) on the system of the box lo .. lo +

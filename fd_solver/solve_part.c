@@ -157,7 +157,7 @@ typedef struct {
 typedef struct {
     double position_mm[3];
     vp_pad pad; /* its arrays' pointers are rank 0's: replaced on the others */
-    int outer_is_contact;
+    int outer_is_contact, has_half;
 } share_el;
 
 /* A rank's failure to allocate, known to every rank (collective). */
@@ -172,7 +172,7 @@ static vp_status share_electrode(vp_solution *sol, int e, int root)
     share_el s;
     memset(&s, 0, sizeof s);
     if (root) memcpy(s.position_mm, es->position_mm, sizeof s.position_mm), s.pad = es->pad,
-              s.outer_is_contact = es->pad.outer == es->pad.contact;
+              s.outer_is_contact = es->pad.outer == es->pad.contact, s.has_half = es->outer_half != NULL;
     vp_status st = vp_petsc_bcast(&s, sizeof s);
     if (st) return st;
     vp_pad *p = &es->pad;
@@ -183,10 +183,14 @@ static vp_status share_electrode(vp_solution *sol, int e, int root)
         p->contact = malloc((p->n_contact + 1) * sizeof *p->contact);
         p->outer = s.outer_is_contact ? p->contact : malloc((p->n_outer + 1) * sizeof *p->outer);
         es->outer_id = malloc((p->n_outer + 1) * sizeof *es->outer_id);
+        if (s.has_half) es->outer_half = malloc((p->n_outer + 1) * sizeof *es->outer_half);
     }
     /* rank 0's arrays are the pad code's: an empty one may be NULL (no pad cells at
      * --pad-thickness 0) */
-    if ((st = all_alloc(root || (p->pad && p->contact && p->outer && es->outer_id), "the pads"))) return st;
+    if ((st = all_alloc(root || (p->pad && p->contact && p->outer && es->outer_id && (!s.has_half || es->outer_half)),
+                        "the pads")))
+        return st;
+    if (s.has_half && (st = vp_petsc_bcast(es->outer_half, p->n_outer * sizeof *es->outer_half))) return st;
     if ((st = vp_petsc_bcast(p->pad, p->n_pad * sizeof *p->pad)) ||
         (st = vp_petsc_bcast(p->contact, p->n_contact * sizeof *p->contact)) ||
         (!s.outer_is_contact && (st = vp_petsc_bcast(p->outer, p->n_outer * sizeof *p->outer))))

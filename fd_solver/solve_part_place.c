@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "solve_box.h"
+#include "solve_electrodes.h"
 #include "solve_part.h"
 #include "vp_labels_scan.h"
 #include "vp_log.h"
@@ -85,6 +86,8 @@ static vp_status place_pad(vp_solution *sol, const vp_solve_config *c, int e)
                 st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
             for (size_t i = 0; !st && i < pad->n_outer; i++)
                 sol->el[e].outer_id[i] = w.labels[vp_domain_at(&w, pad->outer[i].cell)];
+            /* the faces' half cells from the box's geometry, as the whole domain's would give them */
+            if (!st && geo && c->faces == VP_FACES_SUBVOXEL) st = vp_electrode_outer_geometry(sol, e, box, plo, geo);
             if (!st)
                 vp_log_debug("solve: %s at (%.1f, %.1f, %.1f) mm: %zu contact faces (%.2f cm^2), %zu pad voxels, on a box of "
                              "%dx%dx%d cells",

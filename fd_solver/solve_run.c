@@ -459,7 +459,8 @@ void vp_solution_free(vp_solution *sol)
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
     free(sol->phi);
-    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id);
+    for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
+                                        free(sol->el[e].outer_half);
     vp_solve_part_free(sol->part);
     free(sol->el);
     free(sol->metrics.tissue), free(sol->metrics.region);
@@ -517,6 +518,9 @@ static vp_status place_electrodes(const vp_labels *v, vp_labels *take, const vp_
         if (!(sol->el[e].outer_id = malloc((p->n_outer + 1) * sizeof *sol->el[e].outer_id)))
             return vp_error_set(VP_ERR_MEM, "solve: out of memory");
         for (size_t i = 0; i < p->n_outer; i++) sol->el[e].outer_id[i] = sol->dom.labels[p->outer[i].cell];
+        const int at[3] = {0, 0, 0};
+        if (sol->geo && sol->faces == VP_FACES_SUBVOXEL && (st = vp_electrode_outer_geometry(sol, e, &sol->dom, at, sol->geo)))
+            return st;
     }
     /* the owner marks only keep pads apart while they are placed */
     free(sol->dom.owner), sol->dom.owner = NULL;

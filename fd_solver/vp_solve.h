@@ -113,6 +113,15 @@ typedef struct {
     double gm_focal50_m3, gm_focal75_m3;  /* volume with |E| >= 50% / 75% of the 99.9th percentile */
 } vp_metrics;
 
+/* The outer half cell of an electrode face on the body (no pad cells): the tissues the
+ * segment from the face's cell centre outward crosses up to the body's true surface, from the
+ * sub-voxel geometry, each with its length in cell widths along the face's axis; in series they
+ * are the half cell's resistance, as the tissue pieces of an inner face are (vp_face_geom.h). */
+typedef struct {
+    uint8_t n;                           /* pieces; 0: the cell's tissue over half a cell */
+    vp_geom_piece p[VP_GEOM_MAX_PIECES];
+} vp_half_cell;
+
 typedef struct {
     vp_electrode_spec spec;
     double position_mm[3]; /* resolved, before projection onto the skin */
@@ -120,6 +129,8 @@ typedef struct {
     size_t *outer_x;       /* storage index (vp_fd_system_index) of each outer face's cell */
     uint16_t *outer_id;    /* tissue id of each outer face's cell (pads included): the faces'
                               conductances without the domain's labels */
+    vp_half_cell *outer_half; /* per outer face, or NULL: its half cell from the geometry where
+                              the face lies on the body (vp_electrode_outer_geometry) */
     double voltage_V;      /* electrode potential (for --bc current: the face-area-weighted mean
                               of the potential on its faces, outer half cells included) */
 } vp_electrode_state;

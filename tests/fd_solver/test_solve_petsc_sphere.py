@@ -4,8 +4,10 @@ solved by `voxphantom solve --backend petsc` under mpirun with 2 ranks, and nati
 against the Legendre-series reference (tests/fd_solver/sphere_ref.h, through the sphere_ref_eval
 command) on the brain's voxels of E.nii read with nibabel: the PETSc run passes the native
 solver's acceptance, SimNIBS's RDM < 0.1 and MAG < ln 1.1, with the same RDM and MAG as the
-native run's within 1e-4. Run by ctest only when PETSc was found (argv[1]: the mpiexec program,
-argv[2]: sphere_ref_eval)."""
+native run's within 1e-4, and its V0 (the electrodes' outer half cells on the bare skin from
+the geometry of rank 0's box of the file) the native V0 within 1e-6. Run by ctest only when
+PETSc was found (argv[1]: the mpiexec program, argv[2]: sphere_ref_eval)."""
+import json
 import math
 import os
 import subprocess
@@ -88,6 +90,10 @@ rp, mp = judge("petsc2", idx, Eref)
 check(rp < 0.1, f"PETSc, 2 ranks: RDM {rp:.4f} >= 0.1")
 check(mp < math.log(1.1), f"PETSc, 2 ranks: MAG {mp:.4f} >= ln 1.1")
 check(rn < 0.1 and mn < math.log(1.1), f"native: RDM {rn:.4f}, MAG {mn:.4f} outside the acceptance")
+# the electrodes on the bare skin: the same outer half cells on rank 0 (from its box of the
+# file) as natively, so the same V0
+vn, vpetsc = (json.load(open(f"{r}/results.json"))["V0_V"] for r in ("native", "petsc2"))
+check(abs(vpetsc - vn) <= 1e-6 * abs(vn), f"V0: PETSc {vpetsc} V, native {vn} V")
 # the same solution: both solve to 1e-9, so the errors agree far below their size
 check(abs(rp - rn) <= 1e-4 and abs(mp - mn) <= 1e-4,
       f"PETSc RDM {rp:.6f} MAG {mp:.6f} against the native {rn:.6f} / {mn:.6f}")
