@@ -5,6 +5,7 @@
 #include <stdlib.h>
 
 #include "vp_petsc.h"
+#include "vp_union_find.h"
 
 /* sum_p len_p / sigma_p of a half cell's pieces (INFINITY where one does not conduct) */
 static double half_r(const vp_half_cell *hc, const float *sigma_of_id)
@@ -194,3 +195,53 @@ double vp_electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, i
     return s / a;
 }
 
+
+typedef struct {
+    size_t cell;
+    int32_t at; /* its place in the pad's list */
+} pad_cell;
+
+static int pad_cell_cmp(const void *a, const void *b)
+{
+    const size_t x = ((const pad_cell *)a)->cell, y = ((const pad_cell *)b)->cell;
+    return (x > y) - (x < y);
+}
+
+int vp_electrode_pad_pieces(const vp_grid *g, const vp_pad *p, int32_t *piece, int32_t *contact_piece)
+{
+    if (p->n_pad == 0) return 0;
+    pad_cell *s = malloc(p->n_pad * sizeof *s);
+    int32_t *root = malloc(p->n_pad * sizeof *root);
+    if (!s || !root) {
+        free(s), free(root);
+        return -1;
+    }
+    for (size_t i = 0; i < p->n_pad; i++) s[i] = (pad_cell){p->pad[i], (int32_t)i}, root[i] = (int32_t)i;
+    qsort(s, p->n_pad, sizeof *s, pad_cell_cmp);
+    const size_t step[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
+    for (size_t i = 0; i < p->n_pad; i++) {
+        const size_t c = s[i].cell;
+        const int x[3] = {(int)(c % (size_t)g->nx), (int)(c / (size_t)g->nx % (size_t)g->ny), (int)(c / step[2])};
+        const int n[3] = {g->nx, g->ny, g->nz};
+        for (int a = 0; a < 3; a++) { /* the + neighbour along each axis, if a pad cell */
+            if (x[a] + 1 >= n[a]) continue;
+            const pad_cell key = {c + step[a], 0};
+            const pad_cell *nb = bsearch(&key, s, p->n_pad, sizeof *s, pad_cell_cmp);
+            if (nb) vp_uf_union(root, s[i].at, nb->at);
+        }
+    }
+    int m = 0;
+    for (size_t i = 0; i < p->n_pad; i++) { /* roots first in list order: numbered as met */
+        const int32_t r = vp_uf_find(root, (int32_t)i);
+        piece[i] = r == (int32_t)i ? m++ : piece[r];
+    }
+    /* a contact face's skin cell goes with the piece over it (m: no pad cell over it) */
+    for (size_t i = 0; i < p->n_contact; i++) {
+        const vp_bc_face *f = &p->contact[i];
+        const pad_cell key = {f->dir > 0 ? f->cell + step[f->axis] : f->cell - step[f->axis], 0};
+        const pad_cell *nb = bsearch(&key, s, p->n_pad, sizeof *s, pad_cell_cmp);
+        contact_piece[i] = nb ? piece[nb->at] : m;
+    }
+    free(s), free(root);
+    return m;
+}

@@ -39,5 +39,10 @@ vp_status vp_electrode_outer_alloc(const vp_solution *sol, double **po);
 double vp_electrode_current(const vp_solution *sol, const float *sigma_of_id, int e, double volts, const double *po);
 /* Potential (V) of current electrode e (po from vp_electrode_outer_phi). */
 double vp_electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, int e, const double *po);
+/* The pieces of pad p's cells joined through faces (a pad one cell thick on a staircase skin
+ * falls apart into pieces that touch only along edges): piece[i] of 0 .. m-1 for pad cell i,
+ * contact_piece[i] the piece over contact face i (m where no pad cell is); returns m, or -1 when
+ * out of memory. */
+int vp_electrode_pad_pieces(const vp_grid *g, const vp_pad *p, int32_t *piece, int32_t *contact_piece);
 
 #endif

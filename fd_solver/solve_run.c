@@ -209,7 +209,10 @@ static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box
  * its constant mode is deflated (vp_fd_solve_opts.defl_cell), and so is that of the skin cells
  * under it, as a set of their own (the mode's drop lies across the skin: one set of both does
  * worse than the pad alone, two sets better). Without it each pad costs CG several iterations
- * more (test_solve_deflation). Voltage pads are held by their Dirichlet faces and need nothing. */
+ * more (test_solve_deflation). A pad one cell thick on a staircase skin is several conductors
+ * that touch only along edges, each with its own mode: a set per piece and one for the skin
+ * under it (one pair of sets per pad took the 3 mm head 234 iterations, 35 now). Voltage pads
+ * are held by their Dirichlet faces. */
 static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_t **cell, int32_t **set)
 {
     size_t npad = 0, n = 0;
@@ -219,12 +222,17 @@ static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_
     *set = malloc(n * sizeof **set);
     if (!*cell || !*set) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the pads' cells");
     size_t q = 0;
+    int ns = 0;
     for (int e = 0; e < sol->n_el; e++) {
         const vp_pad *p = &sol->el[e].pad;
-        for (size_t i = 0; i < p->n_pad; i++) (*cell)[q] = p->pad[i], (*set)[q++] = 2 * e;
-        for (size_t i = 0; i < p->n_contact; i++) (*cell)[q] = p->contact[i].cell, (*set)[q++] = 2 * e + 1;
+        const int m = vp_electrode_pad_pieces(&sol->dom.grid, p, *set + q, *set + q + p->n_pad);
+        if (m < 0) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the pads' cells");
+        for (size_t i = 0; i < p->n_pad; i++) (*cell)[q] = p->pad[i], (*set)[q++] += ns;
+        for (size_t i = 0; i < p->n_contact; i++) (*cell)[q] = p->contact[i].cell, (*set)[q++] += ns + m + 1;
+        ns += 2 * m + 2;
     }
-    o->defl_cell = *cell, o->defl_set = *set, o->n_defl_cell = q, o->n_defl = 2 * sol->n_el;
+    o->defl_cell = *cell, o->defl_set = *set, o->n_defl_cell = q, o->n_defl = ns;
+    vp_log_debug("solve: deflation of the pads' %d pieces and the skin under each", ns / 2 - sol->n_el);
     return VP_OK;
 }
 

@@ -2,7 +2,8 @@
  * the 4 mm head phantom, dry skin, C3 -> Fp2 with four more pads that carry no current (a
  * leadfield's situation), the solve with the pads deflated gives the same electrode voltages as
  * the plain multigrid-CG (1e-7 relative, both to a 1e-11 residual) in at most 60% of its
- * iterations. */
+ * iterations; so does C3 -> Fp2 with the default 50 x 50 x 3 mm pads, one cell thick at 4 mm
+ * (deflated piece by piece: fd_solver/solve_run.c, deflate_pads). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,7 +15,8 @@
 
 static const char *const positions[6] = {"C3", "Fp2", "O1", "O2", "T7", "T8"};
 
-static int solve(const vp_labels *v, int no_deflation, double V[6])
+/* n_el 6: 12 mm discs at the six positions; 2: the default 50 x 50 mm pads at C3 and Fp2 */
+static int solve(const vp_labels *v, int no_deflation, int n_el, double V[6])
 {
     vp_solve_config c;
     vp_solve_config_default(&c);
@@ -22,21 +24,22 @@ static int solve(const vp_labels *v, int no_deflation, double V[6])
     c.solve.tol = 1e-11;
     c.solve.max_iter = 1000;
     c.solve.no_deflation = no_deflation;
-    c.n_el = 6;
-    c.el = calloc(6, sizeof *c.el);
-    for (int e = 0; e < 6; e++) {
+    c.n_el = n_el;
+    c.el = calloc((size_t)n_el, sizeof *c.el);
+    for (int e = 0; e < n_el; e++) {
         vp_electrode_spec_default(&c.el[e]);
         snprintf(c.el[e].name, sizeof c.el[e].name, "%s", positions[e]);
         snprintf(c.el[e].position, sizeof c.el[e].position, "%s", positions[e]);
+        c.el[e].current_A = e == 0 ? 1e-3 : e == 1 ? -1e-3 : 0;
+        if (n_el == 2) continue;
         c.el[e].pad.shape = VP_PAD_DISC;
         c.el[e].pad.size_mm[0] = c.el[e].pad.size_mm[1] = 12;
-        c.el[e].current_A = e == 0 ? 1e-3 : e == 1 ? -1e-3 : 0;
     }
     vp_solution sol;
     int it = -1;
     VP_CHECK_OK(vp_solve_run(v, &c, &sol));
     if (!vp_test_failures) {
-        for (int e = 0; e < 6; e++) V[e] = sol.el[e].voltage_V;
+        for (int e = 0; e < n_el; e++) V[e] = sol.el[e].voltage_V;
         it = sol.stats.iterations;
         vp_solution_free(&sol);
     }
@@ -50,7 +53,7 @@ int main(void)
     VP_CHECK_OK(vp_phantom_head(4.0, &v));
     if (vp_test_failures) VP_TEST_END();
     double Vd[6], Vp[6];
-    const int itd = solve(&v, 0, Vd), itp = solve(&v, 1, Vp);
+    const int itd = solve(&v, 0, 6, Vd), itp = solve(&v, 1, 6, Vp);
     fprintf(stderr, "CG iterations: %d deflated, %d plain\n", itd, itp);
     VP_CHECK(itd > 0 && itp > 0);
     VP_CHECK(itd <= 0.6 * itp);
@@ -59,6 +62,13 @@ int main(void)
         VP_CHECK(fabs(Vd[e] - Vp[e]) <= 1e-7 * fabs(Vd[0] - Vd[1]));
     }
     VP_CHECK(fabs(Vd[0] - Vd[1]) > 1.0); /* dry skin: hundreds of volts per mA over 12 mm discs */
+    /* 3 mm pads at 4 mm are one cell thick: on the staircase skin each falls apart into pieces
+     * joined only along edges, each a mode of its own (one set per pad: 173 iterations) */
+    const int it2d = solve(&v, 0, 2, Vd), it2p = solve(&v, 1, 2, Vp);
+    fprintf(stderr, "default pads, one cell thick: %d deflated, %d plain\n", it2d, it2p);
+    VP_CHECK(it2d > 0 && it2p > 0);
+    VP_CHECK(it2d <= 0.6 * it2p);
+    for (int e = 0; e < 2; e++) VP_CHECK(fabs(Vd[e] - Vp[e]) <= 1e-7 * fabs(Vd[0] - Vd[1]));
     vp_labels_free(&v);
     VP_TEST_END();
 }
