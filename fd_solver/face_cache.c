@@ -64,21 +64,28 @@ static inline int conducts(const float *sig, uint16_t t) { return sig[t] > 0; }
 
 /* record slots of a cell's flag byte (an F_REC or F_HELD face holds one) */
 static inline uint32_t nslot(unsigned f) { return (uint32_t)(has_slot(f & 3u) + has_slot(f >> 2 & 3u) + has_slot(f >> 4 & 3u)); }
+/* (has_slot is the high bit of each 2-bit kind: nslot of flag bytes is a popcount of those bits) */
+#define SLOT_BITS 0x2A2A2A2A2A2A2A2Aull
 
 /* The first record of kept cell x: its group's, then the slots of the cells before it there. */
 static inline uint32_t first_rec(const vp_face_cache *c, size_t x)
 {
     uint32_t q = c->gidx[x / GROUP];
+#if GROUP == 8 && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    /* the group's flags as one word (flag holds whole groups), those before x counted at once */
+    uint64_t w;
+    memcpy(&w, c->flag + (x - x % GROUP), sizeof w);
+    q += (uint32_t)__builtin_popcountll(w & SLOT_BITS & ((1ull << (8 * (x % GROUP))) - 1));
+#else
     for (size_t y = x - x % GROUP; y < x; y++) q += nslot(c->flag[y]);
+#endif
     return q;
 }
 
 /* The record of the face along axis of kept cell x with flag f (F_REC or F_HELD there). */
 static inline uint32_t rec_index(const vp_face_cache *c, size_t x, unsigned f, int axis)
 {
-    uint32_t q = first_rec(c, x);
-    for (int a = 0; a < axis; a++) q += has_slot((f >> (2 * a)) & 3u);
-    return q;
+    return first_rec(c, x) + (uint32_t)__builtin_popcount(f & (unsigned)SLOT_BITS & ((1u << (2 * axis)) - 1));
 }
 
 /* A thread's growing list of entries in chunks of CHUNK (8 MiB of pieces: vp_malloc_huge gives
@@ -213,6 +220,7 @@ typedef struct {
     int bit[VP_GEOM_MAX_FIELDS];
     uint64_t *alloc; /* per block of the geometry's grid: the fields allocated there */
     uint64_t *cside; /* per block: the side bits of the others (constant there) */
+    vp_face_blk *blk; /* per block: n_field entries (vp_face_geom.blk; NULL: none) */
 } side_bits;
 
 /* The side bits of a field's value v. */
@@ -229,6 +237,7 @@ static void side_bits_make(const vp_geometry *geo, side_bits *sb)
 {
     int b = 0;
     sb->alloc = sb->cside = NULL;
+    sb->blk = NULL;
     sb->bit[0] = 0; /* (no fields: every signature 0) */
     for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
     if (b > 64) {
@@ -241,6 +250,8 @@ static void side_bits_make(const vp_geometry *geo, side_bits *sb)
         free(sb->alloc), free(sb->cside), sb->alloc = sb->cside = NULL;
         return;
     }
+    /* 4 bytes per field and block (9 MB for the 1 mm head's 21 fields), held while the cache is built */
+    sb->blk = geo->n_field ? malloc((nb ? nb : 1) * (size_t)geo->n_field * sizeof *sb->blk) : NULL;
 #pragma omp parallel for schedule(dynamic, 4096)
     for (size_t q = 0; q < nb; q++) {
         const int bi = (int)(q % (size_t)geo->nb[0]), bj = (int)(q / geo->nb[0] % (size_t)geo->nb[1]),
@@ -248,8 +259,13 @@ static void side_bits_make(const vp_geometry *geo, side_bits *sb)
         uint64_t al = 0, cs = 0;
         for (int f = 0; f < geo->n_field; f++) {
             float cv = 0.0f;
-            if (vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cv)) al |= 1ull << f;
+            const vp_levelset *ls = &geo->field[f].ls;
+            const float *b = vp_levelset_block(ls, bi, bj, bk, &cv);
+            if (b) al |= 1ull << f;
             else cs |= side_of(&geo->field[f], sb->bit[f], cv);
+            vp_face_blk *e = sb->blk ? &sb->blk[q * (size_t)geo->n_field + (size_t)f] : NULL;
+            if (e && b) e->q = (int32_t)((b - ls->val) / VP_LS_VOXELS);
+            else if (e) e->c = cv;
         }
         sb->alloc[q] = al, sb->cside[q] = cs;
     }
@@ -346,7 +362,8 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
         nxt->have = 0;
         uint8_t f = 0;
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
-            if (scan && side[axis][axis == 0 ? t + 1 : t] == side[0][t] && plain_face(m, i, j, k, axis)) {
+            const int same = scan && side[axis][axis == 0 ? t + 1 : t] == side[0][t]; /* no level crossed */
+            if (same && plain_face(m, i, j, k, axis)) {
                 f |= (uint8_t)(F_ONE << (2 * axis));
                 continue;
             }
@@ -359,7 +376,7 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
             if (axis) vq.have = 0;
             vp_face_comp cp;
             vp_fg_ring ring;
-            vp_fg_own(m, i, j, k, axis, &cp, cur, q, &ring);
+            vp_fg_own(m, i, j, k, axis, same, &cp, cur, q, &ring);
             const unsigned cand = vp_fg_receive(m, i, j, k, axis, &cp, &ring);
             vp_fg_donor dg;
             int donor = cp.n > 1 && lc != ln;
@@ -511,7 +528,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     for (size_t r = 0; r < nrow; r++) c->off[r + 1] += c->off[r];
     const size_t ncell = c->off[nrow], ngroup = ncell / GROUP + 1;
-    c->flag = vp_calloc_huge(ncell ? ncell : 1, 1);
+    c->flag = vp_calloc_huge(ngroup * GROUP, 1); /* whole groups: first_rec reads a group's flags as one word */
     c->gidx = vp_malloc_huge(ngroup * sizeof *c->gidx);
     uint32_t *rloc = malloc((nrow ? nrow : 1) * sizeof *rloc), *rcnt = calloc(nrow ? nrow : 1, sizeof *rcnt);
     size_t *rglob = malloc((nrow + 1) * sizeof *rglob);
@@ -522,6 +539,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     side_bits sb;
     side_bits_make(m.geo, &sb);
+    if (sb.blk) m.blk_alloc = sb.alloc, m.blk = sb.blk; /* vp_fg_get's look-ups from the table */
 #pragma omp parallel
     {
         pool *p = &pl[omp_get_thread_num()];
@@ -583,7 +601,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
     for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side);
-    free(pl), free(row_t), free(sb.alloc), free(sb.cside);
+    free(pl), free(row_t), free(sb.alloc), free(sb.cside), free(sb.blk);
     if (st) {
         vp_face_cache_free(c);
         return st;

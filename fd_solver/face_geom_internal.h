@@ -15,10 +15,26 @@ typedef struct {
 
 static inline uint64_t vp_fg_all(const vp_geometry *g) { return g->n_field >= 64 ? ~0ull : (1ull << g->n_field) - 1; }
 
-/* x's values at label voxel P of the fields of mask (the others as they are). */
-static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const int P[3], uint64_t mask)
+/* x's values at label voxel P of the fields of mask (the others as they are), as
+ * vp_levelset_get reads them: from m's block table where it has one (vp_face_geom.blk). */
+static inline const float *vp_fg_get(const vp_face_geom *m, vp_fg_vals *x, const int P[3], uint64_t mask)
 {
-    for (uint64_t miss = mask & ~x->have; miss; miss &= miss - 1) {
+    const vp_geometry *g = m->geo;
+    uint64_t miss = mask & ~x->have;
+    if (miss && m->blk) {
+        const int bi = P[0] >> VP_LS_LOG2, bj = P[1] >> VP_LS_LOG2, bk = P[2] >> VP_LS_LOG2;
+        if ((unsigned)bi < (unsigned)g->nb[0] && (unsigned)bj < (unsigned)g->nb[1] && (unsigned)bk < (unsigned)g->nb[2]) {
+            const size_t q = (size_t)bi + (size_t)g->nb[0] * ((size_t)bj + (size_t)g->nb[1] * (size_t)bk);
+            const size_t off = (size_t)(P[0] & 7) + 8 * ((size_t)(P[1] & 7) + 8 * (size_t)(P[2] & 7));
+            const vp_face_blk *e = m->blk + q * (size_t)g->n_field;
+            const uint64_t al = m->blk_alloc[q];
+            for (; miss; miss &= miss - 1) {
+                const int f = __builtin_ctzll(miss);
+                x->v[f] = al >> f & 1 ? g->field[f].ls.val[(size_t)e[f].q * VP_LS_VOXELS + off] : e[f].c;
+            }
+        }
+    }
+    for (; miss; miss &= miss - 1) {
         const int f = __builtin_ctzll(miss);
         x->v[f] = vp_levelset_get(&g->field[f].ls, P[0], P[1], P[2]);
     }
@@ -26,35 +42,78 @@ static inline const float *vp_fg_get(const vp_geometry *g, vp_fg_vals *x, const 
     return x->v;
 }
 
-/* Level set f at the 2 x 3 x 3 voxels P + s e_axis + u e_t1 + v e_t2 around the face from P along
- * axis (s = 0, 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), as out[s][u + 1][v + 1]: the
- * (at most eight) blocks they straddle looked up once each, every voxel then read by its block
- * and offset; the same values as vp_levelset_get. */
-static inline void vp_fg_stencil(const vp_levelset *f, const int P[3], int axis, float out[2][3][3])
+/* The 2 x 3 x 3 voxels P + s e_axis + u e_t1 + v e_t2 around the face from P along axis (s = 0,
+ * 1; u, v = -1, 0, 1; t1, t2 the next axes cyclically), in the order [s][u + 1][v + 1]: the
+ * (at most eight) blocks they straddle (the lowest voxel's block b0, bit a of span where they
+ * reach the next block along a) and each voxel's block q and offset in it. The same for every
+ * field (vp_fg_stencil), so made once per face. */
+typedef struct {
+    int b0[3], span;
+    uint8_t q[18];
+    uint16_t off[18];
+} vp_fg_plan;
+
+static inline void vp_fg_plan_make(const int P[3], int axis, vp_fg_plan *pl)
 {
     const int dir[3] = {axis, (axis + 1) % 3, (axis + 2) % 3}, first[3] = {0, -1, -1}, count[3] = {2, 3, 3};
     const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
-    int b0[3], span = 0; /* the lowest voxel's block; bit a of span: the voxels reach the next block along a */
     int qb[3][3], ob[3][3]; /* per direction d and offset m: bit of the block (along dir[d]) and offset in it */
+    pl->span = 0;
     for (int d = 0; d < 3; d++) {
         const int a = dir[d], lo = P[a] + first[d];
-        b0[a] = lo >> VP_LS_LOG2;
+        pl->b0[a] = lo >> VP_LS_LOG2;
         for (int m = 0; m < count[d]; m++) {
-            const int x = lo + m, q = (x >> VP_LS_LOG2) - b0[a];
+            const int x = lo + m, q = (x >> VP_LS_LOG2) - pl->b0[a];
             qb[d][m] = q << a, ob[d][m] = (x & (VP_LS_DIM - 1)) * st[a];
-            span |= q << a;
+            pl->span |= q << a;
         }
+    }
+    for (int s = 0; s < 2; s++)
+        for (int u = 0; u < 3; u++)
+            for (int v = 0; v < 3; v++) {
+                const int n = 9 * s + 3 * u + v;
+                pl->q[n] = (uint8_t)(qb[0][s] | qb[1][u] | qb[2][v]);
+                pl->off[n] = (uint16_t)(ob[0][s] + ob[1][u] + ob[2][v]);
+            }
+}
+
+/* Field f's block (bi,bj,bk) as vp_levelset_block gives it, from m's block table where it has
+ * one (vp_face_geom.blk). */
+static inline const float *vp_fg_block(const vp_face_geom *m, int f, int bi, int bj, int bk, float *c)
+{
+    const vp_geometry *g = m->geo;
+    if (m->blk && (unsigned)bi < (unsigned)g->nb[0] && (unsigned)bj < (unsigned)g->nb[1] && (unsigned)bk < (unsigned)g->nb[2]) {
+        const size_t q = (size_t)bi + (size_t)g->nb[0] * ((size_t)bj + (size_t)g->nb[1] * (size_t)bk);
+        const vp_face_blk *e = &m->blk[q * (size_t)g->n_field + (size_t)f];
+        if (m->blk_alloc[q] >> f & 1) return g->field[f].ls.val + (size_t)e->q * VP_LS_VOXELS;
+        *c = e->c;
+        return NULL;
+    }
+    return vp_levelset_block(&g->field[f].ls, bi, bj, bk, c);
+}
+
+/* Field f at plan pl's 18 voxels into out (that order): each block looked up once, every voxel
+ * then read by its block and offset; the same values as vp_levelset_get. */
+static inline void vp_fg_stencil(const vp_face_geom *m, int f, const vp_fg_plan *pl, float out[18])
+{
+    if (!pl->span) { /* all in one block (about half the faces) */
+        float c = 0.0f;
+        const float *b = vp_fg_block(m, f, pl->b0[0], pl->b0[1], pl->b0[2], &c);
+        if (b)
+            for (int n = 0; n < 18; n++) out[n] = b[pl->off[n]];
+        else
+            for (int n = 0; n < 18; n++) out[n] = c;
+        return;
     }
     const float *bp[8];
     float bc[8];
     for (int q = 0; q < 8; q++)
-        if ((q & span) == q) bc[q] = 0.0f, bp[q] = vp_levelset_block(f, b0[0] + (q & 1), b0[1] + (q >> 1 & 1), b0[2] + (q >> 2), &bc[q]);
-    for (int s = 0; s < 2; s++)
-        for (int u = 0; u < 3; u++)
-            for (int v = 0; v < 3; v++) {
-                const int q = qb[0][s] | qb[1][u] | qb[2][v];
-                out[s][u][v] = bp[q] ? bp[q][ob[0][s] + ob[1][u] + ob[2][v]] : bc[q];
-            }
+        if ((q & pl->span) == q)
+            bc[q] = 0.0f, bp[q] = vp_fg_block(m, f, pl->b0[0] + (q & 1), pl->b0[1] + (q >> 1 & 1), pl->b0[2] + (q >> 2), &bc[q]);
+    for (int n = 0; n < 18; n++) {
+        const int q = pl->q[n];
+        out[n] = bp[q] ? bp[q][pl->off[n]] : bc[q];
+    }
 }
 
 /* The tissues of a cell's samples already met (a dual cell's, a cut face's), by the side of each
@@ -67,40 +126,31 @@ typedef struct {
     uint16_t tissue[8];
 } vp_fg_memo;
 
-/* The (field, level) pairs of a cell's varying fields in field order, then level order: bits
- * 2q, 2q + 1 of a sample's memo key say whether its value of pair q's field lies above, below
- * its level (neither: on it). n = -1 where they are more than a key holds. */
-typedef struct {
-    int n;
-    int field[32];
-    float level[32];
-} vp_fg_keys;
-
-static inline void vp_fg_keys_make(const vp_geometry *geo, uint64_t vary, vp_fg_keys *k)
+/* Whether a field whose values in a cell range over [lo, hi] changes side of one of its levels
+ * there: the others keep one side at every point of the cell (a convex combination of values
+ * above a level stays above it), so their value at the centre P says as much as the
+ * interpolated one. Strict both ways: a value at a level is on neither side. */
+static inline int vp_fg_range_varies(const vp_geom_field *F, float lo, float hi)
 {
-    k->n = 0;
-    for (uint64_t mk = vary; mk; mk &= mk - 1) {
-        const int f = __builtin_ctzll(mk);
-        const vp_geom_field *F = &geo->field[f];
-        for (int l = 0; l < F->nlevel; l++) {
-            if (k->n == 32) {
-                k->n = -1;
-                return;
-            }
-            k->field[k->n] = f, k->level[k->n++] = F->level[l];
-        }
-    }
+    for (int l = 0; l < F->nlevel; l++)
+        if ((lo > F->level[l]) != (hi > F->level[l]) || (lo < F->level[l]) != (hi < F->level[l])) return 1;
+    return 0;
 }
 
-/* The memo key of sample values v (k->n >= 0). */
-static inline uint64_t vp_fg_sample_key(const vp_fg_keys *k, const float *v)
+/* A cell's samples' memo keys: the (field, level) pairs of its varying fields in field order,
+ * then level order; bits 2q, 2q + 1 of a sample's key say whether its value of pair q's field
+ * lies above, below its level (neither: on it). Field by field over all n samples (the loops
+ * over the fields per sample cost more than the comparisons): vp_fg_keys_add for each varying
+ * field in order, from *npair = 0 and keys 0; the keys hold 32 pairs (*npair > 32: unkeyed). */
+#define VP_FG_KEY_PAIRS 32
+static inline void vp_fg_keys_add(const vp_geom_field *F, const float *x, int n, uint64_t *key, int *npair)
 {
-    uint64_t sig = 0;
-    for (int q = 0; q < k->n; q++) {
-        const float x = v[k->field[q]], L = k->level[q];
-        sig |= (uint64_t)((x > L) | (x < L) << 1) << (2 * q);
+    for (int l = 0; l < F->nlevel; l++, (*npair)++) {
+        if (*npair >= VP_FG_KEY_PAIRS) continue;
+        const float L = F->level[l];
+        const int sh = 2 * *npair;
+        for (int q = 0; q < n; q++) key[q] |= (uint64_t)((x[q] > L) | (x[q] < L) << 1) << sh;
     }
-    return sig;
 }
 
 /* The tissue of a sample with key sig and values v, from the memo where it has the key. */
@@ -129,9 +179,12 @@ typedef struct {
 } vp_fg_ring;
 
 /* Pieces and aperture of the face from domain cell (i,j,k) along axis (no donors); vp and vq
- * hold (or receive) the values at the face's two label voxels; ring receives its ring. */
-void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq,
-               vp_fg_ring *ring);
+ * hold (or receive) the values at the face's two label voxels; ring receives its ring.
+ * uncrossed: the caller knows that no field crosses a level between the two centres (their
+ * side signatures agree: face_cache.c), so a face between two cells of one tissue is one piece
+ * of it without reading the centres' values. */
+void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncrossed, vp_face_comp *out, vp_fg_vals *vp,
+               vp_fg_vals *vq, vp_fg_ring *ring);
 
 /* What a cut face between two conducting tissues gives away, for conductivities under which its
  * upper centre's tissue is the better conductor (qc = 1): the receiving direction (tangential

@@ -38,55 +38,63 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
     const vp_geometry *geo = m->geo;
     float mid[3][3][VP_GEOM_MAX_FIELDS]; /* [u + 1][v + 1]: midplane values at tangential offsets u, v */
     memcpy(mid[1][1], base, (size_t)geo->n_field * sizeof mid[1][1][0]); /* the others: mask's fields only */
+    vp_fg_plan pl;
+    vp_fg_plan_make(P, axis, &pl);
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        float st[2][3][3];
-        vp_fg_stencil(&geo->field[f].ls, P, axis, st);
+        float st[18]; /* [s][u + 1][v + 1] */
+        vp_fg_stencil(m, f, &pl, st);
         for (int u = 0; u < 3; u++)
-            for (int v = 0; v < 3; v++) mid[u][v][f] = 0.5f * (st[0][u][v] + st[1][u][v]);
+            for (int v = 0; v < 3; v++) mid[u][v][f] = 0.5f * (st[3 * u + v] + st[9 + 3 * u + v]);
     }
     /* only the fields that change side across the face need interpolating (a convex combination
      * of values on one side of a level stays there); with none, one tissue fills the face */
     uint64_t vary = 0;
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        const vp_geom_field *F = &geo->field[f];
         float lo = mid[0][0][f], hi = lo;
         for (int q = 1; q < 9; q++) {
             const float x = mid[q / 3][q % 3][f];
             lo = x < lo ? x : lo, hi = x > hi ? x : hi;
         }
-        for (int l = 0; l < F->nlevel; l++)
-            if ((lo > F->level[l]) != (hi > F->level[l]) || (lo < F->level[l]) != (hi < F->level[l])) vary |= 1ull << f;
+        vary |= vp_fg_range_varies(&geo->field[f], lo, hi) ? 1ull << f : 0;
     }
     int on = 0;
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, mid[1][1], (size_t)geo->n_field * sizeof *v);
     if (!vary) on = vp_fg_conducts(m, vp_geometry_tissue(geo, v)) ? VP_FACE_SAMPLES * VP_FACE_SAMPLES : 0;
-    vp_fg_memo memo = {0};
-    vp_fg_keys keys;
-    vp_fg_keys_make(geo, vary, &keys);
-    for (int q1 = 0; q1 < VP_FACE_SAMPLES && vary; q1++)
-        for (int q2 = 0; q2 < VP_FACE_SAMPLES; q2++) {
-            /* sample (s1, s2) in (-1/2, 1/2)^2: bilinear in the quadrant of the 3 x 3 that holds it */
-            double s1 = (q1 + 0.5) / VP_FACE_SAMPLES - 0.5, s2 = (q2 + 0.5) / VP_FACE_SAMPLES - 0.5;
-            int u = s1 < 0 ? -1 : 1, w = s2 < 0 ? -1 : 1;
-            double a1 = fabs(s1), a2 = fabs(s2);
-            const float *c00 = mid[1][1], *c10 = mid[1 + u][1], *c01 = mid[1][1 + w], *c11 = mid[1 + u][1 + w];
-            for (uint64_t mk = vary; mk; mk &= mk - 1) {
-                int f = __builtin_ctzll(mk);
-                v[f] = (float)((1 - a1) * (1 - a2) * c00[f] + a1 * (1 - a2) * c10[f] + (1 - a1) * a2 * c01[f] +
-                               a1 * a2 * c11[f]);
+    /* the varying fields' values at every sample (sample (s1, s2) in (-1/2, 1/2)^2, bilinear in
+     * the quadrant of the 3 x 3 that holds it), field by field, and the samples' memo keys */
+    enum { NA = VP_FACE_SAMPLES * VP_FACE_SAMPLES };
+    float val[VP_GEOM_MAX_FIELDS][NA];
+    int fv[VP_GEOM_MAX_FIELDS], nv = 0, npair = 0;
+    uint64_t key[NA] = {0};
+    for (uint64_t mk = vary; mk; mk &= mk - 1) {
+        const int f = fv[nv] = __builtin_ctzll(mk);
+        for (int q1 = 0; q1 < VP_FACE_SAMPLES; q1++)
+            for (int q2 = 0; q2 < VP_FACE_SAMPLES; q2++) {
+                double s1 = (q1 + 0.5) / VP_FACE_SAMPLES - 0.5, s2 = (q2 + 0.5) / VP_FACE_SAMPLES - 0.5;
+                int u = s1 < 0 ? -1 : 1, w = s2 < 0 ? -1 : 1;
+                double a1 = fabs(s1), a2 = fabs(s2);
+                val[nv][q1 * VP_FACE_SAMPLES + q2] =
+                    (float)((1 - a1) * (1 - a2) * mid[1][1][f] + a1 * (1 - a2) * mid[1 + u][1][f] +
+                            (1 - a1) * a2 * mid[1][1 + w][f] + a1 * a2 * mid[1 + u][1 + w][f]);
             }
-            on += vp_fg_conducts(m, keys.n >= 0 ? vp_fg_memo_tissue(geo, vp_fg_sample_key(&keys, v), v, &memo)
-                                                : vp_geometry_tissue(geo, v));
-        }
+        vp_fg_keys_add(&geo->field[f], val[nv++], NA, key, &npair);
+    }
+    const int keyed = npair <= VP_FG_KEY_PAIRS;
+    vp_fg_memo memo;
+    memo.n = 0;
+    for (int sq = 0; sq < NA && vary; sq++) {
+        for (int e = 0; e < nv; e++) v[fv[e]] = val[e][sq];
+        on += vp_fg_conducts(m, keyed ? vp_fg_memo_tissue(geo, key[sq], v, &memo) : vp_geometry_tissue(geo, v));
+    }
     /* a face between two conducting centres conducts: at least one sample's share */
     return (float)(on ? on : 1) / (VP_FACE_SAMPLES * VP_FACE_SAMPLES);
 }
 
-void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out, vp_fg_vals *vp, vp_fg_vals *vq,
-               vp_fg_ring *ring)
+void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncrossed, vp_face_comp *out, vp_fg_vals *vp,
+               vp_fg_vals *vq, vp_fg_ring *ring)
 {
     ring->ok = 0;
     const vp_domain *d = m->dom;
@@ -106,33 +114,42 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_com
     out->p[0] = (vp_geom_piece){lc, 1.0f};
     out->nd = out->nl = out->ns = 0;
     if (!mk && lc == ln) return; /* no field varies here (so no surface passes near): one tissue */
-    /* the fields that vary here first: most faces of the band cross nothing and are not cut */
-    const float *va = vp_fg_get(geo, vp, P, mk), *vb = vp_fg_get(geo, vq, Q, mk);
     const int pad = lc == d->pad_id || ln == d->pad_id;
-    if (lc != ln || vp_geometry_crosses(geo, mk, va, vb)) {
-        vp_fg_get(geo, vp, P, vp_fg_all(geo)), vp_fg_get(geo, vq, Q, vp_fg_all(geo));
-        out->n = vp_geometry_compose(geo, va, vb, out->p);
-        if (pad) /* the air on a pad's face is the pad's saline, up to the true skin */
-            for (int q = 0; q < out->n; q++)
-                if (out->p[q].tissue == 0) out->p[q].tissue = d->pad_id;
+    /* uncrossed, between two cells of one tissue: vp_geometry_crosses would find nothing, so the
+     * centres' values need not be read */
+    if (lc != ln || !uncrossed) {
+        /* the fields that vary here first: most faces of the band cross nothing and are not cut */
+        const float *va = vp_fg_get(m, vp, P, mk), *vb = vp_fg_get(m, vq, Q, mk);
+        if (lc != ln || vp_geometry_crosses(geo, mk, va, vb)) {
+            vp_fg_get(m, vp, P, vp_fg_all(geo)), vp_fg_get(m, vq, Q, vp_fg_all(geo));
+            out->n = vp_geometry_compose(geo, va, vb, out->p);
+            if (pad) /* the air on a pad's face is the pad's saline, up to the true skin */
+                for (int q = 0; q < out->n; q++)
+                    if (out->p[q].tissue == 0) out->p[q].tissue = d->pad_id;
+        }
     }
     if (pad) return; /* the pad fills whatever of its faces lies outside the body */
     /* a face is cut where a non-conducting cell (air, sinus; a pad conducts) touches it along an
      * edge: the ring of the eight cells beside its two, which vp_fg_receive reads again */
     int cut = 0;
     ring->ok = 1, ring->inside = 0;
-    for (int side = 0; side < 2; side++)
-        for (int q = 0; q < 4; q++) {
-            int e[3] = {side ? n[0] : i, side ? n[1] : j, side ? n[2] : k};
-            e[q < 2 ? t1 : t2] += q & 1 ? 1 : -1;
-            if (e[0] < 0 || e[1] < 0 || e[2] < 0 || e[0] >= g->nx || e[1] >= g->ny || e[2] >= g->nz) {
-                cut = 1;
-                continue;
-            }
-            const uint16_t l = ring->lab[side][q] = d->labels[vp_grid_index(g, e[0], e[1], e[2])];
+    /* direction q's step (vp_fg_dir_axis, vp_fg_dir_step) as an offset, and whether it stays in
+     * the grid: the same for both cells (they differ along the axis only) */
+    const int c3[3] = {i, j, k}, dims[3] = {g->nx, g->ny, g->nz};
+    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
+    for (int q = 0; q < 4; q++) {
+        const int ta = q < 2 ? t1 : t2, up = q & 1;
+        if (up ? c3[ta] + 1 >= dims[ta] : c3[ta] < 1) {
+            cut = 1;
+            continue;
+        }
+        for (int side = 0; side < 2; side++) {
+            const size_t at = side ? ni : ci;
+            const uint16_t l = ring->lab[side][q] = d->labels[up ? at + stride[ta] : at - stride[ta]];
             ring->inside |= 1u << (4 * side + q);
             cut |= !(m->sigma_of_id[l] > 0);
         }
+    }
     if (!cut) return;
     for (int q = 0; q < 4; q++) { /* the fields that vary anywhere around the face */
         int e[3] = {P[0], P[1], P[2]};
@@ -141,7 +158,7 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_com
         e[axis]++;
         mk |= vp_geometry_mask(geo, e[0], e[1], e[2]);
     }
-    out->aperture = aperture(m, mk, vp_fg_get(geo, vp, P, vp_fg_all(geo)), P, axis);
+    out->aperture = aperture(m, mk, vp_fg_get(m, vp, P, vp_fg_all(geo)), P, axis);
 }
 
 void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
@@ -149,7 +166,7 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
     if (m->cache && vp_face_cache_get(m->cache, i, j, k, axis, out)) return;
     vp_fg_vals vp = {0}, vq = {0};
     vp_fg_ring ring;
-    vp_fg_own(m, i, j, k, axis, out, &vp, &vq, &ring);
+    vp_fg_own(m, i, j, k, axis, 0, out, &vp, &vq, &ring);
     const unsigned cand = vp_fg_receive(m, i, j, k, axis, out, &ring);
     for (int q = 0; q < 4; q++) {
         if (!(cand >> q & 1)) continue;
@@ -158,7 +175,7 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
         vp_fg_vals cp = {0}, cq = {0};
         vp_face_comp C;
         vp_fg_ring cr;
-        vp_fg_own(m, c[0], c[1], c[2], axis, &C, &cp, &cq, &cr);
+        vp_fg_own(m, c[0], c[1], c[2], axis, 0, &C, &cp, &cq, &cr);
         vp_fg_donor dg;
         vp_fg_donor_make(m, c[0], c[1], c[2], axis, &C, &cp, &cq, &dg);
         const int qc = vp_fg_donor_qc(&dg, axis, q);

@@ -14,69 +14,53 @@ typedef struct {
     uint64_t mask;
     uint64_t vary; /* the fields of mask whose 18 values are not all on one side of each of their levels */
     int axis;
-    float col[2][3][3][VP_GEOM_MAX_FIELDS]; /* [side][u + 1][v + 1], u along axis + 1, v along axis + 2 */
+    float col[VP_GEOM_MAX_FIELDS][2][3][3]; /* [f][side][u + 1][v + 1], u along axis + 1, v along axis + 2 */
 } dual_cell;
 
-/* The fields of dc's mask that change side somewhere in the cell: the others keep one side at
- * every point (a convex combination of values above a level stays above it), so their value at
- * the centre P says as much as the interpolated one. */
-static uint64_t dual_vary(const vp_geometry *geo, const dual_cell *dc)
-{
-    uint64_t vary = 0;
-    for (uint64_t mk = dc->mask; mk; mk &= mk - 1) {
-        const int f = __builtin_ctzll(mk);
-        const vp_geom_field *F = &geo->field[f];
-        const float *c = &dc->col[0][0][0][0];
-        float lo = c[f], hi = c[f];
-        for (int q = 1; q < 18; q++) {
-            const float x = c[(size_t)q * VP_GEOM_MAX_FIELDS + f];
-            lo = x < lo ? x : lo, hi = x > hi ? x : hi;
-        }
-        for (int l = 0; l < F->nlevel; l++) /* strict both ways: a value at a level is on neither side */
-            if ((lo > F->level[l]) != (hi > F->level[l]) || (lo < F->level[l]) != (hi < F->level[l])) vary |= 1ull << f;
-    }
-    return vary;
-}
-
-static void dual_gather(const vp_geometry *geo, uint64_t mask, const int P[3], int axis, const float *va,
+/* The dual cell of the face from label voxel P along axis (va, vb: the values at P and
+ * P + e_axis), and which of its fields vary there. */
+static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], int axis, const float *va,
                         const float *vb, dual_cell *dc)
 {
-    dc->mask = mask, dc->axis = axis;
+    const vp_geometry *geo = m->geo;
+    dc->mask = mask, dc->axis = axis, dc->vary = 0;
+    vp_fg_plan pl;
+    vp_fg_plan_make(P, axis, &pl);
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        float st[2][3][3];
-        vp_fg_stencil(&geo->field[f].ls, P, axis, st);
-        for (int side = 0; side < 2; side++)
-            for (int u = 0; u < 3; u++)
-                for (int v = 0; v < 3; v++) dc->col[side][u][v][f] = st[side][u][v];
-        /* the face's own centres: known already */
-        dc->col[0][1][1][f] = va[f], dc->col[1][1][1][f] = vb[f];
-    }
-    dc->vary = dual_vary(geo, dc);
-}
-
-/* The values across the dual cell at (s1, s2), s1, s2 in [-1/2, 1/2], of its varying fields,
- * bilinear on each side: x[f][side]. */
-static void dual_across(const dual_cell *dc, double s1, double s2, double (*x)[2])
-{
-    const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
-    const double a1 = fabs(s1), a2 = fabs(s2);
-    const double w00 = (1 - a1) * (1 - a2), w10 = a1 * (1 - a2), w01 = (1 - a1) * a2, w11 = a1 * a2;
-    for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
-        int f = __builtin_ctzll(mk);
-        for (int sd = 0; sd < 2; sd++)
-            x[f][sd] = w00 * dc->col[sd][1][1][f] + w10 * dc->col[sd][u][1][f] + w01 * dc->col[sd][1][w][f] +
-                       w11 * dc->col[sd][u][w][f];
+        float *st = &dc->col[f][0][0][0];
+        vp_fg_stencil(m, f, &pl, st);
+        st[4] = va[f], st[13] = vb[f]; /* the face's own centres ([s][1][1]): known already (the same values) */
+        /* the range of the 18 values while they are at hand (vp_fg_range_varies) */
+        float lo = st[0], hi = lo;
+        for (int n = 1; n < 18; n++) lo = st[n] < lo ? st[n] : lo, hi = st[n] > hi ? st[n] : hi;
+        dc->vary |= vp_fg_range_varies(&geo->field[f], lo, hi) ? 1ull << f : 0;
     }
 }
 
-/* The values at (s0, s1, s2) of the dual cell's varying fields into v, s0 in [0,1] along the
- * axis from P, its across values x (dual_across at s1, s2): each field linear along the axis. */
-static void dual_values(const dual_cell *dc, double s0, const double (*x)[2], float *v)
+#define DUAL_NQ (VP_FACE_VSAMPLES * VP_FACE_VSAMPLES)   /* sample columns across the dual cell */
+#define DUAL_NS (VP_FACE_VSAMPLES * DUAL_NQ)            /* samples in it */
+
+/* The values of the dual cell's field f at its samples, in sample order (q0 along the axis from
+ * P, then q1, q2 across): bilinear across on each side at (s1, s2) in [-1/2, 1/2]^2, then linear
+ * along the axis. One field at a time over all samples (the across values once per column):
+ * the loops over the varying fields per sample cost more than the arithmetic. */
+static void dual_samples(const dual_cell *dc, int f, float *out)
 {
-    for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
-        int f = __builtin_ctzll(mk);
-        v[f] = (float)((1 - s0) * x[f][0] + s0 * x[f][1]);
+    double x[DUAL_NQ][2];
+    for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
+        for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
+            const double s1 = (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5, s2 = (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5;
+            const int u = s1 < 0 ? 0 : 2, w = s2 < 0 ? 0 : 2;
+            const double a1 = fabs(s1), a2 = fabs(s2);
+            const double w00 = (1 - a1) * (1 - a2), w10 = a1 * (1 - a2), w01 = (1 - a1) * a2, w11 = a1 * a2;
+            for (int sd = 0; sd < 2; sd++)
+                x[q1 * VP_FACE_VSAMPLES + q2][sd] = w00 * dc->col[f][sd][1][1] + w10 * dc->col[f][sd][u][1] +
+                                                    w01 * dc->col[f][sd][1][w] + w11 * dc->col[f][sd][u][w];
+        }
+    for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++) {
+        const double s0 = (q0 + 0.5) / VP_FACE_VSAMPLES;
+        for (int q = 0; q < DUAL_NQ; q++) out[q0 * DUAL_NQ + q] = (float)((1 - s0) * x[q][0] + s0 * x[q][1]);
     }
 }
 
@@ -95,11 +79,11 @@ static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross
     int ncross = 0;
     for (uint64_t mk = cross; mk; mk &= mk - 1) {
         int f = __builtin_ctzll(mk);
-        const float(*c0)[3][VP_GEOM_MAX_FIELDS] = dc->col[0], (*c1)[3][VP_GEOM_MAX_FIELDS] = dc->col[1];
+        const float(*c0)[3] = dc->col[f][0], (*c1)[3] = dc->col[f][1];
         double g[3];
-        g[0] = (c1[1][1][f] - c0[1][1][f]) / sp[axis];
-        g[1] = (c0[2][1][f] - c0[0][1][f] + c1[2][1][f] - c1[0][1][f]) / (4 * sp[t1]);
-        g[2] = (c0[1][2][f] - c0[1][0][f] + c1[1][2][f] - c1[1][0][f]) / (4 * sp[t2]);
+        g[0] = (c1[1][1] - c0[1][1]) / sp[axis];
+        g[1] = (c0[2][1] - c0[0][1] + c1[2][1] - c1[0][1]) / (4 * sp[t1]);
+        g[2] = (c0[1][2] - c0[1][0] + c1[1][2] - c1[1][0]) / (4 * sp[t2]);
         double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
         if (!(gg > 0) || g[0] == 0) continue;
         double o = (g[0] > 0 ? 1 : -1) / sqrt(gg); /* along the axis the conductor lies towards Q */
@@ -122,48 +106,47 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, va, (size_t)geo->n_field * sizeof *v);
     int nw = 0, on = 0;
-    vp_fg_memo memo = {0};
+    vp_fg_memo memo;
+    memo.n = 0;
     if (!dc->vary) { /* one tissue fills the cell */
         const uint16_t ts = vp_geometry_tissue(geo, v);
         if (!vp_fg_conducts(m, ts)) return 0;
         w[0] = (vp_geom_piece){ts, 1.0f};
         return 1;
     }
-    /* the across values once per (q1, q2), for the samples along the axis (in the same order:
-     * the memo's entries follow it) */
-    double across[VP_FACE_VSAMPLES * VP_FACE_VSAMPLES][VP_GEOM_MAX_FIELDS][2];
-    for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
-        for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++)
-            dual_across(dc, (q1 + 0.5) / VP_FACE_VSAMPLES - 0.5, (q2 + 0.5) / VP_FACE_VSAMPLES - 0.5,
-                        across[q1 * VP_FACE_VSAMPLES + q2]);
+    /* the varying fields' values at every sample, and the samples' memo keys (vp_fg_keys_add) */
+    float val[VP_GEOM_MAX_FIELDS][DUAL_NS];
+    int fv[VP_GEOM_MAX_FIELDS], nv = 0, npair = 0;
+    uint64_t key[DUAL_NS] = {0};
+    for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
+        const int f = fv[nv] = __builtin_ctzll(mk);
+        const vp_geom_field *F = &geo->field[f];
+        dual_samples(dc, f, val[nv]);
+        vp_fg_keys_add(F, val[nv++], DUAL_NS, key, &npair);
+    }
+    const int keyed = npair <= VP_FG_KEY_PAIRS;
     /* most samples share the last one's key: then its piece of w (-1: none) without a look-up */
     uint64_t last = 0;
     int last_q = -2; /* -2: no last key */
-    vp_fg_keys keys;
-    vp_fg_keys_make(geo, dc->vary, &keys);
-    const int keyed = keys.n >= 0;
-    for (int q0 = 0; q0 < VP_FACE_VSAMPLES; q0++)
-        for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
-            for (int q2 = 0; q2 < VP_FACE_VSAMPLES; q2++) {
-                dual_values(dc, (q0 + 0.5) / VP_FACE_VSAMPLES, (const double(*)[2])across[q1 * VP_FACE_VSAMPLES + q2], v);
-                int q = -1;
-                const uint64_t key = keyed ? vp_fg_sample_key(&keys, v) : 0;
-                if (keyed && last_q > -2 && key == last) {
-                    q = last_q;
-                } else {
-                    const uint16_t ts = keyed ? vp_fg_memo_tissue(geo, key, v, &memo) : vp_geometry_tissue(geo, v);
-                    if (vp_fg_conducts(m, ts)) {
-                        q = 0;
-                        while (q < nw && w[q].tissue != ts) q++;
-                        if (q == nw && q == VP_GEOM_MAX_PIECES) q = -1; /* cannot happen: a few tissues meet at a face */
-                        else if (q == nw) w[nw++] = (vp_geom_piece){ts, 0.0f};
-                    }
-                    if (keyed) last = key, last_q = q;
-                }
-                if (q < 0) continue;
-                w[q].len += 1.0f;
-                on++;
+    for (int sq = 0; sq < DUAL_NS; sq++) {
+        int q = -1;
+        if (keyed && last_q > -2 && key[sq] == last) {
+            q = last_q;
+        } else {
+            for (int e = 0; e < nv; e++) v[fv[e]] = val[e][sq];
+            const uint16_t ts = keyed ? vp_fg_memo_tissue(geo, key[sq], v, &memo) : vp_geometry_tissue(geo, v);
+            if (vp_fg_conducts(m, ts)) {
+                q = 0;
+                while (q < nw && w[q].tissue != ts) q++;
+                if (q == nw && q == VP_GEOM_MAX_PIECES) q = -1; /* cannot happen: a few tissues meet at a face */
+                else if (q == nw) w[nw++] = (vp_geom_piece){ts, 0.0f};
             }
+            if (keyed) last = key[sq], last_q = q;
+        }
+        if (q < 0) continue;
+        w[q].len += 1.0f;
+        on++;
+    }
     const float all = rel_all ? (float)(VP_FACE_VSAMPLES * VP_FACE_VSAMPLES * VP_FACE_VSAMPLES) : (float)on;
     for (int q = 0; q < nw; q++) w[q].len /= all;
     return nw;
@@ -233,7 +216,7 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     if (own->n < 2 || !mk) return;
     for (int q = 0; q < own->n; q++)
         if (!vp_fg_conducts(m, own->p[q].tissue)) return; /* no series value to add to */
-    const float *va = vp_fg_get(geo, vp, P, vp_fg_all(geo)), *vb = vp_fg_get(geo, vq, Q, mk);
+    const float *va = vp_fg_get(m, vp, P, vp_fg_all(geo)), *vb = vp_fg_get(m, vq, Q, mk);
     uint64_t cross = 0; /* the fields that cross a level between the centres give the normal */
     for (uint64_t f = mk; f; f &= f - 1) {
         int x = __builtin_ctzll(f);
@@ -243,7 +226,7 @@ void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, cons
     }
     if (!cross) return;
     dual_cell dc;
-    dual_gather(geo, mk, P, axis, va, vb, &dc);
+    dual_gather(m, mk, P, axis, va, vb, &dc);
     if (!cut_normal(m, &dc, cross, &out->t, &out->sign)) return;
     out->nw = dual_fractions(m, &dc, va, 0, out->w);
     out->coef = (float)(own->aperture * m->Aoh[axis]);
@@ -283,10 +266,11 @@ static void take_surface(const vp_face_geom *m, const int c[3], int axis, int t,
         if (cnt > best) best = cnt, bq = q;
     }
     if (best <= 0 || vp_fg_dir_axis(axis, bq) != t || vp_fg_dir_step(bq) != sign) return;
-    vp_fg_vals xa = {0}, xb = {0};
-    const float *va = vp_fg_get(geo, &xa, P, vp_fg_all(geo)), *vb = vp_fg_get(geo, &xb, Q, mk);
+    vp_fg_vals xa, xb; /* only have needs clearing: the values are 264 bytes each */
+    xa.have = xb.have = 0;
+    const float *va = vp_fg_get(m, &xa, P, vp_fg_all(geo)), *vb = vp_fg_get(m, &xb, Q, mk);
     dual_cell dc;
-    dual_gather(geo, mk, P, axis, va, vb, &dc);
+    dual_gather(m, mk, P, axis, va, vb, &dc);
     vp_geom_piece w[VP_GEOM_MAX_PIECES];
     const int nw = dual_fractions(m, &dc, va, 1, w);
     for (int q = 0; q < nw; q++) {

@@ -34,6 +34,11 @@ extern "C" {
 
 typedef struct vp_face_cache vp_face_cache;
 
+typedef union {
+    float c;   /* a field's constant in a block where it is not allocated */
+    int32_t q; /* where it is: the block's index in its values (vp_levelset.val) */
+} vp_face_blk;
+
 #define VP_FG_ONE_TISSUES 128 /* tissue ids with a one-piece conductance in vp_face_geom.g_one */
 
 typedef struct {
@@ -46,6 +51,12 @@ typedef struct {
      * whole, nothing moved onto it: nine faces in ten) per axis, for the conductivities as they
      * were at vp_face_geom_use_cache (use it again after changing them) */
     double g_one[VP_FG_ONE_TISSUES][3];
+    /* while the face cache is built (else NULL): per block of the geometry's grid, the fields
+     * allocated there (bit f) and for every field (n_field entries per block) its constant there
+     * or, where allocated, its block's index in the field's values: a table read instead of a
+     * level-set look-up per field and voxel (vp_fg_get) */
+    const uint64_t *blk_alloc;
+    const vp_face_blk *blk;
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
