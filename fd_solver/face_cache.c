@@ -250,7 +250,7 @@ static void side_bits_make(const vp_geometry *geo, side_bits *sb)
         free(sb->alloc), free(sb->cside), sb->alloc = sb->cside = NULL;
         return;
     }
-    /* 4 bytes per field and block (9 MB for the 1 mm head's 21 fields), held while the cache is built */
+    /* 4 bytes per field and block (about 10 MB for the 1 mm head's 21 fields), held while the cache is built */
     sb->blk = geo->n_field ? malloc((nb ? nb : 1) * (size_t)geo->n_field * sizeof *sb->blk) : NULL;
 #pragma omp parallel for schedule(dynamic, 4096)
     for (size_t q = 0; q < nb; q++) {
