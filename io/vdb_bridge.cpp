@@ -591,6 +591,10 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
         if (!s) s = vp_labels_alloc_unset(out, &g, rg != nullptr);
         if (!s) s = densify(*lg, path, "labels", &g, offset, out->labels, box);
         if (!s && rg) s = densify(*rg, path, "regions", &g, offset, out->regions, box);
+        // the trees are copied: their nodes go before the level sets are read (the grids'
+        // metadata and transforms stay)
+        lg->clear();
+        if (rg) rg->clear();
         const double t2 = vp_time_now();
         std::string text;
         if (!s && get_meta(*lg, "tissues", &text)) {

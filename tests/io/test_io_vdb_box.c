@@ -2,7 +2,8 @@
  * a sub-voxel geometry): every cell of a box read equals the whole read's cell at the same place
  * (labels, regions, every geometry field's value and block mask), its grid is the whole grid's
  * moved to the box; a box outside the grid, and one that does not start on the geometry's 8^3
- * blocks, fail with a message naming the file. */
+ * blocks, fail with a message naming the file; reads of damaged copies of the file, whole or by
+ * box, fail naming the copy or succeed, never crash. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -54,6 +55,45 @@ static void same_box(const vp_labels *w, const vp_labels *b, const int lo[3])
     VP_CHECK(bad_geo == 0);
 }
 
+/* Copies of path with 8 bytes changed at one of 16 places over its last three quarters (leaves'
+ * data mostly): every read either succeeds or fails naming the copy, and some fail. */
+static void damaged_reads(const char *path, const int lo[3], const int hi[3])
+{
+    FILE *f = fopen(path, "rb");
+    VP_CHECK(f != NULL);
+    if (!f) return;
+    fseek(f, 0, SEEK_END);
+    const size_t n = (size_t)ftell(f);
+    fseek(f, 0, SEEK_SET);
+    unsigned char *src = malloc(n), *c = malloc(n);
+    VP_CHECK(src && c && fread(src, 1, n, f) == n);
+    fclose(f);
+    int failed = 0;
+    for (int t = 0; t < 16; t++) {
+        memcpy(c, src, n);
+        const size_t at = n / 4 + (size_t)t * (n * 3 / 4 - 8) / 16;
+        for (int i = 0; i < 8; i++) c[at + i] ^= 0x5a;
+        FILE *o = fopen("damaged.vdb", "wb");
+        VP_CHECK(o && fwrite(c, 1, n, o) == n);
+        if (o) fclose(o);
+        for (int box = 0; box < 2; box++) {
+            vp_labels v;
+            int has = 0;
+            vp_labels_init(&v);
+            vp_status s = box ? vp_vdb_read_labels_box("damaged.vdb", lo, hi, &v, &has) : vp_vdb_read_labels("damaged.vdb", &v, &has);
+            if (s) {
+                failed++;
+                VP_CHECK(strstr(vp_error_message(), "damaged.vdb") && !strchr(vp_error_message(), '\n'));
+            }
+            vp_labels_free(&v);
+        }
+    }
+    VP_CHECK(failed > 0);
+    printf("damaged copies: %d of 32 reads failed\n", failed);
+    free(src), free(c);
+    unlink("damaged.vdb");
+}
+
 int main(void)
 {
     unlink("box.vdb");
@@ -84,6 +124,7 @@ int main(void)
     VP_CHECK(strstr(vp_error_message(), "box.vdb") && strstr(vp_error_message(), "not inside"));
     VP_CHECK(vp_vdb_read_labels_box("box.vdb", lo2, hi2, &b, &has) != VP_OK);
     VP_CHECK(strstr(vp_error_message(), "box.vdb") && strstr(vp_error_message(), "multiple of 8"));
+    damaged_reads("box.vdb", boxes[1], boxes[1] + 3);
     vp_labels_free(&w), vp_labels_free(&v);
     unlink("box.vdb");
     VP_TEST_END();
