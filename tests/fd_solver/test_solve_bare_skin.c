@@ -18,6 +18,7 @@
 #include "vp_log.h"
 #include "vp_solve.h"
 #include "vp_test.h"
+#include "vp_test_tissue.h"
 
 #define NX 12
 #define NZ 40
@@ -38,16 +39,6 @@ static double field(int f, int i, int j, int k)
     case F_TOP: return k - ZT;
     default: return ZB - k;
     }
-}
-
-static void add_tissue(vp_tissue_table *t, uint16_t id, const char *name, double sigma)
-{
-    vp_tissue r;
-    memset(&r, 0, sizeof r);
-    r.id = id;
-    snprintf(r.name, sizeof r.name, "%s", name);
-    r.sigma = sigma;
-    VP_CHECK_OK(vp_tissue_table_add(t, &r));
 }
 
 static vp_geometry *column_geometry(const vp_tissue_table *tissues)
@@ -138,8 +129,8 @@ int main(void)
     vp_grid g = {NX, NX, NZ, {1, 1, 1}, {0, 0, 0}};
     vp_labels_init(&v);
     VP_CHECK_OK(vp_labels_alloc(&v, &g, 0));
-    add_tissue(&v.tissues, 1, "skin", SIG_SKIN);
-    add_tissue(&v.tissues, 2, "core", SIG_CORE);
+    vp_test_add_tissue(&v.tissues, 1, "skin", SIG_SKIN);
+    vp_test_add_tissue(&v.tissues, 2, "core", SIG_CORE);
     vp_geometry *geo = column_geometry(&v.tissues);
     if (vp_test_failures) VP_TEST_END();
     /* the labels: the geometry's tissue at every centre */

@@ -9,16 +9,7 @@
 
 #include "vp_solve.h"
 #include "vp_test.h"
-
-static void add_row(vp_tissue_table *t, uint16_t id, const char *name, double sigma)
-{
-    vp_tissue r;
-    memset(&r, 0, sizeof r);
-    r.id = id;
-    snprintf(r.name, sizeof r.name, "%s", name);
-    r.sigma = sigma;
-    VP_CHECK_OK(vp_tissue_table_add(t, &r));
-}
+#include "vp_test_tissue.h"
 
 /* The synthetic fields, given to the metrics as rows (as the solution's field rows are) */
 typedef struct {
@@ -45,8 +36,8 @@ static void test_metrics(void)
     sol.dom.regions = calloc(n, sizeof(uint16_t));
     float *Jf = calloc(3 * n, sizeof(float)), *Ef = calloc(3 * n, sizeof(float));
     vp_tissue_table_init(&sol.tissues);
-    add_row(&sol.tissues, 1, "grey_matter", 0.5);
-    add_row(&sol.tissues, 2, "skin", 0.25);
+    vp_test_add_tissue(&sol.tissues, 1, "grey_matter", 0.5);
+    vp_test_add_tissue(&sol.tissues, 2, "skin", 0.25);
     vp_labels v;
     vp_labels_init(&v);
     vp_tissue r;
@@ -115,8 +106,8 @@ static void test_parsers(void)
 
     vp_tissue_table t;
     vp_tissue_table_init(&t);
-    add_row(&t, 1, "skin", 0.0002);
-    add_row(&t, 2, "csf", 2);
+    vp_test_add_tissue(&t, 1, "skin", 0.0002);
+    vp_test_add_tissue(&t, 2, "csf", 2);
     VP_CHECK_OK(vp_sigma_overrides_apply(&t, "skin=0.25,CSF=1.79"));
     VP_CHECK(t.rows[0].sigma == 0.25 && t.rows[1].sigma == 1.79);
     VP_CHECK(vp_sigma_overrides_apply(&t, "skin=nan") == VP_ERR_ARG);

@@ -19,21 +19,12 @@
 #include "vp_regions.h"
 #include "vp_solve.h"
 #include "vp_test.h"
+#include "vp_test_tissue.h"
 
 #define N 28
 #define H_MM 1.0
 
 static const double SIG_GM = 0.0275, SIG_CSF = 2.0, E0 = 0.5; /* S/m, S/m, V/m */
-
-static void add_tissue(vp_tissue_table *t, uint16_t id, const char *name, double sigma)
-{
-    vp_tissue r;
-    memset(&r, 0, sizeof r);
-    r.id = id;
-    snprintf(r.name, sizeof r.name, "%s", name);
-    r.sigma = sigma;
-    VP_CHECK_OK(vp_tissue_table_add(t, &r));
-}
 
 static void electrode(vp_electrode_spec *e, const char *name, const char *pos, double I)
 {
@@ -55,10 +46,10 @@ static void run(vp_face_scheme faces)
     vp_grid g = {N, N, N, {H_MM, H_MM, H_MM}, {0, 0, 0}};
     vp_labels_init(&v);
     VP_CHECK_OK(vp_labels_alloc(&v, &g, 1));
-    add_tissue(&v.tissues, 1, "white_matter", SIG_GM); /* as grey matter: the white side is exact */
-    add_tissue(&v.tissues, 2, "grey_matter", SIG_GM);
-    add_tissue(&v.tissues, 3, "csf", SIG_CSF);
-    add_tissue(&v.regions_table, 1, "cortex", NAN);
+    vp_test_add_tissue(&v.tissues, 1, "white_matter", SIG_GM); /* as grey matter: the white side is exact */
+    vp_test_add_tissue(&v.tissues, 2, "grey_matter", SIG_GM);
+    vp_test_add_tissue(&v.tissues, 3, "csf", SIG_CSF);
+    vp_test_add_tissue(&v.regions_table, 1, "cortex", NAN);
     /* the body: the grid less 3 voxels of air on every side; the layers through its middle */
     const double c0 = 0.5 * (N - 1) * H_MM;
     size_t ngm = 0, thin = 0;
