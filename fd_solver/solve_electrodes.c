@@ -195,7 +195,7 @@ double vp_electrode_mean_phi(const vp_solution *sol, const float *sigma_of_id, i
     return s / a;
 }
 
-
+/* A pad cell and its place in the pad's list, sorted by cell to find a cell's neighbours. */
 typedef struct {
     size_t cell;
     int32_t at; /* its place in the pad's list */
