@@ -76,15 +76,14 @@ vp_status vp_electrode_outer_geometry(vp_solution *sol, int e, const vp_domain *
 {
     const vp_pad *p = &sol->el[e].pad;
     const vp_grid *g = &sol->dom.grid;
+    if (p->outer != p->contact) return VP_OK; /* the pad's faces: half a cell of saline */
     vp_half_cell *hc = calloc(p->n_outer + 1, sizeof *hc);
     if (!hc) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the electrode faces");
     for (size_t i = 0; i < p->n_outer; i++) {
         const vp_bc_face *f = &p->outer[i];
         int P[3] = {(int)(f->cell % (size_t)g->nx), (int)(f->cell / (size_t)g->nx % (size_t)g->ny),
                     (int)(f->cell / ((size_t)g->nx * g->ny))};
-        for (int a = 0; a < 3; a++) P[a] -= at[a];
-        if (d->labels[vp_grid_index(&d->grid, P[0], P[1], P[2])] == d->pad_id) continue; /* a pad's face: saline */
-        for (int a = 0; a < 3; a++) P[a] += d->off[a];
+        for (int a = 0; a < 3; a++) P[a] += d->off[a] - at[a];
         int Q[3] = {P[0], P[1], P[2]}, in = 1;
         Q[f->axis] += f->dir;
         for (int a = 0; a < 3; a++) in &= P[a] >= 0 && Q[a] >= 0 && P[a] < geo->n[a] && Q[a] < geo->n[a];

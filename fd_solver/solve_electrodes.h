@@ -17,9 +17,10 @@ double vp_electrode_outer_g(const vp_solution *sol, const float *sigma_of_id, in
  * resistance (summing to 1; its power splits so); returns their count. */
 int vp_electrode_outer_shares(const vp_solution *sol, const float *sigma_of_id, int e, size_t i, uint16_t *tissue,
                               double *share);
-/* Electrode e's outer_half from geometry geo, for the faces on body cells (a pad's faces keep
- * the saline's half cell): d is a domain whose cell 0 is the whole domain's cell `at` (the whole
- * domain: at = 0), its off giving geo's voxel of each of its cells. */
+/* Electrode e's outer_half from geometry geo where its outer faces are its contact faces (no
+ * pad cells; a pad's faces keep the saline's half cell): d is a domain whose cell 0 is the whole
+ * domain's cell `at` (the whole domain: at = 0), its off giving geo's voxel of each of its
+ * cells. */
 vp_status vp_electrode_outer_geometry(vp_solution *sol, int e, const vp_domain *d, const int at[3],
                                       const vp_geometry *geo);
 /* Area (m^2) of pad p's outer faces. */
