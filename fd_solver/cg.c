@@ -98,8 +98,8 @@ static double precondition(vp_mg *mg, const vp_cg_opts *o, const float *invd, do
 {
     const size_t n = mg->lev[0].ncell;
     const int defl = o->use_mg && o->defl && o->defl->m > 0;
-    if (o->use_mg && !o->nparts && !defl) return vp_mg_precondition_dot(mg, r, z);
-    if (defl) vp_cg_deflation_apply(o->defl, mg, r, z, vp_mg_precondition);
+    if (o->use_mg && !o->nparts) return defl ? vp_cg_deflation_apply(o->defl, mg, r, z) : vp_mg_precondition_dot(mg, r, z);
+    if (defl) vp_cg_deflation_apply(o->defl, mg, r, z);
     else if (o->use_mg) vp_mg_precondition(mg, r, z);
     else jacobi(&mg->lev[0], invd, r, z);
     return project_dot(o, n, r, z);

@@ -182,7 +182,7 @@ static void coarse_solve(const vp_cg_deflation *D, const double *v, double *a)
     }
 }
 
-void vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z, void (*M)(vp_mg *, const double *, float *))
+double vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z)
 {
     double *a = D->w;
     /* z1 = Q r, and r - A z1 on the halo (z1 is a[set] on the set cells, 0 elsewhere) */
@@ -194,8 +194,11 @@ void vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z, v
             if (D->hnbset[q][t] >= 0) az -= D->hg[q][t] * a[D->hnbset[q][t]];
         r[D->hcell[q]] -= az;
     }
-    M(mg, r, z);
+    /* r . z of the final z and the restored r: the cycle's own dot (its last sweep's pass) with
+     * the halo's terms replaced, the only cells where r or z differ from what the cycle saw */
+    double rz = vp_mg_precondition_dot(mg, r, z);
     for (size_t q = 0; q < D->nh; q++) {
+        rz -= r[D->hcell[q]] * (double)z[D->hcell[q]];
         r[D->hcell[q]] = D->saved[q];
         if (D->hset[q] >= 0) z[D->hcell[q]] = (float)(z[D->hcell[q]] + a[D->hset[q]]);
     }
@@ -207,6 +210,9 @@ void vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z, v
         D->saved[q] = r[D->hcell[q]] - az;
     }
     coarse_solve(D, D->saved, a);
-    for (size_t q = 0; q < D->nh; q++)
+    for (size_t q = 0; q < D->nh; q++) {
         if (D->hset[q] >= 0) z[D->hcell[q]] = (float)(z[D->hcell[q]] + a[D->hset[q]]);
+        rz += r[D->hcell[q]] * (double)z[D->hcell[q]];
+    }
+    return rz;
 }

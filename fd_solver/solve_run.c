@@ -205,19 +205,22 @@ static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box
     return vp_electrode_apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
 }
 
-/* With current electrodes every pad is a conductor joined to the body only through the skin:
- * its constant mode is deflated (vp_fd_solve_opts.defl_cell), and so is that of the skin cells
- * under it, as a set of their own (the mode's drop lies across the skin: one set of both does
- * worse than the pad alone, two sets better). Without it each pad costs CG several iterations
- * more (test_solve_deflation). A pad one cell thick on a staircase skin is several conductors
- * that touch only along edges, each with its own mode: a set per piece and one for the skin
- * under it (one pair of sets per pad took the 3 mm head 234 iterations, 35 now). Voltage pads
- * are held by their Dirichlet faces. */
+/* Every pad is a conductor joined to the body only through the skin: its constant mode is
+ * deflated (vp_fd_solve_opts.defl_cell), and so is that of the skin cells under it, as a set of
+ * their own (the mode's drop lies across the skin: one set of both does worse than the pad alone,
+ * two sets better). With current electrodes that mode is nearly free, and without deflation each
+ * pad costs CG several iterations more (test_solve_deflation). A pad one cell thick on a
+ * staircase skin is several conductors that touch only along edges, each with its own mode: a
+ * set per piece and one for the skin under it (one pair of sets per pad took the 3 mm head 234
+ * iterations, 35 now). A voltage pad's Dirichlet faces hold its mode, but the 2x2x2 aggregates,
+ * which mix pad, skin and air, still leave it to CG: at iteration 8 of the 2 mm head's C3-Fp2
+ * solve 98% of r . r lay in the pads' 2730 cells, and deflating them takes that solve from 19 to
+ * 14 iterations to 1e-8 (1 mm: 18 to 13; 4 mm: 24 to 20). */
 static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_t **cell, int32_t **set)
 {
     size_t npad = 0, n = 0;
     for (int e = 0; e < sol->n_el; e++) npad += sol->el[e].pad.n_pad, n += sol->el[e].pad.n_pad + sol->el[e].pad.n_contact;
-    if (sol->bc != VP_BC_CURRENT || npad == 0 || o->no_deflation) return VP_OK;
+    if (npad == 0 || o->no_deflation) return VP_OK;
     *cell = malloc(n * sizeof **cell);
     *set = malloc(n * sizeof **set);
     if (!*cell || !*set) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the pads' cells");

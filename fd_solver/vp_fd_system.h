@@ -75,8 +75,9 @@ typedef struct {
     int mg_sweeps_coarse; /* the same on coarse levels, default 2 */
     const double *x0; /* initial guess in storage order (vp_fd_solve_x), or NULL for 0 */
     /* cell sets whose constant modes the preconditioner deflates (box cells defl_cell[q] in set
-     * defl_set[q] of 0..n_defl-1; disjoint; none may be a whole body part): the saline pads of
-     * current electrodes, which cost the plain multigrid-CG tens of iterations each */
+     * defl_set[q] of 0..n_defl-1; disjoint; none may be a whole body part): the saline pads and
+     * the skin under them, which cost the plain multigrid-CG tens of iterations each with current
+     * electrodes and about five in all with voltage ones */
     const size_t *defl_cell;
     const int32_t *defl_set;
     size_t n_defl_cell;

@@ -356,9 +356,9 @@ typedef struct {
 vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const size_t *cell, const int32_t *set,
                                 size_t nc, int m);
 void vp_cg_deflation_free(vp_cg_deflation *D);
-/* z = P^T M P r + Q r (M: the multigrid cycle); r is restored on return. */
-void vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z,
-                           void (*M)(vp_mg *, const double *, float *));
+/* z = P^T M P r + Q r (M: the multigrid cycle); r is restored on return. Returns r . z, from the
+ * cycle's fused dot corrected on the halo (no pass of its own). */
+double vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z);
 
 /* Krylov (cg.c) ------------------------------------------------------------------------- */
 typedef struct {

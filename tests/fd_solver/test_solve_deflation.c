@@ -3,7 +3,8 @@
  * leadfield's situation), the solve with the pads deflated gives the same electrode voltages as
  * the plain multigrid-CG (1e-7 relative, both to a 1e-11 residual) in at most 60% of its
  * iterations; so does C3 -> Fp2 with the default 50 x 50 x 3 mm pads, one cell thick at 4 mm
- * (deflated piece by piece: fd_solver/solve_run.c, deflate_pads). */
+ * (deflated piece by piece: fd_solver/solve_run.c, deflate_pads). With voltage electrodes (the
+ * default pads, 2 mm head) the deflated solve gives the same V0 in fewer iterations. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,7 +21,8 @@ static int solve(const vp_labels *v, int no_deflation, int n_el, double V[6])
 {
     vp_solve_config c;
     vp_solve_config_default(&c);
-    c.bc = VP_BC_CURRENT;
+    c.bc = n_el ? VP_BC_CURRENT : VP_BC_VOLTAGE;
+    if (!n_el) n_el = 2; /* 0: the default pads with voltage electrodes, V[0] = V0 */
     c.solve.tol = 1e-11;
     c.solve.max_iter = 1000;
     c.solve.no_deflation = no_deflation;
@@ -39,7 +41,7 @@ static int solve(const vp_labels *v, int no_deflation, int n_el, double V[6])
     int it = -1;
     VP_CHECK_OK(vp_solve_run(v, &c, &sol));
     if (!vp_test_failures) {
-        for (int e = 0; e < n_el; e++) V[e] = sol.el[e].voltage_V;
+        for (int e = 0; e < n_el; e++) V[e] = c.bc == VP_BC_VOLTAGE ? sol.V0 : sol.el[e].voltage_V;
         it = sol.stats.iterations;
         vp_solution_free(&sol);
     }
@@ -69,6 +71,16 @@ int main(void)
     VP_CHECK(it2d > 0 && it2p > 0);
     VP_CHECK(it2d <= 0.6 * it2p);
     for (int e = 0; e < 2; e++) VP_CHECK(fabs(Vd[e] - Vp[e]) <= 1e-7 * fabs(Vd[0] - Vd[1]));
+    vp_labels_free(&v);
+    /* voltage pads: held by their Dirichlet faces, yet the aggregates leave their modes to CG */
+    VP_CHECK_OK(vp_phantom_head(2.0, &v));
+    if (vp_test_failures) VP_TEST_END();
+    const int itvd = solve(&v, 0, 0, Vd), itvp = solve(&v, 1, 0, Vp);
+    fprintf(stderr, "voltage pads at 2 mm: %d deflated, %d plain; V0 %.9g V deflated, %.9g V plain\n", itvd, itvp,
+            Vd[0], Vp[0]);
+    VP_CHECK(itvd > 0 && itvp > 0);
+    VP_CHECK(itvd <= 0.9 * itvp); /* 25 against 30 to 1e-11 */
+    VP_CHECK(fabs(Vd[0] - Vp[0]) <= 1e-7 * fabs(Vp[0]));
     vp_labels_free(&v);
     VP_TEST_END();
 }
