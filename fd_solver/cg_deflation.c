@@ -7,6 +7,7 @@
  * neighbours (the "halo"), whose stencils are gathered once: the extra cost per iteration is
  * a pass over those cells and one dot product. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -46,9 +47,16 @@ static long halo_find(const vp_cg_deflation *D, size_t s)
 
 void vp_cg_deflation_free(vp_cg_deflation *D)
 {
-    free(D->hcell), free(D->hset), free(D->hnb), free(D->hnbset), free(D->hg), free(D->hdiag);
+    free(D->hcell), free(D->hset), free(D->hnb), free(D->hg), free(D->hdiag);
     free(D->einv), free(D->w), free(D->saved);
     memset(D, 0, sizeof *D);
+}
+
+size_t vp_cg_deflation_bytes(const vp_cg_deflation *D)
+{
+    const size_t per_cell = sizeof *D->hcell + sizeof *D->hset + sizeof *D->hnb + sizeof *D->hg +
+                            sizeof *D->hdiag + sizeof *D->saved;
+    return D->nh * per_cell + ((size_t)D->m * D->m + 2 * (size_t)D->m) * sizeof(double);
 }
 
 /* E^-1 by Cholesky (E = Z^T A Z is symmetric positive definite: no set is a whole pure-current
@@ -113,17 +121,20 @@ vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const 
         if (u == 0 || h[q] != h[u - 1]) h[u++] = h[q];
     D->nh = u;
     D->hcell = h;
+    if (u > INT32_MAX) { /* (halo indices are int32) */
+        vp_cg_deflation_free(D);
+        return vp_error_set(VP_ERR_MEM, "solver: %zu cells in the deflation sets' halo", u);
+    }
     D->m = m;
     D->hset = malloc(u * sizeof *D->hset);
     D->hnb = malloc(u * sizeof *D->hnb);
-    D->hnbset = malloc(u * sizeof *D->hnbset);
     D->hg = malloc(u * sizeof *D->hg);
     D->hdiag = malloc(u * sizeof *D->hdiag);
     D->saved = malloc(u * sizeof *D->saved);
     D->einv = malloc((size_t)m * m * sizeof *D->einv);
     D->w = malloc(2 * (size_t)m * sizeof *D->w);
     double *E = calloc((size_t)m * m, sizeof *E);
-    if (!D->hset || !D->hnb || !D->hnbset || !D->hg || !D->hdiag || !D->saved || !D->einv || !D->w || !E) {
+    if (!D->hset || !D->hnb || !D->hg || !D->hdiag || !D->saved || !D->einv || !D->w || !E) {
         free(E);
         vp_cg_deflation_free(D);
         return vp_error_set(VP_ERR_MEM, "solver: out of memory for the deflation sets");
@@ -140,13 +151,12 @@ vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const 
         const int k = vp_fd_stencil(L, r, h[q] - L->off[r], nb, g);
         double diag = L->dg[h[q]] > 0 ? L->dg[h[q]] : 0;
         for (int t = 0; t < 6; t++) {
-            D->hnb[q][t] = t < k ? nb[t] : 0; /* index 0 is the zero pad of every vector */
             D->hg[q][t] = t < k ? g[t] : 0;
-            D->hnbset[q][t] = -1;
+            D->hnb[q][t] = -1;
             if (t < k) {
                 diag += g[t];
-                const long i = halo_find(D, nb[t]);
-                if (i >= 0) D->hnbset[q][t] = D->hset[i];
+                const long i = g[t] > 0 ? halo_find(D, nb[t]) : -1;
+                D->hnb[q][t] = (int32_t)i;
             }
         }
         D->hdiag[q] = diag;
@@ -155,7 +165,7 @@ vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const 
         if (s < 0) continue;
         E[(size_t)s * m + s] += diag;
         for (int t = 0; t < 6; t++)
-            if (D->hnbset[q][t] >= 0) E[(size_t)s * m + D->hnbset[q][t]] -= D->hg[q][t];
+            if (D->hnb[q][t] >= 0 && D->hset[D->hnb[q][t]] >= 0) E[(size_t)s * m + D->hset[D->hnb[q][t]]] -= D->hg[q][t];
     }
     for (int t = 0; t < m; t++) /* a set with no cell in the solve: its column of Z is 0 */
         if (E[(size_t)t * m + t] == 0) E[(size_t)t * m + t] = 1;
@@ -191,7 +201,7 @@ double vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z)
     for (size_t q = 0; q < D->nh; q++) {
         double az = D->hset[q] >= 0 ? D->hdiag[q] * a[D->hset[q]] : 0;
         for (int t = 0; t < 6; t++)
-            if (D->hnbset[q][t] >= 0) az -= D->hg[q][t] * a[D->hnbset[q][t]];
+            if (D->hnb[q][t] >= 0 && D->hset[D->hnb[q][t]] >= 0) az -= D->hg[q][t] * a[D->hset[D->hnb[q][t]]];
         r[D->hcell[q]] -= az;
     }
     /* r . z of the final z and the restored r: the cycle's own dot (its last sweep's pass) with
@@ -206,7 +216,8 @@ double vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z)
     for (size_t q = 0; q < D->nh; q++) {
         if (D->hset[q] < 0) continue;
         double az = D->hdiag[q] * z[D->hcell[q]];
-        for (int t = 0; t < 6; t++) az -= D->hg[q][t] * z[D->hnb[q][t]];
+        for (int t = 0; t < 6; t++)
+            if (D->hnb[q][t] >= 0) az -= D->hg[q][t] * z[D->hcell[D->hnb[q][t]]];
         D->saved[q] = r[D->hcell[q]] - az;
     }
     coarse_solve(D, D->saved, a);

@@ -489,6 +489,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         for (size_t c = 1; c <= n; c++) b[c] -= x[c];
     }
     rc = vp_cg_solve(&s->mg, &co, b, x, &it, &rel, bnorm);
+    const size_t defl_bytes = vp_cg_deflation_bytes(&defl);
     vp_cg_deflation_free(&defl);
     if (x0) {
 #pragma omp parallel for schedule(static)
@@ -512,9 +513,10 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         st->solve_s = t_solve;
         st->cpu_setup_s = c_setup;
         st->cpu_solve_s = c_solve;
-        /* persistent: fine level + sigma + coarse levels; CG: x, r (double) and p, z (float) */
+        /* persistent: fine level + sigma + coarse levels; CG: x, r (double) and p, z (float); the
+         * deflation's halo */
         st->bytes = vp_mg_level_bytes(L, 0) + (n + 2) * (sizeof(float) + 2 * sizeof(double) + 2 * sizeof(float)) +
-                    vp_mg_bytes(&s->mg);
+                    vp_mg_bytes(&s->mg) + defl_bytes;
         if (s->nfrac) st->bytes += s->nfrac * (sizeof *s->frac_key + sizeof *s->frac_val) + (L->nrow + 1) * sizeof *s->frow;
     }
     if (rc) goto fail;

@@ -345,8 +345,9 @@ typedef struct {
     size_t nh;         /* halo: the set cells and their neighbours, sorted storage indices */
     size_t *hcell;
     int32_t *hset;     /* set of each halo cell, -1 for a neighbour outside every set */
-    size_t (*hnb)[6];  /* its stencil: neighbours (0: none), conductances, diagonal */
-    int32_t (*hnbset)[6];
+    int32_t (*hnb)[6]; /* its stencil: neighbours as halo indices (-1: none, or a face without
+                        * current), conductances, diagonal. A set cell's neighbours are all in the
+                        * halo; another halo cell's are where they belong to a set. */
     float (*hg)[6];
     double *hdiag;
     double *einv;      /* m x m: (Z^T A Z)^-1 */
@@ -356,6 +357,7 @@ typedef struct {
 vp_status vp_cg_deflation_setup(vp_cg_deflation *D, const vp_mg_level *L, const size_t *cell, const int32_t *set,
                                 size_t nc, int m);
 void vp_cg_deflation_free(vp_cg_deflation *D);
+size_t vp_cg_deflation_bytes(const vp_cg_deflation *D); /* its halo's stencils and the coarse inverse */
 /* z = P^T M P r + Q r (M: the multigrid cycle); r is restored on return. Returns r . z, from the
  * cycle's fused dot corrected on the halo (no pass of its own). */
 double vp_cg_deflation_apply(vp_cg_deflation *D, vp_mg *mg, double *r, float *z);
