@@ -1,6 +1,9 @@
 # bench_bandwidth: STREAM triad and the bytes per multigrid level against it (no dependency).
 add_executable(bench_bandwidth bench_bandwidth.c bench_model.c)
 target_link_libraries(bench_bandwidth PRIVATE voxphantom_lib OpenMP::OpenMP_C m)
+# bench_sweep_layout: the smoother's sweep in the solver's row layout against split colours.
+add_executable(bench_sweep_layout bench_sweep_layout.c)
+target_link_libraries(bench_sweep_layout PRIVATE OpenMP::OpenMP_C m)
 # bench_solver: our multigrid-PCG against hypre's PFMG-PCG on the identical system (see run.sh).
 find_package(MPI COMPONENTS C)
 find_library(VP_HYPRE_LIB HYPRE)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Solver benchmarks:
 #   bench_bandwidth   STREAM triad and the bytes per multigrid level against it (1 mm head)
+#   bench_sweep_layout  the smoother's sweep in the solver's row layout against split colours
 #   bench_solver      ours vs hypre PFMG-PCG and BoomerAMG-PCG on the head phantom, hypre on 1
 #                     and on NRANKS MPI ranks, ours on as many threads (and on 1)
 #   busy.sh           the 2 mm solve with and without a competing busy process, per wait policy
@@ -14,6 +15,7 @@ shift || true
 # core its partner needs, and every barrier then waits a scheduler slice (busy.sh measures it)
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 "$build/bench/solver/bench_bandwidth" head:1 3
+"$build/bench/solver/bench_sweep_layout"
 exe="$build/bench/solver/bench_solver"
 if [ -x "$exe" ]; then
   # NRANKS processes; rank 0 runs ours on NRANKS OpenMP threads while the others sleep, so no
