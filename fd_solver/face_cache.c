@@ -20,8 +20,9 @@
 #include "vp_memory.h"
 
 /* per face: not kept, one piece of the cell's tissue, a record, one piece of the cell's tissue
- * whose record slot (held since the build could not know) receives nothing */
-enum { F_NONE = 0, F_ONE = 1, F_REC = 2, F_HELD = 3 };
+ * whose record slot (held since the build could not know) receives nothing (the public kinds of
+ * vp_face_row.flag, and one odd during the build only) */
+enum { F_NONE = VP_FACE_KEPT_NONE, F_ONE = VP_FACE_KEPT_ONE, F_REC = VP_FACE_KEPT_REC, F_HELD = 3 };
 static inline int has_slot(unsigned kind) { return kind >= F_REC; }
 
 typedef struct {
@@ -636,24 +637,12 @@ int vp_face_cache_one(const vp_face_cache *c, int i, int j, int k, int axis, uin
     return 1;
 }
 
-int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_face_comp *out)
+/* Record rc of the face from cell (i,j,k) along axis into out, as vp_face_cache_get gives it. */
+static void rec_comp(const vp_face_cache *c, const face_rec *rc, int i, int j, int k, int axis, vp_face_comp *out)
 {
-    size_t x;
-    if (!kept_cell(c, i, j, k, &x)) return 0;
-    const unsigned f = c->flag[x], kind = (f >> (2 * axis)) & 3u;
-    if (kind == F_NONE) return 0;
-    const vp_grid *g = &c->dom->grid;
-    const uint16_t *lab = c->dom->labels;
-    out->aperture = 1.0f;
-    out->nd = out->nl = out->ns = 0;
-    if (kind == F_ONE || kind == F_HELD) {
-        out->n = 1;
-        out->p[0] = (vp_geom_piece){lab[vp_grid_index(g, i, j, k)], 1.0f};
-        return 1;
-    }
-    const face_rec *rc = &c->rec[rec_index(c, x, f, axis)];
-    out->n = rc->n;
     out->aperture = rec_aperture(rc);
+    out->nd = out->nl = out->ns = 0;
+    out->n = rc->n;
     /* a few pieces: a loop, not a call */
     for (int q = 0; q < rc->n; q++) out->p[q] = c->piece[rc->p0 + q];
     if (rc->n != 1) {
@@ -663,7 +652,7 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
             out->self.p = out->p; /* as a fresh composition has it */
             out->ns = 1;
         }
-        return 1;
+        return;
     }
     out->nl = rc->nw;
     for (int q = 0; q < rc->nw; q++) out->lin[q] = c->wpool[rc->w0 + q];
@@ -674,5 +663,51 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
         cc[vp_fg_dir_axis(axis, e)] += vp_fg_dir_step(e);
         out->d[out->nd++] = rec_donor(c, rec_of(c, cc[0], cc[1], cc[2], axis), cc, axis, (uint8_t)(qc1 - 1));
     }
+}
+
+int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_face_comp *out)
+{
+    size_t x;
+    if (!kept_cell(c, i, j, k, &x)) return 0;
+    const unsigned f = c->flag[x], kind = (f >> (2 * axis)) & 3u;
+    if (kind == F_NONE) return 0;
+    if (kind == F_ONE || kind == F_HELD) {
+        vp_face_comp_one(out, c->dom->labels[vp_grid_index(&c->dom->grid, i, j, k)]);
+        return 1;
+    }
+    rec_comp(c, &c->rec[rec_index(c, x, f, axis)], i, j, k, axis, out);
     return 1;
+}
+
+void vp_face_cache_row(const vp_face_cache *c, int j, int k, vp_face_row *r)
+{
+    memset(r, 0, sizeof *r);
+    r->c = c, r->j = j, r->k = k;
+    if (!c || j < 0 || k < 0 || j >= c->ny || k >= c->nz) return;
+    const size_t row = (size_t)j + (size_t)c->ny * k;
+    r->i0 = c->i0[row], r->len = (int)(c->off[row + 1] - c->off[row]);
+    if (!r->len) return;
+    r->x0 = c->off[row];
+    r->flag = c->flag + r->x0;
+    r->lab = c->dom->labels + vp_grid_index(&c->dom->grid, r->i0, j, k);
+    r->q = first_rec(c, r->x0);
+}
+
+int vp_face_row_get(vp_face_row *r, int i, int axis, uint16_t *tissue, vp_face_comp *out)
+{
+    const int t = i - r->i0;
+    if (t < 0 || t >= r->len) return 0;
+    const vp_face_cache *c = r->c;
+    const uint8_t *flag = r->flag;
+    const unsigned f = flag[t], kind = (f >> (2 * axis)) & 3u;
+    if (kind == F_NONE) return 0;
+    if (kind != F_REC) { /* (vp_face_row_one's test) */
+        *tissue = r->lab[t];
+        return 1;
+    }
+    if (t < r->at) r->at = 0, r->q = first_rec(c, r->x0); /* a step back: from the row's start again */
+    for (; r->at < t; r->at++) r->q += nslot(flag[r->at]);
+    /* the slots of the axes before this one (nslot of the flag's lower bits: no popcount call) */
+    rec_comp(c, &c->rec[r->q + nslot(f & ((1u << (2 * axis)) - 1))], i, r->j, r->k, axis, out);
+    return 2;
 }

@@ -21,11 +21,13 @@ void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain 
 void vp_face_geom_one_table(vp_face_geom *m)
 {
     vp_face_comp one;
-    one.n = 1, one.aperture = 1.0f, one.nd = one.ns = one.nl = 0;
     for (int t = 0; t < VP_FG_ONE_TISSUES; t++)
         for (int a = 0; a < 3; a++) {
-            one.p[0] = (vp_geom_piece){(uint16_t)t, 1.0f};
+            vp_face_comp_one(&one, (uint16_t)t);
             m->g_one[t][a] = vp_face_geom_g(m, a, &one, m->sigma_of_id);
+            uint16_t tis[VP_GEOM_MAX_PIECES];
+            double sdg[VP_GEOM_MAX_PIECES];
+            m->sdg_one[t][a] = vp_face_geom_sdg(m, a, &one, tis, sdg) == 1 ? sdg[0] : NAN;
         }
 }
 
@@ -330,4 +332,52 @@ double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis)
     vp_face_comp c;
     vp_face_geom_compose(m, i, j, k, axis, &c);
     return vp_face_geom_g(m, axis, &c, m->sigma_of_id);
+}
+
+void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r) { vp_face_cache_row(m->cache, j, k, r); }
+
+/* The face from cell (i, r's row) along axis: 1 where the cache keeps it as one piece of tissue
+ * *t (c untouched), else 0 with its composition in c (the cache's, or afresh where the cache does
+ * not hold it, as vp_face_geom_compose gives it). */
+static int row_comp(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *t, vp_face_comp *c)
+{
+    const int got = vp_face_row_get(r, i, axis, t, c);
+    if (got == 1) return 1;
+    if (!got) vp_face_geom_compose(m, i, r->j, r->k, axis, c);
+    return 0;
+}
+
+/* vp_face_geom_face_g of the face from cell (i, r's row) along axis: row_g_any for any face, row_g
+ * with a face of one tissue from the table inline (the composition's large frame stays out of it). */
+static __attribute__((noinline)) double row_g_any(const vp_face_geom *m, vp_face_row *r, int i, int axis)
+{
+    uint16_t t;
+    vp_face_comp c;
+    if (row_comp(m, r, i, axis, &t, &c)) vp_face_comp_one(&c, t);
+    return vp_face_geom_g(m, axis, &c, m->sigma_of_id);
+}
+
+static inline double row_g(const vp_face_geom *m, vp_face_row *r, int i, int axis)
+{
+    uint16_t t;
+    if (vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES) return m->g_one[t][axis]; /* (r's cache is m's) */
+    return row_g_any(m, r, i, axis);
+}
+
+int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *tissue, double *sdg)
+{
+    uint16_t t;
+    vp_face_comp c;
+    if (row_comp(m, r, i, axis, &t, &c)) vp_face_comp_one(&c, t); /* (the table's value, where it has one) */
+    return vp_face_geom_sdg(m, axis, &c, tissue, sdg);
+}
+
+void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3])
+{
+    const vp_face_geom *m = ctx;
+    vp_face_row r;
+    vp_face_geom_row(m, j, k, &r);
+    for (int x = 0; x < n; x++)
+        for (int d = 0; d < 3; d++)
+            if (want[x] >> d & 1) g[d][x] = (float)row_g(m, &r, i0 + x, d);
 }

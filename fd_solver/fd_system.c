@@ -130,6 +130,9 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
         me = omp_get_thread_num();
 #endif
         frac_list *my = &lists[me];
+        /* a row's faces asked of the model at once (face_row): bit d of want[t], cell t's face along d */
+        uint8_t *want = from_model && sv->face_row ? malloc((size_t)L->n[0] + 1) : NULL;
+        if (from_model && sv->face_row && !want) oom = 1;
 #pragma omp for schedule(dynamic, ROWS_PER_CHUNK)
         for (size_t r = 0; r < mrow; r++) {
             size_t len = L->off[r + 1] - L->off[r], before = my->n;
@@ -141,6 +144,7 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
             for (size_t t = 0; t < len; t++) {
                 size_t c = L->off[r] + t;
                 double s1 = s->sigma[c];
+                if (want) want[t] = 0;
                 if (!(s1 > 0)) continue;
                 int ijk[3] = {L->a[r] + (int)t, j, k};
                 int near_air = -1; /* not known yet */
@@ -150,6 +154,10 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                     if (!cn) continue;
                     double s2 = s->sigma[cn];
                     float f = 0.5f, ap = 1.0f;
+                    if (want) {
+                        want[t] |= (uint8_t)((s2 > 0) << d);
+                        continue;
+                    }
                     if (from_model) {
                         if (s2 > 0) L->g[d][c] = (float)sv->face_g(sv->face_ctx, lo[0] + ijk[0], lo[1] + j, lo[2] + k, d);
                         continue;
@@ -167,8 +175,13 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                     if (sub && f != 0.5f && L->g[d][c] > 0) oom |= frac_push(my, (uint32_t)(3 * c + (size_t)d), f);
                 }
             }
+            if (want && len) {
+                float *const gr[3] = {L->g[0] + L->off[r], L->g[1] + L->off[r], L->g[2] + L->off[r]};
+                sv->face_row(sv->face_ctx, lo[0] + L->a[r], (int)len, lo[1] + j, lo[2] + k, want, gr);
+            }
             if (sub) rowcount[r] = my->n - before;
         }
+        free(want);
     }
     vp_status st = VP_OK;
     if (badf) st = vp_error_set(VP_ERR_ARG, "solver: sub-voxel fraction or aperture outside [0,1]");

@@ -232,14 +232,12 @@ static void metric_rows_init(vp_solution *sol, int16_t *row_of)
 }
 
 /* sens[row of t] += w sigma_t dg/dsigma_t for each tissue t of the sub-voxel face from domain
- * cell (i,j,k) along axis a */
-static void face_sens(const vp_face_geom *fg, int i, int j, int k, int a, double w, const int16_t *row_of, double *sens)
+ * cell (i, fr's row) along axis a */
+static void face_sens(const vp_face_geom *fg, vp_face_row *fr, int i, int a, double w, const int16_t *row_of, double *sens)
 {
-    vp_face_comp cp;
-    vp_face_geom_compose(fg, i, j, k, a, &cp);
     uint16_t tis[VP_GEOM_MAX_PIECES];
     double sdg[VP_GEOM_MAX_PIECES];
-    const int ntis = vp_face_geom_sdg(fg, a, &cp, tis, sdg);
+    const int ntis = vp_face_geom_row_sdg(fg, fr, i, a, tis, sdg);
     for (int q = 0; q < ntis; q++) sens[row_of[tis[q]]] += w * sdg[q];
 }
 
@@ -275,12 +273,15 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
 #pragma omp parallel for schedule(dynamic, 1)
     for (size_t blk = 0; blk < POWER_BLOCKS; blk++) {
         double *sens = acc + blk * (size_t)(nr + 1);
+        double ptot = sens[nr]; /* the block's power, kept out of memory (the same sum: no tissue's row is nr) */
         for (size_t rw = blk * bs; rw < nrow && rw < blk * bs + bs; rw++) {
             const int j = lo[1] + (int)(rw % ny), k = lo[2] + (int)(rw / ny);
             row_view R, nbr[2];
             row_at(sol, j, k, &R);
             if (!R.len) continue;
             row_at(sol, j + 1, k, &nbr[0]), row_at(sol, j, k + 1, &nbr[1]);
+            vp_face_row fr; /* the row's faces in the cache, walked in order */
+            if (fg) vp_face_geom_row(fg, j - vlo[1], k - vlo[2], &fr);
             const size_t row = vp_grid_index(g, 0, j, k);
             const size_t lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
             /* the stored cells of the row within lo[0] .. hi[0] - 1 */
@@ -295,9 +296,9 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
                     if (!(gp > 0) || !isfinite(pn)) continue;
                     const size_t nb = lc + stride[a];
                     double d = pc - pn, w = d * d;
-                    sens[nr] += gp * w;
+                    ptot += gp * w;
                     if (fg) {
-                        face_sens(fg, i - vlo[0], j - vlo[1], k - vlo[2], a, w, row_of, sens);
+                        face_sens(fg, &fr, i - vlo[0], a, w, row_of, sens);
                     } else if (lab[nb] == lab[lc]) {
                         sens[row_of[lab[lc]]] += gp * w;
                     } else {
@@ -307,6 +308,7 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
                 }
             }
         }
+        sens[nr] = ptot;
     }
 }
 

@@ -88,6 +88,12 @@ static double box_face_g(const void *ctx, int i, int j, int k, int axis)
     return vp_face_geom_face_g(b->fg, i + b->lo[0], j + b->lo[1], k + b->lo[2], axis);
 }
 
+static void box_face_row(const void *ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3])
+{
+    const box_faces *b = ctx;
+    vp_face_geom_face_row(b->fg, i0 + b->lo[0], n, j + b->lo[1], k + b->lo[2], want, g);
+}
+
 /* The system of the cells lo .. lo + n - 1 of the domain (all of it: lo 0, n the grid). One
  * assembly for the native solver (the whole grid) and the PETSc backend (each rank's sub-box,
  * vp_petsc_box): the same conductivities and face code; a sub-box's faces equal the whole
@@ -140,6 +146,7 @@ static vp_status build_system_box(const vp_domain *dom, const vp_geometry *geo, 
         vp_face_geom_init(&fg, geo, dom, sigma_of_id);
         vp_face_geom_use_cache(&fg, cache);
         sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
+        sv.face_row = whole ? vp_face_geom_face_row : box_face_row;
         sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
     } else {
         sv.labels = labels;

@@ -25,6 +25,8 @@
 #ifndef VP_FACE_GEOM_H
 #define VP_FACE_GEOM_H
 
+#include <math.h>
+
 #include "vp_electrode.h"
 #include "vp_geometry.h"
 
@@ -51,6 +53,8 @@ typedef struct {
      * whole, nothing moved onto it: nine faces in ten) per axis, for the conductivities as they
      * were at vp_face_geom_use_cache (use it again after changing them) */
     double g_one[VP_FG_ONE_TISSUES][3];
+    /* the same faces' sigma_t dg/dsigma_t (vp_face_geom_sdg's one entry; NAN where it gives none) */
+    double sdg_one[VP_FG_ONE_TISSUES][3];
     /* while the face cache is built (else NULL): per block of the geometry's grid, the fields
      * allocated there (bit f) and for every field (n_field entries per block) its constant there
      * or, where allocated, its block's index in the field's values: a table read instead of a
@@ -101,6 +105,14 @@ typedef struct {
     vp_geom_piece store[8 * VP_GEOM_MAX_PIECES]; /* the donors' pieces when composed afresh (d points here) */
 } vp_face_comp;
 
+/* A composition of one piece of tissue t, whole, nothing moved onto it (nine faces in ten). */
+static inline void vp_face_comp_one(vp_face_comp *c, uint16_t t)
+{
+    c->n = 1, c->p[0] = (vp_geom_piece){t, 1.0f};
+    c->aperture = 1.0f;
+    c->nd = c->nl = c->ns = 0;
+}
+
 void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain *dom, const float *sigma_of_id);
 /* The composition of the face from domain cell (i,j,k) to its + neighbour along axis (both cells
  * in the domain; tissue 0 pieces beside a pad are already the pad's tissue). A composition's
@@ -114,6 +126,9 @@ double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, co
 int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uint16_t *tissue, double *sdg);
 /* The face_g callback of vp_fd_subvoxel: ctx is a vp_face_geom. */
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis);
+/* The face_row callback of vp_fd_subvoxel (ctx a vp_face_geom): face_g's values, a row's faces
+ * walked in order (vp_face_row). */
+void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3]);
 
 /* The compositions of every face between two conducting cells of a domain, kept so that the
  * conductances for other conductivities (sweep variants, sensitivity re-solves, the power pass)
@@ -130,6 +145,51 @@ int vp_face_cache_get(const vp_face_cache *c, int i, int j, int k, int axis, vp_
 /* 1 where c keeps the face as one piece of its cell's tissue (*tissue), as vp_face_cache_get would
  * give it; 0 elsewhere. */
 int vp_face_cache_one(const vp_face_cache *c, int i, int j, int k, int axis, uint16_t *tissue);
+
+/* Row (j,k) of a face cache, its faces walked in storage order: each record follows from the
+ * last one asked for, where vp_face_cache_get searches the row and its group of cells for every
+ * face (the system build and the power pass ask for every face of every row, cell after cell). */
+typedef struct {
+    const vp_face_cache *c; /* NULL: no cache (every face is composed afresh) */
+    int j, k, i0, len;      /* the row's kept cells i0 .. i0 + len - 1 (len 0: none) */
+    size_t x0;              /* cell i0's index among the kept cells */
+    const uint8_t *flag;    /* from cell i0: 2 bits per axis, VP_FACE_KEPT_* */
+    const uint16_t *lab;    /* labels from cell (i0, j, k) */
+    int at;                 /* the walk's position: kept cell i0 + at's first record is q */
+    uint32_t q;
+} vp_face_row;
+/* how a face cache keeps a face (the odd kinds: one piece of the cell's tissue, whole) */
+enum { VP_FACE_KEPT_NONE = 0, VP_FACE_KEPT_ONE = 1, VP_FACE_KEPT_REC = 2 };
+/* r for row (j,k) of c (c may be NULL). */
+void vp_face_cache_row(const vp_face_cache *c, int j, int k, vp_face_row *r);
+/* The face from cell (i, r's row) along axis, as vp_face_cache_get gives it: 0 where the cache
+ * does not hold it, 1 where it keeps one piece of the cell's tissue whole (*tissue; out
+ * untouched: vp_face_comp_one), 2 with the composition in out. Fastest with i increasing (a
+ * step back walks from the row's start). */
+int vp_face_row_get(vp_face_row *r, int i, int axis, uint16_t *tissue, vp_face_comp *out);
+/* 1 where vp_face_row_get gives 1 (*tissue), else 0: inline, for the nine faces in ten. */
+static inline int vp_face_row_one(const vp_face_row *r, int i, int axis, uint16_t *tissue)
+{
+    const unsigned t = (unsigned)(i - r->i0);
+    if (t >= (unsigned)r->len || !(r->flag[t] >> (2 * axis) & 1u)) return 0;
+    *tissue = r->lab[t];
+    return 1;
+}
+/* r for row (j,k) of m's cache (none: r composes every face afresh). */
+void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r);
+/* vp_face_geom_sdg of the face from cell (i, r's row) along axis, r opened by vp_face_geom_row
+ * for m; the same values (a face of one tissue from m's table, inline). */
+int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *tissue, double *sdg);
+static inline int vp_face_geom_row_sdg(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *tissue,
+                                       double *sdg)
+{
+    uint16_t t;
+    if (vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis])) {
+        tissue[0] = t, sdg[0] = m->sdg_one[t][axis];
+        return 1;
+    }
+    return vp_face_geom_row_sdg_any(m, r, i, axis, tissue, sdg);
+}
 
 #ifdef __cplusplus
 }

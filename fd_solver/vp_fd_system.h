@@ -57,6 +57,11 @@ typedef struct {
      * model knows the derivatives (vp_face_geom_sdg). */
     double (*face_g)(const void *face_ctx, int i, int j, int k, int axis);
     const void *face_ctx;
+    /* Optional with face_g: the faces of stored cells i0 .. i0 + n - 1 of row (j,k) of the box at
+     * once, g[d][x] = (float)face_g(face_ctx, i0 + x, j, k, d) for each axis d with bit d of
+     * want[x] set (the rest untouched): a model that walks a row's faces in order (the face
+     * cache, vp_face_row) spares a search per face. Called from several threads at once. */
+    void (*face_row)(const void *face_ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3]);
 } vp_fd_subvoxel;
 
 typedef struct vp_fd_system vp_fd_system; /* opaque */

@@ -56,8 +56,39 @@ static double solve_v0(const double *sigma, int sensitivity, vp_labels *v, vp_so
     return sol->V0;
 }
 
-/* Faces whose cached and fresh compositions disagree for conductivities sig; *recv counts those
- * that receive a moved conductance. */
+/* Faces of row (j,k) whose row-wise g (vp_face_geom_face_row, all at once; fresh[a][i], NAN where
+ * no face) or whose vp_face_row_get walked backwards differ from vp_face_cache_get. */
+static size_t compare_row(const vp_face_geom *fa, int nx, int j, int k, float *const fresh[3], uint8_t *want)
+{
+    for (int i = 0; i < nx; i++) {
+        want[i] = 0;
+        for (int a = 0; a < 3; a++) want[i] |= (uint8_t)((isnan(fresh[a][i]) ? 0 : 1) << a);
+    }
+    float *row[3];
+    for (int a = 0; a < 3; a++) row[a] = calloc((size_t)nx, sizeof *row[a]);
+    vp_face_geom_face_row(fa, 0, nx, j, k, want, row);
+    size_t bad = 0;
+    for (int a = 0; a < 3; a++)
+        for (int i = 0; i < nx; i++) bad += (want[i] >> a & 1) && row[a][i] != fresh[a][i];
+    vp_face_row r;
+    vp_face_geom_row(fa, j, k, &r);
+    for (int a = 0; a < 3; a++)
+        for (int i = nx - 1; i >= 0; i--) {
+            vp_face_comp ca, cb;
+            uint16_t t = 0;
+            const int got = vp_face_row_get(&r, i, a, &t, &ca);
+            if (got == 1) vp_face_comp_one(&ca, t);
+            const int want_got = vp_face_cache_get(fa->cache, i, j, k, a, &cb);
+            bad += (got != 0) != want_got ||
+                   (got && vp_face_geom_g(fa, a, &ca, fa->sigma_of_id) != vp_face_geom_g(fa, a, &cb, fa->sigma_of_id));
+        }
+    for (int a = 0; a < 3; a++) free(row[a]);
+    return bad;
+}
+
+/* Faces whose cached and fresh compositions disagree for conductivities sig (as one face at a
+ * time, and through a row of the cache, vp_face_row); *recv counts those that receive a moved
+ * conductance. */
 static size_t compare_faces(const vp_solution *sol, const float *sig, size_t *recv)
 {
     vp_face_geom fa, fb;
@@ -67,8 +98,15 @@ static size_t compare_faces(const vp_solution *sol, const float *sig, size_t *re
     VP_CHECK(fa.cache != NULL && fb.cache == NULL);
     const vp_grid *g = &sol->dom.grid;
     size_t bad = 0, nr = 0;
+    float *fresh[3];
+    for (int a = 0; a < 3; a++) fresh[a] = malloc((size_t)g->nx * sizeof *fresh[a]);
+    uint8_t *want = malloc((size_t)g->nx);
     for (int k = 0; k < g->nz; k++)
-        for (int j = 0; j < g->ny; j++)
+        for (int j = 0; j < g->ny; j++) {
+            vp_face_row fr;
+            vp_face_geom_row(&fa, j, k, &fr);
+            for (int a = 0; a < 3; a++)
+                for (int i = 0; i < g->nx; i++) fresh[a][i] = NAN;
             for (int i = 0; i < g->nx; i++) {
                 if (!(sig[sol->dom.labels[vp_grid_index(g, i, j, k)]] > 0)) continue;
                 for (int a = 0; a < 3; a++) {
@@ -87,14 +125,24 @@ static size_t compare_faces(const vp_solution *sol, const float *sig, size_t *re
                     uint16_t ta[VP_GEOM_MAX_PIECES], tb[VP_GEOM_MAX_PIECES];
                     double sa[VP_GEOM_MAX_PIECES], sb[VP_GEOM_MAX_PIECES];
                     const int na = vp_face_geom_sdg(&fa, a, &ca, ta, sa), nb = vp_face_geom_sdg(&fb, a, &cb, tb, sb);
-                    int same = ga == gb && na == nb;
-                    for (int q = 0; same && q < na; q++) same = ta[q] == tb[q] && sa[q] == sb[q];
+                    uint16_t tr[VP_GEOM_MAX_PIECES];
+                    double sr[VP_GEOM_MAX_PIECES];
+                    const int nrow = vp_face_geom_row_sdg(&fa, &fr, i, a, tr, sr);
+                    int same = ga == gb && na == nb && nrow == nb;
+                    for (int q = 0; same && q < na; q++) same = ta[q] == tb[q] && sa[q] == sb[q] && tr[q] == tb[q] && sr[q] == sb[q];
                     if (!same && bad < 3)
                         printf("face %d %d %d axis %d: g %.9g cached %.9g; n %d/%d nd %d/%d nl %d/%d ap %g/%g\n", i, j, k, a, gb,
                                ga, cb.n, ca.n, cb.nd, ca.nd, cb.nl, ca.nl, cb.aperture, ca.aperture);
                     bad += !same;
+                    fresh[a][i] = (float)gb;
                 }
             }
+            const size_t rb = compare_row(&fa, g->nx, j, k, fresh, want);
+            if (rb && bad < 3) printf("row %d %d: %zu faces differ through the row view\n", j, k, rb);
+            bad += rb;
+        }
+    for (int a = 0; a < 3; a++) free(fresh[a]);
+    free(want);
     *recv = nr;
     return bad;
 }

@@ -25,7 +25,7 @@ int main(void)
     /* 1: the face formula with given fractions and apertures */
     float *fx = malloc(sizeof(float) * N * N * N), *ax = malloc(sizeof(float) * N * N * N);
     for (size_t c = 0; c < (size_t)N * N * N; c++) sig[c] = (c % N) < 8 ? 0.3f : 0.01f, fx[c] = 0.8f, ax[c] = 0.6f;
-    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}, NULL, 0, NULL, NULL};
+    vp_fd_subvoxel sv = {{fx, NULL, NULL}, {ax, NULL, NULL}, NULL, 0, NULL, NULL, NULL};
     vp_fd_system *s = NULL;
     VP_CHECK_OK(vp_fd_system_create(&s, n, h, sig, VP_FACES_SUBVOXEL, &sv));
     if (!s) VP_TEST_END();
@@ -103,7 +103,7 @@ int main(void)
     VP_CHECK_OK(vp_fd_subvoxel_from_labels(n, lab, sig, 1.0, &sv));
     vp_fd_system *sa = NULL, *sb = NULL;
     VP_CHECK_OK(vp_fd_system_create(&sa, n, h, sig, VP_FACES_SUBVOXEL, &sv));
-    vp_fd_subvoxel sl = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, lab, 1.0, NULL, NULL};
+    vp_fd_subvoxel sl = {{NULL, NULL, NULL}, {NULL, NULL, NULL}, lab, 1.0, NULL, NULL, NULL};
     VP_CHECK_OK(vp_fd_system_create(&sb, n, h, sig, VP_FACES_SUBVOXEL, &sl));
     if (!sa || !sb) VP_TEST_END();
     int diff = 0, cut = 0, moved = 0;
