@@ -40,6 +40,10 @@ void vp_tune_allocator(void)
 #ifdef __GLIBC__
     mallopt(M_MMAP_MAX, 0);
     mallopt(M_TRIM_THRESHOLD, INT_MAX);
+    /* one arena for all threads: a block freed by a worker thread (a reader's tree, a pass's
+     * slab) is otherwise reusable by that thread's arena only, and the next stage's arrays are
+     * fresh pages (the 1 mm head's solve: 70-75 MB less peak memory, user CPU unchanged) */
+    mallopt(M_ARENA_MAX, 1);
 #endif
 }
 

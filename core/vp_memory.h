@@ -19,7 +19,8 @@ VP_API void vp_advise_huge(void *p, size_t bytes);
  * free arrays of hundreds of MB one after another (the surface chain's passes and slabs, the
  * solver's stages, the segmentation's frames). glibc maps each such block fresh and unmaps it on
  * free, and on a virtual machine every first touch of a page is a costly fault; with these settings
- * freed memory stays in the heap (no mmap for large blocks, no trimming) and later stages reuse it.
+ * freed memory stays in the heap (no mmap for large blocks, no trimming, one arena for all threads)
+ * and later stages reuse it, whichever thread freed it.
  * The process keeps its peak memory until it exits. The library never calls it: the command line
  * (cli/) and the benchmarks do, once, before the work. Does nothing outside glibc. */
 VP_API void vp_tune_allocator(void);

@@ -437,8 +437,13 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     memset(&defl, 0, sizeof defl);
     vp_status rc = vp_fd_problem_setup(s, &P);
     if (rc) return rc;
-    double *b = P.b, *x = vp_calloc_huge(n + 2, sizeof *x);
+    /* the iterate is the caller's x (its output, written only at the end): no array of its own,
+     * one fresh array less to fault in (unless a warm start reads the same memory) */
+    const int own_x = o->x0 && (uintptr_t)o->x0 < (uintptr_t)(xout + n + 2) && (uintptr_t)xout < (uintptr_t)(o->x0 + n + 2);
+    double *b = P.b, *x = own_x ? vp_malloc_huge((n + 2) * sizeof *x) : xout;
     if (!x) goto oom;
+#pragma omp parallel for schedule(static)
+    for (size_t c = 0; c < n + 2; c++) x[c] = 0;
     const size_t nact = P.n_active;
     /* hierarchy */
     const int gamma = o->mg_gamma > 0 ? o->mg_gamma : 2;
@@ -496,7 +501,8 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         free(x0);
     }
     double t_solve = vp_time_now() - t1, c_solve = vp_fd_cpu_now() - c1;
-    const double true_rel = rc ? NAN : true_residual(s, L, x, &P, xout);
+    /* (b is the CG's residual by now: the work array) */
+    const double true_rel = rc ? NAN : true_residual(s, L, x, &P, b);
     if (o->verbose || vp_log_get_level() >= VP_LOG_DEBUG) vp_mg_log_timers(&s->mg);
     if (st) {
         memset(st, 0, sizeof *st);
@@ -524,14 +530,14 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
            nact, s->mg.nlev, it, rel, true_rel, t_setup, t_solve);
     vp_fd_problem_output(s, &P, x, xout);
     vp_fd_problem_free(&P);
-    free(x);
+    if (own_x) free(x);
     return VP_OK;
 oom:
     rc = vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu cells", n);
 fail:
     vp_cg_deflation_free(&defl);
     vp_fd_problem_free(&P);
-    free(x);
+    if (own_x) free(x);
     return rc;
 }
 

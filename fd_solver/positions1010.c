@@ -165,6 +165,14 @@ vp_status vp_1020_position(const vp_labels *v, const char *name, double xyz_mm[3
 
 vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_mm[3])
 {
+    double(*table)[3] = NULL;
+    vp_status st = vp_position_resolve_table(v, spec, &table, xyz_mm);
+    free(table);
+    return st;
+}
+
+vp_status vp_position_resolve_table(const vp_labels *v, const char *spec, double (**table)[3], double xyz_mm[3])
+{
     /* RAS coordinates: three comma-separated numbers */
     if (strchr(spec, ',')) {
         char *end;
@@ -191,12 +199,18 @@ vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_m
             memcpy(xyz_mm, l->xyz_mm, sizeof l->xyz_mm);
             return VP_OK;
         }
-        double(*pos)[3] = malloc(sizeof(double[VP_1010_COUNT][3]));
-        if (!pos) return vp_error_set(VP_ERR_MEM, "10-10 positions: out of memory");
-        vp_status st = vp_1010_positions(v, pos);
-        if (!st) memcpy(xyz_mm, pos[idx], 3 * sizeof(double));
-        free(pos);
-        return st;
+        if (!*table) {
+            double(*pos)[3] = malloc(sizeof(double[VP_1010_COUNT][3]));
+            if (!pos) return vp_error_set(VP_ERR_MEM, "10-10 positions: out of memory");
+            vp_status st = vp_1010_positions(v, pos);
+            if (st) {
+                free(pos);
+                return st;
+            }
+            *table = pos;
+        }
+        memcpy(xyz_mm, (*table)[idx], 3 * sizeof(double));
+        return VP_OK;
     }
     /* a landmark by an alias (LPA, NAS, RPA, IN) */
     const char *canon = vp_landmark_canonical(spec);

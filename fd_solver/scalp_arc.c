@@ -70,6 +70,13 @@ double vp_ray_to_scalp(const vp_labels *v, const double o[3], const double d[3])
     return 0.5 * (lo + hi);
 }
 
+/* The direction of sample k: theta from 0 (towards A) to pi (towards B) in the arc's plane. */
+static void arc_dir(const vp_scalp_arc *arc, int k, double d[3])
+{
+    const double th = M_PI * k / (VP_ARC_SAMPLES - 1);
+    for (int i = 0; i < 3; i++) d[i] = cos(th) * arc->u[i] + sin(th) * arc->w[i];
+}
+
 vp_status vp_scalp_arc_build(const vp_labels *v, const double A[3], const double B[3], const double via[3],
                              const char *what, vp_scalp_arc *arc)
 {
@@ -82,11 +89,18 @@ vp_status vp_scalp_arc_build(const vp_labels *v, const double A[3], const double
     double ru = vp_dot3(r, arc->u);
     for (int i = 0; i < 3; i++) arc->w[i] = r[i] - ru * arc->u[i];
     if (!vp_normalise3(arc->w)) return vp_error_set(VP_ERR_ARG, "scalp arc %s: the landmarks are collinear", what);
+    /* the rays on the threads (a 10-10 position casts 12 arcs' rays, most of a solve's domain
+     * stage at 1 mm), each sample's distance into s[k] first, then the points and lengths */
+#pragma omp parallel for schedule(dynamic, 16)
     for (int k = 0; k < VP_ARC_SAMPLES; k++) {
-        double th = M_PI * k / (VP_ARC_SAMPLES - 1);
         double d[3];
-        for (int i = 0; i < 3; i++) d[i] = cos(th) * arc->u[i] + sin(th) * arc->w[i];
-        double t = vp_ray_to_scalp(v, arc->o, d);
+        arc_dir(arc, k, d);
+        arc->s[k] = vp_ray_to_scalp(v, arc->o, d);
+    }
+    for (int k = 0; k < VP_ARC_SAMPLES; k++) {
+        double d[3];
+        arc_dir(arc, k, d);
+        const double t = arc->s[k];
         if (t < 0)
             return vp_error_set(VP_ERR_ARG, "scalp arc %s: no scalp found from the landmarks (are they on this volume?)",
                                 what);

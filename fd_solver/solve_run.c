@@ -477,20 +477,23 @@ void vp_solution_free(vp_solution *sol)
 
 vp_status vp_solve_positions(const vp_labels *v, const vp_solve_config *c, vp_solution *sol, int *margin)
 {
-    vp_status st;
+    vp_status st = VP_OK;
     *margin = 0;
+    double(*table)[3] = NULL; /* the 10-10 positions, cast once for all electrodes */
     for (int e = 0; e < c->n_el; e++) {
         char what[320];
         snprintf(what, sizeof what, "electrode %s (%s)", c->el[e].name, c->el[e].position);
-        if ((st = vp_position_resolve(v, c->el[e].position, sol->el[e].position_mm))) {
+        if ((st = vp_position_resolve_table(v, c->el[e].position, &table, sol->el[e].position_mm))) {
             char msg[1024];
             snprintf(msg, sizeof msg, "%s", vp_error_message());
-            return vp_error_set(st, "%s: %s", what, msg);
+            st = vp_error_set(st, "%s: %s", what, msg);
+            break;
         }
         int mg = vp_pad_margin(&v->grid, c->el[e].pad.thickness_mm);
         if (mg > *margin) *margin = mg;
     }
-    return VP_OK;
+    free(table);
+    return st;
 }
 
 /* Positions on the volume, the domain that holds the thickest pad (*margin cells) and the pads,

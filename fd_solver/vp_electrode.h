@@ -34,6 +34,9 @@ VP_API vp_status vp_1020_position(const vp_labels *v, const char *name, double x
  * 10-10 name (10-20 names included) or "x,y,z" in RAS mm. The point is not yet projected onto the
  * skin (vp_pad_build does that). */
 VP_API vp_status vp_position_resolve(const vp_labels *v, const char *spec, double xyz_mm[3]);
+/* The same for several positions on one v: *table holds the 10-10 positions once the first
+ * 10-10 name needed them (NULL before; the caller frees it), so that the arcs are cast once. */
+VP_API vp_status vp_position_resolve_table(const vp_labels *v, const char *spec, double (**table)[3], double xyz_mm[3]);
 
 /* ---- the solve domain (fd_solver/electrode_domain.c) ---- */
 

@@ -143,7 +143,8 @@ VP_API int vp_fd_system_row_span(const vp_fd_system *s, int j, int k, int *i0, s
 /* The box of stored cells: lo[a] .. hi[a] (inclusive) along each axis. */
 VP_API void vp_fd_system_box(const vp_fd_system *s, int lo[3], int hi[3]);
 /* Solves into x in storage order (V; NAN outside the solve). With o->x0 set, CG starts from it
- * (a warm start: the potential of a neighbouring case, in storage order). */
+ * (a warm start: the potential of a neighbouring case, in storage order; it may be x itself).
+ * x holds the iterate while the solve runs: after an error its contents are undefined. */
 VP_API vp_status vp_fd_solve_x(vp_fd_system *s, const vp_fd_solve_opts *o, double *x, vp_fd_stats *st);
 /* vp_fd_system_components in storage order: comp[storage index]. */
 VP_API int vp_fd_system_components_x(const vp_fd_system *s, int32_t *comp);
