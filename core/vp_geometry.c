@@ -134,11 +134,9 @@ vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues)
     return VP_OK;
 }
 
-/* Strict on both sides, as the phantoms' own definitions are: a point exactly on a level is
- * neither above nor below it. */
 static inline int cond_holds(const vp_geom_cond *c, const float *v)
 {
-    return c->above ? v[c->field] > c->level_mm : v[c->field] < c->level_mm;
+    return vp_geom_cond_at(c, v[c->field]);
 }
 
 uint16_t vp_geometry_tissue(const vp_geometry *g, const float *v)

@@ -100,6 +100,12 @@ VP_API int vp_geometry_compose(const vp_geometry *g, const float *va, const floa
 /* 1 when any field of `mask` crosses one of its levels between va and vb. */
 VP_API int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, const float *vb);
 /* Bit mask of the fields allocated in the block of voxel (i,j,k) (0 beyond the grid). */
+/* Whether condition c holds at value v of its field: strict on both sides, as the phantoms' own
+ * definitions are (a point exactly on a level is neither above nor below it; NaN is neither). */
+static inline int vp_geom_cond_at(const vp_geom_cond *c, float v)
+{
+    return c->above ? v > c->level_mm : v < c->level_mm;
+}
 static inline uint64_t vp_geometry_mask(const vp_geometry *g, int i, int j, int k)
 {
     int bi = i >> VP_LS_LOG2, bj = j >> VP_LS_LOG2, bk = k >> VP_LS_LOG2;

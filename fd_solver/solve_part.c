@@ -47,34 +47,56 @@ struct vp_solve_part {
     vp_labels whole_read; /* and the whole file read again for it (its geometry) */
 };
 
-/* 1 when every condition of every rule holds at all voxels of a block or at none (then the
- * block is one tissue, the one at the values v); 0 when one may differ, or a value is NaN. A
- * condition "f > L" or "f < L" is the same everywhere when the field's values all lie above L,
- * all below it, or are all one value. */
-static int block_uniform(const vp_geometry *geo, const float *const *blk, const float *cst, float *v)
+/* The rules as they act on one block of the fields (8^3 voxels; blk[f] its values of field f, or
+ * NULL where f is cst[f] throughout): a condition that holds at all of the block's voxels is
+ * dropped, a rule with a condition that holds at none of them is dropped, and the list ends at
+ * the first rule left without a condition, whose tissue (*rest; 0 when there is none) is then
+ * that of every voxel where no rule before it holds. The first rule of kept[0 .. n - 1] whose
+ * conditions hold at a voxel gives its tissue, as vp_geometry_tissue does from all the rules; n
+ * is 0 where the block is one tissue. A condition on a field with a NaN in the block is kept. */
+static int block_rules(const vp_geometry *geo, const float *const *blk, const float *cst, vp_geom_rule *kept,
+                       uint16_t *rest)
 {
     float mn[VP_GEOM_MAX_FIELDS], mx[VP_GEOM_MAX_FIELDS];
+    uint8_t num[VP_GEOM_MAX_FIELDS]; /* 1: no NaN among the block's values, or one value */
     for (int f = 0; f < geo->n_field; f++) {
-        if (!blk[f]) {
-            mn[f] = mx[f] = v[f] = cst[f];
+        if (!blk[f]) { /* (a NaN constant holds no condition, as the comparisons below find) */
+            mn[f] = mx[f] = cst[f], num[f] = 1;
             continue;
         }
         const float *b = blk[f];
         float lo = b[0], hi = b[0];
-        int num = 1;
+        int ok = 1;
         for (int x = 0; x < VP_LS_VOXELS; x++) {
             lo = b[x] < lo ? b[x] : lo, hi = b[x] > hi ? b[x] : hi;
-            num &= b[x] == b[x];
+            ok &= b[x] == b[x];
         }
-        if (!num) return 0;
-        mn[f] = lo, mx[f] = hi, v[f] = b[0];
+        mn[f] = lo, mx[f] = hi, num[f] = (uint8_t)ok;
     }
-    for (int r = 0; r < geo->n_rule; r++)
-        for (int c = 0; c < geo->rule[r].ncond; c++) {
-            const vp_geom_cond *q = &geo->rule[r].cond[c];
-            if (!(mn[q->field] > q->level_mm || mx[q->field] < q->level_mm || mn[q->field] == mx[q->field])) return 0;
+    int n = 0;
+    *rest = 0;
+    for (int r = 0; r < geo->n_rule; r++) {
+        const vp_geom_rule *q = &geo->rule[r];
+        vp_geom_rule k = {q->tissue, 0, {{0, 0, 0.0f}}};
+        int never = 0;
+        for (int c = 0; c < q->ncond && !never; c++) {
+            const vp_geom_cond *d = &q->cond[c];
+            const int f = d->field;
+            /* "above" holds everywhere when the least value is above the level and nowhere when
+             * the largest is not ("below" the other way round) */
+            const int all = num[f] && vp_geom_cond_at(d, d->above ? mn[f] : mx[f]);
+            const int none = num[f] && !vp_geom_cond_at(d, d->above ? mx[f] : mn[f]);
+            if (none) never = 1;
+            else if (!all) k.cond[k.ncond++] = *d;
         }
-    return 1;
+        if (never) continue;
+        if (!k.ncond) {
+            *rest = q->tissue;
+            break;
+        }
+        kept[n++] = k;
+    }
+    return n;
 }
 
 void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
@@ -92,38 +114,63 @@ void vp_solve_geometry_tissues(const vp_geometry *geo, vp_domain *dom)
     }
     const int nbj = bhi[1] - blo[1] + 1, nbk = bhi[2] - blo[2] + 1;
     if (bhi[0] < blo[0] || nbj <= 0 || nbk <= 0) return;
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int bjk = 0; bjk < nbj * nbk; bjk++) {
-        const int bj = blo[1] + bjk % nbj, bk = blo[2] + bjk / nbj;
-        float vals[VP_GEOM_MAX_FIELDS], cst[VP_GEOM_MAX_FIELDS];
-        const float *blk[VP_GEOM_MAX_FIELDS];
-        for (int bi = blo[0]; bi <= bhi[0]; bi++) {
-            const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
-            if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
-            for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
-            const int one = block_uniform(geo, blk, cst, vals);
-            const uint16_t t = one ? vp_geometry_tissue(geo, vals) : 0;
-            int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
-            for (int a = 0; a < 3; a++) {
-                lo[a] = P0[a] > off[a] ? P0[a] : off[a];
-                hi[a] = P0[a] + VP_LS_DIM - 1;
-                if (hi[a] > off[a] + dims[a] - 1) hi[a] = off[a] + dims[a] - 1;
-                if (hi[a] > geo->n[a] - 1) hi[a] = geo->n[a] - 1;
-            }
-            for (int pk = lo[2]; pk <= hi[2]; pk++)
-                for (int pj = lo[1]; pj <= hi[1]; pj++) {
-                    uint16_t *row = dom->labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
-                    if (one) {
-                        for (int pi = lo[0]; pi <= hi[0]; pi++) row[pi - off[0]] = t;
-                        continue;
-                    }
-                    for (int pi = lo[0]; pi <= hi[0]; pi++) {
-                        const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
-                        for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];
-                        row[pi - off[0]] = vp_geometry_tissue(geo, vals);
-                    }
+#pragma omp parallel
+    {
+        /* each thread's rules of the block at hand (block_rules); without that memory every voxel
+         * goes through all the rules */
+        vp_geom_rule *kept = malloc(((size_t)geo->n_rule + 1) * sizeof *kept);
+#pragma omp for schedule(dynamic, 1)
+        for (int bjk = 0; bjk < nbj * nbk; bjk++) {
+            const int bj = blo[1] + bjk % nbj, bk = blo[2] + bjk / nbj;
+            float vals[VP_GEOM_MAX_FIELDS], cst[VP_GEOM_MAX_FIELDS];
+            const float *blk[VP_GEOM_MAX_FIELDS];
+            for (int bi = blo[0]; bi <= bhi[0]; bi++) {
+                const int P0[3] = {bi << VP_LS_LOG2, bj << VP_LS_LOG2, bk << VP_LS_LOG2};
+                if (!vp_geometry_mask(geo, P0[0], P0[1], P0[2])) continue;
+                for (int f = 0; f < geo->n_field; f++) blk[f] = vp_levelset_block(&geo->field[f].ls, bi, bj, bk, &cst[f]);
+                uint16_t t = 0;
+                const int nk = kept ? block_rules(geo, blk, cst, kept, &t) : -1;
+                const int one = nk == 0;
+                int lo[3], hi[3]; /* the block's voxels in the domain and the geometry's grid */
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = P0[a] > off[a] ? P0[a] : off[a];
+                    hi[a] = P0[a] + VP_LS_DIM - 1;
+                    if (hi[a] > off[a] + dims[a] - 1) hi[a] = off[a] + dims[a] - 1;
+                    if (hi[a] > geo->n[a] - 1) hi[a] = geo->n[a] - 1;
                 }
+                for (int pk = lo[2]; pk <= hi[2]; pk++)
+                    for (int pj = lo[1]; pj <= hi[1]; pj++) {
+                        uint16_t *row = dom->labels + vp_grid_index(g, 0, pj - off[1], pk - off[2]);
+                        if (one) {
+                            for (int pi = lo[0]; pi <= hi[0]; pi++) row[pi - off[0]] = t;
+                            continue;
+                        }
+                        for (int pi = lo[0]; pi <= hi[0]; pi++) {
+                            const int x = (pi & 7) + 8 * ((pj & 7) + 8 * (pk & 7));
+                            if (nk < 0) {
+                                for (int f = 0; f < geo->n_field; f++) vals[f] = blk[f] ? blk[f][x] : cst[f];
+                                row[pi - off[0]] = vp_geometry_tissue(geo, vals);
+                                continue;
+                            }
+                            /* the kept conditions are on fields that vary in the block */
+                            uint16_t tv = t;
+                            for (int r = 0; r < nk; r++) {
+                                int ok = 1;
+                                for (int c = 0; c < kept[r].ncond && ok; c++) {
+                                    const vp_geom_cond *d = &kept[r].cond[c];
+                                    ok = vp_geom_cond_at(d, blk[d->field][x]);
+                                }
+                                if (ok) {
+                                    tv = kept[r].tissue;
+                                    break;
+                                }
+                            }
+                            row[pi - off[0]] = tv;
+                        }
+                    }
+            }
         }
+        free(kept);
     }
 }
 
