@@ -219,10 +219,8 @@ static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box
  * pad costs CG several iterations more (test_solve_deflation). A pad one cell thick on a
  * staircase skin is several conductors that touch only along edges, each with its own mode: a
  * set per piece and one for the skin under it (one pair of sets per pad took the 3 mm head 234
- * iterations, 35 now). A voltage pad's Dirichlet faces hold its mode, but the 2x2x2 aggregates,
- * which mix pad, skin and air, still leave it to CG: at iteration 8 of the 2 mm head's C3-Fp2
- * solve 98% of r . r lay in the pads' 2730 cells, and deflating them takes that solve from 19 to
- * 14 iterations to 1e-8 (1 mm: 18 to 13; 4 mm: 24 to 20). */
+ * iterations, 35 now). A voltage pad's Dirichlet faces hold its mode, but the aggregates still
+ * leave it to CG: deflated, the 2 mm head's C3-Fp2 takes 14 iterations to 1e-8, not 19. */
 static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_t **cell, int32_t **set)
 {
     size_t npad = 0, n = 0;
