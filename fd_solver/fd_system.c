@@ -379,27 +379,45 @@ fail:
 }
 
 vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
+                                 void (*face_row)(const void *ctx, int i0, int n, int j, int k, const uint8_t *want,
+                                                  float *const g[3]),
                                  const void *ctx)
 {
     vp_mg_level *L = &s->fine;
     const size_t mrow = L->nrow, m1 = (size_t)L->n[1];
-#pragma omp parallel for schedule(dynamic, 16)
-    for (size_t r = 0; r < mrow; r++) {
-        size_t len = L->off[r + 1] - L->off[r];
-        int j = (int)(r % m1), k = (int)(r / m1);
-        row_nb rq;
-        row_nb_init(L, r, &rq);
-        for (size_t t = 0; t < len; t++) {
-            size_t c = L->off[r] + t;
-            if (!(s->sigma[c] > 0)) continue;
-            int ijk[3] = {L->a[r] + (int)t, j, k};
-            for (int d = 0; d < 3; d++) {
-                const size_t cn = row_nb_index(&rq, d, ijk[0]);
-                if (!cn || !(s->sigma[cn] > 0)) continue;
-                L->g[d][c] = (float)face_g(ctx, s->lo[0] + ijk[0], s->lo[1] + j, s->lo[2] + k, d);
+    int oom = 0;
+#pragma omp parallel
+    {
+        /* with face_row, bit d of want[t]: cell t's face along d joins two conducting cells */
+        uint8_t *want = face_row ? malloc((size_t)L->n[0] + 1) : NULL;
+        if (face_row && !want) oom = 1;
+#pragma omp for schedule(dynamic, 16)
+        for (size_t r = 0; r < mrow; r++) {
+            if (face_row && !want) continue;
+            size_t len = L->off[r + 1] - L->off[r];
+            int j = (int)(r % m1), k = (int)(r / m1);
+            row_nb rq;
+            row_nb_init(L, r, &rq);
+            for (size_t t = 0; t < len; t++) {
+                size_t c = L->off[r] + t;
+                if (want) want[t] = 0;
+                if (!(s->sigma[c] > 0)) continue;
+                int ijk[3] = {L->a[r] + (int)t, j, k};
+                for (int d = 0; d < 3; d++) {
+                    const size_t cn = row_nb_index(&rq, d, ijk[0]);
+                    if (!cn || !(s->sigma[cn] > 0)) continue;
+                    if (want) want[t] |= (uint8_t)(1u << d);
+                    else L->g[d][c] = (float)face_g(ctx, s->lo[0] + ijk[0], s->lo[1] + j, s->lo[2] + k, d);
+                }
+            }
+            if (want && len) {
+                float *const gr[3] = {L->g[0] + L->off[r], L->g[1] + L->off[r], L->g[2] + L->off[r]};
+                face_row(ctx, s->lo[0] + L->a[r], (int)len, s->lo[1] + j, s->lo[2] + k, want, gr);
             }
         }
+        free(want);
     }
+    if (oom) return vp_error_set(VP_ERR_MEM, "solver: out of memory for a row of faces");
     if (s->mg_ready) vp_mg_free(&s->mg); /* the coarse operators were made from the old faces */
     s->mg_ready = 0;
     free(s->comp_root); /* and the components (a face may have become 0) */

@@ -619,7 +619,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         vp_face_geom_use_cache(&fg, sol->face_cache);
-        st = vp_fd_system_set_faces(sol->sys, refresh_face, &fg);
+        st = vp_fd_system_set_faces(sol->sys, refresh_face, vp_face_geom_face_row, &fg);
     } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
         const double t2 = vp_time_now(), c2 = vp_fd_cpu_now();

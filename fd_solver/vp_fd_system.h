@@ -126,9 +126,13 @@ VP_API vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double
 VP_API vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
 /* Replaces every face conductance between two conducting stored cells with face_g(ctx, i, j, k,
  * axis) (S; box cell (i,j,k) and its + neighbour), as a caller's face model computes it (called
- * from several threads at once); the next solve rebuilds the multigrid hierarchy. */
+ * from several threads at once); the next solve rebuilds the multigrid hierarchy. With face_row
+ * (may be NULL) a row's faces are asked at once instead, as vp_fd_subvoxel.face_row: cells
+ * i0 .. i0 + n - 1 of row (j,k), bit d of want[x] for cell i0 + x's face along d, into g[d][x]. */
 VP_API vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
-                                 const void *ctx);
+                                        void (*face_row)(const void *ctx, int i0, int n, int j, int k,
+                                                         const uint8_t *want, float *const g[3]),
+                                        const void *ctx);
 /* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
  * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
 VP_API void vp_fd_system_clear_bc(vp_fd_system *s);
