@@ -5,7 +5,7 @@
  * theory. Applied as three steps: z1 = Q r; z = z1 + M (r - A z1); z += Q (r - A z). Z is
  * supported on the sets only, so A z1 and Z^T A z are needed only on the sets and their
  * neighbours (the "halo"), whose stencils are gathered once: the extra cost per iteration is
- * a pass over those cells and one dot product. */
+ * a few passes over those cells (CG's r . z comes from the cycle's own, corrected there). */
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
