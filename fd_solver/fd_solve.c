@@ -438,12 +438,11 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     vp_status rc = vp_fd_problem_setup(s, &P);
     if (rc) return rc;
     /* the iterate is the caller's x (its output, written only at the end): no array of its own,
-     * one fresh array less to fault in (unless a warm start reads the same memory) */
+     * one fresh array less to fault in (unless a warm start reads the same memory). vp_cg_solve
+     * zeroes it (a warm start's A x0 uses it as scratch before). */
     const int own_x = o->x0 && (uintptr_t)o->x0 < (uintptr_t)(xout + n + 2) && (uintptr_t)xout < (uintptr_t)(o->x0 + n + 2);
     double *b = P.b, *x = own_x ? vp_malloc_huge((n + 2) * sizeof *x) : xout;
     if (!x) goto oom;
-#pragma omp parallel for schedule(static)
-    for (size_t c = 0; c < n + 2; c++) x[c] = 0;
     const size_t nact = P.n_active;
     /* hierarchy */
     const int gamma = o->mg_gamma > 0 ? o->mg_gamma : 2;

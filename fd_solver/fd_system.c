@@ -55,6 +55,28 @@ static inline size_t row_nb_index(const row_nb *q, int d, int i)
     return x >= 0 && x < q->len[d] ? q->off[d] + (size_t)x : 0;
 }
 
+/* Row r's faces between two conducting stored cells from a row model: want (the row's span)
+ * gets bit d of cell t set for its face along d, and the model fills those faces' g. */
+static void row_from_model(const vp_fd_system *s, vp_mg_level *L, size_t r, vp_fd_face_row_fn face_row,
+                           const void *ctx, uint8_t *want)
+{
+    const size_t len = L->off[r + 1] - L->off[r], m1 = (size_t)L->n[1];
+    if (!len) return;
+    row_nb rq;
+    row_nb_init(L, r, &rq);
+    for (size_t t = 0; t < len; t++) {
+        const size_t c = L->off[r] + t;
+        want[t] = 0;
+        if (!(s->sigma[c] > 0)) continue;
+        for (int d = 0; d < 3; d++) {
+            const size_t cn = row_nb_index(&rq, d, L->a[r] + (int)t);
+            if (cn && s->sigma[cn] > 0) want[t] |= (uint8_t)(1u << d);
+        }
+    }
+    float *const g[3] = {L->g[0] + L->off[r], L->g[1] + L->off[r], L->g[2] + L->off[r]};
+    face_row(ctx, s->lo[0] + L->a[r], (int)len, s->lo[1] + (int)(r % m1), s->lo[2] + (int)(r / m1), want, g);
+}
+
 /* Conductance of a face of area A between centres h apart, interface at fraction f from cell 1:
  * the series resistance h (f/s1 + (1-f)/s2) / A; f = 1/2 gives the harmonic mean. */
 static inline double face_g(double A_over_h, double s1, double s2, double f, double ap)
@@ -137,6 +159,10 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
         for (size_t r = 0; r < mrow; r++) {
             size_t len = L->off[r + 1] - L->off[r], before = my->n;
             if (sub && r % ROWS_PER_CHUNK == 0) chunk_t[r / ROWS_PER_CHUNK] = me, chunk_at[r / ROWS_PER_CHUNK] = my->n;
+            if (want) { /* (no fractions: rowcount[r] stays 0) */
+                row_from_model(s, L, r, sv->face_row, sv->face_ctx, want);
+                continue;
+            }
             int j = (int)(r % m1), k = (int)(r / m1);
             size_t f0 = (size_t)lo[0] + (size_t)L->a[r] + n0 * ((size_t)lo[1] + (size_t)j + n1 * ((size_t)lo[2] + (size_t)k));
             row_nb rq;
@@ -144,7 +170,6 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
             for (size_t t = 0; t < len; t++) {
                 size_t c = L->off[r] + t;
                 double s1 = s->sigma[c];
-                if (want) want[t] = 0;
                 if (!(s1 > 0)) continue;
                 int ijk[3] = {L->a[r] + (int)t, j, k};
                 int near_air = -1; /* not known yet */
@@ -154,10 +179,6 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                     if (!cn) continue;
                     double s2 = s->sigma[cn];
                     float f = 0.5f, ap = 1.0f;
-                    if (want) {
-                        want[t] |= (uint8_t)((s2 > 0) << d);
-                        continue;
-                    }
                     if (from_model) {
                         if (s2 > 0) L->g[d][c] = (float)sv->face_g(sv->face_ctx, lo[0] + ijk[0], lo[1] + j, lo[2] + k, d);
                         continue;
@@ -174,10 +195,6 @@ static vp_status faces_build(vp_fd_system *s, const int n[3], const float *sigma
                     L->g[d][c] = (float)face_g(Aoh[d], s1, s2, f, ap);
                     if (sub && f != 0.5f && L->g[d][c] > 0) oom |= frac_push(my, (uint32_t)(3 * c + (size_t)d), f);
                 }
-            }
-            if (want && len) {
-                float *const gr[3] = {L->g[0] + L->off[r], L->g[1] + L->off[r], L->g[2] + L->off[r]};
-                sv->face_row(sv->face_ctx, lo[0] + L->a[r], (int)len, lo[1] + j, lo[2] + k, want, gr);
             }
             if (sub) rowcount[r] = my->n - before;
         }
@@ -378,43 +395,17 @@ fail:
     return st;
 }
 
-vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
-                                 void (*face_row)(const void *ctx, int i0, int n, int j, int k, const uint8_t *want,
-                                                  float *const g[3]),
-                                 const void *ctx)
+vp_status vp_fd_system_set_faces(vp_fd_system *s, vp_fd_face_row_fn face_row, const void *ctx)
 {
     vp_mg_level *L = &s->fine;
-    const size_t mrow = L->nrow, m1 = (size_t)L->n[1];
     int oom = 0;
-#pragma omp parallel
+#pragma omp parallel reduction(| : oom)
     {
-        /* with face_row, bit d of want[t]: cell t's face along d joins two conducting cells */
-        uint8_t *want = face_row ? malloc((size_t)L->n[0] + 1) : NULL;
-        if (face_row && !want) oom = 1;
+        uint8_t *want = malloc((size_t)L->max_span + 1);
+        oom = !want;
 #pragma omp for schedule(dynamic, 16)
-        for (size_t r = 0; r < mrow; r++) {
-            if (face_row && !want) continue;
-            size_t len = L->off[r + 1] - L->off[r];
-            int j = (int)(r % m1), k = (int)(r / m1);
-            row_nb rq;
-            row_nb_init(L, r, &rq);
-            for (size_t t = 0; t < len; t++) {
-                size_t c = L->off[r] + t;
-                if (want) want[t] = 0;
-                if (!(s->sigma[c] > 0)) continue;
-                int ijk[3] = {L->a[r] + (int)t, j, k};
-                for (int d = 0; d < 3; d++) {
-                    const size_t cn = row_nb_index(&rq, d, ijk[0]);
-                    if (!cn || !(s->sigma[cn] > 0)) continue;
-                    if (want) want[t] |= (uint8_t)(1u << d);
-                    else L->g[d][c] = (float)face_g(ctx, s->lo[0] + ijk[0], s->lo[1] + j, s->lo[2] + k, d);
-                }
-            }
-            if (want && len) {
-                float *const gr[3] = {L->g[0] + L->off[r], L->g[1] + L->off[r], L->g[2] + L->off[r]};
-                face_row(ctx, s->lo[0] + L->a[r], (int)len, s->lo[1] + j, s->lo[2] + k, want, gr);
-            }
-        }
+        for (size_t r = 0; r < L->nrow; r++)
+            if (want) row_from_model(s, L, r, face_row, ctx, want);
         free(want);
     }
     if (oom) return vp_error_set(VP_ERR_MEM, "solver: out of memory for a row of faces");

@@ -596,12 +596,6 @@ vp_status vp_solve_prepare_taking(vp_labels *v, const vp_solve_config *c, vp_sol
     return prepare(v, v, c, sol);
 }
 
-/* The system's faces for the solution's conductivities, as a callback for vp_fd_system_set_faces */
-static double refresh_face(const void *ctx, int i, int j, int k, int axis)
-{
-    return vp_face_geom_face_g(ctx, i, j, k, axis);
-}
-
 vp_status vp_solve_assemble(vp_solution *sol)
 {
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
@@ -619,7 +613,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         vp_face_geom_use_cache(&fg, sol->face_cache);
-        st = vp_fd_system_set_faces(sol->sys, refresh_face, vp_face_geom_face_row, &fg);
+        st = vp_fd_system_set_faces(sol->sys, vp_face_geom_face_row, &fg);
     } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;
         const double t2 = vp_time_now(), c2 = vp_fd_cpu_now();

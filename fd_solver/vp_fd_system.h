@@ -45,6 +45,11 @@ typedef enum {
  * Instead of the arrays (all six NULL), `labels` (one per cell of the box) and `smooth_vox` let
  * vp_fd_system_create derive f and the aperture face by face, as vp_fd_subvoxel_from_labels
  * does, without the full-box arrays (the fast path of the solve). */
+/* A face model's row of faces: stored cells i0 .. i0 + n - 1 of row (j,k) of the box, g[d][x] the
+ * conductance (S) of cell i0 + x's face along d for each d with bit d of want[x] set (the rest
+ * untouched). Called from several threads at once. */
+typedef void (*vp_fd_face_row_fn)(const void *ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3]);
+
 typedef struct {
     const float *frac[3];
     const float *aperture[3];
@@ -61,7 +66,7 @@ typedef struct {
      * once, g[d][x] = (float)face_g(face_ctx, i0 + x, j, k, d) for each axis d with bit d of
      * want[x] set (the rest untouched): a model that walks a row's faces in order (the face
      * cache, vp_face_row) spares a search per face. Called from several threads at once. */
-    void (*face_row)(const void *face_ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3]);
+    vp_fd_face_row_fn face_row;
 } vp_fd_subvoxel;
 
 typedef struct vp_fd_system vp_fd_system; /* opaque */
@@ -124,15 +129,10 @@ VP_API void vp_fd_system_free(vp_fd_system *s);
 
 VP_API vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
 VP_API vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);
-/* Replaces every face conductance between two conducting stored cells with face_g(ctx, i, j, k,
- * axis) (S; box cell (i,j,k) and its + neighbour), as a caller's face model computes it (called
- * from several threads at once); the next solve rebuilds the multigrid hierarchy. With face_row
- * (may be NULL) a row's faces are asked at once instead, as vp_fd_subvoxel.face_row: cells
- * i0 .. i0 + n - 1 of row (j,k), bit d of want[x] for cell i0 + x's face along d, into g[d][x]. */
-VP_API vp_status vp_fd_system_set_faces(vp_fd_system *s, double (*face_g)(const void *ctx, int i, int j, int k, int axis),
-                                        void (*face_row)(const void *ctx, int i0, int n, int j, int k,
-                                                         const uint8_t *want, float *const g[3]),
-                                        const void *ctx);
+/* Replaces every face conductance between two conducting stored cells with what a caller's face
+ * model gives, a row at a time (face_row, as vp_fd_subvoxel.face_row); the next solve rebuilds
+ * the multigrid hierarchy. */
+VP_API vp_status vp_fd_system_set_faces(vp_fd_system *s, vp_fd_face_row_fn face_row, const void *ctx);
 /* Removes all boundary conditions (keeps the operator and the multigrid hierarchy when the
  * Dirichlet pattern is unchanged), for superposition and sensitivity re-solves. */
 VP_API void vp_fd_system_clear_bc(vp_fd_system *s);
