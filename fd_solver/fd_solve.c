@@ -437,6 +437,7 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     memset(&defl, 0, sizeof defl);
     vp_status rc = vp_fd_problem_setup(s, &P);
     if (rc) return rc;
+    const double t_problem = vp_time_now() - t0;
     /* the iterate is the caller's x (its output, written only at the end): no array of its own,
      * one fresh array less to fault in (unless a warm start reads the same memory). vp_cg_solve
      * zeroes it (a warm start's A x0 uses it as scratch before). */
@@ -476,6 +477,8 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
     double t_setup = vp_time_now() - t0, c_setup = vp_fd_cpu_now() - c0;
     const double bnorm = P.bnorm;
     if (o->n_defl > 0 && !o->jacobi && (rc = deflation_sets(s, o, &defl))) goto fail;
+    vp_log_debug("solver: set-up %.3f s: the problem %.3f s, the hierarchy %.3f s; deflation %.3f s", t_setup, t_problem,
+                 t_setup - t_problem, vp_time_now() - t0 - t_setup);
     vp_cg_opts co = {o->tol > 0 ? o->tol : 1e-8, o->max_iter > 0 ? o->max_iter : 200, o->verbose, !o->jacobi,
                      P.part, P.n_neumann, P.part_count, defl.m > 0 ? &defl : NULL};
     int it = 0;

@@ -120,7 +120,9 @@ VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size
     vp_mg_seg seg[9];
     int ns = vp_mg_row_segments(L, r, x, seg);
     for (int p = 0; p < ns; p++) {
-        const vp_mg_seg *q = &seg[p];
+        /* a copy of the segment: read through seg[] inside a reduction loop, its pointers are
+         * not hoisted and gcc leaves the loop scalar */
+        const vp_mg_seg Q = seg[p], *q = &Q;
         const long m = q->hi - q->lo;
 #pragma omp simd reduction(+ : e)
         for (long t = 0; t < m; t++) {
@@ -164,7 +166,7 @@ VP_MG_KERNEL static double update_row(const vp_mg_level *L, const float *p, doub
     vp_mg_seg seg[9];
     int ns = vp_mg_row_segments(L, r, p, seg);
     for (int k = 0; k < ns; k++) {
-        const vp_mg_seg *q = &seg[k];
+        const vp_mg_seg Q = seg[k], *q = &Q; /* (a copy: see energy_row) */
         double *xq = x + q->s, *rq = rv + q->s;
         const long m = q->hi - q->lo;
 #pragma omp simd reduction(+ : rr)

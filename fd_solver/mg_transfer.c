@@ -65,8 +65,27 @@ VP_MG_KERNEL static void prolong_row(const vp_mg_level *F, float *z, const vp_mg
     const long basec = (long)C->off[R] - C->a[R];
     const int a = F->a[r];
     const size_t s0 = F->off[r];
-    for (size_t t = 0; t < len; t++)
-        if (F->dg[s0 + t] >= 0) z[s0 + t] += (float)(scale * zc[basec + (a + (long)t) / 2]);
+    const float *dg = F->dg + s0;
+    float *zr = z + s0;
+    const float *zcr = zc + basec;
+    /* cell i takes coarse cell i / 2: an odd first cell alone, then pairs (a loop over pairs
+     * vectorises; one over cells with the index (a + t) / 2 does not) */
+    size_t t = 0;
+    if (a & 1) {
+        if (dg[0] >= 0) zr[0] += (float)(scale * zcr[a / 2]);
+        t = 1;
+    }
+    const long I0 = (a + (long)t) / 2;
+    const size_t npair = (len - t) / 2;
+    float *zp = zr + t;
+    const float *dp = dg + t;
+    for (size_t u = 0; u < npair; u++) {
+        const float v = (float)(scale * zcr[I0 + (long)u]);
+        zp[2 * u] += dp[2 * u] >= 0 ? v : 0.0f;
+        zp[2 * u + 1] += dp[2 * u + 1] >= 0 ? v : 0.0f;
+    }
+    t += 2 * npair;
+    if (t < len && dg[t] >= 0) zr[t] += (float)(scale * zcr[(a + (long)t) / 2]);
 }
 
 void vp_mg_prolong_add(const vp_mg_level *F, float *z, const vp_mg_level *C, const float *zc, double scale)
