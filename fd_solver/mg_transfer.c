@@ -38,7 +38,12 @@ VP_MG_KERNEL static void restrict_row(const vp_mg_level *F, const double *b, con
                 long t = 0;
                 double *bcq = bc + basec;
                 if (q->lo & 1) bcq[q->lo / 2] += res[t++];
-                for (; t + 1 < m; t += 2) bcq[(q->lo + t) / 2] += res[t] + res[t + 1];
+                /* pairs of fine cells into one coarse cell, indexed by the pair (vectorises) */
+                double *bp = bcq + (q->lo + t) / 2;
+                const double *rp = res + t;
+                const long npair = (m - t) / 2;
+                for (long u = 0; u < npair; u++) bp[u] += rp[2 * u] + rp[2 * u + 1];
+                t += 2 * npair;
                 if (t < m) bcq[(q->lo + t) / 2] += res[t];
             }
         }
