@@ -16,7 +16,7 @@ int vp_normalise3(double *a)
     return 1;
 }
 
-double vp_body_indicator(const vp_labels *v, const double x_mm[3])
+int vp_body_inside(const vp_labels *v, const double x_mm[3])
 {
     const vp_grid *g = &v->grid;
     double q[3];
@@ -31,20 +31,34 @@ double vp_body_indicator(const vp_labels *v, const double x_mm[3])
         i0[a] = (int)fl;
         f[a] = q[a] - fl;
     }
+    /* the eight corners' body bits first: a ray's samples lie mostly deep inside the body or in
+     * the air, where the weights (summing to 1) need not be formed (most of a 10-10 position's
+     * cost, 12 arcs of 721 rays marched in half-voxel steps) */
+    unsigned in = 0;
+    if (v->labels && i0[0] >= 0 && i0[0] + 1 < n[0] && i0[1] >= 0 && i0[1] + 1 < n[1] && i0[2] >= 0 && i0[2] + 1 < n[2]) {
+        /* (the usual case: every corner in the grid, no bounds to test) */
+        const size_t sy = (size_t)n[0], sz = sy * (size_t)n[1];
+        const uint16_t *l = v->labels + vp_grid_index(g, i0[0], i0[1], i0[2]);
+        const size_t o[8] = {0, 1, sy, sy + 1, sz, sz + 1, sz + sy, sz + sy + 1};
+        for (int c = 0; c < 8; c++) in |= (unsigned)(l[o[c]] != 0) << c;
+    } else {
+        for (int c = 0; c < 8; c++) {
+            const int ii[3] = {i0[0] + (c & 1), i0[1] + ((c >> 1) & 1), i0[2] + ((c >> 2) & 1)};
+            const int inside = ii[0] >= 0 && ii[0] < n[0] && ii[1] >= 0 && ii[1] < n[1] && ii[2] >= 0 && ii[2] < n[2];
+            /* the labels, or without them (a placement from the streamed pass) the body mask */
+            if (inside && (v->labels ? v->labels[vp_grid_index(g, ii[0], ii[1], ii[2])] != 0
+                                     : vp_body_mask_at(v->body, ii[0], ii[1], ii[2])))
+                in |= 1u << c;
+        }
+    }
+    if (in == 0 || in == 0xffu) return in != 0;
     double val = 0;
     for (int c = 0; c < 8; c++) {
-        int ii[3] = {i0[0] + (c & 1), i0[1] + ((c >> 1) & 1), i0[2] + ((c >> 2) & 1)};
         double wgt = 1;
         for (int a = 0; a < 3; a++) wgt *= ((c >> a) & 1) ? f[a] : 1 - f[a];
-        if (wgt == 0) continue;
-        int inside = 1;
-        for (int a = 0; a < 3; a++) inside &= ii[a] >= 0 && ii[a] < n[a];
-        /* the labels, or without them (a placement from the streamed pass) the body mask */
-        if (inside && (v->labels ? v->labels[vp_grid_index(g, ii[0], ii[1], ii[2])] != 0
-                                 : vp_body_mask_at(v->body, ii[0], ii[1], ii[2])))
-            val += wgt;
+        if (wgt != 0 && (in >> c & 1u)) val += wgt;
     }
-    return val;
+    return val >= 0.5;
 }
 
 double vp_ray_to_scalp(const vp_labels *v, const double o[3], const double d[3])
@@ -56,7 +70,7 @@ double vp_ray_to_scalp(const vp_labels *v, const double o[3], const double d[3])
     double t_in = -1;
     for (double t = 0; t < ext; t += step) {
         double x[3] = {o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]};
-        if (vp_body_indicator(v, x) >= 0.5) t_in = t;
+        if (vp_body_inside(v, x)) t_in = t;
         else if (t_in >= 0 && t - t_in > 30.0) break;
     }
     if (t_in < 0) return -1;
@@ -64,7 +78,7 @@ double vp_ray_to_scalp(const vp_labels *v, const double o[3], const double d[3])
     for (int it = 0; it < 30; it++) {
         double mid = 0.5 * (lo + hi);
         double x[3] = {o[0] + mid * d[0], o[1] + mid * d[1], o[2] + mid * d[2]};
-        if (vp_body_indicator(v, x) >= 0.5) lo = mid;
+        if (vp_body_inside(v, x)) lo = mid;
         else hi = mid;
     }
     return 0.5 * (lo + hi);

@@ -20,8 +20,9 @@ static inline double vp_dot3(const double *a, const double *b) { return a[0] * b
 /* Normalises a; 0 when it is (nearly) the zero vector. */
 int vp_normalise3(double *a);
 
-/* Trilinear interpolation of the body indicator (label != 0) at a RAS point. */
-double vp_body_indicator(const vp_labels *v, const double x_mm[3]);
+/* Whether the trilinear interpolation of the body indicator (label != 0) at a RAS point is at
+ * least 0.5. */
+int vp_body_inside(const vp_labels *v, const double x_mm[3]);
 
 /* Distance along the unit ray o + t d to the outermost scalp crossing (0.5 level) that is reached
  * before the ray has been in air for 30 mm; -1 when the ray never enters the body. */

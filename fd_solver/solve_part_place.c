@@ -4,7 +4,7 @@
  * - the domain's box (vp_domain_build: the body's box grown by the pads' margin) from the
  *   streamed pass's body box;
  * - the 10-10 positions (scalp arcs and rays, which ask only whether a cell is body) from the
- *   pass's body mask (vp_body_mask, read through vp_labels.body by vp_body_indicator);
+ *   pass's body mask (vp_body_mask, read through vp_labels.body by vp_body_inside);
  * - each pad (vp_pad_build) on a box of the file around its position, the window vp_pad_window
  *   gives, in which the earlier pads are painted: the pad code reads the window's cells at their
  *   whole-grid addresses, so its cells, faces and arithmetic are the whole domain's;
