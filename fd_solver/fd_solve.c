@@ -67,29 +67,6 @@ int vp_fd_stencil(const vp_mg_level *L, size_t r, size_t t, size_t nb[6], float 
     return m;
 }
 
-/* y = A x in double on the fine level (diagonal recomputed from the faces, as the kernels do),
- * for the initial residual of a warm start; cells outside the solve (dg < 0) give 0. */
-static void apply_double(const vp_mg_level *L, const double *x, double *y)
-{
-#pragma omp parallel for schedule(dynamic, 16)
-    for (size_t r = 0; r < L->nrow; r++) {
-        const size_t len = L->off[r + 1] - L->off[r], s0 = L->off[r];
-        for (size_t t = 0; t < len; t++) {
-            const size_t c = s0 + t;
-            if (L->dg[c] < 0) {
-                y[c] = 0;
-                continue;
-            }
-            size_t nb[6];
-            float g[6];
-            const int m = vp_fd_stencil(L, r, t, nb, g);
-            double diag = L->dg[c], off = 0;
-            for (int q = 0; q < m; q++) diag += g[q], off += g[q] * x[nb[q]];
-            y[c] = diag * x[c] - off;
-        }
-    }
-}
-
 /* The boundary conditions' part of the right-hand side, added to b: a Dirichlet term uses the
  * conductance as rounded onto the diagonal, so that the system stays consistent (with several
  * terms on one cell: their conductance-weighted mean voltage); scratch holds zeros on entry and
@@ -148,7 +125,10 @@ static double true_residual(const vp_fd_system *s, const vp_mg_level *L, const d
 #pragma omp parallel for schedule(static)
     for (size_t c = 0; c < n + 2; c++) work[c] = 0;
     rhs_terms(s, L, b, work);
-    apply_double(L, x, work);
+    if (vp_mg_apply_double(L, x, work)) {
+        free(b);
+        return NAN;
+    }
     const res_job j = {.L = L, .P = P, .b = b, .ax = work};
     double rr;
     vp_blocksum(n, VP_MG_CHUNK, 1, n > VP_MG_PAR_MIN, res_block, (void *)&j, &rr);
@@ -490,7 +470,10 @@ static vp_status solve_impl(vp_fd_system *s, const vp_fd_solve_opts *o, double *
         if (!x0) goto oom;
 #pragma omp parallel for schedule(static)
         for (size_t c = 0; c < n + 2; c++) x0[c] = c && c <= n && L->dg[c] >= 0 && isfinite(o->x0[c]) ? o->x0[c] : 0;
-        apply_double(L, x0, x);
+        if ((rc = vp_mg_apply_double(L, x0, x))) {
+            free(x0);
+            goto fail;
+        }
         /* (on a pure-current part A x0 sums to zero like b after its projection: the residual stays in the range) */
 #pragma omp parallel for schedule(static)
         for (size_t c = 1; c <= n; c++) b[c] -= x[c];

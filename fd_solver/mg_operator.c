@@ -198,3 +198,42 @@ double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, doubl
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, update_block, &j, &rr);
     return rr;
 }
+
+/* y = A x with x in double (the true residual, a warm start's A x0). The segments are built on
+ * dg, a float array indexed as x is, so that q->x* - dg is a neighbour's storage index and the
+ * level's zero row stands for an absent neighbour; the double operand reads those indices, and
+ * zd (max_span + 2 zeros) where the row is absent. The sums run in the order of the stencil's
+ * faces, as vp_fd_stencil lists them. */
+VP_MG_KERNEL static void apply_double_row(const vp_mg_level *L, const double *x, const double *zd, double *y, size_t r)
+{
+    vp_mg_seg seg[9];
+    const int ns = vp_mg_row_segments(L, r, L->dg, seg);
+    for (int k = 0; k < ns; k++) {
+        const vp_mg_seg Q = seg[k], *q = &Q; /* (a copy: see energy_row) */
+        const double *xc = x + q->s;
+#define NB(P) ((P) == L->zeros ? zd : x + ((P) - L->dg))
+        const double *xym = NB(q->xym), *xyp = NB(q->xyp), *xzm = NB(q->xzm), *xzp = NB(q->xzp);
+#undef NB
+        double *yq = y + q->s;
+        const long m = q->hi - q->lo;
+#pragma omp simd
+        for (long t = 0; t < m; t++) {
+            const double gxm = q->gx[t - 1], gxp = q->gx[t], gym = q->gym[t], gyp = q->gy[t], gzm = q->gzm[t],
+                         gzp = q->gz[t];
+            const double d = (double)q->dg[t] + gxm + gxp + gym + gyp + gzm + gzp;
+            const double o = gxm * xc[t - 1] + gxp * xc[t + 1] + gym * xym[t] + gyp * xyp[t] + gzm * xzm[t] + gzp * xzp[t];
+            yq[t] = q->dg[t] >= 0 ? d * xc[t] - o : 0.0;
+        }
+    }
+}
+
+vp_status vp_mg_apply_double(const vp_mg_level *L, const double *x, double *y)
+{
+    double *zd = calloc((size_t)L->max_span + 2, sizeof *zd);
+    if (!zd) return vp_error_set(VP_ERR_MEM, "solver: out of memory for A x");
+    y[0] = y[L->ncell + 1] = 0;
+#pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
+    for (size_t r = 0; r < L->nrow; r++) apply_double_row(L, x, zd, y, r);
+    free(zd);
+    return VP_OK;
+}

@@ -253,6 +253,9 @@ double vp_mg_energy(const vp_mg_level *L, const float *x);
 /* CG's update x += alpha p, r -= alpha A p over all stored cells (A p in double, 0 outside the
  * solve); returns r . r after. */
 double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, double *x, double *r);
+/* y = A x over all stored cells with x and the arithmetic in double (0 outside the solve). x must
+ * be finite at every stored cell and at the pads 0 and ncell + 1. */
+vp_status vp_mg_apply_double(const vp_mg_level *L, const double *x, double *y);
 /* The plane blocks of the one-pass sweeps (mg_smooth.c): about four per thread for the dynamic
  * schedule (a starved thread's share moves), at least 8 planes thick (the edge
  * planes done beforehand are 2 of every bk) and even, so that a coarse plane never straddles two
