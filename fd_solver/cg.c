@@ -22,7 +22,7 @@ typedef struct {
 } dot_job;
 
 /* cells lo + 1 .. hi (cell indices start at 1) */
-static void dot_block(void *ctx, size_t lo, size_t hi, double *acc)
+VP_MG_KERNEL static void dot_block(void *ctx, size_t lo, size_t hi, double *acc)
 {
     const dot_job *d = ctx;
     const double *r = d->r;
@@ -41,25 +41,45 @@ double vp_mg_dot(size_t n, const double *r, const float *z)
     return s;
 }
 
-/* the sum of z over the cells of the one pure-current part */
-static void part_sum_block(void *ctx, size_t lo, size_t hi, double *acc)
-{
-    const dot_job *d = ctx;
-    double s = 0;
-    for (size_t i = lo + 1; i <= hi; i++)
-        if (d->o->part[i] >= 0) s += d->z[i];
-    *acc = s;
-}
-
-/* z -= its part's mean, then r . z */
-static void project_block(void *ctx, size_t lo, size_t hi, double *acc)
+/* the sum of z over the cells of the one pure-current part (a select, not a branch: the loop
+ * vectorises) */
+VP_MG_KERNEL static void part_sum_block(void *ctx, size_t lo, size_t hi, double *acc)
 {
     const dot_job *d = ctx;
     const int32_t *part = d->o->part;
+    const float *z = d->z;
     double s = 0;
+#pragma omp simd reduction(+ : s)
     for (size_t i = lo + 1; i <= hi; i++) {
-        if (part[i] >= 0) d->z[i] = (float)(d->z[i] - d->mean[part[i]]);
-        s += d->r[i] * d->z[i];
+        const float zi = z[i]; /* (read unconditionally: a conditional load keeps the loop scalar) */
+        s += (double)(part[i] >= 0 ? zi : 0.0f);
+    }
+    *acc = s;
+}
+
+/* z -= its part's mean, then r . z. With one part (one body: the usual case) the mean is one
+ * number and the loop vectorises; with several it is looked up per cell. (A cell outside every
+ * part keeps z: z - 0 in double rounds back to it.) */
+VP_MG_KERNEL static void project_block(void *ctx, size_t lo, size_t hi, double *acc)
+{
+    const dot_job *d = ctx;
+    const int32_t *part = d->o->part;
+    const double *r = d->r;
+    float *z = d->z;
+    double s = 0;
+    if (d->o->nparts == 1) {
+        const double m0 = d->mean[0];
+#pragma omp simd reduction(+ : s)
+        for (size_t i = lo + 1; i <= hi; i++) {
+            const float v = part[i] >= 0 ? (float)(z[i] - m0) : z[i];
+            z[i] = v;
+            s += r[i] * v;
+        }
+    } else {
+        for (size_t i = lo + 1; i <= hi; i++) {
+            if (part[i] >= 0) z[i] = (float)(z[i] - d->mean[part[i]]);
+            s += r[i] * z[i];
+        }
     }
     *acc = s;
 }
