@@ -190,9 +190,15 @@ int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, co
 
 int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, vp_geom_piece *out)
 {
+    return vp_geometry_compose_fields(g, g->n_field >= 64 ? ~0ull : (1ull << g->n_field) - 1, va, vb, out);
+}
+
+int vp_geometry_compose_fields(const vp_geometry *g, uint64_t fields, const float *va, const float *vb, vp_geom_piece *out)
+{
     float s[VP_GEOM_MAX_PIECES + 1];
     int ns = 0;
-    for (int f = 0; f < g->n_field; f++) {
+    for (uint64_t mk = fields; mk; mk &= mk - 1) { /* (in field order, as every field's loop) */
+        const int f = __builtin_ctzll(mk);
         const vp_geom_field *F = &g->field[f];
         for (int l = 0; l < F->nlevel; l++) {
             float L = F->level[l];

@@ -97,6 +97,10 @@ VP_API void vp_geometry_values_at(const vp_geometry *g, const double ijk[3], flo
  * the level crossings, sorted, with the tissue of each interval; adjacent intervals of one
  * tissue are merged. Returns the number of pieces (>= 1). */
 VP_API int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, vp_geom_piece *out);
+/* The same where only the fields of `fields` can cross a level (the others' values agree at va
+ * and vb): their level crossings alone are looked for. */
+VP_API int vp_geometry_compose_fields(const vp_geometry *g, uint64_t fields, const float *va, const float *vb,
+                                      vp_geom_piece *out);
 /* 1 when any field of `mask` crosses one of its levels between va and vb. */
 VP_API int vp_geometry_crosses(const vp_geometry *g, uint64_t mask, const float *va, const float *vb);
 /* Bit mask of the fields allocated in the block of voxel (i,j,k) (0 beyond the grid). */

@@ -136,6 +136,8 @@ static void chunked_free(chunked *a)
 typedef struct { /* one thread's records while building */
     chunked rec, piece, w; /* face_rec, vp_geom_piece, vp_geom_piece */
     uint64_t *side;  /* build_row's side signatures of 3 rows (row_side) */
+    uint8_t *plain;  /* build_row's plain_row */
+    const uint8_t *cond; /* vp_fg_conducts per tissue id */
     int fail;
 } pool;
 
@@ -222,7 +224,21 @@ typedef struct {
     uint64_t *alloc; /* per block of the geometry's grid: the fields allocated there */
     uint64_t *cside; /* per block: the side bits of the others (constant there) */
     vp_face_blk *blk; /* per block: n_field entries (vp_face_geom.blk; NULL: none) */
+    uint64_t *still, *sside; /* per block: vp_face_geom.blk_still, blk_side (with blk) */
 } side_bits;
+
+/* Whether all n values of x lie strictly on one side of each of F's levels (comparisons only:
+ * the loops vectorize). */
+static int values_still(const vp_geom_field *F, const float *x, int n)
+{
+    for (int l = 0; l < F->nlevel; l++) {
+        const float L = F->level[l];
+        int above = 1, below = 1;
+        for (int q = 0; q < n; q++) above &= x[q] > L, below &= x[q] < L;
+        if (!above && !below) return 0;
+    }
+    return 1;
+}
 
 /* The side bits of a field's value v. */
 static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
@@ -237,7 +253,7 @@ static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
 static void side_bits_make(const vp_geometry *geo, side_bits *sb)
 {
     int b = 0;
-    sb->alloc = sb->cside = NULL;
+    sb->alloc = sb->cside = sb->still = sb->sside = NULL;
     sb->blk = NULL;
     sb->bit[0] = 0; /* (no fields: every signature 0) */
     for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
@@ -253,22 +269,29 @@ static void side_bits_make(const vp_geometry *geo, side_bits *sb)
     }
     /* 4 bytes per field and block (about 10 MB for the 1 mm head's 21 fields), held while the cache is built */
     sb->blk = geo->n_field ? malloc((nb ? nb : 1) * (size_t)geo->n_field * sizeof *sb->blk) : NULL;
+    sb->still = sb->blk ? malloc((nb ? nb : 1) * sizeof *sb->still) : NULL;
+    sb->sside = sb->still ? malloc((nb ? nb : 1) * sizeof *sb->sside) : NULL;
+    if (!sb->sside) free(sb->blk), free(sb->still), sb->blk = NULL, sb->still = NULL;
 #pragma omp parallel for schedule(dynamic, 4096)
     for (size_t q = 0; q < nb; q++) {
         const int bi = (int)(q % (size_t)geo->nb[0]), bj = (int)(q / geo->nb[0] % (size_t)geo->nb[1]),
                   bk = (int)(q / ((size_t)geo->nb[0] * geo->nb[1]));
-        uint64_t al = 0, cs = 0;
+        uint64_t al = 0, cs = 0, still = 0, ss = 0;
         for (int f = 0; f < geo->n_field; f++) {
             float cv = 0.0f;
-            const vp_levelset *ls = &geo->field[f].ls;
+            const vp_geom_field *F = &geo->field[f];
+            const vp_levelset *ls = &F->ls;
             const float *b = vp_levelset_block(ls, bi, bj, bk, &cv);
             if (b) al |= 1ull << f;
-            else cs |= side_of(&geo->field[f], sb->bit[f], cv);
+            else cs |= side_of(F, sb->bit[f], cv);
+            if (sb->still && (b ? values_still(F, b, VP_LS_VOXELS) : values_still(F, &cv, 1)))
+                still |= 1ull << f, ss |= side_of(F, sb->bit[f], b ? b[0] : cv);
             vp_face_blk *e = sb->blk ? &sb->blk[q * (size_t)geo->n_field + (size_t)f] : NULL;
             if (e && b) e->q = (int32_t)((b - ls->val) / VP_LS_VOXELS);
             else if (e) e->c = cv;
         }
         sb->alloc[q] = al, sb->cside[q] = cs;
+        if (sb->still) sb->still[q] = still, sb->sside[q] = ss;
     }
 }
 
@@ -286,9 +309,10 @@ static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, i
         const int in = sb->alloc && (unsigned)bi < (unsigned)geo->nb[0] && (unsigned)bj < (unsigned)geo->nb[1] &&
                        (unsigned)bk < (unsigned)geo->nb[2];
         const size_t q = in ? (size_t)bi + (size_t)geo->nb[0] * ((size_t)bj + (size_t)geo->nb[1] * bk) : 0;
-        const uint64_t cs = in ? sb->cside[q] : 0;
+        /* the fields that keep their sides throughout the block (sb->still) as the constant ones */
+        const uint64_t cs = in ? sb->cside[q] | (sb->still ? sb->sside[q] : 0) : 0;
         for (int y = 0; y < run; y++) out[x + y] = cs;
-        for (uint64_t mk = in ? sb->alloc[q] : vp_fg_all(geo); mk; mk &= mk - 1) {
+        for (uint64_t mk = in ? sb->alloc[q] & ~(sb->still ? sb->still[q] : 0) : vp_fg_all(geo); mk; mk &= mk - 1) {
             const int f = __builtin_ctzll(mk);
             const vp_geom_field *F = &geo->field[f];
             float cv = 0.0f;
@@ -309,28 +333,40 @@ static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, i
     }
 }
 
-/* 1 where the face from domain cell c = (i,j,k) along axis has the same conducting tissue in
- * both cells and an equal pair in each of the four directions of its ring (the cells beside c and
- * beside c + e_axis, one tangential step over; all in the domain and conducting): vp_fg_own then
- * finds it uncut, and vp_fg_receive finds no surface to take and no interface to receive from. */
-static int plain_face(const vp_face_geom *m, int i, int j, int k, int axis)
+/* Bit axis of out[t] where the face from domain cell (a + t, j, k), t < len, along axis has the
+ * same tissue in both cells and an equal pair of conducting cells in each of the four directions
+ * of its ring (the cells beside the cell and beside its + neighbour, one tangential step over;
+ * all in the domain): vp_fg_own then finds it uncut, and vp_fg_receive finds no surface to take
+ * and no interface to receive from. Row by row, each axis's terms over the whole run of cells
+ * (this runs for nearly every face of the grid); cond[t]: vp_fg_conducts of tissue t. */
+static void plain_row(const vp_domain *d, const uint8_t *cond, int a, int len, int j, int k, uint8_t *out)
 {
-    const vp_domain *d = m->dom;
     const vp_grid *g = &d->grid;
-    const int c[3] = {i, j, k}, dims[3] = {g->nx, g->ny, g->nz};
-    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    if (c[axis] + 1 >= dims[axis]) return 0;
-    const size_t x = vp_grid_index(g, i, j, k), sa = stride[axis];
-    const uint16_t *lab = d->labels;
-    if (lab[x] != lab[x + sa]) return 0;
-    /* the ring's four directions (vp_fg_dir_axis, vp_fg_dir_step) spelt out: this runs for nearly
-     * every face of the grid */
-    const int t1 = axis == 2 ? 0 : axis + 1, t2 = axis == 0 ? 2 : axis - 1;
-    if (c[t1] < 1 || c[t1] + 1 >= dims[t1] || c[t2] < 1 || c[t2] + 1 >= dims[t2]) return 0;
-    const size_t e[4] = {x - stride[t1], x + stride[t1], x - stride[t2], x + stride[t2]};
-    for (int q = 0; q < 4; q++)
-        if (lab[e[q]] != lab[e[q] + sa] || !vp_fg_conducts(m, lab[e[q]])) return 0;
-    return 1;
+    const ptrdiff_t sy = g->nx, sz = (ptrdiff_t)g->nx * g->ny, st[3] = {1, sy, sz};
+    const uint16_t *row = d->labels + vp_grid_index(g, a, j, k);
+    const int okj = j >= 1 && j + 1 < g->ny, okk = k >= 1 && k + 1 < g->nz;
+    /* per axis: whether the row's cells can have one (the axis's + neighbour and the ring's
+     * tangential steps inside the grid), the ring's four offsets, and the cells i allowed: i + 1 <
+     * nx along x, 1 <= i <= nx - 2 where x is tangential */
+    const int row_ok[3] = {okj && okk, j + 1 < g->ny && okk, k + 1 < g->nz && okj};
+    const ptrdiff_t ring[3][4] = {{-sy, sy, -sz, sz}, {-sz, sz, -1, 1}, {-1, 1, -sy, sy}};
+    const int ilo[3] = {0, 1, 1}, ihi[3] = {g->nx - 2, g->nx - 2, g->nx - 2};
+    memset(out, 0, (size_t)len);
+    for (int axis = 0; axis < 3; axis++) {
+        if (!row_ok[axis]) continue;
+        const ptrdiff_t sa = st[axis], *e = ring[axis];
+        const int t0 = ilo[axis] - a > 0 ? ilo[axis] - a : 0, t1 = ihi[axis] - a + 1 < len ? ihi[axis] - a + 1 : len;
+        const uint8_t bit = (uint8_t)(1u << axis);
+        for (int t = t0; t < t1; t++) {
+            const uint16_t *p = row + t;
+            int ok = p[0] == p[sa];
+            for (int q = 0; q < 4; q++) {
+                const uint16_t *x = p + e[q];
+                ok &= (x[0] == x[sa]) & cond[x[0]];
+            }
+            out[t] |= ok ? bit : 0;
+        }
+    }
 }
 
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
@@ -351,7 +387,9 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
     /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
     const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
     uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
+    uint8_t *plain = p->plain;
     if (scan) {
+        plain_row(d, p->cond, a, (int)len, j, k, plain);
         row_side(m, sb, a, n, j, k, side[0]);
         row_side(m, sb, a, n, j + 1, k, side[1]);
         row_side(m, sb, a, n, j, k + 1, side[2]);
@@ -362,9 +400,16 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
         const uint16_t lc = d->labels[cell];
         nxt->have = 0;
         uint8_t f = 0;
+        if (scan && plain[t] == 7 && side[0][t + 1] == side[0][t] && side[1][t] == side[0][t] && side[2][t] == side[0][t] &&
+            conducts(sig, lc)) { /* three plain faces (most cells): as the loop below finds them */
+            c->flag[x] = F_ONE | F_ONE << 2 | F_ONE << 4;
+            vp_fg_vals *sw = cur;
+            cur = nxt, nxt = sw;
+            continue;
+        }
         for (int axis = 0; axis < 3 && conducts(sig, lc); axis++) {
             const int same = scan && side[axis][axis == 0 ? t + 1 : t] == side[0][t]; /* no level crossed */
-            if (same && plain_face(m, i, j, k, axis)) {
+            if (same && (plain[t] >> axis & 1)) {
                 f |= (uint8_t)(F_ONE << (2 * axis));
                 continue;
             }
@@ -409,6 +454,7 @@ static void resolve_row(vp_face_cache *c, size_t r, uint32_t q)
     const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
     for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
         const unsigned f = c->flag[x];
+        if (!(f & SLOT_BITS & 0xFFu)) continue; /* no records (most cells) */
         const uint32_t next = q + nslot(f);
         const int i = c->i0[r] + (int)(x - c->off[r]);
         for (int axis = 0; axis < 3; axis++) {
@@ -441,6 +487,7 @@ static void demote_row(vp_face_cache *c, size_t r, uint32_t q)
     const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
     for (size_t x = c->off[r]; x < c->off[r + 1]; x++) {
         const unsigned f = c->flag[x];
+        if (!(f & SLOT_BITS & 0xFFu)) continue; /* no records (most cells) */
         const uint32_t next = q + nslot(f);
         const int i = c->i0[r] + (int)(x - c->off[r]);
         for (int axis = 0; axis < 3; axis++) {
@@ -512,12 +559,15 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     const int nth = omp_get_max_threads();
     pool *pl = calloc((size_t)nth, sizeof *pl);
     uint16_t *row_t = malloc((nrow ? nrow : 1) * sizeof *row_t);
+    uint8_t *cond = malloc(65536); /* vp_fg_conducts per tissue id */
     if (c) c->i0 = malloc((nrow + 1) * sizeof *c->i0), c->off = calloc(nrow + 1, sizeof *c->off);
-    vp_status st = c && pl && row_t && c->i0 && c->off ? VP_OK : vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
+    vp_status st = c && pl && row_t && cond && c->i0 && c->off ? VP_OK : vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     if (st) goto fail;
     c->dom = d, c->geo = m.geo, c->ny = g->ny, c->nz = g->nz;
-    for (int t = 0; t < 65536; t++)
+    for (int t = 0; t < 65536; t++) {
         if (conducts(sig, (uint16_t)t)) c->conducts[t >> 3] |= (uint8_t)(1u << (t & 7));
+        cond[t] = (uint8_t)vp_fg_conducts(&m, (uint16_t)t);
+    }
 #pragma omp parallel for schedule(dynamic, 256)
     for (size_t r = 0; r < nrow; r++) {
         const uint16_t *lab = d->labels + r * (size_t)g->nx;
@@ -540,12 +590,18 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     side_bits sb;
     side_bits_make(m.geo, &sb);
-    if (sb.blk) m.blk_alloc = sb.alloc, m.blk = sb.blk; /* vp_fg_get's look-ups from the table */
+    if (sb.blk) { /* vp_fg_get's look-ups and vp_fg_still's sides from the tables */
+        m.blk_alloc = sb.alloc, m.blk = sb.blk, m.blk_still = sb.still, m.blk_side = sb.sside;
+        for (int f = 0; f < m.geo->n_field; f++)
+            for (int l = 0; l < m.geo->field[f].nlevel; l++) m.blk_bit_field[sb.bit[f] + l] = (uint8_t)f;
+    }
 #pragma omp parallel
     {
         pool *p = &pl[omp_get_thread_num()];
         p->side = malloc(3 * ((size_t)g->nx + 1) * sizeof *p->side);
-        p->fail = !p->side;
+        p->plain = malloc((size_t)g->nx + 1);
+        p->cond = cond;
+        p->fail = !p->side || !p->plain;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
@@ -601,8 +657,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side);
-    free(pl), free(row_t), free(sb.alloc), free(sb.cside), free(sb.blk);
+    for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side), free(pl[t].plain);
+    free(pl), free(row_t), free(cond), free(sb.alloc), free(sb.cside), free(sb.blk), free(sb.still), free(sb.sside);
     if (st) {
         vp_face_cache_free(c);
         return st;
@@ -612,7 +668,7 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     *out = c;
     return VP_OK;
 fail:
-    free(pl), free(row_t);
+    free(pl), free(row_t), free(cond);
     vp_face_cache_free(c);
     return st;
 }

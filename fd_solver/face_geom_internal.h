@@ -6,6 +6,8 @@
 
 #include "vp_face_geom.h"
 
+#include <string.h>
+
 /* The field values of one voxel, each gathered on first use (bit f of have) and shared by the
  * faces that meet there. */
 typedef struct {
@@ -14,6 +16,8 @@ typedef struct {
 } vp_fg_vals;
 
 static inline uint64_t vp_fg_all(const vp_geometry *g) { return g->n_field >= 64 ? ~0ull : (1ull << g->n_field) - 1; }
+
+_Static_assert(sizeof(vp_face_blk) == sizeof(float), "vp_fg_get copies a block's entries as its constants");
 
 /* x's values at label voxel P of the fields of mask (the others as they are), as
  * vp_levelset_get reads them: from m's block table where it has one (vp_face_geom.blk). */
@@ -28,6 +32,11 @@ static inline const float *vp_fg_get(const vp_face_geom *m, vp_fg_vals *x, const
             const size_t off = (size_t)(P[0] & 7) + 8 * ((size_t)(P[1] & 7) + 8 * (size_t)(P[2] & 7));
             const vp_face_blk *e = m->blk + q * (size_t)g->n_field;
             const uint64_t al = m->blk_alloc[q];
+            if ((x->have | mask) == vp_fg_all(g)) { /* every field: the block's constants at once, then the
+                                                       allocated fields (again, the same values, where had) */
+                memcpy(x->v, e, (size_t)g->n_field * sizeof *x->v);
+                miss = al & vp_fg_all(g);
+            }
             for (; miss; miss &= miss - 1) {
                 const int f = __builtin_ctzll(miss);
                 x->v[f] = al >> f & 1 ? g->field[f].ls.val[(size_t)e[f].q * VP_LS_VOXELS + off] : e[f].c;
@@ -49,11 +58,13 @@ static inline const float *vp_fg_get(const vp_face_geom *m, vp_fg_vals *x, const
  * field (vp_fg_stencil), so made once per face. */
 typedef struct {
     int b0[3], span;
+    int table;    /* 1: m's block table holds all the blocks, block q's entry bq[q] (q & span == q) */
+    size_t bq[8];
     uint8_t q[18];
     uint16_t off[18];
 } vp_fg_plan;
 
-static inline void vp_fg_plan_make(const int P[3], int axis, vp_fg_plan *pl)
+static inline void vp_fg_plan_make(const vp_face_geom *m, const int P[3], int axis, vp_fg_plan *pl)
 {
     const int dir[3] = {axis, (axis + 1) % 3, (axis + 2) % 3}, first[3] = {0, -1, -1}, count[3] = {2, 3, 3};
     const int st[3] = {1, VP_LS_DIM, VP_LS_DIM * VP_LS_DIM};
@@ -75,6 +86,28 @@ static inline void vp_fg_plan_make(const int P[3], int axis, vp_fg_plan *pl)
                 pl->q[n] = (uint8_t)(qb[0][s] | qb[1][u] | qb[2][v]);
                 pl->off[n] = (uint16_t)(ob[0][s] + ob[1][u] + ob[2][v]);
             }
+    /* the blocks' table entries, the same for every field */
+    const int *nb = m->geo->nb;
+    pl->table = m->blk && pl->b0[0] >= 0 && pl->b0[1] >= 0 && pl->b0[2] >= 0 && pl->b0[0] + (pl->span & 1) < nb[0] &&
+                pl->b0[1] + (pl->span >> 1 & 1) < nb[1] && pl->b0[2] + (pl->span >> 2 & 1) < nb[2];
+    if (!pl->table) return;
+    const size_t q0 = (size_t)pl->b0[0] + (size_t)nb[0] * ((size_t)pl->b0[1] + (size_t)nb[1] * (size_t)pl->b0[2]);
+    for (int q = 0; q < 8; q++)
+        if ((q & pl->span) == q) pl->bq[q] = q0 + (q & 1) + (q & 2 ? (size_t)nb[0] : 0) + (q & 4 ? (size_t)nb[0] * nb[1] : 0);
+}
+
+/* The fields that lie strictly on one side of each of their levels at every voxel of plan pl
+ * (the same side in all its blocks, from m's still table; 0 without one): none of them varies
+ * there, whatever its 18 values, so a stencil need not read them. */
+static inline uint64_t vp_fg_still(const vp_face_geom *m, const vp_fg_plan *pl)
+{
+    if (!m->blk_still || !pl->table) return 0;
+    uint64_t still = m->blk_still[pl->bq[0]], diff = 0;
+    const uint64_t s0 = m->blk_side[pl->bq[0]];
+    for (int q = 1; q < 8; q++)
+        if ((q & pl->span) == q) still &= m->blk_still[pl->bq[q]], diff |= m->blk_side[pl->bq[q]] ^ s0;
+    for (; diff; diff &= diff - 1) still &= ~(1ull << m->blk_bit_field[__builtin_ctzll(diff)]);
+    return still;
 }
 
 /* Field f's block (bi,bj,bk) as vp_levelset_block gives it, from m's block table where it has
@@ -94,11 +127,23 @@ static inline const float *vp_fg_block(const vp_face_geom *m, int f, int bi, int
 
 /* Field f at plan pl's 18 voxels into out (that order): each block looked up once, every voxel
  * then read by its block and offset; the same values as vp_levelset_get. */
+static inline const float *vp_fg_plan_block(const vp_face_geom *m, int f, const vp_fg_plan *pl, int q, float *c)
+{
+    if (pl->table) {
+        const size_t b = pl->bq[q];
+        const vp_face_blk *e = &m->blk[b * (size_t)m->geo->n_field + (size_t)f];
+        if (m->blk_alloc[b] >> f & 1) return m->geo->field[f].ls.val + (size_t)e->q * VP_LS_VOXELS;
+        *c = e->c;
+        return NULL;
+    }
+    return vp_fg_block(m, f, pl->b0[0] + (q & 1), pl->b0[1] + (q >> 1 & 1), pl->b0[2] + (q >> 2), c);
+}
+
 static inline void vp_fg_stencil(const vp_face_geom *m, int f, const vp_fg_plan *pl, float out[18])
 {
     if (!pl->span) { /* all in one block (about half the faces) */
         float c = 0.0f;
-        const float *b = vp_fg_block(m, f, pl->b0[0], pl->b0[1], pl->b0[2], &c);
+        const float *b = vp_fg_plan_block(m, f, pl, 0, &c);
         if (b)
             for (int n = 0; n < 18; n++) out[n] = b[pl->off[n]];
         else
@@ -109,7 +154,7 @@ static inline void vp_fg_stencil(const vp_face_geom *m, int f, const vp_fg_plan 
     float bc[8];
     for (int q = 0; q < 8; q++)
         if ((q & pl->span) == q)
-            bc[q] = 0.0f, bp[q] = vp_fg_block(m, f, pl->b0[0] + (q & 1), pl->b0[1] + (q >> 1 & 1), pl->b0[2] + (q >> 2), &bc[q]);
+            bc[q] = 0.0f, bp[q] = vp_fg_plan_block(m, f, pl, q, &bc[q]);
     for (int n = 0; n < 18; n++) {
         const int q = pl->q[n];
         out[n] = bp[q] ? bp[q][pl->off[n]] : bc[q];
@@ -122,7 +167,7 @@ static inline void vp_fg_stencil(const vp_face_geom *m, int f, const vp_fg_plan 
  * per sample. */
 typedef struct {
     int n;
-    uint64_t sig[8];
+    uint32_t sig[8]; /* (vp_fg_key) */
     uint16_t tissue[8];
 } vp_fg_memo;
 
@@ -141,20 +186,22 @@ static inline int vp_fg_range_varies(const vp_geom_field *F, float lo, float hi)
  * then level order; bits 2q, 2q + 1 of a sample's key say whether its value of pair q's field
  * lies above, below its level (neither: on it). Field by field over all n samples (the loops
  * over the fields per sample cost more than the comparisons): vp_fg_keys_add for each varying
- * field in order, from *npair = 0 and keys 0; the keys hold 32 pairs (*npair > 32: unkeyed). */
-#define VP_FG_KEY_PAIRS 32
-static inline void vp_fg_keys_add(const vp_geom_field *F, const float *x, int n, uint64_t *key, int *npair)
+ * field in order, from *npair = 0 and keys 0; the keys hold 16 pairs (*npair > 16: unkeyed; 32-bit
+ * keys: the loop vectorizes, where 64-bit ones cost 10 instructions a sample). */
+typedef uint32_t vp_fg_key;
+#define VP_FG_KEY_PAIRS 16
+static inline void vp_fg_keys_add(const vp_geom_field *F, const float *x, int n, vp_fg_key *key, int *npair)
 {
     for (int l = 0; l < F->nlevel; l++, (*npair)++) {
         if (*npair >= VP_FG_KEY_PAIRS) continue;
         const float L = F->level[l];
         const int sh = 2 * *npair;
-        for (int q = 0; q < n; q++) key[q] |= (uint64_t)((x[q] > L) | (x[q] < L) << 1) << sh;
+        for (int q = 0; q < n; q++) key[q] |= (vp_fg_key)((x[q] > L) | (x[q] < L) << 1) << sh;
     }
 }
 
 /* The tissue of a sample with key sig and values v, from the memo where it has the key. */
-static inline uint16_t vp_fg_memo_tissue(const vp_geometry *geo, uint64_t sig, const float *v, vp_fg_memo *memo)
+static inline uint16_t vp_fg_memo_tissue(const vp_geometry *geo, vp_fg_key sig, const float *v, vp_fg_memo *memo)
 {
     for (int q = 0; q < memo->n; q++)
         if (memo->sig[q] == sig) return memo->tissue[q];

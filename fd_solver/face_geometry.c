@@ -41,7 +41,11 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
     float mid[3][3][VP_GEOM_MAX_FIELDS]; /* [u + 1][v + 1]: midplane values at tangential offsets u, v */
     memcpy(mid[1][1], base, (size_t)geo->n_field * sizeof mid[1][1][0]); /* the others: mask's fields only */
     vp_fg_plan pl;
-    vp_fg_plan_make(P, axis, &pl);
+    vp_fg_plan_make(m, P, axis, &pl);
+    /* a field that keeps its sides at all 18 voxels keeps them at the midplane (means of values
+     * strictly on one side are): it does not vary, and base's value is on the same sides as the
+     * mean that would stand for it */
+    mask &= ~vp_fg_still(m, &pl);
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
         float st[18]; /* [s][u + 1][v + 1] */
@@ -70,7 +74,7 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
     enum { NA = VP_FACE_SAMPLES * VP_FACE_SAMPLES };
     float val[VP_GEOM_MAX_FIELDS][NA];
     int fv[VP_GEOM_MAX_FIELDS], nv = 0, npair = 0;
-    uint64_t key[NA] = {0};
+    vp_fg_key key[NA] = {0};
     for (uint64_t mk = vary; mk; mk &= mk - 1) {
         const int f = fv[nv] = __builtin_ctzll(mk);
         for (int q1 = 0; q1 < VP_FACE_SAMPLES; q1++)
@@ -124,7 +128,9 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncross
         const float *va = vp_fg_get(m, vp, P, mk), *vb = vp_fg_get(m, vq, Q, mk);
         if (lc != ln || vp_geometry_crosses(geo, mk, va, vb)) {
             vp_fg_get(m, vp, P, vp_fg_all(geo)), vp_fg_get(m, vq, Q, vp_fg_all(geo));
-            out->n = vp_geometry_compose(geo, va, vb, out->p);
+            /* in one block the fields not allocated there take its constant at both centres */
+            out->n = vp_geometry_compose_fields(geo, (P[axis] & (VP_LS_DIM - 1)) != VP_LS_DIM - 1 ? mk : vp_fg_all(geo), va,
+                                                vb, out->p);
             if (pad) /* the air on a pad's face is the pad's saline, up to the true skin */
                 for (int q = 0; q < out->n; q++)
                     if (out->p[q].tissue == 0) out->p[q].tissue = d->pad_id;

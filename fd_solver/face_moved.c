@@ -25,8 +25,9 @@ static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], in
     const vp_geometry *geo = m->geo;
     dc->mask = mask, dc->axis = axis, dc->vary = 0;
     vp_fg_plan pl;
-    vp_fg_plan_make(P, axis, &pl);
-    for (uint64_t mk = mask; mk; mk &= mk - 1) {
+    vp_fg_plan_make(m, P, axis, &pl);
+    /* (a field that keeps its sides throughout does not vary, and only varying fields' values are read) */
+    for (uint64_t mk = mask & ~vp_fg_still(m, &pl); mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
         float *st = &dc->col[f][0][0][0];
         vp_fg_stencil(m, f, &pl, st);
@@ -106,8 +107,6 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     float v[VP_GEOM_MAX_FIELDS];
     memcpy(v, va, (size_t)geo->n_field * sizeof *v);
     int nw = 0, on = 0;
-    vp_fg_memo memo;
-    memo.n = 0;
     if (!dc->vary) { /* one tissue fills the cell */
         const uint16_t ts = vp_geometry_tissue(geo, v);
         if (!vp_fg_conducts(m, ts)) return 0;
@@ -117,35 +116,40 @@ static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const floa
     /* the varying fields' values at every sample, and the samples' memo keys (vp_fg_keys_add) */
     float val[VP_GEOM_MAX_FIELDS][DUAL_NS];
     int fv[VP_GEOM_MAX_FIELDS], nv = 0, npair = 0;
-    uint64_t key[DUAL_NS] = {0};
+    vp_fg_key key[DUAL_NS] = {0};
     for (uint64_t mk = dc->vary; mk; mk &= mk - 1) {
         const int f = fv[nv] = __builtin_ctzll(mk);
         const vp_geom_field *F = &geo->field[f];
         dual_samples(dc, f, val[nv]);
         vp_fg_keys_add(F, val[nv++], DUAL_NS, key, &npair);
     }
+    /* the samples' tissues: one per distinct key (the key says on which side of each level of
+     * the varying fields a sample lies, and the other fields are va's at every sample), keys
+     * taken in order of their first sample, so that w's entries come in the same order as
+     * sample by sample; unkeyed (too many pairs), every sample's own */
     const int keyed = npair <= VP_FG_KEY_PAIRS;
-    /* most samples share the last one's key: then its piece of w (-1: none) without a look-up */
-    uint64_t last = 0;
-    int last_q = -2; /* -2: no last key */
-    for (int sq = 0; sq < DUAL_NS; sq++) {
-        int q = -1;
-        if (keyed && last_q > -2 && key[sq] == last) {
-            q = last_q;
-        } else {
-            for (int e = 0; e < nv; e++) v[fv[e]] = val[e][sq];
-            const uint16_t ts = keyed ? vp_fg_memo_tissue(geo, key[sq], v, &memo) : vp_geometry_tissue(geo, v);
-            if (vp_fg_conducts(m, ts)) {
-                q = 0;
-                while (q < nw && w[q].tissue != ts) q++;
-                if (q == nw && q == VP_GEOM_MAX_PIECES) q = -1; /* cannot happen: a few tissues meet at a face */
-                else if (q == nw) w[nw++] = (vp_geom_piece){ts, 0.0f};
-            }
-            if (keyed) last = key[sq], last_q = q;
-        }
-        if (q < 0) continue;
-        w[q].len += 1.0f;
-        on++;
+    vp_fg_key uk[DUAL_NS];
+    int first[DUAL_NS], cnt[DUAL_NS], nu = 0;
+    for (int sq = 0; sq < DUAL_NS;) { /* run by run of equal keys (most samples share the last one's) */
+        const vp_fg_key kq = key[sq];
+        int end = sq + 1, u = 0;
+        if (keyed)
+            while (end < DUAL_NS && key[end] == kq) end++;
+        while (keyed && u < nu && uk[u] != kq) u++;
+        if (!keyed || u == nu) uk[nu] = kq, first[nu] = sq, cnt[nu] = 0, u = nu++;
+        cnt[u] += end - sq;
+        sq = end;
+    }
+    for (int u = 0; u < nu; u++) {
+        for (int e = 0; e < nv; e++) v[fv[e]] = val[e][first[u]];
+        const uint16_t ts = vp_geometry_tissue(geo, v);
+        if (!vp_fg_conducts(m, ts)) continue;
+        int q = 0;
+        while (q < nw && w[q].tissue != ts) q++;
+        if (q == nw && q == VP_GEOM_MAX_PIECES) continue; /* cannot happen: a few tissues meet at a face */
+        if (q == nw) w[nw++] = (vp_geom_piece){ts, 0.0f};
+        w[q].len += (float)cnt[u]; /* (counts of at most 27: exact, as one by one) */
+        on += cnt[u];
     }
     const float all = rel_all ? (float)(VP_FACE_VSAMPLES * VP_FACE_VSAMPLES * VP_FACE_VSAMPLES) : (float)on;
     for (int q = 0; q < nw; q++) w[q].len /= all;

@@ -61,6 +61,12 @@ typedef struct {
      * level-set look-up per field and voxel (vp_fg_get) */
     const uint64_t *blk_alloc;
     const vp_face_blk *blk;
+    /* with them: per block, the fields whose every value there lies strictly on one side of each
+     * of their levels (blk_still) and those fields' sides there (blk_side: bit blk_bit0[f] + l
+     * for value above level l), so that a stencil within blocks where a field keeps one side
+     * need not read it (vp_fg_still) */
+    const uint64_t *blk_still, *blk_side;
+    uint8_t blk_bit_field[64]; /* the field of each bit of blk_side */
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
