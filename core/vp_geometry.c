@@ -193,7 +193,8 @@ int vp_geometry_compose(const vp_geometry *g, const float *va, const float *vb, 
     return vp_geometry_compose_fields(g, g->n_field >= 64 ? ~0ull : (1ull << g->n_field) - 1, va, vb, out);
 }
 
-int vp_geometry_compose_fields(const vp_geometry *g, uint64_t fields, const float *va, const float *vb, vp_geom_piece *out)
+int vp_geometry_compose_fields(const vp_geometry *g, uint64_t fields, const float *va, const float *vb,
+                               vp_geom_piece *out)
 {
     float s[VP_GEOM_MAX_PIECES + 1];
     int ns = 0;

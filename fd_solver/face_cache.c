@@ -336,9 +336,10 @@ static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, i
 /* Bit axis of out[t] where the face from domain cell (a + t, j, k), t < len, along axis has the
  * same tissue in both cells and an equal pair of conducting cells in each of the four directions
  * of its ring (the cells beside the cell and beside its + neighbour, one tangential step over;
- * all in the domain): vp_fg_own then finds it uncut, and vp_fg_receive finds no surface to take
- * and no interface to receive from. Row by row, each axis's terms over the whole run of cells
- * (this runs for nearly every face of the grid); cond[t]: vp_fg_conducts of tissue t. */
+ * all in the domain), for the cells whose tissue conducts: vp_fg_own then finds it uncut, and
+ * vp_fg_receive finds no surface to take and no interface to receive from. Row by row, each
+ * axis's terms over the whole run of cells (this runs for nearly every face of the grid);
+ * cond[t]: vp_fg_conducts of tissue t. */
 static void plain_row(const vp_domain *d, const uint8_t *cond, int a, int len, int j, int k, uint8_t *out)
 {
     const vp_grid *g = &d->grid;
@@ -357,7 +358,17 @@ static void plain_row(const vp_domain *d, const uint8_t *cond, int a, int len, i
         const ptrdiff_t sa = st[axis], *e = ring[axis];
         const int t0 = ilo[axis] - a > 0 ? ilo[axis] - a : 0, t1 = ihi[axis] - a + 1 < len ? ihi[axis] - a + 1 : len;
         const uint8_t bit = (uint8_t)(1u << axis);
+        /* first the faces whose ring is the cell's own tissue (nearly all plain faces): label
+         * comparisons only, which vectorize; then the others, looking up whether the ring conducts */
         for (int t = t0; t < t1; t++) {
+            const uint16_t l = row[t];
+            const int ok = (row[t + sa] == l) & (row[t + e[0]] == l) & (row[t + e[0] + sa] == l) &
+                           (row[t + e[1]] == l) & (row[t + e[1] + sa] == l) & (row[t + e[2]] == l) &
+                           (row[t + e[2] + sa] == l) & (row[t + e[3]] == l) & (row[t + e[3] + sa] == l) & (l != 0);
+            out[t] |= (uint8_t)(ok << axis);
+        }
+        for (int t = t0; t < t1; t++) {
+            if (out[t] & bit) continue;
             const uint16_t *p = row + t;
             int ok = p[0] == p[sa];
             for (int q = 0; q < 4; q++) {
@@ -400,8 +411,9 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
         const uint16_t lc = d->labels[cell];
         nxt->have = 0;
         uint8_t f = 0;
-        if (scan && plain[t] == 7 && side[0][t + 1] == side[0][t] && side[1][t] == side[0][t] && side[2][t] == side[0][t] &&
-            conducts(sig, lc)) { /* three plain faces (most cells): as the loop below finds them */
+        /* three plain faces (most cells): as the loop below finds them */
+        const uint64_t s0 = scan ? side[0][t] : 0;
+        if (scan && plain[t] == 7 && side[0][t + 1] == s0 && side[1][t] == s0 && side[2][t] == s0 && conducts(sig, lc)) {
             c->flag[x] = F_ONE | F_ONE << 2 | F_ONE << 4;
             vp_fg_vals *sw = cur;
             cur = nxt, nxt = sw;
@@ -561,7 +573,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     uint16_t *row_t = malloc((nrow ? nrow : 1) * sizeof *row_t);
     uint8_t *cond = malloc(65536); /* vp_fg_conducts per tissue id */
     if (c) c->i0 = malloc((nrow + 1) * sizeof *c->i0), c->off = calloc(nrow + 1, sizeof *c->off);
-    vp_status st = c && pl && row_t && cond && c->i0 && c->off ? VP_OK : vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
+    vp_status st = c && pl && row_t && cond && c->i0 && c->off ? VP_OK
+                                                               : vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache");
     if (st) goto fail;
     c->dom = d, c->geo = m.geo, c->ny = g->ny, c->nz = g->nz;
     for (int t = 0; t < 65536; t++) {
@@ -657,7 +670,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         if (shrunk) c->rec = shrunk;
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
-    for (int t = 0; t < nth; t++) chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side), free(pl[t].plain);
+    for (int t = 0; t < nth; t++)
+        chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side), free(pl[t].plain);
     free(pl), free(row_t), free(cond), free(sb.alloc), free(sb.cside), free(sb.blk), free(sb.still), free(sb.sside);
     if (st) {
         vp_face_cache_free(c);

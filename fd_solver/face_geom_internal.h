@@ -19,6 +19,14 @@ static inline uint64_t vp_fg_all(const vp_geometry *g) { return g->n_field >= 64
 
 _Static_assert(sizeof(vp_face_blk) == sizeof(float), "vp_fg_get copies a block's entries as its constants");
 
+/* The dual cells' loops in an AVX2 version beside the baseline one, as fd_solver/vp_mg.h's
+ * VP_MG_KERNEL ("avx2" implies no FMA: both versions give the same values) */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(VP_MG_NO_CLONES)
+#define VP_FG_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define VP_FG_KERNEL
+#endif
+
 /* x's values at label voxel P of the fields of mask (the others as they are), as
  * vp_levelset_get reads them: from m's block table where it has one (vp_face_geom.blk). */
 static inline const float *vp_fg_get(const vp_face_geom *m, vp_fg_vals *x, const int P[3], uint64_t mask)
@@ -93,7 +101,8 @@ static inline void vp_fg_plan_make(const vp_face_geom *m, const int P[3], int ax
     if (!pl->table) return;
     const size_t q0 = (size_t)pl->b0[0] + (size_t)nb[0] * ((size_t)pl->b0[1] + (size_t)nb[1] * (size_t)pl->b0[2]);
     for (int q = 0; q < 8; q++)
-        if ((q & pl->span) == q) pl->bq[q] = q0 + (q & 1) + (q & 2 ? (size_t)nb[0] : 0) + (q & 4 ? (size_t)nb[0] * nb[1] : 0);
+        if ((q & pl->span) == q)
+            pl->bq[q] = q0 + (q & 1) + (q & 2 ? (size_t)nb[0] : 0) + (q & 4 ? (size_t)nb[0] * nb[1] : 0);
 }
 
 /* The fields that lie strictly on one side of each of their levels at every voxel of plan pl
@@ -171,14 +180,19 @@ typedef struct {
     uint16_t tissue[8];
 } vp_fg_memo;
 
-/* Whether a field whose values in a cell range over [lo, hi] changes side of one of its levels
- * there: the others keep one side at every point of the cell (a convex combination of values
- * above a level stays above it), so their value at the centre P says as much as the
- * interpolated one. Strict both ways: a value at a level is on neither side. */
-static inline int vp_fg_range_varies(const vp_geom_field *F, float lo, float hi)
+/* Whether a field with values x[0..n-1] in a cell changes side of one of its levels there (some
+ * but not all values above it, or some but not all below it): the others keep one side at every
+ * point of the cell (a convex combination of values above a level stays above it), so their
+ * value at the centre P says as much as the interpolated one. Strict both ways: a value at a
+ * level is on neither side. Comparisons only: the loops vectorize, where a min and max do not. */
+static inline int vp_fg_values_vary(const vp_geom_field *F, const float *x, int n)
 {
-    for (int l = 0; l < F->nlevel; l++)
-        if ((lo > F->level[l]) != (hi > F->level[l]) || (lo < F->level[l]) != (hi < F->level[l])) return 1;
+    for (int l = 0; l < F->nlevel; l++) {
+        const float L = F->level[l];
+        int na = 0, nb = 0;
+        for (int q = 0; q < n; q++) na += x[q] > L, nb += x[q] < L;
+        if ((na && na < n) || (nb && nb < n)) return 1;
+    }
     return 0;
 }
 

@@ -46,24 +46,15 @@ static float aperture(const vp_face_geom *m, uint64_t mask, const float *base, c
      * strictly on one side are): it does not vary, and base's value is on the same sides as the
      * mean that would stand for it */
     mask &= ~vp_fg_still(m, &pl);
-    for (uint64_t mk = mask; mk; mk &= mk - 1) {
-        const int f = __builtin_ctzll(mk);
-        float st[18]; /* [s][u + 1][v + 1] */
-        vp_fg_stencil(m, f, &pl, st);
-        for (int u = 0; u < 3; u++)
-            for (int v = 0; v < 3; v++) mid[u][v][f] = 0.5f * (st[3 * u + v] + st[9 + 3 * u + v]);
-    }
     /* only the fields that change side across the face need interpolating (a convex combination
      * of values on one side of a level stays there); with none, one tissue fills the face */
     uint64_t vary = 0;
     for (uint64_t mk = mask; mk; mk &= mk - 1) {
         const int f = __builtin_ctzll(mk);
-        float lo = mid[0][0][f], hi = lo;
-        for (int q = 1; q < 9; q++) {
-            const float x = mid[q / 3][q % 3][f];
-            lo = x < lo ? x : lo, hi = x > hi ? x : hi;
-        }
-        vary |= vp_fg_range_varies(&geo->field[f], lo, hi) ? 1ull << f : 0;
+        float st[18], md[9]; /* [s][u + 1][v + 1], [u + 1][v + 1] */
+        vp_fg_stencil(m, f, &pl, st);
+        for (int q = 0; q < 9; q++) mid[q / 3][q % 3][f] = md[q] = 0.5f * (st[q] + st[9 + q]);
+        vary |= vp_fg_values_vary(&geo->field[f], md, 9) ? 1ull << f : 0;
     }
     int on = 0;
     float v[VP_GEOM_MAX_FIELDS];
@@ -129,8 +120,8 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncross
         if (lc != ln || vp_geometry_crosses(geo, mk, va, vb)) {
             vp_fg_get(m, vp, P, vp_fg_all(geo)), vp_fg_get(m, vq, Q, vp_fg_all(geo));
             /* in one block the fields not allocated there take its constant at both centres */
-            out->n = vp_geometry_compose_fields(geo, (P[axis] & (VP_LS_DIM - 1)) != VP_LS_DIM - 1 ? mk : vp_fg_all(geo), va,
-                                                vb, out->p);
+            const uint64_t may = (P[axis] & (VP_LS_DIM - 1)) != VP_LS_DIM - 1 ? mk : vp_fg_all(geo);
+            out->n = vp_geometry_compose_fields(geo, may, va, vb, out->p);
             if (pad) /* the air on a pad's face is the pad's saline, up to the true skin */
                 for (int q = 0; q < out->n; q++)
                     if (out->p[q].tissue == 0) out->p[q].tissue = d->pad_id;

@@ -19,8 +19,8 @@ typedef struct {
 
 /* The dual cell of the face from label voxel P along axis (va, vb: the values at P and
  * P + e_axis), and which of its fields vary there. */
-static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], int axis, const float *va,
-                        const float *vb, dual_cell *dc)
+VP_FG_KERNEL static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], int axis, const float *va,
+                                     const float *vb, dual_cell *dc)
 {
     const vp_geometry *geo = m->geo;
     dc->mask = mask, dc->axis = axis, dc->vary = 0;
@@ -32,10 +32,7 @@ static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], in
         float *st = &dc->col[f][0][0][0];
         vp_fg_stencil(m, f, &pl, st);
         st[4] = va[f], st[13] = vb[f]; /* the face's own centres ([s][1][1]): known already (the same values) */
-        /* the range of the 18 values while they are at hand (vp_fg_range_varies) */
-        float lo = st[0], hi = lo;
-        for (int n = 1; n < 18; n++) lo = st[n] < lo ? st[n] : lo, hi = st[n] > hi ? st[n] : hi;
-        dc->vary |= vp_fg_range_varies(&geo->field[f], lo, hi) ? 1ull << f : 0;
+        dc->vary |= vp_fg_values_vary(&geo->field[f], st, 18) ? 1ull << f : 0; /* (while the values are at hand) */
     }
 }
 
@@ -46,7 +43,7 @@ static void dual_gather(const vp_face_geom *m, uint64_t mask, const int P[3], in
  * P, then q1, q2 across): bilinear across on each side at (s1, s2) in [-1/2, 1/2]^2, then linear
  * along the axis. One field at a time over all samples (the across values once per column):
  * the loops over the varying fields per sample cost more than the arithmetic. */
-static void dual_samples(const dual_cell *dc, int f, float *out)
+VP_FG_KERNEL static void dual_samples(const dual_cell *dc, int f, float *out)
 {
     double x[DUAL_NQ][2];
     for (int q1 = 0; q1 < VP_FACE_VSAMPLES; q1++)
@@ -101,7 +98,8 @@ static int cut_normal(const vp_face_geom *m, const dual_cell *dc, uint64_t cross
 /* The conducting tissues of a dual cell and their volume fractions (VP_FACE_VSAMPLES^3 points)
  * into w, as fractions of all the cell's samples (rel_all) or of its conducting ones. Returns
  * the count of w. */
-static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const float *va, int rel_all, vp_geom_piece *w)
+VP_FG_KERNEL static int dual_fractions(const vp_face_geom *m, const dual_cell *dc, const float *va, int rel_all,
+                                       vp_geom_piece *w)
 {
     const vp_geometry *geo = m->geo;
     float v[VP_GEOM_MAX_FIELDS];
