@@ -103,20 +103,24 @@ typedef struct {
 
 /* Room for m entries of size bytes together: their first entry's pointer (n advanced past them),
  * or NULL without memory. */
-static void *chunked_take(chunked *a, size_t m, size_t size)
+static __attribute__((noinline)) int chunked_grow(chunked *a, size_t size)
+{
+    if (a->nchunk == a->cap) {
+        const size_t cap = a->cap ? 2 * a->cap : 16;
+        void **q = realloc(a->chunk, cap * sizeof *q);
+        if (!q) return -1;
+        a->chunk = q, a->cap = cap;
+    }
+    if (!(a->chunk[a->nchunk] = vp_malloc_huge(CHUNK * size))) return -1;
+    a->nchunk++;
+    return 0;
+}
+
+static inline void *chunked_take(chunked *a, size_t m, size_t size)
 {
     size_t at = a->n;
     if ((at & (CHUNK - 1)) + m > CHUNK) at = (at | (CHUNK - 1)) + 1; /* to the next chunk's start */
-    if (at + m > a->nchunk * CHUNK) {
-        if (a->nchunk == a->cap) {
-            const size_t cap = a->cap ? 2 * a->cap : 16;
-            void **q = realloc(a->chunk, cap * sizeof *q);
-            if (!q) return NULL;
-            a->chunk = q, a->cap = cap;
-        }
-        if (!(a->chunk[a->nchunk] = vp_malloc_huge(CHUNK * size))) return NULL;
-        a->nchunk++;
-    }
+    if (at + m > a->nchunk * CHUNK && chunked_grow(a, size)) return NULL; /* (once a chunk) */
     a->n = at + m;
     return (char *)a->chunk[at >> CHUNK_LOG2] + (at & (CHUNK - 1)) * size;
 }

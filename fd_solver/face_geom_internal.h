@@ -161,9 +161,13 @@ static inline void vp_fg_stencil(const vp_face_geom *m, int f, const vp_fg_plan 
     }
     const float *bp[8];
     float bc[8];
+    int all = 1; /* every block allocated (most fields that vary): no choice per voxel */
     for (int q = 0; q < 8; q++)
-        if ((q & pl->span) == q)
-            bc[q] = 0.0f, bp[q] = vp_fg_plan_block(m, f, pl, q, &bc[q]);
+        if ((q & pl->span) == q) bc[q] = 0.0f, bp[q] = vp_fg_plan_block(m, f, pl, q, &bc[q]), all &= bp[q] != NULL;
+    if (all) {
+        for (int n = 0; n < 18; n++) out[n] = bp[pl->q[n]][pl->off[n]];
+        return;
+    }
     for (int n = 0; n < 18; n++) {
         const int q = pl->q[n];
         out[n] = bp[q] ? bp[q][pl->off[n]] : bc[q];
