@@ -62,9 +62,9 @@ typedef struct {
     const uint64_t *blk_alloc;
     const vp_face_blk *blk;
     /* with them: per block, the fields whose every value there lies strictly on one side of each
-     * of their levels (blk_still) and those fields' sides there (blk_side: bit blk_bit0[f] + l
-     * for value above level l), so that a stencil within blocks where a field keeps one side
-     * need not read it (vp_fg_still) */
+     * of their levels (blk_still) and those fields' sides there (blk_side: a bit for value above
+     * each level, field after field, level after level), so that a stencil within blocks where a
+     * field keeps one side need not read it (vp_fg_still) */
     const uint64_t *blk_still, *blk_side;
     uint8_t blk_bit_field[64]; /* the field of each bit of blk_side */
 } vp_face_geom;
