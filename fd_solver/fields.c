@@ -142,16 +142,25 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
     row_view R, Ym, Yp, Zm, Zp;
     row_at(sol, j, k, &R);
     row_at(sol, j - 1, k, &Ym), row_at(sol, j + 1, k, &Yp), row_at(sol, j, k - 1, &Zm), row_at(sol, j, k + 1, &Zp);
-    /* the boundary faces of this row's cells, in cell order */
+    /* the cells outside the row's stored span are outside the solve: NaN without a look at
+     * their neighbours, and the walk below covers the span's cells in i0 .. i1 - 1 only */
+    const int s0 = R.len && R.i0 > i0 ? R.i0 : i0, s1 = !R.len ? i0 : R.i0 + R.len < i1 ? R.i0 + R.len : i1;
+    for (int i = i0; i < i1; i++)
+        if (i < s0 || i >= s1)
+            for (int a = 0; a < 3; a++) {
+                J[3 * (size_t)(i - i0) + a] = NAN;
+                if (E) E[3 * (size_t)(i - i0) + a] = NAN;
+            }
+    /* the boundary faces of the span's cells, in cell order */
     size_t lo = 0, hi = fr->nbc;
     while (lo < hi) {
         size_t m = lo + (hi - lo) / 2;
-        if (fr->bc[m].cell < row + (size_t)(i0 > 0 ? i0 : 0)) lo = m + 1;
+        if (fr->bc[m].cell < row + (size_t)(s0 > 0 ? s0 : 0)) lo = m + 1;
         else hi = m;
     }
     double aoh[3]; /* face area over centre distance (m) */
     for (int a = 0; a < 3; a++) aoh[a] = fr->area[a] / (g->spacing_mm[a] * 1e-3);
-    for (int i = i0; i < i1; i++) {
+    for (int i = s0; i < s1; i++) {
         float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
         const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* the cell in the grid, in the labels */
         double pc = row_phi(&R, i);

@@ -109,31 +109,55 @@ static vp_status render(const vp_solution *sol, const vp_field_rows *fr, const p
     }
     memset(cv.rgb, 255, (size_t)cv.w * cv.h * 3);
     const uint8_t air[3] = {255, 255, 255}, dead[3] = {200, 200, 200}, line[3] = {40, 40, 40}, black[3] = {0, 0, 0};
-    /* every pixel on its own (one voxel's fields, its own canvas and label cells): rows in parallel */
-#pragma omp parallel for schedule(dynamic, 8)
-    for (int y = 0; y < ih; y++)
-        for (int x = 0; x < iw; x++) {
-            double uu = umin + (x + 0.5) * px, vv = vmax - (y + 0.5) * px;
-            double w[3], q[3];
-            for (int a = 0; a < 3; a++) w[a] = pl->p0[a] + uu * pl->u[a] + vv * pl->v[a];
-            int ijk[3];
-            uint16_t id = 0;
-            double val = NAN;
-            if (vp_grid_nearest(g, w, ijk)) {
-                size_t c = vp_grid_index(g, ijk[0], ijk[1], ijk[2]);
-                id = sol->dom.labels[c];
-                float J[3];
-                vp_field_rows_get(fr, ijk[1], ijk[2], ijk[0], ijk[0] + 1, J, NULL);
-                for (int a = 0; a < 3; a++) q[a] = J[a];
-                val = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]) / sol->J_in;
+    /* a row of pixels at a time (rows in parallel): its pixels' voxels first, then J of each run
+     * of pixels on one grid row in one call (a voxel's J does not depend on the call's span), then
+     * the colours; the axis planes' pixel rows are runs along one grid row */
+    int oom = 0;
+#pragma omp parallel reduction(| : oom)
+    {
+        int *vox = malloc((size_t)iw * 3 * sizeof *vox);
+        float *Jrow = malloc((size_t)g->nx * 3 * sizeof *Jrow);
+        oom = !vox || !Jrow;
+#pragma omp for schedule(dynamic, 8)
+        for (int y = 0; y < ih; y++) {
+            if (!vox || !Jrow) continue;
+            for (int x = 0; x < iw; x++) {
+                double uu = umin + (x + 0.5) * px, vv = vmax - (y + 0.5) * px, w[3];
+                for (int a = 0; a < 3; a++) w[a] = pl->p0[a] + uu * pl->u[a] + vv * pl->v[a];
+                if (!vp_grid_nearest(g, w, vox + 3 * x)) vox[3 * x] = -1;
             }
-            lab[(size_t)y * iw + x] = id;
-            uint8_t col[3];
-            if (id == 0) memcpy(col, air, 3);
-            else if (!isfinite(val)) memcpy(col, dead, 3);
-            else colormap((log10(fmax(val, 1e-30)) - LOG_MIN) / (LOG_MAX - LOG_MIN), col);
-            put(&cv, margin + x, top + y, col);
+            for (int x = 0; x < iw;) {
+                const int *q = vox + 3 * x;
+                int x1 = x + 1, i0 = q[0], i1 = q[0];
+                if (q[0] >= 0)
+                    for (; x1 < iw && vox[3 * x1] >= 0 && vox[3 * x1 + 1] == q[1] && vox[3 * x1 + 2] == q[2]; x1++)
+                        i0 = vox[3 * x1] < i0 ? vox[3 * x1] : i0, i1 = vox[3 * x1] > i1 ? vox[3 * x1] : i1;
+                if (q[0] >= 0) vp_field_rows_get(fr, q[1], q[2], i0, i1 + 1, Jrow, NULL);
+                for (; x < x1; x++) {
+                    const int *c = vox + 3 * x;
+                    uint16_t id = 0;
+                    double val = NAN;
+                    if (c[0] >= 0) {
+                        id = sol->dom.labels[vp_grid_index(g, c[0], c[1], c[2])];
+                        const float *J = Jrow + 3 * (size_t)(c[0] - i0);
+                        double qx = J[0], qy = J[1], qz = J[2];
+                        val = sqrt(qx * qx + qy * qy + qz * qz) / sol->J_in;
+                    }
+                    lab[(size_t)y * iw + x] = id;
+                    uint8_t col[3];
+                    if (id == 0) memcpy(col, air, 3);
+                    else if (!isfinite(val)) memcpy(col, dead, 3);
+                    else colormap((log10(fmax(val, 1e-30)) - LOG_MIN) / (LOG_MAX - LOG_MIN), col);
+                    put(&cv, margin + x, top + y, col);
+                }
+            }
         }
+        free(vox), free(Jrow);
+    }
+    if (oom) {
+        free(cv.rgb), free(lab);
+        return vp_error_set(VP_ERR_MEM, "figure %s: out of memory", pl->file);
+    }
     /* tissue outlines: where the label changes to the right or below */
     for (int y = 0; y < ih; y++)
         for (int x = 0; x < iw; x++) {
