@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "vdb_mapped.hpp"
+
 extern "C" {
 #include "vp_atomic.h"
 #include "vp_fields_io.h"
@@ -218,7 +220,7 @@ openvdb::BBoxd world_box(const openvdb::math::Transform &xf, const int lo[3], co
 
 // The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none; on
 // out's grid, which starts at cell lo of the file's (a box read; lo a multiple of 8, NULL: 0).
-vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out,
+vp_status read_geometry(const vp_vdb_mapped &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out,
                         const int *lo)
 {
     std::string text;
@@ -242,10 +244,10 @@ vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, c
         if (!file.hasGrid(std::string("ls:") + names[f]))
             s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"ls:%s\"", path,
                              names[f], names[f]);
-    // the fields in parallel, each read from a File of its own (one stream per reader: a File is
-    // not to be shared between threads) into its place, added empty first in the fields' order,
-    // and its tree dropped before the next (two trees at a time, not all): the reads and copies
-    // were most of a 1 mm head's read, on one thread
+    // the fields in parallel, each read through a stream of its own over the file's mapping into
+    // its place, added empty first in the fields' order, and its tree dropped before the next
+    // (two trees at a time, not all): the reads and copies were most of a 1 mm head's read, on
+    // one thread
     const int none[3] = {0, 0, 0}, empty[3] = {-1, -1, -1};
     for (int f = 0, x; f < nn && !s; f++)
         if ((s = vp_geometry_add_field(geo, names[f], none, empty, 0.0f, &x))) s = vp_error_set(s, "%s: %s", path, vp_error_message());
@@ -254,10 +256,7 @@ vp_status read_geometry(openvdb::io::File &file, const openvdb::Int32Grid &lg, c
             const std::string gname = std::string("ls:") + names[f];
             openvdb::FloatGrid::Ptr fg;
             try {
-                openvdb::io::File own(path);
-                own.open(false);
-                openvdb::GridBase::Ptr gb = lo ? own.readGrid(gname, world_box(lg.transform(), lo, hi)) : own.readGrid(gname);
-                own.close();
+                openvdb::GridBase::Ptr gb = lo ? file.readGrid(gname, world_box(lg.transform(), lo, hi)) : file.readGrid(gname);
                 fg = openvdb::gridPtrCast<openvdb::FloatGrid>(gb);
             } catch (const std::exception &e) { /* as the reads on this thread say it */
                 return vp_error_set(VP_ERR_FORMAT, "%s: not a readable OpenVDB file: %s", path, e.what());
@@ -541,10 +540,8 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
     fclose(probe);
     try {
         vdb_init();
-        openvdb::io::File file(path);
-        file.open(false);
+        const vp_vdb_mapped file(path); /* (io::File's grids without a system call per node) */
         if (!file.hasGrid("labels")) {
-            file.close();
             return vp_error_set(VP_ERR_FORMAT, "%s: no grid named \"labels\"", path);
         }
         // a box read reads only the leaves that meet the box (the file's dims are its metadata)
@@ -552,14 +549,12 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
         openvdb::GridBase::Ptr meta = lo ? file.readGridMetadata("labels") : nullptr;
         const bool box = lo && get_meta(*meta, "dims", &fdims);
         if (lo && !box) {
-            file.close();
             return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" has no dims metadata: it cannot be read by box", path);
         }
         openvdb::BBoxd bbox;
         if (box) {
             for (int a = 0; a < 3; a++)
                 if (lo[a] < 0 || hi[a] < lo[a] || hi[a] >= fdims[a]) {
-                    file.close();
                     return vp_error_set(VP_ERR_ARG, "%s: box %d..%d along axis %d is not inside the grid's 0..%d", path,
                                         lo[a], hi[a], a, fdims[a] - 1);
                 }
@@ -568,14 +563,12 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
         openvdb::GridBase::Ptr base = box ? file.readGrid("labels", bbox) : file.readGrid("labels");
         openvdb::Int32Grid::Ptr lg = openvdb::gridPtrCast<openvdb::Int32Grid>(base);
         if (!lg) {
-            file.close();
             return vp_error_set(VP_ERR_FORMAT, "%s: grid \"labels\" is %s, expected int32", path, base->valueType().c_str());
         }
         openvdb::Int32Grid::Ptr rg;
         if (file.hasGrid("regions")) {
             rg = openvdb::gridPtrCast<openvdb::Int32Grid>(box ? file.readGrid("regions", bbox) : file.readGrid("regions"));
             if (!rg) {
-                file.close();
                 return vp_error_set(VP_ERR_FORMAT, "%s: grid \"regions\" is not int32", path);
             }
         }
@@ -608,7 +601,6 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
             s = vp_error_set(VP_ERR_ARG, "%s: a box read of a volume with a geometry must start at a multiple of %d cells", path,
                              VP_LS_DIM);
         if (!s) s = read_geometry(file, *lg, path, out, box ? lo : nullptr);
-        file.close();
         // where a read's time goes (docs/scaling.md measures the 1 mm head's)
         if (!s)
             vp_log_debug("%s: %dx%dx%d cells read in %.2f s: grids %.2f s, dense copy %.2f s, geometry %.2f s", path, g.nx,
