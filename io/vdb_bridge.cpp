@@ -6,12 +6,13 @@
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Prune.h>
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <cerrno>
 #include <cmath>
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <exception>
 #include <map>
@@ -190,21 +191,27 @@ vp_status field_from_grid(const openvdb::FloatGrid &grid, const char *path, cons
     return field_fill(grid, path, ls, boff, tiles);
 }
 
-// Runs job(f) for f = 0 .. n - 1 on TBB's threads (OpenVDB's own pool), one task each; the first
-// failure's status and message (job's thread's vp_error_message) come back on this thread. The
-// fields of the 1 mm head are 20 grids, two of them two thirds of the voxels: one task per field
-// lets those two go to the two cores.
-template <typename Job> vp_status each_field(int n, const Job &job)
+// Runs job(f) for f = 0 .. n - 1 on TBB's threads (OpenVDB's own pool), the costliest first:
+// each thread takes the next field of one queue in the order of cost (a field's bytes in the
+// file), so that the large ones start at once and the small ones fill in after them (the 1 mm
+// head's body field alone is two fifths of its fields' read, and in the fields' order it went to
+// one thread while the other read the rest of them before fat_inner, the second largest). The
+// first failure's status and message (job's thread's vp_error_message) come back on this thread.
+template <typename Job> vp_status each_field(int n, const std::vector<int64_t> &cost, const Job &job)
 {
     std::vector<vp_status> st((size_t)n, VP_OK);
     std::vector<std::string> msg((size_t)n);
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, n, 1),
-        [&](const tbb::blocked_range<int> &r) {
-            for (int f = r.begin(); f != r.end(); f++)
-                if ((st[(size_t)f] = job(f))) msg[(size_t)f] = vp_error_message();
-        },
-        tbb::simple_partitioner());
+    std::vector<int> order((size_t)n);
+    for (int f = 0; f < n; f++) order[(size_t)f] = f;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[(size_t)a] > cost[(size_t)b]; });
+    std::atomic<int> next{0};
+    const int workers = std::max(1, std::min(n, tbb::this_task_arena::max_concurrency()));
+    tbb::parallel_for(0, workers, [&](int) {
+        for (int q; (q = next++) < n;) {
+            const size_t f = (size_t)order[(size_t)q];
+            if ((st[f] = job((int)f))) msg[f] = vp_error_message();
+        }
+    });
     for (int f = 0; f < n; f++)
         if (st[(size_t)f]) return vp_error_set(st[(size_t)f], "%s", msg[(size_t)f].c_str());
     return VP_OK;
@@ -251,8 +258,10 @@ vp_status read_geometry(const vp_vdb_mapped &file, const openvdb::Int32Grid &lg,
     const int none[3] = {0, 0, 0}, empty[3] = {-1, -1, -1};
     for (int f = 0, x; f < nn && !s; f++)
         if ((s = vp_geometry_add_field(geo, names[f], none, empty, 0.0f, &x))) s = vp_error_set(s, "%s: %s", path, vp_error_message());
+    std::vector<int64_t> bytes((size_t)nn);
+    for (int f = 0; f < nn && !s; f++) bytes[(size_t)f] = file.gridBytes(std::string("ls:") + names[f]);
     if (!s)
-        s = each_field(nn, [&](int f) -> vp_status {
+        s = each_field(nn, bytes, [&](int f) -> vp_status {
             const std::string gname = std::string("ls:") + names[f];
             openvdb::FloatGrid::Ptr fg;
             try {

@@ -25,6 +25,8 @@ public:
     vp_vdb_mapped &operator=(const vp_vdb_mapped &) = delete;
 
     bool hasGrid(const std::string &name) const;
+    // The grid's bytes in the file (0 for a file without grid offsets).
+    int64_t gridBytes(const std::string &name) const;
     // io::File::readGrid(name) and readGrid(name, bbox): the grid, clipped to the world box.
     openvdb::GridBase::Ptr readGrid(const std::string &name) const;
     openvdb::GridBase::Ptr readGrid(const std::string &name, const openvdb::BBoxd &bbox) const;

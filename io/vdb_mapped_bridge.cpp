@@ -157,6 +157,13 @@ bool vp_vdb_mapped::hasGrid(const std::string &name) const
     }
 }
 
+int64_t vp_vdb_mapped::gridBytes(const std::string &name) const
+{
+    if (!inputHasGridOffsets()) return 0;
+    const openvdb::io::GridDescriptor &gd = find(name);
+    return gd.getEndPos() - gd.getGridPos();
+}
+
 openvdb::GridBase::Ptr vp_vdb_mapped::create(const openvdb::io::GridDescriptor &gd) const
 {
     if (!openvdb::GridBase::isRegistered(gd.gridType()))
