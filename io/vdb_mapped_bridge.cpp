@@ -102,6 +102,10 @@ vp_vdb_mapped::vp_vdb_mapped(const std::string &path) : mPath(path)
         meta.readMeta(s.is);
         const int32_t n = readGridCount(s.is);
         for (int32_t i = 0; i < n; i++) {
+            // (a descriptor past the end would be read from no bytes: names of uninitialised sizes)
+            const std::streamoff at = s.is.tellg();
+            if (at < 0 || (size_t)at >= mSize)
+                OPENVDB_THROW(openvdb::IoError, "the file ends before grid " << i + 1 << " of " << n);
             openvdb::io::GridDescriptor gd;
             gd.read(s.is);
             mGrids.insert(std::make_pair(gd.gridName(), gd));
