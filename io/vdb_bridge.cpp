@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "vdb_mapped.hpp"
+#include "vdb_reader.hpp"
 
 extern "C" {
 #include "vp_atomic.h"
@@ -227,7 +227,7 @@ openvdb::BBoxd world_box(const openvdb::math::Transform &xf, const int lo[3], co
 
 // The geometry stored beside the labels (metadata "geometry" and grids "ls:NAME"), or none; on
 // out's grid, which starts at cell lo of the file's (a box read; lo a multiple of 8, NULL: 0).
-vp_status read_geometry(const vp_vdb_mapped &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out,
+vp_status read_geometry(const vp_vdb_reader &file, const openvdb::Int32Grid &lg, const char *path, vp_labels *out,
                         const int *lo)
 {
     std::string text;
@@ -251,7 +251,7 @@ vp_status read_geometry(const vp_vdb_mapped &file, const openvdb::Int32Grid &lg,
         if (!file.hasGrid(std::string("ls:") + names[f]))
             s = vp_error_set(VP_ERR_FORMAT, "%s: the geometry names field '%s' but there is no grid \"ls:%s\"", path,
                              names[f], names[f]);
-    // the fields in parallel, each read through a stream of its own over the file's mapping into
+    // the fields in parallel, each read through a stream of its own (vp_vdb_reader) into
     // its place, added empty first in the fields' order, and its tree dropped before the next
     // (two trees at a time, not all): the reads and copies were most of a 1 mm head's read, on
     // one thread
@@ -549,7 +549,7 @@ static vp_status read_labels(const char *path, const int *lo, const int *hi, vp_
     fclose(probe);
     try {
         vdb_init();
-        const vp_vdb_mapped file(path); /* (io::File's grids without a system call per node) */
+        const vp_vdb_reader file(path); /* (io::File's grids, no lseek per node) */
         if (!file.hasGrid("labels")) {
             return vp_error_set(VP_ERR_FORMAT, "%s: no grid named \"labels\"", path);
         }

@@ -1,73 +1,106 @@
-// vp_vdb_mapped (io/vdb_mapped.hpp): a .vdb file's grids read from a read-only mapping of it,
-// in the steps of openvdb::io::File (open: header, stream tags, file metadata, grid descriptors;
-// readGrid: the descriptor's grid created, its stream seeked to it, io::Archive::readGrid), each
-// read through a stream of its own over the mapping, where a seek moves a pointer.
-#include "vdb_mapped.hpp"
+// vp_vdb_reader (io/vdb_reader.hpp): a .vdb file's grids read in the steps of
+// openvdb::io::File (open: header, stream tags, file metadata, grid descriptors; readGrid: the
+// descriptor's grid created, its stream seeked to it, io::Archive::readGrid), each read through
+// a stream of its own over windows of the file read with pread, where a seek moves a position.
+#include "vdb_reader.hpp"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <istream>
 #include <streambuf>
 #include <type_traits>
+#include <vector>
 
 namespace {
 
-// An input stream buffer over n bytes at b. Seeks past the end succeed, as an ifstream's do
-// (lseek allows them), and the reads there find the end of the file.
-class membuf : public std::streambuf {
+// An input stream buffer over the size bytes of file fd, a window of them at a time (pread: no
+// lseek, and the window is kept across seeks that land in it). Seeks past the end succeed, as
+// an ifstream's do (lseek allows them), and the reads there find the end of the file. The
+// resident set holds a window, not the file (a box read on a rank reads little of it).
+class preadbuf : public std::streambuf {
 public:
-    membuf(const char *b, size_t n) : mSize((off_type)n)
-    {
-        char *p = const_cast<char *>(b);
-        setg(p, p, p + n);
-    }
+    preadbuf(int fd, int64_t size) : mFd(fd), mSize(size), mWin((size_t)kWindow) { setg(win(), win(), win()); }
 
 protected:
+    int_type underflow() override
+    {
+        if (gptr() < egptr()) return traits_type::to_int_type(*gptr());
+        const int64_t p = pos();
+        if (!fill(p)) return traits_type::eof();
+        return traits_type::to_int_type(*gptr());
+    }
     pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override
     {
-        const off_type cur = mBeyond ? mSize + mBeyond : (off_type)(gptr() - eback());
-        const off_type from = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? cur : mSize;
+        const int64_t from = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? pos() : mSize;
         return (which & std::ios_base::in) ? place(from + off) : pos_type(off_type(-1));
     }
     pos_type seekpos(pos_type p, std::ios_base::openmode which) override
     {
         return (which & std::ios_base::in) ? place((off_type)p) : pos_type(off_type(-1));
     }
-
     // A read beyond the end reads nothing: the stream fails (an ifstream copies what is left
     // into the caller's buffer, which a damaged size in the file may make too small; only sizes
     // beyond the address space failed there, in the system call)
     std::streamsize xsgetn(char *s, std::streamsize n) override
     {
-        if (n <= 0 || n > egptr() - gptr()) return 0;
-        memcpy(s, gptr(), (size_t)n);
-        setg(eback(), gptr() + n, egptr());
-        return n;
+        if (n <= 0 || n > mSize - pos()) return 0;
+        std::streamsize done = 0;
+        while (done < n) {
+            if (gptr() == egptr()) {
+                const int64_t p = pos();
+                if (n - done >= kWindow) { /* a large read straight into the caller's buffer */
+                    const ssize_t got = pread(mFd, s + done, (size_t)(n - done), (off_t)p);
+                    if (got <= 0) return done;
+                    done += got;
+                    mAt = p + got;
+                    setg(win(), win(), win());
+                    continue;
+                }
+                if (!fill(p)) return done;
+            }
+            const std::streamsize k = std::min<std::streamsize>(n - done, egptr() - gptr());
+            memcpy(s + done, gptr(), (size_t)k);
+            gbump((int)k);
+            done += k;
+        }
+        return done;
     }
 
 private:
-    pos_type place(off_type p)
+    static constexpr std::streamsize kWindow = 1 << 16;
+    char *win() { return mWin.data(); }
+    int64_t pos() const { return mAt + (gptr() - eback()); }
+    // the window from p (false at the end or on an error)
+    bool fill(int64_t p)
+    {
+        ssize_t got = p < mSize ? pread(mFd, win(), (size_t)std::min<int64_t>(kWindow, mSize - p), (off_t)p) : 0;
+        mAt = p;
+        setg(win(), win(), win() + (got > 0 ? got : 0));
+        return got > 0;
+    }
+    pos_type place(int64_t p)
     {
         if (p < 0) return pos_type(off_type(-1));
-        const off_type at = p < mSize ? p : mSize;
-        setg(eback(), eback() + at, eback() + mSize);
-        mBeyond = p - at;
-        return pos_type(p);
+        if (p >= mAt && p <= mAt + (egptr() - eback())) setg(eback(), eback() + (p - mAt), egptr());
+        else mAt = p, setg(win(), win(), win());
+        return pos_type((off_type)p);
     }
-    off_type mSize, mBeyond = 0;
+    int mFd;
+    int64_t mSize, mAt = 0; // mAt: the file offset of the window's first byte
+    std::vector<char> mWin;
 };
 
-// A stream over the mapping tagged as io::File tags its own (its metadata kept alive with it).
-struct mem_stream {
-    membuf buf;
+// A stream over the file tagged as io::File tags its own (its metadata kept alive with it).
+struct file_stream {
+    preadbuf buf;
     std::istream is;
     openvdb::io::StreamMetadata::Ptr meta;
-    mem_stream(const char *b, size_t n) : buf(b, n), is(&buf), meta(new openvdb::io::StreamMetadata)
+    file_stream(int fd, int64_t n) : buf(fd, n), is(&buf), meta(new openvdb::io::StreamMetadata)
     {
         meta->setSeekable(true);
         openvdb::io::setStreamMetadataPtr(is, meta, /*transfer=*/false);
@@ -76,21 +109,15 @@ struct mem_stream {
 
 } // namespace
 
-vp_vdb_mapped::vp_vdb_mapped(const std::string &path) : mPath(path)
+vp_vdb_reader::vp_vdb_reader(const std::string &path) : mPath(path)
 {
-    const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) OPENVDB_THROW(openvdb::IoError, "could not open file " << path);
+    mFd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (mFd < 0) OPENVDB_THROW(openvdb::IoError, "could not open file " << path);
     struct stat sb;
-    const bool regular = fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode);
-    if (regular && sb.st_size > 0) {
-        // the page cache's pages, mapped at once (no page of them zeroed or copied)
-        void *p = mmap(nullptr, (size_t)sb.st_size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
-        if (p != MAP_FAILED) mBase = (const char *)p, mSize = (size_t)sb.st_size;
-    }
-    close(fd);
-    // (anything else, an empty file or a directory among them, reads as no bytes: not a VDB file)
+    if (fstat(mFd, &sb) == 0 && S_ISREG(sb.st_mode)) mSize = (int64_t)sb.st_size;
+    // (anything else, a directory among them, reads as no bytes: not a VDB file)
     try {
-        mem_stream s(mBase, mSize);
+        file_stream s(mFd, mSize);
         try {
             readHeader(s.is);
         } catch (openvdb::IoError &e) {
@@ -104,7 +131,7 @@ vp_vdb_mapped::vp_vdb_mapped(const std::string &path) : mPath(path)
         for (int32_t i = 0; i < n; i++) {
             // (a descriptor past the end would be read from no bytes: names of uninitialised sizes)
             const std::streamoff at = s.is.tellg();
-            if (at < 0 || (size_t)at >= mSize)
+            if (at < 0 || (int64_t)at >= mSize)
                 OPENVDB_THROW(openvdb::IoError, "the file ends before grid " << i + 1 << " of " << n);
             openvdb::io::GridDescriptor gd;
             gd.read(s.is);
@@ -120,27 +147,24 @@ vp_vdb_mapped::vp_vdb_mapped(const std::string &path) : mPath(path)
         if (!inputHasGridOffsets())
             for (const auto &it : mGrids) connectInstance(it.second, mStreamed);
     } catch (...) {
-        if (mBase) munmap(const_cast<char *>(mBase), mSize);
+        close(mFd);
         throw;
     }
 }
 
-vp_vdb_mapped::~vp_vdb_mapped()
-{
-    if (mBase) munmap(const_cast<char *>(mBase), mSize);
-}
+vp_vdb_reader::~vp_vdb_reader() { close(mFd); }
 
-void vp_vdb_mapped::tag(std::istream &is) const
+void vp_vdb_reader::tag(std::istream &is) const
 {
     // (these read the header's numbers only: any thread may tag its own stream)
-    vp_vdb_mapped *self = const_cast<vp_vdb_mapped *>(this);
+    vp_vdb_reader *self = const_cast<vp_vdb_reader *>(this);
     self->setFormatVersion(is);
     self->setLibraryVersion(is);
     self->setDataCompression(is);
 }
 
 // io::File::findDescriptor: the first grid of that name, or of "name[N]" the N-th one's
-const openvdb::io::GridDescriptor &vp_vdb_mapped::find(const std::string &name) const
+const openvdb::io::GridDescriptor &vp_vdb_reader::find(const std::string &name) const
 {
     using GD = openvdb::io::GridDescriptor;
     const std::string unique = GD::stringAsUniqueName(name);
@@ -151,7 +175,7 @@ const openvdb::io::GridDescriptor &vp_vdb_mapped::find(const std::string &name) 
     OPENVDB_THROW(openvdb::KeyError, mPath << " has no grid named \"" << name << "\"");
 }
 
-bool vp_vdb_mapped::hasGrid(const std::string &name) const
+bool vp_vdb_reader::hasGrid(const std::string &name) const
 {
     try {
         find(name);
@@ -161,14 +185,14 @@ bool vp_vdb_mapped::hasGrid(const std::string &name) const
     }
 }
 
-int64_t vp_vdb_mapped::gridBytes(const std::string &name) const
+int64_t vp_vdb_reader::gridBytes(const std::string &name) const
 {
     if (!inputHasGridOffsets()) return 0;
     const openvdb::io::GridDescriptor &gd = find(name);
     return gd.getEndPos() - gd.getGridPos();
 }
 
-openvdb::GridBase::Ptr vp_vdb_mapped::create(const openvdb::io::GridDescriptor &gd) const
+openvdb::GridBase::Ptr vp_vdb_reader::create(const openvdb::io::GridDescriptor &gd) const
 {
     if (!openvdb::GridBase::isRegistered(gd.gridType()))
         OPENVDB_THROW(openvdb::KeyError, "Cannot read grid " << openvdb::io::GridDescriptor::nameAsString(gd.uniqueName())
@@ -180,7 +204,7 @@ openvdb::GridBase::Ptr vp_vdb_mapped::create(const openvdb::io::GridDescriptor &
 }
 
 // Box: nullptr (the whole grid) or a world box (openvdb::BBoxd) to clip to.
-template <typename Box> openvdb::GridBase::Ptr vp_vdb_mapped::read(const std::string &name, const Box &box) const
+template <typename Box> openvdb::GridBase::Ptr vp_vdb_reader::read(const std::string &name, const Box &box) const
 {
     constexpr bool clip = !std::is_same<Box, std::nullptr_t>::value;
     if (!inputHasGridOffsets()) { /* io::File::retrieveCachedGrid */
@@ -196,7 +220,7 @@ template <typename Box> openvdb::GridBase::Ptr vp_vdb_mapped::read(const std::st
     }
     const openvdb::io::GridDescriptor &gd = find(name);
     openvdb::GridBase::Ptr grid = create(gd);
-    mem_stream s(mBase, mSize);
+    file_stream s(mFd, mSize);
     tag(s.is);
     gd.seekToGrid(s.is);
     if constexpr (clip) Archive::readGrid(grid, gd, s.is, box);
@@ -215,19 +239,19 @@ template <typename Box> openvdb::GridBase::Ptr vp_vdb_mapped::read(const std::st
     return grid;
 }
 
-openvdb::GridBase::Ptr vp_vdb_mapped::readGrid(const std::string &name) const { return read(name, nullptr); }
+openvdb::GridBase::Ptr vp_vdb_reader::readGrid(const std::string &name) const { return read(name, nullptr); }
 
-openvdb::GridBase::Ptr vp_vdb_mapped::readGrid(const std::string &name, const openvdb::BBoxd &bbox) const
+openvdb::GridBase::Ptr vp_vdb_reader::readGrid(const std::string &name, const openvdb::BBoxd &bbox) const
 {
     return read(name, bbox);
 }
 
-openvdb::GridBase::Ptr vp_vdb_mapped::readGridMetadata(const std::string &name) const
+openvdb::GridBase::Ptr vp_vdb_reader::readGridMetadata(const std::string &name) const
 {
     if (!inputHasGridOffsets()) return read(name, nullptr)->copyGridWithNewTree();
     const openvdb::io::GridDescriptor &gd = find(name);
     openvdb::GridBase::Ptr grid = create(gd);
-    mem_stream s(mBase, mSize);
+    file_stream s(mFd, mSize);
     tag(s.is);
     gd.seekToGrid(s.is);
     // (io::File::readGridPartial without the topology)

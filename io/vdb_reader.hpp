@@ -1,12 +1,13 @@
-// A .vdb file read from memory (io/vdb_mapped_bridge.cpp), for the label reader of
-// io/vdb_bridge.cpp: the grids of the file as openvdb::io::File gives them, read from one
-// read-only mapping of the file through a stream over memory. io::File reads through an
+// A .vdb file read through windows of pread (io/vdb_reader_bridge.cpp), for the label reader
+// of io/vdb_bridge.cpp: the grids of the file as openvdb::io::File gives them, read through a
+// stream of our own whose seeks move a position in memory. io::File reads through an
 // std::ifstream, whose every tellg and seekg (two per leaf node) is an lseek system call and
 // every seek a new read of its buffer: the 1 mm head's read made about 360,000 lseek and 180,000
-// read calls. Any number of threads may read grids of one vp_vdb_mapped at once, each through a
-// stream of its own. C++ only between the bridges: no C file includes it.
-#ifndef VP_VDB_MAPPED_HPP
-#define VP_VDB_MAPPED_HPP
+// read calls. Any number of threads may read grids of one vp_vdb_reader at once, each through a
+// stream of its own (pread takes the offset: no file position is shared). C++ only between the
+// bridges: no C file includes it.
+#ifndef VP_VDB_READER_HPP
+#define VP_VDB_READER_HPP
 
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/GridDescriptor.h>
@@ -15,14 +16,14 @@
 #include <map>
 #include <string>
 
-class vp_vdb_mapped : public openvdb::io::Archive {
+class vp_vdb_reader : public openvdb::io::Archive {
 public:
-    // Maps path and reads its header and grid descriptors; throws openvdb::IoError (the messages
-    // of io::File::open) where that fails.
-    explicit vp_vdb_mapped(const std::string &path);
-    ~vp_vdb_mapped() override;
-    vp_vdb_mapped(const vp_vdb_mapped &) = delete;
-    vp_vdb_mapped &operator=(const vp_vdb_mapped &) = delete;
+    // Opens path and reads its header and grid descriptors; throws openvdb::IoError (the
+    // messages of io::File::open) where that fails.
+    explicit vp_vdb_reader(const std::string &path);
+    ~vp_vdb_reader() override;
+    vp_vdb_reader(const vp_vdb_reader &) = delete;
+    vp_vdb_reader &operator=(const vp_vdb_reader &) = delete;
 
     bool hasGrid(const std::string &name) const;
     // The grid's bytes in the file (0 for a file without grid offsets).
@@ -42,8 +43,8 @@ private:
     void tag(std::istream &is) const;
 
     std::string mPath;
-    const char *mBase = nullptr;
-    size_t mSize = 0;
+    int mFd = -1;
+    int64_t mSize = 0; // bytes (0: not a regular file, or empty)
     descriptors mGrids;
     Archive::NamedGridMap mStreamed; // a file without grid offsets: every grid, read at the start
 };
