@@ -3,15 +3,20 @@
  *   interleaved  each row's cells in x order, as the solver stores a level (vp_mg.h); a colour's
  *                loop runs over every second cell (stride 2), so each of its 13 streams is an
  *                interleaved load and its store a scattered one (the solver's row_update)
+ *   blend        the same layout, every cell's update computed with unit-stride loads and the
+ *                other colour's lanes storing back their old values (twice the arithmetic, no
+ *                shuffles, full vector stores), in place or through a 64-cell buffer (no load
+ *                right after an overlapping store); "stride 2, buffer": the stride-2 loop into a
+ *                buffer, put back full width
  *   split        each row's cells of one colour, then the other's (i = 2t + parity): every
  *                stream of a colour's loop is unit stride (its x neighbours are the other
  *                colour's t - 1 + p and t + p, its y and z neighbours the other colour's t)
  *
- * Both do the same arithmetic in single precision (the smoother's, vp_mg_seg_cell_f) with the
+ * All do the same arithmetic in single precision (the smoother's, vp_mg_seg_cell_f) with the
  * right-hand side in double, over an nx x ny x nz box of active cells (random face conductances,
  * a Dirichlet plane), two passes per sweep (one per colour), OpenMP over planes. It prints the
- * nanoseconds per cell and sweep of each, the split layout's speed-up, and checks that both
- * give the same z (the layout changes where values live, not what is computed).
+ * nanoseconds per cell and sweep of each and its speed against main's, and checks that all give
+ * the same z (the split layout to 1e-6, the blends bit for bit).
  *
  *   bench_sweep_layout [nx ny nz] [sweeps]     (default 256 256 256, 10; nx even)
  *
@@ -63,23 +68,98 @@ static int alloc_box(box *B, int nx, int ny, int nz)
 
 static void free_box(box *B) { free(B->gx), free(B->gy), free(B->gz), free(B->dg), free(B->z), free(B->b); }
 
-/* One colour of the interleaved layout on row (j,k): stride-2 loop as in mg_smooth.c */
+/* The streams of row (j,k) of the interleaved layout, indexed by i; x and z are the same row
+ * (read and written), apart because the solver reads x through its segments (vp_mg_seg) */
+typedef struct {
+    const float *gx, *gy, *gz, *dg, *gym, *gzm, *zym, *zyp, *zzm, *zzp, *x;
+    const double *b;
+    float *z;
+} row_ptrs;
+
+/* (not inlined: the kernels then cannot prove x == z, as the solver cannot for its q->x) */
+__attribute__((noinline)) static row_ptrs interleaved_row(const box *B, const float *zeros, int j, int k)
+{
+    const size_t s = at(B, 0, j, k), ry = B->rowlen, rz = B->rowlen * B->ny;
+    float *z = B->z + s;
+    return (row_ptrs){.gx = B->gx + s, .gy = B->gy + s, .gz = B->gz + s, .dg = B->dg + s,
+                      .gym = j > 0 ? B->gy + s - ry : zeros, .gzm = k > 0 ? B->gz + s - rz : zeros,
+                      .zym = j > 0 ? z - ry : zeros, .zyp = j + 1 < B->ny ? z + ry : zeros,
+                      .zzm = k > 0 ? z - rz : zeros, .zzp = k + 1 < B->nz ? z + rz : zeros, .x = z, .b = B->b + s,
+                      .z = z};
+}
+
+/* the update of cell t of row P (the smoother's arithmetic, vp_mg_seg_cell_f, in its order) */
+static inline float cell_update(const row_ptrs *P, long t)
+{
+    const float d = P->dg[t] + P->gx[t - 1] + P->gx[t] + P->gym[t] + P->gy[t] + P->gzm[t] + P->gz[t];
+    const float o = P->gx[t - 1] * P->x[t - 1] + P->gx[t] * P->x[t + 1] + P->gym[t] * P->zym[t] +
+                    P->gy[t] * P->zyp[t] + P->gzm[t] * P->zzm[t] + P->gz[t] * P->zzp[t];
+    return ((float)P->b[t] + o) / d;
+}
+
+/* keep ? old : v as a bit select: a conditional expression becomes a branch (the division sunk
+ * into it) or a masked store, and gcc vectorises neither */
+typedef union {
+    float f;
+    uint32_t u;
+} fbits;
+static inline float pick(uint32_t keep, float old, float v)
+{
+    const fbits o = {old}, n = {v}, r = {.u = (o.u & keep) | (n.u & ~keep)};
+    return r.f;
+}
+
+/* One colour of the interleaved layout on row (j,k): stride-2 loop as in main's mg_smooth.c */
 KERNEL static void row_interleaved(const box *B, const float *zeros, int j, int k, int colour)
 {
-    const size_t s = at(B, 0, j, k);
-    const float *gx = B->gx + s, *gy = B->gy + s, *gz = B->gz + s, *dg = B->dg + s;
-    const float *gym = j > 0 ? B->gy + s - B->rowlen : zeros, *gzm = k > 0 ? B->gz + s - B->rowlen * B->ny : zeros;
-    float *z = B->z + s;
-    const float *zym = j > 0 ? z - B->rowlen : zeros, *zyp = j + 1 < B->ny ? z + B->rowlen : zeros;
-    const float *zzm = k > 0 ? z - B->rowlen * B->ny : zeros, *zzp = k + 1 < B->nz ? z + B->rowlen * B->ny : zeros;
-    const double *b = B->b + s;
+    const row_ptrs P = interleaved_row(B, zeros, j, k);
     const long first = (j + k + colour) & 1, m = B->nx;
 #pragma omp simd
-    for (long t = first; t < m; t += 2) {
-        const float d = dg[t] + gx[t - 1] + gx[t] + gym[t] + gy[t] + gzm[t] + gz[t];
-        const float o = gx[t - 1] * z[t - 1] + gx[t] * z[t + 1] + gym[t] * zym[t] + gy[t] * zyp[t] + gzm[t] * zzm[t] +
-                        gz[t] * zzp[t];
-        z[t] = ((float)b[t] + o) / d;
+    for (long t = first; t < m; t += 2) P.z[t] = cell_update(&P, t);
+}
+
+/* The same, full width: every cell's update computed (unit-stride loads), the other colour's
+ * lanes storing back their old value (a blend, full vector stores). In place this is exact: a
+ * colour cell's x neighbours are the other colour, which the loop leaves as they were. */
+KERNEL static void row_blend(const box *B, const float *zeros, int j, int k, int colour)
+{
+    const row_ptrs P = interleaved_row(B, zeros, j, k);
+    const int first = (j + k + colour) & 1, m = B->nx;
+#pragma omp simd
+    for (int t = 0; t < m; t++) P.z[t] = pick(-(uint32_t)((t ^ first) & 1), P.x[t], cell_update(&P, t));
+}
+
+/* The same through a local buffer of BLEND_BUF cells: the updates of a block first, then the
+ * blend into z, so that no load of z[t - 1] follows right after the store of z[t - 8 .. t - 1]
+ * (a store-to-load forwarding stall) except once per block. */
+#define BLEND_BUF 64
+KERNEL static void row_blend_buf(const box *B, const float *zeros, int j, int k, int colour)
+{
+    const row_ptrs P = interleaved_row(B, zeros, j, k);
+    float v[BLEND_BUF];
+    const int first = (j + k + colour) & 1, m = B->nx;
+    for (int t0 = 0; t0 < m; t0 += BLEND_BUF) {
+        const int n = m - t0 < BLEND_BUF ? m - t0 : BLEND_BUF;
+#pragma omp simd
+        for (int t = 0; t < n; t++) v[t] = cell_update(&P, t0 + t);
+#pragma omp simd
+        for (int t = 0; t < n; t++) P.z[t0 + t] = pick(-(uint32_t)(((t0 + t) ^ first) & 1), P.x[t0 + t], v[t]);
+    }
+}
+
+/* The stride-2 loop of main with its stores into a local buffer (unit stride), then put back
+ * full width: colour cell t's update is v[t / 2] whichever parity the colour starts at. */
+KERNEL static void row_stride_buf(const box *B, const float *zeros, int j, int k, int colour)
+{
+    const row_ptrs P = interleaved_row(B, zeros, j, k);
+    float v[BLEND_BUF / 2];
+    const int first = (j + k + colour) & 1, m = B->nx;
+    for (int t0 = 0; t0 < m; t0 += BLEND_BUF) {
+        const int n = m - t0 < BLEND_BUF ? m - t0 : BLEND_BUF;
+#pragma omp simd
+        for (int u = 0; u < (n - first + 1) / 2; u++) v[u] = cell_update(&P, t0 + first + 2 * u);
+#pragma omp simd
+        for (int t = 0; t < n; t++) P.z[t0 + t] = pick(-(uint32_t)(((t0 + t) ^ first) & 1), P.x[t0 + t], v[t >> 1]);
     }
 }
 
@@ -182,46 +262,57 @@ int main(int argc, char **argv)
     to_split(&B, &S);
     float *zeros = calloc(B.rowlen + S.hl, sizeof *zeros);
     if (!zeros) return 1;
+    /* the blend variants sweep the same box with a z of their own */
+    enum { NV = 5, NI = NV - 1 };
+    static const char *name[NV] = {"interleaved (main's)", "interleaved, blend", "interleaved, blend buffer",
+                                   "stride 2, buffer", "split colours"};
+    static void (*const kern[NI])(const box *, const float *, int, int, int) = {row_interleaved, row_blend,
+                                                                                  row_blend_buf, row_stride_buf};
+    box V[NI] = {B, B, B, B};
+    const size_t nstore = B.nrow * B.rowlen;
+    for (int v = 1; v < NI; v++)
+        if (!(V[v].z = calloc(nstore, sizeof(float)))) return 1;
     const double ncell = (double)nx * ny * nz;
-    double best_i = INFINITY, best_s = INFINITY;
-    /* alternate the layouts, sweep by sweep, and keep each one's best: a shared machine */
-    for (int it = 0; it < sweeps; it++) {
-        double t0 = now();
-        for (int c = 0; c < 2; c++) {
+    double best[NV];
+    for (int v = 0; v < NV; v++) best[v] = INFINITY;
+    /* alternate the variants, sweep by sweep, and keep each one's best: a shared machine */
+    for (int it = 0; it < sweeps; it++)
+        for (int v = 0; v < NV; v++) {
+            const double t0 = now();
+            for (int c = 0; c < 2; c++) {
 #pragma omp parallel for schedule(dynamic, 1)
-            for (int k = 0; k < nz; k++)
-                for (int j = 0; j < ny; j++) row_interleaved(&B, zeros, j, k, c);
+                for (int k = 0; k < nz; k++)
+                    for (int j = 0; j < ny; j++) {
+                        if (v < NI) kern[v](&V[v], zeros, j, k, c);
+                        else row_split(&S, zeros, j, k, c);
+                    }
+            }
+            const double dt = now() - t0;
+            if (dt < best[v]) best[v] = dt;
         }
-        double t1 = now();
-        for (int c = 0; c < 2; c++) {
-#pragma omp parallel for schedule(dynamic, 1)
-            for (int k = 0; k < nz; k++)
-                for (int j = 0; j < ny; j++) row_split(&S, zeros, j, k, c);
-        }
-        double t2 = now();
-        if (t1 - t0 < best_i) best_i = t1 - t0;
-        if (t2 - t1 < best_s) best_s = t2 - t1;
-    }
-    /* the same sweeps from the same start: the same z */
+    /* the same sweeps from the same start: the same z, bit for bit */
     double maxdiff = 0, maxz = 0;
+    size_t nblend = 0;
     for (int k = 0; k < nz; k++)
         for (int j = 0; j < ny; j++)
             for (int i = 0; i < nx; i++) {
                 const int c = (i + j + k) & 1, t = (i - parity(c, j, k)) / 2;
-                const float a = B.z[at(&B, i, j, k)], s = S.z[c][((size_t)j + (size_t)ny * k) * S.hl + 1 + (size_t)t];
+                const size_t q = at(&B, i, j, k);
+                const float a = B.z[q], s = S.z[c][((size_t)j + (size_t)ny * k) * S.hl + 1 + (size_t)t];
                 if (fabs(a - s) > maxdiff) maxdiff = fabs(a - s);
                 if (fabs(a) > maxz) maxz = fabs(a);
+                for (int v = 1; v < NI; v++) nblend += memcmp(&a, &V[v].z[q], sizeof a) != 0;
             }
     printf("box %d x %d x %d (%.1f M cells), %d threads, best of %d sweeps (two passes each, one per colour)\n", nx,
            ny, nz, ncell / 1e6, omp_get_max_threads(), sweeps);
-    printf("interleaved (the solver's): %.3f ns per cell and sweep (%.1f ms per sweep)\n", 1e9 * best_i / ncell,
-           1e3 * best_i);
-    printf("split colours:              %.3f ns per cell and sweep (%.1f ms per sweep)\n", 1e9 * best_s / ncell,
-           1e3 * best_s);
-    printf("split / interleaved time:   %.3f (speed-up %.2fx)\n", best_s / best_i, best_i / best_s);
-    printf("max |z_interleaved - z_split| = %.3g (max |z| %.3g)\n", maxdiff, maxz);
-    const int same = maxdiff <= 1e-6 * (maxz > 0 ? maxz : 1);
-    if (!same) fprintf(stderr, "bench_sweep_layout: the layouts' sweeps differ\n");
+    for (int v = 0; v < NV; v++)
+        printf("%-26s %.3f ns per cell and sweep (%.1f ms per sweep, %.2fx main's speed)\n", name[v],
+               1e9 * best[v] / ncell, 1e3 * best[v], best[0] / best[v]);
+    printf("max |z_interleaved - z_split| = %.3g (max |z| %.3g); cells where a blend differs: %zu\n", maxdiff, maxz,
+           nblend);
+    const int same = maxdiff <= 1e-6 * (maxz > 0 ? maxz : 1) && nblend == 0;
+    if (!same) fprintf(stderr, "bench_sweep_layout: the variants' sweeps differ\n");
+    for (int v = 1; v < NI; v++) free(V[v].z);
     free(zeros);
     free_box(&B);
     free_split(&S);
