@@ -21,12 +21,15 @@
 /* The half-sweep of one colour on row r (from_zero: z taken as 0 on entry, the other colour's
  * cells set to 0); with bz != NULL adds b . z of the row after the update. The loops run over the
  * cells of the colour only (stride 2: the compiler vectorises them with interleaved loads), so
- * the update of the other colour is not computed and thrown away. */
+ * the update of the other colour is not computed and thrown away. given: the row's ng segments
+ * with z as the operand (vp_mg_row_segments), or NULL to build them. */
 VP_MG_KERNEL static void row_update(const vp_mg_level *L, size_t r, const double *b, float *z, int colour, int from_zero,
-                       double *bz)
+                       double *bz, const vp_mg_seg *given, int ng)
 {
-    vp_mg_seg seg[9];
-    const int ns = vp_mg_row_segments(L, r, z, seg);
+    vp_mg_seg own[9];
+    const vp_mg_seg *seg = given;
+    int ns = ng;
+    if (!seg) ns = vp_mg_row_segments(L, r, z, own), seg = own;
     const size_t n1 = (size_t)L->n[1];
     const int parity = (int)((r % n1 + r / n1 + (size_t)colour) & 1);
     for (int p = 0; p < ns; p++) {
@@ -122,6 +125,12 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
 #pragma omp parallel if (par)
     {
         double *res = w->C ? malloc(((size_t)L->max_span + 2) * sizeof *res) : NULL;
+        /* the segments of the rows whose first colour runs on the wavefront, kept for their second
+         * colour n1 rows later: a ring of n1 + 1 rows (building them costs about 200 instructions
+         * per row and call; without the memory each call builds its own) */
+        vp_mg_seg(*ring)[9] = malloc((n1 + 1) * sizeof *ring);
+        int *ring_ns = ring ? malloc((n1 + 1) * sizeof *ring_ns) : NULL;
+        if (!ring_ns) free(ring), ring = NULL;
         if (w->Cp) { /* phase 0 */
 #pragma omp for schedule(dynamic, 16)
             for (size_t q = 0; q < 4 * nb * n1; q++) {
@@ -135,17 +144,26 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
 #pragma omp for schedule(dynamic, 16)
         for (size_t q = 0; q < 2 * nb * n1; q++) {
             const size_t r = vp_mg_edge_row(L, bk, q);
-            if (r != (size_t)-1) row_update(L, r, b, z, c0, w->from_zero, NULL);
+            if (r != (size_t)-1) row_update(L, r, b, z, c0, w->from_zero, NULL, NULL, 0);
         }
         /* phase 2: the wavefront, the first colour one plane ahead of the second */
 #pragma omp for schedule(dynamic, 1)
         for (size_t blk = 0; blk < nb; blk++) {
             const size_t k0 = blk * bk, k1 = k0 + bk < n2 ? k0 + bk : n2;
             const size_t r0 = k0 * n1, r1 = k1 * n1;
-            for (size_t s = r0; s < r1; s++) {
+            for (size_t s = r0, ss = 0; s < r1; s++, ss = ss == n1 ? 0 : ss + 1) {
                 if (w->Cp && s + 4 * n1 < r1) vp_mg_prolong_row(L, z, w->Cp, w->zc, w->scale, s + 2 * n1);
-                if (s + 2 * n1 < r1) row_update(L, s + n1, b, z, c0, w->from_zero, NULL);
-                row_update(L, s, b, z, 1 - c0, 0, row_bz ? row_bz + s : NULL);
+                /* the ring slot of row s + n1 ((s + n1 - r0) mod (n1 + 1); that of row s is ss) */
+                const size_t sa = ss ? ss - 1 : n1;
+                if (s + 2 * n1 < r1) {
+                    const vp_mg_seg *g = NULL;
+                    if (ring) ring_ns[sa] = vp_mg_row_segments(L, s + n1, z, ring[sa]), g = ring[sa];
+                    row_update(L, s + n1, b, z, c0, w->from_zero, NULL, g, ring_ns ? ring_ns[sa] : 0);
+                }
+                /* row s's segments are in the ring when its first colour ran on this wavefront */
+                const int kept = ring && s >= r0 + n1 && s + n1 < r1;
+                row_update(L, s, b, z, 1 - c0, 0, row_bz ? row_bz + s : NULL, kept ? ring[ss] : NULL,
+                           kept ? ring_ns[ss] : 0);
                 if (w->add) add_row(L, z, w->add, s);
                 if (s < r0 + n1) continue;
                 if (w->res && s >= r0 + 2 * n1) vp_mg_residual_row(L, b, z, w->res, s - n1);
@@ -174,6 +192,7 @@ static double sweep(const vp_mg_level *L, const double *b, float *z, const sweep
             }
         }
         free(res);
+        free(ring), free(ring_ns);
     }
     double bz = NAN; /* (no memory for the rows' sums: the caller takes a separate pass) */
     if (row_bz) vp_blocksum(L->nrow, 16, 1, par, sum_block, row_bz, &bz);
