@@ -242,9 +242,17 @@ vp_status vp_solve_metrics_from(vp_solution *sol, const vp_labels *v, vp_field_r
     return vp_solve_metrics_box(sol, v, &b, &one_box);
 }
 
+typedef struct {
+    const vp_field_rows *fr;
+    const vp_solution *sol;
+} rows_ctx;
+
+/* the solution's rows, whose |E| the writer may keep (vp_solve_keep_fields) */
 static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)
 {
-    vp_field_rows_get(ctx, j, k, i0, i1, J, E);
+    const rows_ctx *r = ctx;
+    vp_field_rows_get(r->fr, j, k, i0, i1, J, E);
+    vp_solve_kept_put(r->sol, j, k, i0, i1, E);
 }
 
 vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
@@ -252,7 +260,8 @@ vp_status vp_solve_metrics(vp_solution *sol, const vp_labels *v)
     vp_field_rows *fr;
     vp_status st = vp_field_rows_init(sol, &fr);
     if (st) return st;
-    st = vp_solve_metrics_from(sol, v, rows_fn, fr);
+    const rows_ctx r = {fr, sol};
+    if (!(st = vp_solve_kept_alloc(sol))) st = vp_solve_metrics_from(sol, v, rows_fn, &r);
     vp_field_rows_free(fr);
     return st;
 }

@@ -15,6 +15,7 @@
 
 #include "vp_fields_io.h"
 #include "vp_log.h"
+#include "vp_metrics_box.h"
 #include "solve_box.h"
 #include "solve_part.h"
 #include "vp_petsc.h"
@@ -312,11 +313,7 @@ void vp_solve_fields_row(const vp_solution *sol, const vp_field_rows *fr, int j,
     vp_field_rows_get(fr, j, k, i0, i0 + n, J, E);
     if (out[1]) memcpy(out[1], E, 3 * (size_t)n * sizeof *E);
     if (out[2]) memcpy(out[2], J, 3 * (size_t)n * sizeof *J);
-    if (out[3])
-        for (int i = 0; i < n; i++) {
-            const float *e = E + 3 * (size_t)i;
-            out[3][i] = sqrtf(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        }
+    if (out[3]) vp_field_mage(E, n, out[3]);
 }
 
 #define SLAB 8
@@ -367,12 +364,25 @@ vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c
     return st ? st : gather_limit(c, o, &fg);
 }
 
+vp_status vp_solve_keep_fields(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
+{
+    if (c->backend != VP_BACKEND_NATIVE || !(o->fields & VP_OUT_MAGE) || (o->fields & (VP_OUT_E | VP_OUT_J)) ||
+        (!o->nifti && !o->vdb))
+        return VP_OK;
+    vp_grid fg;
+    int lo[3];
+    vp_status st = fields_grid(sol, o, &fg, lo);
+    const int n[3] = {fg.nx, fg.ny, fg.nz};
+    return st ? st : vp_solve_kept_want(sol, lo, n);
+}
+
 static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, const vp_grid *fg,
                               const int lo[3])
 {
     vp_status st = VP_OK;
     if (!o->fields || (!o->nifti && !o->vdb)) return VP_OK;
     const size_t nxy = (size_t)fg->nx * fg->ny, nslab = nxy * SLAB;
+    const int fn[3] = {fg->nx, fg->ny, fg->nz};
     vp_nifti_stream *ns[N_FIELDS] = {NULL};
     vp_vdb_fields_writer *vw = NULL;
     float *buf[N_FIELDS] = {NULL};
@@ -414,7 +424,12 @@ static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts
                 const size_t at = (size_t)kk * nxy + (size_t)jj * fg->nx;
                 float *const out[4] = {buf[0] ? buf[0] + at : NULL, buf[1] ? buf[1] + 3 * at : NULL,
                                        buf[2] ? buf[2] + 3 * at : NULL, buf[3] ? buf[3] + at : NULL};
-                vp_solve_fields_row(sol, fr, j, k, lo[0], fg->nx, out, J, E);
+                const float *kept = vp_solve_kept_row(sol, lo, fn, j, k); /* |E| alone: from the metrics pass */
+                if (!kept) vp_solve_fields_row(sol, fr, j, k, lo[0], fg->nx, out, J, E);
+                else {
+                    if (out[0]) phi_row(sol, j, k, lo[0], fg->nx, out[0]);
+                    memcpy(out[3], kept, (size_t)fg->nx * sizeof *kept);
+                }
             }
             free(J);
         }

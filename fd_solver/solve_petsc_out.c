@@ -89,7 +89,7 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
     if (vp_petsc_rank() == 0) {
         /* a shallow copy with its own system, potential and electrode indices */
         *view = *sol;
-        view->sys = NULL, view->phi = NULL;
+        view->sys = NULL, view->phi = NULL, view->kept = NULL;
         view->el = malloc((size_t)sol->n_el * sizeof *view->el);
         if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
         for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;

@@ -12,6 +12,7 @@
 
 #include "vp_face_geom.h"
 #include "vp_log.h"
+#include "vp_metrics_box.h"
 #include "vp_petsc.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
@@ -474,6 +475,7 @@ void vp_solution_free(vp_solution *sol)
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
+    vp_solve_kept_free(sol->kept);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
                                         free(sol->el[e].outer_half);

@@ -53,6 +53,19 @@ VP_INTERNAL vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v,
  * of those cells, reduced by red. */
 VP_INTERNAL vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3], const vp_metrics_reduce *red);
 
+/* |E| kept for the field writer (fd_solver/fields_kept.c, vp_solve_keep_fields): want records
+ * the field box (lo .. lo + n - 1), alloc makes its array when the metrics pass starts (nothing
+ * without want), put stores |E| of row (j, k) from E of its cells i0 .. i1 - 1, row gives the
+ * kept |E| of the box's row (j, k) on the field box lo, n, or NULL where it was not kept (another
+ * box, a row the metrics pass skipped). */
+VP_INTERNAL vp_status vp_solve_kept_want(vp_solution *sol, const int lo[3], const int n[3]);
+VP_INTERNAL vp_status vp_solve_kept_alloc(vp_solution *sol);
+VP_INTERNAL void vp_solve_kept_put(const vp_solution *sol, int j, int k, int i0, int i1, const float *E);
+VP_INTERNAL const float *vp_solve_kept_row(const vp_solution *sol, const int lo[3], const int n[3], int j, int k);
+VP_INTERNAL void vp_solve_kept_free(vp_kept_fields *k);
+/* |E| of n cells from their E (3 floats each): the writer's and the kept |E| alike. */
+VP_INTERNAL void vp_field_mage(const float *E, int n, float *out);
+
 #ifdef __cplusplus
 }
 #endif

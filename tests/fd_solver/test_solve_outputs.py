@@ -103,6 +103,13 @@ for name in ("J_sagittal_anode.png", "J_axial_brain.png", "J_coronal_anode.png",
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--output", "od")
 check(sorted(f for f in os.listdir("od") if "nii" in f or f.endswith(".vdb")) ==
       ["magE.nii.gz", "phi.nii.gz"], f"default field files {sorted(os.listdir('od'))}")
+# the default outputs' |E| is the one the metrics pass kept for the writer, o1's the writer's own
+# from its rows of E (E and J asked for): the same values bit for bit
+check(np.array_equal(np.asarray(nib.load("od/magE.nii.gz").dataobj), magE, equal_nan=True),
+      "default magE (kept by the metrics pass) = magE written beside E")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "magE",
+   "--output", "om")
+check(np.array_equal(np.asarray(nib.load("om/magE.nii.gz").dataobj), magE, equal_nan=True), "--fields magE alone: the same")
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "none",
    "--output", "on")
 check(not [f for f in os.listdir("on") if "nii" in f or f.endswith(".vdb")], f"--fields none: {sorted(os.listdir('on'))}")
