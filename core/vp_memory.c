@@ -1,7 +1,9 @@
 /* Huge-page advice for large blocks, and the program-wide malloc settings (vp_memory.h). */
 #include <limits.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/mman.h>
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -52,4 +54,16 @@ void vp_heap_advise_huge(size_t bytes)
     void *p = malloc(bytes);
     vp_advise_huge(p, bytes);
     free(p);
+}
+
+double vp_memory_status_mb(const char *key)
+{
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f) return -1;
+    char line[256];
+    double mb = -1;
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, key, strlen(key))) mb = strtol(line + strlen(key), NULL, 10) / 1024.0;
+    fclose(f);
+    return mb;
 }

@@ -29,5 +29,8 @@ VP_API void vp_tune_allocator(void);
  * freed, and stays the heap's free top, which the small blocks are then cut from. Untouched, it
  * costs no memory. Without the tuning (the block is then mapped on its own) it does nothing. */
 VP_API void vp_heap_advise_huge(size_t bytes);
+/* This process's memory from /proc/self/status (MB; -1 unknown): key "VmRSS:" resident now,
+ * "VmHWM:" its peak so far. */
+VP_API double vp_memory_status_mb(const char *key);
 
 #endif

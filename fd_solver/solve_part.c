@@ -411,23 +411,9 @@ vp_status vp_solve_part_box(vp_solution *sol, const int ask_lo[3], const int ask
     return VP_OK;
 }
 
-/* Resident memory of this process (MB; -1 unknown): its peak so far (key "VmHWM:") or now
- * ("VmRSS:"). */
-static double status_mb(const char *key)
-{
-    FILE *f = fopen("/proc/self/status", "r");
-    if (!f) return -1;
-    char line[256];
-    double mb = -1;
-    while (fgets(line, sizeof line, f))
-        if (!strncmp(line, key, strlen(key))) mb = strtol(line + strlen(key), NULL, 10) / 1024.0;
-    fclose(f);
-    return mb;
-}
-
 static double peak_mb(void)
 {
-    return status_mb("VmHWM:");
+    return vp_memory_status_mb("VmHWM:");
 }
 
 /* One rank's read for rank 0's log. */
@@ -505,7 +491,7 @@ void vp_solve_part_keep(vp_solution *sol)
     }
     p->has_out = 1;
     /* the time of the output box's read: what vp_solve_part_box added since the log of the reads */
-    me.read_s = p->read_s - p->read_s0, me.read_cpu_s = p->read_cpu_s - p->read_cpu_s0, me.rss_mb = status_mb("VmRSS:");
+    me.read_s = p->read_s - p->read_s0, me.read_cpu_s = p->read_cpu_s - p->read_cpu_s0, me.rss_mb = vp_memory_status_mb("VmRSS:");
     me.n_reads = p->n_reads;
     held_note *all = gather_notes(&me, sizeof me);
     const vp_grid *g = &sol->dom.grid;

@@ -12,6 +12,7 @@
 
 #include "vp_face_geom.h"
 #include "vp_log.h"
+#include "vp_memory.h"
 #include "vp_metrics_box.h"
 #include "vp_petsc.h"
 #include "solve_box.h"
@@ -58,17 +59,9 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
  * what sets the peak. */
 static void log_memory(const char *stage)
 {
-    if (vp_log_get_level() < VP_LOG_DEBUG) return;
-    FILE *f = fopen("/proc/self/status", "r");
-    if (!f) return;
-    char line[256];
-    long rss = -1, hwm = -1;
-    while (fgets(line, sizeof line, f)) {
-        if (!strncmp(line, "VmRSS:", 6)) rss = strtol(line + 6, NULL, 10);
-        if (!strncmp(line, "VmHWM:", 6)) hwm = strtol(line + 6, NULL, 10);
-    }
-    fclose(f);
-    vp_log_debug("solve: memory after %s: resident %.1f MB, peak %.1f MB", stage, rss / 1024.0, hwm / 1024.0);
+    if (vp_log_get_level() >= VP_LOG_DEBUG)
+        vp_log_debug("solve: memory after %s: resident %.1f MB, peak %.1f MB", stage, vp_memory_status_mb("VmRSS:"),
+                     vp_memory_status_mb("VmHWM:"));
 }
 
 /* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
