@@ -237,6 +237,9 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
      * box the geometry goes too (each box read carries its own: fd_solver/solve_part.c) */
     if (!st && taking) vp_labels_free_voxels(&lab);
     if (!st && boxed) vp_labels_set_geometry(&lab, NULL);
+    /* nothing after the face cache reads the geometry: its values go to the system and the solver */
+    if (!st && backend == VP_BACKEND_NATIVE && !c.check_sensitivity && sol.geo == lab.geometry)
+        sol.release_geometry = lab.geometry;
     if (!st) st = vp_solve_run_prepared(&lab, &c, &sol);
     if (!st) {
         char cmdline[4096];

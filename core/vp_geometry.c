@@ -29,6 +29,12 @@ void vp_geometry_free(vp_geometry *g)
     memset(g, 0, sizeof *g);
 }
 
+void vp_geometry_release_values(vp_geometry *g)
+{
+    for (int f = 0; f < g->n_field; f++) vp_levelset_free(&g->field[f].ls);
+    g->released = 1;
+}
+
 vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src)
 {
     *dst = *src;

@@ -59,6 +59,7 @@ typedef struct vp_geometry {
     vp_geom_rule *rule;
     uint64_t *block_mask; /* per 8^3 block of the grid: bit f set when field f is allocated there */
     int nb[3];            /* blocks per axis of block_mask */
+    int released;         /* vp_geometry_release_values: the fields' values are gone */
 } vp_geometry;
 
 /* A tissue piece along a segment: tissue id and its length as a fraction of the segment. */
@@ -71,6 +72,11 @@ typedef struct {
  * levels. */
 VP_API vp_status vp_geometry_init(vp_geometry *g, const int n[3], double band_mm);
 VP_API void vp_geometry_free(vp_geometry *g);
+/* Frees the fields' values (the bulk of the geometry), keeping the grid, the rules, the field
+ * names and the block masks, and sets g->released: for a holder done with every composition
+ * (the solver once its face cache holds every face it will ask for), whose memory then goes
+ * to later stages. Nothing may read a value afterwards; vp_geometry_free still frees the rest. */
+VP_API void vp_geometry_release_values(vp_geometry *g);
 VP_API vp_status vp_geometry_copy(vp_geometry *dst, const vp_geometry *src);
 /* The geometry of the body scaled by s about any point (the grid's spacing times s): every
  * distance (values, levels, band) times s, so that the voxel fractions it gives stay the same. */

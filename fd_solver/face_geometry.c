@@ -6,6 +6,8 @@
 #include "face_geom_internal.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 void vp_face_geom_init(vp_face_geom *m, const vp_geometry *geo, const vp_domain *dom, const float *sigma_of_id)
@@ -163,6 +165,14 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncross
 void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, vp_face_comp *out)
 {
     if (m->cache && vp_face_cache_get(m->cache, i, j, k, axis, out)) return;
+    if (m->geo->released) {
+        /* a face its cache lacks after the geometry's values were released
+         * (vp_solution.release_geometry): a bug of the caller, stopped here rather than composed
+         * from values that are gone */
+        fprintf(stderr, "voxphantom: internal error: face (%d,%d,%d) axis %d composed after its geometry was released\n",
+                i, j, k, axis);
+        abort();
+    }
     vp_fg_vals vp = {0}, vq = {0};
     vp_fg_ring ring;
     vp_fg_own(m, i, j, k, axis, 0, out, &vp, &vq, &ring);

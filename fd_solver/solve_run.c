@@ -600,6 +600,8 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         st = vp_face_cache_build(&fg, &sol->face_cache);
+        /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
+        if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
         log_memory("the face cache");
     }

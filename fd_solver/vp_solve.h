@@ -170,6 +170,10 @@ typedef struct {
                                  rank's box of the domain (fd_solver/solve_part.h); while it holds
                                  the box, dom.labels is NULL; else NULL */
     vp_kept_fields *kept;     /* vp_solve_keep_fields: |E| of the metrics pass for the writer, or NULL */
+    vp_geometry *release_geometry; /* NULL, or geo itself, set after vp_solve_prepare by a caller that
+                                 reads nothing of it afterwards and assembles once (no sensitivity
+                                 re-solves): its values are freed as soon as the face cache holds
+                                 every face (vp_geometry_release_values), for the system and solver */
 } vp_solution;
 
 /* Runs the whole solve on v with conductivities from v->tissues (after the caller's overrides):

@@ -169,6 +169,13 @@ for t in r2["tissues"]:
     if Sfd is not None:
         # V0(sigma) is convex: the 20% secant lies below the derivative, by at most ~20%
         check(Sfd <= S + 1e-4 and Sfd >= 0.75 * S - 1e-4, f"{t['name']}: S {S:.4f} vs +20% re-solve {Sfd:.4f}")
+# without the re-solves the geometry's values are freed once the face cache is built
+# (vp_solution.release_geometry): V0, the power and every exact response the same bit for bit
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--bc", "current", "--pad-thickness", "0", "--pad-shape",
+   "disc", "--pad-size", "20", "--no-png", "--output", "o2r")
+r2r = json.load(open("o2r/results.json"))
+check(r2r["V0_V"] == r2["V0_V"] and r2r["power_W"] == r2["power_W"] and
+      [t["S"] for t in r2r["tissues"]] == [t["S"] for t in r2["tissues"]], "geometry released: the same V0, power and S")
 
 # 3. a three-electrode voltage montage: the currents come out as requested
 with open("m3.json", "w") as f:
