@@ -228,9 +228,8 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
      * domain reads the input's voxels: it takes them (below) */
     const int taking = backend != VP_BACKEND_PETSC || boxed;
     if (!st) st = taking ? vp_solve_prepare_taking(&lab, &c, &sol) : vp_solve_prepare(&lab, &c, &sol);
-    /* what the writer would refuse, before the solve (vp_solve_output_check) */
-    if (!st && ((st = vp_solve_output_check(&sol, &c, &oo)) || (st = vp_solve_keep_fields(&sol, &c, &oo))))
-        vp_solution_free(&sol);
+    /* what the writer would refuse, before the solve, and what the metrics pass keeps for it */
+    if (!st && (st = vp_solve_output_prepare(&sol, &c, &oo))) vp_solution_free(&sol);
     /* the domain holds its cells (the input's own, cropped in place, or a cropped copy where its
      * margin reaches beyond the volume) and nothing after it reads the input's voxels: what is
      * left of them goes back to the heap for the face cache, the system and the solver. Read by

@@ -1,4 +1,4 @@
-/* |E| kept by the metrics pass for the field writer (vp_solve_keep_fields, vp_solve.h): the
+/* |E| kept by the metrics pass for the field writer (vp_solve_output_prepare, vp_solve.h): the
  * metrics pass computes J and E of every row of the domain, and the writer of the default
  * outputs (phi and |E|) would compute the same rows once more for |E| alone. Kept, |E| costs one
  * float a cell of the field box, allocated when the metrics pass starts (after the solve, from

@@ -247,7 +247,7 @@ typedef struct {
     const vp_solution *sol;
 } rows_ctx;
 
-/* the solution's rows, whose |E| the writer may keep (vp_solve_keep_fields) */
+/* the solution's rows, whose |E| the writer may keep (vp_solve_output_prepare) */
 static void rows_fn(const void *ctx, int j, int k, int i0, int i1, float *J, float *E)
 {
     const rows_ctx *r = ctx;

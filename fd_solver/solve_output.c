@@ -364,16 +364,17 @@ vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c
     return st ? st : gather_limit(c, o, &fg);
 }
 
-vp_status vp_solve_keep_fields(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
+vp_status vp_solve_output_prepare(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
 {
+    vp_grid fg;
+    int lo[3];
+    vp_status st = fields_grid(sol, o, &fg, lo); /* (one pass over the domain, for the check and the box) */
+    if (st || (st = gather_limit(c, o, &fg))) return st;
     if (c->backend != VP_BACKEND_NATIVE || !(o->fields & VP_OUT_MAGE) || (o->fields & (VP_OUT_E | VP_OUT_J)) ||
         (!o->nifti && !o->vdb))
         return VP_OK;
-    vp_grid fg;
-    int lo[3];
-    vp_status st = fields_grid(sol, o, &fg, lo);
     const int n[3] = {fg.nx, fg.ny, fg.nz};
-    return st ? st : vp_solve_kept_want(sol, lo, n);
+    return vp_solve_kept_want(sol, lo, n);
 }
 
 static vp_status write_fields(const vp_solution *sol, const vp_solve_output_opts *o, const char *dir, const vp_grid *fg,

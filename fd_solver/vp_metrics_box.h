@@ -53,7 +53,7 @@ VP_INTERNAL vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v,
  * of those cells, reduced by red. */
 VP_INTERNAL vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3], const vp_metrics_reduce *red);
 
-/* |E| kept for the field writer (fd_solver/fields_kept.c, vp_solve_keep_fields): want records
+/* |E| kept for the field writer (fd_solver/fields_kept.c, vp_solve_output_prepare): want records
  * the field box (lo .. lo + n - 1), alloc makes its array when the metrics pass starts (nothing
  * without want), put stores |E| of row (j, k) from E of its cells i0 .. i1 - 1, row gives the
  * kept |E| of the box's row (j, k) on the field box lo, n, or NULL where it was not kept (another

@@ -169,7 +169,7 @@ typedef struct {
     struct vp_solve_part *part; /* with cfg.source on several ranks: what rank 0 placed and this
                                  rank's box of the domain (fd_solver/solve_part.h); while it holds
                                  the box, dom.labels is NULL; else NULL */
-    vp_kept_fields *kept;     /* vp_solve_keep_fields: |E| of the metrics pass for the writer, or NULL */
+    vp_kept_fields *kept;     /* vp_solve_output_prepare: |E| of the metrics pass for the writer, or NULL */
     vp_geometry *release_geometry; /* NULL, or geo itself, set after vp_solve_prepare by a caller that
                                  reads nothing of it afterwards and assembles once (no sensitivity
                                  re-solves): its values are freed as soon as the face cache holds
@@ -267,11 +267,12 @@ VP_API vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, cons
 /* What vp_solve_write would refuse once the domain and pads are built (vp_solve_prepare), checked
  * before the solve: under --backend petsc a NIfTI or .vdb field over the size rank 0 may hold. */
 VP_API vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
-/* Before vp_solve_run_prepared, for a solution vp_solve_write writes with o: where |E| is the only
- * field of E or J that o asks for (the default outputs) and the solve is native, the metrics pass
- * keeps |E| on the field box (one float a cell) for the writer, which then computes no row of J
- * and E a second time (fd_solver/fields_kept.c). Else nothing. */
-VP_API vp_status vp_solve_keep_fields(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
+/* vp_solve_output_check, and for a solution vp_solve_write then writes with o (call it before
+ * vp_solve_run_prepared): where |E| is the only field of E or J that o asks for (the default
+ * outputs) and the solve is native, the metrics pass keeps |E| on the field box (one float a
+ * cell) for the writer, which then computes no row of J and E a second time
+ * (fd_solver/fields_kept.c). */
+VP_API vp_status vp_solve_output_prepare(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
 
 #ifdef __cplusplus
 }
