@@ -228,14 +228,17 @@ static int run_solve(const vp_cmd *cmd, vp_opts *o, vp_solve_backend backend)
      * domain reads the input's voxels: it takes them (below) */
     const int taking = backend != VP_BACKEND_PETSC || boxed;
     if (!st) st = taking ? vp_solve_prepare_taking(&lab, &c, &sol) : vp_solve_prepare(&lab, &c, &sol);
-    /* what the writer would refuse, before the solve (vp_solve_output_check) */
-    if (!st && (st = vp_solve_output_check(&sol, &c, &oo))) vp_solution_free(&sol);
+    /* what the writer would refuse, before the solve, and what the metrics pass keeps for it */
+    if (!st && (st = vp_solve_output_prepare(&sol, &c, &oo))) vp_solution_free(&sol);
     /* the domain holds its cells (the input's own, cropped in place, or a cropped copy where its
      * margin reaches beyond the volume) and nothing after it reads the input's voxels: what is
      * left of them goes back to the heap for the face cache, the system and the solver. Read by
      * box the geometry goes too (each box read carries its own: fd_solver/solve_part.c) */
     if (!st && taking) vp_labels_free_voxels(&lab);
     if (!st && boxed) vp_labels_set_geometry(&lab, NULL);
+    /* nothing after the face cache reads the geometry: its values go to the system and the solver */
+    if (!st && backend == VP_BACKEND_NATIVE && !c.check_sensitivity && sol.geo == lab.geometry)
+        sol.release_geometry = lab.geometry;
     if (!st) st = vp_solve_run_prepared(&lab, &c, &sol);
     if (!st) {
         char cmdline[4096];

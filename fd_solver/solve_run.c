@@ -12,6 +12,8 @@
 
 #include "vp_face_geom.h"
 #include "vp_log.h"
+#include "vp_memory.h"
+#include "vp_metrics_box.h"
 #include "vp_petsc.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
@@ -57,17 +59,9 @@ static vp_status tissues_setup(const vp_labels *v, const vp_solve_config *c, vp_
  * what sets the peak. */
 static void log_memory(const char *stage)
 {
-    if (vp_log_get_level() < VP_LOG_DEBUG) return;
-    FILE *f = fopen("/proc/self/status", "r");
-    if (!f) return;
-    char line[256];
-    long rss = -1, hwm = -1;
-    while (fgets(line, sizeof line, f)) {
-        if (!strncmp(line, "VmRSS:", 6)) rss = strtol(line + 6, NULL, 10);
-        if (!strncmp(line, "VmHWM:", 6)) hwm = strtol(line + 6, NULL, 10);
-    }
-    fclose(f);
-    vp_log_debug("solve: memory after %s: resident %.1f MB, peak %.1f MB", stage, rss / 1024.0, hwm / 1024.0);
+    if (vp_log_get_level() >= VP_LOG_DEBUG)
+        vp_log_debug("solve: memory after %s: resident %.1f MB, peak %.1f MB", stage, vp_memory_status_mb("VmRSS:"),
+                     vp_memory_status_mb("VmHWM:"));
 }
 
 /* Gaussian width (voxels) of the smoothed tissue indicators that place sub-voxel interfaces
@@ -474,6 +468,7 @@ void vp_solution_free(vp_solution *sol)
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
+    vp_solve_kept_free(sol->kept);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
                                         free(sol->el[e].outer_half);
@@ -605,6 +600,8 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         st = vp_face_cache_build(&fg, &sol->face_cache);
+        /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
+        if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
         log_memory("the face cache");
     }

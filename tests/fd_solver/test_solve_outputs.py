@@ -103,6 +103,13 @@ for name in ("J_sagittal_anode.png", "J_axial_brain.png", "J_coronal_anode.png",
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--output", "od")
 check(sorted(f for f in os.listdir("od") if "nii" in f or f.endswith(".vdb")) ==
       ["magE.nii.gz", "phi.nii.gz"], f"default field files {sorted(os.listdir('od'))}")
+# the default outputs' |E| is the one the metrics pass kept for the writer, o1's the writer's own
+# from its rows of E (E and J asked for): the same values bit for bit
+check(np.array_equal(np.asarray(nib.load("od/magE.nii.gz").dataobj), magE, equal_nan=True),
+      "default magE (kept by the metrics pass) = magE written beside E")
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "magE",
+   "--output", "om")
+check(np.array_equal(np.asarray(nib.load("om/magE.nii.gz").dataobj), magE, equal_nan=True), "--fields magE alone: the same")
 vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", "--no-png", "--fields", "none",
    "--output", "on")
 check(not [f for f in os.listdir("on") if "nii" in f or f.endswith(".vdb")], f"--fields none: {sorted(os.listdir('on'))}")
@@ -162,6 +169,13 @@ for t in r2["tissues"]:
     if Sfd is not None:
         # V0(sigma) is convex: the 20% secant lies below the derivative, by at most ~20%
         check(Sfd <= S + 1e-4 and Sfd >= 0.75 * S - 1e-4, f"{t['name']}: S {S:.4f} vs +20% re-solve {Sfd:.4f}")
+# without the re-solves the geometry's values are freed once the face cache is built
+# (vp_solution.release_geometry): V0, the power and every exact response the same bit for bit
+vp("solve", "s3.vdb", "--anode", "C3", "--cathode", "Fp2", "--bc", "current", "--pad-thickness", "0", "--pad-shape",
+   "disc", "--pad-size", "20", "--no-png", "--output", "o2r")
+r2r = json.load(open("o2r/results.json"))
+check(r2r["V0_V"] == r2["V0_V"] and r2r["power_W"] == r2["power_W"] and
+      [t["S"] for t in r2r["tissues"]] == [t["S"] for t in r2["tissues"]], "geometry released: the same V0, power and S")
 
 # 3. a three-electrode voltage montage: the currents come out as requested
 with open("m3.json", "w") as f:
