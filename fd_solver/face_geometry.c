@@ -107,7 +107,9 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncross
     const int P[3] = {i + d->off[0], j + d->off[1], k + d->off[2]};
     int Q[3] = {P[0], P[1], P[2]};
     Q[axis]++;
-    uint64_t mk = vp_geometry_mask(geo, P[0], P[1], P[2]) | vp_geometry_mask(geo, Q[0], Q[1], Q[2]);
+    /* (Q lies in P's block unless P is the last voxel of its block along axis) */
+    uint64_t mk = vp_geometry_mask(geo, P[0], P[1], P[2]);
+    if ((P[axis] & (VP_LS_DIM - 1)) == VP_LS_DIM - 1) mk |= vp_geometry_mask(geo, Q[0], Q[1], Q[2]);
     out->aperture = 1.0f;
     out->n = 1;
     out->p[0] = (vp_geom_piece){lc, 1.0f};
@@ -137,18 +139,29 @@ void vp_fg_own(const vp_face_geom *m, int i, int j, int k, int axis, int uncross
     /* direction q's step (vp_fg_dir_axis, vp_fg_dir_step) as an offset, and whether it stays in
      * the grid: the same for both cells (they differ along the axis only) */
     const int c3[3] = {i, j, k}, dims[3] = {g->nx, g->ny, g->nz};
-    const size_t stride[3] = {1, (size_t)g->nx, (size_t)g->nx * g->ny};
-    for (int q = 0; q < 4; q++) {
-        const int ta = q < 2 ? t1 : t2, up = q & 1;
-        if (up ? c3[ta] + 1 >= dims[ta] : c3[ta] < 1) {
-            cut = 1;
-            continue;
-        }
-        for (int side = 0; side < 2; side++) {
-            const size_t at = side ? ni : ci;
-            const uint16_t l = ring->lab[side][q] = d->labels[up ? at + stride[ta] : at - stride[ta]];
-            ring->inside |= 1u << (4 * side + q);
-            cut |= !(m->sigma_of_id[l] > 0);
+    const ptrdiff_t stride[3] = {1, g->nx, (ptrdiff_t)g->nx * g->ny};
+    const ptrdiff_t step[4] = {-stride[t1], stride[t1], -stride[t2], stride[t2]};
+    const int in[4] = {c3[t1] >= 1, c3[t1] + 1 < dims[t1], c3[t2] >= 1, c3[t2] + 1 < dims[t2]};
+    const uint16_t *lab[2] = {d->labels + ci, d->labels + ni};
+    if (in[0] & in[1] & in[2] & in[3]) { /* the whole ring in the grid (nearly every face): one
+                                            loop of fixed trips, unrolled */
+        ring->inside = 0xFFu;
+        for (int side = 0; side < 2; side++)
+            for (int q = 0; q < 4; q++) {
+                const uint16_t l = ring->lab[side][q] = lab[side][step[q]];
+                cut |= !(m->sigma_of_id[l] > 0);
+            }
+    } else {
+        for (int q = 0; q < 4; q++) {
+            if (!in[q]) {
+                cut = 1;
+                continue;
+            }
+            for (int side = 0; side < 2; side++) {
+                const uint16_t l = ring->lab[side][q] = lab[side][step[q]];
+                ring->inside |= 1u << (4 * side + q);
+                cut |= !(m->sigma_of_id[l] > 0);
+            }
         }
     }
     if (!cut) return;
