@@ -68,6 +68,14 @@ static inline uint32_t nslot(unsigned f) { return (uint32_t)(has_slot(f & 3u) + 
 /* (has_slot is the high bit of each 2-bit kind: nslot of flag bytes is a popcount of those bits) */
 #define SLOT_BITS 0x2A2A2A2A2A2A2A2Aull
 
+/* The slots of 8 flag bytes in w: a popcount of their SLOT_BITS by shifts and a multiply (the
+ * build targets no popcnt instruction, and __builtin_popcountll is then a libgcc call) */
+static inline uint32_t slots_of(uint64_t w)
+{
+    const uint64_t y = w >> 1, b = 0x0101010101010101ull;
+    return (uint32_t)((((y & b) + (y >> 2 & b) + (y >> 4 & b)) * b) >> 56);
+}
+
 /* The first record of kept cell x: its group's, then the slots of the cells before it there. */
 static inline uint32_t first_rec(const vp_face_cache *c, size_t x)
 {
@@ -76,7 +84,7 @@ static inline uint32_t first_rec(const vp_face_cache *c, size_t x)
     /* the group's flags as one word (flag holds whole groups), those before x counted at once */
     uint64_t w;
     memcpy(&w, c->flag + (x - x % GROUP), sizeof w);
-    q += (uint32_t)__builtin_popcountll(w & SLOT_BITS & ((1ull << (8 * (x % GROUP))) - 1));
+    q += slots_of(w & ((1ull << (8 * (x % GROUP))) - 1));
 #else
     for (size_t y = x - x % GROUP; y < x; y++) q += nslot(c->flag[y]);
 #endif
@@ -86,7 +94,7 @@ static inline uint32_t first_rec(const vp_face_cache *c, size_t x)
 /* The record of the face along axis of kept cell x with flag f (F_REC or F_HELD there). */
 static inline uint32_t rec_index(const vp_face_cache *c, size_t x, unsigned f, int axis)
 {
-    return first_rec(c, x) + (uint32_t)__builtin_popcount(f & (unsigned)SLOT_BITS & ((1u << (2 * axis)) - 1));
+    return first_rec(c, x) + nslot(f & ((1u << (2 * axis)) - 1));
 }
 
 /* A thread's growing list of entries in chunks of CHUNK (8 MiB of pieces: vp_malloc_huge gives
