@@ -11,6 +11,7 @@
  * cell). The build reads each cell's field values once for the three faces it starts and the
  * next cell's along the row. */
 #include "face_geom_internal.h"
+#include "face_scan.h"
 
 #include <omp.h>
 #include <stdlib.h>
@@ -147,8 +148,9 @@ static void chunked_free(chunked *a)
 
 typedef struct { /* one thread's records while building */
     chunked rec, piece, w; /* face_rec, vp_geom_piece, vp_geom_piece */
-    uint64_t *side;  /* build_row's side signatures of 3 rows (row_side) */
-    uint8_t *plain;  /* build_row's plain_row */
+    uint64_t *side[3]; /* build_row's side signatures of 3 rows (vp_fs_row_side), by column */
+    size_t ahead_r;    /* the row whose own signatures side[1] holds (SIZE_MAX: none) */
+    uint8_t *plain;  /* build_row's vp_fs_plain_row */
     const uint8_t *cond; /* vp_fg_conducts per tissue id */
     int fail;
 } pool;
@@ -223,179 +225,10 @@ void vp_face_cache_free(vp_face_cache *c)
     free(c);
 }
 
-/* Most faces lie deep inside one tissue, and composing them (the fields of every level set
- * allocated near them, the eight cells around them) costs most of the build: a face whose two
- * cells have the same side signature (bit bit[f] + l: field f's value above its level l, the
- * test of vp_geometry_crosses) and which is plain (plain_face: one conducting tissue in both
- * cells, a conducting ring of equal pairs) crosses no level and is cut by nothing, so vp_fg_own
- * gives it the cell's tissue whole, uncut, and vp_fg_receive no direction: F_ONE, decided from
- * a row scan and the labels without composing. The rest are composed as before. bit[0] < 0: more levels than a signature
- * holds (then every face is composed). */
-typedef struct {
-    int bit[VP_GEOM_MAX_FIELDS];
-    uint64_t *alloc; /* per block of the geometry's grid: the fields allocated there */
-    uint64_t *cside; /* per block: the side bits of the others (constant there) */
-    vp_face_blk *blk; /* per block: n_field entries (vp_face_geom.blk; NULL: none) */
-    uint64_t *still, *sside; /* per block: vp_face_geom.blk_still, blk_side (with blk) */
-} side_bits;
-
-/* Whether all n values of x lie strictly on one side of each of F's levels (comparisons only:
- * the loops vectorize). */
-static int values_still(const vp_geom_field *F, const float *x, int n)
-{
-    for (int l = 0; l < F->nlevel; l++) {
-        const float L = F->level[l];
-        int above = 1, below = 1;
-        for (int q = 0; q < n; q++) above &= x[q] > L, below &= x[q] < L;
-        if (!above && !below) return 0;
-    }
-    return 1;
-}
-
-/* The side bits of a field's value v. */
-static inline uint64_t side_of(const vp_geom_field *F, int bit, float v)
-{
-    uint64_t s = 0;
-    for (int l = 0; l < F->nlevel; l++) s |= (uint64_t)(v > F->level[l]) << (bit + l);
-    return s;
-}
-
-/* sb's bits, and its block tables (alloc NULL where they do not fit in memory or the bits do not
- * fit: then every run reads every field) */
-static void side_bits_make(const vp_geometry *geo, side_bits *sb)
-{
-    int b = 0;
-    sb->alloc = sb->cside = sb->still = sb->sside = NULL;
-    sb->blk = NULL;
-    sb->bit[0] = 0; /* (no fields: every signature 0) */
-    for (int f = 0; f < geo->n_field; f++) sb->bit[f] = b, b += geo->field[f].nlevel;
-    if (b > 64) {
-        sb->bit[0] = -1;
-        return;
-    }
-    const size_t nb = (size_t)geo->nb[0] * geo->nb[1] * geo->nb[2];
-    sb->alloc = malloc((nb ? nb : 1) * sizeof *sb->alloc), sb->cside = malloc((nb ? nb : 1) * sizeof *sb->cside);
-    if (!sb->alloc || !sb->cside) {
-        free(sb->alloc), free(sb->cside), sb->alloc = sb->cside = NULL;
-        return;
-    }
-    /* 4 bytes per field and block (about 10 MB for the 1 mm head's 21 fields), held while the cache is built */
-    sb->blk = geo->n_field ? malloc((nb ? nb : 1) * (size_t)geo->n_field * sizeof *sb->blk) : NULL;
-    sb->still = sb->blk ? malloc((nb ? nb : 1) * sizeof *sb->still) : NULL;
-    sb->sside = sb->still ? malloc((nb ? nb : 1) * sizeof *sb->sside) : NULL;
-    if (!sb->sside) free(sb->blk), free(sb->still), sb->blk = NULL, sb->still = NULL;
-#pragma omp parallel for schedule(dynamic, 4096)
-    for (size_t q = 0; q < nb; q++) {
-        const int bi = (int)(q % (size_t)geo->nb[0]), bj = (int)(q / geo->nb[0] % (size_t)geo->nb[1]),
-                  bk = (int)(q / ((size_t)geo->nb[0] * geo->nb[1]));
-        uint64_t al = 0, cs = 0, still = 0, ss = 0;
-        for (int f = 0; f < geo->n_field; f++) {
-            float cv = 0.0f;
-            const vp_geom_field *F = &geo->field[f];
-            const vp_levelset *ls = &F->ls;
-            const float *b = vp_levelset_block(ls, bi, bj, bk, &cv);
-            if (b) al |= 1ull << f;
-            else cs |= side_of(F, sb->bit[f], cv);
-            if (sb->still && (b ? values_still(F, b, VP_LS_VOXELS) : values_still(F, &cv, 1)))
-                still |= 1ull << f, ss |= side_of(F, sb->bit[f], b ? b[0] : cv);
-            vp_face_blk *e = sb->blk ? &sb->blk[q * (size_t)geo->n_field + (size_t)f] : NULL;
-            if (e && b) e->q = (int32_t)((b - ls->val) / VP_LS_VOXELS);
-            else if (e) e->c = cv;
-        }
-        sb->alloc[q] = al, sb->cside[q] = cs;
-        if (sb->still) sb->still[q] = still, sb->sside[q] = ss;
-    }
-}
-
-/* The side signatures of label voxels (a + x + off[0], j + off[1], k + off[2]), x < n, as
- * vp_levelset_get reads them, run by run of the voxels of one block: the constant fields' bits
- * from the block's table, the allocated ones' voxel by voxel. */
-static void row_side(const vp_face_geom *m, const side_bits *sb, int a, int n, int j, int k, uint64_t *out)
-{
-    const vp_geometry *geo = m->geo;
-    const int *off = m->dom->off, J = j + off[1], K = k + off[2];
-    const int bj = J >> VP_LS_LOG2, bk = K >> VP_LS_LOG2;
-    for (int x = 0; x < n;) {
-        const int I = a + x + off[0], bi = I >> VP_LS_LOG2;
-        const int run = 8 - (I & 7) < n - x ? 8 - (I & 7) : n - x;
-        const int in = sb->alloc && (unsigned)bi < (unsigned)geo->nb[0] && (unsigned)bj < (unsigned)geo->nb[1] &&
-                       (unsigned)bk < (unsigned)geo->nb[2];
-        const size_t q = in ? (size_t)bi + (size_t)geo->nb[0] * ((size_t)bj + (size_t)geo->nb[1] * bk) : 0;
-        /* the fields that keep their sides throughout the block (sb->still) as the constant ones */
-        const uint64_t cs = in ? sb->cside[q] | (sb->still ? sb->sside[q] : 0) : 0;
-        for (int y = 0; y < run; y++) out[x + y] = cs;
-        for (uint64_t mk = in ? sb->alloc[q] & ~(sb->still ? sb->still[q] : 0) : vp_fg_all(geo); mk; mk &= mk - 1) {
-            const int f = __builtin_ctzll(mk);
-            const vp_geom_field *F = &geo->field[f];
-            float cv = 0.0f;
-            const float *b = vp_levelset_block(&F->ls, bi, bj, bk, &cv);
-            if (!b) {
-                const uint64_t s = side_of(F, sb->bit[f], cv);
-                for (int y = 0; y < run; y++) out[x + y] |= s;
-                continue;
-            }
-            const float *v = b + (I & 7) + VP_LS_DIM * ((J & 7) + VP_LS_DIM * (K & 7));
-            for (int l = 0; l < F->nlevel; l++) {
-                const float L = F->level[l];
-                const int sh = sb->bit[f] + l;
-                for (int y = 0; y < run; y++) out[x + y] |= (uint64_t)(v[y] > L) << sh;
-            }
-        }
-        x += run;
-    }
-}
-
-/* Bit axis of out[t] where the face from domain cell (a + t, j, k), t < len, along axis has the
- * same tissue in both cells and an equal pair of conducting cells in each of the four directions
- * of its ring (the cells beside the cell and beside its + neighbour, one tangential step over;
- * all in the domain), for the cells whose tissue conducts: vp_fg_own then finds it uncut, and
- * vp_fg_receive finds no surface to take and no interface to receive from. Row by row, each
- * axis's terms over the whole run of cells (this runs for nearly every face of the grid);
- * cond[t]: vp_fg_conducts of tissue t. */
-static void plain_row(const vp_domain *d, const uint8_t *cond, int a, int len, int j, int k, uint8_t *out)
-{
-    const vp_grid *g = &d->grid;
-    const ptrdiff_t sy = g->nx, sz = (ptrdiff_t)g->nx * g->ny, st[3] = {1, sy, sz};
-    const uint16_t *row = d->labels + vp_grid_index(g, a, j, k);
-    const int okj = j >= 1 && j + 1 < g->ny, okk = k >= 1 && k + 1 < g->nz;
-    /* per axis: whether the row's cells can have one (the axis's + neighbour and the ring's
-     * tangential steps inside the grid), the ring's four offsets, and the cells i allowed: i + 1 <
-     * nx along x, 1 <= i <= nx - 2 where x is tangential */
-    const int row_ok[3] = {okj && okk, j + 1 < g->ny && okk, k + 1 < g->nz && okj};
-    const ptrdiff_t ring[3][4] = {{-sy, sy, -sz, sz}, {-sz, sz, -1, 1}, {-1, 1, -sy, sy}};
-    const int ilo[3] = {0, 1, 1}, ihi[3] = {g->nx - 2, g->nx - 2, g->nx - 2};
-    memset(out, 0, (size_t)len);
-    for (int axis = 0; axis < 3; axis++) {
-        if (!row_ok[axis]) continue;
-        const ptrdiff_t sa = st[axis], *e = ring[axis];
-        const int t0 = ilo[axis] - a > 0 ? ilo[axis] - a : 0, t1 = ihi[axis] - a + 1 < len ? ihi[axis] - a + 1 : len;
-        const uint8_t bit = (uint8_t)(1u << axis);
-        /* first the faces whose ring is the cell's own tissue (nearly all plain faces): label
-         * comparisons only, which vectorize; then the others, looking up whether the ring conducts */
-        for (int t = t0; t < t1; t++) {
-            const uint16_t l = row[t];
-            const int ok = (row[t + sa] == l) & (row[t + e[0]] == l) & (row[t + e[0] + sa] == l) &
-                           (row[t + e[1]] == l) & (row[t + e[1] + sa] == l) & (row[t + e[2]] == l) &
-                           (row[t + e[2] + sa] == l) & (row[t + e[3]] == l) & (row[t + e[3] + sa] == l) & (l != 0);
-            out[t] |= (uint8_t)(ok << axis);
-        }
-        for (int t = t0; t < t1; t++) {
-            if (out[t] & bit) continue;
-            const uint16_t *p = row + t;
-            int ok = p[0] == p[sa];
-            for (int q = 0; q < 4; q++) {
-                const uint16_t *x = p + e[q];
-                ok &= (x[0] == x[sa]) & cond[x[0]];
-            }
-            out[t] |= ok ? bit : 0;
-        }
-    }
-}
-
 /* Pass 1 over row r: the composition of every face between two conducting cells that starts
  * there, the donor geometry of the cut ones between two tissues, the candidate directions and
  * lin of the ones that may receive. */
-static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc,
+static void build_row(const vp_face_geom *m, const vp_fs_side_bits *sb, vp_face_cache *c, size_t r, pool *p, uint32_t *rloc,
                       uint32_t *rcnt)
 {
     const vp_domain *d = m->dom;
@@ -407,16 +240,28 @@ static void build_row(const vp_face_geom *m, const side_bits *sb, vp_face_cache 
     vp_fg_vals *cur = &buf[0], *nxt = &buf[1];
     cur->have = 0;
     const size_t first = p->rec.n;
-    /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1), 2 (k + 1) */
+    /* the row's cells and their + neighbours along each axis: row 0 (x + 1 for axis 0), 1 (j + 1),
+     * 2 (k + 1). Row (j + 1, k) is the next row r + 1: made over both rows' columns (a voxel's
+     * signature is its own, whatever the run), it is that row's own where this thread builds it
+     * next (the schedule hands out runs of rows), and a third of the scan is saved. */
     const int a = c->i0[r], n = (int)len + 1, scan = sb->bit[0] >= 0 && len > 0;
-    uint64_t *side[3] = {p->side, p->side + g->nx + 1, p->side + 2 * ((size_t)g->nx + 1)};
     uint8_t *plain = p->plain;
     if (scan) {
-        plain_row(d, p->cond, a, (int)len, j, k, plain);
-        row_side(m, sb, a, n, j, k, side[0]);
-        row_side(m, sb, a, n, j + 1, k, side[1]);
-        row_side(m, sb, a, n, j, k + 1, side[2]);
+        vp_fs_plain_row(d, p->cond, a, (int)len, j, k, plain);
+        uint64_t *sw = p->side[0];
+        p->side[0] = p->side[1], p->side[1] = sw; /* the old row 1 as row 0 (used where r is ahead_r) */
+        if (p->ahead_r != r) vp_fs_row_side(m, sb, a, n, j, k, p->side[0] + a);
+        int lo = a, hi = a + n;
+        const size_t nlen = j + 1 < g->ny ? c->off[r + 2] - c->off[r + 1] : 0;
+        if (nlen) {
+            const int a1 = c->i0[r + 1], h1 = a1 + (int)nlen + 1;
+            lo = a1 < lo ? a1 : lo, hi = h1 > hi ? h1 : hi;
+        }
+        vp_fs_row_side(m, sb, lo, hi - lo, j + 1, k, p->side[1] + lo);
+        p->ahead_r = nlen ? r + 1 : SIZE_MAX;
+        vp_fs_row_side(m, sb, a, n, j, k + 1, p->side[2] + a);
     }
+    const uint64_t *side[3] = {p->side[0] + a, p->side[1] + a, p->side[2] + a};
     for (size_t t = 0; t < len && !p->fail; t++) {
         const int i = c->i0[r] + (int)t;
         const size_t x = c->off[r] + t, cell = vp_grid_index(g, i, j, k);
@@ -613,8 +458,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
         st = vp_error_set(VP_ERR_MEM, "faces: out of memory for the cache (%zu cells)", ncell);
         goto fail;
     }
-    side_bits sb;
-    side_bits_make(m.geo, &sb);
+    vp_fs_side_bits sb;
+    vp_fs_side_bits_make(m.geo, &sb);
     if (sb.blk) { /* vp_fg_get's look-ups and vp_fg_still's sides from the tables */
         m.blk_alloc = sb.alloc, m.blk = sb.blk, m.blk_still = sb.still, m.blk_side = sb.sside;
         for (int f = 0; f < m.geo->n_field; f++)
@@ -623,10 +468,11 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
 #pragma omp parallel
     {
         pool *p = &pl[omp_get_thread_num()];
-        p->side = malloc(3 * ((size_t)g->nx + 1) * sizeof *p->side);
+        for (int q = 0; q < 3; q++) p->side[q] = malloc(((size_t)g->nx + 1) * sizeof *p->side[q]);
+        p->ahead_r = SIZE_MAX;
         p->plain = malloc((size_t)g->nx + 1);
         p->cond = cond;
-        p->fail = !p->side || !p->plain;
+        p->fail = !p->side[0] || !p->side[1] || !p->side[2] || !p->plain;
 #pragma omp for schedule(dynamic, 16)
         for (size_t r = 0; r < nrow; r++) {
             row_t[r] = (uint16_t)omp_get_thread_num();
@@ -683,7 +529,8 @@ vp_status vp_face_cache_build(const vp_face_geom *m0, vp_face_cache **out)
     }
     free(rbase), free(rloc), free(rcnt), free(rglob);
     for (int t = 0; t < nth; t++)
-        chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side), free(pl[t].plain);
+        chunked_free(&pl[t].rec), chunked_free(&pl[t].piece), chunked_free(&pl[t].w), free(pl[t].side[0]), free(pl[t].side[1]),
+            free(pl[t].side[2]), free(pl[t].plain);
     free(pl), free(row_t), free(cond), free(sb.alloc), free(sb.cside), free(sb.blk), free(sb.still), free(sb.sside);
     if (st) {
         vp_face_cache_free(c);
