@@ -356,14 +356,6 @@ static vp_status gather_limit(const vp_solve_config *c, const vp_solve_output_op
                         fg->nx, fg->ny, fg->nz, bytes * 1e-9, lim * 1e-9);
 }
 
-vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
-{
-    vp_grid fg;
-    int lo[3];
-    vp_status st = fields_grid(sol, o, &fg, lo);
-    return st ? st : gather_limit(c, o, &fg);
-}
-
 vp_status vp_solve_output_prepare(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o)
 {
     vp_grid fg;

@@ -182,7 +182,7 @@ typedef struct {
 VP_API vp_status vp_solve_run(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 /* The part of vp_solve_run after vp_solve_prepare: the solve, fields, metrics and
  * sensitivities; frees sol on failure. Between the two a caller may check what depends on the
- * domain and pads (vp_solve_output_check), so that a doomed run fails before its solve. */
+ * domain and pads (vp_solve_output_prepare), so that a doomed run fails before its solve. */
 VP_API vp_status vp_solve_run_prepared(const vp_labels *v, const vp_solve_config *c, vp_solution *sol);
 VP_API void vp_solution_free(vp_solution *sol);
 
@@ -265,13 +265,11 @@ VP_API vp_status vp_solve_fields_parse(const char *s, unsigned *bits);
 VP_API vp_status vp_solve_write(const vp_solution *sol, const vp_labels *v, const vp_solve_config *c,
                          const vp_solve_output_opts *o, const char *out_dir);
 /* What vp_solve_write would refuse once the domain and pads are built (vp_solve_prepare), checked
- * before the solve: under --backend petsc a NIfTI or .vdb field over the size rank 0 may hold. */
-VP_API vp_status vp_solve_output_check(const vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
-/* vp_solve_output_check, and for a solution vp_solve_write then writes with o (call it before
- * vp_solve_run_prepared): where |E| is the only field of E or J that o asks for (the default
- * outputs) and the solve is native, the metrics pass keeps |E| on the field box (one float a
- * cell) for the writer, which then computes no row of J and E a second time
- * (fd_solver/fields_kept.c). */
+ * before the solve (under --backend petsc a NIfTI or .vdb field over the size rank 0 may hold),
+ * and what the solve keeps for the writer (call it before vp_solve_run_prepared): where |E| is
+ * the only field of E or J that o asks for (the default outputs) and the solve is native, the
+ * metrics pass keeps |E| on the field box (one float a cell), so the writer computes no row of J
+ * and E a second time (fd_solver/fields_kept.c). */
 VP_API vp_status vp_solve_output_prepare(vp_solution *sol, const vp_solve_config *c, const vp_solve_output_opts *o);
 
 #ifdef __cplusplus
