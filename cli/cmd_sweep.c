@@ -26,7 +26,8 @@ static const vp_opt_def opts[] = {
     VP_OPT_DEPRECATED("out", 0, "output"),
     VP_OPT_END};
 
-/* the volume at another resolution: the phantom made anew, or the file's labels resampled */
+/* the volume at another resolution: the phantom made anew, or the file resampled (through its
+ * sub-voxel geometry when it has one, as `voxphantom resample` does) */
 typedef struct {
     int phantom;
     const vp_labels *v;
@@ -36,10 +37,8 @@ static vp_status labels_at(void *ctx, double res_mm, vp_labels *out)
 {
     const source *s = ctx;
     if (s->phantom) return vp_phantom_head(res_mm, out);
-    if (s->v->geometry)
-        vp_log_warn("sweep: the volume is resampled to %g mm by its labels; its sub-voxel geometry stays at its own "
-                    "resolution (faces from the labels there)", res_mm);
-    return vp_labels_resample(s->v, res_mm, out);
+    const double sp[3] = {res_mm, res_mm, res_mm};
+    return s->v->geometry ? vp_labels_resample_geometry(s->v, sp, out) : vp_labels_resample(s->v, res_mm, out);
 }
 
 static int run(const vp_cmd *cmd, vp_opts *o)

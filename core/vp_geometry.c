@@ -264,3 +264,39 @@ void vp_geometry_scale(vp_geometry *g, double s)
     for (int r = 0; r < g->n_rule; r++)
         for (int c = 0; c < g->rule[r].ncond; c++) g->rule[r].cond[c].level_mm *= f;
 }
+
+vp_status vp_geometry_add_shell(vp_geometry *g, uint16_t tissue, int n_inside, const uint16_t *inside)
+{
+    if (g->n_shell >= VP_GEOM_MAX_SHELLS || n_inside < 0 || n_inside > VP_GEOM_MAX_INSIDE || !tissue)
+        return vp_error_set(VP_ERR_ARG, "geometry: shell of tissue %u enclosing %d tissues (at most %d shells of %d)",
+                            tissue, n_inside, VP_GEOM_MAX_SHELLS, VP_GEOM_MAX_INSIDE);
+    vp_geom_shell *s = &g->shell[g->n_shell++];
+    memset(s, 0, sizeof *s);
+    s->tissue = tissue;
+    s->n_inside = (uint16_t)n_inside;
+    if (n_inside) memcpy(s->inside, inside, (size_t)n_inside * sizeof *inside);
+    return VP_OK;
+}
+
+void vp_geometry_labels_slice(const vp_geometry *g, int k, uint16_t *lab)
+{
+    float vals[VP_GEOM_MAX_FIELDS];
+    for (int j = 0; j < g->n[1]; j++) {
+        uint16_t *row = lab + (size_t)g->n[0] * j;
+        int cached_block = -1;
+        uint16_t cached = 0;
+        for (int i = 0; i < g->n[0]; i++) {
+            if (vp_geometry_mask(g, i, j, k) == 0) { /* every field constant over the block */
+                if (i >> VP_LS_LOG2 != cached_block) {
+                    vp_geometry_values(g, i, j, k, vals);
+                    cached = vp_geometry_tissue(g, vals);
+                    cached_block = i >> VP_LS_LOG2;
+                }
+                row[i] = cached;
+            } else {
+                vp_geometry_values(g, i, j, k, vals);
+                row[i] = vp_geometry_tissue(g, vals);
+            }
+        }
+    }
+}

@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "vp_error.h"
+#include "vp_grid.h"
 #include "vp_levelset.h"
 #include "vp_tissue.h"
 
@@ -30,6 +31,8 @@ extern "C" {
 #define VP_GEOM_MAX_COND 4
 #define VP_GEOM_MAX_LEVELS 8  /* distinct levels one field is compared with */
 #define VP_GEOM_MAX_PIECES 16 /* tissue pieces along one segment */
+#define VP_GEOM_MAX_SHELLS 8
+#define VP_GEOM_MAX_INSIDE 64 /* tissues one shell encloses */
 
 typedef struct {
     uint8_t field;
@@ -50,6 +53,16 @@ typedef struct {
     float level[VP_GEOM_MAX_LEVELS];
 } vp_geom_field;
 
+/* A thin shell that the labels keep closed where the voxel centres miss it (vp_labels_close_shell,
+ * voxelize/vp_topology.h): every voxel of an `inside` tissue that touches, through a face, a voxel
+ * of neither the shell nor an inside tissue takes the shell's id. The geometry carries the list
+ * (outermost first) so that labels made from it anew, on another grid, close the same shells. */
+typedef struct {
+    uint16_t tissue;
+    uint16_t n_inside;
+    uint16_t inside[VP_GEOM_MAX_INSIDE];
+} vp_geom_shell;
+
 typedef struct vp_geometry {
     int n[3];        /* voxels (the label grid) */
     double band_mm;  /* values are exact within this distance of every level of their field */
@@ -60,6 +73,8 @@ typedef struct vp_geometry {
     uint64_t *block_mask; /* per 8^3 block of the grid: bit f set when field f is allocated there */
     int nb[3];            /* blocks per axis of block_mask */
     int released;         /* vp_geometry_release_values: the fields' values are gone */
+    int n_shell;          /* shells the labels close, outermost first (none: the labels are the rules') */
+    vp_geom_shell shell[VP_GEOM_MAX_SHELLS];
 } vp_geometry;
 
 /* A tissue piece along a segment: tissue id and its length as a fraction of the segment. */
@@ -89,6 +104,9 @@ VP_API vp_status vp_geometry_add_field(vp_geometry *g, const char *name, const i
 VP_API int vp_geometry_find_field(const vp_geometry *g, const char *name);
 /* Appends a rule (conditions on fields already added). */
 VP_API vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond, const vp_geom_cond *cond);
+/* Appends a shell (tissue `tissue` enclosing the n_inside tissues of `inside`) to the list the
+ * labels close, after the shells already there (outermost first). */
+VP_API vp_status vp_geometry_add_shell(vp_geometry *g, uint16_t tissue, int n_inside, const uint16_t *inside);
 /* After the fields are filled: collects each field's levels and the block masks; checks that
  * every rule's tissue is in `tissues` (or 0). */
 VP_API vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues);
@@ -125,6 +143,21 @@ static inline uint64_t vp_geometry_mask(const vp_geometry *g, int i, int j, int 
 }
 /* Bytes held by the fields and tables. */
 VP_API size_t vp_geometry_bytes(const vp_geometry *g);
+
+/* Labels of slice k (nx * ny ids, x fastest): the rules' tissue at every voxel centre, one
+ * evaluation per block where no field varies. */
+VP_API void vp_geometry_labels_slice(const vp_geometry *g, int k, uint16_t *lab);
+
+/* The geometry on another grid of the same space (core/vp_geometry_resample.c): every field
+ * interpolated trilinearly at the new voxel centres (gi: the grid g lives on, go: the new one),
+ * the same names, rules, outside values and shells. A new block is allocated where its
+ * interpolation reads an allocated block of g (or constants on both sides of a level), constant
+ * elsewhere. band_mm is what the interpolation keeps exact: the smallest distance from a level that
+ * a value reading a constant of g can be proved to keep, at most g's band. Refused (VP_ERR_MEM, no
+ * allocation) when the new blocks would take more than max_bytes (0: no limit). *out is malloc'd;
+ * free it with vp_geometry_free and free. */
+VP_API vp_status vp_geometry_resample(const vp_geometry *g, const vp_grid *gi, const vp_grid *go, double max_bytes,
+                                      vp_geometry **out);
 
 #ifdef __cplusplus
 }

@@ -34,9 +34,55 @@ char *vp_geometry_rules_to_json(const vp_geometry *g)
             cJSON_AddNumberToObject(cj, "level_mm", q->cond[c].level_mm);
         }
     }
+    if (g->n_shell) { /* absent when none, as in the files written before shells were kept */
+        cJSON *shells = cJSON_CreateArray();
+        cJSON_AddItemToObject(root, "shells", shells);
+        for (int q = 0; q < g->n_shell; q++) {
+            cJSON *o = cJSON_CreateObject(), *inside = cJSON_CreateArray();
+            cJSON_AddItemToArray(shells, o);
+            cJSON_AddNumberToObject(o, "tissue", g->shell[q].tissue);
+            cJSON_AddItemToObject(o, "inside", inside);
+            for (int t = 0; t < g->shell[q].n_inside; t++) cJSON_AddItemToArray(inside, cJSON_CreateNumber(g->shell[q].inside[t]));
+        }
+    }
     char *txt = cJSON_PrintUnformatted(root);
     cJSON_Delete(root);
     return txt;
+}
+
+static int is_id(const cJSON *x)
+{
+    return cJSON_IsNumber(x) && x->valuedouble >= 1 && x->valuedouble <= 65535 && x->valuedouble == floor(x->valuedouble);
+}
+
+/* The shells the labels close ("shells": [{"tissue": id, "inside": [ids]}], outermost first;
+ * absent: none). */
+static vp_status shells_from_json(const cJSON *shells, const char *what, vp_geometry *g)
+{
+    if (!shells) return VP_OK;
+    if (!cJSON_IsArray(shells)) return vp_error_set(VP_ERR_FORMAT, "%s: the geometry's shells are not a list", what);
+    int q = 0;
+    const cJSON *it;
+    cJSON_ArrayForEach(it, shells)
+    {
+        q++;
+        const cJSON *tissue = cJSON_GetObjectItemCaseSensitive(it, "tissue");
+        const cJSON *inside = cJSON_GetObjectItemCaseSensitive(it, "inside");
+        uint16_t ids[VP_GEOM_MAX_INSIDE];
+        int n = 0, ok = is_id(tissue) && cJSON_IsArray(inside) && cJSON_GetArraySize(inside) <= VP_GEOM_MAX_INSIDE;
+        const cJSON *c;
+        if (ok) cJSON_ArrayForEach(c, inside)
+        {
+            ok &= is_id(c);
+            if (ok) ids[n++] = (uint16_t)c->valuedouble;
+        }
+        if (!ok || vp_geometry_add_shell(g, (uint16_t)tissue->valuedouble, n, ids))
+            return vp_error_set(VP_ERR_FORMAT,
+                                "%s: geometry shell %d needs a tissue id and a list of at most %d inside ids (at most "
+                                "%d shells)",
+                                what, q, VP_GEOM_MAX_INSIDE, VP_GEOM_MAX_SHELLS);
+    }
+    return VP_OK;
 }
 
 vp_status vp_geometry_rules_from_json(const char *text, const char *what, double *band_mm,
@@ -99,6 +145,7 @@ vp_status vp_geometry_rules_from_json(const char *text, const char *what, double
         }
         if ((st = vp_geometry_add_rule(g, (uint16_t)tissue->valuedouble, nc, cond))) goto done;
     }
+    st = shells_from_json(cJSON_GetObjectItemCaseSensitive(root, "shells"), what, g);
 done:
     cJSON_Delete(root);
     return st;

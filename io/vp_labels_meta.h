@@ -28,8 +28,10 @@ vp_status vp_landmarks_from_json(const char *text, const char *what, vp_labels *
 
 /* The rules of a sub-voxel geometry (core/vp_geometry.h) as JSON text (malloc'd):
  *   {"band_mm": 4, "fields": ["body", ...],
- *    "rules": [{"tissue": 1, "when": [{"field": "body", "op": ">", "level_mm": -2}]}, ...]}
- * (tissue 0 = outside; the first rule whose conditions all hold wins). The fields' values travel
+ *    "rules": [{"tissue": 1, "when": [{"field": "body", "op": ">", "level_mm": -2}]}, ...],
+ *    "shells": [{"tissue": 1, "inside": [2, 3, ...]}, ...]}
+ * (tissue 0 = outside; the first rule whose conditions all hold wins; "shells", when present, the
+ * thin shells the labels close, outermost first: core/vp_geometry.h, vp_geom_shell). The fields' values travel
  * separately (OpenVDB float grids "ls:NAME"). */
 char *vp_geometry_rules_to_json(const vp_geometry *g);
 /* Parses that text: *band_mm, the field names (names[i], VP_NAME_MAX each, at most

@@ -18,38 +18,21 @@
 #include "vp_log.h"
 #include "vp_phantom.h"
 
-/* Labels of slice k into lab and the cortex region of every grey-matter voxel into reg (0
- * elsewhere): the geometry's tissue at every voxel centre (a block where no field varies has one
- * tissue, computed once). */
+/* Labels of slice k into lab (the geometry's tissue at every voxel centre) and the cortex region
+ * of every grey-matter voxel into reg (0 elsewhere). */
 static void fill_slice(const vp_geometry *geo, const vp_grid *g, uint16_t grey, int k, uint16_t *lab, uint16_t *reg)
 {
-    float vals[VP_GEOM_MAX_FIELDS];
-    for (int j = 0; j < g->ny; j++) {
-        size_t row = (size_t)g->nx * j;
-        int cached_block = -1;
-        uint16_t cached = 0;
+    vp_geometry_labels_slice(geo, k, lab);
+    for (int j = 0; j < g->ny; j++)
         for (int i = 0; i < g->nx; i++) {
-            uint16_t t;
-            if (vp_geometry_mask(geo, i, j, k) == 0) {
-                if (i >> VP_LS_LOG2 != cached_block) {
-                    vp_geometry_values(geo, i, j, k, vals);
-                    cached = vp_geometry_tissue(geo, vals);
-                    cached_block = i >> VP_LS_LOG2;
-                }
-                t = cached;
-            } else {
-                vp_geometry_values(geo, i, j, k, vals);
-                t = vp_geometry_tissue(geo, vals);
-            }
-            lab[row + i] = t;
-            reg[row + i] = 0;
-            if (t && t == grey) {
+            const size_t c = (size_t)g->nx * j + i;
+            reg[c] = 0;
+            if (lab[c] && lab[c] == grey) {
                 double p[3];
                 vp_grid_to_world(g, i, j, k, p);
-                reg[row + i] = (uint16_t)ph_cortex_region(p);
+                reg[c] = (uint16_t)ph_cortex_region(p);
             }
         }
-    }
 }
 
 /* Where the ray o + t dir first enters the body (bisection on the body field). */
@@ -124,6 +107,26 @@ static void shell_sets(const vp_tissue_table *tt, shell_set *out)
         }
         out[q].id = vp_tissue_table_find_name(tt, shells[q].shell)->id;
     }
+}
+
+/* The shells into the geometry, so that labels made from it on another grid (voxphantom resample)
+ * close the same ones. */
+static vp_status record_shells(vp_geometry *geo, const shell_set *sets)
+{
+    vp_status s = VP_OK;
+    for (int q = 0; q < N_SHELLS && !s; q++) {
+        uint16_t ids[VP_GEOM_MAX_INSIDE];
+        int n = 0;
+        for (int id = 1; id < 65536; id++) {
+            if (!sets[q].inside[id]) continue;
+            if (n == VP_GEOM_MAX_INSIDE)
+                return vp_error_set(VP_ERR_ARG, "head phantom: shell %u encloses more than %d tissues", sets[q].id,
+                                    VP_GEOM_MAX_INSIDE);
+            ids[n++] = (uint16_t)id;
+        }
+        s = vp_geometry_add_shell(geo, sets[q].id, n, ids);
+    }
+    return s;
 }
 
 static vp_status head_tables(vp_labels *v)
@@ -212,7 +215,8 @@ static vp_status head_make(vp_labels *v, vp_slice_sink sink, void *ctx)
     b.raw = malloc(n * sizeof *b.raw), b.reg = malloc(n * sizeof *b.reg), b.work = malloc(n * sizeof *b.work);
     b.mark = malloc(n);
     if (!sets || !b.raw || !b.reg || !b.work || !b.mark) s = vp_error_set(VP_ERR_MEM, "head phantom: out of memory for a slab");
-    if (!s) shell_sets(&v->tissues, sets), s = make_slabs(v, sets, &b, sink, ctx);
+    if (!s) shell_sets(&v->tissues, sets), s = record_shells(v->geometry, sets);
+    if (!s) s = make_slabs(v, sets, &b, sink, ctx);
     free(sets), free(b.raw), free(b.reg), free(b.work), free(b.mark);
     if (s) return s;
     vp_log_debug("head phantom: %d x %d x %d voxels of %g mm in %.2f s (slabs of %d slices)", g->nx, g->ny, g->nz,
