@@ -30,13 +30,15 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_labels in, out;
     if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &in)) return vp_cli_fail(cmd);
     const int by_geometry = in.geometry && !vp_opts_has(o, "labels-only");
+    const int keeps = vp_format_from_path(outp) == VP_FMT_VDB; /* the one format with level sets */
     if ((by_geometry ? vp_labels_resample_geometry : vp_labels_resample_spacing)(&in, s, &out)) {
         vp_labels_free(&in);
         return vp_cli_fail(cmd);
     }
     vp_log_info("resample: %d x %d x %d -> %d x %d x %d voxels, %s", in.grid.nx, in.grid.ny, in.grid.nz, out.grid.nx,
                 out.grid.ny, out.grid.nz,
-                by_geometry ? "labels from the sub-voxel geometry, its level sets interpolated and written"
+                by_geometry ? (keeps ? "labels from the sub-voxel geometry, its level sets interpolated and written"
+                                     : "labels from the sub-voxel geometry (this format keeps no level sets)")
                 : in.geometry ? "majority vote of the labels (--labels-only: the sub-voxel geometry dropped)"
                               : "majority vote of the labels (the input has no sub-voxel geometry)");
     vp_labels_free(&in);
