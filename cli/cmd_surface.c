@@ -31,6 +31,7 @@ static const vp_opt_def opts[] = {
     {"combined", 0, NULL, "also write all surfaces into one file per format (tissues.EXT)"},
     {"tissues", 'T', "TSV", "tissue table for a label file that carries none"},
     {"json", 0, NULL, "print the per-surface report as JSON"},
+    {"level-sets", 0, NULL, "fit the nodes onto the level sets the volume carries (.vdb from `phantom`)"},
     VP_OPT_DEPRECATED("out", 0, "output"),
     VP_OPT_DEPRECATED("tissue-table", 0, "tissues"),
     VP_OPT_DEPRECATED(NULL, 't', "only"),
@@ -190,6 +191,18 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         return vp_cli_fail(cmd);
     }
     const uint16_t *ids = a.regions ? L.regions : L.labels;
+    if (vp_opts_has(o, "level-sets")) {
+        /* region ids are not the geometry's tissues */
+        const char *why = a.regions      ? "--regions surfaces have no tissue level sets"
+                          : !L.geometry ? "the volume carries no level sets"
+                                        : NULL;
+        if (why) {
+            vp_labels_free(&L);
+            vp_error_set(VP_ERR_ARG, "%s: --level-sets given but %s", o->pos[0], why);
+            return vp_cli_fail(cmd);
+        }
+        a.make.geometry = L.geometry;
+    }
     const vp_tissue_table *tab = a.regions ? &L.regions_table : &L.tissues;
     uint16_t *only = NULL;
     int n_only = 0;
@@ -230,5 +243,8 @@ const vp_cmd vp_cmd_surface = {
     "tissues share nodes and faces and never cross. Each is checked, and the crossings between all of them\n"
     "counted. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
     "again. Exit status 1 when a written surface still has a defect or two surfaces cross.\n"
+    "With --level-sets (a .vdb from `phantom` carries them), each node between two voxel centres moves\n"
+    "along their edge to where the level sets put the interface (at most a quarter of the edge from its\n"
+    "midpoint) before smoothing, and the exact flat stage of the decimation is skipped.\n"
     "Until the next release --tissues A,B (no file: the old spelling of --only) is read as --only A,B.",
     opts, run};

@@ -12,10 +12,14 @@
 
 /* the decimation error bound of the chain, in voxels (vp_decimate_opts.max_error_mm) */
 #define SURFACE_MAX_ERROR_VOXELS 0.25
+/* the nearest a node fitted onto the level sets comes to either end of its edge, as a fraction of
+ * the edge: nearer, the triangles around it become slivers (and a one-voxel shell's two sides
+ * could come within a fifth of a voxel of each other) */
+#define SURFACE_FIT_TMIN 0.25
 
 vp_surface_opts vp_surface_defaults(void)
 {
-    vp_surface_opts o = {0, VP_SMOOTH_HC, 0, 0, 1};
+    vp_surface_opts o = {0, VP_SMOOTH_HC, 0, 0, 1, NULL};
     return o;
 }
 
@@ -76,6 +80,9 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
     double t1 = vp_time_now();
     vp_log_debug("surface: label healing %.1f s", t1 - t0);
     if ((s = vp_mmesh_extract(lab, g, &mm))) goto done;
+    int64_t fitted = 0;
+    if (o.geometry && (s = vp_mmesh_fit_geometry(&mm, lab, g, o.geometry, SURFACE_FIT_TMIN, &fitted))) goto done;
+    if (o.geometry) vp_log_info("surface: %lld nodes moved onto the level sets", (long long)fitted);
     free(lab), lab = NULL;
     keep_selected(&mm, want);
     per_tissue(&mm, nt, qmin);
@@ -97,7 +104,10 @@ vp_status vp_surfaces_make(const uint16_t *ids, const vp_grid *g, const uint16_t
      * nodes marching tetrahedra put in grid-plane interfaces (76 % of a skull's faces, 12 % after
      * HC), so smoothing and the quadric collapse run on a fraction of the faces. */
     int64_t flat_removed = 0;
-    if (any && (s = vp_mmesh_flatten(&mm, NULL, &flat_removed))) goto done;
+    /* Not on nodes fitted onto level sets: few of their faces are coplanar, and the large faces the
+     * stage leaves beside the small ones gave HC slivers (the 2 mm head's fat and muscle at
+     * hc:2 + 3000: q 0.003 with it, 0.200 and 0.086 without) */
+    if (any && !o.geometry && (s = vp_mmesh_flatten(&mm, NULL, &flat_removed))) goto done;
     double t_flat = vp_time_now(); /* the flat stage's end: the bench's "flat stage + HC smooth" is t3 - t2 */
     if (any)
         vp_log_debug("surface: the flat stage removed %lld nodes, %d faces left (%.1f s)", (long long)flat_removed, mm.m.nt,

@@ -28,6 +28,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "vp_geometry.h"
 #include "vp_grid.h"
 #include "vp_mesh.h"
 #include "vp_mesh_io.h"
@@ -221,6 +222,14 @@ VP_API vp_status vp_mmesh_decimate(vp_mmesh *mm, const int32_t *target_nt, int m
  * interface keeps its point set, so no crossing can appear; best called right after extraction,
  * before smoothing destroys flatness. o: NULL for the defaults. removed (may be NULL): faces removed. */
 VP_API vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *o, int64_t *removed);
+/* Every node extraction put at the midpoint of an edge between two voxel centres of labels a != b
+ * (lab: the labels the mesh was extracted from, on grid g) moved along the edge to where geo's
+ * tissue pieces go from a to b (the middle of what lies between, where a thinner layer does),
+ * clamped to [tmin, 1 - tmin] of the edge; nodes whose edge the geometry does not begin with a and
+ * end with b, and the centroid nodes where three or more tissues meet, stay (mmesh_fit.c: why no
+ * face can then cross another). moved (may be NULL): the nodes moved. */
+VP_API vp_status vp_mmesh_fit_geometry(vp_mmesh *mm, const uint16_t *lab, const vp_grid *g, const vp_geometry *geo,
+                                       double tmin, int64_t *moved);
 
 /* ---- the chain ------------------------------------------------------------------------------ */
 
@@ -232,6 +241,8 @@ typedef struct {
     int32_t target_triangles;    /* > 0: decimate to this many faces */
     double reduction;            /* in (0,1): decimate to this fraction of the faces (when no target) */
     int heal;                    /* default 1: label-level removal of components under 1 % */
+    const vp_geometry *geometry; /* the labels' sub-voxel geometry, or NULL: where set, the extracted
+                                    nodes are fitted onto it (vp_mmesh_fit_geometry) */
 } vp_surface_opts;
 
 typedef struct {

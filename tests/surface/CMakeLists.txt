@@ -3,6 +3,7 @@ vp_c_test(surface_resample ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_resample.c)
 vp_c_test(surface_extract ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_extract.c)
 vp_c_test(surface_heal ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_heal.c)
 vp_py_test(surface_cli test_surface_cli.py)
+vp_py_test(surface_levelsets test_surface_levelsets.py)
 vp_py_test(surface_head1mm test_surface_head1mm.py)
 # long (no sanitizer pass, tests/CMakeLists.txt): the chain of surface_head2mm and surface_cli at 1 mm
 set_tests_properties(surface_head1mm PROPERTIES LABELS long)
@@ -15,3 +16,4 @@ vp_c_test(surface_clearance ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_clearance.c
 vp_py_test(surface_head2mm test_surface_head2mm.py)
 vp_c_test(surface_seal ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_seal.c)
 vp_c_test(surface_check_oracle ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_check_oracle.c)
+vp_c_test(surface_fit ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_fit.c)
