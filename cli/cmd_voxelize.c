@@ -19,7 +19,10 @@ static const vp_opt_def opts[] = {
      "frame of the mesh coordinates: world (RAS mm); tkr = FreeSurfer surface RAS of the --like volume "
      "(0 mm at its file voxel index n/2 per axis, RAS axes)", "world"},
     {"heal", 0, NULL, "heal meshes with holes or non-manifold edges instead of rejecting them"},
-    {"output", 'o', "FILE", "label volume to write (.vdb .nii .nii.gz .mha .vti)", NULL, VP_OPT_REQUIRED},
+    {"labels-only", 0, NULL, "write the labels without the meshes' level sets (into a .vdb)"},
+    {"output", 'o', "FILE",
+     "label volume to write (.vdb: labels and each mesh's level set; .nii .nii.gz .mha .vti: labels only)", NULL,
+     VP_OPT_REQUIRED},
     VP_OPT_DEPRECATED(NULL, 't', "tissues"),
     VP_OPT_END};
 
@@ -61,7 +64,7 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 
     vp_mesh ms[MAXM];
     vp_vox_input in[MAXM];
-    char files[MAXM][1024];
+    char files[MAXM][1024], names[MAXM][VP_NAME_MAX];
     int n = 0, rc = 0;
     vp_labels L;
     vp_labels_init(&L);
@@ -118,7 +121,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             n++;
             goto out;
         }
-        in[n].mesh = &ms[n], in[n].id = row.id, in[n].priority = row.priority, in[n].what = files[n];
+        snprintf(names[n], sizeof names[n], "%s", row.name);
+        in[n].mesh = &ms[n], in[n].id = row.id, in[n].priority = row.priority, in[n].what = files[n], in[n].name = names[n];
         n++;
     }
     vp_grid g;
@@ -148,8 +152,20 @@ static int run(const vp_cmd *cmd, vp_opts *o)
             goto out;
         }
     }
-    if (vp_labels_alloc(&L, &g, 0) || vp_voxelize_meshes(in, n, &g, L.labels) ||
-        vp_tissue_table_copy(&L.tissues, &out_tab)) {
+    /* the level sets where the output holds them (a .vdb), unless --labels-only */
+    int want_ls = vp_format_from_path(outp) == VP_FMT_VDB && !vp_opts_has(o, "labels-only");
+    if (want_ls && n > VP_GEOM_MAX_FIELDS) {
+        vp_log_warn("voxelize: %d meshes, more than the %d level sets a geometry holds: writing the labels only", n,
+                    VP_GEOM_MAX_FIELDS);
+        want_ls = 0;
+    }
+    vp_geometry *geo = NULL;
+    if (vp_labels_alloc(&L, &g, 0) || vp_voxelize_meshes_geometry(in, n, &g, L.labels, want_ls ? &geo : NULL)) {
+        rc = vp_cli_fail(cmd);
+        goto out;
+    }
+    vp_labels_set_geometry(&L, geo); /* L owns it */
+    if (vp_tissue_table_copy(&L.tissues, &out_tab)) {
         rc = vp_cli_fail(cmd);
         goto out;
     }
@@ -162,6 +178,13 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         goto out;
     }
     vp_log_info("voxelize: %d x %d x %d voxels -> %s", g.nx, g.ny, g.nz, outp);
+    if (geo)
+        vp_log_info("voxelize: %d level sets (band %g mm, %.1f MB) written beside the labels", geo->n_field, geo->band_mm,
+                    vp_geometry_bytes(geo) / 1e6);
+    else
+        vp_log_info("voxelize: labels only, no level sets (%s)", vp_opts_has(o, "labels-only") ? "--labels-only"
+                                                                 : n > VP_GEOM_MAX_FIELDS ? "too many meshes"
+                                                                                          : "the format holds none");
 out:
     for (int i = 0; i < n; i++) vp_mesh_free(&ms[i]);
     vp_labels_free(&L);
@@ -179,5 +202,9 @@ const vp_cmd vp_cmd_voxelize = {
     "non-manifold edges is an error unless --heal is given. Without --like the grid covers the meshes\n"
     "with one voxel of margin and voxel centres at (k + 1/2) * res mm. --mesh-frame tkr reads FreeSurfer\n"
     "surfaces (.asc, surface RAS) made from the --like volume: world = tkr + the RAS position of that\n"
-    "file's voxel index (n/2, n/2, n/2) along its own axes (FreeSurfer's MRIxfmCRS2XYZtkreg).",
+    "file's voxel index (n/2, n/2, n/2) along its own axes (FreeSurfer's MRIxfmCRS2XYZtkreg).\n"
+    "A .vdb output also holds each mesh's signed distance (level set) on the label grid: the exact\n"
+    "distance to its triangles within 2 voxels, negative where the ray parity says inside, so that\n"
+    "solve composes the faces from the surfaces themselves (docs/surface.md); --labels-only omits\n"
+    "them. The other formats hold the labels only. At most 64 meshes carry level sets.",
     opts, run};

@@ -5,6 +5,7 @@
  * (simulation of simplicity, Edelsbrunner & Muecke 1990), so a closed mesh is crossed an
  * even number of times by every row, whatever its alignment with the grid. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -161,14 +162,29 @@ vp_status vp_mesh_inside_mask(const vp_mesh *m, const vp_grid *g, uint8_t *mask,
     return VP_OK;
 }
 
-vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels)
+/* One field "NAME" per mesh (its tissue name, numbered from the second mesh of one name on). */
+static void field_name(const vp_vox_input *in, int i, char *out, size_t cap)
 {
+    const char *base = in[i].name && in[i].name[0] ? in[i].name : "mesh";
+    int same = 0;
+    for (int q = 0; q < i; q++) same += strcmp(in[q].name && in[q].name[0] ? in[q].name : "mesh", base) == 0;
+    char num[16] = "";
+    if (same) snprintf(num, sizeof num, "_%d", same + 1);
+    snprintf(out, cap, "%.*s%s", (int)(cap - 1 - strlen(num)), base, num);
+}
+
+vp_status vp_voxelize_meshes_geometry(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels, vp_geometry **geo)
+{
+    if (geo) *geo = NULL;
+    if (geo && n > VP_GEOM_MAX_FIELDS)
+        return vp_error_set(VP_ERR_ARG, "voxelize: %d meshes, but a geometry holds at most %d level sets", n, VP_GEOM_MAX_FIELDS);
     size_t nv = vp_grid_count(g);
     uint8_t *mask = malloc(nv);
-    int *order = malloc(sizeof(int) * (size_t)(n ? n : 1));
+    int *order = malloc(sizeof(int) * (size_t)(n ? n : 1)), *field = malloc(sizeof(int) * (size_t)(n ? n : 1));
     double *vol = malloc(sizeof(double) * (size_t)(n ? n : 1));
-    if (!mask || !order || !vol) {
-        free(mask), free(order), free(vol);
+    vp_geometry *G = geo ? calloc(1, sizeof *G) : NULL;
+    if (!mask || !order || !field || !vol || (geo && !G)) {
+        free(mask), free(order), free(field), free(vol), free(G);
         return vp_error_set(VP_ERR_MEM, "voxelize: out of memory");
     }
     for (int i = 0; i < n; i++) {
@@ -194,14 +210,40 @@ vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, ui
     }
     memset(labels, 0, nv * sizeof(uint16_t));
     vp_status s = VP_OK;
+    if (G) {
+        /* the band of the phantoms (voxelize/phantom_sphere.c): the face code reads the fields
+         * at the 3 x 3 x 2 voxels around a face, all within 2 voxels of a surface it meets */
+        const int dims[3] = {g->nx, g->ny, g->nz};
+        double h = fmax(g->spacing_mm[0], fmax(g->spacing_mm[1], g->spacing_mm[2]));
+        s = vp_geometry_init(G, dims, 2.0 * h);
+    }
     for (int q = 0; q < n && !s; q++) {
         const vp_vox_input *e = &in[order[q]];
         s = vp_mesh_inside_mask(e->mesh, g, mask, e->what);
         for (size_t i = 0; !s && i < nv; i++)
             if (mask[i]) labels[i] = e->id;
+        if (!s && G) {
+            char name[VP_NAME_MAX];
+            field_name(in, order[q], name, sizeof name);
+            s = vp_mesh_sdf_field(e->mesh, g, mask, G, name, &field[order[q]]);
+        }
     }
-    free(mask), free(order), free(vol);
+    /* the rules in the reverse of the painting order: the first mesh holding a point is the
+     * one painted last there, so the geometry's tissue at every centre is the label */
+    for (int q = n - 1; q >= 0 && !s && G; q--) {
+        vp_geom_cond c = {(uint8_t)field[order[q]], 0, 0.0f};
+        s = vp_geometry_add_rule(G, in[order[q]].id, 1, &c);
+    }
+    if (!s && G) s = vp_geometry_finish(G, NULL);
+    if (G && s) vp_geometry_free(G), free(G);
+    else if (G) *geo = G;
+    free(mask), free(order), free(field), free(vol);
     return s;
+}
+
+vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels)
+{
+    return vp_voxelize_meshes_geometry(in, n, g, labels, NULL);
 }
 
 vp_status vp_voxelize_grid_for(const vp_mesh *const *ms, int n, double res, vp_grid *g)

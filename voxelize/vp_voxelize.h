@@ -7,6 +7,7 @@
 
 #include "vp_api.h"
 
+#include "vp_geometry.h"
 #include "vp_grid.h"
 #include "vp_mesh.h"
 
@@ -19,6 +20,7 @@ typedef struct {
     uint16_t id;         /* tissue id written inside */
     int priority;        /* higher wins where meshes overlap */
     const char *what;    /* file name for error messages */
+    const char *name;    /* name of its level set (the tissue's), or NULL: "mesh" */
 } vp_vox_input;
 
 /* Inside mask (1 = voxel centre inside) of one closed mesh over grid g; rejects a mesh with
@@ -27,6 +29,20 @@ VP_API vp_status vp_mesh_inside_mask(const vp_mesh *m, const vp_grid *g, uint8_t
 
 /* Labels (vp_grid_count(g) ids, zero outside every mesh) from n meshes. */
 VP_API vp_status vp_voxelize_meshes(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels);
+
+/* The same, and with geo a new geometry on g (*geo, NULL on failure): one narrow-band signed
+ * distance per mesh (mm, negative inside, |value| clamped at the band, 2 voxels) whose sign is
+ * the mesh's ray parity at every voxel centre, and one rule per mesh, "its tissue where its
+ * field < 0", in the reverse of the painting order, so that the geometry's tissue at every centre
+ * is the label there. At most VP_GEOM_MAX_FIELDS meshes. */
+VP_API vp_status vp_voxelize_meshes_geometry(const vp_vox_input *in, int n, const vp_grid *g, uint16_t *labels,
+                                             vp_geometry **geo);
+
+/* Adds to geo (whose band_mm is the clamp) the field `name` of mesh m: the exact distance to its
+ * triangles within the band, sign negative where inside[] (its parity mask on g) is set, +-band
+ * beyond; *index receives the field's number. */
+VP_API vp_status vp_mesh_sdf_field(const vp_mesh *m, const vp_grid *g, const uint8_t *inside, vp_geometry *geo,
+                                   const char *name, int *index);
 
 /* A grid of res_mm voxels covering the meshes with one voxel of margin, voxel centres at
  * (k + 1/2) res_mm like the built-in phantoms. */

@@ -15,7 +15,11 @@
  * 2 mm and RDM <= 0.025, MAG <= 0.04 at 1 mm or finer (4head at 1 mm: RDM 0.027, MAG 0.046
  * while the moved tangential deficits took the tensor share 1 - n_a^2 only);
  * `test_solve_sphere CASE RES_MM compare` runs both schemes (the rows of
- * bench/solve_sphere/run.sh) and asserts that the sub-voxel faces lower both errors. */
+ * bench/solve_sphere/run.sh) and asserts that the sub-voxel faces lower both errors;
+ * `test_solve_sphere CASE RES_MM mesh [check]` solves the phantom, the case's spheres as
+ * icospheres voxelized with their level sets (vp_voxelize_meshes_geometry) and the same without
+ * them, and with `check` asserts that the level sets lower both errors against the labels only
+ * and come near the phantom's (MESH_RDM_NEAR, MESH_MAG_NEAR). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,6 +30,8 @@
 #include "vp_phantom.h"
 #include "vp_solve.h"
 #include "vp_test.h"
+#include "vp_test_icosphere.h"
+#include "vp_voxelize.h"
 
 typedef struct {
     const char *name;
@@ -47,13 +53,42 @@ static const sphere_case CASES[] = {
 
 #define DISC_MM 10.0
 #define MAX_POINTS 400000
+/* mesh: the level sets of icospheres within 0.03 mm of the spheres against the phantom's exact
+ * fields, at 2 mm: RDM within 0.0031 and MAG within 0.0090 in the four cases (4head's thin CSF,
+ * 73 times the brain's conductivity, the most sensitive), so these hold with room */
+#define MESH_RDM_NEAR 0.01
+#define MESH_MAG_NEAR 0.015
 
-static int run_case(const sphere_case *sc, double res, vp_face_scheme faces, double *rdm, double *mag, double *ratio, int *iters,
-                    size_t *npts, double *secs)
+/* The phantom's volume with labels and level sets voxelized from icospheres of its radii (level
+ * 5: chord error below 0.03 mm) on its own grid (with_ls 0: the labels only). */
+static int mesh_volume(const sphere_case *sc, int with_ls, vp_labels *v)
+{
+    vp_mesh m[4];
+    vp_vox_input in[4];
+    const double o[3] = {0, 0, 0};
+    for (int i = 0; i < sc->n; i++) {
+        icosphere(&m[i], sc->radii_mm[i], o, 5);
+        in[i] = (vp_vox_input){&m[i], (uint16_t)(i + 1), v->tissues.rows[i].priority, "icosphere", v->tissues.rows[i].name};
+    }
+    vp_geometry *geo = NULL;
+    vp_status st = vp_voxelize_meshes_geometry(in, sc->n, &v->grid, v->labels, with_ls ? &geo : NULL);
+    for (int i = 0; i < sc->n; i++) vp_mesh_free(&m[i]);
+    vp_labels_set_geometry(v, geo);
+    if (st) fprintf(stderr, "voxelize: %s\n", vp_error_message());
+    return st ? -1 : 0;
+}
+
+/* source 0: the phantom; 1: voxelized icospheres with level sets; 2: their labels only */
+static int run_case(const sphere_case *sc, double res, int source, vp_face_scheme faces, double *rdm, double *mag,
+                    double *ratio, int *iters, size_t *npts, double *secs)
 {
     vp_labels v;
     if (vp_phantom_sphere(sc->radii_mm, sc->sigma, NULL, sc->n, res, &v)) {
         fprintf(stderr, "phantom: %s\n", vp_error_message());
+        return -1;
+    }
+    if (source && mesh_volume(sc, source == 1, &v)) {
+        vp_labels_free(&v);
         return -1;
     }
     vp_solve_config c;
@@ -147,25 +182,51 @@ static int parse_scheme(const char *s, vp_face_scheme *f)
     return 0;
 }
 
+/* `mesh`: the phantom, the icospheres voxelized with level sets and their labels only, all with
+ * the default faces; with check, the level sets must beat the labels on both errors and come
+ * within `near` of the phantom's (RDM and MAG differences). */
+static int mesh_rows(const sphere_case *sc, double res, int check)
+{
+    static const char *const what[3] = {"phantom", "mesh level sets", "mesh labels only"};
+    double rdm[3], mag[3], ratio[3], secs;
+    int it;
+    size_t np;
+    for (int src = 0; src < 3; src++) {
+        VP_CHECK(run_case(sc, res, src, VP_FACES_DEFAULT, &rdm[src], &mag[src], &ratio[src], &it, &np, &secs) == 0);
+        printf("%s %g mm %s: RDM %.4f MAG %.4f, ||E|| %.3f x the reference's (%zu brain voxels, %d iterations, %.1f s)\n",
+               sc->name, res, what[src], rdm[src], mag[src], ratio[src], np, it, secs);
+    }
+    if (check) {
+        VP_CHECK(rdm[1] < rdm[2]);
+        VP_CHECK(mag[1] < mag[2]);
+        VP_CHECK_NEAR(rdm[1], rdm[0], MESH_RDM_NEAR);
+        VP_CHECK_NEAR(mag[1], mag[0], MESH_MAG_NEAR);
+    }
+    VP_TEST_END();
+}
+
 int main(int argc, char **argv)
 {
     vp_log_set_level(VP_LOG_WARN);
     vp_face_scheme faces = VP_FACES_DEFAULT;
-    if (argc < 3 || (argc > 3 && strcmp(argv[3], "compare") != 0 && parse_scheme(argv[3], &faces))) {
-        fprintf(stderr, "usage: %s 3shell|4shell|4thin|4head RES_MM [harmonic|subvoxel|default [check] | compare]\n", argv[0]);
+    const int mesh = argc > 3 && strcmp(argv[3], "mesh") == 0;
+    if (argc < 3 || (argc > 3 && !mesh && strcmp(argv[3], "compare") != 0 && parse_scheme(argv[3], &faces))) {
+        fprintf(stderr, "usage: %s 3shell|4shell|4thin|4head RES_MM [harmonic|subvoxel|default [check] | compare | mesh [check]]\n",
+                argv[0]);
         return 2;
     }
     const int compare = argc > 3 && strcmp(argv[3], "compare") == 0;
     const int check = argc > 4 && strcmp(argv[4], "check") == 0;
     for (size_t i = 0; i < sizeof CASES / sizeof CASES[0]; i++) {
         if (strcmp(argv[1], CASES[i].name) != 0) continue;
+        if (mesh) return mesh_rows(&CASES[i], atof(argv[2]), check);
         const vp_face_scheme run[2] = {compare ? VP_FACES_HARMONIC : faces, VP_FACES_SUBVOXEL};
         double rdm[2] = {1, 1}, mag[2] = {1, 1}, ratio[2] = {1, 1};
         for (int r = 0; r < 1 + compare; r++) {
             double secs = 0;
             int it = 0;
             size_t np = 0;
-            VP_CHECK(run_case(&CASES[i], atof(argv[2]), run[r], &rdm[r], &mag[r], &ratio[r], &it, &np, &secs) == 0);
+            VP_CHECK(run_case(&CASES[i], atof(argv[2]), 0, run[r], &rdm[r], &mag[r], &ratio[r], &it, &np, &secs) == 0);
             printf("%s %s mm %s: RDM %.4f MAG %.4f, ||E|| %.3f x the reference's (%zu brain voxels, %d iterations, %.1f s)\n",
                    argv[1], argv[2], run[r] == VP_FACES_SUBVOXEL ? "subvoxel" : "harmonic", rdm[r], mag[r], ratio[r], np, it,
                    secs);
