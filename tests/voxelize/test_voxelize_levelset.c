@@ -8,8 +8,9 @@
  *   file's half precision) + 1e-4 mm (the float nodes of an STL, the stored minimum magnitude);
  * - --like the volume gives the same labels and values, --labels-only and a .nii no level sets;
  * - Colin27's four surfaces (skipped without ../shared/data): the fields' signs agree with the
- *   labels at every centre (the geometry's tissue is the label), and solve runs on the volume
- *   (C3 to Fp2 from the landmarks it finds on the skin). */
+ *   labels at every centre (the geometry's tissue is the label), at 2 mm and on the atlas grid
+ *   (--like atlas.hdr --mesh-frame tkr), and solve runs on the 2 mm volume (C3 to Fp2 from the
+ *   landmarks it finds on the skin). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -178,6 +179,20 @@ static void colin27(void)
     printf("Colin27 at 2 mm: geometry tissue != label at %zu of %zu centres (%zu inside the skin)\n", bad,
            vp_grid_count(&v.grid), in);
     VP_CHECK(bad == 0 && in > 400000);
+    vp_labels_free(&v);
+    /* on the atlas grid (1 mm, a grid of its own, not fitted to the meshes) in FreeSurfer's frame */
+    args[strlen(args) - strlen(" --res 2 -o colin.vdb")] = '\0';
+    n = strlen(args);
+    snprintf(args + n, sizeof args - n, " --like %s/colin27/atlas.hdr --mesh-frame tkr -o colin_tkr.vdb",
+             data ? data : "../shared/data");
+    VP_CHECK(vp_run(args) == 0);
+    VP_CHECK_OK(vp_labels_read("colin_tkr.vdb", NULL, &v));
+    VP_CHECK(v.geometry && v.geometry->n_field == 4);
+    if (!v.geometry) return;
+    const size_t bad_tkr = tissue_mismatches(&v);
+    printf("Colin27 --like atlas.hdr --mesh-frame tkr: geometry tissue != label at %zu of %zu centres\n", bad_tkr,
+           vp_grid_count(&v.grid));
+    VP_CHECK(bad_tkr == 0);
     vp_labels_free(&v);
     /* the surfaces have no landmarks: solve finds them on the skin, then places C3 and Fp2 */
     VP_CHECK(vp_run("solve colin.vdb --landmarks auto --anode C3 --cathode Fp2 --no-png --fields none -o colin_solve") == 0);
