@@ -7,6 +7,8 @@
  *   within h (the Hausdorff distance between mesh and sphere, icosphere_chord) + |v| 2^-11 (the
  *   file's half precision) + 1e-4 mm (the float nodes of an STL, the stored minimum magnitude);
  * - --like the volume gives the same labels and values, --labels-only and a .nii no level sets;
+ * - two meshes of one tissue get fields of their own, and a priority that overrides the volumes
+ *   (the outer mesh first) keeps the geometry's tissue equal to the label;
  * - Colin27's four surfaces (skipped without ../shared/data): the fields' signs agree with the
  *   labels at every centre (the geometry's tissue is the label), at 2 mm and on the atlas grid
  *   (--like atlas.hdr --mesh-frame tkr), and solve runs on the 2 mm volume (C3 to Fp2 from the
@@ -147,6 +149,47 @@ static const char *const COLIN_TSV = "id\tname\tr\tg\tb\tconductivity\tgabriel\t
                                      "3\tcsf\t85\t170\t255\t1.65\tCerebroSpinalFluid\t3\n"
                                      "4\tbrain\t160\t160\t160\t0.276\tBrainGreyMatter\t4\n";
 
+/* Two disjoint meshes of one tissue in a third: fields "eye" and "eye_2"; with the outer mesh of
+ * the highest priority (-T) it takes everything, and the rules must follow the priority rather
+ * than the volume. */
+static void same_tissue_and_priority(void)
+{
+    const double c[3][3] = {{-30, 0, 0}, {30, 0, 0}, {0, 0, 0}};
+    const double r[3] = {10, 10, 60};
+    char f[3][32];
+    for (int s = 0; s < 3; s++) {
+        vp_mesh m;
+        icosphere(&m, r[s], c[s], 3);
+        snprintf(f[s], sizeof f[s], "ball%d.stl", s);
+        VP_CHECK_OK(vp_mesh_write(f[s], &m, NULL));
+        vp_mesh_free(&m);
+    }
+    FILE *t = fopen("prio.tsv", "w");
+    VP_CHECK(t && fputs("id\tname\tr\tg\tb\tconductivity\tgabriel\tpriority\n1\teye\t9\t9\t9\t1.5\t-\t1\n"
+                        "2\tskin\t9\t9\t9\t0.4\t-\t5\n", t) >= 0 && fclose(t) == 0);
+    for (int prio = 0; prio < 2; prio++) {
+        char cmd[1024];
+        snprintf(cmd, sizeof cmd, "voxelize %s --mesh %s:eye --mesh %s:eye --mesh %s:skin --res 2 -o balls%d.vdb",
+                 prio ? "-T prio.tsv" : "", f[0], f[1], f[2], prio);
+        VP_CHECK(vp_run(cmd) == 0);
+        snprintf(cmd, sizeof cmd, "balls%d.vdb", prio);
+        vp_labels v;
+        VP_CHECK_OK(vp_labels_read(cmd, NULL, &v));
+        VP_CHECK(v.geometry && v.geometry->n_field == 3);
+        if (!v.geometry) return;
+        VP_CHECK(vp_geometry_find_field(v.geometry, "eye") >= 0 && vp_geometry_find_field(v.geometry, "eye_2") >= 0);
+        size_t eye = 0;
+        const vp_tissue *e = vp_tissue_table_find_name(&v.tissues, "eye");
+        for (size_t q = 0; e && q < vp_grid_count(&v.grid); q++) eye += v.labels[q] == e->id;
+        const size_t bad = tissue_mismatches(&v);
+        printf("two eyes in a skin%s: %zu eye voxels, geometry tissue != label at %zu centres\n",
+               prio ? " of higher priority" : "", eye, bad);
+        VP_CHECK(bad == 0);
+        VP_CHECK(prio ? eye == 0 : eye > 2 * 400); /* two balls of 4.2 mL: about 520 voxels of 8 mm^3 each */
+        vp_labels_free(&v);
+    }
+}
+
 static void colin27(void)
 {
     static const char *const surf[4][2] = {{"outer_skin", "skin"}, {"outer_skull", "skull"}, {"inner_skull", "csf"},
@@ -204,6 +247,7 @@ static void colin27(void)
 int main(void)
 {
     spheres();
+    same_tissue_and_priority();
     colin27();
     VP_TEST_END();
 }
