@@ -113,6 +113,16 @@ static void print_json(FILE *fp, const vp_labels *v, const char *name, const sta
         cJSON_AddItemToObject(o, "xyz_mm", cJSON_CreateDoubleArray(v->landmarks[i].xyz_mm, 3));
         cJSON_AddItemToArray(lm, o);
     }
+    const vp_geometry *geo = v->geometry;
+    if (geo) {
+        cJSON *ls = cJSON_AddObjectToObject(j, "level_sets");
+        cJSON *names = cJSON_AddArrayToObject(ls, "fields");
+        for (int f = 0; f < geo->n_field; f++) cJSON_AddItemToArray(names, cJSON_CreateString(geo->field[f].name));
+        cJSON_AddNumberToObject(ls, "band_mm", geo->band_mm);
+        cJSON_AddNumberToObject(ls, "rules", geo->n_rule);
+    } else {
+        cJSON_AddNullToObject(j, "level_sets");
+    }
     if (v->provenance) cJSON_AddStringToObject(j, "provenance", v->provenance);
     char *s = cJSON_Print(j);
     fprintf(fp, "%s\n", s);
@@ -137,6 +147,15 @@ static void print_text(FILE *fp, const vp_labels *v, const char *name, const sta
         fprintf(fp, "bbox:      (no labelled voxels)\n");
     }
     fprintf(fp, "labelled:  %llu voxels, %.2f mL\n", (unsigned long long)st->nonzero, (double)st->nonzero * ml);
+    /* whether solve, surface --level-sets and resample have the sub-voxel geometry to work with */
+    if (v->geometry) {
+        const vp_geometry *geo = v->geometry;
+        fprintf(fp, "level sets: %d field%s (", geo->n_field, geo->n_field == 1 ? "" : "s");
+        for (int f = 0; f < geo->n_field; f++) fprintf(fp, "%s%s", f ? ", " : "", geo->field[f].name);
+        fprintf(fp, "), band %g mm, %d rule%s\n", geo->band_mm, geo->n_rule, geo->n_rule == 1 ? "" : "s");
+    } else {
+        fprintf(fp, "level sets: none (sub-voxel faces are derived from the labels)\n");
+    }
     for (int layer = 0; layer < 2; layer++) {
         const vp_tissue_table *t = layer ? &v->regions_table : &v->tissues;
         const uint64_t *c = layer ? st->rcounts : st->counts;

@@ -3,7 +3,9 @@ spheres' exact level sets): the written STL nodes lie on the analytic spheres fa
 labels-only surfaces' (numpy on the files, against the radii), every fitted surface is clean to
 admesh, raw and after `--smooth hc:2 --target-triangles 3000`, the latter tetrahedralised by
 `gmsh -3`, and
---level-sets on a volume without level sets fails cleanly."""
+--level-sets on a volume without level sets fails cleanly; `info` says which volume carries them."""
+import json
+
 import numpy as np
 
 from vpmesh import admesh_clean, gmsh_tetrahedralises
@@ -58,5 +60,9 @@ for folder in ("fit", "fit3k"):
             gmsh_tetrahedralises(f"{folder}/{n}.stl", f"g_{folder}_{n}")
 
 vp("convert", "s.vdb", "s.nii.gz")
+# info says which of the two carries level sets: one field per shell in the .vdb, none in NIfTI
+ls = json.loads(vp("info", "s.vdb", "--json").stdout)["level_sets"]
+check(ls is not None and len(ls["fields"]) == len(RADII) and ls["rules"] == len(RADII), f"info s.vdb: level sets {ls}")
+check(json.loads(vp("info", "s.nii.gz", "--json").stdout)["level_sets"] is None, "info s.nii.gz: no level sets")
 fails_cleanly(["surface", "s.nii.gz", "-o", "bad", "--level-sets"], ["bad"], must_say="no level sets")
 done()
