@@ -31,7 +31,7 @@ static const vp_opt_def opts[] = {
     {"combined", 0, NULL, "also write all surfaces into one file per format (tissues.EXT)"},
     {"tissues", 'T', "TSV", "tissue table for a label file that carries none"},
     {"json", 0, NULL, "print the per-surface report as JSON"},
-    {"level-sets", 0, NULL, "fit the nodes onto the level sets the volume carries (.vdb from `phantom`)"},
+    {"level-sets", 0, NULL, "fit the nodes onto the level sets the volume carries (.vdb from phantom or voxelize)"},
     VP_OPT_DEPRECATED("out", 0, "output"),
     VP_OPT_DEPRECATED("tissue-table", 0, "tissues"),
     VP_OPT_DEPRECATED(NULL, 't', "only"),
@@ -243,7 +243,7 @@ const vp_cmd vp_cmd_surface = {
     "tissues share nodes and faces and never cross. Each is checked, and the crossings between all of them\n"
     "counted. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
     "again. Exit status 1 when a written surface still has a defect or two surfaces cross.\n"
-    "With --level-sets (a .vdb from `phantom` carries them), each node between two voxel centres moves\n"
+    "With --level-sets (a .vdb from `phantom` or `voxelize --mesh` carries them), each node between two voxel centres moves\n"
     "along their edge to where the level sets put the interface (at most a quarter of the edge from its\n"
     "midpoint) before smoothing, and the exact flat stage of the decimation is skipped.\n"
     "Until the next release --tissues A,B (no file: the old spelling of --only) is read as --only A,B.",
