@@ -243,8 +243,8 @@ const vp_cmd vp_cmd_surface = {
     "tissues share nodes and faces and never cross. Each is checked, and the crossings between all of them\n"
     "counted. NASTRAN files (GRID/CTRIA3, PID = tissue id) are rounded to --precision decimals and checked\n"
     "again. Exit status 1 when a written surface still has a defect or two surfaces cross.\n"
-    "With --level-sets (a .vdb from `phantom` or `voxelize --mesh` carries them), each node between two voxel centres moves\n"
-    "along their edge to where the level sets put the interface (at most a quarter of the edge from its\n"
-    "midpoint) before smoothing, and the exact flat stage of the decimation is skipped.\n"
+    "With --level-sets (a .vdb from `phantom` or `voxelize --mesh` carries them), each node between two\n"
+    "voxel centres moves along their edge to where the level sets put the interface (at most a quarter of\n"
+    "the edge from its midpoint) before smoothing, and the exact flat stage of the decimation is skipped.\n"
     "Until the next release --tissues A,B (no file: the old spelling of --only) is read as --only A,B.",
     opts, run};
