@@ -24,6 +24,12 @@ r = vp("resample", "h1.vdb", "--res", "2", "--labels-only", "-o", "l2.vdb", "-v"
 check("--labels-only" in r.stderr and "majority vote" in r.stderr, f"log says the vote ran: {r.stderr!r}")
 
 
+# The output carries the level sets (info --json: level_sets), --labels-only none.
+ls = json.loads(vp("info", "r2.vdb", "--json").stdout)["level_sets"]
+check(ls is not None and len(ls["fields"]) == 20 and 0 < ls["band_mm"] <= 2, f"r2.vdb's level sets: {ls}")
+check(json.loads(vp("info", "l2.vdb", "--json").stdout)["level_sets"] is None, "l2.vdb has no level sets")
+
+
 def topology(path):
     rows = vp("info", path, "--topology").stdout.splitlines()
     start = next(i for i, line in enumerate(rows) if line.startswith("tissue") and "cavities" in line)
