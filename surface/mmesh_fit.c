@@ -17,10 +17,14 @@
 #include "vp_surface.h"
 
 /* Where along the edge from centre a (label la) to centre b (label lb) the tissue changes, as a
- * fraction in (0, 1), or -1 where the geometry does not say: it must begin with la's tissue and end
- * with lb's (labels that differ from the geometry, as where a shell thinner than a voxel was closed
- * or the surface's own sealing moved a voxel, keep the midpoint). Between them: the single crossing,
- * or the middle of what lies between the two (a layer thinner than the edge that the labels miss). */
+ * fraction of the edge, or -1 where the geometry does not say. Where it begins with la's tissue and
+ * ends with lb's: the single crossing, or the middle of what lies between the two (a layer thinner
+ * than the edge that the labels miss). Where the whole edge is one of the two tissues (mostly a voxel
+ * the surface's sealing gave to a one-voxel shell, 24,311 on the 2 mm head): the change lies beyond
+ * the other end, so 1 or 0 (the clamp then keeps the node a quarter edge from it); left at their
+ * midpoints, the head's 142,802 such nodes between air and skin were half-voxel bumps on the fitted
+ * skin that held its decimation at 18,690 triangles. Other mismatches (a shell thinner than a voxel
+ * that the labels closed) keep the midpoint. */
 static double edge_crossing(const vp_geometry *geo, const int a[3], const int b[3], uint16_t la, uint16_t lb)
 {
     float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
@@ -28,6 +32,7 @@ static double edge_crossing(const vp_geometry *geo, const int a[3], const int b[
     vp_geometry_values(geo, a[0], a[1], a[2], va);
     vp_geometry_values(geo, b[0], b[1], b[2], vb);
     const int n = vp_geometry_compose(geo, va, vb, p);
+    if (n == 1) return p[0].tissue == la ? 1.0 : p[0].tissue == lb ? 0.0 : -1;
     if (n < 2 || p[0].tissue != la || p[n - 1].tissue != lb) return -1;
     return 0.5 * (p[0].len + (1.0 - p[n - 1].len));
 }

@@ -225,9 +225,10 @@ VP_API vp_status vp_mmesh_flatten(vp_mmesh *mm, const vp_decimate_opts *o, int64
 /* Every node extraction put at the midpoint of an edge between two voxel centres of labels a != b
  * (lab: the labels the mesh was extracted from, on grid g) moved along the edge to where geo's
  * tissue pieces go from a to b (the middle of what lies between, where a thinner layer does),
- * clamped to [tmin, 1 - tmin] of the edge; nodes whose edge the geometry does not begin with a and
- * end with b, and the centroid nodes where three or more tissues meet, stay (mmesh_fit.c: why no
- * face can then cross another). moved (may be NULL): the nodes moved. */
+ * clamped to [tmin, 1 - tmin] of the edge (to the clamp at b where the whole edge is a's tissue, at
+ * a where it is b's); nodes whose edge the geometry neither takes from a to b nor has wholly a or b,
+ * and the centroid nodes where three or more tissues meet, stay (mmesh_fit.c: why no face can then
+ * cross another). moved (may be NULL): the nodes moved. */
 VP_API vp_status vp_mmesh_fit_geometry(vp_mmesh *mm, const uint16_t *lab, const vp_grid *g, const vp_geometry *geo,
                                        double tmin, int64_t *moved);
 

@@ -2,9 +2,14 @@
  * sphere phantom at 2 mm carries its exact level sets (|p| - r_i); every node of the fitted
  * surfaces lies much nearer the analytic spheres than the midpoints of the labels-only surfaces
  * do, within the clamp's bound, and the fitted surfaces are still closed, outward, free of
- * self-intersections and of crossings between tissues (the argument in surface/mmesh_fit.c). */
+ * self-intersections and of crossings between tissues (the argument in surface/mmesh_fit.c). A
+ * voxel outside the spheres relabelled scalp (as the surface's sealing relabels voxels of a one-voxel
+ * shell) has the geometry's background all along its outward edges: their nodes go a quarter edge
+ * from its centre, to the clamp nearest the true surface, not to the midpoints. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "vp_phantom.h"
 #include "vp_surface.h"
@@ -30,6 +35,67 @@ static void node_errors(const vp_surface_set *S, double *rms, double *max)
     *rms = sqrt(s2 / (double)n), *max = mx;
 }
 
+/* The nodes on the outward Kuhn edges (+x half-space) of the voxel centre c (index coordinates):
+ * how many, and how many sit at a fraction s of their edge from c, within 1e-9. */
+static void nodes_from(const vp_mmesh *mm, const vp_grid *g, const int c[3], double s, int *n, int *at_s)
+{
+    *n = *at_s = 0;
+    for (int32_t v = 0; v < mm->m.np; v++) {
+        double ijk[3], r[3], m = 0;
+        vp_grid_to_index(g, mm->m.P + 3 * (size_t)v, ijk);
+        for (int d = 0; d < 3; d++) r[d] = ijk[d] - c[d], m = fmax(m, fabs(r[d]));
+        if (r[0] < -1e-9 || m <= 1e-9 || m >= 1 - 1e-9) continue;
+        /* on the segment c -> c + e (e in {-1, 0, 1}^3, one sign): r = m e */
+        int on = 1, pos = 0, neg = 0;
+        for (int d = 0; d < 3; d++) {
+            const double e = r[d] / m;
+            if (fabs(e) > 1e-9 && fabs(fabs(e) - 1) > 1e-9) on = 0;
+            pos |= e > 0.5, neg |= e < -0.5;
+        }
+        if (!on || (pos && neg)) continue;
+        (*n)++;
+        if (fabs(m - s) < 1e-9) (*at_s)++;
+    }
+}
+
+/* The voxel just outside the outer sphere on the +x axis relabelled scalp, then extracted and fitted
+ * without the chain's healing: its outward edges' nodes at a quarter edge from it. */
+static void relabelled_voxel(const vp_labels *L)
+{
+    const vp_grid *g = &L->grid;
+    const double o[3] = {0, 0, 0};
+    double ijk[3], x[3];
+    vp_grid_to_index(g, o, ijk);
+    int c[3] = {0, (int)lround(ijk[1]), (int)lround(ijk[2])};
+    for (c[0] = (int)lround(ijk[0]); c[0] < g->nx - 2; c[0]++) {
+        vp_grid_to_world(g, c[0], c[1], c[2], x);
+        if (x[0] > k_radii[NSHELL - 1]) break;
+    }
+    const size_t ci = vp_grid_index(g, c[0], c[1], c[2]);
+    const uint16_t scalp = L->labels[vp_grid_index(g, c[0] - 1, c[1], c[2])];
+    VP_CHECK(L->labels[ci] == 0 && scalp != 0);
+    size_t nv = vp_grid_count(g);
+    uint16_t *lab = malloc(sizeof(uint16_t) * nv);
+    VP_CHECK(lab != NULL);
+    if (!lab) return;
+    memcpy(lab, L->labels, sizeof(uint16_t) * nv);
+    lab[ci] = scalp;
+    vp_mmesh mm;
+    vp_mmesh_init(&mm);
+    int64_t moved = 0;
+    int n, at;
+    VP_CHECK_OK(vp_mmesh_extract(lab, g, &mm));
+    nodes_from(&mm, g, c, 0.5, &n, &at);
+    /* the 10 Kuhn edges into x >= c's x (5 face, 4 edge and 1 corner neighbours), all background */
+    VP_CHECK(n == 10 && at == n);
+    VP_CHECK_OK(vp_mmesh_fit_geometry(&mm, lab, g, L->geometry, 0.25, &moved));
+    nodes_from(&mm, g, c, 0.25, &n, &at);
+    printf("relabelled voxel: %d of its %d outward edge nodes a quarter edge from it\n", at, n);
+    VP_CHECK(n == 10 && at == n);
+    vp_mmesh_free(&mm);
+    free(lab);
+}
+
 static double min_quality(const vp_surface_set *S)
 {
     double q = 1;
@@ -43,6 +109,7 @@ int main(void)
     vp_labels L;
     VP_CHECK_OK(vp_phantom_sphere(k_radii, sigma, NULL, NSHELL, h, &L));
     VP_CHECK(L.geometry != NULL);
+    relabelled_voxel(&L);
     vp_surface_opts o = vp_surface_defaults();
     vp_surface_set mid, fit;
     VP_CHECK_OK(vp_surface_set_make(L.labels, &L.grid, &L.tissues, NULL, 0, &o, &mid));
