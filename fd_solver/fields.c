@@ -43,6 +43,7 @@ struct vp_field_rows {
     bc_flux *bc;  /* sorted by cell */
     size_t nbc;
     double area[3];
+    int general_only; /* every cell through cell_general (vp_field_rows_general_only) */
 };
 
 static int cmp_bc(const void *a, const void *b)
@@ -87,6 +88,11 @@ vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **out)
     return VP_OK;
 }
 
+void vp_field_rows_general_only(vp_field_rows *fr, int on)
+{
+    fr->general_only = on;
+}
+
 void vp_field_rows_free(vp_field_rows *fr)
 {
     if (!fr) return;
@@ -126,103 +132,185 @@ static inline double row_phi(const row_view *r, int i)
     return i >= r->i0 && i < r->i0 + r->len ? r->phi[i - r->i0] : NAN;
 }
 
+/* What the field pass of one row (j, k) reads: the row and its four neighbour rows, the labels
+ * (cell i of the row is lab[lrow + i]; unsigned arithmetic: lrow wraps below 0 when the box
+ * starts past i = 0) and their strides, face area over centre distance (m) per axis */
+typedef struct {
+    const vp_field_rows *fr;
+    const uint16_t *lab;
+    size_t row, lrow, sy, sz;
+    row_view R, Ym, Yp, Zm, Zp;
+    double aoh[3];
+} row_pass;
+
+/* J (and E) of stored cell i of the row, any case: lo is the first boundary face of a cell >= i,
+ * and is moved past cell i's */
+static void cell_general(const row_pass *x, int i, size_t *plo, float *Jc, float *Ec)
+{
+    const vp_field_rows *fr = x->fr;
+    const vp_solution *sol = fr->sol;
+    const vp_grid *g = &sol->dom.grid;
+    const uint16_t *lab = x->lab;
+    const row_view *R = &x->R;
+    const size_t c = x->row + (size_t)i, lc = x->lrow + (size_t)i; /* the cell in the grid, in the labels */
+    size_t lo = *plo;
+    double pc = row_phi(R, i);
+    if (!isfinite(pc)) {
+        for (int a = 0; a < 3; a++) {
+            Jc[a] = NAN;
+            if (Ec) Ec[a] = NAN;
+        }
+        while (lo < fr->nbc && fr->bc[lo].cell <= c) lo++;
+        *plo = lo;
+        return;
+    }
+    const int t = i - R->i0;
+    /* face currents (A) in the + direction of each axis through the cell's + and - faces */
+    double fp[3] = {0, 0, 0}, fm[3] = {0, 0, 0};
+    double gp[3] = {0, 0, 0}, gm[3] = {0, 0, 0}; /* the two faces' conductances (S), 0: no face */
+    int sp[3] = {0, 0, 0}, sm[3] = {0, 0, 0};
+    double pn = row_phi(R, i + 1), pm = row_phi(R, i - 1);
+    if (isfinite(pn)) gp[0] = R->g[0][t], fp[0] = gp[0] * (pc - pn), sp[0] = lab[lc + 1] == lab[lc];
+    if (isfinite(pm)) gm[0] = R->g[0][t - 1], fm[0] = gm[0] * (pm - pc), sm[0] = lab[lc - 1] == lab[lc];
+    const row_view *nb[2][2] = {{&x->Ym, &x->Yp}, {&x->Zm, &x->Zp}};
+    const size_t st[2] = {x->sy, x->sz};
+    for (int q = 0; q < 2; q++) {
+        const row_view *M = nb[q][0], *P = nb[q][1];
+        double pp = row_phi(P, i), pq = row_phi(M, i);
+        if (isfinite(pp))
+            gp[1 + q] = R->g[1 + q][t], fp[1 + q] = gp[1 + q] * (pc - pp), sp[1 + q] = lab[lc + st[q]] == lab[lc];
+        if (isfinite(pq))
+            gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[lc - st[q]] == lab[lc];
+    }
+    const double sc = sol->sigma_of_id[lab[lc]];
+    for (int a = 0; a < 3; a++) {
+        /* a face between two cells of the tissue that carries more than the tissue's own
+         * sigma A / h carries a neighbouring layer's moved tangential conductance
+         * (docs/solver.md, "Sub-voxel interfaces"): that current is the layer's, and the
+         * tissue's own is sigma A / h times the potential difference */
+        const double gs = sc * x->aoh[a];
+        if (sp[a] && gp[a] > gs) fp[a] *= gs / gp[a];
+        if (sm[a] && gm[a] > gs) fm[a] *= gs / gm[a];
+    }
+    for (; lo < fr->nbc && fr->bc[lo].cell <= c; lo++) {
+        if (fr->bc[lo].cell != c) continue;
+        const bc_flux *b = &fr->bc[lo];
+        if (b->dir > 0) fp[b->axis] += b->out_A, gp[b->axis] = 0;
+        else fm[b->axis] -= b->out_A, gm[b->axis] = 0; /* leaving through the - face: a current in the - direction */
+    }
+    *plo = lo;
+    const float inv = 1.0f / sol->sigma_of_id[lab[lc]];
+    for (int a = 0; a < 3; a++) {
+        double dp = fp[a] / fr->area[a], dm = fm[a] / fr->area[a];
+        double Ja = sp[a] == sm[a] ? 0.5 * (dp + dm) : sp[a] ? dp : dm;
+        if (!sp[a] && !sm[a] && gp[a] > 0 && gm[a] > 0) {
+            /* a layer one voxel thin along a, between two other tissues: a current across it
+             * passes both faces alike, a current along it (axis a tangential) passes the
+             * face towards a better conductor as that conductor's current (grey matter
+             * beside CSF). The face whose conductance is nearer sigma A / h of the voxel's
+             * own tissue is right in both cases. */
+            const double g0 = sol->sigma_of_id[lab[lc]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
+            const double lp = fabs(log(gp[a] / g0)), lm = fabs(log(gm[a] / g0));
+            if (fabs(lp - lm) > LIKE_LOG) Ja = lp < lm ? dp : dm;
+        }
+        Jc[a] = (float)Ja;
+        if (Ec) Ec[a] = (float)Ja * inv;
+    }
+}
+
+/* The common cell, most of a head's: its six neighbours stored (i in the run where the row
+ * stores i - 1 .. i + 1 and the four neighbour rows store i), finite and of its tissue, and no
+ * boundary face (the caller's test). Then cell_general has sp = sm = 1 on every axis and no
+ * boundary flux, and its J_a is 0.5 (fp / A + fm / A) with fp = g+ (pc - pn), fm = g- (pm - pc),
+ * each times gs / g where g > gs: the same operations in the same order here, so the same bits.
+ * gs[3] and inv are those of tissue *cl (kept from the last common cell: one look-up per run of a
+ * tissue). Returns 0, writing nothing, where the cell is not such a cell. */
+static inline int cell_common(const row_pass *x, int i, int *cl, double gs[3], float *inv, float *Jc, float *Ec)
+{
+    const vp_field_rows *fr = x->fr;
+    const row_view *R = &x->R;
+    const int t = i - R->i0, ty[2] = {i - x->Ym.i0, i - x->Yp.i0}, tz[2] = {i - x->Zm.i0, i - x->Zp.i0};
+    const double pc = R->phi[t];
+    const double dp[3] = {pc - R->phi[t + 1], pc - x->Yp.phi[ty[1]], pc - x->Zp.phi[tz[1]]};
+    const double dm[3] = {R->phi[t - 1] - pc, x->Ym.phi[ty[0]] - pc, x->Zm.phi[tz[0]] - pc};
+    /* a NaN or infinite potential among the seven makes the sum NaN or infinite (a sum that
+     * overflows from finite ones only sends the cell to the general code) */
+    if (!isfinite(dp[0] + dp[1] + dp[2] + dm[0] + dm[1] + dm[2])) return 0;
+    const uint16_t *l = x->lab + x->lrow + (size_t)i, l0 = l[0];
+    if ((l[1] ^ l0) | (l[-1] ^ l0) | (l[x->sy] ^ l0) | (l[-(ptrdiff_t)x->sy] ^ l0) | (l[x->sz] ^ l0) |
+        (l[-(ptrdiff_t)x->sz] ^ l0))
+        return 0;
+    const float *sig = fr->sol->sigma_of_id;
+    if (l0 != *cl) {
+        const double sc = sig[l0];
+        for (int a = 0; a < 3; a++) gs[a] = sc * x->aoh[a];
+        *inv = 1.0f / sig[l0], *cl = l0;
+    }
+    const double gp[3] = {R->g[0][t], R->g[1][t], R->g[2][t]};
+    const double gm[3] = {R->g[0][t - 1], x->Ym.g[1][ty[0]], x->Zm.g[2][tz[0]]};
+    for (int a = 0; a < 3; a++) {
+        double fp = gp[a] * dp[a], fm = gm[a] * dm[a];
+        if (gp[a] > gs[a]) fp *= gs[a] / gp[a];
+        if (gm[a] > gs[a]) fm *= gs[a] / gm[a];
+        const double Ja = 0.5 * (fp / fr->area[a] + fm / fr->area[a]);
+        Jc[a] = (float)Ja;
+        if (Ec) Ec[a] = (float)Ja * *inv;
+    }
+    return 1;
+}
+
+static inline int imax(int a, int b) { return a > b ? a : b; }
+static inline int imin(int a, int b) { return a < b ? a : b; }
+
 void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, float *J, float *E)
 {
     const vp_solution *sol = fr->sol;
     const vp_grid *g = &sol->dom.grid;
-    const size_t row = vp_grid_index(g, 0, j, k);
-    /* the labels of the domain or of this rank's box of it (solve_part.h): cell i of this row is
-     * lab[lrow + i] (unsigned arithmetic: lrow wraps below 0 when the box starts past i = 0) */
+    row_pass x = {.fr = fr, .row = vp_grid_index(g, 0, j, k)};
+    /* the labels of the domain or of this rank's box of it (solve_part.h) */
     const vp_geometry *vg;
     int vlo[3];
     const vp_domain *vd = vp_solve_domain_view(sol, &vg, vlo);
-    const uint16_t *lab = vd->labels;
-    const size_t sy = (size_t)vd->grid.nx, sz = (size_t)vd->grid.nx * vd->grid.ny,
-                 lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
-    row_view R, Ym, Yp, Zm, Zp;
-    row_at(sol, j, k, &R);
-    row_at(sol, j - 1, k, &Ym), row_at(sol, j + 1, k, &Yp), row_at(sol, j, k - 1, &Zm), row_at(sol, j, k + 1, &Zp);
+    x.lab = vd->labels;
+    x.sy = (size_t)vd->grid.nx, x.sz = (size_t)vd->grid.nx * vd->grid.ny;
+    x.lrow = vp_grid_index(&vd->grid, 0, j - vlo[1], k - vlo[2]) - (size_t)vlo[0];
+    const row_view *R = &x.R;
+    row_at(sol, j, k, &x.R);
+    row_at(sol, j - 1, k, &x.Ym), row_at(sol, j + 1, k, &x.Yp), row_at(sol, j, k - 1, &x.Zm), row_at(sol, j, k + 1, &x.Zp);
     /* the cells outside the row's stored span are outside the solve: NaN without a look at
      * their neighbours, and the walk below covers the span's cells in i0 .. i1 - 1 only */
-    const int s0 = R.len && R.i0 > i0 ? R.i0 : i0, s1 = !R.len ? i0 : R.i0 + R.len < i1 ? R.i0 + R.len : i1;
-    for (int i = i0; i < i1; i++)
-        if (i < s0 || i >= s1)
-            for (int a = 0; a < 3; a++) {
-                J[3 * (size_t)(i - i0) + a] = NAN;
-                if (E) E[3 * (size_t)(i - i0) + a] = NAN;
-            }
+    const int s0 = R->len && R->i0 > i0 ? R->i0 : i0, s1 = !R->len ? i0 : R->i0 + R->len < i1 ? R->i0 + R->len : i1;
+    const int e0 = imin(s0, i1), e1 = imax(s1, e0);      /* the span's cells asked: e0 .. e1 - 1 */
+    const int gap[2][2] = {{i0, e0}, {e1, i1}}; /* before and after them */
+    for (int q = 0; q < 2; q++)
+        for (size_t c = 3 * (size_t)(gap[q][0] - i0); c < 3 * (size_t)(gap[q][1] - i0); c++) {
+            J[c] = NAN;
+            if (E) E[c] = NAN;
+        }
     /* the boundary faces of the span's cells, in cell order */
     size_t lo = 0, hi = fr->nbc;
     while (lo < hi) {
         size_t m = lo + (hi - lo) / 2;
-        if (fr->bc[m].cell < row + (size_t)(s0 > 0 ? s0 : 0)) lo = m + 1;
+        if (fr->bc[m].cell < x.row + (size_t)(s0 > 0 ? s0 : 0)) lo = m + 1;
         else hi = m;
     }
-    double aoh[3]; /* face area over centre distance (m) */
-    for (int a = 0; a < 3; a++) aoh[a] = fr->area[a] / (g->spacing_mm[a] * 1e-3);
+    for (int a = 0; a < 3; a++) x.aoh[a] = fr->area[a] / (g->spacing_mm[a] * 1e-3);
+    /* the run [f0, f1) of cells whose six neighbours are all stored (empty where a row is) */
+    const row_view *nbr[4] = {&x.Ym, &x.Yp, &x.Zm, &x.Zp};
+    int f0 = imax(s0, R->i0 + 1), f1 = imin(s1, R->i0 + R->len - 1);
+    for (int q = 0; q < 4; q++) {
+        if (!nbr[q]->len) f1 = f0;
+        f0 = imax(f0, nbr[q]->i0), f1 = imin(f1, nbr[q]->i0 + nbr[q]->len);
+    }
+    int cl = -1; /* the tissue of gs and inv (none yet) */
+    double gs[3] = {0, 0, 0};
+    float inv = 0;
     for (int i = s0; i < s1; i++) {
         float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
-        const size_t c = row + (size_t)i, lc = lrow + (size_t)i; /* the cell in the grid, in the labels */
-        double pc = row_phi(&R, i);
-        if (!isfinite(pc)) {
-            for (int a = 0; a < 3; a++) {
-                Jc[a] = NAN;
-                if (Ec) Ec[a] = NAN;
-            }
-            while (lo < fr->nbc && fr->bc[lo].cell <= c) lo++;
-            continue;
-        }
-        const int t = i - R.i0;
-        /* face currents (A) in the + direction of each axis through the cell's + and - faces */
-        double fp[3] = {0, 0, 0}, fm[3] = {0, 0, 0};
-        double gp[3] = {0, 0, 0}, gm[3] = {0, 0, 0}; /* the two faces' conductances (S), 0: no face */
-        int sp[3] = {0, 0, 0}, sm[3] = {0, 0, 0};
-        double pn = row_phi(&R, i + 1), pm = row_phi(&R, i - 1);
-        if (isfinite(pn)) gp[0] = R.g[0][t], fp[0] = gp[0] * (pc - pn), sp[0] = lab[lc + 1] == lab[lc];
-        if (isfinite(pm)) gm[0] = R.g[0][t - 1], fm[0] = gm[0] * (pm - pc), sm[0] = lab[lc - 1] == lab[lc];
-        const row_view *nb[2][2] = {{&Ym, &Yp}, {&Zm, &Zp}};
-        const size_t st[2] = {sy, sz};
-        for (int q = 0; q < 2; q++) {
-            const row_view *M = nb[q][0], *P = nb[q][1];
-            double pp = row_phi(P, i), pq = row_phi(M, i);
-            if (isfinite(pp))
-                gp[1 + q] = R.g[1 + q][t], fp[1 + q] = gp[1 + q] * (pc - pp), sp[1 + q] = lab[lc + st[q]] == lab[lc];
-            if (isfinite(pq))
-                gm[1 + q] = M->g[1 + q][i - M->i0], fm[1 + q] = gm[1 + q] * (pq - pc), sm[1 + q] = lab[lc - st[q]] == lab[lc];
-        }
-        const double sc = sol->sigma_of_id[lab[lc]];
-        for (int a = 0; a < 3; a++) {
-            /* a face between two cells of the tissue that carries more than the tissue's own
-             * sigma A / h carries a neighbouring layer's moved tangential conductance
-             * (docs/solver.md, "Sub-voxel interfaces"): that current is the layer's, and the
-             * tissue's own is sigma A / h times the potential difference */
-            const double gs = sc * aoh[a];
-            if (sp[a] && gp[a] > gs) fp[a] *= gs / gp[a];
-            if (sm[a] && gm[a] > gs) fm[a] *= gs / gm[a];
-        }
-        for (; lo < fr->nbc && fr->bc[lo].cell <= c; lo++) {
-            if (fr->bc[lo].cell != c) continue;
-            const bc_flux *b = &fr->bc[lo];
-            if (b->dir > 0) fp[b->axis] += b->out_A, gp[b->axis] = 0;
-            else fm[b->axis] -= b->out_A, gm[b->axis] = 0; /* leaving through the - face: a current in the - direction */
-        }
-        const float inv = 1.0f / sol->sigma_of_id[lab[lc]];
-        for (int a = 0; a < 3; a++) {
-            double dp = fp[a] / fr->area[a], dm = fm[a] / fr->area[a];
-            double Ja = sp[a] == sm[a] ? 0.5 * (dp + dm) : sp[a] ? dp : dm;
-            if (!sp[a] && !sm[a] && gp[a] > 0 && gm[a] > 0) {
-                /* a layer one voxel thin along a, between two other tissues: a current across it
-                 * passes both faces alike, a current along it (axis a tangential) passes the
-                 * face towards a better conductor as that conductor's current (grey matter
-                 * beside CSF). The face whose conductance is nearer sigma A / h of the voxel's
-                 * own tissue is right in both cases. */
-                const double g0 = sol->sigma_of_id[lab[lc]] * fr->area[a] / (g->spacing_mm[a] * 1e-3);
-                const double lp = fabs(log(gp[a] / g0)), lm = fabs(log(gm[a] / g0));
-                if (fabs(lp - lm) > LIKE_LOG) Ja = lp < lm ? dp : dm;
-            }
-            Jc[a] = (float)Ja;
-            if (Ec) Ec[a] = (float)Ja * inv;
-        }
+        /* lo's face is of a cell >= this one: the cell has one where it is this one */
+        const int bc_here = lo < fr->nbc && fr->bc[lo].cell == x.row + (size_t)i;
+        if (!fr->general_only && i >= f0 && i < f1 && !bc_here && cell_common(&x, i, &cl, gs, &inv, Jc, Ec)) continue;
+        cell_general(&x, i, &lo, Jc, Ec);
     }
 }
 

@@ -65,6 +65,9 @@ VP_INTERNAL const float *vp_solve_kept_row(const vp_solution *sol, const int lo[
 VP_INTERNAL void vp_solve_kept_free(vp_kept_fields *k);
 /* |E| of n cells from their E (3 floats each): the writer's and the kept |E| alike. */
 VP_INTERNAL void vp_field_mage(const float *E, int n, float *out);
+/* on: vp_field_rows_get takes every cell through its general code, without the common-cell path
+ * (tests compare the two; fd_solver/fields.c) */
+VP_INTERNAL void vp_field_rows_general_only(vp_field_rows *fr, int on);
 
 #ifdef __cplusplus
 }

@@ -14,7 +14,7 @@ target_link_libraries(test_fd_sphere_ref PRIVATE vp_sphere_ref)
 
 # Application layer (electrodes, montages, fields, metrics, outputs): the solver-app helper's tests.
 foreach(t test_solve_electrodes test_solve_domain test_solve_metrics test_solve_head test_solve_reciprocity
-          test_solve_deflation test_solve_thin_grey test_solve_bare_skin)
+          test_solve_deflation test_solve_thin_grey test_solve_bare_skin test_fields_common)
   vp_c_test(${t} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.c)
   target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/fd_solver ${CMAKE_SOURCE_DIR}/voxelize)
 endforeach()

@@ -19,6 +19,7 @@
 #include "vp_regions.h"
 #include "vp_solve.h"
 #include "vp_test.h"
+#include "vp_test_solve.h"
 #include "vp_test_tissue.h"
 
 #define N 28
@@ -26,15 +27,18 @@
 
 static const double SIG_GM = 0.0275, SIG_CSF = 2.0, E0 = 0.5; /* S/m, S/m, V/m */
 
-static void electrode(vp_electrode_spec *e, const char *name, const char *pos, double I)
+typedef struct {
+    const vp_grid *g;
+    const double *t;
+} uniform_field;
+
+static double uniform_phi(const void *ctx, int i, int j, int k, size_t x)
 {
-    vp_electrode_spec_default(e);
-    snprintf(e->name, sizeof e->name, "%s", name);
-    snprintf(e->position, sizeof e->position, "%s", pos);
-    e->current_A = I;
-    e->pad.shape = VP_PAD_RECT;
-    e->pad.size_mm[0] = e->pad.size_mm[1] = 4;
-    e->pad.thickness_mm = 0;
+    const uniform_field *u = ctx;
+    double p[3];
+    (void)x;
+    vp_grid_to_world(u->g, i, j, k, p);
+    return -E0 * 1e-3 * (u->t[0] * p[0] + u->t[1] * p[1] + u->t[2] * p[2]); /* p in mm */
 }
 
 static void run(vp_face_scheme faces)
@@ -87,28 +91,16 @@ static void run(vp_face_scheme faces)
     /* the pads on the two x sides, in the CSF, away from the region */
     snprintf(pa, sizeof pa, "%.1f,%.1f,%.1f", 2.5 * H_MM, c0 + 8, c0 + 8);
     snprintf(pc, sizeof pc, "%.1f,%.1f,%.1f", (N - 3.5) * H_MM, c0 + 8, c0 + 8);
-    electrode(&cfg.el[0], "anode", pa, 0.001);
-    electrode(&cfg.el[1], "cathode", pc, -0.001);
+    vp_test_bare_pad(&cfg.el[0], "anode", pa, 0.001, 4);
+    vp_test_bare_pad(&cfg.el[1], "cathode", pc, -0.001, 4);
     vp_solution sol;
     VP_CHECK_OK(vp_solve_prepare(&v, &cfg, &sol));
     if (vp_test_failures) goto out;
     VP_CHECK_OK(vp_solve_assemble(&sol));
     if (vp_test_failures) goto out;
-    /* phi = -E0 t . x at every conducting cell, in the system's storage order */
-    const vp_grid *dg = &sol.dom.grid;
-    size_t m = vp_fd_system_size(sol.sys);
-    double *phi = calloc(m, sizeof *phi);
-    for (int k = 0; k < dg->nz; k++)
-        for (int j = 0; j < dg->ny; j++)
-            for (int i = 0; i < dg->nx; i++) {
-                size_t x = vp_fd_system_index(sol.sys, vp_grid_index(dg, i, j, k));
-                if (!x) continue;
-                double p[3];
-                vp_grid_to_world(dg, i, j, k, p);
-                phi[x] = -E0 * 1e-3 * (t[0] * p[0] + t[1] * p[1] + t[2] * p[2]); /* p in mm */
-            }
-    VP_CHECK_OK(vp_solve_set_potential(&sol, phi));
-    free(phi);
+    /* phi = -E0 t . x at every conducting cell */
+    const uniform_field uf = {&sol.dom.grid, t};
+    vp_test_put_potential(&sol, uniform_phi, &uf);
     VP_CHECK_OK(vp_solve_finish(&sol, &v));
     if (vp_test_failures) goto out;
     const vp_metric_row *gm = NULL;
