@@ -218,45 +218,54 @@ static void cell_general(const row_pass *x, int i, size_t *plo, float *Jc, float
     }
 }
 
-/* The common cell, most of a head's: its six neighbours stored (i in the run where the row
- * stores i - 1 .. i + 1 and the four neighbour rows store i), finite and of its tissue, and no
- * boundary face (the caller's test). Then cell_general has sp = sm = 1 on every axis and no
- * boundary flux, and its J_a is 0.5 (fp / A + fm / A) with fp = g+ (pc - pn), fm = g- (pm - pc),
- * each times gs / g where g > gs: the same operations in the same order here, so the same bits.
- * gs[3] and inv are those of tissue *cl (kept from the last common cell: one look-up per run of a
- * tissue). Returns 0, writing nothing, where the cell is not such a cell. */
-static inline int cell_common(const row_pass *x, int i, int *cl, double gs[3], float *inv, float *Jc, float *Ec)
+/* The common cells, most of a head's: their six neighbours stored (cells i .. e - 1 lie where the
+ * row stores i - 1 .. i + 1 and the four neighbour rows store i, and have no boundary face: the
+ * caller's run), finite and of their tissue. For them cell_general has sp = sm = 1 on every axis
+ * and no boundary flux, and its J_a is 0.5 (fp / A + fm / A) with fp = g+ (pc - pn),
+ * fm = g- (pm - pc), each times gs / g where g > gs: the same operations in the same order here,
+ * so the same bits. The views' pointers and offsets are kept out of the loop, and gs and 1/sigma
+ * per run of a tissue. J and E as vp_field_rows_get's (cell i0 first); returns the first cell of
+ * i .. e - 1 that is not such a cell (e: none). */
+static int common_run(const row_pass *x, int i, int e, int i0, float *J, float *E)
 {
-    const vp_field_rows *fr = x->fr;
-    const row_view *R = &x->R;
-    const int t = i - R->i0, ty[2] = {i - x->Ym.i0, i - x->Yp.i0}, tz[2] = {i - x->Zm.i0, i - x->Zp.i0};
-    const double pc = R->phi[t];
-    const double dp[3] = {pc - R->phi[t + 1], pc - x->Yp.phi[ty[1]], pc - x->Zp.phi[tz[1]]};
-    const double dm[3] = {R->phi[t - 1] - pc, x->Ym.phi[ty[0]] - pc, x->Zm.phi[tz[0]] - pc};
-    /* a NaN or infinite potential among the seven makes the sum NaN or infinite (a sum that
-     * overflows from finite ones only sends the cell to the general code) */
-    if (!isfinite(dp[0] + dp[1] + dp[2] + dm[0] + dm[1] + dm[2])) return 0;
-    const uint16_t *l = x->lab + x->lrow + (size_t)i, l0 = l[0];
-    if ((l[1] ^ l0) | (l[-1] ^ l0) | (l[x->sy] ^ l0) | (l[-(ptrdiff_t)x->sy] ^ l0) | (l[x->sz] ^ l0) |
-        (l[-(ptrdiff_t)x->sz] ^ l0))
-        return 0;
-    const float *sig = fr->sol->sigma_of_id;
-    if (l0 != *cl) {
-        const double sc = sig[l0];
-        for (int a = 0; a < 3; a++) gs[a] = sc * x->aoh[a];
-        *inv = 1.0f / sig[l0], *cl = l0;
+    const double *pr = x->R.phi, *pym = x->Ym.phi, *pyp = x->Yp.phi, *pzm = x->Zm.phi, *pzp = x->Zp.phi;
+    const int oR = x->R.i0, oym = x->Ym.i0, oyp = x->Yp.i0, ozm = x->Zm.i0, ozp = x->Zp.i0;
+    const float *gx = x->R.g[0], *gy = x->R.g[1], *gz = x->R.g[2], *gym = x->Ym.g[1], *gzm = x->Zm.g[2];
+    const uint16_t *lab = x->lab;
+    const size_t lrow = x->lrow;
+    const ptrdiff_t sy = (ptrdiff_t)x->sy, sz = (ptrdiff_t)x->sz;
+    const float *sig = x->fr->sol->sigma_of_id;
+    const double area[3] = {x->fr->area[0], x->fr->area[1], x->fr->area[2]};
+    int cl = -1; /* the tissue of gs and inv (none yet) */
+    double gs[3] = {0, 0, 0};
+    float inv = 0;
+    for (; i < e; i++) {
+        const int t = i - oR;
+        const double pc = pr[t];
+        const double dp[3] = {pc - pr[t + 1], pc - pyp[i - oyp], pc - pzp[i - ozp]};
+        const double dm[3] = {pr[t - 1] - pc, pym[i - oym] - pc, pzm[i - ozm] - pc};
+        /* a NaN or infinite potential among the seven makes the sum NaN or infinite (a sum that
+         * overflows from finite ones only sends the cell to the general code) */
+        if (!isfinite(dp[0] + dp[1] + dp[2] + dm[0] + dm[1] + dm[2])) break;
+        const uint16_t *l = lab + (lrow + (size_t)i), l0 = l[0]; /* the sum first: lrow may wrap */
+        if ((l[1] ^ l0) | (l[-1] ^ l0) | (l[sy] ^ l0) | (l[-sy] ^ l0) | (l[sz] ^ l0) | (l[-sz] ^ l0)) break;
+        if (l0 != cl) {
+            const double sc = sig[l0];
+            for (int a = 0; a < 3; a++) gs[a] = sc * x->aoh[a];
+            inv = 1.0f / sig[l0], cl = l0;
+        }
+        const double gp[3] = {gx[t], gy[t], gz[t]}, gm[3] = {gx[t - 1], gym[i - oym], gzm[i - ozm]};
+        float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
+        for (int a = 0; a < 3; a++) {
+            double fp = gp[a] * dp[a], fm = gm[a] * dm[a];
+            if (gp[a] > gs[a]) fp *= gs[a] / gp[a];
+            if (gm[a] > gs[a]) fm *= gs[a] / gm[a];
+            const double Ja = 0.5 * (fp / area[a] + fm / area[a]);
+            Jc[a] = (float)Ja;
+            if (Ec) Ec[a] = (float)Ja * inv;
+        }
     }
-    const double gp[3] = {R->g[0][t], R->g[1][t], R->g[2][t]};
-    const double gm[3] = {R->g[0][t - 1], x->Ym.g[1][ty[0]], x->Zm.g[2][tz[0]]};
-    for (int a = 0; a < 3; a++) {
-        double fp = gp[a] * dp[a], fm = gm[a] * dm[a];
-        if (gp[a] > gs[a]) fp *= gs[a] / gp[a];
-        if (gm[a] > gs[a]) fm *= gs[a] / gm[a];
-        const double Ja = 0.5 * (fp / fr->area[a] + fm / fr->area[a]);
-        Jc[a] = (float)Ja;
-        if (Ec) Ec[a] = (float)Ja * *inv;
-    }
-    return 1;
+    return i;
 }
 
 static inline int imax(int a, int b) { return a > b ? a : b; }
@@ -280,7 +289,7 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
     /* the cells outside the row's stored span are outside the solve: NaN without a look at
      * their neighbours, and the walk below covers the span's cells in i0 .. i1 - 1 only */
     const int s0 = R->len && R->i0 > i0 ? R->i0 : i0, s1 = !R->len ? i0 : R->i0 + R->len < i1 ? R->i0 + R->len : i1;
-    const int e0 = imin(s0, i1), e1 = imax(s1, e0);      /* the span's cells asked: e0 .. e1 - 1 */
+    const int e0 = imin(s0, i1), e1 = imax(s1, e0); /* the span's cells asked: e0 .. e1 - 1 */
     const int gap[2][2] = {{i0, e0}, {e1, i1}}; /* before and after them */
     for (int q = 0; q < 2; q++)
         for (size_t c = 3 * (size_t)(gap[q][0] - i0); c < 3 * (size_t)(gap[q][1] - i0); c++) {
@@ -302,15 +311,15 @@ void vp_field_rows_get(const vp_field_rows *fr, int j, int k, int i0, int i1, fl
         if (!nbr[q]->len) f1 = f0;
         f0 = imax(f0, nbr[q]->i0), f1 = imin(f1, nbr[q]->i0 + nbr[q]->len);
     }
-    int cl = -1; /* the tissue of gs and inv (none yet) */
-    double gs[3] = {0, 0, 0};
-    float inv = 0;
     for (int i = s0; i < s1; i++) {
-        float *Jc = J + 3 * (size_t)(i - i0), *Ec = E ? E + 3 * (size_t)(i - i0) : NULL;
-        /* lo's face is of a cell >= this one: the cell has one where it is this one */
-        const int bc_here = lo < fr->nbc && fr->bc[lo].cell == x.row + (size_t)i;
-        if (!fr->general_only && i >= f0 && i < f1 && !bc_here && cell_common(&x, i, &cl, gs, &inv, Jc, Ec)) continue;
-        cell_general(&x, i, &lo, Jc, Ec);
+        if (!fr->general_only && i >= f0 && i < f1) {
+            /* the run of common cells up to f1 or the next cell with a boundary face (lo's is
+             * of a cell >= this one) */
+            const size_t b = lo < fr->nbc ? fr->bc[lo].cell : SIZE_MAX;
+            const int e = b < x.row + (size_t)f1 ? (int)(b - x.row) : f1;
+            if ((i = common_run(&x, i, e, i0, J, E)) >= s1) break;
+        }
+        cell_general(&x, i, &lo, J + 3 * (size_t)(i - i0), E ? E + 3 * (size_t)(i - i0) : NULL);
     }
 }
 

@@ -1,6 +1,6 @@
-/* For the C solver tests that build their own cases: a bare square pad (no gel: thickness 0):
- * name, position (a point "x,y,z" in mm or a name), current (A), side (mm); and a potential of
- * their own put in place of a solve. */
+/* For the C solver tests that build their own cases: a configuration with current electrodes, a
+ * bare square pad (no gel: thickness 0): name, position (a point "x,y,z" in mm or a name),
+ * current (A), side (mm); and a potential of their own put in place of a solve. */
 #ifndef VP_TEST_SOLVE_H
 #define VP_TEST_SOLVE_H
 
@@ -21,6 +21,17 @@ static inline void vp_test_bare_pad(vp_electrode_spec *e, const char *name, cons
     e->pad.shape = VP_PAD_RECT;
     e->pad.size_mm[0] = e->pad.size_mm[1] = side_mm;
     e->pad.thickness_mm = 0;
+}
+
+/* The default configuration with current electrodes, the face scheme and room for n_el pads */
+static inline void vp_test_current_config(vp_solve_config *cfg, vp_face_scheme faces, int n_el)
+{
+    vp_solve_config_default(cfg);
+    cfg->bc = VP_BC_CURRENT;
+    cfg->faces = faces;
+    cfg->n_el = n_el;
+    cfg->el = calloc((size_t)n_el, sizeof *cfg->el);
+    VP_CHECK(cfg->el != NULL);
 }
 
 /* phi_at(ctx, i, j, k, x) at every conducting domain cell (i, j, k) of sol's assembled system

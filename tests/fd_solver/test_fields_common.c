@@ -67,7 +67,8 @@ static void run(vp_face_scheme faces)
             for (int i = 0; i < N; i++) {
                 const uint32_t h = hash((uint32_t)(i + N * (j + N * k)));
                 /* the body: 2 to 4 voxels of air at each row's ends */
-                const int a0 = 2 + (int)(hash((uint32_t)(j + N * k) + 7777) % 3), a1 = N - 2 - (int)(hash((uint32_t)(j + N * k)) % 3);
+                const uint32_t r = (uint32_t)(j + N * k);
+                const int a0 = 2 + (int)(hash(r + 7777) % 3), a1 = N - 2 - (int)(hash(r) % 3);
                 const int in = i >= a0 && i < a1 && j >= 2 && j < N - 2 && k >= 2 && k < N - 2;
                 uint16_t id = layer[k];
                 if (h % 211 == 0) id = 4;
@@ -75,11 +76,7 @@ static void run(vp_face_scheme faces)
                 v.labels[vp_grid_index(&g, i, j, k)] = in ? id : 0;
             }
     vp_solve_config cfg;
-    vp_solve_config_default(&cfg);
-    cfg.bc = VP_BC_CURRENT;
-    cfg.faces = faces;
-    cfg.n_el = 2;
-    cfg.el = calloc(2, sizeof *cfg.el);
+    vp_test_current_config(&cfg, faces, 2);
     /* the pads on the two z ends of the body */
     vp_test_bare_pad(&cfg.el[0], "anode", "11.5,11.5,2", 0.001, 5);
     vp_test_bare_pad(&cfg.el[1], "cathode", "11.5,11.5,21", -0.001, 5);

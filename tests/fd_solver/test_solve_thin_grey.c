@@ -82,11 +82,7 @@ static void run(vp_face_scheme faces)
             }
     VP_CHECK(ngm > 200 && thin > 100);
     vp_solve_config cfg;
-    vp_solve_config_default(&cfg);
-    cfg.bc = VP_BC_CURRENT;
-    cfg.faces = faces;
-    cfg.n_el = 2;
-    cfg.el = calloc(2, sizeof *cfg.el);
+    vp_test_current_config(&cfg, faces, 2);
     char pa[64], pc[64];
     /* the pads on the two x sides, in the CSF, away from the region */
     snprintf(pa, sizeof pa, "%.1f,%.1f,%.1f", 2.5 * H_MM, c0 + 8, c0 + 8);
