@@ -50,8 +50,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 const vp_cmd vp_cmd_resample = {
     "resample", "resample LABELS --res MM -o OUT [--labels-only]",
     "resample a label volume (through its sub-voxel geometry, or by majority vote)",
-    "The new grid covers the same box, centred on it. An input with a sub-voxel geometry (a .vdb written\n"
-    "by `voxphantom phantom`) is resampled through it: every level set interpolated trilinearly at the new\n"
+    "The new grid covers the same box, centred on it. An input with a sub-voxel geometry (a .vdb from\n"
+    "`phantom` or `voxelize --mesh`) is resampled through it: every level set interpolated trilinearly at the new\n"
     "voxel centres and written with the output (a .vdb keeps it, so `solve` on it uses sub-voxel faces),\n"
     "the labels the geometry's tissues at the new centres with its thin shells closed, each region voxel\n"
     "the majority region of the old voxels of its tissue. Otherwise, or with --labels-only: coarsening\n"

@@ -12,7 +12,6 @@
  * topology is the labels', and every voxel centre stays inside its own tissue's surface. Centroid
  * nodes (where three or more tissues meet) stay where they are. */
 #include <math.h>
-#include <stdlib.h>
 
 #include "vp_surface.h"
 
@@ -23,8 +22,9 @@
  * the surface's sealing gave to a one-voxel shell, 24,311 on the 2 mm head): the change lies beyond
  * the other end, so 1 or 0 (the clamp then keeps the node a quarter edge from it); left at their
  * midpoints, the head's 142,802 such nodes between air and skin were half-voxel bumps on the fitted
- * skin that held its decimation at 18,690 triangles. Other mismatches (a shell thinner than a voxel
- * that the labels closed) keep the midpoint. */
+ * skin that held its decimation at 18,690 triangles. Other mismatches keep the midpoint (an edge
+ * whose geometry begins or ends in a third tissue, as from a voxel a closed shell relabelled to the
+ * tissue beside it). */
 static double edge_crossing(const vp_geometry *geo, const int a[3], const int b[3], uint16_t la, uint16_t lb)
 {
     float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
@@ -33,7 +33,7 @@ static double edge_crossing(const vp_geometry *geo, const int a[3], const int b[
     vp_geometry_values(geo, b[0], b[1], b[2], vb);
     const int n = vp_geometry_compose(geo, va, vb, p);
     if (n == 1) return p[0].tissue == la ? 1.0 : p[0].tissue == lb ? 0.0 : -1;
-    if (n < 2 || p[0].tissue != la || p[n - 1].tissue != lb) return -1;
+    if (p[0].tissue != la || p[n - 1].tissue != lb) return -1;
     return 0.5 * (p[0].len + (1.0 - p[n - 1].len));
 }
 

@@ -13,8 +13,8 @@
 /* the decimation error bound of the chain, in voxels (vp_decimate_opts.max_error_mm) */
 #define SURFACE_MAX_ERROR_VOXELS 0.25
 /* the nearest a node fitted onto the level sets comes to either end of its edge, as a fraction of
- * the edge: nearer, the triangles around it become slivers (and a one-voxel shell's two sides
- * could come within a fifth of a voxel of each other) */
+ * the edge: nearer, the triangles around it become slivers (q_min 0.015 on the 2 mm sphere at 0.1,
+ * 0.102 here; docs/surface.md) and a one-voxel shell's two sides come closer together */
 #define SURFACE_FIT_TMIN 0.25
 
 vp_surface_opts vp_surface_defaults(void)
