@@ -7,7 +7,9 @@
  * original junction polyline); (c) random labels: every tissue stays a closed 2-manifold without
  * crossings; (d) the whole-mesh passes evaluate their candidates in parallel batches: batches of 3
  * and 64 give the output of batches of 1 (each candidate evaluated just before it is taken) to the
- * bit; (e) a mesh large enough for the slabs gives the same output on 1, 3 and 5 threads. */
+ * bit; (e) a mesh large enough for the slabs gives the same output on 1, 3 and 5 threads; (f) a
+ * sphere of one tissue keeps its volume to float rounding (every collapse on its volume plane),
+ * where the quadric optimum alone left the coarse mesh on the chords, about 1 % inside. */
 #include <math.h>
 #include <omp.h>
 #include <stdlib.h>
@@ -16,6 +18,7 @@
 #include "mesh_topology.h"
 #include "vp_surface.h"
 #include "vp_test.h"
+#include "vp_test_icosphere.h"
 
 /* Junction edges of mm by the header's rule, found independently: (u, v) pairs into *je. */
 static int junction_edges(const vp_mmesh *mm, int32_t **je)
@@ -374,5 +377,27 @@ int main(void)
         vp_mmesh_free(&E1);
     }
     free(blobs);
+
+    { /* (f) one tissue, no junction: every collapse is of two regular nodes, on its volume plane */
+        vp_mmesh S, Sd;
+        vp_mmesh_init(&S);
+        const double c[3] = {1.5, -2.0, 0.7};
+        icosphere(&S.m, 15, c, 5);
+        S.side = malloc(2 * sizeof(uint16_t) * (size_t)S.m.nt);
+        for (int32_t f = 0; f < S.m.nt; f++) S.side[2 * f] = 1, S.side[2 * f + 1] = 0; /* outward: 1 behind */
+        const int32_t tgs[2] = {0, 400};
+        decimate_and_check(&S, tgs, 1, 1.0, &Sd);
+        vp_mesh o, d;
+        VP_CHECK_OK(vp_mmesh_tissue(&S, 1, &o));
+        VP_CHECK_OK(vp_mmesh_tissue(&Sd, 1, &d));
+        const double v0 = vp_mesh_volume(&o), v1 = vp_mesh_volume(&d);
+        fprintf(stderr, "one-tissue sphere: %d -> %d faces, volume %.4f -> %.4f mm^3 (%+.2e)\n", o.nt, d.nt, v0, v1,
+                v1 / v0 - 1);
+        /* float32 collapse points move a node by at most 2^-24 of its coordinates (about 1e-6 mm
+         * here) per collapse: far below 1e-5 of the volume over 20,000 collapses */
+        VP_CHECK(fabs(v1 - v0) <= 1e-5 * v0);
+        vp_mesh_free(&o), vp_mesh_free(&d);
+        vp_mmesh_free(&S), vp_mmesh_free(&Sd);
+    }
     VP_TEST_END();
 }
