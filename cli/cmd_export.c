@@ -13,7 +13,9 @@ static const vp_opt_def opts[] = {
     {"to", 0, "FORMAT", "openems, gprmax, meep, vpop, nict, nifti, mha or vti", NULL, VP_OPT_REQUIRED},
     {"output", 'o', "OUT", "output file (its extension is added when missing); sidecars go beside it", NULL,
      VP_OPT_REQUIRED},
-    {"res", 'r', "MM", "resample to isotropic voxels of MM mm (0.05 to 50; majority vote) before exporting"},
+    {"res", 'r', "MM", "resample to isotropic voxels of MM mm (0.05 to 50) before exporting, as `resample` does"},
+    {"labels-only", 0, NULL, "with --res: majority vote / nearest voxel of the labels even when the volume has a "
+                            "sub-voxel geometry"},
     {"freq", 'f', "F", "frequency of the tissue properties, e.g. 900MHz (needed by openems, gprmax, meep)"},
     {"tissues", 'T', "TSV", "tissue table for label files that do not carry one"},
     {"boxes", 0, NULL, "openems: only the XML with the tissues as Material boxes (no DiscMaterial HDF5)"},
@@ -39,11 +41,19 @@ static int run(const vp_cmd *cmd, vp_opts *o)
     vp_labels v;
     vp_labels_init(&v);
     if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &v)) return vp_cli_fail(cmd);
+    if (vp_opts_has(o, "labels-only") && !(res > 0)) return vp_cli_usage_error(cmd, "--labels-only needs --res");
     if (res > 0) {
+        /* through the level sets where the volume has them (the new centres' tissues, thin shells
+         * closed), as `resample` does: the majority vote of the old voxels moves every interface
+         * by up to half an old voxel */
         vp_labels r;
-        vp_status s = vp_labels_resample(&v, res, &r);
+        const double sp[3] = {res, res, res};
+        const int by_geometry = v.geometry && !vp_opts_has(o, "labels-only");
+        vp_status s = (by_geometry ? vp_labels_resample_geometry : vp_labels_resample_spacing)(&v, sp, &r);
         vp_labels_free(&v);
         if (s) return vp_cli_fail(cmd);
+        vp_log_info("export: resampled to %g mm, %s", res,
+                    by_geometry ? "labels from the sub-voxel geometry" : "majority vote of the labels");
         v = r;
     }
     vp_status s = vp_export_write(&v, f, &eo, out);
@@ -66,5 +76,7 @@ const vp_cmd vp_cmd_export = {
     "  nifti/mha/vti  the label map (+ OUT_eps_r and OUT_sigma maps with --freq)\n"
     "With --freq every tissue that has voxels needs a Gabriel mapping (gabriel column of the tissue table);\n"
     "uint8 formats (openems, vpop, nict) take at most 255 tissues. Nothing is written on error.\n"
+    "--res goes through the volume's sub-voxel geometry when it has one (a .vdb from `phantom` or\n"
+    "`voxelize --mesh`), as `resample` does; else, or with --labels-only, by majority vote.\n"
     "  voxphantom export head.vdb --to openems --res 2 --freq 900MHz -o head",
     opts, run};
