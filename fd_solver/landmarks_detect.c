@@ -1,10 +1,10 @@
 /* Landmarks found on the skin of a head label volume from its own geometry (docs/positions.md,
  * "Landmarks found on the skin"): the midsagittal plane from the left-right symmetry of the head's
- * outline, the skin profile in that plane (outermost 0.5-level crossings of horizontal rays), the
- * nasion at the deepest point of the profile's concavity between the nose and the forehead, the
- * inion halfway up between the bottom of the suboccipital hollow and the occipital apex, and the
- * preauricular points and the vertex from the head's proportions. The volume is taken as RAS with
- * the head upright (superior = +z), as scanners and MNI space give it. */
+ * outline, the skin profile in that plane (outermost 0.5-level crossings of horizontal rays, rebuilt
+ * from its voxel treads), the nasion at the centroid of its concavity between the nose and the
+ * forehead, the inion halfway up between the bottom of the suboccipital hollow and the occipital
+ * apex, and the preauricular points and the vertex from the head's proportions. The volume is
+ * taken as RAS with the head upright (superior = +z), as scanners and MNI space give it. */
 #include "vp_positions.h"
 
 #include <float.h>
@@ -21,12 +21,19 @@ const char *const vp_detect_names[VP_DETECT_N] = {"nasion", "inion", "preauricul
 
 /* The preauricular midpoint below the top of the head, as fractions of the nasion-inion distance:
  * forward of the top's AP position, and below the nasion-inion line. Means of two heads with
- * known fiducials (the built-in phantom: 0.031, 0.084; Colin27 with the fiducials of FieldTrip's
- * standard_1020.elc: 0.051, 0.081); docs/positions.md lists the errors this gives. */
+ * known fiducials, measured from the nasion and inion this file finds (the 1 mm phantom: 0.031,
+ * 0.092; Colin27 with the fiducials of FieldTrip's standard_1020.elc: 0.051, 0.074); docs/positions.md
+ * lists the errors this gives. */
 #define PA_FORWARD_OF_TOP 0.041
 #define PA_BELOW_NAS_INI 0.0825
 #define HEAD_DEPTH_MM 200.0   /* profiles reach this far below the top of the head */
-#define MIN_CONCAVITY_MM 1.0  /* shallower hollows are not a nasion or a suboccipital hollow */
+#define MIN_CONCAVITY_MM 1.0  /* shallower hollows are not a suboccipital hollow */
+/* Shallower pockets of the front profile are not a nasion: the profile rebuilt from its treads
+ * (untread) keeps pockets of up to 1.4 mm from voxel stairs at 3 mm voxels (1.05 mm at 2 mm on the
+ * forehead of the Colin27 surfaces), while the nasion is 3.1-5.5 mm deep on the heads at hand
+ * (docs/positions.md). */
+#define MIN_NASION_MM 2.0
+#define TREAD_TOL_MM 0.01 /* profile samples this close lie on one voxel face */
 
 typedef struct {
     const vp_labels *v;
@@ -159,12 +166,12 @@ static vp_status midsagittal(const vp_labels *v, double z_top, double c[3])
 }
 
 /* Depth below the upper concave hull of f over [i0, i1] (finite samples only), measured
- * perpendicular to the hull edge in (h, f) with h = i * dh; NAN where f is not finite. */
-static void hull_depth(const double *f, int i0, int i1, double dh, double *depth)
+ * perpendicular to the hull edge in (h, f) with h = i * dh; NAN where f is not finite. The hull's
+ * vertices go to hull (room for i1 - i0 + 1), their count is returned. */
+static int hull_depth(const double *f, int i0, int i1, double dh, double *depth, int *hull)
 {
-    int *hull = malloc(sizeof(int) * (size_t)(i1 - i0 + 1)), m = 0;
+    int m = 0;
     for (int i = i0; i <= i1; i++) depth[i] = NAN;
-    if (!hull) return;
     for (int i = i0; i <= i1; i++) {
         if (!isfinite(f[i])) continue;
         while (m >= 2) {
@@ -181,7 +188,30 @@ static void hull_depth(const double *f, int i0, int i1, double dh, double *depth
         for (int i = a; i <= b; i++)
             if (isfinite(f[i])) depth[i] = (f[a] + slope * (i - a) * dh - f[i]) / sqrt(1 + slope * slope);
     }
-    free(hull);
+    return m;
+}
+
+/* The profile of a label volume is quantised to voxel faces where the skin runs nearly along the
+ * profile's height: runs of equal samples (treads) joined by one-voxel steps. The skin passes
+ * through the middle of each tread (exactly so for a plane), so every run is replaced by the
+ * straight lines between the middles of neighbouring runs; a run next to a gap (NAN) or the end
+ * keeps its value up to its middle. Without this the steps on a forehead are pockets as deep as a
+ * voxel, deeper than the shallow nasion of smoothed surfaces at 2 and 3 mm. */
+static void untread(double *f, int n)
+{
+    double c0 = 0, v0 = NAN; /* middle and value of the previous run, NAN after a gap */
+    for (int i = 0; i < n;) {
+        if (!isfinite(f[i])) {
+            v0 = NAN, i++;
+            continue;
+        }
+        int j = i;
+        while (j + 1 < n && isfinite(f[j + 1]) && fabs(f[j + 1] - f[i]) <= TREAD_TOL_MM) j++;
+        double c1 = 0.5 * (i + j), v1 = f[i];
+        if (isfinite(v0))
+            for (int q = (int)ceil(c0); q <= j && q < c1; q++) f[q] = v0 + (v1 - v0) * (q - c0) / (c1 - c0);
+        c0 = c1, v0 = v1, i = j + 1;
+    }
 }
 
 /* Centre index of the run of samples around i whose value is within tol of f[i]. */
@@ -193,38 +223,60 @@ static int plateau_centre(const double *f, int n, int i, double tol)
     return (a + b) / 2;
 }
 
+/* Centroid (fractional index) of the area between a hull edge a-b and the profile below it: where
+ * a pocket is, to within a small part of its depth, however the voxels quantise its deepest part
+ * (the deepest sample of a shallow, broad pocket moves by several mm between resolutions). */
+static double pocket_centroid(const double *d, int a, int b)
+{
+    double s = 0, si = 0;
+    for (int i = a + 1; i < b; i++)
+        if (isfinite(d[i]) && d[i] > 0) s += d[i], si += i * d[i];
+    return s > 0 ? si / s : 0.5 * (a + b);
+}
+
 static vp_status detect_profiles(profile *p, double *nas_uh, double *ini_uh)
 {
     double *d = malloc(sizeof(double) * (size_t)p->n), *negb = malloc(sizeof(double) * (size_t)p->n);
-    if (!d || !negb) {
-        free(d), free(negb);
+    int *hull = malloc(sizeof(int) * (size_t)p->n);
+    if (!d || !negb || !hull) {
+        free(d), free(negb), free(hull);
         return vp_error_set(VP_ERR_MEM, "landmark detection: out of memory");
     }
     const double tol = 0.1 * p->dh;
     vp_status st = VP_OK;
-    /* nose tip: the most anterior point at least 60 mm below the top (the highest of a plateau,
-     * as a nose clipped by the grid's front face gives) */
-    int top = p->n - 1, tip = -1;
-    int i_nose_max = (int)((HEAD_DEPTH_MM - 60) / p->dh);
-    for (int i = 0; i <= i_nose_max && i < p->n; i++)
-        if (isfinite(p->front[i]) && (tip < 0 || p->front[i] >= p->front[tip])) tip = i;
-    int i_forehead = (int)((HEAD_DEPTH_MM - 40) / p->dh);
-    if (tip < 0 || tip >= i_forehead) {
+    /* the nasion's pocket: going down from the top, the first pocket under the convex hull of the
+     * front profile at least MIN_NASION_MM deep whose deepest point lies at least 40 mm below the top
+     * and whose lower end (the nose tip, or the face where a grid or a clipped atlas cuts the nose)
+     * at least 60 mm below it. The nose need not be the most anterior point: on surfaces made from
+     * an MNI-boxed atlas the cut, smoothed nose lies behind the forehead. Higher up the skull is
+     * convex, and lower down lie the mouth's and the neck's pockets, often deeper. */
+    int top = p->n - 1, face = -1;
+    int i_nose_max = (int)((HEAD_DEPTH_MM - 60) / p->dh), i_forehead = (int)((HEAD_DEPTH_MM - 40) / p->dh);
+    for (int i = 0; i <= i_nose_max && i < p->n && face < 0; i++)
+        if (isfinite(p->front[i])) face = i;
+    if (face < 0) {
         st = vp_error_set(VP_ERR_ARG, "landmark detection: no face found on the midsagittal skin profile");
         goto done;
     }
-    hull_depth(p->front, tip, top, p->dh, d);
-    int in = -1;
-    for (int i = tip; i <= i_forehead; i++)
-        if (isfinite(d[i]) && (in < 0 || d[i] > d[in])) in = i;
-    if (in < 0 || d[in] < MIN_CONCAVITY_MM) {
+    int m = hull_depth(p->front, face, top, p->dh, d, hull), in = -1;
+    double nas_depth = 0, cn = 0;
+    for (int e = m - 2; e >= 0 && in < 0; e--) {
+        int a = hull[e], b = hull[e + 1], k = -1;
+        if (a > i_nose_max) continue;
+        for (int i = a + 1; i < b && i <= i_forehead; i++)
+            if (isfinite(d[i]) && (k < 0 || d[i] > d[k])) k = i;
+        if (k >= 0 && d[k] >= MIN_NASION_MM) nas_depth = d[k], cn = pocket_centroid(d, a, b), in = (int)lround(cn);
+    }
+    if (in < 0) {
         st = vp_error_set(VP_ERR_ARG,
                           "landmark detection: no concavity between the nose and the forehead on the midsagittal skin "
                           "profile (is the face in the volume?); give the nasion with --landmarks");
         goto done;
     }
-    nas_uh[0] = p->front[in], nas_uh[1] = p->h0 + in * p->dh;
-    double nas_depth = d[in];
+    /* the nasion: the pocket's centroid, on the skin as the rays see it */
+    nas_uh[1] = p->h0 + cn * p->dh;
+    nas_uh[0] = ray_len(p, 0, nas_uh[1], p->ap);
+    if (!isfinite(nas_uh[0])) nas_uh[0] = p->front[in];
     /* occipital apex: the most posterior point above the nasion's height */
     for (int i = 0; i < p->n; i++) negb[i] = -p->back[i];
     int ia = -1;
@@ -238,7 +290,7 @@ static vp_status detect_profiles(profile *p, double *nas_uh, double *ini_uh)
     /* the suboccipital hollow below it: the deepest point under the convex hull of the profile */
     int lo = ia - (int)(100 / p->dh);
     if (lo < 0) lo = 0;
-    hull_depth(negb, lo, ia, p->dh, d);
+    hull_depth(negb, lo, ia, p->dh, d, hull);
     int ih = -1;
     for (int i = lo; i < ia; i++)
         if (isfinite(d[i]) && (ih < 0 || d[i] > d[ih])) ih = i;
@@ -251,13 +303,14 @@ static vp_status detect_profiles(profile *p, double *nas_uh, double *ini_uh)
     /* the middle of the hollow's bottom, as of the apex's top: a voxel profile is flat there */
     double hollow_depth = d[ih];
     ih = plateau_centre(p->back, p->n, ih, tol);
-    vp_log_debug("landmark detection: nasion depth %.1f mm at h %.1f; occipital apex at h %.1f, hollow %.1f mm deep at "
-                 "h %.1f", nas_depth, p->h0 + in * p->dh, p->h0 + ia * p->dh, hollow_depth, p->h0 + ih * p->dh);
+    vp_log_debug("landmark detection: nasion pocket %.1f mm deep, centroid at h %.1f; occipital apex at h %.1f, "
+                 "hollow %.1f mm deep at h %.1f",
+                 nas_depth, nas_uh[1], p->h0 + ia * p->dh, hollow_depth, p->h0 + ih * p->dh);
     int ii = (ia + ih) / 2;
     while (ii < ia && !isfinite(p->back[ii])) ii++;
     ini_uh[0] = p->back[ii], ini_uh[1] = p->h0 + ii * p->dh;
 done:
-    free(d), free(negb);
+    free(d), free(negb), free(hull);
     return st;
 }
 
@@ -298,6 +351,8 @@ static vp_status detect_geometry(const vp_labels *v, vp_detect_result *r)
         p.front[i] = ray_len(&p, 0, p.h0 + i * p.dh, p.ap);
         p.back[i] = -ray_len(&p, 0, p.h0 + i * p.dh, back_dir);
     }
+    untread(p.front, p.n);
+    untread(p.back, p.n);
     double nas[2] = {0, 0}, ini[2] = {0, 0};
     st = detect_profiles(&p, nas, ini);
     /* the top of the head: where the skin is within 3 mm of its highest, above the nasion-inion line */

@@ -6,5 +6,6 @@ target_include_directories(test_positions1010 PRIVATE ${CMAKE_SOURCE_DIR}/fd_sol
 vp_py_test(landmarks_files test_landmarks_files.py)
 vp_py_test(landmarks_phantom test_landmarks_phantom.py)
 vp_py_test(landmarks_colin27 test_landmarks_colin27.py)
+vp_py_test(landmarks_colin27_surfaces test_landmarks_colin27_surfaces.py)
 vp_py_test(regions test_regions.py)
 vp_py_test(conventions test_conventions.py)
