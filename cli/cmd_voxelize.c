@@ -93,7 +93,9 @@ static int run(const vp_cmd *cmd, vp_opts *o)
         if ((nb || nm) && vp_opts_has(o, "heal")) {
             vp_log_warn("voxelize: %s has %lld boundary and %lld non-manifold edges; healing", file, (long long)nb,
                         (long long)nm);
-            if (vp_mesh_heal(&ms[n], NULL, NULL)) {
+            vp_status hs = vp_mesh_heal(&ms[n], NULL, NULL);
+            if (hs) {
+                vp_error_set(hs, "%s: %s", file, vp_error_message());
                 rc = vp_cli_fail(cmd);
                 n++;
                 goto out;

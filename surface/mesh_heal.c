@@ -416,6 +416,7 @@ vp_status vp_mesh_heal(vp_mesh *m, const vp_heal_opts *opts, vp_heal_report *rep
     vp_heal_opts o = opts ? *opts : vp_heal_defaults();
     vp_heal_report r;
     memset(&r, 0, sizeof r);
+    const int32_t nt_in = m->nt;
     vp_status s = merge_nodes(m, o.merge_tol_mm > 0 ? o.merge_tol_mm : 1e-9, &r.merged_nodes);
     if (!s) s = drop_bad_faces(m, &r.dropped_degenerate, &r.dropped_duplicate);
     if (!s) s = drop_small_components(m, o.min_component_frac, &r.dropped_components_faces);
@@ -429,5 +430,15 @@ vp_status vp_mesh_heal(vp_mesh *m, const vp_heal_opts *opts, vp_heal_report *rep
     if (!s) s = compact_nodes(m);
     if (!s) s = orient(m, &r.flipped_faces);
     if (rep) *rep = r;
+    /* an empty result is no healed mesh: say what took the triangles (a patch of a few triangles,
+     * an open sheet smaller than a closed surface, goes whole as a small component) */
+    if (!s && nt_in > 0 && m->nt == 0)
+        s = vp_error_set(VP_ERR_ARG,
+                         "healing removed all %d triangles, so the mesh has no closed part: %lld in pieces of fewer "
+                         "than 4 triangles or under %g%% of the largest, %lld degenerate, %lld duplicate, %lld on "
+                         "non-manifold edges",
+                         (int)nt_in, (long long)r.dropped_components_faces, 100 * o.min_component_frac,
+                         (long long)r.dropped_degenerate, (long long)r.dropped_duplicate,
+                         (long long)r.nonmanifold_faces_removed);
     return s;
 }

@@ -123,6 +123,13 @@ check(r.returncode == 1 and "boundary_edges 2" in r.stdout or "boundary_edges 3"
 # --heal repairs the open mesh
 vp("voxelize", "--mesh", "open.stl:eye", "--heal", "--res", "2", "-o", "healed.nii.gz")
 check(os.path.exists("healed.nii.gz"), "voxelize --heal wrote the volume")
+# ... but an open sheet of two triangles has no closed part to keep: the error names the file and why
+open("sheet.asc", "w").write("#!ascii\n4 2\n0 0 0 0\n10 0 0 0\n0 10 0 0\n10 10 0 0\n0 1 2 0\n1 3 2 0\n")
+r = vp("voxelize", "--mesh", "sheet.asc:eye", "--heal", "--res", "1", "-o", "sheet.nii.gz", ok=False)
+last = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+check(r.returncode != 0 and "sheet.asc: healing removed all 2 triangles, so the mesh has no closed part" in last,
+      f"voxelize --heal of an open sheet: exit {r.returncode}, {r.stderr!r}")
+check(not os.path.exists("sheet.nii.gz"), "no volume written for the sheet")
 
 # resample: majority vote keeps only existing ids; landmarks carried (vdb keeps them)
 vp("phantom", "head", "--res", "2", "-o", "head.vdb")

@@ -82,6 +82,14 @@ int main(void)
     VP_CHECK(vp_mesh_volume(&d) < 0);
     VP_CHECK_OK(vp_mesh_heal(&d, NULL, NULL));
     VP_CHECK(defects(&d, &r) == 0);
+    /* an open sheet of two triangles: healing drops it whole (a piece under 4 triangles), an error
+     * that says so rather than an empty mesh */
+    d.nt = 2, d.np = 4;
+    const double sheet[12] = {0, 0, 0, 10, 0, 0, 0, 10, 0, 10, 10, 0};
+    const int32_t tri[6] = {0, 1, 2, 1, 3, 2};
+    memcpy(d.P, sheet, sizeof sheet), memcpy(d.t, tri, sizeof tri);
+    VP_CHECK(vp_mesh_heal(&d, NULL, NULL) == VP_ERR_ARG);
+    VP_CHECK(strstr(vp_error_message(), "removed all 2 triangles") && strstr(vp_error_message(), "no closed part"));
     vp_mesh_free(&d), vp_mesh_free(&clean), vp_labels_free(&L);
     VP_TEST_END();
 }
