@@ -1,5 +1,5 @@
 // A .vdb file read through windows of pread (io/vdb_reader_bridge.cpp), for the label reader
-// of io/vdb_bridge.cpp: the grids of the file as openvdb::io::File gives them, read through a
+// of io/vdb_labels_read_bridge.cpp: the grids of the file as openvdb::io::File gives them, read through a
 // stream of our own whose seeks move a position in memory. io::File reads through an
 // std::ifstream, whose every tellg and seekg (two per leaf node) is an lseek system call and
 // every seek a new read of its buffer: the 1 mm head's read made about 360,000 lseek and 180,000

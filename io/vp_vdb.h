@@ -1,4 +1,5 @@
-/* OpenVDB label volumes (C side of io/vdb_bridge.cpp). Scheme (docs/formats.md, "OpenVDB"):
+/* OpenVDB label volumes (C side of io/vdb_bridge.cpp and io/vdb_labels_read_bridge.cpp). Scheme
+ * (docs/formats.md, "OpenVDB"):
  * tissue ids in an openvdb::Int32Grid named "labels" (background 0 = outside, non-zero voxels
  * active), atlas regions in an Int32Grid "regions"; the transform is a ScaleTranslateMap so that
  * indexToWorld(i,j,k) is the centre of voxel (i,j,k) in RAS mm; dims, exact spacing/origin, the

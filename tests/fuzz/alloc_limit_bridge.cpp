@@ -2,7 +2,7 @@
 // process can have throws std::bad_alloc. AddressSanitizer's own operator new ends the process with
 // "allocation-size-too-big" instead, and OpenVDB 10.0's reader allocates whatever a corrupt block
 // header says (io::bloscFromStream, io::zipFromStream: new char[size] read from the file),
-// relying on that exception, which vdb_bridge.cpp turns into "not a readable OpenVDB file".
+// relying on that exception, which vdb_labels_read_bridge.cpp turns into "not a readable OpenVDB file".
 // Smaller blocks still come from ASan's malloc, with its red zones and leak checks.
 #include <cstdlib>
 #include <new>

@@ -16,8 +16,8 @@
 #include "vp_test.h"
 
 /* AddressSanitizer reports a request of terabytes and aborts, where a real allocator (and the
- * fuzz targets' one, tests/fuzz/alloc_limit_bridge.cpp) throws std::bad_alloc, which vdb_bridge.cpp
- * turns into an error. OpenVDB 10.0 asks for what a corrupt blosc size says (docs/reliability.md,
+ * fuzz targets' one, tests/fuzz/alloc_limit_bridge.cpp) throws std::bad_alloc, which
+ * vdb_labels_read_bridge.cpp turns into an error. OpenVDB 10.0 asks for what a corrupt blosc size says (docs/reliability.md,
  * known gaps): that input is replayed in the ordinary build only. */
 #if defined(__SANITIZE_ADDRESS__)
 #define VP_ASAN 1
