@@ -2,7 +2,8 @@
 spheres' exact level sets): the written STL nodes lie on the analytic spheres far closer than the
 labels-only surfaces' (numpy on the files, against the radii), every fitted surface is clean to
 admesh, raw and after `--smooth hc:2 --target-triangles 3000`, the latter tetrahedralised by
-`gmsh -3`, and
+`gmsh -3`; decimation alone keeps each fitted shell's volume (nested spheres have no junction, so
+every collapse but those into nodes a slab locks sits on its volume plane); and
 --level-sets on a volume without level sets fails cleanly; `info` says which volume carries them."""
 import json
 
@@ -23,6 +24,15 @@ def stl_nodes(path):
     n = int.from_bytes(d[80:84], "little")
     a = np.frombuffer(d[84 : 84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
     return np.unique(a["v"].reshape(-1, 3).astype(np.float64), axis=0)
+
+
+def stl_volume(path):
+    """Signed volume (divergence theorem) of a binary STL file's closed triangle set, mm^3."""
+    d = open(path, "rb").read()
+    n = int.from_bytes(d[80:84], "little")
+    t = np.frombuffer(d[84 : 84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))["v"]
+    t = t.astype(np.float64)
+    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6)
 
 
 def sphere_errors(folder):
@@ -58,6 +68,14 @@ for folder in ("fit", "fit3k"):
         admesh_clean(f"{folder}/{n}.stl")
         if folder == "fit3k":
             gmsh_tetrahedralises(f"{folder}/{n}.stl", f"g_{folder}_{n}")
+
+vp("surface", "s.vdb", "-o", "dec3k", "--level-sets", "--target-triangles", "3000")
+for n in ("brain", "skull", "scalp"):
+    dv = stl_volume(f"dec3k/{n}.stl") / stl_volume(f"fit/{n}.stl") - 1
+    print(f"--level-sets, --target-triangles 3000 alone: {n} volume {100 * dv:+.4f} % against the raw fitted surface")
+    # the quadric's free optimum (on the chords) gave -0.06 to -0.23 %; on the volume planes
+    # what is left is the collapses into slab-locked nodes, +0.006 % at most here
+    check(abs(dv) < 2e-4, f"{n}: volume change {100 * dv:+.4f} % through decimation")
 
 vp("convert", "s.vdb", "s.nii.gz")
 # info says which of the two carries level sets: one field per shell in the .vdb, none in NIfTI
