@@ -1,7 +1,8 @@
 /* A sub-voxel geometry carried to another grid of the same space (voxphantom resample): each field
  * interpolated trilinearly from the old voxel values at the new voxel centres, block by block of
  * the new grid, with the narrow-band layout kept (a new block is allocated only where its
- * interpolation reads allocated old blocks). */
+ * interpolation reads allocated old blocks, and kept only where its values come within the band
+ * of a level or lie on both sides of one). */
 #include "vp_geometry.h"
 
 #include <math.h>
@@ -199,6 +200,73 @@ static vp_status fill_field(vp_geometry *out, int f, const vp_geom_field *F, con
     return VP_OK;
 }
 
+/* Whether block (bi,bj,bk) of ls (values b) may be one constant: every value further than band from
+ * each level of F, all on one side of it, and the voxels around the block (one deep) on that side
+ * too. The band alone is what a constant says (vp_levelset.h); the ring keeps every value that
+ * the solver reads where a level crosses exact: it composes a crossing from the two centres of
+ * a segment and takes the crossing field's gradient over the 2 x 3 x 3 voxels around the face
+ * (fd_solver/face_moved.c), all of them next to a voxel on either side, and the proved band
+ * (about 2.2 mm, 2 -> 1 mm) is less than a voxel times the steepest slope of the phantom's
+ * fields (2.5 near their levels, voxelize/phantom_head_geometry.c): trimmed to the band alone,
+ * a block beside a crossing took its constant there and V0 moved in the 7th digit. */
+static int block_constant(const vp_levelset *ls, const vp_geom_field *F, const int blk[3], const float *b, double band)
+{
+    unsigned above = 0; /* bit l: the block lies above level l (else below) */
+    for (int l = 0; l < F->nlevel; l++) {
+        const double L = F->level[l];
+        const int up = b[0] > L;
+        for (int q = 0; q < VP_LS_VOXELS; q++)
+            if (!(up ? b[q] > L + band : b[q] < L - band)) return 0; /* within the band, across it or NaN */
+        above |= (unsigned)up << l;
+    }
+    const int o[3] = {blk[0] * VP_LS_DIM, blk[1] * VP_LS_DIM, blk[2] * VP_LS_DIM};
+    for (int k = -1; k <= VP_LS_DIM; k++)
+        for (int j = -1; j <= VP_LS_DIM; j++)
+            for (int i = -1; i <= VP_LS_DIM; i++) {
+                const int inner = i >= 0 && i < VP_LS_DIM && j >= 0 && j < VP_LS_DIM && k >= 0 && k < VP_LS_DIM;
+                if (inner) {
+                    i = VP_LS_DIM - 1; /* the block's own values are tested: on to the ring */
+                    continue;
+                }
+                const float v = vp_levelset_get(ls, o[0] + i, o[1] + j, o[2] + k);
+                for (int l = 0; l < F->nlevel; l++)
+                    if (!(above >> l & 1 ? v > F->level[l] : v < F->level[l])) return 0;
+            }
+    return 1;
+}
+
+/* Gives back the blocks of field f that may be constants (block_constant; band: the final one,
+ * proved by every field's fill), each set to its value at the voxel the constants of add_field
+ * take: refining allocates every new block whose footprint reads an allocated old one, and most
+ * of those lie far from the levels, where a native band holds constants. Such a constant says
+ * what the band does: the true value (the interpolation of the old true values) lies on its
+ * side, further than the band: the exact values are the ones tested, and a value that reads an
+ * old constant keeps at least the proved band on its side (interp). Beyond the band the values
+ * decide no tissue and no crossing, so the labels stay. */
+static vp_status trim_field(vp_levelset *ls, const vp_geom_field *F, double band)
+{
+    const size_t nb = (size_t)ls->bn[0] * ls->bn[1] * ls->bn[2];
+    const int mid = VP_LS_DIM / 2 + VP_LS_DIM * (VP_LS_DIM / 2 + VP_LS_DIM * (VP_LS_DIM / 2));
+    uint8_t *trim = calloc(nb ? nb : 1, 1);
+    if (!trim) return vp_error_set(VP_ERR_MEM, "geometry resample: out of memory for field '%s'", F->name);
+    /* decided first, applied after: a block's ring reads its neighbours' values */
+#pragma omp parallel for schedule(dynamic, 64)
+    for (size_t t = 0; t < nb; t++) {
+        if (ls->idx[t] < 0) continue;
+        int blk[3];
+        block_of(ls, t, blk);
+        trim[t] = (uint8_t)block_constant(ls, F, blk, ls->val + (size_t)ls->idx[t] * VP_LS_VOXELS, band);
+    }
+    for (size_t t = 0; t < nb; t++) {
+        if (!trim[t]) continue;
+        int blk[3];
+        block_of(ls, t, blk);
+        vp_levelset_set_const(ls, blk[0], blk[1], blk[2], ls->val[(size_t)ls->idx[t] * VP_LS_VOXELS + mid]);
+    }
+    free(trim);
+    return vp_levelset_pack(ls);
+}
+
 vp_status vp_geometry_resample(const vp_geometry *g, const vp_grid *gi, const vp_grid *go, double max_bytes,
                                vp_geometry **out)
 {
@@ -241,6 +309,7 @@ vp_status vp_geometry_resample(const vp_geometry *g, const vp_grid *gi, const vp
     if (!st && !(band > 0))
         st = vp_error_set(VP_ERR_FORMAT, "geometry resample: a level crosses between old values of which one is a "
                                          "block's constant: the geometry's band does not hold");
+    for (int f = 0; f < g->n_field && !st; f++) st = trim_field(&r->field[f].ls, &g->field[f], band);
     if (!st) {
         r->band_mm = band;
         r->n_shell = g->n_shell;

@@ -108,6 +108,34 @@ float *vp_levelset_alloc_block(vp_levelset *f, int bi, int bj, int bk)
     return b;
 }
 
+vp_status vp_levelset_pack(vp_levelset *f)
+{
+    const size_t nb = (size_t)f->bn[0] * f->bn[1] * f->bn[2];
+    /* the table block of each pool slot (nb: none); moving the slots in ascending order, each to
+     * the first free one, never overwrites a slot still to be moved */
+    size_t *owner = malloc((f->n_alloc ? f->n_alloc : 1) * sizeof *owner);
+    if (!owner) return vp_error_set(VP_ERR_MEM, "level set: out of memory for packing %zu blocks", f->n_alloc);
+    for (size_t q = 0; q < f->n_alloc; q++) owner[q] = nb;
+    for (size_t t = 0; t < nb; t++)
+        if (f->idx[t] >= 0) owner[f->idx[t]] = t;
+    size_t n = 0;
+    for (size_t q = 0; q < f->n_alloc; q++) {
+        if (owner[q] == nb) continue;
+        if (q != n) memcpy(f->val + n * VP_LS_VOXELS, f->val + q * VP_LS_VOXELS, VP_LS_VOXELS * sizeof(float));
+        f->idx[owner[q]] = (int32_t)n++;
+    }
+    free(owner);
+    f->n_alloc = n;
+    if (!n) {
+        free(f->val);
+        f->val = NULL, f->cap = 0;
+    } else if (f->cap > n) {
+        float *v = realloc(f->val, n * VP_LS_VOXELS * sizeof(float));
+        if (v) f->val = v, f->cap = n; /* (a failed shrink keeps the larger pool) */
+    }
+    return VP_OK;
+}
+
 size_t vp_levelset_bytes(const vp_levelset *f)
 {
     size_t nb = (size_t)f->bn[0] * f->bn[1] * f->bn[2];

@@ -76,6 +76,10 @@ static inline float vp_levelset_get(const vp_levelset *f, int i, int j, int k)
 VP_API vp_status vp_levelset_reserve(vp_levelset *f, size_t n);
 VP_API vp_status vp_levelset_set_const(vp_levelset *f, int bi, int bj, int bk, float c);
 VP_API float *vp_levelset_alloc_block(vp_levelset *f, int bi, int bj, int bk);
+/* Gives back the storage of the blocks set constant since their allocation (vp_levelset_set_const
+ * keeps it) and the pool's unused room: the allocated blocks move down in their pool order and
+ * the pool shrinks to them. */
+VP_API vp_status vp_levelset_pack(vp_levelset *f);
 
 /* Bytes held (table and blocks). */
 VP_API size_t vp_levelset_bytes(const vp_levelset *f);

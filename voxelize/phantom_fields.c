@@ -67,9 +67,10 @@ vp_status ph_field_add(vp_geometry *g, const vp_grid *grid, const char *name, co
             return vp_error_set(VP_ERR_MEM, "phantom: out of memory for field '%s'", name);
         }
     }
-    if (ls->cap > ls->n_alloc && ls->n_alloc) { /* the pool grew by doubling: give the rest back */
-        float *v = realloc(ls->val, ls->n_alloc * VP_LS_VOXELS * sizeof(float));
-        if (v) ls->val = v, ls->cap = ls->n_alloc;
+    st = vp_levelset_pack(ls); /* the pool grew by doubling: give the rest back */
+    if (st) {
+        free(need);
+        return st;
     }
 #pragma omp parallel for schedule(dynamic, 4)
     for (size_t t = 0; t < nb; t++) {

@@ -28,13 +28,17 @@ static double agreement(const vp_labels *a, const vp_labels *b)
 }
 
 /* Field errors |resampled - native| over the voxels whose native value lies within the resampled
- * band of a level and is sampled (an allocated native block): *n of them, *over above `bound`;
- * returns the largest. */
-static double field_error(const vp_geometry *r, const vp_geometry *nat, int f, double bound, size_t *n, size_t *over)
+ * band of a level and is sampled (an allocated native block) and whose resampled value is held
+ * (an allocated resampled block): *n of them, *over above `bound`; returns the largest. Where the
+ * resampled block is a constant (its values beyond the band: the native one may lie nearer by
+ * the interpolation's error) only its side is held: *cst such voxels, *flip where the native
+ * value lies across a level from it. */
+static double field_error(const vp_geometry *r, const vp_geometry *nat, int f, double bound, size_t *n, size_t *over,
+                          size_t *cst, size_t *flip)
 {
     const vp_geom_field *F = &nat->field[f];
     double worst = 0;
-    *n = *over = 0;
+    *n = *over = *cst = *flip = 0;
     for (int k = 0; k < nat->n[2]; k++)
         for (int j = 0; j < nat->n[1]; j++)
             for (int i = 0; i < nat->n[0]; i++) {
@@ -44,12 +48,63 @@ static double field_error(const vp_geometry *r, const vp_geometry *nat, int f, d
                 int near = 0;
                 for (int l = 0; l < F->nlevel; l++) near |= fabs(v - F->level[l]) <= r->band_mm;
                 if (!near) continue;
+                float rc = 0.0f;
+                if (!vp_levelset_block(&r->field[f].ls, i >> 3, j >> 3, k >> 3, &rc)) {
+                    (*cst)++;
+                    for (int l = 0; l < F->nlevel; l++) *flip += (rc > F->level[l]) != (v > F->level[l]);
+                    continue;
+                }
                 double e = fabs(vp_levelset_get(&r->field[f].ls, i, j, k) - v);
                 (*n)++;
                 *over += e > bound;
                 if (e > worst) worst = e;
             }
     return worst;
+}
+
+/* Whether block (bi,bj,bk) of field F could be one constant: its 512 values further than band from
+ * every level, all on one side of it, and the voxels around it (one deep) on that side too (the
+ * solver reads those beside a crossing: core/vp_geometry_resample.c gives such blocks back). */
+static int could_be_constant(const vp_geom_field *F, int bi, int bj, int bk, double band)
+{
+    for (int l = 0; l < F->nlevel; l++) {
+        const double L = F->level[l];
+        const int up = vp_levelset_get(&F->ls, bi * 8, bj * 8, bk * 8) > L;
+        for (int k = -1; k <= 8; k++)
+            for (int j = -1; j <= 8; j++)
+                for (int i = -1; i <= 8; i++) {
+                    const double v = vp_levelset_get(&F->ls, bi * 8 + i, bj * 8 + j, bk * 8 + k);
+                    const int ring = i < 0 || j < 0 || k < 0 || i > 7 || j > 7 || k > 7;
+                    const double margin = ring ? 0 : band;
+                    if (!(up ? v > L + margin : v < L - margin)) return 0;
+                }
+    }
+    return 1;
+}
+
+/* The resampled fields' layout: no allocated block that could be a constant; returns the
+ * allocated blocks of all fields. */
+static size_t check_layout(const vp_geometry *r, const char *what)
+{
+    size_t alloc = 0, loose = 0;
+    for (int f = 0; f < r->n_field; f++) {
+        const vp_geom_field *F = &r->field[f];
+        for (int bk = F->ls.blo[2]; bk < F->ls.blo[2] + F->ls.bn[2]; bk++)
+            for (int bj = F->ls.blo[1]; bj < F->ls.blo[1] + F->ls.bn[1]; bj++)
+                for (int bi = F->ls.blo[0]; bi < F->ls.blo[0] + F->ls.bn[0]; bi++) {
+                    float c;
+                    if (!vp_levelset_block(&F->ls, bi, bj, bk, &c)) continue;
+                    alloc++;
+                    loose += could_be_constant(F, bi, bj, bk, r->band_mm);
+                }
+        VP_CHECK(F->ls.n_alloc <= F->ls.cap); /* the pool holds only what the table points to */
+    }
+    size_t pooled = 0;
+    for (int f = 0; f < r->n_field; f++) pooled += r->field[f].ls.n_alloc;
+    printf("%s: %zu allocated blocks, %zu of them could be constants\n", what, alloc, loose);
+    VP_CHECK(loose == 0);
+    VP_CHECK(pooled == alloc);
+    return alloc;
 }
 
 /* The shells' components, cavities and genus as the native volume's (the closure keeps each a
@@ -101,13 +156,13 @@ static void check_regions(const vp_labels *r, const vp_labels *nat)
  * their creases and inside first-order ellipsoid distances (slopes up to 2.5 declared near their
  * levels, voxelize/phantom_head_geometry.c): at most 0.1% of the voxels above the bound, none
  * above 2.5 times it. */
-static void compare(const vp_labels *in, const vp_labels *nat, const char *what, double min_agree,
+static size_t compare(const vp_labels *in, const vp_labels *nat, const char *what, double min_agree,
                     double min_agree_vote, int min_same_topology, int shells_genus, double lipschitz_mm, const char *dir)
 {
     vp_labels r, vote;
     VP_CHECK_OK(vp_labels_resample_onto(in, &nat->grid, 1, &r));
     VP_CHECK_OK(vp_labels_resample_onto(in, &nat->grid, 0, &vote));
-    if (!r.labels || !vote.labels || !r.geometry) return;
+    if (!r.labels || !vote.labels || !r.geometry) return 0;
     VP_CHECK(vote.geometry == NULL);
     double ag = agreement(&r, nat), av = agreement(&vote, nat);
     printf("%s: labels agree on %.5f of the body voxels (majority vote / nearest: %.5f), band %.3f mm (input %.3f)\n",
@@ -121,13 +176,16 @@ static void compare(const vp_labels *in, const vp_labels *nat, const char *what,
     check_regions(&r, nat);
     VP_CHECK(r.n_landmarks == nat->n_landmarks);
     VP_CHECK(r.geometry->n_shell == nat->geometry->n_shell && r.geometry->n_field == nat->geometry->n_field);
+    const size_t alloc = check_layout(r.geometry, what);
     double worst = 0;
     size_t all = 0, all_over = 0;
     for (int f = 0; f < nat->geometry->n_field; f++) {
-        size_t n = 0, over = 0;
-        double e = field_error(r.geometry, nat->geometry, f, lipschitz_mm, &n, &over);
-        printf("%s: field %-12s %8zu voxels near a level, %6zu above %.3f mm, largest error %.4f mm\n", what,
-               nat->geometry->field[f].name, n, over, lipschitz_mm, e);
+        size_t n = 0, over = 0, cst = 0, flip = 0;
+        double e = field_error(r.geometry, nat->geometry, f, lipschitz_mm, &n, &over, &cst, &flip);
+        printf("%s: field %-12s %8zu voxels near a level, %6zu above %.3f mm, largest error %.4f mm; %zu in constant "
+               "blocks, %zu across a level\n",
+               what, nat->geometry->field[f].name, n, over, lipschitz_mm, e, cst, flip);
+        VP_CHECK(flip == 0);
         if (e > worst) worst = e;
         all += n, all_over += over;
     }
@@ -140,6 +198,15 @@ static void compare(const vp_labels *in, const vp_labels *nat, const char *what,
     }
     vp_labels_free(&r);
     vp_labels_free(&vote);
+    return alloc;
+}
+
+/* Allocated blocks of all fields of g. */
+static size_t allocated(const vp_geometry *g)
+{
+    size_t n = 0;
+    for (int f = 0; f < g->n_field; f++) n += g->field[f].ls.n_alloc;
+    return n;
 }
 
 int main(int argc, char **argv)
@@ -152,7 +219,15 @@ int main(int argc, char **argv)
      * 2 mm -> 1 mm: the 1 mm centres lie a quarter of a 2 mm cell from its corners, the old voxels
      * 0.5 mm (weight 3/4) and 1.5 mm (1/4) away per axis: a mean distance of 1.412 mm */
     compare(&h1, &h2, "1 mm -> 2 mm", 0.999, 0.97, 16, 1, 0.5 * sqrt(3.0), argc > 1 ? argv[1] : NULL);
-    compare(&h2, &h1, "2 mm -> 1 mm", 0.997, 0.95, 12, 0, 1.412, NULL);
+    const size_t refined = compare(&h2, &h1, "2 mm -> 1 mm", 0.997, 0.95, 12, 0, 1.412, NULL);
+    /* every allocated 2 mm block is read by the 2^3 new blocks inside its 16 mm cube, which the
+     * interpolation alone allocates (8 per old block at least, no two old blocks sharing them);
+     * the band keeps about the surfaces', 4 times the 2 mm count, and no more than the native
+     * 1 mm band */
+    printf("2 mm -> 1 mm: %zu allocated blocks; the 2 mm phantom %zu (times 8: %zu), the 1 mm %zu\n", refined,
+           allocated(h2.geometry), 8 * allocated(h2.geometry), allocated(h1.geometry));
+    VP_CHECK(refined < 8 * allocated(h2.geometry));
+    VP_CHECK(refined <= allocated(h1.geometry));
 
     vp_labels bare = h2, bad;
     bare.geometry = NULL;
