@@ -122,6 +122,15 @@ vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues)
             f->level[f->nlevel++] = q->cond[c].level_mm;
         }
     }
+    for (int q = 0; q < g->n_shell && tissues; q++) { /* a shell closes the labels with these ids */
+        const vp_geom_shell *sh = &g->shell[q];
+        uint16_t bad = vp_tissue_table_find_id(tissues, sh->tissue) ? 0 : sh->tissue;
+        for (int t = 0; t < sh->n_inside && !bad; t++)
+            if (!vp_tissue_table_find_id(tissues, sh->inside[t])) bad = sh->inside[t];
+        if (bad)
+            return vp_error_set(VP_ERR_FORMAT, "geometry: shell %d (tissue %u) names tissue %u, which is not in the tissue table",
+                                q + 1, sh->tissue, bad);
+    }
     size_t nb = (size_t)g->nb[0] * g->nb[1] * g->nb[2];
     free(g->block_mask);
     g->block_mask = calloc(nb ? nb : 1, sizeof *g->block_mask);

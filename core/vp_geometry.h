@@ -108,7 +108,7 @@ VP_API vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond
  * labels close, after the shells already there (outermost first). */
 VP_API vp_status vp_geometry_add_shell(vp_geometry *g, uint16_t tissue, int n_inside, const uint16_t *inside);
 /* After the fields are filled: collects each field's levels and the block masks; checks that
- * every rule's tissue is in `tissues` (or 0). */
+ * every rule's tissue is in `tissues` (or 0), and every shell's tissue and inside ids. */
 VP_API vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues);
 
 /* Tissue id at a point whose field values are v[0..n_field-1]. */

@@ -276,7 +276,8 @@ vp_status read_geometry(const vp_vdb_reader &file, const openvdb::Int32Grid &lg,
             return field_from_grid(*fg, path, &out->grid, &geo->field[f].ls, boff);
         });
     if (!s) s = vp_geometry_rules_from_json(text.c_str(), path, &band, names, &nn, geo);
-    if (!s) s = vp_geometry_finish(geo, &out->tissues);
+    if (!s && (s = vp_geometry_finish(geo, &out->tissues))) // (its message names no file)
+        s = vp_error_set(s, "%s: %s", path, vp_error_message());
     if (s) {
         vp_geometry_free(geo);
         free(geo);

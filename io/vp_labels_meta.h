@@ -36,7 +36,9 @@ vp_status vp_landmarks_from_json(const char *text, const char *what, vp_labels *
 char *vp_geometry_rules_to_json(const vp_geometry *g);
 /* Parses that text: *band_mm, the field names (names[i], VP_NAME_MAX each, at most
  * VP_GEOM_MAX_FIELDS) and the rules, which are added to g once its fields exist: call with
- * g == NULL to get the names, then again with g after adding the fields in that order. */
+ * g == NULL to get the names, then again with g after adding the fields in that order. The
+ * shells' ids are checked against the tissue table by vp_geometry_finish, which the reader
+ * calls next (tests/io/test_io_vdb_shells.py: every broken shells value). */
 vp_status vp_geometry_rules_from_json(const char *text, const char *what, double *band_mm,
                                       char names[][VP_NAME_MAX], int *n_names, vp_geometry *g);
 

@@ -20,6 +20,7 @@ vp_py_test(io_bad_input test_io_bad_input.py)
 vp_py_test(io_tables test_io_tables.py)
 vp_py_test(io_vptest_skips test_vptest_skips.py)
 vp_py_test(io_error_messages test_io_error_messages.py)
+vp_py_test(io_vdb_shells test_io_vdb_shells.py)
 
 # The OpenVDB-only reader (no voxphantom code) against nibabel: every voxel of every .vdb label grid.
 add_executable(vdb_labels_dump ${CMAKE_CURRENT_SOURCE_DIR}/vdb_labels_dump_bridge.cpp)
