@@ -31,7 +31,8 @@ typedef struct {
     const vp_sweep_opts *o;
     uint8_t *done;        /* per case: finished in this or an earlier run */
     size_t n_ok, n_failed;
-    char first_error[512];
+    char first_error[256 + 2 + 512]; /* "case: message": a case name (vp_sweep_case, < 256) and a
+                                         sweep_record message (< 512) whole */
     vp_progress prog;
     size_t n_done;
     int fields_written;   /* for fields_max */
