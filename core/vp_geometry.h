@@ -152,8 +152,9 @@ VP_API void vp_geometry_labels_slice(const vp_geometry *g, int k, uint16_t *lab)
  * interpolated trilinearly at the new voxel centres (gi: the grid g lives on, go: the new one),
  * the same names, rules, outside values and shells. A new block is allocated where its
  * interpolation reads an allocated block of g (or constants on both sides of a level) and kept
- * where its values come within band_mm of a level or lie on both sides of one, constant
- * elsewhere (the value at its voxel (4,4,4)), as a native band would hold it. band_mm is what the interpolation keeps exact: the smallest distance from a level that
+ * unless its values lie beyond band_mm on one side of every level and the voxels around it on
+ * that side too; constant elsewhere (the value at its voxel (4,4,4)), as a native band holds it.
+ * band_mm is what the interpolation keeps exact: the smallest distance from a level that
  * a value reading a constant of g can be proved to keep, at most g's band. Refused (VP_ERR_MEM, no
  * allocation) when the new blocks would take more than max_bytes (0: no limit). *out is malloc'd;
  * free it with vp_geometry_free and free. */

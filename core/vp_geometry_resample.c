@@ -1,8 +1,8 @@
 /* A sub-voxel geometry carried to another grid of the same space (voxphantom resample): each field
  * interpolated trilinearly from the old voxel values at the new voxel centres, block by block of
  * the new grid, with the narrow-band layout kept (a new block is allocated only where its
- * interpolation reads allocated old blocks, and kept only where its values come within the band
- * of a level or lie on both sides of one). */
+ * interpolation reads allocated old blocks, and kept unless its values and the voxels around it
+ * lie beyond the band on one side of every level: block_constant). */
 #include "vp_geometry.h"
 
 #include <math.h>
@@ -200,7 +200,7 @@ static vp_status fill_field(vp_geometry *out, int f, const vp_geom_field *F, con
     return VP_OK;
 }
 
-/* Whether block (bi,bj,bk) of ls (values b) may be one constant: every value further than band from
+/* Whether block blk of ls (values b) may be one constant: every value further than band from
  * each level of F, all on one side of it, and the voxels around the block (one deep) on that side
  * too. The band alone is what a constant says (vp_levelset.h); the ring keeps every value that
  * the solver reads where a level crosses exact: it composes a crossing from the two centres of
