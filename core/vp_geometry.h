@@ -108,7 +108,7 @@ VP_API vp_status vp_geometry_add_rule(vp_geometry *g, uint16_t tissue, int ncond
  * labels close, after the shells already there (outermost first). */
 VP_API vp_status vp_geometry_add_shell(vp_geometry *g, uint16_t tissue, int n_inside, const uint16_t *inside);
 /* After the fields are filled: collects each field's levels and the block masks; checks that
- * every rule's tissue is in `tissues` (or 0). */
+ * every rule's tissue is in `tissues` (or 0), and every shell's tissue and inside ids. */
 VP_API vp_status vp_geometry_finish(vp_geometry *g, const vp_tissue_table *tissues);
 
 /* Tissue id at a point whose field values are v[0..n_field-1]. */
@@ -151,8 +151,10 @@ VP_API void vp_geometry_labels_slice(const vp_geometry *g, int k, uint16_t *lab)
 /* The geometry on another grid of the same space (core/vp_geometry_resample.c): every field
  * interpolated trilinearly at the new voxel centres (gi: the grid g lives on, go: the new one),
  * the same names, rules, outside values and shells. A new block is allocated where its
- * interpolation reads an allocated block of g (or constants on both sides of a level), constant
- * elsewhere. band_mm is what the interpolation keeps exact: the smallest distance from a level that
+ * interpolation reads an allocated block of g (or constants on both sides of a level) and kept
+ * unless its values lie beyond band_mm on one side of every level and the voxels around it on
+ * that side too; constant elsewhere (the value at its voxel (4,4,4)), as a native band holds it.
+ * band_mm is what the interpolation keeps exact: the smallest distance from a level that
  * a value reading a constant of g can be proved to keep, at most g's band. Refused (VP_ERR_MEM, no
  * allocation) when the new blocks would take more than max_bytes (0: no limit). *out is malloc'd;
  * free it with vp_geometry_free and free. */
