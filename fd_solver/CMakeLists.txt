@@ -28,7 +28,8 @@ if(VP_PETSC AND PETSC_FOUND AND MPI_C_FOUND)
   target_include_directories(vp_petsc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PETSC_INCLUDE_DIRS}
                              $<TARGET_PROPERTY:vp_core,INTERFACE_INCLUDE_DIRECTORIES>
                              $<TARGET_PROPERTY:vp_io,INTERFACE_INCLUDE_DIRECTORIES>)
-  target_link_libraries(vp_petsc PRIVATE ${PETSC_LINK_LIBRARIES} MPI::MPI_C OpenMP::OpenMP_C m)
+  # hdf5: PETSc's petscviewerhdf5.h (petsc_output.c, --fields-format hdf5) includes hdf5.h
+  target_link_libraries(vp_petsc PRIVATE ${PETSC_LINK_LIBRARIES} MPI::MPI_C OpenMP::OpenMP_C hdf5::hdf5 m)
   set_source_files_properties(petsc_load.c PROPERTIES COMPILE_DEFINITIONS VP_HAVE_PETSC=1)
   message(STATUS "fd_solver: PETSc ${PETSC_VERSION} found, --backend petsc built (libvp_petsc.so)")
   set(VP_HAVE_PETSC ON CACHE INTERNAL "the PETSc backend is built")

@@ -1,29 +1,13 @@
 /* The entry of libvp_petsc.so (vp_petsc_module.h): petsc_v1 takes the program's table and returns
  * the backend's. The program's functions the backend calls are defined here as calls through the
- * program's table (the module sees none of the program's symbols: they are hidden in the command
- * and in libvoxphantom.so alike); the module's version script keeps them, like everything but
- * petsc_v1, local to the module. */
-#include <stdarg.h>
-#include <stdio.h>
-
+ * program's table (core/vp_module_host.h); the module's version script keeps them, like
+ * everything but petsc_v1, local to the module. */
+#include "vp_module_host.h"
 #include "vp_petsc_module.h"
 
 static const vp_petsc_host *g_host;
 
-/* The message is formatted here and crosses as text: the program's error state and log are the
- * ones its callers read. */
-#define VP_FORMAT(buf, fmt)                                                                                            \
-    va_list ap;                                                                                                        \
-    va_start(ap, fmt);                                                                                                 \
-    vsnprintf(buf, sizeof buf, fmt, ap);                                                                               \
-    va_end(ap)
-
-vp_status vp_error_set(vp_status code, const char *fmt, ...)
-{
-    char msg[1024];
-    VP_FORMAT(msg, fmt);
-    return g_host->error_set(code, msg);
-}
+VP_HOST_ERROR_SET
 
 void vp_log(vp_log_level level, const char *fmt, ...)
 {
@@ -31,12 +15,6 @@ void vp_log(vp_log_level level, const char *fmt, ...)
     VP_FORMAT(msg, fmt);
     g_host->log(level, msg);
 }
-
-/* f(params) { return the program's f(args); } */
-#define VP_FORWARD(ret, f, params, args)                                                                               \
-    ret f params { return g_host->f args; }
-#define VP_FORWARD_VOID(f, params, args)                                                                               \
-    void f params { g_host->f args; }
 
 VP_FORWARD(void *, vp_calloc_huge, (size_t n, size_t size), (n, size))
 VP_FORWARD(double, vp_time_now, (void), ())

@@ -1,10 +1,12 @@
 # File formats: OpenVDB (behind vdb_bridge.cpp, so private: its headers and flags reach no other
-# module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables, HDF5; PNG/JPEG/TIFF through
-# OpenImageIO in a module loaded on first use (oiio/), PNG writing through libpng (png_write.c).
-vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson hdf5::hdf5)
+# module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables; HDF5 (openEMS, gprMax,
+# MEEP, leadfields) and PNG/JPEG/TIFF through OpenImageIO in modules loaded on first use (h5/,
+# oiio/), PNG writing through libpng (png_write.c).
+vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson)
 target_link_libraries(vp_io PRIVATE OpenVDB::openvdb ${VP_DEFLATE_LIB} PNG::PNG)
 target_include_directories(vp_io PRIVATE ${VP_DEFLATE_INCLUDE})
 add_subdirectory(oiio)
+add_subdirectory(h5)
 if(VP_FUZZ)
   # OpenVDB 10.0's RootNode::readTopology (a header template, so compiled here) loads a byte of
   # a corrupt file as a bool: UB in the library that stopped the vdb target within seconds and

@@ -1,9 +1,9 @@
-/* Internal to the exporters (io/export_*.c): one writer per format and the small HDF5 helpers
- * they share. Each writer adds its files to the output set `os`; the caller commits it. */
+/* Internal to the exporters (io/export_*.c, io/h5/export_*.c): one writer per format. Each
+ * writer adds its files to the output set `os`; the caller commits it. The HDF5 formats (openEMS,
+ * gprMax, MEEP) live in the HDF5 module (io/vp_h5_module.h), whose table io/h5_load.c calls. */
 #ifndef EXPORT_WRITERS_H
 #define EXPORT_WRITERS_H
 
-#include <hdf5.h>
 #include <stdint.h>
 
 #include "vp_export.h"
@@ -27,14 +27,5 @@ void *vp_export_zfast(const void *src, size_t elem, const vp_grid *g);
 
 /* Material index per voxel, x fastest. */
 vp_status vp_export_index_volume(const vp_labels *v, const vp_export_materials *m, uint8_t **out);
-
-/* HDF5 with errors as vp_status: the library's own error stack printing is silenced. */
-vp_status vp_h5_create(const char *path, const char *shown, hid_t *file);
-/* Dataset of rank dims (C order: last dimension fastest) with optional deflate (chunked). */
-vp_status vp_h5_dataset(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *dims, const void *data,
-                        int deflate, const char *shown, hid_t *dset_out);
-vp_status vp_h5_attr(hid_t obj, const char *name, hid_t type, hsize_t n, const void *data, const char *shown);
-vp_status vp_h5_attr_string(hid_t obj, const char *name, const char *value, const char *shown);
-vp_status vp_h5_close(hid_t file, const char *shown);
 
 #endif

@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "export_writers.h"
+#include "vp_h5_write.h"
 
 vp_status vp_export_meep(const vp_labels *v, const vp_export_materials *m, double freq_hz, const char *base,
                          vp_outset *os)

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "export_writers.h"
+#include "vp_h5_write.h"
 
 /* Mesh line n of axis a in mm: the faces of the voxels (centres at origin + i*spacing). */
 static double line_mm(const vp_grid *g, int a, int n)

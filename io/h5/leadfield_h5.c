@@ -1,9 +1,9 @@
-/* The leadfield file (io/vp_leadfield_io.h) in HDF5: groups /electrodes, /voxels, /tissues,
- * /regions, /metrics, the dataset /E, attributes on the root and on /voxels for the grid. Names
+/* The leadfield file (io/vp_leadfield_io.h) in HDF5, inside the HDF5 module (io/vp_h5_module.h;
+ * io/h5_load.c does the rest: the temporary file, freeing on failure): groups /electrodes,
+ * /voxels, /tissues, /regions, /metrics, the dataset /E, attributes on the root and on /voxels
+ * for the grid. Names
  * are fixed-length strings (h5py reads them as bytes); E is float32 or IEEE half precision, which
  * HDF5 converts to float on reading and h5py reads as float16. */
-#include "vp_leadfield_io.h"
-
 #include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
@@ -11,24 +11,8 @@
 #include <string.h>
 #include <strings.h>
 
-#include "export_writers.h"
-#include "vp_atomic.h"
-
-void vp_leadfield_init(vp_leadfield *lf)
-{
-    memset(lf, 0, sizeof *lf);
-    vp_tissue_table_init(&lf->tissues);
-    vp_tissue_table_init(&lf->regions);
-}
-
-void vp_leadfield_free(vp_leadfield *lf)
-{
-    free(lf->name), free(lf->pos_mm), free(lf->area_m2), free(lf->ijk), free(lf->tissue), free(lf->region);
-    free(lf->E), free(lf->V), free(lf->mrow), free(lf->metric);
-    vp_tissue_table_free(&lf->tissues);
-    vp_tissue_table_free(&lf->regions);
-    vp_leadfield_init(lf);
-}
+#include "vp_h5_module.h"
+#include "vp_h5_write.h"
 
 /* IEEE 754 binary16, as h5py defines it */
 static hid_t half_type(void)
@@ -203,20 +187,14 @@ static vp_status write_all(hid_t f, const vp_leadfield *lf, const char *shown)
     return st;
 }
 
-vp_status vp_leadfield_write(const char *path, const vp_leadfield *lf)
+vp_status vp_leadfield_h5_write(const char *tmp, const char *shown, const vp_leadfield *lf)
 {
-    if (lf->n_el < 2) return vp_error_set(VP_ERR_ARG, "%s: a leadfield needs two electrodes or more", path);
-    vp_atomic a;
-    vp_status st = vp_atomic_begin(&a, path);
-    if (st) return st;
     hid_t f;
-    if ((st = vp_h5_create(a.tmp, path, &f))) return st;
-    st = write_all(f, lf, path);
-    vp_status c = vp_h5_close(f, path);
-    if (!st) st = c;
-    if (!st) st = vp_atomic_commit(&a);
-    else vp_atomic_abort(&a);
-    return st;
+    vp_status st = vp_h5_create(tmp, shown, &f);
+    if (st) return st;
+    st = write_all(f, lf, shown);
+    vp_status c = vp_h5_close(f, shown);
+    return st ? st : c;
 }
 
 /* ---- reading ---------------------------------------------------------------------------- */
@@ -444,14 +422,8 @@ static vp_status read_all(hid_t f, vp_leadfield *lf, const char *const *only, in
     return st;
 }
 
-vp_status vp_leadfield_read(const char *path, vp_leadfield *lf)
+vp_status vp_leadfield_h5_read(const char *path, const char *const *only, int n_only, vp_leadfield *lf)
 {
-    return vp_leadfield_read_bases(path, NULL, 0, lf);
-}
-
-vp_status vp_leadfield_read_bases(const char *path, const char *const *only, int n_only, vp_leadfield *lf)
-{
-    vp_leadfield_init(lf);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL); /* our one-line messages replace the library's stack dumps */
     if (H5Fis_hdf5(path) <= 0) {
         FILE *fp = fopen(path, "rb");
@@ -463,6 +435,5 @@ vp_status vp_leadfield_read_bases(const char *path, const char *const *only, int
     if (f < 0) return vp_error_set(VP_ERR_FORMAT, "%s: cannot open as HDF5", path);
     vp_status st = read_all(f, lf, only, n_only, path);
     H5Fclose(f);
-    if (st) vp_leadfield_free(lf);
     return st;
 }

@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "export_writers.h"
+#include "vp_h5_write.h"
 
 /* gprMax names are single words. */
 static void write_name(FILE *fp, const char *s)

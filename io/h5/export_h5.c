@@ -3,7 +3,7 @@
 #include <hdf5.h>
 #include <string.h>
 
-#include "export_writers.h"
+#include "vp_h5_write.h"
 
 vp_status vp_h5_create(const char *path, const char *shown, hid_t *file)
 {
