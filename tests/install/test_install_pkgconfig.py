@@ -3,8 +3,9 @@ program compiled and linked through pkg-config alone, run, and its output file r
 nibabel, and a PNG it writes (libpng) checked with oiiotool. The installed command loads
 OpenImageIO's module (libvp_image_oiio.so) from the prefix when, and only when, an image is read
 (writing PNGs needs no module); the PETSc backend's module (libvp_petsc.so) only for
-`solve --backend petsc`, and with it missing that solve fails with one line naming it; `info`
-loads no PETSc, MPI, HighGUI or Qt library. Also: the installed headers are the public list (no solver internals, nothing that needs
+`solve --backend petsc`, and with it missing that solve fails with one line naming it; OpenCV's
+(libvp_segment_cv.so) for `segment`, which fails with one line without it; `info` loads no PETSc,
+MPI, OpenCV, Qt or HDF5 library, and the HDF5 module (libvp_h5.so) is installed. Also: the installed headers are the public list (no solver internals, nothing that needs
 nifti1_io.h or cJSON) and include only each other, and `nm -D` of libvoxphantom.so lists exactly
 the functions and data those headers declare VP_API."""
 import atexit
@@ -177,14 +178,20 @@ objs = loaded([*segment, "seg.vdb"])
 mods = sorted(o for o in objs if "libvp_image_oiio" in o)
 check(len(mods) >= 1 and all(os.path.realpath(m).startswith(os.path.realpath(prefix)) for m in mods),
       f"segment reads its slices through the installed module: {mods}")
+mods = sorted(o for o in objs if "libvp_segment_cv" in o)
+check(len(mods) == 1 and os.path.realpath(mods[0]).startswith(os.path.realpath(prefix)),
+      f"segment runs OpenCV through the installed module: {mods}")
 # Without its module an image reader fails with one line naming it; others still run.
 fails_without(installed_module("image_oiio"), [*segment, "seg2.vdb"], "seg2.vdb")
+fails_without(installed_module("segment_cv"), [*segment, "seg3.vdb"], "seg3.vdb")
 
-# PETSc, MPI, HighGUI and Qt are in modules: a command that uses none of them loads none of them
-heavy = re.compile(r"libpetsc|libmpi|libopen-(pal|rte)|libQt|opencv_highgui|libvp_petsc|libvp_annot_window")
+# PETSc, MPI, OpenCV, Qt and HDF5 are in modules: a command that uses none of them loads none of them
+heavy = re.compile(r"libpetsc|libmpi|libopen-(pal|rte)|libQt|libopencv|libhdf5|libvp_petsc|libvp_annot_window|"
+                   r"libvp_segment_cv|libvp_h5\.so")
 check(not any(heavy.search(o) for o in info_objs),
-      f"info loads no PETSc or Qt: {sorted(o for o in info_objs if heavy.search(o))}")
+      f"info loads no PETSc, OpenCV, Qt or HDF5: {sorted(o for o in info_objs if heavy.search(o))}")
 check(installed_module("annot_window"), "the annotate window's module is installed")
+check(installed_module("h5"), "the HDF5 module is installed")
 if have_petsc:
     shutil.rmtree("ps", ignore_errors=True)
     r = subprocess.run([f"{prefix}/bin/voxphantom", "phantom", "sphere", "--res", "6", "-o", "s6.vdb", "-q"],

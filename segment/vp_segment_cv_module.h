@@ -1,0 +1,65 @@
+/* OpenCV's core and imgproc as a module (core/vp_module.h): libvp_segment_cv.so holds every
+ * file that uses them (segment/cv/: the per-slice operators of vp_seg2d.h, the classifier, the
+ * slice registration's phase correlation and centroids, the annotate picture vp_annot_render)
+ * and segment/cv/segment_cv_module.c, so that only segmentation, training, registration and
+ * annotate load OpenCV and the ~20 libraries behind it (LAPACK, BLAS, gfortran, GLX, X11).
+ * segment/segment_cv_load.c loads it on the first call and implements those functions for the
+ * rest of the program (and libvoxphantom.so's users) through its table. The annotate window's own
+ * module (segment/vp_annot_window_module.h, HighGUI) is separate and links OpenCV itself.
+ *
+ * As with the PETSc module (fd_solver/vp_petsc_module.h), the module calls the program back (the
+ * images, the annotate state): the program hands it the table VP_SEGMENT_CV_HOST_FUNCS, and
+ * segment_cv_module.c defines each of them in the module as a call through it. A function the
+ * module starts to call must be added there: the module is linked with --no-undefined, so a
+ * missing one is a link error. */
+#ifndef VP_SEGMENT_CV_MODULE_H
+#define VP_SEGMENT_CV_MODULE_H
+
+#include "vp_annotate.h"
+#include "vp_classifier.h"
+#include "vp_log.h"
+#include "vp_register.h"
+#include "vp_seg2d.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* The program's functions the module calls (besides vp_error_set and vp_log, which cross as
+ * formatted text). */
+#define VP_SEGMENT_CV_HOST_FUNCS(X)                                                                                     \
+    X(vp_image_init) X(vp_image_alloc) X(vp_image_free) X(vp_annot_image_to_screen) X(vp_annot_on_image)              \
+    X(vp_annot_status) X(vp_annot_tissue_rgb)
+
+/* The module's functions the program calls. */
+#define VP_SEGMENT_CV_MODULE_FUNCS(X)                                                                                   \
+    X(vp_seg_set_cv_threads) X(vp_seg_body_mask) X(vp_seg_region_grow) X(vp_seg_fill_unset) X(vp_seg_cleanup)         \
+    X(vp_seg_interpolate) X(vp_seg_phase_shift) X(vp_seg_body_centroid) X(vp_classifier_new) X(vp_classifier_free)    \
+    X(vp_classifier_add) X(vp_classifier_train) X(vp_classifier_set_context) X(vp_classifier_set_depth)               \
+    X(vp_classifier_n_classes) X(vp_classifier_class_id) X(vp_classifier_class_pixels) X(vp_classifier_set_threshold) \
+    X(vp_classifier_apply) X(vp_classifier_apply_prior) X(vp_annot_render)
+
+/* Each table member is typed by the function's own declaration, so a changed signature is a
+ * compile error on both sides. */
+#define VP_SEGMENT_CV_MEMBER(f) __typeof__(f) *f;
+
+typedef struct {
+    size_t size; /* sizeof(vp_segment_cv_host): a module of another build refuses it */
+    vp_status (*error_set)(vp_status code, const char *msg);
+    void (*log)(vp_log_level level, const char *msg);
+    VP_SEGMENT_CV_HOST_FUNCS(VP_SEGMENT_CV_MEMBER)
+} vp_segment_cv_host;
+
+typedef struct {
+    size_t size; /* sizeof(vp_segment_cv_table) */
+    VP_SEGMENT_CV_MODULE_FUNCS(VP_SEGMENT_CV_MEMBER)
+} vp_segment_cv_table;
+
+/* The module's entry, found by name: "segment_cv" -> segment_cv_v1. NULL when host is not of
+ * this build. */
+typedef const vp_segment_cv_table *(*vp_segment_cv_entry)(const vp_segment_cv_host *host);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
