@@ -16,12 +16,7 @@
 /* the module's table once vp_petsc_init loaded it (the main thread, before any solve) */
 static const vp_petsc_table *g_mod;
 
-static vp_status host_error(vp_status code, const char *msg) { return vp_error_set(code, "%s", msg); }
-static void host_log(vp_log_level level, const char *msg) { vp_log(level, "%s", msg); }
-
-#define VP_PETSC_HOST_ENTRY(f) f,
-static const vp_petsc_host k_host = {sizeof(vp_petsc_host), host_error, host_log,
-                                     VP_PETSC_HOST_FUNCS(VP_PETSC_HOST_ENTRY)};
+VP_MODULE_HOST(petsc, VP_PETSC_HOST_FUNCS)
 
 static vp_status load(void)
 {

@@ -2,19 +2,9 @@
  * the backend's. The program's functions the backend calls are defined here as calls through the
  * program's table (core/vp_module_host.h); the module's version script keeps them, like
  * everything but petsc_v1, local to the module. */
-#include "vp_module_host.h"
 #include "vp_petsc_module.h"
 
-static const vp_petsc_host *g_host;
-
-VP_HOST_ERROR_SET
-
-void vp_log(vp_log_level level, const char *fmt, ...)
-{
-    char msg[2048];
-    VP_FORMAT(msg, fmt);
-    g_host->log(level, msg);
-}
+VP_MODULE_ENTRY(petsc, VP_PETSC_MODULE_FUNCS)
 
 VP_FORWARD(void *, vp_calloc_huge, (size_t n, size_t size), (n, size))
 VP_FORWARD(double, vp_time_now, (void), ())
@@ -48,14 +38,3 @@ VP_FORWARD(vp_status, vp_solve_power_box,
 VP_FORWARD(vp_status, vp_solve_metrics_box,
            (vp_solution *sol, const vp_labels *v, const vp_metrics_box *b, const vp_metrics_reduce *red),
            (sol, v, b, red))
-
-#define VP_PETSC_ENTRY(f) f,
-static const vp_petsc_table k_table = {sizeof(vp_petsc_table), VP_PETSC_MODULE_FUNCS(VP_PETSC_ENTRY)};
-
-VP_API const vp_petsc_table *petsc_v1(const vp_petsc_host *host);
-const vp_petsc_table *petsc_v1(const vp_petsc_host *host)
-{
-    if (!host || host->size != sizeof *host) return NULL;
-    g_host = host;
-    return &k_table;
-}

@@ -17,6 +17,7 @@
 #include "vp_memory.h"
 #include "vp_metrics_box.h"
 #include "vp_mg.h"
+#include "vp_module_host.h"
 #include "vp_petsc.h"
 #include "vp_petsc_out.h"
 
@@ -36,23 +37,8 @@
     X(vp_petsc_release) X(vp_petsc_own_box) X(vp_petsc_box_potential) X(vp_petsc_components) X(vp_petsc_power)         \
     X(vp_petsc_metrics) X(vp_petsc_sum) X(vp_petsc_bcast_long) X(vp_petsc_write_fields_h5)
 
-/* Each table member is typed by the function's own declaration, so a changed signature is a
- * compile error on both sides. */
-#define VP_PETSC_MEMBER(f) __typeof__(f) *f;
-
-typedef struct {
-    size_t size; /* sizeof(vp_petsc_host): a module of another build refuses it */
-    vp_status (*error_set)(vp_status code, const char *msg);
-    void (*log)(vp_log_level level, const char *msg);
-    VP_PETSC_HOST_FUNCS(VP_PETSC_MEMBER)
-} vp_petsc_host;
-
-typedef struct {
-    size_t size; /* sizeof(vp_petsc_table) */
-    VP_PETSC_MODULE_FUNCS(VP_PETSC_MEMBER)
-} vp_petsc_table;
-
-/* The module's entry, found by name: "petsc" -> petsc_v1. NULL when host is not of this build. */
-typedef const vp_petsc_table *(*vp_petsc_entry)(const vp_petsc_host *host);
+/* vp_petsc_host, vp_petsc_table and the entry's type vp_petsc_entry, found by name:
+ * "petsc" -> petsc_v1 */
+VP_MODULE_TABLES(petsc, VP_PETSC_HOST_FUNCS, VP_PETSC_MODULE_FUNCS)
 
 #endif

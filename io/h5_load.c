@@ -10,10 +10,7 @@
 #include "vp_h5_module.h"
 #include "vp_module.h"
 
-static vp_status host_error(vp_status code, const char *msg) { return vp_error_set(code, "%s", msg); }
-
-#define VP_H5_HOST_ENTRY(f) f,
-static const vp_h5_host k_host = {sizeof(vp_h5_host), host_error, VP_H5_HOST_FUNCS(VP_H5_HOST_ENTRY)};
+VP_MODULE_HOST(h5, VP_H5_HOST_FUNCS)
 
 /* The module's table, loaded once (vp_module_entry is thread-safe and caches the entry; h5_v1
  * only stores k_host, so calling it again from another thread is harmless). NULL with the reason,

@@ -14,6 +14,7 @@
 #define VP_H5_MODULE_H
 
 #include "export_writers.h"
+#include "vp_module_host.h"
 #include "vp_leadfield_io.h"
 
 /* The leadfield file inside the module: writes lf into tmp (the caller renames it onto the
@@ -31,22 +32,7 @@ vp_status vp_leadfield_h5_read(const char *path, const char *const *only, int n_
 #define VP_H5_MODULE_FUNCS(X)                                                                                           \
     X(vp_export_openems) X(vp_export_gprmax) X(vp_export_meep) X(vp_leadfield_h5_write) X(vp_leadfield_h5_read)
 
-/* Each table member is typed by the function's own declaration, so a changed signature is a
- * compile error on both sides. */
-#define VP_H5_MEMBER(f) __typeof__(f) *f;
-
-typedef struct {
-    size_t size; /* sizeof(vp_h5_host): a module of another build refuses it */
-    vp_status (*error_set)(vp_status code, const char *msg);
-    VP_H5_HOST_FUNCS(VP_H5_MEMBER)
-} vp_h5_host;
-
-typedef struct {
-    size_t size; /* sizeof(vp_h5_table) */
-    VP_H5_MODULE_FUNCS(VP_H5_MEMBER)
-} vp_h5_table;
-
-/* The module's entry, found by name: "h5" -> h5_v1. NULL when host is not of this build. */
-typedef const vp_h5_table *(*vp_h5_entry)(const vp_h5_host *host);
+/* vp_h5_host, vp_h5_table and the entry's type vp_h5_entry, found by name: "h5" -> h5_v1 */
+VP_MODULE_TABLES(h5, VP_H5_HOST_FUNCS, VP_H5_MODULE_FUNCS)
 
 #endif

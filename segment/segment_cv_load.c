@@ -9,12 +9,7 @@
 #include "vp_module.h"
 #include "vp_segment_cv_module.h"
 
-static vp_status host_error(vp_status code, const char *msg) { return vp_error_set(code, "%s", msg); }
-static void host_log(vp_log_level level, const char *msg) { vp_log(level, "%s", msg); }
-
-#define VP_SEGMENT_CV_HOST_ENTRY(f) f,
-static const vp_segment_cv_host k_host = {sizeof(vp_segment_cv_host), host_error, host_log,
-                                          VP_SEGMENT_CV_HOST_FUNCS(VP_SEGMENT_CV_HOST_ENTRY)};
+VP_MODULE_HOST(segment_cv, VP_SEGMENT_CV_HOST_FUNCS)
 
 /* Loaded once (the slices of a stack call in from many threads); why it failed is kept, since
  * error messages are per thread. */

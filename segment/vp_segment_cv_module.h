@@ -18,6 +18,7 @@
 #include "vp_annotate.h"
 #include "vp_classifier.h"
 #include "vp_log.h"
+#include "vp_module_host.h"
 #include "vp_register.h"
 #include "vp_seg2d.h"
 
@@ -39,25 +40,9 @@ extern "C" {
     X(vp_classifier_n_classes) X(vp_classifier_class_id) X(vp_classifier_class_pixels) X(vp_classifier_set_threshold) \
     X(vp_classifier_apply) X(vp_classifier_apply_prior) X(vp_annot_render)
 
-/* Each table member is typed by the function's own declaration, so a changed signature is a
- * compile error on both sides. */
-#define VP_SEGMENT_CV_MEMBER(f) __typeof__(f) *f;
-
-typedef struct {
-    size_t size; /* sizeof(vp_segment_cv_host): a module of another build refuses it */
-    vp_status (*error_set)(vp_status code, const char *msg);
-    void (*log)(vp_log_level level, const char *msg);
-    VP_SEGMENT_CV_HOST_FUNCS(VP_SEGMENT_CV_MEMBER)
-} vp_segment_cv_host;
-
-typedef struct {
-    size_t size; /* sizeof(vp_segment_cv_table) */
-    VP_SEGMENT_CV_MODULE_FUNCS(VP_SEGMENT_CV_MEMBER)
-} vp_segment_cv_table;
-
-/* The module's entry, found by name: "segment_cv" -> segment_cv_v1. NULL when host is not of
- * this build. */
-typedef const vp_segment_cv_table *(*vp_segment_cv_entry)(const vp_segment_cv_host *host);
+/* vp_segment_cv_host, vp_segment_cv_table and the entry's type vp_segment_cv_entry, found by
+ * name: "segment_cv" -> segment_cv_v1 */
+VP_MODULE_TABLES(segment_cv, VP_SEGMENT_CV_HOST_FUNCS, VP_SEGMENT_CV_MODULE_FUNCS)
 
 #ifdef __cplusplus
 }

@@ -3,11 +3,8 @@
  * calls through the program's table (core/vp_module_host.h); the module's version script keeps
  * them, like everything but h5_v1, local to the module. */
 #include "vp_h5_module.h"
-#include "vp_module_host.h"
 
-static const vp_h5_host *g_host;
-
-VP_HOST_ERROR_SET
+VP_MODULE_ENTRY(h5, VP_H5_MODULE_FUNCS)
 
 VP_FORWARD(const char *, vp_error_message, (void), ())
 VP_FORWARD(vp_status, vp_outset_add, (vp_outset *o, const char *target, int open_fp, vp_atomic **out),
@@ -17,14 +14,3 @@ VP_FORWARD(vp_status, vp_export_index_volume, (const vp_labels *v, const vp_expo
            (v, m, out))
 VP_FORWARD(vp_status, vp_tissue_table_add, (vp_tissue_table *t, const vp_tissue *row), (t, row))
 VP_FORWARD(const vp_tissue *, vp_tissue_table_find_id, (const vp_tissue_table *t, uint16_t id), (t, id))
-
-#define VP_H5_ENTRY(f) f,
-static const vp_h5_table k_table = {sizeof(vp_h5_table), VP_H5_MODULE_FUNCS(VP_H5_ENTRY)};
-
-VP_API const vp_h5_table *h5_v1(const vp_h5_host *host);
-const vp_h5_table *h5_v1(const vp_h5_host *host)
-{
-    if (!host || host->size != sizeof *host) return NULL;
-    g_host = host;
-    return &k_table;
-}

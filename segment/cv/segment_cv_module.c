@@ -2,19 +2,9 @@
  * program's table and returns the module's. The program's functions the OpenCV code calls are
  * defined here as calls through the program's table (core/vp_module_host.h); the module's version
  * script keeps them, like everything but segment_cv_v1, local to the module. */
-#include "vp_module_host.h"
 #include "vp_segment_cv_module.h"
 
-static const vp_segment_cv_host *g_host;
-
-VP_HOST_ERROR_SET
-
-void vp_log(vp_log_level level, const char *fmt, ...)
-{
-    char msg[2048];
-    VP_FORMAT(msg, fmt);
-    g_host->log(level, msg);
-}
+VP_MODULE_ENTRY(segment_cv, VP_SEGMENT_CV_MODULE_FUNCS)
 
 VP_FORWARD_VOID(vp_image_init, (vp_image *img), (img))
 VP_FORWARD(vp_status, vp_image_alloc, (vp_image *img, int w, int h, int channels, int bits), (img, w, h, channels, bits))
@@ -24,15 +14,3 @@ VP_FORWARD_VOID(vp_annot_image_to_screen, (const vp_annot_view *v, double ux, do
 VP_FORWARD(int, vp_annot_on_image, (const vp_annot_state *s, int k), (s, k))
 VP_FORWARD_VOID(vp_annot_status, (const vp_annot_state *s, char *buf, size_t n), (s, buf, n))
 VP_FORWARD_VOID(vp_annot_tissue_rgb, (const vp_annot_state *s, uint16_t id, uint8_t rgb[3]), (s, id, rgb))
-
-#define VP_SEGMENT_CV_ENTRY(f) f,
-static const vp_segment_cv_table k_table = {sizeof(vp_segment_cv_table),
-                                            VP_SEGMENT_CV_MODULE_FUNCS(VP_SEGMENT_CV_ENTRY)};
-
-VP_API const vp_segment_cv_table *segment_cv_v1(const vp_segment_cv_host *host);
-const vp_segment_cv_table *segment_cv_v1(const vp_segment_cv_host *host)
-{
-    if (!host || host->size != sizeof *host) return NULL;
-    g_host = host;
-    return &k_table;
-}
