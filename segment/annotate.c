@@ -1,6 +1,6 @@
 /* The editor state machine of `voxphantom annotate` (the study's main_direct_zoom.m workflow:
  * click-to-trace polygons image by image, with zoom): events in, polygons and a view out, no
- * OpenCV, so the window (annotate_bridge.cpp) and the tests (--script) drive the same code. */
+ * OpenCV, so the window (highgui/window_bridge.cpp) and the tests (--script) drive the same code. */
 #include "vp_annotate.h"
 
 #include <ctype.h>

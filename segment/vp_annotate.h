@@ -1,8 +1,9 @@
 /* The polygon tracer behind `voxphantom annotate` (the study's main_direct_zoom.m: left click
  * adds a node, right click removes the last one, Enter goes to the next image, zoom): an editor
  * state machine fed with events (segment/annotate.c, no OpenCV, so tests drive it headless) and a
- * thin HighGUI window that turns mouse and keys into those events and draws the state
- * (segment/annotate_bridge.cpp). The result is a polygon file (segment/vp_polygons.h, "px"). */
+ * thin HighGUI window that turns mouse and keys into those events and shows the state
+ * (segment/highgui/window_bridge.cpp) as vp_annot_render draws it (segment/cv/annotate_bridge.cpp).
+ * The result is a polygon file (segment/vp_polygons.h, "px"). */
 #ifndef VP_ANNOTATE_H
 #define VP_ANNOTATE_H
 

@@ -1,7 +1,7 @@
 /* Per-slice segmentation operators on 2D label images (uint16 tissue ids, row-major, w x h):
  * VHP background removal, polygon rasterisation, seeded region growing, clean-up and shape-based
- * interpolation between keyframes. OpenCV implements them in segment/seg2d_bridge.cpp and
- * segment/interpolate_bridge.cpp, except the polygon scanline fill (polygons.c). */
+ * interpolation between keyframes. OpenCV implements them in segment/cv/seg2d_bridge.cpp and
+ * segment/cv/interpolate_bridge.cpp, except the polygon scanline fill (polygons.c). */
 #ifndef VP_SEG2D_H
 #define VP_SEG2D_H
 
