@@ -1,42 +1,10 @@
 /* The entry of libvp_petsc.so (vp_petsc_module.h): petsc_v1 takes the program's table and returns
  * the backend's. The program's functions the backend calls are defined here as calls through the
- * program's table (the module sees none of the program's symbols: they are hidden in the command
- * and in libvoxphantom.so alike); the module's version script keeps them, like everything but
- * petsc_v1, local to the module. */
-#include <stdarg.h>
-#include <stdio.h>
-
+ * program's table (core/vp_module_host.h); the module's version script keeps them, like
+ * everything but petsc_v1, local to the module. */
 #include "vp_petsc_module.h"
 
-static const vp_petsc_host *g_host;
-
-/* The message is formatted here and crosses as text: the program's error state and log are the
- * ones its callers read. */
-#define VP_FORMAT(buf, fmt)                                                                                            \
-    va_list ap;                                                                                                        \
-    va_start(ap, fmt);                                                                                                 \
-    vsnprintf(buf, sizeof buf, fmt, ap);                                                                               \
-    va_end(ap)
-
-vp_status vp_error_set(vp_status code, const char *fmt, ...)
-{
-    char msg[1024];
-    VP_FORMAT(msg, fmt);
-    return g_host->error_set(code, msg);
-}
-
-void vp_log(vp_log_level level, const char *fmt, ...)
-{
-    char msg[2048];
-    VP_FORMAT(msg, fmt);
-    g_host->log(level, msg);
-}
-
-/* f(params) { return the program's f(args); } */
-#define VP_FORWARD(ret, f, params, args)                                                                               \
-    ret f params { return g_host->f args; }
-#define VP_FORWARD_VOID(f, params, args)                                                                               \
-    void f params { g_host->f args; }
+VP_MODULE_ENTRY(petsc, VP_PETSC_MODULE_FUNCS)
 
 VP_FORWARD(void *, vp_calloc_huge, (size_t n, size_t size), (n, size))
 VP_FORWARD(double, vp_time_now, (void), ())
@@ -70,14 +38,3 @@ VP_FORWARD(vp_status, vp_solve_power_box,
 VP_FORWARD(vp_status, vp_solve_metrics_box,
            (vp_solution *sol, const vp_labels *v, const vp_metrics_box *b, const vp_metrics_reduce *red),
            (sol, v, b, red))
-
-#define VP_PETSC_ENTRY(f) f,
-static const vp_petsc_table k_table = {sizeof(vp_petsc_table), VP_PETSC_MODULE_FUNCS(VP_PETSC_ENTRY)};
-
-VP_API const vp_petsc_table *petsc_v1(const vp_petsc_host *host);
-const vp_petsc_table *petsc_v1(const vp_petsc_host *host)
-{
-    if (!host || host->size != sizeof *host) return NULL;
-    g_host = host;
-    return &k_table;
-}
