@@ -1,7 +1,7 @@
 # File formats: OpenVDB (behind vdb_bridge.cpp and vdb_labels_read_bridge.cpp, so private: its
-# headers and flags reach no other module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue tables; HDF5 (openEMS, gprMax,
-# MEEP, leadfields) and PNG/JPEG/TIFF through OpenImageIO in modules loaded on first use (h5/,
-# oiio/), PNG writing through libpng (png_write.c).
+# headers and flags reach no other module), NIfTI/Analyze (libnifti), MetaImage, VTI, TSV tissue
+# tables; HDF5 (openEMS, gprMax, MEEP, leadfields) and PNG/JPEG/TIFF through OpenImageIO in modules
+# loaded on first use (h5/, oiio/), PNG writing through libpng (png_write.c).
 vp_module(vp_io vp_core vp_nifti ZLIB::ZLIB cjson)
 target_link_libraries(vp_io PRIVATE OpenVDB::openvdb ${VP_DEFLATE_LIB} PNG::PNG)
 target_include_directories(vp_io PRIVATE ${VP_DEFLATE_INCLUDE})
