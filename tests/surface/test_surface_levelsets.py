@@ -3,7 +3,7 @@ spheres' exact level sets): the written STL nodes lie on the analytic spheres fa
 labels-only surfaces' (numpy on the files, against the radii), every fitted surface is clean to
 admesh, raw and after `--smooth hc:2 --target-triangles 3000`, the latter tetrahedralised by
 `gmsh -3`; decimation alone keeps each fitted shell's volume (nested spheres have no junction, so
-every collapse but those into nodes a slab locks sits on its volume plane); and
+every collapse is of two regular nodes and sits on its volume plane); and
 --level-sets on a volume without level sets fails cleanly; `info` says which volume carries them."""
 import json
 
@@ -74,7 +74,7 @@ for n in ("brain", "skull", "scalp"):
     dv = stl_volume(f"dec3k/{n}.stl") / stl_volume(f"fit/{n}.stl") - 1
     print(f"--level-sets, --target-triangles 3000 alone: {n} volume {100 * dv:+.4f} % against the raw fitted surface")
     # the quadric's free optimum (on the chords) gave -0.06 to -0.23 %; on the volume planes
-    # what is left is the collapses into slab-locked nodes, +0.006 % at most here
+    # +0.0063 % at most here
     check(abs(dv) < 2e-4, f"{n}: volume change {100 * dv:+.4f} % through decimation")
 
 vp("convert", "s.vdb", "s.nii.gz")
