@@ -40,8 +40,8 @@ static int run(const vp_cmd *cmd, vp_opts *o)
 
     vp_labels v;
     vp_labels_init(&v);
-    if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &v)) return vp_cli_fail(cmd);
     if (vp_opts_has(o, "labels-only") && !(res > 0)) return vp_cli_usage_error(cmd, "--labels-only needs --res");
+    if (vp_labels_read(o->pos[0], vp_opts_get(o, "tissues"), &v)) return vp_cli_fail(cmd);
     if (res > 0) {
         /* through the level sets where the volume has them (the new centres' tissues, thin shells
          * closed), as `resample` does: the majority vote of the old voxels moves every interface

@@ -36,6 +36,10 @@ if xvfb.poll() is not None:
     skip(f"Xvfb could not start: {open('xvfb.log').read().strip()[-300:]}")
 env = dict(os.environ, DISPLAY=":" + display, XDG_RUNTIME_DIR=tempfile.mkdtemp())
 env.pop("WAYLAND_DISPLAY", None)
+if os.environ.get("VP_SANITIZED") == "1":
+    # full stacks for the window's allocations, so that tests/sanitizer/lsan.supp can name the Qt
+    # GLX plugin they come from (the fast unwinder stops at Mesa's frames, which have no names)
+    env["ASAN_OPTIONS"] = ":".join(o for o in (os.environ.get("ASAN_OPTIONS"), "fast_unwind_on_malloc=0") if o)
 
 
 def xdo(*args):
