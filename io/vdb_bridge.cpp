@@ -10,7 +10,6 @@
 #include <cerrno>
 #include <cmath>
 #include <algorithm>
-#include <atomic>
 #include <cstring>
 #include <exception>
 #include <map>
@@ -32,8 +31,6 @@ extern "C" {
 namespace {
 
 const int k_format_version = 1;
-
-void vdb_init() { vp_vdb::init(); }
 
 openvdb::math::Transform::Ptr grid_transform(const vp_grid *g)
 {
@@ -141,7 +138,7 @@ extern "C" vp_status vp_vdb_writer_open(vp_vdb_writer **out, const char *path, c
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
     vp_vdb_writer *w = nullptr;
     try {
-        vdb_init();
+        vp_vdb::init();
         w = new vp_vdb_writer;
         w->path = path;
         w->grid = *grid;
@@ -299,7 +296,7 @@ extern "C" vp_status vp_vdb_write_fields(const char *path, const vp_grid *grid, 
 {
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
     try {
-        vdb_init();
+        vp_vdb::init();
         openvdb::GridPtrVec grids;
         const size_t nv = vp_grid_count(grid);
         for (int f = 0; f < n; f++) {
@@ -358,7 +355,7 @@ extern "C" vp_status vp_vdb_fields_open(vp_vdb_fields_writer **out, const char *
 {
     *out = nullptr;
     if (!vp_grid_valid(grid)) return vp_error_set(VP_ERR_ARG, "%s: invalid grid", path);
-    vdb_init();
+    vp_vdb::init();
     try {
         vp_vdb_fields_writer *w = new vp_vdb_fields_writer;
         w->path = path;

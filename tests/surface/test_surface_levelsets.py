@@ -18,20 +18,22 @@ need_program("gmsh", "gmsh")
 need_program("admesh", "admesh")
 
 
-def stl_nodes(path):
-    """The distinct nodes of a binary STL file, n x 3 float64."""
+def stl_triangles(path):
+    """The triangles of a binary STL file, n x 3 x 3 float64."""
     d = open(path, "rb").read()
     n = int.from_bytes(d[80:84], "little")
     a = np.frombuffer(d[84 : 84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
-    return np.unique(a["v"].reshape(-1, 3).astype(np.float64), axis=0)
+    return a["v"].astype(np.float64)
+
+
+def stl_nodes(path):
+    """The distinct nodes of a binary STL file, n x 3 float64."""
+    return np.unique(stl_triangles(path).reshape(-1, 3), axis=0)
 
 
 def stl_volume(path):
     """Signed volume (divergence theorem) of a binary STL file's closed triangle set, mm^3."""
-    d = open(path, "rb").read()
-    n = int.from_bytes(d[80:84], "little")
-    t = np.frombuffer(d[84 : 84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))["v"]
-    t = t.astype(np.float64)
+    t = stl_triangles(path)
     return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6)
 
 
