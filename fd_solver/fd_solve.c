@@ -320,6 +320,14 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
             size_t c = s->d_cell[q];
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
+        /* the edge links between two cells in the solve without a Dirichlet term (dg 0 there: the
+         * BCs' terms stay apart from the links', as rhs_terms needs), their diagonal part in dg,
+         * where the smoother sees it (vp_mg_links.c) */
+        for (size_t q = 0; q < L->nlink; q++) {
+            const size_t a = L->link_a[q], c = L->link_c[q];
+            L->link_g[q] = L->dg[a] == 0 && L->dg[c] == 0 ? s->link_base[q] : 0.0f;
+        }
+        for (size_t q = 0; q < L->nlink; q++) L->dg[L->link_a[q]] += L->link_g[q], L->dg[L->link_c[q]] += L->link_g[q];
 #pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)

@@ -417,9 +417,52 @@ vp_status vp_fd_system_set_faces(vp_fd_system *s, vp_fd_face_row_fn face_row, co
     return VP_OK;
 }
 
+/* Link conductances are multiples of one unit, 2^-16 of the largest rounded up to a power of
+ * two: a cell's at most 12 of them, and the 8 cells' of a coarse cell, then sum exactly in
+ * float, so that the diagonal's link part (in dg, fd_solve.c) equals the sum of its
+ * off-diagonals to the bit and the operator stays exactly singular on a pure-current part. */
+vp_status vp_fd_system_set_links(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g)
+{
+    vp_mg_level *L = &s->fine;
+    free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
+    L->link_a = L->link_c = s->link_src = NULL, L->link_g = s->link_base = NULL;
+    L->nlink = 0;
+    float gmax = 0;
+    for (size_t q = 0; q < n; q++) gmax = g[q] > gmax ? g[q] : gmax;
+    if (!(gmax > 0)) return VP_OK;
+    int e;
+    frexpf(gmax, &e); /* gmax < 2^e */
+    const float unit = ldexpf(1.0f, e - 16);
+    L->link_a = malloc(n * sizeof *L->link_a), L->link_c = malloc(n * sizeof *L->link_c);
+    L->link_g = calloc(n, sizeof *L->link_g), s->link_base = malloc(n * sizeof *s->link_base);
+    s->link_src = malloc(n * sizeof *s->link_src);
+    if (!L->link_a || !L->link_c || !L->link_g || !s->link_base || !s->link_src) {
+        free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
+        L->link_a = L->link_c = s->link_src = NULL, L->link_g = s->link_base = NULL;
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu edge links", n);
+    }
+    for (size_t q = 0; q < n; q++) {
+        const size_t sa = vp_fd_system_index(s, a[q]), sc = vp_fd_system_index(s, c[q]);
+        const float gq = rintf(g[q] / unit) * unit;
+        if (!sa || !sc || !(gq > 0)) continue;
+        L->link_a[L->nlink] = sa, L->link_c[L->nlink] = sc, s->link_base[L->nlink] = gq, s->link_src[L->nlink] = q;
+        L->nlink++;
+    }
+    if (s->mg_ready) vp_mg_free(&s->mg); /* the first coarse level holds the links */
+    s->mg_ready = 0;
+    return VP_OK;
+}
+
+size_t vp_fd_system_links(const vp_fd_system *s, const size_t **a, const size_t **c, const float **g, const size_t **src)
+{
+    *a = s->fine.link_a, *c = s->fine.link_c, *g = s->fine.link_g, *src = s->link_src;
+    return s->fine.nlink;
+}
+
 void vp_fd_system_free(vp_fd_system *s)
 {
     if (!s) return;
+    free(s->fine.link_a), free(s->fine.link_c), free(s->fine.link_g), free(s->link_base), free(s->link_src);
     if (s->mg_ready) vp_mg_free(&s->mg);
     vp_mg_level_free(&s->fine);
     free(s->sigma), free(s->comp_root);

@@ -16,6 +16,7 @@
  * face is split between its tissues in the same proportions (power_W = S P). */
 #include "solve_electrodes.h"
 #include "solve_part.h"
+#include "face_links.h"
 #include "vp_face_geom.h"
 #include "vp_metrics_box.h"
 #include "vp_solve.h"
@@ -418,6 +419,29 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
     }
 }
 
+/* The edge links' power (fd_solver/face_links.c) added to *P and to their tissue's acc[r]: a link
+ * of tissue t has g = sigma_t w, so sigma_t dP/dsigma_t of it is its power. A link belongs to
+ * the box of its first cell. */
+static void link_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc,
+                       double *P)
+{
+    if (!sol->links || !sol->sys) return;
+    const size_t *a, *c, *src;
+    const float *g;
+    const size_t n = vp_fd_system_links(sol->sys, &a, &c, &g, &src);
+    const vp_grid *gr = &sol->dom.grid;
+    for (size_t q = 0; q < n; q++) {
+        const size_t x = sol->links->a[src[q]];
+        const int i = (int)(x % (size_t)gr->nx), j = (int)(x / (size_t)gr->nx % (size_t)gr->ny),
+                  k = (int)(x / ((size_t)gr->nx * gr->ny));
+        if (!(g[q] > 0) || i < lo[0] || j < lo[1] || k < lo[2] || i >= hi[0] || j >= hi[1] || k >= hi[2]) continue;
+        const double d = sol->phi[a[q]] - sol->phi[c[q]], pw = g[q] * d * d;
+        if (!isfinite(pw)) continue;
+        *P += pw;
+        acc[row_of[sol->links->t[src[q]]]] += pw;
+    }
+}
+
 /* The electrode faces' power added to *P and to their tissues' acc[r]: a voltage electrode's
  * Dirichlet conductance (the pad's outer half cell) and a current electrode's outer half cell
  * between its face and its cell's centre, where the injected current I_f dissipates
@@ -480,6 +504,7 @@ vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3],
     for (int t = 1; t < POWER_BLOCKS; t++)
         for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
     electrode_power(sol, row_of, lo, hi, acc, &acc[nr]);
+    link_power(sol, row_of, lo, hi, acc, &acc[nr]);
     if (red->sum) red->sum(red->ctx, acc, (size_t)nr + 1); /* the other boxes' faces */
     double P = acc[nr];
     sol->power_W = P;

@@ -36,15 +36,23 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, const vp_mg_post 
     }
     vp_mg_level *C = &mg->lev[l + 1];
     const int nu = l ? mg->nu_coarse : mg->nu;
+    /* the fine level's edge links reach its passes through b (mg_links.c) */
+    const int links = l == 0 && mg->link_cz;
     /* the last pre-smoothing sweep restricts its residual on the way (one pass over the level) */
-    if (nu > 1) vp_mg_smooth_from_zero(L, b, z);
-    for (int s = 1; s < nu - 1; s++) vp_mg_smooth(L, b, z, 1);
+    if (nu > 1) vp_mg_smooth_from_zero(L, b, z); /* (from z = 0: no link term) */
+    for (int s = 1; s < nu - 1; s++) {
+        if (links) vp_mg_links_before(mg, b, z, NULL, 0);
+        vp_mg_smooth(L, b, z, 1);
+        if (links) vp_mg_links_after(mg, b, z, NULL, NULL);
+    }
     double t1 = vp_time_now();
+    if (links) vp_mg_links_before(mg, b, nu == 1 ? NULL : z, NULL, 0);
     if (nu > 0) vp_mg_smooth_restrict(L, b, z, nu == 1, C, C->b);
     else {
         memset(z, 0, (L->ncell + 2) * sizeof *z);
         vp_mg_restrict_residual(L, b, z, C, C->b);
     }
+    if (links) vp_mg_links_after(mg, b, z, C->b, NULL);
     double t2 = vp_time_now();
     solve_level(mg, l + 1, C->b, C->z);
     double t3 = vp_time_now();
@@ -53,8 +61,10 @@ static void cycle(vp_mg *mg, int l, const double *b, float *z, const vp_mg_post 
     double t4 = vp_time_now();
     for (int s = 0; s < nu; s++) {
         const vp_mg_post *o = s == nu - 1 ? post : NULL;
+        if (links) vp_mg_links_before(mg, b, z, s == 0 ? C->z : NULL, mg->scale);
         if (s == 0) vp_mg_prolong_smooth(L, b, z, C, C->z, mg->scale, o);
         else vp_mg_smooth_post(L, b, z, 0, o);
+        if (links) vp_mg_links_after(mg, b, z, NULL, o ? o->bz : NULL);
     }
     if (!nu && post) post_passes(L, b, z, post);
     double t5 = vp_time_now();

@@ -153,6 +153,8 @@ double vp_mg_energy(const vp_mg_level *L, const float *x)
     row_job j = {.L = L, .p = x};
     double e;
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, energy_block, &j, &e);
+    /* the edge links' off-diagonals (their diagonal part is in dg), in list order */
+    for (size_t q = 0; q < L->nlink; q++) e -= 2.0 * L->link_g[q] * x[L->link_a[q]] * x[L->link_c[q]];
     return e;
 }
 
@@ -196,6 +198,15 @@ double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, doubl
     row_job j = {.L = L, .p = p, .alpha = alpha, .x = x, .r = r};
     double rr;
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, update_block, &j, &rr);
+    /* the edge links' off-diagonals (-g p_c at a, -g p_a at c), and r . r corrected for the
+     * cells they change (in list order: the same sum on any number of threads) */
+    for (size_t q = 0; q < L->nlink; q++) {
+        const size_t a = L->link_a[q], c = L->link_c[q];
+        const double ga = alpha * L->link_g[q];
+        const double ra = r[a] + ga * p[c], rc = r[c] + ga * p[a];
+        rr += ra * ra - r[a] * r[a] + rc * rc - r[c] * r[c];
+        r[a] = ra, r[c] = rc;
+    }
     return rr;
 }
 
@@ -234,6 +245,11 @@ vp_status vp_mg_apply_double(const vp_mg_level *L, const double *x, double *y)
     y[0] = y[L->ncell + 1] = 0;
 #pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
     for (size_t r = 0; r < L->nrow; r++) apply_double_row(L, x, zd, y, r);
+    for (size_t q = 0; q < L->nlink; q++) { /* the edge links' off-diagonals */
+        const size_t a = L->link_a[q], c = L->link_c[q];
+        const double g = L->link_g[q];
+        y[a] -= g * x[c], y[c] -= g * x[a];
+    }
     free(zd);
     return VP_OK;
 }

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "vp_face_geom.h"
+#include "face_links.h"
 #include "vp_log.h"
 #include "vp_memory.h"
 #include "vp_metrics_box.h"
@@ -468,6 +469,7 @@ void vp_solution_free(vp_solution *sol)
     free(sol->sigma_of_id);
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
+    if (sol->links) vp_face_links_free(sol->links), free(sol->links);
     vp_solve_kept_free(sol->kept);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
@@ -600,6 +602,10 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         st = vp_face_cache_build(&fg, &sol->face_cache);
+        /* and the edge links, from the same geometry before its values go */
+        if (!st && !(sol->links = calloc(1, sizeof *sol->links)))
+            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
+        if (!st) st = vp_face_links_build(sol->geo, &sol->dom, sol->sigma_of_id, sol->links);
         /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
         if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
@@ -620,6 +626,14 @@ vp_status vp_solve_assemble(vp_solution *sol)
         if (!st) st = check_connectivity(sol);
         vp_log_debug("solve: system %.2f s (%.2f s CPU), connectivity %.2f s (%.2f s CPU)", t3 - t2, c3 - c2,
                      vp_time_now() - t3, vp_fd_cpu_now() - c3);
+    }
+    if (!st && sol->links) { /* the links' conductances for these conductivities */
+        const vp_face_links *l = sol->links;
+        float *g = malloc((l->n ? l->n : 1) * sizeof *g);
+        if (!g) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
+        vp_face_links_g(l, sol->sigma_of_id, g);
+        st = vp_fd_system_set_links(sol->sys, l->n, l->a, l->c, g);
+        free(g);
     }
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;

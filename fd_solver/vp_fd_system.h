@@ -126,6 +126,15 @@ VP_API vp_status vp_fd_system_create(vp_fd_system **s, const int n[3], const dou
 VP_API vp_status vp_fd_system_create_labels(vp_fd_system **s, const int n[3], const double h_m[3], const uint16_t *labels,
                                             const float *sigma_of_id, vp_face_scheme scheme, const vp_fd_subvoxel *sv);
 VP_API void vp_fd_system_free(vp_fd_system *s);
+/* Edge links (docs/solver.md): conductances g[q] (S) between box cells a[q] and c[q], beside the
+ * faces, replacing the links set before; a link with g[q] <= 0, or a cell that is not stored,
+ * is left out. The next solve rebuilds the multigrid hierarchy. */
+VP_API vp_status vp_fd_system_set_links(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g);
+/* The links kept: storage indices a[q], c[q], the conductance g[q] (S) of the last solve (0 where
+ * it was left out: a cell with a Dirichlet term or outside the solve) and src[q], the link's
+ * place in the list given to vp_fd_system_set_links; returns how many. */
+VP_API size_t vp_fd_system_links(const vp_fd_system *s, const size_t **a, const size_t **c, const float **g,
+                                 const size_t **src);
 
 VP_API vp_status vp_fd_system_add_dirichlet(vp_fd_system *s, size_t cell, double g_S, double volts);
 VP_API vp_status vp_fd_system_add_current(vp_fd_system *s, size_t cell, double amps);

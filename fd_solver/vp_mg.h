@@ -58,6 +58,15 @@ typedef struct {
     int32_t *seg_lo;   /* per segment: first i; its end is the next segment's lo or the span end */
     uint8_t *seg_nb;   /* per segment: bit q set when neighbour row q (y-, y+, z-, z+) is present */
     size_t n_active;   /* cells with dg >= 0 */
+    /* the fine level's edge links (fd_solver/face_links.c; owned by the system): cells
+     * link_a[q] and link_c[q] joined by conductance link_g[q] (S) in this solve, 0 where a
+     * cell has a Dirichlet term or is outside the solve. The diagonal's part of them is in dg
+     * (vp_fd_problem_setup); the kernels of CG add their off-diagonals, the smoother does not
+     * see them (it relaxes dg + the faces), and the first coarse level takes them into its
+     * faces. Coarse levels have none. */
+    size_t nlink;
+    size_t *link_a, *link_c;
+    float *link_g;
     /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
     float *z;          /* correction */
     double *b;         /* right-hand side (overwritten by the residual for a W-cycle's second visit) */
@@ -85,6 +94,10 @@ typedef struct {
     int nu;            /* symmetric Gauss-Seidel sweeps before and after on the fine level */
     int nu_coarse;     /* the same on the coarse levels (cheap, and they carry the jumps) */
     double scale;      /* coarse-grid correction factor (over-correction for piecewise-constant P) */
+    /* the fine level's edge links in the cycle (mg_links.c), 2 entries per link: */
+    size_t *link_cz;   /* the coarse cells of its two cells */
+    double *link_save; /* b there before a pass */
+    float *link_zold;  /* z there as the pass finds it */
 } vp_mg;
 
 struct vp_fd_system {
@@ -101,6 +114,8 @@ struct vp_fd_system {
     uint32_t *frac_key;
     float *frac_val;
     size_t *frow;      /* nrow + 1, or NULL when nfrac == 0 */
+    float *link_base;  /* fine.nlink: the links' conductances as set (S), before the solve's BCs */
+    size_t *link_src;  /* fine.nlink: each link's place in the list vp_fd_system_set_links had */
     /* boundary conditions, in storage indices */
     size_t nd, capd, nc, capc;
     size_t *d_cell;
@@ -303,6 +318,14 @@ void vp_mg_prolong_smooth(const vp_mg_level *L, const double *b, float *z, const
 void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, double *w);
 /* The same on row r only (the rows a fused sweep trails). */
 void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
+
+/* The fine level's edge links in the cycle (mg_links.c): the coarse cells of the links' cells,
+ * after the first coarse level is made; around each pass over the fine level, b += G z_old
+ * before it (z NULL: z is 0; zc != NULL: the pass adds scale * P zc first) and after it b put
+ * back, bc (NULL: none) and CG's b . z (bz, NULL: none) corrected to what b gives. */
+vp_status vp_mg_links_setup(vp_mg *mg);
+void vp_mg_links_before(vp_mg *mg, const double *b, const float *z, const float *zc, double scale);
+void vp_mg_links_after(vp_mg *mg, const double *b, const float *z, double *bc, double *bz);
 
 /* Transfers (mg_transfer.c) -------------------------------------------------------------- */
 /* bc = P^T (b - A z): residual of the fine level summed over each 2x2x2 aggregate. */

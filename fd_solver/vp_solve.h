@@ -155,6 +155,7 @@ typedef struct {
                                  (borrowed from the label volume during vp_solve_run) */
     struct vp_face_cache *face_cache; /* geo's face compositions on dom, made by the first
                                  assembly (fd_solver/vp_face_geom.h), or NULL */
+    struct vp_face_links *links; /* EXPERIMENT */
     double I_in;              /* sum of the positive currents (A) */
     double V0, impedance, power_W;
     double J_in;              /* I_in / anode pad area (A/m^2) */
