@@ -32,7 +32,7 @@ typedef struct {
     float coef;     /* a donor's vp_fg_donor.coef */
     uint8_t n;      /* pieces (at most VP_GEOM_MAX_PIECES) */
     uint8_t nw;     /* entries at w0 */
-    uint8_t code;   /* n > 1: DONOR_VALID | t << 1 | (sign > 0) << 3; n = 1: 2 bits per direction q, 1 + qc of
+    uint8_t code;   /* n > 1: DONOR_VALID | t << 1 | (sign > 0) << 3 | linked << 4; n = 1: 2 bits per direction q, 1 + qc of
                        the donor there, 0 none (during the build: 1 for a candidate) */
     uint8_t ap;     /* aperture times AP_DEN: the aperture is a count of the face's samples over their number */
 } face_rec;
@@ -193,7 +193,8 @@ static vp_face_donor rec_donor(const vp_face_cache *c, const face_rec *dr, const
                            {key[1].tissue, (uint16_t)key[1].len},
                            dr->n,
                            dr->nw,
-                           qc};
+                           qc,
+                           (uint8_t)(dr->code >> 4 & 3u)};
 }
 
 /* The kept cell of cell (i,j,k) into *x (1), or 0 where c keeps none. */
@@ -298,7 +299,8 @@ static void build_row(const vp_face_geom *m, const vp_fs_side_bits *sb, vp_face_
             if (donor) vp_fg_donor_make(m, i, j, k, axis, &cp, cur, q, &dg);
             uint8_t code = 0;
             for (int e = 0; e < 4; e++) code |= (uint8_t)((cand >> e & 1u) << (2 * e));
-            if (donor && dg.valid) code = (uint8_t)(DONOR_VALID | dg.t << 1 | (dg.sign > 0) << 3);
+            if (donor && dg.valid)
+                code = (uint8_t)(DONOR_VALID | dg.t << 1 | (dg.sign > 0) << 3 | vp_fg_linked(m, i, j, k, axis) << 4);
             if (cp.n == 1 && cp.p[0].tissue == lc && cp.p[0].len == 1.0f && cp.aperture == 1.0f && !cp.nl && !cand) {
                 f |= (uint8_t)(F_ONE << (2 * axis));
             } else if (pool_add(p, &cp, donor && dg.valid ? &dg : NULL, code) == 0) {

@@ -267,6 +267,23 @@ typedef struct {
  * composition (vp, vq as there). */
 void vp_fg_donor_make(const vp_face_geom *m, int i, int j, int k, int axis, const vp_face_comp *own, vp_fg_vals *vp,
                       vp_fg_vals *vq, vp_fg_donor *out);
+/* The sides (bit 0: lower cell, 1: upper) of the face from domain cell (i,j,k) along axis whose
+ * tissue an edge link carries round one of the face's edges (vp_face_geom.linked). */
+static inline unsigned vp_fg_linked(const vp_face_geom *m, int i, int j, int k, int axis)
+{
+    if (!m->nlinked) return 0;
+    const uint64_t key = (3 * (uint64_t)vp_grid_index(&m->dom->grid, i, j, k) + (uint64_t)axis) << 1;
+    size_t lo = 0, hi = m->nlinked;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (m->linked[mid] < key) lo = mid + 1;
+        else hi = mid;
+    }
+    unsigned s = 0;
+    for (; lo < m->nlinked && m->linked[lo] >> 1 == key >> 1; lo++) s |= 1u << (m->linked[lo] & 1);
+    return s;
+}
+
 /* The receiver's tangential directions q = 0..3: axis t = (axis + 1 + q / 2) % 3, step s = +1
  * for odd q, else -1; the donor candidate is the parallel face one cell over, at cell + s e_t. */
 static inline int vp_fg_dir_axis(int axis, int q) { return (axis + 1 + (q >> 1)) % 3; }

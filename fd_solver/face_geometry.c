@@ -217,7 +217,8 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
                                             {dg.next[0], dg.next[1]},
                                             (uint8_t)C.n,
                                             (uint8_t)dg.nw,
-                                            (uint8_t)qc};
+                                            (uint8_t)qc,
+                                            0 /* (a receiver's donor: keeping is not asked) */};
     }
     out->ns = 0;
     const vp_grid *g = &m->dom->grid;
@@ -231,7 +232,8 @@ void vp_face_geom_compose(const vp_face_geom *m, int i, int j, int k, int axis, 
         if (!dg.valid) return;
         memcpy(out->self_w, dg.w, (size_t)dg.nw * sizeof *out->self_w);
         out->self = (vp_face_donor){out->p,          out->self_w, dg.coef, l0, l1, {dg.beyond[0], dg.beyond[1]},
-                                    {dg.next[0], dg.next[1]}, (uint8_t)out->n, (uint8_t)dg.nw, VP_DONOR_SELF};
+                                    {dg.next[0], dg.next[1]}, (uint8_t)out->n, (uint8_t)dg.nw, VP_DONOR_SELF,
+                                    (uint8_t)vp_fg_linked(m, i, j, k, axis)};
         out->ns = 1;
     }
 }
@@ -260,6 +262,7 @@ static int donor_keeps(const vp_face_donor *x, const float *sig)
 {
     const float s0 = sig[x->l0], s1 = sig[x->l1];
     const int qc = s1 > s0; /* K: the upper centre's tissue */
+    if (x->linked >> qc & 1) return 0; /* K goes on through an edge link, which carries D */
     const float sk = qc ? s1 : s0, sx = qc ? s0 : s1;
     /* K goes on: a parallel face inside it may take D (next[] is K itself where a third
      * tissue's piece lies between the centres) */

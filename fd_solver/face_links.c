@@ -10,8 +10,8 @@
  * conductance is that of T on the window between the two diagonals' crossing: the rectangle
  * from B's centre to B''s centre (length d = |BB'| = |AC|) along the edge (its length h_c),
  *     g = sigma_T * f * d * h_c / d = sigma_T * f * h_c,
- * f the fraction of the window's samples (NS along BB', NU along the edge) that the geometry
- * puts in T. A slab of thickness t crossing the window at 45 degrees covers f = t / d of it and
+ * f the fraction of the window in T, from the geometry's level sets along NU lines from B's
+ * centre to B''s. A slab of thickness t crossing the window at 45 degrees covers f = t / d of it and
  * gets g = sigma_T t h_c / d: the slab's conductance along its staircase, one step per link. A
  * window entirely in T gets a face's sigma h: where T is thick, B or B' is T and there is no
  * link. */
@@ -22,8 +22,7 @@
 
 #include "vp_log.h"
 
-#define NS 8 /* window samples along BB' */
-#define NU 4 /* and along the edge */
+#define NU 4 /* window lines along the edge */
 
 typedef struct {
     size_t a, c;
@@ -43,22 +42,24 @@ static inline uint16_t lab_at(const vp_domain *d, const int p[3])
     return d->labels[vp_grid_index(g, p[0], p[1], p[2])];
 }
 
-/* the fraction of the window of link A -> B, B' in tissue t (voxel coordinates of the geometry) */
+/* The fraction of link A -> C's window in tissue t: on each of NU lines from B's centre to B''s
+ * (voxel coordinates of the geometry), spread along the edge, the tissue pieces of the fields
+ * taken linear between the line's ends (vp_geometry_compose, as the faces take them). */
 static float window_fraction(const vp_geometry *geo, const vp_domain *dom, const int B[3], const int Bp[3], int c,
                              uint16_t t)
 {
-    float v[VP_GEOM_MAX_FIELDS];
-    int hit = 0;
-    for (int q = 0; q < NS; q++)
-        for (int u = 0; u < NU; u++) {
-            const double s = (q + 0.5) / NS;
-            double p[3];
-            for (int e = 0; e < 3; e++) p[e] = B[e] + s * (Bp[e] - B[e]) + dom->off[e];
-            p[c] += (u + 0.5) / NU - 0.5;
-            vp_geometry_values_at(geo, p, v);
-            hit += vp_geometry_tissue(geo, v) == t;
-        }
-    return (float)hit / (NS * NU);
+    float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
+    vp_geom_piece pc[VP_GEOM_MAX_PIECES];
+    double f = 0;
+    for (int u = 0; u < NU; u++) {
+        double p[3], q[3];
+        for (int e = 0; e < 3; e++) p[e] = B[e] + dom->off[e], q[e] = Bp[e] + dom->off[e];
+        p[c] += (u + 0.5) / NU - 0.5, q[c] += (u + 0.5) / NU - 0.5;
+        vp_geometry_values_at(geo, p, va), vp_geometry_values_at(geo, q, vb);
+        const int n = vp_geometry_compose(geo, va, vb, pc);
+        for (int m = 0; m < n; m++) f += pc[m].tissue == t ? pc[m].len : 0;
+    }
+    return (float)(f / NU);
 }
 
 static int plane_add(plane_links *pl, const link_rec *r)
@@ -73,34 +74,70 @@ static int plane_add(plane_links *pl, const link_rec *r)
     return 0;
 }
 
-/* the candidate links of plane k: every edge contact of one tissue between two other conducting
- * tissues (whether a link conducts is decided by the conductivities: vp_face_links_g) */
-static int plane_build(const vp_geometry *geo, const vp_domain *dom, const float *sig, int k, plane_links *pl)
+/* Candidate (i, j, k) -> C = (i, j, k) + e_a + s e_b: C of A's tissue t, the two cells beside the
+ * edge of other tissues, not pads, at least one of them conducting (one outside the body at most:
+ * else the link could join two bodies); whether it conducts is for the conductivities to say
+ * (vp_face_links_g). */
+static int try_link(const vp_geometry *geo, const vp_domain *dom, const float *sig, const int A[3], int a, int b, int s,
+                    plane_links *pl)
 {
     const vp_grid *g = &dom->grid;
-    const double h[3] = {g->spacing_mm[0] * 1e-3, g->spacing_mm[1] * 1e-3, g->spacing_mm[2] * 1e-3};
+    int B[3] = {A[0], A[1], A[2]}, Bp[3] = {A[0], A[1], A[2]}, C[3] = {A[0], A[1], A[2]};
+    B[a]++, Bp[b] += s, C[a]++, C[b] += s;
+    const uint16_t t = lab_at(dom, A), t1 = lab_at(dom, B), t2 = lab_at(dom, Bp);
+    if (!(sig[t] > 0) || t == dom->pad_id || t1 == dom->pad_id || t2 == dom->pad_id || !(sig[t1] > 0 || sig[t2] > 0))
+        return 0;
+    const int c = 3 - a - b;
+    const float f = window_fraction(geo, dom, B, Bp, c, t);
+    if (!(f > 0)) return 0;
+    const double h = g->spacing_mm[c] * 1e-3;
+    const size_t xa = vp_grid_index(g, A[0], A[1], A[2]), xc = vp_grid_index(g, C[0], C[1], C[2]);
+    const link_rec r = {xa < xc ? xa : xc, xa < xc ? xc : xa, (float)(f * h), t, {t1, t2}};
+    return plane_add(pl, &r);
+}
+
+/* The cells of a row whose edge neighbour agrees with them while both cells beside the edge
+ * differ: hit[i] for A = r0[i], B = rb0[i], B' = r1[i], C = rc[i] (a loop of plain comparisons,
+ * vectorised; nearly every cell fails it). Returns whether any did. */
+static int row_hits(const uint16_t *r0, const uint16_t *rb0, const uint16_t *r1, const uint16_t *rc, int n,
+                    uint8_t *hit)
+{
+    unsigned any = 0;
+    for (int i = 0; i < n; i++) {
+        const unsigned h = (r0[i] == rc[i]) & (r0[i] != rb0[i]) & (r0[i] != r1[i]) & (r0[i] != 0);
+        hit[i] = (uint8_t)h, any |= h;
+    }
+    return (int)any;
+}
+
+/* The candidate links of plane k; hit: nx bytes of scratch. */
+static int plane_build(const vp_geometry *geo, const vp_domain *dom, const float *sig, int k, plane_links *pl,
+                       uint8_t *hit)
+{
+    const vp_grid *g = &dom->grid;
+    const int nx = g->nx;
     for (int j = 0; j < g->ny; j++) {
-        const uint16_t *row = dom->labels + vp_grid_index(g, 0, j, k);
-        for (int i = 0; i < g->nx; i++) {
-            const uint16_t t = row[i];
-            if (!(sig[t] > 0) || t == dom->pad_id) continue;
-            for (int a = 0; a < 2; a++)
-                for (int b = a + 1; b < 3; b++)
-                    for (int s = -1; s <= 1; s += 2) {
-                        int B[3] = {i, j, k}, Bp[3] = {i, j, k}, C[3] = {i, j, k};
-                        B[a]++, Bp[b] += s, C[a]++, C[b] += s;
-                        if (lab_at(dom, C) != t) continue;
-                        const uint16_t t1 = lab_at(dom, B), t2 = lab_at(dom, Bp);
-                        /* (at most one side outside the body: else the link could join two bodies) */
-                        if (t1 == t || t2 == t || t1 == dom->pad_id || t2 == dom->pad_id || !(sig[t1] > 0 || sig[t2] > 0))
-                            continue;
-                        const int c = 3 - a - b;
-                        const float f = window_fraction(geo, dom, B, Bp, c, t);
-                        if (!(f > 0)) continue;
-                        const size_t xa = vp_grid_index(g, i, j, k), xc = vp_grid_index(g, C[0], C[1], C[2]);
-                        const link_rec r = {xa < xc ? xa : xc, xa < xc ? xc : xa, (float)(f * h[c]), t, {t1, t2}};
-                        if (plane_add(pl, &r)) return -1;
-                    }
+        const uint16_t *r00 = dom->labels + vp_grid_index(g, 0, j, k);
+        for (int q = 0; q < 6; q++) { /* (a, b, s): (x, y, -+), (x, z, -+), (y, z, -+) */
+            const int a = q < 4 ? 0 : 1, b = q < 2 ? 1 : 2, s = q & 1 ? 1 : -1;
+            int nb[3] = {0, j, k};
+            nb[b] += s; /* the row of B' */
+            if (nb[1] < 0 || nb[1] >= g->ny || nb[2] < 0 || nb[2] >= g->nz || (a == 1 && j + 1 >= g->ny)) continue;
+            const uint16_t *r1 = dom->labels + vp_grid_index(g, 0, nb[1], nb[2]);
+            int any, n;
+            if (a == 0) { /* B = A + x in A's row, C = B' + x */
+                n = nx - 1;
+                any = row_hits(r00, r00 + 1, r1, r1 + 1, n, hit);
+            } else { /* a = y, b = z: B in row (j + 1, k), C in (j + 1, k + s) */
+                n = nx;
+                any = row_hits(r00, dom->labels + vp_grid_index(g, 0, j + 1, k), r1,
+                               dom->labels + vp_grid_index(g, 0, j + 1, nb[2]), n, hit);
+            }
+            for (int i = 0; any && i < n; i++)
+                if (hit[i]) {
+                    const int A[3] = {i, j, k};
+                    if (try_link(geo, dom, sig, A, a, b, s, pl)) return -1;
+                }
         }
     }
     return 0;
@@ -114,8 +151,15 @@ vp_status vp_face_links_build(const vp_geometry *geo, const vp_domain *dom, cons
     if (!pl) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
     const double t0 = vp_time_now();
     int fail = 0;
-#pragma omp parallel for schedule(dynamic, 1) reduction(| : fail)
-    for (int k = 0; k < nz; k++) fail |= plane_build(geo, dom, sigma_of_id, k, &pl[k]);
+#pragma omp parallel reduction(| : fail)
+    {
+        uint8_t *hit = malloc((size_t)dom->grid.nx + 1);
+        fail = !hit;
+#pragma omp for schedule(dynamic, 1)
+        for (int k = 0; k < nz; k++)
+            if (hit) fail |= plane_build(geo, dom, sigma_of_id, k, &pl[k], hit);
+        free(hit);
+    }
     size_t n = 0;
     for (int k = 0; k < nz; k++) n += pl[k].n;
     vp_status st = VP_OK;
@@ -146,6 +190,44 @@ void vp_face_links_g(const vp_face_links *l, const float *sig, float *g)
         /* T the better conductor on both sides, one of them conducting */
         g[q] = st > s1 && st > s2 && (s1 > 0 || s2 > 0) ? st * l->w[q] : 0.0f;
     }
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    const uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+vp_status vp_face_links_faces(const vp_face_links *l, const float *g_link, const vp_domain *dom, uint64_t **keys, size_t *n)
+{
+    *keys = NULL, *n = 0;
+    if (!l->n) return VP_OK;
+    uint64_t *k = malloc(4 * l->n * sizeof *k);
+    if (!k) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
+    const vp_grid *g = &dom->grid;
+    const size_t nx = (size_t)g->nx, nxy = nx * (size_t)g->ny;
+    size_t m = 0;
+    for (size_t q = 0; q < l->n; q++) {
+        if (!(g_link[q] > 0)) continue;
+        const size_t x[2] = {l->a[q], l->c[q]};
+        const long d[3] = {(long)(x[1] % nx) - (long)(x[0] % nx), (long)(x[1] / nx % (size_t)g->ny) - (long)(x[0] / nx % (size_t)g->ny),
+                           (long)(x[1] / nxy) - (long)(x[0] / nxy)};
+        const size_t stride[3] = {1, nx, nxy};
+        for (int e = 0; e < 3; e++) {
+            if (!d[e]) continue;
+            /* cell a's face towards c along e, and cell c's face back towards a along e */
+            for (int s = 0; s < 2; s++) {
+                const long step = s ? -d[e] : d[e];
+                const size_t cell = x[s], other = step > 0 ? cell + stride[e] : cell - stride[e];
+                const size_t lower = step > 0 ? cell : other;
+                k[m++] = (3 * (uint64_t)lower + (uint64_t)e) << 1 | (uint64_t)(step < 0); /* the link's cell upper? */
+            }
+        }
+    }
+    qsort(k, m, sizeof *k, cmp_u64);
+    if (!m) free(k), k = NULL;
+    *keys = k, *n = m;
+    return VP_OK;
 }
 
 void vp_face_links_free(vp_face_links *l)

@@ -26,6 +26,11 @@ typedef struct vp_face_links {
 vp_status vp_face_links_build(const vp_geometry *geo, const vp_domain *dom, const float *sigma_of_id, vp_face_links *out);
 /* The conductances (S) of the links for conductivities sigma_of_id, into g (l->n entries). */
 void vp_face_links_g(const vp_face_links *l, const float *sigma_of_id, float *g);
+/* The faces round the edges of l's links that conduct (g[q] > 0; each link's four: its two
+ * cells' faces to the two cells beside its edge), as vp_face_geom.linked wants them: sorted keys
+ * (3 * lower cell + axis) << 1 | 1 where the link's tissue is the upper cell's; *keys malloc'd
+ * (NULL when there are none). */
+vp_status vp_face_links_faces(const vp_face_links *l, const float *g, const vp_domain *dom, uint64_t **keys, size_t *n);
 void vp_face_links_free(vp_face_links *l);
 
 #endif

@@ -39,10 +39,21 @@ typedef struct {
     double out_A;
 } bc_flux;
 
+/* An edge link's current through one of its cells, as the cell's J takes it: a current I from
+ * link cell A to C = A + d (d: a unit step along two axes) moves I |d| through the cells, half of
+ * it in each, J += I d_a / (2 A_a) along each axis a, as a face's current I counts half in each
+ * of its two cells' mean. */
+typedef struct {
+    size_t cell;
+    float dJ[3];
+} link_flux;
+
 struct vp_field_rows {
     const vp_solution *sol;
     bc_flux *bc;  /* sorted by cell */
     size_t nbc;
+    link_flux *lk; /* sorted by cell */
+    size_t nlk;
     double area[3];
     int general_only; /* every cell through cell_general (vp_field_rows_general_only) */
 };
@@ -65,6 +76,40 @@ static double bc_out(const vp_solution *sol, int e, size_t i, double atot)
     return vp_electrode_outer_g(sol, sol->sigma_of_id, e, i) * (sol->phi[sol->el[e].outer_x[i]] - sol->el[e].voltage_V);
 }
 
+static int cmp_lk(const void *a, const void *b)
+{
+    size_t x = ((const link_flux *)a)->cell, y = ((const link_flux *)b)->cell;
+    return (x > y) - (x < y);
+}
+
+/* fr->lk from the solve's links that carried current (the system's, with their cells in the
+ * domain from sol->links) */
+static int link_fluxes(const vp_solution *sol, vp_field_rows *fr)
+{
+    if (!sol->links || !sol->sys) return 0;
+    const size_t *a, *c, *src;
+    const float *g;
+    const size_t n = vp_fd_system_links(sol->sys, &a, &c, &g, &src);
+    if (!n) return 0;
+    if (!(fr->lk = malloc(2 * n * sizeof *fr->lk))) return -1;
+    const vp_grid *gr = &sol->dom.grid;
+    const size_t nx = (size_t)gr->nx, nxy = nx * (size_t)gr->ny;
+    for (size_t q = 0; q < n; q++) {
+        const double I = g[q] * (sol->phi[a[q]] - sol->phi[c[q]]);
+        if (!(g[q] > 0) || !isfinite(I)) continue;
+        const size_t xa = sol->links->a[src[q]], xc = sol->links->c[src[q]];
+        const long d[3] = {(long)(xc % nx) - (long)(xa % nx), (long)(xc / nx % (size_t)gr->ny) - (long)(xa / nx % (size_t)gr->ny),
+                           (long)(xc / nxy) - (long)(xa / nxy)};
+        link_flux f = {xa, {0, 0, 0}};
+        for (int e = 0; e < 3; e++) f.dJ[e] = (float)(0.5 * I * (double)d[e] / fr->area[e]);
+        fr->lk[fr->nlk++] = f;
+        f.cell = xc;
+        fr->lk[fr->nlk++] = f;
+    }
+    qsort(fr->lk, fr->nlk, sizeof *fr->lk, cmp_lk);
+    return 0;
+}
+
 vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **out)
 {
     vp_field_rows *fr = calloc(1, sizeof *fr);
@@ -85,6 +130,10 @@ vp_status vp_field_rows_init(const vp_solution *sol, vp_field_rows **out)
             fr->bc[fr->nbc++] = (bc_flux){p->outer[i].cell, p->outer[i].axis, p->outer[i].dir, bc_out(sol, e, i, atot)};
     }
     qsort(fr->bc, fr->nbc, sizeof *fr->bc, cmp_bc);
+    if (link_fluxes(sol, fr)) {
+        vp_field_rows_free(fr);
+        return vp_error_set(VP_ERR_MEM, "fields: out of memory");
+    }
     *out = fr;
     return VP_OK;
 }
@@ -97,7 +146,7 @@ void vp_field_rows_general_only(vp_field_rows *fr, int on)
 void vp_field_rows_free(vp_field_rows *fr)
 {
     if (!fr) return;
-    free(fr->bc);
+    free(fr->bc), free(fr->lk);
     free(fr);
 }
 
@@ -143,6 +192,22 @@ typedef struct {
     row_view R, Ym, Yp, Zm, Zp;
     double aoh[3];
 } row_pass;
+
+/* The edge links' currents through grid cell c added to its J (and E = J / sigma: inv = 1 / sigma) */
+static void link_add(const vp_field_rows *fr, size_t c, float inv, float *Jc, float *Ec)
+{
+    size_t lo = 0, hi = fr->nlk;
+    while (lo < hi) {
+        const size_t m = lo + (hi - lo) / 2;
+        if (fr->lk[m].cell < c) lo = m + 1;
+        else hi = m;
+    }
+    for (; lo < fr->nlk && fr->lk[lo].cell == c; lo++)
+        for (int a = 0; a < 3; a++) {
+            Jc[a] += fr->lk[lo].dJ[a];
+            if (Ec) Ec[a] = Jc[a] * inv;
+        }
+}
 
 /* J (and E) of stored cell i of the row, any case: lo is the first boundary face of a cell >= i,
  * and is moved past cell i's */
@@ -217,6 +282,7 @@ static void cell_general(const row_pass *x, int i, size_t *plo, float *Jc, float
         Jc[a] = (float)Ja;
         if (Ec) Ec[a] = (float)Ja * inv;
     }
+    if (fr->nlk) link_add(fr, c, inv, Jc, Ec);
 }
 
 /* The common cells, most of a head's: their six neighbours stored (cells i .. e - 1 lie where the

@@ -598,14 +598,24 @@ vp_status vp_solve_assemble(vp_solution *sol)
     double t1 = vp_time_now(), c1 = vp_fd_cpu_now();
     vp_status st = VP_OK;
     if (sol->geo && sol->faces == VP_FACES_SUBVOXEL && !sol->face_cache) {
+        /* the edge links first: the cut faces round their edges keep no deficit of the linked
+         * tissue (the links carry it) */
+        uint64_t *keys = NULL;
+        size_t nkeys = 0;
+        float *g = NULL;
+        if (!(sol->links = calloc(1, sizeof *sol->links)))
+            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
+        if (!st) st = vp_face_links_build(sol->geo, &sol->dom, sol->sigma_of_id, sol->links);
+        if (!st && !(g = malloc((sol->links->n + 1) * sizeof *g)))
+            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
+        if (!st) vp_face_links_g(sol->links, sol->sigma_of_id, g), st = vp_face_links_faces(sol->links, g, &sol->dom, &keys, &nkeys);
+        free(g);
         /* every face composed once: the system, the power pass and later assemblies read them */
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
-        st = vp_face_cache_build(&fg, &sol->face_cache);
-        /* and the edge links, from the same geometry before its values go */
-        if (!st && !(sol->links = calloc(1, sizeof *sol->links)))
-            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
-        if (!st) st = vp_face_links_build(sol->geo, &sol->dom, sol->sigma_of_id, sol->links);
+        fg.linked = keys, fg.nlinked = nkeys;
+        if (!st) st = vp_face_cache_build(&fg, &sol->face_cache);
+        free(keys);
         /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
         if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);

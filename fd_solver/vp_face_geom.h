@@ -67,6 +67,10 @@ typedef struct {
      * field keeps one side need not read it (vp_fg_still) */
     const uint64_t *blk_still, *blk_side;
     uint8_t blk_bit_field[64]; /* the field of each bit of blk_side */
+    /* the faces round the edges of the edge links (vp_face_links_faces): sorted keys
+     * (3 * lower cell + axis) << 1 | side of the link's tissue; NULL: none */
+    const uint64_t *linked;
+    size_t nlinked;
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
@@ -83,7 +87,8 @@ typedef struct {
  * resistive layer between better conductors (beyond[] on X's side conducts no better than X)
  * nor the worse of K's two neighbours (beyond[] on K's side conducts no better than X): a
  * conducting layer too thin for its cells to join through faces joins the cells on its less
- * resistive side (docs/solver.md, "Sub-voxel interfaces"). */
+ * resistive side (docs/solver.md, "Sub-voxel interfaces"). Where an edge link of K passes round
+ * C's edge (linked), the link carries that conductance and C keeps nothing. */
 typedef struct {
     const vp_geom_piece *p;   /* C's series pieces */
     const vp_geom_piece *w;   /* C's dual cell: conducting tissues and volume fractions (of the conducting samples) */
@@ -93,6 +98,9 @@ typedef struct {
     uint16_t next[2];         /* for qc = 0, 1: the tissue one cell over from K's cell towards the receiver (0: none;
                                  K's own where a third tissue lies between the centres) */
     uint8_t n, nw, qc;
+    uint8_t linked;           /* bit s: an edge link of the tissue of C's centre s (0 lower, 1 upper) passes
+                                 round one of C's edges (face_links.c): that conductor goes on through the
+                                 link, and C does not keep D for it */
 } vp_face_donor;
 
 #define VP_DONOR_SELF 2

@@ -23,6 +23,7 @@
 #include <string.h>
 
 #include "face_geom_internal.h"
+#include "face_links.h"
 #include "vp_face_geom.h"
 #include "vp_fd_system.h"
 #include "vp_test.h"
@@ -42,6 +43,7 @@ typedef struct {
 } layer_case;
 
 static int print_deficits; /* `slab ... deficits`: where the tangential conductance goes */
+static int no_links;       /* `... nolinks`: the sub-voxel faces without the edge links */
 
 static size_t cidx(const layer_case *L, int i, int j, int k) { return (size_t)i + L->n[0] * ((size_t)j + L->n[1] * (size_t)k); }
 
@@ -149,6 +151,18 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
             }
     vp_face_geom fg;
     vp_face_geom_init(&fg, &geo, &d, sig_of);
+    /* the edge links, and the faces round them, as the solve makes them (fd_solver/face_links.c) */
+    vp_face_links lk;
+    memset(&lk, 0, sizeof lk);
+    float *lg = NULL;
+    uint64_t *keys = NULL;
+    if (scheme == VP_FACES_SUBVOXEL && !no_links) {
+        VP_CHECK_OK(vp_face_links_build(&geo, &d, sig_of, &lk));
+        lg = malloc((lk.n + 1) * sizeof *lg);
+        vp_face_links_g(&lk, sig_of, lg);
+        VP_CHECK_OK(vp_face_links_faces(&lk, lg, &d, &keys, &fg.nlinked));
+        fg.linked = keys;
+    }
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
     sv.face_g = vp_face_geom_face_g;
@@ -158,6 +172,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     VP_CHECK_OK(vp_fd_system_create(&s, L->n, h, sigma, scheme, scheme == VP_FACES_SUBVOXEL ? &sv : NULL));
     layer_result res = {NAN, NAN, NAN};
     if (!s) goto out;
+    if (lk.n) VP_CHECK_OK(vp_fd_system_set_links(s, lk.n, lk.a, lk.c, lg));
     /* x and z boundaries: the outer half cell to the exact potential at the boundary face */
     for (int k = 0; k < NZ; k++)
         for (int j = 0; j < NY; j++)
@@ -219,6 +234,15 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                     I += vp_fd_system_face(s, 0, c) * (phi[c] - phi[c + 1]) / Aoh;
                     Il += vp_fd_system_face(s, 0, c) * (phi_exact(L, i, k) - phi_exact(L, i + 1, k)) / Aoh;
                 }
+        /* and the links across those planes (a link's cells are a and c, a < c in storage) */
+        for (size_t q = 0; q < lk.n; q++) {
+            const int ia = (int)(lk.a[q] % NX), ic = (int)(lk.c[q] % NX), ka = (int)(lk.a[q] / ((size_t)NX * NY)),
+                      kc = (int)(lk.c[q] / ((size_t)NX * NY));
+            if (ia == ic || (ia < ic ? ia : ic) < NX / 4 || (ia < ic ? ia : ic) >= 3 * NX / 4) continue;
+            const double sgn = ia < ic ? 1 : -1;
+            I += sgn * lg[q] * (phi[lk.a[q]] - phi[lk.c[q]]) / Aoh;
+            Il += sgn * lg[q] * (phi_exact(L, ia, ka) - phi_exact(L, ic, kc)) / Aoh;
+        }
         I /= np * NY, Il /= np * NY;
         /* exact, per plane x = i + 1/2: the slab's lower face at z0 = c_z + tan(theta) (x - c_x),
          * its upper at z0 + t / cos(theta), the column from -1/2 to NZ - 1/2 */
@@ -244,6 +268,12 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
                     const size_t c = cidx(L, i, j, k);
                     I += vp_fd_system_face(s, 2, c) * (phi[c] - phi[c + (size_t)NX * NY]) / Aoh;
                 }
+            for (size_t q = 0; q < lk.n; q++) { /* the links across that plane */
+                const int ka = (int)(lk.a[q] / ((size_t)NX * NY)), kc = (int)(lk.c[q] / ((size_t)NX * NY));
+                const int ia = (int)(lk.a[q] % NX);
+                if (ka == kc || (ka < kc ? ka : kc) != k || ia < NX / 4 || ia >= 3 * NX / 4) continue;
+                I += (ka < kc ? 1 : -1) * lg[q] * (phi[lk.a[q]] - phi[lk.c[q]]) / Aoh;
+            }
         }
         res.ratio = res.raw = I / (np * NY) / cos(L->theta);
     } else {
@@ -263,6 +293,8 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     }
     free(phi);
 out:
+    vp_face_links_free(&lk);
+    free(lg), free(keys);
     vp_fd_system_free(s);
     free(sigma), free(d.labels), free(d.owner);
     vp_geometry_free(&geo);
@@ -375,6 +407,8 @@ static void print_table(void)
 
 int main(int argc, char **argv)
 {
+    no_links = argc > 1 && !strcmp(argv[argc - 1], "nolinks");
+    if (no_links) argc--;
     if (argc > 2 && !strcmp(argv[1], "slab")) { /* one case: slab THETA [T [OFFSET [deficits|harmonic]]] */
         const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
         layer_case L = slab_case(atof(argv[2]), argc > 4 ? atof(argv[4]) : 0, argc > 3 ? atof(argv[3]) : 1.5, sig);
@@ -425,6 +459,16 @@ int main(int argc, char **argv)
         slab_row(th, 1.5, VP_FACES_SUBVOXEL, r);
         printf("slab 1.5 voxels at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1], r[2]);
         VP_CHECK(r[0] >= 0.89);
+    }
+    /* a layer one voxel thin, whose cells touch only through edges between the staircase's steps,
+     * conducts along itself through the edge links: 0.98-0.99 of the slab at 10-30 degrees
+     * (0.89-1.06 over the offsets) and 1.09 at 45 (0.97-1.27); without the links 0.50-0.82 */
+    for (int th = 10; th <= 45; th += th == 30 ? 15 : 10) {
+        double r[4];
+        slab_row(th, 1.0, VP_FACES_SUBVOXEL, r);
+        printf("slab 1 voxel at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1], r[2]);
+        if (th < 45) VP_CHECK(r[0] >= 0.95 && r[0] <= 1.05 && r[1] >= 0.88 && r[2] <= 1.08);
+        else VP_CHECK(r[0] >= 0.95 && r[0] <= 1.15);
     }
     /* and a resistive layer between conductors keeps its through-resistance within 2% (the
      * harmonic faces: 7% too little at 10-30 degrees) */
