@@ -10,7 +10,7 @@
  * conductance is that of T on the window between the two diagonals' crossing: the rectangle
  * from B's centre to B''s centre (length d = |BB'| = |AC|) along the edge (its length h_c),
  *     g = sigma_T * f * d * h_c / d = sigma_T * f * h_c,
- * f the fraction of the window in T, from the geometry's level sets along NU lines from B's
+ * f the fraction of the window in T, from the geometry's level sets on the line from B's
  * centre to B''s. A slab of thickness t crossing the window at 45 degrees covers f = t / d of it and
  * gets g = sigma_T t h_c / d: the slab's conductance along its staircase, one step per link. A
  * window entirely in T gets a face's sigma h: where T is thick, B or B' is T and there is no
@@ -22,7 +22,6 @@
 
 #include "vp_log.h"
 
-#define NU 4 /* window lines along the edge */
 
 typedef struct {
     size_t a, c;
@@ -42,24 +41,21 @@ static inline uint16_t lab_at(const vp_domain *d, const int p[3])
     return d->labels[vp_grid_index(g, p[0], p[1], p[2])];
 }
 
-/* The fraction of link A -> C's window in tissue t: on each of NU lines from B's centre to B''s
- * (voxel coordinates of the geometry), spread along the edge, the tissue pieces of the fields
- * taken linear between the line's ends (vp_geometry_compose, as the faces take them). */
-static float window_fraction(const vp_geometry *geo, const vp_domain *dom, const int B[3], const int Bp[3], int c,
-                             uint16_t t)
+/* The fraction of link A -> C's window in tissue t: the tissue pieces of the segment from B's
+ * centre to B''s, the fields taken linear between their values at the two centres
+ * (vp_geometry_compose, as a face's segment takes them). The window's other direction, along the
+ * edge, is taken as uniform: two voxel reads per link, where lines spread along the edge cost
+ * eight interpolations and moved the 4 mm head's V0 by 4e-5. */
+static float window_fraction(const vp_geometry *geo, const vp_domain *dom, const int B[3], const int Bp[3], uint16_t t)
 {
     float va[VP_GEOM_MAX_FIELDS], vb[VP_GEOM_MAX_FIELDS];
     vp_geom_piece pc[VP_GEOM_MAX_PIECES];
+    vp_geometry_values(geo, B[0] + dom->off[0], B[1] + dom->off[1], B[2] + dom->off[2], va);
+    vp_geometry_values(geo, Bp[0] + dom->off[0], Bp[1] + dom->off[1], Bp[2] + dom->off[2], vb);
+    const int n = vp_geometry_compose(geo, va, vb, pc);
     double f = 0;
-    for (int u = 0; u < NU; u++) {
-        double p[3], q[3];
-        for (int e = 0; e < 3; e++) p[e] = B[e] + dom->off[e], q[e] = Bp[e] + dom->off[e];
-        p[c] += (u + 0.5) / NU - 0.5, q[c] += (u + 0.5) / NU - 0.5;
-        vp_geometry_values_at(geo, p, va), vp_geometry_values_at(geo, q, vb);
-        const int n = vp_geometry_compose(geo, va, vb, pc);
-        for (int m = 0; m < n; m++) f += pc[m].tissue == t ? pc[m].len : 0;
-    }
-    return (float)(f / NU);
+    for (int m = 0; m < n; m++) f += pc[m].tissue == t ? pc[m].len : 0;
+    return (float)f;
 }
 
 static int plane_add(plane_links *pl, const link_rec *r)
@@ -88,7 +84,7 @@ static int try_link(const vp_geometry *geo, const vp_domain *dom, const float *s
     if (!(sig[t] > 0) || t == dom->pad_id || t1 == dom->pad_id || t2 == dom->pad_id || !(sig[t1] > 0 || sig[t2] > 0))
         return 0;
     const int c = 3 - a - b;
-    const float f = window_fraction(geo, dom, B, Bp, c, t);
+    const float f = window_fraction(geo, dom, B, Bp, t);
     if (!(f > 0)) return 0;
     const double h = g->spacing_mm[c] * 1e-3;
     const size_t xa = vp_grid_index(g, A[0], A[1], A[2]), xc = vp_grid_index(g, C[0], C[1], C[2]);

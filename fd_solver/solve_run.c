@@ -603,6 +603,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         uint64_t *keys = NULL;
         size_t nkeys = 0;
         float *g = NULL;
+        if (sol->links) vp_face_links_free(sol->links), free(sol->links);
         if (!(sol->links = calloc(1, sizeof *sol->links)))
             st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
         if (!st) st = vp_face_links_build(sol->geo, &sol->dom, sol->sigma_of_id, sol->links);
