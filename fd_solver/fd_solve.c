@@ -321,13 +321,16 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
         /* the edge links between two cells in the solve without a Dirichlet term (dg 0 there: the
-         * BCs' terms stay apart from the links', as rhs_terms needs), their diagonal part in dg,
-         * where the smoother sees it (vp_mg_links.c) */
+         * BCs' terms stay apart from the links', as rhs_terms needs); (1 + VP_MG_LINK_DAMP) g of
+         * each in dg, the smoother's diagonal (mg_links.c), VP_MG_LINK_DAMP g of it taken off
+         * again in CG's operator */
         for (size_t q = 0; q < L->nlink; q++) {
             const size_t a = L->link_a[q], c = L->link_c[q];
             L->link_g[q] = L->dg[a] == 0 && L->dg[c] == 0 ? s->link_base[q] : 0.0f;
         }
-        for (size_t q = 0; q < L->nlink; q++) L->dg[L->link_a[q]] += L->link_g[q], L->dg[L->link_c[q]] += L->link_g[q];
+        for (size_t q = 0; q < L->nlink; q++)
+            L->dg[L->link_a[q]] += (float)(1 + VP_MG_LINK_DAMP) * L->link_g[q],
+                L->dg[L->link_c[q]] += (float)(1 + VP_MG_LINK_DAMP) * L->link_g[q];
 #pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)

@@ -7,7 +7,7 @@
 #include "vp_mg.h"
 
 /* The fine level's edge links on the first coarse level C, which vp_mg_coarsen made from the
- * faces and dg (the links' diagonal part summed into C's dg). A link's Galerkin term
+ * faces and dg (the fine dg's link part summed into C's dg). A link's Galerkin term
  * g (e_A - e_C)(e_A - e_C)^T on the coarse cells A, C of its two cells: nothing where they are
  * one cell (the diagonal parts come off dg again: exactly, the link conductances being
  * multiples of one unit, fd_system.c), g on the face where they are face neighbours, and where
@@ -42,9 +42,10 @@ static void coarse_links(const vp_mg_level *F, vp_mg_level *C)
             A[e] /= 2, B[e] /= 2;
             if (A[e] != B[e]) ax[n++] = e;
         }
-        /* (the diagonal parts off dg: exact, dg's link part being a sum of multiples of one unit) */
-        C->dg[vp_mg_level_index(C, A[0], A[1], A[2])] -= g;
-        C->dg[vp_mg_level_index(C, B[0], B[1], B[2])] -= g;
+        /* (the fine dg's (1 + VP_MG_LINK_DAMP) g at both cells off C's dg: exact, dg's link part
+         * being a sum of multiples of one unit) */
+        C->dg[vp_mg_level_index(C, A[0], A[1], A[2])] -= (float)(1 + VP_MG_LINK_DAMP) * g;
+        C->dg[vp_mg_level_index(C, B[0], B[1], B[2])] -= (float)(1 + VP_MG_LINK_DAMP) * g;
         if (n == 1) face_add(C, A, B, g);
         if (n != 2) continue;
         int M1[3] = {A[0], A[1], A[2]}, M2[3] = {A[0], A[1], A[2]};

@@ -1,14 +1,16 @@
 /* The fine level's edge links in the multigrid cycle (vp_mg.h: vp_mg_level.nlink). The smoother's
- * kernels relax the 7-point operator on dg + the faces; dg holds the links' diagonal part, and
- * their off-diagonals (-g z of the link's other cell) reach the kernels through b: before a pass,
- * b += G z_old at every link cell, z_old being z as the pass finds it (after the prolongation
- * that rides on it), and b is put back bit for bit after it. The two cells of a link have one
- * colour (they differ by 2 in i + j + k), so within a half-sweep the link term uses the other
- * cell's value from before it: a Jacobi step on the links inside each colour, a symmetric update
- * like the colour's own; forward and backward sweeps stay adjoint, and M symmetric. What the
- * passes compute on the way from b' = b + G z_old is then corrected to what b gives: the
- * restricted residual, P^T (b - A z) = kernel's + P^T G (z_new - z_old), and CG's r . z,
- * b . z = kernel's - (G z_old) . z. */
+ * kernels relax the 7-point operator on dg + the faces. A link's two cells have one colour (they
+ * differ by 2 in i + j + k), so within a half-sweep the link is a coupling inside the colour: it
+ * is relaxed as a damped Jacobi step, z_a += (b - A z)_a / (d_a + al g) with the link's cells'
+ * old values, d_a the diagonal of A and al = VP_MG_LINK_DAMP. dg holds (1 + al) g per link at
+ * each of its cells (CG's operator takes al g off again), so the kernels divide by d_a + al g,
+ * and the rest reaches them through b: before a pass b_a += g (al z_a + z_c) with z as the pass
+ * finds it (after the prolongation that rides on it), likewise at c, and b is put back bit for
+ * bit after it. Each half-sweep is then a correction with a symmetric diagonal on its colour,
+ * forward and backward sweeps stay adjoint and M symmetric (test_fd_multigrid). The plain step
+ * (al = 0) leaves the alternating mode of a chain of links undamped. What the passes compute on
+ * the way from b' is corrected to what b gives: the restricted residual, P^T (b - A z) =
+ * kernel's + P^T (G + al D_G) (z_new - z_old), and CG's r . z, b . z = kernel's - (b' - b) . z. */
 #include <stdlib.h>
 
 #include "vp_mg.h"
@@ -43,10 +45,11 @@ void vp_mg_links_before(vp_mg *mg, const double *b, const float *z, const float 
         mg->link_zold[q] = !z ? 0.0f : zc ? z[x] + (float)(scale * zc[mg->link_cz[q]]) : z[x];
     }
     for (size_t q = 0; q < L->nlink; q++) {
-        const double g = L->link_g[q];
+        const double g = L->link_g[q], al = VP_MG_LINK_DAMP;
+        const double za = mg->link_zold[2 * q], zc = mg->link_zold[2 * q + 1];
         const size_t a = L->link_a[q], c = L->link_c[q];
-        mg->link_save[2 * q] = bw[a], bw[a] += g * mg->link_zold[2 * q + 1];
-        mg->link_save[2 * q + 1] = bw[c], bw[c] += g * mg->link_zold[2 * q];
+        mg->link_save[2 * q] = bw[a], bw[a] += g * (al * za + zc);
+        mg->link_save[2 * q + 1] = bw[c], bw[c] += g * (al * zc + za);
     }
 }
 
@@ -59,8 +62,9 @@ void vp_mg_links_after(vp_mg *mg, const double *b, const float *z, double *bc, d
     for (size_t q = 0; q < L->nlink; q++) {
         const double g = L->link_g[q];
         const size_t a = L->link_a[q], c = L->link_c[q];
-        const float za = mg->link_zold[2 * q], zc = mg->link_zold[2 * q + 1];
-        if (bc) bc[mg->link_cz[2 * q]] += g * ((double)z[c] - zc), bc[mg->link_cz[2 * q + 1]] += g * ((double)z[a] - za);
-        if (bz) *bz -= g * ((double)zc * z[a] + (double)za * z[c]);
+        const double al = VP_MG_LINK_DAMP, za = mg->link_zold[2 * q], zc = mg->link_zold[2 * q + 1];
+        const double da = (double)z[a] - za, dc = (double)z[c] - zc;
+        if (bc) bc[mg->link_cz[2 * q]] += g * (al * da + dc), bc[mg->link_cz[2 * q + 1]] += g * (al * dc + da);
+        if (bz) *bz -= g * ((al * za + zc) * z[a] + (al * zc + za) * z[c]);
     }
 }

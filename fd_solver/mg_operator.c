@@ -153,8 +153,12 @@ double vp_mg_energy(const vp_mg_level *L, const float *x)
     row_job j = {.L = L, .p = x};
     double e;
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, energy_block, &j, &e);
-    /* the edge links' off-diagonals (their diagonal part is in dg), in list order */
-    for (size_t q = 0; q < L->nlink; q++) e -= 2.0 * L->link_g[q] * x[L->link_a[q]] * x[L->link_c[q]];
+    /* the edge links: dg holds (1 + al) g at both cells (mg_links.c), the operator g (x_a - x_c)^2 */
+    const double al = VP_MG_LINK_DAMP;
+    for (size_t q = 0; q < L->nlink; q++) {
+        const double xa = x[L->link_a[q]], xc = x[L->link_c[q]];
+        e -= L->link_g[q] * (al * (xa * xa + xc * xc) + 2 * xa * xc);
+    }
     return e;
 }
 
@@ -198,12 +202,14 @@ double vp_mg_cg_update(const vp_mg_level *L, const float *p, double alpha, doubl
     row_job j = {.L = L, .p = p, .alpha = alpha, .x = x, .r = r};
     double rr;
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, update_block, &j, &rr);
-    /* the edge links' off-diagonals (-g p_c at a, -g p_a at c), and r . r corrected for the
-     * cells they change (in list order: the same sum on any number of threads) */
+    /* the edge links: A p at a less g (al p_a + p_c) than dg's (1 + al) g gave (al =
+     * VP_MG_LINK_DAMP), likewise at c, and r . r
+     * corrected for the cells they change (in list order: the same sum on any number of
+     * threads) */
     for (size_t q = 0; q < L->nlink; q++) {
         const size_t a = L->link_a[q], c = L->link_c[q];
-        const double ga = alpha * L->link_g[q];
-        const double ra = r[a] + ga * p[c], rc = r[c] + ga * p[a];
+        const double al = VP_MG_LINK_DAMP, ga = alpha * L->link_g[q];
+        const double ra = r[a] + ga * (al * p[a] + p[c]), rc = r[c] + ga * (al * p[c] + p[a]);
         rr += ra * ra - r[a] * r[a] + rc * rc - r[c] * r[c];
         r[a] = ra, r[c] = rc;
     }
@@ -245,10 +251,10 @@ vp_status vp_mg_apply_double(const vp_mg_level *L, const double *x, double *y)
     y[0] = y[L->ncell + 1] = 0;
 #pragma omp parallel for schedule(dynamic, 16) if (L->ncell > VP_MG_PAR_MIN)
     for (size_t r = 0; r < L->nrow; r++) apply_double_row(L, x, zd, y, r);
-    for (size_t q = 0; q < L->nlink; q++) { /* the edge links' off-diagonals */
+    for (size_t q = 0; q < L->nlink; q++) { /* the edge links: g (al x_a + x_c) off dg's (1 + al) g at a */
         const size_t a = L->link_a[q], c = L->link_c[q];
-        const double g = L->link_g[q];
-        y[a] -= g * x[c], y[c] -= g * x[a];
+        const double g = L->link_g[q], al = VP_MG_LINK_DAMP;
+        y[a] -= g * (al * x[a] + x[c]), y[c] -= g * (al * x[c] + x[a]);
     }
     free(zd);
     return VP_OK;

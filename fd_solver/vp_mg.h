@@ -319,6 +319,11 @@ void vp_mg_residual(const vp_mg_level *L, const double *b, const float *z, doubl
 /* The same on row r only (the rows a fused sweep trails). */
 void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, double *w, size_t r);
 
+/* The damping of the edge links in the fine sweeps (mg_links.c): dg holds (1 + VP_MG_LINK_DAMP) g
+ * of each link at both its cells, the diagonal the smoother's link step divides by. 0 is the
+ * plain Jacobi step on the links (the 2 mm head's V0 then 6e-6 off its converged value at 1e-9,
+ * 16 iterations), 1 the step that damps a chain of links' alternating mode (1.4e-8 at 1e-9, 21). */
+#define VP_MG_LINK_DAMP 1.0
 /* The fine level's edge links in the cycle (mg_links.c): the coarse cells of the links' cells,
  * after the first coarse level is made; around each pass over the fine level, b += G z_old
  * before it (z NULL: z is 0; zc != NULL: the pass adds scale * P zc first) and after it b put

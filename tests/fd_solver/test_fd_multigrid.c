@@ -117,6 +117,55 @@ static void check_symmetry(int n)
     free(sig), free(phi), free(x), free(y), free(Mx), free(My);
 }
 
+/* The same with edge links (vp_fd_system_set_links) between every 7th pair of conducting cells
+ * that are edge neighbours in the x-z plane: the cycle's link terms (fd_solver/mg_links.c) keep M
+ * symmetric and positive, and the multigrid solve agrees with Jacobi-preconditioned CG, whose
+ * operator alone sees the links. */
+static void check_links(int n)
+{
+    float *sig;
+    vp_fd_system *s = build(n, &sig);
+    const size_t N = (size_t)n * n * n, nx = (size_t)n, nxy = nx * n;
+    size_t *a = malloc(N * sizeof *a), *c = malloc(N * sizeof *c), nl = 0;
+    float *g = malloc(N * sizeof *g);
+    for (size_t x = 0; x + nxy + 1 < N; x += 7)
+        if (sig[x] > 0 && sig[x + nxy + 1] > 0 && x % nx + 1 < nx)
+            a[nl] = x, c[nl] = x + nxy + 1, g[nl] = 2e-3f * (sig[x] + sig[x + nxy + 1]), nl++;
+    VP_CHECK(nl > 100);
+    VP_CHECK_OK(vp_fd_system_set_links(s, nl, a, c, g));
+    vp_fd_solve_opts o;
+    vp_fd_solve_opts_default(&o);
+    o.tol = 1e-11;
+    double *phi = malloc(N * sizeof *phi), *phj = malloc(N * sizeof *phj);
+    vp_fd_stats st, sj;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phi, &st));
+    vp_mg *mg = &s->mg;
+    const size_t m = mg->lev[0].ncell + 2;
+    double *x = calloc(m, sizeof *x), *y = calloc(m, sizeof *y);
+    float *Mx = calloc(m, sizeof *Mx), *My = calloc(m, sizeof *My);
+    srand(11);
+    for (size_t q = 1; q + 1 < m; q++)
+        if (mg->lev[0].dg[q] >= 0) x[q] = rand() / (double)RAND_MAX - 0.5, y[q] = rand() / (double)RAND_MAX - 0.5;
+    vp_mg_precondition(mg, x, Mx);
+    vp_mg_precondition(mg, y, My);
+    double xMy = 0, yMx = 0, xMx = 0, nxx = 0, nM = 0;
+    for (size_t q = 0; q < m; q++)
+        xMy += x[q] * My[q], yMx += y[q] * Mx[q], xMx += x[q] * Mx[q], nxx += x[q] * x[q], nM += (double)Mx[q] * Mx[q];
+    fprintf(stderr, "links (%zu): x'My = %.9g, y'Mx = %.9g, x'Mx = %.6g; %d iterations\n", nl, xMy, yMx, xMx, st.iterations);
+    VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nxx * nM));
+    VP_CHECK(xMx > 0);
+    o.jacobi = 1;
+    o.max_iter = 20000;
+    VP_CHECK_OK(vp_fd_solve(s, &o, phj, &sj));
+    double dmax = 0, pmax = 0;
+    for (size_t q = 0; q < N; q++)
+        if (!isnan(phi[q])) dmax = fmax(dmax, fabs(phi[q] - phj[q])), pmax = fmax(pmax, fabs(phj[q]));
+    fprintf(stderr, "links: multigrid against Jacobi-CG %.3g (of %.3g)\n", dmax, pmax);
+    VP_CHECK(dmax <= 1e-7 * pmax);
+    vp_fd_system_free(s);
+    free(sig), free(phi), free(phj), free(x), free(y), free(Mx), free(My), free(a), free(c), free(g);
+}
+
 /* 7-point stencil of cell (i,j,k) in double, from the face tables (reference for the kernels) */
 static void ref_cell(const vp_mg_level *L, const float *z, int i, int j, int k, double *diag, double *offd)
 {
@@ -304,6 +353,7 @@ int main(void)
     fprintf(stderr, "max |phi_mg - phi_jacobi|: %.3g V\n", d1);
     (void)d2;
     check_symmetry(40);
+    check_links(40);
     check_all_kernels(40);
     check_post_sweep(40);
     check_post_sweep(56);
