@@ -226,6 +226,38 @@ static vp_status count_components(size_t n, const int32_t *comp, vp_fd_comp *ci,
     return VP_OK;
 }
 
+/* The edge links between two cells in the solve without a Dirichlet term (dg 0 there: the BCs'
+ * terms stay apart from the links', as rhs_terms needs), their diagonal part in dg, where the
+ * smoother sees it (vp_mg_links.c). Split over ranks, a link's other cell may be a halo cell:
+ * its dg as its owner has it comes from d->halo (collective), and only owned cells' dg take the
+ * link. */
+static vp_status links_on(vp_fd_system *s, const vp_fd_problem_dist *d)
+{
+    vp_mg_level *L = s ? &s->fine : NULL;
+    const float *dg = L ? L->dg : NULL;
+    float *dh = NULL;
+    if (d && d->halo) {
+        const size_t n = L && L->nlink ? L->ncell + 2 : 0;
+        vp_status rc = n && !(dh = vp_malloc_huge(n * sizeof *dh)) ? vp_error_set(VP_ERR_MEM, "solver: out of memory for the links")
+                                                                    : VP_OK;
+        if (dh) memcpy(dh, L->dg, n * sizeof *dh);
+        const vp_status rh = d->halo(d->ctx, dg, dh); /* (every rank: collective) */
+        if (rc || (rc = rh)) return free(dh), rc;
+        if (dh) dg = dh;
+    }
+    for (size_t q = 0; L && q < L->nlink; q++) {
+        const size_t a = L->link_a[q], c = L->link_c[q];
+        L->link_g[q] = dg[a] == 0 && dg[c] == 0 ? s->link_base[q] : 0.0f;
+    }
+    for (size_t q = 0; L && q < L->nlink; q++) {
+        const size_t a = L->link_a[q], c = L->link_c[q];
+        if (!d || d->own[a]) L->dg[a] += L->link_g[q];
+        if (!d || d->own[c]) L->dg[c] += L->link_g[q];
+    }
+    free(dh);
+    return VP_OK;
+}
+
 vp_status vp_fd_problem_setup(vp_fd_system *s, vp_fd_problem *P)
 {
     return vp_fd_problem_setup_dist(s, NULL, P);
@@ -320,14 +352,9 @@ vp_status vp_fd_problem_setup_dist(vp_fd_system *s, const vp_fd_problem_dist *d,
             size_t c = s->d_cell[q];
             if (gd[c] != 0) L->dg[c] = (float)gd[c], gd[c] = 0;
         }
-        /* the edge links between two cells in the solve without a Dirichlet term (dg 0 there: the
-         * BCs' terms stay apart from the links', as rhs_terms needs), their diagonal part in dg,
-         * where the smoother sees it (vp_mg_links.c) */
-        for (size_t q = 0; q < L->nlink; q++) {
-            const size_t a = L->link_a[q], c = L->link_c[q];
-            L->link_g[q] = L->dg[a] == 0 && L->dg[c] == 0 ? s->link_base[q] : 0.0f;
-        }
-        for (size_t q = 0; q < L->nlink; q++) L->dg[L->link_a[q]] += L->link_g[q], L->dg[L->link_c[q]] += L->link_g[q];
+    }
+    if ((rc = links_on(s, d))) goto fail;
+    if (s) {
 #pragma omp parallel for schedule(dynamic, VP_MG_CHUNK)
         for (size_t c = 0; c < n + 2; c++) root[c] = root[c] >= 0 ? neu[root[c]] : -1;
 #pragma omp parallel for reduction(+ : nact)

@@ -423,12 +423,23 @@ vp_status vp_fd_system_set_faces(vp_fd_system *s, vp_fd_face_row_fn face_row, co
  * off-diagonals to the bit and the operator stays exactly singular on a pure-current part. */
 vp_status vp_fd_system_set_links(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g)
 {
+    return vp_fd_system_set_links_max(s, n, a, c, g, vp_fd_links_max(n, g));
+}
+
+float vp_fd_links_max(size_t n, const float *g)
+{
+    float gmax = 0;
+    for (size_t q = 0; q < n; q++) gmax = g[q] > gmax ? g[q] : gmax;
+    return gmax;
+}
+
+vp_status vp_fd_system_set_links_max(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g,
+                                     float gmax)
+{
     vp_mg_level *L = &s->fine;
     free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
     L->link_a = L->link_c = s->link_src = NULL, L->link_g = s->link_base = NULL;
     L->nlink = 0;
-    float gmax = 0;
-    for (size_t q = 0; q < n; q++) gmax = g[q] > gmax ? g[q] : gmax;
     if (!(gmax > 0)) return VP_OK;
     int e;
     frexpf(gmax, &e); /* gmax < 2^e */

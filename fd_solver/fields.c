@@ -436,6 +436,7 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
     if (vg && sol->faces == VP_FACES_SUBVOXEL) {
         vp_face_geom_init(&fgm, vg, vd, sol->sigma_of_id);
         vp_face_geom_use_cache(&fgm, vd == &sol->dom ? sol->face_cache : NULL);
+        fgm.linked = sol->link_faces, fgm.nlinked = sol->n_link_faces;
         fg = &fgm;
     }
     /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives

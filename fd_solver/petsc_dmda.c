@@ -4,12 +4,12 @@
  * its own cells' boundary conditions with the caller's code, sets up the problem with the parts
  * reduced over the ranks (vp_fd_problem_setup_dist: components of the owned cells joined across
  * the sub-boxes' sides through the DMDA's halo) and fills its own rows from those face
- * conductances: diag = dg + sum g, -g per conducting neighbour, as vp_fd_stencil's rows of the
- * native operator. Cells outside the solve (air, sinus, floating parts, the DMDA's padding) are
- * either not unknowns (-vp_air eliminate: each rank numbers its cells in the solve, the halo
- * exchange of the DMDA tells it its neighbours' numbers) or identity rows with b = 0 (-vp_air
- * identity: decoupled, they cost the Krylov method no iterations and keep the grid structured
- * for -pc_type mg, which needs them). */
+ * conductances: diag = dg + sum g, -g per conducting neighbour and per edge link (petsc_links.c),
+ * as vp_fd_stencil's rows of the native operator. Cells outside the solve (air, sinus, floating
+ * parts, the DMDA's padding) are either not unknowns (-vp_air eliminate: each rank numbers its
+ * cells in the solve, a halo exchange tells it its neighbours' numbers) or identity rows with
+ * b = 0 (-vp_air identity: decoupled, they cost the Krylov method no iterations and keep the
+ * grid structured for -pc_type mg, which needs them). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -94,10 +94,21 @@ static PetscErrorCode set_null_space(const vp_petsc_op *op)
     return 0;
 }
 
-/* The rows of this rank's unknowns: row_of, and with -vp_air eliminate the global number of
- * every owned and halo cell (num, over the DMDA's ghosted box gxs .. gxs + gxm - 1; -1 when
- * not an unknown), from the halo exchange of the owners' numbers. */
-static PetscErrorCode number_rows(vp_petsc_op *op, const float *dg, PetscInt **num, PetscInt gxs[3], PetscInt gxm[3])
+/* The global rows around this rank's cells and the edge links' entries of its rows (fill_rows). */
+typedef struct {
+    PetscInt *num;
+    PetscInt gxs[3], gxm[3];
+    vp_petsc_link_entry *link;
+    size_t nlink;
+} rows_ctx;
+/* a row's entries: the diagonal, 6 faces, 12 edge links */
+#define ROW_MAX 19
+
+/* The rows of this rank's unknowns, row_of (*nrows of them), and the global row of every owned and
+ * halo cell, edge and corner neighbours included (R->num, over the ghosted box R->gxs .. R->gxs +
+ * R->gxm - 1; -1 when not an unknown), from the box DMDA's halo exchange of the owners' numbers:
+ * the DMDA's numbering for -vp_air identity, the cells in the solve for -vp_air eliminate. */
+static PetscErrorCode number_rows(vp_petsc_op *op, const float *dg, rows_ctx *R, PetscInt *nrows)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
     PetscInt nmine = 0, first = 0;
@@ -109,45 +120,35 @@ static PetscErrorCode number_rows(vp_petsc_op *op, const float *dg, PetscInt **n
     }
     op->n_solve = op->n_mine = nmine;
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &op->n_solve, 1, MPIU_INT, MPI_SUM, comm));
-    *num = NULL;
-    if (!op->eliminate) return 0;
-    PetscCallMPI(MPI_Scan(&nmine, &first, 1, MPIU_INT, MPI_SUM, comm));
-    first -= nmine;
-    Vec g, loc;
-    PetscScalar *ga;
-    const PetscScalar *la;
-    PetscCall(DMCreateGlobalVector(op->da, &g));
-    PetscCall(VecGetArray(g, &ga));
-    for (size_t l = 0; l < op->nloc; l++) ga[l] = op->row_of[l] >= 0 ? (PetscScalar)(first + op->row_of[l]) : -1.0;
-    PetscCall(VecRestoreArray(g, &ga));
-    PetscCall(DMCreateLocalVector(op->da, &loc));
-    PetscCall(DMGlobalToLocalBegin(op->da, g, INSERT_VALUES, loc));
-    PetscCall(DMGlobalToLocalEnd(op->da, g, INSERT_VALUES, loc));
-    PetscCall(DMDAGetGhostCorners(op->da, &gxs[0], &gxs[1], &gxs[2], &gxm[0], &gxm[1], &gxm[2]));
-    const size_t ng = (size_t)gxm[0] * (size_t)gxm[1] * (size_t)gxm[2];
-    PetscCall(PetscMalloc1(ng, num));
-    PetscCall(VecGetArrayRead(loc, &la));
-    for (size_t q = 0; q < ng; q++) (*num)[q] = (PetscInt)la[q];
-    PetscCall(VecRestoreArrayRead(loc, &la));
-    PetscCall(VecDestroy(&loc));
-    PetscCall(VecDestroy(&g));
+    *nrows = op->eliminate ? nmine : (PetscInt)op->nloc;
+    PetscCallMPI(MPI_Scan(nrows, &first, 1, MPIU_INT, MPI_SUM, comm));
+    first -= *nrows;
+    PetscScalar *own, *ghost;
+    PetscCall(PetscMalloc1(op->nloc + 1, &own));
+    for (size_t l = 0; l < op->nloc; l++) own[l] = op->row_of[l] >= 0 ? (PetscScalar)(first + op->row_of[l]) : -1.0;
+    PetscCall(vp_petsc_links_exchange(op, own, &ghost, R->gxs, R->gxm));
+    PetscCall(PetscFree(own));
+    const size_t ng = (size_t)R->gxm[0] * (size_t)R->gxm[1] * (size_t)R->gxm[2];
+    PetscCall(PetscMalloc1(ng, &R->num));
+    for (size_t q = 0; q < ng; q++) R->num[q] = (PetscInt)ghost[q];
+    PetscCall(PetscFree(ghost));
     return 0;
 }
 
-static PetscInt num_at(const PetscInt *num, const PetscInt gxs[3], const PetscInt gxm[3], const PetscInt t[3])
+static PetscInt num_at(const rows_ctx *R, const PetscInt t[3])
 {
-    return num[(t[0] - gxs[0]) + gxm[0] * ((t[1] - gxs[1]) + gxm[1] * (t[2] - gxs[2]))];
+    return R->num[(t[0] - R->gxs[0]) + R->gxm[0] * ((t[1] - R->gxs[1]) + R->gxm[1] * (t[2] - R->gxs[2]))];
 }
 
-/* This rank's rows of A from its sub-box system: with A NULL, counts each row's entries in the
- * diagonal and off-diagonal blocks (-vp_air eliminate's preallocation). */
+/* This rank's rows of A from its sub-box system: the faces' entries and the edge links' (R->link,
+ * by owned cell); with A NULL, counts each row's entries in the diagonal and off-diagonal blocks
+ * (the preallocation). */
 static PetscErrorCode fill_rows(const vp_petsc_op *op, const vp_fd_system *sub, const int box_lo[3], const float *dg,
-                                const PetscInt *num, const PetscInt gxs[3], const PetscInt gxm[3], Mat A,
-                                PetscInt *d_nnz, PetscInt *o_nnz)
+                                const rows_ctx *R, Mat A, PetscInt *d_nnz, PetscInt *o_nnz)
 {
-    PetscInt nb[7][3], ijk[3], cols[7];
-    PetscScalar val[7];
-    size_t l = 0;
+    PetscInt nb[ROW_MAX][3], ijk[3], cols[ROW_MAX];
+    PetscScalar val[ROW_MAX];
+    size_t l = 0, e = 0;
     for (ijk[2] = op->xs[2]; ijk[2] < op->xs[2] + op->xm[2]; ijk[2]++)
         for (ijk[1] = op->xs[1]; ijk[1] < op->xs[1] + op->xm[1]; ijk[1]++)
             for (ijk[0] = op->xs[0]; ijk[0] < op->xs[0] + op->xm[0]; ijk[0]++, l++) {
@@ -157,14 +158,10 @@ static PetscErrorCode fill_rows(const vp_petsc_op *op, const vp_fd_system *sub, 
                 int m = 1;
                 if (in) m = row_entries(op, sub, box_lo, dg, ijk, c, nb, val);
                 else memcpy(nb[0], ijk, sizeof ijk), val[0] = 1.0; /* outside the solve */
-                if (!op->eliminate) {
-                    MatStencil row = {.k = ijk[2], .j = ijk[1], .i = ijk[0]}, col[7];
-                    for (int q = 0; q < m; q++) col[q] = (MatStencil){.k = nb[q][2], .j = nb[q][1], .i = nb[q][0]};
-                    PetscCall(MatSetValuesStencil(A, 1, &row, m, col, val, INSERT_VALUES));
-                    continue;
-                }
+                for (; e < R->nlink && R->link[e].l <= l; e++) /* (a link's cells are both in the solve) */
+                    if (R->link[e].l == l && in && m < ROW_MAX) memcpy(nb[m], R->link[e].t, sizeof ijk), val[m++] = R->link[e].v;
                 for (int q = 0; q < m; q++) {
-                    cols[q] = num_at(num, gxs, gxm, nb[q]);
+                    cols[q] = num_at(R, nb[q]);
                     /* a conducting neighbour is in the cell's own part: in the solve as well */
                     if (cols[q] < 0) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_PLIB, "a neighbour of a cell in the solve is not");
                     if (!A) (vp_petsc_op_owns(op, nb[q]) ? d_nnz : o_nnz)[op->row_of[l]]++;
@@ -174,31 +171,28 @@ static PetscErrorCode fill_rows(const vp_petsc_op *op, const vp_fd_system *sub, 
     return 0;
 }
 
-/* A from this rank's sub-box system. */
+/* A from this rank's sub-box system, preallocated row by row: in the DMDA's layout (-vp_air
+ * identity: -pc_type mg's coarsening is the DMDA's) or of the cells in the solve only. */
 static PetscErrorCode assemble(vp_petsc_op *op)
 {
     const MPI_Comm comm = PETSC_COMM_WORLD;
     const vp_fd_system *sub = op->sub;
     const int *box_lo = op->box_lo;
     const float *dg = sub ? sub->fine.dg : NULL;
-    PetscInt *num, gxs[3], gxm[3];
-    PetscErrorCode ierr = number_rows(op, dg, &num, gxs, gxm);
-    if (!ierr && op->eliminate) {
-        PetscInt nmine = 0, *d_nnz = NULL, *o_nnz = NULL;
-        for (size_t l = 0; l < op->nloc; l++) nmine += op->row_of[l] >= 0;
-        ierr = PetscCalloc2(nmine + 1, &d_nnz, nmine + 1, &o_nnz);
-        if (!ierr) ierr = fill_rows(op, sub, box_lo, dg, num, gxs, gxm, NULL, d_nnz, o_nnz);
-        if (!ierr) ierr = MatCreateAIJ(comm, nmine, nmine, op->n_solve, op->n_solve, 0, d_nnz, 0, o_nnz, &op->A);
-        PetscFree2(d_nnz, o_nnz);
-    } else if (!ierr) {
-        /* the 7-point pattern preallocated, not filled: identity rows keep only their diagonal */
-        ierr = DMSetMatrixPreallocateOnly(op->da, PETSC_TRUE);
-        if (!ierr) ierr = DMCreateMatrix(op->da, &op->A);
-    }
+    rows_ctx R = {NULL, {0, 0, 0}, {0, 0, 0}, NULL, 0};
+    PetscInt nrows = 0, *d_nnz = NULL, *o_nnz = NULL;
+    PetscErrorCode ierr = number_rows(op, dg, &R, &nrows);
+    const PetscInt N = op->eliminate ? op->n_solve : op->M[0] * op->M[1] * op->M[2];
+    if (!ierr) ierr = vp_petsc_links_entries(op, &R.link, &R.nlink);
+    if (!ierr) ierr = PetscCalloc2(nrows + 1, &d_nnz, nrows + 1, &o_nnz);
+    if (!ierr) ierr = fill_rows(op, sub, box_lo, dg, &R, NULL, d_nnz, o_nnz);
+    if (!ierr) ierr = MatCreateAIJ(comm, nrows, nrows, N, N, 0, d_nnz, 0, o_nnz, &op->A);
+    PetscFree2(d_nnz, o_nnz);
     if (!ierr) ierr = MatSetOption(op->A, MAT_SYMMETRIC, PETSC_TRUE);
     for (int a = 0; a < 3; a++) op->sub_cells[a] = sub ? sub->nfull[a] : 0;
-    if (!ierr) ierr = fill_rows(op, sub, box_lo, dg, num, gxs, gxm, op->A, NULL, NULL);
-    PetscCall(PetscFree(num));
+    if (!ierr) ierr = fill_rows(op, sub, box_lo, dg, &R, op->A, NULL, NULL);
+    PetscCall(PetscFree(R.num));
+    PetscCall(PetscFree(R.link));
     PetscCall(ierr);
     PetscCall(MatAssemblyBegin(op->A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(op->A, MAT_FINAL_ASSEMBLY));
@@ -407,6 +401,7 @@ static PetscErrorCode make_dmda(const vp_petsc_box *box, vp_petsc_op *op)
     }
     PetscCall(DMDAGetCorners(op->da, &op->xs[0], &op->xs[1], &op->xs[2], &op->xm[0], &op->xm[1], &op->xm[2]));
     op->nloc = (size_t)op->xm[0] * (size_t)op->xm[1] * (size_t)op->xm[2];
+    PetscCall(vp_petsc_links_dmda(op));
     return 0;
 }
 
@@ -443,8 +438,16 @@ static vp_status make_sub(const vp_petsc_box *box, vp_petsc_op *op)
     return VP_OK;
 }
 
+/* This rank's cells in grid cells: own_lo .. own_hi - 1. */
+static void own_box(const vp_petsc_op *op, int own_lo[3], int own_hi[3])
+{
+    for (int a = 0; a < 3; a++)
+        own_lo[a] = op->clo[a] + (int)op->xs[a], own_hi[a] = op->clo[a] + (int)(op->xs[a] + op->xm[a]);
+}
+
 PetscErrorCode vp_petsc_op_problem(const vp_petsc_box *box, vp_petsc_op *op, vp_status *st)
 {
+    int own_lo[3], own_hi[3];
     PetscCall(make_dmda(box, op));
     *st = VP_OK;
     if (!op->has_sub || op->key != box->key) {
@@ -453,19 +456,22 @@ PetscErrorCode vp_petsc_op_problem(const vp_petsc_box *box, vp_petsc_op *op, vp_
         vp_fd_system_free(op->sub), op->sub = NULL, op->has_sub = 0;
         *st = vp_petsc_agree(make_sub(box, op));
         if (*st) return 0;
+        /* its edge links (collective: their conductances' unit is the whole grid's) */
+        own_box(op, own_lo, own_hi);
+        const int *n = op->sub ? op->sub->nfull : own_lo; /* (not read without a system) */
+        if (box->links) *st = vp_petsc_agree(box->links(box->ctx, op->sub, op->box_lo, n, own_lo, own_hi));
+        if (*st) return 0;
     }
     if (op->has_P) vp_fd_problem_free(&op->P), op->has_P = 0;
     if (op->sub) {
         vp_fd_system *sub = op->sub;
         vp_fd_system_clear_bc(sub);
-        int own_lo[3], own_hi[3];
-        for (int a = 0; a < 3; a++)
-            own_lo[a] = op->clo[a] + (int)op->xs[a], own_hi[a] = op->clo[a] + (int)(op->xs[a] + op->xm[a]);
+        own_box(op, own_lo, own_hi);
         *st = box->bcs(box->ctx, sub, op->box_lo, sub->nfull, own_lo, own_hi);
     }
     if ((*st = vp_petsc_agree(*st))) return 0;
     static vp_fd_problem_dist dist;
-    dist = (vp_fd_problem_dist){op->own, merge_parts, sum_ranks, op};
+    dist = (vp_fd_problem_dist){op->own, merge_parts, sum_ranks, op, vp_petsc_links_halo};
     *st = vp_petsc_agree(vp_fd_problem_setup_dist(op->sub, &dist, &op->P));
     op->has_P = *st == VP_OK;
     return 0;
@@ -563,6 +569,7 @@ void vp_petsc_op_free(vp_petsc_op *op, int matrix_only)
     vp_fd_system_free(op->sub);
     free(op->sidx), free(op->own), free(op->gcomp);
     DMDestroy(&op->da);
+    DMDestroy(&op->dab);
     memset(op, 0, sizeof *op);
 }
 

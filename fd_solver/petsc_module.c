@@ -38,3 +38,4 @@ VP_FORWARD(vp_status, vp_solve_power_box,
 VP_FORWARD(vp_status, vp_solve_metrics_box,
            (vp_solution *sol, const vp_labels *v, const vp_metrics_box *b, const vp_metrics_reduce *red),
            (sol, v, b, red))
+VP_FORWARD_VOID(vp_mg_level_ijk, (const vp_mg_level *L, size_t s, int ijk[3]), (L, s, ijk))

@@ -14,6 +14,8 @@
 typedef struct {
     /* the decomposition: fixed for a box */
     DM da;             /* M[0] x M[1] x M[2] cells, cell (i,j,k) is grid cell clo + (i,j,k) */
+    DM dab;            /* the same cells and split with a box stencil: halo exchanges that reach
+                          the edge neighbours (petsc_links.c) */
     int dims[3], clo[3], chi[3];
     PetscInt M[3];
     PetscInt xs[3], xm[3]; /* this rank's cells: xs .. xs + xm - 1 */
@@ -96,6 +98,24 @@ PetscErrorCode vp_petsc_numbering_init(DM da, vp_petsc_numbering *N);
 void vp_petsc_numbering_free(vp_petsc_numbering *N);
 /* The global number of DMDA cell t. */
 PetscInt vp_petsc_numbering_at(const vp_petsc_numbering *N, const PetscInt t[3]);
+/* petsc_links.c: the edge links across the ranks. op->dab made from op->da. */
+PetscErrorCode vp_petsc_links_dmda(vp_petsc_op *op);
+/* own[l] of every owned cell (DMDA local order) to the other ranks; *ghost (PetscMalloc'd) the
+ * values over the ghosted box gxs .. gxs + gxm - 1 of op->dab, edge and corner ghosts included.
+ * Collective. */
+PetscErrorCode vp_petsc_links_exchange(const vp_petsc_op *op, const PetscScalar *own, PetscScalar **ghost, PetscInt gxs[3],
+                                       PetscInt gxm[3]);
+/* vp_fd_problem_dist.halo of op (ctx). */
+vp_status vp_petsc_links_halo(void *ctx, const float *dg, float *out);
+/* The off-diagonal entries of the links that are on in the last problem (sub->fine.link_g > 0),
+ * per owned cell l (DMDA local order) of one: the other cell's DMDA coordinates t and v = -g;
+ * sorted by l, *e PetscMalloc'd (NULL when none). */
+typedef struct {
+    size_t l;
+    PetscInt t[3];
+    PetscScalar v;
+} vp_petsc_link_entry;
+PetscErrorCode vp_petsc_links_entries(const vp_petsc_op *op, vp_petsc_link_entry **e, size_t *n);
 /* The operator of the backend's last solve (petsc_solve.c), for the output side. */
 const vp_petsc_op *vp_petsc_op_current(void);
 

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "vp_petsc.h"
 #include "vp_solve.h"
 
 /* lo .. hi (inclusive): the box of cells with sigma_of_id[label] > 0; with planes (may be NULL),
@@ -19,12 +20,58 @@ void vp_solve_conducting_box(const vp_solution *sol, const float *sigma_of_id, i
  * outside the box are not stored. The field and metric code then reads a rank's box system as
  * it reads the whole grid's (the output side of the PETSc backend). No solve on it afterwards. */
 void vp_solve_box_regrid(vp_fd_system *s, const int lo[3], const int dims[3]);
-/* solve_run.c's assembly (the native system of the domain cells lo .. lo + n - 1, NULL for a
- * sub-box without a conducting cell) and the electrode faces' storage indices in sol->sys (0
- * where not stored or without a system), for solve_petsc_out.c; with the labels read by box
- * (no whole domain), the system of the rank's box taken by vp_solve_part_box, which stays held. */
-vp_status vp_solve_system_box(vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys);
+/* solve_run.c's assembly: the native system of the cells lo .. lo + n - 1 of dom (geo: its
+ * geometry or NULL; cache: geo's face cache or NULL; linked, nlinked: the keys of the faces round
+ * the edge links in dom's cells, vp_face_geom.linked), NULL for a sub-box without a conducting
+ * cell; and the electrode faces' storage indices in sol->sys (0 where not stored or without a
+ * system), for solve_petsc_out.c. */
+vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
+                                    const uint64_t *linked, size_t nlinked, const float *sigma_of_id, vp_face_scheme scheme,
+                                    const int lo[3], const int n[3], vp_fd_system **sys);
 vp_status vp_solve_index_electrodes(vp_solution *sol);
+/* solve_links.c: the native solve's edge links: those of the whole domain into sol->links, from
+ * its geometry (values still held), with the keys of the faces round them for its face cache
+ * (*keys malloc'd: vp_face_links_faces); and on sol->sys with the conductances of
+ * sol->sigma_of_id (nothing without sol->links). */
+vp_status vp_solve_domain_links(vp_solution *sol, uint64_t **keys, size_t *nkeys);
+vp_status vp_solve_set_links(vp_solution *sol);
+/* The domain and geometry that hold the domain cells lo .. lo + n - 1 (the whole
+ * domain, or with the labels read by box this rank's box of it: vp_solve_part_box), those cells
+ * at *dom's cells q .. q + n - 1. */
+vp_status vp_solve_cells_domain(vp_solution *sol, const int lo[3], const int n[3], const vp_domain **dom,
+                                const vp_geometry **geo, int q[3]);
+/* The system of the domain cells lo .. lo + n - 1 for conductivities sigma (NULL for a sub-box
+ * without a conducting cell; with the labels read by box, from the rank's box taken by
+ * vp_solve_part_box, which stays held) and its edge links, in box cell indices, not yet on it
+ * (none without sub-voxel faces from a geometry, as natively); the faces round the links keep
+ * no deficit, as the native face cache's. With link_faces, their keys (in the cells of the
+ * domain that holds the box, vp_solve_cells_domain's: malloc'd, NULL when none) into it. */
+vp_status vp_solve_system_box(vp_solution *sol, const float *sigma, vp_face_scheme scheme, const int lo[3], const int n[3],
+                              vp_fd_system **sys, struct vp_face_links *links, uint64_t **link_faces, size_t *n_link_faces);
+/* Of the links l of sys, the system vp_solve_system_box made of lo .. lo + n - 1 (not yet
+ * regridded; NULL: none on this rank), those with a cell in own_lo .. own_hi - 1 set on it with
+ * the whole grid's conductances for sigma (the unit of their largest over the ranks: collective,
+ * every rank calls it); l is consumed; with kept, the list in the domain's grid indices into
+ * *kept (malloc'd: the power pass's and the fields' sol->links). */
+vp_status vp_solve_set_box_links(vp_solution *sol, const float *sigma, vp_fd_system *sys, struct vp_face_links *l,
+                                 const int lo[3], const int n[3], const int own_lo[3], const int own_hi[3],
+                                 struct vp_face_links **kept);
+/* The PETSc backend's callbacks for the solves: each rank's sub-box system, its links (held in
+ * *held between the two calls; the caller frees it after the solve) and its own cells' boundary
+ * conditions val. */
+typedef struct {
+    vp_solution *sol; /* not const: a box read keeps its box in sol->part */
+    const float *sigma_of_id;
+    vp_face_scheme scheme;
+    const double *val;
+    struct vp_face_links *held;
+} vp_solve_box_ctx;
+/* box's callbacks, context and grid (its box, planes and key left 0). */
+void vp_solve_petsc_box_init(vp_petsc_box *box, const vp_solve_box_ctx *ctx);
+/* The links of sol->sys, an output system (no solve on it), as the solve had them: on between two
+ * cells of the solve (sol->phi finite) without a voltage electrode's Dirichlet term (its outer
+ * cells; sol's electrodes indexed in sol->sys). */
+vp_status vp_solve_links_solved(vp_solution *sol);
 /* After the PETSc solves (solve_petsc_out.c): the native connectivity check on the components
  * of the last solve joined over the ranks; each rank's system of its own box (vp_petsc_own_box)
  * and a halo of VP_SV_MAXW + 3 cells, in grid coordinates (NULL when none of those cells

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "face_links.h"
 #include "solve_box.h"
 #include "solve_part.h"
 #include "vp_log.h"
@@ -55,6 +56,17 @@ vp_status vp_solve_output_box(const vp_solution *sol, int lo[3], int hi[3], int 
     return st;
 }
 
+/* The links of the output system sol->sys of the box lo .. lo + n - 1 (all of them: the power
+ * pass counts a link on the rank that owns its first cell) into sol->sys and, in grid indices,
+ * sol->links, after a build that gave st (collective: a rank without a system takes part). */
+static vp_status box_links(vp_solution *sol, vp_status st, const int lo[3], const int n[3], vp_face_links *l)
+{
+    if (sol->links) vp_face_links_free(sol->links), free(sol->links), sol->links = NULL;
+    const int hi[3] = {lo[0] + n[0], lo[1] + n[1], lo[2] + n[2]};
+    const vp_status sl = vp_solve_set_box_links(sol, sol->sigma_of_id, st ? NULL : sol->sys, l, lo, n, lo, hi, &sol->links);
+    return st ? st : sl;
+}
+
 /* This rank's system of its own box (vp_petsc_own_box) and the halo, in grid coordinates (NULL
  * when none of those cells conducts), and its potential from the kept slot: the input of the
  * field and metric code. With one rank the box is the grid and the system the native one. */
@@ -67,7 +79,16 @@ vp_status vp_solve_petsc_box_output(vp_solution *sol)
     /* the labels read by box: the solves' reads logged, then the box of this system kept for
      * the field and metric code (no rank builds the whole domain) */
     if (sol->part) vp_solve_part_log_reads(sol);
-    if (!st && !empty) st = vp_solve_system_box(sol, wlo, wn, &sol->sys);
+    vp_face_links links;
+    memset(&links, 0, sizeof links);
+    /* (the keys of the faces round the links: the power pass composes the faces' split again) */
+    free(sol->link_faces), sol->link_faces = NULL, sol->n_link_faces = 0;
+    if (!st && !empty)
+        st = vp_solve_system_box(sol, sol->sigma_of_id, sol->faces, wlo, wn, &sol->sys, &links, &sol->link_faces,
+                                 &sol->n_link_faces);
+    /* its edge links, for the power pass (each counted on the rank that owns its first cell) and
+     * the fields: every rank takes part, the conductances' unit is the whole grid's */
+    st = box_links(sol, st, wlo, wn, &links);
     if (sol->part) vp_solve_part_keep(sol);
     if (!st && sol->sys) vp_solve_box_regrid(sol->sys, wlo, dims);
     const size_t n = sol->sys ? vp_fd_system_size(sol->sys) : 2;
@@ -78,7 +99,8 @@ vp_status vp_solve_petsc_box_output(vp_solution *sol)
     vp_log_debug("solve: output system of rank %d's box %d..%d x %d..%d x %d..%d and a halo of %d cells: %zu cells stored",
                  vp_petsc_rank(), lo[0], hi[0] - 1, lo[1], hi[1] - 1, lo[2], hi[2] - 1, OUTPUT_HALO, n - 2);
     if (!sol->sys) sol->phi[0] = sol->phi[1] = NAN; /* what the electrode faces read (index 0) */
-    return vp_petsc_agree(vp_petsc_box_potential(VP_PETSC_KEPT, sol->sys, sol->phi));
+    st = vp_petsc_agree(vp_petsc_box_potential(VP_PETSC_KEPT, sol->sys, sol->phi));
+    return st ? st : vp_petsc_agree(vp_solve_links_solved(sol));
 }
 
 vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
@@ -86,10 +108,13 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
     memset(view, 0, sizeof *view);
     if (vp_petsc_size() == 1) return VP_OK;
     vp_status st = VP_OK;
+    vp_face_links links;
+    memset(&links, 0, sizeof links);
+    int lo[3] = {0, 0, 0}, n[3] = {0, 0, 0};
     if (vp_petsc_rank() == 0) {
-        /* a shallow copy with its own system, potential and electrode indices */
+        /* a shallow copy with its own system, potential, links and electrode indices */
         *view = *sol;
-        view->sys = NULL, view->phi = NULL, view->kept = NULL;
+        view->sys = NULL, view->phi = NULL, view->kept = NULL, view->links = NULL, view->link_faces = NULL;
         view->el = malloc((size_t)sol->n_el * sizeof *view->el);
         if (!view->el) st = vp_error_set(VP_ERR_MEM, "solve: out of memory");
         for (int e = 0; e < sol->n_el && !st; e++) view->el[e] = sol->el[e], view->el[e].outer_x = NULL;
@@ -97,15 +122,18 @@ vp_status vp_solve_whole_view(const vp_solution *sol, vp_solution *view)
         const vp_domain *wd;
         const vp_geometry *wg;
         if (!st && !sol->dom.labels && !(st = vp_solve_part_whole_domain(sol, &wd, &wg))) view->dom = *wd, view->geo = wg;
-        const vp_grid *g = &view->dom.grid;
-        const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
-        if (!st) st = vp_solve_system_box(view, lo, n, &view->sys);
+        n[0] = view->dom.grid.nx, n[1] = view->dom.grid.ny, n[2] = view->dom.grid.nz;
+        if (!st)
+            st = vp_solve_system_box(view, view->sigma_of_id, view->faces, lo, n, &view->sys, &links, &view->link_faces,
+                                     &view->n_link_faces);
         if (!st) st = vp_solve_index_electrodes(view);
         if (!st && !(view->phi = vp_malloc_huge(vp_fd_system_size(view->sys) * sizeof(double))))
             st = vp_error_set(VP_ERR_MEM, "solve: cannot allocate the potential (%zu cells)", vp_fd_system_size(view->sys));
     }
-    if (!(st = vp_petsc_agree(st))) st = vp_petsc_agree(vp_petsc_gather(VP_PETSC_KEPT, view->sys, 0, view->phi));
-    return st;
+    /* the whole grid's links on rank 0 (the other ranks in the reduction of their unit) */
+    st = vp_petsc_agree(box_links(view, st, lo, n, &links));
+    if (!st) st = vp_petsc_agree(vp_petsc_gather(VP_PETSC_KEPT, view->sys, 0, view->phi));
+    return st ? st : vp_petsc_agree(vp_solve_links_solved(view));
 }
 
 void vp_solve_whole_view_free(vp_solution *view)
@@ -116,6 +144,8 @@ void vp_solve_whole_view_free(vp_solution *view)
     free(view->el);
     vp_fd_system_free(view->sys);
     free(view->phi);
+    if (view->links) vp_face_links_free(view->links), free(view->links);
+    free(view->link_faces);
     memset(view, 0, sizeof *view);
 }
 

@@ -93,9 +93,9 @@ static void box_face_row(const void *ctx, int i0, int n, int j, int k, const uin
  * assembly for the native solver (the whole grid) and the PETSc backend (each rank's sub-box,
  * vp_petsc_box): the same conductivities and face code; a sub-box's faces equal the whole
  * grid's wherever the sub-voxel window fits inside it (vp_petsc_box says how far). */
-static vp_status build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
-                                  const float *sigma_of_id, vp_face_scheme scheme, const int lo[3], const int n[3],
-                                  vp_fd_system **sys)
+vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
+                                    const uint64_t *linked, size_t nlinked, const float *sigma_of_id, vp_face_scheme scheme,
+                                    const int lo[3], const int n[3], vp_fd_system **sys)
 {
     const vp_grid *g = &dom->grid;
     const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && n[0] == g->nx && n[1] == g->ny && n[2] == g->nz;
@@ -140,6 +140,7 @@ static vp_status build_system_box(const vp_domain *dom, const vp_geometry *geo, 
     if (geo) {
         vp_face_geom_init(&fg, geo, dom, sigma_of_id);
         vp_face_geom_use_cache(&fg, cache);
+        fg.linked = linked, fg.nlinked = nlinked;
         sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
         sv.face_row = whole ? vp_face_geom_face_row : box_face_row;
         sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
@@ -159,52 +160,7 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
 {
     const vp_grid *g = &sol->dom.grid;
     const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
-    return build_system_box(&sol->dom, sol->geo, sol->face_cache, sigma_of_id, scheme, lo, n, sys);
-}
-
-/* The system of the domain cells lo .. lo + n - 1: from the whole domain where this rank holds
- * it, else (the labels read by box) from this rank's box of the domain, which holds them and
- * stays held: it covers the rank's output box too, read once (solve_part.c). */
-static vp_status system_of_cells(vp_solution *sol, const float *sigma_of_id, vp_face_scheme scheme, const int lo[3],
-                                 const int n[3], vp_fd_system **sys)
-{
-    if (sol->dom.labels) return build_system_box(&sol->dom, sol->geo, sol->face_cache, sigma_of_id, scheme, lo, n, sys);
-    const vp_domain *pd;
-    const vp_geometry *pg;
-    int plo[3], q[3];
-    vp_status st = vp_solve_part_box(sol, lo, n, &pd, &pg, plo);
-    for (int a = 0; a < 3; a++) q[a] = lo[a] - plo[a];
-    return st ? st : build_system_box(pd, pg, NULL, sigma_of_id, scheme, q, n, sys);
-}
-
-/* vp_petsc_box's builder: the system of a sub-box of the grid (clipped to it), and the values of
- * the electrodes' boundary conditions (apply_bcs_box). */
-typedef struct {
-    vp_solution *sol; /* not const: a box read keeps its box in sol->part */
-    const float *sigma_of_id;
-    vp_face_scheme scheme;
-    const double *val;
-} petsc_box_ctx;
-
-static vp_status petsc_box_build(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3])
-{
-    const petsc_box_ctx *b = ctx;
-    const vp_grid *g = &b->sol->dom.grid;
-    const int dims[3] = {g->nx, g->ny, g->nz};
-    int n[3];
-    for (int a = 0; a < 3; a++) {
-        box_lo[a] = lo[a] < 0 ? 0 : lo[a];
-        n[a] = (hi[a] > dims[a] ? dims[a] : hi[a]) - box_lo[a];
-        if (n[a] <= 0) return vp_error_set(VP_ERR_INTERNAL, "solve: empty sub-box along axis %d", a);
-    }
-    return system_of_cells(b->sol, b->sigma_of_id, b->scheme, box_lo, n, sys);
-}
-
-static vp_status petsc_box_bcs(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3],
-                               const int own_lo[3], const int own_hi[3])
-{
-    const petsc_box_ctx *b = ctx;
-    return vp_electrode_apply_bcs_box(b->sol, sys, b->sigma_of_id, b->val, box_lo, box_n, own_lo, own_hi);
+    return vp_solve_build_system_box(&sol->dom, sol->geo, sol->face_cache, NULL, 0, sigma_of_id, scheme, lo, n, sys);
 }
 
 /* Every pad is a conductor joined to the body only through the skin: its constant mode is
@@ -244,9 +200,11 @@ static vp_status deflate_pads(const vp_solution *sol, vp_fd_solve_opts *o, size_
 static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, const vp_solve_config *c, const double *val,
                                double *phi, int slot, vp_solution *sol)
 {
-    const petsc_box_ctx bctx = {sol, sigma_of_id, c->faces, val};
-    vp_petsc_box box = {petsc_box_build, petsc_box_bcs, &bctx, {sol->dom.grid.nx, sol->dom.grid.ny, sol->dom.grid.nz},
-                        {0, 0, 0}, {0, 0, 0}, {NULL, NULL, NULL}, 0};
+    vp_face_links held; /* a sub-box's links between its build and its links call */
+    memset(&held, 0, sizeof held);
+    const vp_solve_box_ctx bctx = {sol, sigma_of_id, c->faces, val, &held};
+    vp_petsc_box box;
+    vp_solve_petsc_box_init(&box, &bctx);
     size_t *planes[3] = {NULL, NULL, NULL};
     if (c->backend == VP_BACKEND_PETSC) {
         if (sol->dom.labels) vp_solve_conducting_box(sol, sigma_of_id, box.lo, box.hi, planes);
@@ -263,6 +221,7 @@ static vp_status solve_checked(vp_fd_system *sys, const float *sigma_of_id, cons
     if (!s) s = c->backend == VP_BACKEND_PETSC ? vp_petsc_solve_box(&box, &so, slot, &st) : vp_fd_solve_x(sys, &so, phi, &st);
     free(dcell), free(dset);
     free(planes[0]), free(planes[1]), free(planes[2]);
+    vp_face_links_free(&held);
     int iters = sol->stats.iterations;
     double setup = sol->stats.setup_s, solve = sol->stats.solve_s;
     double csetup = sol->stats.cpu_setup_s, csolve = sol->stats.cpu_solve_s;
@@ -470,6 +429,7 @@ void vp_solution_free(vp_solution *sol)
     if (sol->sys) vp_fd_system_free(sol->sys);
     vp_face_cache_free(sol->face_cache);
     if (sol->links) vp_face_links_free(sol->links), free(sol->links);
+    free(sol->link_faces);
     vp_solve_kept_free(sol->kept);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
@@ -602,15 +562,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
          * tissue (the links carry it) */
         uint64_t *keys = NULL;
         size_t nkeys = 0;
-        float *g = NULL;
-        if (sol->links) vp_face_links_free(sol->links), free(sol->links);
-        if (!(sol->links = calloc(1, sizeof *sol->links)))
-            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
-        if (!st) st = vp_face_links_build(sol->geo, &sol->dom, sol->sigma_of_id, sol->links);
-        if (!st && !(g = malloc((sol->links->n + 1) * sizeof *g)))
-            st = vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
-        if (!st) vp_face_links_g(sol->links, sol->sigma_of_id, g), st = vp_face_links_faces(sol->links, g, &sol->dom, &keys, &nkeys);
-        free(g);
+        st = vp_solve_domain_links(sol, &keys, &nkeys);
         /* every face composed once: the system, the power pass and later assemblies read them */
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
@@ -638,14 +590,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_log_debug("solve: system %.2f s (%.2f s CPU), connectivity %.2f s (%.2f s CPU)", t3 - t2, c3 - c2,
                      vp_time_now() - t3, vp_fd_cpu_now() - c3);
     }
-    if (!st && sol->links) { /* the links' conductances for these conductivities */
-        const vp_face_links *l = sol->links;
-        float *g = malloc((l->n ? l->n : 1) * sizeof *g);
-        if (!g) return vp_error_set(VP_ERR_MEM, "solve: out of memory for the edge links");
-        vp_face_links_g(l, sol->sigma_of_id, g);
-        st = vp_fd_system_set_links(sol->sys, l->n, l->a, l->c, g);
-        free(g);
-    }
+    if (!st) st = vp_solve_set_links(sol);
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
     log_memory("the assembly");
@@ -733,12 +678,7 @@ vp_status vp_solve_finish(vp_solution *sol, const vp_labels *v)
     return st;
 }
 
-/* The assembly and the electrode indices of this file for solve_petsc_out.c (solve_box.h). */
-vp_status vp_solve_system_box(vp_solution *sol, const int lo[3], const int n[3], vp_fd_system **sys)
-{
-    return system_of_cells(sol, sol->sigma_of_id, sol->faces, lo, n, sys);
-}
-
+/* The electrode indices of this file for solve_petsc_out.c (solve_box.h). */
 vp_status vp_solve_index_electrodes(vp_solution *sol)
 {
     return index_electrodes(sol);

@@ -130,6 +130,12 @@ VP_API void vp_fd_system_free(vp_fd_system *s);
  * faces, replacing the links set before; a link with g[q] <= 0, or a cell that is not stored,
  * is left out. The next solve rebuilds the multigrid hierarchy. */
 VP_API vp_status vp_fd_system_set_links(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g);
+/* The same with the quantisation unit taken from gmax, the largest conductance of the links of
+ * the whole grid (vp_fd_links_max of them), not of these: a PETSc rank's sub-box holds some of
+ * the grid's links, which must get the whole grid's conductances to the bit. */
+VP_API vp_status vp_fd_system_set_links_max(vp_fd_system *s, size_t n, const size_t *a, const size_t *c, const float *g,
+                                            float gmax);
+VP_API float vp_fd_links_max(size_t n, const float *g);
 /* The links kept: storage indices a[q], c[q], the conductance g[q] (S) of the last solve (0 where
  * it was left out: a cell with a Dirichlet term or outside the solve) and src[q], the link's
  * place in the list given to vp_fd_system_set_links; returns how many. */

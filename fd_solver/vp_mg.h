@@ -170,6 +170,12 @@ typedef struct vp_fd_problem_dist {
                        vp_fd_comp **gci, int32_t *map);
     vp_status (*sum)(void *ctx, double *v, size_t n);
     void *ctx;
+    /* halo(ctx, dg, out): dg, the Dirichlet part of the diagonal (-1 outside the solve) of the
+     * owned cells, to the other ranks, and into out (a copy of dg, storage order; NULL where the
+     * rank's system holds no link) that of every halo cell next to an owned cell, as its owner
+     * has it: the edge links' rule reads both cells'. Collective (dg NULL without a system);
+     * NULL: no links across the ranks. */
+    vp_status (*halo)(void *ctx, const float *dg, float *out);
 } vp_fd_problem_dist;
 /* vp_fd_problem_setup of the owned cells of a split problem: the floating and pure-current parts,
  * their cell counts, the projection of b and ||b|| over all ranks (d: NULL for the whole system,

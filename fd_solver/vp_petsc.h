@@ -54,13 +54,17 @@ void vp_petsc_finalize(void);
  * without boundary conditions, of the grid's cells lo .. hi - 1 (clipped to the grid; box_lo: the
  * first cell it holds), with the faces the whole grid's system has there except within the
  * sub-voxel window of the sub-box's sides; *sys = NULL (VP_OK) when the sub-box holds no
- * conducting cell. bcs(ctx, sys, box_lo, box_n, own_lo, own_hi) adds to that system the boundary
+ * conducting cell. links(ctx, sys, box_lo, box_n, own_lo, own_hi) gives that system (NULL: none)
+ * the edge links of the whole grid's system with a cell in own_lo .. own_hi - 1, with their
+ * native conductances (collective). bcs(ctx, sys, box_lo, box_n, own_lo, own_hi) adds to that system the boundary
  * conditions of the grid cells own_lo .. own_hi - 1 only (each cell's on the rank that owns it).
  * dims: the grid; lo, hi: the box of conducting cells of the grid (inclusive), the DMDA's box,
  * split so that every rank gets about as many conducting cells (planes). key: the sub-box
  * systems' identity (the conductivities): the same key keeps the system of the last solve. */
 typedef struct {
     vp_status (*build)(const void *ctx, const int lo[3], const int hi[3], vp_fd_system **sys, int box_lo[3]);
+    vp_status (*links)(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3], const int own_lo[3],
+                       const int own_hi[3]);
     vp_status (*bcs)(const void *ctx, vp_fd_system *sys, const int box_lo[3], const int box_n[3], const int own_lo[3],
                      const int own_hi[3]);
     const void *ctx;

@@ -28,7 +28,7 @@
     X(vp_fd_system_clear_bc) X(vp_fd_system_face) X(vp_fd_system_free) X(vp_fd_system_index) X(vp_fd_system_row_span) \
     X(vp_fd_system_size) X(vp_fd_problem_setup_dist) X(vp_fd_problem_output) X(vp_fd_problem_free)                    \
     X(vp_field_rows_init) X(vp_field_rows_get) X(vp_field_rows_free) X(vp_solve_domain_view) X(vp_solve_fields_row)   \
-    X(vp_solve_power_box) X(vp_solve_metrics_box)
+    X(vp_solve_power_box) X(vp_solve_metrics_box) X(vp_mg_level_ijk)
 
 /* The backend's functions the program calls (vp_petsc.h, vp_petsc_out.h). */
 #define VP_PETSC_MODULE_FUNCS(X)                                                                                        \

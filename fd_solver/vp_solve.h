@@ -156,6 +156,11 @@ typedef struct {
     struct vp_face_cache *face_cache; /* geo's face compositions on dom, made by the first
                                  assembly (fd_solver/vp_face_geom.h), or NULL */
     struct vp_face_links *links; /* EXPERIMENT */
+    uint64_t *link_faces;     /* the keys of the faces round the links (vp_face_geom.linked) in the
+                                 cells of the domain the power pass reads (vp_solve_domain_view),
+                                 where no face cache holds them (the PETSc backend's output
+                                 system), or NULL */
+    size_t n_link_faces;
     double I_in;              /* sum of the positive currents (A) */
     double V0, impedance, power_W;
     double J_in;              /* I_in / anode pad area (A/m^2) */

@@ -1,7 +1,9 @@
 """voxphantom solve --backend petsc under mpirun against the native solver on the same problem:
 the 2 mm head phantom (C3 -> Fp2, voltage BC) with 1, 2 and 3 ranks (DMDA sub-boxes meeting
-inside the head, each rank's rows from its own sub-box system), the 4 mm head as a NIfTI (faces
-from the labels' smoothed indicators) with 3 ranks, the 3-shell sphere (4 mm, 2
+inside the head, each rank's rows from its own sub-box system), the 4 mm head with 1 and 2 ranks
+and with PETSc's geometric multigrid (its thin CSF's thousands of edge links, many across the
+ranks' sides, in both matrix layouts), the 4 mm head as a NIfTI (faces from the labels' smoothed
+indicators) with 3 ranks, the 3-shell sphere (4 mm, 2
 ranks; voltage BC with GAMG, with hypre's BoomerAMG and with PETSc's geometric multigrid on the
 DMDA) and on it a three-electrode montage with the current BC (the null space through
 MatNullSpace) and the voltage BC (two basis solves). Both solve to a relative residual of 1e-10,
@@ -102,6 +104,7 @@ with open("m3.json", "w") as f:
 
 cases = [  # name, volume, electrode options, ranks
     ("head_voltage", "h2.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2, 3)),
+    ("head4_links_voltage", "h4.vdb", ["--anode", "C3", "--cathode", "Fp2"], (1, 2)),
     ("head_labels_voltage", "h4.nii.gz", ["--anode", "C3", "--cathode", "Fp2"], (3,)),
     ("sphere_voltage", "s4.vdb", ["--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30"], (2,)),
     ("sphere_montage_current", "s4.vdb", ["--montage", "m3.json", "--bc", "current"], (2,)),
@@ -116,6 +119,16 @@ for name, vol, el, ranks in cases:
         compare(f"{name}_native", f"{name}_petsc{n}", f"{name} ({n} ranks)")
         res = json.load(open(f"{name}_petsc{n}/results.json"))
         check(res["solver"]["ranks"] == n, f"{name}: results.json says {res['solver']['ranks']} ranks, ran {n}")
+
+# the 4 mm head's edge links (fd_solver/face_links.h), which the cases above compare: thousands,
+# mostly along the thin CSF, whose shunt they carry
+r = vp("solve", "h4.vdb", "--anode", "C3", "--cathode", "Fp2", *TOL, "--output", "links_log", "-v")
+m = re.findall(r"(\d+) edge links", r.stderr)
+check(len(m) == 1 and int(m[0]) > 5000, f"the 4 mm head has edge links: {m}")
+# ... with identity rows (-pc_type mg): the links' entries beyond the DMDA's 7-point pattern
+r = mpi(2, "solve", "h4.vdb", "--anode", "C3", "--cathode", "Fp2", *TOL, "--backend", "petsc",
+        "--petsc-options", "-pc_type mg -pc_mg_levels 3 -pc_mg_galerkin pmat", "--output", "head4_mg")
+compare("head4_links_voltage_native", "head4_mg", "4 mm head, DMDA multigrid (2 ranks)")
 
 # GAMG instead of the default BoomerAMG, through PETSc's own options
 r = mpi(2, "solve", "s4.vdb", "--anode", "C3", "--cathode", "Fp2", "--pad-size", "40x30", *TOL, "--backend", "petsc",
