@@ -31,10 +31,10 @@ vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo
 vp_status vp_solve_index_electrodes(vp_solution *sol);
 /* solve_links.c: the native solve's edge links: those of the whole domain into sol->links, from
  * its geometry (values still held), with the keys of the faces round them for its face cache
- * (*keys malloc'd: vp_face_links_faces); and on sol->sys with the conductances of
- * sol->sigma_of_id (nothing without sol->links). */
+ * (*keys malloc'd: vp_face_links_faces); and on sys, a system of the whole domain, with the
+ * conductances of sigma (nothing without sol->links). */
 vp_status vp_solve_domain_links(vp_solution *sol, uint64_t **keys, size_t *nkeys);
-vp_status vp_solve_set_links(vp_solution *sol);
+vp_status vp_solve_set_links(const vp_solution *sol, vp_fd_system *sys, const float *sigma);
 /* The domain and geometry that hold the domain cells lo .. lo + n - 1 (the whole
  * domain, or with the labels read by box this rank's box of it: vp_solve_part_box), those cells
  * at *dom's cells q .. q + n - 1. */

@@ -41,12 +41,12 @@ vp_status vp_solve_domain_links(vp_solution *sol, uint64_t **keys, size_t *nkeys
     return st;
 }
 
-vp_status vp_solve_set_links(vp_solution *sol)
+vp_status vp_solve_set_links(const vp_solution *sol, vp_fd_system *sys, const float *sigma)
 {
     const vp_face_links *l = sol->links;
     float *g = NULL;
-    vp_status st = l ? links_g(l, sol->sigma_of_id, NULL, &g, NULL, NULL) : VP_OK;
-    if (!st && l) st = vp_fd_system_set_links(sol->sys, l->n, l->a, l->c, g);
+    vp_status st = l ? links_g(l, sigma, NULL, &g, NULL, NULL) : VP_OK;
+    if (!st && l) st = vp_fd_system_set_links(sys, l->n, l->a, l->c, g);
     free(g);
     return st;
 }

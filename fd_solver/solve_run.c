@@ -409,6 +409,10 @@ static vp_status check_sensitivity(vp_solution *sol, const vp_solve_config *c)
         sig[row->id] = (float)(1.2 * row->sigma);
         vp_fd_system *sys = NULL; /* the PETSc backend builds each rank's own part */
         if (c->backend != VP_BACKEND_PETSC && (st = build_system(sol, sig, c->faces, &sys))) goto done;
+        if (sys && (st = vp_solve_set_links(sol, sys, sig))) { /* (the links for the +20% too) */
+            vp_fd_system_free(sys);
+            goto done;
+        }
         st = solve_montage(sol, sys, sig, c, sys ? phi : NULL, V);
         vp_fd_system_free(sys);
         if (st) goto done;
@@ -590,7 +594,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_log_debug("solve: system %.2f s (%.2f s CPU), connectivity %.2f s (%.2f s CPU)", t3 - t2, c3 - c2,
                      vp_time_now() - t3, vp_fd_cpu_now() - c3);
     }
-    if (!st) st = vp_solve_set_links(sol);
+    if (!st) st = vp_solve_set_links(sol, sol->sys, sol->sigma_of_id);
     sol->times.t_assembly += vp_time_now() - t1;
     sol->cpu.t_assembly += vp_fd_cpu_now() - c1;
     log_memory("the assembly");
