@@ -74,18 +74,15 @@ out:
     return st.iterations;
 }
 
-/* x'My = y'Mx and x'Mx > 0 on the hierarchy the last solve built */
-static void check_symmetry(int n)
+/* x'My = y'Mx (to single-precision rounding: float vectors) and x'Mx > 0 for two random vectors
+ * on the hierarchy the last solve of s built */
+static void check_m_symmetric(vp_fd_system *s, unsigned seed, const char *what)
 {
-    float *sig;
-    double *phi;
-    vp_fd_solve_opts o;
-    vp_fd_system *s = build_solved(n, &sig, &phi, &o);
     vp_mg *mg = &s->mg;
     const size_t m = mg->lev[0].ncell + 2;
     double *x = calloc(m, sizeof *x), *y = calloc(m, sizeof *y);
     float *Mx = calloc(m, sizeof *Mx), *My = calloc(m, sizeof *My);
-    srand(7);
+    srand(seed);
     for (size_t c = 1; c + 1 < m; c++)
         if (mg->lev[0].dg[c] >= 0) {
             x[c] = rand() / (double)RAND_MAX - 0.5;
@@ -101,20 +98,25 @@ static void check_symmetry(int n)
         nx += x[c] * x[c];
         nM += (double)Mx[c] * Mx[c];
     }
-    fprintf(stderr, "symmetry: x'My = %.9g, y'Mx = %.9g, x'Mx = %.6g\n", xMy, yMx, xMx);
-    /* float vectors: symmetric to single-precision rounding */
+    fprintf(stderr, "symmetry (%s): x'My = %.9g, y'Mx = %.9g, x'Mx = %.6g\n", what, xMy, yMx, xMx);
     VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nx * nM));
     VP_CHECK(xMx > 0);
-    /* and the V-cycle is symmetric too */
+    free(x), free(y), free(Mx), free(My);
+}
+
+/* the W-cycle and the V-cycle are symmetric */
+static void check_symmetry(int n)
+{
+    float *sig;
+    double *phi;
+    vp_fd_solve_opts o;
+    vp_fd_system *s = build_solved(n, &sig, &phi, &o);
+    check_m_symmetric(s, 7, "W-cycle");
     o.mg_gamma = 1;
     VP_CHECK_OK(vp_fd_solve(s, &o, phi, NULL));
-    vp_mg_precondition(&s->mg, x, Mx);
-    vp_mg_precondition(&s->mg, y, My);
-    xMy = yMx = 0;
-    for (size_t c = 0; c < m; c++) xMy += x[c] * My[c], yMx += y[c] * Mx[c];
-    VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nx * nM));
+    check_m_symmetric(s, 7, "V-cycle");
     vp_fd_system_free(s);
-    free(sig), free(phi), free(x), free(y), free(Mx), free(My);
+    free(sig), free(phi);
 }
 
 /* The same with edge links (vp_fd_system_set_links) between every 7th pair of conducting cells
@@ -139,21 +141,8 @@ static void check_links(int n)
     double *phi = malloc(N * sizeof *phi), *phj = malloc(N * sizeof *phj);
     vp_fd_stats st, sj;
     VP_CHECK_OK(vp_fd_solve(s, &o, phi, &st));
-    vp_mg *mg = &s->mg;
-    const size_t m = mg->lev[0].ncell + 2;
-    double *x = calloc(m, sizeof *x), *y = calloc(m, sizeof *y);
-    float *Mx = calloc(m, sizeof *Mx), *My = calloc(m, sizeof *My);
-    srand(11);
-    for (size_t q = 1; q + 1 < m; q++)
-        if (mg->lev[0].dg[q] >= 0) x[q] = rand() / (double)RAND_MAX - 0.5, y[q] = rand() / (double)RAND_MAX - 0.5;
-    vp_mg_precondition(mg, x, Mx);
-    vp_mg_precondition(mg, y, My);
-    double xMy = 0, yMx = 0, xMx = 0, nxx = 0, nM = 0;
-    for (size_t q = 0; q < m; q++)
-        xMy += x[q] * My[q], yMx += y[q] * Mx[q], xMx += x[q] * Mx[q], nxx += x[q] * x[q], nM += (double)Mx[q] * Mx[q];
-    fprintf(stderr, "links (%zu): x'My = %.9g, y'Mx = %.9g, x'Mx = %.6g; %d iterations\n", nl, xMy, yMx, xMx, st.iterations);
-    VP_CHECK_NEAR(xMy, yMx, 1e-5 * sqrt(nxx * nM));
-    VP_CHECK(xMx > 0);
+    fprintf(stderr, "links (%zu): %d iterations\n", nl, st.iterations);
+    check_m_symmetric(s, 11, "edge links");
     o.jacobi = 1;
     o.max_iter = 20000;
     VP_CHECK_OK(vp_fd_solve(s, &o, phj, &sj));
@@ -163,7 +152,7 @@ static void check_links(int n)
     fprintf(stderr, "links: multigrid against Jacobi-CG %.3g (of %.3g)\n", dmax, pmax);
     VP_CHECK(dmax <= 1e-7 * pmax);
     vp_fd_system_free(s);
-    free(sig), free(phi), free(phj), free(x), free(y), free(Mx), free(My), free(a), free(c), free(g);
+    free(sig), free(phi), free(phj), free(a), free(c), free(g);
 }
 
 /* 7-point stencil of cell (i,j,k) in double, from the face tables (reference for the kernels) */
