@@ -6,7 +6,8 @@
  * connectivity; without links its shunt conducted like a CSF of half its conductivity.
  *
  * A link joins cells A and C = A + e_a +- e_b of tissue T whose two common face neighbours B =
- * A + e_a and B' = A +- e_b hold other conducting tissues, each a poorer conductor than T. Its
+ * A + e_a and B' = A +- e_b hold other tissues, each a poorer conductor than T, one of them at
+ * most outside the body (air) and neither a pad. Its
  * conductance is that of T on the window between the two diagonals' crossing: the rectangle
  * from B's centre to B''s centre (length d = |BB'| = |AC|) along the edge (its length h_c),
  *     g = sigma_T * f * d * h_c / d = sigma_T * f * h_c,
@@ -21,7 +22,6 @@
 #include <string.h>
 
 #include "vp_log.h"
-
 
 typedef struct {
     size_t a, c;
