@@ -250,6 +250,7 @@ static vp_status links_on(vp_fd_system *s, const vp_fd_problem_dist *d)
         const size_t a = L->link_a[q], c = L->link_c[q];
         L->link_g[q] = dg[a] == 0 && dg[c] == 0 ? s->link_base[q] : 0.0f;
     }
+    for (size_t q = 0; L && q < L->nlinkcell; q++) L->link_dg0[q] = L->dg[L->link_cell[4 * q]];
     for (size_t q = 0; L && q < L->nlink; q++) {
         const size_t a = L->link_a[q], c = L->link_c[q];
         if (!d || d->own[a]) L->dg[a] += (float)(1 + VP_MG_LINK_DAMP) * L->link_g[q];

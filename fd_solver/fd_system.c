@@ -417,6 +417,40 @@ vp_status vp_fd_system_set_faces(vp_fd_system *s, vp_fd_face_row_fn face_row, co
     return VP_OK;
 }
 
+static int cmp_size(const void *a, const void *b)
+{
+    const size_t x = *(const size_t *)a, y = *(const size_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* L's link cells (vp_mg_level.link_cell) from its links */
+static vp_status link_cells(vp_mg_level *L)
+{
+    free(L->link_cell), free(L->link_dg0);
+    L->link_cell = NULL, L->link_dg0 = NULL, L->nlinkcell = 0;
+    if (!L->nlink) return VP_OK;
+    size_t *c = malloc(8 * L->nlink * sizeof *c);
+    if (!c || !(L->link_dg0 = malloc(2 * L->nlink * sizeof *L->link_dg0))) {
+        free(c);
+        return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu edge links", L->nlink);
+    }
+    size_t m = 0;
+    for (size_t q = 0; q < L->nlink; q++) c[m++] = L->link_a[q], c[m++] = L->link_c[q];
+    qsort(c, m, sizeof *c, cmp_size);
+    size_t u = 0;
+    for (size_t q = 0; q < m; q++)
+        if (!u || c[q] != c[u - 1]) c[u++] = c[q];
+    for (size_t q = u; q-- > 0;) { /* spread into 4 entries each, from the end */
+        int p[3];
+        vp_mg_level_ijk(L, c[q], p);
+        const size_t x = c[q];
+        c[4 * q] = x, c[4 * q + 1] = x + 1; /* (as the kernels read x + 1; its face is 0 past the span) */
+        c[4 * q + 2] = vp_mg_level_index(L, p[0], p[1] + 1, p[2]), c[4 * q + 3] = vp_mg_level_index(L, p[0], p[1], p[2] + 1);
+    }
+    L->link_cell = c, L->nlinkcell = u;
+    return VP_OK;
+}
+
 /* Link conductances are multiples of one unit, 2^-16 of the largest rounded up to a power of
  * two: a cell's at most 12 of them, and the 8 cells' of a coarse cell, then sum exactly in
  * float, so that the diagonal's link part (in dg, fd_solve.c) equals the sum of its
@@ -461,7 +495,7 @@ vp_status vp_fd_system_set_links_max(vp_fd_system *s, size_t n, const size_t *a,
     }
     if (s->mg_ready) vp_mg_free(&s->mg); /* the first coarse level holds the links */
     s->mg_ready = 0;
-    return VP_OK;
+    return link_cells(L);
 }
 
 size_t vp_fd_system_links(const vp_fd_system *s, const size_t **a, const size_t **c, const float **g, const size_t **src)
@@ -474,6 +508,7 @@ void vp_fd_system_free(vp_fd_system *s)
 {
     if (!s) return;
     free(s->fine.link_a), free(s->fine.link_c), free(s->fine.link_g), free(s->link_base), free(s->link_src);
+    free(s->fine.link_cell), free(s->fine.link_dg0);
     if (s->mg_ready) vp_mg_free(&s->mg);
     vp_mg_level_free(&s->fine);
     free(s->sigma), free(s->comp_root);

@@ -8,7 +8,7 @@
  * finds it (after the prolongation that rides on it), likewise at c, and b is put back bit for
  * bit after it. Each half-sweep is then a correction with a symmetric diagonal on its colour,
  * forward and backward sweeps stay adjoint and M symmetric (test_fd_multigrid). The plain step
- * (al = 0) leaves the alternating mode of a chain of links undamped. What the passes compute on
+ * (al = 0) would leave the alternating mode of a chain of links undamped. What the passes compute on
  * the way from b' is corrected to what b gives: the restricted residual, P^T (b - A z) =
  * kernel's + P^T (G + al D_G) (z_new - z_old), and CG's r . z, b . z = kernel's - (b' - b) . z. */
 #include <stdlib.h>

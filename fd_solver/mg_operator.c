@@ -153,11 +153,24 @@ double vp_mg_energy(const vp_mg_level *L, const float *x)
     row_job j = {.L = L, .p = x};
     double e;
     vp_blocksum(L->nrow, 16, 1, L->ncell > VP_MG_PAR_MIN, energy_block, &j, &e);
-    /* the edge links: dg holds (1 + al) g at both cells (mg_links.c), the operator g (x_a - x_c)^2 */
-    const double al = VP_MG_LINK_DAMP;
+    /* The edge links. dg holds (1 + VP_MG_LINK_DAMP) g of each at its cells (mg_links.c), and the
+     * energy of a nearly constant x (CG's late search directions: the body's potential against
+     * the pads) is small beside dg x^2 there: taken off in double, its float rounding was most of
+     * p . A p and CG stalled (the 2 mm head's V0 1.7e-5 off at 1e-8). So each link cell's term is
+     * taken back as energy_row formed it, the same float operations, and formed again with its dg
+     * before the links; the links' energy is added as g (x_a - x_c)^2. In list order. */
+    for (size_t q = 0; q < L->nlinkcell; q++) {
+        const size_t *c = L->link_cell + 4 * q;
+        const float xc = x[c[0]], dx = xc - x[c[1]], dy = xc - x[c[2]], dz = xc - x[c[3]];
+        const float full = (L->dg[c[0]] >= 0 ? L->dg[c[0]] * xc * xc : 0.0f) + L->g[0][c[0]] * dx * dx +
+                           L->g[1][c[0]] * dy * dy + L->g[2][c[0]] * dz * dz;
+        const float own = (L->dg[c[0]] >= 0 ? L->link_dg0[q] * xc * xc : 0.0f) + L->g[0][c[0]] * dx * dx +
+                          L->g[1][c[0]] * dy * dy + L->g[2][c[0]] * dz * dz;
+        e += (double)own - (double)full;
+    }
     for (size_t q = 0; q < L->nlink; q++) {
-        const double xa = x[L->link_a[q]], xc = x[L->link_c[q]];
-        e -= L->link_g[q] * (al * (xa * xa + xc * xc) + 2 * xa * xc);
+        const double d = (double)x[L->link_a[q]] - x[L->link_c[q]];
+        e += L->link_g[q] * d * d;
     }
     return e;
 }

@@ -67,6 +67,11 @@ typedef struct {
     size_t nlink;
     size_t *link_a, *link_c;
     float *link_g;
+    /* the links' cells, once each: 4 per cell, the cell and its + neighbours along x, y, z (0 where
+     * none is stored); link_dg0 their dg before the links' part (vp_mg_energy) */
+    size_t nlinkcell;
+    size_t *link_cell;
+    float *link_dg0;
     /* multigrid work vectors (coarse levels own them; level 0 uses the CG's) */
     float *z;          /* correction */
     double *b;         /* right-hand side (overwritten by the residual for a W-cycle's second visit) */
@@ -327,8 +332,8 @@ void vp_mg_residual_row(const vp_mg_level *L, const double *b, const float *z, d
 
 /* The damping of the edge links in the fine sweeps (mg_links.c): dg holds (1 + VP_MG_LINK_DAMP) g
  * of each link at both its cells, the diagonal the smoother's link step divides by. 0 is the
- * plain Jacobi step on the links (the 2 mm head's V0 then 6e-6 off its converged value at 1e-9,
- * 16 iterations), 1 the step that damps a chain of links' alternating mode (1.4e-8 at 1e-9, 21). */
+ * plain Jacobi step on the links, which leaves a chain of links' alternating mode undamped; the
+ * heads at 4, 2 and 1 mm take the same 19, 14 and 13 CG iterations with either. */
 #define VP_MG_LINK_DAMP 1.0
 /* The fine level's edge links in the cycle (mg_links.c): the coarse cells of the links' cells,
  * after the first coarse level is made; around each pass over the fine level, b += G z_old

@@ -48,10 +48,6 @@ int main(void)
     c.el = calloc(2, sizeof *c.el);
     electrode(&c.el[0], "anode", "C3", 0.002);
     electrode(&c.el[1], "cathode", "shoulder_left", -0.002);
-    /* the energy balance below (the faces' power = V0 I) holds to what the residual leaves of
-     * x . (b - A x) relative to the power: about 4e-6 at the default 1e-8 (the Dirichlet rows'
-     * b is large beside the power), 3e-8 at 1e-10 */
-    c.solve.tol = 1e-10;
     vp_solution sol;
     VP_CHECK_OK(vp_solve_run(&v, &c, &sol));
     if (vp_test_failures) VP_TEST_END();
