@@ -2,8 +2,9 @@
  * holds cell centres that touch each other only through edges: the staircase of its cells has
  * no face between two of them, and the current along it must pass through the cells beside
  * each step, whose centres (and potentials) lie in the poorer conductors around it. The 4 mm
- * head's 3 mm CSF is about a hundred islands in face connectivity and one in edge
- * connectivity; without links its shunt conducted like a CSF of half its conductivity.
+ * head's 3 mm CSF labels are 106 islands in face connectivity and one in edge connectivity;
+ * without links the 4-shell sphere with the head's layers conducted like a CSF of about half
+ * its conductivity (docs/validation.md).
  *
  * A link joins cells A and C = A + e_a +- e_b of tissue T whose two common face neighbours B =
  * A + e_a and B' = A +- e_b hold other tissues, each a poorer conductor than T, one of them at

@@ -423,11 +423,19 @@ static int cmp_size(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* s without links */
+static void links_clear(vp_fd_system *s)
+{
+    vp_mg_level *L = &s->fine;
+    free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
+    free(L->link_cell), free(L->link_dg0);
+    L->link_a = L->link_c = s->link_src = L->link_cell = NULL, L->link_g = s->link_base = L->link_dg0 = NULL;
+    L->nlink = L->nlinkcell = 0;
+}
+
 /* L's link cells (vp_mg_level.link_cell) from its links */
 static vp_status link_cells(vp_mg_level *L)
 {
-    free(L->link_cell), free(L->link_dg0);
-    L->link_cell = NULL, L->link_dg0 = NULL, L->nlinkcell = 0;
     if (!L->nlink) return VP_OK;
     size_t *c = malloc(8 * L->nlink * sizeof *c);
     if (!c || !(L->link_dg0 = malloc(2 * L->nlink * sizeof *L->link_dg0))) {
@@ -471,9 +479,7 @@ vp_status vp_fd_system_set_links_max(vp_fd_system *s, size_t n, const size_t *a,
                                      float gmax)
 {
     vp_mg_level *L = &s->fine;
-    free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
-    L->link_a = L->link_c = s->link_src = NULL, L->link_g = s->link_base = NULL;
-    L->nlink = 0;
+    links_clear(s);
     if (!(gmax > 0)) return VP_OK;
     int e;
     frexpf(gmax, &e); /* gmax < 2^e */
@@ -482,8 +488,7 @@ vp_status vp_fd_system_set_links_max(vp_fd_system *s, size_t n, const size_t *a,
     L->link_g = calloc(n, sizeof *L->link_g), s->link_base = malloc(n * sizeof *s->link_base);
     s->link_src = malloc(n * sizeof *s->link_src);
     if (!L->link_a || !L->link_c || !L->link_g || !s->link_base || !s->link_src) {
-        free(L->link_a), free(L->link_c), free(L->link_g), free(s->link_base), free(s->link_src);
-        L->link_a = L->link_c = s->link_src = NULL, L->link_g = s->link_base = NULL;
+        links_clear(s);
         return vp_error_set(VP_ERR_MEM, "solver: out of memory for %zu edge links", n);
     }
     for (size_t q = 0; q < n; q++) {
@@ -507,8 +512,7 @@ size_t vp_fd_system_links(const vp_fd_system *s, const size_t **a, const size_t 
 void vp_fd_system_free(vp_fd_system *s)
 {
     if (!s) return;
-    free(s->fine.link_a), free(s->fine.link_c), free(s->fine.link_g), free(s->link_base), free(s->link_src);
-    free(s->fine.link_cell), free(s->fine.link_dg0);
+    links_clear(s);
     if (s->mg_ready) vp_mg_free(&s->mg);
     vp_mg_level_free(&s->fine);
     free(s->sigma), free(s->comp_root);

@@ -111,6 +111,16 @@ int vp_mg_row_segments(const vp_mg_level *L, size_t r, const float *x, vp_mg_seg
     return (int)ns;
 }
 
+/* One cell's term of x . A x in single precision: dgc x_c^2 (0 outside the solve, dgc < 0) and its
+ * three + faces' g (x_c - x_nb)^2, in this order (vp_mg_energy forms link cells' terms again with
+ * the same operations) */
+static inline float energy_term(float dgc, float xc, float gx, float gy, float gz, float xx, float xy, float xz)
+{
+    const float dx = xc - xx, dy = xc - xy, dz = xc - xz;
+    const float c = dgc >= 0 ? dgc * xc * xc : 0.0f;
+    return c + gx * dx * dx + gy * dy * dy + gz * dz * dz;
+}
+
 /* x . A x as the sum over faces of g (x_i - x_j)^2 plus dg x^2: every term is positive, so single
  * precision per cell loses nothing to cancellation (A x itself cancels: diag x_c against its
  * neighbours), and each cell visits only its three + faces. */
@@ -125,11 +135,8 @@ VP_MG_KERNEL static double energy_row(const vp_mg_level *L, const float *x, size
         const vp_mg_seg Q = seg[p], *q = &Q;
         const long m = q->hi - q->lo;
 #pragma omp simd reduction(+ : e)
-        for (long t = 0; t < m; t++) {
-            const float xc = q->x[t], dx = xc - q->x[t + 1], dy = xc - q->xyp[t], dz = xc - q->xzp[t];
-            const float c = q->dg[t] >= 0 ? q->dg[t] * xc * xc : 0.0f;
-            e += (double)(c + q->gx[t] * dx * dx + q->gy[t] * dy * dy + q->gz[t] * dz * dz);
-        }
+        for (long t = 0; t < m; t++)
+            e += (double)energy_term(q->dg[t], q->x[t], q->gx[t], q->gy[t], q->gz[t], q->x[t + 1], q->xyp[t], q->xzp[t]);
     }
     return e;
 }
@@ -160,13 +167,11 @@ double vp_mg_energy(const vp_mg_level *L, const float *x)
      * taken back as energy_row formed it, the same float operations, and formed again with its dg
      * before the links; the links' energy is added as g (x_a - x_c)^2. In list order. */
     for (size_t q = 0; q < L->nlinkcell; q++) {
-        const size_t *c = L->link_cell + 4 * q;
-        const float xc = x[c[0]], dx = xc - x[c[1]], dy = xc - x[c[2]], dz = xc - x[c[3]];
-        const float full = (L->dg[c[0]] >= 0 ? L->dg[c[0]] * xc * xc : 0.0f) + L->g[0][c[0]] * dx * dx +
-                           L->g[1][c[0]] * dy * dy + L->g[2][c[0]] * dz * dz;
-        const float own = (L->dg[c[0]] >= 0 ? L->link_dg0[q] * xc * xc : 0.0f) + L->g[0][c[0]] * dx * dx +
-                          L->g[1][c[0]] * dy * dy + L->g[2][c[0]] * dz * dz;
-        e += (double)own - (double)full;
+        const size_t *c = L->link_cell + 4 * q, x0 = c[0];
+        const float gx = L->g[0][x0], gy = L->g[1][x0], gz = L->g[2][x0], dg = L->dg[x0];
+        /* (dg0 where dg >= 0: a cell outside the solve keeps its 0) */
+        const float own = energy_term(dg >= 0 ? L->link_dg0[q] : dg, x[x0], gx, gy, gz, x[c[1]], x[c[2]], x[c[3]]);
+        e += (double)own - (double)energy_term(dg, x[x0], gx, gy, gz, x[c[1]], x[c[2]], x[c[3]]);
     }
     for (size_t q = 0; q < L->nlink; q++) {
         const double d = (double)x[L->link_a[q]] - x[L->link_c[q]];
