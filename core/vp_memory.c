@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+
+#include <omp.h>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -28,13 +30,28 @@ void vp_advise_huge(void *p, size_t bytes) { (void)advise(p, bytes); }
 
 void *vp_malloc_huge(size_t bytes) { return advise(malloc(bytes ? bytes : 1), bytes); }
 
+/* From this size up a block is zeroed by the threads, each its share of whole huge pages. calloc
+ * clears it in one thread wherever the heap's top was taken before and never touched (the .vdb
+ * reader's huge-page advice leaves a gigabyte so, core/vp_memory.h), and that first touch is the
+ * costly fault of a virtual machine: 0.65-1.1 GB/s on one thread, 1.9 GB/s on two (a fresh
+ * mapping, memset). Zeroed on every thread, the 1 mm head's solve spends 0.1 s less on it. */
+#define PAR_ZERO_MIN ((size_t)8 << 20)
+
 void *vp_calloc_huge(size_t n, size_t size)
 {
-    /* calloc leaves fresh pages of the main heap untouched (they are zero), so the advice still
-     * comes first there. In a thread's arena it clears them first: zeroing after the advice
-     * instead gave 97 k page faults for the 1 mm surface bench against 122 k, but it adds a pass
-     * over every large fresh array of the solver, which calloc skips. */
-    return n && size > SIZE_MAX / n ? NULL : advise(calloc(n ? n : 1, size ? size : 1), n * size);
+    if (n && size > SIZE_MAX / n) return NULL;
+    const size_t bytes = n * size;
+    if (bytes < PAR_ZERO_MIN || omp_in_parallel() || omp_get_max_threads() < 2)
+        return advise(calloc(n ? n : 1, size ? size : 1), bytes);
+    char *p = advise(malloc(bytes), bytes);
+    if (!p) return NULL;
+    const size_t npage = (bytes + HUGE_PAGE - 1) / HUGE_PAGE;
+#pragma omp parallel for schedule(dynamic, 4)
+    for (size_t q = 0; q < npage; q++) {
+        const size_t lo = q * HUGE_PAGE, hi = lo + HUGE_PAGE < bytes ? lo + HUGE_PAGE : bytes;
+        memset(p + lo, 0, hi - lo);
+    }
+    return p;
 }
 
 void vp_tune_allocator(void)

@@ -11,6 +11,8 @@
 #include <stddef.h>
 
 VP_API void *vp_malloc_huge(size_t bytes);
+/* (a block of 8 MiB or more is zeroed on OpenMP's threads when called outside a parallel region:
+ * call it from the main thread or an OpenMP thread, not from another pool's) */
 VP_API void *vp_calloc_huge(size_t n, size_t size);
 /* The same advice for a block allocated elsewhere, before it is first touched (p may be NULL). */
 VP_API void vp_advise_huge(void *p, size_t bytes);
