@@ -20,6 +20,37 @@ static int cmp_float(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+static void swap_float(float *a, float *b)
+{
+    const float t = *a;
+    *a = *b, *b = t;
+}
+
+/* Moves the k-th smallest of x[0 .. n-1] (no NaN) to x[k], the ones before it no larger and the
+ * ones after it no smaller: Hoare's selection with a median-of-three pivot and a three-way
+ * partition (runs of equal values, the zeros of cells without a field, end a round), qsort past
+ * 64 rounds. O(n), where sorting the 2.5 M grey-matter values of the 1 mm head took a serial
+ * pass of n log n for the three order statistics above the 95th percentile. */
+static void select_kth(float *x, size_t n, size_t k)
+{
+    size_t lo = 0, hi = n;
+    for (int round = 0; hi - lo > 16; round++) {
+        if (round == 64) break;
+        const float a = x[lo], b = x[lo + (hi - lo) / 2], c = x[hi - 1];
+        const float pv = a < b ? (b < c ? b : a < c ? c : a) : (a < c ? a : b < c ? c : b);
+        size_t lt = lo, i = lo, gt = hi; /* [lo, lt) < pv, [lt, i) = pv, [gt, hi) > pv */
+        while (i < gt) {
+            if (x[i] < pv) swap_float(&x[lt++], &x[i++]);
+            else if (x[i] > pv) swap_float(&x[i], &x[--gt]);
+            else i++;
+        }
+        if (k < lt) hi = lt;
+        else if (k >= gt) lo = gt;
+        else return;
+    }
+    qsort(x + lo, hi - lo, sizeof *x, cmp_float);
+}
+
 static float kth_sorted(void *ctx, float *x, size_t n, size_t k)
 {
     (void)ctx, (void)n;
@@ -28,13 +59,16 @@ static float kth_sorted(void *ctx, float *x, size_t n, size_t k)
 
 static const vp_metrics_reduce one_box = {NULL, kth_sorted, NULL};
 
+/* The lower of the two order statistics that percentile p of n > 0 values lies between. */
+static size_t pct_low(size_t n, double p) { return (size_t)floor(p / 100.0 * (double)(n - 1)); }
+
 /* Percentile p of the n values of all boxes by linear interpolation between order statistics
  * (x: this box's nloc values, sorted when red is one_box). */
 static double percentile_kth(const vp_metrics_reduce *red, float *x, size_t nloc, size_t n, double p)
 {
     if (n == 0) return NAN;
-    double pos = p / 100.0 * (double)(n - 1);
-    size_t i = (size_t)floor(pos);
+    const double pos = p / 100.0 * (double)(n - 1);
+    const size_t i = pct_low(n, p);
     if (i >= n - 1) return red->kth(red->ctx, x, nloc, n - 1);
     double f = pos - (double)i;
     return (1 - f) * red->kth(red->ctx, x, nloc, i) + f * red->kth(red->ctx, x, nloc, i + 1);
@@ -214,7 +248,12 @@ vp_status vp_solve_metrics_box(vp_solution *sol, const vp_labels *v, const vp_me
     /* grey matter |E|: percentiles and focality */
     mt->have_gm = 0;
     if (ngm_all > 0) {
-        if (red->kth == kth_sorted) qsort(egm, ngm, sizeof *egm, cmp_float); /* one box: sorted, then read */
+        if (red->kth == kth_sorted) { /* one box: the values from the 95th percentile's lower order statistic
+                                         up sorted, then read (percentile_kth reads no lower one) */
+            const size_t k95 = pct_low(ngm, 95);
+            select_kth(egm, ngm, k95);
+            qsort(egm + k95, ngm - k95, sizeof *egm, cmp_float);
+        }
         mt->have_gm = 1;
         mt->gm_cells = ngm_all;
         mt->gm_p95 = percentile_kth(red, egm, ngm, ngm_all, 95);
