@@ -4,6 +4,7 @@
  * (fd_solver/face_moved.c), and the conductivity derivatives of both for the voltage
  * responses. */
 #include "face_geom_internal.h"
+#include "face_layers.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -271,16 +272,31 @@ static int donor_keeps(const vp_face_donor *x, const float *sig)
     return !(key_sigma(sig, x->beyond[qc ? 0 : 1]) > sx) && !(key_sigma(sig, x->beyond[qc ? 1 : 0]) > sx);
 }
 
+/* Whether cut face x holds a layer between its centres that gives with sig (a third tissue
+ * conducting better than both centres': vp_face_layer_gives, on one side or the other). Its
+ * tangential conductance then goes to the faces beside the nearer centre (face_layers.h), and
+ * x's deficit, most of which is that layer's, is not moved or kept as well. */
+static int donor_layered(const vp_face_donor *x, const float *sig)
+{
+    const float s0 = sig[x->l0], s1 = sig[x->l1];
+    if (!(s0 > 0 && s1 > 0)) return 0;
+    for (int q = 0; q < x->n; q++) {
+        const uint16_t t = x->p[q].tissue;
+        if (t != x->l0 && t != x->l1 && sig[t] > s0 && sig[t] > s1) return 1;
+    }
+    return 0;
+}
+
 /* The deficit donor x gives to face c with conductivities sig (0 where it gives nothing); x
- * may be c's own (qc = VP_DONOR_SELF). */
-static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float *sig, double *r_out)
+ * may be c's own (qc = VP_DONOR_SELF). layered: m has layers between the centres. */
+static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float *sig, int layered, double *r_out)
 {
     const float s0 = sig[x->l0], s1 = sig[x->l1];
     /* a face that may take D lies inside a tissue as good as K, so next[qc] is that tissue and
      * x does not keep D: each deficit goes to one face at most */
     const int gives = x->qc == VP_DONOR_SELF ? donor_keeps(x, sig)
                                               : (s1 > s0) == (x->qc != 0) && sig[c->p[0].tissue] >= fmaxf(s0, s1);
-    if (!gives) return 0;
+    if (!gives || (layered && donor_layered(x, sig))) return 0;
     double r = 0, mean = 0;
     for (int q = 0; q < x->n; q++) r += x->p[q].len / sig[x->p[q].tissue];
     for (int q = 0; q < x->nw; q++) mean += x->w[q].len * sig[x->w[q].tissue];
@@ -294,8 +310,9 @@ double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, co
     double r = pieces_r(c, sigma_of_id);
     if (!(isfinite(r) && r > 0)) return 0;
     double gv = c->aperture * m->Aoh[axis] / r, lin = 0, rd;
-    for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, &rd);
-    if (c->ns) gv += donor_g(c, &c->self, sigma_of_id, &rd);
+    const int layered = m->layers != NULL;
+    for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, layered, &rd);
+    if (c->ns) gv += donor_g(c, &c->self, sigma_of_id, layered, &rd);
     for (int q = 0; q < c->nl; q++) lin += c->lin[q].len * sigma_of_id[c->lin[q].tissue];
     return gv + m->Aoh[axis] * lin;
 }
@@ -336,7 +353,7 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
     for (int q = 0; q < c->nd + c->ns; q++) {
         const vp_face_donor *x = q < c->nd ? &c->d[q] : &c->self;
         double rd;
-        if (!(donor_g(c, x, sig, &rd) > 0)) continue;
+        if (!(donor_g(c, x, sig, m->layers != NULL, &rd) > 0)) continue;
         for (int p = 0; p < x->nw; p++) sdg_add(tissue, sdg, &nt, x->w[p].tissue, x->coef * x->w[p].len * sig[x->w[p].tissue]);
         for (int p = 0; p < x->n; p++)
             sdg_add(tissue, sdg, &nt, x->p[p].tissue, -x->coef * (x->p[p].len / sig[x->p[p].tissue]) / (rd * rd));
@@ -346,18 +363,66 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
     return nt;
 }
 
+/* The conductance that the layers between the centres give a face along axis, from its
+ * candidates e[0 .. n-1] (face_layers.h), and each tissue's share of sigma dg/dsigma into
+ * (tissue, sdg, *nt) when tissue is not NULL: sigma_t's +len_t sigma_t A/h / 2, the side's own
+ * -len_t sigma_xs A/h / 2 (the layer's piece no longer counted as that tissue). */
+static double layers_g(const vp_face_geom *m, int axis, const vp_face_layer *e, size_t n, uint16_t *tissue, double *sdg,
+                       int *nt)
+{
+    const float *sig = m->sigma_of_id;
+    double g = 0;
+    for (size_t q = 0; q < n; q++) {
+        if (!vp_face_layer_gives(&e[q], sig)) continue;
+        const double w = 0.5 * e[q].len_t * m->Aoh[axis];
+        g += w * (sig[e[q].t] - sig[e[q].xs]);
+        if (tissue) sdg_add(tissue, sdg, nt, e[q].t, w * sig[e[q].t]), sdg_add(tissue, sdg, nt, e[q].xs, -w * sig[e[q].xs]);
+    }
+    return g;
+}
+
+static uint64_t face_key(const vp_face_geom *m, int i, int j, int k, int axis)
+{
+    return 3 * (uint64_t)vp_grid_index(&m->dom->grid, i, j, k) + (uint64_t)axis;
+}
+
+/* a face's candidates among its row's (none: n = 0) */
+static size_t row_layers(const vp_face_geom *m, const vp_face_row *r, int i, int axis, const vp_face_layer **e)
+{
+    return r->nly ? vp_face_layers_find(r->ly, r->nly, face_key(m, i, r->j, r->k, axis), e) : 0;
+}
+
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis)
 {
     const vp_face_geom *m = ctx;
     uint16_t t;
+    double g;
     /* a face of one tissue: its conductance from the table, without composing it */
-    if (m->cache && vp_face_cache_one(m->cache, i, j, k, axis, &t) && t < VP_FG_ONE_TISSUES) return m->g_one[t][axis];
-    vp_face_comp c;
-    vp_face_geom_compose(m, i, j, k, axis, &c);
-    return vp_face_geom_g(m, axis, &c, m->sigma_of_id);
+    if (m->cache && vp_face_cache_one(m->cache, i, j, k, axis, &t) && t < VP_FG_ONE_TISSUES) {
+        g = m->g_one[t][axis];
+    } else {
+        vp_face_comp c;
+        vp_face_geom_compose(m, i, j, k, axis, &c);
+        g = vp_face_geom_g(m, axis, &c, m->sigma_of_id);
+    }
+    const vp_face_layer *e;
+    const size_t n = m->nlayers && g > 0 ? vp_face_layers_find(m->layers, m->nlayers, face_key(m, i, j, k, axis), &e) : 0;
+    return n ? g + layers_g(m, axis, e, n, NULL, NULL, NULL) : g;
 }
 
-void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r) { vp_face_cache_row(m->cache, j, k, r); }
+void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r)
+{
+    vp_face_cache_row(m->cache, j, k, r);
+    r->j = j, r->k = k; /* (also without a cache) */
+    r->ly = NULL, r->nly = 0;
+    if (!m->nlayers) return;
+    /* the keys of the row's faces: 3 * (its cells' indices) + axis */
+    const vp_grid *g = &m->dom->grid;
+    const vp_face_layer *a, *b;
+    vp_face_layers_find(m->layers, m->nlayers, 3 * (uint64_t)vp_grid_index(g, 0, j, k), &a);
+    vp_face_layers_find(m->layers, m->nlayers, 3 * (uint64_t)vp_grid_index(g, 0, j, k) + 3 * (uint64_t)g->nx, &b);
+    r->ly = a, r->nly = (size_t)(b - a);
+}
 
 /* The face from cell (i, r's row) along axis: 1 where the cache keeps it as one piece of tissue
  * *t (c untouched), else 0 with its composition in c (the cache's, or afresh where the cache does
@@ -392,7 +457,11 @@ int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int a
     uint16_t t;
     vp_face_comp c;
     if (row_comp(m, r, i, axis, &t, &c)) vp_face_comp_one(&c, t); /* (the table's value, where it has one) */
-    return vp_face_geom_sdg(m, axis, &c, tissue, sdg);
+    int nt = vp_face_geom_sdg(m, axis, &c, tissue, sdg);
+    const vp_face_layer *e;
+    const size_t n = nt ? row_layers(m, r, i, axis, &e) : 0; /* (a face outside the system, nt = 0, takes none) */
+    if (n) layers_g(m, axis, e, n, tissue, sdg, &nt);
+    return nt;
 }
 
 void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const uint8_t *want, float *const g[3])
@@ -402,5 +471,11 @@ void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const u
     vp_face_geom_row(m, j, k, &r);
     for (int x = 0; x < n; x++)
         for (int d = 0; d < 3; d++)
-            if (want[x] >> d & 1) g[d][x] = (float)row_g(m, &r, i0 + x, d);
+            if (want[x] >> d & 1) {
+                double v = row_g(m, &r, i0 + x, d);
+                const vp_face_layer *e;
+                const size_t nl = v > 0 ? row_layers(m, &r, i0 + x, d, &e) : 0;
+                if (nl) v += layers_g(m, d, e, nl, NULL, NULL, NULL);
+                g[d][x] = (float)v;
+            }
 }

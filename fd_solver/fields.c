@@ -14,6 +14,7 @@
  * dP/dsigma_k = -sum_faces (dphi)^2 dg/dsigma_k (adjoint/Tellegen), so
  * S_k = -(sigma_k/V0) dV0/dsigma_k = sigma_k sum_faces (dphi)^2 dg/dsigma_k / P; the power of a
  * face is split between its tissues in the same proportions (power_W = S P). */
+#include "face_layers.h"
 #include "solve_electrodes.h"
 #include "solve_part.h"
 #include "face_links.h"
@@ -418,7 +419,7 @@ static void face_sens(const vp_face_geom *fg, vp_face_row *fr, int i, int a, dou
  * acc[t (nr + 1) + nr] += the power of the faces of block t of the rows (POWER_BLOCKS fixed
  * blocks, added in order by the caller: the same sums on any number of threads) */
 enum { POWER_BLOCKS = 64 };
-static void interior_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc)
+static vp_status interior_power(const vp_solution *sol, const int16_t *row_of, const int lo[3], const int hi[3], double *acc)
 {
     const vp_grid *g = &sol->dom.grid;
     const int nr = sol->tissues.n;
@@ -433,11 +434,19 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
     const vp_fd_system *sys = sol->sys;
     vp_face_geom fgm;
     const vp_face_geom *fg = NULL;
+    vp_face_layer *own_layers = NULL;
+    vp_status st;
     if (vg && sol->faces == VP_FACES_SUBVOXEL) {
         vp_face_geom_init(&fgm, vg, vd, sol->sigma_of_id);
         vp_face_geom_use_cache(&fgm, vd == &sol->dom ? sol->face_cache : NULL);
         fgm.linked = sol->link_faces, fgm.nlinked = sol->n_link_faces;
         fg = &fgm;
+        /* the layers between the centres: the domain's, made with its face cache, or those of
+         * the cells vd holds (a rank's box: its margin holds every cut face beside the box's
+         * faces) */
+        if (vd == &sol->dom && sol->face_cache) fgm.layers = sol->layers, fgm.nlayers = sol->n_layers;
+        else if ((st = vp_face_layers_build(&fgm, &own_layers, &fgm.nlayers))) return st;
+        else fgm.layers = own_layers;
     }
     /* every conducting face once, as the + face of its lower cell: a face inside one tissue gives
      * that tissue sigma dg/dsigma summed over both sides = g (g is homogeneous of degree 1 in the
@@ -484,6 +493,8 @@ static void interior_power(const vp_solution *sol, const int16_t *row_of, const 
         }
         sens[nr] = ptot;
     }
+    free(own_layers);
+    return VP_OK;
 }
 
 /* The edge links' power (fd_solver/face_links.c) added to *P and to their tissue's acc[r]: a link
@@ -567,7 +578,11 @@ vp_status vp_solve_power_box(vp_solution *sol, const int lo[3], const int hi[3],
     }
     sol->metrics.n_tissue = nr;
     metric_rows_init(sol, row_of);
-    interior_power(sol, row_of, lo, hi, acc);
+    vp_status st = interior_power(sol, row_of, lo, hi, acc);
+    if (st) {
+        free(row_of), free(acc);
+        return st;
+    }
     for (int t = 1; t < POWER_BLOCKS; t++)
         for (int r = 0; r < nr + 1; r++) acc[r] += acc[(size_t)t * (nr + 1) + r];
     electrode_power(sol, row_of, lo, hi, acc, &acc[nr]);

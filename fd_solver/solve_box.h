@@ -22,12 +22,14 @@ void vp_solve_conducting_box(const vp_solution *sol, const float *sigma_of_id, i
 void vp_solve_box_regrid(vp_fd_system *s, const int lo[3], const int dims[3]);
 /* solve_run.c's assembly: the native system of the cells lo .. lo + n - 1 of dom (geo: its
  * geometry or NULL; cache: geo's face cache or NULL; linked, nlinked: the keys of the faces round
- * the edge links in dom's cells, vp_face_geom.linked), NULL for a sub-box without a conducting
+ * the edge links in dom's cells, vp_face_geom.linked; layers, nlayers: dom's layer candidates,
+ * vp_face_geom.layers), NULL for a sub-box without a conducting
  * cell; and the electrode faces' storage indices in sol->sys (0 where not stored or without a
  * system), for solve_petsc_out.c. */
 vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
-                                    const uint64_t *linked, size_t nlinked, const float *sigma_of_id, vp_face_scheme scheme,
-                                    const int lo[3], const int n[3], vp_fd_system **sys);
+                                    const uint64_t *linked, size_t nlinked, const struct vp_face_layer *layers,
+                                    size_t nlayers, const float *sigma_of_id, vp_face_scheme scheme, const int lo[3],
+                                    const int n[3], vp_fd_system **sys);
 vp_status vp_solve_index_electrodes(vp_solution *sol);
 /* solve_links.c: the native solve's edge links: those of the whole domain into sol->links, from
  * its geometry (values still held), with the keys of the faces round them for its face cache

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "face_layers.h"
 #include "face_links.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
@@ -157,8 +158,19 @@ vp_status vp_solve_system_box(vp_solution *sol, const float *sigma, vp_face_sche
     vp_status st = vp_solve_cells_domain(sol, lo, n, &d, &g, q);
     /* links only where the native solver has them: sub-voxel faces from a geometry */
     if (!st && g && scheme == VP_FACES_SUBVOXEL) st = box_links(d, g, sigma, q, n, links, &keys, &nkeys);
-    if (!st)
-        st = vp_solve_build_system_box(d, g, sol->dom.labels ? sol->face_cache : NULL, keys, nkeys, sigma, scheme, q, n, sys);
+    /* the layers between the centres: the domain's, made with its face cache, or those of the
+     * cells d holds (a rank's box: its margin holds every cut face beside the box's faces,
+     * solve_part.c's PART_PAD) */
+    const vp_face_cache *cache = sol->dom.labels ? sol->face_cache : NULL;
+    vp_face_layer *ly = cache ? sol->layers : NULL;
+    size_t nly = cache ? sol->n_layers : 0;
+    if (!st && g && scheme == VP_FACES_SUBVOXEL && !cache) {
+        vp_face_geom fg;
+        vp_face_geom_init(&fg, g, d, sigma);
+        st = vp_face_layers_build(&fg, &ly, &nly);
+    }
+    if (!st) st = vp_solve_build_system_box(d, g, cache, keys, nkeys, ly, nly, sigma, scheme, q, n, sys);
+    if (!cache) free(ly);
     if (link_faces && !st) *link_faces = keys, *n_link_faces = nkeys;
     else free(keys);
     if (st || !*sys) vp_face_links_free(links);

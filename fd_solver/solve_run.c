@@ -16,6 +16,7 @@
 #include "vp_memory.h"
 #include "vp_metrics_box.h"
 #include "vp_petsc.h"
+#include "face_layers.h"
 #include "solve_box.h"
 #include "solve_electrodes.h"
 #include "solve_part.h"
@@ -94,8 +95,9 @@ static void box_face_row(const void *ctx, int i0, int n, int j, int k, const uin
  * vp_petsc_box): the same conductivities and face code; a sub-box's faces equal the whole
  * grid's wherever the sub-voxel window fits inside it (vp_petsc_box says how far). */
 vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo, const struct vp_face_cache *cache,
-                                    const uint64_t *linked, size_t nlinked, const float *sigma_of_id, vp_face_scheme scheme,
-                                    const int lo[3], const int n[3], vp_fd_system **sys)
+                                    const uint64_t *linked, size_t nlinked, const struct vp_face_layer *layers,
+                                    size_t nlayers, const float *sigma_of_id, vp_face_scheme scheme, const int lo[3],
+                                    const int n[3], vp_fd_system **sys)
 {
     const vp_grid *g = &dom->grid;
     const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && n[0] == g->nx && n[1] == g->ny && n[2] == g->nz;
@@ -141,6 +143,7 @@ vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo
         vp_face_geom_init(&fg, geo, dom, sigma_of_id);
         vp_face_geom_use_cache(&fg, cache);
         fg.linked = linked, fg.nlinked = nlinked;
+        fg.layers = layers, fg.nlayers = nlayers;
         sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
         sv.face_row = whole ? vp_face_geom_face_row : box_face_row;
         sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
@@ -160,7 +163,8 @@ static vp_status build_system(const vp_solution *sol, const float *sigma_of_id, 
 {
     const vp_grid *g = &sol->dom.grid;
     const int lo[3] = {0, 0, 0}, n[3] = {g->nx, g->ny, g->nz};
-    return vp_solve_build_system_box(&sol->dom, sol->geo, sol->face_cache, NULL, 0, sigma_of_id, scheme, lo, n, sys);
+    return vp_solve_build_system_box(&sol->dom, sol->geo, sol->face_cache, NULL, 0, sol->layers, sol->n_layers, sigma_of_id,
+                                     scheme, lo, n, sys);
 }
 
 /* Every pad is a conductor joined to the body only through the skin: its constant mode is
@@ -434,6 +438,7 @@ void vp_solution_free(vp_solution *sol)
     vp_face_cache_free(sol->face_cache);
     if (sol->links) vp_face_links_free(sol->links), free(sol->links);
     free(sol->link_faces);
+    free(sol->layers);
     vp_solve_kept_free(sol->kept);
     free(sol->phi);
     for (int e = 0; e < sol->n_el; e++) vp_pad_free(&sol->el[e].pad), free(sol->el[e].outer_x), free(sol->el[e].outer_id),
@@ -573,6 +578,10 @@ vp_status vp_solve_assemble(vp_solution *sol)
         fg.linked = keys, fg.nlinked = nkeys;
         if (!st) st = vp_face_cache_build(&fg, &sol->face_cache);
         free(keys);
+        /* the layers between the centres, from the cached compositions (before the values go) */
+        vp_face_geom_use_cache(&fg, sol->face_cache);
+        if (!st) st = vp_face_layers_build(&fg, &sol->layers, &sol->n_layers);
+        if (!st) vp_log_debug("solve: %zu candidates of layers between the centres", sol->n_layers);
         /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
         if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
@@ -583,6 +592,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         vp_face_geom_use_cache(&fg, sol->face_cache);
+        fg.layers = sol->layers, fg.nlayers = sol->n_layers;
         st = vp_fd_system_set_faces(sol->sys, vp_face_geom_face_row, &fg);
     } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;

@@ -41,6 +41,29 @@ typedef union {
     int32_t q; /* where it is: the block's index in its values (vp_levelset.val) */
 } vp_face_blk;
 
+/* One candidate: the cut face C along axis a between centres of tissues x0 (lower) and x1
+ * (upper) holds a piece of tissue t; the receiving face (key: 3 * lower cell + axis, an axis other
+ * than a) is one of the two faces along that axis of C's cell on side `side` (0: lower). */
+typedef struct vp_face_layer {
+    uint64_t key;
+    float len_t, len_s, len_o; /* fractions of C's segment: t's piece, the side's centre tissue's, the other's */
+    uint16_t t, xs, xo;        /* t, the side's centre tissue, the other centre's */
+    uint8_t side;
+} vp_face_layer;
+
+/* Whether a candidate gives with conductivities sig: t conducts better than both centres' tissues
+ * (both conducting), and its side's centre is the nearer of the two in resistance (len / sigma
+ * of its tissue along C's segment; the lower one in a tie). Its conductance is then
+ * len_t (sigma_t - sigma_xs) A/h / 2 on the receiving face: half of the layer's conductance
+ * along that axis, the other half from the cut face at the face's other cell. */
+static inline int vp_face_layer_gives(const vp_face_layer *e, const float *sig)
+{
+    const float st = sig[e->t], ss = sig[e->xs], so = sig[e->xo];
+    if (!(st > ss && st > so && ss > 0 && so > 0)) return 0;
+    const double rs = e->len_s / ss, ro = e->len_o / so;
+    return e->side ? rs < ro : rs <= ro;
+}
+
 #define VP_FG_ONE_TISSUES 128 /* tissue ids with a one-piece conductance in vp_face_geom.g_one */
 
 typedef struct {
@@ -71,6 +94,11 @@ typedef struct {
      * (3 * lower cell + axis) << 1 | side of the link's tissue; NULL: none */
     const uint64_t *linked;
     size_t nlinked;
+    /* the candidates of the layers between the centres (fd_solver/face_layers.h), sorted by
+     * key; NULL: none. The faces' conductances and responses (vp_face_geom_face_g, _face_row,
+     * _row_sdg) add those that give. */
+    const vp_face_layer *layers;
+    size_t nlayers;
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */
@@ -171,6 +199,8 @@ typedef struct {
     const uint16_t *lab;    /* labels from cell (i0, j, k) */
     int at;                 /* the walk's position: kept cell i0 + at's first record is q */
     uint32_t q;
+    const vp_face_layer *ly; /* the row's layer candidates (vp_face_geom.layers; set by vp_face_geom_row) */
+    size_t nly;
 } vp_face_row;
 /* how a face cache keeps a face (the odd kinds: one piece of the cell's tissue, whole) */
 enum { VP_FACE_KEPT_NONE = 0, VP_FACE_KEPT_ONE = 1, VP_FACE_KEPT_REC = 2 };
@@ -189,7 +219,8 @@ static inline int vp_face_row_one(const vp_face_row *r, int i, int axis, uint16_
     *tissue = r->lab[t];
     return 1;
 }
-/* r for row (j,k) of m's cache (none: r composes every face afresh). */
+/* r for row (j,k) of m's cache (none: r composes every face afresh), with the row's layer
+ * candidates. */
 void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r);
 /* vp_face_geom_sdg of the face from cell (i, r's row) along axis, r opened by vp_face_geom_row
  * for m; the same values (a face of one tissue from m's table, inline). */
@@ -198,7 +229,7 @@ static inline int vp_face_geom_row_sdg(const vp_face_geom *m, vp_face_row *r, in
                                        double *sdg)
 {
     uint16_t t;
-    if (vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis])) {
+    if (!r->nly && vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis])) {
         tissue[0] = t, sdg[0] = m->sdg_one[t][axis];
         return 1;
     }

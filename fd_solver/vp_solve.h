@@ -161,6 +161,9 @@ typedef struct {
                                  where no face cache holds them (the PETSc backend's output
                                  system), or NULL */
     size_t n_link_faces;
+    struct vp_face_layer *layers; /* the layer candidates of the domain's faces (vp_face_geom.layers),
+                                 made with the face cache, or NULL */
+    size_t n_layers;
     double I_in;              /* sum of the positive currents (A) */
     double V0, impedance, power_W;
     double J_in;              /* I_in / anode pad area (A/m^2) */

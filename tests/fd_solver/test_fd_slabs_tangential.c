@@ -23,6 +23,7 @@
 #include <string.h>
 
 #include "face_geom_internal.h"
+#include "face_layers.h"
 #include "face_links.h"
 #include "vp_face_geom.h"
 #include "vp_fd_system.h"
@@ -44,6 +45,7 @@ typedef struct {
 
 static int print_deficits; /* `slab ... deficits`: where the tangential conductance goes */
 static int no_links;       /* `... nolinks`: the sub-voxel faces without the edge links */
+static int no_layers;      /* `... nolayers`: without the layers between the centres */
 
 static size_t cidx(const layer_case *L, int i, int j, int k) { return (size_t)i + L->n[0] * ((size_t)j + L->n[1] * (size_t)k); }
 
@@ -162,6 +164,12 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
         vp_face_links_g(&lk, sig_of, lg);
         VP_CHECK_OK(vp_face_links_faces(&lk, lg, &d, &keys, &fg.nlinked));
         fg.linked = keys;
+    }
+    /* the layers between the centres, as the solve makes them (fd_solver/face_layers.c) */
+    vp_face_layer *ly = NULL;
+    if (scheme == VP_FACES_SUBVOXEL && !no_layers) {
+        VP_CHECK_OK(vp_face_layers_build(&fg, &ly, &fg.nlayers));
+        fg.layers = ly;
     }
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
@@ -294,7 +302,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     free(phi);
 out:
     vp_face_links_free(&lk);
-    free(lg), free(keys);
+    free(lg), free(keys), free(ly);
     vp_fd_system_free(s);
     free(sigma), free(d.labels), free(d.owner);
     vp_geometry_free(&geo);
@@ -373,13 +381,13 @@ static void print_table(void)
     static const double thetas[] = {0, 10, 20, 30, 45};
     printf("| slab | theta (deg) | subvoxel mean | subvoxel min..max | subvoxel, exact phi | harmonic mean | harmonic min..max |\n");
     printf("|---|---|---|---|---|---|---|\n");
-    for (int a = 0; a < 3; a++) {
-        const double t = a == 0 ? 1.0 : a == 1 ? 1.5 : 2.0;
+    for (int a = 0; a < 4; a++) {
+        const double t = a == 0 ? 0.75 : a == 1 ? 1.0 : a == 2 ? 1.5 : 2.0;
         for (size_t b = 0; b < sizeof thetas / sizeof thetas[0]; b++) {
             double sv[4], hm[4];
             slab_row(thetas[b], t, VP_FACES_SUBVOXEL, sv);
             slab_row(thetas[b], t, VP_FACES_HARMONIC, hm);
-            printf("| %.1f vox | %.0f | %.3f | %.3f..%.3f | %.3f | %.3f | %.3f..%.3f |\n", t, thetas[b], sv[0], sv[1], sv[2],
+            printf("| %.2f vox | %.0f | %.3f | %.3f..%.3f | %.3f | %.3f | %.3f..%.3f |\n", t, thetas[b], sv[0], sv[1], sv[2],
                    sv[3], hm[0], hm[1], hm[2]);
         }
     }
@@ -407,8 +415,10 @@ static void print_table(void)
 
 int main(int argc, char **argv)
 {
-    no_links = argc > 1 && !strcmp(argv[argc - 1], "nolinks");
-    if (no_links) argc--;
+    for (int q = 0; q < 2; q++) { /* (either order) */
+        if (argc > 1 && !strcmp(argv[argc - 1], "nolinks")) no_links = 1, argc--;
+        if (argc > 1 && !strcmp(argv[argc - 1], "nolayers")) no_layers = 1, argc--;
+    }
     if (argc > 2 && !strcmp(argv[1], "slab")) { /* one case: slab THETA [T [OFFSET [deficits|harmonic]]] */
         const float sig[4] = {0, SIG_LO, SIG_SLAB, SIG_HI};
         layer_case L = slab_case(atof(argv[2]), argc > 4 ? atof(argv[4]) : 0, argc > 3 ? atof(argv[3]) : 1.5, sig);
@@ -469,6 +479,16 @@ int main(int argc, char **argv)
         printf("slab 1 voxel at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1], r[2]);
         if (th < 45) VP_CHECK(r[0] >= 0.95 && r[0] <= 1.05 && r[1] >= 0.88 && r[2] <= 1.08);
         else VP_CHECK(r[0] >= 0.95 && r[0] <= 1.15);
+    }
+    /* a layer of 0.75 voxels, which falls between the centres where its steps skip a column,
+     * conducts along itself through the faces beside the nearer centre: 0.77-0.84 of the slab at
+     * 10-30 degrees (0.74-0.88 over the offsets); without them 0.30-0.58 */
+    for (int th = 10; th <= 30; th += 10) {
+        double r[4];
+        slab_row(th, 0.75, VP_FACES_SUBVOXEL, r);
+        printf("slab 0.75 voxels at %d degrees: tangential conductance %.3f of the slab's (%.3f..%.3f)\n", th, r[0], r[1],
+               r[2]);
+        VP_CHECK(r[0] >= 0.75 && r[1] >= 0.7 && r[2] <= 1.0);
     }
     /* and a resistive layer between conductors keeps its through-resistance within 2% (the
      * harmonic faces: 7% too little at 10-30 degrees) */

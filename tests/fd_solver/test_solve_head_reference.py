@@ -3,11 +3,12 @@
 0.5 mm run needs about 15 GB and is not part of the suite): C3 -> Fp2, 2 mA, dry skin, 5x5 cm
 voltage pads. Asserted, as issue 23 asks: V0 within 5 % of the reference at 2 mm and within 10 %
 at 4 mm; every region average (Jz_avg, Jxy_avg) within the issue's 10 % at 2 mm. At 4 mm the
-issue's 25 % holds for ten regions of twelve (docs/validation.md: the occipital and temporal Jz
-are +43 % and +26 %, where the 3 mm CSF falls between the 4 mm cells' centres); what holds is
-asserted: ten within 25 % and every one within 50 % (+43 % the largest; it needs the edge links
-of fd_solver/face_links.c, without which the 4 mm regions were +31..99 % off), and the regions
-nearer the reference at 2 mm than at 4 mm on average."""
+issue's 25 % holds for eleven regions of twelve (docs/validation.md: the occipital Jz is +30 %);
+what holds is asserted: eleven within 25 % and every one within 35 % (+30 % the largest; it needs
+the edge links of fd_solver/face_links.c and the layers between the centres of
+fd_solver/face_layers.c, where the 3 mm CSF falls between the 4 mm cells' centres: with the links
+alone ten regions met it and the largest was +43 %, with neither the 4 mm regions were +31..99 %
+off), and the regions nearer the reference at 2 mm than at 4 mm on average."""
 import json
 import os
 
@@ -16,7 +17,7 @@ from vptest import check, done, vp
 dev = {}
 ref = json.load(open(os.path.join(os.environ["VP_SRC"], "tests", "fd_solver", "head_reference.json")))
 print(f"reference: {ref['res_mm']} mm, V0 {ref['V0_V']:.3f} V ({ref['regenerate_with']})")
-for res, v0_tol, reg_target, reg_bound in (("4", 0.10, 0.25, 0.50), ("2", 0.05, 0.10, 0.10)):
+for res, v0_tol, reg_target, reg_bound in (("4", 0.10, 0.25, 0.35), ("2", 0.05, 0.10, 0.10)):
     vp("phantom", "head", "--res", res, "-o", f"head{res}.vdb")
     vp("solve", f"head{res}.vdb", "--anode", "C3", "--cathode", "Fp2", "--fields", "none", "--no-png", "-o", f"s{res}")
     r = json.load(open(f"s{res}/results.json"))
@@ -41,5 +42,5 @@ mean = {res: sum(d for (r, _, _), d in dev.items() if r == res) / sum(1 for (r, 
 print(f"mean deviation: 4 mm {mean['4']:.1%}, 2 mm {mean['2']:.1%}")
 check(mean["2"] < mean["4"], f"2 mm ({mean['2']:.1%} off on average) nearer the reference than 4 mm ({mean['4']:.1%})")
 met = sum(1 for (r, _, _), d in dev.items() if r == "4" and d <= 0.25)
-check(met >= 10, f"4 mm: {met} of 12 region averages within the issue's 25 %, at least 10")
+check(met >= 11, f"4 mm: {met} of 12 region averages within the issue's 25 %, at least 11")
 done()
