@@ -288,7 +288,7 @@ static int donor_layered(const vp_face_donor *x, const float *sig)
 }
 
 /* The deficit donor x gives to face c with conductivities sig (0 where it gives nothing); x
- * may be c's own (qc = VP_DONOR_SELF). layered: m has layers between the centres. */
+ * may be c's own (qc = VP_DONOR_SELF). layered: vp_face_geom.layered. */
 static double donor_g(const vp_face_comp *c, const vp_face_donor *x, const float *sig, int layered, double *r_out)
 {
     const float s0 = sig[x->l0], s1 = sig[x->l1];
@@ -310,9 +310,8 @@ double vp_face_geom_g(const vp_face_geom *m, int axis, const vp_face_comp *c, co
     double r = pieces_r(c, sigma_of_id);
     if (!(isfinite(r) && r > 0)) return 0;
     double gv = c->aperture * m->Aoh[axis] / r, lin = 0, rd;
-    const int layered = m->layers != NULL;
-    for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, layered, &rd);
-    if (c->ns) gv += donor_g(c, &c->self, sigma_of_id, layered, &rd);
+    for (int q = 0; q < c->nd; q++) gv += donor_g(c, &c->d[q], sigma_of_id, m->layered, &rd);
+    if (c->ns) gv += donor_g(c, &c->self, sigma_of_id, m->layered, &rd);
     for (int q = 0; q < c->nl; q++) lin += c->lin[q].len * sigma_of_id[c->lin[q].tissue];
     return gv + m->Aoh[axis] * lin;
 }
@@ -353,7 +352,7 @@ int vp_face_geom_sdg(const vp_face_geom *m, int axis, const vp_face_comp *c, uin
     for (int q = 0; q < c->nd + c->ns; q++) {
         const vp_face_donor *x = q < c->nd ? &c->d[q] : &c->self;
         double rd;
-        if (!(donor_g(c, x, sig, m->layers != NULL, &rd) > 0)) continue;
+        if (!(donor_g(c, x, sig, m->layered, &rd) > 0)) continue;
         for (int p = 0; p < x->nw; p++) sdg_add(tissue, sdg, &nt, x->w[p].tissue, x->coef * x->w[p].len * sig[x->w[p].tissue]);
         for (int p = 0; p < x->n; p++)
             sdg_add(tissue, sdg, &nt, x->p[p].tissue, -x->coef * (x->p[p].len / sig[x->p[p].tissue]) / (rd * rd));

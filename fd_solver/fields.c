@@ -444,6 +444,7 @@ static vp_status interior_power(const vp_solution *sol, const int16_t *row_of, c
         /* the layers between the centres: the domain's, made with its face cache, or those of
          * the cells vd holds (a rank's box: its margin holds every cut face beside the box's
          * faces) */
+        fgm.layered = 1;
         if (vd == &sol->dom && sol->face_cache) fgm.layers = sol->layers, fgm.nlayers = sol->n_layers;
         else if ((st = vp_face_layers_build(&fgm, &own_layers, &fgm.nlayers))) return st;
         else fgm.layers = own_layers;

@@ -143,7 +143,7 @@ vp_status vp_solve_build_system_box(const vp_domain *dom, const vp_geometry *geo
         vp_face_geom_init(&fg, geo, dom, sigma_of_id);
         vp_face_geom_use_cache(&fg, cache);
         fg.linked = linked, fg.nlinked = nlinked;
-        fg.layers = layers, fg.nlayers = nlayers;
+        fg.layers = layers, fg.nlayers = nlayers, fg.layered = 1; /* (made by every caller with a geometry) */
         sv.face_g = whole ? vp_face_geom_face_g : box_face_g;
         sv.face_row = whole ? vp_face_geom_face_row : box_face_row;
         sv.face_ctx = whole ? (const void *)&fg : (const void *)&bf;
@@ -592,7 +592,7 @@ vp_status vp_solve_assemble(vp_solution *sol)
         vp_face_geom fg;
         vp_face_geom_init(&fg, sol->geo, &sol->dom, sol->sigma_of_id);
         vp_face_geom_use_cache(&fg, sol->face_cache);
-        fg.layers = sol->layers, fg.nlayers = sol->n_layers;
+        fg.layers = sol->layers, fg.nlayers = sol->n_layers, fg.layered = 1;
         st = vp_fd_system_set_faces(sol->sys, vp_face_geom_face_row, &fg);
     } else if (!st) {
         if (sol->sys) vp_fd_system_free(sol->sys), sol->sys = NULL;

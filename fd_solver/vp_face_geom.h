@@ -96,9 +96,11 @@ typedef struct {
     size_t nlinked;
     /* the candidates of the layers between the centres (fd_solver/face_layers.h), sorted by
      * key; NULL: none. The faces' conductances and responses (vp_face_geom_face_g, _face_row,
-     * _row_sdg) add those that give. */
+     * _row_sdg) add those that give. layered: they were made for this domain (layers may be
+     * NULL: none there); a cut face that holds one that gives then moves and keeps no deficit. */
     const vp_face_layer *layers;
     size_t nlayers;
+    int layered;
 } vp_face_geom;
 
 #define VP_FACE_SAMPLES 4  /* aperture samples along each edge of a cut face */

@@ -169,7 +169,7 @@ static layer_result solve_case(const layer_case *L, vp_face_scheme scheme)
     vp_face_layer *ly = NULL;
     if (scheme == VP_FACES_SUBVOXEL && !no_layers) {
         VP_CHECK_OK(vp_face_layers_build(&fg, &ly, &fg.nlayers));
-        fg.layers = ly;
+        fg.layers = ly, fg.layered = 1;
     }
     vp_fd_subvoxel sv;
     memset(&sv, 0, sizeof sv);
