@@ -1,11 +1,14 @@
 /* Core types: grid index <-> world, tissue table lookups, labels copy and id checks, atomic
- * output leaving nothing behind on abort. */
+ * output leaving nothing behind on abort, zeroed large blocks. */
+#include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "vp_atomic.h"
 #include "vp_grid.h"
 #include "vp_labels.h"
+#include "vp_memory.h"
 #include "vp_test.h"
 
 int main(void)
@@ -59,5 +62,23 @@ int main(void)
     VP_CHECK_OK(vp_atomic_commit(&a));
     VP_CHECK(access("atomic_test.txt", F_OK) == 0);
     unlink("atomic_test.txt");
+
+    /* vp_calloc_huge's blocks are zero, also the large ones the threads clear, in memory the heap
+     * had handed out and got back dirty (after vp_tune_allocator nothing goes back to the system) */
+    vp_tune_allocator();
+    for (int big = 0; big < 2; big++) {
+        const size_t n = big ? (size_t)40 << 20 : (size_t)1 << 20;
+        unsigned char *dirty = malloc(n + 4096);
+        VP_CHECK(dirty != NULL);
+        if (dirty) memset(dirty, 0xA5, n + 4096);
+        free(dirty);
+        unsigned char *z = vp_calloc_huge(n / 8, 8);
+        VP_CHECK(z != NULL);
+        size_t nonzero = 0;
+        for (size_t i = 0; z && i < n; i++) nonzero += z[i] != 0;
+        VP_CHECK(nonzero == 0);
+        free(z);
+    }
+    VP_CHECK(vp_calloc_huge(SIZE_MAX / 2, 4) == NULL); /* n * size overflows */
     VP_TEST_END();
 }
