@@ -581,7 +581,9 @@ vp_status vp_solve_assemble(vp_solution *sol)
         /* the layers between the centres, from the cached compositions (before the values go) */
         vp_face_geom_use_cache(&fg, sol->face_cache);
         if (!st) st = vp_face_layers_build(&fg, &sol->layers, &sol->n_layers);
-        if (!st) vp_log_debug("solve: %zu candidates of layers between the centres", sol->n_layers);
+        size_t giving = 0;
+        for (size_t q = 0; !st && q < sol->n_layers; q++) giving += vp_face_layer_gives(&sol->layers[q], sol->sigma_of_id);
+        if (!st) vp_log_debug("solve: %zu candidates of layers between the centres, %zu give", sol->n_layers, giving);
         /* every face the system, the solve and the power pass ask for is kept (between conducting cells) */
         if (!st && sol->release_geometry == sol->geo) vp_geometry_release_values(sol->release_geometry);
         vp_log_debug("solve: face cache %.2f s (%.2f s CPU)", vp_time_now() - t1, vp_fd_cpu_now() - c1);
