@@ -122,7 +122,8 @@ vp_status vp_face_layers_build(const vp_face_geom *m, vp_face_layer **out, size_
     vp_face_layer *all = fail || !tot ? NULL : malloc(tot * sizeof *all);
     if (all) {
         size_t q = 0;
-        for (int t = 0; t < nt; t++) memcpy(all + q, part[t].e, part[t].n * sizeof *all), q += part[t].n;
+        for (int t = 0; t < nt; t++)
+            if (part[t].n) memcpy(all + q, part[t].e, part[t].n * sizeof *all), q += part[t].n; /* (e may be NULL) */
         qsort(all, tot, sizeof *all, cmp_layer);
     }
     for (int t = 0; t < nt; t++) free(part[t].e);
