@@ -380,17 +380,6 @@ static double layers_g(const vp_face_geom *m, int axis, const vp_face_layer *e, 
     return g;
 }
 
-static uint64_t face_key(const vp_face_geom *m, int i, int j, int k, int axis)
-{
-    return 3 * (uint64_t)vp_grid_index(&m->dom->grid, i, j, k) + (uint64_t)axis;
-}
-
-/* a face's candidates among its row's (none: n = 0) */
-static size_t row_layers(const vp_face_geom *m, const vp_face_row *r, int i, int axis, const vp_face_layer **e)
-{
-    return r->nly ? vp_face_layers_find(r->ly, r->nly, face_key(m, i, r->j, r->k, axis), e) : 0;
-}
-
 double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis)
 {
     const vp_face_geom *m = ctx;
@@ -405,7 +394,7 @@ double vp_face_geom_face_g(const void *ctx, int i, int j, int k, int axis)
         g = vp_face_geom_g(m, axis, &c, m->sigma_of_id);
     }
     const vp_face_layer *e;
-    const size_t n = m->nlayers && g > 0 ? vp_face_layers_find(m->layers, m->nlayers, face_key(m, i, j, k, axis), &e) : 0;
+    const size_t n = m->nlayers && g > 0 ? vp_face_layers_find(m->layers, m->nlayers, vp_face_key(m, i, j, k, axis), &e) : 0;
     return n ? g + layers_g(m, axis, e, n, NULL, NULL, NULL) : g;
 }
 
@@ -413,13 +402,14 @@ void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r)
 {
     vp_face_cache_row(m->cache, j, k, r);
     r->j = j, r->k = k; /* (also without a cache) */
-    r->ly = NULL, r->nly = 0;
+    r->ly = NULL, r->nly = r->ly_at = 0;
     if (!m->nlayers) return;
     /* the keys of the row's faces: 3 * (its cells' indices) + axis */
     const vp_grid *g = &m->dom->grid;
     const vp_face_layer *a, *b;
-    vp_face_layers_find(m->layers, m->nlayers, 3 * (uint64_t)vp_grid_index(g, 0, j, k), &a);
-    vp_face_layers_find(m->layers, m->nlayers, 3 * (uint64_t)vp_grid_index(g, 0, j, k) + 3 * (uint64_t)g->nx, &b);
+    r->key0 = vp_face_key(m, 0, j, k, 0);
+    vp_face_layers_find(m->layers, m->nlayers, r->key0, &a);
+    vp_face_layers_find(m->layers, m->nlayers, r->key0 + 3 * (uint64_t)g->nx, &b);
     r->ly = a, r->nly = (size_t)(b - a);
 }
 
@@ -458,7 +448,7 @@ int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int a
     if (row_comp(m, r, i, axis, &t, &c)) vp_face_comp_one(&c, t); /* (the table's value, where it has one) */
     int nt = vp_face_geom_sdg(m, axis, &c, tissue, sdg);
     const vp_face_layer *e;
-    const size_t n = nt ? row_layers(m, r, i, axis, &e) : 0; /* (a face outside the system, nt = 0, takes none) */
+    const size_t n = nt ? vp_face_row_layers(m, r, i, axis, &e) : 0; /* (a face outside the system, nt = 0, takes none) */
     if (n) layers_g(m, axis, e, n, tissue, sdg, &nt);
     return nt;
 }
@@ -468,12 +458,18 @@ void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const u
     const vp_face_geom *m = ctx;
     vp_face_row r;
     vp_face_geom_row(m, j, k, &r);
+    if (!r.nly) { /* (most rows: no layer candidate, the plain loop) */
+        for (int x = 0; x < n; x++)
+            for (int d = 0; d < 3; d++)
+                if (want[x] >> d & 1) g[d][x] = (float)row_g(m, &r, i0 + x, d);
+        return;
+    }
     for (int x = 0; x < n; x++)
         for (int d = 0; d < 3; d++)
             if (want[x] >> d & 1) {
                 double v = row_g(m, &r, i0 + x, d);
                 const vp_face_layer *e;
-                const size_t nl = v > 0 ? row_layers(m, &r, i0 + x, d, &e) : 0;
+                const size_t nl = v > 0 ? vp_face_row_layers(m, &r, i0 + x, d, &e) : 0;
                 if (nl) v += layers_g(m, d, e, nl, NULL, NULL, NULL);
                 g[d][x] = (float)v;
             }

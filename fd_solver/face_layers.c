@@ -97,22 +97,29 @@ vp_status vp_face_layers_build(const vp_face_geom *m, vp_face_layer **out, size_
         layer_list *my = &part[omp_get_thread_num()];
         const int j = (int)(r % (size_t)g->ny), k = (int)(r / (size_t)g->ny);
         const uint16_t *row = d->labels + vp_grid_index(g, 0, j, k);
+        /* the + neighbours' labels along each axis (NULL past the grid's end) */
+        const uint16_t *up[3] = {row + 1, j + 1 < g->ny ? row + g->nx : NULL,
+                                 k + 1 < g->nz ? row + (size_t)g->nx * (size_t)g->ny : NULL};
         vp_face_row fr; /* the cache's row, walked in order (without a cache every face is composed) */
         vp_face_geom_row(m, j, k, &fr);
-        for (int i = 0; i < g->nx && !fail; i++) {
+        /* with a cache, its kept cells only (no face between two conducting cells starts elsewhere) */
+        const int i0 = m->cache ? fr.i0 : 0, i1 = m->cache ? fr.i0 + fr.len : g->nx;
+        for (int i = i0; i < i1 && !fail; i++) {
             const uint16_t l0 = row[i];
+            if (i + 1 < g->nx && l0 == up[0][i] && (!up[1] || l0 == up[1][i]) && (!up[2] || l0 == up[2][i]))
+                continue; /* (most cells: their three + neighbours of their own tissue) */
+            /* a cut face between two tissues: labels that differ, both conducting, no pad */
             if (l0 == d->pad_id || !(sig[l0] > 0)) continue;
             for (int a = 0; a < 3; a++) {
-                int c[3] = {i, j, k}, u[3] = {i, j, k};
-                u[a]++;
-                if (!takes(m, u)) continue;
-                const uint16_t l1 = d->labels[vp_grid_index(g, u[0], u[1], u[2])];
-                if (l1 == l0) continue;
+                if (!up[a] || (a == 0 && i + 1 >= g->nx)) continue;
+                const uint16_t l1 = up[a][i];
+                if (l1 == l0 || l1 == d->pad_id || !(sig[l1] > 0)) continue;
                 vp_face_comp C;
                 uint16_t t;
                 const int got = vp_face_row_get(&fr, i, a, &t, &C);
                 if (got == 1) continue; /* one piece */
                 if (!got) vp_face_geom_compose(m, i, j, k, a, &C);
+                const int c[3] = {i, j, k};
                 if (C.n > 2 && face_candidates(m, c, a, &C, l0, l1, my)) fail = 1;
             }
         }

@@ -202,7 +202,8 @@ typedef struct {
     int at;                 /* the walk's position: kept cell i0 + at's first record is q */
     uint32_t q;
     const vp_face_layer *ly; /* the row's layer candidates (vp_face_geom.layers; set by vp_face_geom_row) */
-    size_t nly;
+    size_t nly, ly_at;       /* their count; the walk's position among them (the first at or past the last face asked) */
+    uint64_t key0;           /* the key of cell (0, j, k)'s face along axis 0 (vp_face_key) */
 } vp_face_row;
 /* how a face cache keeps a face (the odd kinds: one piece of the cell's tissue, whole) */
 enum { VP_FACE_KEPT_NONE = 0, VP_FACE_KEPT_ONE = 1, VP_FACE_KEPT_REC = 2 };
@@ -224,14 +225,38 @@ static inline int vp_face_row_one(const vp_face_row *r, int i, int axis, uint16_
 /* r for row (j,k) of m's cache (none: r composes every face afresh), with the row's layer
  * candidates. */
 void vp_face_geom_row(const vp_face_geom *m, int j, int k, vp_face_row *r);
+/* The key of the face from domain cell (i,j,k) along axis in m's layer candidates. */
+static inline uint64_t vp_face_key(const vp_face_geom *m, int i, int j, int k, int axis)
+{
+    return 3 * (uint64_t)vp_grid_index(&m->dom->grid, i, j, k) + (uint64_t)axis;
+}
+/* The candidates of the face from cell (i, r's row) along axis among the row's (*e, their count;
+ * none: 0), walked in order as the faces are asked for (a step back walks from the row's first). */
+static inline size_t vp_face_row_layers(const vp_face_geom *m, vp_face_row *r, int i, int axis, const vp_face_layer **e)
+{
+    (void)m;
+    if (!r->nly) return 0;
+    const uint64_t key = r->key0 + 3 * (uint64_t)i + (uint64_t)axis;
+    size_t q = r->ly_at, n = 0;
+    if (q < r->nly && r->ly[q].key > key && (q == 0 || r->ly[q - 1].key < key)) return 0; /* (most faces) */
+    if (q > 0 && r->ly[q - 1].key >= key) q = 0;
+    while (q < r->nly && r->ly[q].key < key) q++;
+    while (q + n < r->nly && r->ly[q + n].key == key) n++;
+    r->ly_at = q;
+    *e = r->ly + q;
+    return n;
+}
 /* vp_face_geom_sdg of the face from cell (i, r's row) along axis, r opened by vp_face_geom_row
- * for m; the same values (a face of one tissue from m's table, inline). */
+ * for m; the same values (a face of one tissue from m's table, inline, where it has no layer
+ * candidate). */
 int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *tissue, double *sdg);
 static inline int vp_face_geom_row_sdg(const vp_face_geom *m, vp_face_row *r, int i, int axis, uint16_t *tissue,
                                        double *sdg)
 {
     uint16_t t;
-    if (!r->nly && vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis])) {
+    const vp_face_layer *e;
+    if (vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis]) &&
+        !vp_face_row_layers(m, r, i, axis, &e)) {
         tissue[0] = t, sdg[0] = m->sdg_one[t][axis];
         return 1;
     }
