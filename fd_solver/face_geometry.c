@@ -278,11 +278,9 @@ static int donor_keeps(const vp_face_donor *x, const float *sig)
  * x's deficit, most of which is that layer's, is not moved or kept as well. */
 static int donor_layered(const vp_face_donor *x, const float *sig)
 {
-    const float s0 = sig[x->l0], s1 = sig[x->l1];
-    if (!(s0 > 0 && s1 > 0)) return 0;
     for (int q = 0; q < x->n; q++) {
         const uint16_t t = x->p[q].tissue;
-        if (t != x->l0 && t != x->l1 && sig[t] > s0 && sig[t] > s1) return 1;
+        if (t != x->l0 && t != x->l1 && vp_face_layer_better(sig[t], sig[x->l0], sig[x->l1])) return 1;
     }
     return 0;
 }
@@ -448,7 +446,7 @@ int vp_face_geom_row_sdg_any(const vp_face_geom *m, vp_face_row *r, int i, int a
     if (row_comp(m, r, i, axis, &t, &c)) vp_face_comp_one(&c, t); /* (the table's value, where it has one) */
     int nt = vp_face_geom_sdg(m, axis, &c, tissue, sdg);
     const vp_face_layer *e;
-    const size_t n = nt ? vp_face_row_layers(m, r, i, axis, &e) : 0; /* (a face outside the system, nt = 0, takes none) */
+    const size_t n = nt ? vp_face_row_layers(r, i, axis, &e) : 0; /* (a face outside the system, nt = 0, takes none) */
     if (n) layers_g(m, axis, e, n, tissue, sdg, &nt);
     return nt;
 }
@@ -469,7 +467,7 @@ void vp_face_geom_face_row(const void *ctx, int i0, int n, int j, int k, const u
             if (want[x] >> d & 1) {
                 double v = row_g(m, &r, i0 + x, d);
                 const vp_face_layer *e;
-                const size_t nl = v > 0 ? vp_face_row_layers(m, &r, i0 + x, d, &e) : 0;
+                const size_t nl = v > 0 ? vp_face_row_layers(&r, i0 + x, d, &e) : 0;
                 if (nl) v += layers_g(m, d, e, nl, NULL, NULL, NULL);
                 g[d][x] = (float)v;
             }

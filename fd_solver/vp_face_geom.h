@@ -52,14 +52,15 @@ typedef struct vp_face_layer {
 } vp_face_layer;
 
 /* Whether a candidate gives with conductivities sig: t conducts better than both centres' tissues
- * (both conducting), and its side's centre is the nearer of the two in resistance (len / sigma
+ * (both conducting: vp_face_layer_better), and its side's centre is the nearer of the two in resistance (len / sigma
  * of its tissue along C's segment; the lower one in a tie). Its conductance is then
  * len_t (sigma_t - sigma_xs) A/h / 2 on the receiving face: half of the layer's conductance
  * along that axis, the other half from the cut face at the face's other cell. */
+static inline int vp_face_layer_better(float st, float s0, float s1) { return st > s0 && st > s1 && s0 > 0 && s1 > 0; }
 static inline int vp_face_layer_gives(const vp_face_layer *e, const float *sig)
 {
-    const float st = sig[e->t], ss = sig[e->xs], so = sig[e->xo];
-    if (!(st > ss && st > so && ss > 0 && so > 0)) return 0;
+    const float ss = sig[e->xs], so = sig[e->xo];
+    if (!vp_face_layer_better(sig[e->t], ss, so)) return 0;
     const double rs = e->len_s / ss, ro = e->len_o / so;
     return e->side ? rs < ro : rs <= ro;
 }
@@ -232,9 +233,8 @@ static inline uint64_t vp_face_key(const vp_face_geom *m, int i, int j, int k, i
 }
 /* The candidates of the face from cell (i, r's row) along axis among the row's (*e, their count;
  * none: 0), walked in order as the faces are asked for (a step back walks from the row's first). */
-static inline size_t vp_face_row_layers(const vp_face_geom *m, vp_face_row *r, int i, int axis, const vp_face_layer **e)
+static inline size_t vp_face_row_layers(vp_face_row *r, int i, int axis, const vp_face_layer **e)
 {
-    (void)m;
     if (!r->nly) return 0;
     const uint64_t key = r->key0 + 3 * (uint64_t)i + (uint64_t)axis;
     size_t q = r->ly_at, n = 0;
@@ -256,7 +256,7 @@ static inline int vp_face_geom_row_sdg(const vp_face_geom *m, vp_face_row *r, in
     uint16_t t;
     const vp_face_layer *e;
     if (vp_face_row_one(r, i, axis, &t) && t < VP_FG_ONE_TISSUES && !isnan(m->sdg_one[t][axis]) &&
-        !vp_face_row_layers(m, r, i, axis, &e)) {
+        !vp_face_row_layers(r, i, axis, &e)) {
         tissue[0] = t, sdg[0] = m->sdg_one[t][axis];
         return 1;
     }
